@@ -1,0 +1,48 @@
+# torsio: simulator and streaming detector of wheel slip and wheelset torsional oscillation.
+cmake_minimum_required(VERSION 3.20)
+project(torsio VERSION 0.1.0 DESCRIPTION "Wheelset torsional oscillation and slip detection"
+        LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(TORSIO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TORSIO_WERROR "Treat warnings as errors" OFF)
+option(TORSIO_BENCH "Build the benchmarks in bench/ (never registered with ctest)" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(TorsioWarnings)
+include(GNUInstallDirs)
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
+pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense
+             sunmatrixband sunlinsolband)
+
+if(TORSIO_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# M_PI, strtok_r and friends under -std=c11.
+add_compile_definitions(_DEFAULT_SOURCE)
+add_compile_definitions(TORSIO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+add_subdirectory(detect)
+add_subdirectory(sim)
+add_subdirectory(datasets)
+add_subdirectory(cli)
+add_subdirectory(bench)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,55 @@
+/* torsio: one program, one subcommand per job (DESIGN.md). This file only dispatches; each
+ * subcommand's code lives in its component's folder. */
+#include "commands.h"
+#include "torsio/drive.h"
+
+#include <stdio.h>
+#include <string.h>
+
+static const struct {
+    const char *name;
+    int (*fn)(int, char **);
+    const char *what;
+} cmds[] = {
+    {"demo", torsio_cmd_demo, "simulate the seed scenario for the Level family, detect, report, plot"},
+    {"sim", torsio_cmd_sim, "simulate a scenario and write a labelled trace (FLAC/WAV + JSON)"},
+    {"plot", torsio_cmd_plot, "plot a trace: slip velocity, axle torque, i1q, torque command"},
+    {"modes", torsio_cmd_modes, "modes of the linearised wheelset, and sweeps"},
+    {"detect", torsio_cmd_detect, "run the streaming detector on a recorded current"},
+    {"dataset", torsio_cmd_dataset, "generate, verify and merge labelled datasets"},
+    {"bench", torsio_cmd_bench, "latency, accuracy and throughput against ground truth"},
+};
+#define NCMDS (sizeof cmds / sizeof cmds[0])
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: torsio <command> [options]   (torsio <command> --help for each)\n\n"
+               "Simulates and detects wheel slip and wheelset torsional oscillation of an electric\n"
+               "locomotive from the traction motor current i1q.\n\ncommands:\n");
+    for (size_t k = 0; k < NCMDS; k++)
+        fprintf(f, "  %-8s %s\n", cmds[k].name, cmds[k].what);
+    fprintf(f, "\noptions:\n  --help     this text\n  --version  print the version\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return 2;
+    }
+    const char *c = argv[1];
+    if (strcmp(c, "--help") == 0 || strcmp(c, "-h") == 0 || strcmp(c, "help") == 0) {
+        usage(stdout);
+        return 0;
+    }
+    if (strcmp(c, "--version") == 0) {
+        printf("torsio %s\n", TORSIO_VERSION_STRING);
+        return 0;
+    }
+    for (size_t k = 0; k < NCMDS; k++)
+        if (strcmp(c, cmds[k].name) == 0)
+            return cmds[k].fn(argc - 1, argv + 1);
+    fprintf(stderr, "torsio: unknown command '%s'\n\n", c);
+    usage(stderr);
+    return 2;
+}

@@ -1,0 +1,47 @@
+# detect/: the deployable library. Depends on FFTW3, LAPACKE and cJSON only; never on SUNDIALS
+# or libsndfile, so that a drive controller can embed it.
+set(TORSIO_DETECT_SOURCES
+    drive.c
+    adhesion.c
+    modes.c
+    ${TORSIO_DETECT_EXTRA_SOURCES})
+file(GLOB TORSIO_DETECTOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/detector*.c)
+
+add_library(torsio_detect ${TORSIO_DETECT_SOURCES} ${TORSIO_DETECTOR_SOURCES})
+add_library(torsio::detect ALIAS torsio_detect)
+set_target_properties(torsio_detect PROPERTIES OUTPUT_NAME torsio_detect
+                                               POSITION_INDEPENDENT_CODE ON
+                                               VERSION ${PROJECT_VERSION})
+target_include_directories(torsio_detect PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(torsio_detect PRIVATE PkgConfig::FFTW3 PkgConfig::LAPACKE PkgConfig::CJSON
+                                    PUBLIC m)
+torsio_strict(torsio_detect)
+
+# Command-line parts of the detect component (they print and plot: not in the library).
+file(GLOB TORSIO_DETECT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.c)
+add_library(torsio_detect_cli STATIC ${TORSIO_DETECT_CLI_SOURCES})
+target_link_libraries(torsio_detect_cli PUBLIC torsio_detect torsio_cliutil PkgConfig::CJSON)
+torsio_strict(torsio_detect_cli)
+
+# Install: library, headers, exported CMake targets and a pkg-config file.
+install(TARGETS torsio_detect EXPORT torsioTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/torsio DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT torsioTargets NAMESPACE torsio::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/torsio)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/torsioConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/torsioConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/torsio)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/torsioConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/torsioConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/torsioConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/torsio)
+configure_file(${PROJECT_SOURCE_DIR}/cmake/torsio-detect.pc.in
+               ${CMAKE_CURRENT_BINARY_DIR}/torsio-detect.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/torsio-detect.pc
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -1,0 +1,183 @@
+/* torsio drive description: every parameter of the drive chain, adhesion, vehicle, motor, control
+ * and anti-slip protection of ../shared/MODEL.md §1–§4 and §8, in SI units, with JSON load and
+ * save (cJSON) under the parameter names of MODEL.md and validation that names the offending key.
+ * Shared by the simulator (sim/) and the detector (detect/); this header has no dependency beyond
+ * the C library. */
+#ifndef TORSIO_DRIVE_H
+#define TORSIO_DRIVE_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define TORSIO_VERSION_MAJOR 0
+#define TORSIO_VERSION_MINOR 1
+#define TORSIO_VERSION_PATCH 0
+#define TORSIO_VERSION_STRING "0.1.0"
+
+/* Double-exponential slip characteristic (seed eq. 17), one adhesion condition. */
+typedef struct torsio_dexp_set {
+    double mu_MAX; /* asymptotic rising-branch coefficient [-] */
+    double tau1;   /* creep constant of the rising branch [-] */
+    double mu_RED; /* reduction past the peak [-] */
+    double tau2;   /* creep constant of the falling branch [-] */
+    double s0;     /* creep where the reduction starts [-] */
+} torsio_dexp_set;
+
+/* Polach (Wear 258, 2005) parameters, one adhesion condition. */
+typedef struct torsio_polach_set {
+    double k_A; /* reduction factor in the adhesion area [-] */
+    double k_S; /* reduction factor in the slip area [-] */
+    double mu0; /* friction coefficient at zero slip velocity [-] */
+    double A;   /* ratio of limit friction at infinite slip velocity to mu0 [-] */
+    double B;   /* exponential friction decrease rate [s/m] */
+} torsio_polach_set;
+
+typedef enum torsio_adhesion_law {
+    TORSIO_ADHESION_DEXP = 0,  /* seed eq. 17 with Level interpolation */
+    TORSIO_ADHESION_POLACH = 1 /* Polach 2005 with Level interpolation */
+} torsio_adhesion_law;
+
+typedef struct torsio_drive {
+    char name[64]; /* free text, for reports */
+
+    /* §1 drive chain. Angles of the gear stage are motor side (phi_G), output phi_G / i. */
+    double i;    /* gear ratio, motor speed over hollow-shaft speed, > 1 [-] */
+    double J_R;  /* rotor + pinion inertia [kg m^2] */
+    double J_G;  /* gear stage inertia, motor side [kg m^2] */
+    double c_G;  /* gear stage stiffness, motor side [N m/rad] */
+    double b_G;  /* gear stage damping [N m s/rad] */
+    double c_Cr; /* right (motor-side) clutch stiffness [N m/rad] */
+    double b_Cr; /* right clutch damping [N m s/rad] */
+    double J_HS; /* hollow shaft + hubs [kg m^2] */
+    double c_Cl; /* left (wheel-side) clutch stiffness [N m/rad] */
+    double b_Cl; /* left clutch damping [N m s/rad] */
+    double J_Cl; /* left clutch inertia, carried by the left wheel [kg m^2] */
+    double J_Wl; /* left wheel [kg m^2] */
+    double J_Wr; /* right wheel [kg m^2] */
+    double J_S;  /* axle, half to each wheel [kg m^2] */
+    double c_S;  /* axle torsional stiffness [N m/rad] */
+    double b_S;  /* axle structural damping [N m s/rad] */
+    double r_w;  /* wheel rolling radius [m] */
+
+    /* §2 adhesion */
+    torsio_adhesion_law law;
+    torsio_dexp_set dexp_dry, dexp_wet;       /* Level 1 and Level 0 */
+    torsio_polach_set polach_dry, polach_wet; /* Level 1 and Level 0 */
+    double eps_per_creep; /* Polach: epsilon = eps_per_creep * s / mu, i.e. (2/3) C pi a^2 b / Q [-] */
+    double v_min;         /* creep denominator floor [m/s] */
+    double Q0;            /* static wheel load [N] */
+    double q_rms;         /* relative wheel-load variation, rms [-] */
+    double q_fmax;        /* its upper band edge [Hz] */
+
+    /* §3 vehicle */
+    double m_loco;    /* locomotive mass [kg] */
+    double m_coaches; /* trailing load [kg] */
+    double n_ws;      /* driven wheelsets, copies of the simulated one [-] */
+    double res_a;     /* running resistance, constant term [-] */
+    double res_b;     /* linear term [s/m] */
+    double res_c;     /* quadratic term [s^2/m^2] */
+
+    /* §4 motor (per phase, star equivalent) */
+    double p_p;      /* pole pairs [-] */
+    double U_N;      /* rated line voltage, rms [V] */
+    double f_N;      /* rated stator frequency [Hz] */
+    double R1, R2;   /* stator, rotor resistance [ohm] */
+    double L1s, L2s; /* stator, rotor leakage inductance [H] */
+    double Lh;       /* magnetising inductance [H] */
+    double psi2_ref; /* rotor-flux reference below base speed [Wb] */
+    double M_max;    /* maximum motor torque [N m] */
+    double P_max;    /* maximum motor power [W] */
+
+    /* §4 control */
+    double f_bw_i;       /* current-loop bandwidth [Hz] */
+    double tau_speed;    /* measured-speed lag, first order [s] */
+    int speed_ff;        /* back-EMF feed-forward from the measured speed: 1 on, 0 off */
+    int ideal_orient;    /* 1: ideal field orientation; 0: current-model observer on measured speed */
+    double U_dc;         /* DC-link voltage; phase voltage limit U_dc / sqrt(3) [V] */
+    double demand_ramp;  /* traction demand ramp rate, motor side [N m/s] */
+
+    /* §4 anti-slip protection (speed based) */
+    double as_w_trigger;  /* measured slip velocity that triggers [m/s] */
+    double as_a_trigger;  /* measured wheel acceleration above the vehicle's that triggers [m/s^2] */
+    double as_delay;      /* reaction delay [s] */
+    double as_ramp_down;  /* torque ramp down, motor side [N m/s] */
+    double as_w_release;  /* slip velocity below which the ramp down ends [m/s] */
+    double as_hold;       /* hold time before ramping up [s] */
+    double as_ramp_up;    /* torque ramp up, motor side [N m/s] */
+} torsio_drive;
+
+/* Error codes; 0 is success; codes are only ever appended. */
+typedef enum torsio_drive_err {
+    TORSIO_DRIVE_OK = 0,
+    TORSIO_DRIVE_ERR_IO = 1,        /* file cannot be read or written */
+    TORSIO_DRIVE_ERR_JSON = 2,      /* malformed JSON */
+    TORSIO_DRIVE_ERR_MISSING = 3,   /* a required key is absent */
+    TORSIO_DRIVE_ERR_UNKNOWN = 4,   /* a key that the description does not have */
+    TORSIO_DRIVE_ERR_TYPE = 5,      /* a value of the wrong JSON type */
+    TORSIO_DRIVE_ERR_NONFINITE = 6, /* NaN or infinite value */
+    TORSIO_DRIVE_ERR_RANGE = 7,     /* value outside its physical range */
+    TORSIO_DRIVE_ERR_ARG = 8,       /* NULL argument */
+    TORSIO_DRIVE_ERR_NOMEM = 9      /* allocation failed */
+} torsio_drive_err;
+
+/* Message for a code; never NULL. */
+const char *torsio_drive_strerror(int err);
+
+/* The embedded drives: the Skoda 109E-class default of MODEL.md §8, and the same with worn
+ * wheels (J_Wl = J_Wr = 95 kg m^2, r_w = 0.585 m). */
+void torsio_drive_default(torsio_drive *d);
+void torsio_drive_default_worn(torsio_drive *d);
+
+/* Look up an embedded drive by name ("default", "worn"); 0 on success, -1 if unknown. */
+int torsio_drive_builtin(const char *name, torsio_drive *d);
+
+/* Check every value against its physical range. Returns 0 or a code; on failure the offending
+ * key (dotted JSON path) and reason go into msg (may be NULL) of msg_len bytes. */
+int torsio_drive_validate(const torsio_drive *d, char *msg, size_t msg_len);
+
+/* Parse a drive from JSON text (NUL terminated). Every key is required, unless the top-level
+ * key "base" names an embedded drive ("default" or "worn"), whose values fill in what is absent.
+ * Stiffnesses c_G, c_Cr, c_Cl, c_S may be numbers [N m/rad] or {"segments": [{"d": m, "l": m,
+ * "G": Pa}, ...]} per MODEL.md eqs (1)-(3). The result is validated. On failure *d is untouched,
+ * a code is returned and msg names the key. */
+int torsio_drive_from_json(const char *text, torsio_drive *d, char *msg, size_t msg_len);
+
+/* Read and parse a file; "default"/"worn" as path give the embedded drives. */
+int torsio_drive_load(const char *path, torsio_drive *d, char *msg, size_t msg_len);
+
+/* Serialise to JSON (all keys, stiffnesses as numbers). Returns a malloc'd string the caller
+ * frees, or NULL on allocation failure. */
+char *torsio_drive_to_json(const torsio_drive *d);
+
+/* Axle torsional stiffness from segments in series (MODEL.md eqs 1-3): 1/k = sum l_i/(G_i J_p,i),
+ * J_p = pi d^4/32. Returns the stiffness [N m/rad], or -1 if any value is not positive. */
+double torsio_shaft_stiffness(size_t n, const double *d, const double *l, const double *G);
+
+/* Derived motor quantities. */
+double torsio_drive_sigma_L1(const torsio_drive *d); /* L1 - Lh^2/L2 [H] */
+double torsio_drive_torque_const(const torsio_drive *d); /* (3/2) p_p (Lh/L2) psi2_ref [N m/A] */
+
+/* Equivalent inertias of the wheels (MODEL.md §1): left J_Wl + J_Cl + J_S/2, right J_Wr + J_S/2. */
+double torsio_drive_J_left(const torsio_drive *d);
+double torsio_drive_J_right(const torsio_drive *d);
+
+/* Adhesion: friction coefficient at creep s [-] and Level L in [0,1], for slip velocity w [m/s]
+ * (used by the Polach law's velocity dependence; w = s * max(|v|, v_min)). Odd in s. If dmu_ds is
+ * not NULL it receives the partial derivative with respect to s at constant vehicle speed. */
+double torsio_adhesion_mu(const torsio_drive *d, double level, double s, double v, double *dmu_ds);
+
+/* Peak of mu(s) for s > 0 at Level L and speed v: creep at the peak and its value. */
+void torsio_adhesion_peak(const torsio_drive *d, double level, double v, double *s_peak,
+                          double *mu_peak);
+
+/* Linearised contact damping of one wheel (MODEL.md §2): d = Q (dmu/ds) r_w^2 / max(|v|, v_min)
+ * [N m s/rad]. */
+double torsio_contact_damping(const torsio_drive *d, double level, double s, double v);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,10 @@
+# A tiny program built against an installed torsio, through find_package and through pkg-config.
+cmake_minimum_required(VERSION 3.20)
+project(torsio_consumer LANGUAGES C)
+find_package(torsio 0.1 REQUIRED)
+add_executable(consumer_cmake consumer.c)
+target_link_libraries(consumer_cmake PRIVATE torsio::detect)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TD REQUIRED IMPORTED_TARGET torsio-detect)
+add_executable(consumer_pc consumer.c)
+target_link_libraries(consumer_pc PRIVATE PkgConfig::TD)
