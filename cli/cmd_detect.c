@@ -1,4 +1,4 @@
-/* Placeholder until the streaming detector lands: the subcommand says so and fails. */
+/* Placeholder until the streaming detector's command lands: it says so and fails. */
 #include "commands.h"
 #include "util.h"
 

@@ -1,0 +1,144 @@
+/* torsio streaming detector: wheel slip and wheelset torsional oscillation from the traction
+ * motor's q-axis current i1q alone (optionally i1d and the current references i1q*, i1d*).
+ * Life cycle in the style of libsamplerate: create copies the config and allocates everything
+ * (FFTW plans included); process never allocates, never prints, accepts any chunk length and
+ * reports events with absolute sample indices; reset, clone, destroy (NULL is a no-op).
+ * Chunking, reset and clone give identical results. */
+#ifndef TORSIO_DETECT_H
+#define TORSIO_DETECT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "torsio/drive.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct torsio_detector torsio_detector;
+
+/* Error codes: 0 success; only ever appended. */
+typedef enum torsio_detect_err {
+    TORSIO_DETECT_OK = 0,
+    TORSIO_DETECT_ERR_NULL = 1,      /* a required pointer argument is NULL */
+    TORSIO_DETECT_ERR_RATE = 2,      /* sample rate not finite, or too low for the band */
+    TORSIO_DETECT_ERR_DRIVE = 3,     /* the drive description does not validate */
+    TORSIO_DETECT_ERR_BAND = 4,      /* band limits invalid (lo >= hi, <= 0, above Nyquist) */
+    TORSIO_DETECT_ERR_FALARM = 5,    /* false-alarm target not in (0, 3600] per hour */
+    TORSIO_DETECT_ERR_AMPLITUDE = 6, /* minimum amplitude negative or not finite */
+    TORSIO_DETECT_ERR_NOMEM = 7,     /* allocation failed */
+    TORSIO_DETECT_ERR_MODEL = 8,     /* linear model found no wheelset mode */
+    TORSIO_DETECT_ERR_INPUTS = 9,    /* input mask without i1q or with unknown bits */
+    TORSIO_DETECT_ERR_SAMPLE = 10,   /* a sample passed to process is NaN or infinite */
+    TORSIO_DETECT_ERR_DURATION = 11  /* minimum duration negative or longer than 60 s */
+} torsio_detect_err;
+
+/* Message for a code; never NULL, distinct for every code. */
+const char *torsio_detect_strerror(int err);
+
+/* Inputs, as bits of torsio_detect_config.inputs; frames hold them interleaved in this order. */
+enum {
+    TORSIO_IN_IQ = 1u << 0,     /* i1q [A], required */
+    TORSIO_IN_ID = 1u << 1,     /* i1d [A] */
+    TORSIO_IN_IQ_REF = 1u << 2, /* i1q* [A], the current controller's reference */
+    TORSIO_IN_ID_REF = 1u << 3  /* i1d* [A] */
+};
+
+typedef struct torsio_detect_config {
+    double sample_rate;         /* [Hz], > 4 * band_hi */
+    unsigned inputs;            /* TORSIO_IN_* bits; must include TORSIO_IN_IQ */
+    const torsio_drive *drive;  /* copied; NULL: use the embedded default drive */
+    double band_lo, band_hi;    /* wheelset band [Hz]; both 0: predicted from the drive over
+                                   wheel wear and adhesion states */
+    double false_alarm_per_h;   /* false-alarm target of the sequential tests [1/h] */
+    double min_amp_A;           /* torsion flag limit on the i1q amplitude [A]; 0: unused */
+    double min_axle_kNm;        /* torsion flag limit on the axle-torque amplitude [kN m]
+                                   (converted through the linear model); 0: unused */
+    double min_duration;        /* an oscillation must last this long to be flagged [s] */
+} torsio_detect_config;
+
+/* Defaults: 5 kHz, i1q only, embedded drive, predicted band, 0.1 false alarms per hour,
+ * 5 kN m axle torque (MODEL.md §7), minimum duration 0.1 s. */
+void torsio_detect_config_default(torsio_detect_config *cfg);
+
+typedef enum torsio_event_kind {
+    TORSIO_EV_TORSION = 1, /* torsional oscillation of the wheelset */
+    TORSIO_EV_SLIP = 2,    /* wheel slip (creep past the adhesion peak) */
+    TORSIO_EV_WARNING = 3  /* early warning: the wheelset mode's damping is falling towards 0 */
+} torsio_event_kind;
+
+typedef enum torsio_event_phase {
+    TORSIO_EV_RAISED = 1, /* the flag went up: start is set, end is -1 */
+    TORSIO_EV_CLEARED = 2 /* the flag went down: same id, start and end set */
+} torsio_event_phase;
+
+typedef struct torsio_event {
+    uint64_t id;         /* event number, shared by its RAISED and CLEARED reports */
+    int kind;            /* torsio_event_kind */
+    int phase;           /* torsio_event_phase */
+    int64_t start;       /* absolute sample index at which the flag was raised */
+    int64_t end;         /* absolute sample index at which it cleared, -1 while raised */
+    int64_t onset;       /* estimated change point (sequential test), <= start */
+    double freq_hz;      /* tracked mode frequency [Hz] (torsion, warning); 0 if none */
+    double amp_A;        /* i1q amplitude at the mode [A] (peak while raised) */
+    double axle_kNm;     /* estimated axle-torque amplitude [kN m], through the linear model */
+    double zeta;         /* estimated modal damping ratio [-] (negative: self-excited) */
+    double growth_per_s; /* envelope growth rate [1/s] */
+    double confidence;   /* in [0, 1] */
+} torsio_event;
+
+/* Create a detector. On failure returns NULL and, if err is not NULL, a code. The config and the
+ * drive it points to are copied. */
+torsio_detector *torsio_detect_create(const torsio_detect_config *cfg, int *err);
+
+/* Feed n frames (interleaved inputs, in the order of the TORSIO_IN_* bits present). Writes up to
+ * cap events into events (may be NULL if cap is 0), stores the number written in *count; events
+ * beyond cap are counted in torsio_detect_overflow(). Never allocates. Returns 0, or
+ * TORSIO_DETECT_ERR_SAMPLE if a sample is not finite (that frame and the rest of the chunk are
+ * not consumed; *count reports the events up to it), or TORSIO_DETECT_ERR_NULL. */
+int torsio_detect_process(torsio_detector *det, const float *frames, size_t n,
+                          torsio_event *events, size_t cap, size_t *count);
+
+/* End of stream: clear every raised flag (CLEARED events at the current sample). */
+int torsio_detect_flush(torsio_detector *det, torsio_event *events, size_t cap, size_t *count);
+
+/* Back to the state just after create. */
+void torsio_detect_reset(torsio_detector *det);
+
+/* An independent copy with the same state; NULL on allocation failure. */
+torsio_detector *torsio_detect_clone(const torsio_detector *det);
+
+/* Free; NULL is a no-op. */
+void torsio_detect_destroy(torsio_detector *det);
+
+/* Events dropped because cap was too small, since create or reset. */
+uint64_t torsio_detect_overflow(const torsio_detector *det);
+
+/* Frames consumed since create or reset. */
+int64_t torsio_detect_position(const torsio_detector *det);
+
+/* Bytes of state this detector holds (struct, buffers, FFTW plans' buffers). */
+size_t torsio_detect_state_bytes(const torsio_detector *det);
+
+/* What the tracker sees now, for plots and diagnostics. */
+typedef struct torsio_detect_track {
+    double freq_hz;      /* tracked mode frequency [Hz] */
+    double amp_A;        /* i1q amplitude at the mode [A] */
+    double axle_kNm;     /* estimated axle-torque amplitude [kN m] */
+    double zeta;         /* estimated modal damping ratio [-] */
+    double noise_A;      /* noise floor in the band [A] */
+    double slip_stat;    /* slip test statistic, threshold-normalised (>= 1: flagged) */
+    double torsion_stat; /* torsion test statistic, threshold-normalised */
+    unsigned flags;      /* bit (kind - 1) set while that flag is raised */
+} torsio_detect_track;
+
+int torsio_detect_get_track(const torsio_detector *det, torsio_detect_track *out);
+
+/* The band and mode frequency the detector planned for, from the linear model. */
+int torsio_detect_band(const torsio_detector *det, double *lo_hz, double *hi_hz, double *f_mode_hz);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
