@@ -11,7 +11,8 @@ static const struct {
     int (*fn)(int, char **);
     const char *what;
 } cmds[] = {
-    {"demo", torsio_cmd_demo, "simulate the seed scenario for the Level family, detect, report, plot"},
+    {"demo", torsio_cmd_demo,
+     "simulate the seed scenario for the Level family, detect, report, plot"},
     {"sim", torsio_cmd_sim, "simulate a scenario and write a labelled trace (FLAC/WAV + JSON)"},
     {"plot", torsio_cmd_plot, "plot a trace: slip velocity, axle torque, i1q, torque command"},
     {"modes", torsio_cmd_modes, "modes of the linearised wheelset, and sweeps"},
@@ -23,9 +24,10 @@ static const struct {
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: torsio <command> [options]   (torsio <command> --help for each)\n\n"
-               "Simulates and detects wheel slip and wheelset torsional oscillation of an electric\n"
-               "locomotive from the traction motor current i1q.\n\ncommands:\n");
+    fprintf(f,
+            "usage: torsio <command> [options]   (torsio <command> --help for each)\n\n"
+            "Simulates and detects wheel slip and wheelset torsional oscillation of an electric\n"
+            "locomotive from the traction motor current i1q.\n\ncommands:\n");
     for (size_t k = 0; k < NCMDS; k++)
         fprintf(f, "  %-8s %s\n", cmds[k].name, cmds[k].what);
     fprintf(f, "\noptions:\n  --help     this text\n  --version  print the version\n");

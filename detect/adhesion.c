@@ -41,7 +41,7 @@ static double polach_mu(const torsio_drive *d, double L, double s, double V, dou
     double B = lerp(d->polach_wet.B, d->polach_dry.B, L);
     double w = s * V; /* slip velocity [m/s] */
     double eb = exp(-B * w);
-    double m = mu0 * ((1.0 - A) * eb + A);    /* friction falling with slip velocity (eq. 12) */
+    double m = mu0 * ((1.0 - A) * eb + A);     /* friction falling with slip velocity (eq. 12) */
     double dm = -mu0 * (1.0 - A) * B * V * eb; /* dm/ds */
     double K = d->eps_per_creep;
     double eps = K * s / m; /* gradient of tangential stress in the contact */

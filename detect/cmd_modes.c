@@ -15,21 +15,22 @@ static const char *const CMD = "modes";
 
 static void usage(FILE *f)
 {
-    fprintf(f,
-            "usage: torsio modes [drive.json|default|worn] [--speed V] [--creep S | --damping D]\n"
-            "                    [--level L] [--electrical] [--sweep damping|wear|speed]\n"
-            "                    [--json] [--plot FILE.png]\n\n"
-            "Modes of the drive chain linearised around an operating point (MODEL.md §6).\n"
-            "  drive.json       drive description (default: the embedded Skoda 109E-class drive)\n"
-            "  --speed V        vehicle speed [m/s] (default 10)\n"
-            "  --creep S        creep of both wheels [-]; contact damping from the adhesion slope\n"
-            "  --damping D      contact damping of each wheel [N m s/rad] (default 0: free wheels)\n"
-            "  --level L        adhesion Level of both wheels, 0 wet .. 1 dry (default 1)\n"
-            "  --electrical     include the current loop and lagging speed feed-forward\n"
-            "  --sweep X        damping: +1e5 .. -4e3 N m s/rad; wear: new (0) .. worn (1) wheels;\n"
-            "                   speed: 1 .. 60 m/s at the given creep\n"
-            "  --json           JSON instead of a table\n"
-            "  --plot FILE.png  draw the sweep (frequency, damping ratio, root locus) with gnuplot\n");
+    fprintf(
+        f,
+        "usage: torsio modes [drive.json|default|worn] [--speed V] [--creep S | --damping D]\n"
+        "                    [--level L] [--electrical] [--sweep damping|wear|speed]\n"
+        "                    [--json] [--plot FILE.png]\n\n"
+        "Modes of the drive chain linearised around an operating point (MODEL.md §6).\n"
+        "  drive.json       drive description (default: the embedded Skoda 109E-class drive)\n"
+        "  --speed V        vehicle speed [m/s] (default 10)\n"
+        "  --creep S        creep of both wheels [-]; contact damping from the adhesion slope\n"
+        "  --damping D      contact damping of each wheel [N m s/rad] (default 0: free wheels)\n"
+        "  --level L        adhesion Level of both wheels, 0 wet .. 1 dry (default 1)\n"
+        "  --electrical     include the current loop and lagging speed feed-forward\n"
+        "  --sweep X        damping: +1e5 .. -4e3 N m s/rad; wear: new (0) .. worn (1) wheels;\n"
+        "                   speed: 1 .. 60 m/s at the given creep\n"
+        "  --json           JSON instead of a table\n"
+        "  --plot FILE.png  draw the sweep (frequency, damping ratio, root locus) with gnuplot\n");
 }
 
 static const char *const dof_names[TORSIO_NDOF] = {"R", "G", "HS", "Wl", "Wr"};
@@ -90,16 +91,17 @@ static void print_table(const torsio_drive *d, const torsio_op *op, const torsio
 {
     printf("drive: %s\n", d->name);
     if (op->damping_given)
-        printf("operating point: v0 %.2f m/s, contact damping %.4g / %.4g N m s/rad (left/right)%s\n",
-               op->v0, m->d_w[0], m->d_w[1],
-               m->d_w[0] == 0.0 && m->d_w[1] == 0.0 ? " (free wheels)" : "");
+        printf(
+            "operating point: v0 %.2f m/s, contact damping %.4g / %.4g N m s/rad (left/right)%s\n",
+            op->v0, m->d_w[0], m->d_w[1],
+            m->d_w[0] == 0.0 && m->d_w[1] == 0.0 ? " (free wheels)" : "");
     else
         printf("operating point: v0 %.2f m/s, Level %.3g / %.3g, creep %.4g / %.4g -> contact "
                "damping %.4g / %.4g N m s/rad\n",
                op->v0, op->level[0], op->level[1], op->creep[0], op->creep[1], m->d_w[0],
                m->d_w[1]);
-    printf("motor: %s\n\n", op->electrical ? "current loop with lagging speed feed-forward"
-                                           : "ideal torque source");
+    printf("motor: %s\n\n",
+           op->electrical ? "current loop with lagging speed feed-forward" : "ideal torque source");
     printf(" mode   f [Hz]     zeta     | strain energy share: gear clutch_r clutch_l  axle | "
            "shape |R| |G| |HS| |Wl| |Wr|\n");
     for (int k = 0; k < m->n; k++) {
@@ -129,8 +131,7 @@ struct point {
     torsio_modes m;
 };
 
-static int run_sweep(const torsio_drive *d, const torsio_op *op0, enum sweep sw,
-                     struct point *pts)
+static int run_sweep(const torsio_drive *d, const torsio_op *op0, enum sweep sw, struct point *pts)
 {
     for (int k = 0; k < NPTS; k++) {
         double u = (double)k / (NPTS - 1);
@@ -233,7 +234,10 @@ static int plot_sweep(const char *png, enum sweep sw, const struct point *pts)
              "set key off\nset colorbox\n"
              "plot for [j=0:%d] '%s' index j using 4:2:1 with points pt 7 ps 0.6 palette\n"
              "unset multiplot\n",
-             tmp, sw == SW_DAMPING ? "contact damping" : sw == SW_WEAR ? "wheel wear" : "speed",
+             tmp,
+             sw == SW_DAMPING ? "contact damping"
+             : sw == SW_WEAR  ? "wheel wear"
+                              : "speed",
              sweep_label(sw), nblocks - 1, dat, dat, nblocks, dat, nblocks, dat, nblocks,
              nblocks - 1, dat);
     int rc = torsio_gnuplot(CMD, s);
@@ -384,9 +388,10 @@ int torsio_cmd_modes(int argc, char **argv)
     if (json) {
         cJSON *o = cJSON_CreateObject();
         cJSON_AddStringToObject(o, "drive", d.name);
-        cJSON_AddStringToObject(o, "sweep", sw == SW_DAMPING ? "damping"
-                                            : sw == SW_WEAR  ? "wear"
-                                                             : "speed");
+        cJSON_AddStringToObject(o, "sweep",
+                                sw == SW_DAMPING ? "damping"
+                                : sw == SW_WEAR  ? "wear"
+                                                 : "speed");
         cJSON *arr = cJSON_AddArrayToObject(o, "points");
         for (int k = 0; k < NPTS; k++) {
             cJSON *p = modes_json(&pts[k].m);

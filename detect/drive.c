@@ -29,7 +29,7 @@ struct param {
 };
 
 #define OFF(f) offsetof(torsio_drive, f)
-#define INF HUGE_VAL
+#define INF    HUGE_VAL
 
 static const struct param params[] = {
     {"chain.i", OFF(i), P_NUM, 1.0, 20.0, 1, "gear ratio [-]"},
@@ -55,7 +55,8 @@ static const struct param params[] = {
     {"adhesion.Q0", OFF(Q0), P_NUM, 0.0, 1e6, 1, "wheel load [N]"},
     {"adhesion.q_rms", OFF(q_rms), P_NUM, 0.0, 0.5, 0, "wheel-load variation rms [-]"},
     {"adhesion.q_fmax", OFF(q_fmax), P_NUM, 0.0, 1000.0, 1, "wheel-load band edge [Hz]"},
-    {"adhesion.eps_per_creep", OFF(eps_per_creep), P_NUM, 0.0, 1e6, 1, "Polach stress gradient [-]"},
+    {"adhesion.eps_per_creep", OFF(eps_per_creep), P_NUM, 0.0, 1e6, 1,
+     "Polach stress gradient [-]"},
     {"adhesion.dry.mu_MAX", OFF(dexp_dry.mu_MAX), P_NUM, 0.0, 1.5, 1, "[-]"},
     {"adhesion.dry.tau1", OFF(dexp_dry.tau1), P_NUM, 0.0, 1.0, 1, "[-]"},
     {"adhesion.dry.mu_RED", OFF(dexp_dry.mu_RED), P_NUM, 0.0, 1.5, 0, "[-]"},
@@ -324,11 +325,11 @@ double torsio_shaft_stiffness(size_t n, const double *d, const double *l, const 
         return -1.0;
     double compliance = 0.0;
     for (size_t k = 0; k < n; k++) {
-        if (!(d[k] > 0.0) || !(l[k] > 0.0) || !(G[k] > 0.0) || !isfinite(d[k]) ||
-            !isfinite(l[k]) || !isfinite(G[k]))
+        if (!(d[k] > 0.0) || !(l[k] > 0.0) || !(G[k] > 0.0) || !isfinite(d[k]) || !isfinite(l[k]) ||
+            !isfinite(G[k]))
             return -1.0;
         double Jp = M_PI * pow(d[k], 4) / 32.0; /* polar moment, seed eq. 3 */
-        compliance += l[k] / (G[k] * Jp);      /* seed eqs. 1-2 */
+        compliance += l[k] / (G[k] * Jp);       /* seed eqs. 1-2 */
     }
     return 1.0 / compliance;
 }
@@ -676,9 +677,7 @@ char *torsio_drive_to_json(const torsio_drive *d)
             item = cJSON_AddStringToObject(sec, leaf,
                                            d->law == TORSIO_ADHESION_POLACH ? "polach" : "dexp");
             break;
-        default:
-            item = cJSON_AddNumberToObject(sec, leaf, *cnum_at(d, p));
-            break;
+        default: item = cJSON_AddNumberToObject(sec, leaf, *cnum_at(d, p)); break;
         }
         if (!item)
             goto cleanup;

@@ -15,7 +15,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#define NQ TORSIO_NDOF
+#define NQ     TORSIO_NDOF
 #define NX_MAX (2 * NQ + 3)
 
 void torsio_op_free(torsio_op *op)

@@ -24,14 +24,15 @@ static int check_passed, check_failed;
 #define CHECK_REL(got, want, rel, what)                                                            \
     do {                                                                                           \
         double g_ = (got), w_ = (want);                                                            \
-        CHECK(fabs(g_ - w_) <= (rel) * fabs(w_), "%s: got %.6g, want %.6g within %.3g%%", what,   \
-              g_, w_, 100.0 * (rel));                                                              \
+        CHECK(fabs(g_ - w_) <= (rel)*fabs(w_), "%s: got %.6g, want %.6g within %.3g%%", what, g_,  \
+              w_, 100.0 * (rel));                                                                  \
     } while (0)
 
 #define CHECK_NEAR(got, want, tol, what)                                                           \
     do {                                                                                           \
         double g_ = (got), w_ = (want);                                                            \
-        CHECK(fabs(g_ - w_) <= (tol), "%s: got %.6g, want %.6g +- %.3g", what, g_, w_, (double)(tol)); \
+        CHECK(fabs(g_ - w_) <= (tol), "%s: got %.6g, want %.6g +- %.3g", what, g_, w_,             \
+              (double)(tol));                                                                      \
     } while (0)
 
 static inline int check_report(void)

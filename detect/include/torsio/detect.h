@@ -46,16 +46,16 @@ enum {
 };
 
 typedef struct torsio_detect_config {
-    double sample_rate;         /* [Hz], > 4 * band_hi */
-    unsigned inputs;            /* TORSIO_IN_* bits; must include TORSIO_IN_IQ */
-    const torsio_drive *drive;  /* copied; NULL: use the embedded default drive */
-    double band_lo, band_hi;    /* wheelset band [Hz]; both 0: predicted from the drive over
+    double sample_rate;        /* [Hz], > 4 * band_hi */
+    unsigned inputs;           /* TORSIO_IN_* bits; must include TORSIO_IN_IQ */
+    const torsio_drive *drive; /* copied; NULL: use the embedded default drive */
+    double band_lo, band_hi;   /* wheelset band [Hz]; both 0: predicted from the drive over
                                    wheel wear and adhesion states */
-    double false_alarm_per_h;   /* false-alarm target of the sequential tests [1/h] */
-    double min_amp_A;           /* torsion flag limit on the i1q amplitude [A]; 0: unused */
-    double min_axle_kNm;        /* torsion flag limit on the axle-torque amplitude [kN m]
+    double false_alarm_per_h;  /* false-alarm target of the sequential tests [1/h] */
+    double min_amp_A;          /* torsion flag limit on the i1q amplitude [A]; 0: unused */
+    double min_axle_kNm;       /* torsion flag limit on the axle-torque amplitude [kN m]
                                    (converted through the linear model); 0: unused */
-    double min_duration;        /* an oscillation must last this long to be flagged [s] */
+    double min_duration;       /* an oscillation must last this long to be flagged [s] */
 } torsio_detect_config;
 
 /* Defaults: 5 kHz, i1q only, embedded drive, predicted band, 0.1 false alarms per hour,
@@ -97,8 +97,8 @@ torsio_detector *torsio_detect_create(const torsio_detect_config *cfg, int *err)
  * beyond cap are counted in torsio_detect_overflow(). Never allocates. Returns 0, or
  * TORSIO_DETECT_ERR_SAMPLE if a sample is not finite (that frame and the rest of the chunk are
  * not consumed; *count reports the events up to it), or TORSIO_DETECT_ERR_NULL. */
-int torsio_detect_process(torsio_detector *det, const float *frames, size_t n,
-                          torsio_event *events, size_t cap, size_t *count);
+int torsio_detect_process(torsio_detector *det, const float *frames, size_t n, torsio_event *events,
+                          size_t cap, size_t *count);
 
 /* End of stream: clear every raised flag (CLEARED events at the current sample). */
 int torsio_detect_flush(torsio_detector *det, torsio_event *events, size_t cap, size_t *count);

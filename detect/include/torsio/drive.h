@@ -12,9 +12,9 @@
 extern "C" {
 #endif
 
-#define TORSIO_VERSION_MAJOR 0
-#define TORSIO_VERSION_MINOR 1
-#define TORSIO_VERSION_PATCH 0
+#define TORSIO_VERSION_MAJOR  0
+#define TORSIO_VERSION_MINOR  1
+#define TORSIO_VERSION_PATCH  0
 #define TORSIO_VERSION_STRING "0.1.0"
 
 /* Double-exponential slip characteristic (seed eq. 17), one adhesion condition. */
@@ -66,11 +66,12 @@ typedef struct torsio_drive {
     torsio_adhesion_law law;
     torsio_dexp_set dexp_dry, dexp_wet;       /* Level 1 and Level 0 */
     torsio_polach_set polach_dry, polach_wet; /* Level 1 and Level 0 */
-    double eps_per_creep; /* Polach: epsilon = eps_per_creep * s / mu, i.e. (2/3) C pi a^2 b / Q [-] */
-    double v_min;         /* creep denominator floor [m/s] */
-    double Q0;            /* static wheel load [N] */
-    double q_rms;         /* relative wheel-load variation, rms [-] */
-    double q_fmax;        /* its upper band edge [Hz] */
+    double
+        eps_per_creep; /* Polach: epsilon = eps_per_creep * s / mu, i.e. (2/3) C pi a^2 b / Q [-] */
+    double v_min;      /* creep denominator floor [m/s] */
+    double Q0;         /* static wheel load [N] */
+    double q_rms;      /* relative wheel-load variation, rms [-] */
+    double q_fmax;     /* its upper band edge [Hz] */
 
     /* §3 vehicle */
     double m_loco;    /* locomotive mass [kg] */
@@ -92,21 +93,21 @@ typedef struct torsio_drive {
     double P_max;    /* maximum motor power [W] */
 
     /* §4 control */
-    double f_bw_i;       /* current-loop bandwidth [Hz] */
-    double tau_speed;    /* measured-speed lag, first order [s] */
-    int speed_ff;        /* back-EMF feed-forward from the measured speed: 1 on, 0 off */
-    int ideal_orient;    /* 1: ideal field orientation; 0: current-model observer on measured speed */
-    double U_dc;         /* DC-link voltage; phase voltage limit U_dc / sqrt(3) [V] */
-    double demand_ramp;  /* traction demand ramp rate, motor side [N m/s] */
+    double f_bw_i;    /* current-loop bandwidth [Hz] */
+    double tau_speed; /* measured-speed lag, first order [s] */
+    int speed_ff;     /* back-EMF feed-forward from the measured speed: 1 on, 0 off */
+    int ideal_orient; /* 1: ideal field orientation; 0: current-model observer on measured speed */
+    double U_dc;      /* DC-link voltage; phase voltage limit U_dc / sqrt(3) [V] */
+    double demand_ramp; /* traction demand ramp rate, motor side [N m/s] */
 
     /* §4 anti-slip protection (speed based) */
-    double as_w_trigger;  /* measured slip velocity that triggers [m/s] */
-    double as_a_trigger;  /* measured wheel acceleration above the vehicle's that triggers [m/s^2] */
-    double as_delay;      /* reaction delay [s] */
-    double as_ramp_down;  /* torque ramp down, motor side [N m/s] */
-    double as_w_release;  /* slip velocity below which the ramp down ends [m/s] */
-    double as_hold;       /* hold time before ramping up [s] */
-    double as_ramp_up;    /* torque ramp up, motor side [N m/s] */
+    double as_w_trigger; /* measured slip velocity that triggers [m/s] */
+    double as_a_trigger; /* measured wheel acceleration above the vehicle's that triggers [m/s^2] */
+    double as_delay;     /* reaction delay [s] */
+    double as_ramp_down; /* torque ramp down, motor side [N m/s] */
+    double as_w_release; /* slip velocity below which the ramp down ends [m/s] */
+    double as_hold;      /* hold time before ramping up [s] */
+    double as_ramp_up;   /* torque ramp up, motor side [N m/s] */
 } torsio_drive;
 
 /* Error codes; 0 is success; codes are only ever appended. */
@@ -157,7 +158,7 @@ char *torsio_drive_to_json(const torsio_drive *d);
 double torsio_shaft_stiffness(size_t n, const double *d, const double *l, const double *G);
 
 /* Derived motor quantities. */
-double torsio_drive_sigma_L1(const torsio_drive *d); /* L1 - Lh^2/L2 [H] */
+double torsio_drive_sigma_L1(const torsio_drive *d);     /* L1 - Lh^2/L2 [H] */
 double torsio_drive_torque_const(const torsio_drive *d); /* (3/2) p_p (Lh/L2) psi2_ref [N m/A] */
 
 /* Equivalent inertias of the wheels (MODEL.md §1): left J_Wl + J_Cl + J_S/2, right J_Wr + J_S/2. */

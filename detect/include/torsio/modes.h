@@ -12,18 +12,31 @@ extern "C" {
 #endif
 
 /* Degrees of freedom, in this order, in mode shapes. */
-enum torsio_dof { TORSIO_DOF_R, TORSIO_DOF_G, TORSIO_DOF_HS, TORSIO_DOF_WL, TORSIO_DOF_WR, TORSIO_NDOF };
+enum torsio_dof {
+    TORSIO_DOF_R,
+    TORSIO_DOF_G,
+    TORSIO_DOF_HS,
+    TORSIO_DOF_WL,
+    TORSIO_DOF_WR,
+    TORSIO_NDOF
+};
 
 /* Elastic elements, in this order, in strain-energy shares. */
-enum torsio_elem { TORSIO_EL_GEAR, TORSIO_EL_CLUTCH_R, TORSIO_EL_CLUTCH_L, TORSIO_EL_AXLE, TORSIO_NELEM };
+enum torsio_elem {
+    TORSIO_EL_GEAR,
+    TORSIO_EL_CLUTCH_R,
+    TORSIO_EL_CLUTCH_L,
+    TORSIO_EL_AXLE,
+    TORSIO_NELEM
+};
 
 typedef struct torsio_op {
-    double v0;          /* vehicle speed [m/s], used with creep */
-    double level[2];    /* adhesion Level per wheel (left, right), [0, 1] */
-    double creep[2];    /* creep per wheel [-] */
-    int damping_given;  /* 1: use d_w below and ignore level/creep */
-    double d_w[2];      /* contact damping per wheel [N m s/rad], may be negative */
-    int electrical;     /* 1: include the current loop and lagging feed-forward as states */
+    double v0;         /* vehicle speed [m/s], used with creep */
+    double level[2];   /* adhesion Level per wheel (left, right), [0, 1] */
+    double creep[2];   /* creep per wheel [-] */
+    int damping_given; /* 1: use d_w below and ignore level/creep */
+    double d_w[2];     /* contact damping per wheel [N m s/rad], may be negative */
+    int electrical;    /* 1: include the current loop and lagging feed-forward as states */
 } torsio_op;
 
 /* Free wheels (d_w = 0), torque-source motor, 10 m/s. */
@@ -32,20 +45,20 @@ void torsio_op_free(torsio_op *op);
 #define TORSIO_MODES_MAX 8
 
 typedef struct torsio_mode {
-    double freq;                  /* damped frequency omega/2pi [Hz] */
-    double sigma;                 /* real part of the eigenvalue [1/s] */
-    double zeta;                  /* damping ratio -sigma/|lambda| [-] */
+    double freq;                   /* damped frequency omega/2pi [Hz] */
+    double sigma;                  /* real part of the eigenvalue [1/s] */
+    double zeta;                   /* damping ratio -sigma/|lambda| [-] */
     double shape_abs[TORSIO_NDOF]; /* angle amplitudes, largest = 1, gear angle motor side */
     double shape_arg[TORSIO_NDOF]; /* phase relative to the largest [rad] */
-    double energy[TORSIO_NELEM];  /* share of peak strain energy per element, sums to 1 */
+    double energy[TORSIO_NELEM];   /* share of peak strain energy per element, sums to 1 */
 } torsio_mode;
 
 typedef struct torsio_modes {
-    int n;                               /* oscillatory modes, ascending frequency */
+    int n; /* oscillatory modes, ascending frequency */
     torsio_mode mode[TORSIO_MODES_MAX];
-    int wheelset;   /* index of the wheelset torsional mode (most axle energy, > 1/2), or -1 if
+    int wheelset;  /* index of the wheelset torsional mode (most axle energy, > 1/2), or -1 if
                        it is overdamped or absent */
-    double d_w[2];  /* contact damping used per wheel [N m s/rad] */
+    double d_w[2]; /* contact damping used per wheel [N m s/rad] */
     /* Transfers at the wheelset mode's frequency (0 when wheelset < 0): */
     double rotor_per_axle; /* rotor-speed amplitude per axle-torque amplitude [rad/s per N m] */
     double iq_per_axle;    /* i1q amplitude per axle-torque amplitude [A per N m], through the
@@ -54,8 +67,8 @@ typedef struct torsio_modes {
 
 /* Compute the modes at an operating point. Returns 0, or -1 with a message (NULL op means
  * torsio_op_free). */
-int torsio_modes_compute(const torsio_drive *d, const torsio_op *op, torsio_modes *out,
-                         char *msg, size_t msg_len);
+int torsio_modes_compute(const torsio_drive *d, const torsio_op *op, torsio_modes *out, char *msg,
+                         size_t msg_len);
 
 /* Contact damping per wheel that the operating point implies [N m s/rad]. */
 void torsio_op_damping(const torsio_drive *d, const torsio_op *op, double d_w[2]);
