@@ -11,7 +11,8 @@ add_library(torsio_detect ${TORSIO_DETECT_SOURCES} ${TORSIO_DETECTOR_SOURCES})
 add_library(torsio::detect ALIAS torsio_detect)
 set_target_properties(torsio_detect PROPERTIES OUTPUT_NAME torsio_detect
                                                POSITION_INDEPENDENT_CODE ON
-                                               VERSION ${PROJECT_VERSION})
+                                               VERSION ${PROJECT_VERSION}
+                                               EXPORT_NAME detect)
 target_include_directories(torsio_detect PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -1,0 +1,250 @@
+/* Drive description: the embedded drives validate, JSON round-trips exactly, shaft stiffness from
+ * segments follows MODEL.md eqs (1)-(3), and every kind of invalid description is rejected with
+ * its own code and a message that names the offending key. */
+#include "check.h"
+#include "torsio/drive.h"
+
+#include <cjson/cJSON.h>
+#include <stdlib.h>
+#include <string.h>
+
+static char *full_json(void)
+{
+    torsio_drive d;
+    torsio_drive_default(&d);
+    return torsio_drive_to_json(&d);
+}
+
+/* Apply a mutation to the default drive's JSON at a dotted path: replace with item (NULL
+ * deletes). Returns the new text (caller frees). */
+static char *mutate(const char *path, cJSON *item)
+{
+    char *text = full_json();
+    cJSON *root = cJSON_Parse(text);
+    free(text);
+    char buf[128];
+    snprintf(buf, sizeof buf, "%s", path);
+    cJSON *node = root;
+    char *save = NULL, *tok = strtok_r(buf, ".", &save), *next;
+    while ((next = strtok_r(NULL, ".", &save)) != NULL) {
+        cJSON *child = cJSON_GetObjectItemCaseSensitive(node, tok);
+        if (!child)
+            child = cJSON_AddObjectToObject(node, tok);
+        node = child;
+        tok = next;
+    }
+    if (item) {
+        if (cJSON_GetObjectItemCaseSensitive(node, tok))
+            cJSON_ReplaceItemInObjectCaseSensitive(node, tok, item);
+        else
+            cJSON_AddItemToObject(node, tok, item);
+    } else {
+        cJSON_DeleteItemFromObjectCaseSensitive(node, tok);
+    }
+    char *out = cJSON_Print(root);
+    cJSON_Delete(root);
+    return out;
+}
+
+static void expect(const char *text, int code, const char *key, const char *what)
+{
+    torsio_drive d;
+    torsio_drive_default(&d);
+    d.i = -123.0; /* sentinel: must be untouched on failure */
+    char msg[512] = "";
+    int rc = torsio_drive_from_json(text, &d, msg, sizeof msg);
+    CHECK(rc == code, "%s: code %d (%s), want %d; message: %s", what, rc, torsio_drive_strerror(rc),
+          code, msg);
+    if (key)
+        CHECK(strstr(msg, key) != NULL, "%s: message '%s' names '%s'", what, msg, key);
+    CHECK(d.i == -123.0, "%s: output untouched on failure", what);
+}
+
+static void test_defaults(void)
+{
+    torsio_drive d;
+    char msg[256];
+    torsio_drive_default(&d);
+    CHECK(torsio_drive_validate(&d, msg, sizeof msg) == 0, "default validates: %s", msg);
+    torsio_drive_default_worn(&d);
+    CHECK(torsio_drive_validate(&d, msg, sizeof msg) == 0, "worn validates: %s", msg);
+    CHECK(d.J_Wl == 95.0 && d.r_w == 0.585, "worn wheels");
+    CHECK(torsio_drive_builtin("nonesuch", &d) == -1, "unknown builtin");
+    /* MODEL.md §4: ~860 A of i1q at the 10 kN m maximum torque. */
+    torsio_drive_default(&d);
+    double iq = d.M_max / torsio_drive_torque_const(&d);
+    CHECK(iq > 820.0 && iq < 900.0, "i1q at M_max = %.1f A", iq);
+}
+
+static void test_roundtrip(void)
+{
+    torsio_drive a, b;
+    torsio_drive_default_worn(&a);
+    a.law = TORSIO_ADHESION_POLACH;
+    a.speed_ff = 0;
+    char *text = torsio_drive_to_json(&a);
+    CHECK(text != NULL, "to_json");
+    char msg[256] = "";
+    int rc = torsio_drive_from_json(text, &b, msg, sizeof msg);
+    CHECK(rc == 0, "from_json of to_json: %s", msg);
+    CHECK(memcmp(&a, &b, sizeof a) == 0, "round trip is exact");
+    free(text);
+}
+
+static void test_segments(void)
+{
+    /* Axle 0.20 m over 1.5 m, G = 80 GPa (MODEL.md §8): k = G pi d^4 / (32 l). */
+    double dd = 0.2, l = 1.5, G = 80e9;
+    double k = torsio_shaft_stiffness(1, &dd, &l, &G);
+    CHECK_REL(k, G * M_PI * pow(dd, 4) / (32.0 * l), 1e-12, "one segment");
+    CHECK_REL(k, 8.4e6, 0.005, "MODEL.md axle stiffness 8.4e6");
+    double d2[2] = {0.2, 0.2}, l2[2] = {0.75, 0.75}, G2[2] = {80e9, 80e9};
+    CHECK_REL(torsio_shaft_stiffness(2, d2, l2, G2), k, 1e-12, "halves in series");
+    double bad = -1.0;
+    CHECK(torsio_shaft_stiffness(1, &bad, &l, &G) < 0.0, "negative diameter rejected");
+
+    cJSON *seg = cJSON_Parse("{\"segments\":[{\"d\":0.2,\"l\":0.5,\"G\":80e9},"
+                             "{\"d\":0.18,\"l\":1.0,\"G\":80e9}]}");
+    char *text = mutate("chain.c_S", seg);
+    torsio_drive d;
+    char msg[256] = "";
+    CHECK(torsio_drive_from_json(text, &d, msg, sizeof msg) == 0, "segments accepted: %s", msg);
+    double want =
+        1.0 / (0.5 / (80e9 * M_PI * pow(0.2, 4) / 32) + 1.0 / (80e9 * M_PI * pow(0.18, 4) / 32));
+    CHECK_REL(d.c_S, want, 1e-12, "stiffness from two segments");
+    free(text);
+
+    text = mutate("chain.c_S", cJSON_Parse("{\"segments\":[{\"d\":0.2,\"l\":0.5}]}"));
+    expect(text, TORSIO_DRIVE_ERR_MISSING, "chain.c_S.segments[0].G", "segment without G");
+    free(text);
+    text = mutate("chain.c_S", cJSON_Parse("{\"segments\":[{\"d\":0.2,\"l\":-0.5,\"G\":8e10}]}"));
+    expect(text, TORSIO_DRIVE_ERR_RANGE, "chain.c_S.segments[0].l", "negative segment length");
+    free(text);
+    text = mutate("chain.c_S", cJSON_Parse("{\"segs\":[]}"));
+    expect(text, TORSIO_DRIVE_ERR_UNKNOWN, "chain.c_S.segs", "unknown key in stiffness object");
+    free(text);
+}
+
+static void test_invalid(void)
+{
+    char *t;
+    expect("{\"chain\": {", TORSIO_DRIVE_ERR_JSON, "malformed JSON", "truncated JSON");
+    expect("[1, 2]", TORSIO_DRIVE_ERR_TYPE, "object", "not an object");
+
+    t = mutate("chain.J_R", NULL);
+    expect(t, TORSIO_DRIVE_ERR_MISSING, "chain.J_R", "missing J_R");
+    free(t);
+    t = mutate("antislip.ramp_up", NULL);
+    expect(t, TORSIO_DRIVE_ERR_MISSING, "antislip.ramp_up", "missing ramp_up");
+    free(t);
+    t = mutate("chain.J_Rotor", cJSON_CreateNumber(1.0));
+    expect(t, TORSIO_DRIVE_ERR_UNKNOWN, "chain.J_Rotor", "unknown key");
+    free(t);
+    t = mutate("gearbox.i", cJSON_CreateNumber(4.1));
+    expect(t, TORSIO_DRIVE_ERR_UNKNOWN, "gearbox", "unknown section");
+    free(t);
+    t = mutate("chain.J_R", cJSON_CreateString("15"));
+    expect(t, TORSIO_DRIVE_ERR_TYPE, "chain.J_R", "string for a number");
+    free(t);
+    t = mutate("control.speed_ff", cJSON_CreateNumber(1));
+    expect(t, TORSIO_DRIVE_ERR_TYPE, "control.speed_ff", "number for a boolean");
+    free(t);
+    t = mutate("adhesion", cJSON_CreateNumber(1));
+    expect(t, TORSIO_DRIVE_ERR_TYPE, "adhesion", "number for a section");
+    free(t);
+    /* JSON has no NaN; an overflowing literal parses as infinity. */
+    t = mutate("chain.c_S", cJSON_CreateRaw("1e999"));
+    expect(t, TORSIO_DRIVE_ERR_NONFINITE, "chain.c_S", "infinite stiffness");
+    free(t);
+    t = mutate("chain.J_Wl", cJSON_CreateNumber(-150.0));
+    expect(t, TORSIO_DRIVE_ERR_RANGE, "chain.J_Wl", "negative inertia");
+    free(t);
+    t = mutate("chain.i", cJSON_CreateNumber(0.0));
+    expect(t, TORSIO_DRIVE_ERR_RANGE, "chain.i", "gear ratio 0");
+    free(t);
+    t = mutate("chain.i", cJSON_CreateNumber(-4.1));
+    expect(t, TORSIO_DRIVE_ERR_RANGE, "chain.i", "negative gear ratio");
+    free(t);
+    t = mutate("adhesion.dry.mu_MAX", cJSON_CreateNumber(0.0));
+    expect(t, TORSIO_DRIVE_ERR_RANGE, "adhesion.dry.mu_MAX", "zero mu_MAX");
+    free(t);
+    t = mutate("adhesion.wet.mu_RED", cJSON_CreateNumber(0.3));
+    expect(t, TORSIO_DRIVE_ERR_RANGE, "adhesion.wet.mu_RED", "mu_RED above mu_MAX");
+    free(t);
+    t = mutate("adhesion.law", cJSON_CreateString("coulomb"));
+    expect(t, TORSIO_DRIVE_ERR_RANGE, "adhesion.law", "unknown law");
+    free(t);
+    t = mutate("motor.p_p", cJSON_CreateNumber(2.5));
+    expect(t, TORSIO_DRIVE_ERR_RANGE, "motor.p_p", "fractional pole pairs");
+    free(t);
+    t = mutate("antislip.w_release", cJSON_CreateNumber(2.0));
+    expect(t, TORSIO_DRIVE_ERR_RANGE, "antislip.w_release", "release above trigger");
+    free(t);
+    t = mutate("control.U_dc", cJSON_CreateNumber(100.0));
+    expect(t, TORSIO_DRIVE_ERR_RANGE, "control.U_dc", "DC link far too low");
+    free(t);
+    t = mutate("adhesion.q_rms", cJSON_CreateNumber(0.9));
+    expect(t, TORSIO_DRIVE_ERR_RANGE, "adhesion.q_rms", "absurd load variation");
+    free(t);
+}
+
+static void test_base(void)
+{
+    torsio_drive d;
+    char msg[256] = "";
+    int rc =
+        torsio_drive_from_json("{\"base\":\"worn\",\"chain\":{\"J_R\":20}}", &d, msg, sizeof msg);
+    CHECK(rc == 0, "partial file on a base: %s", msg);
+    CHECK(d.J_R == 20.0 && d.J_Wl == 95.0, "base filled in, override applied");
+    rc = torsio_drive_from_json("{\"base\":\"shiny\"}", &d, msg, sizeof msg);
+    CHECK(rc == TORSIO_DRIVE_ERR_RANGE && strstr(msg, "base"), "unknown base: %s", msg);
+    rc = torsio_drive_from_json("{\"base\":\"default\",\"chain\":{\"J_R\":-1}}", &d, msg,
+                                sizeof msg);
+    CHECK(rc == TORSIO_DRIVE_ERR_RANGE && strstr(msg, "chain.J_R"), "override validated: %s", msg);
+}
+
+static void test_load(void)
+{
+    torsio_drive d;
+    char msg[512] = "";
+    int rc = torsio_drive_load("/nonexistent/drive.json", &d, msg, sizeof msg);
+    CHECK(rc == TORSIO_DRIVE_ERR_IO && strstr(msg, "/nonexistent/drive.json"),
+          "missing file named: %s", msg);
+    CHECK(torsio_drive_load("worn", &d, msg, sizeof msg) == 0 && d.r_w == 0.585, "builtin name");
+    const char *path = "test_drive_tmp.json";
+    FILE *f = fopen(path, "wb");
+    fputs("{\"base\":\"default\",\"chain\":{\"J_R\":nan}}", f);
+    fclose(f);
+    rc = torsio_drive_load(path, &d, msg, sizeof msg);
+    CHECK(rc == TORSIO_DRIVE_ERR_JSON && strstr(msg, path), "NaN literal is malformed: %s", msg);
+    f = fopen(path, "wb");
+    fwrite("{\"base\":\"default\"}\0junk", 1, 24, f);
+    fclose(f);
+    rc = torsio_drive_load(path, &d, msg, sizeof msg);
+    CHECK(rc == TORSIO_DRIVE_ERR_JSON && strstr(msg, "NUL"), "NUL byte rejected: %s", msg);
+    remove(path);
+}
+
+static void test_strerror(void)
+{
+    for (int a = 0; a <= TORSIO_DRIVE_ERR_NOMEM; a++) {
+        CHECK(torsio_drive_strerror(a) != NULL, "message for %d", a);
+        for (int b = 0; b < a; b++)
+            CHECK(strcmp(torsio_drive_strerror(a), torsio_drive_strerror(b)) != 0,
+                  "codes %d and %d share a message", a, b);
+    }
+    CHECK(torsio_drive_strerror(-1) != NULL && torsio_drive_strerror(999) != NULL,
+          "out-of-range codes still get a message");
+}
+
+int main(void)
+{
+    test_defaults();
+    test_roundtrip();
+    test_segments();
+    test_invalid();
+    test_base();
+    test_load();
+    test_strerror();
+    return check_report();
+}
