@@ -18,7 +18,7 @@ static void usage(FILE *f)
     fprintf(
         f,
         "usage: torsio modes [drive.json|default|worn] [--speed V] [--creep S | --damping D]\n"
-        "                    [--level L] [--electrical] [--sweep damping|wear|speed]\n"
+        "                    [--level L] [--electrical] [--sweep damping|wear|speed|level]\n"
         "                    [--json] [--plot FILE.png]\n\n"
         "Modes of the drive chain linearised around an operating point (MODEL.md §6).\n"
         "  drive.json       drive description (default: the embedded Skoda 109E-class drive)\n"
@@ -28,7 +28,7 @@ static void usage(FILE *f)
         "  --level L        adhesion Level of both wheels, 0 wet .. 1 dry (default 1)\n"
         "  --electrical     include the current loop and lagging speed feed-forward\n"
         "  --sweep X        damping: +1e5 .. -4e3 N m s/rad; wear: new (0) .. worn (1) wheels;\n"
-        "                   speed: 1 .. 60 m/s at the given creep\n"
+        "                   speed: 1 .. 60 m/s, level: 0 .. 1, both at the given creep\n"
         "  --json           JSON instead of a table\n"
         "  --plot FILE.png  draw the sweep (frequency, damping ratio, root locus) with gnuplot\n");
 }
@@ -122,7 +122,7 @@ static void print_table(const torsio_drive *d, const torsio_op *op, const torsio
     }
 }
 
-enum sweep { SW_NONE, SW_DAMPING, SW_WEAR, SW_SPEED };
+enum sweep { SW_NONE, SW_DAMPING, SW_WEAR, SW_SPEED, SW_LEVEL };
 
 #define NPTS 121
 
@@ -147,9 +147,12 @@ static int run_sweep(const torsio_drive *d, const torsio_op *op0, enum sweep sw,
         } else if (sw == SW_WEAR) {
             x = u;
             apply_wear(&dd, d, x);
-        } else {
+        } else if (sw == SW_SPEED) {
             x = 1.0 + 59.0 * u;
             op.v0 = x;
+        } else {
+            x = u;
+            op.level[0] = op.level[1] = x;
         }
         pts[k].x = x;
         char msg[256];
@@ -165,7 +168,8 @@ static const char *sweep_label(enum sweep sw)
 {
     return sw == SW_DAMPING ? "contact damping per wheel [N m s/rad]"
            : sw == SW_WEAR  ? "wheel wear (0 new, 1 worn: J_W 150->95 kg m^2, r_w 0.625->0.585 m)"
-                            : "vehicle speed [m/s]";
+           : sw == SW_SPEED ? "vehicle speed [m/s]"
+                            : "adhesion Level (0 wet, 1 dry)";
 }
 
 static int plot_sweep(const char *png, enum sweep sw, const struct point *pts)
@@ -252,6 +256,34 @@ static int plot_sweep(const char *png, enum sweep sw, const struct point *pts)
     return rc;
 }
 
+/* "x" (both wheels) or "left,right", each in [lo, hi]. */
+static int parse_pair(const char *opt, const char *val, double lo, double hi, double out[2])
+{
+    char buf[128];
+    if (!val) {
+        torsio_err(CMD, "%s needs a value (one number, or left,right)", opt);
+        return -1;
+    }
+    snprintf(buf, sizeof buf, "%s", val);
+    char *comma = strchr(buf, ',');
+    if (comma)
+        *comma = '\0';
+    double v[2];
+    if (torsio_parse_double(CMD, opt, buf, &v[0]) != 0)
+        return -1;
+    v[1] = v[0];
+    if (comma && torsio_parse_double(CMD, opt, comma + 1, &v[1]) != 0)
+        return -1;
+    for (int w = 0; w < 2; w++)
+        if (!(v[w] >= lo && v[w] <= hi)) {
+            torsio_err(CMD, "%s %g out of range [%g, %g]", opt, v[w], lo, hi);
+            return -1;
+        }
+    out[0] = v[0];
+    out[1] = v[1];
+    return 0;
+}
+
 int torsio_cmd_modes(int argc, char **argv)
 {
     const char *drive_path = NULL, *plot = NULL;
@@ -270,41 +302,32 @@ int torsio_cmd_modes(int argc, char **argv)
             json = 1;
         } else if (strcmp(a, "--electrical") == 0) {
             op.electrical = 1;
-        } else if (strcmp(a, "--speed") == 0 || strcmp(a, "--creep") == 0 ||
-                   strcmp(a, "--damping") == 0 || strcmp(a, "--level") == 0) {
+        } else if (strcmp(a, "--speed") == 0) {
             if (torsio_parse_double(CMD, a, val, &x) != 0)
                 return 2;
             k++;
-            if (a[2] == 's') {
-                if (!(x > 0.0 && x <= 150.0)) {
-                    torsio_err(CMD, "--speed %g out of range (0, 150] m/s", x);
-                    return 2;
-                }
-                op.v0 = x;
-            } else if (a[2] == 'c') {
-                if (!(x >= 0.0 && x <= 1.0)) {
-                    torsio_err(CMD, "--creep %g out of range [0, 1]", x);
-                    return 2;
-                }
-                op.creep[0] = op.creep[1] = x;
-                have_creep = 1;
-            } else if (a[2] == 'd') {
-                if (fabs(x) > 1e8) {
-                    torsio_err(CMD, "--damping %g out of range [-1e8, 1e8] N m s/rad", x);
-                    return 2;
-                }
-                op.d_w[0] = op.d_w[1] = x;
-                have_damping = 1;
-            } else {
-                if (!(x >= 0.0 && x <= 1.0)) {
-                    torsio_err(CMD, "--level %g out of range [0, 1]", x);
-                    return 2;
-                }
-                op.level[0] = op.level[1] = x;
+            if (!(x > 0.0 && x <= 150.0)) {
+                torsio_err(CMD, "--speed %g out of range (0, 150] m/s", x);
+                return 2;
             }
+            op.v0 = x;
+        } else if (strcmp(a, "--creep") == 0) {
+            if (parse_pair(a, val, 0.0, 1.0, op.creep) != 0)
+                return 2;
+            k++;
+            have_creep = 1;
+        } else if (strcmp(a, "--damping") == 0) {
+            if (parse_pair(a, val, -1e8, 1e8, op.d_w) != 0)
+                return 2;
+            k++;
+            have_damping = 1;
+        } else if (strcmp(a, "--level") == 0) {
+            if (parse_pair(a, val, 0.0, 1.0, op.level) != 0)
+                return 2;
+            k++;
         } else if (strcmp(a, "--sweep") == 0) {
             if (!val) {
-                torsio_err(CMD, "--sweep needs damping, wear or speed");
+                torsio_err(CMD, "--sweep needs damping, wear, speed or level");
                 return 2;
             }
             k++;
@@ -314,8 +337,10 @@ int torsio_cmd_modes(int argc, char **argv)
                 sw = SW_WEAR;
             else if (strcmp(val, "speed") == 0)
                 sw = SW_SPEED;
+            else if (strcmp(val, "level") == 0)
+                sw = SW_LEVEL;
             else {
-                torsio_err(CMD, "--sweep '%s': must be damping, wear or speed", val);
+                torsio_err(CMD, "--sweep '%s': must be damping, wear, speed or level", val);
                 return 2;
             }
         } else if (strcmp(a, "--plot") == 0) {
@@ -340,8 +365,9 @@ int torsio_cmd_modes(int argc, char **argv)
         torsio_err(CMD, "--creep and --damping exclude each other");
         return 2;
     }
-    if (sw == SW_SPEED && !have_creep) {
-        torsio_err(CMD, "--sweep speed needs --creep (contact damping depends on speed via creep)");
+    if ((sw == SW_SPEED || sw == SW_LEVEL) && !have_creep) {
+        torsio_err(CMD, "--sweep %s needs --creep (the contact damping follows from the creep)",
+                   sw == SW_SPEED ? "speed" : "level");
         return 2;
     }
     if (plot && sw == SW_NONE) {
