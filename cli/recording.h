@@ -1,0 +1,63 @@
+/* Streaming readers of recorded currents for `torsio detect`: any libsndfile format (WAV, FLAC,
+ * ...) with the optional torsio sidecar JSON next to it, CSV with a header line and an optional
+ * time column, and raw little-endian float32 interleaved frames (stdin "-", or *.f32 / *.raw).
+ * Every reader delivers blocks of interleaved frames in physical units and never holds more than
+ * one block of the file in memory, so recordings of many hours stream through.
+ *
+ * Channels: names come from the CSV header (the time column is not a channel) or, for audio
+ * files, from the sidecar ("out.flac" -> "out.json", schema {"format":"torsio-trace",
+ * "sample_rate":Hz, "channels":[{"name":..,"unit":..,"scale":S},..], "labels":[..]}); a physical
+ * value is libsndfile's normalised sample times the channel's scale (or times the --scale option
+ * without a sidecar). */
+#ifndef TORSIO_CLI_RECORDING_H
+#define TORSIO_CLI_RECORDING_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define TORSIO_REC_MAX_CHANNELS 1024 /* more is taken for a damaged or foreign file */
+
+typedef struct torsio_recording torsio_recording;
+
+typedef struct torsio_rec_opts {
+    double rate;      /* [Hz] sample rate given by the user; 0: from the file */
+    double scale;     /* [A per unit] for audio files without a sidecar; 0: 1 */
+    int raw_channels; /* interleaved channels of raw float32 input; 0: 1 */
+    int no_sidecar;   /* 1: ignore a sidecar next to an audio file */
+} torsio_rec_opts;
+
+/* A labelled interval of the sidecar (ground truth of a simulated trace). */
+typedef struct torsio_rec_label {
+    char kind[32]; /* "slip", "torsion", ... as the sidecar names it */
+    double t0, t1; /* [s] */
+} torsio_rec_label;
+
+/* Open path ("-": raw float32 from stdin). On failure returns NULL and writes a message that
+ * names the file and the problem into msg (len bytes). A rate in opts overrides the file's. */
+torsio_recording *torsio_rec_open(const char *path, const torsio_rec_opts *opts, char *msg,
+                                  size_t len);
+
+/* Frees; NULL is a no-op. */
+void torsio_rec_close(torsio_recording *r);
+
+int torsio_rec_nchan(const torsio_recording *r);
+const char *torsio_rec_chan_name(const torsio_recording *r, int k); /* "" if unnamed */
+double torsio_rec_rate(const torsio_recording *r);                  /* [Hz], 0 if unknown */
+int64_t torsio_rec_frames(const torsio_recording *r);               /* -1 if not known ahead */
+const char *torsio_rec_format(const torsio_recording *r);           /* "WAV", "CSV", ... */
+double torsio_rec_t0(const torsio_recording *r); /* [s] time of frame 0 (CSV time column), else 0 */
+int torsio_rec_has_sidecar(const torsio_recording *r);
+size_t torsio_rec_nlabels(const torsio_recording *r);
+const torsio_rec_label *torsio_rec_labels(const torsio_recording *r);
+
+/* A channel by 0-based index (decimal digits) or by name. Returns the index, or -1 with a
+ * message naming what is wrong (and the channels there are). */
+int torsio_rec_find(const torsio_recording *r, const char *spec, char *msg, size_t len);
+
+/* Read up to max frames into buf (max * nchan floats, interleaved, physical units). Returns the
+ * number of frames (0 at the end of the data) or -1 with a message (a ragged or non-numeric CSV
+ * row, a non-uniform time column, a truncated file). Samples may be NaN or infinite; the caller
+ * checks the channels it uses. */
+long torsio_rec_read(torsio_recording *r, float *buf, size_t max, char *msg, size_t len);
+
+#endif
