@@ -131,6 +131,12 @@ typedef struct torsio_detect_track {
     double slip_stat;    /* slip test statistic, threshold-normalised (>= 1: flagged) */
     double torsion_stat; /* torsion test statistic, threshold-normalised */
     unsigned flags;      /* bit (kind - 1) set while that flag is raised */
+    /* Appended fields (after the original contract): */
+    double growth_per_s; /* envelope growth rate at the tracked bin [1/s] (= -zeta * omega) */
+    double contact_d;    /* contact damping per wheel the linear model maps zeta to [N m s/rad] */
+    double fft_peak_hz;  /* strongest narrowband peak of the wideband spectrum [Hz]; 0 if none */
+    int line;            /* 1: the tracked peak is judged a pure line (interference), vetoed */
+    int transient;       /* 1: the last block was hit by broadband transient energy */
 } torsio_detect_track;
 
 int torsio_detect_get_track(const torsio_detector *det, torsio_detect_track *out);
