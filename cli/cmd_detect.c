@@ -24,6 +24,7 @@ static const char *const CMD = "detect";
 /* Interim, while detect/detector*.c is being written: weak references let the program link
  * without the detector; the command then validates its input and says the detector is missing.
  * (Remove once the library has the detector: a static archive does not resolve weak refs.) */
+#ifndef TORSIO_CLI_STRONG_DETECT
 #pragma weak torsio_detect_create
 #pragma weak torsio_detect_destroy
 #pragma weak torsio_detect_process
@@ -34,6 +35,7 @@ static const char *const CMD = "detect";
 #pragma weak torsio_detect_config_default
 #pragma weak torsio_detect_overflow
 #pragma weak torsio_detect_position
+#endif
 
 #define BLOCK      4096  /* frames read per block from a file */
 #define EV_CAP     256   /* events per process call */
@@ -259,7 +261,7 @@ static const char *optval(int argc, char **argv, int *i, const char *name, int *
         return a + n + 1;
     if (a[n] != '\0')
         return NULL;
-    if (*i + 1 >= argc) {
+    if (*i + 1 >= argc || strncmp(argv[*i + 1], "--", 2) == 0) {
         *missing = 1;
         return NULL;
     }
@@ -530,6 +532,7 @@ int torsio_cmd_detect(int argc, char **argv)
         return 2;
 
     char msg[1024];
+    const char *name = strcmp(o.path, "-") == 0 ? "stdin" : o.path;
     char *pnames[3] = {NULL, NULL, NULL};
     char pbuf[512];
     int nphase = 0;
@@ -642,7 +645,7 @@ int torsio_cmd_detect(int argc, char **argv)
         det = torsio_detect_create(&cfg, &err);
         if (!det) {
             if (err == TORSIO_DETECT_ERR_RATE)
-                torsio_err(CMD, "%s: sample rate %g Hz: %s", o.path, rate,
+                torsio_err(CMD, "%s: sample rate %g Hz: %s", name, rate,
                            torsio_detect_strerror(err));
             else
                 torsio_err(CMD, "detector: %s", torsio_detect_strerror(err));
@@ -704,7 +707,7 @@ int torsio_cmd_detect(int argc, char **argv)
                         torsio_err(CMD,
                                    "%s: sample %lld of channel %d (\"%s\") is %s: the detector "
                                    "takes finite samples only (%s)",
-                                   o.path, (long long)(pos + i), ci_p[k],
+                                   name, (long long)(pos + i), ci_p[k],
                                    torsio_rec_chan_name(rec, ci_p[k]),
                                    isnan(row[ci_p[k]]) ? "NaN" : "infinite",
                                    det ? torsio_detect_strerror(TORSIO_DETECT_ERR_SAMPLE) : "");
@@ -724,7 +727,7 @@ int torsio_cmd_detect(int argc, char **argv)
                     torsio_err(CMD,
                                "%s: sample %lld of channel %d (\"%s\") is %s: the detector takes "
                                "finite samples only (%s)",
-                               o.path, (long long)(pos + i), col[k],
+                               name, (long long)(pos + i), col[k],
                                torsio_rec_chan_name(rec, col[k]), isnan(v) ? "NaN" : "infinite",
                                det ? torsio_detect_strerror(TORSIO_DETECT_ERR_SAMPLE) : "");
                     goto done;
@@ -757,7 +760,7 @@ int torsio_cmd_detect(int argc, char **argv)
             if (o.stream && cnt)
                 fflush(stdout);
             if (perr != TORSIO_DETECT_OK) {
-                torsio_err(CMD, "%s: detector at sample %lld: %s", o.path,
+                torsio_err(CMD, "%s: detector at sample %lld: %s", name,
                            (long long)torsio_detect_position(det), torsio_detect_strerror(perr));
                 goto done;
             }
@@ -796,14 +799,14 @@ int torsio_cmd_detect(int argc, char **argv)
         pos += n;
     }
     if (pos == 0) {
-        torsio_err(CMD, "%s: no samples", o.path);
+        torsio_err(CMD, "%s: no samples", name);
         goto done;
     }
     if (!det) {
         torsio_err(CMD,
                    "%s: input read and checked, but the streaming detector is not part of "
                    "this build yet",
-                   o.path);
+                   name);
         goto done;
     }
     size_t cnt = 0;
@@ -821,7 +824,7 @@ int torsio_cmd_detect(int argc, char **argv)
 
     if (o.plot) {
         char title[512];
-        snprintf(title, sizeof title, "torsio detect %s", o.path);
+        snprintf(title, sizeof title, "torsio detect %s", name);
         for (char *c = title; *c; c++)
             if (*c == '"' || *c == '\\' || *c == '\'')
                 *c = '_';
@@ -846,7 +849,7 @@ int torsio_cmd_detect(int argc, char **argv)
         fprintf(stderr,
                 "torsio detect: %s (%s): %lld frames at %g Hz (%.3f s), i1q from %s; band "
                 "%.1f-%.1f Hz, mode %.1f Hz; %zu event%s\n",
-                o.path, torsio_rec_format(rec), (long long)pos, rate, (double)pos / rate,
+                name, torsio_rec_format(rec), (long long)pos, rate, (double)pos / rate,
                 nphase                               ? "the phases' PLL"
                 : torsio_rec_chan_name(rec, ci_q)[0] ? torsio_rec_chan_name(rec, ci_q)
                                                      : "channel 0",

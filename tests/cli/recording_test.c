@@ -1,0 +1,364 @@
+/* Readers of recorded currents (cli/recording.h): WAV and FLAC written here with libsndfile, with
+ * and without the torsio sidecar (naming, scales, labels), CSV with and without a time column, raw
+ * float32; values come back in physical units block by block, whatever the block size; channels
+ * are found by name and index; malformed input gets a message that names the problem. */
+#define _POSIX_C_SOURCE 200809L
+#include "check.h"
+#include "recording.h"
+
+#include <math.h>
+#include <sndfile.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+static char dir[4096];
+
+static const char *path_of(const char *name)
+{
+    static char p[8][4200];
+    static int k;
+    k = (k + 1) % 8;
+    snprintf(p[k], sizeof p[k], "%s/%s", dir, name);
+    return p[k];
+}
+
+static void write_text(const char *name, const char *text)
+{
+    FILE *f = fopen(path_of(name), "w");
+    fputs(text, f);
+    fclose(f);
+}
+
+/* Test signal: channel c of frame i, normalised to [-1, 1). */
+static float sig(long i, int c) { return (float)(0.9 * sin(0.001 * (double)i * (c + 1) + c)); }
+
+static void write_audio(const char *name, int format, int nch, long frames, int rate)
+{
+    SF_INFO in;
+    memset(&in, 0, sizeof in);
+    in.samplerate = rate;
+    in.channels = nch;
+    in.format = format;
+    SNDFILE *f = sf_open(path_of(name), SFM_WRITE, &in);
+    CHECK(f != NULL, "sf_open %s: %s", name, sf_strerror(NULL));
+    if (!f)
+        return;
+    float *b = malloc((size_t)frames * (size_t)nch * sizeof *b);
+    for (long i = 0; i < frames; i++)
+        for (int c = 0; c < nch; c++)
+            b[i * nch + c] = sig(i, c);
+    sf_writef_float(f, b, frames);
+    sf_close(f);
+    free(b);
+}
+
+/* Read everything in blocks of `block` frames; compare with sig * scale[c] within tol. */
+static void read_all(torsio_recording *r, size_t block, long want_frames, const double *scale,
+                     double tol, const char *what)
+{
+    int nch = torsio_rec_nchan(r);
+    float *b = malloc(block * (size_t)nch * sizeof *b);
+    char msg[512];
+    long total = 0, n;
+    double worst = 0.0;
+    while ((n = torsio_rec_read(r, b, block, msg, sizeof msg)) > 0) {
+        for (long i = 0; i < n; i++)
+            for (int c = 0; c < nch; c++) {
+                double e = fabs(b[i * nch + c] - sig(total + i, c) * scale[c]);
+                worst = e > worst ? e : worst;
+            }
+        total += n;
+    }
+    CHECK(n == 0, "%s: read error: %s", what, msg);
+    CHECK(total == want_frames, "%s: %ld frames, want %ld", what, total, want_frames);
+    CHECK(worst <= tol, "%s: worst error %g > %g", what, worst, tol);
+    free(b);
+}
+
+static torsio_recording *open_ok(const char *name, const torsio_rec_opts *o)
+{
+    char msg[512];
+    torsio_recording *r =
+        torsio_rec_open(strcmp(name, "-") ? path_of(name) : name, o, msg, sizeof msg);
+    CHECK(r != NULL, "open %s: %s", name, msg);
+    return r;
+}
+
+static void open_bad(const char *name, const torsio_rec_opts *o, const char *needle)
+{
+    char msg[512];
+    torsio_recording *r = torsio_rec_open(path_of(name), o, msg, sizeof msg);
+    if (r) {
+        /* Some problems show only while streaming (a bad row far down). */
+        float b[4096 * 4];
+        long n;
+        while ((n = torsio_rec_read(r, b, 1024, msg, sizeof msg)) > 0) {
+        }
+        CHECK(n < 0, "%s: accepted, want an error naming '%s'", name, needle);
+        torsio_rec_close(r);
+        if (n >= 0)
+            return;
+    }
+    CHECK(strstr(msg, needle) != NULL, "%s: message '%s' lacks '%s'", name, msg, needle);
+}
+
+static void test_wav_sidecar(void)
+{
+    write_audio("rec.wav", SF_FORMAT_WAV | SF_FORMAT_FLOAT, 3, 12345, 5000);
+    write_text("rec.json", "{\"format\":\"torsio-trace\",\"sample_rate\":5000,\"channels\":["
+                           "{\"name\":\"i1d\",\"unit\":\"A\",\"scale\":1000},"
+                           "{\"name\":\"i1q\",\"unit\":\"A\",\"scale\":2048},"
+                           "{\"name\":\"i1q_ref\",\"unit\":\"A\",\"scale\":2048}],"
+                           "\"labels\":[{\"kind\":\"slip\",\"t0\":1.0,\"t1\":1.5},"
+                           "{\"kind\":\"torsion\",\"start_sample\":6000,\"end_sample\":9000},"
+                           "{\"what\":\"unusable\"}]}");
+    torsio_rec_opts o = {0};
+    torsio_recording *r = open_ok("rec.wav", &o);
+    if (!r)
+        return;
+    CHECK(torsio_rec_nchan(r) == 3, "3 channels");
+    CHECK(torsio_rec_rate(r) == 5000.0, "rate %g", torsio_rec_rate(r));
+    CHECK(torsio_rec_frames(r) == 12345, "frames");
+    CHECK(torsio_rec_has_sidecar(r), "sidecar read");
+    CHECK(strcmp(torsio_rec_format(r), "WAV") == 0, "format %s", torsio_rec_format(r));
+    char msg[512];
+    CHECK(torsio_rec_find(r, "i1q", msg, sizeof msg) == 1, "i1q by name");
+    CHECK(torsio_rec_find(r, "2", msg, sizeof msg) == 2, "by index");
+    CHECK(torsio_rec_find(r, "3", msg, sizeof msg) == -1 && strstr(msg, "out of range"),
+          "index out of range: %s", msg);
+    CHECK(torsio_rec_find(r, "iq", msg, sizeof msg) == -1 && strstr(msg, "not found") &&
+              strstr(msg, "i1d, i1q, i1q_ref"),
+          "unknown name lists the channels: %s", msg);
+    CHECK(torsio_rec_nlabels(r) == 2, "2 usable labels, got %zu", torsio_rec_nlabels(r));
+    if (torsio_rec_nlabels(r) == 2) {
+        const torsio_rec_label *l = torsio_rec_labels(r);
+        CHECK(strcmp(l[0].kind, "slip") == 0 && l[0].t0 == 1.0 && l[0].t1 == 1.5, "label 0");
+        CHECK(strcmp(l[1].kind, "torsion") == 0 && fabs(l[1].t0 - 1.2) < 1e-12 &&
+                  fabs(l[1].t1 - 1.8) < 1e-12,
+              "label 1 from samples");
+    }
+    double sc[3] = {1000, 2048, 2048};
+    read_all(r, 1000, 12345, sc, 1e-3, "float WAV x sidecar scale");
+    torsio_rec_close(r);
+
+    /* Any block size gives the same samples. */
+    r = open_ok("rec.wav", &o);
+    if (r) {
+        read_all(r, 7, 12345, sc, 1e-3, "blocks of 7");
+        torsio_rec_close(r);
+    }
+}
+
+static void test_flac_naming(void)
+{
+    /* "trace.v2.flac" -> "trace.v2.json"; a directory with a dot does not count as extension. */
+    mkdir(path_of("run.d"), 0777);
+    write_audio("run.d/trace.v2.flac", SF_FORMAT_FLAC | SF_FORMAT_PCM_24, 2, 5000, 5000);
+    write_text("run.d/trace.v2.json", "{\"format\":\"torsio-trace\",\"sample_rate\":5000,"
+                                      "\"channels\":[{\"name\":\"a\",\"scale\":2048},"
+                                      "{\"name\":\"b\",\"scale\":-4}]}");
+    torsio_rec_opts o = {0};
+    torsio_recording *r = open_ok("run.d/trace.v2.flac", &o);
+    if (r) {
+        CHECK(torsio_rec_has_sidecar(r), "sidecar of a dotted name");
+        CHECK(strcmp(torsio_rec_chan_name(r, 1), "b") == 0, "name b");
+        CHECK(strcmp(torsio_rec_format(r), "FLAC") == 0, "format %s", torsio_rec_format(r));
+        double sc[2] = {2048, -4};
+        read_all(r, 4096, 5000, sc, 3 * 2048.0 / 8388608.0, "24-bit FLAC x scale");
+        torsio_rec_close(r);
+    }
+    write_audio("run.d/noext", SF_FORMAT_WAV | SF_FORMAT_PCM_16, 1, 100, 5000);
+    write_text("run.d/noext.json",
+               "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"i1q\"}]}");
+    r = open_ok("run.d/noext", &o);
+    if (r) {
+        CHECK(torsio_rec_has_sidecar(r) && strcmp(torsio_rec_chan_name(r, 0), "i1q") == 0,
+              "sidecar of a name without extension");
+        torsio_rec_close(r);
+    }
+}
+
+static void test_no_sidecar(void)
+{
+    write_audio("plain.wav", SF_FORMAT_WAV | SF_FORMAT_PCM_16, 2, 3000, 4000);
+    torsio_rec_opts o = {.scale = 100.0};
+    torsio_recording *r = open_ok("plain.wav", &o);
+    if (!r)
+        return;
+    char msg[512];
+    CHECK(!torsio_rec_has_sidecar(r), "no sidecar");
+    CHECK(torsio_rec_rate(r) == 4000.0, "rate from header");
+    CHECK(torsio_rec_find(r, "i1q", msg, sizeof msg) == -1 && strstr(msg, "no channel names"),
+          "names need a sidecar: %s", msg);
+    double sc[2] = {100, 100};
+    read_all(r, 512, 3000, sc, 3 * 100.0 / 32768.0, "PCM16 x --scale");
+    torsio_rec_close(r);
+
+    /* --rate overrides the header. */
+    o.rate = 5000;
+    r = open_ok("plain.wav", &o);
+    if (r) {
+        CHECK(torsio_rec_rate(r) == 5000.0, "--rate overrides");
+        torsio_rec_close(r);
+    }
+    /* A malformed sidecar is an error, unless ignored. */
+    write_text("plain.json", "{\"format\":\"torsio-trace\",\"channels\":[");
+    torsio_rec_opts o2 = {0};
+    open_bad("plain.wav", &o2, "malformed JSON");
+    o2.no_sidecar = 1;
+    r = open_ok("plain.wav", &o2);
+    torsio_rec_close(r);
+}
+
+static void test_csv(void)
+{
+    /* 2500 rows: more than the 1000 buffered at open, to cross the seam. t starts at 12.5 s. */
+    FILE *f = fopen(path_of("t.csv"), "w");
+    fprintf(f, "# recorded on a test rig\r\nt,i1q,\"i1d\"\r\n");
+    for (long i = 0; i < 2500; i++)
+        fprintf(f, "%.4f,%.7g,%.7g\r\n", 12.5 + (double)i / 5000.0, sig(i, 0) * 1.0,
+                sig(i, 1) * 1.0);
+    fclose(f);
+    torsio_rec_opts o = {0};
+    torsio_recording *r = open_ok("t.csv", &o);
+    if (r) {
+        CHECK(torsio_rec_nchan(r) == 2, "time column is not a channel");
+        CHECK(torsio_rec_rate(r) == 5000.0, "rate from t: %.9g", torsio_rec_rate(r));
+        CHECK(torsio_rec_t0(r) == 12.5, "t0");
+        char msg[256];
+        CHECK(torsio_rec_find(r, "i1d", msg, sizeof msg) == 1, "quoted header name");
+        CHECK(torsio_rec_find(r, "0", msg, sizeof msg) == 0, "index 0 = first data column");
+        double sc[2] = {1, 1};
+        read_all(r, 333, 2500, sc, 1e-6, "CSV with time");
+        torsio_rec_close(r);
+    }
+    write_text("semi.csv", "ia;ib;ic\n1;2;3\n4;5;6\n");
+    torsio_rec_opts o2 = {.rate = 1000};
+    r = open_ok("semi.csv", &o2);
+    if (r) {
+        float b[9];
+        char msg[256];
+        long n = torsio_rec_read(r, b, 3, msg, sizeof msg);
+        CHECK(n == 2 && b[0] == 1 && b[5] == 6, "semicolon CSV without time, --rate");
+        torsio_rec_close(r);
+    }
+    open_bad("semi.csv", &o, "pass --rate");
+    write_text("rag.csv", "t,i1q\n0,1\n0.0002,2\n0.0004\n");
+    open_bad("rag.csv", &o, "line 4 has 1 fields, the header has 2");
+    write_text("nn.csv", "t,i1q\n0,1\n0.0002,abc\n");
+    open_bad("nn.csv", &o, "line 3, column 2 (\"i1q\"): 'abc' is not a number");
+    /* A gap far beyond the buffered rows. */
+    f = fopen(path_of("gap.csv"), "w");
+    fprintf(f, "time,i1q\n");
+    for (long i = 0; i < 3000; i++)
+        fprintf(f, "%.4f,1\n", (double)(i < 2000 ? i : i + 1) / 5000.0);
+    fclose(f);
+    open_bad("gap.csv", &o, "non-uniform time");
+    write_text("dec.csv", "t,i1q\n0,1\n0.0002,2\n0.0001,3\n");
+    open_bad("dec.csv", &o, "time not increasing");
+    write_text("nohdr.csv", "0,1\n0.0002,2\n");
+    open_bad("nohdr.csv", &o, "header line");
+    write_text("dup.csv", "t,a,a\n0,1,2\n");
+    open_bad("dup.csv", &o, "appears twice");
+    write_text("hdronly.csv", "t,i1q\n");
+    open_bad("hdronly.csv", &o, "no data rows");
+    write_text("empty.csv", "");
+    open_bad("empty.csv", &o, "empty CSV");
+    /* --rate against a time column that disagrees. */
+    torsio_rec_opts o3 = {.rate = 4000};
+    open_bad("t.csv", &o3, "non-uniform time");
+}
+
+static void test_raw(void)
+{
+    FILE *f = fopen(path_of("x.f32"), "wb");
+    for (long i = 0; i < 1000; i++)
+        for (int c = 0; c < 2; c++) {
+            float v = sig(i, c);
+            unsigned char b[4];
+            uint32_t u;
+            memcpy(&u, &v, 4);
+            for (int k = 0; k < 4; k++)
+                b[k] = (unsigned char)(u >> (8 * k)); /* little endian */
+            fwrite(b, 1, 4, f);
+        }
+    fclose(f);
+    torsio_rec_opts o = {.rate = 5000, .raw_channels = 2, .scale = 3};
+    torsio_recording *r = open_ok("x.f32", &o);
+    if (r) {
+        double sc[2] = {3, 3};
+        read_all(r, 100, 1000, sc, 1e-5, "raw float32");
+        torsio_rec_close(r);
+    }
+    torsio_rec_opts o1 = {.rate = 5000, .raw_channels = 3};
+    open_bad("x.f32", &o1, "not a whole frame"); /* 2000 floats are not frames of 3 */
+    torsio_rec_opts o0 = {.raw_channels = 2};
+    open_bad("x.f32", &o0, "--rate");
+}
+
+static void test_bad_audio(void)
+{
+    torsio_rec_opts o = {0};
+    open_bad("nothere.wav", &o, "No such file");
+    open_bad("run.d", &o, "is a directory");
+    write_text("text.wav", "this is not audio\n");
+    open_bad("text.wav", &o, "not a readable audio file");
+    write_audio("zero.wav", SF_FORMAT_WAV | SF_FORMAT_FLOAT, 1, 0, 5000);
+    open_bad("zero.wav", &o, "no samples");
+    /* Cut a WAV in its data chunk. */
+    write_audio("full.wav", SF_FORMAT_WAV | SF_FORMAT_FLOAT, 2, 10000, 5000);
+    FILE *in = fopen(path_of("full.wav"), "rb"), *out = fopen(path_of("cut.wav"), "wb");
+    char b[50000];
+    size_t n = fread(b, 1, sizeof b, in);
+    fwrite(b, 1, n, out);
+    fclose(in);
+    fclose(out);
+    open_bad("cut.wav", &o, "truncated");
+    write_audio("full.flac", SF_FORMAT_FLAC | SF_FORMAT_PCM_24, 2, 20000, 5000);
+    in = fopen(path_of("full.flac"), "rb");
+    out = fopen(path_of("cut.flac"), "wb");
+    n = fread(b, 1, sizeof b, in);
+    n /= 2;
+    fwrite(b, 1, n, out);
+    fclose(in);
+    fclose(out);
+    open_bad("cut.flac", &o, "cut.flac");
+    /* Sidecar problems. */
+    write_audio("sc.wav", SF_FORMAT_WAV | SF_FORMAT_FLOAT, 2, 100, 5000);
+    write_text("sc.json", "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"i1q\"}]}");
+    open_bad("sc.wav", &o, "lists 1 channels, the audio file has 2");
+    write_text("sc.json", "{\"format\":\"torsio-trace\",\"sample_rate\":4000,\"channels\":"
+                          "[{\"name\":\"a\"},{\"name\":\"b\"}]}");
+    open_bad("sc.wav", &o, "4000 Hz, but the audio file says 5000 Hz");
+    write_text("sc.json", "{\"format\":\"torsio-trace\",\"channels\":"
+                          "[{\"name\":\"a\",\"scale\":\"x\"},{\"name\":\"b\"}]}");
+    open_bad("sc.wav", &o, "\"scale\" is not a non-zero number");
+    write_text("sc.json", "{\"format\":\"other\",\"channels\":[]}");
+    open_bad("sc.wav", &o, "torsio-trace");
+    write_text("sc.json", "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"a\"},{}]}");
+    open_bad("sc.wav", &o, "channels[1] has no \"name\"");
+}
+
+int main(void)
+{
+    const char *base = getenv("TMPDIR");
+    snprintf(dir, sizeof dir, "%s/torsio-rec-XXXXXX", base && *base ? base : "/tmp");
+    if (!mkdtemp(dir)) {
+        perror("mkdtemp");
+        return 1;
+    }
+    test_wav_sidecar();
+    test_flac_naming();
+    test_no_sidecar();
+    test_csv();
+    test_raw();
+    test_bad_audio();
+    char cmd[4200];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (system(cmd) != 0)
+        fprintf(stderr, "could not remove %s\n", dir);
+    return check_report();
+}
