@@ -1,5 +1,12 @@
 # Detector tests (issue 4): one executable per property, each ending in "N passed, N failed".
 set(DET_LIBS torsio_detect m)
 
+torsio_test(detector_contract SOURCES contract.c LIBS ${DET_LIBS} TIMEOUT 60)
+torsio_test(detector_chunking SOURCES chunking.c LIBS ${DET_LIBS} TIMEOUT 120)
+torsio_test(detector_noalloc SOURCES noalloc.c LIBS ${DET_LIBS} TIMEOUT 60)
+target_link_options(detector_noalloc PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc
+                    -Wl,--wrap=realloc -Wl,--wrap=free)
+
+# Not a test: prints the tracker over synthetic scenarios, for tuning.
 add_executable(detector_explore explore.c)
 target_link_libraries(detector_explore PRIVATE ${DET_LIBS})
