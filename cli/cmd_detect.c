@@ -21,22 +21,6 @@
 
 static const char *const CMD = "detect";
 
-/* Interim, while detect/detector*.c is being written: weak references let the program link
- * without the detector; the command then validates its input and says the detector is missing.
- * (Remove once the library has the detector: a static archive does not resolve weak refs.) */
-#ifndef TORSIO_CLI_STRONG_DETECT
-#pragma weak torsio_detect_create
-#pragma weak torsio_detect_destroy
-#pragma weak torsio_detect_process
-#pragma weak torsio_detect_flush
-#pragma weak torsio_detect_get_track
-#pragma weak torsio_detect_band
-#pragma weak torsio_detect_strerror
-#pragma weak torsio_detect_config_default
-#pragma weak torsio_detect_overflow
-#pragma weak torsio_detect_position
-#endif
-
 #define BLOCK      4096  /* frames read per block from a file */
 #define EV_CAP     256   /* events per process call */
 #define PLOT_DT    0.01  /* [s] track sampling for --plot */
@@ -623,7 +607,7 @@ int torsio_cmd_detect(int argc, char **argv)
 
     /* The detector. */
     double band_lo = 0.0, band_hi = 0.0, f_mode = 0.0;
-    if (torsio_detect_create) {
+    {
         torsio_detect_config cfg;
         torsio_detect_config_default(&cfg);
         cfg.sample_rate = rate;
@@ -710,7 +694,7 @@ int torsio_cmd_detect(int argc, char **argv)
                                    name, (long long)(pos + i), ci_p[k],
                                    torsio_rec_chan_name(rec, ci_p[k]),
                                    isnan(row[ci_p[k]]) ? "NaN" : "infinite",
-                                   det ? torsio_detect_strerror(TORSIO_DETECT_ERR_SAMPLE) : "");
+                                   torsio_detect_strerror(TORSIO_DETECT_ERR_SAMPLE));
                         goto done;
                     }
                     abc[k] = row[ci_p[k]];
@@ -729,7 +713,7 @@ int torsio_cmd_detect(int argc, char **argv)
                                "finite samples only (%s)",
                                name, (long long)(pos + i), col[k],
                                torsio_rec_chan_name(rec, col[k]), isnan(v) ? "NaN" : "infinite",
-                               det ? torsio_detect_strerror(TORSIO_DETECT_ERR_SAMPLE) : "");
+                               torsio_detect_strerror(TORSIO_DETECT_ERR_SAMPLE));
                     goto done;
                 }
                 fr[(size_t)i * (size_t)nin + (size_t)k] = v;
@@ -745,9 +729,8 @@ int torsio_cmd_detect(int argc, char **argv)
                     m = (long)left;
             }
             size_t cnt = 0;
-            int perr = det ? torsio_detect_process(det, fr + (size_t)i * (size_t)nin, (size_t)m, ev,
-                                                   EV_CAP, &cnt)
-                           : TORSIO_DETECT_OK;
+            int perr = torsio_detect_process(det, fr + (size_t)i * (size_t)nin, (size_t)m, ev,
+                                             EV_CAP, &cnt);
             for (size_t k = 0; k < cnt; k++) {
                 if (o.stream) {
                     print_event(&oc, &ev[k]);
@@ -775,8 +758,7 @@ int torsio_cmd_detect(int argc, char **argv)
                 if (pl.in_bucket == pl.bucket) {
                     torsio_detect_track tr;
                     memset(&tr, 0, sizeof tr);
-                    if (det)
-                        torsio_detect_get_track(det, &tr);
+                    torsio_detect_get_track(det, &tr);
                     plot_pt *q = &pl.pt[pl.n++];
                     q->t = oc.t0 + (double)(pos + i + m) / rate;
                     q->lo = (float)pl.lo;
@@ -800,13 +782,6 @@ int torsio_cmd_detect(int argc, char **argv)
     }
     if (pos == 0) {
         torsio_err(CMD, "%s: no samples", name);
-        goto done;
-    }
-    if (!det) {
-        torsio_err(CMD,
-                   "%s: input read and checked, but the streaming detector is not part of "
-                   "this build yet",
-                   name);
         goto done;
     }
     size_t cnt = 0;
@@ -857,8 +832,7 @@ int torsio_cmd_detect(int argc, char **argv)
     }
     rc = 0;
 done:
-    if (det)
-        torsio_detect_destroy(det);
+    torsio_detect_destroy(det);
     torsio_rec_close(rec);
     free(buf);
     free(fr);

@@ -279,7 +279,7 @@ int main(void)
     setup();
     /* Is the detector linked? The command says so after checking the input. */
     cli_run(NULL, "good.csv");
-    have_det = strstr(cli_errtxt, "not part of this build") == NULL;
+    have_det = strstr(cli_errtxt, "not part of this build") == NULL; /* older builds */
     test_good();
     test_bad();
     cli_rmdir();
