@@ -405,7 +405,8 @@ static int write_plot(const char *png, const plotter *p, const evlist *evs,
     for (size_t i = 0; i < p->n; i++) {
         const plot_pt *q = &p->pt[i];
         fprintf(d, "%.6f %.6g %.6g %.6g", q->t, q->lo, q->hi, q->mean);
-        float v[] = {q->freq, q->amp, q->noise, q->axle};
+        /* No frequency until the tracker has one. */
+        float v[] = {q->freq > 0.0f ? q->freq : NAN, q->amp, q->noise, q->axle};
         for (int k = 0; k < 4; k++) {
             if (isfinite(v[k]))
                 fprintf(d, " %.6g", v[k]);
@@ -433,15 +434,26 @@ static int write_plot(const char *png, const plotter *p, const evlist *evs,
     fprintf(s,
             "set terminal pngcairo size 1400,1000 font 'sans,11'\n"
             "set output '%s'\n"
-            "set multiplot layout 3,1 title \"%s\\n{/*0.8 shaded: flags (red torsion, blue "
-            "slip, orange warning); strips on top: sidecar labels}\"\n"
+            "set multiplot layout 3,1 title \"%s\\n{/*0.8 flags: torsion shaded red, slip "
+            "(blue) and warning (orange) as lanes at the bottom; sidecar labels as strips on "
+            "top}\"\n"
             "set grid\nset xrange [%.6f:%.6f]\nset key top left opaque\nset lmargin 12\n",
             tmp_png, title, tmin, tmax > tmin ? tmax : tmin + 1.0);
     int nobj = 0;
     for (size_t i = 0; i < evs->n; i++) {
         const torsio_event *e = &evs->v[i];
+        /* Torsion over the whole height; slip and warning in lanes at the bottom. */
+        double y0 = 0.0, y1 = 1.0, alpha = 0.22;
+        if (e->kind == TORSIO_EV_SLIP) {
+            y1 = 0.07;
+            alpha = 0.8;
+        } else if (e->kind != TORSIO_EV_TORSION) {
+            y0 = 0.07;
+            y1 = 0.14;
+            alpha = 0.8;
+        }
         shade(s, &nobj, oc->t0 + (double)e->start / oc->rate, oc->t0 + (double)e->end / oc->rate,
-              ev_color(e->kind), 0.0, 1.0, 0.25);
+              ev_color(e->kind), y0, y1, alpha);
     }
     size_t nl = torsio_rec_nlabels(rec);
     const torsio_rec_label *lab = torsio_rec_labels(rec);
@@ -549,6 +561,8 @@ int torsio_cmd_detect(int argc, char **argv)
     }
     double rate = torsio_rec_rate(rec);
     int nch = torsio_rec_nchan(rec);
+    if (o.scale != 0.0 && torsio_rec_has_sidecar(rec) && !o.quiet)
+        torsio_err(CMD, "note: --scale ignored, the sidecar gives each channel's scale");
 
     /* Channels. */
     int ci_q = -1, ci_d = -1, ci_r = -1, ci_p[3] = {-1, -1, -1};

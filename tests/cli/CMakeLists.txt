@@ -13,3 +13,8 @@ torsio_test(cli_recording SOURCES recording_test.c ${CLI_DIR}/recording.c
 torsio_test(cli_program SOURCES program_test.c LIBS PkgConfig::SNDFILE m TIMEOUT 120)
 target_compile_definitions(cli_program PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
 add_dependencies(cli_program torsio)
+
+# End to end: a synthesised growing 53 Hz oscillation gives a torsion event; none without it.
+torsio_test(cli_e2e SOURCES e2e_test.c LIBS PkgConfig::SNDFILE m TIMEOUT 120)
+target_compile_definitions(cli_e2e PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
+add_dependencies(cli_e2e torsio)

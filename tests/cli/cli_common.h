@@ -16,7 +16,7 @@
 static char cli_dir[4096];
 static char cli_out[1 << 16], cli_errtxt[1 << 14];
 
-static const char *cli_path(const char *name)
+static inline const char *cli_path(const char *name)
 {
     static char p[8][4200];
     static int k;
@@ -25,7 +25,7 @@ static const char *cli_path(const char *name)
     return p[k];
 }
 
-static int cli_mkdir(const char *tag)
+static inline int cli_mkdir(const char *tag)
 {
     const char *base = getenv("TMPDIR");
     snprintf(cli_dir, sizeof cli_dir, "%s/torsio-%s-XXXXXX", base && *base ? base : "/tmp", tag);
@@ -36,7 +36,7 @@ static int cli_mkdir(const char *tag)
     return 0;
 }
 
-static void cli_rmdir(void)
+static inline void cli_rmdir(void)
 {
     char cmd[4200];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", cli_dir);
@@ -44,7 +44,7 @@ static void cli_rmdir(void)
         fprintf(stderr, "could not remove %s\n", cli_dir);
 }
 
-static void cli_slurp(const char *name, char *buf, size_t len)
+static inline void cli_slurp(const char *name, char *buf, size_t len)
 {
     buf[0] = '\0';
     FILE *f = fopen(cli_path(name), "r");
@@ -56,7 +56,7 @@ static void cli_slurp(const char *name, char *buf, size_t len)
 }
 
 /* Run "cd DIR && [pre |] torsio detect ARGS" with stdout and stderr captured; exit status back. */
-static int cli_run(const char *pre, const char *args)
+static inline int cli_run(const char *pre, const char *args)
 {
     char cmd[8192];
     snprintf(cmd, sizeof cmd, "cd '%s' && %s%s'%s' detect %s >stdout.txt 2>stderr.txt", cli_dir,
@@ -71,7 +71,7 @@ static int cli_run(const char *pre, const char *args)
     return WEXITSTATUS(st);
 }
 
-static void cli_write_text(const char *name, const char *text)
+static inline void cli_write_text(const char *name, const char *text)
 {
     FILE *f = fopen(cli_path(name), "w");
     if (f) {
@@ -81,12 +81,12 @@ static void cli_write_text(const char *name, const char *text)
 }
 
 static uint64_t cli_rng = 0x2545f4914f6cdd1dull;
-static double cli_urand(void)
+static inline double cli_urand(void)
 {
     cli_rng = cli_rng * 6364136223846793005ull + 1442695040888963407ull;
     return ((double)(cli_rng >> 11) + 0.5) / 9007199254740992.0;
 }
-static double cli_gauss(void)
+static inline double cli_gauss(void)
 {
     return sqrt(-2.0 * log(cli_urand())) * cos(2.0 * M_PI * cli_urand());
 }
@@ -94,7 +94,7 @@ static double cli_gauss(void)
 /* i1q as the drive controller records it (MODEL.md §5): 860 A, white noise 0.5 A rms, 12-bit
  * ADC over +-2048 A (1 A steps); with osc, a 53 Hz oscillation whose amplitude grows
  * exponentially (2/s) from 0.02 A at 6 s to 2 A, holds to 11 s, and stops. */
-static double cli_i1q(long k, double fs, int osc)
+static inline double cli_i1q(long k, double fs, int osc)
 {
     double t = (double)k / fs, v = 860.0 + 0.5 * cli_gauss();
     if (osc && t >= 6.0 && t < 11.0) {
@@ -107,8 +107,8 @@ static double cli_i1q(long k, double fs, int osc)
 }
 
 /* A float WAV of nch channels, values v[frame*nch + c] / scale, plus its sidecar. */
-static int cli_write_trace(const char *name, const float *v, int nch, long frames, int rate,
-                           const char *const *names, double scale)
+static inline int cli_write_trace(const char *name, const float *v, int nch, long frames, int rate,
+                                  const char *const *names, double scale)
 {
     SF_INFO in;
     memset(&in, 0, sizeof in);
@@ -143,7 +143,7 @@ static int cli_write_trace(const char *name, const float *v, int nch, long frame
 }
 
 /* Raw little-endian float32. */
-static void cli_put_f32(FILE *f, float v)
+static inline void cli_put_f32(FILE *f, float v)
 {
     uint32_t u;
     memcpy(&u, &v, 4);
@@ -152,7 +152,7 @@ static void cli_put_f32(FILE *f, float v)
     fwrite(b, 1, 4, f);
 }
 
-static int cli_contains(const char *hay, const char *needle)
+static inline int cli_contains(const char *hay, const char *needle)
 {
     size_t n = strlen(needle);
     for (const char *p = hay; *p; p++) {
@@ -166,7 +166,7 @@ static int cli_contains(const char *hay, const char *needle)
 }
 
 /* 1 if the directory holds a file whose name contains ".tmp." (a leftover temporary). */
-static int cli_tmp_left(void)
+static inline int cli_tmp_left(void)
 {
     char cmd[4300];
     snprintf(cmd, sizeof cmd, "ls -a '%s' | grep -q '\\.tmp\\.'", cli_dir);
