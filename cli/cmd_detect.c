@@ -64,7 +64,8 @@ static void usage(FILE *f)
         "                      psi2_ref/Lh, 320 A for the embedded drive; 0: i1q = |i|)\n"
         "  --no-sidecar        ignore FILE.json next to an audio file\n\n"
         "detector:\n"
-        "  --drive d.json      drive description (default: the embedded drive; also default|worn)\n"
+        "  --drive d.json      drive description, or default|worn (default: the drive recorded in\n"
+        "                      the sidecar of a simulated trace, else the embedded drive)\n"
         "  --false-alarm PER_H false-alarm target [1/h] (default 0.1)\n"
         "  --min-axle KNM      torsion flag limit on the axle-torque amplitude (default 5)\n"
         "  --min-amp A         torsion flag limit on the i1q amplitude instead\n"
@@ -561,6 +562,16 @@ int torsio_cmd_detect(int argc, char **argv)
     }
     double rate = torsio_rec_rate(rec);
     int nch = torsio_rec_nchan(rec);
+    /* Without --drive, the drive that made a simulated trace, as its sidecar records it. */
+    const char *drive_from = o.drive ? o.drive : "embedded default";
+    if (!o.drive && torsio_rec_drive_json(rec)) {
+        if (torsio_drive_from_json(torsio_rec_drive_json(rec), &drive, msg, sizeof msg) != 0) {
+            torsio_err(CMD, "%s: the sidecar's \"drive\": %s (override with --drive)", name, msg);
+            torsio_rec_close(rec);
+            return 1;
+        }
+        drive_from = "sidecar";
+    }
     if (o.scale != 0.0 && torsio_rec_has_sidecar(rec) && !o.quiet)
         torsio_err(CMD, "note: --scale ignored, the sidecar gives each channel's scale");
 
@@ -837,12 +848,12 @@ int torsio_cmd_detect(int argc, char **argv)
     if (!o.quiet) {
         fprintf(stderr,
                 "torsio detect: %s (%s): %lld frames at %g Hz (%.3f s), i1q from %s; band "
-                "%.1f-%.1f Hz, mode %.1f Hz; %zu event%s\n",
+                "%.1f-%.1f Hz, mode %.1f Hz (drive: %s); %zu event%s\n",
                 name, torsio_rec_format(rec), (long long)pos, rate, (double)pos / rate,
                 nphase                               ? "the phases' PLL"
                 : torsio_rec_chan_name(rec, ci_q)[0] ? torsio_rec_chan_name(rec, ci_q)
                                                      : "channel 0",
-                band_lo, band_hi, f_mode, evs.n, evs.n == 1 ? "" : "s");
+                band_lo, band_hi, f_mode, drive_from, evs.n, evs.n == 1 ? "" : "s");
     }
     rc = 0;
 done:

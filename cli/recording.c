@@ -38,6 +38,7 @@ struct torsio_recording {
     int has_sidecar;
     torsio_rec_label *labels;
     size_t nlabels;
+    char *drive_json; /* sidecar "drive", or NULL */
 
     SNDFILE *sf;
 
@@ -81,6 +82,7 @@ void torsio_rec_close(torsio_recording *r)
     free(r->names);
     free(r->scale);
     free(r->labels);
+    free(r->drive_json);
     free(r->raw);
     free(r->line);
     free(r->pend);
@@ -248,6 +250,14 @@ static int read_sidecar(torsio_recording *r, const char *spath, char *msg, size_
     }
     if (labels)
         read_labels(r, labels);
+    const cJSON *drive = cJSON_GetObjectItemCaseSensitive(j, "drive");
+    if (drive && !cJSON_IsNull(drive)) {
+        if (!cJSON_IsObject(drive)) {
+            fail(msg, len, "sidecar %s: \"drive\" is not an object", spath);
+            goto done;
+        }
+        r->drive_json = cJSON_PrintUnformatted(drive);
+    }
     r->has_sidecar = 1;
     rc = 0;
 done:
@@ -774,6 +784,7 @@ int64_t torsio_rec_frames(const torsio_recording *r) { return r->frames; }
 const char *torsio_rec_format(const torsio_recording *r) { return r->format; }
 double torsio_rec_t0(const torsio_recording *r) { return r->tcol >= 0 ? r->t0 : 0.0; }
 int torsio_rec_has_sidecar(const torsio_recording *r) { return r->has_sidecar; }
+const char *torsio_rec_drive_json(const torsio_recording *r) { return r->drive_json; }
 size_t torsio_rec_nlabels(const torsio_recording *r) { return r->nlabels; }
 const torsio_rec_label *torsio_rec_labels(const torsio_recording *r) { return r->labels; }
 

@@ -47,6 +47,8 @@ int64_t torsio_rec_frames(const torsio_recording *r);               /* -1 if not
 const char *torsio_rec_format(const torsio_recording *r);           /* "WAV", "CSV", ... */
 double torsio_rec_t0(const torsio_recording *r); /* [s] time of frame 0 (CSV time column), else 0 */
 int torsio_rec_has_sidecar(const torsio_recording *r);
+/* The sidecar's "drive" object (the drive that made the trace) as JSON text, or NULL. */
+const char *torsio_rec_drive_json(const torsio_recording *r);
 size_t torsio_rec_nlabels(const torsio_recording *r);
 const torsio_rec_label *torsio_rec_labels(const torsio_recording *r);
 

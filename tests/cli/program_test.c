@@ -131,6 +131,14 @@ static void setup(void)
                    "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"i1q\",}]}");
     cli_write_trace("mism.wav", v, 3, 100, 5000, NULL, 1.0);
     cli_write_text("mism.json", "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"i1q\"}]}");
+    cli_write_trace("scdrv.wav", v, 3, 100, 5000, NULL, 1.0);
+    cli_write_text("scdrv.json", "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"a\"},"
+                                 "{\"name\":\"i1q\"},{\"name\":\"c\"}],\"drive\":{\"base\":"
+                                 "\"default\",\"r_w\":-1}}");
+    cli_write_trace("worn.wav", v, 3, n, 5000, NULL, 2048.0);
+    cli_write_text("worn.json", "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"i1d\","
+                                "\"scale\":2048},{\"name\":\"i1q\",\"scale\":2048},{\"name\":"
+                                "\"ref\",\"scale\":2048}],\"drive\":{\"base\":\"worn\"}}");
     cli_write_text("bad_drive.json", "{\"base\":\"default\",\"no_such_key\":1}");
     mkdir(cli_path("adir"), 0777);
     free(v);
@@ -174,6 +182,7 @@ static const bad_case bad[] = {
      0},
     {"--phases not found", NULL, "good.csv --phases ia,ib,ic", 1, "--phases: channel \"ia\"", 0},
     {"bad drive", NULL, "good.csv --drive bad_drive.json", 1, "no_such_key", 0},
+    {"bad drive in the sidecar", NULL, "scdrv.wav", 1, "the sidecar's \"drive\"", 0},
     {"missing drive", NULL, "good.csv --drive none.json", 1, "none.json", 0},
     {"rate too low for the band", NULL, "notime.csv --rate 100", 1, "sample rate 100 Hz", 1},
     {"raw stdin without --rate", "cat good.f32", "- --channels 2", 2, "--rate HZ is required", 0},
@@ -249,6 +258,8 @@ static void test_good(void)
         {"CSV, --json", NULL, "good.csv --json", "10000 frames"},
         {"raw file", NULL, "good.f32 --rate 5000 --channels 2", "(raw float32): 10000 frames"},
         {"raw stdin, live", "cat good.f32", "- --rate 5000 --channels 2", "stdin"},
+        {"drive from the sidecar", NULL, "worn.wav", "(drive: sidecar)"},
+        {"--drive over the sidecar's", NULL, "worn.wav --drive default", "(drive: default)"},
     };
     for (size_t i = 0; i < sizeof good / sizeof good[0]; i++) {
         code = cli_run(good[i].pre, good[i].args);

@@ -114,7 +114,7 @@ static void test_wav_sidecar(void)
                            "{\"name\":\"i1q_ref\",\"unit\":\"A\",\"scale\":2048}],"
                            "\"labels\":[{\"kind\":\"slip\",\"t0\":1.0,\"t1\":1.5},"
                            "{\"kind\":\"torsion\",\"start_sample\":6000,\"end_sample\":9000},"
-                           "{\"what\":\"unusable\"}]}");
+                           "{\"what\":\"unusable\"}],\"drive\":{\"base\":\"worn\"}}");
     torsio_rec_opts o = {0};
     torsio_recording *r = open_ok("rec.wav", &o);
     if (!r)
@@ -132,6 +132,7 @@ static void test_wav_sidecar(void)
     CHECK(torsio_rec_find(r, "iq", msg, sizeof msg) == -1 && strstr(msg, "not found") &&
               strstr(msg, "i1d, i1q, i1q_ref"),
           "unknown name lists the channels: %s", msg);
+    CHECK(torsio_rec_drive_json(r) && strstr(torsio_rec_drive_json(r), "worn"), "sidecar drive");
     CHECK(torsio_rec_nlabels(r) == 2, "2 usable labels, got %zu", torsio_rec_nlabels(r));
     if (torsio_rec_nlabels(r) == 2) {
         const torsio_rec_label *l = torsio_rec_labels(r);
@@ -190,6 +191,7 @@ static void test_no_sidecar(void)
         return;
     char msg[512];
     CHECK(!torsio_rec_has_sidecar(r), "no sidecar");
+    CHECK(torsio_rec_drive_json(r) == NULL, "no drive without a sidecar");
     CHECK(torsio_rec_rate(r) == 4000.0, "rate from header");
     CHECK(torsio_rec_find(r, "i1q", msg, sizeof msg) == -1 && strstr(msg, "no channel names"),
           "names need a sidecar: %s", msg);
