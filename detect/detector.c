@@ -102,6 +102,7 @@ typedef struct flagstate {
     int off;                         /* consecutive blocks/steps with the clear condition */
     double amp_peak;                 /* largest amplitude while raised [A] */
     double freq, zeta, growth, conf; /* tracker values at the peak amplitude */
+    double sum_af, sum_a;            /* amplitude-weighted frequency while raised */
 } flagstate;
 
 struct torsio_detector {
@@ -179,6 +180,7 @@ struct torsio_detector {
     float mq[SLIP_HIST], mdd[SLIP_HIST];
     int m_i, m_n;
     double drop_prev[6];
+    double drop_max_inc; /* [A] */
     int slip_cue_cnt;
     int64_t slip_last_evidence; /* sample of the last slip evidence */
     int64_t slip_onset;
@@ -564,7 +566,7 @@ torsio_detector *torsio_detect_create(const torsio_detect_config *cfg, int *err)
         double arl = 3600.0 / hop_s / cfg->false_alarm_per_h * det->M;
         det->h_cusum = log(arl);
     }
-    det->zeta_max = 0.03;
+    det->zeta_max = 0.02;
     det->zeta_warn = 0.006;
     det->md_blocks = (int)ceil(cfg->min_duration * det->fd / det->H - 1e-9);
     if (det->md_blocks < 1)
@@ -697,7 +699,7 @@ static void fill_event(const torsio_detector *det, torsio_event *e, int kind, co
 static void snapshot(torsio_detector *det, flagstate *f, int kind, double amp)
 {
     f->amp_peak = amp;
-    f->freq = det->track.freq_hz;
+    f->freq = f->sum_a > 0 ? f->sum_af / f->sum_a : det->track.freq_hz;
     f->zeta = det->track.zeta;
     f->growth = det->track.growth_per_s;
     double c = kind == TORSIO_EV_SLIP ? det->track.slip_stat : det->track.torsion_stat;
@@ -712,6 +714,7 @@ static void raise_flag(torsio_detector *det, outbuf *o, int kind, int64_t onset,
     if (f->up)
         return;
     f->conf = 0.0;
+    f->sum_a = f->sum_af = 0.0;
     snapshot(det, f, kind, amp);
     f->up = 1;
     f->id = det->next_id++;
@@ -896,11 +899,39 @@ static void line_test(torsio_detector *det, double pn)
     double hop_s = det->H / det->fd;
     det->is_line = 0;
     histfit s = hist_fit(det, 12, pn); /* ~0.5 s: sweeping lines */
-    if (s.n >= 5 && fabs(s.slope) / hop_s > 1.5 && fabs(s.slope) > 5.0 * s.se)
+    if (s.n >= 4 && fabs(s.slope) / hop_s > 1.5 && fabs(s.slope) > 5.0 * s.se)
         det->is_line = 1;
     histfit l = hist_fit(det, HIST, pn); /* ~2.8 s: constant lines */
     if (l.n >= HIST - 2 && l.acv < 0.12 && l.trend < 0.15 && l.res < 0.5)
         det->is_line = 1;
+}
+
+/* Sustained exponential growth of the amplitude over the last 12 blocks (~0.5 s): the
+ * log-amplitude rises with a least-squares slope above g_min [1/s] and stays close to the
+ * straight line (rms residual below 0.2). A tone switched on jumps once and stays flat, which
+ * the lag correlation alone would read as growth; the residual of that shape is large. */
+static int growth_sustained(const torsio_detector *det, double pn, double g_min)
+{
+    enum { NG = 12 };
+    if (det->hist_n < NG)
+        return 0;
+    double la[NG], st = 0, sy = 0, stt = 0, sty = 0;
+    for (int i = 0; i < NG; i++) {
+        int j = (det->hist_i - NG + i + 2 * HIST) % HIST;
+        if (!det->hv[j] || (double)det->ha[j] < 3.0 * sqrt(pn))
+            return 0;
+        la[i] = log((double)det->ha[j]);
+        st += i;
+        sy += la[i];
+        stt += (double)i * i;
+        sty += i * la[i];
+    }
+    double hop_s = det->H / det->fd;
+    double b = (NG * sty - st * sy) / (NG * stt - st * st), a = (sy - b * st) / NG, res = 0.0;
+    for (int i = 0; i < NG; i++)
+        res += (la[i] - a - b * i) * (la[i] - a - b * i);
+    res = sqrt(res / NG);
+    return b / hop_s > g_min && res < 0.2;
 }
 
 static double zeta_from_d(const torsio_detector *det, double f, double zeta)
@@ -993,7 +1024,7 @@ static void on_block(torsio_detector *det, outbuf *o)
     if (lam < 4.0)
         lam = 4.0; /* at very small limits design for a clearly visible tone */
     double a_bg = blk < 40 ? 1.0 / (double)(blk + 1) : (det->H / det->fd) / 30.0;
-    double a_r = fmin(1.0, (det->H / det->fd) / 1.0);
+    double a_r = fmin(1.0, (det->H / det->fd) / 2.0);
     int any_line_masked = 0;
     for (int b = 0; b < M; b++) {
         double x = x2[b] / pn;
@@ -1029,7 +1060,8 @@ static void on_block(torsio_detector *det, outbuf *o)
     double sig = det->R0[bp] - pn;
     double zeta = 1.0;
     double growth = 0.0;
-    if (sig > pn) {
+    int zeta_known = sig > pn;
+    if (zeta_known) {
         double rho = cabs(det->R1[bp]) / sig;
         if (rho >= 1.0) /* growing: deterministic, e^{g Delta} */
             growth = log(rho) / (LAG * det->H / det->fd);
@@ -1064,11 +1096,11 @@ static void on_block(torsio_detector *det, outbuf *o)
     /* decisions */
     double stat = det->S[bp] / det->h_cusum;
     det->track.torsion_stat = stat;
-    int detected = stat >= 1.0 && !det->is_line && interior && recent >= 6 &&
+    int detected = stat >= 1.0 && !det->is_line && interior && recent >= 4 &&
                    det->ndec >= det->warm_dec + HIST * det->H;
     double lim = amp_limit(det, fpk);
     int light = zeta < det->zeta_max;
-    int growing = growth > 1.0 && zeta < 0.0;
+    int growing = growth > 1.0 && zeta < 0.0 && growth_sustained(det, pn, 1.0);
     int over = lim > 0 ? det->amp_s >= lim : 1;
     int64_t onset_s = (det->S_zero[bp] * det->H + det->warm_dec * 0) * det->D;
     if (onset_s > det->pos)
@@ -1077,15 +1109,20 @@ static void on_block(torsio_detector *det, outbuf *o)
     if (det->transient) {
         /* keep the decision state as it is */
     } else if (!ft->up) {
-        if (detected && light && (over || (growing && det->amp_s >= 0.5 * lim)))
+        /* while the lag correlation has not seen the new oscillation yet (zeta unknown) the
+         * duration already counts; the raise itself needs the damping known and light */
+        if (detected && (light || !zeta_known) && (over || (growing && det->amp_s >= 0.5 * lim)))
             ft->cond++;
         else
             ft->cond = 0;
-        if (ft->cond >= det->md_blocks)
+        if (ft->cond >= det->md_blocks && light && zeta_known)
             raise_flag(det, o, TORSIO_EV_TORSION, onset_s, det->amp_s);
     } else {
+        ft->sum_a += amp;
+        ft->sum_af += amp * fpk;
         if (det->amp_s > ft->amp_peak)
             snapshot(det, ft, TORSIO_EV_TORSION, det->amp_s);
+        ft->freq = ft->sum_af / ft->sum_a;
         int keep = stat >= 0.5 && !det->is_line && (lim <= 0 || det->amp_s >= 0.7 * lim);
         ft->off = keep ? 0 : ft->off + 1;
         if (ft->off >= det->md_blocks + 2)
@@ -1099,8 +1136,12 @@ static void on_block(torsio_detector *det, outbuf *o)
             if (fw->cond >= det->md_blocks + 2)
                 raise_flag(det, o, TORSIO_EV_WARNING, onset_s, det->amp_s);
         } else {
+            fw->sum_a += amp;
+            fw->sum_af += amp * fpk;
             if (det->amp_s > fw->amp_peak)
                 snapshot(det, fw, TORSIO_EV_WARNING, det->amp_s);
+            if (fw->sum_a > 0)
+                fw->freq = fw->sum_af / fw->sum_a;
             fw->off = (warn || (stat >= 0.5 && zeta < 2 * det->zeta_warn)) ? 0 : fw->off + 1;
             if (fw->off >= 2 * det->md_blocks + 4)
                 clear_flag(det, o, TORSIO_EV_WARNING);
@@ -1158,10 +1199,13 @@ static void on_mean(torsio_detector *det, outbuf *o, double mq, double md)
         det->drop_prev[k] = det->drop_prev[k - 1];
     det->drop_prev[0] = dq;
     const double q_lo = 3.0, q_hi = 15.0, d_lo = 10.0; /* [A], MODEL.md §4: ~5 A and ~26 A */
-    int grad = 1;
-    for (int k = 0; k < 4; k++) /* no single 10 ms step carries most of the drop */
-        if (det->drop_prev[k] - det->drop_prev[k + 1] > 0.6 * q_lo)
-            grad = 0;
+    /* the largest 10 ms increment since the drop began: a commanded step (through a current
+     * loop of ~150 Hz) completes within one or two means, the slip dip takes 50-100 ms */
+    if (dq < 0.3 * q_lo)
+        det->drop_max_inc = 0.0;
+    else if (dq - det->drop_prev[1] > det->drop_max_inc)
+        det->drop_max_inc = dq - det->drop_prev[1];
+    int grad = det->drop_max_inc < 0.6 * q_lo;
     int cue_q = dq >= q_lo && dq <= q_hi && rq < 1.5 && grad;
     int cue_d = det->nch > 1 && dd >= d_lo && dd <= 80.0;
     det->track.slip_stat = fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0);

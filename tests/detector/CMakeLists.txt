@@ -10,3 +10,4 @@ target_link_options(detector_noalloc PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc
 # Not a test: prints the tracker over synthetic scenarios, for tuning.
 add_executable(detector_explore explore.c)
 target_link_libraries(detector_explore PRIVATE ${DET_LIBS})
+torsio_test(detector_acceptance SOURCES acceptance.c LIBS ${DET_LIBS} TIMEOUT 300)

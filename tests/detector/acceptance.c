@@ -1,0 +1,318 @@
+/* Acceptance procedure on synthesised i1q, in the spirit of spandsp's dtmf_rx_tests: i1q of
+ * 860 A DC, white noise, 12-bit quantisation over +-2048 A (MODEL.md §5), with wheelset
+ * oscillations of 0.2-1.5 A (0.043 A per kN m x 5-35 kN m, MODEL.md §4) and the interference a
+ * drive shows. Printed: detection probability against SNR, frequency tolerance across the band of
+ * wear, growing/decaying oscillations, minimum duration; then the things that must raise nothing:
+ * noise alone, a healthy randomly excited resonance, inverter lines sweeping through the band,
+ * constant tones, commanded torque steps and ramps. A synthetic slip dip is flagged.
+ *
+ * SNR is the oscillation's power A^2/2 over the noise power (white + quantisation) in a 10 Hz band. */
+#include "check.h"
+#include "synth.h"
+
+#define FS  5000.0
+#define CAP 128
+
+static torsio_event ev[CAP];
+static double *xs;
+static float *qs;
+
+static torsio_detector *make(double min_duration)
+{
+    torsio_detect_config c;
+    torsio_detect_config_default(&c);
+    c.min_duration = min_duration;
+    int err;
+    torsio_detector *d = torsio_detect_create(&c, &err);
+    if (!d) {
+        fprintf(stderr, "create: %s\n", torsio_detect_strerror(err));
+        exit(1);
+    }
+    return d;
+}
+
+static size_t run(torsio_detector *d, size_t n)
+{
+    synth_quantise(xs, qs, n);
+    torsio_detect_reset(d);
+    return run_det(d, qs, n, 1, 4096, 0, ev, CAP);
+}
+
+static int64_t S(double t) { return (int64_t)(t * FS); }
+
+/* first TORSION raised in [lo, hi) s, or NULL */
+static const torsio_event *first_raised(size_t ne, int kind, double lo, double hi)
+{
+    for (size_t i = 0; i < ne; i++)
+        if (ev[i].phase == TORSIO_EV_RAISED && ev[i].kind == kind && ev[i].start >= S(lo) &&
+            ev[i].start < S(hi))
+            return &ev[i];
+    return NULL;
+}
+
+static const torsio_event *cleared_of(size_t ne, uint64_t id)
+{
+    for (size_t i = 0; i < ne; i++)
+        if (ev[i].phase == TORSIO_EV_CLEARED && ev[i].id == id)
+            return &ev[i];
+    return NULL;
+}
+
+static int raised_any(size_t ne)
+{
+    int c = 0;
+    for (size_t i = 0; i < ne; i++)
+        c += ev[i].phase == TORSIO_EV_RAISED;
+    return c;
+}
+
+int main(void)
+{
+    size_t nmax = (size_t)(120 * FS);
+    xs = malloc(sizeof(double) * nmax);
+    qs = malloc(sizeof(float) * nmax);
+    torsio_detector *d = make(0.1);
+    rng r = {2024};
+
+    /* 1. detection probability against SNR. (a) 1 s oscillations of 0.3 A (7.9 kN m at 52.9 Hz,
+     * above the 5 kN m limit) at random frequencies across the band of wear, noise raised from
+     * the default 0.5 A (below it the 1 A quantiser is not dithered enough and the small signal
+     * loses gain); (b) the default noise and the amplitude varied from below the limit up. */
+    printf("detection probability vs SNR, 1 s bursts at 52.9-65.1 Hz, 25 trials each\n");
+    printf("  A A    noise A rms  SNR dB  P_d    false  median latency ms\n");
+    static const double tab[][2] = {{0.3, 0.5}, {0.3, 0.7},  {0.3, 1.0}, {0.3, 1.4},  {0.3, 2.0},
+                                    {0.3, 2.8}, {0.15, 0.5}, {0.2, 0.5}, {0.25, 0.5}, {0.4, 0.5},
+                                    {0.6, 0.5}, {1.0, 0.5},  {1.5, 0.5}};
+    double pd_at[sizeof tab / sizeof tab[0]];
+    for (size_t s = 0; s < sizeof tab / sizeof tab[0]; s++) {
+        int hits = 0, fa = 0, trials = 25;
+        double lat[25];
+        int nl = 0;
+        double a = tab[s][0], sg = tab[s][1];
+        double snr = 10.0 * log10((a * a / 2.0) / ((sg * sg + 1.0 / 12.0) * 10.0 / (FS / 2.0)));
+        for (int k = 0; k < trials; k++) {
+            size_t n = (size_t)(8 * FS);
+            int dbg = getenv("DET_DEBUG") != NULL;
+            double f = 52.9 + (65.1 - 52.9) * rng_unif(&r);
+            synth_base(xs, n, 860, sg, &r);
+            synth_osc(xs, n, FS, f, a, 0.0, 5.0, 1.0, 0.03, 6.28 * rng_unif(&r));
+            size_t ne = run(d, n);
+            const torsio_event *e = first_raised(ne, TORSIO_EV_TORSION, 5.0, 6.2);
+            if (e) {
+                hits++;
+                lat[nl++] = (double)(e->start - S(5.0)) / FS * 1e3;
+            }
+            int fak = raised_any(ne) - (e ? 1 : 0) -
+                      (first_raised(ne, TORSIO_EV_WARNING, 5.0, 6.5) ? 1 : 0);
+            fa += fak;
+            for (size_t i = 0; dbg && fak && i < ne; i++)
+                printf("    f %.2f: kind %d phase %d at %.3f\n", f, ev[i].kind, ev[i].phase,
+                       (double)ev[i].start / FS);
+        }
+        for (int i = 0; i < nl; i++) /* sort latencies */
+            for (int j = i + 1; j < nl; j++)
+                if (lat[j] < lat[i]) {
+                    double t = lat[i];
+                    lat[i] = lat[j];
+                    lat[j] = t;
+                }
+        pd_at[s] = (double)hits / trials;
+        printf("  %.2f  %11.3f  %6.1f  %.2f  %5d  %8.0f\n", a, sqrt(sg * sg + 1.0 / 12.0), snr,
+               pd_at[s], fa, nl ? lat[nl / 2] : -1.0);
+        CHECK(fa == 0, "A %.2f noise %.2f: %d false alarms outside the burst", a, sg, fa);
+    }
+    CHECK(pd_at[0] >= 0.96, "P_d >= 0.96 at 0.3 A in the default noise (15.3 dB): %.2f", pd_at[0]);
+    CHECK(pd_at[1] >= 0.96, "P_d >= 0.96 at 12.5 dB: %.2f", pd_at[1]);
+    CHECK(pd_at[2] >= 0.8, "P_d >= 0.8 at 9.6 dB: %.2f", pd_at[2]);
+    CHECK(pd_at[6] <= 0.04, "below the limit (0.15 A < 0.19 A) not flagged: %.2f", pd_at[6]);
+    for (size_t s = 8; s < sizeof tab / sizeof tab[0]; s++)
+        CHECK(pd_at[s] >= 0.96, "P_d >= 0.96 at %.2f A in the default noise: %.2f", tab[s][0],
+              pd_at[s]);
+
+    /* 2. frequency tolerance across the band of wear; out-of-band tones not flagged */
+    printf(
+        "frequency tolerance (A = 0.5 A, default noise 0.5 A + 12-bit)\n  f Hz   flagged  f_est\n");
+    for (double f = 52.9; f <= 65.15; f += 12.2 / 8) {
+        size_t n = (size_t)(8 * FS);
+        synth_base(xs, n, 860, 0.5, &r);
+        synth_osc(xs, n, FS, f, 0.5, 0.0, 5.0, 1.5, 0.03, 1.0);
+        size_t ne = run(d, n);
+        const torsio_event *e = first_raised(ne, TORSIO_EV_TORSION, 5.0, 6.6);
+        const torsio_event *c = e ? cleared_of(ne, e->id) : NULL;
+        double fe = c ? c->freq_hz : (e ? e->freq_hz : 0.0);
+        printf("  %5.2f  %d        %.2f\n", f, e != NULL, fe);
+        CHECK(e != NULL, "%.2f Hz flagged", f);
+        CHECK(fabs(fe - f) < 0.6, "%.2f Hz estimated %.2f", f, fe);
+        if (c) {
+            double kNm = 0.5 / 0.043;
+            CHECK(c->axle_kNm > 0.6 * kNm && c->axle_kNm < 1.6 * kNm, "axle torque %.1f kN m",
+                  c->axle_kNm);
+        }
+    }
+    for (double f = 25.0; f <= 120.0; f += 95.0 / 4) {
+        if (f > 45 && f < 75)
+            continue;
+        size_t n = (size_t)(8 * FS);
+        synth_base(xs, n, 860, 0.5, &r);
+        synth_osc(xs, n, FS, f, 1.0, 0.0, 5.0, 1.5, 0.03, 1.0);
+        size_t ne = run(d, n);
+        printf("  %5.2f  %d        (out of band)\n", f, raised_any(ne) > 0);
+        CHECK(raised_any(ne) == 0, "out-of-band %.1f Hz raised", f);
+    }
+
+    /* 3. growing and decaying oscillations */
+    printf("growing / decaying (default noise)\n  g 1/s  A0 A   flagged  zeta_est  zeta_true\n");
+    static const double gg[][2] = {{2.0, 0.05}, {4.0, 0.03},  {6.0, 0.02}, {-2.0, 1.5},
+                                   {-4.0, 1.5}, {-30.0, 1.5}, {-60.0, 1.5}};
+    for (size_t k = 0; k < sizeof gg / sizeof gg[0]; k++) {
+        size_t n = (size_t)(9 * FS);
+        double g = gg[k][0], a0 = gg[k][1], dur = g > 0 ? log(1.5 / a0) / g : 2.0;
+        synth_base(xs, n, 860, 0.5, &r);
+        synth_osc(xs, n, FS, 53.5, a0, g, 5.0, dur, 0.0, 0.0);
+        size_t ne = run(d, n);
+        const torsio_event *e = first_raised(ne, TORSIO_EV_TORSION, 5.0, 5.0 + dur + 0.3);
+        const torsio_event *c = e ? cleared_of(ne, e->id) : NULL;
+        double zt = -g / (2 * M_PI * 53.5), ze = c ? c->zeta : (e ? e->zeta : NAN);
+        printf("  %5.0f  %.2f   %d        %8.4f  %8.4f\n", g, a0, e != NULL, ze, zt);
+        if (g > -10.0) {
+            CHECK(e != NULL, "g %.0f flagged", g);
+            if (g > 0)
+                CHECK(ze < 0.0, "growth seen as negative damping: %.4f", ze);
+            if (g > 0)
+                CHECK(count_raised(ev, ne, TORSIO_EV_SLIP, S(5.0), S(9.0)) >= 1,
+                      "self-excitation is slip evidence (g %.0f)", g);
+        } else {
+            CHECK(e == NULL, "strongly damped ring (g %.0f, zeta %.3f) flagged", g, zt);
+        }
+    }
+
+    /* 4. minimum duration */
+    printf("minimum duration (A = 0.6 A)\n  min_dur s  burst s  flagged\n");
+    static const double md[][3] = {{0.1, 0.03, 0}, {0.1, 0.06, 0}, {0.1, 0.4, 1}, {0.1, 1.0, 1},
+                                   {0.5, 0.2, 0},  {0.5, 0.35, 0}, {0.5, 1.0, 1}, {0.5, 2.0, 1}};
+    for (size_t k = 0; k < sizeof md / sizeof md[0]; k++) {
+        torsio_detector *dm = make(md[k][0]);
+        size_t n = (size_t)(9 * FS);
+        synth_base(xs, n, 860, 0.5, &r);
+        synth_osc(xs, n, FS, 55.0, 0.6, 0.0, 5.0, md[k][1], 0.0, 0.0);
+        size_t ne = run(dm, n);
+        int fl = first_raised(ne, TORSIO_EV_TORSION, 5.0, 9.0) != NULL;
+        printf("  %9.2f  %7.2f  %d\n", md[k][0], md[k][1], fl);
+        CHECK(fl == (int)md[k][2], "min_duration %.2f burst %.2f: flagged %d", md[k][0], md[k][1],
+              fl);
+        torsio_detect_destroy(dm);
+    }
+
+    /* 5. what must raise nothing */
+    int total_fa = 0;
+    printf("no flag expected:\n");
+    /* noise alone: 10 min */
+    for (int k = 0; k < 10; k++) {
+        size_t n = (size_t)(60 * FS);
+        synth_base(xs, n, 860, 0.5, &r);
+        size_t ne = run(d, n);
+        total_fa += raised_any(ne);
+        CHECK(raised_any(ne) == 0, "noise alone run %d raised %d", k, raised_any(ne));
+    }
+    printf("  noise alone, 10 x 60 s: %d\n", total_fa);
+    /* healthy randomly excited resonances */
+    static const double hr[][2] = {{0.05, 0.15}, {0.05, 0.3}, {0.08, 0.3}, {0.12, 0.5}};
+    for (size_t k = 0; k < sizeof hr / sizeof hr[0]; k++) {
+        size_t n = (size_t)(60 * FS);
+        synth_base(xs, n, 860, 0.5, &r);
+        synth_resonance(xs, n, FS, 53.0, hr[k][0], hr[k][1], &r);
+        size_t ne = run(d, n);
+        int t = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(60)),
+            w = count_raised(ev, ne, TORSIO_EV_WARNING, 0, S(60));
+        printf("  healthy resonance zeta %.2f rms %.2f A, 60 s: torsion %d warning %d\n", hr[k][0],
+               hr[k][1], t, w);
+        CHECK(t == 0 && w == 0, "healthy resonance zeta %.2f flagged", hr[k][0]);
+    }
+    /* inverter lines sweeping through the band (6 f1 and 12 f1 of a speed ramp) */
+    static const double sw[][4] = {{0.3, 30, 100, 10}, {1.5, 30, 100, 10}, {0.5, 100, 30, 5},
+                                   {1.0, 35, 85, 3},   {0.8, 40, 80, 2},   {1.0, 30, 110, 20}};
+    for (size_t k = 0; k < sizeof sw / sizeof sw[0]; k++) {
+        double dur = fabs(sw[k][2] - sw[k][1]) / sw[k][3];
+        size_t n = (size_t)((dur + 8) * FS);
+        synth_base(xs, n, 860, 0.5, &r);
+        synth_sweep(xs, n, FS, sw[k][0], sw[k][1], sw[k][2], 4.0, dur);
+        synth_sweep(xs, n, FS, 0.5 * sw[k][0], 2 * sw[k][1], 2 * sw[k][2], 4.0, dur);
+        size_t ne = run(d, n);
+        printf("  line %.1f A %g->%g Hz at %g Hz/s (+ 2nd harmonic): %d\n", sw[k][0], sw[k][1],
+               sw[k][2], sw[k][3], raised_any(ne));
+        CHECK(raised_any(ne) == 0, "sweeping line %zu raised %d", k, raised_any(ne));
+    }
+    /* constant tones, present throughout */
+    static const double ct[][2] = {{0.5, 55.0}, {1.5, 60.0}, {1.0, 64.0}, {0.3, 52.9}};
+    for (size_t k = 0; k < sizeof ct / sizeof ct[0]; k++) {
+        size_t n = (size_t)(90 * FS);
+        synth_base(xs, n, 860, 0.5, &r);
+        synth_osc(xs, n, FS, ct[k][1], ct[k][0], 0.0, 0.0, 90.0, 0.0, 0.0);
+        size_t ne = run(d, n);
+        printf("  constant tone %.1f A at %.1f Hz, 90 s: %d\n", ct[k][0], ct[k][1], raised_any(ne));
+        CHECK(raised_any(ne) == 0, "constant tone %zu raised %d", k, raised_any(ne));
+    }
+    /* commanded torque changes through the 150 Hz current loop: demand ramps (20 kN m/s motor
+     * side), protection ramps (-50 / +5 kN m/s), steps of 5..300 A */
+    {
+        torsio_drive dv;
+        torsio_drive_default(&dv);
+        double k = torsio_drive_torque_const(&dv); /* N m per A */
+        struct {
+            const char *what;
+            double t0, rise, delta;
+        } cm[] = {
+            {"demand ramp up 0->860 A", 3.0, 860.0 / (20e3 / k), 860.0},
+            {"protection ramp down", 5.0, 500.0 / (50e3 / k), -500.0},
+            {"protection ramp up", 6.0, 500.0 / (5e3 / k), 500.0},
+            {"step -300 A", 8.0, 0.0, -300.0},
+            {"step +50 A", 9.0, 0.0, 50.0},
+            {"step -5 A", 10.0, 0.0, -5.0},
+            {"step +20 A", 11.0, 0.0, 20.0},
+            {"demand ramp down", 12.0, 400.0 / (20e3 / k), -400.0},
+            {"short ramp -30 A in 50 ms", 13.5, 0.05, -30.0},
+        };
+        size_t n = (size_t)(16 * FS);
+        for (size_t i = 0; i < n; i++)
+            xs[i] = 100.0;
+        for (size_t j = 0; j < sizeof cm / sizeof cm[0]; j++)
+            synth_ramp(xs, n, FS, cm[j].t0, cm[j].rise, cm[j].delta);
+        synth_loop(xs, n, FS, 150.0);
+        for (size_t i = 0; i < n; i++)
+            xs[i] += 0.5 * rng_gauss(&r);
+        size_t ne = run(d, n);
+        printf("  commanded ramps and steps (k = %.2f N m/A), 16 s: %d\n", k, raised_any(ne));
+        for (size_t i = 0; i < ne; i++)
+            if (ev[i].phase == TORSIO_EV_RAISED)
+                printf("    raised kind %d at %.3f s\n", ev[i].kind, (double)ev[i].start / FS);
+        CHECK(raised_any(ne) == 0, "commanded changes raised %d", raised_any(ne));
+    }
+
+    /* 6. a synthetic slip dip: i1q falls 5 A within 70 ms (MODEL.md §4) and stays down */
+    {
+        int hits = 0;
+        double lat_max = 0;
+        for (int k = 0; k < 10; k++) {
+            size_t n = (size_t)(8 * FS);
+            synth_base(xs, n, 860, 0.5, &r);
+            synth_ramp(xs, n, FS, 5.0, 0.05 + 0.005 * k, -5.0);
+            size_t ne = run(d, n);
+            const torsio_event *e = first_raised(ne, TORSIO_EV_SLIP, 5.0, 5.3);
+            if (e) {
+                hits++;
+                double l = (double)(e->start - S(5.0)) / FS;
+                if (l > lat_max)
+                    lat_max = l;
+            }
+            CHECK(count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(8)) == 0, "slip dip raised torsion");
+        }
+        printf("synthetic slip dip (-5 A in 50-95 ms): %d/10 flagged, latency <= %.0f ms\n", hits,
+               lat_max * 1e3);
+        CHECK(hits == 10, "slip dips flagged %d/10", hits);
+        CHECK(lat_max < 0.15, "slip latency %.3f s", lat_max);
+    }
+    torsio_detect_destroy(d);
+    free(xs);
+    free(qs);
+    return check_report();
+}
