@@ -60,16 +60,22 @@ static void usage(FILE *f)
         "                      with constant magnetising current id0 (motoring assumed). Only "
         "this\n"
         "                      i1q (and --reference) is fed to the detector, not an i1d.\n"
+        "                      (tests/cli/phases_test.c: modulation within 3 %% with f1 sweeping\n"
+        "                      10 -> 90 Hz; see cli/phases.h for the method)\n"
         "  --id0 A             magnetising current for --phases (default: the drive's\n"
         "                      psi2_ref/Lh, 320 A for the embedded drive; 0: i1q = |i|)\n"
-        "  --no-sidecar        ignore FILE.json next to an audio file\n\n"
+        "  --no-sidecar        ignore FILE.json next to an audio file\n\n");
+    fprintf(
+        f,
         "detector:\n"
         "  --drive d.json      drive description, or default|worn (default: the drive recorded in\n"
         "                      the sidecar of a simulated trace, else the embedded drive)\n"
         "  --false-alarm PER_H false-alarm target [1/h] (default 0.1)\n"
         "  --min-axle KNM      torsion flag limit on the axle-torque amplitude (default 5)\n"
         "  --min-amp A         torsion flag limit on the i1q amplitude instead\n"
-        "  --min-duration S    minimum oscillation duration (default 0.1)\n\n"
+        "  --min-duration S    minimum oscillation duration (default 0.1)\n\n");
+    fprintf(
+        f,
         "output (stdout):\n"
         "  CSV with the header\n"
         "    phase,id,kind,start,end,t_start,t_end,onset,t_onset,freq_hz,amp_A,axle_kNm,zeta,\n"
@@ -82,11 +88,12 @@ static void usage(FILE *f)
         "  From a file: one row per completed event (phase \"cleared\"), in order of start,\n"
         "  printed when the whole file has been read (events still raised at the end are closed\n"
         "  there). Live ('-' or --stream): a \"raised\" row the moment a flag goes up (end -1,\n"
-        "  t_end empty) and a \"cleared\" row with the same id when it goes down, flushed at "
-        "once.\n"
+        "  t_end empty) and a \"cleared\" row with the same id when it goes down, flushed at\n"
+        "  once (rows printed stay if the stream later turns out bad; the exit status tells).\n"
         "  --json              JSON Lines with the same fields (end and t_end null while raised)\n"
         "  --plot FILE.png     i1q (min/max/mean per bucket), tracked frequency and amplitude\n"
-        "                      every 10 ms, flags shaded; sidecar labels as strips on top\n"
+        "                      every 10 ms (coarser and peak-held beyond 20000 points), flags\n"
+        "                      shaded; sidecar labels as strips on top\n"
         "  --quiet             no summary line on stderr\n\n"
         "exit status: 0 the run completed (with or without events), 1 bad input or data,\n"
         "2 usage error.\n");
@@ -217,6 +224,10 @@ static void plot_merge(plotter *p)
         c.lo = a.lo < b.lo ? a.lo : b.lo;
         c.hi = a.hi > b.hi ? a.hi : b.hi;
         c.mean = 0.5f * (a.mean + b.mean);
+        /* Peak hold, so that a short oscillation stays visible in an hours-long plot. */
+        c.amp = a.amp > b.amp ? a.amp : b.amp;
+        c.axle = a.axle > b.axle ? a.axle : b.axle;
+        c.noise = 0.5f * (a.noise + b.noise);
         p->pt[m++] = c;
     }
     if (p->n % 2)

@@ -1,4 +1,4 @@
-/* Helpers of the tests that run the real torsio program: a scratch directory, signal and file
+/* (Include check.h first.) Helpers of the tests that run the real torsio program: a scratch directory, signal and file
  * writers, and running a command line with its stdout, stderr and exit status captured. */
 #ifndef TORSIO_TESTS_CLI_COMMON_H
 #define TORSIO_TESTS_CLI_COMMON_H
@@ -66,6 +66,9 @@ static inline int cli_run(const char *pre, const char *args)
     cli_slurp("stderr.txt", cli_errtxt, sizeof cli_errtxt);
     remove(cli_path("stdout.txt"));
     remove(cli_path("stderr.txt"));
+    /* In a sanitizer build, a report on stderr is a failure whatever the exit status. */
+    CHECK(strstr(cli_errtxt, "Sanitizer") == NULL && strstr(cli_errtxt, "runtime error") == NULL,
+          "%s: sanitizer report: %.2000s", args, cli_errtxt);
     if (st == -1 || !WIFEXITED(st))
         return -1;
     return WEXITSTATUS(st);

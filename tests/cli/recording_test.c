@@ -199,6 +199,16 @@ static void test_no_sidecar(void)
     read_all(r, 512, 3000, sc, 3 * 100.0 / 32768.0, "PCM16 x --scale");
     torsio_rec_close(r);
 
+    /* Another container libsndfile knows. */
+    write_audio("plain.aiff", SF_FORMAT_AIFF | SF_FORMAT_PCM_16, 2, 3000, 4000);
+    torsio_rec_opts oa = {0};
+    torsio_recording *ra = open_ok("plain.aiff", &oa);
+    if (ra) {
+        CHECK(strcmp(torsio_rec_format(ra), "AIFF") == 0, "format %s", torsio_rec_format(ra));
+        double one[2] = {1, 1};
+        read_all(ra, 100, 3000, one, 3.0 / 32768.0, "AIFF PCM16");
+        torsio_rec_close(ra);
+    }
     /* --rate overrides the header. */
     o.rate = 5000;
     r = open_ok("plain.wav", &o);
