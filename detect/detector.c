@@ -130,6 +130,7 @@ struct torsio_detector {
     double hdec2[MAX_BINS + N_GUARD]; /* |H_dec(f)|^2 at each bin */
     int NF;                           /* FFT length */
     int fft_lo, fft_hi;               /* bins used for the noise floor */
+    int fft_nlo, fft_nhi;             /* bins near the band (+-15 Hz), for line tracking */
     float fwin[NFFT_MAX];
     float fginv[NFFT_MAX / 2 + 1]; /* 1 / |H_dec|^2 per FFT bin */
     double fft_norm;               /* fd * sum(fwin^2) */
@@ -174,6 +175,12 @@ struct torsio_detector {
     int64_t nfft;
     double S_in; /* input-referred two-sided noise PSD [A^2/Hz] */
     double fft_peak_hz;
+    float fft_hist[6]; /* strongest peak near the band per FFT frame [Hz], 0: none */
+    int fft_hist_i;
+    double sweep_hz,
+        sweep_slope;  /* a line drifting steadily near the band [Hz], [Hz/s]; 0 if none */
+    int64_t sweep_at; /* decimated index of the newest frame's centre */
+    int64_t nbg;      /* background updates */
     /* slip */
     double mq_acc, md_acc;
     int m_cnt;
@@ -442,6 +449,8 @@ static int plan_dsp(torsio_detector *det)
     }
     det->fft_lo = (int)ceil(10.0 * NF / fd);
     det->fft_hi = (int)floor(fmin(0.35 * fd, 2.5 * det->band_hi) * NF / fd);
+    det->fft_nlo = (int)fmax(1.0, floor((det->band_lo - 15.0) * NF / fd));
+    det->fft_nhi = (int)fmin(NF / 2 - 1, ceil((det->band_hi + 15.0) * NF / fd));
     free(h);
     return 0;
 }
@@ -829,6 +838,51 @@ static void do_fft(torsio_detector *det)
     } else {
         det->fft_peak_hz = 0.0;
     }
+    /* line tracking near the band: the strongest narrow peak there, frame by frame */
+    {
+        int kb = -1;
+        double pb = 0.0;
+        for (int k = det->fft_nlo; k <= det->fft_nhi; k++) {
+            double p = pw(det->fout[k]) * (double)det->fginv[k];
+            if (p > pb) {
+                pb = p;
+                kb = k;
+            }
+        }
+        float fh = 0.0f;
+        if (kb > 0 && kb < NF / 2 && pb > 30.0 * med) {
+            double la = log(pw(det->fout[kb - 1]) + 1e-30), lb = log(pw(det->fout[kb]) + 1e-30),
+                   lc = log(pw(det->fout[kb + 1]) + 1e-30);
+            double den = la - 2 * lb + lc, dl = den < 0 ? 0.5 * (la - lc) / den : 0.0;
+            fh = (float)((kb + dl) * det->fd / NF);
+        }
+        det->fft_hist[det->fft_hist_i] = fh;
+        det->fft_hist_i = (det->fft_hist_i + 1) % 6;
+        det->sweep_hz = 0.0;
+        /* the last 4 frames (1.5 s apart at the ends), all with a peak, on a straight line */
+        double t[4], f[4], st = 0, sf = 0, stt = 0, stf = 0;
+        int ok = det->nfft >= 3;
+        for (int i = 0; ok && i < 4; i++) {
+            f[i] = det->fft_hist[(det->fft_hist_i + 2 + i) % 6];
+            t[i] = i * 0.5 * NF / det->fd;
+            ok = f[i] > 0.0f;
+            st += t[i];
+            sf += f[i];
+            stt += t[i] * t[i];
+            stf += t[i] * f[i];
+        }
+        if (ok) {
+            double b = (4 * stf - st * sf) / (4 * stt - st * st), a = (sf - b * st) / 4, res = 0;
+            for (int i = 0; i < 4; i++)
+                res += (f[i] - a - b * t[i]) * (f[i] - a - b * t[i]);
+            res = sqrt(res / 4);
+            if (fabs(b) > 0.7 && res < 0.6) {
+                det->sweep_hz = a + b * t[3];
+                det->sweep_slope = b;
+                det->sweep_at = det->ndec - NF / 2;
+            }
+        }
+    }
     det->nfft++;
 }
 
@@ -907,8 +961,8 @@ static void line_test(torsio_detector *det, double pn)
 }
 
 /* Sustained exponential growth of the amplitude over the last 12 blocks (~0.5 s): the
- * log-amplitude rises with a least-squares slope above g_min [1/s] and stays close to the
- * straight line (rms residual below 0.2). A tone switched on jumps once and stays flat, which
+ * log-amplitude rises with a least-squares slope above g_min [1/s], in both halves above
+ * g_min / 2, and stays close to the straight line (rms residual below 0.2). A tone switched on jumps once and stays flat, which
  * the lag correlation alone would read as growth; the residual of that shape is large. */
 static int growth_sustained(const torsio_detector *det, double pn, double g_min)
 {
@@ -918,7 +972,7 @@ static int growth_sustained(const torsio_detector *det, double pn, double g_min)
     double la[NG], st = 0, sy = 0, stt = 0, sty = 0;
     for (int i = 0; i < NG; i++) {
         int j = (det->hist_i - NG + i + 2 * HIST) % HIST;
-        if (!det->hv[j] || (double)det->ha[j] < 3.0 * sqrt(pn))
+        if (!det->hv[j] || (double)det->ha[j] < 2.5 * sqrt(pn))
             return 0;
         la[i] = log((double)det->ha[j]);
         st += i;
@@ -931,7 +985,16 @@ static int growth_sustained(const torsio_detector *det, double pn, double g_min)
     for (int i = 0; i < NG; i++)
         res += (la[i] - a - b * i) * (la[i] - a - b * i);
     res = sqrt(res / NG);
-    return b / hop_s > g_min && res < 0.2;
+    if (!(b / hop_s > g_min && res < 0.2))
+        return 0;
+    for (int h = 0; h < 2; h++) { /* slope of each half (6 points at t = -2.5 .. 2.5) */
+        const double *y = la + h * (NG / 2);
+        double sl = (-2.5 * y[0] - 1.5 * y[1] - 0.5 * y[2] + 0.5 * y[3] + 1.5 * y[4] + 2.5 * y[5]) /
+                    17.5 / hop_s;
+        if (sl < 0.5 * g_min)
+            return 0;
+    }
+    return 1;
 }
 
 static double zeta_from_d(const torsio_detector *det, double f, double zeta)
@@ -1023,7 +1086,9 @@ static void on_block(torsio_detector *det, outbuf *o)
     double lam = det->amp_lim > 0 ? det->amp_lim * det->amp_lim / pn : 16.0;
     if (lam < 4.0)
         lam = 4.0; /* at very small limits design for a clearly visible tone */
-    double a_bg = blk < 40 ? 1.0 / (double)(blk + 1) : (det->H / det->fd) / 30.0;
+    double a_bg = fmax(1.0 / (double)(det->nbg + 1), (det->H / det->fd) / 30.0);
+    if (!det->transient)
+        det->nbg++;
     double a_r = fmin(1.0, (det->H / det->fd) / 2.0);
     int any_line_masked = 0;
     for (int b = 0; b < M; b++) {
@@ -1086,6 +1151,12 @@ static void on_block(torsio_detector *det, outbuf *o)
     if (det->hist_n < HIST)
         det->hist_n++;
     line_test(det, pn);
+    if (det->sweep_hz > 0.0) { /* a drifting line seen by the wideband spectra, extrapolated */
+        double fl =
+            det->sweep_hz + det->sweep_slope * (double)(det->ndec - det->sweep_at) / det->fd;
+        if (fabs(fpk - fl) < 4.0)
+            det->is_line = 1;
+    }
     int recent = hist_fit(det, 12, pn).n;
     if (any_line_masked)
         det->is_line = 1;

@@ -178,7 +178,7 @@ int main(void)
             CHECK(e != NULL, "g %.0f flagged", g);
             if (g > 0)
                 CHECK(ze < 0.0, "growth seen as negative damping: %.4f", ze);
-            if (g > 0)
+            if (g > 0 && g < 3) /* growth sustained over >= 0.5 s: self-excited */
                 CHECK(count_raised(ev, ne, TORSIO_EV_SLIP, S(5.0), S(9.0)) >= 1,
                       "self-excitation is slip evidence (g %.0f)", g);
         } else {

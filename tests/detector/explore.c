@@ -5,7 +5,7 @@
 int main(int argc, char **argv)
 {
     int scen = argc > 1 ? atoi(argv[1]) : 0;
-    double fs = 5000, T = 12;
+    double fs = 5000, T = argc > 2 ? atof(argv[2]) : 12;
     size_t n = (size_t)(fs * T);
     double *x = malloc(sizeof(double) * n);
     float *q = malloc(sizeof(float) * n);
@@ -27,6 +27,11 @@ int main(int argc, char **argv)
         synth_ramp(x, n, fs, 7, 0.0, 40);
         synth_loop(x, n, fs, 150);
         break;
+    case 10:
+        synth_sweep(x, n, fs, 0.8, 40, 80, 1, 20);
+        synth_sweep(x, n, fs, 0.4, 80, 160, 1, 20);
+        break;
+    case 11: synth_osc(x, n, fs, 52.9, 0.3, 0, 0, 60, 0, 0); break;
     case 8: synth_ramp(x, n, fs, 5, 0.07, -5); break;
     }
     synth_quantise(x, q, n);
