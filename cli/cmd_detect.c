@@ -447,8 +447,8 @@ static int write_plot(const char *png, const plotter *p, const evlist *evs,
             "set terminal pngcairo size 1400,1000 font 'sans,11'\n"
             "set output '%s'\n"
             "set multiplot layout 3,1 title \"%s\\n{/*0.8 flags: torsion shaded red, slip "
-            "(blue) and warning (orange) as lanes at the bottom; sidecar labels as strips on "
-            "top}\"\n"
+            "(blue) and warning (orange) as lanes at the bottom; sidecar labels as lanes on "
+            "top (slip, torsion)}\"\n"
             "set grid\nset xrange [%.6f:%.6f]\nset key top left opaque\nset lmargin 12\n",
             tmp_png, title, tmin, tmax > tmin ? tmax : tmin + 1.0);
     int nobj = 0;
@@ -473,7 +473,9 @@ static int write_plot(const char *png, const plotter *p, const evlist *evs,
         const char *c = strstr(lab[i].kind, "slip")   ? "#1f77b4"
                         : strstr(lab[i].kind, "tors") ? "#d62728"
                                                       : "#555555";
-        shade(s, &nobj, lab[i].t0, lab[i].t1, c, 0.93, 1.0, 0.7);
+        /* One lane per kind at the top: slip, torsion, anything else. */
+        double y1 = strstr(lab[i].kind, "slip") ? 1.0 : strstr(lab[i].kind, "tors") ? 0.93 : 0.86;
+        shade(s, &nobj, lab[i].t0, lab[i].t1, c, y1 - 0.07, y1, 0.7);
     }
     fprintf(s,
             "set ylabel 'i1q [A]'\nset format x ''\n"
