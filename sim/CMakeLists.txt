@@ -1,4 +1,21 @@
-# sim/: the nonlinear drive-chain model of MODEL.md, integrated with CVODE. (Being built.)
-add_library(torsio_sim_cli STATIC cmd_stub.c)
-target_link_libraries(torsio_sim_cli PUBLIC torsio_detect torsio_cliutil)
+# sim/: the nonlinear drive-chain model of MODEL.md integrated with CVODE, sensors, truth and
+# labels, trace files (libsndfile + sidecar JSON). torsio_sim is the in-process library (header
+# include/torsio/sim.h) that datasets/, bench/ and tests link; torsio_sim_cli holds the
+# subcommands sim, plot and demo for the torsio program.
+add_library(torsio_sim STATIC model.c scenario.c run.c post.c trace.c)
+add_library(torsio::sim ALIAS torsio_sim)
+target_include_directories(torsio_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                      PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+find_package(Threads REQUIRED)
+target_link_libraries(torsio_sim
+  PUBLIC torsio_detect
+  PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
+          SUNDIALS::sunlinsoldense_shared PkgConfig::FFTW3 PkgConfig::SNDFILE PkgConfig::CJSON
+          Threads::Threads m)
+torsio_strict(torsio_sim)
+
+add_library(torsio_sim_cli STATIC cmd_sim.c cmd_plot.c cmd_demo.c plot.c demo_detect.c)
+target_include_directories(torsio_sim_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(torsio_sim_cli PUBLIC torsio_sim torsio_detect torsio_cliutil
+                                     PRIVATE PkgConfig::CJSON m)
 torsio_strict(torsio_sim_cli)

@@ -1,0 +1,326 @@
+/* torsio simulator: the nonlinear drive chain of ../shared/MODEL.md §1-§5 (hollow-shaft drive,
+ * wheel-rail adhesion per wheel with Level schedules, vehicle, induction motor in flux form with
+ * field-oriented control, speed-based anti-slip protection, sensors) integrated with CVODE, plus
+ * the offline ground truth and labels of §7 and the trace files of DESIGN.md (FLAC/WAV through
+ * libsndfile with a sidecar JSON). A scenario (this header) and a drive (torsio/drive.h) go in; a
+ * result with per-channel float arrays at the output rate, labels, the anti-slip detection time
+ * and the solver statistics comes out.
+ *
+ * Threads: every call is reentrant (CVODE contexts are per run; the FFTW planner is serialised
+ * internally), so several scenarios may run in parallel threads. */
+#ifndef TORSIO_SIM_H
+#define TORSIO_SIM_H
+
+#include "torsio/drive.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define TORSIO_SIM_VERSION 1 /* trace sidecar "sim_version"; bumped when the model changes */
+
+/* Error codes; 0 is success; codes are only ever appended. */
+typedef enum torsio_sim_err {
+    TORSIO_SIM_OK = 0,
+    TORSIO_SIM_ERR_IO = 1,        /* a file cannot be read or written */
+    TORSIO_SIM_ERR_JSON = 2,      /* malformed JSON */
+    TORSIO_SIM_ERR_UNKNOWN = 3,   /* a key the scenario does not have */
+    TORSIO_SIM_ERR_TYPE = 4,      /* a value of the wrong JSON type */
+    TORSIO_SIM_ERR_NONFINITE = 5, /* NaN or infinite value */
+    TORSIO_SIM_ERR_RANGE = 6,     /* value outside its allowed range */
+    TORSIO_SIM_ERR_ARG = 7,       /* NULL or inconsistent argument */
+    TORSIO_SIM_ERR_NOMEM = 8,     /* allocation failed */
+    TORSIO_SIM_ERR_SOLVER = 9,    /* CVODE failed (message has the simulated time and reason) */
+    TORSIO_SIM_ERR_INIT = 10,     /* no consistent initial state (e.g. start torque > adhesion) */
+    TORSIO_SIM_ERR_FORMAT = 11,   /* unsupported output extension or trace layout */
+    TORSIO_SIM_ERR_DRIVE = 12     /* the drive description is invalid */
+} torsio_sim_err;
+
+/* Message for a code; never NULL. */
+const char *torsio_sim_strerror(int err);
+
+/* ---- channels ---------------------------------------------------------------------------- */
+
+/* Every channel a run produces, in the order they are written. The first five are what a drive
+ * controller measures (MODEL.md §5); the rest are ground truth (§7). */
+typedef enum torsio_sim_channel {
+    TORSIO_CH_I1Q,          /* measured i1q: noise, ADC, 6 f1 lines [A] */
+    TORSIO_CH_I1D,          /* measured i1d [A] */
+    TORSIO_CH_I1Q_REF,      /* current reference i1q* [A] */
+    TORSIO_CH_I1D_REF,      /* current reference i1d* [A] */
+    TORSIO_CH_OMEGA_R_MEAS, /* encoder rotor speed [rad/s] */
+    TORSIO_CH_V,            /* vehicle speed [m/s] */
+    TORSIO_CH_OMEGA_R,      /* rotor [rad/s] */
+    TORSIO_CH_OMEGA_G,      /* gear stage, motor side [rad/s] */
+    TORSIO_CH_OMEGA_HS,     /* hollow shaft [rad/s] */
+    TORSIO_CH_OMEGA_WL,     /* left wheel [rad/s] */
+    TORSIO_CH_OMEGA_WR,     /* right wheel [rad/s] */
+    TORSIO_CH_W_L,          /* slip velocity left r_w omega - v [m/s] */
+    TORSIO_CH_W_R,          /* slip velocity right [m/s] */
+    TORSIO_CH_S_L,          /* creep left [-] */
+    TORSIO_CH_S_R,          /* creep right [-] */
+    TORSIO_CH_MU_L,         /* adhesion coefficient left [-] */
+    TORSIO_CH_MU_R,         /* adhesion coefficient right [-] */
+    TORSIO_CH_DMU_L,        /* dmu/ds left [-] */
+    TORSIO_CH_DMU_R,        /* dmu/ds right [-] */
+    TORSIO_CH_LEVEL_L,      /* adhesion Level left [-] */
+    TORSIO_CH_LEVEL_R,      /* adhesion Level right [-] */
+    TORSIO_CH_Q_L,          /* relative wheel-load variation left [-] */
+    TORSIO_CH_Q_R,          /* relative wheel-load variation right [-] */
+    TORSIO_CH_M_S,          /* axle torque [N m] */
+    TORSIO_CH_M_M,          /* motor air-gap torque [N m] */
+    TORSIO_CH_M_REF,        /* torque command M* after demand and anti-slip [N m] */
+    TORSIO_CH_I1Q_TRUE,     /* i1q in the true rotor-flux frame, noise free [A] */
+    TORSIO_CH_I1D_TRUE,     /* i1d in the true rotor-flux frame [A] */
+    TORSIO_CH_F1,           /* stator frequency [Hz] */
+    TORSIO_CH_ANTISLIP,     /* anti-slip state (enum torsio_antislip_state) [-] */
+    TORSIO_CH_TORSION_ENV,  /* envelope of the band-passed axle torque [N m] */
+    TORSIO_CH_TORSION_FREQ, /* its instantaneous frequency [Hz] */
+    TORSIO_CH_COUNT
+} torsio_sim_channel;
+
+/* Name ("i1q", ...) and unit ("A", ...) of a channel; NULL for an invalid index. */
+const char *torsio_sim_channel_name(int ch);
+const char *torsio_sim_channel_unit(int ch);
+/* Index of a channel by name, or -1. */
+int torsio_sim_channel_index(const char *name);
+
+/* Anti-slip protection states (channel TORSIO_CH_ANTISLIP). */
+typedef enum torsio_antislip_state {
+    TORSIO_AS_NORMAL = 0,    /* torque follows the demand */
+    TORSIO_AS_DELAY = 1,     /* slip detected, reaction delay running */
+    TORSIO_AS_RAMP_DOWN = 2, /* torque ramping down */
+    TORSIO_AS_ZERO = 3,      /* torque at zero, waiting for the release slip */
+    TORSIO_AS_HOLD = 4,      /* released, holding */
+    TORSIO_AS_RAMP_UP = 5    /* ramping back up */
+} torsio_antislip_state;
+
+/* ---- scenario ---------------------------------------------------------------------------- */
+
+#define TORSIO_SIM_MAX_POINTS 16
+#define TORSIO_SIM_MAX_LINES  4
+
+typedef enum torsio_basis { TORSIO_BASIS_TIME = 0, TORSIO_BASIS_DISTANCE = 1 } torsio_basis;
+
+/* Adhesion Level along the run for one wheel: the Level is point[0].level until point[1].at,
+ * then changes to point[1].level (a step, or linearly over "ramp" time or distance), and so on.
+ * "at" is a time [s] or a distance [m] from the start, ascending. */
+typedef struct torsio_level_point {
+    double at;    /* [s] or [m] */
+    double level; /* [0, 1] */
+} torsio_level_point;
+
+typedef enum torsio_sim_adhesion {
+    TORSIO_SIM_ADH_DRIVE = -1, /* the drive's law */
+    TORSIO_SIM_ADH_DEXP = 0,   /* seed double exponential */
+    TORSIO_SIM_ADH_POLACH = 1, /* Polach 2005 */
+    TORSIO_SIM_ADH_NONE = 2    /* no contact: free wheels (tests) */
+} torsio_sim_adhesion;
+
+typedef enum torsio_sim_motor {
+    TORSIO_SIM_MOTOR_FOC = 0,   /* induction motor with field-oriented control */
+    TORSIO_SIM_MOTOR_TORQUE = 1 /* ideal torque source M_M = M* (tests, references) */
+} torsio_sim_motor;
+
+typedef struct torsio_scenario {
+    char name[64];   /* free text */
+    double duration; /* simulated time (0, 36000] [s] */
+    double v0;       /* start speed [0, 100] [m/s] */
+    double M_start;  /* torque at t = 0, motor side [N m]; < 0: the demand */
+    double M_demand; /* traction demand, motor side [N m]; < 0: the drive's M_max */
+    double grade;    /* track gradient, rise over run, [-0.1, 0.1] [-] */
+    torsio_basis level_basis;
+    double level_ramp;                                   /* transition length [s] or [m], >= 0 */
+    int n_points[2];                                     /* per wheel (left, right), >= 1 */
+    torsio_level_point points[2][TORSIO_SIM_MAX_POINTS]; /* per wheel */
+    int adhesion;                                        /* enum torsio_sim_adhesion */
+    int motor;                                           /* enum torsio_sim_motor */
+    /* control overrides (< 0: the drive's value) */
+    int ideal_orient; /* 1 ideal orientation, 0 observer, -1 drive */
+    int speed_ff;     /* 1 on, 0 off, -1 drive */
+    double tau_speed; /* [s], < 0 drive */
+    /* excitation */
+    double q_rms;  /* wheel-load variation rms [-]; < 0 drive */
+    double q_fmax; /* its band edge [Hz]; < 0 drive */
+    double q_corr; /* correlation of left and right variation [0, 1] (MODEL.md: independent, 0) */
+    double axle_twist0; /* extra initial axle twist [rad] (free-oscillation tests), default 0 */
+    /* anti-slip protection; thresholds < 0 take the drive's values */
+    int antislip;        /* 1 enabled, 0 off */
+    double as_w_trigger; /* [m/s] */
+    int as_use_accel;    /* 1: also trigger on measured wheel acceleration (as_a_trigger); 0: not
+                            (default: MODEL.md §4 lists the slip-velocity trigger only) */
+    double as_a_trigger; /* [m/s^2] */
+    double as_delay;     /* [s] */
+    double as_ramp_down; /* [N m/s] */
+    double as_w_release; /* [m/s] */
+    double as_hold;      /* [s] */
+    double as_ramp_up;   /* [N m/s] */
+    /* sensors (MODEL.md §5) */
+    double fs;                           /* output/sample rate [100, 100000] [Hz] */
+    double noise_A;                      /* current noise rms [A] */
+    int adc_bits;                        /* ADC resolution [1, 24]; 0: no quantisation */
+    double adc_range;                    /* ADC full scale +-range [A] */
+    int n_lines;                         /* interference lines at k 6 f1, k = 1..n */
+    double line_A[TORSIO_SIM_MAX_LINES]; /* their amplitudes in i1q and i1d [A] */
+    double enc_ppr;                      /* encoder pulses per revolution (x4 counted) */
+    double enc_window;                   /* pulse-counting window [s] */
+    double enc_noise;                    /* added speed noise rms [rad/s] */
+    /* labels (MODEL.md §7) */
+    double torsion_threshold; /* A_th [N m] */
+    double torsion_band;      /* band-pass half width around the predicted mode [Hz] */
+    /* solver */
+    double rtol;          /* CVODE relative tolerance */
+    double max_step;      /* [s], 0: CVODE's choice */
+    uint64_t seed;        /* random seed: the same scenario and seed give identical output */
+    int channel_mask_set; /* 0: write all channels */
+    unsigned char channel[TORSIO_CH_COUNT]; /* 1: write this channel (when mask set) */
+} torsio_scenario;
+
+/* The embedded seed scenario of MODEL.md §9: 20 s from 5 m/s at maximum torque, both wheels
+ * Level 1, dropping to 0.25 at t = 10 s; slow anti-slip protection; 5 kHz output. */
+void torsio_scenario_default(torsio_scenario *sc);
+
+/* Set the Level after the drop: every schedule point after the first, on both wheels, gets L
+ * (1 means no drop). Returns 0, or TORSIO_SIM_ERR_RANGE if L is not in [0, 1]. */
+int torsio_scenario_set_drop_level(torsio_scenario *sc, double L);
+
+/* The fast protection of MODEL.md §4: trigger 0.5 m/s, delay 20 ms. */
+void torsio_scenario_fast_antislip(torsio_scenario *sc);
+
+/* Check every value; 0 or a code with the offending key and reason in msg (may be NULL). */
+int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t msg_len);
+
+/* Parse JSON text: keys absent keep the embedded default; every key present is checked (unknown
+ * key, wrong type, non-finite, out of range: an error naming the key). On failure *sc is
+ * untouched. Keys: see torsio_scenario_to_json, which writes every one. */
+int torsio_scenario_from_json(const char *text, torsio_scenario *sc, char *msg, size_t msg_len);
+/* Read a file and parse it. */
+int torsio_scenario_load(const char *path, torsio_scenario *sc, char *msg, size_t msg_len);
+/* Serialise every key; malloc'd string (caller frees), NULL on allocation failure. */
+char *torsio_scenario_to_json(const torsio_scenario *sc);
+
+/* ---- result ------------------------------------------------------------------------------ */
+
+typedef enum torsio_label_kind {
+    TORSIO_LABEL_SLIP = 0,
+    TORSIO_LABEL_TORSION = 1
+} torsio_label_kind;
+
+typedef struct torsio_sim_label {
+    int kind;             /* enum torsio_label_kind */
+    double start, end;    /* [s] */
+    int64_t start_sample; /* first sample inside */
+    int64_t end_sample;   /* one past the last sample inside */
+} torsio_sim_label;
+
+typedef struct torsio_sim_stats {
+    long steps, rhs_evals, jac_evals, rhs_evals_jac, nonlin_iters, nonlin_fails, err_fails;
+    long reinits, roots;
+    double last_step; /* [s] */
+    double wall;      /* wall-clock time of the integration [s] (not written to traces) */
+} torsio_sim_stats;
+
+typedef struct torsio_sim_truth {
+    double peak_slip_velocity; /* max over wheels and time of r_w omega - v [m/s] */
+    double mode_freq_pred;     /* wheelset mode of the linearised free wheelset [Hz] */
+    double mode_freq;          /* frequency of the largest oscillation (median instantaneous
+                                  frequency where the envelope is within 3 dB of its peak), NaN
+                                  if the envelope never exceeds the threshold [Hz] */
+    double peak_axle_amp;      /* peak envelope of the dynamic axle torque [N m] */
+    double peak_axle_amp_t;    /* its time [s] */
+    double static_axle_torque; /* axle torque at t = 0 [N m] */
+    double iq_per_axle;        /* i1q (true, controller frame) amplitude per axle-torque
+                                  amplitude at the mode, while the torsion label is on [A/N m];
+                                  NaN without oscillation */
+    double id_per_axle;        /* same for i1d [A/N m] */
+    double iq_per_axle_pred;   /* torsio_modes' prediction [A/N m] */
+    double t_drop;             /* first Level change [s] (NaN if none) */
+    double diq_drop;           /* extreme change of 10 ms-averaged i1q within 150 ms of the
+                                  Level drop, against the 50 ms before [A] */
+    double did_drop;           /* same for i1d [A] */
+    double t_diq_drop;         /* time of that extreme i1q change [s] */
+    double t_did_drop;         /* time of that extreme i1d change [s] */
+} torsio_sim_truth;
+
+typedef struct torsio_sim_energy {
+    double work_motor;   /* integral of M_M omega_R [J] */
+    double dissipated;   /* in the chain's dampers [J] */
+    double contact;      /* delivered through the wheels to the rail, r_w T omega_W [J] */
+    double stored_start; /* kinetic + strain energy of the chain at t = 0 [J] */
+    double stored_end;   /* at the end [J] */
+} torsio_sim_energy;
+
+#define TORSIO_SIM_MAX_DETECT 32
+
+typedef struct torsio_sim_result {
+    double fs;                    /* sample rate [Hz] */
+    int64_t frames;               /* samples per channel */
+    float *data[TORSIO_CH_COUNT]; /* physical values, frames each; owned by the result */
+    int n_labels;
+    torsio_sim_label *labels;    /* owned */
+    double antislip_detect_time; /* first detection [s], NaN if never */
+    int n_detect;                /* all detections (re-triggers included) */
+    double detect_time[TORSIO_SIM_MAX_DETECT];
+    double antislip_min_torque; /* lowest command after the first detection [N m] */
+    torsio_sim_truth truth;
+    torsio_sim_energy energy;
+    torsio_sim_stats stats;
+    torsio_scenario scenario; /* copies of what was run */
+    torsio_drive drive;
+} torsio_sim_result;
+
+/* Run a scenario with a drive (NULL drive: the embedded default). On success *out is a new result
+ * the caller frees with torsio_sim_result_free, and 0 is returned. On failure *out is NULL, a
+ * code is returned and msg says why (solver failures give the simulated time and CVODE's
+ * reason). */
+int torsio_sim_run(const torsio_drive *d, const torsio_scenario *sc, torsio_sim_result **out,
+                   char *msg, size_t msg_len);
+
+/* Free a result; NULL is a no-op. */
+void torsio_sim_result_free(torsio_sim_result *r);
+
+/* ---- traces ------------------------------------------------------------------------------ */
+
+/* Write the selected channels (scenario mask; NULL-data channels skipped) to path, ".flac" (24-bit,
+ * per-channel scale) or ".wav" (32-bit float), and the sidecar JSON with the extension replaced
+ * by ".json". FLAC holds at most 8 channels per file: further channels go to "<stem>.aux1.flac",
+ * "<stem>.aux2.flac", ... listed in the sidecar under "extra_files" (the main file's channels are
+ * "channels"). Everything is written to temporary names and renamed at the end; on failure nothing
+ * is left. Returns 0 or a code with msg. */
+int torsio_sim_write(const torsio_sim_result *r, const char *path, char *msg, size_t msg_len);
+
+/* Sidecar path for a trace path (extension replaced by .json). Returns 0, -1 if it does not fit. */
+int torsio_trace_sidecar_path(const char *path, char *out, size_t len);
+
+/* A trace read back: every channel of the main file and extra files, in physical units. */
+typedef struct torsio_trace {
+    double fs;
+    int64_t frames;
+    int n_channels;
+    char (*names)[32]; /* n_channels names */
+    char (*units)[16]; /* n_channels units */
+    float **data;      /* n_channels arrays of frames */
+    int n_labels;
+    torsio_sim_label *labels;
+    double antislip_detect_time; /* NaN if none or absent */
+    double level_after;          /* Level of the left wheel at the end of the schedule (NaN if
+                                    unknown), for legends */
+    double peak_slip_velocity;   /* from "truth", NaN if absent */
+    double mode_freq;
+    double peak_axle_amp;
+} torsio_trace;
+
+/* Read a trace (audio through libsndfile plus its sidecar). Returns 0 and a new trace, or a code
+ * and msg. Free with torsio_trace_free (NULL is a no-op). */
+int torsio_trace_read(const char *path, torsio_trace **out, char *msg, size_t msg_len);
+void torsio_trace_free(torsio_trace *t);
+/* The data of a channel by name, or NULL. */
+const float *torsio_trace_channel(const torsio_trace *t, const char *name);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

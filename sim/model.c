@@ -1,0 +1,569 @@
+/* The nonlinear drive-chain model of MODEL.md: hollow-shaft drive chain §1 (full, corrected
+ * equations, twists as states), adhesion per wheel §2 (torsio_adhesion_mu with Level schedules,
+ * wheel load Q0 (1 + q(t)) with independent band-limited q per wheel), vehicle §3, induction
+ * motor §4 in flux form in the controller's rotating frame (seed eqs 19-21 transformed by the
+ * frame angle; the outputs are the same as in the stator frame) with field-oriented control:
+ * current-model flux observer on the measured speed or ideal orientation, PI current controllers
+ * with decoupling and back-EMF feed-forward, voltage limit, field weakening, demand ramp with
+ * torque and power limits, and the anti-slip torque limit whose state changes only at events
+ * (run.c). Also: the consistent initial state, the seeded generator and band-limited noise. */
+#include "sim_internal.h"
+
+#include <fftw3.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define G_ACC 9.80665 /* standard gravity [m/s^2] */
+
+void sim_msg(char *msg, size_t len, const char *fmt, ...)
+{
+    if (!msg || !len)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, len, fmt, ap);
+    va_end(ap);
+}
+
+static pthread_mutex_t fftw_mutex = PTHREAD_MUTEX_INITIALIZER;
+void sim_fftw_lock(void) { pthread_mutex_lock(&fftw_mutex); }
+void sim_fftw_unlock(void) { pthread_mutex_unlock(&fftw_mutex); }
+
+/* ---- random numbers ---------------------------------------------------------------------- */
+
+static uint64_t splitmix64(uint64_t *x)
+{
+    uint64_t z = (*x += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+void sim_rng_seed(sim_rng *r, uint64_t seed, uint64_t stream)
+{
+    uint64_t x = seed ^ (stream * 0xD1B54A32D192ED03ull);
+    for (int k = 0; k < 4; k++)
+        r->s[k] = splitmix64(&x);
+    r->have_spare = 0;
+    r->spare = 0.0;
+}
+
+static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+static uint64_t next_u64(sim_rng *r)
+{
+    uint64_t *s = r->s;
+    uint64_t result = rotl(s[1] * 5, 7) * 9;
+    uint64_t t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = rotl(s[3], 45);
+    return result;
+}
+
+double sim_rng_uniform(sim_rng *r) { return (double)(next_u64(r) >> 11) * 0x1.0p-53; }
+
+double sim_rng_gauss(sim_rng *r)
+{
+    if (r->have_spare) {
+        r->have_spare = 0;
+        return r->spare;
+    }
+    double u, v, q;
+    do { /* Marsaglia's polar method */
+        u = 2.0 * sim_rng_uniform(r) - 1.0;
+        v = 2.0 * sim_rng_uniform(r) - 1.0;
+        q = u * u + v * v;
+    } while (q >= 1.0 || q == 0.0);
+    double f = sqrt(-2.0 * log(q) / q);
+    r->spare = v * f;
+    r->have_spare = 1;
+    return u * f;
+}
+
+int sim_bandlimited_noise(sim_rng *r, double *out, size_t n, double rate, double fmax, double rms)
+{
+    if (n == 0)
+        return 0;
+    for (size_t k = 0; k < n; k++)
+        out[k] = sim_rng_gauss(r);
+    if (rms <= 0.0) {
+        memset(out, 0, n * sizeof *out);
+        return 0;
+    }
+    size_t nc = n / 2 + 1;
+    fftw_complex *X = fftw_malloc(nc * sizeof *X);
+    if (!X)
+        return -1;
+    sim_fftw_lock();
+    /* FFTW_ESTIMATE: the plan (and so every rounding) does not depend on timing measurements,
+     * which keeps the output byte-identical from run to run. */
+    fftw_plan fw = fftw_plan_dft_r2c_1d((int)n, out, X, FFTW_ESTIMATE);
+    fftw_plan bw = fftw_plan_dft_c2r_1d((int)n, X, out, FFTW_ESTIMATE);
+    sim_fftw_unlock();
+    fftw_execute(fw);
+    X[0][0] = X[0][1] = 0.0;
+    for (size_t k = 1; k < nc; k++) {
+        double f = (double)k * rate / (double)n;
+        if (f > fmax)
+            X[k][0] = X[k][1] = 0.0;
+    }
+    fftw_execute(bw);
+    sim_fftw_lock();
+    fftw_destroy_plan(fw);
+    fftw_destroy_plan(bw);
+    sim_fftw_unlock();
+    fftw_free(X);
+    double ss = 0.0;
+    for (size_t k = 0; k < n; k++)
+        ss += out[k] * out[k];
+    double cur = sqrt(ss / (double)n);
+    double g = cur > 0.0 ? rms / cur : 0.0;
+    for (size_t k = 0; k < n; k++)
+        out[k] *= g;
+    return 0;
+}
+
+/* ---- schedules and limits ---------------------------------------------------------------- */
+
+double sim_level(const sim_model *m, int w, double t, double x)
+{
+    const torsio_scenario *sc = &m->sc;
+    double u = sc->level_basis == TORSIO_BASIS_DISTANCE ? x : t;
+    int n = sc->n_points[w];
+    const torsio_level_point *p = sc->points[w];
+    int k = 0;
+    while (k + 1 < n && p[k + 1].at <= u)
+        k++;
+    if (k == 0 || sc->level_ramp <= 0.0)
+        return p[k].level;
+    double f = (u - p[k].at) / sc->level_ramp;
+    if (f >= 1.0)
+        return p[k].level;
+    return p[k - 1].level + (p[k].level - p[k - 1].level) * f;
+}
+
+double sim_as_limit(const sim_model *m, double t)
+{
+    if (!m->as_on || !m->as_limited)
+        return HUGE_VAL;
+    double lim = m->as_m0 + m->as_slope * (t - m->as_t0);
+    return lim > 0.0 ? lim : 0.0;
+}
+
+/* Cubic B-spline through a uniform table (coefficients from bspline_prefilter): C2, so the solver
+ * sees a load whose first two derivatives are continuous; a C1 interpolant doubled the number of
+ * steps through third-derivative jumps at every knot. */
+static double table(const double *c, size_t n, double rate, double t)
+{
+    if (!c || n < 4)
+        return 0.0;
+    double u = t * rate + 2.0; /* two knots of margin before t = 0 */
+    if (u < 1.0)
+        u = 1.0;
+    size_t k = (size_t)u;
+    if (k + 2 >= n) {
+        k = n - 3;
+        u = (double)k + 1.0;
+    }
+    double f = u - (double)k, g = 1.0 - f, f2 = f * f, f3 = f2 * f;
+    return (g * g * g * c[k - 1] + (3.0 * f3 - 6.0 * f2 + 4.0) * c[k] +
+            (-3.0 * f3 + 3.0 * f2 + 3.0 * f + 1.0) * c[k + 1] + f3 * c[k + 2]) /
+           6.0;
+}
+
+/* Interpolating cubic B-spline coefficients in place (Unser, IEEE SP Mag. 1999: causal and
+ * anti-causal first-order recursions with pole sqrt(3) - 2, gain 6). */
+static void bspline_prefilter(double *s, size_t n)
+{
+    const double z = sqrt(3.0) - 2.0;
+    double sum = 0.0, zk = 1.0;
+    for (size_t k = 0; k < n && k < 40; k++) { /* |z|^40 < 1e-22 */
+        sum += s[k] * zk;
+        zk *= z;
+    }
+    s[0] = sum;
+    for (size_t k = 1; k < n; k++)
+        s[k] += z * s[k - 1];
+    s[n - 1] = z / (z * z - 1.0) * (s[n - 1] + z * s[n - 2]);
+    for (size_t k = n - 1; k-- > 0;)
+        s[k] = z * (s[k + 1] - s[k]);
+    for (size_t k = 0; k < n; k++)
+        s[k] *= 6.0;
+}
+
+/* ---- right-hand side --------------------------------------------------------------------- */
+
+int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_aux *a)
+{
+    const torsio_drive *d = &m->d;
+    sim_aux loc;
+    if (!a)
+        a = &loc;
+    const double wR = y[X_WR], wG = y[X_WG], wHS = y[X_WHS], wWl = y[X_WL], wWr = y[X_WRW];
+    const double v = y[X_V];
+    const double r = d->r_w;
+
+    /* §1 elastic elements */
+    double dTG = wR - wG, dTCr = wG / d->i - wHS, dTCl = wHS - wWl, dTS = wWl - wWr;
+    a->M_G = d->c_G * y[X_TG] + d->b_G * dTG;
+    a->M_Cr = d->c_Cr * y[X_TCR] + d->b_Cr * dTCr;
+    a->M_Cl = d->c_Cl * y[X_TCL] + d->b_Cl * dTCl;
+    a->M_S = d->c_S * y[X_TS] + d->b_S * dTS;
+
+    /* §2 contacts. Creep per MODEL.md [fix]: s = (r w - v) / max(|v|, v_min). */
+    double V = fabs(v) > d->v_min ? fabs(v) : d->v_min;
+    double wW[2] = {wWl, wWr};
+    for (int k = 0; k < 2; k++) {
+        a->L[k] = sim_level(m, k, t, y[X_X]);
+        a->w[k] = r * wW[k] - v;
+        a->s[k] = a->w[k] / V;
+        a->q[k] = table(m->q[k], m->nq, m->q_rate, t);
+        if (m->adhesion == TORSIO_SIM_ADH_NONE) {
+            a->mu[k] = 0.0;
+            a->dmu[k] = 0.0;
+        } else {
+            a->mu[k] = torsio_adhesion_mu(d, a->L[k], a->s[k], v, &a->dmu[k]);
+        }
+        a->T[k] = a->mu[k] * d->Q0 * (1.0 + a->q[k]);
+    }
+
+    /* §3 vehicle: running resistance O(v) m g (a + b v + c v^2) sign(v), with the sign smoothed
+     * over 1 cm/s so that a start from rest stays differentiable. */
+    double av = fabs(v);
+    double sgn = v / sqrt(v * v + 1e-4);
+    double O = m->mass * G_ACC * (d->res_a + d->res_b * av + d->res_c * av * av) * sgn;
+    double vdot = (d->n_ws * (a->T[0] + a->T[1]) - O - m->F_grade) / m->mass;
+
+    /* §4 measurement, demand, anti-slip limit */
+    double wm = m->tau > 0.0 ? y[X_WM] : wR;
+    a->w_meas = wm;
+    double wm_dot = m->tau > 0.0 ? (wR - wm) / m->tau : 0.0;
+    a->slip_meas = wm * r / d->i - v;
+    a->acc_meas = wm_dot * r / d->i - vdot;
+    double Mdem =
+        t >= m->t_ramp_end ? m->M_target : m->M0 + (m->M_target > m->M0 ? 1 : -1) * m->ramp * t;
+    double awm = fabs(wm) > 1e-3 ? fabs(wm) : 1e-3;
+    double Mpow = d->P_max / awm;
+    if (Mdem > Mpow)
+        Mdem = Mpow;
+    a->M_dem = Mdem;
+    double Mref = Mdem;
+    double lim = sim_as_limit(m, t);
+    if (Mref > lim)
+        Mref = lim;
+    a->M_ref = Mref;
+
+    /* Field weakening: rotor-flux reference inversely proportional to speed above base speed. */
+    double psi_ref = d->psi2_ref;
+    if (fabs(wm) > m->w_base)
+        psi_ref *= m->w_base / fabs(wm);
+    double kref = 1.5 * d->p_p * d->Lh / m->L2 * psi_ref;
+    a->i1d_ref = psi_ref / d->Lh;
+    a->i1q_ref = Mref / kref;
+
+    double dp1d = 0, dp1q = 0, dp2d = 0, dp2q = 0, dxd = 0, dxq = 0, dph = 0;
+    if (m->motor == TORSIO_SIM_MOTOR_TORQUE) {
+        a->M_M = Mref;
+        a->i1d = a->i1d_true = a->i1d_ref;
+        a->i1q = a->i1q_true = a->i1q_ref;
+        a->omega_k = d->p_p * wR;
+    } else {
+        const double p1d = y[X_P1D], p1q = y[X_P1Q], p2d = y[X_P2D], p2q = y[X_P2Q];
+        double i1d = (m->L2 * p1d - d->Lh * p2d) / m->D;
+        double i1q = (m->L2 * p1q - d->Lh * p2q) / m->D;
+        double i2d = (m->L1 * p2d - d->Lh * p1d) / m->D;
+        double i2q = (m->L1 * p2q - d->Lh * p1q) / m->D;
+        a->i1d = i1d;
+        a->i1q = i1q;
+        a->M_M = 1.5 * d->p_p * (p1d * i1q - p1q * i1d); /* seed eq. 21 in any frame */
+        /* true flux angle delta in the controller frame: cos and sin from the flux vector */
+        double p2m = sqrt(p2d * p2d + p2q * p2q);
+        double cd = p2m > 0.0 ? p2d / p2m : 1.0, sd = p2m > 0.0 ? p2q / p2m : 0.0;
+        a->i1d_true = i1d * cd + i1q * sd;
+        a->i1q_true = -i1d * sd + i1q * cd;
+        double psih = y[X_PH];
+        double psi_min = 0.02 * d->psi2_ref;
+        double wk, psi_c;
+        if (m->ideal) {
+            /* Frame locked to the true rotor flux: d psi2q/dt = 0 (seed eq. 20, psi2q = 0). */
+            double p2 = p2d > psi_min ? p2d : psi_min;
+            wk = d->p_p * wR - d->R2 * i2q / p2;
+            psi_c = p2d;
+        } else {
+            /* Current-model observer on the measured speed: slip frequency Lh i1q / (T2 psi). */
+            double ph = psih > psi_min ? psih : psi_min;
+            wk = d->p_p * wm + d->Lh * i1q / (m->T2 * ph);
+            psi_c = psih;
+        }
+        a->omega_k = wk;
+        /* Decoupling and back-EMF feed-forward (the latter from the measured speed):
+         * u = Rs i + sL1 di/dt + j wk sL1 i + (Lh/L2)(j p w - R2/L2) psi2. */
+        double ffd = -wk * m->sL1 * a->i1q_ref - d->Lh * d->R2 / (m->L2 * m->L2) * psi_c;
+        double ffq = wk * m->sL1 * a->i1d_ref;
+        if (m->ff)
+            ffq += d->p_p * wm * d->Lh / m->L2 * psi_c;
+        double ed = a->i1d_ref - i1d, eq = a->i1q_ref - i1q;
+        double ud0 = m->kp * ed + y[X_ID] + ffd;
+        double uq0 = m->kp * eq + y[X_IQ] + ffq;
+        double ud = ud0, uq = uq0;
+        double um = sqrt(ud * ud + uq * uq);
+        if (um > m->u_max) { /* averaged inverter at its voltage limit */
+            ud *= m->u_max / um;
+            uq *= m->u_max / um;
+        }
+        dxd = m->ki * ed + m->kaw * (ud - ud0); /* back-calculation anti-windup */
+        dxq = m->ki * eq + m->kaw * (uq - uq0);
+        double slip = wk - d->p_p * wR;
+        dp1d = ud - d->R1 * i1d + wk * p1q;
+        dp1q = uq - d->R1 * i1q - wk * p1d;
+        dp2d = -d->R2 * i2d + slip * p2q;
+        dp2q = -d->R2 * i2q - slip * p2d;
+        dph = (d->Lh * i1d - psih) / m->T2;
+    }
+
+    if (ydot) {
+        ydot[X_TG] = dTG;
+        ydot[X_TCR] = dTCr;
+        ydot[X_TCL] = dTCl;
+        ydot[X_TS] = dTS;
+        ydot[X_WR] = (a->M_M - a->M_G) / d->J_R;
+        ydot[X_WG] = (a->M_G - a->M_Cr / d->i) / d->J_G;       /* [fix] seed (6) */
+        ydot[X_WHS] = (a->M_Cr - a->M_Cl) / d->J_HS;           /* [fix] seed (8) */
+        ydot[X_WL] = (a->M_Cl - a->M_S - r * a->T[0]) / m->JL; /* [fix] seed (12) */
+        ydot[X_WRW] = (a->M_S - r * a->T[1]) / m->JRw;         /* [fix] seed (14) */
+        ydot[X_V] = vdot;
+        ydot[X_X] = v;
+        ydot[X_P1D] = dp1d;
+        ydot[X_P1Q] = dp1q;
+        ydot[X_P2D] = dp2d;
+        ydot[X_P2Q] = dp2q;
+        ydot[X_ID] = dxd;
+        ydot[X_IQ] = dxq;
+        ydot[X_PH] = dph;
+        ydot[X_WM] = wm_dot;
+        ydot[X_EM] = a->M_M * wR;
+        ydot[X_ED] =
+            d->b_G * dTG * dTG + d->b_Cr * dTCr * dTCr + d->b_Cl * dTCl * dTCl + d->b_S * dTS * dTS;
+        ydot[X_EA] = r * (a->T[0] * wWl + a->T[1] * wWr);
+        for (int k = 0; k < NX; k++)
+            if (!isfinite(ydot[k]))
+                return 1;
+    }
+    return isfinite(a->M_M) && isfinite(a->T[0]) && isfinite(a->T[1]) ? 0 : 1;
+}
+
+double sim_stored_energy(const sim_model *m, const double *y)
+{
+    const torsio_drive *d = &m->d;
+    double ke = 0.5 * (d->J_R * y[X_WR] * y[X_WR] + d->J_G * y[X_WG] * y[X_WG] +
+                       d->J_HS * y[X_WHS] * y[X_WHS] + m->JL * y[X_WL] * y[X_WL] +
+                       m->JRw * y[X_WRW] * y[X_WRW]);
+    double pe = 0.5 * (d->c_G * y[X_TG] * y[X_TG] + d->c_Cr * y[X_TCR] * y[X_TCR] +
+                       d->c_Cl * y[X_TCL] * y[X_TCL] + d->c_S * y[X_TS] * y[X_TS]);
+    return ke + pe;
+}
+
+/* ---- set-up ------------------------------------------------------------------------------ */
+
+int sim_model_init(sim_model *m, const torsio_drive *d, const torsio_scenario *sc, char *msg,
+                   size_t msg_len)
+{
+    memset(m, 0, sizeof *m);
+    m->d = *d;
+    m->sc = *sc;
+    m->adhesion = sc->adhesion == TORSIO_SIM_ADH_DRIVE ? (int)d->law : sc->adhesion;
+    if (m->adhesion == TORSIO_SIM_ADH_DEXP)
+        m->d.law = TORSIO_ADHESION_DEXP;
+    else if (m->adhesion == TORSIO_SIM_ADH_POLACH)
+        m->d.law = TORSIO_ADHESION_POLACH;
+    m->motor = sc->motor;
+    m->ideal = sc->ideal_orient >= 0 ? sc->ideal_orient : d->ideal_orient;
+    m->ff = sc->speed_ff >= 0 ? sc->speed_ff : d->speed_ff;
+    m->tau = sc->tau_speed >= 0.0 ? sc->tau_speed : d->tau_speed;
+    if (m->tau < 1e-6)
+        m->tau = 0.0; /* measured speed = true speed */
+    m->JL = torsio_drive_J_left(d);
+    m->JRw = torsio_drive_J_right(d);
+    m->L1 = d->Lh + d->L1s;
+    m->L2 = d->Lh + d->L2s;
+    m->D = m->L1 * m->L2 - d->Lh * d->Lh;
+    m->sL1 = torsio_drive_sigma_L1(d);
+    /* Resistance the stator current sees with the rotor flux held: R1 + (Lh/L2)^2 R2. */
+    m->Rs = d->R1 + (d->Lh / m->L2) * (d->Lh / m->L2) * d->R2;
+    m->T2 = m->L2 / d->R2;
+    double wc = 2.0 * M_PI * d->f_bw_i;
+    /* Pole-zero cancellation: closed current loop wc / (s + wc) (MODEL.md §4 bandwidth). */
+    m->kp = m->sL1 * wc;
+    m->ki = m->Rs * wc;
+    m->kaw = wc;
+    m->u_max = d->U_dc / sqrt(3.0);
+    m->w_base = 2.0 * M_PI * d->f_N / d->p_p;
+    m->mass = d->m_loco + d->m_coaches;
+    m->F_grade = m->mass * G_ACC * sin(atan(sc->grade));
+    m->M_target = sc->M_demand >= 0.0 ? sc->M_demand : d->M_max;
+    m->M0 = sc->M_start >= 0.0 ? sc->M_start : m->M_target;
+    m->ramp = d->demand_ramp;
+    m->t_ramp_end = m->ramp > 0.0 ? fabs(m->M_target - m->M0) / m->ramp : 0.0;
+    m->as_on = sc->antislip;
+    m->as_wt = sc->as_w_trigger >= 0.0 ? sc->as_w_trigger : d->as_w_trigger;
+    m->as_at = sc->as_a_trigger >= 0.0 ? sc->as_a_trigger : d->as_a_trigger;
+    m->as_delay = sc->as_delay >= 0.0 ? sc->as_delay : d->as_delay;
+    m->as_rd = sc->as_ramp_down >= 0.0 ? sc->as_ramp_down : d->as_ramp_down;
+    m->as_wr = sc->as_w_release >= 0.0 ? sc->as_w_release : d->as_w_release;
+    m->as_hold = sc->as_hold >= 0.0 ? sc->as_hold : d->as_hold;
+    m->as_ru = sc->as_ramp_up >= 0.0 ? sc->as_ramp_up : d->as_ramp_up;
+    m->as_state = TORSIO_AS_NORMAL;
+    m->as_timer = HUGE_VAL;
+    m->x_next = HUGE_VAL;
+
+    double q_rms = sc->q_rms >= 0.0 ? sc->q_rms : d->q_rms;
+    double q_fmax = sc->q_fmax >= 0.0 ? sc->q_fmax : d->q_fmax;
+    if (q_rms > 0.0) {
+        /* Table rate: 8 points per period at the band edge, at least 250 Hz. */
+        m->q_rate = 8.0 * q_fmax > 250.0 ? 8.0 * q_fmax : 250.0;
+        m->nq = (size_t)ceil(sc->duration * m->q_rate) + 8;
+        double *tmp = malloc(m->nq * sizeof *tmp);
+        for (int k = 0; k < 2; k++)
+            m->q[k] = malloc(m->nq * sizeof(double));
+        if (!tmp || !m->q[0] || !m->q[1]) {
+            free(tmp);
+            sim_model_free(m);
+            sim_msg(msg, msg_len, "out of memory for the wheel-load tables");
+            return TORSIO_SIM_ERR_NOMEM;
+        }
+        sim_rng rng;
+        sim_rng_seed(&rng, sc->seed, 1);
+        int rc = sim_bandlimited_noise(&rng, m->q[0], m->nq, m->q_rate, q_fmax, q_rms);
+        if (rc == 0)
+            rc = sim_bandlimited_noise(&rng, tmp, m->nq, m->q_rate, q_fmax, q_rms);
+        if (rc != 0) {
+            free(tmp);
+            sim_model_free(m);
+            sim_msg(msg, msg_len, "out of memory for the wheel-load tables");
+            return TORSIO_SIM_ERR_NOMEM;
+        }
+        /* Right wheel: correlation q_corr with the left, same rms (MODEL.md: independent). */
+        double c = sc->q_corr, s = sqrt(1.0 - c * c);
+        for (size_t k = 0; k < m->nq; k++)
+            m->q[1][k] = c * m->q[0][k] + s * tmp[k];
+        free(tmp);
+        bspline_prefilter(m->q[0], m->nq);
+        bspline_prefilter(m->q[1], m->nq);
+    }
+    return 0;
+}
+
+void sim_model_free(sim_model *m)
+{
+    free(m->q[0]);
+    free(m->q[1]);
+    m->q[0] = m->q[1] = NULL;
+}
+
+/* Rising-branch creep where mu(s) = target, by bisection in [0, s_peak]. */
+static int creep_for(const torsio_drive *d, double L, double v, double target, double *s)
+{
+    double sp, mup;
+    torsio_adhesion_peak(d, L, v, &sp, &mup);
+    if (target > mup)
+        return -1;
+    double lo = 0.0, hi = sp;
+    for (int it = 0; it < 200; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (torsio_adhesion_mu(d, L, mid, v, NULL) < target)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    *s = 0.5 * (lo + hi);
+    return 0;
+}
+
+int sim_initial_state(const sim_model *m, double *y, char *msg, size_t msg_len)
+{
+    const torsio_drive *d = &m->d;
+    const double r = d->r_w, v = m->sc.v0, M0 = m->M0;
+    memset(y, 0, NX * sizeof *y);
+    /* Steady acceleration of the whole chain (all speeds equal after the gear, both wheels at
+     * the same creep): i M0 = J_w alpha + 2 r T with J_w = i^2 (J_R + J_G) + J_HS + J_L + J_Rw
+     * and alpha = vdot / r, vdot = (2 n T - F) / m. */
+    double Jw = d->i * d->i * (d->J_R + d->J_G) + d->J_HS + m->JL + m->JRw;
+    double F =
+        m->mass * G_ACC * (d->res_a + d->res_b * v + d->res_c * v * v) * (v / sqrt(v * v + 1e-4)) +
+        m->F_grade;
+    double T = 0.0, s = 0.0, alpha;
+    double q0[2] = {table(m->q[0], m->nq, m->q_rate, 0.0), table(m->q[1], m->nq, m->q_rate, 0.0)};
+    if (m->adhesion == TORSIO_SIM_ADH_NONE) {
+        alpha = d->i * M0 / Jw;
+    } else {
+        T = (d->i * M0 + Jw * F / (m->mass * r)) / (2.0 * r + 2.0 * d->n_ws * Jw / (m->mass * r));
+        alpha = (2.0 * d->n_ws * T - F) / (m->mass * r);
+        double L = sim_level(m, 0, 0.0, 0.0);
+        double mu = T / (d->Q0 * (1.0 + 0.5 * (q0[0] + q0[1])));
+        if (mu < 0.0) {
+            sim_msg(msg, msg_len,
+                    "start torque %.0f N m does not overcome the running resistance at %.3g m/s",
+                    M0, v);
+            return TORSIO_SIM_ERR_INIT;
+        }
+        if (creep_for(d, L, v, mu, &s) != 0) {
+            sim_msg(msg, msg_len,
+                    "start torque %.0f N m needs adhesion %.3f, above the peak at Level %.3g: "
+                    "no steady start",
+                    M0, mu, L);
+            return TORSIO_SIM_ERR_INIT;
+        }
+    }
+    double V = fabs(v) > d->v_min ? fabs(v) : d->v_min;
+    double wW = (v + s * V) / r;
+    double M_G = M0 - d->J_R * d->i * alpha;
+    double M_Cr = d->i * (M_G - d->J_G * d->i * alpha);
+    double M_Cl = M_Cr - d->J_HS * alpha;
+    double M_S = m->JRw * alpha + r * T;
+    y[X_TG] = M_G / d->c_G;
+    y[X_TCR] = M_Cr / d->c_Cr;
+    y[X_TCL] = M_Cl / d->c_Cl;
+    y[X_TS] = M_S / d->c_S + m->sc.axle_twist0;
+    y[X_WR] = y[X_WG] = d->i * wW;
+    y[X_WHS] = y[X_WL] = y[X_WRW] = wW;
+    y[X_V] = v;
+    y[X_X] = 0.0;
+    y[X_WM] = y[X_WR];
+
+    /* Electrical steady state in the rotor-flux frame at the start torque. */
+    double wm = y[X_WR];
+    double psi = d->psi2_ref;
+    if (fabs(wm) > m->w_base)
+        psi *= m->w_base / fabs(wm);
+    double i1d = psi / d->Lh;
+    double i1q = M0 / (1.5 * d->p_p * d->Lh / m->L2 * psi);
+    double i2d = 0.0, i2q = -d->Lh * i1q / m->L2;
+    double p1d = m->L1 * i1d + d->Lh * i2d, p1q = m->L1 * i1q + d->Lh * i2q;
+    y[X_P1D] = p1d;
+    y[X_P1Q] = p1q;
+    y[X_P2D] = psi;
+    y[X_P2Q] = 0.0;
+    y[X_PH] = psi;
+    double wk = d->p_p * wm + d->Lh * i1q / (m->T2 * psi);
+    double ud = d->R1 * i1d - wk * p1q, uq = d->R1 * i1q + wk * p1d;
+    if (sqrt(ud * ud + uq * uq) > m->u_max && m->motor == TORSIO_SIM_MOTOR_FOC) {
+        sim_msg(msg, msg_len,
+                "start state needs %.0f V, above the inverter limit %.0f V (start speed too "
+                "high for the DC link)",
+                sqrt(ud * ud + uq * uq), m->u_max);
+        return TORSIO_SIM_ERR_INIT;
+    }
+    double ffd = -wk * m->sL1 * i1q - d->Lh * d->R2 / (m->L2 * m->L2) * psi;
+    double ffq = wk * m->sL1 * i1d + (m->ff ? d->p_p * wm * d->Lh / m->L2 * psi : 0.0);
+    y[X_ID] = ud - ffd;
+    y[X_IQ] = uq - ffq;
+    return 0;
+}

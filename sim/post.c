@@ -1,0 +1,395 @@
+/* Offline post-processing of an integrated run (MODEL.md §5 and §7): what the sensors record
+ * (current noise, ADC quantisation, interference lines at multiples of 6 f1 with the stator phase
+ * integrated from the frame frequency, pulse-counting encoder behind the measured-speed lag), and
+ * the non-causal ground truth: zero-phase band-pass of the axle torque around the predicted
+ * wheelset mode (torsio_modes_compute) by FFTW, envelope and instantaneous frequency from the
+ * analytic signal, the torsion and slip labels, and the summary figures. */
+#include "sim_internal.h"
+#include "torsio/modes.h"
+
+#include <complex.h>
+#include <fftw3.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define GAP_MERGE 0.020 /* intervals closer than this are one event [s] */
+
+static double bandgain(double f, double f0, double half, double taper)
+{
+    double x = fabs(f - f0);
+    if (x <= half)
+        return 1.0;
+    if (taper > 0.0 && x < half + taper)
+        return 0.5 * (1.0 + cos(M_PI * (x - half) / taper));
+    return 0.0;
+}
+
+int sim_bandpass_envelope(const double *x, size_t n, double fs, double f0, double half,
+                          double taper, double *env, double *freq)
+{
+    if (n < 2)
+        return -1;
+    size_t pad = (size_t)(0.25 * fs);
+    size_t N = n + 2 * pad;
+    N += N & 1u;
+    double *buf = fftw_malloc(N * sizeof *buf);
+    fftw_complex *X = fftw_malloc((N / 2 + 1) * sizeof *X);
+    fftw_complex *Z = fftw_malloc(N * sizeof *Z);
+    if (!buf || !X || !Z) {
+        fftw_free(buf);
+        fftw_free(X);
+        fftw_free(Z);
+        return -1;
+    }
+    /* Remove the line through the means of the first and last 10 ms: the record then starts and
+     * ends near zero and the zero padding adds no step for the band-pass to ring on. */
+    size_t m = (size_t)(0.01 * fs);
+    if (m < 1)
+        m = 1;
+    if (m > n)
+        m = n;
+    double a = 0.0, b = 0.0;
+    for (size_t k = 0; k < m; k++) {
+        a += x[k];
+        b += x[n - 1 - k];
+    }
+    a /= (double)m;
+    b /= (double)m;
+    memset(buf, 0, N * sizeof *buf);
+    for (size_t k = 0; k < n; k++)
+        buf[pad + k] = x[k] - (a + (b - a) * (double)k / (double)(n - 1));
+    sim_fftw_lock();
+    fftw_plan fw = fftw_plan_dft_r2c_1d((int)N, buf, X, FFTW_ESTIMATE);
+    fftw_plan bw = fftw_plan_dft_1d((int)N, Z, Z, FFTW_BACKWARD, FFTW_ESTIMATE);
+    sim_fftw_unlock();
+    fftw_execute(fw);
+    memset(Z, 0, N * sizeof *Z);
+    /* Analytic signal of the band-passed record: positive frequencies doubled, negative zero.
+     * The filter is real and even, so it is zero-phase. */
+    for (size_t k = 1; k < N / 2; k++) {
+        double g = 2.0 * bandgain((double)k * fs / (double)N, f0, half, taper) / (double)N;
+        Z[k] = g * X[k]; /* fftw_complex is C99 complex here (complex.h comes first) */
+    }
+    fftw_execute(bw);
+    for (size_t k = 0; k < n; k++) {
+        env[k] = cabs(Z[pad + k]);
+    }
+    if (freq) {
+        for (size_t k = 0; k + 1 < n; k++) {
+            freq[k] = carg(Z[pad + k + 1] * conj(Z[pad + k])) * fs / (2.0 * M_PI);
+        }
+        freq[n - 1] = n > 1 ? freq[n - 2] : f0;
+    }
+    sim_fftw_lock();
+    fftw_destroy_plan(fw);
+    fftw_destroy_plan(bw);
+    sim_fftw_unlock();
+    fftw_free(buf);
+    fftw_free(X);
+    fftw_free(Z);
+    return 0;
+}
+
+/* Append intervals where flag[] is set (gaps < GAP_MERGE merged). */
+static int add_intervals(torsio_sim_result *r, const unsigned char *flag, int kind, int *cap)
+{
+    int64_t n = r->frames, gap = (int64_t)(GAP_MERGE * r->fs);
+    int64_t k = 0;
+    while (k < n) {
+        if (!flag[k]) {
+            k++;
+            continue;
+        }
+        int64_t s = k, e = k;
+        for (;;) {
+            while (e < n && flag[e])
+                e++;
+            int64_t j = e;
+            while (j < n && !flag[j] && j - e < gap)
+                j++;
+            if (j < n && flag[j] && j - e < gap)
+                e = j;
+            else
+                break;
+        }
+        if (r->n_labels == *cap) {
+            int nc = *cap ? 2 * *cap : 16;
+            torsio_sim_label *nl = realloc(r->labels, (size_t)nc * sizeof *nl);
+            if (!nl)
+                return -1;
+            r->labels = nl;
+            *cap = nc;
+        }
+        torsio_sim_label *l = &r->labels[r->n_labels++];
+        l->kind = kind;
+        l->start_sample = s;
+        l->end_sample = e;
+        l->start = (double)s / r->fs;
+        l->end = (double)e / r->fs;
+        k = e;
+    }
+    return 0;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double quantise(double x, int bits, double range)
+{
+    if (bits <= 0)
+        return x;
+    double lsb = 2.0 * range / ldexp(1.0, bits);
+    double q = nearbyint(x / lsb) * lsb;
+    if (q > range - lsb)
+        q = range - lsb;
+    if (q < -range)
+        q = -range;
+    return q;
+}
+
+/* Extreme deviation of a 10 ms trailing mean within [t0, t0 + 0.15 s] from the mean over the
+ * 50 ms before t0. */
+static void drop_transient(const double *x, int64_t n, double fs, double t0, double *dev,
+                           double *tdev)
+{
+    *dev = NAN;
+    *tdev = NAN;
+    int64_t k0 = (int64_t)llround(t0 * fs), nb = (int64_t)(0.05 * fs), na = (int64_t)(0.15 * fs);
+    int64_t w = (int64_t)(0.01 * fs);
+    if (w < 1)
+        w = 1;
+    if (k0 - nb < 0 || k0 + na >= n)
+        return;
+    double base = 0.0;
+    for (int64_t k = k0 - nb; k < k0; k++)
+        base += x[k];
+    base /= (double)nb;
+    double best = 0.0;
+    int64_t kb = k0;
+    for (int64_t k = k0; k <= k0 + na; k++) {
+        double s = 0.0;
+        for (int64_t j = k - w + 1; j <= k; j++)
+            s += x[j];
+        double d = s / (double)w - base;
+        if (fabs(d) > fabs(best)) {
+            best = d;
+            kb = k;
+        }
+    }
+    *dev = best;
+    *tdev = (double)kb / fs;
+}
+
+int sim_postprocess(const sim_model *m, torsio_sim_result *r, const sim_raw *raw, char *msg,
+                    size_t msg_len)
+{
+    const torsio_scenario *sc = &m->sc;
+    const int64_t n = r->frames;
+    const size_t nz = (size_t)n;
+    const double fs = r->fs;
+    float **D = r->data;
+    int rc = 0;
+    double *env = malloc(nz * sizeof *env), *frq = malloc(nz * sizeof *frq);
+    double *e2 = malloc(nz * sizeof *e2), *e3 = malloc(nz * sizeof *e3);
+    unsigned char *flag = malloc(nz);
+    int cap = 0;
+    if (!env || !frq || !e2 || !e3 || !flag) {
+        rc = TORSIO_SIM_ERR_NOMEM;
+        sim_msg(msg, msg_len, "out of memory in post-processing");
+        goto done;
+    }
+
+    /* §5 currents as the controller's ADC records them. */
+    {
+        sim_rng rn, rl, re;
+        sim_rng_seed(&rn, sc->seed, 2);
+        sim_rng_seed(&rl, sc->seed, 3);
+        sim_rng_seed(&re, sc->seed, 4);
+        double ph_q[TORSIO_SIM_MAX_LINES], ph_d[TORSIO_SIM_MAX_LINES];
+        for (int j = 0; j < TORSIO_SIM_MAX_LINES; j++) {
+            ph_q[j] = 2.0 * M_PI * sim_rng_uniform(&rl);
+            ph_d[j] = 2.0 * M_PI * sim_rng_uniform(&rl);
+        }
+        for (int64_t k = 0; k < n; k++) {
+            double iq = raw->i1q[k] + sc->noise_A * sim_rng_gauss(&rn);
+            double id = raw->i1d[k] + sc->noise_A * sim_rng_gauss(&rn);
+            for (int j = 0; j < sc->n_lines; j++) {
+                double ph = 6.0 * (j + 1) * raw->gamma[k];
+                iq += sc->line_A[j] * sin(ph + ph_q[j]);
+                id += sc->line_A[j] * sin(ph + ph_d[j]);
+            }
+            D[TORSIO_CH_I1Q][k] = (float)quantise(iq, sc->adc_bits, sc->adc_range);
+            D[TORSIO_CH_I1D][k] = (float)quantise(id, sc->adc_bits, sc->adc_range);
+        }
+        /* Encoder: quadrature counts of the rotor angle over a counting window, held, then the
+         * controller's first-order speed filter; the count quantisation is what the recording
+         * adds to the lagging speed the controller uses. */
+        double cpr = 4.0 * sc->enc_ppr; /* counts per revolution */
+        double phi0 = 2.0 * M_PI * sim_rng_uniform(&re);
+        int64_t W = (int64_t)llround(sc->enc_window * fs);
+        if (W < 1)
+            W = 1;
+        double held = D[TORSIO_CH_OMEGA_R][0];
+        double filt = held;
+        double a = m->tau > 0.0 ? exp(-1.0 / (fs * m->tau)) : 0.0;
+        for (int64_t k = 0; k < n; k++) {
+            if (k >= W && k % W == 0) {
+                double c1 = floor((raw->phi_R[k] + phi0) * cpr / (2.0 * M_PI));
+                double c0 = floor((raw->phi_R[k - W] + phi0) * cpr / (2.0 * M_PI));
+                held = (c1 - c0) * 2.0 * M_PI / cpr * fs / (double)W;
+            }
+            filt = a * filt + (1.0 - a) * held;
+            D[TORSIO_CH_OMEGA_R_MEAS][k] = (float)(filt + sc->enc_noise * sim_rng_gauss(&re));
+        }
+    }
+
+    /* §7 torsion: band-pass of M_S around the predicted wheelset mode. */
+    {
+        torsio_modes md;
+        char mm[200];
+        if (torsio_modes_compute(&m->d, NULL, &md, mm, sizeof mm) != 0 || md.wheelset < 0) {
+            rc = TORSIO_SIM_ERR_DRIVE;
+            sim_msg(msg, msg_len, "no wheelset mode for this drive: %s",
+                    md.wheelset < 0 ? "overdamped or absent" : mm);
+            goto done;
+        }
+        double f0 = md.mode[md.wheelset].freq;
+        r->truth.mode_freq_pred = f0;
+        torsio_op op;
+        torsio_op_free(&op);
+        op.electrical = 1;
+        torsio_modes me;
+        if (torsio_modes_compute(&m->d, &op, &me, NULL, 0) == 0 && me.wheelset >= 0)
+            r->truth.iq_per_axle_pred = me.iq_per_axle;
+        else
+            r->truth.iq_per_axle_pred = NAN;
+        if (sim_bandpass_envelope(raw->M_S, nz, fs, f0, sc->torsion_band, 5.0, env, frq) != 0) {
+            rc = TORSIO_SIM_ERR_NOMEM;
+            sim_msg(msg, msg_len, "out of memory in the band-pass");
+            goto done;
+        }
+        double peak = 0.0;
+        int64_t kp = 0;
+        for (int64_t k = 0; k < n; k++) {
+            D[TORSIO_CH_TORSION_ENV][k] = (float)env[k];
+            D[TORSIO_CH_TORSION_FREQ][k] = (float)frq[k];
+            flag[k] = env[k] > sc->torsion_threshold;
+            if (env[k] > peak) {
+                peak = env[k];
+                kp = k;
+            }
+        }
+        r->truth.peak_axle_amp = peak;
+        r->truth.peak_axle_amp_t = (double)kp / fs;
+        if (add_intervals(r, flag, TORSIO_LABEL_TORSION, &cap) != 0) {
+            rc = TORSIO_SIM_ERR_NOMEM;
+            goto done;
+        }
+        r->truth.mode_freq = NAN;
+        r->truth.iq_per_axle = r->truth.id_per_axle = NAN;
+        if (peak > sc->torsion_threshold) {
+            size_t cnt = 0;
+            for (int64_t k = 0; k < n; k++)
+                if (env[k] >= peak / sqrt(2.0))
+                    e2[cnt++] = frq[k];
+            qsort(e2, cnt, sizeof *e2, cmp_double);
+            double fm = cnt ? e2[cnt / 2] : f0;
+            r->truth.mode_freq = fm;
+            /* Transfer axle torque -> currents at the mode: narrow band around the measured
+             * frequency, ratio of the summed envelopes where the torsion label is on. */
+            if (sim_bandpass_envelope(raw->M_S, nz, fs, fm, 3.0, 3.0, env, NULL) == 0 &&
+                sim_bandpass_envelope(raw->i1q, nz, fs, fm, 3.0, 3.0, e2, NULL) == 0 &&
+                sim_bandpass_envelope(raw->i1d, nz, fs, fm, 3.0, 3.0, e3, NULL) == 0) {
+                double sm = 0.0, sq = 0.0, sd = 0.0;
+                for (int64_t k = 0; k < n; k++)
+                    if (flag[k]) {
+                        sm += env[k];
+                        sq += e2[k];
+                        sd += e3[k];
+                    }
+                if (sm > 0.0) {
+                    r->truth.iq_per_axle = sq / sm;
+                    r->truth.id_per_axle = sd / sm;
+                }
+            }
+        }
+    }
+
+    /* §7 slip: some wheel's creep past the peak of its current mu(s, L). */
+    {
+        double peak_w = -HUGE_VAL;
+        double cL[2] = {NAN, NAN}, cv[2] = {NAN, NAN}, cs[2] = {0, 0};
+        for (int64_t k = 0; k < n; k++) {
+            flag[k] = 0;
+            double v = D[TORSIO_CH_V][k];
+            for (int w = 0; w < 2; w++) {
+                double wv = D[TORSIO_CH_W_L + w][k];
+                if (wv > peak_w)
+                    peak_w = wv;
+                if (m->adhesion == TORSIO_SIM_ADH_NONE)
+                    continue;
+                double L = D[TORSIO_CH_LEVEL_L + w][k];
+                /* The peak depends on the Level and (Polach) on speed: cache it. */
+                if (L != cL[w] || (m->d.law == TORSIO_ADHESION_POLACH && fabs(v - cv[w]) > 0.05)) {
+                    torsio_adhesion_peak(&m->d, L, v, &cs[w], NULL);
+                    cL[w] = L;
+                    cv[w] = v;
+                }
+                double s = D[TORSIO_CH_S_L + w][k];
+                if (fabs(s) > cs[w])
+                    flag[k] = 1;
+            }
+        }
+        r->truth.peak_slip_velocity = peak_w;
+        if (add_intervals(r, flag, TORSIO_LABEL_SLIP, &cap) != 0) {
+            rc = TORSIO_SIM_ERR_NOMEM;
+            goto done;
+        }
+    }
+
+    /* Level drop transient in the controller's (measured) currents, noise free. */
+    {
+        double td = NAN;
+        for (int64_t k = 1; k < n && isnan(td); k++)
+            if (D[TORSIO_CH_LEVEL_L][k] != D[TORSIO_CH_LEVEL_L][0] ||
+                D[TORSIO_CH_LEVEL_R][k] != D[TORSIO_CH_LEVEL_R][0])
+                td = (double)(k - 1) / fs;
+        if (sc->level_basis == TORSIO_BASIS_TIME) { /* exact time of the first change */
+            for (int w = 0; w < 2; w++)
+                for (int k = 1; k < sc->n_points[w]; k++)
+                    if (sc->points[w][k].level != sc->points[w][k - 1].level &&
+                        (isnan(td) || sc->points[w][k].at < td)) {
+                        td = sc->points[w][k].at;
+                        break;
+                    }
+        }
+        r->truth.t_drop = td;
+        r->truth.diq_drop = r->truth.did_drop = NAN;
+        r->truth.t_diq_drop = r->truth.t_did_drop = NAN;
+        if (isfinite(td)) {
+            drop_transient(raw->i1q, n, fs, td, &r->truth.diq_drop, &r->truth.t_diq_drop);
+            drop_transient(raw->i1d, n, fs, td, &r->truth.did_drop, &r->truth.t_did_drop);
+        }
+    }
+
+    /* Lowest torque command after the first detection. */
+    if (isfinite(r->antislip_detect_time)) {
+        double mn = HUGE_VAL;
+        for (int64_t k = (int64_t)(r->antislip_detect_time * fs); k < n; k++)
+            if (D[TORSIO_CH_M_REF][k] < mn)
+                mn = D[TORSIO_CH_M_REF][k];
+        r->antislip_min_torque = mn;
+    }
+
+done:
+    free(env);
+    free(frq);
+    free(e2);
+    free(e3);
+    free(flag);
+    return rc;
+}

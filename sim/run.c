@@ -1,0 +1,610 @@
+/* The integration driver: CVODE BDF with a dense direct solver (SUNDIALS 6.4, after the serial
+ * examples cvRoberts_dns.c / cvRocket_dns.c), one step at a time, outputs by interpolation
+ * (CVodeGetDky) at the sample rate. Discontinuities are events: at known times (Level steps and
+ * ramp ends on a time basis, the end of the demand ramp, the anti-slip supervisor's delay, hold
+ * and ramp ends) by CVodeSetStopTime + CVodeReInit; at unknown times by root finding (anti-slip
+ * trigger on measured slip velocity or acceleration, its release, Level changes on a distance
+ * basis), each followed by CVodeReInit. The supervisor's state is constant between events, so the
+ * right-hand side stays smooth between them. */
+#include "sim_internal.h"
+
+#include <cvode/cvode.h>
+#include <math.h>
+#include <nvector/nvector_serial.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <time.h>
+
+static const struct {
+    const char *name, *unit;
+} channels[TORSIO_CH_COUNT] = {
+    {"i1q", "A"},
+    {"i1d", "A"},
+    {"i1q_ref", "A"},
+    {"i1d_ref", "A"},
+    {"omega_R_meas", "rad/s"},
+    {"v", "m/s"},
+    {"omega_R", "rad/s"},
+    {"omega_G", "rad/s"},
+    {"omega_HS", "rad/s"},
+    {"omega_Wl", "rad/s"},
+    {"omega_Wr", "rad/s"},
+    {"w_l", "m/s"},
+    {"w_r", "m/s"},
+    {"s_l", "1"},
+    {"s_r", "1"},
+    {"mu_l", "1"},
+    {"mu_r", "1"},
+    {"dmu_l", "1"},
+    {"dmu_r", "1"},
+    {"level_l", "1"},
+    {"level_r", "1"},
+    {"q_l", "1"},
+    {"q_r", "1"},
+    {"M_S", "N m"},
+    {"M_M", "N m"},
+    {"M_ref", "N m"},
+    {"i1q_true", "A"},
+    {"i1d_true", "A"},
+    {"f1", "Hz"},
+    {"antislip_state", "1"},
+    {"torsion_env", "N m"},
+    {"torsion_freq", "Hz"},
+};
+
+const char *torsio_sim_channel_name(int ch)
+{
+    return ch >= 0 && ch < TORSIO_CH_COUNT ? channels[ch].name : NULL;
+}
+
+const char *torsio_sim_channel_unit(int ch)
+{
+    return ch >= 0 && ch < TORSIO_CH_COUNT ? channels[ch].unit : NULL;
+}
+
+int torsio_sim_channel_index(const char *name)
+{
+    if (!name)
+        return -1;
+    for (int k = 0; k < TORSIO_CH_COUNT; k++)
+        if (strcmp(name, channels[k].name) == 0)
+            return k;
+    return -1;
+}
+
+void torsio_sim_result_free(torsio_sim_result *r)
+{
+    if (!r)
+        return;
+    for (int k = 0; k < TORSIO_CH_COUNT; k++)
+        free(r->data[k]);
+    free(r->labels);
+    free(r);
+}
+
+/* ---- CVODE callbacks ---------------------------------------------------------------------- */
+
+typedef struct run_ctx {
+    sim_model *m;
+    char err[256]; /* last CVODE error message */
+} run_ctx;
+
+static int rhs(sunrealtype t, N_Vector y, N_Vector yd, void *ud)
+{
+    run_ctx *c = ud;
+    return sim_eval(c->m, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yd), NULL);
+}
+
+enum { R_TRIG_W, R_TRIG_A, R_RELEASE, R_DIST, NROOTS };
+
+static int trigger_active(int st)
+{
+    return st == TORSIO_AS_NORMAL || st == TORSIO_AS_HOLD || st == TORSIO_AS_RAMP_UP;
+}
+
+static int roots(sunrealtype t, N_Vector yv, sunrealtype *g, void *ud)
+{
+    run_ctx *c = ud;
+    const sim_model *m = c->m;
+    const double *y = N_VGetArrayPointer(yv);
+    int st = m->as_state;
+    /* The slip-velocity roots need only two states; the full model is evaluated only for the
+     * optional acceleration trigger. */
+    double wm = m->tau > 0.0 ? y[X_WM] : y[X_WR];
+    double slip = wm * m->d.r_w / m->d.i - y[X_V];
+    g[R_TRIG_W] = m->as_on && trigger_active(st) ? slip - m->as_wt : -1.0;
+    g[R_TRIG_A] = -1.0;
+    if (m->as_on && m->sc.as_use_accel && trigger_active(st)) {
+        sim_aux a;
+        if (sim_eval(m, t, y, NULL, &a) != 0)
+            return 1;
+        g[R_TRIG_A] = a.acc_meas - m->as_at;
+    }
+    g[R_RELEASE] =
+        m->as_on && (st == TORSIO_AS_RAMP_DOWN || st == TORSIO_AS_ZERO) ? slip - m->as_wr : 1.0;
+    g[R_DIST] = isfinite(m->x_next) ? y[X_X] - m->x_next : -1.0;
+    return 0;
+}
+
+static void errh(int code, const char *module, const char *function, char *msg, void *ud)
+{
+    (void)code;
+    run_ctx *c = ud;
+    snprintf(c->err, sizeof c->err, "%s/%s: %s", module, function, msg);
+}
+
+/* ---- events ------------------------------------------------------------------------------- */
+
+/* Next distance (> x) where a Level schedule changes slope. */
+static double next_distance(const sim_model *m, double x)
+{
+    double best = HUGE_VAL;
+    if (m->sc.level_basis != TORSIO_BASIS_DISTANCE)
+        return best;
+    for (int w = 0; w < 2; w++)
+        for (int k = 1; k < m->sc.n_points[w]; k++) {
+            double e[2] = {m->sc.points[w][k].at, m->sc.points[w][k].at + m->sc.level_ramp};
+            for (int j = 0; j < (m->sc.level_ramp > 0.0 ? 2 : 1); j++)
+                if (e[j] > x + 1e-9 && e[j] < best)
+                    best = e[j];
+        }
+    return best;
+}
+
+/* Next known event time (> t). */
+static double next_time(const sim_model *m, double t, double T)
+{
+    const double eps = 1e-12 * (1.0 + fabs(t));
+    double best = T;
+    if (m->sc.level_basis == TORSIO_BASIS_TIME)
+        for (int w = 0; w < 2; w++)
+            for (int k = 1; k < m->sc.n_points[w]; k++) {
+                double e[2] = {m->sc.points[w][k].at, m->sc.points[w][k].at + m->sc.level_ramp};
+                for (int j = 0; j < (m->sc.level_ramp > 0.0 ? 2 : 1); j++)
+                    if (e[j] > t + eps && e[j] < best)
+                        best = e[j];
+            }
+    if (m->t_ramp_end > t + eps && m->t_ramp_end < best)
+        best = m->t_ramp_end;
+    if (m->as_timer > t + eps && m->as_timer < best)
+        best = m->as_timer;
+    return best;
+}
+
+typedef struct as_log {
+    double first;
+    int n;
+    double times[TORSIO_SIM_MAX_DETECT];
+    double min_torque;
+} as_log;
+
+/* Anti-slip: slip detected at t. */
+static void as_trigger(sim_model *m, double t, as_log *log)
+{
+    if (log->n == 0)
+        log->first = t;
+    if (log->n < TORSIO_SIM_MAX_DETECT)
+        log->times[log->n] = t;
+    log->n++;
+    m->as_state = TORSIO_AS_DELAY;
+    m->as_timer = t + m->as_delay;
+    /* During the reaction delay the command keeps doing what it did (limit unchanged). */
+}
+
+static void as_start_ramp_down(sim_model *m, double t, const sim_aux *a)
+{
+    m->as_state = TORSIO_AS_RAMP_DOWN;
+    m->as_limited = 1;
+    m->as_m0 = a->M_ref;
+    m->as_slope = -m->as_rd;
+    m->as_t0 = t;
+    m->as_timer = a->M_ref > 0.0 ? t + a->M_ref / m->as_rd : t;
+}
+
+static void as_hold(sim_model *m, double t, const sim_aux *a)
+{
+    m->as_state = TORSIO_AS_HOLD;
+    m->as_limited = 1;
+    m->as_m0 = a->M_ref;
+    m->as_slope = 0.0;
+    m->as_t0 = t;
+    m->as_timer = t + m->as_hold;
+}
+
+/* Handle supervisor timers due at t (state aux a at t). */
+static void as_timer_due(sim_model *m, double t, const sim_aux *a)
+{
+    switch (m->as_state) {
+    case TORSIO_AS_DELAY:
+        as_start_ramp_down(m, t, a);
+        if (a->slip_meas < m->as_wr)
+            as_hold(m, t, a);
+        break;
+    case TORSIO_AS_RAMP_DOWN:
+        m->as_state = TORSIO_AS_ZERO;
+        m->as_m0 = 0.0;
+        m->as_slope = 0.0;
+        m->as_t0 = t;
+        m->as_timer = HUGE_VAL;
+        break;
+    case TORSIO_AS_HOLD:
+        m->as_state = TORSIO_AS_RAMP_UP;
+        m->as_m0 = a->M_ref;
+        m->as_slope = m->as_ru;
+        m->as_t0 = t;
+        m->as_timer = a->M_ref < m->M_target ? t + (m->M_target - a->M_ref) / m->as_ru : t;
+        break;
+    case TORSIO_AS_RAMP_UP:
+        m->as_state = TORSIO_AS_NORMAL;
+        m->as_limited = 0;
+        m->as_timer = HUGE_VAL;
+        break;
+    default: m->as_timer = HUGE_VAL; break;
+    }
+}
+
+/* ---- run ---------------------------------------------------------------------------------- */
+
+typedef struct outbuf {
+    torsio_sim_result *r;
+    sim_raw raw;
+    int64_t k; /* next sample */
+    double gamma, phi_R, t_prev, wk_prev, wR_prev;
+} outbuf;
+
+static void emit(outbuf *o, const sim_model *m, double t, const double *y)
+{
+    sim_aux a;
+    double yd[NX];
+    sim_eval(m, t, y, yd, &a);
+    torsio_sim_result *r = o->r;
+    int64_t k = o->k;
+    float **D = r->data;
+    D[TORSIO_CH_I1Q_REF][k] = (float)a.i1q_ref;
+    D[TORSIO_CH_I1D_REF][k] = (float)a.i1d_ref;
+    D[TORSIO_CH_V][k] = (float)y[X_V];
+    D[TORSIO_CH_OMEGA_R][k] = (float)y[X_WR];
+    D[TORSIO_CH_OMEGA_G][k] = (float)y[X_WG];
+    D[TORSIO_CH_OMEGA_HS][k] = (float)y[X_WHS];
+    D[TORSIO_CH_OMEGA_WL][k] = (float)y[X_WL];
+    D[TORSIO_CH_OMEGA_WR][k] = (float)y[X_WRW];
+    D[TORSIO_CH_W_L][k] = (float)a.w[0];
+    D[TORSIO_CH_W_R][k] = (float)a.w[1];
+    D[TORSIO_CH_S_L][k] = (float)a.s[0];
+    D[TORSIO_CH_S_R][k] = (float)a.s[1];
+    D[TORSIO_CH_MU_L][k] = (float)a.mu[0];
+    D[TORSIO_CH_MU_R][k] = (float)a.mu[1];
+    D[TORSIO_CH_DMU_L][k] = (float)a.dmu[0];
+    D[TORSIO_CH_DMU_R][k] = (float)a.dmu[1];
+    D[TORSIO_CH_LEVEL_L][k] = (float)a.L[0];
+    D[TORSIO_CH_LEVEL_R][k] = (float)a.L[1];
+    D[TORSIO_CH_Q_L][k] = (float)a.q[0];
+    D[TORSIO_CH_Q_R][k] = (float)a.q[1];
+    D[TORSIO_CH_M_S][k] = (float)a.M_S;
+    D[TORSIO_CH_M_M][k] = (float)a.M_M;
+    D[TORSIO_CH_M_REF][k] = (float)a.M_ref;
+    D[TORSIO_CH_I1Q_TRUE][k] = (float)a.i1q_true;
+    D[TORSIO_CH_I1D_TRUE][k] = (float)a.i1d_true;
+    D[TORSIO_CH_F1][k] = (float)(a.omega_k / (2.0 * M_PI));
+    D[TORSIO_CH_ANTISLIP][k] = (float)m->as_state;
+    o->raw.M_S[k] = a.M_S;
+    o->raw.i1q[k] = a.i1q;
+    o->raw.i1d[k] = a.i1d;
+    o->raw.w_meas[k] = a.w_meas;
+    if (k > 0) { /* trapezoidal phases at the output rate */
+        double dt = t - o->t_prev;
+        o->gamma += 0.5 * dt * (a.omega_k + o->wk_prev);
+        o->phi_R += 0.5 * dt * (y[X_WR] + o->wR_prev);
+    }
+    o->raw.gamma[k] = o->gamma;
+    o->raw.phi_R[k] = o->phi_R;
+    o->t_prev = t;
+    o->wk_prev = a.omega_k;
+    o->wR_prev = y[X_WR];
+    o->k++;
+}
+
+static void add_stats(void *mem, torsio_sim_stats *s)
+{
+    long v;
+    if (CVodeGetNumSteps(mem, &v) == CV_SUCCESS)
+        s->steps += v;
+    if (CVodeGetNumRhsEvals(mem, &v) == CV_SUCCESS)
+        s->rhs_evals += v;
+    if (CVodeGetNumJacEvals(mem, &v) == CV_SUCCESS)
+        s->jac_evals += v;
+    if (CVodeGetNumLinRhsEvals(mem, &v) == CV_SUCCESS)
+        s->rhs_evals_jac += v;
+    if (CVodeGetNumNonlinSolvIters(mem, &v) == CV_SUCCESS)
+        s->nonlin_iters += v;
+    if (CVodeGetNumNonlinSolvConvFails(mem, &v) == CV_SUCCESS)
+        s->nonlin_fails += v;
+    if (CVodeGetNumErrTestFails(mem, &v) == CV_SUCCESS)
+        s->err_fails += v;
+    double h;
+    if (CVodeGetLastStep(mem, &h) == CV_SUCCESS)
+        s->last_step = h;
+}
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_sim_result **out,
+                   char *msg, size_t msg_len)
+{
+    if (!sc || !out) {
+        sim_msg(msg, msg_len, "NULL argument");
+        return TORSIO_SIM_ERR_ARG;
+    }
+    *out = NULL;
+    torsio_drive ddef;
+    if (!din) {
+        torsio_drive_default(&ddef);
+        din = &ddef;
+    }
+    char vm[300];
+    if (torsio_drive_validate(din, vm, sizeof vm) != 0) {
+        sim_msg(msg, msg_len, "drive: %s", vm);
+        return TORSIO_SIM_ERR_DRIVE;
+    }
+    int rc = torsio_scenario_validate(sc, vm, sizeof vm);
+    if (rc) {
+        sim_msg(msg, msg_len, "scenario: %s", vm);
+        return rc;
+    }
+
+    double t0wall = now();
+    sim_model *m = calloc(1, sizeof *m);
+    torsio_sim_result *r = calloc(1, sizeof *r);
+    outbuf ob;
+    memset(&ob, 0, sizeof ob);
+    SUNContext ctx = NULL;
+    N_Vector y = NULL, atol = NULL, ytmp = NULL;
+    SUNMatrix A = NULL;
+    SUNLinearSolver LS = NULL;
+    void *mem = NULL;
+    run_ctx rctx;
+    memset(&rctx, 0, sizeof rctx);
+    if (!m || !r) {
+        free(m);
+        free(r);
+        sim_msg(msg, msg_len, "out of memory");
+        return TORSIO_SIM_ERR_NOMEM;
+    }
+    rc = sim_model_init(m, din, sc, msg, msg_len);
+    if (rc) {
+        free(m);
+        free(r);
+        return rc;
+    }
+    rctx.m = m;
+    r->scenario = *sc;
+    r->drive = *din;
+    r->fs = sc->fs;
+    r->frames = (int64_t)llround(sc->duration * sc->fs) + 1;
+    r->antislip_detect_time = NAN;
+    r->antislip_min_torque = NAN;
+    size_t nf = (size_t)r->frames;
+    for (int k = 0; k < TORSIO_CH_COUNT; k++) {
+        r->data[k] = calloc(nf, sizeof(float));
+        if (!r->data[k])
+            rc = TORSIO_SIM_ERR_NOMEM;
+    }
+    double **rawp[] = {&ob.raw.M_S,   &ob.raw.i1q,   &ob.raw.i1d,
+                       &ob.raw.gamma, &ob.raw.phi_R, &ob.raw.w_meas};
+    for (size_t k = 0; k < sizeof rawp / sizeof rawp[0]; k++) {
+        *rawp[k] = calloc(nf, sizeof(double));
+        if (!*rawp[k])
+            rc = TORSIO_SIM_ERR_NOMEM;
+    }
+    if (rc) {
+        sim_msg(msg, msg_len, "out of memory for %lld frames", (long long)r->frames);
+        goto cleanup;
+    }
+    ob.r = r;
+
+    double y0[NX];
+    rc = sim_initial_state(m, y0, msg, msg_len);
+    if (rc)
+        goto cleanup;
+    {
+        sim_aux a0;
+        sim_eval(m, 0.0, y0, NULL, &a0);
+        r->truth.static_axle_torque = a0.M_S;
+    }
+    r->energy.stored_start = sim_stored_energy(m, y0);
+    m->x_next = next_distance(m, -1.0);
+
+#define CK(call)                                                                                   \
+    do {                                                                                           \
+        int f_ = (call);                                                                           \
+        if (f_ < 0) {                                                                              \
+            sim_msg(msg, msg_len, "CVODE set-up failed in %s (%s)", #call,                         \
+                    CVodeGetReturnFlagName(f_));                                                   \
+            rc = TORSIO_SIM_ERR_SOLVER;                                                            \
+            goto cleanup;                                                                          \
+        }                                                                                          \
+    } while (0)
+
+    if (SUNContext_Create(NULL, &ctx) != 0 || !ctx) {
+        sim_msg(msg, msg_len, "SUNContext_Create failed");
+        rc = TORSIO_SIM_ERR_SOLVER;
+        goto cleanup;
+    }
+    y = N_VNew_Serial(NX, ctx);
+    atol = N_VNew_Serial(NX, ctx);
+    ytmp = N_VNew_Serial(NX, ctx);
+    A = SUNDenseMatrix(NX, NX, ctx);
+    mem = CVodeCreate(CV_BDF, ctx);
+    if (!y || !atol || !ytmp || !A || !mem) {
+        sim_msg(msg, msg_len, "out of memory for the solver");
+        rc = TORSIO_SIM_ERR_NOMEM;
+        goto cleanup;
+    }
+    LS = SUNLinSol_Dense(y, A, ctx);
+    if (!LS) {
+        sim_msg(msg, msg_len, "SUNLinSol_Dense failed");
+        rc = TORSIO_SIM_ERR_SOLVER;
+        goto cleanup;
+    }
+    memcpy(N_VGetArrayPointer(y), y0, sizeof y0);
+    {
+        /* Absolute tolerances per state, scaled to each state's natural size at rtol 1e-5: the
+         * twists to ~1e-4 of the twist of 1 kN m, speeds to 1e-5 rad/s, fluxes to 1e-5 Wb. */
+        double *at = N_VGetArrayPointer(atol);
+        double s = sc->rtol / 1e-5;
+        const torsio_drive *d = din;
+        const double tw = 0.1; /* [N m] equivalent torque */
+        at[X_TG] = tw / d->c_G;
+        at[X_TCR] = tw / d->c_Cr;
+        at[X_TCL] = tw / d->c_Cl;
+        at[X_TS] = tw / d->c_S;
+        for (int k = X_WR; k <= X_WRW; k++)
+            at[k] = 1e-5;
+        at[X_V] = 1e-6;
+        at[X_X] = 1e-3;
+        for (int k = X_P1D; k <= X_P2Q; k++)
+            at[k] = 1e-5;
+        at[X_ID] = at[X_IQ] = 1e-3;
+        at[X_PH] = 1e-5;
+        at[X_WM] = 1e-5;
+        at[X_EM] = at[X_ED] = at[X_EA] = 1e3;
+        for (int k = 0; k < NX; k++)
+            at[k] *= s;
+    }
+    CK(CVodeInit(mem, rhs, 0.0, y));
+    CK(CVodeSVtolerances(mem, sc->rtol, atol));
+    CK(CVodeSetUserData(mem, &rctx));
+    CK(CVodeSetErrHandlerFn(mem, errh, &rctx));
+    CK(CVodeSetLinearSolver(mem, LS, A));
+    CK(CVodeSetMaxNumSteps(mem, 200000));
+    CK(CVodeSetMaxErrTestFails(mem, 20));
+    CK(CVodeSetMaxConvFails(mem, 20));
+    /* Linear-solver set-up every 50 steps instead of 20: the iteration matrix changes slowly
+     * (the model is mildly nonlinear) and this saved ~15 % of the run time. */
+    CK(CVodeSetLSetupFrequency(mem, 50));
+    if (sc->max_step > 0.0)
+        CK(CVodeSetMaxStep(mem, sc->max_step));
+    CK(CVodeRootInit(mem, NROOTS, roots));
+    {
+        int dir[NROOTS] = {1, 1, -1, 1};
+        CK(CVodeSetRootDirection(mem, dir));
+    }
+    CK(CVodeSetNoInactiveRootWarn(mem));
+
+    as_log log;
+    memset(&log, 0, sizeof log);
+    log.first = NAN;
+    const double T = (double)(r->frames - 1) / sc->fs;
+    double t = 0.0;
+    emit(&ob, m, 0.0, y0);
+    while (t < T && ob.k < r->frames) {
+        double tstop = next_time(m, t, T);
+        CK(CVodeSetStopTime(mem, tstop));
+        for (;;) {
+            double tret;
+            int flag = CVode(mem, tstop, y, &tret, CV_ONE_STEP);
+            if (flag < 0) {
+                sim_msg(msg, msg_len, "solver failed at t = %.6f s: %s%s%s", tret,
+                        CVodeGetReturnFlagName(flag), rctx.err[0] ? ": " : "", rctx.err);
+                rc = TORSIO_SIM_ERR_SOLVER;
+                goto cleanup;
+            }
+            while (ob.k < r->frames) {
+                double tk = (double)ob.k / sc->fs;
+                if (tk > tret)
+                    break;
+                if (CVodeGetDky(mem, tk, 0, ytmp) != CV_SUCCESS) {
+                    sim_msg(msg, msg_len, "interpolation failed at t = %.6f s", tk);
+                    rc = TORSIO_SIM_ERR_SOLVER;
+                    goto cleanup;
+                }
+                emit(&ob, m, tk, N_VGetArrayPointer(ytmp));
+            }
+            if (flag == CV_ROOT_RETURN || flag == CV_TSTOP_RETURN || tret >= tstop) {
+                t = tret;
+                add_stats(mem, &r->stats);
+                double *yy = N_VGetArrayPointer(y);
+                sim_aux a;
+                double yd[NX];
+                sim_eval(m, t, yy, yd, &a);
+                if (flag == CV_ROOT_RETURN) {
+                    int found[NROOTS];
+                    CK(CVodeGetRootInfo(mem, found));
+                    r->stats.roots++;
+                    if ((found[R_TRIG_W] || found[R_TRIG_A]) && trigger_active(m->as_state))
+                        as_trigger(m, t, &log);
+                    else if (found[R_RELEASE] &&
+                             (m->as_state == TORSIO_AS_RAMP_DOWN || m->as_state == TORSIO_AS_ZERO))
+                        as_hold(m, t, &a);
+                    if (found[R_DIST])
+                        m->x_next = next_distance(m, yy[X_X]);
+                    if (m->as_state == TORSIO_AS_DELAY && m->as_delay <= 0.0)
+                        as_timer_due(m, t, &a);
+                } else {
+                    if (m->as_timer <= t + 1e-12 * (1.0 + t))
+                        as_timer_due(m, t, &a);
+                    /* A zero-length follow-up (e.g. delay 0 then release) */
+                    sim_eval(m, t, yy, yd, &a);
+                    if (m->as_timer <= t + 1e-12 * (1.0 + t))
+                        as_timer_due(m, t, &a);
+                }
+                if (t < T) {
+                    CK(CVodeReInit(mem, t, y));
+                    r->stats.reinits++;
+                }
+                break;
+            }
+        }
+    }
+    /* Samples at the very end (rounding of T) */
+    while (ob.k < r->frames)
+        emit(&ob, m, (double)ob.k / sc->fs, N_VGetArrayPointer(y));
+    {
+        const double *yy = N_VGetArrayPointer(y);
+        r->energy.work_motor = yy[X_EM];
+        r->energy.dissipated = yy[X_ED];
+        r->energy.contact = yy[X_EA];
+        r->energy.stored_end = sim_stored_energy(m, yy);
+    }
+    r->antislip_detect_time = log.first;
+    r->n_detect = log.n < TORSIO_SIM_MAX_DETECT ? log.n : TORSIO_SIM_MAX_DETECT;
+    memcpy(r->detect_time, log.times, sizeof log.times);
+    r->stats.wall = now() - t0wall;
+
+    rc = sim_postprocess(m, r, &ob.raw, msg, msg_len);
+
+cleanup:
+    if (mem)
+        CVodeFree(&mem);
+    if (LS)
+        SUNLinSolFree(LS);
+    if (A)
+        SUNMatDestroy(A);
+    if (y)
+        N_VDestroy(y);
+    if (atol)
+        N_VDestroy(atol);
+    if (ytmp)
+        N_VDestroy(ytmp);
+    if (ctx)
+        SUNContext_Free(&ctx);
+    for (size_t k = 0; k < sizeof rawp / sizeof rawp[0]; k++)
+        free(*rawp[k]);
+    sim_model_free(m);
+    free(m);
+    if (rc) {
+        torsio_sim_result_free(r);
+        return rc;
+    }
+    *out = r;
+    return 0;
+}

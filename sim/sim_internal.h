@@ -1,0 +1,147 @@
+/* Internal interfaces of the simulator: the state vector, the model (parameters resolved from a
+ * drive and a scenario, plus the event-driven state of the anti-slip supervisor), its right-hand
+ * side, the seeded random generator and the offline post-processing. Not installed. */
+#ifndef TORSIO_SIM_INTERNAL_H
+#define TORSIO_SIM_INTERNAL_H
+
+#include "torsio/sim.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* State vector. Twists rather than absolute angles keep every state O(1) in its own unit over
+ * any run length; the electrical states are in the controller's (estimated rotor-flux) frame, in
+ * which they are slowly varying, so the solver does not have to follow the stator frequency. */
+enum sim_state {
+    X_TG,  /* gear twist phi_R - phi_G [rad] */
+    X_TCR, /* right clutch twist phi_G / i - phi_HS [rad] */
+    X_TCL, /* left clutch twist phi_HS - phi_Wl [rad] */
+    X_TS,  /* axle twist phi_Wl - phi_Wr [rad] */
+    X_WR,  /* rotor speed [rad/s] */
+    X_WG,  /* gear stage, motor side [rad/s] */
+    X_WHS, /* hollow shaft [rad/s] */
+    X_WL,  /* left wheel [rad/s] */
+    X_WRW, /* right wheel [rad/s] */
+    X_V,   /* vehicle speed [m/s] */
+    X_X,   /* distance [m] */
+    X_P1D, /* stator flux, controller frame, d [Wb] */
+    X_P1Q, /* q [Wb] */
+    X_P2D, /* rotor flux d [Wb] */
+    X_P2Q, /* rotor flux q [Wb] */
+    X_ID,  /* PI integrator, d [V] */
+    X_IQ,  /* PI integrator, q [V] */
+    X_PH,  /* observer rotor-flux magnitude [Wb] */
+    X_WM,  /* measured (lagging) rotor speed [rad/s] */
+    X_EM,  /* motor work [J] */
+    X_ED,  /* damper dissipation [J] */
+    X_EA,  /* work through the contacts [J] */
+    NX
+};
+
+typedef struct sim_model {
+    torsio_drive d;
+    torsio_scenario sc;
+    /* resolved options */
+    int adhesion; /* TORSIO_SIM_ADH_DEXP/POLACH/NONE */
+    int motor;
+    int ideal, ff;
+    double tau; /* measured-speed lag [s] */
+    /* derived constants */
+    double JL, JRw;                /* wheel inertias incl. clutch and half axle [kg m^2] */
+    double L1, L2, D, sL1, Rs, T2; /* motor inductances [H], det [H^2], transient R [ohm], T2 [s] */
+    double kp, ki, kaw;            /* PI gains [V/A], [V/(A s)], anti-windup [1/s] */
+    double u_max;                  /* phase voltage limit [V] */
+    double w_base;                 /* base speed (rated frequency) [rad/s] */
+    double mass;                   /* train mass [kg] */
+    double F_grade;                /* m g sin(grade) [N] */
+    double M0, M_target, ramp, t_ramp_end; /* demand [N m], [N m/s], [s] */
+    /* anti-slip parameters */
+    int as_on;
+    double as_wt, as_at, as_delay, as_rd, as_wr, as_hold, as_ru;
+    /* anti-slip supervisor state (changes only at events) */
+    int as_state;
+    int as_limited; /* 1: the limit m0 + slope (t - t0), floored at 0, applies */
+    double as_m0, as_slope, as_t0;
+    double as_timer; /* time of the next supervisor event [s], or HUGE_VAL */
+    /* wheel-load variation on a uniform grid, Catmull-Rom interpolated */
+    double *q[2];
+    size_t nq;
+    double q_rate; /* [Hz] */
+    /* distance-basis Level events */
+    double x_next; /* next distance [m] where a schedule changes slope, or HUGE_VAL */
+} sim_model;
+
+/* Everything derived from a state, for the right-hand side and for the outputs. */
+typedef struct sim_aux {
+    double M_G, M_Cr, M_Cl, M_S, M_M, M_ref, M_dem;
+    double w[2], s[2], mu[2], dmu[2], L[2], q[2], T[2];
+    double i1d, i1q;           /* controller frame [A] */
+    double i1d_true, i1q_true; /* true rotor-flux frame [A] */
+    double i1d_ref, i1q_ref;   /* [A] */
+    double omega_k;            /* frame (stator) angular frequency [rad/s] */
+    double w_meas;             /* measured rotor speed [rad/s] */
+    double slip_meas;          /* anti-slip's measured slip velocity [m/s] */
+    double acc_meas;           /* its measured wheel acceleration above the vehicle's [m/s^2] */
+} sim_aux;
+
+/* Fill ydot (may be NULL) and aux (may be NULL). Returns 0, or 1 if anything is not finite. */
+int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_aux *aux);
+
+/* Level of wheel w at time t and distance x. */
+double sim_level(const sim_model *m, int w, double t, double x);
+
+/* Anti-slip torque limit at t [N m] (HUGE_VAL when not limiting). */
+double sim_as_limit(const sim_model *m, double t);
+
+/* Resolve a model from a drive and a scenario (allocates the wheel-load tables). */
+int sim_model_init(sim_model *m, const torsio_drive *d, const torsio_scenario *sc, char *msg,
+                   size_t msg_len);
+void sim_model_free(sim_model *m);
+
+/* Consistent initial state at the start speed and torque (steady acceleration). */
+int sim_initial_state(const sim_model *m, double *y, char *msg, size_t msg_len);
+
+/* Kinetic + strain energy of the chain [J]. */
+double sim_stored_energy(const sim_model *m, const double *y);
+
+/* xoshiro256** seeded through splitmix64: deterministic on every platform. */
+typedef struct sim_rng {
+    uint64_t s[4];
+    int have_spare;
+    double spare;
+} sim_rng;
+void sim_rng_seed(sim_rng *r, uint64_t seed, uint64_t stream);
+double sim_rng_uniform(sim_rng *r); /* [0, 1) */
+double sim_rng_gauss(sim_rng *r);   /* N(0, 1) */
+
+/* Band-limited Gaussian noise: n samples at rate [Hz], zero above fmax, scaled to rms exactly.
+ * Returns 0 or -1 (allocation). out has n entries. */
+int sim_bandlimited_noise(sim_rng *r, double *out, size_t n, double rate, double fmax, double rms);
+
+/* FFTW planner calls are not thread-safe; every plan in sim/ is made under this lock. */
+void sim_fftw_lock(void);
+void sim_fftw_unlock(void);
+
+/* Zero-phase band-pass of x (n samples at fs) around f0 +- half (raised-cosine edges of taper
+ * Hz), returned as the analytic signal's envelope (env, n) and instantaneous frequency (freq, n,
+ * may be NULL). Mean and end-to-end trend are removed and the record padded, so the circular
+ * FFT does not ring at the ends. Returns 0 or -1. */
+int sim_bandpass_envelope(const double *x, size_t n, double fs, double f0, double half,
+                          double taper, double *env, double *freq);
+
+/* Post-processing after integration: sensors, truth channels, labels, summary figures. raw holds
+ * double arrays needed here (see run.c). Returns 0 or a code. */
+typedef struct sim_raw {
+    double *M_S;    /* axle torque [N m] */
+    double *i1q;    /* controller-frame i1q, noise free [A] */
+    double *i1d;    /* [A] */
+    double *gamma;  /* stator-frequency phase, integral of omega_k [rad] */
+    double *phi_R;  /* rotor angle (integral of omega_R) [rad] */
+    double *w_meas; /* controller's measured speed state [rad/s] */
+} sim_raw;
+int sim_postprocess(const sim_model *m, torsio_sim_result *r, const sim_raw *raw, char *msg,
+                    size_t msg_len);
+
+void sim_msg(char *msg, size_t len, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+
+#endif
