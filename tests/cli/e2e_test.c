@@ -154,6 +154,22 @@ int main(void)
     CHECK(code == 0 && count_rows(cli_out, "cleared", "torsion", NULL, NULL, NULL) >= 1,
           "--phases with two phases: a torsion event");
 
+    /* A trace of the simulator, as it writes it (FLAC + sidecar with channels, drive, labels):
+     * read by name, drive from the sidecar, labels drawn. Skipped if the simulator fails. */
+    char cmd[8400];
+    snprintf(cmd, sizeof cmd, "cd '%s' && '%s' sim --duration 12 -o sim.flac >sim.log 2>&1",
+             cli_dir, TORSIO_EXE);
+    if (system(cmd) == 0) {
+        code = cli_run(NULL, "sim.flac --channel i1q --d-channel i1d --plot sim.png");
+        printf("sim.flac: exit %d\n%s%s", code, cli_out, cli_errtxt);
+        CHECK(code == 0, "simulated trace: exit %d: %s", code, cli_errtxt);
+        CHECK(strstr(cli_errtxt, "(drive: sidecar)") && strstr(cli_errtxt, "(FLAC)"),
+              "simulated trace: FLAC with the sidecar's drive: %s", cli_errtxt);
+        CHECK(stat(cli_path("sim.png"), &st) == 0, "simulated trace: plot");
+    } else {
+        printf("SKIP simulated trace: torsio sim failed (see its own tests)\n");
+    }
+
     free(osc);
     free(flat);
     cli_rmdir();
