@@ -329,7 +329,7 @@ static int open_snd(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
         fail(msg, len, "%s: out of memory", r->path);
         return -1;
     }
-    r->rate = o->rate > 0.0 ? o->rate : (double)info.samplerate;
+    r->rate = (double)info.samplerate; /* the sidecar is checked against the header */
     r->frames = info.frames == SF_COUNT_MAX ? -1 : (int64_t)info.frames;
     if (!o->no_sidecar) {
         char spath[4200];
@@ -340,6 +340,8 @@ static int open_snd(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
                 return -1;
         }
     }
+    if (o->rate > 0.0)
+        r->rate = o->rate; /* a recorder that wrote a wrong header */
     if (!r->has_sidecar) {
         double s = o->scale != 0.0 ? o->scale : 1.0;
         for (int k = 0; k < r->nch; k++)
@@ -545,6 +547,8 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
         fail(msg, len, "%s: empty CSV (no header line)", r->path);
         return -1;
     }
+    if ((unsigned char)h[0] == 0xEF && (unsigned char)h[1] == 0xBB && (unsigned char)h[2] == 0xBF)
+        memmove(h, h + 3, strlen(h + 3) + 1); /* UTF-8 byte order mark of spreadsheet exports */
     r->delim = strchr(h, ',') ? ',' : strchr(h, ';') ? ';' : strchr(h, '\t') ? '\t' : ',';
     char *f[TORSIO_REC_MAX_CHANNELS + 2];
     int n = csv_split(h, r->delim, f, TORSIO_REC_MAX_CHANNELS + 2);

@@ -209,7 +209,9 @@ static void test_no_sidecar(void)
         read_all(ra, 100, 3000, one, 3.0 / 32768.0, "AIFF PCM16");
         torsio_rec_close(ra);
     }
-    /* --rate overrides the header. */
+    /* --rate overrides the header, also with a sidecar (checked against the header). */
+    write_text("plain.json", "{\"format\":\"torsio-trace\",\"sample_rate\":4000,\"channels\":"
+                             "[{\"name\":\"a\"},{\"name\":\"b\"}]}");
     o.rate = 5000;
     r = open_ok("plain.wav", &o);
     if (r) {
@@ -245,6 +247,13 @@ static void test_csv(void)
         CHECK(torsio_rec_find(r, "0", msg, sizeof msg) == 0, "index 0 = first data column");
         double sc[2] = {1, 1};
         read_all(r, 333, 2500, sc, 1e-6, "CSV with time");
+        torsio_rec_close(r);
+    }
+    write_text("bom.csv", "\xEF\xBB\xBFtime,i1q\n0,1\n0.0002,2\n");
+    r = open_ok("bom.csv", &o);
+    if (r) {
+        CHECK(torsio_rec_nchan(r) == 1 && torsio_rec_rate(r) == 5000.0,
+              "byte order mark before the header");
         torsio_rec_close(r);
     }
     write_text("semi.csv", "ia;ib;ic\n1;2;3\n4;5;6\n");
