@@ -53,7 +53,10 @@
 #define N_WEAR      5
 #define N_DAMP      9
 #define N_SIG       48 /* decay rates tabulated for the lag-correlation inverse */
-#define MAX_CH      2  /* decimated channels: q (i1q or i1q - i1q*), d (i1d or i1d - i1d*) */
+typedef float v4sf __attribute__((vector_size(16)));  /* 4 float lanes */
+typedef double v2df __attribute__((vector_size(16))); /* 2 double lanes */
+#define NB_PAD (((MAX_BINS + N_GUARD) + 3) / 4 * 4)   /* bins padded to whole quads */
+#define MAX_CH 2 /* decimated channels: q (i1q or i1q - i1q*), d (i1d or i1d - i1d*) */
 
 /* ---- errors ------------------------------------------------------------------------------ */
 
@@ -110,17 +113,18 @@ struct torsio_detector {
     torsio_drive drive;
 
     /* plan */
-    double fs, fd;                    /* input and decimated rates [Hz] */
-    int D;                            /* decimation factor */
-    int nin;                          /* interleaved inputs per frame */
-    int iq_ref, id_in, id_ref;        /* offsets of the optional inputs in a frame, -1 if absent */
-    int nch;                          /* decimated channels */
-    double *taps;                     /* [D * DEC_K] polyphase table, taps[p * DEC_K + k] (owned) */
-    double band_lo, band_hi, f_mode;  /* [Hz] */
-    int N, H;                         /* block length and hop [decimated samples] */
-    int M;                            /* Goertzel bins */
-    double bin_f[MAX_BINS + N_GUARD]; /* [Hz]; guards last */
-    double bin_c[MAX_BINS + N_GUARD]; /* 2 cos(omega) */
+    double fs, fd;             /* input and decimated rates [Hz] */
+    int D;                     /* decimation factor */
+    int nin;                   /* interleaved inputs per frame */
+    int iq_ref, id_in, id_ref; /* offsets of the optional inputs in a frame, -1 if absent */
+    int nch;                   /* decimated channels */
+    float *taps; /* [D * DEC_K] polyphase table, taps[p * DEC_K + k] (owned, 16-byte aligned) */
+    double band_lo, band_hi, f_mode;          /* [Hz] */
+    int N, H;                                 /* block length and hop [decimated samples] */
+    int M;                                    /* Goertzel bins */
+    double bin_f[MAX_BINS + N_GUARD];         /* [Hz]; guards last */
+    double bin_c[NB_PAD];                     /* 2 cos(omega); padding 0 */
+    double bin_g[NB_PAD];                     /* |X| -> amplitude [A] at the bin, through |H_dec| */
     double complex bin_e[MAX_BINS + N_GUARD]; /* exp(-j omega) */
     double bin_df;                            /* bin spacing [Hz] */
     float win[BLOCK_MAX];
@@ -148,15 +152,16 @@ struct torsio_detector {
     int md_blocks;    /* min_duration in blocks */
     double sig_tab[N_SIG], rho_tab[N_SIG]; /* decay rate [1/s] -> expected lag correlation */
     int warm_dec;                          /* decimated samples before decisions */
+    int mper;                              /* decimated samples per 10 ms mean */
 
     /* ---- stream state (everything below is reset) ---- */
     int64_t pos; /* frames consumed */
     uint64_t overflow;
     uint64_t next_id;
-    int phase;                 /* decimator phase */
-    double acc[MAX_CH][DEC_K]; /* decimator accumulators */
-    int64_t ndec;              /* decimated samples emitted */
-    double ring[BLOCK_MAX];    /* last N decimated q samples, circular */
+    int phase;              /* decimator phase */
+    v4sf acc[MAX_CH][2];    /* decimator accumulators, DEC_K = 8 lanes per channel */
+    int64_t ndec;           /* decimated samples emitted */
+    double ring[BLOCK_MAX]; /* last N decimated q samples, circular */
     int ring_i, hop_cnt;
     double work[BLOCK_MAX];
     double complex zhist[LAG][MAX_BINS]; /* normalised block values, circular over hops */
@@ -328,7 +333,7 @@ static int plan_dsp(torsio_detector *det)
     /* decimation FIR: Blackman-windowed sinc, cutoff 0.3 f_d, DC gain 1 */
     int L = D * DEC_K;
     double *h = malloc(sizeof(double) * (size_t)L);
-    det->taps = malloc(sizeof(double) * (size_t)L);
+    det->taps = aligned_alloc(16, sizeof(float) * (size_t)L);
     if (!h || !det->taps) {
         free(h);
         return TORSIO_DETECT_ERR_NOMEM;
@@ -348,7 +353,7 @@ static int plan_dsp(torsio_detector *det)
         h[j] /= sum;
     for (int p = 0; p < D; p++)
         for (int k = 0; k < DEC_K; k++)
-            det->taps[p * DEC_K + k] = h[k * D + D - 1 - p];
+            det->taps[p * DEC_K + k] = (float)h[k * D + D - 1 - p];
 
     /* analysis block: about seven periods of the mode, a multiple of LAG */
     double periods = fmax(4.0, round(0.13 * det->f_mode));
@@ -431,6 +436,7 @@ static int plan_dsp(torsio_detector *det)
         det->bin_c[b] = 2.0 * cos(om);
         det->bin_e[b] = cexp(-I * om);
         det->hdec2[b] = hdec2_at(h, L, fs, det->bin_f[b]);
+        det->bin_g[b] = sqrt(det->amp2_gain / det->hdec2[b]);
     }
     /* wideband FFT: about 1 s, power of two */
     int NF = 64;
@@ -581,6 +587,9 @@ torsio_detector *torsio_detect_create(const torsio_detect_config *cfg, int *err)
     if (det->md_blocks < 1)
         det->md_blocks = 1;
     det->warm_dec = det->NF + DEC_K;
+    det->mper = (int)lround(0.01 * det->fd);
+    if (det->mper < 1)
+        det->mper = 1;
     det_reset(det);
     if (err)
         *err = 0;
@@ -624,8 +633,8 @@ torsio_detector *torsio_detect_clone(const torsio_detector *src)
     det->fin = NULL;
     det->fout = NULL;
     det->plan = NULL;
-    size_t nt = sizeof(double) * (size_t)(src->D * DEC_K);
-    det->taps = malloc(nt);
+    size_t nt = sizeof(float) * (size_t)(src->D * DEC_K);
+    det->taps = aligned_alloc(16, nt);
     if (!det->taps || make_plan(det) != 0) {
         torsio_detect_destroy(det);
         return NULL;
@@ -642,7 +651,7 @@ size_t torsio_detect_state_bytes(const torsio_detector *det)
 {
     if (!det)
         return 0;
-    return sizeof *det + sizeof(double) * (size_t)(det->D * DEC_K) +
+    return sizeof *det + sizeof(float) * (size_t)(det->D * DEC_K) +
            sizeof(double) * (size_t)det->NF + sizeof(fftw_complex) * (size_t)(det->NF / 2 + 1);
 }
 
@@ -1013,12 +1022,15 @@ static void on_block(torsio_detector *det, outbuf *o)
 {
     int N = det->N, M = det->M;
     double *v = det->work;
-    /* quadratic detrend by least squares */
-    double m0 = 0, m1 = 0, m2 = 0;
+    /* quadratic detrend by least squares, t in [-1, 1] */
+    double m0 = 0, m1 = 0, m2 = 0, dt = 2.0 / (N - 1);
+    {
+        int r0 = det->ring_i, n1 = N - r0;
+        memcpy(v, det->ring + r0, sizeof(double) * (size_t)n1);
+        memcpy(v + n1, det->ring, sizeof(double) * (size_t)r0);
+    }
     for (int n = 0; n < N; n++) {
-        double x = det->ring[(det->ring_i + n) % N];
-        double t = 2.0 * n / (N - 1) - 1.0;
-        v[n] = x;
+        double x = v[n], t = n * dt - 1.0;
         m0 += x;
         m1 += x * t;
         m2 += x * t * t;
@@ -1027,23 +1039,36 @@ static void on_block(torsio_detector *det, outbuf *o)
     double c1 = det->ginv[1][0] * m0 + det->ginv[1][1] * m1 + det->ginv[1][2] * m2;
     double c2 = det->ginv[2][0] * m0 + det->ginv[2][1] * m1 + det->ginv[2][2] * m2;
     for (int n = 0; n < N; n++) {
-        double t = 2.0 * n / (N - 1) - 1.0;
+        double t = n * dt - 1.0;
         v[n] = (v[n] - c0 - c1 * t - c2 * t * t) * (double)det->win[n];
     }
-    /* Goertzel bank, fresh state per block */
-    double x2[MAX_BINS + N_GUARD];
-    double complex z[MAX_BINS + N_GUARD];
-    for (int b = 0; b < M + N_GUARD; b++) {
-        double s1 = 0.0, s2 = 0.0, cc = det->bin_c[b];
-        for (int n = 0; n < N; n++) {
-            double s0 = v[n] + cc * s1 - s2;
-            s2 = s1;
-            s1 = s0;
+    /* Goertzel bank, fresh state per block; four bins at a time so that the recurrences, each
+     * bound by its own latency, run side by side */
+    double x2[NB_PAD];
+    double complex z[NB_PAD];
+    {
+        enum { NQ = NB_PAD / 2 };
+        int nq = (M + N_GUARD + 1) / 2;
+        v2df cq[NQ], pq[NQ], qq[NQ]; /* 2 cos(omega); s[n-1]; s[n-2] for two bins per lane pair */
+        for (int k = 0; k < nq; k++) {
+            v2df c = {det->bin_c[2 * k], det->bin_c[2 * k + 1]}, zero = {0.0, 0.0};
+            cq[k] = c;
+            pq[k] = qq[k] = zero;
         }
-        double complex X = s1 - det->bin_e[b] * s2;
-        double g = sqrt(det->amp2_gain / det->hdec2[b]);
-        z[b] = X * g;
-        x2[b] = creal(z[b]) * creal(z[b]) + cimag(z[b]) * cimag(z[b]);
+        for (int n = 0; n < N; n++) {
+            v2df x = {v[n], v[n]};
+            for (int k = 0; k < nq; k++) {
+                v2df s0 = x + cq[k] * pq[k] - qq[k];
+                qq[k] = pq[k];
+                pq[k] = s0;
+            }
+        }
+        for (int bb = 0; bb < M + N_GUARD; bb++) {
+            double s1 = pq[bb / 2][bb % 2], s2 = qq[bb / 2][bb % 2];
+            double complex X = s1 - det->bin_e[bb] * s2;
+            z[bb] = X * det->bin_g[bb];
+            x2[bb] = creal(z[bb]) * creal(z[bb]) + cimag(z[bb]) * cimag(z[bb]);
+        }
     }
     int64_t blk = det->nblocks++;
     int zi = det->zhist_i;
@@ -1240,23 +1265,22 @@ static void on_mean(torsio_detector *det, outbuf *o, double mq, double md)
     double dq = 0.0, dd = 0.0, rq = 0.0;
     for (int c = 0; c < det->nch; c++) {
         const float *m = c == 0 ? det->mq : det->mdd;
-        double st = 0, sy = 0, stt = 0, sty = 0;
-        for (int k = 0; k < nb; k++) {
-            double t = k, y = m[(det->m_i + k) % SLIP_HIST];
-            st += t;
+        /* one pass: sums of y, t y, y^2 with y taken relative to the oldest mean (no
+         * cancellation at 860 A), residual from the normal equations */
+        double y0 = m[det->m_i], sy = 0, sty = 0, syy = 0;
+        for (int k = 0, j = det->m_i; k < nb; k++) {
+            double y = m[j] - y0;
             sy += y;
-            stt += t * t;
-            sty += t * y;
+            sty += k * y;
+            syy += y * y;
+            if (++j == SLIP_HIST)
+                j = 0;
         }
+        const double st = 0.5 * nb * (nb - 1), stt = (nb - 1.0) * nb * (2.0 * nb - 1.0) / 6.0;
         double den = nb * stt - st * st;
         double b = (nb * sty - st * sy) / den, a = (sy - b * st) / nb;
-        double res = 0.0;
-        for (int k = 0; k < nb; k++) {
-            double r = m[(det->m_i + k) % SLIP_HIST] - (a + b * k);
-            res += r * r;
-        }
-        res = sqrt(res / nb);
-        double pred = a + b * (SLIP_HIST - 1);
+        double res = sqrt(fmax(0.0, (syy - a * sy - b * sty) / nb));
+        double pred = y0 + a + b * (SLIP_HIST - 1);
         double now = m[(det->m_i + SLIP_HIST - 1) % SLIP_HIST];
         if (c == 0) {
             dq = pred - now;
@@ -1304,9 +1328,11 @@ static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
     if (k < DEC_K)
         return; /* decimator still filling */
     det->ring[det->ring_i] = yq;
-    det->ring_i = (det->ring_i + 1) % det->N;
+    if (++det->ring_i == det->N)
+        det->ring_i = 0;
     det->fring[det->fring_i] = (float)yq;
-    det->fring_i = (det->fring_i + 1) % det->NF;
+    if (++det->fring_i == det->NF)
+        det->fring_i = 0;
     if (++det->fft_cnt >= det->NF / 2 && k >= DEC_K + det->NF) {
         det->fft_cnt = 0;
         do_fft(det);
@@ -1318,10 +1344,7 @@ static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
     /* slip path: 10 ms means */
     det->mq_acc += yq;
     det->md_acc += yd;
-    int per = (int)lround(0.01 * det->fd);
-    if (per < 1)
-        per = 1;
-    if (++det->m_cnt >= per) {
+    if (++det->m_cnt >= det->mper) {
         on_mean(det, o, det->mq_acc / det->m_cnt, det->md_acc / det->m_cnt);
         det->mq_acc = det->md_acc = 0.0;
         det->m_cnt = 0;
@@ -1329,6 +1352,29 @@ static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
 }
 
 /* ---- process ----------------------------------------------------------------------------- */
+
+typedef int v4si __attribute__((vector_size(16)));
+
+/* Index of the first NaN or infinite value in x[0..n), or n. */
+static size_t first_nonfinite(const float *x, size_t n)
+{
+    size_t i = 0;
+    for (; i + 16 <= n; i += 16) {
+        v4si acc = {0, 0, 0, 0};
+        for (int k = 0; k < 4; k++) {
+            v4si b;
+            memcpy(&b, x + i + 4 * k, sizeof b);
+            /* exponent all ones (inf, NaN): |bits| > largest finite float's bits */
+            acc |= (b & 0x7fffffff) > 0x7f7fffff;
+        }
+        if (acc[0] | acc[1] | acc[2] | acc[3])
+            break;
+    }
+    for (; i < n; i++)
+        if (!(fabsf(x[i]) <= FLT_MAX))
+            return i;
+    return n;
+}
 
 int torsio_detect_process(torsio_detector *det, const float *frames, size_t n, torsio_event *events,
                           size_t cap, size_t *count)
@@ -1339,69 +1385,77 @@ int torsio_detect_process(torsio_detector *det, const float *frames, size_t n, t
         return TORSIO_DETECT_ERR_NULL;
     outbuf o = {events, cap, 0};
     const int D = det->D, nin = det->nin;
-    const double *taps = det->taps;
     int p = det->phase;
     int rc = 0;
-    if (nin == 1) {
-        double *acc = det->acc[0];
-        for (size_t i = 0; i < n; i++) {
-            double x = frames[i];
-            if (!(fabs(x) <= DBL_MAX)) {
-                rc = TORSIO_DETECT_ERR_SAMPLE;
-                break;
-            }
-            const double *t = taps + p * DEC_K;
-            for (int k = 0; k < DEC_K; k++)
-                acc[k] += t[k] * x;
-            det->pos++;
-            if (++p == D) {
-                p = 0;
-                double y = acc[0];
-                for (int k = 0; k + 1 < DEC_K; k++)
-                    acc[k] = acc[k + 1];
-                acc[DEC_K - 1] = 0.0;
-                det->phase = 0;
-                on_dec(det, &o, y, 0.0);
-            }
-        }
-    } else {
-        for (size_t i = 0; i < n; i++) {
-            const float *f = frames + i * (size_t)nin;
-            int bad = 0;
-            for (int c = 0; c < nin; c++)
-                if (!(fabs((double)f[c]) <= DBL_MAX))
-                    bad = 1;
-            if (bad) {
-                rc = TORSIO_DETECT_ERR_SAMPLE;
-                break;
-            }
-            double xq = f[0], xd = 0.0;
-            if (det->iq_ref >= 0)
-                xq -= f[det->iq_ref];
-            if (det->id_in >= 0) {
-                xd = f[det->id_in];
-                if (det->id_ref >= 0)
-                    xd -= f[det->id_ref];
-            }
-            const double *t = taps + p * DEC_K;
-            for (int k = 0; k < DEC_K; k++) {
-                det->acc[0][k] += t[k] * xq;
-                det->acc[1][k] += t[k] * xd;
-            }
-            det->pos++;
-            if (++p == D) {
-                p = 0;
-                double yq = det->acc[0][0], yd = det->acc[1][0];
-                for (int k = 0; k + 1 < DEC_K; k++) {
-                    det->acc[0][k] = det->acc[0][k + 1];
-                    det->acc[1][k] = det->acc[1][k + 1];
-                }
-                det->acc[0][DEC_K - 1] = det->acc[1][DEC_K - 1] = 0.0;
-                det->phase = 0;
-                on_dec(det, &o, yq, yd);
-            }
+    size_t i = 0;
+    const int64_t base = det->pos;
+    {
+        /* non-finite samples: one vectorised pass, then the frame of the first one */
+        size_t nf = n * (size_t)nin, bad = first_nonfinite(frames, nf);
+        if (bad < nf) {
+            n = bad / (size_t)nin;
+            rc = TORSIO_DETECT_ERR_SAMPLE;
         }
     }
+    while (i < n) {
+        /* the frames up to the end of the current decimation phase run with the accumulators in
+         * registers: DEC_K independent multiply-add chains per channel */
+        size_t m = (size_t)(D - p);
+        if (m > n - i)
+            m = n - i;
+        const float *f = frames + i * (size_t)nin;
+        /* two 4-lane float vectors per channel (GCC/Clang vector extension): accumulators stay
+         * in registers; each output's sum restarts from zero, so float precision does not
+         * accumulate over a run (80 terms, relative error ~1e-6 of 860 A) */
+        const v4sf *t = (const v4sf *)(det->taps + p * DEC_K);
+        v4sf qa = det->acc[0][0], qb = det->acc[0][1];
+        if (nin == 1) {
+            for (size_t j = 0; j < m; j++, t += 2) {
+                v4sf x = {f[j], f[j], f[j], f[j]};
+                qa += t[0] * x;
+                qb += t[1] * x;
+            }
+        } else {
+            v4sf da = det->acc[1][0], db = det->acc[1][1];
+            for (size_t j = 0; j < m; j++, t += 2) {
+                const float *fr = f + j * (size_t)nin;
+                float xq = fr[0], xd = 0.0f;
+                if (det->iq_ref >= 0)
+                    xq -= fr[det->iq_ref];
+                if (det->id_in >= 0) {
+                    xd = fr[det->id_in];
+                    if (det->id_ref >= 0)
+                        xd -= fr[det->id_ref];
+                }
+                v4sf vq = {xq, xq, xq, xq}, vd = {xd, xd, xd, xd};
+                qa += t[0] * vq;
+                qb += t[1] * vq;
+                da += t[0] * vd;
+                db += t[1] * vd;
+            }
+            det->acc[1][0] = da;
+            det->acc[1][1] = db;
+        }
+        det->acc[0][0] = qa;
+        det->acc[0][1] = qb;
+        i += m;
+        p += (int)m;
+        if (p == D) {
+            /* output complete: emit, shift the accumulators, start the newest at zero */
+            p = 0;
+            det->pos = base + (int64_t)i;
+            double yq = (double)det->acc[0][0][0], yd = (double)det->acc[1][0][0];
+            for (int c = 0; c < MAX_CH; c++) { /* shift lanes down by one, newest at zero */
+                v4sf lo = det->acc[c][0], hi = det->acc[c][1];
+                v4sf nlo = {lo[1], lo[2], lo[3], hi[0]}, nhi = {hi[1], hi[2], hi[3], 0.0f};
+                det->acc[c][0] = nlo;
+                det->acc[c][1] = nhi;
+            }
+            det->phase = 0;
+            on_dec(det, &o, yq, yd);
+        }
+    }
+    det->pos = base + (int64_t)i;
     det->phase = p;
     if (count)
         *count = o.n;

@@ -1,0 +1,84 @@
+/* Detector throughput (issue 4, DESIGN.md quality bars): samples per second on one core in steady
+ * state, median of 7 runs of 60 s of synthetic i1q (noise, lines, an oscillation) fed in 4096
+ * sample chunks; state bytes per channel. Also the three-input variant (i1q, i1d, i1q*).
+ * Usage: detect_speed [seconds-per-run] */
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "../tests/detector/synth.h"
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static void bench(unsigned inputs, int nin, double secs)
+{
+    double fs = 5000;
+    size_t n = (size_t)(secs * fs);
+    double *x = malloc(sizeof(double) * n);
+    float *q = malloc(sizeof(float) * n * (size_t)nin);
+    rng r = {1};
+    synth_base(x, n, 860, 0.5, &r);
+    synth_sweep(x, n, fs, 0.5, 30, 100, 5, secs - 10);
+    synth_osc(x, n, fs, 53, 0.5, 0, secs / 2, 2, 0.05, 0);
+    for (size_t i = 0; i < n; i++)
+        for (int c = 0; c < nin; c++)
+            q[i * (size_t)nin + (size_t)c] =
+                c == 1 ? -300.0f + adc12(x[i]) - 860.0f : (c == 2 ? 860.0f : adc12(x[i]));
+    torsio_detect_config c;
+    torsio_detect_config_default(&c);
+    c.inputs = inputs;
+    int err;
+    torsio_detector *d = torsio_detect_create(&c, &err);
+    if (!d) {
+        fprintf(stderr, "create: %s\n", torsio_detect_strerror(err));
+        exit(1);
+    }
+    double rates[7];
+    torsio_event ev[64];
+    size_t events = 0;
+    for (int k = 0; k < 7; k++) {
+        torsio_detect_reset(d);
+        double t0 = now();
+        for (size_t i = 0; i < n; i += 4096) {
+            size_t m = n - i < 4096 ? n - i : 4096, got;
+            torsio_detect_process(d, q + i * (size_t)nin, m, ev, 64, &got);
+            events += got;
+        }
+        rates[k] = (double)n / (now() - t0);
+    }
+    qsort(rates, 7, sizeof rates[0], cmp);
+    printf("inputs 0x%x (%d per frame): median %.3g samples/s per core (min %.3g, max %.3g), "
+           "%.0fx real time at 5 kHz; state %zu bytes; %zu events in 7 runs\n",
+           inputs, nin, rates[3], rates[0], rates[6], rates[3] / fs, torsio_detect_state_bytes(d),
+           events);
+    torsio_detect_destroy(d);
+    free(x);
+    free(q);
+}
+
+int main(int argc, char **argv)
+{
+    /* OpenBLAS (behind LAPACKE, used once in create) leaves worker threads spinning that steal
+     * the second core of a small machine; the detector needs one thread. OpenBLAS reads this at
+     * load time, hence the re-exec. */
+    if (!getenv("OPENBLAS_NUM_THREADS")) {
+        setenv("OPENBLAS_NUM_THREADS", "1", 1);
+        execv("/proc/self/exe", argv);
+    }
+    double secs = argc > 1 ? atof(argv[1]) : 60.0;
+    bench(TORSIO_IN_IQ, 1, secs);
+    bench(TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF, 3, secs);
+    return 0;
+}
