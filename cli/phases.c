@@ -1,6 +1,7 @@
-/* Phase currents to i1d/i1q with a PLL on the current space vector (see phases.h for the method:
- * amplitude-invariant Clarke, type-2 PLL with an atan2 phase detector as in grid-synchronisation
- * practice, Park into the PLL frame, and a fixed-magnetising-current mapping to a flux frame). */
+/* Phase currents to i1d/i1q with a PLL on the estimated rotor-flux angle (see phases.h for the
+ * method: amplitude-invariant Clarke, the current vector's angle less its angle ahead of the flux
+ * at a constant magnetising current, a type-2 PLL with an atan2 phase detector as in
+ * grid-synchronisation practice, and Park into the PLL's frame). */
 #include "phases.h"
 
 #include <math.h>
@@ -38,10 +39,8 @@ int torsio_phases_init(torsio_phases *p, double fs, int nphase, double id0, doub
     p->omega = 0.0;
     p->c_slow = 1.0 - exp(-2.0 * M_PI * slow_hz / fs);
     p->err_lp = 0.0;
-    p->mag_lp = 0.0;
     p->started = 0;
     p->prev_a = 0.0;
-    p->prev_m = 0.0;
     return 0;
 }
 
@@ -57,44 +56,49 @@ void torsio_phases_step(torsio_phases *p, const double *abc, double *i1d, double
         be = (ia + 2.0 * ib) / sqrt(3.0);
     }
     double m = hypot(al, be), ang = atan2(be, al);
-    double e = 0.0; /* angle of the vector in the PLL frame [rad] */
+    /* The current vector's angle ahead of the rotor flux under field orientation with the
+     * magnetising current id0: phi = atan2(iq, id0), iq = sqrt(|i|^2 - id0^2). Subtracted from
+     * the vector's angle this estimates the flux angle itself, which rotates smoothly: torque
+     * steps and ramps then hardly disturb the PLL, and the mechanical modulation (which moves
+     * |i| and the angle together) cancels out of it, with the right id0 exactly. */
+    double q2 = m * m - p->id0 * p->id0;
+    double phi = atan2(q2 > 0.0 ? sqrt(q2) : 0.0, p->id0);
+    double dir = p->omega < 0.0 ? -1.0 : 1.0; /* motoring: the current leads in rotation */
+    double flux = wrap_pi(ang - dir * phi);
+    double frame = flux; /* the flux frame this sample is projected into [rad] */
 
     if (p->started < 2) {
         /* Start-up: the angle of the first non-zero vector, and the frequency from the first two,
          * so the loop starts locked instead of having to pull in from 0 Hz. */
         if (m > 0.0) {
             if (p->started == 0) {
-                p->mag_lp = m;
                 p->started = 1;
             } else {
                 p->omega = wrap_pi(ang - p->prev_a) * p->fs;
                 p->started = 2;
+                dir = p->omega < 0.0 ? -1.0 : 1.0;
+                flux = wrap_pi(ang - dir * phi);
+                frame = flux;
             }
             p->prev_a = ang;
-            p->prev_m = m;
-            p->theta = wrap_pi(ang + p->omega / p->fs);
+            p->theta = wrap_pi(flux + p->omega / p->fs);
         }
     } else {
-        e = wrap_pi(ang - p->theta);
+        double e = wrap_pi(flux - p->theta);
+        /* The slow mean of the error is the PLL's lag when f1 sweeps; the frame is corrected by
+         * it, so that a frequency ramp does not turn the frame. */
+        p->err_lp += p->c_slow * (e - p->err_lp);
+        frame = wrap_pi(p->theta + p->err_lp);
         p->omega += p->ki * e / p->fs;
         p->theta = wrap_pi(p->theta + (p->omega + p->kp * e) / p->fs);
-        p->err_lp += p->c_slow * (e - p->err_lp);
-        p->mag_lp += p->c_slow * (m - p->mag_lp);
     }
 
-    /* Into the frame of the current vector's slow mean angle: removes the PLL's tracking lag. */
-    double e2 = wrap_pi(e - p->err_lp);
-    double x = m * cos(e2), y = m * sin(e2);
-    if (p->omega < 0.0)
-        y = -y; /* motoring in reverse: the current leads the flux clockwise */
-
-    double q2 = p->mag_lp * p->mag_lp - p->id0 * p->id0;
-    double phi = atan2(q2 > 0.0 ? sqrt(q2) : 0.0, p->id0);
-    double c = cos(phi), s = sin(phi);
+    /* Park into the estimated flux frame. */
+    double d = wrap_pi(ang - frame);
     if (i1d)
-        *i1d = x * c - y * s;
+        *i1d = m * cos(d);
     if (i1q)
-        *i1q = x * s + y * c;
+        *i1q = dir * m * sin(d);
 }
 
 /* The integrator lags a frequency ramp by kp times the steady angle error; add it back. */

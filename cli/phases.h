@@ -1,32 +1,32 @@
-/* Phase currents to i1d/i1q without the rotor-flux angle: amplitude-invariant Clarke transform,
- * a phase-locked loop on the stator current space vector, and a Park transform into the frame the
- * PLL tracks, for `torsio detect --phases`.
+/* Phase currents to i1d/i1q without the drive's rotor-flux angle: amplitude-invariant Clarke
+ * transform, a phase-locked loop on an estimate of the flux angle, and a Park transform into the
+ * frame the PLL tracks, for `torsio detect --phases`.
  *
  * A recorder that stores phase currents does not store the drive controller's flux angle, so the
- * field-oriented i1q cannot be recovered exactly. What this module computes, sample by sample:
+ * field-oriented i1q must be reconstructed. Under field orientation with a constant magnetising
+ * current id0 the current space vector i = |i| e^{j(theta_flux + phi)} leads the rotor flux by
+ * phi = atan2(iq, id0), and iq = sqrt(|i|^2 - id0^2). Sample by sample:
  *
  *   1. Clarke (amplitude invariant): i_alpha = (2 ia - ib - ic) / 3, i_beta = (ib - ic) / sqrt(3);
- *      with two phases, ic = -ia - ib (no zero sequence), i.e. i_alpha = ia,
+ *      with two phases, ic = -ia - ib (no zero sequence): i_alpha = ia,
  *      i_beta = (ia + 2 ib) / sqrt(3).
- *   2. A type-2 PLL (PI loop filter, natural frequency pll_hz, damping 1) locked to the angle of the
- *      current space vector i = i_alpha + j i_beta; its phase detector is the exact angle error
- *      atan2, so it does not depend on the current's magnitude. Its frequency is the stator
- *      frequency f1. The PLL is slow (2 Hz) against the wheelset band (45-75 Hz), so it follows
- *      the fundamental and the slow torque changes but hardly the mechanical modulation.
- *   3. Park into the PLL frame, then a rotation by the slowly varying (1st order, slow_hz) mean of
- *      the remaining angle error, which removes the PLL's tracking lag when f1 sweeps. The result
- *      (x, y) has x ~ |i| and y ~ |i| times the fast angle deviation of the current vector.
- *   4. The frame rotating with the current vector is turned into an assumed rotor-flux frame with
- *      a constant magnetising current id0 (the drive's psi2_ref / Lh by default): the current
- *      vector's mean angle to the d axis is phi = atan2(sqrt(|i|_slow^2 - id0^2), id0), and
- *      i1d = x cos phi - y sin phi, i1q = x sin phi + y cos phi (y signed by the direction of
- *      rotation). With id0 = 0 this is i1q = |i|, the current magnitude.
+ *   2. Flux angle estimate: angle(i) - phi(|i|), phi(|i|) = atan2(sqrt(|i|^2 - id0^2), id0). A
+ *      torque change or a mechanical i1q modulation moves |i| and angle(i) together; with the
+ *      right id0 they cancel here exactly, so the estimate rotates as smoothly as the flux does.
+ *   3. A type-2 PLL (PI loop filter, natural frequency pll_hz = 2 Hz, damping 1; atan2 phase
+ *      detector, exact for any magnitude) locked to that estimate, plus the slow (slow_hz = 1 Hz)
+ *      mean of its error added back to its angle, which removes the PLL's lag when f1 sweeps.
+ *      Its frequency is the stator frequency f1.
+ *   4. Park into that frame: i1d = |i| cos(angle(i) - frame), i1q = |i| sin(angle(i) - frame)
+ *      (signed by the direction of rotation).
  *
- * Under field orientation with constant flux, an i1q modulation dq changes |i| by dq iq/|i| and the
- * vector's angle by dq id/|i|^2, so step 4 gives back dq times cos(phi_true - phi): exact with the
- * right id0, and with id0 = 0 the fraction iq/|i| (0.94 for the default drive at 860 A). The slow
- * value of i1q depends on id0 directly. Motoring (i1q >= 0) is assumed: the sign of i1q cannot be
- * seen in the phase currents without the flux. */
+ * What the detector gets is this i1q: the slow (torque) component and the 45-75 Hz modulation of
+ * the field-oriented i1q, exact with the right id0 (tests/cli/phases_test.c: modulation within
+ * 0.4 % for f1 sweeping 10 -> 90 Hz, torque ramps 860 -> 100 A in 0.3 s followed within noise).
+ * With id0 off by 20 % the modulation is still within 0.6 %, the slow i1q off by 2.5 %; with
+ * id0 = 0, i1q = |i|, whose modulation is iq/|i| of the truth (0.94 for the default drive at
+ * 860 A). Motoring (i1q >= 0) is assumed: the sign of i1q cannot be seen in the phase currents
+ * without the flux. */
 #ifndef TORSIO_CLI_PHASES_H
 #define TORSIO_CLI_PHASES_H
 
@@ -38,11 +38,9 @@ typedef struct torsio_phases {
     double theta;  /* PLL angle [rad], kept in [-pi, pi) */
     double omega;  /* PLL integrator: stator angular frequency [rad/s] */
     double c_slow; /* one-pole coefficient of the slow filters, per sample [-] */
-    double err_lp; /* slow mean of the angle error [rad] */
-    double mag_lp; /* slow mean of |i| [A] */
+    double err_lp; /* slow mean of the PLL's angle error [rad] */
     int started;   /* 0 before the first non-zero current vector, 1 after it, 2 running */
     double prev_a; /* angle of the previous vector during start-up [rad] */
-    double prev_m; /* its magnitude [A] */
 } torsio_phases;
 
 /* Set up: fs [Hz] > 0, nphase 2 or 3, id0 [A] >= 0, pll_hz PLL natural frequency (0: 2 Hz),

@@ -8,7 +8,11 @@
  *   - modulation phase within 0.1 rad of the truth;
  *   - PLL frequency within 0.5 Hz of f1;
  * for three and for two recorded phases, forward and reverse rotation, and a wrong id0 (-20 %)
- * still within 3 % on the modulation (the error goes as 1 - cos of the angle error). */
+ * still within 3 % on the modulation (the error goes as 1 - cos of the angle error).
+ * And the anti-slip protection's torque ramps (860 -> 100 A in 0.3 s and back, MODEL.md §4) at
+ * f1 = 30 Hz: i1q followed within 1 A rms and 3 A peak of the truth (noise included), with no
+ * more than 0.2 A of error at 53 Hz in any 0.2 s window: the transform adds nothing in the band
+ * that the detector would have to reject. */
 #include "check.h"
 #include "phases.h"
 
@@ -94,6 +98,49 @@ static void expect(const char *what, result r, double amp_tol, double mean_tol)
     CHECK(r.freq_err_max <= 0.5, "%s: PLL frequency error %.3f Hz", what, r.freq_err_max);
 }
 
+/* Torque ramps: the error of the reconstructed i1q against the truth. */
+static void ramps(void)
+{
+    torsio_phases p;
+    CHECK(torsio_phases_init(&p, FS, 3, ID, 0.0, 0.0) == 0, "init");
+    double th = 0.0, sq = 0.0, peak = 0.0, re = 0.0, im = 0.0, worst = 0.0;
+    long n = (long)(5.0 * FS), cnt = 0, win = (long)(0.2 * FS);
+    for (long k = 0; k < n; k++) {
+        double t = (double)k / FS;
+        double iq = t < 2.0   ? IQ
+                    : t < 2.3 ? IQ - 760.0 * (t - 2.0) / 0.3
+                    : t < 3.5 ? 100.0
+                    : t < 3.8 ? 100.0 + 760.0 * (t - 3.5) / 0.3
+                              : IQ;
+        double al = ID * cos(th) - iq * sin(th), be = ID * sin(th) + iq * cos(th);
+        double abc[3] = {al, -0.5 * al + 0.5 * sqrt(3.0) * be, -0.5 * al - 0.5 * sqrt(3.0) * be};
+        for (int j = 0; j < 3; j++)
+            abc[j] += 0.5 * gauss();
+        th += 2.0 * M_PI * 30.0 / FS;
+        double q;
+        torsio_phases_step(&p, abc, NULL, &q);
+        if (t < 1.0)
+            continue;
+        double e = q - iq;
+        sq += e * e;
+        cnt++;
+        peak = fabs(e) > peak ? fabs(e) : peak;
+        re += e * sin(2.0 * M_PI * FMOD * t);
+        im += e * cos(2.0 * M_PI * FMOD * t);
+        if ((k + 1) % win == 0) {
+            double a = 2.0 * hypot(re, im) / (double)win;
+            worst = a > worst ? a : worst;
+            re = im = 0.0;
+        }
+    }
+    double rms = sqrt(sq / (double)cnt);
+    printf("%-34s i1q error %.2f A rms, %.2f A peak, %.3f A at 53 Hz\n",
+           "torque ramps 860->100->860 A", rms, peak, worst);
+    CHECK(rms <= 1.0, "ramps: i1q error %.2f A rms", rms);
+    CHECK(peak <= 3.0, "ramps: i1q error %.2f A peak", peak);
+    CHECK(worst <= 0.2, "ramps: %.3f A of error at 53 Hz", worst);
+}
+
 int main(void)
 {
     double mag = hypot(ID, IQ);
@@ -102,6 +149,8 @@ int main(void)
     expect("3 phases, reverse rotation", run(3, -1, ID, AMOD, IQ), 0.03, 0.01);
     expect("3 phases, id0 = 0 (|i|)", run(3, +1, 0.0, AMOD * IQ / mag, mag), 0.03, 0.01);
     expect("3 phases, id0 20 % low", run(3, +1, 0.8 * ID, AMOD, IQ), 0.03, 0.0);
+
+    ramps();
 
     torsio_phases p;
     CHECK(torsio_phases_init(&p, FS, 4, ID, 0, 0) != 0, "4 phases rejected");
