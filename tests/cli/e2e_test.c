@@ -116,6 +116,34 @@ int main(void)
               count_rows(cli_out, "cleared", "torsion", NULL, NULL, NULL) == nt && lts == ts,
           "live: the same torsion events raised and cleared (raised at %.3f s)", lts);
 
+    /* Live for real: the "raised" row must come out while the writer still holds the pipe open
+     * (printed and flushed as it happens, not at the end of the stream). */
+    char pcmd[8400];
+    snprintf(pcmd, sizeof pcmd, "'%s' detect - --rate 5000 --quiet > '%s'", TORSIO_EXE,
+             cli_path("live.txt"));
+    FILE *pipe = popen(pcmd, "w");
+    CHECK(pipe != NULL, "popen");
+    if (pipe) {
+        for (long k = 0; k < 9 * 5000L; k++) /* up to 9 s: the oscillation is flagged by then */
+            cli_put_f32(pipe, osc[k]);
+        fflush(pipe);
+        int seen = 0;
+        for (int tries = 0; tries < 100 && !seen; tries++) {
+            usleep(50000);
+            cli_slurp("live.txt", cli_out, sizeof cli_out);
+            seen = strstr(cli_out, "raised,") != NULL;
+        }
+        CHECK(seen, "live: a raised row before the stream ends: %s", cli_out);
+        CHECK(count_rows(cli_out, "cleared", "torsion", NULL, NULL, NULL) == 0,
+              "live: not yet cleared at 9 s");
+        for (long k = 9 * 5000L; k < N; k++)
+            cli_put_f32(pipe, osc[k]);
+        int st = pclose(pipe);
+        cli_slurp("live.txt", cli_out, sizeof cli_out);
+        CHECK(st == 0 && count_rows(cli_out, "cleared", "torsion", NULL, NULL, NULL) >= 1,
+              "live: cleared at the end (status %d)", st);
+    }
+
     /* --plot, with the sidecar's label. */
     code = cli_run(NULL, "osc.wav --plot osc.png --quiet");
     struct stat st;
