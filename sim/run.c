@@ -476,7 +476,7 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
         at[X_ID] = at[X_IQ] = 1e-3;
         at[X_PH] = 1e-5;
         at[X_WM] = 1e-5;
-        at[X_EM] = at[X_ED] = at[X_EA] = 1e3;
+        at[X_EM] = at[X_ED] = at[X_EA] = 1.0; /* [J] */
         for (int k = 0; k < NX; k++)
             at[k] *= s;
     }
