@@ -818,11 +818,14 @@ int torsio_rec_find(const torsio_recording *r, const char *spec, char *msg, size
     char have[512];
     size_t used = 0;
     have[0] = '\0';
-    for (int k = 0; k < r->nch && used + 70 < sizeof have; k++)
+    int k = 0;
+    for (; k < r->nch && used + 70 < sizeof have; k++)
         used += (size_t)snprintf(have + used, sizeof have - used, "%s%s", k ? ", " : "",
                                  r->names[k][0] ? r->names[k] : "(unnamed)");
+    if (k < r->nch)
+        snprintf(have + used, sizeof have - used, ", ... (%d in all)", r->nch);
     int named = 0;
-    for (int k = 0; k < r->nch; k++)
+    for (k = 0; k < r->nch; k++)
         named |= r->names[k][0] != '\0';
     if (!named)
         fail(msg, len,
