@@ -553,6 +553,17 @@ int torsio_cmd_detect(int argc, char **argv)
         }
     }
 
+    if (o.plot) {
+        /* Fail before the work, not after it, if the figure cannot be written there. */
+        torsio_outfile probe;
+        if (torsio_out_open(&probe, o.plot, "wb") != 0) {
+            torsio_err(CMD, "--plot: cannot write %s: %s", o.plot, strerror(errno));
+            torsio_out_abort(&probe);
+            return 1;
+        }
+        torsio_out_abort(&probe);
+    }
+
     torsio_drive drive;
     if (o.drive) {
         if (torsio_drive_load(o.drive, &drive, msg, sizeof msg) != 0) {
