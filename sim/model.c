@@ -349,11 +349,13 @@ int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_au
         ydot[X_IQ] = dxq;
         ydot[X_PH] = dph;
         ydot[X_WM] = wm_dot;
-        ydot[X_EM] = a->M_M * wR;
-        ydot[X_ED] =
-            d->b_G * dTG * dTG + d->b_Cr * dTCr * dTCr + d->b_Cl * dTCl * dTCl + d->b_S * dTS * dTS;
-        ydot[X_EA] = r * (a->T[0] * wWl + a->T[1] * wWr);
-        for (int k = 0; k < NX; k++)
+        if (m->nx == NX) {
+            ydot[X_EM] = a->M_M * wR;
+            ydot[X_ED] = d->b_G * dTG * dTG + d->b_Cr * dTCr * dTCr + d->b_Cl * dTCl * dTCl +
+                         d->b_S * dTS * dTS;
+            ydot[X_EA] = r * (a->T[0] * wWl + a->T[1] * wWr);
+        }
+        for (int k = 0; k < m->nx; k++)
             if (!isfinite(ydot[k]))
                 return 1;
     }
@@ -385,6 +387,9 @@ int sim_model_init(sim_model *m, const torsio_drive *d, const torsio_scenario *s
     else if (m->adhesion == TORSIO_SIM_ADH_POLACH)
         m->d.law = TORSIO_ADHESION_POLACH;
     m->motor = sc->motor;
+    /* The energy integrals never feed back; without them the solver's vectors and matrices are
+     * 19 long instead of 22, which saves ~10 % of the run time. */
+    m->nx = sc->energy ? NX : X_EM;
     m->ideal = sc->ideal_orient >= 0 ? sc->ideal_orient : d->ideal_orient;
     m->ff = sc->speed_ff >= 0 ? sc->speed_ff : d->speed_ff;
     m->tau = sc->tau_speed >= 0.0 ? sc->tau_speed : d->tau_speed;

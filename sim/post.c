@@ -25,23 +25,50 @@ static double bandgain(double f, double f0, double half, double taper)
     return 0.0;
 }
 
-int sim_bandpass_envelope(const double *x, size_t n, double fs, double f0, double half,
-                          double taper, double *env, double *freq)
+/* Smallest 2^a 3^b 5^c 7^d >= n, even: FFTW is fast on such sizes, slow on large primes. */
+static size_t smooth_size(size_t n)
 {
-    if (n < 2)
+    for (size_t m = n + (n & 1u);; m += 2) {
+        size_t x = m;
+        static const size_t p[4] = {2, 3, 5, 7};
+        for (int k = 0; k < 4; k++)
+            while (x % p[k] == 0)
+                x /= p[k];
+        if (x == 1)
+            return m;
+    }
+}
+
+size_t sim_fft_ws_bytes(size_t n, double fs)
+{
+    size_t N = smooth_size(n + 2 * (size_t)(0.25 * fs));
+    return N * sizeof(double) + (N / 2 + 1) * sizeof(fftw_complex) + N * sizeof(fftw_complex) +
+           3 * 64;
+}
+
+static size_t up64(size_t x) { return (x + 63) & ~(size_t)63; }
+
+void sim_fft_ws_init(sim_fft_ws *w, size_t n, double fs, void *mem)
+{
+    size_t pad = (size_t)(0.25 * fs);
+    w->N = smooth_size(n + 2 * pad);
+    char *p = mem;
+    w->buf = (double *)p;
+    p += up64(w->N * sizeof(double));
+    w->X = p;
+    p += up64((w->N / 2 + 1) * sizeof(fftw_complex));
+    w->Z = p;
+}
+
+int sim_bandpass_envelope(const sim_fft_ws *ws, const double *x, size_t n, double fs, double f0,
+                          double half, double taper, double *env, double *freq)
+{
+    if (n < 2 || !ws)
         return -1;
     size_t pad = (size_t)(0.25 * fs);
-    size_t N = n + 2 * pad;
-    N += N & 1u;
-    double *buf = fftw_malloc(N * sizeof *buf);
-    fftw_complex *X = fftw_malloc((N / 2 + 1) * sizeof *X);
-    fftw_complex *Z = fftw_malloc(N * sizeof *Z);
-    if (!buf || !X || !Z) {
-        fftw_free(buf);
-        fftw_free(X);
-        fftw_free(Z);
-        return -1;
-    }
+    size_t N = ws->N;
+    double *buf = ws->buf;
+    fftw_complex *X = ws->X, *Z = ws->Z;
     /* Remove the line through the means of the first and last 10 ms: the record then starts and
      * ends near zero and the zero padding adds no step for the band-pass to ring on. */
     size_t m = (size_t)(0.01 * fs);
@@ -56,7 +83,8 @@ int sim_bandpass_envelope(const double *x, size_t n, double fs, double f0, doubl
     }
     a /= (double)m;
     b /= (double)m;
-    memset(buf, 0, N * sizeof *buf);
+    memset(buf, 0, pad * sizeof *buf);
+    memset(buf + pad + n, 0, (N - pad - n) * sizeof *buf);
     for (size_t k = 0; k < n; k++)
         buf[pad + k] = x[k] - (a + (b - a) * (double)k / (double)(n - 1));
     sim_fftw_lock();
@@ -64,7 +92,8 @@ int sim_bandpass_envelope(const double *x, size_t n, double fs, double f0, doubl
     fftw_plan bw = fftw_plan_dft_1d((int)N, Z, Z, FFTW_BACKWARD, FFTW_ESTIMATE);
     sim_fftw_unlock();
     fftw_execute(fw);
-    memset(Z, 0, N * sizeof *Z);
+    Z[0] = 0.0;
+    memset(Z + N / 2, 0, (N - N / 2) * sizeof *Z);
     /* Analytic signal of the band-passed record: positive frequencies doubled, negative zero.
      * The filter is real and even, so it is zero-phase. */
     for (size_t k = 1; k < N / 2; k++) {
@@ -85,9 +114,6 @@ int sim_bandpass_envelope(const double *x, size_t n, double fs, double f0, doubl
     fftw_destroy_plan(fw);
     fftw_destroy_plan(bw);
     sim_fftw_unlock();
-    fftw_free(buf);
-    fftw_free(X);
-    fftw_free(Z);
     return 0;
 }
 
@@ -193,9 +219,10 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, const sim_raw *raw
     const double fs = r->fs;
     float **D = r->data;
     int rc = 0;
-    double *env = malloc(nz * sizeof *env), *frq = malloc(nz * sizeof *frq);
-    double *e2 = malloc(nz * sizeof *e2), *e3 = malloc(nz * sizeof *e3);
-    unsigned char *flag = malloc(nz);
+    double *env = raw->scratch[0], *frq = raw->scratch[1];
+    double *e2 = raw->scratch[2], *e3 = raw->scratch[3];
+    unsigned char *flag = raw->flag;
+    const sim_fft_ws *ws = &raw->fft;
     int cap = 0;
     if (!env || !frq || !e2 || !e3 || !flag) {
         rc = TORSIO_SIM_ERR_NOMEM;
@@ -267,7 +294,7 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, const sim_raw *raw
             r->truth.iq_per_axle_pred = me.iq_per_axle;
         else
             r->truth.iq_per_axle_pred = NAN;
-        if (sim_bandpass_envelope(raw->M_S, nz, fs, f0, sc->torsion_band, 5.0, env, frq) != 0) {
+        if (sim_bandpass_envelope(ws, raw->M_S, nz, fs, f0, sc->torsion_band, 5.0, env, frq) != 0) {
             rc = TORSIO_SIM_ERR_NOMEM;
             sim_msg(msg, msg_len, "out of memory in the band-pass");
             goto done;
@@ -301,9 +328,9 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, const sim_raw *raw
             r->truth.mode_freq = fm;
             /* Transfer axle torque -> currents at the mode: narrow band around the measured
              * frequency, ratio of the summed envelopes where the torsion label is on. */
-            if (sim_bandpass_envelope(raw->M_S, nz, fs, fm, 3.0, 3.0, env, NULL) == 0 &&
-                sim_bandpass_envelope(raw->i1q, nz, fs, fm, 3.0, 3.0, e2, NULL) == 0 &&
-                sim_bandpass_envelope(raw->i1d, nz, fs, fm, 3.0, 3.0, e3, NULL) == 0) {
+            if (sim_bandpass_envelope(ws, raw->M_S, nz, fs, fm, 3.0, 3.0, env, NULL) == 0 &&
+                sim_bandpass_envelope(ws, raw->i1q, nz, fs, fm, 3.0, 3.0, e2, NULL) == 0 &&
+                sim_bandpass_envelope(ws, raw->i1d, nz, fs, fm, 3.0, 3.0, e3, NULL) == 0) {
                 double sm = 0.0, sq = 0.0, sd = 0.0;
                 for (int64_t k = 0; k < n; k++)
                     if (flag[k]) {
@@ -386,10 +413,5 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, const sim_raw *raw
     }
 
 done:
-    free(env);
-    free(frq);
-    free(e2);
-    free(e3);
-    free(flag);
     return rc;
 }

@@ -17,6 +17,7 @@
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
+#include <sys/mman.h>
 #include <time.h>
 
 static const struct {
@@ -76,12 +77,24 @@ int torsio_sim_channel_index(const char *name)
     return -1;
 }
 
+void *sim_map(size_t bytes)
+{
+    void *p = mmap(NULL, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE,
+                   -1, 0);
+    return p == MAP_FAILED ? NULL : p;
+}
+
+void sim_unmap(void *p, size_t bytes)
+{
+    if (p)
+        munmap(p, bytes);
+}
+
 void torsio_sim_result_free(torsio_sim_result *r)
 {
     if (!r)
         return;
-    for (int k = 0; k < TORSIO_CH_COUNT; k++)
-        free(r->data[k]);
+    sim_unmap(r->priv_block, r->priv_bytes);
     free(r->labels);
     free(r);
 }
@@ -373,6 +386,8 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
     void *mem = NULL;
     run_ctx rctx;
     memset(&rctx, 0, sizeof rctx);
+    void *scratch = NULL;
+    size_t scratch_bytes = 0;
     if (!m || !r) {
         free(m);
         free(r);
@@ -393,21 +408,32 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
     r->antislip_detect_time = NAN;
     r->antislip_min_torque = NAN;
     size_t nf = (size_t)r->frames;
-    for (int k = 0; k < TORSIO_CH_COUNT; k++) {
-        r->data[k] = calloc(nf, sizeof(float));
-        if (!r->data[k])
-            rc = TORSIO_SIM_ERR_NOMEM;
-    }
-    double **rawp[] = {&ob.raw.M_S,   &ob.raw.i1q,   &ob.raw.i1d,
-                       &ob.raw.gamma, &ob.raw.phi_R, &ob.raw.w_meas};
-    for (size_t k = 0; k < sizeof rawp / sizeof rawp[0]; k++) {
-        *rawp[k] = calloc(nf, sizeof(double));
-        if (!*rawp[k])
-            rc = TORSIO_SIM_ERR_NOMEM;
-    }
-    if (rc) {
+    /* One populated mapping for the channels (kept by the result), one for the scratch arrays
+     * and the FFT workspace (freed at the end). */
+    size_t ch_bytes = (nf * sizeof(float) + 63) & ~(size_t)63;
+    r->priv_bytes = ch_bytes * TORSIO_CH_COUNT;
+    r->priv_block = sim_map(r->priv_bytes);
+    size_t d_bytes = (nf * sizeof(double) + 63) & ~(size_t)63;
+    scratch_bytes = 10 * d_bytes + ((nf + 63) & ~(size_t)63) + sim_fft_ws_bytes(nf, sc->fs);
+    scratch = sim_map(scratch_bytes);
+    if (!r->priv_block || !scratch) {
+        rc = TORSIO_SIM_ERR_NOMEM;
         sim_msg(msg, msg_len, "out of memory for %lld frames", (long long)r->frames);
         goto cleanup;
+    }
+    for (int k = 0; k < TORSIO_CH_COUNT; k++)
+        r->data[k] = (float *)((char *)r->priv_block + (size_t)k * ch_bytes);
+    {
+        char *p = scratch;
+        double **dp[] = {&ob.raw.M_S,        &ob.raw.i1q,        &ob.raw.i1d,
+                         &ob.raw.gamma,      &ob.raw.phi_R,      &ob.raw.w_meas,
+                         &ob.raw.scratch[0], &ob.raw.scratch[1], &ob.raw.scratch[2],
+                         &ob.raw.scratch[3]};
+        for (size_t k = 0; k < sizeof dp / sizeof dp[0]; k++, p += d_bytes)
+            *dp[k] = (double *)p;
+        ob.raw.flag = (unsigned char *)p;
+        p += (nf + 63) & ~(size_t)63;
+        sim_fft_ws_init(&ob.raw.fft, nf, sc->fs, p);
     }
     ob.r = r;
 
@@ -439,10 +465,11 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
         rc = TORSIO_SIM_ERR_SOLVER;
         goto cleanup;
     }
-    y = N_VNew_Serial(NX, ctx);
-    atol = N_VNew_Serial(NX, ctx);
-    ytmp = N_VNew_Serial(NX, ctx);
-    A = SUNDenseMatrix(NX, NX, ctx);
+    const sunindextype nx = m->nx;
+    y = N_VNew_Serial(nx, ctx);
+    atol = N_VNew_Serial(nx, ctx);
+    ytmp = N_VNew_Serial(nx, ctx);
+    A = SUNDenseMatrix(nx, nx, ctx);
     mem = CVodeCreate(CV_BDF, ctx);
     if (!y || !atol || !ytmp || !A || !mem) {
         sim_msg(msg, msg_len, "out of memory for the solver");
@@ -455,7 +482,7 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
         rc = TORSIO_SIM_ERR_SOLVER;
         goto cleanup;
     }
-    memcpy(N_VGetArrayPointer(y), y0, sizeof y0);
+    memcpy(N_VGetArrayPointer(y), y0, (size_t)nx * sizeof(double));
     {
         /* Absolute tolerances per state, scaled to each state's natural size at rtol 1e-5: the
          * twists to ~1e-4 of the twist of 1 kN m, speeds to 1e-5 rad/s, fluxes to 1e-5 Wb. */
@@ -476,8 +503,9 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
         at[X_ID] = at[X_IQ] = 1e-3;
         at[X_PH] = 1e-5;
         at[X_WM] = 1e-5;
-        at[X_EM] = at[X_ED] = at[X_EA] = 1.0; /* [J] */
-        for (int k = 0; k < NX; k++)
+        if (nx == NX)
+            at[X_EM] = at[X_ED] = at[X_EA] = 1.0; /* [J] */
+        for (int k = 0; k < nx; k++)
             at[k] *= s;
     }
     CK(CVodeInit(mem, rhs, 0.0, y));
@@ -570,9 +598,9 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
         emit(&ob, m, (double)ob.k / sc->fs, N_VGetArrayPointer(y));
     {
         const double *yy = N_VGetArrayPointer(y);
-        r->energy.work_motor = yy[X_EM];
-        r->energy.dissipated = yy[X_ED];
-        r->energy.contact = yy[X_EA];
+        r->energy.work_motor = nx == NX ? yy[X_EM] : NAN;
+        r->energy.dissipated = nx == NX ? yy[X_ED] : NAN;
+        r->energy.contact = nx == NX ? yy[X_EA] : NAN;
         r->energy.stored_end = sim_stored_energy(m, yy);
     }
     r->antislip_detect_time = log.first;
@@ -597,8 +625,7 @@ cleanup:
         N_VDestroy(ytmp);
     if (ctx)
         SUNContext_Free(&ctx);
-    for (size_t k = 0; k < sizeof rawp / sizeof rawp[0]; k++)
-        free(*rawp[k]);
+    sim_unmap(scratch, scratch_bytes);
     sim_model_free(m);
     free(m);
     if (rc) {

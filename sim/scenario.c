@@ -89,6 +89,7 @@ void torsio_scenario_default(torsio_scenario *sc)
     sc->torsion_band = 10.0;
     sc->rtol = 1e-5;
     sc->max_step = 0.0;
+    sc->energy = 0;
     sc->seed = 1;
     sc->channel_mask_set = 0;
 }
@@ -227,6 +228,10 @@ int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t len)
     C(sc->torsion_band, 0.5, 100.0, 0, "labels.torsion_band");
     C(sc->rtol, 1e-12, 1e-2, 0, "solver.rtol");
     C(sc->max_step, 0.0, 1.0, 0, "solver.max_step");
+    if (sc->energy != 0 && sc->energy != 1) {
+        emsg(msg, len, "solver.energy: invalid");
+        return TORSIO_SIM_ERR_RANGE;
+    }
     if (sc->seed > (1ull << 53)) {
         emsg(msg, len, "seed: above 2^53");
         return TORSIO_SIM_ERR_RANGE;
@@ -588,8 +593,9 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
     if (rc)
         return rc;
     if (o) {
-        static const char *const k[] = {"rtol", "max_step", NULL};
+        static const char *const k[] = {"rtol", "max_step", "energy", NULL};
         if ((rc = unknown_keys(o, "solver", k, c)) ||
+            (rc = get_bool(o, "solver", "energy", &sc->energy, 0, c)) ||
             (rc = get_num(o, "solver", "rtol", &sc->rtol, 0, c)) ||
             (rc = get_num(o, "solver", "max_step", &sc->max_step, 0, c)))
             return rc;
@@ -789,6 +795,7 @@ char *torsio_scenario_to_json(const torsio_scenario *sc)
     cJSON *so = cJSON_AddObjectToObject(root, "solver");
     cJSON_AddNumberToObject(so, "rtol", sc->rtol);
     cJSON_AddNumberToObject(so, "max_step", sc->max_step);
+    cJSON_AddBoolToObject(so, "energy", sc->energy);
     if (!sc->channel_mask_set) {
         cJSON_AddStringToObject(root, "channels", "all");
     } else {

@@ -41,6 +41,7 @@ enum sim_state {
 typedef struct sim_model {
     torsio_drive d;
     torsio_scenario sc;
+    int nx; /* states integrated: NX with the energy balance, X_EM without */
     /* resolved options */
     int adhesion; /* TORSIO_SIM_ADH_DEXP/POLACH/NONE */
     int motor;
@@ -122,22 +123,39 @@ int sim_bandlimited_noise(sim_rng *r, double *out, size_t n, double rate, double
 void sim_fftw_lock(void);
 void sim_fftw_unlock(void);
 
+/* Zero-filled memory mapped and populated in one system call (the VM this runs on makes page
+ * faults expensive: first-touch faults on ~30 MB of fresh arrays were 18 % of a run). */
+void *sim_map(size_t bytes);
+void sim_unmap(void *p, size_t bytes);
+
+/* FFT workspace for sim_bandpass_envelope, sized for records of n samples at fs. */
+typedef struct sim_fft_ws {
+    size_t N;
+    double *buf;
+    void *X, *Z; /* fftw_complex arrays of N / 2 + 1 and N */
+} sim_fft_ws;
+size_t sim_fft_ws_bytes(size_t n, double fs);
+void sim_fft_ws_init(sim_fft_ws *w, size_t n, double fs, void *mem); /* mem: 64-byte aligned */
+
 /* Zero-phase band-pass of x (n samples at fs) around f0 +- half (raised-cosine edges of taper
  * Hz), returned as the analytic signal's envelope (env, n) and instantaneous frequency (freq, n,
  * may be NULL). Mean and end-to-end trend are removed and the record padded, so the circular
  * FFT does not ring at the ends. Returns 0 or -1. */
-int sim_bandpass_envelope(const double *x, size_t n, double fs, double f0, double half,
-                          double taper, double *env, double *freq);
+int sim_bandpass_envelope(const sim_fft_ws *ws, const double *x, size_t n, double fs, double f0,
+                          double half, double taper, double *env, double *freq);
 
 /* Post-processing after integration: sensors, truth channels, labels, summary figures. raw holds
  * double arrays needed here (see run.c). Returns 0 or a code. */
 typedef struct sim_raw {
-    double *M_S;    /* axle torque [N m] */
-    double *i1q;    /* controller-frame i1q, noise free [A] */
-    double *i1d;    /* [A] */
-    double *gamma;  /* stator-frequency phase, integral of omega_k [rad] */
-    double *phi_R;  /* rotor angle (integral of omega_R) [rad] */
-    double *w_meas; /* controller's measured speed state [rad/s] */
+    double *M_S;         /* axle torque [N m] */
+    double *i1q;         /* controller-frame i1q, noise free [A] */
+    double *i1d;         /* [A] */
+    double *gamma;       /* stator-frequency phase, integral of omega_k [rad] */
+    double *phi_R;       /* rotor angle (integral of omega_R) [rad] */
+    double *w_meas;      /* controller's measured speed state [rad/s] */
+    double *scratch[4];  /* n doubles each, for post-processing */
+    unsigned char *flag; /* n bytes */
+    sim_fft_ws fft;
 } sim_raw;
 int sim_postprocess(const sim_model *m, torsio_sim_result *r, const sim_raw *raw, char *msg,
                     size_t msg_len);

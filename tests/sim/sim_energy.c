@@ -29,6 +29,7 @@ int main(void)
     sc.M_start = 2000.0;
     sc.motor = TORSIO_SIM_MOTOR_FOC;
     sc.axle_twist0 = 5e-4;
+    sc.energy = 1;
     torsio_sim_result *r = run_or_die(&d, &sc);
     balance(r, "no contact");
     CHECK(r->energy.contact == 0.0, "contact work without contact: %g", r->energy.contact);
@@ -36,6 +37,7 @@ int main(void)
 
     torsio_scenario_default(&sc);
     sc.duration = 3.0;
+    sc.energy = 1;
     r = run_or_die(&d, &sc);
     balance(r, "seed contact");
     torsio_sim_result_free(r);

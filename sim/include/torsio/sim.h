@@ -174,6 +174,7 @@ typedef struct torsio_scenario {
     /* solver */
     double rtol;          /* CVODE relative tolerance */
     double max_step;      /* [s], 0: CVODE's choice */
+    int energy;           /* 1: integrate the energy balance (torsio_sim_energy) as extra states */
     uint64_t seed;        /* random seed: the same scenario and seed give identical output */
     int channel_mask_set; /* 0: write all channels */
     unsigned char channel[TORSIO_CH_COUNT]; /* 1: write this channel (when mask set) */
@@ -245,12 +246,12 @@ typedef struct torsio_sim_truth {
     double t_did_drop;         /* time of that extreme i1d change [s] */
 } torsio_sim_truth;
 
-typedef struct torsio_sim_energy {
-    double work_motor;   /* integral of M_M omega_R [J] */
-    double dissipated;   /* in the chain's dampers [J] */
-    double contact;      /* delivered through the wheels to the rail, r_w T omega_W [J] */
-    double stored_start; /* kinetic + strain energy of the chain at t = 0 [J] */
-    double stored_end;   /* at the end [J] */
+typedef struct torsio_sim_energy { /* the integrals are NaN unless scenario.energy is set */
+    double work_motor;             /* integral of M_M omega_R [J] */
+    double dissipated;             /* in the chain's dampers [J] */
+    double contact;                /* delivered through the wheels to the rail, r_w T omega_W [J] */
+    double stored_start;           /* kinetic + strain energy of the chain at t = 0 [J] */
+    double stored_end;             /* at the end [J] */
 } torsio_sim_energy;
 
 #define TORSIO_SIM_MAX_DETECT 32
@@ -270,6 +271,8 @@ typedef struct torsio_sim_result {
     torsio_sim_stats stats;
     torsio_scenario scenario; /* copies of what was run */
     torsio_drive drive;
+    void *priv_block; /* internal: storage of data[]; do not touch */
+    size_t priv_bytes;
 } torsio_sim_result;
 
 /* Run a scenario with a drive (NULL drive: the embedded default). On success *out is a new result
