@@ -191,9 +191,10 @@ struct torsio_detector {
     int m_cnt;
     float mq[SLIP_HIST], mdd[SLIP_HIST];
     int m_i, m_n;
-    double drop_prev[6];
-    double drop_max_inc; /* [A] */
+    double drop_prev[16]; /* drop of the 10 ms means below the extrapolated trend, newest first */
+    int drop_ep;          /* current drop episode: 0 none, 1 slip-like, 2 commanded (a step) */
     int slip_cue_cnt;
+    int slip_q_cnt;             /* consecutive means with the i1q drop in range */
     int64_t slip_last_evidence; /* sample of the last slip evidence */
     int64_t slip_onset;
     /* tracker outputs */
@@ -962,7 +963,7 @@ static void line_test(torsio_detector *det, double pn)
     double hop_s = det->H / det->fd;
     det->is_line = 0;
     histfit s = hist_fit(det, 12, pn); /* ~0.5 s: sweeping lines */
-    if (s.n >= 4 && fabs(s.slope) / hop_s > 1.5 && fabs(s.slope) > 5.0 * s.se)
+    if (s.n >= 5 && fabs(s.slope) / hop_s > 1.5 && fabs(s.slope) > 5.0 * s.se && s.res < 0.35)
         det->is_line = 1;
     histfit l = hist_fit(det, HIST, pn); /* ~2.8 s: constant lines */
     if (l.n >= HIST - 2 && l.acv < 0.12 && l.trend < 0.15 && l.res < 0.5)
@@ -971,7 +972,7 @@ static void line_test(torsio_detector *det, double pn)
 
 /* Sustained exponential growth of the amplitude over the last 12 blocks (~0.5 s): the
  * log-amplitude rises with a least-squares slope above g_min [1/s], in both halves above
- * g_min / 2, and stays close to the straight line (rms residual below 0.2). A tone switched on jumps once and stays flat, which
+ * g_min / 2, and stays close to the straight line (rms residual below 0.15). A tone switched on jumps once and stays flat, which
  * the lag correlation alone would read as growth; the residual of that shape is large. */
 static int growth_sustained(const torsio_detector *det, double pn, double g_min)
 {
@@ -994,7 +995,7 @@ static int growth_sustained(const torsio_detector *det, double pn, double g_min)
     for (int i = 0; i < NG; i++)
         res += (la[i] - a - b * i) * (la[i] - a - b * i);
     res = sqrt(res / NG);
-    if (!(b / hop_s > g_min && res < 0.2))
+    if (!(b / hop_s > g_min && res < 0.15))
         return 0;
     for (int h = 0; h < 2; h++) { /* slope of each half (6 points at t = -2.5 .. 2.5) */
         const double *y = la + h * (NG / 2);
@@ -1004,6 +1005,25 @@ static int growth_sustained(const torsio_detector *det, double pn, double g_min)
             return 0;
     }
     return 1;
+}
+
+/* Frequency pinned: the last k blocks all have a peak and their frequencies scatter by less
+ * than tol [Hz] (rms). A lightly damped mode, or a growing one, holds its frequency; the peak of
+ * a randomly excited well-damped resonance wanders across its bandwidth 2 zeta f. */
+static int freq_pinned(const torsio_detector *det, int k, double tol)
+{
+    if (det->hist_n < k)
+        return 0;
+    double s = 0, ss = 0;
+    for (int i = 0; i < k; i++) {
+        int j = (det->hist_i - 1 - i + 2 * HIST) % HIST;
+        if (!det->hv[j])
+            return 0;
+        s += det->hf[j];
+        ss += (double)det->hf[j] * det->hf[j];
+    }
+    double m = s / k;
+    return sqrt(fmax(0.0, ss / k - m * m)) < tol;
 }
 
 static double zeta_from_d(const torsio_detector *det, double f, double zeta)
@@ -1104,7 +1124,12 @@ static void on_block(torsio_detector *det, outbuf *o)
         }
     }
     double gmax = fmax(x2[M], x2[M + 1]);
-    det->transient = gmax > 8.0 * pn && gmax > 0.05 * xpk;
+    /* broadband transient energy (ramp corners, steps: a spectrum falling as 1/f^2 or 1/f) in the
+     * guard bins, unless an interior peak stands clear of both sides: a resonance seen through
+     * a transient still counts */
+    int interior = bp > 0 && bp < M - 1;
+    int standing = interior && bp >= 3 && bp + 3 < M && xpk > 2.0 * fmax(x2[bp - 3], x2[bp + 3]);
+    det->transient = gmax > 8.0 * pn && gmax > 0.05 * xpk && !standing;
     double amp = sqrt(fmax(xpk - pn, 0.0));
 
     /* background per bin (stationary lines), CUSUM bank and damping correlation */
@@ -1114,7 +1139,7 @@ static void on_block(torsio_detector *det, outbuf *o)
     double a_bg = fmax(1.0 / (double)(det->nbg + 1), (det->H / det->fd) / 30.0);
     if (!det->transient)
         det->nbg++;
-    double a_r = fmin(1.0, (det->H / det->fd) / 2.0);
+    double a_r = fmin(1.0, (det->H / det->fd) / 4.0);
     int any_line_masked = 0;
     for (int b = 0; b < M; b++) {
         double x = x2[b] / pn;
@@ -1168,7 +1193,6 @@ static void on_block(torsio_detector *det, outbuf *o)
     det->track.axle_kNm = ipa > 0 ? amp / ipa / 1e3 : 0.0;
     det->contact_d = zeta_from_d(det, fpk, zeta);
     det->track.contact_d = det->contact_d;
-    int interior = bp > 0 && bp < M - 1;
     det->hf[det->hist_i] = (float)fpk;
     det->ha[det->hist_i] = (float)amp;
     det->hv[det->hist_i] = (unsigned char)(interior && xpk > 4.0 * pn);
@@ -1192,12 +1216,18 @@ static void on_block(torsio_detector *det, outbuf *o)
     /* decisions */
     double stat = det->S[bp] / det->h_cusum;
     det->track.torsion_stat = stat;
-    int detected = stat >= 1.0 && !det->is_line && interior && recent >= 4 &&
+    int detected = stat >= 1.0 && !det->is_line && interior && recent >= 3 &&
                    det->ndec >= det->warm_dec + HIST * det->H;
     double lim = amp_limit(det, fpk);
-    int light = zeta < det->zeta_max;
-    int growing = growth > 1.0 && zeta < 0.0 && growth_sustained(det, pn, 1.0);
-    int over = lim > 0 ? det->amp_s >= lim : 1;
+    int pinned = freq_pinned(det, det->md_blocks + 3, 0.4);
+    int big = lim > 0 && amp >= 2.0 * lim;
+    /* light damping; or an oscillation so large (2.5 x the limit) that it is torsion by the
+     * definition of MODEL.md §7 whatever its damping; or a large one holding its frequency
+     * before the lag correlation has caught up */
+    int light = (zeta_known && zeta < det->zeta_max) || (pinned && big) ||
+                (lim > 0 && amp >= 2.5 * lim) || (!zeta_known && big);
+    int growing = growth > 1.0 && zeta < 0.0 && growth_sustained(det, pn, 1.5);
+    int over = lim > 0 ? amp >= lim : 1;
     int64_t onset_s = (det->S_zero[bp] * det->H + det->warm_dec * 0) * det->D;
     if (onset_s > det->pos)
         onset_s = det->pos;
@@ -1205,14 +1235,15 @@ static void on_block(torsio_detector *det, outbuf *o)
     if (det->transient) {
         /* keep the decision state as it is */
     } else if (!ft->up) {
-        /* while the lag correlation has not seen the new oscillation yet (zeta unknown) the
-         * duration already counts; the raise itself needs the damping known and light */
-        if (detected && (light || !zeta_known) && (over || (growing && det->amp_s >= 0.5 * lim)))
+        /* the duration counts blocks over the limit (or growing) from the first one; while the
+         * lag correlation has not seen the new oscillation yet (zeta unknown) they count too,
+         * the raise itself needs the damping light (or the amplitude large) */
+        if (detected && (light || !zeta_known) && (over || (growing && amp >= 0.5 * lim)))
             ft->cond++;
         else
             ft->cond = 0;
-        if (ft->cond >= det->md_blocks && light && zeta_known)
-            raise_flag(det, o, TORSIO_EV_TORSION, onset_s, det->amp_s);
+        if (ft->cond >= det->md_blocks && light)
+            raise_flag(det, o, TORSIO_EV_TORSION, onset_s, fmax(amp, det->amp_s));
     } else {
         ft->sum_a += amp;
         ft->sum_af += amp * fpk;
@@ -1290,26 +1321,49 @@ static void on_mean(torsio_detector *det, outbuf *o, double mq, double md)
         }
     }
     /* shift the drop history (newest first) */
-    for (int k = 5; k > 0; k--)
+    for (int k = 15; k > 0; k--)
         det->drop_prev[k] = det->drop_prev[k - 1];
     det->drop_prev[0] = dq;
-    const double q_lo = 3.0, q_hi = 15.0, d_lo = 10.0; /* [A], MODEL.md §4: ~5 A and ~26 A */
-    /* the largest 10 ms increment since the drop began: a commanded step (through a current
-     * loop of ~150 Hz) completes within one or two means, the slip dip takes 50-100 ms */
+    /* [A]: MODEL.md §4 gives ~5 A and ~26 A for a slip; the adhesion drop without slip
+     * (Level 1 -> 0.5 in the seed scenario) moves i1q by ~4 A and i1d by ~14 A */
+    const double q_lo = 4.5, q_hi = 20.0, d_lo = 18.0;
+    int level_q = dq >= q_lo && dq <= q_hi && rq < 1.5;
     if (dq < 0.3 * q_lo)
-        det->drop_max_inc = 0.0;
-    else if (dq - det->drop_prev[1] > det->drop_max_inc)
-        det->drop_max_inc = dq - det->drop_prev[1];
-    int grad = det->drop_max_inc < 0.6 * q_lo;
-    int cue_q = dq >= q_lo && dq <= q_hi && rq < 1.5 && grad;
-    int cue_d = det->nch > 1 && dd >= d_lo && dd <= 80.0;
+        det->drop_ep = 0;
+    int cue_q = 0;
+    if (level_q) {
+        det->slip_q_cnt++;
+        /* From 20 to 60 ms into the drop: its rise from 10 % to 90 % must span at least two
+         * 10 ms means (a commanded step through a ~150 Hz current loop settles within one; the
+         * slip dip of the lagging speed feed-forward takes 20-100 ms, MODEL.md §4), and it must
+         * level off (the end of a commanded ramp leaves a drop against the extrapolated trend
+         * that keeps growing at the ramp's rate). */
+        if (det->slip_q_cnt >= 2 && det->slip_q_cnt <= 6 && det->drop_ep == 0) {
+            int j10 = 15, j90 = 15;
+            for (int j = 15; j >= 0; j--) {
+                if (det->drop_prev[j] < 0.1 * dq)
+                    j10 = j;
+                if (det->drop_prev[j] < 0.9 * dq)
+                    j90 = j;
+            }
+            int level_off = dq - det->drop_prev[1] < fmin(0.2 * dq, 2.0);
+            if (j10 - j90 >= 2 && level_off)
+                det->drop_ep = 1;
+            else if (det->slip_q_cnt == 6)
+                det->drop_ep = 2;
+        }
+        cue_q = det->drop_ep == 1;
+    } else {
+        det->slip_q_cnt = 0;
+    }
+    int cue_d = det->nch > 1 && dd >= d_lo && dd <= 120.0;
     det->track.slip_stat = fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0);
     int cue = cue_q || cue_d;
     det->slip_cue_cnt = cue ? det->slip_cue_cnt + 1 : 0;
     if (det->slip_cue_cnt == 1)
         det->slip_onset = det->pos - (int64_t)(0.05 * det->fs);
     flagstate *fs = &det->fl[TORSIO_EV_SLIP - 1];
-    if (det->slip_cue_cnt >= 3 && det->ndec >= det->warm_dec)
+    if ((cue_q || det->slip_cue_cnt >= 3) && det->ndec >= det->warm_dec)
         det->slip_last_evidence = det->pos;
     if (!fs->up) {
         if (det->slip_last_evidence >= 0 && det->pos - det->slip_last_evidence < det->fs * 0.02)

@@ -32,6 +32,7 @@ int main(int argc, char **argv)
         synth_sweep(x, n, fs, 0.4, 80, 160, 1, 20);
         break;
     case 11: synth_osc(x, n, fs, 52.9, 0.3, 0, 0, 60, 0, 0); break;
+    case 12: synth_resonance(x, n, fs, 53, 0.05, 0.1, &r); break;
     case 8: synth_ramp(x, n, fs, 5, 0.07, -5); break;
     }
     synth_quantise(x, q, n);
