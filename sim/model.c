@@ -222,7 +222,7 @@ int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_au
     double V = fabs(v) > d->v_min ? fabs(v) : d->v_min;
     double wW[2] = {wWl, wWr};
     for (int k = 0; k < 2; k++) {
-        a->L[k] = sim_level(m, k, t, y[X_X]);
+        a->L[k] = sim_level(m, k, t, m->nx > X_X ? y[X_X] : 0.0);
         a->w[k] = r * wW[k] - v;
         a->s[k] = a->w[k] / V;
         a->q[k] = table(m->q[k], m->nq, m->q_rate, t);
@@ -340,7 +340,6 @@ int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_au
         ydot[X_WL] = (a->M_Cl - a->M_S - r * a->T[0]) / m->JL; /* [fix] seed (12) */
         ydot[X_WRW] = (a->M_S - r * a->T[1]) / m->JRw;         /* [fix] seed (14) */
         ydot[X_V] = vdot;
-        ydot[X_X] = v;
         ydot[X_P1D] = dp1d;
         ydot[X_P1Q] = dp1q;
         ydot[X_P2D] = dp2d;
@@ -349,6 +348,8 @@ int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_au
         ydot[X_IQ] = dxq;
         ydot[X_PH] = dph;
         ydot[X_WM] = wm_dot;
+        if (m->nx > X_X)
+            ydot[X_X] = v;
         if (m->nx == NX) {
             ydot[X_EM] = a->M_M * wR;
             ydot[X_ED] = d->b_G * dTG * dTG + d->b_Cr * dTCr * dTCr + d->b_Cl * dTCl * dTCl +
@@ -389,7 +390,7 @@ int sim_model_init(sim_model *m, const torsio_drive *d, const torsio_scenario *s
     m->motor = sc->motor;
     /* The energy integrals never feed back; without them the solver's vectors and matrices are
      * 19 long instead of 22, which saves ~10 % of the run time. */
-    m->nx = sc->energy ? NX : X_EM;
+    m->nx = sc->energy ? NX : (sc->level_basis == TORSIO_BASIS_DISTANCE ? X_EM : X_X);
     m->ideal = sc->ideal_orient >= 0 ? sc->ideal_orient : d->ideal_orient;
     m->ff = sc->speed_ff >= 0 ? sc->speed_ff : d->speed_ff;
     m->tau = sc->tau_speed >= 0.0 ? sc->tau_speed : d->tau_speed;

@@ -60,15 +60,47 @@ void sim_fft_ws_init(sim_fft_ws *w, size_t n, double fs, void *mem)
     w->Z = p;
 }
 
-int sim_bandpass_envelope(const sim_fft_ws *ws, const double *x, size_t n, double fs, double f0,
-                          double half, double taper, double *env, double *freq)
+/* Plans are cached by kind and size (runs of one length reuse them; planning was ~4 % of a run)
+ * and executed on new arrays, which have the 64-byte alignment of the workspace. fftw_execute on a
+ * shared plan is thread-safe; making and caching them is serialised. */
+#define PLAN_CACHE 16
+static struct {
+    int kind; /* 1 r2c, 2 c2c backward in place */
+    size_t n;
+    fftw_plan p;
+} plan_cache[PLAN_CACHE];
+static int plan_next;
+
+static fftw_plan cached_plan(int kind, size_t n, double *rin, fftw_complex *cio, fftw_complex *cout)
 {
-    if (n < 2 || !ws)
-        return -1;
+    sim_fftw_lock();
+    fftw_plan p = NULL;
+    for (int k = 0; k < PLAN_CACHE; k++)
+        if (plan_cache[k].p && plan_cache[k].kind == kind && plan_cache[k].n == n)
+            p = plan_cache[k].p;
+    if (!p) {
+        p = kind == 1 ? fftw_plan_dft_r2c_1d((int)n, rin, cout, FFTW_ESTIMATE)
+                      : fftw_plan_dft_1d((int)n, cio, cio, FFTW_BACKWARD, FFTW_ESTIMATE);
+        if (p) {
+            if (plan_cache[plan_next].p)
+                fftw_destroy_plan(plan_cache[plan_next].p);
+            plan_cache[plan_next].kind = kind;
+            plan_cache[plan_next].n = n;
+            plan_cache[plan_next].p = p;
+            plan_next = (plan_next + 1) % PLAN_CACHE;
+        }
+    }
+    sim_fftw_unlock();
+    return p;
+}
+
+/* Forward transform of the detrended, zero-padded record into ws->X. */
+static int spectrum(const sim_fft_ws *ws, const double *x, size_t n, double fs)
+{
     size_t pad = (size_t)(0.25 * fs);
     size_t N = ws->N;
     double *buf = ws->buf;
-    fftw_complex *X = ws->X, *Z = ws->Z;
+    fftw_complex *X = ws->X;
     /* Remove the line through the means of the first and last 10 ms: the record then starts and
      * ends near zero and the zero padding adds no step for the band-pass to ring on. */
     size_t m = (size_t)(0.01 * fs);
@@ -87,34 +119,81 @@ int sim_bandpass_envelope(const sim_fft_ws *ws, const double *x, size_t n, doubl
     memset(buf + pad + n, 0, (N - pad - n) * sizeof *buf);
     for (size_t k = 0; k < n; k++)
         buf[pad + k] = x[k] - (a + (b - a) * (double)k / (double)(n - 1));
-    sim_fftw_lock();
-    fftw_plan fw = fftw_plan_dft_r2c_1d((int)N, buf, X, FFTW_ESTIMATE);
-    fftw_plan bw = fftw_plan_dft_1d((int)N, Z, Z, FFTW_BACKWARD, FFTW_ESTIMATE);
-    sim_fftw_unlock();
-    fftw_execute(fw);
-    Z[0] = 0.0;
-    memset(Z + N / 2, 0, (N - N / 2) * sizeof *Z);
-    /* Analytic signal of the band-passed record: positive frequencies doubled, negative zero.
-     * The filter is real and even, so it is zero-phase. */
-    for (size_t k = 1; k < N / 2; k++) {
-        double g = 2.0 * bandgain((double)k * fs / (double)N, f0, half, taper) / (double)N;
-        Z[k] = g * X[k]; /* fftw_complex is C99 complex here (complex.h comes first) */
-    }
-    fftw_execute(bw);
-    for (size_t k = 0; k < n; k++) {
-        env[k] = cabs(Z[pad + k]);
-    }
-    if (freq) {
-        for (size_t k = 0; k + 1 < n; k++) {
-            freq[k] = carg(Z[pad + k + 1] * conj(Z[pad + k])) * fs / (2.0 * M_PI);
-        }
-        freq[n - 1] = n > 1 ? freq[n - 2] : f0;
-    }
-    sim_fftw_lock();
-    fftw_destroy_plan(fw);
-    fftw_destroy_plan(bw);
-    sim_fftw_unlock();
+    fftw_plan fw = cached_plan(1, N, buf, NULL, X);
+    if (!fw)
+        return -1;
+    fftw_execute_dft_r2c(fw, buf, X);
     return 0;
+}
+
+/* Envelope and instantaneous frequency of the band around f0 from the spectrum in ws->X. The
+ * analytic signal of the band-passed record (positive frequencies doubled, negative zero; the
+ * gain is real and even in f - f0, so the filter is zero-phase) is band-limited to
+ * f0 +- (half + taper): it is computed heterodyned to f0 and decimated (an inverse FFT of the
+ * band's bins only, M << N points) and interpolated linearly to the sample rate, which is exact
+ * to ~0.3 % for a 15 Hz wide envelope at the >= 400 Hz decimated rate. */
+static int band_env(const sim_fft_ws *ws, size_t n, double fs, double f0, double half, double taper,
+                    double *env, double *freq)
+{
+    size_t pad = (size_t)(0.25 * fs);
+    size_t N = ws->N;
+    const fftw_complex *X = ws->X;
+    fftw_complex *Z = ws->Z;
+    double W = half + taper;
+    double fd = 16.0 * W > 400.0 ? 16.0 * W : 400.0;
+    size_t M = smooth_size((size_t)ceil((double)N * fd / fs) + 8);
+    if (M > N)
+        M = N;
+    long kl = (long)ceil((f0 - W) * (double)N / fs), kh = (long)floor((f0 + W) * (double)N / fs);
+    long k0 = lround(f0 * (double)N / fs);
+    if (kl < 1)
+        kl = 1;
+    if (kh > (long)(N / 2) - 1)
+        kh = (long)(N / 2) - 1;
+    memset(Z, 0, M * sizeof *Z);
+    for (long k = kl; k <= kh; k++) {
+        double g = 2.0 * bandgain((double)k * fs / (double)N, f0, half, taper) / (double)N;
+        long j = ((k - k0) % (long)M + (long)M) % (long)M;
+        Z[j] += g * X[k]; /* fftw_complex is C99 complex here (complex.h comes first) */
+    }
+    fftw_plan bw = cached_plan(2, M, NULL, Z, NULL);
+    if (!bw)
+        return -1;
+    fftw_execute_dft(bw, Z, Z);
+    double ratio = (double)M / (double)N;      /* decimated points per sample */
+    double fk0 = (double)k0 * fs / (double)N;  /* heterodyne frequency [Hz] */
+    double dtd = (double)N / ((double)M * fs); /* decimated spacing [s] */
+    for (size_t k = 0; k < n; k++) {
+        double u = (double)(pad + k) * ratio;
+        size_t m0 = (size_t)u;
+        double f = u - (double)m0;
+        size_t m1 = m0 + 1 < M ? m0 + 1 : m0;
+        env[k] = (1.0 - f) * cabs(Z[m0]) + f * cabs(Z[m1]);
+        if (freq) {
+            /* frequency between decimated points sits at their midpoint */
+            double v = u - 0.5;
+            if (v < 0.0)
+                v = 0.0;
+            size_t q0 = (size_t)v;
+            if (q0 + 2 >= M)
+                q0 = M - 3;
+            double g = v - (double)q0;
+            double fa = carg(Z[q0 + 1] * conj(Z[q0])) / (2.0 * M_PI * dtd);
+            double fb = carg(Z[q0 + 2] * conj(Z[q0 + 1])) / (2.0 * M_PI * dtd);
+            freq[k] = fk0 + (1.0 - g) * fa + g * fb;
+        }
+    }
+    return 0;
+}
+
+int sim_bandpass_envelope(const sim_fft_ws *ws, const double *x, size_t n, double fs, double f0,
+                          double half, double taper, double *env, double *freq)
+{
+    if (n < 2 || !ws)
+        return -1;
+    if (spectrum(ws, x, n, fs) != 0)
+        return -1;
+    return band_env(ws, n, fs, f0, half, taper, env, freq);
 }
 
 /* Append intervals where flag[] is set (gaps < GAP_MERGE merged). */
@@ -210,7 +289,7 @@ static void drop_transient(const double *x, int64_t n, double fs, double t0, dou
     *tdev = (double)kb / fs;
 }
 
-int sim_postprocess(const sim_model *m, torsio_sim_result *r, const sim_raw *raw, char *msg,
+int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char *msg,
                     size_t msg_len)
 {
     const torsio_scenario *sc = &m->sc;
@@ -228,6 +307,26 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, const sim_raw *raw
         rc = TORSIO_SIM_ERR_NOMEM;
         sim_msg(msg, msg_len, "out of memory in post-processing");
         goto done;
+    }
+
+    /* The integration left the controller-frame currents in the i1q / i1d channels; take them
+     * (and the axle torque) in double precision, and integrate the stator phase and the rotor
+     * angle (trapezoidal, at the output rate) for the interference lines and the encoder. */
+    {
+        const float *iq = D[TORSIO_CH_I1Q], *id = D[TORSIO_CH_I1D], *ms = D[TORSIO_CH_M_S];
+        const float *f1 = D[TORSIO_CH_F1], *wR = D[TORSIO_CH_OMEGA_R];
+        double g = 0.0, ph = 0.0, dt = 1.0 / fs;
+        for (int64_t k = 0; k < n; k++) {
+            raw->i1q[k] = iq[k];
+            raw->i1d[k] = id[k];
+            raw->M_S[k] = ms[k];
+            if (k > 0) {
+                g += M_PI * dt * ((double)f1[k] + (double)f1[k - 1]);
+                ph += 0.5 * dt * ((double)wR[k] + (double)wR[k - 1]);
+            }
+            raw->gamma[k] = g;
+            raw->phi_R[k] = ph;
+        }
     }
 
     /* §5 currents as the controller's ADC records them. */
@@ -328,7 +427,7 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, const sim_raw *raw
             r->truth.mode_freq = fm;
             /* Transfer axle torque -> currents at the mode: narrow band around the measured
              * frequency, ratio of the summed envelopes where the torsion label is on. */
-            if (sim_bandpass_envelope(ws, raw->M_S, nz, fs, fm, 3.0, 3.0, env, NULL) == 0 &&
+            if (band_env(ws, nz, fs, fm, 3.0, 3.0, env, NULL) == 0 && /* X still holds M_S */
                 sim_bandpass_envelope(ws, raw->i1q, nz, fs, fm, 3.0, 3.0, e2, NULL) == 0 &&
                 sim_bandpass_envelope(ws, raw->i1d, nz, fs, fm, 3.0, 3.0, e3, NULL) == 0) {
                 double sm = 0.0, sq = 0.0, sd = 0.0;

@@ -262,63 +262,82 @@ static void as_timer_due(sim_model *m, double t, const sim_aux *a)
 
 /* ---- run ---------------------------------------------------------------------------------- */
 
+/* Samples are staged frame by frame in a small block (L1/L2 resident) and written to the
+ * channel arrays in runs of OB_BLOCK, so each array sees sequential bursts instead of one store
+ * per sample across 29 arrays (which made the stores a tenth of the run time). */
+#define OB_BLOCK 256
+#define OB_CH    29
+
 typedef struct outbuf {
     torsio_sim_result *r;
     sim_raw raw;
     int64_t k; /* next sample */
-    double gamma, phi_R, t_prev, wk_prev, wR_prev;
+    int nb;    /* staged frames */
+    float blk[OB_BLOCK][OB_CH];
 } outbuf;
+
+static const int ob_map[OB_CH] = {
+    TORSIO_CH_I1Q_REF, TORSIO_CH_I1D_REF, TORSIO_CH_V, TORSIO_CH_OMEGA_R, TORSIO_CH_OMEGA_G,
+    TORSIO_CH_OMEGA_HS, TORSIO_CH_OMEGA_WL, TORSIO_CH_OMEGA_WR, TORSIO_CH_W_L, TORSIO_CH_W_R,
+    TORSIO_CH_S_L, TORSIO_CH_S_R, TORSIO_CH_MU_L, TORSIO_CH_MU_R, TORSIO_CH_DMU_L, TORSIO_CH_DMU_R,
+    TORSIO_CH_LEVEL_L, TORSIO_CH_LEVEL_R, TORSIO_CH_Q_L, TORSIO_CH_Q_R, TORSIO_CH_M_S,
+    TORSIO_CH_M_M, TORSIO_CH_M_REF, TORSIO_CH_I1Q_TRUE, TORSIO_CH_I1D_TRUE, TORSIO_CH_F1,
+    TORSIO_CH_ANTISLIP,
+    /* Controller-frame currents (noise free) held here until post-processing replaces them
+     * with what the ADC records. */
+    TORSIO_CH_I1Q, TORSIO_CH_I1D};
+
+static void flush(outbuf *o)
+{
+    int64_t k0 = o->k - o->nb;
+    for (int c = 0; c < OB_CH; c++) {
+        float *dst = o->r->data[ob_map[c]] + k0;
+        for (int j = 0; j < o->nb; j++)
+            dst[j] = o->blk[j][c];
+    }
+    o->nb = 0;
+}
 
 static void emit(outbuf *o, const sim_model *m, double t, const double *y)
 {
     sim_aux a;
     double yd[NX];
     sim_eval(m, t, y, yd, &a);
-    torsio_sim_result *r = o->r;
-    int64_t k = o->k;
-    float **D = r->data;
-    D[TORSIO_CH_I1Q_REF][k] = (float)a.i1q_ref;
-    D[TORSIO_CH_I1D_REF][k] = (float)a.i1d_ref;
-    D[TORSIO_CH_V][k] = (float)y[X_V];
-    D[TORSIO_CH_OMEGA_R][k] = (float)y[X_WR];
-    D[TORSIO_CH_OMEGA_G][k] = (float)y[X_WG];
-    D[TORSIO_CH_OMEGA_HS][k] = (float)y[X_WHS];
-    D[TORSIO_CH_OMEGA_WL][k] = (float)y[X_WL];
-    D[TORSIO_CH_OMEGA_WR][k] = (float)y[X_WRW];
-    D[TORSIO_CH_W_L][k] = (float)a.w[0];
-    D[TORSIO_CH_W_R][k] = (float)a.w[1];
-    D[TORSIO_CH_S_L][k] = (float)a.s[0];
-    D[TORSIO_CH_S_R][k] = (float)a.s[1];
-    D[TORSIO_CH_MU_L][k] = (float)a.mu[0];
-    D[TORSIO_CH_MU_R][k] = (float)a.mu[1];
-    D[TORSIO_CH_DMU_L][k] = (float)a.dmu[0];
-    D[TORSIO_CH_DMU_R][k] = (float)a.dmu[1];
-    D[TORSIO_CH_LEVEL_L][k] = (float)a.L[0];
-    D[TORSIO_CH_LEVEL_R][k] = (float)a.L[1];
-    D[TORSIO_CH_Q_L][k] = (float)a.q[0];
-    D[TORSIO_CH_Q_R][k] = (float)a.q[1];
-    D[TORSIO_CH_M_S][k] = (float)a.M_S;
-    D[TORSIO_CH_M_M][k] = (float)a.M_M;
-    D[TORSIO_CH_M_REF][k] = (float)a.M_ref;
-    D[TORSIO_CH_I1Q_TRUE][k] = (float)a.i1q_true;
-    D[TORSIO_CH_I1D_TRUE][k] = (float)a.i1d_true;
-    D[TORSIO_CH_F1][k] = (float)(a.omega_k / (2.0 * M_PI));
-    D[TORSIO_CH_ANTISLIP][k] = (float)m->as_state;
-    o->raw.M_S[k] = a.M_S;
-    o->raw.i1q[k] = a.i1q;
-    o->raw.i1d[k] = a.i1d;
-    o->raw.w_meas[k] = a.w_meas;
-    if (k > 0) { /* trapezoidal phases at the output rate */
-        double dt = t - o->t_prev;
-        o->gamma += 0.5 * dt * (a.omega_k + o->wk_prev);
-        o->phi_R += 0.5 * dt * (y[X_WR] + o->wR_prev);
-    }
-    o->raw.gamma[k] = o->gamma;
-    o->raw.phi_R[k] = o->phi_R;
-    o->t_prev = t;
-    o->wk_prev = a.omega_k;
-    o->wR_prev = y[X_WR];
+    float *b = o->blk[o->nb];
+    const double v[OB_CH] = {a.i1q_ref,
+                             a.i1d_ref,
+                             y[X_V],
+                             y[X_WR],
+                             y[X_WG],
+                             y[X_WHS],
+                             y[X_WL],
+                             y[X_WRW],
+                             a.w[0],
+                             a.w[1],
+                             a.s[0],
+                             a.s[1],
+                             a.mu[0],
+                             a.mu[1],
+                             a.dmu[0],
+                             a.dmu[1],
+                             a.L[0],
+                             a.L[1],
+                             a.q[0],
+                             a.q[1],
+                             a.M_S,
+                             a.M_M,
+                             a.M_ref,
+                             a.i1q_true,
+                             a.i1d_true,
+                             a.omega_k / (2.0 * M_PI),
+                             (double)m->as_state,
+                             a.i1q,
+                             a.i1d};
+    for (int c = 0; c < OB_CH; c++)
+        b[c] = (float)v[c];
     o->k++;
+    if (++o->nb == OB_BLOCK)
+        flush(o);
 }
 
 static void add_stats(void *mem, torsio_sim_stats *s)
@@ -483,6 +502,10 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
         goto cleanup;
     }
     memcpy(N_VGetArrayPointer(y), y0, (size_t)nx * sizeof(double));
+    /* Fused vector operations: CVODE's many short (19-element) vector operations become fewer
+     * calls; the clones CVODE makes inherit the setting. */
+    N_VEnableFusedOps_Serial(y, SUNTRUE);
+    N_VEnableFusedOps_Serial(ytmp, SUNTRUE);
     {
         /* Absolute tolerances per state, scaled to each state's natural size at rtol 1e-5: the
          * twists to ~1e-4 of the twist of 1 kN m, speeds to 1e-5 rad/s, fluxes to 1e-5 Wb. */
@@ -497,7 +520,8 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
         for (int k = X_WR; k <= X_WRW; k++)
             at[k] = 1e-5;
         at[X_V] = 1e-6;
-        at[X_X] = 1e-3;
+        if (nx > X_X)
+            at[X_X] = 1e-3;
         for (int k = X_P1D; k <= X_P2Q; k++)
             at[k] = 1e-5;
         at[X_ID] = at[X_IQ] = 1e-3;
@@ -596,6 +620,7 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
     /* Samples at the very end (rounding of T) */
     while (ob.k < r->frames)
         emit(&ob, m, (double)ob.k / sc->fs, N_VGetArrayPointer(y));
+    flush(&ob);
     {
         const double *yy = N_VGetArrayPointer(y);
         r->energy.work_motor = nx == NX ? yy[X_EM] : NAN;

@@ -23,7 +23,6 @@ enum sim_state {
     X_WL,  /* left wheel [rad/s] */
     X_WRW, /* right wheel [rad/s] */
     X_V,   /* vehicle speed [m/s] */
-    X_X,   /* distance [m] */
     X_P1D, /* stator flux, controller frame, d [Wb] */
     X_P1Q, /* q [Wb] */
     X_P2D, /* rotor flux d [Wb] */
@@ -32,6 +31,8 @@ enum sim_state {
     X_IQ,  /* PI integrator, q [V] */
     X_PH,  /* observer rotor-flux magnitude [Wb] */
     X_WM,  /* measured (lagging) rotor speed [rad/s] */
+    X_X,   /* distance [m]: integrated only for distance-based Level schedules or the energy
+              balance */
     X_EM,  /* motor work [J] */
     X_ED,  /* damper dissipation [J] */
     X_EA,  /* work through the contacts [J] */
@@ -41,7 +42,7 @@ enum sim_state {
 typedef struct sim_model {
     torsio_drive d;
     torsio_scenario sc;
-    int nx; /* states integrated: NX with the energy balance, X_EM without */
+    int nx; /* states integrated: NX with the energy balance, else X_EM, or X_X on a time basis */
     /* resolved options */
     int adhesion; /* TORSIO_SIM_ADH_DEXP/POLACH/NONE */
     int motor;
@@ -157,7 +158,7 @@ typedef struct sim_raw {
     unsigned char *flag; /* n bytes */
     sim_fft_ws fft;
 } sim_raw;
-int sim_postprocess(const sim_model *m, torsio_sim_result *r, const sim_raw *raw, char *msg,
+int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char *msg,
                     size_t msg_len);
 
 void sim_msg(char *msg, size_t len, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
