@@ -11,6 +11,7 @@ target_link_options(detector_noalloc PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc
 add_executable(detector_explore explore.c)
 target_link_libraries(detector_explore PRIVATE ${DET_LIBS})
 torsio_test(detector_acceptance SOURCES acceptance.c LIBS ${DET_LIBS} TIMEOUT 300)
+torsio_test(detector_stream SOURCES stream.c LIBS ${DET_LIBS} TIMEOUT 600)
 
 # On simulator traces (sim/ library): only when it is part of the build.
 if(TARGET torsio_sim)
