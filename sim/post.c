@@ -10,6 +10,7 @@
 #include <complex.h>
 #include <fftw3.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -142,8 +143,8 @@ static int band_env(const sim_fft_ws *ws, size_t n, double fs, double f0, double
     double W = half + taper;
     double fd = 16.0 * W > 400.0 ? 16.0 * W : 400.0;
     size_t M = smooth_size((size_t)ceil((double)N * fd / fs) + 8);
-    if (M > N)
-        M = N;
+    if (M > N / 2)
+        M = N / 2; /* room for the magnitudes and frequencies behind Z */
     long kl = (long)ceil((f0 - W) * (double)N / fs), kh = (long)floor((f0 + W) * (double)N / fs);
     long k0 = lround(f0 * (double)N / fs);
     if (kl < 1)
@@ -163,24 +164,28 @@ static int band_env(const sim_fft_ws *ws, size_t n, double fs, double f0, double
     double ratio = (double)M / (double)N;      /* decimated points per sample */
     double fk0 = (double)k0 * fs / (double)N;  /* heterodyne frequency [Hz] */
     double dtd = (double)N / ((double)M * fs); /* decimated spacing [s] */
+    /* Magnitudes and frequencies at the decimated points first (the Z buffer has room for both
+     * behind the M complex values: M < N), then linear interpolation to every sample. */
+    double *mag = (double *)(Z + M), *fr = mag + M;
+    for (size_t q = 0; q < M; q++)
+        mag[q] = cabs(Z[q]);
+    for (size_t q = 0; q + 1 < M; q++)
+        fr[q] = fk0 + carg(Z[q + 1] * conj(Z[q])) / (2.0 * M_PI * dtd);
+    fr[M - 1] = fr[M - 2];
     for (size_t k = 0; k < n; k++) {
         double u = (double)(pad + k) * ratio;
         size_t m0 = (size_t)u;
         double f = u - (double)m0;
         size_t m1 = m0 + 1 < M ? m0 + 1 : m0;
-        env[k] = (1.0 - f) * cabs(Z[m0]) + f * cabs(Z[m1]);
+        env[k] = (1.0 - f) * mag[m0] + f * mag[m1];
         if (freq) {
-            /* frequency between decimated points sits at their midpoint */
-            double v = u - 0.5;
-            if (v < 0.0)
-                v = 0.0;
+            /* the frequency between two decimated points sits at their midpoint */
+            double v = u > 0.5 ? u - 0.5 : 0.0;
             size_t q0 = (size_t)v;
-            if (q0 + 2 >= M)
-                q0 = M - 3;
+            if (q0 + 1 >= M)
+                q0 = M - 2;
             double g = v - (double)q0;
-            double fa = carg(Z[q0 + 1] * conj(Z[q0])) / (2.0 * M_PI * dtd);
-            double fb = carg(Z[q0 + 2] * conj(Z[q0 + 1])) / (2.0 * M_PI * dtd);
-            freq[k] = fk0 + (1.0 - g) * fa + g * fb;
+            freq[k] = (1.0 - g) * fr[q0] + g * fr[q0 + 1];
         }
     }
     return 0;
@@ -237,10 +242,61 @@ static int add_intervals(torsio_sim_result *r, const unsigned char *flag, int ki
     return 0;
 }
 
+/* The predicted wheelset mode (free wheels, torque-source motor) and the i1q transfer of the
+ * electrical model, cached for the last drive: LAPACK (OpenBLAS) wakes its thread pool on every
+ * call, which cost as much CPU as the rest of the post-processing. */
+static pthread_mutex_t modes_mutex = PTHREAD_MUTEX_INITIALIZER;
+static struct {
+    int valid;
+    torsio_drive d;
+    double f0, iq;
+} modes_cache;
+
+static int predicted_mode(const torsio_drive *d, double *f0, double *iq, char *msg, size_t len)
+{
+    pthread_mutex_lock(&modes_mutex);
+    if (modes_cache.valid && memcmp(&modes_cache.d, d, sizeof *d) == 0) {
+        *f0 = modes_cache.f0;
+        *iq = modes_cache.iq;
+        pthread_mutex_unlock(&modes_mutex);
+        return 0;
+    }
+    pthread_mutex_unlock(&modes_mutex);
+    torsio_modes md;
+    if (torsio_modes_compute(d, NULL, &md, msg, len) != 0)
+        return -1;
+    if (md.wheelset < 0) {
+        sim_msg(msg, len, "overdamped or absent");
+        return -1;
+    }
+    *f0 = md.mode[md.wheelset].freq;
+    torsio_op op;
+    torsio_op_free(&op);
+    op.electrical = 1;
+    torsio_modes me;
+    *iq =
+        torsio_modes_compute(d, &op, &me, NULL, 0) == 0 && me.wheelset >= 0 ? me.iq_per_axle : NAN;
+    pthread_mutex_lock(&modes_mutex);
+    modes_cache.d = *d;
+    modes_cache.f0 = *f0;
+    modes_cache.iq = *iq;
+    modes_cache.valid = 1;
+    pthread_mutex_unlock(&modes_mutex);
+    return 0;
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
     return (x > y) - (x < y);
+}
+
+static int cmp_label(const void *a, const void *b)
+{
+    const torsio_sim_label *x = a, *y = b;
+    if (x->start_sample != y->start_sample)
+        return x->start_sample < y->start_sample ? -1 : 1;
+    return x->kind - y->kind;
 }
 
 static double quantise(double x, int bits, double range)
@@ -340,13 +396,19 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char
             ph_q[j] = 2.0 * M_PI * sim_rng_uniform(&rl);
             ph_d[j] = 2.0 * M_PI * sim_rng_uniform(&rl);
         }
+        double complex rq[TORSIO_SIM_MAX_LINES], rd[TORSIO_SIM_MAX_LINES];
+        for (int j = 0; j < TORSIO_SIM_MAX_LINES; j++) {
+            rq[j] = cexp(I * ph_q[j]);
+            rd[j] = cexp(I * ph_d[j]);
+        }
         for (int64_t k = 0; k < n; k++) {
             double iq = raw->i1q[k] + sc->noise_A * sim_rng_gauss(&rn);
             double id = raw->i1d[k] + sc->noise_A * sim_rng_gauss(&rn);
-            for (int j = 0; j < sc->n_lines; j++) {
-                double ph = 6.0 * (j + 1) * raw->gamma[k];
-                iq += sc->line_A[j] * sin(ph + ph_q[j]);
-                id += sc->line_A[j] * sin(ph + ph_d[j]);
+            /* line j at (j + 1) 6 f1: powers of e^{j 6 gamma}, one sincos per sample */
+            double complex z1 = cexp(I * 6.0 * raw->gamma[k]), z = z1;
+            for (int j = 0; j < sc->n_lines; j++, z *= z1) {
+                iq += sc->line_A[j] * cimag(z * rq[j]);
+                id += sc->line_A[j] * cimag(z * rd[j]);
             }
             D[TORSIO_CH_I1Q][k] = (float)quantise(iq, sc->adc_bits, sc->adc_range);
             D[TORSIO_CH_I1D][k] = (float)quantise(id, sc->adc_bits, sc->adc_range);
@@ -375,24 +437,15 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char
 
     /* §7 torsion: band-pass of M_S around the predicted wheelset mode. */
     {
-        torsio_modes md;
+        double f0, iq_pred;
         char mm[200];
-        if (torsio_modes_compute(&m->d, NULL, &md, mm, sizeof mm) != 0 || md.wheelset < 0) {
+        if (predicted_mode(&m->d, &f0, &iq_pred, mm, sizeof mm) != 0) {
             rc = TORSIO_SIM_ERR_DRIVE;
-            sim_msg(msg, msg_len, "no wheelset mode for this drive: %s",
-                    md.wheelset < 0 ? "overdamped or absent" : mm);
+            sim_msg(msg, msg_len, "no wheelset mode for this drive: %s", mm);
             goto done;
         }
-        double f0 = md.mode[md.wheelset].freq;
         r->truth.mode_freq_pred = f0;
-        torsio_op op;
-        torsio_op_free(&op);
-        op.electrical = 1;
-        torsio_modes me;
-        if (torsio_modes_compute(&m->d, &op, &me, NULL, 0) == 0 && me.wheelset >= 0)
-            r->truth.iq_per_axle_pred = me.iq_per_axle;
-        else
-            r->truth.iq_per_axle_pred = NAN;
+        r->truth.iq_per_axle_pred = iq_pred;
         if (sim_bandpass_envelope(ws, raw->M_S, nz, fs, f0, sc->torsion_band, 5.0, env, frq) != 0) {
             rc = TORSIO_SIM_ERR_NOMEM;
             sim_msg(msg, msg_len, "out of memory in the band-pass");
@@ -501,6 +554,8 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char
             drop_transient(raw->i1d, n, fs, td, &r->truth.did_drop, &r->truth.t_did_drop);
         }
     }
+
+    qsort(r->labels, (size_t)r->n_labels, sizeof *r->labels, cmp_label);
 
     /* Lowest torque command after the first detection. */
     if (isfinite(r->antislip_detect_time)) {

@@ -161,6 +161,24 @@ static char *sidecar_text(const torsio_sim_result *r, const int *sel, int nsel, 
     cJSON_AddItemToObject(as, "detect_time", num_or_null(r->antislip_detect_time));
     cJSON_AddItemToObject(as, "detect_times", cJSON_CreateDoubleArray(r->detect_time, r->n_detect));
     cJSON_AddItemToObject(as, "min_torque", num_or_null(r->antislip_min_torque));
+    /* The protection's effective settings (the scenario's, else the drive's). */
+    const torsio_scenario *sc = &r->scenario;
+    const torsio_drive *dr = &r->drive;
+    cJSON_AddBoolToObject(as, "enabled", sc->antislip);
+    cJSON_AddNumberToObject(as, "w_trigger",
+                            sc->as_w_trigger >= 0 ? sc->as_w_trigger : dr->as_w_trigger);
+    if (sc->as_use_accel)
+        cJSON_AddNumberToObject(as, "a_trigger",
+                                sc->as_a_trigger >= 0 ? sc->as_a_trigger : dr->as_a_trigger);
+    else
+        cJSON_AddNullToObject(as, "a_trigger");
+    cJSON_AddNumberToObject(as, "delay", sc->as_delay >= 0 ? sc->as_delay : dr->as_delay);
+    cJSON_AddNumberToObject(as, "ramp_down",
+                            sc->as_ramp_down >= 0 ? sc->as_ramp_down : dr->as_ramp_down);
+    cJSON_AddNumberToObject(as, "w_release",
+                            sc->as_w_release >= 0 ? sc->as_w_release : dr->as_w_release);
+    cJSON_AddNumberToObject(as, "hold", sc->as_hold >= 0 ? sc->as_hold : dr->as_hold);
+    cJSON_AddNumberToObject(as, "ramp_up", sc->as_ramp_up >= 0 ? sc->as_ramp_up : dr->as_ramp_up);
     const torsio_sim_truth *t = &r->truth;
     cJSON *tr = cJSON_AddObjectToObject(root, "truth");
     cJSON_AddItemToObject(tr, "peak_slip_velocity", num_or_null(t->peak_slip_velocity));
