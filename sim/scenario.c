@@ -84,7 +84,7 @@ void torsio_scenario_default(torsio_scenario *sc)
     sc->line_A[1] = 1.0;
     sc->enc_ppr = 1024.0;
     sc->enc_window = 0.005;
-    sc->enc_noise = 0.0;
+    sc->enc_noise = 0.02; /* [rad/s], assumed */
     sc->torsion_threshold = 5000.0;
     sc->torsion_band = 10.0;
     sc->rtol = 1e-5;

@@ -1,7 +1,8 @@
 /* The free-oscillation frequency of the simulated axle torque equals the wheelset mode of the
  * linearised drive (torsio_modes_compute, free wheels, torque-source motor) within 1 %, for the
  * default and the worn drive. Released from an axle twist with no contact; spectrum by FFTW
- * (Hann window, zero padding, parabolic peak interpolation) between 30 and 100 Hz. */
+ * (Hann window, zero padding, parabolic peak interpolation) between 30 and 100 Hz; and the decay
+ * of the free oscillation gives the mode's damping ratio within 5 % (no numerical damping). */
 #include "check.h"
 #include "sim_common.h"
 #include "torsio/drive.h"
@@ -63,6 +64,15 @@ static void one(const char *name)
     CHECK_REL(f, md.mode[md.wheelset].freq, 0.01, what);
     printf("%s drive: simulated %.3f Hz, torsio modes %.3f Hz (%.3f %%)\n", name, f,
            md.mode[md.wheelset].freq, 100 * (f / md.mode[md.wheelset].freq - 1));
+    /* The solver adds no damping of its own: the decay of the band-passed envelope gives the
+     * mode's damping ratio within 5 %. */
+    const float *env = r->data[TORSIO_CH_TORSION_ENV];
+    double e1 = env[(int64_t)(0.5 * r->fs)], e2 = env[(int64_t)(1.5 * r->fs)];
+    double zeta = log(e1 / e2) / (2 * M_PI * md.mode[md.wheelset].freq * 1.0);
+    snprintf(what, sizeof what, "%s drive: damping ratio", name);
+    CHECK_REL(zeta, md.mode[md.wheelset].zeta, 0.05, what);
+    printf("%s drive: damping ratio %.5f simulated, %.5f torsio modes\n", name, zeta,
+           md.mode[md.wheelset].zeta);
     torsio_sim_result_free(r);
 }
 
