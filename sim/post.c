@@ -555,7 +555,8 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char
         }
     }
 
-    qsort(r->labels, (size_t)r->n_labels, sizeof *r->labels, cmp_label);
+    if (r->n_labels > 1)
+        qsort(r->labels, (size_t)r->n_labels, sizeof *r->labels, cmp_label);
 
     /* Lowest torque command after the first detection. */
     if (isfinite(r->antislip_detect_time)) {
