@@ -6,7 +6,27 @@
  * current-model flux observer on the measured speed or ideal orientation, PI current controllers
  * with decoupling and back-EMF feed-forward, voltage limit, field weakening, demand ramp with
  * torque and power limits, and the anti-slip torque limit whose state changes only at events
- * (run.c). Also: the consistent initial state, the seeded generator and band-limited noise. */
+ * (run.c). Also: the consistent initial state, the seeded generator and band-limited noise.
+ *
+ * Modelling choices beyond MODEL.md, each justified where it is made:
+ * - The drive controller is modelled in continuous time (PI integrators as states), not as a
+ *   2-5 kHz sample-and-hold: at the 150 Hz current-loop bandwidth a zero-order hold of one
+ *   period adds 0.1-0.25 ms of delay (2-5 degrees of phase at the 53 Hz mode), while a ReInit
+ *   per control period would cost 40 000-100 000 solver restarts per 20 s run.
+ * - The controller sees the currents without the ADC noise and the 6 f1 lines: those are
+ *   properties of the recording (post.c); in the loop, 0.5 A of white noise through a 150 Hz
+ *   loop is negligible, and a noisy right-hand side would stall the solver.
+ * - The controller's measured speed is the true rotor speed behind the first-order lag of
+ *   MODEL.md §4 (state X_WM); the encoder's count quantisation and noise are added to the
+ *   recorded omega_R_meas only.
+ * - The anti-slip protection's reference vehicle speed is the true v (a real drive takes it
+ *   from unpowered axles or radar).
+ * - The train's equivalent mass is m_loco + m_coaches; the inertias of the simulated wheelset's
+ *   chain are integrated in the chain; the n_ws copies carry the same contact forces.
+ * - Running resistance sign(v) is smoothed over 1 cm/s.
+ * - PI gains by pole-zero cancellation on sigma L1 and R1 + (Lh/L2)^2 R2 (the resistance the
+ *   stator current sees with the rotor flux held); field weakening as psi2* ~ 1/omega above the
+ *   base speed 2 pi f_N / p_p; i1q* = M* / k with k from psi2* (MODEL.md §4). */
 #include "sim_internal.h"
 
 #include <fftw3.h>
