@@ -67,9 +67,9 @@ int main(int argc, char **argv)
     exe = argv[1];
     dir = argv[2];
     mkdir(dir, 0777);
-    static const char *const old[] = {"x.flac",      "x.json",  "x.wav",       "x.png",
-                                      "y.flac",      "y.json",  "y.aux1.flac", "y.aux2.flac",
-                                      "y.aux3.flac", "fam.png", "m.png",       "x.mp3"};
+    static const char *const old[] = {
+        "x.flac",      "x.json",      "x.wav",   "x.png", "y.flac", "y.json",    "y.aux1.flac",
+        "y.aux2.flac", "y.aux3.flac", "fam.png", "m.png", "x.mp3",  "simfam.png"};
     for (size_t k = 0; k < sizeof old / sizeof old[0]; k++) {
         char p[1024];
         snprintf(p, sizeof p, "%s/%s", dir, old[k]);
@@ -109,6 +109,8 @@ int main(int argc, char **argv)
     CHECK(exists("x.png"), "x.png missing");
     EXPECT("plot x.wav y.flac --family -o fam.png", 0, NULL);
     CHECK(exists("fam.png"), "fam.png missing");
+    EXPECT("plot --family --seed 3 -o simfam.png", 0, NULL);
+    CHECK(exists("simfam.png"), "simfam.png missing");
     EXPECT("plot x.wav -o x.jpg", 2, ".png");
     EXPECT("plot missing.flac -o m.png", 1, "missing");
     CHECK(!exists("m.png"), "m.png written");
