@@ -5,7 +5,15 @@
  * and ramp ends) by CVodeSetStopTime + CVodeReInit; at unknown times by root finding (anti-slip
  * trigger on measured slip velocity or acceleration, its release, Level changes on a distance
  * basis), each followed by CVodeReInit. The supervisor's state is constant between events, so the
- * right-hand side stays smooth between them. */
+ * right-hand side stays smooth between them.
+ *
+ * Cost (perf, seed scenario): the step is set by the lightly damped 230 Hz gear mode, h ~ 0.5 ms
+ * at BDF order 5 whatever the tolerances (halving c_G halves the steps; rtol 1e-4 .. 1e-7 and
+ * loosened twist tolerances leave it unchanged; lower maximum orders or stability-limit
+ * detection take more steps). The difference-quotient Jacobian is kept: it costs ~20 % of the
+ * right-hand-side evaluations, which are ~5 % of the run time, so an analytic one would save
+ * ~1 %. The time goes to CVODE's own vector work and dense back-substitutions (~50 %), the
+ * interpolated outputs at 5 kHz (~15 %) and the post-processing (~12 %). */
 #include "sim_internal.h"
 
 #include <cvode/cvode.h>
