@@ -1216,7 +1216,13 @@ static void on_block(torsio_detector *det, outbuf *o)
     /* decisions */
     double stat = det->S[bp] / det->h_cusum;
     det->track.torsion_stat = stat;
-    int detected = stat >= 1.0 && !det->is_line && interior && recent >= 3 &&
+    int slip_ctx =
+        det->fl[TORSIO_EV_SLIP - 1].up ||
+        (det->slip_last_evidence >= 0 && det->pos - det->slip_last_evidence < (int64_t)det->fs);
+    /* in a slip the protection's ramps put transients into the blocks; an interior peak there
+     * is taken as the mode, and the line tests need fewer blocks of history */
+    int transient = det->transient && !(slip_ctx && interior);
+    int detected = stat >= 1.0 && !det->is_line && interior && recent >= (slip_ctx ? 1 : 3) &&
                    det->ndec >= det->warm_dec + HIST * det->H;
     double lim = amp_limit(det, fpk);
     int pinned = freq_pinned(det, det->md_blocks + 3, 0.4);
@@ -1224,15 +1230,18 @@ static void on_block(torsio_detector *det, outbuf *o)
     /* light damping; or an oscillation so large (2.5 x the limit) that it is torsion by the
      * definition of MODEL.md §7 whatever its damping; or a large one holding its frequency
      * before the lag correlation has caught up */
+    /* while a slip is flagged or was seen within the last second the creep is past (or near)
+     * the adhesion peak, where the mode is lightly damped or unstable (MODEL.md §2, §9): an
+     * oscillation over the limit then is torsion without waiting for the damping estimate */
     int light = (zeta_known && zeta < det->zeta_max) || (pinned && big) ||
-                (lim > 0 && amp >= 2.5 * lim) || (!zeta_known && big);
+                (lim > 0 && amp >= 2.5 * lim) || (!zeta_known && big) || slip_ctx;
     int growing = growth > 1.0 && zeta < 0.0 && growth_sustained(det, pn, 1.5);
     int over = lim > 0 ? amp >= lim : 1;
     int64_t onset_s = (det->S_zero[bp] * det->H + det->warm_dec * 0) * det->D;
     if (onset_s > det->pos)
         onset_s = det->pos;
     flagstate *ft = &det->fl[TORSIO_EV_TORSION - 1];
-    if (det->transient) {
+    if (transient) {
         /* keep the decision state as it is */
     } else if (!ft->up) {
         /* the duration counts blocks over the limit (or growing) from the first one; while the
