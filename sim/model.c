@@ -516,7 +516,10 @@ static int creep_for(const torsio_drive *d, double L, double v, double target, d
 int sim_initial_state(const sim_model *m, double *y, char *msg, size_t msg_len)
 {
     const torsio_drive *d = &m->d;
-    const double r = d->r_w, v = m->sc.v0, M0 = m->M0;
+    const double r = d->r_w, v = m->sc.v0;
+    /* The start torque obeys the power limit the command obeys (P_max over the rotor speed). */
+    double wR0 = d->i * fabs(v) / r;
+    double M0 = wR0 > 1e-3 && d->P_max / wR0 < m->M0 ? d->P_max / wR0 : m->M0;
     memset(y, 0, NX * sizeof *y);
     /* Steady acceleration of the whole chain (all speeds equal after the gear, both wheels at
      * the same creep): i M0 = J_w alpha + 2 r T with J_w = i^2 (J_R + J_G) + J_HS + J_L + J_Rw
@@ -582,8 +585,8 @@ int sim_initial_state(const sim_model *m, double *y, char *msg, size_t msg_len)
     double ud = d->R1 * i1d - wk * p1q, uq = d->R1 * i1q + wk * p1d;
     if (sqrt(ud * ud + uq * uq) > m->u_max && m->motor == TORSIO_SIM_MOTOR_FOC) {
         sim_msg(msg, msg_len,
-                "start state needs %.0f V, above the inverter limit %.0f V (start speed too "
-                "high for the DC link)",
+                "start state needs %.0f V, above the inverter limit %.0f V: lower start_torque "
+                "or v0",
                 sqrt(ud * ud + uq * uq), m->u_max);
         return TORSIO_SIM_ERR_INIT;
     }
