@@ -291,6 +291,47 @@ int main(void)
         CHECK(raised_any(ne) == 0, "commanded changes raised %d", raised_any(ne));
     }
 
+    /* 5b. early warning: a lightly damped randomly excited mode (zeta 0.003, below the torsion
+     * limit) raises WARNING; the tracked damping maps to the contact damping of the linear model
+     * (positive for zeta above the free wheels' 0.008, negative below the zero crossing) */
+    {
+        static const double zw[] = {0.003, 0.05};
+        for (int k = 0; k < 2; k++) {
+            size_t n = (size_t)(40 * FS);
+            synth_base(xs, n, 860, 0.5, &r);
+            synth_resonance(xs, n, FS, 53.0, zw[k], 0.08, &r);
+            synth_quantise(xs, qs, n);
+            torsio_detect_reset(d);
+            size_t ne = 0, got;
+            double zsum = 0, dsum = 0;
+            int zn = 0;
+            for (size_t i = 0; i < n; i += 5000) {
+                torsio_detect_process(d, qs + i, 5000, ev + ne, CAP - ne, &got);
+                ne += got;
+                torsio_detect_track tr;
+                torsio_detect_get_track(d, &tr);
+                if (i > (size_t)(10 * FS) && tr.zeta < 0.5) {
+                    zsum += tr.zeta;
+                    dsum += tr.contact_d;
+                    zn++;
+                }
+            }
+            torsio_detect_flush(d, ev + ne, CAP - ne, &got);
+            ne += got;
+            int w = count_raised(ev, ne, TORSIO_EV_WARNING, 0, S(40));
+            printf("resonance zeta %.3f rms 0.08 A, 40 s: warning %d, mean tracked zeta %.4f, "
+                   "contact damping %.0f N m s/rad\n",
+                   zw[k], w, zn ? zsum / zn : NAN, zn ? dsum / zn : NAN);
+            if (k == 0) {
+                CHECK(w >= 1, "lightly damped mode: no early warning");
+                CHECK(zn > 0 && zsum / zn < 0.012, "tracked zeta %.4f", zn ? zsum / zn : NAN);
+            } else {
+                CHECK(w == 0, "healthy mode warned");
+                CHECK(zn == 0 || dsum / zn > 1000.0, "healthy: contact damping %.0f", dsum / zn);
+            }
+        }
+    }
+
     /* 6. a synthetic slip dip: i1q falls 5 A within 70 ms (MODEL.md §4) and stays down */
     {
         int hits = 0;
