@@ -44,6 +44,36 @@ static void fmt(char *b, size_t n, double x, const char *f)
 
 #define NRUN 7
 
+/* The axle-torque -> current transfer at the mode without torque changes: the wheelset released
+ * from an axle twist with no contact (the free wheels of torsio modes) at a constant 2 kN m, so
+ * that no ramp of the protection leaks into the band. tau < 0 / ff < 0: the drive's values. */
+static int free_transfer(const torsio_drive *d, double tau, int ff, double *iq, double *id)
+{
+    torsio_scenario sc;
+    torsio_scenario_default(&sc);
+    sc.duration = 1.5;
+    sc.v0 = 10.0;
+    sc.M_start = sc.M_demand = 2000.0;
+    sc.adhesion = TORSIO_SIM_ADH_NONE;
+    sc.q_rms = 0.0;
+    sc.antislip = 0;
+    sc.n_points[0] = sc.n_points[1] = 1;
+    sc.points[0][0].level = sc.points[1][0].level = 1.0;
+    sc.axle_twist0 = 2e-3;
+    sc.tau_speed = tau;
+    sc.speed_ff = ff;
+    torsio_sim_result *r = NULL;
+    char msg[600];
+    if (torsio_sim_run(d, &sc, &r, msg, sizeof msg) != 0) {
+        torsio_err(CMD, "free-oscillation run: %s", msg);
+        return -1;
+    }
+    *iq = r->truth.iq_per_axle;
+    *id = r->truth.id_per_axle;
+    torsio_sim_result_free(r);
+    return 0;
+}
+
 int torsio_cmd_demo(int argc, char **argv)
 {
     const char *dir = "torsio-demo", *drive_path = NULL;
@@ -123,13 +153,39 @@ int torsio_cmd_demo(int argc, char **argv)
            total_wall);
 
     printf("Currents against MODEL.md §4 (controller-frame currents, noise free):\n");
+    {
+        static const struct {
+            double tau;
+            int ff;
+            double bw; /* current-loop bandwidth [Hz], < 0: the drive's */
+            const char *what;
+            double ref;
+        } tf[5] = {{-1.0, -1, -1.0, "10 ms speed lag", 0.043},
+                   {0.001, -1, -1.0, "1 ms speed lag", 0.0125},
+                   {-1.0, 0, -1.0, "no feed-forward", 0.040},
+                   {-1.0, -1, 50.0, "50 Hz loop", 0.027},
+                   {-1.0, 0, 50.0, "50 Hz, no ff", 0.089}};
+        for (int k = 0; k < 5; k++) {
+            double iq = NAN, id = NAN;
+            torsio_drive dk = d;
+            if (tf[k].bw > 0.0)
+                dk.f_bw_i = tf[k].bw;
+            if (free_transfer(&dk, tf[k].tau, tf[k].ff, &iq, &id) != 0) {
+                rc = 1;
+                break;
+            }
+            printf("  free oscillation, %-16s i1q %.4f A per kN m (reference %.4f), i1d %.4f A "
+                   "per kN m%s\n",
+                   tf[k].what, 1e3 * iq, tf[k].ref, 1e3 * id, k == 0 ? " (reference 0.037)" : "");
+        }
+    }
     for (int k = 3; k < 5; k++) {
         const torsio_sim_truth *t = &res[k]->truth;
         char a[32], b[32];
         fmt(a, sizeof a, 1e3 * t->iq_per_axle, "%.4f");
         fmt(b, sizeof b, 1e3 * t->id_per_axle, "%.4f");
-        printf("  Level %.2f: i1q %s A per kN m at the mode (reference 0.043, torsio modes "
-               "%.4f); i1d %s A per kN m (reference 0.037)\n",
+        printf("  seed scenario, Level %.2f, while the torsion label is on (protection ramps in "
+               "the band): i1q %s A per kN m (torsio modes %.4f), i1d %s A per kN m\n",
                levels[k], a, 1e3 * t->iq_per_axle_pred, b);
     }
     for (int k = 3; k < 5; k++) {
