@@ -955,7 +955,8 @@ static histfit hist_fit(const torsio_detector *det, int n, double pn)
     return h;
 }
 
-static void line_test(torsio_detector *det, double pn)
+/* Returns the number of recent (12) blocks with a peak present. */
+static int line_test(torsio_detector *det, double pn)
 {
     /* A line has a constant amplitude and a frequency either fixed or moving steadily (inverter
      * harmonics follow the speed); a resonance's amplitude moves (grows, decays, or fluctuates
@@ -968,6 +969,7 @@ static void line_test(torsio_detector *det, double pn)
     histfit l = hist_fit(det, HIST, pn); /* ~2.8 s: constant lines */
     if (l.n >= HIST - 2 && l.acv < 0.12 && l.trend < 0.15 && l.res < 0.5)
         det->is_line = 1;
+    return s.n;
 }
 
 /* Sustained exponential growth of the amplitude over the last 12 blocks (~0.5 s): the
@@ -1147,7 +1149,11 @@ static void on_block(torsio_detector *det, outbuf *o)
         if (masked && b == bp)
             any_line_masked = 1;
         if (!det->transient) {
-            double llr = masked ? -lam : -lam + log_i0(2.0 * sqrt(lam * x));
+            /* ln I0(u) <= u^2 / 4, so below x = 1 the increment is negative: a CUSUM at zero
+             * stays there without evaluating it */
+            double llr =
+                masked ? -lam
+                       : (det->S[b] == 0.0 && x < 1.0 ? -1.0 : -lam + log_i0(2.0 * sqrt(lam * x)));
             double s = det->S[b] + llr;
             if (s <= 0.0) {
                 s = 0.0;
@@ -1199,14 +1205,13 @@ static void on_block(torsio_detector *det, outbuf *o)
     det->hist_i = (det->hist_i + 1) % HIST;
     if (det->hist_n < HIST)
         det->hist_n++;
-    line_test(det, pn);
+    int recent = line_test(det, pn);
     if (det->sweep_hz > 0.0) { /* a drifting line seen by the wideband spectra, extrapolated */
         double fl =
             det->sweep_hz + det->sweep_slope * (double)(det->ndec - det->sweep_at) / det->fd;
         if (fabs(fpk - fl) < 4.0)
             det->is_line = 1;
     }
-    int recent = hist_fit(det, 12, pn).n;
     if (any_line_masked)
         det->is_line = 1;
     /* amplitude over min_duration */
@@ -1279,7 +1284,8 @@ static void on_block(torsio_detector *det, outbuf *o)
             if (fw->sum_a > 0)
                 fw->freq = fw->sum_af / fw->sum_a;
             fw->off = (warn || (stat >= 0.5 && zeta < 2 * det->zeta_warn)) ? 0 : fw->off + 1;
-            if (fw->off >= 2 * det->md_blocks + 4)
+            if (fw->off >= 2 * det->md_blocks + 4 &&
+                fw->off * det->H >= 2.0 * det->fd) /* sticky: 2 s */
                 clear_flag(det, o, TORSIO_EV_WARNING);
         }
     }
