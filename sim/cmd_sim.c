@@ -133,8 +133,12 @@ int torsio_cmd_sim(int argc, char **argv)
         torsio_err(CMD, "scenario %s", msg);
         return 1;
     }
-    if (isfinite(level))
+    if (isfinite(level)) {
+        if (sc.n_points[0] < 2 && sc.n_points[1] < 2)
+            torsio_err(CMD, "note: --level has no effect, the scenario's Level schedules have a "
+                            "single point (no drop)");
         torsio_scenario_set_drop_level(&sc, level);
+    }
     if (seed >= 0)
         sc.seed = (uint64_t)seed;
     if (isfinite(duration))
