@@ -648,6 +648,11 @@ uint64_t torsio_detect_overflow(const torsio_detector *det) { return det ? det->
 
 int64_t torsio_detect_position(const torsio_detector *det) { return det ? det->pos : 0; }
 
+int64_t torsio_detect_warmup(const torsio_detector *det)
+{
+    return det ? (int64_t)(det->warm_dec + HIST * det->H + DEC_K) * det->D : 0;
+}
+
 size_t torsio_detect_state_bytes(const torsio_detector *det)
 {
     if (!det)

@@ -26,6 +26,8 @@ static void one(unsigned inputs, int nin)
                (double)ref[i].start / 5000.0, (double)ref[i].end / 5000.0, ref[i].freq_hz,
                ref[i].amp_A, ref[i].axle_kNm, ref[i].zeta);
     CHECK(nref >= 4, "the busy scenario raises events: %zu", nref);
+    for (size_t i = 0; i < nref; i++)
+        CHECK(ref[i].start >= torsio_detect_warmup(d), "event before the warm-up ends");
     long chunks[] = {1, 7, 64, 4096, -4096, -4096, -300, -1};
     for (size_t k = 0; k < sizeof chunks / sizeof chunks[0]; k++) {
         torsio_detect_reset(d);

@@ -188,6 +188,12 @@ int main(void)
     CHECK(torsio_detect_process(d, bad, 6, NULL, 0, &cnt) == TORSIO_DETECT_ERR_SAMPLE,
           "inf refused");
 
+    /* warm-up: a few seconds at 5 kHz, 0 for NULL */
+    printf("warm-up: %lld frames\n", (long long)torsio_detect_warmup(d));
+    CHECK(torsio_detect_warmup(d) > 5000 && torsio_detect_warmup(d) < 25000, "warm-up %lld",
+          (long long)torsio_detect_warmup(d));
+    CHECK(torsio_detect_warmup(NULL) == 0, "warm-up NULL");
+
     /* state size: the goal of 32 KiB per channel */
     size_t sb = torsio_detect_state_bytes(d);
     printf("state bytes: %zu\n", sb);

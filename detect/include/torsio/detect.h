@@ -89,14 +89,35 @@ typedef struct torsio_event {
 } torsio_event;
 
 /* Create a detector. On failure returns NULL and, if err is not NULL, a code. The config and the
- * drive it points to are copied. */
+ * drive it points to are copied; no pointer of the caller is kept.
+ *
+ * Planning (all here, none in process): the wheelset mode is predicted with torsio_modes_compute
+ * (current loop and lagging feed-forward included) over wheel wear (J_W 150 -> 95 kg m^2,
+ * r_w 0.625 -> 0.585 m, scaled from the given drive) and contact damping (+2e4 .. -4e3
+ * N m s/rad per wheel); the band covers every lightly damped (zeta < 0.15) wheelset mode found,
+ * with a margin of max(2.5 Hz, 5 %), unless band_lo/band_hi are given. The signal is decimated
+ * to about 500 Hz by a polyphase FIR; blocks of about seven periods of the mode (hop a third)
+ * go through a Goertzel bank a quarter of the block resolution apart across the band; an FFTW
+ * r2c plan (FFTW_ESTIMATE, deterministic) of about 1 s gives the noise floor every 0.5 s.
+ * Amplitude limit in A: min_amp_A, or min_axle_kNm through the model's i1q-per-axle-torque
+ * transfer at the tracked frequency; both given: the smaller; both 0: any resonance the
+ * sequential test finds that is lightly damped. Error codes: see torsio_detect_err. */
 torsio_detector *torsio_detect_create(const torsio_detect_config *cfg, int *err);
 
 /* Feed n frames (interleaved inputs, in the order of the TORSIO_IN_* bits present). Writes up to
- * cap events into events (may be NULL if cap is 0), stores the number written in *count; events
- * beyond cap are counted in torsio_detect_overflow(). Never allocates. Returns 0, or
+ * cap events into events (may be NULL if cap is 0), stores the number written in *count (count
+ * may be NULL); events beyond cap are counted in torsio_detect_overflow(). Never allocates, never
+ * prints; cost O(n) (about 10 ns per frame of i1q alone on one core). Any n, including 0; the
+ * events do not depend on how the stream is cut into chunks. Returns 0, or
  * TORSIO_DETECT_ERR_SAMPLE if a sample is not finite (that frame and the rest of the chunk are
- * not consumed; *count reports the events up to it), or TORSIO_DETECT_ERR_NULL. */
+ * not consumed; *count reports the events up to it), or TORSIO_DETECT_ERR_NULL.
+ *
+ * With TORSIO_IN_IQ_REF the band and slip analyses run on i1q - i1q* (commanded changes removed),
+ * with TORSIO_IN_ID the slip test also watches i1d (- i1d* with TORSIO_IN_ID_REF) for the rise
+ * the flux-angle error gives. Event start/end are the index of the frame after the one whose
+ * processing raised or cleared the flag (the detection time); onset is the estimated change
+ * point. Latency: slip about 50-60 ms after the i1q dip begins; torsion min_duration plus about
+ * 0.1-0.2 s after the oscillation crosses the limit. */
 int torsio_detect_process(torsio_detector *det, const float *frames, size_t n, torsio_event *events,
                           size_t cap, size_t *count);
 
@@ -118,7 +139,13 @@ uint64_t torsio_detect_overflow(const torsio_detector *det);
 /* Frames consumed since create or reset. */
 int64_t torsio_detect_position(const torsio_detector *det);
 
-/* Bytes of state this detector holds (struct, buffers, FFTW plans' buffers). */
+/* Frames after create or reset before the decisions start: the slip test needs the first noise
+ * floor (about 1 s of signal), the torsion and warning tests also the line-test history (about
+ * 2.8 s more); 0 for NULL. Nothing is raised before. */
+int64_t torsio_detect_warmup(const torsio_detector *det);
+
+/* Bytes of state this detector holds (struct, decimation taps, FFTW buffers; FFTW's own plan
+ * structure is not counted); constant over the detector's life (about 28 KiB at 5 kHz). */
 size_t torsio_detect_state_bytes(const torsio_detector *det);
 
 /* What the tracker sees now, for plots and diagnostics. */
