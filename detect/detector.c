@@ -1366,7 +1366,11 @@ static void on_mean(torsio_detector *det, outbuf *o, double mq, double md)
                 if (det->drop_prev[j] < 0.9 * dq)
                     j90 = j;
             }
-            int level_off = dq - det->drop_prev[1] < fmin(0.2 * dq, 2.0);
+            /* levelling: the last 10 ms added little, both absolutely and against the mean rate
+             * of the rise (a ramp's end keeps its rate, so it never passes) */
+            double inc = dq - det->drop_prev[1];
+            double rate = j10 > 0 ? (dq - det->drop_prev[j10]) / j10 : dq;
+            int level_off = inc < fmin(0.2 * dq, 2.0) && inc < 0.3 * rate;
             if (j10 - j90 >= 2 && level_off)
                 det->drop_ep = 1;
             else if (det->slip_q_cnt == 6)
