@@ -274,8 +274,10 @@ int main(void)
             {"step +20 A", 11.0, 0.0, 20.0},
             {"demand ramp down", 12.0, 400.0 / (20e3 / k), -400.0},
             {"short ramp -30 A in 50 ms", 13.5, 0.05, -30.0},
+            {"slow ramp up 2 kN m/s", 14.2, 100.0 / (2e3 / k), 100.0},
+            {"slow ramp down 1 kN m/s", 15.6, 60.0 / (1e3 / k), -60.0},
         };
-        size_t n = (size_t)(16 * FS);
+        size_t n = (size_t)(18 * FS);
         for (size_t i = 0; i < n; i++)
             xs[i] = 100.0;
         for (size_t j = 0; j < sizeof cm / sizeof cm[0]; j++)
@@ -284,7 +286,7 @@ int main(void)
         for (size_t i = 0; i < n; i++)
             xs[i] += 0.5 * rng_gauss(&r);
         size_t ne = run(d, n);
-        printf("  commanded ramps and steps (k = %.2f N m/A), 16 s: %d\n", k, raised_any(ne));
+        printf("  commanded ramps and steps (k = %.2f N m/A), 18 s: %d\n", k, raised_any(ne));
         for (size_t i = 0; i < ne; i++)
             if (ev[i].phase == TORSIO_EV_RAISED)
                 printf("    raised kind %d at %.3f s\n", ev[i].kind, (double)ev[i].start / FS);
