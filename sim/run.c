@@ -564,6 +564,11 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
     memset(&log, 0, sizeof log);
     log.first = NAN;
     const double T = (double)(r->frames - 1) / sc->fs;
+    /* Step budget: 25 times what the seed scenario needs per simulated second (~2 100), so that a
+     * drive with an absurdly stiff, undamped element fails with a message instead of running for
+     * hours. */
+    const double max_steps = 1e5 + 5e4 * sc->duration;
+    double nstep_total = 0.0;
     double t = 0.0;
     emit(&ob, m, 0.0, y0);
     while (t < T && ob.k < r->frames) {
@@ -572,6 +577,15 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
         for (;;) {
             double tret;
             int flag = CVode(mem, tstop, y, &tret, CV_ONE_STEP);
+            if (flag >= 0 && ++nstep_total > max_steps) {
+                sim_msg(
+                    msg, msg_len,
+                    "solver failed at t = %.6f s: more than %.0f steps (%.0f per simulated "
+                    "second): the drive or the solver settings need smaller steps than the budget",
+                    tret, max_steps, max_steps / sc->duration);
+                rc = TORSIO_SIM_ERR_SOLVER;
+                goto cleanup;
+            }
             if (flag < 0) {
                 sim_msg(msg, msg_len, "solver failed at t = %.6f s: %s%s%s", tret,
                         CVodeGetReturnFlagName(flag), rctx.err[0] ? ": " : "", rctx.err);

@@ -82,6 +82,18 @@ int main(void)
     CHECK(torsio_sim_run(NULL, &sc, &r, msg, sizeof msg) == TORSIO_SIM_ERR_INIT && !r,
           "start above adhesion: %s", msg);
 
+    /* A run that exhausts the solver's step budget (here by a 0.1 us maximum step) fails with
+     * the simulated time and leaves no result. */
+    torsio_scenario_default(&sc);
+    sc.duration = 0.5;
+    sc.max_step = 1e-7;
+    r = (torsio_sim_result *)1;
+    msg[0] = '\0';
+    CHECK(torsio_sim_run(NULL, &sc, &r, msg, sizeof msg) == TORSIO_SIM_ERR_SOLVER && !r &&
+              strstr(msg, "t = "),
+          "step budget: %s", msg);
+    printf("step budget: %s\n", msg);
+
     /* Invalid drive */
     torsio_drive d;
     torsio_drive_default(&d);

@@ -99,6 +99,8 @@ int main(int argc, char **argv)
     write_file("rate.json", "{\"sensors\": {\"fs\": 5e7}}");
     EXPECT("sim rate.json -o x.flac", 1, "sensors.fs");
     EXPECT("sim no-such-file.json -o x.flac", 1, "no-such-file.json");
+    write_file("budget.json", "{\"duration\": 0.5, \"solver\": {\"max_step\": 1e-7}}");
+    EXPECT("sim budget.json -o x.flac", 1, "solver failed at t = ");
     EXPECT("sim --drive no-such-drive.json -o x.flac", 1, "no-such-drive.json");
     CHECK(!exists("x.flac") && !exists("x.json"), "output left behind after failures");
     EXPECT("sim --duration 0.4 --channels i1q,M_S,w_l,w_r,M_ref,M_M -o x.wav", 0, NULL);

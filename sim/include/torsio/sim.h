@@ -279,7 +279,8 @@ typedef struct torsio_sim_result {
  * caller passes is kept. On success *out is a new result the caller frees with
  * torsio_sim_result_free, and 0 is returned. On failure *out is NULL, a code is returned and msg
  * (may be NULL; msg_len bytes) says why: validation errors name the key, solver failures give the
- * simulated time and CVODE's reason, an impossible start (torque above the adhesion peak, voltage
+ * simulated time and CVODE's reason (or the exhausted step budget, 1e5 + 5e4 per simulated
+ * second), an impossible start (torque above the adhesion peak, voltage
  * above the DC link) says so. Every channel is computed, whatever the scenario's write mask.
  * Memory: ~128 bytes per frame for the result plus ~90 bytes per frame while running (20 s at
  * 5 kHz: 13 MB + 9 MB). Cost: ~0.2 s of one core for the 20 s seed scenario. */
