@@ -5,7 +5,7 @@ torsio_test(detector_contract SOURCES contract.c LIBS ${DET_LIBS} TIMEOUT 60)
 torsio_test(detector_chunking SOURCES chunking.c LIBS ${DET_LIBS} TIMEOUT 120)
 torsio_test(detector_noalloc SOURCES noalloc.c LIBS ${DET_LIBS} TIMEOUT 60)
 target_link_options(detector_noalloc PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc
-                    -Wl,--wrap=realloc -Wl,--wrap=free)
+                    -Wl,--wrap=realloc -Wl,--wrap=free -Wl,--wrap=aligned_alloc)
 
 # Not a test: prints the tracker over synthetic scenarios, for tuning.
 add_executable(detector_explore explore.c)
