@@ -334,6 +334,46 @@ int main(void)
         }
     }
 
+    /* 5c. other sample rates: the plan adapts (decimation factor, block, FFT length) */
+    {
+        static const double rates[] = {1000.0, 2000.0, 4800.0, 10000.0, 20000.0};
+        for (size_t k = 0; k < sizeof rates / sizeof rates[0]; k++) {
+            double fsr = rates[k];
+            torsio_detect_config c;
+            torsio_detect_config_default(&c);
+            c.sample_rate = fsr;
+            int err;
+            torsio_detector *dr = torsio_detect_create(&c, &err);
+            CHECK(dr != NULL, "rate %.0f: %s", fsr, torsio_detect_strerror(err));
+            if (!dr)
+                continue;
+            size_t n = (size_t)(9 * fsr);
+            double *x = malloc(sizeof(double) * n);
+            float *q = malloc(sizeof(float) * n);
+            /* the same white noise density as 0.5 A rms at 5 kHz */
+            synth_base(x, n, 860, 0.5 * sqrt(fsr / 5000.0), &r);
+            synth_osc(x, n, fsr, 58.0, 0.5, 0.0, 6.0, 1.5, 0.03, 0.0);
+            synth_quantise(x, q, n);
+            size_t ne = run_det(dr, q, n, 1, 1000, 0, ev, CAP);
+            int hit = 0, other = 0;
+            for (size_t i = 0; i < ne; i++) {
+                if (ev[i].phase != TORSIO_EV_RAISED)
+                    continue;
+                double t = (double)ev[i].start / fsr;
+                if (ev[i].kind == TORSIO_EV_TORSION && t >= 6.0 && t < 7.6)
+                    hit = 1;
+                else if (ev[i].kind != TORSIO_EV_WARNING)
+                    other++;
+            }
+            printf("rate %6.0f Hz: state %zu B, burst flagged %d, other flags %d\n", fsr,
+                   torsio_detect_state_bytes(dr), hit, other);
+            CHECK(hit && other == 0, "rate %.0f: flagged %d, others %d", fsr, hit, other);
+            free(x);
+            free(q);
+            torsio_detect_destroy(dr);
+        }
+    }
+
     /* 6. a synthetic slip dip: i1q falls 5 A within 70 ms (MODEL.md §4) and stays down */
     {
         int hits = 0;
