@@ -240,10 +240,19 @@ int torsio_cmd_demo(int argc, char **argv)
         }
         char path[4200];
         snprintf(path, sizeof path, "%s/family.png", dir);
+        double td = res[3]->truth.t_drop;
         if (sim_plot_family(CMD, tp, 5, path,
-                            "Seed scenario, slow anti-slip protection: Levels 1 .. 0") != 0)
+                            "Seed scenario, slow anti-slip protection: Levels 1 .. 0", NAN,
+                            NAN) != 0)
             rc = 1;
         else
+            printf("wrote %s\n", path);
+        snprintf(path, sizeof path, "%s/family_zoom.png", dir);
+        if (!rc && sim_plot_family(CMD, tp, 5, path,
+                                   "Seed scenario around the Level drop (seed Figs. 11, 14)",
+                                   td - 0.5, td + 2.5) != 0)
+            rc = 1;
+        else if (!rc)
             printf("wrote %s\n", path);
         static const struct {
             int k;
@@ -256,7 +265,7 @@ int torsio_cmd_demo(int argc, char **argv)
         };
         for (size_t j = 0; j < sizeof one / sizeof one[0] && !rc; j++) {
             snprintf(path, sizeof path, "%s/%s", dir, one[j].name);
-            if (sim_plot_trace(CMD, tp[one[j].k], path, one[j].title) != 0)
+            if (sim_plot_trace(CMD, tp[one[j].k], path, one[j].title, NAN, NAN) != 0)
                 rc = 1;
             else
                 printf("wrote %s\n", path);

@@ -7,6 +7,7 @@
 #include "torsio/sim.h"
 #include "util.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -17,7 +18,7 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: torsio plot trace.flac|trace.wav [more traces...] -o fig.png [--family]\n"
-            "                   [--title T]\n"
+            "                   [--title T] [--from T0 --to T1]\n"
             "       torsio plot --family -o fig.png [--drive d.json] [--seed N]\n\n"
             "Draws a trace written by `torsio sim` (its sidecar JSON must sit next to it): slip\n"
             "velocity, axle torque with the torsion envelope, i1q with i1q*, torque command and\n"
@@ -27,6 +28,7 @@ static void usage(FILE *f)
             "  --drive D  drive for --family simulations (default: embedded)\n"
             "  --seed N   seed for --family simulations\n"
             "  --title T  figure title\n"
+            "  --from T0, --to T1  time axis range [s] (default: the whole trace)\n"
             "  -o FILE    PNG to write\n");
 }
 
@@ -38,6 +40,7 @@ int torsio_cmd_plot(int argc, char **argv)
     const char *in[MAX_TR];
     int n_in = 0, family = 0;
     long seed = 1;
+    double t0 = NAN, t1 = NAN;
     for (int k = 1; k < argc; k++) {
         const char *a = argv[k];
         int more = k + 1 < argc;
@@ -52,6 +55,12 @@ int torsio_cmd_plot(int argc, char **argv)
             drive_path = argv[++k];
         } else if (strcmp(a, "--seed") == 0 && more) {
             if (torsio_parse_long(CMD, a, argv[++k], 0, 2147483647L, &seed) != 0)
+                return 2;
+        } else if (strcmp(a, "--from") == 0 && more) {
+            if (torsio_parse_double(CMD, a, argv[++k], &t0) != 0)
+                return 2;
+        } else if (strcmp(a, "--to") == 0 && more) {
+            if (torsio_parse_double(CMD, a, argv[++k], &t1) != 0)
                 return 2;
         } else if (strcmp(a, "--family") == 0) {
             family = 1;
@@ -107,7 +116,8 @@ int torsio_cmd_plot(int argc, char **argv)
             tp[k] = &views[k];
         }
         rc = sim_plot_family(CMD, tp, 5, out,
-                             title ? title : "Seed scenario: Level drop at 10 s (Levels 1 .. 0)");
+                             title ? title : "Seed scenario: Level drop at 10 s (Levels 1 .. 0)",
+                             t0, t1);
         for (int k = 0; k < 5; k++)
             torsio_sim_result_free(res[k]);
         return rc ? 1 : 0;
@@ -122,10 +132,10 @@ int torsio_cmd_plot(int argc, char **argv)
         if (n_in == 1 && !family) {
             char def[600];
             snprintf(def, sizeof def, "%s", in[0]);
-            rc = sim_plot_trace(CMD, tr[0], out, title ? title : def) ? 1 : 0;
+            rc = sim_plot_trace(CMD, tr[0], out, title ? title : def, t0, t1) ? 1 : 0;
         } else {
             rc = sim_plot_family(CMD, (const torsio_trace *const *)tr, n_in, out,
-                                 title ? title : "Level family")
+                                 title ? title : "Level family", t0, t1)
                      ? 1
                      : 0;
         }

@@ -110,7 +110,15 @@ static size_t shade(char *s, size_t cap, size_t n, const torsio_trace *t)
     return n;
 }
 
-int sim_plot_trace(const char *cmd, const torsio_trace *t, const char *png, const char *title)
+static size_t xrange(char *s, size_t cap, size_t n, double t0, double t1)
+{
+    if (isfinite(t0) && isfinite(t1) && t1 > t0)
+        n += (size_t)snprintf(s + n, cap - n, "set xrange [%.4f:%.4f]\n", t0, t1);
+    return n;
+}
+
+int sim_plot_trace(const char *cmd, const torsio_trace *t, const char *png, const char *title,
+                   double t0, double t1)
 {
     if (!torsio_trace_channel(t, "M_S") && !torsio_trace_channel(t, "i1q")) {
         torsio_err(cmd, "the trace has neither M_S nor i1q: nothing to plot");
@@ -139,6 +147,7 @@ int sim_plot_trace(const char *cmd, const torsio_trace *t, const char *png, cons
                           "set grid\nset key top left\nset lmargin 10\n",
                           pesc, esc);
     n = shade(s, cap, n, t);
+    n = xrange(s, cap, n, t0, t1);
     if (isfinite(t->antislip_detect_time))
         n += (size_t)snprintf(s + n, cap - n,
                               "set arrow 100 from %.5f, graph 0 to %.5f, graph 1 nohead lc rgb "
@@ -164,7 +173,7 @@ int sim_plot_trace(const char *cmd, const torsio_trace *t, const char *png, cons
 }
 
 int sim_plot_family(const char *cmd, const torsio_trace *const *t, int n_tr, const char *png,
-                    const char *title)
+                    const char *title, double t0, double t1)
 {
     if (n_tr < 1 || n_tr > 16) {
         torsio_err(cmd, "a family needs 1 to 16 traces");
@@ -194,6 +203,7 @@ int sim_plot_family(const char *cmd, const torsio_trace *const *t, int n_tr, con
                           "set output \"%s\"\nset multiplot layout 3,1 title \"%s\"\n"
                           "set grid\nset key top left\nset lmargin 10\n",
                           pesc, esc);
+    n = xrange(s, cap, n, t0, t1);
     static const char *const what[3][3] = {
         {"10", "slip velocity (larger wheel) [m/s]", "1.2"},
         {"4", "axle torque [kN m]", "0.8"},

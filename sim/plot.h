@@ -7,12 +7,14 @@
 
 /* One trace: slip velocity, axle torque (with the torsion envelope), i1q (with i1q*), torque
  * command and motor torque against time; slip (red) and torsion (blue) labels shaded. Writes
- * png atomically. Returns 0, or -1 after printing a message naming cmd. */
-int sim_plot_trace(const char *cmd, const torsio_trace *t, const char *png, const char *title);
+ * png atomically; the time axis spans [t0, t1] (NaN: the whole trace). Returns 0, or -1 after
+ * printing a message naming cmd. */
+int sim_plot_trace(const char *cmd, const torsio_trace *t, const char *png, const char *title,
+                   double t0, double t1);
 
 /* Several traces overlaid (slip velocity, axle torque, i1q), legend by Level. */
 int sim_plot_family(const char *cmd, const torsio_trace *const *t, int n, const char *png,
-                    const char *title);
+                    const char *title, double t0, double t1);
 
 /* A trace view of an in-memory result (no copy: the trace points into r). */
 void sim_trace_view(const torsio_sim_result *r, torsio_trace *t, char (*names)[32],

@@ -68,8 +68,8 @@ int main(int argc, char **argv)
     dir = argv[2];
     mkdir(dir, 0777);
     static const char *const old[] = {
-        "x.flac",      "x.json",      "x.wav",   "x.png", "y.flac", "y.json",    "y.aux1.flac",
-        "y.aux2.flac", "y.aux3.flac", "fam.png", "m.png", "x.mp3",  "simfam.png"};
+        "x.flac",      "x.json",      "x.wav",   "x.png", "y.flac", "y.json",     "y.aux1.flac",
+        "y.aux2.flac", "y.aux3.flac", "fam.png", "m.png", "x.mp3",  "simfam.png", "z.png"};
     for (size_t k = 0; k < sizeof old / sizeof old[0]; k++) {
         char p[1024];
         snprintf(p, sizeof p, "%s/%s", dir, old[k]);
@@ -108,6 +108,9 @@ int main(int argc, char **argv)
     EXPECT("sim --duration 0.4 -o y.flac", 0, NULL);
     CHECK(exists("y.flac") && exists("y.aux1.flac") && exists("y.json"), "y.flac set missing");
     EXPECT("plot x.wav -o x.png", 0, NULL);
+    EXPECT("plot x.wav -o z.png --from 0.1 --to 0.3", 0, NULL);
+    CHECK(exists("z.png"), "z.png missing");
+    EXPECT("plot x.wav -o z.png --from abc", 2, "--from");
     CHECK(exists("x.png"), "x.png missing");
     EXPECT("plot x.wav y.flac --family -o fam.png", 0, NULL);
     CHECK(exists("fam.png"), "fam.png missing");
