@@ -9,7 +9,16 @@
 
 #include "../tests/detector/synth.h"
 
+/* CPU time of this thread: samples per CPU second is the per-core rate even while other
+ * processes share the machine (wall time is printed beside it) */
 static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static double wall(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
@@ -45,24 +54,27 @@ static void bench(unsigned inputs, int nin, double secs)
         fprintf(stderr, "create: %s\n", torsio_detect_strerror(err));
         exit(1);
     }
-    double rates[7];
+    double rates[7], wrates[7];
     torsio_event ev[64];
     size_t events = 0;
     for (int k = 0; k < 7; k++) {
         torsio_detect_reset(d);
-        double t0 = now();
+        double t0 = now(), w0 = wall();
         for (size_t i = 0; i < n; i += 4096) {
             size_t m = n - i < 4096 ? n - i : 4096, got;
             torsio_detect_process(d, q + i * (size_t)nin, m, ev, 64, &got);
             events += got;
         }
         rates[k] = (double)n / (now() - t0);
+        wrates[k] = (double)n / (wall() - w0);
     }
     qsort(rates, 7, sizeof rates[0], cmp);
-    printf("inputs 0x%x (%d per frame): median %.3g samples/s per core (min %.3g, max %.3g), "
-           "%.0fx real time at 5 kHz; state %zu bytes; %zu events in 7 runs\n",
-           inputs, nin, rates[3], rates[0], rates[6], rates[3] / fs, torsio_detect_state_bytes(d),
-           events);
+    qsort(wrates, 7, sizeof wrates[0], cmp);
+    printf("inputs 0x%x (%d per frame): median %.3g samples per CPU second (min %.3g, max %.3g; "
+           "wall-clock median %.3g), %.0fx real time at 5 kHz; state %zu bytes; %zu events in 7 "
+           "runs\n",
+           inputs, nin, rates[3], rates[0], rates[6], wrates[3], rates[3] / fs,
+           torsio_detect_state_bytes(d), events);
     torsio_detect_destroy(d);
     free(x);
     free(q);

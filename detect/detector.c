@@ -1077,18 +1077,36 @@ static void on_block(torsio_detector *det, outbuf *o)
         enum { NQ = NB_PAD / 2 };
         int nq = (M + N_GUARD + 1) / 2;
         v2df cq[NQ], pq[NQ], qq[NQ]; /* 2 cos(omega); s[n-1]; s[n-2] for two bins per lane pair */
-        for (int k = 0; k < nq; k++) {
+        for (int k = 0; k < NQ; k++) {
             v2df c = {det->bin_c[2 * k], det->bin_c[2 * k + 1]}, zero = {0.0, 0.0};
             cq[k] = c;
             pq[k] = qq[k] = zero;
         }
-        for (int n = 0; n < N; n++) {
-            v2df x = {v[n], v[n]};
-            for (int k = 0; k < nq; k++) {
-                v2df s0 = x + cq[k] * pq[k] - qq[k];
-                qq[k] = pq[k];
-                pq[k] = s0;
+        /* six lane pairs (twelve bins) per pass with the state in registers; s[n] =
+         * (x[n] - s[n-2]) + c s[n-1], so that the subtraction does not wait for the product */
+        for (int k0 = 0; k0 < nq; k0 += 6) {
+            const v2df e0 = cq[k0], e1 = cq[k0 + 1], e2 = cq[k0 + 2], e3 = cq[k0 + 3],
+                       e4 = cq[k0 + 4], e5 = cq[k0 + 5];
+            v2df p0 = pq[k0], p1 = p0, p2 = p0, p3 = p0, p4 = p0, p5 = p0;
+            v2df q0 = p0, q1 = p0, q2 = p0, q3 = p0, q4 = p0, q5 = p0;
+            for (int n = 0; n < N; n++) {
+                v2df x = {v[n], v[n]}, t;
+#define GSTEP(P, Q, C)                                                                             \
+    t = (x - Q) + C * P;                                                                           \
+    Q = P;                                                                                         \
+    P = t
+                GSTEP(p0, q0, e0);
+                GSTEP(p1, q1, e1);
+                GSTEP(p2, q2, e2);
+                GSTEP(p3, q3, e3);
+                GSTEP(p4, q4, e4);
+                GSTEP(p5, q5, e5);
+#undef GSTEP
             }
+            pq[k0] = p0, pq[k0 + 1] = p1, pq[k0 + 2] = p2, pq[k0 + 3] = p3, pq[k0 + 4] = p4,
+            pq[k0 + 5] = p5;
+            qq[k0] = q0, qq[k0 + 1] = q1, qq[k0 + 2] = q2, qq[k0 + 3] = q3, qq[k0 + 4] = q4,
+            qq[k0 + 5] = q5;
         }
         for (int bb = 0; bb < M + N_GUARD; bb++) {
             double s1 = pq[bb / 2][bb % 2], s2 = qq[bb / 2][bb % 2];
