@@ -353,5 +353,44 @@ int main(int argc, char **argv)
     printf("torsio (i1q alone): %d of %d torsion labels >= 0.1 s long overlapped by a torsion "
            "flag, mean latency from the label start %.0f ms\n",
            lab_hit, lab_n, lab_hit ? 1e3 * lab_lat / lab_hit : NAN);
+    /* false alarms on quiet simulated runs, more seeds than the calibration set */
+    {
+        int fa[3] = {0, 0, 0}, fa3[3] = {0, 0, 0};
+        double simulated = 0.0;
+        for (int q = 0; q < 3; q++)
+            for (int s = 1; s <= 2 * seeds; s++) {
+                torsio_scenario sc;
+                torsio_scenario_default(&sc);
+                torsio_scenario_set_drop_level(&sc, q == 1 ? 0.5 : 1.0);
+                if (q == 2)
+                    sc.M_start = 2000.0;
+                sc.seed = (uint64_t)(100 + s);
+                torsio_sim_result *r = NULL;
+                char msg[256];
+                if (torsio_sim_run(NULL, &sc, &r, msg, sizeof msg) != 0)
+                    continue;
+                simulated += (double)r->frames / r->fs;
+                for (int v = 0; v < 2; v++) {
+                    size_t ne = run_torsio(
+                        r, v ? (TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF) : TORSIO_IN_IQ, ev);
+                    for (size_t i = 0; i < ne; i++)
+                        if (ev[i].phase == TORSIO_EV_RAISED) {
+                            int kind = ev[i].kind == TORSIO_EV_SLIP      ? 0
+                                       : ev[i].kind == TORSIO_EV_TORSION ? 1
+                                                                         : 2;
+                            /* a torsion label in the run makes a torsion flag right */
+                            if (kind == 1 &&
+                                in_label(r, TORSIO_LABEL_TORSION, (double)ev[i].start / r->fs, 0.2))
+                                continue;
+                            (v ? fa3 : fa)[kind]++;
+                        }
+                }
+                torsio_sim_result_free(r);
+            }
+        printf("quiet simulated runs (no drop / Level 0.5 / demand ramp, %d seeds each, %.0f s): "
+               "i1q alone slip %d torsion %d warning %d; i1q+i1d+i1q* slip %d torsion %d "
+               "warning %d\n",
+               2 * seeds, simulated, fa[0], fa[1], fa[2], fa3[0], fa3[1], fa3[2]);
+    }
     return 0;
 }

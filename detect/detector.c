@@ -1364,8 +1364,12 @@ static void on_mean(torsio_detector *det, outbuf *o, double mq, double md)
     det->drop_prev[0] = dq;
     /* [A]: MODEL.md §4 gives ~5 A and ~26 A for a slip; the adhesion drop without slip
      * (Level 1 -> 0.5 in the seed scenario) moves i1q by ~4 A and i1d by ~14 A */
-    const double q_lo = 4.5, q_hi = 20.0, d_lo = 18.0;
-    int level_q = dq >= q_lo && dq <= q_hi && rq < 1.5;
+    const double q_lo = 4.5, q_hi = 20.0, d_lo = 20.0;
+    /* the drop must stand out of a quiet trend (8 x its rms residual: after an adhesion change
+     * without slip the drive rings for a second with a few A), and with i1d given the flux-angle
+     * error must show it too */
+    int level_q =
+        dq >= fmax(q_lo, 8.0 * rq) && dq <= q_hi && rq < 1.5 && (det->nch < 2 || dd >= 0.4 * d_lo);
     if (dq < 0.3 * q_lo)
         det->drop_ep = 0;
     int cue_q = 0;
