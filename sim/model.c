@@ -53,6 +53,43 @@ static pthread_mutex_t fftw_mutex = PTHREAD_MUTEX_INITIALIZER;
 void sim_fftw_lock(void) { pthread_mutex_lock(&fftw_mutex); }
 void sim_fftw_unlock(void) { pthread_mutex_unlock(&fftw_mutex); }
 
+#define PLAN_CACHE 16
+static struct {
+    int kind;
+    size_t n;
+    fftw_plan p;
+} plan_cache[PLAN_CACHE];
+static int plan_next;
+
+void *sim_cached_plan(int kind, size_t n, void *in, void *out)
+{
+    sim_fftw_lock();
+    fftw_plan p = NULL;
+    for (int k = 0; k < PLAN_CACHE && !p; k++)
+        if (plan_cache[k].p && plan_cache[k].kind == kind && plan_cache[k].n == n)
+            p = plan_cache[k].p;
+    if (!p) {
+        /* FFTW_ESTIMATE: the plan (and so every rounding) does not depend on timing
+         * measurements, which keeps the output byte-identical from run to run. */
+        if (kind == SIM_PLAN_R2C)
+            p = fftw_plan_dft_r2c_1d((int)n, in, out, FFTW_ESTIMATE);
+        else if (kind == SIM_PLAN_C2R)
+            p = fftw_plan_dft_c2r_1d((int)n, in, out, FFTW_ESTIMATE);
+        else
+            p = fftw_plan_dft_1d((int)n, in, out, FFTW_BACKWARD, FFTW_ESTIMATE);
+        if (p) {
+            if (plan_cache[plan_next].p)
+                fftw_destroy_plan(plan_cache[plan_next].p);
+            plan_cache[plan_next].kind = kind;
+            plan_cache[plan_next].n = n;
+            plan_cache[plan_next].p = p;
+            plan_next = (plan_next + 1) % PLAN_CACHE;
+        }
+    }
+    sim_fftw_unlock();
+    return p;
+}
+
 /* ---- random numbers ---------------------------------------------------------------------- */
 
 static uint64_t splitmix64(uint64_t *x)
@@ -120,27 +157,26 @@ int sim_bandlimited_noise(sim_rng *r, double *out, size_t n, double rate, double
     }
     size_t nc = n / 2 + 1;
     fftw_complex *X = fftw_malloc(nc * sizeof *X);
-    if (!X)
+    double *buf = fftw_malloc(n * sizeof *buf);
+    fftw_plan fw = X && buf ? sim_cached_plan(SIM_PLAN_R2C, n, buf, X) : NULL;
+    fftw_plan bw = X && buf ? sim_cached_plan(SIM_PLAN_C2R, n, X, buf) : NULL;
+    if (!fw || !bw) {
+        fftw_free(X);
+        fftw_free(buf);
         return -1;
-    sim_fftw_lock();
-    /* FFTW_ESTIMATE: the plan (and so every rounding) does not depend on timing measurements,
-     * which keeps the output byte-identical from run to run. */
-    fftw_plan fw = fftw_plan_dft_r2c_1d((int)n, out, X, FFTW_ESTIMATE);
-    fftw_plan bw = fftw_plan_dft_c2r_1d((int)n, X, out, FFTW_ESTIMATE);
-    sim_fftw_unlock();
-    fftw_execute(fw);
+    }
+    memcpy(buf, out, n * sizeof *buf);
+    fftw_execute_dft_r2c(fw, buf, X);
     X[0][0] = X[0][1] = 0.0;
     for (size_t k = 1; k < nc; k++) {
         double f = (double)k * rate / (double)n;
         if (f > fmax)
             X[k][0] = X[k][1] = 0.0;
     }
-    fftw_execute(bw);
-    sim_fftw_lock();
-    fftw_destroy_plan(fw);
-    fftw_destroy_plan(bw);
-    sim_fftw_unlock();
+    fftw_execute_dft_c2r(bw, X, buf);
+    memcpy(out, buf, n * sizeof *buf);
     fftw_free(X);
+    fftw_free(buf);
     double ss = 0.0;
     for (size_t k = 0; k < n; k++)
         ss += out[k] * out[k];

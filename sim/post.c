@@ -61,40 +61,6 @@ void sim_fft_ws_init(sim_fft_ws *w, size_t n, double fs, void *mem)
     w->Z = p;
 }
 
-/* Plans are cached by kind and size (runs of one length reuse them; planning was ~4 % of a run)
- * and executed on new arrays, which have the 64-byte alignment of the workspace. fftw_execute on a
- * shared plan is thread-safe; making and caching them is serialised. */
-#define PLAN_CACHE 16
-static struct {
-    int kind; /* 1 r2c, 2 c2c backward in place */
-    size_t n;
-    fftw_plan p;
-} plan_cache[PLAN_CACHE];
-static int plan_next;
-
-static fftw_plan cached_plan(int kind, size_t n, double *rin, fftw_complex *cio, fftw_complex *cout)
-{
-    sim_fftw_lock();
-    fftw_plan p = NULL;
-    for (int k = 0; k < PLAN_CACHE; k++)
-        if (plan_cache[k].p && plan_cache[k].kind == kind && plan_cache[k].n == n)
-            p = plan_cache[k].p;
-    if (!p) {
-        p = kind == 1 ? fftw_plan_dft_r2c_1d((int)n, rin, cout, FFTW_ESTIMATE)
-                      : fftw_plan_dft_1d((int)n, cio, cio, FFTW_BACKWARD, FFTW_ESTIMATE);
-        if (p) {
-            if (plan_cache[plan_next].p)
-                fftw_destroy_plan(plan_cache[plan_next].p);
-            plan_cache[plan_next].kind = kind;
-            plan_cache[plan_next].n = n;
-            plan_cache[plan_next].p = p;
-            plan_next = (plan_next + 1) % PLAN_CACHE;
-        }
-    }
-    sim_fftw_unlock();
-    return p;
-}
-
 /* Forward transform of the detrended, zero-padded record into ws->X. */
 static int spectrum(const sim_fft_ws *ws, const double *x, size_t n, double fs)
 {
@@ -120,7 +86,7 @@ static int spectrum(const sim_fft_ws *ws, const double *x, size_t n, double fs)
     memset(buf + pad + n, 0, (N - pad - n) * sizeof *buf);
     for (size_t k = 0; k < n; k++)
         buf[pad + k] = x[k] - (a + (b - a) * (double)k / (double)(n - 1));
-    fftw_plan fw = cached_plan(1, N, buf, NULL, X);
+    fftw_plan fw = sim_cached_plan(SIM_PLAN_R2C, N, buf, X);
     if (!fw)
         return -1;
     fftw_execute_dft_r2c(fw, buf, X);
@@ -157,7 +123,7 @@ static int band_env(const sim_fft_ws *ws, size_t n, double fs, double f0, double
         long j = ((k - k0) % (long)M + (long)M) % (long)M;
         Z[j] += g * X[k]; /* fftw_complex is C99 complex here (complex.h comes first) */
     }
-    fftw_plan bw = cached_plan(2, M, NULL, Z, NULL);
+    fftw_plan bw = sim_cached_plan(SIM_PLAN_C2C_BACKWARD, M, Z, Z);
     if (!bw)
         return -1;
     fftw_execute_dft(bw, Z, Z);

@@ -124,6 +124,13 @@ int sim_bandlimited_noise(sim_rng *r, double *out, size_t n, double rate, double
 void sim_fftw_lock(void);
 void sim_fftw_unlock(void);
 
+/* FFTW_ESTIMATE plans cached by kind and size (planning was ~4 % of a run), for execution with
+ * fftw_execute_dft_r2c / _c2r / fftw_execute_dft on arrays from fftw_malloc or 64-byte aligned
+ * workspace (the alignment rule of FFTW's new-array execute). in/out are the arrays the plan is
+ * made with when not yet cached. Returns an fftw_plan (as void *), NULL on failure. */
+enum { SIM_PLAN_R2C = 1, SIM_PLAN_C2R = 2, SIM_PLAN_C2C_BACKWARD = 3 };
+void *sim_cached_plan(int kind, size_t n, void *in, void *out);
+
 /* Zero-filled memory mapped and populated in one system call (the VM this runs on makes page
  * faults expensive: first-touch faults on ~30 MB of fresh arrays were 18 % of a run). */
 void *sim_map(size_t bytes);
