@@ -140,22 +140,25 @@ static double first_event(const torsio_event *ev, size_t ne, int kind, double fs
 /* Torsion labels at least min_len long, and how many of them a raised torsion flag overlaps
  * (raised before the label's end + 0.1 s and cleared after its start); latency of each hit
  * label = raise - label start (>= 0 when raised inside), summed into *lat_sum. */
-static void label_hits(const torsio_sim_result *r, const torsio_event *ev, size_t ne,
-                       double min_len, int *labels, int *hits, double *lat_sum)
+static void label_hits(const torsio_sim_result *r, const torsio_event *ev, size_t ne, int lkind,
+                       int ekind, double min_len, int *labels, int *hits, double *lat_sum)
 {
     for (int l = 0; l < r->n_labels; l++) {
         const torsio_sim_label *L = &r->labels[l];
-        if (L->kind != TORSIO_LABEL_TORSION || L->end - L->start < min_len)
+        if (L->kind != lkind || L->end - L->start < min_len)
             continue;
         (*labels)++;
         for (size_t i = 0; i < ne; i++) {
-            if (ev[i].kind != TORSIO_EV_TORSION || ev[i].phase != TORSIO_EV_RAISED)
+            if (ev[i].kind != ekind || ev[i].phase != TORSIO_EV_RAISED)
                 continue;
             double up = (double)ev[i].start / r->fs, down = 1e9;
             for (size_t j = i; j < ne; j++)
                 if (ev[j].id == ev[i].id && ev[j].phase == TORSIO_EV_CLEARED)
                     down = (double)ev[j].end / r->fs;
-            if (up <= L->end + 0.1 && down >= L->start) {
+            /* slip: a flag raised up to 0.2 s before the label counts (the i1q dip comes with
+             * the adhesion drop, before the creep passes the peak) */
+            double early = ekind == TORSIO_EV_SLIP ? 0.2 : 0.0;
+            if (up <= L->end + 0.1 && down >= L->start - early) {
                 (*hits)++;
                 *lat_sum += up > L->start ? up - L->start : 0.0;
                 break;
@@ -300,8 +303,8 @@ int main(int argc, char **argv)
     printf("latencies [ms] relative to the first label of each kind (negative: before it)\n");
     printf("level seed | slip: label  anti-slip  torsio(q) torsio(q+d+q*) | torsion: label   "
            "torsio(q)  baseline  base(sim-th)  oracle\n");
-    double sum[7] = {0}, lab_lat = 0.0;
-    int cnt[7] = {0}, lab_n = 0, lab_hit = 0;
+    double sum[7] = {0}, lab_lat = 0.0, sl_lat[2] = {0, 0};
+    int cnt[7] = {0}, lab_n = 0, lab_hit = 0, sl_n[2] = {0, 0}, sl_hit[2] = {0, 0};
     for (int li = 0; li < 2; li++)
         for (int s = 1; s <= seeds; s++) {
             double level = li ? 0.0 : 0.25;
@@ -313,9 +316,14 @@ int main(int argc, char **argv)
             size_t ne = run_torsio(r, TORSIO_IN_IQ, ev);
             double ts_q = first_event(ev, ne, TORSIO_EV_SLIP, r->fs, 0),
                    tt_q = first_event(ev, ne, TORSIO_EV_TORSION, r->fs, 0);
-            label_hits(r, ev, ne, 0.1, &lab_n, &lab_hit, &lab_lat);
+            label_hits(r, ev, ne, TORSIO_LABEL_TORSION, TORSIO_EV_TORSION, 0.1, &lab_n, &lab_hit,
+                       &lab_lat);
+            label_hits(r, ev, ne, TORSIO_LABEL_SLIP, TORSIO_EV_SLIP, 0.0, &sl_n[0], &sl_hit[0],
+                       &sl_lat[0]);
             ne = run_torsio(r, TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF, ev);
             double ts_3 = first_event(ev, ne, TORSIO_EV_SLIP, r->fs, 0);
+            label_hits(r, ev, ne, TORSIO_LABEL_SLIP, TORSIO_EV_SLIP, 0.0, &sl_n[1], &sl_hit[1],
+                       &sl_lat[1]);
             float *env = malloc(sizeof(float) * (size_t)r->frames);
             baseline_env(r->data[TORSIO_CH_I1Q], r->frames, r->fs, env);
             double tb = baseline_first(env, r->frames, r->fs, base_th, 1.0);
@@ -353,6 +361,10 @@ int main(int argc, char **argv)
     printf("torsio (i1q alone): %d of %d torsion labels >= 0.1 s long overlapped by a torsion "
            "flag, mean latency from the label start %.0f ms\n",
            lab_hit, lab_n, lab_hit ? 1e3 * lab_lat / lab_hit : NAN);
+    printf(
+        "slip episodes (labels, re-slips included) overlapped by a slip flag: i1q alone %d of %d, "
+        "i1q+i1d+i1q* %d of %d\n",
+        sl_hit[0], sl_n[0], sl_hit[1], sl_n[1]);
     /* false alarms on quiet simulated runs, more seeds than the calibration set */
     {
         int fa[3] = {0, 0, 0}, fa3[3] = {0, 0, 0};
