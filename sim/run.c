@@ -19,6 +19,7 @@
 #include <cvode/cvode.h>
 #include <math.h>
 #include <nvector/nvector_serial.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -85,17 +86,58 @@ int torsio_sim_channel_index(const char *name)
     return -1;
 }
 
+/* Released blocks are kept (up to 4, 512 MiB in all) for the next run in the process: on this VM
+ * the first write to never-touched memory costs ~2.5 ms per MB and a rewrite ~0.1 ms, and the
+ * ~22 MB of a seed-scenario run made first touches a quarter of its time. */
+#define MAP_CACHE     4
+#define MAP_CACHE_MAX ((size_t)512 << 20)
+static pthread_mutex_t map_mutex = PTHREAD_MUTEX_INITIALIZER;
+static struct {
+    void *p;
+    size_t n;
+} map_cache[MAP_CACHE];
+
+static size_t map_size(size_t bytes) { return (bytes + 4095) & ~(size_t)4095; }
+
 void *sim_map(size_t bytes)
 {
-    void *p = mmap(NULL, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE,
-                   -1, 0);
+    size_t n = map_size(bytes);
+    pthread_mutex_lock(&map_mutex);
+    for (int k = 0; k < MAP_CACHE; k++)
+        if (map_cache[k].p && map_cache[k].n == n) {
+            void *p = map_cache[k].p;
+            map_cache[k].p = NULL;
+            pthread_mutex_unlock(&map_mutex);
+            return p;
+        }
+    pthread_mutex_unlock(&map_mutex);
+    void *p =
+        mmap(NULL, n, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE, -1, 0);
     return p == MAP_FAILED ? NULL : p;
 }
 
 void sim_unmap(void *p, size_t bytes)
 {
+    if (!p)
+        return;
+    size_t n = map_size(bytes);
+    pthread_mutex_lock(&map_mutex);
+    size_t total = 0;
+    int free_slot = -1;
+    for (int k = 0; k < MAP_CACHE; k++) {
+        if (map_cache[k].p)
+            total += map_cache[k].n;
+        else if (free_slot < 0)
+            free_slot = k;
+    }
+    if (free_slot >= 0 && total + n <= MAP_CACHE_MAX) {
+        map_cache[free_slot].p = p;
+        map_cache[free_slot].n = n;
+        p = NULL;
+    }
+    pthread_mutex_unlock(&map_mutex);
     if (p)
-        munmap(p, bytes);
+        munmap(p, n);
 }
 
 void torsio_sim_result_free(torsio_sim_result *r)

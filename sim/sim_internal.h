@@ -131,8 +131,9 @@ void sim_fftw_unlock(void);
 enum { SIM_PLAN_R2C = 1, SIM_PLAN_C2R = 2, SIM_PLAN_C2C_BACKWARD = 3 };
 void *sim_cached_plan(int kind, size_t n, void *in, void *out);
 
-/* Zero-filled memory mapped and populated in one system call (the VM this runs on makes page
- * faults expensive: first-touch faults on ~30 MB of fresh arrays were 18 % of a run). */
+/* Page-aligned memory for the channels and the scratch arrays: new mappings are prefaulted,
+ * released ones are kept for reuse by later runs of the same size, so the memory is NOT zeroed:
+ * every element is written before it is read. Released with sim_unmap (same bytes). */
 void *sim_map(size_t bytes);
 void sim_unmap(void *p, size_t bytes);
 
