@@ -12,8 +12,9 @@
  * loosened twist tolerances leave it unchanged; lower maximum orders or stability-limit
  * detection take more steps). The difference-quotient Jacobian is kept: it costs ~20 % of the
  * right-hand-side evaluations, which are ~5 % of the run time, so an analytic one would save
- * ~1 %. The time goes to CVODE's own vector work and dense back-substitutions (~50 %), the
- * interpolated outputs at 5 kHz (~15 %) and the post-processing (~12 %). */
+ * ~1 %. The time goes to CVODE's own vector work and dense back-substitutions (~55 %), the
+ * interpolated outputs at 5 kHz (~15 %, half of it writing the channel arrays) and the
+ * post-processing (~13 %). */
 #include "sim_internal.h"
 
 #include <cvode/cvode.h>
