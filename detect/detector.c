@@ -1287,6 +1287,12 @@ static void on_block(torsio_detector *det, outbuf *o)
         if (det->amp_s > ft->amp_peak)
             snapshot(det, ft, TORSIO_EV_TORSION, det->amp_s);
         ft->freq = ft->sum_af / ft->sum_a;
+        /* damping and growth: the latest estimate while the oscillation is over the limit (the
+         * lag correlation needs a few blocks after the onset, which itself looks like growth) */
+        if (zeta_known && (lim <= 0 || amp >= lim)) {
+            ft->zeta = zeta;
+            ft->growth = growth;
+        }
         int keep = stat >= 0.5 && !det->is_line && (lim <= 0 || det->amp_s >= 0.7 * lim);
         ft->off = keep ? 0 : ft->off + 1;
         if (ft->off >= det->md_blocks + 2)

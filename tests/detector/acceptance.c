@@ -179,6 +179,8 @@ int main(void)
             CHECK(e != NULL, "g %.0f flagged", g);
             if (g > 0)
                 CHECK(ze < 0.0, "growth seen as negative damping: %.4f", ze);
+            else
+                CHECK(ze > 0.5 * zt && ze < 2.0 * zt, "decay: zeta %.4f, true %.4f", ze, zt);
             if (g > 0 && g < 3) /* growth sustained over >= 0.5 s: self-excited */
                 CHECK(count_raised(ev, ne, TORSIO_EV_SLIP, S(5.0), S(9.0)) >= 1,
                       "self-excitation is slip evidence (g %.0f)", g);
