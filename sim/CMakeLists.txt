@@ -12,6 +12,12 @@ target_link_libraries(torsio_sim
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
           SUNDIALS::sunlinsoldense_shared PkgConfig::FFTW3 PkgConfig::SNDFILE PkgConfig::CJSON
           Threads::Threads m)
+# fftw_make_planner_thread_safe() lives in libfftw3_threads, which the fftw3 .pc does not list.
+find_library(TORSIO_FFTW3_THREADS fftw3_threads)
+if(TORSIO_FFTW3_THREADS)
+  target_link_libraries(torsio_sim PRIVATE ${TORSIO_FFTW3_THREADS})
+  target_compile_definitions(torsio_sim PRIVATE TORSIO_HAVE_FFTW3_THREADS=1)
+endif()
 torsio_strict(torsio_sim)
 
 add_library(torsio_sim_cli STATIC cmd_sim.c cmd_plot.c cmd_demo.c plot.c demo_detect.c)

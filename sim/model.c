@@ -50,7 +50,20 @@ void sim_msg(char *msg, size_t len, const char *fmt, ...)
 }
 
 static pthread_mutex_t fftw_mutex = PTHREAD_MUTEX_INITIALIZER;
-void sim_fftw_lock(void) { pthread_mutex_lock(&fftw_mutex); }
+static pthread_once_t fftw_once = PTHREAD_ONCE_INIT;
+/* Other components of the process (the detector) plan with FFTW too, without our lock: FFTW's own
+ * switch makes every planner call in the process thread-safe. */
+static void fftw_safe(void)
+{
+#ifdef TORSIO_HAVE_FFTW3_THREADS
+    fftw_make_planner_thread_safe();
+#endif
+}
+void sim_fftw_lock(void)
+{
+    pthread_once(&fftw_once, fftw_safe);
+    pthread_mutex_lock(&fftw_mutex);
+}
 void sim_fftw_unlock(void) { pthread_mutex_unlock(&fftw_mutex); }
 
 #define PLAN_CACHE 16
