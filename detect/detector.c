@@ -1204,7 +1204,7 @@ static void on_block(torsio_detector *det, outbuf *o)
     double sig = det->R0[bp] - pn;
     double zeta = 1.0;
     double growth = 0.0;
-    int zeta_known = sig > pn;
+    int zeta_known = sig > 0.25 * pn;
     if (zeta_known) {
         double rho = cabs(det->R1[bp]) / sig;
         if (rho >= 1.0) /* growing: deterministic, e^{g Delta} */
