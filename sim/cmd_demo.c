@@ -198,7 +198,6 @@ int torsio_cmd_demo(int argc, char **argv)
                1e3 * (t->t_did_drop - t->t_drop), 1e3 * (r->antislip_detect_time - t->t_drop));
     }
     printf("\nTruth labels (MODEL.md §7) and detector events:\n");
-    int have_detector = 1;
     for (int k = 0; k < NRUN; k++) {
         printf("  Level %.2f (%s protection):%s\n", levels[k], k < 5 ? "slow" : "fast",
                res[k]->n_labels ? "" : " no labels");
@@ -206,13 +205,9 @@ int torsio_cmd_demo(int argc, char **argv)
             printf("    truth   %-7s %8.3f .. %8.3f s\n",
                    res[k]->labels[j].kind == TORSIO_LABEL_SLIP ? "slip" : "torsion",
                    res[k]->labels[j].start, res[k]->labels[j].end);
-        if (have_detector && sim_demo_detect(&d, res[k]->data[TORSIO_CH_I1Q], res[k]->frames,
-                                             res[k]->fs, res[k], stdout) < 0)
-            have_detector = 0;
+        sim_demo_detect(&d, res[k]->data[TORSIO_CH_I1Q], res[k]->frames, res[k]->fs, res[k],
+                        stdout);
     }
-    if (!have_detector)
-        printf("  (the streaming detector is not built into the demo yet: hook sim_demo_detect in "
-               "sim/demo_detect.c)\n");
     printf("\n");
 
     if (traces) {
