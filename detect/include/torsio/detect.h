@@ -101,7 +101,10 @@ typedef struct torsio_event {
  * r2c plan (FFTW_ESTIMATE, deterministic) of about 1 s gives the noise floor every 0.5 s.
  * Amplitude limit in A: min_amp_A, or min_axle_kNm through the model's i1q-per-axle-torque
  * transfer at the tracked frequency; both given: the smaller; both 0: any resonance the
- * sequential test finds that is lightly damped. Error codes: see torsio_detect_err. */
+ * sequential test finds that is lightly damped. Error codes: see torsio_detect_err.
+ * Threads: create, clone and destroy call FFTW's planner, which is not thread-safe; a program
+ * that creates detectors in several threads calls fftw_make_planner_thread_safe() first (or
+ * serialises them). process on different detectors may run in parallel. */
 torsio_detector *torsio_detect_create(const torsio_detect_config *cfg, int *err);
 
 /* Feed n frames (interleaved inputs, in the order of the TORSIO_IN_* bits present). Writes up to
