@@ -15,6 +15,6 @@ torsio_strict(torsio_cli_cmds)
 
 add_executable(torsio torsio.c)
 target_link_libraries(torsio PRIVATE torsio_cli_cmds torsio_detect_cli torsio_sim_cli
-                                     torsio_datasets_cli torsio_bench_cli torsio_cliutil)
+                                     torsio_cliutil)
 torsio_strict(torsio)
 install(TARGETS torsio RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

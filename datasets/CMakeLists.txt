@@ -1,4 +1,2 @@
-# datasets/: scenario sweeps, parallel and sharded generation, manifests. (Not built yet.)
-add_library(torsio_datasets_cli STATIC cmd_stub.c)
-target_link_libraries(torsio_datasets_cli PUBLIC torsio_cliutil)
-torsio_strict(torsio_datasets_cli)
+# datasets/: labelled dataset generation (DESIGN.md: sweeps, sharding, manifests). Not built yet;
+# until it is, datasets are made with GNU parallel over `torsio sim` (README, "Running at scale").
