@@ -16,21 +16,21 @@ static const char *const CMD = "modes";
 static void usage(FILE *f)
 {
     fprintf(
-        f,
-        "usage: torsio modes [drive.json|default|worn] [--speed V] [--creep S | --damping D]\n"
-        "                    [--level L] [--electrical] [--sweep damping|wear|speed|level]\n"
-        "                    [--json] [--plot FILE.png]\n\n"
-        "Modes of the drive chain linearised around an operating point (MODEL.md §6).\n"
-        "  drive.json       drive description (default: the embedded Skoda 109E-class drive)\n"
-        "  --speed V        vehicle speed [m/s] (default 10)\n"
-        "  --creep S        creep of both wheels [-]; contact damping from the adhesion slope\n"
-        "  --damping D      contact damping of each wheel [N m s/rad] (default 0: free wheels)\n"
-        "  --level L        adhesion Level of both wheels, 0 wet .. 1 dry (default 1)\n"
-        "  --electrical     include the current loop and lagging speed feed-forward\n"
-        "  --sweep X        damping: +1e5 .. -4e3 N m s/rad; wear: new (0) .. worn (1) wheels;\n"
-        "                   speed: 1 .. 60 m/s, level: 0 .. 1, both at the given creep\n"
-        "  --json           JSON instead of a table\n"
-        "  --plot FILE.png  draw the sweep (frequency, damping ratio, root locus) with gnuplot\n");
+        f, "usage: torsio modes [drive.json|default|worn] [--speed V] [--creep S | --damping D]\n"
+           "                    [--level L] [--electrical] [--sweep damping|wear|speed|level]\n"
+           "                    [--json] [--plot FILE.png] [--print-drive]\n\n"
+           "Modes of the drive chain linearised around an operating point (MODEL.md §6).\n"
+           "  drive.json       drive description (default: the embedded Skoda 109E-class drive)\n"
+           "  --speed V        vehicle speed [m/s] (default 10)\n"
+           "  --creep S        creep of both wheels [-]; contact damping from the adhesion slope\n"
+           "  --damping D      contact damping of each wheel [N m s/rad] (default 0: free wheels)\n"
+           "  --level L        adhesion Level of both wheels, 0 wet .. 1 dry (default 1)\n"
+           "  --electrical     include the current loop and lagging speed feed-forward\n"
+           "  --sweep X        damping: +1e5 .. -4e3 N m s/rad; wear: new (0) .. worn (1) wheels;\n"
+           "                   speed: 1 .. 60 m/s, level: 0 .. 1, both at the given creep\n"
+           "  --json           JSON instead of a table\n"
+           "  --plot FILE.png  draw the sweep (frequency, damping ratio, root locus) with gnuplot\n"
+           "  --print-drive    print the complete drive description as JSON (a file to edit)\n");
 }
 
 static const char *const dof_names[TORSIO_NDOF] = {"R", "G", "HS", "Wl", "Wr"};
@@ -287,7 +287,7 @@ static int parse_pair(const char *opt, const char *val, double lo, double hi, do
 int torsio_cmd_modes(int argc, char **argv)
 {
     const char *drive_path = NULL, *plot = NULL;
-    int json = 0, have_creep = 0, have_damping = 0;
+    int json = 0, have_creep = 0, have_damping = 0, print_drive = 0;
     enum sweep sw = SW_NONE;
     torsio_op op;
     torsio_op_free(&op);
@@ -300,6 +300,8 @@ int torsio_cmd_modes(int argc, char **argv)
             return 0;
         } else if (strcmp(a, "--json") == 0) {
             json = 1;
+        } else if (strcmp(a, "--print-drive") == 0) {
+            print_drive = 1;
         } else if (strcmp(a, "--electrical") == 0) {
             op.electrical = 1;
         } else if (strcmp(a, "--speed") == 0) {
@@ -382,6 +384,16 @@ int torsio_cmd_modes(int argc, char **argv)
     if (rc) {
         torsio_err(CMD, "%s", msg);
         return 1;
+    }
+    if (print_drive) {
+        char *text = torsio_drive_to_json(&d);
+        if (!text) {
+            torsio_err(CMD, "out of memory");
+            return 1;
+        }
+        puts(text);
+        free(text);
+        return 0;
     }
     if (sw == SW_NONE) {
         torsio_modes m;
