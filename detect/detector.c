@@ -260,35 +260,82 @@ static double hdec2_at(const double *h, int L, double fs, double f)
 
 /* ---- create ------------------------------------------------------------------------------ */
 
-static void drive_at_wear(const torsio_drive *base, double x, torsio_drive *d)
+/* Wheel wear sweep. Wear only goes one way: the sweep starts at the given drive's wheels (x = 0)
+ * and ends (x = 1) at the embedded worn wheels of MODEL.md §6 (J_W 95 kg m^2, r_w 0.585 m) when
+ * the given drive lies between the embedded new and worn wheels, i.e. it interpolates between the
+ * given drive and the worn limit: the default drive sweeps 150 -> 95 kg m^2, J_W 120 sweeps
+ * 120 -> 95, the worn drive does not sweep at all. A drive with heavier wheels than the embedded
+ * new ones (another locomotive class) sweeps by the embedded ratios (95/150, 0.585/0.625); one
+ * already lighter than the worn limit does not sweep. Scaling a worn drive by the ratios again
+ * gave wheels (J_W 60 kg m^2) past any wear limit, where the model's wheelset mode merges with
+ * the hollow-shaft mode near 80 Hz. */
+typedef struct wear_end {
+    double jw, rw; /* ratios of the most worn wheels to the given ones, in (0, 1] */
+} wear_end;
+
+static double clamp(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+static wear_end wear_end_of(const torsio_drive *base)
+{
+    torsio_drive n, w;
+    torsio_drive_default(&n);
+    torsio_drive_default_worn(&w);
+    double jn = 0.5 * (n.J_Wl + n.J_Wr), jw = 0.5 * (w.J_Wl + w.J_Wr);
+    double jb = 0.5 * (base->J_Wl + base->J_Wr);
+    wear_end e;
+    e.jw = clamp(jw / jb, jw / jn, 1.0);
+    e.rw = clamp(w.r_w / base->r_w, w.r_w / n.r_w, 1.0);
+    return e;
+}
+
+static void drive_at_wear(const torsio_drive *base, wear_end e, double x, torsio_drive *d)
 {
     *d = *base;
-    double jw = 1.0 - x * (1.0 - 95.0 / 150.0), rw = 1.0 - x * (1.0 - 0.585 / 0.625);
+    double jw = 1.0 - x * (1.0 - e.jw), rw = 1.0 - x * (1.0 - e.rw);
     d->J_Wl = base->J_Wl * jw;
     d->J_Wr = base->J_Wr * jw;
     d->r_w = base->r_w * rw;
+}
+
+/* The wheelset mode of the linear model at contact damping dw, or NULL. At dw = 0 the chain is
+ * free (rigid-body eigenvalue pair at 0), and dgeev may return it as a complex pair of a few
+ * 1e-7 Hz that carries most axle energy and is then taken for the wheelset mode, with a
+ * meaningless i1q-per-axle transfer (3e-10 A/(N m)). A mode below MODE_FMIN is no torsional
+ * mode: then the model is evaluated at a physically negligible damping instead. */
+#define MODE_FMIN 1.0 /* [Hz] */
+static const torsio_mode *wheelset_at(const torsio_drive *d, double dw, torsio_modes *m)
+{
+    char msg[128];
+    for (int attempt = 0; attempt < 2; attempt++) {
+        torsio_op op;
+        torsio_op_free(&op);
+        op.electrical = 1;
+        op.d_w[0] = op.d_w[1] = dw + (attempt ? 1.0 : 0.0);
+        if (torsio_modes_compute(d, &op, m, msg, sizeof msg) != 0 || m->wheelset < 0)
+            return NULL;
+        const torsio_mode *ws = &m->mode[m->wheelset];
+        if (ws->freq >= MODE_FMIN && m->iq_per_axle > 0.0)
+            return ws;
+    }
+    return NULL;
 }
 
 static int plan_model(torsio_detector *det)
 {
     static const double dgrid[N_DAMP] = {2e4, 1e4, 5e3, 2e3, 0.0, -500., -1e3, -2e3, -4e3};
     double flo = 1e9, fhi = 0.0;
-    char msg[128];
+    wear_end we = wear_end_of(&det->drive);
     for (int w = 0; w < N_WEAR; w++) {
         torsio_drive d;
-        drive_at_wear(&det->drive, (double)w / (N_WEAR - 1), &d);
+        drive_at_wear(&det->drive, we, (double)w / (N_WEAR - 1), &d);
         for (int k = 0; k < N_DAMP; k++) {
-            torsio_op op;
             torsio_modes m;
-            torsio_op_free(&op);
-            op.electrical = 1;
-            op.d_w[0] = op.d_w[1] = dgrid[k];
             det->tab_d[k] = dgrid[k];
-            if (torsio_modes_compute(&d, &op, &m, msg, sizeof msg) != 0 || m.wheelset < 0) {
+            const torsio_mode *ws = wheelset_at(&d, dgrid[k], &m);
+            if (!ws) {
                 det->tab_z[w][k] = k > 0 ? det->tab_z[w][k - 1] : 1.0;
                 continue;
             }
-            const torsio_mode *ws = &m.mode[m.wheelset];
             det->tab_z[w][k] = ws->zeta;
             if (dgrid[k] == 0.0) {
                 det->wear_f0[w] = ws->freq;

@@ -16,6 +16,7 @@ torsio_test(detector_stream SOURCES stream.c LIBS ${DET_LIBS} TIMEOUT 600)
 # On simulator traces (sim/ library): only when it is part of the build.
 if(TARGET torsio_sim)
   torsio_test(detector_sim SOURCES sim.c LIBS torsio_sim ${DET_LIBS} TIMEOUT 600)
+  torsio_test(detector_wear SOURCES wear.c LIBS torsio_sim ${DET_LIBS} TIMEOUT 300)
   add_executable(detector_simexplore simexplore.c)
   target_link_libraries(detector_simexplore PRIVATE torsio_sim ${DET_LIBS})
 endif()

@@ -92,9 +92,12 @@ typedef struct torsio_event {
  * drive it points to are copied; no pointer of the caller is kept.
  *
  * Planning (all here, none in process): the wheelset mode is predicted with torsio_modes_compute
- * (current loop and lagging feed-forward included) over wheel wear (J_W 150 -> 95 kg m^2,
- * r_w 0.625 -> 0.585 m, scaled from the given drive) and contact damping (+2e4 .. -4e3
- * N m s/rad per wheel); the band covers every lightly damped (zeta < 0.15) wheelset mode found,
+ * (current loop and lagging feed-forward included) over wheel wear and contact damping (+2e4 ..
+ * -4e3 N m s/rad per wheel). Wear only goes one way: the sweep starts at the given drive's wheels
+ * and ends at the embedded worn wheels (J_W 95 kg m^2, r_w 0.585 m; the default drive sweeps
+ * 150 -> 95 kg m^2 and 0.625 -> 0.585 m, the worn drive does not sweep, J_W 120 sweeps 120 -> 95);
+ * wheels heavier than the embedded new ones sweep by the same ratios (95/150, 0.585/0.625),
+ * wheels already lighter than the worn ones do not sweep. The band covers every lightly damped (zeta < 0.15) wheelset mode found,
  * with a margin of max(2.5 Hz, 5 %), unless band_lo/band_hi are given. The signal is decimated
  * to about 500 Hz by a polyphase FIR; blocks of about seven periods of the mode (hop a third)
  * go through a Goertzel bank a quarter of the block resolution apart across the band; an FFTW

@@ -1,0 +1,117 @@
+/* Band planning over wheel wear starts at the given drive's wheels (wear only goes one way): the
+ * default (new) drive, the embedded worn drive and an intermediate one each get a band around
+ * their own wheelset mode. On a simulated trace with the worn drive (adhesion drop at 10 s),
+ * nothing is flagged before the drop, slip is flagged after it, and any torsion event's frequency
+ * is the worn wheelset mode's (65.1 Hz, MODEL.md §6). */
+#include "check.h"
+#include "simrun.h"
+#include "torsio/modes.h"
+
+/* The wheelset mode of the drive with free wheels (electrical model, as the detector plans);
+ * the free chain's rigid-body pair can come out as a ~0 Hz "mode": then a negligible damping. */
+static double wheelset_mode(const torsio_drive *d)
+{
+    for (int a = 0; a < 2; a++) {
+        torsio_op op;
+        torsio_modes m;
+        char msg[128];
+        torsio_op_free(&op);
+        op.electrical = 1;
+        op.d_w[0] = op.d_w[1] = a ? 1.0 : 0.0;
+        if (torsio_modes_compute(d, &op, &m, msg, sizeof msg) == 0 && m.wheelset >= 0 &&
+            m.mode[m.wheelset].freq > 1.0)
+            return m.mode[m.wheelset].freq;
+    }
+    return NAN;
+}
+
+static torsio_detector *make(const torsio_drive *drv, double fs, int *err)
+{
+    torsio_detect_config c;
+    torsio_detect_config_default(&c);
+    c.drive = drv;
+    c.sample_rate = fs;
+    return torsio_detect_create(&c, err);
+}
+
+int main(void)
+{
+    torsio_drive drv[4];
+    const char *name[4] = {"default", "worn", "J_W 120, r_w 0.605", "J_W 110 (r_w default)"};
+    torsio_drive_default(&drv[0]);
+    torsio_drive_default_worn(&drv[1]);
+    torsio_drive_default(&drv[2]);
+    drv[2].J_Wl = drv[2].J_Wr = 120.0;
+    drv[2].r_w = 0.605;
+    torsio_drive_default(&drv[3]);
+    drv[3].J_Wl = drv[3].J_Wr = 110.0;
+    printf("band planning over wear (from the given drive's wheels)\n");
+    for (int k = 0; k < 4; k++) {
+        int err = -1;
+        torsio_detector *d = make(&drv[k], 5000.0, &err);
+        CHECK(d != NULL, "%s: create: %s", name[k], torsio_detect_strerror(err));
+        if (!d)
+            continue;
+        double lo = 0, hi = 0, fm = 0, f0 = wheelset_mode(&drv[k]);
+        CHECK(torsio_detect_band(d, &lo, &hi, &fm) == 0, "%s: band", name[k]);
+        printf("  %-22s band %6.2f-%6.2f Hz, mode %6.2f Hz (model %6.2f Hz)\n", name[k], lo, hi, fm,
+               f0);
+        CHECK(lo < hi && lo > 30.0 && hi < 100.0, "%s: band %.2f-%.2f", name[k], lo, hi);
+        CHECK(f0 > lo && f0 < hi, "%s: mode %.2f in the band %.2f-%.2f", name[k], f0, lo, hi);
+        CHECK_NEAR(fm, f0, 0.05, "planned mode = the model's at the given wheels");
+        if (k == 0)
+            CHECK(lo < 52.9 && hi > 65.1, "default sweeps new -> worn: %.2f-%.2f", lo, hi);
+        if (k == 1)
+            CHECK(lo > 55.0 && hi < 75.0, "worn: no sweep past the worn wheels: %.2f-%.2f", lo, hi);
+        if (k >= 2)
+            CHECK(lo > 50.0 && hi > 65.1, "%s: sweeps from the given wheels to the worn ones",
+                  name[k]);
+        torsio_detect_destroy(d);
+    }
+
+    /* the embedded worn drive on simulated traces; its mode */
+    double f_worn = wheelset_mode(&drv[1]);
+    CHECK_NEAR(f_worn, 65.1, 0.2, "worn wheelset mode (MODEL.md §6)");
+    printf("worn drive, adhesion drop at 10 s (times in s)\n");
+    static torsio_event ev[512];
+    for (int li = 0; li < 2; li++) {
+        double level = li == 0 ? 0.25 : 0.0;
+        torsio_scenario sc;
+        torsio_scenario_default(&sc);
+        torsio_scenario_set_drop_level(&sc, level);
+        sc.seed = 1;
+        torsio_sim_result *r = NULL;
+        char msg[256];
+        int rc = torsio_sim_run(&drv[1], &sc, &r, msg, sizeof msg);
+        CHECK(rc == 0, "worn sim: %s", msg);
+        if (rc)
+            continue;
+        int err = -1;
+        torsio_detector *d = make(&drv[1], r->fs, &err);
+        CHECK(d != NULL, "worn detector: %s", torsio_detect_strerror(err));
+        int nin;
+        float *f = sim_frames(r, TORSIO_IN_IQ, &nin);
+        size_t ne = d ? run_det(d, f, (size_t)r->frames, (size_t)nin, -4096, 3, ev, 512) : 0;
+        int64_t t10 = (int64_t)(10.0 * r->fs);
+        int before = count_raised(ev, ne, TORSIO_EV_SLIP, 0, t10) +
+                     count_raised(ev, ne, TORSIO_EV_TORSION, 0, t10);
+        int slip_after = count_raised(ev, ne, TORSIO_EV_SLIP, t10, r->frames);
+        const torsio_sim_label *sl = sim_label(r, TORSIO_LABEL_SLIP);
+        printf("  level %.2f: slip label %.3f, %d flags before 10 s, %d slip flags after\n", level,
+               sl ? sl->start : NAN, before, slip_after);
+        CHECK(before == 0, "level %.2f: %d flags before the drop", level, before);
+        CHECK(sl == NULL || slip_after >= 1, "level %.2f: slip flagged after the drop", level);
+        CHECK(sl != NULL, "level %.2f: the worn scenario slips", level);
+        for (size_t i = 0; i < ne; i++)
+            if (ev[i].kind == TORSIO_EV_TORSION && ev[i].phase == TORSIO_EV_RAISED) {
+                printf("    torsion at %.3f s: %.2f Hz, %.2f A, %.1f kN m\n",
+                       (double)ev[i].start / r->fs, ev[i].freq_hz, ev[i].amp_A, ev[i].axle_kNm);
+                CHECK(fabs(ev[i].freq_hz - 65.1) <= 3.0, "torsion event at %.2f Hz (worn 65.1)",
+                      ev[i].freq_hz);
+            }
+        free(f);
+        torsio_detect_destroy(d);
+        torsio_sim_result_free(r);
+    }
+    return check_report();
+}
