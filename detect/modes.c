@@ -178,7 +178,14 @@ int torsio_modes_compute(const torsio_drive *d, const torsio_op *op_in, torsio_m
             Ee[e] = 0.5 * cs[e] * st * st;
             Et += Ee[e];
         }
-        if (!(Et > 0.0))
+        /* A vibration mode stores as much strain energy as kinetic energy (Rayleigh); the rigid
+         * rotation of the free chain (a double eigenvalue at 0, which dgeev may return as a
+         * complex pair of tiny frequency) stores almost none: it is not a mode of the chain. */
+        double Mq[NQ] = {d->J_R, d->J_G, d->J_HS, torsio_drive_J_left(d), torsio_drive_J_right(d)};
+        double Ek = 0.0, lam2 = wr[k] * wr[k] + wi[k] * wi[k];
+        for (int r = 0; r < NQ; r++)
+            Ek += 0.5 * lam2 * Mq[r] * cabs(q[r]) * cabs(q[r]);
+        if (!(Et > 0.0) || Et < 0.05 * Ek)
             continue;
         torsio_mode *m = &out->mode[out->n++];
         double mag = sqrt(wr[k] * wr[k] + wi[k] * wi[k]);

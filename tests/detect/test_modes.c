@@ -155,6 +155,30 @@ static void test_electrical(void)
     CHECK(a1 < 0.5 * a10, "shorter lag passes less back-EMF: %.4f < %.4f / 2", a1, a10);
 }
 
+/* The free chain's rigid rotation is no mode: with the current loop it can come out of dgeev as a
+ * complex pair of ~0 Hz whose (negligible) strain sits in the axle. */
+static void test_no_rigid_body_mode(void)
+{
+    const char *names[2] = {"default", "worn"};
+    for (int w = 0; w < 2; w++) {
+        torsio_drive d;
+        torsio_drive_builtin(names[w], &d);
+        for (int el = 0; el < 2; el++) {
+            torsio_op op;
+            torsio_op_free(&op);
+            op.electrical = el;
+            torsio_modes m;
+            CHECK(torsio_modes_compute(&d, &op, &m, NULL, 0) == 0, "compute");
+            CHECK(m.n == 4, "%s drive, electrical %d: 4 modes, got %d", names[w], el, m.n);
+            for (int k = 0; k < m.n; k++)
+                CHECK(m.mode[k].freq > 5.0, "%s drive, electrical %d: mode at %.3f Hz", names[w],
+                      el, m.mode[k].freq);
+            CHECK(m.wheelset >= 0 && m.mode[m.wheelset].freq > 50.0,
+                  "%s drive, electrical %d: wheelset mode found", names[w], el);
+        }
+    }
+}
+
 static void test_adhesion_peaks(void)
 {
     torsio_drive d;
@@ -197,6 +221,7 @@ int main(void)
     test_zero_damping();
     test_creep_operating_points();
     test_electrical();
+    test_no_rigid_body_mode();
     test_adhesion_peaks();
     return check_report();
 }
