@@ -148,6 +148,8 @@ static void label_hits(const torsio_sim_result *r, const torsio_event *ev, size_
         if (L->kind != lkind || L->end - L->start < min_len)
             continue;
         (*labels)++;
+        int hit0 = *hits;
+        double up_hit = NAN;
         for (size_t i = 0; i < ne; i++) {
             if (ev[i].kind != ekind || ev[i].phase != TORSIO_EV_RAISED)
                 continue;
@@ -161,10 +163,44 @@ static void label_hits(const torsio_sim_result *r, const torsio_event *ev, size_
             if (up <= L->end + 0.1 && down >= L->start - early) {
                 (*hits)++;
                 *lat_sum += up > L->start ? up - L->start : 0.0;
+                up_hit = up;
                 break;
             }
         }
+        if (getenv("DETAIL") && lkind == TORSIO_LABEL_TORSION) { /* per label, for tuning */
+            double pk = 0.0;
+            for (int64_t k = (int64_t)(L->start * r->fs); k < (int64_t)(L->end * r->fs); k++)
+                if (k >= 0 && k < r->frames && r->data[TORSIO_CH_TORSION_ENV][k] > pk)
+                    pk = r->data[TORSIO_CH_TORSION_ENV][k];
+            printf("    label %7.3f..%7.3f (%3.0f ms) peak %5.1f kN m: %s %+5.0f ms\n", L->start,
+                   L->end, 1e3 * (L->end - L->start), pk / 1e3, *hits > hit0 ? "hit " : "MISS",
+                   1e3 * (up_hit - L->start));
+        }
     }
+}
+
+/* Raised flags of ekind that overlap no label of lkind (widened by 0.1 s at both ends). */
+static int unmatched(const torsio_sim_result *r, const torsio_event *ev, size_t ne, int lkind,
+                     int ekind)
+{
+    int c = 0;
+    for (size_t i = 0; i < ne; i++) {
+        if (ev[i].kind != ekind || ev[i].phase != TORSIO_EV_RAISED)
+            continue;
+        double up = (double)ev[i].start / r->fs, down = 1e9;
+        for (size_t j = i; j < ne; j++)
+            if (ev[j].id == ev[i].id && ev[j].phase == TORSIO_EV_CLEARED)
+                down = (double)ev[j].end / r->fs;
+        int hit = 0;
+        for (int l = 0; l < r->n_labels && !hit; l++)
+            hit = r->labels[l].kind == lkind && up <= r->labels[l].end + 0.1 &&
+                  down >= r->labels[l].start - 0.1;
+        if (!hit && getenv("DETAIL"))
+            printf("    unmatched torsion flag %.3f..%.3f %.2f Hz %.2f A\n", up, down,
+                   ev[i].freq_hz, ev[i].amp_A);
+        c += !hit;
+    }
+    return c;
 }
 
 static size_t run_torsio(const torsio_sim_result *r, unsigned inputs, torsio_event *ev)
@@ -304,6 +340,7 @@ int main(int argc, char **argv)
     printf("level seed | slip: label  anti-slip  torsio(q) torsio(q+d+q*) | torsion: label   "
            "torsio(q)  baseline  base(sim-th)  oracle\n");
     double sum[7] = {0}, lab_lat = 0.0, sl_lat[2] = {0, 0};
+    int t_unm = 0, t_all = 0;
     int cnt[7] = {0}, lab_n = 0, lab_hit = 0, sl_n[2] = {0, 0}, sl_hit[2] = {0, 0};
     for (int li = 0; li < 2; li++)
         for (int s = 1; s <= seeds; s++) {
@@ -318,6 +355,8 @@ int main(int argc, char **argv)
                    tt_q = first_event(ev, ne, TORSIO_EV_TORSION, r->fs, 0);
             label_hits(r, ev, ne, TORSIO_LABEL_TORSION, TORSIO_EV_TORSION, 0.1, &lab_n, &lab_hit,
                        &lab_lat);
+            t_unm += unmatched(r, ev, ne, TORSIO_LABEL_TORSION, TORSIO_EV_TORSION);
+            t_all += count_raised(ev, ne, TORSIO_EV_TORSION, 0, r->frames);
             label_hits(r, ev, ne, TORSIO_LABEL_SLIP, TORSIO_EV_SLIP, 0.0, &sl_n[0], &sl_hit[0],
                        &sl_lat[0]);
             ne = run_torsio(r, TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF, ev);
@@ -361,6 +400,9 @@ int main(int argc, char **argv)
     printf("torsio (i1q alone): %d of %d torsion labels >= 0.1 s long overlapped by a torsion "
            "flag, mean latency from the label start %.0f ms\n",
            lab_hit, lab_n, lab_hit ? 1e3 * lab_lat / lab_hit : NAN);
+    printf("torsio (i1q alone): %d of %d torsion flags in these runs overlap no torsion label "
+           "(+-0.1 s)\n",
+           t_unm, t_all);
     printf(
         "slip episodes (labels, re-slips included) overlapped by a slip flag: i1q alone %d of %d, "
         "i1q+i1d+i1q* %d of %d\n",

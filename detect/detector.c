@@ -50,6 +50,9 @@
 #define NFFT_MAX    512  /* wideband spectrum frame */
 #define SLIP_HIST   64   /* 10 ms means kept for the slip baseline */
 #define SLIP_RECENT 20   /* the newest means excluded from the baseline fit (0.2 s) */
+#define SLIP_CTX_S  3.0  /* low-adhesion context after the last slip evidence [s] */
+#define NOVEL_K     10.0 /* a new oscillation: block power over NOVEL_K x its bin's background */
+#define NOVEL_DECAY 0.7  /* ... and not decaying: amplitude >= this x the two blocks before */
 #define N_WEAR      5
 #define N_DAMP      9
 #define N_SIG       48 /* decay rates tabulated for the lag-correlation inverse */
@@ -1291,9 +1294,9 @@ static void on_block(torsio_detector *det, outbuf *o)
     /* decisions */
     double stat = det->S[bp] / det->h_cusum;
     det->track.torsion_stat = stat;
-    int slip_ctx =
-        det->fl[TORSIO_EV_SLIP - 1].up ||
-        (det->slip_last_evidence >= 0 && det->pos - det->slip_last_evidence < (int64_t)det->fs);
+    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
+                   (det->slip_last_evidence >= 0 &&
+                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
     /* in a slip the protection's ramps put transients into the blocks; an interior peak there
      * is taken as the mode, and the line tests need fewer blocks of history */
     int transient = det->transient && !(slip_ctx && interior);
@@ -1305,11 +1308,26 @@ static void on_block(torsio_detector *det, outbuf *o)
     /* light damping; or an oscillation so large (2.5 x the limit) that it is torsion by the
      * definition of MODEL.md §7 whatever its damping; or a large one holding its frequency
      * before the lag correlation has caught up */
-    /* while a slip is flagged or was seen within the last second the creep is past (or near)
-     * the adhesion peak, where the mode is lightly damped or unstable (MODEL.md §2, §9): an
-     * oscillation over the limit then is torsion without waiting for the damping estimate */
+    /* while a slip is flagged or was seen within the last SLIP_CTX_S (3 s: the protection's
+     * ramp down, hold and ramp back up, during which the wheels re-slip on the low adhesion,
+     * MODEL.md §4, and i1q alone often misses the re-slip behind the ramp's end) the creep is
+     * past (or near) the adhesion peak, where the mode is lightly damped or unstable (MODEL.md
+     * §2, §9): an oscillation over the limit then is torsion without waiting for the damping
+     * estimate */
+    /* A new oscillation: the block power at the peak stands far above that bin's slow (30 s)
+     * background and is not decaying. In the simulated slips the lag correlation, smeared by the
+     * protection's ramps and the peak moving between blocks, reads zeta 0.04-0.09 although the
+     * mode is near or past instability; a randomly excited healthy resonance is stationary, its
+     * background holds its own power (an excursion 10 x the mean power has probability e^-10
+     * per block), and a well-damped ring struck once decays from its first block. */
+    int novel = 0;
+    if (det->hist_n >= 3 && lim > 0) {
+        int j1 = (det->hist_i - 2 + HIST) % HIST, j2 = (det->hist_i - 3 + HIST) % HIST;
+        double a_prev = fmax((double)det->ha[j1], (double)det->ha[j2]);
+        novel = x2[bp] > NOVEL_K * fmax(det->bg[bp], pn) && amp >= NOVEL_DECAY * a_prev;
+    }
     int light = (zeta_known && zeta < det->zeta_max) || (pinned && big) ||
-                (lim > 0 && amp >= 2.5 * lim) || (!zeta_known && big) || slip_ctx;
+                (lim > 0 && amp >= 2.5 * lim) || (!zeta_known && big) || slip_ctx || novel;
     int growing = growth > 1.0 && zeta < 0.0 && growth_sustained(det, pn, 1.5);
     int over = lim > 0 ? amp >= lim : 1;
     int64_t onset_s = (det->S_zero[bp] * det->H + det->warm_dec * 0) * det->D;

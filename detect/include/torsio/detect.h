@@ -123,7 +123,9 @@ torsio_detector *torsio_detect_create(const torsio_detect_config *cfg, int *err)
  * the flux-angle error gives. Event start/end are the index of the frame after the one whose
  * processing raised or cleared the flag (the detection time); onset is the estimated change
  * point. Latency: slip about 50-60 ms after the i1q dip begins; torsion min_duration plus about
- * 0.1-0.2 s after the oscillation crosses the limit. */
+ * 0.1-0.2 s after the oscillation crosses the limit. Torsion is raised for an oscillation over
+ * the limit for min_duration that is lightly damped, or very large, or new (block power 10 x the
+ * bin's 30 s background and not decaying), or seen within 3 s of slip evidence. */
 int torsio_detect_process(torsio_detector *det, const float *frames, size_t n, torsio_event *events,
                           size_t cap, size_t *count);
 
