@@ -340,7 +340,8 @@ int main(int argc, char **argv)
     printf("level seed | slip: label  anti-slip  torsio(q) torsio(q+d+q*) | torsion: label   "
            "torsio(q)  baseline  base(sim-th)  oracle\n");
     double sum[7] = {0}, lab_lat = 0.0, sl_lat[2] = {0, 0};
-    int t_unm = 0, t_all = 0;
+    int t_unm = 0, t_all = 0, t_unm3 = 0, t_all3 = 0, lab_n3 = 0, lab_hit3 = 0;
+    double lab_lat3 = 0.0;
     int cnt[7] = {0}, lab_n = 0, lab_hit = 0, sl_n[2] = {0, 0}, sl_hit[2] = {0, 0};
     for (int li = 0; li < 2; li++)
         for (int s = 1; s <= seeds; s++) {
@@ -361,6 +362,10 @@ int main(int argc, char **argv)
                        &sl_lat[0]);
             ne = run_torsio(r, TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF, ev);
             double ts_3 = first_event(ev, ne, TORSIO_EV_SLIP, r->fs, 0);
+            t_unm3 += unmatched(r, ev, ne, TORSIO_LABEL_TORSION, TORSIO_EV_TORSION);
+            t_all3 += count_raised(ev, ne, TORSIO_EV_TORSION, 0, r->frames);
+            label_hits(r, ev, ne, TORSIO_LABEL_TORSION, TORSIO_EV_TORSION, 0.1, &lab_n3, &lab_hit3,
+                       &lab_lat3);
             label_hits(r, ev, ne, TORSIO_LABEL_SLIP, TORSIO_EV_SLIP, 0.0, &sl_n[1], &sl_hit[1],
                        &sl_lat[1]);
             float *env = malloc(sizeof(float) * (size_t)r->frames);
@@ -403,6 +408,9 @@ int main(int argc, char **argv)
     printf("torsio (i1q alone): %d of %d torsion flags in these runs overlap no torsion label "
            "(+-0.1 s)\n",
            t_unm, t_all);
+    printf("torsio (i1q+i1d+i1q*): %d of %d torsion labels overlapped, mean latency %.0f ms; %d of "
+           "%d torsion flags overlap no torsion label\n",
+           lab_hit3, lab_n3, lab_hit3 ? 1e3 * lab_lat3 / lab_hit3 : NAN, t_unm3, t_all3);
     printf(
         "slip episodes (labels, re-slips included) overlapped by a slip flag: i1q alone %d of %d, "
         "i1q+i1d+i1q* %d of %d\n",

@@ -1216,12 +1216,20 @@ static void on_block(torsio_detector *det, outbuf *o)
         det->nbg++;
     double a_r = fmin(1.0, (det->H / det->fd) / 4.0);
     int any_line_masked = 0;
+    /* low-adhesion context (see the decisions below) */
+    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
+                   (det->slip_last_evidence >= 0 &&
+                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
+    /* the CUSUMs skip blocks hit by a transient, except in a slip, where the protection's ramps
+     * hit most blocks while the mode rings (an interior peak is taken as the mode there); the
+     * backgrounds and the damping correlation skip them always */
+    int cus_ok = !det->transient || (slip_ctx && interior);
     for (int b = 0; b < M; b++) {
         double x = x2[b] / pn;
         int masked = det->bg[b] > 6.0 * pn && x2[b] < 2.5 * det->bg[b];
         if (masked && b == bp)
             any_line_masked = 1;
-        if (!det->transient) {
+        if (cus_ok) {
             /* ln I0(u) <= u^2 / 4, so below x = 1 the increment is negative: a CUSUM at zero
              * stays there without evaluating it */
             double llr =
@@ -1235,6 +1243,8 @@ static void on_block(torsio_detector *det, outbuf *o)
             if (s > 4.0 * det->h_cusum)
                 s = 4.0 * det->h_cusum;
             det->S[b] = s;
+        }
+        if (!det->transient) {
             det->bg[b] += a_bg * (x2[b] - det->bg[b]);
             if (blk >= LAG) {
                 det->R1[b] += a_r * (z[b] * conj(zold[b]) - det->R1[b]);
@@ -1294,12 +1304,13 @@ static void on_block(torsio_detector *det, outbuf *o)
     /* decisions */
     double stat = det->S[bp] / det->h_cusum;
     det->track.torsion_stat = stat;
-    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
-                   (det->slip_last_evidence >= 0 &&
-                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
     /* in a slip the protection's ramps put transients into the blocks; an interior peak there
      * is taken as the mode, and the line tests need fewer blocks of history */
     int transient = det->transient && !(slip_ctx && interior);
+    /* and a peak at the band's edge there is the leakage of the slip's current dip and the
+     * ramps, not the mode: the decision state is kept as for a transient, not reset */
+    if (slip_ctx && !interior)
+        transient = 1;
     int detected = stat >= 1.0 && !det->is_line && interior && recent >= (slip_ctx ? 1 : 3) &&
                    det->ndec >= det->warm_dec + HIST * det->H;
     double lim = amp_limit(det, fpk);
