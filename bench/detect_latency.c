@@ -179,6 +179,8 @@ static void label_hits(const torsio_sim_result *r, const torsio_event *ev, size_
     }
 }
 
+static double flag_out_s, flag_all_s; /* torsion flag time outside labels, all [s] */
+
 /* Raised flags of ekind that overlap no label of lkind (widened by 0.1 s at both ends). */
 static int unmatched(const torsio_sim_result *r, const torsio_event *ev, size_t ne, int lkind,
                      int ekind)
@@ -191,6 +193,16 @@ static int unmatched(const torsio_sim_result *r, const torsio_event *ev, size_t 
         for (size_t j = i; j < ne; j++)
             if (ev[j].id == ev[i].id && ev[j].phase == TORSIO_EV_CLEARED)
                 down = (double)ev[j].end / r->fs;
+        /* flagged time outside every torsion label (widened by 0.1 s), on a 1 ms grid */
+        double d_end = down < 1e8 ? down : (double)r->frames / r->fs;
+        for (double t = up; t < d_end; t += 1e-3) {
+            int in = 0;
+            for (int l = 0; l < r->n_labels && !in; l++)
+                in = r->labels[l].kind == lkind && t >= r->labels[l].start - 0.1 &&
+                     t <= r->labels[l].end + 0.1;
+            flag_out_s += in ? 0.0 : 1e-3;
+            flag_all_s += 1e-3;
+        }
         int hit = 0;
         for (int l = 0; l < r->n_labels && !hit; l++)
             hit = r->labels[l].kind == lkind && up <= r->labels[l].end + 0.1 &&
@@ -408,6 +420,9 @@ int main(int argc, char **argv)
     printf("torsio (i1q alone): %d of %d torsion flags in these runs overlap no torsion label "
            "(+-0.1 s)\n",
            t_unm, t_all);
+    printf("torsion flags up %.2f s in all, %.2f s of it outside the labels (+-0.1 s), both input "
+           "sets\n",
+           flag_all_s, flag_out_s);
     printf("torsio (i1q+i1d+i1q*): %d of %d torsion labels overlapped, mean latency %.0f ms; %d of "
            "%d torsion flags overlap no torsion label\n",
            lab_hit3, lab_n3, lab_hit3 ? 1e3 * lab_lat3 / lab_hit3 : NAN, t_unm3, t_all3);

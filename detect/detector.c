@@ -1308,9 +1308,9 @@ static void on_block(torsio_detector *det, outbuf *o)
      * is taken as the mode, and the line tests need fewer blocks of history */
     int transient = det->transient && !(slip_ctx && interior);
     /* and a peak at the band's edge there is the leakage of the slip's current dip and the
-     * ramps, not the mode: the decision state is kept as for a transient, not reset */
-    if (slip_ctx && !interior)
-        transient = 1;
+     * ramps, not the mode: the raise count is kept as for a transient, not reset (a raised flag
+     * clears as usual) */
+    int edge_hold = slip_ctx && !interior;
     int detected = stat >= 1.0 && !det->is_line && interior && recent >= (slip_ctx ? 1 : 3) &&
                    det->ndec >= det->warm_dec + HIST * det->H;
     double lim = amp_limit(det, fpk);
@@ -1345,7 +1345,7 @@ static void on_block(torsio_detector *det, outbuf *o)
     if (onset_s > det->pos)
         onset_s = det->pos;
     flagstate *ft = &det->fl[TORSIO_EV_TORSION - 1];
-    if (transient) {
+    if (transient || (edge_hold && !ft->up)) {
         /* keep the decision state as it is */
     } else if (!ft->up) {
         /* the duration counts blocks over the limit (or growing) from the first one; while the
