@@ -449,6 +449,14 @@ static int check_unknown(const cJSON *obj, const char *prefix, char *msg, size_t
                 return rc;
             continue;
         }
+        /* A parameter name in the wrong section: say where it belongs. */
+        for (size_t k = 0; k < N_PARAMS; k++) {
+            const char *leaf = strrchr(params[k].path, '.');
+            if (leaf && strcmp(leaf + 1, c->string) == 0) {
+                setmsg(msg, len, "%s: unknown key (did you mean %s?)", path, params[k].path);
+                return TORSIO_DRIVE_ERR_UNKNOWN;
+            }
+        }
         setmsg(msg, len, "%s: unknown key", path);
         return TORSIO_DRIVE_ERR_UNKNOWN;
     }

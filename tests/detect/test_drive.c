@@ -203,6 +203,15 @@ static void test_base(void)
     CHECK(rc == TORSIO_DRIVE_ERR_RANGE && strstr(msg, "chain.J_R"), "override validated: %s", msg);
 }
 
+static void test_misplaced_key(void)
+{
+    torsio_drive d;
+    char msg[256] = "";
+    int rc = torsio_drive_from_json("{\"base\":\"default\",\"J_Wl\":120}", &d, msg, sizeof msg);
+    CHECK(rc == TORSIO_DRIVE_ERR_UNKNOWN && strstr(msg, "did you mean chain.J_Wl"),
+          "misplaced key points to its section: %s", msg);
+}
+
 static void test_load(void)
 {
     torsio_drive d;
@@ -244,6 +253,7 @@ int main(void)
     test_segments();
     test_invalid();
     test_base();
+    test_misplaced_key();
     test_load();
     test_strerror();
     return check_report();
