@@ -1,26 +1,15 @@
 /* Scenarios: the embedded seed scenario of MODEL.md §9, validation, and JSON load/save with
  * cJSON. Every key is optional (absent keys keep the default); every key present is checked and an
  * error names it by its dotted path. Values that default to the drive's are written as "drive". */
+#include "sim_internal.h"
 #include "torsio/sim.h"
 
 #include <cjson/cJSON.h>
 #include <errno.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-static void emsg(char *msg, size_t len, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static void emsg(char *msg, size_t len, const char *fmt, ...)
-{
-    if (!msg || !len)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(msg, len, fmt, ap);
-    va_end(ap);
-}
 
 static const char *const errmsg[] = {
     "success",
@@ -116,13 +105,13 @@ static int chk(double x, double lo, double hi, int allow_neg_default, const char
                size_t len)
 {
     if (!isfinite(x)) {
-        emsg(msg, len, "%s: value is not finite", key);
+        sim_msg(msg, len, "%s: value is not finite", key);
         return TORSIO_SIM_ERR_NONFINITE;
     }
     if (allow_neg_default && x < 0.0)
         return 0;
     if (x < lo || x > hi) {
-        emsg(msg, len, "%s: %g is out of range [%g, %g]", key, x, lo, hi);
+        sim_msg(msg, len, "%s: %g is out of range [%g, %g]", key, x, lo, hi);
         return TORSIO_SIM_ERR_RANGE;
     }
     return 0;
@@ -131,7 +120,7 @@ static int chk(double x, double lo, double hi, int allow_neg_default, const char
 int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t len)
 {
     if (!sc) {
-        emsg(msg, len, "NULL scenario");
+        sim_msg(msg, len, "NULL scenario");
         return TORSIO_SIM_ERR_ARG;
     }
     int rc;
@@ -149,7 +138,7 @@ int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t len)
     static const char *const side[2] = {"adhesion.left", "adhesion.right"};
     for (int w = 0; w < 2; w++) {
         if (sc->n_points[w] < 1 || sc->n_points[w] > TORSIO_SIM_MAX_POINTS) {
-            emsg(msg, len, "%s: needs 1 to %d points", side[w], TORSIO_SIM_MAX_POINTS);
+            sim_msg(msg, len, "%s: needs 1 to %d points", side[w], TORSIO_SIM_MAX_POINTS);
             return TORSIO_SIM_ERR_RANGE;
         }
         for (int k = 0; k < sc->n_points[w]; k++) {
@@ -157,34 +146,34 @@ int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t len)
             snprintf(key, sizeof key, "%s[%d]", side[w], k);
             const torsio_level_point *p = &sc->points[w][k];
             if (!isfinite(p->at) || !isfinite(p->level)) {
-                emsg(msg, len, "%s: value is not finite", key);
+                sim_msg(msg, len, "%s: value is not finite", key);
                 return TORSIO_SIM_ERR_NONFINITE;
             }
             if (p->level < 0.0 || p->level > 1.0) {
-                emsg(msg, len, "%s: Level %g is outside [0, 1]", key, p->level);
+                sim_msg(msg, len, "%s: Level %g is outside [0, 1]", key, p->level);
                 return TORSIO_SIM_ERR_RANGE;
             }
             if (p->at < 0.0 || p->at > 1e7) {
-                emsg(msg, len, "%s: position %g is out of range [0, 1e7]", key, p->at);
+                sim_msg(msg, len, "%s: position %g is out of range [0, 1e7]", key, p->at);
                 return TORSIO_SIM_ERR_RANGE;
             }
             if (k > 0 && p->at < sc->points[w][k - 1].at + sc->level_ramp) {
-                emsg(msg, len, "%s: positions must ascend by at least the ramp (%g)", key,
-                     sc->level_ramp);
+                sim_msg(msg, len, "%s: positions must ascend by at least the ramp (%g)", key,
+                        sc->level_ramp);
                 return TORSIO_SIM_ERR_RANGE;
             }
         }
     }
     if (sc->adhesion < TORSIO_SIM_ADH_DRIVE || sc->adhesion > TORSIO_SIM_ADH_NONE) {
-        emsg(msg, len, "adhesion.law: invalid");
+        sim_msg(msg, len, "adhesion.law: invalid");
         return TORSIO_SIM_ERR_RANGE;
     }
     if (sc->motor != TORSIO_SIM_MOTOR_FOC && sc->motor != TORSIO_SIM_MOTOR_TORQUE) {
-        emsg(msg, len, "motor.model: invalid");
+        sim_msg(msg, len, "motor.model: invalid");
         return TORSIO_SIM_ERR_RANGE;
     }
     if (sc->ideal_orient < -1 || sc->ideal_orient > 1 || sc->speed_ff < -1 || sc->speed_ff > 1) {
-        emsg(msg, len, "motor: ideal_orient / speed_ff invalid");
+        sim_msg(msg, len, "motor: ideal_orient / speed_ff invalid");
         return TORSIO_SIM_ERR_RANGE;
     }
     C(sc->tau_speed, 0.0, 1.0, 1, "motor.tau_speed");
@@ -194,7 +183,7 @@ int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t len)
     C(sc->axle_twist0, -0.1, 0.1, 0, "excitation.axle_twist0");
     if ((sc->antislip != 0 && sc->antislip != 1) ||
         (sc->as_use_accel != 0 && sc->as_use_accel != 1)) {
-        emsg(msg, len, "antislip.enabled: invalid");
+        sim_msg(msg, len, "antislip.enabled: invalid");
         return TORSIO_SIM_ERR_RANGE;
     }
     C(sc->as_w_trigger, 1e-3, 50.0, 1, "antislip.w_trigger");
@@ -206,17 +195,17 @@ int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t len)
     C(sc->as_ramp_up, 1.0, 1e8, 1, "antislip.ramp_up");
     C(sc->fs, 100.0, 100000.0, 0, "sensors.fs");
     if (sc->fs != floor(sc->fs)) {
-        emsg(msg, len, "sensors.fs: %g is not a whole number of Hz", sc->fs);
+        sim_msg(msg, len, "sensors.fs: %g is not a whole number of Hz", sc->fs);
         return TORSIO_SIM_ERR_RANGE;
     }
     C(sc->noise_A, 0.0, 1e4, 0, "sensors.noise_A");
     if (sc->adc_bits < 0 || sc->adc_bits > 24) {
-        emsg(msg, len, "sensors.adc_bits: %d is out of range [0, 24]", sc->adc_bits);
+        sim_msg(msg, len, "sensors.adc_bits: %d is out of range [0, 24]", sc->adc_bits);
         return TORSIO_SIM_ERR_RANGE;
     }
     C(sc->adc_range, 1.0, 1e6, 0, "sensors.adc_range");
     if (sc->n_lines < 0 || sc->n_lines > TORSIO_SIM_MAX_LINES) {
-        emsg(msg, len, "sensors.lines_A: at most %d lines", TORSIO_SIM_MAX_LINES);
+        sim_msg(msg, len, "sensors.lines_A: at most %d lines", TORSIO_SIM_MAX_LINES);
         return TORSIO_SIM_ERR_RANGE;
     }
     for (int k = 0; k < sc->n_lines; k++)
@@ -229,15 +218,15 @@ int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t len)
     C(sc->rtol, 1e-12, 1e-2, 0, "solver.rtol");
     C(sc->max_step, 0.0, 1.0, 0, "solver.max_step");
     if (sc->energy != 0 && sc->energy != 1) {
-        emsg(msg, len, "solver.energy: invalid");
+        sim_msg(msg, len, "solver.energy: invalid");
         return TORSIO_SIM_ERR_RANGE;
     }
     if (sc->seed > (1ull << 53)) {
-        emsg(msg, len, "seed: above 2^53");
+        sim_msg(msg, len, "seed: above 2^53");
         return TORSIO_SIM_ERR_RANGE;
     }
     if (sc->duration * sc->fs > 2e9) {
-        emsg(msg, len, "duration: %g s at %g Hz is too many samples", sc->duration, sc->fs);
+        sim_msg(msg, len, "duration: %g s at %g Hz is too many samples", sc->duration, sc->fs);
         return TORSIO_SIM_ERR_RANGE;
     }
 #undef C
@@ -259,8 +248,8 @@ static int unknown_keys(const cJSON *obj, const char *path, const char *const *k
             if (it->string && strcmp(it->string, keys[k]) == 0)
                 ok = 1;
         if (!ok) {
-            emsg(c->msg, c->len, "%s%s%s: unknown key", path, *path ? "." : "",
-                 it->string ? it->string : "?");
+            sim_msg(c->msg, c->len, "%s%s%s: unknown key", path, *path ? "." : "",
+                    it->string ? it->string : "?");
             return TORSIO_SIM_ERR_UNKNOWN;
         }
     }
@@ -280,16 +269,16 @@ static int get_num(const cJSON *obj, const char *path, const char *key, double *
         return 0;
     }
     if (!cJSON_IsNumber(it)) {
-        emsg(c->msg, c->len, "%s%s%s: expected a number%s", path, sep, key,
-             allow_drive ? " or \"drive\"" : "");
+        sim_msg(c->msg, c->len, "%s%s%s: expected a number%s", path, sep, key,
+                allow_drive ? " or \"drive\"" : "");
         return TORSIO_SIM_ERR_TYPE;
     }
     if (!isfinite(it->valuedouble)) {
-        emsg(c->msg, c->len, "%s%s%s: value is not finite", path, sep, key);
+        sim_msg(c->msg, c->len, "%s%s%s: value is not finite", path, sep, key);
         return TORSIO_SIM_ERR_NONFINITE;
     }
     if (allow_drive && it->valuedouble < 0.0) {
-        emsg(c->msg, c->len, "%s%s%s: %g is negative", path, sep, key, it->valuedouble);
+        sim_msg(c->msg, c->len, "%s%s%s: %g is negative", path, sep, key, it->valuedouble);
         return TORSIO_SIM_ERR_RANGE;
     }
     *dst = it->valuedouble;
@@ -303,7 +292,7 @@ static int get_int(const cJSON *obj, const char *path, const char *key, int *dst
     if (rc)
         return rc;
     if (x != floor(x) || fabs(x) > 1e9) {
-        emsg(c->msg, c->len, "%s.%s: %g is not an integer", path, key, x);
+        sim_msg(c->msg, c->len, "%s.%s: %g is not an integer", path, key, x);
         return TORSIO_SIM_ERR_TYPE;
     }
     *dst = (int)x;
@@ -322,8 +311,8 @@ static int get_bool(const cJSON *obj, const char *path, const char *key, int *ds
         return 0;
     }
     if (!cJSON_IsBool(it)) {
-        emsg(c->msg, c->len, "%s.%s: expected true or false%s", path, key,
-             allow_drive ? " or \"drive\"" : "");
+        sim_msg(c->msg, c->len, "%s.%s: expected true or false%s", path, key,
+                allow_drive ? " or \"drive\"" : "");
         return TORSIO_SIM_ERR_TYPE;
     }
     *dst = cJSON_IsTrue(it) ? 1 : 0;
@@ -335,7 +324,7 @@ static const cJSON *get_obj(const cJSON *obj, const char *key, int *rc, jctx *c)
     const cJSON *it = cJSON_GetObjectItemCaseSensitive(obj, key);
     *rc = 0;
     if (it && !cJSON_IsObject(it)) {
-        emsg(c->msg, c->len, "%s: expected an object", key);
+        sim_msg(c->msg, c->len, "%s: expected an object", key);
         *rc = TORSIO_SIM_ERR_TYPE;
         return NULL;
     }
@@ -345,12 +334,12 @@ static const cJSON *get_obj(const cJSON *obj, const char *key, int *rc, jctx *c)
 static int get_points(const cJSON *arr, const char *key, torsio_scenario *sc, int w, jctx *c)
 {
     if (!cJSON_IsArray(arr)) {
-        emsg(c->msg, c->len, "adhesion.%s: expected an array of [position, Level] pairs", key);
+        sim_msg(c->msg, c->len, "adhesion.%s: expected an array of [position, Level] pairs", key);
         return TORSIO_SIM_ERR_TYPE;
     }
     int n = cJSON_GetArraySize(arr);
     if (n < 1 || n > TORSIO_SIM_MAX_POINTS) {
-        emsg(c->msg, c->len, "adhesion.%s: needs 1 to %d points", key, TORSIO_SIM_MAX_POINTS);
+        sim_msg(c->msg, c->len, "adhesion.%s: needs 1 to %d points", key, TORSIO_SIM_MAX_POINTS);
         return TORSIO_SIM_ERR_RANGE;
     }
     int k = 0;
@@ -358,13 +347,13 @@ static int get_points(const cJSON *arr, const char *key, torsio_scenario *sc, in
         if (!cJSON_IsArray(p) || cJSON_GetArraySize(p) != 2 ||
             !cJSON_IsNumber(cJSON_GetArrayItem(p, 0)) ||
             !cJSON_IsNumber(cJSON_GetArrayItem(p, 1))) {
-            emsg(c->msg, c->len, "adhesion.%s[%d]: expected [position, Level]", key, k);
+            sim_msg(c->msg, c->len, "adhesion.%s[%d]: expected [position, Level]", key, k);
             return TORSIO_SIM_ERR_TYPE;
         }
         double at = cJSON_GetArrayItem(p, 0)->valuedouble;
         double L = cJSON_GetArrayItem(p, 1)->valuedouble;
         if (!isfinite(at) || !isfinite(L)) {
-            emsg(c->msg, c->len, "adhesion.%s[%d]: value is not finite", key, k);
+            sim_msg(c->msg, c->len, "adhesion.%s[%d]: value is not finite", key, k);
             return TORSIO_SIM_ERR_NONFINITE;
         }
         sc->points[w][k].at = at;
@@ -382,7 +371,7 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
                                       "channels", NULL};
     int rc;
     if (!cJSON_IsObject(root)) {
-        emsg(c->msg, c->len, "scenario: expected a JSON object");
+        sim_msg(c->msg, c->len, "scenario: expected a JSON object");
         return TORSIO_SIM_ERR_TYPE;
     }
     if ((rc = unknown_keys(root, "", top, c)))
@@ -390,7 +379,7 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
     const cJSON *it = cJSON_GetObjectItemCaseSensitive(root, "name");
     if (it) {
         if (!cJSON_IsString(it)) {
-            emsg(c->msg, c->len, "name: expected a string");
+            sim_msg(c->msg, c->len, "name: expected a string");
             return TORSIO_SIM_ERR_TYPE;
         }
         snprintf(sc->name, sizeof sc->name, "%s", it->valuestring);
@@ -413,7 +402,7 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
     if (it) {
         if (!cJSON_IsNumber(it) || !isfinite(it->valuedouble) || it->valuedouble < 0.0 ||
             it->valuedouble != floor(it->valuedouble) || it->valuedouble > 9007199254740992.0) {
-            emsg(c->msg, c->len, "seed: expected an integer in [0, 2^53]");
+            sim_msg(c->msg, c->len, "seed: expected an integer in [0, 2^53]");
             return TORSIO_SIM_ERR_RANGE;
         }
         sc->seed = (uint64_t)it->valuedouble;
@@ -435,8 +424,8 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
                     if (strcmp(it->valuestring, laws[j]) == 0)
                         found = j - 1;
             if (found < -1) {
-                emsg(c->msg, c->len,
-                     "adhesion.law: expected \"drive\", \"dexp\", \"polach\" or \"none\"");
+                sim_msg(c->msg, c->len,
+                        "adhesion.law: expected \"drive\", \"dexp\", \"polach\" or \"none\"");
                 return TORSIO_SIM_ERR_TYPE;
             }
             sc->adhesion = found;
@@ -448,7 +437,7 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
             else if (cJSON_IsString(it) && strcmp(it->valuestring, "distance") == 0)
                 sc->level_basis = TORSIO_BASIS_DISTANCE;
             else {
-                emsg(c->msg, c->len, "adhesion.basis: expected \"time\" or \"distance\"");
+                sim_msg(c->msg, c->len, "adhesion.basis: expected \"time\" or \"distance\"");
                 return TORSIO_SIM_ERR_TYPE;
             }
         }
@@ -481,7 +470,7 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
             else if (cJSON_IsString(it) && strcmp(it->valuestring, "torque_source") == 0)
                 sc->motor = TORSIO_SIM_MOTOR_TORQUE;
             else {
-                emsg(c->msg, c->len, "motor.model: expected \"foc\" or \"torque_source\"");
+                sim_msg(c->msg, c->len, "motor.model: expected \"foc\" or \"torque_source\"");
                 return TORSIO_SIM_ERR_TYPE;
             }
         }
@@ -521,7 +510,7 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
                 sc->as_w_trigger = sc->as_a_trigger = sc->as_delay = sc->as_ramp_down = -1.0;
                 sc->as_w_release = sc->as_hold = sc->as_ramp_up = -1.0;
             } else {
-                emsg(c->msg, c->len, "antislip.preset: expected \"slow\" or \"fast\"");
+                sim_msg(c->msg, c->len, "antislip.preset: expected \"slow\" or \"fast\"");
                 return TORSIO_SIM_ERR_TYPE;
             }
         }
@@ -562,14 +551,14 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
         if (it) {
             int n = cJSON_IsArray(it) ? cJSON_GetArraySize(it) : -1;
             if (n < 0 || n > TORSIO_SIM_MAX_LINES) {
-                emsg(c->msg, c->len, "sensors.lines_A: expected an array of at most %d numbers",
-                     TORSIO_SIM_MAX_LINES);
+                sim_msg(c->msg, c->len, "sensors.lines_A: expected an array of at most %d numbers",
+                        TORSIO_SIM_MAX_LINES);
                 return TORSIO_SIM_ERR_TYPE;
             }
             int j = 0;
             for (const cJSON *p = it->child; p; p = p->next, j++) {
                 if (!cJSON_IsNumber(p)) {
-                    emsg(c->msg, c->len, "sensors.lines_A[%d]: expected a number", j);
+                    sim_msg(c->msg, c->len, "sensors.lines_A[%d]: expected a number", j);
                     return TORSIO_SIM_ERR_TYPE;
                 }
                 sc->line_A[j] = p->valuedouble;
@@ -611,20 +600,20 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
             for (const cJSON *p = it->child; p; p = p->next, j++) {
                 int ch = cJSON_IsString(p) ? torsio_sim_channel_index(p->valuestring) : -1;
                 if (ch < 0) {
-                    emsg(c->msg, c->len, "channels[%d]: unknown channel %s%s%s", j,
-                         cJSON_IsString(p) ? "\"" : "", cJSON_IsString(p) ? p->valuestring : "",
-                         cJSON_IsString(p) ? "\"" : "(not a string)");
+                    sim_msg(c->msg, c->len, "channels[%d]: unknown channel %s%s%s", j,
+                            cJSON_IsString(p) ? "\"" : "", cJSON_IsString(p) ? p->valuestring : "",
+                            cJSON_IsString(p) ? "\"" : "(not a string)");
                     return TORSIO_SIM_ERR_RANGE;
                 }
                 sc->channel[ch] = 1;
             }
             if (j == 0) {
-                emsg(c->msg, c->len, "channels: empty list");
+                sim_msg(c->msg, c->len, "channels: empty list");
                 return TORSIO_SIM_ERR_RANGE;
             }
             sc->channel_mask_set = 1;
         } else {
-            emsg(c->msg, c->len, "channels: expected \"all\" or an array of channel names");
+            sim_msg(c->msg, c->len, "channels: expected \"all\" or an array of channel names");
             return TORSIO_SIM_ERR_TYPE;
         }
     }
@@ -634,14 +623,14 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
 int torsio_scenario_from_json(const char *text, torsio_scenario *sc, char *msg, size_t msg_len)
 {
     if (!text || !sc) {
-        emsg(msg, msg_len, "NULL argument");
+        sim_msg(msg, msg_len, "NULL argument");
         return TORSIO_SIM_ERR_ARG;
     }
     cJSON *root = cJSON_Parse(text);
     if (!root) {
         const char *e = cJSON_GetErrorPtr();
         long off = e ? (long)(e - text) : -1;
-        emsg(msg, msg_len, "malformed JSON near byte %ld", off);
+        sim_msg(msg, msg_len, "malformed JSON near byte %ld", off);
         return TORSIO_SIM_ERR_JSON;
     }
     torsio_scenario tmp = *sc;
@@ -660,12 +649,12 @@ int torsio_scenario_from_json(const char *text, torsio_scenario *sc, char *msg, 
 int torsio_scenario_load(const char *path, torsio_scenario *sc, char *msg, size_t msg_len)
 {
     if (!path || !sc) {
-        emsg(msg, msg_len, "NULL argument");
+        sim_msg(msg, msg_len, "NULL argument");
         return TORSIO_SIM_ERR_ARG;
     }
     FILE *f = fopen(path, "rb");
     if (!f) {
-        emsg(msg, msg_len, "%s: %s", path, strerror(errno));
+        sim_msg(msg, msg_len, "%s: %s", path, strerror(errno));
         return TORSIO_SIM_ERR_IO;
     }
     size_t cap = 4096, n = 0;
@@ -675,7 +664,7 @@ int torsio_scenario_load(const char *path, torsio_scenario *sc, char *msg, size_
             if (cap > (64u << 20)) {
                 free(buf);
                 fclose(f);
-                emsg(msg, msg_len, "%s: larger than 64 MiB", path);
+                sim_msg(msg, msg_len, "%s: larger than 64 MiB", path);
                 return TORSIO_SIM_ERR_IO;
             }
             char *nb = realloc(buf, cap * 2);
@@ -695,12 +684,12 @@ int torsio_scenario_load(const char *path, torsio_scenario *sc, char *msg, size_
     int err = ferror(f);
     fclose(f);
     if (!buf) {
-        emsg(msg, msg_len, "out of memory");
+        sim_msg(msg, msg_len, "out of memory");
         return TORSIO_SIM_ERR_NOMEM;
     }
     if (err) {
         free(buf);
-        emsg(msg, msg_len, "%s: read error", path);
+        sim_msg(msg, msg_len, "%s: read error", path);
         return TORSIO_SIM_ERR_IO;
     }
     buf[n] = '\0';
@@ -708,7 +697,7 @@ int torsio_scenario_load(const char *path, torsio_scenario *sc, char *msg, size_
     int rc = torsio_scenario_from_json(buf, sc, inner, sizeof inner);
     free(buf);
     if (rc)
-        emsg(msg, msg_len, "%s: %s", path, inner);
+        sim_msg(msg, msg_len, "%s: %s", path, inner);
     return rc;
 }
 
