@@ -1,6 +1,6 @@
 /* `torsio demo`: the seed scenario of MODEL.md §9 for the Level family (1, 0.75, 0.5, 0.25, 0)
  * with the slow protection, and Levels 0.25 and 0 with the fast one; a short report against the
- * reference figures of MODEL.md §4 and §9, the detector hook (demo_detect.c), and the figures. */
+ * reference figures of MODEL.md §4 and §9, the detector on each run (demo_detect.c), the figures. */
 #define _POSIX_C_SOURCE 200809L
 #include "commands.h"
 #include "demo_detect.h"
