@@ -12,6 +12,12 @@ add_executable(detector_explore explore.c)
 target_link_libraries(detector_explore PRIVATE ${DET_LIBS})
 torsio_test(detector_acceptance SOURCES acceptance.c LIBS ${DET_LIBS} TIMEOUT 300)
 torsio_test(detector_stream SOURCES stream.c LIBS ${DET_LIBS} TIMEOUT 600)
+# The 24 h stream of issue 4 (4.3e8 samples, ~40 s); too slow under the sanitizers, where the 1 h
+# run above stands for it.
+if(NOT TORSIO_SANITIZE)
+  add_test(NAME detector_stream24 COMMAND detector_stream 24)
+  set_tests_properties(detector_stream24 PROPERTIES TIMEOUT 900)
+endif()
 
 # On simulator traces (sim/ library): only when it is part of the build.
 if(TARGET torsio_sim)

@@ -1,15 +1,22 @@
-/* A 1 h stream at 5 kHz (1.8e7 samples, faster than real time) gives the same events fed in
- * 4096-sample chunks and in random chunks of 1..4096, every burst is flagged, nothing else is,
- * and the state size stays what it was after create. (The 24 h version is bench/detect_stream24,
- * run by hand.) */
+/* A long stream at 5 kHz (default 1 h = 1.8e7 samples; `detector_stream 24` for the 24 h run of
+ * issue 4, 4.3e8 samples, registered as detector_stream24 outside sanitizer builds), faster than
+ * real time, gives the same events fed in 4096-sample chunks and in random chunks of 1..4096,
+ * every burst is flagged, nothing else is, and the state size stays what it was after create.
+ * (bench/detect_stream24 times the same run.) */
 #include "stream.h"
 #include "check.h"
 
+#include <stdlib.h>
+
 #define CAP 4096
 
-int main(void)
+int main(int argc, char **argv)
 {
-    const double fs = 5000.0, hours = 1.0;
+    const double fs = 5000.0, hours = argc > 1 ? atof(argv[1]) : 1.0;
+    if (!(hours > 0.0 && hours <= 48.0)) {
+        fprintf(stderr, "usage: detector_stream [hours in (0, 48]]\n");
+        return 2;
+    }
     const int64_t total = (int64_t)(hours * 3600.0 * fs);
     torsio_detect_config c;
     torsio_detect_config_default(&c);
