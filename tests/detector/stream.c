@@ -72,8 +72,9 @@ int main(int argc, char **argv)
         if (!(t >= 150.0 && t < 152.5))
             other++;
     }
-    printf("1 h stream: %zu events, %d/%d bursts flagged, %d raised outside bursts, state %zu B\n",
-           na, hit, bursts, other, sb0);
+    printf(
+        "%.4g h stream: %zu events, %d/%d bursts flagged, %d raised outside bursts, state %zu B\n",
+        hours, na, hit, bursts, other, sb0);
     CHECK(hit == bursts, "bursts flagged %d/%d", hit, bursts);
     CHECK(other == 0, "%d flags outside the bursts", other);
     torsio_detect_destroy(a);
