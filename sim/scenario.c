@@ -356,6 +356,12 @@ static int get_points(const cJSON *arr, const char *key, torsio_scenario *sc, in
             sim_msg(c->msg, c->len, "adhesion.%s[%d]: value is not finite", key, k);
             return TORSIO_SIM_ERR_NONFINITE;
         }
+        /* Checked here as well as in validation, so that the message names the key the user
+         * wrote ("both" is stored as left and right). */
+        if (!(L >= 0.0 && L <= 1.0)) {
+            sim_msg(c->msg, c->len, "adhesion.%s[%d]: Level %g is outside [0, 1]", key, k, L);
+            return TORSIO_SIM_ERR_RANGE;
+        }
         sc->points[w][k].at = at;
         sc->points[w][k].level = L;
     }

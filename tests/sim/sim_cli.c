@@ -93,7 +93,9 @@ int main(int argc, char **argv)
     write_file("unknown.json", "{\"duration\": 2, \"bogus_key\": 1}");
     EXPECT("sim unknown.json -o x.flac", 1, "bogus_key");
     write_file("level.json", "{\"adhesion\": {\"both\": [[0, 1], [1, 1.7]]}}");
-    EXPECT("sim level.json -o x.flac", 1, "adhesion.left[1]");
+    EXPECT("sim level.json -o x.flac", 1, "adhesion.both[1]");
+    write_file("level_r.json", "{\"adhesion\": {\"right\": [[0, 1], [1, -0.2]]}}");
+    EXPECT("sim level_r.json -o x.flac", 1, "adhesion.right[1]");
     write_file("neg.json", "{\"duration\": -1}");
     EXPECT("sim neg.json -o x.flac", 1, "duration");
     write_file("rate.json", "{\"sensors\": {\"fs\": 5e7}}");
