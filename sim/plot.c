@@ -196,8 +196,11 @@ int sim_plot_family(const char *cmd, const torsio_trace *const *t, int n_tr, con
     gp_escape(pesc, sizeof pesc, tmp);
     size_t cap = 65536, n = 0;
     char *s = malloc(cap);
-    if (!s)
+    if (!s) {
+        for (int k = 0; k < n_tr; k++)
+            remove(dat[k]);
         return -1;
+    }
     n += (size_t)snprintf(s + n, cap - n,
                           "set terminal pngcairo size 1200,1100 font \",10\"\n"
                           "set output \"%s\"\nset multiplot layout 3,1 title \"%s\"\n"
