@@ -13,6 +13,7 @@ endif()
 option(TORSIO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TORSIO_WERROR "Treat warnings as errors" OFF)
 option(TORSIO_BENCH "Build the benchmarks in bench/ (never registered with ctest)" OFF)
+option(TORSIO_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; ./run fuzz)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TorsioWarnings)
@@ -26,6 +27,15 @@ pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense
              sunmatrixband sunlinsolband)
 
+if(TORSIO_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "TORSIO_FUZZ needs clang (cmake -DCMAKE_C_COMPILER=clang)")
+  endif()
+  # Everything instrumented for coverage and checked; libFuzzer's main only in the fuzz targets.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(TORSIO_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
@@ -45,4 +55,8 @@ add_subdirectory(bench)
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)
+endif()
+# Fuzz targets: libFuzzer binaries in a TORSIO_FUZZ build, corpus replays under ctest otherwise.
+if(TORSIO_FUZZ OR BUILD_TESTING)
+  add_subdirectory(tests/fuzz)
 endif()
