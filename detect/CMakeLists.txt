@@ -20,6 +20,15 @@ target_link_libraries(torsio_detect PRIVATE PkgConfig::FFTW3 PkgConfig::LAPACKE 
                                     PUBLIC m)
 torsio_strict(torsio_detect)
 
+# The same library as a shared object, for the Python package (python/): the static archive whole,
+# plus the struct-layout table the binding checks itself against. Not installed with the C
+# library (a consumer linking -ltorsio_detect keeps getting the static one); pip bundles it.
+add_library(torsio_detect_shared SHARED ${PROJECT_SOURCE_DIR}/python/abi/layout.c)
+set_target_properties(torsio_detect_shared PROPERTIES OUTPUT_NAME torsio_detect)
+target_link_libraries(torsio_detect_shared PRIVATE $<LINK_LIBRARY:WHOLE_ARCHIVE,torsio_detect>)
+target_link_options(torsio_detect_shared PRIVATE -Wl,--no-undefined)
+torsio_strict(torsio_detect_shared)
+
 # Command-line parts of the detect component (they print and plot: not in the library).
 file(GLOB TORSIO_DETECT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.c)
 add_library(torsio_detect_cli STATIC ${TORSIO_DETECT_CLI_SOURCES})

@@ -1,0 +1,90 @@
+"""torsio.modes against `torsio modes --json` (the same library call, printed by the program),
+and the layout check of the ctypes mirrors against the struct table compiled into the library."""
+
+import ctypes
+import json
+
+import pytest
+
+import torsio
+from torsio import _lib
+from conftest import run_torsio
+
+CASES = [
+    ((), {}),
+    (("worn",), {"drive": "worn"}),
+    (("--creep", "0.1"), {"creep": 0.1}),
+    (("--damping", "-500", "--electrical", "--speed", "20"),
+     {"damping": -500, "electrical": True, "speed": 20}),
+    (("--creep", "0.004,0.002", "--level", "0.3"), {"creep": (0.004, 0.002), "level": 0.3}),
+]
+
+
+@pytest.mark.parametrize("args,kw", CASES)
+def test_modes_as_the_program_prints_them(args, kw):
+    cli = json.loads(run_torsio("modes", *args, "--json").stdout)
+    py = torsio.modes(**kw)
+    assert py.keys() == cli.keys()
+    assert py["drive"] == cli["drive"] and py["wheelset_index"] == cli["wheelset_index"]
+    assert py["contact_damping"] == pytest.approx(cli["contact_damping"], rel=1e-12)
+    assert len(py["modes"]) == len(cli["modes"]) >= 3
+    for a, b in zip(py["modes"], cli["modes"]):
+        for k in ("freq_hz", "zeta", "sigma"):
+            assert a[k] == pytest.approx(b[k], rel=1e-12, abs=1e-15)
+        assert a["energy"] == pytest.approx(b["energy"], rel=1e-12, abs=1e-15)
+        for d in a["shape"]:
+            assert a["shape"][d] == pytest.approx(b["shape"][d], rel=1e-12, abs=1e-15)
+    for k in ("wheelset_freq_hz", "wheelset_zeta", "rotor_speed_per_kNm", "iq_A_per_kNm"):
+        assert py[k] == pytest.approx(cli[k], rel=1e-12)
+
+
+def test_modes_physics_and_errors(tmp_path):
+    new, worn = torsio.modes(), torsio.modes("worn")
+    # Lighter (worn) wheels stiffen the wheelset mode: 52.86 -> 65.11 Hz.
+    assert 50 < new["wheelset_freq_hz"] < 56 and 62 < worn["wheelset_freq_hz"] < 68
+    assert torsio.modes(creep=0.1)["wheelset_zeta"] < 0 < new["wheelset_zeta"]
+    with pytest.raises(ValueError, match="exclude"):
+        torsio.modes(creep=0.1, damping=1.0)
+    with pytest.raises(ValueError, match="level"):
+        torsio.modes(level=2)
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"base": "default", "chain": {"J_R": "heavy"}}')
+    with pytest.raises(torsio.TorsioError, match=r"chain\.J_R") as e:
+        torsio.modes(bad)
+    cli = run_torsio("modes", bad, check=False)
+    assert cli.returncode == 1 and str(e.value).split(": ", 1)[1] in cli.stderr
+
+
+def test_layout_matches_the_library():
+    lib = _lib.load()
+    table = _lib.read_layout(lib)
+    assert _lib.layout_mismatches(table) == []
+    for name, cls in _lib.MIRRORS.items():
+        assert table[name][0] == ctypes.sizeof(cls)
+    assert table["torsio_drive.name"] == (0, 64)
+
+
+def test_layout_check_catches_a_changed_struct():
+    """A mirror that drifted from the header (a field moved, one missing, one too many) is
+    reported, field by field."""
+    table = _lib.read_layout(_lib.load())
+    f = list(_lib.Event._fields_)
+
+    def mirror(fields):
+        return type("Event", (ctypes.Structure,), {"_fields_": fields})
+
+    swapped = mirror([f[0], f[2], f[1]] + f[3:])
+    missing = mirror(f[:-1])
+    extra = mirror(f + [("flags", ctypes.c_uint)])
+    old = _lib.MIRRORS["torsio_event"]
+    try:
+        for m, want in ((swapped, "torsio_event.kind: offset/size 8/4 in C, 12/4 here"),
+                        (missing, "torsio_event.confidence: in C, missing here"),
+                        (extra, "torsio_event.flags: not in the library's layout table")):
+            _lib.MIRRORS["torsio_event"] = m
+            bad = _lib.layout_mismatches(table)
+            assert want in bad, bad
+    finally:
+        _lib.MIRRORS["torsio_event"] = old
+    # The size rows differ too: a reordered field with padding changes the struct's size.
+    assert ctypes.sizeof(old) == table["torsio_event"][0]
