@@ -37,6 +37,7 @@ add_compile_definitions(_DEFAULT_SOURCE)
 add_compile_definitions(TORSIO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 add_subdirectory(detect)
+add_subdirectory(trace)
 add_subdirectory(sim)
 add_subdirectory(datasets)
 add_subdirectory(cli)

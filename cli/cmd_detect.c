@@ -7,8 +7,8 @@
 #define _POSIX_C_SOURCE 200809L
 #include "commands.h"
 #include "phases.h"
-#include "recording.h"
 #include "torsio/detect.h"
+#include "torsio/recording.h"
 #include "util.h"
 
 #include <errno.h>

@@ -1,16 +1,16 @@
 # sim/: the nonlinear drive-chain model of MODEL.md integrated with CVODE, sensors, truth and
-# labels, trace files (libsndfile + sidecar JSON). torsio_sim is the in-process library (header
+# labels, written as traces through trace/ (torsio_trace). torsio_sim is the in-process library (header
 # include/torsio/sim.h) that datasets/, bench/ and tests link; torsio_sim_cli holds the
 # subcommands sim, plot and demo for the torsio program.
-add_library(torsio_sim STATIC model.c scenario.c run.c post.c trace.c)
+add_library(torsio_sim STATIC model.c scenario.c run.c post.c write.c)
 add_library(torsio::sim ALIAS torsio_sim)
 target_include_directories(torsio_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(Threads REQUIRED)
 target_link_libraries(torsio_sim
-  PUBLIC torsio_detect
+  PUBLIC torsio_detect torsio_trace
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
-          SUNDIALS::sunlinsoldense_shared PkgConfig::FFTW3 PkgConfig::SNDFILE PkgConfig::CJSON
+          SUNDIALS::sunlinsoldense_shared PkgConfig::FFTW3 PkgConfig::CJSON
           Threads::Threads m)
 # fftw_make_planner_thread_safe() lives in libfftw3_threads, which the fftw3 .pc does not list.
 find_library(TORSIO_FFTW3_THREADS fftw3_threads)

@@ -14,7 +14,7 @@ endfunction()
 set(TORSIO_EXE $<TARGET_FILE:torsio>)
 set(TORSIO_TEST_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
-foreach(sub detect sim detector datasets bench cli)
+foreach(sub detect trace sim detector datasets bench cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()

@@ -6,9 +6,6 @@ set(CLI_DIR ${PROJECT_SOURCE_DIR}/cli)
 torsio_test(cli_phases SOURCES phases_test.c ${CLI_DIR}/phases.c LIBS m TIMEOUT 60)
 target_include_directories(cli_phases PRIVATE ${CLI_DIR})
 
-torsio_test(cli_recording SOURCES recording_test.c ${CLI_DIR}/recording.c
-            LIBS torsio_cliutil PkgConfig::SNDFILE PkgConfig::CJSON m TIMEOUT 60)
-
 # Tests that run the real program: its path is compiled in.
 torsio_test(cli_program SOURCES program_test.c LIBS PkgConfig::SNDFILE m TIMEOUT 120)
 target_compile_definitions(cli_program PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")

@@ -12,6 +12,7 @@
 #define TORSIO_SIM_H
 
 #include "torsio/drive.h"
+#include "torsio/trace.h"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -205,17 +206,9 @@ char *torsio_scenario_to_json(const torsio_scenario *sc);
 
 /* ---- result ------------------------------------------------------------------------------ */
 
-typedef enum torsio_label_kind {
-    TORSIO_LABEL_SLIP = 0,
-    TORSIO_LABEL_TORSION = 1
-} torsio_label_kind;
-
-typedef struct torsio_sim_label {
-    int kind;             /* enum torsio_label_kind */
-    double start, end;    /* [s] */
-    int64_t start_sample; /* first sample inside */
-    int64_t end_sample;   /* one past the last sample inside */
-} torsio_sim_label;
+/* Labels (kind TORSIO_LABEL_SLIP or _TORSION, start/end [s], start_sample first inside,
+ * end_sample one past the last) are the trace library's. */
+typedef torsio_trace_label torsio_sim_label;
 
 typedef struct torsio_sim_stats {
     long steps, rhs_evals, jac_evals, rhs_evals_jac, nonlin_iters, nonlin_fails, err_fails;
@@ -297,36 +290,12 @@ void torsio_sim_result_free(torsio_sim_result *r);
  * by ".json". FLAC holds at most 8 channels per file: further channels go to "<stem>.aux1.flac",
  * "<stem>.aux2.flac", ... listed in the sidecar under "extra_files" (the main file's channels are
  * "channels"). Everything is written to temporary names and renamed at the end; on failure nothing
- * is left. Returns 0 or a code with msg. */
+ * is left. The layout is the trace library's (torsio_trace_write); this adds the simulator's
+ * metadata to the sidecar. Returns 0 or a code with msg. */
 int torsio_sim_write(const torsio_sim_result *r, const char *path, char *msg, size_t msg_len);
 
-/* Sidecar path for a trace path (extension replaced by .json). Returns 0, -1 if it does not fit. */
-int torsio_trace_sidecar_path(const char *path, char *out, size_t len);
-
-/* A trace read back: every channel of the main file and extra files, in physical units. */
-typedef struct torsio_trace {
-    double fs;
-    int64_t frames;
-    int n_channels;
-    char (*names)[32]; /* n_channels names */
-    char (*units)[16]; /* n_channels units */
-    float **data;      /* n_channels arrays of frames */
-    int n_labels;
-    torsio_sim_label *labels;
-    double antislip_detect_time; /* NaN if none or absent */
-    double level_after;          /* Level of the left wheel at the end of the schedule (NaN if
-                                    unknown), for legends */
-    double peak_slip_velocity;   /* from "truth", NaN if absent */
-    double mode_freq;
-    double peak_axle_amp;
-} torsio_trace;
-
-/* Read a trace (audio through libsndfile plus its sidecar). Returns 0 and a new trace, or a code
- * and msg. Free with torsio_trace_free (NULL is a no-op). */
-int torsio_trace_read(const char *path, torsio_trace **out, char *msg, size_t msg_len);
-void torsio_trace_free(torsio_trace *t);
-/* The data of a channel by name, or NULL. */
-const float *torsio_trace_channel(const torsio_trace *t, const char *name);
+/* Reading traces (torsio_trace_read, torsio_trace_channel, ...) and the sidecar path are in
+ * torsio/trace.h. */
 
 #ifdef __cplusplus
 }

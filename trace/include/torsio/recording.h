@@ -1,4 +1,4 @@
-/* Streaming readers of recorded currents for `torsio detect`: any libsndfile format (WAV, FLAC,
+/* Streaming readers of recorded currents (library torsio_trace), for `torsio detect` and others: any libsndfile format (WAV, FLAC,
  * ...) with the optional torsio sidecar JSON next to it, CSV with a header line and an optional
  * time column, and raw little-endian float32 interleaved frames (stdin "-", or *.f32 / *.raw).
  * Every reader delivers blocks of interleaved frames in physical units and never holds more than
@@ -9,8 +9,8 @@
  * "sample_rate":Hz, "channels":[{"name":..,"unit":..,"scale":S},..], "labels":[..]}); a physical
  * value is libsndfile's normalised sample times the channel's scale (or times the --scale option
  * without a sidecar). */
-#ifndef TORSIO_CLI_RECORDING_H
-#define TORSIO_CLI_RECORDING_H
+#ifndef TORSIO_RECORDING_H
+#define TORSIO_RECORDING_H
 
 #include <stddef.h>
 #include <stdint.h>

@@ -1,10 +1,10 @@
-/* Readers of recorded currents (cli/recording.h): WAV and FLAC written here with libsndfile, with
+/* Readers of recorded currents (torsio/recording.h, library torsio_trace): WAV and FLAC written here with libsndfile, with
  * and without the torsio sidecar (naming, scales, labels), CSV with and without a time column, raw
  * float32; values come back in physical units block by block, whatever the block size; channels
  * are found by name and index; malformed input gets a message that names the problem. */
 #define _POSIX_C_SOURCE 200809L
 #include "check.h"
-#include "recording.h"
+#include "torsio/recording.h"
 
 #include <math.h>
 #include <sndfile.h>

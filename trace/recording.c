@@ -1,11 +1,10 @@
-/* Streaming readers of recorded currents (see recording.h): libsndfile for audio containers
+/* Streaming readers of recorded currents (see torsio/recording.h): libsndfile for audio containers
  * (sf_readf_float block by block; truncation found from libsndfile's header log and a short
  * read), a line-by-line CSV parser whose time column is checked for uniform spacing against the
  * rate it implies, and raw little-endian float32 frames for live piping. The sidecar JSON is
  * DESIGN.md's trace sidecar, read with cJSON. */
 #define _POSIX_C_SOURCE 200809L
-#include "recording.h"
-#include "util.h"
+#include "trace_internal.h"
 
 #include <cjson/cJSON.h>
 #include <ctype.h>
@@ -60,17 +59,6 @@ struct torsio_recording {
     size_t npend, ipend;
 };
 
-static void fail(char *msg, size_t len, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static void fail(char *msg, size_t len, const char *fmt, ...)
-{
-    if (!msg || !len)
-        return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(msg, len, fmt, ap);
-    va_end(ap);
-}
-
 void torsio_rec_close(torsio_recording *r)
 {
     if (!r)
@@ -107,7 +95,7 @@ static char *slurp(const char *path, long max, char *msg, size_t len)
 {
     FILE *f = fopen(path, "rb");
     if (!f) {
-        fail(msg, len, "cannot open sidecar %s: %s", path, strerror(errno));
+        trace_msg(msg, len, "cannot open sidecar %s: %s", path, strerror(errno));
         return NULL;
     }
     char *buf = NULL;
@@ -115,7 +103,8 @@ static char *slurp(const char *path, long max, char *msg, size_t len)
     if (fseek(f, 0, SEEK_END) == 0 && (n = ftell(f)) >= 0 && n <= max && fseek(f, 0, SEEK_SET) == 0)
         buf = malloc((size_t)n + 1);
     if (!buf || fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        fail(msg, len, "cannot read sidecar %s%s", path, n > max ? ": larger than 64 MiB" : "");
+        trace_msg(msg, len, "cannot read sidecar %s%s", path,
+                  n > max ? ": larger than 64 MiB" : "");
         free(buf);
         fclose(f);
         return NULL;
@@ -187,7 +176,7 @@ static int read_sidecar(torsio_recording *r, const char *spath, char *msg, size_
     if (!j) {
         const char *at = cJSON_GetErrorPtr();
         long off = at && at >= text ? (long)(at - text) : -1;
-        fail(msg, len, "sidecar %s: malformed JSON near byte %ld", spath, off);
+        trace_msg(msg, len, "sidecar %s: malformed JSON near byte %ld", spath, off);
         free(text);
         return -1;
     }
@@ -197,31 +186,31 @@ static int read_sidecar(torsio_recording *r, const char *spath, char *msg, size_
     const cJSON *chans = cJSON_GetObjectItemCaseSensitive(j, "channels");
     const cJSON *sr = cJSON_GetObjectItemCaseSensitive(j, "sample_rate");
     if (!cJSON_IsObject(j)) {
-        fail(msg, len, "sidecar %s: not a JSON object", spath);
+        trace_msg(msg, len, "sidecar %s: not a JSON object", spath);
         goto done;
     }
     if (!cJSON_IsString(fmt) || strcmp(fmt->valuestring, "torsio-trace") != 0) {
-        fail(msg, len,
-             "sidecar %s: \"format\" is not \"torsio-trace\" (use --no-sidecar to ignore it)",
-             spath);
+        trace_msg(msg, len,
+                  "sidecar %s: \"format\" is not \"torsio-trace\" (use --no-sidecar to ignore it)",
+                  spath);
         goto done;
     }
     if (sr && (!cJSON_IsNumber(sr) || !(sr->valuedouble > 0.0))) {
-        fail(msg, len, "sidecar %s: \"sample_rate\" is not a positive number", spath);
+        trace_msg(msg, len, "sidecar %s: \"sample_rate\" is not a positive number", spath);
         goto done;
     }
     if (sr && fabs(sr->valuedouble - r->rate) > 1e-9 * r->rate) {
-        fail(msg, len, "sidecar %s: \"sample_rate\" %g Hz, but the audio file says %g Hz", spath,
-             sr->valuedouble, r->rate);
+        trace_msg(msg, len, "sidecar %s: \"sample_rate\" %g Hz, but the audio file says %g Hz",
+                  spath, sr->valuedouble, r->rate);
         goto done;
     }
     if (!cJSON_IsArray(chans)) {
-        fail(msg, len, "sidecar %s: \"channels\" is missing or not an array", spath);
+        trace_msg(msg, len, "sidecar %s: \"channels\" is missing or not an array", spath);
         goto done;
     }
     if (cJSON_GetArraySize(chans) != r->nch) {
-        fail(msg, len, "sidecar %s: \"channels\" lists %d channels, the audio file has %d", spath,
-             cJSON_GetArraySize(chans), r->nch);
+        trace_msg(msg, len, "sidecar %s: \"channels\" lists %d channels, the audio file has %d",
+                  spath, cJSON_GetArraySize(chans), r->nch);
         goto done;
     }
     int k = 0;
@@ -231,12 +220,13 @@ static int read_sidecar(torsio_recording *r, const char *spath, char *msg, size_
         const cJSON *nm = cJSON_GetObjectItemCaseSensitive(c, "name");
         const cJSON *sc = cJSON_GetObjectItemCaseSensitive(c, "scale");
         if (!cJSON_IsObject(c) || !cJSON_IsString(nm) || !nm->valuestring[0]) {
-            fail(msg, len, "sidecar %s: channels[%d] has no \"name\" string", spath, k);
+            trace_msg(msg, len, "sidecar %s: channels[%d] has no \"name\" string", spath, k);
             goto done;
         }
         if (sc && (!cJSON_IsNumber(sc) || !isfinite(sc->valuedouble) || sc->valuedouble == 0.0)) {
-            fail(msg, len, "sidecar %s: channels[%d] (\"%s\"): \"scale\" is not a non-zero number",
-                 spath, k, nm->valuestring);
+            trace_msg(msg, len,
+                      "sidecar %s: channels[%d] (\"%s\"): \"scale\" is not a non-zero number",
+                      spath, k, nm->valuestring);
             goto done;
         }
         snprintf(r->names[k], sizeof r->names[k], "%s", nm->valuestring);
@@ -245,7 +235,7 @@ static int read_sidecar(torsio_recording *r, const char *spath, char *msg, size_
     }
     const cJSON *labels = cJSON_GetObjectItemCaseSensitive(j, "labels");
     if (labels && !cJSON_IsArray(labels)) {
-        fail(msg, len, "sidecar %s: \"labels\" is not an array", spath);
+        trace_msg(msg, len, "sidecar %s: \"labels\" is not an array", spath);
         goto done;
     }
     if (labels)
@@ -253,7 +243,7 @@ static int read_sidecar(torsio_recording *r, const char *spath, char *msg, size_
     const cJSON *drive = cJSON_GetObjectItemCaseSensitive(j, "drive");
     if (drive && !cJSON_IsNull(drive)) {
         if (!cJSON_IsObject(drive)) {
-            fail(msg, len, "sidecar %s: \"drive\" is not an object", spath);
+            trace_msg(msg, len, "sidecar %s: \"drive\" is not an object", spath);
             goto done;
         }
         r->drive_json = cJSON_PrintUnformatted(drive);
@@ -281,8 +271,8 @@ static int open_snd(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     memset(&info, 0, sizeof info);
     r->sf = sf_open(r->path, SFM_READ, &info);
     if (!r->sf) {
-        fail(msg, len, "%s: not a readable audio file (libsndfile: %s)", r->path,
-             sf_strerror(NULL));
+        trace_msg(msg, len, "%s: not a readable audio file (libsndfile: %s)", r->path,
+                  sf_strerror(NULL));
         return -1;
     }
     SF_FORMAT_INFO fi;
@@ -296,16 +286,16 @@ static int open_snd(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
         *p = (char)toupper((unsigned char)*p);
 
     if (info.channels <= 0 || info.channels > TORSIO_REC_MAX_CHANNELS) {
-        fail(msg, len, "%s: %d channels (a recording has 1 to %d)", r->path, info.channels,
-             TORSIO_REC_MAX_CHANNELS);
+        trace_msg(msg, len, "%s: %d channels (a recording has 1 to %d)", r->path, info.channels,
+                  TORSIO_REC_MAX_CHANNELS);
         return -1;
     }
     if (info.samplerate <= 0) {
-        fail(msg, len, "%s: sample rate %d Hz in the header", r->path, info.samplerate);
+        trace_msg(msg, len, "%s: sample rate %d Hz in the header", r->path, info.samplerate);
         return -1;
     }
     if (info.frames == 0) {
-        fail(msg, len, "%s: no samples (0 frames)", r->path);
+        trace_msg(msg, len, "%s: no samples (0 frames)", r->path);
         return -1;
     }
     /* libsndfile reads a cut-off WAV/AIFF up to the cut and notes "data : N (should be M)" in
@@ -319,14 +309,15 @@ static int open_snd(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
             *nl = '\0';
         if ((strncmp(ln, "data", 4) == 0 || strncmp(ln, "SSND", 4) == 0) &&
             strstr(ln, "should be")) {
-            fail(msg, len, "%s: truncated (header announces more data than the file holds: %s)",
-                 r->path, ln);
+            trace_msg(msg, len,
+                      "%s: truncated (header announces more data than the file holds: %s)", r->path,
+                      ln);
             return -1;
         }
         ln = nl ? nl + 1 : NULL;
     }
     if (alloc_channels(r, info.channels) != 0) {
-        fail(msg, len, "%s: out of memory", r->path);
+        trace_msg(msg, len, "%s: out of memory", r->path);
         return -1;
     }
     r->rate = (double)info.samplerate; /* the sidecar is checked against the header */
@@ -358,13 +349,13 @@ static long read_snd(torsio_recording *r, float *buf, size_t max, char *msg, siz
     if (n == 0 || (size_t)n < max) {
         int e = sf_error(r->sf);
         if (e != SF_ERR_NO_ERROR) {
-            fail(msg, len, "%s: read error after %lld frames: %s", r->path, (long long)(r->pos + n),
-                 sf_strerror(r->sf));
+            trace_msg(msg, len, "%s: read error after %lld frames: %s", r->path,
+                      (long long)(r->pos + n), sf_strerror(r->sf));
             return -1;
         }
         if (n == 0 && r->frames >= 0 && r->pos < r->frames) {
-            fail(msg, len, "%s: truncated: %lld of %lld frames", r->path, (long long)r->pos,
-                 (long long)r->frames);
+            trace_msg(msg, len, "%s: truncated: %lld of %lld frames", r->path, (long long)r->pos,
+                      (long long)r->frames);
             return -1;
         }
     }
@@ -384,7 +375,7 @@ static long read_raw(torsio_recording *r, float *buf, size_t max, char *msg, siz
     if (want > r->raw_cap) {
         unsigned char *p = realloc(r->raw, want);
         if (!p) {
-            fail(msg, len, "%s: out of memory", r->path);
+            trace_msg(msg, len, "%s: out of memory", r->path);
             return -1;
         }
         r->raw = p;
@@ -398,12 +389,13 @@ static long read_raw(torsio_recording *r, float *buf, size_t max, char *msg, siz
         got += k;
     }
     if (ferror(r->fp)) {
-        fail(msg, len, "%s: read error: %s", r->path, strerror(errno));
+        trace_msg(msg, len, "%s: read error: %s", r->path, strerror(errno));
         return -1;
     }
     if (got % fbytes != 0) {
-        fail(msg, len, "%s: truncated: %zu bytes at the end are not a whole frame of %d float32",
-             r->path, got % fbytes, r->nch);
+        trace_msg(msg, len,
+                  "%s: truncated: %zu bytes at the end are not a whole frame of %d float32",
+                  r->path, got % fbytes, r->nch);
         return -1;
     }
     size_t n = got / fbytes;
@@ -494,8 +486,8 @@ static int csv_row(torsio_recording *r, char *line, float *out, double *t, char 
     char *f[TORSIO_REC_MAX_CHANNELS + 2];
     int n = csv_split(line, r->delim, f, TORSIO_REC_MAX_CHANNELS + 2);
     if (n != r->ncols) {
-        fail(msg, len, "%s: line %ld has %d fields, the header has %d", r->path, r->lineno, n,
-             r->ncols);
+        trace_msg(msg, len, "%s: line %ld has %d fields, the header has %d", r->path, r->lineno, n,
+                  r->ncols);
         return -1;
     }
     int k = 0;
@@ -503,13 +495,13 @@ static int csv_row(torsio_recording *r, char *line, float *out, double *t, char 
         char *s = trim(f[c]);
         double v;
         if (parse_num(s, &v) != 0) {
-            fail(msg, len, "%s: line %ld, column %d (\"%s\"): '%.40s' is not a number", r->path,
-                 r->lineno, c + 1, c == r->tcol ? "time" : r->names[k], s);
+            trace_msg(msg, len, "%s: line %ld, column %d (\"%s\"): '%.40s' is not a number",
+                      r->path, r->lineno, c + 1, c == r->tcol ? "time" : r->names[k], s);
             return -1;
         }
         if (c == r->tcol) {
             if (!isfinite(v)) {
-                fail(msg, len, "%s: line %ld: time '%s' is not finite", r->path, r->lineno, s);
+                trace_msg(msg, len, "%s: line %ld: time '%s' is not finite", r->path, r->lineno, s);
                 return -1;
             }
             *t = v;
@@ -524,10 +516,10 @@ static int csv_check_time(torsio_recording *r, int64_t index, double t, char *ms
 {
     double want = r->t0 + (double)index * r->dt;
     if (fabs(t - want) > TIME_TOL * r->dt) {
-        fail(msg, len,
-             "%s: line %ld: time %.9g s is off the uniform grid (expected %.9g s at %g Hz): "
-             "non-uniform time column (gap, jitter or wrong --rate)",
-             r->path, r->lineno, t, want, r->rate);
+        trace_msg(msg, len,
+                  "%s: line %ld: time %.9g s is off the uniform grid (expected %.9g s at %g Hz): "
+                  "non-uniform time column (gap, jitter or wrong --rate)",
+                  r->path, r->lineno, t, want, r->rate);
         return -1;
     }
     return 0;
@@ -538,13 +530,13 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     snprintf(r->format, sizeof r->format, "CSV");
     r->fp = fopen(r->path, "r");
     if (!r->fp) {
-        fail(msg, len, "cannot open %s: %s", r->path, strerror(errno));
+        trace_msg(msg, len, "cannot open %s: %s", r->path, strerror(errno));
         return -1;
     }
     r->close_fp = 1;
     char *h = csv_line(r);
     if (!h) {
-        fail(msg, len, "%s: empty CSV (no header line)", r->path);
+        trace_msg(msg, len, "%s: empty CSV (no header line)", r->path);
         return -1;
     }
     if ((unsigned char)h[0] == 0xEF && (unsigned char)h[1] == 0xBB && (unsigned char)h[2] == 0xBF)
@@ -553,7 +545,7 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     char *f[TORSIO_REC_MAX_CHANNELS + 2];
     int n = csv_split(h, r->delim, f, TORSIO_REC_MAX_CHANNELS + 2);
     if (n > TORSIO_REC_MAX_CHANNELS + 1) {
-        fail(msg, len, "%s: %d columns (at most %d)", r->path, n, TORSIO_REC_MAX_CHANNELS + 1);
+        trace_msg(msg, len, "%s: %d columns (at most %d)", r->path, n, TORSIO_REC_MAX_CHANNELS + 1);
         return -1;
     }
     r->ncols = n;
@@ -565,24 +557,24 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
         if (parse_num(f[c], &v) == 0)
             numeric++;
         if (!f[c][0]) {
-            fail(msg, len, "%s: header column %d has no name", r->path, c + 1);
+            trace_msg(msg, len, "%s: header column %d has no name", r->path, c + 1);
             return -1;
         }
         if (r->tcol < 0 && is_time_name(f[c]))
             r->tcol = c;
     }
     if (numeric == n) {
-        fail(msg, len, "%s: line %ld is numeric: a CSV needs a header line with column names",
-             r->path, r->lineno);
+        trace_msg(msg, len, "%s: line %ld is numeric: a CSV needs a header line with column names",
+                  r->path, r->lineno);
         return -1;
     }
     int nch = n - (r->tcol >= 0);
     if (nch < 1) {
-        fail(msg, len, "%s: no data column besides time", r->path);
+        trace_msg(msg, len, "%s: no data column besides time", r->path);
         return -1;
     }
     if (alloc_channels(r, nch) != 0) {
-        fail(msg, len, "%s: out of memory", r->path);
+        trace_msg(msg, len, "%s: out of memory", r->path);
         return -1;
     }
     for (int c = 0, k = 0; c < n; c++) {
@@ -590,7 +582,8 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
             continue;
         for (int j = 0; j < k; j++)
             if (strcmp(r->names[j], f[c]) == 0) {
-                fail(msg, len, "%s: column name \"%s\" appears twice in the header", r->path, f[c]);
+                trace_msg(msg, len, "%s: column name \"%s\" appears twice in the header", r->path,
+                          f[c]);
                 return -1;
             }
         snprintf(r->names[k++], sizeof r->names[0], "%s", f[c]);
@@ -605,7 +598,7 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     double *times = malloc((size_t)CSV_RATE_ROWS * sizeof *times);
     if (!r->pend || !times) {
         free(times);
-        fail(msg, len, "%s: out of memory", r->path);
+        trace_msg(msg, len, "%s: out of memory", r->path);
         return -1;
     }
     int rc = -1;
@@ -622,20 +615,21 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
         times[r->npend++] = t;
     }
     if (r->npend == 0) {
-        fail(msg, len, "%s: no data rows after the header", r->path);
+        trace_msg(msg, len, "%s: no data rows after the header", r->path);
         goto done;
     }
     if (r->tcol >= 0) {
         for (size_t i = 1; i < r->npend; i++)
             if (!(times[i] > times[i - 1])) {
-                fail(msg, len, "%s: time not increasing at data row %zu (%.9g s after %.9g s)",
-                     r->path, i + 1, times[i], times[i - 1]);
+                trace_msg(msg, len, "%s: time not increasing at data row %zu (%.9g s after %.9g s)",
+                          r->path, i + 1, times[i], times[i - 1]);
                 goto done;
             }
         r->t0 = times[0];
         if (r->dt == 0.0) {
             if (r->npend < 2) {
-                fail(msg, len, "%s: one row cannot give the sample rate: pass --rate", r->path);
+                trace_msg(msg, len, "%s: one row cannot give the sample rate: pass --rate",
+                          r->path);
                 goto done;
             }
             r->dt = (times[r->npend - 1] - times[0]) / (double)(r->npend - 1);
@@ -654,7 +648,7 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
         }
         r->lineno = keep;
     } else if (!(r->rate > 0.0)) {
-        fail(msg, len, "%s: no time column (t or time): pass --rate", r->path);
+        trace_msg(msg, len, "%s: no time column (t or time): pass --rate", r->path);
         goto done;
     }
     rc = 0;
@@ -685,7 +679,7 @@ static long read_csv(torsio_recording *r, float *buf, size_t max, char *msg, siz
         n++;
     }
     if (ferror(r->fp)) {
-        fail(msg, len, "%s: read error: %s", r->path, strerror(errno));
+        trace_msg(msg, len, "%s: read error: %s", r->path, strerror(errno));
         return -1;
     }
     r->pos += (int64_t)n;
@@ -703,31 +697,31 @@ torsio_recording *torsio_rec_open(const char *path, const torsio_rec_opts *opts,
     if (msg && len)
         msg[0] = '\0';
     if (!path || !*path) {
-        fail(msg, len, "no input file");
+        trace_msg(msg, len, "no input file");
         return NULL;
     }
     if (o.rate < 0.0 || !isfinite(o.rate)) {
-        fail(msg, len, "sample rate %g Hz is not positive", o.rate);
+        trace_msg(msg, len, "sample rate %g Hz is not positive", o.rate);
         return NULL;
     }
     torsio_recording *r = calloc(1, sizeof *r);
     if (!r) {
-        fail(msg, len, "out of memory");
+        trace_msg(msg, len, "out of memory");
         return NULL;
     }
     snprintf(r->path, sizeof r->path, "%s", strcmp(path, "-") == 0 ? "stdin" : path);
     r->frames = -1;
     r->tcol = -1;
     int is_stdin = strcmp(path, "-") == 0;
-    int raw = is_stdin || (torsio_has_suffix(path, ".f32") || torsio_has_suffix(path, ".raw"));
+    int raw = is_stdin || (trace_has_suffix(path, ".f32") || trace_has_suffix(path, ".raw"));
     if (!is_stdin) {
         struct stat st;
         if (stat(path, &st) != 0) {
-            fail(msg, len, "cannot open %s: %s", path, strerror(errno));
+            trace_msg(msg, len, "cannot open %s: %s", path, strerror(errno));
             goto bad;
         }
         if (S_ISDIR(st.st_mode)) {
-            fail(msg, len, "%s is a directory", path);
+            trace_msg(msg, len, "%s is a directory", path);
             goto bad;
         }
     }
@@ -735,16 +729,16 @@ torsio_recording *torsio_rec_open(const char *path, const torsio_rec_opts *opts,
         r->kind = REC_RAW;
         snprintf(r->format, sizeof r->format, "raw float32");
         if (!(o.rate > 0.0)) {
-            fail(msg, len, "raw float32 input (%s) has no header: pass --rate", r->path);
+            trace_msg(msg, len, "raw float32 input (%s) has no header: pass --rate", r->path);
             goto bad;
         }
         int nc = o.raw_channels > 0 ? o.raw_channels : 1;
         if (nc > TORSIO_REC_MAX_CHANNELS) {
-            fail(msg, len, "%d channels (at most %d)", nc, TORSIO_REC_MAX_CHANNELS);
+            trace_msg(msg, len, "%d channels (at most %d)", nc, TORSIO_REC_MAX_CHANNELS);
             goto bad;
         }
         if (alloc_channels(r, nc) != 0) {
-            fail(msg, len, "out of memory");
+            trace_msg(msg, len, "out of memory");
             goto bad;
         }
         r->rate = o.rate;
@@ -754,7 +748,7 @@ torsio_recording *torsio_rec_open(const char *path, const torsio_rec_opts *opts,
             r->fp = fopen(path, "rb");
             r->close_fp = 1;
             if (!r->fp) {
-                fail(msg, len, "cannot open %s: %s", path, strerror(errno));
+                trace_msg(msg, len, "cannot open %s: %s", path, strerror(errno));
                 goto bad;
             }
         }
@@ -763,7 +757,7 @@ torsio_recording *torsio_rec_open(const char *path, const torsio_rec_opts *opts,
             r->scale[k] = s;
         return r;
     }
-    if (torsio_has_suffix(path, ".csv") || torsio_has_suffix(path, ".txt")) {
+    if (trace_has_suffix(path, ".csv") || trace_has_suffix(path, ".txt")) {
         r->kind = REC_CSV;
         if (open_csv(r, &o, msg, len) != 0)
             goto bad;
@@ -795,7 +789,7 @@ const torsio_rec_label *torsio_rec_labels(const torsio_recording *r) { return r-
 int torsio_rec_find(const torsio_recording *r, const char *spec, char *msg, size_t len)
 {
     if (!spec || !*spec) {
-        fail(msg, len, "empty channel name");
+        trace_msg(msg, len, "empty channel name");
         return -1;
     }
     int digits = 1;
@@ -805,8 +799,8 @@ int torsio_rec_find(const torsio_recording *r, const char *spec, char *msg, size
     if (digits) {
         long k = strlen(spec) > 9 ? -1 : strtol(spec, NULL, 10);
         if (k < 0 || k >= r->nch) {
-            fail(msg, len, "channel index %s out of range: %s has %d channel%s (0..%d)", spec,
-                 r->path, r->nch, r->nch == 1 ? "" : "s", r->nch - 1);
+            trace_msg(msg, len, "channel index %s out of range: %s has %d channel%s (0..%d)", spec,
+                      r->path, r->nch, r->nch == 1 ? "" : "s", r->nch - 1);
             return -1;
         }
         return (int)k;
@@ -828,11 +822,12 @@ int torsio_rec_find(const torsio_recording *r, const char *spec, char *msg, size
     for (k = 0; k < r->nch; k++)
         named |= r->names[k][0] != '\0';
     if (!named)
-        fail(msg, len,
-             "channel \"%s\" not found: %s has no channel names (no sidecar); use an index 0..%d",
-             spec, r->path, r->nch - 1);
+        trace_msg(
+            msg, len,
+            "channel \"%s\" not found: %s has no channel names (no sidecar); use an index 0..%d",
+            spec, r->path, r->nch - 1);
     else
-        fail(msg, len, "channel \"%s\" not found in %s (channels: %s)", spec, r->path, have);
+        trace_msg(msg, len, "channel \"%s\" not found in %s (channels: %s)", spec, r->path, have);
     return -1;
 }
 

@@ -1,22 +1,24 @@
-/* Trace files (DESIGN.md): multichannel audio through libsndfile, FLAC 24-bit with a per-channel
- * scale or WAV 32-bit float, plus the sidecar JSON (cJSON) with channels, units, scales, the
- * scenario, the drive, labels as intervals, anti-slip detection and truth figures. FLAC allows at
+/* Trace files (torsio/trace.h, docs/formats.md): multichannel audio through libsndfile, FLAC 24-bit
+ * with a per-channel scale or WAV 32-bit float, plus the sidecar JSON (cJSON) with channels,
+ * units, scales and the writer's metadata (the simulator adds the scenario, the drive, labels as
+ * intervals, anti-slip detection and truth figures). FLAC allows at
  * most 8 channels per stream, so further channels go to auxiliary FLAC files listed in the
  * sidecar. Everything is written under temporary names and renamed only when all of it succeeded.
  * No time stamps anywhere (WAV PEAK chunks are switched off), so equal inputs give equal bytes. */
-#include "sim_internal.h"
+#include "trace_internal.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>
 #include <sndfile.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 #include <unistd.h>
 
-#define FLAC_MAX_CH 8
-#define MAX_FILES   (TORSIO_CH_COUNT / FLAC_MAX_CH + 2)
+#define FLAC_MAX_CH TORSIO_TRACE_FLAC_MAX_CH
+#define MAX_FILES   (TORSIO_TRACE_MAX_CHANNELS / FLAC_MAX_CH + 2)
 #define CHUNK       4096
 
 int torsio_trace_sidecar_path(const char *path, char *out, size_t len)
@@ -31,10 +33,20 @@ int torsio_trace_sidecar_path(const char *path, char *out, size_t len)
     return 0;
 }
 
-static int ext_is(const char *path, const char *ext)
+void trace_msg(char *msg, size_t len, const char *fmt, ...)
 {
-    size_t n = strlen(path), e = strlen(ext);
-    return n > e && strcasecmp(path + n - e, ext) == 0;
+    if (!msg || !len)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, len, fmt, ap);
+    va_end(ap);
+}
+
+int trace_has_suffix(const char *name, const char *suffix)
+{
+    size_t n = strlen(name), e = strlen(suffix);
+    return n > e && strcasecmp(name + n - e, suffix) == 0;
 }
 
 static void tmp_of(const char *path, char *tmp, size_t len)
@@ -70,16 +82,16 @@ static int write_audio(const char *tmp, int flac, double fs, int64_t frames, int
     info.format = flac ? (SF_FORMAT_FLAC | SF_FORMAT_PCM_24) : (SF_FORMAT_WAV | SF_FORMAT_FLOAT);
     SNDFILE *sf = sf_open(tmp, SFM_WRITE, &info);
     if (!sf) {
-        sim_msg(msg, len, "%s: %s", tmp, sf_strerror(NULL));
-        return TORSIO_SIM_ERR_IO;
+        trace_msg(msg, len, "%s: %s", tmp, sf_strerror(NULL));
+        return TORSIO_TRACE_ERR_IO;
     }
     sf_command(sf, SFC_SET_ADD_PEAK_CHUNK, NULL, SF_FALSE); /* it carries a time stamp */
     sf_command(sf, SFC_SET_CLIPPING, NULL, SF_TRUE);
     float *buf = malloc((size_t)CHUNK * (size_t)nch * sizeof *buf);
     if (!buf) {
         sf_close(sf);
-        sim_msg(msg, len, "out of memory");
-        return TORSIO_SIM_ERR_NOMEM;
+        trace_msg(msg, len, "out of memory");
+        return TORSIO_TRACE_ERR_NOMEM;
     }
     int rc = 0;
     for (int64_t k0 = 0; k0 < frames && !rc; k0 += CHUNK) {
@@ -88,47 +100,42 @@ static int write_audio(const char *tmp, int flac, double fs, int64_t frames, int
             for (int c = 0; c < nch; c++)
                 buf[k * nch + c] = (float)(ch[c][k0 + k] / scale[c]);
         if (sf_writef_float(sf, buf, nk) != nk) {
-            sim_msg(msg, len, "%s: write failed: %s", tmp, sf_strerror(sf));
-            rc = TORSIO_SIM_ERR_IO;
+            trace_msg(msg, len, "%s: write failed: %s", tmp, sf_strerror(sf));
+            rc = TORSIO_TRACE_ERR_IO;
         }
     }
     free(buf);
     if (sf_close(sf) != 0 && !rc) {
-        sim_msg(msg, len, "%s: close failed", tmp);
-        rc = TORSIO_SIM_ERR_IO;
+        trace_msg(msg, len, "%s: close failed", tmp);
+        rc = TORSIO_TRACE_ERR_IO;
     }
     return rc;
 }
 
-static cJSON *chan_array(const int *idx, int n, const double *scale)
+static cJSON *chan_array(const torsio_trace_chan *ch, int n, const double *scale)
 {
     cJSON *arr = cJSON_CreateArray();
     for (int j = 0; j < n; j++) {
         cJSON *o = cJSON_CreateObject();
-        cJSON_AddStringToObject(o, "name", torsio_sim_channel_name(idx[j]));
-        cJSON_AddStringToObject(o, "unit", torsio_sim_channel_unit(idx[j]));
+        cJSON_AddStringToObject(o, "name", ch[j].name);
+        cJSON_AddStringToObject(o, "unit", ch[j].unit ? ch[j].unit : "");
         cJSON_AddNumberToObject(o, "scale", scale[j]);
         cJSON_AddItemToArray(arr, o);
     }
     return arr;
 }
 
-static cJSON *num_or_null(double x)
-{
-    return isfinite(x) ? cJSON_CreateNumber(x) : cJSON_CreateNull();
-}
-
-static char *sidecar_text(const torsio_sim_result *r, const int *sel, int nsel, const double *scale,
-                          int flac, const char *const *aux_names, int naux)
+static char *sidecar_text(double fs, int64_t frames, const torsio_trace_chan *ch, int nsel,
+                          const double *scale, int flac, const char *const *aux_names, int naux,
+                          const cJSON *meta)
 {
     cJSON *root = cJSON_CreateObject();
-    cJSON_AddStringToObject(root, "format", "torsio-trace");
-    cJSON_AddStringToObject(root, "version", TORSIO_VERSION_STRING);
-    cJSON_AddNumberToObject(root, "sim_version", TORSIO_SIM_VERSION);
-    cJSON_AddNumberToObject(root, "sample_rate", r->fs);
-    cJSON_AddNumberToObject(root, "frames", (double)r->frames);
+    cJSON_AddStringToObject(root, "format", TORSIO_TRACE_FORMAT);
+    cJSON_AddStringToObject(root, "version", TORSIO_TRACE_VERSION);
+    cJSON_AddNumberToObject(root, "sample_rate", fs);
+    cJSON_AddNumberToObject(root, "frames", (double)frames);
     int nmain = flac && nsel > FLAC_MAX_CH ? FLAC_MAX_CH : nsel;
-    cJSON_AddItemToObject(root, "channels", chan_array(sel, nmain, scale));
+    cJSON_AddItemToObject(root, "channels", chan_array(ch, nmain, scale));
     if (naux > 0) {
         cJSON *ex = cJSON_AddArrayToObject(root, "extra_files");
         for (int f = 0; f < naux; f++) {
@@ -136,101 +143,49 @@ static char *sidecar_text(const torsio_sim_result *r, const int *sel, int nsel, 
             int nc = nsel - c0 < FLAC_MAX_CH ? nsel - c0 : FLAC_MAX_CH;
             cJSON *o = cJSON_CreateObject();
             cJSON_AddStringToObject(o, "file", aux_names[f]);
-            cJSON_AddItemToObject(o, "channels", chan_array(sel + c0, nc, scale + c0));
+            cJSON_AddItemToObject(o, "channels", chan_array(ch + c0, nc, scale + c0));
             cJSON_AddItemToArray(ex, o);
         }
     }
-    char *s = torsio_scenario_to_json(&r->scenario);
-    cJSON_AddItemToObject(root, "scenario", s ? cJSON_Parse(s) : cJSON_CreateNull());
-    free(s);
-    s = torsio_drive_to_json(&r->drive);
-    cJSON_AddItemToObject(root, "drive", s ? cJSON_Parse(s) : cJSON_CreateNull());
-    free(s);
-    cJSON *labels = cJSON_AddArrayToObject(root, "labels");
-    for (int k = 0; k < r->n_labels; k++) {
-        const torsio_sim_label *l = &r->labels[k];
-        cJSON *o = cJSON_CreateObject();
-        cJSON_AddStringToObject(o, "kind", l->kind == TORSIO_LABEL_SLIP ? "slip" : "torsion");
-        cJSON_AddNumberToObject(o, "start", l->start);
-        cJSON_AddNumberToObject(o, "end", l->end);
-        cJSON_AddNumberToObject(o, "start_sample", (double)l->start_sample);
-        cJSON_AddNumberToObject(o, "end_sample", (double)l->end_sample);
-        cJSON_AddItemToArray(labels, o);
-    }
-    cJSON *as = cJSON_AddObjectToObject(root, "antislip");
-    cJSON_AddItemToObject(as, "detect_time", num_or_null(r->antislip_detect_time));
-    cJSON_AddItemToObject(as, "detect_times", cJSON_CreateDoubleArray(r->detect_time, r->n_detect));
-    cJSON_AddItemToObject(as, "min_torque", num_or_null(r->antislip_min_torque));
-    /* The protection's effective settings (the scenario's, else the drive's). */
-    const torsio_scenario *sc = &r->scenario;
-    const torsio_drive *dr = &r->drive;
-    cJSON_AddBoolToObject(as, "enabled", sc->antislip);
-    cJSON_AddNumberToObject(as, "w_trigger",
-                            sc->as_w_trigger >= 0 ? sc->as_w_trigger : dr->as_w_trigger);
-    if (sc->as_use_accel)
-        cJSON_AddNumberToObject(as, "a_trigger",
-                                sc->as_a_trigger >= 0 ? sc->as_a_trigger : dr->as_a_trigger);
-    else
-        cJSON_AddNullToObject(as, "a_trigger");
-    cJSON_AddNumberToObject(as, "delay", sc->as_delay >= 0 ? sc->as_delay : dr->as_delay);
-    cJSON_AddNumberToObject(as, "ramp_down",
-                            sc->as_ramp_down >= 0 ? sc->as_ramp_down : dr->as_ramp_down);
-    cJSON_AddNumberToObject(as, "w_release",
-                            sc->as_w_release >= 0 ? sc->as_w_release : dr->as_w_release);
-    cJSON_AddNumberToObject(as, "hold", sc->as_hold >= 0 ? sc->as_hold : dr->as_hold);
-    cJSON_AddNumberToObject(as, "ramp_up", sc->as_ramp_up >= 0 ? sc->as_ramp_up : dr->as_ramp_up);
-    const torsio_sim_truth *t = &r->truth;
-    cJSON *tr = cJSON_AddObjectToObject(root, "truth");
-    cJSON_AddItemToObject(tr, "peak_slip_velocity", num_or_null(t->peak_slip_velocity));
-    cJSON_AddItemToObject(tr, "mode_freq_pred", num_or_null(t->mode_freq_pred));
-    cJSON_AddItemToObject(tr, "mode_freq", num_or_null(t->mode_freq));
-    cJSON_AddItemToObject(tr, "peak_axle_amp", num_or_null(t->peak_axle_amp));
-    cJSON_AddItemToObject(tr, "peak_axle_amp_t", num_or_null(t->peak_axle_amp_t));
-    cJSON_AddItemToObject(tr, "static_axle_torque", num_or_null(t->static_axle_torque));
-    cJSON_AddItemToObject(tr, "iq_per_axle", num_or_null(t->iq_per_axle));
-    cJSON_AddItemToObject(tr, "id_per_axle", num_or_null(t->id_per_axle));
-    cJSON_AddItemToObject(tr, "iq_per_axle_pred", num_or_null(t->iq_per_axle_pred));
-    cJSON_AddItemToObject(tr, "t_drop", num_or_null(t->t_drop));
-    cJSON_AddItemToObject(tr, "diq_drop", num_or_null(t->diq_drop));
-    cJSON_AddItemToObject(tr, "did_drop", num_or_null(t->did_drop));
-    cJSON *st = cJSON_AddObjectToObject(root, "solver");
-    cJSON_AddNumberToObject(st, "steps", (double)r->stats.steps);
-    cJSON_AddNumberToObject(st, "rhs_evals", (double)r->stats.rhs_evals);
-    cJSON_AddNumberToObject(st, "jac_evals", (double)r->stats.jac_evals);
-    cJSON_AddNumberToObject(st, "reinits", (double)r->stats.reinits);
-    cJSON_AddNumberToObject(st, "roots", (double)r->stats.roots);
+    if (meta)
+        for (const cJSON *m = meta->child; m; m = m->next)
+            cJSON_AddItemToObject(root, m->string, cJSON_Duplicate(m, 1));
     char *out = cJSON_Print(root);
     cJSON_Delete(root);
     return out;
 }
 
-int torsio_sim_write(const torsio_sim_result *r, const char *path, char *msg, size_t len)
+int torsio_trace_write(const char *path, double fs, int64_t frames, int nsel,
+                       const torsio_trace_chan *chd, const float *const *data,
+                       const char *meta_json, char *msg, size_t len)
 {
-    if (!r || !path) {
-        sim_msg(msg, len, "NULL argument");
-        return TORSIO_SIM_ERR_ARG;
+    if (!path || !chd || !data || nsel < 1 || nsel > TORSIO_TRACE_MAX_CHANNELS || frames < 0 ||
+        !(fs > 0.0)) {
+        trace_msg(msg, len, "NULL or inconsistent argument");
+        return TORSIO_TRACE_ERR_ARG;
     }
-    int flac = ext_is(path, ".flac");
-    if (!flac && !ext_is(path, ".wav")) {
-        sim_msg(msg, len, "%s: output must end in .flac or .wav", path);
-        return TORSIO_SIM_ERR_FORMAT;
+    int flac = trace_has_suffix(path, ".flac");
+    if (!flac && !trace_has_suffix(path, ".wav")) {
+        trace_msg(msg, len, "%s: output must end in .flac or .wav", path);
+        return TORSIO_TRACE_ERR_FORMAT;
     }
     char side[4096];
     if (strlen(path) > 3900 || torsio_trace_sidecar_path(path, side, sizeof side) != 0) {
-        sim_msg(msg, len, "%s: path too long", path);
-        return TORSIO_SIM_ERR_ARG;
+        trace_msg(msg, len, "%s: path too long", path);
+        return TORSIO_TRACE_ERR_ARG;
     }
-    int sel[TORSIO_CH_COUNT], nsel = 0;
-    for (int k = 0; k < TORSIO_CH_COUNT; k++)
-        if (r->data[k] && (!r->scenario.channel_mask_set || r->scenario.channel[k]))
-            sel[nsel++] = k;
-    if (nsel == 0) {
-        sim_msg(msg, len, "no channels selected");
-        return TORSIO_SIM_ERR_ARG;
+    cJSON *meta = NULL;
+    if (meta_json) {
+        meta = cJSON_Parse(meta_json);
+        if (!cJSON_IsObject(meta)) {
+            cJSON_Delete(meta);
+            trace_msg(msg, len, "%s: the metadata is not a JSON object", path);
+            return TORSIO_TRACE_ERR_JSON;
+        }
     }
-    double scale[TORSIO_CH_COUNT];
+    double scale[TORSIO_TRACE_MAX_CHANNELS];
     for (int j = 0; j < nsel; j++)
-        scale[j] = scale_of(r->data[sel[j]], r->frames);
+        scale[j] = chd[j].scale > 0.0 ? chd[j].scale : scale_of(data[j], frames);
 
     /* Files: main, aux1.., sidecar. */
     int nfiles = flac ? (nsel + FLAC_MAX_CH - 1) / FLAC_MAX_CH : 1;
@@ -255,32 +210,30 @@ int torsio_sim_write(const torsio_sim_result *r, const char *path, char *msg, si
     for (int f = 0; f < nfiles && !rc; f++) {
         int c0 = f * FLAC_MAX_CH;
         int nc = flac ? (nsel - c0 < FLAC_MAX_CH ? nsel - c0 : FLAC_MAX_CH) : nsel;
-        const float *ch[TORSIO_CH_COUNT];
-        for (int j = 0; j < nc; j++)
-            ch[j] = r->data[sel[c0 + j]];
-        rc = write_audio(tmp[f], flac, r->fs, r->frames, nc, ch, scale + c0, msg, len);
+        rc = write_audio(tmp[f], flac, fs, frames, nc, data + c0, scale + c0, msg, len);
     }
     if (!rc) {
-        char *text = sidecar_text(r, sel, nsel, scale, flac, auxp, nfiles - 1);
+        char *text = sidecar_text(fs, frames, chd, nsel, scale, flac, auxp, nfiles - 1, meta);
         FILE *fp = text ? fopen(tmp[nfiles], "wb") : NULL;
         if (!text || !fp) {
-            sim_msg(msg, len, "%s: cannot write the sidecar", tmp[nfiles]);
-            rc = TORSIO_SIM_ERR_IO;
+            trace_msg(msg, len, "%s: cannot write the sidecar", tmp[nfiles]);
+            rc = TORSIO_TRACE_ERR_IO;
         } else {
             size_t tl = strlen(text);
             if (fwrite(text, 1, tl, fp) != tl || fputc('\n', fp) == EOF)
-                rc = TORSIO_SIM_ERR_IO;
+                rc = TORSIO_TRACE_ERR_IO;
             if (fclose(fp) != 0)
-                rc = TORSIO_SIM_ERR_IO;
+                rc = TORSIO_TRACE_ERR_IO;
             if (rc)
-                sim_msg(msg, len, "%s: write failed", tmp[nfiles]);
+                trace_msg(msg, len, "%s: write failed", tmp[nfiles]);
         }
         free(text);
     }
+    cJSON_Delete(meta);
     for (int f = 0; f <= nfiles && !rc; f++)
         if (rename(tmp[f], final[f]) != 0) {
-            sim_msg(msg, len, "%s: cannot rename into place", final[f]);
-            rc = TORSIO_SIM_ERR_IO;
+            trace_msg(msg, len, "%s: cannot rename into place", final[f]);
+            rc = TORSIO_TRACE_ERR_IO;
             for (int g = 0; g < f; g++)
                 remove(final[g]);
         }
@@ -288,6 +241,19 @@ int torsio_sim_write(const torsio_sim_result *r, const char *path, char *msg, si
         for (int f = 0; f <= nfiles; f++)
             remove(tmp[f]);
     return rc;
+}
+
+const char *torsio_trace_strerror(int code)
+{
+    switch (code) {
+    case TORSIO_TRACE_OK: return "no error";
+    case TORSIO_TRACE_ERR_IO: return "a file cannot be read, written or renamed";
+    case TORSIO_TRACE_ERR_JSON: return "invalid JSON";
+    case TORSIO_TRACE_ERR_ARG: return "NULL or inconsistent argument";
+    case TORSIO_TRACE_ERR_NOMEM: return "out of memory";
+    case TORSIO_TRACE_ERR_FORMAT: return "unsupported format or inconsistent trace files";
+    }
+    return "unknown error code";
 }
 
 /* ---- reading ------------------------------------------------------------------------------ */
@@ -353,17 +319,17 @@ static int read_audio(const char *path, const cJSON *arr, torsio_trace *t, int b
     memset(&info, 0, sizeof info);
     SNDFILE *sf = sf_open(path, SFM_READ, &info);
     if (!sf) {
-        sim_msg(msg, len, "%s: %s", path, sf_strerror(NULL));
-        return TORSIO_SIM_ERR_IO;
+        trace_msg(msg, len, "%s: %s", path, sf_strerror(NULL));
+        return TORSIO_TRACE_ERR_IO;
     }
     int nc = cJSON_GetArraySize(arr);
     if (info.channels != nc || (t->frames >= 0 && info.frames != t->frames)) {
         sf_close(sf);
-        sim_msg(msg, len, "%s: %d channels x %lld frames, the sidecar says %d x %lld", path,
-                info.channels, (long long)info.frames, nc, (long long)t->frames);
-        return TORSIO_SIM_ERR_FORMAT;
+        trace_msg(msg, len, "%s: %d channels x %lld frames, the sidecar says %d x %lld", path,
+                  info.channels, (long long)info.frames, nc, (long long)t->frames);
+        return TORSIO_TRACE_ERR_FORMAT;
     }
-    double sc[TORSIO_CH_COUNT + 8];
+    double sc[TORSIO_TRACE_MAX_CHANNELS];
     int j = 0;
     for (const cJSON *c = arr->child; c; c = c->next, j++) {
         const cJSON *nm = cJSON_GetObjectItemCaseSensitive(c, "name");
@@ -371,8 +337,8 @@ static int read_audio(const char *path, const cJSON *arr, torsio_trace *t, int b
         sc[j] = jnum(c, "scale");
         if (!cJSON_IsString(nm) || !isfinite(sc[j])) {
             sf_close(sf);
-            sim_msg(msg, len, "sidecar: channel %d lacks name or scale", base + j);
-            return TORSIO_SIM_ERR_FORMAT;
+            trace_msg(msg, len, "sidecar: channel %d lacks name or scale", base + j);
+            return TORSIO_TRACE_ERR_FORMAT;
         }
         snprintf(t->names[base + j], sizeof t->names[0], "%s", nm->valuestring);
         snprintf(t->units[base + j], sizeof t->units[0], "%s",
@@ -380,17 +346,17 @@ static int read_audio(const char *path, const cJSON *arr, torsio_trace *t, int b
         t->data[base + j] = malloc((size_t)t->frames * sizeof(float) + 1);
         if (!t->data[base + j]) {
             sf_close(sf);
-            sim_msg(msg, len, "out of memory");
-            return TORSIO_SIM_ERR_NOMEM;
+            trace_msg(msg, len, "out of memory");
+            return TORSIO_TRACE_ERR_NOMEM;
         }
     }
     float *buf = malloc((size_t)CHUNK * (size_t)nc * sizeof *buf);
-    int rc = buf ? 0 : TORSIO_SIM_ERR_NOMEM;
+    int rc = buf ? 0 : TORSIO_TRACE_ERR_NOMEM;
     for (int64_t k0 = 0; k0 < t->frames && !rc; k0 += CHUNK) {
         int64_t nk = t->frames - k0 < CHUNK ? t->frames - k0 : CHUNK;
         if (sf_readf_float(sf, buf, nk) != nk) {
-            sim_msg(msg, len, "%s: short read", path);
-            rc = TORSIO_SIM_ERR_IO;
+            trace_msg(msg, len, "%s: short read", path);
+            rc = TORSIO_TRACE_ERR_IO;
             break;
         }
         for (int64_t k = 0; k < nk; k++)
@@ -405,25 +371,25 @@ static int read_audio(const char *path, const cJSON *arr, torsio_trace *t, int b
 int torsio_trace_read(const char *path, torsio_trace **out, char *msg, size_t len)
 {
     if (!path || !out) {
-        sim_msg(msg, len, "NULL argument");
-        return TORSIO_SIM_ERR_ARG;
+        trace_msg(msg, len, "NULL argument");
+        return TORSIO_TRACE_ERR_ARG;
     }
     *out = NULL;
     char side[4096];
     if (torsio_trace_sidecar_path(path, side, sizeof side) != 0) {
-        sim_msg(msg, len, "%s: path too long", path);
-        return TORSIO_SIM_ERR_ARG;
+        trace_msg(msg, len, "%s: path too long", path);
+        return TORSIO_TRACE_ERR_ARG;
     }
     char *text = slurp(side, 256u << 20);
     if (!text) {
-        sim_msg(msg, len, "%s: cannot read the sidecar", side);
-        return TORSIO_SIM_ERR_IO;
+        trace_msg(msg, len, "%s: cannot read the sidecar", side);
+        return TORSIO_TRACE_ERR_IO;
     }
     cJSON *root = cJSON_Parse(text);
     free(text);
     if (!root) {
-        sim_msg(msg, len, "%s: malformed JSON", side);
-        return TORSIO_SIM_ERR_JSON;
+        trace_msg(msg, len, "%s: malformed JSON", side);
+        return TORSIO_TRACE_ERR_JSON;
     }
     int rc = 0;
     torsio_trace *t = calloc(1, sizeof *t);
@@ -431,20 +397,20 @@ int torsio_trace_read(const char *path, torsio_trace **out, char *msg, size_t le
     const cJSON *ex = cJSON_GetObjectItemCaseSensitive(root, "extra_files");
     const cJSON *fmt = cJSON_GetObjectItemCaseSensitive(root, "format");
     if (!t) {
-        rc = TORSIO_SIM_ERR_NOMEM;
+        rc = TORSIO_TRACE_ERR_NOMEM;
         goto done;
     }
     if (!cJSON_IsString(fmt) || strcmp(fmt->valuestring, "torsio-trace") != 0 ||
         !cJSON_IsArray(chs)) {
-        sim_msg(msg, len, "%s: not a torsio trace sidecar", side);
-        rc = TORSIO_SIM_ERR_FORMAT;
+        trace_msg(msg, len, "%s: not a torsio trace sidecar", side);
+        rc = TORSIO_TRACE_ERR_FORMAT;
         goto done;
     }
     t->fs = jnum(root, "sample_rate");
     double fr = jnum(root, "frames");
     if (!(t->fs > 0.0) || !(fr >= 1.0)) {
-        sim_msg(msg, len, "%s: bad sample_rate or frames", side);
-        rc = TORSIO_SIM_ERR_FORMAT;
+        trace_msg(msg, len, "%s: bad sample_rate or frames", side);
+        rc = TORSIO_TRACE_ERR_FORMAT;
         goto done;
     }
     t->frames = (int64_t)fr;
@@ -452,16 +418,16 @@ int torsio_trace_read(const char *path, torsio_trace **out, char *msg, size_t le
     if (cJSON_IsArray(ex))
         for (const cJSON *e = ex->child; e; e = e->next)
             total += cJSON_GetArraySize(cJSON_GetObjectItemCaseSensitive(e, "channels"));
-    if (total < 1 || total > TORSIO_CH_COUNT + 8) {
-        sim_msg(msg, len, "%s: %d channels", side, total);
-        rc = TORSIO_SIM_ERR_FORMAT;
+    if (total < 1 || total > TORSIO_TRACE_MAX_CHANNELS) {
+        trace_msg(msg, len, "%s: %d channels", side, total);
+        rc = TORSIO_TRACE_ERR_FORMAT;
         goto done;
     }
     t->names = calloc((size_t)total, sizeof *t->names);
     t->units = calloc((size_t)total, sizeof *t->units);
     t->data = calloc((size_t)total, sizeof *t->data);
     if (!t->names || !t->units || !t->data) {
-        rc = TORSIO_SIM_ERR_NOMEM;
+        rc = TORSIO_TRACE_ERR_NOMEM;
         goto done;
     }
     t->n_channels = total;
@@ -474,8 +440,8 @@ int torsio_trace_read(const char *path, torsio_trace **out, char *msg, size_t le
             const cJSON *f = cJSON_GetObjectItemCaseSensitive(e, "file");
             const cJSON *c = cJSON_GetObjectItemCaseSensitive(e, "channels");
             if (!cJSON_IsString(f) || !cJSON_IsArray(c) || strchr(f->valuestring, '/')) {
-                sim_msg(msg, len, "%s: bad extra_files entry", side);
-                rc = TORSIO_SIM_ERR_FORMAT;
+                trace_msg(msg, len, "%s: bad extra_files entry", side);
+                rc = TORSIO_TRACE_ERR_FORMAT;
                 break;
             }
             char p[4400];
@@ -491,12 +457,12 @@ int torsio_trace_read(const char *path, torsio_trace **out, char *msg, size_t le
     if (nl > 0) {
         t->labels = calloc((size_t)nl, sizeof *t->labels);
         if (!t->labels) {
-            rc = TORSIO_SIM_ERR_NOMEM;
+            rc = TORSIO_TRACE_ERR_NOMEM;
             goto done;
         }
         for (const cJSON *l = labels->child; l; l = l->next) {
             const cJSON *k = cJSON_GetObjectItemCaseSensitive(l, "kind");
-            torsio_sim_label *o = &t->labels[t->n_labels++];
+            torsio_trace_label *o = &t->labels[t->n_labels++];
             o->kind = cJSON_IsString(k) && strcmp(k->valuestring, "slip") == 0
                           ? TORSIO_LABEL_SLIP
                           : TORSIO_LABEL_TORSION;
