@@ -1,20 +1,20 @@
-# cli/: the torsio program (a dispatcher to each component's subcommand), the helpers every
-# subcommand shares (errors, gnuplot, atomic output files), and `torsio detect` with the readers of
-# recorded currents. That command lives here, not in detect/, because it reads audio files through
-# libsndfile, which the embeddable detect/ library must never depend on.
+# cli/: the torsio program: the dispatcher, every subcommand (sim, plot, demo, modes, detect, ...),
+# the helpers they share (errors, option parsing, gnuplot, atomic output files) and the figures.
+# The libraries below it (detect/, sim/, datasets/, ...) never include anything from here.
 add_library(torsio_cliutil STATIC util.c)
 target_include_directories(torsio_cliutil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 torsio_strict(torsio_cliutil)
 
 file(GLOB TORSIO_CLI_CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.c
-     ${CMAKE_CURRENT_SOURCE_DIR}/recording*.c ${CMAKE_CURRENT_SOURCE_DIR}/phases*.c)
+     ${CMAKE_CURRENT_SOURCE_DIR}/recording*.c ${CMAKE_CURRENT_SOURCE_DIR}/phases*.c
+     ${CMAKE_CURRENT_SOURCE_DIR}/plot.c ${CMAKE_CURRENT_SOURCE_DIR}/demo_detect.c)
 add_library(torsio_cli_cmds STATIC ${TORSIO_CLI_CMD_SOURCES})
-target_link_libraries(torsio_cli_cmds PUBLIC torsio_detect torsio_cliutil PkgConfig::SNDFILE
-                                              PkgConfig::CJSON m)
+find_package(Threads REQUIRED)
+target_link_libraries(torsio_cli_cmds PUBLIC torsio_sim torsio_detect torsio_cliutil
+                                             PkgConfig::SNDFILE PkgConfig::CJSON Threads::Threads m)
 torsio_strict(torsio_cli_cmds)
 
 add_executable(torsio torsio.c)
-target_link_libraries(torsio PRIVATE torsio_cli_cmds torsio_detect_cli torsio_sim_cli
-                                     torsio_cliutil)
+target_link_libraries(torsio PRIVATE torsio_cli_cmds torsio_cliutil)
 torsio_strict(torsio)
 install(TARGETS torsio RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

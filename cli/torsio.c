@@ -1,5 +1,5 @@
-/* torsio: one program, one subcommand per job (DESIGN.md). This file only dispatches; each
- * subcommand's code lives in its component's folder. */
+/* torsio: one program, one subcommand per job (DESIGN.md). This file only dispatches; every
+ * subcommand lives next to it in cli/ (cmd_*.c), above the libraries it calls. */
 #include "commands.h"
 #include "torsio/drive.h"
 

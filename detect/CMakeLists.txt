@@ -20,12 +20,6 @@ target_link_libraries(torsio_detect PRIVATE PkgConfig::FFTW3 PkgConfig::LAPACKE 
                                     PUBLIC m)
 torsio_strict(torsio_detect)
 
-# Command-line parts of the detect component (they print and plot: not in the library).
-file(GLOB TORSIO_DETECT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.c)
-add_library(torsio_detect_cli STATIC ${TORSIO_DETECT_CLI_SOURCES})
-target_link_libraries(torsio_detect_cli PUBLIC torsio_detect torsio_cliutil PkgConfig::CJSON)
-torsio_strict(torsio_detect_cli)
-
 # Install: library, headers, exported CMake targets and a pkg-config file.
 install(TARGETS torsio_detect EXPORT torsioTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -1,7 +1,6 @@
 # sim/: the nonlinear drive-chain model of MODEL.md integrated with CVODE, sensors, truth and
 # labels, trace files (libsndfile + sidecar JSON). torsio_sim is the in-process library (header
-# include/torsio/sim.h) that datasets/, bench/ and tests link; torsio_sim_cli holds the
-# subcommands sim, plot and demo for the torsio program.
+# include/torsio/sim.h) that datasets/, bench/, tests and the torsio program (cli/) link.
 add_library(torsio_sim STATIC model.c scenario.c run.c post.c trace.c)
 add_library(torsio::sim ALIAS torsio_sim)
 target_include_directories(torsio_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -19,9 +18,3 @@ if(TORSIO_FFTW3_THREADS)
   target_compile_definitions(torsio_sim PRIVATE TORSIO_HAVE_FFTW3_THREADS=1)
 endif()
 torsio_strict(torsio_sim)
-
-add_library(torsio_sim_cli STATIC cmd_sim.c cmd_plot.c cmd_demo.c plot.c demo_detect.c)
-target_include_directories(torsio_sim_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(torsio_sim_cli PUBLIC torsio_sim torsio_detect torsio_cliutil
-                                     PRIVATE PkgConfig::CJSON m)
-torsio_strict(torsio_sim_cli)

@@ -18,3 +18,7 @@ add_dependencies(cli_program torsio)
 torsio_test(cli_e2e SOURCES e2e_test.c LIBS PkgConfig::SNDFILE m TIMEOUT 120)
 target_compile_definitions(cli_e2e PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
 add_dependencies(cli_e2e torsio)
+
+# The libraries never include the program's code; every subcommand lives in cli/.
+add_test(NAME cli_layering COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
+                                   -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
