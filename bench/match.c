@@ -1,0 +1,94 @@
+/* The matching rule of the benchmark (README, "Results"): flags against labelled intervals, the
+ * same for every detector. A flag of kind K hits a label of kind K when it is raised inside
+ * [onset - before, end + grace]; the label's detection is the earliest such flag; flags raised
+ * outside every window of their kind are false alarms, counted over the time outside the
+ * windows. Deliberately plain: everything the benchmark reports goes through this one function. */
+#include "torsio/bench.h"
+
+#include <math.h>
+#include <stdlib.h>
+
+void torsio_bench_rule_default(torsio_bench_rule *r)
+{
+    r->before_s = TORSIO_BENCH_BEFORE_S;
+    r->grace_s = TORSIO_BENCH_GRACE_S;
+}
+
+typedef struct win {
+    int64_t lo, hi; /* inclusive sample range of a window */
+} win;
+
+static int win_cmp(const void *a, const void *b)
+{
+    const win *x = a, *y = b;
+    return (x->lo > y->lo) - (x->lo < y->lo);
+}
+
+int torsio_bench_match(const torsio_bench_label *labels, int n_labels,
+                       const torsio_bench_flag *flags, int n_flags, int kind, double fs,
+                       int64_t n_samples, const torsio_bench_rule *rule, int *hit, int64_t *outside)
+{
+    torsio_bench_rule def;
+    if (!rule) {
+        torsio_bench_rule_default(&def);
+        rule = &def;
+    }
+    int64_t before = (int64_t)llround(rule->before_s * fs),
+            grace = (int64_t)llround(rule->grace_s * fs);
+    win *w = malloc(sizeof(win) * (size_t)(n_labels > 0 ? n_labels : 1));
+    int nw = 0;
+    for (int i = 0; i < n_labels; i++) {
+        if (labels[i].kind != kind) {
+            if (hit)
+                hit[i] = -1;
+            continue;
+        }
+        int64_t lo = labels[i].start - before, hi = labels[i].end + grace;
+        int best = -1;
+        for (int j = 0; j < n_flags; j++)
+            if (flags[j].kind == kind && flags[j].start >= lo && flags[j].start <= hi &&
+                (best < 0 || flags[j].start < flags[best].start))
+                best = j;
+        if (hit)
+            hit[i] = best;
+        if (w) {
+            w[nw].lo = lo;
+            w[nw].hi = hi;
+            nw++;
+        }
+    }
+    int fa = 0;
+    for (int j = 0; j < n_flags; j++) {
+        if (flags[j].kind != kind)
+            continue;
+        int in = 0;
+        for (int k = 0; k < nw && !in; k++)
+            in = flags[j].start >= w[k].lo && flags[j].start <= w[k].hi;
+        fa += !in;
+    }
+    if (outside) {
+        /* union of the windows clipped to the trace */
+        int64_t covered = 0, cur_lo = 0, cur_hi = -1;
+        if (w && nw > 0)
+            qsort(w, (size_t)nw, sizeof(win), win_cmp);
+        for (int k = 0; k < nw; k++) {
+            int64_t lo = w[k].lo < 0 ? 0 : w[k].lo,
+                    hi = w[k].hi >= n_samples ? n_samples - 1 : w[k].hi;
+            if (hi < lo)
+                continue;
+            if (lo > cur_hi + 1) {
+                if (cur_hi >= cur_lo)
+                    covered += cur_hi - cur_lo + 1;
+                cur_lo = lo;
+                cur_hi = hi;
+            } else if (hi > cur_hi) {
+                cur_hi = hi;
+            }
+        }
+        if (cur_hi >= cur_lo)
+            covered += cur_hi - cur_lo + 1;
+        *outside = n_samples - covered;
+    }
+    free(w);
+    return fa;
+}

@@ -1,0 +1,8 @@
+# Benchmark harness logic (issue 10): the matching rule, the latency limits against closed forms,
+# the baselines on a synthetic tone. Fast; the benchmarks themselves are never ctests.
+torsio_test(bench_match SOURCES match_test.c LIBS torsio_benchlib m TIMEOUT 60)
+torsio_test(bench_oracle SOURCES oracle_test.c LIBS torsio_benchlib m TIMEOUT 60)
+torsio_test(bench_baselines SOURCES baselines_test.c LIBS torsio_benchlib m TIMEOUT 60)
+foreach(t bench_oracle bench_baselines)
+  target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests/detector)
+endforeach()
