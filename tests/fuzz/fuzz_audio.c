@@ -1,4 +1,4 @@
-/* Fuzz target: audio recordings through libsndfile (recording.h): the bytes are the file (WAV,
+/* Fuzz target: audio recordings through libsndfile (torsio/recording.h): the bytes are the file (WAV,
  * FLAC, AIFF, ... as libsndfile recognises the header), opened without a sidecar, once with the
  * file's rate and once with --rate 5000 --scale 2048, and read to the end (rec_check.h says what
  * is checked). */

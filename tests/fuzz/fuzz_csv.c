@@ -1,4 +1,4 @@
-/* Fuzz target: CSV recordings (recording.h). The bytes are the file; it is opened as the program
+/* Fuzz target: CSV recordings (torsio/recording.h). The bytes are the file; it is opened as the program
  * does, with the rate from its time column and with --rate 2000 Hz, and read to the end
  * (rec_check.h says what is checked). */
 #include "rec_check.h"

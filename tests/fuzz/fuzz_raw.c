@@ -1,4 +1,4 @@
-/* Fuzz target: raw little-endian float32 recordings (recording.h). The first byte gives the
+/* Fuzz target: raw little-endian float32 recordings (torsio/recording.h). The first byte gives the
  * interleaved channels (1 + byte % 4) and whether --scale is 1 or 1e30 (any float, NaN and
  * infinities included, comes through as it is); the rest is the file, opened at --rate 5000 and
  * read to the end (rec_check.h says what is checked). */

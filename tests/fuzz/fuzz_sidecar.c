@@ -9,7 +9,7 @@
 #include <sndfile.h>
 
 #include "rec_check.h"
-#include "torsio/sim.h"
+#include "torsio/trace.h"
 
 #define WAV_FRAMES 501
 #define MAX_WAV_CH 40

@@ -1,4 +1,4 @@
-/* Shared by the recording fuzz targets: open a file with the recording reader (recording.h),
+/* Shared by the recording fuzz targets: open a file with the recording reader (torsio/recording.h),
  * check what it reports, read it to the end in blocks of varying size, and check the reader's
  * contract on the way: a failure has a message; channels 1..TORSIO_REC_MAX_CHANNELS, each with a
  * name string; a rate that is finite and not negative; no read returns more frames than asked;
@@ -10,7 +10,7 @@
 #include <math.h>
 
 #include "fuzz.h"
-#include "recording.h"
+#include "torsio/recording.h"
 
 /* More frames than any seed has: a file that claims more is read this far only (a limit of the
  * fuzz target's time per input, not of the reader). */
