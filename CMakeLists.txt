@@ -41,6 +41,7 @@ add_subdirectory(trace)
 add_subdirectory(sim)
 add_subdirectory(datasets)
 add_subdirectory(cli)
+add_subdirectory(python)
 add_subdirectory(bench)
 
 include(CTest)

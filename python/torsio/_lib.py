@@ -1,12 +1,14 @@
-"""The C detector library (libtorsio_detect.so) through ctypes: finding it, its struct layouts,
-function prototypes and errors.
+"""The C libraries through ctypes: the detector (libtorsio_detect.so) and the trace format
+(libtorsio_trace.so): finding them, their struct layouts, function prototypes and errors.
 
-The ctypes structures below mirror detect/include/torsio/detect.h and modes.h. The shared library
-carries a table of the layouts its compiler used (python/abi/layout.c, ``torsio_py_layout``);
-``load()`` compares every mirrored field's offset and size with it before anything else is
-called, so a header change this module has not followed raises ``LayoutError`` instead of
-misreading memory. ``torsio_drive`` is not mirrored: it is handled as an opaque block of the size
-the table gives, filled and read by the library's own functions.
+The ctypes structures below mirror detect/include/torsio/detect.h and modes.h, and
+trace/include/torsio/trace.h and recording.h. Each shared library carries a table of the layouts
+its compiler used (python/abi/layout.c ``torsio_py_layout``, python/abi/trace_layout.c
+``torsio_py_trace_layout``); ``load()`` and ``load_trace()`` compare every mirrored field's offset
+and size with it before anything else is called, so a header change this module has not followed
+raises ``LayoutError`` instead of misreading memory. ``torsio_drive`` is not mirrored: it is
+handled as an opaque block of the size the table gives, filled and read by the library's own
+functions.
 """
 
 import ctypes
@@ -14,9 +16,10 @@ import os
 import pathlib
 import threading
 
-__all__ = ["TorsioError", "LayoutError", "load", "find_library", "planner_lock"]
+__all__ = ["TorsioError", "LayoutError", "load", "load_trace", "find_library", "planner_lock"]
 
 LIBNAME = "libtorsio_detect.so"
+TRACE_LIBNAME = "libtorsio_trace.so"
 
 
 class TorsioError(Exception):
@@ -134,6 +137,56 @@ MIRRORS = {
 }
 
 
+
+class TraceLabel(ctypes.Structure):
+    _fields_ = [
+        ("kind", ctypes.c_int),
+        ("start", ctypes.c_double),
+        ("end", ctypes.c_double),
+        ("start_sample", ctypes.c_int64),
+        ("end_sample", ctypes.c_int64),
+    ]
+
+
+NAME_LEN, UNIT_LEN = 32, 16  # char names[][32], units[][16]
+
+
+class TraceStruct(ctypes.Structure):
+    _fields_ = [
+        ("fs", ctypes.c_double),
+        ("frames", ctypes.c_int64),
+        ("n_channels", ctypes.c_int),
+        ("names", ctypes.POINTER(ctypes.c_char * NAME_LEN)),
+        ("units", ctypes.POINTER(ctypes.c_char * UNIT_LEN)),
+        ("data", ctypes.POINTER(ctypes.POINTER(ctypes.c_float))),
+        ("n_labels", ctypes.c_int),
+        ("labels", ctypes.POINTER(TraceLabel)),
+        ("antislip_detect_time", ctypes.c_double),
+        ("level_after", ctypes.c_double),
+        ("peak_slip_velocity", ctypes.c_double),
+        ("mode_freq", ctypes.c_double),
+        ("peak_axle_amp", ctypes.c_double),
+    ]
+    # Rows of the table for pointed-to element sizes.
+    _elements_ = {"names[0]": NAME_LEN, "units[0]": UNIT_LEN}
+
+
+class RecOpts(ctypes.Structure):
+    _fields_ = [
+        ("rate", ctypes.c_double),
+        ("scale", ctypes.c_double),
+        ("raw_channels", ctypes.c_int),
+        ("no_sidecar", ctypes.c_int),
+    ]
+
+
+TRACE_MIRRORS = {
+    "torsio_trace": TraceStruct,
+    "torsio_trace_label": TraceLabel,
+    "torsio_rec_opts": RecOpts,
+}
+
+
 class _LayoutRow(ctypes.Structure):
     _fields_ = [("name", ctypes.c_char_p), ("offset", ctypes.c_size_t), ("size", ctypes.c_size_t)]
 
@@ -143,26 +196,34 @@ class _LayoutRow(ctypes.Structure):
 _here = pathlib.Path(__file__).resolve().parent
 
 
-def _candidates():
-    """Where the library may be, in order: $TORSIO_LIB (a file), $TORSIO_BUILD_DIR, a copy
-    bundled into the installed package, the build/ folder of the source tree this package sits
-    in, then the system's search path."""
-    env = os.environ.get("TORSIO_LIB")
+# name: (file, folder in a build tree, variable naming the file)
+_LIBS = {
+    "detect": (LIBNAME, "detect", "TORSIO_LIB"),
+    "trace": (TRACE_LIBNAME, "python", "TORSIO_TRACE_LIB"),
+}
+
+
+def _candidates(which):
+    """Where a library may be, in order: $TORSIO_LIB / $TORSIO_TRACE_LIB (a file),
+    $TORSIO_BUILD_DIR, a copy bundled into the installed package, the build/ folder of the source
+    tree this package sits in, then the system's search path."""
+    fname, sub, var = _LIBS[which]
+    env = os.environ.get(var)
     if env:
         yield pathlib.Path(env)
         return
     build = os.environ.get("TORSIO_BUILD_DIR")
     if build:
-        yield pathlib.Path(build) / "detect" / LIBNAME
-    yield _here / LIBNAME
-    yield _here.parent.parent / "build" / "detect" / LIBNAME
+        yield pathlib.Path(build) / sub / fname
+    yield _here / fname
+    yield _here.parent.parent / "build" / sub / fname
     yield None  # the dynamic linker's own search (LD_LIBRARY_PATH, ldconfig)
 
 
-def find_library():
-    """Path of the library that ``load()`` would open, or None if only the dynamic linker's
-    search is left."""
-    for c in _candidates():
+def find_library(which="detect"):
+    """Path of the library ("detect" or "trace") that ``load()``/``load_trace()`` would open,
+    or None if only the dynamic linker's search is left."""
+    for c in _candidates(which):
         if c is None or c.is_file():
             return c
     return None
@@ -171,27 +232,29 @@ def find_library():
 # ---- loading ---------------------------------------------------------------------------------
 
 _lib = None
+_trace_lib = None
 _lock = threading.Lock()
 # FFTW's planner is not thread-safe and ctypes releases the GIL during calls: every call that
 # plans or destroys plans (create, clone, destroy) holds this lock.
 planner_lock = threading.Lock()
 
 
-def read_layout(lib):
+def read_layout(lib, fn_name="torsio_py_layout"):
     """The library's layout table as {name: (offset, size)}."""
     n = ctypes.c_size_t(0)
-    fn = lib.torsio_py_layout
+    fn = getattr(lib, fn_name)
     fn.argtypes = [ctypes.POINTER(ctypes.c_size_t)]
     fn.restype = ctypes.POINTER(_LayoutRow)
     rows = fn(ctypes.byref(n))
     return {rows[i].name.decode(): (rows[i].offset, rows[i].size) for i in range(n.value)}
 
 
-def layout_mismatches(table):
-    """Differences between the ctypes mirrors and the library's table, as readable strings
-    (empty when they agree)."""
+def layout_mismatches(table, mirrors=None, opaque=("torsio_drive",)):
+    """Differences between the ctypes mirrors (default: the detector's) and a library's table,
+    as readable strings (empty when they agree)."""
     bad = []
-    for sname, cls in MIRRORS.items():
+    mirrors = MIRRORS if mirrors is None else mirrors
+    for sname, cls in mirrors.items():
         if sname not in table:
             bad.append(f"{sname}: not in the library's layout table")
             continue
@@ -207,13 +270,21 @@ def layout_mismatches(table):
                     f"{key}: offset/size {table[key][0]}/{table[key][1]} in C, "
                     f"{desc.offset}/{desc.size} here"
                 )
+        elements = getattr(cls, "_elements_", {})
+        for el, size in elements.items():
+            key = f"{sname}.{el}"
+            if key not in table or table[key][1] != size:
+                got = table[key][1] if key in table else "absent"
+                bad.append(f"{key}: element size {got} in C, {size} here")
         # A field the C side has and the mirror lacks.
         known = {f"{sname}.{f}" for f, _ in cls._fields_}
+        known |= {f"{sname}.{el}" for el in elements}
         for key in table:
             if key.startswith(sname + ".") and key not in known:
                 bad.append(f"{key}: in C, missing here")
-    if "torsio_drive" not in table:
-        bad.append("torsio_drive: not in the library's layout table")
+    for sname in opaque:
+        if sname not in table:
+            bad.append(f"{sname}: not in the library's layout table")
     return bad
 
 
@@ -258,38 +329,76 @@ def _prototypes(lib):
         fn.argtypes = args
 
 
+def _open(which, layout_fn, mirrors, opaque):
+    path = find_library(which)
+    fname = _LIBS[which][0]
+    try:
+        lib = ctypes.CDLL(str(path) if path else fname)
+    except OSError as e:
+        raise TorsioError(
+            f"cannot load {fname} ({e}); build torsio first (./run build) or point "
+            f"TORSIO_BUILD_DIR at a build folder or {_LIBS[which][2]} at the library"
+        ) from None
+    if not hasattr(lib, layout_fn):
+        raise LayoutError(
+            f"{path or fname} has no layout table ({layout_fn}): not the library this package "
+            "was written for"
+        )
+    bad = layout_mismatches(read_layout(lib, layout_fn), mirrors, opaque)
+    if bad:
+        raise LayoutError(
+            f"{path or fname}: the C structs differ from this binding's: " + "; ".join(bad)
+        )
+    lib.path = path
+    return lib
+
+
 def load():
-    """Open the library once, check its struct layouts, set the prototypes; returns the CDLL.
-    Raises TorsioError if it cannot be found or opened, LayoutError if the layouts differ."""
+    """Open the detector library once, check its struct layouts, set the prototypes; returns
+    the CDLL. Raises TorsioError if it cannot be found or opened, LayoutError if the layouts
+    differ."""
     global _lib
     with _lock:
-        if _lib is not None:
-            return _lib
-        path = find_library()
-        try:
-            lib = ctypes.CDLL(str(path) if path else LIBNAME)
-        except OSError as e:
-            raise TorsioError(
-                f"cannot load {LIBNAME} ({e}); build torsio first (./run build) or point "
-                "TORSIO_BUILD_DIR at a build folder or TORSIO_LIB at the library"
-            ) from None
-        if not hasattr(lib, "torsio_py_layout"):
-            raise LayoutError(
-                f"{path or LIBNAME} has no layout table (torsio_py_layout): not the library "
-                "this package was written for"
-            )
-        bad = layout_mismatches(read_layout(lib))
-        if bad:
-            raise LayoutError(
-                f"{path or LIBNAME}: the C structs differ from this binding's: " + "; ".join(bad)
-            )
-        _prototypes(lib)
-        lib.free = ctypes.CDLL(None).free
-        lib.free.argtypes = [ctypes.c_void_p]
-        lib.free.restype = None
-        lib.path = path
-        _lib = lib
-        return lib
+        if _lib is None:
+            lib = _open("detect", "torsio_py_layout", MIRRORS, ("torsio_drive",))
+            _prototypes(lib)
+            _lib = lib
+        return _lib
+
+
+def load_trace():
+    """The same for the trace library (libtorsio_trace.so)."""
+    global _trace_lib
+    with _lock:
+        if _trace_lib is None:
+            lib = _open("trace", "torsio_py_trace_layout", TRACE_MIRRORS, ())
+            _trace_prototypes(lib)
+            _trace_lib = lib
+        return _trace_lib
+
+
+def _trace_prototypes(lib):
+    c = ctypes
+    P = c.POINTER
+    protos = {
+        "torsio_trace_strerror": (c.c_char_p, [c.c_int]),
+        "torsio_trace_sidecar_path": (c.c_int, [c.c_char_p, c.c_char_p, c.c_size_t]),
+        "torsio_trace_read": (c.c_int, [c.c_char_p, P(P(TraceStruct)), c.c_char_p, c.c_size_t]),
+        "torsio_trace_free": (None, [P(TraceStruct)]),
+        "torsio_rec_open": (c.c_void_p, [c.c_char_p, P(RecOpts), c.c_char_p, c.c_size_t]),
+        "torsio_rec_close": (None, [c.c_void_p]),
+        "torsio_rec_nchan": (c.c_int, [c.c_void_p]),
+        "torsio_rec_chan_name": (c.c_char_p, [c.c_void_p, c.c_int]),
+        "torsio_rec_rate": (c.c_double, [c.c_void_p]),
+        "torsio_rec_frames": (c.c_int64, [c.c_void_p]),
+        "torsio_rec_format": (c.c_char_p, [c.c_void_p]),
+        "torsio_rec_t0": (c.c_double, [c.c_void_p]),
+        "torsio_rec_read": (c.c_long, [c.c_void_p, P(c.c_float), c.c_size_t, c.c_char_p, c.c_size_t]),
+    }
+    for name, (res, args) in protos.items():
+        fn = getattr(lib, name)
+        fn.restype = res
+        fn.argtypes = args
 
 
 def drive_buffer(lib, drive):

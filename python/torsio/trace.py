@@ -1,37 +1,33 @@
-"""torsio.read_trace: a torsio trace (audio through libsndfile, via python3-soundfile, plus the
-sidecar JSON) as numpy arrays in physical units, with channel names, units, labels and the
-sidecar's metadata. The format is described in docs/formats.md; FLAC traces of more than 8
-channels are split over several files, which are joined here."""
+"""torsio.read_trace: a torsio trace as numpy arrays in physical units, with channel names,
+units, labels and the sidecar's metadata. The reading is the C trace library's
+(libtorsio_trace.so: torsio_trace_read for a trace with its sidecar, every audio part joined;
+torsio_rec_* for a recording without one, audio or CSV), so Python reads exactly what the torsio
+program reads; the sidecar is also parsed here as JSON to hand over everything it records. The
+format is described in docs/formats.md."""
 
+import ctypes
 import json
+import os
 import pathlib
 
 import numpy as np
 
+from . import _lib
 from ._lib import TorsioError
 
 __all__ = ["Trace", "read_trace", "sidecar_path"]
 
-
-def _soundfile():
-    try:
-        import soundfile
-    except (ImportError, OSError) as e:  # OSError: libsndfile itself missing
-        raise TorsioError(
-            f"reading audio needs python3-soundfile (libsndfile): {e}; apt-get install "
-            "python3-soundfile"
-        ) from None
-    return soundfile
+LABEL_KINDS = {0: "slip", 1: "torsion"}  # enum torsio_label_kind
+READ_CHUNK = 65536  # frames per torsio_rec_read
 
 
 def sidecar_path(audio):
-    """The sidecar JSON of an audio file: <audio>.json if it exists, else <stem>.json (the
-    layout of traces written before the sidecar-per-audio-file rule), else None."""
-    audio = pathlib.Path(audio)
-    for cand in (audio.with_name(audio.name + ".json"), audio.with_suffix(".json")):
-        if cand.is_file() and cand != audio:
-            return cand
-    return None
+    """The sidecar JSON the trace library pairs with an audio file (it may not exist)."""
+    lib = _lib.load_trace()
+    out = ctypes.create_string_buffer(8192)
+    if lib.torsio_trace_sidecar_path(os.fsencode(audio), out, len(out)) != 0:
+        raise TorsioError(f"{audio}: path too long")
+    return pathlib.Path(os.fsdecode(out.value))
 
 
 class Trace:
@@ -39,20 +35,20 @@ class Trace:
 
     rate: sample rate [Hz]; frames: samples per channel; names: channel names in file order;
     units: {name: unit}; channels: {name: float32 array [unit]} (also trace[name]);
-    labels: the sidecar's labelled intervals (dicts with kind, start, end [s], start_sample,
-    end_sample); meta: the whole sidecar (scenario, drive, truth, ...), {} without one;
-    files: the audio files read, in order; t: time axis [s].
+    labels: the labelled intervals (dicts with kind, start, end [s], start_sample, end_sample:
+    first sample inside, one past the last); meta: the whole sidecar (scenario, drive, truth,
+    ...), {} without one; files: the audio files, in order; t: time axis [s].
     """
 
-    def __init__(self, path, rate, names, units, data, meta, files):
+    def __init__(self, path, rate, names, units, data, labels, meta, files):
         self.path = pathlib.Path(path)
         self.rate = float(rate)
         self.names = list(names)
         self.units = dict(zip(names, units))
         self.channels = dict(zip(names, data))
         self.frames = len(data[0]) if data else 0
+        self.labels = labels
         self.meta = meta
-        self.labels = list(meta.get("labels", [])) if isinstance(meta, dict) else []
         self.files = [pathlib.Path(f) for f in files]
 
     def __getitem__(self, name):
@@ -89,118 +85,102 @@ class Trace:
         )
 
 
-def _chan_list(where, chans):
-    if not isinstance(chans, list) or not chans:
-        raise TorsioError(f"{where}: \"channels\" must be a non-empty list")
-    out = []
-    for k, c in enumerate(chans):
-        if not isinstance(c, dict) or not isinstance(c.get("name"), str):
-            raise TorsioError(f"{where}: channels[{k}] has no name")
-        scale = c.get("scale", 1.0)
-        if not isinstance(scale, (int, float)) or isinstance(scale, bool) or not np.isfinite(scale):
-            raise TorsioError(f"{where}: channels[{k}] ({c['name']}): scale {scale!r} is not a number")
-        unit = c.get("unit", "")
-        out.append((c["name"], unit if isinstance(unit, str) else "", float(scale)))
-    return out
-
-
-def _read_audio(sf, path, chans, frames, rate):
-    """One audio file's channels as float32 physical values: the stored sample (libsndfile's
-    float) times the channel's scale, computed in double and rounded to float as the C reader
-    does."""
+def _read_with_sidecar(lib, audio, side):
+    msg = ctypes.create_string_buffer(1024)
+    ptr = ctypes.POINTER(_lib.TraceStruct)()
+    rc = lib.torsio_trace_read(os.fsencode(audio), ctypes.byref(ptr), msg, len(msg))
+    if rc != 0:
+        text = msg.value.decode(errors="replace") or lib.torsio_trace_strerror(rc).decode()
+        raise TorsioError(text, code=rc)
     try:
-        with sf.SoundFile(str(path)) as f:
-            if f.channels != len(chans):
-                raise TorsioError(
-                    f"{path}: {f.channels} channels, the sidecar lists {len(chans)}"
-                )
-            if frames is not None and f.frames != frames:
-                raise TorsioError(f"{path}: {f.frames} frames, the sidecar says {frames}")
-            if rate is not None and f.samplerate != rate:
-                raise TorsioError(f"{path}: sample rate {f.samplerate} Hz, the sidecar says {rate:g}")
-            x = f.read(dtype="float32", always_2d=True)
-            if frames is not None and len(x) != frames:
-                raise TorsioError(f"{path}: short read ({len(x)} of {frames} frames)")
-    except sf.LibsndfileError as e:
-        raise TorsioError(f"{path}: {e}") from None
-    except RuntimeError as e:  # older soundfile raises RuntimeError
-        raise TorsioError(f"{path}: {e}") from None
-    out = []
-    for j, (_, _, scale) in enumerate(chans):
-        col = x[:, j]
-        out.append(col.copy() if scale == 1.0 else (col.astype(np.float64) * scale).astype(np.float32))
-    return out
+        t = ptr.contents
+        n, frames = t.n_channels, t.frames
+        names = [t.names[k].value.decode(errors="replace") for k in range(n)]
+        units = [t.units[k].value.decode(errors="replace") for k in range(n)]
+        data = [
+            np.ctypeslib.as_array(t.data[k], shape=(frames,)).copy()
+            if frames
+            else np.empty(0, np.float32)
+            for k in range(n)
+        ]
+        labels = [
+            {
+                "kind": LABEL_KINDS.get(t.labels[k].kind, str(t.labels[k].kind)),
+                "start": t.labels[k].start,
+                "end": t.labels[k].end,
+                "start_sample": int(t.labels[k].start_sample),
+                "end_sample": int(t.labels[k].end_sample),
+            }
+            for k in range(t.n_labels)
+        ]
+        rate = t.fs
+    finally:
+        lib.torsio_trace_free(ptr)
+    try:
+        meta = json.loads(side.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:  # the C reader took it
+        raise TorsioError(f"{side}: {e}") from None
+    files = [audio] + [side.parent / e["file"] for e in meta.get("extra_files", [])]
+    return Trace(audio, rate, names, units, data, labels, meta, files)
+
+
+def _read_recording(lib, path):
+    """A recording without sidecar (any libsndfile format, or CSV with a header): the samples as
+    the file holds them (audio: libsndfile's normalised float), names where the file has them."""
+    msg = ctypes.create_string_buffer(1024)
+    opts = _lib.RecOpts()
+    h = lib.torsio_rec_open(os.fsencode(path), ctypes.byref(opts), msg, len(msg))
+    if not h:
+        raise TorsioError(msg.value.decode(errors="replace"))
+    try:
+        nch = lib.torsio_rec_nchan(h)
+        rate = lib.torsio_rec_rate(h)
+        names = [lib.torsio_rec_chan_name(h, k).decode(errors="replace") or f"ch{k}" for k in range(nch)]
+        buf = np.empty((READ_CHUNK, nch), np.float32)
+        parts = []
+        while True:
+            m = lib.torsio_rec_read(
+                h, buf.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), READ_CHUNK, msg, len(msg)
+            )
+            if m < 0:
+                raise TorsioError(msg.value.decode(errors="replace"))
+            if m == 0:
+                break
+            parts.append(buf[:m].copy())
+    finally:
+        lib.torsio_rec_close(h)
+    x = np.concatenate(parts) if parts else np.empty((0, nch), np.float32)
+    data = [np.ascontiguousarray(x[:, k]) for k in range(nch)]
+    return Trace(path, rate, names, ["" for _ in names], data, [], {}, [path])
 
 
 def read_trace(path):
-    """Read a trace: an audio file written by `torsio sim` (FLAC or WAV; its sidecar JSON beside
-    it), the sidecar itself, or any audio file libsndfile reads (then without names beyond
-    ch0, ch1, ..., units or labels, and the samples as stored).
+    """Read a trace: an audio file written by `torsio sim` (FLAC or WAV, with its sidecar JSON),
+    the sidecar itself, or a recording without sidecar (any audio file libsndfile reads, or CSV
+    with a header: names from the file where it has them, else ch0, ch1, ...; no units or
+    labels; audio samples as stored).
 
-    Returns a Trace. Raises TorsioError naming the file and the problem for a missing or
-    malformed file, a sidecar that disagrees with the audio, or a missing auxiliary file."""
-    sf = _soundfile()
+    Returns a Trace. Raises TorsioError with the trace library's message (naming the file and
+    the problem) for a missing or malformed file, a sidecar that disagrees with the audio, or a
+    missing auxiliary file."""
+    lib = _lib.load_trace()
     path = pathlib.Path(path)
     if not path.exists():
         raise TorsioError(f"{path}: no such file")
     if path.suffix.lower() == ".json":
         side = path
-        audio = None
-    else:
-        side = sidecar_path(path)
-        audio = path
-    meta = {}
-    if side is not None:
         try:
             meta = json.loads(side.read_text())
-        except (OSError, UnicodeDecodeError) as e:
-            raise TorsioError(f"{side}: cannot read the sidecar: {e}") from None
-        except json.JSONDecodeError as e:
-            raise TorsioError(f"{side}: malformed JSON: {e}") from None
-        if not isinstance(meta, dict) or meta.get("format") != "torsio-trace":
-            raise TorsioError(f"{side}: not a torsio trace sidecar (no \"format\": \"torsio-trace\")")
-    if audio is None:
-        name = meta.get("file")
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+            raise TorsioError(f"{side}: {e}") from None
+        name = meta.get("file") if isinstance(meta, dict) else None
         cands = [side.parent / name] if isinstance(name, str) else []
-        stem = side.name[: -len(".json")]
-        cands += [side.parent / stem] if pathlib.Path(stem).suffix else []
         cands += [side.with_suffix(s) for s in (".flac", ".wav")]
-        audio = next((c for c in cands if c.is_file()), None)
+        audio = next((c for c in cands if c.is_file() and sidecar_path(c) == side), None)
         if audio is None:
             raise TorsioError(f"{side}: no audio file beside it ({', '.join(c.name for c in cands)})")
-
-    if not meta:
-        try:
-            info = sf.info(str(audio))
-        except (sf.LibsndfileError, RuntimeError) as e:
-            raise TorsioError(f"{audio}: {e}") from None
-        chans = [(f"ch{k}", "", 1.0) for k in range(info.channels)]
-        data = _read_audio(sf, audio, chans, None, None)
-        return Trace(audio, info.samplerate, [c[0] for c in chans], ["" for _ in chans], data, {}, [audio])
-
-    rate = meta.get("sample_rate")
-    frames = meta.get("frames")
-    if not isinstance(rate, (int, float)) or not rate > 0:
-        raise TorsioError(f"{side}: \"sample_rate\" {rate!r} is not a positive number")
-    if not isinstance(frames, int) or frames < 0:
-        raise TorsioError(f"{side}: \"frames\" {frames!r} is not a non-negative integer")
-    parts = [(audio, _chan_list(str(side), meta.get("channels")))]
-    extra = meta.get("extra_files", [])
-    if not isinstance(extra, list):
-        raise TorsioError(f"{side}: \"extra_files\" must be a list")
-    for k, e in enumerate(extra):
-        if not isinstance(e, dict) or not isinstance(e.get("file"), str):
-            raise TorsioError(f"{side}: extra_files[{k}] has no file")
-        f = side.parent / e["file"]
-        if not f.is_file():
-            raise TorsioError(f"{side}: extra_files[{k}]: {f} is missing")
-        parts.append((f, _chan_list(f"{side}: extra_files[{k}]", e.get("channels"))))
-    names, units, data = [], [], []
-    for f, chans in parts:
-        data += _read_audio(sf, f, chans, frames, rate)
-        names += [c[0] for c in chans]
-        units += [c[1] for c in chans]
-    dup = {n for n in names if names.count(n) > 1}
-    if dup:
-        raise TorsioError(f"{side}: channel names repeated: {', '.join(sorted(dup))}")
-    return Trace(audio, rate, names, units, data, meta, [p[0] for p in parts])
+        return _read_with_sidecar(lib, audio, side)
+    side = sidecar_path(path)
+    if side.is_file():
+        return _read_with_sidecar(lib, path, side)
+    return _read_recording(lib, path)

@@ -15,8 +15,10 @@ import pathlib, sys, numpy as np, torsio
 pkg = pathlib.Path(torsio.__file__).parent
 assert str(pkg).startswith(sys.argv[1]), pkg
 assert torsio.find_library() == pkg / "libtorsio_detect.so", torsio.find_library()
+assert torsio.find_library("trace") == pkg / "libtorsio_trace.so", torsio.find_library("trace")
 assert torsio.find_program() == pkg / "bin" / "torsio", torsio.find_program()
-tr = torsio.simulate(level=0.25, duration=12, channels=["i1q"])
+tr = torsio.simulate(level=0.25, duration=12, channels=["i1q"], out=sys.argv[2])
+assert torsio.read_trace(sys.argv[2]).names == ["i1q"]
 ev = torsio.Detector(drive=tr, rate=tr.rate).run(tr["i1q"])
 assert "slip" in set(ev["kind"]), ev
 print("ok", len(ev), "events")
@@ -40,7 +42,8 @@ def test_pip_install_prefix(tmp_path):
     site = inits[0].parent.parent
     env = {k: v for k, v in os.environ.items() if not k.startswith("TORSIO_")}
     env.update(PYTHONPATH=str(site), PATH="/usr/bin:/bin")
-    q = subprocess.run([sys.executable, "-c", PROBE, str(prefix)], capture_output=True,
+    q = subprocess.run([sys.executable, "-c", PROBE, str(prefix), str(tmp_path / "x.flac")],
+                       capture_output=True,
                        text=True, env=env, cwd=tmp_path)
     assert q.returncode == 0, q.stdout + q.stderr
     assert q.stdout.startswith("ok")

@@ -62,6 +62,10 @@ def test_layout_matches_the_library():
     for name, cls in _lib.MIRRORS.items():
         assert table[name][0] == ctypes.sizeof(cls)
     assert table["torsio_drive.name"] == (0, 64)
+    tlib = _lib.load_trace()
+    ttable = _lib.read_layout(tlib, "torsio_py_trace_layout")
+    assert _lib.layout_mismatches(ttable, _lib.TRACE_MIRRORS, ()) == []
+    assert ttable["torsio_trace.names[0]"][1] == 32 and ttable["torsio_trace.units[0]"][1] == 16
 
 
 def test_layout_check_catches_a_changed_struct():
@@ -86,5 +90,9 @@ def test_layout_check_catches_a_changed_struct():
             assert want in bad, bad
     finally:
         _lib.MIRRORS["torsio_event"] = old
-    # The size rows differ too: a reordered field with padding changes the struct's size.
     assert ctypes.sizeof(old) == table["torsio_event"][0]
+    # The trace struct's fixed-size name strings: a wrong length is caught too.
+    ttable = dict(_lib.read_layout(_lib.load_trace(), "torsio_py_trace_layout"))
+    ttable["torsio_trace.names[0]"] = (0, 64)
+    assert "torsio_trace.names[0]: element size 64 in C, 32 here" in _lib.layout_mismatches(
+        ttable, _lib.TRACE_MIRRORS, ())

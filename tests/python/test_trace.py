@@ -103,17 +103,34 @@ def test_channel_selection_and_sidecar_path(tmp_path):
     assert tj.names == tr.names and np.array_equal(tj["i1q"], tr["i1q"])
 
 
-def test_plain_audio_without_sidecar(tmp_path):
-    import soundfile
+def test_recordings_without_sidecar(tmp_path):
+    """A user's recording: 16-bit WAV (read as libsndfile's normalised float) and CSV with a
+    header and a time column (the rate from it)."""
+    import wave
 
-    x = np.stack([np.linspace(-1, 1, 1000), np.zeros(1000)], axis=1).astype(np.float32)
-    soundfile.write(tmp_path / "r.wav", x, 4000, subtype="FLOAT")
+    q = (np.arange(1000) * 37 % 65536 - 32768).astype("<i2")
+    x = np.stack([q, -q], axis=1)
+    with wave.open(str(tmp_path / "r.wav"), "wb") as w:
+        w.setnchannels(2)
+        w.setsampwidth(2)
+        w.setframerate(4000)
+        w.writeframes(x.tobytes())
     tr = torsio.read_trace(tmp_path / "r.wav")
     assert tr.names == ["ch0", "ch1"] and tr.rate == 4000 and tr.labels == [] and tr.meta == {}
-    assert np.array_equal(tr["ch0"], x[:, 0])
+    assert np.array_equal(tr["ch0"], q / 32768.0) and np.array_equal(tr["ch1"], -q / 32768.0)
+    rows = "\n".join(f"{k / 2000:.4f},{850 + k % 7},{k % 3}" for k in range(500))
+    (tmp_path / "r.csv").write_text("t,iq,id\n" + rows + "\n")
+    tc = torsio.read_trace(tmp_path / "r.csv")
+    assert tc.names == ["iq", "id"] and tc.rate == pytest.approx(2000) and tc.frames == 500
+    assert np.array_equal(tc["iq"], 850 + np.arange(500) % 7)
+
+
+MALFORMED = r"seed\.json: malformed JSON"
+TRUNCATED = r"t\.wav: 32 channels x \d+ frames, the sidecar says 32 x 5001"
 
 
 def test_bad_files(tmp_path, seed_trace):
+    """The trace library's messages, naming the file and the problem."""
     path, _ = seed_trace
     with pytest.raises(torsio.TorsioError, match="no such file"):
         torsio.read_trace(tmp_path / "missing.flac")
@@ -121,16 +138,16 @@ def test_bad_files(tmp_path, seed_trace):
     for f in path.parent.glob("seed*"):
         shutil.copy(f, tmp_path / f.name)
     (tmp_path / "seed.aux2.flac").unlink()
-    with pytest.raises(torsio.TorsioError, match=r"seed\.aux2\.flac is missing"):
+    with pytest.raises(torsio.TorsioError, match=r"seed\.aux2\.flac: .*No such file"):
         torsio.read_trace(tmp_path / "seed.flac")
     side = torsio.trace.sidecar_path(tmp_path / "seed.flac")
     side.write_text(side.read_text()[:-20])
-    with pytest.raises(torsio.TorsioError, match="malformed JSON"):
+    with pytest.raises(torsio.TorsioError, match=MALFORMED):
         torsio.read_trace(tmp_path / "seed.flac")
     run_torsio("sim", "--duration", "1", "-o", tmp_path / "t.wav")
     data = (tmp_path / "t.wav").read_bytes()
     (tmp_path / "t.wav").write_bytes(data[: len(data) // 2])
-    with pytest.raises(torsio.TorsioError, match=r"t\.wav: .*frames"):
+    with pytest.raises(torsio.TorsioError, match=TRUNCATED):
         torsio.read_trace(tmp_path / "t.wav")
     (tmp_path / "junk.flac").write_bytes(b"not audio at all")
     with pytest.raises(torsio.TorsioError, match="junk.flac"):
