@@ -87,6 +87,15 @@ static void make_config(fuzz_bytes *b, torsio_detect_config *c, torsio_drive *dr
     c->min_amp_A = pick(b, amp, sizeof amp / sizeof amp[0]);
     c->min_axle_kNm = pick(b, kNm, sizeof kNm / sizeof kNm[0]);
     c->min_duration = pick(b, dur, sizeof dur / sizeof dur[0]);
+#ifdef TORSIO_DETECT_MAX_LINES /* second-generation config: input range and known lines */
+    static const double range[] = {10000, 2048, 100, 1e30, 5, 0, -1};
+    static const double lines[] = {50, 100, 150, 300, 16.7, 52.9, 0, 1e6, 33.3, 61.0};
+    c->range_A = pick(b, range, sizeof range / sizeof range[0]);
+    uint8_t nl = fuzz_u8(b);
+    c->n_lines = nl >= 0xf0 ? nl - 0xf0 : nl % 3;
+    for (int k = 0; k < c->n_lines && k < TORSIO_DETECT_MAX_LINES; k++)
+        c->lines_hz[k] = pick(b, lines, sizeof lines / sizeof lines[0]);
+#endif
 }
 
 static size_t count_inputs(unsigned inputs)
@@ -180,6 +189,9 @@ typedef struct run {
     uint64_t over;   /* overflow after the run */
     int64_t pos;     /* position after the run */
     size_t clone_at; /* frames fed when cloned */
+#ifdef TORSIO_DETECT_MAX_LINES
+    torsio_detect_input_stats st; /* after the run */
+#endif
 } run;
 
 /* Feed frames [from, to) in chunks (chunk 0: one call); on an error stop there. */
@@ -214,9 +226,11 @@ static void feed(torsio_detector *d, const stream *s, size_t from, size_t to, si
             r->stop = k;
             break;
         }
+#ifndef TORSIO_DETECT_MAX_LINES /* first generation: a non-finite sample is an error */
         for (size_t k = i; k < i + c; k++)
             for (size_t j = 0; j < s->nin; j++)
                 FUZZ_REQUIRE(isfinite(s->x[k * s->nin + j]), "frame %zu not finite, accepted", k);
+#endif
         i += c;
     }
 }
@@ -230,14 +244,26 @@ static void finish(torsio_detector *d, run *r)
     r->nev += got;
     r->over = torsio_detect_overflow(d);
     r->pos = torsio_detect_position(d);
+#ifdef TORSIO_DETECT_MAX_LINES
+    FUZZ_REQUIRE(torsio_detect_get_input_stats(d, &r->st) == 0, "input stats");
+    FUZZ_REQUIRE(r->st.frames == (uint64_t)r->pos, "stats: %llu frames, position %lld",
+                 (unsigned long long)r->st.frames, (long long)r->pos);
+#endif
 }
+
+/* Equal, or both NaN. */
+static int same(double a, double b) { return a == b || (isnan(a) && isnan(b)); }
 
 static int same_event(const torsio_event *a, const torsio_event *b)
 {
     return a->id == b->id && a->kind == b->kind && a->phase == b->phase && a->start == b->start &&
-           a->end == b->end && a->onset == b->onset && a->freq_hz == b->freq_hz &&
-           a->amp_A == b->amp_A && a->axle_kNm == b->axle_kNm && a->zeta == b->zeta &&
-           a->growth_per_s == b->growth_per_s && a->confidence == b->confidence;
+           a->end == b->end && a->onset == b->onset && same(a->freq_hz, b->freq_hz) &&
+           same(a->amp_A, b->amp_A) && same(a->axle_kNm, b->axle_kNm) && same(a->zeta, b->zeta) &&
+           same(a->growth_per_s, b->growth_per_s) && a->confidence == b->confidence
+#ifdef TORSIO_DETECT_MAX_LINES
+           && a->detail == b->detail
+#endif
+        ;
 }
 
 static void same_runs(const run *a, const run *b, const char *what)
@@ -247,6 +273,9 @@ static void same_runs(const run *a, const run *b, const char *what)
                  (long long)a->pos, (long long)b->pos, (unsigned long long)a->over,
                  (unsigned long long)b->over);
     FUZZ_REQUIRE(a->nev == b->nev, "%s: %zu events vs %zu", what, a->nev, b->nev);
+#ifdef TORSIO_DETECT_MAX_LINES
+    FUZZ_REQUIRE(memcmp(&a->st, &b->st, sizeof a->st) == 0, "%s: input stats differ", what);
+#endif
     for (size_t i = 0; i < a->nev; i++)
         FUZZ_REQUIRE(same_event(&a->ev[i], &b->ev[i]), "%s: event %zu differs", what, i);
 }
@@ -261,15 +290,34 @@ static void check_events(const run *r, const torsio_detector *d, double rate)
                      e->kind);
         FUZZ_REQUIRE(e->phase == TORSIO_EV_RAISED || e->phase == TORSIO_EV_CLEARED, "phase %d",
                      e->phase);
+#ifdef TORSIO_DETECT_MAX_LINES
+        /* Second generation: finite, or NaN where unknown: a slip event has no frequency,
+         * amplitude, torque, damping or growth; torsion and warning may lack damping and growth
+         * while the estimate has not seen enough. Never infinite. */
+        int slip = e->kind == TORSIO_EV_SLIP;
+        FUZZ_REQUIRE(slip ? isnan(e->freq_hz) && isnan(e->amp_A) && isnan(e->axle_kNm) &&
+                                isnan(e->zeta) && isnan(e->growth_per_s)
+                          : isfinite(e->freq_hz) && isfinite(e->amp_A) && isfinite(e->axle_kNm) &&
+                                !isinf(e->zeta) && !isinf(e->growth_per_s),
+                     "event %zu (kind %d phase %d): f %g A %g kNm %g zeta %g growth %g", i, e->kind,
+                     e->phase, e->freq_hz, e->amp_A, e->axle_kNm, e->zeta, e->growth_per_s);
+        FUZZ_REQUIRE(isfinite(e->confidence), "event %zu: confidence %g", i, e->confidence);
+        FUZZ_REQUIRE((e->detail & ~(unsigned)(TORSIO_EVD_STATIONARY | TORSIO_EVD_GAP)) == 0,
+                     "event %zu: detail bits %#x", i, e->detail);
+#else
+        int slip = 0;
         FUZZ_REQUIRE(isfinite(e->freq_hz) && isfinite(e->amp_A) && isfinite(e->axle_kNm) &&
                          isfinite(e->zeta) && isfinite(e->growth_per_s) && isfinite(e->confidence),
                      "event %zu (kind %d phase %d): f %g A %g kNm %g zeta %g growth %g conf %g", i,
                      e->kind, e->phase, e->freq_hz, e->amp_A, e->axle_kNm, e->zeta, e->growth_per_s,
                      e->confidence);
-        FUZZ_REQUIRE(e->freq_hz >= 0.0 && e->freq_hz < rate / 2, "event %zu: f %g at rate %g", i,
-                     e->freq_hz, rate);
-        FUZZ_REQUIRE(e->amp_A >= 0.0 && e->axle_kNm >= 0.0, "event %zu: A %g kNm %g", i, e->amp_A,
-                     e->axle_kNm);
+#endif
+        if (!slip) {
+            FUZZ_REQUIRE(e->freq_hz >= 0.0 && e->freq_hz < rate / 2, "event %zu: f %g at rate %g",
+                         i, e->freq_hz, rate);
+            FUZZ_REQUIRE(e->amp_A >= 0.0 && e->axle_kNm >= 0.0, "event %zu: A %g kNm %g", i,
+                         e->amp_A, e->axle_kNm);
+        }
         FUZZ_REQUIRE(e->confidence >= 0.0 && e->confidence <= 1.0, "event %zu: confidence %g", i,
                      e->confidence);
         FUZZ_REQUIRE(e->onset <= e->start, "event %zu: onset %lld after start %lld", i,
@@ -324,6 +372,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                  "band %g..%g Hz at %g Hz", lo, hi, cfg.sample_rate);
     FUZZ_REQUIRE(isfinite(fm), "mode frequency %g", fm);
     FUZZ_REQUIRE(torsio_detect_warmup(d1) >= 0, "warm-up");
+#ifdef TORSIO_DETECT_MAX_LINES
+    FUZZ_REQUIRE(torsio_detect_warmup(d1) <= (int64_t)ceil(0.5 * cfg.sample_rate),
+                 "warm-up %lld frames at %g Hz", (long long)torsio_detect_warmup(d1),
+                 cfg.sample_rate);
+    if (cfg.band_lo == 0 && cfg.band_hi == 0)
+        FUZZ_REQUIRE(lo >= 5.0, "predicted band %g..%g Hz reaches below 5 Hz", lo, hi);
+#endif
 
     stream s = {NULL, 0, count_inputs(cfg.inputs), cfg.sample_rate};
     FUZZ_REQUIRE(s.nin >= 1 && s.nin <= NIN_MAX, "inputs %u", cfg.inputs);
@@ -358,6 +413,27 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     feed(d2, &s, half, s.n, chunk, &seed, &chunked);
     finish(d2, &chunked);
     same_runs(&one, &chunked, "one call vs chunks");
+#ifdef TORSIO_DETECT_MAX_LINES
+    /* Gaps: every frame with a non-finite sample counted, out-of-range ones at most where a
+     * finite sample is beyond range_A. */
+    uint64_t nonfinite = 0, beyond = 0;
+    for (size_t k = 0; k < (size_t)one.pos; k++) {
+        int nf = 0, oor = 0;
+        for (size_t j = 0; j < s.nin; j++) {
+            float v = s.x[k * s.nin + j];
+            nf |= !isfinite(v);
+            oor |= isfinite(v) && fabs(v) > cfg.range_A;
+        }
+        nonfinite += (uint64_t)nf;
+        beyond += (uint64_t)oor;
+    }
+    FUZZ_REQUIRE(one.st.nonfinite == nonfinite, "stats: %llu non-finite frames, %llu in the stream",
+                 (unsigned long long)one.st.nonfinite, (unsigned long long)nonfinite);
+    FUZZ_REQUIRE(one.st.out_of_range <= beyond, "stats: %llu out-of-range frames, at most %llu",
+                 (unsigned long long)one.st.out_of_range, (unsigned long long)beyond);
+    FUZZ_REQUIRE(one.st.gaps <= one.st.nonfinite + one.st.out_of_range, "stats: %llu gaps",
+                 (unsigned long long)one.st.gaps);
+#endif
     if (d3)
         same_runs(&chunked, &cloned, "clone vs original");
 
@@ -367,8 +443,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 
     torsio_detect_track tr;
     if (torsio_detect_get_track(d2, &tr) == 0)
+#ifdef TORSIO_DETECT_MAX_LINES /* NaN where nothing is tracked; never infinite */
+        FUZZ_REQUIRE(!isinf(tr.freq_hz) && !isinf(tr.amp_A) && !isinf(tr.noise_A),
+                     "track: f %g A %g noise %g", tr.freq_hz, tr.amp_A, tr.noise_A);
+#else
         FUZZ_REQUIRE(isfinite(tr.freq_hz) && isfinite(tr.amp_A) && isfinite(tr.noise_A),
                      "track: f %g A %g noise %g", tr.freq_hz, tr.amp_A, tr.noise_A);
+#endif
     torsio_detect_destroy(d3);
     torsio_detect_destroy(d2);
     torsio_detect_destroy(d1);

@@ -97,12 +97,21 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     total = got;
     FUZZ_REQUIRE(torsio_detect_flush(det, ev + total, 256 - total, &got) == 0, "flush");
     total += got;
-    for (size_t i = 0; i < total; i++)
-        FUZZ_REQUIRE(isfinite(ev[i].freq_hz) && isfinite(ev[i].amp_A) && isfinite(ev[i].axle_kNm) &&
-                         isfinite(ev[i].zeta) && isfinite(ev[i].growth_per_s) &&
-                         isfinite(ev[i].confidence),
-                     "event %zu kind %d: f %g A %g kNm %g zeta %g growth %g", i, ev[i].kind,
-                     ev[i].freq_hz, ev[i].amp_A, ev[i].axle_kNm, ev[i].zeta, ev[i].growth_per_s);
+    for (size_t i = 0; i < total; i++) {
+        const torsio_event *e = &ev[i];
+#ifdef TORSIO_DETECT_MAX_LINES /* slip: all NaN; torsion, warning: damping, growth may be NaN */
+        int ok = e->kind == TORSIO_EV_SLIP
+                     ? isnan(e->freq_hz) && isnan(e->amp_A) && isnan(e->axle_kNm)
+                     : isfinite(e->freq_hz) && isfinite(e->amp_A) && isfinite(e->axle_kNm) &&
+                           !isinf(e->zeta) && !isinf(e->growth_per_s);
+#else
+        int ok = isfinite(e->freq_hz) && isfinite(e->amp_A) && isfinite(e->axle_kNm) &&
+                 isfinite(e->zeta) && isfinite(e->growth_per_s);
+#endif
+        FUZZ_REQUIRE(ok && isfinite(e->confidence),
+                     "event %zu kind %d: f %g A %g kNm %g zeta %g growth %g conf %g", i, e->kind,
+                     e->freq_hz, e->amp_A, e->axle_kNm, e->zeta, e->growth_per_s, e->confidence);
+    }
     free(x);
     torsio_detect_destroy(det);
     return 0;

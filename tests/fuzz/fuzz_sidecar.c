@@ -1,10 +1,10 @@
-/* Fuzz target: the trace sidecar JSON next to an audio file. The bytes are the sidecar
- * "tr<N>.json" of a valid 32-bit float WAV "tr<N>.wav" (501 frames at 5 kHz, as `torsio sim
- * --duration 0.1` writes) with as many channels N as the sidecar has "unit" keys (1..40, so that
- * a sidecar of the seed corpus matches its audio). Both readers of sidecars run on it: the
- * recording reader of `torsio detect` (rec_check.h says what is checked) and torsio_trace_read of
- * the plots (a failure has a code and a message and no trace; a trace has a positive finite rate,
- * its channels each with data and a NUL-terminated name). */
+/* Fuzz target: the trace sidecar JSON next to an audio file. The bytes are the sidecar (named as
+ * torsio_trace_sidecar_path names it) of a valid 32-bit float WAV "tr<N>.wav" (501 frames at
+ * 5 kHz, as `torsio sim --duration 0.1` writes) with as many channels N as the sidecar has "unit"
+ * keys (1..40, so that a sidecar of the seed corpus matches its audio). Both readers of sidecars
+ * run on it: the recording reader of `torsio detect` (rec_check.h says what is checked) and
+ * torsio_trace_read of the plots (a failure has a code and a message and no trace; a trace has a
+ * positive finite rate, its channels each with data and a NUL-terminated name). */
 #include <math.h>
 #include <sndfile.h>
 
@@ -51,9 +51,11 @@ static void make_wav(int nch, char *path, size_t len)
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     int nch = count_units(data, size);
-    char wav[600], side[600], name[64];
+    char wav[600], side[700], name[700];
     make_wav(nch, wav, sizeof wav);
-    snprintf(name, sizeof name, "tr%d.json", nch);
+    /* The sidecar's name as the trace library derives it from the audio file's. */
+    FUZZ_REQUIRE(torsio_trace_sidecar_path(wav, side, sizeof side) == 0, "sidecar path of %s", wav);
+    snprintf(name, sizeof name, "%s", side + strlen(fuzz_dir()) + 1);
     fuzz_write_file(name, data, size, side, sizeof side);
 
     torsio_rec_opts o = {0};
