@@ -10,7 +10,7 @@ file(GLOB TORSIO_CLI_CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/c
      ${CMAKE_CURRENT_SOURCE_DIR}/plot.c ${CMAKE_CURRENT_SOURCE_DIR}/demo_detect.c)
 add_library(torsio_cli_cmds STATIC ${TORSIO_CLI_CMD_SOURCES})
 find_package(Threads REQUIRED)
-target_link_libraries(torsio_cli_cmds PUBLIC torsio_sim torsio_detect torsio_trace torsio_cliutil
+target_link_libraries(torsio_cli_cmds PUBLIC torsio_sim torsio_datasets torsio_detect torsio_trace torsio_cliutil
                                              PkgConfig::SNDFILE PkgConfig::CJSON Threads::Threads m)
 torsio_strict(torsio_cli_cmds)
 
