@@ -19,21 +19,22 @@
 
 static void usage(FILE *f)
 {
-    fprintf(f,
-            "usage: torsio dataset generate SPEC -o DIR [-j N] [--shard K/N]\n"
-            "       torsio dataset verify DIR\n"
-            "       torsio dataset merge OUT DIR...\n"
-            "       torsio dataset stats DIR [--plot FILE.png] [--json]\n\n"
-            "Labelled datasets from a spec (JSON: base scenario, drives, tune/test splits, grids\n"
-            "and distributions; docs/datasets.md). Every trace depends only on the spec and its\n"
-            "index, so shards merged equal a one-machine run byte for byte.\n"
-            "  generate  simulate the spec's scenarios into DIR (resumes; failures recorded)\n"
-            "    -o DIR         output directory\n"
-            "    -j N           threads (default: every core)\n"
-            "    --shard K/N    only the traces with index %% N == K - 1 (1 <= K <= N)\n"
-            "  verify    check every file's SHA-256, sidecars, audio and labels; no stray files\n"
-            "  merge     join shard directories of one spec into OUT\n"
-            "  stats     labels per kind, durations, conditions; a figure (default DIR-stats.png)\n");
+    fprintf(
+        f,
+        "usage: torsio dataset generate SPEC -o DIR [-j N] [--shard K/N]\n"
+        "       torsio dataset verify DIR\n"
+        "       torsio dataset merge OUT DIR...\n"
+        "       torsio dataset stats DIR [--plot FILE.png] [--json]\n\n"
+        "Labelled datasets from a spec (JSON: base scenario, drives, tune/test splits, grids\n"
+        "and distributions; docs/datasets.md). Every trace depends only on the spec and its\n"
+        "index, so shards merged equal a one-machine run byte for byte.\n"
+        "  generate  simulate the spec's scenarios into DIR (resumes; failures recorded)\n"
+        "    -o DIR         output directory\n"
+        "    -j N           threads (default: every core)\n"
+        "    --shard K/N    only the traces with index %% N == K - 1 (1 <= K <= N)\n"
+        "  verify    check every file's SHA-256, sidecars, audio and labels; no stray files\n"
+        "  merge     join shard directories of one spec into OUT\n"
+        "  stats     labels per kind, durations, conditions; a figure (default DIR-stats.png)\n");
 }
 
 /* ---- generate --------------------------------------------------------------------------- */
@@ -63,8 +64,8 @@ static void bar(const torsio_ds_progress *p, void *user)
     int64_t made = p->done - p->skipped;
     double rate = p->elapsed > 0 ? (double)made / p->elapsed : 0.0;
     fmt_time(rate > 0 ? (double)(p->total - p->done) / rate : NAN, eta, sizeof eta);
-    fprintf(stderr, "\r[%s] %lld/%lld  %.1f traces/s  %.0f scenario-s/s  %lld failed  ETA %s   ",
-            b, (long long)p->done, (long long)p->total, rate,
+    fprintf(stderr, "\r[%s] %lld/%lld  %.1f traces/s  %.0f scenario-s/s  %lld failed  ETA %s   ", b,
+            (long long)p->done, (long long)p->total, rate,
             p->elapsed > 0 ? p->sim_seconds / p->elapsed : 0.0, (long long)p->failed, eta);
     fflush(stderr);
 }
@@ -334,8 +335,8 @@ static int cmd_stats(int argc, char **argv)
         /* the individual labels from the sidecar */
         const cJSON *files = cJSON_GetObjectItemCaseSensitive(e, "files");
         int nf = cJSON_GetArraySize(files);
-        const cJSON *side = cJSON_GetObjectItemCaseSensitive(cJSON_GetArrayItem(files, nf - 1),
-                                                             "path");
+        const cJSON *side =
+            cJSON_GetObjectItemCaseSensitive(cJSON_GetArrayItem(files, nf - 1), "path");
         long nl[2] = {0, 0};
         if (cJSON_IsString(side)) {
             char sp2[4400];

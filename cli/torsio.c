@@ -17,7 +17,8 @@ static const struct {
     {"plot", torsio_cmd_plot, "plot a trace: slip velocity, axle torque, i1q, torque command"},
     {"modes", torsio_cmd_modes, "modes of the linearised wheelset, and sweeps"},
     {"detect", torsio_cmd_detect, "run the streaming detector on a recorded current"},
-    {"dataset", torsio_cmd_dataset, "labelled datasets from a spec: generate, verify, merge, stats"},
+    {"dataset", torsio_cmd_dataset,
+     "labelled datasets from a spec: generate, verify, merge, stats"},
 };
 #define NCMDS (sizeof cmds / sizeof cmds[0])
 

@@ -89,8 +89,8 @@ static void check_trace(const char *dir, const cJSON *e, const char *name, probl
         if (k == 0)
             chans = cJSON_GetObjectItemCaseSensitive(sc, "channels");
         else {
-            const cJSON *x = cJSON_GetArrayItem(cJSON_GetObjectItemCaseSensitive(sc, "extra_files"),
-                                                k - 1);
+            const cJSON *x =
+                cJSON_GetArrayItem(cJSON_GetObjectItemCaseSensitive(sc, "extra_files"), k - 1);
             const char *fn = x ? str(x, "file") : NULL;
             const char *base = strrchr(rel, '/');
             base = base ? base + 1 : rel;
@@ -128,10 +128,11 @@ static void check_trace(const char *dir, const cJSON *e, const char *name, probl
         int kk = kind && strcmp(kind, "torsion") == 0 ? 1 : 0;
         if (!kind || (strcmp(kind, "slip") != 0 && strcmp(kind, "torsion") != 0))
             problem(p, "%s: label of unknown kind", name);
-        if (!(s0 >= 0 && s0 < s1 && s1 <= frames) || !(t0 <= t1) ||
-            fabs(t0 - s0 / fs) > 1.0 / fs || fabs(t1 - s1 / fs) > 1.0 / fs)
-            problem(p, "%s: label %s [%g, %g] s, samples [%g, %g) outside the recording of %g "
-                       "frames or inconsistent",
+        if (!(s0 >= 0 && s0 < s1 && s1 <= frames) || !(t0 <= t1) || fabs(t0 - s0 / fs) > 1.0 / fs ||
+            fabs(t1 - s1 / fs) > 1.0 / fs)
+            problem(p,
+                    "%s: label %s [%g, %g] s, samples [%g, %g) outside the recording of %g "
+                    "frames or inconsistent",
                     name, kind ? kind : "?", t0, t1, s0, s1, frames);
         n[kk]++;
         sec[kk] += (s1 - s0) / fs;
@@ -337,8 +338,7 @@ static int copy_checked(const char *src, const char *dst, const char *want, char
     return 0;
 }
 
-int torsio_ds_merge(const char *out, const char *const *dirs, int n_dirs, char *msg,
-                    size_t msg_len)
+int torsio_ds_merge(const char *out, const char *const *dirs, int n_dirs, char *msg, size_t msg_len)
 {
     if (!out || !dirs || n_dirs < 1) {
         ds_msg(msg, msg_len, "merge needs an output and at least one directory");
@@ -415,13 +415,13 @@ int torsio_ds_merge(const char *out, const char *const *dirs, int n_dirs, char *
             }
             int64_t i = (int64_t)ix;
             if (entry[i]) {
-                ds_msg(msg, msg_len, "index %lld is in both %s and %s", (long long)i,
-                       dirs[from[i]], dirs[k]);
+                ds_msg(msg, msg_len, "index %lld is in both %s and %s", (long long)i, dirs[from[i]],
+                       dirs[k]);
                 goto done;
             }
             if (!st || strcmp(st, "pending") == 0) {
-                ds_msg(msg, msg_len, "%s: index %lld is pending (finish that shard first)",
-                       dirs[k], (long long)i);
+                ds_msg(msg, msg_len, "%s: index %lld is pending (finish that shard first)", dirs[k],
+                       (long long)i);
                 goto done;
             }
             entry[i] = e;
@@ -484,8 +484,8 @@ int torsio_ds_merge(const char *out, const char *const *dirs, int n_dirs, char *
         const char *st = str(entry[i], "status");
         failed += st && strcmp(st, "ok") != 0;
     }
-    ds_msg(msg, msg_len, "%lld traces from %d directories (%lld recorded as failed)",
-           (long long)n, n_dirs, (long long)failed);
+    ds_msg(msg, msg_len, "%lld traces from %d directories (%lld recorded as failed)", (long long)n,
+           n_dirs, (long long)failed);
     rc = 0;
 done:
     free(spec);

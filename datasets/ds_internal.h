@@ -17,8 +17,8 @@ int ds_write_atomic(const char *path, const char *text, size_t len);
 /* Parse a manifest file; NULL with msg on failure (checks format and version). */
 cJSON *ds_manifest_load(const char *dir, char *msg, size_t len);
 /* The manifest text for entries (sorted by index; referenced, not taken). shard_n 1: whole. */
-char *ds_manifest_render(const char *name, const char *sha, int64_t count, int shard_k,
-                         int shard_n, cJSON *const *entries, int64_t n);
+char *ds_manifest_render(const char *name, const char *sha, int64_t count, int shard_k, int shard_n,
+                         cJSON *const *entries, int64_t n);
 /* 1 if a file name is a temporary left by an interrupted writer. */
 int ds_is_temp_name(const char *name);
 

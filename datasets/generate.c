@@ -303,8 +303,8 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-char *ds_manifest_render(const char *name, const char *sha, int64_t count, int shard_k,
-                         int shard_n, cJSON *const *entries, int64_t n)
+char *ds_manifest_render(const char *name, const char *sha, int64_t count, int shard_k, int shard_n,
+                         cJSON *const *entries, int64_t n)
 {
     cJSON *m = cJSON_CreateObject();
     if (!m)
@@ -365,9 +365,9 @@ static char *manifest_text(run *R)
                 add_params(own[k], it);
             }
         }
-        text = ds_manifest_render(torsio_ds_spec_name(R->s), torsio_ds_spec_sha256(R->s),
-                                  torsio_ds_spec_count(R->s), R->shard_k, R->shard_n, e,
-                                  R->n_share);
+        text =
+            ds_manifest_render(torsio_ds_spec_name(R->s), torsio_ds_spec_sha256(R->s),
+                               torsio_ds_spec_count(R->s), R->shard_k, R->shard_n, e, R->n_share);
         for (int64_t k = 0; k < R->n_share; k++)
             cJSON_Delete(own[k]);
     }

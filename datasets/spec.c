@@ -16,7 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define GOLDEN 0x9E3779B97F4A7C15ULL
+#define GOLDEN    0x9E3779B97F4A7C15ULL
 #define DRAW_SALT 0xD1B54A32D192ED03ULL /* separates the draw stream from the seed stream */
 
 uint64_t torsio_ds_splitmix64(uint64_t seed, uint64_t i)
@@ -111,8 +111,8 @@ struct torsio_ds_spec {
 
 /* Keys handled by the spec itself (the rest are dotted scenario keys). */
 static const char *const special_keys[] = {
-    "start_level", "drop_time",  "drop_level", "drop_length", "drop_basis", "asymmetry", "demand",
-    "trailing_mass", "wear", "protection", "controller", "length", "offset", NULL};
+    "start_level",   "drop_time", "drop_level", "drop_length", "drop_basis", "asymmetry", "demand",
+    "trailing_mass", "wear",      "protection", "controller",  "length",     "offset",    NULL};
 
 static int in_list(const char *s, const char *const *list)
 {
@@ -135,8 +135,8 @@ static int unknown_keys(const cJSON *o, const char *where, const char *const *kn
 
 static int whole(const cJSON *it, double lo, double hi, double *out)
 {
-    if (!cJSON_IsNumber(it) || !isfinite(it->valuedouble) || it->valuedouble != floor(it->valuedouble) ||
-        it->valuedouble < lo || it->valuedouble > hi)
+    if (!cJSON_IsNumber(it) || !isfinite(it->valuedouble) ||
+        it->valuedouble != floor(it->valuedouble) || it->valuedouble < lo || it->valuedouble > hi)
         return -1;
     *out = it->valuedouble;
     return 0;
@@ -207,10 +207,7 @@ static int read_text(const char *path, char **text, size_t *len)
     return 0;
 }
 
-int ds_read_text(const char *path, char **text, size_t *len)
-{
-    return read_text(path, text, len);
-}
+int ds_read_text(const char *path, char **text, size_t *len) { return read_text(path, text, len); }
 
 /* Multiply the drive parameters named in perturb by factors drawn from r. */
 static int perturb_drive(torsio_drive *d, const cJSON *perturb, const char *where, rng *r,
@@ -227,8 +224,10 @@ static int perturb_drive(torsio_drive *d, const cJSON *perturb, const char *wher
     for (const cJSON *p = perturb->child; p && !rc; p = p->next) {
         cJSON *v = dotted(j, p->string);
         if (!v || !cJSON_IsNumber(v)) {
-            ds_msg(msg, len, "%s.perturb.%s: not a numeric drive parameter (see torsio modes "
-                             "--print-drive)", where, p->string);
+            ds_msg(msg, len,
+                   "%s.perturb.%s: not a numeric drive parameter (see torsio modes "
+                   "--print-drive)",
+                   where, p->string);
             rc = TORSIO_DS_ERR_SPEC;
             break;
         }
@@ -380,8 +379,8 @@ static int find_drives(const torsio_ds_spec *s, const char *name, int *idx, int 
     size_t l = strlen(name);
     for (int k = 0; k < s->n_drives; k++) {
         const char *dn = s->drives[k].name;
-        int match = strcmp(dn, name) == 0 ||
-                    (strncmp(dn, name, l) == 0 && dn[l] == '.' && isdigit((unsigned char)dn[l + 1]));
+        int match = strcmp(dn, name) == 0 || (strncmp(dn, name, l) == 0 && dn[l] == '.' &&
+                                              isdigit((unsigned char)dn[l + 1]));
         if (match && n < cap)
             idx[n++] = k;
     }
@@ -389,6 +388,37 @@ static int find_drives(const torsio_ds_spec *s, const char *name, int *idx, int 
 }
 
 /* ---- vary ------------------------------------------------------------------------------- */
+
+/* Every value a word-valued key can take is checked at load, drawn or not. */
+static int check_words(const vary *v, char *msg, size_t len)
+{
+    static const char *const prot[] = {"slow", "fast", "none", NULL};
+    static const char *const ctl[] = {"drive", "ideal", "observer", "observer_noff", NULL};
+    static const char *const bases[] = {"time", "distance", NULL};
+    const char *const *allowed = strcmp(v->key, "protection") == 0   ? prot
+                                 : strcmp(v->key, "controller") == 0 ? ctl
+                                 : strcmp(v->key, "drop_basis") == 0 ? bases
+                                                                     : NULL;
+    if (!allowed)
+        return 0;
+    const cJSON *one = v->kind == V_FIXED ? v->values : NULL;
+    const cJSON *it = one ? one : v->values ? v->values->child : NULL;
+    for (; it; it = one ? NULL : it->next) {
+        if (cJSON_IsString(it) && in_list(it->valuestring, allowed))
+            continue;
+        char list[200] = "";
+        for (int k = 0; allowed[k]; k++)
+            snprintf(list + strlen(list), sizeof list - strlen(list), "%s\"%s\"", k ? ", " : "",
+                     allowed[k]);
+        ds_msg(msg, len, "vary.%s: expected one of %s", v->key, list);
+        return -1;
+    }
+    if (v->kind == V_UNIFORM || v->kind == V_LOGUNIFORM) {
+        ds_msg(msg, len, "vary.%s: takes words, not a number range", v->key);
+        return -1;
+    }
+    return 0;
+}
 
 static int parse_vary(torsio_ds_spec *s, const cJSON *o, char *msg, size_t len)
 {
@@ -425,6 +455,8 @@ static int parse_vary(torsio_ds_spec *s, const cJSON *o, char *msg, size_t len)
             v->values = cJSON_Duplicate(e, 1);
             if (!v->values)
                 return TORSIO_DS_ERR_NOMEM;
+            if (check_words(v, msg, len) != 0)
+                return TORSIO_DS_ERR_SPEC;
             continue;
         }
         const cJSON *d = e->child;
@@ -464,8 +496,8 @@ static int parse_vary(torsio_ds_spec *s, const cJSON *o, char *msg, size_t len)
                 return TORSIO_DS_ERR_NOMEM;
             for (int k = 0; k < v->n; k++) {
                 double x = v->n == 1 ? a->valuedouble
-                                     : a->valuedouble + (a->next->valuedouble - a->valuedouble) *
-                                                            k / (v->n - 1);
+                                     : a->valuedouble +
+                                           (a->next->valuedouble - a->valuedouble) * k / (v->n - 1);
                 cJSON_AddItemToArray(v->values, cJSON_CreateNumber(x));
             }
         } else if (strcmp(dk, "uniform") == 0 || strcmp(dk, "loguniform") == 0) {
@@ -481,10 +513,14 @@ static int parse_vary(torsio_ds_spec *s, const cJSON *o, char *msg, size_t len)
             v->lo = a->valuedouble;
             v->hi = a->next->valuedouble;
         } else {
-            ds_msg(msg, len, "vary.%s.%s: unknown distribution (grid, linspace, uniform, "
-                             "loguniform, choice)", e->string, dk);
+            ds_msg(msg, len,
+                   "vary.%s.%s: unknown distribution (grid, linspace, uniform, "
+                   "loguniform, choice)",
+                   e->string, dk);
             return TORSIO_DS_ERR_SPEC;
         }
+        if (check_words(v, msg, len) != 0)
+            return TORSIO_DS_ERR_SPEC;
         if (v->kind == V_GRID) {
             if (s->n_cells > 100000000 / v->n) {
                 ds_msg(msg, len, "vary.%s: the grid has more than 1e8 cells", e->string);
@@ -687,14 +723,16 @@ static int build(const torsio_ds_spec *s, const torsio_ds_item *it, int drive_id
             num_of(p, "drop_length", 0.0, 1e7, &tl, m2, sizeof m2) < 0)
             goto fail;
         if (isnan(ld) != isnan(td)) {
-            snprintf(m2, sizeof m2, "vary.%s: needs vary.%s", isnan(ld) ? "drop_time" : "drop_level",
+            snprintf(m2, sizeof m2, "vary.%s: needs vary.%s",
+                     isnan(ld) ? "drop_time" : "drop_level",
                      isnan(ld) ? "drop_level" : "drop_time");
             goto fail;
         }
         if (isnan(td) && (cJSON_GetObjectItemCaseSensitive(p, "drop_length") ||
                           cJSON_GetObjectItemCaseSensitive(p, "asymmetry"))) {
             snprintf(m2, sizeof m2, "vary.%s: needs vary.drop_time and vary.drop_level",
-                     cJSON_GetObjectItemCaseSensitive(p, "asymmetry") ? "asymmetry" : "drop_length");
+                     cJSON_GetObjectItemCaseSensitive(p, "asymmetry") ? "asymmetry"
+                                                                      : "drop_length");
             goto fail;
         }
         if (!isnan(td) && td <= 0.0) {
@@ -740,7 +778,8 @@ static int build(const torsio_ds_spec *s, const torsio_ds_item *it, int drive_id
             set_dotted(j, "motor.ideal_orient", cJSON_CreateString("drive"));
         else
             set_dotted(j, "motor.ideal_orient", cJSON_CreateBool(cr == 1));
-        set_dotted(j, "motor.speed_ff", cr == 3 ? cJSON_CreateFalse() : cJSON_CreateString("drive"));
+        set_dotted(j, "motor.speed_ff",
+                   cr == 3 ? cJSON_CreateFalse() : cJSON_CreateString("drive"));
     }
     /* recording window */
     double length = NAN, offset = 0.0;
@@ -857,13 +896,14 @@ static int parse_splits(torsio_ds_spec *s, const cJSON *o, char *msg, size_t len
         sp->seed = (uint64_t)seed;
         for (int q = 0; q < k; q++)
             if (s->splits[q].seed == sp->seed) {
-                ds_msg(msg, len, "%s.seed: split '%s' has the same seed", where,
-                       s->splits[q].name);
+                ds_msg(msg, len, "%s.seed: split '%s' has the same seed", where, s->splits[q].name);
                 goto out;
             }
         if (!ct || whole(ct, 1, 1e9, &count)) {
-            ds_msg(msg, len, "%s.count: expected a whole number >= 1 (scenarios per drive and grid "
-                             "cell)", where);
+            ds_msg(msg, len,
+                   "%s.count: expected a whole number >= 1 (scenarios per drive and grid "
+                   "cell)",
+                   where);
             goto out;
         }
         sp->count = (int64_t)count;
@@ -875,8 +915,10 @@ static int parse_splits(torsio_ds_spec *s, const cJSON *o, char *msg, size_t len
         }
         if (!dr) { /* every drive */
             if (s->n_splits > 1 || e->next) {
-                ds_msg(msg, len, "%s.drives: with several splits each names its drives (they may "
-                                 "share none)", where);
+                ds_msg(msg, len,
+                       "%s.drives: with several splits each names its drives (they may "
+                       "share none)",
+                       where);
                 goto out;
             }
             for (int q = 0; q < s->n_drives; q++)
@@ -932,8 +974,9 @@ static int parse_splits(torsio_ds_spec *s, const cJSON *o, char *msg, size_t len
             free(ta);
             free(tb);
             if (same) {
-                ds_msg(msg, len, "drives.%s: same parameters as drives.%s, used by split '%s' "
-                                 "(splits share no drive)",
+                ds_msg(msg, len,
+                       "drives.%s: same parameters as drives.%s, used by split '%s' "
+                       "(splits share no drive)",
                        s->drives[b].name, s->drives[a].name, s->splits[owner[a] - 1].name);
                 goto out;
             }
@@ -1063,7 +1106,8 @@ torsio_ds_spec *torsio_ds_spec_parse(const char *text, size_t len, const char *b
     qsort(seeds, (size_t)s->n_items, sizeof *seeds, cmp_u64);
     for (int64_t k = 1; k < s->n_items; k++)
         if (seeds[k] == seeds[k - 1]) {
-            ds_msg(msg, msg_len, "splits: two scenarios get the same seed %llu; change a split seed",
+            ds_msg(msg, msg_len,
+                   "splits: two scenarios get the same seed %llu; change a split seed",
                    (unsigned long long)seeds[k]);
             rc = TORSIO_DS_ERR_SPEC;
             goto fail;

@@ -57,14 +57,14 @@ typedef struct torsio_ds_spec torsio_ds_spec;
 
 /* One scenario of the expanded spec. */
 typedef struct torsio_ds_item {
-    int64_t index;    /* global, 0-based */
-    char split[32];   /* split name */
-    char drive[64];   /* drive name ("NAME" or "NAME.k" for perturbed copies) */
-    char stem[96];    /* "<split>/<index, 6 digits>": path without extension, relative to DIR */
-    uint64_t seed;    /* scenario seed (< 2^53) */
-    double offset;    /* recording start in simulated time [s] */
-    double length;    /* recording length [s] */
-    char *params;     /* the vary values of this item as a JSON object (owned by the spec) */
+    int64_t index;  /* global, 0-based */
+    char split[32]; /* split name */
+    char drive[64]; /* drive name ("NAME" or "NAME.k" for perturbed copies) */
+    char stem[96];  /* "<split>/<index, 6 digits>": path without extension, relative to DIR */
+    uint64_t seed;  /* scenario seed (< 2^53) */
+    double offset;  /* recording start in simulated time [s] */
+    double length;  /* recording length [s] */
+    char *params;   /* the vary values of this item as a JSON object (owned by the spec) */
 } torsio_ds_item;
 
 /* Load and expand a spec file. Every key is checked, every drive and every expanded scenario is
@@ -78,7 +78,7 @@ void torsio_ds_spec_free(torsio_ds_spec *s); /* NULL is a no-op */
 
 const char *torsio_ds_spec_name(const torsio_ds_spec *s);
 const char *torsio_ds_spec_text(const torsio_ds_spec *s, size_t *len); /* the spec's bytes */
-const char *torsio_ds_spec_sha256(const torsio_ds_spec *s);           /* of those bytes */
+const char *torsio_ds_spec_sha256(const torsio_ds_spec *s);            /* of those bytes */
 int64_t torsio_ds_spec_count(const torsio_ds_spec *s);
 int torsio_ds_spec_n_splits(const torsio_ds_spec *s);
 const char *torsio_ds_spec_split_name(const torsio_ds_spec *s, int k);
@@ -98,7 +98,7 @@ typedef struct torsio_ds_progress {
 } torsio_ds_progress;
 
 typedef struct torsio_ds_gen_opts {
-    int jobs;            /* threads, >= 1 */
+    int jobs;             /* threads, >= 1 */
     int shard_k, shard_n; /* 1 <= k <= n; n = 1: everything */
     /* Called from the calling thread about 5 times a second and once at the end (may be NULL). */
     void (*progress)(const torsio_ds_progress *p, void *user);
@@ -114,8 +114,7 @@ int torsio_ds_generate(const torsio_ds_spec *s, const char *dir, const torsio_ds
 /* Check dir: sizes and SHA-256 of every file, sidecars against audio and manifest, labels, no
  * stray or temporary file. Problems are printed to report (one line each, may be NULL), up to
  * all of them; returns 0, TORSIO_DS_ERR_VERIFY (with a count in msg) or another code. */
-int torsio_ds_verify(const char *dir, FILE *report, int64_t *n_checked, char *msg,
-                     size_t msg_len);
+int torsio_ds_verify(const char *dir, FILE *report, int64_t *n_checked, char *msg, size_t msg_len);
 
 /* Join shard directories of one spec into out (created; must not hold a manifest). Every file
  * is checked against its SHA-256 as it is copied. The result is byte-identical to a one-machine

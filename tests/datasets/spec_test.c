@@ -1,0 +1,128 @@
+/* Dataset specs: the seed hash against SplitMix64's published reference outputs, deterministic
+ * expansion, the tune/test separation, and bad specs rejected before anything is simulated with a
+ * message naming the key (unknown key, empty range, negative count, a drive that does not
+ * validate, a scenario value out of range). */
+#include "check.h"
+#include "torsio/datasets.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#define BASE   "\"name\": \"t\", \"base\": {\"duration\": 1}, "
+#define SPLITS "\"splits\": [{\"name\": \"a\", \"seed\": 1, \"count\": 2}]"
+
+/* Parse text; expect failure with code err and msg containing want. */
+static void bad(const char *text, int err, const char *want)
+{
+    char msg[600] = "";
+    int e = 0;
+    torsio_ds_spec *s = torsio_ds_spec_parse(text, strlen(text), NULL, &e, msg, sizeof msg);
+    CHECK(s == NULL && e == err, "spec should fail with %d, got %d (%s): %s", err, e, msg, text);
+    CHECK(strstr(msg, want) != NULL, "message '%s' should name '%s'", msg, want);
+    torsio_ds_spec_free(s);
+}
+
+int main(void)
+{
+    /* Vigna's splitmix64.c from seed 1234567: 6457827717110365317, 3203168211198807973 */
+    CHECK(torsio_ds_splitmix64(1234567, 1) == 6457827717110365317ULL, "splitmix64 #1");
+    CHECK(torsio_ds_splitmix64(1234567, 2) == 3203168211198807973ULL, "splitmix64 #2");
+    CHECK(torsio_ds_item_seed(11, 0) == 2848476260233222ULL,
+          "item seed = splitmix64(split seed, j + 1) >> 11 (value from an independent "
+          "implementation)");
+    CHECK(torsio_ds_item_seed(11, 1) < (1ULL << 53), "53-bit seeds");
+
+    /* a good spec: counts, order, determinism, disjoint splits */
+    const char *good =
+        "{" BASE "\"drives\": {\"n\": {\"builtin\": \"default\"}, \"w\": {\"builtin\": \"worn\"},"
+        " \"p\": {\"builtin\": \"default\", \"seed\": 3, \"copies\": 2,"
+        "        \"perturb\": {\"chain.c_S\": [0.8, 1.2]}}},"
+        "\"splits\": [{\"name\": \"tune\", \"seed\": 5, \"drives\": [\"n\", \"p\"], \"count\": 3},"
+        "            {\"name\": \"test\", \"seed\": 6, \"drives\": [\"w\"], \"count\": 2}],"
+        "\"vary\": {\"drop_level\": {\"grid\": [0, 0.5]}, \"drop_time\": {\"uniform\": [0.2, 0.8]},"
+        "          \"v0\": {\"linspace\": [2, 10, 3]}, \"protection\": {\"choice\": [\"fast\", "
+        "\"none\"]}}}";
+    char msg[600] = "";
+    int e = -1;
+    torsio_ds_spec *s1 = torsio_ds_spec_parse(good, strlen(good), NULL, &e, msg, sizeof msg);
+    torsio_ds_spec *s2 = torsio_ds_spec_parse(good, strlen(good), NULL, &e, msg, sizeof msg);
+    CHECK(s1 && s2, "good spec: %s", msg);
+    if (s1 && s2) {
+        /* tune: 3 drives x 6 cells x 3; test: 1 x 6 x 2 */
+        CHECK(torsio_ds_spec_count(s1) == 54 + 12, "count %lld",
+              (long long)torsio_ds_spec_count(s1));
+        int same = 1, tune_w = 0, test_not_w = 0;
+        for (int64_t i = 0; i < torsio_ds_spec_count(s1); i++) {
+            const torsio_ds_item *a = torsio_ds_spec_item(s1, i), *b = torsio_ds_spec_item(s2, i);
+            same &= a->seed == b->seed && strcmp(a->params, b->params) == 0 &&
+                    strcmp(a->drive, b->drive) == 0 && a->index == i;
+            tune_w += strcmp(a->split, "tune") == 0 && strcmp(a->drive, "w") == 0;
+            test_not_w += strcmp(a->split, "test") == 0 && strcmp(a->drive, "w") != 0;
+        }
+        CHECK(same, "two parses of one spec expand identically");
+        CHECK(tune_w == 0 && test_not_w == 0, "splits keep their own drives");
+        const torsio_ds_item *i0 = torsio_ds_spec_item(s1, 0), *i18 = torsio_ds_spec_item(s1, 18);
+        CHECK(strcmp(i0->drive, "n") == 0 && strcmp(i18->drive, "p.1") == 0, "drive order: %s, %s",
+              i0->drive, i18->drive);
+        CHECK(strstr(i0->params, "\"drop_level\":0,") && strstr(i0->params, "\"v0\":2,"),
+              "first cell: %s", i0->params);
+        CHECK(strcmp(torsio_ds_spec_item(s1, 60)->split, "test") == 0, "test split after tune");
+        torsio_scenario sc;
+        torsio_drive d, d2;
+        CHECK(torsio_ds_item_build(s1, 18, &sc, &d, msg, sizeof msg) == 0, "build: %s", msg);
+        CHECK(torsio_ds_item_build(s1, 36, &sc, &d2, msg, sizeof msg) == 0, "build: %s", msg);
+        torsio_drive def;
+        torsio_drive_default(&def);
+        CHECK(d.c_S != def.c_S && d.c_S >= 0.8 * def.c_S && d.c_S <= 1.2 * def.c_S &&
+                  d.c_S != d2.c_S,
+              "perturbed copies: c_S %g, %g (default %g)", d.c_S, d2.c_S, def.c_S);
+        CHECK(sc.seed == torsio_ds_spec_item(s1, 36)->seed, "the scenario gets the item seed");
+    }
+    torsio_ds_spec_free(s1);
+    torsio_ds_spec_free(s2);
+
+    /* bad specs name the key */
+    bad("{" BASE SPLITS ", \"colour\": 1}", TORSIO_DS_ERR_SPEC, "colour: unknown key");
+    bad("{" BASE SPLITS ", \"vary\": {\"v0\": {\"uniform\": [5, 2]}}}", TORSIO_DS_ERR_SPEC,
+        "vary.v0.uniform");
+    bad("{" BASE SPLITS ", \"vary\": {\"v0\": {\"grid\": []}}}", TORSIO_DS_ERR_SPEC,
+        "vary.v0.grid");
+    bad("{" BASE SPLITS ", \"vary\": {\"v0\": {\"normal\": [1, 2]}}}", TORSIO_DS_ERR_SPEC,
+        "vary.v0.normal");
+    bad("{" BASE "\"splits\": [{\"name\": \"a\", \"seed\": 1, \"count\": -3}]}", TORSIO_DS_ERR_SPEC,
+        "splits[0].count");
+    bad("{" BASE "\"splits\": [{\"name\": \"a\", \"seed\": 1, \"count\": 1, \"size\": 2}]}",
+        TORSIO_DS_ERR_SPEC, "splits[0].size: unknown key");
+    bad("{" BASE "\"drives\": {\"x\": {\"builtin\": \"default\", \"perturb\": {\"chain.J_R\": "
+        "[-1, -0.5]}}}, " SPLITS "}",
+        TORSIO_DS_ERR_SPEC, "drives.x.perturb.chain.J_R");
+    bad("{" BASE "\"drives\": {\"x\": {\"builtin\": \"default\", \"perturb\": {\"chain.i\": "
+        "[0.1, 0.2]}}}, " SPLITS "}",
+        TORSIO_DS_ERR_SPEC, "drives.x: perturbed drive does not validate");
+    bad("{" BASE "\"drives\": {\"x\": {\"file\": \"/nonexistent/drive.json\"}}, " SPLITS "}",
+        TORSIO_DS_ERR_SPEC, "drives.x.file");
+    bad("{" BASE SPLITS ", \"vary\": {\"v0\": {\"uniform\": [50, 500]}}}", TORSIO_DS_ERR_SPEC,
+        "v0");
+    bad("{" BASE SPLITS ", \"vary\": {\"sensors.colour\": 3}}", TORSIO_DS_ERR_SPEC,
+        "sensors.colour");
+    bad("{" BASE SPLITS ", \"vary\": {\"protection\": {\"choice\": [\"slow\", \"medium\"]}}}",
+        TORSIO_DS_ERR_SPEC, "vary.protection");
+    bad("{" BASE "\"drives\": {\"n\": {\"builtin\": \"default\"}, \"m\": {\"builtin\": "
+        "\"default\"}}, \"splits\": [{\"name\": \"tune\", \"seed\": 1, \"drives\": [\"n\"], "
+        "\"count\": 1}, {\"name\": \"test\", \"seed\": 2, \"drives\": [\"m\"], \"count\": 1}]}",
+        TORSIO_DS_ERR_SPEC, "splits share no drive");
+    bad("{" BASE "\"drives\": {\"n\": {\"builtin\": \"default\"}, \"m\": {\"builtin\": "
+        "\"worn\"}}, \"splits\": [{\"name\": \"tune\", \"seed\": 1, \"drives\": [\"n\"], "
+        "\"count\": 1}, {\"name\": \"test\", \"seed\": 1, \"drives\": [\"m\"], \"count\": 1}]}",
+        TORSIO_DS_ERR_SPEC, "splits[1].seed");
+    bad("{" BASE "\"drives\": {\"n\": {\"builtin\": \"default\"}}, \"splits\": [{\"name\": "
+        "\"tune\", \"seed\": 1, \"drives\": [\"n\"], \"count\": 1}, {\"name\": \"test\", "
+        "\"seed\": 2, \"drives\": [\"n\"], \"count\": 1}]}",
+        TORSIO_DS_ERR_SPEC, "drive 'n' is also in split 'tune'");
+    bad("{" BASE SPLITS ",}", TORSIO_DS_ERR_SPEC, "malformed JSON");
+    bad("{\"name\": \"t\", \"base\": {\"duration\": -1}, " SPLITS "}", TORSIO_DS_ERR_SPEC,
+        "base: duration");
+    bad("{" BASE SPLITS ", \"vary\": {\"drop_level\": 0.5}}", TORSIO_DS_ERR_SPEC, "vary.drop_time");
+    bad("{" BASE SPLITS ", \"vary\": {\"offset\": 2}}", TORSIO_DS_ERR_SPEC, "vary.offset");
+    return check_report();
+}
