@@ -5,7 +5,7 @@ if(TORSIO_SANITIZE)
   return()
 endif()
 set(TORSIO_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with numpy, soundfile and pytest")
-foreach(t trace detector modes_layout simulate install)
+foreach(t trace detector modes_layout simulate install readme)
   add_test(NAME python_${t}
            COMMAND ${TORSIO_PYTHON} -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py)
