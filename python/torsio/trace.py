@@ -175,6 +175,7 @@ def read_trace(path):
             raise TorsioError(f"{side}: {e}") from None
         name = meta.get("file") if isinstance(meta, dict) else None
         cands = [side.parent / name] if isinstance(name, str) else []
+        cands += [side.with_suffix("")] if side.with_suffix("").suffix else []  # x.flac.json
         cands += [side.with_suffix(s) for s in (".flac", ".wav")]
         audio = next((c for c in cands if c.is_file() and sidecar_path(c) == side), None)
         if audio is None:

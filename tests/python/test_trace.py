@@ -29,7 +29,7 @@ def quantum(tr, name):
 def test_names_units_frames(seed_trace):
     path, _ = seed_trace
     tr = torsio.read_trace(path)
-    side = json.loads(path.with_suffix(".json").read_text())
+    side = json.loads(torsio.trace.sidecar_path(path).read_text())
     expect = [c["name"] for c in side["channels"]]
     for e in side.get("extra_files", []):
         expect += [c["name"] for c in e["channels"]]
