@@ -8,5 +8,6 @@ int torsio_cmd_detect(int argc, char **argv); /* cli/cmd_detect.c */
 int torsio_cmd_sim(int argc, char **argv);    /* cli/cmd_sim.c */
 int torsio_cmd_plot(int argc, char **argv);   /* cli/cmd_plot.c */
 int torsio_cmd_demo(int argc, char **argv);   /* cli/cmd_demo.c */
+int torsio_cmd_bench(int argc, char **argv);  /* cli/cmd_bench.c */
 
 #endif

@@ -1,0 +1,101 @@
+/* Internals of torsio_benchlib shared between its files: the traces of a benchmark set (from a
+ * dataset manifest or a directory) with what the harness needs from their sidecars, and the
+ * detectors under test behind one interface. Not installed. */
+#ifndef TORSIO_BENCH_INTERNAL_H
+#define TORSIO_BENCH_INTERNAL_H
+
+#include "torsio/bench.h"
+#include "torsio/detect.h"
+#include "torsio/drive.h"
+#include "torsio/sim.h"
+#include "torsio/trace.h"
+
+#include <stdarg.h>
+
+void bench_msg(char *msg, size_t len, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+
+/* One entry of a benchmark set. */
+typedef struct bench_item {
+    char path[4096];
+    char split[32];      /* "tune", "test", or "" when the set has no split */
+    char drive[64];      /* the manifest's drive name, "" if unknown */
+    char protection[16]; /* the manifest's params.protection, "" if unknown */
+    double drop_level;   /* params.drop_level, NaN if unknown */
+    double wear;         /* params.wear, NaN if unknown */
+} bench_item;
+
+/* List the traces of dir: its manifest.json (entries with a trace path and optional split and
+ * status; failed entries skipped) or, without one, every .flac/.wav with a sidecar. *items is
+ * malloc'd. Returns 0 or -1 with msg. */
+int bench_list(const char *dir, bench_item **items, int *n, char *msg, size_t len);
+
+/* A trace and what the harness reads from its sidecar. */
+typedef struct bench_trace {
+    torsio_trace *t;
+    double fs;
+    int64_t n;
+    const float *iq, *id, *iq_ref, *env, *ifreq, *v, *f1, *iq_true;
+    torsio_scenario sc;
+    int have_sc;
+    torsio_drive drive;
+    int have_drive;
+    double iq_per_axle;      /* [A per N m]: measured by the simulator, else its prediction */
+    double iq_per_axle_pred; /* the linear model's [A per N m] (baselines use this) */
+    double t_drop;           /* first Level change [s], NaN if none */
+    double as_time[TORSIO_SIM_MAX_DETECT]; /* the protection's detections [s] */
+    int n_as;
+    double as_delay;       /* its reaction delay [s] */
+    double noise_rms;      /* white sensor noise in i1q [A] */
+    double noise_density;  /* one-sided noise density at the mode in i1q [A^2/Hz] */
+    const char *noise_how; /* how noise_density was found */
+    torsio_bench_label *labels;
+    int n_labels;
+} bench_trace;
+
+int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len);
+void bench_trace_free(bench_trace *bt);
+
+/* Detectors under test. */
+enum {
+    BENCH_DET_TORSIO,     /* torsio's detector, i1q alone */
+    BENCH_DET_TORSIO3,    /* torsio's detector, i1q + i1d + i1q* */
+    BENCH_DET_BANDPASS,   /* band-pass + 50 ms RMS + threshold */
+    BENCH_DET_STFT,       /* STFT peak + threshold */
+    BENCH_DET_PROTECTION, /* the simulator's speed-based protection (slip) */
+    BENCH_NDET
+};
+
+extern const char *const bench_det_name[BENCH_NDET];
+extern const char *const bench_det_what[BENCH_NDET];
+
+/* Parse a comma-separated list (NULL: all) into sel[BENCH_NDET]. -1 with msg on an unknown
+ * name. */
+int bench_det_select(const char *list, int sel[BENCH_NDET], char *msg, size_t len);
+
+/* Run torsio's detector over a trace with a false-alarm target; flags appended to *out (n, cap
+ * grown). Returns 0 or -1 with msg. */
+typedef struct bench_flags {
+    torsio_bench_flag *v;
+    int n, cap;
+} bench_flags;
+
+int bench_flags_push(bench_flags *f, const torsio_bench_flag *x);
+void bench_flags_free(bench_flags *f);
+
+int bench_run_torsio(const bench_trace *bt, int three, double fa_per_h, bench_flags *out,
+                     double band[3], char *msg, size_t len);
+
+/* The band torsio's detector plans for this trace's drive: lo, hi, predicted mode [Hz]. */
+int bench_band(const bench_trace *bt, double band[3]);
+
+/* Baseline statistic tracks (amplitude [A]) and frequency (NULL for the band-pass). */
+int bench_baseline_track(const bench_trace *bt, int det, const double band[3], float *stat,
+                         float *freq);
+
+/* Smallest i1q amplitude the torsion limit means for this trace [A] (5 kN m through the model). */
+double bench_limit_A(const bench_trace *bt);
+
+/* Percentile (0..100) of v[n] (sorted copy); NaN for n = 0. */
+double bench_pct(const double *v, int n, double p);
+
+#endif

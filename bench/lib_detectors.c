@@ -1,0 +1,194 @@
+/* The detectors under test behind one interface: torsio's streaming detector (i1q alone, and
+ * with i1d and i1q*), the two baselines of baselines.c, and the simulator's speed-based
+ * protection, whose recorded detection times stand as its slip flags. */
+#include "bench_internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+const char *const bench_det_name[BENCH_NDET] = {"torsio", "torsio-dq", "bandpass", "stft",
+                                                "protection"};
+const char *const bench_det_what[BENCH_NDET] = {
+    "torsio's detector, i1q alone", "torsio's detector, i1q + i1d + i1q*",
+    "band-pass around the predicted mode + 50 ms RMS + threshold",
+    "STFT peak (0.4 s Hann, 50 ms hop) in 40-80 Hz + threshold, no linear model",
+    "the simulator's speed-based anti-slip protection (its detection times)"};
+
+const char *torsio_bench_detector_names(void)
+{
+    return "torsio,torsio-dq,bandpass,stft,protection";
+}
+
+int bench_det_select(const char *list, int sel[BENCH_NDET], char *msg, size_t len)
+{
+    for (int k = 0; k < BENCH_NDET; k++)
+        sel[k] = list == NULL;
+    if (!list)
+        return 0;
+    char buf[512];
+    snprintf(buf, sizeof buf, "%s", list);
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        int found = -1;
+        for (int k = 0; k < BENCH_NDET; k++)
+            if (strcmp(tok, bench_det_name[k]) == 0)
+                found = k;
+        if (found < 0) {
+            bench_msg(msg, len, "unknown detector '%s' (known: %s)", tok,
+                      torsio_bench_detector_names());
+            return -1;
+        }
+        sel[found] = 1;
+    }
+    return 0;
+}
+
+int bench_flags_push(bench_flags *f, const torsio_bench_flag *x)
+{
+    if (f->n == f->cap) {
+        int c = f->cap ? 2 * f->cap : 32;
+        torsio_bench_flag *g = realloc(f->v, sizeof *g * (size_t)c);
+        if (!g)
+            return -1;
+        f->v = g;
+        f->cap = c;
+    }
+    f->v[f->n++] = *x;
+    return 0;
+}
+
+void bench_flags_free(bench_flags *f)
+{
+    free(f->v);
+    memset(f, 0, sizeof *f);
+}
+
+static int kind_of(int ev_kind)
+{
+    return ev_kind == TORSIO_EV_TORSION ? TORSIO_BENCH_TORSION
+                                        : (ev_kind == TORSIO_EV_SLIP ? TORSIO_BENCH_SLIP : -1);
+}
+
+#define CHUNK 4096
+#define EVCAP 256
+
+int bench_run_torsio(const bench_trace *bt, int three, double fa_per_h, bench_flags *out,
+                     double band[3], char *msg, size_t len)
+{
+    torsio_detect_config c;
+    torsio_detect_config_default(&c);
+    c.sample_rate = bt->fs;
+    c.drive = &bt->drive;
+    c.false_alarm_per_h = fa_per_h;
+    const float *ch[3] = {bt->iq, bt->id, bt->iq_ref};
+    int nin = 1;
+    if (three) {
+        if (!bt->id || !bt->iq_ref) {
+            bench_msg(msg, len, "trace has no i1d / i1q_ref channel");
+            return -1;
+        }
+        c.inputs = TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF;
+        nin = 3;
+    }
+    int err = 0;
+    torsio_detector *d = torsio_detect_create(&c, &err);
+    if (!d) {
+        bench_msg(msg, len, "detector: %s", torsio_detect_strerror(err));
+        return -1;
+    }
+    if (band)
+        torsio_detect_band(d, &band[0], &band[1], &band[2]);
+    float *fr = malloc(sizeof(float) * CHUNK * 3);
+    torsio_event *ev = malloc(sizeof(torsio_event) * EVCAP);
+    /* raised flags by event id, completed at CLEARED */
+    int open_idx[64];
+    uint64_t open_id[64];
+    int nopen = 0, rc = 0;
+    if (!fr || !ev) {
+        bench_msg(msg, len, "out of memory");
+        rc = -1;
+    }
+    for (int64_t i = 0; rc == 0 && i <= bt->n; i += CHUNK) {
+        size_t m = 0, got = 0;
+        if (i < bt->n) {
+            m = (size_t)(bt->n - i < CHUNK ? bt->n - i : CHUNK);
+            for (size_t k = 0; k < m; k++)
+                for (int j = 0; j < nin; j++)
+                    fr[k * (size_t)nin + (size_t)j] = ch[j][i + (int64_t)k];
+            if (torsio_detect_process(d, fr, m, ev, EVCAP, &got) != 0) {
+                bench_msg(msg, len, "detector: non-finite sample near %lld", (long long)i);
+                rc = -1;
+            }
+        } else {
+            torsio_detect_flush(d, ev, EVCAP, &got);
+        }
+        for (size_t k = 0; k < got; k++) {
+            int kind = kind_of(ev[k].kind);
+            if (kind < 0)
+                continue;
+            if (ev[k].phase == TORSIO_EV_RAISED) {
+                torsio_bench_flag f = {kind,          ev[k].start, -1,
+                                       ev[k].freq_hz, ev[k].amp_A, ev[k].axle_kNm};
+                if (bench_flags_push(out, &f) != 0) {
+                    rc = -1;
+                    break;
+                }
+                if (nopen < 64) {
+                    open_idx[nopen] = out->n - 1;
+                    open_id[nopen++] = ev[k].id;
+                }
+            } else {
+                for (int o = 0; o < nopen; o++)
+                    if (open_id[o] == ev[k].id) {
+                        torsio_bench_flag *f = &out->v[open_idx[o]];
+                        f->end = ev[k].end;
+                        /* the CLEARED report carries the peak amplitude and final estimates */
+                        f->freq_hz = ev[k].freq_hz;
+                        f->amp_A = ev[k].amp_A;
+                        f->axle_kNm = ev[k].axle_kNm;
+                        open_idx[o] = open_idx[nopen - 1];
+                        open_id[o] = open_id[--nopen];
+                        break;
+                    }
+            }
+        }
+    }
+    free(fr);
+    free(ev);
+    torsio_detect_destroy(d);
+    return rc;
+}
+
+double bench_limit_A(const bench_trace *bt)
+{
+    torsio_detect_config c;
+    torsio_detect_config_default(&c);
+    double th = bt->have_sc ? bt->sc.torsion_threshold : 1e3 * c.min_axle_kNm;
+    return th * bt->iq_per_axle_pred;
+}
+
+int bench_baseline_track(const bench_trace *bt, int det, const double band[3], float *stat,
+                         float *freq)
+{
+    if (det == BENCH_DET_BANDPASS)
+        return torsio_bench_bandpass_env(bt->iq, bt->n, bt->fs, band[0], band[1], 0.05, stat);
+    if (det == BENCH_DET_STFT)
+        return torsio_bench_stft_peak(bt->iq, bt->n, bt->fs, 40.0, 80.0, 0.4, 0.05, stat, freq);
+    return -1;
+}
+
+int bench_band(const bench_trace *bt, double band[3])
+{
+    torsio_detect_config c;
+    torsio_detect_config_default(&c);
+    c.sample_rate = bt->fs;
+    c.drive = &bt->drive;
+    int err = 0;
+    torsio_detector *d = torsio_detect_create(&c, &err);
+    if (!d)
+        return -1;
+    torsio_detect_band(d, &band[0], &band[1], &band[2]);
+    torsio_detect_destroy(d);
+    return 0;
+}

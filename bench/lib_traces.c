@@ -1,0 +1,323 @@
+/* The traces of a benchmark set: a dataset directory's manifest.json (docs/datasets.md) or any
+ * directory of traces, and, for each trace, the channels and sidecar fields the harness uses --
+ * labels, the protection's detection times, the scenario's sensor noise (for the latency limit's
+ * noise density) and the i1q-per-axle-torque transfer. */
+#include "bench_internal.h"
+
+#include <cjson/cJSON.h>
+#include <dirent.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+void bench_msg(char *msg, size_t len, const char *fmt, ...)
+{
+    if (!msg || !len)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, len, fmt, ap);
+    va_end(ap);
+}
+
+static char *slurp(const char *path, char *msg, size_t len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        bench_msg(msg, len, "%s: %s", path, strerror(errno));
+        return NULL;
+    }
+    fseek(f, 0, SEEK_END);
+    long sz = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *b = sz >= 0 ? malloc((size_t)sz + 1) : NULL;
+    if (!b || fread(b, 1, (size_t)sz, f) != (size_t)sz) {
+        bench_msg(msg, len, "%s: cannot read", path);
+        free(b);
+        fclose(f);
+        return NULL;
+    }
+    b[sz] = 0;
+    fclose(f);
+    return b;
+}
+
+static int has_suffix(const char *s, const char *suf)
+{
+    size_t a = strlen(s), b = strlen(suf);
+    return a >= b && strcasecmp(s + a - b, suf) == 0;
+}
+
+static int item_cmp(const void *a, const void *b)
+{
+    return strcmp(((const bench_item *)a)->path, ((const bench_item *)b)->path);
+}
+
+static const char *str_of(const cJSON *o, const char *const *keys)
+{
+    for (int k = 0; keys[k]; k++) {
+        const cJSON *v = cJSON_GetObjectItemCaseSensitive(o, keys[k]);
+        if (cJSON_IsString(v) && v->valuestring[0])
+            return v->valuestring;
+    }
+    return NULL;
+}
+
+static double num_of(const cJSON *o, const char *key, double def)
+{
+    const cJSON *v = cJSON_GetObjectItemCaseSensitive(o, key);
+    return cJSON_IsNumber(v) ? v->valuedouble : def;
+}
+
+static int list_manifest(const char *dir, const char *mpath, bench_item **items, int *n, char *msg,
+                         size_t len)
+{
+    char *text = slurp(mpath, msg, len);
+    if (!text)
+        return -1;
+    cJSON *root = cJSON_Parse(text);
+    free(text);
+    if (!root) {
+        bench_msg(msg, len, "%s: malformed JSON", mpath);
+        return -1;
+    }
+    const cJSON *arr = cJSON_IsArray(root) ? root : NULL;
+    static const char *const arr_keys[] = {"traces", "entries", "items", NULL};
+    for (int k = 0; !arr && arr_keys[k]; k++) {
+        const cJSON *a = cJSON_GetObjectItemCaseSensitive(root, arr_keys[k]);
+        if (cJSON_IsArray(a))
+            arr = a;
+    }
+    if (!arr) {
+        bench_msg(msg, len, "%s: no list of traces (\"traces\")", mpath);
+        cJSON_Delete(root);
+        return -1;
+    }
+    int cap = cJSON_GetArraySize(arr), m = 0;
+    bench_item *it = calloc((size_t)(cap > 0 ? cap : 1), sizeof *it);
+    if (!it) {
+        cJSON_Delete(root);
+        bench_msg(msg, len, "out of memory");
+        return -1;
+    }
+    static const char *const path_keys[] = {"path", "file", "trace", "audio", NULL};
+    static const char *const split_keys[] = {"split", NULL};
+    static const char *const status_keys[] = {"status", NULL};
+    for (const cJSON *e = arr->child; e; e = e->next) {
+        const char *p = str_of(e, path_keys), *sp = str_of(e, split_keys),
+                   *st = str_of(e, status_keys);
+        const cJSON *files = cJSON_GetObjectItemCaseSensitive(e, "files");
+        if (!p && cJSON_IsArray(files) && files->child) /* docs/datasets.md: the main audio first */
+            p = str_of(files->child, path_keys);
+        if (!p)
+            continue;
+        if (st && strcmp(st, "ok") != 0 && strcmp(st, "done") != 0)
+            continue;
+        if (p[0] == '/')
+            snprintf(it[m].path, sizeof it[m].path, "%s", p);
+        else
+            snprintf(it[m].path, sizeof it[m].path, "%s/%s", dir, p);
+        snprintf(it[m].split, sizeof it[m].split, "%s", sp ? sp : "");
+        static const char *const drive_keys[] = {"drive", NULL}, *const prot_keys[] = {"protection",
+                                                                                       NULL};
+        const char *dv = str_of(e, drive_keys);
+        const cJSON *pa = cJSON_GetObjectItemCaseSensitive(e, "params");
+        const char *pr = str_of(pa, prot_keys);
+        snprintf(it[m].drive, sizeof it[m].drive, "%s", dv ? dv : "");
+        snprintf(it[m].protection, sizeof it[m].protection, "%s", pr ? pr : "");
+        it[m].drop_level = num_of(pa, "drop_level", NAN);
+        it[m].wear = num_of(pa, "wear", NAN);
+        m++;
+    }
+    cJSON_Delete(root);
+    if (m == 0) {
+        free(it);
+        bench_msg(msg, len, "%s: no finished traces listed", mpath);
+        return -1;
+    }
+    *items = it;
+    *n = m;
+    return 0;
+}
+
+int bench_list(const char *dir, bench_item **items, int *n, char *msg, size_t len)
+{
+    char mpath[4200];
+    struct stat st;
+    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        bench_msg(msg, len, "%s: not a directory", dir);
+        return -1;
+    }
+    snprintf(mpath, sizeof mpath, "%s/manifest.json", dir);
+    if (stat(mpath, &st) == 0)
+        return list_manifest(dir, mpath, items, n, msg, len);
+    DIR *d = opendir(dir);
+    if (!d) {
+        bench_msg(msg, len, "%s: %s", dir, strerror(errno));
+        return -1;
+    }
+    int cap = 64, m = 0;
+    bench_item *it = malloc(sizeof *it * (size_t)cap);
+    struct dirent *e;
+    while (it && (e = readdir(d))) {
+        const char *nm = e->d_name;
+        if (!(has_suffix(nm, ".flac") || has_suffix(nm, ".wav")) || strstr(nm, ".aux") ||
+            strstr(nm, ".tmp"))
+            continue;
+        if (m == cap) {
+            bench_item *g = realloc(it, sizeof *it * (size_t)(cap *= 2));
+            if (!g) {
+                free(it);
+                it = NULL;
+                break;
+            }
+            it = g;
+        }
+        snprintf(it[m].path, sizeof it[m].path, "%s/%s", dir, nm);
+        char side[4300];
+        if (torsio_trace_sidecar_path(it[m].path, side, sizeof side) != 0 || stat(side, &st) != 0)
+            continue;
+        it[m].split[0] = it[m].drive[0] = it[m].protection[0] = 0;
+        it[m].drop_level = it[m].wear = NAN;
+        m++;
+    }
+    closedir(d);
+    if (!it) {
+        bench_msg(msg, len, "out of memory");
+        return -1;
+    }
+    if (m == 0) {
+        free(it);
+        bench_msg(msg, len, "%s: no traces (.flac/.wav with a sidecar .json, or manifest.json)",
+                  dir);
+        return -1;
+    }
+    qsort(it, (size_t)m, sizeof *it, item_cmp);
+    *items = it;
+    *n = m;
+    return 0;
+}
+
+int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
+{
+    memset(bt, 0, sizeof *bt);
+    int rc = torsio_trace_read(path, &bt->t, msg, len);
+    if (rc != 0)
+        return -1;
+    torsio_trace *t = bt->t;
+    bt->fs = t->fs;
+    bt->n = t->frames;
+    bt->iq = torsio_trace_channel(t, "i1q");
+    bt->id = torsio_trace_channel(t, "i1d");
+    bt->iq_ref = torsio_trace_channel(t, "i1q_ref");
+    bt->env = torsio_trace_channel(t, "torsion_env");
+    bt->ifreq = torsio_trace_channel(t, "torsion_freq");
+    bt->v = torsio_trace_channel(t, "v");
+    bt->f1 = torsio_trace_channel(t, "f1");
+    bt->iq_true = torsio_trace_channel(t, "i1q_true");
+    if (!bt->iq) {
+        bench_msg(msg, len, "%s: no i1q channel", path);
+        bench_trace_free(bt);
+        return -1;
+    }
+    bt->n_labels = t->n_labels;
+    bt->labels = calloc((size_t)(t->n_labels > 0 ? t->n_labels : 1), sizeof *bt->labels);
+    if (!bt->labels) {
+        bench_msg(msg, len, "out of memory");
+        bench_trace_free(bt);
+        return -1;
+    }
+    for (int i = 0; i < t->n_labels; i++) {
+        bt->labels[i].kind = t->labels[i].kind;
+        bt->labels[i].start = t->labels[i].start_sample;
+        bt->labels[i].end = t->labels[i].end_sample;
+    }
+    /* the sidecar's scenario, drive, protection and truth */
+    bt->iq_per_axle = bt->iq_per_axle_pred = bt->t_drop = NAN;
+    bt->as_delay = NAN;
+    char side[4300];
+    char *text = NULL;
+    if (torsio_trace_sidecar_path(path, side, sizeof side) == 0)
+        text = slurp(side, NULL, 0);
+    cJSON *root = text ? cJSON_Parse(text) : NULL;
+    free(text);
+    if (root) {
+        const cJSON *sc = cJSON_GetObjectItemCaseSensitive(root, "scenario");
+        const cJSON *dr = cJSON_GetObjectItemCaseSensitive(root, "drive");
+        char *s;
+        if (cJSON_IsObject(sc) && (s = cJSON_PrintUnformatted(sc))) {
+            bt->have_sc = torsio_scenario_from_json(s, &bt->sc, NULL, 0) == 0;
+            free(s);
+        }
+        if (cJSON_IsObject(dr) && (s = cJSON_PrintUnformatted(dr))) {
+            bt->have_drive = torsio_drive_from_json(s, &bt->drive, NULL, 0) == 0;
+            free(s);
+        }
+        const cJSON *as = cJSON_GetObjectItemCaseSensitive(root, "antislip");
+        const cJSON *dt = cJSON_GetObjectItemCaseSensitive(as, "detect_times");
+        if (cJSON_IsArray(dt))
+            for (const cJSON *e = dt->child; e && bt->n_as < TORSIO_SIM_MAX_DETECT; e = e->next)
+                if (cJSON_IsNumber(e))
+                    bt->as_time[bt->n_as++] = e->valuedouble;
+        bt->as_delay = num_of(as, "delay", NAN);
+        const cJSON *tr = cJSON_GetObjectItemCaseSensitive(root, "truth");
+        bt->iq_per_axle = num_of(tr, "iq_per_axle", NAN);
+        bt->iq_per_axle_pred = num_of(tr, "iq_per_axle_pred", NAN);
+        bt->t_drop = num_of(tr, "t_drop", NAN);
+        cJSON_Delete(root);
+    }
+    if (!bt->have_drive)
+        torsio_drive_default(&bt->drive);
+    if (!bt->have_sc)
+        torsio_scenario_default(&bt->sc);
+    if (!isfinite(bt->iq_per_axle_pred))
+        bt->iq_per_axle_pred = 0.043e-3; /* MODEL.md §4, measured with the default FOC */
+    if (!isfinite(bt->iq_per_axle))
+        bt->iq_per_axle = bt->iq_per_axle_pred;
+    /* noise density at the mode: white sensor noise plus the ADC's quantisation noise
+     * (LSB^2/12), both white over [0, fs/2]; one-sided N0 = 2 sigma^2 / fs */
+    double sig2 = bt->sc.noise_A * bt->sc.noise_A;
+    if (bt->sc.adc_bits > 0) {
+        double lsb = 2.0 * bt->sc.adc_range / ldexp(1.0, bt->sc.adc_bits);
+        sig2 += lsb * lsb / 12.0;
+    }
+    bt->noise_rms = sqrt(sig2);
+    bt->noise_density = 2.0 * sig2 / bt->fs;
+    bt->noise_how = bt->have_sc ? "sidecar scenario: sensors.noise_A and the ADC's LSB^2/12"
+                                : "default scenario (no sidecar scenario)";
+    return 0;
+}
+
+void bench_trace_free(bench_trace *bt)
+{
+    if (!bt)
+        return;
+    torsio_trace_free(bt->t);
+    free(bt->labels);
+    memset(bt, 0, sizeof *bt);
+}
+
+static int dcmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+double bench_pct(const double *v, int n, double p)
+{
+    if (n <= 0)
+        return NAN;
+    double *s = malloc(sizeof(double) * (size_t)n);
+    if (!s)
+        return NAN;
+    memcpy(s, v, sizeof(double) * (size_t)n);
+    qsort(s, (size_t)n, sizeof(double), dcmp);
+    double pos = p / 100.0 * (n - 1);
+    int i = (int)floor(pos);
+    double r = i + 1 < n ? s[i] + (pos - i) * (s[i + 1] - s[i]) : s[n - 1];
+    free(s);
+    return r;
+}
