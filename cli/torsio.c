@@ -17,7 +17,7 @@ static const struct {
     {"plot", torsio_cmd_plot, "plot a trace: slip velocity, axle torque, i1q, torque command"},
     {"modes", torsio_cmd_modes, "modes of the linearised wheelset, and sweeps"},
     {"detect", torsio_cmd_detect, "run the streaming detector on a recorded current"},
-    {"bench", torsio_cmd_bench, "accuracy, latency and speed against labels, baselines and the limit"},
+    {"bench", torsio_cmd_bench, "accuracy, latency, speed against labels, baselines, the limit"},
 };
 #define NCMDS (sizeof cmds / sizeof cmds[0])
 
