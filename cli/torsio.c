@@ -19,6 +19,7 @@ static const struct {
     {"detect", torsio_cmd_detect, "run the streaming detector on a recorded current"},
     {"dataset", torsio_cmd_dataset,
      "labelled datasets from a spec: generate, verify, merge, stats"},
+    {"bench", torsio_cmd_bench, "accuracy, latency, speed against labels, baselines, the limit"},
 };
 #define NCMDS (sizeof cmds / sizeof cmds[0])
 
