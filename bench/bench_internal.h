@@ -37,8 +37,11 @@ typedef struct bench_trace {
     const float *iq, *id, *iq_ref, *env, *ifreq, *v, *f1, *iq_true;
     torsio_scenario sc;
     int have_sc;
-    torsio_drive drive;
+    torsio_drive drive; /* as simulated */
     int have_drive;
+    torsio_drive det_drive;  /* as handed to the detectors: the wear the dataset applied undone
+                               (bench_trace_unwear), since a user knows the vehicle, not the
+                               state of its wheels */
     double iq_per_axle;      /* [A per N m]: measured by the simulator, else its prediction */
     double iq_per_axle_pred; /* the linear model's [A per N m] (baselines use this) */
     double t_drop;           /* first Level change [s], NaN if none */
@@ -54,6 +57,11 @@ typedef struct bench_trace {
 
 int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len);
 void bench_trace_free(bench_trace *bt);
+
+/* Undo a dataset's wheel wear w in [0, 1] (params.wear: J_W and r_w moved that fraction of the way
+ * to the embedded worn wheels) in det_drive; w = 1 leaves nothing to invert, the embedded new
+ * wheels are used. NaN or 0: det_drive stays the simulated drive. */
+void bench_trace_unwear(bench_trace *bt, double w);
 
 /* Detectors under test. */
 enum {
@@ -85,8 +93,10 @@ void bench_flags_free(bench_flags *f);
 int bench_run_torsio(const bench_trace *bt, int three, double fa_per_h, bench_flags *out,
                      double band[3], char *msg, size_t len);
 
-/* The band torsio's detector plans for this trace's drive: lo, hi, predicted mode [Hz]. */
-int bench_band(const bench_trace *bt, double band[3]);
+/* The band torsio's detector plans for this trace's drive: lo, hi, predicted mode [Hz], and its
+ * warm-up [samples] (may be NULL), before which no detector's flag counts: the baselines are held
+ * to it too, so that no filter's start-up transient is scored. */
+int bench_band(const bench_trace *bt, double band[3], int64_t *warmup);
 
 /* Baseline statistic tracks (amplitude [A]) and frequency (NULL for the band-pass). */
 int bench_baseline_track(const bench_trace *bt, int det, const double band[3], float *stat,

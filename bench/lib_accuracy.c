@@ -115,6 +115,7 @@ typedef struct ctx {
     /* the example trace for the plot */
     int ex_trace;
     char ex_path[4096];
+    double ex_wear;
 } ctx;
 
 static void logf_(const ctx *c, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
@@ -143,11 +144,13 @@ static int tune(ctx *c, const bench_item *it, int n, char *msg, size_t len)
         bench_trace bt;
         if (bench_trace_load(it[i].path, &bt, msg, len) != 0)
             return -1;
+        bench_trace_unwear(&bt, it[i].wear);
         double band[3];
         float *st = malloc(sizeof(float) * (size_t)bt.n),
               *held = malloc(sizeof(float) * (size_t)bt.n);
         unsigned char *m = malloc((size_t)bt.n);
-        if (!st || !held || !m || bench_band(&bt, band) != 0) {
+        int64_t warm = 0;
+        if (!st || !held || !m || bench_band(&bt, band, &warm) != 0) {
             free(st);
             free(held);
             free(m);
@@ -156,7 +159,7 @@ static int tune(ctx *c, const bench_item *it, int n, char *msg, size_t len)
             return -1;
         }
         label_mask(&bt, &c->o->rule, m);
-        int64_t hold = (int64_t)llround(0.1 * bt.fs), warm = (int64_t)llround(4.0 * bt.fs);
+        int64_t hold = (int64_t)llround(0.1 * bt.fs);
         for (int64_t k = 0; k < bt.n; k++)
             secs += (!m[k] && k >= warm) / bt.fs;
         for (int d = 0; d < BENCH_NDET; d++) {
@@ -164,8 +167,8 @@ static int tune(ctx *c, const bench_item *it, int n, char *msg, size_t len)
                 continue;
             bench_baseline_track(&bt, d, band, st, NULL);
             torsio_bench_hold_min(st, bt.n, hold, held);
-            /* labelled time and the first 4 s (the detector's warm-up; the filters' start
-             * transient) do not count as nominal running */
+            /* labelled time and the detector's warm-up (the filters' start transient) do not
+             * count as nominal running */
             for (int64_t k = 0; k < bt.n; k++)
                 if (m[k] || k < warm)
                     held[k] = 0;
@@ -200,6 +203,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
     bench_trace bt;
     if (bench_trace_load(item->path, &bt, msg, len) != 0)
         return -1;
+    bench_trace_unwear(&bt, item->wear);
     double fs = bt.fs, Tfa = 3600.0 / o->budget_per_h;
     int64_t b = (int64_t)(o->rule.before_s * fs), g = (int64_t)(o->rule.grace_s * fs);
     int first_lab = c->nlab;
@@ -277,7 +281,8 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
         }
     }
     double band[3] = {NAN, NAN, NAN};
-    if (bench_band(&bt, band) != 0) {
+    int64_t warm = 0;
+    if (bench_band(&bt, band, &warm) != 0) {
         bench_trace_free(&bt);
         bench_msg(msg, len, "%s: the detector finds no plan for this drive", item->path);
         return -1;
@@ -312,6 +317,8 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                 if (r < 0) {
                     bench_baseline_track(&bt, d, band, st, d == BENCH_DET_STFT ? fq : NULL);
                     torsio_bench_hold_min(st, bt.n, hold, held);
+                    for (int64_t k = 0; k < warm && k < bt.n; k++)
+                        held[k] = 0; /* the same warm-up as torsio's detector */
                 }
                 double th = isfinite(c->th_fa[d]) ? fmax(c->th_fa[d], lim) : lim;
                 if (r >= 0)
@@ -378,6 +385,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
         for (int i = 0; i < bt.n_labels; i++)
             if (bt.labels[i].kind == TORSIO_BENCH_TORSION) {
                 c->ex_trace = ti;
+                c->ex_wear = item->wear;
                 snprintf(c->ex_path, sizeof c->ex_path, "%s", item->path);
                 break;
             }
@@ -1014,6 +1022,7 @@ static int write_plots(const ctx *c, char *msg, size_t len)
         bench_trace bt;
         if (bench_trace_load(c->ex_path, &bt, msg, len) != 0)
             return -1;
+        bench_trace_unwear(&bt, c->ex_wear);
         int64_t s0 = 0, s1 = bt.n;
         for (int i = 0; i < bt.n_labels; i++)
             if (bt.labels[i].kind == TORSIO_BENCH_TORSION) {
@@ -1037,7 +1046,8 @@ static int write_plots(const ctx *c, char *msg, size_t len)
         int row = 0;
         char rows[BENCH_NDET + 2][64];
         double band[3];
-        bench_band(&bt, band);
+        int64_t warm = 0;
+        bench_band(&bt, band, &warm);
         for (int d = 0; d < BENCH_NDET; d++) {
             if (!c->sel[d])
                 continue;
@@ -1053,6 +1063,8 @@ static int write_plots(const ctx *c, char *msg, size_t len)
                 if (st && held) {
                     bench_baseline_track(&bt, d, band, st, NULL);
                     torsio_bench_hold_min(st, bt.n, (int64_t)llround(0.1 * bt.fs), held);
+                    for (int64_t k = 0; k < warm && k < bt.n; k++)
+                        held[k] = 0;
                     double lim = bench_limit_A(&bt),
                            th = isfinite(c->th_fa[d]) ? fmax(c->th_fa[d], lim) : lim;
                     torsio_bench_flag tmp[256];

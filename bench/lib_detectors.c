@@ -79,7 +79,7 @@ int bench_run_torsio(const bench_trace *bt, int three, double fa_per_h, bench_fl
     torsio_detect_config c;
     torsio_detect_config_default(&c);
     c.sample_rate = bt->fs;
-    c.drive = &bt->drive;
+    c.drive = &bt->det_drive;
     c.false_alarm_per_h = fa_per_h;
     const float *ch[3] = {bt->iq, bt->id, bt->iq_ref};
     int nin = 1;
@@ -178,17 +178,19 @@ int bench_baseline_track(const bench_trace *bt, int det, const double band[3], f
     return -1;
 }
 
-int bench_band(const bench_trace *bt, double band[3])
+int bench_band(const bench_trace *bt, double band[3], int64_t *warmup)
 {
     torsio_detect_config c;
     torsio_detect_config_default(&c);
     c.sample_rate = bt->fs;
-    c.drive = &bt->drive;
+    c.drive = &bt->det_drive;
     int err = 0;
     torsio_detector *d = torsio_detect_create(&c, &err);
     if (!d)
         return -1;
     torsio_detect_band(d, &band[0], &band[1], &band[2]);
+    if (warmup)
+        *warmup = torsio_detect_warmup(d);
     torsio_detect_destroy(d);
     return 0;
 }

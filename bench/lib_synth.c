@@ -43,6 +43,7 @@ static int flags_of(sctx *c, int k, const float *q, int64_t n, double fs, bench_
         bt.n = n;
         bt.iq = q;
         torsio_drive_default(&bt.drive);
+        bt.det_drive = bt.drive;
         char msg[256];
         return bench_run_torsio(&bt, 0, 0.1, out, NULL, msg, sizeof msg);
     }

@@ -271,6 +271,7 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
     }
     if (!bt->have_drive)
         torsio_drive_default(&bt->drive);
+    bt->det_drive = bt->drive;
     if (!bt->have_sc)
         torsio_scenario_default(&bt->sc);
     if (!isfinite(bt->iq_per_axle_pred))
@@ -289,6 +290,26 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
     bt->noise_how = bt->have_sc ? "sidecar scenario: sensors.noise_A and the ADC's LSB^2/12"
                                 : "default scenario (no sidecar scenario)";
     return 0;
+}
+
+void bench_trace_unwear(bench_trace *bt, double w)
+{
+    if (!isfinite(w) || w <= 0)
+        return;
+    torsio_drive worn, fresh;
+    torsio_drive_default_worn(&worn);
+    torsio_drive_default(&fresh);
+    torsio_drive *d = &bt->det_drive;
+    if (w > 0.999) {
+        d->J_Wl = fresh.J_Wl;
+        d->J_Wr = fresh.J_Wr;
+        d->r_w = fresh.r_w;
+        return;
+    }
+    /* J = J0 + w (J_worn - J0)  =>  J0 = (J - w J_worn) / (1 - w) */
+    d->J_Wl = (bt->drive.J_Wl - w * worn.J_Wl) / (1 - w);
+    d->J_Wr = (bt->drive.J_Wr - w * worn.J_Wr) / (1 - w);
+    d->r_w = (bt->drive.r_w - w * worn.r_w) / (1 - w);
 }
 
 void bench_trace_free(bench_trace *bt)
