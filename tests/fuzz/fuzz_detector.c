@@ -277,7 +277,19 @@ static void same_runs(const run *a, const run *b, const char *what)
     FUZZ_REQUIRE(memcmp(&a->st, &b->st, sizeof a->st) == 0, "%s: input stats differ", what);
 #endif
     for (size_t i = 0; i < a->nev; i++)
-        FUZZ_REQUIRE(same_event(&a->ev[i], &b->ev[i]), "%s: event %zu differs", what, i);
+        FUZZ_REQUIRE(same_event(&a->ev[i], &b->ev[i]),
+                     "%s: event %zu differs:\n  id %llu kind %d phase %d start %lld end %lld "
+                     "onset %lld f %.17g A %.17g kNm %.17g zeta %.17g growth %.17g conf %.17g\n"
+                     "  id %llu kind %d phase %d start %lld end %lld onset %lld f %.17g A %.17g "
+                     "kNm %.17g zeta %.17g growth %.17g conf %.17g",
+                     what, i, (unsigned long long)a->ev[i].id, a->ev[i].kind, a->ev[i].phase,
+                     (long long)a->ev[i].start, (long long)a->ev[i].end, (long long)a->ev[i].onset,
+                     a->ev[i].freq_hz, a->ev[i].amp_A, a->ev[i].axle_kNm, a->ev[i].zeta,
+                     a->ev[i].growth_per_s, a->ev[i].confidence, (unsigned long long)b->ev[i].id,
+                     b->ev[i].kind, b->ev[i].phase, (long long)b->ev[i].start,
+                     (long long)b->ev[i].end, (long long)b->ev[i].onset, b->ev[i].freq_hz,
+                     b->ev[i].amp_A, b->ev[i].axle_kNm, b->ev[i].zeta, b->ev[i].growth_per_s,
+                     b->ev[i].confidence);
 }
 
 static void check_events(const run *r, const torsio_detector *d, double rate)
