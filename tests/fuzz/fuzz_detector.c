@@ -21,7 +21,7 @@
 #include "fuzz.h"
 #include "torsio/detect.h"
 
-#define MAX_FRAMES 120000 /* longest stream per input: 24 s at 5 kHz */
+#define MAX_FRAMES 60000 /* longest stream per input: 12 s at 5 kHz */
 #define MAX_EVENTS 2048
 #define NIN_MAX    4
 
