@@ -126,7 +126,11 @@ static inline const char *fuzz_dir(void)
 static inline void fuzz_write_file(const char *name, const uint8_t *data, size_t size, char *out,
                                    size_t out_len)
 {
-    snprintf(out, out_len, "%s/%s", fuzz_dir(), name);
+    int w = snprintf(out, out_len, "%s/%s", fuzz_dir(), name);
+    if (w < 0 || (size_t)w >= out_len) {
+        fprintf(stderr, "fuzz: path of %s too long\n", name);
+        abort();
+    }
     FILE *f = fopen(out, "wb");
     if (!f || (size && fwrite(data, 1, size, f) != size) || fclose(f) != 0) {
         perror(out);
