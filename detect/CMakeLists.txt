@@ -2,6 +2,7 @@
 # or libsndfile, so that a drive controller can embed it.
 set(TORSIO_DETECT_SOURCES
     drive.c
+    json_strict.c
     adhesion.c
     modes.c
     ${TORSIO_DETECT_EXTRA_SOURCES})

@@ -2,6 +2,7 @@
  * and validation. One table lists every parameter with its JSON path, place in the struct and
  * physical range, so that loading, saving and validation cannot disagree about a key. */
 #include "torsio/drive.h"
+#include "json_strict.h"
 
 #include <cjson/cJSON.h>
 #include <errno.h>
@@ -469,12 +470,10 @@ int torsio_drive_from_json(const char *text, torsio_drive *out, char *msg, size_
         setmsg(msg, len, "NULL argument");
         return TORSIO_DRIVE_ERR_ARG;
     }
-    const char *end = NULL;
-    cJSON *root = cJSON_ParseWithOpts(text, &end, 1);
+    char jm[400];
+    cJSON *root = torsio_json_strict_parse(text, strlen(text), jm, sizeof jm);
     if (!root) {
-        const char *at = cJSON_GetErrorPtr();
-        long off = at ? (long)(at - text) : -1;
-        setmsg(msg, len, "malformed JSON near byte %ld", off);
+        setmsg(msg, len, "%s", jm);
         return TORSIO_DRIVE_ERR_JSON;
     }
     int rc = TORSIO_DRIVE_OK;
@@ -580,48 +579,17 @@ int torsio_drive_load(const char *path, torsio_drive *d, char *msg, size_t len)
     }
     if (torsio_drive_builtin(path, d) == 0)
         return TORSIO_DRIVE_OK;
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        setmsg(msg, len, "%s: %s", path, strerror(errno));
+    size_t n = 0;
+    char *buf = torsio_json_strict_read_file(path, (size_t)64 << 20, &n, msg, len);
+    if (!buf)
         return TORSIO_DRIVE_ERR_IO;
-    }
-    size_t cap = 1 << 16, n = 0;
-    char *buf = malloc(cap);
     int rc = TORSIO_DRIVE_OK;
-    if (!buf) {
-        rc = TORSIO_DRIVE_ERR_NOMEM;
-        goto done;
-    }
-    for (;;) {
-        if (n + 1 >= cap) {
-            if (cap >= (size_t)64 << 20) {
-                setmsg(msg, len, "%s: larger than 64 MiB, not a drive description", path);
-                rc = TORSIO_DRIVE_ERR_IO;
-                goto done;
-            }
-            char *nb = realloc(buf, cap * 2);
-            if (!nb) {
-                rc = TORSIO_DRIVE_ERR_NOMEM;
-                goto done;
-            }
-            buf = nb;
-            cap *= 2;
-        }
-        size_t got = fread(buf + n, 1, cap - 1 - n, f);
-        n += got;
-        if (got == 0)
-            break;
-    }
-    if (ferror(f)) {
-        setmsg(msg, len, "%s: read error", path);
-        rc = TORSIO_DRIVE_ERR_IO;
-        goto done;
-    }
-    buf[n] = '\0';
-    if (strlen(buf) != n) {
-        setmsg(msg, len, "%s: contains a NUL byte, not JSON text", path);
-        rc = TORSIO_DRIVE_ERR_JSON;
-        goto done;
+    if (strlen(buf) != n) { /* the strict parser names the NUL byte's place */
+        char jm[400];
+        torsio_json_strict_parse(buf, n, jm, sizeof jm);
+        setmsg(msg, len, "%s: %s", path, jm);
+        free(buf);
+        return TORSIO_DRIVE_ERR_JSON;
     }
     rc = torsio_drive_from_json(buf, d, msg, len);
     if (rc && msg && len) {
@@ -629,11 +597,9 @@ int torsio_drive_load(const char *path, torsio_drive *d, char *msg, size_t len)
         snprintf(tmp, sizeof tmp, "%s", msg);
         setmsg(msg, len, "%s: %s", path, tmp);
     }
-done:
     if (rc == TORSIO_DRIVE_ERR_NOMEM)
         setmsg(msg, len, "%s: out of memory", path);
     free(buf);
-    fclose(f);
     return rc;
 }
 

@@ -4,7 +4,8 @@
 add_library(torsio_sim STATIC model.c scenario.c run.c post.c write.c)
 add_library(torsio::sim ALIAS torsio_sim)
 target_include_directories(torsio_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-                                      PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+                                      PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                                              ${PROJECT_SOURCE_DIR}/detect) # json_strict.h
 find_package(Threads REQUIRED)
 target_link_libraries(torsio_sim
   PUBLIC torsio_detect torsio_trace

@@ -1,6 +1,7 @@
 /* Scenarios: the embedded seed scenario of MODEL.md §9, validation, and JSON load/save with
  * cJSON. Every key is optional (absent keys keep the default); every key present is checked and an
  * error names it by its dotted path. Values that default to the drive's are written as "drive". */
+#include "json_strict.h"
 #include "sim_internal.h"
 #include "torsio/sim.h"
 
@@ -632,11 +633,10 @@ int torsio_scenario_from_json(const char *text, torsio_scenario *sc, char *msg, 
         sim_msg(msg, msg_len, "NULL argument");
         return TORSIO_SIM_ERR_ARG;
     }
-    cJSON *root = cJSON_Parse(text);
+    char jm[400];
+    cJSON *root = torsio_json_strict_parse(text, strlen(text), jm, sizeof jm);
     if (!root) {
-        const char *e = cJSON_GetErrorPtr();
-        long off = e ? (long)(e - text) : -1;
-        sim_msg(msg, msg_len, "malformed JSON near byte %ld", off);
+        sim_msg(msg, msg_len, "%s", jm);
         return TORSIO_SIM_ERR_JSON;
     }
     torsio_scenario tmp = *sc;
@@ -658,47 +658,17 @@ int torsio_scenario_load(const char *path, torsio_scenario *sc, char *msg, size_
         sim_msg(msg, msg_len, "NULL argument");
         return TORSIO_SIM_ERR_ARG;
     }
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        sim_msg(msg, msg_len, "%s: %s", path, strerror(errno));
+    size_t n = 0;
+    char *buf = torsio_json_strict_read_file(path, 64u << 20, &n, msg, msg_len);
+    if (!buf)
         return TORSIO_SIM_ERR_IO;
-    }
-    size_t cap = 4096, n = 0;
-    char *buf = malloc(cap);
-    while (buf) {
-        if (n + 1 >= cap) {
-            if (cap > (64u << 20)) {
-                free(buf);
-                fclose(f);
-                sim_msg(msg, msg_len, "%s: larger than 64 MiB", path);
-                return TORSIO_SIM_ERR_IO;
-            }
-            char *nb = realloc(buf, cap * 2);
-            if (!nb) {
-                free(buf);
-                buf = NULL;
-                break;
-            }
-            buf = nb;
-            cap *= 2;
-        }
-        size_t got = fread(buf + n, 1, cap - 1 - n, f);
-        n += got;
-        if (got == 0)
-            break;
-    }
-    int err = ferror(f);
-    fclose(f);
-    if (!buf) {
-        sim_msg(msg, msg_len, "out of memory");
-        return TORSIO_SIM_ERR_NOMEM;
-    }
-    if (err) {
+    if (strlen(buf) != n) { /* the strict parser names the NUL byte's place */
+        char jm[400];
+        torsio_json_strict_parse(buf, n, jm, sizeof jm);
+        sim_msg(msg, msg_len, "%s: %s", path, jm);
         free(buf);
-        sim_msg(msg, msg_len, "%s: read error", path);
-        return TORSIO_SIM_ERR_IO;
+        return TORSIO_SIM_ERR_JSON;
     }
-    buf[n] = '\0';
     char inner[400];
     int rc = torsio_scenario_from_json(buf, sc, inner, sizeof inner);
     free(buf);

@@ -20,9 +20,8 @@
 
 enum { REC_SND = 1, REC_CSV = 2, REC_RAW = 3 };
 
-#define CSV_RATE_ROWS    1000 /* rows buffered to infer the rate from the time column */
-#define TIME_TOL         0.25 /* allowed deviation of a time stamp from the grid [samples] */
-#define SIDECAR_MAX_SIZE (64L << 20)
+#define CSV_RATE_ROWS 1000 /* rows buffered to infer the rate from the time column */
+#define TIME_TOL      0.25 /* allowed deviation of a time stamp from the grid [samples] */
 
 struct torsio_recording {
     int kind;
@@ -35,6 +34,7 @@ struct torsio_recording {
     int64_t frames;
     int64_t pos; /* frames delivered */
     int has_sidecar;
+    int described; /* names and scales from a sidecar or the embedded description */
     torsio_rec_label *labels;
     size_t nlabels;
     char *drive_json; /* sidecar "drive", or NULL */
@@ -91,29 +91,6 @@ static int alloc_channels(torsio_recording *r, int n)
 
 /* ---------------------------------------------------------------- sidecar */
 
-static char *slurp(const char *path, long max, char *msg, size_t len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        trace_msg(msg, len, "cannot open sidecar %s: %s", path, strerror(errno));
-        return NULL;
-    }
-    char *buf = NULL;
-    long n = -1;
-    if (fseek(f, 0, SEEK_END) == 0 && (n = ftell(f)) >= 0 && n <= max && fseek(f, 0, SEEK_SET) == 0)
-        buf = malloc((size_t)n + 1);
-    if (!buf || fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        trace_msg(msg, len, "cannot read sidecar %s%s", path,
-                  n > max ? ": larger than 64 MiB" : "");
-        free(buf);
-        fclose(f);
-        return NULL;
-    }
-    buf[n] = '\0';
-    fclose(f);
-    return buf;
-}
-
 static const cJSON *first_item(const cJSON *o, const char *const *keys)
 {
     for (; *keys; keys++) {
@@ -167,20 +144,12 @@ static void read_labels(torsio_recording *r, const cJSON *arr)
     }
 }
 
-static int read_sidecar(torsio_recording *r, const char *spath, char *msg, size_t len)
+/* Names, units and scales from a sidecar or the description embedded in an audio file (j, owned
+ * by the caller); what names it in messages ("sidecar x.flac.json"). full: a sidecar (labels,
+ * drive); else the embedded text. */
+static int apply_desc(torsio_recording *r, const cJSON *j, const char *spath, int full, char *msg,
+                      size_t len)
 {
-    char *text = slurp(spath, SIDECAR_MAX_SIZE, msg, len);
-    if (!text)
-        return -1;
-    cJSON *j = cJSON_Parse(text);
-    if (!j) {
-        const char *at = cJSON_GetErrorPtr();
-        long off = at && at >= text ? (long)(at - text) : -1;
-        trace_msg(msg, len, "sidecar %s: malformed JSON near byte %ld", spath, off);
-        free(text);
-        return -1;
-    }
-    free(text);
     int rc = -1;
     const cJSON *fmt = cJSON_GetObjectItemCaseSensitive(j, "format");
     const cJSON *chans = cJSON_GetObjectItemCaseSensitive(j, "channels");
@@ -189,7 +158,7 @@ static int read_sidecar(torsio_recording *r, const char *spath, char *msg, size_
         trace_msg(msg, len, "sidecar %s: not a JSON object", spath);
         goto done;
     }
-    if (!cJSON_IsString(fmt) || strcmp(fmt->valuestring, "torsio-trace") != 0) {
+    if (!cJSON_IsString(fmt) || strcmp(fmt->valuestring, TORSIO_TRACE_FORMAT) != 0) {
         trace_msg(msg, len,
                   "sidecar %s: \"format\" is not \"torsio-trace\" (use --no-sidecar to ignore it)",
                   spath);
@@ -223,15 +192,33 @@ static int read_sidecar(torsio_recording *r, const char *spath, char *msg, size_
             trace_msg(msg, len, "sidecar %s: channels[%d] has no \"name\" string", spath, k);
             goto done;
         }
-        if (sc && (!cJSON_IsNumber(sc) || !isfinite(sc->valuedouble) || sc->valuedouble == 0.0)) {
-            trace_msg(msg, len,
-                      "sidecar %s: channels[%d] (\"%s\"): \"scale\" is not a non-zero number",
-                      spath, k, nm->valuestring);
+        if (sc && (!cJSON_IsNumber(sc) || !(fabs(sc->valuedouble) > 0.0 &&
+                                            fabs(sc->valuedouble) <= TORSIO_TRACE_MAX_SCALE))) {
+            if (!cJSON_IsNumber(sc))
+                trace_msg(msg, len, "sidecar %s: channels[%d] (\"%s\"): \"scale\" is not a number",
+                          spath, k, nm->valuestring);
+            else
+                trace_msg(msg, len,
+                          "sidecar %s: channels[%d] (\"%s\"): \"scale\" %g is outside 0 < |scale| "
+                          "<= %g",
+                          spath, k, nm->valuestring, sc->valuedouble, TORSIO_TRACE_MAX_SCALE);
             goto done;
         }
+        for (int i = 0; i < k; i++)
+            if (strcmp(r->names[i], nm->valuestring) == 0) {
+                trace_msg(msg, len,
+                          "sidecar %s: channel name \"%s\" appears twice (channels %d and %d)",
+                          spath, nm->valuestring, i, k);
+                goto done;
+            }
         snprintf(r->names[k], sizeof r->names[k], "%s", nm->valuestring);
         r->scale[k] = sc ? sc->valuedouble : 1.0;
         k++;
+    }
+    r->described = 1;
+    if (!full) {
+        rc = 0;
+        goto done;
     }
     const cJSON *labels = cJSON_GetObjectItemCaseSensitive(j, "labels");
     if (labels && !cJSON_IsArray(labels)) {
@@ -251,16 +238,34 @@ static int read_sidecar(torsio_recording *r, const char *spath, char *msg, size_
     r->has_sidecar = 1;
     rc = 0;
 done:
+    return rc;
+}
+
+static int read_sidecar(torsio_recording *r, const char *spath, char *msg, size_t len)
+{
+    cJSON *j = trace_load_json(spath, "sidecar", NULL, msg, len);
+    if (!j)
+        return -1;
+    int rc = apply_desc(r, j, spath, 1, msg, len);
     cJSON_Delete(j);
     return rc;
 }
 
-static void sidecar_path(const char *path, char *out, size_t len)
+/* Without a sidecar: the description torsio embeds in its audio files (names, units, scales),
+ * if the comment is one; any other comment is the recorder's and is left alone. */
+static int read_embedded(torsio_recording *r, char *msg, size_t len)
 {
-    const char *slash = strrchr(path, '/');
-    const char *dot = strrchr(path, '.');
-    size_t stem = (dot && (!slash || dot > slash + 1)) ? (size_t)(dot - path) : strlen(path);
-    snprintf(out, len, "%.*s.json", (int)stem, path);
+    const char *c = sf_get_string(r->sf, SF_STR_COMMENT);
+    if (!c || strncmp(c, "{\"format\":\"" TORSIO_TRACE_FORMAT "\"", 24) != 0)
+        return 0;
+    cJSON *j = trace_parse_json(c, strlen(c), NULL, NULL, 0);
+    if (!j)
+        return 0;
+    char what[4300];
+    snprintf(what, sizeof what, "embedded in %s", r->path);
+    int rc = apply_desc(r, j, what, 0, msg, len);
+    cJSON_Delete(j);
+    return rc;
 }
 
 /* ---------------------------------------------------------------- libsndfile */
@@ -271,8 +276,7 @@ static int open_snd(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     memset(&info, 0, sizeof info);
     r->sf = sf_open(r->path, SFM_READ, &info);
     if (!r->sf) {
-        trace_msg(msg, len, "%s: not a readable audio file (libsndfile: %s)", r->path,
-                  sf_strerror(NULL));
+        trace_snd_open_error(r->path, msg, len);
         return -1;
     }
     SF_FORMAT_INFO fi;
@@ -324,16 +328,16 @@ static int open_snd(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     r->frames = info.frames == SF_COUNT_MAX ? -1 : (int64_t)info.frames;
     if (!o->no_sidecar) {
         char spath[4200];
-        sidecar_path(r->path, spath, sizeof spath);
-        struct stat st;
-        if (stat(spath, &st) == 0) {
+        if (torsio_trace_find_sidecar(r->path, spath, sizeof spath) == 0) {
             if (read_sidecar(r, spath, msg, len) != 0)
                 return -1;
+        } else if (read_embedded(r, msg, len) != 0) {
+            return -1;
         }
     }
     if (o->rate > 0.0)
         r->rate = o->rate; /* a recorder that wrote a wrong header */
-    if (!r->has_sidecar) {
+    if (!r->described) {
         double s = o->scale != 0.0 ? o->scale : 1.0;
         for (int k = 0; k < r->nch; k++)
             r->scale[k] = s;

@@ -1,13 +1,13 @@
-/* Trace files (torsio/trace.h, docs/formats.md): multichannel audio through libsndfile, FLAC 24-bit
- * with a per-channel scale or WAV 32-bit float, plus the sidecar JSON (cJSON) with channels,
- * units, scales and the writer's metadata (the simulator adds the scenario, the drive, labels as
- * intervals, anti-slip detection and truth figures). FLAC allows at
- * most 8 channels per stream, so further channels go to auxiliary FLAC files listed in the
- * sidecar. Everything is written under temporary names and renamed only when all of it succeeded.
- * No time stamps anywhere (WAV PEAK chunks are switched off), so equal inputs give equal bytes. */
+/* Reading traces (torsio/trace.h, docs/formats.md): the sidecar JSON (strict cJSON) with
+ * channels, units, scales and the writer's metadata, and the audio files it lists through
+ * libsndfile, back in physical units; sidecar names (current "<file>.json" and the legacy
+ * "<stem>.json"); messages for audio files libsndfile cannot open (the WAV header's rate, which
+ * libsndfile reports only as an incomplete SF_INFO). Writing is in write.c. */
+#define _POSIX_C_SOURCE 200809L
 #include "trace_internal.h"
 
 #include <cjson/cJSON.h>
+#include <errno.h>
 #include <math.h>
 #include <sndfile.h>
 #include <stdarg.h>
@@ -15,13 +15,20 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
-#define FLAC_MAX_CH TORSIO_TRACE_FLAC_MAX_CH
-#define MAX_FILES   (TORSIO_TRACE_MAX_CHANNELS / FLAC_MAX_CH + 2)
-#define CHUNK       4096
+#define CHUNK 4096
 
 int torsio_trace_sidecar_path(const char *path, char *out, size_t len)
+{
+    if (!path || !out || strlen(path) + 6 > len)
+        return -1;
+    snprintf(out, len, "%s.json", path);
+    return 0;
+}
+
+int trace_legacy_sidecar_path(const char *path, char *out, size_t len)
 {
     const char *slash = strrchr(path, '/');
     const char *dot = strrchr(path, '.');
@@ -31,6 +38,49 @@ int torsio_trace_sidecar_path(const char *path, char *out, size_t len)
     memcpy(out, path, stem);
     memcpy(out + stem, ".json", 6);
     return 0;
+}
+
+int torsio_trace_find_sidecar(const char *path, char *out, size_t len)
+{
+    struct stat st;
+    if (!path || !out)
+        return -1;
+    if (torsio_trace_sidecar_path(path, out, len) == 0 && stat(out, &st) == 0)
+        return 0;
+    if (trace_legacy_sidecar_path(path, out, len) == 0 && strcmp(out, path) != 0 &&
+        stat(out, &st) == 0)
+        return 0;
+    return torsio_trace_sidecar_path(path, out, len) == 0 ? 1 : -1;
+}
+
+cJSON *trace_parse_json(const char *text, size_t len, const char *what, char *msg, size_t msg_len)
+{
+    char jm[400];
+    cJSON *root = torsio_json_strict_parse(text, len, jm, sizeof jm);
+    if (!root)
+        trace_msg(msg, msg_len, "%s%s%s", what ? what : "", what ? ": " : "", jm);
+    return root;
+}
+
+cJSON *trace_load_json(const char *path, const char *what, int *err, char *msg, size_t msg_len)
+{
+    size_t n = 0;
+    char jm[600];
+    int dummy;
+    if (!err)
+        err = &dummy;
+    *err = TORSIO_TRACE_ERR_IO;
+    char *text = torsio_json_strict_read_file(path, TRACE_SIDECAR_MAX, &n, jm, sizeof jm);
+    if (!text) {
+        trace_msg(msg, msg_len, "%s%s%s", what ? what : "", what ? " " : "", jm);
+        return NULL;
+    }
+    cJSON *root = torsio_json_strict_parse(text, n, jm, sizeof jm);
+    free(text);
+    *err = root ? 0 : TORSIO_TRACE_ERR_JSON;
+    if (!root)
+        trace_msg(msg, msg_len, "%s%s%s: %s", what ? what : "", what ? " " : "", path, jm);
+    return root;
 }
 
 void trace_msg(char *msg, size_t len, const char *fmt, ...)
@@ -47,200 +97,6 @@ int trace_has_suffix(const char *name, const char *suffix)
 {
     size_t n = strlen(name), e = strlen(suffix);
     return n > e && strcasecmp(name + n - e, suffix) == 0;
-}
-
-static void tmp_of(const char *path, char *tmp, size_t len)
-{
-    snprintf(tmp, len, "%.4000s.tmp%ld", path, (long)getpid());
-}
-
-static double scale_of(const float *x, int64_t n)
-{
-    double mx = 0.0;
-    for (int64_t k = 0; k < n; k++)
-        if (fabs(x[k]) > mx)
-            mx = fabs(x[k]);
-    if (!(mx > 0.0))
-        return 1.0;
-    /* Next power of two above the peak, times 1 + 2^-10: stored values stay inside [-1, 1) and
-     * the scale is a short exact number in the sidecar. */
-    int e;
-    frexp(mx, &e);
-    double s = ldexp(1.0, e);
-    if (s <= mx * (1.0 + 1e-6))
-        s *= 2.0;
-    return s;
-}
-
-static int write_audio(const char *tmp, int flac, double fs, int64_t frames, int nch,
-                       const float *const *ch, const double *scale, char *msg, size_t len)
-{
-    SF_INFO info;
-    memset(&info, 0, sizeof info);
-    info.samplerate = (int)fs;
-    info.channels = nch;
-    info.format = flac ? (SF_FORMAT_FLAC | SF_FORMAT_PCM_24) : (SF_FORMAT_WAV | SF_FORMAT_FLOAT);
-    SNDFILE *sf = sf_open(tmp, SFM_WRITE, &info);
-    if (!sf) {
-        trace_msg(msg, len, "%s: %s", tmp, sf_strerror(NULL));
-        return TORSIO_TRACE_ERR_IO;
-    }
-    sf_command(sf, SFC_SET_ADD_PEAK_CHUNK, NULL, SF_FALSE); /* it carries a time stamp */
-    sf_command(sf, SFC_SET_CLIPPING, NULL, SF_TRUE);
-    float *buf = malloc((size_t)CHUNK * (size_t)nch * sizeof *buf);
-    if (!buf) {
-        sf_close(sf);
-        trace_msg(msg, len, "out of memory");
-        return TORSIO_TRACE_ERR_NOMEM;
-    }
-    int rc = 0;
-    for (int64_t k0 = 0; k0 < frames && !rc; k0 += CHUNK) {
-        int64_t nk = frames - k0 < CHUNK ? frames - k0 : CHUNK;
-        for (int64_t k = 0; k < nk; k++)
-            for (int c = 0; c < nch; c++)
-                buf[k * nch + c] = (float)(ch[c][k0 + k] / scale[c]);
-        if (sf_writef_float(sf, buf, nk) != nk) {
-            trace_msg(msg, len, "%s: write failed: %s", tmp, sf_strerror(sf));
-            rc = TORSIO_TRACE_ERR_IO;
-        }
-    }
-    free(buf);
-    if (sf_close(sf) != 0 && !rc) {
-        trace_msg(msg, len, "%s: close failed", tmp);
-        rc = TORSIO_TRACE_ERR_IO;
-    }
-    return rc;
-}
-
-static cJSON *chan_array(const torsio_trace_chan *ch, int n, const double *scale)
-{
-    cJSON *arr = cJSON_CreateArray();
-    for (int j = 0; j < n; j++) {
-        cJSON *o = cJSON_CreateObject();
-        cJSON_AddStringToObject(o, "name", ch[j].name);
-        cJSON_AddStringToObject(o, "unit", ch[j].unit ? ch[j].unit : "");
-        cJSON_AddNumberToObject(o, "scale", scale[j]);
-        cJSON_AddItemToArray(arr, o);
-    }
-    return arr;
-}
-
-static char *sidecar_text(double fs, int64_t frames, const torsio_trace_chan *ch, int nsel,
-                          const double *scale, int flac, const char *const *aux_names, int naux,
-                          const cJSON *meta)
-{
-    cJSON *root = cJSON_CreateObject();
-    cJSON_AddStringToObject(root, "format", TORSIO_TRACE_FORMAT);
-    cJSON_AddStringToObject(root, "version", TORSIO_TRACE_VERSION);
-    cJSON_AddNumberToObject(root, "sample_rate", fs);
-    cJSON_AddNumberToObject(root, "frames", (double)frames);
-    int nmain = flac && nsel > FLAC_MAX_CH ? FLAC_MAX_CH : nsel;
-    cJSON_AddItemToObject(root, "channels", chan_array(ch, nmain, scale));
-    if (naux > 0) {
-        cJSON *ex = cJSON_AddArrayToObject(root, "extra_files");
-        for (int f = 0; f < naux; f++) {
-            int c0 = FLAC_MAX_CH * (f + 1);
-            int nc = nsel - c0 < FLAC_MAX_CH ? nsel - c0 : FLAC_MAX_CH;
-            cJSON *o = cJSON_CreateObject();
-            cJSON_AddStringToObject(o, "file", aux_names[f]);
-            cJSON_AddItemToObject(o, "channels", chan_array(ch + c0, nc, scale + c0));
-            cJSON_AddItemToArray(ex, o);
-        }
-    }
-    if (meta)
-        for (const cJSON *m = meta->child; m; m = m->next)
-            cJSON_AddItemToObject(root, m->string, cJSON_Duplicate(m, 1));
-    char *out = cJSON_Print(root);
-    cJSON_Delete(root);
-    return out;
-}
-
-int torsio_trace_write(const char *path, double fs, int64_t frames, int nsel,
-                       const torsio_trace_chan *chd, const float *const *data,
-                       const char *meta_json, char *msg, size_t len)
-{
-    if (!path || !chd || !data || nsel < 1 || nsel > TORSIO_TRACE_MAX_CHANNELS || frames < 0 ||
-        !(fs > 0.0)) {
-        trace_msg(msg, len, "NULL or inconsistent argument");
-        return TORSIO_TRACE_ERR_ARG;
-    }
-    int flac = trace_has_suffix(path, ".flac");
-    if (!flac && !trace_has_suffix(path, ".wav")) {
-        trace_msg(msg, len, "%s: output must end in .flac or .wav", path);
-        return TORSIO_TRACE_ERR_FORMAT;
-    }
-    char side[4096];
-    if (strlen(path) > 3900 || torsio_trace_sidecar_path(path, side, sizeof side) != 0) {
-        trace_msg(msg, len, "%s: path too long", path);
-        return TORSIO_TRACE_ERR_ARG;
-    }
-    cJSON *meta = NULL;
-    if (meta_json) {
-        meta = cJSON_Parse(meta_json);
-        if (!cJSON_IsObject(meta)) {
-            cJSON_Delete(meta);
-            trace_msg(msg, len, "%s: the metadata is not a JSON object", path);
-            return TORSIO_TRACE_ERR_JSON;
-        }
-    }
-    double scale[TORSIO_TRACE_MAX_CHANNELS];
-    for (int j = 0; j < nsel; j++)
-        scale[j] = chd[j].scale > 0.0 ? chd[j].scale : scale_of(data[j], frames);
-
-    /* Files: main, aux1.., sidecar. */
-    int nfiles = flac ? (nsel + FLAC_MAX_CH - 1) / FLAC_MAX_CH : 1;
-    char final[MAX_FILES + 1][4096], tmp[MAX_FILES + 1][4200];
-    char auxbase[MAX_FILES][256];
-    const char *auxp[MAX_FILES];
-    snprintf(final[0], sizeof final[0], "%s", path);
-    char stem[4096];
-    snprintf(stem, sizeof stem, "%s", side);
-    stem[strlen(stem) - 5] = '\0'; /* drop ".json" */
-    for (int f = 1; f < nfiles; f++) {
-        snprintf(final[f], sizeof final[f], "%s.aux%d.flac", stem, f);
-        const char *b = strrchr(final[f], '/');
-        snprintf(auxbase[f - 1], sizeof auxbase[f - 1], "%s", b ? b + 1 : final[f]);
-        auxp[f - 1] = auxbase[f - 1];
-    }
-    snprintf(final[nfiles], sizeof final[nfiles], "%s", side);
-    for (int f = 0; f <= nfiles; f++)
-        tmp_of(final[f], tmp[f], sizeof tmp[f]);
-
-    int rc = 0;
-    for (int f = 0; f < nfiles && !rc; f++) {
-        int c0 = f * FLAC_MAX_CH;
-        int nc = flac ? (nsel - c0 < FLAC_MAX_CH ? nsel - c0 : FLAC_MAX_CH) : nsel;
-        rc = write_audio(tmp[f], flac, fs, frames, nc, data + c0, scale + c0, msg, len);
-    }
-    if (!rc) {
-        char *text = sidecar_text(fs, frames, chd, nsel, scale, flac, auxp, nfiles - 1, meta);
-        FILE *fp = text ? fopen(tmp[nfiles], "wb") : NULL;
-        if (!text || !fp) {
-            trace_msg(msg, len, "%s: cannot write the sidecar", tmp[nfiles]);
-            rc = TORSIO_TRACE_ERR_IO;
-        } else {
-            size_t tl = strlen(text);
-            if (fwrite(text, 1, tl, fp) != tl || fputc('\n', fp) == EOF)
-                rc = TORSIO_TRACE_ERR_IO;
-            if (fclose(fp) != 0)
-                rc = TORSIO_TRACE_ERR_IO;
-            if (rc)
-                trace_msg(msg, len, "%s: write failed", tmp[nfiles]);
-        }
-        free(text);
-    }
-    cJSON_Delete(meta);
-    for (int f = 0; f <= nfiles && !rc; f++)
-        if (rename(tmp[f], final[f]) != 0) {
-            trace_msg(msg, len, "%s: cannot rename into place", final[f]);
-            rc = TORSIO_TRACE_ERR_IO;
-            for (int g = 0; g < f; g++)
-                remove(final[g]);
-        }
-    if (rc)
-        for (int f = 0; f <= nfiles; f++)
-            remove(tmp[f]);
-    return rc;
 }
 
 const char *torsio_trace_strerror(int code)
@@ -282,29 +138,6 @@ const float *torsio_trace_channel(const torsio_trace *t, const char *name)
     return NULL;
 }
 
-static char *slurp(const char *path, size_t max)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    if (n < 0 || (size_t)n > max) {
-        fclose(f);
-        return NULL;
-    }
-    char *b = malloc((size_t)n + 1);
-    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) {
-        free(b);
-        b = NULL;
-    }
-    fclose(f);
-    if (b)
-        b[n] = '\0';
-    return b;
-}
-
 static double jnum(const cJSON *o, const char *k)
 {
     const cJSON *it = cJSON_GetObjectItemCaseSensitive(o, k);
@@ -319,7 +152,7 @@ static int read_audio(const char *path, const cJSON *arr, torsio_trace *t, int b
     memset(&info, 0, sizeof info);
     SNDFILE *sf = sf_open(path, SFM_READ, &info);
     if (!sf) {
-        trace_msg(msg, len, "%s: %s", path, sf_strerror(NULL));
+        trace_snd_open_error(path, msg, len);
         return TORSIO_TRACE_ERR_IO;
     }
     int nc = cJSON_GetArraySize(arr);
@@ -335,11 +168,23 @@ static int read_audio(const char *path, const cJSON *arr, torsio_trace *t, int b
         const cJSON *nm = cJSON_GetObjectItemCaseSensitive(c, "name");
         const cJSON *un = cJSON_GetObjectItemCaseSensitive(c, "unit");
         sc[j] = jnum(c, "scale");
-        if (!cJSON_IsString(nm) || !isfinite(sc[j])) {
+        if (!cJSON_IsString(nm) || !nm->valuestring[0] || strlen(nm->valuestring) > 31 ||
+            !(sc[j] > 0.0 && sc[j] <= TORSIO_TRACE_MAX_SCALE)) {
             sf_close(sf);
-            trace_msg(msg, len, "sidecar: channel %d lacks name or scale", base + j);
+            if (!cJSON_IsString(nm) || !nm->valuestring[0] || strlen(nm->valuestring) > 31)
+                trace_msg(msg, len, "sidecar: channel %d: \"name\" missing or not 1..31 bytes",
+                          base + j);
+            else
+                trace_msg(msg, len, "sidecar: channel %s: \"scale\" %g is not in (0, %g]",
+                          nm->valuestring, sc[j], TORSIO_TRACE_MAX_SCALE);
             return TORSIO_TRACE_ERR_FORMAT;
         }
+        for (int i = 0; i < base + j; i++)
+            if (strcmp(t->names[i], nm->valuestring) == 0) {
+                sf_close(sf);
+                trace_msg(msg, len, "sidecar: channel name %s appears twice", nm->valuestring);
+                return TORSIO_TRACE_ERR_FORMAT;
+            }
         snprintf(t->names[base + j], sizeof t->names[0], "%s", nm->valuestring);
         snprintf(t->units[base + j], sizeof t->units[0], "%s",
                  cJSON_IsString(un) ? un->valuestring : "");
@@ -376,21 +221,14 @@ int torsio_trace_read(const char *path, torsio_trace **out, char *msg, size_t le
     }
     *out = NULL;
     char side[4096];
-    if (torsio_trace_sidecar_path(path, side, sizeof side) != 0) {
+    if (torsio_trace_find_sidecar(path, side, sizeof side) < 0) {
         trace_msg(msg, len, "%s: path too long", path);
         return TORSIO_TRACE_ERR_ARG;
     }
-    char *text = slurp(side, 256u << 20);
-    if (!text) {
-        trace_msg(msg, len, "%s: cannot read the sidecar", side);
-        return TORSIO_TRACE_ERR_IO;
-    }
-    cJSON *root = cJSON_Parse(text);
-    free(text);
-    if (!root) {
-        trace_msg(msg, len, "%s: malformed JSON", side);
-        return TORSIO_TRACE_ERR_JSON;
-    }
+    int jerr;
+    cJSON *root = trace_load_json(side, "sidecar", &jerr, msg, len);
+    if (!root)
+        return jerr;
     int rc = 0;
     torsio_trace *t = calloc(1, sizeof *t);
     const cJSON *chs = cJSON_GetObjectItemCaseSensitive(root, "channels");
@@ -496,4 +334,59 @@ done:
     }
     *out = t;
     return 0;
+}
+
+/* Little-endian 32-bit field at p. */
+static uint32_t le32(const unsigned char *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+void trace_snd_open_error(const char *path, char *msg, size_t len)
+{
+    const char *why = sf_strerror(NULL); /* before anything else resets it */
+    char lib[256];
+    snprintf(lib, sizeof lib, "%s", why ? why : "unknown");
+    struct stat st;
+    if (stat(path, &st) != 0) {
+        trace_msg(msg, len, "%s: %s", path, strerror(errno));
+        return;
+    }
+    if (S_ISDIR(st.st_mode)) {
+        trace_msg(msg, len, "%s is a directory, not an audio file", path);
+        return;
+    }
+    /* libsndfile refuses a WAV whose header has rate 0 or beyond INT_MAX with "SF_INFO struct
+     * incomplete" or a generic message: read the fmt chunk to say which field is wrong. */
+    FILE *f = fopen(path, "rb");
+    unsigned char h[12], ck[8], fmt[16];
+    if (f && fread(h, 1, 12, f) == 12 && memcmp(h, "RIFF", 4) == 0 &&
+        memcmp(h + 8, "WAVE", 4) == 0) {
+        for (int guard = 0; guard < 64 && fread(ck, 1, 8, f) == 8; guard++) {
+            uint32_t sz = le32(ck + 4);
+            if (memcmp(ck, "fmt ", 4) == 0) {
+                if (sz < 16 || fread(fmt, 1, 16, f) != 16)
+                    break;
+                unsigned ch = (unsigned)fmt[2] | (unsigned)fmt[3] << 8;
+                uint32_t rate = le32(fmt + 4);
+                fclose(f);
+                if (rate == 0 || rate > 2147483647u)
+                    trace_msg(msg, len,
+                              "%s: the WAV header gives a sample rate of %lu Hz (it must be 1 to "
+                              "2147483647 Hz)",
+                              path, (unsigned long)rate);
+                else if (ch == 0)
+                    trace_msg(msg, len, "%s: the WAV header gives 0 channels", path);
+                else
+                    trace_msg(msg, len, "%s: not a readable audio file (libsndfile: %s)", path,
+                              lib);
+                return;
+            }
+            if (fseek(f, (long)sz + (long)(sz & 1u), SEEK_CUR) != 0)
+                break;
+        }
+    }
+    if (f)
+        fclose(f);
+    trace_msg(msg, len, "%s: not a readable audio file (libsndfile: %s)", path, lib);
 }

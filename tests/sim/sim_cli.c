@@ -68,8 +68,8 @@ int main(int argc, char **argv)
     dir = argv[2];
     mkdir(dir, 0777);
     static const char *const old[] = {
-        "x.flac",      "x.json",      "x.wav",   "x.png", "y.flac", "y.json",     "y.aux1.flac",
-        "y.aux2.flac", "y.aux3.flac", "fam.png", "m.png", "x.mp3",  "simfam.png", "z.png"};
+        "x.flac",      "x.flac.json", "x.wav",   "x.png", "y.flac", "y.flac.json", "y.aux1.flac",
+        "y.aux2.flac", "y.aux3.flac", "fam.png", "m.png", "x.mp3",  "simfam.png",  "z.png"};
     for (size_t k = 0; k < sizeof old / sizeof old[0]; k++) {
         char p[1024];
         snprintf(p, sizeof p, "%s/%s", dir, old[k]);
@@ -104,11 +104,11 @@ int main(int argc, char **argv)
     write_file("budget.json", "{\"duration\": 0.5, \"solver\": {\"max_step\": 1e-7}}");
     EXPECT("sim budget.json -o x.flac", 1, "solver failed at t = ");
     EXPECT("sim --drive no-such-drive.json -o x.flac", 1, "no-such-drive.json");
-    CHECK(!exists("x.flac") && !exists("x.json"), "output left behind after failures");
+    CHECK(!exists("x.flac") && !exists("x.flac.json"), "output left behind after failures");
     EXPECT("sim --duration 0.4 --channels i1q,M_S,w_l,w_r,M_ref,M_M -o x.wav", 0, NULL);
-    CHECK(exists("x.wav") && exists("x.json"), "x.wav / x.json missing");
+    CHECK(exists("x.wav") && exists("x.wav.json"), "x.wav / x.wav.json missing");
     EXPECT("sim --duration 0.4 -o y.flac", 0, NULL);
-    CHECK(exists("y.flac") && exists("y.aux1.flac") && exists("y.json"), "y.flac set missing");
+    CHECK(exists("y.flac") && exists("y.aux1.flac") && exists("y.flac.json"), "y.flac set missing");
     EXPECT("plot x.wav -o x.png", 0, NULL);
     EXPECT("plot x.wav -o z.png --from 0.1 --to 0.3", 0, NULL);
     CHECK(exists("z.png"), "z.png missing");

@@ -65,8 +65,8 @@ int main(void)
     /* Same names in per-run directories: the sidecar names its auxiliary files. */
     const char *files[] = {"run%d/trace.flac",      "run%d/trace.aux1.flac",
                            "run%d/trace.aux2.flac", "run%d/trace.aux3.flac",
-                           "run%d/trace.json",      "run%d/tracew.wav",
-                           "run%d/tracew.json"};
+                           "run%d/trace.flac.json", "run%d/tracew.wav",
+                           "run%d/tracew.wav.json"};
     for (size_t f = 0; f < sizeof files / sizeof files[0]; f++) {
         char name[64];
         for (int run = 0; run < 3; run++) {

@@ -356,7 +356,7 @@ static void test_bad_audio(void)
     open_bad("sc.wav", &o, "4000 Hz, but the audio file says 5000 Hz");
     write_text("sc.json", "{\"format\":\"torsio-trace\",\"channels\":"
                           "[{\"name\":\"a\",\"scale\":\"x\"},{\"name\":\"b\"}]}");
-    open_bad("sc.wav", &o, "\"scale\" is not a non-zero number");
+    open_bad("sc.wav", &o, "\"scale\" is not a number");
     write_text("sc.json", "{\"format\":\"other\",\"channels\":[]}");
     open_bad("sc.wav", &o, "torsio-trace");
     write_text("sc.json", "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"a\"},{}]}");

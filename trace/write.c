@@ -1,0 +1,787 @@
+/* Writing traces (torsio/trace.h, docs/formats.md): a streaming block writer over libsndfile
+ * (FLAC 24-bit with per-channel scales fixed at open, WAV 32-bit float with the extensible header
+ * and physical values), channel names, units and scales embedded in each audio file (a JSON text
+ * in the WAV LIST/INFO comment or the FLAC Vorbis COMMENT) and in the sidecar "<file>.json".
+ *
+ * Commit (issue 12, "nothing lost"): every file is written under "<name>.tmp<PID>"; at commit the
+ * existing files are first hard-linked to "<name>.old<PID>", then the temporaries are renamed into
+ * place (sidecar last); if a rename fails, the renamed files are put back from their links, so the
+ * previous trace stays complete, and the message carries the errno text. Only after all renames
+ * succeeded are the backups and the files the previous sidecar listed but the new trace does not
+ * (aux files of a trace with more channels) removed. Temporaries are registered for a handler of
+ * SIGTERM, SIGINT, SIGHUP and SIGXFSZ that unlinks them (unlink is async-signal-safe) and then
+ * re-raises the signal with its previous disposition; stale temporaries of the same outputs whose
+ * process is gone are removed when a writer opens. No time stamps anywhere (WAV PEAK chunks are
+ * switched off), so equal inputs give equal bytes. */
+#define _POSIX_C_SOURCE 200809L
+#include "trace_internal.h"
+
+#include <cjson/cJSON.h>
+#include <dirent.h>
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <signal.h>
+#include <sndfile.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <unistd.h>
+
+#define FLAC_MAX_CH TORSIO_TRACE_FLAC_MAX_CH
+#define MAX_AUDIO   ((TORSIO_TRACE_MAX_CHANNELS + FLAC_MAX_CH - 1) / FLAC_MAX_CH)
+#define CHUNK       4096 /* frames per libsndfile call */
+#define PATH_CAP    4096
+#define TMP_CAP     4200
+#define FULL_SCALE  (8388607.0 / 8388608.0) /* largest 24-bit sample, as a normalised float */
+
+/* ---- temporaries registered for the signal handler ---------------------------------------- */
+
+#define REG_MAX 128
+static char reg_path[REG_MAX][TMP_CAP];
+static volatile sig_atomic_t reg_live[REG_MAX];
+static pthread_mutex_t reg_lock = PTHREAD_MUTEX_INITIALIZER;
+static const int reg_signals[] = {SIGTERM, SIGINT, SIGHUP, SIGXFSZ};
+#define NSIG_REG ((int)(sizeof reg_signals / sizeof reg_signals[0]))
+static struct sigaction reg_old[NSIG_REG];
+static int reg_installed;
+
+static void on_signal(int sig)
+{
+    for (int k = 0; k < REG_MAX; k++)
+        if (reg_live[k])
+            unlink(reg_path[k]);
+    for (int s = 0; s < NSIG_REG; s++)
+        if (reg_signals[s] == sig)
+            sigaction(sig, &reg_old[s], NULL);
+    raise(sig);
+}
+
+static void install_handlers(void)
+{
+    /* Called with reg_lock held. A signal the program ignores (nohup) or handles itself keeps
+     * its disposition; SIGXFSZ ignored makes the write fail with EFBIG, which the error path
+     * cleans up. */
+    if (reg_installed)
+        return;
+    reg_installed = 1;
+    for (int s = 0; s < NSIG_REG; s++) {
+        struct sigaction cur;
+        if (sigaction(reg_signals[s], NULL, &cur) != 0 || cur.sa_handler != SIG_DFL)
+            continue;
+        struct sigaction sa;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = on_signal;
+        sigemptyset(&sa.sa_mask);
+        reg_old[s] = cur;
+        sigaction(reg_signals[s], &sa, NULL);
+    }
+}
+
+/* Register a temporary path; returns its slot or -1 (registry full: still written, but a signal
+ * would leave it, and the next run removes it). */
+static int reg_add(const char *path)
+{
+    int slot = -1;
+    pthread_mutex_lock(&reg_lock);
+    install_handlers();
+    for (int k = 0; k < REG_MAX; k++)
+        if (!reg_live[k]) {
+            snprintf(reg_path[k], sizeof reg_path[k], "%s", path);
+            reg_live[k] = 1;
+            slot = k;
+            break;
+        }
+    pthread_mutex_unlock(&reg_lock);
+    return slot;
+}
+
+static void reg_del(int slot)
+{
+    if (slot < 0)
+        return;
+    pthread_mutex_lock(&reg_lock);
+    reg_live[slot] = 0;
+    pthread_mutex_unlock(&reg_lock);
+}
+
+/* rename(2), replaceable by tests to make one rename fail (trace_internal.h). */
+static int (*rename_fn)(const char *, const char *) = rename;
+
+void trace_set_rename_hook(int (*fn)(const char *, const char *))
+{
+    rename_fn = fn ? fn : rename;
+}
+
+/* ---- paths -------------------------------------------------------------------------------- */
+
+static const char *base_of(const char *p)
+{
+    const char *s = strrchr(p, '/');
+    return s ? s + 1 : p;
+}
+
+/* "dir/x.flac" -> "dir/x" (the stem aux names are built from). */
+static void stem_of(const char *path, char *out, size_t len)
+{
+    const char *b = base_of(path);
+    const char *dot = strrchr(b, '.');
+    size_t n = dot ? (size_t)(dot - path) : strlen(path);
+    snprintf(out, len, "%.*s", (int)n, path);
+}
+
+static void aux_path(const char *path, int k, char *out, size_t len)
+{
+    char stem[PATH_CAP];
+    stem_of(path, stem, sizeof stem);
+    snprintf(out, len, "%.4000s.aux%d.flac", stem, k);
+}
+
+/* 1 if name (a directory entry) is "<final>.tmp<PID>" or "<final>.old<PID>" for one of the files
+ * of the trace at path (main file, its sidecar, aux files), with *pid set. */
+static int temp_of_trace(const char *path, const char *name, long *pid)
+{
+    size_t n = strlen(name), d = n;
+    while (d > 0 && name[d - 1] >= '0' && name[d - 1] <= '9')
+        d--;
+    if (d == n || d < 4 ||
+        (strncmp(name + d - 4, ".tmp", 4) != 0 && strncmp(name + d - 4, ".old", 4) != 0))
+        return 0;
+    *pid = strtol(name + d, NULL, 10);
+    size_t m = d - 4; /* the final name's length */
+    const char *b = base_of(path);
+    size_t bl = strlen(b);
+    if ((m == bl && strncmp(name, b, m) == 0) ||
+        (m == bl + 5 && strncmp(name, b, bl) == 0 && strncmp(name + bl, ".json", 5) == 0))
+        return 1;
+    char stem[PATH_CAP];
+    stem_of(path, stem, sizeof stem);
+    const char *sb = base_of(stem);
+    size_t sl = strlen(sb);
+    if (m > sl + 9 && strncmp(name, sb, sl) == 0 && strncmp(name + sl, ".aux", 4) == 0 &&
+        strncmp(name + m - 5, ".flac", 5) == 0) {
+        for (size_t k = sl + 4; k < m - 5; k++)
+            if (name[k] < '0' || name[k] > '9')
+                return 0;
+        return m - 5 > sl + 4;
+    }
+    return 0;
+}
+
+int torsio_trace_clean_stale(const char *path)
+{
+    if (!path)
+        return 0;
+    char dir[PATH_CAP];
+    const char *b = base_of(path);
+    snprintf(dir, sizeof dir, "%.*s", b == path ? 1 : (int)(b - path), b == path ? "." : path);
+    DIR *dp = opendir(dir);
+    if (!dp)
+        return 0;
+    int removed = 0;
+    struct dirent *e;
+    while ((e = readdir(dp)) != NULL) {
+        long pid;
+        if (!temp_of_trace(path, e->d_name, &pid))
+            continue;
+        /* A temporary of a live process is that process's work in progress (ours included:
+         * another writer of this process may be writing it). */
+        if (pid > 0 && (kill((pid_t)pid, 0) == 0 || errno == EPERM))
+            continue;
+        char p[PATH_CAP + 300];
+        snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+        if (unlink(p) == 0)
+            removed++;
+    }
+    closedir(dp);
+    return removed;
+}
+
+/* "<final>.tmp<PID>" into tmp (TMP_CAP bytes; final is shorter than PATH_CAP). */
+static void tmp_name(const char *final, char *tmp)
+{
+    size_t l = strlen(final);
+    memcpy(tmp, final, l);
+    snprintf(tmp + l, TMP_CAP - l, ".tmp%ld", (long)getpid());
+}
+
+/* ---- the writer --------------------------------------------------------------------------- */
+
+struct torsio_trace_writer {
+    int flac;
+    double fs;
+    int nch, nfiles; /* channels; audio files (main + aux) */
+    int64_t frames;  /* written so far */
+    char final[MAX_AUDIO + 1][PATH_CAP];
+    char tmp[MAX_AUDIO + 1][TMP_CAP];
+    int slot[MAX_AUDIO + 1];
+    SNDFILE *sf[MAX_AUDIO];
+    char (*names)[32];
+    char (*units)[16];
+    double *scale;
+    int64_t *clipped; /* FLAC: samples beyond full scale or not finite, per channel */
+    float *buf;       /* CHUNK x FLAC_MAX_CH (FLAC) or CHUNK x nch (WAV) */
+    int failed;
+};
+
+static int file_channels(const torsio_trace_writer *w, int f, int *c0)
+{
+    if (!w->flac) {
+        *c0 = 0;
+        return w->nch;
+    }
+    *c0 = f * FLAC_MAX_CH;
+    return w->nch - *c0 < FLAC_MAX_CH ? w->nch - *c0 : FLAC_MAX_CH;
+}
+
+static cJSON *chan_array(const torsio_trace_writer *w, int c0, int n, int with_clip)
+{
+    cJSON *arr = cJSON_CreateArray();
+    for (int j = c0; j < c0 + n; j++) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddStringToObject(o, "name", w->names[j]);
+        cJSON_AddStringToObject(o, "unit", w->units[j]);
+        cJSON_AddNumberToObject(o, "scale", w->scale[j]);
+        if (with_clip && w->flac)
+            cJSON_AddNumberToObject(o, "clipped", (double)w->clipped[j]);
+        cJSON_AddItemToArray(arr, o);
+    }
+    return arr;
+}
+
+/* The text embedded in audio file f: what the file holds, readable without the sidecar. */
+static char *embedded_text(const torsio_trace_writer *w, int f)
+{
+    int c0, nc = file_channels(w, f, &c0);
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "format", TORSIO_TRACE_FORMAT);
+    cJSON_AddStringToObject(root, "version", TORSIO_TRACE_VERSION);
+    cJSON_AddNumberToObject(root, "sample_rate", w->fs);
+    cJSON_AddNumberToObject(root, "part", f);
+    cJSON_AddNumberToObject(root, "parts", w->nfiles);
+    cJSON_AddItemToObject(root, "channels", chan_array(w, c0, nc, 0));
+    char *s = cJSON_PrintUnformatted(root);
+    cJSON_Delete(root);
+    return s;
+}
+
+void torsio_trace_writer_abort(torsio_trace_writer *w)
+{
+    if (!w)
+        return;
+    for (int f = 0; f < w->nfiles; f++)
+        if (w->sf[f])
+            sf_close(w->sf[f]);
+    for (int f = 0; f <= w->nfiles; f++) {
+        if (w->tmp[f][0])
+            unlink(w->tmp[f]);
+        reg_del(w->slot[f]);
+    }
+    free(w->names);
+    free(w->units);
+    free(w->scale);
+    free(w->clipped);
+    free(w->buf);
+    free(w);
+}
+
+static int check_chan(const torsio_trace_chan *c, int j, int flac, char *msg, size_t len)
+{
+    if (!c->name || !c->name[0] || strlen(c->name) > 31) {
+        trace_msg(msg, len, "channel %d: name missing or longer than 31 bytes", j);
+        return -1;
+    }
+    if (c->unit && strlen(c->unit) > 15) {
+        trace_msg(msg, len, "channel %s: unit longer than 15 bytes", c->name);
+        return -1;
+    }
+    if (flac && !(c->scale > 0.0 && c->scale <= TORSIO_TRACE_MAX_SCALE)) {
+        trace_msg(msg, len, "channel %s: FLAC needs a scale in (0, %g], got %g", c->name,
+                  TORSIO_TRACE_MAX_SCALE, c->scale);
+        return -1;
+    }
+    return 0;
+}
+
+torsio_trace_writer *torsio_trace_writer_open(const char *path, double fs, int nch,
+                                              const torsio_trace_chan *ch, int *err, char *msg,
+                                              size_t len)
+{
+    int dummy;
+    if (!err)
+        err = &dummy;
+    *err = TORSIO_TRACE_ERR_ARG;
+    if (!path || !ch || nch < 1 || nch > TORSIO_TRACE_MAX_CHANNELS) {
+        trace_msg(msg, len, "NULL path or channels, or a channel count outside 1..%d",
+                  TORSIO_TRACE_MAX_CHANNELS);
+        return NULL;
+    }
+    if (!(fs >= 1.0 && fs <= TORSIO_TRACE_MAX_RATE) || fs != floor(fs)) {
+        trace_msg(msg, len, "%s: sample rate %g Hz: a trace needs a whole number of Hz in 1..%d",
+                  path, fs, TORSIO_TRACE_MAX_RATE);
+        return NULL;
+    }
+    int flac = trace_has_suffix(path, ".flac");
+    if (!flac && !trace_has_suffix(path, ".wav")) {
+        trace_msg(msg, len, "%s: output must end in .flac or .wav", path);
+        *err = TORSIO_TRACE_ERR_FORMAT;
+        return NULL;
+    }
+    if (strlen(path) > 3900) {
+        trace_msg(msg, len, "%s: path too long", path);
+        return NULL;
+    }
+    for (int j = 0; j < nch; j++) {
+        if (check_chan(&ch[j], j, flac, msg, len) != 0)
+            return NULL;
+        for (int i = 0; i < j; i++)
+            if (strcmp(ch[i].name, ch[j].name) == 0) {
+                trace_msg(msg, len, "channel name %s given twice", ch[j].name);
+                return NULL;
+            }
+    }
+    torsio_trace_writer *w = calloc(1, sizeof *w);
+    if (!w) {
+        trace_msg(msg, len, "out of memory");
+        *err = TORSIO_TRACE_ERR_NOMEM;
+        return NULL;
+    }
+    for (int f = 0; f <= MAX_AUDIO; f++)
+        w->slot[f] = -1;
+    w->flac = flac;
+    w->fs = fs;
+    w->nch = nch;
+    w->nfiles = flac ? (nch + FLAC_MAX_CH - 1) / FLAC_MAX_CH : 1;
+    w->names = calloc((size_t)nch, sizeof *w->names);
+    w->units = calloc((size_t)nch, sizeof *w->units);
+    w->scale = calloc((size_t)nch, sizeof *w->scale);
+    w->clipped = calloc((size_t)nch, sizeof *w->clipped);
+    w->buf = malloc((size_t)CHUNK * (size_t)(flac ? FLAC_MAX_CH : nch) * sizeof *w->buf);
+    if (!w->names || !w->units || !w->scale || !w->clipped || !w->buf) {
+        torsio_trace_writer_abort(w);
+        trace_msg(msg, len, "out of memory");
+        *err = TORSIO_TRACE_ERR_NOMEM;
+        return NULL;
+    }
+    for (int j = 0; j < nch; j++) {
+        snprintf(w->names[j], sizeof w->names[j], "%s", ch[j].name);
+        snprintf(w->units[j], sizeof w->units[j], "%s", ch[j].unit ? ch[j].unit : "");
+        w->scale[j] = flac ? ch[j].scale : 1.0; /* float WAV holds physical values */
+    }
+    snprintf(w->final[0], sizeof w->final[0], "%s", path);
+    for (int f = 1; f < w->nfiles; f++)
+        aux_path(path, f, w->final[f], sizeof w->final[f]);
+    torsio_trace_sidecar_path(path, w->final[w->nfiles], sizeof w->final[w->nfiles]);
+
+    torsio_trace_clean_stale(path);
+    *err = TORSIO_TRACE_ERR_IO;
+    for (int f = 0; f < w->nfiles; f++) {
+        tmp_name(w->final[f], w->tmp[f]);
+        int c0, nc = file_channels(w, f, &c0);
+        SF_INFO info;
+        memset(&info, 0, sizeof info);
+        info.samplerate = (int)fs;
+        info.channels = nc;
+        info.format =
+            flac ? (SF_FORMAT_FLAC | SF_FORMAT_PCM_24) : (SF_FORMAT_WAVEX | SF_FORMAT_FLOAT);
+        w->slot[f] = reg_add(w->tmp[f]);
+        errno = 0;
+        w->sf[f] = sf_open(w->tmp[f], SFM_WRITE, &info);
+        if (!w->sf[f]) {
+            int e = errno;
+            trace_msg(msg, len, "cannot create %s: %s", w->tmp[f],
+                      e ? strerror(e) : sf_strerror(NULL));
+            torsio_trace_writer_abort(w);
+            return NULL;
+        }
+        sf_command(w->sf[f], SFC_SET_ADD_PEAK_CHUNK, NULL, SF_FALSE); /* it has a time stamp */
+        sf_command(w->sf[f], SFC_SET_CLIPPING, NULL, SF_TRUE);
+        char *text = embedded_text(w, f);
+        char sw[96];
+        snprintf(sw, sizeof sw, "torsio %s (%s)", TORSIO_TRACE_VERSION, TORSIO_TRACE_COMMIT);
+        if (!text || sf_set_string(w->sf[f], SF_STR_COMMENT, text) != 0 ||
+            sf_set_string(w->sf[f], SF_STR_SOFTWARE, sw) != 0) {
+            trace_msg(msg, len, "%s: cannot embed the channel description: %s", w->tmp[f],
+                      sf_strerror(w->sf[f]));
+            free(text);
+            torsio_trace_writer_abort(w);
+            return NULL;
+        }
+        free(text);
+    }
+    tmp_name(w->final[w->nfiles], w->tmp[w->nfiles]);
+    *err = 0;
+    return w;
+}
+
+int torsio_trace_writer_write(torsio_trace_writer *w, const float *frames, int64_t n, char *msg,
+                              size_t len)
+{
+    if (!w || (!frames && n > 0) || n < 0) {
+        trace_msg(msg, len, "NULL writer or frames, or a negative count");
+        return TORSIO_TRACE_ERR_ARG;
+    }
+    if (w->failed) {
+        trace_msg(msg, len, "%s: an earlier write failed", w->final[0]);
+        return TORSIO_TRACE_ERR_IO;
+    }
+    for (int64_t k0 = 0; k0 < n; k0 += CHUNK) {
+        int64_t nk = n - k0 < CHUNK ? n - k0 : CHUNK;
+        for (int f = 0; f < w->nfiles; f++) {
+            int c0, nc = file_channels(w, f, &c0);
+            for (int64_t k = 0; k < nk; k++)
+                for (int c = 0; c < nc; c++) {
+                    double x = frames[(k0 + k) * w->nch + c0 + c];
+                    if (w->flac) {
+                        x /= w->scale[c0 + c];
+                        if (!(fabs(x) <= FULL_SCALE)) { /* NaN too: stored as 0 */
+                            w->clipped[c0 + c]++;
+                            x = isnan(x) ? 0.0 : (x > 0 ? FULL_SCALE : -FULL_SCALE);
+                        }
+                    }
+                    w->buf[k * nc + c] = (float)x;
+                }
+            errno = 0;
+            if (sf_writef_float(w->sf[f], w->buf, nk) != nk) {
+                int e = errno;
+                trace_msg(msg, len, "%s: write failed: %s", w->tmp[f],
+                          e ? strerror(e) : sf_strerror(w->sf[f]));
+                w->failed = 1;
+                return TORSIO_TRACE_ERR_IO;
+            }
+        }
+    }
+    w->frames += n;
+    return 0;
+}
+
+int64_t torsio_trace_writer_clipped(const torsio_trace_writer *w, int channel)
+{
+    if (!w || channel < 0 || channel >= w->nch)
+        return -1;
+    return w->clipped[channel];
+}
+
+static char *sidecar_text(const torsio_trace_writer *w, const cJSON *meta)
+{
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "format", TORSIO_TRACE_FORMAT);
+    cJSON_AddStringToObject(root, "version", TORSIO_TRACE_VERSION);
+    cJSON_AddStringToObject(root, "commit", TORSIO_TRACE_COMMIT);
+    cJSON_AddNumberToObject(root, "sample_rate", w->fs);
+    cJSON_AddNumberToObject(root, "frames", (double)w->frames);
+    int c0, nmain = file_channels(w, 0, &c0);
+    cJSON_AddItemToObject(root, "channels", chan_array(w, 0, nmain, 1));
+    if (w->nfiles > 1) {
+        cJSON *ex = cJSON_AddArrayToObject(root, "extra_files");
+        for (int f = 1; f < w->nfiles; f++) {
+            int nc = file_channels(w, f, &c0);
+            cJSON *o = cJSON_CreateObject();
+            cJSON_AddStringToObject(o, "file", base_of(w->final[f]));
+            cJSON_AddItemToObject(o, "channels", chan_array(w, c0, nc, 1));
+            cJSON_AddItemToArray(ex, o);
+        }
+    }
+    if (meta)
+        for (const cJSON *m = meta->child; m; m = m->next)
+            if (!cJSON_GetObjectItemCaseSensitive(root, m->string))
+                cJSON_AddItemToObject(root, m->string, cJSON_Duplicate(m, 1));
+    char *out = cJSON_Print(root);
+    cJSON_Delete(root);
+    return out;
+}
+
+static int write_text_file(const char *path, const char *text, char *msg, size_t len)
+{
+    FILE *fp = fopen(path, "wb");
+    if (!fp) {
+        trace_msg(msg, len, "cannot create %s: %s", path, strerror(errno));
+        return -1;
+    }
+    size_t tl = strlen(text);
+    int bad = fwrite(text, 1, tl, fp) != tl || fputc('\n', fp) == EOF || fflush(fp) != 0;
+    int e = errno;
+    if (fclose(fp) != 0 && !bad) {
+        bad = 1;
+        e = errno;
+    }
+    if (bad) {
+        trace_msg(msg, len, "%s: write failed: %s", path, strerror(e));
+        return -1;
+    }
+    return 0;
+}
+
+/* Files the trace now at path lists besides the main file and its sidecar (aux files), as full
+ * paths; also a legacy "<stem>.json" sidecar of a FLAC trace with aux files (it cannot belong to
+ * a WAV). Returns the count (at most max). */
+static int old_listed(const char *path, char (*out)[PATH_CAP], int max, char *legacy, size_t llen)
+{
+    int n = 0;
+    char side[2][PATH_CAP];
+    torsio_trace_sidecar_path(path, side[0], sizeof side[0]);
+    trace_legacy_sidecar_path(path, side[1], sizeof side[1]);
+    legacy[0] = '\0';
+    const char *b = base_of(path);
+    for (int s = 0; s < 2; s++) {
+        cJSON *root = trace_load_json(side[s], NULL, NULL, NULL, 0);
+        const cJSON *fmt = cJSON_GetObjectItemCaseSensitive(root, "format");
+        const cJSON *ex = cJSON_GetObjectItemCaseSensitive(root, "extra_files");
+        if (cJSON_IsString(fmt) && strcmp(fmt->valuestring, TORSIO_TRACE_FORMAT) == 0 &&
+            cJSON_IsArray(ex)) {
+            if (s == 1 && cJSON_GetArraySize(ex) > 0 && trace_has_suffix(path, ".flac"))
+                snprintf(legacy, llen, "%s", side[1]);
+            for (const cJSON *e = ex->child; e && n < max; e = e->next) {
+                const cJSON *f = cJSON_GetObjectItemCaseSensitive(e, "file");
+                if (!cJSON_IsString(f) || strchr(f->valuestring, '/') || !f->valuestring[0] ||
+                    strcmp(f->valuestring, ".") == 0 || strcmp(f->valuestring, "..") == 0)
+                    continue;
+                if (s == 1 && !legacy[0])
+                    continue;
+                snprintf(out[n++], PATH_CAP, "%.*s%.200s", (int)(b - path), path, f->valuestring);
+            }
+        }
+        cJSON_Delete(root);
+    }
+    return n;
+}
+
+/* Put every temporary in place (see the file comment). */
+static int commit_files(torsio_trace_writer *w, char *msg, size_t len)
+{
+    int nf = w->nfiles + 1;
+    char old[MAX_AUDIO * 2][PATH_CAP], legacy[PATH_CAP];
+    int nold = old_listed(w->final[0], old, MAX_AUDIO * 2, legacy, sizeof legacy);
+    char bak[MAX_AUDIO + 1][TMP_CAP];
+    int has_bak[MAX_AUDIO + 1] = {0}, bslot[MAX_AUDIO + 1];
+    int rc = 0;
+    for (int f = 0; f < nf; f++) {
+        bslot[f] = -1;
+        snprintf(bak[f], sizeof bak[f], "%s.old%ld", w->final[f], (long)getpid());
+        struct stat st;
+        if (lstat(w->final[f], &st) != 0)
+            continue;
+        if (S_ISDIR(st.st_mode)) {
+            trace_msg(msg, len, "cannot replace %s: it is a directory", w->final[f]);
+            rc = TORSIO_TRACE_ERR_IO;
+            break;
+        }
+        unlink(bak[f]);
+        if (link(w->final[f], bak[f]) != 0) {
+            trace_msg(msg, len, "cannot keep the previous %s while replacing it: %s", w->final[f],
+                      strerror(errno));
+            rc = TORSIO_TRACE_ERR_IO;
+            break;
+        }
+        has_bak[f] = 1;
+        bslot[f] = reg_add(bak[f]);
+    }
+    int done = 0;
+    for (int f = 0; f < nf && !rc; f++, done++)
+        if (rename_fn(w->tmp[f], w->final[f]) != 0) {
+            trace_msg(msg, len, "cannot put %s in place: %s (the previous trace is kept)",
+                      w->final[f], strerror(errno));
+            rc = TORSIO_TRACE_ERR_IO;
+            break;
+        }
+    if (rc) {
+        for (int g = 0; g < done; g++) { /* back to the previous version */
+            if (has_bak[g])
+                rename(bak[g], w->final[g]);
+            else
+                unlink(w->final[g]);
+        }
+    }
+    for (int f = 0; f < nf; f++) {
+        if (has_bak[f])
+            unlink(bak[f]);
+        reg_del(bslot[f]);
+    }
+    if (rc)
+        return rc;
+    for (int k = 0; k < nold; k++) {
+        int keep = 0;
+        for (int f = 0; f < nf; f++)
+            keep |= strcmp(old[k], w->final[f]) == 0;
+        if (!keep)
+            unlink(old[k]);
+    }
+    if (legacy[0])
+        unlink(legacy);
+    return 0;
+}
+
+int torsio_trace_writer_commit(torsio_trace_writer *w, const char *meta_json, char *msg, size_t len)
+{
+    if (!w) {
+        trace_msg(msg, len, "NULL writer");
+        return TORSIO_TRACE_ERR_ARG;
+    }
+    int rc = 0;
+    cJSON *meta = NULL;
+    if (w->failed) {
+        trace_msg(msg, len, "%s: an earlier write failed", w->final[0]);
+        rc = TORSIO_TRACE_ERR_IO;
+    } else if (w->frames < 1) {
+        trace_msg(msg, len, "%s: no frames written", w->final[0]);
+        rc = TORSIO_TRACE_ERR_ARG;
+    } else if (meta_json) {
+        char jmsg[512];
+        meta = trace_parse_json(meta_json, strlen(meta_json), "metadata", jmsg, sizeof jmsg);
+        if (!cJSON_IsObject(meta)) {
+            trace_msg(msg, len, "%s: %s", w->final[0], meta ? "metadata is not an object" : jmsg);
+            rc = TORSIO_TRACE_ERR_JSON;
+        }
+    }
+    for (int f = 0; f < w->nfiles; f++) {
+        errno = 0;
+        int bad = w->sf[f] ? sf_close(w->sf[f]) : 0;
+        w->sf[f] = NULL;
+        if (bad && !rc) {
+            trace_msg(msg, len, "%s: close failed: %s", w->tmp[f],
+                      errno ? strerror(errno) : sf_error_number(bad));
+            rc = TORSIO_TRACE_ERR_IO;
+        }
+    }
+    if (!rc) {
+        w->slot[w->nfiles] = reg_add(w->tmp[w->nfiles]);
+        char *text = sidecar_text(w, meta);
+        if (!text) {
+            trace_msg(msg, len, "out of memory");
+            rc = TORSIO_TRACE_ERR_NOMEM;
+        } else if (write_text_file(w->tmp[w->nfiles], text, msg, len) != 0) {
+            rc = TORSIO_TRACE_ERR_IO;
+        }
+        free(text);
+    }
+    cJSON_Delete(meta);
+    if (!rc)
+        rc = commit_files(w, msg, len);
+    torsio_trace_writer_abort(w); /* removes what is left of the temporaries */
+    return rc;
+}
+
+/* ---- whole-trace writer ------------------------------------------------------------------- */
+
+double torsio_trace_auto_scale(const float *x, int64_t n)
+{
+    double mx = 0.0;
+    for (int64_t k = 0; k < n; k++)
+        if (fabs(x[k]) > mx && isfinite(x[k]))
+            mx = fabs(x[k]);
+    if (!(mx > 0.0))
+        return 1.0;
+    /* Next power of two above the peak: stored values stay inside [-1, 1) and the scale is a
+     * short exact number in the sidecar. */
+    int e;
+    frexp(mx, &e);
+    double s = ldexp(1.0, e);
+    if (s <= mx * (1.0 + 1e-6))
+        s *= 2.0;
+    return s;
+}
+
+int torsio_trace_write(const char *path, double fs, int64_t frames, int nch,
+                       const torsio_trace_chan *ch, const float *const *data, const char *meta_json,
+                       char *msg, size_t len)
+{
+    if (!path || !ch || !data || nch < 1 || nch > TORSIO_TRACE_MAX_CHANNELS || frames < 1) {
+        trace_msg(msg, len, "NULL or inconsistent argument");
+        return TORSIO_TRACE_ERR_ARG;
+    }
+    torsio_trace_chan c[TORSIO_TRACE_MAX_CHANNELS];
+    for (int j = 0; j < nch; j++) {
+        c[j] = ch[j];
+        if (!(c[j].scale > 0.0))
+            c[j].scale = data[j] ? torsio_trace_auto_scale(data[j], frames) : 1.0;
+        if (!data[j]) {
+            trace_msg(msg, len, "channel %d: no data", j);
+            return TORSIO_TRACE_ERR_ARG;
+        }
+    }
+    int rc;
+    torsio_trace_writer *w = torsio_trace_writer_open(path, fs, nch, c, &rc, msg, len);
+    if (!w)
+        return rc;
+    float *buf = malloc((size_t)CHUNK * (size_t)nch * sizeof *buf);
+    if (!buf) {
+        torsio_trace_writer_abort(w);
+        trace_msg(msg, len, "out of memory");
+        return TORSIO_TRACE_ERR_NOMEM;
+    }
+    rc = 0;
+    for (int64_t k0 = 0; k0 < frames && !rc; k0 += CHUNK) {
+        int64_t nk = frames - k0 < CHUNK ? frames - k0 : CHUNK;
+        for (int64_t k = 0; k < nk; k++)
+            for (int j = 0; j < nch; j++)
+                buf[k * nch + j] = data[j][k0 + k];
+        rc = torsio_trace_writer_write(w, buf, nk, msg, len);
+    }
+    free(buf);
+    if (rc) {
+        torsio_trace_writer_abort(w);
+        return rc;
+    }
+    return torsio_trace_writer_commit(w, meta_json, msg, len);
+}
+
+/* ---- outputs against inputs --------------------------------------------------------------- */
+
+int torsio_path_same_file(const char *a, const char *b)
+{
+    struct stat sa, sb;
+    if (!a || !b || stat(a, &sa) != 0 || stat(b, &sb) != 0)
+        return 0;
+    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
+int torsio_trace_check_output(const char *path, const char *const *inputs, int n_inputs, char *msg,
+                              size_t len)
+{
+    if (!path || (n_inputs > 0 && !inputs)) {
+        trace_msg(msg, len, "NULL output path or inputs");
+        return TORSIO_TRACE_ERR_ARG;
+    }
+    if (!trace_has_suffix(path, ".flac") && !trace_has_suffix(path, ".wav")) {
+        trace_msg(msg, len, "%s: output must end in .flac or .wav", path);
+        return TORSIO_TRACE_ERR_FORMAT;
+    }
+    struct stat st;
+    if (stat(path, &st) == 0 && S_ISDIR(st.st_mode)) {
+        trace_msg(msg, len, "%s: output is a directory", path);
+        return TORSIO_TRACE_ERR_ARG;
+    }
+    char dir[PATH_CAP];
+    const char *b = base_of(path);
+    snprintf(dir, sizeof dir, "%.*s", b == path ? 1 : (int)(b - path), b == path ? "." : path);
+    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        trace_msg(msg, len, "%s: output folder %s: %s", path, dir,
+                  errno == 0 || S_ISDIR(st.st_mode) ? "not a folder" : strerror(errno));
+        return TORSIO_TRACE_ERR_IO;
+    }
+    if (access(dir, W_OK | X_OK) != 0) {
+        trace_msg(msg, len, "%s: output folder %s is not writable: %s", path, dir, strerror(errno));
+        return TORSIO_TRACE_ERR_IO;
+    }
+    /* Every file the write may create, replace or remove. */
+    char files[2 * MAX_AUDIO + 3][PATH_CAP], legacy[PATH_CAP];
+    int n = 0;
+    snprintf(files[n++], PATH_CAP, "%s", path);
+    torsio_trace_sidecar_path(path, files[n++], PATH_CAP);
+    if (trace_has_suffix(path, ".flac"))
+        for (int k = 1; k < MAX_AUDIO; k++)
+            aux_path(path, k, files[n++], PATH_CAP);
+    n += old_listed(path, files + n, MAX_AUDIO, legacy, sizeof legacy);
+    if (legacy[0])
+        snprintf(files[n++], PATH_CAP, "%s", legacy);
+    for (int i = 0; i < n_inputs; i++)
+        for (int k = 0; k < n; k++)
+            if (inputs[i] && torsio_path_same_file(inputs[i], files[k])) {
+                trace_msg(msg, len, "output %s would replace the input %s: choose another name",
+                          files[k], inputs[i]);
+                return TORSIO_TRACE_ERR_ARG;
+            }
+    return 0;
+}
