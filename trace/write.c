@@ -110,10 +110,7 @@ static void reg_del(int slot)
 /* rename(2), replaceable by tests to make one rename fail (trace_internal.h). */
 static int (*rename_fn)(const char *, const char *) = rename;
 
-void trace_set_rename_hook(int (*fn)(const char *, const char *))
-{
-    rename_fn = fn ? fn : rename;
-}
+void trace_set_rename_hook(int (*fn)(const char *, const char *)) { rename_fn = fn ? fn : rename; }
 
 /* ---- paths -------------------------------------------------------------------------------- */
 
