@@ -175,8 +175,12 @@ def read_trace(path):
             raise TorsioError(f"{side}: {e}") from None
         name = meta.get("file") if isinstance(meta, dict) else None
         cands = [side.parent / name] if isinstance(name, str) else []
-        cands += [side.with_suffix(s) for s in (".flac", ".wav")]
-        audio = next((c for c in cands if c.is_file() and sidecar_path(c) == side), None)
+        cands += [side.with_suffix("")]  # "x.flac.json" -> "x.flac"
+        cands += [side.with_suffix(s) for s in (".flac", ".wav")]  # torsio 0.1.0: "x.json"
+        audio = next(
+            (c for c in cands if c.is_file() and side in (sidecar_path(c), c.with_suffix(".json"))),
+            None,
+        )
         if audio is None:
             raise TorsioError(f"{side}: no audio file beside it ({', '.join(c.name for c in cands)})")
         return _read_with_sidecar(lib, audio, side)

@@ -29,7 +29,7 @@ def quantum(tr, name):
 def test_names_units_frames(seed_trace):
     path, _ = seed_trace
     tr = torsio.read_trace(path)
-    side = json.loads(path.with_suffix(".json").read_text())
+    side = json.loads(torsio.trace.sidecar_path(path).read_text())
     expect = [c["name"] for c in side["channels"]]
     for e in side.get("extra_files", []):
         expect += [c["name"] for c in e["channels"]]
@@ -125,7 +125,7 @@ def test_recordings_without_sidecar(tmp_path):
     assert np.array_equal(tc["iq"], 850 + np.arange(500) % 7)
 
 
-MALFORMED = r"seed\.json: malformed JSON"
+MALFORMED = r"seed\.flac\.json: malformed JSON"
 TRUNCATED = r"t\.wav: 32 channels x \d+ frames, the sidecar says 32 x 5001"
 
 
