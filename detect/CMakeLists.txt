@@ -5,7 +5,8 @@ set(TORSIO_DETECT_SOURCES
     adhesion.c
     modes.c
     ${TORSIO_DETECT_EXTRA_SOURCES})
-file(GLOB TORSIO_DETECTOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/detector*.c)
+file(GLOB TORSIO_DETECTOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/detector*.c
+     ${CMAKE_CURRENT_SOURCE_DIR}/det_*.c)
 
 add_library(torsio_detect ${TORSIO_DETECT_SOURCES} ${TORSIO_DETECTOR_SOURCES})
 add_library(torsio::detect ALIAS torsio_detect)
@@ -16,8 +17,9 @@ set_target_properties(torsio_detect PROPERTIES OUTPUT_NAME torsio_detect
 target_include_directories(torsio_detect PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+find_package(Threads REQUIRED)
 target_link_libraries(torsio_detect PRIVATE PkgConfig::FFTW3 PkgConfig::LAPACKE PkgConfig::CJSON
-                                    PUBLIC m)
+                                    Threads::Threads PUBLIC m)
 torsio_strict(torsio_detect)
 
 # Command-line parts of the detect component (they print and plot: not in the library).

@@ -218,10 +218,12 @@ int main(void)
         CHECK(raised_any(ne) == 0, "noise alone run %d raised %d", k, raised_any(ne));
     }
     printf("  noise alone, 10 x 60 s: %d\n", total_fa);
-    /* healthy randomly excited resonances */
-    /* rms such that the envelope stays mostly below 2.5 x the limit (0.48 A): larger
-     * oscillations are torsion by MODEL.md §7 whatever their damping */
-    static const double hr[][2] = {{0.05, 0.1}, {0.05, 0.15}, {0.08, 0.15}, {0.12, 0.2}};
+    /* healthy randomly excited resonances whose envelope stays below the limit (0.19 A: an
+     * envelope of rms r exceeds it with probability exp(-0.19^2 / (2 r^2)), 1e-3 at r = 0.05 A)
+     * raise nothing; one whose envelope exceeds the limit most of the time is a torsional
+     * oscillation by MODEL.md §7 whatever its damping, and is flagged */
+    static const double hr[][3] = {
+        {0.05, 0.04, 0}, {0.08, 0.05, 0}, {0.12, 0.05, 0}, {0.05, 0.03, 0}, {0.12, 0.4, 1}};
     for (size_t k = 0; k < sizeof hr / sizeof hr[0]; k++) {
         size_t n = (size_t)(60 * FS);
         synth_base(xs, n, 860, 0.5, &r);
@@ -229,9 +231,13 @@ int main(void)
         size_t ne = run(d, n);
         int t = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(60)),
             w = count_raised(ev, ne, TORSIO_EV_WARNING, 0, S(60));
-        printf("  healthy resonance zeta %.2f rms %.2f A, 60 s: torsion %d warning %d\n", hr[k][0],
+        printf("  resonance zeta %.2f rms %.2f A, 60 s: torsion %d warning %d\n", hr[k][0],
                hr[k][1], t, w);
-        CHECK(t == 0 && w == 0, "healthy resonance zeta %.2f flagged", hr[k][0]);
+        if (hr[k][2] == 0)
+            CHECK(t == 0 && w == 0, "healthy resonance zeta %.2f rms %.2f flagged", hr[k][0],
+                  hr[k][1]);
+        else
+            CHECK(t >= 1 && w == 0, "resonance over the limit (rms %.2f A) not flagged", hr[k][1]);
     }
     /* inverter lines sweeping through the band (6 f1 and 12 f1 of a speed ramp) */
     static const double sw[][4] = {{0.3, 30, 100, 10}, {1.5, 30, 100, 10}, {0.5, 100, 30, 5},
@@ -245,17 +251,46 @@ int main(void)
         size_t ne = run(d, n);
         printf("  line %.1f A %g->%g Hz at %g Hz/s (+ 2nd harmonic): %d\n", sw[k][0], sw[k][1],
                sw[k][2], sw[k][3], raised_any(ne));
+        for (size_t i = 0; getenv("DET_DEBUG") && i < ne; i++)
+            printf("    kind %d phase %d at %.3f f %.2f A %.3f\n", ev[i].kind, ev[i].phase,
+                   (double)ev[i].start / FS, ev[i].freq_hz, ev[i].amp_A);
         CHECK(raised_any(ne) == 0, "sweeping line %zu raised %d", k, raised_any(ne));
     }
-    /* constant tones, present throughout */
+    /* constant tones, present throughout: a lone unexplained tone over the limit in the band
+     * is flagged once, held without a gap, its CLEARED report (at flush) marked stationary;
+     * the same tone listed in the config, or with its family member (f / 2: f1 and 2 f1 of a
+     * sensor offset and gain mismatch) in the spectrum, is explained and raises nothing */
     static const double ct[][2] = {{0.5, 55.0}, {1.5, 60.0}, {1.0, 64.0}, {0.3, 52.9}};
     for (size_t k = 0; k < sizeof ct / sizeof ct[0]; k++) {
         size_t n = (size_t)(90 * FS);
         synth_base(xs, n, 860, 0.5, &r);
         synth_osc(xs, n, FS, ct[k][1], ct[k][0], 0.0, 0.0, 90.0, 0.0, 0.0);
         size_t ne = run(d, n);
-        printf("  constant tone %.1f A at %.1f Hz, 90 s: %d\n", ct[k][0], ct[k][1], raised_any(ne));
-        CHECK(raised_any(ne) == 0, "constant tone %zu raised %d", k, raised_any(ne));
+        int t = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(90));
+        const torsio_event *e = first_raised(ne, TORSIO_EV_TORSION, 0.0, 90.0);
+        const torsio_event *c = e ? cleared_of(ne, e->id) : NULL;
+        printf("  lone tone %.1f A at %.1f Hz, 90 s: torsion %d raised at %.2f s, cleared at "
+               "%.2f s, stationary %d\n",
+               ct[k][0], ct[k][1], t, e ? (double)e->start / FS : -1.0,
+               c ? (double)c->end / FS : -1.0, c ? (c->detail & TORSIO_EVD_STATIONARY) != 0 : 0);
+        CHECK(t == 1 && e && e->start < S(1.0), "lone tone %zu: %d raises", k, t);
+        CHECK(c && c->end >= S(90.0) - 1 && (c->detail & TORSIO_EVD_STATIONARY),
+              "lone tone %zu held to the end, marked stationary", k);
+        /* configured */
+        torsio_detect_config cc;
+        torsio_detect_config_default(&cc);
+        cc.n_lines = 1;
+        cc.lines_hz[0] = ct[k][1];
+        torsio_detector *dc = torsio_detect_create(&cc, NULL);
+        ne = run(dc, n);
+        printf("    listed in the config: %d\n", raised_any(ne));
+        CHECK(raised_any(ne) == 0, "configured tone %zu raised %d", k, raised_any(ne));
+        torsio_detect_destroy(dc);
+        /* with its family member at f / 2 */
+        synth_osc(xs, n, FS, 0.5 * ct[k][1], 2.0, 0.0, 0.0, 90.0, 0.0, 0.3);
+        ne = run(d, n);
+        printf("    with a 2 A line at f / 2: %d\n", raised_any(ne));
+        CHECK(raised_any(ne) == 0, "tone %zu with its family raised %d", k, raised_any(ne));
     }
     /* commanded torque changes through the 150 Hz current loop: demand ramps (20 kN m/s motor
      * side), protection ramps (-50 / +5 kN m/s), steps of 5..300 A */

@@ -24,7 +24,7 @@ int main(void)
     CHECK(d != NULL && err == 0, "default config: err %d", err);
 
     /* every code has a distinct, non-empty message; unknown codes too */
-    for (int a = 0; a <= TORSIO_DETECT_ERR_DURATION + 1; a++) {
+    for (int a = 0; a <= TORSIO_DETECT_ERR_MODEL_BAND + 1; a++) {
         const char *ma = torsio_detect_strerror(a);
         CHECK(ma != NULL && ma[0] != 0, "message for %d", a);
         for (int b = 0; b < a; b++)
@@ -68,6 +68,14 @@ int main(void)
         {"inputs without i1q", 10, TORSIO_IN_ID, TORSIO_DETECT_ERR_INPUTS},
         {"inputs unknown bit", 10, TORSIO_IN_IQ | 64u, TORSIO_DETECT_ERR_INPUTS},
         {"inputs none", 10, 0, TORSIO_DETECT_ERR_INPUTS},
+        {"range 0", 11, 0.0, TORSIO_DETECT_ERR_RANGE},
+        {"range negative", 11, -5.0, TORSIO_DETECT_ERR_RANGE},
+        {"range NaN", 11, NAN, TORSIO_DETECT_ERR_RANGE},
+        {"lines too many", 12, TORSIO_DETECT_MAX_LINES + 1, TORSIO_DETECT_ERR_LINES},
+        {"lines negative count", 12, -1, TORSIO_DETECT_ERR_LINES},
+        {"line at 0 Hz", 13, 0.0, TORSIO_DETECT_ERR_LINES},
+        {"line at Nyquist", 13, 2500.0, TORSIO_DETECT_ERR_LINES},
+        {"line NaN", 13, NAN, TORSIO_DETECT_ERR_LINES},
     };
     for (size_t i = 0; i < sizeof ed / sizeof ed[0]; i++) {
         c = c0;
@@ -98,6 +106,12 @@ int main(void)
         case 8: c.min_axle_kNm = ed[i].v; break;
         case 9: c.min_duration = ed[i].v; break;
         case 10: c.inputs = (unsigned)ed[i].v; break;
+        case 11: c.range_A = ed[i].v; break;
+        case 12: c.n_lines = (int)ed[i].v; break;
+        case 13:
+            c.n_lines = 1;
+            c.lines_hz[0] = ed[i].v;
+            break;
         }
         int e = create_err(&c);
         CHECK(e == ed[i].code, "%s: got code %d (%s), want %d", ed[i].what, e,
@@ -122,6 +136,24 @@ int main(void)
         CHECK(x != NULL || e == TORSIO_DETECT_ERR_MODEL || e == TORSIO_DETECT_ERR_RATE ||
                   e == TORSIO_DETECT_ERR_DRIVE,
               "stiff axle: code %d", e);
+        torsio_detect_destroy(x);
+    }
+    /* a very soft axle (wheelset mode near 1.3 Hz): the predicted band would reach below 0 Hz;
+     * the drive is refused for detection with its own code, never planned into a band <= 0 */
+    {
+        torsio_drive soft;
+        torsio_drive_default(&soft);
+        soft.c_S = 5e3;
+        c = c0;
+        c.drive = &soft;
+        int e = 0;
+        torsio_detector *x = torsio_detect_create(&c, &e);
+        double lo = 0.0;
+        if (x)
+            torsio_detect_band(x, &lo, NULL, NULL);
+        printf("soft axle: code %d (%s), band_lo %.2f\n", e, torsio_detect_strerror(e), lo);
+        CHECK(x == NULL && e == TORSIO_DETECT_ERR_MODEL_BAND, "soft axle: code %d, band_lo %.2f", e,
+              lo);
         torsio_detect_destroy(x);
     }
     /* the config is copied: changing the caller's drive afterwards changes nothing */
@@ -178,21 +210,46 @@ int main(void)
     CHECK(torsio_detect_band(NULL, NULL, NULL, NULL) == TORSIO_DETECT_ERR_NULL, "band NULL");
     CHECK(torsio_detect_flush(NULL, NULL, 0, &cnt) == TORSIO_DETECT_ERR_NULL, "flush NULL");
 
-    /* non-finite samples: refused, the rest of the chunk not consumed */
+    /* non-finite and out-of-range samples: a gap, consumed and counted, not the end */
     float bad[6] = {860, 860, NAN, 860, 860, 860};
-    CHECK(torsio_detect_process(d, bad, 6, NULL, 0, &cnt) == TORSIO_DETECT_ERR_SAMPLE,
-          "NaN refused");
-    CHECK(torsio_detect_position(d) == 6, "consumed up to the NaN: %lld",
+    CHECK(torsio_detect_process(d, bad, 6, NULL, 0, &cnt) == 0, "NaN is a gap");
+    CHECK(torsio_detect_position(d) == 10, "the whole chunk consumed: %lld",
           (long long)torsio_detect_position(d));
     bad[2] = INFINITY;
-    CHECK(torsio_detect_process(d, bad, 6, NULL, 0, &cnt) == TORSIO_DETECT_ERR_SAMPLE,
-          "inf refused");
+    bad[4] = -INFINITY;
+    CHECK(torsio_detect_process(d, bad, 6, NULL, 0, &cnt) == 0, "inf is a gap");
+    bad[2] = 1e6f; /* beyond the default range of 10 kA */
+    bad[4] = 860.0f;
+    CHECK(torsio_detect_process(d, bad, 6, NULL, 0, &cnt) == 0, "out of range is a gap");
+    {
+        torsio_detect_input_stats st;
+        CHECK(torsio_detect_get_input_stats(NULL, &st) == TORSIO_DETECT_ERR_NULL, "stats NULL");
+        CHECK(torsio_detect_get_input_stats(d, &st) == 0, "stats");
+        CHECK(st.frames == 22 && st.nonfinite == 3 && st.out_of_range == 1 && st.gaps == 4,
+              "stats: frames %llu nonfinite %llu out of range %llu gaps %llu",
+              (unsigned long long)st.frames, (unsigned long long)st.nonfinite,
+              (unsigned long long)st.out_of_range, (unsigned long long)st.gaps);
+    }
 
-    /* warm-up: a few seconds at 5 kHz, 0 for NULL */
+    /* warm-up: within 0.5 s at every supported rate, 0 for NULL */
     printf("warm-up: %lld frames\n", (long long)torsio_detect_warmup(d));
-    CHECK(torsio_detect_warmup(d) > 5000 && torsio_detect_warmup(d) < 25000, "warm-up %lld",
+    CHECK(torsio_detect_warmup(d) > 500 && torsio_detect_warmup(d) <= 2500, "warm-up %lld",
           (long long)torsio_detect_warmup(d));
     CHECK(torsio_detect_warmup(NULL) == 0, "warm-up NULL");
+    {
+        static const double rates[] = {400, 1000, 2000, 4000, 5000, 8000, 10000, 20000, 48000};
+        for (size_t k = 0; k < sizeof rates / sizeof rates[0]; k++) {
+            torsio_detect_config rc;
+            torsio_detect_config_default(&rc);
+            rc.sample_rate = rates[k];
+            int e2 = 0;
+            torsio_detector *dr = torsio_detect_create(&rc, &e2);
+            CHECK(dr != NULL, "create at %g Hz: %s", rates[k], torsio_detect_strerror(e2));
+            double w = dr ? (double)torsio_detect_warmup(dr) / rates[k] : 1e9;
+            CHECK(w <= 0.5, "warm-up at %g Hz: %.3f s", rates[k], w);
+            torsio_detect_destroy(dr);
+        }
+    }
 
     /* state size: the goal of 32 KiB per channel */
     size_t sb = torsio_detect_state_bytes(d);

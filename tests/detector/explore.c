@@ -9,7 +9,7 @@ int main(int argc, char **argv)
     size_t n = (size_t)(fs * T);
     double *x = malloc(sizeof(double) * n);
     float *q = malloc(sizeof(float) * n);
-    rng r = {42};
+    rng r = {getenv("SEED") ? (uint64_t)atoll(getenv("SEED")) : 42};
     synth_base(x, n, 860, 0.5, &r);
     switch (scen) {
     case 1: synth_osc(x, n, fs, 52.9, 0.4, 0, 5, 2, 0.05, 0); break;
@@ -34,6 +34,10 @@ int main(int argc, char **argv)
     case 11: synth_osc(x, n, fs, 52.9, 0.3, 0, 0, 60, 0, 0); break;
     case 12: synth_resonance(x, n, fs, 53, 0.05, 0.1, &r); break;
     case 8: synth_ramp(x, n, fs, 5, 0.07, -5); break;
+    case 13:
+        synth_sweep(x, n, fs, 1.0, 35, 85, 4, 50.0 / 3.0);
+        synth_sweep(x, n, fs, 0.5, 70, 170, 4, 50.0 / 3.0);
+        break;
     }
     synth_quantise(x, q, n);
     torsio_detect_config c;
@@ -59,7 +63,7 @@ int main(int argc, char **argv)
                    ev[k].amp_A, ev[k].axle_kNm, ev[k].zeta, ev[k].confidence);
         torsio_detect_track t;
         torsio_detect_get_track(d, &t);
-        if ((i / step) % 4 == 0)
+        if ((i / step) % (getenv("EVERY") ? atoi(getenv("EVERY")) : 4) == 0)
             printf("%6.2f f %6.2f A %.3f n %.3f z %7.4f cd %8.0f ts %6.2f ss %5.2f L%d T%d fl %u "
                    "fft %.1f\n",
                    (double)(i + step) / fs, t.freq_hz, t.amp_A, t.noise_A, t.zeta, t.contact_d,

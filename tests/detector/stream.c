@@ -69,8 +69,13 @@ int main(int argc, char **argv)
         if (ea[i].phase != TORSIO_EV_RAISED)
             continue;
         double t = fmod((double)ea[i].start / fs, 300.0);
-        if (!(t >= 150.0 && t < 152.5))
+        if (!(t >= 150.0 && t < 152.5)) {
             other++;
+            printf("  outside: kind %d at %.3f s (%.3f in the 60 s cycle, %.3f in the 97 s) f %.2f "
+                   "A %.3f\n",
+                   ea[i].kind, (double)ea[i].start / fs, fmod((double)ea[i].start / fs, 60.0),
+                   fmod((double)ea[i].start / fs, 97.0), ea[i].freq_hz, ea[i].amp_A);
+        }
     }
     printf(
         "%.4g h stream: %zu events, %d/%d bursts flagged, %d raised outside bursts, state %zu B\n",

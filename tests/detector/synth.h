@@ -156,12 +156,16 @@ static inline size_t run_det(torsio_detector *det, const float *x, size_t n, siz
     return ne + got;
 }
 
+/* Equal values, NaN (unknown) equal to NaN. */
+static inline int same_value(double a, double b) { return a == b || (isnan(a) && isnan(b)); }
+
 static inline int events_equal(const torsio_event *a, const torsio_event *b)
 {
     return a->id == b->id && a->kind == b->kind && a->phase == b->phase && a->start == b->start &&
-           a->end == b->end && a->onset == b->onset && a->freq_hz == b->freq_hz &&
-           a->amp_A == b->amp_A && a->axle_kNm == b->axle_kNm && a->zeta == b->zeta &&
-           a->growth_per_s == b->growth_per_s && a->confidence == b->confidence;
+           a->end == b->end && a->onset == b->onset && same_value(a->freq_hz, b->freq_hz) &&
+           same_value(a->amp_A, b->amp_A) && same_value(a->axle_kNm, b->axle_kNm) &&
+           same_value(a->zeta, b->zeta) && same_value(a->growth_per_s, b->growth_per_s) &&
+           a->confidence == b->confidence && a->detail == b->detail;
 }
 
 /* Count RAISED events of a kind, optionally only those raised in [lo, hi) samples. */

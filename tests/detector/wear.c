@@ -99,15 +99,29 @@ int main(void)
         const torsio_sim_label *sl = sim_label(r, TORSIO_LABEL_SLIP);
         printf("  level %.2f: slip label %.3f, %d flags before 10 s, %d slip flags after\n", level,
                sl ? sl->start : NAN, before, slip_after);
+        for (int i = 0; i < r->n_labels; i++)
+            if (r->labels[i].kind == TORSIO_LABEL_TORSION)
+                printf("    torsion label %.3f..%.3f\n", r->labels[i].start, r->labels[i].end);
         CHECK(before == 0, "level %.2f: %d flags before the drop", level, before);
         CHECK(sl == NULL || slip_after >= 1, "level %.2f: slip flagged after the drop", level);
         CHECK(sl != NULL, "level %.2f: the worn scenario slips", level);
         for (size_t i = 0; i < ne; i++)
-            if (ev[i].kind == TORSIO_EV_TORSION && ev[i].phase == TORSIO_EV_RAISED) {
-                printf("    torsion at %.3f s: %.2f Hz, %.2f A, %.1f kN m\n",
-                       (double)ev[i].start / r->fs, ev[i].freq_hz, ev[i].amp_A, ev[i].axle_kNm);
-                CHECK(fabs(ev[i].freq_hz - 65.1) <= 3.0, "torsion event at %.2f Hz (worn 65.1)",
-                      ev[i].freq_hz);
+            if (ev[i].kind == TORSIO_EV_TORSION && ev[i].phase == TORSIO_EV_CLEARED) {
+                /* the truth: the axle torque's instantaneous frequency, envelope-weighted over
+                 * the flag's life */
+                double sw = 0.0, swf = 0.0;
+                for (int64_t j = ev[i].start; j < ev[i].end && j < r->frames; j++) {
+                    double w = r->data[TORSIO_CH_TORSION_ENV][j];
+                    sw += w;
+                    swf += w * r->data[TORSIO_CH_TORSION_FREQ][j];
+                }
+                double ft = sw > 0 ? swf / sw : NAN;
+                printf(
+                    "    torsion %.3f..%.3f s: %.2f Hz (axle torque %.2f Hz), %.2f A, %.1f kN m\n",
+                    (double)ev[i].start / r->fs, (double)ev[i].end / r->fs, ev[i].freq_hz, ft,
+                    ev[i].amp_A, ev[i].axle_kNm);
+                CHECK(fabs(ev[i].freq_hz - 65.1) <= 3.0 || fabs(ev[i].freq_hz - ft) <= 1.0,
+                      "torsion event at %.2f Hz (worn 65.1, axle torque %.2f)", ev[i].freq_hz, ft);
             }
         free(f);
         torsio_detect_destroy(d);

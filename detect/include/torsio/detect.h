@@ -21,17 +21,21 @@ typedef struct torsio_detector torsio_detector;
 /* Error codes: 0 success; only ever appended. */
 typedef enum torsio_detect_err {
     TORSIO_DETECT_OK = 0,
-    TORSIO_DETECT_ERR_NULL = 1,      /* a required pointer argument is NULL */
-    TORSIO_DETECT_ERR_RATE = 2,      /* sample rate not finite, or too low for the band */
-    TORSIO_DETECT_ERR_DRIVE = 3,     /* the drive description does not validate */
-    TORSIO_DETECT_ERR_BAND = 4,      /* band limits invalid (lo >= hi, <= 0, above Nyquist) */
-    TORSIO_DETECT_ERR_FALARM = 5,    /* false-alarm target not in (0, 3600] per hour */
-    TORSIO_DETECT_ERR_AMPLITUDE = 6, /* minimum amplitude negative or not finite */
-    TORSIO_DETECT_ERR_NOMEM = 7,     /* allocation failed */
-    TORSIO_DETECT_ERR_MODEL = 8,     /* linear model found no wheelset mode */
-    TORSIO_DETECT_ERR_INPUTS = 9,    /* input mask without i1q or with unknown bits */
-    TORSIO_DETECT_ERR_SAMPLE = 10,   /* a sample passed to process is NaN or infinite */
-    TORSIO_DETECT_ERR_DURATION = 11  /* minimum duration negative or longer than 60 s */
+    TORSIO_DETECT_ERR_NULL = 1,       /* a required pointer argument is NULL */
+    TORSIO_DETECT_ERR_RATE = 2,       /* sample rate not finite, or too low for the band */
+    TORSIO_DETECT_ERR_DRIVE = 3,      /* the drive description does not validate */
+    TORSIO_DETECT_ERR_BAND = 4,       /* band limits invalid (lo >= hi, <= 0, above Nyquist) */
+    TORSIO_DETECT_ERR_FALARM = 5,     /* false-alarm target not in (0, 3600] per hour */
+    TORSIO_DETECT_ERR_AMPLITUDE = 6,  /* minimum amplitude negative or not finite */
+    TORSIO_DETECT_ERR_NOMEM = 7,      /* allocation failed */
+    TORSIO_DETECT_ERR_MODEL = 8,      /* linear model found no wheelset mode */
+    TORSIO_DETECT_ERR_INPUTS = 9,     /* input mask without i1q or with unknown bits */
+    TORSIO_DETECT_ERR_SAMPLE = 10,    /* a sample passed to process is NaN or infinite */
+    TORSIO_DETECT_ERR_DURATION = 11,  /* minimum duration negative or longer than 60 s */
+    TORSIO_DETECT_ERR_RANGE = 12,     /* input range not finite or <= 0 */
+    TORSIO_DETECT_ERR_LINES = 13,     /* more than TORSIO_DETECT_MAX_LINES lines, or one not in
+                                        (0, Nyquist) */
+    TORSIO_DETECT_ERR_MODEL_BAND = 14 /* the drive's predicted band reaches below 5 Hz */
 } torsio_detect_err;
 
 /* Message for a code; never NULL, distinct for every code. */
@@ -45,6 +49,8 @@ enum {
     TORSIO_IN_ID_REF = 1u << 3  /* i1d* [A] */
 };
 
+#define TORSIO_DETECT_MAX_LINES 8
+
 typedef struct torsio_detect_config {
     double sample_rate;        /* [Hz], > 4 * band_hi */
     unsigned inputs;           /* TORSIO_IN_* bits; must include TORSIO_IN_IQ */
@@ -56,10 +62,15 @@ typedef struct torsio_detect_config {
     double min_axle_kNm;       /* torsion flag limit on the axle-torque amplitude [kN m]
                                    (converted through the linear model); 0: unused */
     double min_duration;       /* an oscillation must last this long to be flagged [s] */
+    /* Appended fields (after the original contract): */
+    double range_A; /* plausible input range [A]: a sample with |x| > range_A (i1q, i1d, refs) is
+                       an outlier, counted and treated as a gap, never fed; > 0 */
+    int n_lines;    /* known interference lines (supply harmonics and the like), 0..MAX_LINES */
+    double lines_hz[TORSIO_DETECT_MAX_LINES]; /* their frequencies [Hz]: explained, cancelled */
 } torsio_detect_config;
 
 /* Defaults: 5 kHz, i1q only, embedded drive, predicted band, 0.1 false alarms per hour,
- * 5 kN m axle torque (MODEL.md §7), minimum duration 0.1 s. */
+ * 5 kN m axle torque (MODEL.md §7), minimum duration 0.1 s, range 10 kA, no known lines. */
 void torsio_detect_config_default(torsio_detect_config *cfg);
 
 typedef enum torsio_event_kind {
@@ -74,19 +85,35 @@ typedef enum torsio_event_phase {
 } torsio_event_phase;
 
 typedef struct torsio_event {
-    uint64_t id;         /* event number, shared by its RAISED and CLEARED reports */
-    int kind;            /* torsio_event_kind */
-    int phase;           /* torsio_event_phase */
-    int64_t start;       /* absolute sample index at which the flag was raised */
-    int64_t end;         /* absolute sample index at which it cleared, -1 while raised */
-    int64_t onset;       /* estimated change point (sequential test), <= start */
-    double freq_hz;      /* tracked mode frequency [Hz] (torsion, warning); 0 if none */
+    uint64_t id;   /* event number, shared by its RAISED and CLEARED reports */
+    int kind;      /* torsio_event_kind */
+    int phase;     /* torsio_event_phase */
+    int64_t start; /* absolute sample index at which the flag was raised */
+    int64_t end;   /* absolute sample index at which it cleared, -1 while raised */
+    int64_t onset; /* estimated change point (sequential test), <= start */
+    /* The values below are finite, or NaN where they are unknown (never a placeholder): slip
+     * events carry no frequency, amplitude, torque, damping or growth (all NaN); a torsion or
+     * warning event has NaN zeta and growth_per_s while the damping estimate has not seen enough
+     * of the oscillation. */
+    double freq_hz;      /* tracked mode frequency [Hz] (torsion, warning) */
     double amp_A;        /* i1q amplitude at the mode [A] (peak while raised) */
     double axle_kNm;     /* estimated axle-torque amplitude [kN m], through the linear model */
     double zeta;         /* estimated modal damping ratio [-] (negative: self-excited) */
     double growth_per_s; /* envelope growth rate [1/s] */
-    double confidence;   /* in [0, 1] */
+    double confidence;   /* in [0, 1], always finite */
+    /* Appended fields (after the original contract): */
+    unsigned detail; /* TORSIO_EVD_* bits */
 } torsio_event;
+
+/* Bits of torsio_event.detail. */
+enum {
+    /* torsion: the oscillation held one frequency and amplitude (cv < 10 %) for more than 2 s
+     * and nothing explains it as interference: a stationary tone, flagged because a protection
+     * errs on the safe side (set in the CLEARED report) */
+    TORSIO_EVD_STATIONARY = 1u << 0,
+    /* the flag was held over a gap (non-finite or out-of-range samples) while raised */
+    TORSIO_EVD_GAP = 1u << 1
+};
 
 /* Create a detector. On failure returns NULL and, if err is not NULL, a code. The config and the
  * drive it points to are copied; no pointer of the caller is kept.
@@ -147,14 +174,25 @@ uint64_t torsio_detect_overflow(const torsio_detector *det);
 /* Frames consumed since create or reset. */
 int64_t torsio_detect_position(const torsio_detector *det);
 
-/* Frames after create or reset before the decisions start: the slip test needs the first noise
- * floor (about 1 s of signal), the torsion and warning tests also the line-test history (about
- * 2.8 s more); 0 for NULL. Nothing is raised before. */
+/* Frames after create or reset before the decisions start: the first noise floor (a 0.4 s
+ * spectrum) and the first analysis block (at most 0.5 s in all at any supported rate); 0 for
+ * NULL. Nothing is raised before. */
 int64_t torsio_detect_warmup(const torsio_detector *det);
 
 /* Bytes of state this detector holds (struct, decimation taps, FFTW buffers; FFTW's own plan
  * structure is not counted); constant over the detector's life (about 28 KiB at 5 kHz). */
 size_t torsio_detect_state_bytes(const torsio_detector *det);
+
+/* What the input conditioning saw since create or reset. */
+typedef struct torsio_detect_input_stats {
+    uint64_t frames;       /* frames consumed */
+    uint64_t nonfinite;    /* frames with a NaN or infinite sample (a gap) */
+    uint64_t out_of_range; /* frames with a sample beyond range_A (a gap) */
+    uint64_t gaps;         /* runs of consecutive gap frames */
+    uint64_t spikes;       /* single-sample outliers replaced by the median of three */
+} torsio_detect_input_stats;
+
+int torsio_detect_get_input_stats(const torsio_detector *det, torsio_detect_input_stats *out);
 
 /* What the tracker sees now, for plots and diagnostics. */
 typedef struct torsio_detect_track {

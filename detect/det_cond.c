@@ -1,0 +1,84 @@
+/* Input conditioning of the detector: every frame is checked before it reaches the decimator.
+ * A frame with a NaN or infinite sample, or with a sample beyond the configured range (range_A:
+ * the ADC's or the physical range; a misaligned raw stream reads as such garbage), is a gap: it
+ * is counted, the last accepted value is held in its place (no step into the filters), and the
+ * blocks and spectra that contain it hold their decisions (det_front.c). A single-sample outlier
+ * within the range (a glitch up to full scale) is repaired by the median of three: the middle
+ * sample is replaced when it stands more than the spike threshold above (or below) both of its
+ * neighbours, which a band-limited signal sampled at > 4 x its band never does. This delays the
+ * stream by one sample. */
+#include "det_internal.h"
+
+static int bad_value(float x, double range) { return !(fabsf(x) <= range); } /* NaN: bad */
+
+/* Median-of-three repair of the middle sample b between a and c. */
+static float repair(float a, float b, float c, double thr, uint64_t *spikes)
+{
+    double lo = a < c ? a : c, hi = a < c ? c : a;
+    if ((double)b - hi > thr) {
+        (*spikes)++;
+        return (float)hi;
+    }
+    if (lo - (double)b > thr) {
+        (*spikes)++;
+        return (float)lo;
+    }
+    return b;
+}
+
+size_t det_condition(torsio_detector *det, const float *frames, size_t n, float *q, float *d)
+{
+    const int nin = det->nin;
+    const double range = det->cfg.range_A, thr = det->spike_thr;
+    for (size_t j = 0; j < n; j++) {
+        const float *fr = frames + j * (size_t)nin;
+        int bad = 0, nonfin = 0;
+        for (int c = 0; c < nin; c++) {
+            if (bad_value(fr[c], range)) {
+                bad = 1;
+                nonfin |= !(fabsf(fr[c]) <= FLT_MAX);
+            }
+        }
+        float xq, xd = 0.0f;
+        if (bad) {
+            det->in.nonfinite += (uint64_t)nonfin;
+            det->in.out_of_range += (uint64_t)!nonfin;
+            if (!det->in_gap)
+                det->in.gaps++;
+            det->in_gap = 1;
+            det->last_bad = det->pos + (int64_t)j + 1; /* +1: the one-sample delay */
+            xq = det->cq1;
+            xd = det->cd1;
+        } else {
+            det->in_gap = 0;
+            xq = fr[0];
+            if (det->iq_ref >= 0)
+                xq -= fr[det->iq_ref];
+            if (det->id_in >= 0) {
+                xd = fr[det->id_in];
+                if (det->id_ref >= 0)
+                    xd -= fr[det->id_ref];
+            }
+        }
+        if (det->ncond == 0) { /* the first sample has no left neighbour: passed as it is */
+            det->cq2 = det->cq1 = xq;
+            det->cd2 = det->cd1 = xd;
+            det->ncond = 1;
+            q[j] = xq;
+            d[j] = xd;
+            continue;
+        }
+        float mq = repair(det->cq2, det->cq1, xq, thr, &det->in.spikes);
+        q[j] = mq;
+        det->cq2 = mq;
+        det->cq1 = xq;
+        if (det->nch > 1) {
+            float md = repair(det->cd2, det->cd1, xd, thr, &det->in.spikes);
+            d[j] = md;
+            det->cd2 = md;
+            det->cd1 = xd;
+        }
+    }
+    det->in.frames += n;
+    return n;
+}

@@ -1,0 +1,92 @@
+/* Events of the detector: a flag raised (RAISED report, start set, end -1) and cleared (CLEARED,
+ * same id), the tracker values at the largest amplitude seen while raised. Where a value is
+ * unknown it is NaN (detect.h), never a placeholder; overflow of the caller's array is counted. */
+#include "det_internal.h"
+
+static void emit(torsio_detector *det, outbuf *o, const torsio_event *e)
+{
+    if (o->n < o->cap)
+        o->ev[o->n++] = *e;
+    else
+        det->overflow++;
+}
+
+static void fill_event(const torsio_detector *det, torsio_event *e, int kind, const flagstate *f)
+{
+    memset(e, 0, sizeof *e);
+    e->id = f->id;
+    e->kind = kind;
+    e->start = f->start;
+    e->end = -1;
+    e->onset = f->onset <= f->start ? f->onset : f->start;
+    e->detail = f->detail;
+    e->confidence = is_fin(f->conf) ? clampd(f->conf, 0.0, 1.0) : 0.0;
+    if (kind == TORSIO_EV_SLIP) {
+        e->freq_hz = e->amp_A = e->axle_kNm = e->zeta = e->growth_per_s = NAN;
+        return;
+    }
+    e->freq_hz = is_fin(f->freq) && f->freq > 0.0 ? f->freq : NAN;
+    e->amp_A = is_fin(f->amp_peak) ? f->amp_peak : NAN;
+    double ipa = det_iq_per_axle(det, is_fin(e->freq_hz) ? e->freq_hz : det->f_mode);
+    e->axle_kNm = ipa > 0 && is_fin(e->amp_A) ? e->amp_A / ipa / 1e3 : NAN;
+    e->zeta = is_fin(f->zeta) ? f->zeta : NAN;
+    e->growth_per_s = is_fin(f->growth) ? f->growth : NAN;
+}
+
+void det_snapshot(torsio_detector *det, flagstate *f, int kind, double amp)
+{
+    f->amp_peak = amp;
+    f->freq = f->sum_a > 0 ? f->sum_af / f->sum_a : det->f_s;
+    double c = kind == TORSIO_EV_SLIP ? det->track.slip_stat : det->track.torsion_stat;
+    double conf = c > 0 && is_fin(c) ? 1.0 - exp(-2.0 * c) : 0.0;
+    if (conf > f->conf)
+        f->conf = conf;
+}
+
+void det_raise(torsio_detector *det, outbuf *o, int kind, int64_t onset, double amp)
+{
+    flagstate *f = &det->fl[kind - 1];
+    if (f->up)
+        return;
+    f->conf = 0.0;
+    f->sum_a = f->sum_af = 0.0;
+    f->zeta = f->growth = NAN;
+    f->detail = 0;
+    det_snapshot(det, f, kind, amp);
+    f->up = 1;
+    f->id = det->next_id++;
+    f->start = det->pos;
+    f->onset = onset;
+    f->off = 0;
+    det->track.flags |= 1u << (kind - 1);
+    torsio_event e;
+    fill_event(det, &e, kind, f);
+    e.phase = TORSIO_EV_RAISED;
+    emit(det, o, &e);
+}
+
+#define STAT_CV                                                                                    \
+    0.1 /* amplitude cv (noise removed) below which a long torsion flag is a stationary tone */
+#define STAT_S 2.0 /* ... when raised for longer than this [s] */
+
+void det_clear(torsio_detector *det, outbuf *o, int kind)
+{
+    flagstate *f = &det->fl[kind - 1];
+    if (!f->up)
+        return;
+    if (kind == TORSIO_EV_TORSION && f->nblk > 0 && (double)f->nblk * det->H / det->fd > STAT_S) {
+        /* the amplitude's variance less what the noise adds (about pn / 2 per block) */
+        double m = f->sum_a / f->nblk, v = f->sum_aa / f->nblk - m * m - 0.5 * f->sum_pn / f->nblk;
+        if (m > 0 && sqrt(fmax(v, 0.0)) / m < STAT_CV)
+            f->detail |= TORSIO_EVD_STATIONARY;
+    }
+    torsio_event e;
+    fill_event(det, &e, kind, f);
+    e.phase = TORSIO_EV_CLEARED;
+    e.end = det->pos;
+    emit(det, o, &e);
+    f->up = 0;
+    f->cond = 0;
+    f->off = 0;
+    det->track.flags &= ~(1u << (kind - 1));
+}

@@ -1,0 +1,395 @@
+/* Spectral front end of the detector: polyphase FIR decimation (windowed sinc, DEC_K taps per
+ * phase) from f_s to f_d ~ 500 Hz, the cancellers of explained stationary lines (complex LMS on
+ * a known phasor, Widrow's adaptive noise canceller with a sinusoidal reference), overlapping
+ * blocks (about seven periods of the mode, hop a third) with a quadratic trend removed by least
+ * squares (commanded ramps are piecewise linear), Hann-windowed, through a Goertzel bank across
+ * the band plus guard bins and out-of-band noise probes (Goertzel state lives within one block,
+ * as in spandsp's dtmf.c, so nothing drifts over a 24 h run), and a 0.4 s FFTW r2c spectrum every
+ * 0.2 s for the white noise floor (median bin, input-referred through the decimation filter).
+ * FFTW's planner is not thread-safe: planning and destroying are serialised by a mutex here. */
+#include "det_internal.h"
+
+#include <pthread.h>
+
+static pthread_mutex_t plan_lock = PTHREAD_MUTEX_INITIALIZER;
+
+int det_fft_plan(torsio_detector *det)
+{
+    det->fin = fftw_malloc(sizeof(double) * (size_t)det->NF);
+    det->fout = fftw_malloc(sizeof(fftw_complex) * (size_t)(det->NF / 2 + 1));
+    if (!det->fin || !det->fout)
+        return TORSIO_DETECT_ERR_NOMEM;
+    pthread_mutex_lock(&plan_lock);
+    det->plan = fftw_plan_dft_r2c_1d(det->NF, det->fin, det->fout, FFTW_ESTIMATE);
+    pthread_mutex_unlock(&plan_lock);
+    return det->plan ? 0 : TORSIO_DETECT_ERR_NOMEM;
+}
+
+void det_fft_unplan(torsio_detector *det)
+{
+    pthread_mutex_lock(&plan_lock);
+    if (det->plan)
+        fftw_destroy_plan(det->plan);
+    pthread_mutex_unlock(&plan_lock);
+    det->plan = NULL;
+    if (det->fin)
+        fftw_free(det->fin);
+    if (det->fout)
+        fftw_free(det->fout);
+    det->fin = NULL;
+    det->fout = NULL;
+}
+
+/* ln I0(u) (Abramowitz & Stegun 9.8.1, 9.8.2) */
+double det_log_i0(double u)
+{
+    if (u < 3.75) {
+        double t = (u / 3.75) * (u / 3.75);
+        return log(1.0 +
+                   t * (3.5156229 +
+                        t * (3.0899424 +
+                             t * (1.2067492 + t * (0.2659732 + t * (0.0360768 + t * 0.0045813))))));
+    }
+    double t = 3.75 / u;
+    double p = 0.39894228 +
+               t * (0.01328592 +
+                    t * (0.00225319 +
+                         t * (-0.00157565 +
+                              t * (0.00916281 +
+                                   t * (-0.02057706 +
+                                        t * (0.02635537 + t * (-0.01647633 + t * 0.00392377)))))));
+    return u - 0.5 * log(u) + log(p);
+}
+
+static void swapf(float *a, float *b)
+{
+    float t = *a;
+    *a = *b;
+    *b = t;
+}
+
+/* k-th smallest of v[0..n) (Hoare's selection), v reordered. */
+static float select_k(float *v, int n, int k)
+{
+    int lo = 0, hi = n - 1;
+    while (lo < hi) {
+        float p = v[(lo + hi) / 2];
+        int i = lo, j = hi;
+        while (i <= j) {
+            while (v[i] < p)
+                i++;
+            while (v[j] > p)
+                j--;
+            if (i <= j)
+                swapf(&v[i++], &v[j--]);
+        }
+        if (k <= j)
+            hi = j;
+        else if (k >= i)
+            lo = i;
+        else
+            break;
+    }
+    return v[k];
+}
+
+/* fftw_complex is C99 double complex here (complex.h comes first). */
+static double pw(fftw_complex c) { return creal(c) * creal(c) + cimag(c) * cimag(c); }
+
+static void do_fft(torsio_detector *det)
+{
+    int NF = det->NF;
+    double mean = 0.0, slope = 0.0, tm = 0.5 * (NF - 1), tt = 0.0;
+    for (int n = 0; n < NF; n++) {
+        double x = det->fring[(det->fring_i + n) % NF];
+        mean += x;
+    }
+    mean /= NF;
+    for (int n = 0; n < NF; n++) {
+        double x = det->fring[(det->fring_i + n) % NF] - mean, t = n - tm;
+        slope += x * t;
+        tt += t * t;
+    }
+    slope /= tt;
+    for (int n = 0; n < NF; n++) {
+        double x = det->fring[(det->fring_i + n) % NF] - mean - slope * (n - tm);
+        det->fin[n] = x * (double)det->fwin[n];
+    }
+    fftw_execute(det->plan);
+    /* noise floor: median of input-referred bin powers (reuse work as scratch) */
+    float *scratch = det->scratch;
+    int cnt = 0, kmax = -1;
+    double pmax = 0.0;
+    for (int k = det->fft_lo; k <= det->fft_hi && cnt < NFFT_MAX / 2; k++) {
+        double p = pw(det->fout[k]) * (double)det->fginv[k];
+        scratch[cnt++] = (float)p;
+        if (p > pmax) {
+            pmax = p;
+            kmax = k;
+        }
+    }
+    if (cnt < 3)
+        return;
+    double med = (double)select_k(scratch, cnt, cnt / 2);
+    /* the floor is the mean of this frame's and the previous frame's median (up as fast as
+     * down: a step in the noise is followed within two frames, 0.4 s) */
+    double S = med / M_LN2 / det->fft_norm;
+    det->S_in = det->nfft == 0 ? S : 0.5 * (S + det->S_prev);
+    det->S_prev = S;
+    if (kmax > 0 && pmax > 20.0 * med) {
+        double a = pw(det->fout[kmax - 1]), b = pw(det->fout[kmax]), c = pw(det->fout[kmax + 1]);
+        double la = log(a + 1e-30), lb = log(b + 1e-30), lc = log(c + 1e-30);
+        double den = la - 2 * lb + lc, dl = den < 0 ? 0.5 * (la - lc) / den : 0.0;
+        det->fft_peak_hz = (kmax + dl) * det->fd / NF;
+    } else {
+        det->fft_peak_hz = 0.0;
+    }
+    det_interf_frame(det, med);
+    det->nfft++;
+}
+
+/* Cancel the explained lines from the detrended block v[0..N): per line, the block's own
+ * complex amplitude against the reference (least squares for a block of several periods), its
+ * average over blocks, the average subtracted; the frequency follows the rotation of the block
+ * estimates against each other (a frequency error df turns them by 2 pi df per second), within
+ * 1 Hz of where the line was found. The reference phase advances by one hop per block. */
+static void cancel_lines(torsio_detector *det, double *v, int N)
+{
+    for (int i = 0; i < MAX_LINE; i++) {
+        line_canc *l = &det->line[i];
+        if (!l->on)
+            continue;
+        double complex r0 = cexp(I * 2.0 * M_PI * l->ph),
+                       rot = cexp(I * 2.0 * M_PI * l->f / det->fd);
+        double complex r = r0, acc = 0.0;
+        for (int n = 0; n < N; n++) {
+            acc += v[n] * conj(r);
+            r *= rot;
+        }
+        double complex cb = 2.0 * acc / N;
+        if (l->age > 0 && cabs(cb) > 0.0 && cabs(l->c_last) > 0.0) {
+            double df = carg(cb * conj(l->c_last)) / (2.0 * M_PI) * det->fd / det->H;
+            l->f = clampd(l->f + 0.1 * df, l->f0 - 1.0, l->f0 + 1.0);
+        }
+        l->c_last = cb;
+        l->c = l->age == 0 ? cb : l->c + det->a_line * (cb - l->c);
+        l->age++;
+        r = r0;
+        for (int n = 0; n < N; n++) {
+            v[n] -= creal(l->c * r);
+            r *= rot;
+        }
+        l->ph += l->f / det->fd * det->H;
+        l->ph -= floor(l->ph);
+    }
+}
+
+/* Goertzel bank over the current block (ring) into bk->x2, bk->z. */
+static void block_bank(torsio_detector *det, det_block *bk)
+{
+    int N = det->N, M = det->M;
+    double *v = det->work;
+    /* quadratic detrend by least squares, t in [-1, 1] */
+    double m0 = 0, m1 = 0, m2 = 0, dt = 2.0 / (N - 1);
+    {
+        int r0 = det->ring_i, n1 = N - r0;
+        memcpy(v, det->ring + r0, sizeof(double) * (size_t)n1);
+        memcpy(v + n1, det->ring, sizeof(double) * (size_t)r0);
+    }
+    for (int n = 0; n < N; n++) {
+        double x = v[n], t = n * dt - 1.0;
+        m0 += x;
+        m1 += x * t;
+        m2 += x * t * t;
+    }
+    double c0 = det->ginv[0][0] * m0 + det->ginv[0][1] * m1 + det->ginv[0][2] * m2;
+    double c1 = det->ginv[1][0] * m0 + det->ginv[1][1] * m1 + det->ginv[1][2] * m2;
+    double c2 = det->ginv[2][0] * m0 + det->ginv[2][1] * m1 + det->ginv[2][2] * m2;
+    for (int n = 0; n < N; n++) {
+        double t = n * dt - 1.0;
+        v[n] = v[n] - c0 - c1 * t - c2 * t * t;
+    }
+    cancel_lines(det, v, N);
+    for (int n = 0; n < N; n++)
+        v[n] *= (double)det->win[n];
+    /* Goertzel bank, fresh state per block; four bins at a time so that the recurrences, each
+     * bound by its own latency, run side by side */
+    double *x2 = bk->x2;
+    double complex *z = bk->z;
+    {
+        enum { NQ = NB_PAD / 2 };
+        int nq = (M + N_GUARD + N_PROBE + 1) / 2;
+        v2df cq[NQ], pq[NQ], qq[NQ]; /* 2 cos(omega); s[n-1]; s[n-2] for two bins per lane pair */
+        for (int k = 0; k < NQ; k++) {
+            v2df c = {det->bin_c[2 * k], det->bin_c[2 * k + 1]}, zero = {0.0, 0.0};
+            cq[k] = c;
+            pq[k] = qq[k] = zero;
+        }
+        /* six lane pairs (twelve bins) per pass with the state in registers; s[n] =
+         * (x[n] - s[n-2]) + c s[n-1], so that the subtraction does not wait for the product */
+        for (int k0 = 0; k0 < nq; k0 += 6) {
+            const v2df e0 = cq[k0], e1 = cq[k0 + 1], e2 = cq[k0 + 2], e3 = cq[k0 + 3],
+                       e4 = cq[k0 + 4], e5 = cq[k0 + 5];
+            v2df p0 = pq[k0], p1 = p0, p2 = p0, p3 = p0, p4 = p0, p5 = p0;
+            v2df q0 = p0, q1 = p0, q2 = p0, q3 = p0, q4 = p0, q5 = p0;
+            for (int n = 0; n < N; n++) {
+                v2df x = {v[n], v[n]}, t;
+#define GSTEP(P, Q, C)                                                                             \
+    t = (x - Q) + C * P;                                                                           \
+    Q = P;                                                                                         \
+    P = t
+                GSTEP(p0, q0, e0);
+                GSTEP(p1, q1, e1);
+                GSTEP(p2, q2, e2);
+                GSTEP(p3, q3, e3);
+                GSTEP(p4, q4, e4);
+                GSTEP(p5, q5, e5);
+#undef GSTEP
+            }
+            pq[k0] = p0, pq[k0 + 1] = p1, pq[k0 + 2] = p2, pq[k0 + 3] = p3, pq[k0 + 4] = p4,
+            pq[k0 + 5] = p5;
+            qq[k0] = q0, qq[k0 + 1] = q1, qq[k0 + 2] = q2, qq[k0 + 3] = q3, qq[k0 + 4] = q4,
+            qq[k0 + 5] = q5;
+        }
+        for (int bb = 0; bb < M + N_GUARD + N_PROBE; bb++) {
+            double s1 = pq[bb / 2][bb % 2], s2 = qq[bb / 2][bb % 2];
+            double complex X = s1 - det->bin_e[bb] * s2;
+            z[bb] = X * det->bin_g[bb];
+            x2[bb] = creal(z[bb]) * creal(z[bb]) + cimag(z[bb]) * cimag(z[bb]);
+        }
+    }
+}
+
+/* The spike threshold of the conditioning follows the noise floor: SPIKE_K standard deviations
+ * of the input-referred white noise, at least SPIKE_MIN_A. */
+#define SPIKE_K     8.0
+#define SPIKE_MIN_A 5.0 /* [A]: a few ADC steps of a 12-bit +-2 kA converter */
+
+/* A block or frame ending now is untrusted when a gap frame lies within span input samples. */
+static int trusted(const torsio_detector *det, int64_t span)
+{
+    return det->last_bad < 0 || det->pos - det->last_bad > span + det->trust_in;
+}
+
+static void on_block(torsio_detector *det, outbuf *o)
+{
+    det_block bk;
+    memset(&bk, 0, sizeof bk);
+    block_bank(det, &bk);
+    bk.trusted = trusted(det, (int64_t)det->N * det->D);
+    /* noise per bin: the wideband floor, or the probes' median if they show more (a step in
+     * broadband noise, a transient) */
+    double pr[N_PROBE];
+    for (int k = 0; k < N_PROBE; k++)
+        pr[k] = bk.x2[det->M + N_GUARD + k];
+    for (int i = 1; i < N_PROBE; i++) /* insertion sort of eight */
+        for (int j = i; j > 0 && pr[j] < pr[j - 1]; j--) {
+            double t = pr[j];
+            pr[j] = pr[j - 1];
+            pr[j - 1] = t;
+        }
+    double pmed = 0.5 * (pr[N_PROBE / 2 - 1] + pr[N_PROBE / 2]) / M_LN2;
+    double pn = det->S_in * det->pn_per_S;
+    if (!bk.trusted)
+        pmed = 0.0;
+    bk.pn = fmax(pn, pmed);
+    if (!(bk.pn > 0.0))
+        bk.pn = 1e-12;
+    det->pn_blk = bk.pn;
+    det_track_block(det, &bk);
+    if (det->ndec >= det->warm_dec && det->nfft > 0)
+        det_decide_block(det, o, &bk);
+}
+
+static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
+{
+    int64_t k = det->ndec++;
+    if (k < DEC_K)
+        return; /* decimator still filling */
+    det->fring[det->fring_i] = (float)yq;
+    if (++det->fring_i == det->NF)
+        det->fring_i = 0;
+    if (++det->fft_cnt >= det->NF / 2 && k >= DEC_K + det->NF) {
+        det->fft_cnt = 0;
+        if (trusted(det, (int64_t)det->NF * det->D)) {
+            do_fft(det);
+            double sig = sqrt(det->S_in * det->fs);
+            det->spike_thr = fmax(SPIKE_K * sig, SPIKE_MIN_A);
+        }
+    }
+    det->ring[det->ring_i] = yq;
+    if (++det->ring_i == det->N)
+        det->ring_i = 0;
+    if (++det->hop_cnt >= det->H) {
+        det->hop_cnt = 0;
+        if (k >= DEC_K + det->N)
+            on_block(det, o);
+    }
+    /* slip path: 10 ms means */
+    det->mq_acc += yq;
+    det->md_acc += yd;
+    if (++det->m_cnt >= det->mper) {
+        det_decide_mean(det, o, det->mq_acc / det->m_cnt, det->md_acc / det->m_cnt);
+        det->mq_acc = det->md_acc = 0.0;
+        det->m_cnt = 0;
+    }
+}
+
+/* Decimate n conditioned samples of q (and d when nch = 2); positions advance with them. */
+void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *d, size_t n)
+{
+    const int D = det->D;
+    int p = det->phase;
+    size_t i = 0;
+    const int64_t base = det->pos;
+    while (i < n) {
+        /* the samples up to the end of the current decimation phase run with the accumulators
+         * in registers: DEC_K independent multiply-add chains per channel; each output's sum
+         * restarts from zero, so float precision does not accumulate over a run */
+        size_t m = (size_t)(D - p);
+        if (m > n - i)
+            m = n - i;
+        const v4sf *t = (const v4sf *)(det->taps + p * DEC_K);
+        v4sf qa = det->acc[0][0], qb = det->acc[0][1];
+        if (det->nch == 1) {
+            for (size_t j = 0; j < m; j++, t += 2) {
+                float xq = q[i + j];
+                v4sf x = {xq, xq, xq, xq};
+                qa += t[0] * x;
+                qb += t[1] * x;
+            }
+        } else {
+            v4sf da = det->acc[1][0], db = det->acc[1][1];
+            for (size_t j = 0; j < m; j++, t += 2) {
+                float xq = q[i + j], xd = d[i + j];
+                v4sf vq = {xq, xq, xq, xq}, vd = {xd, xd, xd, xd};
+                qa += t[0] * vq;
+                qb += t[1] * vq;
+                da += t[0] * vd;
+                db += t[1] * vd;
+            }
+            det->acc[1][0] = da;
+            det->acc[1][1] = db;
+        }
+        det->acc[0][0] = qa;
+        det->acc[0][1] = qb;
+        i += m;
+        p += (int)m;
+        if (p == D) {
+            /* output complete: emit, shift the accumulators, start the newest at zero */
+            p = 0;
+            det->pos = base + (int64_t)i;
+            double yq = (double)det->acc[0][0][0], yd = (double)det->acc[1][0][0];
+            for (int c = 0; c < MAX_CH; c++) { /* shift lanes down by one, newest at zero */
+                v4sf lo = det->acc[c][0], hi = det->acc[c][1];
+                v4sf nlo = {lo[1], lo[2], lo[3], hi[0]}, nhi = {hi[1], hi[2], hi[3], 0.0f};
+                det->acc[c][0] = nlo;
+                det->acc[c][1] = nhi;
+            }
+            det->phase = 0;
+            on_dec(det, o, yq, yd);
+        }
+    }
+    det->pos = base + (int64_t)i;
+    det->phase = p;
+}

@@ -1,0 +1,229 @@
+/* Interference model of the detector: a tone in the band is explained (not torsion) only when
+ *  - it moves in frequency as the wheelset mode cannot (the mode moves only with wear and
+ *    adhesion): the strongest narrow peak near the band in the last N_FFTH wideband frames
+ *    (1 s) lies on a straight line sloping faster than SWEEP_MIN_HZ_S (inverter lines at 6 f1,
+ *    12 f1 follow the speed); peaks within SWEEP_TOL_HZ of the extrapolated line are explained;
+ *  - it belongs to a harmonic family whose other member the wideband spectrum shows: in the dq
+ *    currents f1 (phase-sensor offsets), 2 f1 (gain mismatch), 6 f1 and 12 f1 (inverter), so a
+ *    line at f in the band is explained when a narrow line stands at f / 2 or 2 f too;
+ *  - it sits at a frequency the config lists (supply harmonics and the like).
+ * Explained stationary lines (family, configured) get a canceller in the front end, so that a
+ * line at one frequency never hides an oscillation at another; a peak within a fraction of a
+ * block resolution of an active canceller is explained. A tone below the limit needs no
+ * explanation (the decision ignores it); a lone, unexplained tone over the limit is torsion. */
+#include "det_internal.h"
+
+#define SWEEP_MIN_HZ_S  0.7 /* slope that makes a line "moving" [Hz/s]; the mode drifts slower */
+#define SWEEP_FAST_HZ_S 5.0 /* a line this fast is known as moving from three frames [Hz/s] */
+#define SWEEP_HOLD_S    1.0 /* a moving line is extrapolated this long through failed fits [s] */
+#define SWEEP_RES_HZ    0.6 /* rms residual of the straight line allowed [Hz] */
+#define SWEEP_TOL_HZ    4.0 /* peaks this close to the extrapolated moving line are explained */
+#define PEAK_K                                                                                     \
+    30.0               /* narrow line: FFT bin power over PEAK_K x the median (e^-30 by
+                               chance for an exponential bin; the median is ln 2 x the mean) */
+#define FAM_TOL_HZ 1.0 /* family member within this of f / 2 or 2 f [Hz] */
+#define STILL_HZ   0.4 /* a family line moved less than this since the previous frame [Hz] */
+#define LINE_HOLD  5   /* frames (1 s) a family line stays cancelled unconfirmed */
+#define LINE_SETTLE_S                                                                              \
+    1.0 /* while a canceller converges, peaks within a resolution of it are
+                               explained [s] */
+
+static double pw(fftw_complex c) { return creal(c) * creal(c) + cimag(c) * cimag(c); }
+
+static double bin_power(const torsio_detector *det, int k)
+{
+    return pw(det->fout[k]) * (double)det->fginv[k];
+}
+
+/* Interpolated frequency of the FFT peak at bin k [Hz] (parabola on the log power). */
+static double peak_freq(const torsio_detector *det, int k)
+{
+    double la = log(pw(det->fout[k - 1]) + 1e-30), lb = log(pw(det->fout[k]) + 1e-30),
+           lc = log(pw(det->fout[k + 1]) + 1e-30);
+    double den = la - 2 * lb + lc, dl = den < 0 ? 0.5 * (la - lc) / den : 0.0;
+    return (k + clampd(dl, -0.5, 0.5)) * det->fd / det->NF;
+}
+
+/* A narrow line in the wideband spectrum within tol of f [Hz]. */
+static int line_near(const torsio_detector *det, double f, double tol, double med)
+{
+    double bw = det->fd / det->NF;
+    int k0 = (int)floor((f - tol) / bw), k1 = (int)ceil((f + tol) / bw);
+    if (k0 < 1)
+        k0 = 1;
+    if (k1 > det->NF / 2 - 1)
+        k1 = det->NF / 2 - 1;
+    for (int k = k0; k <= k1; k++) {
+        double p = bin_power(det, k);
+        if (p > PEAK_K * med && p >= bin_power(det, k - 1) && p >= bin_power(det, k + 1) &&
+            fabs(peak_freq(det, k) - f) <= tol)
+            return 1;
+    }
+    return 0;
+}
+
+static void line_on(torsio_detector *det, line_canc *l, double f, int fixed)
+{
+    memset(l, 0, sizeof *l);
+    l->on = 1;
+    l->fixed = fixed;
+    l->f = l->f0 = f;
+    l->seen = det->nfft;
+}
+
+void det_lines_reset(torsio_detector *det)
+{
+    memset(det->line, 0, sizeof det->line);
+    for (int i = 0; i < det->cfg.n_lines; i++)
+        line_on(det, &det->line[i], det->cfg.lines_hz[i], 1);
+}
+
+/* The moving line extrapolated to decimated sample k [Hz]; 0 if none. */
+static double sweep_at(const torsio_detector *det, int64_t k)
+{
+    if (!(det->sweep_hz > 0.0))
+        return 0.0;
+    return det->sweep_hz + det->sweep_slope * (double)(k - det->sweep_at) / det->fd;
+}
+
+static void moving_line(torsio_detector *det, double med)
+{
+    int NF = det->NF, kb = -1;
+    double pb = 0.0;
+    /* the strongest narrow peak near the band; while a moving line is known, the strongest one
+     * near its extrapolation (a torque ramp's leakage or another tone does not break the track) */
+    double fpred = sweep_at(det, det->ndec - NF / 2), bw = det->fd / NF;
+    for (int pass = fpred > 0.0 ? 0 : 1; pass < 2 && kb < 0; pass++)
+        for (int k = det->fft_nlo; k <= det->fft_nhi; k++) {
+            if (pass == 0 && fabs(k * bw - fpred) > SWEEP_TOL_HZ)
+                continue;
+            double p = bin_power(det, k);
+            if (p > pb && p > PEAK_K * med) {
+                pb = p;
+                kb = k;
+            }
+        }
+    float fh = 0.0f;
+    if (kb > 0 && kb < NF / 2)
+        fh = (float)peak_freq(det, kb);
+    det->fft_hist[det->fft_hist_i] = fh;
+    det->fft_hist_i = (det->fft_hist_i + 1) % N_FFTH;
+    /* a known line is held (extrapolated) for SWEEP_HOLD_S when the fit fails */
+    int hold = det->sweep_hz > 0.0 && (double)(det->ndec - det->sweep_at) / det->fd < SWEEP_HOLD_S;
+    if (!hold)
+        det->sweep_hz = 0.0;
+    /* the last N_FFTH frames (1 s), or for a fast line the last three (0.4 s), all with a peak,
+     * on a straight line */
+    for (int n = N_FFTH; n >= 3; n -= N_FFTH - 3) {
+        if (det->nfft + 1 < n)
+            continue;
+        double st = 0, sf = 0, stt = 0, stf = 0, t[N_FFTH], f[N_FFTH];
+        int ok = 1;
+        for (int i = 0; i < n; i++) {
+            f[i] = det->fft_hist[(det->fft_hist_i + N_FFTH - n + i) % N_FFTH];
+            t[i] = i * 0.5 * NF / det->fd;
+            ok &= f[i] > 0.0;
+            st += t[i];
+            sf += f[i];
+            stt += t[i] * t[i];
+            stf += t[i] * f[i];
+        }
+        if (!ok)
+            continue;
+        double b = (n * stf - st * sf) / (n * stt - st * st), a = (sf - b * st) / n, res = 0;
+        for (int i = 0; i < n; i++)
+            res += (f[i] - a - b * t[i]) * (f[i] - a - b * t[i]);
+        res = sqrt(res / n);
+        double smin = n == N_FFTH ? SWEEP_MIN_HZ_S : SWEEP_FAST_HZ_S;
+        if (fabs(b) > smin && res < SWEEP_RES_HZ) {
+            det->sweep_hz = a + b * t[n - 1];
+            det->sweep_slope = b;
+            det->sweep_at = det->ndec - NF / 2;
+            return;
+        }
+    }
+}
+
+static void family_lines(torsio_detector *det, double med)
+{
+    double bw = det->fd / det->NF;
+    int k0 = (int)floor((det->band_lo - det->res) / bw),
+        k1 = (int)ceil((det->band_hi + det->res) / bw);
+    if (k0 < 1)
+        k0 = 1;
+    if (k1 > det->NF / 2 - 1)
+        k1 = det->NF / 2 - 1;
+    float cand[8] = {0};
+    int nc = 0;
+    for (int k = k0; k <= k1; k++) {
+        double p = bin_power(det, k);
+        if (!(p > PEAK_K * med && p >= bin_power(det, k - 1) && p >= bin_power(det, k + 1)))
+            continue;
+        double f = peak_freq(det, k);
+        if (det->sweep_hz > 0.0 && fabs(f - det->sweep_hz) < SWEEP_TOL_HZ)
+            continue; /* a moving line: masked, not cancelled */
+        if (!line_near(det, 0.5 * f, FAM_TOL_HZ, med) && !line_near(det, 2.0 * f, FAM_TOL_HZ, med))
+            continue;
+        /* stationary: in the previous frame too, within STILL_HZ (a line moving with the speed
+         * at more than a few Hz/s never is; it is masked by the moving-line test or not at all) */
+        int still = 0;
+        for (int j = 0; j < 8; j++)
+            still |= det->cand_f[j] > 0.0f && fabs(det->cand_f[j] - f) < STILL_HZ;
+        if (nc < 8)
+            cand[nc++] = (float)f;
+        if (!still)
+            continue;
+        /* explained: confirm its canceller, or start one */
+        line_canc *free_l = NULL, *hit = NULL;
+        for (int i = 0; i < MAX_LINE; i++) {
+            line_canc *l = &det->line[i];
+            if (!l->on) {
+                if (!free_l)
+                    free_l = l;
+            } else if (fabs(l->f - f) < FAM_TOL_HZ) {
+                hit = l;
+            }
+        }
+        if (hit) {
+            hit->seen = det->nfft;
+        } else if (free_l) {
+            line_on(det, free_l, f, 0);
+        }
+    }
+    memcpy(det->cand_f, cand, sizeof cand);
+    for (int i = 0; i < MAX_LINE; i++) {
+        line_canc *l = &det->line[i];
+        if (l->on && !l->fixed && det->nfft - l->seen > LINE_HOLD) {
+            /* the family member is gone: stop cancelling (a cancelled line that is still there
+             * shows again as a peak with its member, and comes back) */
+            l->on = 0;
+        }
+    }
+}
+
+void det_interf_frame(torsio_detector *det, double med)
+{
+    moving_line(det, med);
+    family_lines(det, med);
+}
+
+int det_interf_explained(const torsio_detector *det, double f)
+{
+    if (det->sweep_hz > 0.0) { /* a moving line seen by the wideband spectra, extrapolated */
+        double fl = sweep_at(det, det->ndec);
+        /* the line, and the members of its family (6 f1 with 12 f1, f1 with 2 f1) */
+        if (fabs(f - fl) < SWEEP_TOL_HZ || fabs(f - 2.0 * fl) < 2.0 * SWEEP_TOL_HZ ||
+            fabs(f - 0.5 * fl) < SWEEP_TOL_HZ)
+            return 1;
+    }
+    for (int i = 0; i < MAX_LINE; i++) {
+        const line_canc *l = &det->line[i];
+        if (!l->on)
+            continue;
+        int settle = (double)l->age * det->H / det->fd < LINE_SETTLE_S;
+        double tol = settle ? det->res : 0.25 * det->res;
+        if (fabs(f - l->f) < tol)
+            return 1;
+    }
+    return 0;
+}

@@ -1,0 +1,276 @@
+/* Internal interface of the streaming detector's stages (not installed). The detector is a chain
+ * of stages, each in its own file with one job:
+ *
+ *   det_cond.c    input conditioning: finite check, range check (outliers), single-sample spike
+ *                 repair (median of three), gaps held and counted
+ *   det_front.c   spectral front end: polyphase decimation to ~500 Hz, the line canceller for
+ *                 explained stationary lines, the Goertzel bank per block, noise probes, the
+ *                 wideband FFT noise floor
+ *   det_track.c   tracks: the peaks of the bank in the band with frequency, amplitude and the
+ *                 damping/growth of the strongest one
+ *   det_interf.c  interference model: moving lines, harmonic families from the wideband
+ *                 spectrum, configured lines
+ *   det_decide.c  decisions: torsion (per-bin CUSUM + amplitude limit + hysteresis), warning,
+ *                 slip
+ *   det_events.c  events: raise, clear, snapshot of the tracker values
+ *   det_plan.c    planning in create: band from the linear model, filters, bins, FFT size
+ *
+ * The decision model in a few sentences: the noise in each block is the larger of the wideband
+ * floor (median of a 0.4 s spectrum, refreshed every 0.2 s, up as fast as down) and the median
+ * of out-of-band probe bins of the same block (so a step in broadband noise is seen in the block
+ * it happens); each bin of the band runs a CUSUM of the log-likelihood ratio of a sinusoid at the
+ * amplitude limit against that noise, with threshold ln(ARL0) from the false-alarm target;
+ * torsion is an oscillation at a frequency in the predicted band whose CUSUM crossed the
+ * threshold, whose amplitude exceeds the limit for min_duration and that the interference model
+ * does not explain; it clears when the amplitude stays below HYST x the limit for min_duration. */
+#ifndef TORSIO_DET_INTERNAL_H
+#define TORSIO_DET_INTERNAL_H
+
+#include <complex.h>
+#include <fftw3.h>
+#include <float.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "torsio/detect.h"
+#include "torsio/modes.h"
+
+#if defined(__GNUC__)
+#define DET_HIDDEN __attribute__((visibility("hidden")))
+#else
+#define DET_HIDDEN
+#endif
+
+#define DEC_K       8    /* polyphase taps per phase */
+#define DEC_MAX     256  /* largest decimation factor */
+#define FD_TARGET   500. /* decimated rate aimed at [Hz] */
+#define MAX_BINS    34   /* Goertzel bins across the band, one beyond each edge included */
+#define N_GUARD     2    /* guard bins, below and above the band (transient marks) */
+#define N_PROBE     8    /* out-of-band noise probes per block */
+#define BLOCK_MAX   256  /* decimated samples per analysis block */
+#define LAG         3    /* hops between the blocks correlated for damping (hop = N / LAG) */
+#define HIST        64   /* block history (frequency, amplitude) */
+#define NFFT_MAX    256  /* wideband spectrum frame */
+#define FFT_S       0.4  /* wideband spectrum frame length [s] (the warm-up) */
+#define N_FFTH      6    /* wideband frames kept for the moving-line test */
+#define MAX_LINE    (TORSIO_DETECT_MAX_LINES + 4) /* cancellers: configured + family lines */
+#define SLIP_HIST   64                            /* 10 ms means kept for the slip baseline */
+#define SLIP_RECENT 20 /* the newest means excluded from the baseline fit (0.2 s) */
+#define N_WEAR      5
+#define N_DAMP      9
+#define N_SIG       48  /* decay rates tabulated for the lag-correlation inverse */
+#define COND_CHUNK  256 /* frames conditioned at a time (stack buffer) */
+typedef float v4sf __attribute__((vector_size(16)));  /* 4 float lanes */
+typedef double v2df __attribute__((vector_size(16))); /* 2 double lanes */
+#define NB_ALL (MAX_BINS + N_GUARD + N_PROBE)
+#define NB_PAD ((NB_ALL + 11) / 12 * 12) /* bins padded to whole passes of twelve */
+#define MAX_CH 2 /* decimated channels: q (i1q or i1q - i1q*), d (i1d or i1d - i1d*) */
+
+typedef struct flagstate {
+    int up;                          /* raised */
+    uint64_t id;                     /* id of the raised event */
+    int64_t start;                   /* sample index raised */
+    int64_t onset;                   /* change point */
+    int cond;                        /* consecutive blocks/steps with the raise condition */
+    int off;                         /* consecutive blocks/steps with the clear condition */
+    double amp_peak;                 /* largest amplitude while raised [A] */
+    double freq, zeta, growth, conf; /* tracker values at the peak amplitude (NaN: unknown) */
+    double sum_af, sum_a;            /* amplitude-weighted frequency while raised */
+    double sum_aa;                   /* sum of squared amplitudes while raised (stationarity) */
+    double sum_pn;                   /* sum of the noise power per bin while raised [A^2] */
+    int nblk;                        /* blocks while raised */
+    unsigned detail;                 /* TORSIO_EVD_* bits so far */
+} flagstate;
+
+/* One explained line the front end cancels: its complex amplitude c against a phase reference
+ * that runs at the line's frequency, averaged over blocks (a stationary line keeps c; anything
+ * at another frequency rotates against the reference and averages out), subtracted from every
+ * detrended block. */
+typedef struct line_canc {
+    int on;                /* 1: active */
+    int fixed;             /* 1: from the config (never dropped) */
+    double f;              /* current frequency estimate [Hz] */
+    double f0;             /* configured / detected frequency [Hz] */
+    double ph;             /* reference phase at the next block's first sample [cycles, 0..1) */
+    double complex c;      /* averaged complex amplitude [A] */
+    double complex c_last; /* the last block's own estimate (frequency tracking) */
+    int64_t seen;          /* wideband frame in which a family line last confirmed it */
+    int age;               /* blocks since it was switched on */
+} line_canc;
+
+struct torsio_detector {
+    torsio_detect_config cfg;
+    torsio_drive drive;
+
+    /* plan */
+    double fs, fd;             /* input and decimated rates [Hz] */
+    int D;                     /* decimation factor */
+    int nin;                   /* interleaved inputs per frame */
+    int iq_ref, id_in, id_ref; /* offsets of the optional inputs in a frame, -1 if absent */
+    int nch;                   /* decimated channels */
+    float *taps; /* [D * DEC_K] polyphase table, taps[p * DEC_K + k] (owned, 16-byte aligned) */
+    double band_lo, band_hi, f_mode; /* [Hz] */
+    int N, H;                        /* block length and hop [decimated samples] */
+    int M;                           /* Goertzel bins: band plus one beyond each edge */
+    int b_lo, b_hi;                  /* first and last bin inside [band_lo, band_hi] */
+    double bin_f[NB_ALL];            /* [Hz]; M bank bins, N_GUARD guards, N_PROBE probes */
+    double bin_c[NB_PAD];            /* 2 cos(omega); padding 0 */
+    double bin_g[NB_PAD];            /* |X| -> amplitude [A] at the bin, through |H_dec| */
+    double complex bin_e[NB_ALL];    /* exp(-j omega) */
+    double bin_df;                   /* bin spacing [Hz] */
+    double res;                      /* block resolution fd / N [Hz] */
+    float win[BLOCK_MAX];
+    double amp2_gain;     /* |X|^2 -> squared amplitude [A^2] of a tone at a bin centre */
+    double pn_per_S;      /* noise power per bin [A^2] per two-sided input PSD [A^2/Hz] */
+    double ginv[3][3];    /* inverse Gram matrix of 1, t, t^2 over a block */
+    int NF;               /* FFT length */
+    int fft_lo, fft_hi;   /* bins used for the noise floor and the family peaks */
+    int fft_nlo, fft_nhi; /* bins near the band (+-15 Hz), for moving-line tracking */
+    float fwin[NFFT_MAX];
+    float fginv[NFFT_MAX / 2 + 1]; /* 1 / |H_dec|^2 per FFT bin */
+    double fft_norm;               /* fd * sum(fwin^2) */
+    double *fin;                   /* fftw_malloc, NF */
+    fftw_complex *fout;            /* fftw_malloc, NF/2+1 */
+    fftw_plan plan;
+    /* linear model tables over wear (rows) and contact damping (columns) */
+    double wear_f0[N_WEAR], wear_iq[N_WEAR]; /* mode freq at d=0 [Hz], i1q per axle [A/(N m)] */
+    double tab_d[N_DAMP], tab_z[N_WEAR][N_DAMP];
+    /* decision constants */
+    double amp_lim;   /* torsion amplitude limit in A at the mode (0: unused) */
+    double h_cusum;   /* CUSUM threshold ln(ARL0) */
+    double zeta_warn; /* early warning below this */
+    int md_blocks;    /* min_duration in blocks */
+    double sig_tab[N_SIG], rho_tab[N_SIG]; /* decay rate [1/s] -> expected lag correlation */
+    int warm_dec;                          /* decimated samples before decisions */
+    int mper;                              /* decimated samples per 10 ms mean */
+    double a_line;                         /* block average weight of the line cancellers */
+    int64_t trust_in;                      /* input samples a gap keeps a block untrusted */
+
+    /* ---- stream state (everything below is reset) ---- */
+    int64_t pos; /* frames consumed */
+    uint64_t overflow;
+    uint64_t next_id;
+    /* conditioning */
+    torsio_detect_input_stats in;
+    float cq1, cq2, cd1, cd2; /* last two accepted samples of each channel (spike repair) */
+    int ncond;                /* samples seen by the spike repair (0, 1, 2+) */
+    int in_gap;               /* the previous frame was a gap */
+    int64_t last_bad;         /* input index of the last gap frame (-1: none) */
+    double spike_thr;         /* spike threshold [A] */
+    /* decimator */
+    int phase;           /* decimator phase */
+    v4sf acc[MAX_CH][2]; /* decimator accumulators, DEC_K = 8 lanes per channel */
+    int64_t ndec;        /* decimated samples emitted */
+    line_canc line[MAX_LINE];
+    double ring[BLOCK_MAX]; /* last N decimated q samples (lines cancelled), circular */
+    int ring_i, hop_cnt;
+    double work[BLOCK_MAX];
+    double complex zhist[LAG][MAX_BINS]; /* normalised block values, circular over hops */
+    unsigned char zok[LAG];              /* that block was clean (no gap, no transient) */
+    int zhist_i;
+    int64_t nblocks;
+    double R0[MAX_BINS];
+    double complex R1[MAX_BINS];
+    double S[MAX_BINS];       /* CUSUM per bin */
+    int64_t S_zero[MAX_BINS]; /* block index where each CUSUM last left zero */
+    float hf[HIST], ha[HIST]; /* history: frequency, amplitude */
+    unsigned char hv[HIST];   /* history: peak present (above the noise) */
+    int hist_i, hist_n;
+    float fring[NFFT_MAX];       /* FFT ring of decimated q (before the line cancellers) */
+    float scratch[NFFT_MAX / 2]; /* noise-floor selection */
+    int fring_i, fft_cnt;
+    int64_t nfft;
+    double S_in;   /* input-referred two-sided noise PSD [A^2/Hz] */
+    double S_prev; /* the frame before */
+    double pn_blk; /* noise power per bin used by the last block [A^2] */
+    double fft_peak_hz;
+    float fft_hist[N_FFTH]; /* strongest peak near the band per FFT frame [Hz], 0: none */
+    int fft_hist_i;
+    double sweep_hz, sweep_slope; /* a line drifting steadily near the band [Hz], [Hz/s]; 0: none */
+    float cand_f[8];              /* in-band family lines of the previous frame [Hz], 0: none */
+    int64_t sweep_at;             /* decimated index of the newest frame's centre */
+    /* slip */
+    double mq_acc, md_acc;
+    int m_cnt;
+    float mq[SLIP_HIST], mdd[SLIP_HIST];
+    int m_i, m_n;
+    double drop_prev[16]; /* drop of the 10 ms means below the extrapolated trend, newest first */
+    int drop_ep;          /* current drop episode: 0 none, 1 slip-like, 2 commanded (a step) */
+    int slip_cue_cnt;
+    int slip_q_cnt;             /* consecutive means with the i1q drop in range */
+    int64_t slip_last_evidence; /* sample of the last slip evidence */
+    int64_t slip_onset;
+    /* tracker outputs */
+    torsio_detect_track track;
+    double contact_d;
+    int transient;
+    double amp_s; /* amplitude at the candidate averaged over min_duration [A] */
+    double f_s;   /* its frequency, same average [Hz] */
+    flagstate fl[3];
+};
+
+/* What one block gives the decisions. */
+typedef struct det_block {
+    double x2[NB_PAD];        /* input-referred |X|^2 per bin [A^2] (bank, guards, probes) */
+    double complex z[NB_PAD]; /* complex amplitude per bin [A] */
+    double pn;                /* noise power per bin [A^2] */
+    int trusted;              /* 0: a gap lies within the block (decisions hold) */
+    int bp;                   /* candidate bin: strongest unexplained peak in the band, -1 */
+    double fpk, amp;          /* its frequency [Hz] and amplitude [A] */
+    double amp_any;           /* largest amplitude of any peak in the band, explained too [A] */
+    int zeta_known;           /* damping estimate available */
+    double zeta, growth, sig; /* damping ratio, growth [1/s], correlated power [A^2] */
+} det_block;
+
+typedef struct outbuf {
+    torsio_event *ev;
+    size_t cap, n;
+} outbuf;
+
+static inline int is_fin(double x) { return x == x && fabs(x) <= DBL_MAX; }
+static inline double clampd(double x, double lo, double hi)
+{
+    return x < lo ? lo : (x > hi ? hi : x);
+}
+
+/* det_plan.c */
+DET_HIDDEN int det_validate(const torsio_detect_config *c);
+DET_HIDDEN int det_plan_model(torsio_detector *det);
+DET_HIDDEN int det_plan_dsp(torsio_detector *det);
+DET_HIDDEN double det_interp1(const double *x, const double *y, int n, double xi);
+DET_HIDDEN double det_iq_per_axle(const torsio_detector *det, double f);
+DET_HIDDEN double det_amp_limit(const torsio_detector *det, double f);
+DET_HIDDEN double det_zeta_to_d(const torsio_detector *det, double f, double zeta);
+
+/* det_cond.c */
+DET_HIDDEN size_t det_condition(torsio_detector *det, const float *frames, size_t n, float *q,
+                                float *d);
+
+/* det_front.c */
+DET_HIDDEN int det_fft_plan(torsio_detector *det);
+DET_HIDDEN void det_fft_unplan(torsio_detector *det);
+DET_HIDDEN void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *d,
+                             size_t n);
+DET_HIDDEN double det_log_i0(double u);
+
+/* det_track.c */
+DET_HIDDEN void det_track_block(torsio_detector *det, det_block *b);
+DET_HIDDEN int det_growth_sustained(const torsio_detector *det, double pn, double g_min);
+
+/* det_interf.c */
+DET_HIDDEN void det_interf_frame(torsio_detector *det, double med);
+DET_HIDDEN int det_interf_explained(const torsio_detector *det, double f);
+DET_HIDDEN void det_lines_reset(torsio_detector *det);
+
+/* det_decide.c */
+DET_HIDDEN void det_decide_block(torsio_detector *det, outbuf *o, const det_block *b);
+DET_HIDDEN void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md);
+
+/* det_events.c */
+DET_HIDDEN void det_raise(torsio_detector *det, outbuf *o, int kind, int64_t onset, double amp);
+DET_HIDDEN void det_clear(torsio_detector *det, outbuf *o, int kind);
+DET_HIDDEN void det_snapshot(torsio_detector *det, flagstate *f, int kind, double amp);
+
+#endif

@@ -1,0 +1,147 @@
+/* Tracks of the detector: the peaks of the Goertzel bank inside the band (parabolic
+ * interpolation on the log power), the strongest one the interference model does not explain
+ * being the candidate; its amplitude (noise-corrected), and the damping or growth of the
+ * resonance from the lag correlation of each bin's complex block value between non-overlapping
+ * blocks (zeta = -growth / omega, mapped to the contact damping per wheel through the linear
+ * model's table). Blocks hit by a gap or a transient never enter the correlation or the history,
+ * so a glitch cannot disable the damping estimate. */
+#include "det_internal.h"
+
+/* Sustained exponential growth of the amplitude over the last 12 blocks (~0.5 s): the
+ * log-amplitude rises with a least-squares slope above g_min [1/s], in both halves above
+ * g_min / 2, and stays close to the straight line (rms residual below 0.15). A tone switched on jumps once and stays flat, which
+ * the lag correlation alone would read as growth; the residual of that shape is large. */
+int det_growth_sustained(const torsio_detector *det, double pn, double g_min)
+{
+    enum { NG = 12 };
+    if (det->hist_n < NG)
+        return 0;
+    double la[NG], st = 0, sy = 0, stt = 0, sty = 0;
+    for (int i = 0; i < NG; i++) {
+        int j = (det->hist_i - NG + i + 2 * HIST) % HIST;
+        if (!det->hv[j] || (double)det->ha[j] < 2.5 * sqrt(pn))
+            return 0;
+        la[i] = log((double)det->ha[j]);
+        st += i;
+        sy += la[i];
+        stt += (double)i * i;
+        sty += i * la[i];
+    }
+    double hop_s = det->H / det->fd;
+    double b = (NG * sty - st * sy) / (NG * stt - st * st), a = (sy - b * st) / NG, res = 0.0;
+    for (int i = 0; i < NG; i++)
+        res += (la[i] - a - b * i) * (la[i] - a - b * i);
+    res = sqrt(res / NG);
+    if (!(b / hop_s > g_min && res < 0.15))
+        return 0;
+    for (int h = 0; h < 2; h++) { /* slope of each half (6 points at t = -2.5 .. 2.5) */
+        const double *y = la + h * (NG / 2);
+        double sl = (-2.5 * y[0] - 1.5 * y[1] - 0.5 * y[2] + 0.5 * y[3] + 1.5 * y[4] + 2.5 * y[5]) /
+                    17.5 / hop_s;
+        if (sl < 0.5 * g_min)
+            return 0;
+    }
+    return 1;
+}
+
+static double interp_peak(const double *x2, int b, double *xpk)
+{
+    double la = log(x2[b - 1] + 1e-30), lb = log(x2[b] + 1e-30), lc = log(x2[b + 1] + 1e-30);
+    double den = la - 2 * lb + lc, dl = 0.0;
+    *xpk = x2[b];
+    if (den < 0) {
+        dl = clampd(0.5 * (la - lc) / den, -0.5, 0.5);
+        *xpk = exp(lb - 0.25 * (la - lc) * dl);
+    }
+    return dl;
+}
+
+void det_track_block(torsio_detector *det, det_block *bk)
+{
+    const int M = det->M;
+    const double *x2 = bk->x2;
+    const double complex *z = bk->z;
+    const double pn = bk->pn;
+    det->nblocks++;
+    /* the peaks of the bank inside the band (the bins beyond the edges make edge tones
+     * interior): the strongest unexplained one is the candidate */
+    bk->bp = -1;
+    bk->amp_any = 0.0;
+    double xbest = 0.0;
+    for (int b = det->b_lo; b <= det->b_hi; b++) {
+        if (!(x2[b] >= x2[b - 1] && x2[b] > x2[b + 1]))
+            continue;
+        double xpk, f = det->bin_f[b] + interp_peak(x2, b, &xpk) * det->bin_df;
+        if (f < det->band_lo - 0.5 * det->bin_df || f > det->band_hi + 0.5 * det->bin_df)
+            continue;
+        double a = sqrt(fmax(xpk - pn, 0.0));
+        if (a > bk->amp_any)
+            bk->amp_any = a;
+        if (det_interf_explained(det, f))
+            continue;
+        if (xpk > xbest) {
+            xbest = xpk;
+            bk->bp = b;
+            bk->fpk = f;
+        }
+    }
+    bk->amp = bk->bp >= 0 ? sqrt(fmax(xbest - pn, 0.0)) : 0.0;
+    /* broadband transient energy (ramp corners, steps: a spectrum falling as 1/f^2 or 1/f) in
+     * the guard bins, unless the candidate stands clear of both sides */
+    double gmax = fmax(x2[M], x2[M + 1]);
+    int bp = bk->bp;
+    int standing = bp >= 3 && bp + 3 < M && xbest > 2.0 * fmax(x2[bp - 3], x2[bp + 3]);
+    det->transient = bk->trusted && gmax > 8.0 * pn && gmax > 0.05 * xbest && !standing;
+
+    /* damping: lag-LAG correlation of each bin's complex block value over non-overlapping
+     * blocks (white noise does not correlate), only pairs of clean blocks */
+    int zi = det->zhist_i, clean = bk->trusted && !det->transient;
+    double a_r = fmin(1.0, (det->H / det->fd) / 4.0);
+    for (int b = 0; b < M; b++) {
+        double complex zo = det->zhist[zi][b];
+        if (clean && det->zok[zi]) {
+            det->R1[b] += a_r * (z[b] * conj(zo) - det->R1[b]);
+            double xo = creal(zo) * creal(zo) + cimag(zo) * cimag(zo);
+            det->R0[b] += a_r * (xo - det->R0[b]);
+        }
+        det->zhist[zi][b] = z[b];
+    }
+    det->zok[zi] = (unsigned char)clean;
+    det->zhist_i = (zi + 1) % LAG;
+    int bz = bp >= 0 ? bp : det->b_lo;
+    double fz = bp >= 0 ? bk->fpk : det->bin_f[bz];
+    bk->sig = det->R0[bz] - pn;
+    bk->zeta = NAN;
+    bk->growth = NAN;
+    bk->zeta_known = bp >= 0 && bk->sig > 0.25 * pn;
+    if (bk->zeta_known) {
+        double rho = cabs(det->R1[bz]) / bk->sig;
+        if (rho >= 1.0) /* growing: deterministic, e^{g Delta} */
+            bk->growth = log(rho) / (LAG * det->H / det->fd);
+        else
+            bk->growth = -det_interp1(det->rho_tab, det->sig_tab, N_SIG, rho);
+        bk->zeta = -bk->growth / (2.0 * M_PI * fz);
+    }
+    /* history of the candidate (sustained growth) */
+    if (clean) {
+        det->hf[det->hist_i] = (float)fz;
+        det->ha[det->hist_i] = (float)bk->amp;
+        det->hv[det->hist_i] = (unsigned char)(bp >= 0 && xbest > 4.0 * pn);
+        det->hist_i = (det->hist_i + 1) % HIST;
+        if (det->hist_n < HIST)
+            det->hist_n++;
+    }
+    /* what the tracker shows */
+    det->track.freq_hz = bp >= 0 ? bk->fpk : NAN;
+    det->track.amp_A = bk->amp;
+    det->track.noise_A = sqrt(pn);
+    det->track.zeta = bk->zeta;
+    det->track.growth_per_s = bk->growth;
+    det->track.transient = det->transient;
+    det->track.line = bk->amp_any > bk->amp; /* a stronger peak in the band is explained */
+    det->track.fft_peak_hz = det->fft_peak_hz;
+    double ipa = det_iq_per_axle(det, bp >= 0 ? bk->fpk : det->f_mode);
+    det->track.axle_kNm = ipa > 0 ? bk->amp / ipa / 1e3 : NAN;
+    det->contact_d = bk->zeta_known ? det_zeta_to_d(det, fz, bk->zeta) : NAN;
+    det->track.contact_d = det->contact_d;
+}
