@@ -1,5 +1,5 @@
-/* torsio: one program, one subcommand per job (DESIGN.md). This file only dispatches; each
- * subcommand's code lives in its component's folder. */
+/* torsio: one program, one subcommand per job (DESIGN.md). This file only dispatches; every
+ * subcommand lives next to it in cli/ (cmd_*.c), above the libraries it calls. */
 #include "commands.h"
 #include "torsio/drive.h"
 
@@ -17,6 +17,7 @@ static const struct {
     {"plot", torsio_cmd_plot, "plot a trace: slip velocity, axle torque, i1q, torque command"},
     {"modes", torsio_cmd_modes, "modes of the linearised wheelset, and sweeps"},
     {"detect", torsio_cmd_detect, "run the streaming detector on a recorded current"},
+    {"bench", torsio_cmd_bench, "accuracy, latency, speed against labels, baselines, the limit"},
 };
 #define NCMDS (sizeof cmds / sizeof cmds[0])
 
