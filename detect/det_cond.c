@@ -26,11 +26,20 @@ static float repair(float a, float b, float c, double thr, uint64_t *spikes)
     return b;
 }
 
-size_t det_condition(torsio_detector *det, const float *frames, size_t n, float *q, float *d)
+size_t det_condition(torsio_detector *det, const float *frames, size_t n, float *q, float *d,
+                     int *bad_last)
 {
     const int nin = det->nin;
-    const double range = det->cfg.range_A, thr = det->spike_thr;
-    for (size_t j = 0; j < n; j++) {
+    const double range = det->cfg.range_A;
+    size_t j = 0;
+    *bad_last = 0;
+    for (; j < n; j++) {
+        /* a new spike threshold takes effect at a fixed position, whatever the chunking */
+        if (det->pos + (int64_t)j >= det->thr_at) {
+            det->spike_thr = det->thr_next;
+            det->thr_at = INT64_MAX;
+        }
+        const double thr = det->spike_thr;
         const float *fr = frames + j * (size_t)nin;
         int bad = 0, nonfin = 0;
         for (int c = 0; c < nin; c++) {
@@ -46,7 +55,7 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
             if (!det->in_gap)
                 det->in.gaps++;
             det->in_gap = 1;
-            det->last_bad = det->pos + (int64_t)j + 1; /* +1: the one-sample delay */
+            *bad_last = 1;
             xq = det->cq1;
             xd = det->cd1;
         } else {
@@ -66,6 +75,10 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
             det->ncond = 1;
             q[j] = xq;
             d[j] = xd;
+            if (*bad_last) {
+                j++;
+                break;
+            }
             continue;
         }
         float mq = repair(det->cq2, det->cq1, xq, thr, &det->in.spikes);
@@ -78,7 +91,11 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
             det->cd2 = md;
             det->cd1 = xd;
         }
+        if (*bad_last) { /* a gap frame ends the piece: the caller marks it once decimated */
+            j++;
+            break;
+        }
     }
-    det->in.frames += n;
-    return n;
+    det->in.frames += j;
+    return j;
 }

@@ -313,8 +313,11 @@ static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
         det->fft_cnt = 0;
         if (trusted(det, (int64_t)det->NF * det->D)) {
             do_fft(det);
+            /* frames up to COND_CHUNK ahead may be conditioned already: the new threshold
+             * applies from there, so that it does not depend on the chunking */
             double sig = sqrt(det->S_in * det->fs);
-            det->spike_thr = fmax(SPIKE_K * sig, SPIKE_MIN_A);
+            det->thr_next = fmax(SPIKE_K * sig, SPIKE_MIN_A);
+            det->thr_at = det->pos + COND_CHUNK;
         }
     }
     det->ring[det->ring_i] = yq;

@@ -159,6 +159,8 @@ struct torsio_detector {
     int in_gap;               /* the previous frame was a gap */
     int64_t last_bad;         /* input index of the last gap frame (-1: none) */
     double spike_thr;         /* spike threshold [A] */
+    double thr_next;          /* the next threshold, from the newest noise floor [A] */
+    int64_t thr_at;           /* input index from which it applies (INT64_MAX: none) */
     /* decimator */
     int phase;           /* decimator phase */
     v4sf acc[MAX_CH][2]; /* decimator accumulators, DEC_K = 8 lanes per channel */
@@ -245,8 +247,10 @@ DET_HIDDEN double det_amp_limit(const torsio_detector *det, double f);
 DET_HIDDEN double det_zeta_to_d(const torsio_detector *det, double f, double zeta);
 
 /* det_cond.c */
+/* Conditions up to n frames into q, d; stops after the first gap frame (then *bad_last = 1).
+ * Returns the frames conditioned. */
 DET_HIDDEN size_t det_condition(torsio_detector *det, const float *frames, size_t n, float *q,
-                                float *d);
+                                float *d, int *bad_last);
 
 /* det_front.c */
 DET_HIDDEN int det_fft_plan(torsio_detector *det);

@@ -132,7 +132,7 @@ void det_track_block(torsio_detector *det, det_block *bk)
             det->hist_n++;
     }
     /* what the tracker shows */
-    det->track.freq_hz = bp >= 0 ? bk->fpk : NAN;
+    det->track.freq_hz = bp >= 0 ? bk->fpk : det->f_s; /* else the last candidate's */
     det->track.amp_A = bk->amp;
     det->track.noise_A = sqrt(pn);
     det->track.zeta = bk->zeta;

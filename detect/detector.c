@@ -58,9 +58,11 @@ static void det_reset(torsio_detector *det)
     det->f_s = det->f_mode;
     /* before the first noise floor: a spike is a jump of 2 % of the range */
     det->spike_thr = fmax(5.0, 0.02 * det->cfg.range_A);
+    det->thr_at = INT64_MAX;
     for (int k = 0; k < 3; k++)
         det->fl[k].zeta = det->fl[k].growth = NAN;
-    det->track.freq_hz = det->track.zeta = det->track.growth_per_s = NAN;
+    det->track.freq_hz = det->f_mode;
+    det->track.zeta = det->track.growth_per_s = NAN;
     det->track.axle_kNm = det->track.contact_d = NAN;
     det_lines_reset(det);
 }
@@ -239,8 +241,11 @@ int torsio_detect_process(torsio_detector *det, const float *frames, size_t n, t
     size_t i = 0;
     while (i < n) {
         size_t m = n - i < COND_CHUNK ? n - i : COND_CHUNK;
-        det_condition(det, frames + i * (size_t)det->nin, m, q, d);
+        int bad = 0;
+        m = det_condition(det, frames + i * (size_t)det->nin, m, q, d, &bad);
         det_decimate(det, &o, q, d, m);
+        if (bad) /* marked once it is through the decimator: blocks before it stay trusted */
+            det->last_bad = det->pos;
         i += m;
     }
     if (count)

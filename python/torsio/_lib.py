@@ -56,6 +56,9 @@ class DetectConfig(ctypes.Structure):
         ("min_amp_A", ctypes.c_double),
         ("min_axle_kNm", ctypes.c_double),
         ("min_duration", ctypes.c_double),
+        ("range_A", ctypes.c_double),
+        ("n_lines", ctypes.c_int),
+        ("lines_hz", ctypes.c_double * 8),
     ]
 
 
@@ -73,6 +76,7 @@ class Event(ctypes.Structure):
         ("zeta", ctypes.c_double),
         ("growth_per_s", ctypes.c_double),
         ("confidence", ctypes.c_double),
+        ("detail", ctypes.c_uint),
     ]
 
 

@@ -185,9 +185,10 @@ class Detector:
         """Feed samples: a 1-D array of i1q [A] when the only input is i1q, else an (n, k)
         array with one column per input in the order given at creation. Any length; the events
         do not depend on how the stream is cut. Returns the events reported (RAISED and
-        CLEARED) as an EVENT_DTYPE array. A NaN or infinite sample raises TorsioError with the
-        library's message; its ``events`` attribute holds the events reported before it and
-        ``position`` the sample's index (the detector stops there)."""
+        CLEARED) as an EVENT_DTYPE array. A NaN, infinite or out-of-range sample is a gap the
+        library counts and holds its decisions over (not an error); unknown event values are
+        NaN. Should the library return an error, TorsioError carries its message, the events
+        reported before it (``events``) and the position (``position``)."""
         x = np.asarray(samples)
         k = len(self.inputs)
         if x.ndim == 1 and k == 1:

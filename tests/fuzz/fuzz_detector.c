@@ -199,24 +199,10 @@ static void feed(torsio_detector *d, const stream *s, size_t from, size_t to, si
         int rc = torsio_detect_process(d, s->x + i * s->nin, c, r->ev + r->nev, cap, &got);
         FUZZ_REQUIRE(got <= cap, "process reported %zu events for room of %zu", got, cap);
         r->nev += got;
-        if (rc != 0) {
-            FUZZ_REQUIRE(rc == TORSIO_DETECT_ERR_SAMPLE, "process returned %d", rc);
-            /* The first frame with a non-finite sample and the rest are not consumed. */
-            size_t k = i;
-            for (int bad = 0; !bad && k < i + c; k += !bad)
-                for (size_t j = 0; j < s->nin; j++)
-                    bad |= !isfinite(s->x[k * s->nin + j]);
-            FUZZ_REQUIRE(k < i + c, "ERR_SAMPLE for a chunk of finite samples");
-            FUZZ_REQUIRE(torsio_detect_position(d) == (int64_t)k,
-                         "bad sample at frame %zu, position %lld", k,
-                         (long long)torsio_detect_position(d));
-            r->rc = rc;
-            r->stop = k;
-            break;
-        }
-        for (size_t k = i; k < i + c; k++)
-            for (size_t j = 0; j < s->nin; j++)
-                FUZZ_REQUIRE(isfinite(s->x[k * s->nin + j]), "frame %zu not finite, accepted", k);
+        /* A non-finite or out-of-range sample is a gap: consumed, counted, never an error. */
+        FUZZ_REQUIRE(rc == 0, "process returned %d", rc);
+        FUZZ_REQUIRE(torsio_detect_position(d) == (int64_t)(i + c), "position %lld after %zu",
+                     (long long)torsio_detect_position(d), i + c);
         i += c;
     }
 }
@@ -232,12 +218,16 @@ static void finish(torsio_detector *d, run *r)
     r->pos = torsio_detect_position(d);
 }
 
+/* Equal values; NaN (documented unknown) equal to NaN. */
+static int same_val(double a, double b) { return a == b || (isnan(a) && isnan(b)); }
+
 static int same_event(const torsio_event *a, const torsio_event *b)
 {
     return a->id == b->id && a->kind == b->kind && a->phase == b->phase && a->start == b->start &&
-           a->end == b->end && a->onset == b->onset && a->freq_hz == b->freq_hz &&
-           a->amp_A == b->amp_A && a->axle_kNm == b->axle_kNm && a->zeta == b->zeta &&
-           a->growth_per_s == b->growth_per_s && a->confidence == b->confidence;
+           a->end == b->end && a->onset == b->onset && same_val(a->freq_hz, b->freq_hz) &&
+           same_val(a->amp_A, b->amp_A) && same_val(a->axle_kNm, b->axle_kNm) &&
+           same_val(a->zeta, b->zeta) && same_val(a->growth_per_s, b->growth_per_s) &&
+           a->confidence == b->confidence && a->detail == b->detail;
 }
 
 static void same_runs(const run *a, const run *b, const char *what)
@@ -261,15 +251,23 @@ static void check_events(const run *r, const torsio_detector *d, double rate)
                      e->kind);
         FUZZ_REQUIRE(e->phase == TORSIO_EV_RAISED || e->phase == TORSIO_EV_CLEARED, "phase %d",
                      e->phase);
-        FUZZ_REQUIRE(isfinite(e->freq_hz) && isfinite(e->amp_A) && isfinite(e->axle_kNm) &&
-                         isfinite(e->zeta) && isfinite(e->growth_per_s) && isfinite(e->confidence),
-                     "event %zu (kind %d phase %d): f %g A %g kNm %g zeta %g growth %g conf %g", i,
-                     e->kind, e->phase, e->freq_hz, e->amp_A, e->axle_kNm, e->zeta, e->growth_per_s,
-                     e->confidence);
-        FUZZ_REQUIRE(e->freq_hz >= 0.0 && e->freq_hz < rate / 2, "event %zu: f %g at rate %g", i,
-                     e->freq_hz, rate);
-        FUZZ_REQUIRE(e->amp_A >= 0.0 && e->axle_kNm >= 0.0, "event %zu: A %g kNm %g", i, e->amp_A,
-                     e->axle_kNm);
+        /* detect.h: slip events carry no frequency, amplitude, torque, damping or growth (NaN);
+         * torsion and warning events a finite frequency, amplitude and torque, and a damping
+         * and growth that are finite or NaN (not yet known); the confidence is always finite */
+        int slip = e->kind == TORSIO_EV_SLIP;
+        FUZZ_REQUIRE(
+            isfinite(e->confidence) &&
+                (slip ? isnan(e->freq_hz) && isnan(e->amp_A) && isnan(e->axle_kNm) &&
+                            isnan(e->zeta) && isnan(e->growth_per_s)
+                      : isfinite(e->freq_hz) && isfinite(e->amp_A) && isfinite(e->axle_kNm) &&
+                            !isinf(e->zeta) && !isinf(e->growth_per_s) &&
+                            isnan(e->zeta) == isnan(e->growth_per_s)),
+            "event %zu (kind %d phase %d): f %g A %g kNm %g zeta %g growth %g conf %g", i, e->kind,
+            e->phase, e->freq_hz, e->amp_A, e->axle_kNm, e->zeta, e->growth_per_s, e->confidence);
+        FUZZ_REQUIRE(slip || (e->freq_hz > 0.0 && e->freq_hz < rate / 2),
+                     "event %zu: f %g at rate %g", i, e->freq_hz, rate);
+        FUZZ_REQUIRE(slip || (e->amp_A >= 0.0 && e->axle_kNm >= 0.0), "event %zu: A %g kNm %g", i,
+                     e->amp_A, e->axle_kNm);
         FUZZ_REQUIRE(e->confidence >= 0.0 && e->confidence <= 1.0, "event %zu: confidence %g", i,
                      e->confidence);
         FUZZ_REQUIRE(e->onset <= e->start, "event %zu: onset %lld after start %lld", i,

@@ -98,9 +98,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     FUZZ_REQUIRE(torsio_detect_flush(det, ev + total, 256 - total, &got) == 0, "flush");
     total += got;
     for (size_t i = 0; i < total; i++)
-        FUZZ_REQUIRE(isfinite(ev[i].freq_hz) && isfinite(ev[i].amp_A) && isfinite(ev[i].axle_kNm) &&
-                         isfinite(ev[i].zeta) && isfinite(ev[i].growth_per_s) &&
-                         isfinite(ev[i].confidence),
+        /* finite, or NaN where detect.h documents the value as unknown */
+        FUZZ_REQUIRE(isfinite(ev[i].confidence) &&
+                         (ev[i].kind == TORSIO_EV_SLIP
+                              ? isnan(ev[i].freq_hz) && isnan(ev[i].amp_A) && isnan(ev[i].zeta)
+                              : isfinite(ev[i].freq_hz) && isfinite(ev[i].amp_A) &&
+                                    isfinite(ev[i].axle_kNm) && !isinf(ev[i].zeta) &&
+                                    !isinf(ev[i].growth_per_s)),
                      "event %zu kind %d: f %g A %g kNm %g zeta %g growth %g", i, ev[i].kind,
                      ev[i].freq_hz, ev[i].amp_A, ev[i].axle_kNm, ev[i].zeta, ev[i].growth_per_s);
     free(x);

@@ -4,6 +4,7 @@ mid-stream = original, and the library's errors as TorsioError with the message 
 prints for the same mistake."""
 
 import csv
+import math
 import io
 import json
 
@@ -15,6 +16,19 @@ from conftest import run_torsio
 
 FIELDS = ("id", "start", "end", "onset", "freq_hz", "amp_A", "axle_kNm", "zeta",
           "growth_per_s", "confidence")
+
+
+def same_events(a, b):
+    """Equal event arrays, NaN (unknown) equal to NaN."""
+    if a.shape != b.shape or a.dtype != b.dtype:
+        return False
+    for f in a.dtype.names:
+        if np.issubdtype(a.dtype[f], np.floating):
+            if not np.array_equal(a[f], b[f], equal_nan=True):
+                return False
+        elif not np.array_equal(a[f], b[f]):
+            return False
+    return True
 
 
 def cli_events(*args):
@@ -30,7 +44,10 @@ def assert_same(py, rows):
         assert e["kind"] == r["kind"]
         for f in ("id", "start", "end", "onset"):
             assert int(e[f]) == int(r[f]), (f, e, r)
-        for f in FIELDS[4:]:  # the program prints %g: 6 significant digits
+        for f in FIELDS[4:]:  # the program prints %g: 6 significant digits, unknown (NaN) empty
+            if r[f] == "":
+                assert math.isnan(float(e[f])), (f, e, r)
+                continue
             assert float(e[f]) == pytest.approx(float(r[f]), rel=1e-5, abs=1e-9), (f, e, r)
 
 
@@ -79,7 +96,7 @@ def test_raised_then_cleared_and_chunking(seed):
     det = torsio.Detector(drive=seed, rate=seed.rate)
     cuts = np.sort(rng.integers(0, len(x), 60))
     parts = [det.process(p) for p in np.split(x, cuts)] + [det.flush()]
-    assert np.array_equal(np.concatenate(parts), ref)
+    assert same_events(np.concatenate(parts), ref)
     assert det.position == whole.position == len(x)
 
 
@@ -90,7 +107,7 @@ def test_reset_is_fresh(seed):
     assert det.position == len(x)
     det.reset()
     assert det.position == 0
-    assert np.array_equal(det.run(x), first)
+    assert same_events(det.run(x), first)
 
 
 def test_clone_mid_stream(seed):
@@ -103,7 +120,7 @@ def test_clone_mid_stream(seed):
     assert twin.position == det.position == half
     a = np.concatenate([det.process(x[half:]), det.flush()])
     b = np.concatenate([twin.process(x[half:]), twin.flush()])
-    assert len(a) > 0 and np.array_equal(a, b)
+    assert len(a) > 0 and same_events(a, b)
     # Independent: the original going on did not move the clone, and closing one leaves the other.
     twin.reset()
     assert det.position == len(x)
@@ -147,15 +164,17 @@ def test_errors_carry_the_c_message(seed_trace, tmp_path):
 
 
 def test_nan_sample(seed):
+    """A NaN sample is a gap the library holds its decisions over, not the end of the stream:
+    everything is consumed and the events before and after it are reported."""
     x = seed["i1q"][:60000].copy()
+    ref = torsio.Detector(drive=seed, rate=seed.rate).process(x)
     x[55555] = np.nan
     det = torsio.Detector(drive=seed, rate=seed.rate)
-    with pytest.raises(torsio.TorsioError) as e:
-        det.process(x)
-    assert e.value.code == 10 and e.value.position == 55555
-    assert "sample 55555" in str(e.value) and "finite" in str(e.value)
-    assert (e.value.events["phase"] == "raised").any()  # what came before is not lost
-    assert det.position == 55555
+    ev = det.process(x)
+    assert det.position == 60000
+    assert (ev["phase"] == "raised").any()
+    assert (ev[ev["start"] < 55555]["phase"] == "raised").any()  # what came before is kept
+    assert len(ev) == len(ref)
 
 
 def test_bad_arguments():

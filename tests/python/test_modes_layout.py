@@ -83,7 +83,7 @@ def test_layout_check_catches_a_changed_struct():
     old = _lib.MIRRORS["torsio_event"]
     try:
         for m, want in ((swapped, "torsio_event.kind: offset/size 8/4 in C, 12/4 here"),
-                        (missing, "torsio_event.confidence: in C, missing here"),
+                        (missing, "torsio_event.detail: in C, missing here"),
                         (extra, "torsio_event.flags: not in the library's layout table")):
             _lib.MIRRORS["torsio_event"] = m
             bad = _lib.layout_mismatches(table)
