@@ -125,7 +125,7 @@ def test_recordings_without_sidecar(tmp_path):
     assert np.array_equal(tc["iq"], 850 + np.arange(500) % 7)
 
 
-MALFORMED = r"seed\.json: malformed JSON"
+MALFORMED = r"seed\.flac\.json: malformed JSON"
 TRUNCATED = r"t\.wav: 32 channels x \d+ frames, the sidecar says 32 x 5001"
 
 
