@@ -18,6 +18,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#define TRACE_MAX_INDEX 9007199254740992.0 /* 2^53: frames and sample indices read from JSON */
+
 #define CHUNK 4096
 
 int torsio_trace_sidecar_path(const char *path, char *out, size_t len)
@@ -246,7 +248,9 @@ int torsio_trace_read(const char *path, torsio_trace **out, char *msg, size_t le
     }
     t->fs = jnum(root, "sample_rate");
     double fr = jnum(root, "frames");
-    if (!(t->fs > 0.0) || !(fr >= 1.0)) {
+    /* Integers held exactly by a double only: anything else would be cast out of range. */
+    if (!(t->fs > 0.0) || !isfinite(t->fs) || !(fr >= 1.0 && fr <= TRACE_MAX_INDEX) ||
+        fr != floor(fr)) {
         trace_msg(msg, len, "%s: bad sample_rate or frames", side);
         rc = TORSIO_TRACE_ERR_FORMAT;
         goto done;
@@ -306,8 +310,16 @@ int torsio_trace_read(const char *path, torsio_trace **out, char *msg, size_t le
                           : TORSIO_LABEL_TORSION;
             o->start = jnum(l, "start");
             o->end = jnum(l, "end");
-            o->start_sample = (int64_t)jnum(l, "start_sample");
-            o->end_sample = (int64_t)jnum(l, "end_sample");
+            double s0 = jnum(l, "start_sample"), s1 = jnum(l, "end_sample");
+            if (!(s0 >= 0.0 && s0 <= TRACE_MAX_INDEX && s1 >= s0 && s1 <= TRACE_MAX_INDEX) ||
+                s0 != floor(s0) || s1 != floor(s1)) {
+                trace_msg(msg, len, "%s: label %d: start_sample/end_sample are not sample indices",
+                          side, t->n_labels);
+                rc = TORSIO_TRACE_ERR_FORMAT;
+                goto done;
+            }
+            o->start_sample = (int64_t)s0;
+            o->end_sample = (int64_t)s1;
         }
     }
     const cJSON *as = cJSON_GetObjectItemCaseSensitive(root, "antislip");
