@@ -26,3 +26,7 @@ if(TARGET torsio_sim)
   add_executable(detector_simexplore simexplore.c)
   target_link_libraries(detector_simexplore PRIVATE torsio_sim ${DET_LIBS})
 endif()
+
+# Several threads creating, running, cloning and destroying detectors at once (issue 12).
+find_package(Threads REQUIRED)
+torsio_test(detector_threads SOURCES threads.c LIBS ${DET_LIBS} Threads::Threads TIMEOUT 300)
