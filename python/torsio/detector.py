@@ -67,7 +67,8 @@ class Detector:
     false_alarm_per_h, min_amp_A, min_axle_kNm, min_duration: as in torsio_detect_config; None
         keeps the library's default. Giving min_amp_A switches the axle-torque limit off and
         giving min_axle_kNm the amplitude limit, as `torsio detect --min-amp/--min-axle` do;
-        give both to use the smaller.
+        give both to use the smaller. Any other field of torsio_detect_config may be given by
+        its name as a keyword, set as is (the library checks it).
 
     Errors (a bad drive, rate, band, ...) raise TorsioError carrying the library's message and
     code. The detector is not shared between threads without a lock of the caller's; process()
@@ -84,6 +85,7 @@ class Detector:
         min_amp_A=None,
         min_axle_kNm=None,
         min_duration=None,
+        **config,
     ):
         self._h = None
         lib = _lib.load()
@@ -117,6 +119,15 @@ class Detector:
                 cfg.min_amp_A = 0.0
         if min_duration is not None:
             cfg.min_duration = float(min_duration)
+        own = ("sample_rate", "inputs", "drive", "band_lo", "band_hi")
+        fields = {f: t for f, t in _lib.DetectConfig._fields_ if f not in own}
+        for key, value in config.items():
+            if key not in fields:
+                raise TypeError(
+                    f"Detector() got an unknown option {key!r}; the config fields are "
+                    + ", ".join(fields)
+                )
+            setattr(cfg, key, value)
         drv = None if drive is None else _lib.drive_buffer(lib, drive)
         cfg.drive = ctypes.cast(drv, ctypes.c_void_p) if drv is not None else None
         err = ctypes.c_int(0)

@@ -170,3 +170,13 @@ def test_bad_arguments():
     with pytest.raises(ValueError, match=r"\(n, 2\)"):
         two.process(np.zeros(10))
     assert len(det.process(np.zeros(0))) == 0 and det.position == 0
+
+
+def test_config_fields_by_name():
+    """A keyword that is no torsio_detect_config field is a TypeError naming the fields; a bad
+    value is the library's error."""
+    with pytest.raises(TypeError, match="unknown option 'threshold'.*min_duration"):
+        torsio.Detector(threshold=3)
+    with pytest.raises(torsio.TorsioError) as e:
+        torsio.Detector(min_amp_A=-1.0)
+    assert e.value.code == 6
