@@ -34,16 +34,32 @@ EVENT_DTYPE = np.dtype(
         ("zeta", "f8"),
         ("growth_per_s", "f8"),
         ("confidence", "f8"),
+        ("detail", "u4"),  # EVD_* bits
     ]
 )
+
+EVD_STATIONARY = 1 << 0  # torsion: one frequency and amplitude for > 2 s, no interference found
+EVD_GAP = 1 << 1  # the flag was held over a gap (non-finite or out-of-range samples)
 
 # Frames per call to torsio_detect_process, and room for as many events: one event per frame is
 # far above anything the detector reports (a few per second); overflow still raises.
 CHUNK = 8192
 
 
+# The C struct as a numpy dtype (offsets and size from the ctypes mirror, which _lib checks
+# against the library), to read the event buffer without copying field by field in Python.
+_RAW_DTYPE = np.dtype(
+    {
+        "names": [f for f, _ in _lib.Event._fields_],
+        "formats": [np.dtype(t) for _, t in _lib.Event._fields_],
+        "offsets": [getattr(_lib.Event, f).offset for f, _ in _lib.Event._fields_],
+        "itemsize": ctypes.sizeof(_lib.Event),
+    }
+)
+
+
 def _events(buf, n):
-    raw = np.ctypeslib.as_array(buf)[:n] if n else np.ctypeslib.as_array(buf)[:0]
+    raw = np.frombuffer(buf, _RAW_DTYPE, count=n)
     out = np.empty(n, EVENT_DTYPE)
     for name in EVENT_DTYPE.names:
         if name == "kind":

@@ -25,10 +25,12 @@ def test_readme_example_runs(tmp_path):
     p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
                        text=True, env=env)
     assert p.returncode == 0, p.stderr
+    assert "Warning" not in p.stderr, p.stderr
     png = tmp_path / "python-example.png"
     assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     got, want = p.stdout.splitlines(), shown.splitlines()
     assert got[:3] == want[:3], "the README's Python example prints something else: update it"
-    event = re.compile(r"^(slip|torsion|warning) +[\d.]+ \.\. +[\d.]+ s +[\d.]+ Hz +[\d.]+ kN m$")
+    num = r"(?:[\d.]+|nan)"
+    event = re.compile(rf"^(slip|torsion|warning) +[\d.]+ \.\. +[\d.]+ s +{num} Hz +{num} kN m$")
     assert len(got) > 3 and all(event.match(line) for line in got[3:]), got
     assert all(event.match(line) for line in want[3:]), want
