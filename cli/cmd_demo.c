@@ -21,7 +21,7 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: torsio demo [-o DIR] [--drive d.json|default|worn] [--seed N] [--traces]\n"
-            "                   [--no-plots]\n\n"
+            "                   [--no-plots] [-j N] [--quiet]\n\n"
             "Simulates the seed scenario (MODEL.md §9: 20 s at maximum torque from 5 m/s, Level\n"
             "drop at 10 s) for Levels 1, 0.75, 0.5, 0.25, 0 with the slow anti-slip protection\n"
             "and for 0.25 and 0 with the fast one, prints per run the peak slip velocity, the\n"
@@ -31,7 +31,11 @@ static void usage(FILE *f)
             "  --drive D   drive description (default: embedded)\n"
             "  --seed N    random seed (default 1)\n"
             "  --traces    also write every trace (DIR/level_L.flac + .json)\n"
-            "  --no-plots  no figures\n");
+            "  --no-plots  no figures\n"
+            "  -j, --jobs N  simulations run at once (default: the number of cores); the\n"
+            "              results do not depend on it\n"
+            "  --quiet     no progress bar (there is none when stderr is not a terminal)\n\n"
+            "Exit status: 0 done, 1 a simulation, a file or a figure failed, 2 usage error.\n");
 }
 
 static void fmt(char *b, size_t n, double x, const char *f)
@@ -78,29 +82,45 @@ int torsio_cmd_demo(int argc, char **argv)
 {
     const char *dir = "torsio-demo", *drive_path = NULL;
     long seed = 1;
-    int traces = 0, plots = 1;
-    for (int k = 1; k < argc; k++) {
-        const char *a = argv[k];
-        int more = k + 1 < argc;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            return 0;
-        } else if ((strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) && more) {
-            dir = argv[++k];
-        } else if (strcmp(a, "--drive") == 0 && more) {
-            drive_path = argv[++k];
-        } else if (strcmp(a, "--seed") == 0 && more) {
-            if (torsio_parse_long(CMD, a, argv[++k], 0, 2147483647L, &seed) != 0)
-                return 2;
-        } else if (strcmp(a, "--traces") == 0) {
-            traces = 1;
-        } else if (strcmp(a, "--no-plots") == 0) {
-            plots = 0;
-        } else {
-            torsio_err(CMD, "unknown option or missing value: %s", a);
-            usage(stderr);
-            return 2;
+    int traces = 0, plots = 1, jobs = torsio_ncpu(), quiet = 0;
+    enum { O_DRIVE = 256, O_SEED, O_TRACES, O_NOPLOTS, O_QUIET };
+    static const struct option longopts[] = {
+        {"help", no_argument, NULL, 'h'},
+        {"output", required_argument, NULL, 'o'},
+        {"drive", required_argument, NULL, O_DRIVE},
+        {"seed", required_argument, NULL, O_SEED},
+        {"traces", no_argument, NULL, O_TRACES},
+        {"no-plots", no_argument, NULL, O_NOPLOTS},
+        {"jobs", required_argument, NULL, 'j'},
+        {"quiet", no_argument, NULL, O_QUIET},
+        {NULL, 0, NULL, 0},
+    };
+    int opt, st = 0;
+    while ((opt = torsio_getopt(CMD, &st, argc, argv, "ho:j:", longopts)) != -1) {
+        switch (opt) {
+        case 'h': usage(stdout); return TORSIO_EXIT_OK;
+        case 'o': dir = optarg; break;
+        case O_DRIVE: drive_path = optarg; break;
+        case O_TRACES: traces = 1; break;
+        case O_NOPLOTS: plots = 0; break;
+        case O_QUIET: quiet = 1; break;
+        case 'j':
+            if (torsio_parse_jobs(CMD, optarg, &jobs) != 0)
+                return TORSIO_EXIT_USAGE;
+            break;
+        case O_SEED:
+            if (torsio_parse_long(CMD, "--seed", optarg, 0, 2147483647L, &seed) != 0)
+                return TORSIO_EXIT_USAGE;
+            break;
+        default: return TORSIO_EXIT_USAGE;
         }
+    }
+    if (optind < argc) {
+        torsio_err(CMD,
+                   "unexpected argument '%s' (the output folder is -o DIR; see torsio demo "
+                   "--help)",
+                   argv[optind]);
+        return TORSIO_EXIT_USAGE;
     }
     char msg[600];
     torsio_drive d;
@@ -114,14 +134,26 @@ int torsio_cmd_demo(int argc, char **argv)
     }
     if ((plots || traces) && mkdir(dir, 0777) != 0 && errno != EEXIST) {
         torsio_err(CMD, "%s: %s", dir, strerror(errno));
-        return 1;
+        return TORSIO_EXIT_FAIL;
+    }
+    if (plots || traces) {
+        /* Before simulating: the folder is a writable folder and holds no input of ours. */
+        char probe[4200];
+        snprintf(probe, sizeof probe, "%s/family.png", dir);
+        const char *outs[1] = {probe};
+        const char *ins[1] = {torsio_path_exists(drive_path) ? drive_path : NULL};
+        if (torsio_check_outputs(CMD, outs, 1, ins, 1) != 0)
+            return TORSIO_EXIT_FAIL;
     }
 
     static const double levels[NRUN] = {1.0, 0.75, 0.5, 0.25, 0.0, 0.25, 0.0};
+    sim_family_run runs[NRUN];
+    for (int k = 0; k < NRUN; k++) {
+        runs[k].level = levels[k];
+        runs[k].fast = k >= 5;
+    }
     torsio_sim_result *res[NRUN] = {0};
-    int rc = sim_run_family(CMD, &d, (uint64_t)seed, levels, 5, 0, res);
-    if (rc == 0)
-        rc = sim_run_family(CMD, &d, (uint64_t)seed, levels + 5, 2, 1, res + 5);
+    int rc = sim_run_family(CMD, &d, (uint64_t)seed, runs, NRUN, jobs, quiet, res);
     if (rc != 0) {
         for (int k = 0; k < NRUN; k++)
             torsio_sim_result_free(res[k]);

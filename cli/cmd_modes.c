@@ -6,6 +6,7 @@
 #include "util.h"
 
 #include <cjson/cJSON.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,21 +17,25 @@ static const char *const CMD = "modes";
 static void usage(FILE *f)
 {
     fprintf(
-        f, "usage: torsio modes [drive.json|default|worn] [--speed V] [--creep S | --damping D]\n"
-           "                    [--level L] [--electrical] [--sweep damping|wear|speed|level]\n"
-           "                    [--json] [--plot FILE.png] [--print-drive]\n\n"
-           "Modes of the drive chain linearised around an operating point (MODEL.md §6).\n"
-           "  drive.json       drive description (default: the embedded Skoda 109E-class drive)\n"
-           "  --speed V        vehicle speed [m/s] (default 10)\n"
-           "  --creep S        creep of both wheels [-]; contact damping from the adhesion slope\n"
-           "  --damping D      contact damping of each wheel [N m s/rad] (default 0: free wheels)\n"
-           "  --level L        adhesion Level of both wheels, 0 wet .. 1 dry (default 1)\n"
-           "  --electrical     include the current loop and lagging speed feed-forward\n"
-           "  --sweep X        damping: +1e5 .. -4e3 N m s/rad; wear: new (0) .. worn (1) wheels;\n"
-           "                   speed: 1 .. 60 m/s, level: 0 .. 1, both at the given creep\n"
-           "  --json           JSON instead of a table\n"
-           "  --plot FILE.png  draw the sweep (frequency, damping ratio, root locus) with gnuplot\n"
-           "  --print-drive    print the complete drive description as JSON (a file to edit)\n");
+        f,
+        "usage: torsio modes [drive.json|default|worn] [--speed V] [--creep S | --damping D]\n"
+        "                    [--level L] [--electrical] [--sweep damping|wear|speed|level]\n"
+        "                    [--json] [--plot FIG.png|.svg|.pdf] [--print-drive]\n\n"
+        "Modes of the drive chain linearised around an operating point (MODEL.md §6).\n"
+        "  drive.json       drive description (default: the embedded Skoda 109E-class drive)\n"
+        "  --speed V        vehicle speed [m/s] (default 10)\n"
+        "  --creep S        creep of both wheels [-]; contact damping from the adhesion slope\n"
+        "  --damping D      contact damping of each wheel [N m s/rad] (default 0: free wheels)\n"
+        "  --level L        adhesion Level of both wheels, 0 wet .. 1 dry (default 1)\n"
+        "  --electrical     include the current loop and lagging speed feed-forward\n"
+        "  --sweep X        damping: +1e5 .. -4e3 N m s/rad; wear: new (0) .. worn (1) wheels;\n"
+        "                   speed: 1 .. 60 m/s, level: 0 .. 1, both at the given creep\n"
+        "  --json           JSON instead of a table\n"
+        "  --plot FIG       draw the sweep (frequency, damping ratio, root locus) with gnuplot;\n"
+        "                   .png, .svg or .pdf by the extension; the damping sweep on an\n"
+        "                   asinh axis with its zero crossing marked\n"
+        "  --print-drive    print the complete drive description as JSON (a file to edit)\n\n"
+        "Exit status: 0 done, 1 the drive file or the computation failed, 2 usage error.\n");
 }
 
 static const char *const dof_names[TORSIO_NDOF] = {"R", "G", "HS", "Wl", "Wr"};
@@ -172,14 +177,35 @@ static const char *sweep_label(enum sweep sw)
                             : "adhesion Level (0 wet, 1 dry)";
 }
 
-static int plot_sweep(const char *png, enum sweep sw, const struct point *pts)
+static const char *sweep_name(enum sweep sw)
 {
+    return sw == SW_DAMPING ? "damping"
+           : sw == SW_WEAR  ? "wear"
+           : sw == SW_SPEED ? "speed"
+                            : "level";
+}
+
+/* The damping sweep spans +1e5 .. -4e3 N m s/rad and the mode turns unstable near -900: on a
+ * linear axis the crossing is squeezed into 4 % of the width. Its x axis is asinh(x / X0) (linear
+ * within +-X0, logarithmic beyond), the same spacing as the sweep points. */
+#define DAMP_X0 500.0
+
+static int plot_sweep(const char *png, enum sweep sw, const struct point *pts, double zero)
+{
+    char term[200];
+    if (torsio_plot_terminal(CMD, png, 1400, 1000, term, sizeof term) != 0)
+        return -1;
+    if (!torsio_have_gnuplot()) {
+        torsio_err(CMD, "gnuplot is not installed (Debian: apt-get install gnuplot-nox): no figure "
+                        "written");
+        return -1;
+    }
     char dat[4200];
     torsio_tmp_name(png, dat, sizeof dat);
     strncat(dat, ".dat", sizeof dat - strlen(dat) - 1);
     FILE *f = fopen(dat, "w");
     if (!f) {
-        torsio_err(CMD, "cannot write %s", dat);
+        torsio_err(CMD, "cannot write %s: %s", dat, strerror(errno));
         return -1;
     }
     /* Blocks per mode number: x f zeta sigma; wheelset column separately. */
@@ -203,11 +229,15 @@ static int plot_sweep(const char *png, enum sweep sw, const struct point *pts)
         else
             fprintf(f, "\n");
     }
-    fclose(f);
+    int bad = ferror(f);
+    if (fclose(f) != 0 || bad) {
+        torsio_err(CMD, "cannot write %s", dat);
+        remove(dat);
+        return -1;
+    }
     char tmp[4200];
     torsio_tmp_name(png, tmp, sizeof tmp);
-    strncat(tmp, ".png", sizeof tmp - strlen(tmp) - 1);
-    size_t cap = 16384;
+    size_t cap = 16384, n = 0;
     char *s = malloc(cap);
     if (!s) {
         remove(dat);
@@ -220,35 +250,68 @@ static int plot_sweep(const char *png, enum sweep sw, const struct point *pts)
                 nblocks = j + 1;
                 break;
             }
-    snprintf(s, cap,
-             "set terminal pngcairo size 1400,1000 font 'sans,11'\n"
-             "set output '%s'\n"
-             "set multiplot layout 2,2 title 'torsio modes: linearised wheelset, sweep of %s'\n"
-             "set grid\nset key off\n"
-             "set xlabel '%s'\nset ylabel 'frequency [Hz]'\nset title 'all modes'\n"
-             "plot for [j=0:%d] '%s' index j using 1:2 with lines lw 1 lc rgb '#888888', "
-             "'%s' index %d using 1:2 with lines lw 3 lc rgb '#c00000'\n"
-             "set ylabel 'damping ratio zeta [-]'\nset title 'wheelset torsional mode'\n"
-             "set yrange [*:*]\n"
-             "plot '%s' index %d using 1:3 with lines lw 3 lc rgb '#c00000', 0 lc rgb 'black'\n"
-             "set ylabel 'frequency [Hz]'\nset title 'wheelset mode frequency'\n"
-             "plot '%s' index %d using 1:2 with lines lw 3 lc rgb '#c00000'\n"
-             "set xlabel 'real part sigma [1/s]'\nset ylabel 'frequency [Hz]'\n"
-             "set title 'root locus (colour: swept quantity)'\nset xzeroaxis\nset yzeroaxis\n"
-             "set key off\nset colorbox\n"
-             "plot for [j=0:%d] '%s' index j using 4:2:1 with points pt 7 ps 0.6 palette\n"
-             "unset multiplot\n",
-             tmp,
-             sw == SW_DAMPING ? "contact damping"
-             : sw == SW_WEAR  ? "wheel wear"
-                              : "speed",
-             sweep_label(sw), nblocks - 1, dat, dat, nblocks, dat, nblocks, dat, nblocks,
-             nblocks - 1, dat);
-    int rc = torsio_gnuplot(CMD, s);
+    n += (size_t)snprintf(s + n, cap - n,
+                          "%sset output '%s'\n"
+                          "set multiplot layout 2,2 title 'torsio modes: linearised wheelset, "
+                          "sweep of %s'\nset grid\nset key off\nset xlabel '%s'\n",
+                          term, tmp, sw == SW_DAMPING ? "contact damping" : sweep_name(sw),
+                          sweep_label(sw));
+    if (sw == SW_DAMPING) {
+        n += (size_t)snprintf(
+            s + n, cap - n,
+            "set nonlinear x via asinh(x/%g) inverse %g*sinh(x)\n"
+            "set xrange [-4000:100000]\n"
+            "set xtics ('-4000' -4000, '-2000' -2000, '-1000' -1000, '0' 0, '1000' 1000, "
+            "'3000' 3000, '10^4' 10000, '3 10^4' 30000, '10^5' 100000)\n"
+            "set xlabel '%s (asinh scale: linear within +-%g)'\n",
+            DAMP_X0, DAMP_X0, sweep_label(sw), DAMP_X0);
+        if (isfinite(zero))
+            n += (size_t)snprintf(s + n, cap - n,
+                                  "set arrow 1 from %.6g, graph 0 to %.6g, graph 1 nohead dt 2 lw "
+                                  "1.5 lc rgb 'black' front\n"
+                                  "set label 1 'zeta = 0 at d_w = %.0f' at %.6g, graph 0.92 left "
+                                  "offset 0.5,0 front noenhanced\n",
+                                  zero, zero, zero, zero);
+    }
+    n += (size_t)snprintf(
+        s + n, cap - n,
+        "set ylabel 'frequency [Hz]'\nset title 'all modes (wheelset mode in blue)'\n"
+        "plot for [j=0:%d] '%s' index j using 1:2 with lines lw 1 lc rgb '#888888', "
+        "'%s' index %d using 1:2 with lines lw 3 lc rgb '%s'\n"
+        "set ylabel 'damping ratio zeta [-]'\nset title 'wheelset torsional mode: damping "
+        "(below 0: self-excited)%s'\n%s"
+        "plot '%s' index %d using 1:3 with lines lw 3 lc rgb '%s', 0 lw 1.5 lc rgb 'black'\n"
+        "set yrange [*:*]\n"
+        "set ylabel 'frequency [Hz]'\nset title 'wheelset mode frequency'\n"
+        "plot '%s' index %d using 1:2 with lines lw 3 lc rgb '%s'\n",
+        nblocks - 1, dat, dat, nblocks, TORSIO_COLOR_TORSION,
+        sw == SW_DAMPING ? ", axis cut at 0.25" : "",
+        sw == SW_DAMPING ? "set yrange [-0.05:0.25]\n" : "", dat, nblocks, TORSIO_COLOR_TORSION,
+        dat, nblocks, TORSIO_COLOR_TORSION);
+    n += (size_t)snprintf(s + n, cap - n,
+                          "unset nonlinear x\nunset arrow 1\nunset label 1\nset xtics auto\n"
+                          "set xrange [*:*]\n"
+                          "set xlabel 'real part sigma [1/s]'\nset ylabel 'frequency [Hz]'\n"
+                          "set title 'root locus (colour: swept quantity)'\nset xzeroaxis\n"
+                          "set yzeroaxis\nset colorbox\n");
+    if (sw == SW_DAMPING)
+        n += (size_t)snprintf(s + n, cap - n,
+                              "set cbtics ('-4000' asinh(-4000/%g), '0' 0, '1000' asinh(2), '10^4'"
+                              " asinh(20), '10^5' asinh(200))\n"
+                              "plot for [j=0:%d] '%s' index j using 4:2:(asinh($1/%g)) with points"
+                              " pt 7 ps 0.6 palette\n",
+                              DAMP_X0, nblocks - 1, dat, DAMP_X0);
+    else
+        n += (size_t)snprintf(s + n, cap - n,
+                              "plot for [j=0:%d] '%s' index j using 4:2:1 with points pt 7 ps 0.6 "
+                              "palette\n",
+                              nblocks - 1, dat);
+    n += (size_t)snprintf(s + n, cap - n, "unset multiplot\n");
+    int rc = n < cap ? torsio_gnuplot(CMD, s) : -1;
     free(s);
     remove(dat);
     if (rc == 0 && rename(tmp, png) != 0) {
-        torsio_err(CMD, "cannot write %s", png);
+        torsio_err(CMD, "cannot write %s: %s", png, strerror(errno));
         rc = -1;
     }
     if (rc != 0)
@@ -291,77 +354,82 @@ int torsio_cmd_modes(int argc, char **argv)
     enum sweep sw = SW_NONE;
     torsio_op op;
     torsio_op_free(&op);
-    for (int k = 1; k < argc; k++) {
-        const char *a = argv[k];
-        const char *val = k + 1 < argc ? argv[k + 1] : NULL;
-        double x;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            return 0;
-        } else if (strcmp(a, "--json") == 0) {
-            json = 1;
-        } else if (strcmp(a, "--print-drive") == 0) {
-            print_drive = 1;
-        } else if (strcmp(a, "--electrical") == 0) {
-            op.electrical = 1;
-        } else if (strcmp(a, "--speed") == 0) {
-            if (torsio_parse_double(CMD, a, val, &x) != 0)
-                return 2;
-            k++;
+    enum { O_JSON = 256, O_PRINT, O_ELEC, O_SPEED, O_CREEP, O_DAMP, O_LEVEL, O_SWEEP, O_PLOT };
+    static const struct option longopts[] = {
+        {"help", no_argument, NULL, 'h'},
+        {"json", no_argument, NULL, O_JSON},
+        {"print-drive", no_argument, NULL, O_PRINT},
+        {"electrical", no_argument, NULL, O_ELEC},
+        {"speed", required_argument, NULL, O_SPEED},
+        {"creep", required_argument, NULL, O_CREEP},
+        {"damping", required_argument, NULL, O_DAMP},
+        {"level", required_argument, NULL, O_LEVEL},
+        {"sweep", required_argument, NULL, O_SWEEP},
+        {"plot", required_argument, NULL, O_PLOT},
+        {NULL, 0, NULL, 0},
+    };
+    int c, st = 0;
+    double x;
+    while ((c = torsio_getopt(CMD, &st, argc, argv, "h", longopts)) != -1) {
+        switch (c) {
+        case 'h': usage(stdout); return TORSIO_EXIT_OK;
+        case O_JSON: json = 1; break;
+        case O_PRINT: print_drive = 1; break;
+        case O_ELEC: op.electrical = 1; break;
+        case O_PLOT: plot = optarg; break;
+        case O_SPEED:
+            if (torsio_parse_double(CMD, "--speed", optarg, &x) != 0)
+                return TORSIO_EXIT_USAGE;
             if (!(x > 0.0 && x <= 150.0)) {
                 torsio_err(CMD, "--speed %g out of range (0, 150] m/s", x);
-                return 2;
+                return TORSIO_EXIT_USAGE;
             }
             op.v0 = x;
-        } else if (strcmp(a, "--creep") == 0) {
-            if (parse_pair(a, val, 0.0, 1.0, op.creep) != 0)
-                return 2;
-            k++;
+            break;
+        case O_CREEP:
+            if (parse_pair("--creep", optarg, 0.0, 1.0, op.creep) != 0)
+                return TORSIO_EXIT_USAGE;
             have_creep = 1;
-        } else if (strcmp(a, "--damping") == 0) {
-            if (parse_pair(a, val, -1e8, 1e8, op.d_w) != 0)
-                return 2;
-            k++;
+            break;
+        case O_DAMP:
+            if (parse_pair("--damping", optarg, -1e8, 1e8, op.d_w) != 0)
+                return TORSIO_EXIT_USAGE;
             have_damping = 1;
-        } else if (strcmp(a, "--level") == 0) {
-            if (parse_pair(a, val, 0.0, 1.0, op.level) != 0)
-                return 2;
-            k++;
-        } else if (strcmp(a, "--sweep") == 0) {
-            if (!val) {
-                torsio_err(CMD, "--sweep needs damping, wear, speed or level");
-                return 2;
-            }
-            k++;
-            if (strcmp(val, "damping") == 0)
+            break;
+        case O_LEVEL:
+            if (parse_pair("--level", optarg, 0.0, 1.0, op.level) != 0)
+                return TORSIO_EXIT_USAGE;
+            break;
+        case O_SWEEP:
+            if (strcmp(optarg, "damping") == 0)
                 sw = SW_DAMPING;
-            else if (strcmp(val, "wear") == 0)
+            else if (strcmp(optarg, "wear") == 0)
                 sw = SW_WEAR;
-            else if (strcmp(val, "speed") == 0)
+            else if (strcmp(optarg, "speed") == 0)
                 sw = SW_SPEED;
-            else if (strcmp(val, "level") == 0)
+            else if (strcmp(optarg, "level") == 0)
                 sw = SW_LEVEL;
             else {
-                torsio_err(CMD, "--sweep '%s': must be damping, wear, speed or level", val);
-                return 2;
+                static const char *const names[] = {"damping", "wear", "speed", "level"};
+                const char *best = torsio_suggest(optarg, names, 4);
+                torsio_err(CMD, "--sweep '%s': must be damping, wear, speed or level%s%s%s", optarg,
+                           best ? " (did you mean '" : "", best ? best : "", best ? "'?)" : "");
+                return TORSIO_EXIT_USAGE;
             }
-        } else if (strcmp(a, "--plot") == 0) {
-            if (!val) {
-                torsio_err(CMD, "--plot needs a file name");
-                return 2;
-            }
-            plot = val;
-            k++;
-        } else if (a[0] == '-' && a[1] != '\0') {
-            torsio_err(CMD, "unknown option '%s'", a);
-            usage(stderr);
-            return 2;
-        } else if (!drive_path) {
-            drive_path = a;
-        } else {
-            torsio_err(CMD, "more than one drive file given ('%s')", a);
-            return 2;
+            break;
+        default: return TORSIO_EXIT_USAGE;
         }
+    }
+    for (int k = optind; k < argc; k++) {
+        if (drive_path) {
+            torsio_err(CMD, "more than one drive file given ('%s' and '%s')", drive_path, argv[k]);
+            return TORSIO_EXIT_USAGE;
+        }
+        drive_path = argv[k];
+    }
+    if (plot && !torsio_plot_ext_ok(plot)) {
+        torsio_err(CMD, "--plot %s: the figure must end in .png, .svg or .pdf", plot);
+        return TORSIO_EXIT_USAGE;
     }
     if (have_creep && have_damping) {
         torsio_err(CMD, "--creep and --damping exclude each other");
@@ -373,8 +441,14 @@ int torsio_cmd_modes(int argc, char **argv)
         return 2;
     }
     if (plot && sw == SW_NONE) {
-        torsio_err(CMD, "--plot draws a sweep: give --sweep damping|wear|speed");
-        return 2;
+        torsio_err(CMD, "--plot draws a sweep: give --sweep damping|wear|speed|level");
+        return TORSIO_EXIT_USAGE;
+    }
+    if (plot) {
+        const char *outs[1] = {plot};
+        const char *ins[1] = {torsio_path_exists(drive_path) ? drive_path : NULL};
+        if (torsio_check_outputs(CMD, outs, 1, ins, 1) != 0)
+            return TORSIO_EXIT_FAIL;
     }
     if (have_creep)
         op.damping_given = 0;
@@ -426,10 +500,7 @@ int torsio_cmd_modes(int argc, char **argv)
     if (json) {
         cJSON *o = cJSON_CreateObject();
         cJSON_AddStringToObject(o, "drive", d.name);
-        cJSON_AddStringToObject(o, "sweep",
-                                sw == SW_DAMPING ? "damping"
-                                : sw == SW_WEAR  ? "wear"
-                                                 : "speed");
+        cJSON_AddStringToObject(o, "sweep", sweep_name(sw));
         cJSON *arr = cJSON_AddArrayToObject(o, "points");
         for (int k = 0; k < NPTS; k++) {
             cJSON *p = modes_json(&pts[k].m);
@@ -455,14 +526,16 @@ int torsio_cmd_modes(int argc, char **argv)
                 printf(" %.2f", m->mode[j].freq);
             printf("\n");
         }
-        if (sw == SW_DAMPING) {
-            double z = torsio_modes_zero_damping(&d, op.electrical, -4e3, 0.0);
-            printf("wheelset mode damping crosses zero at d_w = %.4g N m s/rad per wheel\n", z);
-        }
+    }
+    double zero = NAN;
+    if (sw == SW_DAMPING) {
+        zero = torsio_modes_zero_damping(&d, op.electrical, -4e3, 0.0);
+        if (!json)
+            printf("wheelset mode damping crosses zero at d_w = %.4g N m s/rad per wheel\n", zero);
     }
     rc = 0;
     if (plot)
-        rc = plot_sweep(plot, sw, pts) == 0 ? 0 : 1;
+        rc = plot_sweep(plot, sw, pts, zero) == 0 ? 0 : 1;
     free(pts);
     return rc;
 }

@@ -16,20 +16,27 @@ static const char *const CMD = "plot";
 
 static void usage(FILE *f)
 {
-    fprintf(f,
-            "usage: torsio plot trace.flac|trace.wav [more traces...] -o fig.png [--family]\n"
-            "                   [--title T] [--from T0 --to T1]\n"
-            "       torsio plot --family -o fig.png [--drive d.json] [--seed N]\n\n"
-            "Draws a trace written by `torsio sim` (its sidecar JSON must sit next to it): slip\n"
-            "velocity, axle torque with the torsion envelope, i1q with i1q*, torque command and\n"
-            "motor torque against time, slip (red) and torsion (blue) labels shaded.\n"
-            "  --family   overlay several traces (legend by Level); with no trace, simulate the\n"
-            "             seed scenario for Levels 1, 0.75, 0.5, 0.25, 0 (seed Figs. 11, 14)\n"
-            "  --drive D  drive for --family simulations (default: embedded)\n"
-            "  --seed N   seed for --family simulations\n"
-            "  --title T  figure title\n"
-            "  --from T0, --to T1  time axis range [s] (default: the whole trace)\n"
-            "  -o FILE    PNG to write\n");
+    fprintf(
+        f, "usage: torsio plot trace.flac|trace.wav [more traces...] -o FIG [--family]\n"
+           "                   [--title T] [--from T0] [--to T1]\n"
+           "       torsio plot --family -o FIG [--drive d.json] [--seed N] [-j N] [--quiet]\n\n"
+           "Draws a trace written by `torsio sim` (its sidecar JSON must sit next to it): slip\n"
+           "velocity, axle torque with the torsion envelope, i1q with i1q*, torque command and\n"
+           "motor torque against time, slip (red) and torsion (blue) labels shaded, the anti-slip\n"
+           "detection dashed green; legends to the right of the panels. A panel whose channels\n"
+           "the trace lacks is left out (with a note).\n"
+           "  --family     overlay several traces (legend by Level); with no trace, simulate the\n"
+           "               seed scenario for Levels 1, 0.75, 0.5, 0.25, 0 (seed Figs. 11, 14)\n"
+           "  --drive D    drive for --family simulations (default: embedded)\n"
+           "  --seed N     seed for --family simulations\n"
+           "  -j, --jobs N simulations run at once for --family (default: the number of cores)\n"
+           "  --quiet      no progress bar\n"
+           "  --title T    figure title\n"
+           "  --from T0, --to T1  time axis range [s] (default: the whole trace); must overlap\n"
+           "               the trace\n"
+           "  -o FILE      figure to write: .png, .svg or .pdf (by the extension)\n\n"
+           "Exit status: 0 figure written, 1 a trace, a simulation or gnuplot failed (the\n"
+           "message says why), 2 usage error.\n");
 }
 
 #define MAX_TR 16
@@ -38,56 +45,91 @@ int torsio_cmd_plot(int argc, char **argv)
 {
     const char *out = NULL, *title = NULL, *drive_path = NULL;
     const char *in[MAX_TR];
-    int n_in = 0, family = 0;
+    int n_in = 0, family = 0, jobs = torsio_ncpu(), quiet = 0;
     long seed = 1;
     double t0 = NAN, t1 = NAN;
-    for (int k = 1; k < argc; k++) {
-        const char *a = argv[k];
-        int more = k + 1 < argc;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            return 0;
-        } else if ((strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) && more) {
-            out = argv[++k];
-        } else if (strcmp(a, "--title") == 0 && more) {
-            title = argv[++k];
-        } else if (strcmp(a, "--drive") == 0 && more) {
-            drive_path = argv[++k];
-        } else if (strcmp(a, "--seed") == 0 && more) {
-            if (torsio_parse_long(CMD, a, argv[++k], 0, 2147483647L, &seed) != 0)
-                return 2;
-        } else if (strcmp(a, "--from") == 0 && more) {
-            if (torsio_parse_double(CMD, a, argv[++k], &t0) != 0)
-                return 2;
-        } else if (strcmp(a, "--to") == 0 && more) {
-            if (torsio_parse_double(CMD, a, argv[++k], &t1) != 0)
-                return 2;
-        } else if (strcmp(a, "--family") == 0) {
-            family = 1;
-        } else if (a[0] == '-' && a[1] != '\0') {
-            torsio_err(CMD, "unknown option or missing value: %s", a);
-            usage(stderr);
-            return 2;
-        } else if (n_in < MAX_TR) {
-            in[n_in++] = a;
-        } else {
-            torsio_err(CMD, "at most %d traces", MAX_TR);
-            return 2;
+    enum { O_TITLE = 256, O_DRIVE, O_SEED, O_FROM, O_TO, O_FAMILY, O_QUIET };
+    static const struct option longopts[] = {
+        {"help", no_argument, NULL, 'h'},
+        {"output", required_argument, NULL, 'o'},
+        {"title", required_argument, NULL, O_TITLE},
+        {"drive", required_argument, NULL, O_DRIVE},
+        {"seed", required_argument, NULL, O_SEED},
+        {"from", required_argument, NULL, O_FROM},
+        {"to", required_argument, NULL, O_TO},
+        {"family", no_argument, NULL, O_FAMILY},
+        {"jobs", required_argument, NULL, 'j'},
+        {"quiet", no_argument, NULL, O_QUIET},
+        {NULL, 0, NULL, 0},
+    };
+    int c, st = 0;
+    while ((c = torsio_getopt(CMD, &st, argc, argv, "ho:j:", longopts)) != -1) {
+        switch (c) {
+        case 'h': usage(stdout); return TORSIO_EXIT_OK;
+        case 'o': out = optarg; break;
+        case O_TITLE: title = optarg; break;
+        case O_DRIVE: drive_path = optarg; break;
+        case O_FAMILY: family = 1; break;
+        case O_QUIET: quiet = 1; break;
+        case 'j':
+            if (torsio_parse_jobs(CMD, optarg, &jobs) != 0)
+                return TORSIO_EXIT_USAGE;
+            break;
+        case O_SEED:
+            if (torsio_parse_long(CMD, "--seed", optarg, 0, 2147483647L, &seed) != 0)
+                return TORSIO_EXIT_USAGE;
+            break;
+        case O_FROM:
+            if (torsio_parse_double(CMD, "--from", optarg, &t0) != 0)
+                return TORSIO_EXIT_USAGE;
+            break;
+        case O_TO:
+            if (torsio_parse_double(CMD, "--to", optarg, &t1) != 0)
+                return TORSIO_EXIT_USAGE;
+            break;
+        default: return TORSIO_EXIT_USAGE;
         }
     }
-    if (!out) {
-        torsio_err(CMD, "no output file (-o fig.png)");
-        usage(stderr);
-        return 2;
+    for (int k = optind; k < argc; k++) {
+        if (n_in == MAX_TR) {
+            torsio_err(CMD, "at most %d traces", MAX_TR);
+            return TORSIO_EXIT_USAGE;
+        }
+        in[n_in++] = argv[k];
     }
-    if (!torsio_has_suffix(out, ".png")) {
-        torsio_err(CMD, "-o %s: the figure must end in .png", out);
-        return 2;
+    if (!out) {
+        torsio_err(CMD, "no output file (-o fig.png, .svg or .pdf; see torsio plot --help)");
+        return TORSIO_EXIT_USAGE;
+    }
+    if (!torsio_plot_ext_ok(out)) {
+        torsio_err(CMD, "-o %s: the figure must end in .png, .svg or .pdf", out);
+        return TORSIO_EXIT_USAGE;
+    }
+    if (isfinite(t0) && isfinite(t1) && !(t1 > t0)) {
+        torsio_err(CMD, "--from %g --to %g: the range is empty (--to must exceed --from)", t0, t1);
+        return TORSIO_EXIT_USAGE;
     }
     if (n_in == 0 && !family) {
         torsio_err(CMD, "no trace to plot (or --family to simulate the Level family)");
-        usage(stderr);
-        return 2;
+        return TORSIO_EXIT_USAGE;
+    }
+    if (drive_path && n_in > 0)
+        torsio_err(CMD, "note: --drive only applies to --family simulations; the traces are "
+                        "drawn as recorded");
+    {
+        /* Before any work: the figure is writable and is neither a trace nor a sidecar given. */
+        const char *ins[2 * MAX_TR + 1];
+        char side[MAX_TR][4200];
+        size_t n_ins = 0;
+        for (int k = 0; k < n_in; k++) {
+            ins[n_ins++] = in[k];
+            if (torsio_trace_sidecar_path(in[k], side[k], sizeof side[k]) == 0)
+                ins[n_ins++] = side[k];
+        }
+        ins[n_ins++] = torsio_path_exists(drive_path) ? drive_path : NULL;
+        const char *outs[1] = {out};
+        if (torsio_check_outputs(CMD, outs, 1, ins, n_ins) != 0)
+            return TORSIO_EXIT_FAIL;
     }
     char msg[600];
     int rc = 0;
@@ -99,9 +141,9 @@ int torsio_cmd_plot(int argc, char **argv)
         }
         if (!drive_path)
             torsio_drive_default(&d);
-        static const double levels[5] = {1.0, 0.75, 0.5, 0.25, 0.0};
+        static const sim_family_run runs[5] = {{1.0, 0}, {0.75, 0}, {0.5, 0}, {0.25, 0}, {0.0, 0}};
         torsio_sim_result *res[5] = {0};
-        if (sim_run_family(CMD, &d, (uint64_t)seed, levels, 5, 0, res) != 0) {
+        if (sim_run_family(CMD, &d, (uint64_t)seed, runs, 5, jobs, quiet, res) != 0) {
             for (int k = 0; k < 5; k++)
                 torsio_sim_result_free(res[k]);
             return 1;

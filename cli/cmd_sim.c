@@ -5,6 +5,8 @@
 #include "torsio/sim.h"
 #include "util.h"
 
+#include <cjson/cJSON.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -15,7 +17,8 @@ static const char *const CMD = "sim";
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: torsio sim [scenario.json] [--drive d.json|default|worn] [--level L]\n"
+            "usage: torsio sim [scenario.json | --from trace.json] [--drive d.json|default|worn]\n"
+            "                  [--level L]\n"
             "                  [--seed N] [--duration S] [--fast-antislip] [--no-antislip]\n"
             "                  [--channels a,b,...] [--print-scenario] -o out.flac|out.wav\n\n"
             "Simulates the drive chain of MODEL.md (CVODE) under a scenario and writes the trace:\n"
@@ -23,7 +26,10 @@ static void usage(FILE *f)
             "a sidecar out.json (channels, scales, scenario, drive, labels, anti-slip detection).\n"
             "  scenario.json    scenario (default: the embedded seed scenario: 20 s from 5 m/s at\n"
             "                   maximum torque, Level 1 -> 0.25 on both wheels at t = 10 s)\n"
-            "  --drive D        drive description (default: the embedded Skoda 109E-class)\n"
+            "  --from T.json    the scenario and drive recorded in a trace's sidecar: the same\n"
+            "                   command line reproduces the trace byte for byte\n"
+            "  --drive D        drive description (default: the embedded Skoda 109E-class, or\n"
+            "                   the sidecar's with --from)\n"
             "  --level L        Level after the drop, in [0, 1] (1: no drop)\n"
             "  --seed N         random seed (wheel load, noise); same seed, same bytes\n"
             "  --duration S     simulated time [s]\n"
@@ -32,7 +38,10 @@ static void usage(FILE *f)
             "  --channels LIST  comma-separated channels to write (default: all)\n"
             "  --print-scenario print the effective scenario as JSON and exit\n"
             "  -o FILE          output, .flac (24-bit, at most 8 channels per file; the rest go\n"
-            "                   to FILE-stem.auxN.flac) or .wav (32-bit float)\n");
+            "                   to FILE-stem.auxN.flac) or .wav (32-bit float); it must not be\n"
+            "                   (nor its sidecar FILE-stem.json) an input of the command\n\n"
+            "Options take --opt=value or --opt value; -- ends the options. Exit status: 0 done,\n"
+            "1 the simulation or a file failed, 2 usage error.\n");
 }
 
 static int set_channels(torsio_scenario *sc, const char *list)
@@ -59,70 +68,209 @@ static int set_channels(torsio_scenario *sc, const char *list)
     return 0;
 }
 
+/* Read a whole (small) file into a NUL-terminated buffer; NULL with msg on failure. */
+static char *read_text(const char *path, char *msg, size_t len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        snprintf(msg, len, "%s: %s", path, strerror(errno));
+        return NULL;
+    }
+    size_t cap = 1 << 16, n = 0;
+    char *buf = malloc(cap);
+    while (buf) {
+        if (n + 1 >= cap) {
+            if (cap >= (size_t)64 << 20) {
+                snprintf(msg, len, "%s: larger than 64 MiB, not a sidecar", path);
+                free(buf);
+                buf = NULL;
+                break;
+            }
+            char *nb = realloc(buf, cap * 2);
+            if (!nb) {
+                free(buf);
+                buf = NULL;
+                break;
+            }
+            buf = nb;
+            cap *= 2;
+        }
+        size_t got = fread(buf + n, 1, cap - 1 - n, f);
+        n += got;
+        if (got == 0)
+            break;
+    }
+    if (buf && ferror(f)) {
+        snprintf(msg, len, "%s: %s", path, errno == EISDIR ? "is a folder" : "read error");
+        free(buf);
+        buf = NULL;
+    } else if (buf && memchr(buf, '\0', n)) {
+        snprintf(msg, len, "%s: NUL byte at offset %zu: not a JSON sidecar", path,
+                 (size_t)((char *)memchr(buf, '\0', n) - buf));
+        free(buf);
+        buf = NULL;
+    } else if (!buf && !msg[0]) {
+        snprintf(msg, len, "%s: out of memory", path);
+    }
+    fclose(f);
+    if (buf)
+        buf[n] = '\0';
+    return buf;
+}
+
+/* The scenario (and drive, unless have_drive) recorded in a trace's sidecar. 0 or -1 with msg. */
+static int load_from_sidecar(const char *path, torsio_scenario *sc, torsio_drive *d, int have_drive,
+                             char *msg, size_t len)
+{
+    msg[0] = '\0';
+    char *text = read_text(path, msg, len);
+    if (!text)
+        return -1;
+    const char *end = NULL;
+    cJSON *root = cJSON_ParseWithOpts(text, &end, 1);
+    int rc = -1;
+    if (!root) {
+        snprintf(msg, len, "%s: not valid JSON near byte %zu", path,
+                 end ? (size_t)(end - text) : (size_t)0);
+        goto done;
+    }
+    const cJSON *fmt = cJSON_GetObjectItemCaseSensitive(root, "format");
+    if (!cJSON_IsObject(root) || !cJSON_IsString(fmt) || strcmp(fmt->valuestring, "torsio-trace")) {
+        snprintf(msg, len,
+                 "%s: not the sidecar of a torsio trace (no \"format\": "
+                 "\"torsio-trace\"); give a scenario file without --from",
+                 path);
+        goto done;
+    }
+    const cJSON *js = cJSON_GetObjectItemCaseSensitive(root, "scenario");
+    if (!cJSON_IsObject(js)) {
+        snprintf(msg, len, "%s: the sidecar records no \"scenario\" object", path);
+        goto done;
+    }
+    char *st = cJSON_PrintUnformatted(js);
+    char sub[500];
+    if (!st || torsio_scenario_from_json(st, sc, sub, sizeof sub) != 0) {
+        snprintf(msg, len, "%s: \"scenario\": %s", path, st ? sub : "out of memory");
+        free(st);
+        goto done;
+    }
+    free(st);
+    const cJSON *jd = cJSON_GetObjectItemCaseSensitive(root, "drive");
+    if (!have_drive && cJSON_IsObject(jd)) {
+        char *dt = cJSON_PrintUnformatted(jd);
+        if (!dt || torsio_drive_from_json(dt, d, sub, sizeof sub) != 0) {
+            snprintf(msg, len, "%s: \"drive\": %s", path, dt ? sub : "out of memory");
+            free(dt);
+            goto done;
+        }
+        free(dt);
+    }
+    rc = 0;
+done:
+    cJSON_Delete(root);
+    free(text);
+    return rc;
+}
+
 int torsio_cmd_sim(int argc, char **argv)
 {
-    const char *scen = NULL, *drive_path = NULL, *out = NULL, *chans = NULL;
+    const char *scen = NULL, *drive_path = NULL, *out = NULL, *chans = NULL, *from = NULL;
     double level = NAN, duration = NAN;
     long seed = -1;
     int fast = 0, noas = 0, print = 0;
-    for (int k = 1; k < argc; k++) {
-        const char *a = argv[k];
-        int more = k + 1 < argc;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            return 0;
-        } else if (strcmp(a, "--drive") == 0 && more) {
-            drive_path = argv[++k];
-        } else if (strcmp(a, "--level") == 0 && more) {
-            if (torsio_parse_double(CMD, a, argv[++k], &level) != 0)
-                return 2;
+    enum {
+        O_DRIVE = 256,
+        O_LEVEL,
+        O_SEED,
+        O_DURATION,
+        O_CHANNELS,
+        O_FAST,
+        O_NOAS,
+        O_PRINT,
+        O_FROM
+    };
+    static const struct option longopts[] = {
+        {"help", no_argument, NULL, 'h'},
+        {"drive", required_argument, NULL, O_DRIVE},
+        {"level", required_argument, NULL, O_LEVEL},
+        {"seed", required_argument, NULL, O_SEED},
+        {"duration", required_argument, NULL, O_DURATION},
+        {"output", required_argument, NULL, 'o'},
+        {"channels", required_argument, NULL, O_CHANNELS},
+        {"fast-antislip", no_argument, NULL, O_FAST},
+        {"no-antislip", no_argument, NULL, O_NOAS},
+        {"print-scenario", no_argument, NULL, O_PRINT},
+        {"from", required_argument, NULL, O_FROM},
+        {NULL, 0, NULL, 0},
+    };
+    int c, st = 0;
+    while ((c = torsio_getopt(CMD, &st, argc, argv, "ho:", longopts)) != -1) {
+        switch (c) {
+        case 'h': usage(stdout); return TORSIO_EXIT_OK;
+        case 'o': out = optarg; break;
+        case O_DRIVE: drive_path = optarg; break;
+        case O_FROM: from = optarg; break;
+        case O_CHANNELS: chans = optarg; break;
+        case O_FAST: fast = 1; break;
+        case O_NOAS: noas = 1; break;
+        case O_PRINT: print = 1; break;
+        case O_LEVEL:
+            if (torsio_parse_double(CMD, "--level", optarg, &level) != 0)
+                return TORSIO_EXIT_USAGE;
             if (level < 0.0 || level > 1.0) {
                 torsio_err(CMD, "--level: %g is outside [0, 1]", level);
-                return 2;
+                return TORSIO_EXIT_USAGE;
             }
-        } else if (strcmp(a, "--seed") == 0 && more) {
-            if (torsio_parse_long(CMD, a, argv[++k], 0, 2147483647L, &seed) != 0)
-                return 2;
-        } else if (strcmp(a, "--duration") == 0 && more) {
-            if (torsio_parse_double(CMD, a, argv[++k], &duration) != 0)
-                return 2;
-        } else if ((strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) && more) {
-            out = argv[++k];
-        } else if (strcmp(a, "--channels") == 0 && more) {
-            chans = argv[++k];
-        } else if (strcmp(a, "--fast-antislip") == 0) {
-            fast = 1;
-        } else if (strcmp(a, "--no-antislip") == 0) {
-            noas = 1;
-        } else if (strcmp(a, "--print-scenario") == 0) {
-            print = 1;
-        } else if (a[0] == '-' && a[1] != '\0') {
-            torsio_err(CMD, "unknown option or missing value: %s", a);
-            usage(stderr);
-            return 2;
-        } else if (!scen) {
-            scen = a;
-        } else {
-            torsio_err(CMD, "more than one scenario file: %s", a);
-            usage(stderr);
-            return 2;
+            break;
+        case O_SEED:
+            if (torsio_parse_long(CMD, "--seed", optarg, 0, 2147483647L, &seed) != 0)
+                return TORSIO_EXIT_USAGE;
+            break;
+        case O_DURATION:
+            if (torsio_parse_double(CMD, "--duration", optarg, &duration) != 0)
+                return TORSIO_EXIT_USAGE;
+            break;
+        default: return TORSIO_EXIT_USAGE;
         }
     }
+    for (int k = optind; k < argc; k++) {
+        if (scen || from) {
+            torsio_err(CMD, "%s: one scenario only (a file, or --from a trace's sidecar)", argv[k]);
+            return TORSIO_EXIT_USAGE;
+        }
+        scen = argv[k];
+    }
     if (!out && !print) {
-        torsio_err(CMD, "no output file (-o out.flac or -o out.wav)");
-        usage(stderr);
-        return 2;
+        torsio_err(CMD, "no output file (-o out.flac or -o out.wav; see torsio sim --help)");
+        return TORSIO_EXIT_USAGE;
     }
     if (out && !torsio_has_suffix(out, ".flac") && !torsio_has_suffix(out, ".wav")) {
         torsio_err(CMD, "-o %s: the output must end in .flac or .wav", out);
-        return 2;
+        return TORSIO_EXIT_USAGE;
+    }
+    if (out) {
+        /* Before any work: the trace, its sidecar and aux parts are writable and none of them
+         * is an input (sim run1.json -o run1.flac would replace run1.json by the sidecar). */
+        char side[4200], aux[8][4200];
+        const char *outs[10] = {out, NULL};
+        size_t n_out = 1;
+        if (torsio_trace_sidecar_path(out, side, sizeof side) == 0)
+            outs[n_out++] = side;
+        size_t stem = strlen(out) - (torsio_has_suffix(out, ".flac") ? 5 : 4);
+        for (int k = 0; k < 8 && torsio_has_suffix(out, ".flac"); k++) {
+            snprintf(aux[k], sizeof aux[k], "%.*s.aux%d.flac", (int)stem, out, k + 1);
+            outs[n_out++] = aux[k];
+        }
+        const char *ins[3] = {scen, from, torsio_path_exists(drive_path) ? drive_path : NULL};
+        if (torsio_check_outputs(CMD, outs, n_out, ins, 3) != 0)
+            return TORSIO_EXIT_FAIL;
     }
     char msg[600];
     torsio_drive d;
     if (drive_path) {
         if (torsio_drive_load(drive_path, &d, msg, sizeof msg) != 0) {
             torsio_err(CMD, "drive %s: %s", drive_path, msg);
-            return 1;
+            return TORSIO_EXIT_FAIL;
         }
     } else {
         torsio_drive_default(&d);
@@ -131,7 +279,11 @@ int torsio_cmd_sim(int argc, char **argv)
     torsio_scenario_default(&sc);
     if (scen && torsio_scenario_load(scen, &sc, msg, sizeof msg) != 0) {
         torsio_err(CMD, "scenario %s", msg);
-        return 1;
+        return TORSIO_EXIT_FAIL;
+    }
+    if (from && load_from_sidecar(from, &sc, &d, drive_path != NULL, msg, sizeof msg) != 0) {
+        torsio_err(CMD, "--from %s", msg);
+        return TORSIO_EXIT_FAIL;
     }
     if (isfinite(level)) {
         if (sc.n_points[0] < 2 && sc.n_points[1] < 2)
@@ -148,7 +300,7 @@ int torsio_cmd_sim(int argc, char **argv)
     if (noas)
         sc.antislip = 0;
     if (chans && set_channels(&sc, chans) != 0)
-        return 2;
+        return TORSIO_EXIT_USAGE;
     if (torsio_scenario_validate(&sc, msg, sizeof msg) != 0) {
         torsio_err(CMD, "scenario: %s", msg);
         return 1;

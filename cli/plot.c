@@ -2,6 +2,7 @@
  * figure to a temporary name renamed into place, so a failure leaves nothing behind. */
 #define _POSIX_C_SOURCE 200809L
 #include "plot.h"
+#include "progress.h"
 #include "util.h"
 
 #include <math.h>
@@ -104,24 +105,97 @@ static size_t shade(char *s, size_t cap, size_t n, const torsio_trace *t)
         int slip = l->kind == TORSIO_LABEL_SLIP;
         n += (size_t)snprintf(s + n, cap - n,
                               "set object %d rect from %.5f, graph 0 to %.5f, graph 1 fc rgb "
-                              "\"%s\" fs transparent solid 0.25 noborder behind\n",
-                              k + 1, l->start, l->end, slip ? "#e03030" : "#3060e0");
+                              "\"%s\" fs transparent solid 0.22 noborder behind\n",
+                              k + 1, l->start, l->end,
+                              slip ? TORSIO_COLOR_SLIP : TORSIO_COLOR_TORSION);
     }
     return n;
 }
 
-static size_t xrange(char *s, size_t cap, size_t n, double t0, double t1)
+/* The time range to draw: [t0, t1] with NaN ends filled from the trace; -1 with a message if
+ * the range is empty or outside the trace. */
+static int time_range(const char *cmd, const torsio_trace *t, double *t0, double *t1)
 {
-    if (isfinite(t0) && isfinite(t1) && t1 > t0)
-        n += (size_t)snprintf(s + n, cap - n, "set xrange [%.4f:%.4f]\n", t0, t1);
-    return n;
+    double dur = t->fs > 0.0 ? (double)(t->frames - 1) / t->fs : 0.0;
+    double a = isfinite(*t0) ? *t0 : 0.0, b = isfinite(*t1) ? *t1 : dur;
+    if (!(b > a)) {
+        torsio_err(cmd, "--from %g --to %g: the range is empty (--to must exceed --from)", a, b);
+        return -1;
+    }
+    if (b <= 0.0 || a >= dur) {
+        torsio_err(cmd, "--from %g --to %g s is outside the trace, which spans 0 .. %.3f s", a, b,
+                   dur);
+        return -1;
+    }
+    *t0 = a;
+    *t1 = b;
+    return 0;
+}
+
+/* Shared page set-up: terminal by extension, fixed margins so that the panels line up, keys
+ * (legends) outside the plotting area, to the right, never over the data. */
+static size_t page(const char *cmd, char *s, size_t cap, const char *fig, const char *tmp_esc,
+                   const char *title_esc, int width, int height, int panels, int *bad)
+{
+    char term[200];
+    if (torsio_plot_terminal(cmd, fig, width, height, term, sizeof term) != 0) {
+        *bad = 1;
+        return 0;
+    }
+    return (size_t)snprintf(s, cap,
+                            "%sset output \"%s\"\nset multiplot layout %d,1 title \"%s\"\n"
+                            "set grid\nset key outside right top vertical Left reverse noautotitle"
+                            " samplen 2 spacing 1.1\n"
+                            "set lmargin at screen 0.08\nset rmargin at screen 0.80\n",
+                            term, tmp_esc, panels, title_esc);
+}
+
+/* Panels of the one-trace figure: the channels each needs (all must be present). */
+static const struct {
+    const char *need[2];
+    const char *what;
+} trace_panels[4] = {
+    {{"w_l", "w_r"}, "slip velocity"},
+    {{"M_S", NULL}, "axle torque"},
+    {{"i1q", NULL}, "i1q"},
+    {{"M_ref", "M_M"}, "torque"},
+};
+
+static int has_all(const torsio_trace *t, int p)
+{
+    for (int j = 0; j < 2; j++)
+        if (trace_panels[p].need[j] && !torsio_trace_channel(t, trace_panels[p].need[j]))
+            return 0;
+    return 1;
 }
 
 int sim_plot_trace(const char *cmd, const torsio_trace *t, const char *png, const char *title,
                    double t0, double t1)
 {
-    if (!torsio_trace_channel(t, "M_S") && !torsio_trace_channel(t, "i1q")) {
-        torsio_err(cmd, "the trace has neither M_S nor i1q: nothing to plot");
+    int use[4], n_use = 0;
+    char missing[200] = "";
+    for (int p = 0; p < 4; p++) {
+        use[p] = has_all(t, p);
+        n_use += use[p];
+        if (!use[p]) {
+            size_t m = strlen(missing);
+            snprintf(missing + m, sizeof missing - m, "%s%s (%s%s%s)", m ? ", " : "",
+                     trace_panels[p].what, trace_panels[p].need[0],
+                     trace_panels[p].need[1] ? "+" : "",
+                     trace_panels[p].need[1] ? trace_panels[p].need[1] : "");
+        }
+    }
+    if (n_use == 0) {
+        torsio_err(cmd, "the trace has none of the channels a figure draws: %s", missing);
+        return -1;
+    }
+    if (n_use < 4)
+        torsio_err(cmd, "note: channels missing from the trace, panels left out: %s", missing);
+    if (time_range(cmd, t, &t0, &t1) != 0)
+        return -1;
+    if (!torsio_have_gnuplot()) {
+        torsio_err(cmd, "gnuplot is not installed (Debian: apt-get install gnuplot-nox; ./run "
+                        "demo installs it): no figure written");
         return -1;
     }
     char dat[4200], tmp[4200], esc[512], pesc[8600];
@@ -141,33 +215,87 @@ int sim_plot_trace(const char *cmd, const torsio_trace *t, const char *png, cons
     }
     char desc[8600];
     gp_escape(desc, sizeof desc, dat);
-    n += (size_t)snprintf(s + n, cap - n,
-                          "set terminal pngcairo size 1200,1400 font \",10\"\n"
-                          "set output \"%s\"\nset multiplot layout 4,1 title \"%s\"\n"
-                          "set grid\nset key top left\nset lmargin 10\n",
-                          pesc, esc);
+    int bad = 0;
+    n = page(cmd, s, cap, png, pesc, esc, 1200, 350 * n_use, n_use, &bad);
+    if (bad) {
+        free(s);
+        remove(dat);
+        return -1;
+    }
     n = shade(s, cap, n, t);
-    n = xrange(s, cap, n, t0, t1);
+    n += (size_t)snprintf(s + n, cap - n, "set xrange [%.5f:%.5f]\n", t0, t1);
     if (isfinite(t->antislip_detect_time))
         n += (size_t)snprintf(s + n, cap - n,
                               "set arrow 100 from %.5f, graph 0 to %.5f, graph 1 nohead lc rgb "
-                              "\"#208020\" dt 2\n",
-                              t->antislip_detect_time, t->antislip_detect_time);
-    n += (size_t)snprintf(
-        s + n, cap - n,
-        "set ylabel \"slip velocity [m/s]\"\n"
-        "plot \"%s\" u 1:2 w l lw 1.2 t \"left wheel\", \"\" u 1:3 w l lw 1.2 t \"right wheel\"\n"
-        "set ylabel \"axle torque [kN m]\"\n"
-        "plot \"%s\" u 1:4 w l lw 0.8 t \"M_S\", \"\" u 1:5 w l lw 1.5 t \"envelope of dynamic "
-        "M_S\"\n"
-        "set ylabel \"i1q [A]\"\n"
-        "plot \"%s\" u 1:6 w l lw 0.8 t \"i1q (measured)\", \"\" u 1:7 w l lw 1.2 t \"i1q*\"\n"
-        "set ylabel \"torque [kN m]\"\nset xlabel \"time [s]\"\n"
-        "plot \"%s\" u 1:8 w l lw 1.5 t \"command M*\", \"\" u 1:9 w l lw 0.8 t \"motor M_M\"\n"
-        "unset multiplot\n",
-        desc, desc, desc, desc);
-    char *dats[1] = {dat};
-    int rc = run(cmd, png, s, dats, 1);
+                              "\"%s\" dt 2 lw 1.5\n",
+                              t->antislip_detect_time, t->antislip_detect_time,
+                              TORSIO_COLOR_ANTISLIP);
+    /* The keys name the shading too: a line of each colour that draws nothing (NaN). */
+    const char *strips = t->n_labels
+                             ? ", NaN w l lw 8 lc rgb '" TORSIO_COLOR_SLIP
+                               "' t 'slip label', NaN w l lw 8 lc rgb '" TORSIO_COLOR_TORSION
+                               "' t 'torsion label'"
+                             : "";
+    const char *as = isfinite(t->antislip_detect_time)
+                         ? ", NaN w l dt 2 lw 1.5 lc rgb '" TORSIO_COLOR_ANTISLIP
+                           "' t 'anti-slip detection'"
+                         : "";
+    int last = 0;
+    for (int p = 0; p < 4; p++)
+        if (use[p])
+            last = p;
+    for (int p = 0; p < 4; p++) {
+        if (!use[p])
+            continue;
+        if (p == last)
+            n += (size_t)snprintf(s + n, cap - n, "set xlabel \"time [s]\"\n");
+        switch (p) {
+        case 0:
+            n += (size_t)snprintf(s + n, cap - n,
+                                  "set ylabel \"slip velocity [m/s]\"\n"
+                                  "plot \"%s\" u 1:2 w l lw 1.2 lc rgb '#444444' t \"left wheel\","
+                                  " \"\" u 1:3 w l lw 1.2 lc rgb '#e69f00' t \"right wheel\"%s%s\n",
+                                  desc, strips, as);
+            break;
+        case 1:
+            n += (size_t)snprintf(s + n, cap - n,
+                                  "set ylabel \"axle torque [kN m]\"\n"
+                                  "plot \"%s\" u 1:4 w l lw 0.8 lc rgb '#444444' t \"M_S\"%s%s%s\n",
+                                  desc,
+                                  torsio_trace_channel(t, "torsion_env")
+                                      ? ", \"\" u 1:5 w l lw 1.5 lc rgb '#e69f00' t \"envelope of "
+                                        "dynamic M_S\""
+                                      : "",
+                                  strips, as);
+            break;
+        case 2:
+            n += (size_t)snprintf(s + n, cap - n,
+                                  "set ylabel \"i1q [A]\"\n"
+                                  "plot \"%s\" u 1:6 w l lw 0.8 lc rgb '#444444' t \"i1q "
+                                  "(measured)\"%s%s%s\n",
+                                  desc,
+                                  torsio_trace_channel(t, "i1q_ref")
+                                      ? ", \"\" u 1:7 w l lw 1.2 lc rgb '#e69f00' t \"i1q*\""
+                                      : "",
+                                  strips, as);
+            break;
+        default:
+            n += (size_t)snprintf(s + n, cap - n,
+                                  "set ylabel \"torque [kN m]\"\n"
+                                  "plot \"%s\" u 1:8 w l lw 1.5 lc rgb '#e69f00' t \"command M*\","
+                                  " \"\" u 1:9 w l lw 0.8 lc rgb '#444444' t \"motor M_M\"%s%s\n",
+                                  desc, strips, as);
+        }
+    }
+    n += (size_t)snprintf(s + n, cap - n, "unset multiplot\n");
+    int rc = -1;
+    if (n < cap) {
+        char *dats[1] = {dat};
+        rc = run(cmd, png, s, dats, 1);
+    } else {
+        torsio_err(cmd, "figure script too long (too many labels)");
+        remove(dat);
+    }
     free(s);
     return rc;
 }
@@ -177,6 +305,41 @@ int sim_plot_family(const char *cmd, const torsio_trace *const *t, int n_tr, con
 {
     if (n_tr < 1 || n_tr > 16) {
         torsio_err(cmd, "a family needs 1 to 16 traces");
+        return -1;
+    }
+    static const struct {
+        const char *col, *label, *lw, *need;
+    } what[3] = {
+        {"10", "slip velocity (larger wheel) [m/s]", "1.2", "w_l"},
+        {"4", "axle torque [kN m]", "0.8", "M_S"},
+        {"6", "i1q (measured) [A]", "0.8", "i1q"},
+    };
+    int use[3], n_use = 0;
+    for (int p = 0; p < 3; p++) {
+        use[p] = 1;
+        for (int k = 0; k < n_tr; k++)
+            if (!torsio_trace_channel(t[k], what[p].need)) {
+                if (use[p])
+                    torsio_err(cmd, "note: trace %d has no channel %s: that panel is left out",
+                               k + 1, what[p].need);
+                use[p] = 0;
+            }
+        n_use += use[p];
+    }
+    if (n_use == 0) {
+        torsio_err(cmd, "the traces lack w_l, M_S and i1q: nothing to plot");
+        return -1;
+    }
+    double a = t0, b = t1;
+    for (int k = 0; k < n_tr; k++) {
+        a = t0;
+        b = t1;
+        if (time_range(cmd, t[k], &a, &b) != 0)
+            return -1;
+    }
+    if (!torsio_have_gnuplot()) {
+        torsio_err(cmd, "gnuplot is not installed (Debian: apt-get install gnuplot-nox; ./run "
+                        "demo installs it): no figure written");
         return -1;
     }
     char dat[16][4200], tmp[4200], esc[512], pesc[8600], desc[16][8600];
@@ -196,26 +359,27 @@ int sim_plot_family(const char *cmd, const torsio_trace *const *t, int n_tr, con
     gp_escape(pesc, sizeof pesc, tmp);
     size_t cap = 65536, n = 0;
     char *s = malloc(cap);
-    if (!s) {
+    int bad = !s;
+    if (s)
+        n = page(cmd, s, cap, png, pesc, esc, 1200, 370 * n_use, n_use, &bad);
+    if (bad) {
         for (int k = 0; k < n_tr; k++)
             remove(dat[k]);
+        free(s);
         return -1;
     }
-    n += (size_t)snprintf(s + n, cap - n,
-                          "set terminal pngcairo size 1200,1100 font \",10\"\n"
-                          "set output \"%s\"\nset multiplot layout 3,1 title \"%s\"\n"
-                          "set grid\nset key top left\nset lmargin 10\n",
-                          pesc, esc);
-    n = xrange(s, cap, n, t0, t1);
-    static const char *const what[3][3] = {
-        {"10", "slip velocity (larger wheel) [m/s]", "1.2"},
-        {"4", "axle torque [kN m]", "0.8"},
-        {"6", "i1q (measured) [A]", "0.8"},
-    };
+    if (isfinite(t0) || isfinite(t1))
+        n += (size_t)snprintf(s + n, cap - n, "set xrange [%.5f:%.5f]\n", a, b);
+    int last = 0;
+    for (int p = 0; p < 3; p++)
+        if (use[p])
+            last = p;
     for (int p = 0; p < 3; p++) {
-        if (p == 2)
+        if (!use[p])
+            continue;
+        if (p == last)
             n += (size_t)snprintf(s + n, cap - n, "set xlabel \"time [s]\"\n");
-        n += (size_t)snprintf(s + n, cap - n, "set ylabel \"%s\"\nplot ", what[p][1]);
+        n += (size_t)snprintf(s + n, cap - n, "set ylabel \"%s\"\nplot ", what[p].label);
         for (int k = 0; k < n_tr; k++) {
             char lab[64];
             if (isfinite(t[k]->level_after))
@@ -223,7 +387,7 @@ int sim_plot_family(const char *cmd, const torsio_trace *const *t, int n_tr, con
             else
                 snprintf(lab, sizeof lab, "trace %d", k + 1);
             n += (size_t)snprintf(s + n, cap - n, "%s\"%s\" u 1:%s w l lw %s t \"%s\"",
-                                  k ? ", " : "", desc[k], what[p][0], what[p][2], lab);
+                                  k ? ", " : "", desc[k], what[p].col, what[p].lw, lab);
         }
         n += (size_t)snprintf(s + n, cap - n, "\n");
     }
@@ -233,56 +397,84 @@ int sim_plot_family(const char *cmd, const torsio_trace *const *t, int n_tr, con
     return rc;
 }
 
-typedef struct fam_job {
+typedef struct fam_pool {
     const torsio_drive *d;
-    torsio_scenario sc;
-    torsio_sim_result *res;
-    int rc;
-    char msg[600];
-} fam_job;
+    const sim_family_run *runs;
+    uint64_t seed;
+    int n, next;
+    torsio_sim_result **res;
+    int *rc;
+    char (*msg)[600];
+    pthread_mutex_t lock;
+    torsio_progress *bar;
+} fam_pool;
 
 static void *fam_worker(void *arg)
 {
-    fam_job *j = arg;
-    j->rc = torsio_sim_run(j->d, &j->sc, &j->res, j->msg, sizeof j->msg);
-    return NULL;
+    fam_pool *p = arg;
+    for (;;) {
+        pthread_mutex_lock(&p->lock);
+        int k = p->next < p->n ? p->next++ : -1;
+        pthread_mutex_unlock(&p->lock);
+        if (k < 0)
+            return NULL;
+        torsio_scenario sc;
+        torsio_scenario_default(&sc);
+        torsio_scenario_set_drop_level(&sc, p->runs[k].level);
+        sc.seed = p->seed;
+        if (p->runs[k].fast)
+            torsio_scenario_fast_antislip(&sc);
+        p->rc[k] = torsio_sim_run(p->d, &sc, &p->res[k], p->msg[k], sizeof p->msg[k]);
+        torsio_progress_add(p->bar, 1.0);
+    }
 }
 
-int sim_run_family(const char *cmd, const torsio_drive *d, uint64_t seed, const double *levels,
-                   int n, int fast, torsio_sim_result **res)
+int sim_run_family(const char *cmd, const torsio_drive *d, uint64_t seed,
+                   const sim_family_run *runs, int n, int jobs, int quiet, torsio_sim_result **res)
 {
-    fam_job *jobs = calloc((size_t)n, sizeof *jobs);
-    pthread_t *th = calloc((size_t)n, sizeof *th);
-    int *started = calloc((size_t)n, sizeof *started);
-    if (!jobs || !th || !started) {
-        free(jobs);
+    if (jobs < 1)
+        jobs = 1;
+    if (jobs > n)
+        jobs = n;
+    fam_pool p = {.d = d, .runs = runs, .seed = seed, .n = n, .res = res};
+    p.rc = calloc((size_t)n, sizeof *p.rc);
+    p.msg = calloc((size_t)n, sizeof *p.msg);
+    pthread_t *th = calloc((size_t)jobs, sizeof *th);
+    int *started = calloc((size_t)jobs, sizeof *started);
+    if (!p.rc || !p.msg || !th || !started) {
+        free(p.rc);
+        free(p.msg);
         free(th);
         free(started);
         torsio_err(cmd, "out of memory");
         return -1;
     }
-    for (int k = 0; k < n; k++) {
-        jobs[k].d = d;
-        torsio_scenario_default(&jobs[k].sc);
-        torsio_scenario_set_drop_level(&jobs[k].sc, levels[k]);
-        jobs[k].sc.seed = seed;
-        if (fast)
-            torsio_scenario_fast_antislip(&jobs[k].sc);
-        started[k] = pthread_create(&th[k], NULL, fam_worker, &jobs[k]) == 0;
-        if (!started[k])
-            fam_worker(&jobs[k]);
+    for (int k = 0; k < n; k++)
+        res[k] = NULL;
+    torsio_progress bar;
+    torsio_progress_start(&bar, stderr, cmd, "runs", n, quiet);
+    p.bar = &bar;
+    pthread_mutex_init(&p.lock, NULL);
+    int any = 0;
+    for (int k = 0; k < jobs; k++) {
+        started[k] = pthread_create(&th[k], NULL, fam_worker, &p) == 0;
+        any |= started[k];
     }
-    int rc = 0;
-    for (int k = 0; k < n; k++) {
+    if (!any) /* no thread could start: run them here */
+        fam_worker(&p);
+    for (int k = 0; k < jobs; k++)
         if (started[k])
             pthread_join(th[k], NULL);
-        res[k] = jobs[k].res;
-        if (jobs[k].rc != 0 && rc == 0) {
-            torsio_err(cmd, "Level %.2f: %s", levels[k], jobs[k].msg);
+    pthread_mutex_destroy(&p.lock);
+    torsio_progress_end(&bar);
+    int rc = 0;
+    for (int k = 0; k < n; k++)
+        if (p.rc[k] != 0 && rc == 0) {
+            torsio_err(cmd, "Level %.2f: %s", runs[k].level, p.msg[k]);
             rc = -1;
         }
-    }
-    free(jobs);
+    free(p.rc);
+    free(p.msg);
     free(th);
     free(started);
     return rc;

@@ -20,9 +20,16 @@ int sim_plot_family(const char *cmd, const torsio_trace *const *t, int n, const 
 void sim_trace_view(const torsio_sim_result *r, torsio_trace *t, char (*names)[32],
                     char (*units)[16], float **data);
 
-/* Simulate the seed scenario for n Levels (in parallel threads), optionally with the fast
- * protection. res[k] receive new results (NULL on failure). Returns 0, or -1 after printing the
- * first failure naming cmd. */
-int sim_run_family(const char *cmd, const torsio_drive *d, uint64_t seed, const double *levels,
-                   int n, int fast, torsio_sim_result **res);
+/* One run of a family: the seed scenario at a Level, with the slow or the fast protection. */
+typedef struct sim_family_run {
+    double level;
+    int fast;
+} sim_family_run;
+
+/* Simulate the seed scenario for n runs on at most jobs threads at once (jobs >= 1), with a
+ * progress bar on a terminal (progress.h; silent if quiet). res[k] receive new results (NULL on
+ * failure). The results do not depend on jobs. Returns 0, or -1 after printing the first failure
+ * naming cmd. */
+int sim_run_family(const char *cmd, const torsio_drive *d, uint64_t seed,
+                   const sim_family_run *runs, int n, int jobs, int quiet, torsio_sim_result **res);
 #endif

@@ -2,6 +2,7 @@
  * subcommand lives next to it in cli/ (cmd_*.c), above the libraries it calls. */
 #include "commands.h"
 #include "torsio/drive.h"
+#include "util.h"
 
 #include <stdio.h>
 #include <string.h>
@@ -28,28 +29,56 @@ static void usage(FILE *f)
             "locomotive from the traction motor current i1q.\n\ncommands:\n");
     for (size_t k = 0; k < NCMDS; k++)
         fprintf(f, "  %-8s %s\n", cmds[k].name, cmds[k].what);
-    fprintf(f, "\noptions:\n  --help     this text\n  --version  print the version\n");
+    fprintf(f, "\noptions:\n  --help     this text (torsio help COMMAND: a command's own help)\n"
+               "  --version  print the version\n\n"
+               "exit status: 0 done, 1 the work failed (bad input file, unwritable output, solver\n"
+               "failure), 2 usage error (unknown option, missing or malformed value).\n");
 }
 
 int main(int argc, char **argv)
 {
     if (argc < 2) {
         usage(stderr);
-        return 2;
+        return TORSIO_EXIT_USAGE;
     }
     const char *c = argv[1];
-    if (strcmp(c, "--help") == 0 || strcmp(c, "-h") == 0 || strcmp(c, "help") == 0) {
+    if (strcmp(c, "--help") == 0 || strcmp(c, "-h") == 0) {
         usage(stdout);
-        return 0;
+        return TORSIO_EXIT_OK;
     }
-    if (strcmp(c, "--version") == 0) {
+    if (strcmp(c, "--version") == 0 || strcmp(c, "-V") == 0) {
         printf("torsio %s\n", TORSIO_VERSION_STRING);
-        return 0;
+        return TORSIO_EXIT_OK;
     }
+    if (strcmp(c, "help") == 0) { /* torsio help [command] */
+        if (argc < 3) {
+            usage(stdout);
+            return TORSIO_EXIT_OK;
+        }
+        c = argv[2];
+        for (size_t k = 0; k < NCMDS; k++)
+            if (strcmp(c, cmds[k].name) == 0) {
+                char *hargv[3] = {argv[2], "--help", NULL};
+                return cmds[k].fn(2, hargv);
+            }
+    } else {
+        for (size_t k = 0; k < NCMDS; k++)
+            if (strcmp(c, cmds[k].name) == 0)
+                return cmds[k].fn(argc - 1, argv + 1);
+    }
+    const char *names[NCMDS];
     for (size_t k = 0; k < NCMDS; k++)
-        if (strcmp(c, cmds[k].name) == 0)
-            return cmds[k].fn(argc - 1, argv + 1);
-    fprintf(stderr, "torsio: unknown command '%s'\n\n", c);
+        names[k] = cmds[k].name;
+    const char *best = c[0] == '-' ? NULL : torsio_suggest(c, names, NCMDS);
+    if (c[0] == '-')
+        fprintf(stderr,
+                "torsio: unknown option '%s' (options before a command: --help, "
+                "--version)\n\n",
+                c);
+    else if (best)
+        fprintf(stderr, "torsio: unknown command '%s' (did you mean '%s'?)\n\n", c, best);
+    else
+        fprintf(stderr, "torsio: unknown command '%s'\n\n", c);
     usage(stderr);
-    return 2;
+    return TORSIO_EXIT_USAGE;
 }

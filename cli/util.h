@@ -1,12 +1,61 @@
-/* Helpers shared by the torsio subcommands: error messages, number parsing with range checks,
- * running gnuplot, and output files that appear whole or not at all. */
+/* Helpers shared by the torsio subcommands: error messages, option parsing (getopt_long with
+ * "did you mean"), number parsing with range checks, the -j option, checks of output paths
+ * before any work, running gnuplot, and output files that appear whole or not at all.
+ *
+ * Exit status of every subcommand: 0 the work was done, 1 the work failed (bad input file, solver
+ * failure, unwritable output), 2 usage (unknown option, missing or malformed option value). */
 #ifndef TORSIO_CLI_UTIL_H
 #define TORSIO_CLI_UTIL_H
 
+#include <getopt.h>
+#include <stddef.h>
 #include <stdio.h>
 
 /* Print "torsio <cmd>: message" to stderr. */
 void torsio_err(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* Exit statuses (see above). */
+#define TORSIO_EXIT_OK    0
+#define TORSIO_EXIT_FAIL  1
+#define TORSIO_EXIT_USAGE 2
+
+/* Optimal-string-alignment edit distance between a and b (insertions, deletions, substitutions
+ * and transpositions of neighbours each cost 1), for "did you mean". Strings longer than 63
+ * characters count as far from everything (returns 1000). */
+int torsio_edit_distance(const char *a, const char *b);
+
+/* The candidate closest to word, or NULL when none is close: within 1 edit for words up to 4
+ * characters, 2 up to 8, 3 beyond, and less than the word's length (a one-letter word matches
+ * nothing). A candidate that starts with the word also counts as close. Ties: the first. */
+const char *torsio_suggest(const char *word, const char *const *candidates, size_t n);
+
+/* getopt_long over a subcommand's argv (argv[0] is the subcommand's name) with its options
+ * permuted (positional arguments anywhere, "--" ends the options, --opt=value and --opt value,
+ * unambiguous prefixes of long options). Call with *state = 0 the first time (it resets getopt);
+ * returns the option's value as getopt_long does, -1 after the last option (optind then indexes
+ * the first positional argument; getopt_long has moved them to the end), or '?' after printing
+ * a message naming cmd: "unknown option '--levl' (did you mean '--level'?)", "option '--level'
+ * needs a value", "option '--traces' takes no value"; the caller then exits with status 2.
+ * shortopts as for getopt_long, without a leading ':' or '+'. */
+int torsio_getopt(const char *cmd, int *state, int argc, char **argv, const char *shortopts,
+                  const struct option *longopts);
+
+/* The number of online processors (at least 1): the default of -j. */
+int torsio_ncpu(void);
+/* Parse the value of -j / --jobs: a whole number in [1, 1024]. 0 or -1 with a message. */
+int torsio_parse_jobs(const char *cmd, const char *s, int *jobs);
+
+/* Check, before any work, that each output can be written: its folder exists and is writable,
+ * it is not a folder itself, and it is neither the same file as one of the inputs (same st_dev
+ * and st_ino) nor the same path (after resolving the folders). Inputs that are NULL, "-" or do
+ * not exist are skipped; so are NULL outputs. Returns 0, or -1 after printing one message that
+ * names cmd, the path and the reason. */
+int torsio_check_outputs(const char *cmd, const char *const *outs, size_t n_out,
+                         const char *const *ins, size_t n_in);
+
+/* 1 if path names an existing regular file or folder (so "default" and "worn" drive names that
+ * are not files are not inputs). */
+int torsio_path_exists(const char *path);
 
 /* Parse a finite double from the whole string; 0 on success, -1 (with a message naming opt)
  * on failure. */
@@ -28,8 +77,28 @@ void torsio_out_abort(torsio_outfile *o);
 /* Temporary path next to path, for writers (libsndfile) that open files themselves. */
 void torsio_tmp_name(const char *path, char *tmp, size_t len);
 
-/* Run gnuplot on a script (text); the script's "set output" names the PNG. Returns 0 if gnuplot
- * ran and exited 0, else -1 with a message. */
+/* Figures. One colour scheme in every figure of the program: slip red, torsion blue (shaded
+ * labels, flags, the wheelset mode), everything else in neutral greys/greens. */
+#define TORSIO_COLOR_SLIP     "#d62728"
+#define TORSIO_COLOR_TORSION  "#1f5fbf"
+#define TORSIO_COLOR_ANTISLIP "#2ca02c"
+
+/* The gnuplot terminal for a figure path, chosen by its extension: .png (pngcairo), .svg, .pdf
+ * (pdfcairo; size in inches at 100 px per inch). width/height in pixels. Returns 0 and the
+ * "set terminal ..." line in buf, or -1 after a message naming cmd if the extension is none of
+ * those. */
+int torsio_plot_terminal(const char *cmd, const char *path, int width, int height, char *buf,
+                         size_t len);
+/* 1 if path ends in .png, .svg or .pdf. */
+int torsio_plot_ext_ok(const char *path);
+
+/* 1 if an executable gnuplot is on PATH. */
+int torsio_have_gnuplot(void);
+
+/* Run gnuplot on a script (text); the script's "set output" names the figure. gnuplot's own
+ * output is captured, not shown: on failure one message says why (gnuplot not installed, or
+ * gnuplot's first error line, quoted, as the detail). Returns 0 if gnuplot ran and exited 0,
+ * else -1 with a message. */
 int torsio_gnuplot(const char *cmd, const char *script);
 
 /* 1 if the name ends with the suffix (case-insensitive). */
