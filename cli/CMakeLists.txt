@@ -8,10 +8,10 @@ target_include_directories(torsio_cliutil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 torsio_strict(torsio_cliutil)
 
 file(GLOB TORSIO_CLI_CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.c
-     ${CMAKE_CURRENT_SOURCE_DIR}/recording*.c ${CMAKE_CURRENT_SOURCE_DIR}/phases*.c
+     ${CMAKE_CURRENT_SOURCE_DIR}/phases*.c
      ${CMAKE_CURRENT_SOURCE_DIR}/plot.c ${CMAKE_CURRENT_SOURCE_DIR}/demo_detect.c)
 add_library(torsio_cli_cmds STATIC ${TORSIO_CLI_CMD_SOURCES})
-target_link_libraries(torsio_cli_cmds PUBLIC torsio_sim torsio_detect torsio_cliutil
+target_link_libraries(torsio_cli_cmds PUBLIC torsio_sim torsio_detect torsio_trace torsio_cliutil
                                              PkgConfig::SNDFILE PkgConfig::CJSON Threads::Threads m)
 torsio_strict(torsio_cli_cmds)
 
