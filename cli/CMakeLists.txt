@@ -9,7 +9,8 @@ torsio_strict(torsio_cliutil)
 
 file(GLOB TORSIO_CLI_CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.c
      ${CMAKE_CURRENT_SOURCE_DIR}/phases*.c
-     ${CMAKE_CURRENT_SOURCE_DIR}/plot.c ${CMAKE_CURRENT_SOURCE_DIR}/demo_detect.c)
+     ${CMAKE_CURRENT_SOURCE_DIR}/plot.c ${CMAKE_CURRENT_SOURCE_DIR}/demo_detect.c
+     ${CMAKE_CURRENT_SOURCE_DIR}/sanity.c)
 add_library(torsio_cli_cmds STATIC ${TORSIO_CLI_CMD_SOURCES})
 target_link_libraries(torsio_cli_cmds PUBLIC torsio_sim torsio_detect torsio_trace torsio_cliutil
                                              PkgConfig::SNDFILE PkgConfig::CJSON Threads::Threads m)

@@ -7,6 +7,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "commands.h"
 #include "phases.h"
+#include "sanity.h"
 #include "torsio/detect.h"
 #include "torsio/recording.h"
 #include "util.h"
@@ -722,7 +723,7 @@ int torsio_cmd_detect(int argc, char **argv)
     torsio_event ev[EV_CAP];
     int64_t pos = 0;
     for (;;) {
-        long n = torsio_rec_read(rec, buf, block, msg, sizeof msg);
+        long n = torsio_sanity_read(CMD, rec, nphase ? -1 : ci_q, buf, block, msg, sizeof msg);
         if (n < 0) {
             torsio_err(CMD, "%s", msg);
             goto done;

@@ -98,7 +98,7 @@ int torsio_cmd_plot(int argc, char **argv)
         in[n_in++] = argv[k];
     }
     if (!out) {
-        torsio_err(CMD, "no output file (-o fig.png, .svg or .pdf; see torsio plot --help)");
+        torsio_err(CMD, "no output file (-o fig.png, .svg or .pdf; usage: torsio plot --help)");
         return TORSIO_EXIT_USAGE;
     }
     if (!torsio_plot_ext_ok(out)) {

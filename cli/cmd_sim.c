@@ -241,7 +241,7 @@ int torsio_cmd_sim(int argc, char **argv)
         scen = argv[k];
     }
     if (!out && !print) {
-        torsio_err(CMD, "no output file (-o out.flac or -o out.wav; see torsio sim --help)");
+        torsio_err(CMD, "no output file (-o out.flac or -o out.wav; usage: torsio sim --help)");
         return TORSIO_EXIT_USAGE;
     }
     if (out && !torsio_has_suffix(out, ".flac") && !torsio_has_suffix(out, ".wav")) {

@@ -244,10 +244,10 @@ static void option_suggestion(const char *cmd, const char *arg, const struct opt
     const char *best = word[0] == '-' ? torsio_suggest(word, names, n) : NULL;
     (void)shortopts;
     if (best)
-        torsio_err(cmd, "unknown option '%s' (did you mean '%s'? see torsio %s --help)", word, best,
-                   cmd);
+        torsio_err(cmd, "unknown option '%s' (did you mean '%s'? usage: torsio %s --help)", word,
+                   best, cmd);
     else
-        torsio_err(cmd, "unknown option '%s' (see torsio %s --help)", word, cmd);
+        torsio_err(cmd, "unknown option '%s' (usage: torsio %s --help)", word, cmd);
 }
 
 int torsio_getopt(const char *cmd, int *state, int argc, char **argv, const char *shortopts,
@@ -269,9 +269,9 @@ int torsio_getopt(const char *cmd, int *state, int argc, char **argv, const char
     const char *arg = optind > prev && optind - 1 < argc ? argv[optind - 1] : argv[prev];
     if (c == ':') {
         if (optopt && !(arg[0] == '-' && arg[1] == '-'))
-            torsio_err(cmd, "option '-%c' needs a value (see torsio %s --help)", optopt, cmd);
+            torsio_err(cmd, "option '-%c' needs a value (usage: torsio %s --help)", optopt, cmd);
         else
-            torsio_err(cmd, "option '%s' needs a value (see torsio %s --help)", arg, cmd);
+            torsio_err(cmd, "option '%s' needs a value (usage: torsio %s --help)", arg, cmd);
         return '?';
     }
     if (arg[0] == '-' && arg[1] == '-') {
@@ -291,19 +291,20 @@ int torsio_getopt(const char *cmd, int *state, int argc, char **argv, const char
                 matches++;
             }
         if (matches == 1 && eq && hit->has_arg == no_argument) {
-            torsio_err(cmd, "option '--%s' takes no value (see torsio %s --help)", hit->name, cmd);
+            torsio_err(cmd, "option '--%s' takes no value (usage: torsio %s --help)", hit->name,
+                       cmd);
             return '?';
         }
         if (matches > 1) {
-            torsio_err(cmd, "option '%.*s' is ambiguous (see torsio %s --help)", (int)len + 2, arg,
-                       cmd);
+            torsio_err(cmd, "option '%.*s' is ambiguous (usage: torsio %s --help)", (int)len + 2,
+                       arg, cmd);
             return '?';
         }
         option_suggestion(cmd, arg, longopts, shortopts);
         return '?';
     }
     char word[3] = {'-', (char)(optopt ? optopt : '?'), '\0'};
-    torsio_err(cmd, "unknown option '%s' (see torsio %s --help)", word, cmd);
+    torsio_err(cmd, "unknown option '%s' (usage: torsio %s --help)", word, cmd);
     return '?';
 }
 

@@ -23,3 +23,10 @@ add_test(NAME cli_layering COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
 # ./run: --help, usage errors, package lists of demo and test, build folders, CI's commands.
 add_test(NAME cli_run_script COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
                                      -P ${CMAKE_CURRENT_SOURCE_DIR}/run_script.cmake)
+
+# Input sanity warnings (cli/sanity.c): unit rules and `torsio detect` warning with exit 0.
+torsio_test(cli_sanity SOURCES sanity_test.c ${CLI_DIR}/sanity.c
+            LIBS torsio_cliutil torsio_sim torsio_trace PkgConfig::SNDFILE m TIMEOUT 120)
+target_include_directories(cli_sanity PRIVATE ${CLI_DIR})
+target_compile_definitions(cli_sanity PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
+add_dependencies(cli_sanity torsio)
