@@ -452,6 +452,8 @@ int torsio_cmd_modes(int argc, char **argv)
     }
     if (have_creep)
         op.damping_given = 0;
+    if (torsio_check_not_dir(CMD, "drive", drive_path))
+        return TORSIO_EXIT_FAIL;
     torsio_drive d;
     char msg[512];
     int rc = torsio_drive_load(drive_path ? drive_path : "default", &d, msg, sizeof msg);

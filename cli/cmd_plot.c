@@ -116,6 +116,11 @@ int torsio_cmd_plot(int argc, char **argv)
     if (drive_path && n_in > 0)
         torsio_err(CMD, "note: --drive only applies to --family simulations; the traces are "
                         "drawn as recorded");
+    for (int k = 0; k < n_in; k++)
+        if (torsio_check_not_dir(CMD, "trace", in[k]) != 0)
+            return TORSIO_EXIT_FAIL;
+    if (torsio_check_not_dir(CMD, "drive", drive_path))
+        return TORSIO_EXIT_FAIL;
     {
         /* Before any work: the figure is writable and is neither a trace nor a sidecar given. */
         const char *ins[2 * MAX_TR + 1];

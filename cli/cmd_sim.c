@@ -248,6 +248,9 @@ int torsio_cmd_sim(int argc, char **argv)
         torsio_err(CMD, "-o %s: the output must end in .flac or .wav", out);
         return TORSIO_EXIT_USAGE;
     }
+    if (torsio_check_not_dir(CMD, "scenario", scen) || torsio_check_not_dir(CMD, "--from", from) ||
+        torsio_check_not_dir(CMD, "drive", drive_path))
+        return TORSIO_EXIT_FAIL;
     if (out) {
         /* Before any work: the trace, its sidecar and aux parts are writable and none of them
          * is an input (sim run1.json -o run1.flac would replace run1.json by the sidecar). */

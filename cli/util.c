@@ -331,6 +331,16 @@ int torsio_path_exists(const char *path)
     return path && stat(path, &st) == 0;
 }
 
+int torsio_check_not_dir(const char *cmd, const char *what, const char *path)
+{
+    struct stat st;
+    if (path && stat(path, &st) == 0 && S_ISDIR(st.st_mode)) {
+        torsio_err(cmd, "%s%s%s: is a folder, not a file", what ? what : "", what ? " " : "", path);
+        return -1;
+    }
+    return 0;
+}
+
 /* The folder of path ("." if none) and its last component. */
 static void split_path(const char *path, char *dir, size_t dlen, const char **base)
 {

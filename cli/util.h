@@ -53,6 +53,10 @@ int torsio_parse_jobs(const char *cmd, const char *s, int *jobs);
 int torsio_check_outputs(const char *cmd, const char *const *outs, size_t n_out,
                          const char *const *ins, size_t n_in);
 
+/* An input given by the user is a file, not a folder: -1 after "torsio cmd: what PATH: is a folder,
+ * not a file" if it is a folder, else 0 (a missing file is left to the reader, which names it). */
+int torsio_check_not_dir(const char *cmd, const char *what, const char *path);
+
 /* 1 if path names an existing regular file or folder (so "default" and "worn" drive names that
  * are not files are not inputs). */
 int torsio_path_exists(const char *path);

@@ -30,3 +30,19 @@ torsio_test(cli_sanity SOURCES sanity_test.c ${CLI_DIR}/sanity.c
 target_include_directories(cli_sanity PRIVATE ${CLI_DIR})
 target_compile_definitions(cli_sanity PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
 add_dependencies(cli_sanity torsio)
+
+# Malformed input across every command: exit status, message fragment, no file created or lost.
+torsio_test(cli_bad_input SOURCES bad_input.c LIBS m TIMEOUT 300)
+target_compile_definitions(cli_bad_input PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
+add_dependencies(cli_bad_input torsio)
+
+# The progress bar: silent off a terminal, rate and ETA on a pseudo-terminal.
+torsio_test(cli_progress SOURCES progress_test.c LIBS torsio_cliutil TIMEOUT 60)
+target_include_directories(cli_progress PRIVATE ${CLI_DIR})
+
+# Conventions of the command line; sim --from reproducing a trace; -j not changing results.
+foreach(t options sim_from jobs)
+  torsio_test(cli_${t} SOURCES ${t}_test.c LIBS m TIMEOUT 300)
+  target_compile_definitions(cli_${t} PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
+  add_dependencies(cli_${t} torsio)
+endforeach()
