@@ -18,9 +18,9 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: torsio sim [scenario.json | --from trace.json] [--drive d.json|default|worn]\n"
-            "                  [--level L]\n"
-            "                  [--seed N] [--duration S] [--fast-antislip] [--no-antislip]\n"
-            "                  [--channels a,b,...] [--print-scenario] -o out.flac|out.wav\n\n"
+            "                  [--level L] [--seed N] [--duration S] [--fast-antislip]\n"
+            "                  [--no-antislip] [--channels a,b,...] [--print-scenario]\n"
+            "                  -o out.flac|out.wav\n\n"
             "Simulates the drive chain of MODEL.md (CVODE) under a scenario and writes the trace:\n"
             "measured currents, encoder speed and ground-truth channels at the sample rate, with\n"
             "a sidecar out.json (channels, scales, scenario, drive, labels, anti-slip detection).\n"
