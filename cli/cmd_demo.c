@@ -5,11 +5,13 @@
 #include "commands.h"
 #include "demo_detect.h"
 #include "plot.h"
+#include "progress.h"
 #include "torsio/sim.h"
 #include "util.h"
 
 #include <errno.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -76,6 +78,68 @@ static int free_transfer(const torsio_drive *d, double tau, int ff, double *iq, 
     *id = r->truth.id_per_axle;
     torsio_sim_result_free(r);
     return 0;
+}
+
+/* The figures, drawn by up to jobs gnuplot processes at once (they dominate the demo's time). */
+#define NFIG 6
+
+typedef struct fig_job {
+    int family, k; /* the Level family (traces 0..4), or trace k alone */
+    const char *name, *title;
+    double t0, t1;
+    const torsio_trace *const *tp;
+    char path[4200];
+    int rc;
+} fig_job;
+
+typedef struct fig_pool {
+    fig_job *figs;
+    int next;
+    pthread_mutex_t lock;
+    torsio_progress *bar;
+} fig_pool;
+
+static void *fig_worker(void *arg)
+{
+    fig_pool *p = arg;
+    for (;;) {
+        pthread_mutex_lock(&p->lock);
+        int j = p->next < NFIG ? p->next++ : -1;
+        pthread_mutex_unlock(&p->lock);
+        if (j < 0)
+            return NULL;
+        fig_job *f = &p->figs[j];
+        f->rc = f->family ? sim_plot_family(CMD, f->tp, 5, f->path, f->title, f->t0, f->t1)
+                          : sim_plot_trace(CMD, f->tp[f->k], f->path, f->title, f->t0, f->t1);
+        torsio_progress_add(p->bar, 1.0);
+    }
+}
+
+static int draw_figures(fig_job *figs, int jobs, int quiet)
+{
+    torsio_progress bar;
+    torsio_progress_start(&bar, stderr, "demo figures", "figures", NFIG, quiet);
+    fig_pool p = {.figs = figs, .bar = &bar};
+    pthread_mutex_init(&p.lock, NULL);
+    pthread_t th[NFIG];
+    int started[NFIG] = {0}, any = 0;
+    if (jobs > NFIG)
+        jobs = NFIG;
+    for (int k = 0; k < jobs; k++) {
+        started[k] = pthread_create(&th[k], NULL, fig_worker, &p) == 0;
+        any |= started[k];
+    }
+    if (!any)
+        fig_worker(&p);
+    for (int k = 0; k < jobs; k++)
+        if (started[k])
+            pthread_join(th[k], NULL);
+    pthread_mutex_destroy(&p.lock);
+    torsio_progress_end(&bar);
+    int rc = 0;
+    for (int j = 0; j < NFIG; j++)
+        rc |= figs[j].rc != 0;
+    return rc ? -1 : 0;
 }
 
 int torsio_cmd_demo(int argc, char **argv)
@@ -265,38 +329,36 @@ int torsio_cmd_demo(int argc, char **argv)
             sim_trace_view(res[k], &views[k], names[k], units[k], data[k]);
             tp[k] = &views[k];
         }
-        char path[4200];
-        snprintf(path, sizeof path, "%s/family.png", dir);
         double td = res[3]->truth.t_drop;
-        if (sim_plot_family(CMD, tp, 5, path,
-                            "Seed scenario, slow anti-slip protection: Levels 1 .. 0", NAN,
-                            NAN) != 0)
-            rc = 1;
-        else
-            printf("wrote %s\n", path);
-        snprintf(path, sizeof path, "%s/family_zoom.png", dir);
-        if (!rc && sim_plot_family(CMD, tp, 5, path,
-                                   "Seed scenario around the Level drop (seed Figs. 11, 14)",
-                                   td - 0.5, td + 2.5) != 0)
-            rc = 1;
-        else if (!rc)
-            printf("wrote %s\n", path);
-        static const struct {
-            int k;
-            const char *name, *title;
-        } one[] = {
-            {3, "level_0.25.png", "Level 1 -> 0.25 at 10 s, slow protection"},
-            {4, "level_0.png", "Level 1 -> 0 at 10 s, slow protection"},
-            {5, "fast_0.25.png", "Level 1 -> 0.25 at 10 s, fast protection"},
-            {6, "fast_0.png", "Level 1 -> 0 at 10 s, fast protection"},
+        fig_job figs[NFIG] = {
+            {.family = 1,
+             .title = "Seed scenario, slow anti-slip protection: Levels 1 .. 0",
+             .name = "family.png",
+             .t0 = NAN,
+             .t1 = NAN},
+            {.family = 1,
+             .title = "Seed scenario around the Level drop (seed Figs. 11, 14)",
+             .name = "family_zoom.png",
+             .t0 = td - 0.5,
+             .t1 = td + 2.5},
+            {.k = 3, .name = "level_0.25.png", .title = "Level 1 -> 0.25 at 10 s, slow protection"},
+            {.k = 4, .name = "level_0.png", .title = "Level 1 -> 0 at 10 s, slow protection"},
+            {.k = 5, .name = "fast_0.25.png", .title = "Level 1 -> 0.25 at 10 s, fast protection"},
+            {.k = 6, .name = "fast_0.png", .title = "Level 1 -> 0 at 10 s, fast protection"},
         };
-        for (size_t j = 0; j < sizeof one / sizeof one[0] && !rc; j++) {
-            snprintf(path, sizeof path, "%s/%s", dir, one[j].name);
-            if (sim_plot_trace(CMD, tp[one[j].k], path, one[j].title, NAN, NAN) != 0)
-                rc = 1;
-            else
-                printf("wrote %s\n", path);
+        for (int j = 0; j < NFIG; j++) {
+            snprintf(figs[j].path, sizeof figs[j].path, "%s/%s", dir, figs[j].name);
+            figs[j].tp = tp;
+            if (!figs[j].family) {
+                figs[j].t0 = NAN;
+                figs[j].t1 = NAN;
+            }
         }
+        if (draw_figures(figs, jobs, quiet) != 0)
+            rc = 1;
+        for (int j = 0; j < NFIG; j++)
+            if (figs[j].rc == 0)
+                printf("wrote %s\n", figs[j].path);
     }
     for (int k = 0; k < NRUN; k++)
         torsio_sim_result_free(res[k]);

@@ -386,8 +386,12 @@ int sim_plot_family(const char *cmd, const torsio_trace *const *t, int n_tr, con
                 snprintf(lab, sizeof lab, "Level %.2f", t[k]->level_after);
             else
                 snprintf(lab, sizeof lab, "trace %d", k + 1);
-            n += (size_t)snprintf(s + n, cap - n, "%s\"%s\" u 1:%s w l lw %s t \"%s\"",
-                                  k ? ", " : "", desc[k], what[p].col, what[p].lw, lab);
+            /* Line colours of a family: distinct, dark enough on white, and none of the
+             * colours that mean slip, torsion or the protection in the other figures. */
+            static const char *const pal[8] = {"#000000", "#e69f00", "#9467bd", "#8c564b",
+                                               "#17becf", "#7f7f7f", "#bcbd22", "#e377c2"};
+            n += (size_t)snprintf(s + n, cap - n, "%s\"%s\" u 1:%s w l lw %s lc rgb '%s' t \"%s\"",
+                                  k ? ", " : "", desc[k], what[p].col, what[p].lw, pal[k % 8], lab);
         }
         n += (size_t)snprintf(s + n, cap - n, "\n");
     }
