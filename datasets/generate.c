@@ -183,7 +183,7 @@ static void add_params(cJSON *e, const torsio_ds_item *it)
 static cJSON *file_list(const char *dir, const char *stem, char *msg, size_t len)
 {
     char side[4300], path[4300], *text = NULL;
-    snprintf(side, sizeof side, "%.4000s/%s.json", dir, stem);
+    snprintf(side, sizeof side, "%.4000s/%s.flac.json", dir, stem); /* torsio_trace_sidecar_path */
     if (ds_read_text(side, &text, NULL) != 0) {
         ds_msg(msg, len, "%s: %s", side, strerror(errno));
         return NULL;
@@ -205,7 +205,7 @@ static cJSON *file_list(const char *dir, const char *stem, char *msg, size_t len
         if (cJSON_IsString(f))
             snprintf(rel[n++], sizeof rel[0], "%.*s%.150s", (int)dirlen, stem, f->valuestring);
     }
-    snprintf(rel[n++], sizeof rel[0], "%s.json", stem);
+    snprintf(rel[n++], sizeof rel[0], "%s.flac.json", stem);
     cJSON_Delete(sc);
     cJSON *arr = cJSON_CreateArray();
     for (int k = 0; k < n && arr; k++) {
