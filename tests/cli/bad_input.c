@@ -195,10 +195,10 @@ static const bad_case cases[] = {
     {NULL, "sim --from trunc.json -o a.flac", 1, "not valid JSON"},
     {NULL, "sim --from badside.json -o a.flac", 1, "bogus_key"},
     /* sim: outputs */
-    {NULL, "sim ok.json -o ok.flac", 1, "the input ok.json would be overwritten"},
-    {NULL, "sim ok.json -o ./sub/../ok.wav", 1, "ok.json would be overwritten"},
+    {NULL, "sim ok.flac.json -o ok.flac", 1, "the input ok.flac.json would be overwritten"},
+    {NULL, "sim ok.wav.json -o ./sub/../ok.wav", 1, "ok.wav.json would be overwritten"},
     {NULL, "sim ok.json -o link.flac", 1, "ok.json would be overwritten"},
-    {NULL, "sim --drive drive.json -o drive.flac", 1, "drive.json would be overwritten"},
+    {NULL, "sim --drive drive.flac.json -o drive.flac", 1, "drive.flac.json would be overwritten"},
     {NULL, "sim ok.json -o nodir/a.flac", 1, "cannot write into folder nodir"},
     {NULL, "sim ok.json -o dir.flac", 1, "dir.flac: is a folder"},
     /* drives */
@@ -230,7 +230,7 @@ static const bad_case cases[] = {
     {NULL, "plot adir -o fig.png", 1, "adir: is a folder"},
     {NULL, "plot --family -j 0 -o fig.png", 2, "-j"},
     {NULL, "plot --family -j abc -o fig.png", 2, "-j"},
-    {NULL, "plot cut.wav -o fig.png", 1, "cut.json: cannot read the sidecar"},
+    {NULL, "plot cut.wav -o fig.png", 1, "cut.wav.json: No such file"},
     {NULL, "plot trace.wav -o nodir/fig.png", 1, "cannot write into folder nodir"},
     /* demo */
     {NULL, "demo extra", 2, "unexpected argument 'extra'"},
@@ -257,6 +257,8 @@ static const bad_case cases[] = {
 static void fixtures(void)
 {
     WRITE("ok.json", "{\"duration\": 0.3}");
+    WRITE("ok.flac.json", "{\"duration\": 0.3}");
+    WRITE("ok.wav.json", "{\"duration\": 0.3}");
     WRITE("other.json", "{\"duration\": 0.3}");
     WRITE("trunc.json", "{\"duration\": 2,");
     write_file("nul.json", "{\"duration\": 2\0}", 16);
@@ -283,7 +285,7 @@ static void fixtures(void)
     mkdir(path("adir"), 0777);
     mkdir(path("dir.flac"), 0777);
     mkdir(path("sub"), 0777);
-    if (symlink("ok.json", path("link.json")) != 0)
+    if (symlink("ok.json", path("link.flac.json")) != 0)
         perror("symlink");
     /* A valid drive file, and valid traces made by the program itself. */
     char args[512];
@@ -294,7 +296,7 @@ static void fixtures(void)
     }
     {
         char cmd[9000];
-        snprintf(cmd, sizeof cmd, "cp '%s' '%s'", out_file, path("drive.json"));
+        snprintf(cmd, sizeof cmd, "cp '%s' '%s'", out_file, path("drive.flac.json"));
         if (system(cmd) != 0)
             exit(1);
     }
@@ -325,8 +327,8 @@ int main(void)
     snprintf(out_file, sizeof out_file, "%s.out", dir);
     snprintf(err_file, sizeof err_file, "%s.err", dir);
     fixtures();
-    /* link.flac's sidecar would be link.json, a symbolic link to ok.json: same file, other
-     * name (caught by st_dev/st_ino). ./sub/../ok.wav's sidecar is ok.json by another path. */
+    /* link.flac's sidecar would be link.flac.json, a symbolic link to ok.json: same file, other
+     * name (caught by st_dev/st_ino). ./sub/../ok.wav's sidecar is ok.wav.json by another path. */
     size_t n = sizeof cases / sizeof cases[0];
     printf("%zu malformed-input cases\n", n);
     static snap before, after;
