@@ -34,16 +34,32 @@ EVENT_DTYPE = np.dtype(
         ("zeta", "f8"),
         ("growth_per_s", "f8"),
         ("confidence", "f8"),
+        ("detail", "u4"),  # EVD_* bits
     ]
 )
+
+EVD_STATIONARY = 1 << 0  # torsion: one frequency and amplitude for > 2 s, no interference found
+EVD_GAP = 1 << 1  # the flag was held over a gap (non-finite or out-of-range samples)
 
 # Frames per call to torsio_detect_process, and room for as many events: one event per frame is
 # far above anything the detector reports (a few per second); overflow still raises.
 CHUNK = 8192
 
 
+# The C struct as a numpy dtype (offsets and size from the ctypes mirror, which _lib checks
+# against the library), to read the event buffer without copying field by field in Python.
+_RAW_DTYPE = np.dtype(
+    {
+        "names": [f for f, _ in _lib.Event._fields_],
+        "formats": [np.dtype(t) for _, t in _lib.Event._fields_],
+        "offsets": [getattr(_lib.Event, f).offset for f, _ in _lib.Event._fields_],
+        "itemsize": ctypes.sizeof(_lib.Event),
+    }
+)
+
+
 def _events(buf, n):
-    raw = np.ctypeslib.as_array(buf)[:n] if n else np.ctypeslib.as_array(buf)[:0]
+    raw = np.frombuffer(buf, _RAW_DTYPE, count=n)
     out = np.empty(n, EVENT_DTYPE)
     for name in EVENT_DTYPE.names:
         if name == "kind":
@@ -67,7 +83,8 @@ class Detector:
     false_alarm_per_h, min_amp_A, min_axle_kNm, min_duration: as in torsio_detect_config; None
         keeps the library's default. Giving min_amp_A switches the axle-torque limit off and
         giving min_axle_kNm the amplitude limit, as `torsio detect --min-amp/--min-axle` do;
-        give both to use the smaller.
+        give both to use the smaller. Any other field of torsio_detect_config may be given by
+        its name as a keyword, set as is (the library checks it).
 
     Errors (a bad drive, rate, band, ...) raise TorsioError carrying the library's message and
     code. The detector is not shared between threads without a lock of the caller's; process()
@@ -84,6 +101,7 @@ class Detector:
         min_amp_A=None,
         min_axle_kNm=None,
         min_duration=None,
+        **config,
     ):
         self._h = None
         lib = _lib.load()
@@ -117,6 +135,15 @@ class Detector:
                 cfg.min_amp_A = 0.0
         if min_duration is not None:
             cfg.min_duration = float(min_duration)
+        own = ("sample_rate", "inputs", "drive", "band_lo", "band_hi")
+        fields = {f: t for f, t in _lib.DetectConfig._fields_ if f not in own}
+        for key, value in config.items():
+            if key not in fields:
+                raise TypeError(
+                    f"Detector() got an unknown option {key!r}; the config fields are "
+                    + ", ".join(fields)
+                )
+            setattr(cfg, key, value)
         drv = None if drive is None else _lib.drive_buffer(lib, drive)
         cfg.drive = ctypes.cast(drv, ctypes.c_void_p) if drv is not None else None
         err = ctypes.c_int(0)
