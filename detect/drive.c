@@ -16,7 +16,8 @@ enum ptype {
     P_STIFF, /* number, or {"segments": [...]} */
     P_BOOL,  /* true / false, stored as int */
     P_INT,   /* integral number, stored as double */
-    P_LAW    /* "dexp" / "polach" */
+    P_LAW,   /* "dexp" / "polach" */
+    P_CHOICE /* one of the strings in choices[] for this path, stored as int (its index) */
 };
 
 struct param {
@@ -81,6 +82,8 @@ static const struct param params[] = {
     {"vehicle.m_loco", OFF(m_loco), P_NUM, 0.0, 1e7, 1, "locomotive mass [kg]"},
     {"vehicle.m_coaches", OFF(m_coaches), P_NUM, 0.0, 1e8, 0, "trailing mass [kg]"},
     {"vehicle.n_ws", OFF(n_ws), P_INT, 1.0, 32.0, 0, "driven wheelsets [-]"},
+    {"vehicle.coach_mass_factor", OFF(coach_mass_factor), P_NUM, 1.0, 2.0, 0,
+     "equivalent-mass factor of the trailing load [-]"},
     {"vehicle.a", OFF(res_a), P_NUM, 0.0, 1.0, 0, "resistance constant [-]"},
     {"vehicle.b", OFF(res_b), P_NUM, 0.0, 1.0, 0, "resistance linear [s/m]"},
     {"vehicle.c", OFF(res_c), P_NUM, 0.0, 1.0, 0, "resistance quadratic [s^2/m^2]"},
@@ -103,6 +106,12 @@ static const struct param params[] = {
     {"control.ideal_orient", OFF(ideal_orient), P_BOOL, 0, 1, 0, "ideal field orientation"},
     {"control.U_dc", OFF(U_dc), P_NUM, 0.0, 1e5, 1, "DC-link voltage [V]"},
     {"control.demand_ramp", OFF(demand_ramp), P_NUM, 0.0, 1e8, 1, "demand ramp [N m/s]"},
+    {"control.decoupling", OFF(decouple_measured), P_CHOICE, 0, 1, 0,
+     "\"reference\" or \"measured\""},
+    {"control.fw_margin", OFF(fw_margin), P_NUM, 0.5, 1.0, 0,
+     "share of the voltage limit field weakening plans with [-]"},
+    {"control.fw_slip_allow", OFF(fw_slip_allow), P_NUM, 0.0, 20.0, 0,
+     "slip velocity field weakening leaves voltage for [m/s]"},
 
     {"antislip.w_trigger", OFF(as_w_trigger), P_NUM, 0.0, 50.0, 1, "trigger slip velocity [m/s]"},
     {"antislip.a_trigger", OFF(as_a_trigger), P_NUM, 0.0, 1e3, 1, "trigger acceleration [m/s^2]"},
@@ -111,8 +120,49 @@ static const struct param params[] = {
     {"antislip.w_release", OFF(as_w_release), P_NUM, 0.0, 50.0, 0, "release slip velocity [m/s]"},
     {"antislip.hold", OFF(as_hold), P_NUM, 0.0, 100.0, 0, "hold time [s]"},
     {"antislip.ramp_up", OFF(as_ramp_up), P_NUM, 0.0, 1e8, 1, "ramp up [N m/s]"},
+    {"antislip.speed_source", OFF(as_speed_source), P_CHOICE, 0, 2, 0,
+     "\"rotor_lagged\", \"true\" or \"slowest_axle\""},
+    {"antislip.a_ref", OFF(as_a_ref), P_NUM, 0.0, 20.0, 1,
+     "slowest-axle reference rise limit [m/s^2]"},
 };
 #define N_PARAMS (sizeof params / sizeof params[0])
+
+/* String-valued parameters: the index of the string is stored. */
+static const struct {
+    const char *path;
+    const char *names[4]; /* NULL terminated */
+} choices[] = {
+    {"control.decoupling", {"reference", "measured", NULL}},
+    {"antislip.speed_source", {"rotor_lagged", "true", "slowest_axle", NULL}},
+};
+
+static const char *const *choice_names(const char *path)
+{
+    for (size_t k = 0; k < sizeof choices / sizeof choices[0]; k++)
+        if (strcmp(choices[k].path, path) == 0)
+            return choices[k].names;
+    return NULL;
+}
+
+/* Keys added after the first drive format: a description without them (and without "base")
+ * takes the embedded default's value, so that older files keep loading. */
+static const char *const optional_keys[] = {
+    "vehicle.coach_mass_factor",
+    "control.decoupling",
+    "control.fw_margin",
+    "control.fw_slip_allow",
+    "antislip.speed_source",
+    "antislip.a_ref",
+    NULL,
+};
+
+static int is_optional(const char *path)
+{
+    for (int k = 0; optional_keys[k]; k++)
+        if (strcmp(optional_keys[k], path) == 0)
+            return 1;
+    return 0;
+}
 
 static const char *const errmsg[] = {
     "success",
@@ -173,6 +223,9 @@ void torsio_drive_default(torsio_drive *d)
     d->m_loco = 88e3;
     d->m_coaches = 400e3;
     d->n_ws = 4.0;
+    /* Rotating mass of the coaches' wheelsets (about 2 t per 50 t coach: 4 wheelsets of
+     * ~120 kg m^2 at r = 0.46 m); the locomotive's own chain is integrated in full. */
+    d->coach_mass_factor = 1.04;
     d->res_a = 1.35e-3;
     d->res_b = 2.88e-6;
     d->res_c = 4.28e-6;
@@ -197,6 +250,14 @@ void torsio_drive_default(torsio_drive *d)
     /* 3 kV DC catenary; phase limit 1732 V peak covers the rated 1633 V. */
     d->U_dc = 3000.0;
     d->demand_ramp = 20e3;
+    d->decouple_measured = 0;
+    /* 8 % of the voltage for the current loop's dynamics, the slip frequency and the stator
+     * resistance drop that the steady-state voltage ellipse leaves out. */
+    d->fw_margin = 0.95;
+    /* A slip the protection has not yet acted on (trigger 1 m/s, reaction 0.2 s) takes the wheel
+     * some 2 m/s above the train; without voltage for it the torque collapsed at the voltage
+     * limit instead of the wheel slipping (the rotor flux cannot fall faster than T2). */
+    d->fw_slip_allow = 2.0;
     /* MODEL.md §4 anti-slip, slow (default) setting */
     d->as_w_trigger = 1.0;
     d->as_a_trigger = 5.0;
@@ -205,6 +266,9 @@ void torsio_drive_default(torsio_drive *d)
     d->as_w_release = 0.3;
     d->as_hold = 0.2;
     d->as_ramp_up = 5e3;
+    d->as_speed_source = 0; /* TORSIO_AS_SRC_ROTOR_LAGGED */
+    /* Above the train's largest acceleration at full effort (262 kN / 488 t = 0.54 m/s^2). */
+    d->as_a_ref = 0.8;
 }
 
 void torsio_drive_default_worn(torsio_drive *d)
@@ -280,6 +344,14 @@ int torsio_drive_validate(const torsio_drive *d, char *msg, size_t len)
             int v = *(const int *)(const void *)((const char *)d + p->off);
             if (v != 0 && v != 1) {
                 setmsg(msg, len, "%s must be true or false", p->path);
+                return TORSIO_DRIVE_ERR_RANGE;
+            }
+            continue;
+        }
+        if (p->type == P_CHOICE) {
+            int v = *(const int *)(const void *)((const char *)d + p->off);
+            if (v < (int)p->lo || v > (int)p->hi) {
+                setmsg(msg, len, "%s must be %s", p->path, p->what);
                 return TORSIO_DRIVE_ERR_RANGE;
             }
             continue;
@@ -513,7 +585,7 @@ int torsio_drive_from_json(const char *text, torsio_drive *out, char *msg, size_
         const struct param *p = &params[k];
         const cJSON *node = json_at(root, p->path);
         if (!node) {
-            if (have_base)
+            if (have_base || is_optional(p->path))
                 continue;
             setmsg(msg, len, "%s: missing (%s)", p->path, p->what);
             rc = TORSIO_DRIVE_ERR_MISSING;
@@ -545,6 +617,21 @@ int torsio_drive_from_json(const char *text, torsio_drive *out, char *msg, size_
                 goto cleanup;
             }
             break;
+        case P_CHOICE: {
+            const char *const *names = choice_names(p->path);
+            int found = -1;
+            if (cJSON_IsString(node))
+                for (int j = 0; names && names[j]; j++)
+                    if (strcmp(names[j], node->valuestring) == 0)
+                        found = j;
+            if (found < 0) {
+                setmsg(msg, len, "%s must be %s", p->path, p->what);
+                rc = cJSON_IsString(node) ? TORSIO_DRIVE_ERR_RANGE : TORSIO_DRIVE_ERR_TYPE;
+                goto cleanup;
+            }
+            *(int *)(void *)((char *)&d + p->off) = found;
+            break;
+        }
         case P_STIFF:
             if (cJSON_IsObject(node)) {
                 rc = parse_stiffness(node, p->path, num_at(&d, p), msg, len);
@@ -684,6 +771,11 @@ char *torsio_drive_to_json(const torsio_drive *d)
         case P_LAW:
             item = cJSON_AddStringToObject(sec, leaf,
                                            d->law == TORSIO_ADHESION_POLACH ? "polach" : "dexp");
+            break;
+        case P_CHOICE:
+            item = cJSON_AddStringToObject(
+                sec, leaf,
+                choice_names(p->path)[*(const int *)(const void *)((const char *)d + p->off)]);
             break;
         default: item = cJSON_AddNumberToObject(sec, leaf, *cnum_at(d, p)); break;
         }

@@ -158,45 +158,61 @@ double sim_rng_gauss(sim_rng *r)
     return u * f;
 }
 
-int sim_bandlimited_noise(sim_rng *r, double *out, size_t n, double rate, double fmax, double rms)
+/* White noise in fixed blocks of SIM_NOISE_BLOCK samples, block b drawn from its own generator
+ * (seed, stream, b): sample j is the same whatever the length of the record it is drawn for, so
+ * a run's first T seconds do not depend on its duration. Blocks from b = -1 cover the filter's
+ * reach before t = 0. */
+#define SIM_NOISE_BLOCK 4096
+
+static double block_gauss(uint64_t seed, uint64_t stream, int64_t j, sim_rng *r, int64_t *cur)
+{
+    int64_t b = j >= 0 ? j / SIM_NOISE_BLOCK : -1 - (-1 - j) / SIM_NOISE_BLOCK;
+    if (b != *cur) {
+        sim_rng_seed(r, seed, (stream << 40) ^ (uint64_t)(b + 1));
+        *cur = b;
+        /* advance to the block's first sample when entering mid-block (only at the start) */
+        for (int64_t k = b * SIM_NOISE_BLOCK; k < j; k++)
+            (void)sim_rng_gauss(r);
+    }
+    return sim_rng_gauss(r);
+}
+
+int sim_bandlimited_noise(uint64_t seed, uint64_t stream, double *out, size_t n, double rate,
+                          double fmax, double rms)
 {
     if (n == 0)
         return 0;
-    for (size_t k = 0; k < n; k++)
-        out[k] = sim_rng_gauss(r);
     if (rms <= 0.0) {
         memset(out, 0, n * sizeof *out);
         return 0;
     }
-    size_t nc = n / 2 + 1;
-    fftw_complex *X = fftw_malloc(nc * sizeof *X);
-    double *buf = fftw_malloc(n * sizeof *buf);
-    fftw_plan fw = X && buf ? sim_cached_plan(SIM_PLAN_R2C, n, buf, X) : NULL;
-    fftw_plan bw = X && buf ? sim_cached_plan(SIM_PLAN_C2R, n, X, buf) : NULL;
-    if (!fw || !bw) {
-        fftw_free(X);
-        fftw_free(buf);
+    /* Windowed-sinc low-pass (Blackman window, 2 H + 1 taps, H = 64: the transition band is
+     * ~5.5 rate / (2 H) wide, 28 Hz at the default 640 Hz table rate), normalised so that the
+     * output of unit white noise has the requested rms: sum h^2 = 1. */
+    enum { H = 64 };
+    double h[2 * H + 1], e = 0.0;
+    double fc = fmax / rate < 0.5 ? fmax / rate : 0.5;
+    for (int k = -H; k <= H; k++) {
+        double x = 2.0 * fc * (k == 0 ? 1.0 : sin(2.0 * M_PI * fc * k) / (2.0 * M_PI * fc * k));
+        double w = 0.42 + 0.5 * cos(M_PI * k / (H + 1)) + 0.08 * cos(2.0 * M_PI * k / (H + 1));
+        h[k + H] = x * w;
+        e += h[k + H] * h[k + H];
+    }
+    double g = rms / sqrt(e);
+    double *w = malloc((n + 2 * H) * sizeof *w);
+    if (!w)
         return -1;
+    sim_rng r;
+    int64_t cur = INT64_MIN;
+    for (size_t j = 0; j < n + 2 * H; j++)
+        w[j] = block_gauss(seed, stream, (int64_t)j - H, &r, &cur);
+    for (size_t k = 0; k < n; k++) {
+        double acc = 0.0;
+        for (int i = 0; i <= 2 * H; i++)
+            acc += h[i] * w[k + (size_t)i];
+        out[k] = g * acc;
     }
-    memcpy(buf, out, n * sizeof *buf);
-    fftw_execute_dft_r2c(fw, buf, X);
-    X[0][0] = X[0][1] = 0.0;
-    for (size_t k = 1; k < nc; k++) {
-        double f = (double)k * rate / (double)n;
-        if (f > fmax)
-            X[k][0] = X[k][1] = 0.0;
-    }
-    fftw_execute_dft_c2r(bw, X, buf);
-    memcpy(out, buf, n * sizeof *buf);
-    fftw_free(X);
-    fftw_free(buf);
-    double ss = 0.0;
-    for (size_t k = 0; k < n; k++)
-        ss += out[k] * out[k];
-    double cur = sqrt(ss / (double)n);
-    double g = cur > 0.0 ? rms / cur : 0.0;
-    for (size_t k = 0; k < n; k++)
-        out[k] *= g;
+    free(w);
     return 0;
 }
 
@@ -268,6 +284,61 @@ static void bspline_prefilter(double *s, size_t n)
         s[k] *= 6.0;
 }
 
+/* ---- field weakening --------------------------------------------------------------------- */
+
+/* Steady state in the rotor-flux frame (psi2 = Lh i_d, psi2q = 0): psi1d = L1 i_d,
+ * psi1q = sigma L1 i_q, and with the resistance and slip frequency left to the margin in U_fw the
+ * voltage is u = omega_e (L1 i_d, sigma L1 i_q): the currents must lie inside the ellipse
+ * (L1 i_d)^2 + (sigma L1 i_q)^2 <= (U_fw / omega_e)^2, omega_e = p_p |w_m|. For torque
+ * M = K i_d i_q (K = (3/2) p_p Lh^2 / L2) that reads, with x = i_d^2,
+ *     L1^2 x^2 - (U/omega)^2 x + (sigma L1 M / K)^2 <= 0,
+ * so i_d is the rated current if that satisfies it, else the larger root (the least weakening
+ * that fits), and where there is no root (the torque is above what the voltage allows at this
+ * speed, M > K U^2 / (2 omega^2 L1 sigma L1)) the maximum-torque point of the ellipse,
+ * i_d = U / (sqrt 2 omega L1), i_q = U / (sqrt 2 omega sigma L1). Continuous in M and w_m, so the
+ * right-hand side stays continuous. Below the speed where the rated flux first hits the ellipse
+ * this is the rated flux exactly, as before. */
+void sim_fw_refs(const sim_model *m, double wm, double M, double *psi, double *id, double *iq,
+                 double *M_out)
+{
+    const torsio_drive *d = &m->d;
+    const double L1 = m->L1, sL1 = m->sL1, K = m->K_t;
+    double id0 = m->id_rated;
+    double w = d->p_p * (fabs(wm) + m->w_allow);
+    double Ua = w > 1e-6 ? m->U_fw / w : HUGE_VAL; /* flux the voltage allows [Wb] */
+    double Mabs = fabs(M);
+    double x = id0 * id0;
+    double iq0 = Mabs / (K * id0);
+    double Mo = M;
+    if (L1 * L1 * x + sL1 * sL1 * iq0 * iq0 > Ua * Ua) {
+        double b = Ua * Ua, c = sL1 * Mabs / K;
+        double disc = b * b - 4.0 * L1 * L1 * c * c;
+        if (disc >= 0.0) {
+            x = (b + sqrt(disc)) / (2.0 * L1 * L1);
+        } else {
+            x = b / (2.0 * L1 * L1);
+            double Mv = K * sqrt(x) * Ua / (sqrt(2.0) * sL1);
+            Mo = M > 0.0 ? Mv : -Mv;
+        }
+    }
+    *id = sqrt(x);
+    *psi = d->Lh * *id;
+    *iq = Mo / (K * *id);
+    if (M_out)
+        *M_out = Mo;
+}
+
+double sim_as_slip(const sim_model *m, const double *y)
+{
+    const torsio_drive *d = &m->d;
+    double wm = m->tau > 0.0 ? y[X_WM] : y[X_WR];
+    switch (m->as_src) {
+    case TORSIO_AS_SRC_TRUE: return y[X_WR] * d->r_w / d->i - y[X_V];
+    case TORSIO_AS_SRC_SLOWEST_AXLE: return wm * d->r_w / d->i - y[X_VREF];
+    default: return wm * d->r_w / d->i - y[X_V];
+    }
+}
+
 /* ---- right-hand side --------------------------------------------------------------------- */
 
 int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_aux *a)
@@ -309,14 +380,21 @@ int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_au
     double av = fabs(v);
     double sgn = v / sqrt(v * v + 1e-4);
     double O = m->mass * G_ACC * (d->res_a + d->res_b * av + d->res_c * av * av) * sgn;
-    double vdot = (d->n_ws * (a->T[0] + a->T[1]) - O - m->F_grade) / m->mass;
+    double vdot = (d->n_ws * (a->T[0] + a->T[1]) - O - m->F_grade) / m->mass_eq;
 
     /* §4 measurement, demand, anti-slip limit */
     double wm = m->tau > 0.0 ? y[X_WM] : wR;
     a->w_meas = wm;
     double wm_dot = m->tau > 0.0 ? (wR - wm) / m->tau : 0.0;
-    a->slip_meas = wm * r / d->i - v;
-    a->acc_meas = wm_dot * r / d->i - vdot;
+    a->slip_meas = sim_as_slip(m, y);
+    /* Slowest-axle reference (all driven axles are copies of this one, so the slowest is this
+     * one): follows the measured wheel speed with 20 ms, its rise limited smoothly to a_ref. */
+    double vref_dot = 0.0;
+    if (m->as_src == TORSIO_AS_SRC_SLOWEST_AXLE) {
+        double rate = (wm * r / d->i - y[X_VREF]) / 0.020;
+        vref_dot = rate > 0.0 ? m->a_ref * tanh(rate / m->a_ref) : rate;
+    }
+    a->acc_meas = wm_dot * r / d->i - (m->as_src == TORSIO_AS_SRC_SLOWEST_AXLE ? vref_dot : vdot);
     double Mdem =
         t >= m->t_ramp_end ? m->M_target : m->M0 + (m->M_target > m->M0 ? 1 : -1) * m->ramp * t;
     double awm = fabs(wm) > 1e-3 ? fabs(wm) : 1e-3;
@@ -330,17 +408,14 @@ int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_au
         Mref = lim;
     a->M_ref = Mref;
 
-    /* Field weakening: rotor-flux reference inversely proportional to speed above base speed. */
-    double psi_ref = d->psi2_ref;
-    if (fabs(wm) > m->w_base)
-        psi_ref *= m->w_base / fabs(wm);
-    double kref = 1.5 * d->p_p * d->Lh / m->L2 * psi_ref;
-    a->i1d_ref = psi_ref / d->Lh;
-    a->i1q_ref = Mref / kref;
+    /* Field weakening inside the voltage ellipse (sim_fw_refs); the command the references carry
+     * is M_ref (lower than asked only where the voltage cannot give more). */
+    double psi_ref;
+    sim_fw_refs(m, wm, Mref, &psi_ref, &a->i1d_ref, &a->i1q_ref, &a->M_ref);
 
     double dp1d = 0, dp1q = 0, dp2d = 0, dp2q = 0, dxd = 0, dxq = 0, dph = 0;
     if (m->motor == TORSIO_SIM_MOTOR_TORQUE) {
-        a->M_M = Mref;
+        a->M_M = a->M_ref = Mref;
         a->i1d = a->i1d_true = a->i1d_ref;
         a->i1q = a->i1q_true = a->i1q_ref;
         a->omega_k = d->p_p * wR;
@@ -375,19 +450,27 @@ int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_au
         a->omega_k = wk;
         /* Decoupling and back-EMF feed-forward (the latter from the measured speed):
          * u = Rs i + sL1 di/dt + j wk sL1 i + (Lh/L2)(j p w - R2/L2) psi2. */
-        double ffd = -wk * m->sL1 * a->i1q_ref - d->Lh * d->R2 / (m->L2 * m->L2) * psi_c;
-        double ffq = wk * m->sL1 * a->i1d_ref;
+        double cpq = m->dec_meas ? i1q : a->i1q_ref, cpd = m->dec_meas ? i1d : a->i1d_ref;
+        double ffd = -wk * m->sL1 * cpq - d->Lh * d->R2 / (m->L2 * m->L2) * psi_c;
+        double ffq = wk * m->sL1 * cpd;
         if (m->ff)
             ffq += d->p_p * wm * d->Lh / m->L2 * psi_c;
         double ed = a->i1d_ref - i1d, eq = a->i1q_ref - i1q;
         double ud0 = m->kp * ed + y[X_ID] + ffd;
         double uq0 = m->kp * eq + y[X_IQ] + ffq;
         double ud = ud0, uq = uq0;
-        double um = sqrt(ud * ud + uq * uq);
-        if (um > m->u_max) { /* averaged inverter at its voltage limit */
-            ud *= m->u_max / um;
-            uq *= m->u_max / um;
-        }
+        /* Averaged inverter at its voltage limit, d axis first: the flux-producing voltage is
+         * kept and the torque-producing one takes what is left (scaling both, as torsio 0.1
+         * did, let the flux run away at the limit and the torque collapse). */
+        if (ud > m->u_max)
+            ud = m->u_max;
+        else if (ud < -m->u_max)
+            ud = -m->u_max;
+        double uqm = sqrt(m->u_max * m->u_max - ud * ud);
+        if (uq > uqm)
+            uq = uqm;
+        else if (uq < -uqm)
+            uq = -uqm;
         dxd = m->ki * ed + m->kaw * (ud - ud0); /* back-calculation anti-windup */
         dxq = m->ki * eq + m->kaw * (uq - uq0);
         double slip = wk - d->p_p * wR;
@@ -419,6 +502,8 @@ int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_au
         ydot[X_WM] = wm_dot;
         if (m->nx > X_X)
             ydot[X_X] = v;
+        if (m->nx > X_VREF)
+            ydot[X_VREF] = vref_dot;
         if (m->nx == NX) {
             ydot[X_EM] = a->M_M * wR;
             ydot[X_ED] = d->b_G * dTG * dTG + d->b_Cr * dTCr * dTCr + d->b_Cl * dTCl * dTCl +
@@ -459,8 +544,15 @@ int sim_model_init(sim_model *m, const torsio_drive *d, const torsio_scenario *s
     m->motor = sc->motor;
     /* The energy integrals never feed back; without them the solver's vectors and matrices are
      * 19 long instead of 22, which saves ~10 % of the run time. */
-    m->nx = sc->energy ? NX : (sc->level_basis == TORSIO_BASIS_DISTANCE ? X_EM : X_X);
+    m->as_src = sc->as_speed_source >= 0 ? sc->as_speed_source : d->as_speed_source;
+    m->a_ref = sc->as_a_ref >= 0.0 ? sc->as_a_ref : d->as_a_ref;
+    m->nx = sc->energy                                 ? NX
+            : m->as_src == TORSIO_AS_SRC_SLOWEST_AXLE  ? X_EM
+            : sc->level_basis == TORSIO_BASIS_DISTANCE ? X_VREF
+                                                       : X_X;
     m->ideal = sc->ideal_orient >= 0 ? sc->ideal_orient : d->ideal_orient;
+    m->dec_meas = sc->decoupling >= 0 ? sc->decoupling : d->decouple_measured;
+    m->f_bw = sc->f_bw_i >= 0.0 ? sc->f_bw_i : d->f_bw_i;
     m->ff = sc->speed_ff >= 0 ? sc->speed_ff : d->speed_ff;
     m->tau = sc->tau_speed >= 0.0 ? sc->tau_speed : d->tau_speed;
     if (m->tau < 1e-6)
@@ -474,14 +566,18 @@ int sim_model_init(sim_model *m, const torsio_drive *d, const torsio_scenario *s
     /* Resistance the stator current sees with the rotor flux held: R1 + (Lh/L2)^2 R2. */
     m->Rs = d->R1 + (d->Lh / m->L2) * (d->Lh / m->L2) * d->R2;
     m->T2 = m->L2 / d->R2;
-    double wc = 2.0 * M_PI * d->f_bw_i;
+    double wc = 2.0 * M_PI * m->f_bw;
     /* Pole-zero cancellation: closed current loop wc / (s + wc) (MODEL.md §4 bandwidth). */
     m->kp = m->sL1 * wc;
     m->ki = m->Rs * wc;
     m->kaw = wc;
     m->u_max = d->U_dc / sqrt(3.0);
-    m->w_base = 2.0 * M_PI * d->f_N / d->p_p;
+    m->U_fw = d->fw_margin * m->u_max;
+    m->w_allow = d->fw_slip_allow * d->i / d->r_w;
+    m->K_t = 1.5 * d->p_p * d->Lh * d->Lh / m->L2;
+    m->id_rated = d->psi2_ref / d->Lh;
     m->mass = d->m_loco + d->m_coaches;
+    m->mass_eq = d->m_loco + d->coach_mass_factor * d->m_coaches;
     m->F_grade = m->mass * G_ACC * sin(atan(sc->grade));
     m->M_target = sc->M_demand >= 0.0 ? sc->M_demand : d->M_max;
     m->M0 = sc->M_start >= 0.0 ? sc->M_start : m->M_target;
@@ -504,7 +600,10 @@ int sim_model_init(sim_model *m, const torsio_drive *d, const torsio_scenario *s
     if (q_rms > 0.0) {
         /* Table rate: 8 points per period at the band edge, at least 250 Hz. */
         m->q_rate = 8.0 * q_fmax > 250.0 ? 8.0 * q_fmax : 250.0;
-        m->nq = (size_t)ceil(sc->duration * m->q_rate) + 8;
+        /* 64 points past the end: the B-spline prefilter's anticausal pass starts at the end of
+         * the table and its influence decays as 0.27^k, so with this margin every coefficient
+         * used up to the end of the run is the same whatever the run's duration. */
+        m->nq = (size_t)ceil(sc->duration * m->q_rate) + 72;
         double *tmp = malloc(m->nq * sizeof *tmp);
         for (int k = 0; k < 2; k++)
             m->q[k] = malloc(m->nq * sizeof(double));
@@ -514,11 +613,10 @@ int sim_model_init(sim_model *m, const torsio_drive *d, const torsio_scenario *s
             sim_msg(msg, msg_len, "out of memory for the wheel-load tables");
             return TORSIO_SIM_ERR_NOMEM;
         }
-        sim_rng rng;
-        sim_rng_seed(&rng, sc->seed, 1);
-        int rc = sim_bandlimited_noise(&rng, m->q[0], m->nq, m->q_rate, q_fmax, q_rms);
+        /* The table starts two knots before t = 0 (see table()). */
+        int rc = sim_bandlimited_noise(sc->seed, 1, m->q[0], m->nq, m->q_rate, q_fmax, q_rms);
         if (rc == 0)
-            rc = sim_bandlimited_noise(&rng, tmp, m->nq, m->q_rate, q_fmax, q_rms);
+            rc = sim_bandlimited_noise(sc->seed, 5, tmp, m->nq, m->q_rate, q_fmax, q_rms);
         if (rc != 0) {
             free(tmp);
             sim_model_free(m);
@@ -569,6 +667,10 @@ int sim_initial_state(const sim_model *m, double *y, char *msg, size_t msg_len)
     /* The start torque obeys the power limit the command obeys (P_max over the rotor speed). */
     double wR0 = d->i * fabs(v) / r;
     double M0 = wR0 > 1e-3 && d->P_max / wR0 < m->M0 ? d->P_max / wR0 : m->M0;
+    /* ... and the voltage limit the field weakening obeys. */
+    double psi, i1d, i1q;
+    if (m->motor == TORSIO_SIM_MOTOR_FOC)
+        sim_fw_refs(m, wR0, M0, &psi, &i1d, &i1q, &M0);
     memset(y, 0, NX * sizeof *y);
     /* Steady acceleration of the whole chain (all speeds equal after the gear, both wheels at
      * the same creep): i M0 = J_w alpha + 2 r T with J_w = i^2 (J_R + J_G) + J_HS + J_L + J_Rw
@@ -582,8 +684,9 @@ int sim_initial_state(const sim_model *m, double *y, char *msg, size_t msg_len)
     if (m->adhesion == TORSIO_SIM_ADH_NONE) {
         alpha = d->i * M0 / Jw;
     } else {
-        T = (d->i * M0 + Jw * F / (m->mass * r)) / (2.0 * r + 2.0 * d->n_ws * Jw / (m->mass * r));
-        alpha = (2.0 * d->n_ws * T - F) / (m->mass * r);
+        T = (d->i * M0 + Jw * F / (m->mass_eq * r)) /
+            (2.0 * r + 2.0 * d->n_ws * Jw / (m->mass_eq * r));
+        alpha = (2.0 * d->n_ws * T - F) / (m->mass_eq * r);
         double L = sim_level(m, 0, 0.0, 0.0);
         double mu = T / (d->Q0 * (1.0 + 0.5 * (q0[0] + q0[1])));
         if (mu < 0.0) {
@@ -618,11 +721,9 @@ int sim_initial_state(const sim_model *m, double *y, char *msg, size_t msg_len)
 
     /* Electrical steady state in the rotor-flux frame at the start torque. */
     double wm = y[X_WR];
-    double psi = d->psi2_ref;
-    if (fabs(wm) > m->w_base)
-        psi *= m->w_base / fabs(wm);
-    double i1d = psi / d->Lh;
-    double i1q = M0 / (1.5 * d->p_p * d->Lh / m->L2 * psi);
+    y[X_VREF] = wW * r;
+    sim_fw_refs(m, wm, M0, &psi, &i1d, &i1q, NULL);
+    i1q = M0 / (m->K_t * i1d); /* the torque the mechanics above were set up with */
     double i2d = 0.0, i2q = -d->Lh * i1q / m->L2;
     double p1d = m->L1 * i1d + d->Lh * i2d, p1q = m->L1 * i1q + d->Lh * i2q;
     y[X_P1D] = p1d;

@@ -178,8 +178,7 @@ static int roots(sunrealtype t, N_Vector yv, sunrealtype *g, void *ud)
     int st = m->as_state;
     /* The slip-velocity roots need only two states; the full model is evaluated only for the
      * optional acceleration trigger. */
-    double wm = m->tau > 0.0 ? y[X_WM] : y[X_WR];
-    double slip = wm * m->d.r_w / m->d.i - y[X_V];
+    double slip = sim_as_slip(m, y);
     g[R_TRIG_W] = m->as_on && trigger_active(st) ? slip - m->as_wt : -1.0;
     g[R_TRIG_A] = -1.0;
     if (m->as_on && m->sc.as_use_accel && trigger_active(st)) {
@@ -219,11 +218,13 @@ static double next_distance(const sim_model *m, double x)
     return best;
 }
 
-/* Next known event time (> t). */
-static double next_time(const sim_model *m, double t, double T)
+/* Next known event time (> t), HUGE_VAL if none. The run's end is not an event: stopping the
+ * solver there would make the last steps (and so the samples before the end) depend on the
+ * duration; the solver steps past it and the last samples are interpolated. */
+static double next_time(const sim_model *m, double t)
 {
     const double eps = 1e-12 * (1.0 + fabs(t));
-    double best = T;
+    double best = HUGE_VAL;
     if (m->sc.level_basis == TORSIO_BASIS_TIME)
         for (int w = 0; w < 2; w++)
             for (int k = 1; k < m->sc.n_points[w]; k++) {
@@ -573,6 +574,8 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
         at[X_V] = 1e-6;
         if (nx > X_X)
             at[X_X] = 1e-3;
+        if (nx > X_VREF)
+            at[X_VREF] = 1e-6;
         for (int k = X_P1D; k <= X_P2Q; k++)
             at[k] = 1e-5;
         at[X_ID] = at[X_IQ] = 1e-3;
@@ -615,11 +618,18 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
     double t = 0.0;
     emit(&ob, m, 0.0, y0);
     while (t < T && ob.k < r->frames) {
-        double tstop = next_time(m, t, T);
-        CK(CVodeSetStopTime(mem, tstop));
+        double tstop = next_time(m, t);
+        /* CVODE sizes the first step after (re)initialisation from tout - t: a horizon that does
+         * not depend on the duration keeps the steps, and so the samples, of a run's first T
+         * seconds the same whatever its length. */
+        double tout = tstop < t + 1.0 ? tstop : t + 1.0;
+        if (isfinite(tstop))
+            CK(CVodeSetStopTime(mem, tstop));
+        else
+            CK(CVodeSetStopTime(mem, t + 1e9));
         for (;;) {
             double tret;
-            int flag = CVode(mem, tstop, y, &tret, CV_ONE_STEP);
+            int flag = CVode(mem, tout, y, &tret, CV_ONE_STEP);
             if (flag >= 0 && ++nstep_total > max_steps) {
                 sim_msg(
                     msg, msg_len,
@@ -645,6 +655,11 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
                     goto cleanup;
                 }
                 emit(&ob, m, tk, N_VGetArrayPointer(ytmp));
+            }
+            if (ob.k >= r->frames) { /* past the end: the last samples are out */
+                t = tret;
+                add_stats(mem, &r->stats);
+                break;
             }
             if (flag == CV_ROOT_RETURN || flag == CV_TSTOP_RETURN || tret >= tstop) {
                 t = tret;
@@ -687,6 +702,9 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
         emit(&ob, m, (double)ob.k / sc->fs, N_VGetArrayPointer(y));
     flush(&ob);
     {
+        /* the state at the end of the run, interpolated in the last step */
+        if (t > T && CVodeGetDky(mem, T, 0, ytmp) == CV_SUCCESS)
+            N_VScale(1.0, ytmp, y);
         const double *yy = N_VGetArrayPointer(y);
         r->energy.work_motor = nx == NX ? yy[X_EM] : NAN;
         r->energy.dissipated = nx == NX ? yy[X_ED] : NAN;

@@ -55,6 +55,10 @@ void torsio_scenario_default(torsio_scenario *sc)
     sc->ideal_orient = -1;
     sc->speed_ff = -1;
     sc->tau_speed = -1.0;
+    sc->decoupling = -1;
+    sc->f_bw_i = -1.0;
+    sc->as_speed_source = -1;
+    sc->as_a_ref = -1.0;
     sc->q_rms = -1.0;
     sc->q_fmax = -1.0;
     sc->q_corr = 0.0;
@@ -91,6 +95,16 @@ int torsio_scenario_set_drop_level(torsio_scenario *sc, double L)
         for (int k = 1; k < sc->n_points[w]; k++)
             sc->points[w][k].level = L;
     return 0;
+}
+
+void torsio_scenario_classic_control(torsio_scenario *sc)
+{
+    sc->ideal_orient = 0;
+    sc->speed_ff = 1;
+    sc->tau_speed = 0.010;
+    sc->decoupling = 0;
+    sc->f_bw_i = 150.0;
+    sc->as_speed_source = 0;
 }
 
 void torsio_scenario_fast_antislip(torsio_scenario *sc)
@@ -177,6 +191,16 @@ int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t len)
         return TORSIO_SIM_ERR_RANGE;
     }
     C(sc->tau_speed, 0.0, 1.0, 1, "motor.tau_speed");
+    C(sc->f_bw_i, 1.0, 1e4, 1, "motor.f_bw_i");
+    if (sc->decoupling < -1 || sc->decoupling > 1) {
+        sim_msg(msg, len, "motor.decoupling: invalid");
+        return TORSIO_SIM_ERR_RANGE;
+    }
+    if (sc->as_speed_source < -1 || sc->as_speed_source > 2) {
+        sim_msg(msg, len, "antislip.speed_source: invalid");
+        return TORSIO_SIM_ERR_RANGE;
+    }
+    C(sc->as_a_ref, 1e-3, 20.0, 1, "antislip.a_ref");
     C(sc->q_rms, 0.0, 0.5, 1, "excitation.q_rms");
     C(sc->q_fmax, 1.0, 1000.0, 1, "excitation.q_fmax");
     C(sc->q_corr, 0.0, 1.0, 0, "excitation.q_corr");
@@ -318,6 +342,36 @@ static int get_bool(const cJSON *obj, const char *path, const char *key, int *ds
     *dst = cJSON_IsTrue(it) ? 1 : 0;
     return 0;
 }
+
+/* One of names[] (its index), or "drive" (-1). Absent: untouched. */
+static int get_choice(const cJSON *obj, const char *path, const char *key, const char *const *names,
+                      int *dst, jctx *c)
+{
+    const cJSON *it = cJSON_GetObjectItemCaseSensitive(obj, key);
+    if (!it)
+        return 0;
+    if (cJSON_IsString(it)) {
+        if (strcmp(it->valuestring, "drive") == 0) {
+            *dst = -1;
+            return 0;
+        }
+        for (int j = 0; names[j]; j++)
+            if (strcmp(it->valuestring, names[j]) == 0) {
+                *dst = j;
+                return 0;
+            }
+    }
+    char list[160] = "";
+    for (int j = 0; names[j]; j++) {
+        size_t n = strlen(list);
+        snprintf(list + n, sizeof list - n, "\"%s\", ", names[j]);
+    }
+    sim_msg(c->msg, c->len, "%s.%s: expected %sor \"drive\"", path, key, list);
+    return cJSON_IsString(it) ? TORSIO_SIM_ERR_RANGE : TORSIO_SIM_ERR_TYPE;
+}
+
+static const char *const decoupling_names[] = {"reference", "measured", NULL};
+static const char *const speed_source_names[] = {"rotor_lagged", "true", "slowest_axle", NULL};
 
 static const cJSON *get_obj(const cJSON *obj, const char *key, int *rc, jctx *c)
 {
@@ -466,9 +520,22 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
     if (rc)
         return rc;
     if (o) {
-        static const char *const k[] = {"model", "ideal_orient", "speed_ff", "tau_speed", NULL};
+        static const char *const k[] = {"model",     "preset", "ideal_orient", "speed_ff",
+                                        "tau_speed", "f_bw_i", "decoupling",   NULL};
         if ((rc = unknown_keys(o, "motor", k, c)))
             return rc;
+        it = cJSON_GetObjectItemCaseSensitive(o, "preset");
+        if (it) { /* applied first: the other keys of the object override it */
+            if (cJSON_IsString(it) && strcmp(it->valuestring, "classic") == 0)
+                torsio_scenario_classic_control(sc);
+            else if (cJSON_IsString(it) && strcmp(it->valuestring, "drive") == 0) {
+                sc->ideal_orient = sc->speed_ff = sc->decoupling = sc->as_speed_source = -1;
+                sc->tau_speed = sc->f_bw_i = -1.0;
+            } else {
+                sim_msg(c->msg, c->len, "motor.preset: expected \"classic\" or \"drive\"");
+                return TORSIO_SIM_ERR_TYPE;
+            }
+        }
         it = cJSON_GetObjectItemCaseSensitive(o, "model");
         if (it) {
             if (cJSON_IsString(it) && strcmp(it->valuestring, "foc") == 0)
@@ -482,7 +549,9 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
         }
         if ((rc = get_bool(o, "motor", "ideal_orient", &sc->ideal_orient, 1, c)) ||
             (rc = get_bool(o, "motor", "speed_ff", &sc->speed_ff, 1, c)) ||
-            (rc = get_num(o, "motor", "tau_speed", &sc->tau_speed, 1, c)))
+            (rc = get_num(o, "motor", "tau_speed", &sc->tau_speed, 1, c)) ||
+            (rc = get_num(o, "motor", "f_bw_i", &sc->f_bw_i, 1, c)) ||
+            (rc = get_choice(o, "motor", "decoupling", decoupling_names, &sc->decoupling, c)))
             return rc;
     }
 
@@ -503,8 +572,9 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
     if (rc)
         return rc;
     if (o) {
-        static const char *const k[] = {"enabled",   "preset",    "w_trigger", "a_trigger", "delay",
-                                        "ramp_down", "w_release", "hold",      "ramp_up",   NULL};
+        static const char *const k[] = {"enabled", "preset",    "w_trigger",    "a_trigger",
+                                        "delay",   "ramp_down", "w_release",    "hold",
+                                        "ramp_up", "a_ref",     "speed_source", NULL};
         if ((rc = unknown_keys(o, "antislip", k, c)) ||
             (rc = get_bool(o, "antislip", "enabled", &sc->antislip, 0, c)))
             return rc;
@@ -533,7 +603,10 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
             (rc = get_num(o, "antislip", "ramp_down", &sc->as_ramp_down, 1, c)) ||
             (rc = get_num(o, "antislip", "w_release", &sc->as_w_release, 1, c)) ||
             (rc = get_num(o, "antislip", "hold", &sc->as_hold, 1, c)) ||
-            (rc = get_num(o, "antislip", "ramp_up", &sc->as_ramp_up, 1, c)))
+            (rc = get_num(o, "antislip", "ramp_up", &sc->as_ramp_up, 1, c)) ||
+            (rc = get_num(o, "antislip", "a_ref", &sc->as_a_ref, 1, c)) ||
+            (rc = get_choice(o, "antislip", "speed_source", speed_source_names,
+                             &sc->as_speed_source, c)))
             return rc;
     }
 
@@ -754,6 +827,9 @@ char *torsio_scenario_to_json(const torsio_scenario *sc)
     else
         cJSON_AddBoolToObject(mo, "speed_ff", sc->speed_ff);
     cJSON_AddItemToObject(mo, "tau_speed", num_or(sc->tau_speed, "drive"));
+    cJSON_AddItemToObject(mo, "f_bw_i", num_or(sc->f_bw_i, "drive"));
+    cJSON_AddStringToObject(mo, "decoupling",
+                            sc->decoupling < 0 ? "drive" : decoupling_names[sc->decoupling]);
 
     cJSON *e = cJSON_AddObjectToObject(root, "excitation");
     cJSON_AddItemToObject(e, "q_rms", num_or(sc->q_rms, "drive"));
@@ -773,6 +849,10 @@ char *torsio_scenario_to_json(const torsio_scenario *sc)
     cJSON_AddItemToObject(as, "w_release", num_or(sc->as_w_release, "drive"));
     cJSON_AddItemToObject(as, "hold", num_or(sc->as_hold, "drive"));
     cJSON_AddItemToObject(as, "ramp_up", num_or(sc->as_ramp_up, "drive"));
+    cJSON_AddItemToObject(as, "a_ref", num_or(sc->as_a_ref, "drive"));
+    cJSON_AddStringToObject(as, "speed_source",
+                            sc->as_speed_source < 0 ? "drive"
+                                                    : speed_source_names[sc->as_speed_source]);
 
     cJSON *s = cJSON_AddObjectToObject(root, "sensors");
     cJSON_AddNumberToObject(s, "fs", sc->fs);

@@ -13,48 +13,58 @@
  * any run length; the electrical states are in the controller's (estimated rotor-flux) frame, in
  * which they are slowly varying, so the solver does not have to follow the stator frequency. */
 enum sim_state {
-    X_TG,  /* gear twist phi_R - phi_G [rad] */
-    X_TCR, /* right clutch twist phi_G / i - phi_HS [rad] */
-    X_TCL, /* left clutch twist phi_HS - phi_Wl [rad] */
-    X_TS,  /* axle twist phi_Wl - phi_Wr [rad] */
-    X_WR,  /* rotor speed [rad/s] */
-    X_WG,  /* gear stage, motor side [rad/s] */
-    X_WHS, /* hollow shaft [rad/s] */
-    X_WL,  /* left wheel [rad/s] */
-    X_WRW, /* right wheel [rad/s] */
-    X_V,   /* vehicle speed [m/s] */
-    X_P1D, /* stator flux, controller frame, d [Wb] */
-    X_P1Q, /* q [Wb] */
-    X_P2D, /* rotor flux d [Wb] */
-    X_P2Q, /* rotor flux q [Wb] */
-    X_ID,  /* PI integrator, d [V] */
-    X_IQ,  /* PI integrator, q [V] */
-    X_PH,  /* observer rotor-flux magnitude [Wb] */
-    X_WM,  /* measured (lagging) rotor speed [rad/s] */
-    X_X,   /* distance [m]: integrated only for distance-based Level schedules or the energy
-              balance */
-    X_EM,  /* motor work [J] */
-    X_ED,  /* damper dissipation [J] */
-    X_EA,  /* work through the contacts [J] */
+    X_TG,   /* gear twist phi_R - phi_G [rad] */
+    X_TCR,  /* right clutch twist phi_G / i - phi_HS [rad] */
+    X_TCL,  /* left clutch twist phi_HS - phi_Wl [rad] */
+    X_TS,   /* axle twist phi_Wl - phi_Wr [rad] */
+    X_WR,   /* rotor speed [rad/s] */
+    X_WG,   /* gear stage, motor side [rad/s] */
+    X_WHS,  /* hollow shaft [rad/s] */
+    X_WL,   /* left wheel [rad/s] */
+    X_WRW,  /* right wheel [rad/s] */
+    X_V,    /* vehicle speed [m/s] */
+    X_P1D,  /* stator flux, controller frame, d [Wb] */
+    X_P1Q,  /* q [Wb] */
+    X_P2D,  /* rotor flux d [Wb] */
+    X_P2Q,  /* rotor flux q [Wb] */
+    X_ID,   /* PI integrator, d [V] */
+    X_IQ,   /* PI integrator, q [V] */
+    X_PH,   /* observer rotor-flux magnitude [Wb] */
+    X_WM,   /* measured (lagging) rotor speed [rad/s] */
+    X_X,    /* distance [m]: integrated only for distance-based Level schedules, the slowest-axle
+               reference or the energy balance */
+    X_VREF, /* anti-slip reference speed of the slowest-axle variant [m/s] (integrated with it) */
+    X_EM,   /* motor work [J] */
+    X_ED,   /* damper dissipation [J] */
+    X_EA,   /* work through the contacts [J] */
     NX
 };
 
 typedef struct sim_model {
     torsio_drive d;
     torsio_scenario sc;
-    int nx; /* states integrated: NX with the energy balance, else X_EM, or X_X on a time basis */
+    int nx; /* states integrated: NX with the energy balance, X_EM with the slowest-axle
+               reference, X_VREF on a distance basis, else X_X */
     /* resolved options */
     int adhesion; /* TORSIO_SIM_ADH_DEXP/POLACH/NONE */
     int motor;
     int ideal, ff;
-    double tau; /* measured-speed lag [s] */
+    int dec_meas;    /* 1: decoupling terms from the measured currents, 0: from the references */
+    int as_src;      /* enum torsio_as_speed_source */
+    double tau;      /* measured-speed lag [s] */
+    double a_ref;    /* slowest-axle reference: acceleration limit [m/s^2] */
+    double f_bw;     /* current-loop bandwidth [Hz] */
+    double U_fw;     /* voltage the field weakening plans with (margin below u_max) [V] */
+    double w_allow;  /* rotor-speed allowance it plans with (fw_slip_allow at the rotor) [rad/s] */
+    double K_t;      /* torque per d and q current, (3/2) p_p Lh^2 / L2 [N m/A^2] */
+    double id_rated; /* rated magnetising current psi2_ref / Lh [A] */
     /* derived constants */
     double JL, JRw;                /* wheel inertias incl. clutch and half axle [kg m^2] */
     double L1, L2, D, sL1, Rs, T2; /* motor inductances [H], det [H^2], transient R [ohm], T2 [s] */
     double kp, ki, kaw;            /* PI gains [V/A], [V/(A s)], anti-windup [1/s] */
     double u_max;                  /* phase voltage limit [V] */
-    double w_base;                 /* base speed (rated frequency) [rad/s] */
     double mass;                   /* train mass [kg] */
+    double mass_eq;                /* equivalent (inertial) mass, coaches' rotating mass in [kg] */
     double F_grade;                /* m g sin(grade) [N] */
     double M0, M_target, ramp, t_ramp_end; /* demand [N m], [N m/s], [s] */
     /* anti-slip parameters */
@@ -103,6 +113,17 @@ void sim_model_free(sim_model *m);
 /* Consistent initial state at the start speed and torque (steady acceleration). */
 int sim_initial_state(const sim_model *m, double *y, char *msg, size_t msg_len);
 
+/* Field weakening and voltage limit (docs/model.md, "Field weakening"): the rotor-flux reference
+ * [Wb] and the current references [A] for torque command M [N m] at measured rotor speed wm
+ * [rad/s]; *M_out [N m] is the torque the references produce (M, or less where the voltage
+ * ellipse cannot give it). */
+void sim_fw_refs(const sim_model *m, double wm, double M, double *psi, double *id, double *iq,
+                 double *M_out);
+
+/* Wheel speed the anti-slip protection measures, as a slip velocity against its reference
+ * [m/s], from the state. */
+double sim_as_slip(const sim_model *m, const double *y);
+
 /* Kinetic + strain energy of the chain [J]. */
 double sim_stored_energy(const sim_model *m, const double *y);
 
@@ -116,9 +137,11 @@ void sim_rng_seed(sim_rng *r, uint64_t seed, uint64_t stream);
 double sim_rng_uniform(sim_rng *r); /* [0, 1) */
 double sim_rng_gauss(sim_rng *r);   /* N(0, 1) */
 
-/* Band-limited Gaussian noise: n samples at rate [Hz], zero above fmax, scaled to rms exactly.
- * Returns 0 or -1 (allocation). out has n entries. */
-int sim_bandlimited_noise(sim_rng *r, double *out, size_t n, double rate, double fmax, double rms);
+/* Band-limited Gaussian noise: n samples at rate [Hz], low-passed at fmax (windowed sinc), rms in
+ * expectation. Sample k depends only on (seed, stream, k), not on n: a longer record starts with
+ * the samples of a shorter one. Returns 0 or -1 (allocation). out has n entries. */
+int sim_bandlimited_noise(uint64_t seed, uint64_t stream, double *out, size_t n, double rate,
+                          double fmax, double rms);
 
 /* FFTW planner calls are not thread-safe; every plan in sim/ is made under this lock. */
 void sim_fftw_lock(void);

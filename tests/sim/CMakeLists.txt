@@ -18,3 +18,5 @@ add_test(NAME sim_cli COMMAND sim_cli $<TARGET_FILE:torsio> ${CMAKE_CURRENT_BINA
 set_tests_properties(sim_cli PROPERTIES TIMEOUT 120)
 torsio_test(sim_excitation SOURCES sim_excitation.c LIBS ${SIM_LIBS} PkgConfig::FFTW3 TIMEOUT 120)
 torsio_test(sim_schedule SOURCES sim_schedule.c LIBS ${SIM_LIBS} TIMEOUT 120)
+torsio_test(sim_envelope SOURCES sim_envelope.c LIBS ${SIM_LIBS} TIMEOUT 120)
+torsio_test(sim_prefix SOURCES sim_prefix.c LIBS ${SIM_LIBS} TIMEOUT 120)

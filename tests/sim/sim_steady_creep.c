@@ -19,7 +19,7 @@ static void one(double level)
     torsio_sim_result *r = run_or_die(&d, &sc);
     int64_t k = r->frames - 1;
     double v = r->data[TORSIO_CH_V][k];
-    double m = d.m_loco + d.m_coaches, g = 9.80665, rw = d.r_w;
+    double m = d.m_loco + d.coach_mass_factor * d.m_coaches, g = 9.80665, rw = d.r_w;
     double F = m * g * (d.res_a + d.res_b * v + d.res_c * v * v);
     double Jw =
         d.i * d.i * (d.J_R + d.J_G) + d.J_HS + torsio_drive_J_left(&d) + torsio_drive_J_right(&d);

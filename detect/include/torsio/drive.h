@@ -1,6 +1,6 @@
 /* torsio drive description: every parameter of the drive chain, adhesion, vehicle, motor, control
- * and anti-slip protection of ../shared/MODEL.md §1–§4 and §8, in SI units, with JSON load and
- * save (cJSON) under the parameter names of MODEL.md and validation that names the offending key.
+ * and anti-slip protection of docs/model.md (drive chain, adhesion, vehicle, motor and control, default drive), in SI units, with JSON load and
+ * save (cJSON) under the parameter names of docs/model.md and validation that names the offending key.
  * Shared by the simulator (sim/) and the detector (detect/); this header has no dependency beyond
  * the C library. */
 #ifndef TORSIO_DRIVE_H
@@ -40,6 +40,16 @@ typedef enum torsio_adhesion_law {
     TORSIO_ADHESION_POLACH = 1 /* Polach 2005 with Level interpolation */
 } torsio_adhesion_law;
 
+/* What the anti-slip protection compares (drive antislip.speed_source). */
+typedef enum torsio_as_speed_source {
+    TORSIO_AS_SRC_ROTOR_LAGGED = 0, /* lagged measured rotor speed against the true vehicle speed
+                                       (the behaviour of torsio 0.1) */
+    TORSIO_AS_SRC_TRUE = 1,         /* true wheel speed (rotor speed without the lag) against the
+                                       true vehicle speed: radar and a fast speed channel */
+    TORSIO_AS_SRC_SLOWEST_AXLE = 2  /* lagged rotor speed against a reference that follows the
+                                       slowest axle, its rise limited to as_a_ref */
+} torsio_as_speed_source;
+
 typedef struct torsio_drive {
     char name[64]; /* free text, for reports */
 
@@ -74,12 +84,14 @@ typedef struct torsio_drive {
     double q_fmax;     /* its upper band edge [Hz] */
 
     /* §3 vehicle */
-    double m_loco;    /* locomotive mass [kg] */
-    double m_coaches; /* trailing load [kg] */
-    double n_ws;      /* driven wheelsets, copies of the simulated one [-] */
-    double res_a;     /* running resistance, constant term [-] */
-    double res_b;     /* linear term [s/m] */
-    double res_c;     /* quadratic term [s^2/m^2] */
+    double m_loco;            /* locomotive mass [kg] */
+    double m_coaches;         /* trailing load [kg] */
+    double n_ws;              /* driven wheelsets, copies of the simulated one [-] */
+    double coach_mass_factor; /* equivalent-mass factor of the trailing load (its wheelsets'
+                                 rotating mass): m_eq = m_loco + factor m_coaches [-] */
+    double res_a;             /* running resistance, constant term [-] */
+    double res_b;             /* linear term [s/m] */
+    double res_c;             /* quadratic term [s^2/m^2] */
 
     /* §4 motor (per phase, star equivalent) */
     double p_p;      /* pole pairs [-] */
@@ -98,7 +110,13 @@ typedef struct torsio_drive {
     int speed_ff;     /* back-EMF feed-forward from the measured speed: 1 on, 0 off */
     int ideal_orient; /* 1: ideal field orientation; 0: current-model observer on measured speed */
     double U_dc;      /* DC-link voltage; phase voltage limit U_dc / sqrt(3) [V] */
-    double demand_ramp; /* traction demand ramp rate, motor side [N m/s] */
+    double demand_ramp;    /* traction demand ramp rate, motor side [N m/s] */
+    int decouple_measured; /* cross-coupling compensation from the measured currents (1) or from
+                              the current references (0, the behaviour of torsio 0.1) */
+    double fw_margin;      /* fraction of the phase voltage limit the field weakening plans
+                              with, the rest is the current loop's headroom [-] */
+    double fw_slip_allow;  /* slip velocity the field weakening leaves voltage for: the flux is
+                              planned for the rotor speed of a wheel slipping this fast [m/s] */
 
     /* §4 anti-slip protection (speed based) */
     double as_w_trigger; /* measured slip velocity that triggers [m/s] */
@@ -108,6 +126,8 @@ typedef struct torsio_drive {
     double as_w_release; /* slip velocity below which the ramp down ends [m/s] */
     double as_hold;      /* hold time before ramping up [s] */
     double as_ramp_up;   /* torque ramp up, motor side [N m/s] */
+    int as_speed_source; /* enum torsio_as_speed_source */
+    double as_a_ref;     /* slowest-axle reference: largest rise of the reference [m/s^2] */
 } torsio_drive;
 
 /* Error codes; 0 is success; codes are only ever appended. */

@@ -141,7 +141,10 @@ typedef struct torsio_scenario {
     /* control overrides (< 0: the drive's value) */
     int ideal_orient; /* 1 ideal orientation, 0 observer, -1 drive */
     int speed_ff;     /* 1 on, 0 off, -1 drive */
-    double tau_speed; /* [s], < 0 drive */
+    double
+        tau_speed;  /* measured-speed lag of feed-forward, observer and protection [s], < 0 drive */
+    int decoupling; /* 1 measured currents, 0 current references, -1 drive (control.decoupling) */
+    double f_bw_i;  /* current-loop bandwidth [Hz], < 0 drive */
     /* excitation */
     double q_rms;  /* wheel-load variation rms [-]; < 0 drive */
     double q_fmax; /* its band edge [Hz]; < 0 drive */
@@ -158,6 +161,8 @@ typedef struct torsio_scenario {
     double as_w_release; /* [m/s] */
     double as_hold;      /* [s] */
     double as_ramp_up;   /* [N m/s] */
+    int as_speed_source; /* enum torsio_as_speed_source, -1 drive */
+    double as_a_ref;     /* slowest-axle reference rise limit [m/s^2], < 0 drive */
     /* sensors (MODEL.md §5) */
     double fs;                           /* output/sample rate [100, 100000] [Hz] */
     double noise_A;                      /* current noise rms [A] */
@@ -187,6 +192,12 @@ void torsio_scenario_default(torsio_scenario *sc);
 /* Set the Level after the drop: every schedule point after the first, on both wheels, gets L
  * (1 means no drop). Returns 0, or TORSIO_SIM_ERR_RANGE if L is not in [0, 1]. */
 int torsio_scenario_set_drop_level(torsio_scenario *sc, double L);
+
+/* The "classic" controller variant (scenario motor.preset "classic"): the control of torsio 0.1,
+ * whatever the drive says: current-model observer, back-EMF feed-forward from the speed measured
+ * with a 10 ms lag, decoupling from the current references, 150 Hz current loop, protection on the
+ * lagged rotor speed against the true vehicle speed. */
+void torsio_scenario_classic_control(torsio_scenario *sc);
 
 /* The fast protection of MODEL.md §4: trigger 0.5 m/s, delay 20 ms. */
 void torsio_scenario_fast_antislip(torsio_scenario *sc);
