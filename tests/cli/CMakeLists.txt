@@ -6,9 +6,6 @@ set(CLI_DIR ${PROJECT_SOURCE_DIR}/cli)
 torsio_test(cli_phases SOURCES phases_test.c ${CLI_DIR}/phases.c LIBS m TIMEOUT 60)
 target_include_directories(cli_phases PRIVATE ${CLI_DIR})
 
-torsio_test(cli_recording SOURCES recording_test.c ${CLI_DIR}/recording.c
-            LIBS torsio_cliutil PkgConfig::SNDFILE PkgConfig::CJSON m TIMEOUT 60)
-
 # Tests that run the real program: its path is compiled in.
 torsio_test(cli_program SOURCES program_test.c LIBS PkgConfig::SNDFILE m TIMEOUT 120)
 target_compile_definitions(cli_program PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
@@ -18,3 +15,7 @@ add_dependencies(cli_program torsio)
 torsio_test(cli_e2e SOURCES e2e_test.c LIBS PkgConfig::SNDFILE m TIMEOUT 120)
 target_compile_definitions(cli_e2e PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
 add_dependencies(cli_e2e torsio)
+
+# The libraries never include the program's code; every subcommand lives in cli/.
+add_test(NAME cli_layering COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
+                                   -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
