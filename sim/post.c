@@ -367,11 +367,33 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char
             rq[j] = cexp(I * ph_q[j]);
             rd[j] = cexp(I * ph_d[j]);
         }
+        /* Phase sensor errors: rebuild the phase currents from the controller-frame currents and
+         * the frame angle, measure each as (1 + g) i + o, transform back (amplitude-invariant
+         * Clarke, then Park). Offsets give a stator-frame constant (an f1 line), unequal gains a
+         * negative sequence (a 2 f1 line). */
+        const double *og = sc->offset_A, *gg = sc->gain_err;
+        int sens_err = og[0] != 0.0 || og[1] != 0.0 || og[2] != 0.0 || gg[0] != 0.0 ||
+                       gg[1] != 0.0 || gg[2] != 0.0;
+        const double h3 = 0.5 * sqrt(3.0);
         for (int64_t k = 0; k < n; k++) {
-            double iq = raw->i1q[k] + sc->noise_A * sim_rng_gauss(&rn);
-            double id = raw->i1d[k] + sc->noise_A * sim_rng_gauss(&rn);
-            /* line j at (j + 1) 6 f1: powers of e^{j 6 gamma}, one sincos per sample */
-            double complex z1 = cexp(I * 6.0 * raw->gamma[k]), z = z1;
+            double iq = raw->i1q[k], id = raw->i1d[k];
+            double complex e1 = cexp(I * raw->gamma[k]);
+            if (sens_err) {
+                double complex ab = (id + I * iq) * e1;
+                double ia = creal(ab), ib = -0.5 * creal(ab) + h3 * cimag(ab);
+                double ic = -0.5 * creal(ab) - h3 * cimag(ab);
+                ia = (1.0 + gg[0]) * ia + og[0];
+                ib = (1.0 + gg[1]) * ib + og[1];
+                ic = (1.0 + gg[2]) * ic + og[2];
+                double complex m2 =
+                    ((2.0 / 3.0) * (ia - 0.5 * (ib + ic)) + I * (ib - ic) / sqrt(3.0)) * conj(e1);
+                id = creal(m2);
+                iq = cimag(m2);
+            }
+            iq += sc->noise_A * sim_rng_gauss(&rn);
+            id += sc->noise_A * sim_rng_gauss(&rn);
+            /* line j at (j + 1) 6 f1: powers of e^{j 6 gamma} */
+            double complex ez2 = e1 * e1, z1 = ez2 * ez2 * ez2, z = z1;
             for (int j = 0; j < sc->n_lines; j++, z *= z1) {
                 iq += sc->line_A[j] * cimag(z * rq[j]);
                 id += sc->line_A[j] * cimag(z * rd[j]);
@@ -398,6 +420,33 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char
             }
             filt = a * filt + (1.0 - a) * held;
             D[TORSIO_CH_OMEGA_R_MEAS][k] = (float)(filt + sc->enc_noise * sim_rng_gauss(&re));
+        }
+    }
+
+    /* What the sensors added, for oracles and benchmarks. */
+    {
+        torsio_sim_sensors *ss = &r->sensors;
+        memset(ss, 0, sizeof *ss);
+        ss->noise_rms = sc->noise_A;
+        ss->noise_asd = sc->noise_A * sqrt(2.0 / fs);
+        ss->quant_rms =
+            sc->adc_bits > 0 ? 2.0 * sc->adc_range / ldexp(1.0, sc->adc_bits) / sqrt(12.0) : 0.0;
+        for (int j = 0; j < sc->n_lines; j++)
+            ss->line[ss->n_lines++] =
+                (torsio_sim_ifline){TORSIO_IFLINE_INVERTER, 6 * (j + 1), sc->line_A[j], 0.0};
+        const double complex a = cexp(2.0 * M_PI * I / 3.0);
+        const double *o = sc->offset_A, *g = sc->gain_err;
+        double oa = cabs((2.0 / 3.0) * (o[0] + o[1] * a + o[2] * conj(a)));
+        double gn = cabs((g[0] + g[1] * conj(a) + g[2] * a) / 3.0);
+        if (oa > 0.0)
+            ss->line[ss->n_lines++] = (torsio_sim_ifline){TORSIO_IFLINE_OFFSET, 1, oa, 0.0};
+        if (gn > 0.0) {
+            /* median |i1| over the run, for the amplitude at a typical operating point */
+            for (int64_t k = 0; k < n; k++)
+                e2[k] = hypot(raw->i1d[k], raw->i1q[k]);
+            qsort(e2, nz, sizeof *e2, cmp_double);
+            ss->line[ss->n_lines++] =
+                (torsio_sim_ifline){TORSIO_IFLINE_GAIN, 2, gn * e2[nz / 2], gn};
         }
     }
 
@@ -430,6 +479,21 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char
         }
         r->truth.peak_axle_amp = peak;
         r->truth.peak_axle_amp_t = (double)kp / fs;
+        /* The i1q oscillation amplitude at the mode: the same band on the noise-free
+         * controller-frame i1q (i1q - i1q_true is not noise: in a slip the observer's angle
+         * error moves current between the axes). */
+        if (sim_bandpass_envelope(ws, raw->i1q, nz, fs, f0, sc->torsion_band, 5.0, e3, NULL) != 0) {
+            rc = TORSIO_SIM_ERR_NOMEM;
+            sim_msg(msg, msg_len, "out of memory in the band-pass");
+            goto done;
+        }
+        for (int64_t k = 0; k < n; k++)
+            D[TORSIO_CH_I1Q_MODE_ENV][k] = (float)e3[k];
+        /* band_env below reuses the axle torque's spectrum */
+        if (spectrum(ws, raw->M_S, nz, fs) != 0) {
+            rc = TORSIO_SIM_ERR_NOMEM;
+            goto done;
+        }
         if (add_intervals(r, flag, TORSIO_LABEL_TORSION, &cap) != 0) {
             rc = TORSIO_SIM_ERR_NOMEM;
             goto done;

@@ -65,6 +65,7 @@ static const struct {
     {"antislip_state", "1"},
     {"torsion_env", "N m"},
     {"torsion_freq", "Hz"},
+    {"i1q_mode_env", "A"},
 };
 
 const char *torsio_sim_channel_name(int ch)

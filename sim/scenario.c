@@ -75,6 +75,14 @@ void torsio_scenario_default(torsio_scenario *sc)
     sc->n_lines = 2;
     sc->line_A[0] = 2.0;
     sc->line_A[1] = 1.0;
+    /* Phase current sensor errors, small but not zero (assumed: ~0.05 % of the 2048 A range,
+     * ~0.1 % gain spread): lines of ~1.5 A at f1 and ~0.9 A at 2 f1 at full torque. */
+    sc->offset_A[0] = 1.5;
+    sc->offset_A[1] = -1.0;
+    sc->offset_A[2] = 0.5;
+    sc->gain_err[0] = 0.002;
+    sc->gain_err[1] = -0.001;
+    sc->gain_err[2] = -0.001;
     sc->enc_ppr = 1024.0;
     sc->enc_window = 0.005;
     sc->enc_noise = 0.02; /* [rad/s], assumed */
@@ -234,6 +242,10 @@ int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t len)
     }
     for (int k = 0; k < sc->n_lines; k++)
         C(sc->line_A[k], 0.0, 1e4, 0, "sensors.lines_A");
+    for (int k = 0; k < 3; k++) {
+        C(sc->offset_A[k], -1e3, 1e3, 0, "sensors.offset_A");
+        C(sc->gain_err[k], -0.5, 0.5, 0, "sensors.gain_err");
+    }
     C(sc->enc_ppr, 1.0, 1e6, 0, "sensors.enc_ppr");
     C(sc->enc_window, 1e-5, 1.0, 0, "sensors.enc_window");
     C(sc->enc_noise, 0.0, 1e3, 0, "sensors.enc_noise");
@@ -368,6 +380,35 @@ static int get_choice(const cJSON *obj, const char *path, const char *key, const
     }
     sim_msg(c->msg, c->len, "%s.%s: expected %sor \"drive\"", path, key, list);
     return cJSON_IsString(it) ? TORSIO_SIM_ERR_RANGE : TORSIO_SIM_ERR_TYPE;
+}
+
+/* An array of three numbers (phases a, b, c). Absent: untouched. */
+static int get_triple(const cJSON *obj, const char *path, const char *key, double *dst, jctx *c)
+{
+    const cJSON *it = cJSON_GetObjectItemCaseSensitive(obj, key);
+    if (!it)
+        return 0;
+    if (!cJSON_IsArray(it) || cJSON_GetArraySize(it) != 3) {
+        sim_msg(c->msg, c->len, "%s.%s: expected an array of 3 numbers (phases a, b, c)", path,
+                key);
+        return TORSIO_SIM_ERR_TYPE;
+    }
+    double v[3];
+    int j = 0;
+    for (const cJSON *p = it->child; p; p = p->next, j++) {
+        if (!cJSON_IsNumber(p)) {
+            sim_msg(c->msg, c->len, "%s.%s[%d]: expected a number", path, key, j);
+            return TORSIO_SIM_ERR_TYPE;
+        }
+        if (!isfinite(p->valuedouble)) {
+            sim_msg(c->msg, c->len, "%s.%s[%d]: value is not finite", path, key, j);
+            return TORSIO_SIM_ERR_NONFINITE;
+        }
+        v[j] = p->valuedouble;
+    }
+    for (j = 0; j < 3; j++)
+        dst[j] = v[j];
+    return 0;
 }
 
 static const char *const decoupling_names[] = {"reference", "measured", NULL};
@@ -614,8 +655,8 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
     if (rc)
         return rc;
     if (o) {
-        static const char *const k[] = {"fs",         "noise_A",   "adc_bits",
-                                        "adc_range",  "lines_A",   "enc_ppr",
+        static const char *const k[] = {"fs",         "noise_A",   "adc_bits", "adc_range",
+                                        "lines_A",    "offset_A",  "gain_err", "enc_ppr",
                                         "enc_window", "enc_noise", NULL};
         if ((rc = unknown_keys(o, "sensors", k, c)) ||
             (rc = get_num(o, "sensors", "fs", &sc->fs, 0, c)) ||
@@ -625,6 +666,9 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
             (rc = get_num(o, "sensors", "enc_ppr", &sc->enc_ppr, 0, c)) ||
             (rc = get_num(o, "sensors", "enc_window", &sc->enc_window, 0, c)) ||
             (rc = get_num(o, "sensors", "enc_noise", &sc->enc_noise, 0, c)))
+            return rc;
+        if ((rc = get_triple(o, "sensors", "offset_A", sc->offset_A, c)) ||
+            (rc = get_triple(o, "sensors", "gain_err", sc->gain_err, c)))
             return rc;
         it = cJSON_GetObjectItemCaseSensitive(o, "lines_A");
         if (it) {
@@ -860,6 +904,8 @@ char *torsio_scenario_to_json(const torsio_scenario *sc)
     cJSON_AddNumberToObject(s, "adc_bits", sc->adc_bits);
     cJSON_AddNumberToObject(s, "adc_range", sc->adc_range);
     cJSON_AddItemToObject(s, "lines_A", cJSON_CreateDoubleArray(sc->line_A, sc->n_lines));
+    cJSON_AddItemToObject(s, "offset_A", cJSON_CreateDoubleArray(sc->offset_A, 3));
+    cJSON_AddItemToObject(s, "gain_err", cJSON_CreateDoubleArray(sc->gain_err, 3));
     cJSON_AddNumberToObject(s, "enc_ppr", sc->enc_ppr);
     cJSON_AddNumberToObject(s, "enc_window", sc->enc_window);
     cJSON_AddNumberToObject(s, "enc_noise", sc->enc_noise);

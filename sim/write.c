@@ -70,6 +70,23 @@ static char *meta_text(const torsio_sim_result *r)
     cJSON_AddItemToObject(tr, "t_drop", num_or_null(t->t_drop));
     cJSON_AddItemToObject(tr, "diq_drop", num_or_null(t->diq_drop));
     cJSON_AddItemToObject(tr, "did_drop", num_or_null(t->did_drop));
+    /* What the sensor model added (benchmark oracles: noise floor and the lines to expect). */
+    const torsio_sim_sensors *ss = &r->sensors;
+    cJSON *sn = cJSON_AddObjectToObject(root, "sensors");
+    cJSON_AddNumberToObject(sn, "noise_rms", ss->noise_rms);
+    cJSON_AddNumberToObject(sn, "noise_asd", ss->noise_asd);
+    cJSON_AddNumberToObject(sn, "quant_rms", ss->quant_rms);
+    cJSON *ls = cJSON_AddArrayToObject(sn, "lines");
+    static const char *const kinds[] = {"inverter", "offset", "gain"};
+    for (int k = 0; k < ss->n_lines; k++) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddStringToObject(o, "kind", kinds[ss->line[k].kind]);
+        cJSON_AddNumberToObject(o, "harmonic", ss->line[k].harmonic);
+        cJSON_AddNumberToObject(o, "amp", ss->line[k].amp);
+        if (ss->line[k].kind == TORSIO_IFLINE_GAIN)
+            cJSON_AddNumberToObject(o, "amp_per_A", ss->line[k].rel);
+        cJSON_AddItemToArray(ls, o);
+    }
     cJSON *st = cJSON_AddObjectToObject(root, "solver");
     cJSON_AddNumberToObject(st, "steps", (double)r->stats.steps);
     cJSON_AddNumberToObject(st, "rhs_evals", (double)r->stats.rhs_evals);

@@ -126,7 +126,7 @@ def test_recordings_without_sidecar(tmp_path):
 
 
 MALFORMED = r"seed\.json: malformed JSON"
-TRUNCATED = r"t\.wav: 32 channels x \d+ frames, the sidecar says 32 x 5001"
+TRUNCATED = r"t\.wav: (\d+) channels x \d+ frames, the sidecar says \1 x 5001"
 
 
 def test_bad_files(tmp_path, seed_trace):

@@ -20,3 +20,4 @@ torsio_test(sim_excitation SOURCES sim_excitation.c LIBS ${SIM_LIBS} PkgConfig::
 torsio_test(sim_schedule SOURCES sim_schedule.c LIBS ${SIM_LIBS} TIMEOUT 120)
 torsio_test(sim_envelope SOURCES sim_envelope.c LIBS ${SIM_LIBS} TIMEOUT 120)
 torsio_test(sim_prefix SOURCES sim_prefix.c LIBS ${SIM_LIBS} TIMEOUT 120)
+torsio_test(sim_sensor_lines SOURCES sim_sensor_lines.c LIBS ${SIM_LIBS} TIMEOUT 60)

@@ -67,9 +67,10 @@ int main(int argc, char **argv)
     exe = argv[1];
     dir = argv[2];
     mkdir(dir, 0777);
-    static const char *const old[] = {
-        "x.flac",      "x.json",      "x.wav",   "x.png", "y.flac", "y.json",     "y.aux1.flac",
-        "y.aux2.flac", "y.aux3.flac", "fam.png", "m.png", "x.mp3",  "simfam.png", "z.png"};
+    static const char *const old[] = {"x.flac",      "x.json",      "x.wav",       "x.png",
+                                      "y.flac",      "y.json",      "y.aux1.flac", "y.aux2.flac",
+                                      "y.aux3.flac", "y.aux4.flac", "fam.png",     "m.png",
+                                      "x.mp3",       "simfam.png",  "z.png"};
     for (size_t k = 0; k < sizeof old / sizeof old[0]; k++) {
         char p[1024];
         snprintf(p, sizeof p, "%s/%s", dir, old[k]);

@@ -80,6 +80,8 @@ typedef enum torsio_sim_channel {
     TORSIO_CH_ANTISLIP,     /* anti-slip state (enum torsio_antislip_state) [-] */
     TORSIO_CH_TORSION_ENV,  /* envelope of the band-passed axle torque [N m] */
     TORSIO_CH_TORSION_FREQ, /* its instantaneous frequency [Hz] */
+    TORSIO_CH_I1Q_MODE_ENV, /* envelope of the noise-free controller-frame i1q in the same band:
+                               the i1q oscillation amplitude at the wheelset mode [A] */
     TORSIO_CH_COUNT
 } torsio_sim_channel;
 
@@ -171,9 +173,11 @@ typedef struct torsio_scenario {
     double adc_range;                    /* ADC full scale +-range [A] */
     int n_lines;                         /* interference lines at k 6 f1, k = 1..n */
     double line_A[TORSIO_SIM_MAX_LINES]; /* their amplitudes in i1q and i1d [A] */
-    double enc_ppr;                      /* encoder pulses per revolution (x4 counted) */
-    double enc_window;                   /* pulse-counting window [s] */
-    double enc_noise;                    /* added speed noise rms [rad/s] */
+    double offset_A[3]; /* phase current sensor offsets a, b, c [A] (an f1 line in i1d, i1q) */
+    double gain_err[3]; /* phase current sensor gain errors a, b, c [-] (unequal: a 2 f1 line) */
+    double enc_ppr;     /* encoder pulses per revolution (x4 counted) */
+    double enc_window;  /* pulse-counting window [s] */
+    double enc_noise;   /* added speed noise rms [rad/s] */
     /* labels (MODEL.md §7) */
     double torsion_threshold; /* A_th [N m] */
     double torsion_band;      /* band-pass half width around the predicted mode [Hz] */
@@ -250,6 +254,27 @@ typedef struct torsio_sim_truth {
     double t_did_drop;         /* time of that extreme i1d change [s] */
 } torsio_sim_truth;
 
+/* What the sensor model added to the measured currents (for benchmarks and oracles). */
+#define TORSIO_SIM_MAX_IFLINES (TORSIO_SIM_MAX_LINES + 2)
+typedef enum torsio_ifline_kind {
+    TORSIO_IFLINE_INVERTER = 0, /* k 6 f1, amplitude line_A[k-1] in i1q and in i1d */
+    TORSIO_IFLINE_OFFSET = 1,   /* f1, from the phase sensor offsets; constant amplitude */
+    TORSIO_IFLINE_GAIN = 2      /* 2 f1, from unequal sensor gains; amplitude rel |i1| */
+} torsio_ifline_kind;
+typedef struct torsio_sim_ifline {
+    int kind;     /* enum torsio_ifline_kind */
+    int harmonic; /* multiple of f1 */
+    double amp;   /* amplitude in i1q and in i1d [A] (for GAIN: at the run's median |i1|) */
+    double rel;   /* GAIN: amplitude per A of |i1| [-]; else 0 */
+} torsio_sim_ifline;
+typedef struct torsio_sim_sensors {
+    double noise_rms; /* white noise added to i1q and to i1d, rms [A] */
+    double noise_asd; /* its one-sided amplitude spectral density [A/sqrt(Hz)] */
+    double quant_rms; /* ADC quantisation noise lsb / sqrt 12 [A] (0 without ADC) */
+    int n_lines;
+    torsio_sim_ifline line[TORSIO_SIM_MAX_IFLINES];
+} torsio_sim_sensors;
+
 typedef struct torsio_sim_energy { /* the integrals are NaN unless scenario.energy is set */
     double work_motor;             /* integral of M_M omega_R [J] */
     double dissipated;             /* in the chain's dampers [J] */
@@ -272,6 +297,7 @@ typedef struct torsio_sim_result {
     double antislip_min_torque; /* lowest command after the first detection [N m] */
     torsio_sim_truth truth;
     torsio_sim_energy energy;
+    torsio_sim_sensors sensors;
     torsio_sim_stats stats;
     torsio_scenario scenario; /* copies of what was run */
     torsio_drive drive;
