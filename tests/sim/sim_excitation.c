@@ -59,6 +59,8 @@ int main(void)
     (void)iq;
     torsio_sim_result_free(r);
     sc.n_lines = 0;
+    for (int k = 0; k < 3; k++) /* the phase sensor errors have their own test */
+        sc.offset_A[k] = sc.gain_err[k] = 0.0;
     r = run_or_die(NULL, &sc);
     iq = r->data[TORSIO_CH_I1Q];
     it = r->data[TORSIO_CH_I1Q_TRUE];

@@ -3,7 +3,7 @@
  * 20 s in every measured and every integrated truth channel (wheel-load noise drawn in fixed
  * blocks seeded by block index, sensor noise drawn sample by sample, solver steps independent of
  * the end time). The torsion envelope and its frequency are non-causal (a zero-phase band-pass of
- * the whole record) and may differ near the shorter run's end: they must agree within 1 % of the
+ * the whole record), as is the i1q envelope at the mode, and may differ near the shorter run's end: they must agree within 1 % of the
  * peak envelope up to 1 s before it, and the labels that end before then must be identical. */
 #include "check.h"
 #include "sim_common.h"
@@ -21,7 +21,8 @@ int main(void)
     CHECK(rb->frames > n, "22 s run has %lld frames, 20 s %lld", (long long)rb->frames,
           (long long)n);
     for (int c = 0; c < TORSIO_CH_COUNT; c++) {
-        if (c == TORSIO_CH_TORSION_ENV || c == TORSIO_CH_TORSION_FREQ)
+        if (c == TORSIO_CH_TORSION_ENV || c == TORSIO_CH_TORSION_FREQ ||
+            c == TORSIO_CH_I1Q_MODE_ENV)
             continue;
         int64_t first = -1;
         for (int64_t k = 0; k < n && first < 0; k++)
@@ -40,6 +41,16 @@ int main(void)
     }
     printf("torsion envelope: largest difference before 19 s %.1f N m (peak %.0f N m)\n", worst,
            peak);
+    double wq = 0.0, pq = 0.0;
+    for (int64_t k = 0; k < lim; k++) {
+        double d = fabs(ra->data[TORSIO_CH_I1Q_MODE_ENV][k] - rb->data[TORSIO_CH_I1Q_MODE_ENV][k]);
+        if (d > wq)
+            wq = d;
+        if (ra->data[TORSIO_CH_I1Q_MODE_ENV][k] > pq)
+            pq = ra->data[TORSIO_CH_I1Q_MODE_ENV][k];
+    }
+    printf("i1q mode envelope: largest difference before 19 s %.4f A (peak %.3f A)\n", wq, pq);
+    CHECK(wq <= 0.01 * pq, "i1q mode envelope differs by %.4f A, peak %.3f", wq, pq);
     CHECK(worst <= 0.01 * peak, "envelope differs by %.1f N m, peak %.0f", worst, peak);
     int na = 0, nb = 0;
     for (int k = 0; k < ra->n_labels; k++)
