@@ -76,15 +76,16 @@ void torsio_scenario_default(torsio_scenario *sc)
     sc->line_A[0] = 2.0;
     sc->line_A[1] = 1.0;
     /* Phase current sensor errors, small but not zero (assumed: ~0.01 % of the 2048 A range,
-     * ~0.03 % gain spread): lines of 0.29 A at f1 and 0.025 % of |i1| (0.23 A at full torque)
-     * at 2 f1. Three times these (1.45 A, 0.1 %) cost the detector of torsio 0.1 its torsion
-     * detections in the seed scenario (tests/detector/sim.c): datasets may raise them. */
+     * 0.01 % gain spread): lines of 0.29 A at f1 and 0.005 % of |i1| (0.046 A at full torque) at
+     * 2 f1. A 2 f1 line of 0.23 A (0.025 %) already made the detector flag torsion before the
+     * adhesion drop as 2 f1 swept through the wheelset band (tests/detector/sim.c), and 0.9 A cost
+     * it its torsion detections: datasets may raise them to exercise the detector. */
     sc->offset_A[0] = 0.3;
     sc->offset_A[1] = -0.2;
     sc->offset_A[2] = 0.1;
-    sc->gain_err[0] = 0.0005;
-    sc->gain_err[1] = -0.00025;
-    sc->gain_err[2] = -0.00025;
+    sc->gain_err[0] = 0.0001;
+    sc->gain_err[1] = -0.00005;
+    sc->gain_err[2] = -0.00005;
     sc->enc_ppr = 1024.0;
     sc->enc_window = 0.005;
     sc->enc_noise = 0.02; /* [rad/s], assumed */
