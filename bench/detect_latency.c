@@ -1,4 +1,4 @@
-/* Detection latency on the simulated seed scenario (MODEL.md §9), against the labels, the
+/* Detection latency on the simulated seed scenario (docs/model.md §9), against the labels, the
  * simulator's speed-based anti-slip protection, a simple baseline (band-pass 45-72 Hz + envelope
  * + fixed threshold, min duration 0.1 s) and the sequential-detection oracle (CUSUM knowing the
  * mode frequency, the limit amplitude and the noise power, on blocks of 7 periods at that

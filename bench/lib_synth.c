@@ -464,7 +464,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
         }
         nr++;
     }
-    /* 9. slip: i1q falls 5 A within 50-95 ms and stays down (MODEL.md §4) */
+    /* 9. slip: i1q falls 5 A within 50-95 ms and stays down (docs/model.md §4) */
     {
         ROW("slip dip: -5 A in 50-95 ms");
         EXPECT("slip flag");

@@ -275,7 +275,7 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
     if (!bt->have_sc)
         torsio_scenario_default(&bt->sc);
     if (!isfinite(bt->iq_per_axle_pred))
-        bt->iq_per_axle_pred = 0.043e-3; /* MODEL.md §4, measured with the default FOC */
+        bt->iq_per_axle_pred = 0.043e-3; /* docs/model.md §4, measured with the default FOC */
     if (!isfinite(bt->iq_per_axle))
         bt->iq_per_axle = bt->iq_per_axle_pred;
     /* noise density at the mode: white sensor noise plus the ADC's quantisation noise

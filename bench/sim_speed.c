@@ -1,4 +1,4 @@
-/* Simulator speed: the seed scenario of MODEL.md §9 (20 s, Level drop 1 -> 0.25 at 10 s, slow
+/* Simulator speed: the seed scenario of docs/model.md §9 (20 s, Level drop 1 -> 0.25 at 10 s, slow
  * protection, wheel-load variation, sensors, 5 kHz output, all channels, truth and labels) run
  * in-process several times on one thread; prints each run's simulated seconds per wall second
  * (whole torsio_sim_run: set-up, integration, outputs and post-processing) with CVODE's

@@ -1,6 +1,6 @@
-/* `torsio demo`: the seed scenario of MODEL.md §9 for the Level family (1, 0.75, 0.5, 0.25, 0)
+/* `torsio demo`: the seed scenario of docs/model.md §9 for the Level family (1, 0.75, 0.5, 0.25, 0)
  * with the slow protection, and Levels 0.25 and 0 with the fast one; a short report against the
- * reference figures of MODEL.md §4 and §9, the detector on each run (demo_detect.c), the figures. */
+ * reference figures of docs/model.md §4 and §9, the detector on each run (demo_detect.c), the figures. */
 #define _POSIX_C_SOURCE 200809L
 #include "commands.h"
 #include "demo_detect.h"
@@ -21,23 +21,24 @@ static const char *const CMD = "demo";
 
 static void usage(FILE *f)
 {
-    fprintf(f,
-            "usage: torsio demo [-o DIR] [--drive d.json|default|worn] [--seed N] [--traces]\n"
-            "                   [--no-plots] [-j N] [--quiet]\n\n"
-            "Simulates the seed scenario (MODEL.md §9: 20 s at maximum torque from 5 m/s, Level\n"
-            "drop at 10 s) for Levels 1, 0.75, 0.5, 0.25, 0 with the slow anti-slip protection\n"
-            "and for 0.25 and 0 with the fast one, prints per run the peak slip velocity, the\n"
-            "oscillation frequency, the peak axle-torque amplitude and the anti-slip detection\n"
-            "time, the currents' response against MODEL.md §4, and writes the figures.\n"
-            "  -o DIR      output directory (default torsio-demo)\n"
-            "  --drive D   drive description (default: embedded)\n"
-            "  --seed N    random seed (default 1)\n"
-            "  --traces    also write every trace (DIR/level_L.flac + .json)\n"
-            "  --no-plots  no figures\n"
-            "  -j, --jobs N  simulations run at once (default: the number of cores); the\n"
-            "              results do not depend on it\n"
-            "  --quiet     no progress bar (there is none when stderr is not a terminal)\n\n"
-            "Exit status: 0 done, 1 a simulation, a file or a figure failed, 2 usage error.\n");
+    fprintf(
+        f,
+        "usage: torsio demo [-o DIR] [--drive d.json|default|worn] [--seed N] [--traces]\n"
+        "                   [--no-plots] [-j N] [--quiet]\n\n"
+        "Simulates the seed scenario (docs/model.md §9: 20 s at maximum torque from 5 m/s, Level\n"
+        "drop at 10 s) for Levels 1, 0.75, 0.5, 0.25, 0 with the slow anti-slip protection\n"
+        "and for 0.25 and 0 with the fast one, prints per run the peak slip velocity, the\n"
+        "oscillation frequency, the peak axle-torque amplitude and the anti-slip detection\n"
+        "time, the currents' response against docs/model.md §4, and writes the figures.\n"
+        "  -o DIR      output directory (default torsio-demo)\n"
+        "  --drive D   drive description (default: embedded)\n"
+        "  --seed N    random seed (default 1)\n"
+        "  --traces    also write every trace (DIR/level_L.flac + .json)\n"
+        "  --no-plots  no figures\n"
+        "  -j, --jobs N  simulations run at once (default: the number of cores); the\n"
+        "              results do not depend on it\n"
+        "  --quiet     no progress bar (there is none when stderr is not a terminal)\n\n"
+        "Exit status: 0 done, 1 a simulation, a file or a figure failed, 2 usage error.\n");
 }
 
 static void fmt(char *b, size_t n, double x, const char *f)
@@ -224,7 +225,7 @@ int torsio_cmd_demo(int argc, char **argv)
         return 1;
     }
 
-    printf("Seed scenario (MODEL.md §9): %s, %.0f s from %.1f m/s at %.0f N m, Level drop at "
+    printf("Seed scenario (docs/model.md §9): %s, %.0f s from %.1f m/s at %.0f N m, Level drop at "
            "%.1f s; drive \"%s\"; seed %ld\n\n",
            "both wheels", res[0]->scenario.duration, res[0]->scenario.v0, d.M_max,
            res[3]->truth.t_drop, d.name, seed);
@@ -248,7 +249,7 @@ int torsio_cmd_demo(int argc, char **argv)
            res[0]->truth.mode_freq_pred, 1e-3 * res[0]->scenario.torsion_threshold, total_sim,
            total_wall);
 
-    printf("Currents against MODEL.md §4 (controller-frame currents, noise free):\n");
+    printf("Currents against docs/model.md §4 (controller-frame currents, noise free):\n");
     {
         static const struct {
             double tau;
@@ -293,7 +294,7 @@ int torsio_cmd_demo(int argc, char **argv)
                levels[k], t->diq_drop, 1e3 * (t->t_diq_drop - t->t_drop), t->did_drop,
                1e3 * (t->t_did_drop - t->t_drop), 1e3 * (r->antislip_detect_time - t->t_drop));
     }
-    printf("\nTruth labels (MODEL.md §7) and detector events:\n");
+    printf("\nTruth labels (docs/model.md §7) and detector events:\n");
     for (int k = 0; k < NRUN; k++) {
         printf("  Level %.2f (%s protection):%s\n", levels[k], k < 5 ? "slow" : "fast",
                res[k]->n_labels ? "" : " no labels");

@@ -1,4 +1,4 @@
-/* `torsio modes`: modes of the linearised wheelset (MODEL.md §6) at an operating point, and
+/* `torsio modes`: modes of the linearised wheelset (docs/model.md §6) at an operating point, and
  * sweeps against contact damping, wheel wear and speed, as a table, JSON or a gnuplot figure. */
 #define _POSIX_C_SOURCE 200809L
 #include "commands.h"
@@ -21,7 +21,7 @@ static void usage(FILE *f)
         "usage: torsio modes [drive.json|default|worn] [--speed V] [--creep S | --damping D]\n"
         "                    [--level L] [--electrical] [--sweep damping|wear|speed|level]\n"
         "                    [--json] [--plot FIG.png|.svg|.pdf] [--print-drive]\n\n"
-        "Modes of the drive chain linearised around an operating point (MODEL.md §6).\n"
+        "Modes of the drive chain linearised around an operating point (docs/model.md §6).\n"
         "  drive.json       drive description (default: the embedded Skoda 109E-class drive)\n"
         "  --speed V        vehicle speed [m/s] (default 10)\n"
         "  --creep S        creep of both wheels [-]; contact damping from the adhesion slope\n"

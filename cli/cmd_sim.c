@@ -1,4 +1,4 @@
-/* `torsio sim`: run one scenario (the embedded seed scenario of MODEL.md §9 by default) with a
+/* `torsio sim`: run one scenario (the embedded seed scenario of docs/model.md §9 by default) with a
  * drive and write the labelled trace: FLAC or WAV through libsndfile plus the sidecar JSON. */
 #define _POSIX_C_SOURCE 200809L
 #include "commands.h"
@@ -21,7 +21,8 @@ static void usage(FILE *f)
             "                  [--level L] [--seed N] [--duration S] [--fast-antislip]\n"
             "                  [--no-antislip] [--channels a,b,...] [--print-scenario]\n"
             "                  -o out.flac|out.wav\n\n"
-            "Simulates the drive chain of MODEL.md (CVODE) under a scenario and writes the trace:\n"
+            "Simulates the drive chain of docs/model.md (CVODE) under a scenario and writes the "
+            "trace:\n"
             "measured currents, encoder speed and ground-truth channels at the sample rate, with\n"
             "a sidecar out.json (channels, scales, scenario, drive, labels, anti-slip detection).\n"
             "  scenario.json    scenario (default: the embedded seed scenario: 20 s from 5 m/s at\n"
@@ -33,7 +34,7 @@ static void usage(FILE *f)
             "  --level L        Level after the drop, in [0, 1] (1: no drop)\n"
             "  --seed N         random seed (wheel load, noise); same seed, same bytes\n"
             "  --duration S     simulated time [s]\n"
-            "  --fast-antislip  fast protection of MODEL.md §4 (0.5 m/s, 20 ms)\n"
+            "  --fast-antislip  fast protection of docs/model.md §4 (0.5 m/s, 20 ms)\n"
             "  --no-antislip    switch the protection off\n"
             "  --channels LIST  comma-separated channels to write (default: all)\n"
             "  --print-scenario print the effective scenario as JSON and exit\n"

@@ -1,4 +1,4 @@
-/* Wheel-rail adhesion laws of MODEL.md §2: the seed's double-exponential slip characteristic
+/* Wheel-rail adhesion laws of docs/model.md §2: the seed's double-exponential slip characteristic
  * (Fridrichovsky & Sulc, eqs 17-18) and Polach's law (Wear 258 (2005) 992-1000, eqs 4 and 12),
  * each with the adhesion Level interpolating every parameter linearly between the wet (L = 0) and
  * dry (L = 1) sets, extended to negative creep as odd functions. Derivatives are analytic, since

@@ -9,7 +9,7 @@
  * Blocks with a gap or a broadband transient hold every decision as it is.
  * Warning: the tracked damping ratio below zeta_warn on a detected resonance.
  * Slip: a dip of the 10 ms means of i1q (or of i1q - i1q*) against the linear extrapolation of
- * its past, of the size and speed the lagging speed feed-forward produces (MODEL.md §4), not a
+ * its past, of the size and speed the lagging speed feed-forward produces (docs/model.md §4), not a
  * step and not a ramp; a rise of i1d; or the wheelset mode turning self-excited. */
 #include "det_internal.h"
 
@@ -171,7 +171,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     for (int k = 15; k > 0; k--)
         det->drop_prev[k] = det->drop_prev[k - 1];
     det->drop_prev[0] = dq;
-    /* [A]: MODEL.md §4 gives ~5 A and ~26 A for a slip; the adhesion drop without slip
+    /* [A]: docs/model.md §4 gives ~5 A and ~26 A for a slip; the adhesion drop without slip
      * (Level 1 -> 0.5 in the seed scenario) moves i1q by ~4 A and i1d by ~14 A */
     const double q_lo = 4.5, q_hi = 20.0, d_lo = 20.0;
     /* the drop must stand out of a quiet trend (8 x its rms residual: after an adhesion change
@@ -186,7 +186,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         det->slip_q_cnt++;
         /* From 20 to 60 ms into the drop: its rise from 10 % to 90 % must span at least two
          * 10 ms means (a commanded step through a ~150 Hz current loop settles within one; the
-         * slip dip of the lagging speed feed-forward takes 20-100 ms, MODEL.md §4), and it must
+         * slip dip of the lagging speed feed-forward takes 20-100 ms, docs/model.md §4), and it must
          * level off (the end of a commanded ramp leaves a drop against the extrapolated trend
          * that keeps growing at the ramp's rate). */
         if (det->slip_q_cnt >= 2 && det->slip_q_cnt <= 6 && det->drop_ep == 0) {

@@ -1,5 +1,5 @@
 /* Detector planning (create only): the wheelset band from the linear model over wheel wear and
- * contact damping (torsio_modes_compute, MODEL.md §6), the tables mapping frequency to the
+ * contact damping (torsio_modes_compute, docs/model.md §6), the tables mapping frequency to the
  * i1q-per-axle-torque transfer and damping to contact damping, the decimation filter
  * (Blackman-windowed sinc), the analysis block and its Goertzel bins, the wideband FFT size, and
  * the validation of the config. */
@@ -38,7 +38,7 @@ static double hdec2_at(const double *h, int L, double fs, double f)
 }
 
 /* Wheel wear sweep. Wear only goes one way: the sweep starts at the given drive's wheels (x = 0)
- * and ends (x = 1) at the embedded worn wheels of MODEL.md §6 (J_W 95 kg m^2, r_w 0.585 m) when
+ * and ends (x = 1) at the embedded worn wheels of docs/model.md §6 (J_W 95 kg m^2, r_w 0.585 m) when
  * the given drive lies between the embedded new and worn wheels, i.e. it interpolates between the
  * given drive and the worn limit: the default drive sweeps 150 -> 95 kg m^2, J_W 120 sweeps
  * 120 -> 95, the worn drive does not sweep at all. A drive with heavier wheels than the embedded

@@ -1,4 +1,4 @@
-/* Drive description: embedded defaults (MODEL.md §8, Skoda 109E-class), JSON load/save with cJSON
+/* Drive description: embedded defaults (docs/model.md §8, Skoda 109E-class), JSON load/save with cJSON
  * and validation. One table lists every parameter with its JSON path, place in the struct and
  * physical range, so that loading, saving and validation cannot disagree about a key. */
 #include "torsio/drive.h"
@@ -189,7 +189,7 @@ void torsio_drive_default(torsio_drive *d)
 {
     memset(d, 0, sizeof *d);
     snprintf(d->name, sizeof d->name, "%s", "Skoda 109E-class, new wheels");
-    /* MODEL.md §8 */
+    /* docs/model.md §8 */
     d->i = 4.1;
     d->J_R = 15.0;
     d->J_G = 1.7;
@@ -207,7 +207,7 @@ void torsio_drive_default(torsio_drive *d)
     d->c_S = 8.4e6;
     d->b_S = 300.0;
     d->r_w = 0.625;
-    /* MODEL.md §2 */
+    /* docs/model.md §2 */
     d->law = TORSIO_ADHESION_DEXP;
     d->dexp_dry = (torsio_dexp_set){0.446, 0.009, 0.296, 0.30, 0.036};
     d->dexp_wet = (torsio_dexp_set){0.249, 0.025, 0.073, 0.10, 0.097};
@@ -220,7 +220,7 @@ void torsio_drive_default(torsio_drive *d)
     d->Q0 = 107.9e3;
     d->q_rms = 0.05;
     d->q_fmax = 80.0;
-    /* MODEL.md §3 */
+    /* docs/model.md §3 */
     d->m_loco = 88e3;
     d->m_coaches = 400e3;
     d->n_ws = 4.0;
@@ -230,7 +230,7 @@ void torsio_drive_default(torsio_drive *d)
     d->res_a = 1.35e-3;
     d->res_b = 2.88e-6;
     d->res_c = 4.28e-6;
-    /* MODEL.md §8 motor */
+    /* docs/model.md §8 motor */
     d->p_p = 3.0;
     d->U_N = 2000.0;
     d->f_N = 92.0;
@@ -239,11 +239,11 @@ void torsio_drive_default(torsio_drive *d)
     d->L1s = 0.536e-3;
     d->L2s = 0.396e-3;
     d->Lh = 8.43e-3;
-    /* Rated rotor flux: gives k = 11.6 N m/A, i.e. ~860 A of i1q at 10 kN m (MODEL.md §4). */
+    /* Rated rotor flux: gives k = 11.6 N m/A, i.e. ~860 A of i1q at 10 kN m (docs/model.md §4). */
     d->psi2_ref = 2.7;
     d->M_max = 10e3;
     d->P_max = 1.6e6;
-    /* MODEL.md §4 control */
+    /* docs/model.md §4 control */
     d->f_bw_i = 150.0;
     d->tau_speed = 0.010;
     d->speed_ff = 1;
@@ -259,7 +259,7 @@ void torsio_drive_default(torsio_drive *d)
      * some 2 m/s above the train; without voltage for it the torque collapsed at the voltage
      * limit instead of the wheel slipping (the rotor flux cannot fall faster than T2). */
     d->fw_slip_allow = 2.0;
-    /* MODEL.md §4 anti-slip, slow (default) setting */
+    /* docs/model.md §4 anti-slip, slow (default) setting */
     d->as_w_trigger = 1.0;
     d->as_a_trigger = 5.0;
     d->as_delay = 0.2;

@@ -1,4 +1,4 @@
-/* Linearised drive chain and its modes (MODEL.md §6). The five inertias of MODEL.md §1 give
+/* Linearised drive chain and its modes (docs/model.md §6). The five inertias of docs/model.md §1 give
  * M q'' + C q' + K q = 0 in q = (phi_R, phi_G, phi_HS, phi_Wl, phi_Wr); the clutch between the
  * gear (motor side) and the hollow shaft sees phi_G / i, which puts 1/i and 1/i^2 into K and C.
  * Each wheel's contact is a damper d_W to the rail. With the electrical option, three states are

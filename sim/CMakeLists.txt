@@ -1,4 +1,4 @@
-# sim/: the nonlinear drive-chain model of MODEL.md integrated with CVODE, sensors, truth and
+# sim/: the nonlinear drive-chain model of docs/model.md integrated with CVODE, sensors, truth and
 # labels, written as traces through trace/ (torsio_trace). torsio_sim is the in-process library (header
 # include/torsio/sim.h) that datasets/, bench/, tests and the torsio program (cli/) link.
 add_library(torsio_sim STATIC model.c scenario.c run.c post.c write.c)

@@ -1,4 +1,4 @@
-/* The nonlinear drive-chain model of MODEL.md: hollow-shaft drive chain §1 (full, corrected
+/* The nonlinear drive-chain model of docs/model.md: hollow-shaft drive chain §1 (full, corrected
  * equations, twists as states), adhesion per wheel §2 (torsio_adhesion_mu with Level schedules,
  * wheel load Q0 (1 + q(t)) with independent band-limited q per wheel), vehicle §3, induction
  * motor §4 in flux form in the controller's rotating frame (seed eqs 19-21 transformed by the
@@ -8,7 +8,7 @@
  * torque and power limits, and the anti-slip torque limit whose state changes only at events
  * (run.c). Also: the consistent initial state, the seeded generator and band-limited noise.
  *
- * Modelling choices beyond MODEL.md, each justified where it is made:
+ * Modelling choices beyond docs/model.md, each justified where it is made:
  * - The drive controller is modelled in continuous time (PI integrators as states), not as a
  *   2-5 kHz sample-and-hold: at the 150 Hz current-loop bandwidth a zero-order hold of one
  *   period adds 0.1-0.25 ms of delay (2-5 degrees of phase at the 53 Hz mode), while a ReInit
@@ -17,16 +17,19 @@
  *   properties of the recording (post.c); in the loop, 0.5 A of white noise through a 150 Hz
  *   loop is negligible, and a noisy right-hand side would stall the solver.
  * - The controller's measured speed is the true rotor speed behind the first-order lag of
- *   MODEL.md §4 (state X_WM); the encoder's count quantisation and noise are added to the
+ *   docs/model.md §4 (state X_WM); the encoder's count quantisation and noise are added to the
  *   recorded omega_R_meas only.
- * - The anti-slip protection's reference vehicle speed is the true v (a real drive takes it
- *   from unpowered axles or radar).
- * - The train's equivalent mass is m_loco + m_coaches; the inertias of the simulated wheelset's
- *   chain are integrated in the chain; the n_ws copies carry the same contact forces.
+ * - The anti-slip protection compares the lagged rotor speed with the true v by default (a real
+ *   drive takes v from unpowered axles or radar); antislip.speed_source selects the unlagged
+ *   speed or a slowest-axle reference instead (sim_as_slip).
+ * - The train's inertial mass is m_loco + coach_mass_factor m_coaches (the coaches' wheelsets);
+ *   the inertias of the simulated wheelset's chain are integrated in the chain; the n_ws copies
+ *   carry the same contact forces.
  * - Running resistance sign(v) is smoothed over 1 cm/s.
  * - PI gains by pole-zero cancellation on sigma L1 and R1 + (Lh/L2)^2 R2 (the resistance the
- *   stator current sees with the rotor flux held); field weakening as psi2* ~ 1/omega above the
- *   base speed 2 pi f_N / p_p; i1q* = M* / k with k from psi2* (MODEL.md §4). */
+ *   stator current sees with the rotor flux held); field weakening on the steady-state voltage
+ *   ellipse (sim_fw_refs) instead of the seed's psi2* ~ 1/omega above the base speed, which ran
+ *   the inverter into its limit from 25 m/s; i1q* = M* / k with k from psi2* (docs/model.md §4). */
 #include "sim_internal.h"
 
 #include <fftw3.h>
@@ -358,7 +361,7 @@ int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_au
     a->M_Cl = d->c_Cl * y[X_TCL] + d->b_Cl * dTCl;
     a->M_S = d->c_S * y[X_TS] + d->b_S * dTS;
 
-    /* §2 contacts. Creep per MODEL.md [fix]: s = (r w - v) / max(|v|, v_min). */
+    /* §2 contacts. Creep per docs/model.md [fix]: s = (r w - v) / max(|v|, v_min). */
     double V = fabs(v) > d->v_min ? fabs(v) : d->v_min;
     double wW[2] = {wWl, wWr};
     for (int k = 0; k < 2; k++) {
@@ -567,7 +570,7 @@ int sim_model_init(sim_model *m, const torsio_drive *d, const torsio_scenario *s
     m->Rs = d->R1 + (d->Lh / m->L2) * (d->Lh / m->L2) * d->R2;
     m->T2 = m->L2 / d->R2;
     double wc = 2.0 * M_PI * m->f_bw;
-    /* Pole-zero cancellation: closed current loop wc / (s + wc) (MODEL.md §4 bandwidth). */
+    /* Pole-zero cancellation: closed current loop wc / (s + wc) (docs/model.md §4 bandwidth). */
     m->kp = m->sL1 * wc;
     m->ki = m->Rs * wc;
     m->kaw = wc;
@@ -623,7 +626,7 @@ int sim_model_init(sim_model *m, const torsio_drive *d, const torsio_scenario *s
             sim_msg(msg, msg_len, "out of memory for the wheel-load tables");
             return TORSIO_SIM_ERR_NOMEM;
         }
-        /* Right wheel: correlation q_corr with the left, same rms (MODEL.md: independent). */
+        /* Right wheel: correlation q_corr with the left, same rms (docs/model.md: independent). */
         double c = sc->q_corr, s = sqrt(1.0 - c * c);
         for (size_t k = 0; k < m->nq; k++)
             m->q[1][k] = c * m->q[0][k] + s * tmp[k];

@@ -1,4 +1,4 @@
-/* Offline post-processing of an integrated run (MODEL.md §5 and §7): what the sensors record
+/* Offline post-processing of an integrated run (docs/model.md §5 and §7): what the sensors record
  * (current noise, ADC quantisation, interference lines at multiples of 6 f1 with the stator phase
  * integrated from the frame frequency, pulse-counting encoder behind the measured-speed lag), and
  * the non-causal ground truth: zero-phase band-pass of the axle torque around the predicted
@@ -212,6 +212,20 @@ static int add_intervals(torsio_sim_result *r, const unsigned char *flag, int ki
  * electrical model, cached for the last drive: LAPACK (OpenBLAS) wakes its thread pool on every
  * call, which cost as much CPU as the rest of the post-processing. */
 static pthread_mutex_t modes_mutex = PTHREAD_MUTEX_INITIALIZER;
+
+/* OpenBLAS (behind LAPACKE) runs dgeev on a pool of spinning worker threads by default: on a
+ * two-core machine they took the second core and the first call cost more than the rest of the
+ * post-processing. The simulator needs one thread (several runs in parallel are the way to use
+ * more cores), so it asks OpenBLAS for one, if OpenBLAS is the LAPACK in the process (a weak
+ * reference: with another BLAS, or none linked, nothing is called). OPENBLAS_NUM_THREADS set by
+ * the user is respected. */
+extern void openblas_set_num_threads(int) __attribute__((weak));
+static pthread_once_t blas_once = PTHREAD_ONCE_INIT;
+static void blas_one_thread(void)
+{
+    if (openblas_set_num_threads && !getenv("OPENBLAS_NUM_THREADS"))
+        openblas_set_num_threads(1);
+}
 static struct {
     int valid;
     torsio_drive d;
@@ -228,6 +242,7 @@ static int predicted_mode(const torsio_drive *d, double *f0, double *iq, char *m
         return 0;
     }
     pthread_mutex_unlock(&modes_mutex);
+    pthread_once(&blas_once, blas_one_thread);
     torsio_modes md;
     if (torsio_modes_compute(d, NULL, &md, msg, len) != 0)
         return -1;

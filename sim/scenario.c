@@ -1,4 +1,4 @@
-/* Scenarios: the embedded seed scenario of MODEL.md §9, validation, and JSON load/save with
+/* Scenarios: the embedded seed scenario of docs/model.md §9, validation, and JSON load/save with
  * cJSON. Every key is optional (absent keys keep the default); every key present is checked and an
  * error names it by its dotted path. Values that default to the drive's are written as "drive". */
 #include "json_strict.h"
@@ -38,7 +38,7 @@ const char *torsio_sim_strerror(int err)
 void torsio_scenario_default(torsio_scenario *sc)
 {
     memset(sc, 0, sizeof *sc);
-    snprintf(sc->name, sizeof sc->name, "%s", "seed: Level drop at 10 s (MODEL.md 9)");
+    snprintf(sc->name, sizeof sc->name, "%s", "seed: Level drop at 10 s (docs/model.md 9)");
     sc->duration = 20.0;
     sc->v0 = 5.0;
     sc->M_start = -1.0;  /* = demand */
@@ -72,7 +72,7 @@ void torsio_scenario_default(torsio_scenario *sc)
     sc->noise_A = 0.5;
     sc->adc_bits = 12;
     sc->adc_range = 2048.0;
-    /* Inverter interference at 6 f1 and 12 f1 (MODEL.md §5); amplitudes assumed. */
+    /* Inverter interference at 6 f1 and 12 f1 (docs/model.md §5); amplitudes assumed. */
     sc->n_lines = 2;
     sc->line_A[0] = 2.0;
     sc->line_A[1] = 1.0;

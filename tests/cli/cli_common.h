@@ -94,7 +94,7 @@ static inline double cli_gauss(void)
     return sqrt(-2.0 * log(cli_urand())) * cos(2.0 * M_PI * cli_urand());
 }
 
-/* i1q as the drive controller records it (MODEL.md §5): 860 A, white noise 0.5 A rms, 12-bit
+/* i1q as the drive controller records it (docs/model.md §5): 860 A, white noise 0.5 A rms, 12-bit
  * ADC over +-2048 A (1 A steps); with osc, a 53 Hz oscillation whose amplitude grows
  * exponentially (2/s) from 0.02 A at 6 s to 2 A, holds to 11 s, and stops. */
 static inline double cli_i1q(long k, double fs, int osc)

@@ -1,4 +1,4 @@
-/* End to end through the real program: a synthesised recording of i1q as MODEL.md §5 describes it
+/* End to end through the real program: a synthesised recording of i1q as docs/model.md §5 describes it
  * (860 A, 0.5 A rms white noise, 12-bit ADC over +-2048 A, 5 kHz, 16 s) with a 53 Hz oscillation
  * growing at 2/s from 0.02 A at 6 s to 2 A (about 47 kN m at 0.043 A per kN m) until 11 s must
  * give a torsion event inside the oscillation, at the mode's frequency; the same recording without

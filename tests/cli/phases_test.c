@@ -9,7 +9,7 @@
  *   - PLL frequency within 0.5 Hz of f1;
  * for three and for two recorded phases, forward and reverse rotation, and a wrong id0 (-20 %)
  * still within 3 % on the modulation (the error goes as 1 - cos of the angle error).
- * And the anti-slip protection's torque ramps (860 -> 100 A in 0.3 s and back, MODEL.md §4) at
+ * And the anti-slip protection's torque ramps (860 -> 100 A in 0.3 s and back, docs/model.md §4) at
  * f1 = 30 Hz: i1q followed within 1 A rms and 3 A peak of the truth (noise included), with no
  * more than 0.2 A of error at 53 Hz in any 0.2 s window: the transform adds nothing in the band
  * that the detector would have to reject. */

@@ -1,5 +1,5 @@
 /* Drive description: the embedded drives validate, JSON round-trips exactly, shaft stiffness from
- * segments follows MODEL.md eqs (1)-(3), and every kind of invalid description is rejected with
+ * segments follows docs/model.md eqs (1)-(3), and every kind of invalid description is rejected with
  * its own code and a message that names the offending key. */
 #include "check.h"
 #include "torsio/drive.h"
@@ -70,7 +70,7 @@ static void test_defaults(void)
     CHECK(torsio_drive_validate(&d, msg, sizeof msg) == 0, "worn validates: %s", msg);
     CHECK(d.J_Wl == 95.0 && d.r_w == 0.585, "worn wheels");
     CHECK(torsio_drive_builtin("nonesuch", &d) == -1, "unknown builtin");
-    /* MODEL.md §4: ~860 A of i1q at the 10 kN m maximum torque. */
+    /* docs/model.md §4: ~860 A of i1q at the 10 kN m maximum torque. */
     torsio_drive_default(&d);
     double iq = d.M_max / torsio_drive_torque_const(&d);
     CHECK(iq > 820.0 && iq < 900.0, "i1q at M_max = %.1f A", iq);
@@ -93,11 +93,11 @@ static void test_roundtrip(void)
 
 static void test_segments(void)
 {
-    /* Axle 0.20 m over 1.5 m, G = 80 GPa (MODEL.md §8): k = G pi d^4 / (32 l). */
+    /* Axle 0.20 m over 1.5 m, G = 80 GPa (docs/model.md §8): k = G pi d^4 / (32 l). */
     double dd = 0.2, l = 1.5, G = 80e9;
     double k = torsio_shaft_stiffness(1, &dd, &l, &G);
     CHECK_REL(k, G * M_PI * pow(dd, 4) / (32.0 * l), 1e-12, "one segment");
-    CHECK_REL(k, 8.4e6, 0.005, "MODEL.md axle stiffness 8.4e6");
+    CHECK_REL(k, 8.4e6, 0.005, "docs/model.md axle stiffness 8.4e6");
     double d2[2] = {0.2, 0.2}, l2[2] = {0.75, 0.75}, G2[2] = {80e9, 80e9};
     CHECK_REL(torsio_shaft_stiffness(2, d2, l2, G2), k, 1e-12, "halves in series");
     double bad = -1.0;

@@ -1,9 +1,9 @@
-/* Linearised wheelset against closed forms and the expected figures of MODEL.md §6: two-disc
+/* Linearised wheelset against closed forms and the expected figures of docs/model.md §6: two-disc
  * torsional frequency sqrt(k (J1 + J2) / (J1 J2)) / 2 pi within 0.1 %; default drive with free
  * wheels: wheelset mode 52.9 Hz +-1 %, zeta 0.008 +-10 %, other modes near 12.8, 83 and 230 Hz;
  * worn wheels 65.1 Hz +-1 %; the wheelset mode's zeta crosses zero for a contact damping between
  * -0.7e3 and -1.0e3 N m s/rad per wheel; the electrical option changes the mode only slightly and
- * the i1q-per-axle-torque transfer is of the size MODEL.md §4 reports. */
+ * the i1q-per-axle-torque transfer is of the size docs/model.md §4 reports. */
 #include "check.h"
 #include "torsio/modes.h"
 
@@ -113,7 +113,7 @@ static void test_creep_operating_points(void)
 {
     torsio_drive d;
     torsio_drive_default(&d);
-    /* MODEL.md §2: d ~ +6.9e4 at s = 0.01 on the dry curve at 10 m/s. */
+    /* docs/model.md §2: d ~ +6.9e4 at s = 0.01 on the dry curve at 10 m/s. */
     CHECK_REL(torsio_contact_damping(&d, 1.0, 0.01, 10.0), 6.9e4, 0.02, "d_W at s = 0.01");
     torsio_op op;
     torsio_op_free(&op);
@@ -145,7 +145,7 @@ static void test_electrical(void)
         return;
     CHECK_REL(m1.mode[m1.wheelset].freq, m0.mode[m0.wheelset].freq, 0.01,
               "electrical option: frequency barely changes");
-    /* MODEL.md §4 measures 0.043 A per kN m with 10 ms lag and 0.0125 with 1 ms: the linear
+    /* docs/model.md §4 measures 0.043 A per kN m with 10 ms lag and 0.0125 with 1 ms: the linear
      * transfer must be of that size and fall with the lag. */
     double a10 = m0.iq_per_axle * 1e3;
     CHECK(a10 > 0.025 && a10 < 0.065, "i1q per kN m with 10 ms lag: %.4f A", a10);
@@ -184,7 +184,7 @@ static void test_adhesion_peaks(void)
     torsio_drive d;
     torsio_drive_default(&d);
     double s, mu;
-    /* MODEL.md §2: fits to Polach curves peak 0.438 at s 0.036 (dry), 0.244 at 0.097 (wet). */
+    /* docs/model.md §2: fits to Polach curves peak 0.438 at s 0.036 (dry), 0.244 at 0.097 (wet). */
     torsio_adhesion_peak(&d, 1.0, 10.0, &s, &mu);
     CHECK_REL(mu, 0.438, 0.02, "dry dexp peak mu");
     CHECK_REL(s, 0.036, 0.05, "dry dexp peak creep");

@@ -1,6 +1,6 @@
 /* Acceptance procedure on synthesised i1q, in the spirit of spandsp's dtmf_rx_tests: i1q of
- * 860 A DC, white noise, 12-bit quantisation over +-2048 A (MODEL.md §5), with wheelset
- * oscillations of 0.2-1.5 A (0.043 A per kN m x 5-35 kN m, MODEL.md §4) and the interference a
+ * 860 A DC, white noise, 12-bit quantisation over +-2048 A (docs/model.md §5), with wheelset
+ * oscillations of 0.2-1.5 A (0.043 A per kN m x 5-35 kN m, docs/model.md §4) and the interference a
  * drive shows. Printed: detection probability against SNR, frequency tolerance across the band of
  * wear, growing/decaying oscillations, minimum duration; then the things that must raise nothing:
  * noise alone, a healthy randomly excited resonance, inverter lines sweeping through the band,
@@ -221,7 +221,7 @@ int main(void)
     /* healthy randomly excited resonances whose envelope stays below the limit (0.19 A: an
      * envelope of rms r exceeds it with probability exp(-0.19^2 / (2 r^2)), 1e-3 at r = 0.05 A)
      * raise nothing; one whose envelope exceeds the limit most of the time is a torsional
-     * oscillation by MODEL.md §7 whatever its damping, and is flagged */
+     * oscillation by docs/model.md §7 whatever its damping, and is flagged */
     static const double hr[][3] = {
         {0.05, 0.04, 0}, {0.08, 0.05, 0}, {0.12, 0.05, 0}, {0.05, 0.03, 0}, {0.12, 0.4, 1}};
     for (size_t k = 0; k < sizeof hr / sizeof hr[0]; k++) {
@@ -411,7 +411,7 @@ int main(void)
         }
     }
 
-    /* 6. a synthetic slip dip: i1q falls 5 A within 70 ms (MODEL.md §4) and stays down */
+    /* 6. a synthetic slip dip: i1q falls 5 A within 70 ms (docs/model.md §4) and stays down */
     {
         int hits = 0;
         double lat_max = 0;

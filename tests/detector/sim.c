@@ -1,4 +1,4 @@
-/* On simulator traces (torsio_sim, MODEL.md §9 seed scenario): the adhesion drop to Level 0.25
+/* On simulator traces (torsio_sim, docs/model.md §9 seed scenario): the adhesion drop to Level 0.25
  * and 0 is flagged as slip before the speed-based protection detects it and within 0.2 s of the
  * slip label; torsional oscillation at Level 0.25 is flagged inside the torsion labels; a run
  * without adhesion drop, a drop that stays short of the adhesion peak (Level 0.5), and commanded

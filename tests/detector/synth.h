@@ -1,4 +1,4 @@
-/* Synthetic i1q for the detector tests (MODEL.md §4-§5): DC traction current, white noise,
+/* Synthetic i1q for the detector tests (docs/model.md §4-§5): DC traction current, white noise,
  * 12-bit quantisation over +-2048 A, wheelset oscillations of given envelope, commanded ramps and
  * steps, constant tones, inverter lines sweeping with speed, randomly excited resonances.
  * Header only; every generator is deterministic for a seed. */

@@ -2,7 +2,7 @@
  * default (new) drive, the embedded worn drive and an intermediate one each get a band around
  * their own wheelset mode. On a simulated trace with the worn drive (adhesion drop at 10 s),
  * nothing is flagged before the drop, slip is flagged after it, and any torsion event's frequency
- * is the worn wheelset mode's (65.1 Hz, MODEL.md §6). */
+ * is the worn wheelset mode's (65.1 Hz, docs/model.md §6). */
 #include "check.h"
 #include "simrun.h"
 #include "torsio/modes.h"
@@ -71,7 +71,7 @@ int main(void)
 
     /* the embedded worn drive on simulated traces; its mode */
     double f_worn = wheelset_mode(&drv[1]);
-    CHECK_NEAR(f_worn, 65.1, 0.2, "worn wheelset mode (MODEL.md §6)");
+    CHECK_NEAR(f_worn, 65.1, 0.2, "worn wheelset mode (docs/model.md §6)");
     printf("worn drive, adhesion drop at 10 s (times in s)\n");
     static torsio_event ev[512];
     for (int li = 0; li < 2; li++) {

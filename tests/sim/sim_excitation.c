@@ -1,4 +1,4 @@
-/* Excitation and sensors (MODEL.md §2, §5). Wheel-load variation: rms 5 % on each wheel, the two
+/* Excitation and sensors (docs/model.md §2, §5). Wheel-load variation: rms 5 % on each wheel, the two
  * wheels uncorrelated (|rho| < 0.1), band-limited to 80 Hz (< 1 % of the power above 90 Hz).
  * Currents: with ideal orientation (controller frame = true flux frame) the recorded i1q differs
  * from the true one by the noise and the ADC only: rms sqrt(0.5^2 + 1/12) A within 5 %, and every

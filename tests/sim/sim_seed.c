@@ -1,7 +1,7 @@
 /* The seed scenario (docs/model.md; 20 s, the drop at 10 s): for Levels 0.25 and 0
  * the slip velocity rises after 10 s, the slow protection detects it within 0.5 s and cuts the
  * torque, adhesion is regained; an oscillation at the wheelset frequency (within 3 % of
- * torsio_modes) with a peak amplitude above 7.5 kN m (1.5 times the 5 kN m threshold; MODEL.md §9
+ * torsio_modes) with a peak amplitude above 7.5 kN m (1.5 times the 5 kN m threshold; docs/model.md §9
  * expects 10-35 kN m, varying with the noise seed) appears in the axle
  * torque and, small against its 860 A, in i1q; the peak slip velocity grows as the Level falls
  * across the family 1, 0.75, 0.5, 0.25, 0; Levels >= 0.5 need no protection; with the fast

@@ -1,7 +1,7 @@
 /* Steady traction: after a demand step the creep settles where mu(s, L) Q0 r_w balances the
  * wheel torque of steady acceleration, T r_w with T = (i M + J_w F / (m r)) / (2 r + 2 n J_w /
  * (m r)), J_w = i^2 (J_R + J_G) + J_HS + J_L + J_Rw, F the running resistance at the current
- * speed (MODEL.md §1-§3). Ideal torque source, no load variation, Level 1 and Level 0.6.
+ * speed (docs/model.md §1-§3). Ideal torque source, no load variation, Level 1 and Level 0.6.
  * Tolerances: 0.3 % on the tangential force, 1 % on the creep. */
 #include "check.h"
 #include "sim_common.h"

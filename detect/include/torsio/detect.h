@@ -70,7 +70,7 @@ typedef struct torsio_detect_config {
 } torsio_detect_config;
 
 /* Defaults: 5 kHz, i1q only, embedded drive, predicted band, 0.1 false alarms per hour,
- * 5 kN m axle torque (MODEL.md §7), minimum duration 0.1 s, range 10 kA, no known lines. */
+ * 5 kN m axle torque (docs/model.md §7), minimum duration 0.1 s, range 10 kA, no known lines. */
 void torsio_detect_config_default(torsio_detect_config *cfg);
 
 typedef enum torsio_event_kind {

@@ -147,7 +147,7 @@ typedef enum torsio_drive_err {
 /* Message for a code; never NULL. */
 const char *torsio_drive_strerror(int err);
 
-/* The embedded drives: the Skoda 109E-class default of MODEL.md §8, and the same with worn
+/* The embedded drives: the Skoda 109E-class default of docs/model.md §8, and the same with worn
  * wheels (J_Wl = J_Wr = 95 kg m^2, r_w = 0.585 m). */
 void torsio_drive_default(torsio_drive *d);
 void torsio_drive_default_worn(torsio_drive *d);
@@ -162,7 +162,7 @@ int torsio_drive_validate(const torsio_drive *d, char *msg, size_t msg_len);
 /* Parse a drive from JSON text (NUL terminated). Every key is required, unless the top-level
  * key "base" names an embedded drive ("default" or "worn"), whose values fill in what is absent.
  * Stiffnesses c_G, c_Cr, c_Cl, c_S may be numbers [N m/rad] or {"segments": [{"d": m, "l": m,
- * "G": Pa}, ...]} per MODEL.md eqs (1)-(3). The result is validated. On failure *d is untouched,
+ * "G": Pa}, ...]} per docs/model.md eqs (1)-(3). The result is validated. On failure *d is untouched,
  * a code is returned and msg names the key. */
 int torsio_drive_from_json(const char *text, torsio_drive *d, char *msg, size_t msg_len);
 
@@ -173,7 +173,7 @@ int torsio_drive_load(const char *path, torsio_drive *d, char *msg, size_t msg_l
  * frees, or NULL on allocation failure. */
 char *torsio_drive_to_json(const torsio_drive *d);
 
-/* Axle torsional stiffness from segments in series (MODEL.md eqs 1-3): 1/k = sum l_i/(G_i J_p,i),
+/* Axle torsional stiffness from segments in series (docs/model.md eqs 1-3): 1/k = sum l_i/(G_i J_p,i),
  * J_p = pi d^4/32. Returns the stiffness [N m/rad], or -1 if any value is not positive. */
 double torsio_shaft_stiffness(size_t n, const double *d, const double *l, const double *G);
 
@@ -181,7 +181,7 @@ double torsio_shaft_stiffness(size_t n, const double *d, const double *l, const 
 double torsio_drive_sigma_L1(const torsio_drive *d);     /* L1 - Lh^2/L2 [H] */
 double torsio_drive_torque_const(const torsio_drive *d); /* (3/2) p_p (Lh/L2) psi2_ref [N m/A] */
 
-/* Equivalent inertias of the wheels (MODEL.md §1): left J_Wl + J_Cl + J_S/2, right J_Wr + J_S/2. */
+/* Equivalent inertias of the wheels (docs/model.md §1): left J_Wl + J_Cl + J_S/2, right J_Wr + J_S/2. */
 double torsio_drive_J_left(const torsio_drive *d);
 double torsio_drive_J_right(const torsio_drive *d);
 
@@ -194,7 +194,7 @@ double torsio_adhesion_mu(const torsio_drive *d, double level, double s, double 
 void torsio_adhesion_peak(const torsio_drive *d, double level, double v, double *s_peak,
                           double *mu_peak);
 
-/* Linearised contact damping of one wheel (MODEL.md §2): d = Q (dmu/ds) r_w^2 / max(|v|, v_min)
+/* Linearised contact damping of one wheel (docs/model.md §2): d = Q (dmu/ds) r_w^2 / max(|v|, v_min)
  * [N m s/rad]. */
 double torsio_contact_damping(const torsio_drive *d, double level, double s, double v);
 

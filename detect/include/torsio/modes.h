@@ -1,4 +1,4 @@
-/* torsio linearised wheelset (MODEL.md §6): the drive chain of §1 linearised around an operating
+/* torsio linearised wheelset (docs/model.md §6): the drive chain of §1 linearised around an operating
  * point, each wheel a viscous damper to the rail d = Q (dmu/ds) r_w^2 / v, the motor a torque
  * source or, as an option, a current-controlled machine whose loop lets through the back-EMF that
  * the lagging speed feed-forward does not cancel. Eigenvalues and vectors by LAPACKE (dgeev). */
@@ -74,7 +74,7 @@ int torsio_modes_compute(const torsio_drive *d, const torsio_op *op, torsio_mode
 void torsio_op_damping(const torsio_drive *d, const torsio_op *op, double d_w[2]);
 
 /* i1q amplitude per rotor-speed amplitude at frequency f [A per rad/s]: back-EMF k_e (1 - H_ff)
- * through the closed current loop, k_e = p_p (Lh/L2) psi2_ref (MODEL.md §4). */
+ * through the closed current loop, k_e = p_p (Lh/L2) psi2_ref (docs/model.md §4). */
 double torsio_iq_per_rotor_speed(const torsio_drive *d, double f);
 
 /* The contact damping per wheel at which the wheelset mode's damping ratio crosses zero, found by

@@ -1,4 +1,4 @@
-/* torsio simulator: the nonlinear drive chain of ../shared/MODEL.md §1-§5 (hollow-shaft drive,
+/* torsio simulator: the nonlinear drive chain of docs/model.md §1-§5 (hollow-shaft drive,
  * wheel-rail adhesion per wheel with Level schedules, vehicle, induction motor in flux form with
  * field-oriented control, speed-based anti-slip protection, sensors) integrated with CVODE, plus
  * the offline ground truth and labels of §7 and the trace files of DESIGN.md (FLAC/WAV through
@@ -46,7 +46,7 @@ const char *torsio_sim_strerror(int err);
 /* ---- channels ---------------------------------------------------------------------------- */
 
 /* Every channel a run produces, in the order they are written. The first five are what a drive
- * controller measures (MODEL.md §5); the rest are ground truth (§7). */
+ * controller measures (docs/model.md §5); the rest are ground truth (§7). */
 typedef enum torsio_sim_channel {
     TORSIO_CH_I1Q,          /* measured i1q: noise, ADC, 6 f1 lines [A] */
     TORSIO_CH_I1D,          /* measured i1d [A] */
@@ -151,13 +151,14 @@ typedef struct torsio_scenario {
     /* excitation */
     double q_rms;  /* wheel-load variation rms [-]; < 0 drive */
     double q_fmax; /* its band edge [Hz]; < 0 drive */
-    double q_corr; /* correlation of left and right variation [0, 1] (MODEL.md: independent, 0) */
+    double
+        q_corr; /* correlation of left and right variation [0, 1] (docs/model.md: independent, 0) */
     double axle_twist0; /* extra initial axle twist [rad] (free-oscillation tests), default 0 */
     /* anti-slip protection; thresholds < 0 take the drive's values */
     int antislip;        /* 1 enabled, 0 off */
     double as_w_trigger; /* [m/s] */
     int as_use_accel;    /* 1: also trigger on measured wheel acceleration (as_a_trigger); 0: not
-                            (default: MODEL.md §4 lists the slip-velocity trigger only) */
+                            (default: docs/model.md §4 lists the slip-velocity trigger only) */
     double as_a_trigger; /* [m/s^2] */
     double as_delay;     /* [s] */
     double as_ramp_down; /* [N m/s] */
@@ -166,7 +167,7 @@ typedef struct torsio_scenario {
     double as_ramp_up;   /* [N m/s] */
     int as_speed_source; /* enum torsio_as_speed_source, -1 drive */
     double as_a_ref;     /* slowest-axle reference rise limit [m/s^2], < 0 drive */
-    /* sensors (MODEL.md §5) */
+    /* sensors (docs/model.md §5) */
     double fs;                           /* output/sample rate [100, 100000] [Hz] */
     double noise_A;                      /* current noise rms [A] */
     int adc_bits;                        /* ADC resolution [1, 24]; 0: no quantisation */
@@ -178,7 +179,7 @@ typedef struct torsio_scenario {
     double enc_ppr;     /* encoder pulses per revolution (x4 counted) */
     double enc_window;  /* pulse-counting window [s] */
     double enc_noise;   /* added speed noise rms [rad/s] */
-    /* labels (MODEL.md §7) */
+    /* labels (docs/model.md §7) */
     double torsion_threshold; /* A_th [N m] */
     double torsion_band;      /* band-pass half width around the predicted mode [Hz] */
     /* solver */
@@ -190,7 +191,7 @@ typedef struct torsio_scenario {
     unsigned char channel[TORSIO_CH_COUNT]; /* 1: write this channel (when mask set) */
 } torsio_scenario;
 
-/* The embedded seed scenario of MODEL.md §9: 20 s from 5 m/s at maximum torque, both wheels
+/* The embedded seed scenario of docs/model.md §9: 20 s from 5 m/s at maximum torque, both wheels
  * Level 1, dropping to 0.25 at t = 10 s; slow anti-slip protection; 5 kHz output. */
 void torsio_scenario_default(torsio_scenario *sc);
 
@@ -204,7 +205,7 @@ int torsio_scenario_set_drop_level(torsio_scenario *sc, double L);
  * lagged rotor speed against the true vehicle speed. */
 void torsio_scenario_classic_control(torsio_scenario *sc);
 
-/* The fast protection of MODEL.md §4: trigger 0.5 m/s, delay 20 ms. */
+/* The fast protection of docs/model.md §4: trigger 0.5 m/s, delay 20 ms. */
 void torsio_scenario_fast_antislip(torsio_scenario *sc);
 
 /* Check every value; 0 or a code with the offending key and reason in msg (may be NULL). */
