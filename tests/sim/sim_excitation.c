@@ -1,4 +1,4 @@
-/* Excitation and sensors (MODEL.md §2, §5). Wheel-load variation: rms 5 % on each wheel, the two
+/* Excitation and sensors (docs/model.md §2, §5). Wheel-load variation: rms 5 % on each wheel, the two
  * wheels uncorrelated (|rho| < 0.1), band-limited to 80 Hz (< 1 % of the power above 90 Hz).
  * Currents: with ideal orientation (controller frame = true flux frame) the recorded i1q differs
  * from the true one by the noise and the ADC only: rms sqrt(0.5^2 + 1/12) A within 5 %, and every
@@ -59,6 +59,8 @@ int main(void)
     (void)iq;
     torsio_sim_result_free(r);
     sc.n_lines = 0;
+    for (int k = 0; k < 3; k++) /* the phase sensor errors have their own test */
+        sc.offset_A[k] = sc.gain_err[k] = 0.0;
     r = run_or_die(NULL, &sc);
     iq = r->data[TORSIO_CH_I1Q];
     it = r->data[TORSIO_CH_I1Q_TRUE];
