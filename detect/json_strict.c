@@ -104,7 +104,7 @@ cJSON *torsio_json_strict_parse(const char *text, size_t len, char *msg, size_t 
         if (depth_upto(text, off < len ? off + 1 : len) > TORSIO_JSON_MAX_DEPTH)
             jmsg(msg, msg_len, "nested too deeply (more than %d levels) at %s",
                  TORSIO_JSON_MAX_DEPTH, at);
-        else if (off >= len)
+        else if (off + strspn(text + off, " \t\r\n") >= len)
             jmsg(msg, msg_len, "malformed JSON: the text ends inside a value at %s", at);
         else
             jmsg(msg, msg_len, "malformed JSON at %s, near '%.12s'", at, text + off);
@@ -117,10 +117,10 @@ cJSON *torsio_json_strict_parse(const char *text, size_t len, char *msg, size_t 
     if (off < len) {
         where(text, off, at, sizeof at);
         char c = text[off];
-        jmsg(msg, msg_len, "%s after the JSON value at %s, near '%.12s'",
+        jmsg(msg, msg_len, "%s at %s, near '%.12s'",
              c == '{' || c == '[' || c == '"' || c == '-' || (c >= '0' && c <= '9')
-                 ? "a second JSON value"
-                 : "text",
+                 ? "a second JSON value after the first"
+                 : "text after the JSON value",
              at, text + off);
         cJSON_Delete(root);
         return NULL;

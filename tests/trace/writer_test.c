@@ -1,0 +1,177 @@
+/* The streaming trace writer: FLAC with more than 8 channels (aux files) and float WAV read back
+ * in physical units within the format's resolution (FLAC: scale / 2^23; WAV: exact), written in
+ * random blocks byte-identical to one call, clipped samples counted, the extensible WAV header,
+ * the sidecar's version and commit, and the channel description embedded in every audio file
+ * (read without the sidecar). */
+#include "torsio/recording.h"
+#include "trace_test.h"
+
+#include <sndfile.h>
+
+#define NCH    11
+#define FRAMES 20000
+
+static int write_stream(const char *name, int random_blocks, const double *scale)
+{
+    torsio_trace_chan ch[NCH];
+    char names[NCH][16];
+    for (int c = 0; c < NCH; c++) {
+        snprintf(names[c], sizeof names[c], "ch%d", c);
+        ch[c] = (torsio_trace_chan){names[c], c % 2 ? "rad/s" : "A", scale ? scale[c] : 512.0};
+    }
+    char msg[512];
+    int err;
+    torsio_trace_writer *w =
+        torsio_trace_writer_open(tt_path(name), 5000, NCH, ch, &err, msg, sizeof msg);
+    CHECK(w != NULL, "open %s: %s", name, msg);
+    if (!w)
+        return -1;
+    static float buf[FRAMES * NCH];
+    for (int64_t k = 0; k < FRAMES; k++)
+        for (int c = 0; c < NCH; c++)
+            buf[k * NCH + c] = tt_sample(c, k);
+    unsigned seed = 7;
+    for (int64_t k0 = 0; k0 < FRAMES;) {
+        int64_t n = FRAMES;
+        if (random_blocks) {
+            seed = seed * 1103515245u + 12345u;
+            n = 1 + (int64_t)((seed >> 8) % 3000);
+        }
+        if (n > FRAMES - k0)
+            n = FRAMES - k0;
+        if (torsio_trace_writer_write(w, buf + k0 * NCH, n, msg, sizeof msg) != 0) {
+            CHECK(0, "write: %s", msg);
+            torsio_trace_writer_abort(w);
+            return -1;
+        }
+        k0 += n;
+    }
+    int rc = torsio_trace_writer_commit(w, "{\"labels\":[]}", msg, sizeof msg);
+    CHECK(rc == 0, "commit %s: %s", name, msg);
+    return rc;
+}
+
+static int same_bytes(const char *a, const char *b)
+{
+    size_t na, nb;
+    char *x = tt_read(a, &na), *y = tt_read(b, &nb);
+    int same = x && y && na == nb && memcmp(x, y, na) == 0;
+    free(x);
+    free(y);
+    return same;
+}
+
+int main(void)
+{
+    tt_setup("writer");
+    char msg[512];
+    /* FLAC, 11 channels: main file of 8 and one aux file of 3. */
+    CHECK(write_stream("a.flac", 0, NULL) == 0, "a.flac");
+    CHECK(write_stream("b.flac", 1, NULL) == 0, "b.flac");
+    CHECK(tt_exists("a.flac") && tt_exists("a.aux1.flac") && tt_exists("a.flac.json"),
+          "files of a.flac");
+    CHECK(same_bytes("a.flac", "b.flac") && same_bytes("a.aux1.flac", "b.aux1.flac"),
+          "random blocks give the same audio bytes as one block");
+    torsio_trace *t = NULL;
+    CHECK(torsio_trace_read(tt_path("b.flac"), &t, msg, sizeof msg) == 0, "read: %s", msg);
+    if (t) {
+        CHECK(t->n_channels == NCH && t->frames == FRAMES, "%d x %lld", t->n_channels,
+              (long long)t->frames);
+        double worst = 0.0;
+        for (int c = 0; c < NCH && c < t->n_channels; c++)
+            for (int64_t k = 0; k < FRAMES; k++)
+                worst = fmax(worst, fabs(t->data[c][k] - tt_sample(c, k)));
+        CHECK(worst <= 512.0 / 8388608.0, "FLAC error %.3g A, resolution %.3g", worst,
+              512.0 / 8388608.0);
+        CHECK(strcmp(t->units[1], "rad/s") == 0 && strcmp(t->names[10], "ch10") == 0, "names");
+    }
+    torsio_trace_free(t);
+    size_t n;
+    char *side = tt_read("a.flac.json", &n);
+    CHECK(side && strstr(side, "\"commit\":") && strstr(side, "\"version\":") &&
+              strstr(side, "\"labels\":"),
+          "sidecar has version, commit and the metadata");
+    free(side);
+
+    /* Clipping: channel 3 (peak 130 A) declared with a scale of 100 A. */
+    double sc[NCH];
+    for (int c = 0; c < NCH; c++)
+        sc[c] = 512.0;
+    sc[3] = 100.0;
+    CHECK(write_stream("clip.flac", 0, sc) == 0, "clip.flac");
+    side = tt_read("clip.flac.json", &n);
+    CHECK(side != NULL, "clip.flac.json");
+    char *p = side ? strstr(side, "\"ch3\"") : NULL;
+    p = p ? strstr(p, "\"clipped\":") : NULL;
+    long clipped = p ? strtol(p + 11, NULL, 10) : -1;
+    long want = 0;
+    for (int64_t k = 0; k < FRAMES; k++)
+        want += fabs(tt_sample(3, k)) / 100.0 > 8388607.0 / 8388608.0;
+    CHECK(clipped == want && want > 0, "ch3 clipped %ld, want %ld", clipped, want);
+    free(side);
+
+    /* FLAC needs scales up front. */
+    torsio_trace_chan bad[1] = {{"x", "A", 0.0}};
+    int err = 0;
+    CHECK(!torsio_trace_writer_open(tt_path("bad.flac"), 5000, 1, bad, &err, msg, sizeof msg) &&
+              err == TORSIO_TRACE_ERR_ARG && strstr(msg, "FLAC needs a scale"),
+          "scale 0: %s", msg);
+    torsio_trace_chan dup[2] = {{"x", "A", 1.0}, {"x", "A", 1.0}};
+    CHECK(!torsio_trace_writer_open(tt_path("bad.flac"), 5000, 2, dup, &err, msg, sizeof msg) &&
+              strstr(msg, "given twice"),
+          "duplicate names: %s", msg);
+    CHECK(!torsio_trace_writer_open(tt_path("bad.flac"), 0.5, 1, dup, &err, msg, sizeof msg) &&
+              strstr(msg, "sample rate"),
+          "rate: %s", msg);
+    CHECK(!tt_exists("bad.flac") && tt_temporaries() == 0, "nothing left by refused opens");
+
+    /* WAV: physical values exactly, the extensible header, names inside the file. */
+    CHECK(write_stream("w.wav", 1, NULL) == 0, "w.wav");
+    char *wav = tt_read("w.wav", &n);
+    CHECK(wav && n > 40 && (unsigned char)wav[20] == 0xFE && (unsigned char)wav[21] == 0xFF,
+          "WAVE_FORMAT_EXTENSIBLE");
+    free(wav);
+    t = NULL;
+    CHECK(torsio_trace_read(tt_path("w.wav"), &t, msg, sizeof msg) == 0, "read wav: %s", msg);
+    if (t) {
+        int exact = 1;
+        for (int c = 0; c < t->n_channels; c++)
+            for (int64_t k = 0; k < t->frames; k++)
+                exact &= t->data[c][k] == tt_sample(c, k);
+        CHECK(exact && t->n_channels == NCH, "WAV holds the physical values");
+    }
+    torsio_trace_free(t);
+    SF_INFO info = {0};
+    SNDFILE *sf = sf_open(tt_path("w.wav"), SFM_READ, &info);
+    sf_command(sf, SFC_SET_NORM_FLOAT, NULL, SF_FALSE);
+    float fr[NCH];
+    sf_seek(sf, 157, SEEK_SET);
+    CHECK(sf && sf_readf_float(sf, fr, 1) == 1 && fr[2] == tt_sample(2, 157),
+          "any WAV reader sees amperes: %g vs %g", fr[2], tt_sample(2, 157));
+    const char *sw = sf ? sf_get_string(sf, SF_STR_SOFTWARE) : NULL;
+    CHECK(sw && strncmp(sw, "torsio ", 7) == 0, "software string %s", sw ? sw : "(none)");
+    sf_close(sf);
+
+    /* Without the sidecars the embedded description still names the channels and scales. */
+    rename(tt_path("b.flac.json"), tt_path("b.hidden"));
+    rename(tt_path("w.wav.json"), tt_path("w.hidden"));
+    const char *files[] = {"b.flac", "w.wav"};
+    for (int f = 0; f < 2; f++) {
+        torsio_rec_opts o = {0};
+        torsio_recording *r = torsio_rec_open(tt_path(files[f]), &o, msg, sizeof msg);
+        CHECK(r != NULL, "%s: %s", files[f], msg);
+        if (!r)
+            continue;
+        CHECK(strcmp(torsio_rec_chan_name(r, 5), "ch5") == 0 && !torsio_rec_has_sidecar(r),
+              "%s: embedded names", files[f]);
+        float b[8 * NCH];
+        long got = torsio_rec_read(r, b, 4, msg, sizeof msg);
+        int nc = torsio_rec_nchan(r);
+        CHECK(got == 4 && fabs(b[3 * nc + 2] - tt_sample(2, 3)) <= 512.0 / 8388608.0,
+              "%s: embedded scale gives amperes (%g vs %g)", files[f], b[3 * nc + 2],
+              tt_sample(2, 3));
+        torsio_rec_close(r);
+    }
+    CHECK(tt_temporaries() == 0, "no temporaries left");
+    return check_report();
+}
