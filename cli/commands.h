@@ -10,5 +10,6 @@ int torsio_cmd_plot(int argc, char **argv);    /* cli/cmd_plot.c */
 int torsio_cmd_demo(int argc, char **argv);    /* cli/cmd_demo.c */
 int torsio_cmd_bench(int argc, char **argv);   /* cli/cmd_bench.c */
 int torsio_cmd_dataset(int argc, char **argv); /* cli/cmd_dataset.c */
+int torsio_cmd_export(int argc, char **argv);  /* cli/cmd_export.c */
 
 #endif

@@ -21,6 +21,7 @@ static const struct {
     {"dataset", torsio_cmd_dataset,
      "labelled datasets from a spec: generate, verify, merge, stats"},
     {"bench", torsio_cmd_bench, "accuracy, latency, speed against labels, baselines, the limit"},
+    {"export", torsio_cmd_export, "a trace as CSV or NumPy .npz, in physical units"},
 };
 #define NCMDS (sizeof cmds / sizeof cmds[0])
 

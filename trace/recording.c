@@ -54,8 +54,9 @@ struct torsio_recording {
     size_t linecap;
     long lineno;
     int eof;
-    double t0, dt; /* time of row 0 and the spacing [s]; dt 0 until known */
-    float *pend;   /* rows buffered at open, nch floats each */
+    double t0, dt;      /* time of row 0 and the spacing [s]; dt 0 until known */
+    float *pend;        /* rows buffered at open, nch floats each */
+    char csv_err[4400]; /* why csv_line stopped early, "" at the end of the file */
     size_t npend, ipend;
 };
 
@@ -421,10 +422,23 @@ static long read_raw(torsio_recording *r, float *buf, size_t max, char *msg, siz
 static char *csv_line(torsio_recording *r)
 {
     for (;;) {
+        errno = 0;
         ssize_t n = getline(&r->line, &r->linecap, r->fp);
-        if (n < 0)
+        if (n < 0) {
+            /* End of file only if it is one: a read error or no memory for a long line is an
+             * error naming the line, never a shorter recording. */
+            if (ferror(r->fp) || (errno && !feof(r->fp)))
+                snprintf(r->csv_err, sizeof r->csv_err, "%s: line %ld cannot be read: %s", r->path,
+                         r->lineno + 1, strerror(errno ? errno : EIO));
             return NULL;
+        }
         r->lineno++;
+        if (strlen(r->line) != (size_t)n) {
+            snprintf(r->csv_err, sizeof r->csv_err,
+                     "%s: line %ld, byte %zu: NUL byte (not a text CSV file)", r->path, r->lineno,
+                     strlen(r->line) + 1);
+            return NULL;
+        }
         while (n > 0 && (r->line[n - 1] == '\n' || r->line[n - 1] == '\r'))
             r->line[--n] = '\0';
         const char *p = r->line;
@@ -498,6 +512,11 @@ static int csv_row(torsio_recording *r, char *line, float *out, double *t, char 
     for (int c = 0; c < n; c++) {
         char *s = trim(f[c]);
         double v;
+        if (!*s) {
+            trace_msg(msg, len, "%s: line %ld, column %d (\"%s\"): empty cell", r->path, r->lineno,
+                      c + 1, c == r->tcol ? "time" : r->names[k]);
+            return -1;
+        }
         if (parse_num(s, &v) != 0) {
             trace_msg(msg, len, "%s: line %ld, column %d (\"%s\"): '%.40s' is not a number",
                       r->path, r->lineno, c + 1, c == r->tcol ? "time" : r->names[k], s);
@@ -539,6 +558,10 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     }
     r->close_fp = 1;
     char *h = csv_line(r);
+    if (!h && r->csv_err[0]) {
+        trace_msg(msg, len, "%s", r->csv_err);
+        return -1;
+    }
     if (!h) {
         trace_msg(msg, len, "%s: empty CSV (no header line)", r->path);
         return -1;
@@ -609,6 +632,10 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     long first_line = 0;
     while (r->npend < CSV_RATE_ROWS) {
         char *ln = csv_line(r);
+        if (!ln && r->csv_err[0]) {
+            trace_msg(msg, len, "%s", r->csv_err);
+            goto done;
+        }
         if (!ln)
             break;
         if (r->npend == 0)
@@ -638,6 +665,13 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
             }
             r->dt = (times[r->npend - 1] - times[0]) / (double)(r->npend - 1);
             double rate = 1.0 / r->dt;
+            if (!(rate <= TORSIO_REC_MAX_RATE)) {
+                trace_msg(msg, len,
+                          "%s: the time column implies %g Hz (mean spacing %.3g s over %zu rows), "
+                          "above %g Hz: not seconds, or pass --rate",
+                          r->path, rate, r->dt, r->npend, TORSIO_REC_MAX_RATE);
+                goto done;
+            }
             if (fabs(rate - round(rate)) < 1e-6 * rate)
                 rate = round(rate); /* time stamps printed with finite digits */
             r->rate = rate;
@@ -671,6 +705,10 @@ static long read_csv(torsio_recording *r, float *buf, size_t max, char *msg, siz
     }
     while (n < max && !r->eof) {
         char *ln = csv_line(r);
+        if (!ln && r->csv_err[0]) {
+            trace_msg(msg, len, "%s", r->csv_err);
+            return -1;
+        }
         if (!ln) {
             r->eof = 1;
             break;

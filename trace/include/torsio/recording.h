@@ -16,6 +16,7 @@
 #include <stdint.h>
 
 #define TORSIO_REC_MAX_CHANNELS 1024 /* more is taken for a damaged or foreign file */
+#define TORSIO_REC_MAX_RATE     1e9  /* [Hz] a CSV time column implying more is not in seconds */
 
 typedef struct torsio_recording torsio_recording;
 
