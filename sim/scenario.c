@@ -1,4 +1,4 @@
-/* Scenarios: the embedded seed scenario of MODEL.md §9, validation, and JSON load/save with
+/* Scenarios: the embedded seed scenario of docs/model.md §9, validation, and JSON load/save with
  * cJSON. Every key is optional (absent keys keep the default); every key present is checked and an
  * error names it by its dotted path. Values that default to the drive's are written as "drive". */
 #include "json_strict.h"
@@ -38,7 +38,7 @@ const char *torsio_sim_strerror(int err)
 void torsio_scenario_default(torsio_scenario *sc)
 {
     memset(sc, 0, sizeof *sc);
-    snprintf(sc->name, sizeof sc->name, "%s", "seed: Level drop at 10 s (MODEL.md 9)");
+    snprintf(sc->name, sizeof sc->name, "%s", "seed: Level drop at 10 s (docs/model.md 9)");
     sc->duration = 20.0;
     sc->v0 = 5.0;
     sc->M_start = -1.0;  /* = demand */
@@ -56,6 +56,10 @@ void torsio_scenario_default(torsio_scenario *sc)
     sc->ideal_orient = -1;
     sc->speed_ff = -1;
     sc->tau_speed = -1.0;
+    sc->decoupling = -1;
+    sc->f_bw_i = -1.0;
+    sc->as_speed_source = -1;
+    sc->as_a_ref = -1.0;
     sc->q_rms = -1.0;
     sc->q_fmax = -1.0;
     sc->q_corr = 0.0;
@@ -68,10 +72,21 @@ void torsio_scenario_default(torsio_scenario *sc)
     sc->noise_A = 0.5;
     sc->adc_bits = 12;
     sc->adc_range = 2048.0;
-    /* Inverter interference at 6 f1 and 12 f1 (MODEL.md §5); amplitudes assumed. */
+    /* Inverter interference at 6 f1 and 12 f1 (docs/model.md §5); amplitudes assumed. */
     sc->n_lines = 2;
     sc->line_A[0] = 2.0;
     sc->line_A[1] = 1.0;
+    /* Phase current sensor errors, small but not zero (assumed: ~0.01 % of the 2048 A range,
+     * 0.01 % gain spread): lines of 0.29 A at f1 and 0.005 % of |i1| (0.046 A at full torque) at
+     * 2 f1. A 2 f1 line of 0.23 A (0.025 %) already made the detector flag torsion before the
+     * adhesion drop as 2 f1 swept through the wheelset band (tests/detector/sim.c), and 0.9 A cost
+     * it its torsion detections: datasets may raise them to exercise the detector. */
+    sc->offset_A[0] = 0.3;
+    sc->offset_A[1] = -0.2;
+    sc->offset_A[2] = 0.1;
+    sc->gain_err[0] = 0.0001;
+    sc->gain_err[1] = -0.00005;
+    sc->gain_err[2] = -0.00005;
     sc->enc_ppr = 1024.0;
     sc->enc_window = 0.005;
     sc->enc_noise = 0.02; /* [rad/s], assumed */
@@ -92,6 +107,16 @@ int torsio_scenario_set_drop_level(torsio_scenario *sc, double L)
         for (int k = 1; k < sc->n_points[w]; k++)
             sc->points[w][k].level = L;
     return 0;
+}
+
+void torsio_scenario_classic_control(torsio_scenario *sc)
+{
+    sc->ideal_orient = 0;
+    sc->speed_ff = 1;
+    sc->tau_speed = 0.010;
+    sc->decoupling = 0;
+    sc->f_bw_i = 150.0;
+    sc->as_speed_source = 0;
 }
 
 void torsio_scenario_fast_antislip(torsio_scenario *sc)
@@ -178,6 +203,16 @@ int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t len)
         return TORSIO_SIM_ERR_RANGE;
     }
     C(sc->tau_speed, 0.0, 1.0, 1, "motor.tau_speed");
+    C(sc->f_bw_i, 1.0, 1e4, 1, "motor.f_bw_i");
+    if (sc->decoupling < -1 || sc->decoupling > 1) {
+        sim_msg(msg, len, "motor.decoupling: invalid");
+        return TORSIO_SIM_ERR_RANGE;
+    }
+    if (sc->as_speed_source < -1 || sc->as_speed_source > 2) {
+        sim_msg(msg, len, "antislip.speed_source: invalid");
+        return TORSIO_SIM_ERR_RANGE;
+    }
+    C(sc->as_a_ref, 1e-3, 20.0, 1, "antislip.a_ref");
     C(sc->q_rms, 0.0, 0.5, 1, "excitation.q_rms");
     C(sc->q_fmax, 1.0, 1000.0, 1, "excitation.q_fmax");
     C(sc->q_corr, 0.0, 1.0, 0, "excitation.q_corr");
@@ -211,6 +246,10 @@ int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t len)
     }
     for (int k = 0; k < sc->n_lines; k++)
         C(sc->line_A[k], 0.0, 1e4, 0, "sensors.lines_A");
+    for (int k = 0; k < 3; k++) {
+        C(sc->offset_A[k], -1e3, 1e3, 0, "sensors.offset_A");
+        C(sc->gain_err[k], -0.5, 0.5, 0, "sensors.gain_err");
+    }
     C(sc->enc_ppr, 1.0, 1e6, 0, "sensors.enc_ppr");
     C(sc->enc_window, 1e-5, 1.0, 0, "sensors.enc_window");
     C(sc->enc_noise, 0.0, 1e3, 0, "sensors.enc_noise");
@@ -319,6 +358,65 @@ static int get_bool(const cJSON *obj, const char *path, const char *key, int *ds
     *dst = cJSON_IsTrue(it) ? 1 : 0;
     return 0;
 }
+
+/* One of names[] (its index), or "drive" (-1). Absent: untouched. */
+static int get_choice(const cJSON *obj, const char *path, const char *key, const char *const *names,
+                      int *dst, jctx *c)
+{
+    const cJSON *it = cJSON_GetObjectItemCaseSensitive(obj, key);
+    if (!it)
+        return 0;
+    if (cJSON_IsString(it)) {
+        if (strcmp(it->valuestring, "drive") == 0) {
+            *dst = -1;
+            return 0;
+        }
+        for (int j = 0; names[j]; j++)
+            if (strcmp(it->valuestring, names[j]) == 0) {
+                *dst = j;
+                return 0;
+            }
+    }
+    char list[160] = "";
+    for (int j = 0; names[j]; j++) {
+        size_t n = strlen(list);
+        snprintf(list + n, sizeof list - n, "\"%s\", ", names[j]);
+    }
+    sim_msg(c->msg, c->len, "%s.%s: expected %sor \"drive\"", path, key, list);
+    return cJSON_IsString(it) ? TORSIO_SIM_ERR_RANGE : TORSIO_SIM_ERR_TYPE;
+}
+
+/* An array of three numbers (phases a, b, c). Absent: untouched. */
+static int get_triple(const cJSON *obj, const char *path, const char *key, double *dst, jctx *c)
+{
+    const cJSON *it = cJSON_GetObjectItemCaseSensitive(obj, key);
+    if (!it)
+        return 0;
+    if (!cJSON_IsArray(it) || cJSON_GetArraySize(it) != 3) {
+        sim_msg(c->msg, c->len, "%s.%s: expected an array of 3 numbers (phases a, b, c)", path,
+                key);
+        return TORSIO_SIM_ERR_TYPE;
+    }
+    double v[3];
+    int j = 0;
+    for (const cJSON *p = it->child; p; p = p->next, j++) {
+        if (!cJSON_IsNumber(p)) {
+            sim_msg(c->msg, c->len, "%s.%s[%d]: expected a number", path, key, j);
+            return TORSIO_SIM_ERR_TYPE;
+        }
+        if (!isfinite(p->valuedouble)) {
+            sim_msg(c->msg, c->len, "%s.%s[%d]: value is not finite", path, key, j);
+            return TORSIO_SIM_ERR_NONFINITE;
+        }
+        v[j] = p->valuedouble;
+    }
+    for (j = 0; j < 3; j++)
+        dst[j] = v[j];
+    return 0;
+}
+
+static const char *const decoupling_names[] = {"reference", "measured", NULL};
+static const char *const speed_source_names[] = {"rotor_lagged", "true", "slowest_axle", NULL};
 
 static const cJSON *get_obj(const cJSON *obj, const char *key, int *rc, jctx *c)
 {
@@ -467,9 +565,22 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
     if (rc)
         return rc;
     if (o) {
-        static const char *const k[] = {"model", "ideal_orient", "speed_ff", "tau_speed", NULL};
+        static const char *const k[] = {"model",     "preset", "ideal_orient", "speed_ff",
+                                        "tau_speed", "f_bw_i", "decoupling",   NULL};
         if ((rc = unknown_keys(o, "motor", k, c)))
             return rc;
+        it = cJSON_GetObjectItemCaseSensitive(o, "preset");
+        if (it) { /* applied first: the other keys of the object override it */
+            if (cJSON_IsString(it) && strcmp(it->valuestring, "classic") == 0)
+                torsio_scenario_classic_control(sc);
+            else if (cJSON_IsString(it) && strcmp(it->valuestring, "drive") == 0) {
+                sc->ideal_orient = sc->speed_ff = sc->decoupling = sc->as_speed_source = -1;
+                sc->tau_speed = sc->f_bw_i = -1.0;
+            } else {
+                sim_msg(c->msg, c->len, "motor.preset: expected \"classic\" or \"drive\"");
+                return TORSIO_SIM_ERR_TYPE;
+            }
+        }
         it = cJSON_GetObjectItemCaseSensitive(o, "model");
         if (it) {
             if (cJSON_IsString(it) && strcmp(it->valuestring, "foc") == 0)
@@ -483,7 +594,9 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
         }
         if ((rc = get_bool(o, "motor", "ideal_orient", &sc->ideal_orient, 1, c)) ||
             (rc = get_bool(o, "motor", "speed_ff", &sc->speed_ff, 1, c)) ||
-            (rc = get_num(o, "motor", "tau_speed", &sc->tau_speed, 1, c)))
+            (rc = get_num(o, "motor", "tau_speed", &sc->tau_speed, 1, c)) ||
+            (rc = get_num(o, "motor", "f_bw_i", &sc->f_bw_i, 1, c)) ||
+            (rc = get_choice(o, "motor", "decoupling", decoupling_names, &sc->decoupling, c)))
             return rc;
     }
 
@@ -504,8 +617,9 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
     if (rc)
         return rc;
     if (o) {
-        static const char *const k[] = {"enabled",   "preset",    "w_trigger", "a_trigger", "delay",
-                                        "ramp_down", "w_release", "hold",      "ramp_up",   NULL};
+        static const char *const k[] = {"enabled", "preset",    "w_trigger",    "a_trigger",
+                                        "delay",   "ramp_down", "w_release",    "hold",
+                                        "ramp_up", "a_ref",     "speed_source", NULL};
         if ((rc = unknown_keys(o, "antislip", k, c)) ||
             (rc = get_bool(o, "antislip", "enabled", &sc->antislip, 0, c)))
             return rc;
@@ -534,7 +648,10 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
             (rc = get_num(o, "antislip", "ramp_down", &sc->as_ramp_down, 1, c)) ||
             (rc = get_num(o, "antislip", "w_release", &sc->as_w_release, 1, c)) ||
             (rc = get_num(o, "antislip", "hold", &sc->as_hold, 1, c)) ||
-            (rc = get_num(o, "antislip", "ramp_up", &sc->as_ramp_up, 1, c)))
+            (rc = get_num(o, "antislip", "ramp_up", &sc->as_ramp_up, 1, c)) ||
+            (rc = get_num(o, "antislip", "a_ref", &sc->as_a_ref, 1, c)) ||
+            (rc = get_choice(o, "antislip", "speed_source", speed_source_names,
+                             &sc->as_speed_source, c)))
             return rc;
     }
 
@@ -542,8 +659,8 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
     if (rc)
         return rc;
     if (o) {
-        static const char *const k[] = {"fs",         "noise_A",   "adc_bits",
-                                        "adc_range",  "lines_A",   "enc_ppr",
+        static const char *const k[] = {"fs",         "noise_A",   "adc_bits", "adc_range",
+                                        "lines_A",    "offset_A",  "gain_err", "enc_ppr",
                                         "enc_window", "enc_noise", NULL};
         if ((rc = unknown_keys(o, "sensors", k, c)) ||
             (rc = get_num(o, "sensors", "fs", &sc->fs, 0, c)) ||
@@ -553,6 +670,9 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
             (rc = get_num(o, "sensors", "enc_ppr", &sc->enc_ppr, 0, c)) ||
             (rc = get_num(o, "sensors", "enc_window", &sc->enc_window, 0, c)) ||
             (rc = get_num(o, "sensors", "enc_noise", &sc->enc_noise, 0, c)))
+            return rc;
+        if ((rc = get_triple(o, "sensors", "offset_A", sc->offset_A, c)) ||
+            (rc = get_triple(o, "sensors", "gain_err", sc->gain_err, c)))
             return rc;
         it = cJSON_GetObjectItemCaseSensitive(o, "lines_A");
         if (it) {
@@ -724,6 +844,9 @@ char *torsio_scenario_to_json(const torsio_scenario *sc)
     else
         cJSON_AddBoolToObject(mo, "speed_ff", sc->speed_ff);
     cJSON_AddItemToObject(mo, "tau_speed", num_or(sc->tau_speed, "drive"));
+    cJSON_AddItemToObject(mo, "f_bw_i", num_or(sc->f_bw_i, "drive"));
+    cJSON_AddStringToObject(mo, "decoupling",
+                            sc->decoupling < 0 ? "drive" : decoupling_names[sc->decoupling]);
 
     cJSON *e = cJSON_AddObjectToObject(root, "excitation");
     cJSON_AddItemToObject(e, "q_rms", num_or(sc->q_rms, "drive"));
@@ -743,6 +866,10 @@ char *torsio_scenario_to_json(const torsio_scenario *sc)
     cJSON_AddItemToObject(as, "w_release", num_or(sc->as_w_release, "drive"));
     cJSON_AddItemToObject(as, "hold", num_or(sc->as_hold, "drive"));
     cJSON_AddItemToObject(as, "ramp_up", num_or(sc->as_ramp_up, "drive"));
+    cJSON_AddItemToObject(as, "a_ref", num_or(sc->as_a_ref, "drive"));
+    cJSON_AddStringToObject(as, "speed_source",
+                            sc->as_speed_source < 0 ? "drive"
+                                                    : speed_source_names[sc->as_speed_source]);
 
     cJSON *s = cJSON_AddObjectToObject(root, "sensors");
     cJSON_AddNumberToObject(s, "fs", sc->fs);
@@ -750,6 +877,8 @@ char *torsio_scenario_to_json(const torsio_scenario *sc)
     cJSON_AddNumberToObject(s, "adc_bits", sc->adc_bits);
     cJSON_AddNumberToObject(s, "adc_range", sc->adc_range);
     cJSON_AddItemToObject(s, "lines_A", cJSON_CreateDoubleArray(sc->line_A, sc->n_lines));
+    cJSON_AddItemToObject(s, "offset_A", cJSON_CreateDoubleArray(sc->offset_A, 3));
+    cJSON_AddItemToObject(s, "gain_err", cJSON_CreateDoubleArray(sc->gain_err, 3));
     cJSON_AddNumberToObject(s, "enc_ppr", sc->enc_ppr);
     cJSON_AddNumberToObject(s, "enc_window", sc->enc_window);
     cJSON_AddNumberToObject(s, "enc_noise", sc->enc_noise);
