@@ -250,7 +250,14 @@ static void same_runs(const run *a, const run *b, const char *what)
                  "%s: position %lld/%lld, overflow %llu/%llu", what, (long long)a->pos,
                  (long long)b->pos, (unsigned long long)a->over, (unsigned long long)b->over);
     FUZZ_REQUIRE(a->nev == b->nev, "%s: %zu events vs %zu", what, a->nev, b->nev);
-    FUZZ_REQUIRE(memcmp(&a->st, &b->st, sizeof a->st) == 0, "%s: input stats differ", what);
+    FUZZ_REQUIRE(memcmp(&a->st, &b->st, sizeof a->st) == 0,
+                 "%s: input stats differ: frames %llu/%llu nonfinite %llu/%llu out_of_range "
+                 "%llu/%llu gaps %llu/%llu spikes %llu/%llu",
+                 what, (unsigned long long)a->st.frames, (unsigned long long)b->st.frames,
+                 (unsigned long long)a->st.nonfinite, (unsigned long long)b->st.nonfinite,
+                 (unsigned long long)a->st.out_of_range, (unsigned long long)b->st.out_of_range,
+                 (unsigned long long)a->st.gaps, (unsigned long long)b->st.gaps,
+                 (unsigned long long)a->st.spikes, (unsigned long long)b->st.spikes);
     for (size_t i = 0; i < a->nev; i++)
         FUZZ_REQUIRE(same_event(&a->ev[i], &b->ev[i]),
                      "%s: event %zu differs:\n  id %llu kind %d phase %d start %lld end %lld "
