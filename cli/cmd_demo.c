@@ -196,6 +196,11 @@ int torsio_cmd_demo(int argc, char **argv)
     } else {
         torsio_drive_default(&d);
     }
+    if (plots && !torsio_have_gnuplot()) {
+        torsio_err(CMD, "gnuplot is not installed (Debian: apt-get install gnuplot-nox; ./run demo "
+                        "installs it): the figures cannot be drawn; --no-plots runs without them");
+        return TORSIO_EXIT_FAIL;
+    }
     if ((plots || traces) && mkdir(dir, 0777) != 0 && errno != EEXIST) {
         torsio_err(CMD, "%s: %s", dir, strerror(errno));
         return TORSIO_EXIT_FAIL;

@@ -444,6 +444,11 @@ int torsio_cmd_modes(int argc, char **argv)
         torsio_err(CMD, "--plot draws a sweep: give --sweep damping|wear|speed|level");
         return TORSIO_EXIT_USAGE;
     }
+    if (plot && !torsio_have_gnuplot()) {
+        torsio_err(CMD, "gnuplot is not installed (Debian: apt-get install gnuplot-nox): no figure "
+                        "written");
+        return TORSIO_EXIT_FAIL;
+    }
     if (plot) {
         const char *outs[1] = {plot};
         const char *ins[1] = {torsio_path_exists(drive_path) ? drive_path : NULL};

@@ -116,6 +116,11 @@ int torsio_cmd_plot(int argc, char **argv)
     if (drive_path && n_in > 0)
         torsio_err(CMD, "note: --drive only applies to --family simulations; the traces are "
                         "drawn as recorded");
+    if (!torsio_have_gnuplot()) { /* before reading or simulating anything */
+        torsio_err(CMD, "gnuplot is not installed (Debian: apt-get install gnuplot-nox; ./run "
+                        "demo installs it): no figure written");
+        return TORSIO_EXIT_FAIL;
+    }
     for (int k = 0; k < n_in; k++)
         if (torsio_check_not_dir(CMD, "trace", in[k]) != 0)
             return TORSIO_EXIT_FAIL;

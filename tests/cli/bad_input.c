@@ -53,8 +53,8 @@ static char out_file[4200], err_file[4200];
 static int run(const char *pre, const char *args)
 {
     char cmd[20000];
-    snprintf(cmd, sizeof cmd, "cd '%s' && %s%s'%s' %s >'%s' 2>'%s' </dev/null", dir, pre ? pre : "",
-             pre ? " | " : "", TORSIO_EXE, args, out_file, err_file);
+    snprintf(cmd, sizeof cmd, "cd '%s' && %s '%s' %s >'%s' 2>'%s'%s", dir, pre ? pre : "",
+             TORSIO_EXE, args, out_file, err_file, pre && strchr(pre, '|') ? "" : " </dev/null");
     int st = system(cmd);
     err_text[0] = '\0';
     FILE *f = fopen(err_file, "r");
@@ -154,7 +154,7 @@ static const char *diff(const snap *a, const snap *b)
 
 /* ---- the table ---- */
 typedef struct bad_case {
-    const char *pre;  /* a command whose stdout is piped into torsio, or NULL */
+    const char *pre;  /* put before the program: "env PATH=...", "printf abc |"; or NULL */
     const char *args; /* after "torsio" */
     int code;         /* expected exit status */
     const char *frag; /* expected in stderr */
@@ -235,6 +235,11 @@ static const bad_case cases[] = {
     {NULL, "plot --family -j abc -o fig.png", 2, "-j"},
     {NULL, "plot cut.wav -o fig.png", 1, "sidecar cut.wav.json: No such file"},
     {NULL, "plot trace.wav -o nodir/fig.png", 1, "cannot write into folder nodir"},
+    /* no gnuplot on PATH: said before any work, nothing written */
+    {"env PATH=/nonexistent", "plot trace.wav -o fig.png", 1, "gnuplot is not installed"},
+    {"env PATH=/nonexistent", "plot --family -o fig.png", 1, "gnuplot is not installed"},
+    {"env PATH=/nonexistent", "modes --sweep wear --plot m.png", 1, "gnuplot is not installed"},
+    {"env PATH=/nonexistent", "demo -o figs", 1, "--no-plots runs without them"},
     /* demo */
     {NULL, "demo extra", 2, "unexpected argument 'extra'"},
     {NULL, "demo -j abc", 2, "-j"},
@@ -255,6 +260,8 @@ static const bad_case cases[] = {
     {NULL, "detect trace.wav --rate abc", 2, "--rate"},
     {NULL, "detect trace.wav --channel nosuch", 1, "nosuch"},
     {NULL, "detect trace.wav extra.wav", 2, "one input only"},
+    {"printf abc |", "detect - --rate 5000", 1, "not a whole frame"},
+    {"cat nan.csv |", "detect - --rate 5000", 1, "stdin"},
 };
 
 static void fixtures(void)
