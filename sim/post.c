@@ -456,12 +456,12 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char
         if (oa > 0.0)
             ss->line[ss->n_lines++] = (torsio_sim_ifline){TORSIO_IFLINE_OFFSET, 1, oa, 0.0};
         if (gn > 0.0) {
-            /* median |i1| over the run, for the amplitude at a typical operating point */
+            /* at the run's mean |i1| (a sort for the median cost 2.5 % of a run) */
+            double si = 0.0;
             for (int64_t k = 0; k < n; k++)
-                e2[k] = hypot(raw->i1d[k], raw->i1q[k]);
-            qsort(e2, nz, sizeof *e2, cmp_double);
+                si += hypot(raw->i1d[k], raw->i1q[k]);
             ss->line[ss->n_lines++] =
-                (torsio_sim_ifline){TORSIO_IFLINE_GAIN, 2, gn * e2[nz / 2], gn};
+                (torsio_sim_ifline){TORSIO_IFLINE_GAIN, 2, gn * si / (double)n, gn};
         }
     }
 
@@ -494,21 +494,6 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char
         }
         r->truth.peak_axle_amp = peak;
         r->truth.peak_axle_amp_t = (double)kp / fs;
-        /* The i1q oscillation amplitude at the mode: the same band on the noise-free
-         * controller-frame i1q (i1q - i1q_true is not noise: in a slip the observer's angle
-         * error moves current between the axes). */
-        if (sim_bandpass_envelope(ws, raw->i1q, nz, fs, f0, sc->torsion_band, 5.0, e3, NULL) != 0) {
-            rc = TORSIO_SIM_ERR_NOMEM;
-            sim_msg(msg, msg_len, "out of memory in the band-pass");
-            goto done;
-        }
-        for (int64_t k = 0; k < n; k++)
-            D[TORSIO_CH_I1Q_MODE_ENV][k] = (float)e3[k];
-        /* band_env below reuses the axle torque's spectrum */
-        if (spectrum(ws, raw->M_S, nz, fs) != 0) {
-            rc = TORSIO_SIM_ERR_NOMEM;
-            goto done;
-        }
         if (add_intervals(r, flag, TORSIO_LABEL_TORSION, &cap) != 0) {
             rc = TORSIO_SIM_ERR_NOMEM;
             goto done;
@@ -542,6 +527,18 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char
             }
         }
     }
+
+    /* The i1q oscillation amplitude at the mode: the same band on the noise-free controller-frame
+     * i1q (i1q - i1q_true is not noise: in a slip the observer's angle error moves current
+     * between the axes). After the transfer figures, which need the axle torque's spectrum. */
+    if (sim_bandpass_envelope(ws, raw->i1q, nz, fs, r->truth.mode_freq_pred, sc->torsion_band, 5.0,
+                              e3, NULL) != 0) {
+        rc = TORSIO_SIM_ERR_NOMEM;
+        sim_msg(msg, msg_len, "out of memory in the band-pass");
+        goto done;
+    }
+    for (int64_t k = 0; k < n; k++)
+        D[TORSIO_CH_I1Q_MODE_ENV][k] = (float)e3[k];
 
     /* §7 slip: some wheel's creep past the peak of its current mu(s, L). */
     {

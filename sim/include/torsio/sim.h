@@ -265,7 +265,7 @@ typedef enum torsio_ifline_kind {
 typedef struct torsio_sim_ifline {
     int kind;     /* enum torsio_ifline_kind */
     int harmonic; /* multiple of f1 */
-    double amp;   /* amplitude in i1q and in i1d [A] (for GAIN: at the run's median |i1|) */
+    double amp;   /* amplitude in i1q and in i1d [A] (for GAIN: at the run's mean |i1|) */
     double rel;   /* GAIN: amplitude per A of |i1| [-]; else 0 */
 } torsio_sim_ifline;
 typedef struct torsio_sim_sensors {
