@@ -477,12 +477,14 @@ static int cmd_stats(int argc, char **argv)
             conds[2].torsion[k]);
     APP("EOD\n");
     APP("set terminal pngcairo size 1100,450 font 'DejaVu Sans,10'\nset output '%s'\n"
-        "set multiplot layout 1,2 title 'dataset %s: %ld traces, %.2f h'\n"
-        "set logscale x\nset xlabel 'label duration [s]'\nset ylabel 'labels'\nset grid\n"
+        "set termoption noenhanced\n"
+        "set multiplot layout 1,2 title 'dataset %s: %ld traces, %.2f h recorded'\n"
+        "set logscale x\nset xrange [1e-3:1e2]\nset yrange [0:*]\n"
+        "set xlabel 'label duration [s]'\nset ylabel 'labels'\nset grid\n"
         "set style fill transparent solid 0.5\nset boxwidth 0.8 relative\n"
         "plot $h0 using 1:2:($1*0.3) with boxes title 'slip', "
         "$h1 using 1:2:($1*0.3) with boxes title 'torsion'\n"
-        "unset logscale x\nset xlabel 'drop Level (vary.drop_level)'\nset ylabel 'labels per "
+        "unset logscale x\nset autoscale x\nset xlabel 'drop Level (vary.drop_level)'\nset ylabel 'labels per "
         "trace'\nset style data histograms\nset style histogram clustered\n"
         "set boxwidth 0.9 relative\n"
         "plot $lev using ($3/$2):xtic(1) title 'slip', '' using ($4/$2) title 'torsion'\n"
