@@ -20,6 +20,11 @@ cmp one/manifest.json merged/manifest.json || fail "manifests differ"
 nfiles=$(find one -type f | wc -l)
 [ "$nfiles" -ge 20 ] || fail "only $nfiles files"
 for d in one again merged; do "$torsio" dataset verify "$d" >/dev/null || fail "verify $d"; done
+# stats: the table counts what the sidecars hold, and the figure is made
+"$torsio" dataset stats one --plot stats.png >stats.txt || fail "stats"
+want=$(python3 -c 'import json,glob; print(sum(1 for f in glob.glob("one/*/*.json") for l in json.load(open(f))["labels"] if l["kind"]=="torsion"))')
+awk '$1 == "all" { getline; print $3 }' stats.txt | grep -qx "$want" || fail "stats: torsion events, want $want: $(cat stats.txt)"
+[ -s stats.png ] || fail "no figure"
 # merging twice into a dataset, or an incomplete set of shards, is refused
 if "$torsio" dataset merge merged shard1 shard2 2>/dev/null; then fail "merge over a dataset"; fi
 if "$torsio" dataset merge partial shard1 2>err.txt; then fail "merge without shard 2"; fi
@@ -31,4 +36,4 @@ if "$torsio" dataset verify one 2>err.txt; then fail "verify missed a corrupted 
 grep -q "SHA-256" err.txt || fail "verify did not name the checksum: $(cat err.txt)"
 "$torsio" dataset generate "$spec" -o one -j 2 | grep -q "1 made" || fail "rerun did not remake 1"
 diff -r one again >/dev/null || fail "the remade trace differs"
-echo "$nfiles files in each of 3 identical datasets; 11 passed, 0 failed"
+echo "$nfiles files in each of 3 identical datasets; 13 passed, 0 failed"
