@@ -9,7 +9,7 @@ add_library(torsio::datasets ALIAS torsio_datasets)
 target_include_directories(torsio_datasets
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(torsio_datasets PUBLIC torsio_sim torsio_detect
+target_link_libraries(torsio_datasets PUBLIC torsio_sim torsio_trace torsio_detect
                                       PRIVATE PkgConfig::NETTLE PkgConfig::CJSON PkgConfig::SNDFILE
                                               Threads::Threads m)
 torsio_strict(torsio_datasets)

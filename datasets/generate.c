@@ -8,6 +8,7 @@
  * manifest does not depend on thread count, timing or host. */
 #define _POSIX_C_SOURCE 200809L
 #include "ds_internal.h"
+#include "torsio/trace.h"
 
 #include <dirent.h>
 #include <errno.h>
@@ -182,8 +183,15 @@ static void add_params(cJSON *e, const torsio_ds_item *it)
 /* Hash the files of a written trace (main, the sidecar's extra files, the sidecar). */
 static cJSON *file_list(const char *dir, const char *stem, char *msg, size_t len)
 {
-    char side[4300], path[4300], *text = NULL;
-    snprintf(side, sizeof side, "%.4000s/%s.json", dir, stem);
+    char side[4300], path[4300], main_path[4300], side_rel[300], *text = NULL;
+    char main_rel[200];
+    snprintf(main_rel, sizeof main_rel, "%.190s.flac", stem);
+    snprintf(main_path, sizeof main_path, "%.4000s/%s", dir, main_rel);
+    if (torsio_trace_sidecar_path(main_path, side, sizeof side) != 0 ||
+        torsio_trace_sidecar_path(main_rel, side_rel, sizeof side_rel) != 0) {
+        ds_msg(msg, len, "%s: path too long", main_path);
+        return NULL;
+    }
     if (ds_read_text(side, &text, NULL) != 0) {
         ds_msg(msg, len, "%s: %s", side, strerror(errno));
         return NULL;
@@ -198,14 +206,14 @@ static cJSON *file_list(const char *dir, const char *stem, char *msg, size_t len
     size_t dirlen = slash ? (size_t)(slash - stem) + 1 : 0;
     char rel[64][200];
     int n = 0;
-    snprintf(rel[n++], sizeof rel[0], "%s.flac", stem);
+    snprintf(rel[n++], sizeof rel[0], "%s", main_rel);
     const cJSON *ex = cJSON_GetObjectItemCaseSensitive(sc, "extra_files");
     for (const cJSON *x = ex ? ex->child : NULL; x && n < 62; x = x->next) {
         const cJSON *f = cJSON_GetObjectItemCaseSensitive(x, "file");
         if (cJSON_IsString(f))
             snprintf(rel[n++], sizeof rel[0], "%.*s%.150s", (int)dirlen, stem, f->valuestring);
     }
-    snprintf(rel[n++], sizeof rel[0], "%s.json", stem);
+    snprintf(rel[n++], sizeof rel[0], "%.199s", side_rel);
     cJSON_Delete(sc);
     cJSON *arr = cJSON_CreateArray();
     for (int k = 0; k < n && arr; k++) {

@@ -5,6 +5,7 @@
 #include "check.h"
 #include "torsio/datasets.h"
 
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -80,6 +81,31 @@ int main(void)
     }
     torsio_ds_spec_free(s1);
     torsio_ds_spec_free(s2);
+
+    /* a drive file, relative to the spec's folder */
+    {
+        torsio_drive w;
+        torsio_drive_default_worn(&w);
+        w.c_S *= 1.1;
+        char *dj = torsio_drive_to_json(&w);
+        FILE *f = fopen("spec_test_drive.json", "w");
+        CHECK(dj && f && fputs(dj, f) >= 0, "write a drive file");
+        if (f)
+            fclose(f);
+        free(dj);
+        const char *fs = "{" BASE "\"drives\": {\"mine\": {\"file\": \"spec_test_drive.json\"}}, "
+                         "\"splits\": [{\"name\": \"a\", \"seed\": 1, \"count\": 1}]}";
+        torsio_ds_spec *sf = torsio_ds_spec_parse(fs, strlen(fs), ".", &e, msg, sizeof msg);
+        torsio_scenario sc;
+        torsio_drive d;
+        CHECK(sf && torsio_ds_item_build(sf, 0, &sc, &d, msg, sizeof msg) == 0, "file drive: %s",
+              msg);
+        if (sf)
+            CHECK(d.c_S == w.c_S && d.J_Wl == w.J_Wl && strcmp(d.name, "mine") == 0,
+                  "the file's drive: c_S %g (want %g), name %s", d.c_S, w.c_S, d.name);
+        torsio_ds_spec_free(sf);
+        remove("spec_test_drive.json");
+    }
 
     /* bad specs name the key */
     bad("{" BASE SPLITS ", \"colour\": 1}", TORSIO_DS_ERR_SPEC, "colour: unknown key");
