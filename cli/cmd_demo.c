@@ -5,11 +5,13 @@
 #include "commands.h"
 #include "demo_detect.h"
 #include "plot.h"
+#include "progress.h"
 #include "torsio/sim.h"
 #include "util.h"
 
 #include <errno.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,7 +23,7 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: torsio demo [-o DIR] [--drive d.json|default|worn] [--seed N] [--traces]\n"
-            "                   [--no-plots]\n\n"
+            "                   [--no-plots] [-j N] [--quiet]\n\n"
             "Simulates the seed scenario (MODEL.md §9: 20 s at maximum torque from 5 m/s, Level\n"
             "drop at 10 s) for Levels 1, 0.75, 0.5, 0.25, 0 with the slow anti-slip protection\n"
             "and for 0.25 and 0 with the fast one, prints per run the peak slip velocity, the\n"
@@ -31,7 +33,11 @@ static void usage(FILE *f)
             "  --drive D   drive description (default: embedded)\n"
             "  --seed N    random seed (default 1)\n"
             "  --traces    also write every trace (DIR/level_L.flac + .json)\n"
-            "  --no-plots  no figures\n");
+            "  --no-plots  no figures\n"
+            "  -j, --jobs N  simulations run at once (default: the number of cores); the\n"
+            "              results do not depend on it\n"
+            "  --quiet     no progress bar (there is none when stderr is not a terminal)\n\n"
+            "Exit status: 0 done, 1 a simulation, a file or a figure failed, 2 usage error.\n");
 }
 
 static void fmt(char *b, size_t n, double x, const char *f)
@@ -74,33 +80,111 @@ static int free_transfer(const torsio_drive *d, double tau, int ff, double *iq, 
     return 0;
 }
 
+/* The figures, drawn by up to jobs gnuplot processes at once (they dominate the demo's time). */
+#define NFIG 6
+
+typedef struct fig_job {
+    int family, k; /* the Level family (traces 0..4), or trace k alone */
+    const char *name, *title;
+    double t0, t1;
+    const torsio_trace *const *tp;
+    char path[4200];
+    int rc;
+} fig_job;
+
+typedef struct fig_pool {
+    fig_job *figs;
+    int next;
+    pthread_mutex_t lock;
+    torsio_progress *bar;
+} fig_pool;
+
+static void *fig_worker(void *arg)
+{
+    fig_pool *p = arg;
+    for (;;) {
+        pthread_mutex_lock(&p->lock);
+        int j = p->next < NFIG ? p->next++ : -1;
+        pthread_mutex_unlock(&p->lock);
+        if (j < 0)
+            return NULL;
+        fig_job *f = &p->figs[j];
+        f->rc = f->family ? sim_plot_family(CMD, f->tp, 5, f->path, f->title, f->t0, f->t1)
+                          : sim_plot_trace(CMD, f->tp[f->k], f->path, f->title, f->t0, f->t1);
+        torsio_progress_add(p->bar, 1.0);
+    }
+}
+
+static int draw_figures(fig_job *figs, int jobs, int quiet)
+{
+    torsio_progress bar;
+    torsio_progress_start(&bar, stderr, "demo figures", "figures", NFIG, quiet);
+    fig_pool p = {.figs = figs, .bar = &bar};
+    pthread_mutex_init(&p.lock, NULL);
+    pthread_t th[NFIG];
+    int started[NFIG] = {0}, any = 0;
+    if (jobs > NFIG)
+        jobs = NFIG;
+    for (int k = 0; k < jobs; k++) {
+        started[k] = pthread_create(&th[k], NULL, fig_worker, &p) == 0;
+        any |= started[k];
+    }
+    if (!any)
+        fig_worker(&p);
+    for (int k = 0; k < jobs; k++)
+        if (started[k])
+            pthread_join(th[k], NULL);
+    pthread_mutex_destroy(&p.lock);
+    torsio_progress_end(&bar);
+    int rc = 0;
+    for (int j = 0; j < NFIG; j++)
+        rc |= figs[j].rc != 0;
+    return rc ? -1 : 0;
+}
+
 int torsio_cmd_demo(int argc, char **argv)
 {
     const char *dir = "torsio-demo", *drive_path = NULL;
     long seed = 1;
-    int traces = 0, plots = 1;
-    for (int k = 1; k < argc; k++) {
-        const char *a = argv[k];
-        int more = k + 1 < argc;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            return 0;
-        } else if ((strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) && more) {
-            dir = argv[++k];
-        } else if (strcmp(a, "--drive") == 0 && more) {
-            drive_path = argv[++k];
-        } else if (strcmp(a, "--seed") == 0 && more) {
-            if (torsio_parse_long(CMD, a, argv[++k], 0, 2147483647L, &seed) != 0)
-                return 2;
-        } else if (strcmp(a, "--traces") == 0) {
-            traces = 1;
-        } else if (strcmp(a, "--no-plots") == 0) {
-            plots = 0;
-        } else {
-            torsio_err(CMD, "unknown option or missing value: %s", a);
-            usage(stderr);
-            return 2;
+    int traces = 0, plots = 1, jobs = torsio_ncpu(), quiet = 0;
+    enum { O_DRIVE = 256, O_SEED, O_TRACES, O_NOPLOTS, O_QUIET };
+    static const struct option longopts[] = {
+        {"help", no_argument, NULL, 'h'},
+        {"output", required_argument, NULL, 'o'},
+        {"drive", required_argument, NULL, O_DRIVE},
+        {"seed", required_argument, NULL, O_SEED},
+        {"traces", no_argument, NULL, O_TRACES},
+        {"no-plots", no_argument, NULL, O_NOPLOTS},
+        {"jobs", required_argument, NULL, 'j'},
+        {"quiet", no_argument, NULL, O_QUIET},
+        {NULL, 0, NULL, 0},
+    };
+    int opt, st = 0;
+    while ((opt = torsio_getopt(CMD, &st, argc, argv, "ho:j:", longopts)) != -1) {
+        switch (opt) {
+        case 'h': usage(stdout); return TORSIO_EXIT_OK;
+        case 'o': dir = optarg; break;
+        case O_DRIVE: drive_path = optarg; break;
+        case O_TRACES: traces = 1; break;
+        case O_NOPLOTS: plots = 0; break;
+        case O_QUIET: quiet = 1; break;
+        case 'j':
+            if (torsio_parse_jobs(CMD, optarg, &jobs) != 0)
+                return TORSIO_EXIT_USAGE;
+            break;
+        case O_SEED:
+            if (torsio_parse_long(CMD, "--seed", optarg, 0, 2147483647L, &seed) != 0)
+                return TORSIO_EXIT_USAGE;
+            break;
+        default: return TORSIO_EXIT_USAGE;
         }
+    }
+    if (optind < argc) {
+        torsio_err(CMD,
+                   "unexpected argument '%s' (the output folder is -o DIR; see torsio demo "
+                   "--help)",
+                   argv[optind]);
+        return TORSIO_EXIT_USAGE;
     }
     char msg[600];
     torsio_drive d;
@@ -114,14 +198,26 @@ int torsio_cmd_demo(int argc, char **argv)
     }
     if ((plots || traces) && mkdir(dir, 0777) != 0 && errno != EEXIST) {
         torsio_err(CMD, "%s: %s", dir, strerror(errno));
-        return 1;
+        return TORSIO_EXIT_FAIL;
+    }
+    if (plots || traces) {
+        /* Before simulating: the folder is a writable folder and holds no input of ours. */
+        char probe[4200];
+        snprintf(probe, sizeof probe, "%s/family.png", dir);
+        const char *outs[1] = {probe};
+        const char *ins[1] = {torsio_path_exists(drive_path) ? drive_path : NULL};
+        if (torsio_check_outputs(CMD, outs, 1, ins, 1) != 0)
+            return TORSIO_EXIT_FAIL;
     }
 
     static const double levels[NRUN] = {1.0, 0.75, 0.5, 0.25, 0.0, 0.25, 0.0};
+    sim_family_run runs[NRUN];
+    for (int k = 0; k < NRUN; k++) {
+        runs[k].level = levels[k];
+        runs[k].fast = k >= 5;
+    }
     torsio_sim_result *res[NRUN] = {0};
-    int rc = sim_run_family(CMD, &d, (uint64_t)seed, levels, 5, 0, res);
-    if (rc == 0)
-        rc = sim_run_family(CMD, &d, (uint64_t)seed, levels + 5, 2, 1, res + 5);
+    int rc = sim_run_family(CMD, &d, (uint64_t)seed, runs, NRUN, jobs, quiet, res);
     if (rc != 0) {
         for (int k = 0; k < NRUN; k++)
             torsio_sim_result_free(res[k]);
@@ -233,38 +329,36 @@ int torsio_cmd_demo(int argc, char **argv)
             sim_trace_view(res[k], &views[k], names[k], units[k], data[k]);
             tp[k] = &views[k];
         }
-        char path[4200];
-        snprintf(path, sizeof path, "%s/family.png", dir);
         double td = res[3]->truth.t_drop;
-        if (sim_plot_family(CMD, tp, 5, path,
-                            "Seed scenario, slow anti-slip protection: Levels 1 .. 0", NAN,
-                            NAN) != 0)
-            rc = 1;
-        else
-            printf("wrote %s\n", path);
-        snprintf(path, sizeof path, "%s/family_zoom.png", dir);
-        if (!rc && sim_plot_family(CMD, tp, 5, path,
-                                   "Seed scenario around the Level drop (seed Figs. 11, 14)",
-                                   td - 0.5, td + 2.5) != 0)
-            rc = 1;
-        else if (!rc)
-            printf("wrote %s\n", path);
-        static const struct {
-            int k;
-            const char *name, *title;
-        } one[] = {
-            {3, "level_0.25.png", "Level 1 -> 0.25 at 10 s, slow protection"},
-            {4, "level_0.png", "Level 1 -> 0 at 10 s, slow protection"},
-            {5, "fast_0.25.png", "Level 1 -> 0.25 at 10 s, fast protection"},
-            {6, "fast_0.png", "Level 1 -> 0 at 10 s, fast protection"},
+        fig_job figs[NFIG] = {
+            {.family = 1,
+             .title = "Seed scenario, slow anti-slip protection: Levels 1 .. 0",
+             .name = "family.png",
+             .t0 = NAN,
+             .t1 = NAN},
+            {.family = 1,
+             .title = "Seed scenario around the Level drop (seed Figs. 11, 14)",
+             .name = "family_zoom.png",
+             .t0 = td - 0.5,
+             .t1 = td + 2.5},
+            {.k = 3, .name = "level_0.25.png", .title = "Level 1 -> 0.25 at 10 s, slow protection"},
+            {.k = 4, .name = "level_0.png", .title = "Level 1 -> 0 at 10 s, slow protection"},
+            {.k = 5, .name = "fast_0.25.png", .title = "Level 1 -> 0.25 at 10 s, fast protection"},
+            {.k = 6, .name = "fast_0.png", .title = "Level 1 -> 0 at 10 s, fast protection"},
         };
-        for (size_t j = 0; j < sizeof one / sizeof one[0] && !rc; j++) {
-            snprintf(path, sizeof path, "%s/%s", dir, one[j].name);
-            if (sim_plot_trace(CMD, tp[one[j].k], path, one[j].title, NAN, NAN) != 0)
-                rc = 1;
-            else
-                printf("wrote %s\n", path);
+        for (int j = 0; j < NFIG; j++) {
+            snprintf(figs[j].path, sizeof figs[j].path, "%s/%s", dir, figs[j].name);
+            figs[j].tp = tp;
+            if (!figs[j].family) {
+                figs[j].t0 = NAN;
+                figs[j].t1 = NAN;
+            }
         }
+        if (draw_figures(figs, jobs, quiet) != 0)
+            rc = 1;
+        for (int j = 0; j < NFIG; j++)
+            if (figs[j].rc == 0)
+                printf("wrote %s\n", figs[j].path);
     }
     for (int k = 0; k < NRUN; k++)
         torsio_sim_result_free(res[k]);
