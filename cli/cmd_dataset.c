@@ -4,6 +4,7 @@
  * figure. */
 #define _POSIX_C_SOURCE 200809L
 #include "commands.h"
+#include "progress.h"
 #include "torsio/datasets.h"
 #include "util.h"
 
@@ -39,35 +40,19 @@ static void usage(FILE *f)
 
 /* ---- generate --------------------------------------------------------------------------- */
 
-static void fmt_time(double s, char *buf, size_t len)
-{
-    if (!isfinite(s) || s < 0)
-        snprintf(buf, len, "--");
-    else if (s < 60)
-        snprintf(buf, len, "%.0fs", s);
-    else if (s < 3600)
-        snprintf(buf, len, "%dm%02ds", (int)(s / 60), (int)fmod(s, 60));
-    else
-        snprintf(buf, len, "%dh%02dm", (int)(s / 3600), (int)fmod(s / 60, 60));
-}
+/* The library reports snapshots; the shared bar counts increments. */
+typedef struct bar_state {
+    torsio_progress bar;
+    int64_t shown;
+} bar_state;
 
 static void bar(const torsio_ds_progress *p, void *user)
 {
-    (void)user;
-    const int width = 30;
-    double frac = p->total > 0 ? (double)p->done / (double)p->total : 1.0;
-    int fill = (int)(frac * width);
-    char b[64], eta[32];
-    for (int k = 0; k < width; k++)
-        b[k] = k < fill ? '#' : '.';
-    b[width] = '\0';
-    int64_t made = p->done - p->skipped;
-    double rate = p->elapsed > 0 ? (double)made / p->elapsed : 0.0;
-    fmt_time(rate > 0 ? (double)(p->total - p->done) / rate : NAN, eta, sizeof eta);
-    fprintf(stderr, "\r[%s] %lld/%lld  %.1f traces/s  %.0f scenario-s/s  %lld failed  ETA %s   ", b,
-            (long long)p->done, (long long)p->total, rate,
-            p->elapsed > 0 ? p->sim_seconds / p->elapsed : 0.0, (long long)p->failed, eta);
-    fflush(stderr);
+    bar_state *b = user;
+    if (p->done > b->shown) {
+        torsio_progress_add(&b->bar, (double)(p->done - b->shown));
+        b->shown = p->done;
+    }
 }
 
 static int cmd_generate(int argc, char **argv)
@@ -78,17 +63,14 @@ static int cmd_generate(int argc, char **argv)
                                          {"help", no_argument, NULL, 'h'},
                                          {NULL, 0, NULL, 0}};
     const char *out = NULL;
-    long jobs = sysconf(_SC_NPROCESSORS_ONLN);
+    int jobs = torsio_ncpu();
     int sk = 1, sn = 1;
-    if (jobs < 1)
-        jobs = 1;
-    int c;
-    optind = 1;
-    while ((c = getopt_long(argc, argv, "o:j:h", opts, NULL)) != -1) {
+    int c, st = 0;
+    while ((c = torsio_getopt(CMD, &st, argc, argv, "o:j:h", opts)) != -1) {
         switch (c) {
         case 'o': out = optarg; break;
         case 'j':
-            if (torsio_parse_long(CMD, "-j", optarg, 1, 1024, &jobs) != 0)
+            if (torsio_parse_jobs(CMD, optarg, &jobs) != 0)
                 return 2;
             break;
         case 's': {
@@ -115,16 +97,19 @@ static int cmd_generate(int argc, char **argv)
         torsio_err(CMD, "%s: %s", argv[optind], msg);
         return err == TORSIO_DS_ERR_IO ? 1 : 2;
     }
-    torsio_ds_gen_opts o = {(int)jobs, sk, sn, isatty(2) ? bar : NULL, NULL};
+    bar_state bs;
+    memset(&bs, 0, sizeof bs);
+    torsio_progress_start(&bs.bar, stderr, "dataset", "traces",
+                          (double)torsio_ds_spec_count(s) / sn, 0);
+    torsio_ds_gen_opts o = {jobs, sk, sn, bar, &bs};
     torsio_ds_progress p;
     memset(&p, 0, sizeof p);
     int rc = torsio_ds_generate(s, out, &o, &p, msg, sizeof msg);
-    if (o.progress)
-        fputc('\n', stderr);
+    torsio_progress_end(&bs.bar);
     int64_t made = p.done - p.skipped;
     if (rc == 0 || rc == TORSIO_DS_ERR_FAILED)
         printf("%s: %lld traces (%lld made, %lld kept from an earlier run, %lld failed); %.1f s "
-               "simulated in %.2f s wall, %.0f scenario-s per wall second with -j %ld\n",
+               "simulated in %.2f s wall, %.0f scenario-s per wall second with -j %d\n",
                out, (long long)p.done, (long long)made, (long long)p.skipped, (long long)p.failed,
                p.sim_seconds, p.elapsed, p.elapsed > 0 ? p.sim_seconds / p.elapsed : 0.0, jobs);
     if (rc != 0)
@@ -252,9 +237,8 @@ static int cmd_stats(int argc, char **argv)
                                          {"help", no_argument, NULL, 'h'},
                                          {NULL, 0, NULL, 0}};
     const char *plot = NULL;
-    int c;
-    optind = 1;
-    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+    int c, gst = 0;
+    while ((c = torsio_getopt(CMD, &gst, argc, argv, "h", opts)) != -1) {
         switch (c) {
         case 'p': plot = optarg; break;
         case 'h': usage(stdout); return 0;
@@ -518,6 +502,11 @@ int torsio_cmd_dataset(int argc, char **argv)
         return cmd_merge(argc - 1, argv + 1);
     if (strcmp(sub, "stats") == 0)
         return cmd_stats(argc - 1, argv + 1);
-    torsio_err(CMD, "unknown subcommand '%s' (generate, verify, merge, stats)", sub);
+    static const char *const subs[] = {"generate", "verify", "merge", "stats"};
+    const char *best = torsio_suggest(sub, subs, sizeof subs / sizeof subs[0]);
+    if (best)
+        torsio_err(CMD, "unknown subcommand '%s' (did you mean '%s'?)", sub, best);
+    else
+        torsio_err(CMD, "unknown subcommand '%s' (generate, verify, merge, stats)", sub);
     return 2;
 }
