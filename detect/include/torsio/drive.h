@@ -1,6 +1,6 @@
 /* torsio drive description: every parameter of the drive chain, adhesion, vehicle, motor, control
- * and anti-slip protection of ../shared/MODEL.md §1–§4 and §8, in SI units, with JSON load and
- * save (cJSON) under the parameter names of MODEL.md and validation that names the offending key.
+ * and anti-slip protection of docs/model.md (drive chain, adhesion, vehicle, motor and control, default drive), in SI units, with JSON load and
+ * save (cJSON) under the parameter names of docs/model.md and validation that names the offending key.
  * Shared by the simulator (sim/) and the detector (detect/); this header has no dependency beyond
  * the C library. */
 #ifndef TORSIO_DRIVE_H
@@ -40,6 +40,16 @@ typedef enum torsio_adhesion_law {
     TORSIO_ADHESION_POLACH = 1 /* Polach 2005 with Level interpolation */
 } torsio_adhesion_law;
 
+/* What the anti-slip protection compares (drive antislip.speed_source). */
+typedef enum torsio_as_speed_source {
+    TORSIO_AS_SRC_ROTOR_LAGGED = 0, /* lagged measured rotor speed against the true vehicle speed
+                                       (the behaviour of torsio 0.1) */
+    TORSIO_AS_SRC_TRUE = 1,         /* true wheel speed (rotor speed without the lag) against the
+                                       true vehicle speed: radar and a fast speed channel */
+    TORSIO_AS_SRC_SLOWEST_AXLE = 2  /* lagged rotor speed against a reference that follows the
+                                       slowest axle, its rise limited to as_a_ref */
+} torsio_as_speed_source;
+
 typedef struct torsio_drive {
     char name[64]; /* free text, for reports */
 
@@ -74,12 +84,14 @@ typedef struct torsio_drive {
     double q_fmax;     /* its upper band edge [Hz] */
 
     /* §3 vehicle */
-    double m_loco;    /* locomotive mass [kg] */
-    double m_coaches; /* trailing load [kg] */
-    double n_ws;      /* driven wheelsets, copies of the simulated one [-] */
-    double res_a;     /* running resistance, constant term [-] */
-    double res_b;     /* linear term [s/m] */
-    double res_c;     /* quadratic term [s^2/m^2] */
+    double m_loco;            /* locomotive mass [kg] */
+    double m_coaches;         /* trailing load [kg] */
+    double n_ws;              /* driven wheelsets, copies of the simulated one [-] */
+    double coach_mass_factor; /* equivalent-mass factor of the trailing load (its wheelsets'
+                                 rotating mass): m_eq = m_loco + factor m_coaches [-] */
+    double res_a;             /* running resistance, constant term [-] */
+    double res_b;             /* linear term [s/m] */
+    double res_c;             /* quadratic term [s^2/m^2] */
 
     /* §4 motor (per phase, star equivalent) */
     double p_p;      /* pole pairs [-] */
@@ -98,7 +110,13 @@ typedef struct torsio_drive {
     int speed_ff;     /* back-EMF feed-forward from the measured speed: 1 on, 0 off */
     int ideal_orient; /* 1: ideal field orientation; 0: current-model observer on measured speed */
     double U_dc;      /* DC-link voltage; phase voltage limit U_dc / sqrt(3) [V] */
-    double demand_ramp; /* traction demand ramp rate, motor side [N m/s] */
+    double demand_ramp;    /* traction demand ramp rate, motor side [N m/s] */
+    int decouple_measured; /* cross-coupling compensation from the measured currents (1) or from
+                              the current references (0, the behaviour of torsio 0.1) */
+    double fw_margin;      /* fraction of the phase voltage limit the field weakening plans
+                              with, the rest is the current loop's headroom [-] */
+    double fw_slip_allow;  /* slip velocity the field weakening leaves voltage for: the flux is
+                              planned for the rotor speed of a wheel slipping this fast [m/s] */
 
     /* §4 anti-slip protection (speed based) */
     double as_w_trigger; /* measured slip velocity that triggers [m/s] */
@@ -108,6 +126,8 @@ typedef struct torsio_drive {
     double as_w_release; /* slip velocity below which the ramp down ends [m/s] */
     double as_hold;      /* hold time before ramping up [s] */
     double as_ramp_up;   /* torque ramp up, motor side [N m/s] */
+    int as_speed_source; /* enum torsio_as_speed_source */
+    double as_a_ref;     /* slowest-axle reference: largest rise of the reference [m/s^2] */
 } torsio_drive;
 
 /* Error codes; 0 is success; codes are only ever appended. */
@@ -127,7 +147,7 @@ typedef enum torsio_drive_err {
 /* Message for a code; never NULL. */
 const char *torsio_drive_strerror(int err);
 
-/* The embedded drives: the Skoda 109E-class default of MODEL.md §8, and the same with worn
+/* The embedded drives: the Skoda 109E-class default of docs/model.md §8, and the same with worn
  * wheels (J_Wl = J_Wr = 95 kg m^2, r_w = 0.585 m). */
 void torsio_drive_default(torsio_drive *d);
 void torsio_drive_default_worn(torsio_drive *d);
@@ -142,7 +162,7 @@ int torsio_drive_validate(const torsio_drive *d, char *msg, size_t msg_len);
 /* Parse a drive from JSON text (NUL terminated). Every key is required, unless the top-level
  * key "base" names an embedded drive ("default" or "worn"), whose values fill in what is absent.
  * Stiffnesses c_G, c_Cr, c_Cl, c_S may be numbers [N m/rad] or {"segments": [{"d": m, "l": m,
- * "G": Pa}, ...]} per MODEL.md eqs (1)-(3). The result is validated. On failure *d is untouched,
+ * "G": Pa}, ...]} per docs/model.md eqs (1)-(3). The result is validated. On failure *d is untouched,
  * a code is returned and msg names the key. */
 int torsio_drive_from_json(const char *text, torsio_drive *d, char *msg, size_t msg_len);
 
@@ -153,7 +173,7 @@ int torsio_drive_load(const char *path, torsio_drive *d, char *msg, size_t msg_l
  * frees, or NULL on allocation failure. */
 char *torsio_drive_to_json(const torsio_drive *d);
 
-/* Axle torsional stiffness from segments in series (MODEL.md eqs 1-3): 1/k = sum l_i/(G_i J_p,i),
+/* Axle torsional stiffness from segments in series (docs/model.md eqs 1-3): 1/k = sum l_i/(G_i J_p,i),
  * J_p = pi d^4/32. Returns the stiffness [N m/rad], or -1 if any value is not positive. */
 double torsio_shaft_stiffness(size_t n, const double *d, const double *l, const double *G);
 
@@ -161,7 +181,7 @@ double torsio_shaft_stiffness(size_t n, const double *d, const double *l, const 
 double torsio_drive_sigma_L1(const torsio_drive *d);     /* L1 - Lh^2/L2 [H] */
 double torsio_drive_torque_const(const torsio_drive *d); /* (3/2) p_p (Lh/L2) psi2_ref [N m/A] */
 
-/* Equivalent inertias of the wheels (MODEL.md §1): left J_Wl + J_Cl + J_S/2, right J_Wr + J_S/2. */
+/* Equivalent inertias of the wheels (docs/model.md §1): left J_Wl + J_Cl + J_S/2, right J_Wr + J_S/2. */
 double torsio_drive_J_left(const torsio_drive *d);
 double torsio_drive_J_right(const torsio_drive *d);
 
@@ -174,7 +194,7 @@ double torsio_adhesion_mu(const torsio_drive *d, double level, double s, double 
 void torsio_adhesion_peak(const torsio_drive *d, double level, double v, double *s_peak,
                           double *mu_peak);
 
-/* Linearised contact damping of one wheel (MODEL.md §2): d = Q (dmu/ds) r_w^2 / max(|v|, v_min)
+/* Linearised contact damping of one wheel (docs/model.md §2): d = Q (dmu/ds) r_w^2 / max(|v|, v_min)
  * [N m s/rad]. */
 double torsio_contact_damping(const torsio_drive *d, double level, double s, double v);
 
