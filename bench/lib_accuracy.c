@@ -46,6 +46,8 @@ typedef struct lab {
     int64_t t10; /* first sample with the axle-torque envelope over 10 kN m, -1 if never */
     double prot; /* the protection's first detection in the window [s from onset], NaN if none */
     double prot_act; /* when it acts on it: detection + its reaction delay [s from onset] */
+    double drop;     /* the Level drop (adhesion loss) [s from onset], for the first slip label
+                        within 1 s after it; NaN otherwise */
     char drive[64], protection[16];
     /* per detector */
     int hit[BENCH_NDET];
@@ -113,6 +115,7 @@ typedef struct ctx {
     int nlab, caplab;
     acc a;
     /* the example trace for the plot */
+    const bench_item *test; /* the test traces, for the report */
     int ex_trace;
     char ex_path[4096];
     double ex_wear;
@@ -229,7 +232,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                             : "none"));
         L.cn0 = L.oracle = L.oracle0 = L.np = L.f_true = L.a_peak_kNm = NAN;
         L.t10 = -1;
-        L.prot = L.prot_act = NAN;
+        L.prot = L.prot_act = L.drop = NAN;
         int64_t e = L.end < bt.n ? L.end : bt.n;
         if (L.kind == TORSIO_BENCH_TORSION && bt.env) {
             double fsum = 0, pk = 0;
@@ -270,6 +273,16 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
         if (isfinite(L.prot))
             L.prot -= (double)L.start / fs;
         L.prot_act = L.prot + (isfinite(bt.as_delay) ? bt.as_delay : 0.0);
+        if (L.kind == TORSIO_BENCH_SLIP && isfinite(bt.t_drop)) {
+            double on = (double)L.start / fs;
+            int first = 1;
+            for (int j = 0; j < bt.n_labels; j++)
+                if (bt.labels[j].kind == TORSIO_BENCH_SLIP && bt.labels[j].start < L.start &&
+                    (double)bt.labels[j].start / fs >= bt.t_drop - 0.5)
+                    first = 0;
+            if (first && on >= bt.t_drop - 0.5 && on <= bt.t_drop + 1.0)
+                L.drop = bt.t_drop - on;
+        }
         for (int d = 0; d < BENCH_NDET; d++) {
             L.hit[d] = 0;
             L.lat[d] = L.f_est[d] = L.a_est[d] = NAN;
@@ -407,6 +420,8 @@ typedef struct summ {
     int nprot, before_prot;                            /* labels the protection acted on */
     int before_act;       /* flagged before the protection acts (detection + reaction delay) */
     double prot_lead_med; /* median protection time - flag time [s] */
+    double drop_lat_med;  /* median latency from the Level drop [s] (first slip label after it) */
+    int ndrop;
 } summ;
 
 typedef int (*lab_pred)(const lab *L, const void *arg);
@@ -421,9 +436,10 @@ static summ summarise(const ctx *c, int d, int kind, lab_pred pred, const void *
            *rat = malloc(sizeof(double) * (size_t)(n + 1)),
            *fe = malloc(sizeof(double) * (size_t)(n + 1)),
            *ae = malloc(sizeof(double) * (size_t)(n + 1)),
-           *pl = malloc(sizeof(double) * (size_t)(n + 1));
-    int nlat = 0, nper = 0, nrat = 0, nfe = 0, nae = 0, npl = 0;
-    for (int i = 0; lat && per && rat && fe && ae && pl && i < n; i++) {
+           *pl = malloc(sizeof(double) * (size_t)(n + 1)),
+           *dl = malloc(sizeof(double) * (size_t)(n + 1));
+    int nlat = 0, nper = 0, nrat = 0, nfe = 0, nae = 0, npl = 0, ndl = 0;
+    for (int i = 0; lat && per && rat && fe && ae && pl && dl && i < n; i++) {
         const lab *L = &c->labs[i];
         if (L->kind != kind || (pred && !pred(L, arg)))
             continue;
@@ -442,9 +458,13 @@ static summ summarise(const ctx *c, int d, int kind, lab_pred pred, const void *
             if (L->hit[d])
                 pl[npl++] = L->prot - L->lat[d];
         }
+        if (isfinite(L->drop))
+            s.ndrop++;
         if (!L->hit[d])
             continue;
         s.hits++;
+        if (isfinite(L->drop))
+            dl[ndl++] = L->lat[d] - L->drop;
         lat[nlat++] = L->lat[d];
         if (isfinite(L->f_true))
             per[nper++] = L->lat[d] * L->f_true;
@@ -464,12 +484,14 @@ static summ summarise(const ctx *c, int d, int kind, lab_pred pred, const void *
     s.ferr_med = bench_pct(fe, nfe, 50);
     s.aerr_med = bench_pct(ae, nae, 50);
     s.prot_lead_med = bench_pct(pl, npl, 50);
+    s.drop_lat_med = bench_pct(dl, ndl, 50);
     free(lat);
     free(per);
     free(rat);
     free(fe);
     free(ae);
     free(pl);
+    free(dl);
     return s;
 }
 
@@ -640,7 +662,8 @@ static void report_md(const ctx *c, FILE *f)
                                              : "flagged before the protection detects / acts",
                 kind == TORSIO_BENCH_TORSION ? "freq. error median [Hz] / axle-torque error "
                                                "median [%] / flagged before 10 kN m"
-                                             : "median lead on the protection [ms]");
+                                             : "median lead on the protection's detection [ms] / "
+                                               "median latency from the Level drop [ms]");
         for (int d = 0; d < BENCH_NDET; d++) {
             if (!c->sel[d] || !applies(d, kind))
                 continue;
@@ -652,8 +675,9 @@ static void report_md(const ctx *c, FILE *f)
                          fmtd(b2, sizeof b2, "%.0f", s.aerr_med), s.before10, s.n10);
                 snprintf(mid, sizeof mid, "%s", fmtd(b3, sizeof b3, "%.2f", s.ratio_med));
             } else {
-                snprintf(extra, sizeof extra, "%s",
-                         fmtd(b1, sizeof b1, "%.0f", 1e3 * s.prot_lead_med));
+                snprintf(extra, sizeof extra, "%s / %s",
+                         fmtd(b1, sizeof b1, "%.0f", 1e3 * s.prot_lead_med),
+                         fmtd(b2, sizeof b2, "%.0f", 1e3 * s.drop_lat_med));
                 snprintf(mid, sizeof mid, "%d / %d of %d", s.before_prot, s.before_act, s.nprot);
             }
             fprintf(f, "| %s | %d | %s | %s / %s / %s | %s | %s | %d | %s | %s | %s |\n",
@@ -732,7 +756,7 @@ static void report_md(const ctx *c, FILE *f)
                 "(target <= 1); median latency %s x the oracle (target <= 2); flagged before "
                 "10 kN m in %d of %d (%s, target >= 90 %%); slip flagged before the protection "
                 "acts in %d of %d (%s, target >= 90 %%; before it detects: %d), median latency %s "
-                "ms after the slip onset "
+                "ms after the slip onset (creep past the peak) and %s ms after the Level drop "
                 "(target <= 50 ms).\n",
                 bench_det_name[d], fmtd(b1, sizeof b1, "%.3f", t.recall),
                 fmtd(b2, sizeof b2, "%.2f", fa10), fmtd(b3, sizeof b3, "%.2f", t.ratio_med),
@@ -740,7 +764,8 @@ static void report_md(const ctx *c, FILE *f)
                 fmtd(b4, sizeof b4, "%.0f %%", t.n10 ? 100.0 * t.before10 / t.n10 : NAN),
                 s.before_act, s.nprot,
                 fmtd(b5, sizeof b5, "%.0f %%", s.nprot ? 100.0 * s.before_act / s.nprot : NAN),
-                s.before_prot, fmtd(b6, sizeof b6, "%.0f", 1e3 * s.lat_med));
+                s.before_prot, fmtd(b6, sizeof b6, "%.0f", 1e3 * s.lat_med),
+                fmtd(b7, sizeof b7, "%.0f", 1e3 * s.drop_lat_med));
     }
 }
 
@@ -765,6 +790,8 @@ static cJSON *summ_json(const summ *s)
     cJSON_AddNumberToObject(o, "flagged_before_protection_detects", s->before_prot);
     cJSON_AddNumberToObject(o, "flagged_before_protection_acts", s->before_act);
     cJSON_AddItemToObject(o, "lead_on_protection_median_ms", num(1e3 * s->prot_lead_med));
+    cJSON_AddNumberToObject(o, "labels_after_level_drop", s->ndrop);
+    cJSON_AddItemToObject(o, "latency_from_level_drop_median_ms", num(1e3 * s->drop_lat_med));
     return o;
 }
 
@@ -840,6 +867,33 @@ static char *report_json(const ctx *c)
         cJSON_AddItemToObject(x, "median", num(1e3 * p[w][0]));
         cJSON_AddItemToObject(x, "p90", num(1e3 * p[w][1]));
         cJSON_AddItemToObject(x, "p99", num(1e3 * p[w][2]));
+    }
+    cJSON *tr = cJSON_AddArrayToObject(r, "traces");
+    for (int i = 0; i < c->n_test; i++)
+        cJSON_AddItemToArray(tr, cJSON_CreateString(c->test[i].path));
+    /* every label, for plots and checks of one's own (trace: index into traces) */
+    cJSON *la = cJSON_AddArrayToObject(r, "labels");
+    for (int i = 0; i < c->nlab; i++) {
+        const lab *L = &c->labs[i];
+        cJSON *x = cJSON_CreateObject();
+        cJSON_AddNumberToObject(x, "trace", L->trace);
+        cJSON_AddStringToObject(x, "kind", kind_name(L->kind));
+        cJSON_AddNumberToObject(x, "onset_s", (double)L->start / L->fs);
+        cJSON_AddNumberToObject(x, "end_s", (double)L->end / L->fs);
+        cJSON_AddItemToObject(x, "cn0_dBHz", num(isfinite(L->cn0) ? 10 * log10(L->cn0) : NAN));
+        cJSON_AddItemToObject(x, "oracle_ms", num(1e3 * L->oracle));
+        cJSON_AddItemToObject(x, "np_ms", num(1e3 * L->np));
+        cJSON_AddItemToObject(x, "f_true_hz", num(L->f_true));
+        cJSON_AddItemToObject(x, "peak_axle_kNm", num(L->a_peak_kNm));
+        cJSON_AddItemToObject(x, "level", num(L->level));
+        cJSON_AddItemToObject(x, "speed_mps", num(L->speed));
+        cJSON_AddItemToObject(x, "protection_detects_ms", num(1e3 * L->prot));
+        cJSON *lt = cJSON_AddObjectToObject(x, "latency_ms");
+        for (int d = 0; d < BENCH_NDET; d++)
+            if (c->sel[d] && applies(d, L->kind))
+                cJSON_AddItemToObject(lt, bench_det_name[d],
+                                      num(L->hit[d] ? 1e3 * L->lat[d] : NAN));
+        cJSON_AddItemToArray(la, x);
     }
     char *s = cJSON_Print(r);
     cJSON_Delete(r);
@@ -1214,6 +1268,7 @@ int torsio_bench_accuracy(const torsio_bench_accuracy_opts *o, char *msg, size_t
         goto done;
     }
     c->n_test = nte;
+    c->test = test;
     c->n_tune = tl ? ntl : ntu;
     logf_(c, "torsio bench: tuning the baselines on %d traces\n", c->n_tune);
     if (c->n_tune > 0 && tune(c, tl ? tl : tunev, c->n_tune, msg, len) != 0)

@@ -6,6 +6,7 @@
  * tests/detector/noalloc.c). The baselines beside it. Simulator: the seed scenario's simulated
  * seconds per wall second. Dataset generation: scenario-seconds per wall second of a small spec
  * on one thread. */
+#define _XOPEN_SOURCE 700 /* nftw */
 #include "bench_internal.h"
 #include "detector/synth.h"
 
