@@ -35,6 +35,7 @@ typedef struct bench_trace {
     double fs;
     int64_t n;
     const float *iq, *id, *iq_ref, *env, *ifreq, *v, *f1, *iq_true;
+    const float *iq_mode_env; /* the noise-free i1q's envelope at the mode [A], if written */
     torsio_scenario sc;
     int have_sc;
     torsio_drive drive; /* as simulated */
@@ -51,6 +52,9 @@ typedef struct bench_trace {
     double noise_rms;      /* white sensor noise in i1q [A] */
     double noise_density;  /* one-sided noise density at the mode in i1q [A^2/Hz] */
     const char *noise_how; /* how noise_density was found */
+    int n_lines;           /* interference lines the simulator added (sidecar sensors.lines) */
+    int line_harm[8];      /* multiple of f1 */
+    double line_amp[8];    /* amplitude in i1q [A] */
     torsio_bench_label *labels;
     int n_labels;
 } bench_trace;

@@ -95,11 +95,11 @@ static void label_mask(const bench_trace *bt, const torsio_bench_rule *r, unsign
 static double noise_at(const bench_trace *bt, int64_t at, double f_mode)
 {
     double N0 = bt->noise_density;
-    if (bt->have_sc && bt->f1 && at >= 0 && at < bt->n && isfinite(f_mode))
-        for (int k = 0; k < bt->sc.n_lines; k++) {
-            double fl = 6.0 * (k + 1) * fabs(bt->f1[at]);
+    if (bt->f1 && at >= 0 && at < bt->n && isfinite(f_mode))
+        for (int k = 0; k < bt->n_lines; k++) {
+            double fl = bt->line_harm[k] * fabs(bt->f1[at]);
             if (fabs(fl - f_mode) < 2.0) /* a line inside a 4 Hz cell around the mode */
-                N0 += 0.5 * bt->sc.line_A[k] * bt->sc.line_A[k] / 4.0;
+                N0 += 0.5 * bt->line_amp[k] * bt->line_amp[k] / 4.0;
         }
     return N0;
 }
@@ -116,6 +116,8 @@ typedef struct ctx {
     acc a;
     /* the example trace for the plot */
     const bench_item *test; /* the test traces, for the report */
+    char noise_how[160];    /* where the limit's noise density came from (first trace) */
+    int amp_from_env;       /* 1: the i1q oscillation amplitude from the i1q_mode_env channel */
     int ex_trace;
     char ex_path[4096];
     double ex_wear;
@@ -208,6 +210,10 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
         return -1;
     bench_trace_unwear(&bt, item->wear);
     double fs = bt.fs, Tfa = 3600.0 / o->budget_per_h;
+    if (!c->noise_how[0]) {
+        snprintf(c->noise_how, sizeof c->noise_how, "%s", bt.noise_how);
+        c->amp_from_env = bt.iq_mode_env != NULL;
+    }
     int64_t b = (int64_t)(o->rule.before_s * fs), g = (int64_t)(o->rule.grace_s * fs);
     int first_lab = c->nlab;
     /* labels */
@@ -255,7 +261,11 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
             double isum = 0;
             int64_t iw = (int64_t)(0.25 * fs), in = 0;
             for (int64_t k = 0; I && k < n_or; k++) {
-                double a = bt.env[L.start + k] * bt.iq_per_axle;
+                /* the oscillation in i1q: the simulator's envelope of the noise-free i1q at the
+                 * mode where written, else the axle-torque envelope through the measured
+                 * transfer */
+                double a = bt.iq_mode_env ? bt.iq_mode_env[L.start + k]
+                                          : bt.env[L.start + k] * bt.iq_per_axle;
                 I[k] = 0.5 * a * a / N0;
                 if (k < iw && L.start + k < e) {
                     isum += I[k];
@@ -645,6 +655,12 @@ static void report_md(const ctx *c, FILE *f)
             "%.3g per hour (torsio's detector: its false_alarm_per_h; baselines: threshold "
             "from the tune split's nominal running).\n\n",
             o->rule.before_s, o->rule.grace_s, o->budget_per_h);
+    fprintf(f,
+            "Latency limit: C/N0 per torsion label, C from %s, N0 from %s, plus interference "
+            "lines within 2 Hz of the mode; T_FA = %.0f s.\n\n",
+            c->amp_from_env ? "the simulator's i1q envelope at the mode (i1q_mode_env)"
+                            : "the axle-torque envelope x the measured i1q per axle torque",
+            c->noise_how, 3600.0 / o->budget_per_h);
     fprintf(f, "| detector | what | threshold from the budget [A] |\n|---|---|---|\n");
     for (int d = 0; d < BENCH_NDET; d++)
         if (c->sel[d])

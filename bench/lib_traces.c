@@ -218,6 +218,7 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
     bt->v = torsio_trace_channel(t, "v");
     bt->f1 = torsio_trace_channel(t, "f1");
     bt->iq_true = torsio_trace_channel(t, "i1q_true");
+    bt->iq_mode_env = torsio_trace_channel(t, "i1q_mode_env");
     if (!bt->iq) {
         bench_msg(msg, len, "%s: no i1q channel", path);
         bench_trace_free(bt);
@@ -237,6 +238,8 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
     }
     /* the sidecar's scenario, drive, protection and truth */
     bt->iq_per_axle = bt->iq_per_axle_pred = bt->t_drop = NAN;
+    double s_noise = NAN, s_asd = NAN, s_quant = NAN;
+    bt->n_lines = -1;
     bt->as_delay = NAN;
     char side[4300];
     char *text = NULL;
@@ -249,11 +252,19 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
         const cJSON *dr = cJSON_GetObjectItemCaseSensitive(root, "drive");
         char *s;
         if (cJSON_IsObject(sc) && (s = cJSON_PrintUnformatted(sc))) {
-            bt->have_sc = torsio_scenario_from_json(s, &bt->sc, NULL, 0) == 0;
+            char m[256] = "";
+            torsio_scenario_default(&bt->sc); /* the parser starts from what *sc holds */
+            bt->have_sc = torsio_scenario_from_json(s, &bt->sc, m, sizeof m) == 0;
+            if (!bt->have_sc && getenv("TORSIO_BENCH_DEBUG"))
+                fprintf(stderr, "%s: scenario: %s\n", path, m);
             free(s);
         }
         if (cJSON_IsObject(dr) && (s = cJSON_PrintUnformatted(dr))) {
-            bt->have_drive = torsio_drive_from_json(s, &bt->drive, NULL, 0) == 0;
+            char m[256] = "";
+            torsio_drive_default(&bt->drive);
+            bt->have_drive = torsio_drive_from_json(s, &bt->drive, m, sizeof m) == 0;
+            if (!bt->have_drive && getenv("TORSIO_BENCH_DEBUG"))
+                fprintf(stderr, "%s: drive: %s\n", path, m);
             free(s);
         }
         const cJSON *as = cJSON_GetObjectItemCaseSensitive(root, "antislip");
@@ -267,6 +278,20 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
         bt->iq_per_axle = num_of(tr, "iq_per_axle", NAN);
         bt->iq_per_axle_pred = num_of(tr, "iq_per_axle_pred", NAN);
         bt->t_drop = num_of(tr, "t_drop", NAN);
+        /* what the sensor model added, when the simulator records it */
+        const cJSON *sn = cJSON_GetObjectItemCaseSensitive(root, "sensors");
+        s_noise = num_of(sn, "noise_rms", NAN);
+        s_asd = num_of(sn, "noise_asd", NAN);
+        s_quant = num_of(sn, "quant_rms", NAN);
+        const cJSON *ls = cJSON_GetObjectItemCaseSensitive(sn, "lines");
+        if (cJSON_IsArray(ls)) {
+            bt->n_lines = 0;
+            for (const cJSON *e = ls->child; e && bt->n_lines < 8; e = e->next) {
+                bt->line_harm[bt->n_lines] = (int)num_of(e, "harmonic", 0);
+                bt->line_amp[bt->n_lines] = num_of(e, "amp", 0);
+                bt->n_lines++;
+            }
+        }
         cJSON_Delete(root);
     }
     if (!bt->have_drive)
@@ -278,17 +303,32 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
         bt->iq_per_axle_pred = 0.043e-3; /* MODEL.md §4, measured with the default FOC */
     if (!isfinite(bt->iq_per_axle))
         bt->iq_per_axle = bt->iq_per_axle_pred;
-    /* noise density at the mode: white sensor noise plus the ADC's quantisation noise
-     * (LSB^2/12), both white over [0, fs/2]; one-sided N0 = 2 sigma^2 / fs */
-    double sig2 = bt->sc.noise_A * bt->sc.noise_A;
-    if (bt->sc.adc_bits > 0) {
-        double lsb = 2.0 * bt->sc.adc_range / ldexp(1.0, bt->sc.adc_bits);
-        sig2 += lsb * lsb / 12.0;
+    /* noise density at the mode: white sensor noise plus the ADC's quantisation noise, both
+     * white over [0, fs/2], one-sided N0 = 2 sigma^2 / fs. From the simulator's record of what
+     * it added (sidecar "sensors") when present, else from the scenario's sensor settings. */
+    if (isfinite(s_asd) && s_asd >= 0) {
+        double q2 = isfinite(s_quant) ? s_quant * s_quant : 0.0;
+        bt->noise_density = s_asd * s_asd + 2.0 * q2 / bt->fs;
+        bt->noise_rms = sqrt((isfinite(s_noise) ? s_noise * s_noise : 0.0) + q2);
+        bt->noise_how = "sidecar sensors.noise_asd and quant_rms";
+    } else {
+        double sig2 = bt->sc.noise_A * bt->sc.noise_A;
+        if (bt->sc.adc_bits > 0) {
+            double lsb = 2.0 * bt->sc.adc_range / ldexp(1.0, bt->sc.adc_bits);
+            sig2 += lsb * lsb / 12.0;
+        }
+        bt->noise_rms = sqrt(sig2);
+        bt->noise_density = 2.0 * sig2 / bt->fs;
+        bt->noise_how = bt->have_sc ? "sidecar scenario: sensors.noise_A and the ADC's LSB^2/12"
+                                    : "default scenario (no sidecar scenario)";
     }
-    bt->noise_rms = sqrt(sig2);
-    bt->noise_density = 2.0 * sig2 / bt->fs;
-    bt->noise_how = bt->have_sc ? "sidecar scenario: sensors.noise_A and the ADC's LSB^2/12"
-                                : "default scenario (no sidecar scenario)";
+    if (bt->n_lines < 0) { /* no record: the scenario's inverter lines at k 6 f1 */
+        bt->n_lines = 0;
+        for (int k = 0; k < bt->sc.n_lines && k < 8; k++) {
+            bt->line_harm[bt->n_lines] = 6 * (k + 1);
+            bt->line_amp[bt->n_lines++] = bt->sc.line_A[k];
+        }
+    }
     return 0;
 }
 
