@@ -37,6 +37,7 @@ typedef struct lab {
     int trace, kind;
     int64_t start, end;
     double fs;
+    int is_short;   /* shorter than the rule's min_len_s: reported apart */
     double cn0;     /* C/N0 over the label's first 0.25 s [1/s] (torsion); NaN for slip */
     double oracle;  /* sequential bound with the label's varying C/N0 [s] */
     double oracle0; /* constant-C/N0 form (ln(T I) - 1)/I [s] */
@@ -209,6 +210,9 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
     if (bench_trace_load(item->path, &bt, msg, len) != 0)
         return -1;
     bench_trace_unwear(&bt, item->wear);
+    /* one event per episode: labels of a kind closer than the grace merge */
+    bt.n_labels = torsio_bench_merge_labels(bt.labels, bt.n_labels,
+                                            (int64_t)llround(o->rule.grace_s * bt.fs));
     double fs = bt.fs, Tfa = 3600.0 / o->budget_per_h;
     if (!c->noise_how[0]) {
         snprintf(c->noise_how, sizeof c->noise_how, "%s", bt.noise_how);
@@ -225,6 +229,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
         L.start = bt.labels[i].start;
         L.end = bt.labels[i].end;
         L.fs = fs;
+        L.is_short = (double)(L.end - L.start) < o->rule.min_len_s * fs;
         L.level = isfinite(item->drop_level) ? item->drop_level : bt.t->level_after;
         L.speed = bt.v && L.start < bt.n ? bt.v[L.start] : NAN;
         L.wear = item->wear;
@@ -312,7 +317,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
     }
     float *st = malloc(sizeof(float) * (size_t)bt.n), *held = malloc(sizeof(float) * (size_t)bt.n),
           *fq = malloc(sizeof(float) * (size_t)bt.n);
-    int hitbuf[512];
+    int hitbuf[512], covbuf[512];
     int nl = bt.n_labels < 512 ? bt.n_labels : 512;
     int any_label = bt.n_labels > 0;
     c->a.total_s += (double)bt.n / fs;
@@ -377,10 +382,12 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                 int64_t out = 0;
                 int fa = torsio_bench_match(bt.labels, nl, f.v, f.n, kind, fs, bt.n, &o->rule,
                                             hitbuf, &out);
+                torsio_bench_cover(bt.labels, nl, f.v, f.n, kind, fs, &o->rule, covbuf);
                 if (r >= 0) {
                     int h = 0;
                     for (int i = 0; i < nl; i++)
-                        h += bt.labels[i].kind == kind && hitbuf[i] >= 0;
+                        h += bt.labels[i].kind == kind && !c->labs[first_lab + i].is_short &&
+                             (hitbuf[i] >= 0 || covbuf[i] >= 0);
                     c->a.roc_hit[d][r] += h;
                     c->a.roc_fa[d][r] += fa;
                     c->a.roc_out_s[d][r] += (double)out / fs;
@@ -392,11 +399,12 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                     c->a.fa_nom[d][kind] += fa;
                 for (int i = 0; i < nl; i++) {
                     lab *L = &c->labs[first_lab + i];
-                    if (L->kind != kind || hitbuf[i] < 0)
+                    if (L->kind != kind || (hitbuf[i] < 0 && covbuf[i] < 0))
                         continue;
-                    const torsio_bench_flag *x = &f.v[hitbuf[i]];
-                    L->hit[d] = 1;
-                    L->lat[d] = (double)(x->start - L->start) / fs;
+                    const torsio_bench_flag *x = &f.v[hitbuf[i] >= 0 ? hitbuf[i] : covbuf[i]];
+                    /* 1: raised in the window (a latency); 2: covered by a flag raised before */
+                    L->hit[d] = hitbuf[i] >= 0 ? 1 : 2;
+                    L->lat[d] = hitbuf[i] >= 0 ? (double)(x->start - L->start) / fs : NAN;
                     L->f_est[d] = x->freq_hz > 0 ? x->freq_hz : NAN;
                     L->a_est[d] = x->axle_kNm;
                 }
@@ -422,7 +430,10 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
 /* ---- summaries ------------------------------------------------------------------------------ */
 
 typedef struct summ {
-    int n, hits;
+    int n, hits;         /* events at least min_len_s long; flagged (raised or covered) */
+    int covered;         /* of hits: covered by a flag raised before the window (no latency) */
+    int n_all, hits_all; /* every event, the short ones too */
+    double recall_all;
     double recall, lat_med, lat_p90, lat_p99, per_med; /* [s], periods */
     double ratio_med;                                  /* median of latency / oracle */
     double ferr_med, aerr_med;                         /* [Hz], [%] */
@@ -441,7 +452,7 @@ static summ summarise(const ctx *c, int d, int kind, lab_pred pred, const void *
     summ s;
     memset(&s, 0, sizeof s);
     int n = c->nlab;
-    double *lat = malloc(sizeof(double) * (size_t)(n + 1)),
+    double *lat_v = malloc(sizeof(double) * (size_t)(n + 1)),
            *per = malloc(sizeof(double) * (size_t)(n + 1)),
            *rat = malloc(sizeof(double) * (size_t)(n + 1)),
            *fe = malloc(sizeof(double) * (size_t)(n + 1)),
@@ -449,53 +460,66 @@ static summ summarise(const ctx *c, int d, int kind, lab_pred pred, const void *
            *pl = malloc(sizeof(double) * (size_t)(n + 1)),
            *dl = malloc(sizeof(double) * (size_t)(n + 1));
     int nlat = 0, nper = 0, nrat = 0, nfe = 0, nae = 0, npl = 0, ndl = 0;
-    for (int i = 0; lat && per && rat && fe && ae && pl && dl && i < n; i++) {
+    for (int i = 0; lat_v && per && rat && fe && ae && pl && dl && i < n; i++) {
         const lab *L = &c->labs[i];
         if (L->kind != kind || (pred && !pred(L, arg)))
             continue;
+        s.n_all++;
+        s.hits_all += L->hit[d] != 0;
+        if (L->is_short)
+            continue; /* shorter than the minimum duration: counted apart */
         s.n++;
+        /* raised in the window: a latency; covered by a flag raised before: flagged, and before
+         * anything the label holds */
+        int raised = L->hit[d] == 1, flagged = L->hit[d] != 0;
+        double lat = raised ? L->lat[d] : -INFINITY;
         if (kind == TORSIO_BENCH_TORSION && L->t10 >= 0) {
             s.n10++;
-            if (L->hit[d] && L->start + (int64_t)llround(L->lat[d] * L->fs) <= L->t10)
+            if (flagged && L->start + (raised ? (int64_t)llround(lat * L->fs) : 0) <= L->t10)
                 s.before10++;
         }
         if (kind == TORSIO_BENCH_SLIP && isfinite(L->prot)) {
             s.nprot++;
-            if (L->hit[d] && L->lat[d] < L->prot)
+            if (flagged && lat < L->prot)
                 s.before_prot++;
-            if (L->hit[d] && L->lat[d] < L->prot_act)
+            if (flagged && lat < L->prot_act)
                 s.before_act++;
-            if (L->hit[d])
-                pl[npl++] = L->prot - L->lat[d];
+            if (raised)
+                pl[npl++] = L->prot - lat;
         }
         if (isfinite(L->drop))
             s.ndrop++;
-        if (!L->hit[d])
+        if (!flagged)
             continue;
         s.hits++;
+        if (!raised) {
+            s.covered++;
+            continue;
+        }
         if (isfinite(L->drop))
-            dl[ndl++] = L->lat[d] - L->drop;
-        lat[nlat++] = L->lat[d];
+            dl[ndl++] = lat - L->drop;
+        lat_v[nlat++] = lat;
         if (isfinite(L->f_true))
-            per[nper++] = L->lat[d] * L->f_true;
+            per[nper++] = lat * L->f_true;
         if (isfinite(L->oracle) && L->oracle > 0)
-            rat[nrat++] = L->lat[d] / L->oracle;
+            rat[nrat++] = lat / L->oracle;
         if (isfinite(L->f_est[d]) && isfinite(L->f_true))
             fe[nfe++] = fabs(L->f_est[d] - L->f_true);
         if (isfinite(L->a_est[d]) && isfinite(L->a_peak_kNm) && L->a_peak_kNm > 0)
             ae[nae++] = 100.0 * fabs(L->a_est[d] - L->a_peak_kNm) / L->a_peak_kNm;
     }
     s.recall = s.n ? (double)s.hits / s.n : NAN;
-    s.lat_med = bench_pct(lat, nlat, 50);
-    s.lat_p90 = bench_pct(lat, nlat, 90);
-    s.lat_p99 = bench_pct(lat, nlat, 99);
+    s.recall_all = s.n_all ? (double)s.hits_all / s.n_all : NAN;
+    s.lat_med = bench_pct(lat_v, nlat, 50);
+    s.lat_p90 = bench_pct(lat_v, nlat, 90);
+    s.lat_p99 = bench_pct(lat_v, nlat, 99);
     s.per_med = bench_pct(per, nper, 50);
     s.ratio_med = bench_pct(rat, nrat, 50);
     s.ferr_med = bench_pct(fe, nfe, 50);
     s.aerr_med = bench_pct(ae, nae, 50);
     s.prot_lead_med = bench_pct(pl, npl, 50);
     s.drop_lat_med = bench_pct(dl, ndl, 50);
-    free(lat);
+    free(lat_v);
     free(per);
     free(rat);
     free(fe);
@@ -513,7 +537,7 @@ static void oracle_pct(const ctx *c, int which, double out[3])
     for (int i = 0; v && i < c->nlab; i++) {
         const lab *L = &c->labs[i];
         double x = which == 0 ? L->oracle : (which == 1 ? L->oracle0 : L->np);
-        if (L->kind == TORSIO_BENCH_TORSION && isfinite(x))
+        if (L->kind == TORSIO_BENCH_TORSION && !L->is_short && isfinite(x))
             v[m++] = x;
     }
     out[0] = bench_pct(v, m, 50);
@@ -671,7 +695,8 @@ static void report_md(const ctx *c, FILE *f)
     for (int kind = TORSIO_BENCH_TORSION; kind >= 0; kind--) {
         fprintf(f, "\n## %s\n\n", kind == TORSIO_BENCH_TORSION ? "Torsional oscillation" : "Slip");
         fprintf(f,
-                "| detector | labels | recall | latency median / p90 / p99 [ms] | median "
+                "| detector | events (all) | recall (all) [covered] | latency median / p90 / p99 "
+                "[ms] | median "
                 "[periods] | %s | false alarms | per h outside labels | per h, label-free "
                 "traces | %s |\n|---|---|---|---|---|---|---|---|---|---|\n",
                 kind == TORSIO_BENCH_TORSION ? "median latency / oracle"
@@ -696,8 +721,11 @@ static void report_md(const ctx *c, FILE *f)
                          fmtd(b2, sizeof b2, "%.0f", 1e3 * s.drop_lat_med));
                 snprintf(mid, sizeof mid, "%d / %d of %d", s.before_prot, s.before_act, s.nprot);
             }
-            fprintf(f, "| %s | %d | %s | %s / %s / %s | %s | %s | %d | %s | %s | %s |\n",
-                    bench_det_name[d], s.n, fmtd(b4, sizeof b4, "%.3f", s.recall),
+            char rc[128], b9[32];
+            snprintf(rc, sizeof rc, "%s (%s) [%d]", fmtd(b4, sizeof b4, "%.3f", s.recall),
+                     fmtd(b9, sizeof b9, "%.3f", s.recall_all), s.covered);
+            fprintf(f, "| %s | %d (%d) | %s | %s / %s / %s | %s | %s | %d | %s | %s | %s |\n",
+                    bench_det_name[d], s.n, s.n_all, rc,
                     fmtd(b5, sizeof b5, "%.0f", 1e3 * s.lat_med),
                     fmtd(b6, sizeof b6, "%.0f", 1e3 * s.lat_p90),
                     fmtd(b7, sizeof b7, "%.0f", 1e3 * s.lat_p99),
@@ -739,7 +767,8 @@ static void report_md(const ctx *c, FILE *f)
                 double orc[64];
                 int no = 0;
                 for (int i = 0; i < c->nlab; i++)
-                    if (c->labs[i].kind == kind && in_bin(&c->labs[i], &ba)) {
+                    if (c->labs[i].kind == kind && !c->labs[i].is_short &&
+                        in_bin(&c->labs[i], &ba)) {
                         nn++;
                         if (isfinite(c->labs[i].oracle) && no < 64)
                             orc[no++] = c->labs[i].oracle;
@@ -792,6 +821,10 @@ static cJSON *summ_json(const summ *s)
     cJSON *o = cJSON_CreateObject();
     cJSON_AddNumberToObject(o, "labels", s->n);
     cJSON_AddNumberToObject(o, "hits", s->hits);
+    cJSON_AddNumberToObject(o, "covered", s->covered);
+    cJSON_AddNumberToObject(o, "labels_all", s->n_all);
+    cJSON_AddNumberToObject(o, "hits_all", s->hits_all);
+    cJSON_AddItemToObject(o, "recall_all", num(s->recall_all));
     cJSON_AddItemToObject(o, "recall", num(s->recall));
     cJSON_AddItemToObject(o, "latency_median_ms", num(1e3 * s->lat_med));
     cJSON_AddItemToObject(o, "latency_p90_ms", num(1e3 * s->lat_p90));
@@ -827,6 +860,7 @@ static char *report_json(const ctx *c)
     cJSON *ru = cJSON_AddObjectToObject(r, "rule");
     cJSON_AddNumberToObject(ru, "before_s", o->rule.before_s);
     cJSON_AddNumberToObject(ru, "grace_s", o->rule.grace_s);
+    cJSON_AddNumberToObject(ru, "min_len_s", o->rule.min_len_s);
     cJSON *dets = cJSON_AddObjectToObject(r, "detectors");
     for (int d = 0; d < BENCH_NDET; d++) {
         if (!c->sel[d])
@@ -896,6 +930,7 @@ static char *report_json(const ctx *c)
         cJSON_AddStringToObject(x, "kind", kind_name(L->kind));
         cJSON_AddNumberToObject(x, "onset_s", (double)L->start / L->fs);
         cJSON_AddNumberToObject(x, "end_s", (double)L->end / L->fs);
+        cJSON_AddBoolToObject(x, "short", L->is_short);
         cJSON_AddItemToObject(x, "cn0_dBHz", num(isfinite(L->cn0) ? 10 * log10(L->cn0) : NAN));
         cJSON_AddItemToObject(x, "oracle_ms", num(1e3 * L->oracle));
         cJSON_AddItemToObject(x, "np_ms", num(1e3 * L->np));
@@ -959,7 +994,7 @@ static int write_plots(const ctx *c, char *msg, size_t len)
         goto fail;
     int ntor = 0;
     for (int i = 0; i < c->nlab; i++)
-        ntor += c->labs[i].kind == TORSIO_BENCH_TORSION;
+        ntor += c->labs[i].kind == TORSIO_BENCH_TORSION && !c->labs[i].is_short;
     double *v = malloc(sizeof(double) * (size_t)(c->nlab + 1));
     int blocks = 0;
     char titles[BENCH_NDET + 1][64];
@@ -969,12 +1004,12 @@ static int write_plots(const ctx *c, char *msg, size_t len)
         int m = 0;
         for (int i = 0; i < c->nlab; i++) {
             const lab *L = &c->labs[i];
-            if (L->kind != TORSIO_BENCH_TORSION)
+            if (L->kind != TORSIO_BENCH_TORSION || L->is_short)
                 continue;
             if (d == BENCH_NDET) {
                 if (isfinite(L->oracle))
                     v[m++] = L->oracle;
-            } else if (L->hit[d]) {
+            } else if (L->hit[d] == 1) {
                 v[m++] = L->lat[d];
             }
         }
@@ -1052,12 +1087,12 @@ static int write_plots(const ctx *c, char *msg, size_t len)
     fprintf(o.f, "\n");
     for (int i = 0; i < c->nlab; i++) {
         const lab *L = &c->labs[i];
-        if (L->kind != TORSIO_BENCH_TORSION || !isfinite(L->cn0))
+        if (L->kind != TORSIO_BENCH_TORSION || L->is_short || !isfinite(L->cn0))
             continue;
         fprintf(o.f, "%g %g", 10 * log10(L->cn0), 1e3 * L->oracle);
         for (int d = 0; d < BENCH_NDET; d++)
             if (c->sel[d] && applies(d, TORSIO_BENCH_TORSION))
-                fprintf(o.f, " %g", L->hit[d] ? 1e3 * L->lat[d] : NAN);
+                fprintf(o.f, " %g", L->hit[d] == 1 ? 1e3 * L->lat[d] : NAN);
         fprintf(o.f, "\n");
     }
     if (of_close(&o) != 0)

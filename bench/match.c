@@ -12,6 +12,53 @@ void torsio_bench_rule_default(torsio_bench_rule *r)
 {
     r->before_s = TORSIO_BENCH_BEFORE_S;
     r->grace_s = TORSIO_BENCH_GRACE_S;
+    r->min_len_s = TORSIO_BENCH_MIN_LEN_S;
+}
+
+static int lab_cmp(const void *a, const void *b)
+{
+    const torsio_bench_label *x = a, *y = b;
+    if (x->kind != y->kind)
+        return x->kind - y->kind;
+    return (x->start > y->start) - (x->start < y->start);
+}
+
+int torsio_bench_merge_labels(torsio_bench_label *l, int n, int64_t gap)
+{
+    if (n <= 1)
+        return n;
+    qsort(l, (size_t)n, sizeof *l, lab_cmp);
+    int m = 0;
+    for (int i = 1; i < n; i++) {
+        if (l[i].kind == l[m].kind && l[i].start - l[m].end <= gap) {
+            if (l[i].end > l[m].end)
+                l[m].end = l[i].end;
+        } else {
+            l[++m] = l[i];
+        }
+    }
+    return m + 1;
+}
+
+void torsio_bench_cover(const torsio_bench_label *labels, int n_labels,
+                        const torsio_bench_flag *flags, int n_flags, int kind, double fs,
+                        const torsio_bench_rule *rule, int *cover)
+{
+    torsio_bench_rule def;
+    if (!rule) {
+        torsio_bench_rule_default(&def);
+        rule = &def;
+    }
+    int64_t before = (int64_t)llround(rule->before_s * fs);
+    for (int i = 0; i < n_labels; i++) {
+        cover[i] = -1;
+        if (labels[i].kind != kind)
+            continue;
+        for (int j = 0; j < n_flags && cover[i] < 0; j++)
+            if (flags[j].kind == kind && flags[j].start < labels[i].start - before &&
+                (flags[j].end < 0 || flags[j].end > labels[i].start))
+                cover[i] = j;
+    }
 }
 
 typedef struct win {

@@ -86,6 +86,7 @@ static int accuracy(int argc, char **argv)
                                        {"budget", required_argument, 0, 'b'},
                                        {"before", required_argument, 0, 'B'},
                                        {"grace", required_argument, 0, 'g'},
+                                       {"min-len", required_argument, 0, 'L'},
                                        {"max-traces", required_argument, 0, 'm'},
                                        {"quiet", no_argument, 0, 'q'},
                                        {"help", no_argument, 0, 'h'},
@@ -117,6 +118,13 @@ static int accuracy(int argc, char **argv)
             if (torsio_parse_double(CMD, "--grace", optarg, &o.rule.grace_s) ||
                 o.rule.grace_s < 0) {
                 torsio_err(CMD, "--grace must be >= 0 s");
+                return 2;
+            }
+            break;
+        case 'L':
+            if (torsio_parse_double(CMD, "--min-len", optarg, &o.rule.min_len_s) ||
+                o.rule.min_len_s < 0) {
+                torsio_err(CMD, "--min-len must be >= 0 s");
                 return 2;
             }
             break;

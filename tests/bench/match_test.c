@@ -19,7 +19,8 @@ int main(void)
 {
     torsio_bench_rule r;
     torsio_bench_rule_default(&r);
-    CHECK(r.before_s == 0.5 && r.grace_s == 0.5, "default rule %.2f %.2f", r.before_s, r.grace_s);
+    CHECK(r.before_s == 0.5 && r.grace_s == 0.5 && r.min_len_s == 0.1,
+          "default rule %.2f %.2f %.2f", r.before_s, r.grace_s, r.min_len_s);
 
     torsio_bench_label L[] = {{TORSIO_BENCH_TORSION, 1000, 2000},
                               {TORSIO_BENCH_TORSION, 5000, 5500},
@@ -78,10 +79,38 @@ int main(void)
     CHECK(h2[0] == -1 && h2[3] == -1, "no flags, no hits");
 
     /* another rule: no early tolerance, 0.1 s grace */
-    torsio_bench_rule tight = {0.0, 0.1};
+    torsio_bench_rule tight = {0.0, 0.1, 0.1};
     torsio_bench_flag f3[] = {F(TORSIO_BENCH_TORSION, 999), F(TORSIO_BENCH_TORSION, 2100)};
     int h3[4];
     int fa3 = torsio_bench_match(L, nl, f3, 2, TORSIO_BENCH_TORSION, FS, 10000, &tight, h3, NULL);
     CHECK(h3[0] == 1 && fa3 == 1, "tight rule: hit %d fa %d", h3[0], fa3);
+    /* merging: fragments of one kind closer than the gap become one event, other kinds apart */
+    torsio_bench_label M[] = {
+        {TORSIO_BENCH_TORSION, 3000, 3100}, {TORSIO_BENCH_SLIP, 1000, 1500},
+        {TORSIO_BENCH_TORSION, 1000, 1050}, {TORSIO_BENCH_TORSION, 1400, 1450},
+        {TORSIO_BENCH_TORSION, 1950, 2200}, {TORSIO_BENCH_SLIP, 1900, 2000}};
+    int nm = torsio_bench_merge_labels(M, 6, 500);
+    CHECK(nm == 3, "merged into 3 events: %d", nm);
+    CHECK(M[0].kind == TORSIO_BENCH_SLIP && M[0].start == 1000 && M[0].end == 2000,
+          "slip 1000..2000: %d %lld..%lld", M[0].kind, (long long)M[0].start, (long long)M[0].end);
+    CHECK(M[1].kind == TORSIO_BENCH_TORSION && M[1].start == 1000 && M[1].end == 2200,
+          "torsion 1000..2200 (gaps 350 and 500 merge): %lld..%lld", (long long)M[1].start,
+          (long long)M[1].end);
+    CHECK(M[2].start == 3000 && M[2].end == 3100, "torsion 3000..3100 apart (gap 800)");
+
+    /* covered: a flag raised before the window and still up at the onset flags the label (and
+     * is a false alarm where it was raised); one that cleared before does not */
+    torsio_bench_label C[] = {{TORSIO_BENCH_TORSION, 5000, 5600},
+                              {TORSIO_BENCH_TORSION, 8000, 8100}};
+    torsio_bench_flag cf[] = {{TORSIO_BENCH_TORSION, 3000, 5200, 55, 0.3, 8},
+                              {TORSIO_BENCH_TORSION, 6500, 7400, 55, 0.3, 8}};
+    int cov[2], hh[2];
+    torsio_bench_cover(C, 2, cf, 2, TORSIO_BENCH_TORSION, FS, &r, cov);
+    int fac = torsio_bench_match(C, 2, cf, 2, TORSIO_BENCH_TORSION, FS, 10000, &r, hh, NULL);
+    CHECK(cov[0] == 0 && hh[0] == -1, "label 0 covered by the flag from 3000: cover %d hit %d",
+          cov[0], hh[0]);
+    CHECK(cov[1] == -1 && hh[1] == -1, "label 1: the flag cleared at 7400, none: %d %d", cov[1],
+          hh[1]);
+    CHECK(fac == 2, "both flags raised outside the windows are false alarms: %d", fac);
     return check_report();
 }

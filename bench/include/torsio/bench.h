@@ -41,12 +41,16 @@ typedef struct torsio_bench_flag {
  * the earliest such flag; a flag whose start lies in no such window of its kind is a false
  * alarm. Flags still raised from before a window do not count for it (they are false alarms). */
 typedef struct torsio_bench_rule {
-    double before_s; /* how early a flag may come before the label onset [s] */
-    double grace_s;  /* how late after the label end it still counts [s] */
+    double before_s;  /* how early a flag may come before the label onset [s] */
+    double grace_s;   /* how late after the label end it still counts [s]; labels of a kind
+                         closer than this are one event (torsio_bench_merge_labels) */
+    double min_len_s; /* events shorter than this are reported apart (the detectors' minimum
+                         duration; flags near them are not false alarms) [s] */
 } torsio_bench_rule;
 
-#define TORSIO_BENCH_BEFORE_S 0.5
-#define TORSIO_BENCH_GRACE_S  0.5
+#define TORSIO_BENCH_BEFORE_S  0.5
+#define TORSIO_BENCH_GRACE_S   0.5
+#define TORSIO_BENCH_MIN_LEN_S 0.1
 
 void torsio_bench_rule_default(torsio_bench_rule *r);
 
@@ -59,6 +63,17 @@ int torsio_bench_match(const torsio_bench_label *labels, int n_labels,
                        const torsio_bench_flag *flags, int n_flags, int kind, double fs,
                        int64_t n_samples, const torsio_bench_rule *rule, int *hit,
                        int64_t *outside);
+
+/* Labels of the same kind whose gap is at most gap samples become one event (the envelope of an
+ * oscillation near the limit crosses it again and again): in place, sorted by kind and start;
+ * returns the new count. */
+int torsio_bench_merge_labels(torsio_bench_label *labels, int n, int64_t gap);
+
+/* Labels of a kind that a flag raised before their window covers (still raised at the onset):
+ * cover[i] = that flag's index, else -1. Such a label was flagged, with no latency of its own. */
+void torsio_bench_cover(const torsio_bench_label *labels, int n_labels,
+                        const torsio_bench_flag *flags, int n_flags, int kind, double fs,
+                        const torsio_bench_rule *rule, int *cover);
 
 /* ---- the latency limits --------------------------------------------------------------------- */
 
