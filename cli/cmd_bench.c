@@ -21,7 +21,8 @@ static void usage(FILE *f)
     fprintf(
         f,
         "usage: torsio bench accuracy DIR [--tune DIR] [--detector NAME[,NAME...]] [--json]\n"
-        "                    [--plots DIR] [--budget PER_H] [--before S] [--grace S]\n"
+        "                    [--plots DIR] [--budget PER_H] [--before S] [--grace S] [--min-len "
+        "S]\n"
         "                    [--max-traces N] [--quiet]\n"
         "       torsio bench synth [--detector NAME[,NAME...]] [--json]\n"
         "       torsio bench speed [--runs N] [--seconds S] [--no-sim] [--no-dataset] [--json]\n\n"
@@ -41,7 +42,10 @@ static void usage(FILE *f)
         "                  example\n"
         "  --budget PER_H  false-alarm budget [1/h] (default 0.1, torsio's default target)\n"
         "  --before S      matching: how early a flag may come before the onset (default 0.5)\n"
-        "  --grace S       matching: how late after the label end (default 0.5)\n"
+        "  --grace S       matching: how late after the label end, and the gap below which\n"
+        "                  labels of a kind are one event (default 0.5)\n"
+        "  --min-len S     events shorter than this are reported apart (default 0.1, the\n"
+        "                  detector's minimum duration)\n"
         "  --max-traces N  only the first N test traces\n"
         "synth     the detector's acceptance procedure (synthetic i1q: P_d against SNR, band\n"
         "          coverage, onset time, sustained, interference, noise steps, glitches,\n"
