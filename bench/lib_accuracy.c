@@ -673,12 +673,16 @@ static void report_md(const ctx *c, FILE *f)
             o->dir, c->n_test, c->a.total_s / 3600, c->a.nom_s / 3600, c->n_tune, c->tune_h,
             c->split_how);
     fprintf(f,
-            "Matching rule: a flag hits a label of its kind if raised within [onset - %.2f s, "
-            "end + %.2f s]; the earliest is the detection; flags outside every such window are "
-            "false alarms, counted per hour of time outside the windows. False-alarm budget "
-            "%.3g per hour (torsio's detector: its false_alarm_per_h; baselines: threshold "
-            "from the tune split's nominal running).\n\n",
-            o->rule.before_s, o->rule.grace_s, o->budget_per_h);
+            "Matching rule: labels of a kind less than %.2f s apart are one event; a flag hits "
+            "an event of its kind if raised within [onset - %.2f s, end + %.2f s]; the earliest "
+            "is the detection and gives the latency; an event during which a flag raised "
+            "before its window is still up counts as flagged (covered, no latency); flags "
+            "outside every window are false alarms, counted per hour of time outside the "
+            "windows. Recall, latency and the targets are over events at least %.2f s long "
+            "(the detectors' minimum duration); (all) includes the shorter ones. "
+            "False-alarm budget %.3g per hour (torsio's detector: its false_alarm_per_h; "
+            "baselines: threshold from the tune split's nominal running).\n\n",
+            o->rule.grace_s, o->rule.before_s, o->rule.grace_s, o->rule.min_len_s, o->budget_per_h);
     fprintf(f,
             "Latency limit: C/N0 per torsion label, C from %s, N0 from %s, plus interference "
             "lines within 2 Hz of the mode; T_FA = %.0f s.\n\n",
