@@ -1116,13 +1116,20 @@ static int write_plots(const ctx *c, char *msg, size_t len)
         "C/N0)'",
         dir, Tfa, dir);
     int col = 3;
-    for (int d = 0; d < BENCH_NDET; d++)
-        if (c->sel[d] && applies(d, TORSIO_BENCH_TORSION))
+    for (int d = 0; d < BENCH_NDET; d++) {
+        if (!c->sel[d] || !applies(d, TORSIO_BENCH_TORSION))
+            continue;
+        int any = 0; /* a detector without a single latency has nothing to draw */
+        for (int i = 0; i < c->nlab && !any; i++)
+            any = c->labs[i].kind == TORSIO_BENCH_TORSION && !c->labs[i].is_short &&
+                  c->labs[i].hit[d] == 1 && isfinite(c->labs[i].cn0);
+        if (any)
             fprintf(o.f,
                     ", '%s/latency_snr.dat' using 1:(($%d > 0) ? $%d : 1/0) with points pt 7 "
                     "title '%s'",
-                    dir, col, col, bench_det_name[d]),
-                col++;
+                    dir, col, col, bench_det_name[d]);
+        col++;
+    }
     fprintf(o.f, "\n");
     if (of_close(&o) != 0)
         goto fail;

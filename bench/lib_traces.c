@@ -51,6 +51,20 @@ static int has_suffix(const char *s, const char *suf)
     return a >= b && strcasecmp(s + a - b, suf) == 0;
 }
 
+/* The sidecar of a trace: the trace library's name (<audio>.json), or the name of torsio 0.1.0
+ * traces (the extension replaced by .json), whichever exists. 0, or -1 if neither does. */
+static int sidecar_of(const char *path, char *out, size_t len)
+{
+    struct stat st;
+    if (torsio_trace_sidecar_path(path, out, len) == 0 && stat(out, &st) == 0)
+        return 0;
+    const char *dot = strrchr(path, '.'), *slash = strrchr(path, '/');
+    if (!dot || (slash && dot < slash))
+        return -1;
+    int w = snprintf(out, len, "%.*s.json", (int)(dot - path), path);
+    return w > 0 && (size_t)w < len && stat(out, &st) == 0 ? 0 : -1;
+}
+
 static int item_cmp(const void *a, const void *b)
 {
     return strcmp(((const bench_item *)a)->path, ((const bench_item *)b)->path);
@@ -178,7 +192,7 @@ int bench_list(const char *dir, bench_item **items, int *n, char *msg, size_t le
         }
         snprintf(it[m].path, sizeof it[m].path, "%s/%s", dir, nm);
         char side[4300];
-        if (torsio_trace_sidecar_path(it[m].path, side, sizeof side) != 0 || stat(side, &st) != 0)
+        if (sidecar_of(it[m].path, side, sizeof side) != 0)
             continue;
         it[m].split[0] = it[m].drive[0] = it[m].protection[0] = 0;
         it[m].drop_level = it[m].wear = NAN;
@@ -243,10 +257,13 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
     bt->as_delay = NAN;
     char side[4300];
     char *text = NULL;
-    if (torsio_trace_sidecar_path(path, side, sizeof side) == 0)
+    if (sidecar_of(path, side, sizeof side) == 0)
         text = slurp(side, NULL, 0);
     cJSON *root = text ? cJSON_Parse(text) : NULL;
+    int had_text = text != NULL;
+    char perr[300] = "";
     free(text);
+    text = NULL;
     if (root) {
         const cJSON *sc = cJSON_GetObjectItemCaseSensitive(root, "scenario");
         const cJSON *dr = cJSON_GetObjectItemCaseSensitive(root, "drive");
@@ -255,16 +272,16 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
             char m[256] = "";
             torsio_scenario_default(&bt->sc); /* the parser starts from what *sc holds */
             bt->have_sc = torsio_scenario_from_json(s, &bt->sc, m, sizeof m) == 0;
-            if (!bt->have_sc && getenv("TORSIO_BENCH_DEBUG"))
-                fprintf(stderr, "%s: scenario: %s\n", path, m);
+            if (!bt->have_sc)
+                snprintf(perr, sizeof perr, "scenario: %s", m);
             free(s);
         }
         if (cJSON_IsObject(dr) && (s = cJSON_PrintUnformatted(dr))) {
             char m[256] = "";
             torsio_drive_default(&bt->drive);
             bt->have_drive = torsio_drive_from_json(s, &bt->drive, m, sizeof m) == 0;
-            if (!bt->have_drive && getenv("TORSIO_BENCH_DEBUG"))
-                fprintf(stderr, "%s: drive: %s\n", path, m);
+            if (!bt->have_drive)
+                snprintf(perr, sizeof perr, "drive: %s", m);
             free(s);
         }
         const cJSON *as = cJSON_GetObjectItemCaseSensitive(root, "antislip");
@@ -294,11 +311,15 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
         }
         cJSON_Delete(root);
     }
-    if (!bt->have_drive)
-        torsio_drive_default(&bt->drive);
+    /* no silent fallback: the noise, the drive and the protection all come from here */
+    if (!bt->have_sc || !bt->have_drive) {
+        bench_msg(msg, len, "%s: %s", path,
+                  !had_text ? "no readable sidecar (.json) with the simulator's scenario"
+                            : "the sidecar's scenario or drive does not parse");
+        bench_trace_free(bt);
+        return -1;
+    }
     bt->det_drive = bt->drive;
-    if (!bt->have_sc)
-        torsio_scenario_default(&bt->sc);
     if (!isfinite(bt->iq_per_axle_pred))
         bt->iq_per_axle_pred = 0.043e-3; /* MODEL.md §4, measured with the default FOC */
     if (!isfinite(bt->iq_per_axle))
