@@ -20,7 +20,7 @@
 #define NLV  400 /* threshold levels for the up-crossing counts, log-spaced 1 mA .. 100 A */
 #define NROC 9   /* points of the detection / false-alarm curves */
 
-static const double roc_mult[NROC] = {0.25, 0.35, 0.5, 0.7, 1.0, 1.4, 2.0, 3.0, 5.0};
+static const double roc_mult[NROC] = {0.01, 0.02, 0.05, 0.1, 0.2, 0.35, 0.5, 1.0, 2.0};
 static const double roc_budget[NROC] = {0.001, 0.01, 0.03, 0.1, 0.3, 1, 3, 10, 100};
 
 void torsio_bench_accuracy_defaults(torsio_bench_accuracy_opts *o)
@@ -59,6 +59,10 @@ typedef struct acc {
     int fa[BENCH_NDET][TORSIO_BENCH_KINDS];
     double outside_s[BENCH_NDET][TORSIO_BENCH_KINDS];
     int fa_nom[BENCH_NDET][TORSIO_BENCH_KINDS];
+    /* what the truth held around each false alarm (within +-0.5 s of its raise): torsion, the
+     * axle-torque envelope's peak >= half the limit ("near the limit") or below; slip, the
+     * slip velocity's peak >= 0.5 m/s (the wheel slipping, creep short of the adhesion peak) */
+    int fa_near[BENCH_NDET][TORSIO_BENCH_KINDS];
     double nom_s; /* seconds of traces without any label */
     double total_s;
     /* detection / false-alarm curves (torsion) */
@@ -133,6 +137,36 @@ static void logf_(const ctx *c, const char *fmt, ...)
     va_start(ap, fmt);
     vfprintf(c->o->log, fmt, ap);
     va_end(ap);
+}
+
+/* for each false alarm of kind (raised outside every window), whether the truth shows the
+ * phenomenon below its label's threshold nearby; adds to *near */
+static void fa_truth(const bench_trace *bt, const torsio_bench_flag *f, int nf, int kind,
+                     const torsio_bench_rule *r, int *near)
+{
+    int64_t b = (int64_t)llround(r->before_s * bt->fs), g = (int64_t)llround(r->grace_s * bt->fs);
+    int64_t w = (int64_t)llround(0.5 * bt->fs);
+    const float *wl = torsio_trace_channel(bt->t, "w_l"), *wr = torsio_trace_channel(bt->t, "w_r");
+    double lim = bt->have_sc ? bt->sc.torsion_threshold : 5e3;
+    for (int j = 0; j < nf; j++) {
+        if (f[j].kind != kind)
+            continue;
+        int in = 0;
+        for (int i = 0; i < bt->n_labels && !in; i++)
+            in = bt->labels[i].kind == kind && f[j].start >= bt->labels[i].start - b &&
+                 f[j].start <= bt->labels[i].end + g;
+        if (in)
+            continue;
+        double pk = 0;
+        for (int64_t k = f[j].start - w < 0 ? 0 : f[j].start - w; k < bt->n && k <= f[j].start + w;
+             k++) {
+            double v = kind == TORSIO_BENCH_TORSION
+                           ? (bt->env ? bt->env[k] : 0)
+                           : fmax(wl ? fabs(wl[k]) : 0, wr ? fabs(wr[k]) : 0);
+            pk = v > pk ? v : pk;
+        }
+        *near += kind == TORSIO_BENCH_TORSION ? pk >= 0.5 * lim : pk >= 0.5;
+    }
 }
 
 static int is_baseline(int d) { return d == BENCH_DET_BANDPASS || d == BENCH_DET_STFT; }
@@ -394,6 +428,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                     continue;
                 }
                 c->a.fa[d][kind] += fa;
+                fa_truth(&bt, f.v, f.n, kind, &o->rule, &c->a.fa_near[d][kind]);
                 c->a.outside_s[d][kind] += (double)out / fs;
                 if (!any_label)
                     c->a.fa_nom[d][kind] += fa;
@@ -750,6 +785,16 @@ static void report_md(const ctx *c, FILE *f)
                         fmtd(b2, sizeof b2, "%.0f", 1e3 * p[w][1]),
                         fmtd(b3, sizeof b3, "%.0f", 1e3 * p[w][2]));
         }
+        fprintf(f, "\nFalse alarms with the truth %s within 0.5 s of the raise:",
+                kind == TORSIO_BENCH_TORSION
+                    ? "axle-torque envelope at or above half the limit (an oscillation near it)"
+                    : "slip velocity at or above 0.5 m/s (a wheel slipping, creep short of the "
+                      "adhesion peak)");
+        for (int d = 0; d < BENCH_NDET; d++)
+            if (c->sel[d] && applies(d, kind))
+                fprintf(f, " %s %d of %d;", bench_det_name[d], c->a.fa_near[d][kind],
+                        c->a.fa[d][kind]);
+        fprintf(f, "\n\n");
         for (size_t k = 0; k < NDIMS; k++) {
             char names[32][64];
             int nb = bins_of(c, &dims[k], kind, names, 32);
@@ -878,6 +923,7 @@ static char *report_json(const ctx *c)
             summ s = summarise(c, d, kind, NULL, NULL);
             cJSON *k = summ_json(&s);
             cJSON_AddNumberToObject(k, "false_alarms", c->a.fa[d][kind]);
+            cJSON_AddNumberToObject(k, "false_alarms_near", c->a.fa_near[d][kind]);
             cJSON_AddItemToObject(k, "false_alarms_per_h",
                                   num(per_h(c->a.fa[d][kind], c->a.outside_s[d][kind])));
             cJSON_AddItemToObject(k, "false_alarms_per_h_label_free",
