@@ -1281,7 +1281,8 @@ static int write_plots(const ctx *c, char *msg, size_t len)
                 "'%s/example.dat' "
                 "index 0 using 1:3 with lines lw 2 lc rgb '#c03020' title 'truth', 5 dt 2 lc rgb "
                 "'gray' "
-                "title 'A_{th}'\nset ylabel ''\nset xlabel 't [s]'\nset yrange [-0.7:%d.7]\nset "
+                "title 'A_{th}'\nset ylabel ''\nset xlabel 't [s]'\nset key below\nset yrange "
+                "[-0.7:%d.7]\nset "
                 "ytics (",
                 dir, bt.t ? c->ex_path : "", (double)s0 / bt.fs, (double)s1 / bt.fs, dir, dir,
                 row - 1);

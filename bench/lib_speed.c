@@ -189,6 +189,7 @@ int torsio_bench_speed(const torsio_bench_speed_opts *o, char *msg, size_t len)
     /* dataset generation: a small spec, one thread, fresh directory each run */
     meas ds_rt = {0};
     const char *ds_note = "datasets library not in this build";
+    char ds_fail[600] = "";
 #ifdef TORSIO_BENCH_HAVE_DATASETS
     if (rc == 0 && o->dataset) {
         static const char spec[] =
@@ -201,11 +202,10 @@ int torsio_bench_speed(const torsio_bench_speed_opts *o, char *msg, size_t len)
             "1]}}}";
         int err = 0;
         torsio_ds_spec *s = torsio_ds_spec_parse(spec, sizeof spec - 1, NULL, &err, msg, len);
-        if (!s) {
+        if (!s)
             rc = -1;
-        }
         ds_note = "4 scenarios of 5 s (Level drop to 0 and none), one thread";
-        for (int run = 0; rc == 0 && run < o->runs; run++) {
+        for (int run = 0; rc == 0 && !ds_fail[0] && run < o->runs; run++) {
             char dir[] = "/tmp/torsio-bench-ds-XXXXXX";
             if (!mkdtemp(dir)) {
                 bench_msg(msg, len, "cannot make a temporary directory");
@@ -219,8 +219,10 @@ int torsio_bench_speed(const torsio_bench_speed_opts *o, char *msg, size_t len)
             int g = torsio_ds_generate(s, dir, &go, &fin, msg, len);
             double w1 = now(CLOCK_MONOTONIC);
             nftw(dir, rm_one, 16, FTW_DEPTH | FTW_PHYS);
-            if (g != 0) {
-                rc = -1;
+            if (g != 0) { /* reported, not fatal: the other figures stand */
+                snprintf(ds_fail, sizeof ds_fail, "generation failed: %s", msg);
+                ds_note = ds_fail;
+                msg[0] = 0;
                 break;
             }
             add(&ds_rt, fin.sim_seconds / (w1 - w0));
