@@ -321,7 +321,7 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
     }
     bt->det_drive = bt->drive;
     if (!isfinite(bt->iq_per_axle_pred))
-        bt->iq_per_axle_pred = 0.043e-3; /* MODEL.md §4, measured with the default FOC */
+        bt->iq_per_axle_pred = 0.043e-3; /* docs/model.md §4, measured with the default FOC */
     if (!isfinite(bt->iq_per_axle))
         bt->iq_per_axle = bt->iq_per_axle_pred;
     /* noise density at the mode: white sensor noise plus the ADC's quantisation noise, both

@@ -1,7 +1,7 @@
 /* Steady traction: after a demand step the creep settles where mu(s, L) Q0 r_w balances the
  * wheel torque of steady acceleration, T r_w with T = (i M + J_w F / (m r)) / (2 r + 2 n J_w /
  * (m r)), J_w = i^2 (J_R + J_G) + J_HS + J_L + J_Rw, F the running resistance at the current
- * speed (MODEL.md §1-§3). Ideal torque source, no load variation, Level 1 and Level 0.6.
+ * speed (docs/model.md §1-§3). Ideal torque source, no load variation, Level 1 and Level 0.6.
  * Tolerances: 0.3 % on the tangential force, 1 % on the creep. */
 #include "check.h"
 #include "sim_common.h"
@@ -19,7 +19,7 @@ static void one(double level)
     torsio_sim_result *r = run_or_die(&d, &sc);
     int64_t k = r->frames - 1;
     double v = r->data[TORSIO_CH_V][k];
-    double m = d.m_loco + d.m_coaches, g = 9.80665, rw = d.r_w;
+    double m = d.m_loco + d.coach_mass_factor * d.m_coaches, g = 9.80665, rw = d.r_w;
     double F = m * g * (d.res_a + d.res_b * v + d.res_c * v * v);
     double Jw =
         d.i * d.i * (d.J_R + d.J_G) + d.J_HS + torsio_drive_J_left(&d) + torsio_drive_J_right(&d);
