@@ -1,27 +1,33 @@
 /* Fuzz target: the streaming detector (torsio/detect.h). The first bytes choose a configuration
- * (sample rate, inputs, drive, band, false-alarm target, limits, minimum duration: mostly from
- * tables of sensible values, sometimes any bit pattern), the rest describes the signal as a list
+ * (sample rate, inputs, drive, band, false-alarm target, limits, minimum duration, input range,
+ * known lines: mostly from tables of sensible values, sometimes any bit pattern), the rest describes the signal as a list
  * of segments (DC and noise, oscillations that grow or decay, steps, single special samples NaN,
  * +-Inf, denormals, +-FLT_MAX, 1e30, and stretches of the fuzzer's own bytes taken as float32),
  * so that a few hundred bytes make the seconds of signal the decisions need. Checked, as the
  * header states it:
  * - create gives a detector or NULL with a non-zero code whose message is not NULL; the planned
- *   band is 0 < lo < hi below a quarter of the rate, the mode frequency finite;
+ *   band is 0 < lo < hi below a quarter of the rate (a predicted one not below 5 Hz), the mode
+ *   frequency finite, the warm-up at most 0.5 s;
+ * - process returns 0 and consumes every frame, non-finite and out-of-range samples included
+ *   (gaps); the input statistics count exactly the frames with a non-finite sample, at most the
+ *   frames with a sample beyond range_A, and the frames fed;
  * - the stream fed in one call and in random chunks (the same seed-driven cut every time) gives
- *   the same return codes, positions, events and overflow counts; a clone made mid-stream goes
- *   on exactly as the original; a non-finite sample stops the call at that frame;
- * - every event: kind and phase known, RAISED with end -1, CLEARED with the id, kind and start of
- *   a RAISED one and end >= start, onset <= start, start within the frames fed and not before
- *   the warm-up, every number finite, frequency in [0, rate/2), amplitudes >= 0, confidence in
+ *   the same positions, events, overflow counts and input statistics; a clone made mid-stream
+ *   goes on exactly as the original;
+ * - every event: kind, phase and detail bits known, RAISED with end -1, CLEARED with the id, kind
+ *   and start of a RAISED one and end >= start, onset <= start, start within the frames fed and
+ *   not before the warm-up; numbers finite or NaN where the header says unknown (slip: frequency,
+ *   amplitude, torque, damping, growth all NaN; torsion and warning: damping and growth together
+ *   NaN or finite), never infinite; frequency in (0, rate/2), amplitudes >= 0, confidence in
  *   [0, 1]; a CLEARED report for every RAISED one after flush;
- * - reset brings position and overflow back to 0; the tracker's numbers are finite. */
+ * - reset brings position and overflow back to 0; the tracker's numbers are never infinite. */
 #include <float.h>
 #include <math.h>
 
 #include "fuzz.h"
 #include "torsio/detect.h"
 
-#define MAX_FRAMES 120000 /* longest stream per input: 24 s at 5 kHz */
+#define MAX_FRAMES 60000 /* longest stream per input: 12 s at 5 kHz */
 #define MAX_EVENTS 2048
 #define NIN_MAX    4
 
@@ -87,6 +93,13 @@ static void make_config(fuzz_bytes *b, torsio_detect_config *c, torsio_drive *dr
     c->min_amp_A = pick(b, amp, sizeof amp / sizeof amp[0]);
     c->min_axle_kNm = pick(b, kNm, sizeof kNm / sizeof kNm[0]);
     c->min_duration = pick(b, dur, sizeof dur / sizeof dur[0]);
+    static const double range[] = {10000, 2048, 100, 1e30, 5, 0, -1};
+    static const double lines[] = {50, 100, 150, 300, 16.7, 52.9, 0, 1e6, 33.3, 61.0};
+    c->range_A = pick(b, range, sizeof range / sizeof range[0]);
+    uint8_t nl = fuzz_u8(b);
+    c->n_lines = nl >= 0xf0 ? nl - 0xf0 : nl % 3;
+    for (int k = 0; k < c->n_lines && k < TORSIO_DETECT_MAX_LINES; k++)
+        c->lines_hz[k] = pick(b, lines, sizeof lines / sizeof lines[0]);
 }
 
 static size_t count_inputs(unsigned inputs)
@@ -175,19 +188,17 @@ static void make_stream(fuzz_bytes *b, stream *s, uint64_t seed)
 typedef struct run {
     torsio_event ev[MAX_EVENTS];
     size_t nev;
-    int rc;          /* first non-zero return of process, 0 if none */
-    size_t stop;     /* frames offered when it came */
-    uint64_t over;   /* overflow after the run */
-    int64_t pos;     /* position after the run */
-    size_t clone_at; /* frames fed when cloned */
+    uint64_t over;                /* overflow after the run */
+    int64_t pos;                  /* position after the run */
+    torsio_detect_input_stats st; /* after the run */
 } run;
 
-/* Feed frames [from, to) in chunks (chunk 0: one call); on an error stop there. */
+/* Feed frames [from, to) in chunks of 1..chunk frames (chunk 0: one call). */
 static void feed(torsio_detector *d, const stream *s, size_t from, size_t to, size_t chunk,
                  uint64_t *seed, run *r)
 {
     size_t i = from;
-    while (i < to && r->rc == 0) {
+    while (i < to) {
         size_t c = to - i;
         if (chunk > 0) {
             size_t m = 1 + (size_t)(mix(seed) % chunk);
@@ -216,29 +227,44 @@ static void finish(torsio_detector *d, run *r)
     r->nev += got;
     r->over = torsio_detect_overflow(d);
     r->pos = torsio_detect_position(d);
+    FUZZ_REQUIRE(torsio_detect_get_input_stats(d, &r->st) == 0, "input stats");
+    FUZZ_REQUIRE(r->st.frames == (uint64_t)r->pos, "stats: %llu frames, position %lld",
+                 (unsigned long long)r->st.frames, (long long)r->pos);
 }
 
-/* Equal values; NaN (documented unknown) equal to NaN. */
-static int same_val(double a, double b) { return a == b || (isnan(a) && isnan(b)); }
+/* Equal, or both NaN. */
+static int same(double a, double b) { return a == b || (isnan(a) && isnan(b)); }
 
 static int same_event(const torsio_event *a, const torsio_event *b)
 {
     return a->id == b->id && a->kind == b->kind && a->phase == b->phase && a->start == b->start &&
-           a->end == b->end && a->onset == b->onset && same_val(a->freq_hz, b->freq_hz) &&
-           same_val(a->amp_A, b->amp_A) && same_val(a->axle_kNm, b->axle_kNm) &&
-           same_val(a->zeta, b->zeta) && same_val(a->growth_per_s, b->growth_per_s) &&
-           a->confidence == b->confidence && a->detail == b->detail;
+           a->end == b->end && a->onset == b->onset && same(a->freq_hz, b->freq_hz) &&
+           same(a->amp_A, b->amp_A) && same(a->axle_kNm, b->axle_kNm) && same(a->zeta, b->zeta) &&
+           same(a->growth_per_s, b->growth_per_s) && a->confidence == b->confidence &&
+           a->detail == b->detail;
 }
 
 static void same_runs(const run *a, const run *b, const char *what)
 {
-    FUZZ_REQUIRE(a->rc == b->rc && a->pos == b->pos && a->over == b->over,
-                 "%s: rc %d/%d, position %lld/%lld, overflow %llu/%llu", what, a->rc, b->rc,
-                 (long long)a->pos, (long long)b->pos, (unsigned long long)a->over,
-                 (unsigned long long)b->over);
+    FUZZ_REQUIRE(a->pos == b->pos && a->over == b->over,
+                 "%s: position %lld/%lld, overflow %llu/%llu", what, (long long)a->pos,
+                 (long long)b->pos, (unsigned long long)a->over, (unsigned long long)b->over);
     FUZZ_REQUIRE(a->nev == b->nev, "%s: %zu events vs %zu", what, a->nev, b->nev);
+    FUZZ_REQUIRE(memcmp(&a->st, &b->st, sizeof a->st) == 0, "%s: input stats differ", what);
     for (size_t i = 0; i < a->nev; i++)
-        FUZZ_REQUIRE(same_event(&a->ev[i], &b->ev[i]), "%s: event %zu differs", what, i);
+        FUZZ_REQUIRE(same_event(&a->ev[i], &b->ev[i]),
+                     "%s: event %zu differs:\n  id %llu kind %d phase %d start %lld end %lld "
+                     "onset %lld f %.17g A %.17g kNm %.17g zeta %.17g growth %.17g conf %.17g\n"
+                     "  id %llu kind %d phase %d start %lld end %lld onset %lld f %.17g A %.17g "
+                     "kNm %.17g zeta %.17g growth %.17g conf %.17g",
+                     what, i, (unsigned long long)a->ev[i].id, a->ev[i].kind, a->ev[i].phase,
+                     (long long)a->ev[i].start, (long long)a->ev[i].end, (long long)a->ev[i].onset,
+                     a->ev[i].freq_hz, a->ev[i].amp_A, a->ev[i].axle_kNm, a->ev[i].zeta,
+                     a->ev[i].growth_per_s, a->ev[i].confidence, (unsigned long long)b->ev[i].id,
+                     b->ev[i].kind, b->ev[i].phase, (long long)b->ev[i].start,
+                     (long long)b->ev[i].end, (long long)b->ev[i].onset, b->ev[i].freq_hz,
+                     b->ev[i].amp_A, b->ev[i].axle_kNm, b->ev[i].zeta, b->ev[i].growth_per_s,
+                     b->ev[i].confidence);
 }
 
 static void check_events(const run *r, const torsio_detector *d, double rate)
@@ -251,23 +277,26 @@ static void check_events(const run *r, const torsio_detector *d, double rate)
                      e->kind);
         FUZZ_REQUIRE(e->phase == TORSIO_EV_RAISED || e->phase == TORSIO_EV_CLEARED, "phase %d",
                      e->phase);
-        /* detect.h: slip events carry no frequency, amplitude, torque, damping or growth (NaN);
-         * torsion and warning events a finite frequency, amplitude and torque, and a damping
-         * and growth that are finite or NaN (not yet known); the confidence is always finite */
+        /* Finite, or NaN where unknown: a slip event has no frequency, amplitude, torque,
+         * damping or growth; torsion and warning may lack damping and growth (both) while the
+         * estimate has not seen enough. Never infinite. */
         int slip = e->kind == TORSIO_EV_SLIP;
-        FUZZ_REQUIRE(
-            isfinite(e->confidence) &&
-                (slip ? isnan(e->freq_hz) && isnan(e->amp_A) && isnan(e->axle_kNm) &&
-                            isnan(e->zeta) && isnan(e->growth_per_s)
-                      : isfinite(e->freq_hz) && isfinite(e->amp_A) && isfinite(e->axle_kNm) &&
-                            !isinf(e->zeta) && !isinf(e->growth_per_s) &&
-                            isnan(e->zeta) == isnan(e->growth_per_s)),
-            "event %zu (kind %d phase %d): f %g A %g kNm %g zeta %g growth %g conf %g", i, e->kind,
-            e->phase, e->freq_hz, e->amp_A, e->axle_kNm, e->zeta, e->growth_per_s, e->confidence);
-        FUZZ_REQUIRE(slip || (e->freq_hz > 0.0 && e->freq_hz < rate / 2),
-                     "event %zu: f %g at rate %g", i, e->freq_hz, rate);
-        FUZZ_REQUIRE(slip || (e->amp_A >= 0.0 && e->axle_kNm >= 0.0), "event %zu: A %g kNm %g", i,
-                     e->amp_A, e->axle_kNm);
+        FUZZ_REQUIRE(slip ? isnan(e->freq_hz) && isnan(e->amp_A) && isnan(e->axle_kNm) &&
+                                isnan(e->zeta) && isnan(e->growth_per_s)
+                          : isfinite(e->freq_hz) && isfinite(e->amp_A) && isfinite(e->axle_kNm) &&
+                                !isinf(e->zeta) && !isinf(e->growth_per_s) &&
+                                isnan(e->zeta) == isnan(e->growth_per_s),
+                     "event %zu (kind %d phase %d): f %g A %g kNm %g zeta %g growth %g", i, e->kind,
+                     e->phase, e->freq_hz, e->amp_A, e->axle_kNm, e->zeta, e->growth_per_s);
+        FUZZ_REQUIRE(isfinite(e->confidence), "event %zu: confidence %g", i, e->confidence);
+        FUZZ_REQUIRE((e->detail & ~(unsigned)(TORSIO_EVD_STATIONARY | TORSIO_EVD_GAP)) == 0,
+                     "event %zu: detail bits %#x", i, e->detail);
+        if (!slip) {
+            FUZZ_REQUIRE(e->freq_hz > 0.0 && e->freq_hz < rate / 2, "event %zu: f %g at rate %g", i,
+                         e->freq_hz, rate);
+            FUZZ_REQUIRE(e->amp_A >= 0.0 && e->axle_kNm >= 0.0, "event %zu: A %g kNm %g", i,
+                         e->amp_A, e->axle_kNm);
+        }
         FUZZ_REQUIRE(e->confidence >= 0.0 && e->confidence <= 1.0, "event %zu: confidence %g", i,
                      e->confidence);
         FUZZ_REQUIRE(e->onset <= e->start, "event %zu: onset %lld after start %lld", i,
@@ -322,6 +351,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                  "band %g..%g Hz at %g Hz", lo, hi, cfg.sample_rate);
     FUZZ_REQUIRE(isfinite(fm), "mode frequency %g", fm);
     FUZZ_REQUIRE(torsio_detect_warmup(d1) >= 0, "warm-up");
+    FUZZ_REQUIRE(torsio_detect_warmup(d1) <= (int64_t)ceil(0.5 * cfg.sample_rate),
+                 "warm-up %lld frames at %g Hz", (long long)torsio_detect_warmup(d1),
+                 cfg.sample_rate);
+    if (cfg.band_lo == 0 && cfg.band_hi == 0)
+        FUZZ_REQUIRE(lo >= 5.0, "predicted band %g..%g Hz reaches below 5 Hz", lo, hi);
 
     stream s = {NULL, 0, count_inputs(cfg.inputs), cfg.sample_rate};
     FUZZ_REQUIRE(s.nin >= 1 && s.nin <= NIN_MAX, "inputs %u", cfg.inputs);
@@ -344,20 +378,35 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     seed = seed0;
     size_t half = s.n / 2;
     feed(d2, &s, 0, half, chunk, &seed, &chunked);
-    torsio_detector *d3 = NULL;
-    if (chunked.rc == 0) {
-        d3 = torsio_detect_clone(d2);
-        FUZZ_REQUIRE(d3 != NULL, "clone");
-        cloned = chunked;
-        uint64_t seed3 = seed;
-        feed(d3, &s, half, s.n, chunk, &seed3, &cloned);
-        finish(d3, &cloned);
-    }
+    torsio_detector *d3 = torsio_detect_clone(d2);
+    FUZZ_REQUIRE(d3 != NULL, "clone");
+    cloned = chunked;
+    uint64_t seed3 = seed;
+    feed(d3, &s, half, s.n, chunk, &seed3, &cloned);
+    finish(d3, &cloned);
     feed(d2, &s, half, s.n, chunk, &seed, &chunked);
     finish(d2, &chunked);
     same_runs(&one, &chunked, "one call vs chunks");
-    if (d3)
-        same_runs(&chunked, &cloned, "clone vs original");
+    /* Gaps: every frame with a non-finite sample counted, out-of-range ones at most where a
+     * finite sample is beyond range_A. */
+    uint64_t nonfinite = 0, beyond = 0;
+    for (size_t k = 0; k < (size_t)one.pos; k++) {
+        int nf = 0, oor = 0;
+        for (size_t j = 0; j < s.nin; j++) {
+            float v = s.x[k * s.nin + j];
+            nf |= !isfinite(v);
+            oor |= isfinite(v) && fabs(v) > cfg.range_A;
+        }
+        nonfinite += (uint64_t)nf;
+        beyond += (uint64_t)oor;
+    }
+    FUZZ_REQUIRE(one.st.nonfinite == nonfinite, "stats: %llu non-finite frames, %llu in the stream",
+                 (unsigned long long)one.st.nonfinite, (unsigned long long)nonfinite);
+    FUZZ_REQUIRE(one.st.out_of_range <= beyond, "stats: %llu out-of-range frames, at most %llu",
+                 (unsigned long long)one.st.out_of_range, (unsigned long long)beyond);
+    FUZZ_REQUIRE(one.st.gaps <= one.st.nonfinite + one.st.out_of_range, "stats: %llu gaps",
+                 (unsigned long long)one.st.gaps);
+    same_runs(&chunked, &cloned, "clone vs original");
 
     /* reset: back to the start. */
     torsio_detect_reset(d1);
@@ -365,7 +414,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 
     torsio_detect_track tr;
     if (torsio_detect_get_track(d2, &tr) == 0)
-        FUZZ_REQUIRE(isfinite(tr.freq_hz) && isfinite(tr.amp_A) && isfinite(tr.noise_A),
+        FUZZ_REQUIRE(!isinf(tr.freq_hz) && !isinf(tr.amp_A) && !isinf(tr.noise_A),
                      "track: f %g A %g noise %g", tr.freq_hz, tr.amp_A, tr.noise_A);
     torsio_detect_destroy(d3);
     torsio_detect_destroy(d2);

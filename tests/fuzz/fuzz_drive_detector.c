@@ -4,9 +4,10 @@
  * current loop, and into torsio_detect_create with the predicted band. Checked: every mode the
  * model reports has a finite positive frequency, finite damping, shapes and strain-energy shares
  * that sum to 1; the wheelset index is -1 or a mode; the transfers are finite. A detector that
- * is created plans a band 0 < lo < hi below a quarter of the rate around a finite mode
+ * is created plans a band 5 Hz <= lo < hi below a quarter of the rate around a finite mode
  * frequency, and on two seconds past the warm-up of an oscillation at that frequency gives
- * events whose numbers are finite; a drive it refuses gets a code with a message. */
+ * events whose numbers are finite or NaN where detect.h says unknown (never infinite); a drive
+ * it refuses gets a code with a message. */
 #include <math.h>
 
 #include "fuzz.h"
@@ -74,6 +75,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     FUZZ_REQUIRE(lo > 0.0 && lo < hi && hi * 4.0 < cfg.sample_rate, "band %g..%g Hz at %g Hz", lo,
                  hi, cfg.sample_rate);
     FUZZ_REQUIRE(isfinite(fm) && fm > 0.0, "mode frequency %g", fm);
+    FUZZ_REQUIRE(lo >= 5.0, "predicted band %g..%g Hz reaches below 5 Hz", lo, hi);
 
     /* DC, noise, and a growing oscillation at the mode after the warm-up. */
     int64_t warm = torsio_detect_warmup(det);
@@ -97,16 +99,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     total = got;
     FUZZ_REQUIRE(torsio_detect_flush(det, ev + total, 256 - total, &got) == 0, "flush");
     total += got;
-    for (size_t i = 0; i < total; i++)
+    for (size_t i = 0; i < total; i++) {
+        const torsio_event *e = &ev[i];
         /* finite, or NaN where detect.h documents the value as unknown */
-        FUZZ_REQUIRE(isfinite(ev[i].confidence) &&
-                         (ev[i].kind == TORSIO_EV_SLIP
-                              ? isnan(ev[i].freq_hz) && isnan(ev[i].amp_A) && isnan(ev[i].zeta)
-                              : isfinite(ev[i].freq_hz) && isfinite(ev[i].amp_A) &&
-                                    isfinite(ev[i].axle_kNm) && !isinf(ev[i].zeta) &&
-                                    !isinf(ev[i].growth_per_s)),
-                     "event %zu kind %d: f %g A %g kNm %g zeta %g growth %g", i, ev[i].kind,
-                     ev[i].freq_hz, ev[i].amp_A, ev[i].axle_kNm, ev[i].zeta, ev[i].growth_per_s);
+        int ok = e->kind == TORSIO_EV_SLIP
+                     ? isnan(e->freq_hz) && isnan(e->amp_A) && isnan(e->axle_kNm)
+                     : isfinite(e->freq_hz) && isfinite(e->amp_A) && isfinite(e->axle_kNm) &&
+                           !isinf(e->zeta) && !isinf(e->growth_per_s);
+        FUZZ_REQUIRE(ok && isfinite(e->confidence),
+                     "event %zu kind %d: f %g A %g kNm %g zeta %g growth %g conf %g", i, e->kind,
+                     e->freq_hz, e->amp_A, e->axle_kNm, e->zeta, e->growth_per_s, e->confidence);
+    }
     free(x);
     torsio_detect_destroy(det);
     return 0;
