@@ -51,6 +51,20 @@ static int has_suffix(const char *s, const char *suf)
     return a >= b && strcasecmp(s + a - b, suf) == 0;
 }
 
+/* The sidecar of a trace: the trace library's name (<audio>.json), or the name of torsio 0.1.0
+ * traces (the extension replaced by .json), whichever exists. 0, or -1 if neither does. */
+static int sidecar_of(const char *path, char *out, size_t len)
+{
+    struct stat st;
+    if (torsio_trace_sidecar_path(path, out, len) == 0 && stat(out, &st) == 0)
+        return 0;
+    const char *dot = strrchr(path, '.'), *slash = strrchr(path, '/');
+    if (!dot || (slash && dot < slash))
+        return -1;
+    int w = snprintf(out, len, "%.*s.json", (int)(dot - path), path);
+    return w > 0 && (size_t)w < len && stat(out, &st) == 0 ? 0 : -1;
+}
+
 static int item_cmp(const void *a, const void *b)
 {
     return strcmp(((const bench_item *)a)->path, ((const bench_item *)b)->path);
@@ -178,7 +192,7 @@ int bench_list(const char *dir, bench_item **items, int *n, char *msg, size_t le
         }
         snprintf(it[m].path, sizeof it[m].path, "%s/%s", dir, nm);
         char side[4300];
-        if (torsio_trace_sidecar_path(it[m].path, side, sizeof side) != 0 || stat(side, &st) != 0)
+        if (sidecar_of(it[m].path, side, sizeof side) != 0)
             continue;
         it[m].split[0] = it[m].drive[0] = it[m].protection[0] = 0;
         it[m].drop_level = it[m].wear = NAN;
@@ -218,6 +232,7 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
     bt->v = torsio_trace_channel(t, "v");
     bt->f1 = torsio_trace_channel(t, "f1");
     bt->iq_true = torsio_trace_channel(t, "i1q_true");
+    bt->iq_mode_env = torsio_trace_channel(t, "i1q_mode_env");
     if (!bt->iq) {
         bench_msg(msg, len, "%s: no i1q channel", path);
         bench_trace_free(bt);
@@ -237,23 +252,36 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
     }
     /* the sidecar's scenario, drive, protection and truth */
     bt->iq_per_axle = bt->iq_per_axle_pred = bt->t_drop = NAN;
+    double s_noise = NAN, s_asd = NAN, s_quant = NAN;
+    bt->n_lines = -1;
     bt->as_delay = NAN;
     char side[4300];
     char *text = NULL;
-    if (torsio_trace_sidecar_path(path, side, sizeof side) == 0)
+    if (sidecar_of(path, side, sizeof side) == 0)
         text = slurp(side, NULL, 0);
     cJSON *root = text ? cJSON_Parse(text) : NULL;
+    int had_text = text != NULL;
+    char perr[300] = "";
     free(text);
+    text = NULL;
     if (root) {
         const cJSON *sc = cJSON_GetObjectItemCaseSensitive(root, "scenario");
         const cJSON *dr = cJSON_GetObjectItemCaseSensitive(root, "drive");
         char *s;
         if (cJSON_IsObject(sc) && (s = cJSON_PrintUnformatted(sc))) {
-            bt->have_sc = torsio_scenario_from_json(s, &bt->sc, NULL, 0) == 0;
+            char m[256] = "";
+            torsio_scenario_default(&bt->sc); /* the parser starts from what *sc holds */
+            bt->have_sc = torsio_scenario_from_json(s, &bt->sc, m, sizeof m) == 0;
+            if (!bt->have_sc)
+                snprintf(perr, sizeof perr, "scenario: %s", m);
             free(s);
         }
         if (cJSON_IsObject(dr) && (s = cJSON_PrintUnformatted(dr))) {
-            bt->have_drive = torsio_drive_from_json(s, &bt->drive, NULL, 0) == 0;
+            char m[256] = "";
+            torsio_drive_default(&bt->drive);
+            bt->have_drive = torsio_drive_from_json(s, &bt->drive, m, sizeof m) == 0;
+            if (!bt->have_drive)
+                snprintf(perr, sizeof perr, "drive: %s", m);
             free(s);
         }
         const cJSON *as = cJSON_GetObjectItemCaseSensitive(root, "antislip");
@@ -267,28 +295,61 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
         bt->iq_per_axle = num_of(tr, "iq_per_axle", NAN);
         bt->iq_per_axle_pred = num_of(tr, "iq_per_axle_pred", NAN);
         bt->t_drop = num_of(tr, "t_drop", NAN);
+        /* what the sensor model added, when the simulator records it */
+        const cJSON *sn = cJSON_GetObjectItemCaseSensitive(root, "sensors");
+        s_noise = num_of(sn, "noise_rms", NAN);
+        s_asd = num_of(sn, "noise_asd", NAN);
+        s_quant = num_of(sn, "quant_rms", NAN);
+        const cJSON *ls = cJSON_GetObjectItemCaseSensitive(sn, "lines");
+        if (cJSON_IsArray(ls)) {
+            bt->n_lines = 0;
+            for (const cJSON *e = ls->child; e && bt->n_lines < 8; e = e->next) {
+                bt->line_harm[bt->n_lines] = (int)num_of(e, "harmonic", 0);
+                bt->line_amp[bt->n_lines] = num_of(e, "amp", 0);
+                bt->n_lines++;
+            }
+        }
         cJSON_Delete(root);
     }
-    if (!bt->have_drive)
-        torsio_drive_default(&bt->drive);
+    /* no silent fallback: the noise, the drive and the protection all come from here */
+    if (!bt->have_sc || !bt->have_drive) {
+        bench_msg(msg, len, "%s: %s", path,
+                  !had_text ? "no readable sidecar (.json) with the simulator's scenario"
+                            : "the sidecar's scenario or drive does not parse");
+        bench_trace_free(bt);
+        return -1;
+    }
     bt->det_drive = bt->drive;
-    if (!bt->have_sc)
-        torsio_scenario_default(&bt->sc);
     if (!isfinite(bt->iq_per_axle_pred))
         bt->iq_per_axle_pred = 0.043e-3; /* docs/model.md §4, measured with the default FOC */
     if (!isfinite(bt->iq_per_axle))
         bt->iq_per_axle = bt->iq_per_axle_pred;
-    /* noise density at the mode: white sensor noise plus the ADC's quantisation noise
-     * (LSB^2/12), both white over [0, fs/2]; one-sided N0 = 2 sigma^2 / fs */
-    double sig2 = bt->sc.noise_A * bt->sc.noise_A;
-    if (bt->sc.adc_bits > 0) {
-        double lsb = 2.0 * bt->sc.adc_range / ldexp(1.0, bt->sc.adc_bits);
-        sig2 += lsb * lsb / 12.0;
+    /* noise density at the mode: white sensor noise plus the ADC's quantisation noise, both
+     * white over [0, fs/2], one-sided N0 = 2 sigma^2 / fs. From the simulator's record of what
+     * it added (sidecar "sensors") when present, else from the scenario's sensor settings. */
+    if (isfinite(s_asd) && s_asd >= 0) {
+        double q2 = isfinite(s_quant) ? s_quant * s_quant : 0.0;
+        bt->noise_density = s_asd * s_asd + 2.0 * q2 / bt->fs;
+        bt->noise_rms = sqrt((isfinite(s_noise) ? s_noise * s_noise : 0.0) + q2);
+        bt->noise_how = "sidecar sensors.noise_asd and quant_rms";
+    } else {
+        double sig2 = bt->sc.noise_A * bt->sc.noise_A;
+        if (bt->sc.adc_bits > 0) {
+            double lsb = 2.0 * bt->sc.adc_range / ldexp(1.0, bt->sc.adc_bits);
+            sig2 += lsb * lsb / 12.0;
+        }
+        bt->noise_rms = sqrt(sig2);
+        bt->noise_density = 2.0 * sig2 / bt->fs;
+        bt->noise_how = bt->have_sc ? "sidecar scenario: sensors.noise_A and the ADC's LSB^2/12"
+                                    : "default scenario (no sidecar scenario)";
     }
-    bt->noise_rms = sqrt(sig2);
-    bt->noise_density = 2.0 * sig2 / bt->fs;
-    bt->noise_how = bt->have_sc ? "sidecar scenario: sensors.noise_A and the ADC's LSB^2/12"
-                                : "default scenario (no sidecar scenario)";
+    if (bt->n_lines < 0) { /* no record: the scenario's inverter lines at k 6 f1 */
+        bt->n_lines = 0;
+        for (int k = 0; k < bt->sc.n_lines && k < 8; k++) {
+            bt->line_harm[bt->n_lines] = 6 * (k + 1);
+            bt->line_amp[bt->n_lines++] = bt->sc.line_A[k];
+        }
+    }
     return 0;
 }
 
