@@ -21,7 +21,8 @@ static void usage(FILE *f)
     fprintf(
         f,
         "usage: torsio bench accuracy DIR [--tune DIR] [--detector NAME[,NAME...]] [--json]\n"
-        "                    [--plots DIR] [--budget PER_H] [--before S] [--grace S]\n"
+        "                    [--plots DIR] [--budget PER_H] [--before S] [--grace S] [--min-len "
+        "S]\n"
         "                    [--max-traces N] [--quiet]\n"
         "       torsio bench synth [--detector NAME[,NAME...]] [--json]\n"
         "       torsio bench speed [--runs N] [--seconds S] [--no-sim] [--no-dataset] [--json]\n\n"
@@ -41,7 +42,10 @@ static void usage(FILE *f)
         "                  example\n"
         "  --budget PER_H  false-alarm budget [1/h] (default 0.1, torsio's default target)\n"
         "  --before S      matching: how early a flag may come before the onset (default 0.5)\n"
-        "  --grace S       matching: how late after the label end (default 0.5)\n"
+        "  --grace S       matching: how late after the label end, and the gap below which\n"
+        "                  labels of a kind are one event (default 0.5)\n"
+        "  --min-len S     events shorter than this are reported apart (default 0.1, the\n"
+        "                  detector's minimum duration)\n"
         "  --max-traces N  only the first N test traces\n"
         "synth     the detector's acceptance procedure (synthetic i1q: P_d against SNR, band\n"
         "          coverage, onset time, sustained, interference, noise steps, glitches,\n"
@@ -86,6 +90,7 @@ static int accuracy(int argc, char **argv)
                                        {"budget", required_argument, 0, 'b'},
                                        {"before", required_argument, 0, 'B'},
                                        {"grace", required_argument, 0, 'g'},
+                                       {"min-len", required_argument, 0, 'L'},
                                        {"max-traces", required_argument, 0, 'm'},
                                        {"quiet", no_argument, 0, 'q'},
                                        {"help", no_argument, 0, 'h'},
@@ -117,6 +122,13 @@ static int accuracy(int argc, char **argv)
             if (torsio_parse_double(CMD, "--grace", optarg, &o.rule.grace_s) ||
                 o.rule.grace_s < 0) {
                 torsio_err(CMD, "--grace must be >= 0 s");
+                return 2;
+            }
+            break;
+        case 'L':
+            if (torsio_parse_double(CMD, "--min-len", optarg, &o.rule.min_len_s) ||
+                o.rule.min_len_s < 0) {
+                torsio_err(CMD, "--min-len must be >= 0 s");
                 return 2;
             }
             break;
