@@ -33,7 +33,7 @@ static void usage(FILE *f)
         "  -o DIR      output directory (default torsio-demo)\n"
         "  --drive D   drive description (default: embedded)\n"
         "  --seed N    random seed (default 1)\n"
-        "  --traces    also write every trace (DIR/level_L.flac + .json)\n"
+        "  --traces    also write every trace (DIR/level_L.flac + .flac.json)\n"
         "  --no-plots  no figures\n"
         "  -j, --jobs N  simulations run at once (default: the number of cores); the\n"
         "              results do not depend on it\n"

@@ -42,7 +42,7 @@ static void usage(FILE *f)
         "current i1q (optionally with i1d and the reference i1q*).\n\n"
         "input:\n"
         "  FILE.wav|.flac|...  any libsndfile format; channel names and scales from the sidecar\n"
-        "                      FILE.json of torsio sim (physical = normalised sample x scale)\n"
+        "                      FILE.flac.json of torsio sim (physical = stored sample x scale)\n"
         "  FILE.csv|.txt       header line with column names; a time column t or time (not a\n"
         "                      channel) gives the rate and must be uniform\n"
         "  -, FILE.f32|.raw    raw little-endian float32 frames, K interleaved channels; needs\n"
@@ -64,7 +64,7 @@ static void usage(FILE *f)
         "                      10 -> 90 Hz; see cli/phases.h for the method)\n"
         "  --id0 A             magnetising current for --phases (default: the drive's\n"
         "                      psi2_ref/Lh, 320 A for the embedded drive; 0: i1q = |i|)\n"
-        "  --no-sidecar        ignore FILE.json next to an audio file\n\n");
+        "  --no-sidecar        ignore FILE.flac.json (or FILE.json) next to an audio file\n\n");
     fprintf(
         f,
         "detector:\n"

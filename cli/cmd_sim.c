@@ -24,7 +24,7 @@ static void usage(FILE *f)
             "Simulates the drive chain of docs/model.md (CVODE) under a scenario and writes the "
             "trace:\n"
             "measured currents, encoder speed and ground-truth channels at the sample rate, with\n"
-            "a sidecar out.json (channels, scales, scenario, drive, labels, anti-slip detection).\n"
+            "a sidecar out.flac.json (channels, scales, scenario, drive, labels, anti-slip).\n"
             "  scenario.json    scenario (default: the embedded seed scenario: 20 s from 5 m/s at\n"
             "                   maximum torque, Level 1 -> 0.25 on both wheels at t = 10 s)\n"
             "  --from T.json    the scenario and drive recorded in a trace's sidecar: the same\n"
