@@ -1,4 +1,4 @@
-/* torsio: one program, one subcommand per job (DESIGN.md). This file only dispatches; every
+/* torsio: one program, one subcommand per job (docs/design.md). This file only dispatches; every
  * subcommand lives next to it in cli/ (cmd_*.c), above the libraries it calls. */
 #include "commands.h"
 #include "torsio/drive.h"

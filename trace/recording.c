@@ -2,7 +2,7 @@
  * (sf_readf_float block by block; truncation found from libsndfile's header log and a short
  * read), a line-by-line CSV parser whose time column is checked for uniform spacing against the
  * rate it implies, and raw little-endian float32 frames for live piping. The sidecar JSON is
- * DESIGN.md's trace sidecar, read with cJSON. */
+ * trace sidecar of docs/formats.md, read with cJSON. */
 #define _POSIX_C_SOURCE 200809L
 #include "trace_internal.h"
 

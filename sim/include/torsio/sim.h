@@ -1,7 +1,7 @@
 /* torsio simulator: the nonlinear drive chain of docs/model.md §1-§5 (hollow-shaft drive,
  * wheel-rail adhesion per wheel with Level schedules, vehicle, induction motor in flux form with
  * field-oriented control, speed-based anti-slip protection, sensors) integrated with CVODE, plus
- * the offline ground truth and labels of §7 and the trace files of DESIGN.md (FLAC/WAV through
+ * the offline ground truth and labels of §7 and the trace files of docs/formats.md (FLAC/WAV through
  * libsndfile with a sidecar JSON). A scenario (this header) and a drive (torsio/drive.h) go in; a
  * result with per-channel float arrays at the output rate, labels, the anti-slip detection time
  * and the solver statistics comes out.
