@@ -4,8 +4,14 @@
 set -euo pipefail
 torsio=$1 specs=$2 work=$3
 rm -rf "$work" && mkdir -p "$work" && cd "$work"
-spec=$specs/small.json
 fail() { echo "FAIL: $*" >&2; echo "0 passed, 1 failed"; exit 1; }
+# small.json made longer (72 traces of 4 s instead of 12 of 2 s): on an idle machine the small set
+# finishes before its manifest (rewritten at most every 0.5 s) first shows a finished trace, and
+# there is nothing between the first and the last trace to kill.
+spec=$work/resume.json
+sed -e 's/"count": 1 }/"count": 8 }/' -e 's/"count": 2 }/"count": 12 }/' \
+    -e 's/"duration": 2,/"duration": 4,/' "$specs/small.json" >"$spec"
+grep -q '"count": 12' "$spec" && grep -q '"duration": 4' "$spec" || fail "could not derive the spec"
 "$torsio" dataset generate "$spec" -o ref -j 2 >/dev/null
 total=$(grep -c '"index":' ref/manifest.json)
 killed=0
