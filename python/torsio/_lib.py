@@ -43,6 +43,7 @@ class LayoutError(TorsioError):
 NDOF = 5  # enum torsio_dof: R, G, HS, Wl, Wr
 NELEM = 4  # enum torsio_elem: gear, clutch_r, clutch_l, axle
 MODES_MAX = 8  # TORSIO_MODES_MAX
+MAX_LINES = 8  # TORSIO_DETECT_MAX_LINES
 
 
 class DetectConfig(ctypes.Structure):
@@ -58,7 +59,7 @@ class DetectConfig(ctypes.Structure):
         ("min_duration", ctypes.c_double),
         ("range_A", ctypes.c_double),
         ("n_lines", ctypes.c_int),
-        ("lines_hz", ctypes.c_double * 8),
+        ("lines_hz", ctypes.c_double * MAX_LINES),
     ]
 
 
@@ -95,6 +96,16 @@ class Track(ctypes.Structure):
         ("fft_peak_hz", ctypes.c_double),
         ("line", ctypes.c_int),
         ("transient", ctypes.c_int),
+    ]
+
+
+class InputStats(ctypes.Structure):
+    _fields_ = [
+        ("frames", ctypes.c_uint64),
+        ("nonfinite", ctypes.c_uint64),
+        ("out_of_range", ctypes.c_uint64),
+        ("gaps", ctypes.c_uint64),
+        ("spikes", ctypes.c_uint64),
     ]
 
 
@@ -135,6 +146,7 @@ MIRRORS = {
     "torsio_detect_config": DetectConfig,
     "torsio_event": Event,
     "torsio_detect_track": Track,
+    "torsio_detect_input_stats": InputStats,
     "torsio_op": Op,
     "torsio_mode": Mode,
     "torsio_modes": Modes,
@@ -312,6 +324,7 @@ def _prototypes(lib):
         "torsio_detect_warmup": (c.c_int64, [c.c_void_p]),
         "torsio_detect_state_bytes": (c.c_size_t, [c.c_void_p]),
         "torsio_detect_get_track": (c.c_int, [c.c_void_p, P(Track)]),
+        "torsio_detect_get_input_stats": (c.c_int, [c.c_void_p, P(InputStats)]),
         "torsio_detect_band": (
             c.c_int,
             [c.c_void_p, P(c.c_double), P(c.c_double), P(c.c_double)],

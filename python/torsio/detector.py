@@ -83,7 +83,10 @@ class Detector:
     false_alarm_per_h, min_amp_A, min_axle_kNm, min_duration: as in torsio_detect_config; None
         keeps the library's default. Giving min_amp_A switches the axle-torque limit off and
         giving min_axle_kNm the amplitude limit, as `torsio detect --min-amp/--min-axle` do;
-        give both to use the smaller. Any other field of torsio_detect_config may be given by
+        give both to use the smaller.
+    lines: frequencies [Hz] of known interference lines (supply harmonics and the like), which
+        the detector explains and cancels; at most TORSIO_DETECT_MAX_LINES (8).
+    Any other field of torsio_detect_config may be given by
         its name as a keyword, set as is (the library checks it).
 
     Errors (a bad drive, rate, band, ...) raise TorsioError carrying the library's message and
@@ -101,6 +104,7 @@ class Detector:
         min_amp_A=None,
         min_axle_kNm=None,
         min_duration=None,
+        lines=None,
         **config,
     ):
         self._h = None
@@ -135,7 +139,14 @@ class Detector:
                 cfg.min_amp_A = 0.0
         if min_duration is not None:
             cfg.min_duration = float(min_duration)
-        own = ("sample_rate", "inputs", "drive", "band_lo", "band_hi")
+        if lines is not None:
+            # Known interference lines [Hz]; more than the library holds reaches it as a count
+            # it rejects with its own message.
+            lines = [float(f) for f in lines]
+            cfg.n_lines = len(lines)
+            for k, f in enumerate(lines[: _lib.MAX_LINES]):
+                cfg.lines_hz[k] = f
+        own = ("sample_rate", "inputs", "drive", "band_lo", "band_hi", "n_lines", "lines_hz")
         fields = {f: t for f, t in _lib.DetectConfig._fields_ if f not in own}
         for key, value in config.items():
             if key not in fields:
@@ -311,6 +322,16 @@ class Detector:
         if rc != 0:
             raise TorsioError(_lib.detect_strerror(self._lib, rc), code=rc)
         return lo.value, hi.value, f.value
+
+    def input_stats(self):
+        """What the input conditioning saw since creation or reset (torsio_detect_input_stats):
+        frames, nonfinite, out_of_range (beyond range_A), gaps (runs of those), spikes."""
+        st = _lib.InputStats()
+        with self._lock:
+            rc = self._lib.torsio_detect_get_input_stats(self._handle(), ctypes.byref(st))
+        if rc != 0:
+            raise TorsioError(_lib.detect_strerror(self._lib, rc), code=rc)
+        return {name: int(getattr(st, name)) for name, _ in _lib.InputStats._fields_}
 
     def track(self):
         """What the tracker sees now (torsio_detect_track) as a dict."""

@@ -199,3 +199,39 @@ def test_config_fields_by_name():
     with pytest.raises(torsio.TorsioError) as e:
         torsio.Detector(min_amp_A=-1.0)
     assert e.value.code == 6
+
+
+def test_input_conditioning_and_lines(seed):
+    """range_A (a config field passed by name) and NaN samples reach the library's input
+    conditioning, as its counters show; known lines reach it too (too many: its own error)."""
+    x = seed["i1q"][:20000].copy()  # about 860 A before the drop
+    x[1000:1010] = np.nan
+    det = torsio.Detector(drive=seed, rate=seed.rate, range_A=2000.0)
+    det.process(x)
+    st = det.input_stats()
+    assert st["frames"] == 20000 and st["nonfinite"] == 10 and st["gaps"] == 1
+    assert st["out_of_range"] == 0
+    low = torsio.Detector(drive=seed, rate=seed.rate, range_A=500.0)
+    low.process(x)
+    assert low.input_stats()["out_of_range"] == 20000 - 10
+    low.reset()
+    assert low.input_stats()["frames"] == 0
+    with pytest.raises(torsio.TorsioError) as e:
+        torsio.Detector(range_A=-1.0)
+    assert e.value.code == 12
+    with pytest.raises(torsio.TorsioError) as e:
+        torsio.Detector(lines=[50.0 + k for k in range(9)])
+    assert e.value.code == 13 and "MAX_LINES" in str(e.value)
+    with pytest.raises(torsio.TorsioError) as e:
+        torsio.Detector(lines=[3000.0])  # above Nyquist at 5 kHz
+    assert e.value.code == 13
+    # A known line changes what the detector does with a steady tone in the band.
+    t = np.arange(int(30 * seed.rate)) / seed.rate
+    noise = np.random.default_rng(1).normal(0.0, 0.5, len(t))
+    tone = 860.0 + 2.0 * np.sin(2 * np.pi * 57.0 * t) + noise
+    free = torsio.Detector(drive=seed, rate=seed.rate).run(tone)
+    known = torsio.Detector(drive=seed, rate=seed.rate, lines=[57.0]).run(tone)
+    assert (free["kind"] == "torsion").any()  # an unexplained steady tone is flagged ...
+    stat = free[free["kind"] == "torsion"]["detail"] & torsio.detector.EVD_STATIONARY
+    assert stat.all()  # ... as stationary
+    assert len(known) == 0  # a known line is explained

@@ -152,3 +152,31 @@ def test_bad_files(tmp_path, seed_trace):
     (tmp_path / "junk.flac").write_bytes(b"not audio at all")
     with pytest.raises(torsio.TorsioError, match="junk.flac"):
         torsio.read_trace(tmp_path / "junk.flac")
+
+
+def test_sidecar_records_version_and_commit(seed_trace):
+    tr = torsio.read_trace(seed_trace[0])
+    assert tr.meta["version"] == torsio.__version__
+    assert run_torsio("--version").stdout.split()[-1] == torsio.__version__
+    assert isinstance(tr.meta.get("commit"), str) and tr.meta["commit"]
+
+
+def test_audio_describes_itself(tmp_path, seed_trace):
+    """Without its sidecar a trace's audio still gives channel names and physical values
+    (names and scales are embedded in the audio files): the main file's channels equal the
+    trace's, for FLAC (scaled 24-bit) and float WAV (physical)."""
+    path, _ = seed_trace
+    full = torsio.read_trace(path)
+    shutil.copy(path, tmp_path / "alone.flac")
+    alone = torsio.read_trace(tmp_path / "alone.flac")
+    assert alone.meta == {} and alone.names == full.names[:8]
+    for n in alone.names:
+        assert np.array_equal(alone[n], full[n]), n
+    run_torsio("sim", "--duration", "1", "--channels", "i1q,M_S,v", "-o", tmp_path / "w.wav")
+    w = torsio.read_trace(tmp_path / "w.wav")
+    torsio.trace.sidecar_path(tmp_path / "w.wav").unlink()
+    wa = torsio.read_trace(tmp_path / "w.wav")
+    assert wa.meta == {} and wa.names == w.names
+    for n in w.names:
+        assert np.array_equal(wa[n], w[n]), n
+    assert abs(np.mean(wa["i1q"])) > 100.0  # amperes, not a normalised sample
