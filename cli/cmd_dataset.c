@@ -10,6 +10,9 @@
 
 #include <cjson/cJSON.h>
 #include <getopt.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -25,30 +28,41 @@ static void usage(FILE *f)
         "usage: torsio dataset generate SPEC -o DIR [-j N] [--shard K/N]\n"
         "       torsio dataset verify DIR\n"
         "       torsio dataset merge OUT DIR...\n"
-        "       torsio dataset stats DIR [--plot FILE.png] [--json]\n\n"
+        "       torsio dataset stats DIR [--plot FILE.png|.svg|.pdf]\n\n"
         "Labelled datasets from a spec (JSON: base scenario, drives, tune/test splits, grids\n"
         "and distributions; docs/datasets.md). Every trace depends only on the spec and its\n"
         "index, so shards merged equal a one-machine run byte for byte.\n"
         "  generate  simulate the spec's scenarios into DIR (resumes; failures recorded)\n"
         "    -o DIR         output directory\n"
-        "    -j N           threads (default: every core)\n"
+        "    -j, --jobs N   threads (default: every core, here %d)\n"
         "    --shard K/N    only the traces with index %% N == K - 1 (1 <= K <= N)\n"
         "  verify    check every file's SHA-256, sidecars, audio and labels; no stray files\n"
         "  merge     join shard directories of one spec into OUT\n"
-        "  stats     labels per kind, durations, conditions; a figure (default DIR-stats.png)\n");
+        "  stats     labels per kind, durations, conditions; a figure (default DIR-stats.png)\n"
+        "A progress bar (traces, rate, ETA) is drawn on a terminal. Exit status: 0 done, 1 the\n"
+        "work failed (a scenario failed, a file cannot be written, verification found problems),\n"
+        "2 usage (unknown option, malformed spec).\n",
+        torsio_ncpu());
 }
 
 /* ---- generate --------------------------------------------------------------------------- */
 
-/* The library reports snapshots; the shared bar counts increments. */
+/* The library reports snapshots; the shared bar counts increments. Traces kept from an earlier
+ * run are not work of this run: the bar counts the rest, so its rate and ETA are this run's. */
 typedef struct bar_state {
     torsio_progress bar;
     int64_t shown;
+    int started;
 } bar_state;
 
 static void bar(const torsio_ds_progress *p, void *user)
 {
     bar_state *b = user;
+    if (!b->started) {
+        b->started = 1;
+        b->shown = p->skipped;
+        b->bar.total = p->total - p->skipped > 0 ? (double)(p->total - p->skipped) : 1.0;
+    }
     if (p->done > b->shown) {
         torsio_progress_add(&b->bar, (double)(p->done - b->shown));
         b->shown = p->done;
@@ -82,14 +96,15 @@ static int cmd_generate(int argc, char **argv)
             break;
         }
         case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 2;
+        default: return 2;
         }
     }
     if (optind != argc - 1 || !out) {
-        torsio_err(CMD, "generate needs one SPEC and -o DIR");
-        usage(stderr);
+        torsio_err(CMD, "generate needs one SPEC and -o DIR (usage: torsio dataset --help)");
         return 2;
     }
+    if (torsio_check_not_dir(CMD, "SPEC", argv[optind]) != 0)
+        return 1;
     char msg[1024] = "";
     int err = 0;
     torsio_ds_spec *s = torsio_ds_spec_load(argv[optind], &err, msg, sizeof msg);
@@ -97,10 +112,22 @@ static int cmd_generate(int argc, char **argv)
         torsio_err(CMD, "%s: %s", argv[optind], msg);
         return err == TORSIO_DS_ERR_IO ? 1 : 2;
     }
+#ifdef __GLIBC__
+    /* Each trace allocates its channels afresh (32 x 4 bytes x frames: 6.4 MB for 10 s at 5 kHz).
+     * By default glibc maps blocks that large one by one and unmaps them on free, so every trace
+     * page-faults its buffers in again; keeping them in the heap saved ~10 % CPU per trace
+     * (docs/datasets.md, "Throughput"). 32 MiB is glibc's largest mmap threshold. */
+    mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
+    mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
+#endif
     bar_state bs;
     memset(&bs, 0, sizeof bs);
     torsio_progress_start(&bs.bar, stderr, "dataset", "traces",
                           (double)torsio_ds_spec_count(s) / sn, 0);
+    /* seconds before the bar appears (default 1 s, so short runs print nothing); tests set 0 */
+    const char *delay = getenv("TORSIO_PROGRESS_DELAY");
+    if (delay && *delay)
+        bs.bar.delay = atof(delay);
     torsio_ds_gen_opts o = {jobs, sk, sn, bar, &bs};
     torsio_ds_progress p;
     memset(&p, 0, sizeof p);
@@ -120,21 +147,37 @@ static int cmd_generate(int argc, char **argv)
 
 /* ---- verify, merge ---------------------------------------------------------------------- */
 
+/* Options of verify and merge: --help only; returns -1 to go on (optind: the first positional
+ * argument), else the exit status. */
+static int help_only(int argc, char **argv)
+{
+    static const struct option opts[] = {{"help", no_argument, NULL, 'h'}, {NULL, 0, NULL, 0}};
+    int c, st = 0;
+    while ((c = torsio_getopt(CMD, &st, argc, argv, "h", opts)) != -1) {
+        if (c == 'h') {
+            usage(stdout);
+            return 0;
+        }
+        return 2;
+    }
+    return -1;
+}
+
 static int cmd_verify(int argc, char **argv)
 {
-    if (argc == 2 && strcmp(argv[1], "--help") == 0) {
-        usage(stdout);
-        return 0;
-    }
-    if (argc != 2) {
+    int h = help_only(argc, argv);
+    if (h >= 0)
+        return h;
+    if (optind != argc - 1) {
         torsio_err(CMD, "verify needs one DIR");
         return 2;
     }
+    const char *dir = argv[optind];
     char msg[1024] = "";
     int64_t n = 0;
-    int rc = torsio_ds_verify(argv[1], stderr, &n, msg, sizeof msg);
+    int rc = torsio_ds_verify(dir, stderr, &n, msg, sizeof msg);
     if (rc == 0)
-        printf("%s: %s\n", argv[1], msg);
+        printf("%s: %s\n", dir, msg);
     else
         torsio_err(CMD, "%s", msg);
     return rc == 0 ? 0 : 1;
@@ -142,18 +185,19 @@ static int cmd_verify(int argc, char **argv)
 
 static int cmd_merge(int argc, char **argv)
 {
-    if (argc == 2 && strcmp(argv[1], "--help") == 0) {
-        usage(stdout);
-        return 0;
-    }
-    if (argc < 3) {
+    int h = help_only(argc, argv);
+    if (h >= 0)
+        return h;
+    if (argc - optind < 2) {
         torsio_err(CMD, "merge needs OUT and at least one DIR");
         return 2;
     }
+    const char *out = argv[optind];
     char msg[1024] = "";
-    int rc = torsio_ds_merge(argv[1], (const char *const *)argv + 2, argc - 2, msg, sizeof msg);
+    int rc = torsio_ds_merge(out, (const char *const *)argv + optind + 1, argc - optind - 1, msg,
+                             sizeof msg);
     if (rc == 0)
-        printf("%s: %s\n", argv[1], msg);
+        printf("%s: %s\n", out, msg);
     else
         torsio_err(CMD, "%s", msg);
     return rc == 0 ? 0 : rc == TORSIO_DS_ERR_ARG ? 2 : 1;
@@ -242,7 +286,7 @@ static int cmd_stats(int argc, char **argv)
         switch (c) {
         case 'p': plot = optarg; break;
         case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 2;
+        default: return 2;
         }
     }
     if (optind != argc - 1) {
@@ -250,6 +294,9 @@ static int cmd_stats(int argc, char **argv)
         return 2;
     }
     const char *dir = argv[optind];
+    char term[200];
+    if (plot && torsio_plot_terminal(CMD, plot, 1100, 450, term, sizeof term) != 0)
+        return 2;
     char path[4400], *text = NULL;
     snprintf(path, sizeof path, "%.4000s/manifest.json", dir);
     FILE *f = fopen(path, "rb");
@@ -422,6 +469,7 @@ static int cmd_stats(int argc, char **argv)
             l--;
         snprintf(def, sizeof def, "%.*s-stats.png", (int)l, dir);
         plot = def;
+        torsio_plot_terminal(CMD, plot, 1100, 450, term, sizeof term);
     }
     size_t scap = 1 << 16, slen = 0;
     char *sc = malloc(scap);
@@ -460,7 +508,7 @@ static int cmd_stats(int argc, char **argv)
         APP("\"%s\" %ld %ld %ld\n", conds[2].val[k], conds[2].traces[k], conds[2].slip[k],
             conds[2].torsion[k]);
     APP("EOD\n");
-    APP("set terminal pngcairo size 1100,450 font 'DejaVu Sans,10'\nset output '%s'\n"
+    APP("%sset output '%s'\n"
         "set termoption noenhanced\n"
         "set multiplot layout 1,2 title 'dataset %s: %ld traces, %.2f h recorded'\n"
         "set logscale x\nset xrange [1e-3:1e2]\nset yrange [0:*]\n"
@@ -474,7 +522,7 @@ static int cmd_stats(int argc, char **argv)
         "set boxwidth 0.9 relative\n"
         "plot $lev using ($3/$2):xtic(1) title 'slip', '' using ($4/$2) title 'torsion'\n"
         "unset multiplot\n",
-        plot, dir, nok[T], secs[T] / 3600.0);
+        term, plot, dir, nok[T], secs[T] / 3600.0);
     if (!sc || torsio_gnuplot(CMD, sc) != 0)
         rc = 1;
     else

@@ -420,6 +420,59 @@ static int check_words(const vary *v, char *msg, size_t len)
     return 0;
 }
 
+static int set_dotted(cJSON *root, const char *path, cJSON *val);
+
+/* 0 if the scenario parser accepts j (each key's type and range), else -1 with its message. */
+static int scenario_json_ok(const cJSON *j, char *m2, size_t len)
+{
+    char *text = cJSON_PrintUnformatted(j);
+    torsio_scenario sc;
+    torsio_scenario_default(&sc);
+    if (!text)
+        snprintf(m2, len, "out of memory");
+    int rc = text && torsio_scenario_from_json(text, &sc, m2, len) == 0 ? 0 : -1;
+    free(text);
+    return rc;
+}
+
+/* Every value a dotted scenario key can take (each grid or choice value, a range's ends) is
+ * checked by the scenario parser at load, drawn or not, with the base around it. */
+static int check_scenario_values(const torsio_ds_spec *s, const vary *v, char *msg, size_t len)
+{
+    if (in_list(v->key, special_keys))
+        return 0;
+    int n = v->kind == V_FIXED ? 1 : v->kind == V_GRID || v->kind == V_CHOICE ? v->n : 2;
+    for (int k = 0; k < n; k++) {
+        cJSON *val = v->kind == V_FIXED ? cJSON_Duplicate(v->values, 1)
+                     : v->kind == V_GRID || v->kind == V_CHOICE
+                         ? cJSON_Duplicate(cJSON_GetArrayItem(v->values, k), 1)
+                         : cJSON_CreateNumber(k ? v->hi : v->lo);
+        cJSON *j = cJSON_Duplicate(s->base, 1);
+        if (!val || !j) {
+            cJSON_Delete(val);
+            cJSON_Delete(j);
+            ds_msg(msg, len, "out of memory");
+            return -1;
+        }
+        char m2[300] = "";
+        int bad = set_dotted(j, v->key, val) != 0;
+        if (bad)
+            snprintf(m2, sizeof m2, "not a scenario key (see torsio sim --print-scenario)");
+        else
+            bad = scenario_json_ok(j, m2, sizeof m2) != 0;
+        cJSON_Delete(j);
+        if (bad) {
+            if (n == 1)
+                ds_msg(msg, len, "vary.%s: %s", v->key, m2);
+            else
+                ds_msg(msg, len, "vary.%s: %s %d: %s", v->key,
+                       v->kind == V_UNIFORM || v->kind == V_LOGUNIFORM ? "bound" : "value", k, m2);
+            return -1;
+        }
+    }
+    return 0;
+}
+
 static int parse_vary(torsio_ds_spec *s, const cJSON *o, char *msg, size_t len)
 {
     if (!o)
@@ -455,7 +508,7 @@ static int parse_vary(torsio_ds_spec *s, const cJSON *o, char *msg, size_t len)
             v->values = cJSON_Duplicate(e, 1);
             if (!v->values)
                 return TORSIO_DS_ERR_NOMEM;
-            if (check_words(v, msg, len) != 0)
+            if (check_words(v, msg, len) != 0 || check_scenario_values(s, v, msg, len) != 0)
                 return TORSIO_DS_ERR_SPEC;
             continue;
         }
@@ -519,7 +572,7 @@ static int parse_vary(torsio_ds_spec *s, const cJSON *o, char *msg, size_t len)
                    e->string, dk);
             return TORSIO_DS_ERR_SPEC;
         }
-        if (check_words(v, msg, len) != 0)
+        if (check_words(v, msg, len) != 0 || check_scenario_values(s, v, msg, len) != 0)
             return TORSIO_DS_ERR_SPEC;
         if (v->kind == V_GRID) {
             if (s->n_cells > 100000000 / v->n) {
@@ -826,6 +879,62 @@ cleanup:
 
 /* ---- load ------------------------------------------------------------------------------- */
 
+/* The channel groups of the spec's "channels" key (docs/datasets.md). "bench" is what torsio bench
+ * reads beside the measured channels: speed, stator frequency (line positions), the noise-free
+ * i1q and the torsion truth. */
+static const char *const measured_channels[] = {"i1q",     "i1d",          "i1q_ref",
+                                                "i1d_ref", "omega_R_meas", NULL};
+static const char *const bench_channels[] = {
+    "i1q", "i1d",      "i1q_ref",     "i1d_ref",      "omega_R_meas", "v",
+    "f1",  "i1q_true", "torsion_env", "torsion_freq", "i1q_mode_env", NULL};
+
+/* "channels": a group name or a list of channel names; written into the base scenario, whose
+ * parser checks the names. */
+static int parse_channels(torsio_ds_spec *s, const cJSON *c, char *msg, size_t len)
+{
+    if (!c)
+        return 0;
+    if (cJSON_GetObjectItemCaseSensitive(s->base, "channels")) {
+        ds_msg(msg, len, "channels: given both here and in base.channels; keep one");
+        return -1;
+    }
+    cJSON *val = NULL;
+    if (cJSON_IsString(c)) {
+        const char *const *grp = strcmp(c->valuestring, "measured") == 0 ? measured_channels
+                                 : strcmp(c->valuestring, "bench") == 0  ? bench_channels
+                                                                         : NULL;
+        if (grp) {
+            val = cJSON_CreateArray();
+            for (int k = 0; val && grp[k]; k++)
+                cJSON_AddItemToArray(val, cJSON_CreateString(grp[k]));
+        } else if (strcmp(c->valuestring, "all") == 0)
+            val = cJSON_CreateString("all");
+        else {
+            ds_msg(msg, len,
+                   "channels: expected \"all\", \"measured\", \"bench\" or a list of channel "
+                   "names");
+            return -1;
+        }
+    } else if (cJSON_IsArray(c))
+        val = cJSON_Duplicate(c, 1);
+    else {
+        ds_msg(msg, len,
+               "channels: expected \"all\", \"measured\", \"bench\" or a list of channel names");
+        return -1;
+    }
+    if (!val) {
+        ds_msg(msg, len, "out of memory");
+        return -1;
+    }
+    cJSON_AddItemToObject(s->base, "channels", val);
+    char m2[300] = "";
+    if (scenario_json_ok(s->base, m2, sizeof m2) != 0) {
+        ds_msg(msg, len, "channels: %s", m2);
+        return -1;
+    }
+    return 0;
+}
+
 static int cmp_u64(const void *a, const void *b)
 {
     uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
@@ -1021,8 +1130,8 @@ torsio_ds_spec *torsio_ds_spec_parse(const char *text, size_t len, const char *b
         ds_msg(msg, msg_len, "a dataset spec is a JSON object");
         goto fail;
     }
-    static const char *const top[] = {"format", "name",   "description", "base",
-                                      "drives", "splits", "vary",        NULL};
+    static const char *const top[] = {"format", "name", "description", "base", "drives",
+                                      "splits", "vary", "channels",    NULL};
     if (unknown_keys(root, "", top, msg, msg_len))
         goto fail;
     const cJSON *fm = cJSON_GetObjectItemCaseSensitive(root, "format");
@@ -1052,13 +1161,8 @@ torsio_ds_spec *torsio_ds_spec_parse(const char *text, size_t len, const char *b
         goto fail;
     }
     {
-        char *bt = cJSON_PrintUnformatted(s->base);
-        torsio_scenario sc;
-        torsio_scenario_default(&sc);
         char m2[300] = "";
-        int brc = bt ? torsio_scenario_from_json(bt, &sc, m2, sizeof m2) : -1;
-        free(bt);
-        if (brc != 0) {
+        if (scenario_json_ok(s->base, m2, sizeof m2) != 0) {
             ds_msg(msg, msg_len, "base: %s", m2);
             goto fail;
         }
@@ -1067,6 +1171,8 @@ torsio_ds_spec *torsio_ds_spec_parse(const char *text, size_t len, const char *b
             goto fail;
         }
     }
+    if (parse_channels(s, cJSON_GetObjectItemCaseSensitive(root, "channels"), msg, msg_len) != 0)
+        goto fail;
     if ((rc = parse_drives(s, cJSON_GetObjectItemCaseSensitive(root, "drives"), base_dir, msg,
                            msg_len)) != 0)
         goto fail;

@@ -3,7 +3,7 @@
 # impossible scenario is recorded and the rest completes, a recording can start inside an event.
 # Small specs of 1-2 s scenarios.
 torsio_test(datasets_spec SOURCES spec_test.c LIBS torsio_datasets)
-foreach(t shards resume failure window)
+foreach(t shards resume failure window cli)
   add_test(NAME datasets_${t}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh $<TARGET_FILE:torsio>
                    ${PROJECT_SOURCE_DIR}/datasets/specs ${CMAKE_CURRENT_BINARY_DIR}/${t}-work)

@@ -107,7 +107,43 @@ int main(void)
         remove("spec_test_drive.json");
     }
 
+    /* "channels": a group sets the scenario's write mask */
+    {
+        const char *cs = "{" BASE SPLITS ", \"channels\": \"bench\"}";
+        const char *ms = "{" BASE SPLITS ", \"channels\": [\"i1q\", \"v\"]}";
+        torsio_ds_spec *sc1 = torsio_ds_spec_parse(cs, strlen(cs), NULL, &e, msg, sizeof msg);
+        torsio_ds_spec *sc2 = torsio_ds_spec_parse(ms, strlen(ms), NULL, &e, msg, sizeof msg);
+        torsio_scenario sc;
+        torsio_drive d;
+        CHECK(sc1 && torsio_ds_item_build(sc1, 1, &sc, &d, msg, sizeof msg) == 0,
+              "channels group: %s", msg);
+        if (sc1) {
+            int n = 0;
+            for (int c = 0; c < TORSIO_CH_COUNT; c++)
+                n += sc.channel[c];
+            CHECK(sc.channel_mask_set && n == 11 && sc.channel[TORSIO_CH_I1Q] &&
+                      sc.channel[TORSIO_CH_I1Q_MODE_ENV] && !sc.channel[TORSIO_CH_M_S],
+                  "\"bench\": the 5 measured + 6 truth channels (%d set)", n);
+        }
+        CHECK(sc2 && torsio_ds_item_build(sc2, 0, &sc, &d, msg, sizeof msg) == 0,
+              "channels list: %s", msg);
+        if (sc2)
+            CHECK(sc.channel_mask_set && sc.channel[TORSIO_CH_V] && !sc.channel[TORSIO_CH_I1D],
+                  "a channel list is the mask");
+        torsio_ds_spec_free(sc1);
+        torsio_ds_spec_free(sc2);
+    }
+
     /* bad specs name the key */
+    bad("{" BASE SPLITS ", \"channels\": \"truth\"}", TORSIO_DS_ERR_SPEC, "channels: expected");
+    bad("{" BASE SPLITS ", \"channels\": [\"i1q\", \"i9\"]}", TORSIO_DS_ERR_SPEC, "channels");
+    bad("{\"name\": \"t\", \"base\": {\"channels\": \"all\"}, " SPLITS
+        ", \"channels\": \"measured\"}",
+        TORSIO_DS_ERR_SPEC, "channels: given both");
+    /* a choice value no scenario draws is still checked (2 scenarios, 3 choices) */
+    bad("{" BASE SPLITS ", \"vary\": {\"motor.decoupling\": {\"choice\": [\"reference\", "
+        "\"measured\", \"measurd\"]}}}",
+        TORSIO_DS_ERR_SPEC, "vary.motor.decoupling: value 2");
     bad("{" BASE SPLITS ", \"colour\": 1}", TORSIO_DS_ERR_SPEC, "colour: unknown key");
     bad("{" BASE SPLITS ", \"vary\": {\"v0\": {\"uniform\": [5, 2]}}}", TORSIO_DS_ERR_SPEC,
         "vary.v0.uniform");
