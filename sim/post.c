@@ -390,6 +390,17 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char
         int sens_err = og[0] != 0.0 || og[1] != 0.0 || og[2] != 0.0 || gg[0] != 0.0 ||
                        gg[1] != 0.0 || gg[2] != 0.0;
         const double h3 = 0.5 * sqrt(3.0);
+        /* Stationary lines: fixed frequency in i1q and i1d, phases from their own stream (so
+         * adding one changes nothing else of the run). */
+        double st_q[TORSIO_SIM_MAX_STAT], st_d[TORSIO_SIM_MAX_STAT];
+        {
+            sim_rng rs;
+            sim_rng_seed(&rs, sc->seed, 5);
+            for (int j = 0; j < sc->n_stat; j++) {
+                st_q[j] = sim_rng_uniform(&rs);
+                st_d[j] = sim_rng_uniform(&rs);
+            }
+        }
         for (int64_t k = 0; k < n; k++) {
             double iq = raw->i1q[k], id = raw->i1d[k];
             double complex e1 = cexp(I * raw->gamma[k]);
@@ -412,6 +423,12 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char
             for (int j = 0; j < sc->n_lines; j++, z *= z1) {
                 iq += sc->line_A[j] * cimag(z * rq[j]);
                 id += sc->line_A[j] * cimag(z * rd[j]);
+            }
+            for (int j = 0; j < sc->n_stat; j++) {
+                /* phase in cycles, reduced before scaling: exact over any run length */
+                double cyc = fmod(sc->stat_hz[j] * ((double)k / fs), 1.0);
+                iq += sc->stat_A[j] * sin(2.0 * M_PI * (cyc + st_q[j]));
+                id += sc->stat_A[j] * sin(2.0 * M_PI * (cyc + st_d[j]));
             }
             D[TORSIO_CH_I1Q][k] = (float)quantise(iq, sc->adc_bits, sc->adc_range);
             D[TORSIO_CH_I1D][k] = (float)quantise(id, sc->adc_bits, sc->adc_range);
@@ -448,21 +465,24 @@ int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char
             sc->adc_bits > 0 ? 2.0 * sc->adc_range / ldexp(1.0, sc->adc_bits) / sqrt(12.0) : 0.0;
         for (int j = 0; j < sc->n_lines; j++)
             ss->line[ss->n_lines++] =
-                (torsio_sim_ifline){TORSIO_IFLINE_INVERTER, 6 * (j + 1), sc->line_A[j], 0.0};
+                (torsio_sim_ifline){TORSIO_IFLINE_INVERTER, 6 * (j + 1), sc->line_A[j], 0.0, 0.0};
         const double complex a = cexp(2.0 * M_PI * I / 3.0);
         const double *o = sc->offset_A, *g = sc->gain_err;
         double oa = cabs((2.0 / 3.0) * (o[0] + o[1] * a + o[2] * conj(a)));
         double gn = cabs((g[0] + g[1] * conj(a) + g[2] * a) / 3.0);
         if (oa > 0.0)
-            ss->line[ss->n_lines++] = (torsio_sim_ifline){TORSIO_IFLINE_OFFSET, 1, oa, 0.0};
+            ss->line[ss->n_lines++] = (torsio_sim_ifline){TORSIO_IFLINE_OFFSET, 1, oa, 0.0, 0.0};
         if (gn > 0.0) {
             /* at the run's mean |i1| (a sort for the median cost 2.5 % of a run) */
             double si = 0.0;
             for (int64_t k = 0; k < n; k++)
                 si += hypot(raw->i1d[k], raw->i1q[k]);
             ss->line[ss->n_lines++] =
-                (torsio_sim_ifline){TORSIO_IFLINE_GAIN, 2, gn * si / (double)n, gn};
+                (torsio_sim_ifline){TORSIO_IFLINE_GAIN, 2, gn * si / (double)n, gn, 0.0};
         }
+        for (int j = 0; j < sc->n_stat; j++)
+            ss->line[ss->n_lines++] = (torsio_sim_ifline){TORSIO_IFLINE_STATIONARY, 0,
+                                                          sc->stat_A[j], 0.0, sc->stat_hz[j]};
     }
 
     /* §7 torsion: band-pass of M_S around the predicted wheelset mode. */

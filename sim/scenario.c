@@ -87,6 +87,7 @@ void torsio_scenario_default(torsio_scenario *sc)
     sc->gain_err[0] = 0.0001;
     sc->gain_err[1] = -0.00005;
     sc->gain_err[2] = -0.00005;
+    sc->n_stat = 0; /* no stationary lines by default */
     sc->enc_ppr = 1024.0;
     sc->enc_window = 0.005;
     sc->enc_noise = 0.02; /* [rad/s], assumed */
@@ -246,6 +247,28 @@ int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t len)
     }
     for (int k = 0; k < sc->n_lines; k++)
         C(sc->line_A[k], 0.0, 1e4, 0, "sensors.lines_A");
+    if (sc->n_stat < 0 || sc->n_stat > TORSIO_SIM_MAX_STAT) {
+        sim_msg(msg, len, "sensors.lines: at most %d lines", TORSIO_SIM_MAX_STAT);
+        return TORSIO_SIM_ERR_RANGE;
+    }
+    for (int k = 0; k < sc->n_stat; k++) {
+        if (!isfinite(sc->stat_hz[k]) || !isfinite(sc->stat_A[k])) {
+            sim_msg(msg, len, "sensors.lines[%d]: value is not finite", k);
+            return TORSIO_SIM_ERR_NONFINITE;
+        }
+        if (!(sc->stat_hz[k] > 0.0) || !(sc->stat_hz[k] < 0.5 * sc->fs)) {
+            sim_msg(msg, len,
+                    "sensors.lines[%d].hz: %g is outside (0, %g) (above 0, below half the sample "
+                    "rate)",
+                    k, sc->stat_hz[k], 0.5 * sc->fs);
+            return TORSIO_SIM_ERR_RANGE;
+        }
+        if (!(sc->stat_A[k] >= 0.0) || sc->stat_A[k] > 1e4) {
+            sim_msg(msg, len, "sensors.lines[%d].amp_A: %g is out of range [0, 10000]", k,
+                    sc->stat_A[k]);
+            return TORSIO_SIM_ERR_RANGE;
+        }
+    }
     for (int k = 0; k < 3; k++) {
         C(sc->offset_A[k], -1e3, 1e3, 0, "sensors.offset_A");
         C(sc->gain_err[k], -0.5, 0.5, 0, "sensors.gain_err");
@@ -387,6 +410,52 @@ static int get_choice(const cJSON *obj, const char *path, const char *key, const
 }
 
 /* An array of three numbers (phases a, b, c). Absent: untouched. */
+/* sensors.lines: [{"hz": F, "amp_A": A}, ...], stationary interference lines. */
+static int get_stat_lines(const cJSON *o, torsio_scenario *sc, jctx *c)
+{
+    const cJSON *it = cJSON_GetObjectItemCaseSensitive(o, "lines");
+    if (!it)
+        return 0;
+    int n = cJSON_IsArray(it) ? cJSON_GetArraySize(it) : -1;
+    if (n < 0 || n > TORSIO_SIM_MAX_STAT) {
+        sim_msg(c->msg, c->len,
+                "sensors.lines: expected an array of at most %d objects {\"hz\": F, \"amp_A\": "
+                "A}",
+                TORSIO_SIM_MAX_STAT);
+        return TORSIO_SIM_ERR_TYPE;
+    }
+    double hz[TORSIO_SIM_MAX_STAT], amp[TORSIO_SIM_MAX_STAT];
+    int j = 0;
+    for (const cJSON *p = it->child; p; p = p->next, j++) {
+        char path[40];
+        snprintf(path, sizeof path, "sensors.lines[%d]", j);
+        if (!cJSON_IsObject(p)) {
+            sim_msg(c->msg, c->len, "%s: expected an object {\"hz\": F, \"amp_A\": A}", path);
+            return TORSIO_SIM_ERR_TYPE;
+        }
+        static const char *const k[] = {"hz", "amp_A", NULL};
+        int rc = unknown_keys(p, path, k, c);
+        if (rc)
+            return rc;
+        static const char *const need[2] = {"hz", "amp_A"};
+        for (int q = 0; q < 2; q++)
+            if (!cJSON_GetObjectItemCaseSensitive(p, need[q])) {
+                sim_msg(c->msg, c->len, "%s.%s: missing (a line needs \"hz\" and \"amp_A\")", path,
+                        need[q]);
+                return TORSIO_SIM_ERR_TYPE;
+            }
+        if ((rc = get_num(p, path, "hz", &hz[j], 0, c)) ||
+            (rc = get_num(p, path, "amp_A", &amp[j], 0, c)))
+            return rc;
+    }
+    for (j = 0; j < n; j++) {
+        sc->stat_hz[j] = hz[j];
+        sc->stat_A[j] = amp[j];
+    }
+    sc->n_stat = n;
+    return 0;
+}
+
 static int get_triple(const cJSON *obj, const char *path, const char *key, double *dst, jctx *c)
 {
     const cJSON *it = cJSON_GetObjectItemCaseSensitive(obj, key);
@@ -659,9 +728,9 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
     if (rc)
         return rc;
     if (o) {
-        static const char *const k[] = {"fs",         "noise_A",   "adc_bits", "adc_range",
-                                        "lines_A",    "offset_A",  "gain_err", "enc_ppr",
-                                        "enc_window", "enc_noise", NULL};
+        static const char *const k[] = {"fs",      "noise_A",    "adc_bits",  "adc_range",
+                                        "lines_A", "lines",      "offset_A",  "gain_err",
+                                        "enc_ppr", "enc_window", "enc_noise", NULL};
         if ((rc = unknown_keys(o, "sensors", k, c)) ||
             (rc = get_num(o, "sensors", "fs", &sc->fs, 0, c)) ||
             (rc = get_num(o, "sensors", "noise_A", &sc->noise_A, 0, c)) ||
@@ -692,6 +761,8 @@ static int parse(const cJSON *root, torsio_scenario *sc, jctx *c)
             }
             sc->n_lines = n;
         }
+        if ((rc = get_stat_lines(o, sc, c)))
+            return rc;
     }
 
     o = get_obj(root, "labels", &rc, c);
@@ -877,6 +948,13 @@ char *torsio_scenario_to_json(const torsio_scenario *sc)
     cJSON_AddNumberToObject(s, "adc_bits", sc->adc_bits);
     cJSON_AddNumberToObject(s, "adc_range", sc->adc_range);
     cJSON_AddItemToObject(s, "lines_A", cJSON_CreateDoubleArray(sc->line_A, sc->n_lines));
+    cJSON *sl = cJSON_AddArrayToObject(s, "lines");
+    for (int k = 0; k < sc->n_stat; k++) {
+        cJSON *le = cJSON_CreateObject();
+        cJSON_AddNumberToObject(le, "hz", sc->stat_hz[k]);
+        cJSON_AddNumberToObject(le, "amp_A", sc->stat_A[k]);
+        cJSON_AddItemToArray(sl, le);
+    }
     cJSON_AddItemToObject(s, "offset_A", cJSON_CreateDoubleArray(sc->offset_A, 3));
     cJSON_AddItemToObject(s, "gain_err", cJSON_CreateDoubleArray(sc->gain_err, 3));
     cJSON_AddNumberToObject(s, "enc_ppr", sc->enc_ppr);

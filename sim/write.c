@@ -77,7 +77,7 @@ static char *meta_text(const torsio_sim_result *r)
     cJSON_AddNumberToObject(sn, "noise_asd", ss->noise_asd);
     cJSON_AddNumberToObject(sn, "quant_rms", ss->quant_rms);
     cJSON *ls = cJSON_AddArrayToObject(sn, "lines");
-    static const char *const kinds[] = {"inverter", "offset", "gain"};
+    static const char *const kinds[] = {"inverter", "offset", "gain", "stationary"};
     for (int k = 0; k < ss->n_lines; k++) {
         cJSON *o = cJSON_CreateObject();
         cJSON_AddStringToObject(o, "kind", kinds[ss->line[k].kind]);
@@ -85,6 +85,8 @@ static char *meta_text(const torsio_sim_result *r)
         cJSON_AddNumberToObject(o, "amp", ss->line[k].amp);
         if (ss->line[k].kind == TORSIO_IFLINE_GAIN)
             cJSON_AddNumberToObject(o, "amp_per_A", ss->line[k].rel);
+        if (ss->line[k].kind == TORSIO_IFLINE_STATIONARY)
+            cJSON_AddNumberToObject(o, "hz", ss->line[k].hz);
         cJSON_AddItemToArray(ls, o);
     }
     cJSON *st = cJSON_AddObjectToObject(root, "solver");

@@ -105,6 +105,7 @@ typedef enum torsio_antislip_state {
 
 #define TORSIO_SIM_MAX_POINTS 16
 #define TORSIO_SIM_MAX_LINES  4
+#define TORSIO_SIM_MAX_STAT   8 /* stationary interference lines (scenario sensors.lines) */
 
 typedef enum torsio_basis { TORSIO_BASIS_TIME = 0, TORSIO_BASIS_DISTANCE = 1 } torsio_basis;
 
@@ -176,9 +177,12 @@ typedef struct torsio_scenario {
     double line_A[TORSIO_SIM_MAX_LINES]; /* their amplitudes in i1q and i1d [A] */
     double offset_A[3]; /* phase current sensor offsets a, b, c [A] (an f1 line in i1d, i1q) */
     double gain_err[3]; /* phase current sensor gain errors a, b, c [-] (unequal: a 2 f1 line) */
-    double enc_ppr;     /* encoder pulses per revolution (x4 counted) */
-    double enc_window;  /* pulse-counting window [s] */
-    double enc_noise;   /* added speed noise rms [rad/s] */
+    int n_stat;         /* stationary interference lines (fixed frequency in i1q and i1d) */
+    double stat_hz[TORSIO_SIM_MAX_STAT]; /* their frequencies (0, fs/2) [Hz] */
+    double stat_A[TORSIO_SIM_MAX_STAT];  /* their amplitudes in i1q and in i1d [A] */
+    double enc_ppr;                      /* encoder pulses per revolution (x4 counted) */
+    double enc_window;                   /* pulse-counting window [s] */
+    double enc_noise;                    /* added speed noise rms [rad/s] */
     /* labels (docs/model.md §7) */
     double torsion_threshold; /* A_th [N m] */
     double torsion_band;      /* band-pass half width around the predicted mode [Hz] */
@@ -256,17 +260,19 @@ typedef struct torsio_sim_truth {
 } torsio_sim_truth;
 
 /* What the sensor model added to the measured currents (for benchmarks and oracles). */
-#define TORSIO_SIM_MAX_IFLINES (TORSIO_SIM_MAX_LINES + 2)
+#define TORSIO_SIM_MAX_IFLINES (TORSIO_SIM_MAX_LINES + 2 + TORSIO_SIM_MAX_STAT)
 typedef enum torsio_ifline_kind {
-    TORSIO_IFLINE_INVERTER = 0, /* k 6 f1, amplitude line_A[k-1] in i1q and in i1d */
-    TORSIO_IFLINE_OFFSET = 1,   /* f1, from the phase sensor offsets; constant amplitude */
-    TORSIO_IFLINE_GAIN = 2      /* 2 f1, from unequal sensor gains; amplitude rel |i1| */
+    TORSIO_IFLINE_INVERTER = 0,  /* k 6 f1, amplitude line_A[k-1] in i1q and in i1d */
+    TORSIO_IFLINE_OFFSET = 1,    /* f1, from the phase sensor offsets; constant amplitude */
+    TORSIO_IFLINE_GAIN = 2,      /* 2 f1, from unequal sensor gains; amplitude rel |i1| */
+    TORSIO_IFLINE_STATIONARY = 3 /* fixed frequency hz (harmonic 0), amplitude stat_A */
 } torsio_ifline_kind;
 typedef struct torsio_sim_ifline {
     int kind;     /* enum torsio_ifline_kind */
-    int harmonic; /* multiple of f1 */
+    int harmonic; /* multiple of f1; 0 for a stationary line */
     double amp;   /* amplitude in i1q and in i1d [A] (for GAIN: at the run's mean |i1|) */
     double rel;   /* GAIN: amplitude per A of |i1| [-]; else 0 */
+    double hz;    /* STATIONARY: its frequency [Hz]; else 0 */
 } torsio_sim_ifline;
 typedef struct torsio_sim_sensors {
     double noise_rms; /* white noise added to i1q and to i1d, rms [A] */
