@@ -52,10 +52,14 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
         if (bad) {
             det->in.nonfinite += (uint64_t)nonfin;
             det->in.out_of_range += (uint64_t)!nonfin;
-            if (!det->in_gap)
+            /* a single bad frame between good ones is held like a repaired spike; the second
+             * bad frame in a row makes a gap */
+            if (++det->in_gap == 2) {
                 det->in.gaps++;
-            det->in_gap = 1;
-            *bad_last = 1;
+                *bad_last = 1;
+            } else if (det->in_gap > 2) {
+                *bad_last = 1;
+            }
             xq = det->cq1;
             xd = det->cd1;
         } else {

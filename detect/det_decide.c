@@ -5,7 +5,7 @@
  * threshold h = ln(ARL0), ARL0 = (blocks per hour / false-alarm target) x bins (Lorden's bound,
  * Bonferroni over the bank). Raised when the candidate (the strongest unexplained peak in the
  * band, det_track.c) has its CUSUM over h and its amplitude over the limit for min_duration;
- * held while its amplitude stays over HYST x the limit; cleared after min_duration below it.
+ * held while its amplitude averaged over min_duration stays over HYST x the limit.
  * Blocks with a gap or a broadband transient hold every decision as it is.
  * Warning: the tracked damping ratio below zeta_warn on a detected resonance.
  * Slip: a dip of the 10 ms means of i1q (or of i1q - i1q*) against the linear extrapolation of
@@ -13,9 +13,11 @@
  * step and not a ramp; a rise of i1d; or the wheelset mode turning self-excited. */
 #include "det_internal.h"
 
-#define HYST                                                                                       \
-    0.7 /* a raised torsion flag holds down to this fraction of the limit: lower holds
-                    through amplitude fluctuations, higher clears sooner after the fall */
+/* A raised torsion flag holds while the amplitude averaged over min_duration stays above HYST x
+ * the limit: lower holds through amplitude fluctuations, higher clears sooner after the fall.
+ * CLEAR_BLOCKS blocks below it clear the flag (one may be a fluke of the noise). */
+#define HYST         0.7
+#define CLEAR_BLOCKS 3
 
 void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
 {
@@ -52,8 +54,15 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     const double amp = bk->amp, fpk = bp >= 0 ? bk->fpk : det->f_mode;
     double stat = bp >= 0 ? det->S[bp] / det->h_cusum : 0.0;
     det->track.torsion_stat = stat;
-    double a_md = 1.0 / det->md_blocks;
-    det->amp_s += a_md * (amp - det->amp_s);
+    /* the candidate's amplitude averaged over min_duration (a boxcar of md_blocks, at most
+     * AMP_RING): it falls to the new level md_blocks after a change, whatever the size */
+    {
+        int nb = det->md_blocks < AMP_RING ? det->md_blocks : AMP_RING;
+        det->amp_sum += amp - det->amp_ring[det->amp_i];
+        det->amp_ring[det->amp_i] = amp;
+        det->amp_i = (det->amp_i + 1) % nb;
+        det->amp_s = fmax(det->amp_sum / nb, 0.0);
+    }
     det->f_s = bp >= 0 ? fpk : det->f_s;
     double lim = det_amp_limit(det, fpk);
     int detected = bp >= 0 && stat >= 1.0;
@@ -87,7 +96,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
         }
         int keep = bp >= 0 && (lim <= 0 || det->amp_s >= HYST * lim);
         ft->off = keep ? 0 : ft->off + 1;
-        if (ft->off >= det->md_blocks)
+        if (ft->off >= CLEAR_BLOCKS)
             det_clear(det, o, TORSIO_EV_TORSION);
     }
     /* early warning: a detected resonance whose damping falls towards zero */

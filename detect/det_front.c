@@ -153,6 +153,8 @@ static void do_fft(torsio_detector *det)
  * average over blocks, the average subtracted; the frequency follows the rotation of the block
  * estimates against each other (a frequency error df turns them by 2 pi df per second), within
  * 1 Hz of where the line was found. The reference phase advances by one hop per block. */
+#define LINE_TRACK_S 2.0 /* a canceller follows its line's frequency this long [s] */
+
 static void cancel_lines(torsio_detector *det, double *v, int N)
 {
     for (int i = 0; i < MAX_LINE; i++) {
@@ -166,13 +168,18 @@ static void cancel_lines(torsio_detector *det, double *v, int N)
             acc += v[n] * conj(r);
             r *= rot;
         }
-        double complex cb = 2.0 * acc / N;
-        if (l->age > 0 && cabs(cb) > 0.0 && cabs(l->c_last) > 0.0) {
-            double df = carg(cb * conj(l->c_last)) / (2.0 * M_PI) * det->fd / det->H;
-            l->f = clampd(l->f + 0.1 * df, l->f0 - 1.0, l->f0 + 1.0);
+        double complex cb = 2.0 * acc / N, c_old = l->c;
+        l->c = l->age == 0 ? cb : l->c + det->a_line * (cb - l->c);
+        /* frequency from the rotation of the averaged amplitude (a tone elsewhere in the block
+         * turns the block's own estimate quickly, the average hardly) */
+        /* ... while the canceller settles (LINE_TRACK_S): the line is stationary, and a tone
+         * that appears beside it later must not pull the reference */
+        if (l->age > 0 && l->age * det->H < LINE_TRACK_S * det->fd && cabs(l->c) > 0.0 &&
+            cabs(c_old) > 0.0) {
+            double df = carg(l->c * conj(c_old)) / (2.0 * M_PI) * det->fd / det->H;
+            l->f = clampd(l->f + 0.25 * df, l->f0 - 1.0, l->f0 + 1.0);
         }
         l->c_last = cb;
-        l->c = l->age == 0 ? cb : l->c + det->a_line * (cb - l->c);
         l->age++;
         r = r0;
         for (int n = 0; n < N; n++) {

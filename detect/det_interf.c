@@ -144,6 +144,41 @@ static void moving_line(torsio_detector *det, double med)
     }
 }
 
+/* Confirm the canceller at f [Hz], or start one. */
+static void keep_line(torsio_detector *det, double f)
+{
+    line_canc *free_l = NULL, *hit = NULL;
+    for (int i = 0; i < MAX_LINE; i++) {
+        line_canc *l = &det->line[i];
+        if (!l->on) {
+            if (!free_l)
+                free_l = l;
+        } else if (fabs(l->f - f) < FAM_TOL_HZ) {
+            hit = l;
+        }
+    }
+    if (hit)
+        hit->seen = det->nfft;
+    else if (free_l)
+        line_on(det, free_l, f, 0);
+}
+
+/* Interpolated frequency of the narrow line within FAM_TOL_HZ of f [Hz], 0 if none. */
+static double member_freq(const torsio_detector *det, double f, double med)
+{
+    double bw = det->fd / det->NF, best = 0.0, fb = 0.0;
+    int k0 = (int)floor((f - FAM_TOL_HZ) / bw), k1 = (int)ceil((f + FAM_TOL_HZ) / bw);
+    for (int k = k0 < 1 ? 1 : k0; k <= k1 && k < det->NF / 2; k++) {
+        double p = bin_power(det, k);
+        if (p > PEAK_K * med && p > best && p >= bin_power(det, k - 1) &&
+            p >= bin_power(det, k + 1)) {
+            best = p;
+            fb = peak_freq(det, k);
+        }
+    }
+    return fabs(fb - f) <= FAM_TOL_HZ ? fb : 0.0;
+}
+
 static void family_lines(torsio_detector *det, double med)
 {
     double bw = det->fd / det->NF;
@@ -173,22 +208,13 @@ static void family_lines(torsio_detector *det, double med)
             cand[nc++] = (float)f;
         if (!still)
             continue;
-        /* explained: confirm its canceller, or start one */
-        line_canc *free_l = NULL, *hit = NULL;
-        for (int i = 0; i < MAX_LINE; i++) {
-            line_canc *l = &det->line[i];
-            if (!l->on) {
-                if (!free_l)
-                    free_l = l;
-            } else if (fabs(l->f - f) < FAM_TOL_HZ) {
-                hit = l;
-            }
-        }
-        if (hit) {
-            hit->seen = det->nfft;
-        } else if (free_l) {
-            line_on(det, free_l, f, 0);
-        }
+        /* explained: confirm its canceller, or start one; and one on the member, when that lies
+         * close enough to leak into the bank (an f1 line below the band, a 12 f1 above) */
+        keep_line(det, f);
+        double fm = line_near(det, 0.5 * f, FAM_TOL_HZ, med) ? member_freq(det, 0.5 * f, med)
+                                                             : member_freq(det, 2.0 * f, med);
+        if (fm > 0.0 && fm > det->band_lo - 3.0 * det->res && fm < det->band_hi + 3.0 * det->res)
+            keep_line(det, fm);
     }
     memcpy(det->cand_f, cand, sizeof cand);
     for (int i = 0; i < MAX_LINE; i++) {

@@ -62,6 +62,7 @@
 #define N_DAMP      9
 #define N_SIG       48  /* decay rates tabulated for the lag-correlation inverse */
 #define COND_CHUNK  256 /* frames conditioned at a time (stack buffer) */
+#define AMP_RING    64  /* longest amplitude average [blocks] (min_duration up to ~2.8 s) */
 typedef float v4sf __attribute__((vector_size(16)));  /* 4 float lanes */
 typedef double v2df __attribute__((vector_size(16))); /* 2 double lanes */
 #define NB_ALL (MAX_BINS + N_GUARD + N_PROBE)
@@ -156,7 +157,7 @@ struct torsio_detector {
     torsio_detect_input_stats in;
     float cq1, cq2, cd1, cd2; /* last two accepted samples of each channel (spike repair) */
     int ncond;                /* samples seen by the spike repair (0, 1, 2+) */
-    int in_gap;               /* the previous frame was a gap */
+    int in_gap;               /* bad frames in a row up to this one */
     int64_t last_bad;         /* input index of the last gap frame (-1: none) */
     double spike_thr;         /* spike threshold [A] */
     double thr_next;          /* the next threshold, from the newest noise floor [A] */
@@ -208,8 +209,11 @@ struct torsio_detector {
     torsio_detect_track track;
     double contact_d;
     int transient;
-    double amp_s; /* amplitude at the candidate averaged over min_duration [A] */
-    double f_s;   /* its frequency, same average [Hz] */
+    double amp_s;              /* amplitude at the candidate averaged over min_duration [A] */
+    double amp_ring[AMP_RING]; /* the last md_blocks candidate amplitudes [A] */
+    double amp_sum;            /* their sum [A] */
+    int amp_i;
+    double f_s; /* its frequency, same average [Hz] */
     flagstate fl[3];
 };
 

@@ -4,6 +4,10 @@ set(DET_LIBS torsio_detect m)
 torsio_test(detector_contract SOURCES contract.c LIBS ${DET_LIBS} TIMEOUT 60)
 torsio_test(detector_chunking SOURCES chunking.c LIBS ${DET_LIBS} TIMEOUT 120)
 torsio_test(detector_noalloc SOURCES noalloc.c LIBS ${DET_LIBS} TIMEOUT 60)
+# The required behaviours of issue 7 (onset anywhere, sustained, band edges, lines, noise steps,
+# outliers, gaps, implausible samples, threads).
+find_package(Threads REQUIRED)
+torsio_test(detector_behaviour SOURCES behaviour.c LIBS ${DET_LIBS} Threads::Threads TIMEOUT 300)
 target_link_options(detector_noalloc PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc
                     -Wl,--wrap=realloc -Wl,--wrap=free -Wl,--wrap=aligned_alloc)
 

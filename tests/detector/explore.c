@@ -34,6 +34,11 @@ int main(int argc, char **argv)
     case 11: synth_osc(x, n, fs, 52.9, 0.3, 0, 0, 60, 0, 0); break;
     case 12: synth_resonance(x, n, fs, 53, 0.05, 0.1, &r); break;
     case 8: synth_ramp(x, n, fs, 5, 0.07, -5); break;
+    case 14:
+        synth_osc(x, n, fs, 30.0, 2.0, 0.0, 0.0, T, 0.0, 0.1);
+        synth_osc(x, n, fs, 60.0, 1.0, 0.0, 0.0, T, 0.0, 0.7);
+        synth_osc(x, n, fs, 52.9, 1.1, 0.0, 5.0, 2.0, 0.0, 0.0);
+        break;
     case 13:
         synth_sweep(x, n, fs, 1.0, 35, 85, 4, 50.0 / 3.0);
         synth_sweep(x, n, fs, 0.5, 70, 170, 4, 50.0 / 3.0);

@@ -29,6 +29,7 @@ def test_readme_example_runs(tmp_path):
     assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     got, want = p.stdout.splitlines(), shown.splitlines()
     assert got[:3] == want[:3], "the README's Python example prints something else: update it"
-    event = re.compile(r"^(slip|torsion|warning) +[\d.]+ \.\. +[\d.]+ s +[\d.]+ Hz +[\d.]+ kN m$")
+    event = re.compile(r"^(slip +[\d.]+ \.\. +[\d.]+ s|"
+                       r"(torsion|warning) +[\d.]+ \.\. +[\d.]+ s +[\d.]+ Hz +[\d.]+ kN m)$")
     assert len(got) > 3 and all(event.match(line) for line in got[3:]), got
     assert all(event.match(line) for line in want[3:]), want

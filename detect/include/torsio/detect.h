@@ -186,9 +186,10 @@ size_t torsio_detect_state_bytes(const torsio_detector *det);
 /* What the input conditioning saw since create or reset. */
 typedef struct torsio_detect_input_stats {
     uint64_t frames;       /* frames consumed */
-    uint64_t nonfinite;    /* frames with a NaN or infinite sample (a gap) */
-    uint64_t out_of_range; /* frames with a sample beyond range_A (a gap) */
-    uint64_t gaps;         /* runs of consecutive gap frames */
+    uint64_t nonfinite;    /* frames with a NaN or infinite sample */
+    uint64_t out_of_range; /* frames with a sample beyond range_A */
+    uint64_t gaps;         /* runs of two or more such frames (a single one between plausible
+                              frames is held like a repaired spike) */
     uint64_t spikes;       /* single-sample outliers replaced by the median of three */
 } torsio_detect_input_stats;
 

@@ -1,0 +1,400 @@
+/* The required behaviours of the second-generation detector (issue 7), each on synthesised i1q
+ * (860 A DC, 0.5 A rms white noise, 12-bit ADC over +-2048 A, 5 kHz; the default drive, whose
+ * 5 kN m limit is 0.19 A of i1q at 52.9 Hz):
+ *  1. an oscillation is flagged whenever it starts, one present from the first sample within 1 s;
+ *  2. the flag stays up while a sustained oscillation stays over the limit (one raise, no gap)
+ *     and clears within 0.5 s after it stops;
+ *  3. every frequency of the band, edges included, with the same latency and within 0.5 Hz;
+ *  4. a line at one frequency hides no oscillation at another (configured lines; an f1 line
+ *     with its 2 f1 member in the band);
+ *  5. steps in broadband noise (x2, x4, x8) raise nothing;
+ *  6. a single outlier sample, up to full scale or far beyond, changes no decision;
+ *  7. non-finite samples are a gap: counted, decisions held over it, events before and after;
+ *  8. implausible samples (a float stream misaligned by one byte) are counted, never fed;
+ *  9. detectors created, run and destroyed in several threads give the same events as one. */
+#include <pthread.h>
+
+#include "check.h"
+#include "synth.h"
+
+#define FS  5000.0
+#define CAP 256
+
+static torsio_event ev[CAP], ev2[CAP];
+
+static int64_t S(double t) { return (int64_t)(t * FS); }
+
+static torsio_detector *make_cfg(const torsio_detect_config *c)
+{
+    int err = 0;
+    torsio_detector *d = torsio_detect_create(c, &err);
+    if (!d) {
+        fprintf(stderr, "create: %s\n", torsio_detect_strerror(err));
+        exit(1);
+    }
+    return d;
+}
+
+static torsio_detector *make(void)
+{
+    torsio_detect_config c;
+    torsio_detect_config_default(&c);
+    return make_cfg(&c);
+}
+
+static size_t run(torsio_detector *d, const double *x, float *q, size_t n, torsio_event *e)
+{
+    synth_quantise(x, q, n);
+    torsio_detect_reset(d);
+    return run_det(d, q, n, 1, -3000, 7, e, CAP);
+}
+
+static const torsio_event *first(const torsio_event *e, size_t ne, int kind, int phase, double lo,
+                                 double hi)
+{
+    for (size_t i = 0; i < ne; i++)
+        if (e[i].kind == kind && e[i].phase == phase && e[i].start >= S(lo) && e[i].start < S(hi))
+            return &e[i];
+    return NULL;
+}
+
+static const torsio_event *cleared(const torsio_event *e, size_t ne, uint64_t id)
+{
+    for (size_t i = 0; i < ne; i++)
+        if (e[i].phase == TORSIO_EV_CLEARED && e[i].id == id)
+            return &e[i];
+    return NULL;
+}
+
+static int raised(const torsio_event *e, size_t ne)
+{
+    int c = 0;
+    for (size_t i = 0; i < ne; i++)
+        c += e[i].phase == TORSIO_EV_RAISED;
+    return c;
+}
+
+/* The same decisions: kinds, phases and times exactly, values within 1 %. */
+static int same_decisions(const torsio_event *a, size_t na, const torsio_event *b, size_t nb)
+{
+    if (na != nb)
+        return 0;
+    for (size_t i = 0; i < na; i++) {
+        const torsio_event *x = &a[i], *y = &b[i];
+        if (x->id != y->id || x->kind != y->kind || x->phase != y->phase || x->start != y->start ||
+            x->end != y->end)
+            return 0;
+        if (!(same_value(x->freq_hz, y->freq_hz) ||
+              fabs(x->freq_hz - y->freq_hz) < 0.01 * x->freq_hz) ||
+            !(same_value(x->amp_A, y->amp_A) || fabs(x->amp_A - y->amp_A) < 0.01 * x->amp_A))
+            return 0;
+    }
+    return 1;
+}
+
+static int same_runs(const torsio_event *a, size_t na, const torsio_event *b, size_t nb)
+{
+    if (na != nb)
+        return 0;
+    for (size_t i = 0; i < na; i++)
+        if (!events_equal(&a[i], &b[i]))
+            return 0;
+    return 1;
+}
+
+/* ---- 9: threads ---- */
+typedef struct job {
+    const float *q;
+    size_t n;
+    torsio_event ev[64];
+    size_t ne;
+} job;
+
+static void *thread_run(void *arg)
+{
+    job *j = arg;
+    for (int rep = 0; rep < 3; rep++) { /* create, run, destroy, again */
+        torsio_detect_config c;
+        torsio_detect_config_default(&c);
+        torsio_detector *d = torsio_detect_create(&c, NULL);
+        if (!d) {
+            j->ne = (size_t)-1;
+            return NULL;
+        }
+        j->ne = run_det(d, j->q, j->n, 1, 4096, 0, j->ev, 64);
+        torsio_detect_destroy(d);
+    }
+    return NULL;
+}
+
+int main(void)
+{
+    size_t nmax = (size_t)(70 * FS);
+    double *x = malloc(sizeof(double) * nmax);
+    float *q = malloc(sizeof(float) * nmax);
+    torsio_detector *d = make();
+    double lo, hi, fm;
+    torsio_detect_band(d, &lo, &hi, &fm);
+    printf("band %.2f-%.2f Hz, mode %.2f Hz, warm-up %.3f s\n", lo, hi, fm,
+           (double)torsio_detect_warmup(d) / FS);
+    rng r = {77};
+
+    /* 1. onset anywhere, including the first sample */
+    printf("1. onset at any time (5 s recordings, 0.5 A = 13 kN m at 55 Hz unless stated)\n");
+    static const double on[][2] = {{0.0, 0.5}, {0.0, 3.0}, {0.3, 0.5},
+                                   {1.0, 0.5}, {2.5, 0.5}, {4.0, 0.5}};
+    for (size_t k = 0; k < sizeof on / sizeof on[0]; k++) {
+        size_t n = (size_t)(5 * FS);
+        synth_base(x, n, 860, 0.5, &r);
+        synth_osc(x, n, FS, 55.0, on[k][1], 0.0, on[k][0], 5.0, 0.0, 1.0);
+        size_t ne = run(d, x, q, n, ev);
+        const torsio_event *e = first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 0, 5);
+        double lat = e ? (double)e->start / FS - on[k][0] : NAN;
+        printf("   onset %.1f s, %.1f A: raised %s, latency %.0f ms\n", on[k][0], on[k][1],
+               e ? "yes" : "no", lat * 1e3);
+        CHECK(e != NULL, "onset %.1f s flagged", on[k][0]);
+        CHECK(lat <= (on[k][0] == 0.0 ? 1.0 : 0.5), "onset %.1f s: latency %.3f s", on[k][0], lat);
+    }
+
+    /* 2. sustained oscillations: one raise, no gap, cleared within 0.5 s after the end */
+    printf("2. sustained 30 s oscillation at 53 Hz\n");
+    static const double su[] = {0.3, 0.5, 20.0};
+    for (size_t k = 0; k < sizeof su / sizeof su[0]; k++) {
+        size_t n = (size_t)(36 * FS);
+        synth_base(x, n, 860, 0.5, &r);
+        synth_osc(x, n, FS, 53.0, su[k], 0.0, 3.0, 30.0, 0.0, 0.0);
+        size_t ne = run(d, x, q, n, ev);
+        int nr = raised(ev, ne);
+        const torsio_event *e = first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 0, 36);
+        const torsio_event *c = e ? cleared(ev, ne, e->id) : NULL;
+        double t_end = c ? (double)c->end / FS : NAN;
+        int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(36));
+        printf("   %.1f A: %d torsion raise(s) (%d flags), raised %.3f s, cleared %.3f s "
+               "(stops at 33 s), f %.2f Hz\n",
+               su[k], nt, nr, e ? (double)e->start / FS : NAN, t_end, c ? c->freq_hz : NAN);
+        CHECK(nt == 1, "%.1f A: %d torsion raises (a gap)", su[k], nt);
+        CHECK(c && t_end > 33.0 && t_end <= 33.5, "%.1f A: cleared at %.3f s", su[k], t_end);
+        CHECK(c && fabs(c->freq_hz - 53.0) <= 0.5, "%.1f A: frequency %.2f", su[k],
+              c ? c->freq_hz : NAN);
+    }
+
+    /* 3. the whole band, edges included */
+    printf("3. band coverage (1 s bursts of 0.5 A)\n");
+    double lat_mid = NAN;
+    {
+        double fr[7] = {
+            lo,       lo + 0.3, 0.5 * (lo + hi) - 4.0, 0.5 * (lo + hi), 0.5 * (lo + hi) + 4.0,
+            hi - 0.3, hi};
+        double lat[7];
+        for (int k = 0; k < 7; k++) {
+            double ls = 0.0;
+            int hits = 0;
+            for (int rep = 0; rep < 4; rep++) {
+                size_t n = (size_t)(4 * FS);
+                synth_base(x, n, 860, 0.5, &r);
+                synth_osc(x, n, FS, fr[k], 0.5, 0.0, 2.0, 1.0, 0.0, rng_unif(&r) * 6.28);
+                size_t ne = run(d, x, q, n, ev);
+                const torsio_event *e = first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 2, 3);
+                const torsio_event *c = e ? cleared(ev, ne, e->id) : NULL;
+                if (e) {
+                    hits++;
+                    ls += (double)e->start / FS - 2.0;
+                }
+                CHECK(c && fabs(c->freq_hz - fr[k]) <= 0.5, "%.2f Hz estimated %.2f", fr[k],
+                      c ? c->freq_hz : NAN);
+            }
+            lat[k] = hits ? ls / hits : NAN;
+            printf("   %6.2f Hz: %d/4 flagged, mean latency %.0f ms\n", fr[k], hits, lat[k] * 1e3);
+            CHECK(hits == 4, "%.2f Hz: %d/4", fr[k], hits);
+        }
+        lat_mid = lat[3];
+        for (int k = 0; k < 7; k++)
+            CHECK(lat[k] <= lat_mid + 0.1, "%.2f Hz: latency %.3f s, mid-band %.3f s", fr[k],
+                  lat[k], lat_mid);
+    }
+
+    /* 4. lines at other frequencies hide nothing */
+    printf("4. lines and an oscillation at 52.9 Hz (0.6 A = 16 kN m, from 5 s for 2 s)\n");
+    {
+        static const double lf[] = {57.0, 60.0};
+        for (int k = 0; k < 2; k++) {
+            torsio_detect_config c;
+            torsio_detect_config_default(&c);
+            c.n_lines = 1;
+            c.lines_hz[0] = lf[k];
+            torsio_detector *dl = make_cfg(&c);
+            size_t n = (size_t)(9 * FS);
+            synth_base(x, n, 860, 0.5, &r);
+            synth_osc(x, n, FS, lf[k], 1.0, 0.0, 0.0, 9.0, 0.0, 0.3);
+            size_t ne0 = run(dl, x, q, n, ev);
+            synth_osc(x, n, FS, 52.9, 0.6, 0.0, 5.0, 2.0, 0.0, 0.0);
+            size_t ne = run(dl, x, q, n, ev2);
+            const torsio_event *e = first(ev2, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 5, 7);
+            const torsio_event *cl = e ? cleared(ev2, ne, e->id) : NULL;
+            printf("   configured 1 A line at %.0f Hz: alone %d flags; with the oscillation "
+                   "raised %.3f s at %.2f Hz\n",
+                   lf[k], raised(ev, ne0), e ? (double)e->start / FS : NAN, cl ? cl->freq_hz : NAN);
+            CHECK(raised(ev, ne0) == 0, "configured line %.0f Hz alone raised", lf[k]);
+            CHECK(e && e->start <= S(5.5), "oscillation beside the %.0f Hz line", lf[k]);
+            CHECK(cl && fabs(cl->freq_hz - 52.9) <= 0.5, "frequency %.2f", cl ? cl->freq_hz : NAN);
+            torsio_detect_destroy(dl);
+        }
+        /* a 2 A f1 line at 30 Hz with its 1 A 2 f1 member at 60 Hz in the band (a sensor offset
+         * and a gain mismatch at constant speed), and a 26 kN m oscillation at 52.9 Hz */
+        size_t n = (size_t)(10 * FS);
+        synth_base(x, n, 860, 0.5, &r);
+        synth_osc(x, n, FS, 30.0, 2.0, 0.0, 0.0, 10.0, 0.0, 0.1);
+        synth_osc(x, n, FS, 60.0, 1.0, 0.0, 0.0, 10.0, 0.0, 0.7);
+        size_t ne0 = run(d, x, q, n, ev);
+        synth_osc(x, n, FS, 52.9, 1.1, 0.0, 5.0, 2.0, 0.0, 0.0);
+        size_t ne = run(d, x, q, n, ev2);
+        const torsio_event *e = first(ev2, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 5, 7);
+        const torsio_event *cl = e ? cleared(ev2, ne, e->id) : NULL;
+        printf("   f1 30 Hz 2 A + 2 f1 60 Hz 1 A: alone %d flags; with the oscillation raised "
+               "%.3f s at %.2f Hz\n",
+               raised(ev, ne0), e ? (double)e->start / FS : NAN, cl ? cl->freq_hz : NAN);
+        CHECK(raised(ev, ne0) == 0, "f1/2 f1 family alone raised %d", raised(ev, ne0));
+        CHECK(e && e->start <= S(5.5), "oscillation beside the family");
+        CHECK(cl && fabs(cl->freq_hz - 52.9) <= 0.5, "frequency %.2f", cl ? cl->freq_hz : NAN);
+    }
+
+    /* 5. steps in broadband noise */
+    printf("5. noise steps at 4 s (0.5 A rms -> k x 0.5 A), 20 s, 5 seeds each\n");
+    static const double ks[] = {2.0, 4.0, 8.0};
+    for (size_t k = 0; k < 3; k++) {
+        int fa = 0;
+        for (int s = 0; s < 5; s++) {
+            size_t n = (size_t)(20 * FS);
+            synth_base(x, n, 860, 0.5, &r);
+            for (size_t i = (size_t)(4 * FS); i < (size_t)(14 * FS); i++)
+                x[i] += 0.5 * sqrt(ks[k] * ks[k] - 1.0) * rng_gauss(&r);
+            size_t ne = run(d, x, q, n, ev);
+            fa += raised(ev, ne);
+        }
+        printf("   x%.0f (and back at 14 s): %d flags\n", ks[k], fa);
+        CHECK(fa == 0, "noise step x%.0f: %d flags", ks[k], fa);
+    }
+
+    /* 6. single outliers change no decision */
+    printf("6. one outlier sample at 6.0 s in a run with a 0.5 A oscillation from 3 to 9 s\n");
+    {
+        size_t n = (size_t)(12 * FS);
+        synth_base(x, n, 860, 0.5, &r);
+        synth_osc(x, n, FS, 57.0, 0.5, 0.0, 3.0, 6.0, 0.0, 0.0);
+        synth_quantise(x, q, n);
+        torsio_detect_reset(d);
+        size_t ne0 = run_det(d, q, n, 1, 4096, 0, ev, CAP);
+        static const float gl[] = {2047.0f, -2048.0f, 1e6f, -3.4e38f, 0.0f};
+        for (size_t k = 0; k < sizeof gl / sizeof gl[0]; k++) {
+            float keep = q[S(6.0)];
+            q[S(6.0)] = gl[k];
+            torsio_detect_reset(d);
+            size_t ne = run_det(d, q, n, 1, 4096, 0, ev2, CAP);
+            torsio_detect_input_stats st;
+            torsio_detect_get_input_stats(d, &st);
+            q[S(6.0)] = keep;
+            int same = same_decisions(ev, ne0, ev2, ne);
+            printf("   %g A: events %s (spikes repaired %llu, out of range %llu)\n", (double)gl[k],
+                   same ? "unchanged" : "CHANGED", (unsigned long long)st.spikes,
+                   (unsigned long long)st.out_of_range);
+            CHECK(same, "outlier %g changed the events", (double)gl[k]);
+            CHECK(st.spikes + st.out_of_range == 1, "outlier %g counted once", (double)gl[k]);
+        }
+    }
+
+    /* 7. a gap of non-finite samples (a single one is held like a spike: item 6) */
+    printf("7. 0.5 s of NaN at 6 s inside a 0.5 A oscillation from 3 to 12 s\n");
+    {
+        size_t n = (size_t)(15 * FS);
+        synth_base(x, n, 860, 0.5, &r);
+        synth_osc(x, n, FS, 57.0, 0.5, 0.0, 3.0, 9.0, 0.0, 0.0);
+        synth_quantise(x, q, n);
+        for (size_t i = (size_t)(6 * FS); i < (size_t)(6.5 * FS); i++)
+            q[i] = NAN;
+        torsio_detect_reset(d);
+        size_t ne = run_det(d, q, n, 1, 3000, 0, ev, CAP);
+        torsio_detect_input_stats st;
+        torsio_detect_get_input_stats(d, &st);
+        int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(15));
+        const torsio_event *e = first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 3, 4);
+        const torsio_event *c = e ? cleared(ev, ne, e->id) : NULL;
+        printf("   %d torsion raise(s), raised %.3f s, cleared %.3f s, gap held %d; %llu "
+               "non-finite frames in %llu gap(s), position %lld\n",
+               nt, e ? (double)e->start / FS : NAN, c ? (double)c->end / FS : NAN,
+               c ? (c->detail & TORSIO_EVD_GAP) != 0 : 0, (unsigned long long)st.nonfinite,
+               (unsigned long long)st.gaps, (long long)torsio_detect_position(d));
+        CHECK(nt == 1 && c && c->end > S(12.0) && (c->detail & TORSIO_EVD_GAP),
+              "flag held over the gap");
+        CHECK(st.nonfinite == (uint64_t)(0.5 * FS) && st.gaps == 1, "gap counted");
+        CHECK(torsio_detect_position(d) == (int64_t)n, "everything consumed");
+        /* the same gap in noise alone raises nothing */
+        synth_base(x, n, 860, 0.5, &r);
+        synth_quantise(x, q, n);
+        for (size_t i = (size_t)(6 * FS); i < (size_t)(6.5 * FS); i++)
+            q[i] = (i % 2) ? NAN : INFINITY;
+        torsio_detect_reset(d);
+        ne = run_det(d, q, n, 1, 3000, 0, ev, CAP);
+        CHECK(raised(ev, ne) == 0, "a gap in noise raised %d", raised(ev, ne));
+    }
+
+    /* 8. a float32 stream misaligned by one byte */
+    printf("8. float32 i1q read one byte off\n");
+    {
+        size_t n = (size_t)(10 * FS);
+        synth_base(x, n, 860, 0.5, &r);
+        synth_osc(x, n, FS, 55.0, 0.5, 0.0, 2.0, 6.0, 0.0, 0.0);
+        for (size_t i = 0; i < n; i++) /* a float recording (scaled, not integer counts) */
+            q[i] = (float)x[i];
+        float *m = malloc(sizeof(float) * n);
+        memcpy(m, (const unsigned char *)q + 1, sizeof(float) * (n - 1));
+        m[n - 1] = 0.0f;
+        torsio_detect_reset(d);
+        size_t ne = run_det(d, m, n, 1, 4096, 0, ev, CAP);
+        torsio_detect_input_stats st;
+        torsio_detect_get_input_stats(d, &st);
+        double amax = 0.0;
+        for (size_t i = 0; i < ne; i++)
+            if (isfinite(ev[i].amp_A) && ev[i].amp_A > amax)
+                amax = ev[i].amp_A;
+        printf("   %llu of %zu frames out of range, %llu non-finite; %zu events, largest "
+               "amplitude %.3g A\n",
+               (unsigned long long)st.out_of_range, n, (unsigned long long)st.nonfinite, ne, amax);
+        /* the top byte of each value is then a mantissa byte of the next: a random exponent, so
+         * that about half the values lie beyond any plausible current (the rest are tiny) */
+        CHECK(st.out_of_range + st.nonfinite > n / 4, "misaligned stream: %llu implausible",
+              (unsigned long long)(st.out_of_range + st.nonfinite));
+        CHECK(amax < 1e4, "no event of implausible amplitude: %g", amax);
+        free(m);
+    }
+
+    /* 9. threads */
+    printf("9. four threads, each creating, running and destroying detectors three times\n");
+    {
+        size_t n = (size_t)(8 * FS);
+        synth_base(x, n, 860, 0.5, &r);
+        synth_osc(x, n, FS, 58.0, 0.5, 0.0, 3.0, 2.0, 0.0, 0.0);
+        synth_quantise(x, q, n);
+        torsio_detect_reset(d);
+        size_t ne = run_det(d, q, n, 1, 4096, 0, ev, CAP);
+        job jobs[4];
+        pthread_t th[4];
+        for (int k = 0; k < 4; k++) {
+            jobs[k].q = q;
+            jobs[k].n = n;
+            jobs[k].ne = 0;
+            pthread_create(&th[k], NULL, thread_run, &jobs[k]);
+        }
+        int ok = 1;
+        for (int k = 0; k < 4; k++) {
+            pthread_join(th[k], NULL);
+            ok &= same_runs(ev, ne, jobs[k].ev, jobs[k].ne);
+        }
+        printf("   %zu events in one thread; threads %s\n", ne, ok ? "identical" : "DIFFER");
+        CHECK(ne >= 2 && ok, "threads give the events of one thread");
+    }
+
+    torsio_detect_destroy(d);
+    free(x);
+    free(q);
+    return check_report();
+}
