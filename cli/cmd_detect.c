@@ -100,6 +100,25 @@ static void usage(FILE *f)
 
 /* ---------------------------------------------------------------- events */
 
+#define GAP_WARN_MAX 10 /* gaps named one by one on stderr; the rest are only counted */
+
+/* Name a non-finite sample on stderr: once per gap (the first bad sample after a good one), for
+ * the first GAP_WARN_MAX gaps. */
+static void gap_warn(const char *file, int64_t at, int chan, const char *chan_name, double v,
+                     int *nwarn, int64_t *last_bad)
+{
+    if (at > *last_bad + 1) {
+        if (*nwarn < GAP_WARN_MAX)
+            torsio_err(CMD,
+                       "warning: %s: sample %lld of channel %d (\"%s\") is %s: a gap, the "
+                       "detector holds its decisions over it%s",
+                       file, (long long)at, chan, chan_name, isnan(v) ? "NaN" : "infinite",
+                       *nwarn + 1 == GAP_WARN_MAX ? " (further gaps only counted)" : "");
+        (*nwarn)++;
+    }
+    *last_bad = at;
+}
+
 static const char *kind_name(int k)
 {
     switch (k) {
@@ -655,8 +674,8 @@ int torsio_cmd_detect(int argc, char **argv)
 
     /* The detector. */
     double band_lo = 0.0, band_hi = 0.0, f_mode = 0.0;
+    torsio_detect_config cfg;
     {
-        torsio_detect_config cfg;
         torsio_detect_config_default(&cfg);
         cfg.sample_rate = rate;
         cfg.inputs = inputs;
@@ -720,7 +739,8 @@ int torsio_cmd_detect(int argc, char **argv)
     }
 
     torsio_event ev[EV_CAP];
-    int64_t pos = 0;
+    int64_t pos = 0, last_bad = -2;
+    int nwarn = 0;
     for (;;) {
         long n = torsio_rec_read(rec, buf, block, msg, sizeof msg);
         if (n < 0) {
@@ -734,36 +754,30 @@ int torsio_cmd_detect(int argc, char **argv)
             const float *row = buf + (size_t)i * (size_t)nch;
             if (nphase) {
                 double abc[3] = {0, 0, 0};
+                int bad = 0;
                 for (int k = 0; k < nphase; k++) {
-                    if (!isfinite(row[ci_p[k]])) {
-                        torsio_err(CMD,
-                                   "%s: sample %lld of channel %d (\"%s\") is %s: the detector "
-                                   "takes finite samples only (%s)",
-                                   name, (long long)(pos + i), ci_p[k],
-                                   torsio_rec_chan_name(rec, ci_p[k]),
-                                   isnan(row[ci_p[k]]) ? "NaN" : "infinite",
-                                   torsio_detect_strerror(TORSIO_DETECT_ERR_SAMPLE));
-                        goto done;
+                    if (!isfinite(row[ci_p[k]]) && !bad) {
+                        gap_warn(name, pos + i, ci_p[k], torsio_rec_chan_name(rec, ci_p[k]),
+                                 row[ci_p[k]], &nwarn, &last_bad);
+                        bad = 1;
                     }
                     abc[k] = row[ci_p[k]];
                 }
-                double iq;
-                torsio_phases_step(&ph, abc, NULL, &iq);
+                /* a gap in a phase current is a gap in i1q; the PLL coasts over it */
+                double iq = NAN;
+                if (!bad)
+                    torsio_phases_step(&ph, abc, NULL, &iq);
                 fr[(size_t)i * (size_t)nin] = (float)iq;
             }
             for (int k = 0; k < nin; k++) {
                 if (col[k] == -2)
                     continue;
                 float v = row[col[k]];
-                if (!isfinite(v)) {
-                    torsio_err(CMD,
-                               "%s: sample %lld of channel %d (\"%s\") is %s: the detector takes "
-                               "finite samples only (%s)",
-                               name, (long long)(pos + i), col[k],
-                               torsio_rec_chan_name(rec, col[k]), isnan(v) ? "NaN" : "infinite",
-                               torsio_detect_strerror(TORSIO_DETECT_ERR_SAMPLE));
-                    goto done;
-                }
+                /* a NaN or inf is a gap the detector holds its decisions over: named here,
+                 * where the channel is known, and fed on */
+                if (!isfinite(v))
+                    gap_warn(name, pos + i, col[k], torsio_rec_chan_name(rec, col[k]), v, &nwarn,
+                             &last_bad);
                 fr[(size_t)i * (size_t)nin + (size_t)k] = v;
             }
         }
@@ -863,6 +877,30 @@ int torsio_cmd_detect(int argc, char **argv)
     if (fflush(stdout) != 0 || ferror(stdout)) {
         torsio_err(CMD, "writing the events failed: %s", strerror(errno));
         goto done;
+    }
+    {
+        /* what the detector's input conditioning held over: gaps and implausible samples */
+        torsio_detect_input_stats st;
+        torsio_detect_get_input_stats(det, &st);
+        if (st.nonfinite || st.out_of_range)
+            torsio_err(CMD,
+                       "warning: %s: %llu non-finite and %llu out-of-range samples (beyond "
+                       "+-%g A) in %llu gap%s; the detector held its decisions over them",
+                       name, (unsigned long long)st.nonfinite, (unsigned long long)st.out_of_range,
+                       cfg.range_A, (unsigned long long)st.gaps, st.gaps == 1 ? "" : "s");
+        if (st.out_of_range + st.nonfinite > (uint64_t)pos / 4) {
+            torsio_err(CMD,
+                       "%s: %llu of %lld samples are implausible (beyond +-%g A or not finite): a "
+                       "raw stream read with the wrong alignment or format, or a wrong --scale?",
+                       name, (unsigned long long)(st.out_of_range + st.nonfinite), (long long)pos,
+                       cfg.range_A);
+            goto done;
+        }
+        if (pos < torsio_detect_warmup(det))
+            torsio_err(CMD,
+                       "note: %s: the recording (%.3f s) is shorter than the detector's warm-up "
+                       "(%.3f s): nothing could be detected",
+                       name, (double)pos / rate, (double)torsio_detect_warmup(det) / rate);
     }
     uint64_t over = torsio_detect_overflow(det);
     if (over)

@@ -6,7 +6,10 @@
  * Bonferroni over the bank). Raised when the candidate (the strongest unexplained peak in the
  * band, det_track.c) has its CUSUM over h and its amplitude over the limit for min_duration;
  * held while its amplitude averaged over min_duration stays over HYST x the limit.
- * Blocks with a gap or a broadband transient hold every decision as it is.
+ * Blocks with a gap hold every decision as it is; so do blocks hit by a broadband transient
+ * (a commanded step or ramp corner), except within SLIP_CTX_S of slip evidence, where the
+ * protection's ramps come with the oscillation and their energy is counted into the noise by
+ * the probes.
  * Warning: the tracked damping ratio below zeta_warn on a detected resonance.
  * Slip: a dip of the 10 ms means of i1q (or of i1q - i1q*) against the linear extrapolation of
  * its past, of the size and speed the lagging speed feed-forward produces (MODEL.md §4), not a
@@ -16,7 +19,10 @@
 /* A raised torsion flag holds while the amplitude averaged over min_duration stays above HYST x
  * the limit: lower holds through amplitude fluctuations, higher clears sooner after the fall.
  * CLEAR_BLOCKS blocks below it clear the flag (one may be a fluke of the noise). */
-#define HYST         0.7
+#define HYST 0.7
+#define SLIP_CTX_S                                                                                 \
+    3.0 /* [s] after slip evidence: the protection's ramp down, hold and ramp up
+                            (MODEL.md 4), during which the wheels re-slip */
 #define CLEAR_BLOCKS 3
 
 void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
@@ -29,7 +35,12 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
                 det->fl[k].detail |= TORSIO_EVD_GAP;
         return;
     }
-    if (det->transient)
+    /* a transient (commanded torque change, step) holds the decisions, except in a slip: the
+     * protection's ramps then hit most blocks while the mode rings (MODEL.md 4) */
+    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
+                   (det->slip_last_evidence >= 0 &&
+                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
+    if (det->transient && !slip_ctx)
         return;
     const double pn = bk->pn;
     double lam = det->amp_lim > 0 ? det->amp_lim * det->amp_lim / pn : 16.0;

@@ -162,8 +162,6 @@ static const bad_case bad[] = {
     {"60000 channels", NULL, "chhuge.wav", 1, "chhuge.wav", 0},
     {"truncated WAV", NULL, "cut.wav", 1, "truncated", 0},
     {"truncated FLAC", NULL, "cut.flac --no-sidecar", 1, "cut.flac: read error", 0},
-    {"inf sample", NULL, "inf.wav", 1, "sample 777 of channel 1 (\"i1q\") is infinite", 0},
-    {"NaN sample in CSV", NULL, "nan.csv", 1, "sample 1234 of channel 0 (\"i1q\") is NaN", 0},
     {"ragged CSV row", NULL, "rag.csv", 1, "line 3 has 3 fields, the header has 2", 0},
     {"non-numeric CSV field", NULL, "nn.csv", 1, "'8x60' is not a number", 0},
     {"CSV without header", NULL, "nohdr.csv", 1, "header line", 0},
@@ -234,6 +232,26 @@ static void test_bad(void)
     }
 }
 
+/* Non-finite samples are gaps (issue 7): named on stderr, the run goes on and reports. */
+static void test_gaps(void)
+{
+    static const struct {
+        const char *args, *needle;
+    } g[] = {{"inf.wav", "sample 777 of channel 1 (\"i1q\") is infinite: a gap"},
+             {"nan.csv", "sample 1234 of channel 0 (\"i1q\") is NaN: a gap"}};
+    for (size_t i = 0; i < sizeof g / sizeof g[0]; i++) {
+        int code = cli_run(NULL, g[i].args);
+        CHECK(code == 0, "%s: exit %d (stderr: %s)", g[i].args, code, cli_errtxt);
+        CHECK(cli_contains(cli_errtxt, g[i].needle), "%s: stderr lacks '%s': %s", g[i].args,
+              g[i].needle, cli_errtxt);
+        CHECK(cli_contains(cli_errtxt, "held its decisions"), "%s: no summary: %s", g[i].args,
+              cli_errtxt);
+        CHECK(strncmp(cli_out, "phase,id,kind", 13) == 0, "%s: no events table: %.100s", g[i].args,
+              cli_out);
+        printf("ok   gap in %-26s exit %d\n", g[i].args, code);
+    }
+}
+
 static void test_good(void)
 {
     int code = cli_run(NULL, "--help");
@@ -295,6 +313,7 @@ int main(void)
     have_det = strstr(cli_errtxt, "not part of this build") == NULL; /* older builds */
     test_good();
     test_bad();
+    test_gaps();
     cli_rmdir();
     return check_report();
 }

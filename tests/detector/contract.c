@@ -221,11 +221,21 @@ int main(void)
     bad[2] = 1e6f; /* beyond the default range of 10 kA */
     bad[4] = 860.0f;
     CHECK(torsio_detect_process(d, bad, 6, NULL, 0, &cnt) == 0, "out of range is a gap");
+    float two[4] = {860, NAN, NAN, 860}; /* two in a row: a gap */
+    CHECK(torsio_detect_process(d, two, 4, NULL, 0, &cnt) == 0, "a two-frame gap");
+    {
+        torsio_detect_input_stats st;
+        torsio_detect_get_input_stats(d, &st);
+        CHECK(st.gaps == 1 && st.nonfinite == 5, "two NaN in a row: gaps %llu",
+              (unsigned long long)st.gaps);
+    }
     {
         torsio_detect_input_stats st;
         CHECK(torsio_detect_get_input_stats(NULL, &st) == TORSIO_DETECT_ERR_NULL, "stats NULL");
         CHECK(torsio_detect_get_input_stats(d, &st) == 0, "stats");
-        CHECK(st.frames == 22 && st.nonfinite == 3 && st.out_of_range == 1 && st.gaps == 4,
+        /* the first four bad frames stood alone between plausible ones (held like a spike, no
+         * gap); the last two made one */
+        CHECK(st.frames == 26 && st.nonfinite == 5 && st.out_of_range == 1 && st.gaps == 1,
               "stats: frames %llu nonfinite %llu out of range %llu gaps %llu",
               (unsigned long long)st.frames, (unsigned long long)st.nonfinite,
               (unsigned long long)st.out_of_range, (unsigned long long)st.gaps);
