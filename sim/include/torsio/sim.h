@@ -1,4 +1,4 @@
-/* torsio simulator: the nonlinear drive chain of ../shared/MODEL.md §1-§5 (hollow-shaft drive,
+/* torsio simulator: the nonlinear drive chain of docs/model.md §1-§5 (hollow-shaft drive,
  * wheel-rail adhesion per wheel with Level schedules, vehicle, induction motor in flux form with
  * field-oriented control, speed-based anti-slip protection, sensors) integrated with CVODE, plus
  * the offline ground truth and labels of §7 and the trace files of DESIGN.md (FLAC/WAV through
@@ -46,7 +46,7 @@ const char *torsio_sim_strerror(int err);
 /* ---- channels ---------------------------------------------------------------------------- */
 
 /* Every channel a run produces, in the order they are written. The first five are what a drive
- * controller measures (MODEL.md §5); the rest are ground truth (§7). */
+ * controller measures (docs/model.md §5); the rest are ground truth (§7). */
 typedef enum torsio_sim_channel {
     TORSIO_CH_I1Q,          /* measured i1q: noise, ADC, 6 f1 lines [A] */
     TORSIO_CH_I1D,          /* measured i1d [A] */
@@ -80,6 +80,8 @@ typedef enum torsio_sim_channel {
     TORSIO_CH_ANTISLIP,     /* anti-slip state (enum torsio_antislip_state) [-] */
     TORSIO_CH_TORSION_ENV,  /* envelope of the band-passed axle torque [N m] */
     TORSIO_CH_TORSION_FREQ, /* its instantaneous frequency [Hz] */
+    TORSIO_CH_I1Q_MODE_ENV, /* envelope of the noise-free controller-frame i1q in the same band:
+                               the i1q oscillation amplitude at the wheelset mode [A] */
     TORSIO_CH_COUNT
 } torsio_sim_channel;
 
@@ -142,34 +144,42 @@ typedef struct torsio_scenario {
     /* control overrides (< 0: the drive's value) */
     int ideal_orient; /* 1 ideal orientation, 0 observer, -1 drive */
     int speed_ff;     /* 1 on, 0 off, -1 drive */
-    double tau_speed; /* [s], < 0 drive */
+    double
+        tau_speed;  /* measured-speed lag of feed-forward, observer and protection [s], < 0 drive */
+    int decoupling; /* 1 measured currents, 0 current references, -1 drive (control.decoupling) */
+    double f_bw_i;  /* current-loop bandwidth [Hz], < 0 drive */
     /* excitation */
     double q_rms;  /* wheel-load variation rms [-]; < 0 drive */
     double q_fmax; /* its band edge [Hz]; < 0 drive */
-    double q_corr; /* correlation of left and right variation [0, 1] (MODEL.md: independent, 0) */
+    double
+        q_corr; /* correlation of left and right variation [0, 1] (docs/model.md: independent, 0) */
     double axle_twist0; /* extra initial axle twist [rad] (free-oscillation tests), default 0 */
     /* anti-slip protection; thresholds < 0 take the drive's values */
     int antislip;        /* 1 enabled, 0 off */
     double as_w_trigger; /* [m/s] */
     int as_use_accel;    /* 1: also trigger on measured wheel acceleration (as_a_trigger); 0: not
-                            (default: MODEL.md §4 lists the slip-velocity trigger only) */
+                            (default: docs/model.md §4 lists the slip-velocity trigger only) */
     double as_a_trigger; /* [m/s^2] */
     double as_delay;     /* [s] */
     double as_ramp_down; /* [N m/s] */
     double as_w_release; /* [m/s] */
     double as_hold;      /* [s] */
     double as_ramp_up;   /* [N m/s] */
-    /* sensors (MODEL.md §5) */
+    int as_speed_source; /* enum torsio_as_speed_source, -1 drive */
+    double as_a_ref;     /* slowest-axle reference rise limit [m/s^2], < 0 drive */
+    /* sensors (docs/model.md §5) */
     double fs;                           /* output/sample rate [100, 100000] [Hz] */
     double noise_A;                      /* current noise rms [A] */
     int adc_bits;                        /* ADC resolution [1, 24]; 0: no quantisation */
     double adc_range;                    /* ADC full scale +-range [A] */
     int n_lines;                         /* interference lines at k 6 f1, k = 1..n */
     double line_A[TORSIO_SIM_MAX_LINES]; /* their amplitudes in i1q and i1d [A] */
-    double enc_ppr;                      /* encoder pulses per revolution (x4 counted) */
-    double enc_window;                   /* pulse-counting window [s] */
-    double enc_noise;                    /* added speed noise rms [rad/s] */
-    /* labels (MODEL.md §7) */
+    double offset_A[3]; /* phase current sensor offsets a, b, c [A] (an f1 line in i1d, i1q) */
+    double gain_err[3]; /* phase current sensor gain errors a, b, c [-] (unequal: a 2 f1 line) */
+    double enc_ppr;     /* encoder pulses per revolution (x4 counted) */
+    double enc_window;  /* pulse-counting window [s] */
+    double enc_noise;   /* added speed noise rms [rad/s] */
+    /* labels (docs/model.md §7) */
     double torsion_threshold; /* A_th [N m] */
     double torsion_band;      /* band-pass half width around the predicted mode [Hz] */
     /* solver */
@@ -181,7 +191,7 @@ typedef struct torsio_scenario {
     unsigned char channel[TORSIO_CH_COUNT]; /* 1: write this channel (when mask set) */
 } torsio_scenario;
 
-/* The embedded seed scenario of MODEL.md §9: 20 s from 5 m/s at maximum torque, both wheels
+/* The embedded seed scenario of docs/model.md §9: 20 s from 5 m/s at maximum torque, both wheels
  * Level 1, dropping to 0.25 at t = 10 s; slow anti-slip protection; 5 kHz output. */
 void torsio_scenario_default(torsio_scenario *sc);
 
@@ -189,7 +199,13 @@ void torsio_scenario_default(torsio_scenario *sc);
  * (1 means no drop). Returns 0, or TORSIO_SIM_ERR_RANGE if L is not in [0, 1]. */
 int torsio_scenario_set_drop_level(torsio_scenario *sc, double L);
 
-/* The fast protection of MODEL.md §4: trigger 0.5 m/s, delay 20 ms. */
+/* The "classic" controller variant (scenario motor.preset "classic"): the control of torsio 0.1,
+ * whatever the drive says: current-model observer, back-EMF feed-forward from the speed measured
+ * with a 10 ms lag, decoupling from the current references, 150 Hz current loop, protection on the
+ * lagged rotor speed against the true vehicle speed. */
+void torsio_scenario_classic_control(torsio_scenario *sc);
+
+/* The fast protection of docs/model.md §4: trigger 0.5 m/s, delay 20 ms. */
 void torsio_scenario_fast_antislip(torsio_scenario *sc);
 
 /* Check every value; 0 or a code with the offending key and reason in msg (may be NULL). */
@@ -239,6 +255,27 @@ typedef struct torsio_sim_truth {
     double t_did_drop;         /* time of that extreme i1d change [s] */
 } torsio_sim_truth;
 
+/* What the sensor model added to the measured currents (for benchmarks and oracles). */
+#define TORSIO_SIM_MAX_IFLINES (TORSIO_SIM_MAX_LINES + 2)
+typedef enum torsio_ifline_kind {
+    TORSIO_IFLINE_INVERTER = 0, /* k 6 f1, amplitude line_A[k-1] in i1q and in i1d */
+    TORSIO_IFLINE_OFFSET = 1,   /* f1, from the phase sensor offsets; constant amplitude */
+    TORSIO_IFLINE_GAIN = 2      /* 2 f1, from unequal sensor gains; amplitude rel |i1| */
+} torsio_ifline_kind;
+typedef struct torsio_sim_ifline {
+    int kind;     /* enum torsio_ifline_kind */
+    int harmonic; /* multiple of f1 */
+    double amp;   /* amplitude in i1q and in i1d [A] (for GAIN: at the run's median |i1|) */
+    double rel;   /* GAIN: amplitude per A of |i1| [-]; else 0 */
+} torsio_sim_ifline;
+typedef struct torsio_sim_sensors {
+    double noise_rms; /* white noise added to i1q and to i1d, rms [A] */
+    double noise_asd; /* its one-sided amplitude spectral density [A/sqrt(Hz)] */
+    double quant_rms; /* ADC quantisation noise lsb / sqrt 12 [A] (0 without ADC) */
+    int n_lines;
+    torsio_sim_ifline line[TORSIO_SIM_MAX_IFLINES];
+} torsio_sim_sensors;
+
 typedef struct torsio_sim_energy { /* the integrals are NaN unless scenario.energy is set */
     double work_motor;             /* integral of M_M omega_R [J] */
     double dissipated;             /* in the chain's dampers [J] */
@@ -261,6 +298,7 @@ typedef struct torsio_sim_result {
     double antislip_min_torque; /* lowest command after the first detection [N m] */
     torsio_sim_truth truth;
     torsio_sim_energy energy;
+    torsio_sim_sensors sensors;
     torsio_sim_stats stats;
     torsio_scenario scenario; /* copies of what was run */
     torsio_drive drive;
