@@ -11,19 +11,52 @@
 
 static int bad_value(float x, double range) { return !(fabsf(x) <= range); } /* NaN: bad */
 
-/* Median-of-three repair of the middle sample b between a and c. */
-static float repair(float a, float b, float c, double thr, uint64_t *spikes)
+/* Median-of-three repair of the middle sample b between a and c (float arithmetic, the same as
+ * the fast path's, so that how the stream is cut cannot change a result). */
+static float repair(float a, float b, float c, float thr, uint64_t *spikes)
 {
-    double lo = a < c ? a : c, hi = a < c ? c : a;
-    if ((double)b - hi > thr) {
+    float lo = a < c ? a : c, hi = a < c ? c : a;
+    if (b - hi > thr) {
         (*spikes)++;
-        return (float)hi;
+        return hi;
     }
-    if (lo - (double)b > thr) {
+    if (lo - b > thr) {
         (*spikes)++;
-        return (float)lo;
+        return lo;
     }
     return b;
+}
+
+/* The common case, i1q alone and every frame of the piece plausible, in one tight loop. */
+static int condition_fast(torsio_detector *det, const float *x, size_t n, float *q)
+{
+    const float range = (float)det->cfg.range_A;
+    int bad = 0;
+    for (size_t j = 0; j < n; j++) /* NaN compares false: bad */
+        bad |= !(fabsf(x[j]) <= range);
+    if (bad || det->ncond == 0 || det->in_gap || det->pos + (int64_t)n > det->thr_at)
+        return 0;
+    const float thr = (float)det->spike_thr;
+    float a = det->cq2, b = det->cq1;
+    uint64_t spikes = 0;
+    for (size_t j = 0; j < n; j++) {
+        float c = x[j], lo = a < c ? a : c, hi = a < c ? c : a, m = b;
+        if (b - hi > thr) {
+            m = hi;
+            spikes++;
+        } else if (lo - b > thr) {
+            m = lo;
+            spikes++;
+        }
+        q[j] = m;
+        a = m;
+        b = c;
+    }
+    det->cq2 = a;
+    det->cq1 = b;
+    det->in.spikes += spikes;
+    det->in.frames += n;
+    return 1;
 }
 
 size_t det_condition(torsio_detector *det, const float *frames, size_t n, float *q, float *d,
@@ -33,13 +66,15 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
     const double range = det->cfg.range_A;
     size_t j = 0;
     *bad_last = 0;
+    if (nin == 1 && condition_fast(det, frames, n, q))
+        return n;
     for (; j < n; j++) {
         /* a new spike threshold takes effect at a fixed position, whatever the chunking */
         if (det->pos + (int64_t)j >= det->thr_at) {
             det->spike_thr = det->thr_next;
             det->thr_at = INT64_MAX;
         }
-        const double thr = det->spike_thr;
+        const float thr = (float)det->spike_thr;
         const float *fr = frames + j * (size_t)nin;
         int bad = 0, nonfin = 0;
         for (int c = 0; c < nin; c++) {
