@@ -20,7 +20,7 @@
 #define NLV  400 /* threshold levels for the up-crossing counts, log-spaced 1 mA .. 100 A */
 #define NROC 9   /* points of the detection / false-alarm curves */
 
-static const double roc_mult[NROC] = {0.25, 0.35, 0.5, 0.7, 1.0, 1.4, 2.0, 3.0, 5.0};
+static const double roc_mult[NROC] = {0.01, 0.02, 0.05, 0.1, 0.2, 0.35, 0.5, 1.0, 2.0};
 static const double roc_budget[NROC] = {0.001, 0.01, 0.03, 0.1, 0.3, 1, 3, 10, 100};
 
 void torsio_bench_accuracy_defaults(torsio_bench_accuracy_opts *o)
@@ -37,6 +37,7 @@ typedef struct lab {
     int trace, kind;
     int64_t start, end;
     double fs;
+    int is_short;   /* shorter than the rule's min_len_s: reported apart */
     double cn0;     /* C/N0 over the label's first 0.25 s [1/s] (torsion); NaN for slip */
     double oracle;  /* sequential bound with the label's varying C/N0 [s] */
     double oracle0; /* constant-C/N0 form (ln(T I) - 1)/I [s] */
@@ -46,6 +47,8 @@ typedef struct lab {
     int64_t t10; /* first sample with the axle-torque envelope over 10 kN m, -1 if never */
     double prot; /* the protection's first detection in the window [s from onset], NaN if none */
     double prot_act; /* when it acts on it: detection + its reaction delay [s from onset] */
+    double drop;     /* the Level drop (adhesion loss) [s from onset], for the first slip label
+                        within 1 s after it; NaN otherwise */
     char drive[64], protection[16];
     /* per detector */
     int hit[BENCH_NDET];
@@ -56,6 +59,10 @@ typedef struct acc {
     int fa[BENCH_NDET][TORSIO_BENCH_KINDS];
     double outside_s[BENCH_NDET][TORSIO_BENCH_KINDS];
     int fa_nom[BENCH_NDET][TORSIO_BENCH_KINDS];
+    /* what the truth held around each false alarm (within +-0.5 s of its raise): torsion, the
+     * axle-torque envelope's peak >= half the limit ("near the limit") or below; slip, the
+     * slip velocity's peak >= 0.5 m/s (the wheel slipping, creep short of the adhesion peak) */
+    int fa_near[BENCH_NDET][TORSIO_BENCH_KINDS];
     double nom_s; /* seconds of traces without any label */
     double total_s;
     /* detection / false-alarm curves (torsion) */
@@ -93,11 +100,11 @@ static void label_mask(const bench_trace *bt, const torsio_bench_rule *r, unsign
 static double noise_at(const bench_trace *bt, int64_t at, double f_mode)
 {
     double N0 = bt->noise_density;
-    if (bt->have_sc && bt->f1 && at >= 0 && at < bt->n && isfinite(f_mode))
-        for (int k = 0; k < bt->sc.n_lines; k++) {
-            double fl = 6.0 * (k + 1) * fabs(bt->f1[at]);
+    if (bt->f1 && at >= 0 && at < bt->n && isfinite(f_mode))
+        for (int k = 0; k < bt->n_lines; k++) {
+            double fl = bt->line_harm[k] * fabs(bt->f1[at]);
             if (fabs(fl - f_mode) < 2.0) /* a line inside a 4 Hz cell around the mode */
-                N0 += 0.5 * bt->sc.line_A[k] * bt->sc.line_A[k] / 4.0;
+                N0 += 0.5 * bt->line_amp[k] * bt->line_amp[k] / 4.0;
         }
     return N0;
 }
@@ -113,6 +120,9 @@ typedef struct ctx {
     int nlab, caplab;
     acc a;
     /* the example trace for the plot */
+    const bench_item *test; /* the test traces, for the report */
+    char noise_how[160];    /* where the limit's noise density came from (first trace) */
+    int amp_from_env;       /* 1: the i1q oscillation amplitude from the i1q_mode_env channel */
     int ex_trace;
     char ex_path[4096];
     double ex_wear;
@@ -127,6 +137,36 @@ static void logf_(const ctx *c, const char *fmt, ...)
     va_start(ap, fmt);
     vfprintf(c->o->log, fmt, ap);
     va_end(ap);
+}
+
+/* for each false alarm of kind (raised outside every window), whether the truth shows the
+ * phenomenon below its label's threshold nearby; adds to *near */
+static void fa_truth(const bench_trace *bt, const torsio_bench_flag *f, int nf, int kind,
+                     const torsio_bench_rule *r, int *near)
+{
+    int64_t b = (int64_t)llround(r->before_s * bt->fs), g = (int64_t)llround(r->grace_s * bt->fs);
+    int64_t w = (int64_t)llround(0.5 * bt->fs);
+    const float *wl = torsio_trace_channel(bt->t, "w_l"), *wr = torsio_trace_channel(bt->t, "w_r");
+    double lim = bt->have_sc ? bt->sc.torsion_threshold : 5e3;
+    for (int j = 0; j < nf; j++) {
+        if (f[j].kind != kind)
+            continue;
+        int in = 0;
+        for (int i = 0; i < bt->n_labels && !in; i++)
+            in = bt->labels[i].kind == kind && f[j].start >= bt->labels[i].start - b &&
+                 f[j].start <= bt->labels[i].end + g;
+        if (in)
+            continue;
+        double pk = 0;
+        for (int64_t k = f[j].start - w < 0 ? 0 : f[j].start - w; k < bt->n && k <= f[j].start + w;
+             k++) {
+            double v = kind == TORSIO_BENCH_TORSION
+                           ? (bt->env ? bt->env[k] : 0)
+                           : fmax(wl ? fabs(wl[k]) : 0, wr ? fabs(wr[k]) : 0);
+            pk = v > pk ? v : pk;
+        }
+        *near += kind == TORSIO_BENCH_TORSION ? pk >= 0.5 * lim : pk >= 0.5;
+    }
 }
 
 static int is_baseline(int d) { return d == BENCH_DET_BANDPASS || d == BENCH_DET_STFT; }
@@ -204,7 +244,14 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
     if (bench_trace_load(item->path, &bt, msg, len) != 0)
         return -1;
     bench_trace_unwear(&bt, item->wear);
+    /* one event per episode: labels of a kind closer than the grace merge */
+    bt.n_labels = torsio_bench_merge_labels(bt.labels, bt.n_labels,
+                                            (int64_t)llround(o->rule.grace_s * bt.fs));
     double fs = bt.fs, Tfa = 3600.0 / o->budget_per_h;
+    if (!c->noise_how[0]) {
+        snprintf(c->noise_how, sizeof c->noise_how, "%s", bt.noise_how);
+        c->amp_from_env = bt.iq_mode_env != NULL;
+    }
     int64_t b = (int64_t)(o->rule.before_s * fs), g = (int64_t)(o->rule.grace_s * fs);
     int first_lab = c->nlab;
     /* labels */
@@ -216,6 +263,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
         L.start = bt.labels[i].start;
         L.end = bt.labels[i].end;
         L.fs = fs;
+        L.is_short = (double)(L.end - L.start) < o->rule.min_len_s * fs;
         L.level = isfinite(item->drop_level) ? item->drop_level : bt.t->level_after;
         L.speed = bt.v && L.start < bt.n ? bt.v[L.start] : NAN;
         L.wear = item->wear;
@@ -229,7 +277,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                             : "none"));
         L.cn0 = L.oracle = L.oracle0 = L.np = L.f_true = L.a_peak_kNm = NAN;
         L.t10 = -1;
-        L.prot = L.prot_act = NAN;
+        L.prot = L.prot_act = L.drop = NAN;
         int64_t e = L.end < bt.n ? L.end : bt.n;
         if (L.kind == TORSIO_BENCH_TORSION && bt.env) {
             double fsum = 0, pk = 0;
@@ -252,7 +300,11 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
             double isum = 0;
             int64_t iw = (int64_t)(0.25 * fs), in = 0;
             for (int64_t k = 0; I && k < n_or; k++) {
-                double a = bt.env[L.start + k] * bt.iq_per_axle;
+                /* the oscillation in i1q: the simulator's envelope of the noise-free i1q at the
+                 * mode where written, else the axle-torque envelope through the measured
+                 * transfer */
+                double a = bt.iq_mode_env ? bt.iq_mode_env[L.start + k]
+                                          : bt.env[L.start + k] * bt.iq_per_axle;
                 I[k] = 0.5 * a * a / N0;
                 if (k < iw && L.start + k < e) {
                     isum += I[k];
@@ -270,6 +322,16 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
         if (isfinite(L.prot))
             L.prot -= (double)L.start / fs;
         L.prot_act = L.prot + (isfinite(bt.as_delay) ? bt.as_delay : 0.0);
+        if (L.kind == TORSIO_BENCH_SLIP && isfinite(bt.t_drop)) {
+            double on = (double)L.start / fs;
+            int first = 1;
+            for (int j = 0; j < bt.n_labels; j++)
+                if (bt.labels[j].kind == TORSIO_BENCH_SLIP && bt.labels[j].start < L.start &&
+                    (double)bt.labels[j].start / fs >= bt.t_drop - 0.5)
+                    first = 0;
+            if (first && on >= bt.t_drop - 0.5 && on <= bt.t_drop + 1.0)
+                L.drop = bt.t_drop - on;
+        }
         for (int d = 0; d < BENCH_NDET; d++) {
             L.hit[d] = 0;
             L.lat[d] = L.f_est[d] = L.a_est[d] = NAN;
@@ -289,7 +351,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
     }
     float *st = malloc(sizeof(float) * (size_t)bt.n), *held = malloc(sizeof(float) * (size_t)bt.n),
           *fq = malloc(sizeof(float) * (size_t)bt.n);
-    int hitbuf[512];
+    int hitbuf[512], covbuf[512];
     int nl = bt.n_labels < 512 ? bt.n_labels : 512;
     int any_label = bt.n_labels > 0;
     c->a.total_s += (double)bt.n / fs;
@@ -354,26 +416,30 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                 int64_t out = 0;
                 int fa = torsio_bench_match(bt.labels, nl, f.v, f.n, kind, fs, bt.n, &o->rule,
                                             hitbuf, &out);
+                torsio_bench_cover(bt.labels, nl, f.v, f.n, kind, fs, &o->rule, covbuf);
                 if (r >= 0) {
                     int h = 0;
                     for (int i = 0; i < nl; i++)
-                        h += bt.labels[i].kind == kind && hitbuf[i] >= 0;
+                        h += bt.labels[i].kind == kind && !c->labs[first_lab + i].is_short &&
+                             (hitbuf[i] >= 0 || covbuf[i] >= 0);
                     c->a.roc_hit[d][r] += h;
                     c->a.roc_fa[d][r] += fa;
                     c->a.roc_out_s[d][r] += (double)out / fs;
                     continue;
                 }
                 c->a.fa[d][kind] += fa;
+                fa_truth(&bt, f.v, f.n, kind, &o->rule, &c->a.fa_near[d][kind]);
                 c->a.outside_s[d][kind] += (double)out / fs;
                 if (!any_label)
                     c->a.fa_nom[d][kind] += fa;
                 for (int i = 0; i < nl; i++) {
                     lab *L = &c->labs[first_lab + i];
-                    if (L->kind != kind || hitbuf[i] < 0)
+                    if (L->kind != kind || (hitbuf[i] < 0 && covbuf[i] < 0))
                         continue;
-                    const torsio_bench_flag *x = &f.v[hitbuf[i]];
-                    L->hit[d] = 1;
-                    L->lat[d] = (double)(x->start - L->start) / fs;
+                    const torsio_bench_flag *x = &f.v[hitbuf[i] >= 0 ? hitbuf[i] : covbuf[i]];
+                    /* 1: raised in the window (a latency); 2: covered by a flag raised before */
+                    L->hit[d] = hitbuf[i] >= 0 ? 1 : 2;
+                    L->lat[d] = hitbuf[i] >= 0 ? (double)(x->start - L->start) / fs : NAN;
                     L->f_est[d] = x->freq_hz > 0 ? x->freq_hz : NAN;
                     L->a_est[d] = x->axle_kNm;
                 }
@@ -399,7 +465,10 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
 /* ---- summaries ------------------------------------------------------------------------------ */
 
 typedef struct summ {
-    int n, hits;
+    int n, hits;         /* events at least min_len_s long; flagged (raised or covered) */
+    int covered;         /* of hits: covered by a flag raised before the window (no latency) */
+    int n_all, hits_all; /* every event, the short ones too */
+    double recall_all;
     double recall, lat_med, lat_p90, lat_p99, per_med; /* [s], periods */
     double ratio_med;                                  /* median of latency / oracle */
     double ferr_med, aerr_med;                         /* [Hz], [%] */
@@ -407,6 +476,8 @@ typedef struct summ {
     int nprot, before_prot;                            /* labels the protection acted on */
     int before_act;       /* flagged before the protection acts (detection + reaction delay) */
     double prot_lead_med; /* median protection time - flag time [s] */
+    double drop_lat_med;  /* median latency from the Level drop [s] (first slip label after it) */
+    int ndrop;
 } summ;
 
 typedef int (*lab_pred)(const lab *L, const void *arg);
@@ -416,60 +487,80 @@ static summ summarise(const ctx *c, int d, int kind, lab_pred pred, const void *
     summ s;
     memset(&s, 0, sizeof s);
     int n = c->nlab;
-    double *lat = malloc(sizeof(double) * (size_t)(n + 1)),
+    double *lat_v = malloc(sizeof(double) * (size_t)(n + 1)),
            *per = malloc(sizeof(double) * (size_t)(n + 1)),
            *rat = malloc(sizeof(double) * (size_t)(n + 1)),
            *fe = malloc(sizeof(double) * (size_t)(n + 1)),
            *ae = malloc(sizeof(double) * (size_t)(n + 1)),
-           *pl = malloc(sizeof(double) * (size_t)(n + 1));
-    int nlat = 0, nper = 0, nrat = 0, nfe = 0, nae = 0, npl = 0;
-    for (int i = 0; lat && per && rat && fe && ae && pl && i < n; i++) {
+           *pl = malloc(sizeof(double) * (size_t)(n + 1)),
+           *dl = malloc(sizeof(double) * (size_t)(n + 1));
+    int nlat = 0, nper = 0, nrat = 0, nfe = 0, nae = 0, npl = 0, ndl = 0;
+    for (int i = 0; lat_v && per && rat && fe && ae && pl && dl && i < n; i++) {
         const lab *L = &c->labs[i];
         if (L->kind != kind || (pred && !pred(L, arg)))
             continue;
+        s.n_all++;
+        s.hits_all += L->hit[d] != 0;
+        if (L->is_short)
+            continue; /* shorter than the minimum duration: counted apart */
         s.n++;
+        /* raised in the window: a latency; covered by a flag raised before: flagged, and before
+         * anything the label holds */
+        int raised = L->hit[d] == 1, flagged = L->hit[d] != 0;
+        double lat = raised ? L->lat[d] : -INFINITY;
         if (kind == TORSIO_BENCH_TORSION && L->t10 >= 0) {
             s.n10++;
-            if (L->hit[d] && L->start + (int64_t)llround(L->lat[d] * L->fs) <= L->t10)
+            if (flagged && L->start + (raised ? (int64_t)llround(lat * L->fs) : 0) <= L->t10)
                 s.before10++;
         }
         if (kind == TORSIO_BENCH_SLIP && isfinite(L->prot)) {
             s.nprot++;
-            if (L->hit[d] && L->lat[d] < L->prot)
+            if (flagged && lat < L->prot)
                 s.before_prot++;
-            if (L->hit[d] && L->lat[d] < L->prot_act)
+            if (flagged && lat < L->prot_act)
                 s.before_act++;
-            if (L->hit[d])
-                pl[npl++] = L->prot - L->lat[d];
+            if (raised)
+                pl[npl++] = L->prot - lat;
         }
-        if (!L->hit[d])
+        if (isfinite(L->drop))
+            s.ndrop++;
+        if (!flagged)
             continue;
         s.hits++;
-        lat[nlat++] = L->lat[d];
+        if (!raised) {
+            s.covered++;
+            continue;
+        }
+        if (isfinite(L->drop))
+            dl[ndl++] = lat - L->drop;
+        lat_v[nlat++] = lat;
         if (isfinite(L->f_true))
-            per[nper++] = L->lat[d] * L->f_true;
+            per[nper++] = lat * L->f_true;
         if (isfinite(L->oracle) && L->oracle > 0)
-            rat[nrat++] = L->lat[d] / L->oracle;
+            rat[nrat++] = lat / L->oracle;
         if (isfinite(L->f_est[d]) && isfinite(L->f_true))
             fe[nfe++] = fabs(L->f_est[d] - L->f_true);
         if (isfinite(L->a_est[d]) && isfinite(L->a_peak_kNm) && L->a_peak_kNm > 0)
             ae[nae++] = 100.0 * fabs(L->a_est[d] - L->a_peak_kNm) / L->a_peak_kNm;
     }
     s.recall = s.n ? (double)s.hits / s.n : NAN;
-    s.lat_med = bench_pct(lat, nlat, 50);
-    s.lat_p90 = bench_pct(lat, nlat, 90);
-    s.lat_p99 = bench_pct(lat, nlat, 99);
+    s.recall_all = s.n_all ? (double)s.hits_all / s.n_all : NAN;
+    s.lat_med = bench_pct(lat_v, nlat, 50);
+    s.lat_p90 = bench_pct(lat_v, nlat, 90);
+    s.lat_p99 = bench_pct(lat_v, nlat, 99);
     s.per_med = bench_pct(per, nper, 50);
     s.ratio_med = bench_pct(rat, nrat, 50);
     s.ferr_med = bench_pct(fe, nfe, 50);
     s.aerr_med = bench_pct(ae, nae, 50);
     s.prot_lead_med = bench_pct(pl, npl, 50);
-    free(lat);
+    s.drop_lat_med = bench_pct(dl, ndl, 50);
+    free(lat_v);
     free(per);
     free(rat);
     free(fe);
     free(ae);
     free(pl);
+    free(dl);
     return s;
 }
 
@@ -481,7 +572,7 @@ static void oracle_pct(const ctx *c, int which, double out[3])
     for (int i = 0; v && i < c->nlab; i++) {
         const lab *L = &c->labs[i];
         double x = which == 0 ? L->oracle : (which == 1 ? L->oracle0 : L->np);
-        if (L->kind == TORSIO_BENCH_TORSION && isfinite(x))
+        if (L->kind == TORSIO_BENCH_TORSION && !L->is_short && isfinite(x))
             v[m++] = x;
     }
     out[0] = bench_pct(v, m, 50);
@@ -617,12 +708,22 @@ static void report_md(const ctx *c, FILE *f)
             o->dir, c->n_test, c->a.total_s / 3600, c->a.nom_s / 3600, c->n_tune, c->tune_h,
             c->split_how);
     fprintf(f,
-            "Matching rule: a flag hits a label of its kind if raised within [onset - %.2f s, "
-            "end + %.2f s]; the earliest is the detection; flags outside every such window are "
-            "false alarms, counted per hour of time outside the windows. False-alarm budget "
-            "%.3g per hour (torsio's detector: its false_alarm_per_h; baselines: threshold "
-            "from the tune split's nominal running).\n\n",
-            o->rule.before_s, o->rule.grace_s, o->budget_per_h);
+            "Matching rule: labels of a kind less than %.2f s apart are one event; a flag hits "
+            "an event of its kind if raised within [onset - %.2f s, end + %.2f s]; the earliest "
+            "is the detection and gives the latency; an event during which a flag raised "
+            "before its window is still up counts as flagged (covered, no latency); flags "
+            "outside every window are false alarms, counted per hour of time outside the "
+            "windows. Recall, latency and the targets are over events at least %.2f s long "
+            "(the detectors' minimum duration); (all) includes the shorter ones. "
+            "False-alarm budget %.3g per hour (torsio's detector: its false_alarm_per_h; "
+            "baselines: threshold from the tune split's nominal running).\n\n",
+            o->rule.grace_s, o->rule.before_s, o->rule.grace_s, o->rule.min_len_s, o->budget_per_h);
+    fprintf(f,
+            "Latency limit: C/N0 per torsion label, C from %s, N0 from %s, plus interference "
+            "lines within 2 Hz of the mode; T_FA = %.0f s.\n\n",
+            c->amp_from_env ? "the simulator's i1q envelope at the mode (i1q_mode_env)"
+                            : "the axle-torque envelope x the measured i1q per axle torque",
+            c->noise_how, 3600.0 / o->budget_per_h);
     fprintf(f, "| detector | what | threshold from the budget [A] |\n|---|---|---|\n");
     for (int d = 0; d < BENCH_NDET; d++)
         if (c->sel[d])
@@ -633,14 +734,16 @@ static void report_md(const ctx *c, FILE *f)
     for (int kind = TORSIO_BENCH_TORSION; kind >= 0; kind--) {
         fprintf(f, "\n## %s\n\n", kind == TORSIO_BENCH_TORSION ? "Torsional oscillation" : "Slip");
         fprintf(f,
-                "| detector | labels | recall | latency median / p90 / p99 [ms] | median "
+                "| detector | events (all) | recall (all) [covered] | latency median / p90 / p99 "
+                "[ms] | median "
                 "[periods] | %s | false alarms | per h outside labels | per h, label-free "
                 "traces | %s |\n|---|---|---|---|---|---|---|---|---|---|\n",
                 kind == TORSIO_BENCH_TORSION ? "median latency / oracle"
                                              : "flagged before the protection detects / acts",
                 kind == TORSIO_BENCH_TORSION ? "freq. error median [Hz] / axle-torque error "
                                                "median [%] / flagged before 10 kN m"
-                                             : "median lead on the protection [ms]");
+                                             : "median lead on the protection's detection [ms] / "
+                                               "median latency from the Level drop [ms]");
         for (int d = 0; d < BENCH_NDET; d++) {
             if (!c->sel[d] || !applies(d, kind))
                 continue;
@@ -652,12 +755,16 @@ static void report_md(const ctx *c, FILE *f)
                          fmtd(b2, sizeof b2, "%.0f", s.aerr_med), s.before10, s.n10);
                 snprintf(mid, sizeof mid, "%s", fmtd(b3, sizeof b3, "%.2f", s.ratio_med));
             } else {
-                snprintf(extra, sizeof extra, "%s",
-                         fmtd(b1, sizeof b1, "%.0f", 1e3 * s.prot_lead_med));
+                snprintf(extra, sizeof extra, "%s / %s",
+                         fmtd(b1, sizeof b1, "%.0f", 1e3 * s.prot_lead_med),
+                         fmtd(b2, sizeof b2, "%.0f", 1e3 * s.drop_lat_med));
                 snprintf(mid, sizeof mid, "%d / %d of %d", s.before_prot, s.before_act, s.nprot);
             }
-            fprintf(f, "| %s | %d | %s | %s / %s / %s | %s | %s | %d | %s | %s | %s |\n",
-                    bench_det_name[d], s.n, fmtd(b4, sizeof b4, "%.3f", s.recall),
+            char rc[128], b9[32];
+            snprintf(rc, sizeof rc, "%s (%s) [%d]", fmtd(b4, sizeof b4, "%.3f", s.recall),
+                     fmtd(b9, sizeof b9, "%.3f", s.recall_all), s.covered);
+            fprintf(f, "| %s | %d (%d) | %s | %s / %s / %s | %s | %s | %d | %s | %s | %s |\n",
+                    bench_det_name[d], s.n, s.n_all, rc,
                     fmtd(b5, sizeof b5, "%.0f", 1e3 * s.lat_med),
                     fmtd(b6, sizeof b6, "%.0f", 1e3 * s.lat_p90),
                     fmtd(b7, sizeof b7, "%.0f", 1e3 * s.lat_p99),
@@ -678,6 +785,16 @@ static void report_md(const ctx *c, FILE *f)
                         fmtd(b2, sizeof b2, "%.0f", 1e3 * p[w][1]),
                         fmtd(b3, sizeof b3, "%.0f", 1e3 * p[w][2]));
         }
+        fprintf(f, "\nFalse alarms with the truth %s within 0.5 s of the raise:",
+                kind == TORSIO_BENCH_TORSION
+                    ? "axle-torque envelope at or above half the limit (an oscillation near it)"
+                    : "slip velocity at or above 0.5 m/s (a wheel slipping, creep short of the "
+                      "adhesion peak)");
+        for (int d = 0; d < BENCH_NDET; d++)
+            if (c->sel[d] && applies(d, kind))
+                fprintf(f, " %s %d of %d;", bench_det_name[d], c->a.fa_near[d][kind],
+                        c->a.fa[d][kind]);
+        fprintf(f, "\n\n");
         for (size_t k = 0; k < NDIMS; k++) {
             char names[32][64];
             int nb = bins_of(c, &dims[k], kind, names, 32);
@@ -699,7 +816,8 @@ static void report_md(const ctx *c, FILE *f)
                 double orc[64];
                 int no = 0;
                 for (int i = 0; i < c->nlab; i++)
-                    if (c->labs[i].kind == kind && in_bin(&c->labs[i], &ba)) {
+                    if (c->labs[i].kind == kind && !c->labs[i].is_short &&
+                        in_bin(&c->labs[i], &ba)) {
                         nn++;
                         if (isfinite(c->labs[i].oracle) && no < 64)
                             orc[no++] = c->labs[i].oracle;
@@ -732,7 +850,7 @@ static void report_md(const ctx *c, FILE *f)
                 "(target <= 1); median latency %s x the oracle (target <= 2); flagged before "
                 "10 kN m in %d of %d (%s, target >= 90 %%); slip flagged before the protection "
                 "acts in %d of %d (%s, target >= 90 %%; before it detects: %d), median latency %s "
-                "ms after the slip onset "
+                "ms after the slip onset (creep past the peak) and %s ms after the Level drop "
                 "(target <= 50 ms).\n",
                 bench_det_name[d], fmtd(b1, sizeof b1, "%.3f", t.recall),
                 fmtd(b2, sizeof b2, "%.2f", fa10), fmtd(b3, sizeof b3, "%.2f", t.ratio_med),
@@ -740,7 +858,8 @@ static void report_md(const ctx *c, FILE *f)
                 fmtd(b4, sizeof b4, "%.0f %%", t.n10 ? 100.0 * t.before10 / t.n10 : NAN),
                 s.before_act, s.nprot,
                 fmtd(b5, sizeof b5, "%.0f %%", s.nprot ? 100.0 * s.before_act / s.nprot : NAN),
-                s.before_prot, fmtd(b6, sizeof b6, "%.0f", 1e3 * s.lat_med));
+                s.before_prot, fmtd(b6, sizeof b6, "%.0f", 1e3 * s.lat_med),
+                fmtd(b7, sizeof b7, "%.0f", 1e3 * s.drop_lat_med));
     }
 }
 
@@ -751,6 +870,10 @@ static cJSON *summ_json(const summ *s)
     cJSON *o = cJSON_CreateObject();
     cJSON_AddNumberToObject(o, "labels", s->n);
     cJSON_AddNumberToObject(o, "hits", s->hits);
+    cJSON_AddNumberToObject(o, "covered", s->covered);
+    cJSON_AddNumberToObject(o, "labels_all", s->n_all);
+    cJSON_AddNumberToObject(o, "hits_all", s->hits_all);
+    cJSON_AddItemToObject(o, "recall_all", num(s->recall_all));
     cJSON_AddItemToObject(o, "recall", num(s->recall));
     cJSON_AddItemToObject(o, "latency_median_ms", num(1e3 * s->lat_med));
     cJSON_AddItemToObject(o, "latency_p90_ms", num(1e3 * s->lat_p90));
@@ -765,6 +888,8 @@ static cJSON *summ_json(const summ *s)
     cJSON_AddNumberToObject(o, "flagged_before_protection_detects", s->before_prot);
     cJSON_AddNumberToObject(o, "flagged_before_protection_acts", s->before_act);
     cJSON_AddItemToObject(o, "lead_on_protection_median_ms", num(1e3 * s->prot_lead_med));
+    cJSON_AddNumberToObject(o, "labels_after_level_drop", s->ndrop);
+    cJSON_AddItemToObject(o, "latency_from_level_drop_median_ms", num(1e3 * s->drop_lat_med));
     return o;
 }
 
@@ -784,6 +909,7 @@ static char *report_json(const ctx *c)
     cJSON *ru = cJSON_AddObjectToObject(r, "rule");
     cJSON_AddNumberToObject(ru, "before_s", o->rule.before_s);
     cJSON_AddNumberToObject(ru, "grace_s", o->rule.grace_s);
+    cJSON_AddNumberToObject(ru, "min_len_s", o->rule.min_len_s);
     cJSON *dets = cJSON_AddObjectToObject(r, "detectors");
     for (int d = 0; d < BENCH_NDET; d++) {
         if (!c->sel[d])
@@ -797,6 +923,7 @@ static char *report_json(const ctx *c)
             summ s = summarise(c, d, kind, NULL, NULL);
             cJSON *k = summ_json(&s);
             cJSON_AddNumberToObject(k, "false_alarms", c->a.fa[d][kind]);
+            cJSON_AddNumberToObject(k, "false_alarms_near", c->a.fa_near[d][kind]);
             cJSON_AddItemToObject(k, "false_alarms_per_h",
                                   num(per_h(c->a.fa[d][kind], c->a.outside_s[d][kind])));
             cJSON_AddItemToObject(k, "false_alarms_per_h_label_free",
@@ -840,6 +967,34 @@ static char *report_json(const ctx *c)
         cJSON_AddItemToObject(x, "median", num(1e3 * p[w][0]));
         cJSON_AddItemToObject(x, "p90", num(1e3 * p[w][1]));
         cJSON_AddItemToObject(x, "p99", num(1e3 * p[w][2]));
+    }
+    cJSON *tr = cJSON_AddArrayToObject(r, "traces");
+    for (int i = 0; i < c->n_test; i++)
+        cJSON_AddItemToArray(tr, cJSON_CreateString(c->test[i].path));
+    /* every label, for plots and checks of one's own (trace: index into traces) */
+    cJSON *la = cJSON_AddArrayToObject(r, "labels");
+    for (int i = 0; i < c->nlab; i++) {
+        const lab *L = &c->labs[i];
+        cJSON *x = cJSON_CreateObject();
+        cJSON_AddNumberToObject(x, "trace", L->trace);
+        cJSON_AddStringToObject(x, "kind", kind_name(L->kind));
+        cJSON_AddNumberToObject(x, "onset_s", (double)L->start / L->fs);
+        cJSON_AddNumberToObject(x, "end_s", (double)L->end / L->fs);
+        cJSON_AddBoolToObject(x, "short", L->is_short);
+        cJSON_AddItemToObject(x, "cn0_dBHz", num(isfinite(L->cn0) ? 10 * log10(L->cn0) : NAN));
+        cJSON_AddItemToObject(x, "oracle_ms", num(1e3 * L->oracle));
+        cJSON_AddItemToObject(x, "np_ms", num(1e3 * L->np));
+        cJSON_AddItemToObject(x, "f_true_hz", num(L->f_true));
+        cJSON_AddItemToObject(x, "peak_axle_kNm", num(L->a_peak_kNm));
+        cJSON_AddItemToObject(x, "level", num(L->level));
+        cJSON_AddItemToObject(x, "speed_mps", num(L->speed));
+        cJSON_AddItemToObject(x, "protection_detects_ms", num(1e3 * L->prot));
+        cJSON *lt = cJSON_AddObjectToObject(x, "latency_ms");
+        for (int d = 0; d < BENCH_NDET; d++)
+            if (c->sel[d] && applies(d, L->kind))
+                cJSON_AddItemToObject(lt, bench_det_name[d],
+                                      num(L->hit[d] ? 1e3 * L->lat[d] : NAN));
+        cJSON_AddItemToArray(la, x);
     }
     char *s = cJSON_Print(r);
     cJSON_Delete(r);
@@ -889,7 +1044,7 @@ static int write_plots(const ctx *c, char *msg, size_t len)
         goto fail;
     int ntor = 0;
     for (int i = 0; i < c->nlab; i++)
-        ntor += c->labs[i].kind == TORSIO_BENCH_TORSION;
+        ntor += c->labs[i].kind == TORSIO_BENCH_TORSION && !c->labs[i].is_short;
     double *v = malloc(sizeof(double) * (size_t)(c->nlab + 1));
     int blocks = 0;
     char titles[BENCH_NDET + 1][64];
@@ -899,12 +1054,12 @@ static int write_plots(const ctx *c, char *msg, size_t len)
         int m = 0;
         for (int i = 0; i < c->nlab; i++) {
             const lab *L = &c->labs[i];
-            if (L->kind != TORSIO_BENCH_TORSION)
+            if (L->kind != TORSIO_BENCH_TORSION || L->is_short)
                 continue;
             if (d == BENCH_NDET) {
                 if (isfinite(L->oracle))
                     v[m++] = L->oracle;
-            } else if (L->hit[d]) {
+            } else if (L->hit[d] == 1) {
                 v[m++] = L->lat[d];
             }
         }
@@ -982,12 +1137,12 @@ static int write_plots(const ctx *c, char *msg, size_t len)
     fprintf(o.f, "\n");
     for (int i = 0; i < c->nlab; i++) {
         const lab *L = &c->labs[i];
-        if (L->kind != TORSIO_BENCH_TORSION || !isfinite(L->cn0))
+        if (L->kind != TORSIO_BENCH_TORSION || L->is_short || !isfinite(L->cn0))
             continue;
         fprintf(o.f, "%g %g", 10 * log10(L->cn0), 1e3 * L->oracle);
         for (int d = 0; d < BENCH_NDET; d++)
             if (c->sel[d] && applies(d, TORSIO_BENCH_TORSION))
-                fprintf(o.f, " %g", L->hit[d] ? 1e3 * L->lat[d] : NAN);
+                fprintf(o.f, " %g", L->hit[d] == 1 ? 1e3 * L->lat[d] : NAN);
         fprintf(o.f, "\n");
     }
     if (of_close(&o) != 0)
@@ -1007,13 +1162,20 @@ static int write_plots(const ctx *c, char *msg, size_t len)
         "C/N0)'",
         dir, Tfa, dir);
     int col = 3;
-    for (int d = 0; d < BENCH_NDET; d++)
-        if (c->sel[d] && applies(d, TORSIO_BENCH_TORSION))
+    for (int d = 0; d < BENCH_NDET; d++) {
+        if (!c->sel[d] || !applies(d, TORSIO_BENCH_TORSION))
+            continue;
+        int any = 0; /* a detector without a single latency has nothing to draw */
+        for (int i = 0; i < c->nlab && !any; i++)
+            any = c->labs[i].kind == TORSIO_BENCH_TORSION && !c->labs[i].is_short &&
+                  c->labs[i].hit[d] == 1 && isfinite(c->labs[i].cn0);
+        if (any)
             fprintf(o.f,
                     ", '%s/latency_snr.dat' using 1:(($%d > 0) ? $%d : 1/0) with points pt 7 "
                     "title '%s'",
-                    dir, col, col, bench_det_name[d]),
-                col++;
+                    dir, col, col, bench_det_name[d]);
+        col++;
+    }
     fprintf(o.f, "\n");
     if (of_close(&o) != 0)
         goto fail;
@@ -1119,7 +1281,8 @@ static int write_plots(const ctx *c, char *msg, size_t len)
                 "'%s/example.dat' "
                 "index 0 using 1:3 with lines lw 2 lc rgb '#c03020' title 'truth', 5 dt 2 lc rgb "
                 "'gray' "
-                "title 'A_{th}'\nset ylabel ''\nset xlabel 't [s]'\nset yrange [-0.7:%d.7]\nset "
+                "title 'A_{th}'\nset ylabel ''\nset xlabel 't [s]'\nset key below\nset yrange "
+                "[-0.7:%d.7]\nset "
                 "ytics (",
                 dir, bt.t ? c->ex_path : "", (double)s0 / bt.fs, (double)s1 / bt.fs, dir, dir,
                 row - 1);
@@ -1214,6 +1377,7 @@ int torsio_bench_accuracy(const torsio_bench_accuracy_opts *o, char *msg, size_t
         goto done;
     }
     c->n_test = nte;
+    c->test = test;
     c->n_tune = tl ? ntl : ntu;
     logf_(c, "torsio bench: tuning the baselines on %d traces\n", c->n_tune);
     if (c->n_tune > 0 && tune(c, tl ? tl : tunev, c->n_tune, msg, len) != 0)

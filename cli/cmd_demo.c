@@ -33,7 +33,7 @@ static void usage(FILE *f)
         "  -o DIR      output directory (default torsio-demo)\n"
         "  --drive D   drive description (default: embedded)\n"
         "  --seed N    random seed (default 1)\n"
-        "  --traces    also write every trace (DIR/level_L.flac + .json)\n"
+        "  --traces    also write every trace (DIR/level_L.flac + .flac.json)\n"
         "  --no-plots  no figures\n"
         "  -j, --jobs N  simulations run at once (default: the number of cores); the\n"
         "              results do not depend on it\n"
@@ -196,6 +196,11 @@ int torsio_cmd_demo(int argc, char **argv)
         }
     } else {
         torsio_drive_default(&d);
+    }
+    if (plots && !torsio_have_gnuplot()) {
+        torsio_err(CMD, "gnuplot is not installed (Debian: apt-get install gnuplot-nox; ./run demo "
+                        "installs it): the figures cannot be drawn; --no-plots runs without them");
+        return TORSIO_EXIT_FAIL;
     }
     if ((plots || traces) && mkdir(dir, 0777) != 0 && errno != EEXIST) {
         torsio_err(CMD, "%s: %s", dir, strerror(errno));
