@@ -696,7 +696,7 @@ int torsio_cmd_detect(int argc, char **argv)
         int err = 0;
         det = torsio_detect_create(&cfg, &err);
         if (!det) {
-            if (err == TORSIO_DETECT_ERR_RATE)
+            if (err == TORSIO_DETECT_ERR_RATE || err == TORSIO_DETECT_ERR_RATE_HIGH)
                 torsio_err(CMD, "%s: sample rate %g Hz: %s", name, rate,
                            torsio_detect_strerror(err));
             else

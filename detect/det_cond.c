@@ -11,6 +11,21 @@
 
 static int bad_value(float x, double range) { return !(fabsf(x) <= range); } /* NaN: bad */
 
+/* Queue a new spike threshold taking effect at input index at (non-decreasing over calls). A full
+ * queue (not reached: the FFT hop is at least 32 input frames) replaces its newest entry. */
+void det_spike_thr_push(torsio_detector *det, int64_t at, double thr)
+{
+    if (det->thr_qn == THR_Q) {
+        det->thr_qv[(det->thr_qh + THR_Q - 1) % THR_Q] = thr;
+        return;
+    }
+    int k = (det->thr_qh + det->thr_qn) % THR_Q;
+    det->thr_qv[k] = thr;
+    det->thr_qat[k] = at;
+    if (det->thr_qn++ == 0)
+        det->thr_at = at;
+}
+
 /* Median-of-three repair of the middle sample b between a and c (float arithmetic, the same as
  * the fast path's, so that how the stream is cut cannot change a result). */
 static float repair(float a, float b, float c, float thr, uint64_t *spikes)
@@ -30,7 +45,7 @@ static float repair(float a, float b, float c, float thr, uint64_t *spikes)
 /* The common case, i1q alone and every frame of the piece plausible, in one tight loop. */
 static int condition_fast(torsio_detector *det, const float *x, size_t n, float *q)
 {
-    const float range = (float)det->cfg.range_A;
+    const float range = (float)fmin(det->cfg.range_A, DET_RANGE_MAX);
     int bad = 0;
     for (size_t j = 0; j < n; j++) /* NaN compares false: bad */
         bad |= !(fabsf(x[j]) <= range);
@@ -63,16 +78,18 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
                      int *bad_last)
 {
     const int nin = det->nin;
-    const double range = det->cfg.range_A;
+    const double range = fmin(det->cfg.range_A, DET_RANGE_MAX);
     size_t j = 0;
     *bad_last = 0;
     if (nin == 1 && condition_fast(det, frames, n, q))
         return n;
     for (; j < n; j++) {
         /* a new spike threshold takes effect at a fixed position, whatever the chunking */
-        if (det->pos + (int64_t)j >= det->thr_at) {
-            det->spike_thr = det->thr_next;
-            det->thr_at = INT64_MAX;
+        while (det->pos + (int64_t)j >= det->thr_at) {
+            det->spike_thr = det->thr_qv[det->thr_qh];
+            det->thr_qh = (det->thr_qh + 1) % THR_Q;
+            det->thr_qn--;
+            det->thr_at = det->thr_qn > 0 ? det->thr_qat[det->thr_qh] : INT64_MAX;
         }
         const float thr = (float)det->spike_thr;
         const float *fr = frames + j * (size_t)nin;

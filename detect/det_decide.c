@@ -48,7 +48,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
         lam = 4.0; /* at very small limits design for a clearly visible tone */
     int64_t blk = det->nblocks - 1;
     for (int b = 0; b < M; b++) {
-        double x = bk->x2[b] / pn;
+        double x = bk->x2[b] / (bk->transient ? det_floor_at(det, bk, det->bin_f[b]) : pn);
         /* ln I0(u) <= u^2 / 4, so below x = 1 the increment is negative: a CUSUM at zero stays
          * there without evaluating it */
         double llr = det->S[b] == 0.0 && x < 1.0 ? -1.0 : -lam + det_log_i0(2.0 * sqrt(lam * x));
@@ -69,12 +69,22 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
      * AMP_RING): it falls to the new level md_blocks after a change, whatever the size */
     {
         int nb = det->md_blocks < AMP_RING ? det->md_blocks : AMP_RING;
-        det->amp_sum += amp - det->amp_ring[det->amp_i];
         det->amp_ring[det->amp_i] = amp;
+        det->af_ring[det->amp_i] = bp >= 0 ? amp * fpk : 0.0;
         det->amp_i = (det->amp_i + 1) % nb;
+        det->amp_sum = det->af_sum = 0.0; /* summed afresh: no rounding drift over a long run */
+        for (int k = 0; k < nb; k++) {
+            det->amp_sum += det->amp_ring[k];
+            det->af_sum += det->af_ring[k];
+        }
         det->amp_s = fmax(det->amp_sum / nb, 0.0);
+        /* the frequency over the same blocks, weighted by the amplitude above the local floor
+         * (a block whose peak is a transient's weighs little) */
+        if (det->amp_sum > 0.0 && det->af_sum > 0.0)
+            det->f_s = det->af_sum / det->amp_sum;
+        else if (bp >= 0)
+            det->f_s = fpk;
     }
-    det->f_s = bp >= 0 ? fpk : det->f_s;
     double lim = det_amp_limit(det, fpk);
     int detected = bp >= 0 && stat >= 1.0;
     int over = lim > 0 ? amp >= lim : 1;
@@ -85,6 +95,9 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
         ft->cond = detected && over ? ft->cond + 1 : 0;
         if (ft->cond >= det->md_blocks) {
             det_raise(det, o, TORSIO_EV_TORSION, onset_s, fmax(amp, det->amp_s));
+            /* the frequency average starts with the blocks that raised it */
+            ft->sum_a = fmax(det->amp_sum, 0.0);
+            ft->sum_af = ft->sum_a > 0.0 ? fmax(det->af_sum, 0.0) : 0.0;
             ft->nblk = 0;
             ft->sum_aa = ft->sum_pn = 0.0;
         }

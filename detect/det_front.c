@@ -116,13 +116,14 @@ static void do_fft(torsio_detector *det)
         det->fin[n] = x * (double)det->fwin[n];
     }
     fftw_execute(det->plan);
-    /* noise floor: median of input-referred bin powers (reuse work as scratch) */
+    /* noise floor: median of input-referred bin powers, selected on their square roots (the
+     * same order; a power of a 1e30 A input would overflow a float) */
     float *scratch = det->scratch;
     int cnt = 0, kmax = -1;
     double pmax = 0.0;
     for (int k = det->fft_lo; k <= det->fft_hi && cnt < NFFT_MAX / 2; k++) {
         double p = pw(det->fout[k]) * (double)det->fginv[k];
-        scratch[cnt++] = (float)p;
+        scratch[cnt++] = (float)sqrt(p);
         if (p > pmax) {
             pmax = p;
             kmax = k;
@@ -131,6 +132,7 @@ static void do_fft(torsio_detector *det)
     if (cnt < 3)
         return;
     double med = (double)select_k(scratch, cnt, cnt / 2);
+    med *= med;
     /* the floor is the mean of this frame's and the previous frame's median (up as fast as
      * down: a step in the noise is followed within two frames, 0.4 s) */
     double S = med / M_LN2 / det->fft_norm;
@@ -157,7 +159,7 @@ static void do_fft(torsio_detector *det)
 
 static void cancel_lines(torsio_detector *det, double *v, int N)
 {
-    for (int i = 0; i < MAX_LINE; i++) {
+    for (int i = 0; i < MAX_LINE + N_F1; i++) {
         line_canc *l = &det->line[i];
         if (!l->on)
             continue;
@@ -174,8 +176,8 @@ static void cancel_lines(torsio_detector *det, double *v, int N)
          * turns the block's own estimate quickly, the average hardly) */
         /* ... while the canceller settles (LINE_TRACK_S): the line is stationary, and a tone
          * that appears beside it later must not pull the reference */
-        if (l->age > 0 && l->age * det->H < LINE_TRACK_S * det->fd && cabs(l->c) > 0.0 &&
-            cabs(c_old) > 0.0) {
+        if (!l->given && l->age > 0 && l->age * det->H < LINE_TRACK_S * det->fd &&
+            cabs(l->c) > 0.0 && cabs(c_old) > 0.0) {
             double df = carg(l->c * conj(c_old)) / (2.0 * M_PI) * det->fd / det->H;
             l->f = clampd(l->f + 0.25 * df, l->f0 - 1.0, l->f0 + 1.0);
         }
@@ -282,6 +284,7 @@ static void on_block(torsio_detector *det, outbuf *o)
 {
     det_block bk;
     memset(&bk, 0, sizeof bk);
+    det_interf_stator(det);
     block_bank(det, &bk);
     bk.trusted = trusted(det, (int64_t)det->N * det->D);
     /* noise per bin: the wideband floor, or the probes' median if they show more (a step in
@@ -323,8 +326,7 @@ static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
             /* frames up to COND_CHUNK ahead may be conditioned already: the new threshold
              * applies from there, so that it does not depend on the chunking */
             double sig = sqrt(det->S_in * det->fs);
-            det->thr_next = fmax(SPIKE_K * sig, SPIKE_MIN_A);
-            det->thr_at = det->pos + COND_CHUNK;
+            det_spike_thr_push(det, det->pos + COND_CHUNK, fmax(SPIKE_K * sig, SPIKE_MIN_A));
         }
     }
     det->ring[det->ring_i] = yq;

@@ -6,7 +6,8 @@
  *  - it belongs to a harmonic family whose other member the wideband spectrum shows: in the dq
  *    currents f1 (phase-sensor offsets), 2 f1 (gain mismatch), 6 f1 and 12 f1 (inverter), so a
  *    line at f in the band is explained when a narrow line stands at f / 2 or 2 f too;
- *  - it sits at a frequency the config lists (supply harmonics and the like).
+ *  - it sits at a frequency the config lists (supply harmonics and the like), or at k f1
+ *    (k = 1, 2, 6, 12) of the stator frequency f1 the caller gives (torsio_detect_set_stator_hz).
  * Explained stationary lines (family, configured) get a canceller in the front end, so that a
  * line at one frequency never hides an oscillation at another; a peak within a fraction of a
  * block resolution of an active canceller is explained. A tone below the limit needs no
@@ -233,8 +234,48 @@ void det_interf_frame(torsio_detector *det, double med)
     family_lines(det, med);
 }
 
+/* A line of the stator-frequency family k f1 (k = 1, 2, 6, 12) within its tolerance of f:
+ * max(FAM_TOL_HZ, a quarter resolution) for the peak's position, plus F1_TOL_HZ per harmonic
+ * order for the error of the f1 given. */
+#define F1_TOL_HZ 0.05 /* [Hz]: a PLL's or controller's f1 error, multiplied by k */
+static int stator_line(const torsio_detector *det, double f)
+{
+    static const double k_f1[4] = {1.0, 2.0, 6.0, 12.0};
+    if (!(det->f1_hz > 0.0))
+        return 0;
+    double tol0 = fmax(FAM_TOL_HZ, 0.25 * det->res);
+    for (int i = 0; i < 4; i++)
+        if (fabs(f - k_f1[i] * det->f1_hz) <= tol0 + k_f1[i] * F1_TOL_HZ)
+            return 1;
+    return 0;
+}
+
+/* The cancellers of the k f1 lines near the band follow the stator frequency given, block by
+ * block (the reference phase runs on continuously, so a line moving with the speed stays
+ * coherent with it); switched off while f1 is unknown or the line is away from the band. */
+void det_interf_stator(torsio_detector *det)
+{
+    static const double k_f1[N_F1] = {1.0, 2.0, 6.0, 12.0};
+    for (int i = 0; i < N_F1; i++) {
+        line_canc *l = &det->line[MAX_LINE + i];
+        double f = k_f1[i] * det->f1_hz;
+        if (!(f > det->band_lo - 3.0 * det->res && f < det->band_hi + 3.0 * det->res &&
+              f < 0.45 * det->fd)) {
+            l->on = 0;
+            continue;
+        }
+        if (!l->on) {
+            line_on(det, l, f, 0);
+            l->given = 1;
+        }
+        l->f = l->f0 = f;
+    }
+}
+
 int det_interf_explained(const torsio_detector *det, double f)
 {
+    if (stator_line(det, f))
+        return 1;
     if (det->sweep_hz > 0.0) { /* a moving line seen by the wideband spectra, extrapolated */
         double fl = sweep_at(det, det->ndec);
         /* the line, and the members of its family (6 f1 with 12 f1, f1 with 2 f1) */

@@ -56,13 +56,18 @@
 #define FFT_S       0.4  /* wideband spectrum frame length [s] (the warm-up) */
 #define N_FFTH      6    /* wideband frames kept for the moving-line test */
 #define MAX_LINE    (TORSIO_DETECT_MAX_LINES + 4) /* cancellers: configured + family lines */
-#define SLIP_HIST   64                            /* 10 ms means kept for the slip baseline */
+#define N_F1        4 /* cancellers of the lines at k f1 of a given stator frequency, after those */
+#define SLIP_HIST   64 /* 10 ms means kept for the slip baseline */
 #define SLIP_RECENT 20 /* the newest means excluded from the baseline fit (0.2 s) */
 #define N_WEAR      5
 #define N_DAMP      9
 #define N_SIG       48  /* decay rates tabulated for the lag-correlation inverse */
 #define COND_CHUNK  256 /* frames conditioned at a time (stack buffer) */
-#define AMP_RING    64  /* longest amplitude average [blocks] (min_duration up to ~2.8 s) */
+#define DET_RANGE_MAX                                                                              \
+    1e30 /* [A]: beyond this a sample is out of range whatever range_A (the decimator and the
+            spectra square sums of samples in float and double) */
+#define THR_Q    16 /* pending spike thresholds: COND_CHUNK over the shortest FFT hop (32) */
+#define AMP_RING 64 /* longest amplitude average [blocks] (min_duration up to ~2.8 s) */
 typedef float v4sf __attribute__((vector_size(16)));  /* 4 float lanes */
 typedef double v2df __attribute__((vector_size(16))); /* 2 double lanes */
 #define NB_ALL (MAX_BINS + N_GUARD + N_PROBE)
@@ -90,12 +95,13 @@ typedef struct flagstate {
  * at another frequency rotates against the reference and averages out), subtracted from every
  * detrended block. */
 typedef struct line_canc {
-    int on;                /* 1: active */
-    int fixed;             /* 1: from the config (never dropped) */
-    double f;              /* current frequency estimate [Hz] */
-    double f0;             /* configured / detected frequency [Hz] */
-    double ph;             /* reference phase at the next block's first sample [cycles, 0..1) */
-    double complex c;      /* averaged complex amplitude [A] */
+    int on;           /* 1: active */
+    int fixed;        /* 1: from the config (never dropped) */
+    int given;        /* 1: its frequency is k f1 of the stator frequency given (no tracking) */
+    double f;         /* current frequency estimate [Hz] */
+    double f0;        /* configured / detected frequency [Hz] */
+    double ph;        /* reference phase at the next block's first sample [cycles, 0..1) */
+    double complex c; /* averaged complex amplitude [A] */
     double complex c_last; /* the last block's own estimate (frequency tracking) */
     int64_t seen;          /* wideband frame in which a family line last confirmed it */
     int age;               /* blocks since it was switched on */
@@ -153,6 +159,7 @@ struct torsio_detector {
     int64_t pos; /* frames consumed */
     uint64_t overflow;
     uint64_t next_id;
+    double f1_hz; /* stator frequency from torsio_detect_set_stator_hz [Hz]; NaN: unknown */
     /* conditioning */
     torsio_detect_input_stats in;
     float cq1, cq2, cd1, cd2; /* last two accepted samples of each channel (spike repair) */
@@ -160,13 +167,18 @@ struct torsio_detector {
     int in_gap;               /* bad frames in a row up to this one */
     int64_t last_bad;         /* input index of the last gap frame (-1: none) */
     double spike_thr;         /* spike threshold [A] */
-    double thr_next;          /* the next threshold, from the newest noise floor [A] */
-    int64_t thr_at;           /* input index from which it applies (INT64_MAX: none) */
+    /* thresholds from newer noise floors, each taking effect at a fixed input index (a floor
+     * computed at index P applies from P + COND_CHUNK: conditioning runs up to COND_CHUNK frames
+     * ahead of the decimator); queued in order, so that none is lost whatever the chunking */
+    double thr_qv[THR_Q];   /* [A] */
+    int64_t thr_qat[THR_Q]; /* input index from which it applies */
+    int thr_qh, thr_qn;     /* head, count */
+    int64_t thr_at;         /* the head's index (INT64_MAX: queue empty) */
     /* decimator */
     int phase;           /* decimator phase */
     v4sf acc[MAX_CH][2]; /* decimator accumulators, DEC_K = 8 lanes per channel */
     int64_t ndec;        /* decimated samples emitted */
-    line_canc line[MAX_LINE];
+    line_canc line[MAX_LINE + N_F1];
     double ring[BLOCK_MAX]; /* last N decimated q samples (lines cancelled), circular */
     int ring_i, hop_cnt;
     double work[BLOCK_MAX];
@@ -213,7 +225,9 @@ struct torsio_detector {
     double amp_ring[AMP_RING]; /* the last md_blocks candidate amplitudes [A] */
     double amp_sum;            /* their sum [A] */
     int amp_i;
-    double f_s; /* its frequency, same average [Hz] */
+    double af_ring[AMP_RING]; /* amplitude x frequency of the same blocks [A Hz] */
+    double af_sum;            /* their sum [A Hz] */
+    double f_s;               /* its frequency, amplitude-weighted over the same blocks [Hz] */
     flagstate fl[3];
 };
 
@@ -226,6 +240,7 @@ typedef struct det_block {
     int bp;                   /* candidate bin: strongest unexplained peak in the band, -1 */
     double fpk, amp;          /* its frequency [Hz] and amplitude [A] */
     double amp_any;           /* largest amplitude of any peak in the band, explained too [A] */
+    int transient;            /* broadband transient energy in the guard bins */
     int zeta_known;           /* damping estimate available */
     double zeta, growth, sig; /* damping ratio, growth [1/s], correlated power [A^2] */
 } det_block;
@@ -253,6 +268,7 @@ DET_HIDDEN double det_zeta_to_d(const torsio_detector *det, double f, double zet
 /* det_cond.c */
 /* Conditions up to n frames into q, d; stops after the first gap frame (then *bad_last = 1).
  * Returns the frames conditioned. */
+DET_HIDDEN void det_spike_thr_push(torsio_detector *det, int64_t at, double thr);
 DET_HIDDEN size_t det_condition(torsio_detector *det, const float *frames, size_t n, float *q,
                                 float *d, int *bad_last);
 
@@ -266,11 +282,13 @@ DET_HIDDEN double det_log_i0(double u);
 /* det_track.c */
 DET_HIDDEN void det_track_block(torsio_detector *det, det_block *b);
 DET_HIDDEN int det_growth_sustained(const torsio_detector *det, double pn, double g_min);
+DET_HIDDEN double det_floor_at(const torsio_detector *det, const det_block *b, double f);
 
 /* det_interf.c */
 DET_HIDDEN void det_interf_frame(torsio_detector *det, double med);
 DET_HIDDEN int det_interf_explained(const torsio_detector *det, double f);
 DET_HIDDEN void det_lines_reset(torsio_detector *det);
+DET_HIDDEN void det_interf_stator(torsio_detector *det);
 
 /* det_decide.c */
 DET_HIDDEN void det_decide_block(torsio_detector *det, outbuf *o, const det_block *b);

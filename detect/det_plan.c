@@ -320,8 +320,10 @@ int det_validate(const torsio_detect_config *c)
         (c->inputs &
          ~(unsigned)(TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF | TORSIO_IN_ID_REF)))
         return TORSIO_DETECT_ERR_INPUTS;
-    if (!is_fin(c->sample_rate) || c->sample_rate < 200.0 || c->sample_rate > 1e7)
+    if (!is_fin(c->sample_rate) || c->sample_rate < 200.0)
         return TORSIO_DETECT_ERR_RATE;
+    if (c->sample_rate > 1e7)
+        return TORSIO_DETECT_ERR_RATE_HIGH;
     if (!is_fin(c->band_lo) || !is_fin(c->band_hi))
         return TORSIO_DETECT_ERR_BAND;
     if (!(c->band_lo == 0.0 && c->band_hi == 0.0)) {

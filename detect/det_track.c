@@ -44,6 +44,21 @@ int det_growth_sustained(const torsio_detector *det, double pn, double g_min)
     return 1;
 }
 
+/* The noise power per bin at frequency f in this block: the white floor pn, and in a block hit
+ * by a transient the transient's spectrum, interpolated as a power law in f between the two
+ * guard bins (a step falls as 1/f^2, a ramp corner as 1/f^4: a straight line in log-log). */
+double det_floor_at(const torsio_detector *det, const det_block *bk, double f)
+{
+    const int M = det->M;
+    if (!bk->transient)
+        return bk->pn;
+    double g0 = bk->x2[M], g1 = bk->x2[M + 1], f0 = det->bin_f[M], f1 = det->bin_f[M + 1];
+    if (!(g0 > 0.0 && g1 > 0.0 && f > 0.0 && f1 > f0))
+        return fmax(bk->pn, fmax(g0, g1));
+    double u = clampd(log(f / f0) / log(f1 / f0), 0.0, 1.0);
+    return fmax(bk->pn, exp((1.0 - u) * log(g0) + u * log(g1)));
+}
+
 static double interp_peak(const double *x2, int b, double *xpk)
 {
     double la = log(x2[b - 1] + 1e-30), lb = log(x2[b] + 1e-30), lc = log(x2[b + 1] + 1e-30);
@@ -85,13 +100,17 @@ void det_track_block(torsio_detector *det, det_block *bk)
             bk->fpk = f;
         }
     }
-    bk->amp = bk->bp >= 0 ? sqrt(fmax(xbest - pn, 0.0)) : 0.0;
     /* broadband transient energy (ramp corners, steps: a spectrum falling as 1/f^2 or 1/f) in
      * the guard bins, unless the candidate stands clear of both sides */
     double gmax = fmax(x2[M], x2[M + 1]);
     int bp = bk->bp;
     int standing = bp >= 3 && bp + 3 < M && xbest > 2.0 * fmax(x2[bp - 3], x2[bp + 3]);
     det->transient = bk->trusted && gmax > 8.0 * pn && gmax > 0.05 * xbest && !standing;
+    bk->transient = det->transient;
+    /* the candidate's amplitude above the local floor: the white noise, and in a transient
+     * block the transient's own spectrum at the candidate (a broadband spectrum has a largest
+     * bin too; only a tone standing above it is an oscillation) */
+    bk->amp = bp >= 0 ? sqrt(fmax(xbest - det_floor_at(det, bk, bk->fpk), 0.0)) : 0.0;
 
     /* damping: lag-LAG correlation of each bin's complex block value over non-overlapping
      * blocks (white noise does not correlate), only pairs of clean blocks */

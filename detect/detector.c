@@ -11,7 +11,10 @@ const char *torsio_detect_strerror(int err)
     switch (err) {
     case TORSIO_DETECT_OK: return "success";
     case TORSIO_DETECT_ERR_NULL: return "a required pointer argument is NULL";
-    case TORSIO_DETECT_ERR_RATE: return "sample rate not finite or too low for the band";
+    case TORSIO_DETECT_ERR_RATE:
+        return "sample rate not finite, below 200 Hz or not above 4 x the band's upper edge";
+    case TORSIO_DETECT_ERR_RATE_HIGH:
+        return "sample rate above 10 MHz, the most the detector takes";
     case TORSIO_DETECT_ERR_DRIVE: return "the drive description does not validate";
     case TORSIO_DETECT_ERR_BAND: return "band limits invalid (need 0 < lo < hi < Nyquist)";
     case TORSIO_DETECT_ERR_FALARM: return "false-alarm target not in (0, 3600] per hour";
@@ -26,6 +29,8 @@ const char *torsio_detect_strerror(int err)
         return "interference lines: more than TORSIO_DETECT_MAX_LINES, or one not in (0, Nyquist)";
     case TORSIO_DETECT_ERR_MODEL_BAND:
         return "the drive's predicted wheelset band reaches below 5 Hz (mode too low to watch)";
+    case TORSIO_DETECT_ERR_STATOR:
+        return "stator frequency infinite or not below half the sample rate";
     default: return "unknown torsio_detect error code";
     }
 }
@@ -59,6 +64,7 @@ static void det_reset(torsio_detector *det)
     /* before the first noise floor: a spike is a jump of 2 % of the range */
     det->spike_thr = fmax(5.0, 0.02 * det->cfg.range_A);
     det->thr_at = INT64_MAX;
+    det->f1_hz = NAN;
     for (int k = 0; k < 3; k++)
         det->fl[k].zeta = det->fl[k].growth = NAN;
     det->track.freq_hz = det->f_mode;
@@ -211,6 +217,20 @@ int torsio_detect_get_track(const torsio_detector *det, torsio_detect_track *out
     if (!det || !out)
         return TORSIO_DETECT_ERR_NULL;
     *out = det->track;
+    return 0;
+}
+
+int torsio_detect_set_stator_hz(torsio_detector *det, double f1_hz)
+{
+    if (!det)
+        return TORSIO_DETECT_ERR_NULL;
+    if (f1_hz != f1_hz) { /* NaN: unknown */
+        det->f1_hz = NAN;
+        return 0;
+    }
+    if (!(fabs(f1_hz) < 0.5 * det->fs))
+        return TORSIO_DETECT_ERR_STATOR;
+    det->f1_hz = fabs(f1_hz);
     return 0;
 }
 

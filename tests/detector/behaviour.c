@@ -6,7 +6,7 @@
  *     and clears within 0.5 s after it stops;
  *  3. every frequency of the band, edges included, with the same latency and within 0.5 Hz;
  *  4. a line at one frequency hides no oscillation at another (configured lines; an f1 line
- *     with its 2 f1 member in the band);
+ *     with its 2 f1 member in the band; lines at k f1 of a stator frequency given);
  *  5. steps in broadband noise (x2, x4, x8) raise nothing;
  *  6. a single outlier sample, up to full scale or far beyond, changes no decision;
  *  7. non-finite samples are a gap: counted, decisions held over it, events before and after;
@@ -256,6 +256,78 @@ int main(void)
         CHECK(raised(ev, ne0) == 0, "f1/2 f1 family alone raised %d", raised(ev, ne0));
         CHECK(e && e->start <= S(5.5), "oscillation beside the family");
         CHECK(cl && fabs(cl->freq_hz - 52.9) <= 0.5, "frequency %.2f", cl ? cl->freq_hz : NAN);
+    }
+
+    /* 4b. lines at k f1 of a stator frequency the caller gives (torsio_detect_set_stator_hz):
+     * a lone 1 A line at 2 f1 = 58 Hz with no f1 member in the spectrum is unexplained without
+     * it (flagged, by design), explained with it; beside it a 0.6 A oscillation at 52.9 Hz is
+     * still flagged. Then a 6 f1 line drifting slowly through the band (f1 9.0 -> 9.6 Hz over
+     * 12 s: 0.3 Hz/s, too slow for the moving-line test), f1 given with every chunk. */
+    printf("4b. stator frequency given: lines at 2 f1 and 6 f1\n");
+    {
+        size_t n = (size_t)(9 * FS);
+        size_t ne_f[3];
+        for (int v = 0; v < 3; v++) { /* 0: f1 unknown, 1: given, 2: given + oscillation */
+            synth_base(x, n, 860, 0.5, &r);
+            synth_osc(x, n, FS, 58.0, 1.0, 0.0, 0.0, 9.0, 0.0, 0.4);
+            if (v == 2)
+                synth_osc(x, n, FS, 52.9, 0.6, 0.0, 5.0, 2.0, 0.0, 0.0);
+            synth_quantise(x, q, n);
+            torsio_detect_reset(d);
+            CHECK(torsio_detect_set_stator_hz(d, v ? 29.0 : NAN) == 0, "set f1");
+            ne_f[v] = run_det(d, q, n, 1, -3000, 7, v == 2 ? ev2 : ev, CAP);
+            if (v == 0) {
+                const torsio_event *e =
+                    first(ev, ne_f[0], TORSIO_EV_TORSION, TORSIO_EV_RAISED, 0, 9);
+                printf("   lone 58 Hz line, f1 unknown: %d flags\n", raised(ev, ne_f[0]));
+                CHECK(e != NULL, "lone unexplained line over the limit not flagged");
+            } else if (v == 1) {
+                printf("   lone 58 Hz line, f1 = 29 Hz given: %d flags\n", raised(ev, ne_f[1]));
+                CHECK(raised(ev, ne_f[1]) == 0, "2 f1 line with f1 given raised %d",
+                      raised(ev, ne_f[1]));
+            } else {
+                const torsio_event *e =
+                    first(ev2, ne_f[2], TORSIO_EV_TORSION, TORSIO_EV_RAISED, 5, 7);
+                const torsio_event *cl = e ? cleared(ev2, ne_f[2], e->id) : NULL;
+                printf("   with the oscillation: raised %.3f s at %.2f Hz, %d flags in all "
+                       "(torsion, warning)\n",
+                       e ? (double)e->start / FS : NAN, cl ? cl->freq_hz : NAN,
+                       raised(ev2, ne_f[2]));
+                CHECK(e && e->start <= S(5.5), "oscillation beside the 2 f1 line");
+                CHECK(cl && fabs(cl->freq_hz - 52.9) <= 0.5, "frequency %.2f",
+                      cl ? cl->freq_hz : NAN);
+                int nt = 0; /* torsion raises (an undamped tone also warns) */
+                for (size_t i = 0; i < ne_f[2]; i++)
+                    nt += ev2[i].kind == TORSIO_EV_TORSION && ev2[i].phase == TORSIO_EV_RAISED;
+                CHECK(nt == 1, "%d torsion flags", nt);
+            }
+        }
+        /* the drifting 6 f1 line, f1 passed before every chunk of 250 frames */
+        n = (size_t)(12 * FS);
+        synth_base(x, n, 860, 0.5, &r);
+        synth_sweep(x, n, FS, 1.0, 54.0, 57.6, 0.0, 12.0);
+        synth_quantise(x, q, n);
+        for (int v = 0; v < 2; v++) {
+            torsio_detect_reset(d);
+            size_t ne = 0;
+            for (size_t i = 0; i < n; i += 250) {
+                size_t got = 0;
+                double f1 = 9.0 + 0.6 * (double)i / (double)n;
+                torsio_detect_set_stator_hz(d, v ? f1 : NAN);
+                torsio_detect_process(d, q + i, n - i < 250 ? n - i : 250, ev + ne, CAP - ne, &got);
+                ne += got;
+            }
+            size_t got = 0;
+            torsio_detect_flush(d, ev + ne, CAP - ne, &got);
+            ne += got;
+            printf("   6 f1 line drifting 54 -> 57.6 Hz, f1 %s: %d flags\n",
+                   v ? "given" : "unknown", raised(ev, ne));
+            if (v)
+                CHECK(raised(ev, ne) == 0, "drifting 6 f1 line with f1 given raised %d",
+                      raised(ev, ne));
+            else
+                CHECK(raised(ev, ne) >= 1, "drifting lone line over the limit unflagged");
+        }
     }
 
     /* 5. steps in broadband noise */

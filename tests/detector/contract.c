@@ -24,7 +24,7 @@ int main(void)
     CHECK(d != NULL && err == 0, "default config: err %d", err);
 
     /* every code has a distinct, non-empty message; unknown codes too */
-    for (int a = 0; a <= TORSIO_DETECT_ERR_MODEL_BAND + 1; a++) {
+    for (int a = 0; a <= TORSIO_DETECT_ERR_RATE_HIGH + 1; a++) {
         const char *ma = torsio_detect_strerror(a);
         CHECK(ma != NULL && ma[0] != 0, "message for %d", a);
         for (int b = 0; b < a; b++)
@@ -33,6 +33,14 @@ int main(void)
     }
     CHECK(torsio_detect_strerror(-5) != NULL, "negative code");
 
+    /* the optional stator frequency: NaN (unknown) and any finite value below Nyquist */
+    CHECK(torsio_detect_set_stator_hz(NULL, 30.0) == TORSIO_DETECT_ERR_NULL, "f1: NULL");
+    CHECK(torsio_detect_set_stator_hz(d, NAN) == 0, "f1: NaN is unknown");
+    CHECK(torsio_detect_set_stator_hz(d, 30.0) == 0, "f1 30 Hz");
+    CHECK(torsio_detect_set_stator_hz(d, -30.0) == 0, "f1 -30 Hz (reverse)");
+    CHECK(torsio_detect_set_stator_hz(d, INFINITY) == TORSIO_DETECT_ERR_STATOR, "f1 inf");
+    CHECK(torsio_detect_set_stator_hz(d, -INFINITY) == TORSIO_DETECT_ERR_STATOR, "f1 -inf");
+    CHECK(torsio_detect_set_stator_hz(d, 2500.0) == TORSIO_DETECT_ERR_STATOR, "f1 at Nyquist");
     CHECK(torsio_detect_create(NULL, &err) == NULL && err == TORSIO_DETECT_ERR_NULL, "NULL cfg");
     CHECK(torsio_detect_create(NULL, NULL) == NULL, "NULL cfg and err");
 
@@ -49,6 +57,7 @@ int main(void)
         {"rate 0", 0, 0.0, TORSIO_DETECT_ERR_RATE},
         {"rate negative", 0, -5000.0, TORSIO_DETECT_ERR_RATE},
         {"rate below 4x band", 0, 250.0, TORSIO_DETECT_ERR_RATE},
+        {"rate above 10 MHz", 0, 2e7, TORSIO_DETECT_ERR_RATE_HIGH},
         {"band lo >= hi", 1, 60.0, TORSIO_DETECT_ERR_BAND},
         {"band lo negative", 2, -1.0, TORSIO_DETECT_ERR_BAND},
         {"band above Nyquist", 3, 3000.0, TORSIO_DETECT_ERR_BAND},

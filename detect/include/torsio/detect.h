@@ -21,21 +21,23 @@ typedef struct torsio_detector torsio_detector;
 /* Error codes: 0 success; only ever appended. */
 typedef enum torsio_detect_err {
     TORSIO_DETECT_OK = 0,
-    TORSIO_DETECT_ERR_NULL = 1,       /* a required pointer argument is NULL */
-    TORSIO_DETECT_ERR_RATE = 2,       /* sample rate not finite, or too low for the band */
-    TORSIO_DETECT_ERR_DRIVE = 3,      /* the drive description does not validate */
-    TORSIO_DETECT_ERR_BAND = 4,       /* band limits invalid (lo >= hi, <= 0, above Nyquist) */
-    TORSIO_DETECT_ERR_FALARM = 5,     /* false-alarm target not in (0, 3600] per hour */
-    TORSIO_DETECT_ERR_AMPLITUDE = 6,  /* minimum amplitude negative or not finite */
-    TORSIO_DETECT_ERR_NOMEM = 7,      /* allocation failed */
-    TORSIO_DETECT_ERR_MODEL = 8,      /* linear model found no wheelset mode */
-    TORSIO_DETECT_ERR_INPUTS = 9,     /* input mask without i1q or with unknown bits */
-    TORSIO_DETECT_ERR_SAMPLE = 10,    /* a sample passed to process is NaN or infinite */
-    TORSIO_DETECT_ERR_DURATION = 11,  /* minimum duration negative or longer than 60 s */
-    TORSIO_DETECT_ERR_RANGE = 12,     /* input range not finite or <= 0 */
-    TORSIO_DETECT_ERR_LINES = 13,     /* more than TORSIO_DETECT_MAX_LINES lines, or one not in
+    TORSIO_DETECT_ERR_NULL = 1,        /* a required pointer argument is NULL */
+    TORSIO_DETECT_ERR_RATE = 2,        /* sample rate not finite, or too low for the band */
+    TORSIO_DETECT_ERR_DRIVE = 3,       /* the drive description does not validate */
+    TORSIO_DETECT_ERR_BAND = 4,        /* band limits invalid (lo >= hi, <= 0, above Nyquist) */
+    TORSIO_DETECT_ERR_FALARM = 5,      /* false-alarm target not in (0, 3600] per hour */
+    TORSIO_DETECT_ERR_AMPLITUDE = 6,   /* minimum amplitude negative or not finite */
+    TORSIO_DETECT_ERR_NOMEM = 7,       /* allocation failed */
+    TORSIO_DETECT_ERR_MODEL = 8,       /* linear model found no wheelset mode */
+    TORSIO_DETECT_ERR_INPUTS = 9,      /* input mask without i1q or with unknown bits */
+    TORSIO_DETECT_ERR_SAMPLE = 10,     /* a sample passed to process is NaN or infinite */
+    TORSIO_DETECT_ERR_DURATION = 11,   /* minimum duration negative or longer than 60 s */
+    TORSIO_DETECT_ERR_RANGE = 12,      /* input range not finite or <= 0 */
+    TORSIO_DETECT_ERR_LINES = 13,      /* more than TORSIO_DETECT_MAX_LINES lines, or one not in
                                         (0, Nyquist) */
-    TORSIO_DETECT_ERR_MODEL_BAND = 14 /* the drive's predicted band reaches below 5 Hz */
+    TORSIO_DETECT_ERR_MODEL_BAND = 14, /* the drive's predicted band reaches below 5 Hz */
+    TORSIO_DETECT_ERR_STATOR = 15,     /* stator frequency infinite or not below Nyquist */
+    TORSIO_DETECT_ERR_RATE_HIGH = 16   /* sample rate above 10 MHz (code 2 is for too low) */
 } torsio_detect_err;
 
 /* Message for a code; never NULL, distinct for every code. */
@@ -64,7 +66,8 @@ typedef struct torsio_detect_config {
     double min_duration;       /* an oscillation must last this long to be flagged [s] */
     /* Appended fields (after the original contract): */
     double range_A; /* plausible input range [A]: a sample with |x| > range_A (i1q, i1d, refs) is
-                       an outlier, counted and treated as a gap, never fed; > 0 */
+                       an outlier, counted and treated as a gap, never fed; > 0 (values over
+                       1e30 A are outliers whatever it says) */
     int n_lines;    /* known interference lines (supply harmonics and the like), 0..MAX_LINES */
     double lines_hz[TORSIO_DETECT_MAX_LINES]; /* their frequencies [Hz]: explained, cancelled */
 } torsio_detect_config;
@@ -217,6 +220,17 @@ int torsio_detect_get_track(const torsio_detector *det, torsio_detect_track *out
 
 /* The band and mode frequency the detector planned for, from the linear model. */
 int torsio_detect_band(const torsio_detector *det, double *lo_hz, double *hi_hz, double *f_mode_hz);
+
+/* Optional stator frequency f1 [Hz] (from a phase-current PLL or the drive controller): applies
+ * from the next sample fed (decisions made after it), until changed; NaN = unknown, the state
+ * after create and reset; a negative value is taken by its magnitude (reverse rotation). The
+ * dq currents carry lines at k f1 (k = 1 phase-sensor offsets, 2 gain mismatch between phases,
+ * 6 and 12 the inverter): a peak in the band within max(1 Hz, a quarter of the block
+ * resolution) + k x 0.05 Hz of one of them is explained as interference, not torsion (so a line
+ * there never raises a flag; an oscillation at the same frequency is then not seen either).
+ * Returns 0, TORSIO_DETECT_ERR_NULL, or TORSIO_DETECT_ERR_STATOR for an infinite value or one
+ * not below half the sample rate (nothing changed then). */
+int torsio_detect_set_stator_hz(torsio_detector *det, double f1_hz);
 
 #ifdef __cplusplus
 }
