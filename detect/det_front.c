@@ -116,13 +116,14 @@ static void do_fft(torsio_detector *det)
         det->fin[n] = x * (double)det->fwin[n];
     }
     fftw_execute(det->plan);
-    /* noise floor: median of input-referred bin powers (reuse work as scratch) */
+    /* noise floor: median of input-referred bin powers, selected on their square roots (the
+     * same order; a power of a 1e30 A input would overflow a float) */
     float *scratch = det->scratch;
     int cnt = 0, kmax = -1;
     double pmax = 0.0;
     for (int k = det->fft_lo; k <= det->fft_hi && cnt < NFFT_MAX / 2; k++) {
         double p = pw(det->fout[k]) * (double)det->fginv[k];
-        scratch[cnt++] = (float)p;
+        scratch[cnt++] = (float)sqrt(p);
         if (p > pmax) {
             pmax = p;
             kmax = k;
@@ -131,6 +132,7 @@ static void do_fft(torsio_detector *det)
     if (cnt < 3)
         return;
     double med = (double)select_k(scratch, cnt, cnt / 2);
+    med *= med;
     /* the floor is the mean of this frame's and the previous frame's median (up as fast as
      * down: a step in the noise is followed within two frames, 0.4 s) */
     double S = med / M_LN2 / det->fft_norm;
@@ -153,9 +155,11 @@ static void do_fft(torsio_detector *det)
  * average over blocks, the average subtracted; the frequency follows the rotation of the block
  * estimates against each other (a frequency error df turns them by 2 pi df per second), within
  * 1 Hz of where the line was found. The reference phase advances by one hop per block. */
+#define LINE_TRACK_S 2.0 /* a canceller follows its line's frequency this long [s] */
+
 static void cancel_lines(torsio_detector *det, double *v, int N)
 {
-    for (int i = 0; i < MAX_LINE; i++) {
+    for (int i = 0; i < MAX_LINE + N_F1; i++) {
         line_canc *l = &det->line[i];
         if (!l->on)
             continue;
@@ -166,13 +170,18 @@ static void cancel_lines(torsio_detector *det, double *v, int N)
             acc += v[n] * conj(r);
             r *= rot;
         }
-        double complex cb = 2.0 * acc / N;
-        if (l->age > 0 && cabs(cb) > 0.0 && cabs(l->c_last) > 0.0) {
-            double df = carg(cb * conj(l->c_last)) / (2.0 * M_PI) * det->fd / det->H;
-            l->f = clampd(l->f + 0.1 * df, l->f0 - 1.0, l->f0 + 1.0);
+        double complex cb = 2.0 * acc / N, c_old = l->c;
+        l->c = l->age == 0 ? cb : l->c + det->a_line * (cb - l->c);
+        /* frequency from the rotation of the averaged amplitude (a tone elsewhere in the block
+         * turns the block's own estimate quickly, the average hardly) */
+        /* ... while the canceller settles (LINE_TRACK_S): the line is stationary, and a tone
+         * that appears beside it later must not pull the reference */
+        if (!l->given && l->age > 0 && l->age * det->H < LINE_TRACK_S * det->fd &&
+            cabs(l->c) > 0.0 && cabs(c_old) > 0.0) {
+            double df = carg(l->c * conj(c_old)) / (2.0 * M_PI) * det->fd / det->H;
+            l->f = clampd(l->f + 0.25 * df, l->f0 - 1.0, l->f0 + 1.0);
         }
         l->c_last = cb;
-        l->c = l->age == 0 ? cb : l->c + det->a_line * (cb - l->c);
         l->age++;
         r = r0;
         for (int n = 0; n < N; n++) {
@@ -275,6 +284,7 @@ static void on_block(torsio_detector *det, outbuf *o)
 {
     det_block bk;
     memset(&bk, 0, sizeof bk);
+    det_interf_stator(det);
     block_bank(det, &bk);
     bk.trusted = trusted(det, (int64_t)det->N * det->D);
     /* noise per bin: the wideband floor, or the probes' median if they show more (a step in
@@ -316,8 +326,7 @@ static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
             /* frames up to COND_CHUNK ahead may be conditioned already: the new threshold
              * applies from there, so that it does not depend on the chunking */
             double sig = sqrt(det->S_in * det->fs);
-            det->thr_next = fmax(SPIKE_K * sig, SPIKE_MIN_A);
-            det->thr_at = det->pos + COND_CHUNK;
+            det_spike_thr_push(det, det->pos + COND_CHUNK, fmax(SPIKE_K * sig, SPIKE_MIN_A));
         }
     }
     det->ring[det->ring_i] = yq;
