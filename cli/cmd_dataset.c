@@ -243,7 +243,7 @@ static double quant(const dvec *d, double q)
 typedef struct cond {
     char name[32];
     int n;
-    char val[MAX_ROWS][40];
+    char val[MAX_ROWS][72];
     long traces[MAX_ROWS], slip[MAX_ROWS], torsion[MAX_ROWS], with_torsion[MAX_ROWS];
 } cond;
 
@@ -271,7 +271,11 @@ static void value_text(const cJSON *v, char *buf, size_t len)
         snprintf(buf, len, "%g", v->valuedouble);
     else if (cJSON_IsBool(v))
         snprintf(buf, len, "%s", cJSON_IsTrue(v) ? "true" : "false");
-    else
+    else if (cJSON_IsArray(v) || cJSON_IsObject(v)) { /* compact JSON, cut to the column */
+        char *t = cJSON_PrintUnformatted(v);
+        snprintf(buf, len, "%s", t ? t : "?");
+        free(t);
+    } else
         snprintf(buf, len, "(absent)");
 }
 
@@ -335,10 +339,21 @@ static int cmd_stats(int argc, char **argv)
     dvec dur[MAX_SPLITS + 1][2];
     memset(dur, 0, sizeof dur);
     int nsplit = 0;
-    cond conds[4];
+    /* the conditions tabulated (the second is the manifest's drive, the rest vary keys; a key no
+     * trace has is left out of the table) */
+    static const char *const cond_keys[] = {"protection",
+                                            "drive",
+                                            "drop_level",
+                                            "controller",
+                                            "antislip.speed_source",
+                                            "motor.decoupling",
+                                            "motor.f_bw_i",
+                                            "motor.tau_speed",
+                                            "sensors.lines"};
+    enum { NCOND = sizeof cond_keys / sizeof cond_keys[0] };
+    cond conds[NCOND];
     memset(conds, 0, sizeof conds);
-    static const char *const cond_keys[] = {"protection", "drive", "drop_level", "controller"};
-    for (int k = 0; k < 4; k++)
+    for (int k = 0; k < NCOND; k++)
         snprintf(conds[k].name, sizeof conds[k].name, "%s", cond_keys[k]);
     int rc = 0;
     for (const cJSON *e = tr->child; e; e = e->next) {
@@ -402,8 +417,8 @@ static int cmd_stats(int argc, char **argv)
                 fclose(sf);
         }
         const cJSON *params = cJSON_GetObjectItemCaseSensitive(e, "params");
-        for (int q = 0; q < 4; q++) {
-            char v[40];
+        for (int q = 0; q < NCOND; q++) {
+            char v[72];
             if (q == 1)
                 value_text(cJSON_GetObjectItemCaseSensitive(e, "drive"), v, sizeof v);
             else
@@ -452,13 +467,17 @@ static int cmd_stats(int argc, char **argv)
         }
     }
     printf("\n(inside: recordings that start inside a label)\n");
-    for (int q = 0; q < 4; q++) {
+    for (int q = 0; q < NCOND; q++) {
         if (conds[q].n == 1 && strcmp(conds[q].val[0], "(absent)") == 0)
             continue;
-        printf("\n%-16s %7s %7s %8s %14s\n", conds[q].name, "traces", "slip", "torsion",
+        int w = (int)strlen(conds[q].name);
+        for (int k = 0; k < conds[q].n; k++)
+            if ((int)strlen(conds[q].val[k]) > w)
+                w = (int)strlen(conds[q].val[k]);
+        printf("\n%-*s %7s %7s %8s %14s\n", w, conds[q].name, "traces", "slip", "torsion",
                "with_torsion");
         for (int k = 0; k < conds[q].n; k++)
-            printf("%-16s %7ld %7ld %8ld %14ld\n", conds[q].val[k], conds[q].traces[k],
+            printf("%-*s %7ld %7ld %8ld %14ld\n", w, conds[q].val[k], conds[q].traces[k],
                    conds[q].slip[k], conds[q].torsion[k], conds[q].with_torsion[k]);
     }
     /* figure: label duration histograms (log bins) and torsion events per drop Level */
@@ -514,13 +533,14 @@ static int cmd_stats(int argc, char **argv)
         "set logscale x\nset xrange [1e-3:1e2]\nset yrange [0:*]\n"
         "set xlabel 'label duration [s]'\nset ylabel 'labels'\nset grid\n"
         "set style fill transparent solid 0.5\nset boxwidth 0.8 relative\n"
-        "plot $h0 using 1:2:($1*0.3) with boxes title 'slip', "
-        "$h1 using 1:2:($1*0.3) with boxes title 'torsion'\n"
+        "plot $h0 using 1:2:($1*0.3) with boxes lc rgb '" TORSIO_COLOR_SLIP "' title 'slip', "
+        "$h1 using 1:2:($1*0.3) with boxes lc rgb '" TORSIO_COLOR_TORSION "' title 'torsion'\n"
         "unset logscale x\nset autoscale x\nset xlabel 'drop Level (vary.drop_level)'\nset ylabel "
         "'labels per "
         "trace'\nset style data histograms\nset style histogram clustered\n"
         "set boxwidth 0.9 relative\n"
-        "plot $lev using ($3/$2):xtic(1) title 'slip', '' using ($4/$2) title 'torsion'\n"
+        "plot $lev using ($3/$2):xtic(1) lc rgb '" TORSIO_COLOR_SLIP "' title 'slip', "
+        "'' using ($4/$2) lc rgb '" TORSIO_COLOR_TORSION "' title 'torsion'\n"
         "unset multiplot\n",
         term, plot, dir, nok[T], secs[T] / 3600.0);
     if (!sc || torsio_gnuplot(CMD, sc) != 0)
