@@ -5,6 +5,8 @@ set(TORSIO_DETECT_SOURCES
     json_strict.c
     adhesion.c
     modes.c
+    phase.c
+    fftw_lock.c
     ${TORSIO_DETECT_EXTRA_SOURCES})
 file(GLOB TORSIO_DETECTOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/detector*.c
      ${CMAKE_CURRENT_SOURCE_DIR}/det_*.c)

@@ -30,3 +30,7 @@ endif()
 # Several threads creating, running, cloning and destroying detectors at once (issue 12).
 find_package(Threads REQUIRED)
 torsio_test(detector_threads SOURCES threads.c LIBS ${DET_LIBS} Threads::Threads TIMEOUT 300)
+
+# The phase-current transform (torsio/phase.h) on synthesised phase currents.
+torsio_test(detector_phase SOURCES phase.c LIBS ${DET_LIBS} TIMEOUT 120)
+torsio_test(detector_phase_detect SOURCES phase_detect.c LIBS ${DET_LIBS} TIMEOUT 300)

@@ -1,0 +1,134 @@
+/* torsio phase currents: the field-oriented i1d, i1q (and the stator frequency f1) of an
+ * induction motor from its measured phase currents alone, for recorders and controllers that do
+ * not store the drive's rotor-flux angle. A streaming transform in the style of the detector
+ * (torsio/detect.h): create copies the config and allocates everything (an FFTW plan included);
+ * process never allocates, never prints, accepts any chunk length, and the output does not
+ * depend on how the stream is cut into chunks; reset, clone, destroy (NULL is a no-op).
+ *
+ * Method (docs/phases.md has the physics and the measured accuracy):
+ *   1. Clarke, amplitude invariant: i_alpha = (2 ia - ib - ic) / 3, i_beta = (ib - ic) / sqrt(3);
+ *      with two phases ic = -ia - ib (no zero sequence): i_alpha = ia,
+ *      i_beta = (ia + 2 ib) / sqrt(3). i = i_alpha + j i_beta = |i| e^{j angle(i)}.
+ *   2. Rotor-flux angle estimate: angle(i) - s phi(|i|), s = +1 forward, -1 reverse rotation.
+ *      Under field orientation the current leads the rotor flux by the load angle
+ *      phi = atan2(i1q, i1d); with the magnetising current i1d = id_m known,
+ *      phi = acos(id_m / |i|). id_m is id0_A, capped at cos(min_load_deg) times the slow (slow_hz)
+ *      mean of |i|: a current smaller than id0 means the flux is lower than id0 assumes (field
+ *      weakening, or a smaller motor than the drive named), and the cap keeps the estimate from
+ *      collapsing onto the current vector (which would make i1q zero). With the right id0 and
+ *      |i| above id0 / cos(min_load_deg) the estimate is the flux angle exactly, and a torque
+ *      step or a mechanical modulation of i1q moves angle(i) and phi together, so the estimate
+ *      rotates as smoothly as the flux does.
+ *   3. Acquisition: the first acquire_s of the stream (and again after a gap longer than that)
+ *      is not output (NaN) but analysed: an FFT (FFTW, Hann window, zero-padded twice) of the
+ *      complex signal |i| e^{j estimate} finds the strongest rotating component, positive or
+ *      negative frequency (the direction of rotation); the signal demodulated by that frequency
+ *      is summed over ten sub-blocks and a quadratic fit of their unwrapped phases gives the
+ *      angle, frequency and frequency ramp at the window's end. The loop starts there, locked,
+ *      with its steady ramp error already in place. A window whose coherence (|sum of the
+ *      demodulated signal| / sum of |i|) is below 0.5 (no rotating current: zero, noise only)
+ *      is discarded and the next one tried.
+ *   4. A type-2 phase-locked loop (PI loop filter, natural frequency pll_hz, damping 1, atan2
+ *      phase detector) follows the estimate; the slow (slow_hz) mean of its error is added back
+ *      to its angle (a frequency ramp then does not turn the frame). The error the loop acts on
+ *      may change by at most 0.05 rad from one sample to the next (a real error moves by less
+ *      than 0.01 rad per sample even in a slip at 5 kHz): an outlier sample is passed to the
+ *      output, where the detector's spike repair takes it, but does not kick the loop.
+ *   5. Park into that frame: i1d = |i| cos(angle(i) - frame), i1q = s |i| sin(angle(i) - frame).
+ *      f1 = the loop's frequency plus its ramp correction [Hz], negative for reverse rotation.
+ *
+ * Limits: motoring is assumed (the sign of i1q cannot be told from the phase currents without
+ * the flux: braking reads as motoring in the other direction's convention); below
+ * id0 / cos(min_load_deg) the split of |i| between i1d and i1q is an assumption (load angle
+ * min_load_deg or more), so the slow i1q there is not the controller's, while its changes
+ * (slip dips, the 45-75 Hz modulation) still come through, scaled by cos of the load-angle
+ * error; |f1| must stay above about 2 pll_hz (the loop cannot follow a standstill reversal); f1
+ * may ramp by up to about 40 Hz/s (a slipping wheelset) with the default loop. A NaN, infinite or
+ * out-of-range (|x| > range_A) sample makes its frame a gap: output NaN, the loop coasts. */
+#ifndef TORSIO_PHASE_H
+#define TORSIO_PHASE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct torsio_phase torsio_phase;
+
+/* Error codes: 0 success; only ever appended. */
+typedef enum torsio_phase_err {
+    TORSIO_PHASE_OK = 0,
+    TORSIO_PHASE_ERR_NULL = 1,    /* a required pointer argument is NULL */
+    TORSIO_PHASE_ERR_RATE = 2,    /* sample rate not finite, or below 10 x pll_hz or slow_hz */
+    TORSIO_PHASE_ERR_PHASES = 3,  /* n_phases is not 2 or 3 */
+    TORSIO_PHASE_ERR_ID0 = 4,     /* magnetising current negative or not finite */
+    TORSIO_PHASE_ERR_LOOP = 5,    /* pll_hz or slow_hz not in (0, 100] Hz */
+    TORSIO_PHASE_ERR_ACQUIRE = 6, /* acquire_s not in [0.02, 2] s, or shorter than 20 samples */
+    TORSIO_PHASE_ERR_ANGLE = 7,   /* min_load_deg not in [0, 60] degrees */
+    TORSIO_PHASE_ERR_RANGE = 8,   /* range_A not finite or <= 0 */
+    TORSIO_PHASE_ERR_NOMEM = 9    /* allocation or FFTW planning failed */
+} torsio_phase_err;
+
+/* Message for a code; never NULL, distinct for every code. */
+const char *torsio_phase_strerror(int err);
+
+typedef struct torsio_phase_config {
+    double sample_rate;  /* [Hz] */
+    int n_phases;        /* 2 (ia, ib; ic = -ia - ib) or 3 (ia, ib, ic) */
+    double id0_A;        /* magnetising current [A], >= 0 (e.g. psi2_ref / Lh of the drive);
+                            0: no magnetising current assumed, i1q = |i| */
+    double min_load_deg; /* floor of the assumed load angle where |i| is small [deg] */
+    double pll_hz;       /* loop natural frequency [Hz] */
+    double slow_hz;      /* corner of the slow means (loop error, |i|) [Hz] */
+    double acquire_s;    /* acquisition window [s] */
+    double range_A;      /* plausible phase current [A]: beyond, a sample is a gap */
+} torsio_phase_config;
+
+/* Defaults: 5 kHz, 3 phases, id0 320 A (the embedded drive's psi2_ref / Lh), min_load_deg 15
+ * (exact down to i1q = id0 tan 15 deg, 86 A for the embedded drive), pll_hz 2 (well below the
+ * 45-75 Hz wheelset band, fast enough for a slip), slow_hz 1, acquire_s 0.1, range_A 1e4. */
+void torsio_phase_config_default(torsio_phase_config *cfg);
+
+/* Create; NULL on failure with a code in *err (err may be NULL). Plans its FFT with
+ * FFTW_ESTIMATE under the library's planner lock (shared with the detector), so transforms and
+ * detectors may be created and destroyed in several threads at once. */
+torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err);
+
+/* Transform n frames: abc holds n_phases currents per frame [A], interleaved; dq receives two
+ * values per frame, (i1d, i1q) [A], NaN for a frame of the acquisition or a gap; f1_hz (may be
+ * NULL) one value per frame, the tracked stator frequency [Hz] (NaN where dq is NaN). Returns 0,
+ * or TORSIO_PHASE_ERR_NULL (abc or dq NULL with n > 0, or p NULL). O(n) plus one FFT per
+ * acquisition; never allocates. */
+int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq, float *f1_hz);
+
+/* Back to the state just after create. */
+void torsio_phase_reset(torsio_phase *p);
+
+/* An independent copy with the same state; NULL on allocation failure. */
+torsio_phase *torsio_phase_clone(const torsio_phase *p);
+
+/* Free; NULL is a no-op. */
+void torsio_phase_destroy(torsio_phase *p);
+
+/* Frames of one acquisition window: the first output after create or reset comes no earlier
+ * than this many frames in (0 for NULL). */
+int64_t torsio_phase_warmup(const torsio_phase *p);
+
+/* What the transform has seen since create or reset. */
+typedef struct torsio_phase_stats {
+    uint64_t frames;       /* frames consumed */
+    uint64_t gap_frames;   /* frames with a NaN, infinite or out-of-range sample */
+    uint64_t unlocked;     /* frames output as NaN because no lock was held (acquisition) */
+    uint64_t acquisitions; /* successful acquisitions (1 for a clean stream) */
+    int locked;            /* 1 while the loop is locked */
+    double f1_hz;          /* tracked stator frequency now [Hz]; NaN while not locked */
+} torsio_phase_stats;
+
+int torsio_phase_get_stats(const torsio_phase *p, torsio_phase_stats *out);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
