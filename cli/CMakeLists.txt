@@ -8,7 +8,6 @@ target_include_directories(torsio_cliutil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 torsio_strict(torsio_cliutil)
 
 file(GLOB TORSIO_CLI_CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.c
-     ${CMAKE_CURRENT_SOURCE_DIR}/phases*.c
      ${CMAKE_CURRENT_SOURCE_DIR}/plot.c ${CMAKE_CURRENT_SOURCE_DIR}/demo_detect.c
      ${CMAKE_CURRENT_SOURCE_DIR}/sanity.c)
 add_library(torsio_cli_cmds STATIC ${TORSIO_CLI_CMD_SOURCES})

@@ -1,14 +1,15 @@
 /* `torsio detect`: run the streaming detector (detect/include/torsio/detect.h) over a recorded
  * current — an audio file with its sidecar, a CSV, or raw float32 piped live — and print the
- * events as CSV or JSON Lines; optionally turn phase currents into i1q first (phases.h) and draw
+ * events as CSV or JSON Lines; optionally turn phase currents into i1q first (torsio/phase.h) and draw
  * i1q, the tracked mode and the flags with gnuplot. The recording streams through in blocks, so
  * its length is not bounded by memory; a file's events are printed only once the whole file has
  * been read without error, so bad input leaves no partial output. */
 #define _POSIX_C_SOURCE 200809L
 #include "commands.h"
-#include "phases.h"
+#include "plot.h"
 #include "sanity.h"
 #include "torsio/detect.h"
+#include "torsio/phase.h"
 #include "torsio/recording.h"
 #include "util.h"
 
@@ -22,11 +23,10 @@
 
 static const char *const CMD = "detect";
 
-#define BLOCK      4096  /* frames read per block from a file */
-#define EV_CAP     256   /* events per process call */
-#define PLOT_DT    0.01  /* [s] track sampling for --plot */
-#define PLOT_MAX   20000 /* plot points kept; beyond, buckets merge pairwise */
-#define MAX_SHADES 4000  /* shaded intervals drawn */
+#define BLOCK    4096  /* frames read per block from a file */
+#define EV_CAP   256   /* events per process call */
+#define PLOT_DT  0.01  /* [s] track sampling for --plot */
+#define PLOT_MAX 20000 /* plot points kept; beyond, buckets merge pairwise */
 
 static void usage(FILE *f)
 {
@@ -35,7 +35,7 @@ static void usage(FILE *f)
         "usage: torsio detect FILE|- [--drive d.json] [--channel N|NAME] [--d-channel N|NAME]\n"
         "                     [--reference N|NAME] [--rate HZ] [--scale A_PER_UNIT]\n"
         "                     [--channels K] [--phases IA,IB[,IC] [--id0 A]] [--json]\n"
-        "                     [--plot FILE.png] [--false-alarm PER_H]\n"
+        "                     [--plot FILE.png|.svg|.pdf] [--false-alarm PER_H]\n"
         "                     [--min-axle KNM | --min-amp A] [--min-duration S] [--stream]\n"
         "                     [--no-sidecar] [--quiet]\n\n"
         "Runs the streaming slip / torsional-oscillation detector on a recorded traction motor\n"
@@ -52,16 +52,17 @@ static void usage(FILE *f)
         "  --d-channel N|NAME  i1d, fed to the detector as TORSIO_IN_ID\n"
         "  --reference N|NAME  i1q*, the current controller's reference (TORSIO_IN_IQ_REF)\n"
         "  --rate HZ           sample rate (overrides the file's; required for raw input)\n"
-        "  --scale A_PER_UNIT  amperes per unit for files without a sidecar (default 1)\n"
+        "  --scale A_PER_UNIT  amperes per unit of a recording without a sidecar: audio, CSV\n"
+        "                      and raw alike (default 1; a sidecar gives each channel's scale)\n"
         "  --channels K        interleaved channels of raw input (default 1)\n"
-        "  --phases IA,IB[,IC] phase currents (names or indices) instead of i1q: Clarke, a 2 Hz\n"
-        "                      PLL on the flux angle estimated as angle(i) - phi, phi =\n"
-        "                      atan2(sqrt(|i|^2-id0^2), id0), and Park into its frame: the\n"
-        "                      field-oriented i1q (slow part and 45-75 Hz modulation) for a\n"
-        "                      constant magnetising current id0, motoring assumed. Only this\n"
-        "                      i1q (and --reference) is fed to the detector, not an i1d.\n"
-        "                      (tests/cli/phases_test.c: modulation within 3 %% with f1 sweeping\n"
-        "                      10 -> 90 Hz; see cli/phases.h for the method)\n"
+        "  --phases IA,IB[,IC] phase currents (names or indices) instead of i1q: Clarke, an\n"
+        "                      FFT acquisition of f1 over the first 0.1 s (no output there: a\n"
+        "                      gap to the detector), a 2 Hz PLL on the rotor-flux angle\n"
+        "                      estimated as angle(i) - acos(id/|i|), id = min(id0, |i| cos 15\n"
+        "                      deg), and Park into its frame: the field-oriented i1q, exact for\n"
+        "                      a constant id0 and |i| above id0/cos 15 deg; motoring assumed.\n"
+        "                      Only this i1q (and --reference) is fed to the detector, not an\n"
+        "                      i1d. (Method, limits and measured accuracy: docs/phases.md)\n"
         "  --id0 A             magnetising current for --phases (default: the drive's\n"
         "                      psi2_ref/Lh, 320 A for the embedded drive; 0: i1q = |i|)\n"
         "  --no-sidecar        ignore FILE.flac.json (or FILE.json) next to an audio file\n\n");
@@ -91,12 +92,15 @@ static void usage(FILE *f)
         "  t_end empty) and a \"cleared\" row with the same id when it goes down, flushed at\n"
         "  once (rows printed stay if the stream later turns out bad; the exit status tells).\n"
         "  --json              JSON Lines with the same fields (end and t_end null while raised)\n"
-        "  --plot FILE.png     i1q (min/max/mean per bucket), tracked frequency and amplitude\n"
-        "                      every 10 ms (coarser and peak-held beyond 20000 points), flags\n"
-        "                      shaded; sidecar labels as strips on top\n"
+        "  --plot FIG          figure, .png, .svg or .pdf by the extension: i1q (min/max/mean\n"
+        "                      per bucket), tracked frequency and amplitude every 10 ms\n"
+        "                      (coarser and peak-held beyond 20000 points), flags shaded\n"
+        "                      (torsion blue, slip red, warning orange); sidecar labels as\n"
+        "                      strips on top; needs gnuplot\n"
         "  --quiet             no summary line on stderr\n\n"
-        "exit status: 0 the run completed (with or without events), 1 bad input or data,\n"
-        "2 usage error.\n");
+        "Options take --opt VALUE or --opt=VALUE and unambiguous prefixes; '--' ends them.\n"
+        "exit status: 0 the run completed (with or without events), 1 bad input or data, or the\n"
+        "figure could not be written, 2 usage error.\n");
 }
 
 /* ---------------------------------------------------------------- events */
@@ -201,26 +205,21 @@ static int ev_cmp(const void *a, const void *b)
 
 /* ---------------------------------------------------------------- plot data */
 
-typedef struct plot_pt {
-    double t;                     /* [s] bucket end */
-    float lo, hi, mean;           /* i1q over the bucket [A] */
-    float freq, amp, noise, axle; /* track at the bucket end */
-} plot_pt;
-
 typedef struct plotter {
-    plot_pt *pt;
+    detect_plot_pt *pt;
     size_t n;
     int64_t bucket; /* frames per bucket */
     int64_t in_bucket;
     double lo, hi, sum;
+    int64_t nsum; /* finite samples in sum */
 } plotter;
 
 static void plot_merge(plotter *p)
 {
     size_t m = 0;
     for (size_t i = 0; i + 1 < p->n; i += 2) {
-        plot_pt a = p->pt[i], b = p->pt[i + 1];
-        plot_pt c = b;
+        detect_plot_pt a = p->pt[i], b = p->pt[i + 1];
+        detect_plot_pt c = b;
         c.lo = a.lo < b.lo ? a.lo : b.lo;
         c.hi = a.hi > b.hi ? a.hi : b.hi;
         c.mean = 0.5f * (a.mean + b.mean);
@@ -241,94 +240,114 @@ static void plot_merge(plotter *p)
 typedef struct opts {
     const char *path, *drive, *chan, *dchan, *ref, *phases, *plot;
     double rate, scale, falarm, min_axle, min_amp, min_dur, id0;
-    int have_falarm, have_axle, have_amp, have_dur, have_id0;
+    int have_falarm, have_axle, have_amp, have_dur, have_id0, have_scale;
     long channels;
     int json, stream, quiet, no_sidecar;
 } opts;
 
-/* "--opt VALUE" or "--opt=VALUE"; returns the value or NULL (not this option). */
-static const char *optval(int argc, char **argv, int *i, const char *name, int *missing)
-{
-    size_t n = strlen(name);
-    const char *a = argv[*i];
-    if (strncmp(a, name, n) != 0)
-        return NULL;
-    if (a[n] == '=')
-        return a + n + 1;
-    if (a[n] != '\0')
-        return NULL;
-    if (*i + 1 >= argc || strncmp(argv[*i + 1], "--", 2) == 0) {
-        *missing = 1;
-        return NULL;
-    }
-    return argv[++*i];
-}
-
+/* Options through the shared parser (util.h): --opt=value and --opt value, unambiguous
+ * prefixes, "--" ends the options, "did you mean" for a mistyped one; usage errors exit 2. */
 static int parse_args(int argc, char **argv, opts *o)
 {
     memset(o, 0, sizeof *o);
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v;
-        int miss = 0;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            return 1;
+    enum {
+        O_DRIVE = 256,
+        O_CHANNEL,
+        O_DCHANNEL,
+        O_REFERENCE,
+        O_RATE,
+        O_SCALE,
+        O_CHANNELS,
+        O_PHASES,
+        O_ID0,
+        O_JSON,
+        O_PLOT,
+        O_FALARM,
+        O_MIN_AXLE,
+        O_MIN_AMP,
+        O_MIN_DUR,
+        O_STREAM,
+        O_NO_SIDECAR,
+        O_QUIET
+    };
+    static const struct option longopts[] = {
+        {"help", no_argument, NULL, 'h'},
+        {"drive", required_argument, NULL, O_DRIVE},
+        {"channel", required_argument, NULL, O_CHANNEL},
+        {"d-channel", required_argument, NULL, O_DCHANNEL},
+        {"reference", required_argument, NULL, O_REFERENCE},
+        {"rate", required_argument, NULL, O_RATE},
+        {"scale", required_argument, NULL, O_SCALE},
+        {"channels", required_argument, NULL, O_CHANNELS},
+        {"phases", required_argument, NULL, O_PHASES},
+        {"id0", required_argument, NULL, O_ID0},
+        {"json", no_argument, NULL, O_JSON},
+        {"plot", required_argument, NULL, O_PLOT},
+        {"false-alarm", required_argument, NULL, O_FALARM},
+        {"min-axle", required_argument, NULL, O_MIN_AXLE},
+        {"min-amp", required_argument, NULL, O_MIN_AMP},
+        {"min-duration", required_argument, NULL, O_MIN_DUR},
+        {"stream", no_argument, NULL, O_STREAM},
+        {"no-sidecar", no_argument, NULL, O_NO_SIDECAR},
+        {"quiet", no_argument, NULL, O_QUIET},
+        {NULL, 0, NULL, 0},
+    };
+    int c, st = 0;
+    while ((c = torsio_getopt(CMD, &st, argc, argv, "h", longopts)) != -1) {
+        double *num = NULL;
+        int *have = NULL;
+        const char *name = NULL;
+        switch (c) {
+        case 'h': usage(stdout); return -1;
+        case O_DRIVE: o->drive = optarg; break;
+        case O_CHANNEL: o->chan = optarg; break;
+        case O_DCHANNEL: o->dchan = optarg; break;
+        case O_REFERENCE: o->ref = optarg; break;
+        case O_PHASES: o->phases = optarg; break;
+        case O_PLOT: o->plot = optarg; break;
+        case O_JSON: o->json = 1; break;
+        case O_STREAM: o->stream = 1; break;
+        case O_QUIET: o->quiet = 1; break;
+        case O_NO_SIDECAR: o->no_sidecar = 1; break;
+        case O_CHANNELS:
+            if (torsio_parse_long(CMD, "--channels", optarg, 1, 1024, &o->channels) != 0)
+                return TORSIO_EXIT_USAGE;
+            break;
+        case O_RATE: num = &o->rate, name = "--rate"; break;
+        case O_SCALE: num = &o->scale, have = &o->have_scale, name = "--scale"; break;
+        case O_ID0: num = &o->id0, have = &o->have_id0, name = "--id0"; break;
+        case O_FALARM: num = &o->falarm, have = &o->have_falarm, name = "--false-alarm"; break;
+        case O_MIN_AXLE: num = &o->min_axle, have = &o->have_axle, name = "--min-axle"; break;
+        case O_MIN_AMP: num = &o->min_amp, have = &o->have_amp, name = "--min-amp"; break;
+        case O_MIN_DUR: num = &o->min_dur, have = &o->have_dur, name = "--min-duration"; break;
+        default: return TORSIO_EXIT_USAGE;
         }
-#define STR_OPT(NAME, FIELD)                                                                       \
-    if ((v = optval(argc, argv, &i, NAME, &miss)) != NULL) {                                       \
-        o->FIELD = v;                                                                              \
-        continue;                                                                                  \
+        if (optarg && strncmp(optarg, "--", 2) == 0 && optarg[2]) {
+            /* "--channel --plot x.png": the value is missing, not "--plot" (no channel, file or
+             * number of ours starts with "--") */
+            for (const struct option *lo = longopts; lo->name; lo++)
+                if (lo->val == c) {
+                    torsio_err(CMD,
+                               "option --%s needs a value ('%s' is an option; usage: torsio "
+                               "detect --help)",
+                               lo->name, optarg);
+                    break;
+                }
+            return TORSIO_EXIT_USAGE;
+        }
+        if (num) {
+            if (torsio_parse_double(CMD, name, optarg, num) != 0)
+                return TORSIO_EXIT_USAGE;
+            if (have)
+                *have = 1;
+        }
     }
-#define NUM_OPT(NAME, FIELD, FLAG)                                                                 \
-    if ((v = optval(argc, argv, &i, NAME, &miss)) != NULL) {                                       \
-        if (torsio_parse_double(CMD, NAME, v, &o->FIELD) != 0)                                     \
-            return 2;                                                                              \
-        FLAG = 1;                                                                                  \
-        continue;                                                                                  \
-    }
-        int dummy = 0;
-        STR_OPT("--drive", drive)
-        STR_OPT("--channel", chan)
-        STR_OPT("--d-channel", dchan)
-        STR_OPT("--reference", ref)
-        STR_OPT("--phases", phases)
-        STR_OPT("--plot", plot)
-        NUM_OPT("--rate", rate, dummy)
-        NUM_OPT("--scale", scale, dummy)
-        NUM_OPT("--false-alarm", falarm, o->have_falarm)
-        NUM_OPT("--min-axle", min_axle, o->have_axle)
-        NUM_OPT("--min-amp", min_amp, o->have_amp)
-        NUM_OPT("--min-duration", min_dur, o->have_dur)
-        NUM_OPT("--id0", id0, o->have_id0)
-        if ((v = optval(argc, argv, &i, "--channels", &miss)) != NULL) {
-            if (torsio_parse_long(CMD, "--channels", v, 1, 1024, &o->channels) != 0)
-                return 2;
-            continue;
+    for (int k = optind; k < argc; k++) {
+        if (o->path) {
+            torsio_err(CMD, "one input only: '%s' and '%s'", o->path, argv[k]);
+            return TORSIO_EXIT_USAGE;
         }
-#undef STR_OPT
-#undef NUM_OPT
-        (void)dummy;
-        if (miss) {
-            torsio_err(CMD, "%s needs a value", a);
-            return 2;
-        }
-        if (strcmp(a, "--json") == 0)
-            o->json = 1;
-        else if (strcmp(a, "--stream") == 0)
-            o->stream = 1;
-        else if (strcmp(a, "--quiet") == 0)
-            o->quiet = 1;
-        else if (strcmp(a, "--no-sidecar") == 0)
-            o->no_sidecar = 1;
-        else if (a[0] == '-' && a[1] != '\0') {
-            torsio_err(CMD, "unknown option '%s' (torsio detect --help)", a);
-            return 2;
-        } else if (o->path) {
-            torsio_err(CMD, "one input only: '%s' and '%s'", o->path, a);
-            return 2;
-        } else {
-            o->path = a;
-        }
+        o->path = argv[k];
     }
     if (!o->path) {
         torsio_err(CMD, "no input: give FILE or - (torsio detect --help)");
@@ -368,152 +387,15 @@ static int parse_args(int argc, char **argv, opts *o)
         torsio_err(CMD, "--id0 must not be negative");
         return 2;
     }
-    if (o->scale < 0.0) {
-        torsio_err(CMD, "--scale must be positive");
+    if (o->have_scale && !(o->scale > 0.0)) {
+        torsio_err(CMD, "--scale must be positive (amperes per unit of the recording)");
         return 2;
     }
-    if (o->plot && !torsio_has_suffix(o->plot, ".png")) {
-        torsio_err(CMD, "--plot writes PNG: give FILE.png");
+    if (o->plot && !torsio_plot_ext_ok(o->plot)) {
+        torsio_err(CMD, "--plot %s: the figure must end in .png, .svg or .pdf", o->plot);
         return 2;
     }
     return 0;
-}
-
-/* ---------------------------------------------------------------- plot */
-
-static void shade(FILE *s, int *nobj, double t0, double t1, const char *color, double y0, double y1,
-                  double alpha)
-{
-    if (*nobj >= MAX_SHADES)
-        return;
-    if (t1 <= t0)
-        t1 = t0 + 1e-3;
-    fprintf(s,
-            "set object %d rect from %.6f, graph %.3f to %.6f, graph %.3f behind fc rgb '%s' fs "
-            "transparent solid %.2f noborder\n",
-            ++*nobj, t0, y0, t1, y1, color, alpha);
-}
-
-static const char *ev_color(int kind)
-{
-    return kind == TORSIO_EV_TORSION ? "#d62728" : kind == TORSIO_EV_SLIP ? "#1f77b4" : "#ff7f0e";
-}
-
-static int write_plot(const char *png, const plotter *p, const evlist *evs,
-                      const torsio_recording *rec, const out_ctx *oc, double band_lo,
-                      double band_hi, const char *title)
-{
-    char dat[4300], tmp_png[4300];
-    torsio_tmp_name(png, dat, sizeof dat);
-    strncat(dat, ".dat", sizeof dat - strlen(dat) - 1);
-    torsio_tmp_name(png, tmp_png, sizeof tmp_png);
-    strncat(tmp_png, ".png", sizeof tmp_png - strlen(tmp_png) - 1);
-    FILE *d = fopen(dat, "w");
-    if (!d) {
-        torsio_err(CMD, "--plot: cannot write %s: %s", dat, strerror(errno));
-        return -1;
-    }
-    fprintf(d, "# t lo hi mean freq amp noise axle\n");
-    for (size_t i = 0; i < p->n; i++) {
-        const plot_pt *q = &p->pt[i];
-        fprintf(d, "%.6f %.6g %.6g %.6g", q->t, q->lo, q->hi, q->mean);
-        /* No frequency until the tracker has one. */
-        float v[] = {q->freq > 0.0f ? q->freq : NAN, q->amp, q->noise, q->axle};
-        for (int k = 0; k < 4; k++) {
-            if (isfinite(v[k]))
-                fprintf(d, " %.6g", v[k]);
-            else
-                fprintf(d, " NaN");
-        }
-        fputc('\n', d);
-    }
-    if (fclose(d) != 0) {
-        remove(dat);
-        torsio_err(CMD, "--plot: cannot write %s", dat);
-        return -1;
-    }
-
-    size_t cap = 1 << 20;
-    char *script = malloc(cap);
-    FILE *s = script ? fmemopen(script, cap, "w") : NULL;
-    if (!s) {
-        free(script);
-        remove(dat);
-        torsio_err(CMD, "--plot: out of memory");
-        return -1;
-    }
-    double tmax = p->n ? p->pt[p->n - 1].t : 1.0, tmin = oc->t0;
-    fprintf(s,
-            "set terminal pngcairo size 1400,1000 font 'sans,11'\n"
-            "set output '%s'\n"
-            "set multiplot layout 3,1 title \"%s\\n{/*0.8 flags: torsion shaded red, slip "
-            "(blue) and warning (orange) as lanes at the bottom; sidecar labels as lanes on "
-            "top (slip, torsion)}\"\n"
-            "set grid\nset xrange [%.6f:%.6f]\nset key top left opaque\nset lmargin 12\n",
-            tmp_png, title, tmin, tmax > tmin ? tmax : tmin + 1.0);
-    int nobj = 0;
-    for (size_t i = 0; i < evs->n; i++) {
-        const torsio_event *e = &evs->v[i];
-        /* Torsion over the whole height; slip and warning in lanes at the bottom. */
-        double y0 = 0.0, y1 = 1.0, alpha = 0.22;
-        if (e->kind == TORSIO_EV_SLIP) {
-            y1 = 0.07;
-            alpha = 0.8;
-        } else if (e->kind != TORSIO_EV_TORSION) {
-            y0 = 0.07;
-            y1 = 0.14;
-            alpha = 0.8;
-        }
-        shade(s, &nobj, oc->t0 + (double)e->start / oc->rate, oc->t0 + (double)e->end / oc->rate,
-              ev_color(e->kind), y0, y1, alpha);
-    }
-    size_t nl = torsio_rec_nlabels(rec);
-    const torsio_rec_label *lab = torsio_rec_labels(rec);
-    for (size_t i = 0; i < nl; i++) {
-        const char *c = strstr(lab[i].kind, "slip")   ? "#1f77b4"
-                        : strstr(lab[i].kind, "tors") ? "#d62728"
-                                                      : "#555555";
-        /* One lane per kind at the top: slip, torsion, anything else. */
-        double y1 = strstr(lab[i].kind, "slip") ? 1.0 : strstr(lab[i].kind, "tors") ? 0.93 : 0.86;
-        shade(s, &nobj, lab[i].t0, lab[i].t1, c, y1 - 0.07, y1, 0.7);
-    }
-    fprintf(s,
-            "set ylabel 'i1q [A]'\nset format x ''\n"
-            "plot '%s' u 1:2:3 w filledcurves fc rgb '#aab4dd' title 'i1q min..max', "
-            "'' u 1:4 w l lc rgb '#1a237e' lw 1 title 'i1q mean'\n",
-            dat);
-    fprintf(s, "set ylabel 'frequency [Hz]'\n");
-    if (band_hi > band_lo)
-        fprintf(s,
-                "plot '%s' u 1:5 w l lw 1.5 lc rgb '#2e7d32' title 'tracked mode frequency', "
-                "%.6g w l dt 2 lc rgb 'gray' title 'band %.1f-%.1f Hz', %.6g w l dt 2 lc rgb "
-                "'gray' notitle\n",
-                dat, band_lo, band_lo, band_hi, band_hi);
-    else
-        fprintf(s, "plot '%s' u 1:5 w l lw 1.5 lc rgb '#2e7d32' title 'tracked mode frequency'\n",
-                dat);
-    fprintf(s,
-            "set ylabel 'amplitude [A]'\nset format x '%%g'\nset xlabel 't [s]'\n"
-            "plot '%s' u 1:6 w l lw 1.5 lc rgb '#c62828' title 'i1q amplitude at the mode', "
-            "'' u 1:7 w l dt 2 lc rgb '#555555' title 'noise floor in the band'\n"
-            "unset multiplot\n",
-            dat);
-    fputc('\0', s);
-    int bad = ferror(s) || ftell(s) >= (long)cap;
-    fclose(s);
-    int rc = -1;
-    if (bad)
-        torsio_err(CMD, "--plot: script too long");
-    else if (torsio_gnuplot(CMD, script) == 0) {
-        if (rename(tmp_png, png) == 0)
-            rc = 0;
-        else
-            torsio_err(CMD, "--plot: cannot write %s: %s", png, strerror(errno));
-    }
-    remove(tmp_png);
-    remove(dat);
-    free(script);
-    return rc;
 }
 
 /* ---------------------------------------------------------------- run */
@@ -536,10 +418,10 @@ int torsio_cmd_detect(int argc, char **argv)
 {
     opts o;
     int rc = parse_args(argc, argv, &o);
-    if (rc == 1)
-        return 0; /* --help */
+    if (rc < 0)
+        return TORSIO_EXIT_OK; /* --help */
     if (rc)
-        return 2;
+        return TORSIO_EXIT_USAGE;
 
     char msg[1024];
     const char *name = strcmp(o.path, "-") == 0 ? "stdin" : o.path;
@@ -555,14 +437,23 @@ int torsio_cmd_detect(int argc, char **argv)
     }
 
     if (o.plot) {
-        /* Fail before the work, not after it, if the figure cannot be written there. */
+        /* Fail before the work, not after it, if the figure cannot be written there: gnuplot
+         * missing, the figure the same file as an input, or its folder not writable. */
+        if (!torsio_have_gnuplot()) {
+            torsio_err(CMD, "--plot needs gnuplot, which is not installed (Debian: apt-get "
+                            "install gnuplot-nox)");
+            return TORSIO_EXIT_FAIL;
+        }
         torsio_outfile probe;
         if (torsio_out_open(&probe, o.plot, "wb") != 0) {
             torsio_err(CMD, "--plot: cannot write %s: %s", o.plot, strerror(errno));
             torsio_out_abort(&probe);
-            return 1;
+            return TORSIO_EXIT_FAIL;
         }
         torsio_out_abort(&probe);
+        const char *outs[1] = {o.plot}, *ins[2] = {o.path, o.drive};
+        if (torsio_check_outputs(CMD, outs, 1, ins, 2) != 0)
+            return TORSIO_EXIT_FAIL;
     }
 
     torsio_drive drive;
@@ -603,7 +494,8 @@ int torsio_cmd_detect(int argc, char **argv)
     int ci_q = -1, ci_d = -1, ci_r = -1, ci_p[3] = {-1, -1, -1};
     rc = 1;
     torsio_detector *det = NULL;
-    float *buf = NULL, *fr = NULL;
+    torsio_phase *ph = NULL;
+    float *buf = NULL, *fr = NULL, *abc = NULL, *dq = NULL;
     plotter pl = {0};
     evlist evs = {0};
     if (nphase) {
@@ -645,11 +537,16 @@ int torsio_cmd_detect(int argc, char **argv)
         col[nin++] = ci_r;
     }
 
-    torsio_phases ph;
     if (nphase) {
-        double id0 = o.have_id0 ? o.id0 : drive.psi2_ref / drive.Lh;
-        if (torsio_phases_init(&ph, rate, nphase, id0, 0.0, 0.0) != 0) {
-            torsio_err(CMD, "--phases: sample rate %g Hz too low for the PLL", rate);
+        torsio_phase_config pc;
+        torsio_phase_config_default(&pc);
+        pc.sample_rate = rate;
+        pc.n_phases = nphase;
+        pc.id0_A = o.have_id0 ? o.id0 : drive.psi2_ref / drive.Lh;
+        int perr = 0;
+        ph = torsio_phase_create(&pc, &perr);
+        if (!ph) {
+            torsio_err(CMD, "--phases: %s (sample rate %g Hz)", torsio_phase_strerror(perr), rate);
             goto done;
         }
     }
@@ -702,6 +599,10 @@ int torsio_cmd_detect(int argc, char **argv)
     }
     buf = malloc(block * (size_t)nch * sizeof *buf);
     fr = malloc(block * (size_t)nin * sizeof *fr);
+    if (nphase) {
+        abc = malloc(block * (size_t)nphase * sizeof *abc);
+        dq = malloc(block * 2 * sizeof *dq);
+    }
     int64_t dec = (int64_t)(rate * PLOT_DT + 0.5);
     if (dec < 1)
         dec = 1;
@@ -711,7 +612,7 @@ int torsio_cmd_detect(int argc, char **argv)
         pl.lo = INFINITY;
         pl.hi = -INFINITY;
     }
-    if (!buf || !fr || (o.plot && !pl.pt)) {
+    if (!buf || !fr || (o.plot && !pl.pt) || (nphase && (!abc || !dq))) {
         torsio_err(CMD, "out of memory");
         goto done;
     }
@@ -734,7 +635,6 @@ int torsio_cmd_detect(int argc, char **argv)
         for (long i = 0; i < n; i++) {
             const float *row = buf + (size_t)i * (size_t)nch;
             if (nphase) {
-                double abc[3] = {0, 0, 0};
                 for (int k = 0; k < nphase; k++) {
                     if (!isfinite(row[ci_p[k]])) {
                         torsio_err(CMD,
@@ -746,11 +646,8 @@ int torsio_cmd_detect(int argc, char **argv)
                                    torsio_detect_strerror(TORSIO_DETECT_ERR_SAMPLE));
                         goto done;
                     }
-                    abc[k] = row[ci_p[k]];
+                    abc[(size_t)i * (size_t)nphase + (size_t)k] = row[ci_p[k]];
                 }
-                double iq;
-                torsio_phases_step(&ph, abc, NULL, &iq);
-                fr[(size_t)i * (size_t)nin] = (float)iq;
             }
             for (int k = 0; k < nin; k++) {
                 if (col[k] == -2)
@@ -767,6 +664,13 @@ int torsio_cmd_detect(int argc, char **argv)
                 }
                 fr[(size_t)i * (size_t)nin + (size_t)k] = v;
             }
+        }
+        if (nphase) {
+            /* i1q from the phase currents; NaN (a gap to the detector) while the transform
+             * acquires f1 at the start */
+            torsio_phase_process(ph, abc, (size_t)n, dq, NULL);
+            for (long i = 0; i < n; i++)
+                fr[(size_t)i * (size_t)nin] = dq[2 * (size_t)i + 1];
         }
         /* Feed in chunks; with --plot, chunks end on the 10 ms grid so the track is sampled. */
         long i = 0;
@@ -799,20 +703,23 @@ int torsio_cmd_detect(int argc, char **argv)
             if (o.plot) {
                 for (long k = i; k < i + m; k++) {
                     double v = fr[(size_t)k * (size_t)nin];
+                    if (!isfinite(v))
+                        continue; /* a gap (or the phase transform's acquisition) */
                     pl.lo = v < pl.lo ? v : pl.lo;
                     pl.hi = v > pl.hi ? v : pl.hi;
                     pl.sum += v;
+                    pl.nsum++;
                 }
                 pl.in_bucket += m;
                 if (pl.in_bucket == pl.bucket) {
                     torsio_detect_track tr;
                     memset(&tr, 0, sizeof tr);
                     torsio_detect_get_track(det, &tr);
-                    plot_pt *q = &pl.pt[pl.n++];
+                    detect_plot_pt *q = &pl.pt[pl.n++];
                     q->t = oc.t0 + (double)(pos + i + m) / rate;
                     q->lo = (float)pl.lo;
                     q->hi = (float)pl.hi;
-                    q->mean = (float)(pl.sum / (double)pl.in_bucket);
+                    q->mean = pl.nsum ? (float)(pl.sum / (double)pl.nsum) : NAN;
                     q->freq = (float)tr.freq_hz;
                     q->amp = (float)tr.amp_A;
                     q->noise = (float)tr.noise_A;
@@ -821,6 +728,7 @@ int torsio_cmd_detect(int argc, char **argv)
                     pl.lo = INFINITY;
                     pl.hi = -INFINITY;
                     pl.sum = 0.0;
+                    pl.nsum = 0;
                     if (pl.n >= PLOT_MAX)
                         plot_merge(&pl);
                 }
@@ -852,7 +760,8 @@ int torsio_cmd_detect(int argc, char **argv)
         for (char *c = title; *c; c++)
             if (*c == '"' || *c == '\\' || *c == '\'')
                 *c = '_';
-        if (write_plot(o.plot, &pl, &evs, rec, &oc, band_lo, band_hi, title) != 0)
+        if (detect_plot(CMD, o.plot, pl.pt, pl.n, evs.v, evs.n, torsio_rec_labels(rec),
+                        torsio_rec_nlabels(rec), oc.t0, rate, band_lo, band_hi, title) != 0)
             goto done;
     }
     if (!o.stream) {
@@ -882,9 +791,12 @@ int torsio_cmd_detect(int argc, char **argv)
     rc = 0;
 done:
     torsio_detect_destroy(det);
+    torsio_phase_destroy(ph);
     torsio_rec_close(rec);
     free(buf);
     free(fr);
+    free(abc);
+    free(dq);
     free(pl.pt);
     free(evs.v);
     return rc;

@@ -483,3 +483,154 @@ int sim_run_family(const char *cmd, const torsio_drive *d, uint64_t seed,
     free(started);
     return rc;
 }
+
+/* ---------------------------------------------------------------- torsio detect --plot */
+
+/* One shaded interval [t0, t1] over a band of the panel height (graph y0..y1). */
+static size_t detect_shade(char *s, size_t cap, size_t n, int *nobj, double t0, double t1,
+                           const char *color, double y0, double y1, double alpha)
+{
+    if (*nobj >= DETECT_PLOT_MAX_SHADES || n >= cap)
+        return n;
+    if (t1 <= t0)
+        t1 = t0 + 1e-3;
+    return n + (size_t)snprintf(s + n, cap - n,
+                                "set object %d rect from %.6f, graph %.3f to %.6f, graph %.3f "
+                                "behind fc rgb '%s' fs transparent solid %.2f noborder\n",
+                                ++*nobj, t0, y0, t1, y1, color, alpha);
+}
+
+static int detect_plot_data(const char *cmd, const char *dat, const detect_plot_pt *pt, size_t n)
+{
+    FILE *d = fopen(dat, "w");
+    if (!d) {
+        torsio_err(cmd, "--plot: cannot write %s", dat);
+        return -1;
+    }
+    fprintf(d, "# t lo hi mean freq amp noise axle\n");
+    for (size_t i = 0; i < n; i++) {
+        const detect_plot_pt *q = &pt[i];
+        /* no frequency until the tracker has one; a bucket of gaps only has no i1q */
+        float v[] = {q->lo,  q->hi,    q->mean, q->freq > 0.0f ? q->freq : NAN,
+                     q->amp, q->noise, q->axle};
+        fprintf(d, "%.6f", q->t);
+        for (int k = 0; k < 7; k++) {
+            if (isfinite(v[k]))
+                fprintf(d, " %.6g", v[k]);
+            else
+                fprintf(d, " NaN");
+        }
+        fputc('\n', d);
+    }
+    int bad = ferror(d);
+    if (fclose(d) != 0 || bad) {
+        torsio_err(cmd, "--plot: cannot write %s", dat);
+        return -1;
+    }
+    return 0;
+}
+
+int detect_plot(const char *cmd, const char *fig, const detect_plot_pt *pt, size_t npt,
+                const torsio_event *ev, size_t nev, const torsio_rec_label *lab, size_t nlab,
+                double t0, double rate, double band_lo, double band_hi, const char *title)
+{
+    if (!torsio_have_gnuplot()) {
+        torsio_err(cmd, "gnuplot is not installed (Debian: apt-get install gnuplot-nox): no "
+                        "figure written");
+        return -1;
+    }
+    char dat[4200], tmp[4200], esc[600], pesc[8600], desc[8600];
+    snprintf(dat, sizeof dat, "%s.dat.%ld", fig, (long)getpid());
+    if (detect_plot_data(cmd, dat, pt, npt) != 0) {
+        remove(dat);
+        return -1;
+    }
+    torsio_tmp_name(fig, tmp, sizeof tmp);
+    gp_escape(esc, sizeof esc, title);
+    gp_escape(pesc, sizeof pesc, tmp);
+    gp_escape(desc, sizeof desc, dat);
+    size_t cap = 1 << 20, n = 0;
+    char *s = malloc(cap);
+    if (!s) {
+        remove(dat);
+        torsio_err(cmd, "--plot: out of memory");
+        return -1;
+    }
+    int bad = 0;
+    n = page(cmd, s, cap, fig, pesc, esc, 1400, 1000, 3, &bad);
+    if (bad) {
+        free(s);
+        remove(dat);
+        return -1;
+    }
+    double tmax = npt ? pt[npt - 1].t : t0 + 1.0;
+    n += (size_t)snprintf(s + n, cap - n, "set xrange [%.6f:%.6f]\n", t0,
+                          tmax > t0 ? tmax : t0 + 1.0);
+    /* Flags: torsion over the whole height, slip and warning as lanes at the bottom; sidecar
+     * labels as lanes at the top; one colour per kind, the same as every torsio figure. */
+    int nobj = 0;
+    for (size_t i = 0; i < nev; i++) {
+        const torsio_event *e = &ev[i];
+        double y0 = 0.0, y1 = 1.0, alpha = 0.22;
+        const char *c = TORSIO_COLOR_TORSION;
+        if (e->kind == TORSIO_EV_SLIP) {
+            y1 = 0.07;
+            alpha = 0.8;
+            c = TORSIO_COLOR_SLIP;
+        } else if (e->kind != TORSIO_EV_TORSION) {
+            y0 = 0.07;
+            y1 = 0.14;
+            alpha = 0.8;
+            c = DETECT_COLOR_WARNING;
+        }
+        n = detect_shade(s, cap, n, &nobj, t0 + (double)e->start / rate, t0 + (double)e->end / rate,
+                         c, y0, y1, alpha);
+    }
+    for (size_t i = 0; i < nlab; i++) {
+        int slip = strstr(lab[i].kind, "slip") != NULL, tors = strstr(lab[i].kind, "tors") != NULL;
+        const char *c = slip ? TORSIO_COLOR_SLIP : tors ? TORSIO_COLOR_TORSION : "#555555";
+        double y1 = slip ? 1.0 : tors ? 0.93 : 0.86;
+        n = detect_shade(s, cap, n, &nobj, lab[i].t0, lab[i].t1, c, y1 - 0.07, y1, 0.7);
+    }
+    /* The keys name the shading: lines of each colour that draw nothing (NaN). */
+    const char *keys = ", NaN w l lw 8 lc rgb '" TORSIO_COLOR_TORSION "' t 'torsion flag',"
+                       " NaN w l lw 8 lc rgb '" TORSIO_COLOR_SLIP "' t 'slip flag (bottom)',"
+                       " NaN w l lw 8 lc rgb '" DETECT_COLOR_WARNING "' t 'warning (bottom)'";
+    const char *lkeys = nlab ? ", NaN w l lw 4 lc rgb '" TORSIO_COLOR_SLIP
+                               "' t 'slip label (top)', NaN w l lw 4 lc rgb '" TORSIO_COLOR_TORSION
+                               "' t 'torsion label (top)'"
+                             : "";
+    n += (size_t)snprintf(s + n, cap - n,
+                          "set ylabel 'i1q [A]'\nset format x ''\n"
+                          "plot \"%s\" u 1:2:3 w filledcurves fc rgb '#aab4dd' t 'i1q min..max', "
+                          "'' u 1:4 w l lc rgb '#1a237e' lw 1 t 'i1q mean'%s%s\n",
+                          desc, keys, lkeys);
+    n += (size_t)snprintf(s + n, cap - n, "set ylabel 'frequency [Hz]'\n");
+    if (band_hi > band_lo)
+        n += (size_t)snprintf(s + n, cap - n,
+                              "plot \"%s\" u 1:5 w l lw 1.5 lc rgb '" TORSIO_COLOR_TORSION
+                              "' t 'tracked mode frequency', %.6g w l dt 2 lc rgb 'gray' t 'band "
+                              "%.1f-%.1f Hz', %.6g w l dt 2 lc rgb 'gray' notitle\n",
+                              desc, band_lo, band_lo, band_hi, band_hi);
+    else
+        n += (size_t)snprintf(s + n, cap - n,
+                              "plot \"%s\" u 1:5 w l lw 1.5 lc rgb '" TORSIO_COLOR_TORSION
+                              "' t 'tracked mode frequency'\n",
+                              desc);
+    n += (size_t)snprintf(s + n, cap - n,
+                          "set ylabel 'amplitude [A]'\nset format x '%%g'\nset xlabel 'time [s]'\n"
+                          "plot \"%s\" u 1:6 w l lw 1.5 lc rgb '" TORSIO_COLOR_TORSION
+                          "' t 'i1q amplitude at the mode', '' u 1:7 w l dt 2 lc rgb '#555555' "
+                          "t 'noise floor in the band'\nunset multiplot\n",
+                          desc);
+    if (n >= cap) {
+        free(s);
+        remove(dat);
+        torsio_err(cmd, "--plot: script too long");
+        return -1;
+    }
+    char *dats[1] = {dat};
+    int rc = run(cmd, fig, s, dats, 1);
+    free(s);
+    return rc;
+}

@@ -13,16 +13,17 @@
 
 #define N_SUB  10   /* sub-blocks of the acquisition's phase fit */
 #define COH_OK 0.5  /* coherence an acquisition window needs (a tone: ~1, noise: ~1/sqrt(N)) */
-#define E_STEP 0.05 /* largest change of the loop's phase error per sample [rad] */
+#define E_STEP 0.02 /* largest change of the loop's phase error per sample [rad] */
 
 struct torsio_phase {
     torsio_phase_config cfg;
     /* derived in create */
-    double kp, ki;  /* loop filter: proportional [1/s], integral [1/s^2] */
-    double c_slow;  /* one-pole coefficient of the slow means, per sample */
-    double cos_min; /* cos(min_load_deg) */
-    int N, L, NF;   /* acquisition frames, sub-block length, FFT size */
-    double *acq;    /* N (alpha, beta) pairs of the window being acquired */
+    double kp, ki;   /* loop filter: proportional [1/s], integral [1/s^2] */
+    double c_slow;   /* one-pole coefficient of the slow means, per sample */
+    double c_frame;  /* one-pole coefficient of the frame correction's two stages, per sample */
+    double min_load; /* min_load_deg [rad] */
+    int N, L, NF;    /* acquisition frames, sub-block length, FFT size */
+    double *acq;     /* N (alpha, beta) pairs of the window being acquired */
     fftw_complex *fin, *fout;
     fftw_plan plan;
     /* state */
@@ -33,9 +34,10 @@ struct torsio_phase {
     double dir;      /* +1 forward, -1 reverse rotation (from the acquisition) */
     double theta;    /* loop angle, the prediction for the next sample [rad] */
     double omega;    /* loop integrator [rad/s] */
-    double err_lp;   /* slow mean of the loop's phase error [rad] */
+    double err_lp;   /* slow mean of the loop's phase error [rad] (f1's ramp correction) */
+    double err_f1;   /* the error low-passed at frame_hz, first stage [rad] */
+    double err_f2;   /* second stage: the frame correction [rad] */
     double e_prev;   /* phase error the loop acted on last [rad] */
-    double mag_lp;   /* slow mean of |i| [A] */
 };
 
 const char *torsio_phase_strerror(int err)
@@ -47,7 +49,8 @@ const char *torsio_phase_strerror(int err)
         return "sample rate not finite, or below 10 x the loop's natural frequency or slow corner";
     case TORSIO_PHASE_ERR_PHASES: return "the number of phases must be 2 or 3";
     case TORSIO_PHASE_ERR_ID0: return "magnetising current id0 negative or not finite";
-    case TORSIO_PHASE_ERR_LOOP: return "loop frequency or slow corner not in (0, 100] Hz";
+    case TORSIO_PHASE_ERR_LOOP:
+        return "loop frequency, frame corner or slow corner not in (0, 100] Hz";
     case TORSIO_PHASE_ERR_ACQUIRE:
         return "acquisition window not in [0.02, 2] s or shorter than 20 samples";
     case TORSIO_PHASE_ERR_ANGLE: return "minimum load angle not in [0, 60] degrees";
@@ -66,8 +69,9 @@ void torsio_phase_config_default(torsio_phase_config *cfg)
     cfg->n_phases = 3;
     cfg->id0_A = 2.7 / 8.43e-3; /* psi2_ref / Lh of the embedded drive, 320 A */
     cfg->min_load_deg = 15.0;
-    cfg->pll_hz = 2.0;
+    cfg->pll_hz = 10.0;
     cfg->slow_hz = 1.0;
+    cfg->frame_hz = 20.0;
     cfg->acquire_s = 0.1;
     cfg->range_A = 1e4;
 }
@@ -88,10 +92,11 @@ static int validate(const torsio_phase_config *c)
         return TORSIO_PHASE_ERR_PHASES;
     if (!isfinite(c->id0_A) || c->id0_A < 0.0)
         return TORSIO_PHASE_ERR_ID0;
-    if (!(c->pll_hz > 0.0 && c->pll_hz <= 100.0) || !(c->slow_hz > 0.0 && c->slow_hz <= 100.0))
+    if (!(c->pll_hz > 0.0 && c->pll_hz <= 100.0) || !(c->slow_hz > 0.0 && c->slow_hz <= 100.0) ||
+        !(c->frame_hz > 0.0 && c->frame_hz <= 100.0))
         return TORSIO_PHASE_ERR_LOOP;
     if (!isfinite(c->sample_rate) || !(c->sample_rate >= 10.0 * c->pll_hz) ||
-        !(c->sample_rate >= 10.0 * c->slow_hz))
+        !(c->sample_rate >= 10.0 * c->slow_hz) || !(c->sample_rate >= 10.0 * c->frame_hz))
         return TORSIO_PHASE_ERR_RATE;
     if (!(c->acquire_s >= 0.02 && c->acquire_s <= 2.0) || c->acquire_s * c->sample_rate < 20.0)
         return TORSIO_PHASE_ERR_ACQUIRE;
@@ -141,7 +146,7 @@ void torsio_phase_reset(torsio_phase *p)
     p->nacq = 0;
     p->gap_run = 0;
     p->dir = 1.0;
-    p->theta = p->omega = p->err_lp = p->e_prev = p->mag_lp = 0.0;
+    p->theta = p->omega = p->err_lp = p->err_f1 = p->err_f2 = p->e_prev = 0.0;
 }
 
 torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err)
@@ -159,7 +164,9 @@ torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err)
         p->kp = 2.0 * wn; /* damping 1 */
         p->ki = wn * wn;
         p->c_slow = 1.0 - exp(-2.0 * M_PI * cfg->slow_hz / fs);
-        p->cos_min = cos(cfg->min_load_deg * M_PI / 180.0);
+        /* two equal one-pole stages with a -3 dB corner at frame_hz: each at frame_hz / 0.644 */
+        p->c_frame = 1.0 - exp(-2.0 * M_PI * cfg->frame_hz / 0.6436 / fs);
+        p->min_load = cfg->min_load_deg * M_PI / 180.0;
         p->L = (int)(cfg->acquire_s * fs / N_SUB);
         if (p->L < 2)
             p->L = 2;
@@ -214,16 +221,14 @@ int torsio_phase_get_stats(const torsio_phase *p, torsio_phase_stats *out)
     return 0;
 }
 
-/* The load angle the current vector leads the rotor flux by, for magnitude m [A]. */
+/* The load angle the current vector leads the rotor flux by, for magnitude m [A]: acos(id0 / m)
+ * under field orientation with i1d = id0, but never less than min_load_deg (where m is below
+ * id0 / cos(min_load_deg) the split is assumed, not known: no clamp to the current vector). */
 static double load_angle(const torsio_phase *p, double m)
 {
-    if (!(m > 0.0))
-        return 0.0;
-    double idm = p->cfg.id0_A, cap = p->cos_min * p->mag_lp;
-    if (idm > cap)
-        idm = cap;
-    double r = idm / m;
-    return acos(r < 1.0 ? r : 1.0);
+    double r = m > 0.0 ? p->cfg.id0_A / m : 1.0;
+    double a = r < 1.0 ? acos(r) : 0.0;
+    return a > p->min_load ? a : p->min_load;
 }
 
 /* Solve the 3x3 system a x = b (Gaussian elimination with partial pivoting); -1 if singular. */
@@ -299,26 +304,21 @@ static int acquire(torsio_phase *p)
     double dir = wc < 0.0 ? -1.0 : 1.0;
 
     /* 2. The flux-angle estimate demodulated by wc, summed per sub-block. */
-    double mean_m = msum / N, last_m = 0.0;
-    double cap = p->cos_min * mean_m, idm = p->cfg.id0_A < cap ? p->cfg.id0_A : cap;
     double zr[N_SUB], zi[N_SUB], tot_r = 0.0, tot_i = 0.0;
     for (int s = 0; s < N_SUB; s++) {
-        double sr = 0.0, si = 0.0, ms = 0.0;
+        double sr = 0.0, si = 0.0;
         for (int k = s * L; k < (s + 1) * L; k++) {
             double al = p->acq[2 * k], be = p->acq[2 * k + 1], m = hypot(al, be);
             if (!(m > 0.0))
                 continue;
-            double r = idm / m, phi = acos(r < 1.0 ? r : 1.0);
-            double a = atan2(be, al) - dir * phi - wc * k;
+            double a = atan2(be, al) - dir * load_angle(p, m) - wc * k;
             sr += m * cos(a);
             si += m * sin(a);
-            ms += m;
         }
         zr[s] = sr;
         zi[s] = si;
         tot_r += sr;
         tot_i += si;
-        last_m = ms / L;
     }
     if (hypot(tot_r, tot_i) < COH_OK * msum)
         return -1; /* no steadily rotating current in this window */
@@ -350,9 +350,8 @@ static int acquire(torsio_phase *p)
     p->dir = dir;
     p->omega = w_end - p->kp * e_ss;
     p->theta = wrap_pi(th_end + w_end / fs - e_ss);
-    p->err_lp = e_ss;
+    p->err_lp = p->err_f1 = p->err_f2 = e_ss;
     p->e_prev = e_ss;
-    p->mag_lp = last_m;
     return 0;
 }
 
@@ -427,7 +426,6 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 f1_hz[j] = (float)((p->omega + p->kp * p->err_lp) / (2.0 * M_PI));
             continue;
         }
-        p->mag_lp += p->c_slow * (m - p->mag_lp);
         double flux = wrap_pi(ang - p->dir * load_angle(p, m));
         double e = wrap_pi(flux - p->theta), de = e - p->e_prev;
         if (de > E_STEP)
@@ -435,10 +433,14 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         else if (de < -E_STEP)
             e = p->e_prev - E_STEP;
         p->e_prev = e;
-        /* The slow mean of the error is the loop's lag when f1 ramps; the frame is corrected by
-         * it, so that a frequency ramp does not turn the frame. */
+        /* The frame is the loop's angle plus its error low-passed at frame_hz (second order):
+         * it follows the flux estimate below frame_hz (frequency ramps, slip, torque changes:
+         * the loop's lag is added back) and not the 45-75 Hz band (-17 dB at 53 Hz with the
+         * default 15 Hz). The slow mean of the error corrects f1 for the loop's ramp lag. */
         p->err_lp += p->c_slow * (e - p->err_lp);
-        double frame = p->theta + p->err_lp;
+        p->err_f1 += p->c_frame * (e - p->err_f1);
+        p->err_f2 += p->c_frame * (p->err_f1 - p->err_f2);
+        double frame = p->theta + p->err_f2;
         p->omega += p->ki * e / fs;
         p->theta = wrap_pi(p->theta + (p->omega + p->kp * e) / fs);
         double d = ang - frame;

@@ -1,10 +1,7 @@
-# tests/cli: `torsio detect` — readers, the phase-current PLL, and the program on good and bad
+# tests/cli: `torsio detect` — readers and the program on good and bad
 # input. The unit tests compile the cli sources they test directly, so they build and run even
 # while the detector library is in progress.
 set(CLI_DIR ${PROJECT_SOURCE_DIR}/cli)
-
-torsio_test(cli_phases SOURCES phases_test.c ${CLI_DIR}/phases.c LIBS m TIMEOUT 60)
-target_include_directories(cli_phases PRIVATE ${CLI_DIR})
 
 # Tests that run the real program: its path is compiled in.
 torsio_test(cli_program SOURCES program_test.c LIBS PkgConfig::SNDFILE m TIMEOUT 120)
@@ -46,3 +43,9 @@ foreach(t options sim_from jobs)
   target_compile_definitions(cli_${t} PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
   add_dependencies(cli_${t} torsio)
 endforeach()
+
+# torsio detect on the shared option parser, --scale on every format, --plot by extension, and
+# --phases on a simulated trace's phase currents against its i1q.
+torsio_test(cli_detect SOURCES detect_cli_test.c LIBS PkgConfig::SNDFILE m TIMEOUT 300)
+target_compile_definitions(cli_detect PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
+add_dependencies(cli_detect torsio)

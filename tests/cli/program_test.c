@@ -200,7 +200,7 @@ static const bad_case bad[] = {
     {"--phases with one channel", NULL, "good.csv --phases i1q", 2, "two or three", 0},
     {"--phases with --channel", NULL, "good.csv --phases a,b --channel 0", 2, "replaces", 0},
     {"--channels on a file", NULL, "good.csv --channels 2", 2, "raw float32 input only", 0},
-    {"--plot not png", NULL, "good.csv --plot out.svg", 2, "PNG", 0},
+    {"--plot not a figure format", NULL, "good.csv --plot out.txt", 2, ".png, .svg or .pdf", 0},
     {"--plot into a missing folder", NULL, "good.csv --plot nodir/p.png", 1,
      "--plot: cannot write nodir/p.png: No such file", 0},
     {"false-alarm target out of range", NULL, "good.csv --false-alarm -1", 2, "detector:", 1},

@@ -9,6 +9,8 @@
  *   - start-up: from the very first output frame, the 20 ms mean of the i1q error stays within
  *     1 A (a slip cue in i1q is a 5 A dip) for constant f1, a 2 Hz/s ramp and a 30 Hz/s ramp
  *     (a slipping wheelset) at the start; the first output comes exactly warmup frames in;
+ *   - a jerk (the f1 ramp falling from 30 to 2 Hz/s at once): the 20 ms mean of the i1q error
+ *     within 5 A (the frame follows below frame_hz; the limit of the method, measured);
  *   - small currents (i1d 20 A, i1q 30 A, 1 A modulation) with the default id0 of 320 A: i1q is
  *     not zero (slow i1q within 25 % of |i| sin 15 deg, the documented floor) and the modulation
  *     comes through within [cos(56 - 15 deg) - 5 %, 100 % + 5 %] of the truth; with the right
@@ -47,8 +49,9 @@ typedef struct scen {
     double f0, rate;
     int dir, nphase;
     double id, iq, amod, sigma;
-    double dur; /* [s] */
-    int ramps;  /* 1: i1q follows the protection's torque ramps instead of a constant */
+    double dur;           /* [s] */
+    int ramps;            /* 1: i1q follows the protection's torque ramps instead of a constant */
+    double t_step, rate1; /* t_step > 0: the ramp changes to rate1 at t_step (a slip's jerk) */
 } scen;
 
 static double iq_at(const scen *s, double t)
@@ -72,12 +75,15 @@ static long synth(const scen *s, float **abc, double **iq_true, double **f1_true
     psynth ps = {seed};
     for (long k = 0; k < n; k++) {
         double t = (double)k / FS;
-        double th = s->dir * 2.0 * M_PI * (s->f0 * t + 0.5 * s->rate * t * t);
+        double ta = s->t_step > 0.0 && t > s->t_step ? s->t_step : t, tb = t - ta;
+        double f_a = s->f0 + s->rate * ta;
+        double th = s->dir * 2.0 * M_PI *
+                    (s->f0 * ta + 0.5 * s->rate * ta * ta + f_a * tb + 0.5 * s->rate1 * tb * tb);
         double iq = iq_at(s, t);
         ps_frame(&ps, th, s->dir, s->id, iq, s->sigma, s->nphase,
                  *abc + (size_t)k * (size_t)s->nphase);
         (*iq_true)[k] = iq;
-        (*f1_true)[k] = s->dir * (s->f0 + s->rate * t);
+        (*f1_true)[k] = s->dir * (f_a + s->rate1 * tb);
     }
     return n;
 }
@@ -98,6 +104,7 @@ static torsio_phase *make(int nphase, double id0)
 typedef struct result {
     double amp_err, phase_err, mean_err, f1_err; /* worst over the 1 s windows */
     double start_err;                            /* worst 20 ms mean |error| from the first out */
+    double all_err;                              /* the same over the whole run */
     long first_out;                              /* first non-NaN frame */
 } result;
 
@@ -110,7 +117,7 @@ static result run(const scen *s, double id0, double want_amp, double want_mean, 
     torsio_phase *p = make(s->nphase, id0);
     float *dq = malloc((size_t)n * 2 * sizeof *dq), *f1 = malloc((size_t)n * sizeof *f1);
     CHECK(torsio_phase_process(p, abc, (size_t)n, dq, f1) == 0, "process");
-    result r = {0, 0, 0, 0, 0, -1};
+    result r = {0, 0, 0, 0, 0, 0, -1};
     for (long k = 0; k < n && r.first_out < 0; k++)
         if (!isnan(dq[2 * k + 1]))
             r.first_out = k;
@@ -118,14 +125,16 @@ static result run(const scen *s, double id0, double want_amp, double want_mean, 
           r.first_out, (long long)torsio_phase_warmup(p));
     /* start-up: 20 ms means of the error against the truth (modulation included), first 1 s */
     long w20 = (long)(0.02 * FS);
-    for (long k0 = r.first_out; k0 + w20 <= r.first_out + (long)FS && k0 + w20 <= n; k0 += w20) {
+    for (long k0 = r.first_out; k0 + w20 <= n; k0 += w20) {
         double e = 0.0;
         for (long k = k0; k < k0 + w20; k++) {
             double want = want_mean > 0 ? want_mean / s->iq * iqt[k] : iqt[k];
             e += dq[2 * k + 1] - want;
         }
         e = fabs(e / (double)w20);
-        r.start_err = e > r.start_err ? e : r.start_err;
+        if (k0 + w20 <= r.first_out + (long)FS)
+            r.start_err = e > r.start_err ? e : r.start_err;
+        r.all_err = e > r.all_err ? e : r.all_err;
     }
     long win = (long)FS, k0 = r.first_out + (long)(0.5 * FS);
     for (; k0 + win <= n; k0 += win) {
@@ -171,7 +180,7 @@ static void expect(const char *what, result r, double amp_tol, double mean_tol, 
 
 static scen base(void)
 {
-    scen s = {30.0, 0.0, +1, 3, ID, IQ, AMOD, SIGMA, 6.0, 0};
+    scen s = {30.0, 0.0, +1, 3, ID, IQ, AMOD, SIGMA, 6.0, 0, 0.0, 0.0};
     return s;
 }
 
@@ -201,6 +210,12 @@ static void tracking(void)
     s.rate = 30.0;
     s.dur = 3.0;
     expect("start f1 17 Hz ramping 30 Hz/s", run(&s, ID, AMOD, 0, 0), 0.03, 0.01, 1.0);
+    /* a jerk: the ramp drops from 30 to 2 Hz/s at once (a wheelset re-adhering), at 1 s */
+    s.t_step = 1.0;
+    s.rate1 = 2.0;
+    result r = run(&s, ID, AMOD, 0, 0);
+    printf("%-40s worst 20 ms mean i1q error %.2f A\n", "f1 ramp 30 -> 2 Hz/s at once", r.all_err);
+    CHECK(r.all_err <= 5.0, "ramp step: i1q error %.2f A (20 ms mean)", r.all_err);
     s = base();
     expect("id0 20 % low", run(&s, 0.8 * ID, AMOD, 0, 1), 0.03, 1.0, 0.0);
     double mag = hypot(ID, IQ);
@@ -454,7 +469,7 @@ static void contract(void)
         const char *what;
         int code;
         torsio_phase_config c;
-    } bad[12];
+    } bad[16];
     int nb = 0;
     torsio_phase_config d;
     torsio_phase_config_default(&d);
@@ -474,6 +489,7 @@ static void contract(void)
     BAD("id0 -1", TORSIO_PHASE_ERR_ID0, id0_A, -1.0);
     BAD("id0 inf", TORSIO_PHASE_ERR_ID0, id0_A, INFINITY);
     BAD("pll 0 Hz", TORSIO_PHASE_ERR_LOOP, pll_hz, 0.0);
+    BAD("frame corner 200 Hz", TORSIO_PHASE_ERR_LOOP, frame_hz, 200.0);
     BAD("acquire 10 s", TORSIO_PHASE_ERR_ACQUIRE, acquire_s, 10.0);
     BAD("load angle 80 deg", TORSIO_PHASE_ERR_ANGLE, min_load_deg, 80.0);
     BAD("range 0", TORSIO_PHASE_ERR_RANGE, range_A, 0.0);

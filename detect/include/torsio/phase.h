@@ -11,14 +11,14 @@
  *      i_beta = (ia + 2 ib) / sqrt(3). i = i_alpha + j i_beta = |i| e^{j angle(i)}.
  *   2. Rotor-flux angle estimate: angle(i) - s phi(|i|), s = +1 forward, -1 reverse rotation.
  *      Under field orientation the current leads the rotor flux by the load angle
- *      phi = atan2(i1q, i1d); with the magnetising current i1d = id_m known,
- *      phi = acos(id_m / |i|). id_m is id0_A, capped at cos(min_load_deg) times the slow (slow_hz)
- *      mean of |i|: a current smaller than id0 means the flux is lower than id0 assumes (field
- *      weakening, or a smaller motor than the drive named), and the cap keeps the estimate from
- *      collapsing onto the current vector (which would make i1q zero). With the right id0 and
- *      |i| above id0 / cos(min_load_deg) the estimate is the flux angle exactly, and a torque
- *      step or a mechanical modulation of i1q moves angle(i) and phi together, so the estimate
- *      rotates as smoothly as the flux does.
+ *      phi = atan2(i1q, i1d); with the magnetising current i1d = id0 known,
+ *      phi = acos(id0 / |i|). Below |i| = id0 / cos(min_load_deg) phi is held at min_load_deg:
+ *      a current that small means a lower flux than id0 assumes (field weakening, a smaller
+ *      motor than the drive named, a wrong id0), the split of |i| is then an assumption, and
+ *      the floor keeps the estimate off the current vector itself (acos(1) = 0 would make i1q
+ *      zero). Above that current, with the right id0, the estimate is the flux angle exactly: a
+ *      torque step or a mechanical modulation of i1q moves angle(i) and phi together, so the
+ *      estimate rotates as smoothly as the flux does.
  *   3. Acquisition: the first acquire_s of the stream (and again after a gap longer than that)
  *      is not output (NaN) but analysed: an FFT (FFTW, Hann window, zero-padded twice) of the
  *      complex signal |i| e^{j estimate} finds the strongest rotating component, positive or
@@ -29,9 +29,11 @@
  *      demodulated signal| / sum of |i|) is below 0.5 (no rotating current: zero, noise only)
  *      is discarded and the next one tried.
  *   4. A type-2 phase-locked loop (PI loop filter, natural frequency pll_hz, damping 1, atan2
- *      phase detector) follows the estimate; the slow (slow_hz) mean of its error is added back
- *      to its angle (a frequency ramp then does not turn the frame). The error the loop acts on
- *      may change by at most 0.05 rad from one sample to the next (a real error moves by less
+ *      phase detector) follows the estimate; the frame is the loop's angle plus its error
+ *      low-passed at frame_hz (two one-pole stages): it follows the estimate below frame_hz (f1
+ *      ramps and their changes in a slip, torque changes) but not in the 45-75 Hz band, where
+ *      an estimate error (a wrong id0, an i1d modulation) would otherwise enter i1q. The error the loop acts on
+ *      may change by at most 0.02 rad from one sample to the next (a real error moves by less
  *      than 0.01 rad per sample even in a slip at 5 kHz): an outlier sample is passed to the
  *      output, where the detector's spike repair takes it, but does not kick the loop.
  *   5. Park into that frame: i1d = |i| cos(angle(i) - frame), i1q = s |i| sin(angle(i) - frame).
@@ -61,10 +63,10 @@ typedef struct torsio_phase torsio_phase;
 typedef enum torsio_phase_err {
     TORSIO_PHASE_OK = 0,
     TORSIO_PHASE_ERR_NULL = 1,    /* a required pointer argument is NULL */
-    TORSIO_PHASE_ERR_RATE = 2,    /* sample rate not finite, or below 10 x pll_hz or slow_hz */
+    TORSIO_PHASE_ERR_RATE = 2,    /* sample rate not finite, or below 10 x a loop corner */
     TORSIO_PHASE_ERR_PHASES = 3,  /* n_phases is not 2 or 3 */
     TORSIO_PHASE_ERR_ID0 = 4,     /* magnetising current negative or not finite */
-    TORSIO_PHASE_ERR_LOOP = 5,    /* pll_hz or slow_hz not in (0, 100] Hz */
+    TORSIO_PHASE_ERR_LOOP = 5,    /* pll_hz, frame_hz or slow_hz not in (0, 100] Hz */
     TORSIO_PHASE_ERR_ACQUIRE = 6, /* acquire_s not in [0.02, 2] s, or shorter than 20 samples */
     TORSIO_PHASE_ERR_ANGLE = 7,   /* min_load_deg not in [0, 60] degrees */
     TORSIO_PHASE_ERR_RANGE = 8,   /* range_A not finite or <= 0 */
@@ -81,14 +83,16 @@ typedef struct torsio_phase_config {
                             0: no magnetising current assumed, i1q = |i| */
     double min_load_deg; /* floor of the assumed load angle where |i| is small [deg] */
     double pll_hz;       /* loop natural frequency [Hz] */
-    double slow_hz;      /* corner of the slow means (loop error, |i|) [Hz] */
+    double slow_hz;      /* corner of the slow mean of f1's ramp correction [Hz] */
+    double frame_hz;     /* corner of the frame correction (second order) [Hz] */
     double acquire_s;    /* acquisition window [s] */
     double range_A;      /* plausible phase current [A]: beyond, a sample is a gap */
 } torsio_phase_config;
 
 /* Defaults: 5 kHz, 3 phases, id0 320 A (the embedded drive's psi2_ref / Lh), min_load_deg 15
- * (exact down to i1q = id0 tan 15 deg, 86 A for the embedded drive), pll_hz 2 (well below the
- * 45-75 Hz wheelset band, fast enough for a slip), slow_hz 1, acquire_s 0.1, range_A 1e4. */
+ * (exact down to i1q = id0 tan 15 deg, 86 A for the embedded drive), pll_hz 2 (a smooth f1),
+ * frame_hz 15 (a slip's f1 changes within tens of ms are followed; the 45-75 Hz band is damped
+ * by 17 dB at 53 Hz), slow_hz 1, acquire_s 0.1, range_A 1e4. */
 void torsio_phase_config_default(torsio_phase_config *cfg);
 
 /* Create; NULL on failure with a code in *err (err may be NULL). Plans its FFT with

@@ -1,0 +1,255 @@
+/* `torsio detect` on the shared command line and with --phases on a simulated trace:
+ *   - options: --opt=value equals --opt value; "--" ends the options (a file named "-x.csv");
+ *     a mistyped option names the closest one ("did you mean '--channel'"); a missing value,
+ *     a bad number, an unknown option exit 2; bad data exit 1; a good run 0;
+ *   - --scale on every input format: a CSV, a raw float32 stream and a WAV without sidecar
+ *     holding i1q in kA give, with --scale 1000, the events of the CSV in A (same rows);
+ *   - --plot by extension: .png, .svg, .pdf written whole (magic bytes), the SVG in the shared
+ *     colours (torsion #1f5fbf, util.h); .txt refused with exit 2 and nothing written;
+ *   - --phases end to end: `torsio sim --level 0.25` (seed 3, the seed scenario: a slip at 10 s
+ *     and torsion labels after it), its phase currents rebuilt as the simulator does (i1d, i1q
+ *     rotated by the integral of f1, docs/model.md §5) and written as a CSV: the same events as
+ *     `torsio detect` on the trace's i1q: the same kinds in the same order, each overlapping its
+ *     i1q counterpart in time, starts within 0.25 s (tolerance stated in docs/phases.md, where
+ *     the measured differences are listed); nothing raised in the first 1.5 s. */
+#include "check.h"
+#include "cli_common.h"
+
+#include <sndfile.h>
+#include <sys/stat.h>
+
+#define FS 5000
+#define N  (FS * 12)
+
+typedef struct row {
+    char kind[16];
+    double t0, t1;
+} row;
+
+/* Parse the "cleared" rows of a CSV event table. */
+static int rows(const char *out, row *r, int cap)
+{
+    int n = 0;
+    for (const char *l = out; l && *l && n < cap;
+         l = strchr(l, '\n') ? strchr(l, '\n') + 1 : NULL) {
+        if (strncmp(l, "cleared,", 8) != 0)
+            continue;
+        unsigned long long id;
+        long long s, e;
+        if (sscanf(l, "cleared,%llu,%15[a-z],%lld,%lld,%lf,%lf", &id, r[n].kind, &s, &e, &r[n].t0,
+                   &r[n].t1) == 6)
+            n++;
+    }
+    return n;
+}
+
+static void options(void)
+{
+    float *v = malloc(N * sizeof *v);
+    for (long k = 0; k < N; k++)
+        v[k] = (float)cli_i1q(k, FS, 1);
+    FILE *c = fopen(cli_path("A.csv"), "w"), *ck = fopen(cli_path("kA.csv"), "w"),
+         *cx = fopen(cli_path("-x.csv"), "w"), *raw = fopen(cli_path("kA.f32"), "wb");
+    fprintf(c, "t,i1q\n");
+    fprintf(ck, "t,i1q\n");
+    fprintf(cx, "t,i1q\n");
+    for (long k = 0; k < N; k++) {
+        fprintf(c, "%.4f,%.3f\n", (double)k / FS, v[k]);
+        fprintf(ck, "%.4f,%.6f\n", (double)k / FS, v[k] / 1000.0);
+        fprintf(cx, "%.4f,%.3f\n", (double)k / FS, v[k]);
+        cli_put_f32(raw, v[k] / 1000.0f);
+    }
+    fclose(c);
+    fclose(ck);
+    fclose(cx);
+    fclose(raw);
+    /* a WAV without sidecar in kA: float WAV keeps the values as written */
+    for (long k = 0; k < N; k++)
+        v[k] /= 1000.0f;
+    SF_INFO si = {.samplerate = FS, .channels = 1, .format = SF_FORMAT_WAV | SF_FORMAT_FLOAT};
+    SNDFILE *sf = sf_open(cli_path("kA.wav"), SFM_WRITE, &si);
+    CHECK(sf != NULL, "write kA.wav");
+    if (sf) {
+        sf_writef_float(sf, v, N);
+        sf_close(sf);
+    }
+    free(v);
+
+    static char ref[1 << 16];
+    int code = cli_run(NULL, "A.csv --min-axle 5");
+    snprintf(ref, sizeof ref, "%s", cli_out);
+    row r[16];
+    int nref = rows(ref, r, 16);
+    printf("A.csv: exit %d, %d events\n%s", code, nref, ref);
+    CHECK(code == 0 && nref >= 1, "A.csv: exit %d, %d events", code, nref);
+    struct {
+        const char *args, *what;
+    } same[] = {
+        {"A.csv --min-axle=5", "--opt=value"},
+        {"--min-axle 5 -- A.csv", "-- before the file"},
+        {"A.csv --min-ax=5", "unambiguous prefix"},
+        {"kA.csv --scale 1000 --min-axle 5", "--scale on a CSV"},
+        {"kA.wav --scale=1000 --min-axle 5", "--scale on a WAV without sidecar"},
+        {"kA.f32 --rate 5000 --scale 1000 --min-axle 5", "--scale on raw float32"},
+    };
+    for (size_t i = 0; i < sizeof same / sizeof same[0]; i++) {
+        code = cli_run(NULL, same[i].args);
+        printf("%-34s exit %d, %s events\n", same[i].what, code,
+               strcmp(cli_out, ref) == 0 ? "the same" : "DIFFERENT");
+        CHECK(code == 0 && strcmp(cli_out, ref) == 0, "%s (%s): exit %d, events differ:\n%s",
+              same[i].what, same[i].args, code, cli_out);
+    }
+    code = cli_run(NULL, "-- -x.csv --quiet");
+    CHECK(code == 2 || (code == 0 && strstr(cli_out, "phase,id")),
+          "after --, '--quiet' is a second input: exit %d", code);
+    code = cli_run(NULL, "--quiet -- -x.csv");
+    CHECK(code == 0 && strstr(cli_out, "phase,id") == cli_out,
+          "-- -x.csv: a file named -x.csv: "
+          "exit %d %s",
+          code, cli_errtxt);
+    code = cli_run(NULL, "kA.csv --quiet");
+    CHECK(code == 0 && strstr(cli_errtxt, "1 A"), "kA.csv without --scale warns: %s", cli_errtxt);
+
+    struct {
+        const char *args;
+        int code;
+        const char *needle;
+    } bad[] = {
+        {"A.csv --chanel i1q", 2, "did you mean '--channel'"},
+        {"A.csv --min-axel 5", 2, "did you mean '--min-axle'"},
+        {"A.csv --jsn", 2, "did you mean '--json'"},
+        {"A.csv --channel", 2, "needs a value"},
+        {"A.csv --channel --json", 2, "--channel needs a value"},
+        {"A.csv --json=1", 2, "takes no value"},
+        {"A.csv --scale 0", 2, "--scale must be positive"},
+        {"A.csv --scale=-2", 2, "--scale must be positive"},
+        {"A.csv --min-axle=x", 2, "not a finite number"},
+        {"A.csv --plot fig.txt", 2, ".png, .svg or .pdf"},
+        {"A.csv --plot A.csv", 2, ".png, .svg or .pdf"},
+        {"nosuch.csv", 1, "nosuch.csv"},
+        {"A.csv --channel nosuch", 1, "nosuch"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        code = cli_run(NULL, bad[i].args);
+        printf("%-34s exit %d: %s", bad[i].args, code, cli_errtxt);
+        CHECK(code == bad[i].code, "%s: exit %d, want %d", bad[i].args, code, bad[i].code);
+        CHECK(cli_contains(cli_errtxt, bad[i].needle), "%s: stderr lacks '%s'", bad[i].args,
+              bad[i].needle);
+        CHECK(cli_out[0] == '\0', "%s: output on stdout", bad[i].args);
+        CHECK(access(cli_path("fig.txt"), F_OK) != 0, "%s: fig.txt written", bad[i].args);
+        CHECK(!cli_tmp_left(), "%s: temporary left", bad[i].args);
+    }
+}
+
+static int starts_with_file(const char *name, const char *magic, size_t n)
+{
+    FILE *f = fopen(cli_path(name), "rb");
+    if (!f)
+        return 0;
+    char b[16] = {0};
+    size_t got = fread(b, 1, n, f);
+    fclose(f);
+    return got == n && memcmp(b, magic, n) == 0;
+}
+
+static void plots(void)
+{
+    if (system("command -v gnuplot >/dev/null 2>&1") != 0) {
+        printf("SKIP --plot: no gnuplot\n");
+        return;
+    }
+    const char *ext[3] = {"png", "svg", "pdf"}, *magic[3] = {"\x89PNG", "<?xml", "%PDF"};
+    for (int i = 0; i < 3; i++) {
+        char args[200], fig[32];
+        snprintf(fig, sizeof fig, "fig.%s", ext[i]);
+        snprintf(args, sizeof args, "A.csv --quiet --plot=%s", fig);
+        int code = cli_run(NULL, args);
+        struct stat st;
+        CHECK(code == 0 && stat(cli_path(fig), &st) == 0 && st.st_size > 5000,
+              "--plot %s: exit %d %s", fig, code, cli_errtxt);
+        CHECK(starts_with_file(fig, magic[i], strlen(magic[i])), "%s: not a %s file", fig, ext[i]);
+        CHECK(!cli_tmp_left(), "%s: temporary left", fig);
+        printf("--plot %-8s exit %d, %lld bytes\n", fig, code, (long long)st.st_size);
+    }
+    static char svg[1 << 20];
+    cli_slurp("fig.svg", svg, sizeof svg);
+    /* gnuplot's SVG writes TORSIO_COLOR_TORSION #1f5fbf as rgb( 31,  95, 191) */
+    CHECK(strstr(svg, "rgb( 31,  95, 191)") != NULL, "the SVG uses the shared torsion colour");
+    CHECK(strstr(svg, "torsion flag") != NULL, "the SVG's key names the torsion flag");
+}
+
+/* The simulated trace's phase currents against its i1q. */
+static void phases_e2e(void)
+{
+    char cmd[9000];
+    snprintf(cmd, sizeof cmd,
+             "cd '%s' && '%s' sim --level 0.25 --seed 3 --channels i1q,i1d,f1 -o s3.wav "
+             ">sim.log 2>&1",
+             cli_dir, TORSIO_EXE);
+    CHECK(system(cmd) == 0, "torsio sim");
+    SF_INFO si;
+    memset(&si, 0, sizeof si);
+    SNDFILE *sf = sf_open(cli_path("s3.wav"), SFM_READ, &si);
+    CHECK(sf != NULL && si.channels == 3, "read s3.wav");
+    if (!sf)
+        return;
+    long n = (long)si.frames;
+    float *x = malloc((size_t)n * 3 * sizeof *x);
+    sf_command(sf, SFC_SET_NORM_FLOAT, NULL, SF_FALSE);
+    CHECK(sf_readf_float(sf, x, n) == n, "read all frames");
+    sf_close(sf);
+    /* The float WAV holds physical values (sidecar scale 1); the channel order is the one
+     * asked for. */
+    FILE *c = fopen(cli_path("ph.csv"), "w");
+    fprintf(c, "t,ia,ib,ic\n");
+    double th = 0.0, fs = si.samplerate;
+    for (long k = 0; k < n; k++) {
+        double iq = x[3 * k], id = x[3 * k + 1];
+        if (k > 0)
+            th += M_PI / fs * ((double)x[3 * k + 2] + (double)x[3 * (k - 1) + 2]);
+        double al = id * cos(th) - iq * sin(th), be = id * sin(th) + iq * cos(th);
+        fprintf(c, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, al, -0.5 * al + 0.5 * sqrt(3.0) * be,
+                -0.5 * al - 0.5 * sqrt(3.0) * be);
+    }
+    fclose(c);
+    free(x);
+
+    static char ref[1 << 16];
+    int code = cli_run(NULL, "s3.wav --channel i1q");
+    snprintf(ref, sizeof ref, "%s", cli_out);
+    printf("i1q of the trace: exit %d\n%s%s", code, ref, cli_errtxt);
+    code = cli_run(NULL, "ph.csv --phases ia,ib,ic");
+    printf("its phase currents: exit %d\n%s%s", code, cli_out, cli_errtxt);
+    CHECK(code == 0, "--phases: exit %d", code);
+    row a[32], b[32];
+    int na = rows(ref, a, 32), nb = rows(cli_out, b, 32);
+    CHECK(na >= 2, "the trace's i1q gives events (%d)", na);
+    CHECK(na == nb, "--phases: %d events, i1q %d", nb, na);
+    for (int i = 0; i < na && i < nb; i++) {
+        CHECK(strcmp(a[i].kind, b[i].kind) == 0, "event %d: %s vs %s", i, b[i].kind, a[i].kind);
+        CHECK(b[i].t0 < a[i].t1 && a[i].t0 < b[i].t1,
+              "event %d: %.3f-%.3f does not overlap "
+              "%.3f-%.3f",
+              i, b[i].t0, b[i].t1, a[i].t0, a[i].t1);
+        CHECK(fabs(b[i].t0 - a[i].t0) <= 0.25, "event %d: start %.3f vs %.3f s", i, b[i].t0,
+              a[i].t0);
+        printf("event %d %-8s i1q %.3f-%.3f s, phases %.3f-%.3f s (start %+.3f s)\n", i, a[i].kind,
+               a[i].t0, a[i].t1, b[i].t0, b[i].t1, b[i].t0 - a[i].t0);
+    }
+    for (int i = 0; i < nb; i++)
+        CHECK(b[i].t0 >= 1.5, "--phases: an event at %.3f s, in the first 1.5 s", b[i].t0);
+    code = cli_run(NULL, "ph.csv --phases ia,ib");
+    nb = rows(cli_out, b, 32);
+    CHECK(code == 0 && nb == na, "two phases: %d events, i1q %d", nb, na);
+}
+
+int main(void)
+{
+    if (cli_mkdir("detcli") != 0)
+        return 1;
+    options();
+    plots();
+    phases_e2e();
+    cli_rmdir();
+    return check_report();
+}
