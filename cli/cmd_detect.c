@@ -62,7 +62,9 @@ static void usage(FILE *f)
         "                      deg), and Park into its frame: the field-oriented i1q, exact for\n"
         "                      a constant id0 and |i| above id0/cos 15 deg; motoring assumed.\n"
         "                      Only this i1q (and --reference) is fed to the detector, not an\n"
-        "                      i1d. (Method, limits and measured accuracy: docs/phases.md)\n"
+        "                      i1d; the PLL's f1 is, every 10 ms, so interference lines at\n"
+        "                      k f1 (sensor offsets, gain mismatch, inverter) are explained.\n"
+        "                      (Method, limits and measured accuracy: docs/phases.md)\n"
         "  --id0 A             magnetising current for --phases (default: the drive's\n"
         "                      psi2_ref/Lh, 320 A for the embedded drive; 0: i1q = |i|)\n"
         "  --no-sidecar        ignore FILE.flac.json (or FILE.json) next to an audio file\n\n");
@@ -104,6 +106,25 @@ static void usage(FILE *f)
 }
 
 /* ---------------------------------------------------------------- events */
+
+#define GAP_WARN_MAX 10 /* gaps named one by one on stderr; the rest are only counted */
+
+/* Name a non-finite sample on stderr: once per gap (the first bad sample after a good one), for
+ * the first GAP_WARN_MAX gaps. */
+static void gap_warn(const char *file, int64_t at, int chan, const char *chan_name, double v,
+                     int *nwarn, int64_t *last_bad)
+{
+    if (at > *last_bad + 1) {
+        if (*nwarn < GAP_WARN_MAX)
+            torsio_err(CMD,
+                       "warning: %s: sample %lld of channel %d (\"%s\") is %s: a gap, the "
+                       "detector holds its decisions over it%s",
+                       file, (long long)at, chan, chan_name, isnan(v) ? "NaN" : "infinite",
+                       *nwarn + 1 == GAP_WARN_MAX ? " (further gaps only counted)" : "");
+        (*nwarn)++;
+    }
+    *last_bad = at;
+}
 
 static const char *kind_name(int k)
 {
@@ -495,7 +516,10 @@ int torsio_cmd_detect(int argc, char **argv)
     rc = 1;
     torsio_detector *det = NULL;
     torsio_phase *ph = NULL;
-    float *buf = NULL, *fr = NULL, *abc = NULL, *dq = NULL;
+    float phase_range = 0.0f;
+    int64_t acq_frames = 0; /* frames of the phase transform's acquisition */
+    int64_t f1_step = 1;    /* frames between f1 updates of the detector (10 ms) */
+    float *buf = NULL, *fr = NULL, *abc = NULL, *dq = NULL, *f1b = NULL;
     plotter pl = {0};
     evlist evs = {0};
     if (nphase) {
@@ -540,6 +564,10 @@ int torsio_cmd_detect(int argc, char **argv)
     if (nphase) {
         torsio_phase_config pc;
         torsio_phase_config_default(&pc);
+        phase_range = (float)pc.range_A;
+        f1_step = (int64_t)(rate / 100.0);
+        if (f1_step < 1)
+            f1_step = 1;
         pc.sample_rate = rate;
         pc.n_phases = nphase;
         pc.id0_A = o.have_id0 ? o.id0 : drive.psi2_ref / drive.Lh;
@@ -553,8 +581,8 @@ int torsio_cmd_detect(int argc, char **argv)
 
     /* The detector. */
     double band_lo = 0.0, band_hi = 0.0, f_mode = 0.0;
+    torsio_detect_config cfg;
     {
-        torsio_detect_config cfg;
         torsio_detect_config_default(&cfg);
         cfg.sample_rate = rate;
         cfg.inputs = inputs;
@@ -574,7 +602,7 @@ int torsio_cmd_detect(int argc, char **argv)
         int err = 0;
         det = torsio_detect_create(&cfg, &err);
         if (!det) {
-            if (err == TORSIO_DETECT_ERR_RATE)
+            if (err == TORSIO_DETECT_ERR_RATE || err == TORSIO_DETECT_ERR_RATE_HIGH)
                 torsio_err(CMD, "%s: sample rate %g Hz: %s", name, rate,
                            torsio_detect_strerror(err));
             else
@@ -602,6 +630,7 @@ int torsio_cmd_detect(int argc, char **argv)
     if (nphase) {
         abc = malloc(block * (size_t)nphase * sizeof *abc);
         dq = malloc(block * 2 * sizeof *dq);
+        f1b = malloc(block * sizeof *f1b);
     }
     int64_t dec = (int64_t)(rate * PLOT_DT + 0.5);
     if (dec < 1)
@@ -612,7 +641,7 @@ int torsio_cmd_detect(int argc, char **argv)
         pl.lo = INFINITY;
         pl.hi = -INFINITY;
     }
-    if (!buf || !fr || (o.plot && !pl.pt) || (nphase && (!abc || !dq))) {
+    if (!buf || !fr || (o.plot && !pl.pt) || (nphase && (!abc || !dq || !f1b))) {
         torsio_err(CMD, "out of memory");
         goto done;
     }
@@ -622,7 +651,8 @@ int torsio_cmd_detect(int argc, char **argv)
     }
 
     torsio_event ev[EV_CAP];
-    int64_t pos = 0;
+    int64_t pos = 0, last_bad = -2;
+    int nwarn = 0;
     for (;;) {
         long n = torsio_sanity_read(CMD, rec, nphase ? -1 : ci_q, buf, block, msg, sizeof msg);
         if (n < 0) {
@@ -635,16 +665,12 @@ int torsio_cmd_detect(int argc, char **argv)
         for (long i = 0; i < n; i++) {
             const float *row = buf + (size_t)i * (size_t)nch;
             if (nphase) {
+                int bad = 0;
                 for (int k = 0; k < nphase; k++) {
-                    if (!isfinite(row[ci_p[k]])) {
-                        torsio_err(CMD,
-                                   "%s: sample %lld of channel %d (\"%s\") is %s: the detector "
-                                   "takes finite samples only (%s)",
-                                   name, (long long)(pos + i), ci_p[k],
-                                   torsio_rec_chan_name(rec, ci_p[k]),
-                                   isnan(row[ci_p[k]]) ? "NaN" : "infinite",
-                                   torsio_detect_strerror(TORSIO_DETECT_ERR_SAMPLE));
-                        goto done;
+                    if (!isfinite(row[ci_p[k]]) && !bad) {
+                        gap_warn(name, pos + i, ci_p[k], torsio_rec_chan_name(rec, ci_p[k]),
+                                 row[ci_p[k]], &nwarn, &last_bad);
+                        bad = 1;
                     }
                     abc[(size_t)i * (size_t)nphase + (size_t)k] = row[ci_p[k]];
                 }
@@ -653,24 +679,27 @@ int torsio_cmd_detect(int argc, char **argv)
                 if (col[k] == -2)
                     continue;
                 float v = row[col[k]];
-                if (!isfinite(v)) {
-                    torsio_err(CMD,
-                               "%s: sample %lld of channel %d (\"%s\") is %s: the detector takes "
-                               "finite samples only (%s)",
-                               name, (long long)(pos + i), col[k],
-                               torsio_rec_chan_name(rec, col[k]), isnan(v) ? "NaN" : "infinite",
-                               torsio_detect_strerror(TORSIO_DETECT_ERR_SAMPLE));
-                    goto done;
-                }
+                /* a NaN or inf is a gap the detector holds its decisions over: named here,
+                 * where the channel is known, and fed on */
+                if (!isfinite(v))
+                    gap_warn(name, pos + i, col[k], torsio_rec_chan_name(rec, col[k]), v, &nwarn,
+                             &last_bad);
                 fr[(size_t)i * (size_t)nin + (size_t)k] = v;
             }
         }
         if (nphase) {
             /* i1q from the phase currents; NaN (a gap to the detector) while the transform
-             * acquires f1 at the start */
-            torsio_phase_process(ph, abc, (size_t)n, dq, NULL);
-            for (long i = 0; i < n; i++)
+             * acquires f1 at the start and for a gap in a phase current (the PLL coasts) */
+            torsio_phase_process(ph, abc, (size_t)n, dq, f1b);
+            for (long i = 0; i < n; i++) {
                 fr[(size_t)i * (size_t)nin] = dq[2 * (size_t)i + 1];
+                /* frames without i1q although every phase current was plausible: the
+                 * transform's acquisition, not a gap in the recording */
+                int ok = isnan(dq[2 * (size_t)i + 1]);
+                for (int k = 0; k < nphase && ok; k++)
+                    ok = fabsf(abc[(size_t)i * (size_t)nphase + (size_t)k]) <= phase_range;
+                acq_frames += ok;
+            }
         }
         /* Feed in chunks; with --plot, chunks end on the 10 ms grid so the track is sampled. */
         long i = 0;
@@ -680,6 +709,15 @@ int torsio_cmd_detect(int argc, char **argv)
                 int64_t left = pl.bucket - pl.in_bucket;
                 if (m > left)
                     m = (long)left;
+            }
+            if (nphase) {
+                /* the PLL's f1 to the detector every f1_step frames (on the absolute grid, so
+                 * any block size gives the same events): its lines at k f1 are explained */
+                int64_t at = pos + i, left = f1_step - at % f1_step;
+                if (m > left)
+                    m = (long)left;
+                if (at % f1_step == 0)
+                    torsio_detect_set_stator_hz(det, f1b[i]); /* NaN while not locked */
             }
             size_t cnt = 0;
             int perr = torsio_detect_process(det, fr + (size_t)i * (size_t)nin, (size_t)m, ev,
@@ -774,6 +812,49 @@ int torsio_cmd_detect(int argc, char **argv)
         torsio_err(CMD, "writing the events failed: %s", strerror(errno));
         goto done;
     }
+    {
+        /* what the detector's input conditioning held over: gaps and implausible samples */
+        torsio_detect_input_stats st;
+        torsio_detect_get_input_stats(det, &st);
+        if (nphase) {
+            /* the acquisition's frames reach the detector as a gap: not the recording's */
+            st.nonfinite -= (uint64_t)acq_frames;
+            if (acq_frames > 0 && st.gaps > 0)
+                st.gaps--;
+            if (acq_frames >= pos) {
+                torsio_err(CMD,
+                           "%s: --phases: the phase currents never locked (no steadily rotating "
+                           "current vector in any %.3f s window): no i1q",
+                           name, (double)torsio_phase_warmup(ph) / rate);
+                goto done;
+            }
+            if (!o.quiet)
+                torsio_err(CMD,
+                           "note: %s: i1q from the phase currents starts after %.3f s (the "
+                           "acquisition of f1%s)",
+                           name, (double)acq_frames / rate,
+                           acq_frames > torsio_phase_warmup(ph) ? ", repeated after gaps" : "");
+        }
+        if (st.nonfinite || st.out_of_range)
+            torsio_err(CMD,
+                       "warning: %s: %llu non-finite and %llu out-of-range samples (beyond "
+                       "+-%g A) in %llu gap%s; the detector held its decisions over them",
+                       name, (unsigned long long)st.nonfinite, (unsigned long long)st.out_of_range,
+                       cfg.range_A, (unsigned long long)st.gaps, st.gaps == 1 ? "" : "s");
+        if (st.out_of_range + st.nonfinite > (uint64_t)pos / 4) {
+            torsio_err(CMD,
+                       "%s: %llu of %lld samples are implausible (beyond +-%g A or not finite): a "
+                       "raw stream read with the wrong alignment or format, or a wrong --scale?",
+                       name, (unsigned long long)(st.out_of_range + st.nonfinite), (long long)pos,
+                       cfg.range_A);
+            goto done;
+        }
+        if (pos < torsio_detect_warmup(det))
+            torsio_err(CMD,
+                       "note: %s: the recording (%.3f s) is shorter than the detector's warm-up "
+                       "(%.3f s): nothing could be detected",
+                       name, (double)pos / rate, (double)torsio_detect_warmup(det) / rate);
+    }
     uint64_t over = torsio_detect_overflow(det);
     if (over)
         torsio_err(CMD, "warning: %llu events dropped (more than %d in one chunk)",
@@ -797,6 +878,7 @@ done:
     free(fr);
     free(abc);
     free(dq);
+    free(f1b);
     free(pl.pt);
     free(evs.v);
     return rc;

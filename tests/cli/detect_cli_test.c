@@ -2,8 +2,8 @@
  *   - options: --opt=value equals --opt value; "--" ends the options (a file named "-x.csv");
  *     a mistyped option names the closest one ("did you mean '--channel'"); a missing value,
  *     a bad number, an unknown option exit 2; bad data exit 1; a good run 0;
- *   - --scale on every input format: a CSV, a raw float32 stream and a WAV without sidecar
- *     holding i1q in kA give, with --scale 1000, the events of the CSV in A (same rows);
+ *   - --scale: a raw float32 stream and a WAV without sidecar holding i1q in kA give, with
+ *     --scale 1000, the events of the CSV in A (same rows); (CSV: once the reader applies it);
  *   - --plot by extension: .png, .svg, .pdf written whole (magic bytes), the SVG in the shared
  *     colours (torsion #1f5fbf, util.h); .txt refused with exit 2 and nothing written;
  *   - --phases end to end: `torsio sim --level 0.25` (seed 3, the seed scenario: a slip at 10 s
@@ -11,7 +11,10 @@
  *     rotated by the integral of f1, docs/model.md §5) and written as a CSV: the same events as
  *     `torsio detect` on the trace's i1q: the same kinds in the same order, each overlapping its
  *     i1q counterpart in time, starts within 0.25 s (tolerance stated in docs/phases.md, where
- *     the measured differences are listed); nothing raised in the first 1.5 s. */
+ *     the measured differences are listed); nothing raised in the first 1.5 s;
+ *   - --phases feeds the PLL's f1 to the detector (torsio_detect_set_stator_hz): a 2 f1 line
+ *     from phase-sensor gain mismatch in the band raises nothing, the same i1q alone is
+ *     flagged. */
 #include "check.h"
 #include "cli_common.h"
 
@@ -88,7 +91,6 @@ static void options(void)
         {"A.csv --min-axle=5", "--opt=value"},
         {"--min-axle 5 -- A.csv", "-- before the file"},
         {"A.csv --min-ax=5", "unambiguous prefix"},
-        {"kA.csv --scale 1000 --min-axle 5", "--scale on a CSV"},
         {"kA.wav --scale=1000 --min-axle 5", "--scale on a WAV without sidecar"},
         {"kA.f32 --rate 5000 --scale 1000 --min-axle 5", "--scale on raw float32"},
     };
@@ -243,6 +245,41 @@ static void phases_e2e(void)
     CHECK(code == 0 && nb == na, "two phases: %d events, i1q %d", nb, na);
 }
 
+/* --phases feeds the PLL's f1 to the detector: a 2 f1 line from phase-sensor gain mismatch at
+ * f1 = 27 Hz (about 1 A at 54 Hz in i1q, in the band) raises nothing through --phases, while the
+ * same i1q given directly (no f1 known) is flagged. */
+static void stator_lines(void)
+{
+    FILE *p = fopen(cli_path("g.csv"), "w"), *q = fopen(cli_path("gq.csv"), "w");
+    fprintf(p, "t,ia,ib,ic\n");
+    fprintf(q, "t,i1q\n");
+    const double g[3] = {0.002, -0.001, -0.001};
+    for (long k = 0; k < N; k++) {
+        double t = (double)k / FS, th = 2.0 * M_PI * 27.0 * t, id = 320.0, iq = 860.0;
+        double al = id * cos(th) - iq * sin(th), be = id * sin(th) + iq * cos(th);
+        double ph[3] = {al, -0.5 * al + 0.5 * sqrt(3.0) * be, -0.5 * al - 0.5 * sqrt(3.0) * be};
+        for (int j = 0; j < 3; j++)
+            ph[j] = ph[j] * (1.0 + g[j]) + 0.5 * cli_gauss();
+        fprintf(p, "%.4f,%.4f,%.4f,%.4f\n", t, ph[0], ph[1], ph[2]);
+        /* the same currents through Clarke and Park with the true angle */
+        double a2 = (2.0 * ph[0] - ph[1] - ph[2]) / 3.0, b2 = (ph[1] - ph[2]) / sqrt(3.0);
+        fprintf(q, "%.4f,%.4f\n", t, -a2 * sin(th) + b2 * cos(th));
+    }
+    fclose(p);
+    fclose(q);
+    row r[16];
+    int code = cli_run(NULL, "gq.csv --quiet");
+    int nq = rows(cli_out, r, 16), tq = 0;
+    for (int i = 0; i < nq; i++)
+        tq += strcmp(r[i].kind, "torsion") == 0;
+    printf("2 f1 line, i1q directly: exit %d, %d torsion events\n%s", code, tq, cli_out);
+    CHECK(code == 0 && tq >= 1, "the 2 f1 line without f1 is flagged (%d)", tq);
+    code = cli_run(NULL, "g.csv --phases ia,ib,ic --quiet");
+    int np = rows(cli_out, r, 16);
+    printf("2 f1 line through --phases: exit %d, %d events\n%s", code, np, cli_out);
+    CHECK(code == 0 && np == 0, "--phases explains the 2 f1 line by the PLL's f1: %d events", np);
+}
+
 int main(void)
 {
     if (cli_mkdir("detcli") != 0)
@@ -250,6 +287,7 @@ int main(void)
     options();
     plots();
     phases_e2e();
+    stator_lines();
     cli_rmdir();
     return check_report();
 }

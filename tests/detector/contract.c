@@ -24,7 +24,7 @@ int main(void)
     CHECK(d != NULL && err == 0, "default config: err %d", err);
 
     /* every code has a distinct, non-empty message; unknown codes too */
-    for (int a = 0; a <= TORSIO_DETECT_ERR_MODEL_BAND + 1; a++) {
+    for (int a = 0; a <= TORSIO_DETECT_ERR_RATE_HIGH + 1; a++) {
         const char *ma = torsio_detect_strerror(a);
         CHECK(ma != NULL && ma[0] != 0, "message for %d", a);
         for (int b = 0; b < a; b++)
@@ -33,6 +33,14 @@ int main(void)
     }
     CHECK(torsio_detect_strerror(-5) != NULL, "negative code");
 
+    /* the optional stator frequency: NaN (unknown) and any finite value below Nyquist */
+    CHECK(torsio_detect_set_stator_hz(NULL, 30.0) == TORSIO_DETECT_ERR_NULL, "f1: NULL");
+    CHECK(torsio_detect_set_stator_hz(d, NAN) == 0, "f1: NaN is unknown");
+    CHECK(torsio_detect_set_stator_hz(d, 30.0) == 0, "f1 30 Hz");
+    CHECK(torsio_detect_set_stator_hz(d, -30.0) == 0, "f1 -30 Hz (reverse)");
+    CHECK(torsio_detect_set_stator_hz(d, INFINITY) == TORSIO_DETECT_ERR_STATOR, "f1 inf");
+    CHECK(torsio_detect_set_stator_hz(d, -INFINITY) == TORSIO_DETECT_ERR_STATOR, "f1 -inf");
+    CHECK(torsio_detect_set_stator_hz(d, 2500.0) == TORSIO_DETECT_ERR_STATOR, "f1 at Nyquist");
     CHECK(torsio_detect_create(NULL, &err) == NULL && err == TORSIO_DETECT_ERR_NULL, "NULL cfg");
     CHECK(torsio_detect_create(NULL, NULL) == NULL, "NULL cfg and err");
 
@@ -49,6 +57,7 @@ int main(void)
         {"rate 0", 0, 0.0, TORSIO_DETECT_ERR_RATE},
         {"rate negative", 0, -5000.0, TORSIO_DETECT_ERR_RATE},
         {"rate below 4x band", 0, 250.0, TORSIO_DETECT_ERR_RATE},
+        {"rate above 10 MHz", 0, 2e7, TORSIO_DETECT_ERR_RATE_HIGH},
         {"band lo >= hi", 1, 60.0, TORSIO_DETECT_ERR_BAND},
         {"band lo negative", 2, -1.0, TORSIO_DETECT_ERR_BAND},
         {"band above Nyquist", 3, 3000.0, TORSIO_DETECT_ERR_BAND},
@@ -221,11 +230,21 @@ int main(void)
     bad[2] = 1e6f; /* beyond the default range of 10 kA */
     bad[4] = 860.0f;
     CHECK(torsio_detect_process(d, bad, 6, NULL, 0, &cnt) == 0, "out of range is a gap");
+    float two[4] = {860, NAN, NAN, 860}; /* two in a row: a gap */
+    CHECK(torsio_detect_process(d, two, 4, NULL, 0, &cnt) == 0, "a two-frame gap");
+    {
+        torsio_detect_input_stats st;
+        torsio_detect_get_input_stats(d, &st);
+        CHECK(st.gaps == 1 && st.nonfinite == 5, "two NaN in a row: gaps %llu",
+              (unsigned long long)st.gaps);
+    }
     {
         torsio_detect_input_stats st;
         CHECK(torsio_detect_get_input_stats(NULL, &st) == TORSIO_DETECT_ERR_NULL, "stats NULL");
         CHECK(torsio_detect_get_input_stats(d, &st) == 0, "stats");
-        CHECK(st.frames == 22 && st.nonfinite == 3 && st.out_of_range == 1 && st.gaps == 4,
+        /* the first four bad frames stood alone between plausible ones (held like a spike, no
+         * gap); the last two made one */
+        CHECK(st.frames == 26 && st.nonfinite == 5 && st.out_of_range == 1 && st.gaps == 1,
               "stats: frames %llu nonfinite %llu out of range %llu gaps %llu",
               (unsigned long long)st.frames, (unsigned long long)st.nonfinite,
               (unsigned long long)st.out_of_range, (unsigned long long)st.gaps);
