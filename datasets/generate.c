@@ -15,6 +15,7 @@
 #include <fcntl.h>
 #include <math.h>
 #include <pthread.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -302,6 +303,8 @@ typedef struct run {
     int write_err;
     char err[600];
     int shard_k, shard_n;
+    int64_t made;       /* traces finished by this run */
+    int64_t kill_after; /* TORSIO_DS_KILL_AFTER (tests): SIGKILL itself after that many */
 } run;
 
 static double now(void)
@@ -423,8 +426,11 @@ static void *worker(void *arg)
         if (!cJSON_IsString(st) || strcmp(st->valuestring, "ok") != 0)
             R->prog.failed++;
         R->dirty = 1;
-        if (now() - R->last_write > 0.5)
+        R->made++;
+        if (now() - R->last_write > 0.5 || R->made == R->kill_after)
             write_manifest(R);
+        if (R->made == R->kill_after) /* the other threads are mid-trace */
+            raise(SIGKILL);
         pthread_cond_broadcast(&R->cv);
         pthread_mutex_unlock(&R->mu);
     }
@@ -500,6 +506,11 @@ int torsio_ds_generate(const torsio_ds_spec *s, const char *dir, const torsio_ds
     R.dir = dir;
     R.shard_k = o->shard_k;
     R.shard_n = o->shard_n;
+    /* A test hook (docs/datasets.md): the run kills itself with SIGKILL right after the manifest
+     * shows its N-th finished trace, so a test can interrupt a run at a known point however fast
+     * the machine is. */
+    const char *ka = getenv("TORSIO_DS_KILL_AFTER");
+    R.kill_after = ka && *ka ? atoll(ka) : 0;
     int rc = TORSIO_DS_ERR_IO;
     cJSON *old = NULL;
     char path[4200];
