@@ -2,9 +2,9 @@
  * POSIX threads (the simulator is reentrant); each trace is written by the simulator's writer,
  * which puts every file under a temporary name and renames it, and only then does its manifest
  * entry become "ok" with the files' SHA-256. The manifest is rewritten whole to a temporary name
- * and renamed (at most every half second while running, and at the end), so a killed run leaves
- * either the old or the new manifest; a rerun keeps the traces whose checksums match and makes the
- * rest again. Entries are rendered from the item and the result only, sorted by index, so the
+ * and renamed (while running at most every half second, or every 20 times the last rewrite's
+ * cost if that is longer; and at the end), so a killed run leaves either the old or the new
+ * manifest; a rerun keeps the traces whose checksums match and makes the rest again. Entries are rendered from the item and the result only, sorted by index, so the
  * manifest does not depend on thread count, timing or host. */
 #define _POSIX_C_SOURCE 200809L
 #include "ds_internal.h"
@@ -300,6 +300,7 @@ typedef struct run {
     torsio_ds_progress prog;
     int dirty;
     double last_write;
+    double interval; /* [s] between rewrites while running: 0.5, or 20 x the last rewrite */
     int write_err;
     char err[600];
     int shard_k, shard_n;
@@ -390,6 +391,7 @@ static char *manifest_text(run *R)
 /* Under R->mu. */
 static void write_manifest(run *R)
 {
+    double t0 = now();
     char *text = manifest_text(R);
     char path[4200];
     snprintf(path, sizeof path, "%.4000s/manifest.json", R->dir);
@@ -401,6 +403,10 @@ static void write_manifest(run *R)
     free(text);
     R->dirty = 0;
     R->last_write = now();
+    /* The rewrite (render, write, fsync, rename) is done under the lock and grows with the
+     * manifest: spacing rewrites by 20 times its last cost keeps it under 5 % of the run for any
+     * number of traces (a killed run then loses at most that interval's traces). */
+    R->interval = fmax(0.5, 20.0 * (R->last_write - t0));
 }
 
 static void *worker(void *arg)
@@ -427,7 +433,7 @@ static void *worker(void *arg)
             R->prog.failed++;
         R->dirty = 1;
         R->made++;
-        if (now() - R->last_write > 0.5 || R->made == R->kill_after)
+        if (now() - R->last_write > R->interval || R->made == R->kill_after)
             write_manifest(R);
         if (R->made == R->kill_after) /* the other threads are mid-trace */
             raise(SIGKILL);

@@ -25,6 +25,12 @@ for d in one again merged; do "$torsio" dataset verify "$d" >/dev/null || fail "
 want=$(python3 -c 'import json,glob; print(sum(1 for f in glob.glob("one/*/*.json") for l in json.load(open(f))["labels"] if l["kind"]=="torsion"))')
 awk '$1 == "all" { getline; print $3 }' stats.txt | grep -qx "$want" || fail "stats: torsion events, want $want: $(cat stats.txt)"
 [ -s stats.png ] || fail "no figure"
+# the conditions small.json varies have their tables, one row per value
+for key in protection antislip.speed_source motor.decoupling sensors.lines; do
+    want=$(python3 -c "import json; print(len({json.dumps(e['params']['$key']) for e in json.load(open('one/manifest.json'))['traces']}))")
+    rows=$(awk -v k="$key" '$1 == k { t = 1; next } t && NF == 0 { t = 0 } t' stats.txt | wc -l)
+    [ "$rows" = "$want" ] || fail "stats: $rows rows for $key, want $want: $(cat stats.txt)"
+done
 # merging twice into a dataset, or an incomplete set of shards, is refused
 if "$torsio" dataset merge merged shard1 shard2 2>/dev/null; then fail "merge over a dataset"; fi
 if "$torsio" dataset merge partial shard1 2>err.txt; then fail "merge without shard 2"; fi
@@ -36,4 +42,4 @@ if "$torsio" dataset verify one 2>err.txt; then fail "verify missed a corrupted 
 grep -q "SHA-256" err.txt || fail "verify did not name the checksum: $(cat err.txt)"
 "$torsio" dataset generate "$spec" -o one -j 2 | grep -q "1 made" || fail "rerun did not remake 1"
 diff -r one again >/dev/null || fail "the remade trace differs"
-echo "$nfiles files in each of 3 identical datasets; 13 passed, 0 failed"
+echo "$nfiles files in each of 3 identical datasets; 17 passed, 0 failed"
