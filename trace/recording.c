@@ -1,14 +1,16 @@
 /* Streaming readers of recorded currents (see torsio/recording.h): libsndfile for audio containers
  * (sf_readf_float block by block; truncation found from libsndfile's header log and a short
- * read), a line-by-line CSV parser whose time column is checked for uniform spacing against the
- * rate it implies, and raw little-endian float32 frames for live piping. The sidecar JSON is
+ * read), CSV through libcsv (RFC 4180, strict) whose time column is checked for uniform spacing
+ * against the rate it implies, and raw little-endian float32 frames for live piping. The sidecar JSON is
  * trace sidecar of docs/formats.md, read with cJSON. */
 #define _POSIX_C_SOURCE 200809L
 #include "trace_internal.h"
 
 #include <cjson/cJSON.h>
+#include <csv.h>
 #include <ctype.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <sndfile.h>
 #include <stdarg.h>
@@ -17,6 +19,7 @@
 #include <string.h>
 #include <strings.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 enum { REC_SND = 1, REC_CSV = 2, REC_RAW = 3 };
 
@@ -47,16 +50,29 @@ struct torsio_recording {
     size_t raw_cap;     /* bytes */
 
     /* CSV */
+    int fd;               /* the CSV file, -1 if none */
+    struct csv_parser cp; /* libcsv, strict RFC 4180 */
+    int cp_init;
     char delim;
     int ncols; /* columns in the file, time included */
     int tcol;  /* index of the time column, -1 if none */
-    char *line;
+    char *blk; /* read block (CSV_BLOCK bytes) */
+    size_t blen, bpos;
+    int beof;
+    char *line; /* the physical line being parsed */
     size_t linecap;
-    long lineno;
+    long lineno;   /* physical lines read */
+    long row_line; /* line where the current record starts */
+    int row_open;  /* a record goes on in the next line (a quoted line break) */
+    int header;    /* parsing the header record */
+    int nfield;    /* fields of the current record so far */
+    int rec_fields, rec_done;
+    char (*hdr)[64]; /* header names until the channels are set up */
+    double *rowv;    /* the current record's values, one per column */
     int eof;
     double t0, dt;      /* time of row 0 and the spacing [s]; dt 0 until known */
     float *pend;        /* rows buffered at open, nch floats each */
-    char csv_err[4400]; /* why csv_line stopped early, "" at the end of the file */
+    char csv_err[4400]; /* why the CSV reader stopped early, "" at the end of the file */
     size_t npend, ipend;
 };
 
@@ -73,7 +89,14 @@ void torsio_rec_close(torsio_recording *r)
     free(r->labels);
     free(r->drive_json);
     free(r->raw);
+    if (r->fd >= 0)
+        close(r->fd);
+    if (r->cp_init)
+        csv_free(&r->cp);
+    free(r->blk);
     free(r->line);
+    free(r->hdr);
+    free(r->rowv);
     free(r->pend);
     free(r);
 }
@@ -418,55 +441,40 @@ static long read_raw(torsio_recording *r, float *buf, size_t max, char *msg, siz
 
 /* ---------------------------------------------------------------- CSV */
 
-/* Next line without the newline, skipping blank and '#' comment lines; NULL at the end. */
-static char *csv_line(torsio_recording *r)
+/* RFC 4180 records, parsed by libcsv in strict mode (a double quote inside an unquoted field, text
+ * after a closing quote and a quoted field still open at the end of the file are errors). The
+ * file is read in blocks and handed to libcsv one physical line at a time, so that every message
+ * names the exact line, a NUL byte is found where it is, and blank or '#' comment lines between
+ * records are skipped. A record ends at LF only; CR is white space around a field, so CRLF and LF
+ * files read alike and a lone CR inside a row leaves a cell that is not a number. Memory: one
+ * block, one line (at most CSV_MAX_LINE), one record's values, the rows buffered at open. */
+
+#define CSV_BLOCK    65536
+#define CSV_MAX_LINE (1 << 20) /* [bytes] a longer line is not a row of samples */
+#define CSV_NAME_MAX 63        /* [bytes] of a column name */
+
+static void *(*csv_alloc_fn)(void *, size_t) = realloc;
+
+void trace_set_alloc_hook(void *(*fn)(void *, size_t)) { csv_alloc_fn = fn ? fn : realloc; }
+
+static void *csv_realloc(void *p, size_t n) { return csv_alloc_fn(p, n); }
+
+static int csv_is_term(unsigned char c) { return c == '\n'; }
+
+static int csv_is_space(unsigned char c) { return c == ' ' || c == '\t' || c == '\r'; }
+
+#define CSV_ERR(r, ...) snprintf((r)->csv_err, sizeof(r)->csv_err, __VA_ARGS__)
+
+/* A cell's text for a message: at most 40 bytes, control characters as '?'. */
+static void csv_excerpt(const char *s, size_t n, char *out, size_t cap)
 {
-    for (;;) {
-        errno = 0;
-        ssize_t n = getline(&r->line, &r->linecap, r->fp);
-        if (n < 0) {
-            /* End of file only if it is one: a read error or no memory for a long line is an
-             * error naming the line, never a shorter recording. */
-            if (ferror(r->fp) || (errno && !feof(r->fp)))
-                snprintf(r->csv_err, sizeof r->csv_err, "%s: line %ld cannot be read: %s", r->path,
-                         r->lineno + 1, strerror(errno ? errno : EIO));
-            return NULL;
-        }
-        r->lineno++;
-        if (strlen(r->line) != (size_t)n) {
-            snprintf(r->csv_err, sizeof r->csv_err,
-                     "%s: line %ld, byte %zu: NUL byte (not a text CSV file)", r->path, r->lineno,
-                     strlen(r->line) + 1);
-            return NULL;
-        }
-        while (n > 0 && (r->line[n - 1] == '\n' || r->line[n - 1] == '\r'))
-            r->line[--n] = '\0';
-        const char *p = r->line;
-        while (*p == ' ' || *p == '\t')
-            p++;
-        if (*p == '\0' || *p == '#')
-            continue;
-        return r->line;
-    }
+    size_t k = 0;
+    for (; k < n && k < 40 && k + 1 < cap; k++)
+        out[k] = iscntrl((unsigned char)s[k]) ? '?' : s[k];
+    out[k] = '\0';
 }
 
-/* Split s in place at the delimiter; returns the number of fields (up to max stored). */
-static int csv_split(char *s, char delim, char **f, int max)
-{
-    int n = 0;
-    for (;;) {
-        if (n < max)
-            f[n] = s;
-        n++;
-        char *d = strchr(s, delim);
-        if (!d)
-            break;
-        *d = '\0';
-        s = d + 1;
-    }
-    return n;
-}
-
+/* In place: leading and trailing white space removed. */
 static char *trim(char *s)
 {
     while (isspace((unsigned char)*s))
@@ -474,10 +482,6 @@ static char *trim(char *s)
     size_t n = strlen(s);
     while (n > 0 && isspace((unsigned char)s[n - 1]))
         s[--n] = '\0';
-    if (n >= 2 && s[0] == '"' && s[n - 1] == '"') {
-        s[n - 1] = '\0';
-        s++;
-    }
     return s;
 }
 
@@ -498,79 +502,292 @@ static int is_time_name(const char *s)
            strcasecmp(s, "time [s]") == 0;
 }
 
-/* Parse one data row into out (nch floats) and *t. */
-static int csv_row(torsio_recording *r, char *line, float *out, double *t, char *msg, size_t len)
+/* Name of file column c (0-based) in messages. */
+static const char *csv_colname(const torsio_recording *r, int c)
 {
-    char *f[TORSIO_REC_MAX_CHANNELS + 2];
-    int n = csv_split(line, r->delim, f, TORSIO_REC_MAX_CHANNELS + 2);
-    if (n != r->ncols) {
-        trace_msg(msg, len, "%s: line %ld has %d fields, the header has %d", r->path, r->lineno, n,
-                  r->ncols);
-        return -1;
+    if (c == r->tcol)
+        return "time";
+    int k = c - (r->tcol >= 0 && c > r->tcol);
+    return k >= 0 && k < r->nch ? r->names[k] : "?";
+}
+
+/* libcsv's field callback: a header name into r->hdr, or a data cell's number into r->rowv. The
+ * first problem is kept in r->csv_err; later fields of the record are only counted. */
+static void csv_field(void *s, size_t n, void *data)
+{
+    torsio_recording *r = data;
+    int c = r->nfield++;
+    if (r->csv_err[0])
+        return;
+    char cell[CSV_NAME_MAX + 2], ex[48];
+    if (r->header) {
+        if (c > TORSIO_REC_MAX_CHANNELS)
+            return; /* counted; refused after the record */
+        if (n > CSV_NAME_MAX) {
+            CSV_ERR(r, "%s: header column %d: the name is longer than %d bytes", r->path, c + 1,
+                    CSV_NAME_MAX);
+            return;
+        }
+        memcpy(cell, s ? s : "", n);
+        cell[n] = '\0';
+        char *t = trim(cell);
+        for (const char *p = t; *p; p++)
+            if (iscntrl((unsigned char)*p)) {
+                CSV_ERR(r,
+                        "%s: header column %d: the name contains a control character (a line "
+                        "break inside quotes?)",
+                        r->path, c + 1);
+                return;
+            }
+        memcpy(r->hdr[c], t, strlen(t) + 1);
+        return;
     }
-    int k = 0;
-    for (int c = 0; c < n; c++) {
-        char *s = trim(f[c]);
-        double v;
-        if (!*s) {
-            trace_msg(msg, len, "%s: line %ld, column %d (\"%s\"): empty cell", r->path, r->lineno,
-                      c + 1, c == r->tcol ? "time" : r->names[k]);
+    if (c >= r->ncols)
+        return; /* a ragged row, said at its end */
+    /* libcsv appends a NUL (CSV_APPEND_NULL); a NUL inside was refused with its line. */
+    char *t = s;
+    while (t && isspace((unsigned char)*t))
+        t++;
+    size_t m = t ? n - (size_t)(t - (char *)s) : 0;
+    while (m > 0 && isspace((unsigned char)t[m - 1]))
+        m--;
+    if (m == 0) {
+        CSV_ERR(r, "%s: line %ld, column %d (\"%s\"): empty cell", r->path, r->lineno, c + 1,
+                csv_colname(r, c));
+        return;
+    }
+    char *end;
+    double v = strtod(t, &end);
+    if (end != t + m) {
+        csv_excerpt(s, n, ex, sizeof ex);
+        CSV_ERR(r, "%s: line %ld, column %d (\"%s\"): '%s' is not a number", r->path, r->lineno,
+                c + 1, csv_colname(r, c), ex);
+        return;
+    }
+    r->rowv[c] = v;
+}
+
+/* libcsv's end-of-record callback: a data row must have as many fields as the header. */
+static void csv_record_end(int ch, void *data)
+{
+    (void)ch;
+    torsio_recording *r = data;
+    int n = r->nfield;
+    r->rec_fields = n;
+    r->nfield = 0;
+    r->rec_done = 1;
+    if (r->csv_err[0] || r->header || n == r->ncols)
+        return;
+    if (n < r->ncols)
+        CSV_ERR(r, "%s: line %ld has %d fields, the header has %d: column %d (\"%s\") is missing",
+                r->path, r->row_line, n, r->ncols, n + 1, csv_colname(r, n));
+    else
+        CSV_ERR(r, "%s: line %ld has %d fields, the header has %d: column %d is not in the header",
+                r->path, r->row_line, n, r->ncols, r->ncols + 1);
+}
+
+/* The next physical line (with its LF if it has one) into r->line, its length in *n: 1, 0 at the
+ * end of the file, -1 with r->csv_err (read error, no memory, a line too long). */
+static int csv_getline(torsio_recording *r, size_t *n)
+{
+    size_t used = 0;
+    for (;;) {
+        if (r->bpos == r->blen) {
+            if (r->beof)
+                break;
+            /* read(2), not fread: a pipe's rows are returned as they arrive. */
+            ssize_t k;
+            do
+                k = read(r->fd, r->blk, CSV_BLOCK);
+            while (k < 0 && errno == EINTR);
+            if (k < 0) {
+                CSV_ERR(r, "%s: line %ld cannot be read: %s", r->path, r->lineno + 1,
+                        strerror(errno));
+                return -1;
+            }
+            if (k == 0) {
+                r->beof = 1;
+                break;
+            }
+            r->blen = (size_t)k;
+            r->bpos = 0;
+        }
+        const char *s = r->blk + r->bpos;
+        size_t avail = r->blen - r->bpos;
+        const char *nl = memchr(s, '\n', avail);
+        size_t take = nl ? (size_t)(nl - s) + 1 : avail;
+        if (used + take > CSV_MAX_LINE) {
+            CSV_ERR(r, "%s: line %ld is longer than %d bytes: not a CSV of samples", r->path,
+                    r->lineno + 1, CSV_MAX_LINE);
             return -1;
         }
-        if (parse_num(s, &v) != 0) {
-            trace_msg(msg, len, "%s: line %ld, column %d (\"%s\"): '%.40s' is not a number",
-                      r->path, r->lineno, c + 1, c == r->tcol ? "time" : r->names[k], s);
+        if (used + take + 1 > r->linecap) {
+            size_t cap = r->linecap ? 2 * r->linecap : 256;
+            while (cap < used + take + 1)
+                cap *= 2;
+            char *p = csv_realloc(r->line, cap);
+            if (!p) {
+                CSV_ERR(r, "%s: line %ld cannot be read: out of memory (%zu bytes)", r->path,
+                        r->lineno + 1, cap);
+                return -1;
+            }
+            r->line = p;
+            r->linecap = cap;
+        }
+        memcpy(r->line + used, s, take);
+        used += take;
+        r->bpos += take;
+        if (nl)
+            break;
+    }
+    if (used == 0)
+        return 0;
+    r->line[used] = '\0';
+    *n = used;
+    return 1;
+}
+
+/* The delimiter of the header line: ',' if there is one outside quotes, else ';', else tab. */
+static char csv_sniff(const char *s)
+{
+    int q = 0, semi = 0, tab = 0;
+    for (; *s; s++) {
+        if (*s == '"')
+            q = !q;
+        else if (!q && *s == ',')
+            return ',';
+        else if (!q && *s == ';')
+            semi = 1;
+        else if (!q && *s == '\t')
+            tab = 1;
+    }
+    return semi ? ';' : tab ? '\t' : ',';
+}
+
+/* The next record (the header or a data row) through the callbacks: 1, 0 at the end of the file,
+ * -1 with r->csv_err. */
+static int csv_record(torsio_recording *r)
+{
+    r->rec_done = 0;
+    for (;;) {
+        size_t n = 0;
+        int got = r->eof ? 0 : csv_getline(r, &n);
+        if (got < 0)
+            return -1;
+        if (got == 0) {
+            if (!r->eof) {
+                r->eof = 1;
+                if (csv_fini(&r->cp, csv_field, csv_record_end, r) != 0 && !r->csv_err[0]) {
+                    CSV_ERR(r,
+                            "%s: line %ld: the quoted field opened in line %ld is not closed at "
+                            "the end of the file",
+                            r->path, r->lineno, r->row_line);
+                    return -1;
+                }
+            }
+            if (r->csv_err[0])
+                return -1;
+            return r->rec_done ? 1 : 0;
+        }
+        r->lineno++;
+        char *p = r->line;
+        if (strlen(p) != n) {
+            CSV_ERR(r, "%s: line %ld, byte %zu: NUL byte (not a text CSV file)", r->path, r->lineno,
+                    strlen(p) + 1);
             return -1;
         }
+        if (r->lineno == 1 && n >= 3 && (unsigned char)p[0] == 0xEF &&
+            (unsigned char)p[1] == 0xBB && (unsigned char)p[2] == 0xBF) {
+            p += 3; /* UTF-8 byte order mark of spreadsheet exports */
+            n -= 3;
+        }
+        if (!r->row_open) {
+            const char *q = p;
+            while (*q == ' ' || *q == '\t' || *q == '\r')
+                q++;
+            if (*q == '\0' || *q == '\n' || *q == '#')
+                continue; /* blank or comment line between records */
+            r->row_line = r->lineno;
+            if (!r->delim) {
+                r->delim = csv_sniff(p);
+                csv_set_delim(&r->cp, (unsigned char)r->delim);
+            }
+        }
+        size_t done = csv_parse(&r->cp, p, n, csv_field, csv_record_end, r);
+        if (r->csv_err[0])
+            return -1;
+        if (done < n) {
+            int e = csv_error(&r->cp);
+            if (e == CSV_EPARSE)
+                CSV_ERR(r,
+                        "%s: line %ld, byte %zu (column %d): stray double quote: a quote inside "
+                        "an unquoted field or text after a closing quote (RFC 4180: enclose the "
+                        "field in double quotes and double every quote inside it)",
+                        r->path, r->lineno, done + 1 + (size_t)(p - r->line), r->nfield + 1);
+            else
+                CSV_ERR(r, "%s: line %ld, column %d cannot be read: %s", r->path, r->lineno,
+                        r->nfield + 1, e == CSV_ENOMEM ? "out of memory" : csv_strerror(e));
+            return -1;
+        }
+        if (r->rec_done) {
+            r->row_open = 0;
+            return 1;
+        }
+        r->row_open = 1; /* a quoted field goes on in the next line */
+    }
+}
+
+/* One data row into out (nch floats, times the scale) and *t: 1, 0 at the end, -1 (csv_err). */
+static int csv_row(torsio_recording *r, float *out, double *t)
+{
+    int got = csv_record(r);
+    if (got <= 0)
+        return got;
+    for (int c = 0, k = 0; c < r->ncols; c++) {
+        double v = r->rowv[c];
         if (c == r->tcol) {
             if (!isfinite(v)) {
-                trace_msg(msg, len, "%s: line %ld: time '%s' is not finite", r->path, r->lineno, s);
+                CSV_ERR(r, "%s: line %ld: time %g is not finite", r->path, r->row_line, v);
                 return -1;
             }
             *t = v;
         } else {
-            out[k++] = (float)v;
+            out[k] = (float)(v * r->scale[k]);
+            k++;
         }
     }
-    return 0;
+    return 1;
 }
 
-static int csv_check_time(torsio_recording *r, int64_t index, double t, char *msg, size_t len)
+static int csv_check_time(torsio_recording *r, long line, int64_t index, double t, char *msg,
+                          size_t len)
 {
     double want = r->t0 + (double)index * r->dt;
     if (fabs(t - want) > TIME_TOL * r->dt) {
         trace_msg(msg, len,
                   "%s: line %ld: time %.9g s is off the uniform grid (expected %.9g s at %g Hz): "
                   "non-uniform time column (gap, jitter or wrong --rate)",
-                  r->path, r->lineno, t, want, r->rate);
+                  r->path, line, t, want, r->rate);
         return -1;
     }
     return 0;
 }
 
-static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, size_t len)
+/* The header: names, the time column, the channels. */
+static int csv_header(torsio_recording *r, char *msg, size_t len)
 {
-    snprintf(r->format, sizeof r->format, "CSV");
-    r->fp = fopen(r->path, "r");
-    if (!r->fp) {
-        trace_msg(msg, len, "cannot open %s: %s", r->path, strerror(errno));
-        return -1;
-    }
-    r->close_fp = 1;
-    char *h = csv_line(r);
-    if (!h && r->csv_err[0]) {
+    r->header = 1;
+    int got = csv_record(r);
+    r->header = 0;
+    if (got < 0) {
         trace_msg(msg, len, "%s", r->csv_err);
         return -1;
     }
-    if (!h) {
+    if (got == 0) {
         trace_msg(msg, len, "%s: empty CSV (no header line)", r->path);
         return -1;
     }
-    if ((unsigned char)h[0] == 0xEF && (unsigned char)h[1] == 0xBB && (unsigned char)h[2] == 0xBF)
-        memmove(h, h + 3, strlen(h + 3) + 1); /* UTF-8 byte order mark of spreadsheet exports */
-    r->delim = strchr(h, ',') ? ',' : strchr(h, ';') ? ';' : strchr(h, '\t') ? '\t' : ',';
-    char *f[TORSIO_REC_MAX_CHANNELS + 2];
-    int n = csv_split(h, r->delim, f, TORSIO_REC_MAX_CHANNELS + 2);
+    int n = r->rec_fields;
     if (n > TORSIO_REC_MAX_CHANNELS + 1) {
         trace_msg(msg, len, "%s: %d columns (at most %d)", r->path, n, TORSIO_REC_MAX_CHANNELS + 1);
         return -1;
@@ -579,20 +796,19 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     r->tcol = -1;
     int numeric = 0;
     for (int c = 0; c < n; c++) {
-        f[c] = trim(f[c]);
         double v;
-        if (parse_num(f[c], &v) == 0)
+        if (parse_num(r->hdr[c], &v) == 0)
             numeric++;
-        if (!f[c][0]) {
+        if (!r->hdr[c][0]) {
             trace_msg(msg, len, "%s: header column %d has no name", r->path, c + 1);
             return -1;
         }
-        if (r->tcol < 0 && is_time_name(f[c]))
+        if (r->tcol < 0 && is_time_name(r->hdr[c]))
             r->tcol = c;
     }
     if (numeric == n) {
         trace_msg(msg, len, "%s: line %ld is numeric: a CSV needs a header line with column names",
-                  r->path, r->lineno);
+                  r->path, r->row_line);
         return -1;
     }
     int nch = n - (r->tcol >= 0);
@@ -600,7 +816,8 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
         trace_msg(msg, len, "%s: no data column besides time", r->path);
         return -1;
     }
-    if (alloc_channels(r, nch) != 0) {
+    if (alloc_channels(r, nch) != 0 ||
+        !(r->rowv = csv_realloc(NULL, (size_t)n * sizeof *r->rowv))) {
         trace_msg(msg, len, "%s: out of memory", r->path);
         return -1;
     }
@@ -608,41 +825,72 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
         if (c == r->tcol)
             continue;
         for (int j = 0; j < k; j++)
-            if (strcmp(r->names[j], f[c]) == 0) {
-                trace_msg(msg, len, "%s: column name \"%s\" appears twice in the header", r->path,
-                          f[c]);
+            if (strcmp(r->names[j], r->hdr[c]) == 0) {
+                trace_msg(msg, len,
+                          "%s: column name \"%s\" appears twice in the header (columns %d and %d)",
+                          r->path, r->hdr[c], j + 1 + (r->tcol >= 0 && r->tcol <= j), c + 1);
                 return -1;
             }
-        snprintf(r->names[k++], sizeof r->names[0], "%s", f[c]);
+        snprintf(r->names[k++], sizeof r->names[0], "%s", r->hdr[c]);
     }
+    free(r->hdr);
+    r->hdr = NULL;
+    return 0;
+}
+
+static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, size_t len)
+{
+    snprintf(r->format, sizeof r->format, "CSV");
+    r->fd = open(r->path, O_RDONLY | O_CLOEXEC);
+    if (r->fd < 0) {
+        trace_msg(msg, len, "cannot open %s: %s", r->path, strerror(errno));
+        return -1;
+    }
+    if (csv_init(&r->cp, CSV_STRICT | CSV_STRICT_FINI | CSV_EMPTY_IS_NULL | CSV_APPEND_NULL) != 0) {
+        trace_msg(msg, len, "%s: cannot start the CSV parser", r->path);
+        return -1;
+    }
+    r->cp_init = 1;
+    csv_set_realloc_func(&r->cp, csv_realloc);
+    csv_set_free_func(&r->cp, free);
+    csv_set_term_func(&r->cp, csv_is_term);
+    csv_set_space_func(&r->cp, csv_is_space);
+    r->blk = csv_realloc(NULL, CSV_BLOCK);
+    r->hdr = csv_realloc(NULL, (size_t)(TORSIO_REC_MAX_CHANNELS + 1) * sizeof *r->hdr);
+    if (!r->blk || !r->hdr) {
+        trace_msg(msg, len, "%s: out of memory", r->path);
+        return -1;
+    }
+    if (csv_header(r, msg, len) != 0)
+        return -1;
+    int nch = r->nch;
+    double s = o->scale != 0.0 ? o->scale : 1.0;
+    for (int k = 0; k < nch; k++)
+        r->scale[k] = s;
     r->frames = -1;
     if (o->rate > 0.0) {
         r->rate = o->rate;
         r->dt = 1.0 / o->rate;
     }
     /* Buffer the first rows: they tell the rate (time column) and whether there is any data. */
-    r->pend = malloc((size_t)CSV_RATE_ROWS * (size_t)nch * sizeof *r->pend);
-    double *times = malloc((size_t)CSV_RATE_ROWS * sizeof *times);
-    if (!r->pend || !times) {
-        free(times);
-        trace_msg(msg, len, "%s: out of memory", r->path);
-        return -1;
-    }
+    r->pend = csv_realloc(NULL, (size_t)CSV_RATE_ROWS * (size_t)nch * sizeof *r->pend);
+    double *times = csv_realloc(NULL, (size_t)CSV_RATE_ROWS * sizeof *times);
+    long *lines = csv_realloc(NULL, (size_t)CSV_RATE_ROWS * sizeof *lines);
     int rc = -1;
-    long first_line = 0;
+    if (!r->pend || !times || !lines) {
+        trace_msg(msg, len, "%s: out of memory", r->path);
+        goto done;
+    }
     while (r->npend < CSV_RATE_ROWS) {
-        char *ln = csv_line(r);
-        if (!ln && r->csv_err[0]) {
+        double t = 0.0;
+        int got = csv_row(r, r->pend + r->npend * (size_t)nch, &t);
+        if (got < 0) {
             trace_msg(msg, len, "%s", r->csv_err);
             goto done;
         }
-        if (!ln)
+        if (got == 0)
             break;
-        if (r->npend == 0)
-            first_line = r->lineno;
-        double t = 0.0;
-        if (csv_row(r, ln, r->pend + r->npend * (size_t)nch, &t, msg, len) != 0)
-            goto done;
+        lines[r->npend] = r->row_line;
         times[r->npend++] = t;
     }
     if (r->npend == 0) {
@@ -652,8 +900,10 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     if (r->tcol >= 0) {
         for (size_t i = 1; i < r->npend; i++)
             if (!(times[i] > times[i - 1])) {
-                trace_msg(msg, len, "%s: time not increasing at data row %zu (%.9g s after %.9g s)",
-                          r->path, i + 1, times[i], times[i - 1]);
+                trace_msg(msg, len,
+                          "%s: line %ld: time not increasing at data row %zu (%.9g s after %.9g "
+                          "s)",
+                          r->path, lines[i], i + 1, times[i], times[i - 1]);
                 goto done;
             }
         r->t0 = times[0];
@@ -678,13 +928,9 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
             r->dt = 1.0 / rate;
         }
         /* Checked against the grid here too; the rest as it streams. */
-        long keep = r->lineno;
-        for (size_t i = 0; i < r->npend; i++) {
-            r->lineno = first_line + (long)i; /* approximate when comment lines intervene */
-            if (csv_check_time(r, (int64_t)i, times[i], msg, len) != 0)
+        for (size_t i = 0; i < r->npend; i++)
+            if (csv_check_time(r, lines[i], (int64_t)i, times[i], msg, len) != 0)
                 goto done;
-        }
-        r->lineno = keep;
     } else if (!(r->rate > 0.0)) {
         trace_msg(msg, len, "%s: no time column (t or time): pass --rate", r->path);
         goto done;
@@ -692,6 +938,7 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     rc = 0;
 done:
     free(times);
+    free(lines);
     return rc;
 }
 
@@ -703,26 +950,18 @@ static long read_csv(torsio_recording *r, float *buf, size_t max, char *msg, siz
         r->ipend++;
         n++;
     }
-    while (n < max && !r->eof) {
-        char *ln = csv_line(r);
-        if (!ln && r->csv_err[0]) {
+    while (n < max) {
+        double t = 0.0;
+        int got = csv_row(r, buf + n * nc, &t);
+        if (got < 0) {
             trace_msg(msg, len, "%s", r->csv_err);
             return -1;
         }
-        if (!ln) {
-            r->eof = 1;
+        if (got == 0)
             break;
-        }
-        double t = 0.0;
-        if (csv_row(r, ln, buf + n * nc, &t, msg, len) != 0)
-            return -1;
-        if (r->tcol >= 0 && csv_check_time(r, r->pos + (int64_t)n, t, msg, len) != 0)
+        if (r->tcol >= 0 && csv_check_time(r, r->row_line, r->pos + (int64_t)n, t, msg, len) != 0)
             return -1;
         n++;
-    }
-    if (ferror(r->fp)) {
-        trace_msg(msg, len, "%s: read error: %s", r->path, strerror(errno));
-        return -1;
     }
     r->pos += (int64_t)n;
     return (long)n;
@@ -754,6 +993,7 @@ torsio_recording *torsio_rec_open(const char *path, const torsio_rec_opts *opts,
     snprintf(r->path, sizeof r->path, "%s", strcmp(path, "-") == 0 ? "stdin" : path);
     r->frames = -1;
     r->tcol = -1;
+    r->fd = -1;
     int is_stdin = strcmp(path, "-") == 0;
     int raw = is_stdin || (trace_has_suffix(path, ".f32") || trace_has_suffix(path, ".raw"));
     if (!is_stdin) {

@@ -44,4 +44,7 @@ void trace_snd_open_error(const char *path, char *msg, size_t len);
 /* Tests only: the function the commit uses to put each temporary in place (NULL: rename). */
 void trace_set_rename_hook(int (*fn)(const char *, const char *));
 
+/* Tests only: the allocator of the CSV reader (its buffers and libcsv's; NULL: realloc). */
+void trace_set_alloc_hook(void *(*fn)(void *, size_t));
+
 #endif

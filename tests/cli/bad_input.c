@@ -254,6 +254,19 @@ static const bad_case cases[] = {
     {NULL, "detect nan.csv", 1, "NaN"},
     {NULL, "detect empty.csv", 1, "empty"},
     {NULL, "detect ragged.csv", 1, "ragged.csv"},
+    /* CSV (RFC 4180, libcsv): each names the line and the column or byte */
+    {NULL, "detect ragged.csv", 1, "line 3 has 1 fields, the header has 2: column 2 (\"i1q\")"},
+    {NULL, "detect extra.csv", 1, "line 3 has 3 fields, the header has 2: column 3 is not in"},
+    {NULL, "detect cell.csv", 1, "line 3, column 2 (\"i1q\"): empty cell"},
+    {NULL, "detect crlf.csv", 1, "line 3, column 2 (\"i1q\"): empty cell"},
+    {NULL, "detect stray.csv", 1, "line 3, byte 10 (column 2): stray double quote"},
+    {NULL, "detect unclosed.csv", 1, "the quoted field opened in line 3 is not closed"},
+    {NULL, "detect nulbyte.csv", 1, "line 3, byte 8: NUL byte"},
+    {NULL, "detect dupcol.csv", 1, "column name \"i1q\" appears twice"},
+    {NULL, "detect notnum.csv", 1, "line 2, column 2 (\"i1q\"): '8 60' is not a number"},
+    {NULL, "detect brk.csv", 1, "header column 2: the name contains a control character"},
+    {NULL, "detect dir.csv", 1, "dir.csv is a directory"},
+    {NULL, "detect mem.csv", 1, "line 1 cannot be read: Input/output error"},
     {NULL, "detect -", 2, "--rate"},
     {NULL, "detect x.f32", 2, "--rate"},
     {NULL, "detect trace.wav --bogus", 2, "--bogus"},
@@ -290,6 +303,18 @@ static void fixtures(void)
     WRITE("nan.csv", "t,i1q\n0,860\n0.0002,nan\n0.0004,860\n");
     WRITE("empty.csv", "");
     WRITE("ragged.csv", "t,i1q\n0,860\n0.0002\n0.0004,860\n");
+    WRITE("extra.csv", "t,i1q\n0,860\n0.0002,860,1\n");
+    WRITE("cell.csv", "t,i1q\n0,860\n0.0002,\n");
+    WRITE("crlf.csv", "t,i1q\r\n0,860\r\n0.0002, \"\" \r\n");
+    WRITE("stray.csv", "t,i1q\n0,860\n0.0002,86\"0\n");
+    WRITE("unclosed.csv", "t,i1q\n0,860\n0.0002,\"860\n0.0004,860\n");
+    write_file("nulbyte.csv", "t,i1q\n0,860\n0.0002,\0\n", 21);
+    WRITE("dupcol.csv", "t,i1q,\"i1q\"\n0,860,860\n0.0002,860,860\n");
+    WRITE("notnum.csv", "t,i1q\n0,8 60\n");
+    WRITE("brk.csv", "t,\"i1\nq\"\n0,860\n");
+    mkdir(path("dir.csv"), 0777);
+    if (symlink("/proc/self/mem", path("mem.csv")) != 0)
+        perror("symlink");
     WRITE("x.f32", "\0\0\0\0");
     mkdir(path("adir"), 0777);
     mkdir(path("dir.flac"), 0777);

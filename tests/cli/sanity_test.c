@@ -175,6 +175,9 @@ int main(void)
     int rc = cli_run(NULL, "small.csv");
     CHECK(rc == 0 && strstr(cli_errtxt, "warning") && strstr(cli_errtxt, "--scale"),
           "unscaled CSV: exit %d, %s", rc, cli_errtxt);
+    rc = cli_run(NULL, "small.csv --scale 1000"); /* the CSV reader applies --scale */
+    CHECK(rc == 0 && !strstr(cli_errtxt, "warning"), "scaled CSV warns: exit %d, %s", rc,
+          cli_errtxt);
     {
         /* A 16-bit WAV normalised to a 1 kA full scale, as a data logger writes it. */
         SF_INFO info = {

@@ -10,6 +10,7 @@ target_include_directories(trace_strict PRIVATE ${PROJECT_SOURCE_DIR}/detect)
 target_include_directories(trace_commit PRIVATE ${PROJECT_SOURCE_DIR}/trace
                                                 ${PROJECT_SOURCE_DIR}/detect)
 torsio_test(trace_csv SOURCES csv_test.c LIBS torsio_trace m TIMEOUT 60)
+target_include_directories(trace_csv PRIVATE ${PROJECT_SOURCE_DIR}/trace ${PROJECT_SOURCE_DIR}/detect)
 torsio_test(trace_export SOURCES export_test.c LIBS torsio_trace m TIMEOUT 120)
 target_compile_definitions(trace_export PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
 add_dependencies(trace_export torsio)

@@ -1,14 +1,17 @@
-/* Streaming readers of recorded currents (library torsio_trace), for `torsio detect` and others: any libsndfile format (WAV, FLAC,
- * ...) with the optional torsio sidecar JSON next to it, CSV with a header line and an optional
- * time column, and raw little-endian float32 interleaved frames (stdin "-", or *.f32 / *.raw).
- * Every reader delivers blocks of interleaved frames in physical units and never holds more than
- * one block of the file in memory, so recordings of many hours stream through.
+/* Streaming readers of recorded currents (library torsio_trace), for `torsio detect` and others:
+ * any libsndfile format (WAV, FLAC, ...) with the optional torsio sidecar JSON next to it, CSV
+ * (RFC 4180, libcsv) with a header line and an optional time column, and raw little-endian
+ * float32 interleaved frames (stdin "-", or *.f32 / *.raw). Every reader delivers blocks of
+ * interleaved frames in physical units and never holds more than one block of the file in memory
+ * (CSV: the first 1000 rows, to infer the rate), so recordings of many hours stream through.
+ * docs/formats.md gives every rule.
  *
  * Channels: names come from the CSV header (the time column is not a channel) or, for audio
- * files, from the sidecar ("out.flac" -> "out.json", schema {"format":"torsio-trace",
- * "sample_rate":Hz, "channels":[{"name":..,"unit":..,"scale":S},..], "labels":[..]}); a physical
- * value is libsndfile's normalised sample times the channel's scale (or times the --scale option
- * without a sidecar). */
+ * files, from the sidecar ("out.flac" -> "out.flac.json", schema {"format":"torsio-trace",
+ * "sample_rate":Hz, "channels":[{"name":..,"unit":..,"scale":S},..], "labels":[..]}) or the
+ * description torsio embeds in its audio files; a physical value is libsndfile's normalised
+ * sample times the channel's scale, or times the scale option without a sidecar; a CSV cell or a
+ * raw float32 sample is multiplied by the scale option. */
 #ifndef TORSIO_RECORDING_H
 #define TORSIO_RECORDING_H
 
@@ -22,7 +25,7 @@ typedef struct torsio_recording torsio_recording;
 
 typedef struct torsio_rec_opts {
     double rate;      /* [Hz] sample rate given by the user; 0: from the file */
-    double scale;     /* [A per unit] for audio files without a sidecar; 0: 1 */
+    double scale;     /* [A per unit] for CSV, raw and audio files without a sidecar; 0: 1 */
     int raw_channels; /* interleaved channels of raw float32 input; 0: 1 */
     int no_sidecar;   /* 1: ignore a sidecar next to an audio file */
 } torsio_rec_opts;
