@@ -1,24 +1,11 @@
-/* Struct layouts of the public detector and modes headers as this compiler laid them out, for the
- * Python binding (python/torsio/_lib.py). The binding mirrors the structs with ctypes; before it
- * uses the library it compares every field's offset and size, and each struct's size, with the
- * table below. A header change that the binding does not follow then fails loudly (at import and
- * in tests/python) instead of silently misreading memory. Built into libtorsio_detect.so only;
- * the static library that a drive controller embeds does not carry it. */
-#include <stddef.h>
+/* Struct layouts of the public detector and modes headers, for the Python binding (layout.h says
+ * how they are used). Built into libtorsio_detect.so only; the static library that a drive
+ * controller embeds does not carry it. */
+#include "layout.h"
 
 #include "torsio/detect.h"
 #include "torsio/drive.h"
 #include "torsio/modes.h"
-
-/* One row per field ("struct.field") and one per struct ("struct", size in both columns). */
-typedef struct torsio_py_field {
-    const char *name;
-    size_t offset; /* [bytes] from the struct's start; for a struct row: its size */
-    size_t size;   /* [bytes] */
-} torsio_py_field;
-
-#define FIELD(T, f) #T "." #f, offsetof(T, f), sizeof(((T *)0)->f)
-#define STRUCT(T)   #T, sizeof(T), sizeof(T)
 
 static const torsio_py_field layout[] = {
     {STRUCT(torsio_drive)},
@@ -93,12 +80,4 @@ static const torsio_py_field layout[] = {
     {FIELD(torsio_modes, iq_per_axle)},
 };
 
-/* The table above and its length; the pointer stays valid for the library's lifetime. */
-const torsio_py_field *torsio_py_layout(size_t *n);
-
-const torsio_py_field *torsio_py_layout(size_t *n)
-{
-    if (n)
-        *n = sizeof layout / sizeof layout[0];
-    return layout;
-}
+TORSIO_PY_LAYOUT_ACCESSOR(torsio_py_layout, layout)

@@ -1,20 +1,9 @@
-/* Struct layouts of the trace library's public headers (torsio/trace.h, torsio/recording.h) as
- * this compiler laid them out, for the Python reader (python/torsio/_lib.py), which mirrors them
- * with ctypes and compares field by field before it calls anything: see layout.c. Built into
- * libtorsio_trace.so only. */
-#include <stddef.h>
+/* Struct layouts of the trace library's public headers (torsio/trace.h, torsio/recording.h), for
+ * the Python reader (layout.h says how they are used). Built into libtorsio_trace.so only. */
+#include "layout.h"
 
 #include "torsio/recording.h"
 #include "torsio/trace.h"
-
-typedef struct torsio_py_field {
-    const char *name;
-    size_t offset; /* [bytes] from the struct's start; for a struct row: its size */
-    size_t size;   /* [bytes] */
-} torsio_py_field;
-
-#define FIELD(T, f) #T "." #f, offsetof(T, f), sizeof(((T *)0)->f)
-#define STRUCT(T)   #T, sizeof(T), sizeof(T)
 
 static const torsio_py_field layout[] = {
     {STRUCT(torsio_trace)},
@@ -47,12 +36,4 @@ static const torsio_py_field layout[] = {
     {"torsio_trace.units[0]", 0, sizeof(((torsio_trace *)0)->units[0])},
 };
 
-/* The table above and its length; valid for the library's lifetime. */
-const torsio_py_field *torsio_py_trace_layout(size_t *n);
-
-const torsio_py_field *torsio_py_trace_layout(size_t *n)
-{
-    if (n)
-        *n = sizeof layout / sizeof layout[0];
-    return layout;
-}
+TORSIO_PY_LAYOUT_ACCESSOR(torsio_py_trace_layout, layout)
