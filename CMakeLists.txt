@@ -37,9 +37,11 @@ if(TORSIO_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(TORSIO_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # float-cast-overflow: gcc leaves it out of "undefined" (clang has it there), and a double
+  # beyond the range of an integer it is cast to is exactly what bad input produces.
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined,float-cast-overflow)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 
 # M_PI, strtok_r and friends under -std=c11.
