@@ -15,6 +15,21 @@
 #include <sys/stat.h>
 
 static const char *const CMD = "bench";
+/* torsio_getopt's messages name the benchmark ("unknown option ... usage: torsio bench speed
+ * --help"). */
+static const char *const CMD_ACCURACY = "bench accuracy";
+static const char *const CMD_SYNTH = "bench synth";
+static const char *const CMD_SPEED = "bench speed";
+
+/* A number >= 0 (> 0 if positive) for option opt; else -1 after "torsio bench: OPT WHY". */
+static int nonneg(const char *arg, const char *opt, int positive, const char *why, double *v)
+{
+    if (torsio_parse_double(CMD, opt, arg, v) || !(positive ? *v > 0 : *v >= 0)) {
+        torsio_err(CMD, "%s %s", opt, why);
+        return -1;
+    }
+    return 0;
+}
 
 static void usage(FILE *f)
 {
@@ -82,72 +97,69 @@ static int accuracy(int argc, char **argv)
 {
     torsio_bench_accuracy_opts o;
     torsio_bench_accuracy_defaults(&o);
-    int quiet = 0;
-    static const struct option lo[] = {{"tune", required_argument, 0, 't'},
-                                       {"detector", required_argument, 0, 'd'},
-                                       {"json", no_argument, 0, 'j'},
-                                       {"plots", required_argument, 0, 'p'},
-                                       {"budget", required_argument, 0, 'b'},
-                                       {"before", required_argument, 0, 'B'},
-                                       {"grace", required_argument, 0, 'g'},
-                                       {"min-len", required_argument, 0, 'L'},
-                                       {"max-traces", required_argument, 0, 'm'},
-                                       {"quiet", no_argument, 0, 'q'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
-    int c;
+    torsio_common_opts co = {0};
+    enum { O_TUNE = 256, O_DET, O_JSON, O_PLOTS, O_BUDGET, O_BEFORE, O_GRACE, O_MINLEN, O_MAXTR };
+    static const struct option lo[] = {
+        {"tune", required_argument, NULL, O_TUNE},
+        {"detector", required_argument, NULL, O_DET},
+        {"json", no_argument, NULL, O_JSON},
+        {"plots", required_argument, NULL, O_PLOTS},
+        {"budget", required_argument, NULL, O_BUDGET},
+        {"before", required_argument, NULL, O_BEFORE},
+        {"grace", required_argument, NULL, O_GRACE},
+        {"min-len", required_argument, NULL, O_MINLEN},
+        {"max-traces", required_argument, NULL, O_MAXTR},
+        TORSIO_LONGOPT_QUIET,
+        TORSIO_LONGOPT_HELP,
+        {NULL, 0, NULL, 0},
+    };
+    int c, st = 0;
     long ml;
-    optind = 1;
-    while ((c = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
+    while ((c = torsio_getopt(CMD_ACCURACY, &st, argc, argv, "h", lo)) != -1) {
         switch (c) {
-        case 't': o.tune_dir = optarg; break;
-        case 'd': o.detectors = optarg; break;
-        case 'j': o.json = 1; break;
-        case 'p': o.plots_dir = optarg; break;
-        case 'b':
-            if (torsio_parse_double(CMD, "--budget", optarg, &o.budget_per_h) ||
-                !(o.budget_per_h > 0)) {
-                torsio_err(CMD, "--budget must be a positive rate per hour");
-                return 2;
-            }
+        case O_TUNE: o.tune_dir = optarg; break;
+        case O_DET: o.detectors = optarg; break;
+        case O_JSON: o.json = 1; break;
+        case O_PLOTS: o.plots_dir = optarg; break;
+        case O_BUDGET:
+            if (nonneg(optarg, "--budget", 1, "must be a positive rate per hour", &o.budget_per_h))
+                return TORSIO_EXIT_USAGE;
             break;
-        case 'B':
-            if (torsio_parse_double(CMD, "--before", optarg, &o.rule.before_s) ||
-                o.rule.before_s < 0) {
-                torsio_err(CMD, "--before must be >= 0 s");
-                return 2;
-            }
+        case O_BEFORE:
+            if (nonneg(optarg, "--before", 0, "must be >= 0 s", &o.rule.before_s))
+                return TORSIO_EXIT_USAGE;
             break;
-        case 'g':
-            if (torsio_parse_double(CMD, "--grace", optarg, &o.rule.grace_s) ||
-                o.rule.grace_s < 0) {
-                torsio_err(CMD, "--grace must be >= 0 s");
-                return 2;
-            }
+        case O_GRACE:
+            if (nonneg(optarg, "--grace", 0, "must be >= 0 s", &o.rule.grace_s))
+                return TORSIO_EXIT_USAGE;
             break;
-        case 'L':
-            if (torsio_parse_double(CMD, "--min-len", optarg, &o.rule.min_len_s) ||
-                o.rule.min_len_s < 0) {
-                torsio_err(CMD, "--min-len must be >= 0 s");
-                return 2;
-            }
+        case O_MINLEN:
+            if (nonneg(optarg, "--min-len", 0, "must be >= 0 s", &o.rule.min_len_s))
+                return TORSIO_EXIT_USAGE;
             break;
-        case 'm':
+        case O_MAXTR:
             if (torsio_parse_long(CMD, "--max-traces", optarg, 1, 100000000, &ml))
-                return 2;
+                return TORSIO_EXIT_USAGE;
             o.max_traces = (int)ml;
             break;
-        case 'q': quiet = 1; break;
-        case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 2;
+        case 'h': usage(stdout); return TORSIO_EXIT_OK;
+        default:
+            if (torsio_common_option(CMD, c, optarg, &co) <= 0)
+                return TORSIO_EXIT_USAGE;
         }
     }
+    int quiet = co.quiet;
     if (optind != argc - 1) {
         torsio_err(CMD, "accuracy needs one benchmark set directory");
         usage(stderr);
         return 2;
     }
     o.dir = argv[optind];
+    if (o.plots_dir) { /* before the run: the figures' folder can be written, and is no input */
+        const char *ins[2] = {o.dir, o.tune_dir};
+        if (torsio_check_out_dir(CMD, o.plots_dir, 0, "latency_cdf.png", ins, 2) != 0)
+            return TORSIO_EXIT_FAIL;
+    }
     char *buf = NULL;
     size_t blen = 0;
     FILE *mem = open_memstream(&buf, &blen);
@@ -181,18 +193,20 @@ static int accuracy(int argc, char **argv)
 static int synth(int argc, char **argv)
 {
     const char *dets = NULL;
-    int json = 0, c;
-    static const struct option lo[] = {{"detector", required_argument, 0, 'd'},
-                                       {"json", no_argument, 0, 'j'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
-    optind = 1;
-    while ((c = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
+    int json = 0, c, st = 0;
+    enum { O_DET = 256, O_JSON };
+    static const struct option lo[] = {
+        {"detector", required_argument, NULL, O_DET},
+        {"json", no_argument, NULL, O_JSON},
+        TORSIO_LONGOPT_HELP,
+        {NULL, 0, NULL, 0},
+    };
+    while ((c = torsio_getopt(CMD_SYNTH, &st, argc, argv, "h", lo)) != -1) {
         switch (c) {
-        case 'd': dets = optarg; break;
-        case 'j': json = 1; break;
-        case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 2;
+        case O_DET: dets = optarg; break;
+        case O_JSON: json = 1; break;
+        case 'h': usage(stdout); return TORSIO_EXIT_OK;
+        default: return TORSIO_EXIT_USAGE;
         }
     }
     if (optind != argc) {
@@ -222,34 +236,36 @@ static int speed(int argc, char **argv)
     torsio_bench_speed_opts o;
     torsio_bench_speed_defaults(&o);
     long v;
-    int c;
-    static const struct option lo[] = {{"runs", required_argument, 0, 'r'},
-                                       {"seconds", required_argument, 0, 's'},
-                                       {"no-sim", no_argument, 0, 'S'},
-                                       {"no-dataset", no_argument, 0, 'D'},
-                                       {"json", no_argument, 0, 'j'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
-    optind = 1;
-    while ((c = getopt_long(argc, argv, "h", lo, NULL)) != -1) {
+    int c, st = 0;
+    enum { O_RUNS = 256, O_SECONDS, O_NOSIM, O_NODATA, O_JSON };
+    static const struct option lo[] = {
+        {"runs", required_argument, NULL, O_RUNS},
+        {"seconds", required_argument, NULL, O_SECONDS},
+        {"no-sim", no_argument, NULL, O_NOSIM},
+        {"no-dataset", no_argument, NULL, O_NODATA},
+        {"json", no_argument, NULL, O_JSON},
+        TORSIO_LONGOPT_HELP,
+        {NULL, 0, NULL, 0},
+    };
+    while ((c = torsio_getopt(CMD_SPEED, &st, argc, argv, "h", lo)) != -1) {
         switch (c) {
-        case 'r':
+        case O_RUNS:
             if (torsio_parse_long(CMD, "--runs", optarg, 1, 1000, &v))
-                return 2;
+                return TORSIO_EXIT_USAGE;
             o.runs = (int)v;
             break;
-        case 's':
+        case O_SECONDS:
             if (torsio_parse_double(CMD, "--seconds", optarg, &o.seconds) || !(o.seconds >= 1) ||
                 o.seconds > 36000) {
                 torsio_err(CMD, "--seconds must be in [1, 36000]");
-                return 2;
+                return TORSIO_EXIT_USAGE;
             }
             break;
-        case 'S': o.sim = 0; break;
-        case 'D': o.dataset = 0; break;
-        case 'j': o.json = 1; break;
-        case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 2;
+        case O_NOSIM: o.sim = 0; break;
+        case O_NODATA: o.dataset = 0; break;
+        case O_JSON: o.json = 1; break;
+        case 'h': usage(stdout); return TORSIO_EXIT_OK;
+        default: return TORSIO_EXIT_USAGE;
         }
     }
     if (optind != argc) {
@@ -293,6 +309,12 @@ int torsio_cmd_bench(int argc, char **argv)
         return synth(argc - 1, argv + 1);
     if (strcmp(s, "speed") == 0)
         return speed(argc - 1, argv + 1);
-    torsio_err(CMD, "unknown benchmark '%s' (accuracy, synth, speed)", s);
-    return 2;
+    static const char *const names[] = {"accuracy", "synth", "speed"};
+    const char *near = torsio_suggest(s, names, 3);
+    if (near)
+        torsio_err(CMD, "unknown benchmark '%s' (did you mean '%s'? accuracy, synth, speed)", s,
+                   near);
+    else
+        torsio_err(CMD, "unknown benchmark '%s' (accuracy, synth, speed)", s);
+    return TORSIO_EXIT_USAGE;
 }

@@ -145,41 +145,34 @@ static int draw_figures(fig_job *figs, int jobs, int quiet)
 
 int torsio_cmd_demo(int argc, char **argv)
 {
-    const char *dir = "torsio-demo", *drive_path = NULL;
-    long seed = 1;
-    int traces = 0, plots = 1, jobs = torsio_ncpu(), quiet = 0;
-    enum { O_DRIVE = 256, O_SEED, O_TRACES, O_NOPLOTS, O_QUIET };
+    torsio_common_opts co = {.out = "torsio-demo", .seed = 1, .jobs = torsio_ncpu()};
+    int traces = 0, plots = 1;
+    enum { O_TRACES = 256, O_NOPLOTS };
     static const struct option longopts[] = {
-        {"help", no_argument, NULL, 'h'},
-        {"output", required_argument, NULL, 'o'},
-        {"drive", required_argument, NULL, O_DRIVE},
-        {"seed", required_argument, NULL, O_SEED},
+        TORSIO_LONGOPT_HELP,
+        TORSIO_LONGOPT_OUTPUT,
+        TORSIO_LONGOPT_DRIVE,
+        TORSIO_LONGOPT_SEED,
         {"traces", no_argument, NULL, O_TRACES},
         {"no-plots", no_argument, NULL, O_NOPLOTS},
-        {"jobs", required_argument, NULL, 'j'},
-        {"quiet", no_argument, NULL, O_QUIET},
+        TORSIO_LONGOPT_JOBS,
+        TORSIO_LONGOPT_QUIET,
         {NULL, 0, NULL, 0},
     };
     int opt, st = 0;
     while ((opt = torsio_getopt(CMD, &st, argc, argv, "ho:j:", longopts)) != -1) {
         switch (opt) {
         case 'h': usage(stdout); return TORSIO_EXIT_OK;
-        case 'o': dir = optarg; break;
-        case O_DRIVE: drive_path = optarg; break;
         case O_TRACES: traces = 1; break;
         case O_NOPLOTS: plots = 0; break;
-        case O_QUIET: quiet = 1; break;
-        case 'j':
-            if (torsio_parse_jobs(CMD, optarg, &jobs) != 0)
+        default:
+            if (torsio_common_option(CMD, opt, optarg, &co) <= 0)
                 return TORSIO_EXIT_USAGE;
-            break;
-        case O_SEED:
-            if (torsio_parse_long(CMD, "--seed", optarg, 0, 2147483647L, &seed) != 0)
-                return TORSIO_EXIT_USAGE;
-            break;
-        default: return TORSIO_EXIT_USAGE;
         }
     }
+    const char *dir = co.out, *drive_path = co.drive;
+    long seed = co.seed;
+    int jobs = co.jobs, quiet = co.quiet;
     if (optind < argc) {
         torsio_err(CMD,
                    "unexpected argument '%s' (the output folder is -o DIR; see torsio demo "
@@ -202,17 +195,10 @@ int torsio_cmd_demo(int argc, char **argv)
                         "installs it): the figures cannot be drawn; --no-plots runs without them");
         return TORSIO_EXIT_FAIL;
     }
-    if ((plots || traces) && mkdir(dir, 0777) != 0 && errno != EEXIST) {
-        torsio_err(CMD, "%s: %s", dir, strerror(errno));
-        return TORSIO_EXIT_FAIL;
-    }
     if (plots || traces) {
         /* Before simulating: the folder is a writable folder and holds no input of ours. */
-        char probe[4200];
-        snprintf(probe, sizeof probe, "%s/family.png", dir);
-        const char *outs[1] = {probe};
         const char *ins[1] = {torsio_path_exists(drive_path) ? drive_path : NULL};
-        if (torsio_check_outputs(CMD, outs, 1, ins, 1) != 0)
+        if (torsio_check_out_dir(CMD, dir, 1, "family.png", ins, 1) != 0)
             return TORSIO_EXIT_FAIL;
     }
 

@@ -43,42 +43,31 @@ static void usage(FILE *f)
 
 int torsio_cmd_plot(int argc, char **argv)
 {
-    const char *out = NULL, *title = NULL, *drive_path = NULL;
+    torsio_common_opts co = {.seed = 1, .jobs = torsio_ncpu()};
+    const char *title = NULL;
     const char *in[MAX_TR];
-    int n_in = 0, family = 0, jobs = torsio_ncpu(), quiet = 0;
-    long seed = 1;
+    int n_in = 0, family = 0;
     double t0 = NAN, t1 = NAN;
-    enum { O_TITLE = 256, O_DRIVE, O_SEED, O_FROM, O_TO, O_FAMILY, O_QUIET };
+    enum { O_TITLE = 256, O_FROM, O_TO, O_FAMILY };
     static const struct option longopts[] = {
-        {"help", no_argument, NULL, 'h'},
-        {"output", required_argument, NULL, 'o'},
+        TORSIO_LONGOPT_HELP,
+        TORSIO_LONGOPT_OUTPUT,
         {"title", required_argument, NULL, O_TITLE},
-        {"drive", required_argument, NULL, O_DRIVE},
-        {"seed", required_argument, NULL, O_SEED},
+        TORSIO_LONGOPT_DRIVE,
+        TORSIO_LONGOPT_SEED,
         {"from", required_argument, NULL, O_FROM},
         {"to", required_argument, NULL, O_TO},
         {"family", no_argument, NULL, O_FAMILY},
-        {"jobs", required_argument, NULL, 'j'},
-        {"quiet", no_argument, NULL, O_QUIET},
+        TORSIO_LONGOPT_JOBS,
+        TORSIO_LONGOPT_QUIET,
         {NULL, 0, NULL, 0},
     };
     int c, st = 0;
     while ((c = torsio_getopt(CMD, &st, argc, argv, "ho:j:", longopts)) != -1) {
         switch (c) {
         case 'h': usage(stdout); return TORSIO_EXIT_OK;
-        case 'o': out = optarg; break;
         case O_TITLE: title = optarg; break;
-        case O_DRIVE: drive_path = optarg; break;
         case O_FAMILY: family = 1; break;
-        case O_QUIET: quiet = 1; break;
-        case 'j':
-            if (torsio_parse_jobs(CMD, optarg, &jobs) != 0)
-                return TORSIO_EXIT_USAGE;
-            break;
-        case O_SEED:
-            if (torsio_parse_long(CMD, "--seed", optarg, 0, 2147483647L, &seed) != 0)
-                return TORSIO_EXIT_USAGE;
-            break;
         case O_FROM:
             if (torsio_parse_double(CMD, "--from", optarg, &t0) != 0)
                 return TORSIO_EXIT_USAGE;
@@ -87,9 +76,14 @@ int torsio_cmd_plot(int argc, char **argv)
             if (torsio_parse_double(CMD, "--to", optarg, &t1) != 0)
                 return TORSIO_EXIT_USAGE;
             break;
-        default: return TORSIO_EXIT_USAGE;
+        default:
+            if (torsio_common_option(CMD, c, optarg, &co) <= 0)
+                return TORSIO_EXIT_USAGE;
         }
     }
+    const char *out = co.out, *drive_path = co.drive;
+    long seed = co.seed;
+    int jobs = co.jobs, quiet = co.quiet;
     for (int k = optind; k < argc; k++) {
         if (n_in == MAX_TR) {
             torsio_err(CMD, "at most %d traces", MAX_TR);

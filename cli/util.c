@@ -323,6 +323,19 @@ int torsio_parse_jobs(const char *cmd, const char *s, int *jobs)
     return 0;
 }
 
+int torsio_common_option(const char *cmd, int c, const char *arg, torsio_common_opts *o)
+{
+    switch (c) {
+    case 'o': o->out = arg; return 1;
+    case TORSIO_OPT_DRIVE: o->drive = arg; return 1;
+    case TORSIO_OPT_QUIET: o->quiet = 1; return 1;
+    case TORSIO_OPT_SEED:
+        return torsio_parse_long(cmd, "--seed", arg, 0, 2147483647L, &o->seed) ? -1 : 1;
+    case 'j': return torsio_parse_jobs(cmd, arg, &o->jobs) ? -1 : 1;
+    default: return 0;
+    }
+}
+
 /* ------------------------------------------------------------ output paths */
 
 int torsio_path_exists(const char *path)
@@ -339,6 +352,24 @@ int torsio_check_not_dir(const char *cmd, const char *what, const char *path)
         return -1;
     }
     return 0;
+}
+
+int torsio_check_out_dir(const char *cmd, const char *dir, int create, const char *name,
+                         const char *const *ins, size_t n_in)
+{
+    struct stat st;
+    if (!create && stat(dir, &st) != 0) { /* made later: its parent must take it */
+        const char *outs[1] = {dir};
+        return torsio_check_outputs(cmd, outs, 1, ins, n_in);
+    }
+    if (create && mkdir(dir, 0777) != 0 && errno != EEXIST) {
+        torsio_err(cmd, "%s: %s", dir, strerror(errno));
+        return -1;
+    }
+    char probe[4200];
+    snprintf(probe, sizeof probe, "%s/%s", dir, name);
+    const char *outs[1] = {probe};
+    return torsio_check_outputs(cmd, outs, 1, ins, n_in);
 }
 
 /* The folder of path ("." if none) and its last component. */

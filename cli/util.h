@@ -40,6 +40,48 @@ const char *torsio_suggest(const char *word, const char *const *candidates, size
 int torsio_getopt(const char *cmd, int *state, int argc, char **argv, const char *shortopts,
                   const struct option *longopts);
 
+/* Options several commands share, spelt, checked and meant alike: put the TORSIO_LONGOPT_*
+ * entries a command has into its longopts table (with "j:" in shortopts for -j, "o:" for -o),
+ * and hand every option its own switch does not handle to torsio_common_option(). */
+enum { TORSIO_OPT_DRIVE = 0x1000, TORSIO_OPT_SEED, TORSIO_OPT_QUIET };
+#define TORSIO_LONGOPT_HELP                                                                        \
+    {                                                                                              \
+        "help", no_argument, NULL, 'h'                                                             \
+    }
+#define TORSIO_LONGOPT_OUTPUT                                                                      \
+    {                                                                                              \
+        "output", required_argument, NULL, 'o'                                                     \
+    }
+#define TORSIO_LONGOPT_DRIVE                                                                       \
+    {                                                                                              \
+        "drive", required_argument, NULL, TORSIO_OPT_DRIVE                                         \
+    }
+#define TORSIO_LONGOPT_SEED                                                                        \
+    {                                                                                              \
+        "seed", required_argument, NULL, TORSIO_OPT_SEED                                           \
+    }
+#define TORSIO_LONGOPT_JOBS                                                                        \
+    {                                                                                              \
+        "jobs", required_argument, NULL, 'j'                                                       \
+    }
+#define TORSIO_LONGOPT_QUIET                                                                       \
+    {                                                                                              \
+        "quiet", no_argument, NULL, TORSIO_OPT_QUIET                                               \
+    }
+
+typedef struct torsio_common_opts {
+    const char *out;   /* -o, --output */
+    const char *drive; /* --drive FILE|default|worn */
+    long seed;         /* --seed N, 0 .. 2^31 - 1 */
+    int jobs;          /* -j, --jobs N (torsio_parse_jobs) */
+    int quiet;         /* --quiet */
+} torsio_common_opts;
+
+/* Store option c (value arg) in *o if it is a shared one: 1. 0 if it is not one of them (the
+ * caller's usage error, e.g. '?' after torsio_getopt's message); -1 after a message naming cmd
+ * (a malformed value: exit status 2). -h/--help is the caller's (its own usage text). */
+int torsio_common_option(const char *cmd, int c, const char *arg, torsio_common_opts *o);
+
 /* The number of online processors (at least 1): the default of -j. */
 int torsio_ncpu(void);
 /* Parse the value of -j / --jobs: a whole number in [1, 1024]. 0 or -1 with a message. */
@@ -51,6 +93,14 @@ int torsio_parse_jobs(const char *cmd, const char *s, int *jobs);
  * not exist are skipped; so are NULL outputs. Returns 0, or -1 after printing one message that
  * names cmd, the path and the reason. */
 int torsio_check_outputs(const char *cmd, const char *const *outs, size_t n_out,
+                         const char *const *ins, size_t n_in);
+
+/* Before any work, for a command that writes several files into folder dir: create it if it does
+ * not exist (create != 0), then torsio_check_outputs() for dir/name (name: one of the files it
+ * will write) against the inputs ins; with create == 0 a folder that does not exist yet is
+ * checked as an output of its parent (the command makes it later). 0, or -1 after one message
+ * naming cmd. */
+int torsio_check_out_dir(const char *cmd, const char *dir, int create, const char *name,
                          const char *const *ins, size_t n_in);
 
 /* An input given by the user is a file, not a folder: -1 after "torsio cmd: what PATH: is a folder,

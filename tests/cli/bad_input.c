@@ -246,6 +246,12 @@ static const bad_case cases[] = {
     {NULL, "demo --seed=x", 2, "--seed"},
     {NULL, "demo --tarces", 2, "did you mean '--traces'"},
     {NULL, "demo -o plain.txt", 1, "plain.txt"},
+    /* bench: options by torsio_getopt, the figures' folder checked before the run */
+    {NULL, "bench acuracy adir", 2, "did you mean 'accuracy'"},
+    {NULL, "bench speed --rnus 3", 2, "did you mean '--runs'"},
+    {NULL, "bench accuracy adir --budget=-1", 2, "--budget must be a positive rate"},
+    {NULL, "bench accuracy adir --plots nodir/figs", 1, "cannot write into folder nodir"},
+    {NULL, "bench accuracy adir --plots plain.txt", 1, "plain.txt is not a folder"},
     /* detect (recordings) */
     {NULL, "detect", 2, "no input"},
     {NULL, "detect nosuch.wav", 1, "nosuch.wav"},
