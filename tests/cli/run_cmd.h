@@ -3,6 +3,8 @@
 #ifndef TORSIO_TESTS_RUN_CMD_H
 #define TORSIO_TESTS_RUN_CMD_H
 
+#include "files.h"
+
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -60,20 +62,7 @@ static inline int rc_same_file(const char *a, const char *b)
     char pa[4200], pb[4200];
     snprintf(pa, sizeof pa, "%s/%s", rc_dir, a);
     snprintf(pb, sizeof pb, "%s/%s", rc_dir, b);
-    FILE *fa = fopen(pa, "rb"), *fb = fopen(pb, "rb");
-    int same = fa && fb;
-    while (same) {
-        int ca = getc(fa), cb = getc(fb);
-        if (ca != cb)
-            same = 0;
-        if (ca == EOF || cb == EOF)
-            break;
-    }
-    if (fa)
-        fclose(fa);
-    if (fb)
-        fclose(fb);
-    return same;
+    return test_same_file(pa, pb);
 }
 
 #endif
