@@ -11,35 +11,87 @@
 
 static int bad_value(float x, double range) { return !(fabsf(x) <= range); } /* NaN: bad */
 
-/* Median-of-three repair of the middle sample b between a and c. */
-static float repair(float a, float b, float c, double thr, uint64_t *spikes)
+/* Queue a new spike threshold taking effect at input index at (non-decreasing over calls). A full
+ * queue (not reached: the FFT hop is at least 32 input frames) replaces its newest entry. */
+void det_spike_thr_push(torsio_detector *det, int64_t at, double thr)
 {
-    double lo = a < c ? a : c, hi = a < c ? c : a;
-    if ((double)b - hi > thr) {
-        (*spikes)++;
-        return (float)hi;
+    if (det->thr_qn == THR_Q) {
+        det->thr_qv[(det->thr_qh + THR_Q - 1) % THR_Q] = thr;
+        return;
     }
-    if (lo - (double)b > thr) {
+    int k = (det->thr_qh + det->thr_qn) % THR_Q;
+    det->thr_qv[k] = thr;
+    det->thr_qat[k] = at;
+    if (det->thr_qn++ == 0)
+        det->thr_at = at;
+}
+
+/* Median-of-three repair of the middle sample b between a and c (float arithmetic, the same as
+ * the fast path's, so that how the stream is cut cannot change a result). */
+static float repair(float a, float b, float c, float thr, uint64_t *spikes)
+{
+    float lo = a < c ? a : c, hi = a < c ? c : a;
+    if (b - hi > thr) {
         (*spikes)++;
-        return (float)lo;
+        return hi;
+    }
+    if (lo - b > thr) {
+        (*spikes)++;
+        return lo;
     }
     return b;
+}
+
+/* The common case, i1q alone and every frame of the piece plausible, in one tight loop. */
+static int condition_fast(torsio_detector *det, const float *x, size_t n, float *q)
+{
+    const float range = (float)fmin(det->cfg.range_A, DET_RANGE_MAX);
+    int bad = 0;
+    for (size_t j = 0; j < n; j++) /* NaN compares false: bad */
+        bad |= !(fabsf(x[j]) <= range);
+    if (bad || det->ncond == 0 || det->in_gap || det->pos + (int64_t)n > det->thr_at)
+        return 0;
+    const float thr = (float)det->spike_thr;
+    float a = det->cq2, b = det->cq1;
+    uint64_t spikes = 0;
+    for (size_t j = 0; j < n; j++) {
+        float c = x[j], lo = a < c ? a : c, hi = a < c ? c : a, m = b;
+        if (b - hi > thr) {
+            m = hi;
+            spikes++;
+        } else if (lo - b > thr) {
+            m = lo;
+            spikes++;
+        }
+        q[j] = m;
+        a = m;
+        b = c;
+    }
+    det->cq2 = a;
+    det->cq1 = b;
+    det->in.spikes += spikes;
+    det->in.frames += n;
+    return 1;
 }
 
 size_t det_condition(torsio_detector *det, const float *frames, size_t n, float *q, float *d,
                      int *bad_last)
 {
     const int nin = det->nin;
-    const double range = det->cfg.range_A;
+    const double range = fmin(det->cfg.range_A, DET_RANGE_MAX);
     size_t j = 0;
     *bad_last = 0;
+    if (nin == 1 && condition_fast(det, frames, n, q))
+        return n;
     for (; j < n; j++) {
         /* a new spike threshold takes effect at a fixed position, whatever the chunking */
-        if (det->pos + (int64_t)j >= det->thr_at) {
-            det->spike_thr = det->thr_next;
-            det->thr_at = INT64_MAX;
+        while (det->pos + (int64_t)j >= det->thr_at) {
+            det->spike_thr = det->thr_qv[det->thr_qh];
+            det->thr_qh = (det->thr_qh + 1) % THR_Q;
+            det->thr_qn--;
+            det->thr_at = det->thr_qn > 0 ? det->thr_qat[det->thr_qh] : INT64_MAX;
         }
-        const double thr = det->spike_thr;
+        const float thr = (float)det->spike_thr;
         const float *fr = frames + j * (size_t)nin;
         int bad = 0, nonfin = 0;
         for (int c = 0; c < nin; c++) {
@@ -52,10 +104,14 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
         if (bad) {
             det->in.nonfinite += (uint64_t)nonfin;
             det->in.out_of_range += (uint64_t)!nonfin;
-            if (!det->in_gap)
+            /* a single bad frame between good ones is held like a repaired spike; the second
+             * bad frame in a row makes a gap */
+            if (++det->in_gap == 2) {
                 det->in.gaps++;
-            det->in_gap = 1;
-            *bad_last = 1;
+                *bad_last = 1;
+            } else if (det->in_gap > 2) {
+                *bad_last = 1;
+            }
             xq = det->cq1;
             xd = det->cd1;
         } else {
