@@ -6,12 +6,10 @@
  * the band plus guard bins and out-of-band noise probes (Goertzel state lives within one block,
  * as in spandsp's dtmf.c, so nothing drifts over a 24 h run), and a 0.4 s FFTW r2c spectrum every
  * 0.2 s for the white noise floor (median bin, input-referred through the decimation filter).
- * FFTW's planner is not thread-safe: planning and destroying are serialised by a mutex here. */
+ * FFTW's planner is not thread-safe: planning and destroying take the library's planner lock
+ * (fftw_lock.h), shared with the phase transform. */
 #include "det_internal.h"
-
-#include <pthread.h>
-
-static pthread_mutex_t plan_lock = PTHREAD_MUTEX_INITIALIZER;
+#include "fftw_lock.h"
 
 int det_fft_plan(torsio_detector *det)
 {
@@ -19,18 +17,18 @@ int det_fft_plan(torsio_detector *det)
     det->fout = fftw_malloc(sizeof(fftw_complex) * (size_t)(det->NF / 2 + 1));
     if (!det->fin || !det->fout)
         return TORSIO_DETECT_ERR_NOMEM;
-    pthread_mutex_lock(&plan_lock);
+    torsio_fftw_lock();
     det->plan = fftw_plan_dft_r2c_1d(det->NF, det->fin, det->fout, FFTW_ESTIMATE);
-    pthread_mutex_unlock(&plan_lock);
+    torsio_fftw_unlock();
     return det->plan ? 0 : TORSIO_DETECT_ERR_NOMEM;
 }
 
 void det_fft_unplan(torsio_detector *det)
 {
-    pthread_mutex_lock(&plan_lock);
+    torsio_fftw_lock();
     if (det->plan)
         fftw_destroy_plan(det->plan);
-    pthread_mutex_unlock(&plan_lock);
+    torsio_fftw_unlock();
     det->plan = NULL;
     if (det->fin)
         fftw_free(det->fin);
