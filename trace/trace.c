@@ -184,7 +184,9 @@ static int read_audio(const char *path, const cJSON *arr, torsio_trace *t, int b
         for (int i = 0; i < base + j; i++)
             if (strcmp(t->names[i], nm->valuestring) == 0) {
                 sf_close(sf);
-                trace_msg(msg, len, "sidecar: channel name %s appears twice", nm->valuestring);
+                trace_msg(msg, len,
+                          "%s: sidecar: channel name \"%s\" appears twice (channels %d and %d)",
+                          path, nm->valuestring, i, base + j);
                 return TORSIO_TRACE_ERR_FORMAT;
             }
         snprintf(t->names[base + j], sizeof t->names[0], "%s", nm->valuestring);

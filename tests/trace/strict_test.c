@@ -102,9 +102,7 @@ int main(void)
         torsio_rec_close(r);
         torsio_trace *t = NULL;
         int rc = torsio_trace_read(tt_path("s.wav"), &t, msg, sizeof msg);
-        CHECK(rc != 0 && !t &&
-                  (strstr(msg, bad[k].frag) || (k == 0 && strstr(msg, "twice")) ||
-                   (k == 1 && strstr(msg, "1e+300"))),
+        CHECK(rc != 0 && !t && (strstr(msg, bad[k].frag) || (k == 1 && strstr(msg, "1e+300"))),
               "trace reader: '%s' (want '%s')", msg, bad[k].frag);
         torsio_trace_free(t);
     }
