@@ -175,28 +175,18 @@ done:
 
 int torsio_cmd_sim(int argc, char **argv)
 {
-    const char *scen = NULL, *drive_path = NULL, *out = NULL, *chans = NULL, *from = NULL;
+    torsio_common_opts co = {.seed = -1}; /* -o, --drive, --seed (-1: the scenario's) */
+    const char *scen = NULL, *chans = NULL, *from = NULL;
     double level = NAN, duration = NAN;
-    long seed = -1;
     int fast = 0, noas = 0, print = 0;
-    enum {
-        O_DRIVE = 256,
-        O_LEVEL,
-        O_SEED,
-        O_DURATION,
-        O_CHANNELS,
-        O_FAST,
-        O_NOAS,
-        O_PRINT,
-        O_FROM
-    };
+    enum { O_LEVEL = 256, O_DURATION, O_CHANNELS, O_FAST, O_NOAS, O_PRINT, O_FROM };
     static const struct option longopts[] = {
-        {"help", no_argument, NULL, 'h'},
-        {"drive", required_argument, NULL, O_DRIVE},
+        TORSIO_LONGOPT_HELP,
+        TORSIO_LONGOPT_DRIVE,
         {"level", required_argument, NULL, O_LEVEL},
-        {"seed", required_argument, NULL, O_SEED},
+        TORSIO_LONGOPT_SEED,
         {"duration", required_argument, NULL, O_DURATION},
-        {"output", required_argument, NULL, 'o'},
+        TORSIO_LONGOPT_OUTPUT,
         {"channels", required_argument, NULL, O_CHANNELS},
         {"fast-antislip", no_argument, NULL, O_FAST},
         {"no-antislip", no_argument, NULL, O_NOAS},
@@ -208,8 +198,6 @@ int torsio_cmd_sim(int argc, char **argv)
     while ((c = torsio_getopt(CMD, &st, argc, argv, "ho:", longopts)) != -1) {
         switch (c) {
         case 'h': usage(stdout); return TORSIO_EXIT_OK;
-        case 'o': out = optarg; break;
-        case O_DRIVE: drive_path = optarg; break;
         case O_FROM: from = optarg; break;
         case O_CHANNELS: chans = optarg; break;
         case O_FAST: fast = 1; break;
@@ -223,17 +211,17 @@ int torsio_cmd_sim(int argc, char **argv)
                 return TORSIO_EXIT_USAGE;
             }
             break;
-        case O_SEED:
-            if (torsio_parse_long(CMD, "--seed", optarg, 0, 2147483647L, &seed) != 0)
-                return TORSIO_EXIT_USAGE;
-            break;
         case O_DURATION:
             if (torsio_parse_double(CMD, "--duration", optarg, &duration) != 0)
                 return TORSIO_EXIT_USAGE;
             break;
-        default: return TORSIO_EXIT_USAGE;
+        default:
+            if (torsio_common_option(CMD, c, optarg, &co) <= 0)
+                return TORSIO_EXIT_USAGE;
         }
     }
+    const char *out = co.out, *drive_path = co.drive;
+    long seed = co.seed;
     for (int k = optind; k < argc; k++) {
         if (scen || from) {
             torsio_err(CMD, "%s: one scenario only (a file, or --from a trace's sidecar)", argv[k]);

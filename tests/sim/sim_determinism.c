@@ -2,6 +2,7 @@
  * auxiliary files, WAV, sidecars); another seed gives different ones. The trace read back equals
  * the result within the 24-bit quantisation of its per-channel scale. */
 #include "check.h"
+#include "files.h"
 #include "sim_common.h"
 
 #include <string.h>
@@ -17,24 +18,6 @@ static long file_size(const char *p)
     long n = ftell(f);
     fclose(f);
     return n;
-}
-
-static int same(const char *a, const char *b)
-{
-    FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
-    int eq = fa && fb;
-    while (eq) {
-        int ca = fgetc(fa), cb = fgetc(fb);
-        if (ca != cb)
-            eq = 0;
-        if (ca == EOF || cb == EOF)
-            break;
-    }
-    if (fa)
-        fclose(fa);
-    if (fb)
-        fclose(fb);
-    return eq;
 }
 
 int main(void)
@@ -74,8 +57,8 @@ int main(void)
             snprintf(p[run], sizeof p[run], "%s/%s", dir, name);
         }
         CHECK(file_size(p[0]) > 0, "%s missing", p[0]);
-        CHECK(same(p[0], p[1]), "%s and %s differ", p[0], p[1]);
-        CHECK(!same(p[0], p[2]), "%s and %s (another seed) are equal", p[0], p[2]);
+        CHECK(test_same_file(p[0], p[1]), "%s and %s differ", p[0], p[1]);
+        CHECK(!test_same_file(p[0], p[2]), "%s and %s (another seed) are equal", p[0], p[2]);
     }
     /* round trip */
     torsio_trace *t = NULL;
