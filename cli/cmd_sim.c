@@ -317,15 +317,10 @@ int torsio_cmd_sim(int argc, char **argv)
         free(j);
         return 0;
     }
+    /* Streamed: the run goes to the files block by block (memory of a block, not of the run). */
     torsio_sim_result *r = NULL;
-    if (torsio_sim_run(&d, &sc, &r, msg, sizeof msg) != 0) {
+    if (torsio_sim_run_write(&d, &sc, out, &r, msg, sizeof msg) != 0) {
         torsio_err(CMD, "%s", msg);
-        return 1;
-    }
-    int rc = torsio_sim_write(r, out, msg, sizeof msg);
-    if (rc != 0) {
-        torsio_err(CMD, "%s", msg);
-        torsio_sim_result_free(r);
         return 1;
     }
     const torsio_sim_truth *t = &r->truth;

@@ -1,9 +1,13 @@
-/* Offline post-processing of an integrated run (docs/model.md §5 and §7): what the sensors record
+/* Post-processing of an integrated run in blocks (docs/model.md §5 and §7), as the integration
+ * delivers them, so a run of any length needs the memory of two blocks: what the sensors record
  * (current noise, ADC quantisation, interference lines at multiples of 6 f1 with the stator phase
- * integrated from the frame frequency, pulse-counting encoder behind the measured-speed lag), and
- * the non-causal ground truth: zero-phase band-pass of the axle torque around the predicted
- * wheelset mode (torsio_modes_compute) by FFTW, envelope and instantaneous frequency from the
- * analytic signal, the torsion and slip labels, and the summary figures. */
+ * integrated from the frame frequency, stationary lines, phase sensor errors, pulse-counting
+ * encoder behind the measured-speed lag), computed causally as each block completes; and the
+ * non-causal ground truth, one block later when its 0.5 s look-ahead has arrived: zero-phase
+ * band-pass of the axle torque around the predicted wheelset mode (torsio_modes_compute) by FFTW
+ * over the block and 0.5 s either side (overlap-save), envelope and instantaneous frequency from
+ * the analytic signal, the torsion and slip labels by streaming interval mergers, and the summary
+ * figures from running sums (no second pass). */
 #include "sim_internal.h"
 #include "torsio/modes.h"
 
@@ -24,188 +28,6 @@ static double bandgain(double f, double f0, double half, double taper)
     if (taper > 0.0 && x < half + taper)
         return 0.5 * (1.0 + cos(M_PI * (x - half) / taper));
     return 0.0;
-}
-
-/* Smallest 2^a 3^b 5^c 7^d >= n, even: FFTW is fast on such sizes, slow on large primes. */
-static size_t smooth_size(size_t n)
-{
-    for (size_t m = n + (n & 1u);; m += 2) {
-        size_t x = m;
-        static const size_t p[4] = {2, 3, 5, 7};
-        for (int k = 0; k < 4; k++)
-            while (x % p[k] == 0)
-                x /= p[k];
-        if (x == 1)
-            return m;
-    }
-}
-
-size_t sim_fft_ws_bytes(size_t n, double fs)
-{
-    size_t N = smooth_size(n + 2 * (size_t)(0.25 * fs));
-    return N * sizeof(double) + (N / 2 + 1) * sizeof(fftw_complex) + N * sizeof(fftw_complex) +
-           3 * 64;
-}
-
-static size_t up64(size_t x) { return (x + 63) & ~(size_t)63; }
-
-void sim_fft_ws_init(sim_fft_ws *w, size_t n, double fs, void *mem)
-{
-    size_t pad = (size_t)(0.25 * fs);
-    w->N = smooth_size(n + 2 * pad);
-    char *p = mem;
-    w->buf = (double *)p;
-    p += up64(w->N * sizeof(double));
-    w->X = p;
-    p += up64((w->N / 2 + 1) * sizeof(fftw_complex));
-    w->Z = p;
-}
-
-/* Forward transform of the detrended, zero-padded record into ws->X. */
-static int spectrum(const sim_fft_ws *ws, const double *x, size_t n, double fs)
-{
-    size_t pad = (size_t)(0.25 * fs);
-    size_t N = ws->N;
-    double *buf = ws->buf;
-    fftw_complex *X = ws->X;
-    /* Remove the line through the means of the first and last 10 ms: the record then starts and
-     * ends near zero and the zero padding adds no step for the band-pass to ring on. */
-    size_t m = (size_t)(0.01 * fs);
-    if (m < 1)
-        m = 1;
-    if (m > n)
-        m = n;
-    double a = 0.0, b = 0.0;
-    for (size_t k = 0; k < m; k++) {
-        a += x[k];
-        b += x[n - 1 - k];
-    }
-    a /= (double)m;
-    b /= (double)m;
-    memset(buf, 0, pad * sizeof *buf);
-    memset(buf + pad + n, 0, (N - pad - n) * sizeof *buf);
-    for (size_t k = 0; k < n; k++)
-        buf[pad + k] = x[k] - (a + (b - a) * (double)k / (double)(n - 1));
-    fftw_plan fw = sim_cached_plan(SIM_PLAN_R2C, N, buf, X);
-    if (!fw)
-        return -1;
-    fftw_execute_dft_r2c(fw, buf, X);
-    return 0;
-}
-
-/* Envelope and instantaneous frequency of the band around f0 from the spectrum in ws->X. The
- * analytic signal of the band-passed record (positive frequencies doubled, negative zero; the
- * gain is real and even in f - f0, so the filter is zero-phase) is band-limited to
- * f0 +- (half + taper): it is computed heterodyned to f0 and decimated (an inverse FFT of the
- * band's bins only, M << N points) and interpolated linearly to the sample rate, which is exact
- * to ~0.3 % for a 15 Hz wide envelope at the >= 400 Hz decimated rate. */
-static int band_env(const sim_fft_ws *ws, size_t n, double fs, double f0, double half, double taper,
-                    double *env, double *freq)
-{
-    size_t pad = (size_t)(0.25 * fs);
-    size_t N = ws->N;
-    const fftw_complex *X = ws->X;
-    fftw_complex *Z = ws->Z;
-    double W = half + taper;
-    double fd = 16.0 * W > 400.0 ? 16.0 * W : 400.0;
-    size_t M = smooth_size((size_t)ceil((double)N * fd / fs) + 8);
-    if (M > N / 2)
-        M = N / 2; /* room for the magnitudes and frequencies behind Z */
-    long kl = (long)ceil((f0 - W) * (double)N / fs), kh = (long)floor((f0 + W) * (double)N / fs);
-    long k0 = lround(f0 * (double)N / fs);
-    if (kl < 1)
-        kl = 1;
-    if (kh > (long)(N / 2) - 1)
-        kh = (long)(N / 2) - 1;
-    memset(Z, 0, M * sizeof *Z);
-    for (long k = kl; k <= kh; k++) {
-        double g = 2.0 * bandgain((double)k * fs / (double)N, f0, half, taper) / (double)N;
-        long j = ((k - k0) % (long)M + (long)M) % (long)M;
-        Z[j] += g * X[k]; /* fftw_complex is C99 complex here (complex.h comes first) */
-    }
-    fftw_plan bw = sim_cached_plan(SIM_PLAN_C2C_BACKWARD, M, Z, Z);
-    if (!bw)
-        return -1;
-    fftw_execute_dft(bw, Z, Z);
-    double ratio = (double)M / (double)N;      /* decimated points per sample */
-    double fk0 = (double)k0 * fs / (double)N;  /* heterodyne frequency [Hz] */
-    double dtd = (double)N / ((double)M * fs); /* decimated spacing [s] */
-    /* Magnitudes and frequencies at the decimated points first (the Z buffer has room for both
-     * behind the M complex values: M < N), then linear interpolation to every sample. */
-    double *mag = (double *)(Z + M), *fr = mag + M;
-    for (size_t q = 0; q < M; q++)
-        mag[q] = cabs(Z[q]);
-    for (size_t q = 0; q + 1 < M; q++)
-        fr[q] = fk0 + carg(Z[q + 1] * conj(Z[q])) / (2.0 * M_PI * dtd);
-    fr[M - 1] = fr[M - 2];
-    for (size_t k = 0; k < n; k++) {
-        double u = (double)(pad + k) * ratio;
-        size_t m0 = (size_t)u;
-        double f = u - (double)m0;
-        size_t m1 = m0 + 1 < M ? m0 + 1 : m0;
-        env[k] = (1.0 - f) * mag[m0] + f * mag[m1];
-        if (freq) {
-            /* the frequency between two decimated points sits at their midpoint */
-            double v = u > 0.5 ? u - 0.5 : 0.0;
-            size_t q0 = (size_t)v;
-            if (q0 + 1 >= M)
-                q0 = M - 2;
-            double g = v - (double)q0;
-            freq[k] = (1.0 - g) * fr[q0] + g * fr[q0 + 1];
-        }
-    }
-    return 0;
-}
-
-int sim_bandpass_envelope(const sim_fft_ws *ws, const double *x, size_t n, double fs, double f0,
-                          double half, double taper, double *env, double *freq)
-{
-    if (n < 2 || !ws)
-        return -1;
-    if (spectrum(ws, x, n, fs) != 0)
-        return -1;
-    return band_env(ws, n, fs, f0, half, taper, env, freq);
-}
-
-/* Append intervals where flag[] is set (gaps < GAP_MERGE merged). */
-static int add_intervals(torsio_sim_result *r, const unsigned char *flag, int kind, int *cap)
-{
-    int64_t n = r->frames, gap = (int64_t)(GAP_MERGE * r->fs);
-    int64_t k = 0;
-    while (k < n) {
-        if (!flag[k]) {
-            k++;
-            continue;
-        }
-        int64_t s = k, e = k;
-        for (;;) {
-            while (e < n && flag[e])
-                e++;
-            int64_t j = e;
-            while (j < n && !flag[j] && j - e < gap)
-                j++;
-            if (j < n && flag[j] && j - e < gap)
-                e = j;
-            else
-                break;
-        }
-        if (r->n_labels == *cap) {
-            int nc = *cap ? 2 * *cap : 16;
-            torsio_sim_label *nl = realloc(r->labels, (size_t)nc * sizeof *nl);
-            if (!nl)
-                return -1;
-            r->labels = nl;
-            *cap = nc;
-        }
-        torsio_sim_label *l = &r->labels[r->n_labels++];
-        l->kind = kind;
-        l->start_sample = s;
-        l->end_sample = e;
-        l->start = (double)s / r->fs;
-        l->end = (double)e / r->fs;
-        k = e;
-    }
-    return 0;
 }
 
 /* The predicted wheelset mode (free wheels, torque-source motor) and the i1q transfer of the
@@ -293,19 +115,410 @@ static double quantise(double x, int bits, double range)
     return q;
 }
 
-/* Extreme deviation of a 10 ms trailing mean within [t0, t0 + 0.15 s] from the mean over the
- * 50 ms before t0. */
-static void drop_transient(const double *x, int64_t n, double fs, double t0, double *dev,
-                           double *tdev)
+/* ---- streaming interval merger (labels) ---------------------------------------------------- */
+
+/* Runs of flagged samples closer than GAP_MERGE are one interval; fed sample by sample. */
+typedef struct merger {
+    int kind, open;
+    int64_t s, e; /* current interval [s, e) */
+    int64_t gap;
+} merger;
+
+static int label_add(sim_post *p, int kind, int64_t s, int64_t e);
+
+static int merge_flag(sim_post *p, merger *g, int64_t k)
 {
+    if (g->open && k - g->e < g->gap) {
+        g->e = k + 1;
+        return 0;
+    }
+    int rc = g->open ? label_add(p, g->kind, g->s, g->e) : 0;
+    g->open = 1;
+    g->s = k;
+    g->e = k + 1;
+    return rc;
+}
+
+static int merge_end(sim_post *p, merger *g)
+{
+    int rc = g->open ? label_add(p, g->kind, g->s, g->e) : 0;
+    g->open = 0;
+    return rc;
+}
+
+/* ---- the post-processing state -------------------------------------------------------------- */
+
+#define RES_CAP ((size_t)1 << 17) /* (envelope, frequency) pairs kept for the mode frequency */
+
+struct sim_post {
+    const sim_model *m;
+    torsio_sim_result *r;
+    sim_sink_fn sink;
+    void *sink_ud;
+    const double *detect_first; /* the integration's first protection detection [s] (NaN) */
+    int64_t n, B, P, N;         /* frames, block, look-ahead (either side), FFT size */
+    double fs;
+    /* blocks: cur is filled by the integration, pend waits for its look-ahead */
+    float *blk[2][TORSIO_CH_COUNT];
+    int cur;
+    int64_t cur_k0, cur_n, pend_k0, pend_n;
+    int have_pend;
+    /* causal sensor state */
+    int started;
+    double g, ph; /* stator phase, rotor angle [rad] */
+    float f1_prev, wR_prev;
+    sim_rng rn, rl, re;
+    double complex rq[TORSIO_SIM_MAX_LINES], rd[TORSIO_SIM_MAX_LINES];
+    double st_q[TORSIO_SIM_MAX_STAT], st_d[TORSIO_SIM_MAX_STAT];
+    int sens_err;
+    int64_t W;
+    double cpr, phi0, phi_w, held, filt, a_enc;
+    double sum_i1;
+    /* slip labels */
+    double peak_w, cL[2], cv[2], cs[2];
+    merger slip, tors;
+    int lab_cap;
+    /* drop transient */
+    float level0[2];
+    double td; /* first Level change [s] (NaN until seen) */
+    /* history of the noise-free axle torque, i1q, i1d for the band-pass: samples
+     * [h_k0, h_k0 + h_n); before the record the first value, after it the last, is held */
+    double *hist[3];
+    int64_t h_k0, h_n, h_cap;
+    double *seg;
+    fftw_complex *X, *Z;
+    double *gain; /* 2 G(f) / N per bin k of the torsion band, [kl, kh] */
+    long kl, kh;
+    double f0;
+    /* torsion summaries */
+    double peak;
+    int64_t kp;
+    double sm, sq, sd; /* sums of the M_S, i1q, i1d band envelopes where the label is on */
+    double *res_env, *res_frq;
+    int64_t *res_k;
+    size_t res_n;
+    int64_t res_stride;
+    double mn_ref; /* lowest M_ref after the first detection */
+};
+
+static int label_add(sim_post *p, int kind, int64_t s, int64_t e)
+{
+    torsio_sim_result *r = p->r;
+    if (r->n_labels == p->lab_cap) {
+        int nc = p->lab_cap ? 2 * p->lab_cap : 16;
+        torsio_sim_label *nl = realloc(r->labels, (size_t)nc * sizeof *nl);
+        if (!nl)
+            return -1;
+        r->labels = nl;
+        p->lab_cap = nc;
+    }
+    torsio_sim_label *l = &r->labels[r->n_labels++];
+    l->kind = kind;
+    l->start_sample = s;
+    l->end_sample = e;
+    l->start = (double)s / r->fs;
+    l->end = (double)e / r->fs;
+    return 0;
+}
+
+int64_t sim_post_block_frames(const sim_post *p) { return p->B; }
+
+float *const *sim_post_cur(sim_post *p) { return p->blk[p->cur]; }
+
+void sim_post_free(sim_post *p)
+{
+    if (!p)
+        return;
+    for (int b = 0; b < 2; b++)
+        for (int c = 0; c < TORSIO_CH_COUNT; c++)
+            free(p->blk[b][c]);
+    for (int c = 0; c < 3; c++)
+        free(p->hist[c]);
+    fftw_free(p->seg);
+    fftw_free(p->X);
+    fftw_free(p->Z);
+    free(p->gain);
+    free(p->res_env);
+    free(p->res_frq);
+    free(p->res_k);
+    free(p);
+}
+
+sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *detect_first,
+                       sim_sink_fn sink, void *ud, char *msg, size_t len)
+{
+    sim_post *p = calloc(1, sizeof *p);
+    if (!p) {
+        sim_msg(msg, len, "out of memory");
+        return NULL;
+    }
+    const torsio_scenario *sc = &m->sc;
+    p->m = m;
+    p->r = r;
+    p->sink = sink;
+    p->sink_ud = ud;
+    p->detect_first = detect_first;
+    p->n = r->frames;
+    p->fs = r->fs;
+    /* Band-pass look-ahead 0.5 s either side (the torsion band's impulse response, with 5 Hz
+     * raised-cosine edges, has decayed far below the float resolution of the envelope by then),
+     * FFT of N = 2^k >= 8 P samples, blocks of B = N - 2 P samples. */
+    p->P = (int64_t)ceil(0.5 * p->fs);
+    p->N = 1;
+    while (p->N < 8 * p->P)
+        p->N *= 2;
+    p->B = p->N - 2 * p->P;
+    double f0, iq_pred;
+    char mm[200];
+    if (predicted_mode(&m->d, &f0, &iq_pred, mm, sizeof mm) != 0) {
+        sim_msg(msg, len, "no wheelset mode for this drive: %s", mm);
+        free(p);
+        return NULL;
+    }
+    p->f0 = f0;
+    r->truth.mode_freq_pred = f0;
+    r->truth.iq_per_axle_pred = iq_pred;
+    int ok = 1;
+    for (int b = 0; b < 2; b++)
+        for (int c = 0; c < TORSIO_CH_COUNT; c++)
+            ok &= (p->blk[b][c] = malloc((size_t)p->B * sizeof(float))) != NULL;
+    p->h_cap = 2 * p->B + 3 * p->P;
+    for (int c = 0; c < 3; c++)
+        ok &= (p->hist[c] = malloc((size_t)p->h_cap * sizeof(double))) != NULL;
+    p->seg = fftw_malloc((size_t)p->N * sizeof(double));
+    p->X = fftw_malloc((size_t)(p->N / 2 + 1) * sizeof(fftw_complex));
+    p->Z = fftw_malloc((size_t)p->N * sizeof(fftw_complex));
+    double W = sc->torsion_band + 5.0;
+    p->kl = (long)ceil((f0 - W) * (double)p->N / p->fs);
+    p->kh = (long)floor((f0 + W) * (double)p->N / p->fs);
+    if (p->kl < 1)
+        p->kl = 1;
+    if (p->kh > (long)(p->N / 2) - 1)
+        p->kh = (long)(p->N / 2) - 1;
+    p->gain = malloc((size_t)(p->kh >= p->kl ? p->kh - p->kl + 1 : 1) * sizeof(double));
+    ok &= p->seg && p->X && p->Z && p->gain;
+    if (!ok) {
+        sim_msg(msg, len, "out of memory for the post-processing blocks");
+        sim_post_free(p);
+        return NULL;
+    }
+    for (long k = p->kl; k <= p->kh; k++)
+        p->gain[k - p->kl] = 2.0 *
+                             bandgain((double)k * p->fs / (double)p->N, f0, sc->torsion_band, 5.0) /
+                             (double)p->N;
+    /* sensors */
+    sim_rng_seed(&p->rn, sc->seed, 2);
+    sim_rng_seed(&p->rl, sc->seed, 3);
+    sim_rng_seed(&p->re, sc->seed, 4);
+    double ph_q[TORSIO_SIM_MAX_LINES], ph_d[TORSIO_SIM_MAX_LINES];
+    for (int j = 0; j < TORSIO_SIM_MAX_LINES; j++) {
+        ph_q[j] = 2.0 * M_PI * sim_rng_uniform(&p->rl);
+        ph_d[j] = 2.0 * M_PI * sim_rng_uniform(&p->rl);
+    }
+    for (int j = 0; j < TORSIO_SIM_MAX_LINES; j++) {
+        p->rq[j] = cexp(I * ph_q[j]);
+        p->rd[j] = cexp(I * ph_d[j]);
+    }
+    /* Stationary lines: fixed frequency in i1q and i1d, phases from their own stream (so adding
+     * one changes nothing else of the run). */
+    sim_rng rs;
+    sim_rng_seed(&rs, sc->seed, 5);
+    for (int j = 0; j < sc->n_stat; j++) {
+        p->st_q[j] = sim_rng_uniform(&rs);
+        p->st_d[j] = sim_rng_uniform(&rs);
+    }
+    const double *og = sc->offset_A, *gg = sc->gain_err;
+    p->sens_err = og[0] != 0.0 || og[1] != 0.0 || og[2] != 0.0 || gg[0] != 0.0 || gg[1] != 0.0 ||
+                  gg[2] != 0.0;
+    p->cpr = 4.0 * sc->enc_ppr;
+    p->phi0 = 2.0 * M_PI * sim_rng_uniform(&p->re);
+    p->W = (int64_t)llround(sc->enc_window * p->fs);
+    if (p->W < 1)
+        p->W = 1;
+    p->a_enc = m->tau > 0.0 ? exp(-1.0 / (p->fs * m->tau)) : 0.0;
+    p->peak_w = -HUGE_VAL;
+    p->cL[0] = p->cL[1] = p->cv[0] = p->cv[1] = NAN;
+    int64_t gap = (int64_t)(GAP_MERGE * p->fs);
+    p->slip = (merger){TORSIO_LABEL_SLIP, 0, 0, 0, gap};
+    p->tors = (merger){TORSIO_LABEL_TORSION, 0, 0, 0, gap};
+    p->td = NAN;
+    p->res_stride = 1;
+    p->mn_ref = HUGE_VAL;
+    p->cur = 0;
+    r->truth.diq_drop = r->truth.did_drop = NAN;
+    r->truth.t_diq_drop = r->truth.t_did_drop = NAN;
+    return p;
+}
+
+/* The causal part of a block as soon as it is complete: the sensors (§5: noise, ADC,
+ * interference lines with the stator phase integrated from the frame frequency, phase sensor
+ * errors, the pulse-counting encoder), the slip flags and labels, the first Level change. The
+ * noise-free controller-frame currents and the axle torque go to the band-pass history. */
+static int causal(sim_post *p, float *const *D, int64_t k0, int64_t nb)
+{
+    const sim_model *m = p->m;
+    const torsio_scenario *sc = &m->sc;
+    const double fs = p->fs, dt = 1.0 / fs;
+    const double h3 = 0.5 * sqrt(3.0);
+    const double *og = sc->offset_A, *gg = sc->gain_err;
+    if (!p->started) {
+        p->started = 1;
+        p->f1_prev = D[TORSIO_CH_F1][0];
+        p->wR_prev = D[TORSIO_CH_OMEGA_R][0];
+        p->held = p->filt = D[TORSIO_CH_OMEGA_R][0];
+        p->level0[0] = D[TORSIO_CH_LEVEL_L][0];
+        p->level0[1] = D[TORSIO_CH_LEVEL_R][0];
+        /* the band-pass sees the first value held before the record */
+        p->h_k0 = -p->P;
+        p->h_n = p->P;
+        for (int c = 0; c < 3; c++) {
+            double x0 = c == 0   ? D[TORSIO_CH_M_S][0]
+                        : c == 1 ? D[TORSIO_CH_I1Q][0]
+                                 : D[TORSIO_CH_I1D][0];
+            for (int64_t j = 0; j < p->P; j++)
+                p->hist[c][j] = x0;
+        }
+    }
+    double *hM = p->hist[0] + p->h_n, *hq = p->hist[1] + p->h_n, *hd = p->hist[2] + p->h_n;
+    for (int64_t j = 0; j < nb; j++) {
+        int64_t k = k0 + j;
+        float f1 = D[TORSIO_CH_F1][j], wR = D[TORSIO_CH_OMEGA_R][j];
+        if (k > 0) {
+            p->g += M_PI * dt * ((double)f1 + (double)p->f1_prev);
+            p->ph += 0.5 * dt * ((double)wR + (double)p->wR_prev);
+        }
+        p->f1_prev = f1;
+        p->wR_prev = wR;
+        double iq = D[TORSIO_CH_I1Q][j], id = D[TORSIO_CH_I1D][j];
+        hM[j] = D[TORSIO_CH_M_S][j];
+        hq[j] = iq;
+        hd[j] = id;
+        p->sum_i1 += hypot(id, iq);
+        double complex e1 = cexp(I * p->g);
+        if (p->sens_err) {
+            double complex ab = (id + I * iq) * e1;
+            double ia = creal(ab), ib = -0.5 * creal(ab) + h3 * cimag(ab);
+            double ic = -0.5 * creal(ab) - h3 * cimag(ab);
+            ia = (1.0 + gg[0]) * ia + og[0];
+            ib = (1.0 + gg[1]) * ib + og[1];
+            ic = (1.0 + gg[2]) * ic + og[2];
+            double complex m2 =
+                ((2.0 / 3.0) * (ia - 0.5 * (ib + ic)) + I * (ib - ic) / sqrt(3.0)) * conj(e1);
+            id = creal(m2);
+            iq = cimag(m2);
+        }
+        iq += sc->noise_A * sim_rng_gauss(&p->rn);
+        id += sc->noise_A * sim_rng_gauss(&p->rn);
+        /* line j at (j + 1) 6 f1: powers of e^{j 6 gamma} */
+        double complex ez2 = e1 * e1, z1 = ez2 * ez2 * ez2, z = z1;
+        for (int q = 0; q < sc->n_lines; q++, z *= z1) {
+            iq += sc->line_A[q] * cimag(z * p->rq[q]);
+            id += sc->line_A[q] * cimag(z * p->rd[q]);
+        }
+        for (int q = 0; q < sc->n_stat; q++) {
+            /* phase in cycles, reduced before scaling: exact over any run length */
+            double cyc = fmod(sc->stat_hz[q] * ((double)k / fs), 1.0);
+            iq += sc->stat_A[q] * sin(2.0 * M_PI * (cyc + p->st_q[q]));
+            id += sc->stat_A[q] * sin(2.0 * M_PI * (cyc + p->st_d[q]));
+        }
+        D[TORSIO_CH_I1Q][j] = (float)quantise(iq, sc->adc_bits, sc->adc_range);
+        D[TORSIO_CH_I1D][j] = (float)quantise(id, sc->adc_bits, sc->adc_range);
+        /* Encoder: quadrature counts of the rotor angle over a counting window, held, then the
+         * controller's first-order speed filter; the count quantisation is what the recording
+         * adds to the lagging speed the controller uses. */
+        if (k % p->W == 0) {
+            if (k >= p->W) {
+                double c1 = floor((p->ph + p->phi0) * p->cpr / (2.0 * M_PI));
+                double c0 = floor((p->phi_w + p->phi0) * p->cpr / (2.0 * M_PI));
+                p->held = (c1 - c0) * 2.0 * M_PI / p->cpr * fs / (double)p->W;
+            }
+            p->phi_w = p->ph;
+        }
+        p->filt = p->a_enc * p->filt + (1.0 - p->a_enc) * p->held;
+        D[TORSIO_CH_OMEGA_R_MEAS][j] = (float)(p->filt + sc->enc_noise * sim_rng_gauss(&p->re));
+        /* §7 slip: some wheel's creep past the peak of its current mu(s, L). */
+        int flag = 0;
+        double v = D[TORSIO_CH_V][j];
+        for (int w = 0; w < 2; w++) {
+            double wv = D[TORSIO_CH_W_L + w][j];
+            if (wv > p->peak_w)
+                p->peak_w = wv;
+            if (m->adhesion == TORSIO_SIM_ADH_NONE)
+                continue;
+            double L = D[TORSIO_CH_LEVEL_L + w][j];
+            /* The peak depends on the Level and (Polach) on speed: cache it. */
+            if (L != p->cL[w] ||
+                (m->d.law == TORSIO_ADHESION_POLACH && fabs(v - p->cv[w]) > 0.05)) {
+                torsio_adhesion_peak(&m->d, L, v, &p->cs[w], NULL);
+                p->cL[w] = L;
+                p->cv[w] = v;
+            }
+            if (fabs(D[TORSIO_CH_S_L + w][j]) > p->cs[w])
+                flag = 1;
+        }
+        if (flag && merge_flag(p, &p->slip, k) != 0)
+            return -1;
+        if (isnan(p->td) && k > 0 &&
+            (D[TORSIO_CH_LEVEL_L][j] != p->level0[0] || D[TORSIO_CH_LEVEL_R][j] != p->level0[1]))
+            p->td = (double)(k - 1) / fs;
+    }
+    p->h_n += nb;
+    return 0;
+}
+
+/* Band envelope (and frequency, if freq) of history channel c for the block [k0, k0 + nb): the
+ * segment [k0 - P, k0 - P + N) detrended (the line through the means of its first and last
+ * 10 ms), transformed, the analytic signal of the band taken back at full rate; the block is its
+ * middle, P samples from either end, where the circular wrap has decayed. */
+static int band_block(sim_post *p, int c, int64_t k0, int64_t nb, double *env, double *freq)
+{
+    const int64_t N = p->N, P = p->P;
+    const double *x = p->hist[c] + (k0 - P - p->h_k0);
+    int64_t mm = (int64_t)(0.01 * p->fs);
+    if (mm < 1)
+        mm = 1;
+    double a = 0.0, b = 0.0;
+    for (int64_t k = 0; k < mm; k++) {
+        a += x[k];
+        b += x[N - 1 - k];
+    }
+    a /= (double)mm;
+    b /= (double)mm;
+    /* the line through (mm/2, a) and (N - mm/2, b), near enough: through (0, a), (N - 1, b) */
+    for (int64_t k = 0; k < N; k++)
+        p->seg[k] = x[k] - (a + (b - a) * (double)k / (double)(N - 1));
+    fftw_plan fw = sim_cached_plan(SIM_PLAN_R2C, (size_t)N, p->seg, p->X);
+    fftw_plan bw = sim_cached_plan(SIM_PLAN_C2C_BACKWARD, (size_t)N, p->Z, p->Z);
+    if (!fw || !bw)
+        return -1;
+    fftw_execute_dft_r2c(fw, p->seg, p->X);
+    memset(p->Z, 0, (size_t)N * sizeof *p->Z);
+    for (long k = p->kl; k <= p->kh; k++)
+        p->Z[k] = p->gain[k - p->kl] * p->X[k];
+    fftw_execute_dft(bw, p->Z, p->Z);
+    const fftw_complex *z = p->Z + P;
+    for (int64_t k = 0; k < nb; k++) {
+        env[k] = cabs(z[k]);
+        if (freq) /* central difference of the phase */
+            freq[k] = carg(z[k + 1] * conj(z[k - 1])) * p->fs / (4.0 * M_PI);
+    }
+    return 0;
+}
+
+/* Extreme deviation of a 10 ms trailing mean within [t0, t0 + 0.15 s] from the mean over the
+ * 50 ms before t0, from the history (which holds the 0.5 s around the block of t0). */
+static void drop_transient(const sim_post *p, int c, double t0, double *dev, double *tdev)
+{
+    const double fs = p->fs;
     *dev = NAN;
     *tdev = NAN;
     int64_t k0 = (int64_t)llround(t0 * fs), nb = (int64_t)(0.05 * fs), na = (int64_t)(0.15 * fs);
     int64_t w = (int64_t)(0.01 * fs);
     if (w < 1)
         w = 1;
-    if (k0 - nb < 0 || k0 + na >= n)
+    if (k0 - nb < 0 || k0 + na >= p->n)
         return;
+    const double *x = p->hist[c] - p->h_k0; /* x[k]: sample k */
     double base = 0.0;
     for (int64_t k = k0 - nb; k < k0; k++)
         base += x[k];
@@ -326,309 +539,237 @@ static void drop_transient(const double *x, int64_t n, double fs, double t0, dou
     *tdev = (double)kb / fs;
 }
 
-int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char *msg,
-                    size_t msg_len)
+/* Keep (env, freq) at sample k for the mode frequency, if within 3 dB of the peak so far. The
+ * peak only grows, so pairs below it are dropped when the store is full; if it is still more
+ * than half full, every other stored sample is dropped and only every 2nd (4th, ...) sample is
+ * kept from then on: the median stays that of a uniform subsample. */
+static int reservoir(sim_post *p, int64_t k, double env, double freq)
 {
-    const torsio_scenario *sc = &m->sc;
-    const int64_t n = r->frames;
-    const size_t nz = (size_t)n;
-    const double fs = r->fs;
-    float **D = r->data;
+    if (env < p->peak / sqrt(2.0) || k % p->res_stride != 0)
+        return 0;
+    if (!p->res_env) {
+        p->res_env = malloc(RES_CAP * sizeof(double));
+        p->res_frq = malloc(RES_CAP * sizeof(double));
+        p->res_k = malloc(RES_CAP * sizeof(int64_t));
+        if (!p->res_env || !p->res_frq || !p->res_k)
+            return -1;
+    }
+    if (p->res_n == RES_CAP) {
+        size_t q = 0;
+        for (size_t j = 0; j < p->res_n; j++)
+            if (p->res_env[j] >= p->peak / sqrt(2.0)) {
+                p->res_env[q] = p->res_env[j];
+                p->res_frq[q] = p->res_frq[j];
+                p->res_k[q++] = p->res_k[j];
+            }
+        p->res_n = q;
+        while (p->res_n > RES_CAP / 2) {
+            p->res_stride *= 2;
+            q = 0;
+            for (size_t j = 0; j < p->res_n; j++)
+                if (p->res_k[j] % p->res_stride == 0) {
+                    p->res_env[q] = p->res_env[j];
+                    p->res_frq[q] = p->res_frq[j];
+                    p->res_k[q++] = p->res_k[j];
+                }
+            p->res_n = q;
+        }
+        if (k % p->res_stride != 0)
+            return 0;
+    }
+    p->res_env[p->res_n] = env;
+    p->res_frq[p->res_n] = freq;
+    p->res_k[p->res_n++] = k;
+    return 0;
+}
+
+/* Time of the first Level change: the sample before it changes in the data (seen so far), or on
+ * a time basis the schedule's first change if earlier (its exact time). */
+static double first_change(const sim_post *p)
+{
+    const torsio_scenario *sc = &p->m->sc;
+    double td = p->td;
+    if (sc->level_basis == TORSIO_BASIS_TIME)
+        for (int w = 0; w < 2; w++)
+            for (int k = 1; k < sc->n_points[w]; k++)
+                if (sc->points[w][k].level != sc->points[w][k - 1].level &&
+                    (isnan(td) || sc->points[w][k].at < td)) {
+                    td = sc->points[w][k].at;
+                    break;
+                }
+    return td;
+}
+
+/* The delayed part of the pending block (its look-ahead is in the history): the torsion
+ * envelope and frequency, the i1q envelope at the mode, torsion labels and summaries, the drop
+ * transient, the lowest command after the detection; then the block goes to the sink. */
+static int delayed(sim_post *p, char *msg, size_t len)
+{
+    const torsio_scenario *sc = &p->m->sc;
+    float *const *D = p->blk[p->cur ^ 1];
+    const int64_t k0 = p->pend_k0, nb = p->pend_n;
+    double *e = malloc((size_t)nb * 4 * sizeof(double));
+    if (!e) {
+        sim_msg(msg, len, "out of memory in post-processing");
+        return TORSIO_SIM_ERR_NOMEM;
+    }
+    double *eM = e, *fM = e + nb, *eq = e + 2 * nb, *ed = e + 3 * nb;
+    if (band_block(p, 0, k0, nb, eM, fM) != 0 || band_block(p, 1, k0, nb, eq, NULL) != 0 ||
+        band_block(p, 2, k0, nb, ed, NULL) != 0) {
+        free(e);
+        sim_msg(msg, len, "out of memory in the band-pass");
+        return TORSIO_SIM_ERR_NOMEM;
+    }
     int rc = 0;
-    double *env = raw->scratch[0], *frq = raw->scratch[1];
-    double *e2 = raw->scratch[2], *e3 = raw->scratch[3];
-    unsigned char *flag = raw->flag;
-    const sim_fft_ws *ws = &raw->fft;
-    int cap = 0;
-    if (!env || !frq || !e2 || !e3 || !flag) {
-        rc = TORSIO_SIM_ERR_NOMEM;
-        sim_msg(msg, msg_len, "out of memory in post-processing");
-        goto done;
+    for (int64_t j = 0; j < nb && !rc; j++) {
+        int64_t k = k0 + j;
+        D[TORSIO_CH_TORSION_ENV][j] = (float)eM[j];
+        D[TORSIO_CH_TORSION_FREQ][j] = (float)fM[j];
+        D[TORSIO_CH_I1Q_MODE_ENV][j] = (float)eq[j];
+        if (eM[j] > p->peak) {
+            p->peak = eM[j];
+            p->kp = k;
+        }
+        if (eM[j] > sc->torsion_threshold) {
+            p->sm += eM[j];
+            p->sq += eq[j];
+            p->sd += ed[j];
+            if (merge_flag(p, &p->tors, k) != 0)
+                rc = -1;
+        }
+        if (eM[j] > sc->torsion_threshold / sqrt(2.0) && reservoir(p, k, eM[j], fM[j]) != 0)
+            rc = -1;
     }
-
-    /* The integration left the controller-frame currents in the i1q / i1d channels; take them
-     * (and the axle torque) in double precision, and integrate the stator phase and the rotor
-     * angle (trapezoidal, at the output rate) for the interference lines and the encoder. */
-    {
-        const float *iq = D[TORSIO_CH_I1Q], *id = D[TORSIO_CH_I1D], *ms = D[TORSIO_CH_M_S];
-        const float *f1 = D[TORSIO_CH_F1], *wR = D[TORSIO_CH_OMEGA_R];
-        double g = 0.0, ph = 0.0, dt = 1.0 / fs;
-        for (int64_t k = 0; k < n; k++) {
-            raw->i1q[k] = iq[k];
-            raw->i1d[k] = id[k];
-            raw->M_S[k] = ms[k];
-            if (k > 0) {
-                g += M_PI * dt * ((double)f1[k] + (double)f1[k - 1]);
-                ph += 0.5 * dt * ((double)wR[k] + (double)wR[k - 1]);
-            }
-            raw->gamma[k] = g;
-            raw->phi_R[k] = ph;
-        }
+    free(e);
+    if (rc) {
+        sim_msg(msg, len, "out of memory for the labels");
+        return TORSIO_SIM_ERR_NOMEM;
     }
-
-    /* §5 currents as the controller's ADC records them. */
-    {
-        sim_rng rn, rl, re;
-        sim_rng_seed(&rn, sc->seed, 2);
-        sim_rng_seed(&rl, sc->seed, 3);
-        sim_rng_seed(&re, sc->seed, 4);
-        double ph_q[TORSIO_SIM_MAX_LINES], ph_d[TORSIO_SIM_MAX_LINES];
-        for (int j = 0; j < TORSIO_SIM_MAX_LINES; j++) {
-            ph_q[j] = 2.0 * M_PI * sim_rng_uniform(&rl);
-            ph_d[j] = 2.0 * M_PI * sim_rng_uniform(&rl);
-        }
-        double complex rq[TORSIO_SIM_MAX_LINES], rd[TORSIO_SIM_MAX_LINES];
-        for (int j = 0; j < TORSIO_SIM_MAX_LINES; j++) {
-            rq[j] = cexp(I * ph_q[j]);
-            rd[j] = cexp(I * ph_d[j]);
-        }
-        /* Phase sensor errors: rebuild the phase currents from the controller-frame currents and
-         * the frame angle, measure each as (1 + g) i + o, transform back (amplitude-invariant
-         * Clarke, then Park). Offsets give a stator-frame constant (an f1 line), unequal gains a
-         * negative sequence (a 2 f1 line). */
-        const double *og = sc->offset_A, *gg = sc->gain_err;
-        int sens_err = og[0] != 0.0 || og[1] != 0.0 || og[2] != 0.0 || gg[0] != 0.0 ||
-                       gg[1] != 0.0 || gg[2] != 0.0;
-        const double h3 = 0.5 * sqrt(3.0);
-        /* Stationary lines: fixed frequency in i1q and i1d, phases from their own stream (so
-         * adding one changes nothing else of the run). */
-        double st_q[TORSIO_SIM_MAX_STAT], st_d[TORSIO_SIM_MAX_STAT];
-        {
-            sim_rng rs;
-            sim_rng_seed(&rs, sc->seed, 5);
-            for (int j = 0; j < sc->n_stat; j++) {
-                st_q[j] = sim_rng_uniform(&rs);
-                st_d[j] = sim_rng_uniform(&rs);
-            }
-        }
-        for (int64_t k = 0; k < n; k++) {
-            double iq = raw->i1q[k], id = raw->i1d[k];
-            double complex e1 = cexp(I * raw->gamma[k]);
-            if (sens_err) {
-                double complex ab = (id + I * iq) * e1;
-                double ia = creal(ab), ib = -0.5 * creal(ab) + h3 * cimag(ab);
-                double ic = -0.5 * creal(ab) - h3 * cimag(ab);
-                ia = (1.0 + gg[0]) * ia + og[0];
-                ib = (1.0 + gg[1]) * ib + og[1];
-                ic = (1.0 + gg[2]) * ic + og[2];
-                double complex m2 =
-                    ((2.0 / 3.0) * (ia - 0.5 * (ib + ic)) + I * (ib - ic) / sqrt(3.0)) * conj(e1);
-                id = creal(m2);
-                iq = cimag(m2);
-            }
-            iq += sc->noise_A * sim_rng_gauss(&rn);
-            id += sc->noise_A * sim_rng_gauss(&rn);
-            /* line j at (j + 1) 6 f1: powers of e^{j 6 gamma} */
-            double complex ez2 = e1 * e1, z1 = ez2 * ez2 * ez2, z = z1;
-            for (int j = 0; j < sc->n_lines; j++, z *= z1) {
-                iq += sc->line_A[j] * cimag(z * rq[j]);
-                id += sc->line_A[j] * cimag(z * rd[j]);
-            }
-            for (int j = 0; j < sc->n_stat; j++) {
-                /* phase in cycles, reduced before scaling: exact over any run length */
-                double cyc = fmod(sc->stat_hz[j] * ((double)k / fs), 1.0);
-                iq += sc->stat_A[j] * sin(2.0 * M_PI * (cyc + st_q[j]));
-                id += sc->stat_A[j] * sin(2.0 * M_PI * (cyc + st_d[j]));
-            }
-            D[TORSIO_CH_I1Q][k] = (float)quantise(iq, sc->adc_bits, sc->adc_range);
-            D[TORSIO_CH_I1D][k] = (float)quantise(id, sc->adc_bits, sc->adc_range);
-        }
-        /* Encoder: quadrature counts of the rotor angle over a counting window, held, then the
-         * controller's first-order speed filter; the count quantisation is what the recording
-         * adds to the lagging speed the controller uses. */
-        double cpr = 4.0 * sc->enc_ppr; /* counts per revolution */
-        double phi0 = 2.0 * M_PI * sim_rng_uniform(&re);
-        int64_t W = (int64_t)llround(sc->enc_window * fs);
-        if (W < 1)
-            W = 1;
-        double held = D[TORSIO_CH_OMEGA_R][0];
-        double filt = held;
-        double a = m->tau > 0.0 ? exp(-1.0 / (fs * m->tau)) : 0.0;
-        for (int64_t k = 0; k < n; k++) {
-            if (k >= W && k % W == 0) {
-                double c1 = floor((raw->phi_R[k] + phi0) * cpr / (2.0 * M_PI));
-                double c0 = floor((raw->phi_R[k - W] + phi0) * cpr / (2.0 * M_PI));
-                held = (c1 - c0) * 2.0 * M_PI / cpr * fs / (double)W;
-            }
-            filt = a * filt + (1.0 - a) * held;
-            D[TORSIO_CH_OMEGA_R_MEAS][k] = (float)(filt + sc->enc_noise * sim_rng_gauss(&re));
+    /* drop transient, once the first Level change is known and inside this block */
+    double td = first_change(p);
+    if (isfinite(td)) {
+        int64_t kd = (int64_t)llround(td * p->fs);
+        if (kd >= k0 && kd < k0 + nb) {
+            drop_transient(p, 1, td, &p->r->truth.diq_drop, &p->r->truth.t_diq_drop);
+            drop_transient(p, 2, td, &p->r->truth.did_drop, &p->r->truth.t_did_drop);
         }
     }
+    /* lowest command after the first detection (known: the integration is a block ahead) */
+    if (isfinite(*p->detect_first)) {
+        int64_t kd = (int64_t)(*p->detect_first * p->fs);
+        for (int64_t j = kd > k0 ? kd - k0 : 0; j < nb; j++)
+            if (D[TORSIO_CH_M_REF][j] < p->mn_ref)
+                p->mn_ref = D[TORSIO_CH_M_REF][j];
+    }
+    if (p->sink && (rc = p->sink(p->sink_ud, k0, nb, D, msg, len)) != 0)
+        return rc;
+    /* the history from P before the next block on */
+    int64_t keep0 = k0 + nb - p->P;
+    int64_t drop = keep0 - p->h_k0;
+    if (drop > 0) {
+        for (int c = 0; c < 3; c++)
+            memmove(p->hist[c], p->hist[c] + drop, (size_t)(p->h_n - drop) * sizeof(double));
+        p->h_k0 += drop;
+        p->h_n -= drop;
+    }
+    p->have_pend = 0;
+    return 0;
+}
 
+/* Hold the last value until the history reaches sample `upto` (the end of the record). */
+static void hold_to(sim_post *p, int64_t upto)
+{
+    while (p->h_k0 + p->h_n < upto) {
+        for (int c = 0; c < 3; c++)
+            p->hist[c][p->h_n] = p->hist[c][p->h_n - 1];
+        p->h_n++;
+    }
+}
+
+int sim_post_push(sim_post *p, int64_t nb, char *msg, size_t len)
+{
+    if (nb <= 0)
+        return 0;
+    if (causal(p, p->blk[p->cur], p->cur_k0, nb) != 0) {
+        sim_msg(msg, len, "out of memory for the labels");
+        return TORSIO_SIM_ERR_NOMEM;
+    }
+    int64_t k0 = p->cur_k0;
+    if (p->have_pend) { /* its look-ahead has arrived with this block (B >= P) */
+        int rc;
+        hold_to(p, p->pend_k0 + p->B + p->P); /* only at the end: a short last block */
+        if ((rc = delayed(p, msg, len)) != 0)
+            return rc;
+    }
+    p->cur ^= 1;
+    p->have_pend = 1;
+    p->pend_k0 = k0;
+    p->pend_n = nb;
+    p->cur_k0 = k0 + nb;
+    return 0;
+}
+
+int sim_post_finish(sim_post *p, char *msg, size_t len)
+{
+    torsio_sim_result *r = p->r;
+    int rc;
+    if (p->have_pend) {
+        hold_to(p, p->pend_k0 + p->B + p->P);
+        if ((rc = delayed(p, msg, len)) != 0)
+            return rc;
+    }
+    if (merge_end(p, &p->slip) != 0 || merge_end(p, &p->tors) != 0) {
+        sim_msg(msg, len, "out of memory for the labels");
+        return TORSIO_SIM_ERR_NOMEM;
+    }
+    const torsio_scenario *sc = &p->m->sc;
+    r->truth.peak_slip_velocity = p->peak_w;
+    r->truth.peak_axle_amp = p->peak;
+    r->truth.peak_axle_amp_t = (double)p->kp / p->fs;
+    r->truth.mode_freq = NAN;
+    r->truth.iq_per_axle = r->truth.id_per_axle = NAN;
+    if (p->peak > sc->torsion_threshold) {
+        /* median instantaneous frequency where the envelope is within 3 dB of its peak */
+        size_t cnt = 0;
+        for (size_t j = 0; j < p->res_n; j++)
+            if (p->res_env[j] >= p->peak / sqrt(2.0))
+                p->res_frq[cnt++] = p->res_frq[j];
+        qsort(p->res_frq, cnt, sizeof *p->res_frq, cmp_double);
+        r->truth.mode_freq = cnt ? p->res_frq[cnt / 2] : p->f0;
+        /* transfer axle torque -> currents at the mode: ratio of the band envelopes summed
+         * where the torsion label is on */
+        if (p->sm > 0.0) {
+            r->truth.iq_per_axle = p->sq / p->sm;
+            r->truth.id_per_axle = p->sd / p->sm;
+        }
+    }
+    double td = first_change(p);
+    r->truth.t_drop = td;
     /* What the sensors added, for oracles and benchmarks. */
-    {
-        torsio_sim_sensors *ss = &r->sensors;
-        memset(ss, 0, sizeof *ss);
-        ss->noise_rms = sc->noise_A;
-        ss->noise_asd = sc->noise_A * sqrt(2.0 / fs);
-        ss->quant_rms =
-            sc->adc_bits > 0 ? 2.0 * sc->adc_range / ldexp(1.0, sc->adc_bits) / sqrt(12.0) : 0.0;
-        for (int j = 0; j < sc->n_lines; j++)
-            ss->line[ss->n_lines++] =
-                (torsio_sim_ifline){TORSIO_IFLINE_INVERTER, 6 * (j + 1), sc->line_A[j], 0.0, 0.0};
-        const double complex a = cexp(2.0 * M_PI * I / 3.0);
-        const double *o = sc->offset_A, *g = sc->gain_err;
-        double oa = cabs((2.0 / 3.0) * (o[0] + o[1] * a + o[2] * conj(a)));
-        double gn = cabs((g[0] + g[1] * conj(a) + g[2] * a) / 3.0);
-        if (oa > 0.0)
-            ss->line[ss->n_lines++] = (torsio_sim_ifline){TORSIO_IFLINE_OFFSET, 1, oa, 0.0, 0.0};
-        if (gn > 0.0) {
-            /* at the run's mean |i1| (a sort for the median cost 2.5 % of a run) */
-            double si = 0.0;
-            for (int64_t k = 0; k < n; k++)
-                si += hypot(raw->i1d[k], raw->i1q[k]);
-            ss->line[ss->n_lines++] =
-                (torsio_sim_ifline){TORSIO_IFLINE_GAIN, 2, gn * si / (double)n, gn, 0.0};
-        }
-        for (int j = 0; j < sc->n_stat; j++)
-            ss->line[ss->n_lines++] = (torsio_sim_ifline){TORSIO_IFLINE_STATIONARY, 0,
-                                                          sc->stat_A[j], 0.0, sc->stat_hz[j]};
-    }
-
-    /* §7 torsion: band-pass of M_S around the predicted wheelset mode. */
-    {
-        double f0, iq_pred;
-        char mm[200];
-        if (predicted_mode(&m->d, &f0, &iq_pred, mm, sizeof mm) != 0) {
-            rc = TORSIO_SIM_ERR_DRIVE;
-            sim_msg(msg, msg_len, "no wheelset mode for this drive: %s", mm);
-            goto done;
-        }
-        r->truth.mode_freq_pred = f0;
-        r->truth.iq_per_axle_pred = iq_pred;
-        if (sim_bandpass_envelope(ws, raw->M_S, nz, fs, f0, sc->torsion_band, 5.0, env, frq) != 0) {
-            rc = TORSIO_SIM_ERR_NOMEM;
-            sim_msg(msg, msg_len, "out of memory in the band-pass");
-            goto done;
-        }
-        double peak = 0.0;
-        int64_t kp = 0;
-        for (int64_t k = 0; k < n; k++) {
-            D[TORSIO_CH_TORSION_ENV][k] = (float)env[k];
-            D[TORSIO_CH_TORSION_FREQ][k] = (float)frq[k];
-            flag[k] = env[k] > sc->torsion_threshold;
-            if (env[k] > peak) {
-                peak = env[k];
-                kp = k;
-            }
-        }
-        r->truth.peak_axle_amp = peak;
-        r->truth.peak_axle_amp_t = (double)kp / fs;
-        if (add_intervals(r, flag, TORSIO_LABEL_TORSION, &cap) != 0) {
-            rc = TORSIO_SIM_ERR_NOMEM;
-            goto done;
-        }
-        r->truth.mode_freq = NAN;
-        r->truth.iq_per_axle = r->truth.id_per_axle = NAN;
-        if (peak > sc->torsion_threshold) {
-            size_t cnt = 0;
-            for (int64_t k = 0; k < n; k++)
-                if (env[k] >= peak / sqrt(2.0))
-                    e2[cnt++] = frq[k];
-            qsort(e2, cnt, sizeof *e2, cmp_double);
-            double fm = cnt ? e2[cnt / 2] : f0;
-            r->truth.mode_freq = fm;
-            /* Transfer axle torque -> currents at the mode: narrow band around the measured
-             * frequency, ratio of the summed envelopes where the torsion label is on. */
-            if (band_env(ws, nz, fs, fm, 3.0, 3.0, env, NULL) == 0 && /* X still holds M_S */
-                sim_bandpass_envelope(ws, raw->i1q, nz, fs, fm, 3.0, 3.0, e2, NULL) == 0 &&
-                sim_bandpass_envelope(ws, raw->i1d, nz, fs, fm, 3.0, 3.0, e3, NULL) == 0) {
-                double sm = 0.0, sq = 0.0, sd = 0.0;
-                for (int64_t k = 0; k < n; k++)
-                    if (flag[k]) {
-                        sm += env[k];
-                        sq += e2[k];
-                        sd += e3[k];
-                    }
-                if (sm > 0.0) {
-                    r->truth.iq_per_axle = sq / sm;
-                    r->truth.id_per_axle = sd / sm;
-                }
-            }
-        }
-    }
-
-    /* The i1q oscillation amplitude at the mode: the same band on the noise-free controller-frame
-     * i1q (i1q - i1q_true is not noise: in a slip the observer's angle error moves current
-     * between the axes). After the transfer figures, which need the axle torque's spectrum. */
-    if (sim_bandpass_envelope(ws, raw->i1q, nz, fs, r->truth.mode_freq_pred, sc->torsion_band, 5.0,
-                              e3, NULL) != 0) {
-        rc = TORSIO_SIM_ERR_NOMEM;
-        sim_msg(msg, msg_len, "out of memory in the band-pass");
-        goto done;
-    }
-    for (int64_t k = 0; k < n; k++)
-        D[TORSIO_CH_I1Q_MODE_ENV][k] = (float)e3[k];
-
-    /* §7 slip: some wheel's creep past the peak of its current mu(s, L). */
-    {
-        double peak_w = -HUGE_VAL;
-        double cL[2] = {NAN, NAN}, cv[2] = {NAN, NAN}, cs[2] = {0, 0};
-        for (int64_t k = 0; k < n; k++) {
-            flag[k] = 0;
-            double v = D[TORSIO_CH_V][k];
-            for (int w = 0; w < 2; w++) {
-                double wv = D[TORSIO_CH_W_L + w][k];
-                if (wv > peak_w)
-                    peak_w = wv;
-                if (m->adhesion == TORSIO_SIM_ADH_NONE)
-                    continue;
-                double L = D[TORSIO_CH_LEVEL_L + w][k];
-                /* The peak depends on the Level and (Polach) on speed: cache it. */
-                if (L != cL[w] || (m->d.law == TORSIO_ADHESION_POLACH && fabs(v - cv[w]) > 0.05)) {
-                    torsio_adhesion_peak(&m->d, L, v, &cs[w], NULL);
-                    cL[w] = L;
-                    cv[w] = v;
-                }
-                double s = D[TORSIO_CH_S_L + w][k];
-                if (fabs(s) > cs[w])
-                    flag[k] = 1;
-            }
-        }
-        r->truth.peak_slip_velocity = peak_w;
-        if (add_intervals(r, flag, TORSIO_LABEL_SLIP, &cap) != 0) {
-            rc = TORSIO_SIM_ERR_NOMEM;
-            goto done;
-        }
-    }
-
-    /* Level drop transient in the controller's (measured) currents, noise free. */
-    {
-        double td = NAN;
-        for (int64_t k = 1; k < n && isnan(td); k++)
-            if (D[TORSIO_CH_LEVEL_L][k] != D[TORSIO_CH_LEVEL_L][0] ||
-                D[TORSIO_CH_LEVEL_R][k] != D[TORSIO_CH_LEVEL_R][0])
-                td = (double)(k - 1) / fs;
-        if (sc->level_basis == TORSIO_BASIS_TIME) { /* exact time of the first change */
-            for (int w = 0; w < 2; w++)
-                for (int k = 1; k < sc->n_points[w]; k++)
-                    if (sc->points[w][k].level != sc->points[w][k - 1].level &&
-                        (isnan(td) || sc->points[w][k].at < td)) {
-                        td = sc->points[w][k].at;
-                        break;
-                    }
-        }
-        r->truth.t_drop = td;
-        r->truth.diq_drop = r->truth.did_drop = NAN;
-        r->truth.t_diq_drop = r->truth.t_did_drop = NAN;
-        if (isfinite(td)) {
-            drop_transient(raw->i1q, n, fs, td, &r->truth.diq_drop, &r->truth.t_diq_drop);
-            drop_transient(raw->i1d, n, fs, td, &r->truth.did_drop, &r->truth.t_did_drop);
-        }
-    }
-
+    torsio_sim_sensors *ss = &r->sensors;
+    memset(ss, 0, sizeof *ss);
+    ss->noise_rms = sc->noise_A;
+    ss->noise_asd = sc->noise_A * sqrt(2.0 / p->fs);
+    ss->quant_rms =
+        sc->adc_bits > 0 ? 2.0 * sc->adc_range / ldexp(1.0, sc->adc_bits) / sqrt(12.0) : 0.0;
+    for (int j = 0; j < sc->n_lines; j++)
+        ss->line[ss->n_lines++] =
+            (torsio_sim_ifline){TORSIO_IFLINE_INVERTER, 6 * (j + 1), sc->line_A[j], 0.0, 0.0};
+    const double complex a = cexp(2.0 * M_PI * I / 3.0);
+    const double *o = sc->offset_A, *g = sc->gain_err;
+    double oa = cabs((2.0 / 3.0) * (o[0] + o[1] * a + o[2] * conj(a)));
+    double gn = cabs((g[0] + g[1] * conj(a) + g[2] * a) / 3.0);
+    if (oa > 0.0)
+        ss->line[ss->n_lines++] = (torsio_sim_ifline){TORSIO_IFLINE_OFFSET, 1, oa, 0.0, 0.0};
+    if (gn > 0.0) /* at the run's mean |i1| */
+        ss->line[ss->n_lines++] =
+            (torsio_sim_ifline){TORSIO_IFLINE_GAIN, 2, gn * p->sum_i1 / (double)p->n, gn, 0.0};
+    for (int j = 0; j < sc->n_stat; j++)
+        ss->line[ss->n_lines++] =
+            (torsio_sim_ifline){TORSIO_IFLINE_STATIONARY, 0, sc->stat_A[j], 0.0, sc->stat_hz[j]};
     if (r->n_labels > 1)
         qsort(r->labels, (size_t)r->n_labels, sizeof *r->labels, cmp_label);
-
-    /* Lowest torque command after the first detection. */
-    if (isfinite(r->antislip_detect_time)) {
-        double mn = HUGE_VAL;
-        for (int64_t k = (int64_t)(r->antislip_detect_time * fs); k < n; k++)
-            if (D[TORSIO_CH_M_REF][k] < mn)
-                mn = D[TORSIO_CH_M_REF][k];
-        r->antislip_min_torque = mn;
-    }
-
-done:
-    return rc;
+    if (isfinite(*p->detect_first))
+        r->antislip_min_torque = p->mn_ref;
+    return 0;
 }

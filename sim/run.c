@@ -316,16 +316,18 @@ static void as_timer_due(sim_model *m, double t, const sim_aux *a)
 /* ---- run ---------------------------------------------------------------------------------- */
 
 /* Samples are staged frame by frame in a small block (L1/L2 resident) and written to the
- * channel arrays in runs of OB_BLOCK, so each array sees sequential bursts instead of one store
- * per sample across 29 arrays (which made the stores a tenth of the run time). */
+ * post-processing block's channel arrays in runs of OB_BLOCK, so each array sees sequential
+ * bursts instead of one store per sample across 29 arrays (which made the stores a tenth of the
+ * run time). */
 #define OB_BLOCK 256
 #define OB_CH    29
 
 typedef struct outbuf {
-    torsio_sim_result *r;
-    sim_raw raw;
-    int64_t k; /* next sample */
-    int nb;    /* staged frames */
+    sim_post *post;
+    int64_t B;    /* post-processing block [frames] */
+    int64_t fill; /* frames in the current post-processing block */
+    int64_t k;    /* next sample */
+    int nb;       /* staged frames */
     float blk[OB_BLOCK][OB_CH];
 } outbuf;
 
@@ -340,18 +342,24 @@ static const int ob_map[OB_CH] = {
      * with what the ADC records. */
     TORSIO_CH_I1Q, TORSIO_CH_I1D};
 
-static void flush(outbuf *o)
+static int flush(outbuf *o, char *msg, size_t len)
 {
-    int64_t k0 = o->k - o->nb;
+    float *const *cur = sim_post_cur(o->post);
     for (int c = 0; c < OB_CH; c++) {
-        float *dst = o->r->data[ob_map[c]] + k0;
+        float *dst = cur[ob_map[c]] + o->fill;
         for (int j = 0; j < o->nb; j++)
             dst[j] = o->blk[j][c];
     }
+    o->fill += o->nb;
     o->nb = 0;
+    if (o->fill == o->B) {
+        o->fill = 0;
+        return sim_post_push(o->post, o->B, msg, len);
+    }
+    return 0;
 }
 
-static void emit(outbuf *o, const sim_model *m, double t, const double *y)
+static int emit(outbuf *o, const sim_model *m, double t, const double *y, char *msg, size_t len)
 {
     sim_aux a;
     double yd[NX];
@@ -389,8 +397,20 @@ static void emit(outbuf *o, const sim_model *m, double t, const double *y)
     for (int c = 0; c < OB_CH; c++)
         b[c] = (float)v[c];
     o->k++;
-    if (++o->nb == OB_BLOCK)
-        flush(o);
+    if (++o->nb == OB_BLOCK || o->fill + o->nb == o->B)
+        return flush(o, msg, len);
+    return 0;
+}
+
+/* The in-memory result: every block copied into the result's channel arrays. */
+static int keep_sink(void *ud, int64_t k0, int64_t n, float *const *ch, char *msg, size_t len)
+{
+    (void)msg;
+    (void)len;
+    torsio_sim_result *r = ud;
+    for (int c = 0; c < TORSIO_CH_COUNT; c++)
+        memcpy(r->data[c] + k0, ch[c], (size_t)n * sizeof(float));
+    return 0;
 }
 
 static void add_stats(void *mem, torsio_sim_stats *s)
@@ -422,8 +442,15 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_sim_result **out,
+int torsio_sim_run(const torsio_drive *d, const torsio_scenario *sc, torsio_sim_result **out,
                    char *msg, size_t msg_len)
+{
+    return sim_run_core(d, sc, 1, NULL, NULL, out, msg, msg_len);
+}
+
+int sim_run_core(const torsio_drive *din, const torsio_scenario *sc, int keep_data,
+                 sim_sink_fn sink, void *sink_ud, torsio_sim_result **out, char *msg,
+                 size_t msg_len)
 {
     if (!sc || !out) {
         sim_msg(msg, msg_len, "NULL argument");
@@ -458,8 +485,9 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
     void *mem = NULL;
     run_ctx rctx;
     memset(&rctx, 0, sizeof rctx);
-    void *scratch = NULL;
-    size_t scratch_bytes = 0;
+    as_log log;
+    memset(&log, 0, sizeof log);
+    log.first = NAN;
     if (!m || !r) {
         free(m);
         free(r);
@@ -480,34 +508,27 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
     r->antislip_detect_time = NAN;
     r->antislip_min_torque = NAN;
     size_t nf = (size_t)r->frames;
-    /* One populated mapping for the channels (kept by the result), one for the scratch arrays
-     * and the FFT workspace (freed at the end). */
-    size_t ch_bytes = (nf * sizeof(float) + 63) & ~(size_t)63;
-    r->priv_bytes = ch_bytes * TORSIO_CH_COUNT;
-    r->priv_block = sim_map(r->priv_bytes);
-    size_t d_bytes = (nf * sizeof(double) + 63) & ~(size_t)63;
-    scratch_bytes = 10 * d_bytes + ((nf + 63) & ~(size_t)63) + sim_fft_ws_bytes(nf, sc->fs);
-    scratch = sim_map(scratch_bytes);
-    if (!r->priv_block || !scratch) {
-        rc = TORSIO_SIM_ERR_NOMEM;
-        sim_msg(msg, msg_len, "out of memory for %lld frames", (long long)r->frames);
+    if (keep_data) {
+        /* One populated mapping for the channels, kept by the result. */
+        size_t ch_bytes = (nf * sizeof(float) + 63) & ~(size_t)63;
+        r->priv_bytes = ch_bytes * TORSIO_CH_COUNT;
+        r->priv_block = sim_map(r->priv_bytes);
+        if (!r->priv_block) {
+            rc = TORSIO_SIM_ERR_NOMEM;
+            sim_msg(msg, msg_len, "out of memory for %lld frames", (long long)r->frames);
+            goto cleanup;
+        }
+        for (int k = 0; k < TORSIO_CH_COUNT; k++)
+            r->data[k] = (float *)((char *)r->priv_block + (size_t)k * ch_bytes);
+        sink = keep_sink;
+        sink_ud = r;
+    }
+    ob.post = sim_post_new(m, r, &log.first, sink, sink_ud, msg, msg_len);
+    if (!ob.post) {
+        rc = TORSIO_SIM_ERR_DRIVE; /* or out of memory: the message says which */
         goto cleanup;
     }
-    for (int k = 0; k < TORSIO_CH_COUNT; k++)
-        r->data[k] = (float *)((char *)r->priv_block + (size_t)k * ch_bytes);
-    {
-        char *p = scratch;
-        double **dp[] = {&ob.raw.M_S,        &ob.raw.i1q,        &ob.raw.i1d,
-                         &ob.raw.gamma,      &ob.raw.phi_R,      &ob.raw.w_meas,
-                         &ob.raw.scratch[0], &ob.raw.scratch[1], &ob.raw.scratch[2],
-                         &ob.raw.scratch[3]};
-        for (size_t k = 0; k < sizeof dp / sizeof dp[0]; k++, p += d_bytes)
-            *dp[k] = (double *)p;
-        ob.raw.flag = (unsigned char *)p;
-        p += (nf + 63) & ~(size_t)63;
-        sim_fft_ws_init(&ob.raw.fft, nf, sc->fs, p);
-    }
-    ob.r = r;
+    ob.B = sim_post_block_frames(ob.post);
 
     double y0[NX];
     rc = sim_initial_state(m, y0, msg, msg_len);
@@ -607,9 +628,6 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
     }
     CK(CVodeSetNoInactiveRootWarn(mem));
 
-    as_log log;
-    memset(&log, 0, sizeof log);
-    log.first = NAN;
     const double T = (double)(r->frames - 1) / sc->fs;
     /* Step budget: 25 times what the seed scenario needs per simulated second (~2 100), so that a
      * drive with an absurdly stiff, undamped element fails with a message instead of running for
@@ -617,7 +635,12 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
     const double max_steps = 1e5 + 5e4 * sc->duration;
     double nstep_total = 0.0;
     double t = 0.0;
-    emit(&ob, m, 0.0, y0);
+#define EMIT(t_, y_)                                                                               \
+    do {                                                                                           \
+        if ((rc = emit(&ob, m, (t_), (y_), msg, msg_len)) != 0)                                    \
+            goto cleanup;                                                                          \
+    } while (0)
+    EMIT(0.0, y0);
     while (t < T && ob.k < r->frames) {
         double tstop = next_time(m, t);
         /* CVODE sizes the first step after (re)initialisation from tout - t: a horizon that does
@@ -655,7 +678,7 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
                     rc = TORSIO_SIM_ERR_SOLVER;
                     goto cleanup;
                 }
-                emit(&ob, m, tk, N_VGetArrayPointer(ytmp));
+                EMIT(tk, N_VGetArrayPointer(ytmp));
             }
             if (ob.k >= r->frames) { /* past the end: the last samples are out */
                 t = tret;
@@ -700,8 +723,10 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
     }
     /* Samples at the very end (rounding of T) */
     while (ob.k < r->frames)
-        emit(&ob, m, (double)ob.k / sc->fs, N_VGetArrayPointer(y));
-    flush(&ob);
+        EMIT((double)ob.k / sc->fs, N_VGetArrayPointer(y));
+    if ((ob.nb > 0 && (rc = flush(&ob, msg, msg_len)) != 0) ||
+        (ob.fill > 0 && (rc = sim_post_push(ob.post, ob.fill, msg, msg_len)) != 0))
+        goto cleanup;
     {
         /* the state at the end of the run, interpolated in the last step */
         if (t > T && CVodeGetDky(mem, T, 0, ytmp) == CV_SUCCESS)
@@ -717,7 +742,7 @@ int torsio_sim_run(const torsio_drive *din, const torsio_scenario *sc, torsio_si
     memcpy(r->detect_time, log.times, sizeof log.times);
     r->stats.wall = now() - t0wall;
 
-    rc = sim_postprocess(m, r, &ob.raw, msg, msg_len);
+    rc = sim_post_finish(ob.post, msg, msg_len);
 
 cleanup:
     if (mem)
@@ -734,7 +759,7 @@ cleanup:
         N_VDestroy(ytmp);
     if (ctx)
         SUNContext_Free(&ctx);
-    sim_unmap(scratch, scratch_bytes);
+    sim_post_free(ob.post);
     sim_model_free(m);
     free(m);
     if (rc) {

@@ -288,10 +288,9 @@ int torsio_scenario_validate(const torsio_scenario *sc, char *msg, size_t len)
         sim_msg(msg, len, "seed: above 2^53");
         return TORSIO_SIM_ERR_RANGE;
     }
-    if (sc->duration * sc->fs > 2e9) {
-        sim_msg(msg, len, "duration: %g s at %g Hz is too many samples", sc->duration, sc->fs);
-        return TORSIO_SIM_ERR_RANGE;
-    }
+    /* duration <= 3600 s and fs <= 100 kHz bound a run to 3.6e8 frames: torsio_sim_run_write
+     * streams any of them in a block's memory; torsio_sim_run holds 132 bytes per frame and says
+     * "out of memory for N frames" if the system cannot give them. */
 #undef C
     return 0;
 }

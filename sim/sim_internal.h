@@ -154,43 +154,33 @@ void sim_fftw_unlock(void);
 enum { SIM_PLAN_R2C = 1, SIM_PLAN_C2R = 2, SIM_PLAN_C2C_BACKWARD = 3 };
 void *sim_cached_plan(int kind, size_t n, void *in, void *out);
 
-/* Page-aligned memory for the channels and the scratch arrays: new mappings are prefaulted,
- * released ones are kept for reuse by later runs of the same size, so the memory is NOT zeroed:
- * every element is written before it is read. Released with sim_unmap (same bytes). */
+/* Page-aligned memory for the channels: new mappings are prefaulted, released ones are kept
+ * for reuse by later runs of the same size, so the memory is NOT zeroed: every element is written
+ * before it is read. Released with sim_unmap (same bytes). */
 void *sim_map(size_t bytes);
 void sim_unmap(void *p, size_t bytes);
 
-/* FFT workspace for sim_bandpass_envelope, sized for records of n samples at fs. */
-typedef struct sim_fft_ws {
-    size_t N;
-    double *buf;
-    void *X, *Z; /* fftw_complex arrays of N / 2 + 1 and N */
-} sim_fft_ws;
-size_t sim_fft_ws_bytes(size_t n, double fs);
-void sim_fft_ws_init(sim_fft_ws *w, size_t n, double fs, void *mem); /* mem: 64-byte aligned */
+/* Post-processing in blocks (post.c). The integration fills the current block's channel arrays
+ * (sim_post_cur, sim_post_block_frames frames each; i1q/i1d noise free, the sensor and truth
+ * channels unset) and pushes it; every block comes out once, complete, in order, through the
+ * sink, one block after it was pushed (the torsion envelope's look-ahead); sim_post_finish
+ * flushes the last and fills the result's labels, truth, sensors and anti-slip minimum torque.
+ * detect_first points at the integration's first protection detection time (NaN until then). */
+typedef int (*sim_sink_fn)(void *ud, int64_t k0, int64_t n, float *const *ch, char *msg,
+                           size_t len);
+typedef struct sim_post sim_post;
+sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *detect_first,
+                       sim_sink_fn sink, void *ud, char *msg, size_t len);
+int64_t sim_post_block_frames(const sim_post *p);
+float *const *sim_post_cur(sim_post *p);
+int sim_post_push(sim_post *p, int64_t n, char *msg, size_t len); /* n <= block; < only last */
+int sim_post_finish(sim_post *p, char *msg, size_t len);
+void sim_post_free(sim_post *p);
 
-/* Zero-phase band-pass of x (n samples at fs) around f0 +- half (raised-cosine edges of taper
- * Hz), returned as the analytic signal's envelope (env, n) and instantaneous frequency (freq, n,
- * may be NULL). Mean and end-to-end trend are removed and the record padded, so the circular
- * FFT does not ring at the ends. Returns 0 or -1. */
-int sim_bandpass_envelope(const sim_fft_ws *ws, const double *x, size_t n, double fs, double f0,
-                          double half, double taper, double *env, double *freq);
-
-/* Post-processing after integration: sensors, truth channels, labels, summary figures. raw holds
- * double arrays needed here (see run.c). Returns 0 or a code. */
-typedef struct sim_raw {
-    double *M_S;         /* axle torque [N m] */
-    double *i1q;         /* controller-frame i1q, noise free [A] */
-    double *i1d;         /* [A] */
-    double *gamma;       /* stator-frequency phase, integral of omega_k [rad] */
-    double *phi_R;       /* rotor angle (integral of omega_R) [rad] */
-    double *w_meas;      /* controller's measured speed state [rad/s] */
-    double *scratch[4];  /* n doubles each, for post-processing */
-    unsigned char *flag; /* n bytes */
-    sim_fft_ws fft;
-} sim_raw;
-int sim_postprocess(const sim_model *m, torsio_sim_result *r, sim_raw *raw, char *msg,
-                    size_t msg_len);
+/* A run through the block post-processing into sink (torsio_sim_run: sink NULL, the channels
+ * kept in the result; torsio_sim_run_write: the trace writer, no channels kept). */
+int sim_run_core(const torsio_drive *d, const torsio_scenario *sc, int keep_data, sim_sink_fn sink,
+                 void *ud, torsio_sim_result **out, char *msg, size_t len);
 
 void sim_msg(char *msg, size_t len, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 

@@ -2,11 +2,18 @@
  * and units, and the simulator's sidecar metadata (sim_version, the scenario, the drive, labels as
  * intervals, the anti-slip protection's detections and settings, truth figures, solver counts).
  * The file layout itself belongs to the trace library. */
+
+#define _GNU_SOURCE /* O_TMPFILE */
 #include "sim_internal.h"
 
 #include <cjson/cJSON.h>
+#include <errno.h>
+#include <fcntl.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
 
 static cJSON *num_or_null(double x)
 {
@@ -140,4 +147,148 @@ int torsio_sim_write(const torsio_sim_result *r, const char *path, char *msg, si
     int rc = torsio_trace_write(path, r->fs, r->frames, nsel, ch, data, meta, msg, len);
     free(meta);
     return sim_code(rc);
+}
+
+/* ---- streaming: run into a spool, encode at the end ----------------------------------------- */
+
+typedef struct spool {
+    FILE *f;
+    int nsel;
+    int sel[TORSIO_CH_COUNT];
+    double peak[TORSIO_CH_COUNT];
+    float *buf; /* block x nsel */
+    int64_t frames;
+} spool;
+
+static int spool_sink(void *ud, int64_t k0, int64_t n, float *const *ch, char *msg, size_t len)
+{
+    (void)k0;
+    spool *sp = ud;
+    const int ns = sp->nsel;
+    for (int j = 0; j < ns; j++) {
+        const float *x = ch[sp->sel[j]];
+        double mx = sp->peak[j];
+        for (int64_t k = 0; k < n; k++) {
+            sp->buf[k * ns + j] = x[k];
+            if (fabs(x[k]) > mx && isfinite(x[k]))
+                mx = fabs(x[k]);
+        }
+        sp->peak[j] = mx;
+    }
+    if (fwrite(sp->buf, sizeof(float) * (size_t)ns, (size_t)n, sp->f) != (size_t)n) {
+        sim_msg(msg, len, "spool file beside the output: %s", strerror(errno));
+        return TORSIO_SIM_ERR_IO;
+    }
+    sp->frames += n;
+    return 0;
+}
+
+/* An anonymous file in the output's folder (same file system as the output, not /tmp, which may
+ * be memory): O_TMPFILE, else a named temporary unlinked at once. */
+static FILE *spool_open(const char *path, char *msg, size_t len)
+{
+    char dir[4096];
+    const char *sl = strrchr(path, '/');
+    if (sl)
+        snprintf(dir, sizeof dir, "%.*s", (int)(sl - path) + (sl == path), path);
+    else
+        snprintf(dir, sizeof dir, ".");
+    int fd = -1;
+#ifdef O_TMPFILE
+    fd = open(dir, O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
+#endif
+    if (fd < 0) {
+        char tmpl[4200];
+        snprintf(tmpl, sizeof tmpl, "%s/.torsio-spool-XXXXXX", dir);
+        fd = mkstemp(tmpl);
+        if (fd >= 0)
+            unlink(tmpl);
+    }
+    FILE *f = fd >= 0 ? fdopen(fd, "w+b") : NULL;
+    if (!f) {
+        sim_msg(msg, len, "%s: cannot create a spool file there: %s", dir, strerror(errno));
+        if (fd >= 0)
+            close(fd);
+    }
+    return f;
+}
+
+int torsio_sim_run_write(const torsio_drive *d, const torsio_scenario *sc, const char *path,
+                         torsio_sim_result **out, char *msg, size_t len)
+{
+    if (out)
+        *out = NULL;
+    if (!sc || !path) {
+        sim_msg(msg, len, "NULL argument");
+        return TORSIO_SIM_ERR_ARG;
+    }
+    spool sp;
+    memset(&sp, 0, sizeof sp);
+    torsio_trace_chan ch[TORSIO_CH_COUNT];
+    for (int k = 0; k < TORSIO_CH_COUNT; k++)
+        if (!sc->channel_mask_set || sc->channel[k]) {
+            ch[sp.nsel].name = torsio_sim_channel_name(k);
+            ch[sp.nsel].unit = torsio_sim_channel_unit(k);
+            sp.sel[sp.nsel++] = k;
+        }
+    if (sp.nsel == 0) {
+        sim_msg(msg, len, "no channels selected");
+        return TORSIO_SIM_ERR_ARG;
+    }
+    /* the block is at most N = 2^k <= 16 P samples, P = fs / 2 (post.c) */
+    size_t blk = 8 * (size_t)ceil(sc->fs) + 16;
+    sp.buf = malloc(blk * (size_t)sp.nsel * sizeof(float));
+    sp.f = sp.buf ? spool_open(path, msg, len) : NULL;
+    if (!sp.buf || !sp.f) {
+        if (!sp.buf)
+            sim_msg(msg, len, "out of memory");
+        free(sp.buf);
+        return sp.buf ? TORSIO_SIM_ERR_IO : TORSIO_SIM_ERR_NOMEM;
+    }
+    setvbuf(sp.f, NULL, _IOFBF, (size_t)1 << 20);
+    torsio_sim_result *r = NULL;
+    int rc = sim_run_core(d, sc, 0, spool_sink, &sp, &r, msg, len);
+    if (rc == 0 && (fflush(sp.f) != 0 || fseeko(sp.f, 0, SEEK_SET) != 0)) {
+        sim_msg(msg, len, "spool file beside the output: %s", strerror(errno));
+        rc = TORSIO_SIM_ERR_IO;
+    }
+    char *meta = rc == 0 ? meta_text(r) : NULL;
+    if (rc == 0 && !meta) {
+        sim_msg(msg, len, "out of memory");
+        rc = TORSIO_SIM_ERR_NOMEM;
+    }
+    torsio_trace_writer *w = NULL;
+    if (rc == 0) {
+        for (int j = 0; j < sp.nsel; j++)
+            ch[j].scale = torsio_trace_scale_of_peak(sp.peak[j]);
+        int trc = 0;
+        w = torsio_trace_writer_open(path, r->fs, sp.nsel, ch, &trc, msg, len);
+        if (!w)
+            rc = sim_code(trc);
+    }
+    for (int64_t k = 0; rc == 0 && k < sp.frames;) {
+        size_t want = sp.frames - k < (int64_t)blk ? (size_t)(sp.frames - k) : blk;
+        if (fread(sp.buf, sizeof(float) * (size_t)sp.nsel, want, sp.f) != want) {
+            sim_msg(msg, len, "spool file beside the output: %s",
+                    ferror(sp.f) ? strerror(errno) : "shorter than written");
+            rc = TORSIO_SIM_ERR_IO;
+            break;
+        }
+        rc = sim_code(torsio_trace_writer_write(w, sp.buf, (int64_t)want, msg, len));
+        k += (int64_t)want;
+    }
+    if (w) {
+        if (rc == 0)
+            rc = sim_code(torsio_trace_writer_commit(w, meta, msg, len));
+        else
+            torsio_trace_writer_abort(w);
+    }
+    free(meta);
+    fclose(sp.f);
+    free(sp.buf);
+    if (rc == 0 && out)
+        *out = r;
+    else
+        torsio_sim_result_free(r);
+    return rc;
 }

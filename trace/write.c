@@ -668,7 +668,12 @@ double torsio_trace_auto_scale(const float *x, int64_t n)
     for (int64_t k = 0; k < n; k++)
         if (fabs(x[k]) > mx && isfinite(x[k]))
             mx = fabs(x[k]);
-    if (!(mx > 0.0))
+    return torsio_trace_scale_of_peak(mx);
+}
+
+double torsio_trace_scale_of_peak(double mx)
+{
+    if (!(mx > 0.0) || !isfinite(mx))
         return 1.0;
     /* Next power of two above the peak: stored values stay inside [-1, 1) and the scale is a
      * short exact number in the sidecar. */

@@ -2,9 +2,10 @@
  * noise"): the seed scenario run for 20 s and for 22 s agree sample for sample over the first
  * 20 s in every measured and every integrated truth channel (wheel-load noise drawn in fixed
  * blocks seeded by block index, sensor noise drawn sample by sample, solver steps independent of
- * the end time). The torsion envelope and its frequency are non-causal (a zero-phase band-pass of
- * the whole record), as is the i1q envelope at the mode, and may differ near the shorter run's end: they must agree within 1 % of the
- * peak envelope up to 1 s before it, and the labels that end before then must be identical. */
+ * the end time). The torsion envelope and its frequency are non-causal (a zero-phase band-pass
+ * looking 0.5 s ahead, in blocks), as is the i1q envelope at the mode, and may differ in the
+ * shorter run's last block: they must agree within 1 % of the peak envelope up to 1 s before its
+ * end (0.1 N m of 30.8 kN m measured), and the labels that end before then must be identical. */
 #include "check.h"
 #include "sim_common.h"
 

@@ -131,7 +131,7 @@ typedef enum torsio_sim_motor {
 
 typedef struct torsio_scenario {
     char name[64];   /* free text */
-    double duration; /* simulated time (0, 36000] [s] */
+    double duration; /* simulated time [0.001, 3600] [s] (at most 3.6e8 frames with fs) */
     double v0;       /* start speed [0, 100] [m/s] */
     double M_start;  /* torque at t = 0, motor side [N m]; < 0: the demand */
     double M_demand; /* traction demand, motor side [N m]; < 0: the drive's M_max */
@@ -246,9 +246,9 @@ typedef struct torsio_sim_truth {
     double peak_axle_amp;      /* peak envelope of the dynamic axle torque [N m] */
     double peak_axle_amp_t;    /* its time [s] */
     double static_axle_torque; /* axle torque at t = 0 [N m] */
-    double iq_per_axle;        /* i1q (true, controller frame) amplitude per axle-torque
-                                  amplitude at the mode, while the torsion label is on [A/N m];
-                                  NaN without oscillation */
+    double iq_per_axle;        /* i1q (noise free, controller frame) band envelope per axle-torque
+                                  band envelope at the mode (the torsion band), summed while the
+                                  torsion label is on [A/N m]; NaN without oscillation */
     double id_per_axle;        /* same for i1d [A/N m] */
     double iq_per_axle_pred;   /* torsio_modes' prediction [A/N m] */
     double t_drop;             /* first Level change [s] (NaN if none) */
@@ -319,8 +319,9 @@ typedef struct torsio_sim_result {
  * simulated time and CVODE's reason (or the exhausted step budget, 1e5 + 5e4 per simulated
  * second), an impossible start (torque above the adhesion peak, voltage
  * above the DC link) says so. Every channel is computed, whatever the scenario's write mask.
- * Memory: ~128 bytes per frame for the result plus ~90 bytes per frame while running (20 s at
- * 5 kHz: 13 MB + 9 MB). Cost: ~0.2 s of one core for the 20 s seed scenario. */
+ * Memory: 132 bytes per frame for the result (20 s at 5 kHz: 13 MB) plus ~8 MB of
+ * post-processing blocks whatever the duration (torsio_sim_run_write keeps no channels at all).
+ * Cost: ~0.2 s of one core for the 20 s seed scenario. */
 int torsio_sim_run(const torsio_drive *d, const torsio_scenario *sc, torsio_sim_result **out,
                    char *msg, size_t msg_len);
 
@@ -337,6 +338,20 @@ void torsio_sim_result_free(torsio_sim_result *r);
  * is left. The layout is the trace library's (torsio_trace_write); this adds the simulator's
  * metadata to the sidecar. Returns 0 or a code with msg. */
 int torsio_sim_write(const torsio_sim_result *r, const char *path, char *msg, size_t msg_len);
+
+/* Run a scenario and write its trace (as torsio_sim_run then torsio_sim_write, the same files
+ * byte for byte) without holding the run in memory: the blocks the simulator produces go to an
+ * anonymous spool file beside the output (raw float frames of the selected channels, removed by
+ * the system however the process ends) while each channel's peak is tracked; at the end the
+ * FLAC/WAV files are encoded from the spool in blocks with the power-of-two scales above those
+ * peaks (the one-shot writer's, so nothing is clipped) and committed with the sidecar. Memory:
+ * about 10 MB at 5 kHz whatever the duration (two post-processing blocks of 2.3 s, the band-pass
+ * workspace, the encoders; plus the wheel-load tables, 4 kB per simulated second). Disk: the
+ * spool, 4 bytes per selected channel and frame, while running. On success *out (may be NULL) is
+ * the result without channel data (data[] all NULL: labels, truth, sensors, protection and
+ * solver figures), freed with torsio_sim_result_free. */
+int torsio_sim_run_write(const torsio_drive *d, const torsio_scenario *sc, const char *path,
+                         torsio_sim_result **out, char *msg, size_t msg_len);
 
 /* Reading traces (torsio_trace_read, torsio_trace_channel, ...) and the sidecar path are in
  * torsio/trace.h. */

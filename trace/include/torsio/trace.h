@@ -141,6 +141,9 @@ int torsio_trace_write(const char *path, double fs, int64_t frames, int nch,
 /* The scale torsio_trace_write picks for n samples x: the power of two above the largest finite
  * |x| (1 if there is none). */
 double torsio_trace_auto_scale(const float *x, int64_t n);
+/* The same from the peak: the power of two above peak (1 if peak is not > 0), for a writer that
+ * has tracked the largest finite |x| itself. */
+double torsio_trace_scale_of_peak(double peak);
 
 /* Remove temporaries ("<file>.tmp<PID>", "<file>.old<PID>") of the trace at path (its audio
  * files, aux files and sidecar) whose process no longer runs. Returns how many were removed. The
