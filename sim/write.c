@@ -267,7 +267,8 @@ int torsio_sim_run_write(const torsio_drive *d, const torsio_scenario *sc, const
             rc = sim_code(trc);
     }
     for (int64_t k = 0; rc == 0 && k < sp.frames;) {
-        size_t want = sp.frames - k < (int64_t)blk ? (size_t)(sp.frames - k) : blk;
+        const size_t rd = 8192; /* frames per read: the encoders take them in 4096s */
+        size_t want = sp.frames - k < (int64_t)rd ? (size_t)(sp.frames - k) : rd;
         if (fread(sp.buf, sizeof(float) * (size_t)sp.nsel, want, sp.f) != want) {
             sim_msg(msg, len, "spool file beside the output: %s",
                     ferror(sp.f) ? strerror(errno) : "shorter than written");

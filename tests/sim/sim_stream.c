@@ -1,9 +1,10 @@
 /* Streamed traces (torsio_sim_run_write, what `torsio sim -o` uses):
  * - the same files byte for byte as torsio_sim_run + torsio_sim_write (FLAC with aux parts and a
  *   channel subset, and WAV), the same summary (labels, truth, protection, sensors);
- * - memory of a block, not of the run: the peak RSS of a child process running 60 s grows by
- *   less than 4 MB over one running 6 s, where the in-memory result alone grows by 36 MB
- *   (132 bytes per frame); the in-memory run is measured the same way to show the test can fail;
+ * - memory of a block, not of the run: the peak RSS of a child process running 60 s is less than
+ *   2 MB above one running 12 s (both past the first blocks' warm-up), where the in-memory
+ *   result alone grows by 32 MB (132 bytes per frame); the in-memory run is measured the same way
+ *   to show the check can fail;
  * - a run that cannot write its spool (folder missing) fails with a message naming the folder
  *   and leaves nothing behind. */
 #include "check.h"
@@ -183,15 +184,15 @@ int main(void)
     sc.channel[TORSIO_CH_I1Q] = sc.channel[TORSIO_CH_TORSION_ENV] = sc.channel[TORSIO_CH_V] = 1;
     compare(dir, &sc, "flac");
 
-    long s6 = child_rss(dir, 6.0, 1), s60 = child_rss(dir, 60.0, 1);
-    long m6 = child_rss(dir, 6.0, 0), m60 = child_rss(dir, 60.0, 0);
-    printf("peak RSS: streamed 6 s %ld kB, 60 s %ld kB (+%ld); in memory 6 s %ld kB, 60 s %ld kB "
-           "(+%ld)\n",
-           s6, s60, s60 - s6, m6, m60, m60 - m6);
-    CHECK(s6 > 0 && s60 > 0 && m6 > 0 && m60 > 0, "child runs failed");
-    CHECK(s60 - s6 < 4096, "streamed: 54 s more cost %ld kB", s60 - s6);
-    CHECK(m60 - m6 > 30000, "in memory: 54 s more cost only %ld kB (the check cannot fail?)",
-          m60 - m6);
+    long s12 = child_rss(dir, 12.0, 1), s60 = child_rss(dir, 60.0, 1);
+    long m12 = child_rss(dir, 12.0, 0), m60 = child_rss(dir, 60.0, 0);
+    printf("peak RSS: streamed 12 s %ld kB, 60 s %ld kB (%+ld); in memory 12 s %ld kB, 60 s %ld kB "
+           "(%+ld)\n",
+           s12, s60, s60 - s12, m12, m60, m60 - m12);
+    CHECK(s12 > 0 && s60 > 0 && m12 > 0 && m60 > 0, "child runs failed");
+    CHECK(s60 - s12 < 2048, "streamed: 48 s more cost %ld kB", s60 - s12);
+    CHECK(m60 - m12 > 25000, "in memory: 48 s more cost only %ld kB (the check cannot fail?)",
+          m60 - m12);
 
     /* spool folder missing: a message naming it, nothing written */
     char bad[400], msg[600];
