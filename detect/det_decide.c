@@ -5,17 +5,25 @@
  * threshold h = ln(ARL0), ARL0 = (blocks per hour / false-alarm target) x bins (Lorden's bound,
  * Bonferroni over the bank). Raised when the candidate (the strongest unexplained peak in the
  * band, det_track.c) has its CUSUM over h and its amplitude over the limit for min_duration;
- * held while its amplitude stays over HYST x the limit; cleared after min_duration below it.
- * Blocks with a gap or a broadband transient hold every decision as it is.
+ * held while its amplitude averaged over min_duration stays over HYST x the limit.
+ * Blocks with a gap hold every decision as it is; so do blocks hit by a broadband transient
+ * (a commanded step or ramp corner), except within SLIP_CTX_S of slip evidence, where the
+ * protection's ramps come with the oscillation and their energy is counted into the noise by
+ * the probes.
  * Warning: the tracked damping ratio below zeta_warn on a detected resonance.
  * Slip: a dip of the 10 ms means of i1q (or of i1q - i1q*) against the linear extrapolation of
  * its past, of the size and speed the lagging speed feed-forward produces (docs/model.md §4), not a
  * step and not a ramp; a rise of i1d; or the wheelset mode turning self-excited. */
 #include "det_internal.h"
 
-#define HYST                                                                                       \
-    0.7 /* a raised torsion flag holds down to this fraction of the limit: lower holds
-                    through amplitude fluctuations, higher clears sooner after the fall */
+/* A raised torsion flag holds while the amplitude averaged over min_duration stays above HYST x
+ * the limit: lower holds through amplitude fluctuations, higher clears sooner after the fall.
+ * CLEAR_BLOCKS blocks below it clear the flag (one may be a fluke of the noise). */
+#define HYST 0.7
+#define SLIP_CTX_S                                                                                 \
+    3.0 /* [s] after slip evidence: the protection's ramp down, hold and ramp up
+                            (MODEL.md 4), during which the wheels re-slip */
+#define CLEAR_BLOCKS 3
 
 void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
 {
@@ -27,7 +35,12 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
                 det->fl[k].detail |= TORSIO_EVD_GAP;
         return;
     }
-    if (det->transient)
+    /* a transient (commanded torque change, step) holds the decisions, except in a slip: the
+     * protection's ramps then hit most blocks while the mode rings (MODEL.md 4) */
+    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
+                   (det->slip_last_evidence >= 0 &&
+                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
+    if (det->transient && !slip_ctx)
         return;
     const double pn = bk->pn;
     double lam = det->amp_lim > 0 ? det->amp_lim * det->amp_lim / pn : 16.0;
@@ -35,7 +48,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
         lam = 4.0; /* at very small limits design for a clearly visible tone */
     int64_t blk = det->nblocks - 1;
     for (int b = 0; b < M; b++) {
-        double x = bk->x2[b] / pn;
+        double x = bk->x2[b] / (bk->transient ? det_floor_at(det, bk, det->bin_f[b]) : pn);
         /* ln I0(u) <= u^2 / 4, so below x = 1 the increment is negative: a CUSUM at zero stays
          * there without evaluating it */
         double llr = det->S[b] == 0.0 && x < 1.0 ? -1.0 : -lam + det_log_i0(2.0 * sqrt(lam * x));
@@ -52,9 +65,26 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     const double amp = bk->amp, fpk = bp >= 0 ? bk->fpk : det->f_mode;
     double stat = bp >= 0 ? det->S[bp] / det->h_cusum : 0.0;
     det->track.torsion_stat = stat;
-    double a_md = 1.0 / det->md_blocks;
-    det->amp_s += a_md * (amp - det->amp_s);
-    det->f_s = bp >= 0 ? fpk : det->f_s;
+    /* the candidate's amplitude averaged over min_duration (a boxcar of md_blocks, at most
+     * AMP_RING): it falls to the new level md_blocks after a change, whatever the size */
+    {
+        int nb = det->md_blocks < AMP_RING ? det->md_blocks : AMP_RING;
+        det->amp_ring[det->amp_i] = amp;
+        det->af_ring[det->amp_i] = bp >= 0 ? amp * fpk : 0.0;
+        det->amp_i = (det->amp_i + 1) % nb;
+        det->amp_sum = det->af_sum = 0.0; /* summed afresh: no rounding drift over a long run */
+        for (int k = 0; k < nb; k++) {
+            det->amp_sum += det->amp_ring[k];
+            det->af_sum += det->af_ring[k];
+        }
+        det->amp_s = fmax(det->amp_sum / nb, 0.0);
+        /* the frequency over the same blocks, weighted by the amplitude above the local floor
+         * (a block whose peak is a transient's weighs little) */
+        if (det->amp_sum > 0.0 && det->af_sum > 0.0)
+            det->f_s = det->af_sum / det->amp_sum;
+        else if (bp >= 0)
+            det->f_s = fpk;
+    }
     double lim = det_amp_limit(det, fpk);
     int detected = bp >= 0 && stat >= 1.0;
     int over = lim > 0 ? amp >= lim : 1;
@@ -65,6 +95,9 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
         ft->cond = detected && over ? ft->cond + 1 : 0;
         if (ft->cond >= det->md_blocks) {
             det_raise(det, o, TORSIO_EV_TORSION, onset_s, fmax(amp, det->amp_s));
+            /* the frequency average starts with the blocks that raised it */
+            ft->sum_a = fmax(det->amp_sum, 0.0);
+            ft->sum_af = ft->sum_a > 0.0 ? fmax(det->af_sum, 0.0) : 0.0;
             ft->nblk = 0;
             ft->sum_aa = ft->sum_pn = 0.0;
         }
@@ -87,7 +120,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
         }
         int keep = bp >= 0 && (lim <= 0 || det->amp_s >= HYST * lim);
         ft->off = keep ? 0 : ft->off + 1;
-        if (ft->off >= det->md_blocks)
+        if (ft->off >= CLEAR_BLOCKS)
             det_clear(det, o, TORSIO_EV_TORSION);
     }
     /* early warning: a detected resonance whose damping falls towards zero */
