@@ -185,7 +185,7 @@ struct sim_post {
      * [h_k0, h_k0 + h_n); before the record the first value, after it the last, is held */
     double *hist[3];
     int64_t h_k0, h_n, h_cap;
-    double *seg;
+    double *seg, *env4; /* FFT input; four envelope arrays of B */
     fftw_complex *X, *Z;
     double *gain; /* 2 G(f) / N per bin k of the torsion band, [kl, kh] */
     long kl, kh;
@@ -235,6 +235,7 @@ void sim_post_free(sim_post *p)
     for (int c = 0; c < 3; c++)
         free(p->hist[c]);
     fftw_free(p->seg);
+    free(p->env4);
     fftw_free(p->X);
     fftw_free(p->Z);
     free(p->gain);
@@ -262,10 +263,11 @@ sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *d
     p->fs = r->fs;
     /* Band-pass look-ahead 0.5 s either side (the torsion band's impulse response, with 5 Hz
      * raised-cosine edges, has decayed far below the float resolution of the envelope by then),
-     * FFT of N = 2^k >= 8 P samples, blocks of B = N - 2 P samples. */
+     * FFT of N = 2^k >= 4 P samples, blocks of B = N - 2 P >= 2 P samples (at 5 kHz: 16384 and
+     * 11384, 2.28 s). */
     p->P = (int64_t)ceil(0.5 * p->fs);
     p->N = 1;
-    while (p->N < 8 * p->P)
+    while (p->N < 4 * p->P)
         p->N *= 2;
     p->B = p->N - 2 * p->P;
     double f0, iq_pred;
@@ -286,6 +288,7 @@ sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *d
     for (int c = 0; c < 3; c++)
         ok &= (p->hist[c] = malloc((size_t)p->h_cap * sizeof(double))) != NULL;
     p->seg = fftw_malloc((size_t)p->N * sizeof(double));
+    p->env4 = malloc((size_t)p->B * 4 * sizeof(double));
     p->X = fftw_malloc((size_t)(p->N / 2 + 1) * sizeof(fftw_complex));
     p->Z = fftw_malloc((size_t)p->N * sizeof(fftw_complex));
     double W = sc->torsion_band + 5.0;
@@ -296,7 +299,7 @@ sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *d
     if (p->kh > (long)(p->N / 2) - 1)
         p->kh = (long)(p->N / 2) - 1;
     p->gain = malloc((size_t)(p->kh >= p->kl ? p->kh - p->kl + 1 : 1) * sizeof(double));
-    ok &= p->seg && p->X && p->Z && p->gain;
+    ok &= p->seg && p->env4 && p->X && p->Z && p->gain;
     if (!ok) {
         sim_msg(msg, len, "out of memory for the post-processing blocks");
         sim_post_free(p);
@@ -608,15 +611,9 @@ static int delayed(sim_post *p, char *msg, size_t len)
     const torsio_scenario *sc = &p->m->sc;
     float *const *D = p->blk[p->cur ^ 1];
     const int64_t k0 = p->pend_k0, nb = p->pend_n;
-    double *e = malloc((size_t)nb * 4 * sizeof(double));
-    if (!e) {
-        sim_msg(msg, len, "out of memory in post-processing");
-        return TORSIO_SIM_ERR_NOMEM;
-    }
-    double *eM = e, *fM = e + nb, *eq = e + 2 * nb, *ed = e + 3 * nb;
+    double *e = p->env4, *eM = e, *fM = e + nb, *eq = e + 2 * nb, *ed = e + 3 * nb;
     if (band_block(p, 0, k0, nb, eM, fM) != 0 || band_block(p, 1, k0, nb, eq, NULL) != 0 ||
         band_block(p, 2, k0, nb, ed, NULL) != 0) {
-        free(e);
         sim_msg(msg, len, "out of memory in the band-pass");
         return TORSIO_SIM_ERR_NOMEM;
     }
@@ -640,7 +637,6 @@ static int delayed(sim_post *p, char *msg, size_t len)
         if (eM[j] > sc->torsion_threshold / sqrt(2.0) && reservoir(p, k, eM[j], fM[j]) != 0)
             rc = -1;
     }
-    free(e);
     if (rc) {
         sim_msg(msg, len, "out of memory for the labels");
         return TORSIO_SIM_ERR_NOMEM;

@@ -362,8 +362,7 @@ static int flush(outbuf *o, char *msg, size_t len)
 static int emit(outbuf *o, const sim_model *m, double t, const double *y, char *msg, size_t len)
 {
     sim_aux a;
-    double yd[NX];
-    sim_eval(m, t, y, yd, &a);
+    sim_eval(m, t, y, NULL, &a);
     float *b = o->blk[o->nb];
     const double v[OB_CH] = {a.i1q_ref,
                              a.i1d_ref,
