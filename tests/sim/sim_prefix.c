@@ -5,7 +5,7 @@
  * the end time). The torsion envelope and its frequency are non-causal (a zero-phase band-pass
  * looking 0.5 s ahead, in blocks), as is the i1q envelope at the mode, and may differ in the
  * shorter run's last block: they must agree within 1 % of the peak envelope up to 1 s before its
- * end (0.1 N m of 30.8 kN m measured), and the labels that end before then must be identical. */
+ * end (1.3 N m of 30.8 kN m measured), and the labels that end before then must be identical. */
 #include "check.h"
 #include "sim_common.h"
 
