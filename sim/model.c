@@ -183,12 +183,6 @@ static double block_gauss(uint64_t seed, uint64_t stream, int64_t j, sim_rng *r,
 int sim_bandlimited_noise(uint64_t seed, uint64_t stream, double *out, size_t n, double rate,
                           double fmax, double rms)
 {
-    return sim_bandlimited_noise_at(seed, stream, 0, out, n, rate, fmax, rms);
-}
-
-int sim_bandlimited_noise_at(uint64_t seed, uint64_t stream, int64_t k0, double *out, size_t n,
-                             double rate, double fmax, double rms)
-{
     if (n == 0)
         return 0;
     if (rms <= 0.0) {
@@ -214,7 +208,7 @@ int sim_bandlimited_noise_at(uint64_t seed, uint64_t stream, int64_t k0, double 
     sim_rng r;
     int64_t cur = INT64_MIN;
     for (size_t j = 0; j < n + 2 * H; j++)
-        w[j] = block_gauss(seed, stream, k0 + (int64_t)j - H, &r, &cur);
+        w[j] = block_gauss(seed, stream, (int64_t)j - H, &r, &cur);
     for (size_t k = 0; k < n; k++) {
         double acc = 0.0;
         for (int i = 0; i <= 2 * H; i++)
@@ -252,84 +246,45 @@ double sim_as_limit(const sim_model *m, double t)
     return lim > 0.0 ? lim : 0.0;
 }
 
-/* Wheel-load tables made chunk by chunk: knot i (time (i - 2) / rate) holds the band-limited
- * noise sample i (wheel 2 mixed for the correlation); the cubic B-spline coefficients are the
- * exact inverse of the interpolation condition s_i = (c_(i-1) + 4 c_i + c_(i+1)) / 6 on the
- * unbounded sequence, c_i = -6 z / (1 - z^2) sum_j z^|j| s_(i+j), z = sqrt 3 - 2 (Unser, IEEE SP
- * Mag. 1999), truncated at |j| <= 40 (|z|^40 < 1e-22). Every coefficient depends only on the
- * samples within 40 knots of it: memory of two chunks whatever the duration, and a run's first
- * T seconds the same whatever its length. */
-#define QCH  1024 /* knots per chunk */
-#define QFIR 40
-typedef struct sim_qcache {
-    uint64_t seed;
-    double rate, fmax, rms, corr;
-    int64_t k0[2]; /* first knot of each slot, -1 empty */
-    int next;      /* slot to replace next */
-    double c[2][2][QCH];
-    double s[2][QCH + 2 * QFIR]; /* scratch: samples of both wheels */
-    double w[QCH + 2 * QFIR];
-} sim_qcache;
-
-static int qcache_fill(sim_qcache *qc, int slot, int64_t k0)
+/* Cubic B-spline through a uniform table (coefficients from bspline_prefilter): C2, so the solver
+ * sees a load whose first two derivatives are continuous; a C1 interpolant doubled the number of
+ * steps through third-derivative jumps at every knot. */
+static double table(const double *c, size_t n, double rate, double t)
 {
-    const size_t ns = QCH + 2 * QFIR;
-    if (sim_bandlimited_noise_at(qc->seed, 1, k0 - QFIR, qc->s[0], ns, qc->rate, qc->fmax,
-                                 qc->rms) != 0 ||
-        sim_bandlimited_noise_at(qc->seed, 5, k0 - QFIR, qc->w, ns, qc->rate, qc->fmax, qc->rms) !=
-            0)
-        return -1;
-    /* Right wheel: correlation q_corr with the left, same rms (docs/model.md: independent). */
-    double cc = qc->corr, sc = sqrt(1.0 - cc * cc);
-    for (size_t k = 0; k < ns; k++)
-        qc->s[1][k] = cc * qc->s[0][k] + sc * qc->w[k];
-    const double z = sqrt(3.0) - 2.0, g = -6.0 * z / (1.0 - z * z);
-    double zp[QFIR + 1];
-    zp[0] = 1.0;
-    for (int j = 1; j <= QFIR; j++)
-        zp[j] = zp[j - 1] * z;
-    for (int wh = 0; wh < 2; wh++)
-        for (int i = 0; i < QCH; i++) {
-            const double *x = qc->s[wh] + i + QFIR;
-            double acc = x[0];
-            for (int j = 1; j <= QFIR; j++)
-                acc += zp[j] * (x[j] + x[-j]);
-            qc->c[slot][wh][i] = g * acc;
-        }
-    qc->k0[slot] = k0;
-    return 0;
-}
-
-/* Coefficient of wheel wh at knot i (>= 0). */
-static double qcoef(sim_qcache *qc, int wh, int64_t i)
-{
-    int64_t k0 = i - i % QCH;
-    for (int s = 0; s < 2; s++)
-        if (qc->k0[s] == k0)
-            return qc->c[s][wh][i - k0];
-    int s = qc->next;
-    qc->next ^= 1;
-    if (qcache_fill(qc, s, k0) != 0)
-        return NAN; /* allocation failed: the right-hand side reports a non-finite value */
-    return qc->c[s][wh][i - k0];
-}
-
-/* Cubic B-spline through the uniform table: C2, so the solver sees a load whose first two
- * derivatives are continuous; a C1 interpolant doubled the number of steps through
- * third-derivative jumps at every knot. */
-static double table(sim_qcache *qc, int wh, double rate, double t)
-{
-    if (!qc)
+    if (!c || n < 4)
         return 0.0;
     double u = t * rate + 2.0; /* two knots of margin before t = 0 */
     if (u < 1.0)
         u = 1.0;
-    int64_t k = (int64_t)u;
+    size_t k = (size_t)u;
+    if (k + 2 >= n) {
+        k = n - 3;
+        u = (double)k + 1.0;
+    }
     double f = u - (double)k, g = 1.0 - f, f2 = f * f, f3 = f2 * f;
-    return (g * g * g * qcoef(qc, wh, k - 1) + (3.0 * f3 - 6.0 * f2 + 4.0) * qcoef(qc, wh, k) +
-            (-3.0 * f3 + 3.0 * f2 + 3.0 * f + 1.0) * qcoef(qc, wh, k + 1) +
-            f3 * qcoef(qc, wh, k + 2)) /
+    return (g * g * g * c[k - 1] + (3.0 * f3 - 6.0 * f2 + 4.0) * c[k] +
+            (-3.0 * f3 + 3.0 * f2 + 3.0 * f + 1.0) * c[k + 1] + f3 * c[k + 2]) /
            6.0;
+}
+
+/* Interpolating cubic B-spline coefficients in place (Unser, IEEE SP Mag. 1999: causal and
+ * anti-causal first-order recursions with pole sqrt(3) - 2, gain 6). */
+static void bspline_prefilter(double *s, size_t n)
+{
+    const double z = sqrt(3.0) - 2.0;
+    double sum = 0.0, zk = 1.0;
+    for (size_t k = 0; k < n && k < 40; k++) { /* |z|^40 < 1e-22 */
+        sum += s[k] * zk;
+        zk *= z;
+    }
+    s[0] = sum;
+    for (size_t k = 1; k < n; k++)
+        s[k] += z * s[k - 1];
+    s[n - 1] = z / (z * z - 1.0) * (s[n - 1] + z * s[n - 2]);
+    for (size_t k = n - 1; k-- > 0;)
+        s[k] = z * (s[k + 1] - s[k]);
+    for (size_t k = 0; k < n; k++)
+        s[k] *= 6.0;
 }
 
 /* ---- field weakening --------------------------------------------------------------------- */
@@ -413,7 +368,7 @@ int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_au
         a->L[k] = sim_level(m, k, t, m->nx > X_X ? y[X_X] : 0.0);
         a->w[k] = r * wW[k] - v;
         a->s[k] = a->w[k] / V;
-        a->q[k] = table(m->qc, k, m->q_rate, t);
+        a->q[k] = table(m->q[k], m->nq, m->q_rate, t);
         if (m->adhesion == TORSIO_SIM_ADH_NONE) {
             a->mu[k] = 0.0;
             a->dmu[k] = 0.0;
@@ -648,26 +603,45 @@ int sim_model_init(sim_model *m, const torsio_drive *d, const torsio_scenario *s
     if (q_rms > 0.0) {
         /* Table rate: 8 points per period at the band edge, at least 250 Hz. */
         m->q_rate = 8.0 * q_fmax > 250.0 ? 8.0 * q_fmax : 250.0;
-        m->qc = malloc(sizeof *m->qc);
-        if (!m->qc) {
+        /* 64 points past the end: the B-spline prefilter's anticausal pass starts at the end of
+         * the table and its influence decays as 0.27^k, so with this margin every coefficient
+         * used up to the end of the run is the same whatever the run's duration. */
+        m->nq = (size_t)ceil(sc->duration * m->q_rate) + 72;
+        double *tmp = malloc(m->nq * sizeof *tmp);
+        for (int k = 0; k < 2; k++)
+            m->q[k] = malloc(m->nq * sizeof(double));
+        if (!tmp || !m->q[0] || !m->q[1]) {
+            free(tmp);
+            sim_model_free(m);
             sim_msg(msg, msg_len, "out of memory for the wheel-load tables");
             return TORSIO_SIM_ERR_NOMEM;
         }
-        m->qc->seed = sc->seed;
-        m->qc->rate = m->q_rate;
-        m->qc->fmax = q_fmax;
-        m->qc->rms = q_rms;
-        m->qc->corr = sc->q_corr;
-        m->qc->k0[0] = m->qc->k0[1] = -1;
-        m->qc->next = 0;
+        /* The table starts two knots before t = 0 (see table()). */
+        int rc = sim_bandlimited_noise(sc->seed, 1, m->q[0], m->nq, m->q_rate, q_fmax, q_rms);
+        if (rc == 0)
+            rc = sim_bandlimited_noise(sc->seed, 5, tmp, m->nq, m->q_rate, q_fmax, q_rms);
+        if (rc != 0) {
+            free(tmp);
+            sim_model_free(m);
+            sim_msg(msg, msg_len, "out of memory for the wheel-load tables");
+            return TORSIO_SIM_ERR_NOMEM;
+        }
+        /* Right wheel: correlation q_corr with the left, same rms (docs/model.md: independent). */
+        double c = sc->q_corr, s = sqrt(1.0 - c * c);
+        for (size_t k = 0; k < m->nq; k++)
+            m->q[1][k] = c * m->q[0][k] + s * tmp[k];
+        free(tmp);
+        bspline_prefilter(m->q[0], m->nq);
+        bspline_prefilter(m->q[1], m->nq);
     }
     return 0;
 }
 
 void sim_model_free(sim_model *m)
 {
-    free(m->qc);
-    m->qc = NULL;
+    free(m->q[0]);
+    free(m->q[1]);
+    m->q[0] = m->q[1] = NULL;
 }
 
 /* Rising-branch creep where mu(s) = target, by bisection in [0, s_peak]. */
@@ -709,7 +683,7 @@ int sim_initial_state(const sim_model *m, double *y, char *msg, size_t msg_len)
         m->mass * G_ACC * (d->res_a + d->res_b * v + d->res_c * v * v) * (v / sqrt(v * v + 1e-4)) +
         m->F_grade;
     double T = 0.0, s = 0.0, alpha;
-    double q0[2] = {table(m->qc, 0, m->q_rate, 0.0), table(m->qc, 1, m->q_rate, 0.0)};
+    double q0[2] = {table(m->q[0], m->nq, m->q_rate, 0.0), table(m->q[1], m->nq, m->q_rate, 0.0)};
     if (m->adhesion == TORSIO_SIM_ADH_NONE) {
         alpha = d->i * M0 / Jw;
     } else {

@@ -75,9 +75,9 @@ typedef struct sim_model {
     int as_limited; /* 1: the limit m0 + slope (t - t0), floored at 0, applies */
     double as_m0, as_slope, as_t0;
     double as_timer; /* time of the next supervisor event [s], or HUGE_VAL */
-    /* wheel-load variation: cubic B-spline on a uniform grid of knots, its coefficients made
-     * chunk by chunk as the run reaches them (sim_qcache, model.c), NULL without variation */
-    struct sim_qcache *qc;
+    /* wheel-load variation on a uniform grid, Catmull-Rom interpolated */
+    double *q[2];
+    size_t nq;
     double q_rate; /* [Hz] */
     /* distance-basis Level events */
     double x_next; /* next distance [m] where a schedule changes slope, or HUGE_VAL */
@@ -139,12 +139,9 @@ double sim_rng_gauss(sim_rng *r);   /* N(0, 1) */
 
 /* Band-limited Gaussian noise: n samples at rate [Hz], low-passed at fmax (windowed sinc), rms in
  * expectation. Sample k depends only on (seed, stream, k), not on n: a longer record starts with
- * the samples of a shorter one. Returns 0 or -1 (allocation). out has n entries. The _at form
- * gives samples k0 .. k0 + n - 1 (k0 may be negative). */
+ * the samples of a shorter one. Returns 0 or -1 (allocation). out has n entries. */
 int sim_bandlimited_noise(uint64_t seed, uint64_t stream, double *out, size_t n, double rate,
                           double fmax, double rms);
-int sim_bandlimited_noise_at(uint64_t seed, uint64_t stream, int64_t k0, double *out, size_t n,
-                             double rate, double fmax, double rms);
 
 /* FFTW planner calls are not thread-safe; every plan in sim/ is made under this lock. */
 void sim_fftw_lock(void);

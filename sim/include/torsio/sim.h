@@ -345,9 +345,9 @@ int torsio_sim_write(const torsio_sim_result *r, const char *path, char *msg, si
  * the system however the process ends) while each channel's peak is tracked; at the end the
  * FLAC/WAV files are encoded from the spool in blocks with the power-of-two scales above those
  * peaks (the one-shot writer's, so nothing is clipped) and committed with the sidecar. Memory:
- * the same whatever the duration (two post-processing blocks of 2.3 s at 5 kHz, the band-pass
- * workspace, two chunks of the wheel-load tables, the encoders: `torsio sim` peaks at 18 MB
- * resident for 60 s and for 3600 s). Disk: the
+ * two post-processing blocks of 2.3 s at 5 kHz, the band-pass workspace and the encoders,
+ * whatever the duration, plus the wheel-load tables (cubic B-spline over the whole run, 250 Hz:
+ * 10-20 kB per simulated second measured: 80 MB resident for 3600 s). Disk: the
  * spool, 4 bytes per selected channel and frame, while running. On success *out (may be NULL) is
  * the result without channel data (data[] all NULL: labels, truth, sensors, protection and
  * solver figures), freed with torsio_sim_result_free. */
