@@ -14,6 +14,8 @@ add_library(torsio_cli_cmds STATIC ${TORSIO_CLI_CMD_SOURCES})
 target_link_libraries(torsio_cli_cmds PUBLIC torsio_sim torsio_datasets torsio_detect torsio_trace
                                              torsio_cliutil
                                              PkgConfig::SNDFILE PkgConfig::CJSON Threads::Threads m)
+# json_strict.h: the strict JSON reader of the libraries (sim --from reads sidecars with it)
+target_include_directories(torsio_cli_cmds PRIVATE ${PROJECT_SOURCE_DIR}/detect)
 torsio_strict(torsio_cli_cmds)
 
 add_executable(torsio torsio.c)

@@ -2,6 +2,7 @@
  * drive and write the labelled trace: FLAC or WAV through libsndfile plus the sidecar JSON. */
 #define _POSIX_C_SOURCE 200809L
 #include "commands.h"
+#include "json_strict.h"
 #include "torsio/sim.h"
 #include "util.h"
 
@@ -69,70 +70,24 @@ static int set_channels(torsio_scenario *sc, const char *list)
     return 0;
 }
 
-/* Read a whole (small) file into a NUL-terminated buffer; NULL with msg on failure. */
-static char *read_text(const char *path, char *msg, size_t len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        snprintf(msg, len, "%s: %s", path, strerror(errno));
-        return NULL;
-    }
-    size_t cap = 1 << 16, n = 0;
-    char *buf = malloc(cap);
-    while (buf) {
-        if (n + 1 >= cap) {
-            if (cap >= (size_t)64 << 20) {
-                snprintf(msg, len, "%s: larger than 64 MiB, not a sidecar", path);
-                free(buf);
-                buf = NULL;
-                break;
-            }
-            char *nb = realloc(buf, cap * 2);
-            if (!nb) {
-                free(buf);
-                buf = NULL;
-                break;
-            }
-            buf = nb;
-            cap *= 2;
-        }
-        size_t got = fread(buf + n, 1, cap - 1 - n, f);
-        n += got;
-        if (got == 0)
-            break;
-    }
-    if (buf && ferror(f)) {
-        snprintf(msg, len, "%s: %s", path, errno == EISDIR ? "is a folder" : "read error");
-        free(buf);
-        buf = NULL;
-    } else if (buf && memchr(buf, '\0', n)) {
-        snprintf(msg, len, "%s: NUL byte at offset %zu: not a JSON sidecar", path,
-                 (size_t)((char *)memchr(buf, '\0', n) - buf));
-        free(buf);
-        buf = NULL;
-    } else if (!buf && !msg[0]) {
-        snprintf(msg, len, "%s: out of memory", path);
-    }
-    fclose(f);
-    if (buf)
-        buf[n] = '\0';
-    return buf;
-}
-
 /* The scenario (and drive, unless have_drive) recorded in a trace's sidecar. 0 or -1 with msg. */
 static int load_from_sidecar(const char *path, torsio_scenario *sc, torsio_drive *d, int have_drive,
                              char *msg, size_t len)
 {
     msg[0] = '\0';
-    char *text = read_text(path, msg, len);
-    if (!text)
+    /* Strict like every other JSON reader of torsio (docs/formats.md): a NUL byte, a duplicate
+     * key, text after the value or nesting beyond the limit is an error naming it. */
+    char jm[300];
+    size_t n = 0;
+    char *text = torsio_json_strict_read_file(path, (size_t)64 << 20, &n, jm, sizeof jm);
+    if (!text) {
+        snprintf(msg, len, "%s", jm);
         return -1;
-    const char *end = NULL;
-    cJSON *root = cJSON_ParseWithOpts(text, &end, 1);
+    }
+    cJSON *root = torsio_json_strict_parse(text, n, jm, sizeof jm);
     int rc = -1;
     if (!root) {
-        snprintf(msg, len, "%s: not valid JSON near byte %zu", path,
-                 end ? (size_t)(end - text) : (size_t)0);
+        snprintf(msg, len, "%s: %s", path, jm);
         goto done;
     }
     const cJSON *fmt = cJSON_GetObjectItemCaseSensitive(root, "format");

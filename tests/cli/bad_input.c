@@ -192,7 +192,10 @@ static const bad_case cases[] = {
     {NULL, "sim nosuch.json -o a.flac", 1, "nosuch.json"},
     {NULL, "sim adir -o a.flac", 1, "adir: is a folder"},
     {NULL, "sim --from ok.json -o a.flac", 1, "not the sidecar of a torsio trace"},
-    {NULL, "sim --from trunc.json -o a.flac", 1, "not valid JSON"},
+    {NULL, "sim --from trunc.json -o a.flac", 1, "malformed JSON"},
+    {NULL, "sim --from dupkey.flac.json -o a.flac", 1, "duplicate key \"format\""},
+    {NULL, "sim --from nul.json -o a.flac", 1, "NUL byte"},
+    {NULL, "sim --from deep.json -o a.flac", 1, "nested too deeply"},
     {NULL, "sim --from badside.json -o a.flac", 1, "bogus_key"},
     /* sim: outputs */
     {NULL, "sim --from trace.wav.json -o trace.wav", 1,
@@ -289,6 +292,8 @@ static void fixtures(void)
     WRITE("ok.flac.json", "{\"duration\": 0.3}");
     WRITE("other.json", "{\"duration\": 0.3}");
     WRITE("trunc.json", "{\"duration\": 2,");
+    WRITE("dupkey.flac.json", "{\"format\": \"torsio-trace\", \"format\": \"torsio-trace\", "
+                              "\"scenario\": {\"duration\": 0.3}}");
     write_file("nul.json", "{\"duration\": 2\0}", 16);
     {
         static char deep[4001];
