@@ -53,6 +53,7 @@ typedef struct lab {
     /* per detector */
     int hit[BENCH_NDET];
     double lat[BENCH_NDET], f_est[BENCH_NDET], a_est[BENCH_NDET];
+    int64_t cov[BENCH_NDET]; /* samples of the label under a flag of its kind */
 } lab;
 
 typedef struct acc {
@@ -434,7 +435,11 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                     c->a.fa_nom[d][kind] += fa;
                 for (int i = 0; i < nl; i++) {
                     lab *L = &c->labs[first_lab + i];
-                    if (L->kind != kind || (hitbuf[i] < 0 && covbuf[i] < 0))
+                    if (L->kind != kind)
+                        continue;
+                    L->cov[d] = torsio_bench_flagged_in(f.v, f.n, kind, bt.labels[i].start,
+                                                        bt.labels[i].end, bt.n);
+                    if (hitbuf[i] < 0 && covbuf[i] < 0)
                         continue;
                     const torsio_bench_flag *x = &f.v[hitbuf[i] >= 0 ? hitbuf[i] : covbuf[i]];
                     /* 1: raised in the window (a latency); 2: covered by a flag raised before */
@@ -478,6 +483,7 @@ typedef struct summ {
     double prot_lead_med; /* median protection time - flag time [s] */
     double drop_lat_med;  /* median latency from the Level drop [s] (first slip label after it) */
     int ndrop;
+    double coverage; /* labelled time under a flag of the kind / labelled time (long labels) */
 } summ;
 
 typedef int (*lab_pred)(const lab *L, const void *arg);
@@ -495,6 +501,7 @@ static summ summarise(const ctx *c, int d, int kind, lab_pred pred, const void *
            *pl = malloc(sizeof(double) * (size_t)(n + 1)),
            *dl = malloc(sizeof(double) * (size_t)(n + 1));
     int nlat = 0, nper = 0, nrat = 0, nfe = 0, nae = 0, npl = 0, ndl = 0;
+    double cov_num = 0.0, cov_den = 0.0;
     for (int i = 0; lat_v && per && rat && fe && ae && pl && dl && i < n; i++) {
         const lab *L = &c->labs[i];
         if (L->kind != kind || (pred && !pred(L, arg)))
@@ -504,6 +511,8 @@ static summ summarise(const ctx *c, int d, int kind, lab_pred pred, const void *
         if (L->is_short)
             continue; /* shorter than the minimum duration: counted apart */
         s.n++;
+        cov_num += (double)L->cov[d];
+        cov_den += (double)(L->end - L->start);
         /* raised in the window: a latency; covered by a flag raised before: flagged, and before
          * anything the label holds */
         int raised = L->hit[d] == 1, flagged = L->hit[d] != 0;
@@ -544,6 +553,7 @@ static summ summarise(const ctx *c, int d, int kind, lab_pred pred, const void *
             ae[nae++] = 100.0 * fabs(L->a_est[d] - L->a_peak_kNm) / L->a_peak_kNm;
     }
     s.recall = s.n ? (double)s.hits / s.n : NAN;
+    s.coverage = cov_den > 0 ? cov_num / cov_den : NAN;
     s.recall_all = s.n_all ? (double)s.hits_all / s.n_all : NAN;
     s.lat_med = bench_pct(lat_v, nlat, 50);
     s.lat_p90 = bench_pct(lat_v, nlat, 90);
@@ -711,7 +721,9 @@ static void report_md(const ctx *c, FILE *f)
             "Matching rule: labels of a kind less than %.2f s apart are one event; a flag hits "
             "an event of its kind if raised within [onset - %.2f s, end + %.2f s]; the earliest "
             "is the detection and gives the latency; an event during which a flag raised "
-            "before its window is still up counts as flagged (covered, no latency); flags "
+            "before its window is still up counts as flagged (covered, no latency); time covered "
+            "is the labelled time (events at least the minimum length) under a flag of the kind, "
+            "from its raise to the event's end, over all labelled time; flags "
             "outside every window are false alarms, counted per hour of time outside the "
             "windows. Recall, latency and the targets are over events at least %.2f s long "
             "(the detectors' minimum duration); (all) includes the shorter ones. "
@@ -733,17 +745,19 @@ static void report_md(const ctx *c, FILE *f)
                "linear model's i1q per axle torque) held for 0.1 s, torsio's minimum duration.\n");
     for (int kind = TORSIO_BENCH_TORSION; kind >= 0; kind--) {
         fprintf(f, "\n## %s\n\n", kind == TORSIO_BENCH_TORSION ? "Torsional oscillation" : "Slip");
-        fprintf(f,
-                "| detector | events (all) | recall (all) [covered] | latency median / p90 / p99 "
-                "[ms] | median "
-                "[periods] | %s | false alarms | per h outside labels | per h, label-free "
-                "traces | %s |\n|---|---|---|---|---|---|---|---|---|---|\n",
-                kind == TORSIO_BENCH_TORSION ? "median latency / oracle"
-                                             : "flagged before the protection detects / acts",
-                kind == TORSIO_BENCH_TORSION ? "freq. error median [Hz] / axle-torque error "
-                                               "median [%] / flagged before 10 kN m"
-                                             : "median lead on the protection's detection [ms] / "
-                                               "median latency from the Level drop [ms]");
+        fprintf(
+            f,
+            "| detector | events (all) | recall (all) [covered] / time covered | latency median / "
+            "p90 / p99 "
+            "[ms] | median "
+            "[periods] | %s | false alarms | per h outside labels | per h, label-free "
+            "traces | %s |\n|---|---|---|---|---|---|---|---|---|---|\n",
+            kind == TORSIO_BENCH_TORSION ? "median latency / oracle"
+                                         : "flagged before the protection detects / acts",
+            kind == TORSIO_BENCH_TORSION ? "freq. error median [Hz] / axle-torque error "
+                                           "median [%] / flagged before 10 kN m"
+                                         : "median lead on the protection's detection [ms] / "
+                                           "median latency from the Level drop [ms]");
         for (int d = 0; d < BENCH_NDET; d++) {
             if (!c->sel[d] || !applies(d, kind))
                 continue;
@@ -760,9 +774,10 @@ static void report_md(const ctx *c, FILE *f)
                          fmtd(b2, sizeof b2, "%.0f", 1e3 * s.drop_lat_med));
                 snprintf(mid, sizeof mid, "%d / %d of %d", s.before_prot, s.before_act, s.nprot);
             }
-            char rc[128], b9[32];
-            snprintf(rc, sizeof rc, "%s (%s) [%d]", fmtd(b4, sizeof b4, "%.3f", s.recall),
-                     fmtd(b9, sizeof b9, "%.3f", s.recall_all), s.covered);
+            char rc[160], b9[32], b10[32];
+            snprintf(rc, sizeof rc, "%s (%s) [%d] / %s", fmtd(b4, sizeof b4, "%.3f", s.recall),
+                     fmtd(b9, sizeof b9, "%.3f", s.recall_all), s.covered,
+                     fmtd(b10, sizeof b10, "%.3f", s.coverage));
             fprintf(f, "| %s | %d (%d) | %s | %s / %s / %s | %s | %s | %d | %s | %s | %s |\n",
                     bench_det_name[d], s.n, s.n_all, rc,
                     fmtd(b5, sizeof b5, "%.0f", 1e3 * s.lat_med),
@@ -875,6 +890,7 @@ static cJSON *summ_json(const summ *s)
     cJSON_AddNumberToObject(o, "hits_all", s->hits_all);
     cJSON_AddItemToObject(o, "recall_all", num(s->recall_all));
     cJSON_AddItemToObject(o, "recall", num(s->recall));
+    cJSON_AddItemToObject(o, "coverage", num(s->coverage));
     cJSON_AddItemToObject(o, "latency_median_ms", num(1e3 * s->lat_med));
     cJSON_AddItemToObject(o, "latency_p90_ms", num(1e3 * s->lat_p90));
     cJSON_AddItemToObject(o, "latency_p99_ms", num(1e3 * s->lat_p99));

@@ -61,6 +61,49 @@ void torsio_bench_cover(const torsio_bench_label *labels, int n_labels,
     }
 }
 
+int64_t torsio_bench_flagged_in(const torsio_bench_flag *flags, int n_flags, int kind, int64_t lo,
+                                int64_t hi, int64_t n_samples)
+{
+    /* sweep: the flags clipped to [lo, hi), taken in order of start, their union's length */
+    int64_t covered = 0, upto = lo;
+    for (;;) {
+        int best = -1;
+        int64_t bs = 0, be = 0;
+        for (int j = 0; j < n_flags; j++) {
+            if (flags[j].kind != kind)
+                continue;
+            int64_t s = flags[j].start > upto ? flags[j].start : upto;
+            int64_t e = flags[j].end < 0 ? n_samples : flags[j].end;
+            if (e > hi)
+                e = hi;
+            if (e <= s)
+                continue;
+            if (best < 0 || s < bs) {
+                best = j;
+                bs = s;
+                be = e;
+            }
+        }
+        if (best < 0)
+            return covered;
+        /* extend over the flags that overlap this one */
+        for (int again = 1; again;) {
+            again = 0;
+            for (int j = 0; j < n_flags; j++) {
+                int64_t e = flags[j].end < 0 ? n_samples : flags[j].end;
+                if (e > hi)
+                    e = hi;
+                if (flags[j].kind == kind && flags[j].start <= be && e > be) {
+                    be = e;
+                    again = 1;
+                }
+            }
+        }
+        covered += be - bs;
+        upto = be;
+    }
+}
+
 typedef struct win {
     int64_t lo, hi; /* inclusive sample range of a window */
 } win;

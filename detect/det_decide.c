@@ -19,10 +19,7 @@
 /* A raised torsion flag holds while the amplitude averaged over min_duration stays above HYST x
  * the limit: lower holds through amplitude fluctuations, higher clears sooner after the fall.
  * CLEAR_BLOCKS blocks below it clear the flag (one may be a fluke of the noise). */
-#define HYST 0.7
-#define SLIP_CTX_S                                                                                 \
-    3.0 /* [s] after slip evidence: the protection's ramp down, hold and ramp up
-                            (MODEL.md 4), during which the wheels re-slip */
+#define HYST         0.7
 #define CLEAR_BLOCKS 3
 
 void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)

@@ -238,16 +238,128 @@ void det_interf_frame(torsio_detector *det, double med)
  * max(FAM_TOL_HZ, a quarter resolution) for the peak's position, plus F1_TOL_HZ per harmonic
  * order for the error of the f1 given. */
 #define F1_TOL_HZ 0.05 /* [Hz]: a PLL's or controller's f1 error, multiplied by k */
+#define F1_HOLD_S 1.0  /* an f1 inferred from the probes explains its lines this long [s] */
+
+/* The stator frequency: given, else inferred from the probes within F1_HOLD_S; 0 if neither. */
+static double f1_now(const torsio_detector *det)
+{
+    if (det->f1_hz > 0.0)
+        return det->f1_hz;
+    if (det->f1_inf > 0.0 &&
+        (double)(det->nblocks - det->f1_inf_blk) * det->H / det->fd <= F1_HOLD_S)
+        return det->f1_inf;
+    return 0.0;
+}
+
 static int stator_line(const torsio_detector *det, double f)
 {
     static const double k_f1[4] = {1.0, 2.0, 6.0, 12.0};
-    if (!(det->f1_hz > 0.0))
+    double f1 = f1_now(det);
+    if (!(f1 > 0.0))
         return 0;
     double tol0 = fmax(FAM_TOL_HZ, 0.25 * det->res);
     for (int i = 0; i < 4; i++)
-        if (fabs(f - k_f1[i] * det->f1_hz) <= tol0 + k_f1[i] * F1_TOL_HZ)
+        if (fabs(f - k_f1[i] * f1) <= tol0 + k_f1[i] * F1_TOL_HZ)
             return 1;
     return 0;
+}
+
+/* f1 family probes. A line at f in the band may be the phase-sensor offset line at f1 (or the
+ * gain-mismatch line at 2 f1); the inverter then puts lines at 6 f1 and 12 f1 (in dq currents),
+ * far above the decimated band but in the input. Over one block length (Hann window; 7.6 Hz
+ * resolution at 5 kHz) the input is heterodyned at 6 f, 12 f and 3 f (= 6 f1 when f is 2 f1),
+ * f the strongest peak over half the limit when the probe started; a probe whose power over the hop exceeds PEAK_K x what the white noise gives (a
+ * line, e^-30 by chance) makes f (or f / 2) the stator frequency for F1_HOLD_S. The probes run
+ * only while such a peak exists. */
+void det_probe_run(torsio_detector *det, const float *q, size_t m)
+{
+    double complex a0 = det->pr_acc[0], a1 = det->pr_acc[1], a2 = det->pr_acc[2];
+    double complex p0 = det->pr_ph[0], p1 = det->pr_ph[1], p2 = det->pr_ph[2];
+    const double complex r0 = det->pr_rot[0], r1 = det->pr_rot[1], r2 = det->pr_rot[2];
+    double complex wq = det->pr_wq;
+    const double complex wr = det->pr_wr;
+    double last = det->pr_last, w2 = det->pr_w2;
+    const int64_t half = det->pr_L / 2 - det->pr_n; /* sample index of the halfway point */
+    for (size_t j = 0; j < m; j++) {
+        if ((int64_t)j == half) {
+            det->pr_half[0] = a0;
+            det->pr_half[1] = a1;
+            det->pr_half[2] = a2;
+        }
+        double xq = (double)q[j], w = 0.5 - 0.5 * creal(wq), x = w * (xq - last);
+        last = xq;
+        w2 += w * w;
+        wq *= wr;
+        a0 += x * conj(p0);
+        a1 += x * conj(p1);
+        a2 += x * conj(p2);
+        p0 *= r0;
+        p1 *= r1;
+        p2 *= r2;
+    }
+    det->pr_last = last;
+    det->pr_w2 = w2;
+    det->pr_wq = wq;
+    det->pr_acc[0] = a0, det->pr_acc[1] = a1, det->pr_acc[2] = a2;
+    det->pr_ph[0] = p0, det->pr_ph[1] = p1, det->pr_ph[2] = p2;
+    det->pr_n += (int64_t)m;
+}
+
+void det_probe_block(torsio_detector *det, const det_block *bk)
+{
+    static const double mult[3] = {6.0, 12.0, 3.0};
+    const int64_t L = (int64_t)LAG * det->H * det->D; /* one block: 7.6 Hz at 5 kHz */
+    double lim = det_amp_limit(det, det->f_mode);
+    int peak = bk->trusted && bk->amp_any > 0.0 && bk->amp_any >= 0.5 * lim;
+    if (det->pr_on && det->pr_n < L && bk->trusted)
+        return; /* the probe runs on over a whole block */
+    /* within a slip episode (the protection's ramps, SLIP_CTX_S) a tone in the band is taken as
+     * the mode even with an f1 line near it: the torsion labels live there, and with the
+     * wheels slipping at 16-21 m/s f1 passes the mode (a protection errs on the safe side) */
+    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
+                   (det->slip_last_evidence >= 0 &&
+                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
+    if (det->pr_on && det->pr_n >= L && det->S_in > 0.0 && !slip_ctx) {
+        /* the first difference of the input, Hann-windowed over the hop, heterodyned: the DC
+         * current and ramps (constants after the difference) leak nothing, and the candidate
+         * itself stays out of the probes at 3, 6 and 12 x its frequency. White noise of
+         * variance s2 gives E|acc|^2 = sum(w^2) s2 |2 sin(pi F / fs)|^2 at frequency F; a line
+         * goes through the same |2 sin| */
+        double s2 = det->S_in * det->fs;
+        for (int k = 0; k < 3; k++) {
+            double F = mult[k] * det->pr_f, h = 2.0 * sin(M_PI * F / det->fs);
+            double complex a = det->pr_acc[k];
+            double p = creal(a) * creal(a) + cimag(a) * cimag(a);
+            if (F < 0.45 * det->fs && p > PEAK_K * det->pr_w2 * s2 * h * h) {
+                /* the line's offset from F: the phase turned between the two halves of the
+                 * window, whose Hann-weighted centres lie 0.2974 L apart (L (1/4 + 1/pi^2)
+                 * from either end); F is 6 f1 (12 f1 for the second probe) */
+                double complex h1 = det->pr_half[k], h2 = a - h1;
+                double res = det->fs / (double)det->pr_L;
+                double dF = carg(h2 * conj(h1)) / (2.0 * M_PI * 0.2974) * res;
+                det->f1_inf = (F + clampd(dF, -0.5 * res, 0.5 * res)) / (k == 1 ? 12.0 : 6.0);
+                det->f1_inf_blk = det->nblocks;
+                break;
+            }
+        }
+    }
+    /* while an inferred f1 holds, its line is cancelled: the probe follows it there */
+    double f1 = f1_now(det);
+    int follow = det->f1_hz != det->f1_hz && f1 > 0.0 && bk->trusted;
+    det->pr_on = peak || follow;
+    if (!det->pr_on)
+        return;
+    det->pr_f = follow ? f1 : bk->f_any;
+    det->pr_L = L;
+    det->pr_n = 0;
+    det->pr_w2 = 0.0;
+    det->pr_wq = 1.0;
+    det->pr_wr = cexp(I * 2.0 * M_PI / (double)L);
+    for (int k = 0; k < 3; k++) {
+        det->pr_acc[k] = 0.0;
+        det->pr_ph[k] = 1.0;
+        det->pr_rot[k] = cexp(I * 2.0 * M_PI * mult[k] * det->pr_f / det->fs);
+    }
 }
 
 /* The cancellers of the k f1 lines near the band follow the stator frequency given, block by
@@ -256,9 +368,10 @@ static int stator_line(const torsio_detector *det, double f)
 void det_interf_stator(torsio_detector *det)
 {
     static const double k_f1[N_F1] = {1.0, 2.0, 6.0, 12.0};
+    double f1 = f1_now(det);
     for (int i = 0; i < N_F1; i++) {
         line_canc *l = &det->line[MAX_LINE + i];
-        double f = k_f1[i] * det->f1_hz;
+        double f = k_f1[i] * f1;
         if (!(f > det->band_lo - 3.0 * det->res && f < det->band_hi + 3.0 * det->res &&
               f < 0.45 * det->fd)) {
             l->on = 0;

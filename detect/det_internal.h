@@ -66,6 +66,9 @@
 #define DET_RANGE_MAX                                                                              \
     1e30 /* [A]: beyond this a sample is out of range whatever range_A (the decimator and the
             spectra square sums of samples in float and double) */
+#define SLIP_CTX_S                                                                                 \
+    3.0 /* [s] after slip evidence: the protection's ramp down, hold and ramp up (docs/model.md
+           4), during which the wheels re-slip; transients do not hold decisions then */
 #define THR_Q    16 /* pending spike thresholds: COND_CHUNK over the shortest FFT hop (32) */
 #define AMP_RING 64 /* longest amplitude average [blocks] (min_duration up to ~2.8 s) */
 typedef float v4sf __attribute__((vector_size(16)));  /* 4 float lanes */
@@ -160,6 +163,20 @@ struct torsio_detector {
     uint64_t overflow;
     uint64_t next_id;
     double f1_hz; /* stator frequency from torsio_detect_set_stator_hz [Hz]; NaN: unknown */
+    /* f1 family probes at the input rate (det_interf.c): heterodynes at 3, 6 and 12 x the
+     * strongest peak in the band over one hop, to tell an f1 (or 2 f1) sensor line by the
+     * inverter's 6 f1 and 12 f1 lines above the decimated band */
+    int pr_on;
+    double pr_f; /* the peak probed [Hz] */
+    double complex pr_ph[3], pr_rot[3], pr_acc[3];
+    int64_t pr_n;                /* input samples accumulated */
+    double pr_last;              /* the previous input sample (first difference) */
+    double complex pr_wq, pr_wr; /* Hann window phasor over the hop, its step */
+    double pr_w2;                /* sum of the squared window so far */
+    int64_t pr_L;                /* probe length [input samples] */
+    double complex pr_half[3];   /* the accumulators at L / 2 (the line's frequency offset) */
+    double f1_inf;               /* f1 inferred from a probe [Hz] (0: none) */
+    int64_t f1_inf_blk;          /* block of its last confirmation */
     /* conditioning */
     torsio_detect_input_stats in;
     float cq1, cq2, cd1, cd2; /* last two accepted samples of each channel (spike repair) */
@@ -240,7 +257,9 @@ typedef struct det_block {
     int bp;                   /* candidate bin: strongest unexplained peak in the band, -1 */
     double fpk, amp;          /* its frequency [Hz] and amplitude [A] */
     double amp_any;           /* largest amplitude of any peak in the band, explained too [A] */
+    double f_any;             /* its frequency [Hz] */
     int transient;            /* broadband transient energy in the guard bins */
+    int kinks;                /* ramp corners removed from the block (det_front.c) */
     int zeta_known;           /* damping estimate available */
     double zeta, growth, sig; /* damping ratio, growth [1/s], correlated power [A^2] */
 } det_block;
@@ -289,6 +308,8 @@ DET_HIDDEN void det_interf_frame(torsio_detector *det, double med);
 DET_HIDDEN int det_interf_explained(const torsio_detector *det, double f);
 DET_HIDDEN void det_lines_reset(torsio_detector *det);
 DET_HIDDEN void det_interf_stator(torsio_detector *det);
+DET_HIDDEN void det_probe_run(torsio_detector *det, const float *q, size_t m);
+DET_HIDDEN void det_probe_block(torsio_detector *det, const det_block *b);
 
 /* det_decide.c */
 DET_HIDDEN void det_decide_block(torsio_detector *det, outbuf *o, const det_block *b);

@@ -90,8 +90,10 @@ void det_track_block(torsio_detector *det, det_block *bk)
         if (f < det->band_lo - 0.5 * det->bin_df || f > det->band_hi + 0.5 * det->bin_df)
             continue;
         double a = sqrt(fmax(xpk - pn, 0.0));
-        if (a > bk->amp_any)
+        if (a > bk->amp_any) {
             bk->amp_any = a;
+            bk->f_any = f;
+        }
         if (det_interf_explained(det, f))
             continue;
         if (xpk > xbest) {

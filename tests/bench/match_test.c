@@ -112,5 +112,19 @@ int main(void)
     CHECK(cov[1] == -1 && hh[1] == -1, "label 1: the flag cleared at 7400, none: %d %d", cov[1],
           hh[1]);
     CHECK(fac == 2, "both flags raised outside the windows are false alarms: %d", fac);
+
+    /* time covered: the union of the flags of the kind within [lo, hi); a flag still raised
+     * (end -1) runs to the end of the trace; other kinds do not count */
+    torsio_bench_flag uf[] = {{TORSIO_BENCH_TORSION, 1000, 1500, 55, 0.3, 8},
+                              {TORSIO_BENCH_TORSION, 1400, 2000, 55, 0.3, 8},
+                              {TORSIO_BENCH_SLIP, 0, 9000, NAN, NAN, NAN},
+                              {TORSIO_BENCH_TORSION, 2500, -1, 55, 0.3, 8}};
+    int64_t u1 = torsio_bench_flagged_in(uf, 4, TORSIO_BENCH_TORSION, 1200, 3000, 10000);
+    CHECK(u1 == 800 + 500, "overlapping flags 1200..2000 and 2500..3000: %lld", (long long)u1);
+    int64_t u2 = torsio_bench_flagged_in(uf, 4, TORSIO_BENCH_TORSION, 9000, 12000, 10000);
+    CHECK(u2 == 1000, "a flag still raised covers to the trace end: %lld", (long long)u2);
+    int64_t u3 = torsio_bench_flagged_in(uf, 4, TORSIO_BENCH_TORSION, 2000, 2500, 10000);
+    CHECK(u3 == 0, "between the flags: %lld", (long long)u3);
+    CHECK(torsio_bench_flagged_in(uf, 4, TORSIO_BENCH_SLIP, 100, 200, 10000) == 100, "slip flag");
     return check_report();
 }

@@ -75,6 +75,11 @@ void torsio_bench_cover(const torsio_bench_label *labels, int n_labels,
                         const torsio_bench_flag *flags, int n_flags, int kind, double fs,
                         const torsio_bench_rule *rule, int *cover);
 
+/* Samples of [lo, hi) during which some flag of the kind is raised (the union of the flags; a
+ * flag with end -1 is raised up to n_samples): how much of a label the flags cover. */
+int64_t torsio_bench_flagged_in(const torsio_bench_flag *flags, int n_flags, int kind, int64_t lo,
+                                int64_t hi, int64_t n_samples);
+
 /* ---- the latency limits --------------------------------------------------------------------- */
 
 /* Sequential detection (CUSUM, Page 1954) of a change whose Kullback-Leibler information rate is

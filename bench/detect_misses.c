@@ -1,0 +1,167 @@
+/* Not a benchmark figure: why torsio's detector (i1q alone) misses a torsion label, or raises a
+ * flag outside every label, on the traces of a set (issue 7 diagnosis; run it on the tune split
+ * only). The detector runs in chunks of 100 frames and its tracker is read after each ("reads":
+ * every analysis block is seen once or twice). Per label (labels less than the matching rule's grace apart merged,
+ * at least its minimum length) over [onset, end + grace]:
+ *   flagged    a torsion flag up at some point of the window
+ *   weak       the noise-free i1q at the mode (truth i1q_mode_env) never reaches the limit: the
+ *              oscillation is under the detector's limit in the current it sees
+ *   transient  at least half the blocks were hit by a broadband transient (decisions held
+ *              outside the slip context, the transient's spectrum is the noise within it)
+ *   explained  the strongest peak in the band was explained as interference in half the blocks
+ *   amplitude  no block had the candidate's amplitude over the limit
+ *   cusum      no block had the candidate's CUSUM over its threshold
+ *   duration   blocks over both, but never min_duration of them in a row
+ * Flags raised outside every window are listed with the speed, the stator frequency and the
+ * nearest k f1 (k = 1, 2, 6, 12) of the truth.
+ *
+ * usage: detect_misses SET_DIR [SPLIT]   (SPLIT: only the traces of that split, e.g. tune) */
+#include "bench_internal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define CH 100
+
+enum { C_FLAGGED, C_WEAK, C_TRANSIENT, C_EXPLAINED, C_AMP, C_CUSUM, C_DUR, NC };
+static const char *const cname[NC] = {"flagged",   "weak",  "transient", "explained",
+                                      "amplitude", "cusum", "duration"};
+
+typedef struct win {
+    int64_t lo, hi;
+    int blocks, transient, line, over, det, both, run, best_run, up;
+    double max_stat, max_amp, max_true;
+} win;
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "usage: detect_misses SET_DIR [SPLIT]\n");
+        return 2;
+    }
+    char msg[512];
+    bench_item *items = NULL;
+    int n_items = 0;
+    if (bench_list(argv[1], &items, &n_items, msg, sizeof msg) != 0) {
+        fprintf(stderr, "detect_misses: %s\n", msg);
+        return 1;
+    }
+    torsio_bench_rule rule;
+    torsio_bench_rule_default(&rule);
+    int count[NC] = {0}, n_lab = 0, n_fa = 0;
+    for (int it = 0; it < n_items; it++) {
+        if (argc > 2 && strcmp(items[it].split, argv[2]) != 0)
+            continue;
+        bench_trace bt;
+        if (bench_trace_load(items[it].path, &bt, msg, sizeof msg) != 0) {
+            fprintf(stderr, "detect_misses: %s\n", msg);
+            continue;
+        }
+        bench_trace_unwear(&bt, items[it].wear);
+        bt.n_labels = torsio_bench_merge_labels(bt.labels, bt.n_labels,
+                                                (int64_t)llround(rule.grace_s * bt.fs));
+        torsio_detect_config c;
+        torsio_detect_config_default(&c);
+        c.sample_rate = bt.fs;
+        c.drive = &bt.det_drive;
+        int err = 0;
+        torsio_detector *d = torsio_detect_create(&c, &err);
+        if (!d) {
+            fprintf(stderr, "detect_misses: %s: %s\n", items[it].path, torsio_detect_strerror(err));
+            bench_trace_free(&bt);
+            continue;
+        }
+        double lim = bench_limit_A(&bt);
+        int64_t grace = (int64_t)llround(rule.grace_s * bt.fs),
+                before = (int64_t)llround(rule.before_s * bt.fs);
+        win w[64];
+        int nw = 0;
+        for (int i = 0; i < bt.n_labels && nw < 64; i++)
+            if (bt.labels[i].kind == TORSIO_BENCH_TORSION &&
+                (double)(bt.labels[i].end - bt.labels[i].start) >= rule.min_len_s * bt.fs) {
+                memset(&w[nw], 0, sizeof w[nw]);
+                w[nw].lo = bt.labels[i].start;
+                w[nw].hi = bt.labels[i].end + grace;
+                nw++;
+            }
+        torsio_event ev[64];
+        for (int64_t i = 0; i < bt.n; i += CH) {
+            size_t m = (size_t)(bt.n - i < CH ? bt.n - i : CH), got = 0;
+            torsio_detect_process(d, bt.iq + i, m, ev, 64, &got);
+            for (size_t k = 0; k < got; k++) {
+                if (ev[k].kind != TORSIO_EV_TORSION || ev[k].phase != TORSIO_EV_RAISED)
+                    continue;
+                int inside = 0;
+                for (int j = 0; j < bt.n_labels; j++)
+                    inside |= bt.labels[j].kind == TORSIO_BENCH_TORSION &&
+                              ev[k].start >= bt.labels[j].start - before &&
+                              ev[k].start <= bt.labels[j].end + grace;
+                if (inside)
+                    continue;
+                n_fa++;
+                double f1 = bt.f1 ? (double)bt.f1[ev[k].start] : NAN, kb = NAN;
+                static const double ks[4] = {1, 2, 6, 12};
+                for (int q = 0; q < 4; q++)
+                    if (isnan(kb) ||
+                        fabs(ev[k].freq_hz - ks[q] * f1) < fabs(ev[k].freq_hz - kb * f1))
+                        kb = ks[q];
+                printf("FA %s %.3f s: %.2f Hz %.2f A; v %.1f m/s, f1 %.2f Hz, nearest %g f1 = "
+                       "%.2f Hz; truth env %.1f kN m\n",
+                       items[it].path, (double)ev[k].start / bt.fs, ev[k].freq_hz, ev[k].amp_A,
+                       bt.v ? (double)bt.v[ev[k].start] : NAN, f1, kb, kb * f1,
+                       bt.env ? (double)bt.env[ev[k].start] / 1e3 : NAN);
+            }
+            torsio_detect_track tr;
+            torsio_detect_get_track(d, &tr);
+            int64_t now = i + (int64_t)m;
+            for (int j = 0; j < nw; j++) {
+                if (now < w[j].lo || now > w[j].hi)
+                    continue;
+                win *x = &w[j];
+                x->blocks++;
+                x->transient += tr.transient;
+                x->line += tr.line;
+                int over = tr.amp_A >= lim, det = tr.torsion_stat >= 1.0;
+                x->over += over;
+                x->det += det;
+                x->both += over && det;
+                x->run = over && det ? x->run + 1 : 0;
+                if (x->run > x->best_run)
+                    x->best_run = x->run;
+                x->up |= (tr.flags & 1u) != 0;
+                x->max_stat = fmax(x->max_stat, tr.torsion_stat);
+                x->max_amp = fmax(x->max_amp, tr.amp_A);
+                if (bt.iq_mode_env && now - 1 < bt.n)
+                    x->max_true = fmax(x->max_true, (double)bt.iq_mode_env[now - 1]);
+            }
+        }
+        for (int j = 0; j < nw; j++) {
+            win *x = &w[j];
+            int cl = x->up                                   ? C_FLAGGED
+                     : (bt.iq_mode_env && x->max_true < lim) ? C_WEAK
+                     : 2 * x->transient >= x->blocks         ? C_TRANSIENT
+                     : 2 * x->line >= x->blocks              ? C_EXPLAINED
+                     : x->over == 0                          ? C_AMP
+                     : x->det == 0                           ? C_CUSUM
+                                                             : C_DUR;
+            count[cl]++;
+            n_lab++;
+            printf("%-9s %s %.3f-%.3f s: true i1q %.2f A (limit %.2f), amp max %.2f, stat max "
+                   "%.2f; reads %d: transient %d, line %d, over %d, detected %d, both %d "
+                   "(longest run %d)\n",
+                   cname[cl], items[it].path, (double)x->lo / bt.fs,
+                   (double)(x->hi - grace) / bt.fs, x->max_true, lim, x->max_amp, x->max_stat,
+                   x->blocks, x->transient, x->line, x->over, x->det, x->both, x->best_run);
+        }
+        torsio_detect_destroy(d);
+        bench_trace_free(&bt);
+    }
+    printf("\n%d torsion labels (at least %.2f s):", n_lab, rule.min_len_s);
+    for (int k = 0; k < NC; k++)
+        printf(" %s %d", cname[k], count[k]);
+    printf("; %d flags outside every label\n", n_fa);
+    free(items);
+    return 0;
+}
