@@ -13,11 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef struct biquad {
-    double b0, b1, b2, a1, a2, z1, z2;
-} biquad;
-
-static void bq_bandpass(biquad *q, double fs, double f0, double Q)
+void torsio_bench_biquad_bandpass(torsio_bench_biquad *q, double fs, double f0, double Q)
 {
     double w = 2 * M_PI * f0 / fs, al = sin(w) / (2 * Q), a0 = 1 + al;
     q->b0 = al / a0;
@@ -28,7 +24,7 @@ static void bq_bandpass(biquad *q, double fs, double f0, double Q)
     q->z1 = q->z2 = 0;
 }
 
-static double bq_run(biquad *q, double x)
+double torsio_bench_biquad_run(torsio_bench_biquad *q, double x)
 {
     double y = q->b0 * x + q->z1;
     q->z1 = q->b1 * x - q->a1 * y + q->z2;
@@ -43,9 +39,9 @@ int torsio_bench_bandpass_env(const float *x, int64_t n, double fs, double lo, d
         !(rms_s > 0))
         return -1;
     double f0 = sqrt(lo * hi), Q = f0 / (hi - lo);
-    biquad a, b;
-    bq_bandpass(&a, fs, f0, Q);
-    bq_bandpass(&b, fs, f0, Q);
+    torsio_bench_biquad a, b;
+    torsio_bench_biquad_bandpass(&a, fs, f0, Q);
+    torsio_bench_biquad_bandpass(&b, fs, f0, Q);
     int64_t m = (int64_t)llround(rms_s * fs);
     if (m < 1)
         m = 1;
@@ -55,7 +51,7 @@ int torsio_bench_bandpass_env(const float *x, int64_t n, double fs, double lo, d
     memset(sq, 0, sizeof(double) * (size_t)m);
     double sum = 0, x0 = x[0];
     for (int64_t i = 0; i < n; i++) {
-        double y = bq_run(&b, bq_run(&a, (double)x[i] - x0));
+        double y = torsio_bench_biquad_run(&b, torsio_bench_biquad_run(&a, (double)x[i] - x0));
         double s = y * y;
         int64_t k = i % m;
         sum += s - sq[k];

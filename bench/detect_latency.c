@@ -11,42 +11,20 @@
 #include <unistd.h>
 
 #include "detector/simrun.h"
+#include "torsio/bench.h"
 
 #define CAP 512
 
 /* ---- baseline: band-pass biquads + envelope, fixed threshold ---- */
-typedef struct biquad {
-    double b0, b1, b2, a1, a2, z1, z2;
-} biquad;
-
-static void bq_bandpass(biquad *q, double fs, double f0, double Q)
-{
-    double w = 2 * M_PI * f0 / fs, al = sin(w) / (2 * Q), a0 = 1 + al;
-    q->b0 = al / a0;
-    q->b1 = 0;
-    q->b2 = -al / a0;
-    q->a1 = -2 * cos(w) / a0;
-    q->a2 = (1 - al) / a0;
-    q->z1 = q->z2 = 0;
-}
-
-static double bq_run(biquad *q, double x)
-{
-    double y = q->b0 * x + q->z1;
-    q->z1 = q->b1 * x - q->a1 * y + q->z2;
-    q->z2 = q->b2 * x - q->a2 * y;
-    return y;
-}
-
 /* envelope trace [A] of i1q, written into env[n] */
 static void baseline_env(const float *x, int64_t n, double fs, float *env)
 {
-    biquad a, b;
-    bq_bandpass(&a, fs, 50.0, 3.0);
-    bq_bandpass(&b, fs, 64.0, 3.0);
+    torsio_bench_biquad a, b;
+    torsio_bench_biquad_bandpass(&a, fs, 50.0, 3.0);
+    torsio_bench_biquad_bandpass(&b, fs, 64.0, 3.0);
     double p = 0, al = 1.0 - exp(-1.0 / (0.02 * fs)), x0 = x[0];
     for (int64_t i = 0; i < n; i++) {
-        double y = bq_run(&b, bq_run(&a, (double)x[i] - x0));
+        double y = torsio_bench_biquad_run(&b, torsio_bench_biquad_run(&a, (double)x[i] - x0));
         p += al * (2.0 * y * y - p);
         env[i] = (float)sqrt(p);
     }

@@ -191,100 +191,6 @@ static void cancel_lines(torsio_detector *det, double *v, int N)
     }
 }
 
-/* Ramp corners: a commanded torque ramp that starts or stops (the protection's ramps, MODEL.md
- * 4) is a slope step in i1q. Its spectrum falls as 1/f^2 in amplitude and fills the band for a
- * block, although there is nothing at the mode; after the second difference it is an impulse
- * (spread over the decimation filter's few samples) while the mode stays a tone. A corner is
- * found where |second difference| stands KINK_K robust standard deviations (median of |d2| /
- * 0.6745, which a tone of any amplitude and white noise keep above a third of their peaks) above
- * the block's own; the ramp max(0, t - tc) with tc searched on a quarter-sample grid within
- * KINK_W samples of that peak is projected out of the detrended block by least squares (made
- * orthogonal to 1, t, t^2 and to the corners already removed), up to KINK_MAX corners a block.
- * The decimation filter is flat across the band, so the sharp ramp and the filtered one share
- * their content there. */
-#define KINK_K   6.0 /* a corner's second difference over the block's robust sigma */
-#define KINK_W   4   /* search half-width around the peak [decimated samples] */
-#define KINK_MAX 2   /* corners removed per block */
-
-static int remove_kinks(const torsio_detector *det, double *v, int N)
-{
-    double d2[BLOCK_MAX], rb[KINK_MAX][BLOCK_MAX], r[BLOCK_MAX];
-    float a[BLOCK_MAX];
-    const double dt = 2.0 / (N - 1);
-    int nk = 0;
-    if (N < 8)
-        return 0;
-    for (int n = 1; n < N - 1; n++) {
-        d2[n] = v[n + 1] - 2.0 * v[n] + v[n - 1];
-        a[n - 1] = (float)fabs(d2[n]);
-    }
-    double sig = (double)select_k(a, N - 2, (N - 2) / 2) / 0.6745;
-    if (!(sig > 0.0))
-        return 0;
-    for (int pass = 0; pass < KINK_MAX; pass++) {
-        int np = -1;
-        double dmax = KINK_K * sig;
-        for (int n = 1; n < N - 1; n++)
-            if (fabs(d2[n]) > dmax) {
-                dmax = fabs(d2[n]);
-                np = n;
-            }
-        if (np < 0)
-            break;
-        double best = 0.0, best_tc = -1.0;
-        for (int q = -4 * KINK_W; q <= 4 * KINK_W; q++) {
-            double tc = np + 0.25 * q;
-            if (tc < 1.0 || tc > N - 2.0)
-                continue;
-            double m0 = 0, m1 = 0, m2 = 0;
-            for (int n = 0; n < N; n++) {
-                double t = n * dt - 1.0;
-                r[n] = n > tc ? n - tc : 0.0;
-                m0 += r[n];
-                m1 += r[n] * t;
-                m2 += r[n] * t * t;
-            }
-            double c0 = det->ginv[0][0] * m0 + det->ginv[0][1] * m1 + det->ginv[0][2] * m2;
-            double c1 = det->ginv[1][0] * m0 + det->ginv[1][1] * m1 + det->ginv[1][2] * m2;
-            double c2 = det->ginv[2][0] * m0 + det->ginv[2][1] * m1 + det->ginv[2][2] * m2;
-            double e = 0.0, pv = 0.0;
-            for (int n = 0; n < N; n++) {
-                double t = n * dt - 1.0;
-                r[n] -= c0 + c1 * t + c2 * t * t;
-            }
-            for (int k = 0; k < nk; k++) { /* the corners already removed (unit vectors) */
-                double p = 0.0;
-                for (int n = 0; n < N; n++)
-                    p += r[n] * rb[k][n];
-                for (int n = 0; n < N; n++)
-                    r[n] -= p * rb[k][n];
-            }
-            for (int n = 0; n < N; n++) {
-                e += r[n] * r[n];
-                pv += r[n] * v[n];
-            }
-            if (e > 1e-9 * N && pv * pv / e > best) {
-                best = pv * pv / e;
-                best_tc = tc;
-                double inv = 1.0 / sqrt(e);
-                for (int n = 0; n < N; n++)
-                    rb[nk][n] = r[n] * inv;
-            }
-        }
-        if (best_tc < 0.0)
-            break;
-        double p = 0.0;
-        for (int n = 0; n < N; n++)
-            p += v[n] * rb[nk][n];
-        for (int n = 0; n < N; n++)
-            v[n] -= p * rb[nk][n];
-        nk++;
-        for (int n = 1; n < N - 1; n++)
-            d2[n] = v[n + 1] - 2.0 * v[n] + v[n - 1];
-    }
-    return nk;
-}
-
 /* Goertzel bank over the current block (ring) into bk->x2, bk->z. */
 static void block_bank(torsio_detector *det, det_block *bk)
 {
@@ -310,7 +216,6 @@ static void block_bank(torsio_detector *det, det_block *bk)
         double t = n * dt - 1.0;
         v[n] = v[n] - c0 - c1 * t - c2 * t * t;
     }
-    bk->kinks = remove_kinks(det, v, N);
     cancel_lines(det, v, N);
     for (int n = 0; n < N; n++)
         v[n] *= (double)det->win[n];

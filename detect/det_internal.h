@@ -259,7 +259,6 @@ typedef struct det_block {
     double amp_any;           /* largest amplitude of any peak in the band, explained too [A] */
     double f_any;             /* its frequency [Hz] */
     int transient;            /* broadband transient energy in the guard bins */
-    int kinks;                /* ramp corners removed from the block (det_front.c) */
     int zeta_known;           /* damping estimate available */
     double zeta, growth, sig; /* damping ratio, growth [1/s], correlated power [A^2] */
 } det_block;

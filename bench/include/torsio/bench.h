@@ -107,6 +107,15 @@ double torsio_bench_cusum_delay_varying(const double *I_per_s, int64_t n, double
 
 /* ---- baselines ------------------------------------------------------------------------------ */
 
+/* Second-order band-pass section (RBJ cookbook, constant 0 dB peak gain), direct form II
+ * transposed: the baselines' filter. */
+typedef struct torsio_bench_biquad {
+    double b0, b1, b2, a1, a2, z1, z2;
+} torsio_bench_biquad;
+
+void torsio_bench_biquad_bandpass(torsio_bench_biquad *q, double fs, double f0, double Q);
+double torsio_bench_biquad_run(torsio_bench_biquad *q, double x);
+
 /* Band-pass + RMS envelope (industry practice): two cascaded second-order band-passes centred at
  * sqrt(lo hi) with bandwidth hi - lo, the RMS over rms_s seconds, times sqrt(2) so that it reads
  * the amplitude of a sinusoid [A]. Causal. out[n]. Returns 0, -1 on bad arguments. */
