@@ -441,7 +441,8 @@ static int cmd_stats(int argc, char **argv)
     }
     for (int k = 0; k <= T; k++)
         for (int kk = 0; kk < 2; kk++)
-            qsort(dur[k][kk].v, dur[k][kk].n, sizeof(double), cmp_d);
+            if (dur[k][kk].n) /* qsort's base must not be NULL, even for 0 items */
+                qsort(dur[k][kk].v, dur[k][kk].n, sizeof(double), cmp_d);
     printf("dataset %s (%s)\n\n", dir,
            cJSON_IsString(cJSON_GetObjectItemCaseSensitive(m, "name"))
                ? cJSON_GetObjectItemCaseSensitive(m, "name")->valuestring
