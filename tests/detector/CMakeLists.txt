@@ -38,3 +38,6 @@ torsio_test(detector_threads SOURCES threads.c LIBS ${DET_LIBS} Threads::Threads
 # The phase-current transform (torsio/phase.h) on synthesised phase currents.
 torsio_test(detector_phase SOURCES phase.c LIBS ${DET_LIBS} TIMEOUT 120)
 torsio_test(detector_phase_detect SOURCES phase_detect.c LIBS ${DET_LIBS} TIMEOUT 300)
+torsio_test(detector_phase_threads SOURCES phase_threads.c LIBS ${DET_LIBS} Threads::Threads
+            TIMEOUT 120)
+torsio_test(detector_phase_noalloc SOURCES phase_noalloc.c LIBS ${DET_LIBS} TIMEOUT 60)
