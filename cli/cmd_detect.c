@@ -779,6 +779,13 @@ int torsio_cmd_detect(int argc, char **argv)
         torsio_err(CMD, "%s: no samples", name);
         goto done;
     }
+    if (nphase && acq_frames >= pos) {
+        torsio_err(CMD,
+                   "%s: --phases: the phase currents never locked (no steadily rotating current "
+                   "vector in any %.3f s window): no i1q",
+                   name, (double)torsio_phase_warmup(ph) / rate);
+        goto done;
+    }
     size_t cnt = 0;
     torsio_detect_flush(det, ev, EV_CAP, &cnt);
     for (size_t k = 0; k < cnt; k++) {
@@ -821,13 +828,6 @@ int torsio_cmd_detect(int argc, char **argv)
             st.nonfinite -= (uint64_t)acq_frames;
             if (acq_frames > 0 && st.gaps > 0)
                 st.gaps--;
-            if (acq_frames >= pos) {
-                torsio_err(CMD,
-                           "%s: --phases: the phase currents never locked (no steadily rotating "
-                           "current vector in any %.3f s window): no i1q",
-                           name, (double)torsio_phase_warmup(ph) / rate);
-                goto done;
-            }
             if (!o.quiet)
                 torsio_err(CMD,
                            "note: %s: i1q from the phase currents starts after %.3f s (the "

@@ -240,6 +240,16 @@ static void phases_e2e(void)
     }
     for (int i = 0; i < nb; i++)
         CHECK(b[i].t0 >= 1.5, "--phases: an event at %.3f s, in the first 1.5 s", b[i].t0);
+    /* no current at all: the transform never locks; a clear error, nothing on stdout */
+    FILE *z = fopen(cli_path("zero.csv"), "w");
+    fprintf(z, "t,ia,ib,ic\n");
+    for (long k = 0; k < FS; k++)
+        fprintf(z, "%.4f,0,0,0\n", (double)k / FS);
+    fclose(z);
+    code = cli_run(NULL, "zero.csv --phases ia,ib,ic");
+    printf("zero phase currents: exit %d: %s", code, cli_errtxt);
+    CHECK(code == 1 && strstr(cli_errtxt, "never locked") && cli_out[0] == '\0',
+          "zero phase currents: exit %d, %s", code, cli_errtxt);
     code = cli_run(NULL, "ph.csv --phases ia,ib");
     nb = rows(cli_out, b, 32);
     CHECK(code == 0 && nb == na, "two phases: %d events, i1q %d", nb, na);
