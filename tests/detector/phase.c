@@ -4,7 +4,7 @@
  * the first output unless said otherwise):
  *   - modulation amplitude at 53 Hz within 3 % of the truth, phase within 0.1 rad;
  *   - slow i1q (window mean) within 1 % of 860 A; f1 within 0.2 Hz of the truth;
- * for constant f1 (30 Hz), f1 sweeping 10 -> 90 Hz at 8 Hz/s, both directions, two and three
+ * for constant f1 (30 Hz, and 1 Hz), f1 sweeping 10 -> 90 Hz at 8 Hz/s, both directions, two and three
  * phases; id0 20 % low (modulation within 3 %); id0 = 0 (i1q = |i|).
  *   - start-up: from the very first output frame, the 20 ms mean of the i1q error stays within
  *     1 A (a slip cue in i1q is a 5 A dip) for constant f1, a 2 Hz/s ramp and a 30 Hz/s ramp
@@ -203,6 +203,9 @@ static void tracking(void)
     s.dir = +1;
     s.nphase = 2;
     expect("f1 10 -> 90 Hz, 2 phases", run(&s, ID, AMOD, 0, 0), 0.03, 0.01, 1.0);
+    s = base();
+    s.f0 = 1.0; /* a tenth of a period in the acquisition window */
+    expect("constant f1 1 Hz", run(&s, ID, AMOD, 0, 0), 0.03, 0.01, 1.0);
     s = base();
     s.f0 = 17.0;
     s.rate = 2.0;

@@ -44,8 +44,9 @@
  * id0 / cos(min_load_deg) the split of |i| between i1d and i1q is an assumption (load angle
  * min_load_deg or more), so the slow i1q there is not the controller's, while its changes
  * (slip dips, the 45-75 Hz modulation) still come through, scaled by cos of the load-angle
- * error; |f1| must stay above about 2 pll_hz (the loop cannot follow a standstill reversal); f1
- * may ramp by up to about 40 Hz/s (a slipping wheelset) with the default loop. A NaN, infinite or
+ * error; the direction of rotation is fixed at the acquisition (a reversal through standstill is
+ * not followed; tested down to a constant f1 of 1 Hz, ramps up to 30 Hz/s and a ramp falling
+ * from 30 to 2 Hz/s at once: tests/detector/phase.c). A NaN, infinite or
  * out-of-range (|x| > range_A) sample makes its frame a gap: output NaN, the loop coasts. */
 #ifndef TORSIO_PHASE_H
 #define TORSIO_PHASE_H
