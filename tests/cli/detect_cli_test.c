@@ -2,8 +2,8 @@
  *   - options: --opt=value equals --opt value; "--" ends the options (a file named "-x.csv");
  *     a mistyped option names the closest one ("did you mean '--channel'"); a missing value,
  *     a bad number, an unknown option exit 2; bad data exit 1; a good run 0;
- *   - --scale: a raw float32 stream and a WAV without sidecar holding i1q in kA give, with
- *     --scale 1000, the events of the CSV in A (same rows); (CSV: once the reader applies it);
+ *   - --scale on every input format: a CSV, a raw float32 stream and a WAV without sidecar
+ *     holding i1q in kA give, with --scale 1000, the events of the CSV in A (same rows);
  *   - --plot by extension: .png, .svg, .pdf written whole (magic bytes), the SVG in the shared
  *     colours (torsion #1f5fbf, util.h); .txt refused with exit 2 and nothing written;
  *   - --phases end to end: `torsio sim --level 0.25` (seed 3, the seed scenario: a slip at 10 s
@@ -91,6 +91,7 @@ static void options(void)
         {"A.csv --min-axle=5", "--opt=value"},
         {"--min-axle 5 -- A.csv", "-- before the file"},
         {"A.csv --min-ax=5", "unambiguous prefix"},
+        {"kA.csv --scale 1000 --min-axle 5", "--scale on a CSV"},
         {"kA.wav --scale=1000 --min-axle 5", "--scale on a WAV without sidecar"},
         {"kA.f32 --rate 5000 --scale 1000 --min-axle 5", "--scale on raw float32"},
     };
