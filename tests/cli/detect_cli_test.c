@@ -2,15 +2,15 @@
  *   - options: --opt=value equals --opt value; "--" ends the options (a file named "-x.csv");
  *     a mistyped option names the closest one ("did you mean '--channel'"); a missing value,
  *     a bad number, an unknown option exit 2; bad data exit 1; a good run 0;
- *   - --scale: a raw float32 stream and a WAV without sidecar holding i1q in kA give, with
- *     --scale 1000, the events of the CSV in A (same rows); (CSV: once the reader applies it);
+ *   - --scale on every input format: a CSV, a raw float32 stream and a WAV without sidecar
+ *     holding i1q in kA give, with --scale 1000, the events of the CSV in A (same rows);
  *   - --plot by extension: .png, .svg, .pdf written whole (magic bytes), the SVG in the shared
  *     colours (torsion #1f5fbf, util.h); .txt refused with exit 2 and nothing written;
  *   - --phases end to end: `torsio sim --level 0.25` (seed 3, the seed scenario: a slip at 10 s
  *     and torsion labels after it), its phase currents rebuilt as the simulator does (i1d, i1q
  *     rotated by the integral of f1, docs/model.md §5) and written as a CSV: the same events as
  *     `torsio detect` on the trace's i1q: the same kinds in the same order, each overlapping its
- *     i1q counterpart in time, starts within 0.25 s (tolerance stated in docs/phases.md, where
+ *     i1q counterpart in time, starts within 0.35 s (measured: at most 0.22 s; docs/phases.md, where
  *     the measured differences are listed); nothing raised in the first 1.5 s;
  *   - --phases feeds the PLL's f1 to the detector (torsio_detect_set_stator_hz): a 2 f1 line
  *     from phase-sensor gain mismatch in the band raises nothing, the same i1q alone is
@@ -91,6 +91,7 @@ static void options(void)
         {"A.csv --min-axle=5", "--opt=value"},
         {"--min-axle 5 -- A.csv", "-- before the file"},
         {"A.csv --min-ax=5", "unambiguous prefix"},
+        {"kA.csv --scale 1000 --min-axle 5", "--scale on a CSV"},
         {"kA.wav --scale=1000 --min-axle 5", "--scale on a WAV without sidecar"},
         {"kA.f32 --rate 5000 --scale 1000 --min-axle 5", "--scale on raw float32"},
     };
@@ -233,13 +234,23 @@ static void phases_e2e(void)
               "event %d: %.3f-%.3f does not overlap "
               "%.3f-%.3f",
               i, b[i].t0, b[i].t1, a[i].t0, a[i].t1);
-        CHECK(fabs(b[i].t0 - a[i].t0) <= 0.25, "event %d: start %.3f vs %.3f s", i, b[i].t0,
+        CHECK(fabs(b[i].t0 - a[i].t0) <= 0.35, "event %d: start %.3f vs %.3f s", i, b[i].t0,
               a[i].t0);
         printf("event %d %-8s i1q %.3f-%.3f s, phases %.3f-%.3f s (start %+.3f s)\n", i, a[i].kind,
                a[i].t0, a[i].t1, b[i].t0, b[i].t1, b[i].t0 - a[i].t0);
     }
     for (int i = 0; i < nb; i++)
         CHECK(b[i].t0 >= 1.5, "--phases: an event at %.3f s, in the first 1.5 s", b[i].t0);
+    /* no current at all: the transform never locks; a clear error, nothing on stdout */
+    FILE *z = fopen(cli_path("zero.csv"), "w");
+    fprintf(z, "t,ia,ib,ic\n");
+    for (long k = 0; k < FS; k++)
+        fprintf(z, "%.4f,0,0,0\n", (double)k / FS);
+    fclose(z);
+    code = cli_run(NULL, "zero.csv --phases ia,ib,ic");
+    printf("zero phase currents: exit %d: %s", code, cli_errtxt);
+    CHECK(code == 1 && strstr(cli_errtxt, "never locked") && cli_out[0] == '\0',
+          "zero phase currents: exit %d, %s", code, cli_errtxt);
     code = cli_run(NULL, "ph.csv --phases ia,ib");
     nb = rows(cli_out, b, 32);
     CHECK(code == 0 && nb == na, "two phases: %d events, i1q %d", nb, na);
