@@ -305,6 +305,7 @@ static void on_block(torsio_detector *det, outbuf *o)
         bk.pn = 1e-12;
     det->pn_blk = bk.pn;
     det_track_block(det, &bk);
+    det_probe_block(det, &bk);
     if (det->ndec >= det->warm_dec && det->nfft > 0)
         det_decide_block(det, o, &bk);
 }
@@ -383,9 +384,17 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
         }
         det->acc[0][0] = qa;
         det->acc[0][1] = qb;
+        if (det->pr_on)
+            det_probe_run(det, q + i, m);
+        else if (m > 0)
+            det->pr_last = (double)q[i + m - 1]; /* the probes difference from here */
         i += m;
         p += (int)m;
         if (p == D) {
+            for (int k = 0; det->pr_on && k < 3; k++) /* at output boundaries: chunk-free */
+                det->pr_ph[k] /= cabs(det->pr_ph[k]);
+            if (det->pr_on)
+                det->pr_wq /= cabs(det->pr_wq);
             /* output complete: emit, shift the accumulators, start the newest at zero */
             p = 0;
             det->pos = base + (int64_t)i;

@@ -75,6 +75,11 @@ void torsio_bench_cover(const torsio_bench_label *labels, int n_labels,
                         const torsio_bench_flag *flags, int n_flags, int kind, double fs,
                         const torsio_bench_rule *rule, int *cover);
 
+/* Samples of [lo, hi) during which some flag of the kind is raised (the union of the flags; a
+ * flag with end -1 is raised up to n_samples): how much of a label the flags cover. */
+int64_t torsio_bench_flagged_in(const torsio_bench_flag *flags, int n_flags, int kind, int64_t lo,
+                                int64_t hi, int64_t n_samples);
+
 /* ---- the latency limits --------------------------------------------------------------------- */
 
 /* Sequential detection (CUSUM, Page 1954) of a change whose Kullback-Leibler information rate is
@@ -101,6 +106,15 @@ double torsio_bench_qinv(double p);
 double torsio_bench_cusum_delay_varying(const double *I_per_s, int64_t n, double fs, double T_fa_s);
 
 /* ---- baselines ------------------------------------------------------------------------------ */
+
+/* Second-order band-pass section (RBJ cookbook, constant 0 dB peak gain), direct form II
+ * transposed: the baselines' filter. */
+typedef struct torsio_bench_biquad {
+    double b0, b1, b2, a1, a2, z1, z2;
+} torsio_bench_biquad;
+
+void torsio_bench_biquad_bandpass(torsio_bench_biquad *q, double fs, double f0, double Q);
+double torsio_bench_biquad_run(torsio_bench_biquad *q, double x);
 
 /* Band-pass + RMS envelope (industry practice): two cascaded second-order band-passes centred at
  * sqrt(lo hi) with bandwidth hi - lo, the RMS over rms_s seconds, times sqrt(2) so that it reads
