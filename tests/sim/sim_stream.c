@@ -17,6 +17,17 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#if defined(__SANITIZE_ADDRESS__)
+#define TORSIO_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define TORSIO_UNDER_ASAN 1
+#endif
+#endif
+#ifndef TORSIO_UNDER_ASAN
+#define TORSIO_UNDER_ASAN 0
+#endif
+
 static int same_file(const char *a, const char *b)
 {
     FILE *x = fopen(a, "rb"), *y = fopen(b, "rb");
@@ -190,7 +201,15 @@ int main(void)
            "(%+ld)\n",
            s12, s60, s60 - s12, m12, m60, m60 - m12);
     CHECK(s12 > 0 && s60 > 0 && m12 > 0 && m60 > 0, "child runs failed");
+#if TORSIO_UNDER_ASAN
+    /* AddressSanitizer keeps freed blocks in its quarantine (up to 256 MB) and maps shadow memory
+     * for them, so a program that frees and reallocates per block grows in RSS under it: the
+     * bound is asserted in the plain build (./run test), not here. */
+    printf("note: AddressSanitizer build: the streamed memory bound is checked in the plain "
+           "build only\n");
+#else
     CHECK(s60 - s12 < 2048, "streamed: 48 s more cost %ld kB", s60 - s12);
+#endif
     CHECK(m60 - m12 > 25000, "in memory: 48 s more cost only %ld kB (the check cannot fail?)",
           m60 - m12);
 
