@@ -37,8 +37,9 @@ add_dependencies(cli_bad_input torsio)
 torsio_test(cli_progress SOURCES progress_test.c LIBS torsio_cliutil TIMEOUT 60)
 target_include_directories(cli_progress PRIVATE ${CLI_DIR})
 
-# Conventions of the command line; sim --from reproducing a trace; -j not changing results.
-foreach(t options sim_from jobs)
+# Conventions of the command line; sim --from reproducing a trace; -j not changing results; one
+# figure style (shared colours, keys outside the panels) across plot, detect --plot and modes --plot.
+foreach(t options sim_from jobs figure_style)
   torsio_test(cli_${t} SOURCES ${t}_test.c LIBS m TIMEOUT 300)
   target_compile_definitions(cli_${t} PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
   add_dependencies(cli_${t} torsio)
