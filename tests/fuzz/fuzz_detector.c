@@ -395,14 +395,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     finish(d2, &chunked);
     same_runs(&one, &chunked, "one call vs chunks");
     /* Gaps: every frame with a non-finite sample counted, out-of-range ones at most where a
-     * finite sample is beyond range_A. */
+     * finite sample is beyond range_A or beyond 1e30 A, which detect.h makes an outlier whatever
+     * range_A says. */
     uint64_t nonfinite = 0, beyond = 0;
     for (size_t k = 0; k < (size_t)one.pos; k++) {
         int nf = 0, oor = 0;
         for (size_t j = 0; j < s.nin; j++) {
             float v = s.x[k * s.nin + j];
             nf |= !isfinite(v);
-            oor |= isfinite(v) && fabs(v) > cfg.range_A;
+            oor |= isfinite(v) && fabs(v) > fmin(cfg.range_A, 1e30);
         }
         nonfinite += (uint64_t)nf;
         beyond += (uint64_t)oor;
