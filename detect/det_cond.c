@@ -42,33 +42,105 @@ static float repair(float a, float b, float c, float thr, uint64_t *spikes)
     return b;
 }
 
-/* The common case, i1q alone and every frame of the piece plausible, in one tight loop. */
+/* 1 when the middle sample b stands more than thr above or below both neighbours a and c. */
+static inline int stands_out(float a, float b, float c, float thr)
+{
+    float lo = a < c ? a : c, hi = a < c ? c : a;
+    return b - hi > thr || lo - b > thr;
+}
+
+typedef int v4si __attribute__((vector_size(16)));
+
+static inline v4sf load4(const float *p)
+{
+    v4sf v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+
+/* Median-of-three repair of x[0..n) into q (delayed by one sample), a and b the two samples
+ * before (a repaired). While nothing is repaired the repaired samples are the input ones, so a
+ * piece in which no input sample stands out of its input neighbours is the input shifted by one;
+ * that is checked four samples at a time, and only a piece with a candidate runs the serial
+ * repair (the same float comparisons either way: the same result). */
+#define SPIKE_PIECE 32
+static void spike_repair(float *pa, float *pb, const float *x, size_t n, float thr, float *q,
+                         uint64_t *spikes)
+{
+    float a = *pa, b = *pb;
+    const v4sf vt = {thr, thr, thr, thr};
+    for (size_t j = 0; j < n;) {
+        size_t m = n - j < SPIKE_PIECE ? n - j : SPIKE_PIECE;
+        const float *y = x + j;
+        int hit = stands_out(a, b, y[0], thr) || (m > 1 && stands_out(b, y[0], y[1], thr));
+        size_t k = 2;
+        v4si h = {0, 0, 0, 0};
+        for (; k + 4 <= m; k += 4) {
+            v4sf va = load4(y + k - 2), vb = load4(y + k - 1), vc = load4(y + k);
+            v4si lt = va < vc;
+            v4sf lo = (v4sf)(((v4si)va & lt) | ((v4si)vc & ~lt));
+            v4sf hi = (v4sf)(((v4si)vc & lt) | ((v4si)va & ~lt));
+            h |= (vb - hi > vt) | (lo - vb > vt);
+        }
+        hit |= (h[0] | h[1] | h[2] | h[3]) != 0;
+        for (; !hit && k < m; k++)
+            hit = stands_out(y[k - 2], y[k - 1], y[k], thr);
+        if (!hit) {
+            q[j] = b;
+            memcpy(q + j + 1, y, sizeof(float) * (m - 1));
+            a = m > 1 ? y[m - 2] : b;
+            b = y[m - 1];
+        } else {
+            for (size_t i = 0; i < m; i++) {
+                float c = y[i], lo = a < c ? a : c, hi = a < c ? c : a, r = b;
+                if (b - hi > thr) {
+                    r = hi;
+                    (*spikes)++;
+                } else if (lo - b > thr) {
+                    r = lo;
+                    (*spikes)++;
+                }
+                q[j + i] = r;
+                a = r;
+                b = c;
+            }
+        }
+        j += m;
+    }
+    *pa = a;
+    *pb = b;
+}
+
+/* Apply the queued spike thresholds due at input index at. */
+static void thr_due(torsio_detector *det, int64_t at)
+{
+    while (at >= det->thr_at) {
+        det->spike_thr = det->thr_qv[det->thr_qh];
+        det->thr_qh = (det->thr_qh + 1) % THR_Q;
+        det->thr_qn--;
+        det->thr_at = det->thr_qn > 0 ? det->thr_qat[det->thr_qh] : INT64_MAX;
+    }
+}
+
+/* The common case, i1q alone and every frame of the piece plausible, in tight loops; the piece
+ * is cut where a new spike threshold takes effect. */
 static int condition_fast(torsio_detector *det, const float *x, size_t n, float *q)
 {
     const float range = (float)fmin(det->cfg.range_A, DET_RANGE_MAX);
     int bad = 0;
     for (size_t j = 0; j < n; j++) /* NaN compares false: bad */
         bad |= !(fabsf(x[j]) <= range);
-    if (bad || det->ncond == 0 || det->in_gap || det->pos + (int64_t)n > det->thr_at)
+    if (bad || det->ncond == 0 || det->in_gap)
         return 0;
-    const float thr = (float)det->spike_thr;
-    float a = det->cq2, b = det->cq1;
     uint64_t spikes = 0;
-    for (size_t j = 0; j < n; j++) {
-        float c = x[j], lo = a < c ? a : c, hi = a < c ? c : a, m = b;
-        if (b - hi > thr) {
-            m = hi;
-            spikes++;
-        } else if (lo - b > thr) {
-            m = lo;
-            spikes++;
-        }
-        q[j] = m;
-        a = m;
-        b = c;
+    for (size_t j = 0; j < n;) {
+        thr_due(det, det->pos + (int64_t)j);
+        size_t m = n - j;
+        if (det->thr_at - det->pos - (int64_t)j < (int64_t)m)
+            m = (size_t)(det->thr_at - det->pos - (int64_t)j);
+        spike_repair(&det->cq2, &det->cq1, x + j, m, (float)det->spike_thr, q + j, &spikes);
+        j += m;
     }
-    det->cq2 = a;
-    det->cq1 = b;
     det->in.spikes += spikes;
     det->in.frames += n;
     return 1;
@@ -85,12 +157,7 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
         return n;
     for (; j < n; j++) {
         /* a new spike threshold takes effect at a fixed position, whatever the chunking */
-        while (det->pos + (int64_t)j >= det->thr_at) {
-            det->spike_thr = det->thr_qv[det->thr_qh];
-            det->thr_qh = (det->thr_qh + 1) % THR_Q;
-            det->thr_qn--;
-            det->thr_at = det->thr_qn > 0 ? det->thr_qat[det->thr_qh] : INT64_MAX;
-        }
+        thr_due(det, det->pos + (int64_t)j);
         const float thr = (float)det->spike_thr;
         const float *fr = frames + j * (size_t)nin;
         int bad = 0, nonfin = 0;

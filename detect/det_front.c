@@ -59,36 +59,38 @@ double det_log_i0(double u)
     return u - 0.5 * log(u) + log(p);
 }
 
-static void swapf(float *a, float *b)
-{
-    float t = *a;
-    *a = *b;
-    *b = t;
-}
-
-/* k-th smallest of v[0..n) (Hoare's selection), v reordered. */
+/* k-th smallest of v[0..n) (v is used as scratch): quickselect partitioning into two buffers
+ * without data-dependent branches (a branch on each comparison mispredicts half the time on
+ * noise-floor values); the pivot is the median of three. */
 static float select_k(float *v, int n, int k)
 {
-    int lo = 0, hi = n - 1;
-    while (lo < hi) {
-        float p = v[(lo + hi) / 2];
-        int i = lo, j = hi;
-        while (i <= j) {
-            while (v[i] < p)
-                i++;
-            while (v[j] > p)
-                j--;
-            if (i <= j)
-                swapf(&v[i++], &v[j--]);
+    float lo_b[NFFT_MAX / 2], hi_b[NFFT_MAX / 2];
+    while (n > 2) {
+        float a = v[0], b = v[n / 2], c = v[n - 1];
+        float p = a < b ? (b < c ? b : (a < c ? c : a)) : (a < c ? a : (b < c ? c : b));
+        int nl = 0, nh = 0, ne;
+        for (int i = 0; i < n; i++) {
+            float x = v[i];
+            lo_b[nl] = x;
+            hi_b[nh] = x;
+            nl += x < p;
+            nh += x > p;
         }
-        if (k <= j)
-            hi = j;
-        else if (k >= i)
-            lo = i;
-        else
-            break;
+        ne = n - nl - nh; /* equal to the pivot */
+        if (k < nl) {
+            memcpy(v, lo_b, sizeof(float) * (size_t)nl);
+            n = nl;
+        } else if (k < nl + ne) {
+            return p;
+        } else {
+            memcpy(v, hi_b, sizeof(float) * (size_t)nh);
+            k -= nl + ne;
+            n = nh;
+        }
     }
-    return v[k];
+    if (n == 2)
+        return k == 0 ? (v[0] < v[1] ? v[0] : v[1]) : (v[0] < v[1] ? v[1] : v[0]);
+    return v[0];
 }
 
 /* fftw_complex is C99 double complex here (complex.h comes first). */
@@ -98,19 +100,24 @@ static void do_fft(torsio_detector *det)
 {
     int NF = det->NF;
     double mean = 0.0, slope = 0.0, tm = 0.5 * (NF - 1), tt = 0.0;
-    for (int n = 0; n < NF; n++) {
-        double x = det->fring[(det->fring_i + n) % NF];
-        mean += x;
+    /* the ring in time order (no index arithmetic per sample) */
+    float fr[NFFT_MAX];
+    {
+        int r0 = det->fring_i, n1 = NF - r0;
+        memcpy(fr, det->fring + r0, sizeof(float) * (size_t)n1);
+        memcpy(fr + n1, det->fring, sizeof(float) * (size_t)r0);
     }
+    for (int n = 0; n < NF; n++)
+        mean += (double)fr[n];
     mean /= NF;
     for (int n = 0; n < NF; n++) {
-        double x = det->fring[(det->fring_i + n) % NF] - mean, t = n - tm;
+        double x = (double)fr[n] - mean, t = n - tm;
         slope += x * t;
         tt += t * t;
     }
     slope /= tt;
     for (int n = 0; n < NF; n++) {
-        double x = det->fring[(det->fring_i + n) % NF] - mean - slope * (n - tm);
+        double x = (double)fr[n] - mean - slope * (n - tm);
         det->fin[n] = x * (double)det->fwin[n];
     }
     fftw_execute(det->plan);
@@ -278,6 +285,20 @@ static int trusted(const torsio_detector *det, int64_t span)
     return det->last_bad < 0 || det->pos - det->last_bad > span + det->trust_in;
 }
 
+/* Sorts eight values ascending: Batcher's odd-even merge network (19 compare-exchanges, no
+ * data-dependent branch; the values are finite). */
+static void sort8(double *v)
+{
+    static const unsigned char net[19][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3}, {4, 6},
+                                             {5, 7}, {1, 2}, {5, 6}, {0, 4}, {1, 5}, {2, 6}, {3, 7},
+                                             {2, 4}, {3, 5}, {1, 2}, {3, 4}, {5, 6}};
+    for (int k = 0; k < 19; k++) {
+        double a = v[net[k][0]], b = v[net[k][1]];
+        v[net[k][0]] = a < b ? a : b;
+        v[net[k][1]] = a < b ? b : a;
+    }
+}
+
 static void on_block(torsio_detector *det, outbuf *o)
 {
     det_block bk;
@@ -290,12 +311,7 @@ static void on_block(torsio_detector *det, outbuf *o)
     double pr[N_PROBE];
     for (int k = 0; k < N_PROBE; k++)
         pr[k] = bk.x2[det->M + N_GUARD + k];
-    for (int i = 1; i < N_PROBE; i++) /* insertion sort of eight */
-        for (int j = i; j > 0 && pr[j] < pr[j - 1]; j--) {
-            double t = pr[j];
-            pr[j] = pr[j - 1];
-            pr[j - 1] = t;
-        }
+    sort8(pr);
     double pmed = 0.5 * (pr[N_PROBE / 2 - 1] + pr[N_PROBE / 2]) / M_LN2;
     double pn = det->S_in * det->pn_per_S;
     if (!bk.trusted)
@@ -346,6 +362,14 @@ static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
     }
 }
 
+#define PR_RENORM 16 /* decimated outputs between renormalisations of the probe phasors */
+
+/* |z| of a phasor kept near the unit circle (no over- or underflow: hypot's care not needed) */
+static inline double unit_norm(double complex z)
+{
+    return sqrt(creal(z) * creal(z) + cimag(z) * cimag(z));
+}
+
 /* Decimate n conditioned samples of q (and d when nch = 2); positions advance with them. */
 void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *d, size_t n)
 {
@@ -391,10 +415,13 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
         i += m;
         p += (int)m;
         if (p == D) {
-            for (int k = 0; det->pr_on && k < 3; k++) /* at output boundaries: chunk-free */
-                det->pr_ph[k] /= cabs(det->pr_ph[k]);
-            if (det->pr_on)
-                det->pr_wq /= cabs(det->pr_wq);
+            /* the probes' phasors back onto the unit circle every PR_RENORM outputs, at fixed
+             * output indices (chunk-free; between two, |p| drifts by about 1e-15) */
+            if (det->pr_on && det->ndec % PR_RENORM == 0) {
+                for (int k = 0; k < 3; k++)
+                    det->pr_ph[k] /= unit_norm(det->pr_ph[k]);
+                det->pr_wq /= unit_norm(det->pr_wq);
+            }
             /* output complete: emit, shift the accumulators, start the newest at zero */
             p = 0;
             det->pos = base + (int64_t)i;
