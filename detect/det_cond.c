@@ -58,12 +58,15 @@ static inline v4sf load4(const float *p)
     return v;
 }
 
+static inline void store4(float *p, v4sf v) { memcpy(p, &v, sizeof v); }
+
 /* Median-of-three repair of x[0..n) into q (delayed by one sample), a and b the two samples
  * before (a repaired). While nothing is repaired the repaired samples are the input ones, so a
  * piece in which no input sample stands out of its input neighbours is the input shifted by one;
- * that is checked four samples at a time, and only a piece with a candidate runs the serial
- * repair (the same float comparisons either way: the same result). */
-#define SPIKE_PIECE 32
+ * that is checked (and the shifted input stored) four samples at a time, and only a piece with a
+ * candidate runs the serial repair over it (the same float comparisons either way: the same
+ * result). */
+#define SPIKE_PIECE 64
 static void spike_repair(float *pa, float *pb, const float *x, size_t n, float thr, float *q,
                          uint64_t *spikes)
 {
@@ -72,7 +75,11 @@ static void spike_repair(float *pa, float *pb, const float *x, size_t n, float t
     for (size_t j = 0; j < n;) {
         size_t m = n - j < SPIKE_PIECE ? n - j : SPIKE_PIECE;
         const float *y = x + j;
+        float *o = q + j;
         int hit = stands_out(a, b, y[0], thr) || (m > 1 && stands_out(b, y[0], y[1], thr));
+        o[0] = b;
+        if (m > 1)
+            o[1] = y[0];
         size_t k = 2;
         v4si h = {0, 0, 0, 0};
         for (; k + 4 <= m; k += 4) {
@@ -81,13 +88,14 @@ static void spike_repair(float *pa, float *pb, const float *x, size_t n, float t
             v4sf lo = (v4sf)(((v4si)va & lt) | ((v4si)vc & ~lt));
             v4sf hi = (v4sf)(((v4si)vc & lt) | ((v4si)va & ~lt));
             h |= (vb - hi > vt) | (lo - vb > vt);
+            store4(o + k, vb);
+        }
+        for (; k < m; k++) {
+            hit |= stands_out(y[k - 2], y[k - 1], y[k], thr);
+            o[k] = y[k - 1];
         }
         hit |= (h[0] | h[1] | h[2] | h[3]) != 0;
-        for (; !hit && k < m; k++)
-            hit = stands_out(y[k - 2], y[k - 1], y[k], thr);
         if (!hit) {
-            q[j] = b;
-            memcpy(q + j + 1, y, sizeof(float) * (m - 1));
             a = m > 1 ? y[m - 2] : b;
             b = y[m - 1];
         } else {
@@ -100,7 +108,7 @@ static void spike_repair(float *pa, float *pb, const float *x, size_t n, float t
                     r = lo;
                     (*spikes)++;
                 }
-                q[j + i] = r;
+                o[i] = r;
                 a = r;
                 b = c;
             }

@@ -246,20 +246,41 @@ static void block_bank(torsio_detector *det, det_block *bk)
                        e4 = cq[k0 + 4], e5 = cq[k0 + 5];
             v2df p0 = pq[k0], p1 = p0, p2 = p0, p3 = p0, p4 = p0, p5 = p0;
             v2df q0 = p0, q1 = p0, q2 = p0, q3 = p0, q4 = p0, q5 = p0;
-            for (int n = 0; n < N; n++) {
-                v2df x = {v[n], v[n]}, t;
-#define GSTEP(P, Q, C)                                                                             \
-    t = (x - Q) + C * P;                                                                           \
-    Q = P;                                                                                         \
-    P = t
+            /* two samples per turn, the roles of s[n-1] and s[n-2] swapped in the second (no
+             * register copies: the same operations in the same order) */
+            int n = 0;
+#define GSTEP(P, Q, C) Q = (x - Q) + C * P
+            for (; n + 2 <= N; n += 2) {
+                v2df x = {v[n], v[n]};
                 GSTEP(p0, q0, e0);
                 GSTEP(p1, q1, e1);
                 GSTEP(p2, q2, e2);
                 GSTEP(p3, q3, e3);
                 GSTEP(p4, q4, e4);
                 GSTEP(p5, q5, e5);
-#undef GSTEP
+                x = (v2df){v[n + 1], v[n + 1]};
+                GSTEP(q0, p0, e0);
+                GSTEP(q1, p1, e1);
+                GSTEP(q2, p2, e2);
+                GSTEP(q3, p3, e3);
+                GSTEP(q4, p4, e4);
+                GSTEP(q5, p5, e5);
             }
+            if (n < N) { /* odd N: the last sample, then the roles back */
+                v2df x = {v[n], v[n]}, t;
+#define GSTEP1(P, Q, C)                                                                            \
+    t = (x - Q) + C * P;                                                                           \
+    Q = P;                                                                                         \
+    P = t
+                GSTEP1(p0, q0, e0);
+                GSTEP1(p1, q1, e1);
+                GSTEP1(p2, q2, e2);
+                GSTEP1(p3, q3, e3);
+                GSTEP1(p4, q4, e4);
+                GSTEP1(p5, q5, e5);
+#undef GSTEP1
+            }
+#undef GSTEP
             pq[k0] = p0, pq[k0 + 1] = p1, pq[k0 + 2] = p2, pq[k0 + 3] = p3, pq[k0 + 4] = p4,
             pq[k0 + 5] = p5;
             qq[k0] = q0, qq[k0 + 1] = q1, qq[k0 + 2] = q2, qq[k0 + 3] = q3, qq[k0 + 4] = q4,
@@ -289,14 +310,34 @@ static int trusted(const torsio_detector *det, int64_t span)
  * data-dependent branch; the values are finite). */
 static void sort8(double *v)
 {
-    static const unsigned char net[19][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3}, {4, 6},
-                                             {5, 7}, {1, 2}, {5, 6}, {0, 4}, {1, 5}, {2, 6}, {3, 7},
-                                             {2, 4}, {3, 5}, {1, 2}, {3, 4}, {5, 6}};
-    for (int k = 0; k < 19; k++) {
-        double a = v[net[k][0]], b = v[net[k][1]];
-        v[net[k][0]] = a < b ? a : b;
-        v[net[k][1]] = a < b ? b : a;
-    }
+    double v0 = v[0], v1 = v[1], v2 = v[2], v3 = v[3], v4 = v[4], v5 = v[5], v6 = v[6], v7 = v[7];
+#define CSWAP(a, b)                                                                                \
+    do {                                                                                           \
+        double lo_ = a < b ? a : b, hi_ = a < b ? b : a;                                           \
+        a = lo_;                                                                                   \
+        b = hi_;                                                                                   \
+    } while (0)
+    CSWAP(v0, v1);
+    CSWAP(v2, v3);
+    CSWAP(v4, v5);
+    CSWAP(v6, v7);
+    CSWAP(v0, v2);
+    CSWAP(v1, v3);
+    CSWAP(v4, v6);
+    CSWAP(v5, v7);
+    CSWAP(v1, v2);
+    CSWAP(v5, v6);
+    CSWAP(v0, v4);
+    CSWAP(v1, v5);
+    CSWAP(v2, v6);
+    CSWAP(v3, v7);
+    CSWAP(v2, v4);
+    CSWAP(v3, v5);
+    CSWAP(v1, v2);
+    CSWAP(v3, v4);
+    CSWAP(v5, v6);
+#undef CSWAP
+    v[0] = v0, v[1] = v1, v[2] = v2, v[3] = v3, v[4] = v4, v[5] = v5, v[6] = v6, v[7] = v7;
 }
 
 static void on_block(torsio_detector *det, outbuf *o)
