@@ -8,6 +8,8 @@ set(TORSIO_DETECT_SOURCES
     phase.c
     fftw_lock.c
     ${TORSIO_DETECT_EXTRA_SOURCES})
+# The detector's stages (detector.c and det_*.c: det_cond, det_front, det_track, det_interf,
+# det_decide, det_slip, det_events, det_plan; det_internal.h lists their jobs).
 file(GLOB TORSIO_DETECTOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/detector*.c
      ${CMAKE_CURRENT_SOURCE_DIR}/det_*.c)
 

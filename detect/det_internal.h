@@ -11,7 +11,8 @@
  *   det_interf.c  interference model: moving lines, harmonic families from the wideband
  *                 spectrum, configured lines
  *   det_decide.c  decisions: torsion (per-bin CUSUM + amplitude limit + hysteresis), warning,
- *                 slip
+ *                 self-excitation as slip evidence
+ *   det_slip.c    slip decision: the 10 ms means of i1q (and i1d) against their recent trend
  *   det_events.c  events: raise, clear, snapshot of the tracker values
  *   det_plan.c    planning in create: band from the linear model, filters, bins, FFT size
  *
@@ -312,6 +313,8 @@ DET_HIDDEN void det_probe_block(torsio_detector *det, const det_block *b);
 
 /* det_decide.c */
 DET_HIDDEN void det_decide_block(torsio_detector *det, outbuf *o, const det_block *b);
+
+/* det_slip.c */
 DET_HIDDEN void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md);
 
 /* det_events.c */
