@@ -13,6 +13,8 @@
  *   det_decide.c  decisions: torsion (per-bin CUSUM + amplitude limit + hysteresis), warning,
  *                 self-excitation as slip evidence
  *   det_slip.c    slip decision: the 10 ms means of i1q (and i1d) against their recent trend
+ *                 (a dip that levels off; within a slip episode a sag of 50 ms means over
+ *                 20 x the trend fit's residual: the re-slips of the protection's ramp up)
  *   det_events.c  events: raise, clear, snapshot of the tracker values
  *   det_plan.c    planning in create: band from the linear model, filters, bins, FFT size
  *
@@ -60,6 +62,7 @@
 #define N_F1        4 /* cancellers of the lines at k f1 of a given stator frequency, after those */
 #define SLIP_HIST   64 /* 10 ms means kept for the slip baseline */
 #define SLIP_RECENT 20 /* the newest means excluded from the baseline fit (0.2 s) */
+#define SLIP_SMOOTH 5  /* 10 ms means averaged for the trend-dip cue (50 ms, det_slip.c) */
 #define N_WEAR      5
 #define N_DAMP      9
 #define N_SIG       48  /* decay rates tabulated for the lag-correlation inverse */
@@ -235,6 +238,8 @@ struct torsio_detector {
     int slip_q_cnt;             /* consecutive means with the i1q drop in range */
     int64_t slip_last_evidence; /* sample of the last slip evidence */
     int64_t slip_onset;
+    float mu[SLIP_HIST]; /* the 10 ms means smoothed over SLIP_SMOOTH (det_slip.c), same ring */
+    int bend_cnt;        /* consecutive means with the trend dip over its threshold */
     /* tracker outputs */
     torsio_detect_track track;
     double contact_d;

@@ -1,16 +1,63 @@
 /* Slip decision of the detector (fed every 10 ms mean of the decimated channels by det_front.c).
  *
- * Slip: a dip of the 10 ms means of i1q (or of i1q - i1q*) against the linear extrapolation of
- * its past, of the size and speed the lagging speed feed-forward produces (docs/model.md §4), not a
- * step and not a ramp; a rise of i1d; or the wheelset mode turning self-excited (that evidence is
- * set by the torsion decision, det_decide.c). */
+ * Physics (docs/model.md §4): the current loop holds i1q at its reference, so a slip shows in
+ * i1q only through the controller's use of the lagged measured speed: while the rotor
+ * accelerates, the back-EMF feed-forward lags the true back-EMF and the flux-angle observer
+ * lags the true flux, and i1q sags below the trend its reference follows. The sag grows with the
+ * rotor's acceleration and with the speed lag (about 5 A within 50-100 ms of an adhesion loss at
+ * 10 ms lag, ten times less at 1 ms); so does the rest of what the drive's mechanics put into
+ * i1q (the ~13 Hz drive mode rung by the wheel-load variation, the wander of the creep), which is
+ * the background the sag must stand out of. Two cues, either is slip evidence:
+ *
+ *  - the level cue (the first generation's, kept as it was): a dip of the 10 ms means against
+ *    the linear extrapolation of the older 0.44 s, 4.5-20 A, 8 x the fit residual, that rises
+ *    over two or more means and levels off (not a commanded step, not the end of a ramp); with
+ *    i1d given, a rise of i1d;
+ *  - the trend-dip cue (robust to the controller): the means smoothed over 50 ms (SLIP_SMOOTH;
+ *    nulls at 20, 40, 60 Hz: the torsion band and most of the ~13 Hz drive mode's ripple) against
+ *    the linear fit of the same older 0.44 s extrapolated 0.2 s, in units of that fit's own
+ *    residual (which scales with the speed lag as the sag does, so one threshold serves every
+ *    controller variant): the dip must reach SLIP_Z times the prediction's standard error (and
+ *    SLIP_DMIN) for SLIP_NB means in a row; taken only within SLIP_CTX_S of slip evidence (the
+ *    protection's ramp down, hold and ramp up). This is what catches the re-slips during the
+ *    ramp up: the sag grows there as the wheels run away again, it never levels off. Outside a
+ *    slip episode it stays off: the end of a commanded ramp up, or a slow commanded ramp down,
+ *    gives the same dip against the extrapolated trend, and nothing in i1q alone tells that
+ *    corner from the start of a sag soon enough (tried: a limit on the dip's step per mean from
+ *    the protection's ramp rate, and i1q back at the pre-slip level; both lost more re-slips on
+ *    the tune runs than they saved false flags). Inside the episode the ramp up's end at the
+ *    demand can still raise a second slip.
+ *
+ * The third kind of evidence, the wheelset mode turning self-excited, is set by the torsion
+ * decision (det_decide.c). */
 #include "det_internal.h"
+
+/* Trend-dip cue (see above). SLIP_Z: the dip over the prediction's standard error from the fit
+ * residual. One 0.44 s window of smoothed means has few degrees of freedom and the drive's
+ * low-frequency wander is correlated over the 0.2 s extrapolated, so the ratio's tail is far from
+ * Gaussian and z is set from its null distribution on the tune split's quiet runs (2.3 h:
+ * /work/data/d7/quiet_tune and two sets of dslip's own seeds with three controller variants), with
+ * the cue taken everywhere: at 20 one flag in 2.3 h came at no slip the protection also saw, at
+ * 12 there were 55 in 1.3 h. Higher: fewer false flags (at the protection's own corners, at
+ * adhesion drops that do not reach the peak), later flags on re-slips. SLIP_NB: means in a row
+ * (30 ms): fewer lets one ripple of the drive mode through. SLIP_DMIN [A]: the smallest dip
+ * taken, half the 1 A step of a 12-bit +-2048 A converter (a noise-free quantised trace has a
+ * residual near zero); it is what limits the cue with a 1 ms speed lag (sags below 1 A). */
+#define SLIP_Z    20.0
+#define SLIP_NB   3
+#define SLIP_DMIN 0.5
 
 void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
 {
     int i = det->m_i;
     det->mq[i] = (float)mq;
     det->mdd[i] = (float)md;
+    {
+        double su = 0.0;
+        for (int k = 0; k < SLIP_SMOOTH; k++)
+            su += det->mq[(i + SLIP_HIST - k) % SLIP_HIST];
+        det->mu[i] = (float)(su / SLIP_SMOOTH);
+    }
     det->m_i = (i + 1) % SLIP_HIST;
     det->m_n++;
     det->track.slip_stat = 0.0;
@@ -18,13 +65,18 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         return;
     /* a gap within the window: hold the decision (the held samples are no baseline) */
     if (det->last_bad >= 0 &&
-        det->pos - det->last_bad < (int64_t)(SLIP_HIST * det->mper) * det->D + det->trust_in)
+        det->pos - det->last_bad <
+            (int64_t)((SLIP_HIST + SLIP_SMOOTH - 1) * det->mper) * det->D + det->trust_in) {
+        det->bend_cnt = 0;
         return;
+    }
     /* linear fit over the older part of the window, extrapolated to now */
     int nb = SLIP_HIST - SLIP_RECENT;
-    double dq = 0.0, dd = 0.0, rq = 0.0;
-    for (int c = 0; c < det->nch; c++) {
-        const float *m = c == 0 ? det->mq : det->mdd;
+    double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0;
+    const int bend_ok = det->m_n >= SLIP_HIST + SLIP_SMOOTH - 1;
+    for (int c = 0; c < det->nch + bend_ok; c++) {
+        const int ch = c < det->nch ? c : 2; /* 0: i1q, 1: i1d, 2: smoothed i1q */
+        const float *m = ch == 0 ? det->mq : (ch == 1 ? det->mdd : det->mu);
         /* one pass: sums of y, t y, y^2 with y taken relative to the oldest mean (no
          * cancellation at 860 A), residual from the normal equations */
         double y0 = m[det->m_i], sy = 0, sty = 0, syy = 0;
@@ -42,11 +94,14 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         double res = sqrt(fmax(0.0, (syy - a * sy - b * sty) / nb));
         double pred = y0 + a + b * (SLIP_HIST - 1);
         double now = m[(det->m_i + SLIP_HIST - 1) % SLIP_HIST];
-        if (c == 0) {
+        if (ch == 0) {
             dq = pred - now;
             rq = res;
-        } else {
+        } else if (ch == 1) {
             dd = now - pred;
+        } else {
+            du = pred - now;
+            ru = res * sqrt(nb / (nb - 2.0)); /* unbiased: two parameters fitted */
         }
     }
     /* shift the drop history (newest first) */
@@ -94,13 +149,31 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         det->slip_q_cnt = 0;
     }
     int cue_d = det->nch > 1 && dd >= d_lo && dd <= 120.0;
-    det->track.slip_stat = fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0);
-    int cue = cue_q || cue_d;
+    /* trend dip: the prediction's standard error at SLIP_RECENT means past the fit window, from
+     * the residual (1 + 1/n + (x - mean x)^2 / Sxx) */
+    double thr_b = SLIP_DMIN;
+    if (bend_ok) {
+        const double xm = 0.5 * (nb - 1), sxx = nb * (nb * (double)nb - 1.0) / 12.0,
+                     xp = SLIP_HIST - 1 - xm;
+        thr_b = fmax(SLIP_Z * ru * sqrt(1.0 + 1.0 / nb + xp * xp / sxx), SLIP_DMIN);
+    }
+    det->bend_cnt = bend_ok && du >= thr_b ? det->bend_cnt + 1 : 0;
+    /* only within SLIP_CTX_S of slip evidence (the protection's ramp down, hold and ramp up,
+     * when the wheels re-slip): outside it a commanded ramp's end or a slow commanded ramp down
+     * gives the same dip against the extrapolated trend, and the trend-dip cue cannot tell a
+     * corner of the command from the start of a sag yet */
+    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
+                   (det->slip_last_evidence >= 0 &&
+                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
+    int cue_b = slip_ctx && det->bend_cnt >= SLIP_NB;
+    det->track.slip_stat =
+        fmax(fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0), bend_ok ? du / thr_b : 0.0);
+    int cue = cue_q || cue_d || cue_b;
     det->slip_cue_cnt = cue ? det->slip_cue_cnt + 1 : 0;
     if (det->slip_cue_cnt == 1)
         det->slip_onset = det->pos - (int64_t)(0.05 * det->fs);
     flagstate *fs = &det->fl[TORSIO_EV_SLIP - 1];
-    if ((cue_q || det->slip_cue_cnt >= 3) && det->ndec >= det->warm_dec)
+    if ((cue_q || cue_b || det->slip_cue_cnt >= 3) && det->ndec >= det->warm_dec)
         det->slip_last_evidence = det->pos;
     if (!fs->up) {
         if (det->slip_last_evidence >= 0 && det->pos - det->slip_last_evidence < det->fs * 0.02)

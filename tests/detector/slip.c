@@ -1,0 +1,147 @@
+/* Slip decision on synthesised i1q (detect/det_slip.c): re-slips during the anti-slip
+ * protection's cycle. i1q of 860 A, 0.5 A rms white noise, a randomly excited drive mode at 13 Hz
+ * (the wheel-load variation's trace in i1q), 12-bit quantisation, through the 150 Hz current
+ * loop. A first slip dip (-5 A within 70 ms, docs/model.md §4) raises SLIP; the protection then
+ * ramps the command down 500 A at 50 kN m/s (motor side), holds 0.2 s and ramps it up at
+ * 5 kN m/s. During the ramp up the wheels slip again: i1q sags below its ramp, the sag growing as
+ * the rotor accelerates, A (exp((t - t_s) / T) - 1), until the protection acts on it SAG_DUR
+ * later and ramps down again. Required: on the default drive's sag (A 0.5 A, T 0.1 s, 9.5 A when
+ * the protection acts) every re-slip is flagged before the protection acts (the first
+ * generation, which wanted the dip to level off, flagged 1 of the 20); printed, not required:
+ * the same with a sag and ripple ten times smaller (a 1 ms speed lag), which the trend-dip cue's
+ * 0.5 A floor (SLIP_DMIN) leaves mostly to the protection. Two chunkings give the same events.
+ * Known and not tested as required: the ramp up's end at the demand, with no re-slip, can raise
+ * a second slip within the episode (the trend extrapolates the ramp). */
+#include "check.h"
+#include "synth.h"
+
+#define FS    5000.0
+#define CAP   256
+#define T_END 14.0
+
+static torsio_event ev[CAP];
+
+static int64_t S(double t) { return (int64_t)(t * FS); }
+
+/* The protection's cycle from t0: ramp down by 500 A, hold, ramp up by 500 A (k: N m per A). */
+static double cycle(double *x, size_t n, double k, double t0)
+{
+    double down = 500.0 / (50e3 / k), up = 500.0 / (5e3 / k);
+    synth_ramp(x, n, FS, t0, down, -500.0);
+    synth_ramp(x, n, FS, t0 + down + 0.2, up, 500.0);
+    return t0 + down + 0.2; /* the ramp up's start */
+}
+
+/* A sag growing as exp((t - ts) / tau) from ts for dur seconds, then a protection ramp down
+ * (handled by the caller's next cycle); the sag stays while the command ramps. */
+static void sag(double *x, size_t n, double ts, double dur, double a, double tau)
+{
+    for (size_t i = (size_t)(ts * FS); i < n; i++) {
+        double t = (double)i / FS - ts;
+        x[i] -= a * (exp((t < dur ? t : dur) / tau) - 1.0);
+    }
+}
+
+/* One run: first slip at 3 s, protection cycles; with re-slips (scale > 0) the sag starts 0.8 s
+ * into each ramp up and the protection acts SAG_DUR later. Returns the events; *ts the sag starts. */
+#define SAG_DUR 0.3
+static size_t run_case(torsio_detector *d, double scale, double mode_rms, uint64_t seed, double *ts,
+                       int *nts, long chunk)
+{
+    torsio_drive dv;
+    torsio_drive_default(&dv);
+    double k = torsio_drive_torque_const(&dv);
+    size_t n = (size_t)(T_END * FS);
+    double *x = malloc(sizeof(double) * n);
+    float *q = malloc(sizeof(float) * n);
+    rng r = {seed};
+    synth_base(x, n, 860.0, 0.5, &r);
+    synth_resonance(x, n, FS, 13.0, 0.05, mode_rms, &r);
+    synth_ramp(x, n, FS, 3.0, 0.07, -5.0); /* the first slip's dip */
+    double t = 3.0 + 0.25;                 /* the protection acts */
+    *nts = 0;
+    while (t < T_END - 4.0) {
+        double up0 = cycle(x, n, k, t);
+        if (scale > 0.0) {
+            double s0 = up0 + 0.8;
+            sag(x, n, s0, SAG_DUR, 0.5 * scale, 0.1);
+            ts[(*nts)++] = s0;
+            t = s0 + SAG_DUR; /* next cycle: the protection acts on the re-slip */
+        } else {
+            break; /* one cycle, the ramp up reaches the demand */
+        }
+    }
+    synth_loop(x, n, FS, 150.0);
+    synth_quantise(x, q, n);
+    torsio_detect_reset(d);
+    size_t ne = run_det(d, q, n, 1, chunk, seed, ev, CAP);
+    free(x);
+    free(q);
+    return ne;
+}
+
+int main(void)
+{
+    torsio_detect_config c;
+    torsio_detect_config_default(&c);
+    c.sample_rate = FS;
+    int err;
+    torsio_detector *d = torsio_detect_create(&c, &err);
+    if (!d) {
+        fprintf(stderr, "create: %s\n", torsio_detect_strerror(err));
+        return 1;
+    }
+    struct {
+        const char *what;
+        double scale, mode_rms;
+        int required;
+    } cs[] = {
+        {"default drive (10 ms speed lag)", 1.0, 0.2, 1},
+        {"1 ms speed lag (sag and ripple / 10)", 0.1, 0.02, 0},
+    };
+    double ts[16];
+    int nts;
+    for (size_t j = 0; j < sizeof cs / sizeof cs[0]; j++) {
+        int hit = 0, tot = 0, first = 0;
+        double worst = 0.0;
+        for (uint64_t seed = 1; seed <= 4; seed++) {
+            size_t ne = run_case(d, cs[j].scale, cs[j].mode_rms, seed, ts, &nts, 4096);
+            first += count_raised(ev, ne, TORSIO_EV_SLIP, S(3.0), S(3.25)) > 0;
+            for (int m = 0; m < nts; m++) {
+                tot++;
+                for (size_t i = 0; i < ne; i++)
+                    if (ev[i].phase == TORSIO_EV_RAISED && ev[i].kind == TORSIO_EV_SLIP &&
+                        ev[i].start >= S(ts[m]) && ev[i].start < S(ts[m] + SAG_DUR)) {
+                        double l = (double)(ev[i].start - S(ts[m])) / FS;
+                        if (l > worst)
+                            worst = l;
+                        hit++;
+                        break;
+                    }
+            }
+        }
+        /* the sag when the last of them was flagged, against the protection's act */
+        double a = 0.5 * cs[j].scale;
+        printf("%s: first slips %d/4, re-slips flagged before the protection acts %d/%d (latest "
+               "%.0f ms after the sag began, sag %.2f A; %.2f A when the protection acts)\n",
+               cs[j].what, first, hit, tot, worst * 1e3, a * (exp(worst / 0.1) - 1.0),
+               a * (exp(SAG_DUR / 0.1) - 1.0));
+        if (!cs[j].required)
+            continue;
+        CHECK(first == 4, "%s: first slips flagged %d/4", cs[j].what, first);
+        CHECK(tot > 0 && hit == tot, "%s: re-slips flagged in time %d/%d", cs[j].what, hit, tot);
+    }
+    /* chunking: random chunks of 1..997 frames give the events of 4096-frame chunks */
+    {
+        static torsio_event ev2[CAP];
+        size_t ne1 = run_case(d, 0.1, 0.03, 7, ts, &nts, 4096);
+        memcpy(ev2, ev, sizeof ev2);
+        size_t ne2 = run_case(d, 0.1, 0.03, 7, ts, &nts, -997);
+        int same = ne1 == ne2;
+        for (size_t i = 0; same && i < ne1; i++)
+            same = events_equal(&ev[i], &ev2[i]);
+        CHECK(same, "chunking changed the slip events (%zu vs %zu)", ne1, ne2);
+    }
+    torsio_detect_destroy(d);
+    return check_report();
+}
