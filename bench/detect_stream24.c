@@ -44,14 +44,7 @@ int main(int argc, char **argv)
         na += got;
         clock_gettime(CLOCK_MONOTONIC, &d1);
         det_s += (double)(d1.tv_sec - d0.tv_sec) + 1e-9 * (double)(d1.tv_nsec - d0.tv_nsec);
-        for (size_t k = 0; k < n;) {
-            size_t m = 1 + (size_t)(rng_next(&rc) % 4096);
-            if (m > n - k)
-                m = n - k;
-            torsio_detect_process(b, buf + k, m, eb + nb, CAP - nb, &got);
-            nb += got;
-            k += m;
-        }
+        nb += feed_random_chunks(b, buf, n, 4096, &rc, eb + nb, CAP - nb);
         size_ok &= torsio_detect_state_bytes(a) == sb0 && torsio_detect_state_bytes(b) == sb0;
     }
     torsio_detect_flush(a, ea + na, CAP - na, &got);

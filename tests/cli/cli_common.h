@@ -1,7 +1,10 @@
-/* (Include check.h first.) Helpers of the tests that run the real torsio program: a scratch directory, signal and file
- * writers, and running a command line with its stdout, stderr and exit status captured. */
+/* (Include check.h first.) Helpers of the tests that run the real torsio program: the scratch
+ * folder (files.h), running a command line in it with stdout, stderr and exit status captured,
+ * file writers and a test signal. */
 #ifndef TORSIO_TESTS_CLI_COMMON_H
 #define TORSIO_TESTS_CLI_COMMON_H
+
+#include "files.h"
 
 #include <ctype.h>
 #include <math.h>
@@ -13,41 +16,25 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-static char cli_dir[4096];
-static char cli_out[1 << 16], cli_errtxt[1 << 14];
+static char cli_out[1 << 16], cli_errtxt[1 << 15];
 
-static inline const char *cli_path(const char *name)
-{
-    static char p[8][4200];
-    static int k;
-    k = (k + 1) % 8;
-    snprintf(p[k], sizeof p[k], "%s/%s", cli_dir, name);
-    return p[k];
-}
+/* The scratch folder test_dir (TAG in its name); 0 or -1. */
+static inline int cli_mkdir(const char *tag) { return test_mkdir(tag); }
 
-static inline int cli_mkdir(const char *tag)
-{
-    const char *base = getenv("TMPDIR");
-    snprintf(cli_dir, sizeof cli_dir, "%s/torsio-%s-XXXXXX", base && *base ? base : "/tmp", tag);
-    if (!mkdtemp(cli_dir)) {
-        perror("mkdtemp");
-        return -1;
-    }
-    return 0;
-}
-
+/* Remove the scratch folder and the captured outputs beside it. */
 static inline void cli_rmdir(void)
 {
-    char cmd[4200];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", cli_dir);
+    char cmd[13000];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s' '%s.out' '%s.err'", test_dir, test_dir, test_dir);
     if (system(cmd) != 0)
-        fprintf(stderr, "could not remove %s\n", cli_dir);
+        fprintf(stderr, "could not remove %s\n", test_dir);
 }
 
-static inline void cli_slurp(const char *name, char *buf, size_t len)
+/* The file name (under test_dir) or path p into buf, '\0'-terminated (empty if unreadable). */
+static inline void cli_slurp_path(const char *p, char *buf, size_t len)
 {
     buf[0] = '\0';
-    FILE *f = fopen(cli_path(name), "r");
+    FILE *f = fopen(p, "r");
     if (!f)
         return;
     size_t n = fread(buf, 1, len - 1, f);
@@ -55,17 +42,24 @@ static inline void cli_slurp(const char *name, char *buf, size_t len)
     fclose(f);
 }
 
-/* Run "cd DIR && [pre |] torsio detect ARGS" with stdout and stderr captured; exit status back. */
-static inline int cli_run(const char *pre, const char *args)
+static inline void cli_slurp(const char *name, char *buf, size_t len)
 {
-    char cmd[8192];
-    snprintf(cmd, sizeof cmd, "cd '%s' && %s%s'%s' detect %s >stdout.txt 2>stderr.txt", cli_dir,
-             pre ? pre : "", pre ? " | " : "", TORSIO_EXE, args);
+    cli_slurp_path(test_path(name), buf, len);
+}
+
+/* Run "cd DIR && [pre |] torsio ARGS" (stdin /dev/null without pre), stdout into cli_out and
+ * stderr into cli_errtxt (through files beside DIR, so DIR holds only what torsio wrote); the
+ * exit status, or -1 if the program did not exit normally (a crash). */
+static inline int cli_exec(const char *pre, const char *args)
+{
+    char cmd[32768], o[4200], e[4200];
+    snprintf(o, sizeof o, "%.4095s.out", test_dir);
+    snprintf(e, sizeof e, "%.4095s.err", test_dir);
+    snprintf(cmd, sizeof cmd, "cd '%.4095s' && %.2000s%s'%s' %.8190s >'%s' 2>'%s'%s", test_dir,
+             pre ? pre : "", pre ? " | " : "", TORSIO_EXE, args, o, e, pre ? "" : " </dev/null");
     int st = system(cmd);
-    cli_slurp("stdout.txt", cli_out, sizeof cli_out);
-    cli_slurp("stderr.txt", cli_errtxt, sizeof cli_errtxt);
-    remove(cli_path("stdout.txt"));
-    remove(cli_path("stderr.txt"));
+    cli_slurp_path(o, cli_out, sizeof cli_out);
+    cli_slurp_path(e, cli_errtxt, sizeof cli_errtxt);
     /* In a sanitizer build, a report on stderr is a failure whatever the exit status. */
     CHECK(strstr(cli_errtxt, "Sanitizer") == NULL && strstr(cli_errtxt, "runtime error") == NULL,
           "%s: sanitizer report: %.2000s", args, cli_errtxt);
@@ -74,9 +68,23 @@ static inline int cli_run(const char *pre, const char *args)
     return WEXITSTATUS(st);
 }
 
+/* cli_exec of "torsio detect ARGS". */
+static inline int cli_run(const char *pre, const char *args)
+{
+    char a[8192];
+    snprintf(a, sizeof a, "detect %.8000s", args);
+    return cli_exec(pre, a);
+}
+
+/* Byte-for-byte comparison of two files under test_dir; 1 if equal. */
+static inline int cli_same_file(const char *a, const char *b)
+{
+    return test_same_file(test_path(a), test_path(b));
+}
+
 static inline void cli_write_text(const char *name, const char *text)
 {
-    FILE *f = fopen(cli_path(name), "w");
+    FILE *f = fopen(test_path(name), "w");
     if (f) {
         fputs(text, f);
         fclose(f);
@@ -118,7 +126,7 @@ static inline int cli_write_trace(const char *name, const float *v, int nch, lon
     in.samplerate = rate;
     in.channels = nch;
     in.format = SF_FORMAT_WAV | SF_FORMAT_FLOAT;
-    SNDFILE *f = sf_open(cli_path(name), SFM_WRITE, &in);
+    SNDFILE *f = sf_open(test_path(name), SFM_WRITE, &in);
     if (!f)
         return -1;
     float *b = malloc((size_t)frames * (size_t)nch * sizeof *b);
@@ -135,7 +143,7 @@ static inline int cli_write_trace(const char *name, const float *v, int nch, lon
     if (dot)
         *dot = '\0';
     strcat(side, ".json");
-    FILE *s = fopen(cli_path(side), "w");
+    FILE *s = fopen(test_path(side), "w");
     fprintf(s, "{\"format\":\"torsio-trace\",\"sample_rate\":%d,\"channels\":[", rate);
     for (int c = 0; c < nch; c++)
         fprintf(s, "%s{\"name\":\"%s\",\"unit\":\"A\",\"scale\":%g}", c ? "," : "", names[c],
@@ -172,7 +180,7 @@ static inline int cli_contains(const char *hay, const char *needle)
 static inline int cli_tmp_left(void)
 {
     char cmd[4300];
-    snprintf(cmd, sizeof cmd, "ls -a '%s' | grep -q '\\.tmp\\.'", cli_dir);
+    snprintf(cmd, sizeof cmd, "ls -a '%s' | grep -q '\\.tmp\\.'", test_dir);
     return system(cmd) == 0;
 }
 

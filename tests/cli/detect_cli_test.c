@@ -51,8 +51,8 @@ static void options(void)
     float *v = malloc(N * sizeof *v);
     for (long k = 0; k < N; k++)
         v[k] = (float)cli_i1q(k, FS, 1);
-    FILE *c = fopen(cli_path("A.csv"), "w"), *ck = fopen(cli_path("kA.csv"), "w"),
-         *cx = fopen(cli_path("-x.csv"), "w"), *raw = fopen(cli_path("kA.f32"), "wb");
+    FILE *c = fopen(test_path("A.csv"), "w"), *ck = fopen(test_path("kA.csv"), "w"),
+         *cx = fopen(test_path("-x.csv"), "w"), *raw = fopen(test_path("kA.f32"), "wb");
     fprintf(c, "t,i1q\n");
     fprintf(ck, "t,i1q\n");
     fprintf(cx, "t,i1q\n");
@@ -70,7 +70,7 @@ static void options(void)
     for (long k = 0; k < N; k++)
         v[k] /= 1000.0f;
     SF_INFO si = {.samplerate = FS, .channels = 1, .format = SF_FORMAT_WAV | SF_FORMAT_FLOAT};
-    SNDFILE *sf = sf_open(cli_path("kA.wav"), SFM_WRITE, &si);
+    SNDFILE *sf = sf_open(test_path("kA.wav"), SFM_WRITE, &si);
     CHECK(sf != NULL, "write kA.wav");
     if (sf) {
         sf_writef_float(sf, v, N);
@@ -139,14 +139,14 @@ static void options(void)
         CHECK(cli_contains(cli_errtxt, bad[i].needle), "%s: stderr lacks '%s'", bad[i].args,
               bad[i].needle);
         CHECK(cli_out[0] == '\0', "%s: output on stdout", bad[i].args);
-        CHECK(access(cli_path("fig.txt"), F_OK) != 0, "%s: fig.txt written", bad[i].args);
+        CHECK(access(test_path("fig.txt"), F_OK) != 0, "%s: fig.txt written", bad[i].args);
         CHECK(!cli_tmp_left(), "%s: temporary left", bad[i].args);
     }
 }
 
 static int starts_with_file(const char *name, const char *magic, size_t n)
 {
-    FILE *f = fopen(cli_path(name), "rb");
+    FILE *f = fopen(test_path(name), "rb");
     if (!f)
         return 0;
     char b[16] = {0};
@@ -168,7 +168,7 @@ static void plots(void)
         snprintf(args, sizeof args, "A.csv --quiet --plot=%s", fig);
         int code = cli_run(NULL, args);
         struct stat st;
-        CHECK(code == 0 && stat(cli_path(fig), &st) == 0 && st.st_size > 5000,
+        CHECK(code == 0 && stat(test_path(fig), &st) == 0 && st.st_size > 5000,
               "--plot %s: exit %d %s", fig, code, cli_errtxt);
         CHECK(starts_with_file(fig, magic[i], strlen(magic[i])), "%s: not a %s file", fig, ext[i]);
         CHECK(!cli_tmp_left(), "%s: temporary left", fig);
@@ -184,15 +184,11 @@ static void plots(void)
 /* The simulated trace's phase currents against its i1q. */
 static void phases_e2e(void)
 {
-    char cmd[9000];
-    snprintf(cmd, sizeof cmd,
-             "cd '%s' && '%s' sim --level 0.25 --seed 3 --channels i1q,i1d,f1 -o s3.wav "
-             ">sim.log 2>&1",
-             cli_dir, TORSIO_EXE);
-    CHECK(system(cmd) == 0, "torsio sim");
+    CHECK(cli_exec(NULL, "sim --level 0.25 --seed 3 --channels i1q,i1d,f1 -o s3.wav") == 0,
+          "torsio sim: %s", cli_errtxt);
     SF_INFO si;
     memset(&si, 0, sizeof si);
-    SNDFILE *sf = sf_open(cli_path("s3.wav"), SFM_READ, &si);
+    SNDFILE *sf = sf_open(test_path("s3.wav"), SFM_READ, &si);
     CHECK(sf != NULL && si.channels == 3, "read s3.wav");
     if (!sf)
         return;
@@ -203,7 +199,7 @@ static void phases_e2e(void)
     sf_close(sf);
     /* The float WAV holds physical values (sidecar scale 1); the channel order is the one
      * asked for. */
-    FILE *c = fopen(cli_path("ph.csv"), "w");
+    FILE *c = fopen(test_path("ph.csv"), "w");
     fprintf(c, "t,ia,ib,ic\n");
     double th = 0.0, fs = si.samplerate;
     for (long k = 0; k < n; k++) {
@@ -242,7 +238,7 @@ static void phases_e2e(void)
     for (int i = 0; i < nb; i++)
         CHECK(b[i].t0 >= 1.5, "--phases: an event at %.3f s, in the first 1.5 s", b[i].t0);
     /* no current at all: the transform never locks; a clear error, nothing on stdout */
-    FILE *z = fopen(cli_path("zero.csv"), "w");
+    FILE *z = fopen(test_path("zero.csv"), "w");
     fprintf(z, "t,ia,ib,ic\n");
     for (long k = 0; k < FS; k++)
         fprintf(z, "%.4f,0,0,0\n", (double)k / FS);
@@ -261,7 +257,7 @@ static void phases_e2e(void)
  * same i1q given directly (no f1 known) is flagged. */
 static void stator_lines(void)
 {
-    FILE *p = fopen(cli_path("g.csv"), "w"), *q = fopen(cli_path("gq.csv"), "w");
+    FILE *p = fopen(test_path("g.csv"), "w"), *q = fopen(test_path("gq.csv"), "w");
     fprintf(p, "t,ia,ib,ic\n");
     fprintf(q, "t,i1q\n");
     const double g[3] = {0.002, -0.001, -0.001};

@@ -102,7 +102,7 @@ int main(void)
           cli_out);
 
     /* Live: raw float32 through a pipe; raised before cleared, same id. */
-    FILE *r = fopen(cli_path("osc.f32"), "wb");
+    FILE *r = fopen(test_path("osc.f32"), "wb");
     for (long k = 0; k < N; k++)
         cli_put_f32(r, osc[k]);
     fclose(r);
@@ -120,7 +120,7 @@ int main(void)
      * (printed and flushed as it happens, not at the end of the stream). */
     char pcmd[8400];
     snprintf(pcmd, sizeof pcmd, "'%s' detect - --rate 5000 --quiet > '%s'", TORSIO_EXE,
-             cli_path("live.txt"));
+             test_path("live.txt"));
     FILE *pipe = popen(pcmd, "w");
     CHECK(pipe != NULL, "popen");
     if (pipe) {
@@ -147,19 +147,19 @@ int main(void)
     /* --plot, with the sidecar's label. */
     code = cli_run(NULL, "osc.wav --plot osc.png --quiet");
     struct stat st;
-    CHECK(code == 0 && stat(cli_path("osc.png"), &st) == 0 && st.st_size > 10000,
+    CHECK(code == 0 && stat(test_path("osc.png"), &st) == 0 && st.st_size > 10000,
           "--plot: exit %d, PNG written: %s", code, cli_errtxt);
     CHECK(!cli_tmp_left(), "--plot: no temporary left");
     if (getenv("TORSIO_KEEP_PLOT")) {
         char cmd[8400];
-        snprintf(cmd, sizeof cmd, "cp '%s' '%s'", cli_path("osc.png"), getenv("TORSIO_KEEP_PLOT"));
+        snprintf(cmd, sizeof cmd, "cp '%s' '%s'", test_path("osc.png"), getenv("TORSIO_KEEP_PLOT"));
         if (system(cmd) != 0)
             fprintf(stderr, "cannot copy the plot\n");
     }
 
     /* Phase currents of a field-oriented drive (id 320 A) with that i1q, stator frequency
      * sweeping 20 -> 60 Hz: --phases gives the torsion event too. */
-    FILE *c = fopen(cli_path("phases.csv"), "w");
+    FILE *c = fopen(test_path("phases.csv"), "w");
     fprintf(c, "t,ia,ib,ic\n");
     double th = 0.0;
     for (long k = 0; k < N; k++) {
@@ -184,16 +184,13 @@ int main(void)
 
     /* A trace of the simulator, as it writes it (FLAC + sidecar with channels, drive, labels):
      * read by name, drive from the sidecar, labels drawn. Skipped if the simulator fails. */
-    char cmd[8400];
-    snprintf(cmd, sizeof cmd, "cd '%s' && '%s' sim --duration 12 -o sim.flac >sim.log 2>&1",
-             cli_dir, TORSIO_EXE);
-    if (system(cmd) == 0) {
+    if (cli_exec(NULL, "sim --duration 12 -o sim.flac") == 0) {
         code = cli_run(NULL, "sim.flac --channel i1q --d-channel i1d --plot sim.png");
         printf("sim.flac: exit %d\n%s%s", code, cli_out, cli_errtxt);
         CHECK(code == 0, "simulated trace: exit %d: %s", code, cli_errtxt);
         CHECK(strstr(cli_errtxt, "(drive: sidecar)") && strstr(cli_errtxt, "(FLAC)"),
               "simulated trace: FLAC with the sidecar's drive: %s", cli_errtxt);
-        CHECK(stat(cli_path("sim.png"), &st) == 0, "simulated trace: plot");
+        CHECK(stat(test_path("sim.png"), &st) == 0, "simulated trace: plot");
     } else {
         printf("SKIP simulated trace: torsio sim failed (see its own tests)\n");
     }

@@ -4,7 +4,7 @@
  * the panels end at 0.80 of the page width (cli/plot.c), so every key entry must start beyond it.
  * Checked on the SVG gnuplot writes (colours as "rgb(R, G, B)", text placed by translate(x,y)). */
 #include "check.h"
-#include "run_cmd.h"
+#include "cli_common.h"
 
 static char svg[1 << 22];
 
@@ -29,12 +29,7 @@ static double key_x(const char *label)
     return t ? atof(t + 10) : -1.0;
 }
 
-static void load(const char *name)
-{
-    char p[4200];
-    snprintf(p, sizeof p, "%s/%s", rc_dir, name);
-    rc_slurp(p, svg, sizeof svg);
-}
+static void load(const char *name) { cli_slurp(name, svg, sizeof svg); }
 
 static void keys_outside(const char *fig, const char *const *labels, int n)
 {
@@ -49,22 +44,22 @@ static void keys_outside(const char *fig, const char *const *labels, int n)
 
 int main(void)
 {
-    if (rc_setup("figstyle") != 0)
+    if (cli_mkdir("figstyle") != 0)
         return 1;
     const char *slip = "rgb(214,  39,  40)", *torsion = "rgb( 31,  95, 191)";
-    int rc = rc_run("sim --level 0.25 --duration 11 --seed 1 -o p.flac");
-    CHECK(rc == 0, "sim: %s", rc_err);
+    int rc = cli_exec(NULL, "sim --level 0.25 --duration 11 --seed 1 -o p.flac");
+    CHECK(rc == 0, "sim: %s", cli_errtxt);
 
-    rc = rc_run("plot p.flac -o p.svg");
-    CHECK(rc == 0, "plot: %s", rc_err);
+    rc = cli_exec(NULL, "plot p.flac -o p.svg");
+    CHECK(rc == 0, "plot: %s", cli_errtxt);
     load("p.svg");
     CHECK(strstr(svg, slip) != NULL, "plot: the slip label is not in the shared slip colour");
     CHECK(strstr(svg, torsion) != NULL, "plot: the torsion label is not in the shared colour");
     static const char *const plot_keys[] = {"slip label", "torsion label"};
     keys_outside("plot", plot_keys, 2);
 
-    rc = rc_run("detect p.flac --plot d.svg --quiet");
-    CHECK(rc == 0, "detect --plot: %s", rc_err);
+    rc = cli_exec(NULL, "detect p.flac --plot d.svg --quiet");
+    CHECK(rc == 0, "detect --plot: %s", cli_errtxt);
     load("d.svg");
     CHECK(strstr(svg, slip) != NULL, "detect --plot: no shared slip colour");
     CHECK(strstr(svg, torsion) != NULL, "detect --plot: no shared torsion colour");
@@ -72,12 +67,12 @@ int main(void)
                                               "torsion label (top)"};
     keys_outside("detect --plot", detect_keys, 3);
 
-    rc = rc_run("modes --sweep damping --plot m.svg");
-    CHECK(rc == 0, "modes --plot: %s", rc_err);
+    rc = cli_exec(NULL, "modes --sweep damping --plot m.svg");
+    CHECK(rc == 0, "modes --plot: %s", cli_errtxt);
     load("m.svg");
     CHECK(strstr(svg, torsion) != NULL,
           "modes --plot: the wheelset mode not in the torsion colour");
 
-    rc_cleanup();
+    cli_rmdir();
     return check_report();
 }

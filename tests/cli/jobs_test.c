@@ -3,7 +3,7 @@
  * usage error. */
 #define _POSIX_C_SOURCE 200809L
 #include "check.h"
-#include "run_cmd.h"
+#include "cli_common.h"
 
 /* The report without the wall-clock columns ("sim time", "in X s of integration"). */
 static void strip_times(char *s)
@@ -30,23 +30,24 @@ static void strip_times(char *s)
 
 int main(void)
 {
-    if (rc_setup("jobs") != 0)
+    if (cli_mkdir("jobs") != 0)
         return 1;
     static char one[1 << 17];
-    int rc = rc_run("demo --no-plots -j 1");
-    CHECK(rc == 0, "demo -j 1: %s", rc_err);
-    snprintf(one, sizeof one, "%s", rc_out);
+    int rc = cli_exec(NULL, "demo --no-plots -j 1");
+    CHECK(rc == 0, "demo -j 1: %s", cli_errtxt);
+    snprintf(one, sizeof one, "%s", cli_out);
     strip_times(one);
-    rc = rc_run("demo --no-plots --jobs=3");
-    CHECK(rc == 0, "demo -j 3: %s", rc_err);
-    strip_times(rc_out);
-    CHECK(strcmp(one, rc_out) == 0 && strlen(one) > 500, "demo -j 1 and -j 3 differ:\n%s\n---\n%s",
-          one, rc_out);
-    CHECK(!rc_err[0] || !strstr(rc_err, "ETA"), "a progress bar off a terminal: %s", rc_err);
-    CHECK(rc_run("demo -j 0") == 2 && strstr(rc_err, "-j"), "-j 0: %s", rc_err);
-    CHECK(rc_run("demo -j 2x") == 2, "-j 2x");
-    CHECK(rc_run("plot --family -j -1 -o f.png") == 2, "plot -j -1");
-    CHECK(rc_run("plot --family -j1 --seed 2 -o f1.png") == 0, "plot -j1: %s", rc_err);
-    rc_cleanup();
+    rc = cli_exec(NULL, "demo --no-plots --jobs=3");
+    CHECK(rc == 0, "demo -j 3: %s", cli_errtxt);
+    strip_times(cli_out);
+    CHECK(strcmp(one, cli_out) == 0 && strlen(one) > 500, "demo -j 1 and -j 3 differ:\n%s\n---\n%s",
+          one, cli_out);
+    CHECK(!cli_errtxt[0] || !strstr(cli_errtxt, "ETA"), "a progress bar off a terminal: %s",
+          cli_errtxt);
+    CHECK(cli_exec(NULL, "demo -j 0") == 2 && strstr(cli_errtxt, "-j"), "-j 0: %s", cli_errtxt);
+    CHECK(cli_exec(NULL, "demo -j 2x") == 2, "-j 2x");
+    CHECK(cli_exec(NULL, "plot --family -j -1 -o f.png") == 2, "plot -j -1");
+    CHECK(cli_exec(NULL, "plot --family -j1 --seed 2 -o f1.png") == 0, "plot -j1: %s", cli_errtxt);
+    cli_rmdir();
     return check_report();
 }

@@ -3,76 +3,90 @@
  * --opt value, unambiguous prefixes of long options, "--" ends the options, options and
  * positional arguments in any order, and "did you mean" for a mistyped command or option. */
 #include "check.h"
-#include "run_cmd.h"
+#include "cli_common.h"
 
 static const char *const commands[] = {"sim", "plot", "demo", "modes", "detect"};
 
 int main(void)
 {
-    if (rc_setup("options") != 0)
+    if (cli_mkdir("options") != 0)
         return 1;
-    CHECK(rc_run("--help") == 0 && strstr(rc_out, "commands:") && !rc_err[0], "torsio --help");
-    CHECK(rc_run("help") == 0 && strstr(rc_out, "commands:"), "torsio help");
-    CHECK(rc_run("--version") == 0 && strncmp(rc_out, "torsio ", 7) == 0, "--version: %s", rc_out);
-    CHECK(rc_run("") == 2 && strstr(rc_err, "usage: torsio"), "no command: usage on stderr, 2");
+    CHECK(cli_exec(NULL, "--help") == 0 && strstr(cli_out, "commands:") && !cli_errtxt[0],
+          "torsio --help");
+    CHECK(cli_exec(NULL, "help") == 0 && strstr(cli_out, "commands:"), "torsio help");
+    CHECK(cli_exec(NULL, "--version") == 0 && strncmp(cli_out, "torsio ", 7) == 0, "--version: %s",
+          cli_out);
+    CHECK(cli_exec(NULL, "") == 2 && strstr(cli_errtxt, "usage: torsio"),
+          "no command: usage on stderr, 2");
     for (size_t k = 0; k < sizeof commands / sizeof commands[0]; k++) {
         char args[64], usage[64], help[1 << 14];
         snprintf(args, sizeof args, "%s --help", commands[k]);
         snprintf(usage, sizeof usage, "usage: torsio %s", commands[k]);
-        int rc = rc_run(args);
-        CHECK(rc == 0 && strstr(rc_out, usage) && !rc_err[0], "%s: exit %d", args, rc);
-        CHECK(strstr(rc_out, "xit status") != NULL, "%s states the exit statuses", args);
-        snprintf(help, sizeof help, "%s", rc_out);
+        int rc = cli_exec(NULL, args);
+        CHECK(rc == 0 && strstr(cli_out, usage) && !cli_errtxt[0], "%s: exit %d", args, rc);
+        CHECK(strstr(cli_out, "xit status") != NULL, "%s states the exit statuses", args);
+        snprintf(help, sizeof help, "%.16000s", cli_out);
         snprintf(args, sizeof args, "%s -h", commands[k]);
-        CHECK(rc_run(args) == 0 && strcmp(rc_out, help) == 0, "%s", args);
+        CHECK(cli_exec(NULL, args) == 0 && strcmp(cli_out, help) == 0, "%s", args);
         snprintf(args, sizeof args, "help %s", commands[k]);
-        CHECK(rc_run(args) == 0 && strcmp(rc_out, help) == 0, "%s differs from --help", args);
+        CHECK(cli_exec(NULL, args) == 0 && strcmp(cli_out, help) == 0, "%s differs from --help",
+              args);
         /* the main help lists the command */
-        rc_run("--help");
+        cli_exec(NULL, "--help");
         char line[64];
         snprintf(line, sizeof line, "\n  %s ", commands[k]);
-        CHECK(strstr(rc_out, line) != NULL, "torsio --help lacks %s", commands[k]);
+        CHECK(strstr(cli_out, line) != NULL, "torsio --help lacks %s", commands[k]);
     }
     /* --opt=value, --opt value, prefixes, option order: the same effective scenario. */
     char ref[1 << 16];
-    CHECK(rc_run("sim --print-scenario --level 0.5 --seed 7 --duration 2") == 0, "print");
-    snprintf(ref, sizeof ref, "%s", rc_out);
+    CHECK(cli_exec(NULL, "sim --print-scenario --level 0.5 --seed 7 --duration 2") == 0, "print");
+    snprintf(ref, sizeof ref, "%s", cli_out);
     CHECK(strstr(ref, "\"seed\":\t7") || strstr(ref, "\"seed\": 7") || strstr(ref, "\"seed\":7"),
           "seed 7 printed: %.300s", ref);
-    CHECK(rc_run("sim --print-scenario --level=0.5 --seed=7 --duration=2") == 0 &&
-              strcmp(rc_out, ref) == 0,
+    CHECK(cli_exec(NULL, "sim --print-scenario --level=0.5 --seed=7 --duration=2") == 0 &&
+              strcmp(cli_out, ref) == 0,
           "--opt=value differs");
-    CHECK(rc_run("sim --duration=2 --lev 0.5 --print-scen --se=7") == 0 && strcmp(rc_out, ref) == 0,
-          "prefixes and order differ: %s", rc_err);
-    CHECK(rc_run("sim --print-scenario --d 2") == 2 && strstr(rc_err, "ambiguous"),
-          "--d is ambiguous (--drive, --duration): %s", rc_err);
+    CHECK(cli_exec(NULL, "sim --duration=2 --lev 0.5 --print-scen --se=7") == 0 &&
+              strcmp(cli_out, ref) == 0,
+          "prefixes and order differ: %s", cli_errtxt);
+    CHECK(cli_exec(NULL, "sim --print-scenario --d 2") == 2 && strstr(cli_errtxt, "ambiguous"),
+          "--d is ambiguous (--drive, --duration): %s", cli_errtxt);
     /* "--" ends the options: a scenario file named like an option. */
     {
-        char p[4200];
-        snprintf(p, sizeof p, "%s/-s.json", rc_dir);
-        FILE *f = fopen(p, "w");
+        FILE *f = fopen(test_path("-s.json"), "w");
         fputs("{\"duration\": 2, \"seed\": 7}", f);
         fclose(f);
     }
-    CHECK(rc_run("sim --print-scenario --level 0.5 -- -s.json") == 0 && strcmp(rc_out, ref) == 0,
-          "-- then a file named -s.json: %s", rc_err);
-    CHECK(rc_run("sim --print-scenario --level 0.5 -s.json") == 2 && strstr(rc_err, "'-s'"),
-          "without --, -s.json is an unknown option: %s", rc_err);
+    CHECK(cli_exec(NULL, "sim --print-scenario --level 0.5 -- -s.json") == 0 &&
+              strcmp(cli_out, ref) == 0,
+          "-- then a file named -s.json: %s", cli_errtxt);
+    CHECK(cli_exec(NULL, "sim --print-scenario --level 0.5 -s.json") == 2 &&
+              strstr(cli_errtxt, "'-s'"),
+          "without --, -s.json is an unknown option: %s", cli_errtxt);
     /* positional arguments anywhere */
-    CHECK(rc_run("modes --json worn") == 0 && strstr(rc_out, "\"wheelset_freq_hz\""), "modes");
-    snprintf(ref, sizeof ref, "%s", rc_out);
-    CHECK(rc_run("modes worn --json") == 0 && strcmp(rc_out, ref) == 0, "order of modes args");
+    CHECK(cli_exec(NULL, "modes --json worn") == 0 && strstr(cli_out, "\"wheelset_freq_hz\""),
+          "modes");
+    snprintf(ref, sizeof ref, "%s", cli_out);
+    CHECK(cli_exec(NULL, "modes worn --json") == 0 && strcmp(cli_out, ref) == 0,
+          "order of modes args");
     /* did you mean */
-    CHECK(rc_run("simm") == 2 && strstr(rc_err, "did you mean 'sim'"), "simm: %s", rc_err);
-    CHECK(rc_run("mode") == 2 && strstr(rc_err, "did you mean 'modes'"), "mode: %s", rc_err);
-    CHECK(rc_run("xyzzy") == 2 && !strstr(rc_err, "did you mean"), "xyzzy suggests: %s", rc_err);
-    CHECK(rc_run("sim --sed 3 -o a.flac") == 2 && strstr(rc_err, "did you mean '--seed'"),
-          "--sed: %s", rc_err);
-    CHECK(rc_run("plot --tilte x -o a.png") == 2 && strstr(rc_err, "did you mean '--title'"),
-          "--tilte: %s", rc_err);
-    CHECK(rc_run("modes --electricl") == 2 && strstr(rc_err, "did you mean '--electrical'"),
-          "--electricl: %s", rc_err);
-    CHECK(rc_run("demo --no-plot=1") == 2 && strstr(rc_err, "takes no value"), "%s", rc_err);
-    rc_cleanup();
+    CHECK(cli_exec(NULL, "simm") == 2 && strstr(cli_errtxt, "did you mean 'sim'"), "simm: %s",
+          cli_errtxt);
+    CHECK(cli_exec(NULL, "mode") == 2 && strstr(cli_errtxt, "did you mean 'modes'"), "mode: %s",
+          cli_errtxt);
+    CHECK(cli_exec(NULL, "xyzzy") == 2 && !strstr(cli_errtxt, "did you mean"), "xyzzy suggests: %s",
+          cli_errtxt);
+    CHECK(cli_exec(NULL, "sim --sed 3 -o a.flac") == 2 &&
+              strstr(cli_errtxt, "did you mean '--seed'"),
+          "--sed: %s", cli_errtxt);
+    CHECK(cli_exec(NULL, "plot --tilte x -o a.png") == 2 &&
+              strstr(cli_errtxt, "did you mean '--title'"),
+          "--tilte: %s", cli_errtxt);
+    CHECK(cli_exec(NULL, "modes --electricl") == 2 &&
+              strstr(cli_errtxt, "did you mean '--electrical'"),
+          "--electricl: %s", cli_errtxt);
+    CHECK(cli_exec(NULL, "demo --no-plot=1") == 2 && strstr(cli_errtxt, "takes no value"), "%s",
+          cli_errtxt);
+    cli_rmdir();
     return check_report();
 }

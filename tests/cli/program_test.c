@@ -13,7 +13,7 @@ static int have_det; /* the detector library is linked into torsio */
 /* A float WAV header announcing nch channels and `frames` frames, with that much zero data. */
 static void write_wav_header(const char *name, unsigned nch, unsigned frames)
 {
-    FILE *f = fopen(cli_path(name), "wb");
+    FILE *f = fopen(test_path(name), "wb");
     unsigned data = 4u * nch * frames;
     unsigned char h[44];
     memcpy(h, "RIFF", 4);
@@ -39,7 +39,7 @@ static void write_wav_header(const char *name, unsigned nch, unsigned frames)
 
 static void copy_prefix(const char *from, const char *to, double frac)
 {
-    FILE *in = fopen(cli_path(from), "rb");
+    FILE *in = fopen(test_path(from), "rb");
     fseek(in, 0, SEEK_END);
     long n = ftell(in);
     fseek(in, 0, SEEK_SET);
@@ -47,7 +47,7 @@ static void copy_prefix(const char *from, const char *to, double frac)
     char *b = malloc((size_t)n);
     size_t got = fread(b, 1, (size_t)n, in);
     fclose(in);
-    FILE *out = fopen(cli_path(to), "wb");
+    FILE *out = fopen(test_path(to), "wb");
     fwrite(b, 1, (size_t)keep < got ? (size_t)keep : got, out);
     fclose(out);
     free(b);
@@ -72,15 +72,15 @@ static void setup(void)
     in.samplerate = 5000;
     in.channels = 3;
     in.format = SF_FORMAT_FLAC | SF_FORMAT_PCM_24;
-    SNDFILE *f = sf_open(cli_path("good.flac"), SFM_WRITE, &in);
+    SNDFILE *f = sf_open(test_path("good.flac"), SFM_WRITE, &in);
     float *b = malloc((size_t)n * 3 * sizeof *b);
     for (long i = 0; i < 3 * n; i++)
         b[i] = v[i] / 2048.0f;
     sf_writef_float(f, b, n);
     sf_close(f);
     cli_write_text("good.json.tmpl", ""); /* a file name that is not a sidecar */
-    remove(cli_path("good.json.tmpl"));
-    FILE *s = fopen(cli_path("good.json"), "r");
+    remove(test_path("good.json.tmpl"));
+    FILE *s = fopen(test_path("good.json"), "r");
     char side[2048];
     size_t sl = fread(side, 1, sizeof side - 1, s);
     side[sl] = '\0';
@@ -88,13 +88,13 @@ static void setup(void)
     /* good.flac shares good.json, as out.flac -> out.json */
 
     /* CSV with a time column, 2 s */
-    FILE *c = fopen(cli_path("good.csv"), "w");
+    FILE *c = fopen(test_path("good.csv"), "w");
     fprintf(c, "t,i1q,i1d\n");
     for (long k = 0; k < n; k++)
         fprintf(c, "%.4f,%g,%g\n", (double)k / fs, v[3 * k + 1], v[3 * k]);
     fclose(c);
     /* Raw float32, 2 channels */
-    FILE *r = fopen(cli_path("good.f32"), "wb");
+    FILE *r = fopen(test_path("good.f32"), "wb");
     for (long k = 0; k < n; k++) {
         cli_put_f32(r, v[3 * k + 1]);
         cli_put_f32(r, v[3 * k]);
@@ -112,7 +112,7 @@ static void setup(void)
     v[3 * 777 + 1] = INFINITY;
     cli_write_trace("inf.wav", v, 3, n, 5000, names, 1.0);
     v[3 * 777 + 1] = 860.0f;
-    c = fopen(cli_path("nan.csv"), "w");
+    c = fopen(test_path("nan.csv"), "w");
     fprintf(c, "time,i1q\n");
     for (long k = 0; k < 3000; k++)
         fprintf(c, "%.4f,%s\n", (double)k / fs, k == 1234 ? "nan" : "860");
@@ -121,7 +121,7 @@ static void setup(void)
     cli_write_text("nn.csv", "t,i1q\n0,860\n0.0002,8x60\n");
     cli_write_text("nohdr.csv", "0,860\n0.0002,860\n");
     cli_write_text("notime.csv", "i1q\n860\n860\n");
-    c = fopen(cli_path("jitter.csv"), "w");
+    c = fopen(test_path("jitter.csv"), "w");
     fprintf(c, "t,i1q\n");
     for (long k = 0; k < 2000; k++)
         fprintf(c, "%.6f,860\n", (double)k / fs + (k == 1500 ? 0.0001 : 0.0));
@@ -140,7 +140,7 @@ static void setup(void)
                                 "\"scale\":2048},{\"name\":\"i1q\",\"scale\":2048},{\"name\":"
                                 "\"ref\",\"scale\":2048}],\"drive\":{\"base\":\"worn\"}}");
     cli_write_text("bad_drive.json", "{\"base\":\"default\",\"no_such_key\":1}");
-    mkdir(cli_path("adir"), 0777);
+    mkdir(test_path("adir"), 0777);
     free(v);
     free(b);
 }
@@ -224,7 +224,7 @@ static void test_bad(void)
               b->what, cli_errtxt);
         if (!b->pre)
             CHECK(cli_out[0] == '\0', "%s: partial output on stdout: %.200s", b->what, cli_out);
-        CHECK(access(cli_path("bad.png"), F_OK) != 0, "%s: plot left behind", b->what);
+        CHECK(access(test_path("bad.png"), F_OK) != 0, "%s: plot left behind", b->what);
         CHECK(!cli_tmp_left(), "%s: temporary file left behind", b->what);
         printf("ok   %-34s exit %d: %.160s", b->what, code, cli_errtxt);
         if (!strchr(cli_errtxt, '\n'))
@@ -295,10 +295,10 @@ static void test_good(void)
         printf("ok   %-34s exit %d: %s", good[i].what, code, cli_errtxt);
     }
     /* A plot appears whole, and nothing else is left. */
-    remove(cli_path("p.png"));
+    remove(test_path("p.png"));
     code = cli_run(NULL, "good.wav --plot p.png");
     struct stat st;
-    CHECK(code == 0 && stat(cli_path("p.png"), &st) == 0 && st.st_size > 1000,
+    CHECK(code == 0 && stat(test_path("p.png"), &st) == 0 && st.st_size > 1000,
           "--plot writes a PNG: exit %d: %s", code, cli_errtxt);
     CHECK(!cli_tmp_left(), "--plot: temporaries removed");
 }

@@ -165,7 +165,7 @@ int main(void)
     if (cli_mkdir("sanity") != 0)
         return 1;
     {
-        FILE *f = fopen(cli_path("small.csv"), "w");
+        FILE *f = fopen(test_path("small.csv"), "w");
         fprintf(f, "t,i1q\n");
         for (int i = 0; i < 15000; i++)
             fprintf(f, "%.6f,%.6f\n", i / 5000.0,
@@ -182,7 +182,7 @@ int main(void)
         /* A 16-bit WAV normalised to a 1 kA full scale, as a data logger writes it. */
         SF_INFO info = {
             .samplerate = 5000, .channels = 1, .format = SF_FORMAT_WAV | SF_FORMAT_PCM_16};
-        SNDFILE *sf = sf_open(cli_path("norm.wav"), SFM_WRITE, &info);
+        SNDFILE *sf = sf_open(test_path("norm.wav"), SFM_WRITE, &info);
         current(1.0 / 1000.0);
         sf_write_float(sf, x, N);
         sf_close(sf);
@@ -197,7 +197,7 @@ int main(void)
         /* A float WAV piped into raw input. */
         SF_INFO info = {
             .samplerate = 5000, .channels = 1, .format = SF_FORMAT_WAV | SF_FORMAT_FLOAT};
-        SNDFILE *sf = sf_open(cli_path("x.wav"), SFM_WRITE, &info);
+        SNDFILE *sf = sf_open(test_path("x.wav"), SFM_WRITE, &info);
         current(1.0);
         sf_write_float(sf, x, N);
         sf_close(sf);

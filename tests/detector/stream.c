@@ -36,14 +36,7 @@ int main(int argc, char **argv)
         stream_next(&g, buf, n);
         torsio_detect_process(a, buf, n, ea + na, CAP - na, &got);
         na += got;
-        for (size_t k = 0; k < n;) {
-            size_t m = 1 + (size_t)(rng_next(&rc) % 4096);
-            if (m > n - k)
-                m = n - k;
-            torsio_detect_process(b, buf + k, m, eb + nb, CAP - nb, &got);
-            nb += got;
-            k += m;
-        }
+        nb += feed_random_chunks(b, buf, n, 4096, &rc, eb + nb, CAP - nb);
         if (torsio_detect_state_bytes(a) != sb0 || torsio_detect_state_bytes(b) != sb0) {
             CHECK(0, "state size changed at sample %lld", (long long)i);
             break;

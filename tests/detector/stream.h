@@ -52,4 +52,21 @@ static inline void stream_next(stream_gen *g, float *x, size_t n)
     }
 }
 
+/* Feed x[0..n) to d in chunks of random sizes 1..max_chunk drawn from r (the pieces a caller
+ * cuts a stream into), events into ev (room for cap); returns the number of events. */
+static inline size_t feed_random_chunks(torsio_detector *d, const float *x, size_t n,
+                                        size_t max_chunk, rng *r, torsio_event *ev, size_t cap)
+{
+    size_t ne = 0;
+    for (size_t k = 0; k < n;) {
+        size_t m = 1 + (size_t)(rng_next(r) % max_chunk), got = 0;
+        if (m > n - k)
+            m = n - k;
+        torsio_detect_process(d, x + k, m, ev + ne, cap - ne, &got);
+        ne += got;
+        k += m;
+    }
+    return ne;
+}
+
 #endif

@@ -9,6 +9,7 @@
 
 #include "check.h"
 #include "scenario.h"
+#include "stream.h"
 
 #define THREADS 4
 #define ROUNDS  20
@@ -55,17 +56,9 @@ static void *work(void *arg)
         }
         /* First half in chunks, then a clone, both continue to the end. */
         size_t half = n / 2 + (size_t)(j->id * 977 + r * 131);
-        size_t got = 0, ne = 0;
         uint64_t seed = (uint64_t)(j->id * 100 + r + 1);
         rng cut = {seed};
-        for (size_t i = 0; i < half;) {
-            size_t m = 1 + (size_t)(rng_next(&cut) % 3000);
-            if (m > half - i)
-                m = half - i;
-            torsio_detect_process(d, x + i, m, ev + ne, CAP - ne, &got);
-            ne += got;
-            i += m;
-        }
+        size_t ne = feed_random_chunks(d, x, half, 3000, &cut, ev, CAP);
         torsio_detector *cl = torsio_detect_clone(d);
         if (!cl) {
             j->failures++;

@@ -50,7 +50,7 @@ int main(void)
               !tt_exists("x.aux2.flac") && !tt_exists("x.aux3.flac"),
           "the earlier trace's aux files are gone");
     torsio_trace *t = NULL;
-    CHECK(torsio_trace_read(tt_path("x.flac"), &t, msg, sizeof msg) == 0 && t->n_channels == 2,
+    CHECK(torsio_trace_read(test_path("x.flac"), &t, msg, sizeof msg) == 0 && t->n_channels == 2,
           "2-channel trace reads: %s", msg);
     torsio_trace_free(t);
 
@@ -107,7 +107,7 @@ int main(void)
     snprintf(name, sizeof name, "zz.flac.tmp%s", dead);
     tt_write(name, "x", 1);
     tt_write("z.flac.tmpx", "x", 1);
-    CHECK(torsio_trace_clean_stale(tt_path("z.flac")) == 4, "4 stale temporaries removed");
+    CHECK(torsio_trace_clean_stale(test_path("z.flac")) == 4, "4 stale temporaries removed");
     snprintf(name, sizeof name, "z.flac.tmp%s", live);
     CHECK(tt_exists(name), "a live process's temporary kept");
     snprintf(name, sizeof name, "zz.flac.tmp%s", dead);
@@ -119,38 +119,38 @@ int main(void)
 
     /* Outputs against inputs. */
     tt_write("in.flac.json", "{}", 2);
-    const char *in1[] = {tt_path("in.flac.json")};
-    CHECK(torsio_trace_check_output(tt_path("in.flac"), in1, 1, msg, sizeof msg) != 0 &&
+    const char *in1[] = {test_path("in.flac.json")};
+    CHECK(torsio_trace_check_output(test_path("in.flac"), in1, 1, msg, sizeof msg) != 0 &&
               strstr(msg, "would replace the input"),
           "sidecar = input: %s", msg);
     char other[4300];
-    snprintf(other, sizeof other, "%s/./sub/../in.flac", tt_dir);
-    mkdir(tt_path("sub"), 0777);
+    snprintf(other, sizeof other, "%s/./sub/../in.flac", test_dir);
+    mkdir(test_path("sub"), 0777);
     CHECK(torsio_trace_check_output(other, in1, 1, msg, sizeof msg) != 0, "other spelling: %s",
           msg);
-    symlink(tt_path("in.flac.json"), tt_path("ln.flac.json"));
-    CHECK(torsio_trace_check_output(tt_path("ln.flac"), in1, 1, msg, sizeof msg) != 0,
+    symlink(test_path("in.flac.json"), test_path("ln.flac.json"));
+    CHECK(torsio_trace_check_output(test_path("ln.flac"), in1, 1, msg, sizeof msg) != 0,
           "through a link: %s", msg);
-    const char *in2[] = {tt_path("y.aux2.flac")};
-    CHECK(torsio_trace_check_output(tt_path("y.flac"), in2, 1, msg, sizeof msg) != 0,
+    const char *in2[] = {test_path("y.aux2.flac")};
+    CHECK(torsio_trace_check_output(test_path("y.flac"), in2, 1, msg, sizeof msg) != 0,
           "an aux file of the trace replaced: %s", msg);
-    CHECK(torsio_trace_check_output(tt_path("fresh.flac"), in1, 1, msg, sizeof msg) == 0,
+    CHECK(torsio_trace_check_output(test_path("fresh.flac"), in1, 1, msg, sizeof msg) == 0,
           "a fresh name passes: %s", msg);
-    CHECK(torsio_trace_check_output(tt_path("nodir/a.flac"), NULL, 0, msg, sizeof msg) != 0 &&
+    CHECK(torsio_trace_check_output(test_path("nodir/a.flac"), NULL, 0, msg, sizeof msg) != 0 &&
               strstr(msg, "nodir"),
           "missing folder: %s", msg);
-    CHECK(torsio_trace_check_output(tt_path("sub"), NULL, 0, msg, sizeof msg) != 0,
+    CHECK(torsio_trace_check_output(test_path("sub"), NULL, 0, msg, sizeof msg) != 0,
           "no extension: %s", msg);
-    mkdir(tt_path("d.flac"), 0777);
-    CHECK(torsio_trace_check_output(tt_path("d.flac"), NULL, 0, msg, sizeof msg) != 0 &&
+    mkdir(test_path("d.flac"), 0777);
+    CHECK(torsio_trace_check_output(test_path("d.flac"), NULL, 0, msg, sizeof msg) != 0 &&
               strstr(msg, "directory"),
           "a directory: %s", msg);
-    CHECK(torsio_path_same_file(tt_path("ln.flac.json"), tt_path("in.flac.json")) == 1 &&
-              torsio_path_same_file(tt_path("x.flac"), tt_path("in.flac.json")) == 0,
+    CHECK(torsio_path_same_file(test_path("ln.flac.json"), test_path("in.flac.json")) == 1 &&
+              torsio_path_same_file(test_path("x.flac"), test_path("in.flac.json")) == 0,
           "same file");
     /* A sidecar name that is a directory: refused before anything is replaced. */
     CHECK(tt_write_trace("e.flac", 2, 100, msg, sizeof msg) == 0, "e: %s", msg);
-    mkdir(tt_path("f.flac.json"), 0777);
+    mkdir(test_path("f.flac.json"), 0777);
     CHECK(tt_write_trace("f.flac", 2, 100, msg, sizeof msg) != 0 && strstr(msg, "directory") &&
               !tt_exists("f.flac"),
           "sidecar path a directory: %s", msg);

@@ -22,7 +22,7 @@ static long read_all(const char *name, double rate, double scale, float *out, si
     o.rate = rate;
     o.scale = scale;
     msg[0] = '\0';
-    torsio_recording *r = torsio_rec_open(tt_path(name), &o, msg, len);
+    torsio_recording *r = torsio_rec_open(test_path(name), &o, msg, len);
     if (!r)
         return -1;
     long total = 0, got;
@@ -106,7 +106,7 @@ static void *counting_realloc(void *p, size_t n)
 static void test_alloc_failures(void)
 {
     /* Long enough that libcsv's field buffer and the line buffer grow while reading rows. */
-    FILE *f = fopen(tt_path("big.csv"), "w");
+    FILE *f = fopen(test_path("big.csv"), "w");
     fprintf(f, "t,\"a long column name, quoted\",b\n");
     for (int i = 0; i < 3000; i++)
         fprintf(f, "%.4f,\"%d.%0*d\",%d\n", i / 1000.0, i, i % 200 + 1, 0, -i);
@@ -141,7 +141,7 @@ static void test_alloc_failures(void)
 /* ---- streaming: rows of a pipe come out before its writer has finished ---- */
 static void test_streaming(void)
 {
-    const char *fifo = tt_path("pipe.csv");
+    const char *fifo = test_path("pipe.csv");
     if (mkfifo(fifo, 0600) != 0) {
         CHECK(0, "mkfifo: %s", strerror(errno));
         return;
@@ -209,7 +209,7 @@ int main(void)
     tt_write("quoted.csv", quoted, sizeof quoted - 1);
     {
         torsio_rec_opts o = {0};
-        torsio_recording *r = torsio_rec_open(tt_path("quoted.csv"), &o, msg, sizeof msg);
+        torsio_recording *r = torsio_rec_open(test_path("quoted.csv"), &o, msg, sizeof msg);
         CHECK(r && torsio_rec_nchan(r) == 2 &&
                   strcmp(torsio_rec_chan_name(r, 0), "i1q, phase \"a\"") == 0 &&
                   torsio_rec_rate(r) == 1000.0,
@@ -231,7 +231,7 @@ int main(void)
           "scaled CSV: %g %g (%s)", (double)c[0], (double)c[5], msg);
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++)
         bad(cases[k].name, cases[k].text, cases[k].len, cases[k].frag);
-    mkdir(tt_path("dir.csv"), 0777);
+    mkdir(test_path("dir.csv"), 0777);
     bad("dir.csv", NULL, 0, "dir.csv is a directory");
     {
         /* A line of more than 1 MiB is refused, not read into ever more memory. */
@@ -244,7 +244,7 @@ int main(void)
         free(t);
     }
     /* A read error (EIO from the kernel) names the line it stopped at. */
-    if (symlink("/proc/self/mem", tt_path("mem.csv")) == 0)
+    if (symlink("/proc/self/mem", test_path("mem.csv")) == 0)
         bad("mem.csv", NULL, 0, "line 1 cannot be read: Input/output error");
     else
         CHECK(0, "symlink: %s", strerror(errno));
@@ -256,15 +256,15 @@ int main(void)
     tt_write("ok.csv", "a,\"b\"\n1,2\n3,4\n", 14);
     torsio_rec_opts o = {0};
     o.rate = 10.0;
-    torsio_recording *r = torsio_rec_open(tt_path("ok.csv"), &o, msg, sizeof msg);
+    torsio_recording *r = torsio_rec_open(test_path("ok.csv"), &o, msg, sizeof msg);
     float d[8];
     CHECK(r && torsio_rec_read(r, d, 4, msg, sizeof msg) == 2 && d[3] == 4.0f &&
               strcmp(torsio_rec_chan_name(r, 1), "b") == 0,
           "ok.csv: %s", msg);
     torsio_rec_close(r);
     char cmd[4400];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tt_dir);
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", test_dir);
     if (system(cmd) != 0)
-        fprintf(stderr, "could not remove %s\n", tt_dir);
+        fprintf(stderr, "could not remove %s\n", test_dir);
     return check_report();
 }

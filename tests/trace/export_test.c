@@ -26,7 +26,7 @@ static uint32_t le32(const unsigned char *p)
 static int run(const char *args)
 {
     char cmd[9000];
-    snprintf(cmd, sizeof cmd, "cd '%s' && '%s' export %s >/dev/null 2>&1", tt_dir, TORSIO_EXE,
+    snprintf(cmd, sizeof cmd, "cd '%s' && '%s' export %s >/dev/null 2>&1", test_dir, TORSIO_EXE,
              args);
     int st = system(cmd);
     return WEXITSTATUS(st);
@@ -38,11 +38,11 @@ int main(void)
     char msg[512];
     CHECK(tt_write_trace("x.flac", 10, 777, msg, sizeof msg) == 0, "trace: %s", msg);
     torsio_trace *t = NULL;
-    CHECK(torsio_trace_read(tt_path("x.flac"), &t, msg, sizeof msg) == 0, "read: %s", msg);
+    CHECK(torsio_trace_read(test_path("x.flac"), &t, msg, sizeof msg) == 0, "read: %s", msg);
     if (!t)
         return check_report();
     CHECK(run("x.flac --csv") == 0 && tt_exists("x.csv"), "export --csv");
-    FILE *f = fopen(tt_path("x.csv"), "r");
+    FILE *f = fopen(test_path("x.csv"), "r");
     char line[4096];
     CHECK(f && fgets(line, sizeof line, f) &&
               strcmp(line, "t,ch0,ch1,ch2,ch3,ch4,ch5,ch6,ch7,ch8,ch9\n") == 0,

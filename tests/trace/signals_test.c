@@ -12,7 +12,7 @@ static void child_write(int sig, const char *name)
     torsio_trace_chan ch[2] = {{"a", "A", 1000.0}, {"b", "A", 1000.0}};
     char msg[512];
     torsio_trace_writer *w =
-        torsio_trace_writer_open(tt_path(name), 5000, 2, ch, NULL, msg, sizeof msg);
+        torsio_trace_writer_open(test_path(name), 5000, 2, ch, NULL, msg, sizeof msg);
     if (!w)
         _exit(3);
     static float buf[2 * 4096];

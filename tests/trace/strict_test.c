@@ -57,17 +57,17 @@ int main(void)
                                  sizeof msg) != 0 &&
               strstr(msg, "duplicate key \"base\""),
           "drive duplicate: %s", msg);
-    mkdir(tt_path("dir.json"), 0777);
-    CHECK(torsio_drive_load(tt_path("dir.json"), &d, msg, sizeof msg) != 0 &&
+    mkdir(test_path("dir.json"), 0777);
+    CHECK(torsio_drive_load(test_path("dir.json"), &d, msg, sizeof msg) != 0 &&
               strstr(msg, "is a directory"),
           "drive directory: %s", msg);
     torsio_scenario sc;
     torsio_scenario_default(&sc);
-    CHECK(torsio_scenario_load(tt_path("dir.json"), &sc, msg, sizeof msg) != 0 &&
+    CHECK(torsio_scenario_load(test_path("dir.json"), &sc, msg, sizeof msg) != 0 &&
               strstr(msg, "is a directory"),
           "scenario directory: %s", msg);
     tt_write("nul.json", "{\"duration\": 2}\0", 16);
-    CHECK(torsio_scenario_load(tt_path("nul.json"), &sc, msg, sizeof msg) != 0 &&
+    CHECK(torsio_scenario_load(test_path("nul.json"), &sc, msg, sizeof msg) != 0 &&
               strstr(msg, "NUL byte at line 1, column 16"),
           "scenario NUL: %s", msg);
     CHECK(torsio_scenario_from_json("{\"duration\": 2, \"duration\": 3}", &sc, msg, sizeof msg) !=
@@ -96,12 +96,12 @@ int main(void)
                  at + strlen(bad[k].from));
         tt_write("s.wav.json", text, strlen(text));
         torsio_rec_opts o = {0};
-        torsio_recording *r = torsio_rec_open(tt_path("s.wav"), &o, msg, sizeof msg);
+        torsio_recording *r = torsio_rec_open(test_path("s.wav"), &o, msg, sizeof msg);
         CHECK(!r && strstr(msg, bad[k].frag), "recording reader: '%s' lacks '%s'", msg,
               bad[k].frag);
         torsio_rec_close(r);
         torsio_trace *t = NULL;
-        int rc = torsio_trace_read(tt_path("s.wav"), &t, msg, sizeof msg);
+        int rc = torsio_trace_read(test_path("s.wav"), &t, msg, sizeof msg);
         CHECK(rc != 0 && !t && (strstr(msg, bad[k].frag) || (k == 1 && strstr(msg, "1e+300"))),
               "trace reader: '%s' (want '%s')", msg, bad[k].frag);
         torsio_trace_free(t);
@@ -110,17 +110,17 @@ int main(void)
     free(good);
     /* A directory as the sidecar. */
     CHECK(tt_write_trace("q.wav", 1, 100, msg, sizeof msg) == 0, "q: %s", msg);
-    remove(tt_path("q.wav.json"));
-    mkdir(tt_path("q.wav.json"), 0777);
+    remove(test_path("q.wav.json"));
+    mkdir(test_path("q.wav.json"), 0777);
     torsio_trace *t = NULL;
-    CHECK(torsio_trace_read(tt_path("q.wav"), &t, msg, sizeof msg) != 0 &&
+    CHECK(torsio_trace_read(test_path("q.wav"), &t, msg, sizeof msg) != 0 &&
               strstr(msg, "is a directory"),
           "sidecar directory: %s", msg);
     /* The legacy name is still read. */
-    remove(tt_path("q.wav.json"));
+    remove(test_path("q.wav.json"));
     CHECK(tt_write_trace("l.wav", 1, 100, msg, sizeof msg) == 0, "l: %s", msg);
-    rename(tt_path("l.wav.json"), tt_path("l.json"));
-    CHECK(torsio_trace_read(tt_path("l.wav"), &t, msg, sizeof msg) == 0 && t->n_channels == 1,
+    rename(test_path("l.wav.json"), test_path("l.json"));
+    CHECK(torsio_trace_read(test_path("l.wav"), &t, msg, sizeof msg) == 0 && t->n_channels == 1,
           "legacy l.json: %s", msg);
     torsio_trace_free(t);
 
@@ -135,7 +135,7 @@ int main(void)
         wav[27] = (char)(r >> 24 & 255);
         tt_write("rate.wav", wav, n);
         torsio_rec_opts o = {0};
-        torsio_recording *rec = torsio_rec_open(tt_path("rate.wav"), &o, msg, sizeof msg);
+        torsio_recording *rec = torsio_rec_open(test_path("rate.wav"), &o, msg, sizeof msg);
         char want[64];
         snprintf(want, sizeof want, "sample rate of %u Hz", r);
         CHECK(!rec && strstr(msg, want), "rate %u: %s", r, msg);

@@ -5,6 +5,7 @@
 
 #define _POSIX_C_SOURCE 200809L
 #include "check.h"
+#include "files.h"
 #include "torsio/trace.h"
 
 #include <dirent.h>
@@ -15,36 +16,23 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-static char tt_dir[4096];
-
+/* The scratch folder: test_dir, paths in it test_path(name) (files.h). */
 static inline void tt_setup(const char *name)
 {
-    snprintf(tt_dir, sizeof tt_dir, "/tmp/torsio-%s-XXXXXX", name);
-    if (!mkdtemp(tt_dir)) {
-        perror("mkdtemp");
+    if (test_mkdir(name) != 0)
         exit(2);
-    }
-}
-
-static inline const char *tt_path(const char *name)
-{
-    static char p[8][4400];
-    static int k;
-    k = (k + 1) % 8;
-    snprintf(p[k], sizeof p[k], "%.4095s/%.200s", tt_dir, name);
-    return p[k];
 }
 
 static inline int tt_exists(const char *name)
 {
     struct stat st;
-    return stat(tt_path(name), &st) == 0;
+    return stat(test_path(name), &st) == 0;
 }
 
 /* Whole file, malloc'd, size in *n; NULL if unreadable. */
 static inline char *tt_read(const char *name, size_t *n)
 {
-    FILE *f = fopen(tt_path(name), "rb");
+    FILE *f = fopen(test_path(name), "rb");
     if (!f)
         return NULL;
     fseek(f, 0, SEEK_END);
@@ -64,7 +52,7 @@ static inline char *tt_read(const char *name, size_t *n)
 
 static inline void tt_write(const char *name, const char *text, size_t n)
 {
-    FILE *f = fopen(tt_path(name), "wb");
+    FILE *f = fopen(test_path(name), "wb");
     if (f) {
         fwrite(text, 1, n, f);
         fclose(f);
@@ -74,7 +62,7 @@ static inline void tt_write(const char *name, const char *text, size_t n)
 /* Entries of the scratch folder whose name contains ".tmp" or ".old". */
 static inline int tt_temporaries(void)
 {
-    DIR *d = opendir(tt_dir);
+    DIR *d = opendir(test_dir);
     int n = 0;
     struct dirent *e;
     while (d && (e = readdir(d)) != NULL)
@@ -106,8 +94,8 @@ static inline int tt_write_trace(const char *name, int nch, int64_t frames, char
         for (int64_t k = 0; k < frames; k++)
             data[c][k] = tt_sample(c, k);
     }
-    int rc = torsio_trace_write(tt_path(name), 5000.0, frames, nch, ch, (const float *const *)data,
-                                "{\"note\":\"test\"}", msg, len);
+    int rc = torsio_trace_write(test_path(name), 5000.0, frames, nch, ch,
+                                (const float *const *)data, "{\"note\":\"test\"}", msg, len);
     for (int c = 0; c < nch; c++)
         free(data[c]);
     free(data);

@@ -22,7 +22,7 @@ static int write_stream(const char *name, int random_blocks, const double *scale
     char msg[512];
     int err;
     torsio_trace_writer *w =
-        torsio_trace_writer_open(tt_path(name), 5000, NCH, ch, &err, msg, sizeof msg);
+        torsio_trace_writer_open(test_path(name), 5000, NCH, ch, &err, msg, sizeof msg);
     CHECK(w != NULL, "open %s: %s", name, msg);
     if (!w)
         return -1;
@@ -73,7 +73,7 @@ int main(void)
     CHECK(same_bytes("a.flac", "b.flac") && same_bytes("a.aux1.flac", "b.aux1.flac"),
           "random blocks give the same audio bytes as one block");
     torsio_trace *t = NULL;
-    CHECK(torsio_trace_read(tt_path("b.flac"), &t, msg, sizeof msg) == 0, "read: %s", msg);
+    CHECK(torsio_trace_read(test_path("b.flac"), &t, msg, sizeof msg) == 0, "read: %s", msg);
     if (t) {
         CHECK(t->n_channels == NCH && t->frames == FRAMES, "%d x %lld", t->n_channels,
               (long long)t->frames);
@@ -113,14 +113,14 @@ int main(void)
     /* FLAC needs scales up front. */
     torsio_trace_chan bad[1] = {{"x", "A", 0.0}};
     int err = 0;
-    CHECK(!torsio_trace_writer_open(tt_path("bad.flac"), 5000, 1, bad, &err, msg, sizeof msg) &&
+    CHECK(!torsio_trace_writer_open(test_path("bad.flac"), 5000, 1, bad, &err, msg, sizeof msg) &&
               err == TORSIO_TRACE_ERR_ARG && strstr(msg, "FLAC needs a scale"),
           "scale 0: %s", msg);
     torsio_trace_chan dup[2] = {{"x", "A", 1.0}, {"x", "A", 1.0}};
-    CHECK(!torsio_trace_writer_open(tt_path("bad.flac"), 5000, 2, dup, &err, msg, sizeof msg) &&
+    CHECK(!torsio_trace_writer_open(test_path("bad.flac"), 5000, 2, dup, &err, msg, sizeof msg) &&
               strstr(msg, "given twice"),
           "duplicate names: %s", msg);
-    CHECK(!torsio_trace_writer_open(tt_path("bad.flac"), 0.5, 1, dup, &err, msg, sizeof msg) &&
+    CHECK(!torsio_trace_writer_open(test_path("bad.flac"), 0.5, 1, dup, &err, msg, sizeof msg) &&
               strstr(msg, "sample rate"),
           "rate: %s", msg);
     CHECK(!tt_exists("bad.flac") && tt_temporaries() == 0, "nothing left by refused opens");
@@ -132,7 +132,7 @@ int main(void)
           "WAVE_FORMAT_EXTENSIBLE");
     free(wav);
     t = NULL;
-    CHECK(torsio_trace_read(tt_path("w.wav"), &t, msg, sizeof msg) == 0, "read wav: %s", msg);
+    CHECK(torsio_trace_read(test_path("w.wav"), &t, msg, sizeof msg) == 0, "read wav: %s", msg);
     if (t) {
         int exact = 1;
         for (int c = 0; c < t->n_channels; c++)
@@ -142,7 +142,7 @@ int main(void)
     }
     torsio_trace_free(t);
     SF_INFO info = {0};
-    SNDFILE *sf = sf_open(tt_path("w.wav"), SFM_READ, &info);
+    SNDFILE *sf = sf_open(test_path("w.wav"), SFM_READ, &info);
     sf_command(sf, SFC_SET_NORM_FLOAT, NULL, SF_FALSE);
     float fr[NCH];
     sf_seek(sf, 157, SEEK_SET);
@@ -153,12 +153,12 @@ int main(void)
     sf_close(sf);
 
     /* Without the sidecars the embedded description still names the channels and scales. */
-    rename(tt_path("b.flac.json"), tt_path("b.hidden"));
-    rename(tt_path("w.wav.json"), tt_path("w.hidden"));
+    rename(test_path("b.flac.json"), test_path("b.hidden"));
+    rename(test_path("w.wav.json"), test_path("w.hidden"));
     const char *files[] = {"b.flac", "w.wav"};
     for (int f = 0; f < 2; f++) {
         torsio_rec_opts o = {0};
-        torsio_recording *r = torsio_rec_open(tt_path(files[f]), &o, msg, sizeof msg);
+        torsio_recording *r = torsio_rec_open(test_path(files[f]), &o, msg, sizeof msg);
         CHECK(r != NULL, "%s: %s", files[f], msg);
         if (!r)
             continue;
