@@ -1,11 +1,14 @@
 /* Dataset generation (docs/datasets.md, "Generation"): the items of one shard run in a pool of
- * POSIX threads (the simulator is reentrant); each trace is written by the simulator's writer,
- * which puts every file under a temporary name and renames it, and only then does its manifest
- * entry become "ok" with the files' SHA-256. The manifest is rewritten whole to a temporary name
- * and renamed (while running at most every half second, or every 20 times the last rewrite's
- * cost if that is longer; and at the end), so a killed run leaves either the old or the new
- * manifest; a rerun keeps the traces whose checksums match and makes the rest again. Entries are rendered from the item and the result only, sorted by index, so the
- * manifest does not depend on thread count, timing or host. */
+ * POSIX threads (the simulator is reentrant) that take the next index from one queue as each
+ * finishes a trace, so every thread is busy until the queue is empty; each trace is written by
+ * the simulator's writer, which puts every file under a temporary name and renames it, and only
+ * then does its manifest entry become "ok" with the files' SHA-256. The manifest is rewritten
+ * whole to a temporary name and renamed (while running by the main thread, outside the lock the
+ * workers take, at most every half second, or every 20 times the last rewrite's cost if that is
+ * longer; and at the end), so a killed run leaves either the old or the new manifest; a rerun
+ * keeps the traces whose checksums match and makes the rest again. Entries are rendered from the
+ * item and the result only, sorted by index, so the manifest does not depend on thread count,
+ * timing or host. */
 #define _POSIX_C_SOURCE 200809L
 #include "ds_internal.h"
 #include "torsio/trace.h"
@@ -299,6 +302,7 @@ typedef struct run {
     int active;
     torsio_ds_progress prog;
     int dirty;
+    int writing; /* the main thread is rewriting the manifest (outside the lock) */
     double last_write;
     double interval; /* [s] between rewrites while running: 0.5, or 20 x the last rewrite */
     int write_err;
@@ -363,14 +367,16 @@ char *ds_manifest_render(const char *name, const char *sha, int64_t count, int s
     return text;
 }
 
-static char *manifest_text(run *R)
+/* The manifest of the entries snap[] (one per share position; NULL: pending). Reads only the
+ * spec and the entries, which never change once made, so it runs outside the lock. */
+static char *manifest_text(const run *R, cJSON *const *snap)
 {
     cJSON **e = malloc((size_t)(R->n_share > 0 ? R->n_share : 1) * sizeof *e);
     cJSON **own = calloc((size_t)(R->n_share > 0 ? R->n_share : 1), sizeof *own);
     char *text = NULL;
     if (e && own) {
         for (int64_t k = 0; k < R->n_share; k++) {
-            e[k] = R->entry[k];
+            e[k] = snap[k];
             if (!e[k]) {
                 const torsio_ds_item *it = torsio_ds_spec_item(R->s, R->share[k]);
                 e[k] = own[k] = entry_head(it, "pending");
@@ -388,25 +394,69 @@ static char *manifest_text(run *R)
     return text;
 }
 
-/* Under R->mu. */
-static void write_manifest(run *R)
+/* Render and write the manifest of snap[]; 0, or -1 with the reason in err. */
+static int manifest_write(run *R, cJSON *const *snap, char *err, size_t err_len)
 {
-    double t0 = now();
-    char *text = manifest_text(R);
+    char *text = manifest_text(R, snap);
     char path[4200];
     snprintf(path, sizeof path, "%.4000s/manifest.json", R->dir);
+    int rc = 0;
     if (!text || ds_write_atomic(path, text, strlen(text)) != 0) {
-        if (!R->write_err)
-            ds_msg(R->err, sizeof R->err, "%s: %s", path, text ? strerror(errno) : "no memory");
-        R->write_err = 1;
+        ds_msg(err, err_len, "%s: %s", path, text ? strerror(errno) : "no memory");
+        rc = -1;
     }
     free(text);
-    R->dirty = 0;
+    return rc;
+}
+
+/* After a rewrite that began at t0 (under R->mu). The rewrite (render, write, fsync, rename)
+ * grows with the manifest: spacing rewrites by 20 times its last cost keeps it under 5 % of one
+ * core for any number of traces (a killed run then loses at most that interval's traces). */
+static void manifest_written(run *R, double t0, int rc, const char *err)
+{
+    if (rc != 0 && !R->write_err) {
+        snprintf(R->err, sizeof R->err, "%s", err);
+        R->write_err = 1;
+    }
     R->last_write = now();
-    /* The rewrite (render, write, fsync, rename) is done under the lock and grows with the
-     * manifest: spacing rewrites by 20 times its last cost keeps it under 5 % of the run for any
-     * number of traces (a killed run then loses at most that interval's traces). */
     R->interval = fmax(0.5, 20.0 * (R->last_write - t0));
+}
+
+/* Rewrite the manifest with R->mu held throughout (before the threads start, at the end, and
+ * the test hook TORSIO_DS_KILL_AFTER). */
+static void write_manifest(run *R)
+{
+    while (R->writing)
+        pthread_cond_wait(&R->cv, &R->mu);
+    double t0 = now();
+    char err[600] = "";
+    R->dirty = 0;
+    int rc = manifest_write(R, R->entry, err, sizeof err);
+    manifest_written(R, t0, rc, err);
+}
+
+/* The periodic rewrite by the main thread (R->mu held on entry and on return): the entries are
+ * copied under the lock, the manifest rendered and written without it, so a thread that finishes
+ * a trace meanwhile records it and goes on to the next instead of waiting for the disk. */
+static void update_manifest(run *R)
+{
+    cJSON **snap = malloc((size_t)(R->n_share > 0 ? R->n_share : 1) * sizeof *snap);
+    if (!snap) {
+        write_manifest(R);
+        return;
+    }
+    memcpy(snap, R->entry, (size_t)R->n_share * sizeof *snap);
+    R->dirty = 0;
+    R->writing = 1;
+    pthread_mutex_unlock(&R->mu);
+    double t0 = now();
+    char err[600] = "";
+    int rc = manifest_write(R, snap, err, sizeof err);
+    free(snap);
+    pthread_mutex_lock(&R->mu);
+    R->writing = 0;
+    manifest_written(R, t0, rc, err);
+    pthread_cond_broadcast(&R->cv);
 }
 
 static void *worker(void *arg)
@@ -433,10 +483,10 @@ static void *worker(void *arg)
             R->prog.failed++;
         R->dirty = 1;
         R->made++;
-        if (now() - R->last_write > R->interval || R->made == R->kill_after)
+        if (R->made == R->kill_after) { /* the other threads are mid-trace */
             write_manifest(R);
-        if (R->made == R->kill_after) /* the other threads are mid-trace */
             raise(SIGKILL);
+        }
         pthread_cond_broadcast(&R->cv);
         pthread_mutex_unlock(&R->mu);
     }
@@ -638,6 +688,8 @@ int torsio_ds_generate(const torsio_ds_spec *s, const char *dir, const torsio_ds
             ts.tv_nsec -= 1000000000L;
         }
         pthread_cond_timedwait(&R.cv, &R.mu, &ts);
+        if (R.dirty && now() - R.last_write > R.interval)
+            update_manifest(&R);
         R.prog.elapsed = now() - t_start;
         if (o->progress) {
             torsio_ds_progress p = R.prog;

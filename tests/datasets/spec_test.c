@@ -4,6 +4,7 @@
  * validate, a scenario value out of range). */
 #include "check.h"
 #include "torsio/datasets.h"
+#include "torsio/trace.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -121,9 +122,16 @@ int main(void)
             int n = 0;
             for (int c = 0; c < TORSIO_CH_COUNT; c++)
                 n += sc.channel[c];
-            CHECK(sc.channel_mask_set && n == 11 && sc.channel[TORSIO_CH_I1Q] &&
-                      sc.channel[TORSIO_CH_I1Q_MODE_ENV] && !sc.channel[TORSIO_CH_M_S],
-                  "\"bench\": the 5 measured + 6 truth channels (%d set)", n);
+            /* what torsio bench reads (bench/lib_traces.c), nothing else: one FLAC file */
+            static const int want[] = {TORSIO_CH_I1Q,          TORSIO_CH_I1D,
+                                       TORSIO_CH_I1Q_REF,      TORSIO_CH_V,
+                                       TORSIO_CH_F1,           TORSIO_CH_TORSION_ENV,
+                                       TORSIO_CH_TORSION_FREQ, TORSIO_CH_I1Q_MODE_ENV};
+            int all = 1;
+            for (size_t k = 0; k < sizeof want / sizeof want[0]; k++)
+                all &= sc.channel[want[k]];
+            CHECK(sc.channel_mask_set && n == 8 && n <= TORSIO_TRACE_FLAC_MAX_CH && all,
+                  "\"bench\": the 8 channels torsio bench reads (%d set)", n);
         }
         CHECK(sc2 && torsio_ds_item_build(sc2, 0, &sc, &d, msg, sizeof msg) == 0,
               "channels list: %s", msg);
