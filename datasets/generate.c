@@ -1,14 +1,14 @@
 /* Dataset generation (docs/datasets.md, "Generation"): the items of one shard run in a pool of
- * POSIX threads (the simulator is reentrant) that take the next index from one queue as each
- * finishes a trace, so every thread is busy until the queue is empty; each trace is written by
- * the simulator's writer, which puts every file under a temporary name and renames it, and only
- * then does its manifest entry become "ok" with the files' SHA-256. The manifest is rewritten
- * whole to a temporary name and renamed (while running by the main thread, outside the lock the
- * workers take, at most every half second, or every 20 times the last rewrite's cost if that is
- * longer; and at the end), so a killed run leaves either the old or the new manifest; a rerun
- * keeps the traces whose checksums match and makes the rest again. Entries are rendered from the
- * item and the result only, sorted by index, so the manifest does not depend on thread count,
- * timing or host. */
+ * POSIX threads (the simulator is reentrant) that take the next index from one queue (longest
+ * simulation first) as each finishes a trace, so every thread is busy until the queue is empty;
+ * each trace is written by the simulator's writer, which puts every file under a temporary name
+ * and renames it, and only then does its manifest entry become "ok" with the files' SHA-256. The
+ * manifest is rewritten whole to a temporary name and renamed (while running by the main thread,
+ * outside the lock the workers take, at most every half second, or every 20 times the last
+ * rewrite's cost if that is longer; and at the end), so a killed run leaves either the old or the
+ * new manifest; a rerun keeps the traces whose checksums match and makes the rest again. Entries
+ * are rendered from the item and the result only, sorted by index, so the manifest does not
+ * depend on thread count, timing or host. */
 #define _POSIX_C_SOURCE 200809L
 #include "ds_internal.h"
 #include "torsio/trace.h"
@@ -492,6 +492,40 @@ static void *worker(void *arg)
     }
 }
 
+typedef struct todo_key {
+    double sim_s; /* simulated seconds: offset + recording length */
+    int64_t index;
+} todo_key;
+
+static int cmp_todo(const void *a, const void *b)
+{
+    const todo_key *x = a, *y = b;
+    if (x->sim_s != y->sim_s)
+        return x->sim_s > y->sim_s ? -1 : 1;
+    return (x->index > y->index) - (x->index < y->index);
+}
+
+/* The queue's order, longest simulation first (ties by index): a trace's cost grows with the
+ * time simulated, so the traces left for the end are the short ones and the last thread to
+ * finish runs alone for less time (in the standard spec the recordings that start 3 or 6 s in
+ * simulate 13 or 16 s for 10 s kept). The order changes no byte of the output: every trace
+ * depends only on the spec and its index, and the manifest is sorted by index. */
+static void longest_first(const torsio_ds_spec *s, int64_t *todo, int64_t n)
+{
+    todo_key *k = malloc((size_t)(n > 0 ? n : 1) * sizeof *k);
+    if (!k)
+        return; /* index order then: slower at the end, same output */
+    for (int64_t i = 0; i < n; i++) {
+        const torsio_ds_item *it = torsio_ds_spec_item(s, todo[i]);
+        k[i].sim_s = it->offset + it->length;
+        k[i].index = todo[i];
+    }
+    qsort(k, (size_t)n, sizeof *k, cmp_todo);
+    for (int64_t i = 0; i < n; i++)
+        todo[i] = k[i].index;
+    free(k);
+}
+
 static int mkdir_p(const char *path)
 {
     char buf[4096];
@@ -656,6 +690,7 @@ int torsio_ds_generate(const torsio_ds_spec *s, const char *dir, const torsio_ds
     for (int64_t k = 0; k < R.n_share; k++)
         if (!R.entry[k])
             R.todo[R.n_todo++] = R.share[k];
+    longest_first(s, R.todo, R.n_todo);
     R.prog.total = R.n_share;
     pthread_mutex_init(&R.mu, NULL);
     pthread_cond_init(&R.cv, NULL);
