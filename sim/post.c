@@ -38,16 +38,25 @@ static pthread_mutex_t modes_mutex = PTHREAD_MUTEX_INITIALIZER;
 /* OpenBLAS (behind LAPACKE) runs dgeev on a pool of spinning worker threads by default: on a
  * two-core machine they took the second core and the first call cost more than the rest of the
  * post-processing. The simulator needs one thread (several runs in parallel are the way to use
- * more cores), so it asks OpenBLAS for one, if OpenBLAS is the LAPACK in the process (a weak
- * reference: with another BLAS, or none linked, nothing is called). OPENBLAS_NUM_THREADS set by
- * the user is respected. */
+ * more cores), so it asks OpenBLAS for one, if OpenBLAS is the LAPACK in the process (weak
+ * references: with another BLAS, or none linked, nothing is called). OPENBLAS_NUM_THREADS set by
+ * the user is respected. Asking is not enough: OpenBLAS starts its workers when it is loaded,
+ * before main, and each spins in sched_yield for its timeout (2^28 cycles, ~0.1 s) waiting for
+ * work that never comes (a third of the CPU time of `torsio sim -o seed.flac`, most of it system
+ * time, and a competitor for the core under taskset), so the idle pool is also shut down. It
+ * would be started again by a call that wanted more than one thread, which no caller makes. */
 extern void openblas_set_num_threads(int) __attribute__((weak));
+extern int blas_thread_shutdown_(void) __attribute__((weak));
 static pthread_once_t blas_once = PTHREAD_ONCE_INIT;
 static void blas_one_thread(void)
 {
-    if (openblas_set_num_threads && !getenv("OPENBLAS_NUM_THREADS"))
+    if (openblas_set_num_threads && !getenv("OPENBLAS_NUM_THREADS")) {
         openblas_set_num_threads(1);
+        if (blas_thread_shutdown_)
+            blas_thread_shutdown_();
+    }
 }
+void sim_blas_one_thread(void) { pthread_once(&blas_once, blas_one_thread); }
 static struct {
     int valid;
     torsio_drive d;
@@ -64,7 +73,7 @@ static int predicted_mode(const torsio_drive *d, double *f0, double *iq, char *m
         return 0;
     }
     pthread_mutex_unlock(&modes_mutex);
-    pthread_once(&blas_once, blas_one_thread);
+    sim_blas_one_thread();
     torsio_modes md;
     if (torsio_modes_compute(d, NULL, &md, msg, len) != 0)
         return -1;
@@ -158,6 +167,8 @@ struct sim_post {
     const double *detect_first; /* the integration's first protection detection [s] (NaN) */
     int64_t n, B, P, N;         /* frames, block, look-ahead (either side), FFT size */
     double fs;
+    void *arena; /* the block arrays below, one mapping */
+    size_t arena_bytes;
     /* blocks: cur is filled by the integration, pend waits for its look-ahead */
     float *blk[2][TORSIO_CH_COUNT];
     int cur;
@@ -221,6 +232,8 @@ static int label_add(sim_post *p, int kind, int64_t s, int64_t e)
     return 0;
 }
 
+static size_t arena_round(size_t bytes) { return (bytes + 63) & ~(size_t)63; }
+
 int64_t sim_post_block_frames(const sim_post *p) { return p->B; }
 
 float *const *sim_post_cur(sim_post *p) { return p->blk[p->cur]; }
@@ -229,15 +242,7 @@ void sim_post_free(sim_post *p)
 {
     if (!p)
         return;
-    for (int b = 0; b < 2; b++)
-        for (int c = 0; c < TORSIO_CH_COUNT; c++)
-            free(p->blk[b][c]);
-    for (int c = 0; c < 3; c++)
-        free(p->hist[c]);
-    fftw_free(p->seg);
-    free(p->env4);
-    fftw_free(p->X);
-    fftw_free(p->Z);
+    sim_unmap(p->arena, p->arena_bytes);
     free(p->gain);
     free(p->res_env);
     free(p->res_frq);
@@ -280,17 +285,33 @@ sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *d
     p->f0 = f0;
     r->truth.mode_freq_pred = f0;
     r->truth.iq_per_axle_pred = iq_pred;
-    int ok = 1;
-    for (int b = 0; b < 2; b++)
-        for (int c = 0; c < TORSIO_CH_COUNT; c++)
-            ok &= (p->blk[b][c] = malloc((size_t)p->B * sizeof(float))) != NULL;
+    /* Every block array in one mapping (4.6 MB at 5 kHz: huge pages, reused by the next run of
+     * the process, run.c), each array 64-byte aligned (FFTW's new-array execute). */
     p->h_cap = 2 * p->B + 3 * p->P;
-    for (int c = 0; c < 3; c++)
-        ok &= (p->hist[c] = malloc((size_t)p->h_cap * sizeof(double))) != NULL;
-    p->seg = fftw_malloc((size_t)p->N * sizeof(double));
-    p->env4 = malloc((size_t)p->B * 4 * sizeof(double));
-    p->X = fftw_malloc((size_t)(p->N / 2 + 1) * sizeof(fftw_complex));
-    p->Z = fftw_malloc((size_t)p->N * sizeof(fftw_complex));
+    const size_t a_blk = arena_round((size_t)p->B * sizeof(float));
+    const size_t a_hist = arena_round((size_t)p->h_cap * sizeof(double));
+    const size_t a_seg = arena_round((size_t)p->N * sizeof(double));
+    const size_t a_env = arena_round((size_t)p->B * 4 * sizeof(double));
+    const size_t a_X = arena_round((size_t)(p->N / 2 + 1) * sizeof(fftw_complex));
+    const size_t a_Z = arena_round((size_t)p->N * sizeof(fftw_complex));
+    p->arena_bytes = 2 * TORSIO_CH_COUNT * a_blk + 3 * a_hist + a_seg + a_env + a_X + a_Z;
+    p->arena = sim_map(p->arena_bytes);
+    int ok = p->arena != NULL;
+    if (ok) {
+        char *a = p->arena;
+        for (int b = 0; b < 2; b++)
+            for (int c = 0; c < TORSIO_CH_COUNT; c++, a += a_blk)
+                p->blk[b][c] = (float *)(void *)a;
+        for (int c = 0; c < 3; c++, a += a_hist)
+            p->hist[c] = (double *)(void *)a;
+        p->seg = (double *)(void *)a;
+        a += a_seg;
+        p->env4 = (double *)(void *)a;
+        a += a_env;
+        p->X = (fftw_complex *)(void *)a;
+        a += a_X;
+        p->Z = (fftw_complex *)(void *)a;
+    }
     double W = sc->torsion_band + 5.0;
     p->kl = (long)ceil((f0 - W) * (double)p->N / p->fs);
     p->kh = (long)floor((f0 + W) * (double)p->N / p->fs);

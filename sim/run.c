@@ -21,6 +21,7 @@
 #include <math.h>
 #include <nvector/nvector_serial.h>
 #include <pthread.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -89,17 +90,28 @@ int torsio_sim_channel_index(const char *name)
 }
 
 /* Released blocks are kept (up to 4, 512 MiB in all) for the next run in the process: on this VM
- * the first write to never-touched memory costs ~2.5 ms per MB and a rewrite ~0.1 ms, and the
- * ~22 MB of a seed-scenario run made first touches a quarter of its time. */
+ * the first write to never-touched memory costs ~2.1 ms per MB in 4 KiB pages (a fault each) and
+ * a rewrite ~0.1 ms, and the ~22 MB of a seed-scenario run made first touches a quarter of its
+ * time. Blocks of 1 MiB and more are 2 MiB-aligned, a whole number of 2 MiB, and asked for as
+ * transparent huge pages (MADV_HUGEPAGE; the kernel's default here is "madvise"): one fault per
+ * 2 MiB, 0.06 ms per MB when the kernel has huge pages free; without, the 4 KiB pages as before.
+ * They are prefaulted by writing one byte per page (MAP_POPULATE would fault them in before the
+ * advice). */
 #define MAP_CACHE     4
 #define MAP_CACHE_MAX ((size_t)512 << 20)
+#define MAP_HUGE      ((size_t)2 << 20)
 static pthread_mutex_t map_mutex = PTHREAD_MUTEX_INITIALIZER;
 static struct {
     void *p;
     size_t n;
 } map_cache[MAP_CACHE];
 
-static size_t map_size(size_t bytes) { return (bytes + 4095) & ~(size_t)4095; }
+static size_t map_size(size_t bytes)
+{
+    if (bytes >= MAP_HUGE / 2)
+        return (bytes + MAP_HUGE - 1) & ~(MAP_HUGE - 1);
+    return (bytes + 4095) & ~(size_t)4095;
+}
 
 void *sim_map(size_t bytes)
 {
@@ -113,9 +125,26 @@ void *sim_map(size_t bytes)
             return p;
         }
     pthread_mutex_unlock(&map_mutex);
-    void *p =
-        mmap(NULL, n, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE, -1, 0);
-    return p == MAP_FAILED ? NULL : p;
+    if (n % MAP_HUGE != 0) {
+        void *p = mmap(NULL, n, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE,
+                       -1, 0);
+        return p == MAP_FAILED ? NULL : p;
+    }
+    /* over-allocate by 2 MiB and trim to an aligned block */
+    char *q = mmap(NULL, n + MAP_HUGE, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (q == MAP_FAILED)
+        return NULL;
+    char *p = (char *)(((uintptr_t)q + MAP_HUGE - 1) & ~(uintptr_t)(MAP_HUGE - 1));
+    if (p > q)
+        munmap(q, (size_t)(p - q));
+    if (p + n < q + n + MAP_HUGE)
+        munmap(p + n, (size_t)(q + n + MAP_HUGE - (p + n)));
+#ifdef MADV_HUGEPAGE
+    madvise(p, n, MADV_HUGEPAGE); /* advice only: without it, 4 KiB pages */
+#endif
+    for (size_t k = 0; k < n; k += 4096)
+        ((volatile char *)p)[k] = 0;
+    return p;
 }
 
 void sim_unmap(void *p, size_t bytes)
@@ -472,6 +501,7 @@ int sim_run_core(const torsio_drive *din, const torsio_scenario *sc, int keep_da
         return rc;
     }
 
+    sim_blas_one_thread();
     double t0wall = now();
     sim_model *m = calloc(1, sizeof *m);
     torsio_sim_result *r = calloc(1, sizeof *r);

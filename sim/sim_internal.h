@@ -143,6 +143,10 @@ double sim_rng_gauss(sim_rng *r);   /* N(0, 1) */
 int sim_bandlimited_noise(uint64_t seed, uint64_t stream, double *out, size_t n, double rate,
                           double fmax, double rms);
 
+/* One OpenBLAS thread and its idle worker pool shut down, once per process, unless the user set
+ * OPENBLAS_NUM_THREADS (post.c): called at the start of every run. */
+void sim_blas_one_thread(void);
+
 /* FFTW planner calls are not thread-safe; every plan in sim/ is made under this lock. */
 void sim_fftw_lock(void);
 void sim_fftw_unlock(void);

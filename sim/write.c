@@ -152,19 +152,51 @@ int torsio_sim_write(const torsio_sim_result *r, const char *path, char *msg, si
 /* ---- streaming: run into a spool, encode at the end ----------------------------------------- */
 
 typedef struct spool {
-    FILE *f;
+    int fd;
     int nsel;
     int sel[TORSIO_CH_COUNT];
     double peak[TORSIO_CH_COUNT];
-    float *buf; /* block x nsel */
+    float *buf; /* block x nsel (sim_map) */
+    size_t buf_bytes;
     int64_t frames;
 } spool;
+
+/* Whole buffers to and from the spool (write and read may move less than asked). */
+static int spool_io(int fd, void *buf, size_t n, int wr)
+{
+    char *b = buf;
+    while (n > 0) {
+        ssize_t k = wr ? write(fd, b, n) : read(fd, b, n);
+        if (k < 0 && errno == EINTR)
+            continue;
+        if (k <= 0) {
+            if (k == 0)
+                errno = wr ? ENOSPC : 0;
+            return -1;
+        }
+        b += k;
+        n -= (size_t)k;
+    }
+    return 0;
+}
 
 static int spool_sink(void *ud, int64_t k0, int64_t n, float *const *ch, char *msg, size_t len)
 {
     (void)k0;
     spool *sp = ud;
     const int ns = sp->nsel;
+    /* The buffer fits the largest block (post.c's, all the same but the last) and the read-back
+     * chunks; sized at the first block. */
+    size_t want = (size_t)(n > 8192 ? n : 8192) * (size_t)ns * sizeof(float);
+    if (want > sp->buf_bytes) {
+        sim_unmap(sp->buf, sp->buf_bytes);
+        sp->buf_bytes = 0;
+        if (!(sp->buf = sim_map(want))) {
+            sim_msg(msg, len, "out of memory");
+            return TORSIO_SIM_ERR_NOMEM;
+        }
+        sp->buf_bytes = want;
+    }
     for (int j = 0; j < ns; j++) {
         const float *x = ch[sp->sel[j]];
         double mx = sp->peak[j];
@@ -175,7 +207,8 @@ static int spool_sink(void *ud, int64_t k0, int64_t n, float *const *ch, char *m
         }
         sp->peak[j] = mx;
     }
-    if (fwrite(sp->buf, sizeof(float) * (size_t)ns, (size_t)n, sp->f) != (size_t)n) {
+    /* straight from the block buffer to the file (no stdio buffer: one copy less) */
+    if (spool_io(sp->fd, sp->buf, sizeof(float) * (size_t)ns * (size_t)n, 1) != 0) {
         sim_msg(msg, len, "spool file beside the output: %s", strerror(errno));
         return TORSIO_SIM_ERR_IO;
     }
@@ -185,7 +218,7 @@ static int spool_sink(void *ud, int64_t k0, int64_t n, float *const *ch, char *m
 
 /* An anonymous file in the output's folder (same file system as the output, not /tmp, which may
  * be memory): O_TMPFILE, else a named temporary unlinked at once. */
-static FILE *spool_open(const char *path, char *msg, size_t len)
+static int spool_open(const char *path, char *msg, size_t len)
 {
     char dir[4096];
     const char *sl = strrchr(path, '/');
@@ -204,13 +237,9 @@ static FILE *spool_open(const char *path, char *msg, size_t len)
         if (fd >= 0)
             unlink(tmpl);
     }
-    FILE *f = fd >= 0 ? fdopen(fd, "w+b") : NULL;
-    if (!f) {
+    if (fd < 0)
         sim_msg(msg, len, "%s: cannot create a spool file there: %s", dir, strerror(errno));
-        if (fd >= 0)
-            close(fd);
-    }
-    return f;
+    return fd;
 }
 
 int torsio_sim_run_write(const torsio_drive *d, const torsio_scenario *sc, const char *path,
@@ -235,20 +264,12 @@ int torsio_sim_run_write(const torsio_drive *d, const torsio_scenario *sc, const
         sim_msg(msg, len, "no channels selected");
         return TORSIO_SIM_ERR_ARG;
     }
-    /* the block is at most N = 2^k <= 16 P samples, P = fs / 2 (post.c) */
-    size_t blk = 8 * (size_t)ceil(sc->fs) + 16;
-    sp.buf = malloc(blk * (size_t)sp.nsel * sizeof(float));
-    sp.f = sp.buf ? spool_open(path, msg, len) : NULL;
-    if (!sp.buf || !sp.f) {
-        if (!sp.buf)
-            sim_msg(msg, len, "out of memory");
-        free(sp.buf);
-        return sp.buf ? TORSIO_SIM_ERR_IO : TORSIO_SIM_ERR_NOMEM;
-    }
-    setvbuf(sp.f, NULL, _IOFBF, (size_t)1 << 20);
+    sp.fd = spool_open(path, msg, len);
+    if (sp.fd < 0)
+        return TORSIO_SIM_ERR_IO;
     torsio_sim_result *r = NULL;
     int rc = sim_run_core(d, sc, 0, spool_sink, &sp, &r, msg, len);
-    if (rc == 0 && (fflush(sp.f) != 0 || fseeko(sp.f, 0, SEEK_SET) != 0)) {
+    if (rc == 0 && lseek(sp.fd, 0, SEEK_SET) != 0) {
         sim_msg(msg, len, "spool file beside the output: %s", strerror(errno));
         rc = TORSIO_SIM_ERR_IO;
     }
@@ -267,11 +288,12 @@ int torsio_sim_run_write(const torsio_drive *d, const torsio_scenario *sc, const
             rc = sim_code(trc);
     }
     for (int64_t k = 0; rc == 0 && k < sp.frames;) {
-        const size_t rd = 8192; /* frames per read: the encoders take them in 4096s */
+        const size_t rd = 8192; /* frames per read (the buffer holds them): the encoders take
+                                   them in 4096s */
         size_t want = sp.frames - k < (int64_t)rd ? (size_t)(sp.frames - k) : rd;
-        if (fread(sp.buf, sizeof(float) * (size_t)sp.nsel, want, sp.f) != want) {
+        if (spool_io(sp.fd, sp.buf, sizeof(float) * (size_t)sp.nsel * want, 0) != 0) {
             sim_msg(msg, len, "spool file beside the output: %s",
-                    ferror(sp.f) ? strerror(errno) : "shorter than written");
+                    errno ? strerror(errno) : "shorter than written");
             rc = TORSIO_SIM_ERR_IO;
             break;
         }
@@ -285,8 +307,8 @@ int torsio_sim_run_write(const torsio_drive *d, const torsio_scenario *sc, const
             torsio_trace_writer_abort(w);
     }
     free(meta);
-    fclose(sp.f);
-    free(sp.buf);
+    close(sp.fd);
+    sim_unmap(sp.buf, sp.buf_bytes);
     if (rc == 0 && out)
         *out = r;
     else

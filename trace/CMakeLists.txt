@@ -8,6 +8,9 @@ find_package(Threads REQUIRED)
 # libcsv (Debian libcsv-dev) parses CSV recordings (RFC 4180); it ships no pkg-config file.
 find_path(TORSIO_LIBCSV_INCLUDE csv.h REQUIRED)
 find_library(TORSIO_LIBCSV csv REQUIRED)
+# FLAC traces are encoded with libFLAC directly (write.c); libsndfile, which depends on it, reads
+# them and writes WAV.
+pkg_check_modules(FLAC REQUIRED IMPORTED_TARGET flac)
 add_library(torsio_trace STATIC trace.c write.c recording.c
                                 ${PROJECT_SOURCE_DIR}/detect/json_strict.c)
 add_library(torsio::trace ALIAS torsio_trace)
@@ -15,7 +18,7 @@ target_include_directories(torsio_trace PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                                                 ${PROJECT_SOURCE_DIR}/detect
                                                 ${TORSIO_LIBCSV_INCLUDE})
-target_link_libraries(torsio_trace PRIVATE PkgConfig::SNDFILE PkgConfig::CJSON ${TORSIO_LIBCSV}
+target_link_libraries(torsio_trace PRIVATE PkgConfig::SNDFILE PkgConfig::FLAC PkgConfig::CJSON ${TORSIO_LIBCSV}
                                            Threads::Threads m)
 set_target_properties(torsio_trace PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

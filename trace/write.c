@@ -16,9 +16,12 @@
 #define _POSIX_C_SOURCE 200809L
 #include "trace_internal.h"
 
+#include <FLAC/metadata.h>
+#include <FLAC/stream_encoder.h>
 #include <cjson/cJSON.h>
 #include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <pthread.h>
 #include <signal.h>
@@ -214,10 +217,18 @@ struct torsio_trace_writer {
     char final[MAX_AUDIO + 1][PATH_CAP];
     char tmp[MAX_AUDIO + 1][TMP_CAP];
     int slot[MAX_AUDIO + 1];
-    SNDFILE *sf[MAX_AUDIO];
+    SNDFILE *sf[MAX_AUDIO];              /* WAV */
+    FLAC__StreamEncoder *enc[MAX_AUDIO]; /* FLAC */
+    FLAC__StreamMetadata *vc[MAX_AUDIO]; /* its Vorbis comment (kept until the encoder ends) */
+    struct flac_io {
+        int fd;
+        int err; /* errno of the first failed write, seek or tell */
+    } io[MAX_AUDIO];
+    int32_t *ibuf; /* FLAC: CHUNK x FLAC_MAX_CH samples */
     char (*names)[32];
     char (*units)[16];
     double *scale;
+    double *inv;      /* 1 / scale where that is exact (a power of two), else 0 */
     int64_t *clipped; /* FLAC: samples beyond full scale or not finite, per channel */
     float *buf;       /* CHUNK x FLAC_MAX_CH (FLAC) or CHUNK x nch (WAV) */
     int failed;
@@ -264,13 +275,157 @@ static char *embedded_text(const torsio_trace_writer *w, int f)
     return s;
 }
 
+/* ---- FLAC through libFLAC ------------------------------------------------------------------
+ * libFLAC directly, not through libsndfile: the same stream (24-bit, the same compression levels,
+ * the same Vorbis comment keys, the samples libsndfile's float conversion gave) without
+ * libsndfile's second conversion pass, and without the MD5 signature of the decoded audio in
+ * STREAMINFO, which libsndfile cannot switch off: it was a third of the encoding time of the seed
+ * scenario and no reader of torsio checks it (a zero signature means "not computed" in the FLAC
+ * format; datasets carry SHA-256 sums of their files). FLAC__stream_encoder_set_do_md5 is in the
+ * library's exported but unpublished ("protected") interface, hence the weak reference: without
+ * it the signature is computed as before. */
+extern FLAC__bool FLAC__stream_encoder_set_do_md5(FLAC__StreamEncoder *, FLAC__bool)
+    __attribute__((weak));
+
+static FLAC__StreamEncoderWriteStatus flac_write_cb(const FLAC__StreamEncoder *e,
+                                                    const FLAC__byte buf[], size_t n,
+                                                    uint32_t samples, uint32_t frame, void *ud)
+{
+    (void)e;
+    (void)samples;
+    (void)frame;
+    struct flac_io *io = ud;
+    while (n > 0) {
+        ssize_t k = write(io->fd, buf, n);
+        if (k < 0 && errno == EINTR)
+            continue;
+        if (k <= 0) {
+            io->err = k < 0 ? errno : ENOSPC;
+            return FLAC__STREAM_ENCODER_WRITE_STATUS_FATAL_ERROR;
+        }
+        buf += k;
+        n -= (size_t)k;
+    }
+    return FLAC__STREAM_ENCODER_WRITE_STATUS_OK;
+}
+
+static FLAC__StreamEncoderSeekStatus flac_seek_cb(const FLAC__StreamEncoder *e, FLAC__uint64 off,
+                                                  void *ud)
+{
+    (void)e;
+    struct flac_io *io = ud;
+    if (lseek(io->fd, (off_t)off, SEEK_SET) < 0) {
+        io->err = errno;
+        return FLAC__STREAM_ENCODER_SEEK_STATUS_ERROR;
+    }
+    return FLAC__STREAM_ENCODER_SEEK_STATUS_OK;
+}
+
+static FLAC__StreamEncoderTellStatus flac_tell_cb(const FLAC__StreamEncoder *e, FLAC__uint64 *off,
+                                                  void *ud)
+{
+    (void)e;
+    struct flac_io *io = ud;
+    off_t o = lseek(io->fd, 0, SEEK_CUR);
+    if (o < 0) {
+        io->err = errno;
+        return FLAC__STREAM_ENCODER_TELL_STATUS_ERROR;
+    }
+    *off = (FLAC__uint64)o;
+    return FLAC__STREAM_ENCODER_TELL_STATUS_OK;
+}
+
+/* Why encoder f failed: the file error, else libFLAC's state. */
+static const char *flac_why(const torsio_trace_writer *w, int f)
+{
+    if (w->io[f].err)
+        return strerror(w->io[f].err);
+    if (!w->enc[f])
+        return "out of memory";
+    FLAC__StreamEncoderState st = FLAC__stream_encoder_get_state(w->enc[f]);
+    return st == FLAC__STREAM_ENCODER_CLIENT_ERROR ? "write failed"
+                                                   : FLAC__StreamEncoderStateString[st];
+}
+
+/* Encoder and file of part f created (on w->tmp[f]); 0, or -1 with msg. */
+static int flac_begin(torsio_trace_writer *w, int f, int nc, const char *text, const char *sw,
+                      char *msg, size_t len)
+{
+    w->io[f].err = 0;
+    w->io[f].fd = open(w->tmp[f], O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (w->io[f].fd < 0) {
+        trace_msg(msg, len, "cannot create %s: %s", w->tmp[f], strerror(errno));
+        return -1;
+    }
+    FLAC__StreamEncoder *e = w->enc[f] = FLAC__stream_encoder_new();
+    FLAC__StreamMetadata *vc = w->vc[f] =
+        FLAC__metadata_object_new(FLAC__METADATA_TYPE_VORBIS_COMMENT);
+    FLAC__StreamMetadata_VorbisComment_Entry en[2];
+    int ok =
+        e && vc &&
+        FLAC__metadata_object_vorbiscomment_entry_from_name_value_pair(&en[0], "comment", text) &&
+        FLAC__metadata_object_vorbiscomment_append_comment(vc, en[0], false) &&
+        FLAC__metadata_object_vorbiscomment_entry_from_name_value_pair(&en[1], "software", sw) &&
+        FLAC__metadata_object_vorbiscomment_append_comment(vc, en[1], false);
+    if (!ok) {
+        trace_msg(msg, len, "%s: out of memory for the encoder", w->tmp[f]);
+        return -1;
+    }
+    /* The main file at libFLAC's default level 5 (as libsndfile had it), the aux parts (the
+     * simulator's ground truth) at level 0: in the seed scenario 2.5 % more bytes in all, a
+     * fifth less encoding time. */
+    FLAC__stream_encoder_set_channels(e, (uint32_t)nc);
+    FLAC__stream_encoder_set_bits_per_sample(e, 24);
+    FLAC__stream_encoder_set_sample_rate(e, (uint32_t)w->fs);
+    FLAC__stream_encoder_set_compression_level(e, f == 0 ? 5 : 0);
+    if (FLAC__stream_encoder_set_do_md5)
+        FLAC__stream_encoder_set_do_md5(e, false);
+    FLAC__stream_encoder_set_metadata(e, &w->vc[f], 1);
+    if (FLAC__stream_encoder_init_stream(e, flac_write_cb, flac_seek_cb, flac_tell_cb, NULL,
+                                         &w->io[f]) != FLAC__STREAM_ENCODER_INIT_STATUS_OK) {
+        trace_msg(msg, len, "cannot create %s: %s", w->tmp[f], flac_why(w, f));
+        return -1;
+    }
+    return 0;
+}
+
+/* Finish part f (finish: the stream completed, STREAMINFO rewritten; else dropped). 0, or -1
+ * with msg. */
+static int flac_finish(torsio_trace_writer *w, int f, char *msg, size_t len)
+{
+    int bad = w->enc[f] && !FLAC__stream_encoder_finish(w->enc[f]);
+    if (bad)
+        trace_msg(msg, len, "%s: close failed: %s", w->tmp[f], flac_why(w, f));
+    if (w->io[f].fd >= 0 && close(w->io[f].fd) != 0 && !bad) {
+        trace_msg(msg, len, "%s: close failed: %s", w->tmp[f], strerror(errno));
+        bad = 1;
+    }
+    w->io[f].fd = -1;
+    return bad ? -1 : 0;
+}
+
+static void flac_end(torsio_trace_writer *w, int f)
+{
+    if (w->enc[f])
+        FLAC__stream_encoder_delete(w->enc[f]); /* finishes an open stream: the file is dropped */
+    w->enc[f] = NULL;
+    if (w->vc[f])
+        FLAC__metadata_object_delete(w->vc[f]);
+    w->vc[f] = NULL;
+    if (w->io[f].fd >= 0)
+        close(w->io[f].fd);
+    w->io[f].fd = -1;
+}
+
 void torsio_trace_writer_abort(torsio_trace_writer *w)
 {
     if (!w)
         return;
-    for (int f = 0; f < w->nfiles; f++)
+    for (int f = 0; f < w->nfiles; f++) {
         if (w->sf[f])
             sf_close(w->sf[f]);
+        flac_end(w, f);
+    }
     for (int f = 0; f <= w->nfiles; f++) {
         if (w->tmp[f][0])
             unlink(w->tmp[f]);
@@ -279,8 +434,10 @@ void torsio_trace_writer_abort(torsio_trace_writer *w)
     free(w->names);
     free(w->units);
     free(w->scale);
+    free(w->inv);
     free(w->clipped);
     free(w->buf);
+    free(w->ibuf);
     free(w);
 }
 
@@ -347,6 +504,8 @@ torsio_trace_writer *torsio_trace_writer_open(const char *path, double fs, int n
     }
     for (int f = 0; f <= MAX_AUDIO; f++)
         w->slot[f] = -1;
+    for (int f = 0; f < MAX_AUDIO; f++)
+        w->io[f].fd = -1;
     w->flac = flac;
     w->fs = fs;
     w->nch = nch;
@@ -354,9 +513,14 @@ torsio_trace_writer *torsio_trace_writer_open(const char *path, double fs, int n
     w->names = calloc((size_t)nch, sizeof *w->names);
     w->units = calloc((size_t)nch, sizeof *w->units);
     w->scale = calloc((size_t)nch, sizeof *w->scale);
+    w->inv = calloc((size_t)nch, sizeof *w->inv);
     w->clipped = calloc((size_t)nch, sizeof *w->clipped);
-    w->buf = malloc((size_t)CHUNK * (size_t)(flac ? FLAC_MAX_CH : nch) * sizeof *w->buf);
-    if (!w->names || !w->units || !w->scale || !w->clipped || !w->buf) {
+    if (flac)
+        w->ibuf = malloc((size_t)CHUNK * FLAC_MAX_CH * sizeof *w->ibuf);
+    else
+        w->buf = malloc((size_t)CHUNK * (size_t)nch * sizeof *w->buf);
+    if (!w->names || !w->units || !w->scale || !w->inv || !w->clipped ||
+        (flac ? !w->ibuf : !w->buf)) {
         torsio_trace_writer_abort(w);
         trace_msg(msg, len, "out of memory");
         *err = TORSIO_TRACE_ERR_NOMEM;
@@ -366,6 +530,8 @@ torsio_trace_writer *torsio_trace_writer_open(const char *path, double fs, int n
         snprintf(w->names[j], sizeof w->names[j], "%s", ch[j].name);
         snprintf(w->units[j], sizeof w->units[j], "%s", ch[j].unit ? ch[j].unit : "");
         w->scale[j] = flac ? ch[j].scale : 1.0; /* float WAV holds physical values */
+        int e;
+        w->inv[j] = frexp(w->scale[j], &e) == 0.5 ? 1.0 / w->scale[j] : 0.0;
     }
     snprintf(w->final[0], sizeof w->final[0], "%s", path);
     for (int f = 1; f < w->nfiles; f++)
@@ -377,35 +543,41 @@ torsio_trace_writer *torsio_trace_writer_open(const char *path, double fs, int n
     for (int f = 0; f < w->nfiles; f++) {
         tmp_name(w->final[f], w->tmp[f]);
         int c0, nc = file_channels(w, f, &c0);
+        w->slot[f] = reg_add(w->tmp[f]);
+        char *text = embedded_text(w, f);
+        char sw[96];
+        snprintf(sw, sizeof sw, "torsio %s (%s)", TORSIO_TRACE_VERSION, TORSIO_TRACE_COMMIT);
+        if (!text) {
+            trace_msg(msg, len, "%s: out of memory", w->tmp[f]);
+            torsio_trace_writer_abort(w);
+            return NULL;
+        }
+        if (flac) {
+            int bad = flac_begin(w, f, nc, text, sw, msg, len);
+            free(text);
+            if (bad) {
+                torsio_trace_writer_abort(w);
+                return NULL;
+            }
+            continue;
+        }
         SF_INFO info;
         memset(&info, 0, sizeof info);
         info.samplerate = (int)fs;
         info.channels = nc;
-        info.format =
-            flac ? (SF_FORMAT_FLAC | SF_FORMAT_PCM_24) : (SF_FORMAT_WAVEX | SF_FORMAT_FLOAT);
-        w->slot[f] = reg_add(w->tmp[f]);
+        info.format = SF_FORMAT_WAVEX | SF_FORMAT_FLOAT;
         errno = 0;
         w->sf[f] = sf_open(w->tmp[f], SFM_WRITE, &info);
         if (!w->sf[f]) {
             int e = errno;
             trace_msg(msg, len, "cannot create %s: %s", w->tmp[f],
                       e ? strerror(e) : sf_strerror(NULL));
+            free(text);
             torsio_trace_writer_abort(w);
             return NULL;
         }
         sf_command(w->sf[f], SFC_SET_ADD_PEAK_CHUNK, NULL, SF_FALSE); /* it has a time stamp */
-        sf_command(w->sf[f], SFC_SET_CLIPPING, NULL, SF_TRUE);
-        if (flac && f > 0) {
-            /* aux parts (the simulator's ground truth) at FLAC level 0: in the seed scenario
-             * 2.5 % more bytes in all, a fifth less encoding time; the first file keeps
-             * libsndfile's default */
-            double lv = 0.0;
-            sf_command(w->sf[f], SFC_SET_COMPRESSION_LEVEL, &lv, sizeof lv);
-        }
-        char *text = embedded_text(w, f);
-        char sw[96];
-        snprintf(sw, sizeof sw, "torsio %s (%s)", TORSIO_TRACE_VERSION, TORSIO_TRACE_COMMIT);
-        if (!text || sf_set_string(w->sf[f], SF_STR_COMMENT, text) != 0 ||
+        if (sf_set_string(w->sf[f], SF_STR_COMMENT, text) != 0 ||
             sf_set_string(w->sf[f], SF_STR_SOFTWARE, sw) != 0) {
             trace_msg(msg, len, "%s: cannot embed the channel description: %s", w->tmp[f],
                       sf_strerror(w->sf[f]));
@@ -435,18 +607,34 @@ int torsio_trace_writer_write(torsio_trace_writer *w, const float *frames, int64
         int64_t nk = n - k0 < CHUNK ? n - k0 : CHUNK;
         for (int f = 0; f < w->nfiles; f++) {
             int c0, nc = file_channels(w, f, &c0);
-            for (int64_t k = 0; k < nk; k++)
-                for (int c = 0; c < nc; c++) {
-                    double x = frames[(k0 + k) * w->nch + c0 + c];
-                    if (w->flac) {
-                        x /= w->scale[c0 + c];
-                        if (!(fabs(x) <= FULL_SCALE)) { /* NaN too: stored as 0 */
+            if (w->flac) {
+                /* x / scale clipped to the largest 24-bit sample (NaN stored as 0), rounded to
+                 * float, then to the nearest of 2^-23 steps: the samples libsndfile's clipping
+                 * float conversion gave (f2flac24_clip_array) */
+                int32_t *ib = w->ibuf;
+                for (int64_t k = 0; k < nk; k++)
+                    for (int c = 0; c < nc; c++) {
+                        double x = frames[(k0 + k) * w->nch + c0 + c];
+                        x = w->inv[c0 + c] != 0.0 ? x * w->inv[c0 + c] : x / w->scale[c0 + c];
+                        if (!(fabs(x) <= FULL_SCALE)) {
                             w->clipped[c0 + c]++;
                             x = isnan(x) ? 0.0 : (x > 0 ? FULL_SCALE : -FULL_SCALE);
                         }
+                        float v = (float)x * 8388608.0f;
+                        ib[k * nc + c] = v >= 8388607.0f    ? 8388607
+                                         : v <= -8388608.0f ? -8388608
+                                                            : (int32_t)lrintf(v);
                     }
-                    w->buf[k * nc + c] = (float)x;
+                if (!FLAC__stream_encoder_process_interleaved(w->enc[f], ib, (uint32_t)nk)) {
+                    trace_msg(msg, len, "%s: write failed: %s", w->tmp[f], flac_why(w, f));
+                    w->failed = 1;
+                    return TORSIO_TRACE_ERR_IO;
                 }
+                continue;
+            }
+            for (int64_t k = 0; k < nk; k++)
+                for (int c = 0; c < nc; c++)
+                    w->buf[k * nc + c] = (float)frames[(k0 + k) * w->nch + c0 + c];
             errno = 0;
             if (sf_writef_float(w->sf[f], w->buf, nk) != nk) {
                 int e = errno;
@@ -640,6 +828,14 @@ int torsio_trace_writer_commit(torsio_trace_writer *w, const char *meta_json, ch
         }
     }
     for (int f = 0; f < w->nfiles; f++) {
+        if (w->flac) {
+            char m2[600];
+            if (!rc && flac_finish(w, f, m2, sizeof m2) != 0) {
+                trace_msg(msg, len, "%s", m2);
+                rc = TORSIO_TRACE_ERR_IO;
+            }
+            continue;
+        }
         errno = 0;
         int bad = w->sf[f] ? sf_close(w->sf[f]) : 0;
         w->sf[f] = NULL;
