@@ -15,7 +15,9 @@
  * Flags raised outside every window are listed with the speed, the stator frequency and the
  * nearest k f1 (k = 1, 2, 6, 12) of the truth.
  *
- * usage: detect_misses SET_DIR [SPLIT]   (SPLIT: only the traces of that split, e.g. tune) */
+ * usage: detect_misses SET_DIR [SPLIT [NAME T0 T1]]   (SPLIT: only the traces of that split, e.g.
+ * tune; NAME T0 T1: also print the tracker after every read from T0 to T1 [s] of the traces whose
+ * path contains NAME) */
 #include "bench_internal.h"
 
 #include <math.h>
@@ -54,6 +56,8 @@ int main(int argc, char **argv)
     for (int it = 0; it < n_items; it++) {
         if (argc > 2 && strcmp(items[it].split, argv[2]) != 0)
             continue;
+        int dump = argc > 5 && strstr(items[it].path, argv[3]) != NULL;
+        double d_t0 = dump ? atof(argv[4]) : 0.0, d_t1 = dump ? atof(argv[5]) : 0.0;
         bench_trace bt;
         if (bench_trace_load(items[it].path, &bt, msg, sizeof msg) != 0) {
             fprintf(stderr, "detect_misses: %s\n", msg);
@@ -116,6 +120,12 @@ int main(int argc, char **argv)
             torsio_detect_track tr;
             torsio_detect_get_track(d, &tr);
             int64_t now = i + (int64_t)m;
+            if (dump && now >= d_t0 * bt.fs && now <= d_t1 * bt.fs)
+                printf("  %.3f s: f %.2f Hz amp %.3f A noise %.3f A stat %.2f line %d transient %d "
+                       "flags %u; truth i1q env %.3f A\n",
+                       (double)now / bt.fs, tr.freq_hz, tr.amp_A, tr.noise_A, tr.torsion_stat,
+                       tr.line, tr.transient, tr.flags,
+                       bt.iq_mode_env ? (double)bt.iq_mode_env[now - 1] : NAN);
             for (int j = 0; j < nw; j++) {
                 if (now < w[j].lo || now > w[j].hi)
                     continue;

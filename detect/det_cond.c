@@ -6,8 +6,41 @@
  * within the range (a glitch up to full scale) is repaired by the median of three: the middle
  * sample is replaced when it stands more than the spike threshold above (or below) both of its
  * neighbours, which a band-limited signal sampled at > 4 x its band never does. This delays the
- * stream by one sample. */
+ * stream by one sample.
+ * i1q is not band-limited at the input rate, though: the inverter's lines (6 f1 near 1 kHz, 12 f1,
+ * 18 f1 folded, several A each at high speed) make the middle sample stand above both neighbours
+ * by several A every few samples. A threshold from the decimated spectra (which never see those
+ * lines) then "repairs" thousands of samples a second, and the clipping intermodulates the lines
+ * into the band: 24 f1 (folded) - 6 f1 = 50 Hz at 52 m/s, flagged as a 2 A torsion on quiet runs.
+ * So the threshold is also bounded by the input's own roughness: a sample stands out of its
+ * neighbours by at most half its second difference d2, so ROUGH_K x the rms of d2 (over the
+ * previous ROUGH_W samples, at fixed input positions) is passed by no sum of lines and by no
+ * Gaussian noise; d2 enters that rms clipped at ROUGH_GROW x the threshold in use, so that spikes
+ * cannot lift it while a real rise of the ripple lifts it by up to ROUGH_GROW per window. */
 #include "det_internal.h"
+
+#define ROUGH_K                                                                                    \
+    4.0 /* spike threshold over the rms second difference: Gaussian noise passes it with        \
+           |d2| > 8 sigma (1e-15), a sum of n lines (crest factor at most sqrt(2 n)) for n > 32; \
+           lower repairs smaller glitches on a rough input but clips large ripples */
+#define ROUGH_GROW 2.0 /* growth of the threshold per window allowed by the clipping of d2 */
+
+/* One sample into the roughness window: a, m the repaired samples before and at the middle,
+ * c the newest; thr the threshold in use. Returns the roughness threshold (updated at the end of
+ * a window). */
+static inline double rough_step(torsio_detector *det, float a, float m, float c, float thr)
+{
+    double e = fabs((double)a - 2.0 * (double)m + (double)c),
+           clip = ROUGH_GROW * (double)thr / ROUGH_K;
+    e = e < clip ? e : clip;
+    det->rough_acc += e * e;
+    if (++det->rough_n == ROUGH_W) {
+        det->rough_thr = ROUGH_K * sqrt(det->rough_acc / ROUGH_W);
+        det->rough_acc = 0.0;
+        det->rough_n = 0;
+    }
+    return det->rough_thr;
+}
 
 static int bad_value(float x, double range) { return !(fabsf(x) <= range); } /* NaN: bad */
 
@@ -51,7 +84,7 @@ static int condition_fast(torsio_detector *det, const float *x, size_t n, float 
         bad |= !(fabsf(x[j]) <= range);
     if (bad || det->ncond == 0 || det->in_gap || det->pos + (int64_t)n > det->thr_at)
         return 0;
-    const float thr = (float)det->spike_thr;
+    float thr = (float)fmax(det->spike_thr, det->rough_thr);
     float a = det->cq2, b = det->cq1;
     uint64_t spikes = 0;
     for (size_t j = 0; j < n; j++) {
@@ -64,6 +97,10 @@ static int condition_fast(torsio_detector *det, const float *x, size_t n, float 
             spikes++;
         }
         q[j] = m;
+        if (det->rough_n == ROUGH_W - 1) /* the window ends with this sample */
+            thr = (float)fmax(det->spike_thr, rough_step(det, a, m, c, thr));
+        else
+            rough_step(det, a, m, c, thr);
         a = m;
         b = c;
     }
@@ -91,7 +128,7 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
             det->thr_qn--;
             det->thr_at = det->thr_qn > 0 ? det->thr_qat[det->thr_qh] : INT64_MAX;
         }
-        const float thr = (float)det->spike_thr;
+        const float thr = (float)fmax(det->spike_thr, det->rough_thr);
         const float *fr = frames + j * (size_t)nin;
         int bad = 0, nonfin = 0;
         for (int c = 0; c < nin; c++) {
@@ -139,6 +176,7 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
         }
         float mq = repair(det->cq2, det->cq1, xq, thr, &det->in.spikes);
         q[j] = mq;
+        rough_step(det, det->cq2, mq, xq, thr);
         det->cq2 = mq;
         det->cq1 = xq;
         if (det->nch > 1) {

@@ -69,6 +69,10 @@
 #define SLIP_CTX_S                                                                                 \
     3.0 /* [s] after slip evidence: the protection's ramp down, hold and ramp up (docs/model.md
            4), during which the wheels re-slip; transients do not hold decisions then */
+#define ROUGH_W                                                                                    \
+    1024 /* input samples per roughness window (det_cond.c): longer follows a change of the      \
+            inverter ripple later, shorter scatters more (1024 squared second differences give  \
+            the rms within 5 %) */
 #define THR_Q    16 /* pending spike thresholds: COND_CHUNK over the shortest FFT hop (32) */
 #define AMP_RING 64 /* longest amplitude average [blocks] (min_duration up to ~2.8 s) */
 typedef float v4sf __attribute__((vector_size(16)));  /* 4 float lanes */
@@ -246,6 +250,11 @@ struct torsio_detector {
     double af_sum;            /* their sum [A Hz] */
     double f_s;               /* its frequency, amplitude-weighted over the same blocks [Hz] */
     flagstate fl[3];
+    /* conditioning (appended): the input's own roughness, which the decimated spectra cannot
+     * see (inverter lines above the decimated band), bounds the spike threshold from below */
+    double rough_acc; /* sum of the clipped squared second differences in this window [A^2] */
+    int rough_n;      /* samples in it */
+    double rough_thr; /* spike threshold from the last whole window [A] (0: none yet) */
 };
 
 /* What one block gives the decisions. */

@@ -8,7 +8,8 @@
  *  4. a line at one frequency hides no oscillation at another (configured lines; an f1 line
  *     with its 2 f1 member in the band; lines at k f1 of a stator frequency given);
  *  5. steps in broadband noise (x2, x4, x8) raise nothing;
- *  6. a single outlier sample, up to full scale or far beyond, changes no decision;
+ *  6. a single outlier sample, up to full scale or far beyond, changes no decision; the
+ *     inverter's ripple at the input rate is not taken for outliers (6b);
  *  7. non-finite samples are a gap: counted, decisions held over it, events before and after;
  *  8. implausible samples (a float stream misaligned by one byte) are counted, never fed;
  *  9. detectors created, run and destroyed in several threads give the same events as one. */
@@ -371,6 +372,40 @@ int main(void)
                    (unsigned long long)st.out_of_range);
             CHECK(same, "outlier %g changed the events", (double)gl[k]);
             CHECK(st.spikes + st.out_of_range == 1, "outlier %g counted once", (double)gl[k]);
+        }
+    }
+
+    /* 6b. the inverter's ripple at the input rate is no spike: at 52 m/s (f1 = 165 Hz) 6 f1 at
+     * 990 Hz, 12 f1 at 1980 Hz, 18 f1 folded to 2030 Hz, 24 f1 folded to 1040 Hz; a median of
+     * three clipping their peaks intermodulates 24 f1 - 6 f1 = 50 Hz into the band (quiet runs of
+     * the simulator flagged 2 A "torsion" there). Nothing raised, next to no sample "repaired",
+     * and a single glitch on top of the ripple still repaired once. */
+    printf("6b. inverter ripple (990 Hz 8 A, 1980 Hz 4 A, 2030 Hz 2 A, 1040 Hz 1 A), 12 s\n");
+    {
+        size_t n = (size_t)(12 * FS);
+        static const double lf[4] = {990.0, 1980.0, 2030.0, 1040.0}, la[4] = {8.0, 4.0, 2.0, 1.0};
+        synth_base(x, n, 860, 0.5, &r);
+        for (int k = 0; k < 4; k++)
+            synth_osc(x, n, FS, lf[k], la[k], 0.0, 0.0, 12.0, 0.0, 0.3 * k);
+        synth_quantise(x, q, n);
+        for (int g = 0; g < 2; g++) {
+            float keep = q[S(6.0)];
+            if (g)
+                q[S(6.0)] = 2047.0f;
+            torsio_detect_reset(d);
+            size_t ne = run_det(d, q, n, 1, 4096, 0, ev, CAP);
+            torsio_detect_input_stats st;
+            torsio_detect_get_input_stats(d, &st);
+            q[S(6.0)] = keep;
+            printf("   %s: %d raised, %llu samples repaired of %zu\n",
+                   g ? "with a 2047 A glitch at 6 s" : "ripple alone", raised(ev, ne),
+                   (unsigned long long)st.spikes, n);
+            CHECK(raised(ev, ne) == 0, "inverter ripple: %d flags", raised(ev, ne));
+            /* the first window (ROUGH_W samples) runs with the initial threshold */
+            CHECK(st.spikes <= (uint64_t)g + n / 1000, "inverter ripple: %llu samples repaired",
+                  (unsigned long long)st.spikes);
+            if (g)
+                CHECK(st.spikes >= 1, "the glitch on the ripple is repaired");
         }
     }
 
