@@ -9,38 +9,27 @@
  * stream by one sample.
  * i1q is not band-limited at the input rate, though: the inverter's lines (6 f1 near 1 kHz, 12 f1,
  * 18 f1 folded, several A each at high speed) make the middle sample stand above both neighbours
- * by several A every few samples. A threshold from the decimated spectra (which never see those
- * lines) then "repairs" thousands of samples a second, and the clipping intermodulates the lines
- * into the band: 24 f1 (folded) - 6 f1 = 50 Hz at 52 m/s, flagged as a 2 A torsion on quiet runs.
- * So the threshold is also bounded by the input's own roughness: a sample stands out of its
- * neighbours by at most half its second difference d2, so ROUGH_K x the rms of d2 (over the
- * previous ROUGH_W samples, at fixed input positions) is passed by no sum of lines and by no
- * Gaussian noise; d2 enters that rms clipped at ROUGH_GROW x the threshold in use, so that spikes
- * cannot lift it while a real rise of the ripple lifts it by up to ROUGH_GROW per window. */
+ * by several A every few samples. A threshold from the decimated spectra alone (which never see
+ * those lines) "repaired" thousands of samples a second, and the clipping intermodulated the
+ * lines into the band (24 f1 folded - 6 f1 = 50 Hz at 52 m/s: 2 A "torsion" on quiet runs). So
+ * the threshold in use is the larger of the spectra's and a roughness bound set per window of
+ * ROUGH_W input samples (at fixed input positions): when more than ROUGH_MAXREP samples of a
+ * window stood out of their neighbours by over ROUGH_FLOOR_A (no glitch comes that often: it is
+ * the signal's own shape), the bound for the next window is ROUGH_MARGIN x the most any sample
+ * of the window stood out; else it is zero. The count and the maximum are exact (integers and a
+ * float maximum of the same comparisons in every path): chunk-free. */
 #include "det_internal.h"
 
-#define ROUGH_K                                                                                    \
-    4.0 /* spike threshold over the rms second difference: Gaussian noise passes it with        \
-           |d2| > 8 sigma (1e-15), a sum of n lines (crest factor at most sqrt(2 n)) for n > 32; \
-           lower repairs smaller glitches on a rough input but clips large ripples */
-#define ROUGH_GROW 2.0 /* growth of the threshold per window allowed by the clipping of d2 */
-
-/* One sample into the roughness window: a, m the repaired samples before and at the middle,
- * c the newest; thr the threshold in use. Returns the roughness threshold (updated at the end of
- * a window). */
-static inline double rough_step(torsio_detector *det, float a, float m, float c, float thr)
-{
-    double e = fabs((double)a - 2.0 * (double)m + (double)c),
-           clip = ROUGH_GROW * (double)thr / ROUGH_K;
-    e = e < clip ? e : clip;
-    det->rough_acc += e * e;
-    if (++det->rough_n == ROUGH_W) {
-        det->rough_thr = ROUGH_K * sqrt(det->rough_acc / ROUGH_W);
-        det->rough_acc = 0.0;
-        det->rough_n = 0;
-    }
-    return det->rough_thr;
-}
+#define ROUGH_MAXREP                                                                               \
+    4 /* samples standing out per window beyond which the input is rough, not glitched (20 per  \
+         second at 5 kHz): higher lets more ripple be clipped once, lower takes a burst of      \
+         glitches for roughness (they then pass unrepaired for a window) */
+#define ROUGH_FLOOR_A                                                                              \
+    2.5f /* [A] half the lowest spike threshold the spectra give (SPIKE_MIN_A, det_front.c): an \
+            input whose samples often stand out by this would be clipped there */
+#define ROUGH_MARGIN                                                                               \
+    2.0f /* the bound over the largest stand-out of a rough window: the ripple's peaks vary from \
+            window to window (beating lines) */
 
 static int bad_value(float x, double range) { return !(fabsf(x) <= range); } /* NaN: bad */
 
@@ -75,37 +64,161 @@ static float repair(float a, float b, float c, float thr, uint64_t *spikes)
     return b;
 }
 
-/* The common case, i1q alone and every frame of the piece plausible, in one tight loop. */
+/* How far the middle sample b stands out of its neighbours a and c (negative: between them). */
+static inline float standout(float a, float b, float c)
+{
+    float lo = a < c ? a : c, hi = a < c ? c : a;
+    return fmaxf(b - hi, lo - b);
+}
+
+typedef int v4si __attribute__((vector_size(16)));
+
+static inline v4sf load4(const float *p)
+{
+    v4sf v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+
+static inline void store4(float *p, v4sf v) { memcpy(p, &v, sizeof v); }
+
+/* Median-of-three repair of x[0..n) into q (delayed by one sample), a and b the two samples
+ * before (a repaired). While nothing is repaired the repaired samples are the input ones, so a
+ * piece in which no input sample stands out of its input neighbours is the input shifted by one;
+ * that is checked (and the shifted input stored) four samples at a time, and only a piece with a
+ * candidate runs the serial repair over it (the same float comparisons either way: the same
+ * result). */
+#define SPIKE_PIECE 64
+static inline v4sf vmax4(v4sf x, v4sf y)
+{
+    v4si gt = x > y;
+    return (v4sf)(((v4si)x & gt) | ((v4si)y & ~gt));
+}
+
+/* ... and counts into *n_rough the samples standing out by more than ROUGH_FLOOR_A, the most any
+ * stood out into *s_max (the same values in the vector and the serial path). */
+static void spike_repair(float *pa, float *pb, const float *x, size_t n, float thr, float *q,
+                         uint64_t *spikes, uint64_t *n_rough, float *s_max)
+{
+    float a = *pa, b = *pb, smax = *s_max;
+    const float tl = ROUGH_FLOOR_A;
+    const v4sf vt = {thr, thr, thr, thr}, vl = {tl, tl, tl, tl};
+    for (size_t j = 0; j < n;) {
+        size_t m = n - j < SPIKE_PIECE ? n - j : SPIKE_PIECE;
+        const float *y = x + j;
+        float *o = q + j;
+        float s0 = standout(a, b, y[0]), s1 = m > 1 ? standout(b, y[0], y[1]) : -INFINITY;
+        int hit = s0 > thr || s1 > thr;
+        int64_t nl = (s0 > tl) + (s1 > tl);
+        float sm = fmaxf(s0, s1);
+        o[0] = b;
+        if (m > 1)
+            o[1] = y[0];
+        size_t k = 2;
+        v4si h = {0, 0, 0, 0}, cl = {0, 0, 0, 0};
+        v4sf vm = {sm, sm, sm, sm};
+        for (; k + 4 <= m; k += 4) {
+            v4sf va = load4(y + k - 2), vb = load4(y + k - 1), vc = load4(y + k);
+            v4si lt = va < vc;
+            v4sf lo = (v4sf)(((v4si)va & lt) | ((v4si)vc & ~lt));
+            v4sf hi = (v4sf)(((v4si)vc & lt) | ((v4si)va & ~lt));
+            v4sf so = vmax4(vb - hi, lo - vb);
+            h |= so > vt;
+            cl += so > vl; /* -1 per lane standing out */
+            vm = vmax4(vm, so);
+            store4(o + k, vb);
+        }
+        for (; k < m; k++) {
+            float so = standout(y[k - 2], y[k - 1], y[k]);
+            hit |= so > thr;
+            nl += so > tl;
+            sm = fmaxf(sm, so);
+            o[k] = y[k - 1];
+        }
+        hit |= (h[0] | h[1] | h[2] | h[3]) != 0;
+        if (!hit) {
+            a = m > 1 ? y[m - 2] : b;
+            b = y[m - 1];
+            *n_rough += (uint64_t)(nl - (int64_t)(cl[0] + cl[1] + cl[2] + cl[3]));
+            smax = fmaxf(smax, fmaxf(fmaxf(sm, fmaxf(vm[0], vm[1])), fmaxf(vm[2], vm[3])));
+        } else {
+            for (size_t i = 0; i < m; i++) {
+                float c = y[i], lo = a < c ? a : c, hi = a < c ? c : a, r = b;
+                float so = standout(a, b, c);
+                *n_rough += so > tl;
+                smax = fmaxf(smax, so);
+                if (b - hi > thr) {
+                    r = hi;
+                    (*spikes)++;
+                } else if (lo - b > thr) {
+                    r = lo;
+                    (*spikes)++;
+                }
+                o[i] = r;
+                a = r;
+                b = c;
+            }
+        }
+        j += m;
+    }
+    *pa = a;
+    *pb = b;
+    *s_max = smax;
+}
+
+/* The threshold in use: the spectra's, or the roughness bound if higher. */
+static inline float thr_now(const torsio_detector *det)
+{
+    return (float)fmax(det->spike_thr, det->rough_thr);
+}
+
+/* The end of a roughness window (the sample before input index at completed it): the bound for
+ * the next from this window's count and maximum. */
+static void rough_due(torsio_detector *det, int64_t at)
+{
+    if (at <= 0 || at % ROUGH_W != 0 || at == det->rough_done)
+        return;
+    det->rough_done = at;
+    det->rough_thr = det->rough_n > ROUGH_MAXREP ? (double)(ROUGH_MARGIN * det->rough_max) : 0.0;
+    det->rough_n = 0;
+    det->rough_max = 0.0f;
+}
+
+/* Apply the queued spike thresholds due at input index at. */
+static void thr_due(torsio_detector *det, int64_t at)
+{
+    while (at >= det->thr_at) {
+        det->spike_thr = det->thr_qv[det->thr_qh];
+        det->thr_qh = (det->thr_qh + 1) % THR_Q;
+        det->thr_qn--;
+        det->thr_at = det->thr_qn > 0 ? det->thr_qat[det->thr_qh] : INT64_MAX;
+    }
+}
+
+/* The common case, i1q alone and every frame of the piece plausible, in tight loops; the piece
+ * is cut where a new spike threshold takes effect. */
 static int condition_fast(torsio_detector *det, const float *x, size_t n, float *q)
 {
     const float range = (float)fmin(det->cfg.range_A, DET_RANGE_MAX);
     int bad = 0;
     for (size_t j = 0; j < n; j++) /* NaN compares false: bad */
         bad |= !(fabsf(x[j]) <= range);
-    if (bad || det->ncond == 0 || det->in_gap || det->pos + (int64_t)n > det->thr_at)
+    if (bad || det->ncond == 0 || det->in_gap)
         return 0;
-    float thr = (float)fmax(det->spike_thr, det->rough_thr);
-    float a = det->cq2, b = det->cq1;
     uint64_t spikes = 0;
-    for (size_t j = 0; j < n; j++) {
-        float c = x[j], lo = a < c ? a : c, hi = a < c ? c : a, m = b;
-        if (b - hi > thr) {
-            m = hi;
-            spikes++;
-        } else if (lo - b > thr) {
-            m = lo;
-            spikes++;
-        }
-        q[j] = m;
-        if (det->rough_n == ROUGH_W - 1) /* the window ends with this sample */
-            thr = (float)fmax(det->spike_thr, rough_step(det, a, m, c, thr));
-        else
-            rough_step(det, a, m, c, thr);
-        a = m;
-        b = c;
+    for (size_t j = 0; j < n;) {
+        int64_t at = det->pos + (int64_t)j;
+        thr_due(det, at);
+        rough_due(det, at);
+        size_t m = n - j;
+        if (det->thr_at - at < (int64_t)m)
+            m = (size_t)(det->thr_at - at);
+        if (ROUGH_W - at % ROUGH_W < (int64_t)m) /* pieces end with the roughness windows */
+            m = (size_t)(ROUGH_W - at % ROUGH_W);
+        spike_repair(&det->cq2, &det->cq1, x + j, m, thr_now(det), q + j, &spikes, &det->rough_n,
+                     &det->rough_max);
+        j += m;
     }
-    det->cq2 = a;
-    det->cq1 = b;
     det->in.spikes += spikes;
     det->in.frames += n;
     return 1;
@@ -122,13 +235,9 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
         return n;
     for (; j < n; j++) {
         /* a new spike threshold takes effect at a fixed position, whatever the chunking */
-        while (det->pos + (int64_t)j >= det->thr_at) {
-            det->spike_thr = det->thr_qv[det->thr_qh];
-            det->thr_qh = (det->thr_qh + 1) % THR_Q;
-            det->thr_qn--;
-            det->thr_at = det->thr_qn > 0 ? det->thr_qat[det->thr_qh] : INT64_MAX;
-        }
-        const float thr = (float)fmax(det->spike_thr, det->rough_thr);
+        thr_due(det, det->pos + (int64_t)j);
+        rough_due(det, det->pos + (int64_t)j);
+        const float thr = thr_now(det);
         const float *fr = frames + j * (size_t)nin;
         int bad = 0, nonfin = 0;
         for (int c = 0; c < nin; c++) {
@@ -174,9 +283,11 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
             }
             continue;
         }
+        float so = standout(det->cq2, det->cq1, xq);
+        det->rough_n += so > ROUGH_FLOOR_A;
+        det->rough_max = fmaxf(det->rough_max, so);
         float mq = repair(det->cq2, det->cq1, xq, thr, &det->in.spikes);
         q[j] = mq;
-        rough_step(det, det->cq2, mq, xq, thr);
         det->cq2 = mq;
         det->cq1 = xq;
         if (det->nch > 1) {

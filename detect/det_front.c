@@ -59,36 +59,38 @@ double det_log_i0(double u)
     return u - 0.5 * log(u) + log(p);
 }
 
-static void swapf(float *a, float *b)
-{
-    float t = *a;
-    *a = *b;
-    *b = t;
-}
-
-/* k-th smallest of v[0..n) (Hoare's selection), v reordered. */
+/* k-th smallest of v[0..n) (v is used as scratch): quickselect partitioning into two buffers
+ * without data-dependent branches (a branch on each comparison mispredicts half the time on
+ * noise-floor values); the pivot is the median of three. */
 static float select_k(float *v, int n, int k)
 {
-    int lo = 0, hi = n - 1;
-    while (lo < hi) {
-        float p = v[(lo + hi) / 2];
-        int i = lo, j = hi;
-        while (i <= j) {
-            while (v[i] < p)
-                i++;
-            while (v[j] > p)
-                j--;
-            if (i <= j)
-                swapf(&v[i++], &v[j--]);
+    float lo_b[NFFT_MAX / 2], hi_b[NFFT_MAX / 2];
+    while (n > 2) {
+        float a = v[0], b = v[n / 2], c = v[n - 1];
+        float p = a < b ? (b < c ? b : (a < c ? c : a)) : (a < c ? a : (b < c ? c : b));
+        int nl = 0, nh = 0, ne;
+        for (int i = 0; i < n; i++) {
+            float x = v[i];
+            lo_b[nl] = x;
+            hi_b[nh] = x;
+            nl += x < p;
+            nh += x > p;
         }
-        if (k <= j)
-            hi = j;
-        else if (k >= i)
-            lo = i;
-        else
-            break;
+        ne = n - nl - nh; /* equal to the pivot */
+        if (k < nl) {
+            memcpy(v, lo_b, sizeof(float) * (size_t)nl);
+            n = nl;
+        } else if (k < nl + ne) {
+            return p;
+        } else {
+            memcpy(v, hi_b, sizeof(float) * (size_t)nh);
+            k -= nl + ne;
+            n = nh;
+        }
     }
-    return v[k];
+    if (n == 2)
+        return k == 0 ? (v[0] < v[1] ? v[0] : v[1]) : (v[0] < v[1] ? v[1] : v[0]);
+    return v[0];
 }
 
 /* fftw_complex is C99 double complex here (complex.h comes first). */
@@ -98,19 +100,24 @@ static void do_fft(torsio_detector *det)
 {
     int NF = det->NF;
     double mean = 0.0, slope = 0.0, tm = 0.5 * (NF - 1), tt = 0.0;
-    for (int n = 0; n < NF; n++) {
-        double x = det->fring[(det->fring_i + n) % NF];
-        mean += x;
+    /* the ring in time order (no index arithmetic per sample) */
+    float fr[NFFT_MAX];
+    {
+        int r0 = det->fring_i, n1 = NF - r0;
+        memcpy(fr, det->fring + r0, sizeof(float) * (size_t)n1);
+        memcpy(fr + n1, det->fring, sizeof(float) * (size_t)r0);
     }
+    for (int n = 0; n < NF; n++)
+        mean += (double)fr[n];
     mean /= NF;
     for (int n = 0; n < NF; n++) {
-        double x = det->fring[(det->fring_i + n) % NF] - mean, t = n - tm;
+        double x = (double)fr[n] - mean, t = n - tm;
         slope += x * t;
         tt += t * t;
     }
     slope /= tt;
     for (int n = 0; n < NF; n++) {
-        double x = det->fring[(det->fring_i + n) % NF] - mean - slope * (n - tm);
+        double x = (double)fr[n] - mean - slope * (n - tm);
         det->fin[n] = x * (double)det->fwin[n];
     }
     fftw_execute(det->plan);
@@ -239,20 +246,41 @@ static void block_bank(torsio_detector *det, det_block *bk)
                        e4 = cq[k0 + 4], e5 = cq[k0 + 5];
             v2df p0 = pq[k0], p1 = p0, p2 = p0, p3 = p0, p4 = p0, p5 = p0;
             v2df q0 = p0, q1 = p0, q2 = p0, q3 = p0, q4 = p0, q5 = p0;
-            for (int n = 0; n < N; n++) {
-                v2df x = {v[n], v[n]}, t;
-#define GSTEP(P, Q, C)                                                                             \
-    t = (x - Q) + C * P;                                                                           \
-    Q = P;                                                                                         \
-    P = t
+            /* two samples per turn, the roles of s[n-1] and s[n-2] swapped in the second (no
+             * register copies: the same operations in the same order) */
+            int n = 0;
+#define GSTEP(P, Q, C) Q = (x - Q) + C * P
+            for (; n + 2 <= N; n += 2) {
+                v2df x = {v[n], v[n]};
                 GSTEP(p0, q0, e0);
                 GSTEP(p1, q1, e1);
                 GSTEP(p2, q2, e2);
                 GSTEP(p3, q3, e3);
                 GSTEP(p4, q4, e4);
                 GSTEP(p5, q5, e5);
-#undef GSTEP
+                x = (v2df){v[n + 1], v[n + 1]};
+                GSTEP(q0, p0, e0);
+                GSTEP(q1, p1, e1);
+                GSTEP(q2, p2, e2);
+                GSTEP(q3, p3, e3);
+                GSTEP(q4, p4, e4);
+                GSTEP(q5, p5, e5);
             }
+            if (n < N) { /* odd N: the last sample, then the roles back */
+                v2df x = {v[n], v[n]}, t;
+#define GSTEP1(P, Q, C)                                                                            \
+    t = (x - Q) + C * P;                                                                           \
+    Q = P;                                                                                         \
+    P = t
+                GSTEP1(p0, q0, e0);
+                GSTEP1(p1, q1, e1);
+                GSTEP1(p2, q2, e2);
+                GSTEP1(p3, q3, e3);
+                GSTEP1(p4, q4, e4);
+                GSTEP1(p5, q5, e5);
+#undef GSTEP1
+            }
+#undef GSTEP
             pq[k0] = p0, pq[k0 + 1] = p1, pq[k0 + 2] = p2, pq[k0 + 3] = p3, pq[k0 + 4] = p4,
             pq[k0 + 5] = p5;
             qq[k0] = q0, qq[k0 + 1] = q1, qq[k0 + 2] = q2, qq[k0 + 3] = q3, qq[k0 + 4] = q4,
@@ -278,6 +306,40 @@ static int trusted(const torsio_detector *det, int64_t span)
     return det->last_bad < 0 || det->pos - det->last_bad > span + det->trust_in;
 }
 
+/* Sorts eight values ascending: Batcher's odd-even merge network (19 compare-exchanges, no
+ * data-dependent branch; the values are finite). */
+static void sort8(double *v)
+{
+    double v0 = v[0], v1 = v[1], v2 = v[2], v3 = v[3], v4 = v[4], v5 = v[5], v6 = v[6], v7 = v[7];
+#define CSWAP(a, b)                                                                                \
+    do {                                                                                           \
+        double lo_ = a < b ? a : b, hi_ = a < b ? b : a;                                           \
+        a = lo_;                                                                                   \
+        b = hi_;                                                                                   \
+    } while (0)
+    CSWAP(v0, v1);
+    CSWAP(v2, v3);
+    CSWAP(v4, v5);
+    CSWAP(v6, v7);
+    CSWAP(v0, v2);
+    CSWAP(v1, v3);
+    CSWAP(v4, v6);
+    CSWAP(v5, v7);
+    CSWAP(v1, v2);
+    CSWAP(v5, v6);
+    CSWAP(v0, v4);
+    CSWAP(v1, v5);
+    CSWAP(v2, v6);
+    CSWAP(v3, v7);
+    CSWAP(v2, v4);
+    CSWAP(v3, v5);
+    CSWAP(v1, v2);
+    CSWAP(v3, v4);
+    CSWAP(v5, v6);
+#undef CSWAP
+    v[0] = v0, v[1] = v1, v[2] = v2, v[3] = v3, v[4] = v4, v[5] = v5, v[6] = v6, v[7] = v7;
+}
+
 static void on_block(torsio_detector *det, outbuf *o)
 {
     det_block bk;
@@ -290,12 +352,7 @@ static void on_block(torsio_detector *det, outbuf *o)
     double pr[N_PROBE];
     for (int k = 0; k < N_PROBE; k++)
         pr[k] = bk.x2[det->M + N_GUARD + k];
-    for (int i = 1; i < N_PROBE; i++) /* insertion sort of eight */
-        for (int j = i; j > 0 && pr[j] < pr[j - 1]; j--) {
-            double t = pr[j];
-            pr[j] = pr[j - 1];
-            pr[j - 1] = t;
-        }
+    sort8(pr);
     double pmed = 0.5 * (pr[N_PROBE / 2 - 1] + pr[N_PROBE / 2]) / M_LN2;
     double pn = det->S_in * det->pn_per_S;
     if (!bk.trusted)
@@ -346,6 +403,14 @@ static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
     }
 }
 
+#define PR_RENORM 16 /* decimated outputs between renormalisations of the probe phasors */
+
+/* |z| of a phasor kept near the unit circle (no over- or underflow: hypot's care not needed) */
+static inline double unit_norm(double complex z)
+{
+    return sqrt(creal(z) * creal(z) + cimag(z) * cimag(z));
+}
+
 /* Decimate n conditioned samples of q (and d when nch = 2); positions advance with them. */
 void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *d, size_t n)
 {
@@ -391,10 +456,13 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
         i += m;
         p += (int)m;
         if (p == D) {
-            for (int k = 0; det->pr_on && k < 3; k++) /* at output boundaries: chunk-free */
-                det->pr_ph[k] /= cabs(det->pr_ph[k]);
-            if (det->pr_on)
-                det->pr_wq /= cabs(det->pr_wq);
+            /* the probes' phasors back onto the unit circle every PR_RENORM outputs, at fixed
+             * output indices (chunk-free; between two, |p| drifts by about 1e-15) */
+            if (det->pr_on && det->ndec % PR_RENORM == 0) {
+                for (int k = 0; k < 3; k++)
+                    det->pr_ph[k] /= unit_norm(det->pr_ph[k]);
+                det->pr_wq /= unit_norm(det->pr_wq);
+            }
             /* output complete: emit, shift the accumulators, start the newest at zero */
             p = 0;
             det->pos = base + (int64_t)i;

@@ -72,8 +72,7 @@
            4), during which the wheels re-slip; transients do not hold decisions then */
 #define ROUGH_W                                                                                    \
     1024 /* input samples per roughness window (det_cond.c): longer follows a change of the      \
-            inverter ripple later, shorter scatters more (1024 squared second differences give  \
-            the rms within 5 %) */
+            inverter ripple later, shorter tells fewer glitches from ripple */
 #define THR_Q    16 /* pending spike thresholds: COND_CHUNK over the shortest FFT hop (32) */
 #define AMP_RING 64 /* longest amplitude average [blocks] (min_duration up to ~2.8 s) */
 typedef float v4sf __attribute__((vector_size(16)));  /* 4 float lanes */
@@ -253,9 +252,10 @@ struct torsio_detector {
     flagstate fl[3];
     /* conditioning (appended): the input's own roughness, which the decimated spectra cannot
      * see (inverter lines above the decimated band), bounds the spike threshold from below */
-    double rough_acc; /* sum of the clipped squared second differences in this window [A^2] */
-    int rough_n;      /* samples in it */
-    double rough_thr; /* spike threshold from the last whole window [A] (0: none yet) */
+    double rough_thr;   /* that bound [A] (0: none) */
+    uint64_t rough_n;   /* samples of this window standing out by more than ROUGH_FLOOR_A */
+    float rough_max;    /* the most a sample of this window stood out [A] */
+    int64_t rough_done; /* input index of the last window end applied */
 };
 
 /* What one block gives the decisions. */
