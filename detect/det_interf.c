@@ -264,18 +264,28 @@ static int stator_line(const torsio_detector *det, double f)
     return 0;
 }
 
+/* f near the band: within the cancellers' reach (three block resolutions beyond its edges). */
+static int near_band(const torsio_detector *det, double f)
+{
+    return f > det->band_lo - 3.0 * det->res && f < det->band_hi + 3.0 * det->res &&
+           f < 0.45 * det->fd;
+}
+
 /* f1 family probes. A line at f in the band may be the phase-sensor offset line at f1 (or the
  * gain-mismatch line at 2 f1); the inverter then puts lines at 6 f1 and 12 f1 (in dq currents),
  * far above the decimated band but in the input. Over one block length (Hann window; 7.6 Hz
  * resolution at 5 kHz) the input is heterodyned at 6 f, 12 f and 3 f (= 6 f1 when f is 2 f1),
- * f the strongest peak over half the limit when the probe started; a probe whose power over the hop exceeds PEAK_K x what the white noise gives (a
- * line, e^-30 by chance) makes f (or f / 2) the stator frequency for F1_HOLD_S. The probes run
+ * f the strongest peak over half the limit when the probe started; a probe whose power over the
+ * hop exceeds PEAK_K x what the white noise gives (a line, e^-30 by chance) makes f (or f / 2)
+ * the stator frequency for F1_HOLD_S; a fourth probe at 2 f tells 18 f1 from 6 f1 (a line at 2 f
+ * makes f three times f1). The probes run
  * only while such a peak exists. */
 void det_probe_run(torsio_detector *det, const float *q, size_t m)
 {
-    double complex a0 = det->pr_acc[0], a1 = det->pr_acc[1], a2 = det->pr_acc[2];
-    double complex p0 = det->pr_ph[0], p1 = det->pr_ph[1], p2 = det->pr_ph[2];
-    const double complex r0 = det->pr_rot[0], r1 = det->pr_rot[1], r2 = det->pr_rot[2];
+    double complex a0 = det->pr_acc[0], a1 = det->pr_acc[1], a2 = det->pr_acc[2], a3 = det->pr2_acc;
+    double complex p0 = det->pr_ph[0], p1 = det->pr_ph[1], p2 = det->pr_ph[2], p3 = det->pr2_ph;
+    const double complex r0 = det->pr_rot[0], r1 = det->pr_rot[1], r2 = det->pr_rot[2],
+                         r3 = det->pr2_rot;
     double complex wq = det->pr_wq;
     const double complex wr = det->pr_wr;
     double last = det->pr_last, w2 = det->pr_w2;
@@ -293,10 +303,14 @@ void det_probe_run(torsio_detector *det, const float *q, size_t m)
         a0 += x * conj(p0);
         a1 += x * conj(p1);
         a2 += x * conj(p2);
+        a3 += x * conj(p3);
         p0 *= r0;
         p1 *= r1;
         p2 *= r2;
+        p3 *= r3;
     }
+    det->pr2_acc = a3;
+    det->pr2_ph = p3;
     det->pr_last = last;
     det->pr_w2 = w2;
     det->pr_wq = wq;
@@ -325,12 +339,26 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
          * itself stays out of the probes at 3, 6 and 12 x its frequency. White noise of
          * variance s2 gives E|acc|^2 = sum(w^2) s2 |2 sin(pi F / fs)|^2 at frequency F; a line
          * goes through the same |2 sin| */
-        double s2 = det->S_in * det->fs;
+        double s2 = det->S_in * det->fs, ratio[3],
+               h2f = 2.0 * sin(M_PI * 2.0 * det->pr_f / det->fs);
+        double ratio2 = (creal(det->pr2_acc) * creal(det->pr2_acc) +
+                         cimag(det->pr2_acc) * cimag(det->pr2_acc)) /
+                        (det->pr_w2 * s2 * h2f * h2f);
         for (int k = 0; k < 3; k++) {
             double F = mult[k] * det->pr_f, h = 2.0 * sin(M_PI * F / det->fs);
             double complex a = det->pr_acc[k];
-            double p = creal(a) * creal(a) + cimag(a) * cimag(a);
-            if (F < 0.45 * det->fs && p > PEAK_K * det->pr_w2 * s2 * h * h) {
+            ratio[k] = F < 0.45 * det->fs
+                           ? (creal(a) * creal(a) + cimag(a) * cimag(a)) / (det->pr_w2 * s2 * h * h)
+                           : 0.0;
+        }
+        for (int k = 0; k < 3; k++) {
+            /* a line at 6 f is 18 f1, not 6 f1, when 6 f1 stands at 2 f too (f = 3 f1: f1 would
+             * be read as 3 f1, its lines explained there and its real f1 line never) */
+            if (k == 0 && ratio2 > PEAK_K)
+                continue;
+            if (ratio[k] > PEAK_K) {
+                double F = mult[k] * det->pr_f;
+                double complex a = det->pr_acc[k];
                 /* the line's offset from F: the phase turned between the two halves of the
                  * window, whose Hann-weighted centres lie 0.2974 L apart (L (1/4 + 1/pi^2)
                  * from either end); F is 6 f1 (12 f1 for the second probe) */
@@ -343,9 +371,12 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
             }
         }
     }
-    /* while an inferred f1 holds, its line is cancelled: the probe follows it there */
+    /* while an inferred f1 holds, its line is cancelled: the probe follows it there, as long as
+     * f1 or 2 f1 is near the band (the lines the inference explains; beyond, the probe acquires
+     * afresh from the band's peak) */
     double f1 = f1_now(det);
-    int follow = det->f1_hz != det->f1_hz && f1 > 0.0 && bk->trusted;
+    int follow = det->f1_hz != det->f1_hz && f1 > 0.0 && bk->trusted &&
+                 (near_band(det, f1) || near_band(det, 2.0 * f1));
     det->pr_on = peak || follow;
     if (!det->pr_on)
         return;
@@ -360,6 +391,11 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
         det->pr_ph[k] = 1.0;
         det->pr_rot[k] = cexp(I * 2.0 * M_PI * mult[k] * det->pr_f / det->fs);
     }
+    /* (its phasor runs one block from 1, not renormalised: the rounding is the same whatever
+     * the chunking) */
+    det->pr2_acc = 0.0;
+    det->pr2_ph = 1.0;
+    det->pr2_rot = cexp(I * 2.0 * M_PI * 2.0 * det->pr_f / det->fs);
 }
 
 /* The cancellers of the k f1 lines near the band follow the stator frequency given, block by
@@ -372,8 +408,7 @@ void det_interf_stator(torsio_detector *det)
     for (int i = 0; i < N_F1; i++) {
         line_canc *l = &det->line[MAX_LINE + i];
         double f = k_f1[i] * f1;
-        if (!(f > det->band_lo - 3.0 * det->res && f < det->band_hi + 3.0 * det->res &&
-              f < 0.45 * det->fd)) {
+        if (!near_band(det, f)) {
             l->on = 0;
             continue;
         }

@@ -256,6 +256,8 @@ struct torsio_detector {
     uint64_t rough_n;   /* samples of this window standing out by more than ROUGH_FLOOR_A */
     float rough_max;    /* the most a sample of this window stood out [A] */
     int64_t rough_done; /* input index of the last window end applied */
+    /* f1 probes (appended): the fourth probe, at 2 x the peak (det_interf.c) */
+    double complex pr2_ph, pr2_rot, pr2_acc;
 };
 
 /* What one block gives the decisions. */

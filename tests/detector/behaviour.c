@@ -6,7 +6,8 @@
  *     and clears within 0.5 s after it stops;
  *  3. every frequency of the band, edges included, with the same latency and within 0.5 Hz;
  *  4. a line at one frequency hides no oscillation at another (configured lines; an f1 line
- *     with its 2 f1 member in the band; lines at k f1 of a stator frequency given);
+ *     with its 2 f1 member in the band; lines at k f1 of a stator frequency given); an f1 line
+ *     with the inverter's k f1 family above the decimated band is explained (4c);
  *  5. steps in broadband noise (x2, x4, x8) raise nothing;
  *  6. a single outlier sample, up to full scale or far beyond, changes no decision; the
  *     inverter's ripple at the input rate is not taken for outliers (6b);
@@ -329,6 +330,24 @@ int main(void)
             else
                 CHECK(raised(ev, ne) >= 1, "drifting lone line over the limit unflagged");
         }
+    }
+
+    /* 4c. the phase-sensor offset line at f1 (0.3 A, over the 0.19 A limit) in the band while the
+     * train accelerates (f1 17 -> 70 Hz in 50 s, 1.06 Hz/s), with the inverter's 6, 12, 18 and
+     * 24 f1 lines (8, 4, 2, 1 A) and 3 A rms of broadband noise (a quiet run at 17-22 m/s, where
+     * the line is too weak in the noise for the moving-line test): the f1 probes explain it.
+     * Before, a probe at 6 f with f near 3 f1 (noise peaks) hit 18 f1, took 3 f1 for f1 and
+     * followed it out of the band: the real f1 line then went unexplained (quiet_tune 000004). */
+    printf("4c. f1 sensor line sweeping the band with the inverter's lines, 3 A rms noise, 50 s\n");
+    {
+        size_t n = (size_t)(50 * FS);
+        static const double kh[5] = {1, 6, 12, 18, 24}, ka[5] = {0.3, 8.0, 4.0, 2.0, 1.0};
+        synth_base(x, n, 860, 3.0, &r);
+        for (int k = 0; k < 5; k++)
+            synth_sweep(x, n, FS, ka[k], 17.0 * kh[k], 70.0 * kh[k], 0.0, 50.0);
+        size_t ne = run(d, x, q, n, ev);
+        printf("   %d raised\n", raised(ev, ne));
+        CHECK(raised(ev, ne) == 0, "f1 line with its inverter family: %d flags", raised(ev, ne));
     }
 
     /* 5. steps in broadband noise */
