@@ -6,8 +6,30 @@
  * within the range (a glitch up to full scale) is repaired by the median of three: the middle
  * sample is replaced when it stands more than the spike threshold above (or below) both of its
  * neighbours, which a band-limited signal sampled at > 4 x its band never does. This delays the
- * stream by one sample. */
+ * stream by one sample.
+ * i1q is not band-limited at the input rate, though: the inverter's lines (6 f1 near 1 kHz, 12 f1,
+ * 18 f1 folded, several A each at high speed) make the middle sample stand above both neighbours
+ * by several A every few samples. A threshold from the decimated spectra alone (which never see
+ * those lines) "repaired" thousands of samples a second, and the clipping intermodulated the
+ * lines into the band (24 f1 folded - 6 f1 = 50 Hz at 52 m/s: 2 A "torsion" on quiet runs). So
+ * the threshold in use is the larger of the spectra's and a roughness bound set per window of
+ * ROUGH_W input samples (at fixed input positions): when more than ROUGH_MAXREP samples of a
+ * window stood out of their neighbours by over ROUGH_FLOOR_A (no glitch comes that often: it is
+ * the signal's own shape), the bound for the next window is ROUGH_MARGIN x the most any sample
+ * of the window stood out; else it is zero. The count and the maximum are exact (integers and a
+ * float maximum of the same comparisons in every path): chunk-free. */
 #include "det_internal.h"
+
+#define ROUGH_MAXREP                                                                               \
+    4 /* samples standing out per window beyond which the input is rough, not glitched (20 per  \
+         second at 5 kHz): higher lets more ripple be clipped once, lower takes a burst of      \
+         glitches for roughness (they then pass unrepaired for a window) */
+#define ROUGH_FLOOR_A                                                                              \
+    2.5f /* [A] half the lowest spike threshold the spectra give (SPIKE_MIN_A, det_front.c): an \
+            input whose samples often stand out by this would be clipped there */
+#define ROUGH_MARGIN                                                                               \
+    2.0f /* the bound over the largest stand-out of a rough window: the ripple's peaks vary from \
+            window to window (beating lines) */
 
 static int bad_value(float x, double range) { return !(fabsf(x) <= range); } /* NaN: bad */
 
@@ -42,11 +64,11 @@ static float repair(float a, float b, float c, float thr, uint64_t *spikes)
     return b;
 }
 
-/* 1 when the middle sample b stands more than thr above or below both neighbours a and c. */
-static inline int stands_out(float a, float b, float c, float thr)
+/* How far the middle sample b stands out of its neighbours a and c (negative: between them). */
+static inline float standout(float a, float b, float c)
 {
     float lo = a < c ? a : c, hi = a < c ? c : a;
-    return b - hi > thr || lo - b > thr;
+    return fmaxf(b - hi, lo - b);
 }
 
 typedef int v4si __attribute__((vector_size(16)));
@@ -67,40 +89,64 @@ static inline void store4(float *p, v4sf v) { memcpy(p, &v, sizeof v); }
  * candidate runs the serial repair over it (the same float comparisons either way: the same
  * result). */
 #define SPIKE_PIECE 64
-static void spike_repair(float *pa, float *pb, const float *x, size_t n, float thr, float *q,
-                         uint64_t *spikes)
+static inline v4sf vmax4(v4sf x, v4sf y)
 {
-    float a = *pa, b = *pb;
-    const v4sf vt = {thr, thr, thr, thr};
+    v4si gt = x > y;
+    return (v4sf)(((v4si)x & gt) | ((v4si)y & ~gt));
+}
+
+/* ... and counts into *n_rough the samples standing out by more than ROUGH_FLOOR_A, the most any
+ * stood out into *s_max (the same values in the vector and the serial path). */
+static void spike_repair(float *pa, float *pb, const float *x, size_t n, float thr, float *q,
+                         uint64_t *spikes, uint64_t *n_rough, float *s_max)
+{
+    float a = *pa, b = *pb, smax = *s_max;
+    const float tl = ROUGH_FLOOR_A;
+    const v4sf vt = {thr, thr, thr, thr}, vl = {tl, tl, tl, tl};
     for (size_t j = 0; j < n;) {
         size_t m = n - j < SPIKE_PIECE ? n - j : SPIKE_PIECE;
         const float *y = x + j;
         float *o = q + j;
-        int hit = stands_out(a, b, y[0], thr) || (m > 1 && stands_out(b, y[0], y[1], thr));
+        float s0 = standout(a, b, y[0]), s1 = m > 1 ? standout(b, y[0], y[1]) : -INFINITY;
+        int hit = s0 > thr || s1 > thr;
+        int64_t nl = (s0 > tl) + (s1 > tl);
+        float sm = fmaxf(s0, s1);
         o[0] = b;
         if (m > 1)
             o[1] = y[0];
         size_t k = 2;
-        v4si h = {0, 0, 0, 0};
+        v4si h = {0, 0, 0, 0}, cl = {0, 0, 0, 0};
+        v4sf vm = {sm, sm, sm, sm};
         for (; k + 4 <= m; k += 4) {
             v4sf va = load4(y + k - 2), vb = load4(y + k - 1), vc = load4(y + k);
             v4si lt = va < vc;
             v4sf lo = (v4sf)(((v4si)va & lt) | ((v4si)vc & ~lt));
             v4sf hi = (v4sf)(((v4si)vc & lt) | ((v4si)va & ~lt));
-            h |= (vb - hi > vt) | (lo - vb > vt);
+            v4sf so = vmax4(vb - hi, lo - vb);
+            h |= so > vt;
+            cl += so > vl; /* -1 per lane standing out */
+            vm = vmax4(vm, so);
             store4(o + k, vb);
         }
         for (; k < m; k++) {
-            hit |= stands_out(y[k - 2], y[k - 1], y[k], thr);
+            float so = standout(y[k - 2], y[k - 1], y[k]);
+            hit |= so > thr;
+            nl += so > tl;
+            sm = fmaxf(sm, so);
             o[k] = y[k - 1];
         }
         hit |= (h[0] | h[1] | h[2] | h[3]) != 0;
         if (!hit) {
             a = m > 1 ? y[m - 2] : b;
             b = y[m - 1];
+            *n_rough += (uint64_t)(nl - (int64_t)(cl[0] + cl[1] + cl[2] + cl[3]));
+            smax = fmaxf(smax, fmaxf(fmaxf(sm, fmaxf(vm[0], vm[1])), fmaxf(vm[2], vm[3])));
         } else {
             for (size_t i = 0; i < m; i++) {
                 float c = y[i], lo = a < c ? a : c, hi = a < c ? c : a, r = b;
+                float so = standout(a, b, c);
+                *n_rough += so > tl;
+                smax = fmaxf(smax, so);
                 if (b - hi > thr) {
                     r = hi;
                     (*spikes)++;
@@ -117,6 +163,25 @@ static void spike_repair(float *pa, float *pb, const float *x, size_t n, float t
     }
     *pa = a;
     *pb = b;
+    *s_max = smax;
+}
+
+/* The threshold in use: the spectra's, or the roughness bound if higher. */
+static inline float thr_now(const torsio_detector *det)
+{
+    return (float)fmax(det->spike_thr, det->rough_thr);
+}
+
+/* The end of a roughness window (the sample before input index at completed it): the bound for
+ * the next from this window's count and maximum. */
+static void rough_due(torsio_detector *det, int64_t at)
+{
+    if (at <= 0 || at % ROUGH_W != 0 || at == det->rough_done)
+        return;
+    det->rough_done = at;
+    det->rough_thr = det->rough_n > ROUGH_MAXREP ? (double)(ROUGH_MARGIN * det->rough_max) : 0.0;
+    det->rough_n = 0;
+    det->rough_max = 0.0f;
 }
 
 /* Apply the queued spike thresholds due at input index at. */
@@ -142,11 +207,16 @@ static int condition_fast(torsio_detector *det, const float *x, size_t n, float 
         return 0;
     uint64_t spikes = 0;
     for (size_t j = 0; j < n;) {
-        thr_due(det, det->pos + (int64_t)j);
+        int64_t at = det->pos + (int64_t)j;
+        thr_due(det, at);
+        rough_due(det, at);
         size_t m = n - j;
-        if (det->thr_at - det->pos - (int64_t)j < (int64_t)m)
-            m = (size_t)(det->thr_at - det->pos - (int64_t)j);
-        spike_repair(&det->cq2, &det->cq1, x + j, m, (float)det->spike_thr, q + j, &spikes);
+        if (det->thr_at - at < (int64_t)m)
+            m = (size_t)(det->thr_at - at);
+        if (ROUGH_W - at % ROUGH_W < (int64_t)m) /* pieces end with the roughness windows */
+            m = (size_t)(ROUGH_W - at % ROUGH_W);
+        spike_repair(&det->cq2, &det->cq1, x + j, m, thr_now(det), q + j, &spikes, &det->rough_n,
+                     &det->rough_max);
         j += m;
     }
     det->in.spikes += spikes;
@@ -166,7 +236,8 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
     for (; j < n; j++) {
         /* a new spike threshold takes effect at a fixed position, whatever the chunking */
         thr_due(det, det->pos + (int64_t)j);
-        const float thr = (float)det->spike_thr;
+        rough_due(det, det->pos + (int64_t)j);
+        const float thr = thr_now(det);
         const float *fr = frames + j * (size_t)nin;
         int bad = 0, nonfin = 0;
         for (int c = 0; c < nin; c++) {
@@ -212,6 +283,9 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
             }
             continue;
         }
+        float so = standout(det->cq2, det->cq1, xq);
+        det->rough_n += so > ROUGH_FLOOR_A;
+        det->rough_max = fmaxf(det->rough_max, so);
         float mq = repair(det->cq2, det->cq1, xq, thr, &det->in.spikes);
         q[j] = mq;
         det->cq2 = mq;

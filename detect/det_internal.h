@@ -73,6 +73,9 @@
 #define SLIP_CTX_S                                                                                 \
     3.0 /* [s] after slip evidence: the protection's ramp down, hold and ramp up (docs/model.md
            4), during which the wheels re-slip; transients do not hold decisions then */
+#define ROUGH_W                                                                                    \
+    1024 /* input samples per roughness window (det_cond.c): longer follows a change of the      \
+            inverter ripple later, shorter tells fewer glitches from ripple */
 #define THR_Q    16 /* pending spike thresholds: COND_CHUNK over the shortest FFT hop (32) */
 #define AMP_RING 64 /* longest amplitude average [blocks] (min_duration up to ~2.8 s) */
 typedef float v4sf __attribute__((vector_size(16)));  /* 4 float lanes */
@@ -252,6 +255,14 @@ struct torsio_detector {
     double af_sum;            /* their sum [A Hz] */
     double f_s;               /* its frequency, amplitude-weighted over the same blocks [Hz] */
     flagstate fl[3];
+    /* conditioning (appended): the input's own roughness, which the decimated spectra cannot
+     * see (inverter lines above the decimated band), bounds the spike threshold from below */
+    double rough_thr;   /* that bound [A] (0: none) */
+    uint64_t rough_n;   /* samples of this window standing out by more than ROUGH_FLOOR_A */
+    float rough_max;    /* the most a sample of this window stood out [A] */
+    int64_t rough_done; /* input index of the last window end applied */
+    /* f1 probes (appended): the fourth probe, at 2 x the peak (det_interf.c) */
+    double complex pr2_ph, pr2_rot, pr2_acc;
 };
 
 /* What one block gives the decisions. */
