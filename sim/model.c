@@ -180,43 +180,47 @@ static double block_gauss(uint64_t seed, uint64_t stream, int64_t j, sim_rng *r,
     return sim_rng_gauss(r);
 }
 
-int sim_bandlimited_noise(uint64_t seed, uint64_t stream, double *out, size_t n, double rate,
-                          double fmax, double rms)
+/* Windowed-sinc low-pass (Blackman window, 2 H + 1 taps, H = 64: the transition band is ~5.5 rate
+ * / (2 H) wide, 28 Hz at the default 640 Hz table rate), normalised so that the output of unit
+ * white noise has the requested rms: sum h^2 = 1. */
+static void noise_filter(noise_stream *ns, double rate, double fmax, double rms)
 {
-    if (n == 0)
-        return 0;
-    if (rms <= 0.0) {
-        memset(out, 0, n * sizeof *out);
-        return 0;
-    }
-    /* Windowed-sinc low-pass (Blackman window, 2 H + 1 taps, H = 64: the transition band is
-     * ~5.5 rate / (2 H) wide, 28 Hz at the default 640 Hz table rate), normalised so that the
-     * output of unit white noise has the requested rms: sum h^2 = 1. */
-    enum { H = 64 };
-    double h[2 * H + 1], e = 0.0;
+    double e = 0.0;
     double fc = fmax / rate < 0.5 ? fmax / rate : 0.5;
-    for (int k = -H; k <= H; k++) {
+    for (int k = -NOISE_H; k <= NOISE_H; k++) {
         double x = 2.0 * fc * (k == 0 ? 1.0 : sin(2.0 * M_PI * fc * k) / (2.0 * M_PI * fc * k));
-        double w = 0.42 + 0.5 * cos(M_PI * k / (H + 1)) + 0.08 * cos(2.0 * M_PI * k / (H + 1));
-        h[k + H] = x * w;
-        e += h[k + H] * h[k + H];
+        double w =
+            0.42 + 0.5 * cos(M_PI * k / (NOISE_H + 1)) + 0.08 * cos(2.0 * M_PI * k / (NOISE_H + 1));
+        ns->h[k + NOISE_H] = x * w;
+        e += ns->h[k + NOISE_H] * ns->h[k + NOISE_H];
     }
-    double g = rms / sqrt(e);
-    double *w = malloc((n + 2 * H) * sizeof *w);
-    if (!w)
-        return -1;
-    sim_rng r;
-    int64_t cur = INT64_MIN;
-    for (size_t j = 0; j < n + 2 * H; j++)
-        w[j] = block_gauss(seed, stream, (int64_t)j - H, &r, &cur);
+    ns->g = rms / sqrt(e);
+}
+
+static void noise_reset(noise_stream *ns)
+{
+    ns->cur = INT64_MIN;
+    ns->next = 0;
+    ns->nw = 0;
+}
+
+/* The next n samples of band-limited noise (sample k: g sum_i h_i G(k - H + i), G(j) the block
+ * white noise) into out; the white noise is drawn once, in order, the last 2 H values kept. */
+static void noise_next(noise_stream *ns, double *out, size_t n)
+{
+    /* ns->w holds G(next - H) .. G(next - H + nw - 1) */
+    for (size_t j = ns->nw; j < n + 2 * NOISE_H; j++)
+        ns->w[j] =
+            block_gauss(ns->seed, ns->stream, ns->next - NOISE_H + (int64_t)j, &ns->r, &ns->cur);
     for (size_t k = 0; k < n; k++) {
         double acc = 0.0;
-        for (int i = 0; i <= 2 * H; i++)
-            acc += h[i] * w[k + (size_t)i];
-        out[k] = g * acc;
+        for (int i = 0; i <= 2 * NOISE_H; i++)
+            acc += ns->h[i] * ns->w[k + (size_t)i];
+        out[k] = ns->g * acc;
     }
-    free(w);
-    return 0;
+    memmove(ns->w, ns->w + n, 2 * NOISE_H * sizeof *ns->w);
+    ns->nw = 2 * NOISE_H;
+    ns->next += (int64_t)n;
 }
 
 /* ---- schedules and limits ---------------------------------------------------------------- */
@@ -246,14 +250,118 @@ double sim_as_limit(const sim_model *m, double t)
     return lim > 0.0 ? lim : 0.0;
 }
 
-/* Cubic B-spline through a uniform table (coefficients from bspline_prefilter): C2, so the solver
- * sees a load whose first two derivatives are continuous; a C1 interpolant doubled the number of
- * steps through third-derivative jumps at every knot. */
-static double table(const double *c, size_t n, double rate, double t)
+/* ---- wheel-load tables, made chunk by chunk -----------------------------------------------
+ * The interpolating cubic B-spline (Unser, IEEE SP Mag. 1999: causal and anti-causal first-order
+ * recursions with pole z = sqrt(3) - 2, gain 6) through the band-limited noise at q_rate, made
+ * QG_CHUNK knots at a time as the run reaches them, QG_SLOTS chunks kept: memory of a chunk, not
+ * of the run. The causal recursion runs once through the whole table, in order, as the
+ * whole-table recursion did (its state carries from chunk to chunk); the anti-causal one of a
+ * chunk starts QG_MARGIN knots past the chunk's end (at the table's end if that is nearer, as
+ * before), where the whole-table recursion started at the table's end: its influence decays as
+ * |z|^k = 0.27^k, below 1e-70 after 128 knots, so both reach the same doubles long before the
+ * chunk (the same property that made a run's first T seconds independent of its duration, where
+ * the table's end moved). Knot k is at t = (k - 2) / q_rate (two knots of margin before t = 0). */
+
+static void qg_reset(sim_qgen *g)
 {
-    if (!c || n < 4)
+    for (int w = 0; w < 2; w++)
+        noise_reset(&g->ns[w]);
+    g->made = -1;
+    g->c_k0 = 0;
+    g->c_n = 0;
+}
+
+/* Causal values up to knot `upto` (exclusive, at most nq) appended to the causal buffer. */
+static void qg_causal_to(sim_qgen *g, size_t upto)
+{
+    const double z = sqrt(3.0) - 2.0;
+    size_t have = g->c_k0 + g->c_n;
+    if (upto <= have)
+        return;
+    size_t n = upto - have;
+    noise_next(&g->ns[0], g->raw[0], n);
+    noise_next(&g->ns[1], g->raw[1], n);
+    /* Right wheel: correlation q_corr with the left, same rms (docs/model.md: independent). */
+    for (size_t k = 0; k < n; k++)
+        g->raw[1][k] = g->cc * g->raw[0][k] + g->cs * g->raw[1][k];
+    for (int w = 0; w < 2; w++) {
+        double *c = g->cz[w] + g->c_n;
+        const double *x = g->raw[w];
+        size_t k = 0;
+        if (have == 0) {
+            /* the first knot: the sum over the first 40 samples (|z|^40 < 1e-22) */
+            double sum = 0.0, zk = 1.0;
+            for (size_t j = 0; j < n && j < 40; j++) {
+                sum += x[j] * zk;
+                zk *= z;
+            }
+            c[0] = sum;
+            k = 1;
+        }
+        for (; k < n; k++)
+            c[k] = x[k] + z * (k > 0 ? c[k - 1] : g->cz[w][g->c_n - 1]);
+    }
+    g->c_n += n;
+}
+
+/* Chunk j (the next after g->made) into its slot. */
+static void qg_make(sim_qgen *g, int64_t j)
+{
+    const double z = sqrt(3.0) - 2.0;
+    size_t a = (size_t)j * QG_CHUNK;
+    size_t e = a + QG_CHUNK + QG_MARGIN;
+    if (e > g->nq)
+        e = g->nq;
+    qg_causal_to(g, e);
+    /* cz holds the causal values from c_k0 (<= a - 1 for j > 0) to e */
+    for (int w = 0; w < 2; w++) {
+        const double *c = g->cz[w] - g->c_k0; /* c[k]: knot k */
+        double *out = g->coef[w][j % QG_SLOTS];
+        double *s = g->anti; /* s[k - a], k in [a, e) */
+        size_t n = e - a;
+        s[n - 1] = z / (z * z - 1.0) * (c[e - 1] + z * c[e - 2]);
+        for (size_t k = n - 1; k-- > 0;)
+            s[k] = z * (s[k + 1] - c[a + k]);
+        size_t m = n < QG_CHUNK ? n : QG_CHUNK;
+        for (size_t k = 0; k < m; k++)
+            out[k] = 6.0 * s[k];
+    }
+    /* keep the causal values from the knot before the next chunk on */
+    size_t keep0 = a + QG_CHUNK - 1;
+    if (keep0 > g->c_k0 && keep0 < g->c_k0 + g->c_n) {
+        size_t drop = keep0 - g->c_k0;
+        for (int w = 0; w < 2; w++)
+            memmove(g->cz[w], g->cz[w] + drop, (g->c_n - drop) * sizeof(double));
+        g->c_k0 = keep0;
+        g->c_n -= drop;
+    }
+    g->made = j;
+}
+
+/* Coefficient k of wheel w's table, making chunks as needed. */
+static double qg_coef(sim_qgen *g, int w, size_t k)
+{
+    int64_t j = (int64_t)(k / QG_CHUNK);
+    if (j <= g->made - QG_SLOTS) {
+        /* Before the chunks kept (the solver never steps back that far): made again from the
+         * start, in order. */
+        g->restarts++;
+        qg_reset(g);
+    }
+    while (g->made < j)
+        qg_make(g, g->made + 1);
+    return g->coef[w][j % QG_SLOTS][k % QG_CHUNK];
+}
+
+/* Cubic B-spline through the uniform table: C2, so the solver sees a load whose first two
+ * derivatives are continuous; a C1 interpolant doubled the number of steps through
+ * third-derivative jumps at every knot. */
+static double table(sim_qgen *g, int w, double t)
+{
+    if (!g || g->nq < 4)
         return 0.0;
-    double u = t * rate + 2.0; /* two knots of margin before t = 0 */
+    size_t n = g->nq;
+    double u = t * g->rate + 2.0; /* two knots of margin before t = 0 */
     if (u < 1.0)
         u = 1.0;
     size_t k = (size_t)u;
@@ -261,30 +369,11 @@ static double table(const double *c, size_t n, double rate, double t)
         k = n - 3;
         u = (double)k + 1.0;
     }
-    double f = u - (double)k, g = 1.0 - f, f2 = f * f, f3 = f2 * f;
-    return (g * g * g * c[k - 1] + (3.0 * f3 - 6.0 * f2 + 4.0) * c[k] +
-            (-3.0 * f3 + 3.0 * f2 + 3.0 * f + 1.0) * c[k + 1] + f3 * c[k + 2]) /
+    double f = u - (double)k, h = 1.0 - f, f2 = f * f, f3 = f2 * f;
+    return (h * h * h * qg_coef(g, w, k - 1) + (3.0 * f3 - 6.0 * f2 + 4.0) * qg_coef(g, w, k) +
+            (-3.0 * f3 + 3.0 * f2 + 3.0 * f + 1.0) * qg_coef(g, w, k + 1) +
+            f3 * qg_coef(g, w, k + 2)) /
            6.0;
-}
-
-/* Interpolating cubic B-spline coefficients in place (Unser, IEEE SP Mag. 1999: causal and
- * anti-causal first-order recursions with pole sqrt(3) - 2, gain 6). */
-static void bspline_prefilter(double *s, size_t n)
-{
-    const double z = sqrt(3.0) - 2.0;
-    double sum = 0.0, zk = 1.0;
-    for (size_t k = 0; k < n && k < 40; k++) { /* |z|^40 < 1e-22 */
-        sum += s[k] * zk;
-        zk *= z;
-    }
-    s[0] = sum;
-    for (size_t k = 1; k < n; k++)
-        s[k] += z * s[k - 1];
-    s[n - 1] = z / (z * z - 1.0) * (s[n - 1] + z * s[n - 2]);
-    for (size_t k = n - 1; k-- > 0;)
-        s[k] = z * (s[k + 1] - s[k]);
-    for (size_t k = 0; k < n; k++)
-        s[k] *= 6.0;
 }
 
 /* ---- field weakening --------------------------------------------------------------------- */
@@ -368,7 +457,7 @@ int sim_eval(const sim_model *m, double t, const double *y, double *ydot, sim_au
         a->L[k] = sim_level(m, k, t, m->nx > X_X ? y[X_X] : 0.0);
         a->w[k] = r * wW[k] - v;
         a->s[k] = a->w[k] / V;
-        a->q[k] = table(m->q[k], m->nq, m->q_rate, t);
+        a->q[k] = table(m->qg, k, t);
         if (m->adhesion == TORSIO_SIM_ADH_NONE) {
             a->mu[k] = 0.0;
             a->dmu[k] = 0.0;
@@ -601,47 +690,34 @@ int sim_model_init(sim_model *m, const torsio_drive *d, const torsio_scenario *s
     double q_rms = sc->q_rms >= 0.0 ? sc->q_rms : d->q_rms;
     double q_fmax = sc->q_fmax >= 0.0 ? sc->q_fmax : d->q_fmax;
     if (q_rms > 0.0) {
+        sim_qgen *g = m->qg = calloc(1, sizeof *m->qg);
+        if (!g) {
+            sim_msg(msg, msg_len, "out of memory for the wheel-load tables");
+            return TORSIO_SIM_ERR_NOMEM;
+        }
         /* Table rate: 8 points per period at the band edge, at least 250 Hz. */
-        m->q_rate = 8.0 * q_fmax > 250.0 ? 8.0 * q_fmax : 250.0;
-        /* 64 points past the end: the B-spline prefilter's anticausal pass starts at the end of
-         * the table and its influence decays as 0.27^k, so with this margin every coefficient
-         * used up to the end of the run is the same whatever the run's duration. */
-        m->nq = (size_t)ceil(sc->duration * m->q_rate) + 72;
-        double *tmp = malloc(m->nq * sizeof *tmp);
-        for (int k = 0; k < 2; k++)
-            m->q[k] = malloc(m->nq * sizeof(double));
-        if (!tmp || !m->q[0] || !m->q[1]) {
-            free(tmp);
-            sim_model_free(m);
-            sim_msg(msg, msg_len, "out of memory for the wheel-load tables");
-            return TORSIO_SIM_ERR_NOMEM;
+        g->rate = 8.0 * q_fmax > 250.0 ? 8.0 * q_fmax : 250.0;
+        /* 72 knots past the end (2 before t = 0, 64 of margin for the anti-causal recursion,
+         * which starts at the table's end, and the interpolation's reach): the length the whole
+         * table had, kept for its last chunk and the clamp at the end. */
+        g->nq = (size_t)ceil(sc->duration * g->rate) + 72;
+        g->cc = sc->q_corr;
+        g->cs = sqrt(1.0 - sc->q_corr * sc->q_corr);
+        const uint64_t streams[2] = {1, 5};
+        for (int w = 0; w < 2; w++) {
+            g->ns[w].seed = sc->seed;
+            g->ns[w].stream = streams[w];
+            noise_filter(&g->ns[w], g->rate, q_fmax, q_rms);
         }
-        /* The table starts two knots before t = 0 (see table()). */
-        int rc = sim_bandlimited_noise(sc->seed, 1, m->q[0], m->nq, m->q_rate, q_fmax, q_rms);
-        if (rc == 0)
-            rc = sim_bandlimited_noise(sc->seed, 5, tmp, m->nq, m->q_rate, q_fmax, q_rms);
-        if (rc != 0) {
-            free(tmp);
-            sim_model_free(m);
-            sim_msg(msg, msg_len, "out of memory for the wheel-load tables");
-            return TORSIO_SIM_ERR_NOMEM;
-        }
-        /* Right wheel: correlation q_corr with the left, same rms (docs/model.md: independent). */
-        double c = sc->q_corr, s = sqrt(1.0 - c * c);
-        for (size_t k = 0; k < m->nq; k++)
-            m->q[1][k] = c * m->q[0][k] + s * tmp[k];
-        free(tmp);
-        bspline_prefilter(m->q[0], m->nq);
-        bspline_prefilter(m->q[1], m->nq);
+        qg_reset(g);
     }
     return 0;
 }
 
 void sim_model_free(sim_model *m)
 {
-    free(m->q[0]);
-    free(m->q[1]);
-    m->q[0] = m->q[1] = NULL;
+    free(m->qg);
+    m->qg = NULL;
 }
 
 /* Rising-branch creep where mu(s) = target, by bisection in [0, s_peak]. */
@@ -683,7 +759,7 @@ int sim_initial_state(const sim_model *m, double *y, char *msg, size_t msg_len)
         m->mass * G_ACC * (d->res_a + d->res_b * v + d->res_c * v * v) * (v / sqrt(v * v + 1e-4)) +
         m->F_grade;
     double T = 0.0, s = 0.0, alpha;
-    double q0[2] = {table(m->q[0], m->nq, m->q_rate, 0.0), table(m->q[1], m->nq, m->q_rate, 0.0)};
+    double q0[2] = {table(m->qg, 0, 0.0), table(m->qg, 1, 0.0)};
     if (m->adhesion == TORSIO_SIM_ADH_NONE) {
         alpha = d->i * M0 / Jw;
     } else {

@@ -12,9 +12,11 @@
  * loosened twist tolerances leave it unchanged; lower maximum orders or stability-limit
  * detection take more steps). The difference-quotient Jacobian is kept: it costs ~20 % of the
  * right-hand-side evaluations, which are ~5 % of the run time, so an analytic one would save
- * ~1 %. The time goes to CVODE's own vector work and dense back-substitutions (~55 %), the
- * interpolated outputs at 5 kHz (~15 %, half of it writing the channel arrays) and the
- * post-processing (~13 %). */
+ * ~1 %. The time goes to CVODE's own vector work and dense back-substitutions (~55 % with the
+ * library's; its back-substitution and two fused vector operations are now compiled here, below,
+ * with the same arithmetic: ~40 %), the interpolated outputs at 5 kHz (~15 %, half of it writing
+ * the channel arrays) and the post-processing (~13 %). Tolerances, orders and the Jacobian
+ * schedule are as they were: any change there moves every step, and so every sample. */
 #include "sim_internal.h"
 
 #include <cvode/cvode.h>
@@ -26,6 +28,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sundials/sundials_context.h>
+#include <sundials/sundials_dense.h>
+#include <sundials/sundials_linearsolver.h>
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sys/mman.h>
@@ -228,6 +232,201 @@ static void errh(int code, const char *module, const char *function, char *msg, 
     (void)code;
     run_ctx *c = ud;
     snprintf(c->err, sizeof c->err, "%s/%s: %s", module, function, msg);
+}
+
+/* ---- linear solver ------------------------------------------------------------------------
+ * SUNDIALS' dense direct solver (SUNLinSol_Dense) with its back-substitution compiled here: the
+ * same LU factorisation (SUNDlsMat_denseGETRF, called as SUNLinSol_Dense calls it) and the same
+ * operations in the same order in the solve, so the same doubles; but the library's solve, built
+ * for any machine without vectorisation, was 10 % of a seed-scenario run (~4 solves per step,
+ * 19 x 19), and this one, whose inner loops the compiler vectorises, takes half that. */
+
+typedef struct dls {
+    sunindextype n;
+    sunindextype *piv;
+    sunindextype last;
+} dls;
+
+static SUNLinearSolver_Type dls_type(SUNLinearSolver S)
+{
+    (void)S;
+    return SUNLINEARSOLVER_DIRECT;
+}
+
+static SUNLinearSolver_ID dls_id(SUNLinearSolver S)
+{
+    (void)S;
+    return SUNLINEARSOLVER_CUSTOM;
+}
+
+static int dls_init(SUNLinearSolver S)
+{
+    ((dls *)S->content)->last = SUNLS_SUCCESS;
+    return SUNLS_SUCCESS;
+}
+
+static int dls_setup(SUNLinearSolver S, SUNMatrix A)
+{
+    dls *c = S->content;
+    sunindextype f = SUNDlsMat_denseGETRF(SUNDenseMatrix_Cols(A), SUNDenseMatrix_Rows(A),
+                                          SUNDenseMatrix_Columns(A), c->piv);
+    c->last = f;
+    return f > 0 ? SUNLS_LUFACT_FAIL : SUNLS_SUCCESS;
+}
+
+/* SUNDlsMat_denseGETRS's operations, in its order. */
+static int dls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol)
+{
+    (void)tol;
+    dls *c = S->content;
+    const sunindextype n = c->n, *p = c->piv;
+    sunrealtype **a = SUNDenseMatrix_Cols(A);
+    sunrealtype *restrict v = N_VGetArrayPointer(x);
+    const sunrealtype *bb = N_VGetArrayPointer(b);
+    for (sunindextype k = 0; k < n; k++)
+        v[k] = bb[k];
+    for (sunindextype k = 0; k < n; k++) {
+        sunindextype pk = p[k];
+        if (pk != k) {
+            sunrealtype t = v[k];
+            v[k] = v[pk];
+            v[pk] = t;
+        }
+    }
+    for (sunindextype k = 0; k < n - 1; k++) {
+        const sunrealtype *restrict col = a[k];
+        const sunrealtype vk = v[k];
+        for (sunindextype i = k + 1; i < n; i++)
+            v[i] -= col[i] * vk;
+    }
+    for (sunindextype k = n - 1; k > 0; k--) {
+        const sunrealtype *restrict col = a[k];
+        v[k] /= col[k];
+        const sunrealtype vk = v[k];
+        for (sunindextype i = 0; i < k; i++)
+            v[i] -= col[i] * vk;
+    }
+    v[0] /= a[0][0];
+    c->last = SUNLS_SUCCESS;
+    return SUNLS_SUCCESS;
+}
+
+static sunindextype dls_last(SUNLinearSolver S) { return ((dls *)S->content)->last; }
+
+static int dls_free(SUNLinearSolver S)
+{
+    if (!S)
+        return SUNLS_SUCCESS;
+    if (S->content) {
+        free(((dls *)S->content)->piv);
+        free(S->content);
+        S->content = NULL;
+    }
+    SUNLinSolFreeEmpty(S);
+    return SUNLS_SUCCESS;
+}
+
+static SUNLinearSolver dls_new(sunindextype n, SUNContext ctx)
+{
+    SUNLinearSolver S = SUNLinSolNewEmpty(ctx);
+    dls *c = calloc(1, sizeof *c);
+    if (!S || !c || !(c->piv = calloc((size_t)n, sizeof *c->piv))) {
+        free(c);
+        if (S)
+            SUNLinSolFreeEmpty(S);
+        return NULL;
+    }
+    c->n = n;
+    S->content = c;
+    S->ops->gettype = dls_type;
+    S->ops->getid = dls_id;
+    S->ops->initialize = dls_init;
+    S->ops->setup = dls_setup;
+    S->ops->solve = dls_solve;
+    S->ops->lastflag = dls_last;
+    S->ops->free = dls_free;
+    return S;
+}
+
+/* ---- vector operations ----------------------------------------------------------------------
+ * Two fused operations of the serial N_Vector, CVODE's most used (the Nordsieck history in the
+ * predictor and in every interpolated output; 9 % of a seed-scenario run), compiled here with the
+ * serial vector's operations in its order, special cases included, so the same doubles: the
+ * library's loops over the 19 states are not vectorised. */
+
+static int nv_lincomb(int nvec, sunrealtype *c, N_Vector *X, N_Vector z)
+{
+    if (nvec < 1)
+        return -1;
+    if (nvec == 1) {
+        N_VScale_Serial(c[0], X[0], z);
+        return 0;
+    }
+    if (nvec == 2) {
+        N_VLinearSum_Serial(c[0], X[0], c[1], X[1], z);
+        return 0;
+    }
+    const sunindextype n = NV_LENGTH_S(z);
+    sunrealtype *restrict zd = NV_DATA_S(z);
+    if (X[0] == z && c[0] == 1.0) {
+        for (int i = 1; i < nvec; i++) {
+            const sunrealtype *restrict xd = NV_DATA_S(X[i]);
+            const sunrealtype ci = c[i];
+            for (sunindextype j = 0; j < n; j++)
+                zd[j] += ci * xd[j];
+        }
+        return 0;
+    }
+    if (X[0] == z) {
+        const sunrealtype c0 = c[0];
+        for (sunindextype j = 0; j < n; j++)
+            zd[j] *= c0;
+    } else {
+        const sunrealtype *restrict xd = NV_DATA_S(X[0]);
+        const sunrealtype c0 = c[0];
+        for (sunindextype j = 0; j < n; j++)
+            zd[j] = c0 * xd[j];
+    }
+    for (int i = 1; i < nvec; i++) {
+        const sunrealtype *restrict xd = NV_DATA_S(X[i]);
+        const sunrealtype ci = c[i];
+        for (sunindextype j = 0; j < n; j++)
+            zd[j] += ci * xd[j];
+    }
+    return 0;
+}
+
+static int nv_scaleaddmulti(int nvec, sunrealtype *a, N_Vector x, N_Vector *Y, N_Vector *Z)
+{
+    if (nvec < 1)
+        return -1;
+    if (nvec == 1) {
+        N_VLinearSum_Serial(a[0], x, 1.0, Y[0], Z[0]);
+        return 0;
+    }
+    const sunindextype n = NV_LENGTH_S(x);
+    const sunrealtype *restrict xd = NV_DATA_S(x);
+    for (int i = 0; i < nvec; i++) {
+        const sunrealtype ai = a[i];
+        sunrealtype *restrict zd = NV_DATA_S(Z[i]);
+        if (Y == Z) {
+            for (sunindextype j = 0; j < n; j++)
+                zd[j] += ai * xd[j];
+        } else {
+            const sunrealtype *restrict yd = NV_DATA_S(Y[i]);
+            for (sunindextype j = 0; j < n; j++)
+                zd[j] = ai * xd[j] + yd[j];
+        }
+    }
+    return 0;
+}
+
+/* Serial vector with the two operations above (CVODE's clones inherit them). */
+static void nv_fast(N_Vector v)
+{
+    N_VEnableFusedOps_Serial(v, SUNTRUE);
+    v->ops->nvlinearcombination = nv_lincomb;
+    v->ops->nvscaleaddmulti = nv_scaleaddmulti;
 }
 
 /* ---- events ------------------------------------------------------------------------------- */
@@ -598,17 +797,17 @@ int sim_run_core(const torsio_drive *din, const torsio_scenario *sc, int keep_da
         rc = TORSIO_SIM_ERR_NOMEM;
         goto cleanup;
     }
-    LS = SUNLinSol_Dense(y, A, ctx);
+    LS = dls_new(nx, ctx);
     if (!LS) {
-        sim_msg(msg, msg_len, "SUNLinSol_Dense failed");
+        sim_msg(msg, msg_len, "out of memory for the linear solver");
         rc = TORSIO_SIM_ERR_SOLVER;
         goto cleanup;
     }
     memcpy(N_VGetArrayPointer(y), y0, (size_t)nx * sizeof(double));
     /* Fused vector operations: CVODE's many short (19-element) vector operations become fewer
      * calls; the clones CVODE makes inherit the setting. */
-    N_VEnableFusedOps_Serial(y, SUNTRUE);
-    N_VEnableFusedOps_Serial(ytmp, SUNTRUE);
+    nv_fast(y);
+    nv_fast(ytmp);
     {
         /* Absolute tolerances per state, scaled to each state's natural size at rtol 1e-5: the
          * twists to ~1e-4 of the twist of 1 kN m, speeds to 1e-5 rad/s, fluxes to 1e-5 Wb. */

@@ -9,6 +9,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* Wheel-load tables: knots per chunk, chunks kept, anti-causal margin [knots] (model.c). */
+enum { QG_CHUNK = 1024, QG_SLOTS = 3, QG_MARGIN = 128 };
+
 /* State vector. Twists rather than absolute angles keep every state O(1) in its own unit over
  * any run length; the electrical states are in the controller's (estimated rotor-flux) frame, in
  * which they are slowly varying, so the solver does not have to follow the stator frequency. */
@@ -75,10 +78,8 @@ typedef struct sim_model {
     int as_limited; /* 1: the limit m0 + slope (t - t0), floored at 0, applies */
     double as_m0, as_slope, as_t0;
     double as_timer; /* time of the next supervisor event [s], or HUGE_VAL */
-    /* wheel-load variation on a uniform grid, Catmull-Rom interpolated */
-    double *q[2];
-    size_t nq;
-    double q_rate; /* [Hz] */
+    /* wheel-load variation: B-spline tables made chunk by chunk (model.c; NULL: none) */
+    struct sim_qgen *qg;
     /* distance-basis Level events */
     double x_next; /* next distance [m] where a schedule changes slope, or HUGE_VAL */
 } sim_model;
@@ -137,11 +138,36 @@ void sim_rng_seed(sim_rng *r, uint64_t seed, uint64_t stream);
 double sim_rng_uniform(sim_rng *r); /* [0, 1) */
 double sim_rng_gauss(sim_rng *r);   /* N(0, 1) */
 
-/* Band-limited Gaussian noise: n samples at rate [Hz], low-passed at fmax (windowed sinc), rms in
- * expectation. Sample k depends only on (seed, stream, k), not on n: a longer record starts with
- * the samples of a shorter one. Returns 0 or -1 (allocation). out has n entries. */
-int sim_bandlimited_noise(uint64_t seed, uint64_t stream, double *out, size_t n, double rate,
-                          double fmax, double rms);
+/* Band-limited Gaussian noise drawn in order (model.c): sample k is g sum_i h_i G(k - H + i), G
+ * the white noise of fixed blocks seeded by (seed, stream, block), so it depends only on (seed,
+ * stream, k): a longer record starts with the samples of a shorter one. */
+enum { NOISE_H = 64 };
+typedef struct noise_stream {
+    uint64_t seed, stream;
+    double h[2 * NOISE_H + 1], g; /* windowed-sinc taps, gain */
+    sim_rng r;
+    int64_t cur;  /* white-noise block r is in */
+    int64_t next; /* next sample */
+    size_t nw;    /* white noise held in w */
+    double w[QG_CHUNK + QG_MARGIN + 2 * NOISE_H];
+} noise_stream;
+
+/* The wheel-load tables (model.c): B-spline coefficients of both wheels, QG_CHUNK knots per
+ * chunk, the last QG_SLOTS chunks kept; the causal recursion's values from the knot before the
+ * next chunk on. */
+typedef struct sim_qgen {
+    double rate; /* [Hz] */
+    size_t nq;   /* knots of the whole table */
+    double cc, cs;
+    noise_stream ns[2];
+    int64_t made; /* last chunk made (-1: none) */
+    long restarts;
+    double coef[2][QG_SLOTS][QG_CHUNK];
+    double cz[2][QG_CHUNK + QG_MARGIN + 2];
+    size_t c_k0, c_n;
+    double raw[2][QG_CHUNK + QG_MARGIN];
+    double anti[QG_CHUNK + QG_MARGIN];
+} sim_qgen;
 
 /* One OpenBLAS thread and its idle worker pool shut down, once per process, unless the user set
  * OPENBLAS_NUM_THREADS (post.c): called at the start of every run. */

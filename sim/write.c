@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/uio.h>
 #include <unistd.h>
 
 static cJSON *num_or_null(double x)
@@ -149,70 +150,110 @@ int torsio_sim_write(const torsio_sim_result *r, const char *path, char *msg, si
     return sim_code(rc);
 }
 
-/* ---- streaming: run into a spool, encode at the end ----------------------------------------- */
+/* ---- streaming: run into a spool, encode at the end -----------------------------------------
+ * The spool holds the selected channels block after block, each block channel after channel
+ * (what the post-processing hands over, written from its arrays with writev: no copy in user
+ * space); every block has sp->B frames but the last. It is read back in chunks of RD frames, one
+ * pread per channel, into one array per channel for the writer. */
+
+#define RD 4096 /* frames per read-back chunk: the encoders take them in 4096s */
 
 typedef struct spool {
     int fd;
     int nsel;
     int sel[TORSIO_CH_COUNT];
     double peak[TORSIO_CH_COUNT];
-    float *buf; /* block x nsel (sim_map) */
-    size_t buf_bytes;
+    int64_t B;   /* frames of every block but the last */
+    int short_b; /* a block shorter than B was written (it must be the last) */
     int64_t frames;
 } spool;
-
-/* Whole buffers to and from the spool (write and read may move less than asked). */
-static int spool_io(int fd, void *buf, size_t n, int wr)
-{
-    char *b = buf;
-    while (n > 0) {
-        ssize_t k = wr ? write(fd, b, n) : read(fd, b, n);
-        if (k < 0 && errno == EINTR)
-            continue;
-        if (k <= 0) {
-            if (k == 0)
-                errno = wr ? ENOSPC : 0;
-            return -1;
-        }
-        b += k;
-        n -= (size_t)k;
-    }
-    return 0;
-}
 
 static int spool_sink(void *ud, int64_t k0, int64_t n, float *const *ch, char *msg, size_t len)
 {
     (void)k0;
     spool *sp = ud;
     const int ns = sp->nsel;
-    /* The buffer fits the largest block (post.c's, all the same but the last) and the read-back
-     * chunks; sized at the first block. */
-    size_t want = (size_t)(n > 8192 ? n : 8192) * (size_t)ns * sizeof(float);
-    if (want > sp->buf_bytes) {
-        sim_unmap(sp->buf, sp->buf_bytes);
-        sp->buf_bytes = 0;
-        if (!(sp->buf = sim_map(want))) {
-            sim_msg(msg, len, "out of memory");
-            return TORSIO_SIM_ERR_NOMEM;
-        }
-        sp->buf_bytes = want;
+    if (sp->B == 0)
+        sp->B = n;
+    if (sp->short_b || n > sp->B) {
+        sim_msg(msg, len, "internal error: spool block of %lld frames after one of %lld",
+                (long long)n, (long long)sp->B);
+        return TORSIO_SIM_ERR_ARG;
     }
+    sp->short_b = n < sp->B;
+    struct iovec iov[TORSIO_CH_COUNT];
+    size_t total = 0;
     for (int j = 0; j < ns; j++) {
         const float *x = ch[sp->sel[j]];
         double mx = sp->peak[j];
-        for (int64_t k = 0; k < n; k++) {
-            sp->buf[k * ns + j] = x[k];
+        for (int64_t k = 0; k < n; k++)
             if (fabs(x[k]) > mx && isfinite(x[k]))
                 mx = fabs(x[k]);
-        }
         sp->peak[j] = mx;
+        iov[j].iov_base = (void *)x;
+        iov[j].iov_len = (size_t)n * sizeof(float);
+        total += iov[j].iov_len;
     }
-    /* straight from the block buffer to the file (no stdio buffer: one copy less) */
-    if (spool_io(sp->fd, sp->buf, sizeof(float) * (size_t)ns * (size_t)n, 1) != 0) {
+    /* writev may write less than asked: the rest one array at a time */
+    ssize_t wr;
+    do
+        wr = writev(sp->fd, iov, ns);
+    while (wr < 0 && errno == EINTR);
+    if (wr < 0) {
         sim_msg(msg, len, "spool file beside the output: %s", strerror(errno));
         return TORSIO_SIM_ERR_IO;
     }
+    size_t done = (size_t)wr;
+    for (int j = 0; j < ns && done < total; j++) {
+        if (done >= iov[j].iov_len) {
+            done -= iov[j].iov_len;
+            total -= iov[j].iov_len;
+            continue;
+        }
+        const char *b = (const char *)iov[j].iov_base + done;
+        size_t left = iov[j].iov_len - done;
+        total -= iov[j].iov_len;
+        done = 0;
+        while (left > 0) {
+            ssize_t k = write(sp->fd, b, left);
+            if (k < 0 && errno == EINTR)
+                continue;
+            if (k <= 0) {
+                sim_msg(msg, len, "spool file beside the output: %s",
+                        k < 0 ? strerror(errno) : "no space");
+                return TORSIO_SIM_ERR_IO;
+            }
+            b += k;
+            left -= (size_t)k;
+        }
+    }
     sp->frames += n;
+    return 0;
+}
+
+/* Frames [k, k + n) of every channel (within one block) into out[j] (RD floats each). */
+static int spool_read(const spool *sp, int64_t k, int64_t n, float *const *out)
+{
+    int64_t b = k / sp->B, nb = sp->frames - b * sp->B < sp->B ? sp->frames - b * sp->B : sp->B;
+    off_t base = (off_t)(b * sp->B) * sp->nsel * (off_t)sizeof(float);
+    for (int j = 0; j < sp->nsel; j++) {
+        off_t off = base + ((off_t)j * nb + (k - b * sp->B)) * (off_t)sizeof(float);
+        char *dst = (char *)out[j];
+        size_t left = (size_t)n * sizeof(float);
+        while (left > 0) {
+            ssize_t r = pread(sp->fd, dst, left, off);
+            if (r < 0 && errno == EINTR)
+                continue;
+            if (r <= 0) {
+                if (r == 0)
+                    errno = 0;
+                return -1;
+            }
+            dst += r;
+            off += r;
+            left -= (size_t)r;
+        }
+    }
     return 0;
 }
 
@@ -269,10 +310,6 @@ int torsio_sim_run_write(const torsio_drive *d, const torsio_scenario *sc, const
         return TORSIO_SIM_ERR_IO;
     torsio_sim_result *r = NULL;
     int rc = sim_run_core(d, sc, 0, spool_sink, &sp, &r, msg, len);
-    if (rc == 0 && lseek(sp.fd, 0, SEEK_SET) != 0) {
-        sim_msg(msg, len, "spool file beside the output: %s", strerror(errno));
-        rc = TORSIO_SIM_ERR_IO;
-    }
     char *meta = rc == 0 ? meta_text(r) : NULL;
     if (rc == 0 && !meta) {
         sim_msg(msg, len, "out of memory");
@@ -287,19 +324,31 @@ int torsio_sim_run_write(const torsio_drive *d, const torsio_scenario *sc, const
         if (!w)
             rc = sim_code(trc);
     }
+    float *rb = rc == 0 ? malloc((size_t)RD * (size_t)sp.nsel * sizeof(float)) : NULL;
+    float *rch[TORSIO_CH_COUNT];
+    if (rc == 0 && !rb) {
+        sim_msg(msg, len, "out of memory");
+        rc = TORSIO_SIM_ERR_NOMEM;
+    }
+    for (int j = 0; rb && j < sp.nsel; j++)
+        rch[j] = rb + (size_t)j * RD;
     for (int64_t k = 0; rc == 0 && k < sp.frames;) {
-        const size_t rd = 8192; /* frames per read (the buffer holds them): the encoders take
-                                   them in 4096s */
-        size_t want = sp.frames - k < (int64_t)rd ? (size_t)(sp.frames - k) : rd;
-        if (spool_io(sp.fd, sp.buf, sizeof(float) * (size_t)sp.nsel * want, 0) != 0) {
+        /* a chunk within one block */
+        int64_t in_b = sp.B - k % sp.B;
+        int64_t want = sp.frames - k < RD ? sp.frames - k : RD;
+        if (want > in_b)
+            want = in_b;
+        if (spool_read(&sp, k, want, rch) != 0) {
             sim_msg(msg, len, "spool file beside the output: %s",
                     errno ? strerror(errno) : "shorter than written");
             rc = TORSIO_SIM_ERR_IO;
             break;
         }
-        rc = sim_code(torsio_trace_writer_write(w, sp.buf, (int64_t)want, msg, len));
-        k += (int64_t)want;
+        rc = sim_code(
+            torsio_trace_writer_write_planar(w, (const float *const *)rch, want, msg, len));
+        k += want;
     }
+    free(rb);
     if (w) {
         if (rc == 0)
             rc = sim_code(torsio_trace_writer_commit(w, meta, msg, len));
@@ -308,7 +357,6 @@ int torsio_sim_run_write(const torsio_drive *d, const torsio_scenario *sc, const
     }
     free(meta);
     close(sp.fd);
-    sim_unmap(sp.buf, sp.buf_bytes);
     if (rc == 0 && out)
         *out = r;
     else

@@ -224,7 +224,7 @@ struct torsio_trace_writer {
         int fd;
         int err; /* errno of the first failed write, seek or tell */
     } io[MAX_AUDIO];
-    int32_t *ibuf; /* FLAC: CHUNK x FLAC_MAX_CH samples */
+    int32_t *ibuf; /* FLAC: FLAC_MAX_CH x CHUNK samples, channel by channel */
     char (*names)[32];
     char (*units)[16];
     double *scale;
@@ -592,13 +592,21 @@ torsio_trace_writer *torsio_trace_writer_open(const char *path, double fs, int n
     return w;
 }
 
-int torsio_trace_writer_write(torsio_trace_writer *w, const float *frames, int64_t n, char *msg,
-                              size_t len)
+/* Sample k of channel c of a block given either interleaved (frames, nch per frame) or as one
+ * array per channel (ch). */
+typedef struct wsrc {
+    const float *frames;
+    const float *const *ch;
+    int nch;
+} wsrc;
+
+static inline float wsrc_at(const wsrc *s, int c, int64_t k)
 {
-    if (!w || (!frames && n > 0) || n < 0) {
-        trace_msg(msg, len, "NULL writer or frames, or a negative count");
-        return TORSIO_TRACE_ERR_ARG;
-    }
+    return s->ch ? s->ch[c][k] : s->frames[k * s->nch + c];
+}
+
+static int writer_block(torsio_trace_writer *w, const wsrc *src, int64_t n, char *msg, size_t len)
+{
     if (w->failed) {
         trace_msg(msg, len, "%s: an earlier write failed", w->final[0]);
         return TORSIO_TRACE_ERR_IO;
@@ -611,21 +619,27 @@ int torsio_trace_writer_write(torsio_trace_writer *w, const float *frames, int64
                 /* x / scale clipped to the largest 24-bit sample (NaN stored as 0), rounded to
                  * float, then to the nearest of 2^-23 steps: the samples libsndfile's clipping
                  * float conversion gave (f2flac24_clip_array) */
-                int32_t *ib = w->ibuf;
-                for (int64_t k = 0; k < nk; k++)
-                    for (int c = 0; c < nc; c++) {
-                        double x = frames[(k0 + k) * w->nch + c0 + c];
-                        x = w->inv[c0 + c] != 0.0 ? x * w->inv[c0 + c] : x / w->scale[c0 + c];
+                const FLAC__int32 *ptr[FLAC_MAX_CH];
+                for (int c = 0; c < nc; c++) {
+                    int32_t *ib = w->ibuf + (size_t)c * CHUNK;
+                    const double inv = w->inv[c0 + c], sc = w->scale[c0 + c];
+                    int64_t clip = 0;
+                    for (int64_t k = 0; k < nk; k++) {
+                        double x = wsrc_at(src, c0 + c, k0 + k);
+                        x = inv != 0.0 ? x * inv : x / sc;
                         if (!(fabs(x) <= FULL_SCALE)) {
-                            w->clipped[c0 + c]++;
+                            clip++;
                             x = isnan(x) ? 0.0 : (x > 0 ? FULL_SCALE : -FULL_SCALE);
                         }
                         float v = (float)x * 8388608.0f;
-                        ib[k * nc + c] = v >= 8388607.0f    ? 8388607
-                                         : v <= -8388608.0f ? -8388608
-                                                            : (int32_t)lrintf(v);
+                        ib[k] = v >= 8388607.0f    ? 8388607
+                                : v <= -8388608.0f ? -8388608
+                                                   : (int32_t)lrintf(v);
                     }
-                if (!FLAC__stream_encoder_process_interleaved(w->enc[f], ib, (uint32_t)nk)) {
+                    w->clipped[c0 + c] += clip;
+                    ptr[c] = ib;
+                }
+                if (!FLAC__stream_encoder_process(w->enc[f], ptr, (uint32_t)nk)) {
                     trace_msg(msg, len, "%s: write failed: %s", w->tmp[f], flac_why(w, f));
                     w->failed = 1;
                     return TORSIO_TRACE_ERR_IO;
@@ -634,7 +648,7 @@ int torsio_trace_writer_write(torsio_trace_writer *w, const float *frames, int64
             }
             for (int64_t k = 0; k < nk; k++)
                 for (int c = 0; c < nc; c++)
-                    w->buf[k * nc + c] = (float)frames[(k0 + k) * w->nch + c0 + c];
+                    w->buf[k * nc + c] = wsrc_at(src, c0 + c, k0 + k);
             errno = 0;
             if (sf_writef_float(w->sf[f], w->buf, nk) != nk) {
                 int e = errno;
@@ -647,6 +661,33 @@ int torsio_trace_writer_write(torsio_trace_writer *w, const float *frames, int64
     }
     w->frames += n;
     return 0;
+}
+
+int torsio_trace_writer_write(torsio_trace_writer *w, const float *frames, int64_t n, char *msg,
+                              size_t len)
+{
+    if (!w || (!frames && n > 0) || n < 0) {
+        trace_msg(msg, len, "NULL writer or frames, or a negative count");
+        return TORSIO_TRACE_ERR_ARG;
+    }
+    wsrc src = {frames, NULL, w->nch};
+    return writer_block(w, &src, n, msg, len);
+}
+
+int torsio_trace_writer_write_planar(torsio_trace_writer *w, const float *const *ch, int64_t n,
+                                     char *msg, size_t len)
+{
+    if (!w || (!ch && n > 0) || n < 0) {
+        trace_msg(msg, len, "NULL writer or channels, or a negative count");
+        return TORSIO_TRACE_ERR_ARG;
+    }
+    for (int c = 0; c < w->nch && n > 0; c++)
+        if (!ch[c]) {
+            trace_msg(msg, len, "channel %d: no data", c);
+            return TORSIO_TRACE_ERR_ARG;
+        }
+    wsrc src = {NULL, ch, w->nch};
+    return writer_block(w, &src, n, msg, len);
 }
 
 int64_t torsio_trace_writer_clipped(const torsio_trace_writer *w, int channel)
@@ -910,21 +951,7 @@ int torsio_trace_write(const char *path, double fs, int64_t frames, int nch,
     torsio_trace_writer *w = torsio_trace_writer_open(path, fs, nch, c, &rc, msg, len);
     if (!w)
         return rc;
-    float *buf = malloc((size_t)CHUNK * (size_t)nch * sizeof *buf);
-    if (!buf) {
-        torsio_trace_writer_abort(w);
-        trace_msg(msg, len, "out of memory");
-        return TORSIO_TRACE_ERR_NOMEM;
-    }
-    rc = 0;
-    for (int64_t k0 = 0; k0 < frames && !rc; k0 += CHUNK) {
-        int64_t nk = frames - k0 < CHUNK ? frames - k0 : CHUNK;
-        for (int64_t k = 0; k < nk; k++)
-            for (int j = 0; j < nch; j++)
-                buf[k * nch + j] = data[j][k0 + k];
-        rc = torsio_trace_writer_write(w, buf, nk, msg, len);
-    }
-    free(buf);
+    rc = torsio_trace_writer_write_planar(w, data, frames, msg, len);
     if (rc) {
         torsio_trace_writer_abort(w);
         return rc;

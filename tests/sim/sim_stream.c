@@ -4,7 +4,9 @@
  * - memory of a block, not of the run: the peak RSS of a child process running 60 s is less than
  *   2 MB above one running 12 s (both past the first blocks' warm-up), where the in-memory
  *   result alone grows by 32 MB (132 bytes per frame); the in-memory run is measured the same way
- *   to show the check can fail;
+ *   to show the check can fail; and (plain build) 600 s streamed within 1 MB of 60 s, where the
+ *   whole-run wheel-load tables of torsio before the chunked ones grew by 6.7 MB (15 kB per
+ *   simulated second at the default 640 Hz table rate: two tables and the noise temporaries);
  * - a run that cannot write its spool (folder missing) fails with a message naming the folder
  *   and leaves nothing behind. */
 #include "check.h"
@@ -209,6 +211,11 @@ int main(void)
            "build only\n");
 #else
     CHECK(s60 - s12 < 2048, "streamed: 48 s more cost %ld kB", s60 - s12);
+    /* Ten times longer: flat (the 600 s run takes ~6 s of CPU; not under the sanitizers, whose
+     * RSS grows anyway, see above). */
+    long s600 = child_rss(dir, 600.0, 1);
+    printf("peak RSS: streamed 600 s %ld kB (%+ld against 60 s)\n", s600, s600 - s60);
+    CHECK(s600 > 0 && s600 - s60 < 1024, "streamed: 540 s more cost %ld kB", s600 - s60);
 #endif
     CHECK(m60 - m12 > 25000, "in memory: 48 s more cost only %ld kB (the check cannot fail?)",
           m60 - m12);

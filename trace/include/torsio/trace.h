@@ -116,6 +116,11 @@ torsio_trace_writer *torsio_trace_writer_open(const char *path, double fs, int n
 int torsio_trace_writer_write(torsio_trace_writer *w, const float *frames, int64_t n, char *msg,
                               size_t msg_len);
 
+/* The same with the frames as one array per channel: ch[j][k] is channel j at frame k (ch[j] for
+ * every channel of the writer). The files are the same as from torsio_trace_writer_write. */
+int torsio_trace_writer_write_planar(torsio_trace_writer *w, const float *const *ch, int64_t n,
+                                     char *msg, size_t msg_len);
+
 /* Samples of channel (0-based) stored clipped or as 0 for NaN so far (FLAC), 0 for WAV, -1 for a
  * bad argument. */
 int64_t torsio_trace_writer_clipped(const torsio_trace_writer *w, int channel);
