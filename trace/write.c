@@ -22,6 +22,9 @@
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 #include <math.h>
 #include <pthread.h>
 #include <signal.h>
@@ -605,6 +608,50 @@ static inline float wsrc_at(const wsrc *s, int c, int64_t k)
     return s->ch ? s->ch[c][k] : s->frames[k * s->nch + c];
 }
 
+/* x / scale (given as x) clipped to the largest 24-bit sample (NaN stored as 0, both counted),
+ * rounded to float, then to the nearest of 2^-23 steps: the samples libsndfile's clipping float
+ * conversion gave (f2flac24_clip_array). */
+static inline int32_t to24(double x, int64_t *clip)
+{
+    if (!(fabs(x) <= FULL_SCALE)) {
+        (*clip)++;
+        x = isnan(x) ? 0.0 : (x > 0 ? FULL_SCALE : -FULL_SCALE);
+    }
+    float v = (float)x * 8388608.0f;
+    return v >= 8388607.0f ? 8388607 : v <= -8388608.0f ? -8388608 : (int32_t)lrintf(v);
+}
+
+/* The same for a channel with a power-of-two scale, four samples at a time: v = x (2^23 / scale)
+ * in float is exactly the float x / scale times 2^23 (scaling a float by a power of two is exact,
+ * and where x / scale would be below float's normal range both give 0), |v| <= 2^23 - 1 exactly
+ * where |x / scale| <= FULL_SCALE (NaN fails both), and SSE2's conversion rounds to nearest even,
+ * as lrintf does; a group with a sample beyond goes through to24. Returns the samples done (a
+ * multiple of 4; the caller does the rest). */
+static int64_t to24_pow2(const float *x, int64_t n, double inv, int32_t *out, int64_t *clip)
+{
+    int64_t k = 0;
+#ifdef __SSE2__
+    const __m128 m = _mm_set1_ps((float)(inv * 8388608.0));
+    const __m128 lim = _mm_set1_ps(8388607.0f);
+    const __m128 abs = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+    for (; k + 4 <= n; k += 4) {
+        __m128 v = _mm_mul_ps(_mm_loadu_ps(x + k), m);
+        if (_mm_movemask_ps(_mm_cmple_ps(_mm_and_ps(v, abs), lim)) == 0xf)
+            _mm_storeu_si128((__m128i *)(void *)(out + k), _mm_cvtps_epi32(v));
+        else
+            for (int j = 0; j < 4; j++)
+                out[k + j] = to24((double)x[k + j] * inv, clip);
+    }
+#else
+    (void)x;
+    (void)n;
+    (void)inv;
+    (void)out;
+    (void)clip;
+#endif
+    return k;
+}
+
 static int writer_block(torsio_trace_writer *w, const wsrc *src, int64_t n, char *msg, size_t len)
 {
     if (w->failed) {
@@ -616,25 +663,17 @@ static int writer_block(torsio_trace_writer *w, const wsrc *src, int64_t n, char
         for (int f = 0; f < w->nfiles; f++) {
             int c0, nc = file_channels(w, f, &c0);
             if (w->flac) {
-                /* x / scale clipped to the largest 24-bit sample (NaN stored as 0), rounded to
-                 * float, then to the nearest of 2^-23 steps: the samples libsndfile's clipping
-                 * float conversion gave (f2flac24_clip_array) */
+                /* 24-bit samples, channel by channel (to24) */
                 const FLAC__int32 *ptr[FLAC_MAX_CH];
                 for (int c = 0; c < nc; c++) {
                     int32_t *ib = w->ibuf + (size_t)c * CHUNK;
                     const double inv = w->inv[c0 + c], sc = w->scale[c0 + c];
-                    int64_t clip = 0;
-                    for (int64_t k = 0; k < nk; k++) {
+                    int64_t clip = 0, k = 0;
+                    if (src->ch && inv != 0.0)
+                        k = to24_pow2(src->ch[c0 + c] + k0, nk, inv, ib, &clip);
+                    for (; k < nk; k++) {
                         double x = wsrc_at(src, c0 + c, k0 + k);
-                        x = inv != 0.0 ? x * inv : x / sc;
-                        if (!(fabs(x) <= FULL_SCALE)) {
-                            clip++;
-                            x = isnan(x) ? 0.0 : (x > 0 ? FULL_SCALE : -FULL_SCALE);
-                        }
-                        float v = (float)x * 8388608.0f;
-                        ib[k] = v >= 8388607.0f    ? 8388607
-                                : v <= -8388608.0f ? -8388608
-                                                   : (int32_t)lrintf(v);
+                        ib[k] = to24(inv != 0.0 ? x * inv : x / sc, &clip);
                     }
                     w->clipped[c0 + c] += clip;
                     ptr[c] = ib;

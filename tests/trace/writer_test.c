@@ -2,7 +2,9 @@
  * in physical units within the format's resolution (FLAC: scale / 2^23; WAV: exact), written in
  * random blocks byte-identical to one call, clipped samples counted, the extensible WAV header,
  * the sidecar's version and commit, and the channel description embedded in every audio file
- * (read without the sidecar). */
+ * (read without the sidecar); planar blocks (torsio_trace_writer_write_planar, with its
+ * vectorised conversion for power-of-two scales) give the bytes and clip counts of interleaved
+ * ones, with clipped, NaN, infinite, subnormal and half-step samples among them. */
 #include "torsio/recording.h"
 #include "trace_test.h"
 
@@ -51,6 +53,71 @@ static int write_stream(const char *name, int random_blocks, const double *scale
     return rc;
 }
 
+/* name written from awkward samples, interleaved or planar in random blocks; the clip counts
+ * into clipped[] */
+static int write_awkward(const char *name, int planar, int64_t *clipped, int64_t *expect)
+{
+    /* power-of-two scales but channel 9 (300: the division path) */
+    torsio_trace_chan ch[NCH];
+    char names[NCH][16];
+    for (int c = 0; c < NCH; c++) {
+        snprintf(names[c], sizeof names[c], "ch%d", c);
+        ch[c] = (torsio_trace_chan){names[c], "A", c == 9 ? 300.0 : 512.0};
+    }
+    static float buf[FRAMES * NCH], pl[NCH][FRAMES];
+    for (int c = 0; c < NCH; c++)
+        expect[c] = 0;
+    for (int64_t k = 0; k < FRAMES; k++)
+        for (int c = 0; c < NCH; c++) {
+            float x = tt_sample(c, k);
+            if (k % 997 == 3)
+                x = NAN;
+            else if (k % 1009 == 5)
+                x = c % 2 ? -1e30f : 1e30f;
+            else if (k % 1013 == 7)
+                x = c % 2 ? -INFINITY : INFINITY;
+            else if (k % 1019 == 11)
+                x = 1e-42f; /* subnormal */
+            else if (k % 1021 == 13)
+                x = (float)((512.0 / 8388608.0) * (0.5 + (double)(k % 5))); /* half steps */
+            else if (k % 1031 == 17)
+                x = 512.0f * (c % 2 ? -1.0f : 1.0f); /* exactly full scale: clips */
+            buf[k * NCH + c] = pl[c][k] = x;
+            double r = (double)x / ch[c].scale;
+            expect[c] += !(fabs(r) <= 8388607.0 / 8388608.0);
+        }
+    char msg[512];
+    int err;
+    torsio_trace_writer *w =
+        torsio_trace_writer_open(test_path(name), 5000, NCH, ch, &err, msg, sizeof msg);
+    CHECK(w != NULL, "open %s: %s", name, msg);
+    if (!w)
+        return -1;
+    unsigned seed = 11;
+    for (int64_t k0 = 0; k0 < FRAMES;) {
+        seed = seed * 1103515245u + 12345u;
+        int64_t n = 1 + (int64_t)((seed >> 8) % 5000);
+        if (n > FRAMES - k0)
+            n = FRAMES - k0;
+        const float *chp[NCH];
+        for (int c = 0; c < NCH; c++)
+            chp[c] = pl[c] + k0;
+        int rc = planar ? torsio_trace_writer_write_planar(w, chp, n, msg, sizeof msg)
+                        : torsio_trace_writer_write(w, buf + k0 * NCH, n, msg, sizeof msg);
+        if (rc != 0) {
+            CHECK(0, "write %s: %s", name, msg);
+            torsio_trace_writer_abort(w);
+            return -1;
+        }
+        k0 += n;
+    }
+    for (int c = 0; c < NCH; c++)
+        clipped[c] = torsio_trace_writer_clipped(w, c);
+    int rc = torsio_trace_writer_commit(w, NULL, msg, sizeof msg);
+    CHECK(rc == 0, "commit %s: %s", name, msg);
+    return rc;
+}
+
 static int same_bytes(const char *a, const char *b)
 {
     size_t na, nb;
@@ -72,6 +139,20 @@ int main(void)
           "files of a.flac");
     CHECK(same_bytes("a.flac", "b.flac") && same_bytes("a.aux1.flac", "b.aux1.flac"),
           "random blocks give the same audio bytes as one block");
+    {
+        int64_t ci[NCH], cp[NCH], ex[NCH];
+        CHECK(write_awkward("i.flac", 0, ci, ex) == 0 && write_awkward("p.flac", 1, cp, ex) == 0,
+              "awkward traces");
+        CHECK(same_bytes("i.flac", "p.flac") && same_bytes("i.aux1.flac", "p.aux1.flac"),
+              "planar blocks give the bytes of interleaved ones");
+        int same = 1;
+        for (int c = 0; c < NCH; c++)
+            same &= ci[c] == cp[c] && ci[c] == ex[c];
+        /* NaN, +-1e30, +-inf and full scale: 81 samples per channel */
+        CHECK(same && ex[0] == 81,
+              "clip counts: interleaved %lld, planar %lld, expected %lld (ch0)", (long long)ci[0],
+              (long long)cp[0], (long long)ex[0]);
+    }
     torsio_trace *t = NULL;
     CHECK(torsio_trace_read(test_path("b.flac"), &t, msg, sizeof msg) == 0, "read: %s", msg);
     if (t) {
