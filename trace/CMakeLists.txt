@@ -10,7 +10,7 @@ find_path(TORSIO_LIBCSV_INCLUDE csv.h REQUIRED)
 find_library(TORSIO_LIBCSV csv REQUIRED)
 # FLAC traces are encoded with libFLAC directly (write.c); libsndfile, which depends on it, reads
 # them and writes WAV.
-pkg_check_modules(FLAC REQUIRED IMPORTED_TARGET flac)
+pkg_check_modules(FLAC REQUIRED IMPORTED_TARGET GLOBAL flac) # GLOBAL: tests/trace decodes with it
 add_library(torsio_trace STATIC trace.c write.c recording.c
                                 ${PROJECT_SOURCE_DIR}/detect/json_strict.c)
 add_library(torsio::trace ALIAS torsio_trace)

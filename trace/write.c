@@ -350,6 +350,15 @@ static const char *flac_why(const torsio_trace_writer *w, int f)
                                                    : FLAC__StreamEncoderStateString[st];
 }
 
+static int flac_main_level = 5; /* torsio_trace_set_flac_level (atomic access) */
+
+int torsio_trace_set_flac_level(int level)
+{
+    if (level < 0 || level > 8)
+        return -1;
+    return __atomic_exchange_n(&flac_main_level, level, __ATOMIC_RELAXED);
+}
+
 /* Encoder and file of part f created (on w->tmp[f]); 0, or -1 with msg. */
 static int flac_begin(torsio_trace_writer *w, int f, int nc, const char *text, const char *sw,
                       char *msg, size_t len)
@@ -374,13 +383,14 @@ static int flac_begin(torsio_trace_writer *w, int f, int nc, const char *text, c
         trace_msg(msg, len, "%s: out of memory for the encoder", w->tmp[f]);
         return -1;
     }
-    /* The main file at libFLAC's default level 5 (as libsndfile had it), the aux parts (the
-     * simulator's ground truth) at level 0: in the seed scenario 2.5 % more bytes in all, a
-     * fifth less encoding time. */
+    /* The main file at libFLAC's default level 5 (as libsndfile had it) unless the process chose
+     * another (torsio_trace_set_flac_level), the aux parts (the simulator's ground truth) at
+     * level 0: in the seed scenario 2.5 % more bytes in all, a fifth less encoding time. */
     FLAC__stream_encoder_set_channels(e, (uint32_t)nc);
     FLAC__stream_encoder_set_bits_per_sample(e, 24);
     FLAC__stream_encoder_set_sample_rate(e, (uint32_t)w->fs);
-    FLAC__stream_encoder_set_compression_level(e, f == 0 ? 5 : 0);
+    FLAC__stream_encoder_set_compression_level(
+        e, f == 0 ? (uint32_t)__atomic_load_n(&flac_main_level, __ATOMIC_RELAXED) : 0);
     if (FLAC__stream_encoder_set_do_md5)
         FLAC__stream_encoder_set_do_md5(e, false);
     FLAC__stream_encoder_set_metadata(e, &w->vc[f], 1);

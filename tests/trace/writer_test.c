@@ -4,10 +4,14 @@
  * the sidecar's version and commit, and the channel description embedded in every audio file
  * (read without the sidecar); planar blocks (torsio_trace_writer_write_planar, with its
  * vectorised conversion for power-of-two scales) give the bytes and clip counts of interleaved
- * ones, with clipped, NaN, infinite, subnormal and half-step samples among them. */
+ * ones, with clipped, NaN, infinite, subnormal and half-step samples among them; libFLAC's own
+ * decoder reads the files without an error (every frame's CRC), finds the STREAMINFO MD5 unset
+ * (0: "not computed"; torsio does not compute it) and the samples libsndfile reads; the main
+ * file's compression level (torsio_trace_set_flac_level) changes its bytes, not its samples. */
 #include "torsio/recording.h"
 #include "trace_test.h"
 
+#include <FLAC/stream_decoder.h>
 #include <sndfile.h>
 
 #define NCH    11
@@ -118,6 +122,58 @@ static int write_awkward(const char *name, int planar, int64_t *clipped, int64_t
     return rc;
 }
 
+/* libFLAC's decoder over a file: samples (channel-major, up to cap per channel), errors. */
+typedef struct fdec {
+    int32_t *x; /* [ch][cap] */
+    int64_t cap, n;
+    unsigned ch;
+    int errors, md5_set;
+} fdec;
+
+static FLAC__StreamDecoderWriteStatus fd_write(const FLAC__StreamDecoder *d, const FLAC__Frame *f,
+                                               const FLAC__int32 *const buf[], void *ud)
+{
+    (void)d;
+    fdec *o = ud;
+    o->ch = f->header.channels;
+    for (unsigned c = 0; c < f->header.channels && c < 8; c++)
+        for (unsigned k = 0; k < f->header.blocksize; k++)
+            if (o->n + k < o->cap)
+                o->x[c * o->cap + o->n + k] = buf[c][k];
+    o->n += f->header.blocksize;
+    return FLAC__STREAM_DECODER_WRITE_STATUS_CONTINUE;
+}
+
+static void fd_meta(const FLAC__StreamDecoder *d, const FLAC__StreamMetadata *m, void *ud)
+{
+    (void)d;
+    fdec *o = ud;
+    if (m->type == FLAC__METADATA_TYPE_STREAMINFO)
+        for (int k = 0; k < 16; k++)
+            o->md5_set |= m->data.stream_info.md5sum[k] != 0;
+}
+
+static void fd_error(const FLAC__StreamDecoder *d, FLAC__StreamDecoderErrorStatus st, void *ud)
+{
+    (void)d;
+    (void)st;
+    ((fdec *)ud)->errors++;
+}
+
+static int flac_decode(const char *name, fdec *o)
+{
+    FLAC__StreamDecoder *d = FLAC__stream_decoder_new();
+    int ok = d != NULL;
+    if (ok) {
+        FLAC__stream_decoder_set_md5_checking(d, true);
+        ok = FLAC__stream_decoder_init_file(d, test_path(name), fd_write, fd_meta, fd_error, o) ==
+                 FLAC__STREAM_DECODER_INIT_STATUS_OK &&
+             FLAC__stream_decoder_process_until_end_of_stream(d) && FLAC__stream_decoder_finish(d);
+        FLAC__stream_decoder_delete(d);
+    }
+    return ok ? 0 : -1;
+}
+
 static int same_bytes(const char *a, const char *b)
 {
     size_t na, nb;
@@ -152,6 +208,30 @@ int main(void)
         CHECK(same && ex[0] == 81,
               "clip counts: interleaved %lld, planar %lld, expected %lld (ch0)", (long long)ci[0],
               (long long)cp[0], (long long)ex[0]);
+    }
+    {
+        /* libFLAC reads what libsndfile reads (b.flac: 8 channels at scale 512) */
+        static int32_t xb[8 * FRAMES], x0[8 * FRAMES];
+        fdec db = {xb, FRAMES, 0, 0, 0, 0}, d0 = {x0, FRAMES, 0, 0, 0, 0};
+        CHECK(flac_decode("b.flac", &db) == 0 && db.errors == 0 && db.n == FRAMES && db.ch == 8,
+              "libFLAC decodes b.flac: %d errors, %lld frames, %u channels", db.errors,
+              (long long)db.n, db.ch);
+        CHECK(!db.md5_set, "STREAMINFO MD5 unset");
+        double worst = 0.0;
+        for (int c = 0; c < 8; c++)
+            for (int64_t k = 0; k < FRAMES; k++)
+                worst =
+                    fmax(worst, fabs(xb[c * FRAMES + k] * (512.0 / 8388608.0) - tt_sample(c, k)));
+        CHECK(worst <= 512.0 / 8388608.0, "libFLAC's samples off by %.3g A", worst);
+        /* level 0 for the main file: other bytes, the same samples */
+        CHECK(torsio_trace_set_flac_level(9) == -1 && torsio_trace_set_flac_level(0) == 5,
+              "level setter");
+        CHECK(write_stream("l0.flac", 1, NULL) == 0, "l0.flac");
+        CHECK(torsio_trace_set_flac_level(5) == 0, "level back to 5");
+        CHECK(flac_decode("l0.flac", &d0) == 0 && d0.errors == 0 && d0.n == FRAMES, "l0.flac");
+        CHECK(memcmp(xb, x0, sizeof xb) == 0 && !same_bytes("b.flac", "l0.flac") &&
+                  same_bytes("b.aux1.flac", "l0.aux1.flac"),
+              "level 0: main file's bytes differ, samples and aux file equal");
     }
     torsio_trace *t = NULL;
     CHECK(torsio_trace_read(test_path("b.flac"), &t, msg, sizeof msg) == 0, "read: %s", msg);

@@ -102,6 +102,13 @@ int torsio_trace_find_sidecar(const char *path, char *out, size_t len);
    of different traces may run in parallel threads. */
 typedef struct torsio_trace_writer torsio_trace_writer;
 
+/* FLAC compression level (0..8) of the main audio file of the traces this process opens from now
+ * on (default 5, libFLAC's; aux files are always written at 0). Level 0 costs ~4 % more bytes in
+ * the main file of a simulator trace for less encoding time (a bulk writer's choice, e.g.
+ * datasets). The samples are the same at every level. Returns the previous level, or -1 (level
+ * out of range: nothing changed). Safe to call from any thread. */
+int torsio_trace_set_flac_level(int level);
+
 /* Open a writer for nch channels (1..TORSIO_TRACE_MAX_CHANNELS, names unique, 1..31 bytes; units
  * up to 15 bytes; for FLAC scale in (0, TORSIO_TRACE_MAX_SCALE], ignored for WAV) at fs Hz (a
  * whole number in 1..TORSIO_TRACE_MAX_RATE). The descriptions are copied. Returns the writer, or
