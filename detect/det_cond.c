@@ -64,11 +64,14 @@ static float repair(float a, float b, float c, float thr, uint64_t *spikes)
     return b;
 }
 
+/* The larger of a and b (no NaN reaches here: bad frames are held values; fmaxf may be a call). */
+static inline float maxf(float a, float b) { return a > b ? a : b; }
+
 /* How far the middle sample b stands out of its neighbours a and c (negative: between them). */
 static inline float standout(float a, float b, float c)
 {
     float lo = a < c ? a : c, hi = a < c ? c : a;
-    return fmaxf(b - hi, lo - b);
+    return maxf(b - hi, lo - b);
 }
 
 typedef int v4si __attribute__((vector_size(16)));
@@ -110,7 +113,7 @@ static void spike_repair(float *pa, float *pb, const float *x, size_t n, float t
         float s0 = standout(a, b, y[0]), s1 = m > 1 ? standout(b, y[0], y[1]) : -INFINITY;
         int hit = s0 > thr || s1 > thr;
         int64_t nl = (s0 > tl) + (s1 > tl);
-        float sm = fmaxf(s0, s1);
+        float sm = maxf(s0, s1);
         o[0] = b;
         if (m > 1)
             o[1] = y[0];
@@ -132,7 +135,7 @@ static void spike_repair(float *pa, float *pb, const float *x, size_t n, float t
             float so = standout(y[k - 2], y[k - 1], y[k]);
             hit |= so > thr;
             nl += so > tl;
-            sm = fmaxf(sm, so);
+            sm = maxf(sm, so);
             o[k] = y[k - 1];
         }
         hit |= (h[0] | h[1] | h[2] | h[3]) != 0;
@@ -140,13 +143,13 @@ static void spike_repair(float *pa, float *pb, const float *x, size_t n, float t
             a = m > 1 ? y[m - 2] : b;
             b = y[m - 1];
             *n_rough += (uint64_t)(nl - (int64_t)(cl[0] + cl[1] + cl[2] + cl[3]));
-            smax = fmaxf(smax, fmaxf(fmaxf(sm, fmaxf(vm[0], vm[1])), fmaxf(vm[2], vm[3])));
+            smax = maxf(smax, maxf(maxf(sm, maxf(vm[0], vm[1])), maxf(vm[2], vm[3])));
         } else {
             for (size_t i = 0; i < m; i++) {
                 float c = y[i], lo = a < c ? a : c, hi = a < c ? c : a, r = b;
                 float so = standout(a, b, c);
                 *n_rough += so > tl;
-                smax = fmaxf(smax, so);
+                smax = maxf(smax, so);
                 if (b - hi > thr) {
                     r = hi;
                     (*spikes)++;
@@ -169,14 +172,14 @@ static void spike_repair(float *pa, float *pb, const float *x, size_t n, float t
 /* The threshold in use: the spectra's, or the roughness bound if higher. */
 static inline float thr_now(const torsio_detector *det)
 {
-    return (float)fmax(det->spike_thr, det->rough_thr);
+    return (float)(det->spike_thr > det->rough_thr ? det->spike_thr : det->rough_thr);
 }
 
 /* The end of a roughness window (the sample before input index at completed it): the bound for
  * the next from this window's count and maximum. */
-static void rough_due(torsio_detector *det, int64_t at)
+static inline void rough_due(torsio_detector *det, int64_t at)
 {
-    if (at <= 0 || at % ROUGH_W != 0 || at == det->rough_done)
+    if ((at & (ROUGH_W - 1)) != 0 || at <= 0 || at == det->rough_done) /* ROUGH_W: 2^k */
         return;
     det->rough_done = at;
     det->rough_thr = det->rough_n > ROUGH_MAXREP ? (double)(ROUGH_MARGIN * det->rough_max) : 0.0;
@@ -283,10 +286,15 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
             }
             continue;
         }
-        float so = standout(det->cq2, det->cq1, xq);
+        /* the median-of-three repair (as repair(), in one comparison) and the roughness */
+        float lo = det->cq2 < xq ? det->cq2 : xq, hi = det->cq2 < xq ? xq : det->cq2, mq = det->cq1,
+              so = maxf(mq - hi, lo - mq);
         det->rough_n += so > ROUGH_FLOOR_A;
-        det->rough_max = fmaxf(det->rough_max, so);
-        float mq = repair(det->cq2, det->cq1, xq, thr, &det->in.spikes);
+        det->rough_max = maxf(det->rough_max, so);
+        if (so > thr) {
+            mq = mq > hi ? hi : lo;
+            det->in.spikes++;
+        }
         q[j] = mq;
         det->cq2 = mq;
         det->cq1 = xq;
