@@ -22,6 +22,9 @@
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 #include <math.h>
 #include <pthread.h>
 #include <signal.h>
@@ -224,7 +227,7 @@ struct torsio_trace_writer {
         int fd;
         int err; /* errno of the first failed write, seek or tell */
     } io[MAX_AUDIO];
-    int32_t *ibuf; /* FLAC: CHUNK x FLAC_MAX_CH samples */
+    int32_t *ibuf; /* FLAC: FLAC_MAX_CH x CHUNK samples, channel by channel */
     char (*names)[32];
     char (*units)[16];
     double *scale;
@@ -347,6 +350,15 @@ static const char *flac_why(const torsio_trace_writer *w, int f)
                                                    : FLAC__StreamEncoderStateString[st];
 }
 
+static int flac_main_level = 5; /* torsio_trace_set_flac_level (atomic access) */
+
+int torsio_trace_set_flac_level(int level)
+{
+    if (level < 0 || level > 8)
+        return -1;
+    return __atomic_exchange_n(&flac_main_level, level, __ATOMIC_RELAXED);
+}
+
 /* Encoder and file of part f created (on w->tmp[f]); 0, or -1 with msg. */
 static int flac_begin(torsio_trace_writer *w, int f, int nc, const char *text, const char *sw,
                       char *msg, size_t len)
@@ -371,13 +383,14 @@ static int flac_begin(torsio_trace_writer *w, int f, int nc, const char *text, c
         trace_msg(msg, len, "%s: out of memory for the encoder", w->tmp[f]);
         return -1;
     }
-    /* The main file at libFLAC's default level 5 (as libsndfile had it), the aux parts (the
-     * simulator's ground truth) at level 0: in the seed scenario 2.5 % more bytes in all, a
-     * fifth less encoding time. */
+    /* The main file at libFLAC's default level 5 (as libsndfile had it) unless the process chose
+     * another (torsio_trace_set_flac_level), the aux parts (the simulator's ground truth) at
+     * level 0: in the seed scenario 2.5 % more bytes in all, a fifth less encoding time. */
     FLAC__stream_encoder_set_channels(e, (uint32_t)nc);
     FLAC__stream_encoder_set_bits_per_sample(e, 24);
     FLAC__stream_encoder_set_sample_rate(e, (uint32_t)w->fs);
-    FLAC__stream_encoder_set_compression_level(e, f == 0 ? 5 : 0);
+    FLAC__stream_encoder_set_compression_level(
+        e, f == 0 ? (uint32_t)__atomic_load_n(&flac_main_level, __ATOMIC_RELAXED) : 0);
     if (FLAC__stream_encoder_set_do_md5)
         FLAC__stream_encoder_set_do_md5(e, false);
     FLAC__stream_encoder_set_metadata(e, &w->vc[f], 1);
@@ -592,13 +605,65 @@ torsio_trace_writer *torsio_trace_writer_open(const char *path, double fs, int n
     return w;
 }
 
-int torsio_trace_writer_write(torsio_trace_writer *w, const float *frames, int64_t n, char *msg,
-                              size_t len)
+/* Sample k of channel c of a block given either interleaved (frames, nch per frame) or as one
+ * array per channel (ch). */
+typedef struct wsrc {
+    const float *frames;
+    const float *const *ch;
+    int nch;
+} wsrc;
+
+static inline float wsrc_at(const wsrc *s, int c, int64_t k)
 {
-    if (!w || (!frames && n > 0) || n < 0) {
-        trace_msg(msg, len, "NULL writer or frames, or a negative count");
-        return TORSIO_TRACE_ERR_ARG;
+    return s->ch ? s->ch[c][k] : s->frames[k * s->nch + c];
+}
+
+/* x / scale (given as x) clipped to the largest 24-bit sample (NaN stored as 0, both counted),
+ * rounded to float, then to the nearest of 2^-23 steps: the samples libsndfile's clipping float
+ * conversion gave (f2flac24_clip_array). */
+static inline int32_t to24(double x, int64_t *clip)
+{
+    if (!(fabs(x) <= FULL_SCALE)) {
+        (*clip)++;
+        x = isnan(x) ? 0.0 : (x > 0 ? FULL_SCALE : -FULL_SCALE);
     }
+    float v = (float)x * 8388608.0f;
+    return v >= 8388607.0f ? 8388607 : v <= -8388608.0f ? -8388608 : (int32_t)lrintf(v);
+}
+
+/* The same for a channel with a power-of-two scale, four samples at a time: v = x (2^23 / scale)
+ * in float is exactly the float x / scale times 2^23 (scaling a float by a power of two is exact,
+ * and where x / scale would be below float's normal range both give 0), |v| <= 2^23 - 1 exactly
+ * where |x / scale| <= FULL_SCALE (NaN fails both), and SSE2's conversion rounds to nearest even,
+ * as lrintf does; a group with a sample beyond goes through to24. Returns the samples done (a
+ * multiple of 4; the caller does the rest). */
+static int64_t to24_pow2(const float *x, int64_t n, double inv, int32_t *out, int64_t *clip)
+{
+    int64_t k = 0;
+#ifdef __SSE2__
+    const __m128 m = _mm_set1_ps((float)(inv * 8388608.0));
+    const __m128 lim = _mm_set1_ps(8388607.0f);
+    const __m128 abs = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+    for (; k + 4 <= n; k += 4) {
+        __m128 v = _mm_mul_ps(_mm_loadu_ps(x + k), m);
+        if (_mm_movemask_ps(_mm_cmple_ps(_mm_and_ps(v, abs), lim)) == 0xf)
+            _mm_storeu_si128((__m128i *)(void *)(out + k), _mm_cvtps_epi32(v));
+        else
+            for (int j = 0; j < 4; j++)
+                out[k + j] = to24((double)x[k + j] * inv, clip);
+    }
+#else
+    (void)x;
+    (void)n;
+    (void)inv;
+    (void)out;
+    (void)clip;
+#endif
+    return k;
+}
+
+static int writer_block(torsio_trace_writer *w, const wsrc *src, int64_t n, char *msg, size_t len)
+{
     if (w->failed) {
         trace_msg(msg, len, "%s: an earlier write failed", w->final[0]);
         return TORSIO_TRACE_ERR_IO;
@@ -608,24 +673,22 @@ int torsio_trace_writer_write(torsio_trace_writer *w, const float *frames, int64
         for (int f = 0; f < w->nfiles; f++) {
             int c0, nc = file_channels(w, f, &c0);
             if (w->flac) {
-                /* x / scale clipped to the largest 24-bit sample (NaN stored as 0), rounded to
-                 * float, then to the nearest of 2^-23 steps: the samples libsndfile's clipping
-                 * float conversion gave (f2flac24_clip_array) */
-                int32_t *ib = w->ibuf;
-                for (int64_t k = 0; k < nk; k++)
-                    for (int c = 0; c < nc; c++) {
-                        double x = frames[(k0 + k) * w->nch + c0 + c];
-                        x = w->inv[c0 + c] != 0.0 ? x * w->inv[c0 + c] : x / w->scale[c0 + c];
-                        if (!(fabs(x) <= FULL_SCALE)) {
-                            w->clipped[c0 + c]++;
-                            x = isnan(x) ? 0.0 : (x > 0 ? FULL_SCALE : -FULL_SCALE);
-                        }
-                        float v = (float)x * 8388608.0f;
-                        ib[k * nc + c] = v >= 8388607.0f    ? 8388607
-                                         : v <= -8388608.0f ? -8388608
-                                                            : (int32_t)lrintf(v);
+                /* 24-bit samples, channel by channel (to24) */
+                const FLAC__int32 *ptr[FLAC_MAX_CH];
+                for (int c = 0; c < nc; c++) {
+                    int32_t *ib = w->ibuf + (size_t)c * CHUNK;
+                    const double inv = w->inv[c0 + c], sc = w->scale[c0 + c];
+                    int64_t clip = 0, k = 0;
+                    if (src->ch && inv != 0.0)
+                        k = to24_pow2(src->ch[c0 + c] + k0, nk, inv, ib, &clip);
+                    for (; k < nk; k++) {
+                        double x = wsrc_at(src, c0 + c, k0 + k);
+                        ib[k] = to24(inv != 0.0 ? x * inv : x / sc, &clip);
                     }
-                if (!FLAC__stream_encoder_process_interleaved(w->enc[f], ib, (uint32_t)nk)) {
+                    w->clipped[c0 + c] += clip;
+                    ptr[c] = ib;
+                }
+                if (!FLAC__stream_encoder_process(w->enc[f], ptr, (uint32_t)nk)) {
                     trace_msg(msg, len, "%s: write failed: %s", w->tmp[f], flac_why(w, f));
                     w->failed = 1;
                     return TORSIO_TRACE_ERR_IO;
@@ -634,7 +697,7 @@ int torsio_trace_writer_write(torsio_trace_writer *w, const float *frames, int64
             }
             for (int64_t k = 0; k < nk; k++)
                 for (int c = 0; c < nc; c++)
-                    w->buf[k * nc + c] = (float)frames[(k0 + k) * w->nch + c0 + c];
+                    w->buf[k * nc + c] = wsrc_at(src, c0 + c, k0 + k);
             errno = 0;
             if (sf_writef_float(w->sf[f], w->buf, nk) != nk) {
                 int e = errno;
@@ -647,6 +710,33 @@ int torsio_trace_writer_write(torsio_trace_writer *w, const float *frames, int64
     }
     w->frames += n;
     return 0;
+}
+
+int torsio_trace_writer_write(torsio_trace_writer *w, const float *frames, int64_t n, char *msg,
+                              size_t len)
+{
+    if (!w || (!frames && n > 0) || n < 0) {
+        trace_msg(msg, len, "NULL writer or frames, or a negative count");
+        return TORSIO_TRACE_ERR_ARG;
+    }
+    wsrc src = {frames, NULL, w->nch};
+    return writer_block(w, &src, n, msg, len);
+}
+
+int torsio_trace_writer_write_planar(torsio_trace_writer *w, const float *const *ch, int64_t n,
+                                     char *msg, size_t len)
+{
+    if (!w || (!ch && n > 0) || n < 0) {
+        trace_msg(msg, len, "NULL writer or channels, or a negative count");
+        return TORSIO_TRACE_ERR_ARG;
+    }
+    for (int c = 0; c < w->nch && n > 0; c++)
+        if (!ch[c]) {
+            trace_msg(msg, len, "channel %d: no data", c);
+            return TORSIO_TRACE_ERR_ARG;
+        }
+    wsrc src = {NULL, ch, w->nch};
+    return writer_block(w, &src, n, msg, len);
 }
 
 int64_t torsio_trace_writer_clipped(const torsio_trace_writer *w, int channel)
@@ -910,21 +1000,7 @@ int torsio_trace_write(const char *path, double fs, int64_t frames, int nch,
     torsio_trace_writer *w = torsio_trace_writer_open(path, fs, nch, c, &rc, msg, len);
     if (!w)
         return rc;
-    float *buf = malloc((size_t)CHUNK * (size_t)nch * sizeof *buf);
-    if (!buf) {
-        torsio_trace_writer_abort(w);
-        trace_msg(msg, len, "out of memory");
-        return TORSIO_TRACE_ERR_NOMEM;
-    }
-    rc = 0;
-    for (int64_t k0 = 0; k0 < frames && !rc; k0 += CHUNK) {
-        int64_t nk = frames - k0 < CHUNK ? frames - k0 : CHUNK;
-        for (int64_t k = 0; k < nk; k++)
-            for (int j = 0; j < nch; j++)
-                buf[k * nch + j] = data[j][k0 + k];
-        rc = torsio_trace_writer_write(w, buf, nk, msg, len);
-    }
-    free(buf);
+    rc = torsio_trace_writer_write_planar(w, data, frames, msg, len);
     if (rc) {
         torsio_trace_writer_abort(w);
         return rc;
