@@ -411,6 +411,20 @@ static inline double unit_norm(double complex z)
     return sqrt(creal(z) * creal(z) + cimag(z) * cimag(z));
 }
 
+/* The f1 probes (det_interf.c) run over q[*done, upto) — in long pieces: their state is read only
+ * by det_probe_block (in on_block) and the renormalisation, before which they are brought up to
+ * date. */
+static void probe_upto(torsio_detector *det, const float *q, size_t *done, size_t upto)
+{
+    if (upto <= *done)
+        return;
+    if (det->pr_on)
+        det_probe_run(det, q + *done, upto - *done);
+    else
+        det->pr_last = (double)q[upto - 1]; /* the probes difference from here */
+    *done = upto;
+}
+
 /* Decimate n conditioned samples of q (and d when nch = 2); positions advance with them. */
 void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *d, size_t n)
 {
@@ -418,6 +432,7 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
     int p = det->phase;
     size_t i = 0;
     const int64_t base = det->pos;
+    size_t pdone = 0; /* samples of q the probes have seen */
     while (i < n) {
         /* the samples up to the end of the current decimation phase run with the accumulators
          * in registers: DEC_K independent multiply-add chains per channel; each output's sum
@@ -449,16 +464,15 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
         }
         det->acc[0][0] = qa;
         det->acc[0][1] = qb;
-        if (det->pr_on)
-            det_probe_run(det, q + i, m);
-        else if (m > 0)
-            det->pr_last = (double)q[i + m - 1]; /* the probes difference from here */
         i += m;
         p += (int)m;
         if (p == D) {
             /* the probes' phasors back onto the unit circle every PR_RENORM outputs, at fixed
              * output indices (chunk-free; between two, |p| drifts by about 1e-15) */
-            if (det->pr_on && det->ndec % PR_RENORM == 0) {
+            int renorm = det->ndec % PR_RENORM == 0;
+            if (renorm || det->hop_cnt + 1 >= det->H)
+                probe_upto(det, q, &pdone, i);
+            if (det->pr_on && renorm) {
                 for (int k = 0; k < 3; k++)
                     det->pr_ph[k] /= unit_norm(det->pr_ph[k]);
                 det->pr_wq /= unit_norm(det->pr_wq);
@@ -477,6 +491,7 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
             on_dec(det, o, yq, yd);
         }
     }
+    probe_upto(det, q, &pdone, n);
     det->pos = base + (int64_t)i;
     det->phase = p;
 }

@@ -271,37 +271,77 @@ static int stator_line(const torsio_detector *det, double f)
  * f the strongest peak over half the limit when the probe started; a probe whose power over the hop exceeds PEAK_K x what the white noise gives (a
  * line, e^-30 by chance) makes f (or f / 2) the stator frequency for F1_HOLD_S. The probes run
  * only while such a peak exists. */
-void det_probe_run(torsio_detector *det, const float *q, size_t m)
+/* The probes over q[j0, j1): the arithmetic of C99 complex numbers written out (a x b = (ar br -
+ * ai bi) + (ar bi + ai br) i, x conj(p) = x pr - x pi i), the same operations in the same order
+ * without the compiler's NaN recovery branch after every product (all values here are finite). */
+typedef struct probe_regs {
+    double ar[3], ai[3], pr[3], pi[3], rr[3], ri[3], wqr, wqi, wrr, wri, last, w2;
+} probe_regs;
+
+static inline void probe_steps(probe_regs *s, const float *q, size_t j0, size_t j1)
 {
-    double complex a0 = det->pr_acc[0], a1 = det->pr_acc[1], a2 = det->pr_acc[2];
-    double complex p0 = det->pr_ph[0], p1 = det->pr_ph[1], p2 = det->pr_ph[2];
-    const double complex r0 = det->pr_rot[0], r1 = det->pr_rot[1], r2 = det->pr_rot[2];
-    double complex wq = det->pr_wq;
-    const double complex wr = det->pr_wr;
-    double last = det->pr_last, w2 = det->pr_w2;
-    const int64_t half = det->pr_L / 2 - det->pr_n; /* sample index of the halfway point */
-    for (size_t j = 0; j < m; j++) {
-        if ((int64_t)j == half) {
-            det->pr_half[0] = a0;
-            det->pr_half[1] = a1;
-            det->pr_half[2] = a2;
-        }
-        double xq = (double)q[j], w = 0.5 - 0.5 * creal(wq), x = w * (xq - last);
+    double a0r = s->ar[0], a0i = s->ai[0], a1r = s->ar[1], a1i = s->ai[1], a2r = s->ar[2],
+           a2i = s->ai[2];
+    double p0r = s->pr[0], p0i = s->pi[0], p1r = s->pr[1], p1i = s->pi[1], p2r = s->pr[2],
+           p2i = s->pi[2];
+    const double r0r = s->rr[0], r0i = s->ri[0], r1r = s->rr[1], r1i = s->ri[1], r2r = s->rr[2],
+                 r2i = s->ri[2], wrr = s->wrr, wri = s->wri;
+    double wqr = s->wqr, wqi = s->wqi, last = s->last, w2 = s->w2;
+    for (size_t j = j0; j < j1; j++) {
+        double xq = (double)q[j], w = 0.5 - 0.5 * wqr, x = w * (xq - last), t;
         last = xq;
         w2 += w * w;
-        wq *= wr;
-        a0 += x * conj(p0);
-        a1 += x * conj(p1);
-        a2 += x * conj(p2);
-        p0 *= r0;
-        p1 *= r1;
-        p2 *= r2;
+        t = wqr * wrr - wqi * wri;
+        wqi = wqr * wri + wqi * wrr;
+        wqr = t;
+        a0r += x * p0r;
+        a0i -= x * p0i;
+        a1r += x * p1r;
+        a1i -= x * p1i;
+        a2r += x * p2r;
+        a2i -= x * p2i;
+        t = p0r * r0r - p0i * r0i;
+        p0i = p0r * r0i + p0i * r0r;
+        p0r = t;
+        t = p1r * r1r - p1i * r1i;
+        p1i = p1r * r1i + p1i * r1r;
+        p1r = t;
+        t = p2r * r2r - p2i * r2i;
+        p2i = p2r * r2i + p2i * r2r;
+        p2r = t;
     }
-    det->pr_last = last;
-    det->pr_w2 = w2;
-    det->pr_wq = wq;
-    det->pr_acc[0] = a0, det->pr_acc[1] = a1, det->pr_acc[2] = a2;
-    det->pr_ph[0] = p0, det->pr_ph[1] = p1, det->pr_ph[2] = p2;
+    s->ar[0] = a0r, s->ai[0] = a0i, s->ar[1] = a1r, s->ai[1] = a1i, s->ar[2] = a2r, s->ai[2] = a2i;
+    s->pr[0] = p0r, s->pi[0] = p0i, s->pr[1] = p1r, s->pi[1] = p1i, s->pr[2] = p2r, s->pi[2] = p2i;
+    s->wqr = wqr, s->wqi = wqi, s->last = last, s->w2 = w2;
+}
+
+void det_probe_run(torsio_detector *det, const float *q, size_t m)
+{
+    probe_regs s;
+    for (int k = 0; k < 3; k++) {
+        s.ar[k] = creal(det->pr_acc[k]), s.ai[k] = cimag(det->pr_acc[k]);
+        s.pr[k] = creal(det->pr_ph[k]), s.pi[k] = cimag(det->pr_ph[k]);
+        s.rr[k] = creal(det->pr_rot[k]), s.ri[k] = cimag(det->pr_rot[k]);
+    }
+    s.wqr = creal(det->pr_wq), s.wqi = cimag(det->pr_wq);
+    s.wrr = creal(det->pr_wr), s.wri = cimag(det->pr_wr);
+    s.last = det->pr_last, s.w2 = det->pr_w2;
+    const int64_t half = det->pr_L / 2 - det->pr_n; /* sample index of the halfway point */
+    if (half >= 0 && half < (int64_t)m) {
+        probe_steps(&s, q, 0, (size_t)half);
+        for (int k = 0; k < 3; k++)
+            det->pr_half[k] = CMPLX(s.ar[k], s.ai[k]);
+        probe_steps(&s, q, (size_t)half, m);
+    } else {
+        probe_steps(&s, q, 0, m);
+    }
+    for (int k = 0; k < 3; k++) {
+        det->pr_acc[k] = CMPLX(s.ar[k], s.ai[k]);
+        det->pr_ph[k] = CMPLX(s.pr[k], s.pi[k]);
+    }
+    det->pr_wq = CMPLX(s.wqr, s.wqi);
+    det->pr_last = s.last;
+    det->pr_w2 = s.w2;
     det->pr_n += (int64_t)m;
 }
 
