@@ -130,23 +130,56 @@ static void thr_due(torsio_detector *det, int64_t at)
     }
 }
 
-/* The common case, i1q alone and every frame of the piece plausible, in tight loops; the piece
- * is cut where a new spike threshold takes effect. */
-static int condition_fast(torsio_detector *det, const float *x, size_t n, float *q)
+/* The range as a float bound: the largest float f with (double)f <= range, so that |x| <= f
+ * decides exactly as the double comparison of the frame-by-frame path (a float rounded up from
+ * range, as (float)1e30 is, let the fast path pass samples the other rejects). */
+static float range_f(double range)
 {
-    const float range = (float)fmin(det->cfg.range_A, DET_RANGE_MAX);
+    float f = (float)range;
+    return (double)f > range ? nextafterf(f, 0.0f) : f;
+}
+
+/* The common case, every frame of the piece plausible, in tight loops: i1q alone straight from
+ * the frames; with several inputs the channels are formed first (differences to the
+ * references, as frame by frame). The piece is cut where a new spike threshold takes effect. */
+static int condition_fast(torsio_detector *det, const float *x, size_t n, float *q, float *d)
+{
+    const int nin = det->nin;
+    const float range = range_f(fmin(det->cfg.range_A, DET_RANGE_MAX));
     int bad = 0;
-    for (size_t j = 0; j < n; j++) /* NaN compares false: bad */
+    for (size_t j = 0; j < n * (size_t)nin; j++) /* NaN compares false: bad */
         bad |= !(fabsf(x[j]) <= range);
-    if (bad || det->ncond == 0 || det->in_gap)
+    if (bad || det->ncond == 0 || det->in_gap || n > COND_CHUNK)
         return 0;
+    float bq[COND_CHUNK], bd[COND_CHUNK];
+    const float *xq = x, *xd = bd;
+    if (nin > 1) {
+        const size_t k = (size_t)nin;
+        for (size_t j = 0; j < n; j++)
+            bq[j] = x[j * k];
+        if (det->iq_ref >= 0)
+            for (size_t j = 0; j < n; j++)
+                bq[j] -= x[j * k + (size_t)det->iq_ref];
+        if (det->nch > 1) {
+            for (size_t j = 0; j < n; j++)
+                bd[j] = x[j * k + (size_t)det->id_in];
+            if (det->id_ref >= 0)
+                for (size_t j = 0; j < n; j++)
+                    bd[j] -= x[j * k + (size_t)det->id_ref];
+        }
+        xq = bq;
+    }
     uint64_t spikes = 0;
     for (size_t j = 0; j < n;) {
         thr_due(det, det->pos + (int64_t)j);
         size_t m = n - j;
-        if (det->thr_at - det->pos - (int64_t)j < (int64_t)m)
-            m = (size_t)(det->thr_at - det->pos - (int64_t)j);
-        spike_repair(&det->cq2, &det->cq1, x + j, m, (float)det->spike_thr, q + j, &spikes);
+        int64_t left = det->thr_at - det->pos - (int64_t)j;
+        if (left < (int64_t)m)
+            m = (size_t)left;
+        const float thr = (float)det->spike_thr;
+        spike_repair(&det->cq2, &det->cq1, xq + j, m, thr, q + j, &spikes);
+        if (det->nch > 1)
+            spike_repair(&det->cd2, &det->cd1, xd + j, m, thr, d + j, &spikes);
         j += m;
     }
     det->in.spikes += spikes;
@@ -161,7 +194,7 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
     const double range = fmin(det->cfg.range_A, DET_RANGE_MAX);
     size_t j = 0;
     *bad_last = 0;
-    if (nin == 1 && condition_fast(det, frames, n, q))
+    if (condition_fast(det, frames, n, q, d))
         return n;
     for (; j < n; j++) {
         /* a new spike threshold takes effect at a fixed position, whatever the chunking */
