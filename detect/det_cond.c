@@ -49,8 +49,6 @@ static inline int stands_out(float a, float b, float c, float thr)
     return b - hi > thr || lo - b > thr;
 }
 
-typedef int v4si __attribute__((vector_size(16)));
-
 static inline v4sf load4(const float *p)
 {
     v4sf v;

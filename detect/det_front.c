@@ -481,11 +481,11 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
             p = 0;
             det->pos = base + (int64_t)i;
             double yq = (double)det->acc[0][0][0], yd = (double)det->acc[1][0][0];
-            for (int c = 0; c < MAX_CH; c++) { /* shift lanes down by one, newest at zero */
-                v4sf lo = det->acc[c][0], hi = det->acc[c][1];
-                v4sf nlo = {lo[1], lo[2], lo[3], hi[0]}, nhi = {hi[1], hi[2], hi[3], 0.0f};
-                det->acc[c][0] = nlo;
-                det->acc[c][1] = nhi;
+            for (int c = 0; c < det->nch; c++) { /* shift lanes down by one, newest at zero */
+                const v4si up = {1, 2, 3, 4};
+                const v4sf lo = det->acc[c][0], hi = det->acc[c][1], zero = {0, 0, 0, 0};
+                det->acc[c][0] = __builtin_shuffle(lo, hi, up);
+                det->acc[c][1] = __builtin_shuffle(hi, zero, up);
             }
             det->phase = 0;
             on_dec(det, o, yq, yd);

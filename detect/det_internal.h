@@ -74,6 +74,7 @@
 #define AMP_RING 64 /* longest amplitude average [blocks] (min_duration up to ~2.8 s) */
 typedef float v4sf __attribute__((vector_size(16)));  /* 4 float lanes */
 typedef double v2df __attribute__((vector_size(16))); /* 2 double lanes */
+typedef int v4si __attribute__((vector_size(16)));    /* 4 int lanes (masks of v4sf compares) */
 #define NB_ALL (MAX_BINS + N_GUARD + N_PROBE)
 #define NB_PAD ((NB_ALL + 11) / 12 * 12) /* bins padded to whole passes of twelve */
 #define MAX_CH 2 /* decimated channels: q (i1q or i1q - i1q*), d (i1d or i1d - i1d*) */
