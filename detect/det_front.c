@@ -198,6 +198,79 @@ static void cancel_lines(torsio_detector *det, double *v, int N)
     }
 }
 
+/* The Goertzel recurrence s[n] = (x[n] - s[n-2]) + c s[n-1] (the subtraction does not wait for
+ * the product) over v[0..N) for the bins with 2 cos(omega) in c[0..nb) (c padded with zeros to
+ * whole passes), s[N-1] into s1, s[N-2] into s2. Several bins side by side in vector lanes, each
+ * bin's operations the same in every variant (the same result whichever runs); two samples per
+ * turn with the roles of s[n-1] and s[n-2] swapped in the second (no register copies). */
+#define GSTEP(P, Q, C) Q = (x - Q) + C * P
+#define GSTEP6(P, Q)                                                                               \
+    GSTEP(P##0, Q##0, e0);                                                                         \
+    GSTEP(P##1, Q##1, e1);                                                                         \
+    GSTEP(P##2, Q##2, e2);                                                                         \
+    GSTEP(P##3, Q##3, e3);                                                                         \
+    GSTEP(P##4, Q##4, e4);                                                                         \
+    GSTEP(P##5, Q##5, e5)
+#define GOERTZEL_PASS(VT, L)                                                                       \
+    for (int k0 = 0; k0 < nb; k0 += 6 * (L)) {                                                     \
+        VT e0, e1, e2, e3, e4, e5, zero = {0};                                                     \
+        memcpy(&e0, c + k0, sizeof e0);                                                            \
+        memcpy(&e1, c + k0 + (L), sizeof e1);                                                      \
+        memcpy(&e2, c + k0 + 2 * (L), sizeof e2);                                                  \
+        memcpy(&e3, c + k0 + 3 * (L), sizeof e3);                                                  \
+        memcpy(&e4, c + k0 + 4 * (L), sizeof e4);                                                  \
+        memcpy(&e5, c + k0 + 5 * (L), sizeof e5);                                                  \
+        VT p0 = zero, p1 = zero, p2 = zero, p3 = zero, p4 = zero, p5 = zero;                       \
+        VT q0 = zero, q1 = zero, q2 = zero, q3 = zero, q4 = zero, q5 = zero;                       \
+        int n = 0;                                                                                 \
+        for (; n + 2 <= N; n += 2) {                                                               \
+            VT x = v[n] - zero;                                                                    \
+            GSTEP6(p, q);                                                                          \
+            x = v[n + 1] - zero;                                                                   \
+            GSTEP6(q, p);                                                                          \
+        }                                                                                          \
+        if (n < N) { /* odd N: the last sample, then the roles back */                             \
+            VT x = v[n] - zero, t0 = p0, t1 = p1, t2 = p2, t3 = p3, t4 = p4, t5 = p5;              \
+            GSTEP6(p, q);                                                                          \
+            p0 = q0, p1 = q1, p2 = q2, p3 = q3, p4 = q4, p5 = q5;                                  \
+            q0 = t0, q1 = t1, q2 = t2, q3 = t3, q4 = t4, q5 = t5;                                  \
+        }                                                                                          \
+        VT *o1 = (VT *)(void *)(s1 + k0), *o2 = (VT *)(void *)(s2 + k0);                           \
+        memcpy(o1, &p0, sizeof p0), memcpy(o1 + 1, &p1, sizeof p1),                                \
+            memcpy(o1 + 2, &p2, sizeof p2);                                                        \
+        memcpy(o1 + 3, &p3, sizeof p3), memcpy(o1 + 4, &p4, sizeof p4);                            \
+        memcpy(o1 + 5, &p5, sizeof p5);                                                            \
+        memcpy(o2, &q0, sizeof q0), memcpy(o2 + 1, &q1, sizeof q1),                                \
+            memcpy(o2 + 2, &q2, sizeof q2);                                                        \
+        memcpy(o2 + 3, &q3, sizeof q3), memcpy(o2 + 4, &q4, sizeof q4);                            \
+        memcpy(o2 + 5, &q5, sizeof q5);                                                            \
+    }
+
+_Static_assert(NB_PAD % 24 == 0, "the Goertzel passes read whole quads of bins");
+
+/* Twelve bins per pass in six pairs of SSE2 lanes (the x86-64 baseline). */
+static void goertzel_sse2(const double *v, int N, const double *c, int nb, double *s1, double *s2)
+{
+    GOERTZEL_PASS(v2df, 2)
+}
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define DET_X86 1
+typedef double v4df __attribute__((vector_size(32)));
+/* Twenty-four bins per pass in six AVX quads, where the CPU has AVX (no FMA: the products and
+ * sums are rounded one by one as in the SSE2 variant). */
+__attribute__((target("avx"))) static void goertzel_avx(const double *v, int N, const double *c,
+                                                        int nb, double *s1, double *s2)
+{
+    GOERTZEL_PASS(v4df, 4)
+}
+#else
+#define DET_X86 0
+#endif
+#undef GOERTZEL_PASS
+#undef GSTEP6
+#undef GSTEP
+
 /* Goertzel bank over the current block (ring) into bk->x2, bk->z. */
 static void block_bank(torsio_detector *det, det_block *bk)
 {
@@ -226,69 +299,20 @@ static void block_bank(torsio_detector *det, det_block *bk)
     cancel_lines(det, v, N);
     for (int n = 0; n < N; n++)
         v[n] *= (double)det->win[n];
-    /* Goertzel bank, fresh state per block; four bins at a time so that the recurrences, each
-     * bound by its own latency, run side by side */
+    /* Goertzel bank, fresh state per block */
     double *x2 = bk->x2;
     double complex *z = bk->z;
     {
-        enum { NQ = NB_PAD / 2 };
-        int nq = (M + N_GUARD + N_PROBE + 1) / 2;
-        v2df cq[NQ], pq[NQ], qq[NQ]; /* 2 cos(omega); s[n-1]; s[n-2] for two bins per lane pair */
-        for (int k = 0; k < NQ; k++) {
-            v2df c = {det->bin_c[2 * k], det->bin_c[2 * k + 1]}, zero = {0.0, 0.0};
-            cq[k] = c;
-            pq[k] = qq[k] = zero;
-        }
-        /* six lane pairs (twelve bins) per pass with the state in registers; s[n] =
-         * (x[n] - s[n-2]) + c s[n-1], so that the subtraction does not wait for the product */
-        for (int k0 = 0; k0 < nq; k0 += 6) {
-            const v2df e0 = cq[k0], e1 = cq[k0 + 1], e2 = cq[k0 + 2], e3 = cq[k0 + 3],
-                       e4 = cq[k0 + 4], e5 = cq[k0 + 5];
-            v2df p0 = pq[k0], p1 = p0, p2 = p0, p3 = p0, p4 = p0, p5 = p0;
-            v2df q0 = p0, q1 = p0, q2 = p0, q3 = p0, q4 = p0, q5 = p0;
-            /* two samples per turn, the roles of s[n-1] and s[n-2] swapped in the second (no
-             * register copies: the same operations in the same order) */
-            int n = 0;
-#define GSTEP(P, Q, C) Q = (x - Q) + C * P
-            for (; n + 2 <= N; n += 2) {
-                v2df x = {v[n], v[n]};
-                GSTEP(p0, q0, e0);
-                GSTEP(p1, q1, e1);
-                GSTEP(p2, q2, e2);
-                GSTEP(p3, q3, e3);
-                GSTEP(p4, q4, e4);
-                GSTEP(p5, q5, e5);
-                x = (v2df){v[n + 1], v[n + 1]};
-                GSTEP(q0, p0, e0);
-                GSTEP(q1, p1, e1);
-                GSTEP(q2, p2, e2);
-                GSTEP(q3, p3, e3);
-                GSTEP(q4, p4, e4);
-                GSTEP(q5, p5, e5);
-            }
-            if (n < N) { /* odd N: the last sample, then the roles back */
-                v2df x = {v[n], v[n]}, t;
-#define GSTEP1(P, Q, C)                                                                            \
-    t = (x - Q) + C * P;                                                                           \
-    Q = P;                                                                                         \
-    P = t
-                GSTEP1(p0, q0, e0);
-                GSTEP1(p1, q1, e1);
-                GSTEP1(p2, q2, e2);
-                GSTEP1(p3, q3, e3);
-                GSTEP1(p4, q4, e4);
-                GSTEP1(p5, q5, e5);
-#undef GSTEP1
-            }
-#undef GSTEP
-            pq[k0] = p0, pq[k0 + 1] = p1, pq[k0 + 2] = p2, pq[k0 + 3] = p3, pq[k0 + 4] = p4,
-            pq[k0 + 5] = p5;
-            qq[k0] = q0, qq[k0 + 1] = q1, qq[k0 + 2] = q2, qq[k0 + 3] = q3, qq[k0 + 4] = q4,
-            qq[k0 + 5] = q5;
-        }
-        for (int bb = 0; bb < M + N_GUARD + N_PROBE; bb++) {
-            double s1 = pq[bb / 2][bb % 2], s2 = qq[bb / 2][bb % 2];
-            double complex X = s1 - det->bin_e[bb] * s2;
+        const int nb = M + N_GUARD + N_PROBE;
+        double s1[NB_PAD], s2[NB_PAD]; /* s[N-1], s[N-2] per bin */
+#if DET_X86
+        if (__builtin_cpu_supports("avx"))
+            goertzel_avx(v, N, det->bin_c, nb, s1, s2);
+        else
+#endif
+            goertzel_sse2(v, N, det->bin_c, nb, s1, s2);
+        for (int bb = 0; bb < nb; bb++) {
+            double complex X = s1[bb] - det->bin_e[bb] * s2[bb];
             z[bb] = X * det->bin_g[bb];
             x2[bb] = creal(z[bb]) * creal(z[bb]) + cimag(z[bb]) * cimag(z[bb]);
         }
