@@ -271,6 +271,21 @@ __attribute__((target("avx"))) static void goertzel_avx(const double *v, int N, 
 #undef GSTEP6
 #undef GSTEP
 
+int det_goertzel(const double *v, int N, const double *c, int nb, double *s1, double *s2,
+                 int variant)
+{
+#if DET_X86
+    if (variant != 0 && __builtin_cpu_supports("avx")) {
+        goertzel_avx(v, N, c, nb, s1, s2);
+        return 0;
+    }
+#endif
+    if (variant > 0)
+        return -1; /* no AVX here */
+    goertzel_sse2(v, N, c, nb, s1, s2);
+    return 0;
+}
+
 /* Goertzel bank over the current block (ring) into bk->x2, bk->z. */
 static void block_bank(torsio_detector *det, det_block *bk)
 {
@@ -305,12 +320,7 @@ static void block_bank(torsio_detector *det, det_block *bk)
     {
         const int nb = M + N_GUARD + N_PROBE;
         double s1[NB_PAD], s2[NB_PAD]; /* s[N-1], s[N-2] per bin */
-#if DET_X86
-        if (__builtin_cpu_supports("avx"))
-            goertzel_avx(v, N, det->bin_c, nb, s1, s2);
-        else
-#endif
-            goertzel_sse2(v, N, det->bin_c, nb, s1, s2);
+        det_goertzel(v, N, det->bin_c, nb, s1, s2, -1);
         for (int bb = 0; bb < nb; bb++) {
             double complex X = s1[bb] - det->bin_e[bb] * s2[bb];
             z[bb] = X * det->bin_g[bb];

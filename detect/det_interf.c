@@ -264,28 +264,47 @@ static int stator_line(const torsio_detector *det, double f)
     return 0;
 }
 
+/* f near the band: within the cancellers' reach (three block resolutions beyond its edges). */
+static int near_band(const torsio_detector *det, double f)
+{
+    return f > det->band_lo - 3.0 * det->res && f < det->band_hi + 3.0 * det->res &&
+           f < 0.45 * det->fd;
+}
+
 /* f1 family probes. A line at f in the band may be the phase-sensor offset line at f1 (or the
  * gain-mismatch line at 2 f1); the inverter then puts lines at 6 f1 and 12 f1 (in dq currents),
  * far above the decimated band but in the input. Over one block length (Hann window; 7.6 Hz
  * resolution at 5 kHz) the input is heterodyned at 6 f, 12 f and 3 f (= 6 f1 when f is 2 f1),
- * f the strongest peak over half the limit when the probe started; a probe whose power over the hop exceeds PEAK_K x what the white noise gives (a
- * line, e^-30 by chance) makes f (or f / 2) the stator frequency for F1_HOLD_S. The probes run
+ * f the strongest peak over half the limit when the probe started; a probe whose power over the
+ * hop exceeds PEAK_K x what the white noise gives (a line, e^-30 by chance) makes f (or f / 2)
+ * the stator frequency for F1_HOLD_S; a fourth probe at 2 f tells 18 f1 from 6 f1 (a line at 2 f
+ * makes f three times f1). The probes run
  * only while such a peak exists. */
 /* The probes over q[j0, j1): the arithmetic of C99 complex numbers written out (a x b = (ar br -
  * ai bi) + (ar bi + ai br) i, x conj(p) = x pr - x pi i), the same operations in the same order
- * without the compiler's NaN recovery branch after every product (all values here are finite). */
+ * without the compiler's NaN recovery branch after every product (all values here are finite).
+ * Index 3 is the fourth probe (pr2_*). */
 typedef struct probe_regs {
-    double ar[3], ai[3], pr[3], pi[3], rr[3], ri[3], wqr, wqi, wrr, wri, last, w2;
+    double ar[4], ai[4], pr[4], pi[4], rr[4], ri[4], wqr, wqi, wrr, wri, last, w2;
 } probe_regs;
+
+#define PSTEP(K)                                                                                   \
+    do {                                                                                           \
+        a##K##r += x * p##K##r;                                                                    \
+        a##K##i -= x * p##K##i;                                                                    \
+        t = p##K##r * r##K##r - p##K##i * r##K##i;                                                 \
+        p##K##i = p##K##r * r##K##i + p##K##i * r##K##r;                                           \
+        p##K##r = t;                                                                               \
+    } while (0)
 
 static inline void probe_steps(probe_regs *s, const float *q, size_t j0, size_t j1)
 {
     double a0r = s->ar[0], a0i = s->ai[0], a1r = s->ar[1], a1i = s->ai[1], a2r = s->ar[2],
-           a2i = s->ai[2];
+           a2i = s->ai[2], a3r = s->ar[3], a3i = s->ai[3];
     double p0r = s->pr[0], p0i = s->pi[0], p1r = s->pr[1], p1i = s->pi[1], p2r = s->pr[2],
-           p2i = s->pi[2];
+           p2i = s->pi[2], p3r = s->pr[3], p3i = s->pi[3];
     const double r0r = s->rr[0], r0i = s->ri[0], r1r = s->rr[1], r1i = s->ri[1], r2r = s->rr[2],
-                 r2i = s->ri[2], wrr = s->wrr, wri = s->wri;
+                 r2i = s->ri[2], r3r = s->rr[3], r3i = s->ri[3], wrr = s->wrr, wri = s->wri;
     double wqr = s->wqr, wqi = s->wqi, last = s->last, w2 = s->w2;
     for (size_t j = j0; j < j1; j++) {
         double xq = (double)q[j], w = 0.5 - 0.5 * wqr, x = w * (xq - last), t;
@@ -294,34 +313,29 @@ static inline void probe_steps(probe_regs *s, const float *q, size_t j0, size_t 
         t = wqr * wrr - wqi * wri;
         wqi = wqr * wri + wqi * wrr;
         wqr = t;
-        a0r += x * p0r;
-        a0i -= x * p0i;
-        a1r += x * p1r;
-        a1i -= x * p1i;
-        a2r += x * p2r;
-        a2i -= x * p2i;
-        t = p0r * r0r - p0i * r0i;
-        p0i = p0r * r0i + p0i * r0r;
-        p0r = t;
-        t = p1r * r1r - p1i * r1i;
-        p1i = p1r * r1i + p1i * r1r;
-        p1r = t;
-        t = p2r * r2r - p2i * r2i;
-        p2i = p2r * r2i + p2i * r2r;
-        p2r = t;
+        PSTEP(0);
+        PSTEP(1);
+        PSTEP(2);
+        PSTEP(3);
     }
-    s->ar[0] = a0r, s->ai[0] = a0i, s->ar[1] = a1r, s->ai[1] = a1i, s->ar[2] = a2r, s->ai[2] = a2i;
-    s->pr[0] = p0r, s->pi[0] = p0i, s->pr[1] = p1r, s->pi[1] = p1i, s->pr[2] = p2r, s->pi[2] = p2i;
+    s->ar[0] = a0r, s->ai[0] = a0i, s->ar[1] = a1r, s->ai[1] = a1i, s->ar[2] = a2r, s->ai[2] = a2i,
+    s->ar[3] = a3r, s->ai[3] = a3i;
+    s->pr[0] = p0r, s->pi[0] = p0i, s->pr[1] = p1r, s->pi[1] = p1i, s->pr[2] = p2r, s->pi[2] = p2i,
+    s->pr[3] = p3r, s->pi[3] = p3i;
     s->wqr = wqr, s->wqi = wqi, s->last = last, s->w2 = w2;
 }
+#undef PSTEP
 
 void det_probe_run(torsio_detector *det, const float *q, size_t m)
 {
     probe_regs s;
-    for (int k = 0; k < 3; k++) {
-        s.ar[k] = creal(det->pr_acc[k]), s.ai[k] = cimag(det->pr_acc[k]);
-        s.pr[k] = creal(det->pr_ph[k]), s.pi[k] = cimag(det->pr_ph[k]);
-        s.rr[k] = creal(det->pr_rot[k]), s.ri[k] = cimag(det->pr_rot[k]);
+    for (int k = 0; k < 4; k++) {
+        double complex acc = k < 3 ? det->pr_acc[k] : det->pr2_acc;
+        double complex ph = k < 3 ? det->pr_ph[k] : det->pr2_ph;
+        double complex rot = k < 3 ? det->pr_rot[k] : det->pr2_rot;
+        s.ar[k] = creal(acc), s.ai[k] = cimag(acc);
+        s.pr[k] = creal(ph), s.pi[k] = cimag(ph);
+        s.rr[k] = creal(rot), s.ri[k] = cimag(rot);
     }
     s.wqr = creal(det->pr_wq), s.wqi = cimag(det->pr_wq);
     s.wrr = creal(det->pr_wr), s.wri = cimag(det->pr_wr);
@@ -339,6 +353,8 @@ void det_probe_run(torsio_detector *det, const float *q, size_t m)
         det->pr_acc[k] = CMPLX(s.ar[k], s.ai[k]);
         det->pr_ph[k] = CMPLX(s.pr[k], s.pi[k]);
     }
+    det->pr2_acc = CMPLX(s.ar[3], s.ai[3]);
+    det->pr2_ph = CMPLX(s.pr[3], s.pi[3]);
     det->pr_wq = CMPLX(s.wqr, s.wqi);
     det->pr_last = s.last;
     det->pr_w2 = s.w2;
@@ -365,12 +381,26 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
          * itself stays out of the probes at 3, 6 and 12 x its frequency. White noise of
          * variance s2 gives E|acc|^2 = sum(w^2) s2 |2 sin(pi F / fs)|^2 at frequency F; a line
          * goes through the same |2 sin| */
-        double s2 = det->S_in * det->fs;
+        double s2 = det->S_in * det->fs, ratio[3],
+               h2f = 2.0 * sin(M_PI * 2.0 * det->pr_f / det->fs);
+        double ratio2 = (creal(det->pr2_acc) * creal(det->pr2_acc) +
+                         cimag(det->pr2_acc) * cimag(det->pr2_acc)) /
+                        (det->pr_w2 * s2 * h2f * h2f);
         for (int k = 0; k < 3; k++) {
             double F = mult[k] * det->pr_f, h = 2.0 * sin(M_PI * F / det->fs);
             double complex a = det->pr_acc[k];
-            double p = creal(a) * creal(a) + cimag(a) * cimag(a);
-            if (F < 0.45 * det->fs && p > PEAK_K * det->pr_w2 * s2 * h * h) {
+            ratio[k] = F < 0.45 * det->fs
+                           ? (creal(a) * creal(a) + cimag(a) * cimag(a)) / (det->pr_w2 * s2 * h * h)
+                           : 0.0;
+        }
+        for (int k = 0; k < 3; k++) {
+            /* a line at 6 f is 18 f1, not 6 f1, when 6 f1 stands at 2 f too (f = 3 f1: f1 would
+             * be read as 3 f1, its lines explained there and its real f1 line never) */
+            if (k == 0 && ratio2 > PEAK_K)
+                continue;
+            if (ratio[k] > PEAK_K) {
+                double F = mult[k] * det->pr_f;
+                double complex a = det->pr_acc[k];
                 /* the line's offset from F: the phase turned between the two halves of the
                  * window, whose Hann-weighted centres lie 0.2974 L apart (L (1/4 + 1/pi^2)
                  * from either end); F is 6 f1 (12 f1 for the second probe) */
@@ -383,9 +413,12 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
             }
         }
     }
-    /* while an inferred f1 holds, its line is cancelled: the probe follows it there */
+    /* while an inferred f1 holds, its line is cancelled: the probe follows it there, as long as
+     * f1 or 2 f1 is near the band (the lines the inference explains; beyond, the probe acquires
+     * afresh from the band's peak) */
     double f1 = f1_now(det);
-    int follow = det->f1_hz != det->f1_hz && f1 > 0.0 && bk->trusted;
+    int follow = det->f1_hz != det->f1_hz && f1 > 0.0 && bk->trusted &&
+                 (near_band(det, f1) || near_band(det, 2.0 * f1));
     det->pr_on = peak || follow;
     if (!det->pr_on)
         return;
@@ -400,6 +433,11 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
         det->pr_ph[k] = 1.0;
         det->pr_rot[k] = cexp(I * 2.0 * M_PI * mult[k] * det->pr_f / det->fs);
     }
+    /* (its phasor runs one block from 1, not renormalised: the rounding is the same whatever
+     * the chunking) */
+    det->pr2_acc = 0.0;
+    det->pr2_ph = 1.0;
+    det->pr2_rot = cexp(I * 2.0 * M_PI * 2.0 * det->pr_f / det->fs);
 }
 
 /* The cancellers of the k f1 lines near the band follow the stator frequency given, block by
@@ -412,8 +450,7 @@ void det_interf_stator(torsio_detector *det)
     for (int i = 0; i < N_F1; i++) {
         line_canc *l = &det->line[MAX_LINE + i];
         double f = k_f1[i] * f1;
-        if (!(f > det->band_lo - 3.0 * det->res && f < det->band_hi + 3.0 * det->res &&
-              f < 0.45 * det->fd)) {
+        if (!near_band(det, f)) {
             l->on = 0;
             continue;
         }

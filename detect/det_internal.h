@@ -257,6 +257,8 @@ struct torsio_detector {
     uint64_t rough_n;   /* samples of this window standing out by more than ROUGH_FLOOR_A */
     float rough_max;    /* the most a sample of this window stood out [A] */
     int64_t rough_done; /* input index of the last window end applied */
+    /* f1 probes (appended): the fourth probe, at 2 x the peak (det_interf.c) */
+    double complex pr2_ph, pr2_rot, pr2_acc;
 };
 
 /* What one block gives the decisions. */
@@ -307,6 +309,11 @@ DET_HIDDEN void det_fft_unplan(torsio_detector *det);
 DET_HIDDEN void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *d,
                              size_t n);
 DET_HIDDEN double det_log_i0(double u);
+/* The Goertzel bank's recurrence over v[0..N) for the nb bins with 2 cos(omega) in c (padded with
+ * zeros to NB_PAD), s[N-1] into s1 and s[N-2] into s2 (NB_PAD each); variant -1: the fastest the
+ * CPU has, 0: SSE2 lanes, 1: AVX lanes (-1 returned where the CPU lacks AVX), all bitwise equal. */
+DET_HIDDEN int det_goertzel(const double *v, int N, const double *c, int nb, double *s1, double *s2,
+                            int variant);
 
 /* det_track.c */
 DET_HIDDEN void det_track_block(torsio_detector *det, det_block *b);

@@ -4,6 +4,9 @@ set(DET_LIBS torsio_detect m)
 torsio_test(detector_contract SOURCES contract.c LIBS ${DET_LIBS} TIMEOUT 60)
 torsio_test(detector_chunking SOURCES chunking.c LIBS ${DET_LIBS} TIMEOUT 120)
 torsio_test(detector_noalloc SOURCES noalloc.c LIBS ${DET_LIBS} TIMEOUT 60)
+# The vector kernels' variants (SSE2, AVX) bit for bit against scalar references.
+torsio_test(detector_simd SOURCES simd.c LIBS ${DET_LIBS} TIMEOUT 60)
+target_include_directories(detector_simd PRIVATE ${PROJECT_SOURCE_DIR}/detect)
 # The required behaviours of issue 7 (onset anywhere, sustained, band edges, lines, noise steps,
 # outliers, gaps, implausible samples, threads).
 find_package(Threads REQUIRED)
