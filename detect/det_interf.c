@@ -326,8 +326,80 @@ static inline void probe_steps(probe_regs *s, const float *q, size_t j0, size_t 
 }
 #undef PSTEP
 
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define DET_X86 1
+typedef double v4df __attribute__((vector_size(32)));
+typedef long long v4di __attribute__((vector_size(32)));
+/* The same steps with two probes per AVX vector {re, im, re, im} where the CPU has AVX: the
+ * product p r as {pr, pr} {rr, ri} + {pi, pi} {-ri, rr} (pi (-ri) = -(pi ri) exactly, and
+ * x + (-y) is x - y), x conj(p) as x p with the sign of its imaginary lanes flipped; no FMA. */
+__attribute__((target("avx"))) static void probe_steps_avx(probe_regs *s, const float *q, size_t j0,
+                                                           size_t j1)
+{
+    v4df pa = {s->pr[0], s->pi[0], s->pr[1], s->pi[1]},
+         pb = {s->pr[2], s->pi[2], s->pr[3], s->pi[3]};
+    const v4df ra = {s->rr[0], s->ri[0], s->rr[1], s->ri[1]},
+               rb = {s->rr[2], s->ri[2], s->rr[3], s->ri[3]};
+    const v4df sa = {-s->ri[0], s->rr[0], -s->ri[1], s->rr[1]},
+               sb = {-s->ri[2], s->rr[2], -s->ri[3], s->rr[3]};
+    v4df aa = {s->ar[0], s->ai[0], s->ar[1], s->ai[1]},
+         ab = {s->ar[2], s->ai[2], s->ar[3], s->ai[3]};
+    const v4di neg_im = {0, (long long)0x8000000000000000ull, 0, (long long)0x8000000000000000ull};
+    const v4di lo = {0, 0, 2, 2}, hi = {1, 1, 3, 3};
+    const double wrr = s->wrr, wri = s->wri;
+    double wqr = s->wqr, wqi = s->wqi, last = s->last, w2 = s->w2;
+    for (size_t j = j0; j < j1; j++) {
+        double xq = (double)q[j], w = 0.5 - 0.5 * wqr, x = w * (xq - last), t;
+        last = xq;
+        w2 += w * w;
+        t = wqr * wrr - wqi * wri;
+        wqi = wqr * wri + wqi * wrr;
+        wqr = t;
+        const v4df vx = {x, x, x, x};
+        aa += (v4df)((v4di)(vx * pa) ^ neg_im);
+        ab += (v4df)((v4di)(vx * pb) ^ neg_im);
+        pa = __builtin_shuffle(pa, lo) * ra + __builtin_shuffle(pa, hi) * sa;
+        pb = __builtin_shuffle(pb, lo) * rb + __builtin_shuffle(pb, hi) * sb;
+    }
+    s->ar[0] = aa[0], s->ai[0] = aa[1], s->ar[1] = aa[2], s->ai[1] = aa[3];
+    s->ar[2] = ab[0], s->ai[2] = ab[1], s->ar[3] = ab[2], s->ai[3] = ab[3];
+    s->pr[0] = pa[0], s->pi[0] = pa[1], s->pr[1] = pa[2], s->pi[1] = pa[3];
+    s->pr[2] = pb[0], s->pi[2] = pb[1], s->pr[3] = pb[2], s->pi[3] = pb[3];
+    s->wqr = wqr, s->wqi = wqi, s->last = last, s->w2 = w2;
+}
+#else
+#define DET_X86 0
+#endif
+
+/* variant -1: the fastest the CPU has; 0: scalar; 1: AVX (-1 returned where the CPU lacks it) */
+static int probe_steps_v(probe_regs *s, const float *q, size_t j0, size_t j1, int variant)
+{
+#if DET_X86
+    if (variant != 0 && __builtin_cpu_supports("avx")) {
+        probe_steps_avx(s, q, j0, j1);
+        return 0;
+    }
+#endif
+    if (variant > 0)
+        return -1;
+    probe_steps(s, q, j0, j1);
+    return 0;
+}
+
 void det_probe_run(torsio_detector *det, const float *q, size_t m)
 {
+    det_probe_run_variant(det, q, m, -1);
+}
+
+int det_probe_run_variant(torsio_detector *det, const float *q, size_t m, int variant)
+{
+#if DET_X86
+    if (variant > 0 && !__builtin_cpu_supports("avx"))
+        return -1;
+#else
+    if (variant > 0)
+        return -1;
+#endif
     probe_regs s;
     for (int k = 0; k < 4; k++) {
         double complex acc = k < 3 ? det->pr_acc[k] : det->pr2_acc;
@@ -342,12 +414,12 @@ void det_probe_run(torsio_detector *det, const float *q, size_t m)
     s.last = det->pr_last, s.w2 = det->pr_w2;
     const int64_t half = det->pr_L / 2 - det->pr_n; /* sample index of the halfway point */
     if (half >= 0 && half < (int64_t)m) {
-        probe_steps(&s, q, 0, (size_t)half);
+        probe_steps_v(&s, q, 0, (size_t)half, variant);
         for (int k = 0; k < 3; k++)
             det->pr_half[k] = CMPLX(s.ar[k], s.ai[k]);
-        probe_steps(&s, q, (size_t)half, m);
+        probe_steps_v(&s, q, (size_t)half, m, variant);
     } else {
-        probe_steps(&s, q, 0, m);
+        probe_steps_v(&s, q, 0, m, variant);
     }
     for (int k = 0; k < 3; k++) {
         det->pr_acc[k] = CMPLX(s.ar[k], s.ai[k]);
@@ -359,6 +431,7 @@ void det_probe_run(torsio_detector *det, const float *q, size_t m)
     det->pr_last = s.last;
     det->pr_w2 = s.w2;
     det->pr_n += (int64_t)m;
+    return 0;
 }
 
 void det_probe_block(torsio_detector *det, const det_block *bk)

@@ -326,6 +326,9 @@ DET_HIDDEN int det_interf_explained(const torsio_detector *det, double f);
 DET_HIDDEN void det_lines_reset(torsio_detector *det);
 DET_HIDDEN void det_interf_stator(torsio_detector *det);
 DET_HIDDEN void det_probe_run(torsio_detector *det, const float *q, size_t m);
+/* det_probe_run with its variant chosen (tests): -1 the fastest the CPU has, 0 scalar, 1 AVX (-1
+ * returned where the CPU lacks AVX); all give bitwise the same state. */
+DET_HIDDEN int det_probe_run_variant(torsio_detector *det, const float *q, size_t m, int variant);
 DET_HIDDEN void det_probe_block(torsio_detector *det, const det_block *b);
 
 /* det_decide.c */

@@ -2,7 +2,8 @@
  * the Goertzel bank (SSE2 lanes, AVX lanes where the CPU has them) must give exactly the values
  * of the scalar recurrence s[n] = (x[n] - s[n-2]) + c s[n-1], in double, each product and sum
  * rounded on its own (an FMA or a reordering in one variant would change the detector's results
- * with the machine it runs on). */
+ * with the machine it runs on); every variant of the f1 probes' loop (scalar, AVX) the state of
+ * the C99 complex-number loop it replaced. */
 #include <string.h>
 
 #include "check.h"
@@ -21,6 +22,90 @@ static void reference(const double *v, int N, const double *c, int nb, double *s
         s1[b] = p;
         s2[b] = q;
     }
+}
+
+/* The f1 probes' loop as it was written with C99 complex numbers (before det_probe_run spelled the
+ * arithmetic out): the reference for every variant. */
+static void probe_reference(torsio_detector *det, const float *q, size_t m)
+{
+    double complex a[4] = {det->pr_acc[0], det->pr_acc[1], det->pr_acc[2], det->pr2_acc};
+    double complex p[4] = {det->pr_ph[0], det->pr_ph[1], det->pr_ph[2], det->pr2_ph};
+    const double complex r[4] = {det->pr_rot[0], det->pr_rot[1], det->pr_rot[2], det->pr2_rot};
+    double complex wq = det->pr_wq;
+    double last = det->pr_last, w2 = det->pr_w2;
+    const int64_t half = det->pr_L / 2 - det->pr_n;
+    for (size_t j = 0; j < m; j++) {
+        if ((int64_t)j == half)
+            for (int k = 0; k < 3; k++)
+                det->pr_half[k] = a[k];
+        double xq = (double)q[j], w = 0.5 - 0.5 * creal(wq), x = w * (xq - last);
+        last = xq;
+        w2 += w * w;
+        wq *= det->pr_wr;
+        for (int k = 0; k < 4; k++)
+            a[k] += x * conj(p[k]);
+        for (int k = 0; k < 4; k++)
+            p[k] *= r[k];
+    }
+    det->pr_last = last;
+    det->pr_w2 = w2;
+    det->pr_wq = wq;
+    for (int k = 0; k < 3; k++)
+        det->pr_acc[k] = a[k], det->pr_ph[k] = p[k];
+    det->pr2_acc = a[3];
+    det->pr2_ph = p[3];
+    det->pr_n += (int64_t)m;
+}
+
+static double complex unit(rng *r) { return cexp(I * 2.0 * M_PI * rng_unif(r)); }
+
+/* Random probe states and inputs through every variant and the reference: the same bits. */
+static int probe_variants(rng *r)
+{
+    static torsio_detector a, b;
+    float q[700];
+    int variants = 0;
+    for (int variant = 0; variant < 2; variant++) {
+        int ran = 0, same = 1;
+        for (int trial = 0; trial < 300 && same; trial++) {
+            memset(&a, 0, sizeof a);
+            a.pr_L = 100 + (int64_t)(rng_next(r) % 1000);
+            a.pr_n = (int64_t)(rng_next(r) % (uint64_t)a.pr_L);
+            a.pr_last = 2000.0 * (rng_unif(r) - 0.5);
+            a.pr_w2 = 100.0 * rng_unif(r);
+            a.pr_wq = unit(r);
+            a.pr_wr = cexp(I * 2.0 * M_PI / (double)a.pr_L);
+            for (int k = 0; k < 3; k++) {
+                a.pr_acc[k] = trial % 5 == 0 ? 0.0 : 1e4 * (rng_unif(r) - 0.5) + I * rng_gauss(r);
+                a.pr_ph[k] = unit(r);
+                a.pr_rot[k] = cexp(I * 0.9 * M_PI * rng_unif(r));
+            }
+            a.pr2_acc = trial % 5 == 0 ? 0.0 : rng_gauss(r) - I * rng_gauss(r);
+            a.pr2_ph = unit(r);
+            a.pr2_rot = cexp(I * 0.9 * M_PI * rng_unif(r));
+            size_t m = 1 + (size_t)(rng_next(r) % 700);
+            double dc = 3000.0 * (rng_unif(r) - 0.5), sc = trial % 9 == 0 ? 1e25 : 50 * rng_unif(r);
+            for (size_t j = 0; j < m; j++) /* quantised: repeated samples, x = 0 steps */
+                q[j] = (float)(dc + round(sc * (rng_unif(r) - 0.5)));
+            b = a;
+            probe_reference(&a, q, m);
+            if (det_probe_run_variant(&b, q, m, variant) != 0)
+                break; /* not on this CPU */
+            ran = 1;
+            same = memcmp(a.pr_acc, b.pr_acc, sizeof a.pr_acc) == 0 &&
+                   memcmp(a.pr_ph, b.pr_ph, sizeof a.pr_ph) == 0 &&
+                   memcmp(a.pr_half, b.pr_half, sizeof a.pr_half) == 0 &&
+                   memcmp(&a.pr2_acc, &b.pr2_acc, sizeof a.pr2_acc) == 0 &&
+                   memcmp(&a.pr2_ph, &b.pr2_ph, sizeof a.pr2_ph) == 0 &&
+                   memcmp(&a.pr_wq, &b.pr_wq, sizeof a.pr_wq) == 0 &&
+                   memcmp(&a.pr_w2, &b.pr_w2, sizeof a.pr_w2) == 0 && a.pr_last == b.pr_last &&
+                   a.pr_n == b.pr_n;
+            CHECK(same, "probe variant %d, %zu samples: not bitwise the C99 complex loop", variant,
+                  m);
+        }
+        variants += ran;
+    }
+    return variants;
 }
 
 int main(void)
@@ -53,6 +138,8 @@ int main(void)
         variants += ran;
     }
     CHECK(variants >= 1, "no Goertzel variant ran");
-    printf("Goertzel variants run: %d\n", variants);
+    int pv = probe_variants(&r);
+    CHECK(pv >= 1, "no probe variant ran");
+    printf("Goertzel variants run: %d, probe variants: %d\n", variants, pv);
     return check_report();
 }
