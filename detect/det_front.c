@@ -516,10 +516,9 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
             det->pos = base + (int64_t)i;
             double yq = (double)det->acc[0][0][0], yd = (double)det->acc[1][0][0];
             for (int c = 0; c < det->nch; c++) { /* shift lanes down by one, newest at zero */
-                const v4si up = {1, 2, 3, 4};
                 const v4sf lo = det->acc[c][0], hi = det->acc[c][1], zero = {0, 0, 0, 0};
-                det->acc[c][0] = __builtin_shuffle(lo, hi, up);
-                det->acc[c][1] = __builtin_shuffle(hi, zero, up);
+                det->acc[c][0] = __builtin_shufflevector(lo, hi, 1, 2, 3, 4);
+                det->acc[c][1] = __builtin_shufflevector(hi, zero, 1, 2, 3, 4);
             }
             det->phase = 0;
             on_dec(det, o, yq, yd);

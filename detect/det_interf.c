@@ -284,6 +284,15 @@ static int near_band(const torsio_detector *det, double f)
  * ai bi) + (ar bi + ai br) i, x conj(p) = x pr - x pi i), the same operations in the same order
  * without the compiler's NaN recovery branch after every product (all values here are finite).
  * Index 3 is the fourth probe (pr2_*). */
+/* re + im i, both parts exactly as given (CMPLX is C11 but not in every compiler's headers) */
+static inline double complex mkc(double re, double im)
+{
+    double complex z;
+    const double p[2] = {re, im};
+    memcpy(&z, p, sizeof z);
+    return z;
+}
+
 typedef struct probe_regs {
     double ar[4], ai[4], pr[4], pi[4], rr[4], ri[4], wqr, wqi, wrr, wri, last, w2;
 } probe_regs;
@@ -345,7 +354,6 @@ __attribute__((target("avx"))) static void probe_steps_avx(probe_regs *s, const 
     v4df aa = {s->ar[0], s->ai[0], s->ar[1], s->ai[1]},
          ab = {s->ar[2], s->ai[2], s->ar[3], s->ai[3]};
     const v4di neg_im = {0, (long long)0x8000000000000000ull, 0, (long long)0x8000000000000000ull};
-    const v4di lo = {0, 0, 2, 2}, hi = {1, 1, 3, 3};
     const double wrr = s->wrr, wri = s->wri;
     double wqr = s->wqr, wqi = s->wqi, last = s->last, w2 = s->w2;
     for (size_t j = j0; j < j1; j++) {
@@ -358,8 +366,10 @@ __attribute__((target("avx"))) static void probe_steps_avx(probe_regs *s, const 
         const v4df vx = {x, x, x, x};
         aa += (v4df)((v4di)(vx * pa) ^ neg_im);
         ab += (v4df)((v4di)(vx * pb) ^ neg_im);
-        pa = __builtin_shuffle(pa, lo) * ra + __builtin_shuffle(pa, hi) * sa;
-        pb = __builtin_shuffle(pb, lo) * rb + __builtin_shuffle(pb, hi) * sb;
+        pa = __builtin_shufflevector(pa, pa, 0, 0, 2, 2) * ra +
+             __builtin_shufflevector(pa, pa, 1, 1, 3, 3) * sa;
+        pb = __builtin_shufflevector(pb, pb, 0, 0, 2, 2) * rb +
+             __builtin_shufflevector(pb, pb, 1, 1, 3, 3) * sb;
     }
     s->ar[0] = aa[0], s->ai[0] = aa[1], s->ar[1] = aa[2], s->ai[1] = aa[3];
     s->ar[2] = ab[0], s->ai[2] = ab[1], s->ar[3] = ab[2], s->ai[3] = ab[3];
@@ -416,18 +426,18 @@ int det_probe_run_variant(torsio_detector *det, const float *q, size_t m, int va
     if (half >= 0 && half < (int64_t)m) {
         probe_steps_v(&s, q, 0, (size_t)half, variant);
         for (int k = 0; k < 3; k++)
-            det->pr_half[k] = CMPLX(s.ar[k], s.ai[k]);
+            det->pr_half[k] = mkc(s.ar[k], s.ai[k]);
         probe_steps_v(&s, q, (size_t)half, m, variant);
     } else {
         probe_steps_v(&s, q, 0, m, variant);
     }
     for (int k = 0; k < 3; k++) {
-        det->pr_acc[k] = CMPLX(s.ar[k], s.ai[k]);
-        det->pr_ph[k] = CMPLX(s.pr[k], s.pi[k]);
+        det->pr_acc[k] = mkc(s.ar[k], s.ai[k]);
+        det->pr_ph[k] = mkc(s.pr[k], s.pi[k]);
     }
-    det->pr2_acc = CMPLX(s.ar[3], s.ai[3]);
-    det->pr2_ph = CMPLX(s.pr[3], s.pi[3]);
-    det->pr_wq = CMPLX(s.wqr, s.wqi);
+    det->pr2_acc = mkc(s.ar[3], s.ai[3]);
+    det->pr2_ph = mkc(s.pr[3], s.pi[3]);
+    det->pr_wq = mkc(s.wqr, s.wqi);
     det->pr_last = s.last;
     det->pr_w2 = s.w2;
     det->pr_n += (int64_t)m;
