@@ -11,6 +11,8 @@ target_include_directories(detector_simd PRIVATE ${PROJECT_SOURCE_DIR}/detect)
 # outliers, gaps, implausible samples, threads).
 find_package(Threads REQUIRED)
 torsio_test(detector_behaviour SOURCES behaviour.c LIBS ${DET_LIBS} Threads::Threads TIMEOUT 300)
+# Re-slips during the protection's cycle on synthesised i1q (detect/det_slip.c).
+torsio_test(detector_slip SOURCES slip.c LIBS ${DET_LIBS} TIMEOUT 300)
 target_link_options(detector_noalloc PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc
                     -Wl,--wrap=realloc -Wl,--wrap=free -Wl,--wrap=aligned_alloc)
 
