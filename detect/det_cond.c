@@ -74,8 +74,6 @@ static inline float standout(float a, float b, float c)
     return maxf(b - hi, lo - b);
 }
 
-typedef int v4si __attribute__((vector_size(16)));
-
 static inline v4sf load4(const float *p)
 {
     v4sf v;
@@ -198,16 +196,45 @@ static void thr_due(torsio_detector *det, int64_t at)
     }
 }
 
-/* The common case, i1q alone and every frame of the piece plausible, in tight loops; the piece
- * is cut where a new spike threshold takes effect. */
-static int condition_fast(torsio_detector *det, const float *x, size_t n, float *q)
+/* The range as a float bound: the largest float f with (double)f <= range, so that |x| <= f
+ * decides exactly as the double comparison of the frame-by-frame path (a float rounded up from
+ * range, as (float)1e30 is, let the fast path pass samples the other rejects). */
+static float range_f(double range)
 {
-    const float range = (float)fmin(det->cfg.range_A, DET_RANGE_MAX);
+    float f = (float)range;
+    return (double)f > range ? nextafterf(f, 0.0f) : f;
+}
+
+/* The common case, every frame of the piece plausible, in tight loops: i1q alone straight from
+ * the frames; with several inputs the channels are formed first (differences to the
+ * references, as frame by frame). The piece is cut where a new spike threshold takes effect. */
+static int condition_fast(torsio_detector *det, const float *x, size_t n, float *q, float *d)
+{
+    const int nin = det->nin;
+    const float range = range_f(fmin(det->cfg.range_A, DET_RANGE_MAX));
     int bad = 0;
-    for (size_t j = 0; j < n; j++) /* NaN compares false: bad */
+    for (size_t j = 0; j < n * (size_t)nin; j++) /* NaN compares false: bad */
         bad |= !(fabsf(x[j]) <= range);
-    if (bad || det->ncond == 0 || det->in_gap)
+    if (bad || det->ncond == 0 || det->in_gap || n > COND_CHUNK)
         return 0;
+    float bq[COND_CHUNK], bd[COND_CHUNK];
+    const float *xq = x, *xd = bd;
+    if (nin > 1) {
+        const size_t k = (size_t)nin;
+        for (size_t j = 0; j < n; j++)
+            bq[j] = x[j * k];
+        if (det->iq_ref >= 0)
+            for (size_t j = 0; j < n; j++)
+                bq[j] -= x[j * k + (size_t)det->iq_ref];
+        if (det->nch > 1) {
+            for (size_t j = 0; j < n; j++)
+                bd[j] = x[j * k + (size_t)det->id_in];
+            if (det->id_ref >= 0)
+                for (size_t j = 0; j < n; j++)
+                    bd[j] -= x[j * k + (size_t)det->id_ref];
+        }
+        xq = bq;
+    }
     uint64_t spikes = 0;
     for (size_t j = 0; j < n;) {
         int64_t at = det->pos + (int64_t)j;
@@ -218,8 +245,14 @@ static int condition_fast(torsio_detector *det, const float *x, size_t n, float 
             m = (size_t)(det->thr_at - at);
         if (ROUGH_W - at % ROUGH_W < (int64_t)m) /* pieces end with the roughness windows */
             m = (size_t)(ROUGH_W - at % ROUGH_W);
-        spike_repair(&det->cq2, &det->cq1, x + j, m, thr_now(det), q + j, &spikes, &det->rough_n,
+        const float thr = thr_now(det);
+        spike_repair(&det->cq2, &det->cq1, xq + j, m, thr, q + j, &spikes, &det->rough_n,
                      &det->rough_max);
+        if (det->nch > 1) { /* the roughness bound is i1q's alone, as frame by frame */
+            uint64_t rough_d = 0;
+            float max_d = 0.0f;
+            spike_repair(&det->cd2, &det->cd1, xd + j, m, thr, d + j, &spikes, &rough_d, &max_d);
+        }
         j += m;
     }
     det->in.spikes += spikes;
@@ -234,7 +267,7 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
     const double range = fmin(det->cfg.range_A, DET_RANGE_MAX);
     size_t j = 0;
     *bad_last = 0;
-    if (nin == 1 && condition_fast(det, frames, n, q))
+    if (condition_fast(det, frames, n, q, d))
         return n;
     for (; j < n; j++) {
         /* a new spike threshold takes effect at a fixed position, whatever the chunking */

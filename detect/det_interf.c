@@ -280,43 +280,168 @@ static int near_band(const torsio_detector *det, double f)
  * the stator frequency for F1_HOLD_S; a fourth probe at 2 f tells 18 f1 from 6 f1 (a line at 2 f
  * makes f three times f1). The probes run
  * only while such a peak exists. */
-void det_probe_run(torsio_detector *det, const float *q, size_t m)
+/* The probes over q[j0, j1): the arithmetic of C99 complex numbers written out (a x b = (ar br -
+ * ai bi) + (ar bi + ai br) i, x conj(p) = x pr - x pi i), the same operations in the same order
+ * without the compiler's NaN recovery branch after every product (all values here are finite).
+ * Index 3 is the fourth probe (pr2_*). */
+/* re + im i, both parts exactly as given (CMPLX is C11 but not in every compiler's headers) */
+static inline double complex mkc(double re, double im)
 {
-    double complex a0 = det->pr_acc[0], a1 = det->pr_acc[1], a2 = det->pr_acc[2], a3 = det->pr2_acc;
-    double complex p0 = det->pr_ph[0], p1 = det->pr_ph[1], p2 = det->pr_ph[2], p3 = det->pr2_ph;
-    const double complex r0 = det->pr_rot[0], r1 = det->pr_rot[1], r2 = det->pr_rot[2],
-                         r3 = det->pr2_rot;
-    double complex wq = det->pr_wq;
-    const double complex wr = det->pr_wr;
-    double last = det->pr_last, w2 = det->pr_w2;
-    const int64_t half = det->pr_L / 2 - det->pr_n; /* sample index of the halfway point */
-    for (size_t j = 0; j < m; j++) {
-        if ((int64_t)j == half) {
-            det->pr_half[0] = a0;
-            det->pr_half[1] = a1;
-            det->pr_half[2] = a2;
-        }
-        double xq = (double)q[j], w = 0.5 - 0.5 * creal(wq), x = w * (xq - last);
+    double complex z;
+    const double p[2] = {re, im};
+    memcpy(&z, p, sizeof z);
+    return z;
+}
+
+typedef struct probe_regs {
+    double ar[4], ai[4], pr[4], pi[4], rr[4], ri[4], wqr, wqi, wrr, wri, last, w2;
+} probe_regs;
+
+#define PSTEP(K)                                                                                   \
+    do {                                                                                           \
+        a##K##r += x * p##K##r;                                                                    \
+        a##K##i -= x * p##K##i;                                                                    \
+        t = p##K##r * r##K##r - p##K##i * r##K##i;                                                 \
+        p##K##i = p##K##r * r##K##i + p##K##i * r##K##r;                                           \
+        p##K##r = t;                                                                               \
+    } while (0)
+
+static inline void probe_steps(probe_regs *s, const float *q, size_t j0, size_t j1)
+{
+    double a0r = s->ar[0], a0i = s->ai[0], a1r = s->ar[1], a1i = s->ai[1], a2r = s->ar[2],
+           a2i = s->ai[2], a3r = s->ar[3], a3i = s->ai[3];
+    double p0r = s->pr[0], p0i = s->pi[0], p1r = s->pr[1], p1i = s->pi[1], p2r = s->pr[2],
+           p2i = s->pi[2], p3r = s->pr[3], p3i = s->pi[3];
+    const double r0r = s->rr[0], r0i = s->ri[0], r1r = s->rr[1], r1i = s->ri[1], r2r = s->rr[2],
+                 r2i = s->ri[2], r3r = s->rr[3], r3i = s->ri[3], wrr = s->wrr, wri = s->wri;
+    double wqr = s->wqr, wqi = s->wqi, last = s->last, w2 = s->w2;
+    for (size_t j = j0; j < j1; j++) {
+        double xq = (double)q[j], w = 0.5 - 0.5 * wqr, x = w * (xq - last), t;
         last = xq;
         w2 += w * w;
-        wq *= wr;
-        a0 += x * conj(p0);
-        a1 += x * conj(p1);
-        a2 += x * conj(p2);
-        a3 += x * conj(p3);
-        p0 *= r0;
-        p1 *= r1;
-        p2 *= r2;
-        p3 *= r3;
+        t = wqr * wrr - wqi * wri;
+        wqi = wqr * wri + wqi * wrr;
+        wqr = t;
+        PSTEP(0);
+        PSTEP(1);
+        PSTEP(2);
+        PSTEP(3);
     }
-    det->pr2_acc = a3;
-    det->pr2_ph = p3;
-    det->pr_last = last;
-    det->pr_w2 = w2;
-    det->pr_wq = wq;
-    det->pr_acc[0] = a0, det->pr_acc[1] = a1, det->pr_acc[2] = a2;
-    det->pr_ph[0] = p0, det->pr_ph[1] = p1, det->pr_ph[2] = p2;
+    s->ar[0] = a0r, s->ai[0] = a0i, s->ar[1] = a1r, s->ai[1] = a1i, s->ar[2] = a2r, s->ai[2] = a2i,
+    s->ar[3] = a3r, s->ai[3] = a3i;
+    s->pr[0] = p0r, s->pi[0] = p0i, s->pr[1] = p1r, s->pi[1] = p1i, s->pr[2] = p2r, s->pi[2] = p2i,
+    s->pr[3] = p3r, s->pi[3] = p3i;
+    s->wqr = wqr, s->wqi = wqi, s->last = last, s->w2 = w2;
+}
+#undef PSTEP
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define DET_X86 1
+typedef double v4df __attribute__((vector_size(32)));
+typedef long long v4di __attribute__((vector_size(32)));
+/* The same steps with two probes per AVX vector {re, im, re, im} where the CPU has AVX: the
+ * product p r as {pr, pr} {rr, ri} + {pi, pi} {-ri, rr} (pi (-ri) = -(pi ri) exactly, and
+ * x + (-y) is x - y), x conj(p) as x p with the sign of its imaginary lanes flipped; no FMA. */
+__attribute__((target("avx"))) static void probe_steps_avx(probe_regs *s, const float *q, size_t j0,
+                                                           size_t j1)
+{
+    v4df pa = {s->pr[0], s->pi[0], s->pr[1], s->pi[1]},
+         pb = {s->pr[2], s->pi[2], s->pr[3], s->pi[3]};
+    const v4df ra = {s->rr[0], s->ri[0], s->rr[1], s->ri[1]},
+               rb = {s->rr[2], s->ri[2], s->rr[3], s->ri[3]};
+    const v4df sa = {-s->ri[0], s->rr[0], -s->ri[1], s->rr[1]},
+               sb = {-s->ri[2], s->rr[2], -s->ri[3], s->rr[3]};
+    v4df aa = {s->ar[0], s->ai[0], s->ar[1], s->ai[1]},
+         ab = {s->ar[2], s->ai[2], s->ar[3], s->ai[3]};
+    const v4di neg_im = {0, (long long)0x8000000000000000ull, 0, (long long)0x8000000000000000ull};
+    const double wrr = s->wrr, wri = s->wri;
+    double wqr = s->wqr, wqi = s->wqi, last = s->last, w2 = s->w2;
+    for (size_t j = j0; j < j1; j++) {
+        double xq = (double)q[j], w = 0.5 - 0.5 * wqr, x = w * (xq - last), t;
+        last = xq;
+        w2 += w * w;
+        t = wqr * wrr - wqi * wri;
+        wqi = wqr * wri + wqi * wrr;
+        wqr = t;
+        const v4df vx = {x, x, x, x};
+        aa += (v4df)((v4di)(vx * pa) ^ neg_im);
+        ab += (v4df)((v4di)(vx * pb) ^ neg_im);
+        pa = __builtin_shufflevector(pa, pa, 0, 0, 2, 2) * ra +
+             __builtin_shufflevector(pa, pa, 1, 1, 3, 3) * sa;
+        pb = __builtin_shufflevector(pb, pb, 0, 0, 2, 2) * rb +
+             __builtin_shufflevector(pb, pb, 1, 1, 3, 3) * sb;
+    }
+    s->ar[0] = aa[0], s->ai[0] = aa[1], s->ar[1] = aa[2], s->ai[1] = aa[3];
+    s->ar[2] = ab[0], s->ai[2] = ab[1], s->ar[3] = ab[2], s->ai[3] = ab[3];
+    s->pr[0] = pa[0], s->pi[0] = pa[1], s->pr[1] = pa[2], s->pi[1] = pa[3];
+    s->pr[2] = pb[0], s->pi[2] = pb[1], s->pr[3] = pb[2], s->pi[3] = pb[3];
+    s->wqr = wqr, s->wqi = wqi, s->last = last, s->w2 = w2;
+}
+#else
+#define DET_X86 0
+#endif
+
+/* variant -1: the fastest the CPU has; 0: scalar; 1: AVX (-1 returned where the CPU lacks it) */
+static int probe_steps_v(probe_regs *s, const float *q, size_t j0, size_t j1, int variant)
+{
+#if DET_X86
+    if (variant != 0 && __builtin_cpu_supports("avx")) {
+        probe_steps_avx(s, q, j0, j1);
+        return 0;
+    }
+#endif
+    if (variant > 0)
+        return -1;
+    probe_steps(s, q, j0, j1);
+    return 0;
+}
+
+void det_probe_run(torsio_detector *det, const float *q, size_t m)
+{
+    det_probe_run_variant(det, q, m, -1);
+}
+
+int det_probe_run_variant(torsio_detector *det, const float *q, size_t m, int variant)
+{
+#if DET_X86
+    if (variant > 0 && !__builtin_cpu_supports("avx"))
+        return -1;
+#else
+    if (variant > 0)
+        return -1;
+#endif
+    probe_regs s;
+    for (int k = 0; k < 4; k++) {
+        double complex acc = k < 3 ? det->pr_acc[k] : det->pr2_acc;
+        double complex ph = k < 3 ? det->pr_ph[k] : det->pr2_ph;
+        double complex rot = k < 3 ? det->pr_rot[k] : det->pr2_rot;
+        s.ar[k] = creal(acc), s.ai[k] = cimag(acc);
+        s.pr[k] = creal(ph), s.pi[k] = cimag(ph);
+        s.rr[k] = creal(rot), s.ri[k] = cimag(rot);
+    }
+    s.wqr = creal(det->pr_wq), s.wqi = cimag(det->pr_wq);
+    s.wrr = creal(det->pr_wr), s.wri = cimag(det->pr_wr);
+    s.last = det->pr_last, s.w2 = det->pr_w2;
+    const int64_t half = det->pr_L / 2 - det->pr_n; /* sample index of the halfway point */
+    if (half >= 0 && half < (int64_t)m) {
+        probe_steps_v(&s, q, 0, (size_t)half, variant);
+        for (int k = 0; k < 3; k++)
+            det->pr_half[k] = mkc(s.ar[k], s.ai[k]);
+        probe_steps_v(&s, q, (size_t)half, m, variant);
+    } else {
+        probe_steps_v(&s, q, 0, m, variant);
+    }
+    for (int k = 0; k < 3; k++) {
+        det->pr_acc[k] = mkc(s.ar[k], s.ai[k]);
+        det->pr_ph[k] = mkc(s.pr[k], s.pi[k]);
+    }
+    det->pr2_acc = mkc(s.ar[3], s.ai[3]);
+    det->pr2_ph = mkc(s.pr[3], s.pi[3]);
+    det->pr_wq = mkc(s.wqr, s.wqi);
+    det->pr_last = s.last;
+    det->pr_w2 = s.w2;
     det->pr_n += (int64_t)m;
+    return 0;
 }
 
 void det_probe_block(torsio_detector *det, const det_block *bk)

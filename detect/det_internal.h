@@ -80,6 +80,7 @@
 #define AMP_RING 64 /* longest amplitude average [blocks] (min_duration up to ~2.8 s) */
 typedef float v4sf __attribute__((vector_size(16)));  /* 4 float lanes */
 typedef double v2df __attribute__((vector_size(16))); /* 2 double lanes */
+typedef int v4si __attribute__((vector_size(16)));    /* 4 int lanes (masks of v4sf compares) */
 #define NB_ALL (MAX_BINS + N_GUARD + N_PROBE)
 #define NB_PAD ((NB_ALL + 11) / 12 * 12) /* bins padded to whole passes of twelve */
 #define MAX_CH 2 /* decimated channels: q (i1q or i1q - i1q*), d (i1d or i1d - i1d*) */
@@ -313,6 +314,11 @@ DET_HIDDEN void det_fft_unplan(torsio_detector *det);
 DET_HIDDEN void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *d,
                              size_t n);
 DET_HIDDEN double det_log_i0(double u);
+/* The Goertzel bank's recurrence over v[0..N) for the nb bins with 2 cos(omega) in c (padded with
+ * zeros to NB_PAD), s[N-1] into s1 and s[N-2] into s2 (NB_PAD each); variant -1: the fastest the
+ * CPU has, 0: SSE2 lanes, 1: AVX lanes (-1 returned where the CPU lacks AVX), all bitwise equal. */
+DET_HIDDEN int det_goertzel(const double *v, int N, const double *c, int nb, double *s1, double *s2,
+                            int variant);
 
 /* det_track.c */
 DET_HIDDEN void det_track_block(torsio_detector *det, det_block *b);
@@ -325,6 +331,9 @@ DET_HIDDEN int det_interf_explained(const torsio_detector *det, double f);
 DET_HIDDEN void det_lines_reset(torsio_detector *det);
 DET_HIDDEN void det_interf_stator(torsio_detector *det);
 DET_HIDDEN void det_probe_run(torsio_detector *det, const float *q, size_t m);
+/* det_probe_run with its variant chosen (tests): -1 the fastest the CPU has, 0 scalar, 1 AVX (-1
+ * returned where the CPU lacks AVX); all give bitwise the same state. */
+DET_HIDDEN int det_probe_run_variant(torsio_detector *det, const float *q, size_t m, int variant);
 DET_HIDDEN void det_probe_block(torsio_detector *det, const det_block *b);
 
 /* det_decide.c */
