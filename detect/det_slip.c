@@ -166,8 +166,8 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
                    (det->slip_last_evidence >= 0 &&
                     det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
     int cue_b = slip_ctx && det->bend_cnt >= SLIP_NB;
-    det->track.slip_stat =
-        fmax(fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0), bend_ok ? du / thr_b : 0.0);
+    det->track.slip_stat = fmax(fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0),
+                                bend_ok && slip_ctx ? du / thr_b : 0.0);
     int cue = cue_q || cue_d || cue_b;
     det->slip_cue_cnt = cue ? det->slip_cue_cnt + 1 : 0;
     if (det->slip_cue_cnt == 1)
