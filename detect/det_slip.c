@@ -74,25 +74,35 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     int nb = SLIP_HIST - SLIP_RECENT;
     double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0;
     const int bend_ok = det->m_n >= SLIP_HIST + SLIP_SMOOTH - 1;
+    /* the three fits (i1q, i1d, smoothed i1q) in one pass over the ring, each channel's sums in
+     * their own order (one sum per channel per mean: the three chains run side by side); a
+     * channel not in use is fitted too and ignored */
+    const float *mc[3] = {det->mq, det->mdd, det->mu};
+    double y0[3], sy[3] = {0, 0, 0}, sty[3] = {0, 0, 0}, syy[3] = {0, 0, 0};
+    for (int c = 0; c < 3; c++)
+        y0[c] = mc[c][det->m_i];
+    for (int k = 0, j = det->m_i; k < nb; k++) {
+        double y_0 = det->mq[j] - y0[0], y_1 = det->mdd[j] - y0[1], y_2 = det->mu[j] - y0[2];
+        sy[0] += y_0;
+        sty[0] += k * y_0;
+        syy[0] += y_0 * y_0;
+        sy[1] += y_1;
+        sty[1] += k * y_1;
+        syy[1] += y_1 * y_1;
+        sy[2] += y_2;
+        sty[2] += k * y_2;
+        syy[2] += y_2 * y_2;
+        if (++j == SLIP_HIST)
+            j = 0;
+    }
     for (int c = 0; c < det->nch + bend_ok; c++) {
         const int ch = c < det->nch ? c : 2; /* 0: i1q, 1: i1d, 2: smoothed i1q */
-        const float *m = ch == 0 ? det->mq : (ch == 1 ? det->mdd : det->mu);
-        /* one pass: sums of y, t y, y^2 with y taken relative to the oldest mean (no
-         * cancellation at 860 A), residual from the normal equations */
-        double y0 = m[det->m_i], sy = 0, sty = 0, syy = 0;
-        for (int k = 0, j = det->m_i; k < nb; k++) {
-            double y = m[j] - y0;
-            sy += y;
-            sty += k * y;
-            syy += y * y;
-            if (++j == SLIP_HIST)
-                j = 0;
-        }
+        const float *m = mc[ch];
         const double st = 0.5 * nb * (nb - 1), stt = (nb - 1.0) * nb * (2.0 * nb - 1.0) / 6.0;
         double den = nb * stt - st * st;
-        double b = (nb * sty - st * sy) / den, a = (sy - b * st) / nb;
-        double res = sqrt(fmax(0.0, (syy - a * sy - b * sty) / nb));
-        double pred = y0 + a + b * (SLIP_HIST - 1);
+        double b = (nb * sty[ch] - st * sy[ch]) / den, a = (sy[ch] - b * st) / nb;
+        double res = sqrt(fmax(0.0, (syy[ch] - a * sy[ch] - b * sty[ch]) / nb));
+        double pred = y0[ch] + a + b * (SLIP_HIST - 1);
         double now = m[(det->m_i + SLIP_HIST - 1) % SLIP_HIST];
         if (ch == 0) {
             dq = pred - now;
