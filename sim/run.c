@@ -368,19 +368,11 @@ static int nv_lincomb(int nvec, sunrealtype *c, N_Vector *X, N_Vector z)
     }
     const sunindextype n = NV_LENGTH_S(z);
     sunrealtype *restrict zd = NV_DATA_S(z);
-    if (X[0] == z && c[0] == 1.0) {
-        for (int i = 1; i < nvec; i++) {
-            const sunrealtype *restrict xd = NV_DATA_S(X[i]);
-            const sunrealtype ci = c[i];
-            for (sunindextype j = 0; j < n; j++)
-                zd[j] += ci * xd[j];
-        }
-        return 0;
-    }
     if (X[0] == z) {
         const sunrealtype c0 = c[0];
-        for (sunindextype j = 0; j < n; j++)
-            zd[j] *= c0;
+        if (c0 != 1.0) /* z = z + sum c_i X_i needs no scaling (x * 1 is x exactly) */
+            for (sunindextype j = 0; j < n; j++)
+                zd[j] *= c0;
     } else {
         const sunrealtype *restrict xd = NV_DATA_S(X[0]);
         const sunrealtype c0 = c[0];
