@@ -9,10 +9,11 @@
  * i1q (the ~13 Hz drive mode rung by the wheel-load variation, the wander of the creep), which is
  * the background the sag must stand out of. Two cues, either is slip evidence:
  *
- *  - the level cue (the first generation's, kept as it was): a dip of the 10 ms means against
- *    the linear extrapolation of the older 0.44 s, 4.5-20 A, 8 x the fit residual, that rises
- *    over two or more means and levels off (not a commanded step, not the end of a ramp); with
- *    i1d given, a rise of i1d;
+ *  - the level cue (the first generation's; round 5 added the inflection): a dip of the 10 ms
+ *    means against the linear extrapolation of the older 0.44 s, 4.5-20 A, 8 x the fit
+ *    residual, that rises over two or more means and levels off or passes its inflection, the
+ *    growth per mean halved (not a commanded step, not the end of a ramp, not the start of a
+ *    ramp down); with i1d given, a rise of i1d;
  *  - the trend-dip cue (robust to the controller): the means smoothed over 50 ms (SLIP_SMOOTH;
  *    nulls at 20, 40, 60 Hz: the torsion band and most of the ~13 Hz drive mode's ripple) against
  *    the linear fit of the same older 0.44 s extrapolated 0.2 s, in units of that fit's own
@@ -35,17 +36,27 @@
 /* Trend-dip cue (see above). SLIP_Z: the dip over the prediction's standard error from the fit
  * residual. One 0.44 s window of smoothed means has few degrees of freedom and the drive's
  * low-frequency wander is correlated over the 0.2 s extrapolated, so the ratio's tail is far from
- * Gaussian and z is set from its null distribution on the tune split's quiet runs (2.3 h:
- * /work/data/d7/quiet_tune and two sets of dslip's own seeds with three controller variants), with
- * the cue taken everywhere: at 20 one flag in 2.3 h came at no slip the protection also saw, at
- * 12 there were 55 in 1.3 h. Higher: fewer false flags (at the protection's own corners, at
- * adhesion drops that do not reach the peak), later flags on re-slips. SLIP_NB: means in a row
- * (30 ms): fewer lets one ripple of the drive mode through. SLIP_DMIN [A]: the smallest dip
+ * Gaussian and z is set from its measured null distribution (round 5, dslip2): on 1.1 h of the
+ * tune split's quiet runs (d7 quiet_tune, dslip's quiet_ctrl_tune with three controller variants
+ * and three runs of quiet2_tune), with the cue taken everywhere and no SLIP_DMIN, excursions of
+ * three means in a row over z came at 82/h for z 6, 24/h for 8, 5.5/h for 10, 1.8/h for 12 (an
+ * exponential tail, e-fold 1.5 in z); extrapolated to 0.1/h that is z 15.9: SLIP_Z 16, a false
+ * re-slip flag per ten hours of slip context from the noise alone (round 4 had 20, from the count
+ * of flags on quiet runs). The cue is taken only within slip context, where the protection's
+ * corners, not the noise, make most of its false flags. Higher: fewer false flags (at the
+ * protection's own corners, at adhesion drops that do not reach the peak), later flags on
+ * re-slips. SLIP_NB: means in a row (30 ms): fewer lets one ripple of the drive mode through. SLIP_DMIN [A]: the smallest dip
  * taken, half the 1 A step of a 12-bit +-2048 A converter (a noise-free quantised trace has a
  * residual near zero); it is what limits the cue with a 1 ms speed lag (sags below 1 A). */
-#define SLIP_Z    20.0
-#define SLIP_NB   3
-#define SLIP_DMIN 0.5
+#define SLIP_Z  16.0
+#define SLIP_NB 3
+/* Level cue, past the inflection (round 5): SLIP_INC_FRAC, the growth per mean against the rise's
+ * largest that counts as slowing (0.5: halved); SLIP_INC_Z, the margin in standard deviations of
+ * one increment (3: the noise of two means seldom makes it; lower raises more ramp ends, higher
+ * waits for the level-off as before). */
+#define SLIP_INC_FRAC 0.5
+#define SLIP_INC_Z    3.0
+#define SLIP_DMIN     0.5
 
 void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
 {
@@ -133,9 +144,9 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         det->slip_q_cnt++;
         /* From 20 to 60 ms into the drop: its rise from 10 % to 90 % must span at least two
          * 10 ms means (a commanded step through a ~150 Hz current loop settles within one; the
-         * slip dip of the lagging speed feed-forward takes 20-100 ms, docs/model.md §4), and it must
-         * level off (the end of a commanded ramp leaves a drop against the extrapolated trend
-         * that keeps growing at the ramp's rate). */
+         * slip dip of the lagging speed feed-forward takes 20-100 ms, docs/model.md §4), and it
+         * must level off or pass its inflection (the end of a commanded ramp leaves a drop against
+         * the extrapolated trend that keeps growing at the ramp's rate). */
         if (det->slip_q_cnt >= 2 && det->slip_q_cnt <= 6 && det->drop_ep == 0) {
             int j10 = 15, j90 = 15;
             for (int j = 15; j >= 0; j--) {
@@ -149,6 +160,16 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
             double inc = dq - det->drop_prev[1];
             double rate = j10 > 0 ? (dq - det->drop_prev[j10]) / j10 : dq;
             int level_off = inc < fmin(0.2 * dq, 2.0) && inc < 0.3 * rate;
+            /* or past its inflection: the growth halved against the largest increment of the
+             * rise, by more than SLIP_INC_Z standard deviations of one increment of the means
+             * (sqrt 2 x the fit residual). Neither a ramp's end nor a ramp down's start slows:
+             * their increments stay at the ramp's rate. The slip's sag does, one or two means
+             * before it levels off (the adhesion force's drop and the speed lag shape it). */
+            double imax = 0.0;
+            for (int j = 0; j < j10 && j < 15; j++)
+                imax = fmax(imax, det->drop_prev[j] - det->drop_prev[j + 1]);
+            level_off = level_off ||
+                        (inc <= SLIP_INC_FRAC * imax && imax - inc >= SLIP_INC_Z * sqrt(2.0) * rq);
             if (j10 - j90 >= 2 && level_off)
                 det->drop_ep = 1;
             else if (det->slip_q_cnt == 6)

@@ -7,11 +7,17 @@
  * the rotor accelerates, A (exp((t - t_s) / T) - 1), until the protection acts on it SAG_DUR
  * later and ramps down again. Required: on the default drive's sag (A 0.5 A, T 0.1 s, 9.5 A when
  * the protection acts) every re-slip is flagged before the protection acts (the first
- * generation, which wanted the dip to level off, flagged 1 of the 20); printed, not required:
- * the same with a sag and ripple ten times smaller (a 1 ms speed lag), which the trend-dip cue's
- * 0.5 A floor (SLIP_DMIN) leaves mostly to the protection. Two chunkings give the same events.
+ * generation, which wanted the dip to level off, flagged 1 of the 20); the same with a sag and
+ * ripple ten times smaller (a 1 ms speed lag), which the trend-dip cue's 0.5 A floor (SLIP_DMIN)
+ * leaves mostly to the protection: at least 5 of the 20 (7 with SLIP_Z 16, 2 with round 4's
+ * 20). Two chunkings give the same events.
  * Known and not tested as required: the ramp up's end at the demand, with no re-slip, can raise
- * a second slip within the episode (the trend extrapolates the ramp). */
+ * a second slip within the episode (the trend extrapolates the ramp).
+ * First slips past their inflection (round 5): a sag rising 8 A in 40 ms (smooth, largest growth
+ * 3 A per 10 ms) and then growing on at 1 A per 10 ms (the wheels run away; it never levels off
+ * within the level cue's 60 ms) is flagged within 80 ms of its start (before round 5 the level
+ * cue waited for the dip to level off and flagged none of them); a commanded ramp down at the
+ * sag's largest rate (3 A per 10 ms for 0.1 s) raises nothing (its growth never slows). */
 #include "check.h"
 #include "synth.h"
 
@@ -80,6 +86,33 @@ static size_t run_case(torsio_detector *d, double scale, double mode_rms, uint64
     return ne;
 }
 
+/* A first slip's sag that passes its inflection and grows on (ramp 0), or a commanded ramp down
+ * at its largest rate (ramp 1), from 3 s on 860 A. Returns the events. */
+static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
+{
+    size_t n = (size_t)(6.0 * FS);
+    double *x = malloc(sizeof(double) * n);
+    float *q = malloc(sizeof(float) * n);
+    rng r = {seed};
+    synth_base(x, n, 860.0, 0.5, &r);
+    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    const double t0 = 3.0, T = 0.04, A = 8.0, g = 100.0; /* [s], [A], [A/s] */
+    for (size_t i = (size_t)(t0 * FS); i < n; i++) {
+        double t = (double)i / FS - t0, u = t < T ? t / T : 1.0;
+        if (ramp)
+            x[i] -= 1.5 * A / T * (t < 0.1 ? t : 0.1);
+        else
+            x[i] -= A * u * u * (3.0 - 2.0 * u) + (t > T ? g * ((t < 0.5 ? t : 0.5) - T) : 0.0);
+    }
+    synth_loop(x, n, FS, 150.0);
+    synth_quantise(x, q, n);
+    torsio_detect_reset(d);
+    size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
+    free(x);
+    free(q);
+    return ne;
+}
+
 int main(void)
 {
     torsio_detect_config c;
@@ -126,10 +159,38 @@ int main(void)
                "%.0f ms after the sag began, sag %.2f A; %.2f A when the protection acts)\n",
                cs[j].what, first, hit, tot, worst * 1e3, a * (exp(worst / 0.1) - 1.0),
                a * (exp(SAG_DUR / 0.1) - 1.0));
-        if (!cs[j].required)
+        /* 1 ms lag: SLIP_Z 16 (from the trend-dip statistic's null on quiet tune runs, round 5)
+         * flags 7 of the 20; round 4's 20 flagged 2 */
+        if (!cs[j].required) {
+            CHECK(hit >= 5, "%s: re-slips flagged in time %d/%d (at least 5)", cs[j].what, hit,
+                  tot);
             continue;
+        }
         CHECK(first == 4, "%s: first slips flagged %d/4", cs[j].what, first);
         CHECK(tot > 0 && hit == tot, "%s: re-slips flagged in time %d/%d", cs[j].what, hit, tot);
+    }
+    /* first slips past their inflection, and the commanded ramp down at the same rate */
+    {
+        int hit = 0, ramp = 0;
+        double worst = 0.0;
+        for (uint64_t seed = 1; seed <= 8; seed++) {
+            size_t ne = run_first(d, 0, seed);
+            for (size_t i = 0; i < ne; i++)
+                if (ev[i].phase == TORSIO_EV_RAISED && ev[i].kind == TORSIO_EV_SLIP &&
+                    ev[i].start >= S(3.0)) {
+                    double l = (double)(ev[i].start - S(3.0)) / FS;
+                    hit += l <= 0.08;
+                    worst = fmax(worst, l);
+                    break;
+                }
+            ne = run_first(d, 1, seed);
+            ramp += count_raised(ev, ne, TORSIO_EV_SLIP, 0, S(6.0));
+        }
+        printf("first slips past their inflection: %d/8 flagged within 80 ms (latest %.0f ms); "
+               "commanded ramps down at their rate: %d raised\n",
+               hit, worst * 1e3, ramp);
+        CHECK(hit == 8, "sags past their inflection flagged in time %d/8", hit);
+        CHECK(ramp == 0, "commanded ramps down raised %d slips", ramp);
     }
     /* chunking: random chunks of 1..997 frames give the events of 4096-frame chunks */
     {
