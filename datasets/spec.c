@@ -888,6 +888,11 @@ static const char *const measured_channels[] = {"i1q",     "i1d",          "i1q_
                                                 "i1d_ref", "omega_R_meas", NULL};
 static const char *const bench_channels[] = {
     "i1q", "i1d", "i1q_ref", "v", "f1", "torsion_env", "torsion_freq", "i1q_mode_env", NULL};
+/* "phases": the bench group plus the phase currents (docs/model.md §5), what the `torsio-phases`
+ * row of torsio bench accuracy runs `--phases` on; 11 channels, two FLAC files. */
+static const char *const phases_channels[] = {"i1q", "i1d",         "i1q_ref",      "v",
+                                              "f1",  "torsion_env", "torsion_freq", "i1q_mode_env",
+                                              "i1a", "i1b",         "i1c",          NULL};
 
 /* "channels": a group name or a list of channel names; written into the base scenario, whose
  * parser checks the names. */
@@ -903,6 +908,7 @@ static int parse_channels(torsio_ds_spec *s, const cJSON *c, char *msg, size_t l
     if (cJSON_IsString(c)) {
         const char *const *grp = strcmp(c->valuestring, "measured") == 0 ? measured_channels
                                  : strcmp(c->valuestring, "bench") == 0  ? bench_channels
+                                 : strcmp(c->valuestring, "phases") == 0 ? phases_channels
                                                                          : NULL;
         if (grp) {
             val = cJSON_CreateArray();
@@ -912,15 +918,16 @@ static int parse_channels(torsio_ds_spec *s, const cJSON *c, char *msg, size_t l
             val = cJSON_CreateString("all");
         else {
             ds_msg(msg, len,
-                   "channels: expected \"all\", \"measured\", \"bench\" or a list of channel "
-                   "names");
+                   "channels: expected \"all\", \"measured\", \"bench\", \"phases\" or a list of "
+                   "channel names");
             return -1;
         }
     } else if (cJSON_IsArray(c))
         val = cJSON_Duplicate(c, 1);
     else {
         ds_msg(msg, len,
-               "channels: expected \"all\", \"measured\", \"bench\" or a list of channel names");
+               "channels: expected \"all\", \"measured\", \"bench\", \"phases\" or a list of "
+               "channel names");
         return -1;
     }
     if (!val) {

@@ -182,6 +182,9 @@ struct sim_post {
     double complex rq[TORSIO_SIM_MAX_LINES], rd[TORSIO_SIM_MAX_LINES];
     double st_q[TORSIO_SIM_MAX_STAT], st_d[TORSIO_SIM_MAX_STAT];
     int sens_err;
+    int want_ph;  /* the phase-current channels are computed */
+    double z_rms; /* their zero-sequence noise [A] */
+    sim_rng rz;   /* its generator (its own stream: the other channels do not change) */
     int64_t W;
     double cpr, phi0, phi_w, held, filt, a_enc;
     double sum_i1;
@@ -294,13 +297,16 @@ sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *d
     const size_t a_env = arena_round((size_t)p->B * 4 * sizeof(double));
     const size_t a_X = arena_round((size_t)(p->N / 2 + 1) * sizeof(fftw_complex));
     const size_t a_Z = arena_round((size_t)p->N * sizeof(fftw_complex));
-    p->arena_bytes = 2 * TORSIO_CH_COUNT * a_blk + 3 * a_hist + a_seg + a_env + a_X + a_Z;
+    /* the phase-current blocks only when they are asked for (NULL otherwise) */
+    p->want_ph = sim_want_phases(sc);
+    const int nch = sim_channels_computed(sc);
+    p->arena_bytes = 2 * (size_t)nch * a_blk + 3 * a_hist + a_seg + a_env + a_X + a_Z;
     p->arena = sim_map(p->arena_bytes);
     int ok = p->arena != NULL;
     if (ok) {
         char *a = p->arena;
         for (int b = 0; b < 2; b++)
-            for (int c = 0; c < TORSIO_CH_COUNT; c++, a += a_blk)
+            for (int c = 0; c < nch; c++, a += a_blk)
                 p->blk[b][c] = (float *)(void *)a;
         for (int c = 0; c < 3; c++, a += a_hist)
             p->hist[c] = (double *)(void *)a;
@@ -334,6 +340,12 @@ sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *d
     sim_rng_seed(&p->rn, sc->seed, 2);
     sim_rng_seed(&p->rl, sc->seed, 3);
     sim_rng_seed(&p->re, sc->seed, 4);
+    sim_rng_seed(&p->rz, sc->seed, 6);
+    /* Phase-sensor noise: i.i.d. per phase with rms noise_A sqrt(3/2), so that its Park
+     * transform is the i1q/i1d channels' own noise (noise_A per axis); its stator-frame part is
+     * that noise rotated back, its zero-sequence part (rms noise_A / sqrt 2, which the 3-phase
+     * Clarke transform removes) is drawn here. */
+    p->z_rms = sc->noise_A / sqrt(2.0);
     double ph_q[TORSIO_SIM_MAX_LINES], ph_d[TORSIO_SIM_MAX_LINES];
     for (int j = 0; j < TORSIO_SIM_MAX_LINES; j++) {
         ph_q[j] = 2.0 * M_PI * sim_rng_uniform(&p->rl);
@@ -414,6 +426,7 @@ static int causal(sim_post *p, float *const *D, int64_t k0, int64_t nb)
         p->f1_prev = f1;
         p->wR_prev = wR;
         double iq = D[TORSIO_CH_I1Q][j], id = D[TORSIO_CH_I1D][j];
+        const double iq_c = iq, id_c = id; /* controller frame, noise free */
         hM[j] = D[TORSIO_CH_M_S][j];
         hq[j] = iq;
         hd[j] = id;
@@ -431,6 +444,7 @@ static int causal(sim_post *p, float *const *D, int64_t k0, int64_t nb)
             id = creal(m2);
             iq = cimag(m2);
         }
+        const double iq_s = iq, id_s = id; /* what the phase sensors' errors leave */
         iq += sc->noise_A * sim_rng_gauss(&p->rn);
         id += sc->noise_A * sim_rng_gauss(&p->rn);
         /* line j at (j + 1) 6 f1: powers of e^{j 6 gamma} */
@@ -444,6 +458,23 @@ static int causal(sim_post *p, float *const *D, int64_t k0, int64_t nb)
             double cyc = fmod(sc->stat_hz[q] * ((double)k / fs), 1.0);
             iq += sc->stat_A[q] * sin(2.0 * M_PI * (cyc + p->st_q[q]));
             id += sc->stat_A[q] * sin(2.0 * M_PI * (cyc + p->st_d[q]));
+        }
+        if (p->want_ph) {
+            /* The phase sensors (docs/model.md §5): the stator current vector (the controller
+             * frame's currents turned by its angle) on the three phase axes, each phase's gain
+             * error and offset, then the noise and lines added above in dq, turned back to the
+             * stator frame (6 f1 lines: the inverter's 5 and 7 f1, ...), the zero-sequence noise
+             * and the ADC per phase. Their Park transform with the angle g is iq, id above,
+             * before the dq quantisation, to rounding. */
+            double complex ab = (id_c + I * iq_c) * e1, pe = ((id - id_s) + I * (iq - iq_s)) * e1;
+            const double ph[3] = {creal(ab), -0.5 * creal(ab) + h3 * cimag(ab),
+                                  -0.5 * creal(ab) - h3 * cimag(ab)};
+            const double pp[3] = {creal(pe), -0.5 * creal(pe) + h3 * cimag(pe),
+                                  -0.5 * creal(pe) - h3 * cimag(pe)};
+            double z0 = p->z_rms * sim_rng_gauss(&p->rz);
+            for (int c = 0; c < 3; c++)
+                D[TORSIO_CH_I1A + c][j] = (float)quantise(
+                    (1.0 + gg[c]) * ph[c] + og[c] + pp[c] + z0, sc->adc_bits, sc->adc_range);
         }
         D[TORSIO_CH_I1Q][j] = (float)quantise(iq, sc->adc_bits, sc->adc_range);
         D[TORSIO_CH_I1D][j] = (float)quantise(id, sc->adc_bits, sc->adc_range);

@@ -71,7 +71,29 @@ static const struct {
     {"torsion_env", "N m"},
     {"torsion_freq", "Hz"},
     {"i1q_mode_env", "A"},
+    {"i1a", "A"},
+    {"i1b", "A"},
+    {"i1c", "A"},
 };
+
+int torsio_sim_channel_selected(const torsio_scenario *sc, int ch)
+{
+    if (!sc || ch < 0 || ch >= TORSIO_CH_COUNT)
+        return 0;
+    return sc->channel_mask_set ? sc->channel[ch] != 0 : ch < TORSIO_CH_DEFAULT_COUNT;
+}
+
+int sim_want_phases(const torsio_scenario *sc)
+{
+    return torsio_sim_channel_selected(sc, TORSIO_CH_I1A) ||
+           torsio_sim_channel_selected(sc, TORSIO_CH_I1B) ||
+           torsio_sim_channel_selected(sc, TORSIO_CH_I1C);
+}
+
+int sim_channels_computed(const torsio_scenario *sc)
+{
+    return sim_want_phases(sc) ? TORSIO_CH_COUNT : TORSIO_CH_DEFAULT_COUNT;
+}
 
 const char *torsio_sim_channel_name(int ch)
 {
@@ -628,7 +650,8 @@ static int keep_sink(void *ud, int64_t k0, int64_t n, float *const *ch, char *ms
     (void)len;
     torsio_sim_result *r = ud;
     for (int c = 0; c < TORSIO_CH_COUNT; c++)
-        memcpy(r->data[c] + k0, ch[c], (size_t)n * sizeof(float));
+        if (r->data[c])
+            memcpy(r->data[c] + k0, ch[c], (size_t)n * sizeof(float));
     return 0;
 }
 
@@ -731,14 +754,15 @@ int sim_run_core(const torsio_drive *din, const torsio_scenario *sc, int keep_da
     if (keep_data) {
         /* One populated mapping for the channels, kept by the result. */
         size_t ch_bytes = (nf * sizeof(float) + 63) & ~(size_t)63;
-        r->priv_bytes = ch_bytes * TORSIO_CH_COUNT;
+        const int nch = sim_channels_computed(sc); /* the phase currents only when asked */
+        r->priv_bytes = ch_bytes * (size_t)nch;
         r->priv_block = sim_map(r->priv_bytes);
         if (!r->priv_block) {
             rc = TORSIO_SIM_ERR_NOMEM;
             sim_msg(msg, msg_len, "out of memory for %lld frames", (long long)r->frames);
             goto cleanup;
         }
-        for (int k = 0; k < TORSIO_CH_COUNT; k++)
+        for (int k = 0; k < nch; k++)
             r->data[k] = (float *)((char *)r->priv_block + (size_t)k * ch_bytes);
         sink = keep_sink;
         sink_ud = r;

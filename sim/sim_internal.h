@@ -188,6 +188,10 @@ void *sim_cached_plan(int kind, size_t n, void *in, void *out);
  * for reuse by later runs of the same size, so the memory is NOT zeroed: every element is written
  * before it is read. Released with sim_unmap (same bytes). */
 void *sim_map(size_t bytes);
+/* 1 if the scenario writes any phase-current channel (then all three are computed). */
+int sim_want_phases(const torsio_scenario *sc);
+/* Channels a run computes: TORSIO_CH_COUNT with the phase currents, else the default set. */
+int sim_channels_computed(const torsio_scenario *sc);
 void sim_unmap(void *p, size_t bytes);
 
 /* Post-processing in blocks (post.c). The integration fills the current block's channel arrays

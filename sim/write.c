@@ -130,7 +130,7 @@ int torsio_sim_write(const torsio_sim_result *r, const char *path, char *msg, si
     const float *data[TORSIO_CH_COUNT];
     int nsel = 0;
     for (int k = 0; k < TORSIO_CH_COUNT; k++)
-        if (r->data[k] && (!r->scenario.channel_mask_set || r->scenario.channel[k])) {
+        if (r->data[k] && torsio_sim_channel_selected(&r->scenario, k)) {
             ch[nsel].name = torsio_sim_channel_name(k);
             ch[nsel].unit = torsio_sim_channel_unit(k);
             ch[nsel].scale = 0.0;
@@ -296,7 +296,7 @@ int torsio_sim_run_write(const torsio_drive *d, const torsio_scenario *sc, const
     memset(&sp, 0, sizeof sp);
     torsio_trace_chan ch[TORSIO_CH_COUNT];
     for (int k = 0; k < TORSIO_CH_COUNT; k++)
-        if (!sc->channel_mask_set || sc->channel[k]) {
+        if (torsio_sim_channel_selected(sc, k)) {
             ch[sp.nsel].name = torsio_sim_channel_name(k);
             ch[sp.nsel].unit = torsio_sim_channel_unit(k);
             sp.sel[sp.nsel++] = k;

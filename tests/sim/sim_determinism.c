@@ -65,10 +65,10 @@ int main(void)
     snprintf(p[0], sizeof p[0], "%s/run0/trace.flac", dir);
     CHECK(torsio_trace_read(p[0], &t, msg, sizeof msg) == 0, "read: %s", msg);
     if (t) {
-        CHECK(t->n_channels == TORSIO_CH_COUNT, "%d channels", t->n_channels);
+        CHECK(t->n_channels == TORSIO_CH_DEFAULT_COUNT, "%d channels", t->n_channels);
         CHECK(t->frames == r[0]->frames, "%lld frames", (long long)t->frames);
         CHECK(t->n_labels == r[0]->n_labels, "%d labels", t->n_labels);
-        for (int ch = 0; ch < TORSIO_CH_COUNT; ch++) {
+        for (int ch = 0; ch < TORSIO_CH_DEFAULT_COUNT; ch++) {
             const float *x = torsio_trace_channel(t, torsio_sim_channel_name(ch));
             CHECK(x != NULL, "channel %s missing", torsio_sim_channel_name(ch));
             if (!x)

@@ -21,7 +21,7 @@ int main(void)
     int64_t n = ra->frames;
     CHECK(rb->frames > n, "22 s run has %lld frames, 20 s %lld", (long long)rb->frames,
           (long long)n);
-    for (int c = 0; c < TORSIO_CH_COUNT; c++) {
+    for (int c = 0; c < TORSIO_CH_DEFAULT_COUNT; c++) {
         if (c == TORSIO_CH_TORSION_ENV || c == TORSIO_CH_TORSION_FREQ ||
             c == TORSIO_CH_I1Q_MODE_ENV)
             continue;

@@ -264,7 +264,7 @@ static void classic_preset(void)
     d.f_bw_i = 80.0;
     torsio_sim_result *ra = run_or_die(&d, &a), *rb = run_or_die(&d, &b);
     int same = ra->frames == rb->frames;
-    for (int ch = 0; same && ch < TORSIO_CH_COUNT; ch++)
+    for (int ch = 0; same && ch < TORSIO_CH_DEFAULT_COUNT; ch++)
         same = memcmp(ra->data[ch], rb->data[ch], (size_t)ra->frames * sizeof(float)) == 0;
     CHECK(same, "preset classic differs from its keys set one by one");
     torsio_sim_result_free(ra);

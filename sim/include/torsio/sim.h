@@ -82,8 +82,20 @@ typedef enum torsio_sim_channel {
     TORSIO_CH_TORSION_FREQ, /* its instantaneous frequency [Hz] */
     TORSIO_CH_I1Q_MODE_ENV, /* envelope of the noise-free controller-frame i1q in the same band:
                                the i1q oscillation amplitude at the wheelset mode [A] */
+    /* Optional: written (and computed) only when a channel list names them ("all" and the
+     * default leave them out). The stator phase currents as the phase sensors record them
+     * (docs/model.md §5): per-phase offset and gain error, noise, ADC quantisation; the same
+     * stator current vector, sensor lines and noise as i1q/i1d, whose samples are the Park
+     * transform of these before quantisation (quantised in dq, these per phase). */
+    TORSIO_CH_I1A, /* phase a [A] */
+    TORSIO_CH_I1B, /* phase b, 120 degrees behind a for positive f1 [A] */
+    TORSIO_CH_I1C, /* phase c [A] */
     TORSIO_CH_COUNT
 } torsio_sim_channel;
+
+/* Channels "all" (and a scenario without a channel list) means: every one before the optional
+ * phase currents. */
+#define TORSIO_CH_DEFAULT_COUNT TORSIO_CH_I1A
 
 /* Name ("i1q", ...) and unit ("A", ...) of a channel; NULL for an invalid index. */
 const char *torsio_sim_channel_name(int ch);
@@ -191,9 +203,13 @@ typedef struct torsio_scenario {
     double max_step;      /* [s], 0: CVODE's choice */
     int energy;           /* 1: integrate the energy balance (torsio_sim_energy) as extra states */
     uint64_t seed;        /* random seed: the same scenario and seed give identical output */
-    int channel_mask_set; /* 0: write all channels */
+    int channel_mask_set; /* 0: write all channels (but the optional phase currents) */
     unsigned char channel[TORSIO_CH_COUNT]; /* 1: write this channel (when mask set) */
 } torsio_scenario;
+
+/* 1 if the scenario writes channel ch: the mask's entry when set, else every channel before
+ * TORSIO_CH_DEFAULT_COUNT. */
+int torsio_sim_channel_selected(const torsio_scenario *sc, int ch);
 
 /* The embedded seed scenario of docs/model.md §9: 20 s from 5 m/s at maximum torque, both wheels
  * Level 1, dropping to 0.25 at t = 10 s; slow anti-slip protection; 5 kHz output. */
@@ -318,8 +334,9 @@ typedef struct torsio_sim_result {
  * (may be NULL; msg_len bytes) says why: validation errors name the key, solver failures give the
  * simulated time and CVODE's reason (or the exhausted step budget, 1e5 + 5e4 per simulated
  * second), an impossible start (torque above the adhesion peak, voltage
- * above the DC link) says so. Every channel is computed, whatever the scenario's write mask.
- * Memory: 132 bytes per frame for the result (20 s at 5 kHz: 13 MB) plus ~8 MB of
+ * above the DC link) says so. Every channel is computed, whatever the scenario's write mask,
+ * but the optional phase currents (TORSIO_CH_I1A..C): computed only when the mask names one of
+ * them, their data NULL otherwise. Memory: 132 bytes per frame for the result (20 s at 5 kHz: 13 MB) plus ~8 MB of
  * post-processing blocks whatever the duration (torsio_sim_run_write keeps no channels at all).
  * Cost: ~0.2 s of one core for the 20 s seed scenario. */
 int torsio_sim_run(const torsio_drive *d, const torsio_scenario *sc, torsio_sim_result **out,
