@@ -57,6 +57,8 @@ typedef struct bench_trace {
     double line_amp[8];    /* amplitude in i1q [A] */
     torsio_bench_label *labels;
     int n_labels;
+    const float *ia, *ib, *ic; /* phase currents i1a, i1b, i1c (simulator's optional channels;
+                                  NULL if not written; ic NULL: two sensors) */
 } bench_trace;
 
 int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len);
@@ -74,6 +76,7 @@ enum {
     BENCH_DET_BANDPASS,   /* band-pass + 50 ms RMS + threshold */
     BENCH_DET_STFT,       /* STFT peak + threshold */
     BENCH_DET_PROTECTION, /* the simulator's speed-based protection (slip) */
+    BENCH_DET_PHASES,     /* torsio's detector on i1q rebuilt from the phase currents */
     BENCH_NDET
 };
 
@@ -96,6 +99,13 @@ void bench_flags_free(bench_flags *f);
 
 int bench_run_torsio(const bench_trace *bt, int three, double fa_per_h, bench_flags *out,
                      double band[3], char *msg, size_t len);
+
+/* The same on the --phases path of torsio detect (torsio/phase.h): i1q and f1 rebuilt from the
+ * phase currents i1a, i1b (, i1c) with the detector drive's id0 = psi2_ref / Lh, the transform's
+ * f1 handed to the detector every 10 ms on the absolute sample grid. -1 with msg if the trace
+ * has no phase currents. */
+int bench_run_torsio_phases(const bench_trace *bt, double fa_per_h, bench_flags *out, char *msg,
+                            size_t len);
 
 /* The band torsio's detector plans for this trace's drive: lo, hi, predicted mode [Hz], and its
  * warm-up [samples] (may be NULL), before which no detector's flag counts: the baselines are held

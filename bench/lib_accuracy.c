@@ -372,6 +372,11 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                     break;
                 double bud = r < 0 ? o->budget_per_h : roc_budget[r];
                 rc = bench_run_torsio(&bt, d == BENCH_DET_TORSIO3, bud, &f, NULL, msg, len);
+            } else if (d == BENCH_DET_PHASES) {
+                if (!bt.ia || !bt.ib)
+                    break; /* no phase currents in this trace */
+                double bud = r < 0 ? o->budget_per_h : roc_budget[r];
+                rc = bench_run_torsio_phases(&bt, bud, &f, msg, len);
             } else if (is_baseline(d)) {
                 if (!st || !held || !fq) {
                     rc = -1;
@@ -853,8 +858,9 @@ static void report_md(const ctx *c, FILE *f)
     }
     /* targets (issue 10), reported, never asserted */
     fprintf(f, "\n## Targets\n\n");
-    for (int d = BENCH_DET_TORSIO; d <= BENCH_DET_TORSIO3; d++) {
-        if (!c->sel[d])
+    for (int d = 0; d < BENCH_NDET; d++) {
+        if (!c->sel[d] ||
+            !(d == BENCH_DET_TORSIO || d == BENCH_DET_TORSIO3 || d == BENCH_DET_PHASES))
             continue;
         summ t = summarise(c, d, TORSIO_BENCH_TORSION, NULL, NULL);
         summ s = summarise(c, d, TORSIO_BENCH_SLIP, NULL, NULL);
@@ -1235,6 +1241,10 @@ static int write_plots(const ctx *c, char *msg, size_t len)
                     continue;
                 bench_run_torsio(&bt, d == BENCH_DET_TORSIO3, c->o->budget_per_h, &f, NULL, msg,
                                  len);
+            } else if (d == BENCH_DET_PHASES) {
+                if (!bt.ia || !bt.ib)
+                    continue;
+                bench_run_torsio_phases(&bt, c->o->budget_per_h, &f, msg, len);
             } else if (is_baseline(d)) {
                 float *st = malloc(sizeof(float) * (size_t)bt.n),
                       *held = malloc(sizeof(float) * (size_t)bt.n);

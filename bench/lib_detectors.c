@@ -2,22 +2,25 @@
  * with i1d and i1q*), the two baselines of baselines.c, and the simulator's speed-based
  * protection, whose recorded detection times stand as its slip flags. */
 #include "bench_internal.h"
+#include "torsio/phase.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-const char *const bench_det_name[BENCH_NDET] = {"torsio", "torsio-dq", "bandpass", "stft",
-                                                "protection"};
+const char *const bench_det_name[BENCH_NDET] = {"torsio", "torsio-dq",  "bandpass",
+                                                "stft",   "protection", "torsio-phases"};
 const char *const bench_det_what[BENCH_NDET] = {
-    "torsio's detector, i1q alone", "torsio's detector, i1q + i1d + i1q*",
+    "torsio's detector, i1q alone",
+    "torsio's detector, i1q + i1d + i1q*",
     "band-pass around the predicted mode + 50 ms RMS + threshold",
     "STFT peak (0.4 s Hann, 50 ms hop) in 40-80 Hz + threshold, no linear model",
-    "the simulator's speed-based anti-slip protection (its detection times)"};
+    "the simulator's speed-based anti-slip protection (its detection times)",
+    "torsio's detector on i1q and f1 rebuilt from the phase currents i1a, i1b, i1c (--phases)"};
 
 const char *torsio_bench_detector_names(void)
 {
-    return "torsio,torsio-dq,bandpass,stft,protection";
+    return "torsio,torsio-dq,bandpass,stft,protection,torsio-phases";
 }
 
 int bench_det_select(const char *list, int sel[BENCH_NDET], char *msg, size_t len)
@@ -73,32 +76,11 @@ static int kind_of(int ev_kind)
 #define CHUNK 4096
 #define EVCAP 256
 
-int bench_run_torsio(const bench_trace *bt, int three, double fa_per_h, bench_flags *out,
-                     double band[3], char *msg, size_t len)
+/* Feed nin channels of n frames to the detector in chunks of CHUNK (with f1: ending on the
+ * f1_step grid, where f1[k] is handed over as the stator frequency), flags appended to out. */
+static int feed(torsio_detector *d, const float *const *ch, int nin, int64_t n, const float *f1,
+                int64_t f1_step, bench_flags *out, char *msg, size_t len)
 {
-    torsio_detect_config c;
-    torsio_detect_config_default(&c);
-    c.sample_rate = bt->fs;
-    c.drive = &bt->det_drive;
-    c.false_alarm_per_h = fa_per_h;
-    const float *ch[3] = {bt->iq, bt->id, bt->iq_ref};
-    int nin = 1;
-    if (three) {
-        if (!bt->id || !bt->iq_ref) {
-            bench_msg(msg, len, "trace has no i1d / i1q_ref channel");
-            return -1;
-        }
-        c.inputs = TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF;
-        nin = 3;
-    }
-    int err = 0;
-    torsio_detector *d = torsio_detect_create(&c, &err);
-    if (!d) {
-        bench_msg(msg, len, "detector: %s", torsio_detect_strerror(err));
-        return -1;
-    }
-    if (band)
-        torsio_detect_band(d, &band[0], &band[1], &band[2]);
     float *fr = malloc(sizeof(float) * CHUNK * 3);
     torsio_event *ev = malloc(sizeof(torsio_event) * EVCAP);
     /* raised flags by event id, completed at CLEARED */
@@ -109,10 +91,23 @@ int bench_run_torsio(const bench_trace *bt, int three, double fa_per_h, bench_fl
         bench_msg(msg, len, "out of memory");
         rc = -1;
     }
-    for (int64_t i = 0; rc == 0 && i <= bt->n; i += CHUNK) {
+    for (int64_t i = 0, step = CHUNK; rc == 0 && i <= n; i += step) {
         size_t m = 0, got = 0;
-        if (i < bt->n) {
-            m = (size_t)(bt->n - i < CHUNK ? bt->n - i : CHUNK);
+        if (i < n) {
+            m = (size_t)(n - i < CHUNK ? n - i : CHUNK);
+            if (f1) {
+                if (i % f1_step == 0)
+                    torsio_detect_set_stator_hz(d, f1[i]); /* NaN while not locked */
+                int64_t left = f1_step - i % f1_step;
+                if ((int64_t)m > left)
+                    m = (size_t)left;
+            }
+            /* without f1, steps of CHUNK as before: the flush below is reached only when n is
+             * a multiple of CHUNK (flags still raised at the end stay open, end -1); with f1 the
+             * same, whatever the shorter steps */
+            step = f1 && i + (int64_t)m == n && n % CHUNK != 0 ? CHUNK : (int64_t)m;
+            if (!f1)
+                step = CHUNK;
             for (size_t k = 0; k < m; k++)
                 for (int j = 0; j < nin; j++)
                     fr[k * (size_t)nin + (size_t)j] = ch[j][i + (int64_t)k];
@@ -156,7 +151,99 @@ int bench_run_torsio(const bench_trace *bt, int three, double fa_per_h, bench_fl
     }
     free(fr);
     free(ev);
+    return rc;
+}
+
+static torsio_detector *make_det(const bench_trace *bt, double fa_per_h, unsigned inputs, char *msg,
+                                 size_t len)
+{
+    torsio_detect_config c;
+    torsio_detect_config_default(&c);
+    c.sample_rate = bt->fs;
+    c.drive = &bt->det_drive;
+    c.false_alarm_per_h = fa_per_h;
+    if (inputs)
+        c.inputs = inputs;
+    int err = 0;
+    torsio_detector *d = torsio_detect_create(&c, &err);
+    if (!d)
+        bench_msg(msg, len, "detector: %s", torsio_detect_strerror(err));
+    return d;
+}
+
+int bench_run_torsio(const bench_trace *bt, int three, double fa_per_h, bench_flags *out,
+                     double band[3], char *msg, size_t len)
+{
+    const float *ch[3] = {bt->iq, bt->id, bt->iq_ref};
+    int nin = 1;
+    if (three) {
+        if (!bt->id || !bt->iq_ref) {
+            bench_msg(msg, len, "trace has no i1d / i1q_ref channel");
+            return -1;
+        }
+        nin = 3;
+    }
+    torsio_detector *d = make_det(
+        bt, fa_per_h, three ? TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF : 0, msg, len);
+    if (!d)
+        return -1;
+    if (band)
+        torsio_detect_band(d, &band[0], &band[1], &band[2]);
+    int rc = feed(d, ch, nin, bt->n, NULL, 0, out, msg, len);
     torsio_detect_destroy(d);
+    return rc;
+}
+
+int bench_run_torsio_phases(const bench_trace *bt, double fa_per_h, bench_flags *out, char *msg,
+                            size_t len)
+{
+    if (!bt->ia || !bt->ib) {
+        bench_msg(msg, len, "trace has no phase currents i1a, i1b");
+        return -1;
+    }
+    const int np = bt->ic ? 3 : 2;
+    torsio_phase_config pc;
+    torsio_phase_config_default(&pc);
+    pc.sample_rate = bt->fs;
+    pc.n_phases = np;
+    pc.id0_A = bt->det_drive.psi2_ref / bt->det_drive.Lh; /* as torsio detect --phases */
+    int perr = 0;
+    torsio_phase *ph = torsio_phase_create(&pc, &perr);
+    if (!ph) {
+        bench_msg(msg, len, "phase transform: %s", torsio_phase_strerror(perr));
+        return -1;
+    }
+    const size_t nn = (size_t)bt->n;
+    float *iq = malloc(nn * sizeof *iq), *f1 = malloc(nn * sizeof *f1);
+    float *abc = malloc((size_t)CHUNK * 3 * sizeof *abc),
+          *dq = malloc((size_t)CHUNK * 2 * sizeof *dq);
+    int rc = iq && f1 && abc && dq ? 0 : -1;
+    if (rc)
+        bench_msg(msg, len, "out of memory");
+    const float *p3[3] = {bt->ia, bt->ib, bt->ic};
+    for (int64_t i = 0; rc == 0 && i < bt->n; i += CHUNK) {
+        size_t m = (size_t)(bt->n - i < CHUNK ? bt->n - i : CHUNK);
+        for (size_t k = 0; k < m; k++)
+            for (int j = 0; j < np; j++)
+                abc[k * (size_t)np + (size_t)j] = p3[j][i + (int64_t)k];
+        torsio_phase_process(ph, abc, m, dq, f1 + i);
+        for (size_t k = 0; k < m; k++)
+            iq[i + (int64_t)k] = dq[2 * k + 1];
+    }
+    torsio_phase_destroy(ph);
+    torsio_detector *d = rc == 0 ? make_det(bt, fa_per_h, 0, msg, len) : NULL;
+    if (rc == 0 && !d)
+        rc = -1;
+    if (rc == 0) {
+        int64_t f1_step = (int64_t)(bt->fs / 100.0); /* every 10 ms, as torsio detect */
+        const float *ch[1] = {iq};
+        rc = feed(d, ch, 1, bt->n, f1, f1_step < 1 ? 1 : f1_step, out, msg, len);
+    }
+    torsio_detect_destroy(d);
+    free(iq);
+    free(f1);
+    free(abc);
+    free(dq);
     return rc;
 }
 

@@ -232,6 +232,9 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
     bt->v = torsio_trace_channel(t, "v");
     bt->f1 = torsio_trace_channel(t, "f1");
     bt->iq_true = torsio_trace_channel(t, "i1q_true");
+    bt->ia = torsio_trace_channel(t, "i1a");
+    bt->ib = torsio_trace_channel(t, "i1b");
+    bt->ic = torsio_trace_channel(t, "i1c");
     bt->iq_mode_env = torsio_trace_channel(t, "i1q_mode_env");
     if (!bt->iq) {
         bench_msg(msg, len, "%s: no i1q channel", path);

@@ -32,6 +32,7 @@ struct torsio_phase {
     int nacq;        /* frames collected in the acquisition window */
     int64_t gap_run; /* consecutive gap frames */
     double dir;      /* +1 forward, -1 reverse rotation (from the acquisition) */
+    double lsign;    /* the load angle's sign along the rotation: +1 motoring, -1 braking */
     double theta;    /* loop angle, the prediction for the next sample [rad] */
     double omega;    /* loop integrator [rad/s] */
     double err_lp;   /* slow mean of the loop's phase error [rad] (f1's ramp correction) */
@@ -146,6 +147,7 @@ void torsio_phase_reset(torsio_phase *p)
     p->nacq = 0;
     p->gap_run = 0;
     p->dir = 1.0;
+    p->lsign = p->cfg.braking ? -1.0 : 1.0;
     p->theta = p->omega = p->err_lp = p->err_f1 = p->err_f2 = p->e_prev = 0.0;
 }
 
@@ -311,7 +313,7 @@ static int acquire(torsio_phase *p)
             double al = p->acq[2 * k], be = p->acq[2 * k + 1], m = hypot(al, be);
             if (!(m > 0.0))
                 continue;
-            double a = atan2(be, al) - dir * load_angle(p, m) - wc * k;
+            double a = atan2(be, al) - dir * p->lsign * load_angle(p, m) - wc * k;
             sr += m * cos(a);
             si += m * sin(a);
         }
@@ -426,7 +428,7 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 f1_hz[j] = (float)((p->omega + p->kp * p->err_lp) / (2.0 * M_PI));
             continue;
         }
-        double flux = wrap_pi(ang - p->dir * load_angle(p, m));
+        double flux = wrap_pi(ang - p->dir * p->lsign * load_angle(p, m));
         double e = wrap_pi(flux - p->theta), de = e - p->e_prev;
         if (de > E_STEP)
             e = p->e_prev + E_STEP;

@@ -9,7 +9,8 @@
  *   1. Clarke, amplitude invariant: i_alpha = (2 ia - ib - ic) / 3, i_beta = (ib - ic) / sqrt(3);
  *      with two phases ic = -ia - ib (no zero sequence): i_alpha = ia,
  *      i_beta = (ia + 2 ib) / sqrt(3). i = i_alpha + j i_beta = |i| e^{j angle(i)}.
- *   2. Rotor-flux angle estimate: angle(i) - s phi(|i|), s = +1 forward, -1 reverse rotation.
+ *   2. Rotor-flux angle estimate: angle(i) - s b phi(|i|), s = +1 forward, -1 reverse rotation,
+ *      b = +1 motoring, -1 braking (config).
  *      Under field orientation the current leads the rotor flux by the load angle
  *      phi = atan2(i1q, i1d); with the magnetising current i1d = id0 known,
  *      phi = acos(id0 / |i|). Below |i| = id0 / cos(min_load_deg) phi is held at min_load_deg:
@@ -39,8 +40,12 @@
  *   5. Park into that frame: i1d = |i| cos(angle(i) - frame), i1q = s |i| sin(angle(i) - frame).
  *      f1 = the loop's frequency plus its ramp correction [Hz], negative for reverse rotation.
  *
- * Limits: motoring is assumed (the sign of i1q cannot be told from the phase currents without
- * the flux: braking reads as motoring in the other direction's convention); below
+ * Limits: the sign of the load angle, i.e. of i1q, cannot be told from the phase currents
+ * without the flux: `braking` says which it is, motoring by default. Regenerative braking read
+ * as motoring (the current vector assumed ahead of the flux when it lags) puts the frame 2 phi
+ * off: the slow i1q comes out as +|i1q|, and a modulation of i1q as times cos(2 phi) (phi the
+ * load angle: -0.76 at i1q -860 A, i1d 320 A; nothing at |i1q| = i1d), measured in
+ * tests/detector/phase_robust.c. With the right `braking` it is exact as for motoring. Below
  * id0 / cos(min_load_deg) the split of |i| between i1d and i1q is an assumption (load angle
  * min_load_deg or more), so the slow i1q there is not the controller's, while its changes
  * (slip dips, the 45-75 Hz modulation) still come through, scaled by cos of the load-angle
@@ -88,12 +93,15 @@ typedef struct torsio_phase_config {
     double frame_hz;     /* corner of the frame correction (second order) [Hz] */
     double acquire_s;    /* acquisition window [s] */
     double range_A;      /* plausible phase current [A]: beyond, a sample is a gap */
+    int braking;         /* 0 motoring (i1q > 0: the current leads the rotor flux), nonzero
+                            regenerative braking (i1q < 0: it lags): the sign of the load angle,
+                            which the phase currents alone do not show (see Limits) */
 } torsio_phase_config;
 
 /* Defaults: 5 kHz, 3 phases, id0 320 A (the embedded drive's psi2_ref / Lh), min_load_deg 15
- * (exact down to i1q = id0 tan 15 deg, 86 A for the embedded drive), pll_hz 2 (a smooth f1),
- * frame_hz 15 (a slip's f1 changes within tens of ms are followed; the 45-75 Hz band is damped
- * by 17 dB at 53 Hz), slow_hz 1, acquire_s 0.1, range_A 1e4. */
+ * (exact down to i1q = id0 tan 15 deg, 86 A for the embedded drive), pll_hz 10, frame_hz 20 (a
+ * slip's f1 changes within tens of ms are followed; the 45-75 Hz band is damped by 17 dB at
+ * 53 Hz), slow_hz 1, acquire_s 0.1, range_A 1e4, braking 0 (motoring). */
 void torsio_phase_config_default(torsio_phase_config *cfg);
 
 /* Create; NULL on failure with a code in *err (err may be NULL). Plans its FFT with
