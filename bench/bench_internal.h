@@ -69,11 +69,13 @@ void bench_trace_unwear(bench_trace *bt, double w);
 
 /* Detectors under test. */
 enum {
-    BENCH_DET_TORSIO,     /* torsio's detector, i1q alone */
-    BENCH_DET_TORSIO3,    /* torsio's detector, i1q + i1d + i1q* */
-    BENCH_DET_BANDPASS,   /* band-pass + 50 ms RMS + threshold */
-    BENCH_DET_STFT,       /* STFT peak + threshold */
-    BENCH_DET_PROTECTION, /* the simulator's speed-based protection (slip) */
+    BENCH_DET_TORSIO,       /* torsio's detector, i1q alone */
+    BENCH_DET_TORSIO3,      /* torsio's detector, i1q + i1d + i1q* */
+    BENCH_DET_BANDPASS,     /* band-pass + 50 ms RMS + threshold */
+    BENCH_DET_STFT,         /* STFT peak + threshold */
+    BENCH_DET_PROTECTION,   /* the simulator's speed-based protection (slip) */
+    BENCH_DET_TORSIO_LINES, /* torsio's detector, i1q alone, the sidecar's stationary sensor
+                               lines (sensors.lines) listed as known lines (lines_hz) */
     BENCH_NDET
 };
 
@@ -89,6 +91,9 @@ int bench_det_select(const char *list, int sel[BENCH_NDET], char *msg, size_t le
 typedef struct bench_flags {
     torsio_bench_flag *v;
     int n, cap;
+    unsigned char *unx; /* torsio: 1 where flag k is an unexplained stationary tone
+                           (TORSIO_EVD_UNEXPLAINED); NULL or ucap entries */
+    int ucap;
 } bench_flags;
 
 int bench_flags_push(bench_flags *f, const torsio_bench_flag *x);
@@ -96,6 +101,12 @@ void bench_flags_free(bench_flags *f);
 
 int bench_run_torsio(const bench_trace *bt, int three, double fa_per_h, bench_flags *out,
                      double band[3], char *msg, size_t len);
+/* The same with the sidecar's stationary sensor lines (sensors.lines) as the config's known
+ * lines when lines is 1. */
+int bench_run_torsio_lines(const bench_trace *bt, int three, int lines, double fa_per_h,
+                           bench_flags *out, double band[3], char *msg, size_t len);
+/* 1 if flag k of f is an unexplained stationary tone (torsio's TORSIO_EVD_UNEXPLAINED). */
+int bench_flag_unexplained(const bench_flags *f, int k);
 
 /* The band torsio's detector plans for this trace's drive: lo, hi, predicted mode [Hz], and its
  * warm-up [samples] (may be NULL), before which no detector's flag counts: the baselines are held

@@ -64,6 +64,8 @@ typedef struct acc {
      * axle-torque envelope's peak >= half the limit ("near the limit") or below; slip, the
      * slip velocity's peak >= 0.5 m/s (the wheel slipping, creep short of the adhesion peak) */
     int fa_near[BENCH_NDET][TORSIO_BENCH_KINDS];
+    /* of the false alarms, those torsio's detector marks unexplained stationary tones */
+    int fa_unx[BENCH_NDET][TORSIO_BENCH_KINDS];
     double nom_s; /* seconds of traces without any label */
     double total_s;
     /* detection / false-alarm curves (torsion) */
@@ -171,6 +173,31 @@ static void fa_truth(const bench_trace *bt, const torsio_bench_flag *f, int nf, 
 }
 
 static int is_baseline(int d) { return d == BENCH_DET_BANDPASS || d == BENCH_DET_STFT; }
+
+/* torsio's detector in one of its configurations */
+static int is_torsio(int d)
+{
+    return d == BENCH_DET_TORSIO || d == BENCH_DET_TORSIO3 || d == BENCH_DET_TORSIO_LINES;
+}
+
+/* false alarms of kind (raised outside every window) that torsio marks unexplained stationary
+ * tones (TORSIO_EVD_UNEXPLAINED): counted apart, so that the figures say what they are */
+static int fa_unexplained(const bench_trace *bt, const bench_flags *f, int kind,
+                          const torsio_bench_rule *r)
+{
+    int64_t b = (int64_t)llround(r->before_s * bt->fs), g = (int64_t)llround(r->grace_s * bt->fs);
+    int n = 0;
+    for (int j = 0; j < f->n; j++) {
+        if (f->v[j].kind != kind || !bench_flag_unexplained(f, j))
+            continue;
+        int in = 0;
+        for (int i = 0; i < bt->n_labels && !in; i++)
+            in = bt->labels[i].kind == kind && f->v[j].start >= bt->labels[i].start - b &&
+                 f->v[j].start <= bt->labels[i].end + g;
+        n += !in;
+    }
+    return n;
+}
 
 /* ---- tune: the baselines' thresholds --------------------------------------------------------- */
 
@@ -367,11 +394,12 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
         /* NROC + 1 runs: the operating point, then the curve */
         for (int r = -1; r < NROC && rc == 0; r++) {
             bench_flags f = {0};
-            if (d == BENCH_DET_TORSIO || d == BENCH_DET_TORSIO3) {
+            if (is_torsio(d)) {
                 if (d == BENCH_DET_TORSIO3 && (!bt.id || !bt.iq_ref))
                     break;
                 double bud = r < 0 ? o->budget_per_h : roc_budget[r];
-                rc = bench_run_torsio(&bt, d == BENCH_DET_TORSIO3, bud, &f, NULL, msg, len);
+                rc = bench_run_torsio_lines(&bt, d == BENCH_DET_TORSIO3,
+                                            d == BENCH_DET_TORSIO_LINES, bud, &f, NULL, msg, len);
             } else if (is_baseline(d)) {
                 if (!st || !held || !fq) {
                     rc = -1;
@@ -429,6 +457,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                     continue;
                 }
                 c->a.fa[d][kind] += fa;
+                c->a.fa_unx[d][kind] += fa_unexplained(&bt, &f, kind, &o->rule);
                 fa_truth(&bt, f.v, f.n, kind, &o->rule, &c->a.fa_near[d][kind]);
                 c->a.outside_s[d][kind] += (double)out / fs;
                 if (!any_label)
@@ -809,6 +838,21 @@ static void report_md(const ctx *c, FILE *f)
             if (c->sel[d] && applies(d, kind))
                 fprintf(f, " %s %d of %d;", bench_det_name[d], c->a.fa_near[d][kind],
                         c->a.fa[d][kind]);
+        if (kind == TORSIO_BENCH_TORSION) {
+            fprintf(f, "\n\nFalse alarms that torsio's detector marks unexplained stationary tones "
+                       "(one event per in-band tone over the limit that nothing explains: a "
+                       "protection errs on the safe side; listing the tone's frequency as a known "
+                       "line explains it):");
+            for (int d = 0; d < BENCH_NDET; d++)
+                if (c->sel[d] && is_torsio(d))
+                    fprintf(f, " %s %d of %d (%s per h; the others %s per h);", bench_det_name[d],
+                            c->a.fa_unx[d][kind], c->a.fa[d][kind],
+                            fmtd(b1, sizeof b1, "%.3g",
+                                 per_h(c->a.fa_unx[d][kind], c->a.outside_s[d][kind])),
+                            fmtd(b2, sizeof b2, "%.3g",
+                                 per_h(c->a.fa[d][kind] - c->a.fa_unx[d][kind],
+                                       c->a.outside_s[d][kind])));
+        }
         fprintf(f, "\n\n");
         for (size_t k = 0; k < NDIMS; k++) {
             char names[32][64];
@@ -853,8 +897,8 @@ static void report_md(const ctx *c, FILE *f)
     }
     /* targets (issue 10), reported, never asserted */
     fprintf(f, "\n## Targets\n\n");
-    for (int d = BENCH_DET_TORSIO; d <= BENCH_DET_TORSIO3; d++) {
-        if (!c->sel[d])
+    for (int d = 0; d < BENCH_NDET; d++) {
+        if (!c->sel[d] || !is_torsio(d))
             continue;
         summ t = summarise(c, d, TORSIO_BENCH_TORSION, NULL, NULL);
         summ s = summarise(c, d, TORSIO_BENCH_SLIP, NULL, NULL);
@@ -940,6 +984,8 @@ static char *report_json(const ctx *c)
             cJSON *k = summ_json(&s);
             cJSON_AddNumberToObject(k, "false_alarms", c->a.fa[d][kind]);
             cJSON_AddNumberToObject(k, "false_alarms_near", c->a.fa_near[d][kind]);
+            if (is_torsio(d))
+                cJSON_AddNumberToObject(k, "false_alarms_unexplained", c->a.fa_unx[d][kind]);
             cJSON_AddItemToObject(k, "false_alarms_per_h",
                                   num(per_h(c->a.fa[d][kind], c->a.outside_s[d][kind])));
             cJSON_AddItemToObject(k, "false_alarms_per_h_label_free",
@@ -1230,11 +1276,11 @@ static int write_plots(const ctx *c, char *msg, size_t len)
             if (!c->sel[d])
                 continue;
             bench_flags f = {0};
-            if (d == BENCH_DET_TORSIO || d == BENCH_DET_TORSIO3) {
+            if (is_torsio(d)) {
                 if (d == BENCH_DET_TORSIO3 && (!bt.id || !bt.iq_ref))
                     continue;
-                bench_run_torsio(&bt, d == BENCH_DET_TORSIO3, c->o->budget_per_h, &f, NULL, msg,
-                                 len);
+                bench_run_torsio_lines(&bt, d == BENCH_DET_TORSIO3, d == BENCH_DET_TORSIO_LINES,
+                                       c->o->budget_per_h, &f, NULL, msg, len);
             } else if (is_baseline(d)) {
                 float *st = malloc(sizeof(float) * (size_t)bt.n),
                       *held = malloc(sizeof(float) * (size_t)bt.n);

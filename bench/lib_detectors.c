@@ -7,17 +7,20 @@
 #include <stdlib.h>
 #include <string.h>
 
-const char *const bench_det_name[BENCH_NDET] = {"torsio", "torsio-dq", "bandpass", "stft",
-                                                "protection"};
+const char *const bench_det_name[BENCH_NDET] = {"torsio", "torsio-dq",  "bandpass",
+                                                "stft",   "protection", "torsio-lines"};
 const char *const bench_det_what[BENCH_NDET] = {
-    "torsio's detector, i1q alone", "torsio's detector, i1q + i1d + i1q*",
+    "torsio's detector, i1q alone",
+    "torsio's detector, i1q + i1d + i1q*",
     "band-pass around the predicted mode + 50 ms RMS + threshold",
     "STFT peak (0.4 s Hann, 50 ms hop) in 40-80 Hz + threshold, no linear model",
-    "the simulator's speed-based anti-slip protection (its detection times)"};
+    "the simulator's speed-based anti-slip protection (its detection times)",
+    "torsio's detector, i1q alone, the trace's stationary sensor lines (sidecar sensors.lines) "
+    "listed as known lines (torsio detect --lines)"};
 
 const char *torsio_bench_detector_names(void)
 {
-    return "torsio,torsio-dq,bandpass,stft,protection";
+    return "torsio,torsio-dq,bandpass,stft,protection,torsio-lines";
 }
 
 int bench_det_select(const char *list, int sel[BENCH_NDET], char *msg, size_t len)
@@ -61,6 +64,7 @@ int bench_flags_push(bench_flags *f, const torsio_bench_flag *x)
 void bench_flags_free(bench_flags *f)
 {
     free(f->v);
+    free(f->unx);
     memset(f, 0, sizeof *f);
 }
 
@@ -73,14 +77,45 @@ static int kind_of(int ev_kind)
 #define CHUNK 4096
 #define EVCAP 256
 
+int bench_flag_unexplained(const bench_flags *f, int k)
+{
+    return f->unx && k >= 0 && k < f->ucap && f->unx[k];
+}
+
+/* Mark flag k unexplained (grows the parallel array). */
+static int mark_unexplained(bench_flags *f, int k)
+{
+    if (k >= f->ucap) {
+        int c = f->cap > k ? f->cap : k + 1;
+        unsigned char *u = realloc(f->unx, (size_t)c);
+        if (!u)
+            return -1;
+        memset(u + f->ucap, 0, (size_t)(c - f->ucap));
+        f->unx = u;
+        f->ucap = c;
+    }
+    f->unx[k] = 1;
+    return 0;
+}
+
 int bench_run_torsio(const bench_trace *bt, int three, double fa_per_h, bench_flags *out,
                      double band[3], char *msg, size_t len)
+{
+    return bench_run_torsio_lines(bt, three, 0, fa_per_h, out, band, msg, len);
+}
+
+int bench_run_torsio_lines(const bench_trace *bt, int three, int lines, double fa_per_h,
+                           bench_flags *out, double band[3], char *msg, size_t len)
 {
     torsio_detect_config c;
     torsio_detect_config_default(&c);
     c.sample_rate = bt->fs;
     c.drive = &bt->det_drive;
     c.false_alarm_per_h = fa_per_h;
+    if (lines && bt->have_sc)
+        for (int k = 0; k < bt->sc.n_stat && c.n_lines < TORSIO_DETECT_MAX_LINES; k++)
+            if (bt->sc.stat_hz[k] > 0.0 && bt->sc.stat_hz[k] < 0.5 * bt->fs)
+                c.lines_hz[c.n_lines++] = bt->sc.stat_hz[k];
     const float *ch[3] = {bt->iq, bt->id, bt->iq_ref};
     int nin = 1;
     if (three) {
@@ -134,6 +169,11 @@ int bench_run_torsio(const bench_trace *bt, int three, double fa_per_h, bench_fl
                     rc = -1;
                     break;
                 }
+                if ((ev[k].detail & TORSIO_EVD_UNEXPLAINED) &&
+                    mark_unexplained(out, out->n - 1) != 0) {
+                    rc = -1;
+                    break;
+                }
                 if (nopen < 64) {
                     open_idx[nopen] = out->n - 1;
                     open_id[nopen++] = ev[k].id;
@@ -147,6 +187,10 @@ int bench_run_torsio(const bench_trace *bt, int three, double fa_per_h, bench_fl
                         f->freq_hz = ev[k].freq_hz;
                         f->amp_A = ev[k].amp_A;
                         f->axle_kNm = ev[k].axle_kNm;
+                        /* a flag raised as an oscillation and found a stationary tone later */
+                        if ((ev[k].detail & TORSIO_EVD_UNEXPLAINED) &&
+                            mark_unexplained(out, open_idx[o]) != 0)
+                            rc = -1;
                         open_idx[o] = open_idx[nopen - 1];
                         open_id[o] = open_id[--nopen];
                         break;

@@ -36,8 +36,8 @@ static void usage(FILE *f)
         "                     [--reference N|NAME] [--rate HZ] [--scale A_PER_UNIT]\n"
         "                     [--channels K] [--phases IA,IB[,IC] [--id0 A]] [--json]\n"
         "                     [--plot FILE.png|.svg|.pdf] [--false-alarm PER_H]\n"
-        "                     [--min-axle KNM | --min-amp A] [--min-duration S] [--stream]\n"
-        "                     [--no-sidecar] [--quiet]\n\n"
+        "                     [--min-axle KNM | --min-amp A] [--min-duration S]\n"
+        "                     [--lines HZ[,HZ...]] [--stream] [--no-sidecar] [--quiet]\n\n"
         "Runs the streaming slip / torsional-oscillation detector on a recorded traction motor\n"
         "current i1q (optionally with i1d and the reference i1q*).\n\n"
         "input:\n"
@@ -76,18 +76,32 @@ static void usage(FILE *f)
         "  --false-alarm PER_H false-alarm target [1/h] (default 0.1)\n"
         "  --min-axle KNM      torsion flag limit on the axle-torque amplitude (default 5)\n"
         "  --min-amp A         torsion flag limit on the i1q amplitude instead\n"
-        "  --min-duration S    minimum oscillation duration (default 0.1)\n\n");
+        "  --min-duration S    minimum oscillation duration (default 0.1)\n"
+        "  --lines HZ[,HZ...]  known interference lines (supply harmonics, a sensor's own tone\n"
+        "                      and the like), up to %d, each > 0 and below half the sample\n"
+        "                      rate: explained and cancelled, so they raise nothing and hide\n"
+        "                      nothing at other frequencies. A stationary tone over the limit\n"
+        "                      in the band that nothing explains is flagged as one torsion\n"
+        "                      event with unexplained 1 (see output); listing it here is how\n"
+        "                      an engineer who knows the line's source silences it\n\n",
+        TORSIO_DETECT_MAX_LINES);
     fprintf(
         f,
         "output (stdout):\n"
         "  CSV with the header\n"
         "    phase,id,kind,start,end,t_start,t_end,onset,t_onset,freq_hz,amp_A,axle_kNm,zeta,\n"
-        "    growth_per_s,confidence\n"
+        "    growth_per_s,confidence,stationary,unexplained\n"
         "  one row per event: kind torsion|slip|warning; start/end/onset are sample indices\n"
         "  (0 = first frame) and t_* the same in seconds (plus the CSV's first time stamp);\n"
         "  freq_hz the tracked mode frequency, amp_A the peak i1q amplitude at the mode, axle_kNm\n"
         "  the axle-torque amplitude through the linear model, zeta the modal damping ratio\n"
-        "  (negative: self-excited), growth_per_s the envelope growth rate, confidence in [0,1].\n"
+        "  (negative: self-excited), growth_per_s the envelope growth rate, confidence in [0,1];\n"
+        "  stationary 1 when a torsion flag was a tone of constant frequency and amplitude,\n"
+        "  unexplained 1 when it is a stationary in-band tone over the limit that nothing\n"
+        "  explains as interference (not moving, no harmonic family, not listed with --lines,\n"
+        "  no k f1 line): flagged because a protection errs on the safe side, one event for as\n"
+        "  long as the tone lasts (0 otherwise; both empty for slip events). An unknown value\n"
+        "  is an empty field (JSON null), never a placeholder.\n"
         "  From a file: one row per completed event (phase \"cleared\"), in order of start,\n"
         "  printed when the whole file has been read (events still raised at the end are closed\n"
         "  there). Live ('-' or --stream): a \"raised\" row the moment a flag goes up (end -1,\n"
@@ -144,7 +158,7 @@ typedef struct out_ctx {
 static void csv_header(void)
 {
     printf("phase,id,kind,start,end,t_start,t_end,onset,t_onset,freq_hz,amp_A,axle_kNm,zeta,"
-           "growth_per_s,confidence\n");
+           "growth_per_s,confidence,stationary,unexplained\n");
 }
 
 /* A non-finite value as JSON null / empty CSV field. */
@@ -181,6 +195,12 @@ static void print_event(const out_ctx *o, const torsio_event *e)
             printf(",\"%s\":", k[i]);
             num(stdout, v[i], 1);
         }
+        if (e->kind == TORSIO_EV_SLIP)
+            printf(",\"stationary\":null,\"unexplained\":null");
+        else
+            printf(",\"stationary\":%s,\"unexplained\":%s",
+                   e->detail & TORSIO_EVD_STATIONARY ? "true" : "false",
+                   e->detail & TORSIO_EVD_UNEXPLAINED ? "true" : "false");
         printf("}\n");
     } else {
         printf("%s,%llu,%s,%lld,%lld,%.6f,", ph, (unsigned long long)e->id, kind_name(e->kind),
@@ -193,6 +213,11 @@ static void print_event(const out_ctx *o, const torsio_event *e)
             putchar(',');
             num(stdout, v[i], 0);
         }
+        if (e->kind == TORSIO_EV_SLIP)
+            printf(",,");
+        else
+            printf(",%d,%d", (e->detail & TORSIO_EVD_STATIONARY) != 0,
+                   (e->detail & TORSIO_EVD_UNEXPLAINED) != 0);
         putchar('\n');
     }
 }
@@ -262,9 +287,49 @@ typedef struct opts {
     const char *path, *drive, *chan, *dchan, *ref, *phases, *plot;
     double rate, scale, falarm, min_axle, min_amp, min_dur, id0;
     int have_falarm, have_axle, have_amp, have_dur, have_id0, have_scale;
+    int n_lines; /* --lines */
+    double lines_hz[TORSIO_DETECT_MAX_LINES];
     long channels;
     int json, stream, quiet, no_sidecar;
 } opts;
+
+/* --lines HZ[,HZ...]: each a finite frequency > 0, at most TORSIO_DETECT_MAX_LINES (the sample
+ * rate's bound is checked once the rate is known). */
+static int parse_lines(const char *arg, opts *o)
+{
+    o->n_lines = 0;
+    const char *p = arg;
+    for (;;) {
+        const char *q = strchr(p, ',');
+        size_t len = q ? (size_t)(q - p) : strlen(p);
+        char item[64];
+        if (len == 0 || len >= sizeof item) {
+            torsio_err(CMD,
+                       "--lines '%s': want frequencies in Hz separated by commas, e.g. "
+                       "--lines 50,150",
+                       arg);
+            return -1;
+        }
+        memcpy(item, p, len);
+        item[len] = '\0';
+        char *end = NULL;
+        errno = 0;
+        double f = strtod(item, &end);
+        if (end == item || *end != '\0' || errno == ERANGE || !isfinite(f) || !(f > 0.0)) {
+            torsio_err(CMD, "--lines: '%s' is not a frequency > 0 in Hz", item);
+            return -1;
+        }
+        if (o->n_lines == TORSIO_DETECT_MAX_LINES) {
+            torsio_err(CMD, "--lines: at most %d lines (got more in '%s')", TORSIO_DETECT_MAX_LINES,
+                       arg);
+            return -1;
+        }
+        o->lines_hz[o->n_lines++] = f;
+        if (!q)
+            return 0;
+        p = q + 1;
+    }
+}
 
 /* Options through the shared parser (util.h): --opt=value and --opt value, unambiguous
  * prefixes, "--" ends the options, "did you mean" for a mistyped one; usage errors exit 2. */
@@ -287,6 +352,7 @@ static int parse_args(int argc, char **argv, opts *o)
         O_MIN_AXLE,
         O_MIN_AMP,
         O_MIN_DUR,
+        O_LINES,
         O_STREAM,
         O_NO_SIDECAR,
         O_QUIET
@@ -308,6 +374,7 @@ static int parse_args(int argc, char **argv, opts *o)
         {"min-axle", required_argument, NULL, O_MIN_AXLE},
         {"min-amp", required_argument, NULL, O_MIN_AMP},
         {"min-duration", required_argument, NULL, O_MIN_DUR},
+        {"lines", required_argument, NULL, O_LINES},
         {"stream", no_argument, NULL, O_STREAM},
         {"no-sidecar", no_argument, NULL, O_NO_SIDECAR},
         {"quiet", no_argument, NULL, O_QUIET},
@@ -341,6 +408,10 @@ static int parse_args(int argc, char **argv, opts *o)
         case O_MIN_AXLE: num = &o->min_axle, have = &o->have_axle, name = "--min-axle"; break;
         case O_MIN_AMP: num = &o->min_amp, have = &o->have_amp, name = "--min-amp"; break;
         case O_MIN_DUR: num = &o->min_dur, have = &o->have_dur, name = "--min-duration"; break;
+        case O_LINES:
+            if (parse_lines(optarg, o) != 0)
+                return TORSIO_EXIT_USAGE;
+            break;
         default: return TORSIO_EXIT_USAGE;
         }
         if (optarg && strncmp(optarg, "--", 2) == 0 && optarg[2]) {
@@ -599,6 +670,15 @@ int torsio_cmd_detect(int argc, char **argv)
         }
         if (o.have_dur)
             cfg.min_duration = o.min_dur;
+        for (int k = 0; k < o.n_lines; k++) {
+            if (!(o.lines_hz[k] < 0.5 * rate)) {
+                torsio_err(CMD, "--lines: %g Hz is not below half the sample rate (%g Hz)",
+                           o.lines_hz[k], 0.5 * rate);
+                rc = 2;
+                goto done;
+            }
+            cfg.lines_hz[cfg.n_lines++] = o.lines_hz[k];
+        }
         int err = 0;
         det = torsio_detect_create(&cfg, &err);
         if (!det) {

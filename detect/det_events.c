@@ -43,35 +43,56 @@ void det_snapshot(torsio_detector *det, flagstate *f, int kind, double amp)
         f->conf = conf;
 }
 
-void det_raise(torsio_detector *det, outbuf *o, int kind, int64_t onset, double amp)
+/* bit (kind - 1) of the tracker's flags: set while a flag of that kind is up (torsion: the
+ * oscillation's flag or an unexplained line's) */
+static void flag_bits(torsio_detector *det, int kind)
 {
-    flagstate *f = &det->fl[kind - 1];
+    int up = det->fl[kind - 1].up;
+    if (kind == TORSIO_EV_TORSION)
+        for (int u = 0; u < N_UNEX; u++)
+            up |= det->un[u].up;
+    if (up)
+        det->track.flags |= 1u << (kind - 1);
+    else
+        det->track.flags &= ~(1u << (kind - 1));
+}
+
+/* freq: the flag's frequency [Hz] (NaN: the tracker's), detail: its TORSIO_EVD_* bits so far */
+void det_raise_fs(torsio_detector *det, outbuf *o, flagstate *f, int kind, int64_t onset,
+                  double amp, double freq, unsigned detail)
+{
     if (f->up)
         return;
     f->conf = 0.0;
     f->sum_a = f->sum_af = 0.0;
     f->zeta = f->growth = NAN;
-    f->detail = 0;
+    f->detail = detail;
     det_snapshot(det, f, kind, amp);
+    if (is_fin(freq))
+        f->freq = freq;
     f->up = 1;
     f->id = det->next_id++;
     f->start = det->pos;
     f->onset = onset;
     f->off = 0;
-    det->track.flags |= 1u << (kind - 1);
+    flag_bits(det, kind);
     torsio_event e;
     fill_event(det, &e, kind, f);
     e.phase = TORSIO_EV_RAISED;
     emit(det, o, &e);
 }
 
+void det_raise(torsio_detector *det, outbuf *o, int kind, int64_t onset, double amp)
+{
+    det_raise_fs(det, o, &det->fl[kind - 1], kind, onset, amp, NAN, 0u);
+}
+
 #define STAT_CV                                                                                    \
     0.1 /* amplitude cv (noise removed) below which a long torsion flag is a stationary tone */
 #define STAT_S 2.0 /* ... when raised for longer than this [s] */
 
-void det_clear(torsio_detector *det, outbuf *o, int kind)
+void det_clear_fs(torsio_detector *det, outbuf *o, flagstate *f, int kind)
 {
-    flagstate *f = &det->fl[kind - 1];
     if (!f->up)
         return;
     if (kind == TORSIO_EV_TORSION && f->nblk > 0 && (double)f->nblk * det->H / det->fd > STAT_S) {
@@ -88,5 +109,10 @@ void det_clear(torsio_detector *det, outbuf *o, int kind)
     f->up = 0;
     f->cond = 0;
     f->off = 0;
-    det->track.flags &= ~(1u << (kind - 1));
+    flag_bits(det, kind);
+}
+
+void det_clear(torsio_detector *det, outbuf *o, int kind)
+{
+    det_clear_fs(det, o, &det->fl[kind - 1], kind);
 }

@@ -397,6 +397,7 @@ static void on_block(torsio_detector *det, outbuf *o)
     det->pn_blk = bk.pn;
     det_track_block(det, &bk);
     det_probe_block(det, &bk);
+    det_interf_block(det, o, &bk);
     if (det->ndec >= det->warm_dec && det->nfft > 0)
         det_decide_block(det, o, &bk);
 }

@@ -11,7 +11,10 @@
  * Explained stationary lines (family, configured) get a canceller in the front end, so that a
  * line at one frequency never hides an oscillation at another; a peak within a fraction of a
  * block resolution of an active canceller is explained. A tone below the limit needs no
- * explanation (the decision ignores it); a lone, unexplained tone over the limit is torsion. */
+ * explanation (the decision ignores it); a lone, unexplained tone over the limit is torsion, and
+ * when it stays put in frequency and amplitude for ST_FRAMES wideband frames (3 s) it is one
+ * torsion event marked TORSIO_EVD_UNEXPLAINED while it lasts (stationary_lines,
+ * det_interf_block), with a canceller of its own so that it hides nothing elsewhere. */
 #include "det_internal.h"
 
 #define SWEEP_MIN_HZ_S  0.7 /* slope that makes a line "moving" [Hz/s]; the mode drifts slower */
@@ -75,8 +78,13 @@ static void line_on(torsio_detector *det, line_canc *l, double f, int fixed)
 void det_lines_reset(torsio_detector *det)
 {
     memset(det->line, 0, sizeof det->line);
-    for (int i = 0; i < det->cfg.n_lines; i++)
+    /* a listed line is at the frequency listed (a supply harmonic, a sensor's own tone): the
+     * canceller does not follow it (in noise its frequency estimate wanders by up to the 1 Hz
+     * it may, and the line's residue then shows beside it) */
+    for (int i = 0; i < det->cfg.n_lines; i++) {
         line_on(det, &det->line[i], det->cfg.lines_hz[i], 1);
+        det->line[i].given = 1;
+    }
 }
 
 /* The moving line extrapolated to decimated sample k [Hz]; 0 if none. */
@@ -85,6 +93,19 @@ static double sweep_at(const torsio_detector *det, int64_t k)
     if (!(det->sweep_hz > 0.0))
         return 0.0;
     return det->sweep_hz + det->sweep_slope * (double)(k - det->sweep_at) / det->fd;
+}
+
+/* Least-squares slope of f over t (n >= 2 points). */
+static double slope_of(const double *t, const double *f, int n)
+{
+    double st = 0, sf = 0, stt = 0, stf = 0;
+    for (int i = 0; i < n; i++) {
+        st += t[i];
+        sf += f[i];
+        stt += t[i] * t[i];
+        stf += t[i] * f[i];
+    }
+    return (n * stf - st * sf) / (n * stt - st * st);
 }
 
 static void moving_line(torsio_detector *det, double med)
@@ -136,7 +157,13 @@ static void moving_line(torsio_detector *det, double med)
             res += (f[i] - a - b * t[i]) * (f[i] - a - b * t[i]);
         res = sqrt(res / n);
         double smin = n == N_FFTH ? SWEEP_MIN_HZ_S : SWEEP_FAST_HZ_S;
-        if (fabs(b) > smin && res < SWEEP_RES_HZ) {
+        /* and moving all along: the fits without the oldest and without the newest frame slope
+         * the same way at half the rate at least (a tone switched on inside the oldest frame
+         * reads off by a Hz or two there, which alone tilts the fit of a stationary tone) */
+        double sg = b > 0.0 ? 1.0 : -1.0;
+        int along = sg * slope_of(t, f, n - 1) > 0.5 * smin &&
+                    sg * slope_of(t + 1, f + 1, n - 1) > 0.5 * smin;
+        if (fabs(b) > smin && res < SWEEP_RES_HZ && along) {
             det->sweep_hz = a + b * t[n - 1];
             det->sweep_slope = b;
             det->sweep_at = det->ndec - NF / 2;
@@ -228,10 +255,209 @@ static void family_lines(torsio_detector *det, double med)
     }
 }
 
+/* Unexplained stationary lines. The wideband spectrum's bin powers near the band, averaged over
+ * frames with weight ST_ALPHA (time constant ST_TAU_S), against the averaged median: white
+ * noise averages to its mean (an exponential bin averaged over ~2 / ST_ALPHA frames stays below
+ * ST_K x its mean but for a chance of about 1e-8 per bin and frame), a stationary line keeps its
+ * power, a moving one smears over the bins it crosses. A local maximum of the average over
+ * ST_K x the mean noise, at the same frequency (within STILL_HZ) for ST_FRAMES frames, that
+ * nothing explains (det_interf_explained: moving, family, listed, k f1, another canceller) gets
+ * a canceller of its own (so that it hides nothing at another frequency) and an event while its
+ * cancelled amplitude is over the limit (det_interf_block). */
+#define ST_TAU_S 1.0 /* [s] averaging of the stationary-line spectrum: longer sees weaker lines */
+#define ST_K     4.0 /* averaged power over this x the mean noise: a line (see above) */
+#define ST_CV                                                                                      \
+    0.1 /* a line's amplitude varies less than this over ST_FRAMES (noise removed), as the
+           stationary mark of a long torsion flag (det_events.c STAT_CV) */
+#define ST_FRAMES                                                                                  \
+    15 /* frames (3 s, SLIP_CTX_S) a peak of the average stays put before it is a line: longer
+          than the oscillations a slip rings up (and none is nominated within SLIP_CTX_S of slip
+          evidence), shorter lets fewer flags of a line's first seconds break up */
+#define ST_SEEN LINE_HOLD /* frames an unexplained canceller lives on without its peak */
+
+static void stationary_lines(torsio_detector *det, double med)
+{
+    double bw = det->fd / det->NF, hop_s = 0.5 * det->NF / det->fd;
+    double a = fmin(1.0, hop_s / ST_TAU_S);
+    int k0 = (int)floor((det->band_lo - det->res) / bw),
+        k1 = (int)ceil((det->band_hi + det->res) / bw);
+    if (k0 < 1)
+        k0 = 1;
+    if (k1 > det->NF / 2 - 1)
+        k1 = det->NF / 2 - 1;
+    for (int k = k0 - 1; k <= k1 + 1; k++) {
+        double p = bin_power(det, k);
+        det->st_pow[k] =
+            det->st_n == 0 ? (float)p : (float)(det->st_pow[k] + a * (p - det->st_pow[k]));
+    }
+    det->st_med = det->st_n == 0 ? med : det->st_med + a * (med - det->st_med);
+    det->st_n++;
+    float nf[8] = {0};
+    int ncnt[8] = {0}, nn = 0;
+    double nsa[8] = {0}, nsaa[8] = {0};
+    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
+                   (det->slip_last_evidence >= 0 &&
+                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
+    if ((double)det->st_n * hop_s >= 2.0 * ST_TAU_S) /* the average has forgotten its start */
+        for (int k = k0; k <= k1 && nn < 8; k++) {
+            double p = det->st_pow[k];
+            if (!(p > ST_K * det->st_med / M_LN2 && p >= det->st_pow[k - 1] &&
+                  p > det->st_pow[k + 1]))
+                continue;
+            double la = log(det->st_pow[k - 1] + 1e-30), lb = log(p + 1e-30),
+                   lc = log(det->st_pow[k + 1] + 1e-30), den = la - 2 * lb + lc;
+            double f = (k + (den < 0 ? clampd(0.5 * (la - lc) / den, -0.5, 0.5) : 0.0)) * bw;
+            if (f < det->band_lo - 0.5 * det->bin_df || f > det->band_hi + 0.5 * det->bin_df)
+                continue;
+            /* and there now: this frame's power at the peak over the same (a line that stopped
+             * lingers in the average) */
+            double pnow =
+                fmax(bin_power(det, k), fmax(bin_power(det, k - 1), bin_power(det, k + 1)));
+            if (!(pnow > ST_K * med / M_LN2))
+                continue;
+            /* the tone's amplitude in this frame: the three bins hold a tone's power wherever it
+             * falls between them (Hann) */
+            double p3 = bin_power(det, k - 1) + bin_power(det, k) + bin_power(det, k + 1);
+            double a3 = sqrt(p3);
+            int cnt = 1;
+            double sa = a3, saa = p3;
+            for (int j = 0; j < 8; j++)
+                if (det->st_cnt[j] > 0 && fabs(det->st_f[j] - f) < STILL_HZ) {
+                    cnt = det->st_cnt[j] + 1;
+                    sa = det->st_sa[j] + a3;
+                    saa = det->st_saa[j] + p3;
+                }
+            nf[nn] = (float)f;
+            nsa[nn] = sa;
+            nsaa[nn] = saa;
+            ncnt[nn++] = cnt;
+            /* stationary in amplitude too: the amplitude's spread over the frames, less what
+             * the noise in three bins adds (about 3 / 2 x the mean bin power), under ST_CV of
+             * its mean (an oscillation the wheels ring up grows and decays; a line does not) */
+            double am = sa / cnt, av = saa / cnt - am * am - 1.5 * med / M_LN2;
+            int steady = am > 0.0 && sqrt(fmax(av, 0.0)) < ST_CV * am;
+            /* an unexplained canceller already on it: confirmed */
+            int mine = 0;
+            for (int i = 0; i < MAX_LINE; i++) {
+                line_canc *l = &det->line[i];
+                if (l->on && l->unexpl && fabs(l->f - f) < FAM_TOL_HZ) {
+                    l->seen = det->nfft;
+                    mine = 1;
+                }
+            }
+            if (mine || cnt < ST_FRAMES || !steady || slip_ctx || det_interf_explained(det, f))
+                continue;
+            int u = 0, li = -1;
+            while (u < N_UNEX && det->un[u].up)
+                u++;
+            for (int i = 0; i < MAX_LINE && li < 0; i++)
+                if (!det->line[i].on)
+                    li = i;
+            int busy = 0;
+            for (int i = 0; i < MAX_LINE; i++)
+                busy |= det->line[i].on && det->line[i].unexpl == u + 1;
+            if (u == N_UNEX || li < 0 || busy)
+                continue;
+            line_on(det, &det->line[li], f, 0);
+            det->line[li].unexpl = u + 1;
+            flagstate *fu = &det->un[u];
+            memset(fu, 0, sizeof *fu);
+            fu->zeta = fu->growth = NAN;
+            /* the oscillation flag up on this tone goes on as the line's event (one event, no
+             * gap): within a block resolution, which the bank cannot split */
+            flagstate *ft = &det->fl[TORSIO_EV_TORSION - 1];
+            if (ft->up && fabs(ft->freq - f) < det->res) {
+                *fu = *ft;
+                fu->detail |= TORSIO_EVD_UNEXPLAINED | TORSIO_EVD_STATIONARY;
+                fu->freq = f;
+                fu->cond = 1; /* amp_peak: the oscillation flag's until the canceller settles */
+                memset(ft, 0, sizeof *ft);
+                ft->zeta = ft->growth = NAN;
+            }
+        }
+    memcpy(det->st_f, nf, sizeof nf);
+    memcpy(det->st_cnt, ncnt, sizeof ncnt);
+    memcpy(det->st_sa, nsa, sizeof nsa);
+    memcpy(det->st_saa, nsaa, sizeof nsaa);
+    for (int i = 0; i < MAX_LINE; i++) {
+        line_canc *l = &det->line[i];
+        if (l->on && l->unexpl && det->nfft - l->seen > ST_SEEN)
+            l->on = 0; /* its event clears in det_interf_block */
+    }
+}
+
 void det_interf_frame(torsio_detector *det, double med)
 {
     moving_line(det, med);
     family_lines(det, med);
+    stationary_lines(det, med);
+}
+
+/* The events of the unexplained lines: raised while the cancelled amplitude (the canceller's
+ * average over blocks, det_front.c) is over the limit at the line's frequency for min_duration,
+ * held while it and the block's own estimate stay over UN_HYST x the limit, cleared UN_CLEAR
+ * blocks after one falls below or
+ * at once when the line's canceller stops (its peak gone from the averaged spectrum); a gap
+ * holds them. */
+#define UN_HYST  0.7 /* as the oscillation's flag (det_decide.c HYST) */
+#define UN_CLEAR 3
+
+void det_interf_block(torsio_detector *det, outbuf *o, const det_block *bk)
+{
+    int live = det->ndec >= det->warm_dec && det->nfft > 0;
+    for (int u = 0; u < N_UNEX; u++) {
+        flagstate *f = &det->un[u];
+        const line_canc *l = NULL;
+        for (int i = 0; i < MAX_LINE; i++)
+            if (det->line[i].on && det->line[i].unexpl == u + 1)
+                l = &det->line[i];
+        if (!l) {
+            det_clear_fs(det, o, f, TORSIO_EV_TORSION);
+            f->cond = 0;
+            continue;
+        }
+        if (!bk->trusted) {
+            if (f->up)
+                f->detail |= TORSIO_EVD_GAP;
+            continue;
+        }
+        if (!live)
+            continue;
+        double amp = cabs(l->c), lim = det_amp_limit(det, l->f);
+        if (!f->up) {
+            f->cond = lim <= 0.0 || amp >= lim ? f->cond + 1 : 0;
+            if (f->cond >= det->md_blocks) {
+                det_raise_fs(det, o, f, TORSIO_EV_TORSION, det->pos, amp, l->f,
+                             TORSIO_EVD_UNEXPLAINED | TORSIO_EVD_STATIONARY);
+                f->cond = 0;
+                f->nblk = 0;
+                f->sum_a = f->sum_af = f->sum_aa = f->sum_pn = 0.0;
+            }
+            continue;
+        }
+        f->freq = l->f;
+        /* the tone's amplitude: the canceller's average, once it has settled */
+        if ((double)l->age * det->H / det->fd >= LINE_SETTLE_S && (f->cond || amp > f->amp_peak)) {
+            f->amp_peak = amp;
+            f->cond = 0;
+        }
+        if (lim > 0.0) {
+            double conf = 1.0 - exp(-2.0 * amp / lim);
+            if (conf > f->conf)
+                f->conf = conf;
+        }
+        /* held on the block's own estimate too: the average lags a tone that stops by its
+         * time constant (0.5 s), the block's estimate falls to the noise at once */
+        double amp_b = cabs(l->c_last);
+        f->off = lim <= 0.0 || (amp >= UN_HYST * lim && amp_b >= UN_HYST * lim) ? 0 : f->off + 1;
+        if (f->off >= UN_CLEAR) {
+            det_clear_fs(det, o, f, TORSIO_EV_TORSION);
+            /* the tone went: its canceller would subtract the average it still holds */
+            for (int i = 0; i < MAX_LINE; i++)
+                if (det->line[i].on && det->line[i].unexpl == u + 1)
+                    det->line[i].on = 0;
+        }
+    }
 }
 
 /* A line of the stator-frequency family k f1 (k = 1, 2, 6, 12) within its tolerance of f:

@@ -78,6 +78,7 @@
             inverter ripple later, shorter tells fewer glitches from ripple */
 #define THR_Q    16 /* pending spike thresholds: COND_CHUNK over the shortest FFT hop (32) */
 #define AMP_RING 64 /* longest amplitude average [blocks] (min_duration up to ~2.8 s) */
+#define N_UNEX   2  /* unexplained stationary lines followed at once (det_interf.c) */
 typedef float v4sf __attribute__((vector_size(16)));  /* 4 float lanes */
 typedef double v2df __attribute__((vector_size(16))); /* 2 double lanes */
 typedef int v4si __attribute__((vector_size(16)));    /* 4 int lanes (masks of v4sf compares) */
@@ -106,16 +107,20 @@ typedef struct flagstate {
  * at another frequency rotates against the reference and averages out), subtracted from every
  * detrended block. */
 typedef struct line_canc {
-    int on;           /* 1: active */
-    int fixed;        /* 1: from the config (never dropped) */
-    int given;        /* 1: its frequency is k f1 of the stator frequency given (no tracking) */
-    double f;         /* current frequency estimate [Hz] */
-    double f0;        /* configured / detected frequency [Hz] */
-    double ph;        /* reference phase at the next block's first sample [cycles, 0..1) */
-    double complex c; /* averaged complex amplitude [A] */
+    int on;    /* 1: active */
+    int fixed; /* 1: from the config (never dropped) */
+    int given; /* 1: its frequency is known (k f1 of the stator frequency given, a listed line): no
+                  tracking */
+    double f;  /* current frequency estimate [Hz] */
+    double f0; /* configured / detected frequency [Hz] */
+    double ph; /* reference phase at the next block's first sample [cycles, 0..1) */
+    double complex c;      /* averaged complex amplitude [A] */
     double complex c_last; /* the last block's own estimate (frequency tracking) */
     int64_t seen;          /* wideband frame in which a family line last confirmed it */
     int age;               /* blocks since it was switched on */
+    /* appended: 1 + the index of the unexplained stationary line event (det->un) it measures,
+     * 0 for an explained line */
+    int unexpl;
 } line_canc;
 
 struct torsio_detector {
@@ -264,6 +269,17 @@ struct torsio_detector {
     int64_t rough_done; /* input index of the last window end applied */
     /* f1 probes (appended): the fourth probe, at 2 x the peak (det_interf.c) */
     double complex pr2_ph, pr2_rot, pr2_acc;
+    /* unexplained stationary lines (appended, det_interf.c): the wideband spectrum's bin powers
+     * near the band averaged over frames (a stationary line stands out of the averaged noise;
+     * a moving one smears), its median likewise, the frames averaged, the stationary peaks of
+     * the previous frame and for how many frames each has stood */
+    float st_pow[NFFT_MAX / 2 + 1];
+    double st_med;
+    int64_t st_n;
+    float st_f[8];
+    int st_cnt[8];
+    flagstate un[N_UNEX];       /* their torsion events (TORSIO_EVD_UNEXPLAINED) */
+    double st_sa[8], st_saa[8]; /* each peak's amplitude (three bins) summed, squared, so far */
 };
 
 /* What one block gives the decisions. */
@@ -336,6 +352,9 @@ DET_HIDDEN void det_probe_run(torsio_detector *det, const float *q, size_t m);
 DET_HIDDEN int det_probe_run_variant(torsio_detector *det, const float *q, size_t m, int variant);
 DET_HIDDEN void det_probe_block(torsio_detector *det, const det_block *b);
 
+/* The unexplained stationary lines' events, after the block's cancellers ran (det_interf.c). */
+DET_HIDDEN void det_interf_block(torsio_detector *det, outbuf *o, const det_block *b);
+
 /* det_decide.c */
 DET_HIDDEN void det_decide_block(torsio_detector *det, outbuf *o, const det_block *b);
 
@@ -346,5 +365,9 @@ DET_HIDDEN void det_decide_mean(torsio_detector *det, outbuf *o, double mq, doub
 DET_HIDDEN void det_raise(torsio_detector *det, outbuf *o, int kind, int64_t onset, double amp);
 DET_HIDDEN void det_clear(torsio_detector *det, outbuf *o, int kind);
 DET_HIDDEN void det_snapshot(torsio_detector *det, flagstate *f, int kind, double amp);
+/* The same for a given flag state (the unexplained lines' events); kind is its event kind. */
+DET_HIDDEN void det_raise_fs(torsio_detector *det, outbuf *o, flagstate *f, int kind, int64_t onset,
+                             double amp, double freq, unsigned detail);
+DET_HIDDEN void det_clear_fs(torsio_detector *det, outbuf *o, flagstate *f, int kind);
 
 #endif

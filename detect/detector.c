@@ -67,6 +67,8 @@ static void det_reset(torsio_detector *det)
     det->f1_hz = NAN;
     for (int k = 0; k < 3; k++)
         det->fl[k].zeta = det->fl[k].growth = NAN;
+    for (int u = 0; u < N_UNEX; u++)
+        det->un[u].zeta = det->un[u].growth = NAN;
     det->track.freq_hz = det->f_mode;
     det->track.zeta = det->track.growth_per_s = NAN;
     det->track.axle_kNm = det->track.contact_d = NAN;
@@ -282,6 +284,8 @@ int torsio_detect_flush(torsio_detector *det, torsio_event *events, size_t cap, 
     outbuf o = {events, cap, 0};
     for (int k = 1; k <= 3; k++)
         det_clear(det, &o, k);
+    for (int u = 0; u < N_UNEX; u++)
+        det_clear_fs(det, &o, &det->un[u], TORSIO_EV_TORSION);
     if (count)
         *count = o.n;
     return 0;

@@ -40,6 +40,9 @@ EVENT_DTYPE = np.dtype(
 
 EVD_STATIONARY = 1 << 0  # torsion: one frequency and amplitude for > 2 s, no interference found
 EVD_GAP = 1 << 1  # the flag was held over a gap (non-finite or out-of-range samples)
+# torsion: a stationary in-band tone over the limit that nothing explains as interference, one
+# event while it lasts (list its frequency in lines= to explain it)
+EVD_UNEXPLAINED = 1 << 2
 
 # Frames per call to torsio_detect_process, and room for as many events: one event per frame is
 # far above anything the detector reports (a few per second); overflow still raises.
@@ -85,7 +88,10 @@ class Detector:
         giving min_axle_kNm the amplitude limit, as `torsio detect --min-amp/--min-axle` do;
         give both to use the smaller.
     lines: frequencies [Hz] of known interference lines (supply harmonics and the like), which
-        the detector explains and cancels; at most TORSIO_DETECT_MAX_LINES (8).
+        the detector explains and cancels; at most TORSIO_DETECT_MAX_LINES (8), each in
+        (0, rate / 2) (as `torsio detect --lines`). A stationary tone over the limit in the band
+        that is not listed and nothing else explains is flagged as one torsion event with the
+        EVD_UNEXPLAINED (and EVD_STATIONARY) detail bits.
     Any other field of torsio_detect_config may be given by
         its name as a keyword, set as is (the library checks it).
 

@@ -202,6 +202,13 @@ static const bad_case bad[] = {
     {"--plot into a missing folder", NULL, "good.csv --plot nodir/p.png", 1,
      "--plot: cannot write nodir/p.png: No such file", 0},
     {"false-alarm target out of range", NULL, "good.csv --false-alarm -1", 2, "detector:", 1},
+    {"--lines not a number", NULL, "good.csv --lines 50,abc", 2,
+     "--lines: 'abc' is not a frequency > 0 in Hz", 0},
+    {"--lines negative", NULL, "good.csv --lines=-50", 2, "is not a frequency > 0", 0},
+    {"--lines empty item", NULL, "good.csv --lines 50,,150", 2, "separated by commas", 0},
+    {"--lines too many", NULL, "good.csv --lines 1,2,3,4,5,6,7,8,9", 2, "at most 8 lines", 0},
+    {"--lines above Nyquist", NULL, "good.csv --lines 50,3000", 2,
+     "--lines: 3000 Hz is not below half the sample rate (2500 Hz)", 1},
 };
 
 static void test_bad(void)
@@ -263,7 +270,7 @@ static void test_good(void)
         return;
     }
     const char *hdr = "phase,id,kind,start,end,t_start,t_end,onset,t_onset,freq_hz,amp_A,"
-                      "axle_kNm,zeta,growth_per_s,confidence\n";
+                      "axle_kNm,zeta,growth_per_s,confidence,stationary,unexplained\n";
     static const struct {
         const char *what, *pre, *args, *stderr_has;
     } good[] = {
@@ -280,6 +287,7 @@ static void test_good(void)
         {"raw stdin, live", "cat good.f32", "- --rate 5000 --channels 2", "stdin"},
         {"drive from the sidecar", NULL, "worn.wav", "(drive: sidecar)"},
         {"--drive over the sidecar's", NULL, "worn.wav --drive default", "(drive: default)"},
+        {"known lines", NULL, "good.csv --lines 50,150", "10000 frames"},
     };
     for (size_t i = 0; i < sizeof good / sizeof good[0]; i++) {
         code = cli_run(good[i].pre, good[i].args);

@@ -13,7 +13,10 @@
  *     inverter's ripple at the input rate is not taken for outliers (6b);
  *  7. non-finite samples are a gap: counted, decisions held over it, events before and after;
  *  8. implausible samples (a float stream misaligned by one byte) are counted, never fed;
- *  9. detectors created, run and destroyed in several threads give the same events as one. */
+ *  9. detectors created, run and destroyed in several threads give the same events as one;
+ * 10. a lone stationary in-band line over the limit is one torsion event marked unexplained that
+ *     ends with the tone; listed (lines_hz) it raises nothing; an oscillation beside it raises its
+ *     own event (10b: a tone switched on inside a wideband frame is not a moving line). */
 #include <pthread.h>
 
 #include "check.h"
@@ -520,6 +523,89 @@ int main(void)
         }
         printf("   %zu events in one thread; threads %s\n", ne, ok ? "identical" : "DIFFER");
         CHECK(ne >= 2 && ok, "threads give the events of one thread");
+    }
+
+    /* 10. interference explained, not learned (dline): a lone stationary line over the limit in
+     * the band is one sustained torsion event marked unexplained, that ends when the tone goes;
+     * listed as a known line it raises nothing; beside it an oscillation at another frequency
+     * raises its own event. 0.5 A at 65 Hz (the limit there is 0.23 A) for 40 s of 50 s. */
+    printf(
+        "10. a lone stationary 0.5 A line at 65 Hz from 0 to 40 s (50 s, 0.5 and 2 A rms noise)\n");
+    {
+        size_t n = (size_t)(50 * FS);
+        static const double nz[2] = {0.5, 2.0};
+        for (int k = 0; k < 2; k++) {
+            synth_base(x, n, 860, nz[k], &r);
+            synth_osc(x, n, FS, 65.0, 0.5, 0.0, 0.0, 40.0, 0.0, 0.2);
+            size_t ne = run(d, x, q, n, ev);
+            int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(50));
+            const torsio_event *e = first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 0, 50);
+            const torsio_event *c = e ? cleared(ev, ne, e->id) : NULL;
+            printf("   %.1f A noise: %d torsion raise(s), raised %.3f s, cleared %.3f s, %.2f Hz "
+                   "%.2f A, unexplained %d stationary %d\n",
+                   nz[k], nt, e ? (double)e->start / FS : NAN, c ? (double)c->end / FS : NAN,
+                   c ? c->freq_hz : NAN, c ? c->amp_A : NAN,
+                   c ? (c->detail & TORSIO_EVD_UNEXPLAINED) != 0 : 0,
+                   c ? (c->detail & TORSIO_EVD_STATIONARY) != 0 : 0);
+            CHECK(nt == 1, "%.1f A noise: %d torsion raises for one stationary line", nz[k], nt);
+            CHECK(c && (c->detail & TORSIO_EVD_UNEXPLAINED) && (c->detail & TORSIO_EVD_STATIONARY),
+                  "the line's event is marked unexplained and stationary");
+            CHECK(c && c->end > S(39.0) && c->end <= S(41.0), "cleared at %.3f s (tone ends 40 s)",
+                  c ? (double)c->end / FS : NAN);
+            CHECK(c && fabs(c->freq_hz - 65.0) <= 0.5 && fabs(c->amp_A - 0.5) <= 0.1,
+                  "line's frequency %.2f Hz, amplitude %.2f A", c ? c->freq_hz : NAN,
+                  c ? c->amp_A : NAN);
+        }
+        /* the same line listed as a known line: nothing */
+        torsio_detect_config cl;
+        torsio_detect_config_default(&cl);
+        cl.n_lines = 1;
+        cl.lines_hz[0] = 65.0;
+        torsio_detector *dl = make_cfg(&cl);
+        synth_base(x, n, 860, 2.0, &r);
+        synth_osc(x, n, FS, 65.0, 0.5, 0.0, 0.0, 40.0, 0.0, 0.2);
+        size_t ne = run(dl, x, q, n, ev);
+        printf("   listed (lines_hz 65): %d raised\n", raised(ev, ne));
+        CHECK(raised(ev, ne) == 0, "listed line raised %d", raised(ev, ne));
+        torsio_detect_destroy(dl);
+        /* beside the unexplained line, a 0.6 A (16 kN m) oscillation at 52.9 Hz from 20 to 22 s */
+        synth_base(x, n, 860, 0.5, &r);
+        synth_osc(x, n, FS, 65.0, 0.5, 0.0, 0.0, 40.0, 0.0, 0.2);
+        synth_osc(x, n, FS, 52.9, 0.6, 0.0, 20.0, 2.0, 0.0, 0.0);
+        ne = run(d, x, q, n, ev);
+        const torsio_event *e = NULL;
+        for (size_t i = 0; i < ne && !e; i++)
+            if (ev[i].kind == TORSIO_EV_TORSION && ev[i].phase == TORSIO_EV_RAISED &&
+                ev[i].start >= S(20.0) && ev[i].start <= S(23.0) &&
+                !(ev[i].detail & TORSIO_EVD_UNEXPLAINED))
+                e = &ev[i];
+        const torsio_event *c = e ? cleared(ev, ne, e->id) : NULL;
+        int nu = 0;
+        for (size_t i = 0; i < ne; i++)
+            nu += ev[i].kind == TORSIO_EV_TORSION && ev[i].phase == TORSIO_EV_CLEARED &&
+                  (ev[i].detail & TORSIO_EVD_UNEXPLAINED);
+        printf("   with a 0.6 A oscillation at 52.9 Hz from 20 s: raised %.3f s at %.2f Hz, "
+               "cleared %.3f s; %d unexplained event(s)\n",
+               e ? (double)e->start / FS : NAN, c ? c->freq_hz : NAN, c ? (double)c->end / FS : NAN,
+               nu);
+        CHECK(e && e->start <= S(20.5), "oscillation beside the unexplained line flagged");
+        CHECK(c && fabs(c->freq_hz - 52.9) <= 0.5 && c->end <= S(22.5), "its own event: %.2f Hz",
+              c ? c->freq_hz : NAN);
+        CHECK(nu == 1, "%d unexplained events (one line)", nu);
+    }
+    /* 10b. a sustained oscillation whose onset falls inside a wideband frame is not a moving
+     * line: the onset frame's frequency, off by a Hz or two, alone tilted the moving-line fit
+     * (0.5 A at 53 Hz from 3 s, seeds where it did: the flag fell 1.1 s after the raise) */
+    printf("10b. sustained 0.5 A at 53 Hz from 3 s, 4 seeds\n");
+    for (int k = 0; k < 4; k++) {
+        rng rs = {77u + (uint64_t)k};
+        size_t n = (size_t)(36 * FS);
+        synth_base(x, n, 860, 0.5, &rs);
+        synth_osc(x, n, FS, 53.0, 0.5, 0.0, 3.0, 30.0, 0.0, 0.0);
+        size_t ne = run(d, x, q, n, ev);
+        int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(36));
+        printf("   seed %d: %d torsion raise(s)\n", 77 + k, nt);
+        CHECK(nt == 1, "seed %d: %d torsion raises (a gap)", 77 + k, nt);
     }
 
     torsio_detect_destroy(d);

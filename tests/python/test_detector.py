@@ -234,4 +234,7 @@ def test_input_conditioning_and_lines(seed):
     assert (free["kind"] == "torsion").any()  # an unexplained steady tone is flagged ...
     stat = free[free["kind"] == "torsion"]["detail"] & torsio.detector.EVD_STATIONARY
     assert stat.all()  # ... as stationary
+    tors = free[free["kind"] == "torsion"]
+    assert len(tors) == 1  # ... as one event for as long as it lasts ...
+    assert (tors["detail"] & torsio.detector.EVD_UNEXPLAINED).all()  # ... marked unexplained
     assert len(known) == 0  # a known line is explained

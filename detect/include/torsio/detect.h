@@ -115,7 +115,17 @@ enum {
      * errs on the safe side (set in the CLEARED report) */
     TORSIO_EVD_STATIONARY = 1u << 0,
     /* the flag was held over a gap (non-finite or out-of-range samples) while raised */
-    TORSIO_EVD_GAP = 1u << 1
+    TORSIO_EVD_GAP = 1u << 1,
+    /* torsion: the flag is a stationary tone in the band over the limit that the interference
+     * model cannot explain (it does not move, no member of a harmonic family shows, no listed
+     * line or k f1 of a given stator frequency lies there): flagged because a protection errs on
+     * the safe side, as one event that stays up while the tone does and clears when it goes.
+     * Set from the RAISED report on, with TORSIO_EVD_STATIONARY; freq_hz and amp_A are the
+     * tone's; zeta and growth_per_s are NaN unless the flag was raised as an oscillation before
+     * the tone was found stationary. Listing its frequency in lines_hz explains it. A line never
+     * hides an oscillation at another frequency: such a tone is cancelled from the analysis
+     * while its own event is up, so an oscillation beside it raises its own torsion event. */
+    TORSIO_EVD_UNEXPLAINED = 1u << 2
 };
 
 /* Create a detector. On failure returns NULL and, if err is not NULL, a code. The config and the
@@ -131,7 +141,8 @@ enum {
  * with a margin of max(2.5 Hz, 5 %), unless band_lo/band_hi are given. The signal is decimated
  * to about 500 Hz by a polyphase FIR; blocks of about seven periods of the mode (hop a third)
  * go through a Goertzel bank a quarter of the block resolution apart across the band; an FFTW
- * r2c plan (FFTW_ESTIMATE, deterministic) of about 1 s gives the noise floor every 0.5 s.
+ * r2c plan (FFTW_ESTIMATE, deterministic) of 0.4 s frames every 0.2 s gives the noise floor
+ * (their median bin) and the wideband spectrum of the interference model.
  * Amplitude limit in A: min_amp_A, or min_axle_kNm through the model's i1q-per-axle-torque
  * transfer at the tracked frequency; both given: the smaller; both 0: any resonance the
  * sequential test finds that is lightly damped. Error codes: see torsio_detect_err.
@@ -153,9 +164,15 @@ torsio_detector *torsio_detect_create(const torsio_detect_config *cfg, int *err)
  * the flux-angle error gives. Event start/end are the index of the frame after the one whose
  * processing raised or cleared the flag (the detection time); onset is the estimated change
  * point. Latency: slip about 50-60 ms after the i1q dip begins; torsion min_duration plus about
- * 0.1-0.2 s after the oscillation crosses the limit. Torsion is raised for an oscillation over
- * the limit for min_duration that is lightly damped, or very large, or new (block power 10 x the
- * bin's 30 s background and not decaying), or seen within 3 s of slip evidence. */
+ * 0.1-0.2 s after the oscillation crosses the limit. Torsion is raised when, at a peak of the
+ * band that the interference model does not explain (moving lines, harmonic families, listed
+ * lines, k f1 of a given stator frequency), the per-bin CUSUM of a sinusoid at the limit against
+ * the block's noise crosses ln(ARL0) (from false_alarm_per_h) and the amplitude is over the limit
+ * for min_duration; it clears when the amplitude averaged over min_duration stays below 0.7 x
+ * the limit. A stationary tone over the limit in the band that nothing explains (steady in
+ * frequency and amplitude for 3 s) is one torsion event with TORSIO_EVD_UNEXPLAINED that ends
+ * when the tone goes; it is cancelled from the analysis meanwhile, so that an oscillation at
+ * another frequency raises its own event. */
 int torsio_detect_process(torsio_detector *det, const float *frames, size_t n, torsio_event *events,
                           size_t cap, size_t *count);
 
