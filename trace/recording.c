@@ -43,6 +43,14 @@ struct torsio_recording {
     char *drive_json; /* sidecar "drive", or NULL */
 
     SNDFILE *sf;
+    /* a torsio trace's extra files (sidecar "extra_files": FLAC holds 8 channels a file), read
+     * along with the main file; their channels follow the main file's */
+    int nch0;      /* channels of the main file */
+    int nx;        /* extra files open */
+    SNDFILE **xsf; /* nx of them */
+    int *xn;       /* their channels */
+    float *xbuf;   /* one piece of frames of one file */
+    size_t xbuf_frames;
 
     FILE *fp;
     int close_fp;
@@ -82,6 +90,11 @@ void torsio_rec_close(torsio_recording *r)
         return;
     if (r->sf)
         sf_close(r->sf);
+    for (int k = 0; k < r->nx; k++)
+        sf_close(r->xsf[k]);
+    free(r->xsf);
+    free(r->xn);
+    free(r->xbuf);
     if (r->fp && r->close_fp)
         fclose(r->fp);
     free(r->names);
@@ -265,12 +278,129 @@ done:
     return rc;
 }
 
+#define X_PIECE 4096 /* frames read from each file at a time when there are extra files */
+
+/* The sidecar's "extra_files" (docs/formats.md): each is opened beside the main file, must have
+ * the main file's rate and frames and as many channels as it lists; their names and scales are
+ * appended to the main file's. */
+static int open_extra(torsio_recording *r, const cJSON *j, const char *spath, char *msg, size_t len)
+{
+    const cJSON *ex = cJSON_GetObjectItemCaseSensitive(j, "extra_files");
+    if (!ex || cJSON_IsNull(ex))
+        return 0;
+    if (!cJSON_IsArray(ex)) {
+        trace_msg(msg, len, "sidecar %s: \"extra_files\" is not an array", spath);
+        return -1;
+    }
+    int nf = cJSON_GetArraySize(ex), total = r->nch, k = 0;
+    if (nf == 0)
+        return 0;
+    r->xsf = calloc((size_t)nf, sizeof *r->xsf);
+    r->xn = calloc((size_t)nf, sizeof *r->xn);
+    if (!r->xsf || !r->xn) {
+        trace_msg(msg, len, "%s: out of memory", r->path);
+        return -1;
+    }
+    const char *slash = strrchr(r->path, '/');
+    int dir = slash ? (int)(slash - r->path + 1) : 0;
+    int maxn = r->nch;
+    const cJSON *e;
+    cJSON_ArrayForEach(e, ex)
+    {
+        const cJSON *f = cJSON_GetObjectItemCaseSensitive(e, "file");
+        const cJSON *c = cJSON_GetObjectItemCaseSensitive(e, "channels");
+        if (!cJSON_IsString(f) || !f->valuestring[0] || strchr(f->valuestring, '/') ||
+            !cJSON_IsArray(c) || cJSON_GetArraySize(c) < 1) {
+            trace_msg(msg, len,
+                      "sidecar %s: extra_files[%d] is not {\"file\": a name in the same folder, "
+                      "\"channels\": [...]}",
+                      spath, k);
+            return -1;
+        }
+        char p[4400];
+        snprintf(p, sizeof p, "%.*s%s", dir, r->path, f->valuestring);
+        SF_INFO info;
+        memset(&info, 0, sizeof info);
+        SNDFILE *x = sf_open(p, SFM_READ, &info);
+        if (!x) {
+            trace_snd_open_error(p, msg, len);
+            return -1;
+        }
+        r->xsf[r->nx] = x;
+        r->xn[r->nx++] = info.channels;
+        int nc = cJSON_GetArraySize(c);
+        if (info.channels != nc || (double)info.samplerate != r->rate ||
+            (r->frames >= 0 && info.frames != (sf_count_t)r->frames)) {
+            trace_msg(msg, len,
+                      "%s: %d channels, %d Hz, %lld frames; the sidecar %s and the main file say "
+                      "%d, %g Hz, %lld",
+                      p, info.channels, info.samplerate, (long long)info.frames, spath, nc, r->rate,
+                      (long long)r->frames);
+            return -1;
+        }
+        if (total + nc > TORSIO_REC_MAX_CHANNELS) {
+            trace_msg(msg, len, "%s: more than %d channels with its extra files", r->path,
+                      TORSIO_REC_MAX_CHANNELS);
+            return -1;
+        }
+        char(*nm)[64] = realloc(r->names, (size_t)(total + nc) * sizeof *r->names);
+        if (nm)
+            r->names = nm;
+        double *sc = nm ? realloc(r->scale, (size_t)(total + nc) * sizeof *r->scale) : NULL;
+        if (!sc) {
+            trace_msg(msg, len, "%s: out of memory", r->path);
+            return -1;
+        }
+        r->scale = sc;
+        int i = 0;
+        const cJSON *ch;
+        cJSON_ArrayForEach(ch, c)
+        {
+            const cJSON *n = cJSON_GetObjectItemCaseSensitive(ch, "name");
+            const cJSON *s1 = cJSON_GetObjectItemCaseSensitive(ch, "scale");
+            if (!cJSON_IsString(n) || !n->valuestring[0] ||
+                (s1 &&
+                 (!cJSON_IsNumber(s1) || !(fabs(s1->valuedouble) > 0.0 &&
+                                           fabs(s1->valuedouble) <= TORSIO_TRACE_MAX_SCALE)))) {
+                trace_msg(msg, len,
+                          "sidecar %s: extra_files[%d].channels[%d] has no \"name\" string or a "
+                          "bad \"scale\"",
+                          spath, k, i);
+                return -1;
+            }
+            for (int q = 0; q < total + i; q++)
+                if (strcmp(r->names[q], n->valuestring) == 0) {
+                    trace_msg(msg, len, "sidecar %s: channel name \"%s\" appears twice", spath,
+                              n->valuestring);
+                    return -1;
+                }
+            snprintf(r->names[total + i], sizeof r->names[0], "%s", n->valuestring);
+            r->scale[total + i] = s1 ? s1->valuedouble : 1.0;
+            i++;
+        }
+        total += nc;
+        maxn = nc > maxn ? nc : maxn;
+        k++;
+    }
+    r->nch0 = r->nch;
+    r->nch = total;
+    r->xbuf_frames = X_PIECE;
+    r->xbuf = malloc((size_t)X_PIECE * (size_t)maxn * sizeof *r->xbuf);
+    if (!r->xbuf) {
+        trace_msg(msg, len, "%s: out of memory", r->path);
+        return -1;
+    }
+    return 0;
+}
+
 static int read_sidecar(torsio_recording *r, const char *spath, char *msg, size_t len)
 {
     cJSON *j = trace_load_json(spath, "sidecar", NULL, msg, len);
     if (!j)
         return -1;
     int rc = apply_desc(r, j, spath, 1, msg, len);
+    if (rc == 0)
+        rc = open_extra(r, j, spath, msg, len);
     cJSON_Delete(j);
     return rc;
 }
@@ -369,8 +499,54 @@ static int open_snd(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     return 0;
 }
 
+/* With extra files: pieces of at most X_PIECE frames from every file, interleaved into buf. */
+static long read_snd_multi(torsio_recording *r, float *buf, size_t max, char *msg, size_t len)
+{
+    size_t done = 0, nc = (size_t)r->nch;
+    while (done < max) {
+        size_t want = max - done < r->xbuf_frames ? max - done : r->xbuf_frames;
+        sf_count_t got = -1;
+        size_t base = 0;
+        for (int f = -1; f < r->nx; f++) {
+            SNDFILE *sf = f < 0 ? r->sf : r->xsf[f];
+            size_t fc = (size_t)(f < 0 ? r->nch0 : r->xn[f]);
+            sf_count_t n = sf_readf_float(sf, r->xbuf, (sf_count_t)want);
+            if (n < 0 || sf_error(sf) != SF_ERR_NO_ERROR) {
+                trace_msg(msg, len, "%s: read error after %lld frames: %s", r->path,
+                          (long long)(r->pos + (int64_t)done), sf_strerror(sf));
+                return -1;
+            }
+            if (got >= 0 && n != got) {
+                trace_msg(msg, len,
+                          "%s: its extra file %d ends at another frame than the main file "
+                          "(%lld of %lld frames in this piece)",
+                          r->path, f + 1, (long long)n, (long long)got);
+                return -1;
+            }
+            got = n;
+            for (size_t i = 0; i < (size_t)n; i++)
+                for (size_t k = 0; k < fc; k++)
+                    buf[(done + i) * nc + base + k] =
+                        (float)(r->xbuf[i * fc + k] * r->scale[base + k]);
+            base += fc;
+        }
+        done += (size_t)got;
+        if ((size_t)got < want)
+            break;
+    }
+    if (done == 0 && r->frames >= 0 && r->pos < r->frames) {
+        trace_msg(msg, len, "%s: truncated: %lld of %lld frames", r->path, (long long)r->pos,
+                  (long long)r->frames);
+        return -1;
+    }
+    r->pos += (int64_t)done;
+    return (long)done;
+}
+
 static long read_snd(torsio_recording *r, float *buf, size_t max, char *msg, size_t len)
 {
+    if (r->nx > 0)
+        return read_snd_multi(r, buf, max, msg, len);
     sf_count_t n = sf_readf_float(r->sf, buf, (sf_count_t)max);
     if (n < 0)
         n = 0;

@@ -67,10 +67,10 @@ int main(int argc, char **argv)
     exe = argv[1];
     dir = argv[2];
     mkdir(dir, 0777);
-    static const char *const old[] = {"x.flac",      "x.flac.json", "x.wav",       "x.png",
-                                      "y.flac",      "y.flac.json", "y.aux1.flac", "y.aux2.flac",
-                                      "y.aux3.flac", "y.aux4.flac", "fam.png",     "m.png",
-                                      "x.mp3",       "simfam.png",  "z.png"};
+    static const char *const old[] = {
+        "x.flac",      "x.flac.json", "x.wav",       "x.png",       "y.flac",       "y.flac.json",
+        "y.aux1.flac", "y.aux2.flac", "y.aux3.flac", "y.aux4.flac", "fam.png",      "m.png",
+        "x.mp3",       "simfam.png",  "z.png",       "ph.flac",     "ph.flac.json", "ph.aux1.flac"};
     for (size_t k = 0; k < sizeof old / sizeof old[0]; k++) {
         char p[1024];
         snprintf(p, sizeof p, "%s/%s", dir, old[k]);
@@ -121,6 +121,15 @@ int main(int argc, char **argv)
     CHECK(exists("simfam.png"), "simfam.png missing");
     EXPECT("plot x.wav -o x.jpg", 2, ".png");
     EXPECT("plot missing.flac -o m.png", 1, "missing");
+    /* The optional phase currents: listed, written after the other channels (here into the
+     * extra file ph.aux1.flac), and torsio detect --phases reads them from there. */
+    EXPECT("sim --duration 2 --channels i1q,i1d,i1q_ref,i1d_ref,omega_R_meas,v,M_S,f1,i1a,i1b,i1c "
+           "-o ph.flac",
+           0, NULL);
+    CHECK(exists("ph.aux1.flac"), "phase currents not in ph.aux1.flac");
+    EXPECT("detect ph.flac --phases i1a,i1b,i1c", 0, "i1q from the phases' PLL");
+    EXPECT("detect ph.flac --phases i1a,i1b", 0, "i1q from the phases' PLL");
+    EXPECT("sim --duration 1 --channels i1q,i1x -o ph2.flac", 2, "unknown channel 'i1x'");
     CHECK(!exists("m.png"), "m.png written");
     return check_report();
 }

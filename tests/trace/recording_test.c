@@ -1,5 +1,5 @@
 /* Readers of recorded currents (torsio/recording.h, library torsio_trace): WAV and FLAC written here with libsndfile, with
- * and without the torsio sidecar (naming, scales, labels), CSV with and without a time column, raw
+ * and without the torsio sidecar (naming, scales, labels, extra files), CSV with and without a time column, raw
  * float32; values come back in physical units block by block, whatever the block size; channels
  * are found by name and index; malformed input gets a message that names the problem. */
 #define _POSIX_C_SOURCE 200809L
@@ -320,6 +320,76 @@ static void test_raw(void)
     open_bad("x.f32", &o0, "--rate");
 }
 
+/* A torsio trace of more than 8 channels: the main FLAC file and the extra files its sidecar
+ * lists ("extra_files"), read as one recording (channels of the extra files after the main
+ * file's), whatever the block size (pieces of 4096 frames inside); a missing extra file, one
+ * with other channels or other frames is refused naming it. */
+static void write_audio_off(const char *name, int nch, int c0, long frames)
+{
+    SF_INFO in;
+    memset(&in, 0, sizeof in);
+    in.samplerate = 5000;
+    in.channels = nch;
+    in.format = SF_FORMAT_FLAC | SF_FORMAT_PCM_24;
+    SNDFILE *f = sf_open(path_of(name), SFM_WRITE, &in);
+    CHECK(f != NULL, "sf_open %s: %s", name, sf_strerror(NULL));
+    if (!f)
+        return;
+    float *b = malloc((size_t)frames * (size_t)nch * sizeof *b);
+    for (long i = 0; i < frames; i++)
+        for (int c = 0; c < nch; c++)
+            b[i * nch + c] = sig(i, c0 + c);
+    sf_writef_float(f, b, frames);
+    sf_close(f);
+    free(b);
+}
+
+static void test_extra_files(void)
+{
+    write_audio_off("big.flac", 3, 0, 10000);
+    write_audio_off("big.aux1.flac", 2, 3, 10000);
+    const char *side = "{\"format\":\"torsio-trace\",\"sample_rate\":5000,\"channels\":["
+                       "{\"name\":\"i1q\",\"scale\":2048},{\"name\":\"i1d\",\"scale\":1024},"
+                       "{\"name\":\"f1\",\"scale\":128}],\"extra_files\":[{\"file\":"
+                       "\"big.aux1.flac\",\"channels\":[{\"name\":\"i1a\",\"scale\":2048},"
+                       "{\"name\":\"i1b\",\"scale\":-512}]}]}";
+    write_text("big.flac.json", side);
+    torsio_rec_opts o = {0};
+    double sc[5] = {2048, 1024, 128, 2048, -512};
+    const size_t blocks[3] = {1000, 4097, 7};
+    for (int b = 0; b < 3; b++) {
+        torsio_recording *r = open_ok("big.flac", &o);
+        if (!r)
+            return;
+        char msg[512];
+        CHECK(torsio_rec_nchan(r) == 5, "5 channels with the extra file, got %d",
+              torsio_rec_nchan(r));
+        CHECK(torsio_rec_find(r, "i1b", msg, sizeof msg) == 4, "i1b of the extra file: %s", msg);
+        CHECK(torsio_rec_frames(r) == 10000, "frames");
+        read_all(r, blocks[b], 10000, sc, 3 * 2048.0 / 8388608.0, "main + extra file");
+        torsio_rec_close(r);
+    }
+    /* missing, other channels, other frames */
+    write_text("big.flac.json", "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"a\"},"
+                                "{\"name\":\"b\"},{\"name\":\"c\"}],\"extra_files\":[{\"file\":"
+                                "\"gone.flac\",\"channels\":[{\"name\":\"d\"}]}]}");
+    open_bad("big.flac", &o, "gone.flac");
+    write_text("big.flac.json", "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"a\"},"
+                                "{\"name\":\"b\"},{\"name\":\"c\"}],\"extra_files\":[{\"file\":"
+                                "\"big.aux1.flac\",\"channels\":[{\"name\":\"d\"}]}]}");
+    open_bad("big.flac", &o, "big.aux1.flac: 2 channels");
+    write_audio_off("short.aux1.flac", 2, 3, 9000);
+    write_text("big.flac.json", "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"a\"},"
+                                "{\"name\":\"b\"},{\"name\":\"c\"}],\"extra_files\":[{\"file\":"
+                                "\"short.aux1.flac\",\"channels\":[{\"name\":\"d\"},{\"name\":"
+                                "\"e\"}]}]}");
+    open_bad("big.flac", &o, "9000 frames");
+    write_text("big.flac.json", "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"a\"},"
+                                "{\"name\":\"b\"},{\"name\":\"c\"}],\"extra_files\":[{\"file\":"
+                                "\"../big.aux1.flac\",\"channels\":[{\"name\":\"d\"}]}]}");
+    open_bad("big.flac", &o, "a name in the same folder");
+}
+
 static void test_bad_audio(void)
 {
     torsio_rec_opts o = {0};
@@ -377,6 +447,7 @@ int main(void)
     test_csv();
     test_raw();
     test_bad_audio();
+    test_extra_files();
     char cmd[4200];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     if (system(cmd) != 0)

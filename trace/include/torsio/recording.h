@@ -9,7 +9,9 @@
  * Channels: names come from the CSV header (the time column is not a channel) or, for audio
  * files, from the sidecar ("out.flac" -> "out.flac.json", schema {"format":"torsio-trace",
  * "sample_rate":Hz, "channels":[{"name":..,"unit":..,"scale":S},..], "labels":[..]}) or the
- * description torsio embeds in its audio files; a physical value is libsndfile's normalised
+ * description torsio embeds in its audio files; a sidecar's "extra_files" (a torsio trace of
+ * more than 8 FLAC channels: "out.aux1.flac", ...) are read along with the main file, their
+ * channels after its own; a physical value is libsndfile's normalised
  * sample times the channel's scale, or times the scale option without a sidecar; a CSV cell or a
  * raw float32 sample is multiplied by the scale option. */
 #ifndef TORSIO_RECORDING_H
