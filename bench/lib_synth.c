@@ -73,39 +73,71 @@ typedef struct cell {
     int nlat;
     double ferr_sum;
     int nferr;
-    double cover; /* sustained case: fraction of the oscillation under a raised flag */
+    double cover;   /* sustained case: fraction of the oscillation under a raised flag */
+    double gap_max; /* longest stretch from the first raise to the oscillation's end that no flag
+                       of the expected kind covers [s], over the trials */
+    double clr_max; /* latest clear after the oscillation's end [s], over the trials */
+    int reraised;   /* further flags of the expected kind raised during the oscillation */
 } cell;
 
+/* A flag at a stationary line's own frequency, where the line is over the limit and nothing
+ * explains it, is what issue 7 asks for ("unexplained"): such flags (within LINE_HZ of the row's
+ * f_ok) are neither hits nor false flags. LINE_HZ is about one Goertzel block resolution. */
+#define LINE_HZ 1.5
+
 /* Score flags against an expected torsion (or slip) interval [t0, t1) s (t1 <= t0: none
- * expected): a hit is a flag of that kind raised in [t0, t1 + 0.5]; every other torsion or slip
- * flag is a false flag. */
+ * expected): a hit is a flag of that kind raised in [t0, t1 + 0.5] (at f_true within LINE_HZ
+ * where a flagged line may hold the flag at f_ok); further flags of that kind raised in the same
+ * window are re-raises; every other torsion or slip flag is a false flag, except flags at f_ok.
+ * Cover, gap and clear come from the union of the flags of that kind over [t0, t1]. */
 static void score(cell *ce, const bench_flags *f, double fs, int kind, double t0, double t1,
-                  double f_true)
+                  double f_true, double f_ok)
 {
     int hit = 0;
+    double first = NAN, cur = NAN, cov = 0.0, gap = 0.0, clr = -INFINITY;
     ce->trials++;
-    for (int i = 0; i < f->n; i++) {
+    for (int i = 0; i < f->n; i++) { /* flags come in order of their start */
         const torsio_bench_flag *x = &f->v[i];
-        double t = (double)x->start / fs;
-        if (!hit && t1 > t0 && x->kind == kind && t >= t0 && t <= t1 + 0.5) {
-            hit = 1;
-            if (ce->nlat < 64)
-                ce->lat[ce->nlat++] = t - t0;
-            if (isfinite(f_true) && isfinite(x->freq_hz) && x->freq_hz > 0) {
-                ce->ferr_sum += fabs(x->freq_hz - f_true);
-                ce->nferr++;
+        double t = (double)x->start / fs, te = x->end < 0 ? t1 : (double)x->end / fs;
+        int at_line =
+            isfinite(f_ok) && x->kind == TORSIO_BENCH_TORSION && fabs(x->freq_hz - f_ok) <= LINE_HZ;
+        int at_true = !isfinite(f_ok) || fabs(x->freq_hz - f_true) <= LINE_HZ;
+        if (t1 > t0 && x->kind == kind && t >= t0 && t <= t1 + 0.5 && at_true) {
+            if (!hit) {
+                hit = 1;
+                if (ce->nlat < 64)
+                    ce->lat[ce->nlat++] = t - t0;
+                if (isfinite(f_true) && isfinite(x->freq_hz) && x->freq_hz > 0) {
+                    ce->ferr_sum += fabs(x->freq_hz - f_true);
+                    ce->nferr++;
+                }
+                first = cur = t;
+            } else if (t < t1) {
+                ce->reraised++;
             }
-            if (x->end > 0 || x->end == -1) {
-                double te = x->end < 0 ? t1 : (double)x->end / fs;
-                double cov = (fmin(te, t1) - fmax(t, t0)) / (t1 - t0);
-                ce->cover += cov > 0 ? cov : 0;
+            if (t > cur)
+                gap = fmax(gap, fmin(t, t1) - cur);
+            if (te > cur) {
+                cov += fmax(0.0, fmin(te, t1) - fmax(cur, t0));
+                cur = te;
             }
+            if (t <= t1)
+                clr = fmax(clr, te - t1);
             continue;
         }
+        if (at_line)
+            continue;
         if (t1 > t0 && x->kind != kind)
             ce->other++;
         else
             ce->false_flags++;
+    }
+    if (hit) {
+        if (cur < t1)
+            gap = fmax(gap, t1 - cur);
+        ce->gap_max = fmax(ce->gap_max, gap);
+        ce->clr_max = fmax(ce->clr_max, clr);
+        ce->cover += cov / (t1 - fmax(t0, first < t0 ? first : t0));
     }
     ce->hits += hit;
 }
@@ -138,11 +170,16 @@ typedef struct row {
 typedef struct scase {
     int kind;         /* TORSIO_BENCH_TORSION / SLIP expected, or -1: nothing expected */
     double t0, t1, f; /* expected interval [s], frequency [Hz] (NaN: none) */
+    double f_ok;      /* a flagged line's frequency [Hz] (0: none; see LINE_HZ) */
+    size_t spike_at;  /* one sample replaced after the ADC by spike_A (0: none): values beyond */
+    float spike_A;    /* the 12-bit ADC's range, as a recorder with a wider range gives them */
 } scase;
 
 static int run_row(sctx *c, row *r, size_t n, double fs, const scase *sc)
 {
     synth_quantise(c->x, c->q, n);
+    if (sc->spike_at > 0 && sc->spike_at < n)
+        c->q[sc->spike_at] = sc->spike_A;
     for (int k = 0; k < SNDET; k++) {
         if (!c->sel[k])
             continue;
@@ -152,7 +189,7 @@ static int run_row(sctx *c, row *r, size_t n, double fs, const scase *sc)
             return -1;
         }
         score(&r->ce[k], &f, fs, sc->kind < 0 ? TORSIO_BENCH_TORSION : sc->kind, sc->t0,
-              sc->kind < 0 ? sc->t0 : sc->t1, sc->f);
+              sc->kind < 0 ? sc->t0 : sc->t1, sc->f, sc->f_ok > 0 ? sc->f_ok : NAN);
         bench_flags_free(&f);
     }
     return 0;
@@ -184,7 +221,7 @@ static void cell_text(const cell *ce, int expect_hit, char *o, size_t n)
     }
 }
 
-#define MAXROWS 80
+#define MAXROWS 96
 
 int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, size_t len)
 {
@@ -269,7 +306,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
             double f = 52.9 + (65.1 - 52.9) * rng_unif(&r);
             synth_base(c.x, n, 860, sg, &r);
             synth_osc(c.x, n, SFS, f, a, 0.0, 5.0, 1.0, 0.03, 6.28 * rng_unif(&r));
-            scase sc = {TORSIO_BENCH_TORSION, 5.0, 6.0, f};
+            scase sc = {.kind = TORSIO_BENCH_TORSION, .t0 = 5.0, .t1 = 6.0, .f = f};
             if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
                 goto done;
         }
@@ -283,7 +320,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
             size_t n = (size_t)(8 * SFS);
             synth_base(c.x, n, 860, 0.5, &r);
             synth_osc(c.x, n, SFS, f, 0.5, 0.0, 5.0, 1.5, 0.03, 6.28 * rng_unif(&r));
-            scase sc = {TORSIO_BENCH_TORSION, 5.0, 6.5, f};
+            scase sc = {.kind = TORSIO_BENCH_TORSION, .t0 = 5.0, .t1 = 6.5, .f = f};
             if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
                 goto done;
         }
@@ -298,7 +335,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
             size_t n = (size_t)(8 * SFS);
             synth_base(c.x, n, 860, 0.5, &r);
             synth_osc(c.x, n, SFS, f, 1.0, 0.0, 5.0, 1.5, 0.03, 1.0);
-            scase sc = {-1, 0, 0, NAN};
+            scase sc = {.kind = -1, .t0 = 0, .t1 = 0, .f = NAN};
             if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
                 goto done;
         }
@@ -316,7 +353,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
             synth_osc(c.x, n, SFS, f, 0.05, 2.5, t0, dur, 0.0, 6.28 * rng_unif(&r));
             /* the limit is crossed at t0 + ln(lim/0.05)/2.5: latency from there */
             double tc = t0 + log(c.lim_A / 0.05) / 2.5;
-            scase sc = {TORSIO_BENCH_TORSION, tc, t0 + dur, f};
+            scase sc = {.kind = TORSIO_BENCH_TORSION, .t0 = tc, .t1 = t0 + dur, .f = f};
             if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
                 goto done;
         }
@@ -330,7 +367,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
             size_t n = (size_t)(40 * SFS);
             synth_base(c.x, n, 860, 0.5, &r);
             synth_osc(c.x, n, SFS, 57.0, 0.5, 0.0, 5.0, 30.0, 0.05, 6.28 * rng_unif(&r));
-            scase sc = {TORSIO_BENCH_TORSION, 5.0, 35.0, 57.0};
+            scase sc = {.kind = TORSIO_BENCH_TORSION, .t0 = 5.0, .t1 = 35.0, .f = 57.0};
             if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
                 goto done;
         }
@@ -348,7 +385,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
         synth_base(c.x, n, 860, 0.5, &r);
         synth_sweep(c.x, n, SFS, sw[k][0], sw[k][1], sw[k][2], 4.0, dur);
         synth_sweep(c.x, n, SFS, 0.5 * sw[k][0], 2 * sw[k][1], 2 * sw[k][2], 4.0, dur);
-        scase sc = {-1, 0, 0, NAN};
+        scase sc = {.kind = -1, .t0 = 0, .t1 = 0, .f = NAN};
         if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
             goto done;
         nr++;
@@ -360,7 +397,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
         size_t n = (size_t)(90 * SFS);
         synth_base(c.x, n, 860, 0.5, &r);
         synth_osc(c.x, n, SFS, ct[k][1], ct[k][0], 0.0, 0.0, 90.0, 0.0, 0.0);
-        scase sc = {-1, 0, 0, NAN};
+        scase sc = {.kind = -1, .t0 = 0, .t1 = 0, .f = NAN};
         if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
             goto done;
         nr++;
@@ -371,7 +408,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
         size_t n = (size_t)(60 * SFS);
         synth_base(c.x, n, 860, 0.5, &r);
         synth_resonance(c.x, n, SFS, 53.0, 0.08, 0.15, &r);
-        scase sc = {-1, 0, 0, NAN};
+        scase sc = {.kind = -1, .t0 = 0, .t1 = 0, .f = NAN};
         if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
             goto done;
         nr++;
@@ -397,7 +434,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
         synth_loop(c.x, n, SFS, 150.0);
         for (size_t i = 0; i < n; i++)
             c.x[i] += 0.5 * rng_gauss(&r);
-        scase sc = {-1, 0, 0, NAN};
+        scase sc = {.kind = -1, .t0 = 0, .t1 = 0, .f = NAN};
         if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
             goto done;
         nr++;
@@ -410,7 +447,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
         synth_base(c.x, a, 860, 0.5, &r);
         synth_base(c.x + a, b - a, 860, 2.0, &r);
         synth_base(c.x + b, n - b, 860, 0.5, &r);
-        scase sc = {-1, 0, 0, NAN};
+        scase sc = {.kind = -1, .t0 = 0, .t1 = 0, .f = NAN};
         if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
             goto done;
         nr++;
@@ -419,7 +456,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
         synth_base(c.x, a, 860, 0.5, &r);
         synth_base(c.x + a, n - a, 860, 2.0, &r);
         synth_osc(c.x, n, SFS, 56.0, 0.6, 0.0, 30.0, 1.0, 0.03, 0.0);
-        scase sc2 = {TORSIO_BENCH_TORSION, 30.0, 31.0, 56.0};
+        scase sc2 = {.kind = TORSIO_BENCH_TORSION, .t0 = 30.0, .t1 = 31.0, .f = 56.0};
         if (run_row(&c, &rows[nr], n, SFS, &sc2) != 0)
             goto done;
         nr++;
@@ -432,7 +469,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
         synth_base(c.x, n, 860, 0.5, &r);
         for (size_t i = (size_t)(3 * SFS); i < n; i += (size_t)(1.7 * SFS))
             c.x[i] += (i / 7) % 2 ? 400.0 : -400.0;
-        scase sc = {-1, 0, 0, NAN};
+        scase sc = {.kind = -1, .t0 = 0, .t1 = 0, .f = NAN};
         if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
             goto done;
         nr++;
@@ -447,7 +484,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
         nr++;
     }
     /* 8. other sample rates: the same white-noise density as 0.5 A at 5 kHz */
-    static const double rates[] = {1000.0, 2000.0, 4800.0, 10000.0, 20000.0};
+    static const double rates[] = {1000.0, 2000.0, 4800.0, 10000.0, 20000.0, 48000.0};
     for (size_t k = 0; k < sizeof rates / sizeof rates[0] && nr < MAXROWS; k++) {
         double fsr = rates[k];
         ROW("rate %.0f Hz: 1.5 s burst 0.5 A at 58 Hz", fsr);
@@ -458,7 +495,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
         for (int t = 0; t < 2; t++) {
             synth_base(c.x, n, 860, 0.5 * sqrt(fsr / 5000.0), &r);
             synth_osc(c.x, n, fsr, 58.0, 0.5, 0.0, 6.0, 1.5, 0.03, 6.28 * rng_unif(&r));
-            scase sc = {TORSIO_BENCH_TORSION, 6.0, 7.5, 58.0};
+            scase sc = {.kind = TORSIO_BENCH_TORSION, .t0 = 6.0, .t1 = 7.5, .f = 58.0};
             if (run_row(&c, &rows[nr], n, fsr, &sc) != 0)
                 goto done;
         }
@@ -472,11 +509,187 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
             size_t n = (size_t)(8 * SFS);
             synth_base(c.x, n, 860, 0.5, &r);
             synth_ramp(c.x, n, SFS, 5.0, 0.05 + 0.005 * t, -5.0);
-            scase sc = {TORSIO_BENCH_SLIP, 5.0, 5.3, NAN};
+            scase sc = {.kind = TORSIO_BENCH_SLIP, .t0 = 5.0, .t1 = 5.3, .f = NAN};
             if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
                 goto done;
         }
         nr++;
+    }
+    /* 10. issue 7's required behaviours as rows (bench/stress/stress.py runs them across rates,
+     * DC levels, noise, drives and file formats through the CLI): amplitudes as multiples of the
+     * limit at the mode (c.lim_A, 5 kN m), the mode and band the detector plans for */
+    {
+        const double fm = c.band[2], a3 = 3.0 * c.lim_A, knm = 1e3 * c.iq_per_axle;
+        const int T7 = 4; /* trials per row: each row is a requirement, not a P_d estimate */
+        ROW("issue 7: %.2f A (3x limit) at %.1f Hz from the first sample, 4 s", a3, fm);
+        EXPECT("flag, held");
+        for (int t = 0; t < T7; t++) {
+            size_t n = (size_t)(6 * SFS);
+            synth_base(c.x, n, 860, 0.5, &r);
+            synth_osc(c.x, n, SFS, fm, a3, 0.0, 0.0, 4.0, 0.0, 6.28 * rng_unif(&r));
+            scase sc = {.kind = TORSIO_BENCH_TORSION, .t0 = 0.0, .t1 = 4.0, .f = fm};
+            if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
+                goto done;
+        }
+        nr++;
+        ROW("issue 7: 1.5 s of %.2f A (1.5x limit) from a random start in 0.2-4 s", 1.5 * c.lim_A);
+        EXPECT("flag, held");
+        for (int t = 0; t < TRIALS; t++) {
+            double t0 = 0.2 + 3.8 * rng_unif(&r);
+            size_t n = (size_t)((t0 + 3.0) * SFS);
+            synth_base(c.x, n, 860, 0.5, &r);
+            synth_osc(c.x, n, SFS, fm, 1.5 * c.lim_A, 0.0, t0, 1.5, 0.0, 6.28 * rng_unif(&r));
+            scase sc = {.kind = TORSIO_BENCH_TORSION, .t0 = t0, .t1 = t0 + 1.5, .f = fm};
+            if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
+                goto done;
+        }
+        nr++;
+        static const double r5[] = {5000.0, 48000.0};
+        for (size_t k = 0; k < sizeof r5 / sizeof r5[0]; k++) {
+            ROW("issue 7: a 5 s recording at %.0f Hz, %.2f A from 2.5 s to its end", r5[k], a3);
+            EXPECT("flag, held");
+            size_t n = (size_t)(5 * r5[k]);
+            if (ensure(&c, n) != 0)
+                goto done;
+            for (int t = 0; t < T7; t++) {
+                synth_base(c.x, n, 860, 0.5, &r);
+                synth_osc(c.x, n, r5[k], fm, a3, 0.0, 2.5, 2.5, 0.0, 6.28 * rng_unif(&r));
+                scase sc = {.kind = TORSIO_BENCH_TORSION, .t0 = 2.5, .t1 = 5.0, .f = fm};
+                if (run_row(&c, &rows[nr], n, r5[k], &sc) != 0)
+                    goto done;
+            }
+            nr++;
+        }
+        /* sustained at high SNR (48 kHz, 0.5 A: 1/10 of the 5 kHz noise density) and very large */
+        static const double sus[][3] = {{3.0, 48000.0, 0.5}, {100.0, 5000.0, 0.5}};
+        for (size_t k = 0; k < sizeof sus / sizeof sus[0]; k++) {
+            double a = sus[k][0] * c.lim_A, fsr = sus[k][1];
+            ROW("issue 7: sustained %.2f A (%gx limit) 20 s at %.0f Hz, noise %.1f A", a, sus[k][0],
+                fsr, sus[k][2]);
+            EXPECT("flag, held");
+            size_t n = (size_t)(24 * fsr);
+            if (ensure(&c, n) != 0)
+                goto done;
+            for (int t = 0; t < 3; t++) {
+                synth_base(c.x, n, 860, sus[k][2], &r);
+                synth_osc(c.x, n, fsr, fm, a, 0.0, 2.0, 20.0, 0.0, 6.28 * rng_unif(&r));
+                scase sc = {.kind = TORSIO_BENCH_TORSION, .t0 = 2.0, .t1 = 22.0, .f = fm};
+                if (run_row(&c, &rows[nr], n, fsr, &sc) != 0)
+                    goto done;
+            }
+            nr++;
+        }
+        /* the planned band's edges */
+        const double fe[] = {c.band[0], c.band[0] + 0.3, c.band[1] - 0.3, c.band[1]};
+        for (size_t k = 0; k < sizeof fe / sizeof fe[0]; k++) {
+            ROW("issue 7: band edge: 1 s of 0.75 A at %.2f Hz", fe[k]);
+            EXPECT("flag, held");
+            for (int t = 0; t < T7; t++) {
+                size_t n = (size_t)(6 * SFS);
+                synth_base(c.x, n, 860, 0.5, &r);
+                synth_osc(c.x, n, SFS, fe[k], 0.75, 0.0, 3.0, 1.0, 0.0, 6.28 * rng_unif(&r));
+                scase sc = {.kind = TORSIO_BENCH_TORSION, .t0 = 3.0, .t1 = 4.0, .f = fe[k]};
+                if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
+                    goto done;
+            }
+            nr++;
+        }
+        /* a stationary 1 A line from the start (over the limit: may be flagged at its own
+         * frequency) and an oscillation at the mode elsewhere in the band */
+        static const double ln[][2] = {{57.0, 26.0}, {60.0, 26.0}, {57.0, 13.0}, {60.0, 13.0}};
+        for (size_t k = 0; k < sizeof ln / sizeof ln[0]; k++) {
+            ROW("issue 7: 1 A line at %.0f Hz from 0 s + %.0f kN m at %.1f Hz 4-6 s", ln[k][0],
+                ln[k][1], fm);
+            EXPECT("flag, held");
+            for (int t = 0; t < T7; t++) {
+                size_t n = (size_t)(10 * SFS);
+                synth_base(c.x, n, 860, 0.5, &r);
+                synth_osc(c.x, n, SFS, ln[k][0], 1.0, 0.0, 0.0, 10.0, 0.0, 6.28 * rng_unif(&r));
+                synth_osc(c.x, n, SFS, fm, ln[k][1] * knm, 0.0, 4.0, 2.0, 0.0, 6.28 * rng_unif(&r));
+                scase sc = {
+                    .kind = TORSIO_BENCH_TORSION, .t0 = 4.0, .t1 = 6.0, .f = fm, .f_ok = ln[k][0]};
+                if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
+                    goto done;
+            }
+            nr++;
+        }
+        /* harmonic families: f1 with 2 f1 in the band (8-10 m/s), 6 f1 in the band with 12 f1
+         * above it (about 3 m/s); stationary, from the start */
+        static const double fam[][5] = {{29.0, 1.0, 2.0, 2.0, 1.0},
+                                        {57.5 / 6.0, 6.0, 2.0, 12.0, 1.0}};
+        for (size_t k = 0; k < sizeof fam / sizeof fam[0]; k++) {
+            for (int osc = 0; osc < 2; osc++) {
+                double f1 = fam[k][0], ka = fam[k][1], aa = fam[k][2], kb = fam[k][3],
+                       ab = fam[k][4];
+                if (osc)
+                    ROW("issue 7: %g f1 %.0f A + %g f1 %.0f A (f1 %.2f Hz) + 26 kN m at %.1f Hz "
+                        "4-6 s",
+                        ka, aa, kb, ab, f1, fm);
+                else
+                    ROW("issue 7: %g f1 %.0f A + %g f1 %.0f A (f1 %.2f Hz), 10 s", ka, aa, kb, ab,
+                        f1);
+                EXPECT(osc ? "flag, held" : "no flag");
+                for (int t = 0; t < T7; t++) {
+                    size_t n = (size_t)(10 * SFS);
+                    synth_base(c.x, n, 860, 0.5, &r);
+                    synth_osc(c.x, n, SFS, ka * f1, aa, 0.0, 0.0, 10.0, 0.0, 6.28 * rng_unif(&r));
+                    synth_osc(c.x, n, SFS, kb * f1, ab, 0.0, 0.0, 10.0, 0.0, 6.28 * rng_unif(&r));
+                    if (osc)
+                        synth_osc(c.x, n, SFS, fm, 26.0 * knm, 0.0, 4.0, 2.0, 0.0,
+                                  6.28 * rng_unif(&r));
+                    scase sc = {.kind = osc ? TORSIO_BENCH_TORSION : -1,
+                                .t0 = osc ? 4.0 : 0.0,
+                                .t1 = osc ? 6.0 : 0.0,
+                                .f = osc ? fm : NAN};
+                    if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
+                        goto done;
+                }
+                nr++;
+            }
+        }
+        /* noise steps x2, x4, x8 (0.5 A -> 1, 2, 4 A at 10 s, back at 20 s) */
+        for (int m = 2; m <= 8; m *= 2) {
+            ROW("issue 7: noise step x%d (0.5 -> %.0f A rms) at 10 s, back at 20 s, 30 s", m,
+                0.5 * m);
+            EXPECT("no flag");
+            size_t n = (size_t)(30 * SFS), a = (size_t)(10 * SFS), b = (size_t)(20 * SFS);
+            for (int t = 0; t < 2; t++) {
+                synth_base(c.x, a, 860, 0.5, &r);
+                synth_base(c.x + a, b - a, 860, 0.5 * m, &r);
+                synth_base(c.x + b, n - b, 860, 0.5, &r);
+                scase sc = {.kind = -1, .t0 = 0, .t1 = 0, .f = NAN};
+                if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
+                    goto done;
+            }
+            nr++;
+        }
+        /* single outliers at ADC full scale and far beyond, alone and during an oscillation */
+        static const float sp[] = {2047.0f, -2048.0f, 1e6f};
+        for (int osc = 0; osc < 2; osc++) {
+            for (size_t k = 0; k < sizeof sp / sizeof sp[0]; k++) {
+                if (osc)
+                    ROW("issue 7: one sample of %g A at 7 s during %.2f A at %.1f Hz 2-12 s",
+                        (double)sp[k], a3, fm);
+                else
+                    ROW("issue 7: one sample of %g A at 7 s, 14 s", (double)sp[k]);
+                EXPECT(osc ? "flag, held" : "no flag");
+                for (int t = 0; t < 2; t++) {
+                    size_t n = (size_t)(14 * SFS);
+                    synth_base(c.x, n, 860, 0.5, &r);
+                    if (osc)
+                        synth_osc(c.x, n, SFS, fm, a3, 0.0, 2.0, 10.0, 0.0, 6.28 * rng_unif(&r));
+                    scase sc = {.kind = osc ? TORSIO_BENCH_TORSION : -1,
+                                .t0 = osc ? 2.0 : 0.0,
+                                .t1 = osc ? 12.0 : 0.0,
+                                .f = osc ? fm : NAN,
+                                .spike_at = (size_t)(7 * SFS),
+                                .spike_A = sp[k]};
+                    if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
+                        goto done;
+                }
+                nr++;
+            }
+        }
     }
     /* the table */
     if (json) {
@@ -508,8 +721,12 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
                     cJSON_AddNumberToObject(d, "latency_median_ms", 1e3 * lat[ce->nlat / 2]);
                 if (ce->nferr)
                     cJSON_AddNumberToObject(d, "freq_error_mean_hz", ce->ferr_sum / ce->nferr);
-                if (ce->hits)
+                if (ce->hits) {
                     cJSON_AddNumberToObject(d, "cover", ce->cover / ce->hits);
+                    cJSON_AddNumberToObject(d, "gap_max_ms", 1e3 * ce->gap_max);
+                    cJSON_AddNumberToObject(d, "clear_max_ms", 1e3 * ce->clr_max);
+                    cJSON_AddNumberToObject(d, "reraised", ce->reraised);
+                }
             }
             cJSON_AddItemToArray(arr, o);
         }
@@ -555,8 +772,12 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
                     continue;
                 }
                 cell_text(ce, eh, t, sizeof t);
-                if (strncmp(rows[i].what, "sustained", 9) == 0 && ce->hits)
-                    fprintf(out, " %s, cover %.2f |", t, ce->cover / ce->hits);
+                if ((strncmp(rows[i].what, "sustained", 9) == 0 ||
+                     strcmp(rows[i].expect, "flag, held") == 0) &&
+                    ce->hits)
+                    fprintf(out, " %s, cover %.2f, gap %.0f ms, clear %.0f ms%s |", t,
+                            ce->cover / ce->hits, 1e3 * ce->gap_max, 1e3 * ce->clr_max,
+                            ce->reraised ? ", re-raised" : "");
                 else
                     fprintf(out, " %s |", t);
             }

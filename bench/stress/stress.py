@@ -1,0 +1,782 @@
+#!/usr/bin/python3
+"""Held-out-style stress harness for `torsio detect` (issue 7's required behaviours).
+
+Synthesises i1q recordings the way a user would have them (raw float32, CSV with a time column,
+int16 WAV near full scale, float WAV, FLAC), runs the `torsio detect --json` CLI on each and
+checks the issue's stated requirements across a class of inputs: sample rates, DC levels
+(negative = braking), noise levels, the embedded drives and drive JSONs of other wheelset modes
+(bench/stress/drives/), and the input formats with --scale.
+
+    /usr/bin/python3 bench/stress/stress.py --torsio build-rel/cli/torsio [--out DIR]
+        [--only SUBSTR[,SUBSTR...]] [--quick] [--md FILE] [--json FILE] [-v]
+
+Exit status 0 when every case passes, 1 when some fail, 2 on a harness error. Needs numpy
+(and scipy for WAV, the `flac` program for FLAC; cases needing a missing tool are skipped).
+
+Signals: i1q = DC + white Gaussian noise (rms sigma) + oscillations, lines, steps, outliers.
+Oscillation amplitudes are multiples of the torsion limit (5 kN m axle torque) converted to i1q
+with the linear model's i1q per axle torque at the oscillation's frequency
+(`torsio modes DRIVE --electrical --sweep wear --json`, interpolated over the wear sweep, the
+transfer the detector plans with). The band is the one `torsio detect` prints for the drive.
+
+Requirements checked (issue 7, "Required behaviour"), with the harness's named bounds:
+  L_USUAL   an oscillation over the limit is flagged within the usual latency whenever it starts:
+            detect.h states min_duration (0.1 s) + 0.1-0.2 s after the crossing; the harness
+            allows 0.4 s (that plus about one hop) for an abrupt onset at >= 1.5x the limit
+  FIRST_BY  one present from the first sample is flagged within 1 s of the start
+  BLOCK     the flag stays up while the oscillation does: no gap longer than one analysis block
+            (about seven periods of the mode, detect.h)
+  CLEAR_BY  it clears within 0.5 s after the oscillation ends
+  FERR      reported frequency within 0.5 Hz on oscillations of >= 0.5 s
+  SETTLE    a single outlier changes no decision more than 0.3 s after it
+  Nothing else: no torsion, slip or warning event outside [t0 - 0.5 s, t1 + CLEAR_BY] of an
+  expected oscillation (stationary unexplained lines over the limit may be flagged where the
+  issue says so; those events are listed, not counted as false).
+"""
+import argparse
+import json
+import math
+import os
+import re
+import resource
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+LIMIT_KNM = 5.0  # the detector's default torsion limit (--min-axle)
+L_USUAL = 0.4  # s, usual latency bound for an abrupt onset (see above)
+FIRST_BY = 1.0  # s
+CLEAR_BY = 0.5  # s
+FERR = 0.5  # Hz
+SETTLE = 0.3  # s
+EARLY = 0.5  # s, a flag raised this long before an onset still counts as its detection
+IDENT = 1.5  # Hz, an event this close to an oscillation's frequency is its detection where a
+# stationary line elsewhere in the band may be flagged at the same time
+GRID = 0.005
+AMP_TOL = 0.2  # relative: the format/--scale cases check the reported amplitude (a scale
+# applied wrongly is a factor, not 20 %; the peak estimate over blocks reads a little high)
+SLIP_BY = 0.15  # s: detect.h states slip flagged about 50-60 ms after the i1q dip begins; the
+# issue's goal is a median of 50 ms after the adhesion loss; 0.15 s allows a slow 100 ms sag
+SLIP_EARLY = 0.05  # s: a slip flag this long before the sag's start still counts as its detection
+FA_PER_H = 0.1  # the detector's default false-alarm target (--false-alarm)  # s, timeline resolution for the outlier comparison
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+# ----------------------------------------------------------------------------- drives
+class Drive:
+    def __init__(self, torsio, arg):
+        self.arg = arg
+        self.name = os.path.splitext(os.path.basename(arg))[0]
+        out = subprocess.run([torsio, "modes", arg, "--electrical", "--sweep", "wear", "--json"],
+                             capture_output=True, text=True, check=True).stdout
+        pts = json.loads(out)["points"]
+        f = np.array([p["wheelset_freq_hz"] for p in pts])
+        iq = np.array([p["iq_A_per_kNm"] for p in pts])
+        o = np.argsort(f)
+        self.sw_f, self.sw_iq = f[o], iq[o]
+        # the band and mode the detector plans for: its summary line
+        r = subprocess.run([torsio, "detect", "-", "--rate", "5000", "--drive", arg],
+                           input=b"\0" * 40000, capture_output=True)
+        err = r.stderr.decode()
+        m = re.search(r"band ([0-9.]+)-([0-9.]+) Hz, mode ([0-9.]+) Hz", err)
+        if not m:
+            raise RuntimeError("no band in: " + err)
+        self.lo, self.hi, self.fmode = (float(m.group(i)) for i in (1, 2, 3))
+        self.block = 7.0 / self.fmode
+
+    def iq_per_knm(self, f):
+        return float(np.interp(f, self.sw_f, self.sw_iq))
+
+    def lim_A(self, f):
+        return LIMIT_KNM * self.iq_per_knm(f)
+
+
+# ----------------------------------------------------------------------------- signals
+class Sig:
+    """One synthetic recording: samples plus what is expected of the detector."""
+
+    def __init__(self, cfg, dur, seed):
+        self.cfg = cfg
+        self.fs = cfg["fs"]
+        self.n = int(round(dur * self.fs))
+        self.t = np.arange(self.n) / self.fs
+        self.rng = np.random.default_rng(seed)
+        self.x = cfg["dc"] + cfg["sigma"] * self.rng.standard_normal(self.n)
+        self.osc = []  # (t0, t1, f, amp_A, hold)
+        self.lines = []  # (f, amp, flag_ok): stationary lines; flag_ok = may be flagged
+        self.gaps = []  # (t0, t1)
+        self.outliers = []  # t
+        self.slips = []  # (t0, t1): i1q sags like an adhesion loss
+        self.phases = None  # dict: write phase currents instead of i1q (see write_phases)
+
+    def add_osc(self, t0, t1, f, amp, hold=True, ramp=0.0):
+        m = (self.t >= t0) & (self.t < t1)
+        ph = self.rng.uniform(0, 2 * np.pi)
+        env = np.ones(m.sum())
+        if ramp > 0:
+            env = np.minimum(1.0, (self.t[m] - t0) / ramp)
+        self.x[m] += amp * env * np.sin(2 * np.pi * f * self.t[m] + ph)
+        self.osc.append((t0, t1, f, amp, hold))
+
+    def add_line(self, f, amp, flag_ok=False, fdot=0.0):
+        ph = self.rng.uniform(0, 2 * np.pi)
+        self.x += amp * np.sin(2 * np.pi * (f * self.t + 0.5 * fdot * self.t ** 2) + ph)
+        self.lines.append((f, amp, flag_ok))
+
+    def noise_step(self, t0, t1, factor):
+        m = (self.t >= t0) & (self.t < t1)
+        self.x[m] += math.sqrt(factor ** 2 - 1) * self.cfg["sigma"] * self.rng.standard_normal(m.sum())
+
+    def outlier(self, t, v):
+        k = int(round(t * self.fs))
+        self.x[k] = v
+        self.outliers.append(t)
+
+    def dip(self, t0, depth, dur):
+        """A slip-like sag: |i1q| falls by depth [A] over dur [s] from t0 and levels off."""
+        m = self.t >= t0
+        sgn = -1.0 if self.cfg["dc"] >= 0 else 1.0
+        self.x[m] += sgn * depth * np.minimum(1.0, (self.t[m] - t0) / dur)
+        self.slips.append((t0, t0 + dur))
+
+    def commands(self, steps, fb=150.0):
+        """Commanded changes (t, rise s, delta A; rise 0: a step) through a first-order current
+        loop of bandwidth fb [Hz], as the controller's reference reaches i1q."""
+        c = np.zeros(self.n)
+        for (t0, rise, d) in steps:
+            m = self.t >= t0
+            c[m] += d * (np.minimum(1.0, (self.t[m] - t0) / rise) if rise > 0 else 1.0)
+        a = 1.0 - math.exp(-2 * math.pi * fb / self.fs)
+        y = np.empty(self.n)
+        acc = 0.0
+        for i in range(self.n):  # the loop's lag; fine at these lengths
+            acc += a * (c[i] - acc)
+            y[i] = acc
+        self.x += y
+
+    def gap(self, t0, t1):
+        m = (self.t >= t0) & (self.t < t1)
+        self.x[m] = np.nan
+        self.gaps.append((t0, t1))
+
+
+def write_phases(sig, path):
+    """Phase currents of the field-oriented i1q (sig.x) and i1d, the flux frame at f1(t) =
+    f1_0 + f1_dot t: i = (i1d + j i1q) e^{j theta}, a = Re i, b, c 120 degrees on; each phase with
+    its sensor offset, gain and white noise of rms sigma; raw float32, 2 or 3 channels."""
+    ph = sig.phases
+    th = 2 * np.pi * (ph["f1_0"] * sig.t + 0.5 * ph["f1_dot"] * sig.t ** 2)
+    i = (ph["i1d"] + 1j * sig.x) * np.exp(1j * th)
+    abc = [np.real(i), np.real(i * np.exp(-2j * np.pi / 3)), np.real(i * np.exp(2j * np.pi / 3))]
+    rng = np.random.default_rng(ph["seed"])
+    out = []
+    for k in range(ph["n"]):
+        out.append(ph["gain"][k] * abc[k] + ph["offset"][k] + ph["sigma"] * rng.standard_normal(sig.n))
+    np.stack(out, axis=1).astype("<f4").tofile(path)
+    args = ["--rate", str(sig.fs), "--channels", str(ph["n"]), "--phases", ",".join(str(k) for k in range(ph["n"]))]
+    if "id0" in ph:
+        args += ["--id0", repr(ph["id0"])]
+    return args
+
+
+def write(sig, path, fmt, scale):
+    """Write sig in a user's format; return the extra CLI arguments it needs."""
+    if sig.phases is not None:
+        return write_phases(sig, path)
+    x = sig.x / scale
+    fs = sig.fs
+    if fmt == "f32":
+        x.astype("<f4").tofile(path)
+        return ["--rate", str(fs)] + (["--scale", repr(scale)] if scale != 1 else [])
+    if fmt == "csv":
+        with open(path, "w") as f:
+            f.write("t,i1q\n")
+            t = np.arange(sig.n) / fs
+            s = np.char.mod("%.9f", t)
+            v = np.where(np.isnan(x), "nan", np.char.mod("%.6f", np.nan_to_num(x)))
+            f.write("\n".join(np.char.add(np.char.add(s, ","), v)))
+            f.write("\n")
+        return ["--scale", repr(scale)] if scale != 1 else []
+    import scipy.io.wavfile as wavfile
+    if fmt == "wavf":
+        wavfile.write(path, int(fs), x.astype(np.float32))
+        return ["--scale", repr(scale)] if scale != 1 else []
+    if fmt in ("wav16", "flac16"):
+        # scale = amperes at full scale (libsndfile's normalised float x --scale)
+        q = np.clip(np.round(x * 32768.0), -32768, 32767).astype("<i2")
+        wp = path if fmt == "wav16" else path + ".wav"
+        wavfile.write(wp, int(fs), q)
+        if fmt == "flac16":
+            subprocess.run(["flac", "-s", "-f", "-o", path, wp], check=True)
+            os.unlink(wp)
+        return ["--scale", repr(scale)]
+    raise ValueError(fmt)
+
+
+def child_cpu():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def run_detect(torsio, path, extra, drive):
+    t0 = child_cpu()
+    r = subprocess.run([torsio, "detect", path, "--json", "--drive", drive.arg] + extra,
+                       capture_output=True, text=True)
+    ev = []
+    for line in r.stdout.splitlines():
+        line = line.strip()
+        if line.startswith("{"):
+            ev.append(json.loads(line))
+    return r.returncode, ev, r.stderr, child_cpu() - t0
+
+
+# ----------------------------------------------------------------------------- checks
+def oracle_latency(amp, sigma, fs):
+    """Sequential-test latency limit of bench/oracle.c for a step in amplitude amp [A] in white
+    noise of rms sigma at rate fs: I = C/N0 with C = amp^2/2, N0 = 2 sigma^2/fs (one-sided);
+    latency (ln(T_FA I) - 1)/I at the false-alarm target's mean time between false alarms."""
+    if sigma <= 0:
+        return 0.0
+    i = (amp * amp / 2) / (2 * sigma * sigma / fs)
+    tfa = 3600.0 / FA_PER_H
+    return max(0.0, (math.log(tfa * i) - 1) / i)
+
+
+
+def intervals(ev, kinds=("torsion",)):
+    return sorted((e["t_start"], e["t_end"], e) for e in ev if e["kind"] in kinds)
+
+
+def fmt_ev(e):
+    return "%s %.3f-%.3f %.2fHz %.3gA" % (e["kind"][0], e["t_start"], e["t_end"],
+                                         e["freq_hz"] if e["freq_hz"] is not None else float("nan"),
+                                         e["amp_A"] if e["amp_A"] is not None else float("nan"))
+
+
+def check(sig, drive, rc, ev, err, dur, amp_check=False):  # noqa: C901
+    """Return a list of (name, ok, detail) for one run."""
+    res = []
+    if rc != 0:
+        res.append(("exit", False, "rc %d: %s" % (rc, err.strip().splitlines()[-1:] if err else "")))
+        return res
+    tor = intervals(ev)
+    ok_line = [l for l in sig.lines if l[2]]
+    windows = []
+    for (t0, t1, f, amp, hold) in sig.osc:
+        windows.append((t0 - EARLY, t1 + CLEAR_BY))
+        # the issue's latency goal is <= 2x the oracle: where noise makes that longer than the
+        # usual latency (a low-SNR case), the bound is 2x the oracle
+        orc = oracle_latency(amp, sig.cfg["sigma"], sig.fs)
+        bound = FIRST_BY if t0 < 1e-9 else L_USUAL
+        bound = max(bound, 2 * orc + (FIRST_BY - L_USUAL if t0 < 1e-9 else 0.0))
+        hits = [(a, b, e) for (a, b, e) in tor if t0 - EARLY <= a <= t1 + CLEAR_BY or a < t0 <= b]
+        if ok_line:
+            # a flagged line may hold the flag already: only events at this oscillation's
+            # frequency (within IDENT) count as its detection
+            hits = [h for h in hits if h[2]["freq_hz"] is not None and abs(h[2]["freq_hz"] - f) <= IDENT]
+        first = [h for h in hits if h[0] >= t0 - EARLY]
+        cover = [h for h in hits if h[0] < t0 - EARLY]
+        tag = "osc %.1f-%.1fs %.2fHz %.2fA" % (t0, t1, f, amp)
+        if 2 * orc > L_USUAL:
+            tag += " (low SNR: oracle %.2f s)" % orc
+        if cover:
+            lat = 0.0
+            e = cover[0][2]
+        elif first:
+            lat = first[0][0] - t0
+            e = first[0][2]
+        else:
+            res.append(("detect", False, tag + ": not flagged"))
+            continue
+        res.append(("detect", lat <= bound, "%s: latency %.3f s (bound %.2f)" % (tag, lat, bound)))
+        if t1 - t0 >= 0.5:
+            fe = e["freq_hz"]
+            ok = fe is not None and abs(fe - f) <= FERR
+            res.append(("freq", ok, "%s: reported %s Hz" % (tag, "%.2f" % fe if fe is not None else "null")))
+            if amp_check:
+                ea = e["amp_A"]
+                ok = ea is not None and abs(ea / amp - 1) <= AMP_TOL
+                res.append(("amp", ok, "%s: reported %s A" % (tag, "%.3g" % ea if ea is not None else "null")))
+        if hold:
+            # union of torsion intervals from the first raise to t1: no gap > one block
+            a0 = min(h[0] for h in hits)
+            cur = a0
+            worst = 0.0
+            for (a, b, _) in hits:
+                if a > cur:
+                    worst = max(worst, a - cur)
+                cur = max(cur, b)
+            if cur < t1:
+                worst = max(worst, t1 - cur)  # dropped before the oscillation ended
+            res.append(("hold", worst <= drive.block + 1e-9,
+                        "%s: longest gap %.3f s (block %.3f), %d events" % (tag, worst, drive.block, len(hits))))
+            if t1 < sig.n / sig.fs - CLEAR_BY:
+                last = max(h[1] for h in hits)
+                res.append(("clear", last <= t1 + CLEAR_BY,
+                            "%s: cleared %.3f s after the end" % (tag, last - t1)))
+    for (t0, t1) in sig.slips:
+        windows.append((t0 - SLIP_EARLY, t1 + CLEAR_BY))
+        sl = [e for e in ev if e["kind"] == "slip" and t0 - SLIP_EARLY <= e["t_start"] <= t1 + CLEAR_BY]
+        tag = "sag %.2f-%.2fs" % (t0, t1)
+        if not sl:
+            res.append(("slip", False, tag + ": no slip flag"))
+        else:
+            lat = sl[0]["t_start"] - t0
+            res.append(("slip", lat <= SLIP_BY, "%s: slip flag %.3f s after it began (bound %.2f)" % (tag, lat, SLIP_BY)))
+        tw = [e for e in ev if e["kind"] == "torsion" and t0 - SLIP_EARLY <= e["t_start"] <= t1 + CLEAR_BY]
+        if tw and not sig.osc:
+            res.append(("slipnotor", False, "%s: torsion flag %s" % (tag, fmt_ev(tw[0]))))
+    false = []
+    for e in ev:
+        a = e["t_start"]
+        if any(w0 <= a <= w1 for (w0, w1) in windows):
+            continue
+        if e["kind"] in ("torsion", "warning") and ok_line and e["freq_hz"] is not None and any(
+                abs(e["freq_hz"] - l[0]) <= 1.0 for l in ok_line):
+            continue
+        false.append(e)
+    res.append(("false", not false, "%d unexpected: %s" % (len(false), "; ".join(fmt_ev(e) for e in false[:4]))))
+    if sig.gaps:
+        warned = "gap" in err and "warning" in err
+        res.append(("gapwarn", warned, "stderr: " + " | ".join(l for l in err.splitlines() if "gap" in l)[:200]))
+    return res
+
+
+# ----------------------------------------------------------------------------- cases
+def cases_core(cfg, drive):
+    """(name, dur, builder) list: builder(sig) adds the content."""
+    fm = drive.fmode
+    L = drive.lim_A
+    out = []
+    out.append(("quiet", 12.0, lambda s: None))
+    out.append(("start0_3x", 6.0, lambda s: s.add_osc(0.0, 4.0, fm, 3 * L(fm))))
+    out.append(("start0_1.5x", 6.0, lambda s: s.add_osc(0.0, 4.0, fm, 1.5 * L(fm))))
+    out.append(("ready0.5_3x", 6.0, lambda s: s.add_osc(0.5, 2.5, fm, 3 * L(fm))))
+    for t0 in (0.2, 1.3, 2.5, 4.1):
+        out.append(("onset%.1f_1.5x" % t0, 7.0, lambda s, t0=t0: s.add_osc(t0, t0 + 1.5, fm, 1.5 * L(fm))))
+    for k in (1.5, 3, 10, 100):
+        out.append(("sustain20s_%gx" % k, 25.0, lambda s, k=k: s.add_osc(2.0, 22.0, fm, k * L(fm))))
+    out.append(("rec5s_osc2.5", 5.0, lambda s: s.add_osc(2.5, 5.0, fm, 3 * L(fm))))
+    fr = [drive.lo, drive.lo + 0.3] + list(np.linspace(drive.lo + 1, drive.hi - 1, 5)) + [drive.hi - 0.3, drive.hi]
+    for f in fr:
+        out.append(("band%.2f_3x" % f, 6.0, lambda s, f=f: s.add_osc(3.0, 4.0, f, 3 * L(f))))
+    for k in (2, 4, 8):
+        out.append(("noisestep_x%d" % k, 14.0, lambda s, k=k: s.noise_step(4.0, 10.0, k)))
+    for v in (2048.0, -2048.0, 1e6):
+        out.append(("outlier_quiet_%g" % v, 10.0, lambda s, v=v: s.outlier(5.0, v)))
+    return out
+
+
+def cases_special(cfg, drive):
+    fm = drive.fmode
+    L = drive.lim_A
+    out = []
+    # a stationary in-band line of 1 A from the start + a real oscillation elsewhere
+    if drive.name == "default":
+        lf = [57.0, 60.0]
+    else:
+        # two frequencies in the band, at least 2.5 Hz (a few block resolutions) from the mode
+        lf = [f for f in (fm + 4.0, fm + 7.0, fm - 4.0, fm - 7.0, fm + 2.5, fm - 2.5)
+              if drive.lo + 0.5 <= f <= drive.hi - 0.5][:2]
+    for f in lf:
+        for knm in (13.0, 26.0):
+            out.append(("line%.1f_1A+osc%gkNm" % (f, knm), 10.0,
+                        lambda s, f=f, knm=knm: (s.add_line(f, 1.0, flag_ok=True),
+                                                 s.add_osc(4.0, 6.0, fm, knm * drive.iq_per_knm(fm)))))
+    # a line below the limit (half of it) never flags and hides nothing; a 1 A line alone may
+    # be flagged (unexplained, over the limit) but only at its own frequency
+    f = lf[0] if lf else fm + 4.0
+    out.append(("linehalflim_%.1f+osc3x" % f, 10.0,
+                lambda s: (s.add_line(f, 0.5 * L(f)), s.add_osc(4.0, 6.0, fm, 3 * L(fm)))))
+    out.append(("linehalflim_%.1f_quiet" % f, 10.0, lambda s: s.add_line(f, 0.5 * L(f))))
+    out.append(("line%.1f_1A_alone" % f, 10.0, lambda s: s.add_line(f, 1.0, flag_ok=True)))
+    # f1 line 2 A with 1 A 2 f1 in band + an oscillation at the mode (26 kN m) / alone
+    f2 = fm + 5.0 if fm + 5.0 < drive.hi - 1 else fm - 4.0
+    f1 = f2 / 2
+    out.append(("f1_2A+2f1_1A_quiet", 10.0, lambda s: (s.add_line(f1, 2.0), s.add_line(2 * f1, 1.0))))
+    out.append(("f1_2A+2f1_1A+osc26kNm", 10.0,
+                lambda s: (s.add_line(f1, 2.0), s.add_line(2 * f1, 1.0), s.add_osc(4.0, 6.0, fm, 26 * drive.iq_per_knm(fm)))))
+    # inverter 6 f1 in band, 12 f1 above (about 3 m/s for the default drive)
+    f6 = fm + 4.5 if fm + 4.5 < drive.hi - 1 else fm - 3.0
+    g1 = f6 / 6
+    out.append(("6f1_2A+12f1_1A_quiet", 10.0, lambda s: (s.add_line(6 * g1, 2.0), s.add_line(12 * g1, 1.0))))
+    out.append(("6f1_2A+12f1_1A+osc3x", 10.0,
+                lambda s: (s.add_line(6 * g1, 2.0), s.add_line(12 * g1, 1.0), s.add_osc(4.0, 6.0, fm, 3 * L(fm)))))
+    # accelerating through: f1 rises 1 Hz/s (6 f1 sweeps 6 Hz/s through the band)
+    g0 = (drive.lo - 6) / 6
+    out.append(("6f1_12f1_sweep_quiet", 10.0,
+                lambda s: (s.add_line(6 * g0, 2.0, fdot=6.0), s.add_line(12 * g0, 1.0, fdot=12.0))))
+    # outlier during a sustained oscillation: compared with the same run without it
+    # (handled in run_case via 'pair')
+    # NaN gaps: 50 ms at 5 s between two oscillations; and inside a sustained one
+    out.append(("nangap_between", 11.0,
+                lambda s: (s.add_osc(2.0, 4.0, fm, 3 * L(fm)), s.add_osc(7.0, 9.0, fm, 3 * L(fm)), s.gap(5.0, 5.05))))
+    out.append(("nangap_inside", 11.0, lambda s: (s.add_osc(2.0, 9.0, fm, 3 * L(fm)), s.gap(5.0, 5.05))))
+    return out
+
+
+def cases_slip(cfg, drive):
+    """Slip-like sags and commanded changes in i1q alone."""
+    out = []
+    for (depth, dur) in ((5.0, 0.05), (5.0, 0.1), (10.0, 0.075)):
+        out.append(("slipsag_%gA_%gms" % (depth, 1e3 * dur), 10.0, lambda s, d=depth, u=dur: s.dip(5.0, d, u)))
+    # the drive's demand ramp (20 kN m/s), the protection's ramps (-50, +5 kN m/s) and steps,
+    # in A of i1q through the torque constant 1.5 p Lh/L2 psi2
+    kt = 1.5 * 3 * 0.00843 / (0.00843 + 0.000396) * 2.7
+    sg = 1.0 if cfg["dc"] >= 0 else -1.0
+    steps = [(3.0, 300 / (20e3 / kt), sg * 300.0), (5.0, 300 / (50e3 / kt), -sg * 300.0),
+             (6.0, 200 / (5e3 / kt), sg * 200.0), (9.0, 0, -sg * 150.0), (11.0, 0, sg * 50.0),
+             (13.0, 0, -sg * 5.0), (14.0, 0, sg * 20.0), (15.5, 0.05, -sg * 30.0)]
+    out.append(("cmd_ramps_steps", 18.0, lambda s: s.commands(steps)))
+    return out
+
+
+def cases_phases(cfg, drive):
+    """Three (or two) phase currents through --phases: f1 ramping 20 -> 40 Hz over 10 s (2 f1
+    sweeps the band), sensor offsets 0.3 / -0.2 / 0.1 A and gain errors 1e-4 / -5e-5 / -5e-5 (the
+    simulator's defaults: lines at f1, 0.29 A, and 2 f1 in dq); "ideal": none; "gain0.2pct":
+    gain errors +-0.2 % (uncalibrated Hall sensors are specified to about 1 %: a 2 f1 line of
+    ~0.7 A); "harsh": 2 / -1.5 / 0.5 A and 1 %."""
+    fm = drive.fmode
+    L = drive.lim_A
+    base = dict(i1d=320.0, f1_0=20.0, f1_dot=2.0, offset=[0.3, -0.2, 0.1],
+                gain=[1.0001, 0.99995, 0.99995], n=3, sigma=0.5)
+    out = []
+
+    def P(**kw):
+        d = dict(base)
+        d.update(kw)
+        return d
+    variants = [("3ph", P(), 600.0), ("3ph_ideal", P(offset=[0, 0, 0], gain=[1, 1, 1]), 600.0),
+                ("3ph_gain0.2pct", P(gain=[1.002, 0.998, 1.0]), 600.0),
+                ("3ph_harsh", P(offset=[2.0, -1.5, 0.5], gain=[1.01, 0.99, 1.0]), 600.0),
+                ("2ph", P(n=2), 600.0), ("3ph_light_iq20", P(), 20.0),
+                ("3ph_small_id40_iq15", P(i1d=40.0, id0=40.0), 15.0), ("3ph_braking", P(), -600.0),
+                ("3ph_f1const31", P(f1_0=31.0, f1_dot=0.0), 600.0)]
+    for (vn, ph, dc) in variants:
+        def mk(content, ph=ph, dc=dc):
+            def b(s):
+                s.x += dc - s.cfg["dc"]  # i1q level of this variant
+                s.phases = dict(ph, seed=int(s.rng.integers(1 << 30)))
+                content(s)
+            return b
+        out.append(("ph_%s_quiet" % vn, 10.0, mk(lambda s: None)))
+        out.append(("ph_%s_osc3x" % vn, 10.0, mk(lambda s: s.add_osc(4.0, 6.0, fm, 3 * L(fm)))))
+        out.append(("ph_%s_start0_3x" % vn, 6.0, mk(lambda s: s.add_osc(0.0, 4.0, fm, 3 * L(fm)))))
+        if abs(dc) > 100:
+            out.append(("ph_%s_slipsag5A" % vn, 10.0, mk(lambda s: s.dip(5.0, 5.0, 0.075))))
+    return out
+
+
+# ----------------------------------------------------------------------------- runner
+class Runner:
+    def __init__(self, a):
+        self.a = a
+        self.torsio = a.torsio
+        self.out = a.out
+        os.makedirs(self.out, exist_ok=True)
+        self.rows = []
+        self.drives = {}
+        self.cpu = 0.0
+        self.rep = 0
+
+    def drive(self, arg):
+        if arg not in self.drives:
+            self.drives[arg] = Drive(self.torsio, arg)
+        return self.drives[arg]
+
+    def want(self, name):
+        if not self.a.only:
+            return True
+        return any(s in name for s in self.a.only.split(","))
+
+    def one(self, cfgname, cfg, case, dur, build, seed, fmt="f32", scale=1.0, compare=None,
+            record=True):
+        name = "%s/%s" % (cfgname, case)
+        if record and not self.want(name):
+            return None
+        if self.a.seeds > 1:
+            name += "#%d" % self.rep
+        drive = self.drive(cfg["drive"])
+        sig = Sig(cfg, dur, seed)
+        build(sig)
+        ext = {"f32": ".f32", "csv": ".csv", "wavf": ".wav", "wav16": ".wav", "flac16": ".flac"}[fmt]
+        path = os.path.join(self.out, name.replace("/", "__") + ext)
+        extra = write(sig, path, fmt, scale)
+        rc, ev, err, cpu = run_detect(self.torsio, path, extra, drive)
+        self.cpu += cpu
+        res = check(sig, drive, rc, ev, err, dur, amp_check=fmt != "f32" or scale != 1.0)
+        if not record:
+            if not self.a.keep:
+                os.unlink(path)
+            return ev, sig
+        if compare is not None:
+            res += compare(sig, drive, rc, ev)
+        cmd = "%s detect %s --json --drive %s %s" % (self.torsio, path, drive.arg, " ".join(extra))
+        res = [(nm, bool(ok), d) for (nm, ok, d) in res]
+        ok = all(r[1] for r in res)
+        self.rows.append(dict(cfg=cfgname, case=case, rep=self.rep, seed=seed, ok=ok, res=res, cmd=cmd,
+                              events=[fmt_ev(e) for e in ev]))
+        if self.a.verbose or not ok:
+            print("%-4s %-44s %s" % ("ok" if ok else "FAIL", name,
+                                     "; ".join("%s: %s" % (r[0], r[2]) for r in res if not r[1] or self.a.verbose)))
+            if not ok:
+                print("     events: " + ", ".join(fmt_ev(e) for e in ev[:8]) + (" ..." if len(ev) > 8 else ""))
+                print("     repro: " + cmd)
+            sys.stdout.flush()
+        if not self.a.keep:
+            os.unlink(path)
+        return ev, sig
+
+    def outlier_pair(self, cfgname, cfg, seed, v, fmt="f32", scale=1.0):
+        """A sustained oscillation with and without one outlier at 7 s: decisions more than
+        SETTLE after it must be identical."""
+        drive = self.drive(cfg["drive"])
+        fm = drive.fmode
+        tg = 7.0
+        if not self.want("%s/outlier_in_osc_%g" % (cfgname, v)):
+            return
+
+        def b_clean(s):
+            s.add_osc(2.0, 12.0, fm, 3 * drive.lim_A(fm))
+
+        # the reference: the same samples without the outlier (same seed)
+        ref = self.one(cfgname, cfg, "outlier_ref_%g" % v, 14.0, b_clean, seed, fmt, scale,
+                       record=False)[0]
+
+        def b_glitch(s):
+            b_clean(s)
+            s.outlier(tg, v)
+
+        def cmp(sig, drive, rc, ev):
+            T = sig.n / sig.fs
+            g = np.arange(0, T, GRID)
+
+            def tl(evs, kind):
+                f = np.zeros(g.size, bool)
+                for e in evs:
+                    if e["kind"] == kind:
+                        f |= (g >= e["t_start"]) & (g < e["t_end"])
+                return f
+            bad = []
+            for kind in ("torsion", "warning", "slip"):
+                d = (tl(ref, kind) != tl(ev, kind)) & (g > tg + SETTLE)
+                if d.any():
+                    bad.append("%s differs %.3f s after (%.3f s in all)" % (kind, g[d][0] - tg, d.sum() * GRID))
+            return [("settle", not bad, "; ".join(bad) or "identical after %.1f s" % SETTLE)]
+        self.one(cfgname, cfg, "outlier_in_osc_%g" % v, 14.0, b_glitch, seed, fmt, scale, compare=cmp)
+
+
+def configs(quick):
+    base = dict(fs=5000, dc=600.0, sigma=0.5, drive="default")
+    c = []
+    rates = (1000, 2000, 4000, 5000, 10000, 20000, 48000)
+    if quick:
+        rates = (1000, 5000, 48000)
+    for fs in rates:
+        c.append(("fs%d" % fs, dict(base, fs=fs)))
+    for dc in ((0.0, 100.0, 1500.0, -600.0) if not quick else (0.0, -600.0)):
+        c.append(("dc%g" % dc, dict(base, dc=dc)))
+    for sg in ((0.1, 2.0) if not quick else (2.0,)):
+        c.append(("sigma%g" % sg, dict(base, sigma=sg)))
+    for d in ("worn", os.path.join(HERE, "drives", "soft40.json"), os.path.join(HERE, "drives", "stiff65.json")):
+        nm = os.path.splitext(os.path.basename(d))[0]
+        c.append(("drive_%s" % nm, dict(base, drive=d)))
+        if not quick:
+            c.append(("drive_%s_fs20000" % nm, dict(base, drive=d, fs=20000)))
+    return c
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--torsio", default=os.path.join(HERE, "..", "..", "build-rel", "cli", "torsio"))
+    ap.add_argument("--out", default="/tmp/torsio-stress")
+    ap.add_argument("--only", default=None, help="run cases whose CONFIG/CASE name contains one of these")
+    ap.add_argument("--quick", action="store_true", help="fewer configurations")
+    ap.add_argument("--keep", action="store_true", help="keep the synthesised files")
+    ap.add_argument("--md", default=None, help="write a markdown summary here")
+    ap.add_argument("--json", default=None, help="write every row as JSON here")
+    ap.add_argument("--seed", type=int, default=7001)
+    ap.add_argument("--seeds", type=int, default=3, help="repetitions with other noise and phases")
+    ap.add_argument("-v", "--verbose", action="store_true")
+    a = ap.parse_args()
+    if not os.access(a.torsio, os.X_OK):
+        print("stress: no torsio at %s (--torsio)" % a.torsio, file=sys.stderr)
+        return 2
+    R = Runner(a)
+    for rep in range(a.seeds):
+        R.rep = rep
+        run_all(R, a, a.seed + 100000 * rep)
+    return summary(R, a)
+
+
+def run_all(R, a, seed):
+    have_flac = shutil.which("flac") is not None
+    for cfgname, cfg in configs(a.quick):
+        drive = R.drive(cfg["drive"])
+        for (case, dur, b) in cases_core(cfg, drive):
+            seed += 1
+            R.one(cfgname, cfg, case, dur, b, seed)
+        if cfgname.startswith("fs") or cfgname.startswith("drive") or cfgname in ("dc-600", "sigma2"):
+            for (case, dur, b) in cases_special(cfg, drive):
+                seed += 1
+                R.one(cfgname, cfg, case, dur, b, seed)
+            for v in (2048.0, -2048.0, 1e6):
+                seed += 1
+                R.outlier_pair(cfgname, cfg, seed, v)
+    # slip-like sags and commanded changes, on every rate, DC level and drive
+    for cfgname, cfg in configs(a.quick):
+        if cfgname.startswith("sigma"):
+            continue
+        drive = R.drive(cfg["drive"])
+        for (case, dur, b) in cases_slip(cfg, drive):
+            seed += 1
+            R.one(cfgname, cfg, case, dur, b, seed)
+    # phase currents through --phases (noise 0.5 A rms per phase)
+    for fs in (5000, 10000, 20000):
+        cfg = dict(fs=fs, dc=0.0, sigma=0.5, drive="default")
+        for (case, dur, b) in cases_phases(cfg, R.drive("default")):
+            seed += 1
+            R.one("phases_fs%d" % fs, dict(cfg, sigma=0.0), case, dur, b, seed)
+    # formats and --scale: int16 near full scale, float WAV, FLAC, CSV, raw, each with --scale
+    for fmt in ("csv", "wavf", "wav16") + (("flac16",) if have_flac else ()):
+        for dcname, dc in (("dc600", 600.0), ("dc1500", 1500.0), ("dc-1500", -1500.0)):
+            cfg = dict(fs=5000, dc=dc, sigma=0.5, drive="default")
+            drive = R.drive("default")
+            fm = drive.fmode
+            # full scale just above the largest sample: int16 "near full scale"
+            amp = 10 * drive.lim_A(fm)
+            scale = (abs(dc) + amp + 5 * 0.5) / 0.97 if fmt in ("wav16", "flac16") else 0.25
+            cn = "fmt_%s_%s" % (fmt, dcname)
+            for (case, dur, b) in [
+                ("start0_3x", 6.0, lambda s: s.add_osc(0.0, 4.0, fm, 3 * drive.lim_A(fm))),
+                ("sustain10s_10x", 14.0, lambda s: s.add_osc(2.0, 12.0, fm, amp)),
+                ("rec5s_osc2.5", 5.0, lambda s: s.add_osc(2.5, 5.0, fm, 3 * drive.lim_A(fm))),
+                ("quiet", 12.0, lambda s: None),
+                ("noisestep_x8", 14.0, lambda s: s.noise_step(4.0, 10.0, 8)),
+            ]:
+                seed += 1
+                R.one(cn, cfg, case, dur, b, seed, fmt, scale)
+            if fmt in ("wav16", "flac16"):
+                seed += 1
+                # full-scale glitch: the largest value the format holds
+                R.one(cn, cfg, "outlier_fullscale_quiet", 10.0,
+                      lambda s: s.outlier(5.0, scale * 32767 / 32768), seed, fmt, scale)
+                seed += 1
+                R.outlier_pair(cn, cfg, seed, -scale, fmt, scale)
+            if fmt in ("csv", "wavf"):
+                for (case, dur, b) in cases_special(cfg, drive):
+                    if case.startswith("nangap"):
+                        seed += 1
+                        R.one(cn, cfg, case, dur, b, seed, fmt, scale)
+    for (case, dur, b) in cases_special(dict(fs=5000, dc=600.0, sigma=0.5, drive="default"), R.drive("default")):
+        if case.startswith("nangap"):
+            seed += 1
+            R.one("fmt_f32_scale0.25", dict(fs=5000, dc=600.0, sigma=0.5, drive="default"), case, dur, b, seed, "f32", 0.25)
+
+
+
+FAMILIES = [  # (case-name pattern, family) in the order of the summary
+    (r"^quiet$", "quiet recording"),
+    (r"^start0_", "oscillation from the first sample (1.5x, 3x)"),
+    (r"^ready", "oscillation from 0.5 s (3x)"),
+    (r"^onset", "onset at 0.2-4.1 s (1.5x)"),
+    (r"^rec5s", "5 s recording, oscillation from 2.5 s"),
+    (r"^sustain", "sustained 10-20 s (1.5x-100x)"),
+    (r"^band", "band sweep, edges included (3x)"),
+    (r"^noisestep", "noise step x2, x4, x8"),
+    (r"^outlier_(quiet|fullscale)", "single outlier, quiet"),
+    (r"^outlier_in_osc", "single outlier during an oscillation"),
+    (r"^nangap", "NaN gap (between / inside oscillations)"),
+    (r"^line[0-9.]+_1A\+osc", "1 A line + oscillation at the mode"),
+    (r"_1A_alone$", "1 A line alone"),
+    (r"^linehalflim_.*osc", "line at half the limit + oscillation"),
+    (r"^linehalflim_.*quiet", "line at half the limit alone"),
+    (r"^f1_.*osc", "f1 2 A + 2 f1 1 A + oscillation"),
+    (r"^f1_.*quiet", "f1 2 A + 2 f1 1 A alone"),
+    (r"^6f1_2A.*osc", "6 f1 2 A + 12 f1 1 A + oscillation"),
+    (r"^6f1_2A.*quiet", "6 f1 2 A + 12 f1 1 A alone"),
+    (r"^6f1_12f1_sweep", "6 f1 + 12 f1 sweeping through"),
+    (r"^slipsag", "slip-like sag of i1q (5-10 A in 50-100 ms)"),
+    (r"^cmd_ramps", "commanded ramps and steps"),
+    (r"^ph_.*_quiet", "--phases: quiet"),
+    (r"^ph_.*_osc3x", "--phases: oscillation 4-6 s (3x)"),
+    (r"^ph_.*_start0", "--phases: oscillation from the first sample"),
+    (r"^ph_.*_slipsag", "--phases: slip-like sag"),
+]
+
+
+def family(case):
+    for (pat, name) in FAMILIES:
+        if re.search(pat, case):
+            return name
+    return case
+
+
+def family_table(rows):
+    fam = {}
+    for r in rows:
+        k = fam.setdefault(family(r["case"]), [0, 0, []])
+        k[0] += 1
+        k[1] += r["ok"]
+        if not r["ok"] and r["cfg"] not in k[2]:
+            k[2].append(r["cfg"])
+    order = [f for (_, f) in FAMILIES]
+    return dict(sorted(fam.items(), key=lambda kv: order.index(kv[0]) if kv[0] in order else 99))
+
+
+def config_table(rows):
+    cfg = {}
+    for r in rows:
+        k = cfg.setdefault(r["cfg"], [0, 0])
+        k[0] += 1
+        k[1] += r["ok"]
+    return cfg
+
+
+def summary(R, a):
+    n = len(R.rows)
+    nf = sum(not r["ok"] for r in R.rows)
+    by = {}
+    for r in R.rows:
+        for (nm, ok, _) in r["res"]:
+            k = by.setdefault(nm, [0, 0])
+            k[0] += 1
+            k[1] += ok
+    print("\nstress: %d runs, %d pass, %d fail (torsio detect CPU %.1f s)" % (n, n - nf, nf, R.cpu))
+    for nm, (t, p) in by.items():
+        print("  check %-8s %4d/%4d pass" % (nm, p, t))
+    fam = family_table(R.rows)
+    print("  by case family (configs with a failing run):")
+    for c, (t, p, bad) in fam.items():
+        print("    %-44s %4d/%4d pass  %s" % (c, p, t, " ".join(bad)))
+    if a.md:
+        agg = {}
+        for r in R.rows:
+            k = agg.setdefault((r["cfg"], r["case"]), [0, 0, ""])
+            k[0] += 1
+            k[1] += r["ok"]
+            if not r["ok"] and not k[2]:
+                k[2] = "seed %d: " % r["seed"] + "; ".join("%s: %s" % (x[0], x[2]) for x in r["res"] if not x[1])
+        with open(a.md, "w") as f:
+            f.write("| case family | runs passed | configurations with a failing run |\n|---|---|---|\n")
+            for c, (t, p, bad) in fam.items():
+                f.write("| %s | %d/%d | %s |\n" % (c, p, t, ", ".join(bad)))
+            f.write("\n| configuration | runs passed |\n|---|---|\n")
+            for c, (t, p) in config_table(R.rows).items():
+                f.write("| %s | %d/%d |\n" % (c, p, t))
+            f.write("\n| config | case | pass | first failure |\n|---|---|---|---|\n")
+            for (c, cs), (t, p, d) in agg.items():
+                f.write("| %s | %s | %d/%d | %s |\n" % (c, cs, p, t, d.replace("|", "/")))
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(R.rows, f, indent=1)
+    return 1 if nf else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
