@@ -591,6 +591,56 @@ def configs(quick):
     return c
 
 
+def selftest():
+    """Each check on made-up events: one that meets the bound and one that misses it."""
+    class D:  # the default drive's figures, without running torsio
+        fmode, block, lo, hi = 52.9, 7.0 / 52.9, 50.0, 68.5
+    cfg = dict(fs=5000, dc=600.0, sigma=0.5, drive="default")
+
+    def ev(kind, a, b, f=52.9, amp=0.57):
+        return dict(kind=kind, t_start=a, t_end=b, freq_hz=f, amp_A=amp)
+
+    def sig(build):
+        s = Sig(cfg, 10.0, 1)
+        build(s)
+        return s
+    osc = sig(lambda s: s.add_osc(2.0, 6.0, 52.9, 0.57))
+    first = sig(lambda s: s.add_osc(0.0, 4.0, 52.9, 0.57))
+    quiet = sig(lambda s: None)
+    sag = sig(lambda s: s.dip(5.0, 5.0, 0.075))
+    line = sig(lambda s: (s.add_line(57.0, 1.0, flag_ok=True), s.add_osc(4.0, 6.0, 52.9, 0.99)))
+    cases = [  # (signal, events, check name, expected outcome)
+        (osc, [ev("torsion", 2.2, 6.2)], None, True),
+        (osc, [ev("torsion", 2.2, 4.0), ev("torsion", 4.3, 6.2)], "hold", False),
+        (osc, [ev("torsion", 2.2, 5.7)], "hold", False),
+        (osc, [ev("torsion", 2.6, 6.2)], "detect", False),
+        (osc, [ev("torsion", 2.2, 7.0)], "clear", False),
+        (osc, [ev("torsion", 2.2, 6.2, f=53.5)], "freq", False),
+        (osc, [ev("torsion", 2.2, 6.2), ev("warning", 8.0, 9.0)], "false", False),
+        (first, [ev("torsion", 0.9, 4.2)], None, True),
+        (first, [ev("torsion", 1.1, 4.2)], "detect", False),
+        (quiet, [], None, True),
+        (quiet, [ev("slip", 3.0, 3.1)], "false", False),
+        (sag, [ev("slip", 5.06, 5.3, f=None, amp=None)], None, True),
+        (sag, [ev("slip", 5.2, 5.4, f=None, amp=None)], "slip", False),
+        (sag, [], "slip", False),
+        (line, [ev("torsion", 0.5, 10.0, f=57.0, amp=1.0), ev("torsion", 4.2, 6.2)], None, True),
+        (line, [ev("torsion", 0.5, 10.0, f=57.0, amp=1.0)], "detect", False),
+    ]
+    bad = 0
+    for i, (sg, evs, name, want) in enumerate(cases):
+        res = check(sg, D, 0, evs, "", 10.0)
+        if name is None:
+            got = all(r[1] for r in res)
+        else:
+            got = all(r[1] for r in res if r[0] == name) and any(r[0] == name for r in res)
+        if got != want:
+            bad += 1
+            print("selftest %d: check %s gave %s, expected %s: %s" % (i, name, got, want, res))
+    print("stress selftest: %d of %d cases as expected" % (len(cases) - bad, len(cases)))
+    return 1 if bad else 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--torsio", default=os.path.join(HERE, "..", "..", "build-rel", "cli", "torsio"))
@@ -603,7 +653,10 @@ def main():
     ap.add_argument("--seed", type=int, default=7001)
     ap.add_argument("--seeds", type=int, default=3, help="repetitions with other noise and phases")
     ap.add_argument("-v", "--verbose", action="store_true")
+    ap.add_argument("--selftest", action="store_true", help="check the checks on made-up events")
     a = ap.parse_args()
+    if a.selftest:
+        return selftest()
     if not os.access(a.torsio, os.X_OK):
         print("stress: no torsio at %s (--torsio)" % a.torsio, file=sys.stderr)
         return 2

@@ -10,3 +10,13 @@ add_test(NAME bench_cli COMMAND ${CMAKE_COMMAND} -DEXE=${TORSIO_EXE}
                                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/bench-cli-work
                                 -P ${CMAKE_CURRENT_SOURCE_DIR}/bench_cli.cmake)
 set_tests_properties(bench_cli PROPERTIES TIMEOUT 120)
+# bench/stress/stress.py (issue 7's required behaviours through `torsio detect`): its checks on
+# made-up events (each bound met and missed), and a few of its cases that hold on every
+# configuration, on this build's program (the full run is by hand: bench/stress/README.md).
+add_test(NAME bench_stress_selftest COMMAND /usr/bin/python3
+                                            ${PROJECT_SOURCE_DIR}/bench/stress/stress.py --selftest)
+add_test(NAME bench_stress_smoke
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/stress/stress.py --torsio ${TORSIO_EXE}
+                 --seeds 1 --out ${CMAKE_CURRENT_BINARY_DIR}/stress-work
+                 --only "fs5000/quiet,fs5000/start0_3x,fs48000/start0_3x,fs5000/noisestep_x8,fs5000/outlier_quiet,fs5000/outlier_in_osc_2048,fs5000/cmd_ramps_steps,fmt_csv_dc600/nangap_between,fmt_wav16_dc600/sustain10s_10x,drive_soft40/band")
+set_tests_properties(bench_stress_selftest bench_stress_smoke PROPERTIES TIMEOUT 120)
