@@ -14,7 +14,7 @@
  *                 self-excitation as slip evidence
  *   det_slip.c    slip decision: the 10 ms means of i1q (and i1d) against their recent trend
  *                 (a dip that levels off or passes its inflection; within a slip episode a
- *                 sag of 50 ms means over 16 x the trend fit's residual: the re-slips of the
+ *                 sag of 50 ms means over 18 x the trend fit's residual: the re-slips of the
  *                 protection's ramp up)
  *   det_events.c  events: raise, clear, snapshot of the tracker values
  *   det_plan.c    planning in create: band from the linear model, filters, bins, FFT size

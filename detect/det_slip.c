@@ -36,19 +36,20 @@
 /* Trend-dip cue (see above). SLIP_Z: the dip over the prediction's standard error from the fit
  * residual. One 0.44 s window of smoothed means has few degrees of freedom and the drive's
  * low-frequency wander is correlated over the 0.2 s extrapolated, so the ratio's tail is far from
- * Gaussian and z is set from its measured null distribution (round 5, dslip2): on 1.1 h of the
- * tune split's quiet runs (d7 quiet_tune, dslip's quiet_ctrl_tune with three controller variants
- * and three runs of quiet2_tune), with the cue taken everywhere and no SLIP_DMIN, excursions of
- * three means in a row over z came at 82/h for z 6, 24/h for 8, 5.5/h for 10, 1.8/h for 12 (an
- * exponential tail, e-fold 1.5 in z); extrapolated to 0.1/h that is z 15.9: SLIP_Z 16, a false
- * re-slip flag per ten hours of slip context from the noise alone (round 4 had 20, from the count
- * of flags on quiet runs). The cue is taken only within slip context, where the protection's
- * corners, not the noise, make most of its false flags. Higher: fewer false flags (at the
- * protection's own corners, at adhesion drops that do not reach the peak), later flags on
- * re-slips. SLIP_NB: means in a row (30 ms): fewer lets one ripple of the drive mode through. SLIP_DMIN [A]: the smallest dip
- * taken, half the 1 A step of a 12-bit +-2048 A converter (a noise-free quantised trace has a
- * residual near zero); it is what limits the cue with a 1 ms speed lag (sags below 1 A). */
-#define SLIP_Z  16.0
+ * Gaussian and z is set from its measured null distribution (round 5, dslip2): on 2.3 h of the
+ * tune split's quiet runs (d7 quiet_tune, dslip's quiet_ctrl_tune and quiet2_tune, default drive
+ * and three controller variants), leaving out 1 s before to 3 s after each protection detection
+ * (micro-slips), with the cue taken everywhere and no SLIP_DMIN, excursions of three means in a
+ * row over z came at 124/h for z 6, 35/h for 8, 9.7/h for 10, 3.5/h for 12, 0.9/h for 14 and 16,
+ * none at 20 (an exponential tail, e-fold 1.7 in z); extrapolated to 0.1/h that is z 17.6:
+ * SLIP_Z 18, a false re-slip flag per ten hours of slip context from the noise alone (round 4 had
+ * 20, from the count of flags on quiet runs). The cue is taken only within slip context, where
+ * the protection's corners, not the noise, make most of its false flags. Higher: fewer false
+ * flags (at the protection's own corners, at adhesion drops that do not reach the peak), later
+ * flags on re-slips. SLIP_NB: means in a row (30 ms): fewer lets one ripple of the drive mode
+ * through. SLIP_DMIN [A]: the smallest dip taken, half the 1 A step of a 12-bit +-2048 A
+ * converter (a noise-free quantised trace has a residual near zero); it is what limits the cue with a 1 ms speed lag (sags below 1 A). */
+#define SLIP_Z  18.0
 #define SLIP_NB 3
 /* Level cue, past the inflection (round 5): SLIP_INC_FRAC, the growth per mean against the rise's
  * largest that counts as slowing (0.5: halved); SLIP_INC_Z, the margin in standard deviations of

@@ -9,7 +9,7 @@
  * the protection acts) every re-slip is flagged before the protection acts (the first
  * generation, which wanted the dip to level off, flagged 1 of the 20); the same with a sag and
  * ripple ten times smaller (a 1 ms speed lag), which the trend-dip cue's 0.5 A floor (SLIP_DMIN)
- * leaves mostly to the protection: at least 5 of the 20 (7 with SLIP_Z 16, 2 with round 4's
+ * leaves mostly to the protection: at least 5 of the 20 (7 with SLIP_Z 18, 2 with round 4's
  * 20). Two chunkings give the same events.
  * Known and not tested as required: the ramp up's end at the demand, with no re-slip, can raise
  * a second slip within the episode (the trend extrapolates the ramp).
@@ -159,7 +159,7 @@ int main(void)
                "%.0f ms after the sag began, sag %.2f A; %.2f A when the protection acts)\n",
                cs[j].what, first, hit, tot, worst * 1e3, a * (exp(worst / 0.1) - 1.0),
                a * (exp(SAG_DUR / 0.1) - 1.0));
-        /* 1 ms lag: SLIP_Z 16 (from the trend-dip statistic's null on quiet tune runs, round 5)
+        /* 1 ms lag: SLIP_Z 18 (from the trend-dip statistic's null on quiet tune runs, round 5)
          * flags 7 of the 20; round 4's 20 flagged 2 */
         if (!cs[j].required) {
             CHECK(hit >= 5, "%s: re-slips flagged in time %d/%d (at least 5)", cs[j].what, hit,
