@@ -296,8 +296,13 @@ static void check_events(const run *r, const torsio_detector *d, double rate)
                      "event %zu (kind %d phase %d): f %g A %g kNm %g zeta %g growth %g", i, e->kind,
                      e->phase, e->freq_hz, e->amp_A, e->axle_kNm, e->zeta, e->growth_per_s);
         FUZZ_REQUIRE(isfinite(e->confidence), "event %zu: confidence %g", i, e->confidence);
-        FUZZ_REQUIRE((e->detail & ~(unsigned)(TORSIO_EVD_STATIONARY | TORSIO_EVD_GAP)) == 0,
+        FUZZ_REQUIRE((e->detail & ~(unsigned)(TORSIO_EVD_STATIONARY | TORSIO_EVD_GAP |
+                                              TORSIO_EVD_UNEXPLAINED)) == 0,
                      "event %zu: detail bits %#x", i, e->detail);
+        /* an unexplained stationary tone is a torsion event, stationary from its RAISED report */
+        FUZZ_REQUIRE(!(e->detail & TORSIO_EVD_UNEXPLAINED) ||
+                         (e->kind == TORSIO_EV_TORSION && (e->detail & TORSIO_EVD_STATIONARY)),
+                     "event %zu (kind %d): detail bits %#x", i, e->kind, e->detail);
         if (!slip) {
             FUZZ_REQUIRE(e->freq_hz > 0.0 && e->freq_hz < rate / 2, "event %zu: f %g at rate %g", i,
                          e->freq_hz, rate);
