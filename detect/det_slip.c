@@ -48,7 +48,8 @@
  * flags (at the protection's own corners, at adhesion drops that do not reach the peak), later
  * flags on re-slips. SLIP_NB: means in a row (30 ms): fewer lets one ripple of the drive mode
  * through. SLIP_DMIN [A]: the smallest dip taken, half the 1 A step of a 12-bit +-2048 A
- * converter (a noise-free quantised trace has a residual near zero); it is what limits the cue with a 1 ms speed lag (sags below 1 A). */
+ * converter (a noise-free quantised trace has a residual near zero); it is what limits the cue
+ * with a 1 ms speed lag (sags below 1 A). */
 #define SLIP_Z  18.0
 #define SLIP_NB 3
 /* Level cue, past the inflection (round 5): SLIP_INC_FRAC, the growth per mean against the rise's
