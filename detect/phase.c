@@ -14,6 +14,9 @@
 #define N_SUB  10   /* sub-blocks of the acquisition's phase fit */
 #define COH_OK 0.5  /* coherence an acquisition window needs (a tone: ~1, noise: ~1/sqrt(N)) */
 #define E_STEP 0.02 /* largest change of the loop's phase error per sample [rad] */
+/* smallest |i| / id0 given the magnitude-only i1q while acquiring (less: no drive at work,
+ * noise alone: a gap) */
+#define MAG_MIN 0.05
 
 struct torsio_phase {
     torsio_phase_config cfg;
@@ -39,6 +42,8 @@ struct torsio_phase {
     double err_f1;   /* the error low-passed at frame_hz, first stage [rad] */
     double err_f2;   /* second stage: the frame correction [rad] */
     double e_prev;   /* phase error the loop acted on last [rad] */
+    int mag_ok;      /* while acquiring, output the magnitude-only estimate (the stream's first
+                        window, and re-acquisitions after a lock; not after a failed window) */
 };
 
 const char *torsio_phase_strerror(int err)
@@ -148,6 +153,7 @@ void torsio_phase_reset(torsio_phase *p)
     p->gap_run = 0;
     p->dir = 1.0;
     p->lsign = p->cfg.braking ? -1.0 : 1.0;
+    p->mag_ok = 1;
     p->theta = p->omega = p->err_lp = p->err_f1 = p->err_f2 = p->e_prev = 0.0;
 }
 
@@ -405,7 +411,18 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         }
         if (!p->locked) {
             p->unlocked++;
-            o[0] = o[1] = NAN;
+            /* While the angle is acquired, i1d and i1q from the magnitude alone: under field
+             * orientation with i1d = id0, i1q = sqrt(|i|^2 - id0^2) needs no angle (the load
+             * angle's floor as in the loop). Only for a current of at least MAG_MIN id0 (a drive
+             * at work), so that no current, or noise alone, stays a gap. */
+            double m = hypot(al, be);
+            if (p->mag_ok && m > 0.0 && m >= MAG_MIN * p->cfg.id0_A) {
+                double la = load_angle(p, m);
+                o[0] = (float)(m * cos(la));
+                o[1] = (float)(p->lsign * m * sin(la));
+            } else {
+                o[0] = o[1] = NAN;
+            }
             if (f1_hz)
                 f1_hz[j] = NAN;
             p->acq[2 * p->nacq] = al;
@@ -415,6 +432,9 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 if (acquire(p) == 0) {
                     p->locked = 1;
                     p->acquisitions++;
+                    p->mag_ok = 1;
+                } else {
+                    p->mag_ok = 0; /* no rotating current: the next windows are gaps */
                 }
             }
             continue;

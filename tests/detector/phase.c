@@ -6,9 +6,11 @@
  *   - slow i1q (window mean) within 1 % of 860 A; f1 within 0.2 Hz of the truth;
  * for constant f1 (30 Hz, and 1 Hz), f1 sweeping 10 -> 90 Hz at 8 Hz/s, both directions, two and three
  * phases; id0 20 % low (modulation within 3 %); id0 = 0 (i1q = |i|).
- *   - start-up: from the very first output frame, the 20 ms mean of the i1q error stays within
- *     1 A (a slip cue in i1q is a 5 A dip) for constant f1, a 2 Hz/s ramp and a 30 Hz/s ramp
- *     (a slipping wheelset) at the start; the first output comes exactly warmup frames in;
+ *   - start-up: from the very first frame, the 20 ms mean of the i1q error stays within 1 A
+ *     (a slip cue in i1q is a 5 A dip) for constant f1, a 2 Hz/s ramp and a 30 Hz/s ramp (a
+ *     slipping wheelset) at the start: i1q is output from frame 0 (while the angle is acquired,
+ *     the magnitude-only estimate sqrt(|i|^2 - id0^2)), f1 from exactly warmup frames in (NaN
+ *     before);
  *   - a jerk (the f1 ramp falling from 30 to 2 Hz/s at once): the 20 ms mean of the i1q error
  *     within 5 A (the frame follows below frame_hz; the limit of the method, measured);
  *   - small currents (i1d 20 A, i1q 30 A, 1 A modulation) with the default id0 of 320 A: i1q is
@@ -21,8 +23,8 @@
  *   - outliers: a 2000 A glitch on one phase every 0.5 s changes no output frame farther than
  *     one frame from a glitch by more than 0.5 A against the clean run; a NaN or a 1e6 A sample
  *     (beyond range_A) gives NaN for that frame only, other frames within 0.5 A of the clean
- *     run; a 0.3 s NaN gap (longer than the acquisition) is followed by a new acquisition and
- *     the same tolerances as at start-up;
+ *     run; a 0.3 s NaN gap (longer than the acquisition) is followed by a new acquisition, i1q
+ *     output again from the first frame after the gap, and the same tolerances as at start-up;
  *   - zero current: nothing output, no acquisition, no NaN from the transform's arithmetic once
  *     a current appears;
  *   - chunking (one call vs chunks of 1..997 frames), clone mid-stream and reset give
@@ -121,8 +123,12 @@ static result run(const scen *s, double id0, double want_amp, double want_mean, 
     for (long k = 0; k < n && r.first_out < 0; k++)
         if (!isnan(dq[2 * k + 1]))
             r.first_out = k;
-    CHECK(r.first_out == torsio_phase_warmup(p), "first output at frame %ld, warmup %lld",
-          r.first_out, (long long)torsio_phase_warmup(p));
+    /* i1q from the first frame (the magnitude-only estimate while the angle is acquired), f1
+     * from the end of the acquisition */
+    long w = (long)torsio_phase_warmup(p);
+    CHECK(r.first_out == 0, "first output at frame %ld, want 0", r.first_out);
+    CHECK(w > 0 && w < n && isnan(f1[w - 1]) && isfinite(f1[w]),
+          "f1 from frame %ld (the warm-up) on, NaN before", w);
     /* start-up: 20 ms means of the error against the truth (modulation included), first 1 s */
     long w20 = (long)(0.02 * FS);
     for (long k0 = r.first_out; k0 + w20 <= n; k0 += w20) {
@@ -375,7 +381,8 @@ static void outliers(void)
     torsio_phase_get_stats(q, &st);
     printf("%-40s output again %.3f s after the gap, start-up error %.3f A, %llu acquisitions\n",
            "0.3 s NaN gap", (double)(first - g1) / FS, serr, (unsigned long long)st.acquisitions);
-    CHECK(first == g1 + torsio_phase_warmup(q), "first output after the gap at %ld", first - g1);
+    CHECK(first == g1, "first output after the gap at %ld, want 0 (the magnitude estimate)",
+          first - g1);
     CHECK(serr <= 1.0, "after the gap: start-up error %.3f A", serr);
     CHECK(st.acquisitions == 2, "two acquisitions, got %llu", (unsigned long long)st.acquisitions);
     torsio_phase_destroy(p);

@@ -13,7 +13,9 @@
  *     phase-sensor gain mismatch (+0.2 %, -0.1 %, -0.1 %) puts a line of about 0.8 A at 2 f1 into
  *     i1q; with f1 = 27 Hz it sits at 54 Hz in the band, over the 5 kN m limit. Without f1 the
  *     detector flags it (an unexplained stationary tone); with the transform's f1 it raises
- *     nothing, and an oscillation of 2 A at 60 Hz beside the line is still flagged. */
+ *     nothing, and an oscillation of 2 A at 60 Hz beside the line is still flagged;
+ *   - an oscillation of 3x the limit present from the first sample (i1q 600 A, f1 31 and 20 Hz,
+ *     three and two phases): flagged within 1 s of the start (the issue's rule). */
 #include "check.h"
 #include "phase_synth.h"
 #include "torsio/detect.h"
@@ -122,6 +124,42 @@ static int count_kind(const evs *e, int kind, double t0, double t1)
     return c;
 }
 
+/* An oscillation of osc_A at 52.9 Hz in i1q (600 A, i1d 320 A) present from the first sample,
+ * f1 constant: the transform's i1q and f1 into the detector; the first torsion raise [s]. */
+static double from_start(int nphase, double f1, double osc_A)
+{
+    long n = (long)(5.0 * FS);
+    float *abc = malloc((size_t)n * 3 * sizeof *abc), *dq = malloc((size_t)n * 2 * sizeof *dq);
+    float *iq = malloc((size_t)n * sizeof *iq), *f = malloc((size_t)n * sizeof *f);
+    psynth ps = {31};
+    for (long k = 0; k < n; k++) {
+        double t = (double)k / FS;
+        ps_frame(&ps, 2.0 * M_PI * f1 * t + 0.3, 1, 320.0,
+                 600.0 + osc_A * sin(2.0 * M_PI * 52.9 * t), 0.5, nphase,
+                 abc + (size_t)k * (size_t)nphase);
+    }
+    torsio_phase_config c;
+    torsio_phase_config_default(&c);
+    c.sample_rate = FS;
+    c.n_phases = nphase;
+    torsio_phase *p = torsio_phase_create(&c, NULL);
+    torsio_phase_process(p, abc, (size_t)n, dq, f);
+    for (long k = 0; k < n; k++)
+        iq[k] = dq[2 * k + 1];
+    evs e;
+    detect_f1(iq, f, n, &e);
+    double first = NAN;
+    for (int i = 0; i < e.n; i++)
+        if (e.v[i].kind == TORSION && isnan(first))
+            first = (double)e.v[i].start / FS;
+    torsio_phase_destroy(p);
+    free(abc);
+    free(dq);
+    free(iq);
+    free(f);
+    return first;
+}
+
 static void stator(void)
 {
     long n = (long)(DUR * FS);
@@ -179,6 +217,17 @@ static long run(uint64_t seed, int nphase, double rate0, double osc_A, float *iq
 
 int main(void)
 {
+    /* present from the first sample (issue 7: flagged within 1 s of the start): 3x the 5 kN m
+     * limit (0.57 A); the transform outputs i1q from frame 0, so the detector sees no gap at
+     * the start (with a 0.1 s gap there and f1 after it: 2.6-2.9 s) */
+    const double fs1[3][2] = {{3, 31.0}, {2, 31.0}, {3, 20.0}};
+    for (int i = 0; i < 3; i++) {
+        double t = from_start((int)fs1[i][0], fs1[i][1], 0.57);
+        printf("oscillation from the first sample, %d phases, f1 %.0f Hz: flagged at %.3f s\n",
+               (int)fs1[i][0], fs1[i][1], t);
+        CHECK(t <= 1.0, "from the first sample (%d phases, f1 %.0f Hz): flagged at %.3f s",
+              (int)fs1[i][0], fs1[i][1], t);
+    }
     long n = (long)(DUR * FS);
     float *iq_t = malloc((size_t)n * sizeof *iq_t), *iq_p = malloc((size_t)n * sizeof *iq_p);
     evs et, ep;

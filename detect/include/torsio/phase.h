@@ -21,7 +21,9 @@
  *      torque step or a mechanical modulation of i1q moves angle(i) and phi together, so the
  *      estimate rotates as smoothly as the flux does.
  *   3. Acquisition: the first acquire_s of the stream (and again after a gap longer than that)
- *      is not output (NaN) but analysed: an FFT (FFTW, Hann window, zero-padded twice) of the
+ *      is output with the magnitude-only estimate i1q = s_b |i| sin(phi(|i|)) = sqrt(|i|^2 -
+ *      id0^2) above the floor, i1d = |i| cos(phi) (no angle needed; NaN where |i| < 0.05 id0,
+ *      and in the windows after one that found no rotating current), f1 NaN, and analysed: an FFT (FFTW, Hann window, zero-padded twice) of the
  *      complex signal |i| e^{j estimate} finds the strongest rotating component, positive or
  *      negative frequency (the direction of rotation); the signal demodulated by that frequency
  *      is summed over ten sub-blocks and a quadratic fit of their unwrapped phases gives the
@@ -110,8 +112,9 @@ void torsio_phase_config_default(torsio_phase_config *cfg);
 torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err);
 
 /* Transform n frames: abc holds n_phases currents per frame [A], interleaved; dq receives two
- * values per frame, (i1d, i1q) [A], NaN for a frame of the acquisition or a gap; f1_hz (may be
- * NULL) one value per frame, the tracked stator frequency [Hz] (NaN where dq is NaN). Returns 0,
+ * values per frame, (i1d, i1q) [A] (during an acquisition the magnitude-only estimate, see 3.),
+ * NaN for a gap or a current below 0.05 id0 while acquiring; f1_hz (may be NULL) one value per
+ * frame, the tracked stator frequency [Hz], NaN while not locked (acquiring, or a gap). Returns 0,
  * or TORSIO_PHASE_ERR_NULL (abc or dq NULL with n > 0, or p NULL). O(n) plus one FFT per
  * acquisition; never allocates. */
 int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq, float *f1_hz);
@@ -125,8 +128,8 @@ torsio_phase *torsio_phase_clone(const torsio_phase *p);
 /* Free; NULL is a no-op. */
 void torsio_phase_destroy(torsio_phase *p);
 
-/* Frames of one acquisition window: the first output after create or reset comes no earlier
- * than this many frames in (0 for NULL). */
+/* Frames of one acquisition window: the first f1 (and the first i1q in the loop's frame) after
+ * create or reset comes no earlier than this many frames in (0 for NULL). */
 int64_t torsio_phase_warmup(const torsio_phase *p);
 
 /* What the transform has seen since create or reset. */
