@@ -21,6 +21,14 @@
 #define HYST         0.7
 #define CLEAR_BLOCKS 3
 
+/* The slip context: the slip flag up or slip evidence within SLIP_CTX_S */
+int det_slip_context(const torsio_detector *det)
+{
+    return det->fl[TORSIO_EV_SLIP - 1].up ||
+           (det->slip_last_evidence >= 0 &&
+            det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
+}
+
 void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
 {
     const int M = det->M;
@@ -33,17 +41,17 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     }
     /* a transient (commanded torque change, step) holds the decisions, except in a slip: the
      * protection's ramps then hit most blocks while the mode rings (MODEL.md 4) */
-    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
-                   (det->slip_last_evidence >= 0 &&
-                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
-    if (det->transient && !slip_ctx)
+    if (det->transient && !det_slip_context(det))
         return;
     const double pn = bk->pn;
     double lam = det->amp_lim > 0 ? det->amp_lim * det->amp_lim / pn : 16.0;
     if (lam < 4.0)
         lam = 4.0; /* at very small limits design for a clearly visible tone */
     int64_t blk = det->nblocks - 1;
-    for (int b = 0; b < M; b++) {
+    /* in the slip context a transient block without a candidate holds every CUSUM, as a
+     * transient outside it holds every decision: the band shows the transient, not the mode */
+    int hold_s = bk->transient && bk->bp < 0;
+    for (int b = 0; b < M && !hold_s; b++) {
         double x = bk->x2[b] / (bk->transient ? det_floor_at(det, bk, det->bin_f[b]) : pn);
         /* ln I0(u) <= u^2 / 4, so below x = 1 the increment is negative: a CUSUM at zero stays
          * there without evaluating it */
@@ -59,7 +67,17 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     }
     const int bp = bk->bp;
     const double amp = bk->amp, fpk = bp >= 0 ? bk->fpk : det->f_mode;
-    double stat = bp >= 0 ? det->S[bp] / det->h_cusum : 0.0;
+    /* the candidate's statistic; in the slip context the largest CUSUM within its Hann main
+     * lobe (2 resolutions, n_side bins either side): the mode moves across bins with the
+     * adhesion in a slip, every bin of the main lobe sees the same tone, and h already bounds
+     * any bin of the bank crossing (Bonferroni) */
+    int bs = bp;
+    const int nw = det->n_side;
+    if (bp >= 0 && det_slip_context(det))
+        for (int b = bp - nw; b <= bp + nw; b++)
+            if (b >= 0 && b < M && det->S[b] > det->S[bs])
+                bs = b;
+    double stat = bp >= 0 ? det->S[bs] / det->h_cusum : 0.0;
     det->track.torsion_stat = stat;
     /* the candidate's amplitude averaged over min_duration (a boxcar of md_blocks, at most
      * AMP_RING): it falls to the new level md_blocks after a change, whatever the size */
@@ -84,11 +102,14 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     double lim = det_amp_limit(det, fpk);
     int detected = bp >= 0 && stat >= 1.0;
     int over = lim > 0 ? amp >= lim : 1;
-    int64_t onset_s = bp >= 0 ? det->S_zero[bp] * det->H * det->D : det->pos;
+    int64_t onset_s = bp >= 0 ? det->S_zero[bs] * det->H * det->D : det->pos;
     if (onset_s > det->pos)
         onset_s = det->pos;
+    /* a transient block (only reached in the slip context) whose evidence falls short: its
+     * band holds the transient's spectrum, which hides the mode as much as a gap does */
+    int masked = bk->transient && !(detected && over);
     if (!ft->up) {
-        ft->cond = detected && over ? ft->cond + 1 : 0;
+        ft->cond = detected && over ? ft->cond + 1 : masked ? ft->cond : 0;
         if (ft->cond >= det->md_blocks) {
             det_raise(det, o, TORSIO_EV_TORSION, onset_s, fmax(amp, det->amp_s));
             /* the frequency average starts with the blocks that raised it */
@@ -115,7 +136,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
             ft->growth = bk->growth;
         }
         int keep = bp >= 0 && (lim <= 0 || det->amp_s >= HYST * lim);
-        ft->off = keep ? 0 : ft->off + 1;
+        ft->off = keep ? 0 : masked ? ft->off : ft->off + 1;
         if (ft->off >= CLEAR_BLOCKS)
             det_clear(det, o, TORSIO_EV_TORSION);
     }

@@ -329,6 +329,27 @@ static void block_bank(torsio_detector *det, det_block *bk)
     }
 }
 
+/* A guard bin this many times the white floor marks a sloped block (exponential noise power
+ * exceeds it with p = e^-8, the transient test's own factor) */
+#define SLOPE_GUARD 8.0
+
+/* In a sloped block within the slip context (det_slip_context), the bank's grid continued 2 resolutions beyond each side, over the same
+ * windowed block (det->work, left by block_bank), into bk->xs. */
+void det_side_bank(torsio_detector *det, det_block *bk)
+{
+    const int M = det->M, ns = det->n_side;
+    bk->sloped = bk->trusted && fmax(bk->x2[M], bk->x2[M + 1]) > SLOPE_GUARD * bk->pn &&
+                 det_slip_context(det);
+    if (!bk->sloped)
+        return;
+    double s1[NS_PAD], s2[NS_PAD];
+    det_goertzel(det->work, det->N, det->side_c, NS_PAD, s1, s2, -1);
+    for (int i = 0; i < 2 * ns; i++) {
+        double complex X = (s1[i] - det->side_e[i] * s2[i]) * det->side_g[i];
+        bk->xs[i] = creal(X) * creal(X) + cimag(X) * cimag(X);
+    }
+}
+
 /* The spike threshold of the conditioning follows the noise floor: SPIKE_K standard deviations
  * of the input-referred white noise, at least SPIKE_MIN_A. */
 #define SPIKE_K     8.0
@@ -395,6 +416,7 @@ static void on_block(torsio_detector *det, outbuf *o)
     if (!(bk.pn > 0.0))
         bk.pn = 1e-12;
     det->pn_blk = bk.pn;
+    det_side_bank(det, &bk);
     det_track_block(det, &bk);
     det_probe_block(det, &bk);
     det_interf_block(det, o, &bk);

@@ -53,6 +53,7 @@
 #define N_GUARD     2    /* guard bins, below and above the band (transient marks) */
 #define N_PROBE     8    /* out-of-band noise probes per block */
 #define BLOCK_MAX   256  /* decimated samples per analysis block */
+#define N_SIDE      8    /* local-floor bins beyond the bank on each side (2 resolutions) */
 #define LAG         3    /* hops between the blocks correlated for damping (hop = N / LAG) */
 #define HIST        64   /* block history (frequency, amplitude) */
 #define NFFT_MAX    256  /* wideband spectrum frame */
@@ -84,6 +85,7 @@ typedef double v2df __attribute__((vector_size(16))); /* 2 double lanes */
 typedef int v4si __attribute__((vector_size(16)));    /* 4 int lanes (masks of v4sf compares) */
 #define NB_ALL (MAX_BINS + N_GUARD + N_PROBE)
 #define NB_PAD ((NB_ALL + 11) / 12 * 12) /* bins padded to whole passes of twelve */
+#define NS_PAD 24                        /* local-floor bins (2 N_SIDE) padded to one pass */
 #define MAX_CH 2 /* decimated channels: q (i1q or i1q - i1q*), d (i1d or i1d - i1d*) */
 
 typedef struct flagstate {
@@ -145,9 +147,14 @@ struct torsio_detector {
     double bin_df;                   /* bin spacing [Hz] */
     double res;                      /* block resolution fd / N [Hz] */
     float win[BLOCK_MAX];
-    double amp2_gain;     /* |X|^2 -> squared amplitude [A^2] of a tone at a bin centre */
-    double pn_per_S;      /* noise power per bin [A^2] per two-sided input PSD [A^2/Hz] */
-    double ginv[3][3];    /* inverse Gram matrix of 1, t, t^2 over a block */
+    double amp2_gain;  /* |X|^2 -> squared amplitude [A^2] of a tone at a bin centre */
+    double pn_per_S;   /* noise power per bin [A^2] per two-sided input PSD [A^2/Hz] */
+    double ginv[3][3]; /* inverse Gram matrix of 1, t, t^2 over a block */
+    /* local floor: the bank's grid continued n_side bins beyond it on each side, so that every
+     * bank bin b has bins at b +- n_side (the Hann main lobe's nulls, 2 resolutions) */
+    int n_side;
+    double side_f[2 * N_SIDE], side_c[NS_PAD], side_g[2 * N_SIDE];
+    double complex side_e[2 * N_SIDE];
     int NF;               /* FFT length */
     int fft_lo, fft_hi;   /* bins used for the noise floor and the family peaks */
     int fft_nlo, fft_nhi; /* bins near the band (+-15 Hz), for moving-line tracking */
@@ -293,6 +300,9 @@ typedef struct det_block {
     double amp_any;           /* largest amplitude of any peak in the band, explained too [A] */
     double f_any;             /* its frequency [Hz] */
     int transient;            /* broadband transient energy in the guard bins */
+    int sloped;               /* slip context, a guard far over the floor: side bins computed */
+    double xs[2 * N_SIDE];    /* their |X|^2 [A^2]: n_side below bin 0, n_side above M - 1 */
+    double fl[MAX_BINS];      /* the local floor per bank bin [A^2] (pn unless sloped) */
     int zeta_known;           /* damping estimate available */
     double zeta, growth, sig; /* damping ratio, growth [1/s], correlated power [A^2] */
 } det_block;
@@ -335,6 +345,10 @@ DET_HIDDEN double det_log_i0(double u);
  * CPU has, 0: SSE2 lanes, 1: AVX lanes (-1 returned where the CPU lacks AVX), all bitwise equal. */
 DET_HIDDEN int det_goertzel(const double *v, int N, const double *c, int nb, double *s1, double *s2,
                             int variant);
+
+/* det_front.c: the local-floor bins of a sloped block; det_decide.c: slip context */
+DET_HIDDEN void det_side_bank(torsio_detector *det, det_block *bk);
+DET_HIDDEN int det_slip_context(const torsio_detector *det);
 
 /* det_track.c */
 DET_HIDDEN void det_track_block(torsio_detector *det, det_block *b);

@@ -282,6 +282,27 @@ int det_plan_dsp(torsio_detector *det)
             det->bin_f[M + N_GUARD + k] = f;
         }
     }
+    /* local-floor bins: the bank's grid continued 2 resolutions beyond it on each side */
+    {
+        int ns = (int)lround(2.0 * res / df);
+        if (ns < 1)
+            ns = 1;
+        if (ns > N_SIDE)
+            ns = N_SIDE;
+        det->n_side = ns;
+        for (int i = 0; i < 2 * ns; i++) {
+            double f =
+                i < ns ? det->bin_f[0] - (ns - i) * df : det->bin_f[M - 1] + (i - ns + 1) * df;
+            f = clampd(f, 1.0, 0.48 * fd);
+            double om = 2.0 * M_PI * f / fd;
+            det->side_f[i] = f;
+            det->side_c[i] = 2.0 * cos(om);
+            det->side_e[i] = cexp(-I * om);
+            det->side_g[i] = sqrt(det->amp2_gain / hdec2_at(h, L, fs, f));
+        }
+        for (int i = 2 * ns; i < NS_PAD; i++)
+            det->side_c[i] = 0.0;
+    }
     for (int b = 0; b < M + N_GUARD + N_PROBE; b++) {
         double om = 2.0 * M_PI * det->bin_f[b] / fd;
         det->bin_c[b] = 2.0 * cos(om);

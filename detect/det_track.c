@@ -44,19 +44,25 @@ int det_growth_sustained(const torsio_detector *det, double pn, double g_min)
     return 1;
 }
 
+/* The guards' power law at f (a straight line in log-log between the two guard bins) */
+static double guard_law(const torsio_detector *det, const det_block *bk, double f)
+{
+    const int M = det->M;
+    double g0 = bk->x2[M], g1 = bk->x2[M + 1], f0 = det->bin_f[M], f1 = det->bin_f[M + 1];
+    if (!(g0 > 0.0 && g1 > 0.0 && f > 0.0 && f1 > f0))
+        return fmax(g0, g1);
+    double u = clampd(log(f / f0) / log(f1 / f0), 0.0, 1.0);
+    return exp((1.0 - u) * log(g0) + u * log(g1));
+}
+
 /* The noise power per bin at frequency f in this block: the white floor pn, and in a block hit
  * by a transient the transient's spectrum, interpolated as a power law in f between the two
  * guard bins (a step falls as 1/f^2, a ramp corner as 1/f^4: a straight line in log-log). */
 double det_floor_at(const torsio_detector *det, const det_block *bk, double f)
 {
-    const int M = det->M;
     if (!bk->transient)
         return bk->pn;
-    double g0 = bk->x2[M], g1 = bk->x2[M + 1], f0 = det->bin_f[M], f1 = det->bin_f[M + 1];
-    if (!(g0 > 0.0 && g1 > 0.0 && f > 0.0 && f1 > f0))
-        return fmax(bk->pn, fmax(g0, g1));
-    double u = clampd(log(f / f0) / log(f1 / f0), 0.0, 1.0);
-    return fmax(bk->pn, exp((1.0 - u) * log(g0) + u * log(g1)));
+    return fmax(bk->pn, guard_law(det, bk, f));
 }
 
 static double interp_peak(const double *x2, int b, double *xpk)
@@ -71,6 +77,44 @@ static double interp_peak(const double *x2, int b, double *xpk)
     return dl;
 }
 
+/* |X|^2 at bank index i, the bank's grid continued by the side bins (-n_side <= i < M + n_side) */
+static double grid_pow(const torsio_detector *det, const det_block *bk, int i, double *f)
+{
+    const int M = det->M, ns = det->n_side;
+    int j = i < 0 ? ns + i : i >= M ? ns + i - M : -1; /* index into the side bins */
+    if (j < 0 || j >= 2 * ns) {
+        *f = det->bin_f[i < 0 ? 0 : i >= M ? M - 1 : i];
+        return bk->x2[i < 0 ? 0 : i >= M ? M - 1 : i];
+    }
+    *f = det->side_f[j];
+    return bk->xs[j];
+}
+
+/* The local floor of every bank bin: the white floor pn, and in a sloped block (a broadband
+ * transient: ramp corners, steps, the slip's current dip, whose spectrum across the band falls
+ * as a power of f) the power law through the bins 2 resolutions either side, where the Hann main
+ * lobe of a tone at the bin has its nulls: the transient's own spectrum at the bin, without the
+ * tone. Never below pn. */
+static void local_floor(const torsio_detector *det, det_block *bk)
+{
+    const int M = det->M, ns = det->n_side;
+    for (int b = 0; b < M; b++) {
+        bk->fl[b] = bk->pn;
+        if (!bk->sloped)
+            continue;
+        double f0, f1, g0 = grid_pow(det, bk, b - ns, &f0), g1 = grid_pow(det, bk, b + ns, &f1);
+        double f = det->bin_f[b];
+        if (!(g0 > 0.0 && g1 > 0.0 && f0 > 0.0 && f1 > f0))
+            continue;
+        double u = log(f / f0) / log(f1 / f0);
+        /* the smaller of that and the guards' power law (det_floor_at): a transient's spectrum
+         * with a ripple (a dip's sidelobes) peaking at one of the two bins would lift the line
+         * over the tone */
+        double fb = fmin(exp((1.0 - u) * log(g0) + u * log(g1)), guard_law(det, bk, f));
+        bk->fl[b] = fmax(bk->pn, fb);
+    }
+}
+
 void det_track_block(torsio_detector *det, det_block *bk)
 {
     const int M = det->M;
@@ -78,6 +122,9 @@ void det_track_block(torsio_detector *det, det_block *bk)
     const double complex *z = bk->z;
     const double pn = bk->pn;
     det->nblocks++;
+    local_floor(det, bk);
+    const double *fl = bk->fl;
+    double rbest = 0.0; /* sloped: the best candidate's excess power over the local floor */
     /* the peaks of the bank inside the band (the bins beyond the edges make edge tones
      * interior): the strongest unexplained one is the candidate */
     bk->bp = -1;
@@ -102,6 +149,29 @@ void det_track_block(torsio_detector *det, det_block *bk)
             bk->fpk = f;
         }
     }
+    /* sloped: the peaks of the power over the local floor (the transient's slope leaves no
+     * local maximum of the plain power), the candidate the one with the most excess power */
+    if (bk->sloped) {
+        double r[MAX_BINS];
+        if (bk->bp >= 0) /* the plain power's peak, over the local floor */
+            rbest = fmax(xbest - fl[bk->bp], 0.0);
+        for (int b = 0; b < M; b++)
+            r[b] = x2[b] / fl[b];
+        for (int b = det->b_lo; b <= det->b_hi; b++) {
+            if (!(r[b] >= r[b - 1] && r[b] > r[b + 1]))
+                continue;
+            double rpk, f = det->bin_f[b] + interp_peak(r, b, &rpk) * det->bin_df;
+            if (f < det->band_lo - 0.5 * det->bin_df || f > det->band_hi + 0.5 * det->bin_df)
+                continue;
+            double ex = fl[b] * (rpk - 1.0);
+            if (!(ex > rbest) || det_interf_explained(det, f))
+                continue;
+            rbest = ex;
+            xbest = x2[b];
+            bk->bp = b;
+            bk->fpk = f;
+        }
+    }
     /* broadband transient energy (ramp corners, steps: a spectrum falling as 1/f^2 or 1/f) in
      * the guard bins, unless the candidate stands clear of both sides */
     double gmax = fmax(x2[M], x2[M + 1]);
@@ -112,7 +182,10 @@ void det_track_block(torsio_detector *det, det_block *bk)
     /* the candidate's amplitude above the local floor: the white noise, and in a transient
      * block the transient's own spectrum at the candidate (a broadband spectrum has a largest
      * bin too; only a tone standing above it is an oscillation) */
-    bk->amp = bp >= 0 ? sqrt(fmax(xbest - det_floor_at(det, bk, bk->fpk), 0.0)) : 0.0;
+    if (bk->sloped)
+        bk->amp = bp >= 0 ? sqrt(fmax(rbest, 0.0)) : 0.0;
+    else
+        bk->amp = bp >= 0 ? sqrt(fmax(xbest - det_floor_at(det, bk, bk->fpk), 0.0)) : 0.0;
 
     /* damping: lag-LAG correlation of each bin's complex block value over non-overlapping
      * blocks (white noise does not correlate), only pairs of clean blocks */

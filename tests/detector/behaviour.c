@@ -16,7 +16,9 @@
  *  9. detectors created, run and destroyed in several threads give the same events as one;
  * 10. a lone stationary in-band line over the limit is one torsion event marked unexplained that
  *     ends with the tone; listed (lines_hz) it raises nothing; an oscillation beside it raises its
- *     own event (10b: a tone switched on inside a wideband frame is not a moving line). */
+ *     own event (10b: a tone switched on inside a wideband frame is not a moving line);
+ * 11. an oscillation over the limit within a slip (the protection's ramps, re-slip dips of
+ *     300 A) is flagged before the protection ramps back up. */
 #include <pthread.h>
 
 #include "check.h"
@@ -606,6 +608,50 @@ int main(void)
         int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(36));
         printf("   seed %d: %d torsion raise(s)\n", 77 + k, nt);
         CHECK(nt == 1, "seed %d: %d torsion raises (a gap)", 77 + k, nt);
+    }
+
+    /* 11. an oscillation inside a slip, on the protection's ramps (dramp): the first slip's dip
+     * (-5 A in 70 ms) raises SLIP; 0.25 s later the protection ramps the command down 500 A at
+     * 50 kN m/s, holds 0.2 s and ramps up at 5 kN m/s (as tests/detector/slip.c), and the
+     * wheels' re-slips pull i1q down by 300 A in 60 ms dips (raised cosines, 5-30 Hz) every
+     * 0.2 s, through the 150 Hz current loop, with the 13 Hz drive mode randomly excited; the
+     * wheelset rings at 53 Hz from the ramp's start for 0.6 s at 0.6 A (3 x the limit). The
+     * dips and corners put a broadband spectrum sloping across the band. Required: flagged in
+     * every seed before the protection ramps back up (within the ramp down and hold, 0.32 s;
+     * main 9a1996c flagged all four 0.51-0.55 s after the onset, during the ramp up). */
+    printf(
+        "11. oscillation within a slip: protection ramps and 300 A re-slip dips (0.6 A, 53 Hz)\n");
+    {
+        torsio_drive dv;
+        torsio_drive_default(&dv);
+        double kt = torsio_drive_torque_const(&dv), down = 500.0 / (50e3 / kt);
+        double t_up = 3.25 + down + 0.2; /* the ramp up's start */
+        size_t n = (size_t)(8 * FS);
+        int hit = 0, slips = 0;
+        const int NSEED = 4;
+        for (int seed = 0; seed < NSEED; seed++) {
+            rng rs = {1000 + (uint64_t)seed};
+            synth_base(x, n, 860, 0.5, &rs);
+            synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &rs);
+            synth_ramp(x, n, FS, 3.0, 0.07, -5.0);
+            synth_ramp(x, n, FS, 3.25, down, -500.0);
+            synth_ramp(x, n, FS, t_up, 500.0 / (5e3 / kt), 500.0);
+            synth_osc(x, n, FS, 53.0, 0.6, 0.0, 3.25, 0.6, 0.0, 0.3 * seed);
+            for (double t0 = 3.3; t0 < 3.85; t0 += 0.2)
+                for (size_t i = (size_t)(t0 * FS); i < (size_t)((t0 + 0.06) * FS); i++)
+                    x[i] -= 300.0 * (0.5 - 0.5 * cos(2.0 * M_PI * ((double)i / FS - t0) / 0.06));
+            synth_loop(x, n, FS, 150.0);
+            size_t ne = run(d, x, q, n, ev);
+            int sl = count_raised(ev, ne, TORSIO_EV_SLIP, S(3.0), S(3.25)) > 0;
+            const torsio_event *e = first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 3.0, 4.35);
+            double ts = e ? (double)e->start / FS : NAN;
+            printf("   seed %d: slip %s, torsion raised at %.3f s (ramp up from %.3f s)\n", seed,
+                   sl ? "raised" : "not raised", ts, t_up);
+            slips += sl;
+            hit += e != NULL && ts < t_up;
+        }
+        CHECK(slips == NSEED, "the first slip raised in %d of %d seeds", slips, NSEED);
+        CHECK(hit == NSEED, "flagged before the ramp up in %d of %d seeds", hit, NSEED);
     }
 
     torsio_detect_destroy(d);
