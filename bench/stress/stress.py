@@ -112,6 +112,7 @@ class Sig:
         self.outliers = []  # t
         self.slips = []  # (t0, t1): i1q sags like an adhesion loss
         self.phases = None  # dict: write phase currents instead of i1q (see write_phases)
+        self.args = []  # further torsio detect options the case needs (e.g. --lines)
 
     def add_osc(self, t0, t1, f, amp, hold=True, ramp=0.0):
         m = (self.t >= t0) & (self.t < t1)
@@ -330,6 +331,13 @@ def check(sig, drive, rc, ev, err, dur, amp_check=False):  # noqa: C901
         tw = [e for e in ev if e["kind"] == "torsion" and t0 - SLIP_EARLY <= e["t_start"] <= t1 + CLEAR_BY]
         if tw and not sig.osc:
             res.append(("slipnotor", False, "%s: torsion flag %s" % (tag, fmt_ev(tw[0]))))
+    # an event at a flagged line's own frequency says that nothing explains it (issue 7)
+    at_line = [e for e in ev if e["kind"] == "torsion" and e["freq_hz"] is not None and any(
+        abs(e["freq_hz"] - l[0]) <= 1.0 for l in ok_line)]
+    if at_line:
+        marked = [e for e in at_line if e.get("unexplained") == 1]
+        res.append(("unexpl", len(marked) == len(at_line),
+                    "%d of %d events at the line marked unexplained" % (len(marked), len(at_line))))
     false = []
     for e in ev:
         a = e["t_start"]
@@ -390,6 +398,11 @@ def cases_special(cfg, drive):
     # a line below the limit (half of it) never flags and hides nothing; a 1 A line alone may
     # be flagged (unexplained, over the limit) but only at its own frequency
     f = lf[0] if lf else fm + 4.0
+    # the same 1 A line listed as known (--lines): nothing at it, the oscillation found
+    for knm in (13.0, 26.0):
+        out.append(("linelisted%.1f_1A+osc%gkNm" % (f, knm), 10.0,
+                    lambda s, knm=knm: (s.add_line(f, 1.0), s.args.extend(["--lines", "%g" % f]),
+                                        s.add_osc(4.0, 6.0, fm, knm * drive.iq_per_knm(fm)))))
     out.append(("linehalflim_%.1f+osc3x" % f, 10.0,
                 lambda s: (s.add_line(f, 0.5 * L(f)), s.add_osc(4.0, 6.0, fm, 3 * L(fm)))))
     out.append(("linehalflim_%.1f_quiet" % f, 10.0, lambda s: s.add_line(f, 0.5 * L(f))))
@@ -506,7 +519,7 @@ class Runner:
         build(sig)
         ext = {"f32": ".f32", "csv": ".csv", "wavf": ".wav", "wav16": ".wav", "flac16": ".flac"}[fmt]
         path = os.path.join(self.out, name.replace("/", "__") + ext)
-        extra = write(sig, path, fmt, scale)
+        extra = write(sig, path, fmt, scale) + sig.args
         rc, ev, err, cpu = run_detect(self.torsio, path, extra, drive)
         self.cpu += cpu
         res = check(sig, drive, rc, ev, err, dur, amp_check=fmt != "f32" or scale != 1.0)
@@ -624,8 +637,10 @@ def selftest():
         (sag, [ev("slip", 5.06, 5.3, f=None, amp=None)], None, True),
         (sag, [ev("slip", 5.2, 5.4, f=None, amp=None)], "slip", False),
         (sag, [], "slip", False),
-        (line, [ev("torsion", 0.5, 10.0, f=57.0, amp=1.0), ev("torsion", 4.2, 6.2)], None, True),
-        (line, [ev("torsion", 0.5, 10.0, f=57.0, amp=1.0)], "detect", False),
+        (line, [dict(ev("torsion", 0.5, 10.0, f=57.0, amp=1.0), unexplained=1), ev("torsion", 4.2, 6.2)],
+         None, True),
+        (line, [ev("torsion", 0.5, 10.0, f=57.0, amp=1.0), ev("torsion", 4.2, 6.2)], "unexpl", False),
+        (line, [dict(ev("torsion", 0.5, 10.0, f=57.0, amp=1.0), unexplained=1)], "detect", False),
     ]
     bad = 0
     for i, (sg, evs, name, want) in enumerate(cases):
@@ -746,6 +761,7 @@ FAMILIES = [  # (case-name pattern, family) in the order of the summary
     (r"^outlier_in_osc", "single outlier during an oscillation"),
     (r"^nangap", "NaN gap (between / inside oscillations)"),
     (r"^line[0-9.]+_1A\+osc", "1 A line + oscillation at the mode"),
+    (r"^linelisted", "1 A line listed with --lines + oscillation"),
     (r"_1A_alone$", "1 A line alone"),
     (r"^linehalflim_.*osc", "line at half the limit + oscillation"),
     (r"^linehalflim_.*quiet", "line at half the limit alone"),
