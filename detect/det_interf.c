@@ -22,6 +22,13 @@
 #define SWEEP_HOLD_S    1.0 /* a moving line is extrapolated this long through failed fits [s] */
 #define SWEEP_RES_HZ    0.6 /* rms residual of the straight line allowed [Hz] */
 #define SWEEP_TOL_HZ    4.0 /* peaks this close to the extrapolated moving line are explained */
+#define FOLLOW_TOL_HZ                                                                              \
+    1.5 /* ... while its peak lies this close to the extrapolation, and peaks only this close to
+           it are explained then (an oscillation near a line that no fit holds stays visible) */
+#define FOLLOW_SPAN_HZ                                                                             \
+    (0.5 * SWEEP_MIN_HZ_S * (N_FFTH - 1) * 0.2) /* a known moving line is followed through a
+    failed fit while its last N_FFTH peaks (1 s) span more than half of what the slowest moving
+    line covers in that time (0.35 Hz): a tone that stopped moving is let go after SWEEP_HOLD_S */
 #define PEAK_K                                                                                     \
     30.0               /* narrow line: FFT bin power over PEAK_K x the median (e^-30 by
                                chance for an exponential bin; the median is ln 2 x the mean) */
@@ -115,6 +122,7 @@ static void moving_line(torsio_detector *det, double med)
     /* the strongest narrow peak near the band; while a moving line is known, the strongest one
      * near its extrapolation (a torque ramp's leakage or another tone does not break the track) */
     double fpred = sweep_at(det, det->ndec - NF / 2), bw = det->fd / NF;
+    int near = 0; /* the peak is the one near the extrapolation */
     for (int pass = fpred > 0.0 ? 0 : 1; pass < 2 && kb < 0; pass++)
         for (int k = det->fft_nlo; k <= det->fft_nhi; k++) {
             if (pass == 0 && fabs(k * bw - fpred) > SWEEP_TOL_HZ)
@@ -123,6 +131,7 @@ static void moving_line(torsio_detector *det, double med)
             if (p > pb && p > PEAK_K * med) {
                 pb = p;
                 kb = k;
+                near = pass == 0;
             }
         }
     float fh = 0.0f;
@@ -167,7 +176,34 @@ static void moving_line(torsio_detector *det, double med)
             det->sweep_hz = a + b * t[n - 1];
             det->sweep_slope = b;
             det->sweep_at = det->ndec - NF / 2;
+            det->sweep_follow = 0;
             return;
+        }
+    }
+    /* no straight line, but the known moving line still there, near where it was extrapolated,
+     * and still moving (its peaks of the last N_FFTH frames span more than FOLLOW_SPAN_HZ): the
+     * speed it follows is changing (a slip, the protection's ramps, a change of effort), which a
+     * straight line cannot fit; the extrapolation restarts from this frame's peak (slope kept) */
+    if (det->sweep_hz > 0.0 && near && fh > 0.0f && det->nfft + 1 >= N_FFTH) {
+        float lo = fh, hi = fh;
+        int all = 1;
+        for (int i = 0; i < N_FFTH; i++) {
+            float f = det->fft_hist[i];
+            all &= f > 0.0f;
+            lo = f < lo ? f : lo;
+            hi = f > hi ? f : hi;
+        }
+        if (all && hi - lo > FOLLOW_SPAN_HZ && fabs(fh - fpred) < FOLLOW_TOL_HZ) {
+            /* from this frame's peak, at the slope of the last three */
+            double t3[3], f3[3];
+            for (int i = 0; i < 3; i++) {
+                t3[i] = i * 0.5 * NF / det->fd;
+                f3[i] = det->fft_hist[(det->fft_hist_i + N_FFTH - 3 + i) % N_FFTH];
+            }
+            det->sweep_hz = fh;
+            det->sweep_slope = slope_of(t3, f3, 3);
+            det->sweep_at = det->ndec - NF / 2;
+            det->sweep_follow = 1;
         }
     }
 }
@@ -771,15 +807,24 @@ void det_interf_stator(torsio_detector *det)
     }
 }
 
+/* The tolerance around a followed line: FOLLOW_TOL_HZ, or what it moves in two frames at its
+ * slope if more (the extrapolation restarts once a frame; a fast line's slope from three frames
+ * errs by more) */
+static double follow_tol(const torsio_detector *det)
+{
+    return fmax(FOLLOW_TOL_HZ, fabs(det->sweep_slope) * (double)det->NF / det->fd);
+}
+
 int det_interf_explained(const torsio_detector *det, double f)
 {
     if (stator_line(det, f))
         return 1;
     if (det->sweep_hz > 0.0) { /* a moving line seen by the wideband spectra, extrapolated */
         double fl = sweep_at(det, det->ndec);
-        /* the line, and the members of its family (6 f1 with 12 f1, f1 with 2 f1) */
-        if (fabs(f - fl) < SWEEP_TOL_HZ || fabs(f - 2.0 * fl) < 2.0 * SWEEP_TOL_HZ ||
-            fabs(f - 0.5 * fl) < SWEEP_TOL_HZ)
+        /* the line, and the members of its family (6 f1 with 12 f1, f1 with 2 f1); a line
+         * followed through a failed fit only close to where it is */
+        double tol = det->sweep_follow ? follow_tol(det) : SWEEP_TOL_HZ;
+        if (fabs(f - fl) < tol || fabs(f - 2.0 * fl) < 2.0 * tol || fabs(f - 0.5 * fl) < tol)
             return 1;
     }
     for (int i = 0; i < MAX_LINE; i++) {

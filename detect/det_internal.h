@@ -280,6 +280,7 @@ struct torsio_detector {
     int st_cnt[8];
     flagstate un[N_UNEX];       /* their torsion events (TORSIO_EVD_UNEXPLAINED) */
     double st_sa[8], st_saa[8]; /* each peak's amplitude (three bins) summed, squared, so far */
+    int sweep_follow; /* 1: the moving line is followed through a failed fit (det_interf.c) */
 };
 
 /* What one block gives the decisions. */

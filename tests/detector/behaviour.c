@@ -608,6 +608,34 @@ int main(void)
         CHECK(nt == 1, "seed %d: %d torsion raises (a gap)", 77 + k, nt);
     }
 
+    /* 10c. the phase-sensor offset line at f1 (0.3 A, over the limit) moving with the speed
+     * through the band without the inverter's family (nothing but its motion explains it), the
+     * speed wobbling as in a slip and the protection's ramps (f1 rises 1 Hz/s from 57 Hz, swings
+     * +-1 Hz twice from 4 to 8 s, rises 1 Hz/s again): the moving line is followed through
+     * the wobble, which no straight line fits. Flags raised from 3 s on are counted (the first
+     * 1.4 s of a moving line cannot be told from the mode by its motion). */
+    printf("10c. f1 line 0.3 A moving 1 Hz/s with a slip-like wobble, 0.35 A rms noise, 10 s\n");
+    {
+        size_t n = (size_t)(10 * FS);
+        synth_base(x, n, 860, 0.35, &r);
+        double ph = 0.0;
+        for (size_t i = 0; i < n; i++) {
+            double t = (double)i / FS, f;
+            if (t < 4.0)
+                f = 57.0 + t;
+            else if (t < 8.0)
+                f = 61.0 - sin(M_PI * (t - 4.0));
+            else
+                f = 61.0 + (t - 8.0);
+            ph += 2.0 * M_PI * f / FS;
+            x[i] += 0.3 * sin(ph);
+        }
+        size_t ne = run(d, x, q, n, ev);
+        int nl = count_raised(ev, ne, TORSIO_EV_TORSION, S(3.0), S(10.0));
+        printf("   %d torsion raise(s) from 3 s (%d in all)\n", nl, raised(ev, ne));
+        CHECK(nl == 0, "f1 line through a speed wobble: %d flags after 3 s", nl);
+    }
+
     torsio_detect_destroy(d);
     free(x);
     free(q);
