@@ -306,9 +306,12 @@ static void family_lines(torsio_detector *det, double med)
     0.1 /* a line's amplitude varies less than this over ST_FRAMES (noise removed), as the
            stationary mark of a long torsion flag (det_events.c STAT_CV) */
 #define ST_FRAMES                                                                                  \
-    15 /* frames (3 s, SLIP_CTX_S) a peak of the average stays put before it is a line: longer
-          than the oscillations a slip rings up (and none is nominated within SLIP_CTX_S of slip
-          evidence), shorter lets fewer flags of a line's first seconds break up */
+    12 /* frames (2.4 s) a peak of the average stays put before it is a line: longer than a
+          2 s oscillation at constant amplitude (behaviour 10) and than those a slip rings up
+          (none is nominated within SLIP_CTX_S of slip evidence); shorter lets fewer flags of a
+          line's first seconds break up, and a line from the start is cancelled before an
+          oscillation beside it at 4 s (dstress F2: with 15 frames after a 2 s warm-up the
+          oscillation was never reported or 2 s late) */
 #define ST_SEEN LINE_HOLD /* frames an unexplained canceller lives on without its peak */
 
 static void stationary_lines(torsio_detector *det, double med)
@@ -334,7 +337,7 @@ static void stationary_lines(torsio_detector *det, double med)
     int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
                    (det->slip_last_evidence >= 0 &&
                     det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
-    if ((double)det->st_n * hop_s >= 2.0 * ST_TAU_S) /* the average has forgotten its start */
+    if ((double)det->st_n * hop_s >= ST_TAU_S) /* the average has settled */
         for (int k = k0; k <= k1 && nn < 8; k++) {
             double p = det->st_pow[k];
             if (!(p > ST_K * det->st_med / M_LN2 && p >= det->st_pow[k - 1] &&
