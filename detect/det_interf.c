@@ -22,6 +22,13 @@
 #define SWEEP_HOLD_S    1.0 /* a moving line is extrapolated this long through failed fits [s] */
 #define SWEEP_RES_HZ    0.6 /* rms residual of the straight line allowed [Hz] */
 #define SWEEP_TOL_HZ    4.0 /* peaks this close to the extrapolated moving line are explained */
+#define FOLLOW_TOL_HZ                                                                              \
+    1.5 /* ... while its peak lies this close to the extrapolation, and peaks only this close to
+           it are explained then (an oscillation near a line that no fit holds stays visible) */
+#define FOLLOW_SPAN_HZ                                                                             \
+    (0.5 * SWEEP_MIN_HZ_S * (N_FFTH - 1) * 0.2) /* a known moving line is followed through a
+    failed fit while its last N_FFTH peaks (1 s) span more than half of what the slowest moving
+    line covers in that time (0.35 Hz): a tone that stopped moving is let go after SWEEP_HOLD_S */
 #define PEAK_K                                                                                     \
     30.0               /* narrow line: FFT bin power over PEAK_K x the median (e^-30 by
                                chance for an exponential bin; the median is ln 2 x the mean) */
@@ -115,6 +122,7 @@ static void moving_line(torsio_detector *det, double med)
     /* the strongest narrow peak near the band; while a moving line is known, the strongest one
      * near its extrapolation (a torque ramp's leakage or another tone does not break the track) */
     double fpred = sweep_at(det, det->ndec - NF / 2), bw = det->fd / NF;
+    int near = 0; /* the peak is the one near the extrapolation */
     for (int pass = fpred > 0.0 ? 0 : 1; pass < 2 && kb < 0; pass++)
         for (int k = det->fft_nlo; k <= det->fft_nhi; k++) {
             if (pass == 0 && fabs(k * bw - fpred) > SWEEP_TOL_HZ)
@@ -123,6 +131,7 @@ static void moving_line(torsio_detector *det, double med)
             if (p > pb && p > PEAK_K * med) {
                 pb = p;
                 kb = k;
+                near = pass == 0;
             }
         }
     float fh = 0.0f;
@@ -167,7 +176,34 @@ static void moving_line(torsio_detector *det, double med)
             det->sweep_hz = a + b * t[n - 1];
             det->sweep_slope = b;
             det->sweep_at = det->ndec - NF / 2;
+            det->sweep_follow = 0;
             return;
+        }
+    }
+    /* no straight line, but the known moving line still there, near where it was extrapolated,
+     * and still moving (its peaks of the last N_FFTH frames span more than FOLLOW_SPAN_HZ): the
+     * speed it follows is changing (a slip, the protection's ramps, a change of effort), which a
+     * straight line cannot fit; the extrapolation restarts from this frame's peak (slope kept) */
+    if (det->sweep_hz > 0.0 && near && fh > 0.0f && det->nfft + 1 >= N_FFTH) {
+        float lo = fh, hi = fh;
+        int all = 1;
+        for (int i = 0; i < N_FFTH; i++) {
+            float f = det->fft_hist[i];
+            all &= f > 0.0f;
+            lo = f < lo ? f : lo;
+            hi = f > hi ? f : hi;
+        }
+        if (all && hi - lo > FOLLOW_SPAN_HZ && fabs(fh - fpred) < FOLLOW_TOL_HZ) {
+            /* from this frame's peak, at the slope of the last three */
+            double t3[3], f3[3];
+            for (int i = 0; i < 3; i++) {
+                t3[i] = i * 0.5 * NF / det->fd;
+                f3[i] = det->fft_hist[(det->fft_hist_i + N_FFTH - 3 + i) % N_FFTH];
+            }
+            det->sweep_hz = fh;
+            det->sweep_slope = slope_of(t3, f3, 3);
+            det->sweep_at = det->ndec - NF / 2;
+            det->sweep_follow = 1;
         }
     }
 }
@@ -270,9 +306,12 @@ static void family_lines(torsio_detector *det, double med)
     0.1 /* a line's amplitude varies less than this over ST_FRAMES (noise removed), as the
            stationary mark of a long torsion flag (det_events.c STAT_CV) */
 #define ST_FRAMES                                                                                  \
-    15 /* frames (3 s, SLIP_CTX_S) a peak of the average stays put before it is a line: longer
-          than the oscillations a slip rings up (and none is nominated within SLIP_CTX_S of slip
-          evidence), shorter lets fewer flags of a line's first seconds break up */
+    12 /* frames (2.4 s) a peak of the average stays put before it is a line: longer than a
+          2 s oscillation at constant amplitude (behaviour 10) and than those a slip rings up
+          (none is nominated within SLIP_CTX_S of slip evidence); shorter lets fewer flags of a
+          line's first seconds break up, and a line from the start is cancelled before an
+          oscillation beside it at 4 s (dstress F2: with 15 frames after a 2 s warm-up the
+          oscillation was never reported or 2 s late) */
 #define ST_SEEN LINE_HOLD /* frames an unexplained canceller lives on without its peak */
 
 static void stationary_lines(torsio_detector *det, double med)
@@ -298,7 +337,7 @@ static void stationary_lines(torsio_detector *det, double med)
     int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
                    (det->slip_last_evidence >= 0 &&
                     det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
-    if ((double)det->st_n * hop_s >= 2.0 * ST_TAU_S) /* the average has forgotten its start */
+    if ((double)det->st_n * hop_s >= ST_TAU_S) /* the average has settled */
         for (int k = k0; k <= k1 && nn < 8; k++) {
             double p = det->st_pow[k];
             if (!(p > ST_K * det->st_med / M_LN2 && p >= det->st_pow[k - 1] &&
@@ -771,15 +810,24 @@ void det_interf_stator(torsio_detector *det)
     }
 }
 
+/* The tolerance around a followed line: FOLLOW_TOL_HZ, or what it moves in two frames at its
+ * slope if more (the extrapolation restarts once a frame; a fast line's slope from three frames
+ * errs by more) */
+static double follow_tol(const torsio_detector *det)
+{
+    return fmax(FOLLOW_TOL_HZ, fabs(det->sweep_slope) * (double)det->NF / det->fd);
+}
+
 int det_interf_explained(const torsio_detector *det, double f)
 {
     if (stator_line(det, f))
         return 1;
     if (det->sweep_hz > 0.0) { /* a moving line seen by the wideband spectra, extrapolated */
         double fl = sweep_at(det, det->ndec);
-        /* the line, and the members of its family (6 f1 with 12 f1, f1 with 2 f1) */
-        if (fabs(f - fl) < SWEEP_TOL_HZ || fabs(f - 2.0 * fl) < 2.0 * SWEEP_TOL_HZ ||
-            fabs(f - 0.5 * fl) < SWEEP_TOL_HZ)
+        /* the line, and the members of its family (6 f1 with 12 f1, f1 with 2 f1); a line
+         * followed through a failed fit only close to where it is */
+        double tol = det->sweep_follow ? follow_tol(det) : SWEEP_TOL_HZ;
+        if (fabs(f - fl) < tol || fabs(f - 2.0 * fl) < 2.0 * tol || fabs(f - 0.5 * fl) < tol)
             return 1;
     }
     for (int i = 0; i < MAX_LINE; i++) {
