@@ -118,13 +118,15 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         double pred = y0[ch] + a + b * (SLIP_HIST - 1);
         double now = m[(det->m_i + SLIP_HIST - 1) % SLIP_HIST];
         if (ch == 0) {
-            dq = pred - now;
+            /* |i1q|'s drop: in braking (i1q < 0) the lagging speed makes the same sag towards
+             * zero, i1q rising (docs/model.md §4 with the rotor decelerating) */
+            dq = pred < 0.0 ? now - pred : pred - now;
             rq = res;
         } else if (ch == 1) {
             dd = now - pred;
         } else {
-            du = pred - now;
-            ru = res * sqrt(nb / (nb - 2.0)); /* unbiased: two parameters fitted */
+            du = pred < 0.0 ? now - pred : pred - now; /* |i1q|'s drop, as dq */
+            ru = res * sqrt(nb / (nb - 2.0));          /* unbiased: two parameters fitted */
         }
     }
     /* shift the drop history (newest first) */

@@ -88,21 +88,23 @@ static size_t run_case(torsio_detector *d, double scale, double mode_rms, uint64
 
 /* A first slip's sag that passes its inflection and grows on (ramp 0), or a commanded ramp down
  * at its largest rate (ramp 1), from 3 s on 860 A. Returns the events. */
-static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
+static size_t run_first_dc(torsio_detector *d, int ramp, uint64_t seed, double dc)
 {
+    const double sg = dc < 0.0 ? -1.0 : 1.0; /* braking: |i1q| falls, i1q rises towards 0 */
     size_t n = (size_t)(6.0 * FS);
     double *x = malloc(sizeof(double) * n);
     float *q = malloc(sizeof(float) * n);
     rng r = {seed};
-    synth_base(x, n, 860.0, 0.5, &r);
+    synth_base(x, n, dc, 0.5, &r);
     synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
     const double t0 = 3.0, T = 0.04, A = 8.0, g = 100.0; /* [s], [A], [A/s] */
     for (size_t i = (size_t)(t0 * FS); i < n; i++) {
         double t = (double)i / FS - t0, u = t < T ? t / T : 1.0;
         if (ramp)
-            x[i] -= 1.5 * A / T * (t < 0.1 ? t : 0.1);
+            x[i] -= sg * 1.5 * A / T * (t < 0.1 ? t : 0.1);
         else
-            x[i] -= A * u * u * (3.0 - 2.0 * u) + (t > T ? g * ((t < 0.5 ? t : 0.5) - T) : 0.0);
+            x[i] -=
+                sg * A * u * u * (3.0 - 2.0 * u) + (t > T ? g * ((t < 0.5 ? t : 0.5) - T) : 0.0);
     }
     synth_loop(x, n, FS, 150.0);
     synth_quantise(x, q, n);
@@ -111,6 +113,11 @@ static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
     free(x);
     free(q);
     return ne;
+}
+
+static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
+{
+    return run_first_dc(d, ramp, seed, 860.0);
 }
 
 int main(void)
@@ -191,6 +198,20 @@ int main(void)
                hit, worst * 1e3, ramp);
         CHECK(hit == 8, "sags past their inflection flagged in time %d/8", hit);
         CHECK(ramp == 0, "commanded ramps down raised %d slips", ramp);
+        /* braking (i1q -600 A): the same sag of |i1q| (i1q rising towards 0) is flagged, and the
+         * commanded ramp of |i1q| down at its rate is not (round 5: the cues took i1q's drop,
+         * and flagged none of them) */
+        int bh = 0, br = 0;
+        for (uint64_t seed = 1; seed <= 8; seed++) {
+            size_t ne = run_first_dc(d, 0, seed, -600.0);
+            bh += count_raised(ev, ne, TORSIO_EV_SLIP, S(3.0), S(3.08)) > 0;
+            ne = run_first_dc(d, 1, seed, -600.0);
+            br += count_raised(ev, ne, TORSIO_EV_SLIP, 0, S(6.0));
+        }
+        printf("braking: sags of |i1q| %d/8 flagged within 80 ms; ramps of |i1q| down: %d raised\n",
+               bh, br);
+        CHECK(bh == 8, "braking sags flagged in time %d/8", bh);
+        CHECK(br == 0, "braking: commanded ramps raised %d slips", br);
     }
     /* chunking: random chunks of 1..997 frames give the events of 4096-frame chunks */
     {
