@@ -34,8 +34,8 @@ static void usage(FILE *f)
         f,
         "usage: torsio detect FILE|- [--drive d.json] [--channel N|NAME] [--d-channel N|NAME]\n"
         "                     [--reference N|NAME] [--rate HZ] [--scale A_PER_UNIT]\n"
-        "                     [--channels K] [--phases IA,IB[,IC] [--id0 A]] [--json]\n"
-        "                     [--plot FILE.png|.svg|.pdf] [--false-alarm PER_H]\n"
+        "                     [--channels K] [--phases IA,IB[,IC] [--id0 A] [--braking]]\n"
+        "                     [--json] [--plot FILE.png|.svg|.pdf] [--false-alarm PER_H]\n"
         "                     [--min-axle KNM | --min-amp A] [--min-duration S]\n"
         "                     [--lines HZ[,HZ...]] [--stream] [--no-sidecar] [--quiet]\n\n"
         "Runs the streaming slip / torsional-oscillation detector on a recorded traction motor\n"
@@ -56,17 +56,21 @@ static void usage(FILE *f)
         "                      and raw alike (default 1; a sidecar gives each channel's scale)\n"
         "  --channels K        interleaved channels of raw input (default 1)\n"
         "  --phases IA,IB[,IC] phase currents (names or indices) instead of i1q: Clarke, an\n"
-        "                      FFT acquisition of f1 over the first 0.1 s (no output there: a\n"
-        "                      gap to the detector), a 2 Hz PLL on the rotor-flux angle\n"
-        "                      estimated as angle(i) - acos(id/|i|), id = min(id0, |i| cos 15\n"
-        "                      deg), and Park into its frame: the field-oriented i1q, exact for\n"
-        "                      a constant id0 and |i| above id0/cos 15 deg; motoring assumed.\n"
+        "                      FFT acquisition of f1 over the first 0.1 s (i1q from the\n"
+        "                      current's magnitude meanwhile), a 10 Hz PLL on the rotor-flux\n"
+        "                      angle estimated as angle(i) -+ acos(id/|i|), id = min(id0, |i|\n"
+        "                      cos 15 deg), and Park into its frame: the field-oriented i1q,\n"
+        "                      exact for a constant id0 and |i| above id0/cos 15 deg.\n"
         "                      Only this i1q (and --reference) is fed to the detector, not an\n"
         "                      i1d; the PLL's f1 is, every 10 ms, so interference lines at\n"
         "                      k f1 (sensor offsets, gain mismatch, inverter) are explained.\n"
         "                      (Method, limits and measured accuracy: docs/phases.md)\n"
         "  --id0 A             magnetising current for --phases (default: the drive's\n"
         "                      psi2_ref/Lh, 320 A for the embedded drive; 0: i1q = |i|)\n"
+        "  --braking           for --phases: the recording is regenerative braking (i1q < 0,\n"
+        "                      the current lags the flux); the phase currents alone cannot\n"
+        "                      tell, and braking read as motoring gives +|i1q| and only\n"
+        "                      cos(2 x load angle) of an oscillation (default: motoring)\n"
         "  --no-sidecar        ignore FILE.flac.json (or FILE.json) next to an audio file\n\n");
     fprintf(
         f,
@@ -291,6 +295,7 @@ typedef struct opts {
     double lines_hz[TORSIO_DETECT_MAX_LINES];
     long channels;
     int json, stream, quiet, no_sidecar;
+    int braking; /* --braking (with --phases) */
 } opts;
 
 /* --lines HZ[,HZ...]: each a finite frequency > 0, at most TORSIO_DETECT_MAX_LINES (the sample
@@ -346,6 +351,7 @@ static int parse_args(int argc, char **argv, opts *o)
         O_CHANNELS,
         O_PHASES,
         O_ID0,
+        O_BRAKING,
         O_JSON,
         O_PLOT,
         O_FALARM,
@@ -368,6 +374,7 @@ static int parse_args(int argc, char **argv, opts *o)
         {"channels", required_argument, NULL, O_CHANNELS},
         {"phases", required_argument, NULL, O_PHASES},
         {"id0", required_argument, NULL, O_ID0},
+        {"braking", no_argument, NULL, O_BRAKING},
         {"json", no_argument, NULL, O_JSON},
         {"plot", required_argument, NULL, O_PLOT},
         {"false-alarm", required_argument, NULL, O_FALARM},
@@ -396,6 +403,7 @@ static int parse_args(int argc, char **argv, opts *o)
         case O_JSON: o->json = 1; break;
         case O_STREAM: o->stream = 1; break;
         case O_QUIET: o->quiet = 1; break;
+        case O_BRAKING: o->braking = 1; break;
         case O_NO_SIDECAR: o->no_sidecar = 1; break;
         case O_CHANNELS:
             if (torsio_parse_long(CMD, "--channels", optarg, 1, 1024, &o->channels) != 0)
@@ -470,6 +478,10 @@ static int parse_args(int argc, char **argv, opts *o)
     if (o->phases && (o->chan || o->dchan)) {
         torsio_err(CMD, "--phases replaces --channel and --d-channel");
         return 2;
+    }
+    if (o->braking && !o->phases) {
+        torsio_err(CMD, "--braking is for --phases only");
+        return TORSIO_EXIT_USAGE;
     }
     if (o->have_id0 && !o->phases) {
         torsio_err(CMD, "--id0 is for --phases only");
@@ -589,6 +601,7 @@ int torsio_cmd_detect(int argc, char **argv)
     torsio_phase *ph = NULL;
     float phase_range = 0.0f;
     int64_t acq_frames = 0; /* frames of the phase transform's acquisition */
+    double id0_used = 0.0;  /* the phase transform's id0 [A] */
     int64_t f1_step = 1;    /* frames between f1 updates of the detector (10 ms) */
     float *buf = NULL, *fr = NULL, *abc = NULL, *dq = NULL, *f1b = NULL;
     plotter pl = {0};
@@ -642,6 +655,8 @@ int torsio_cmd_detect(int argc, char **argv)
         pc.sample_rate = rate;
         pc.n_phases = nphase;
         pc.id0_A = o.have_id0 ? o.id0 : drive.psi2_ref / drive.Lh;
+        pc.braking = o.braking;
+        id0_used = pc.id0_A;
         int perr = 0;
         ph = torsio_phase_create(&pc, &perr);
         if (!ph) {
@@ -908,12 +923,14 @@ int torsio_cmd_detect(int argc, char **argv)
             st.nonfinite -= (uint64_t)acq_frames;
             if (acq_frames > 0 && st.gaps > 0)
                 st.gaps--;
-            if (!o.quiet)
+            /* the transform gives i1q from the first frame (from the current's magnitude
+             * during the acquisition of f1); frames without it: currents below 5 % of id0, or
+             * acquisition windows that found no rotating current */
+            if (!o.quiet && acq_frames > 0)
                 torsio_err(CMD,
-                           "note: %s: i1q from the phase currents starts after %.3f s (the "
-                           "acquisition of f1%s)",
-                           name, (double)acq_frames / rate,
-                           acq_frames > torsio_phase_warmup(ph) ? ", repeated after gaps" : "");
+                           "note: %s: no i1q from the phase currents for %.3f s of the recording "
+                           "(currents below 5 %% of id0 = %g A, or no rotating current found)",
+                           name, (double)acq_frames / rate, id0_used);
         }
         if (st.nonfinite || st.out_of_range)
             torsio_err(CMD,

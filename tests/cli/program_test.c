@@ -197,6 +197,8 @@ static const bad_case bad[] = {
     {"--min-axle with --min-amp", NULL, "good.csv --min-axle 5 --min-amp 1", 2, "exclude", 0},
     {"--phases with one channel", NULL, "good.csv --phases i1q", 2, "two or three", 0},
     {"--phases with --channel", NULL, "good.csv --phases a,b --channel 0", 2, "replaces", 0},
+    {"--braking without --phases", NULL, "good.csv --braking", 2, "--braking is for --phases only",
+     0},
     {"--channels on a file", NULL, "good.csv --channels 2", 2, "raw float32 input only", 0},
     {"--plot not a figure format", NULL, "good.csv --plot out.txt", 2, ".png, .svg or .pdf", 0},
     {"--plot into a missing folder", NULL, "good.csv --plot nodir/p.png", 1,
