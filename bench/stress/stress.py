@@ -435,7 +435,9 @@ def cases_special(cfg, drive):
 def cases_slip(cfg, drive):
     """Slip-like sags and commanded changes in i1q alone."""
     out = []
-    for (depth, dur) in ((5.0, 0.05), (5.0, 0.1), (10.0, 0.075)):
+    # a slip needs tractive (or braking) effort: at |i1q| ~ 0 there is no adhesion to lose
+    sags = ((5.0, 0.05), (5.0, 0.1), (10.0, 0.075)) if abs(cfg["dc"]) >= 50.0 else ()
+    for (depth, dur) in sags:
         out.append(("slipsag_%gA_%gms" % (depth, 1e3 * dur), 10.0, lambda s, d=depth, u=dur: s.dip(5.0, d, u)))
     # the drive's demand ramp (20 kN m/s), the protection's ramps (-50, +5 kN m/s) and steps,
     # in A of i1q through the torque constant 1.5 p Lh/L2 psi2
