@@ -91,11 +91,15 @@ static void install_handlers(void)
 static int reg_add(const char *path)
 {
     int slot = -1;
+    /* a path the slot cannot hold is not registered: a truncated copy would name another file
+     * for the signal handler to unlink */
+    if (strlen(path) >= sizeof reg_path[0])
+        return -1;
     pthread_mutex_lock(&reg_lock);
     install_handlers();
     for (int k = 0; k < REG_MAX; k++)
         if (!reg_live[k]) {
-            snprintf(reg_path[k], sizeof reg_path[k], "%s", path);
+            memcpy(reg_path[k], path, strlen(path) + 1);
             reg_live[k] = 1;
             slot = k;
             break;
