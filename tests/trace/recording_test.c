@@ -35,7 +35,8 @@ static void write_text(const char *name, const char *text)
 /* Test signal: channel c of frame i, normalised to [-1, 1). */
 static float sig(long i, int c) { return (float)(0.9 * sin(0.001 * (double)i * (c + 1) + c)); }
 
-static void write_audio(const char *name, int format, int nch, long frames, int rate)
+/* nch channels of the test signal, its channels c0, c0 + 1, ... */
+static void write_audio_at(const char *name, int format, int nch, int c0, long frames, int rate)
 {
     SF_INFO in;
     memset(&in, 0, sizeof in);
@@ -49,10 +50,15 @@ static void write_audio(const char *name, int format, int nch, long frames, int 
     float *b = malloc((size_t)frames * (size_t)nch * sizeof *b);
     for (long i = 0; i < frames; i++)
         for (int c = 0; c < nch; c++)
-            b[i * nch + c] = sig(i, c);
+            b[i * nch + c] = sig(i, c0 + c);
     sf_writef_float(f, b, frames);
     sf_close(f);
     free(b);
+}
+
+static void write_audio(const char *name, int format, int nch, long frames, int rate)
+{
+    write_audio_at(name, format, nch, 0, frames, rate);
 }
 
 /* Read everything in blocks of `block` frames; compare with sig * scale[c] within tol. */
@@ -326,22 +332,7 @@ static void test_raw(void)
  * with other channels or other frames is refused naming it. */
 static void write_audio_off(const char *name, int nch, int c0, long frames)
 {
-    SF_INFO in;
-    memset(&in, 0, sizeof in);
-    in.samplerate = 5000;
-    in.channels = nch;
-    in.format = SF_FORMAT_FLAC | SF_FORMAT_PCM_24;
-    SNDFILE *f = sf_open(path_of(name), SFM_WRITE, &in);
-    CHECK(f != NULL, "sf_open %s: %s", name, sf_strerror(NULL));
-    if (!f)
-        return;
-    float *b = malloc((size_t)frames * (size_t)nch * sizeof *b);
-    for (long i = 0; i < frames; i++)
-        for (int c = 0; c < nch; c++)
-            b[i * nch + c] = sig(i, c0 + c);
-    sf_writef_float(f, b, frames);
-    sf_close(f);
-    free(b);
+    write_audio_at(name, SF_FORMAT_FLAC | SF_FORMAT_PCM_24, nch, c0, frames, 5000);
 }
 
 static void test_extra_files(void)
