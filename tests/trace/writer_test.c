@@ -17,6 +17,18 @@
 #define NCH    11
 #define FRAMES 20000
 
+/* A writer of NCH channels at 5 kHz into the scratch folder; NULL (a failed check) if it cannot
+ * be opened. */
+static torsio_trace_writer *open_writer(const char *name, const torsio_trace_chan *ch)
+{
+    char msg[512];
+    int err;
+    torsio_trace_writer *w =
+        torsio_trace_writer_open(test_path(name), 5000, NCH, ch, &err, msg, sizeof msg);
+    CHECK(w != NULL, "open %s: %s", name, msg);
+    return w;
+}
+
 static int write_stream(const char *name, int random_blocks, const double *scale)
 {
     torsio_trace_chan ch[NCH];
@@ -26,10 +38,7 @@ static int write_stream(const char *name, int random_blocks, const double *scale
         ch[c] = (torsio_trace_chan){names[c], c % 2 ? "rad/s" : "A", scale ? scale[c] : 512.0};
     }
     char msg[512];
-    int err;
-    torsio_trace_writer *w =
-        torsio_trace_writer_open(test_path(name), 5000, NCH, ch, &err, msg, sizeof msg);
-    CHECK(w != NULL, "open %s: %s", name, msg);
+    torsio_trace_writer *w = open_writer(name, ch);
     if (!w)
         return -1;
     static float buf[FRAMES * NCH];
@@ -91,10 +100,7 @@ static int write_awkward(const char *name, int planar, int64_t *clipped, int64_t
             expect[c] += !(fabs(r) <= 8388607.0 / 8388608.0);
         }
     char msg[512];
-    int err;
-    torsio_trace_writer *w =
-        torsio_trace_writer_open(test_path(name), 5000, NCH, ch, &err, msg, sizeof msg);
-    CHECK(w != NULL, "open %s: %s", name, msg);
+    torsio_trace_writer *w = open_writer(name, ch);
     if (!w)
         return -1;
     unsigned seed = 11;
