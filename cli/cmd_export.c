@@ -89,6 +89,8 @@ typedef struct {
     char name[48];
     uint32_t crc, size, offset;
 } zentry;
+_Static_assert(sizeof(((torsio_trace *)0)->names[0]) + sizeof ".npy" <= sizeof(((zentry *)0)->name),
+               "an .npz member name (channel name + .npy) must fit a zip entry whole");
 
 /* One stored zip entry holding an .npy file (header + data). */
 static int zip_add(FILE *f, zentry *e, const char *name, const char *hdr, size_t hl,
@@ -152,7 +154,9 @@ static int write_npz(FILE *f, const torsio_trace *t)
     if (!e)
         return -1;
     uint32_t pos = 0;
-    char hdr[256], name[64];
+    /* A member name is a channel name (at most 31 bytes, trace.h) plus ".npy": it fits the
+     * zip entry's 48 bytes whole (the old 64-byte buffer made the compiler warn of a cut). */
+    char hdr[256], name[sizeof t->names[0] + sizeof ".npy"];
     int rc = 0;
     for (int c = 0; c < t->n_channels && !rc; c++) {
         size_t hl = npy_header(hdr, sizeof hdr, "<f4", t->frames);
