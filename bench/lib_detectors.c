@@ -115,6 +115,9 @@ static int feed(torsio_detector *d, const float *const *ch, int nin, int64_t n, 
         bench_msg(msg, len, "out of memory");
         rc = -1;
     }
+    /* every sample is fed and the detector flushed at the end, as torsio detect does: a flag
+     * still raised at the end is cleared there (its final estimates and an unexplained mark
+     * come with the CLEARED report) */
     for (int64_t i = 0, step = CHUNK; rc == 0 && i <= n; i += step) {
         size_t m = 0, got = 0;
         if (i < n) {
@@ -126,12 +129,7 @@ static int feed(torsio_detector *d, const float *const *ch, int nin, int64_t n, 
                 if ((int64_t)m > left)
                     m = (size_t)left;
             }
-            /* without f1, steps of CHUNK as before: the flush below is reached only when n is
-             * a multiple of CHUNK (flags still raised at the end stay open, end -1); with f1 the
-             * same, whatever the shorter steps */
-            step = f1 && i + (int64_t)m == n && n % CHUNK != 0 ? CHUNK : (int64_t)m;
-            if (!f1)
-                step = CHUNK;
+            step = (int64_t)m;
             for (size_t k = 0; k < m; k++)
                 for (int j = 0; j < nin; j++)
                     fr[k * (size_t)nin + (size_t)j] = ch[j][i + (int64_t)k];
@@ -141,6 +139,7 @@ static int feed(torsio_detector *d, const float *const *ch, int nin, int64_t n, 
             }
         } else {
             torsio_detect_flush(d, ev, EVCAP, &got);
+            step = 1; /* i = n + 1 ends the loop */
         }
         for (size_t k = 0; k < got; k++) {
             int kind = kind_of(ev[k].kind);
