@@ -21,6 +21,15 @@
 #define HYST         0.7
 #define CLEAR_BLOCKS 3
 
+/* The warning's resonance must fluctuate: a randomly excited mode's envelope is Rayleigh
+ * (spread sqrt(4 / pi - 1) = 0.52 of its mean), a growing or decaying one changes, while a
+ * stationary tone of constant amplitude (an interference line, or a limit cycle already at its
+ * level) has no spread once the noise's share is removed, and its lag correlation reads as zero
+ * damping. ENV_CV is the detector's own "stationary" bound (det_events.c STAT_CV, det_interf.c
+ * ST_CV): lower lets the noise in the spread of a line's envelope through, higher needs a
+ * resonance well above the noise. */
+#define ENV_CV 0.1
+
 /* The slip context: the slip flag up or slip evidence within SLIP_CTX_S */
 int det_slip_context(const torsio_detector *det)
 {
@@ -142,7 +151,9 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     }
     /* early warning: a detected resonance whose damping falls towards zero */
     {
-        int warn = detected && bk->zeta_known && bk->zeta < det->zeta_warn && bk->sig > 2.0 * pn;
+        int fluct = bk->env_cv >= ENV_CV;
+        int warn =
+            detected && bk->zeta_known && bk->zeta < det->zeta_warn && bk->sig > 2.0 * pn && fluct;
         if (!fw->up) {
             fw->cond = warn ? fw->cond + 1 : 0;
             if (fw->cond >= det->md_blocks + 2)
@@ -160,9 +171,10 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
                 fw->zeta = bk->zeta;
                 fw->growth = bk->growth;
             }
-            fw->off = (warn || (stat >= 0.5 && bk->zeta_known && bk->zeta < 2 * det->zeta_warn))
-                          ? 0
-                          : fw->off + 1;
+            fw->off =
+                (warn || (stat >= 0.5 && bk->zeta_known && bk->zeta < 2 * det->zeta_warn && fluct))
+                    ? 0
+                    : fw->off + 1;
             if (fw->off >= 2 * det->md_blocks + 4 &&
                 fw->off * det->H >= 2.0 * det->fd) /* sticky: 2 s */
                 det_clear(det, o, TORSIO_EV_WARNING);

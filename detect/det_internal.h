@@ -289,6 +289,11 @@ struct torsio_detector {
     flagstate un[N_UNEX];       /* their torsion events (TORSIO_EVD_UNEXPLAINED) */
     double st_sa[8], st_saa[8]; /* each peak's amplitude (three bins) summed, squared, so far */
     int sweep_follow; /* 1: the moving line is followed through a failed fit (det_interf.c) */
+    /* the envelope's fluctuation (appended, det_track.c): each bin's block amplitude |z|
+     * averaged like R0 (which averages |z|^2) and the weight those averages have gathered, so
+     * that mean and spread of the amplitude are known from the first clean pair on */
+    double A1[MAX_BINS];
+    double R_w;
 };
 
 /* What one block gives the decisions. */
@@ -307,6 +312,8 @@ typedef struct det_block {
     double fl[MAX_BINS];      /* the local floor per bank bin [A^2] (pn unless sloped) */
     int zeta_known;           /* damping estimate available */
     double zeta, growth, sig; /* damping ratio, growth [1/s], correlated power [A^2] */
+    double env_cv;            /* the candidate bin's amplitude spread over its mean, the noise's
+                                 share removed (0: a constant tone; ~0.52: a random resonance) */
 } det_block;
 
 typedef struct outbuf {

@@ -191,12 +191,15 @@ void det_track_block(torsio_detector *det, det_block *bk)
      * blocks (white noise does not correlate), only pairs of clean blocks */
     int zi = det->zhist_i, clean = bk->trusted && !det->transient;
     double a_r = fmin(1.0, (det->H / det->fd) / 4.0);
+    if (clean && det->zok[zi])
+        det->R_w += a_r * (1.0 - det->R_w);
     for (int b = 0; b < M; b++) {
         double complex zo = det->zhist[zi][b];
         if (clean && det->zok[zi]) {
             det->R1[b] += a_r * (z[b] * conj(zo) - det->R1[b]);
             double xo = creal(zo) * creal(zo) + cimag(zo) * cimag(zo);
             det->R0[b] += a_r * (xo - det->R0[b]);
+            det->A1[b] += a_r * (sqrt(xo) - det->A1[b]);
         }
         det->zhist[zi][b] = z[b];
     }
@@ -215,6 +218,13 @@ void det_track_block(torsio_detector *det, det_block *bk)
         else
             bk->growth = -det_interp1(det->rho_tab, det->sig_tab, N_SIG, rho);
         bk->zeta = -bk->growth / (2.0 * M_PI * fz);
+    }
+    /* the envelope's spread: the amplitude's variance less the noise's (pn / 2 along the
+     * phasor), over its mean, from the same averages as R0 */
+    bk->env_cv = 0.0;
+    if (det->R_w > 0.0 && det->A1[bz] > 0.0) {
+        double m = det->A1[bz] / det->R_w, v = det->R0[bz] / det->R_w - m * m - 0.5 * pn;
+        bk->env_cv = sqrt(fmax(v, 0.0)) / m;
     }
     /* history of the candidate (sustained growth) */
     if (clean) {

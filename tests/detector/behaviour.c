@@ -682,6 +682,60 @@ int main(void)
         CHECK(hit == NSEED, "flagged before the ramp up in %d of %d seeds", hit, NSEED);
     }
 
+    /* 12. (warn6) the early warning is for a resonance whose damping falls towards zero or an
+     * oscillation that grows, never a stationary tone of constant amplitude: its lag correlation
+     * reads as zero damping, but its envelope has no spread (det_decide.c ENV_CV). At 48 kHz
+     * (0.5 A rms, so the noise per bin is a tenth of 5 kHz's) lines from the first sample, 10 s:
+     * 0.095 A at 57 Hz (half the 0.19 A limit; main 879682b warned 3-8 s in most seeds) and 1 A
+     * at 60 Hz (over the limit: its unexplained torsion event stays, main warned 0.63-8.5 s);
+     * the lightly damped randomly excited mode of the acceptance test (zeta 0.003, 0.08 A rms,
+     * 40 s) still warns at this rate and a healthy one (zeta 0.05) does not. */
+    printf("12. warnings: stationary lines raise none, a lightly damped mode does (48 kHz)\n");
+    {
+        const double fs = 48000.0;
+        torsio_detect_config c;
+        torsio_detect_config_default(&c);
+        c.sample_rate = fs;
+        torsio_detector *dw = make_cfg(&c);
+        size_t n = (size_t)(40 * fs);
+        double *xw = malloc(sizeof(double) * n);
+        float *qw = malloc(sizeof(float) * n);
+        static const double ln[][2] = {{0.095, 57.0}, {1.0, 60.0}};
+        for (int k = 0; k < 2; k++)
+            for (int seed = 0; seed < 3; seed++) {
+                size_t nl = (size_t)(10 * fs);
+                rng rs = {4200 + (uint64_t)(10 * k + seed)};
+                synth_base(xw, nl, 860, 0.5, &rs);
+                synth_osc(xw, nl, fs, ln[k][1], ln[k][0], 0.0, 0.0, 10.0, 0.0, 0.7 * seed);
+                synth_quantise(xw, qw, nl);
+                torsio_detect_reset(dw);
+                size_t ne = run_det(dw, qw, nl, 1, -20000, 7, ev, CAP);
+                int w = count_raised(ev, ne, TORSIO_EV_WARNING, 0, (int64_t)nl);
+                int t = count_raised(ev, ne, TORSIO_EV_TORSION, 0, (int64_t)nl);
+                printf("   %.3f A line at %.0f Hz, seed %d: warning %d, torsion %d\n", ln[k][0],
+                       ln[k][1], seed, w, t);
+                CHECK(w == 0, "stationary %.3f A line at %.0f Hz (seed %d) warned", ln[k][0],
+                      ln[k][1], seed);
+                if (k == 0)
+                    CHECK(t == 0, "line at half the limit: %d torsion events", t);
+            }
+        static const double zw[] = {0.003, 0.05};
+        for (int k = 0; k < 2; k++) {
+            rng rs = {4300 + (uint64_t)k};
+            synth_base(xw, n, 860, 0.5, &rs);
+            synth_resonance(xw, n, fs, 53.0, zw[k], 0.08, &rs);
+            synth_quantise(xw, qw, n);
+            torsio_detect_reset(dw);
+            size_t ne = run_det(dw, qw, n, 1, -20000, 7, ev, CAP);
+            int w = count_raised(ev, ne, TORSIO_EV_WARNING, 0, (int64_t)n);
+            printf("   resonance zeta %.3f, 0.08 A rms, 40 s: warning %d\n", zw[k], w);
+            CHECK(k == 0 ? w >= 1 : w == 0, "resonance zeta %.3f: %d warnings", zw[k], w);
+        }
+        free(xw);
+        free(qw);
+        torsio_detect_destroy(dw);
+    }
+
     torsio_detect_destroy(d);
     free(x);
     free(q);
