@@ -17,6 +17,18 @@
 /* smallest |i| / id0 given the magnitude-only i1q while acquiring (less: no drive at work,
  * noise alone: a gap) */
 #define MAG_MIN 0.05
+/* Sensor calibration (torsio/phase.h, 1b): each revolution of the current vector is fitted. */
+#define REV_MAX_S 2.0 /* a revolution slower than this (f1 below 0.5 Hz) is not used [s] */
+#define REV_MIN_N 8   /* ... nor one of fewer frames (f1 above fs / 8: too coarse to fit) */
+#define RES_MAX                                                                                    \
+    0.1 /* largest rms residual of the magnitude fit, relative to the magnitude: a revolution
+           that is no circle (noise alone, a current changing faster than a straight trend) */
+#define KAPPA_MAX 0.1 /* largest negative-sequence ratio accepted (10 %: a broken sensor) */
+#define JUMP_REL                                                                                   \
+    0.2 /* a magnitude step of more than this fraction, or an angle step of more than JUMP_RAD,
+           from the last frame used is no current (a glitch): the frame is left out */
+#define JUMP_RAD  0.5
+#define JUMP_SKIP 2 /* frames (glitches, gap frames) a revolution bridges; more: it is dropped */
 
 struct torsio_phase {
     torsio_phase_config cfg;
@@ -44,6 +56,23 @@ struct torsio_phase {
     double e_prev;   /* phase error the loop acted on last [rad] */
     int mag_ok;      /* while acquiring, output the magnitude-only estimate (the stream's first
                         window, and re-acquisitions after a lock; not after a failed window) */
+    /* sensor calibration: c = ((v - o) - kappa conj(v - o)) / (1 - |kappa|^2) */
+    double cal_tau;          /* cal_tau_s [frames]; 0: off */
+    double o_re, o_im;       /* offset of the Clarke vector [A] */
+    double k_re, k_im, kinv; /* negative-sequence ratio kappa, 1 / (1 - |kappa|^2) */
+    double cal_t;            /* frames of accepted revolutions, capped at cal_tau */
+    uint64_t cal_revs;       /* accepted revolutions */
+    /* the revolution being traced (integrals over its angle u, signed; see cal_step) */
+    int rv_on;                          /* a previous sample of it exists */
+    int rv_skip;                        /* frames left out since the last one used */
+    double rv_th, rv_m, rv_er, rv_ei;   /* the previous sample: angle, |c|, e^{-j angle} */
+    double rv_th0, rv_u, rv_n;          /* angle at its start, angle traversed, frames */
+    double s0, s1r, s1i, s2r, s2i, s00; /* integrals of |c|, |c| e^-ju, |c| e^-2ju, |c|^2 */
+    /* the chain of contiguous accepted revolutions: ch_n of them (up to 2), the mean magnitude
+     * of the one before the pending one, and the pending one (used when its successor ends) */
+    int ch_n;
+    double ch_prev, pd_m, pd_n, pd_d, pd_th0, pd_a1r, pd_a1i, pd_a2r, pd_a2i;
+    double pd_or, pd_oi, pd_kr, pd_ki; /* the offset and ratio it was corrected with */
 };
 
 const char *torsio_phase_strerror(int err)
@@ -62,6 +91,8 @@ const char *torsio_phase_strerror(int err)
     case TORSIO_PHASE_ERR_ANGLE: return "minimum load angle not in [0, 60] degrees";
     case TORSIO_PHASE_ERR_RANGE: return "plausible current range not finite or <= 0";
     case TORSIO_PHASE_ERR_NOMEM: return "out of memory (or FFTW planning failed)";
+    case TORSIO_PHASE_ERR_CAL:
+        return "sensor calibration time constant not 0 (off) or in [0.1, 3600] s";
     default: return "unknown phase-transform error code";
     }
 }
@@ -80,6 +111,7 @@ void torsio_phase_config_default(torsio_phase_config *cfg)
     cfg->frame_hz = 20.0;
     cfg->acquire_s = 0.1;
     cfg->range_A = 1e4;
+    cfg->cal_tau_s = 4.0;
 }
 
 static double wrap_pi(double a)
@@ -110,6 +142,8 @@ static int validate(const torsio_phase_config *c)
         return TORSIO_PHASE_ERR_ANGLE;
     if (!isfinite(c->range_A) || !(c->range_A > 0.0))
         return TORSIO_PHASE_ERR_RANGE;
+    if (!(c->cal_tau_s == 0.0 || (c->cal_tau_s >= 0.1 && c->cal_tau_s <= 3600.0)))
+        return TORSIO_PHASE_ERR_CAL;
     return 0;
 }
 
@@ -155,6 +189,12 @@ void torsio_phase_reset(torsio_phase *p)
     p->lsign = p->cfg.braking ? -1.0 : 1.0;
     p->mag_ok = 1;
     p->theta = p->omega = p->err_lp = p->err_f1 = p->err_f2 = p->e_prev = 0.0;
+    p->o_re = p->o_im = p->k_re = p->k_im = 0.0;
+    p->kinv = 1.0;
+    p->cal_t = 0.0;
+    p->cal_revs = 0;
+    p->rv_on = 0;
+    p->ch_n = 0;
 }
 
 torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err)
@@ -175,6 +215,7 @@ torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err)
         /* two equal one-pole stages with a -3 dB corner at frame_hz: each at frame_hz / 0.644 */
         p->c_frame = 1.0 - exp(-2.0 * M_PI * cfg->frame_hz / 0.6436 / fs);
         p->min_load = cfg->min_load_deg * M_PI / 180.0;
+        p->cal_tau = cfg->cal_tau_s * fs;
         p->L = (int)(cfg->acquire_s * fs / N_SUB);
         if (p->L < 2)
             p->L = 2;
@@ -226,6 +267,11 @@ int torsio_phase_get_stats(const torsio_phase *p, torsio_phase_stats *out)
     out->acquisitions = p->acquisitions;
     out->locked = p->locked;
     out->f1_hz = p->locked ? (p->omega + p->kp * p->err_lp) / (2.0 * M_PI) : NAN;
+    out->offset_alpha_A = p->o_re;
+    out->offset_beta_A = p->o_im;
+    out->neg_seq_re = p->k_re;
+    out->neg_seq_im = p->k_im;
+    out->cal_revolutions = p->cal_revs;
     return 0;
 }
 
@@ -363,6 +409,183 @@ static int acquire(torsio_phase *p)
     return 0;
 }
 
+/* Sensor calibration (torsio/phase.h, 1b). The current vector of a machine with balanced,
+ * calibrated sensors traces a circle about the origin within a revolution (its magnitude, as a
+ * function of its own angle, constant but for the torque's changes); an offset of the Clarke
+ * vector shifts the circle, which puts the first harmonic Re(conj(o) e^{j angle}) into the
+ * magnitude, and a gain mismatch squeezes it into an ellipse, the second harmonic
+ * |c| Re(conj(kappa) e^{2 j angle}) (both to first order in o / |c| and kappa). Over each
+ * revolution of the corrected vector c, with u' in [0, 2 pi] the angle traversed along the
+ * rotation, the first and second Fourier coefficients M1, M2 of the magnitude are taken
+ * (integrals exact for a magnitude constant over a sample step: a circle gives 0 at any sample
+ * rate and any start). A magnitude that rises or falls (a torque ramp, a slip) has harmonics of
+ * its own within one revolution, a sawtooth's; it is known from the means of the revolutions
+ * before and after, A + B u' + C u'^2 through the three (in angle), and taken out of M1, M2
+ * exactly (the inverter's 6 f1 lines, harmonics 6 and 12 of the magnitude, then leave the
+ * estimates alone, as a trend fitted inside the revolution would not). The residual offset and
+ * ratio are conj(X1), conj(X2) / A (rotated back to absolute angles); added to the correction
+ * the revolution had, they are what it measured, and the estimates move towards that by
+ * w = frames / min(frames so far, cal_tau): the running mean of every revolution up to cal_tau,
+ * an exponential mean over cal_tau after it. Each revolution is used one revolution after its
+ * end. */
+static void cal_use(torsio_phase *p, double m_prev, double m_next)
+{
+    const double pi = M_PI, pi2 = pi * pi;
+    const double m0 = p->pd_m, n = p->pd_n, d = p->pd_d;
+    double B = (m0 - m_prev) / (2.0 * pi), C = (m_next - 2.0 * m0 + m_prev) / (8.0 * pi2);
+    double A = m0 - B * pi - C * 4.0 * pi2 / 3.0;
+    /* M1 = 2 pi j B + C (4 pi + 4 pi^2 j) + pi X1, M2 = pi j B + C (pi + 2 pi^2 j) + pi X2 */
+    double x1r = (p->pd_a1r - 4.0 * pi * C) / pi,
+           x1i = (p->pd_a1i - 2.0 * pi * B - 4.0 * pi2 * C) / pi;
+    double x2r = (p->pd_a2r - pi * C) / pi, x2i = (p->pd_a2i - pi * B - 2.0 * pi2 * C) / pi;
+    if (!(A > 0.0))
+        return;
+    /* back to absolute angles: Y = conj_d(X) e^{-j k th0}; the residual offset conj(Y1), ratio
+     * conj(Y2) / A */
+    double cs = cos(p->pd_th0), sn = sin(p->pd_th0), c2 = cs * cs - sn * sn, s2 = 2.0 * cs * sn;
+    x1i *= d;
+    x2i *= d;
+    double y1r = x1r * cs + x1i * sn, y1i = x1i * cs - x1r * sn;
+    double y2r = x2r * c2 + x2i * s2, y2i = x2i * c2 - x2r * s2;
+    /* what the revolution measured: the correction it had plus what it left */
+    double mor = p->pd_or + y1r, moi = p->pd_oi - y1i;
+    double mkr = p->pd_kr + y2r / A, mki = p->pd_ki - y2i / A;
+    if (!(mkr * mkr + mki * mki <= KAPPA_MAX * KAPPA_MAX))
+        return;
+    double t = fmin(p->cal_t + n, p->cal_tau), w = n / fmax(t, n);
+    p->cal_t = t;
+    p->o_re += w * (mor - p->o_re);
+    p->o_im += w * (moi - p->o_im);
+    p->k_re += w * (mkr - p->k_re);
+    p->k_im += w * (mki - p->k_im);
+    p->kinv = 1.0 / (1.0 - (p->k_re * p->k_re + p->k_im * p->k_im));
+    p->cal_revs++;
+}
+
+/* A revolution traced to its end (d = +1 along increasing angle, -1 against): its coefficients
+ * in its own frame; the one before it is used now that its successor's mean is known. */
+static void cal_finish(torsio_phase *p, double d)
+{
+    const double pi = M_PI;
+    double n = p->rv_n;
+    p->rv_on = 0;
+    int ok = n >= REV_MIN_N && n <= REV_MAX_S * p->cfg.sample_rate;
+    /* to the measure |du| along the rotation: m0 = d S0; M1 = conj_d(e^{j th0} d S1), M2 the
+     * same with e^{2 j th0} */
+    double m0 = d * p->s0, m00 = d * p->s00;
+    double cs = cos(p->rv_th0), sn = sin(p->rv_th0), c2 = cs * cs - sn * sn, s2 = 2.0 * cs * sn;
+    double a1r = d * (cs * p->s1r - sn * p->s1i), a1i = cs * p->s1i + sn * p->s1r;
+    double a2r = d * (c2 * p->s2r - s2 * p->s2i), a2i = c2 * p->s2i + s2 * p->s2r;
+    double mean = m0 / (2.0 * pi);
+    /* what the constant and the two harmonics leave of the magnitude (mean square) */
+    double res =
+        (m00 - m0 * mean - (a1r * a1r + a1i * a1i + a2r * a2r + a2i * a2i) / pi) / (2.0 * pi);
+    ok = ok && mean > 0.0 && res <= RES_MAX * RES_MAX * mean * mean;
+    if (!ok) {
+        p->ch_n = 0;
+        return;
+    }
+    double o_re = p->o_re, o_im = p->o_im, k_re = p->k_re, k_im = p->k_im; /* it had these */
+    if (p->ch_n >= 2)
+        cal_use(p, p->ch_prev, mean);
+    p->pd_or = o_re;
+    p->pd_oi = o_im;
+    p->pd_kr = k_re;
+    p->pd_ki = k_im;
+    p->ch_prev = p->pd_m;
+    p->pd_m = mean;
+    p->pd_n = n;
+    p->pd_d = d;
+    p->pd_th0 = p->rv_th0;
+    p->pd_a1r = a1r;
+    p->pd_a1i = a1i;
+    p->pd_a2r = a2r;
+    p->pd_a2i = a2i;
+    p->ch_n = p->ch_n < 2 ? p->ch_n + 1 : 2;
+}
+
+/* A frame the revolution leaves out (a glitch, a gap frame): bridged up to JUMP_SKIP in a row
+ * (1 returned), else the revolution is dropped and the chain broken (0). */
+static int cal_skip(torsio_phase *p)
+{
+    if (!p->rv_on)
+        return 0;
+    if (++p->rv_skip > JUMP_SKIP) {
+        p->rv_on = 0;
+        return 0;
+    }
+    p->rv_n += 1.0;
+    return 1;
+}
+
+/* One corrected sample (magnitude m > 0, angle th, e^{-j th} = (er, ei)) into the revolution. */
+static void cal_step(torsio_phase *p, double m, double th, double er, double ei)
+{
+    if (p->rv_on && (fabs(m - p->rv_m) > JUMP_REL * fmax(m, p->rv_m) ||
+                     fabs(wrap_pi(th - p->rv_th)) > JUMP_RAD)) {
+        if (cal_skip(p))
+            return; /* bridged: the next step spans it */
+    }
+    if (!p->rv_on) {
+        p->rv_on = 1;
+        p->rv_th0 = th;
+        p->rv_u = p->rv_n = 0.0;
+        p->s0 = p->s1r = p->s1i = p->s2r = p->s2i = p->s00 = 0.0;
+        p->ch_n = 0; /* not contiguous with a revolution before */
+        p->rv_skip = 0;
+    } else {
+        p->rv_skip = 0;
+        double du = wrap_pi(th - p->rv_th), u1 = p->rv_u + du, lam = 1.0;
+        double mb = m, ebr = er, ebi = ei;
+        int done = fabs(u1) >= 2.0 * M_PI;
+        if (done) {
+            /* the revolution ends inside this step: at u = +-2 pi, angle th0, magnitude
+             * interpolated */
+            lam = (2.0 * M_PI - fabs(p->rv_u)) / fabs(du);
+            u1 = u1 > 0.0 ? 2.0 * M_PI : -2.0 * M_PI;
+            mb = p->rv_m + lam * (m - p->rv_m);
+            ebr = cos(p->rv_th0);
+            ebi = -sin(p->rv_th0);
+        }
+        /* over the step the magnitude is its mean mm, the angle moves linearly: the integrals
+         * of e^{-ju} and e^{-2ju} are exact differences */
+        double mm = 0.5 * (p->rv_m + mb), h = u1 - p->rv_u;
+        double dr = ebr - p->rv_er, di = ebi - p->rv_ei;
+        double qr = ebr * ebr - ebi * ebi - (p->rv_er * p->rv_er - p->rv_ei * p->rv_ei);
+        double qi = 2.0 * ebr * ebi - 2.0 * p->rv_er * p->rv_ei;
+        p->s0 += mm * h;
+        p->s1r -= mm * di; /* mm j (eb - ea) */
+        p->s1i += mm * dr;
+        p->s2r -= 0.5 * mm * qi;
+        p->s2i += 0.5 * mm * qr;
+        p->s00 += 0.5 * (p->rv_m * p->rv_m + mb * mb) * h;
+        p->rv_n += lam;
+        p->rv_u = u1;
+        if (done) {
+            double th0 = p->rv_th0, n_rest = 1.0 - lam;
+            cal_finish(p, u1 > 0.0 ? 1.0 : -1.0);
+            /* the next revolution starts at the interpolated point */
+            p->rv_on = 1;
+            p->rv_th0 = th0;
+            p->rv_u = p->rv_n = 0.0;
+            p->s0 = p->s1r = p->s1i = p->s2r = p->s2i = p->s00 = 0.0;
+            p->rv_m = mb;
+            p->rv_er = ebr;
+            p->rv_ei = ebi;
+            p->rv_th = th0;
+            cal_step(p, m, th, er, ei);
+            p->rv_n += n_rest - 1.0; /* the step's rest, not a whole frame */
+            return;
+        }
+        if (p->rv_n > REV_MAX_S * p->cfg.sample_rate)
+            p->rv_on = 0; /* too slow to be a revolution: start again */
+    }
+    p->rv_m = m;
+    p->rv_th = th;
+    p->rv_er = er;
+    p->rv_ei = ei;
+}
+
 static void coast(torsio_phase *p)
 {
     p->theta = wrap_pi(p->theta + (p->omega + p->kp * p->err_lp) / p->cfg.sample_rate);
@@ -383,6 +606,7 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             if (!(fabsf(x[k]) <= range)) /* NaN too */
                 bad = 1;
         if (bad) {
+            cal_skip(p); /* a short gap is bridged, a longer one ends the revolution */
             p->gap_frames++;
             p->gap_run++;
             o[0] = o[1] = NAN;
@@ -409,13 +633,29 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             al = ia;
             be = (ia + 2.0 * ib) / sqrt(3.0);
         }
+        double m, ang;
+        if (p->cal_tau > 0.0) {
+            /* the sensors' offset and gain mismatch out (1b): c = (w - kappa conj w) / (1 -
+             * |kappa|^2), w = v - o */
+            double wr = al - p->o_re, wi = be - p->o_im;
+            al = p->kinv * (wr - (p->k_re * wr + p->k_im * wi));
+            be = p->kinv * (wi - (p->k_im * wr - p->k_re * wi));
+            m = hypot(al, be);
+            ang = atan2(be, al);
+            if (m > 0.0)
+                cal_step(p, m, ang, al / m, -be / m);
+            else
+                p->rv_on = 0;
+        } else {
+            m = hypot(al, be);
+            ang = atan2(be, al);
+        }
         if (!p->locked) {
             p->unlocked++;
             /* While the angle is acquired, i1d and i1q from the magnitude alone: under field
              * orientation with i1d = id0, i1q = sqrt(|i|^2 - id0^2) needs no angle (the load
              * angle's floor as in the loop). Only for a current of at least MAG_MIN id0 (a drive
              * at work), so that no current, or noise alone, stays a gap. */
-            double m = hypot(al, be);
             if (p->mag_ok && m > 0.0 && m >= MAG_MIN * p->cfg.id0_A) {
                 double la = load_angle(p, m);
                 o[0] = (float)(m * cos(la));
@@ -439,7 +679,6 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             }
             continue;
         }
-        double m = hypot(al, be), ang = atan2(be, al);
         if (!(m > 0.0)) {
             /* no current vector: nothing to lock to, the loop coasts */
             coast(p);

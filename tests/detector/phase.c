@@ -434,11 +434,18 @@ static void contract(void)
     double *iqt, *f1t;
     long n = synth(&s, &abc, &iqt, &f1t, 9);
     abc[3 * 7000 + 1] = NAN; /* a gap in the middle, too */
+    /* phase-sensor offsets and gain errors, so that the sensor calibration is at work */
+    const float off[3] = {1.0f, -0.5f, 0.3f}, gain[3] = {1.002f, 0.999f, 1.0f};
+    for (long k = 0; k < n; k++)
+        for (int j = 0; j < 3; j++)
+            abc[3 * k + j] = gain[j] * abc[3 * k + j] + off[j];
     torsio_phase *p = make(3, ID);
     size_t bytes = (size_t)n * 2 * sizeof(float);
     float *a = malloc(bytes), *b = malloc(bytes), *c = malloc(bytes), *fa = malloc(bytes / 2),
           *fb = malloc(bytes / 2);
     torsio_phase_process(p, abc, (size_t)n, a, fa);
+    torsio_phase_stats s1, s2;
+    torsio_phase_get_stats(p, &s1);
     torsio_phase_reset(p);
     uint64_t r = 12345;
     torsio_phase *cl = NULL;
@@ -457,6 +464,11 @@ static void contract(void)
     }
     CHECK(memcmp(a, b, bytes) == 0, "chunks of 1..997 frames give the same output");
     CHECK(memcmp(fa, fb, bytes / 2) == 0, "and the same f1");
+    torsio_phase_get_stats(p, &s2);
+    CHECK(s1.cal_revolutions > 50 && s2.cal_revolutions == s1.cal_revolutions &&
+              s2.offset_alpha_A == s1.offset_alpha_A && s2.neg_seq_im == s1.neg_seq_im,
+          "the sensor calibration, the same in chunks: %llu / %llu revolutions",
+          (unsigned long long)s1.cal_revolutions, (unsigned long long)s2.cal_revolutions);
     CHECK(cl != NULL, "clone");
     if (cl) {
         torsio_phase_process(cl, abc + 3 * half, (size_t)(n - half), c + 2 * half, NULL);

@@ -11,9 +11,12 @@
  *     and count, starts within 20 ms, frequencies within 0.2 Hz, amplitudes within 5 %;
  *   - the stator frequency (torsio_detect_set_stator_hz, every 10 ms from the transform's f1):
  *     phase-sensor gain mismatch (+0.2 %, -0.1 %, -0.1 %) puts a line of about 0.8 A at 2 f1 into
- *     i1q; with f1 = 27 Hz it sits at 54 Hz in the band, over the 5 kN m limit. Without f1 the
- *     detector flags it (an unexplained stationary tone); with the transform's f1 it raises
- *     nothing, and an oscillation of 2 A at 60 Hz beside the line is still flagged;
+ *     i1q without the sensor calibration (cal_tau_s 0); with f1 = 27 Hz it sits at 54 Hz in the
+ *     band, over the 5 kN m limit. Without f1 the detector flags it (an unexplained stationary
+ *     tone); with the transform's f1 it raises nothing. With the calibration (the default) the
+ *     line is not there: nothing raised with f1 or without, and an oscillation of 2 A at 60 Hz
+ *     is flagged;
+ *   - sensor errors with an oscillation at 4-6 s (sensors_osc): flagged within 0.4 s;
  *   - an oscillation of 3x the limit present from the first sample (i1q 600 A, f1 31 and 20 Hz,
  *     three and two phases): flagged within 1 s of the start (the issue's rule). */
 #include "check.h"
@@ -88,7 +91,7 @@ static void detect(const float *iq, long n, evs *out) { detect_f1(iq, NULL, n, o
 
 /* Phase currents at constant f1 with gain mismatch (a 2 f1 line in i1q) and optionally an
  * oscillation of osc_A at 60 Hz from 8 to 10 s; the transform's i1q and f1. */
-static long gains(double f1, double osc_A, float *iq_phase, float *f1_out)
+static long gains(double f1, double osc_A, double cal_tau_s, float *iq_phase, float *f1_out)
 {
     long n = (long)(DUR * FS);
     float *abc = malloc((size_t)n * 3 * sizeof *abc), *dq = malloc((size_t)n * 2 * sizeof *dq);
@@ -104,6 +107,7 @@ static long gains(double f1, double osc_A, float *iq_phase, float *f1_out)
     torsio_phase_config c;
     torsio_phase_config_default(&c);
     c.sample_rate = FS;
+    c.cal_tau_s = cal_tau_s;
     torsio_phase *p = torsio_phase_create(&c, NULL);
     torsio_phase_process(p, abc, (size_t)n, dq, f1_out);
     for (long k = 0; k < n; k++)
@@ -165,21 +169,101 @@ static void stator(void)
     long n = (long)(DUR * FS);
     float *iq = malloc((size_t)n * sizeof *iq), *f1 = malloc((size_t)n * sizeof *f1);
     evs a, b;
-    gains(27.0, 0.0, iq, f1);
+    /* without the sensor calibration (cal_tau_s 0) the line is in i1q: flagged as an
+     * unexplained tone without f1, explained with it */
+    gains(27.0, 0.0, 0.0, iq, f1);
     detect_f1(iq, NULL, n, &a);
     detect_f1(iq, f1, n, &b);
-    print("2 f1 line at 54 Hz, no f1", &a);
-    print("2 f1 line at 54 Hz, the PLL's f1", &b);
+    print("no calibration: 2 f1 line at 54 Hz, no f1", &a);
+    print("no calibration: 2 f1 line at 54 Hz, the PLL's f1", &b);
     CHECK(count_kind(&a, TORSION, 0, DUR) >= 1, "without f1 the 2 f1 line is flagged (%d)", a.n);
     CHECK(count_kind(&b, TORSION, 0, DUR) == 0 && count_kind(&b, WARNING, 0, DUR) == 0,
           "with f1 the line is explained: %d events", b.n);
-    gains(27.0, 2.0, iq, f1);
+    /* with it (the default) the transform takes the gain mismatch out: no line, nothing
+     * raised with f1 or without */
+    gains(27.0, 0.0, 4.0, iq, f1);
+    detect_f1(iq, NULL, n, &a);
     detect_f1(iq, f1, n, &b);
-    print("the line + 2 A at 60 Hz from 8 s, the PLL's f1", &b);
+    print("calibrated: gain mismatch, no f1", &a);
+    print("calibrated: gain mismatch, the PLL's f1", &b);
+    CHECK(a.n == 0 && b.n == 0, "calibrated: %d / %d events", a.n, b.n);
+    gains(27.0, 2.0, 4.0, iq, f1);
+    detect_f1(iq, f1, n, &b);
+    print("calibrated, + 2 A at 60 Hz from 8 s, the PLL's f1", &b);
     CHECK(count_kind(&b, TORSION, 8.0, 9.0) == 1 && count_kind(&b, TORSION, 0, 8.0) == 0,
           "with f1: the oscillation beside the line is flagged, nothing before it");
     free(iq);
     free(f1);
+}
+
+/* Sensor errors as recorders have them (torsio/phase.h 1b; bench/stress "--phases: oscillation
+ * 4-6 s"): i1d 320 A, i1q 600 A, f1 ramping 20 Hz + 2 Hz/s (2 f1 sweeps the band), an
+ * oscillation of 3x the limit (0.57 A at 52.9 Hz) from 4 to 6 s, 0.5 A noise per phase, the
+ * transform's f1 handed to the detector every 10 ms as `torsio detect --phases` does. Flagged
+ * within 0.4 s of its start with the sensor calibration; before it (torsio of round 5) the
+ * simulator's default offsets (0.3, -0.2, 0.1 A) delayed the flag by 1.3 s and offsets of
+ * (2, -1.5, 0.5) A with 1 % gain errors hid it. Cases: those harsh sensors; two sensors with the
+ * default offsets; small currents (i1d 40 A, i1q 15 A, id0 40 A) with the default offsets.
+ * Returns the first torsion raise after 3.5 s minus 4 s (NaN: none). */
+static double sensors_osc(int nphase, double id, double iqdc, const double off[3],
+                          const double gain[3], double cal_tau_s)
+{
+    long n = (long)(10.0 * FS);
+    float *abc = malloc((size_t)n * 3 * sizeof *abc), *dq = malloc((size_t)n * 2 * sizeof *dq);
+    float *iq = malloc((size_t)n * sizeof *iq), *f = malloc((size_t)n * sizeof *f);
+    psynth ps = {41};
+    for (long k = 0; k < n; k++) {
+        double t = (double)k / FS,
+               osc = t >= 4.0 && t < 6.0 ? 0.57 * sin(2.0 * M_PI * 52.9 * t) : 0;
+        float ph[3];
+        ps_frame(&ps, 2.0 * M_PI * (20.0 * t + t * t) + 0.3, 1, id, iqdc + osc, 0.0, 3, ph);
+        for (int j = 0; j < nphase; j++)
+            abc[(size_t)k * (size_t)nphase + (size_t)j] =
+                (float)((1.0 + gain[j]) * ph[j] + off[j] + 0.5 * ps_gauss(&ps));
+    }
+    torsio_phase_config c;
+    torsio_phase_config_default(&c);
+    c.sample_rate = FS;
+    c.n_phases = nphase;
+    c.id0_A = id;
+    c.cal_tau_s = cal_tau_s;
+    torsio_phase *p = torsio_phase_create(&c, NULL);
+    torsio_phase_process(p, abc, (size_t)n, dq, f);
+    for (long k = 0; k < n; k++)
+        iq[k] = dq[2 * k + 1];
+    evs e;
+    detect_f1(iq, f, n, &e);
+    double first = NAN;
+    for (int i = 0; i < e.n; i++)
+        if (e.v[i].kind == TORSION && (double)e.v[i].start / FS >= 3.5 && isnan(first))
+            first = (double)e.v[i].start / FS - 4.0;
+    torsio_phase_destroy(p);
+    free(abc);
+    free(dq);
+    free(iq);
+    free(f);
+    return first;
+}
+
+static void sensors(void)
+{
+    const double harsh_o[3] = {2.0, -1.5, 0.5}, harsh_g[3] = {0.01, -0.01, 0.0};
+    const double def_o[3] = {0.3, -0.2, 0.1}, def_g[3] = {1e-4, -5e-5, -5e-5};
+    struct {
+        const char *what;
+        int nphase;
+        double id, iq;
+        const double *o, *g;
+    } cs[] = {{"offsets (2, -1.5, 0.5) A, gains 1 %", 3, 320.0, 600.0, harsh_o, harsh_g},
+              {"two sensors, default offsets", 2, 320.0, 600.0, def_o, def_g},
+              {"i1d 40 A, i1q 15 A, id0 40 A, default offsets", 3, 40.0, 15.0, def_o, def_g}};
+    for (int i = 0; i < 3; i++) {
+        double lat = sensors_osc(cs[i].nphase, cs[i].id, cs[i].iq, cs[i].o, cs[i].g, 4.0);
+        double raw = sensors_osc(cs[i].nphase, cs[i].id, cs[i].iq, cs[i].o, cs[i].g, 0.0);
+        printf("oscillation 4-6 s, %s: flagged %.3f s after its start (no calibration: %.3f s)\n",
+               cs[i].what, lat, raw);
+        CHECK(lat >= 0.0 && lat <= 0.4, "%s: latency %.3f s", cs[i].what, lat);
+    }
 }
 
 static long run(uint64_t seed, int nphase, double rate0, double osc_A, float *iq_true,
@@ -268,5 +352,6 @@ int main(void)
     free(iq_t);
     free(iq_p);
     stator();
+    sensors();
     return check_report();
 }

@@ -52,16 +52,18 @@ typedef struct rcase {
     double id0;   /* configured */
     int braking;  /* config */
     double dur;   /* [s] */
+    double cal;   /* cal_tau_s; negative: the default */
 } rcase;
 
 static rcase base(double fs)
 {
-    rcase c = {fs, 30.0, 1, 3, ID, IQ, 5.0, {0, 0, 0}, {0, 0, 0}, {0, 1, 2}, ID, 0, 4.0};
+    rcase c = {fs, 30.0, 1, 3, ID, IQ, 5.0, {0, 0, 0}, {0, 0, 0}, {0, 1, 2}, ID, 0, 4.0, -1.0};
     return c;
 }
 
 typedef struct res {
-    double amp, amp_err, mean, mean_err, f1_err, start_err, f1_line;
+    double amp, amp_err, mean, mean_err, f1_err, start_err, f1_line, f2_line;
+    torsio_phase_stats st; /* at the end */
 } res;
 
 static float *synth(const rcase *c, long n, double **iqt)
@@ -96,10 +98,13 @@ static res run(const rcase *c, double want_mean, double want_gain)
     pc.n_phases = c->nphase;
     pc.id0_A = c->id0;
     pc.braking = c->braking;
+    if (c->cal >= 0.0)
+        pc.cal_tau_s = c->cal;
     int err = -1;
     torsio_phase *p = torsio_phase_create(&pc, &err);
     CHECK(p != NULL, "create at %g Hz: %s", c->fs, torsio_phase_strerror(err));
-    res r = {0, 0, 0, 0, 0, 0, 0};
+    res r;
+    memset(&r, 0, sizeof r);
     if (!p) {
         free(abc);
         free(iqt);
@@ -124,13 +129,14 @@ static res run(const rcase *c, double want_mean, double want_gain)
     long win = (long)c->fs;
     for (long k0 = first + win / 2; k0 + win <= n; k0 += win) {
         double sum = 0, re = 0, im = 0, fe = 0;
-        double complex l1 = 0;
+        double complex l1 = 0, l2 = 0;
         for (long k = k0; k < k0 + win; k++) {
             double t = (double)k / c->fs, q = dq[2 * k + 1];
             sum += q;
             re += q * sin(2.0 * M_PI * FMOD * t);
             im += q * cos(2.0 * M_PI * FMOD * t);
             l1 += q * cexp(-2.0 * M_PI * I * c->f1 * t);
+            l2 += q * cexp(-4.0 * M_PI * I * c->f1 * t);
             fe += f1[k] - fdir * c->f1;
         }
         double amp = 2.0 * hypot(re, im) / (double)win, mean = sum / (double)win;
@@ -142,7 +148,10 @@ static res run(const rcase *c, double want_mean, double want_gain)
         r.f1_err = fabs(fe) / (double)win > r.f1_err ? fabs(fe) / (double)win : r.f1_err;
         double a1 = 2.0 * cabs(l1) / (double)win;
         r.f1_line = a1 > r.f1_line ? a1 : r.f1_line;
+        double a2 = 2.0 * cabs(l2) / (double)win;
+        r.f2_line = a2 > r.f2_line ? a2 : r.f2_line;
     }
+    torsio_phase_get_stats(p, &r.st);
     torsio_phase_destroy(p);
     free(abc);
     free(iqt);
@@ -154,9 +163,9 @@ static res run(const rcase *c, double want_mean, double want_gain)
 static void expect(const char *what, res r, double amp_tol, double mean_tol, double start_tol)
 {
     printf("%-44s amp %.2f %% (%.3f A), slow i1q %.2f %% (%.1f A), f1 %.4f Hz, start-up %.3f A, "
-           "f1 line %.3f A\n",
-           what, 100 * r.amp_err, r.amp, 100 * r.mean_err, r.mean, r.f1_err, r.start_err,
-           r.f1_line);
+           "f1 line %.3f A, 2 f1 %.3f A\n",
+           what, 100 * r.amp_err, r.amp, 100 * r.mean_err, r.mean, r.f1_err, r.start_err, r.f1_line,
+           r.f2_line);
     CHECK(r.amp_err <= amp_tol, "%s: modulation amplitude error %.2f %%", what, 100 * r.amp_err);
     CHECK(r.mean_err <= mean_tol, "%s: slow i1q error %.2f %%", what, 100 * r.mean_err);
     CHECK(r.f1_err <= 0.2, "%s: f1 error %.3f Hz", what, r.f1_err);
@@ -205,6 +214,144 @@ static void offsets_order(void)
     rd.order[1] = 2;
     rd.order[2] = 1;
     expect("reverse rotation, order a, c, b", run(&rd, NAN, 1.0), 0.03, 0.01, 1.0);
+}
+
+/* What the sensors of case c put into the Clarke vector v = p i + q conj(i) + o: the offset o and
+ * the ratio kappa = q / conj(p) the calibration should find (torsio/phase.h, 1b). */
+static double complex clarke(const rcase *c, double complex i, int with_offset)
+{
+    double x[3];
+    for (int j = 0; j < 3; j++)
+        x[j] = (1.0 + c->gain[j]) * creal(i * cexp(-2.0 * M_PI * I * j / 3.0)) +
+               (with_offset ? c->off[j] : 0.0);
+    double a = x[c->order[0]], b = x[c->order[1]], cc = x[c->order[2]];
+    if (c->nphase == 3)
+        return (2.0 * a - b - cc) / 3.0 + I * (b - cc) / sqrt(3.0);
+    return a + I * (a + 2.0 * b) / sqrt(3.0);
+}
+
+static void cal_truth(const rcase *c, double complex *o, double complex *kappa)
+{
+    double complex v1 = clarke(c, 1.0, 0), vj = clarke(c, I, 0);
+    double complex p = 0.5 * (v1 - I * vj), q = 0.5 * (v1 + I * vj);
+    *o = clarke(c, 0.0, 1);
+    /* a reversed phase order turns the vector around: i reads as conj(i) */
+    *kappa = cabs(q) > cabs(p) ? p / conj(q) : q / conj(p);
+}
+
+/* The sensor calibration (1b): offsets (5, -3, -2) A and gains (1, -1, 0.5) % (uncalibrated Hall
+ * sensors), which put lines at f1 and 2 f1 into i1q. With it, the lines in the output i1q are
+ * within 0.05 A of what the same currents give through ideal sensors (3.5 A and 4.4 A without,
+ * checked too), the offset and ratio estimates within 0.02 A and 1e-4 of what the sensors put
+ * in, after 0.15 s (with a 0.57 A modulation) already within 10 % of the offset; three phases at 5 and 20 kHz, two sensors, order a, c, b, reverse rotation, f1 5 Hz
+ * and 80 Hz (at 2 kHz: 25 frames a revolution), braking (set), small currents (i1d 40 A, i1q
+ * 15 A, id0 40 A, offsets 0.3 / -0.2 / 0.1 A). The modulation is 1 A here (five times the default
+ * drive's limit): a modulation near f1 or 2 f1 moves each revolution's estimate (0.13 % of it
+ * per revolution, averaging out over the revolutions), so 5 A give 2 f1 lines of 0.09 A. */
+static void cal_case(const char *what, rcase c, double line_tol)
+{
+    double complex o, kappa;
+    cal_truth(&c, &o, &kappa);
+    /* the lines the same currents give through ideal sensors (the modulation's own products,
+     * the loop's), without the calibration */
+    rcase ideal = c;
+    memset(ideal.off, 0, sizeof ideal.off);
+    memset(ideal.gain, 0, sizeof ideal.gain);
+    ideal.cal = 0.0;
+    res r0 = run(&ideal, NAN, 1.0);
+    res r = run(&c, NAN, 1.0);
+    double complex oe = r.st.offset_alpha_A + I * r.st.offset_beta_A;
+    double complex ke = r.st.neg_seq_re + I * r.st.neg_seq_im;
+    printf("%-44s f1 line %.3f A, 2 f1 line %.3f A (ideal sensors %.3f, %.3f A), offset error "
+           "%.4f A of %.3f A, ratio error %.2e of %.2e, %llu revolutions\n",
+           what, r.f1_line, r.f2_line, r0.f1_line, r0.f2_line, cabs(oe - o), cabs(o),
+           cabs(ke - kappa), cabs(kappa), (unsigned long long)r.st.cal_revolutions);
+    CHECK(r.f1_line <= r0.f1_line + line_tol, "%s: f1 line %.3f A", what, r.f1_line);
+    CHECK(r.f2_line <= r0.f2_line + line_tol, "%s: 2 f1 line %.3f A", what, r.f2_line);
+    CHECK(cabs(oe - o) <= 0.02, "%s: offset estimate off by %.4f A", what, cabs(oe - o));
+    CHECK(cabs(ke - kappa) <= 1e-4, "%s: ratio estimate off by %.2e", what, cabs(ke - kappa));
+    CHECK(r.amp_err <= 0.03 && r.mean_err <= 0.01 && r.f1_err <= 0.2,
+          "%s: amplitude %.2f %%, slow i1q %.2f %%, f1 %.3f Hz", what, 100 * r.amp_err,
+          100 * r.mean_err, r.f1_err);
+}
+
+static void calibration(void)
+{
+    const double off[3] = {5.0, -3.0, -2.0}, gain[3] = {0.01, -0.01, 0.005};
+    rcase c = base(5000.0);
+    memcpy(c.off, off, sizeof off);
+    memcpy(c.gain, gain, sizeof gain);
+    c.amod = 1.0;
+    cal_case("calibration: 3 phases, 5 kHz", c, 0.05);
+    rcase h = c;
+    h.fs = 20000.0;
+    h.dur = 2.5;
+    cal_case("calibration: 3 phases, 20 kHz", h, 0.05);
+    rcase t = c;
+    t.nphase = 2;
+    cal_case("calibration: two sensors a, b", t, 0.05);
+    rcase o = c;
+    o.order[1] = 2;
+    o.order[2] = 1;
+    cal_case("calibration: order a, c, b", o, 0.05);
+    rcase rv = c;
+    rv.dir = -1;
+    cal_case("calibration: reverse rotation", rv, 0.05);
+    rcase sl = c;
+    sl.f1 = 5.0;
+    sl.dur = 6.0;
+    cal_case("calibration: f1 5 Hz", sl, 0.05);
+    rcase fa = c;
+    fa.fs = 2000.0;
+    fa.f1 = 80.0;
+    cal_case("calibration: f1 80 Hz at 2 kHz", fa, 0.05);
+    rcase br = c;
+    br.iq = -IQ;
+    br.braking = 1;
+    cal_case("calibration: braking (set)", br, 0.05);
+    rcase sm = base(5000.0);
+    const double off_s[3] = {0.3, -0.2, 0.1};
+    memcpy(sm.off, off_s, sizeof off_s);
+    sm.id = sm.id0 = 40.0;
+    sm.iq = 15.0;
+    sm.amod = 0.5;
+    cal_case("calibration: i1d 40 A, i1q 15 A, id0 40 A", sm, 0.05);
+
+    /* without it (cal_tau_s 0) the lines are there: what the check above would see */
+    rcase off0 = c;
+    off0.cal = 0.0;
+    res r0 = run(&off0, NAN, 1.0);
+    printf("%-44s f1 line %.3f A, 2 f1 line %.3f A\n", "no calibration (cal_tau_s 0)", r0.f1_line,
+           r0.f2_line);
+    CHECK(r0.f1_line > 2.0 && r0.f2_line > 2.0, "no calibration: lines %.3f / %.3f A", r0.f1_line,
+          r0.f2_line);
+    CHECK(r0.st.cal_revolutions == 0, "no calibration: %llu revolutions used",
+          (unsigned long long)r0.st.cal_revolutions);
+
+    /* settle: the first revolutions set the estimates (0.15 s, 4.5 revolutions at 30 Hz; the
+     * modulation 0.57 A, three times the default drive's limit) */
+    rcase st = c;
+    st.dur = 0.15;
+    st.amod = 0.57;
+    double complex ot, kt;
+    cal_truth(&st, &ot, &kt);
+    long n = (long)(st.dur * st.fs);
+    double *iqt;
+    float *abc = synth(&st, n, &iqt), *dq = malloc((size_t)n * 2 * sizeof *dq);
+    torsio_phase_config pc;
+    torsio_phase_config_default(&pc);
+    torsio_phase *p = torsio_phase_create(&pc, NULL);
+    torsio_phase_process(p, abc, (size_t)n, dq, NULL);
+    torsio_phase_stats ss;
+    torsio_phase_get_stats(p, &ss);
+    double e = cabs(ss.offset_alpha_A + I * ss.offset_beta_A - ot);
+    printf("calibration after 0.15 s: offset error %.3f A of %.3f A (%llu revolutions)\n", e,
+           cabs(ot), (unsigned long long)ss.cal_revolutions);
+    CHECK(e <= 0.1 * cabs(ot), "settle: offset error %.3f A after 0.15 s", e);
+    torsio_phase_destroy(p);
+    free(abc);
+    free(iqt);
+    free(dq);
 }
 
 static void small_and_id0(void)
@@ -298,6 +445,7 @@ int main(void)
 {
     rates();
     offsets_order();
+    calibration();
     small_and_id0();
     braking();
     mid_run();

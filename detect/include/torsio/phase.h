@@ -78,7 +78,8 @@ typedef enum torsio_phase_err {
     TORSIO_PHASE_ERR_ACQUIRE = 6, /* acquire_s not in [0.02, 2] s, or shorter than 20 samples */
     TORSIO_PHASE_ERR_ANGLE = 7,   /* min_load_deg not in [0, 60] degrees */
     TORSIO_PHASE_ERR_RANGE = 8,   /* range_A not finite or <= 0 */
-    TORSIO_PHASE_ERR_NOMEM = 9    /* allocation or FFTW planning failed */
+    TORSIO_PHASE_ERR_NOMEM = 9,   /* allocation or FFTW planning failed */
+    TORSIO_PHASE_ERR_CAL = 10     /* cal_tau_s not 0 and not in [0.1, 3600] s */
 } torsio_phase_err;
 
 /* Message for a code; never NULL, distinct for every code. */
@@ -98,6 +99,10 @@ typedef struct torsio_phase_config {
     int braking;         /* 0 motoring (i1q > 0: the current leads the rotor flux), nonzero
                             regenerative braking (i1q < 0: it lags): the sign of the load angle,
                             which the phase currents alone do not show (see Limits) */
+    double cal_tau_s;    /* time constant of the sensor calibration (1b) [s]: the offset and
+                            gain-mismatch estimates are the mean over every revolution up to
+                            this long, an exponential mean over it afterwards; 0: no
+                            calibration (the currents are taken as the sensors give them) */
 } torsio_phase_config;
 
 /* Defaults: 5 kHz, 3 phases, id0 320 A (the embedded drive's psi2_ref / Lh), min_load_deg 15
@@ -140,6 +145,15 @@ typedef struct torsio_phase_stats {
     uint64_t acquisitions; /* successful acquisitions (1 for a clean stream) */
     int locked;            /* 1 while the loop is locked */
     double f1_hz;          /* tracked stator frequency now [Hz]; NaN while not locked */
+    /* the sensor calibration (1b) now: the offset of the Clarke vector [A] (alpha, beta: with
+     * three phases o_alpha = (2 o_a - o_b - o_c) / 3, o_beta = (o_b - o_c) / sqrt(3); the
+     * zero sequence leaves no trace and needs none), the negative-sequence ratio kappa (the
+     * measured vector is p i + kappa conj(i); with three phases kappa = (g_a + g_b a^2 +
+     * g_c a) / 3 to first order in the gain errors g, a = e^{j 2 pi / 3}), and the
+     * revolutions that went into them */
+    double offset_alpha_A, offset_beta_A;
+    double neg_seq_re, neg_seq_im;
+    uint64_t cal_revolutions;
 } torsio_phase_stats;
 
 int torsio_phase_get_stats(const torsio_phase *p, torsio_phase_stats *out);
