@@ -78,6 +78,9 @@ typedef struct cell {
                        of the expected kind covers [s], over the trials */
     double clr_max; /* latest clear after the oscillation's end [s], over the trials */
     int reraised;   /* further flags of the expected kind raised during the oscillation */
+    int lone;       /* a lone-tone row (score_lone): trials that met its expectation; */
+    int lone_unmarked, lone_late, lone_dropped; /* trials whose flag at the tone was not marked
+                                                   unexplained / late / not held to the end */
 } cell;
 
 /* A flag at a stationary line's own frequency, where the line is over the limit and nothing
@@ -142,6 +145,43 @@ static void score(cell *ce, const bench_flags *f, double fs, int kind, double t0
     ce->hits += hit;
 }
 
+/* A lone stationary tone over the limit, present from the first sample, that nothing explains
+ * (issue 7: "flagged (a protection errs on the safe side), its event saying it is unexplained"):
+ * a trial meets the row's expectation when it gives exactly one flag, a torsion flag at the tone
+ * (within LINE_HZ), raised within LONE_BY of the start (an oscillation present from the first
+ * sample is flagged within 1 s), marked unexplained (TORSIO_EVD_UNEXPLAINED) and still up at the
+ * end of the recording (the tone never stops). Every other flag is a false flag. */
+#define LONE_BY    1.0
+#define FEED_CHUNK 4096 /* bench_run_torsio's chunk (lib_detectors.c CHUNK) */
+static void score_lone(cell *ce, const bench_flags *f, double fs, double f_tone, double t_end)
+{
+    int ok = 0, n_at = 0;
+    ce->trials++;
+    for (int i = 0; i < f->n; i++) {
+        const torsio_bench_flag *x = &f->v[i];
+        double t = (double)x->start / fs;
+        int at = x->kind == TORSIO_BENCH_TORSION && fabs(x->freq_hz - f_tone) <= LINE_HZ;
+        if (at && n_at++ == 0) {
+            if (ce->nlat < 64)
+                ce->lat[ce->nlat++] = t;
+            ce->ferr_sum += fabs(x->freq_hz - f_tone);
+            ce->nferr++;
+            /* end -1: still raised at the end (no flush at a length that is not a CHUNK
+             * multiple), or cleared at the flush at t_end */
+            double te = x->end < 0 ? t_end : (double)x->end / fs;
+            int mark = bench_flag_unexplained(f, i), held = te >= t_end - 0.5;
+            ce->lone_unmarked += !mark;
+            ce->lone_late += t > LONE_BY;
+            ce->lone_dropped += !held;
+            ok = t <= LONE_BY && mark && held;
+            continue;
+        }
+        ce->false_flags++;
+    }
+    ce->hits += n_at > 0;
+    ce->lone += ok && n_at == 1 && f->n == 1;
+}
+
 static int ensure(sctx *c, size_t n)
 {
     if (n <= c->cap)
@@ -171,6 +211,7 @@ typedef struct scase {
     int kind;         /* TORSIO_BENCH_TORSION / SLIP expected, or -1: nothing expected */
     double t0, t1, f; /* expected interval [s], frequency [Hz] (NaN: none) */
     double f_ok;      /* a flagged line's frequency [Hz] (0: none; see LINE_HZ) */
+    int lone;         /* 1: a lone unexplained tone at f from 0 to t1 (score_lone) */
     size_t spike_at;  /* one sample replaced after the ADC by spike_A (0: none): values beyond */
     float spike_A;    /* the 12-bit ADC's range, as a recorder with a wider range gives them */
 } scase;
@@ -188,8 +229,11 @@ static int run_row(sctx *c, row *r, size_t n, double fs, const scase *sc)
             bench_flags_free(&f);
             return -1;
         }
-        score(&r->ce[k], &f, fs, sc->kind < 0 ? TORSIO_BENCH_TORSION : sc->kind, sc->t0,
-              sc->kind < 0 ? sc->t0 : sc->t1, sc->f, sc->f_ok > 0 ? sc->f_ok : NAN);
+        if (sc->lone)
+            score_lone(&r->ce[k], &f, fs, sc->f, sc->t1);
+        else
+            score(&r->ce[k], &f, fs, sc->kind < 0 ? TORSIO_BENCH_TORSION : sc->kind, sc->t0,
+                  sc->kind < 0 ? sc->t0 : sc->t1, sc->f, sc->f_ok > 0 ? sc->f_ok : NAN);
         bench_flags_free(&f);
     }
     return 0;
@@ -219,6 +263,24 @@ static void cell_text(const cell *ce, int expect_hit, char *o, size_t n)
     } else {
         snprintf(o, n, "%d false", ce->false_flags);
     }
+}
+
+/* a lone-tone row: trials that met the expectation, then why the others did not */
+static void lone_text(const cell *ce, char *o, size_t n)
+{
+    int w = snprintf(o, n, "%d/%d as expected", ce->lone, ce->trials);
+    if (ce->nlat)
+        w += snprintf(o + w, n - (size_t)w, ", raised %.0f ms", 1e3 * ce->lat[0]);
+    if (ce->hits < ce->trials)
+        w += snprintf(o + w, n - (size_t)w, ", %d not flagged", ce->trials - ce->hits);
+    if (ce->lone_unmarked)
+        w += snprintf(o + w, n - (size_t)w, ", %d not marked unexplained", ce->lone_unmarked);
+    if (ce->lone_late)
+        w += snprintf(o + w, n - (size_t)w, ", %d raised after %.0f s", ce->lone_late, LONE_BY);
+    if (ce->lone_dropped)
+        w += snprintf(o + w, n - (size_t)w, ", %d dropped before the end", ce->lone_dropped);
+    if (ce->false_flags)
+        snprintf(o + w, n - (size_t)w, ", %d other flags", ce->false_flags);
 }
 
 #define MAXROWS 96
@@ -392,12 +454,17 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
     }
     static const double ct[][2] = {{0.5, 55.0}, {1.5, 60.0}, {0.3, 52.9}};
     for (size_t k = 0; k < sizeof ct / sizeof ct[0] && nr < MAXROWS; k++) {
-        ROW("interference: constant tone %.1f A at %.1f Hz, 90 s", ct[k][0], ct[k][1]);
-        EXPECT("no flag");
-        size_t n = (size_t)(90 * SFS);
+        ROW("interference: constant tone %.1f A at %.1f Hz (over the limit), 90 s", ct[k][0],
+            ct[k][1]);
+        EXPECT("one unexplained flag");
+        /* the mark is known once the tone has held still for 3 s, so it comes with the flag's
+         * CLEARED report, here at the end of the stream: bench_run_torsio flushes only at a
+         * length that is a multiple of its chunk, so the row is 90 s rounded up to one */
+        size_t n = (size_t)(90 * SFS + FEED_CHUNK - 1) / FEED_CHUNK * FEED_CHUNK;
         synth_base(c.x, n, 860, 0.5, &r);
-        synth_osc(c.x, n, SFS, ct[k][1], ct[k][0], 0.0, 0.0, 90.0, 0.0, 0.0);
-        scase sc = {.kind = -1, .t0 = 0, .t1 = 0, .f = NAN};
+        synth_osc(c.x, n, SFS, ct[k][1], ct[k][0], 0.0, 0.0, (double)n / SFS, 0.0, 0.0);
+        scase sc = {
+            .kind = TORSIO_BENCH_TORSION, .t0 = 0, .t1 = (double)n / SFS, .f = ct[k][1], .lone = 1};
         if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
             goto done;
         nr++;
@@ -717,6 +784,10 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
                 cJSON_AddNumberToObject(d, "hits", ce->hits);
                 cJSON_AddNumberToObject(d, "false_flags", ce->false_flags);
                 cJSON_AddNumberToObject(d, "other_kind_flags", ce->other);
+                if (strcmp(rows[i].expect, "one unexplained flag") == 0) {
+                    cJSON_AddNumberToObject(d, "as_expected", ce->lone);
+                    cJSON_AddNumberToObject(d, "not_marked_unexplained", ce->lone_unmarked);
+                }
                 if (ce->nlat)
                     cJSON_AddNumberToObject(d, "latency_median_ms", 1e3 * lat[ce->nlat / 2]);
                 if (ce->nferr)
@@ -769,6 +840,11 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
                 const cell *ce = &rows[i].ce[k];
                 if (sdet[k] != BENCH_DET_TORSIO && strcmp(rows[i].expect, "slip flag") == 0) {
                     fprintf(out, " - |");
+                    continue;
+                }
+                if (strcmp(rows[i].expect, "one unexplained flag") == 0) {
+                    lone_text(ce, t, sizeof t);
+                    fprintf(out, " %s |", t);
                     continue;
                 }
                 cell_text(ce, eh, t, sizeof t);

@@ -73,7 +73,9 @@ class Drive:
         self.name = os.path.splitext(os.path.basename(arg))[0]
         out = subprocess.run([torsio, "modes", arg, "--electrical", "--sweep", "wear", "--json"],
                              capture_output=True, text=True, check=True).stdout
-        pts = json.loads(out)["points"]
+        # points where no mode is the wheelset's (it veers into another near the worn end)
+        # carry no wheelset_freq_hz: left out
+        pts = [p for p in json.loads(out)["points"] if "wheelset_freq_hz" in p]
         f = np.array([p["wheelset_freq_hz"] for p in pts])
         iq = np.array([p["iq_A_per_kNm"] for p in pts])
         o = np.argsort(f)
@@ -172,11 +174,30 @@ def write_phases(sig, path):
     ph = sig.phases
     th = 2 * np.pi * (ph["f1_0"] * sig.t + 0.5 * ph["f1_dot"] * sig.t ** 2)
     i = (ph["i1d"] + 1j * sig.x) * np.exp(1j * th)
-    abc = [np.real(i), np.real(i * np.exp(-2j * np.pi / 3)), np.real(i * np.exp(2j * np.pi / 3))]
     rng = np.random.default_rng(ph["seed"])
+    # inverter dead-time harmonics: space-vector components at order k of the fundamental's
+    # angle (k = -5, +7, -11, +13: 6 n -+ 1, negative / positive sequence), rel = fraction of |i|
+    mag = np.abs(i)
+    for (k, rel) in ph.get("harm", ()):
+        i = i + rel * mag * np.exp(1j * (k * th + rng.uniform(0, 2 * np.pi)))
+    # PWM ripple: the carrier sideband m fsw + n f1 of the phase currents, amp [A] (entries
+    # (m fsw, n, amp)); a positive-sequence space vector for n = 1 mod 3, negative for n = 2 mod 3
+    for (fc, nn, amp) in ph.get("ripple", ()):
+        sq = 1.0 if nn % 3 == 1 else -1.0
+        i = i + amp * np.exp(1j * sq * (2 * np.pi * fc * sig.t + nn * th + rng.uniform(0, 2 * np.pi)))
+    abc = [np.real(i), np.real(i * np.exp(-2j * np.pi / 3)), np.real(i * np.exp(2j * np.pi / 3))]
+    if os.environ.get("STRESS_TRUE_PARK"):  # diagnostic: i1q of the same content, true angle
+        q1 = np.imag(i * np.exp(-1j * th)) + ph["sigma"] * rng.standard_normal(sig.n)
+        q1.astype("<f4").tofile(path)
+        return ["--rate", str(sig.fs)]
     out = []
     for k in range(ph["n"]):
-        out.append(ph["gain"][k] * abc[k] + ph["offset"][k] + ph["sigma"] * rng.standard_normal(sig.n))
+        v = ph["gain"][k] * abc[k] + ph["offset"][k] + ph["sigma"] * rng.standard_normal(sig.n)
+        if "adc" in ph:  # (bits, full scale A): the recorder's converter, clipped
+            bits, fsA = ph["adc"]
+            lsb = 2.0 * fsA / (1 << bits)
+            v = np.clip(np.round(v / lsb), -(1 << (bits - 1)), (1 << (bits - 1)) - 1) * lsb
+        out.append(v)
     np.stack(out, axis=1).astype("<f4").tofile(path)
     args = ["--rate", str(sig.fs), "--channels", str(ph["n"]), "--phases", ",".join(str(k) for k in range(ph["n"]))]
     if "id0" in ph:
@@ -206,6 +227,22 @@ def write(sig, path, fmt, scale):
     if fmt == "wavf":
         wavfile.write(path, int(fs), x.astype(np.float32))
         return ["--scale", repr(scale)] if scale != 1 else []
+    if fmt in ("wav24", "flac24"):
+        # 24-bit PCM (recorders' usual depth): scale = amperes at full scale, 2^23 counts
+        import wave
+        q = np.clip(np.round(x * 8388608.0), -8388608, 8388607).astype("<i4")
+        b24 = q.view(np.uint8).reshape(-1, 4)[:, :3].tobytes()
+        if fmt == "wav24":
+            with wave.open(path, "wb") as w:
+                w.setnchannels(1)
+                w.setsampwidth(3)
+                w.setframerate(int(fs))
+                w.writeframes(b24)
+        else:
+            subprocess.run(["flac", "-s", "-f", "--force-raw-format", "--endian=little", "--sign=signed",
+                            "--channels=1", "--bps=24", "--sample-rate=%d" % int(fs), "-o", path, "-"],
+                           input=b24, check=True)
+        return ["--scale", repr(scale)]
     if fmt in ("wav16", "flac16"):
         # scale = amperes at full scale (libsndfile's normalised float x --scale)
         q = np.clip(np.round(x * 32768.0), -32768, 32767).astype("<i2")
@@ -323,7 +360,11 @@ def check(sig, drive, rc, ev, err, dur, amp_check=False):  # noqa: C901
         windows.append((t0 - SLIP_EARLY, t1 + CLEAR_BY))
         sl = [e for e in ev if e["kind"] == "slip" and t0 - SLIP_EARLY <= e["t_start"] <= t1 + CLEAR_BY]
         tag = "sag %.2f-%.2fs" % (t0, t1)
-        if not sl:
+        if len(sig.slips) > 1 and any(e["kind"] == "slip" and e["t_start"] < t0 - SLIP_EARLY
+                                      and e["t_end"] > t0 for e in ev):
+            # a re-slip while the flag of the one before is still up: covered
+            res.append(("slip", True, tag + ": covered by a slip flag already up"))
+        elif not sl:
             res.append(("slip", False, tag + ": no slip flag"))
         else:
             lat = sl[0]["t_start"] - t0
@@ -519,7 +560,8 @@ class Runner:
         drive = self.drive(cfg["drive"])
         sig = Sig(cfg, dur, seed)
         build(sig)
-        ext = {"f32": ".f32", "csv": ".csv", "wavf": ".wav", "wav16": ".wav", "flac16": ".flac"}[fmt]
+        ext = {"f32": ".f32", "csv": ".csv", "wavf": ".wav", "wav16": ".wav", "flac16": ".flac",
+               "wav24": ".wav", "flac24": ".flac"}[fmt]
         path = os.path.join(self.out, name.replace("/", "__") + ext)
         extra = write(sig, path, fmt, scale) + sig.args
         rc, ev, err, cpu = run_detect(self.torsio, path, extra, drive)
@@ -747,6 +789,170 @@ def run_all(R, a, seed):
         if case.startswith("nangap"):
             seed += 1
             R.one("fmt_f32_scale0.25", dict(fs=5000, dc=600.0, sigma=0.5, drive="default"), case, dur, b, seed, "f32", 0.25)
+    # round-6 additions, after every case above so that their seeds stay what they were
+    run_heldout(R, a, seed + 50000, have_flac)
+
+
+def fd_of(fs, band_hi):
+    """The detector's decimated rate (det_plan.c: fs / floor(fs / max(500, 4.5 band_hi)))."""
+    return fs / max(1, int(math.floor(fs / max(500.0, 4.5 * band_hi))))
+
+
+def cases_pwm(cfg, drive):
+    """Switching ripple in i1q. Sine-triangle / space-vector PWM at fsw puts the carrier's
+    sidebands at fsw -+ 2 f1 and 2 fsw -+ f1 into the phase currents (positive sequence for
+    n = -2, +1, negative for n = +2, -1), which in the rotor-flux frame are lines at fsw -+ 3 f1
+    and 2 fsw. With fsw = 2 f_d (the detector's decimated rate, ~1 kHz: a traction IGBT inverter's
+    range) and 3 f1 = the mode + 2 Hz, fsw -+ 3 f1 alias onto the band's middle unless the
+    decimation filter rejects them; 10 A per sideband and 5 A at 2 fsw (5-10 % ripple of a
+    traction motor). Bound: the ripple lies outside the band, so nothing is raised (a 10 A alias
+    needs > 34 dB of rejection to stay under the 0.19 A limit); an oscillation at the mode is
+    flagged as usual."""
+    fm = drive.fmode
+    L = drive.lim_A
+    fsw = 2 * fd_of(cfg["fs"], drive.hi)
+    g = (fm + 2.0) / 3.0
+
+    def rip(s):
+        s.add_line(fsw - 3 * g, 10.0)
+        s.add_line(fsw + 3 * g, 10.0)
+        if 2 * fsw < 0.5 * s.fs:
+            s.add_line(2 * fsw, 5.0)
+    return [("pwm_fsw%.0f_quiet" % fsw, 10.0, rip),
+            ("pwm_fsw%.0f+osc3x" % fsw, 10.0, lambda s: (rip(s), s.add_osc(4.0, 6.0, fm, 3 * L(fm))))]
+
+
+def cases_phases_real(cfg, drive):
+    """Phase currents as a real drive and recorder give them (--phases): inverter dead-time
+    harmonics 5th / 7th (0.2 %, 0.15 % of |i| = 680 A: a 6 f1 line of up to 2.4 A in dq) and
+    11th / 13th (0.08 %, 0.06 %: 12 f1 up to 1 A), the issue's own example of a dead-time
+    compensated drive (2 A at 6 f1, 1 A at 12 f1; uncompensated dead time gives several times
+    more), PWM ripple (fsw = 2 f_d, see cases_pwm), a 12-bit converter over +-1500 A per
+    phase, the simulator's default sensor offsets and gains; f1 constant at 9.5 Hz (6 f1 = 57 Hz
+    in the band, 12 f1 above it: about 3 m/s), sweeping 8 -> 12 Hz (6 f1 through the band at
+    2.4 Hz/s) or 20 -> 40 Hz; and a two-sensor recorder (ic = -ia - ib) with 0.5 A offsets and
+    +-0.5 % gains. Bound (issue 7: lines at k f1 of the stator frequency the phase currents give
+    are explained): nothing raised on quiet runs; an oscillation at the mode flagged within the
+    usual latency, held, cleared, frequency within 0.5 Hz; a slip-like sag flagged."""
+    fm = drive.fmode
+    L = drive.lim_A
+    fsw = 2 * fd_of(cfg["fs"], drive.hi)
+    harm = [(-5, 0.002), (7, 0.0015), (-11, 0.0008), (13, 0.0006)]
+    base = dict(i1d=320.0, f1_0=9.5, f1_dot=0.0, offset=[0.3, -0.2, 0.1],
+                gain=[1.0001, 0.99995, 0.99995], n=3, sigma=0.5, harm=harm, adc=(12, 1500.0))
+
+    # the sidebands fsw -+ 2 f1 (10 A) and 2 fsw -+ f1 (5 A)
+    rip = [(fsw, -2, 10.0), (fsw, 2, 10.0), (2 * fsw, 1, 5.0), (2 * fsw, -1, 5.0)]
+
+    def P(**kw):
+        d = dict(base)
+        d.update(kw)
+        return d
+    variants = [("harm_f1const9.5", P()), ("harm_f1sweep8-12", P(f1_0=8.0, f1_dot=0.4)),
+                ("harm_pwm_f1ramp20-40", P(f1_0=20.0, f1_dot=2.0, ripple=rip)),
+                ("real2s", P(n=2, f1_0=20.0, f1_dot=2.0, offset=[0.5, -0.4], gain=[1.005, 0.995],
+                             ripple=rip))]
+    out = []
+    for (vn, ph) in variants:
+        def mk(content, ph=ph):
+            def b(s):
+                s.x += 600.0 - s.cfg["dc"]
+                s.phases = dict(ph, seed=int(s.rng.integers(1 << 30)))
+                content(s)
+            return b
+        out.append(("phr_%s_quiet" % vn, 10.0, mk(lambda s: None)))
+        out.append(("phr_%s_osc3x" % vn, 10.0, mk(lambda s: s.add_osc(4.0, 6.0, fm, 3 * L(fm)))))
+        out.append(("phr_%s_start0_3x" % vn, 6.0, mk(lambda s: s.add_osc(0.0, 4.0, fm, 3 * L(fm)))))
+        out.append(("phr_%s_slipsag5A" % vn, 10.0, mk(lambda s: s.dip(5.0, 5.0, 0.075))))
+    return out
+
+
+def cases_long(cfg, drive):
+    """Longer recordings. 60 s with four slips (|i1q| sags 5 A in 75 ms), each followed by the
+    protection's ramps through the 150 Hz loop (300 A down at -50 kN m/s 0.15 s after the sag,
+    up again at +5 kN m/s 1.15 s after) and, in two of them, a re-slip during the ramp up (issue
+    7: "re-slips during the protection's ramps are flagged from i1q alone, not only the first
+    slip of a run"): every sag flagged within 0.15 s, nothing else raised. 300 s quiet (at the
+    0.1/h target a false flag in 5 min has probability ~1 %) and 300 s with an oscillation at
+    250 s (flagged within the usual latency after a long run)."""
+    fm = drive.fmode
+    L = drive.lim_A
+    kt = 1.5 * 3 * 0.00843 / (0.00843 + 0.000396) * 2.7  # N m per A (see cases_slip)
+    sg = 1.0 if cfg["dc"] >= 0 else -1.0
+
+    def slips(s):
+        steps = []
+        for (k, t) in enumerate((8.0, 20.0, 32.0, 45.0)):
+            s.dip(t, 5.0, 0.075)
+            steps += [(t + 0.15, 300 / (50e3 / kt), -sg * 300.0), (t + 1.15, 300 / (5e3 / kt), sg * 300.0)]
+            if k in (1, 3):
+                s.dip(t + 1.5, 5.0, 0.075)  # re-slip during the ramp up
+        s.commands(steps)
+    out = [("long60s_4slips_2reslips", 60.0, slips)]
+    if cfg["dc"] >= 0:
+        out.append(("long300s_quiet", 300.0, lambda s: None))
+        out.append(("long300s_osc250_3x", 300.0, lambda s: s.add_osc(250.0, 252.0, fm, 3 * L(fm))))
+    return out
+
+
+def run_heldout(R, a, seed, have_flac):
+    """Held-out-style additions of round 6: other drives (wheelset modes 47 and 70 Hz), sample
+    rates that are not multiples of the decimated rate (12.8, 25.6 kHz: recorders' usual; 3333.3
+    Hz: a 300 us controller log), PWM ripple at the decimator's alias frequencies, phase
+    currents as real drives and recorders give them, long recordings with several slips, and
+    24-bit WAV / FLAC. Their case families are prefixed "[r6]"."""
+    base = dict(fs=5000, dc=600.0, sigma=0.5, drive="default")
+    for d in ("mid47", "light70"):
+        cfg = dict(base, drive=os.path.join(HERE, "drives", d + ".json"))
+        cn = "x_drive_%s" % d
+        drive = R.drive(cfg["drive"])
+        for (case, dur, b) in cases_core(cfg, drive) + cases_special(cfg, drive):
+            seed += 1
+            R.one(cn, cfg, case, dur, b, seed)
+        for v in (2048.0, 1e6):
+            seed += 1
+            R.outlier_pair(cn, cfg, seed, v)
+    for fs in (12800.0, 25600.0, 10000.0 / 3.0):
+        cfg = dict(base, fs=fs)
+        drive = R.drive("default")
+        for (case, dur, b) in cases_core(cfg, drive):
+            seed += 1
+            R.one("x_fs%g" % fs, cfg, case, dur, b, seed)
+    for fs in (5000, 12800.0, 20000, 48000):
+        cfg = dict(base, fs=fs)
+        for (case, dur, b) in cases_pwm(cfg, R.drive("default")):
+            seed += 1
+            R.one("x_fs%g" % fs, cfg, case, dur, b, seed)
+    for fs in (5000, 12800.0, 20000):
+        cfg = dict(base, fs=fs, dc=0.0)
+        for (case, dur, b) in cases_phases_real(cfg, R.drive("default")):
+            seed += 1
+            R.one("x_phases_fs%g" % fs, dict(cfg, sigma=0.0), case, dur, b, seed)
+    for (cn, cfg) in (("x_long_fs5000", base), ("x_long_fs20000", dict(base, fs=20000)),
+                      ("x_long_dc-600", dict(base, dc=-600.0))):
+        for (case, dur, b) in cases_long(cfg, R.drive("default")):
+            seed += 1
+            R.one(cn, cfg, case, dur, b, seed)
+    for fmt in ("wav24",) + (("flac24",) if have_flac else ()):
+        for dcname, dc in (("dc600", 600.0), ("dc1500", 1500.0), ("dc-1500", -1500.0)):
+            cfg = dict(base, dc=dc)
+            drive = R.drive("default")
+            fm = drive.fmode
+            amp = 10 * drive.lim_A(fm)
+            # a recorder's range set for the drive's peak current (2x the operating point, at
+            # least 1000 A): the oscillation is a few hundred counts of 24 bits
+            scale = max(1000.0, 2 * abs(dc))
+            cn = "x_fmt_%s_%s" % (fmt, dcname)
+            for (case, dur, b) in [
+                ("start0_3x", 6.0, lambda s: s.add_osc(0.0, 4.0, fm, 3 * drive.lim_A(fm))),
+                ("sustain10s_10x", 14.0, lambda s: s.add_osc(2.0, 12.0, fm, amp)),
+                ("rec5s_osc2.5", 5.0, lambda s: s.add_osc(2.5, 5.0, fm, 3 * drive.lim_A(fm))),
+                ("quiet", 12.0, lambda s: None),
+                ("noisestep_x8", 14.0, lambda s: s.noise_step(4.0, 10.0, 8)),
+                ("outlier_fullscale_quiet", 10.0, lambda s: s.outlier(5.0, scale * 8388607 / 8388608)),
+            ]:
+                seed += 1
+                R.one(cn, cfg, case, dur, b, seed, fmt, scale)
 
 
 
@@ -781,7 +987,25 @@ FAMILIES = [  # (case-name pattern, family) in the order of the summary
 ]
 
 
-def family(case):
+R6_FAMILIES = [  # (config pattern, case pattern, family) of the round-6 additions
+    (r"^x_drive", r"^(line|linelisted|linehalflim|f1_|6f1)", "[r6] drives mid47 / light70 (47, 70 Hz): lines"),
+    (r"^x_drive", r"", "[r6] drives mid47 / light70 (47, 70 Hz): core cases, outliers, NaN gaps"),
+    (r"^x_fs", r"^pwm", "[r6] PWM ripple at the decimator's alias (i1q, 5-48 kHz)"),
+    (r"^x_fs", r"", "[r6] rates 12.8 / 25.6 / 3.33 kHz: core cases"),
+    (r"^x_phases", r"_quiet$", "[r6] --phases real-like (harmonics, PWM, ADC, 2 sensors): quiet"),
+    (r"^x_phases", r"_osc3x$", "[r6] --phases real-like: oscillation 4-6 s (3x)"),
+    (r"^x_phases", r"_start0", "[r6] --phases real-like: oscillation from the first sample"),
+    (r"^x_phases", r"_slipsag", "[r6] --phases real-like: slip-like sag"),
+    (r"^x_long", r"slips", "[r6] 60 s: 4 slips + 2 re-slips with the protection's ramps"),
+    (r"^x_long", r"^long300", "[r6] 300 s: quiet, oscillation at 250 s"),
+    (r"^x_fmt", r"", "[r6] 24-bit WAV / FLAC with --scale"),
+]
+
+
+def family(case, cfg=""):
+    for (cp, pat, name) in R6_FAMILIES:
+        if re.search(cp, cfg) and re.search(pat, case):
+            return name
     for (pat, name) in FAMILIES:
         if re.search(pat, case):
             return name
@@ -791,12 +1015,12 @@ def family(case):
 def family_table(rows):
     fam = {}
     for r in rows:
-        k = fam.setdefault(family(r["case"]), [0, 0, []])
+        k = fam.setdefault(family(r["case"], r["cfg"]), [0, 0, []])
         k[0] += 1
         k[1] += r["ok"]
         if not r["ok"] and r["cfg"] not in k[2]:
             k[2].append(r["cfg"])
-    order = [f for (_, f) in FAMILIES]
+    order = [f for (_, f) in FAMILIES] + [f for (_, _, f) in R6_FAMILIES]
     return dict(sorted(fam.items(), key=lambda kv: order.index(kv[0]) if kv[0] in order else 99))
 
 

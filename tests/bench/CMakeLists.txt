@@ -10,6 +10,10 @@ add_test(NAME bench_cli COMMAND ${CMAKE_COMMAND} -DEXE=${TORSIO_EXE}
                                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/bench-cli-work
                                 -P ${CMAKE_CURRENT_SOURCE_DIR}/bench_cli.cmake)
 set_tests_properties(bench_cli PROPERTIES TIMEOUT 120)
+# torsio bench synth's lone-tone rows: one flag, marked unexplained, in every trial (about 2 s)
+add_test(NAME bench_synth_lone COMMAND ${CMAKE_COMMAND} -DEXE=${TORSIO_EXE}
+                                       -P ${CMAKE_CURRENT_SOURCE_DIR}/bench_synth.cmake)
+set_tests_properties(bench_synth_lone PROPERTIES TIMEOUT 120)
 # bench/stress/stress.py (issue 7's required behaviours through `torsio detect`): its checks on
 # made-up events (each bound met and missed), and a few of its cases that hold on every
 # configuration, on this build's program (the full run is by hand: bench/stress/README.md).

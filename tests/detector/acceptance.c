@@ -4,11 +4,16 @@
  * drive shows. Printed: detection probability against SNR, frequency tolerance across the band of
  * wear, growing/decaying oscillations, minimum duration; then the things that must raise nothing:
  * noise alone, a healthy randomly excited resonance, inverter lines sweeping through the band,
- * constant tones, commanded torque steps and ramps. A synthetic slip dip is flagged.
+ * constant tones, commanded torque steps and ramps. A synthetic slip dip is flagged. Last, issue 7's
+ * required behaviours across sample rates, at the library level (issue7_rates: ready within
+ * 0.5 s, an oscillation from the first sample flagged within 1 s, held without a second raise
+ * and cleared within 0.5 s, noise steps x8 raise nothing, an outlier changes no event after
+ * 0.3 s, a NaN gap is held over and counted).
  *
  * SNR is the oscillation's power A^2/2 over the noise power (white + quantisation) in a 10 Hz band. */
 #include "check.h"
 #include "synth.h"
+#include "torsio/modes.h"
 
 #define FS  5000.0
 #define CAP 128
@@ -64,6 +69,195 @@ static int raised_any(size_t ne)
     for (size_t i = 0; i < ne; i++)
         c += ev[i].phase == TORSIO_EV_RAISED;
     return c;
+}
+
+/* ---- issue 7 across sample rates (library level, no CLI) ----
+ * Rates a user's recorder or controller gives: 1, 2, 5, 12.8, 20, 25.6 and 48 kHz, and a 300 us
+ * log (3333.3 Hz); the white noise density of 0.5 A rms at 5 kHz, 12-bit ADC, 860 A DC; the
+ * default drive's mode and its 5 kN m limit through the linear model (torsio_modes_compute).
+ * Tolerances, from the issue's text: ready (torsio_detect_warmup) within R7_READY; an oscillation
+ * of 3x the limit from the first sample flagged within R7_FIRST, one from R7_READY within the
+ * usual latency R7_LAT (detect.h: min_duration 0.1 s + 0.1-0.2 s, plus a hop); the flag raised
+ * once (no gap, which would be a second raise) and cleared within R7_CLEAR of the end; noise
+ * steps x8 raise nothing; an outlier changes no event more than R7_SETTLE after it; a NaN gap
+ * inside an oscillation is held over (one raise, the GAP bit) and counted. */
+#define R7_READY  0.5
+#define R7_FIRST  1.0
+#define R7_LAT    0.4
+#define R7_CLEAR  0.5
+#define R7_SETTLE 0.3
+
+static torsio_detector *make_rate(double fs)
+{
+    torsio_detect_config c;
+    torsio_detect_config_default(&c);
+    c.sample_rate = fs;
+    int err;
+    torsio_detector *d = torsio_detect_create(&c, &err);
+    if (!d) {
+        fprintf(stderr, "create at %.1f Hz: %s\n", fs, torsio_detect_strerror(err));
+        exit(1);
+    }
+    return d;
+}
+
+/* the torsion RAISED events of ev[0..ne) and the end of the first one's flag [s] */
+static int torsion_raises(size_t ne, double fs, double *t_first, double *t_clear)
+{
+    int nr = 0;
+    *t_first = *t_clear = NAN;
+    for (size_t i = 0; i < ne; i++) {
+        if (ev[i].kind != TORSIO_EV_TORSION)
+            continue;
+        if (ev[i].phase == TORSIO_EV_RAISED && nr++ == 0)
+            *t_first = (double)ev[i].start / fs;
+        if (ev[i].phase == TORSIO_EV_CLEARED && isfinite(*t_first) && !isfinite(*t_clear))
+            *t_clear = (double)ev[i].end / fs;
+    }
+    return nr;
+}
+
+/* Events that start or end after t_s [samples] (RAISED: start, CLEARED: end), as (kind, phase,
+ * time) triples, identical in both runs. */
+static int same_after(const torsio_event *a, size_t na, const torsio_event *b, size_t nb,
+                      int64_t t_s)
+{
+    size_t i = 0, j = 0;
+    for (;;) {
+        while (i < na && (a[i].phase == TORSIO_EV_RAISED ? a[i].start : a[i].end) <= t_s)
+            i++;
+        while (j < nb && (b[j].phase == TORSIO_EV_RAISED ? b[j].start : b[j].end) <= t_s)
+            j++;
+        if (i == na || j == nb)
+            return i == na && j == nb;
+        int64_t ta = a[i].phase == TORSIO_EV_RAISED ? a[i].start : a[i].end,
+                tb = b[j].phase == TORSIO_EV_RAISED ? b[j].start : b[j].end;
+        if (a[i].kind != b[j].kind || a[i].phase != b[j].phase || ta != tb)
+            return 0;
+        i++;
+        j++;
+    }
+}
+
+static torsio_event ev_ref[CAP];
+
+static void issue7_rates(rng *r)
+{
+    torsio_drive dv;
+    torsio_drive_default(&dv);
+    torsio_op op;
+    torsio_op_free(&op);
+    op.electrical = 1;
+    torsio_modes m;
+    CHECK(torsio_modes_compute(&dv, &op, &m, NULL, 0) == 0 && m.iq_per_axle > 0, "modes");
+    torsio_detect_config c0;
+    torsio_detect_config_default(&c0);
+    double lim = 1e3 * c0.min_axle_kNm * m.iq_per_axle; /* A */
+    static const double rates[] = {1000.0,  2000.0,  5000.0,  10000.0 / 3.0,
+                                   12800.0, 20000.0, 25600.0, 48000.0};
+    printf("issue 7 across rates (limit %.3f A; 3x the limit at the mode; noise 0.5 A rms at "
+           "5 kHz density)\n  rate Hz   warm-up s  first-sample: raised s  raises  cleared s  "
+           "from %.1f s: latency s\n",
+           lim, R7_READY);
+    for (size_t k = 0; k < sizeof rates / sizeof rates[0]; k++) {
+        double fs = rates[k], sg = 0.5 * sqrt(fs / 5000.0);
+        torsio_detector *d = make_rate(fs);
+        double lo, hi, fm;
+        torsio_detect_band(d, &lo, &hi, &fm);
+        double warm = (double)torsio_detect_warmup(d) / fs;
+        CHECK(warm <= R7_READY, "%.1f Hz: warm-up %.3f s", fs, warm);
+        /* from the first sample, 4 s, in a 6 s recording */
+        size_t n = (size_t)(6 * fs);
+        double *x = malloc(sizeof(double) * n);
+        float *q = malloc(sizeof(float) * n);
+        synth_base(x, n, 860, sg, r);
+        synth_osc(x, n, fs, fm, 3 * lim, 0.0, 0.0, 4.0, 0.0, 6.28 * rng_unif(r));
+        synth_quantise(x, q, n);
+        size_t ne = run_det(d, q, n, 1, 4096, 0, ev, CAP);
+        double t1, tc;
+        int nr = torsion_raises(ne, fs, &t1, &tc);
+        CHECK(nr == 1 && t1 <= R7_FIRST,
+              "%.1f Hz: first-sample oscillation: %d raises, first %.3f s", fs, nr, t1);
+        CHECK(tc > 4.0 - 1e-9 && tc <= 4.0 + R7_CLEAR, "%.1f Hz: cleared %.3f s (ends 4 s)", fs,
+              tc);
+        /* from R7_READY, 2 s */
+        synth_base(x, n, 860, sg, r);
+        synth_osc(x, n, fs, fm, 3 * lim, 0.0, R7_READY, 2.0, 0.0, 6.28 * rng_unif(r));
+        synth_quantise(x, q, n);
+        torsio_detect_reset(d);
+        ne = run_det(d, q, n, 1, 4096, 0, ev, CAP);
+        double u1, uc;
+        int nu = torsion_raises(ne, fs, &u1, &uc);
+        printf("  %8.1f  %9.3f  %21.3f  %6d  %9.3f  %8.3f\n", fs, warm, t1, nr, tc, u1 - R7_READY);
+        CHECK(nu == 1 && u1 - R7_READY <= R7_LAT && u1 >= R7_READY - 0.1,
+              "%.1f Hz: oscillation from %.1f s: %d raises, first %.3f s", fs, R7_READY, nu, u1);
+        CHECK(uc <= R7_READY + 2.0 + R7_CLEAR, "%.1f Hz: cleared %.3f s", fs, uc);
+        free(x);
+        free(q);
+        torsio_detect_destroy(d);
+    }
+    /* noise step x8 (0.5 -> 4 A rms at 5 kHz density) for 6 s, then back; outliers; a NaN gap:
+     * at 2 kHz, 12.8 kHz and 48 kHz */
+    static const double rr[] = {2000.0, 12800.0, 48000.0};
+    for (size_t k = 0; k < sizeof rr / sizeof rr[0]; k++) {
+        double fs = rr[k], sg = 0.5 * sqrt(fs / 5000.0);
+        torsio_detector *d = make_rate(fs);
+        double lo, hi, fm;
+        torsio_detect_band(d, &lo, &hi, &fm);
+        size_t n = (size_t)(14 * fs);
+        double *x = malloc(sizeof(double) * n);
+        float *q = malloc(sizeof(float) * n);
+        synth_base(x, n, 860, sg, r);
+        for (size_t i = (size_t)(4 * fs); i < (size_t)(10 * fs); i++)
+            x[i] += sg * sqrt(63.0) * rng_gauss(r);
+        synth_quantise(x, q, n);
+        size_t ne = run_det(d, q, n, 1, 4096, 0, ev, CAP);
+        printf("  %.1f Hz: noise step x8 4-10 s: %d flags\n", fs, raised_any(ne));
+        CHECK(raised_any(ne) == 0, "%.1f Hz: noise step x8 raised %d", fs, raised_any(ne));
+        /* one outlier at 7 s during a 3x oscillation 2-12 s (set after the ADC: a recorder with
+         * a wider range), and alone in noise */
+        synth_base(x, n, 860, sg, r);
+        synth_osc(x, n, fs, fm, 3 * lim, 0.0, 2.0, 10.0, 0.0, 6.28 * rng_unif(r));
+        synth_quantise(x, q, n);
+        size_t g = (size_t)(7 * fs);
+        torsio_detect_reset(d);
+        size_t ne0 = run_det(d, q, n, 1, 4096, 0, ev_ref, CAP);
+        static const float gl[] = {2047.0f, -2048.0f, 1e6f};
+        for (size_t j = 0; j < sizeof gl / sizeof gl[0]; j++) {
+            float keep = q[g];
+            q[g] = gl[j];
+            torsio_detect_reset(d);
+            ne = run_det(d, q, n, 1, 4096, 0, ev, CAP);
+            q[g] = keep;
+            int same = same_after(ev_ref, ne0, ev, ne, (int64_t)g + (int64_t)(R7_SETTLE * fs));
+            printf("  %.1f Hz: outlier %g A at 7 s in an oscillation: events after %.1f s %s\n", fs,
+                   (double)gl[j], 7.0 + R7_SETTLE, same ? "unchanged" : "CHANGED");
+            CHECK(same, "%.1f Hz: outlier %g changed the events after %.1f s", fs, (double)gl[j],
+                  R7_SETTLE);
+        }
+        /* a 50 ms NaN gap at 7 s inside the same oscillation */
+        for (size_t i = g; i < g + (size_t)(0.05 * fs); i++)
+            q[i] = NAN;
+        torsio_detect_reset(d);
+        ne = run_det(d, q, n, 1, 4096, 0, ev, CAP);
+        torsio_detect_input_stats st;
+        torsio_detect_get_input_stats(d, &st);
+        double t1, tc;
+        int nr = torsion_raises(ne, fs, &t1, &tc);
+        int gapbit = 0;
+        for (size_t i = 0; i < ne; i++)
+            if (ev[i].kind == TORSIO_EV_TORSION && ev[i].phase == TORSIO_EV_CLEARED)
+                gapbit |= (ev[i].detail & TORSIO_EVD_GAP) != 0;
+        printf("  %.1f Hz: 50 ms NaN gap at 7 s: %d raise(s), cleared %.3f s, gap bit %d, %llu "
+               "gap(s)\n",
+               fs, nr, tc, gapbit, (unsigned long long)st.gaps);
+        CHECK(nr == 1 && tc > 12.0 - 1e-9 && tc <= 12.0 + R7_CLEAR && gapbit,
+              "%.1f Hz: flag held over the NaN gap (%d raises, cleared %.3f s)", fs, nr, tc);
+        CHECK(st.gaps == 1, "%.1f Hz: %llu gaps counted", fs, (unsigned long long)st.gaps);
+        free(x);
+        free(q);
+        torsio_detect_destroy(d);
+    }
 }
 
 int main(void)
@@ -437,5 +631,6 @@ int main(void)
     torsio_detect_destroy(d);
     free(xs);
     free(qs);
+    issue7_rates(&r);
     return check_report();
 }
