@@ -151,8 +151,7 @@ static void score(cell *ce, const bench_flags *f, double fs, int kind, double t0
  * (within LINE_HZ), raised within LONE_BY of the start (an oscillation present from the first
  * sample is flagged within 1 s), marked unexplained (TORSIO_EVD_UNEXPLAINED) and still up at the
  * end of the recording (the tone never stops). Every other flag is a false flag. */
-#define LONE_BY    1.0
-#define FEED_CHUNK 4096 /* bench_run_torsio's chunk (lib_detectors.c CHUNK) */
+#define LONE_BY 1.0
 static void score_lone(cell *ce, const bench_flags *f, double fs, double f_tone, double t_end)
 {
     int ok = 0, n_at = 0;
@@ -166,8 +165,7 @@ static void score_lone(cell *ce, const bench_flags *f, double fs, double f_tone,
                 ce->lat[ce->nlat++] = t;
             ce->ferr_sum += fabs(x->freq_hz - f_tone);
             ce->nferr++;
-            /* end -1: still raised at the end (no flush at a length that is not a CHUNK
-             * multiple), or cleared at the flush at t_end */
+            /* cleared at the end of the stream (the flush) or later than t_end - 0.5 s */
             double te = x->end < 0 ? t_end : (double)x->end / fs;
             int mark = bench_flag_unexplained(f, i), held = te >= t_end - 0.5;
             ce->lone_unmarked += !mark;
@@ -457,10 +455,7 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
         ROW("interference: constant tone %.1f A at %.1f Hz (over the limit), 90 s", ct[k][0],
             ct[k][1]);
         EXPECT("one unexplained flag");
-        /* the mark is known once the tone has held still for 3 s, so it comes with the flag's
-         * CLEARED report, here at the end of the stream: bench_run_torsio flushes only at a
-         * length that is a multiple of its chunk, so the row is 90 s rounded up to one */
-        size_t n = (size_t)(90 * SFS + FEED_CHUNK - 1) / FEED_CHUNK * FEED_CHUNK;
+        size_t n = (size_t)(90 * SFS);
         synth_base(c.x, n, 860, 0.5, &r);
         synth_osc(c.x, n, SFS, ct[k][1], ct[k][0], 0.0, 0.0, (double)n / SFS, 0.0, 0.0);
         scase sc = {
