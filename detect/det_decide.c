@@ -30,6 +30,65 @@
  * resonance well above the noise. */
 #define ENV_CV 0.1
 
+/* The torsion event's frequency. Every raised block's candidate is binned at its bank bin with
+ * its excess power (amplitude squared) as weight, and every bank bin's power over the block's
+ * floor (the white floor; in a transient block the transient's own spectrum, as the candidate's
+ * amplitude is measured) is summed: the event's averaged spectrum. The oscillation is where the
+ * candidates' weight gathers: the window of one block resolution either side (FQ_HALF = n_side
+ * / 2 bins) that holds the most. Its frequency is the peak of the averaged spectrum inside that
+ * window (parabolic interpolation on the log power), where the tone's power adds up while the
+ * noise averages flat; without a local maximum there, the weighted mean of the candidates in
+ * the window. Noise peaks that are the candidate of a block elsewhere in the band (at low SNR
+ * about one block in four at 1 kHz) and the per-block interpolation error no longer pull the
+ * frequency as they did in the plain amplitude-weighted mean of every block's candidate, and an
+ * explained line outside the window does not enter. 0: none yet. */
+static double event_freq(torsio_detector *det, const det_block *bk)
+{
+    const int M = det->M, K = det->n_side / 2 > 0 ? det->n_side / 2 : 1; /* FQ_HALF */
+    for (int b = 0; b < M; b++) {
+        double fl = bk->sloped      ? bk->fl[b]
+                    : bk->transient ? det_floor_at(det, bk, det->bin_f[b])
+                                    : bk->pn;
+        det->fq_x2[b] += fmax(bk->x2[b] - fl, 0.0) + bk->pn;
+    }
+    if (bk->bp >= 0) {
+        double w = bk->amp * bk->amp;
+        det->fq_w[bk->bp] += w;
+        det->fq_wf[bk->bp] += w * bk->fpk;
+    }
+    int bc = -1;
+    double best = 0.0;
+    for (int c = 0; c < M; c++) {
+        double s = 0.0;
+        for (int b = c - K; b <= c + K; b++)
+            if (b >= 0 && b < M)
+                s += det->fq_w[b];
+        if (s > best) {
+            best = s;
+            bc = c;
+        }
+    }
+    if (bc < 0)
+        return 0.0;
+    const double *a = det->fq_x2;
+    int bb = -1;
+    for (int b = bc - K; b <= bc + K; b++)
+        if (b >= det->b_lo && b <= det->b_hi && a[b] >= a[b - 1] && a[b] > a[b + 1] &&
+            (bb < 0 || a[b] > a[bb]))
+            bb = b;
+    if (bb >= 0) {
+        double la = log(a[bb - 1]), lb = log(a[bb]), lc = log(a[bb + 1]);
+        double den = la - 2.0 * lb + lc;
+        double dl = den < 0.0 ? clampd(0.5 * (la - lc) / den, -0.5, 0.5) : 0.0;
+        return det->bin_f[bb] + dl * det->bin_df;
+    }
+    double sf = 0.0;
+    for (int b = bc - K; b <= bc + K; b++)
+        if (b >= 0 && b < M)
+            sf += det->fq_wf[b];
+    return sf / best;
+}
+
 /* The slip context: the slip flag up or slip evidence within SLIP_CTX_S */
 int det_slip_context(const torsio_detector *det)
 {
@@ -124,6 +183,9 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
             /* the frequency average starts with the blocks that raised it */
             ft->sum_a = fmax(det->amp_sum, 0.0);
             ft->sum_af = ft->sum_a > 0.0 ? fmax(det->af_sum, 0.0) : 0.0;
+            memset(det->fq_w, 0, sizeof det->fq_w);
+            memset(det->fq_wf, 0, sizeof det->fq_wf);
+            memset(det->fq_x2, 0, sizeof det->fq_x2);
             ft->nblk = 0;
             ft->sum_aa = ft->sum_pn = 0.0;
         }
@@ -139,6 +201,11 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
         }
         if (det->amp_s > ft->amp_peak)
             det_snapshot(det, ft, TORSIO_EV_TORSION, det->amp_s);
+        /* the frequency: the peak of the event's averaged spectrum (event_freq), set after the
+         * snapshot, which takes the amplitude-weighted mean */
+        double f_ev = event_freq(det, bk);
+        if (f_ev > 0.0)
+            ft->freq = f_ev;
         /* damping and growth: the latest estimate while the oscillation is over the limit */
         if (bk->zeta_known && over) {
             ft->zeta = bk->zeta;

@@ -294,6 +294,10 @@ struct torsio_detector {
      * that mean and spread of the amplitude are known from the first clean pair on */
     double A1[MAX_BINS];
     double R_w;
+    /* the torsion flag's frequency (appended, det_decide.c): the raised blocks' candidates by
+     * their bin, their excess power summed, and that times their frequency; each bank bin's
+     * power over the block's floor summed over the same blocks (the averaged spectrum) */
+    double fq_w[MAX_BINS], fq_wf[MAX_BINS], fq_x2[MAX_BINS];
 };
 
 /* What one block gives the decisions. */

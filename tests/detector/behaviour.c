@@ -736,6 +736,55 @@ int main(void)
         torsio_detect_destroy(dw);
     }
 
+    /* 13. (warn6) the reported frequency at low SNR: at 1 kHz the same 0.5 A rms puts five times
+     * the noise into each bin (with the 12-bit quantiser's, 2 x the limit is a block SNR of
+     * about 7), a noise peak elsewhere in the band is the candidate of some raised blocks and
+     * the per-block peak interpolation scatters by +-2 Hz. 1.5 s oscillations of 0.38 A (2 x the
+     * limit) at 52.9 Hz from 2.5 s and at the band's lower edge (50.0 Hz, 0.6 A = 3 x), eight
+     * seeds each: the CLEARED event's frequency within 0.5 Hz of the truth (the issue's bound).
+     * The amplitude-weighted mean of every raised block's candidate (main 879682b) was off by
+     * up to 1.1 and 1.5 Hz here (6 of 8 within 0.5 Hz each) and reported 54.1-54.5 Hz for
+     * 52.9 and 50.98 Hz for 50.0 in the stress harness (dstress F5). */
+    printf("13. frequency at 1 kHz (0.5 A rms: five times the noise per bin of 5 kHz)\n");
+    {
+        const double fs = 1000.0;
+        torsio_detect_config c;
+        torsio_detect_config_default(&c);
+        c.sample_rate = fs;
+        torsio_detector *dl = make_cfg(&c);
+        size_t n = (size_t)(7 * fs);
+        static const double fa[][2] = {{52.9, 0.38}, {50.0, 0.6}};
+        for (int k = 0; k < 2; k++) {
+            int ok = 0, flagged = 0;
+            double worst = 0.0;
+            for (int seed = 0; seed < 8; seed++) {
+                rng rs = {4400 + (uint64_t)(10 * k + seed)};
+                synth_base(x, n, 860, 0.5, &rs);
+                synth_osc(x, n, fs, fa[k][0], fa[k][1], 0.0, 2.5, 1.5, 0.0, 0.8 * seed);
+                synth_quantise(x, q, n);
+                torsio_detect_reset(dl);
+                size_t ne = run_det(dl, q, n, 1, -3000, 7, ev, CAP);
+                const torsio_event *e = NULL;
+                for (size_t i = 0; i < ne && !e; i++)
+                    if (ev[i].kind == TORSIO_EV_TORSION && ev[i].phase == TORSIO_EV_CLEARED &&
+                        ev[i].start >= (int64_t)(2.3 * fs) && ev[i].start <= (int64_t)(4.5 * fs))
+                        e = &ev[i];
+                if (!e)
+                    continue;
+                flagged++;
+                double err = fabs(e->freq_hz - fa[k][0]);
+                worst = fmax(worst, err);
+                ok += err <= 0.5;
+            }
+            printf(
+                "   %.1f Hz %.2f A: flagged %d of 8, frequency within 0.5 Hz %d, worst %.2f Hz\n",
+                fa[k][0], fa[k][1], flagged, ok, worst);
+            CHECK(flagged == 8 && ok == 8, "%.1f Hz at 1 kHz: %d flagged, %d within 0.5 Hz",
+                  fa[k][0], flagged, ok);
+        }
+        torsio_detect_destroy(dl);
+    }
+
     torsio_detect_destroy(d);
     free(x);
     free(q);
