@@ -257,6 +257,8 @@ struct torsio_detector {
     int64_t slip_onset;
     float mu[SLIP_HIST]; /* the 10 ms means smoothed over SLIP_SMOOTH (det_slip.c), same ring */
     int bend_cnt;        /* consecutive means with the trend dip over its threshold */
+    double ret_pk;       /* peak of the level cue's current drop [A], 0: none (the return test) */
+    int ret_age;         /* means since that peak */
     /* tracker outputs */
     torsio_detect_track track;
     double contact_d;

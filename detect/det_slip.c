@@ -59,6 +59,23 @@
 #define SLIP_INC_FRAC 0.5
 #define SLIP_INC_Z    3.0
 #define SLIP_DMIN     0.5
+/* Level cue, the return test (round 6): an adhesion drop is a step of the wheel's torque, and it
+ * rings the drive's ~13 Hz mode (rotor and gear against the hollow shaft): the sag in i1q peaks
+ * about a quarter period after it starts and comes back towards the trend within the next
+ * quarter (d7 eval_tune: 10-18 A peaks 30-40 ms after the Level drop, back under half of it
+ * 30-40 ms later, with or without the slip that follows). A commanded step or the end of a
+ * commanded ramp moves i1q to a new level and stays there: nothing comes back. So a drop the level
+ * cue took in range (from the trend: under 10 % of it within the 80 ms before) is also slip
+ * evidence when, within SLIP_RET_MEANS of its peak, it is down by SLIP_RET_FRAC of the peak and by
+ * SLIP_RET_Z standard deviations of one increment (sqrt 2 x the fit residual) - whatever the rise
+ * looked like: a fast rise spanning one mean, which the shape test leaves to a commanded step,
+ * and a peak under the shape test's level-off. SLIP_RET_MEANS 4 (40 ms, a quarter period of the
+ * 13 Hz mode plus a mean): longer takes slower returns and lets a commanded step followed by a
+ * step back through; SLIP_RET_FRAC 0.3 and SLIP_RET_Z 3 (the noise of two means seldom makes
+ * it): lower takes the return earlier and lets the drive mode's ripple on a commanded step pass. */
+#define SLIP_RET_MEANS 4
+#define SLIP_RET_FRAC  0.3
+#define SLIP_RET_Z     3.0
 
 void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
 {
@@ -85,7 +102,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     }
     /* linear fit over the older part of the window, extrapolated to now */
     int nb = SLIP_HIST - SLIP_RECENT;
-    double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0;
+    double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0, lq = 0.0;
     const int bend_ok = det->m_n >= SLIP_HIST + SLIP_SMOOTH - 1;
     /* the three fits (i1q, i1d, smoothed i1q) in one pass over the ring, each channel's sums in
      * their own order (one sum per channel per mean: the three chains run side by side); a
@@ -122,6 +139,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
              * zero, i1q rising (docs/model.md §4 with the rotor decelerating) */
             dq = pred < 0.0 ? now - pred : pred - now;
             rq = res;
+            lq = fabs(pred);
         } else if (ch == 1) {
             dd = now - pred;
         } else {
@@ -138,9 +156,11 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     const double q_lo = 4.5, q_hi = 20.0, d_lo = 20.0;
     /* the drop must stand out of a quiet trend (8 x its rms residual: after an adhesion change
      * without slip the drive rings for a second with a few A), and with i1d given the flux-angle
-     * error must show it too */
-    int level_q =
-        dq >= fmax(q_lo, 8.0 * rq) && dq <= q_hi && rq < 1.5 && (det->nch < 2 || dd >= 0.4 * d_lo);
+     * error must show it too; |i1q| must be over q_hi (a drop of |i1q| is at most |i1q|: near zero
+     * there is no tractive effort to lose, and i1q's sign, which sets the drop's, can flip within
+     * the window) */
+    int level_q = dq >= fmax(q_lo, 8.0 * rq) && dq <= q_hi && rq < 1.5 && lq >= q_hi &&
+                  (det->nch < 2 || dd >= 0.4 * d_lo);
     if (dq < 0.3 * q_lo)
         det->drop_ep = 0;
     int cue_q = 0;
@@ -183,6 +203,28 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     } else {
         det->slip_q_cnt = 0;
     }
+    /* the return test (SLIP_RET_*, above): the peak of a drop the level cue took in range from the
+     * trend, then the means until it comes back, SLIP_RET_MEANS at most */
+    int cue_r = 0;
+    if (level_q && det->slip_q_cnt == 1) {
+        int from = 0;
+        for (int j = 1; j <= 8; j++)
+            from |= det->drop_prev[j] < 0.1 * dq;
+        det->ret_pk = from ? dq : 0.0;
+        det->ret_age = 0;
+    } else if (level_q && det->ret_pk > 0.0 && dq >= det->ret_pk) {
+        det->ret_pk = dq;
+        det->ret_age = 0;
+    } else if (det->ret_pk > 0.0) {
+        det->ret_age++;
+        if (dq > q_hi || rq >= 1.5 || det->ret_age > SLIP_RET_MEANS) {
+            det->ret_pk = 0.0;
+        } else if (dq <= (1.0 - SLIP_RET_FRAC) * det->ret_pk &&
+                   det->ret_pk - dq >= SLIP_RET_Z * sqrt(2.0) * rq) {
+            cue_r = 1;
+            det->ret_pk = 0.0;
+        }
+    }
     int cue_d = det->nch > 1 && dd >= d_lo && dd <= 120.0;
     /* trend dip: the prediction's standard error at SLIP_RECENT means past the fit window, from
      * the residual (1 + 1/n + (x - mean x)^2 / Sxx) */
@@ -203,12 +245,12 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     int cue_b = slip_ctx && det->bend_cnt >= SLIP_NB;
     det->track.slip_stat = fmax(fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0),
                                 bend_ok && slip_ctx ? du / thr_b : 0.0);
-    int cue = cue_q || cue_d || cue_b;
+    int cue = cue_q || cue_r || cue_d || cue_b;
     det->slip_cue_cnt = cue ? det->slip_cue_cnt + 1 : 0;
     if (det->slip_cue_cnt == 1)
         det->slip_onset = det->pos - (int64_t)(0.05 * det->fs);
     flagstate *fs = &det->fl[TORSIO_EV_SLIP - 1];
-    if ((cue_q || cue_b || det->slip_cue_cnt >= 3) && det->ndec >= det->warm_dec)
+    if ((cue_q || cue_r || cue_b || det->slip_cue_cnt >= 3) && det->ndec >= det->warm_dec)
         det->slip_last_evidence = det->pos;
     if (!fs->up) {
         if (det->slip_last_evidence >= 0 && det->pos - det->slip_last_evidence < det->fs * 0.02)

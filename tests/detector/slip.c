@@ -17,7 +17,15 @@
  * 3 A per 10 ms) and then growing on at 1 A per 10 ms (the wheels run away; it never levels off
  * within the level cue's 60 ms) is flagged within 80 ms of its start (before round 5 the level
  * cue waited for the dip to level off and flagged none of them); a commanded ramp down at the
- * sag's largest rate (3 A per 10 ms for 0.1 s) raises nothing (its growth never slows). */
+ * sag's largest rate (3 A per 10 ms for 0.1 s) raises nothing (its growth never slows).
+ * Sags that come back (round 6, the level cue's return test): an adhesion drop rings the drive's
+ * ~13 Hz mode, and i1q's sag peaks and returns within half its period; a sag of 6 A rising in
+ * 5 ms (too fast for the shape test, which leaves a rise within one mean to a commanded step),
+ * held 20 ms and back over 40 ms is flagged within 80 ms of its start (without the return test
+ * none of the 8 is). A commanded step of 5 A, which stays and never comes back, is printed, not
+ * required: 1 of the 8 raises a slip through the level cue's level-off (the step settles over
+ * three 10 ms means through the current loop and the decimator, so the shape test takes it for a
+ * rise), with or without the return test (round 6: known, left). */
 #include "check.h"
 #include "synth.h"
 
@@ -105,6 +113,36 @@ static size_t run_first_dc(torsio_detector *d, int ramp, uint64_t seed, double d
         else
             x[i] -=
                 sg * A * u * u * (3.0 - 2.0 * u) + (t > T ? g * ((t < 0.5 ? t : 0.5) - T) : 0.0);
+    }
+    synth_loop(x, n, FS, 150.0);
+    synth_quantise(x, q, n);
+    torsio_detect_reset(d);
+    size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
+    free(x);
+    free(q);
+    return ne;
+}
+
+/* A sag of 6 A rising in 5 ms from 3 s, held 20 ms and back over 40 ms (stays 0), or a commanded
+ * step of -5 A that stays (stays 1, the acceptance test's), on 860 A. Returns the events. */
+static size_t run_return(torsio_detector *d, int stays, uint64_t seed)
+{
+    size_t n = (size_t)(6.0 * FS);
+    double *x = malloc(sizeof(double) * n);
+    float *q = malloc(sizeof(float) * n);
+    rng r = {seed};
+    synth_base(x, n, 860.0, 0.5, &r);
+    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    const double t0 = 3.0, up = 0.005, hold = 0.02, back = 0.04, A = 6.0; /* [s], [A] */
+    for (size_t i = (size_t)(t0 * FS); i < n; i++) {
+        double t = (double)i / FS - t0, u;
+        if (t < up)
+            u = t / up;
+        else if (t < up + hold)
+            u = 1.0;
+        else
+            u = t < up + hold + back ? 1.0 - (t - up - hold) / back : 0.0;
+        x[i] -= stays ? 5.0 : A * u * u * (3.0 - 2.0 * u);
     }
     synth_loop(x, n, FS, 150.0);
     synth_quantise(x, q, n);
@@ -212,6 +250,28 @@ int main(void)
                bh, br);
         CHECK(bh == 8, "braking sags flagged in time %d/8", bh);
         CHECK(br == 0, "braking: commanded ramps raised %d slips", br);
+    }
+    /* sags that come back (the return test), and the commanded step that stays */
+    {
+        int hit = 0, step = 0;
+        double worst = 0.0;
+        for (uint64_t seed = 1; seed <= 8; seed++) {
+            size_t ne = run_return(d, 0, seed);
+            for (size_t i = 0; i < ne; i++)
+                if (ev[i].phase == TORSIO_EV_RAISED && ev[i].kind == TORSIO_EV_SLIP &&
+                    ev[i].start >= S(3.0)) {
+                    double l = (double)(ev[i].start - S(3.0)) / FS;
+                    hit += l <= 0.08;
+                    worst = fmax(worst, l);
+                    break;
+                }
+            ne = run_return(d, 1, seed);
+            step += count_raised(ev, ne, TORSIO_EV_SLIP, 0, S(6.0));
+        }
+        printf("sags that come back: %d/8 flagged within 80 ms (latest %.0f ms); the commanded "
+               "step of 5 A that stays: %d raised\n",
+               hit, worst * 1e3, step);
+        CHECK(hit == 8, "sags that come back flagged in time %d/8", hit);
     }
     /* chunking: random chunks of 1..997 frames give the events of 4096-frame chunks */
     {
