@@ -78,7 +78,9 @@ typedef struct cell {
                        of the expected kind covers [s], over the trials */
     double clr_max; /* latest clear after the oscillation's end [s], over the trials */
     int reraised;   /* further flags of the expected kind raised during the oscillation */
-    int lone;       /* a lone-tone row (score_lone): trials that met its expectation; */
+    int line_flags, line_unmarked; /* flags at a flagged line's frequency (f_ok), and those of
+                                      them not marked unexplained */
+    int lone; /* a lone-tone row (score_lone): trials that met its expectation; */
     int lone_unmarked, lone_late, lone_dropped; /* trials whose flag at the tone was not marked
                                                    unexplained / late / not held to the end */
 } cell;
@@ -128,8 +130,12 @@ static void score(cell *ce, const bench_flags *f, double fs, int kind, double t0
                 clr = fmax(clr, te - t1);
             continue;
         }
-        if (at_line)
+        if (at_line) {
+            /* issue 7: the flag of a lone line says it is unexplained */
+            ce->line_flags++;
+            ce->line_unmarked += !bench_flag_unexplained(f, i);
             continue;
+        }
         if (t1 > t0 && x->kind != kind)
             ce->other++;
         else
@@ -257,7 +263,10 @@ static void cell_text(const cell *ce, int expect_hit, char *o, size_t n)
         if (ce->false_flags)
             w += snprintf(o + w, n - (size_t)w, ", %d false", ce->false_flags);
         if (ce->other)
-            snprintf(o + w, n - (size_t)w, ", %d %s", ce->other, "other-kind");
+            w += snprintf(o + w, n - (size_t)w, ", %d %s", ce->other, "other-kind");
+        if (ce->line_unmarked)
+            snprintf(o + w, n - (size_t)w, ", %d of %d line flags not marked unexplained",
+                     ce->line_unmarked, ce->line_flags);
     } else {
         snprintf(o, n, "%d false", ce->false_flags);
     }
@@ -779,6 +788,10 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
                 cJSON_AddNumberToObject(d, "hits", ce->hits);
                 cJSON_AddNumberToObject(d, "false_flags", ce->false_flags);
                 cJSON_AddNumberToObject(d, "other_kind_flags", ce->other);
+                if (ce->line_flags) {
+                    cJSON_AddNumberToObject(d, "line_flags", ce->line_flags);
+                    cJSON_AddNumberToObject(d, "line_flags_not_marked", ce->line_unmarked);
+                }
                 if (strcmp(rows[i].expect, "one unexplained flag") == 0) {
                     cJSON_AddNumberToObject(d, "as_expected", ce->lone);
                     cJSON_AddNumberToObject(d, "not_marked_unexplained", ce->lone_unmarked);

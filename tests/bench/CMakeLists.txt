@@ -22,5 +22,5 @@ add_test(NAME bench_stress_selftest COMMAND /usr/bin/python3
 add_test(NAME bench_stress_smoke
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/stress/stress.py --torsio ${TORSIO_EXE}
                  --seeds 1 --out ${CMAKE_CURRENT_BINARY_DIR}/stress-work
-                 --only "fs5000/quiet,fs5000/start0_3x,fs48000/start0_3x,fs5000/noisestep_x8,fs5000/outlier_quiet,fs5000/outlier_in_osc_2048,fs5000/cmd_ramps_steps,fmt_csv_dc600/nangap_between,fmt_wav16_dc600/sustain10s_10x,drive_soft40/band")
+                 --only "fs5000/quiet,fs5000/start0_3x,fs48000/start0_3x,fs5000/noisestep_x8,fs5000/outlier_quiet,fs5000/outlier_in_osc_2048,fs5000/cmd_ramps_steps,fmt_csv_dc600/nangap_between,fmt_wav16_dc600/sustain10s_10x,drive_soft40/band,x_fs12800/start0_3x,x_fs3333.33/onset2.5,x_drive_mid47/start0_3x,x_drive_light70/band,x_fs5000/pwm,x_fmt_flac24_dc600/sustain10s_10x,x_long_fs5000/long300s_osc250")
 set_tests_properties(bench_stress_selftest bench_stress_smoke PROPERTIES TIMEOUT 120)
