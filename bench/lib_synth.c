@@ -473,13 +473,29 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
             goto done;
         nr++;
     }
+    /* randomly excited resonances at the mode: the envelope of one of rms s exceeds the limit
+     * L with probability exp(-L^2 / (2 s^2)) (Rayleigh): rms 0.15 A is over the 0.19 A limit
+     * 45 % of the time, i.e. the axle torque exceeds 5 kN m for long stretches, which no rule
+     * calls healthy ("no rule": the flags are counted, nothing expected); rms 0.05 A is over it
+     * 0.07 % of the time, healthy, and must raise nothing (its own generator, so that the rows
+     * after it draw the same samples as before it was added) */
     {
-        ROW("interference: healthy resonance zeta 0.08, rms 0.15 A, 60 s");
-        EXPECT("no flag");
+        ROW("interference: resonance zeta 0.08, rms 0.15 A (over the limit 45 %% of the time), "
+            "60 s");
+        EXPECT("no rule");
         size_t n = (size_t)(60 * SFS);
         synth_base(c.x, n, 860, 0.5, &r);
         synth_resonance(c.x, n, SFS, 53.0, 0.08, 0.15, &r);
         scase sc = {.kind = -1, .t0 = 0, .t1 = 0, .f = NAN};
+        if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
+            goto done;
+        nr++;
+        rng r2 = {4711};
+        ROW("interference: healthy resonance zeta 0.08, rms 0.05 A (over the limit 0.07 %% of "
+            "the time), 60 s");
+        EXPECT("no flag");
+        synth_base(c.x, n, 860, 0.5, &r2);
+        synth_resonance(c.x, n, SFS, 53.0, 0.08, 0.05, &r2);
         if (run_row(&c, &rows[nr], n, SFS, &sc) != 0)
             goto done;
         nr++;
@@ -839,7 +855,8 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
                 fprintf(out, "---|");
         fprintf(out, "\n");
         for (int i = 0; i < nr; i++) {
-            int eh = strcmp(rows[i].expect, "no flag") != 0;
+            int eh =
+                strcmp(rows[i].expect, "no flag") != 0 && strcmp(rows[i].expect, "no rule") != 0;
             fprintf(out, "| %s | %s |", rows[i].what, rows[i].expect);
             for (int k = 0; k < SNDET; k++) {
                 if (!c.sel[k])
@@ -848,6 +865,10 @@ int torsio_bench_synth(FILE *out, int json, const char *detectors, char *msg, si
                 const cell *ce = &rows[i].ce[k];
                 if (sdet[k] != BENCH_DET_TORSIO && strcmp(rows[i].expect, "slip flag") == 0) {
                     fprintf(out, " - |");
+                    continue;
+                }
+                if (strcmp(rows[i].expect, "no rule") == 0) {
+                    fprintf(out, " %d flags |", ce->false_flags);
                     continue;
                 }
                 if (strcmp(rows[i].expect, "one unexplained flag") == 0) {
