@@ -515,6 +515,9 @@ static void contract(void)
     BAD("acquire 10 s", TORSIO_PHASE_ERR_ACQUIRE, acquire_s, 10.0);
     BAD("load angle 80 deg", TORSIO_PHASE_ERR_ANGLE, min_load_deg, 80.0);
     BAD("range 0", TORSIO_PHASE_ERR_RANGE, range_A, 0.0);
+    BAD("calibration -1 s", TORSIO_PHASE_ERR_CAL, cal_tau_s, -1.0);
+    BAD("calibration 0.05 s", TORSIO_PHASE_ERR_CAL, cal_tau_s, 0.05);
+    BAD("calibration NaN", TORSIO_PHASE_ERR_CAL, cal_tau_s, NAN);
 #undef BAD
     for (int i = 0; i < nb; i++) {
         int err = 0;
@@ -525,7 +528,11 @@ static void contract(void)
     }
     int err = 0;
     CHECK(!torsio_phase_create(NULL, &err) && err == TORSIO_PHASE_ERR_NULL, "NULL config");
-    for (int i = 0; i <= TORSIO_PHASE_ERR_NOMEM; i++)
+    d.cal_tau_s = 0.0; /* off: accepted */
+    p = torsio_phase_create(&d, &err);
+    CHECK(p && err == 0, "cal_tau_s 0 (no calibration) accepted: %s", torsio_phase_strerror(err));
+    torsio_phase_destroy(p);
+    for (int i = 0; i <= TORSIO_PHASE_ERR_CAL; i++)
         for (int j = 0; j < i; j++)
             CHECK(strcmp(torsio_phase_strerror(i), torsio_phase_strerror(j)) != 0,
                   "messages %d and %d differ", i, j);
