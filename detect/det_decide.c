@@ -29,6 +29,14 @@
  * ST_CV): lower lets the noise in the spread of a line's envelope through, higher needs a
  * resonance well above the noise. */
 #define ENV_CV 0.1
+/* ... and ring now: its amplitude over min_duration squared at least ENV_NOW of the bin's power
+ * over the damping estimate's 4 s memory. An oscillation that has ended leaves that memory
+ * decaying, with a spread and a lag correlation near one, while the bin holds the noise (a
+ * warning 0.5 s after a constant 3 x oscillation ended, stress6 H5); a randomly excited mode's
+ * power falls below a tenth of its mean in one block of ten (exponential), and the raise needs
+ * min_duration + 2 blocks in a row. Higher: fewer warnings of a real resonance in its quiet
+ * spells; lower: the memory of an ended oscillation warns longer. */
+#define ENV_NOW 0.1
 
 /* The torsion event's frequency. Every raised block's candidate is binned at its bank bin with
  * its excess power (amplitude squared) as weight, and every bank bin's power over the block's
@@ -218,7 +226,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     }
     /* early warning: a detected resonance whose damping falls towards zero */
     {
-        int fluct = bk->env_cv >= ENV_CV;
+        int fluct = bk->env_cv >= ENV_CV && det->amp_s * det->amp_s >= ENV_NOW * bk->env_p;
         int warn =
             detected && bk->zeta_known && bk->zeta < det->zeta_warn && bk->sig > 2.0 * pn && fluct;
         if (!fw->up) {

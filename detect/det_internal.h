@@ -318,6 +318,7 @@ typedef struct det_block {
     double zeta, growth, sig; /* damping ratio, growth [1/s], correlated power [A^2] */
     double env_cv;            /* the candidate bin's amplitude spread over its mean, the noise's
                                  share removed (0: a constant tone; ~0.52: a random resonance) */
+    double env_p;             /* that bin's power over those averages, the noise's removed [A^2] */
 } det_block;
 
 typedef struct outbuf {

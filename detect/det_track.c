@@ -222,6 +222,7 @@ void det_track_block(torsio_detector *det, det_block *bk)
     /* the envelope's spread: the amplitude's variance less the noise's (pn / 2 along the
      * phasor), over its mean, from the same averages as R0 */
     bk->env_cv = 0.0;
+    bk->env_p = det->R_w > 0.0 ? fmax(det->R0[bz] / det->R_w - pn, 0.0) : 0.0;
     if (det->R_w > 0.0 && det->A1[bz] > 0.0) {
         double m = det->A1[bz] / det->R_w, v = det->R0[bz] / det->R_w - m * m - 0.5 * pn;
         bk->env_cv = sqrt(fmax(v, 0.0)) / m;

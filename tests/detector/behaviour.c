@@ -734,6 +734,24 @@ int main(void)
         free(xw);
         free(qw);
         torsio_detect_destroy(dw);
+        /* the memory of an oscillation that ended is no resonance (det_decide.c ENV_NOW): a
+         * constant 10 x oscillation (1.9 A at 52.9 Hz) from the first sample to 4 s, 5 kHz,
+         * then noise; its torsion flag clears, and no warning is raised after 4.5 s. Without
+         * the rule a bin beside the ended oscillation (its CUSUM, spread and lag correlation
+         * still full of the oscillation's leakage) raised one at 4.5 s in about one run in
+         * three (stress6 H5: 3 x in one of three stress runs, 58.3 Hz) */
+        int late = 0;
+        for (int seed = 0; seed < 12; seed++) {
+            size_t n5 = (size_t)(8 * FS);
+            rng rs = {4500 + (uint64_t)seed};
+            synth_base(x, n5, 860, 0.5, &rs);
+            synth_osc(x, n5, FS, 52.9, 1.9, 0.0, 0.0, 4.0, 0.0, 0.5 * seed);
+            size_t ne = run(d, x, q, n5, ev);
+            late += count_raised(ev, ne, TORSIO_EV_WARNING, S(4.5), (int64_t)n5);
+        }
+        printf("   constant 10 x oscillation 0-4 s, 12 seeds: %d warnings raised after 4.5 s\n",
+               late);
+        CHECK(late == 0, "%d warnings after the oscillation ended", late);
     }
 
     /* 13. (warn6) the reported frequency at low SNR: at 1 kHz the same 0.5 A rms puts five times
