@@ -36,8 +36,10 @@
 #define STILL_HZ   0.4 /* a family line moved less than this since the previous frame [Hz] */
 #define LINE_HOLD  5   /* frames (1 s) a family line stays cancelled unconfirmed */
 #define LINE_SETTLE_S                                                                              \
-    1.0 /* while a canceller converges, peaks within a resolution of it are
-                               explained [s] */
+    1.0 /* an unexplained line's canceller has settled after this [s]: its average gives the
+           event's amplitude and the reference of ST_HOLD (before, every peak within a block
+           resolution of a settling canceller was explained: an oscillation 4 Hz from a line
+           nominated shortly before it was raised 0.5 s late) */
 
 static double pw(fftw_complex c) { return creal(c) * creal(c) + cimag(c) * cimag(c); }
 
@@ -283,9 +285,10 @@ static void family_lines(torsio_detector *det, double med)
     memcpy(det->cand_f, cand, sizeof cand);
     for (int i = 0; i < MAX_LINE; i++) {
         line_canc *l = &det->line[i];
-        if (l->on && !l->fixed && det->nfft - l->seen > LINE_HOLD) {
+        if (l->on && !l->fixed && !l->unexpl && det->nfft - l->seen > LINE_HOLD) {
             /* the family member is gone: stop cancelling (a cancelled line that is still there
-             * shows again as a peak with its member, and comes back) */
+             * shows again as a peak with its member, and comes back); an unexplained line's
+             * canceller ends in stationary_lines */
             l->on = 0;
         }
     }
@@ -313,6 +316,10 @@ static void family_lines(torsio_detector *det, double med)
           oscillation beside it at 4 s (dstress F2: with 15 frames after a 2 s warm-up the
           oscillation was never reported or 2 s late) */
 #define ST_SEEN LINE_HOLD /* frames an unexplained canceller lives on without its peak */
+#define ST_HOLD                                                                                    \
+    0.5 /* ... or longer while its averaged amplitude keeps this fraction of what it settled at:
+           a stationary line keeps its amplitude (ST_CV); a line that stopped decays in the
+           canceller's average (0.5 s) below half within about 0.35 s */
 
 static void stationary_lines(torsio_detector *det, double med)
 {
@@ -420,14 +427,76 @@ static void stationary_lines(torsio_detector *det, double med)
     memcpy(det->st_saa, nsaa, sizeof nsaa);
     for (int i = 0; i < MAX_LINE; i++) {
         line_canc *l = &det->line[i];
-        if (l->on && l->unexpl && det->nfft - l->seen > ST_SEEN)
+        /* its peak gone from the averaged spectrum for ST_SEEN frames: the line stopped, unless
+         * its canceller still holds ST_HOLD of the amplitude it settled at (a stronger tone a
+         * few Hz away, an oscillation beside the line, merges both into one peak of the
+         * averaged spectrum, dstress F2 on a 40.3 Hz drive: the line's canceller went off and
+         * the oscillation's flag carried on as the line's) */
+        int held = l->a_ref > 0.0 && cabs(l->c) >= ST_HOLD * l->a_ref;
+        if (l->on && l->unexpl && det->nfft - l->seen > ST_SEEN && !held)
             l->on = 0; /* its event clears in det_interf_block */
     }
 }
 
+/* The wideband frame again with the lines the cancellers hold taken out, transformed into
+ * det->fout (det->fin overwritten). A
+ * canceller's line at decimated sample j is Re(c e^{i 2 pi (ph + (j - s0) f / fd)}), ph being
+ * its reference phase at the next block's first sample s0 (det_front.c cancel_lines); the
+ * frame is detrended and windowed as the front end's own (det_front.c do_fft). */
+static void frame_without_lines(torsio_detector *det)
+{
+    const int NF = det->NF;
+    const int64_t k = det->ndec - 1;                       /* the frame's newest sample */
+    const int64_t s0 = k - det->hop_cnt + det->H - det->N; /* the next block's first sample */
+    double fr[NFFT_MAX];
+    for (int n = 0; n < NF; n++)
+        fr[n] = (double)det->fring[(det->fring_i + n) % NF];
+    for (int i = 0; i < MAX_LINE + N_F1; i++) {
+        const line_canc *l = &det->line[i];
+        if (!l->on || l->age == 0)
+            continue;
+        double w = 2.0 * M_PI * l->f / det->fd;
+        double complex r = l->c * cexp(I * (2.0 * M_PI * l->ph + w * (double)(k - NF + 1 - s0))),
+                       rot = cexp(I * w);
+        for (int n = 0; n < NF; n++) {
+            fr[n] -= creal(r);
+            r *= rot;
+        }
+    }
+    double mean = 0.0, slope = 0.0, tm = 0.5 * (NF - 1), tt = 0.0;
+    for (int n = 0; n < NF; n++)
+        mean += fr[n];
+    mean /= NF;
+    for (int n = 0; n < NF; n++) {
+        slope += (fr[n] - mean) * (n - tm);
+        tt += (n - tm) * (n - tm);
+    }
+    slope /= tt;
+    for (int n = 0; n < NF; n++)
+        det->fin[n] = (fr[n] - mean - slope * (n - tm)) * (double)det->fwin[n];
+    fftw_execute(det->plan);
+}
+
 void det_interf_frame(torsio_detector *det, double med)
 {
+    /* the moving-line test looks at the frame without the lines already explained and
+     * cancelled: a stationary line beside an oscillation (4 Hz apart: the frame's Hann main
+     * lobes overlap) moves the strongest peak between the two as their phases turn, which
+     * three frames can fit as a line sweeping 5-7 Hz/s (dstress F2/F15: the oscillation's flag
+     * then broke for 0.4-0.9 s); the family and stationary-line tests need the lines (they
+     * confirm them), so they see the frame as it is */
+    fftw_complex keep[NFFT_MAX / 2 + 1];
+    const size_t nb = sizeof(fftw_complex) * (size_t)(det->NF / 2 + 1);
+    int any = 0;
+    for (int i = 0; i < MAX_LINE + N_F1; i++)
+        any |= det->line[i].on && det->line[i].age > 0;
+    if (any) {
+        memcpy(keep, det->fout, nb);
+        frame_without_lines(det);
+    }
     moving_line(det, med);
+    if (any)
+        memcpy(det->fout, keep, nb);
     family_lines(det, med);
     stationary_lines(det, med);
 }
@@ -446,7 +515,7 @@ void det_interf_block(torsio_detector *det, outbuf *o, const det_block *bk)
     int live = det->ndec >= det->warm_dec && det->nfft > 0;
     for (int u = 0; u < N_UNEX; u++) {
         flagstate *f = &det->un[u];
-        const line_canc *l = NULL;
+        line_canc *l = NULL;
         for (int i = 0; i < MAX_LINE; i++)
             if (det->line[i].on && det->line[i].unexpl == u + 1)
                 l = &det->line[i];
@@ -463,6 +532,8 @@ void det_interf_block(torsio_detector *det, outbuf *o, const det_block *bk)
         if (!live)
             continue;
         double amp = cabs(l->c), lim = det_amp_limit(det, l->f);
+        if (l->a_ref == 0.0 && (double)l->age * det->H / det->fd >= LINE_SETTLE_S)
+            l->a_ref = amp;
         if (!f->up) {
             f->cond = lim <= 0.0 || amp >= lim ? f->cond + 1 : 0;
             if (f->cond >= det->md_blocks) {
@@ -834,9 +905,7 @@ int det_interf_explained(const torsio_detector *det, double f)
         const line_canc *l = &det->line[i];
         if (!l->on)
             continue;
-        int settle = (double)l->age * det->H / det->fd < LINE_SETTLE_S;
-        double tol = settle ? det->res : 0.25 * det->res;
-        if (fabs(f - l->f) < tol)
+        if (fabs(f - l->f) < 0.25 * det->res)
             return 1;
     }
     return 0;

@@ -124,6 +124,9 @@ typedef struct line_canc {
     /* appended: 1 + the index of the unexplained stationary line event (det->un) it measures,
      * 0 for an explained line */
     int unexpl;
+    /* appended: an unexplained line's averaged amplitude when its canceller had settled [A]
+     * (0: not yet); the line is there while the average keeps half of it (det_interf.c) */
+    double a_ref;
 } line_canc;
 
 struct torsio_detector {

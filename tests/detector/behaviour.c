@@ -134,6 +134,30 @@ static void *thread_run(void *arg)
     return NULL;
 }
 
+/* ---- 12: lines6 ---- */
+/* The oscillation's own torsion events (not an unexplained line's) raised in [lo, hi) s within
+ * 1.5 Hz of f by their clear report: how many, the first raise, the last clear [s]. */
+static int osc_events(const torsio_event *e, size_t ne, double f, double lo, double hi,
+                      double *t_raise, double *t_clear, double *f_rep)
+{
+    int nr = 0;
+    *t_raise = *t_clear = *f_rep = NAN;
+    for (size_t i = 0; i < ne; i++) {
+        if (e[i].kind != TORSIO_EV_TORSION || e[i].phase != TORSIO_EV_RAISED ||
+            (e[i].detail & TORSIO_EVD_UNEXPLAINED) || e[i].start < S(lo) || e[i].start >= S(hi))
+            continue;
+        const torsio_event *c = cleared(e, ne, e[i].id);
+        if (!c || fabs(c->freq_hz - f) > 1.5 || (c->detail & TORSIO_EVD_UNEXPLAINED))
+            continue;
+        if (nr++ == 0) {
+            *t_raise = (double)e[i].start / FS;
+            *f_rep = c->freq_hz;
+        }
+        *t_clear = (double)c->end / FS;
+    }
+    return nr;
+}
+
 int main(void)
 {
     size_t nmax = (size_t)(70 * FS);
@@ -680,6 +704,66 @@ int main(void)
         }
         CHECK(slips == NSEED, "the first slip raised in %d of %d seeds", slips, NSEED);
         CHECK(hit == NSEED, "flagged before the ramp up in %d of %d seeds", hit, NSEED);
+    }
+
+    /* 12. a stationary line never delays or breaks an oscillation elsewhere (lines6): 1 A at
+     * 57 Hz from the start, an oscillation at 52.9 Hz from 4 to 6 s, 4 seeds each.
+     * a: 0.6 A (16 kN m), the line unlisted: its unexplained-line canceller starts 3.4 s in;
+     *    while it settled (1 s) every peak within a block resolution of it (7.6 Hz) was taken
+     *    for its residue: the oscillation was raised 0.50 s late in every seed;
+     * b: 1 A (26 kN m), the line listed (lines_hz): the wideband frames see both tones in
+     *    one Hann main lobe, the strongest peak moved between them and three frames fitted a
+     *    line sweeping 7 Hz/s, which explained the oscillation: its flag broke for 0.4-0.9 s;
+     * c: 2 A (52 kN m), the line unlisted: the stronger tone merges the line's peak into its
+     *    own in the averaged spectrum; the line's canceller was dropped 1 s later (its peak
+     *    gone) and the oscillation's flag carried on as the line's to the end. */
+    printf("12. 1 A line at 57 Hz + an oscillation at 52.9 Hz from 4 to 6 s, 4 seeds each\n");
+    {
+        static const double amp[3] = {0.6, 1.0, 2.0};
+        static const char *what[3] = {"unlisted, 0.6 A", "listed, 1 A", "unlisted, 2 A"};
+        torsio_detect_config cl;
+        torsio_detect_config_default(&cl);
+        cl.n_lines = 1;
+        cl.lines_hz[0] = 57.0;
+        torsio_detector *dl = make_cfg(&cl);
+        size_t n = (size_t)(10 * FS);
+        for (int v = 0; v < 3; v++) {
+            int ok = 0, unx_ok = 0;
+            double worst = 0.0;
+            for (int seed = 0; seed < 4; seed++) {
+                rng rs = {500u + (uint64_t)seed};
+                synth_base(x, n, 860, 0.5, &rs);
+                synth_osc(x, n, FS, 57.0, 1.0, 0.0, 0.0, 10.0, 0.0, 0.9 * seed);
+                synth_osc(x, n, FS, 52.9, amp[v], 0.0, 4.0, 2.0, 0.0, 0.4 + seed);
+                size_t ne = run(v == 1 ? dl : d, x, q, n, ev);
+                double tr, tc, fr;
+                int nr = osc_events(ev, ne, 52.9, 3.5, 6.5, &tr, &tc, &fr);
+                double lat = tr - 4.0;
+                int good =
+                    nr == 1 && lat <= 0.4 && tc >= 6.0 && tc <= 6.5 && fabs(fr - 52.9) <= 0.5;
+                ok += good;
+                worst = fmax(worst, isnan(lat) ? 99.0 : lat);
+                /* the unlisted line: one unexplained event, to the end of the record */
+                int nu = 0, nl = 0;
+                for (size_t i = 0; i < ne; i++) {
+                    if (ev[i].kind != TORSIO_EV_TORSION || ev[i].phase != TORSIO_EV_CLEARED ||
+                        fabs(ev[i].freq_hz - 57.0) > 1.0)
+                        continue;
+                    nl++;
+                    nu += (ev[i].detail & TORSIO_EVD_UNEXPLAINED) && ev[i].end >= S(9.9);
+                }
+                unx_ok += v == 1 ? nl == 0 : nu == 1;
+                if (!good)
+                    printf("   %s, seed %d: %d event(s), raised %.3f s, cleared %.3f s, %.2f Hz\n",
+                           what[v], seed, nr, tr, tc, fr);
+            }
+            printf("   %s: %d/4 raised within 0.4 s and held to the end (latest %.3f s); the "
+                   "line's events as expected %d/4\n",
+                   what[v], ok, worst, unx_ok);
+            CHECK(ok == 4, "%s: %d/4 oscillations raised in time and held", what[v], ok);
+            CHECK(unx_ok == 4, "%s: the line's events wrong in %d/4", what[v], 4 - unx_ok);
+        }
+        torsio_detect_destroy(dl);
     }
 
     torsio_detect_destroy(d);
