@@ -18,7 +18,8 @@
  *     ends with the tone; listed (lines_hz) it raises nothing; an oscillation beside it raises its
  *     own event (10b: a tone switched on inside a wideband frame is not a moving line);
  * 11. an oscillation over the limit within a slip (the protection's ramps, re-slip dips of
- *     300 A) is flagged before the protection ramps back up. */
+ *     300 A) is flagged before the protection ramps back up;
+ * 13. a stationary line, listed or not, neither delays nor breaks an oscillation 4 Hz from it. */
 #include <pthread.h>
 
 #include "check.h"
@@ -134,7 +135,7 @@ static void *thread_run(void *arg)
     return NULL;
 }
 
-/* ---- 12: lines6 ---- */
+/* ---- 13: lines6 ---- */
 /* The oscillation's own torsion events (not an unexplained line's) raised in [lo, hi) s within
  * 1.5 Hz of f by their clear report: how many, the first raise, the last clear [s]. */
 static int osc_events(const torsio_event *e, size_t ne, double f, double lo, double hi,
@@ -706,7 +707,59 @@ int main(void)
         CHECK(hit == NSEED, "flagged before the ramp up in %d of %d seeds", hit, NSEED);
     }
 
-    /* 12. a stationary line never delays or breaks an oscillation elsewhere (lines6): 1 A at
+    /* 12. (warn6) the early warning is for a resonance whose damping falls towards zero or an
+     * oscillation that grows, never a stationary tone of constant amplitude: its lag correlation
+     * reads as zero damping, but its envelope has no spread (det_decide.c ENV_CV). At 48 kHz
+     * (0.5 A rms, so the noise per bin is a tenth of 5 kHz's) lines from the first sample, 10 s:
+     * 0.095 A at 57 Hz (half the 0.19 A limit; main 879682b warned 3-8 s in most seeds) and 1 A
+     * at 60 Hz (over the limit: its unexplained torsion event stays, main warned 0.63-8.5 s);
+     * the lightly damped randomly excited mode of the acceptance test (zeta 0.003, 0.08 A rms,
+     * 40 s) still warns at this rate and a healthy one (zeta 0.05) does not. */
+    printf("12. warnings: stationary lines raise none, a lightly damped mode does (48 kHz)\n");
+    {
+        const double fs = 48000.0;
+        torsio_detect_config c;
+        torsio_detect_config_default(&c);
+        c.sample_rate = fs;
+        torsio_detector *dw = make_cfg(&c);
+        size_t n = (size_t)(40 * fs);
+        double *xw = malloc(sizeof(double) * n);
+        float *qw = malloc(sizeof(float) * n);
+        static const double ln[][2] = {{0.095, 57.0}, {1.0, 60.0}};
+        for (int k = 0; k < 2; k++)
+            for (int seed = 0; seed < 3; seed++) {
+                size_t nl = (size_t)(10 * fs);
+                rng rs = {4200 + (uint64_t)(10 * k + seed)};
+                synth_base(xw, nl, 860, 0.5, &rs);
+                synth_osc(xw, nl, fs, ln[k][1], ln[k][0], 0.0, 0.0, 10.0, 0.0, 0.7 * seed);
+                synth_quantise(xw, qw, nl);
+                torsio_detect_reset(dw);
+                size_t ne = run_det(dw, qw, nl, 1, -20000, 7, ev, CAP);
+                int w = count_raised(ev, ne, TORSIO_EV_WARNING, 0, (int64_t)nl);
+                int t = count_raised(ev, ne, TORSIO_EV_TORSION, 0, (int64_t)nl);
+                printf("   %.3f A line at %.0f Hz, seed %d: warning %d, torsion %d\n", ln[k][0],
+                       ln[k][1], seed, w, t);
+                CHECK(w == 0, "stationary %.3f A line at %.0f Hz (seed %d) warned", ln[k][0],
+                      ln[k][1], seed);
+                if (k == 0)
+                    CHECK(t == 0, "line at half the limit: %d torsion events", t);
+            }
+        static const double zw[] = {0.003, 0.05};
+        for (int k = 0; k < 2; k++) {
+            rng rs = {4300 + (uint64_t)k};
+            synth_base(xw, n, 860, 0.5, &rs);
+            synth_resonance(xw, n, fs, 53.0, zw[k], 0.08, &rs);
+            synth_quantise(xw, qw, n);
+            torsio_detect_reset(dw);
+            size_t ne = run_det(dw, qw, n, 1, -20000, 7, ev, CAP);
+            int w = count_raised(ev, ne, TORSIO_EV_WARNING, 0, (int64_t)n);
+            printf("   resonance zeta %.3f, 0.08 A rms, 40 s: warning %d\n", zw[k], w);
+            CHECK(k == 0 ? w >= 1 : w == 0, "resonance zeta %.3f: %d warnings", zw[k], w);
+        }
+        free(xw);
+        free(qw);
+        torsio_detect_destroy(dw);
+        /* 13. a stationary line never delays or breaks an oscillation elsewhere (lines6): 1 A at
      * 57 Hz from the start, an oscillation at 52.9 Hz from 4 to 6 s, 4 seeds each.
      * a: 0.6 A (16 kN m), the line unlisted: its unexplained-line canceller starts 3.4 s in;
      *    while it settled (1 s) every peak within a block resolution of it (7.6 Hz) was taken
@@ -717,57 +770,58 @@ int main(void)
      * c: 2 A (52 kN m), the line unlisted: the stronger tone merges the line's peak into its
      *    own in the averaged spectrum; the line's canceller was dropped 1 s later (its peak
      *    gone) and the oscillation's flag carried on as the line's to the end. */
-    printf("12. 1 A line at 57 Hz + an oscillation at 52.9 Hz from 4 to 6 s, 4 seeds each\n");
-    {
-        static const double amp[3] = {0.6, 1.0, 2.0};
-        static const char *what[3] = {"unlisted, 0.6 A", "listed, 1 A", "unlisted, 2 A"};
-        torsio_detect_config cl;
-        torsio_detect_config_default(&cl);
-        cl.n_lines = 1;
-        cl.lines_hz[0] = 57.0;
-        torsio_detector *dl = make_cfg(&cl);
-        size_t n = (size_t)(10 * FS);
-        for (int v = 0; v < 3; v++) {
-            int ok = 0, unx_ok = 0;
-            double worst = 0.0;
-            for (int seed = 0; seed < 4; seed++) {
-                rng rs = {500u + (uint64_t)seed};
-                synth_base(x, n, 860, 0.5, &rs);
-                synth_osc(x, n, FS, 57.0, 1.0, 0.0, 0.0, 10.0, 0.0, 0.9 * seed);
-                synth_osc(x, n, FS, 52.9, amp[v], 0.0, 4.0, 2.0, 0.0, 0.4 + seed);
-                size_t ne = run(v == 1 ? dl : d, x, q, n, ev);
-                double tr, tc, fr;
-                int nr = osc_events(ev, ne, 52.9, 3.5, 6.5, &tr, &tc, &fr);
-                double lat = tr - 4.0;
-                int good =
-                    nr == 1 && lat <= 0.4 && tc >= 6.0 && tc <= 6.5 && fabs(fr - 52.9) <= 0.5;
-                ok += good;
-                worst = fmax(worst, isnan(lat) ? 99.0 : lat);
-                /* the unlisted line: one unexplained event, to the end of the record */
-                int nu = 0, nl = 0;
-                for (size_t i = 0; i < ne; i++) {
-                    if (ev[i].kind != TORSIO_EV_TORSION || ev[i].phase != TORSIO_EV_CLEARED ||
-                        fabs(ev[i].freq_hz - 57.0) > 1.0)
-                        continue;
-                    nl++;
-                    nu += (ev[i].detail & TORSIO_EVD_UNEXPLAINED) && ev[i].end >= S(9.9);
+        printf("13. 1 A line at 57 Hz + an oscillation at 52.9 Hz from 4 to 6 s, 4 seeds each\n");
+        {
+            static const double amp[3] = {0.6, 1.0, 2.0};
+            static const char *what[3] = {"unlisted, 0.6 A", "listed, 1 A", "unlisted, 2 A"};
+            torsio_detect_config cl;
+            torsio_detect_config_default(&cl);
+            cl.n_lines = 1;
+            cl.lines_hz[0] = 57.0;
+            torsio_detector *dl = make_cfg(&cl);
+            size_t n = (size_t)(10 * FS);
+            for (int v = 0; v < 3; v++) {
+                int ok = 0, unx_ok = 0;
+                double worst = 0.0;
+                for (int seed = 0; seed < 4; seed++) {
+                    rng rs = {500u + (uint64_t)seed};
+                    synth_base(x, n, 860, 0.5, &rs);
+                    synth_osc(x, n, FS, 57.0, 1.0, 0.0, 0.0, 10.0, 0.0, 0.9 * seed);
+                    synth_osc(x, n, FS, 52.9, amp[v], 0.0, 4.0, 2.0, 0.0, 0.4 + seed);
+                    size_t ne = run(v == 1 ? dl : d, x, q, n, ev);
+                    double tr, tc, fr;
+                    int nr = osc_events(ev, ne, 52.9, 3.5, 6.5, &tr, &tc, &fr);
+                    double lat = tr - 4.0;
+                    int good =
+                        nr == 1 && lat <= 0.4 && tc >= 6.0 && tc <= 6.5 && fabs(fr - 52.9) <= 0.5;
+                    ok += good;
+                    worst = fmax(worst, isnan(lat) ? 99.0 : lat);
+                    /* the unlisted line: one unexplained event, to the end of the record */
+                    int nu = 0, nl = 0;
+                    for (size_t i = 0; i < ne; i++) {
+                        if (ev[i].kind != TORSIO_EV_TORSION || ev[i].phase != TORSIO_EV_CLEARED ||
+                            fabs(ev[i].freq_hz - 57.0) > 1.0)
+                            continue;
+                        nl++;
+                        nu += (ev[i].detail & TORSIO_EVD_UNEXPLAINED) && ev[i].end >= S(9.9);
+                    }
+                    unx_ok += v == 1 ? nl == 0 : nu == 1;
+                    if (!good)
+                        printf(
+                            "   %s, seed %d: %d event(s), raised %.3f s, cleared %.3f s, %.2f Hz\n",
+                            what[v], seed, nr, tr, tc, fr);
                 }
-                unx_ok += v == 1 ? nl == 0 : nu == 1;
-                if (!good)
-                    printf("   %s, seed %d: %d event(s), raised %.3f s, cleared %.3f s, %.2f Hz\n",
-                           what[v], seed, nr, tr, tc, fr);
+                printf("   %s: %d/4 raised within 0.4 s and held to the end (latest %.3f s); the "
+                       "line's events as expected %d/4\n",
+                       what[v], ok, worst, unx_ok);
+                CHECK(ok == 4, "%s: %d/4 oscillations raised in time and held", what[v], ok);
+                CHECK(unx_ok == 4, "%s: the line's events wrong in %d/4", what[v], 4 - unx_ok);
             }
-            printf("   %s: %d/4 raised within 0.4 s and held to the end (latest %.3f s); the "
-                   "line's events as expected %d/4\n",
-                   what[v], ok, worst, unx_ok);
-            CHECK(ok == 4, "%s: %d/4 oscillations raised in time and held", what[v], ok);
-            CHECK(unx_ok == 4, "%s: the line's events wrong in %d/4", what[v], 4 - unx_ok);
+            torsio_detect_destroy(dl);
         }
-        torsio_detect_destroy(dl);
-    }
 
-    torsio_detect_destroy(d);
-    free(x);
-    free(q);
-    return check_report();
-}
+        torsio_detect_destroy(d);
+        free(x);
+        free(q);
+        return check_report();
+    }
