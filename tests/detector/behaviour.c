@@ -759,7 +759,9 @@ int main(void)
         free(xw);
         free(qw);
         torsio_detect_destroy(dw);
-        /* 13. a stationary line never delays or breaks an oscillation elsewhere (lines6): 1 A at
+    }
+
+    /* 13. a stationary line never delays or breaks an oscillation elsewhere (lines6): 1 A at
      * 57 Hz from the start, an oscillation at 52.9 Hz from 4 to 6 s, 4 seeds each.
      * a: 0.6 A (16 kN m), the line unlisted: its unexplained-line canceller starts 3.4 s in;
      *    while it settled (1 s) every peak within a block resolution of it (7.6 Hz) was taken
@@ -770,58 +772,57 @@ int main(void)
      * c: 2 A (52 kN m), the line unlisted: the stronger tone merges the line's peak into its
      *    own in the averaged spectrum; the line's canceller was dropped 1 s later (its peak
      *    gone) and the oscillation's flag carried on as the line's to the end. */
-        printf("13. 1 A line at 57 Hz + an oscillation at 52.9 Hz from 4 to 6 s, 4 seeds each\n");
-        {
-            static const double amp[3] = {0.6, 1.0, 2.0};
-            static const char *what[3] = {"unlisted, 0.6 A", "listed, 1 A", "unlisted, 2 A"};
-            torsio_detect_config cl;
-            torsio_detect_config_default(&cl);
-            cl.n_lines = 1;
-            cl.lines_hz[0] = 57.0;
-            torsio_detector *dl = make_cfg(&cl);
-            size_t n = (size_t)(10 * FS);
-            for (int v = 0; v < 3; v++) {
-                int ok = 0, unx_ok = 0;
-                double worst = 0.0;
-                for (int seed = 0; seed < 4; seed++) {
-                    rng rs = {500u + (uint64_t)seed};
-                    synth_base(x, n, 860, 0.5, &rs);
-                    synth_osc(x, n, FS, 57.0, 1.0, 0.0, 0.0, 10.0, 0.0, 0.9 * seed);
-                    synth_osc(x, n, FS, 52.9, amp[v], 0.0, 4.0, 2.0, 0.0, 0.4 + seed);
-                    size_t ne = run(v == 1 ? dl : d, x, q, n, ev);
-                    double tr, tc, fr;
-                    int nr = osc_events(ev, ne, 52.9, 3.5, 6.5, &tr, &tc, &fr);
-                    double lat = tr - 4.0;
-                    int good =
-                        nr == 1 && lat <= 0.4 && tc >= 6.0 && tc <= 6.5 && fabs(fr - 52.9) <= 0.5;
-                    ok += good;
-                    worst = fmax(worst, isnan(lat) ? 99.0 : lat);
-                    /* the unlisted line: one unexplained event, to the end of the record */
-                    int nu = 0, nl = 0;
-                    for (size_t i = 0; i < ne; i++) {
-                        if (ev[i].kind != TORSIO_EV_TORSION || ev[i].phase != TORSIO_EV_CLEARED ||
-                            fabs(ev[i].freq_hz - 57.0) > 1.0)
-                            continue;
-                        nl++;
-                        nu += (ev[i].detail & TORSIO_EVD_UNEXPLAINED) && ev[i].end >= S(9.9);
-                    }
-                    unx_ok += v == 1 ? nl == 0 : nu == 1;
-                    if (!good)
-                        printf(
-                            "   %s, seed %d: %d event(s), raised %.3f s, cleared %.3f s, %.2f Hz\n",
-                            what[v], seed, nr, tr, tc, fr);
+    printf("13. 1 A line at 57 Hz + an oscillation at 52.9 Hz from 4 to 6 s, 4 seeds each\n");
+    {
+        static const double amp[3] = {0.6, 1.0, 2.0};
+        static const char *what[3] = {"unlisted, 0.6 A", "listed, 1 A", "unlisted, 2 A"};
+        torsio_detect_config cl;
+        torsio_detect_config_default(&cl);
+        cl.n_lines = 1;
+        cl.lines_hz[0] = 57.0;
+        torsio_detector *dl = make_cfg(&cl);
+        size_t n = (size_t)(10 * FS);
+        for (int v = 0; v < 3; v++) {
+            int ok = 0, unx_ok = 0;
+            double worst = 0.0;
+            for (int seed = 0; seed < 4; seed++) {
+                rng rs = {500u + (uint64_t)seed};
+                synth_base(x, n, 860, 0.5, &rs);
+                synth_osc(x, n, FS, 57.0, 1.0, 0.0, 0.0, 10.0, 0.0, 0.9 * seed);
+                synth_osc(x, n, FS, 52.9, amp[v], 0.0, 4.0, 2.0, 0.0, 0.4 + seed);
+                size_t ne = run(v == 1 ? dl : d, x, q, n, ev);
+                double tr, tc, fr;
+                int nr = osc_events(ev, ne, 52.9, 3.5, 6.5, &tr, &tc, &fr);
+                double lat = tr - 4.0;
+                int good =
+                    nr == 1 && lat <= 0.4 && tc >= 6.0 && tc <= 6.5 && fabs(fr - 52.9) <= 0.5;
+                ok += good;
+                worst = fmax(worst, isnan(lat) ? 99.0 : lat);
+                /* the unlisted line: one unexplained event, to the end of the record */
+                int nu = 0, nl = 0;
+                for (size_t i = 0; i < ne; i++) {
+                    if (ev[i].kind != TORSIO_EV_TORSION || ev[i].phase != TORSIO_EV_CLEARED ||
+                        fabs(ev[i].freq_hz - 57.0) > 1.0)
+                        continue;
+                    nl++;
+                    nu += (ev[i].detail & TORSIO_EVD_UNEXPLAINED) && ev[i].end >= S(9.9);
                 }
-                printf("   %s: %d/4 raised within 0.4 s and held to the end (latest %.3f s); the "
-                       "line's events as expected %d/4\n",
-                       what[v], ok, worst, unx_ok);
-                CHECK(ok == 4, "%s: %d/4 oscillations raised in time and held", what[v], ok);
-                CHECK(unx_ok == 4, "%s: the line's events wrong in %d/4", what[v], 4 - unx_ok);
+                unx_ok += v == 1 ? nl == 0 : nu == 1;
+                if (!good)
+                    printf("   %s, seed %d: %d event(s), raised %.3f s, cleared %.3f s, %.2f Hz\n",
+                           what[v], seed, nr, tr, tc, fr);
             }
-            torsio_detect_destroy(dl);
+            printf("   %s: %d/4 raised within 0.4 s and held to the end (latest %.3f s); the "
+                   "line's events as expected %d/4\n",
+                   what[v], ok, worst, unx_ok);
+            CHECK(ok == 4, "%s: %d/4 oscillations raised in time and held", what[v], ok);
+            CHECK(unx_ok == 4, "%s: the line's events wrong in %d/4", what[v], 4 - unx_ok);
         }
-
-        torsio_detect_destroy(d);
-        free(x);
-        free(q);
-        return check_report();
+        torsio_detect_destroy(dl);
     }
+
+    torsio_detect_destroy(d);
+    free(x);
+    free(q);
+    return check_report();
+}
