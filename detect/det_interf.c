@@ -438,8 +438,13 @@ static void stationary_lines(torsio_detector *det, double med)
     }
 }
 
-/* The wideband frame again with the lines the cancellers hold taken out, transformed into
- * det->fout (det->fin overwritten). A
+/* A canceller whose line is known to stand still: a listed line, or an unexplained one (it
+ * stood within STILL_HZ for ST_FRAMES); a family line's canceller may sit on a line sweeping
+ * slowly (2 Hz/s moves STILL_HZ a frame), the k f1 lines move with the speed. */
+static int still_line(const line_canc *l) { return l->on && l->age > 0 && (l->fixed || l->unexpl); }
+
+/* The wideband frame again with the stationary lines the cancellers hold (still_line) taken
+ * out, transformed into det->fout (det->fin overwritten). A
  * canceller's line at decimated sample j is Re(c e^{i 2 pi (ph + (j - s0) f / fd)}), ph being
  * its reference phase at the next block's first sample s0 (det_front.c cancel_lines); the
  * frame is detrended and windowed as the front end's own (det_front.c do_fft). */
@@ -451,9 +456,9 @@ static void frame_without_lines(torsio_detector *det)
     double fr[NFFT_MAX];
     for (int n = 0; n < NF; n++)
         fr[n] = (double)det->fring[(det->fring_i + n) % NF];
-    for (int i = 0; i < MAX_LINE + N_F1; i++) {
+    for (int i = 0; i < MAX_LINE; i++) {
         const line_canc *l = &det->line[i];
-        if (!l->on || l->age == 0)
+        if (!still_line(l))
             continue;
         double w = 2.0 * M_PI * l->f / det->fd;
         double complex r = l->c * cexp(I * (2.0 * M_PI * l->ph + w * (double)(k - NF + 1 - s0))),
@@ -479,7 +484,7 @@ static void frame_without_lines(torsio_detector *det)
 
 void det_interf_frame(torsio_detector *det, double med)
 {
-    /* the moving-line test looks at the frame without the lines already explained and
+    /* the moving-line test looks at the frame without the stationary lines already
      * cancelled: a stationary line beside an oscillation (4 Hz apart: the frame's Hann main
      * lobes overlap) moves the strongest peak between the two as their phases turn, which
      * three frames can fit as a line sweeping 5-7 Hz/s (dstress F2/F15: the oscillation's flag
@@ -488,8 +493,8 @@ void det_interf_frame(torsio_detector *det, double med)
     fftw_complex keep[NFFT_MAX / 2 + 1];
     const size_t nb = sizeof(fftw_complex) * (size_t)(det->NF / 2 + 1);
     int any = 0;
-    for (int i = 0; i < MAX_LINE + N_F1; i++)
-        any |= det->line[i].on && det->line[i].age > 0;
+    for (int i = 0; i < MAX_LINE; i++)
+        any |= still_line(&det->line[i]);
     if (any) {
         memcpy(keep, det->fout, nb);
         frame_without_lines(det);
