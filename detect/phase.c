@@ -11,9 +11,16 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define N_SUB  10   /* sub-blocks of the acquisition's phase fit */
-#define COH_OK 0.5  /* coherence an acquisition window needs (a tone: ~1, noise: ~1/sqrt(N)) */
-#define E_STEP 0.02 /* largest change of the loop's phase error per sample [rad] */
+#define N_SUB  10  /* sub-blocks of the acquisition's phase fit */
+#define COH_OK 0.5 /* coherence an acquisition window needs (a tone: ~1, noise: ~1/sqrt(N)) */
+#define E_STEP                                                                                     \
+    0.1 /* largest change of the loop's phase error per sample [rad]: the inverter's switching
+           ripple moves it by up to ~0.07 rad a sample at 5 kHz (10 A sidebands at ~1 kHz on
+           680 A); 0.02 clipped that and folded it into the band (3 f1, 0.5 A: stress H2) */
+#define E_JUMP                                                                                     \
+    0.3 /* a change beyond this is an outlier (a glitch sample: 2000 A on one phase moves the
+           error by ~1 rad): the loop holds its last error, for up to E_OUT_N frames in a row */
+#define E_OUT_N 2
 /* smallest |i| / id0 given the magnitude-only i1q while acquiring (less: no drive at work,
  * noise alone: a gap) */
 #define MAG_MIN 0.05
@@ -54,6 +61,7 @@ struct torsio_phase {
     double err_f1;   /* the error low-passed at frame_hz, first stage [rad] */
     double err_f2;   /* second stage: the frame correction [rad] */
     double e_prev;   /* phase error the loop acted on last [rad] */
+    int e_out;       /* frames in a row the loop held its error (outliers, E_JUMP) */
     int mag_ok;      /* while acquiring, output the magnitude-only estimate (the stream's first
                         window, and re-acquisitions after a lock; not after a failed window) */
     /* sensor calibration: c = ((v - o) - kappa conj(v - o)) / (1 - |kappa|^2) */
@@ -189,6 +197,7 @@ void torsio_phase_reset(torsio_phase *p)
     p->lsign = p->cfg.braking ? -1.0 : 1.0;
     p->mag_ok = 1;
     p->theta = p->omega = p->err_lp = p->err_f1 = p->err_f2 = p->e_prev = 0.0;
+    p->e_out = 0;
     p->o_re = p->o_im = p->k_re = p->k_im = 0.0;
     p->kinv = 1.0;
     p->cal_t = 0.0;
@@ -689,10 +698,15 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         }
         double flux = wrap_pi(ang - p->dir * p->lsign * load_angle(p, m));
         double e = wrap_pi(flux - p->theta), de = e - p->e_prev;
-        if (de > E_STEP)
+        if (fabs(de) > E_JUMP && p->e_out < E_OUT_N) {
+            e = p->e_prev;
+            p->e_out++;
+        } else if (de > E_STEP)
             e = p->e_prev + E_STEP;
         else if (de < -E_STEP)
             e = p->e_prev - E_STEP;
+        if (!(fabs(de) > E_JUMP))
+            p->e_out = 0;
         p->e_prev = e;
         /* The frame is the loop's angle plus its error low-passed at frame_hz (second order):
          * it follows the flux estimate below frame_hz (frequency ramps, slip, torque changes:

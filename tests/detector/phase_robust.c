@@ -389,6 +389,53 @@ static void braking(void)
     expect("braking read as motoring (limit)", run(&m, IQ, cos(2.0 * phi)), 0.06, 0.01, 0);
 }
 
+/* The inverter's switching ripple (bench/stress H2): PWM at fsw = 1 kHz puts carrier sidebands
+ * into the phase currents, 10 A at fsw -+ 2 f1 and 5 A at 2 fsw -+ f1 (positive sequence for
+ * n = -2, +1, negative for n = +2, -1); in dq they are lines at fsw -+ 3 f1 and 2 fsw, far above
+ * the band. i1q 600 A, f1 21 Hz (3 f1 = 63 Hz, in the band), 5 kHz, default offsets: the output
+ * i1q may carry at 3 f1 no more than 0.1 A (the true Park transform: nothing). The loop's slew
+ * limit of 0.02 rad a sample (round 5) clipped the ripple's phase error and folded it to 3 f1
+ * (0.33 A here; 0.52 A in the stress case, flagged as torsion). */
+static void pwm(void)
+{
+    const double fs = 5000.0, f1 = 21.0, fsw = 1000.0;
+    const struct {
+        double fc;
+        int n;
+        double amp;
+    } rip[4] = {{fsw, -2, 10.0}, {fsw, 2, 10.0}, {2 * fsw, 1, 5.0}, {2 * fsw, -1, 5.0}};
+    long n = (long)(2.0 * fs);
+    float *abc = malloc((size_t)n * 3 * sizeof *abc), *dq = malloc((size_t)n * 2 * sizeof *dq);
+    psynth ps = {77};
+    const double off[3] = {0.3, -0.2, 0.1};
+    for (long k = 0; k < n; k++) {
+        double t = (double)k / fs, th = 2.0 * M_PI * f1 * t + 0.4;
+        double complex i = (320.0 + 600.0 * I) * cexp(I * th);
+        for (int r = 0; r < 4; r++) {
+            double sq = ((rip[r].n % 3) + 3) % 3 == 1 ? 1.0 : -1.0;
+            i += rip[r].amp * cexp(I * sq * (2.0 * M_PI * rip[r].fc * t + rip[r].n * th + r));
+        }
+        for (int j = 0; j < 3; j++)
+            abc[3 * k + j] =
+                (float)(creal(i * cexp(-2.0 * M_PI * I * j / 3.0)) + off[j] + 0.5 * ps_gauss(&ps));
+    }
+    torsio_phase_config pc;
+    torsio_phase_config_default(&pc);
+    pc.sample_rate = fs;
+    torsio_phase *p = torsio_phase_create(&pc, NULL);
+    torsio_phase_process(p, abc, (size_t)n, dq, NULL);
+    double complex z = 0;
+    long a = (long)(0.5 * fs), b = (long)(1.5 * fs);
+    for (long k = a; k < b; k++)
+        z += dq[2 * k + 1] * cexp(-2.0 * M_PI * I * 3.0 * f1 * (double)k / fs);
+    double amp = 2.0 * cabs(z) / (double)(b - a);
+    printf("PWM sidebands 10 A at fsw -+ 2 f1, 5 A at 2 fsw -+ f1: %.3f A at 3 f1 in i1q\n", amp);
+    CHECK(amp <= 0.1, "PWM ripple folded to 3 f1: %.3f A", amp);
+    torsio_phase_destroy(p);
+    free(abc);
+    free(dq);
+}
+
 /* The simulator's seed scenario from 5 s on: a recorder started mid-run at speed. */
 static void mid_run(void)
 {
@@ -448,6 +495,7 @@ int main(void)
     calibration();
     small_and_id0();
     braking();
+    pwm();
     mid_run();
     return check_report();
 }

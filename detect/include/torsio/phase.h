@@ -35,10 +35,12 @@
  *      phase detector) follows the estimate; the frame is the loop's angle plus its error
  *      low-passed at frame_hz (two one-pole stages): it follows the estimate below frame_hz (f1
  *      ramps and their changes in a slip, torque changes) but not in the 45-75 Hz band, where
- *      an estimate error (a wrong id0, an i1d modulation) would otherwise enter i1q. The error the loop acts on
- *      may change by at most 0.02 rad from one sample to the next (a real error moves by less
- *      than 0.01 rad per sample even in a slip at 5 kHz): an outlier sample is passed to the
- *      output, where the detector's spike repair takes it, but does not kick the loop.
+ *      an estimate error (a wrong id0, an i1d modulation) would otherwise enter i1q. A change of
+ *      the loop's error of more than 0.3 rad from one sample to the next is an outlier (a real
+ *      error moves by less than 0.01 rad per sample even in a slip at 5 kHz, the inverter's
+ *      switching ripple by up to ~0.07): the loop holds its last error over it (up to two
+ *      samples in a row), the sample is passed to the output, where the detector's spike repair
+ *      takes it; other changes are limited to 0.1 rad a sample.
  *   5. Park into that frame: i1d = |i| cos(angle(i) - frame), i1q = s |i| sin(angle(i) - frame).
  *      f1 = the loop's frequency plus its ramp correction [Hz], negative for reverse rotation.
  *
