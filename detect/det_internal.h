@@ -124,6 +124,9 @@ typedef struct line_canc {
     /* appended: 1 + the index of the unexplained stationary line event (det->un) it measures,
      * 0 for an explained line */
     int unexpl;
+    /* appended: an unexplained line's averaged amplitude when its canceller had settled [A]
+     * (0: not yet); the line is there while the average keeps half of it (det_interf.c) */
+    double a_ref;
 } line_canc;
 
 struct torsio_detector {
@@ -320,6 +323,7 @@ typedef struct det_block {
     double zeta, growth, sig; /* damping ratio, growth [1/s], correlated power [A^2] */
     double env_cv;            /* the candidate bin's amplitude spread over its mean, the noise's
                                  share removed (0: a constant tone; ~0.52: a random resonance) */
+    double env_p;             /* that bin's power over those averages, the noise's removed [A^2] */
 } det_block;
 
 typedef struct outbuf {
