@@ -42,6 +42,9 @@
            nominated shortly before it was raised 0.5 s late) */
 
 static double pw(fftw_complex c) { return creal(c) * creal(c) + cimag(c) * cimag(c); }
+static double f1_now(const torsio_detector *det);
+static const double k_f1[4] = {1.0, 2.0, 6.0, 12.0}; /* the stator-frequency family */
+static void stator_still(torsio_detector *det, double med);
 
 static double bin_power(const torsio_detector *det, int k)
 {
@@ -504,6 +507,7 @@ void det_interf_frame(torsio_detector *det, double med)
         memcpy(det->fout, keep, nb);
     family_lines(det, med);
     stationary_lines(det, med);
+    stator_still(det, med);
 }
 
 /* The events of the unexplained lines: raised while the cancelled amplitude (the canceller's
@@ -594,15 +598,63 @@ static double f1_now(const torsio_detector *det)
 
 static int stator_line(const torsio_detector *det, double f)
 {
-    static const double k_f1[4] = {1.0, 2.0, 6.0, 12.0};
     double f1 = f1_now(det);
     if (!(f1 > 0.0))
         return 0;
     double tol0 = fmax(FAM_TOL_HZ, 0.25 * det->res);
+    unsigned put = 0; /* the k f1 lines this peak stood still beside while they moved */
+    for (int j = 0; j < 8; j++)
+        if (det->kst_f[j] > 0.0f && fabs(f - det->kst_f[j]) < FAM_TOL_HZ)
+            put |= det->kst_k[j];
     for (int i = 0; i < 4; i++)
-        if (fabs(f - k_f1[i] * f1) <= tol0 + k_f1[i] * F1_TOL_HZ)
+        if (!(put & (1u << i)) && fabs(f - k_f1[i] * f1) <= tol0 + k_f1[i] * F1_TOL_HZ)
             return 1;
     return 0;
+}
+
+/* Once a wideband frame: the narrow in-band peaks that stood still (within STILL_HZ of a peak
+ * of the previous frame) while a k f1 line moved by more than STILL_HZ (plus the error
+ * 2 k F1_TOL_HZ of the two f1 values) are not that line: an oscillation at the
+ * mode that k f1 sweeps past (2 f1 at 4 Hz/s through an oscillation from the first sample,
+ * phase6's F11: the flag fell for 1 s while 2 f1 stood within its tolerance). */
+static void stator_still(torsio_detector *det, double med)
+{
+    double bw = det->fd / det->NF, f1 = f1_now(det);
+    int k0 = (int)floor((det->band_lo - det->res) / bw),
+        k1 = (int)ceil((det->band_hi + det->res) / bw);
+    if (k0 < 1)
+        k0 = 1;
+    if (k1 > det->NF / 2 - 1)
+        k1 = det->NF / 2 - 1;
+    float pk[8] = {0};
+    int np = 0;
+    for (int k = k0; k <= k1 && np < 8; k++) {
+        double p = bin_power(det, k);
+        if (p > PEAK_K * med && p >= bin_power(det, k - 1) && p >= bin_power(det, k + 1))
+            pk[np++] = (float)peak_freq(det, k);
+    }
+    memset(det->kst_f, 0, sizeof det->kst_f);
+    memset(det->kst_k, 0, sizeof det->kst_k);
+    int nk = 0;
+    if (f1 > 0.0 && det->kst_f1 > 0.0)
+        for (int j = 0; j < np; j++) {
+            double dp = INFINITY;
+            for (int i = 0; i < 8; i++)
+                if (det->kst_prev[i] > 0.0f)
+                    dp = fmin(dp, fabs((double)pk[j] - det->kst_prev[i]));
+            if (!(dp < STILL_HZ))
+                continue;
+            unsigned m = 0;
+            for (int i = 0; i < 4; i++)
+                if (k_f1[i] * fabs(f1 - det->kst_f1) > STILL_HZ + 2.0 * k_f1[i] * F1_TOL_HZ)
+                    m |= 1u << i;
+            if (m) {
+                det->kst_f[nk] = pk[j];
+                det->kst_k[nk++] = m;
+            }
+        }
+    memcpy(det->kst_prev, pk, sizeof pk);
+    det->kst_f1 = f1;
 }
 
 /* f near the band: within the cancellers' reach (three block resolutions beyond its edges). */
@@ -869,7 +921,6 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
  * coherent with it); switched off while f1 is unknown or the line is away from the band. */
 void det_interf_stator(torsio_detector *det)
 {
-    static const double k_f1[N_F1] = {1.0, 2.0, 6.0, 12.0};
     double f1 = f1_now(det);
     for (int i = 0; i < N_F1; i++) {
         line_canc *l = &det->line[MAX_LINE + i];
@@ -906,6 +957,14 @@ int det_interf_explained(const torsio_detector *det, double f)
         if (fabs(f - fl) < tol || fabs(f - 2.0 * fl) < 2.0 * tol || fabs(f - 0.5 * fl) < tol)
             return 1;
     }
+    /* a narrow line whose family member (f / 2 or 2 f) the latest wideband frame shows too,
+     * before the next frame can tell that it stands still and start its canceller: the first
+     * decision comes one block after the first frame (dstress F1: 2 A at 6 f1 = 57.5 Hz with
+     * 1 A at 12 f1 raised torsion at 0.54 s on every configuration, cleared at 0.76 s once
+     * the second frame had confirmed it) */
+    for (int j = 0; j < 8; j++)
+        if (det->cand_f[j] > 0.0f && fabs(f - det->cand_f[j]) < FAM_TOL_HZ)
+            return 1;
     for (int i = 0; i < MAX_LINE; i++) {
         const line_canc *l = &det->line[i];
         if (!l->on)

@@ -303,6 +303,13 @@ struct torsio_detector {
      * their bin, their excess power summed, and that times their frequency; each bank bin's
      * power over the block's floor summed over the same blocks (the averaged spectrum) */
     double fq_w[MAX_BINS], fq_wf[MAX_BINS], fq_x2[MAX_BINS];
+    /* appended (det_interf.c stator_line): the narrow in-band peaks of the previous wideband
+     * frame and f1 then; the peaks of the latest frame that stood still while a k f1 line
+     * moved, with the bit (1 << i) of each such k_f1[i] */
+    float kst_prev[8];
+    double kst_f1;
+    float kst_f[8];
+    unsigned kst_k[8];
 };
 
 /* What one block gives the decisions. */

@@ -19,7 +19,9 @@
  *     own event (10b: a tone switched on inside a wideband frame is not a moving line);
  * 11. an oscillation over the limit within a slip (the protection's ramps, re-slip dips of
  *     300 A) is flagged before the protection ramps back up;
- * 14. a stationary line, listed or not, neither delays nor breaks an oscillation 4 Hz from it. */
+ * 14. a stationary line, listed or not, neither delays nor breaks an oscillation 4 Hz from it;
+ * 15. a tone with its family member in the first wideband frame raises nothing at start-up;
+ * 16. a peak that stays put while a given k f1 sweeps past it is not the k f1 line. */
 #include <pthread.h>
 
 #include "check.h"
@@ -886,6 +888,109 @@ int main(void)
             CHECK(unx_ok == 4, "%s: the line's events wrong in %d/4", what[v], 4 - unx_ok);
         }
         torsio_detect_destroy(dl);
+    }
+
+    /* 15. (lines6) a tone with its family member in the first wideband frame is not torsion
+     * while the next frame decides whether it stands still (dstress F1): 2 A at 6 f1 = 57.5 Hz
+     * and 1 A at 12 f1 = 115 Hz (about 3 m/s) from the first sample, 10 s, 4 seeds: main
+     * raised torsion at the first decision (0.54 s), cleared at 0.76 s, in every seed; with a
+     * 0.57 A (3 x) oscillation at 52.9 Hz from 4 to 6 s, that one is raised in time. */
+    printf("15. 6 f1 2 A + 12 f1 1 A from the first sample (+ oscillation 4-6 s), 4 seeds\n");
+    {
+        size_t n = (size_t)(10 * FS);
+        int quiet_ok = 0, osc_ok = 0;
+        for (int seed = 0; seed < 4; seed++)
+            for (int v = 0; v < 2; v++) {
+                rng rs = {600u + (uint64_t)seed};
+                synth_base(x, n, 860, 0.5, &rs);
+                synth_osc(x, n, FS, 57.5, 2.0, 0.0, 0.0, 10.0, 0.0, 0.5 * seed);
+                synth_osc(x, n, FS, 115.0, 1.0, 0.0, 0.0, 10.0, 0.0, 1.3 * seed);
+                if (v)
+                    synth_osc(x, n, FS, 52.9, 0.57, 0.0, 4.0, 2.0, 0.0, 0.2 + seed);
+                size_t ne = run(d, x, q, n, ev);
+                int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(10));
+                if (!v) {
+                    quiet_ok += nt == 0;
+                    if (nt)
+                        printf("   seed %d alone: %d torsion raises, first %.3f s\n", seed, nt,
+                               (double)first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 0, 10)
+                                       ->start /
+                                   FS);
+                } else {
+                    double tr, tc, fr;
+                    int no = osc_events(ev, ne, 52.9, 3.5, 6.5, &tr, &tc, &fr);
+                    int other = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(3.5)) +
+                                count_raised(ev, ne, TORSIO_EV_TORSION, S(6.5), S(10));
+                    int good = no == 1 && tr - 4.0 <= 0.4 && tc >= 6.0 && tc <= 6.5 && !other;
+                    osc_ok += good;
+                    if (!good)
+                        printf("   seed %d + oscillation: %d event(s) raised %.3f cleared %.3f, "
+                               "%d elsewhere\n",
+                               seed, no, tr, tc, other);
+                }
+            }
+        printf("   alone: %d/4 raised nothing; with the oscillation: %d/4 as expected\n", quiet_ok,
+               osc_ok);
+        CHECK(quiet_ok == 4, "6 f1 + 12 f1 alone raised torsion in %d/4", 4 - quiet_ok);
+        CHECK(osc_ok == 4, "6 f1 + 12 f1 + oscillation wrong in %d/4", 4 - osc_ok);
+    }
+
+    /* 16. (lines6, phase6's F11) a peak that stays put while k f1 sweeps past it is not the
+     * k f1 line: f1 given with every chunk of 250 frames, f1 = 20 + 2 t Hz (2 f1 passes 52.9 Hz
+     * at 3.2 s at 4 Hz/s), a 0.57 A (3 x) oscillation at 52.9 Hz from the first sample to 4 s,
+     * 3 seeds: one torsion event to the oscillation's end (main: the flag fell for about 1 s
+     * while 2 f1 stood within its tolerance); a 0.5 A line at 2 f1 moving with it, alone, is
+     * still explained (nothing raised after the first 1.5 s). */
+    printf("16. f1 given, 2 f1 sweeping 4 Hz/s past an oscillation at 52.9 Hz (0-4 s), 3 seeds\n");
+    {
+        size_t n = (size_t)(6 * FS);
+        int ok = 0, line_ok = 0;
+        for (int seed = 0; seed < 3; seed++)
+            for (int v = 0; v < 2; v++) {
+                rng rs = {700u + (uint64_t)seed};
+                synth_base(x, n, 860, 0.5, &rs);
+                if (!v) {
+                    synth_osc(x, n, FS, 52.9, 0.57, 0.0, 0.0, 4.0, 0.0, 0.3 + seed);
+                } else {
+                    double ph = 0.7 * seed;
+                    for (size_t i = 0; i < n; i++) {
+                        double t = (double)i / FS;
+                        ph += 2.0 * M_PI * 2.0 * (20.0 + 2.0 * t) / FS;
+                        x[i] += 0.5 * sin(ph);
+                    }
+                }
+                synth_quantise(x, q, n);
+                torsio_detect_reset(d);
+                size_t ne = 0;
+                for (size_t i = 0; i < n; i += 250) {
+                    size_t got = 0;
+                    torsio_detect_set_stator_hz(d, 20.0 + 2.0 * (double)i / FS);
+                    torsio_detect_process(d, q + i, n - i < 250 ? n - i : 250, ev + ne, CAP - ne,
+                                          &got);
+                    ne += got;
+                }
+                size_t got = 0;
+                torsio_detect_flush(d, ev + ne, CAP - ne, &got);
+                ne += got;
+                torsio_detect_set_stator_hz(d, NAN);
+                if (!v) {
+                    int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(4.5));
+                    const torsio_event *e =
+                        first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 0, 1);
+                    const torsio_event *c = e ? cleared(ev, ne, e->id) : NULL;
+                    int good = nt == 1 && c && c->end >= S(3.9);
+                    ok += good;
+                    printf("   seed %d: %d torsion raise(s), first cleared %.3f s\n", seed, nt,
+                           c ? (double)c->end / FS : NAN);
+                } else {
+                    int nt = count_raised(ev, ne, TORSIO_EV_TORSION, S(1.5), S(6));
+                    line_ok += nt == 0;
+                    printf("   seed %d: the moving 2 f1 line alone: %d raised after 1.5 s\n", seed,
+                           nt);
+                }
+            }
+        CHECK(ok == 3, "oscillation passed by 2 f1: flag broke in %d/3", 3 - ok);
+        CHECK(line_ok == 3, "moving 2 f1 line with f1 given raised in %d/3", 3 - line_ok);
     }
 
     torsio_detect_destroy(d);
