@@ -76,6 +76,15 @@
 #define SLIP_RET_MEANS 4
 #define SLIP_RET_FRAC  0.3
 #define SLIP_RET_Z     3.0
+/* Within slip context both cues also try the newest SLIP_SHORT means of the baseline alone (round
+ * 6): the protection's ramp up starts 0.2 s after its ramp down ends, and a re-slip early in the
+ * ramp up has that corner inside the 0.44 s fit, whose line then misses both sides of it (its
+ * residual, and the threshold with it, grows and the extrapolation is off). The fit with the
+ * smaller standard error of its prediction at now is taken (residual with two parameters fitted x
+ * sqrt(1 + 1/n + (x - mean x)^2 / Sxx)); on a straight baseline that is mostly the long one.
+ * SLIP_SHORT 20 (0.2 s): shorter extrapolates farther than it fits; longer keeps the corner
+ * inside for longer. Outside slip context only the long fit is used. */
+#define SLIP_SHORT 20
 
 void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
 {
@@ -111,6 +120,11 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     double y0[3], sy[3] = {0, 0, 0}, sty[3] = {0, 0, 0}, syy[3] = {0, 0, 0};
     for (int c = 0; c < 3; c++)
         y0[c] = mc[c][det->m_i];
+    const int ns = SLIP_SHORT, k0s = nb - ns; /* the short fit: means k0s .. nb - 1 */
+    double sy2[3] = {0, 0, 0}, sty2[3] = {0, 0, 0}, syy2[3] = {0, 0, 0};
+    const int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
+                         (det->slip_last_evidence >= 0 &&
+                          det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
     for (int k = 0, j = det->m_i; k < nb; k++) {
         double y_0 = det->mq[j] - y0[0], y_1 = det->mdd[j] - y0[1], y_2 = det->mu[j] - y0[2];
         sy[0] += y_0;
@@ -122,6 +136,15 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         sy[2] += y_2;
         sty[2] += k * y_2;
         syy[2] += y_2 * y_2;
+        if (k >= k0s) {
+            const int ks = k - k0s;
+            sy2[0] += y_0;
+            sty2[0] += ks * y_0;
+            syy2[0] += y_0 * y_0;
+            sy2[2] += y_2;
+            sty2[2] += ks * y_2;
+            syy2[2] += y_2 * y_2;
+        }
         if (++j == SLIP_HIST)
             j = 0;
     }
@@ -134,6 +157,24 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         double res = sqrt(fmax(0.0, (syy[ch] - a * sy[ch] - b * sty[ch]) / nb));
         double pred = y0[ch] + a + b * (SLIP_HIST - 1);
         double now = m[(det->m_i + SLIP_HIST - 1) % SLIP_HIST];
+        if (ch != 1 && slip_ctx) {
+            /* the short fit (SLIP_SHORT, above), taken when its prediction is the surer */
+            const double xl = 0.5 * (nb - 1), sxl = nb * (nb * (double)nb - 1.0) / 12.0,
+                         pl = SLIP_HIST - 1 - xl;
+            const double xs = 0.5 * (ns - 1), sxs = ns * (ns * (double)ns - 1.0) / 12.0,
+                         ps = SLIP_HIST - 1 - k0s - xs;
+            const double sel = sqrt(1.0 + 1.0 / nb + pl * pl / sxl),
+                         ses = sqrt(1.0 + 1.0 / ns + ps * ps / sxs);
+            const double st2 = 0.5 * ns * (ns - 1), stt2 = (ns - 1.0) * ns * (2.0 * ns - 1.0) / 6.0;
+            double b2 = (ns * sty2[ch] - st2 * sy2[ch]) / (ns * stt2 - st2 * st2),
+                   a2 = (sy2[ch] - b2 * st2) / ns;
+            double res2 = sqrt(fmax(0.0, (syy2[ch] - a2 * sy2[ch] - b2 * sty2[ch]) / ns));
+            double ul = res * sqrt(nb / (nb - 2.0)) * sel, us = res2 * sqrt(ns / (ns - 2.0)) * ses;
+            if (us < ul) {
+                pred = y0[ch] + a2 + b2 * (SLIP_HIST - 1 - k0s);
+                res = us / sel * sqrt((nb - 2.0) / nb); /* as the long fit's residual: same scale */
+            }
+        }
         if (ch == 0) {
             /* |i1q|'s drop: in braking (i1q < 0) the lagging speed makes the same sag towards
              * zero, i1q rising (docs/model.md §4 with the rotor decelerating) */
@@ -239,9 +280,6 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
      * when the wheels re-slip): outside it a commanded ramp's end or a slow commanded ramp down
      * gives the same dip against the extrapolated trend, and the trend-dip cue cannot tell a
      * corner of the command from the start of a sag yet */
-    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
-                   (det->slip_last_evidence >= 0 &&
-                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
     int cue_b = slip_ctx && det->bend_cnt >= SLIP_NB;
     det->track.slip_stat = fmax(fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0),
                                 bend_ok && slip_ctx ? du / thr_b : 0.0);

@@ -25,7 +25,11 @@
  * none of the 8 is). A commanded step of 5 A, which stays and never comes back, is printed, not
  * required: 1 of the 8 raises a slip through the level cue's level-off (the step settles over
  * three 10 ms means through the current loop and the decimator, so the shape test takes it for a
- * rise), with or without the return test (round 6: known, left). */
+ * rise), with or without the return test (round 6: known, left).
+ * A re-slip early in the ramp up (round 6, the short baseline fit in slip context; stress6's
+ * long60s case): the first slip's dip, the protection's ramps (300 A down at 50 kN m/s, up at
+ * 5 kN m/s 1 s later), and 0.35 s into its ramp up a sag of 5 A over 75 ms that stays, is flagged within 0.15 s of its start in 8 of 8 seeds (with the
+ * long fit alone, whose 0.44 s still holds the ramp's start, none is flagged before 0.4 s). */
 #include "check.h"
 #include "synth.h"
 
@@ -114,6 +118,34 @@ static size_t run_first_dc(torsio_detector *d, int ramp, uint64_t seed, double d
             x[i] -=
                 sg * A * u * u * (3.0 - 2.0 * u) + (t > T ? g * ((t < 0.5 ? t : 0.5) - T) : 0.0);
     }
+    synth_loop(x, n, FS, 150.0);
+    synth_quantise(x, q, n);
+    torsio_detect_reset(d);
+    size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
+    free(x);
+    free(q);
+    return ne;
+}
+
+/* The first slip's dip at 3 s (5 A over 75 ms), the protection's ramp down by 300 A from 3.15 s,
+ * its ramp up from 4.15 s and a re-slip 0.35 s into it (5 A over 75 ms, staying), as stress6's
+ * long60s case. Returns the events; *ts the re-slip's start. */
+static size_t run_early(torsio_detector *d, uint64_t seed, double *ts)
+{
+    torsio_drive dv;
+    torsio_drive_default(&dv);
+    double k = torsio_drive_torque_const(&dv);
+    size_t n = (size_t)(8.0 * FS);
+    double *x = malloc(sizeof(double) * n);
+    float *q = malloc(sizeof(float) * n);
+    rng r = {seed};
+    synth_base(x, n, 860.0, 0.5, &r);
+    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    synth_ramp(x, n, FS, 3.0, 0.075, -5.0);
+    synth_ramp(x, n, FS, 3.15, 300.0 / (50e3 / k), -300.0);
+    synth_ramp(x, n, FS, 4.15, 300.0 / (5e3 / k), 300.0);
+    *ts = 4.5;
+    synth_ramp(x, n, FS, *ts, 0.075, -5.0);
     synth_loop(x, n, FS, 150.0);
     synth_quantise(x, q, n);
     torsio_detect_reset(d);
@@ -272,6 +304,26 @@ int main(void)
                "step of 5 A that stays: %d raised\n",
                hit, worst * 1e3, step);
         CHECK(hit == 8, "sags that come back flagged in time %d/8", hit);
+    }
+    /* a re-slip early in the ramp up */
+    {
+        int hit = 0;
+        double worst = 0.0, tr;
+        for (uint64_t seed = 1; seed <= 8; seed++) {
+            size_t ne = run_early(d, seed, &tr);
+            double l = -1.0;
+            for (size_t i = 0; i < ne && l < 0.0; i++)
+                if (ev[i].phase == TORSIO_EV_RAISED && ev[i].kind == TORSIO_EV_SLIP &&
+                    ev[i].start >= S(tr - 0.05) && ev[i].start < S(tr + 0.5))
+                    l = (double)(ev[i].start - S(tr)) / FS;
+            hit += l >= -0.05 && l <= 0.15;
+            worst = fmax(worst, l);
+        }
+        printf(
+            "re-slips 0.35 s into the ramp up: %d/8 flagged within 0.15 s (latest %.0f ms; -1000: "
+            "none within 0.5 s)\n",
+            hit, worst * 1e3);
+        CHECK(hit == 8, "re-slips early in the ramp up flagged in time %d/8", hit);
     }
     /* chunking: random chunks of 1..997 frames give the events of 4096-frame chunks */
     {
