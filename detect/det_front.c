@@ -452,10 +452,13 @@ static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
     }
     /* slip path: 10 ms means */
     det->mq_acc += yq;
+    det->mq_acc2 += yq * yq;
     det->md_acc += yd;
     if (++det->m_cnt >= det->mper) {
-        det_decide_mean(det, o, det->mq_acc / det->m_cnt, det->md_acc / det->m_cnt);
-        det->mq_acc = det->md_acc = 0.0;
+        double mq = det->mq_acc / det->m_cnt;
+        det->m_var = fmax(det->mq_acc2 / det->m_cnt - mq * mq, 0.0);
+        det_decide_mean(det, o, mq, det->md_acc / det->m_cnt);
+        det->mq_acc = det->mq_acc2 = det->md_acc = 0.0;
         det->m_cnt = 0;
     }
 }

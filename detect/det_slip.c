@@ -67,7 +67,10 @@
  * commanded ramp moves i1q to a new level and stays there: nothing comes back. So a drop the level
  * cue took in range (from the trend: under 10 % of it within the 80 ms before) is also slip
  * evidence when, within SLIP_RET_MEANS of its peak, it is down by SLIP_RET_FRAC of the peak and by
- * SLIP_RET_Z standard deviations of one increment (sqrt 2 x the fit residual) - whatever the rise
+ * SLIP_RET_Z standard deviations of one increment (sqrt 2 x the largest of the fit residual, the
+ * drop's rms over 30-100 ms before it began, and the noise of one mean now: a step up in noise;
+ * the drop itself must stand out of 8 x that noise of a mean, as the level cue's does of the
+ * residual; round 6: a x8 noise step from 2 A rms raised false slips) - whatever the rise
  * looked like: a fast rise spanning one mean, which the shape test leaves to a commanded step,
  * and a peak under the shape test's level-off. SLIP_RET_MEANS 4 (40 ms, a quarter period of the
  * 13 Hz mode plus a mean): longer takes slower returns and lets a commanded step followed by a
@@ -247,21 +250,45 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     /* the return test (SLIP_RET_*, above): the peak of a drop the level cue took in range from the
      * trend, then the means until it comes back, SLIP_RET_MEANS at most */
     int cue_r = 0;
+    /* the noise of one mean from the noise model (white: the input's two-sided PSD over the
+     * mean's length), the larger of the wideband floor and the last block's probes, which see a
+     * step in broadband noise within a block */
+    const double s_in = fmax(det->S_in, det->pn_per_S > 0.0 ? det->pn_blk / det->pn_per_S : 0.0);
+    double s_mean = sqrt(s_in * det->fs / ((double)det->mper * det->D));
     if (level_q && det->slip_q_cnt == 1) {
         int from = 0;
         for (int j = 1; j <= 8; j++)
             from |= det->drop_prev[j] < 0.1 * dq;
-        det->ret_pk = from ? dq : 0.0;
+        /* the noise the drop stands out of: the drop history's rms 30-100 ms before (the rise
+         * itself spans the newest one or two means). The fit residual rq is a 0.44 s average and
+         * lags a step up in broadband noise, which makes single means jump by several A: a
+         * return is slip evidence only against the noise of the means just before. */
+        double s2 = 0.0;
+        for (int j = 3; j <= 10; j++)
+            s2 += det->drop_prev[j] * det->drop_prev[j];
+        det->ret_s = sqrt(s2 / 8.0);
+        det->ret_v = det->m_var;
+        s_mean = fmax(s_mean, sqrt(det->ret_v / det->mper));
+        /* as the level cue stands out of 8 x the fit residual, the return test's drop stands
+         * out of 8 x the noise of one mean as well */
+        det->ret_pk = from && dq >= 8.0 * s_mean ? dq : 0.0;
         det->ret_age = 0;
     } else if (level_q && det->ret_pk > 0.0 && dq >= det->ret_pk) {
         det->ret_pk = dq;
         det->ret_age = 0;
+        det->ret_v = fmax(det->ret_v, det->m_var);
     } else if (det->ret_pk > 0.0) {
         det->ret_age++;
+        /* and the noise the means show now: the largest variance of yq within a mean since the
+         * drop began, over the mean's length (white within the decimated band; a sag moves i1q
+         * by well under its noise within 10 ms, a step up in broadband noise at once) */
+        det->ret_v = fmax(det->ret_v, det->m_var);
+        s_mean = fmax(s_mean, sqrt(det->ret_v / det->mper));
         if (dq > q_hi || rq >= 1.5 || det->ret_age > SLIP_RET_MEANS) {
             det->ret_pk = 0.0;
         } else if (dq <= (1.0 - SLIP_RET_FRAC) * det->ret_pk &&
-                   det->ret_pk - dq >= SLIP_RET_Z * sqrt(2.0) * rq) {
+                   det->ret_pk - dq >= SLIP_RET_Z * sqrt(2.0) *
+                                           fmax(s_mean, slip_ctx ? rq : fmax(rq, det->ret_s))) {
             cue_r = 1;
             det->ret_pk = 0.0;
         }

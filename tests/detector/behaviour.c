@@ -398,6 +398,22 @@ int main(void)
         printf("   x%.0f (and back at 14 s): %d flags\n", ks[k], fa);
         CHECK(fa == 0, "noise step x%.0f: %d flags", ks[k], fa);
     }
+    /* 5b. the same from a noisy start: 2 A rms -> 16 A rms (the slip cue's return test measured
+     * its margin from the 0.44 s fit residual, which lags the step: false slips) */
+    printf("5b. noise step x8 at 4 s from 2 A rms (2 -> 16 A), 20 s, 8 seeds\n");
+    {
+        int fa = 0;
+        for (int s = 0; s < 8; s++) {
+            size_t n = (size_t)(20 * FS);
+            synth_base(x, n, 860, 2.0, &r);
+            for (size_t i = (size_t)(4 * FS); i < (size_t)(14 * FS); i++)
+                x[i] += 2.0 * sqrt(63.0) * rng_gauss(&r);
+            size_t ne = run(d, x, q, n, ev);
+            fa += raised(ev, ne);
+        }
+        printf("   x8 from 2 A (and back at 14 s): %d flags\n", fa);
+        CHECK(fa == 0, "noise step x8 from 2 A rms: %d flags", fa);
+    }
 
     /* 6. single outliers change no decision */
     printf("6. one outlier sample at 6.0 s in a run with a 0.5 A oscillation from 3 to 9 s\n");
