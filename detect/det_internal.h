@@ -249,8 +249,6 @@ struct torsio_detector {
     int64_t sweep_at;             /* decimated index of the newest frame's centre */
     /* slip */
     double mq_acc, md_acc;
-    double mq_acc2; /* sum of yq^2 over the current 10 ms mean [A^2] */
-    double m_var;   /* the variance of yq within the last mean [A^2] (the slip cue's local noise) */
     int m_cnt;
     float mq[SLIP_HIST], mdd[SLIP_HIST];
     int m_i, m_n;
@@ -264,8 +262,6 @@ struct torsio_detector {
     int bend_cnt;        /* consecutive means with the trend dip over its threshold */
     double ret_pk;       /* peak of the level cue's current drop [A], 0: none (the return test) */
     int ret_age;         /* means since that peak */
-    double ret_s;        /* rms of the drop 30-100 ms before the drop began [A] (its noise) */
-    double ret_v;        /* largest within-mean variance of yq since the drop began [A^2] */
     /* tracker outputs */
     torsio_detect_track track;
     double contact_d;
@@ -314,6 +310,11 @@ struct torsio_detector {
     double kst_f1;
     float kst_f[8];
     unsigned kst_k[8];
+    /* appended (det_slip.c return test, round 6): the noise of the 10 ms means */
+    double mq_acc2; /* sum of yq^2 over the current 10 ms mean [A^2] */
+    double m_var;   /* the variance of yq within the last mean [A^2] */
+    double ret_s;   /* rms of the drop 30-100 ms before the drop began [A] */
+    double ret_v;   /* largest within-mean variance of yq since the drop began [A^2] */
 };
 
 /* What one block gives the decisions. */
