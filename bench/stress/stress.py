@@ -142,7 +142,11 @@ class Sig:
     def dip(self, t0, depth, dur):
         """A slip-like sag: |i1q| falls by depth [A] over dur [s] from t0 and levels off."""
         m = self.t >= t0
-        sgn = -1.0 if self.cfg["dc"] >= 0 else 1.0
+        # the sign from the i1q level at t0 (a variant may set its own level, e.g. the --phases
+        # braking cases, whose configuration's dc is 0): |i1q| falls
+        k0 = int(np.argmax(m))
+        lvl = float(np.median(self.x[max(0, k0 - int(0.05 * self.fs)):k0 + 1]))
+        sgn = -1.0 if lvl >= 0 else 1.0
         self.x[m] += sgn * depth * np.minimum(1.0, (self.t[m] - t0) / dur)
         self.slips.append((t0, t0 + dur))
 
@@ -202,6 +206,8 @@ def write_phases(sig, path):
     args = ["--rate", str(sig.fs), "--channels", str(ph["n"]), "--phases", ",".join(str(k) for k in range(ph["n"]))]
     if "id0" in ph:
         args += ["--id0", repr(ph["id0"])]
+    if float(np.median(sig.x)) < 0.0:  # a braking recording: the user says so (docs/phases.md)
+        args += ["--braking"]
     return args
 
 
