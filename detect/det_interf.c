@@ -60,19 +60,31 @@ static double peak_freq(const torsio_detector *det, int k)
     return (k + clampd(dl, -0.5, 0.5)) * det->fd / det->NF;
 }
 
+/* The wideband bins covering [lo, hi] Hz, clamped to 1 .. NF/2 - 1 (a peak test reads k +- 1). */
+static void bins_of(const torsio_detector *det, double lo, double hi, int *k0, int *k1)
+{
+    double bw = det->fd / det->NF;
+    *k0 = (int)floor(lo / bw);
+    *k1 = (int)ceil(hi / bw);
+    if (*k0 < 1)
+        *k0 = 1;
+    if (*k1 > det->NF / 2 - 1)
+        *k1 = det->NF / 2 - 1;
+}
+
+/* Bin k of power p is a narrow line: over PEAK_K x the median bin and a local maximum. */
+static int narrow_peak(const torsio_detector *det, int k, double p, double med)
+{
+    return p > PEAK_K * med && p >= bin_power(det, k - 1) && p >= bin_power(det, k + 1);
+}
+
 /* A narrow line in the wideband spectrum within tol of f [Hz]. */
 static int line_near(const torsio_detector *det, double f, double tol, double med)
 {
-    double bw = det->fd / det->NF;
-    int k0 = (int)floor((f - tol) / bw), k1 = (int)ceil((f + tol) / bw);
-    if (k0 < 1)
-        k0 = 1;
-    if (k1 > det->NF / 2 - 1)
-        k1 = det->NF / 2 - 1;
+    int k0, k1;
+    bins_of(det, f - tol, f + tol, &k0, &k1);
     for (int k = k0; k <= k1; k++) {
-        double p = bin_power(det, k);
-        if (p > PEAK_K * med && p >= bin_power(det, k - 1) && p >= bin_power(det, k + 1) &&
-            fabs(peak_freq(det, k) - f) <= tol)
+        if (narrow_peak(det, k, bin_power(det, k), med) && fabs(peak_freq(det, k) - f) <= tol)
             return 1;
     }
     return 0;
@@ -235,12 +247,12 @@ static void keep_line(torsio_detector *det, double f)
 /* Interpolated frequency of the narrow line within FAM_TOL_HZ of f [Hz], 0 if none. */
 static double member_freq(const torsio_detector *det, double f, double med)
 {
-    double bw = det->fd / det->NF, best = 0.0, fb = 0.0;
-    int k0 = (int)floor((f - FAM_TOL_HZ) / bw), k1 = (int)ceil((f + FAM_TOL_HZ) / bw);
-    for (int k = k0 < 1 ? 1 : k0; k <= k1 && k < det->NF / 2; k++) {
+    double best = 0.0, fb = 0.0;
+    int k0, k1;
+    bins_of(det, f - FAM_TOL_HZ, f + FAM_TOL_HZ, &k0, &k1);
+    for (int k = k0; k <= k1; k++) {
         double p = bin_power(det, k);
-        if (p > PEAK_K * med && p > best && p >= bin_power(det, k - 1) &&
-            p >= bin_power(det, k + 1)) {
+        if (p > best && narrow_peak(det, k, p, med)) {
             best = p;
             fb = peak_freq(det, k);
         }
@@ -250,18 +262,13 @@ static double member_freq(const torsio_detector *det, double f, double med)
 
 static void family_lines(torsio_detector *det, double med)
 {
-    double bw = det->fd / det->NF;
-    int k0 = (int)floor((det->band_lo - det->res) / bw),
-        k1 = (int)ceil((det->band_hi + det->res) / bw);
-    if (k0 < 1)
-        k0 = 1;
-    if (k1 > det->NF / 2 - 1)
-        k1 = det->NF / 2 - 1;
+    int k0, k1;
+    bins_of(det, det->band_lo - det->res, det->band_hi + det->res, &k0, &k1);
     float cand[8] = {0};
     int nc = 0;
     for (int k = k0; k <= k1; k++) {
         double p = bin_power(det, k);
-        if (!(p > PEAK_K * med && p >= bin_power(det, k - 1) && p >= bin_power(det, k + 1)))
+        if (!narrow_peak(det, k, p, med))
             continue;
         double f = peak_freq(det, k);
         if (det->sweep_hz > 0.0 && fabs(f - det->sweep_hz) < SWEEP_TOL_HZ)
@@ -328,12 +335,8 @@ static void stationary_lines(torsio_detector *det, double med)
 {
     double bw = det->fd / det->NF, hop_s = 0.5 * det->NF / det->fd;
     double a = fmin(1.0, hop_s / ST_TAU_S);
-    int k0 = (int)floor((det->band_lo - det->res) / bw),
-        k1 = (int)ceil((det->band_hi + det->res) / bw);
-    if (k0 < 1)
-        k0 = 1;
-    if (k1 > det->NF / 2 - 1)
-        k1 = det->NF / 2 - 1;
+    int k0, k1;
+    bins_of(det, det->band_lo - det->res, det->band_hi + det->res, &k0, &k1);
     for (int k = k0 - 1; k <= k1 + 1; k++) {
         double p = bin_power(det, k);
         det->st_pow[k] =
@@ -619,18 +622,14 @@ static int stator_line(const torsio_detector *det, double f)
  * phase6's F11: the flag fell for 1 s while 2 f1 stood within its tolerance). */
 static void stator_still(torsio_detector *det, double med)
 {
-    double bw = det->fd / det->NF, f1 = f1_now(det);
-    int k0 = (int)floor((det->band_lo - det->res) / bw),
-        k1 = (int)ceil((det->band_hi + det->res) / bw);
-    if (k0 < 1)
-        k0 = 1;
-    if (k1 > det->NF / 2 - 1)
-        k1 = det->NF / 2 - 1;
+    double f1 = f1_now(det);
+    int k0, k1;
+    bins_of(det, det->band_lo - det->res, det->band_hi + det->res, &k0, &k1);
     float pk[8] = {0};
     int np = 0;
     for (int k = k0; k <= k1 && np < 8; k++) {
         double p = bin_power(det, k);
-        if (p > PEAK_K * med && p >= bin_power(det, k - 1) && p >= bin_power(det, k + 1))
+        if (narrow_peak(det, k, p, med))
             pk[np++] = (float)peak_freq(det, k);
     }
     memset(det->kst_f, 0, sizeof det->kst_f);
