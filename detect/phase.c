@@ -36,6 +36,35 @@
            from the last frame used is no current (a glitch): the frame is left out */
 #define JUMP_RAD  0.5
 #define JUMP_SKIP 2 /* frames (glitches, gap frames) a revolution bridges; more: it is dropped */
+/* Inverter harmonics (torsio/phase.h, 5b): in dq, along the rotation, at the orders +-6 m of the
+ * frame's angle, m = 1 .. N_MULT (the stator's 6 m -+ 1: -5th, +7th, -11th, +13th, ...). */
+#define N_MULT 4
+#define N_HARM (2 * N_MULT)
+#define HARM_FMIN                                                                                  \
+    10.0 /* [Hz]: an order is cancelled only while |order x f1| is at least this (2 x HARM_DC: the
+            tracker's residual still holds 80 % of a line there; its response is divided out) */
+#define HARM_FMAX                                                                                  \
+    300.0 /* [Hz]: ... and at most this: the detector decimates to about 500 Hz, so a line higher
+             up never reaches its band (and is not worth the arithmetic) */
+#define HARM_SETTLE                                                                                \
+    4.0 /* periods of 6 f1 (the spacing of the orders) a phasor's mean must span before it is
+           subtracted: a tone at that spacing leaves at most 1 / (pi x 4) = 8 % of itself in it */
+#define HARM_MEM                                                                                   \
+    0.5 /* until harm_tau, a phasor's mean reaches back over this fraction of the time it has run
+           (1: a plain running mean), so the loop's settling after the acquisition fades */
+#define HARM_GATE_K                                                                                \
+    4.0 /* a frame whose residual (what the tracker and the phasors leave) is over this many rms
+           of it (complex Gaussian noise: probability e^-16) is a transient: a torque step, a
+           slip's sag, the protection's ramps, with content at every frequency (1 / (2 pi f) of
+           the step at f); the phasors are held over it and HARM_HOLD_S after */
+#define HARM_GATE 2.0 /* [A] floor of that bound (a clean recording's rms is noise alone) */
+#define HARM_HOLD_S                                                                                \
+    0.3               /* [s]: the tracker (HARM_DC) settles a step to 1e-3 of itself in this long */
+#define HARM_MS_S 0.1 /* [s] time constant of the residual's mean square */
+#define HARM_DC                                                                                    \
+    5.0 /* [Hz] natural frequency of the tracker (critically damped, type 2: a ramp of the dq
+           current is followed without lag) whose residual the harmonics are estimated from; its
+           known response at each order's frequency is divided out */
 
 struct torsio_phase {
     torsio_phase_config cfg;
@@ -81,6 +110,19 @@ struct torsio_phase {
     int ch_n;
     double ch_prev, pd_m, pd_n, pd_d, pd_th0, pd_a1r, pd_a1i, pd_a2r, pd_a2i;
     double pd_or, pd_oi, pd_kr, pd_ki; /* the offset and ratio it was corrected with */
+    /* inverter harmonics (5b): the tracker of the dq current (value, step per frame), the
+     * inverse of its residual's response at +6 m f1 (m = 1 .. N_MULT; at -6 m f1 the conjugate),
+     * each order's phasor [A] and the frames in its mean (capped at hm_tau) */
+    double hm_tau;     /* harm_tau_s [frames]; 0: off */
+    double hm_a, hm_b; /* the tracker's gains alpha, beta */
+    int64_t hm_step;   /* frames between updates of the responses (10 ms) */
+    int hm_on;         /* the tracker has a value */
+    double tx_r, tx_i, tv_r, tv_i;
+    double c_ms, hm_ms;         /* the residual's mean square (the gate) and its coefficient */
+    int64_t hm_hold, hm_hold_n; /* frames the phasors are still held; HARM_HOLD_S in frames */
+    int64_t hm_t;               /* frames the gate has seen (ungated for the first hm_hold_n) */
+    double hv_r[N_MULT], hv_i[N_MULT];
+    double hr[N_HARM], hi[N_HARM], hn[N_HARM];
 };
 
 const char *torsio_phase_strerror(int err)
@@ -101,6 +143,8 @@ const char *torsio_phase_strerror(int err)
     case TORSIO_PHASE_ERR_NOMEM: return "out of memory (or FFTW planning failed)";
     case TORSIO_PHASE_ERR_CAL:
         return "sensor calibration time constant not 0 (off) or in [0.1, 3600] s";
+    case TORSIO_PHASE_ERR_HARM:
+        return "inverter-harmonic canceller time constant not 0 (off) or in [0.1, 3600] s";
     default: return "unknown phase-transform error code";
     }
 }
@@ -120,6 +164,7 @@ void torsio_phase_config_default(torsio_phase_config *cfg)
     cfg->acquire_s = 0.1;
     cfg->range_A = 1e4;
     cfg->cal_tau_s = 4.0;
+    cfg->harm_tau_s = 1.0;
 }
 
 static double wrap_pi(double a)
@@ -152,6 +197,8 @@ static int validate(const torsio_phase_config *c)
         return TORSIO_PHASE_ERR_RANGE;
     if (!(c->cal_tau_s == 0.0 || (c->cal_tau_s >= 0.1 && c->cal_tau_s <= 3600.0)))
         return TORSIO_PHASE_ERR_CAL;
+    if (!(c->harm_tau_s == 0.0 || (c->harm_tau_s >= 0.1 && c->harm_tau_s <= 3600.0)))
+        return TORSIO_PHASE_ERR_HARM;
     return 0;
 }
 
@@ -185,6 +232,21 @@ void torsio_phase_destroy(torsio_phase *p)
     free(p);
 }
 
+static void harm_reset(torsio_phase *p)
+{
+    p->hm_on = 0;
+    p->tx_r = p->tx_i = p->tv_r = p->tv_i = 0.0;
+    p->hm_ms = 0.0;
+    p->hm_hold = 0;
+    p->hm_t = 0;
+    for (int h = 0; h < N_MULT; h++) {
+        p->hv_r[h] = 1.0;
+        p->hv_i[h] = 0.0;
+    }
+    for (int h = 0; h < N_HARM; h++)
+        p->hr[h] = p->hi[h] = p->hn[h] = 0.0;
+}
+
 void torsio_phase_reset(torsio_phase *p)
 {
     if (!p)
@@ -204,6 +266,7 @@ void torsio_phase_reset(torsio_phase *p)
     p->cal_revs = 0;
     p->rv_on = 0;
     p->ch_n = 0;
+    harm_reset(p);
 }
 
 torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err)
@@ -225,6 +288,15 @@ torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err)
         p->c_frame = 1.0 - exp(-2.0 * M_PI * cfg->frame_hz / 0.6436 / fs);
         p->min_load = cfg->min_load_deg * M_PI / 180.0;
         p->cal_tau = cfg->cal_tau_s * fs;
+        p->hm_tau = cfg->harm_tau_s * fs;
+        double wt = 2.0 * M_PI * HARM_DC / fs;
+        p->hm_a = 2.0 * wt; /* damping 1 */
+        p->hm_b = wt * wt;
+        p->c_ms = 1.0 - exp(-1.0 / (HARM_MS_S * fs));
+        p->hm_hold_n = (int64_t)(HARM_HOLD_S * fs);
+        p->hm_step = (int64_t)(fs / 100.0);
+        if (p->hm_step < 1)
+            p->hm_step = 1;
         p->L = (int)(cfg->acquire_s * fs / N_SUB);
         if (p->L < 2)
             p->L = 2;
@@ -595,6 +667,122 @@ static void cal_step(torsio_phase *p, double m, double th, double er, double ei)
     p->rv_ei = ei;
 }
 
+/* Inverter harmonics (torsio/phase.h, 5b). z = (zr, zi): i1d + j i1q along the rotation, (cr, sr)
+ * = e^{j psi}, psi the frame's angle along the rotation, f1 [Hz]. Dead time and the like put
+ * space-vector harmonics of the orders 6 m -+ 1 into the stator currents, locked to the
+ * fundamental's angle: in the frame they are phasors at the orders -+6 m of psi, constant while
+ * the drive's state is. The dq current's slow part is followed by a type-2 tracker (alpha-beta,
+ * critically damped at HARM_DC: a ramp is followed without lag, so a torque ramp leaves nothing
+ * in its residual); each order's phasor is the mean of that residual demodulated by
+ * e^{-j k psi} and divided by the tracker's residual response at k f1 (a running mean up to
+ * harm_tau, an exponential one after); the sum of phasor x e^{j k psi} is taken out of z.
+ * Content at another frequency f leaves about 1 / (2 pi |f - k f1| harm_tau) of itself in a
+ * phasor. */
+static void harm_resp(torsio_phase *p, double f1)
+{
+    /* the residual r = z - prediction of the alpha-beta tracker: R / Z = (1 - q)^2 / (1 - (2 -
+     * a - b) q + (1 - a) q^2), q = e^{-j w}; its inverse at w = 2 pi 6 m f1 / fs */
+    const double a = p->hm_a, b = p->hm_b;
+    for (int h = 0; h < N_MULT; h++) {
+        double w = 2.0 * M_PI * 6.0 * (h + 1) * f1 / p->cfg.sample_rate;
+        double qr = cos(w), qi = -sin(w), q2r = qr * qr - qi * qi, q2i = 2.0 * qr * qi;
+        double nr = 1.0 - 2.0 * qr + q2r, ni = -2.0 * qi + q2i;
+        double dr = 1.0 - (2.0 - a - b) * qr + (1.0 - a) * q2r,
+               di = -(2.0 - a - b) * qi + (1.0 - a) * q2i;
+        double nn = nr * nr + ni * ni;
+        if (!(nn > 0.0)) {
+            p->hv_r[h] = 1.0;
+            p->hv_i[h] = 0.0;
+            continue;
+        }
+        p->hv_r[h] = (dr * nr + di * ni) / nn; /* d / n */
+        p->hv_i[h] = (di * nr - dr * ni) / nn;
+    }
+}
+
+static void harm_step(torsio_phase *p, double zr, double zi, double cr, double sr, double f1,
+                      double *out_r, double *out_i)
+{
+    if (!p->hm_on) {
+        p->tx_r = zr;
+        p->tx_i = zi;
+        p->tv_r = p->tv_i = 0.0;
+        p->hm_on = 1;
+        harm_resp(p, f1);
+    } else if (p->frames % (uint64_t)p->hm_step == 0) {
+        harm_resp(p, f1);
+    }
+    double pr = p->tx_r + p->tv_r, pi = p->tx_i + p->tv_i;
+    double rr = zr - pr, ri = zi - pi;
+    p->tx_r = pr + p->hm_a * rr;
+    p->tx_i = pi + p->hm_a * ri;
+    p->tv_r += p->hm_b * rr;
+    p->tv_i += p->hm_b * ri;
+    /* e^{j 6 m psi}, m = 1 .. 4 */
+    double c2 = cr * cr - sr * sr, s2 = 2.0 * cr * sr;
+    double c3 = c2 * cr - s2 * sr, s3 = c2 * sr + s2 * cr;
+    double ec[N_MULT], es[N_MULT];
+    ec[0] = c3 * c3 - s3 * s3;
+    es[0] = 2.0 * c3 * s3;
+    for (int m = 1; m < N_MULT; m++) {
+        ec[m] = ec[m - 1] * ec[0] - es[m - 1] * es[0];
+        es[m] = ec[m - 1] * es[0] + es[m - 1] * ec[0];
+    }
+    /* the phasors as they are: what is subtracted now */
+    double af1 = fabs(f1), sub_r = 0.0, sub_i = 0.0;
+    int on[N_MULT];
+    for (int m = 0; m < N_MULT; m++) {
+        double fk = 6.0 * (m + 1) * af1;
+        on[m] = fk >= HARM_FMIN && fk <= HARM_FMAX;
+        for (int sgn = 0; sgn < 2; sgn++) {
+            int h = 2 * m + sgn;
+            if (!on[m]) {
+                p->hr[h] = p->hi[h] = p->hn[h] = 0.0;
+                continue;
+            }
+            if (p->hn[h] * 6.0 * af1 < HARM_SETTLE * p->cfg.sample_rate)
+                continue; /* too short a mean to tell the orders apart yet */
+            double kc = ec[m], ks = sgn ? -es[m] : es[m];
+            sub_r += p->hr[h] * kc - p->hi[h] * ks;
+            sub_i += p->hr[h] * ks + p->hi[h] * kc;
+        }
+    }
+    *out_r = sub_r;
+    *out_i = sub_i;
+    /* The gate: what the tracker and the phasors leave, against its own mean square. */
+    double er = rr - sub_r, ei = ri - sub_i, e2 = er * er + ei * ei;
+    double g2 = HARM_GATE_K * HARM_GATE_K * p->hm_ms;
+    if (g2 < HARM_GATE * HARM_GATE)
+        g2 = HARM_GATE * HARM_GATE;
+    if (e2 > g2 && p->hm_t >= p->hm_hold_n) {
+        p->hm_hold = p->hm_hold_n;
+        return;
+    }
+    p->hm_t++; /* the first HARM_HOLD_S learn the mean square ungated */
+    p->hm_ms += p->c_ms * (e2 - p->hm_ms);
+    if (p->hm_hold > 0) {
+        p->hm_hold--;
+        return;
+    }
+    for (int m = 0; m < N_MULT; m++) {
+        if (!on[m])
+            continue;
+        for (int sgn = 0; sgn < 2; sgn++) {
+            int h = 2 * m + sgn;
+            /* e^{j k psi}, k = +6 (m + 1) (sgn 0) or -6 (m + 1) (sgn 1); the inverse response
+             * at -k f1 is the conjugate of that at +k f1; y = r e^{-j k psi} / R(k f1) */
+            double kc = ec[m], ks = sgn ? -es[m] : es[m];
+            double vr = p->hv_r[m], vi = sgn ? -p->hv_i[m] : p->hv_i[m];
+            double yr0 = rr * kc + ri * ks, yi0 = ri * kc - rr * ks;
+            double yr = yr0 * vr - yi0 * vi, yi = yr0 * vi + yi0 * vr;
+            double n = p->hn[h] += 1.0, w = HARM_MEM * n;
+            w = w < 1.0 ? 1.0 : w < p->hm_tau ? w : p->hm_tau;
+            p->hr[h] += (yr - p->hr[h]) / w;
+            p->hi[h] += (yi - p->hi[h]) / w;
+        }
+    }
+}
+
 static void coast(torsio_phase *p)
 {
     p->theta = wrap_pi(p->theta + (p->omega + p->kp * p->err_lp) / p->cfg.sample_rate);
@@ -680,6 +868,7 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 p->nacq = 0;
                 if (acquire(p) == 0) {
                     p->locked = 1;
+                    harm_reset(p); /* a new frame: the phasors start again */
                     p->acquisitions++;
                     p->mag_ok = 1;
                 } else {
@@ -695,6 +884,32 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             if (f1_hz)
                 f1_hz[j] = (float)((p->omega + p->kp * p->err_lp) / (2.0 * M_PI));
             continue;
+        }
+        /* The frame this frame will have, but for this frame's (small) update of the loop's
+         * error filters: e^{j fp} is the one sincos of the frame (Park below rotates on by the
+         * update). */
+        double fp = p->theta + p->err_f2, cp = cos(fp), sp = sin(fp);
+        if (p->hm_tau > 0.0) {
+            /* the inverter harmonics (5b) out of the stator vector, before the loop sees it */
+            double zr = al * cp + be * sp, zi = p->dir * (be * cp - al * sp), hr, hi;
+            harm_step(p, zr, zi, cp, p->dir * sp, (p->omega + p->kp * p->err_lp) / (2.0 * M_PI),
+                      &hr, &hi);
+            hi *= p->dir;
+            double dal = hr * cp - hi * sp, dbe = hr * sp + hi * cp; /* (hr + j hi) e^{j fp} */
+            /* s conj(c): the magnitude and angle of c - s to first order in |s| / |c| (exact
+             * beyond 10 %) */
+            double re = dal * al + dbe * be, im = dbe * al - dal * be;
+            al -= dal;
+            be -= dbe;
+            if (re * re + im * im <= 0.01 * m * m * m * m) {
+                ang -= im / (m * m);
+                m -= re / m;
+            } else {
+                m = hypot(al, be);
+                ang = atan2(be, al);
+            }
+            if (!(m > 0.0))
+                m = 1e-300; /* a harmonic estimate the size of the current: no angle to lose */
         }
         double flux = wrap_pi(ang - p->dir * p->lsign * load_angle(p, m));
         double e = wrap_pi(flux - p->theta), de = e - p->e_prev;
@@ -714,15 +929,28 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
          * default 15 Hz). The slow mean of the error corrects f1 for the loop's ramp lag. */
         p->err_lp += p->c_slow * (e - p->err_lp);
         p->err_f1 += p->c_frame * (e - p->err_f1);
-        p->err_f2 += p->c_frame * (p->err_f1 - p->err_f2);
-        double frame = p->theta + p->err_f2;
+        double df = p->c_frame * (p->err_f1 - p->err_f2); /* frame - fp */
+        p->err_f2 += df;
         p->omega += p->ki * e / fs;
         p->theta = wrap_pi(p->theta + (p->omega + p->kp * e) / fs);
-        double d = ang - frame;
-        o[0] = (float)(m * cos(d));
-        o[1] = (float)(p->dir * m * sin(d));
+        /* Park: (al + j be) e^{-j frame}, e^{j frame} = e^{j fp} e^{j df}, i1q along the
+         * rotation; for |df| <= 0.01 rad (any rate of 2 kHz and more but for the loop's
+         * outlier steps) a third-order series is exact to 1e-9 */
+        double cf, sf;
+        if (fabs(df) <= 0.01) {
+            double d2 = df * df, cd = 1.0 - 0.5 * d2, sd = df * (1.0 - d2 / 6.0);
+            cf = cp * cd - sp * sd;
+            sf = sp * cd + cp * sd;
+        } else {
+            cf = cos(fp + df);
+            sf = sin(fp + df);
+        }
+        double zr = al * cf + be * sf, zi = p->dir * (be * cf - al * sf);
+        double f1 = (p->omega + p->kp * p->err_lp) / (2.0 * M_PI);
+        o[0] = (float)zr;
+        o[1] = (float)zi;
         if (f1_hz)
-            f1_hz[j] = (float)((p->omega + p->kp * p->err_lp) / (2.0 * M_PI));
+            f1_hz[j] = (float)f1;
     }
     return 0;
 }

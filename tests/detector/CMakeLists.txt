@@ -46,6 +46,8 @@ torsio_test(detector_phase_detect SOURCES phase_detect.c LIBS ${DET_LIBS} TIMEOU
 torsio_test(detector_phase_threads SOURCES phase_threads.c LIBS ${DET_LIBS} Threads::Threads
             TIMEOUT 120)
 torsio_test(detector_phase_noalloc SOURCES phase_noalloc.c LIBS ${DET_LIBS} TIMEOUT 60)
+# The inverter-harmonic canceller (6 f1, 12 f1 lines) alone and in front of the detector.
+torsio_test(detector_phase_harm SOURCES phase_harm.c LIBS ${DET_LIBS} TIMEOUT 120)
 # The phase transform on what real recordings look like (rates, offsets, order, id0, braking,
 # the simulator's phase channels from mid-run).
 if(TARGET torsio_sim)

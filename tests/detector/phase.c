@@ -491,7 +491,7 @@ static void contract(void)
         const char *what;
         int code;
         torsio_phase_config c;
-    } bad[16];
+    } bad[24];
     int nb = 0;
     torsio_phase_config d;
     torsio_phase_config_default(&d);
@@ -518,6 +518,9 @@ static void contract(void)
     BAD("calibration -1 s", TORSIO_PHASE_ERR_CAL, cal_tau_s, -1.0);
     BAD("calibration 0.05 s", TORSIO_PHASE_ERR_CAL, cal_tau_s, 0.05);
     BAD("calibration NaN", TORSIO_PHASE_ERR_CAL, cal_tau_s, NAN);
+    BAD("harmonic canceller -1 s", TORSIO_PHASE_ERR_HARM, harm_tau_s, -1.0);
+    BAD("harmonic canceller 0.05 s", TORSIO_PHASE_ERR_HARM, harm_tau_s, 0.05);
+    BAD("harmonic canceller NaN", TORSIO_PHASE_ERR_HARM, harm_tau_s, NAN);
 #undef BAD
     for (int i = 0; i < nb; i++) {
         int err = 0;
@@ -532,7 +535,11 @@ static void contract(void)
     p = torsio_phase_create(&d, &err);
     CHECK(p && err == 0, "cal_tau_s 0 (no calibration) accepted: %s", torsio_phase_strerror(err));
     torsio_phase_destroy(p);
-    for (int i = 0; i <= TORSIO_PHASE_ERR_CAL; i++)
+    d.harm_tau_s = 0.0; /* off: accepted */
+    p = torsio_phase_create(&d, &err);
+    CHECK(p && err == 0, "harm_tau_s 0 (no canceller) accepted: %s", torsio_phase_strerror(err));
+    torsio_phase_destroy(p);
+    for (int i = 0; i <= TORSIO_PHASE_ERR_HARM; i++)
         for (int j = 0; j < i; j++)
             CHECK(strcmp(torsio_phase_strerror(i), torsio_phase_strerror(j)) != 0,
                   "messages %d and %d differ", i, j);

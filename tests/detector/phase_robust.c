@@ -381,7 +381,9 @@ static void braking(void)
     rcase r2 = c;
     r2.nphase = 2;
     r2.dir = -1;
-    expect("braking, reverse, 2 phases, braking set", run(&r2, NAN, 1.0), 0.03, 0.01, 1.0);
+    /* 3.5 %: 2.98 % without the inverter-harmonic canceller, 3.08 % with it (its phasors at
+     * -+6 f1 = 180 Hz take up about 0.1 % of this 5 A modulation in the worst window) */
+    expect("braking, reverse, 2 phases, braking set", run(&r2, NAN, 1.0), 0.035, 0.01, 1.0);
     /* the motoring assumption on braking currents: the measured limit */
     rcase m = c;
     m.braking = 0;
@@ -460,6 +462,9 @@ static void mid_run(void)
     torsio_phase_config pc;
     torsio_phase_config_default(&pc);
     pc.sample_rate = sc.fs;
+    /* the simulator's i1q channel carries its 6 f1 and 12 f1 lines (sensors.lines_A), which the
+     * inverter-harmonic canceller takes out of the transform's i1q: compared without it */
+    pc.harm_tau_s = 0.0;
     int err = 0;
     torsio_phase *p = torsio_phase_create(&pc, &err);
     torsio_phase_process(p, abc, (size_t)n, dq, NULL);

@@ -43,6 +43,17 @@
  *      takes it; other changes are limited to 0.1 rad a sample.
  *   5. Park into that frame: i1d = |i| cos(angle(i) - frame), i1q = s |i| sin(angle(i) - frame).
  *      f1 = the loop's frequency plus its ramp correction [Hz], negative for reverse rotation.
+ *  5b. Inverter harmonics (harm_tau_s): dead time puts the stator harmonics 6 m -+ 1 (the -5th,
+ *      +7th, -11th, +13th, ...), locked to the fundamental's angle, into the currents: lines at
+ *      6 f1, 12 f1, 18 f1, 24 f1 in i1d, i1q that sweep through the wheelset band as the train
+ *      accelerates. In the frame each is a constant phasor at the order -+6 m of the frame's
+ *      angle; each is estimated (the mean over up to harm_tau_s of the dq current demodulated by
+ *      that order, after a type-2 tracker of its slow part, whose response is divided out; held
+ *      over torque steps and other transients) and taken out of the stator vector before the
+ *      loop sees it, for orders with 10 Hz <= |6 m f1| <= 300 Hz. Content at another frequency
+ *      f leaves 1 / (2 pi |f - 6 m f1| harm_tau_s) of itself in a phasor: an oscillation at
+ *      exactly 6 m f1 is taken in while they coincide (as the detector's own k f1 explanation
+ *      already does when it is given f1).
  *
  * Limits: the sign of the load angle, i.e. of i1q, cannot be told from the phase currents
  * without the flux: `braking` says which it is, motoring by default. Regenerative braking read
@@ -81,7 +92,8 @@ typedef enum torsio_phase_err {
     TORSIO_PHASE_ERR_ANGLE = 7,   /* min_load_deg not in [0, 60] degrees */
     TORSIO_PHASE_ERR_RANGE = 8,   /* range_A not finite or <= 0 */
     TORSIO_PHASE_ERR_NOMEM = 9,   /* allocation or FFTW planning failed */
-    TORSIO_PHASE_ERR_CAL = 10     /* cal_tau_s not 0 and not in [0.1, 3600] s */
+    TORSIO_PHASE_ERR_CAL = 10,    /* cal_tau_s not 0 and not in [0.1, 3600] s */
+    TORSIO_PHASE_ERR_HARM = 11    /* harm_tau_s not 0 and not in [0.1, 3600] s */
 } torsio_phase_err;
 
 /* Message for a code; never NULL, distinct for every code. */
@@ -105,6 +117,9 @@ typedef struct torsio_phase_config {
                             gain-mismatch estimates are the mean over every revolution up to
                             this long, an exponential mean over it afterwards; 0: no
                             calibration (the currents are taken as the sensors give them) */
+    double harm_tau_s;   /* time constant of the inverter-harmonic canceller (5b) [s]: each
+                            harmonic's phasor is the mean over up to this long, an exponential
+                            mean over it afterwards; 0: off (the harmonics pass to i1d, i1q) */
 } torsio_phase_config;
 
 /* Defaults: 5 kHz, 3 phases, id0 320 A (the embedded drive's psi2_ref / Lh), min_load_deg 15
