@@ -55,7 +55,13 @@
 /* Level cue, past the inflection (round 5): SLIP_INC_FRAC, the growth per mean against the rise's
  * largest that counts as slowing (0.5: halved); SLIP_INC_Z, the margin in standard deviations of
  * one increment (3: the noise of two means seldom makes it; lower raises more ramp ends, higher
- * waits for the level-off as before). */
+ * waits for the level-off as before). One increment's standard deviation (round 7) is the larger
+ * of sqrt 2 x the fit residual (independent means) and the spread of the baseline's own
+ * increments about their mean: a line near the 10 ms means' Nyquist rate (the f1 line of a
+ * phase-sensor offset at f1 40-50 Hz, near 12 m/s) makes successive means alternate by twice its
+ * amplitude in them, so the increments of a commanded ramp alternate by 2-4 A and their smaller
+ * ones, at the ramp's end, passed for a slowing rise (lead nom spec, own worn/stiff tune set: 19
+ * of 44 false slips). */
 #define SLIP_INC_FRAC 0.5
 #define SLIP_INC_Z    3.0
 #define SLIP_DMIN     0.5
@@ -125,11 +131,15 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         y0[c] = mc[c][det->m_i];
     const int ns = SLIP_SHORT, k0s = nb - ns; /* the short fit: means k0s .. nb - 1 */
     double sy2[3] = {0, 0, 0}, sty2[3] = {0, 0, 0}, syy2[3] = {0, 0, 0};
+    double sdq = 0.0, ylast = 0.0; /* the baseline's increments of i1q: sum of squares */
     const int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
                          (det->slip_last_evidence >= 0 &&
                           det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
     for (int k = 0, j = det->m_i; k < nb; k++) {
         double y_0 = det->mq[j] - y0[0], y_1 = det->mdd[j] - y0[1], y_2 = det->mu[j] - y0[2];
+        if (k > 0)
+            sdq += (y_0 - ylast) * (y_0 - ylast);
+        ylast = y_0;
         sy[0] += y_0;
         sty[0] += k * y_0;
         syy[0] += y_0 * y_0;
@@ -191,6 +201,11 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
             ru = res * sqrt(nb / (nb - 2.0));          /* unbiased: two parameters fitted */
         }
     }
+    /* the noise of one increment of the means (SLIP_INC_Z, above), from the baseline's own
+     * increments about their mean: sqrt 2 x the residual for independent means, more when a line
+     * near the means' Nyquist rate makes them alternate (round 7) */
+    const double minc = ylast / (nb - 1.0);
+    const double s_inc = fmax(sqrt(2.0) * rq, sqrt(fmax(0.0, sdq / (nb - 1.0) - minc * minc)));
     /* shift the drop history (newest first) */
     for (int k = 15; k > 0; k--)
         det->drop_prev[k] = det->drop_prev[k - 1];
@@ -236,8 +251,8 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
             double imax = 0.0;
             for (int j = 0; j < j10 && j < 15; j++)
                 imax = fmax(imax, det->drop_prev[j] - det->drop_prev[j + 1]);
-            level_off = level_off ||
-                        (inc <= SLIP_INC_FRAC * imax && imax - inc >= SLIP_INC_Z * sqrt(2.0) * rq);
+            level_off =
+                level_off || (inc <= SLIP_INC_FRAC * imax && imax - inc >= SLIP_INC_Z * s_inc);
             if (j10 - j90 >= 2 && level_off)
                 det->drop_ep = 1;
             else if (det->slip_q_cnt == 6)

@@ -29,7 +29,11 @@
  * A re-slip early in the ramp up (round 6, the short baseline fit in slip context; stress6's
  * long60s case): the first slip's dip, the protection's ramps (300 A down at 50 kN m/s, up at
  * 5 kN m/s 1 s later), and 0.35 s into its ramp up a sag of 5 A over 75 ms that stays, is flagged within 0.15 s of its start in 8 of 8 seeds (with the
- * long fit alone, whose 0.44 s still holds the ramp's start, none is flagged before 0.4 s). */
+ * long fit alone, whose 0.44 s still holds the ramp's start, none is flagged before 0.4 s).
+ * The end of a commanded ramp with an f1 line near the means' Nyquist rate (round 7: the level
+ * cue's increment noise from the baseline's increments): a ramp up by 640 A at 5 kN m/s with a
+ * 1.5 A line at 40-46 Hz (a phase-sensor offset) raises a slip in at most 1 of 32 runs (main
+ * before: 10 of 32, the alternating increments passed for the rise's inflection). */
 #include "check.h"
 #include "synth.h"
 
@@ -185,6 +189,32 @@ static size_t run_return(torsio_detector *d, int stays, uint64_t seed)
     return ne;
 }
 
+/* A commanded ramp up by 640 A at 5 kN m/s from 2 s (the protection's ramp up or the driver's
+ * notch, 200 -> 840 A), through the current loop, with a 1.5 A line at f1 = fl [Hz] on top (a
+ * phase-sensor offset of 1.5 A; f1 40-46 Hz, near 12 m/s: the 10 ms means pass about 1 A of it,
+ * alternating near their Nyquist rate). Returns the events. */
+static size_t run_ramp_line(torsio_detector *d, uint64_t seed, double fl)
+{
+    torsio_drive dv;
+    torsio_drive_default(&dv);
+    double k = torsio_drive_torque_const(&dv);
+    size_t n = (size_t)(6.0 * FS);
+    double *x = malloc(sizeof(double) * n);
+    float *q = malloc(sizeof(float) * n);
+    rng r = {seed};
+    synth_base(x, n, 200.0, 0.4, &r);
+    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    synth_ramp(x, n, FS, 2.0, 640.0 / (5e3 / k), 640.0);
+    synth_loop(x, n, FS, 150.0);
+    synth_osc(x, n, FS, fl, 1.5, 0.0, 0.0, 6.0, 0.0, 2.0 * M_PI * rng_unif(&r));
+    synth_quantise(x, q, n);
+    torsio_detect_reset(d);
+    size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
+    free(x);
+    free(q);
+    return ne;
+}
+
 static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
 {
     return run_first_dc(d, ramp, seed, 860.0);
@@ -324,6 +354,19 @@ int main(void)
             "none within 0.5 s)\n",
             hit, worst * 1e3);
         CHECK(hit == 8, "re-slips early in the ramp up flagged in time %d/8", hit);
+    }
+    /* the end of a commanded ramp with an f1 line near the means' Nyquist rate (round 7) */
+    {
+        const double fls[] = {40.0, 42.0, 44.0, 46.0};
+        int raised = 0;
+        for (uint64_t seed = 1; seed <= 8; seed++)
+            for (size_t j = 0; j < 4; j++)
+                raised +=
+                    count_raised(ev, run_ramp_line(d, seed, fls[j]), TORSIO_EV_SLIP, 0, S(6.0)) > 0;
+        printf("commanded ramp ends with a 1.5 A line at 40-46 Hz: %d of 32 raised a slip\n",
+               raised);
+        CHECK(raised <= 1, "ramp ends with a line near the means' Nyquist rate: %d of 32 raised",
+              raised);
     }
     /* chunking: random chunks of 1..997 frames give the events of 4096-frame chunks */
     {
