@@ -74,97 +74,160 @@ static inline float standout(float a, float b, float c)
     return maxf(b - hi, lo - b);
 }
 
-static inline v4sf load4(const float *p)
-{
-    v4sf v;
-    memcpy(&v, p, sizeof v);
-    return v;
-}
-
-static inline void store4(float *p, v4sf v) { memcpy(p, &v, sizeof v); }
-
 /* Median-of-three repair of x[0..n) into q (delayed by one sample), a and b the two samples
  * before (a repaired). While nothing is repaired the repaired samples are the input ones, so a
  * piece in which no input sample stands out of its input neighbours is the input shifted by one;
- * that is checked (and the shifted input stored) four samples at a time, and only a piece with a
- * candidate runs the serial repair over it (the same float comparisons either way: the same
- * result). */
-#define SPIKE_PIECE 64
-static inline v4sf vmax4(v4sf x, v4sf y)
+ * that is checked (and the shifted input stored) a vector of samples at a time (four in SSE2
+ * lanes, eight in AVX2 lanes where the CPU has them), and only a piece with a candidate runs the
+ * serial repair over it (the same float comparisons either way, and the count and the maximum do
+ * not depend on the order: the same result in every variant). A piece is two samples and then
+ * whole vectors of either width. ... and counts into *n_rough the samples standing out by more
+ * than ROUGH_FLOOR_A, the most any stood out into *s_max (the same values in the vector and the
+ * serial path). */
+#define SPIKE_PIECE (2 + 64)
+/* x > y ? x : y per lane, as masks (VI: the integer vector of the compare results) */
+#define VSEL_MAX(VI, x, y) (((VI)(x) & ((x) > (y))) | ((VI)(y) & ~((x) > (y))))
+#define SPIKE_REPAIR_BODY(VF, VI, L)                                                               \
+    float a = *pa, b = *pb, smax = *s_max;                                                         \
+    const float tl = ROUGH_FLOOR_A;                                                                \
+    VF vt, vl;                                                                                     \
+    for (int l_ = 0; l_ < (L); l_++)                                                               \
+        vt[l_] = thr, vl[l_] = tl;                                                                 \
+    for (size_t j = 0; j < n;) {                                                                   \
+        size_t m = n - j < SPIKE_PIECE ? n - j : SPIKE_PIECE;                                      \
+        const float *y = x + j;                                                                    \
+        float *o = q + j;                                                                          \
+        float s0 = standout(a, b, y[0]), s1 = m > 1 ? standout(b, y[0], y[1]) : -INFINITY;         \
+        int hit = s0 > thr || s1 > thr;                                                            \
+        int64_t nl = (s0 > tl) + (s1 > tl);                                                        \
+        float sm = maxf(s0, s1);                                                                   \
+        o[0] = b;                                                                                  \
+        if (m > 1)                                                                                 \
+            o[1] = y[0];                                                                           \
+        size_t k = 2;                                                                              \
+        VI h = {0}, cl = {0};                                                                      \
+        VF vm;                                                                                     \
+        for (int l_ = 0; l_ < (L); l_++)                                                           \
+            vm[l_] = sm;                                                                           \
+        for (; k + (L) <= m; k += (L)) {                                                           \
+            VF va, vb, vc;                                                                         \
+            memcpy(&va, y + k - 2, sizeof va);                                                     \
+            memcpy(&vb, y + k - 1, sizeof vb);                                                     \
+            memcpy(&vc, y + k, sizeof vc);                                                         \
+            VI lt = va < vc;                                                                       \
+            VF lo = (VF)(((VI)va & lt) | ((VI)vc & ~lt));                                          \
+            VF hi = (VF)(((VI)vc & lt) | ((VI)va & ~lt));                                          \
+            VF d1 = vb - hi, d2 = lo - vb;                                                         \
+            VF so = (VF)VSEL_MAX(VI, d1, d2);                                                      \
+            h |= so > vt;                                                                          \
+            cl += so > vl; /* -1 per lane standing out */                                          \
+            vm = (VF)VSEL_MAX(VI, vm, so);                                                         \
+            memcpy(o + k, &vb, sizeof vb);                                                         \
+        }                                                                                          \
+        for (; k < m; k++) {                                                                       \
+            float so = standout(y[k - 2], y[k - 1], y[k]);                                         \
+            hit |= so > thr;                                                                       \
+            nl += so > tl;                                                                         \
+            sm = maxf(sm, so);                                                                     \
+            o[k] = y[k - 1];                                                                       \
+        }                                                                                          \
+        for (int l_ = 0; l_ < (L); l_++) {                                                         \
+            hit |= h[l_] != 0;                                                                     \
+            nl -= cl[l_];                                                                          \
+            sm = maxf(sm, vm[l_]);                                                                 \
+        }                                                                                          \
+        if (!hit) {                                                                                \
+            a = m > 1 ? y[m - 2] : b;                                                              \
+            b = y[m - 1];                                                                          \
+            *n_rough += (uint64_t)nl;                                                              \
+            smax = maxf(smax, sm);                                                                 \
+        } else {                                                                                   \
+            for (size_t i = 0; i < m; i++) {                                                       \
+                float c = y[i], lo = a < c ? a : c, hi = a < c ? c : a, r = b;                     \
+                float so = standout(a, b, c);                                                      \
+                *n_rough += so > tl;                                                               \
+                smax = maxf(smax, so);                                                             \
+                if (b - hi > thr) {                                                                \
+                    r = hi;                                                                        \
+                    (*spikes)++;                                                                   \
+                } else if (lo - b > thr) {                                                         \
+                    r = lo;                                                                        \
+                    (*spikes)++;                                                                   \
+                }                                                                                  \
+                o[i] = r;                                                                          \
+                a = r;                                                                             \
+                b = c;                                                                             \
+            }                                                                                      \
+        }                                                                                          \
+        j += m;                                                                                    \
+    }                                                                                              \
+    *pa = a;                                                                                       \
+    *pb = b;                                                                                       \
+    *s_max = smax;
+
+static void spike_repair_sse2(float *pa, float *pb, const float *x, size_t n, float thr, float *q,
+                              uint64_t *spikes, uint64_t *n_rough, float *s_max)
 {
-    v4si gt = x > y;
-    return (v4sf)(((v4si)x & gt) | ((v4si)y & ~gt));
+    SPIKE_REPAIR_BODY(v4sf, v4si, 4)
 }
 
-/* ... and counts into *n_rough the samples standing out by more than ROUGH_FLOOR_A, the most any
- * stood out into *s_max (the same values in the vector and the serial path). */
-static void spike_repair(float *pa, float *pb, const float *x, size_t n, float thr, float *q,
-                         uint64_t *spikes, uint64_t *n_rough, float *s_max)
+/* Any sample of x[0..n) not within +-range (NaN compares false: bad). */
+static int any_bad_plain(const float *x, size_t n, float range)
 {
-    float a = *pa, b = *pb, smax = *s_max;
-    const float tl = ROUGH_FLOOR_A;
-    const v4sf vt = {thr, thr, thr, thr}, vl = {tl, tl, tl, tl};
-    for (size_t j = 0; j < n;) {
-        size_t m = n - j < SPIKE_PIECE ? n - j : SPIKE_PIECE;
-        const float *y = x + j;
-        float *o = q + j;
-        float s0 = standout(a, b, y[0]), s1 = m > 1 ? standout(b, y[0], y[1]) : -INFINITY;
-        int hit = s0 > thr || s1 > thr;
-        int64_t nl = (s0 > tl) + (s1 > tl);
-        float sm = maxf(s0, s1);
-        o[0] = b;
-        if (m > 1)
-            o[1] = y[0];
-        size_t k = 2;
-        v4si h = {0, 0, 0, 0}, cl = {0, 0, 0, 0};
-        v4sf vm = {sm, sm, sm, sm};
-        for (; k + 4 <= m; k += 4) {
-            v4sf va = load4(y + k - 2), vb = load4(y + k - 1), vc = load4(y + k);
-            v4si lt = va < vc;
-            v4sf lo = (v4sf)(((v4si)va & lt) | ((v4si)vc & ~lt));
-            v4sf hi = (v4sf)(((v4si)vc & lt) | ((v4si)va & ~lt));
-            v4sf so = vmax4(vb - hi, lo - vb);
-            h |= so > vt;
-            cl += so > vl; /* -1 per lane standing out */
-            vm = vmax4(vm, so);
-            store4(o + k, vb);
-        }
-        for (; k < m; k++) {
-            float so = standout(y[k - 2], y[k - 1], y[k]);
-            hit |= so > thr;
-            nl += so > tl;
-            sm = maxf(sm, so);
-            o[k] = y[k - 1];
-        }
-        hit |= (h[0] | h[1] | h[2] | h[3]) != 0;
-        if (!hit) {
-            a = m > 1 ? y[m - 2] : b;
-            b = y[m - 1];
-            *n_rough += (uint64_t)(nl - (int64_t)(cl[0] + cl[1] + cl[2] + cl[3]));
-            smax = maxf(smax, maxf(maxf(sm, maxf(vm[0], vm[1])), maxf(vm[2], vm[3])));
-        } else {
-            for (size_t i = 0; i < m; i++) {
-                float c = y[i], lo = a < c ? a : c, hi = a < c ? c : a, r = b;
-                float so = standout(a, b, c);
-                *n_rough += so > tl;
-                smax = maxf(smax, so);
-                if (b - hi > thr) {
-                    r = hi;
-                    (*spikes)++;
-                } else if (lo - b > thr) {
-                    r = lo;
-                    (*spikes)++;
-                }
-                o[i] = r;
-                a = r;
-                b = c;
-            }
-        }
-        j += m;
+    int bad = 0;
+    for (size_t j = 0; j < n; j++)
+        bad |= !(fabsf(x[j]) <= range);
+    return bad;
+}
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define COND_X86 1
+typedef float v8sf __attribute__((vector_size(32)));
+typedef int v8si __attribute__((vector_size(32)));
+__attribute__((target("avx2"))) static void spike_repair_avx2(float *pa, float *pb, const float *x,
+                                                              size_t n, float thr, float *q,
+                                                              uint64_t *spikes, uint64_t *n_rough,
+                                                              float *s_max)
+{
+    SPIKE_REPAIR_BODY(v8sf, v8si, 8)
+}
+
+__attribute__((target("avx2"))) static int any_bad_avx2(const float *x, size_t n, float range)
+{
+    int bad = 0;
+    for (size_t j = 0; j < n; j++)
+        bad |= !(fabsf(x[j]) <= range);
+    return bad;
+}
+#else
+#define COND_X86 0
+#endif
+#undef SPIKE_REPAIR_BODY
+#undef VSEL_MAX
+
+/* variant -1: the fastest the CPU has; 0: SSE2 lanes; 1: AVX2 lanes (-1 returned without AVX2) */
+int det_spike_repair_variant(float *pa, float *pb, const float *x, size_t n, float thr, float *q,
+                             uint64_t *spikes, uint64_t *n_rough, float *s_max, int variant)
+{
+#if COND_X86
+    if (variant != 0 && __builtin_cpu_supports("avx2")) {
+        spike_repair_avx2(pa, pb, x, n, thr, q, spikes, n_rough, s_max);
+        return 0;
     }
-    *pa = a;
-    *pb = b;
-    *s_max = smax;
+#endif
+    if (variant > 0)
+        return -1;
+    spike_repair_sse2(pa, pb, x, n, thr, q, spikes, n_rough, s_max);
+    return 0;
+}
+
+static int any_bad(const float *x, size_t n, float range)
+{
+#if COND_X86
+    if (__builtin_cpu_supports("avx2"))
+        return any_bad_avx2(x, n, range);
+#endif
+    return any_bad_plain(x, n, range);
 }
 
 /* The threshold in use: the spectra's, or the roughness bound if higher. */
@@ -212,10 +275,7 @@ static int condition_fast(torsio_detector *det, const float *x, size_t n, float 
 {
     const int nin = det->nin;
     const float range = range_f(fmin(det->cfg.range_A, DET_RANGE_MAX));
-    int bad = 0;
-    for (size_t j = 0; j < n * (size_t)nin; j++) /* NaN compares false: bad */
-        bad |= !(fabsf(x[j]) <= range);
-    if (bad || det->ncond == 0 || det->in_gap || n > COND_CHUNK)
+    if (any_bad(x, n * (size_t)nin, range) || det->ncond == 0 || det->in_gap || n > COND_CHUNK)
         return 0;
     float bq[COND_CHUNK], bd[COND_CHUNK];
     const float *xq = x, *xd = bd;
@@ -246,12 +306,13 @@ static int condition_fast(torsio_detector *det, const float *x, size_t n, float 
         if (ROUGH_W - at % ROUGH_W < (int64_t)m) /* pieces end with the roughness windows */
             m = (size_t)(ROUGH_W - at % ROUGH_W);
         const float thr = thr_now(det);
-        spike_repair(&det->cq2, &det->cq1, xq + j, m, thr, q + j, &spikes, &det->rough_n,
-                     &det->rough_max);
+        det_spike_repair_variant(&det->cq2, &det->cq1, xq + j, m, thr, q + j, &spikes,
+                                 &det->rough_n, &det->rough_max, -1);
         if (det->nch > 1) { /* the roughness bound is i1q's alone, as frame by frame */
             uint64_t rough_d = 0;
             float max_d = 0.0f;
-            spike_repair(&det->cd2, &det->cd1, xd + j, m, thr, d + j, &spikes, &rough_d, &max_d);
+            det_spike_repair_variant(&det->cd2, &det->cd1, xd + j, m, thr, d + j, &spikes, &rough_d,
+                                     &max_d, -1);
         }
         j += m;
     }

@@ -361,6 +361,23 @@ static int trusted(const torsio_detector *det, int64_t span)
     return det->last_bad < 0 || det->pos - det->last_bad > span + det->trust_in;
 }
 
+/* a < b ? a : b and a > b ? a : b, without a branch: SSE2's minsd and maxsd are exactly these
+ * (the compiler may branch on the conditional expression, which mispredicts on noise) */
+#if defined(__SSE2__)
+#include <emmintrin.h>
+static inline double min_lt(double a, double b)
+{
+    return _mm_cvtsd_f64(_mm_min_sd(_mm_set_sd(a), _mm_set_sd(b)));
+}
+static inline double max_gt(double a, double b)
+{
+    return _mm_cvtsd_f64(_mm_max_sd(_mm_set_sd(a), _mm_set_sd(b)));
+}
+#else
+static inline double min_lt(double a, double b) { return a < b ? a : b; }
+static inline double max_gt(double a, double b) { return a > b ? a : b; }
+#endif
+
 /* Sorts eight values ascending: Batcher's odd-even merge network (19 compare-exchanges, no
  * data-dependent branch; the values are finite). */
 static void sort8(double *v)
@@ -368,7 +385,7 @@ static void sort8(double *v)
     double v0 = v[0], v1 = v[1], v2 = v[2], v3 = v[3], v4 = v[4], v5 = v[5], v6 = v[6], v7 = v[7];
 #define CSWAP(a, b)                                                                                \
     do {                                                                                           \
-        double lo_ = a < b ? a : b, hi_ = a < b ? b : a;                                           \
+        double lo_ = min_lt(a, b), hi_ = max_gt(b, a);                                             \
         a = lo_;                                                                                   \
         b = hi_;                                                                                   \
     } while (0)

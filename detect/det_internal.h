@@ -364,6 +364,11 @@ DET_HIDDEN double det_zeta_to_d(const torsio_detector *det, double f, double zet
 DET_HIDDEN void det_spike_thr_push(torsio_detector *det, int64_t at, double thr);
 DET_HIDDEN size_t det_condition(torsio_detector *det, const float *frames, size_t n, float *q,
                                 float *d, int *bad_last);
+/* The median-of-three repair of x[0..n) into q in one variant (-1: the fastest the CPU has; 0:
+ * SSE2; 1: AVX2, -1 returned where the CPU lacks it): the same result in every variant. */
+DET_HIDDEN int det_spike_repair_variant(float *pa, float *pb, const float *x, size_t n, float thr,
+                                        float *q, uint64_t *spikes, uint64_t *n_rough, float *s_max,
+                                        int variant);
 
 /* det_front.c */
 DET_HIDDEN int det_fft_plan(torsio_detector *det);

@@ -3,7 +3,8 @@
  * of the scalar recurrence s[n] = (x[n] - s[n-2]) + c s[n-1], in double, each product and sum
  * rounded on its own (an FMA or a reordering in one variant would change the detector's results
  * with the machine it runs on); every variant of the f1 probes' loop (scalar, AVX) the state of
- * the C99 complex-number loop it replaced. */
+ * the C99 complex-number loop it replaced; every variant of the conditioning's median-of-three
+ * repair (SSE2, AVX2) the serial repair's output, counts and maximum. */
 #include <string.h>
 
 #include "check.h"
@@ -108,6 +109,68 @@ static int probe_variants(rng *r)
     return variants;
 }
 
+/* The median-of-three repair sample by sample (det_cond.c's serial path): the reference for
+ * every variant of the vector scan. */
+static void spike_reference(float *pa, float *pb, const float *x, size_t n, float thr, float *q,
+                            uint64_t *spikes, uint64_t *n_rough, float *s_max)
+{
+    float a = *pa, b = *pb;
+    for (size_t i = 0; i < n; i++) {
+        float c = x[i], lo = a < c ? a : c, hi = a < c ? c : a, r = b;
+        float d1 = b - hi, d2 = lo - b, so = d1 > d2 ? d1 : d2;
+        *n_rough += so > 2.5f; /* ROUGH_FLOOR_A */
+        *s_max = so > *s_max ? so : *s_max;
+        if (b - hi > thr) {
+            r = hi;
+            (*spikes)++;
+        } else if (lo - b > thr) {
+            r = lo;
+            (*spikes)++;
+        }
+        q[i] = r;
+        a = r;
+        b = c;
+    }
+    *pa = a;
+    *pb = b;
+}
+
+/* Random inputs quantised to 1 A or 0.5 A steps (stand-outs exactly at the roughness floor) with spikes (none, few, many) through every variant of the repair and
+ * the reference: the same output, counts, maximum and state. */
+static int spike_variants(rng *r)
+{
+    float x[600], q0[600], q1[600];
+    int variants = 0;
+    for (int variant = 0; variant < 2; variant++) {
+        int ran = 0, same = 1;
+        for (int trial = 0; trial < 400 && same; trial++) {
+            size_t n = 1 + (size_t)(rng_next(r) % 600);
+            double dc = 2000.0 * (rng_unif(r) - 0.5), sc = 20.0 * rng_unif(r);
+            double p_spike = trial % 3 == 0 ? 0.0 : (trial % 3 == 1 ? 0.002 : 0.05);
+            for (size_t j = 0; j < n; j++) {
+                x[j] = (float)(dc + (trial % 2 ? round(sc * rng_gauss(r))
+                                               : 0.5 * round(2.0 * sc * rng_gauss(r))));
+                if (rng_unif(r) < p_spike)
+                    x[j] +=
+                        (float)(rng_unif(r) < 0.5 ? -1.0 : 1.0) * (float)(50 + rng_next(r) % 500);
+            }
+            float thr = (float)(5.0 + 30.0 * rng_unif(r));
+            float a0 = (float)dc, b0 = (float)dc, a1 = a0, b1 = b0;
+            float m0 = trial % 4 == 0 ? -INFINITY : 0.0f, m1 = m0;
+            uint64_t sp0 = 0, sp1 = 0, nr0 = 0, nr1 = 0;
+            spike_reference(&a0, &b0, x, n, thr, q0, &sp0, &nr0, &m0);
+            if (det_spike_repair_variant(&a1, &b1, x, n, thr, q1, &sp1, &nr1, &m1, variant) != 0)
+                break; /* not on this CPU */
+            ran = 1;
+            same = memcmp(q0, q1, sizeof(float) * n) == 0 && sp0 == sp1 && nr0 == nr1 && m0 == m1 &&
+                   a0 == a1 && b0 == b1;
+            CHECK(same, "spike repair variant %d, %zu samples: not the serial repair", variant, n);
+        }
+        variants += ran;
+    }
+    return variants;
+}
+
 int main(void)
 {
     rng r = {7};
@@ -140,6 +203,9 @@ int main(void)
     CHECK(variants >= 1, "no Goertzel variant ran");
     int pv = probe_variants(&r);
     CHECK(pv >= 1, "no probe variant ran");
-    printf("Goertzel variants run: %d, probe variants: %d\n", variants, pv);
+    int sv = spike_variants(&r);
+    CHECK(sv >= 1, "no spike repair variant ran");
+    printf("Goertzel variants run: %d, probe variants: %d, spike repair variants: %d\n", variants,
+           pv, sv);
     return check_report();
 }
