@@ -280,18 +280,25 @@ static int condition_fast(torsio_detector *det, const float *x, size_t n, float 
     float bq[COND_CHUNK], bd[COND_CHUNK];
     const float *xq = x, *xd = bd;
     if (nin > 1) {
+        /* one pass over the frames per channel formed (the difference is the same one float
+         * subtraction as frame by frame); a channel without its reference minus nothing */
         const size_t k = (size_t)nin;
-        for (size_t j = 0; j < n; j++)
-            bq[j] = x[j * k];
+        const size_t rq = (size_t)(det->iq_ref >= 0 ? det->iq_ref : 0),
+                     di = (size_t)(det->id_in >= 0 ? det->id_in : 0),
+                     rd = (size_t)(det->id_ref >= 0 ? det->id_ref : 0);
         if (det->iq_ref >= 0)
             for (size_t j = 0; j < n; j++)
-                bq[j] -= x[j * k + (size_t)det->iq_ref];
-        if (det->nch > 1) {
+                bq[j] = x[j * k] - x[j * k + rq];
+        else
             for (size_t j = 0; j < n; j++)
-                bd[j] = x[j * k + (size_t)det->id_in];
+                bq[j] = x[j * k];
+        if (det->nch > 1) {
             if (det->id_ref >= 0)
                 for (size_t j = 0; j < n; j++)
-                    bd[j] -= x[j * k + (size_t)det->id_ref];
+                    bd[j] = x[j * k + di] - x[j * k + rd];
+            else
+                for (size_t j = 0; j < n; j++)
+                    bd[j] = x[j * k + di];
         }
         xq = bq;
     }
