@@ -837,14 +837,14 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             double wr = al - p->o_re, wi = be - p->o_im;
             al = p->kinv * (wr - (p->k_re * wr + p->k_im * wi));
             be = p->kinv * (wi - (p->k_im * wr - p->k_re * wi));
-            m = hypot(al, be);
+            m = sqrt(al * al + be * be); /* |al|, |be| <= range_A: no overflow (perf7) */
             ang = atan2(be, al);
             if (m > 0.0)
                 cal_step(p, m, ang, al / m, -be / m);
             else
                 p->rv_on = 0;
         } else {
-            m = hypot(al, be);
+            m = sqrt(al * al + be * be);
             ang = atan2(be, al);
         }
         if (!p->locked) {
