@@ -151,31 +151,57 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     const int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
                          (det->slip_last_evidence >= 0 &&
                           det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
-    for (int k = 0, j = det->m_i; k < nb; k++) {
-        double y_0 = det->mq[j] - y0[0], y_1 = det->mdd[j] - y0[1], y_2 = det->mu[j] - y0[2];
-        if (k > 0)
-            sdq += (y_0 - ylast) * (y_0 - ylast);
-        ylast = y_0;
-        sy[0] += y_0;
-        sty[0] += k * y_0;
-        syy[0] += y_0 * y_0;
-        sy[1] += y_1;
-        sty[1] += k * y_1;
-        syy[1] += y_1 * y_1;
-        sy[2] += y_2;
-        sty[2] += k * y_2;
-        syy[2] += y_2 * y_2;
-        if (k >= k0s) {
-            const int ks = k - k0s;
-            sy2[0] += y_0;
-            sty2[0] += ks * y_0;
-            syy2[0] += y_0 * y_0;
-            sy2[2] += y_2;
-            sty2[2] += ks * y_2;
-            syy2[2] += y_2 * y_2;
+    {
+        /* i1q and the smoothed i1q side by side in two double lanes (each lane's sums in the
+         * same order as one channel at a time, so the same bits); the short fit's sums only
+         * within slip context (where they are read), i1d's only when it is in use */
+        const v2df z0 = {y0[0], y0[2]};
+        v2df s1 = {0, 0}, st1 = {0, 0}, ss1 = {0, 0};
+        int j = det->m_i;
+        for (int k = 0; k < nb; k++) {
+            v2df y = {(double)det->mq[j], (double)det->mu[j]};
+            y -= z0;
+            const double kd = k;
+            const v2df kv = {kd, kd};
+            if (k > 0)
+                sdq += (y[0] - ylast) * (y[0] - ylast);
+            ylast = y[0];
+            s1 += y;
+            st1 += kv * y;
+            ss1 += y * y;
+            if (++j == SLIP_HIST)
+                j = 0;
         }
-        if (++j == SLIP_HIST)
-            j = 0;
+        sy[0] = s1[0], sty[0] = st1[0], syy[0] = ss1[0];
+        sy[2] = s1[1], sty[2] = st1[1], syy[2] = ss1[1];
+        if (slip_ctx) {
+            v2df s2 = {0, 0}, st2 = {0, 0}, ss2 = {0, 0};
+            j = (det->m_i + k0s) % SLIP_HIST;
+            for (int ks = 0; ks < ns; ks++) {
+                v2df y = {(double)det->mq[j], (double)det->mu[j]};
+                y -= z0;
+                const double kd = ks;
+                const v2df kv = {kd, kd};
+                s2 += y;
+                st2 += kv * y;
+                ss2 += y * y;
+                if (++j == SLIP_HIST)
+                    j = 0;
+            }
+            sy2[0] = s2[0], sty2[0] = st2[0], syy2[0] = ss2[0];
+            sy2[2] = s2[1], sty2[2] = st2[1], syy2[2] = ss2[1];
+        }
+        if (det->nch > 1) {
+            j = det->m_i;
+            for (int k = 0; k < nb; k++) {
+                double y_1 = det->mdd[j] - y0[1];
+                sy[1] += y_1;
+                sty[1] += k * y_1;
+                syy[1] += y_1 * y_1;
+                if (++j == SLIP_HIST)
+                    j = 0;
+            }
+        }
     }
     for (int c = 0; c < det->nch + bend_ok; c++) {
         const int ch = c < det->nch ? c : 2; /* 0: i1q, 1: i1d, 2: smoothed i1q */
