@@ -21,7 +21,10 @@
 #define SWEEP_FAST_HZ_S 5.0 /* a line this fast is known as moving from three frames [Hz/s] */
 #define SWEEP_HOLD_S    1.0 /* a moving line is extrapolated this long through failed fits [s] */
 #define SWEEP_RES_HZ    0.6 /* rms residual of the straight line allowed [Hz] */
-#define SWEEP_TOL_HZ    4.0 /* peaks this close to the extrapolated moving line are explained */
+#define ONSET_P                                                                                    \
+    0.5 /* the oldest frame of a fit holds this fraction of the newer frames' peak power: a tone
+           switched on at the middle of a Hann window shows about a quarter of its power there */
+#define SWEEP_TOL_HZ 4.0 /* peaks this close to the extrapolated moving line are explained */
 #define FOLLOW_TOL_HZ                                                                              \
     1.5 /* ... while its peak lies this close to the extrapolation, and peaks only this close to
            it are explained then (an oscillation near a line that no fit holds stays visible) */
@@ -45,6 +48,7 @@ static double pw(fftw_complex c) { return creal(c) * creal(c) + cimag(c) * cimag
 static double f1_now(const torsio_detector *det);
 static const double k_f1[4] = {1.0, 2.0, 6.0, 12.0}; /* the stator-frequency family */
 static void stator_still(torsio_detector *det, double med);
+static int member_near(const torsio_detector *det, double f);
 
 static double bin_power(const torsio_detector *det, int k)
 {
@@ -76,18 +80,6 @@ static void bins_of(const torsio_detector *det, double lo, double hi, int *k0, i
 static int narrow_peak(const torsio_detector *det, int k, double p, double med)
 {
     return p > PEAK_K * med && p >= bin_power(det, k - 1) && p >= bin_power(det, k + 1);
-}
-
-/* A narrow line in the wideband spectrum within tol of f [Hz]. */
-static int line_near(const torsio_detector *det, double f, double tol, double med)
-{
-    int k0, k1;
-    bins_of(det, f - tol, f + tol, &k0, &k1);
-    for (int k = k0; k <= k1; k++) {
-        if (narrow_peak(det, k, bin_power(det, k), med) && fabs(peak_freq(det, k) - f) <= tol)
-            return 1;
-    }
-    return 0;
 }
 
 static void line_on(torsio_detector *det, line_canc *l, double f, int fixed)
@@ -155,6 +147,7 @@ static void moving_line(torsio_detector *det, double med)
     if (kb > 0 && kb < NF / 2)
         fh = (float)peak_freq(det, kb);
     det->fft_hist[det->fft_hist_i] = fh;
+    det->fft_hist_p[det->fft_hist_i] = fh > 0.0f ? (float)pb : 0.0f;
     det->fft_hist_i = (det->fft_hist_i + 1) % N_FFTH;
     /* a known line is held (extrapolated) for SWEEP_HOLD_S when the fit fails */
     int hold = det->sweep_hz > 0.0 && (double)(det->ndec - det->sweep_at) / det->fd < SWEEP_HOLD_S;
@@ -176,6 +169,17 @@ static void moving_line(torsio_detector *det, double med)
             stt += t[i] * t[i];
             stf += t[i] * f[i];
         }
+        /* and, for the 1 s fit (a fast line's 3-frame fit needs 5 Hz/s, which an onset's error
+         * does not make), the tone already whole in the oldest frame: its peak there holds
+         * ONSET_P of the newer frames' mean power at least (a tone that starts inside a frame fills only part
+         * of its window and reads off by a Hz or two there, which alone tilts the fit of a
+         * stationary tone: 6 f1 + 12 f1 + an oscillation at 1 kHz, the oscillation's first
+         * frame read 1 Hz high and the fit took it for a line sweeping 1 Hz/s) */
+        double pm = 0.0;
+        for (int i = 1; i < n; i++)
+            pm += det->fft_hist_p[(det->fft_hist_i + N_FFTH - n + i) % N_FFTH];
+        ok &= n < N_FFTH ||
+              det->fft_hist_p[(det->fft_hist_i + N_FFTH - n) % N_FFTH] >= ONSET_P * pm / (n - 1);
         if (!ok)
             continue;
         double b = (n * stf - st * sf) / (n * stt - st * st), a = (sf - b * st) / n, res = 0;
@@ -238,9 +242,11 @@ static void keep_line(torsio_detector *det, double f)
             hit = l;
         }
     }
-    if (hit)
+    if (hit) {
+        if (hit->seen != det->nfft)
+            hit->nstill = fabs(hit->f - f) < STILL_HZ ? hit->nstill + 1 : 0;
         hit->seen = det->nfft;
-    else if (free_l)
+    } else if (free_l)
         line_on(det, free_l, f, 0);
 }
 
@@ -273,26 +279,66 @@ static void family_lines(torsio_detector *det, double med)
         double f = peak_freq(det, k);
         if (det->sweep_hz > 0.0 && fabs(f - det->sweep_hz) < SWEEP_TOL_HZ)
             continue; /* a moving line: masked, not cancelled */
-        if (!line_near(det, 0.5 * f, FAM_TOL_HZ, med) && !line_near(det, 2.0 * f, FAM_TOL_HZ, med))
+        double fm = member_freq(det, 0.5 * f, med), fp = 2.0 * fm;
+        if (!(fm > 0.0)) {
+            fm = member_freq(det, 2.0 * f, med);
+            fp = 0.5 * fm;
+        }
+        if (!(fm > 0.0) || fabs(f - fp) > FAM_TOL_HZ)
             continue;
+        /* the line stands where its member puts it (fp: the harmonics of one stator frequency
+         * are exact multiples), not where this frame's peak reads: the member lies outside the
+         * band, clear of the oscillation, while an oscillation within the frame's Hann main
+         * lobe (+-2 bins, 5 Hz) pulls the in-band peak towards itself (f1 + 2 f1 with an
+         * oscillation 5 Hz from 2 f1: the peak read 56.4 instead of 57.9 Hz, a second canceller
+         * started there on the oscillation's flank and the line's own expired: the reported
+         * frequency was off by 1 Hz and the flag broke); a peak further than FAM_TOL_HZ from
+         * fp is not that line (a member at f / 2 within FAM_TOL_HZ puts it within 2 Hz: an
+         * oscillation at the mode 1.3 Hz above 2 f1 of an f1 line in a slip was taken for the
+         * 2 f1 line and cancelled); a canceller already on the line is confirmed below while
+         * an oscillation beside it displaces the peak */
         /* stationary: in the previous frame too, within STILL_HZ (a line moving with the speed
          * at more than a few Hz/s never is; it is masked by the moving-line test or not at all) */
         int still = 0;
         for (int j = 0; j < 8; j++)
-            still |= det->cand_f[j] > 0.0f && fabs(det->cand_f[j] - f) < STILL_HZ;
+            still |= det->cand_f[j] > 0.0f && fabs(det->cand_f[j] - fp) < STILL_HZ;
         if (nc < 8)
-            cand[nc++] = (float)f;
+            cand[nc++] = (float)fp;
         if (!still)
             continue;
         /* explained: confirm its canceller, or start one; and one on the member, when that lies
          * close enough to leak into the bank (an f1 line below the band, a 12 f1 above) */
-        keep_line(det, f);
-        double fm = line_near(det, 0.5 * f, FAM_TOL_HZ, med) ? member_freq(det, 0.5 * f, med)
-                                                             : member_freq(det, 2.0 * f, med);
-        if (fm > 0.0 && fm > det->band_lo - 3.0 * det->res && fm < det->band_hi + 3.0 * det->res)
+        keep_line(det, fp);
+        if (member_near(det, fm))
             keep_line(det, fm);
     }
     memcpy(det->cand_f, cand, sizeof cand);
+    /* a family line's canceller whose member still stands where the family puts it (a narrow
+     * line at f / 2 or 2 f, putting it within STILL_HZ of the canceller: a member that moves,
+     * an f1 line in a slip, confirms nothing) and whose own frequency still holds a line's power (PEAK_K x the
+     * median), although no local maximum lies there: an oscillation beside it has merged the
+     * two into one peak of the frame (drive_worn: 2 f1 at 61.1 Hz, the oscillation at 65.1 Hz;
+     * the canceller expired and the uncancelled line in the guard bin held the flag up as a
+     * transient for 4 s) */
+    for (int i = 0; i < MAX_LINE; i++) {
+        line_canc *l = &det->line[i];
+        if (!l->on || l->fixed || l->unexpl || l->seen == det->nfft)
+            continue;
+        int k0l, k1l;
+        bins_of(det, l->f, l->f, &k0l, &k1l);
+        double own = fmax(bin_power(det, k0l), bin_power(det, k1l));
+        double fm = member_freq(det, 0.5 * l->f, med), fp = 2.0 * fm;
+        if (!(fm > 0.0)) {
+            fm = member_freq(det, 2.0 * l->f, med);
+            fp = 0.5 * fm;
+        }
+        if (own > PEAK_K * med && fm > 0.0 && fabs(fp - l->f) < STILL_HZ) {
+            l->nstill++;
+            l->seen = det->nfft;
+            if (member_near(det, fm)) /* and the member's own canceller (as above) */
+                keep_line(det, fm);
+        }
+    }
     for (int i = 0; i < MAX_LINE; i++) {
         line_canc *l = &det->line[i];
         if (l->on && !l->fixed && !l->unexpl && det->nfft - l->seen > LINE_HOLD) {
@@ -444,10 +490,15 @@ static void stationary_lines(torsio_detector *det, double med)
     }
 }
 
-/* A canceller whose line is known to stand still: a listed line, or an unexplained one (it
- * stood within STILL_HZ for ST_FRAMES); a family line's canceller may sit on a line sweeping
- * slowly (2 Hz/s moves STILL_HZ a frame), the k f1 lines move with the speed. */
-static int still_line(const line_canc *l) { return l->on && l->age > 0 && (l->fixed || l->unexpl); }
+/* A canceller whose line is known to stand still: a listed line, an unexplained one (it stood
+ * within STILL_HZ for ST_FRAMES), or a family line confirmed within STILL_HZ of its canceller
+ * for the last N_FFTH - 1 frames (1 s: a line sweeping 0.4 Hz/s or faster is not; a family
+ * canceller may sit on a line sweeping slowly, 2 Hz/s moves STILL_HZ a frame); the k f1 lines
+ * of a given stator frequency move with the speed. */
+static int still_line(const line_canc *l)
+{
+    return l->on && l->age > 0 && (l->fixed || l->unexpl || (!l->given && l->nstill >= N_FFTH - 1));
+}
 
 /* The wideband frame again with the stationary lines the cancellers hold (still_line) taken
  * out, transformed into det->fout (det->fin overwritten). A
@@ -661,6 +712,19 @@ static int near_band(const torsio_detector *det, double f)
 {
     return f > det->band_lo - 3.0 * det->res && f < det->band_hi + 3.0 * det->res &&
            f < 0.45 * det->fd;
+}
+
+/* A family member seen at f (a narrow line of the wideband frame) leaks into the bank or its
+ * guard bins (det_plan.c: 2.5 block resolutions beyond the edges; a Hann main lobe reaches 2
+ * resolutions), so it is cancelled: a 2 A f1 line 1.7 resolutions below the worn drive's lower
+ * guard marked every block a transient, which held the oscillation's flag up for 4 s after its
+ * end. (The k f1 cancellers of a given stator frequency start without a line seen: they keep
+ * near_band's reach.) */
+#define REACH_RES 4.5
+static int member_near(const torsio_detector *det, double f)
+{
+    return f > det->band_lo - REACH_RES * det->res && f < det->band_hi + REACH_RES * det->res &&
+           f > 0.0 && f < 0.45 * det->fd;
 }
 
 /* f1 family probes. A line at f in the band may be the phase-sensor offset line at f1 (or the

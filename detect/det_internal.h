@@ -127,6 +127,9 @@ typedef struct line_canc {
     /* appended: an unexplained line's averaged amplitude when its canceller had settled [A]
      * (0: not yet); the line is there while the average keeps half of it (det_interf.c) */
     double a_ref;
+    /* appended (lines7): wideband frames in a row a family line was confirmed within STILL_HZ of
+     * the canceller's frequency; from N_FFTH - 1 (1 s) on it is known to stand still */
+    int nstill;
 } line_canc;
 
 struct torsio_detector {
@@ -315,6 +318,8 @@ struct torsio_detector {
     double m_var;   /* the variance of yq within the last mean [A^2] */
     double ret_s;   /* rms of the drop 30-100 ms before the drop began [A] */
     double ret_v;   /* largest within-mean variance of yq since the drop began [A^2] */
+    /* appended (lines7, det_interf.c moving_line): the power of each fft_hist peak */
+    float fft_hist_p[N_FFTH];
 };
 
 /* What one block gives the decisions. */

@@ -21,7 +21,9 @@
  *     300 A) is flagged before the protection ramps back up;
  * 14. a stationary line, listed or not, neither delays nor breaks an oscillation 4 Hz from it;
  * 15. a tone with its family member in the first wideband frame raises nothing at start-up;
- * 16. a peak that stays put while a given k f1 sweeps past it is not the k f1 line. */
+ * 16. a peak that stays put while a given k f1 sweeps past it is not the k f1 line;
+ * 17. a family line beside an oscillation (one Hann main lobe of the wideband frame) is cancelled
+ *     where its member puts it, for as long as the member stands, and hides nothing. */
 #include <pthread.h>
 
 #include "check.h"
@@ -1007,6 +1009,52 @@ int main(void)
             }
         CHECK(ok == 3, "oscillation passed by 2 f1: flag broke in %d/3", 3 - ok);
         CHECK(line_ok == 3, "moving 2 f1 line with f1 given raised in %d/3", 3 - line_ok);
+    }
+
+    /* 17. (lines7) an f1 line 2 A with its 2 f1 member 1 A 5 Hz from a 26 kN m oscillation
+     * (stress f1_2A+2f1_1A+osc26kNm), 4 seeds on each drive. Default drive: f1 28.95 Hz, 2 f1
+     * 57.9 Hz, the oscillation 0.99 A at 52.9 Hz from 4 to 6 s; in the wideband frame the two
+     * share a Hann main lobe, the peak read 56.4 Hz, a family canceller started there on the
+     * oscillation's flank and the line's own expired: the frequency was reported 0.5-1 Hz high
+     * and the flag broke. Worn drive (band 61.4-68.5 Hz): 2 f1 61.1 Hz, f1 30.55 Hz, the
+     * oscillation 1.19 A at 65.1 Hz: the family canceller expired, the uncancelled f1 line
+     * leaked into the lower guard bin and every block was a transient, which held the flag up
+     * for 2-4 s after the oscillation's end. One event each, raised within 0.4 s, held to the
+     * end, cleared within 0.5 s after it, within 0.5 Hz. */
+    printf("17. f1 2 A + 2 f1 1 A 5 Hz from a 26 kN m oscillation (4-6 s), 4 seeds, 2 drives\n");
+    {
+        size_t n = (size_t)(10 * FS);
+        static torsio_drive worn;
+        torsio_drive_default_worn(&worn);
+        torsio_detect_config cw;
+        torsio_detect_config_default(&cw);
+        cw.drive = &worn;
+        torsio_detector *dw = make_cfg(&cw);
+        static const double fo[2] = {52.9, 65.1}, ao[2] = {0.99, 1.19}, f2[2] = {57.9, 61.1};
+        for (int v = 0; v < 2; v++) {
+            int ok = 0;
+            for (int seed = 0; seed < 4; seed++) {
+                rng rs = {800u + (uint64_t)seed};
+                synth_base(x, n, 860, 0.5, &rs);
+                synth_osc(x, n, FS, 0.5 * f2[v], 2.0, 0.0, 0.0, 10.0, 0.0, 0.4 * seed);
+                synth_osc(x, n, FS, f2[v], 1.0, 0.0, 0.0, 10.0, 0.0, 1.1 + seed);
+                synth_osc(x, n, FS, fo[v], ao[v], 0.0, 4.0, 2.0, 0.0, 0.3 * seed);
+                size_t ne = run(v ? dw : d, x, q, n, ev);
+                double tr, tc, fr;
+                int no = osc_events(ev, ne, fo[v], 3.5, 6.5, &tr, &tc, &fr);
+                int other = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(3.5)) +
+                            count_raised(ev, ne, TORSIO_EV_TORSION, S(6.5), S(10));
+                int good = no == 1 && tr - 4.0 <= 0.4 && tc >= 6.0 && tc <= 6.5 &&
+                           fabs(fr - fo[v]) <= 0.5 && !other;
+                ok += good;
+                printf("   %s seed %d: %d event(s) raised %.3f cleared %.3f at %.2f Hz, %d "
+                       "elsewhere\n",
+                       v ? "worn" : "default", seed, no, tr, tc, fr, other);
+            }
+            CHECK(ok == 4, "%s drive: f1 + 2 f1 beside the oscillation wrong in %d/4",
+                  v ? "worn" : "default", 4 - ok);
+        }
+        torsio_detect_destroy(dw);
     }
 
     torsio_detect_destroy(d);
