@@ -268,6 +268,29 @@ static float range_f(double range)
     return (double)f > range ? nextafterf(f, 0.0f) : f;
 }
 
+/* The channels from n frames of nin inputs: q = x[0] (- x[rq]), d = x[di] (- x[rd]) (an index
+ * < 0: not given; di < 0: no d), one float subtraction per frame as frame by frame, one pass per
+ * channel. */
+static inline __attribute__((always_inline)) void
+form_channels(const float *x, size_t n, int nin, int rq, int di, int rd, float *q, float *d)
+{
+    const size_t k = (size_t)nin;
+    if (rq >= 0)
+        for (size_t j = 0; j < n; j++)
+            q[j] = x[j * k] - x[j * k + (size_t)rq];
+    else
+        for (size_t j = 0; j < n; j++)
+            q[j] = x[j * k];
+    if (di >= 0) {
+        if (rd >= 0)
+            for (size_t j = 0; j < n; j++)
+                d[j] = x[j * k + (size_t)di] - x[j * k + (size_t)rd];
+        else
+            for (size_t j = 0; j < n; j++)
+                d[j] = x[j * k + (size_t)di];
+    }
+}
+
 /* The common case, every frame of the piece plausible, in tight loops: i1q alone straight from
  * the frames; with several inputs the channels are formed first (differences to the
  * references, as frame by frame). The piece is cut where a new spike threshold takes effect. */
@@ -280,26 +303,19 @@ static int condition_fast(torsio_detector *det, const float *x, size_t n, float 
     float bq[COND_CHUNK], bd[COND_CHUNK];
     const float *xq = x, *xd = bd;
     if (nin > 1) {
-        /* one pass over the frames per channel formed (the difference is the same one float
-         * subtraction as frame by frame); a channel without its reference minus nothing */
-        const size_t k = (size_t)nin;
-        const size_t rq = (size_t)(det->iq_ref >= 0 ? det->iq_ref : 0),
-                     di = (size_t)(det->id_in >= 0 ? det->id_in : 0),
-                     rd = (size_t)(det->id_ref >= 0 ? det->id_ref : 0);
-        if (det->iq_ref >= 0)
-            for (size_t j = 0; j < n; j++)
-                bq[j] = x[j * k] - x[j * k + rq];
+        const int rq = det->iq_ref, di = det->nch > 1 ? det->id_in : -1, rd = det->id_ref;
+        /* the layouts of the usual input sets with their indices as constants (the compiler
+         * then vectorises the strided loads) */
+        if (nin == 3 && di == 1 && rq == 2 && rd < 0)
+            form_channels(x, n, 3, 2, 1, -1, bq, bd);
+        else if (nin == 2 && di < 0 && rq == 1)
+            form_channels(x, n, 2, 1, -1, -1, bq, bd);
+        else if (nin == 2 && di == 1 && rq < 0)
+            form_channels(x, n, 2, -1, 1, -1, bq, bd);
+        else if (nin == 4 && di == 1 && rq == 2 && rd == 3)
+            form_channels(x, n, 4, 2, 1, 3, bq, bd);
         else
-            for (size_t j = 0; j < n; j++)
-                bq[j] = x[j * k];
-        if (det->nch > 1) {
-            if (det->id_ref >= 0)
-                for (size_t j = 0; j < n; j++)
-                    bd[j] = x[j * k + di] - x[j * k + rd];
-            else
-                for (size_t j = 0; j < n; j++)
-                    bd[j] = x[j * k + di];
-        }
+            form_channels(x, n, nin, rq, di, rd, bq, bd);
         xq = bq;
     }
     uint64_t spikes = 0;
