@@ -996,7 +996,21 @@ void det_interf_stator(torsio_detector *det)
             line_on(det, l, f, 0);
             l->given = 1;
         }
-        l->f = l->f0 = f;
+        /* the line's own offset from k f1: a PLL's f1 lags a speed ramp by a few hundredths of
+         * a Hz, k times that at k f1, and the canceller's average (0.5 s) of a phasor turning
+         * at the offset loses its amplitude and lags its phase (6 f1 of f1 sweeping 0.4 Hz/s:
+         * offset 0.25 Hz, the average 0.78 of the line, phase 0.67 rad behind; the residue of a
+         * 2 A line hid an oscillation 5-10 Hz away, stress6 H4). The rotation of the average
+         * between blocks gives the offset, followed at a quarter per block as the unexplained
+         * lines' cancellers follow theirs (det_front.c), within k F1_TOL_HZ (the f1 error the
+         * stator_line tolerance allows; wider, an oscillation near k f1 pulls it over) */
+        if (l->age > 1 && cabs(l->c) > 0.0 && cabs(l->c_prev) > 0.0) {
+            double rot = carg(l->c * conj(l->c_prev)) / (2.0 * M_PI) * det->fd / det->H,
+                   lim = k_f1[i] * F1_TOL_HZ;
+            l->df = clampd(l->df + 0.25 * rot, -lim, lim);
+        }
+        l->c_prev = l->c;
+        l->f = l->f0 = f + l->df;
     }
 }
 

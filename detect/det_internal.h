@@ -130,6 +130,10 @@ typedef struct line_canc {
     /* appended (lines7): wideband frames in a row a family line was confirmed within STILL_HZ of
      * the canceller's frequency; from N_FFTH - 1 (1 s) on it is known to stand still */
     int nstill;
+    /* appended (lines7): a k f1 line's frequency offset from k x the stator frequency given [Hz],
+     * tracked from the rotation of c; c at the previous block */
+    double df;
+    double complex c_prev;
 } line_canc;
 
 struct torsio_detector {

@@ -23,11 +23,14 @@
  * 15. a tone with its family member in the first wideband frame raises nothing at start-up;
  * 16. a peak that stays put while a given k f1 sweeps past it is not the k f1 line;
  * 17. a family line beside an oscillation (one Hann main lobe of the wideband frame) is cancelled
- *     where its member puts it, for as long as the member stands, and hides nothing. */
+ *     where its member puts it, for as long as the member stands, and hides nothing;
+ * 18. a k f1 line moving with a given f1 that lags the true one hides no oscillation 5-10 Hz
+ *     away. */
 #include <pthread.h>
 
 #include "check.h"
 #include "synth.h"
+#include "torsio/phase.h"
 
 #define FS  5000.0
 #define CAP 256
@@ -1055,6 +1058,78 @@ int main(void)
                   v ? "worn" : "default", 4 - ok);
         }
         torsio_detect_destroy(dw);
+    }
+
+    /* 18. (lines7, stress6 H4) phase currents of a drive accelerating with f1 8 -> 12 Hz
+     * (0.4 Hz/s): i1d 320 A, i1q 600 A, the inverter's dead-time harmonics 5th 0.2 %, 7th
+     * 0.15 % of |i| (a 6 f1 line of ~2 A in dq sweeping 48 -> 72 Hz at 2.4 Hz/s), 0.5 A rms per
+     * phase; a 0.57 A (3 x) oscillation of i1q at 52.9 Hz from 4 to 6 s, while 6 f1 passes
+     * 57.6 -> 62.4 Hz; torsio_phase gives i1q and f1 (to the detector every 10 ms, as torsio
+     * detect --phases). The PLL's f1 lags the ramp; the canceller at 6 f1 averaged a phasor
+     * turning at 6 x that lag (0.78 of the line, 0.7 rad behind) and the residue hid the
+     * oscillation: main never flagged it (stress phr_harm_f1sweep8-12_osc3x). 3 seeds: one
+     * event, raised within 0.4 s, held to the end, within 0.5 Hz. */
+    printf("18. phase currents, f1 8 -> 12 Hz with dead-time 6 f1, oscillation 4-6 s, 3 seeds\n");
+    {
+        size_t n = (size_t)(10 * FS);
+        float *abc = malloc(sizeof(float) * 3 * n), *dq = malloc(sizeof(float) * 2 * n),
+              *f1b = malloc(sizeof(float) * n);
+        torsio_phase_config pc;
+        torsio_phase_config_default(&pc);
+        pc.sample_rate = FS;
+        pc.n_phases = 3;
+        static torsio_drive dd;
+        torsio_drive_default(&dd);
+        pc.id0_A = dd.psi2_ref / dd.Lh;
+        int perr = 0;
+        torsio_phase *ph = torsio_phase_create(&pc, &perr);
+        CHECK(ph != NULL, "phase create %d", perr);
+        int ok = 0;
+        for (int seed = 0; ph && seed < 3; seed++) {
+            rng rs = {900u + (uint64_t)seed};
+            double thf = 0.7 * seed;
+            for (size_t i = 0; i < n; i++) {
+                double t = (double)i / FS;
+                thf += 2.0 * M_PI * (8.0 + 0.4 * t) / FS;
+                double iq = 600.0 + (t >= 4.0 && t < 6.0 ? 0.57 * sin(2.0 * M_PI * 52.9 * t) : 0.0),
+                       id = 320.0, mag = hypot(id, iq), th = thf + atan2(iq, id);
+                for (int k = 0; k < 3; k++) {
+                    double a = 2.0 * M_PI * k / 3.0;
+                    abc[3 * i + (size_t)k] =
+                        (float)(mag * cos(th - a) + 0.002 * mag * cos(5.0 * th + a) +
+                                0.0015 * mag * cos(7.0 * th - a) + 0.5 * rng_gauss(&rs));
+                }
+            }
+            torsio_phase_reset(ph);
+            torsio_phase_process(ph, abc, n, dq, f1b);
+            for (size_t i = 0; i < n; i++)
+                q[i] = dq[2 * i + 1];
+            torsio_detect_reset(d);
+            size_t ne = 0;
+            for (size_t i = 0; i < n; i += 50) {
+                size_t got = 0;
+                torsio_detect_set_stator_hz(d, f1b[i]);
+                torsio_detect_process(d, q + i, n - i < 50 ? n - i : 50, ev + ne, CAP - ne, &got);
+                ne += got;
+            }
+            size_t got = 0;
+            torsio_detect_flush(d, ev + ne, CAP - ne, &got);
+            ne += got;
+            torsio_detect_set_stator_hz(d, NAN);
+            double tr, tc, fr;
+            int no = osc_events(ev, ne, 52.9, 3.5, 6.5, &tr, &tc, &fr);
+            int good =
+                no == 1 && tr - 4.0 <= 0.4 && tc >= 6.0 && tc <= 6.5 && fabs(fr - 52.9) <= 0.5;
+            ok += good;
+            printf("   seed %d: %d event(s) raised %.3f cleared %.3f at %.2f Hz\n", seed, no, tr,
+                   tc, fr);
+        }
+        CHECK(ok == 3, "oscillation beside the moving 6 f1 line (phase currents) wrong in %d/3",
+              3 - ok);
+        torsio_phase_destroy(ph);
+        free(abc);
+        free(dq);
+        free(f1b);
     }
 
     torsio_detect_destroy(d);
