@@ -12,6 +12,13 @@
  *   amplitude  no block had the candidate's amplitude over the limit
  *   cusum      no block had the candidate's CUSUM over its threshold
  *   duration   blocks over both, but never min_duration of them in a row
+ * and a second line per label: its length, whether it overlaps a slip label, the sensor noise,
+ * the truth axle-torque envelope's maximum over the label threshold and the share of the label
+ * above it (a label merged across gaps shorter than the grace holds time under the threshold),
+ * the raise time from the onset, and where its time went: under a flag, before the first raise,
+ * or with the flag down after it while the truth is over / under the threshold. The totals of
+ * that accounting over all labels close the report (the time-covered figure of bench accuracy
+ * is its "flagged" share).
  * Flags raised outside every window are listed with the speed, the stator frequency and the
  * nearest k f1 (k = 1, 2, 6, 12) of the truth.
  *
@@ -33,8 +40,13 @@ static const char *const cname[NC] = {"flagged",   "weak",  "transient", "explai
 
 typedef struct win {
     int64_t lo, hi;
-    int blocks, transient, line, over, det, both, run, best_run, up;
+    int blocks, transient, line, over, det, both, run, best_run, up, in_slip;
     double max_stat, max_amp, max_true;
+    /* time accounting over [lo, end) in reads: flag up; before the first raise; after it with
+     * the flag down while the truth envelope is over / under the label threshold */
+    int64_t end, raise, n_len, n_cov, n_before, n_down_over, n_down_under, n_env_over, n_cov_over,
+        n_before_over;
+    double env_max, noise;
 } win;
 
 int main(int argc, char **argv)
@@ -53,6 +65,8 @@ int main(int argc, char **argv)
     torsio_bench_rule rule;
     torsio_bench_rule_default(&rule);
     int count[NC] = {0}, n_lab = 0, n_fa = 0;
+    double tot[8] = {0}; /* labelled s: all, flagged, before the raise, down over, down under,
+                            truth over the threshold */
     for (int it = 0; it < n_items; it++) {
         if (argc > 2 && strcmp(items[it].split, argv[2]) != 0)
             continue;
@@ -77,7 +91,7 @@ int main(int argc, char **argv)
             bench_trace_free(&bt);
             continue;
         }
-        double lim = bench_limit_A(&bt);
+        double lim = bench_limit_A(&bt), a_th = bt.have_sc ? bt.sc.torsion_threshold : 5e3;
         int64_t grace = (int64_t)llround(rule.grace_s * bt.fs),
                 before = (int64_t)llround(rule.before_s * bt.fs);
         win w[64];
@@ -87,7 +101,14 @@ int main(int argc, char **argv)
                 (double)(bt.labels[i].end - bt.labels[i].start) >= rule.min_len_s * bt.fs) {
                 memset(&w[nw], 0, sizeof w[nw]);
                 w[nw].lo = bt.labels[i].start;
+                w[nw].end = bt.labels[i].end;
                 w[nw].hi = bt.labels[i].end + grace;
+                w[nw].raise = -1;
+                w[nw].noise = bt.noise_rms;
+                for (int j = 0; j < bt.n_labels; j++)
+                    w[nw].in_slip |= bt.labels[j].kind == TORSIO_BENCH_SLIP &&
+                                     bt.labels[j].start < bt.labels[i].end &&
+                                     bt.labels[j].end > bt.labels[i].start;
                 nw++;
             }
         torsio_event ev[64];
@@ -127,9 +148,32 @@ int main(int argc, char **argv)
                        tr.line, tr.transient, tr.flags,
                        bt.iq_mode_env ? (double)bt.iq_mode_env[now - 1] : NAN);
             for (int j = 0; j < nw; j++) {
+                win *x = &w[j];
+                int up = (tr.flags & 1u) != 0;
+                if (up && x->raise < 0 && now >= x->lo - before && now <= x->hi)
+                    x->raise = now;
+                if (now > x->lo && now - (int64_t)m < x->end) { /* this read's samples */
+                    int64_t a = i > x->lo ? i : x->lo, b = now < x->end ? now : x->end;
+                    for (int64_t k = a; k < b; k++) {
+                        int eo = bt.env && bt.env[k] >= a_th;
+                        x->n_len++;
+                        x->n_env_over += eo;
+                        if (bt.env && bt.env[k] > x->env_max)
+                            x->env_max = bt.env[k];
+                        if (up) {
+                            x->n_cov++;
+                            x->n_cov_over += eo;
+                        } else if (x->raise < 0) {
+                            x->n_before++;
+                            x->n_before_over += eo;
+                        } else if (eo)
+                            x->n_down_over++;
+                        else
+                            x->n_down_under++;
+                    }
+                }
                 if (now < w[j].lo || now > w[j].hi)
                     continue;
-                win *x = &w[j];
                 x->blocks++;
                 x->transient += tr.transient;
                 x->line += tr.line;
@@ -164,6 +208,25 @@ int main(int argc, char **argv)
                    cname[cl], items[it].path, (double)x->lo / bt.fs,
                    (double)(x->hi - grace) / bt.fs, x->max_true, lim, x->max_amp, x->max_stat,
                    x->blocks, x->transient, x->line, x->over, x->det, x->both, x->best_run);
+            double L = (double)(x->n_len > 0 ? x->n_len : 1);
+            printf("          len %.2f s%s, noise %.2f A rms, truth env max %.2f x the threshold, "
+                   "over it %.0f %%; raise %+.3f s; time: flagged %.0f %%, before the raise %.0f "
+                   "%%, down after it with the truth over %.0f %% / under %.0f %%\n",
+                   (double)(x->end - x->lo) / bt.fs, x->in_slip ? " (in a slip)" : "", x->noise,
+                   x->env_max / a_th, 100.0 * (double)x->n_env_over / L,
+                   x->raise >= 0 ? (double)(x->raise - x->lo) / bt.fs : NAN,
+                   100.0 * (double)x->n_cov / L, 100.0 * (double)x->n_before / L,
+                   100.0 * (double)x->n_down_over / L, 100.0 * (double)x->n_down_under / L);
+            for (int q = 0; q < 8; q++)
+                tot[q] += (double)(q == 0   ? x->n_len
+                                   : q == 1 ? x->n_cov
+                                   : q == 2 ? x->n_before
+                                   : q == 3 ? x->n_down_over
+                                   : q == 4 ? x->n_down_under
+                                   : q == 5 ? x->n_env_over
+                                   : q == 6 ? x->n_cov_over
+                                            : x->n_before_over) /
+                          bt.fs;
         }
         torsio_detect_destroy(d);
         bench_trace_free(&bt);
@@ -172,6 +235,14 @@ int main(int argc, char **argv)
     for (int k = 0; k < NC; k++)
         printf(" %s %d", cname[k], count[k]);
     printf("; %d flags outside every label\n", n_fa);
+    if (tot[0] > 0)
+        printf("labelled time %.1f s, the truth envelope over the threshold in %.1f %% of it "
+               "(labels merged across gaps under the grace): flagged %.1f %% (%.1f %% with the "
+               "truth over), before the raise %.1f %% (%.1f %% over), flag down after the raise "
+               "with the truth over the threshold %.1f %%, under it %.1f %%\n",
+               tot[0], 100 * tot[5] / tot[0], 100 * tot[1] / tot[0], 100 * tot[6] / tot[0],
+               100 * tot[2] / tot[0], 100 * tot[7] / tot[0], 100 * tot[3] / tot[0],
+               100 * tot[4] / tot[0]);
     free(items);
     return 0;
 }
