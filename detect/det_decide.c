@@ -129,9 +129,11 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     int hold_s = bk->transient && bk->bp < 0;
     for (int b = 0; b < M && !hold_s; b++) {
         double x = bk->x2[b] / (bk->transient ? det_floor_at(det, bk, det->bin_f[b]) : pn);
-        /* ln I0(u) <= u^2 / 4, so below x = 1 the increment is negative: a CUSUM at zero stays
-         * there without evaluating it */
-        double llr = det->S[b] == 0.0 && x < 1.0 ? -1.0 : -lam + det_log_i0(2.0 * sqrt(lam * x));
+        /* ln I0(u) <= u, so for x <= lam / 4 (2 sqrt(lam x) <= lam) the increment is not
+         * positive: a CUSUM at zero stays there without evaluating it (lam >= 4, so this holds
+         * the old bound ln I0(u) <= u^2 / 4, x < 1, too) */
+        double llr =
+            det->S[b] == 0.0 && x <= 0.25 * lam ? -1.0 : -lam + det_log_i0(2.0 * sqrt(lam * x));
         double s = det->S[b] + llr;
         if (s <= 0.0) {
             s = 0.0;
