@@ -54,6 +54,9 @@ typedef struct lab {
     int hit[BENCH_NDET];
     double lat[BENCH_NDET], f_est[BENCH_NDET], a_est[BENCH_NDET];
     int64_t cov[BENCH_NDET]; /* samples of the label under a flag of its kind */
+    int64_t n_over; /* torsion: samples of the label with the truth envelope over the threshold
+                       (labels merged across gaps shorter than the grace hold time under it) */
+    int64_t cov_over[BENCH_NDET]; /* ... of them under a flag of its kind */
 } lab;
 
 typedef struct acc {
@@ -144,6 +147,29 @@ static void logf_(const ctx *c, const char *fmt, ...)
 
 /* for each false alarm of kind (raised outside every window), whether the truth shows the
  * phenomenon below its label's threshold nearby; adds to *near */
+/* Samples of [lo, hi) with the truth axle-torque envelope over the label threshold that a flag
+ * of the kind covers (from its raise to its clear; still raised: to the end). */
+static int64_t flagged_over(const bench_trace *bt, const torsio_bench_flag *f, int nf, int kind,
+                            int64_t lo, int64_t hi)
+{
+    if (!bt->env)
+        return 0;
+    double a_th = bt->have_sc ? bt->sc.torsion_threshold : 5e3;
+    int64_t n = 0;
+    if (hi > bt->n)
+        hi = bt->n;
+    for (int64_t k = lo; k < hi; k++) {
+        if (!(bt->env[k] > a_th))
+            continue;
+        for (int j = 0; j < nf; j++)
+            if (f[j].kind == kind && f[j].start <= k && (f[j].end < 0 || k < f[j].end)) {
+                n++;
+                break;
+            }
+    }
+    return n;
+}
+
 static void fa_truth(const bench_trace *bt, const torsio_bench_flag *f, int nf, int kind,
                      const torsio_bench_rule *r, int *near)
 {
@@ -308,9 +334,10 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
         L.prot = L.prot_act = L.drop = NAN;
         int64_t e = L.end < bt.n ? L.end : bt.n;
         if (L.kind == TORSIO_BENCH_TORSION && bt.env) {
-            double fsum = 0, pk = 0;
+            double fsum = 0, pk = 0, a_th = bt.have_sc ? bt.sc.torsion_threshold : 5e3;
             int fn = 0;
             for (int64_t k = L.start; k < e; k++) {
+                L.n_over += bt.env[k] > a_th;
                 if (bt.env[k] > pk)
                     pk = bt.env[k];
                 if (L.t10 < 0 && bt.env[k] > 10e3)
@@ -473,6 +500,10 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                         continue;
                     L->cov[d] = torsio_bench_flagged_in(f.v, f.n, kind, bt.labels[i].start,
                                                         bt.labels[i].end, bt.n);
+                    L->cov_over[d] = kind == TORSIO_BENCH_TORSION
+                                         ? flagged_over(&bt, f.v, f.n, kind, bt.labels[i].start,
+                                                        bt.labels[i].end)
+                                         : 0;
                     if (hitbuf[i] < 0 && covbuf[i] < 0)
                         continue;
                     const torsio_bench_flag *x = &f.v[hitbuf[i] >= 0 ? hitbuf[i] : covbuf[i]];
@@ -517,7 +548,9 @@ typedef struct summ {
     double prot_lead_med; /* median protection time - flag time [s] */
     double drop_lat_med;  /* median latency from the Level drop [s] (first slip label after it) */
     int ndrop;
-    double coverage; /* labelled time under a flag of the kind / labelled time (long labels) */
+    double coverage;      /* labelled time under a flag of the kind / labelled time (long labels) */
+    double coverage_over; /* the same over the labelled time with the truth over the threshold */
+    double over_share;    /* that time / the labelled time */
 } summ;
 
 typedef int (*lab_pred)(const lab *L, const void *arg);
@@ -535,7 +568,7 @@ static summ summarise(const ctx *c, int d, int kind, lab_pred pred, const void *
            *pl = malloc(sizeof(double) * (size_t)(n + 1)),
            *dl = malloc(sizeof(double) * (size_t)(n + 1));
     int nlat = 0, nper = 0, nrat = 0, nfe = 0, nae = 0, npl = 0, ndl = 0;
-    double cov_num = 0.0, cov_den = 0.0;
+    double cov_num = 0.0, cov_den = 0.0, covo_num = 0.0, covo_den = 0.0;
     for (int i = 0; lat_v && per && rat && fe && ae && pl && dl && i < n; i++) {
         const lab *L = &c->labs[i];
         if (L->kind != kind || (pred && !pred(L, arg)))
@@ -547,6 +580,8 @@ static summ summarise(const ctx *c, int d, int kind, lab_pred pred, const void *
         s.n++;
         cov_num += (double)L->cov[d];
         cov_den += (double)(L->end - L->start);
+        covo_num += (double)L->cov_over[d];
+        covo_den += (double)L->n_over;
         /* raised in the window: a latency; covered by a flag raised before: flagged, and before
          * anything the label holds */
         int raised = L->hit[d] == 1, flagged = L->hit[d] != 0;
@@ -588,6 +623,8 @@ static summ summarise(const ctx *c, int d, int kind, lab_pred pred, const void *
     }
     s.recall = s.n ? (double)s.hits / s.n : NAN;
     s.coverage = cov_den > 0 ? cov_num / cov_den : NAN;
+    s.coverage_over = covo_den > 0 ? covo_num / covo_den : NAN;
+    s.over_share = cov_den > 0 && covo_den > 0 ? covo_den / cov_den : NAN;
     s.recall_all = s.n_all ? (double)s.hits_all / s.n_all : NAN;
     s.lat_med = bench_pct(lat_v, nlat, 50);
     s.lat_p90 = bench_pct(lat_v, nlat, 90);
@@ -857,6 +894,16 @@ static void report_md(const ctx *c, FILE *f)
                             fmtd(b2, sizeof b2, "%.3g",
                                  per_h(c->a.fa[d][kind] - c->a.fa_unx[d][kind],
                                        c->a.outside_s[d][kind])));
+            fprintf(f, "\n\nTime covered while the truth axle-torque envelope is over the "
+                       "threshold (events merged across gaps shorter than the grace hold time "
+                       "under it, which a flag that clears after the fall does not cover):");
+            for (int d = 0; d < BENCH_NDET; d++)
+                if (c->sel[d] && applies(d, kind)) {
+                    summ s = summarise(c, d, kind, NULL, NULL);
+                    fprintf(f, " %s %s (the truth over the threshold in %s of the labelled time);",
+                            bench_det_name[d], fmtd(b1, sizeof b1, "%.3f", s.coverage_over),
+                            fmtd(b2, sizeof b2, "%.3f", s.over_share));
+                }
         }
         fprintf(f, "\n\n");
         for (size_t k = 0; k < NDIMS; k++) {
@@ -940,6 +987,8 @@ static cJSON *summ_json(const summ *s)
     cJSON_AddItemToObject(o, "recall_all", num(s->recall_all));
     cJSON_AddItemToObject(o, "recall", num(s->recall));
     cJSON_AddItemToObject(o, "coverage", num(s->coverage));
+    cJSON_AddItemToObject(o, "coverage_over", num(s->coverage_over));
+    cJSON_AddItemToObject(o, "over_share", num(s->over_share));
     cJSON_AddItemToObject(o, "latency_median_ms", num(1e3 * s->lat_med));
     cJSON_AddItemToObject(o, "latency_p90_ms", num(1e3 * s->lat_p90));
     cJSON_AddItemToObject(o, "latency_p99_ms", num(1e3 * s->lat_p99));
