@@ -326,6 +326,13 @@ struct torsio_detector {
     int bend_corner;
     /* appended (lines7, det_interf.c moving_line): the power of each fft_hist peak */
     float fft_hist_p[N_FFTH];
+    /* appended (det_fslip.c, round 7): the stator frequency given at the last 10 ms means, their
+     * positions, ring index and fill, means in a row over the limit, the acceleration per hertz
+     * a second of f1 [m/s^2 per Hz/s] and the limit [m/s^2] (0: not derived yet, -1: none) */
+    double fsl_f[4];
+    int64_t fsl_t[4];
+    int fsl_i, fsl_n, fsl_cnt;
+    double fsl_k, fsl_lim;
 };
 
 /* What one block gives the decisions. */
@@ -421,6 +428,10 @@ DET_HIDDEN void det_decide_block(torsio_detector *det, outbuf *o, const det_bloc
 
 /* det_slip.c */
 DET_HIDDEN void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md);
+
+/* det_fslip.c: called once per 10 ms mean; 1 when the stator frequency given says the wheel
+ * accelerates faster than the vehicle can (slip evidence now), 0 otherwise or without f1. */
+DET_HIDDEN int det_fslip_now(torsio_detector *det);
 
 /* det_events.c */
 DET_HIDDEN void det_raise(torsio_detector *det, outbuf *o, int kind, int64_t onset, double amp);

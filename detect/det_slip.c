@@ -379,12 +379,14 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     int cue_b = slip_ctx && det->bend_cnt >= SLIP_NB && !det->bend_corner;
     det->track.slip_stat = fmax(fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0),
                                 bend_ok && slip_ctx ? du / thr_b : 0.0);
-    int cue = cue_q || cue_r || cue_d || cue_b;
+    /* the stator frequency's cue (det_fslip.c, phase7): only with f1 given */
+    const int cue_f = det_fslip_now(det);
+    int cue = cue_q || cue_r || cue_d || cue_b || cue_f;
     det->slip_cue_cnt = cue ? det->slip_cue_cnt + 1 : 0;
     if (det->slip_cue_cnt == 1)
         det->slip_onset = det->pos - (int64_t)(0.05 * det->fs);
     flagstate *fs = &det->fl[TORSIO_EV_SLIP - 1];
-    if ((cue_q || cue_r || cue_b || det->slip_cue_cnt >= 3) && det->ndec >= det->warm_dec)
+    if ((cue_q || cue_r || cue_b || cue_f || det->slip_cue_cnt >= 3) && det->ndec >= det->warm_dec)
         det->slip_last_evidence = det->pos;
     if (!fs->up) {
         if (det->slip_last_evidence >= 0 && det->pos - det->slip_last_evidence < det->fs * 0.02)

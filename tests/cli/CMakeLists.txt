@@ -47,6 +47,6 @@ endforeach()
 
 # torsio detect on the shared option parser, --scale on every format, --plot by extension, and
 # --phases on a simulated trace's phase currents against its i1q.
-torsio_test(cli_detect SOURCES detect_cli_test.c LIBS PkgConfig::SNDFILE m TIMEOUT 300)
+torsio_test(cli_detect SOURCES detect_cli_test.c LIBS PkgConfig::SNDFILE PkgConfig::CJSON m TIMEOUT 300)
 target_compile_definitions(cli_detect PRIVATE TORSIO_EXE="$<TARGET_FILE:torsio>")
 add_dependencies(cli_detect torsio)

@@ -18,6 +18,7 @@
 #include "check.h"
 #include "cli_common.h"
 
+#include <cjson/cJSON.h>
 #include <sndfile.h>
 #include <sys/stat.h>
 
@@ -244,16 +245,63 @@ static void phases_e2e(void)
     }
     CHECK(short_only <= 1, "--phases: %d short torsion flags of i1q missing", short_only);
     CHECK(na == nb, "--phases: %d events, i1q %d", nb, na);
-    for (int i = 0; i < na && i < nb; i++) {
-        CHECK(strcmp(a[i].kind, b[i].kind) == 0, "event %d: %s vs %s", i, b[i].kind, a[i].kind);
-        CHECK(b[i].t0 < a[i].t1 && a[i].t0 < b[i].t1,
-              "event %d: %.3f-%.3f does not overlap "
-              "%.3f-%.3f",
-              i, b[i].t0, b[i].t1, a[i].t0, a[i].t1);
-        CHECK(fabs(b[i].t0 - a[i].t0) <= 0.35, "event %d: start %.3f vs %.3f s", i, b[i].t0,
+    /* the sidecar's true episodes: with the stator frequency the PLL gives, the slip decision
+     * sees the rotor spinning up (det_fslip.c) and flags a re-slip during the protection's ramps
+     * inside its episode, where i1q alone flags it near the episode's end, and the torsion flag
+     * of the ringing that goes with it comes earlier too */
+    struct {
+        char kind[16];
+        double t0, t1;
+    } lab[32];
+    int nlab = 0;
+    {
+        FILE *jf = fopen(test_path("s3.wav.json"), "rb");
+        static char js[1 << 20];
+        size_t nj = jf ? fread(js, 1, sizeof js - 1, jf) : 0;
+        if (jf)
+            fclose(jf);
+        js[nj] = 0;
+        cJSON *root = cJSON_Parse(js), *it;
+        cJSON_ArrayForEach(it, cJSON_GetObjectItem(root, "labels"))
+        {
+            cJSON *k = cJSON_GetObjectItem(it, "kind");
+            if (nlab < 32 && cJSON_IsString(k)) {
+                snprintf(lab[nlab].kind, sizeof lab[nlab].kind, "%s", k->valuestring);
+                lab[nlab].t0 = cJSON_GetNumberValue(cJSON_GetObjectItem(it, "start"));
+                lab[nlab].t1 = cJSON_GetNumberValue(cJSON_GetObjectItem(it, "end"));
+                nlab++;
+            }
+        }
+        cJSON_Delete(root);
+    }
+    CHECK(nlab >= 6, "the sidecar's labels (%d)", nlab);
+    /* kind by kind, in order: each phases event overlaps its i1q counterpart and starts within
+     * 0.35 s of it, or earlier but inside a true episode of its kind (0.1 s before its start
+     * allowed, as the accuracy bench's matching rule does) */
+    for (int i = 0; i < na; i++) {
+        int m = 0, ib = -1;
+        for (int q = 0; q <= i; q++)
+            m += strcmp(a[q].kind, a[i].kind) == 0;
+        for (int q = 0, cnt = 0; q < nb && ib < 0; q++)
+            if (strcmp(b[q].kind, a[i].kind) == 0 && ++cnt == m)
+                ib = q;
+        CHECK(ib >= 0, "event %d (%s at %.3f s): no counterpart through --phases", i, a[i].kind,
               a[i].t0);
-        printf("event %d %-8s i1q %.3f-%.3f s, phases %.3f-%.3f s (start %+.3f s)\n", i, a[i].kind,
-               a[i].t0, a[i].t1, b[i].t0, b[i].t1, b[i].t0 - a[i].t0);
+        if (ib < 0)
+            continue;
+        const row *ea = &a[i], *eb = &b[ib];
+        int in_label = 0;
+        for (int q = 0; q < nlab; q++)
+            in_label |= strcmp(lab[q].kind, ea->kind) == 0 && eb->t0 >= lab[q].t0 - 0.1 &&
+                        eb->t0 <= lab[q].t1;
+        const int early_true = eb->t0 < ea->t0 && in_label;
+        CHECK((eb->t0 < ea->t1 && ea->t0 < eb->t1) || early_true,
+              "event %d: %.3f-%.3f does not overlap %.3f-%.3f", i, eb->t0, eb->t1, ea->t0, ea->t1);
+        CHECK(fabs(eb->t0 - ea->t0) <= 0.35 || early_true, "event %d: start %.3f vs %.3f s", i,
+              eb->t0, ea->t0);
+        printf("event %d %-8s i1q %.3f-%.3f s, phases %.3f-%.3f s (start %+.3f s)%s\n", i, ea->kind,
+               ea->t0, ea->t1, eb->t0, eb->t1, eb->t0 - ea->t0,
+               early_true ? ": earlier, inside a true episode" : "");
     }
     for (int i = 0; i < nb; i++)
         CHECK(b[i].t0 >= 1.5, "--phases: an event at %.3f s, in the first 1.5 s", b[i].t0);

@@ -1,0 +1,55 @@
+/* Slip from the stator frequency (det_internal.h): when the caller gives f1
+ * (torsio_detect_set_stator_hz: the phase transform's PLL through --phases, or a drive's own
+ * stator frequency), the rotor's speed is in it. f1 = p_p n_rotor + the slip frequency, and the
+ * wheel's circumferential speed is 2 pi r_w / (p_p i) times p_p n_rotor, so the wheel's
+ * acceleration is a = 2 pi r_w / (p_p i) df1/dt (the slip frequency follows i1q and moves by a
+ * fraction of a hertz at most). A vehicle cannot accelerate faster than its motors can push its
+ * lightest form, the locomotive alone at full motor torque without running resistance:
+ * a_max = n_ws M_max i / (r_w m_loco) (2.9 m/s^2 for the embedded drive; with coaches it is a
+ * fraction of that, and adhesion caps it at mu g). A wheel that accelerates (or, braking,
+ * decelerates) faster is spinning up (sliding): slip evidence. Phase currents show this
+ * directly, while the controller's i1q sag they cannot rebuild (docs/phases.md): at an adhesion
+ * drop the controller's i1d rises 3-5 times more than its i1q sags, so the transform's i1q rises.
+ * Measured on our own 8 kHz tune set (40 drops, /work/data/phase7): |a| over a_max for two 10 ms
+ * means in a row 57-80 ms after the Level drop on every drop; before the drops (0.2 s .. drop)
+ * never. */
+#include "det_internal.h"
+
+#include <math.h>
+
+#define FSLIP_SPAN                                                                                 \
+    3              /* 10 ms means the acceleration is taken over (30 ms): longer is later,
+                        shorter noisier (the PLL's f1 has ~0.01 Hz of noise per mean) */
+#define FSLIP_NB 2 /* means in a row over the limit (one: a glitch of f1 raises it) */
+#define FSLIP_MARGIN                                                                               \
+    1.2 /* the limit over a_max: the loop's own overshoot after a torque step moves f1 by up to
+           ~10 % of a_max for a mean (lower: earlier and more such flags) */
+
+int det_fslip_now(torsio_detector *det)
+{
+    const int R = FSLIP_SPAN + 1;
+    int i = det->fsl_i;
+    det->fsl_f[i] = det->f1_hz;
+    det->fsl_t[i] = det->pos;
+    det->fsl_i = (i + 1) % R;
+    if (det->fsl_n < R)
+        det->fsl_n++;
+    if (!(det->fsl_k > 0.0)) {
+        const torsio_drive *d = &det->drive;
+        double amax = d->n_ws * d->M_max * d->i / (d->r_w * d->m_loco);
+        det->fsl_k = 2.0 * M_PI * d->r_w / (d->p_p * d->i);
+        det->fsl_lim = FSLIP_MARGIN * amax;
+        if (!(det->fsl_k > 0.0 && det->fsl_lim > 0.0 && isfinite(det->fsl_k * det->fsl_lim)))
+            det->fsl_k = det->fsl_lim = -1.0; /* a drive without the figures: no cue */
+    }
+    int j = (i + 1) % R; /* the oldest of the span */
+    double f0 = det->fsl_f[j], f1 = det->fsl_f[i];
+    int64_t dt = det->fsl_t[i] - det->fsl_t[j];
+    if (det->fsl_n < R || !(det->fsl_k > 0.0) || !(f0 > 0.0) || !(f1 > 0.0) || dt <= 0) {
+        det->fsl_cnt = 0;
+        return 0;
+    }
+    double a = det->fsl_k * (f1 - f0) * det->fs / (double)dt;
+    det->fsl_cnt = fabs(a) > det->fsl_lim ? det->fsl_cnt + 1 : 0;
+    return det->fsl_cnt >= FSLIP_NB;
+}

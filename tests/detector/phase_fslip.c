@@ -1,0 +1,107 @@
+/* The stator-frequency slip cue (detect/det_fslip.c) behind the phase transform, as torsio detect
+ * --phases runs them (f1 handed to the detector every 10 ms). Synthesised phase currents of the
+ * default drive at 5 kHz, i1d 320 A, i1q 600 A, 0.5 A rms noise per phase, f1 from 20 Hz:
+ *   - an adhesion drop as the phase currents show it (our 8 kHz tune set, /work/data/phase7): the
+ *     rotor spins up, f1 rising by 2.3 Hz within 40 ms and then at 10 Hz/s (wheel acceleration
+ *     about 15 m/s^2, then 4.4 m/s^2: the embedded drive's loco alone manages 2.9), while the
+ *     transform's i1q RISES by 15 A for 60 ms (the controller's i1d runs up 3-5 times more than
+ *     its i1q sags): a slip flag within 0.1 s of the drop; without f1 handed over (the i1q cues
+ *     alone, as on main) none within 0.3 s;
+ *   - normal running: f1 ramping at 2 Hz/s (0.6 m/s^2), a torque step 600 -> 300 A and back
+ *     through a 150 Hz loop: no slip flag. */
+#include "check.h"
+#include "phase_synth.h"
+#include "torsio/detect.h"
+#include "torsio/phase.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#define FS  5000.0
+#define DUR 8.0
+
+/* f1 [Hz] and its angle: 20 Hz + f1_dot t; at t_drop a spin-up of 2.3 Hz over 40 ms (raised
+ * cosine), then f1 rising at 10 Hz/s more. */
+typedef struct scase {
+    double f1_dot, t_drop, t_step;
+} scase;
+
+static double f1_at(const scase *c, double t)
+{
+    double f = 20.0 + c->f1_dot * t;
+    if (c->t_drop >= 0.0 && t > c->t_drop) {
+        double u = t - c->t_drop;
+        f += u < 0.04 ? 2.3 * 0.5 * (1.0 - cos(M_PI * u / 0.04)) : 2.3 + 10.0 * (u - 0.04);
+    }
+    return f;
+}
+
+/* Slip raise times (s) of transform + detector on case c, f1 handed over or not; returns the
+ * first slip raise, or -1. */
+static double first_slip(const scase *c, int hand_f1)
+{
+    long n = (long)(DUR * FS);
+    float *abc = malloc((size_t)n * 3 * sizeof *abc), *dq = malloc((size_t)n * 2 * sizeof *dq);
+    float *iq = malloc((size_t)n * sizeof *iq), *f1 = malloc((size_t)n * sizeof *f1);
+    psynth ps = {12345};
+    double th = 0.3, loop = 0.0, a = 1.0 - exp(-2.0 * M_PI * 150.0 / FS);
+    for (long k = 0; k < n; k++) {
+        double t = (double)k / FS;
+        th += 2.0 * M_PI * f1_at(c, t) / FS;
+        double cmd = c->t_step >= 0.0 && t >= c->t_step && t < c->t_step + 1.0 ? -300.0 : 0.0;
+        loop += a * (cmd - loop);
+        double q = 600.0 + loop;
+        if (c->t_drop >= 0.0 && t > c->t_drop && t < c->t_drop + 0.06)
+            q += 15.0 * sin(M_PI * (t - c->t_drop) / 0.06);
+        ps_frame(&ps, th, 1, 320.0, q, 0.5, 3, abc + 3 * k);
+    }
+    torsio_phase_config pc;
+    torsio_phase_config_default(&pc);
+    pc.sample_rate = FS;
+    torsio_phase *p = torsio_phase_create(&pc, NULL);
+    torsio_phase_process(p, abc, (size_t)n, dq, f1);
+    torsio_phase_destroy(p);
+    for (long k = 0; k < n; k++)
+        iq[k] = dq[2 * k + 1];
+    torsio_detect_config dc;
+    torsio_detect_config_default(&dc);
+    dc.sample_rate = FS;
+    int err = 0;
+    torsio_detector *d = torsio_detect_create(&dc, &err);
+    CHECK(d != NULL, "detector: %s", torsio_detect_strerror(err));
+    double first = -1.0;
+    long step = (long)(FS / 100.0);
+    torsio_event ev[32];
+    size_t cnt = 0;
+    for (long k = 0; d && k < n; k += step) {
+        if (hand_f1)
+            torsio_detect_set_stator_hz(d, f1[k]);
+        torsio_detect_process(d, iq + k, (size_t)(n - k < step ? n - k : step), ev, 32, &cnt);
+        for (size_t j = 0; j < cnt; j++)
+            if (ev[j].kind == TORSIO_EV_SLIP && ev[j].phase == TORSIO_EV_RAISED && first < 0.0)
+                first = (double)ev[j].start / FS;
+    }
+    torsio_detect_destroy(d);
+    free(abc);
+    free(dq);
+    free(iq);
+    free(f1);
+    return first;
+}
+
+int main(void)
+{
+    scase drop = {2.0, 5.0, -1.0};
+    double t = first_slip(&drop, 1), t0 = first_slip(&drop, 0);
+    printf("spin-up at 5 s, i1q rising 15 A: slip raised at %.3f s with f1 handed over, %.3f s "
+           "without\n",
+           t, t0);
+    CHECK(t >= 5.0 && t <= 5.1, "spin-up: slip raised at %.3f s (want 5.0 .. 5.1)", t);
+    CHECK(t0 < 0.0 || t0 > 5.3, "without f1 the i1q cues alone: %.3f s", t0);
+    scase quiet = {2.0, -1.0, 3.0};
+    double q = first_slip(&quiet, 1);
+    printf("f1 ramp 2 Hz/s, torque step 600 -> 300 -> 600 A: first slip %.3f s\n", q);
+    CHECK(q < 0.0, "normal running: slip raised at %.3f s", q);
+    return check_report();
+}
