@@ -322,8 +322,6 @@ struct torsio_detector {
     double m_var;   /* the variance of yq within the last mean [A^2] */
     double ret_s;   /* rms of the drop 30-100 ms before the drop began [A] */
     double ret_v;   /* largest within-mean variance of yq since the drop began [A^2] */
-    /* appended (det_slip.c, round 7): the current trend dip is a corner of the command */
-    int bend_corner;
     /* appended (lines7, det_interf.c moving_line): the power of each fft_hist peak */
     float fft_hist_p[N_FFTH];
     /* appended (det_fslip.c, round 7): the stator frequency given at the last 10 ms means, their

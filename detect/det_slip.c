@@ -27,8 +27,7 @@
  *    corner from the start of a sag soon enough (tried: a limit on the dip's step per mean from
  *    the protection's ramp rate, and i1q back at the pre-slip level; both lost more re-slips on
  *    the tune runs than they saved false flags). Inside the episode the ramp up's end at the
- *    demand is told by its corner (round 7, SLIP_CORNER_*): i1q goes flat while the trend
- *    extrapolates the ramp.
+ *    demand can still raise a second slip.
  *
  * The third kind of evidence, the wheelset mode turning self-excited, is set by the torsion
  * decision (det_decide.c). */
@@ -95,21 +94,6 @@
  * SLIP_SHORT 20 (0.2 s): shorter extrapolates farther than it fits; longer keeps the corner
  * inside for longer. Outside slip context only the long fit is used. */
 #define SLIP_SHORT 20
-/* Trend-dip cue, the command's corner (round 7): the end of a commanded ramp (the protection's
- * ramp up reaching the demand) leaves i1q flat while the trend extrapolates the ramp, a dip that
- * grows at the ramp's rate and only goes once the fit window has passed the corner (0.64 s). A
- * dip is taken as that corner, not slip evidence, from the mean at which the trend rose by at
- * least the cue's threshold over the SLIP_NB means and i1q moved by at most SLIP_CORNER_FRAC of
- * the trend's rate over the last SLIP_CORNER_N means (flat; the protection's ramp down, i1q
- * falling fast, is no corner), until the dip is gone (under the threshold). A re-slip during the
- * ramp up keeps i1q rising (its sag grows slower than the ramp); one on a flat trend is not
- * concerned. Cost: a re-slip that begins at the demand within the corner's 0.64 s is left to the
- * other cues (lead std/tune: two such, 10-80 ms after the ramp's end, had been flagged from the
- * corner itself). SLIP_CORNER_FRAC 0.25: higher takes a re-slip that nearly stops the ramp for
- * its end; lower lets a ramp end with ripple through. SLIP_CORNER_N 2 (20 ms): the current loop
- * and the decimator settle the corner within a mean; longer waits past the cue's third mean. */
-#define SLIP_CORNER_FRAC 0.25
-#define SLIP_CORNER_N    2
 
 void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
 {
@@ -136,7 +120,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     }
     /* linear fit over the older part of the window, extrapolated to now */
     int nb = SLIP_HIST - SLIP_RECENT;
-    double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0, lq = 0.0, bu = 0.0, sgu = 1.0;
+    double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0, lq = 0.0;
     const int bend_ok = det->m_n >= SLIP_HIST + SLIP_SMOOTH - 1;
     /* the three fits (i1q, i1d, smoothed i1q) in one pass over the ring, each channel's sums in
      * their own order (one sum per channel per mean: the three chains run side by side); a
@@ -227,7 +211,6 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
             double ul = res * sqrt(nb / (nb - 2.0)) * sel, us = res2 * sqrt(ns / (ns - 2.0)) * ses;
             if (us < ul) {
                 pred = y0[ch] + a2 + b2 * (SLIP_HIST - 1 - k0s);
-                b = b2;
                 res = us / sel * sqrt((nb - 2.0) / nb); /* as the long fit's residual: same scale */
             }
         }
@@ -242,8 +225,6 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         } else {
             du = pred < 0.0 ? now - pred : pred - now; /* |i1q|'s drop, as dq */
             ru = res * sqrt(nb / (nb - 2.0));          /* unbiased: two parameters fitted */
-            sgu = pred < 0.0 ? -1.0 : 1.0;
-            bu = sgu * b; /* the trend's |i1q| rise per mean */
         }
     }
     /* the noise of one increment of the means (SLIP_INC_Z, above), from the baseline's own
@@ -363,20 +344,11 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         thr_b = fmax(SLIP_Z * ru * sqrt(1.0 + 1.0 / nb + xp * xp / sxx), SLIP_DMIN);
     }
     det->bend_cnt = bend_ok && du >= thr_b ? det->bend_cnt + 1 : 0;
-    /* a corner of the command (SLIP_CORNER_*, above): the trend rose by a dip's worth within the
-     * cue's means, and i1q has stopped following it; the dip is commanded until it is gone */
-    if (det->bend_cnt == 0) {
-        det->bend_corner = 0;
-    } else if (!det->bend_corner && bu * SLIP_NB >= thr_b) {
-        const double mn = det->mq[(det->m_i + SLIP_HIST - 1) % SLIP_HIST],
-                     mo = det->mq[(det->m_i + SLIP_HIST - 1 - SLIP_CORNER_N) % SLIP_HIST];
-        det->bend_corner = fabs(mn - mo) / SLIP_CORNER_N <= SLIP_CORNER_FRAC * bu;
-    }
     /* only within SLIP_CTX_S of slip evidence (the protection's ramp down, hold and ramp up,
      * when the wheels re-slip): outside it a commanded ramp's end or a slow commanded ramp down
      * gives the same dip against the extrapolated trend, and the trend-dip cue cannot tell a
      * corner of the command from the start of a sag yet */
-    int cue_b = slip_ctx && det->bend_cnt >= SLIP_NB && !det->bend_corner;
+    int cue_b = slip_ctx && det->bend_cnt >= SLIP_NB;
     det->track.slip_stat = fmax(fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0),
                                 bend_ok && slip_ctx ? du / thr_b : 0.0);
     /* the stator frequency's cue (det_fslip.c, phase7): only with f1 given */
