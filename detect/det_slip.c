@@ -95,6 +95,33 @@
  * inside for longer. Outside slip context only the long fit is used. */
 #define SLIP_SHORT 20
 
+/* The sums of a linear fit over n means of the ring from index j for i1q and the smoothed i1q
+ * side by side in two double lanes, each mean less z0 (the lanes' sums run in the same order as
+ * one channel at a time); with sdq, also the sum of squares of i1q's increments. Returns the
+ * last i1q mean less z0 (the sum of those increments). */
+static inline double lane_sums(const torsio_detector *det, int j, int n, v2df z0, v2df *s, v2df *st,
+                               v2df *ss, double *sdq)
+{
+    v2df s_ = {0, 0}, st_ = {0, 0}, ss_ = {0, 0};
+    double ylast = 0.0;
+    for (int k = 0; k < n; k++) {
+        v2df y = {(double)det->mq[j], (double)det->mu[j]};
+        y -= z0;
+        const double kd = k;
+        const v2df kv = {kd, kd};
+        if (sdq && k > 0)
+            *sdq += (y[0] - ylast) * (y[0] - ylast);
+        ylast = y[0];
+        s_ += y;
+        st_ += kv * y;
+        ss_ += y * y;
+        if (++j == SLIP_HIST)
+            j = 0;
+    }
+    *s = s_, *st = st_, *ss = ss_;
+    return ylast;
+}
+
 void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
 {
     int i = det->m_i;
@@ -122,16 +149,15 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     int nb = SLIP_HIST - SLIP_RECENT;
     double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0, lq = 0.0;
     const int bend_ok = det->m_n >= SLIP_HIST + SLIP_SMOOTH - 1;
-    /* the three fits (i1q, i1d, smoothed i1q) in one pass over the ring, each channel's sums in
-     * their own order (one sum per channel per mean: the three chains run side by side); a
-     * channel not in use is fitted too and ignored */
+    /* the fits of i1q, i1d and the smoothed i1q: each channel's sums in their own order, one sum
+     * per channel per mean */
     const float *mc[3] = {det->mq, det->mdd, det->mu};
     double y0[3], sy[3] = {0, 0, 0}, sty[3] = {0, 0, 0}, syy[3] = {0, 0, 0};
     for (int c = 0; c < 3; c++)
         y0[c] = mc[c][det->m_i];
     const int ns = SLIP_SHORT, k0s = nb - ns; /* the short fit: means k0s .. nb - 1 */
     double sy2[3] = {0, 0, 0}, sty2[3] = {0, 0, 0}, syy2[3] = {0, 0, 0};
-    double sdq = 0.0, ylast = 0.0; /* the baseline's increments of i1q: sum of squares */
+    double sdq = 0.0, ylast; /* the baseline's increments of i1q: sum of squares, sum */
     const int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
                          (det->slip_last_evidence >= 0 &&
                           det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
@@ -140,43 +166,18 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
          * same order as one channel at a time, so the same bits); the short fit's sums only
          * within slip context (where they are read), i1d's only when it is in use */
         const v2df z0 = {y0[0], y0[2]};
-        v2df s1 = {0, 0}, st1 = {0, 0}, ss1 = {0, 0};
-        int j = det->m_i;
-        for (int k = 0; k < nb; k++) {
-            v2df y = {(double)det->mq[j], (double)det->mu[j]};
-            y -= z0;
-            const double kd = k;
-            const v2df kv = {kd, kd};
-            if (k > 0)
-                sdq += (y[0] - ylast) * (y[0] - ylast);
-            ylast = y[0];
-            s1 += y;
-            st1 += kv * y;
-            ss1 += y * y;
-            if (++j == SLIP_HIST)
-                j = 0;
-        }
+        v2df s1, st1, ss1;
+        ylast = lane_sums(det, det->m_i, nb, z0, &s1, &st1, &ss1, &sdq);
         sy[0] = s1[0], sty[0] = st1[0], syy[0] = ss1[0];
         sy[2] = s1[1], sty[2] = st1[1], syy[2] = ss1[1];
         if (slip_ctx) {
-            v2df s2 = {0, 0}, st2 = {0, 0}, ss2 = {0, 0};
-            j = (det->m_i + k0s) % SLIP_HIST;
-            for (int ks = 0; ks < ns; ks++) {
-                v2df y = {(double)det->mq[j], (double)det->mu[j]};
-                y -= z0;
-                const double kd = ks;
-                const v2df kv = {kd, kd};
-                s2 += y;
-                st2 += kv * y;
-                ss2 += y * y;
-                if (++j == SLIP_HIST)
-                    j = 0;
-            }
+            v2df s2, st2, ss2;
+            (void)lane_sums(det, (det->m_i + k0s) % SLIP_HIST, ns, z0, &s2, &st2, &ss2, NULL);
             sy2[0] = s2[0], sty2[0] = st2[0], syy2[0] = ss2[0];
             sy2[2] = s2[1], sty2[2] = st2[1], syy2[2] = ss2[1];
         }
         if (det->nch > 1) {
-            j = det->m_i;
+            int j = det->m_i;
             for (int k = 0; k < nb; k++) {
                 double y_1 = det->mdd[j] - y0[1];
                 sy[1] += y_1;
