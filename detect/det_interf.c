@@ -982,17 +982,115 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
 /* The cancellers of the k f1 lines near the band follow the stator frequency given, block by
  * block (the reference phase runs on continuously, so a line moving with the speed stays
  * coherent with it); switched off while f1 is unknown or the line is away from the band. */
+/* Without a stator frequency the moving line the wideband spectra fit (moving_line: the
+ * inverter's 6 f1 line sweeping with the speed) is only explained, within SWEEP_TOL_HZ of its
+ * extrapolation; uncancelled, a 2 A line's Hann main lobe in the bank (+-2 block resolutions,
+ * +-15 Hz) swallows an oscillation 5-10 Hz from it (stress6 H4 through i1q alone: never
+ * flagged). So the first stator-frequency slot, free while f1 is unknown, cancels it. Its
+ * reference frequency (the line's at the block's centre: over a block a chirp departs from
+ * that by s T^2 / 8 cycles, 0.005 at 2.4 Hz/s) starts on the extrapolated line and then runs
+ * on at the fit's slope, corrected by the rotation of the canceller's average (a quarter per
+ * block, as the k f1 cancellers follow their offsets), within MOVE_TOL_HZ of the
+ * extrapolation: the fit's intercept jumps by a tenth of a hertz from frame to frame, and a
+ * reference that jumps with it turns against the line, whose 0.5 s average then lags it (the
+ * residue of a 2 A line, 0.3 rad behind, is 0.6 A). The reference phase advances by the
+ * line's integral over the hop. */
+#define MOVE_TOL_HZ                                                                                \
+    0.6 /* [Hz] the moving line's canceller stays this close to the fit's extrapolation: the
+           fit's rms residual allowed (SWEEP_RES_HZ); wider, an oscillation beside the line
+           pulls it over */
+#define MOVE_SETTLE_S                                                                              \
+    0.5 /* [s] the moving line's canceller has settled after the time constant of its average:
+           from then on only peaks within a quarter block resolution of it are its residue */
+#define MOVE_PHASE_G 0.25 /* the phase of the moving line's canceller follows the blocks' */
+static void moving_canc(torsio_detector *det, line_canc *l)
+{
+    const int64_t s0 = det->ndec - det->N; /* this block's first decimated sample */
+    double fc = sweep_at(det, s0 + det->N / 2), hop = det->H / det->fd;
+    if (!(fc > 0.0) || !near_band(det, fc)) {
+        l->on = 0;
+        return;
+    }
+    double f = fc;
+    if (!l->on || !l->moving) {
+        line_on(det, l, fc, 0);
+        l->given = 1;
+        l->moving = 1;
+    } else {
+        /* cancel_lines advanced the reference by f H / fd, f the line's frequency at the
+         * previous block's centre; the line advanced by its frequency at the hop's middle,
+         * (N - H) / 2 samples earlier */
+        double s = det->sweep_slope;
+        l->ph -= s * 0.5 * (det->N - det->H) / det->fd * hop;
+        l->ph -= floor(l->ph);
+        f = l->f + s * hop;
+        /* the average's phase follows the line's own faster than its 0.5 s average would: a
+         * quarter of the last block's phase lead per block (an error of a tenth of a hertz
+         * turns the line 0.3 rad against that average, a 0.6 A residue of a 2 A line; an
+         * oscillation 5 Hz away turns the block's estimate at 5 Hz, which this averages over
+         * about four blocks) */
+        if (l->age > 1 && cabs(l->c) > 0.0 && cabs(l->c_last) > 0.0)
+            l->c *= cexp(I * MOVE_PHASE_G * carg(l->c_last * conj(l->c)));
+        if (l->age > 1 && cabs(l->c) > 0.0 && cabs(l->c_prev) > 0.0)
+            f += 0.25 * carg(l->c * conj(l->c_prev)) / (2.0 * M_PI) / hop;
+        f = clampd(f, fc - MOVE_TOL_HZ, fc + MOVE_TOL_HZ);
+    }
+    l->c_prev = l->c;
+    l->mv_s0 = s0;
+    l->f = l->f0 = f;
+}
+
+#define DOMINANT                                                                                   \
+    2.0 /* another tone over this x an unexplained line's amplitude in a block stops its
+           canceller's frequency tracking (lower stops it on tones that pull it only a little,
+           before it has converged; higher lets a strong tone pull it over) */
 void det_interf_stator(torsio_detector *det)
 {
+    /* An unexplained line's canceller follows its line's frequency while it settles
+     * (det_front.c, LINE_TRACK_S) from the rotation of its average, and the average follows
+     * every block: a much stronger tone in the same block pulls both. An oscillation 2.5 Hz
+     * from a line at half the limit (worn drive, the oscillation 6 x the line) drew the
+     * canceller 1 Hz towards itself within 0.3 s, where the canceller's residue tolerance then
+     * explained the oscillation (its flag fell after 0.3 s), and the turned average left the
+     * line uncancelled afterwards (a warning on it). A block whose own estimate departs from
+     * the average by more than the noise can (PEAK_K x the noise power per bin: e^-30 by
+     * chance) and by more than DOMINANT x the line's amplitude holds another tone that
+     * dominates the line's estimate; the line stood within STILL_HZ and steady in amplitude
+     * (ST_CV) for ST_FRAMES before its canceller started, so what the canceller held before
+     * that block stays (frequency and average), and it stops following the frequency. A tone
+     * of the line's order pulls it by a fraction of a hertz the tracking takes back (a 1 A
+     * line with a 1.2 A oscillation 2.5 Hz away holds; stopped early, 0.05 Hz off, it leaves
+     * a 0.16 A residue that broke the oscillation's flag). */
+    for (int i = 0; det->pn_blk > 0.0 && i < MAX_LINE; i++) {
+        line_canc *l = &det->line[i];
+        if (!l->on || !l->unexpl || l->given)
+            continue;
+        if (l->age > 1) {
+            double complex e = l->c_last - l->c;
+            double e2 = creal(e) * creal(e) + cimag(e) * cimag(e),
+                   c2 = creal(l->c) * creal(l->c) + cimag(l->c) * cimag(l->c);
+            if (e2 > PEAK_K * det->pn_blk && e2 > DOMINANT * DOMINANT * c2) {
+                l->given = 1;
+                l->f = l->f_pre; /* and what that block did to the canceller is undone */
+                l->c = l->c_pre;
+            }
+        }
+        l->f_pre = l->f;
+        l->c_pre = l->c;
+    }
     double f1 = f1_now(det);
     for (int i = 0; i < N_F1; i++) {
         line_canc *l = &det->line[MAX_LINE + i];
         double f = k_f1[i] * f1;
+        if (i == 0 && !(f1 > 0.0)) {
+            moving_canc(det, l);
+            continue;
+        }
         if (!near_band(det, f)) {
             l->on = 0;
             continue;
         }
-        if (!l->on) {
+        if (!l->on || l->moving) {
             line_on(det, l, f, 0);
             l->given = 1;
         }
@@ -1031,6 +1129,14 @@ int det_interf_explained(const torsio_detector *det, double f)
         /* the line, and the members of its family (6 f1 with 12 f1, f1 with 2 f1); a line
          * followed through a failed fit only close to where it is */
         double tol = det->sweep_follow ? follow_tol(det) : SWEEP_TOL_HZ;
+        /* the line itself, once its canceller (moving_canc) has settled, only where a
+         * cancelled line's residue can be: within a quarter block resolution of it, as for the
+         * other cancellers (an oscillation 2.7-4 Hz from the line, worn drive, is not masked) */
+        const line_canc *mv = &det->line[MAX_LINE];
+        if (mv->on && mv->moving && (double)mv->age * det->H / det->fd >= MOVE_SETTLE_S) {
+            fl = mv->f;
+            tol = fmin(tol, 0.25 * det->res);
+        }
         if (fabs(f - fl) < tol || fabs(f - 2.0 * fl) < 2.0 * tol || fabs(f - 0.5 * fl) < tol)
             return 1;
     }

@@ -134,6 +134,16 @@ typedef struct line_canc {
      * tracked from the rotation of c; c at the previous block */
     double df;
     double complex c_prev;
+    /* appended (lines8): 1 while the canceller follows the moving line of the wideband spectra
+     * (no stator frequency known; det_interf.c moving_canc); the first decimated sample of the
+     * block it last cancelled */
+    int moving;
+    int64_t mv_s0;
+    /* appended (lines8): an unexplained line's frequency before the last block's tracking step
+     * (restored, with the average, when another tone dominated that block; det_interf.c
+     * det_interf_stator) */
+    double f_pre;
+    double complex c_pre; /* ... and its average then */
 } line_canc;
 
 struct torsio_detector {

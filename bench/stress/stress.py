@@ -797,6 +797,43 @@ def run_all(R, a, seed):
             R.one("fmt_f32_scale0.25", dict(fs=5000, dc=600.0, sigma=0.5, drive="default"), case, dur, b, seed, "f32", 0.25)
     # round-6 additions, after every case above so that their seeds stay what they were
     run_heldout(R, a, seed + 50000, have_flac)
+    # round-8 additions, from seeds of their own (a.seed + 100000 rep + 70000 on), so that
+    # neither these nor any other round's additions move another case's seed
+    run_r8_lines(R, a, a.seed + 100000 * R.rep + 70000)
+
+
+def cases_h4(cfg, drive):
+    """The inverter's dead-time lines sweeping through the band in i1q alone (stress6's H4,
+    without the stator frequency): f1 rising 8 -> 12 Hz over 10 s (0.4 Hz/s, accelerating
+    through about 2.5-3.7 m/s), its 6 f1 line (2 A: the issue's dead-time compensated drive)
+    sweeping 48 -> 72 Hz at 2.4 Hz/s through the band and 12 f1 (1 A) above it. Bound (issue 7:
+    "a line at one frequency never hides an oscillation at another"): nothing raised on the
+    sweep alone; an oscillation at the mode 4-6 s (3x the limit; 6 f1 then 4.7-9.5 Hz above the
+    default drive's 52.9 Hz mode) flagged within the usual latency, held, cleared, its frequency
+    within 0.5 Hz; and one from the first sample (0-4 s; 6 f1 passes the default drive's mode at
+    about 2 s) flagged within 1 s."""
+    fm = drive.fmode
+    L = drive.lim_A
+    f0, fdot = 8.0, 0.4
+
+    def lines(s):
+        s.add_line(6 * f0, 2.0, fdot=6 * fdot)
+        s.add_line(12 * f0, 1.0, fdot=12 * fdot)
+    return [("h4_6f1sweep8-12_quiet", 10.0, lines),
+            ("h4_6f1sweep8-12_osc3x", 10.0, lambda s: (lines(s), s.add_osc(4.0, 6.0, fm, 3 * L(fm)))),
+            ("h4_6f1sweep8-12_start0_3x", 6.0, lambda s: (lines(s), s.add_osc(0.0, 4.0, fm, 3 * L(fm))))]
+
+
+def run_r8_lines(R, a, seed):
+    """Round-8 additions (lines8): H4 through i1q alone on the default drive at 5 and 20 kHz,
+    with 2 A noise, and on the worn drive (mode 65.1 Hz: 6 f1 passes it at about 7 s)."""
+    base = dict(fs=5000, dc=600.0, sigma=0.5, drive="default")
+    for (cn, cfg) in (("x8_h4_fs5000", base), ("x8_h4_fs20000", dict(base, fs=20000)),
+                      ("x8_h4_sigma2", dict(base, sigma=2.0)), ("x8_h4_worn", dict(base, drive="worn"))):
+        drive = R.drive(cfg["drive"])
+        for (case, dur, b) in cases_h4(cfg, drive):
+            seed += 1
+            R.one(cn, cfg, case, dur, b, seed)
 
 
 def fd_of(fs, band_hi):
@@ -1005,6 +1042,9 @@ R6_FAMILIES = [  # (config pattern, case pattern, family) of the round-6 additio
     (r"^x_long", r"slips", "[r6] 60 s: 4 slips + 2 re-slips with the protection's ramps"),
     (r"^x_long", r"^long300", "[r6] 300 s: quiet, oscillation at 250 s"),
     (r"^x_fmt", r"", "[r6] 24-bit WAV / FLAC with --scale"),
+    (r"^x8_h4", r"_quiet$", "[r8] moving 6 f1 + 12 f1 (f1 8 -> 12 Hz), i1q alone: alone"),
+    (r"^x8_h4", r"_osc3x$", "[r8] moving 6 f1 + 12 f1, i1q alone: oscillation 4-6 s (3x)"),
+    (r"^x8_h4", r"_start0", "[r8] moving 6 f1 + 12 f1, i1q alone: oscillation from the first sample"),
 ]
 
 

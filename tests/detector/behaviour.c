@@ -1132,6 +1132,109 @@ int main(void)
         free(f1b);
     }
 
+    /* 19. (lines8, stress6 H4 through i1q alone) the inverter's dead-time lines of a drive
+     * accelerating with f1 8 -> 12 Hz in i1q, no stator frequency given: 6 f1 2 A sweeping
+     * 48 -> 72 Hz (2.4 Hz/s), 12 f1 1 A above it, 0.5 A rms noise; a 0.57 A (3 x) oscillation
+     * at 52.9 Hz from 4 to 6 s while 6 f1 passes 57.6 -> 62.4 Hz. The moving line was only
+     * explained (the wideband spectra's sweep fit), not cancelled: its Hann main lobe in the
+     * bank (+-15 Hz) swallowed the oscillation, which 92665b0 never flagged (stress
+     * x8_h4_*_osc3x 0/12). Now its own canceller runs along the fit (det_interf.c
+     * moving_canc). 3 seeds: one event, raised within 0.4 s, held to the end, cleared within
+     * 0.5 s, within 0.5 Hz; the lines alone raise nothing. */
+    printf("19. i1q alone: 6 f1 2 A + 12 f1 1 A sweeping (f1 8 -> 12 Hz), oscillation 4-6 s\n");
+    {
+        size_t n = (size_t)(10 * FS);
+        int ok = 0, quiet_ok = 0;
+        for (int seed = 0; seed < 3; seed++)
+            for (int with = 0; with < 2; with++) {
+                rng rs = {1900u + (uint64_t)seed};
+                synth_base(x, n, 600, 0.5, &rs);
+                double p6 = 0.9 * seed, p12 = 2.1 + seed;
+                for (size_t i = 0; i < n; i++) {
+                    double t = (double)i / FS, th = 2.0 * M_PI * (8.0 * t + 0.2 * t * t);
+                    x[i] += 2.0 * sin(6.0 * th + p6) + 1.0 * sin(12.0 * th + p12);
+                }
+                if (with)
+                    synth_osc(x, n, FS, 52.9, 0.57, 0.0, 4.0, 2.0, 0.0, 0.5 * seed);
+                size_t ne = run(d, x, q, n, ev);
+                if (with) {
+                    double tr, tc, fr;
+                    int no = osc_events(ev, ne, 52.9, 3.5, 6.5, &tr, &tc, &fr);
+                    int good = no == 1 && tr - 4.0 <= 0.4 && tc >= 6.0 && tc <= 6.5 &&
+                               fabs(fr - 52.9) <= 0.5;
+                    ok += good;
+                    printf("   seed %d: %d event(s) raised %.3f cleared %.3f at %.2f Hz\n", seed,
+                           no, tr, tc, fr);
+                } else {
+                    int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(10)) +
+                             count_raised(ev, ne, TORSIO_EV_WARNING, 0, S(10));
+                    quiet_ok += nt == 0;
+                    printf("   seed %d: the lines alone: %d raised\n", seed, nt);
+                }
+            }
+        CHECK(ok == 3, "oscillation beside the moving 6 f1 line (i1q alone) wrong in %d/3", 3 - ok);
+        CHECK(quiet_ok == 3, "the moving 6 f1 + 12 f1 lines alone raised in %d/3", 3 - quiet_ok);
+    }
+
+    /* 20. (lines8, stress linehalflim_67.6+osc3x on the worn drive) a stationary line at half
+     * the limit (0.115 A at 67.6 Hz) from the start, a 0.69 A (3 x) oscillation at the mode
+     * 65.1 Hz from 4 to 6 s, 2.5 Hz from the line (inside the block's Hann main lobe). The
+     * line's unexplained canceller (started at about 3.5 s) still followed its frequency when
+     * the oscillation came; the oscillation, six times the line, turned the canceller's average
+     * and drew it 1 Hz towards itself, where the canceller's residue tolerance explained the
+     * oscillation: 92665b0 dropped the flag 0.3 s after the raise (gap 1.5 s) and raised a
+     * warning on the uncancelled line afterwards (stress, 10 seeds x 2 rates: 0/20 pass; now
+     * 15/20, the rest short gaps of 0.1-0.3 s). 8 seeds (92665b0 on these: flagged in 2,
+     * 0.2 s each, warnings on the line from 8.4 s in 2; now flagged in 8, 12.5 of the 16 s,
+     * held without a gap in 4): flagged at the mode during the oscillation in every seed,
+     * nothing raised after 6.5 s, held without a gap in at least half. */
+    printf("20. worn drive: line at half the limit 2.5 Hz from an oscillation (4-6 s), 8 seeds\n");
+    {
+        size_t n = (size_t)(10 * FS);
+        static torsio_drive worn;
+        torsio_drive_default_worn(&worn);
+        torsio_detect_config cw;
+        torsio_detect_config_default(&cw);
+        cw.drive = &worn;
+        torsio_detector *dw = make_cfg(&cw);
+        int ok = 0, held = 0;
+        for (int seed = 0; seed < 8; seed++) {
+            rng rs = {2000u + (uint64_t)seed};
+            synth_base(x, n, 600, 0.5, &rs);
+            synth_osc(x, n, FS, 67.6, 0.115, 0.0, 0.0, 10.0, 0.0, 0.8 * seed);
+            synth_osc(x, n, FS, 65.1, 0.69, 0.0, 4.0, 2.0, 0.0, 1.3 + seed);
+            /* unquantised, as the stress case (a 12-bit converter's 1 A steps add 0.29 A rms of
+             * noise, under which the 0.115 A line's canceller wanders before the oscillation) */
+            for (size_t i = 0; i < n; i++)
+                q[i] = (float)x[i];
+            torsio_detect_reset(dw);
+            size_t ne = run_det(dw, q, n, 1, -3000, 7, ev, CAP);
+            double tr, tc, fr, cov = 0.0;
+            int no = osc_events(ev, ne, 65.1, 3.5, 6.5, &tr, &tc, &fr);
+            for (size_t i = 0; i < ne; i++) { /* flagged time within the oscillation */
+                const torsio_event *c = ev[i].kind == TORSIO_EV_TORSION &&
+                                                ev[i].phase == TORSIO_EV_RAISED &&
+                                                !(ev[i].detail & TORSIO_EVD_UNEXPLAINED)
+                                            ? cleared(ev, ne, ev[i].id)
+                                            : NULL;
+                if (c)
+                    cov += fmax(0.0, fmin(6.0, (double)c->end / FS) -
+                                         fmax(4.0, (double)ev[i].start / FS));
+            }
+            int after = count_raised(ev, ne, TORSIO_EV_TORSION, S(6.5), S(10)) +
+                        count_raised(ev, ne, TORSIO_EV_WARNING, S(6.5), S(10));
+            int good = no >= 1 && !after;
+            ok += good;
+            held += good && no == 1 && tc >= 6.0 && tc <= 6.5 && fabs(fr - 65.1) <= 0.5;
+            printf("   seed %d: %d event(s) raised %.3f cleared %.3f at %.2f Hz, %.2f s of 2 "
+                   "flagged, %d after 6.5 s\n",
+                   seed, no, tr, tc, fr, cov, after);
+        }
+        CHECK(ok == 8, "oscillation beside a line at half the limit (worn) missed in %d/8", 8 - ok);
+        CHECK(held >= 4, "... held without a gap in only %d/8", held);
+        torsio_detect_destroy(dw);
+    }
+
     torsio_detect_destroy(d);
     free(x);
     free(q);
