@@ -41,6 +41,24 @@
 #include "torsio/detect.h"
 #include "torsio/modes.h"
 
+/* fmax and fmin inline (GCC calls libm for them unless told -ffinite-math-only: a PLT call in
+ * every hot function), computing what glibc's x86-64 ones do: with neither a NaN, maxsd / minsd
+ * (the second operand where the two compare equal: fmax(0.0, -0.0) is -0.0); with one a NaN,
+ * the other; with both, the first. Round 8 (det_front.c's owner); every file of the detector
+ * that includes this header gets them, results bit for bit the same. */
+static inline double det_fmax(double x, double y)
+{
+    double r = x > y ? x : y;
+    return y != y ? x : r;
+}
+static inline double det_fmin(double x, double y)
+{
+    double r = x < y ? x : y;
+    return y != y ? x : r;
+}
+#define fmax(x, y) det_fmax(x, y)
+#define fmin(x, y) det_fmin(x, y)
+
 #if defined(__GNUC__)
 #define DET_HIDDEN __attribute__((visibility("hidden")))
 #else
