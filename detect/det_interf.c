@@ -1002,12 +1002,20 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
 #define MOVE_SETTLE_S                                                                              \
     0.5 /* [s] the moving line's canceller has settled after the time constant of its average:
            from then on only peaks within a quarter block resolution of it are its residue */
+#define DOMINANT                                                                                   \
+    2.0 /* another tone over this x an unexplained line's amplitude in a block stops its
+           canceller's frequency tracking (lower stops it on tones that pull it only a little,
+           before it has converged; higher lets a strong tone pull it over) */
 #define MOVE_PHASE_G 0.25 /* the phase of the moving line's canceller follows the blocks' */
 static void moving_canc(torsio_detector *det, line_canc *l)
 {
     const int64_t s0 = det->ndec - det->N; /* this block's first decimated sample */
     double fc = sweep_at(det, s0 + det->N / 2), hop = det->H / det->fd;
-    if (!(fc > 0.0) || !near_band(det, fc)) {
+    /* only along a straight-line fit: a line followed through a failed fit restarts from each
+     * frame's peak at the slope of its last three, which a transient's peak can make anything
+     * (a torque ramp's leakage at 22.5 Hz gave 96 Hz/s, the canceller ran away from the line
+     * and the narrowed tolerance left the line's peak unexplained) */
+    if (!(fc > 0.0) || !near_band(det, fc) || det->sweep_follow) {
         l->on = 0;
         return;
     }
@@ -1024,6 +1032,23 @@ static void moving_canc(torsio_detector *det, line_canc *l)
         l->ph -= s * 0.5 * (det->N - det->H) / det->fd * hop;
         l->ph -= floor(l->ph);
         f = l->f + s * hop;
+        /* a block the line does not dominate (a torque step's residue after the detrend, a
+         * much stronger tone: its own estimate departs from the average by more than the noise
+         * can and by more than DOMINANT x the line, as for the unexplained lines below) leaves
+         * the canceller as it was: its average is restored, nothing is corrected from it (a
+         * 0.6 A line sweeping 7 Hz/s through a 400 A torque ramp: the turned average was
+         * subtracted and its residue raised torsion) */
+        double complex e = l->c_last - l->c;
+        double e2 = creal(e) * creal(e) + cimag(e) * cimag(e),
+               c2 = creal(l->c_pre) * creal(l->c_pre) + cimag(l->c_pre) * cimag(l->c_pre);
+        if (l->age > 1 && det->pn_blk > 0.0 && e2 > PEAK_K * det->pn_blk &&
+            e2 > DOMINANT * DOMINANT * c2) {
+            l->c = l->c_pre;
+            l->c_prev = l->c;
+            l->mv_s0 = s0;
+            l->f = l->f0 = clampd(f, fc - MOVE_TOL_HZ, fc + MOVE_TOL_HZ);
+            return;
+        }
         /* the average's phase follows the line's own faster than its 0.5 s average would: a
          * quarter of the last block's phase lead per block (an error of a tenth of a hertz
          * turns the line 0.3 rad against that average, a 0.6 A residue of a 2 A line; an
@@ -1035,15 +1060,11 @@ static void moving_canc(torsio_detector *det, line_canc *l)
             f += 0.25 * carg(l->c * conj(l->c_prev)) / (2.0 * M_PI) / hop;
         f = clampd(f, fc - MOVE_TOL_HZ, fc + MOVE_TOL_HZ);
     }
-    l->c_prev = l->c;
+    l->c_prev = l->c_pre = l->c;
     l->mv_s0 = s0;
     l->f = l->f0 = f;
 }
 
-#define DOMINANT                                                                                   \
-    2.0 /* another tone over this x an unexplained line's amplitude in a block stops its
-           canceller's frequency tracking (lower stops it on tones that pull it only a little,
-           before it has converged; higher lets a strong tone pull it over) */
 void det_interf_stator(torsio_detector *det)
 {
     /* An unexplained line's canceller follows its line's frequency while it settles
