@@ -18,7 +18,9 @@
  * the raise time from the onset, and where its time went: under a flag, before the first raise,
  * or with the flag down after it while the truth is over / under the threshold. The totals of
  * that accounting over all labels close the report (the time-covered figure of bench accuracy
- * is its "flagged" share).
+ * is its "flagged" share). Each label's second line ends with its design SNR: the limit squared
+ * over the block's white-noise power per bin (the tracker's noise), averaged over its reads; the
+ * totals split the labels at LAM_VIS, the floor of the CUSUM's design SNR in det_decide.c.
  * Flags raised outside every window are listed with the speed, the stator frequency and the
  * nearest k f1 (k = 1, 2, 6, 12) of the truth.
  *
@@ -33,6 +35,9 @@
 #include <string.h>
 
 #define CH 100
+/* The torsion CUSUM's design SNR floor (detect/det_decide.c): under it the test is designed for a
+ * tone of SNR LAM_VIS per block, not for the limit */
+#define LAM_VIS 4.0
 
 enum { C_FLAGGED, C_WEAK, C_TRANSIENT, C_EXPLAINED, C_AMP, C_CUSUM, C_DUR, NC };
 static const char *const cname[NC] = {"flagged",   "weak",  "transient", "explained",
@@ -47,6 +52,7 @@ typedef struct win {
     int64_t end, raise, n_len, n_cov, n_before, n_down_over, n_down_under, n_env_over, n_cov_over,
         n_before_over;
     double env_max, noise;
+    double lam_sum; /* sum over the reads of (limit / the block's noise per bin)^2 */
 } win;
 
 int main(int argc, char **argv)
@@ -65,8 +71,9 @@ int main(int argc, char **argv)
     torsio_bench_rule rule;
     torsio_bench_rule_default(&rule);
     int count[NC] = {0}, n_lab = 0, n_fa = 0;
-    double tot[8] = {0}; /* labelled s: all, flagged, before the raise, down over, down under,
+    double tot[8] = {0};      /* labelled s: all, flagged, before the raise, down over, down under,
                             truth over the threshold */
+    int by_lam[2][2] = {{0}}; /* [design SNR under LAM_VIS][flagged]: labels */
     for (int it = 0; it < n_items; it++) {
         if (argc > 2 && strcmp(items[it].split, argv[2]) != 0)
             continue;
@@ -186,6 +193,7 @@ int main(int argc, char **argv)
                     x->best_run = x->run;
                 x->up |= (tr.flags & 1u) != 0;
                 x->max_stat = fmax(x->max_stat, tr.torsion_stat);
+                x->lam_sum += tr.noise_A > 0.0 ? (lim / tr.noise_A) * (lim / tr.noise_A) : 0.0;
                 x->max_amp = fmax(x->max_amp, tr.amp_A);
                 if (bt.iq_mode_env && now - 1 < bt.n)
                     x->max_true = fmax(x->max_true, (double)bt.iq_mode_env[now - 1]);
@@ -202,6 +210,8 @@ int main(int argc, char **argv)
                                                              : C_DUR;
             count[cl]++;
             n_lab++;
+            double lam = x->blocks > 0 ? x->lam_sum / x->blocks : 0.0;
+            by_lam[lam < LAM_VIS][cl == C_FLAGGED]++;
             printf("%-9s %s %.3f-%.3f s: true i1q %.2f A (limit %.2f), amp max %.2f, stat max "
                    "%.2f; reads %d: transient %d, line %d, over %d, detected %d, both %d "
                    "(longest run %d)\n",
@@ -211,12 +221,13 @@ int main(int argc, char **argv)
             double L = (double)(x->n_len > 0 ? x->n_len : 1);
             printf("          len %.2f s%s, noise %.2f A rms, truth env max %.2f x the threshold, "
                    "over it %.0f %%; raise %+.3f s; time: flagged %.0f %%, before the raise %.0f "
-                   "%%, down after it with the truth over %.0f %% / under %.0f %%\n",
+                   "%%, down after it with the truth over %.0f %% / under %.0f %%; design SNR "
+                   "%.1f\n",
                    (double)(x->end - x->lo) / bt.fs, x->in_slip ? " (in a slip)" : "", x->noise,
                    x->env_max / a_th, 100.0 * (double)x->n_env_over / L,
                    x->raise >= 0 ? (double)(x->raise - x->lo) / bt.fs : NAN,
                    100.0 * (double)x->n_cov / L, 100.0 * (double)x->n_before / L,
-                   100.0 * (double)x->n_down_over / L, 100.0 * (double)x->n_down_under / L);
+                   100.0 * (double)x->n_down_over / L, 100.0 * (double)x->n_down_under / L, lam);
             for (int q = 0; q < 8; q++)
                 tot[q] += (double)(q == 0   ? x->n_len
                                    : q == 1 ? x->n_cov
@@ -235,6 +246,11 @@ int main(int argc, char **argv)
     for (int k = 0; k < NC; k++)
         printf(" %s %d", cname[k], count[k]);
     printf("; %d flags outside every label\n", n_fa);
+    printf("design SNR (limit^2 over the block's noise power per bin, mean over the label's reads) "
+           "under %.0f, where the sequential test is designed at %.0f instead: %d of %d labels "
+           "flagged; at or over it: %d of %d\n",
+           LAM_VIS, LAM_VIS, by_lam[1][1], by_lam[1][0] + by_lam[1][1], by_lam[0][1],
+           by_lam[0][0] + by_lam[0][1]);
     if (tot[0] > 0)
         printf("labelled time %.1f s, the truth envelope over the threshold in %.1f %% of it "
                "(labels merged across gaps under the grace): flagged %.1f %% (%.1f %% with the "
