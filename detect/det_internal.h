@@ -331,6 +331,9 @@ struct torsio_detector {
     int64_t fsl_t[4];
     int fsl_i, fsl_n, fsl_cnt;
     double fsl_k, fsl_lim;
+    /* appended (det_slip.c, round 8): the sample until which the protection's ramp down, seen
+     * within slip context, holds the slip cues' context (0: none) */
+    int64_t slip_cmd_until;
 };
 
 /* What one block gives the decisions. */

@@ -27,7 +27,12 @@
  *    corner from the start of a sag soon enough (tried: a limit on the dip's step per mean from
  *    the protection's ramp rate, and i1q back at the pre-slip level; both lost more re-slips on
  *    the tune runs than they saved false flags). Inside the episode the ramp up's end at the
- *    demand can still raise a second slip.
+ *    demand can still raise a second slip. The dip must be one a sag can be (round 8): at most
+ *    the level cue's q_hi 20 A over SLIP_NB means. The protection's ramp down drops i1q by
+ *    hundreds of A within 50 ms; the fast protection (0.5 m/s) cycles every ~0.8 s on micro-slips
+ *    short of the adhesion peak, and each ramp down raised a slip 40 ms into it (own drop set
+ *    drops8: 117 of 128 false slips). Such a dip is no evidence, but it holds the slip context
+ *    (the protection is cycling) as evidence would.
  *
  * The third kind of evidence, the wheelset mode turning self-excited, is set by the torsion
  * decision (det_decide.c). */
@@ -160,7 +165,8 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     double sdq = 0.0, ylast; /* the baseline's increments of i1q: sum of squares, sum */
     const int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
                          (det->slip_last_evidence >= 0 &&
-                          det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
+                          det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs)) ||
+                         det->pos < det->slip_cmd_until;
     {
         /* i1q and the smoothed i1q side by side in two double lanes (each lane's sums in the
          * same order as one channel at a time, so the same bits); the short fit's sums only
@@ -344,7 +350,15 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
                      xp = SLIP_HIST - 1 - xm;
         thr_b = fmax(SLIP_Z * ru * sqrt(1.0 + 1.0 / nb + xp * xp / sxx), SLIP_DMIN);
     }
-    det->bend_cnt = bend_ok && du >= thr_b ? det->bend_cnt + 1 : 0;
+    /* the dip must also be one the lagging speed can make: at most q_hi, as the level cue's drop.
+     * A larger one is the current loop following a falling reference, the protection's ramp
+     * down (the fast protection cycles on micro-slips of 0.5 m/s short of the adhesion peak; its
+     * ramp down drops i1q by hundreds of A in 50 ms): no slip evidence, but the protection is
+     * still cycling, and its ramp down, hold and ramp up are slip context as after evidence */
+    const int cmd_b = bend_ok && slip_ctx && du > q_hi && du >= thr_b;
+    if (cmd_b && det->ndec >= det->warm_dec)
+        det->slip_cmd_until = det->pos + (int64_t)(SLIP_CTX_S * det->fs);
+    det->bend_cnt = bend_ok && du >= thr_b && du <= q_hi ? det->bend_cnt + 1 : 0;
     /* only within SLIP_CTX_S of slip evidence (the protection's ramp down, hold and ramp up,
      * when the wheels re-slip): outside it a commanded ramp's end or a slow commanded ramp down
      * gives the same dip against the extrapolated trend, and the trend-dip cue cannot tell a

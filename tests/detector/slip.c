@@ -33,7 +33,12 @@
  * The end of a commanded ramp with an f1 line near the means' Nyquist rate (round 7: the level
  * cue's increment noise from the baseline's increments): a ramp up by 640 A at 5 kN m/s with a
  * 1.5 A line at 40-46 Hz (a phase-sensor offset) raises a slip in at most 1 of 32 runs (main
- * before: 10 of 32, the alternating increments passed for the rise's inflection). */
+ * before: 10 of 32, the alternating increments passed for the rise's inflection).
+ * The fast protection's own cycles (round 8): a first slip at 3 s, then the protection cycling on
+ * micro-slips short of the adhesion peak every 0.81 s (200 A down at 50 kN m/s, held 0.3 s, up at
+ * 5 kN m/s until the next ramp down; no sag in i1q) raises no slip after the first's flag (main
+ * before: one in every cycle, the trend-dip cue took the ramp down's dip of hundreds of A for a
+ * sag). */
 #include "check.h"
 #include "synth.h"
 
@@ -215,6 +220,35 @@ static size_t run_ramp_line(torsio_detector *d, uint64_t seed, double fl)
     return ne;
 }
 
+/* The fast protection's cycles without a slip in them (round 8): i1q 860 A, a first slip's dip at
+ * 3 s, then from 3.25 s ramps of 200 A down at 50 kN m/s, a 0.3 s hold and ramps up at 5 kN m/s,
+ * the next ramp down starting where the ramp up stops (0.81 s a cycle). Returns the events. */
+static size_t run_fast_cycles(torsio_detector *d, uint64_t seed)
+{
+    torsio_drive dv;
+    torsio_drive_default(&dv);
+    double k = torsio_drive_torque_const(&dv);
+    size_t n = (size_t)(9.0 * FS);
+    double *x = malloc(sizeof(double) * n);
+    float *q = malloc(sizeof(float) * n);
+    rng r = {seed};
+    synth_base(x, n, 860.0, 0.5, &r);
+    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    synth_ramp(x, n, FS, 3.0, 0.07, -5.0);
+    const double down = 200.0 / (50e3 / k), up = 200.0 / (5e3 / k);
+    for (double t = 3.25; t < 9.0; t += down + 0.3 + up) {
+        synth_ramp(x, n, FS, t, down, -200.0);
+        synth_ramp(x, n, FS, t + down + 0.3, up, 200.0);
+    }
+    synth_loop(x, n, FS, 150.0);
+    synth_quantise(x, q, n);
+    torsio_detect_reset(d);
+    size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
+    free(x);
+    free(q);
+    return ne;
+}
+
 static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
 {
     return run_first_dc(d, ramp, seed, 860.0);
@@ -367,6 +401,19 @@ int main(void)
                raised);
         CHECK(raised <= 1, "ramp ends with a line near the means' Nyquist rate: %d of 32 raised",
               raised);
+    }
+    /* the fast protection's cycles on micro-slips: no slip raised after the first's flag */
+    {
+        int first = 0, raised = 0;
+        for (uint64_t seed = 1; seed <= 8; seed++) {
+            size_t ne = run_fast_cycles(d, seed);
+            first += count_raised(ev, ne, TORSIO_EV_SLIP, S(3.0), S(3.25)) > 0;
+            raised += count_raised(ev, ne, TORSIO_EV_SLIP, S(3.25), S(9.0));
+        }
+        printf("the fast protection's cycles without slip: first slips %d/8, then %d raised\n",
+               first, raised);
+        CHECK(first == 8, "fast protection's cycles: first slips flagged %d/8", first);
+        CHECK(raised == 0, "fast protection's cycles: %d slips raised by its ramps", raised);
     }
     /* chunking: random chunks of 1..997 frames give the events of 4096-frame chunks */
     {
