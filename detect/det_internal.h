@@ -41,6 +41,24 @@
 #include "torsio/detect.h"
 #include "torsio/modes.h"
 
+/* fmax and fmin inline (GCC calls libm for them unless told -ffinite-math-only: a PLT call in
+ * every hot function), computing what glibc's x86-64 ones do: with neither a NaN, maxsd / minsd
+ * (the second operand where the two compare equal: fmax(0.0, -0.0) is -0.0); with one a NaN,
+ * the other; with both, the first. Round 8 (det_front.c's owner); every file of the detector
+ * that includes this header gets them, results bit for bit the same. */
+static inline double det_fmax(double x, double y)
+{
+    double r = x > y ? x : y;
+    return y != y ? x : r;
+}
+static inline double det_fmin(double x, double y)
+{
+    double r = x < y ? x : y;
+    return y != y ? x : r;
+}
+#define fmax(x, y) det_fmax(x, y)
+#define fmin(x, y) det_fmin(x, y)
+
 #if defined(__GNUC__)
 #define DET_HIDDEN __attribute__((visibility("hidden")))
 #else
@@ -331,6 +349,9 @@ struct torsio_detector {
     int64_t fsl_t[4];
     int fsl_i, fsl_n, fsl_cnt;
     double fsl_k, fsl_lim;
+    /* appended (det_slip.c, round 8): the sample until which the protection's ramp down, seen
+     * within slip context, holds the slip cues' context (0: none) */
+    int64_t slip_cmd_until;
 };
 
 /* What one block gives the decisions. */
