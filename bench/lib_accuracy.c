@@ -67,6 +67,9 @@ typedef struct acc {
      * axle-torque envelope's peak >= half the limit ("near the limit") or below; slip, the
      * slip velocity's peak >= 0.5 m/s (the wheel slipping, creep short of the adhesion peak) */
     int fa_near[BENCH_NDET][TORSIO_BENCH_KINDS];
+    /* of the false alarms, those in traces without that truth (slip: no w_l, w_r, as in the
+     * "bench" and phase-current channel sets; torsion: no axle-torque envelope): not known */
+    int fa_unk[BENCH_NDET][TORSIO_BENCH_KINDS];
     /* of the false alarms, those torsio's detector marks unexplained stationary tones */
     int fa_unx[BENCH_NDET][TORSIO_BENCH_KINDS];
     double nom_s; /* seconds of traces without any label */
@@ -171,7 +174,7 @@ static int64_t flagged_over(const bench_trace *bt, const torsio_bench_flag *f, i
 }
 
 static void fa_truth(const bench_trace *bt, const torsio_bench_flag *f, int nf, int kind,
-                     const torsio_bench_rule *r, int *near)
+                     const torsio_bench_rule *r, int *near, int *unk)
 {
     int64_t b = (int64_t)llround(r->before_s * bt->fs), g = (int64_t)llround(r->grace_s * bt->fs);
     int64_t w = (int64_t)llround(0.5 * bt->fs);
@@ -186,6 +189,10 @@ static void fa_truth(const bench_trace *bt, const torsio_bench_flag *f, int nf, 
                  f[j].start <= bt->labels[i].end + g;
         if (in)
             continue;
+        if (kind == TORSIO_BENCH_TORSION ? !bt->env : !wl && !wr) {
+            (*unk)++; /* the trace holds no such truth */
+            continue;
+        }
         double pk = 0;
         for (int64_t k = f[j].start - w < 0 ? 0 : f[j].start - w; k < bt->n && k <= f[j].start + w;
              k++) {
@@ -490,7 +497,8 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                 }
                 c->a.fa[d][kind] += fa;
                 c->a.fa_unx[d][kind] += fa_unexplained(&bt, &f, kind, &o->rule);
-                fa_truth(&bt, f.v, f.n, kind, &o->rule, &c->a.fa_near[d][kind]);
+                fa_truth(&bt, f.v, f.n, kind, &o->rule, &c->a.fa_near[d][kind],
+                         &c->a.fa_unk[d][kind]);
                 c->a.outside_s[d][kind] += (double)out / fs;
                 if (!any_label)
                     c->a.fa_nom[d][kind] += fa;
@@ -876,10 +884,21 @@ static void report_md(const ctx *c, FILE *f)
                     ? "axle-torque envelope at or above half the limit (an oscillation near it)"
                     : "slip velocity at or above 0.5 m/s (a wheel slipping, creep short of the "
                       "adhesion peak)");
+        const char *unk_what = kind == TORSIO_BENCH_TORSION
+                                   ? "the axle-torque envelope"
+                                   : "the wheels' slip velocities w_l, w_r";
         for (int d = 0; d < BENCH_NDET; d++)
-            if (c->sel[d] && applies(d, kind))
-                fprintf(f, " %s %d of %d;", bench_det_name[d], c->a.fa_near[d][kind],
-                        c->a.fa[d][kind]);
+            if (c->sel[d] && applies(d, kind)) {
+                const int u = c->a.fa_unk[d][kind], n = c->a.fa[d][kind];
+                if (u > 0 && u == n)
+                    fprintf(f, " %s n/a (%d in traces without %s);", bench_det_name[d], u,
+                            unk_what);
+                else if (u > 0)
+                    fprintf(f, " %s %d of %d (%d more in traces without %s: not known);",
+                            bench_det_name[d], c->a.fa_near[d][kind], n - u, u, unk_what);
+                else
+                    fprintf(f, " %s %d of %d;", bench_det_name[d], c->a.fa_near[d][kind], n);
+            }
         if (kind == TORSIO_BENCH_TORSION) {
             fprintf(f, "\n\nFalse alarms that torsio's detector marks unexplained stationary tones "
                        "(one event per in-band tone over the limit that nothing explains: a "
@@ -1037,7 +1056,12 @@ static char *report_json(const ctx *c)
             summ s = summarise(c, d, kind, NULL, NULL);
             cJSON *k = summ_json(&s);
             cJSON_AddNumberToObject(k, "false_alarms", c->a.fa[d][kind]);
-            cJSON_AddNumberToObject(k, "false_alarms_near", c->a.fa_near[d][kind]);
+            /* null when some false alarms were in traces without the truth (not known) */
+            if (c->a.fa_unk[d][kind] > 0)
+                cJSON_AddNullToObject(k, "false_alarms_near");
+            else
+                cJSON_AddNumberToObject(k, "false_alarms_near", c->a.fa_near[d][kind]);
+            cJSON_AddNumberToObject(k, "false_alarms_near_unknown", c->a.fa_unk[d][kind]);
             if (is_torsio(d))
                 cJSON_AddNumberToObject(k, "false_alarms_unexplained", c->a.fa_unx[d][kind]);
             cJSON_AddItemToObject(k, "false_alarms_per_h",

@@ -76,3 +76,36 @@ string(JSON nslip GET "${out}" detectors torsio slip labels)
 if(NOT fmt STREQUAL "torsio-bench-accuracy" OR nlab LESS 1 OR nslip LESS 1)
   message(FATAL_ERROR "json: format ${fmt}, torsion labels ${nlab}, slip labels ${nslip}")
 endif()
+
+# a drop trace written with the "bench" channel set (no w_l, w_r: the wheels' slip velocities):
+# what the truth held around a slip false alarm is not known there, so the report's count near a
+# slipping wheel is null, not 0, and every false alarm is counted as unknown (round 8; main
+# before printed "0 of N"). The slow protection's cycles on this drop raise 2 slips outside the
+# labels with main 1226c23's detector.
+file(MAKE_DIRECTORY ${WORK}/nowheel)
+file(WRITE ${WORK}/nowheel/spec.json [=[
+{ "format": "torsio-dataset-spec", "name": "nowheel", "channels": "bench",
+  "base": { "duration": 9, "start_torque": 3000, "sensors": { "fs": 5000 } },
+  "drives": { "new": { "builtin": "default" } },
+  "splits": [ { "name": "tune", "seed": 8821, "drives": ["new"], "count": 1 } ],
+  "vary": { "drop_level": { "grid": [0.25] }, "protection": { "grid": ["slow"] },
+            "drop_time": { "grid": [3.4] }, "drop_length": { "grid": [2] },
+            "v0": { "grid": [28] }, "demand": { "grid": [0.89] },
+            "sensors.noise_A": { "grid": [1.17] } } }
+]=])
+execute_process(COMMAND ${EXE} dataset generate ${WORK}/nowheel/spec.json -o ${WORK}/nowheel/set
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+expect_rc(${rc} 0 "dataset without wheel speeds (${err})")
+execute_process(COMMAND ${EXE} bench accuracy ${WORK}/nowheel/set/tune --json --quiet
+                        --detector torsio RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+expect_rc(${rc} 0 "accuracy --json without wheel speeds")
+string(JSON nfa GET "${out}" detectors torsio slip false_alarms)
+string(JSON nunk GET "${out}" detectors torsio slip false_alarms_near_unknown)
+string(JSON tnear TYPE "${out}" detectors torsio slip false_alarms_near)
+if(NOT nunk EQUAL nfa OR (nfa GREATER 0 AND NOT tnear STREQUAL "NULL"))
+  message(FATAL_ERROR "no wheel speeds: slip false alarms ${nfa}, unknown ${nunk}, near ${tnear}")
+endif()
+if(nfa EQUAL 0)
+  message(WARNING "no wheel speeds: no slip false alarm on this trace any more (the check is void)")
+endif()
+message(STATUS "no wheel speeds: slip false alarms ${nfa}, all of them unknown")
