@@ -405,8 +405,11 @@ static void stationary_lines(torsio_detector *det, double med)
             double la = log(det->st_pow[k - 1] + 1e-30), lb = log(p + 1e-30),
                    lc = log(det->st_pow[k + 1] + 1e-30), den = la - 2 * lb + lc;
             double f = (k + (den < 0 ? clampd(0.5 * (la - lc) / den, -0.5, 0.5) : 0.0)) * bw;
-            if (f < det->band_lo - 0.5 * det->bin_df || f > det->band_hi + 0.5 * det->bin_df)
-                continue;
+            /* outside the band (the mode never goes there) but within a block resolution of
+             * it, where its Hann main lobe reaches the edge bins: cancelled without an event
+             * (below) */
+            int outside =
+                f < det->band_lo - 0.5 * det->bin_df || f > det->band_hi + 0.5 * det->bin_df;
             /* and there now: this frame's power at the peak over the same (a line that stopped
              * lingers in the average) */
             double pnow =
@@ -445,6 +448,21 @@ static void stationary_lines(torsio_detector *det, double med)
             }
             if (mine || cnt < ST_FRAMES || !steady || slip_ctx || det_interf_explained(det, f))
                 continue;
+            if (outside) {
+                /* a stationary line just outside the band (a 2 A, 60 Hz sensor line 1.4 Hz
+                 * below the worn drive's band) is not torsion, but uncancelled it leaks into
+                 * the edge bins and is read there as a tone at the band's edge (nominal running,
+                 * slip7's nomworn 000009: ten false torsion flags at 60.4-60.8 Hz in 150 s); its
+                 * canceller lives as an unexplained line's (its peak in the averaged spectrum),
+                 * with no event (unexpl = -1) */
+                for (int i = 0; i < MAX_LINE; i++)
+                    if (!det->line[i].on) {
+                        line_on(det, &det->line[i], f, 0);
+                        det->line[i].unexpl = -1;
+                        break;
+                    }
+                continue;
+            }
             int u = 0, li = -1;
             while (u < N_UNEX && det->un[u].up)
                 u++;

@@ -140,7 +140,7 @@ typedef struct line_canc {
     int64_t seen;          /* wideband frame in which a family line last confirmed it */
     int age;               /* blocks since it was switched on */
     /* appended: 1 + the index of the unexplained stationary line event (det->un) it measures,
-     * 0 for an explained line */
+     * 0 for an explained line, -1 for a stationary line just outside the band (no event) */
     int unexpl;
     /* appended: an unexplained line's averaged amplitude when its canceller had settled [A]
      * (0: not yet); the line is there while the average keeps half of it (det_interf.c) */

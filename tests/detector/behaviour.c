@@ -1235,6 +1235,43 @@ int main(void)
         torsio_detect_destroy(dw);
     }
 
+    /* 21. (lines8, slip7's nominal TUNE set nomworn/000009) the worn drive's band starts at
+     * 61.4 Hz; a stationary 2 A sensor line at 60 Hz lies 1.4 Hz below it, where the
+     * stationary-line test (in-band lines only) never took it, and in 1.9 A rms of noise its
+     * Hann main lobe in the lower edge bins was read as a tone at 60.4-60.8 Hz: 92665b0 and
+     * e90d5c4 raised torsion on it again and again (ten short flags in 150 s there; 5 in 60 s
+     * on one of these seeds). A stationary line just outside the band now gets a canceller
+     * without an event. 3 seeds of 60 s (e90d5c4: 9, 6, 6 events, 8, 5, 6 of them after 3.5 s):
+     * nothing raised once the stationary-line test has had its time (the 1 s average settled,
+     * ST_FRAMES 2.4 s: 3.5 s); before, the line may be flagged once (as any tone is until the
+     * test knows it stands still). */
+    printf("21. worn drive: a 2 A line 1.4 Hz below the band in 1.9 A of noise, 60 s, 3 seeds\n");
+    {
+        size_t n = (size_t)(60 * FS);
+        static torsio_drive worn;
+        torsio_drive_default_worn(&worn);
+        torsio_detect_config cw;
+        torsio_detect_config_default(&cw);
+        cw.drive = &worn;
+        torsio_detector *dw = make_cfg(&cw);
+        int ok = 0;
+        for (int seed = 0; seed < 3; seed++) {
+            rng rs = {2100u + (uint64_t)seed};
+            synth_base(x, n, 600, 1.9, &rs);
+            synth_osc(x, n, FS, 60.0, 2.0, 0.0, 0.0, 60.0, 0.0, 0.7 * seed);
+            for (size_t i = 0; i < n; i++)
+                q[i] = (float)x[i];
+            torsio_detect_reset(dw);
+            size_t ne = run_det(dw, q, n, 1, -3000, 7, ev, CAP);
+            int nr = count_raised(ev, ne, TORSIO_EV_TORSION, S(3.5), (int64_t)n) +
+                     count_raised(ev, ne, TORSIO_EV_WARNING, S(3.5), (int64_t)n);
+            ok += nr == 0;
+            printf("   seed %d: %d raised after 3.5 s (%d in all)\n", seed, nr, raised(ev, ne));
+        }
+        CHECK(ok == 3, "a line just below the band raised after 3.5 s in %d/3", 3 - ok);
+        torsio_detect_destroy(dw);
+    }
+
     torsio_detect_destroy(d);
     free(x);
     free(q);
