@@ -30,6 +30,15 @@
 #define RES_MAX                                                                                    \
     0.1 /* largest rms residual of the magnitude fit, relative to the magnitude: a revolution
            that is no circle (noise alone, a current changing faster than a straight trend) */
+#define CAL_F1_REVS                                                                                \
+    3 /* revolutions the calibration has used before f1 is given out: until then the output
+         carries the sensors' lines at f1 and 2 f1 as they come out of the sensors, which then go
+         within a few revolutions, and a detector told f1 explains (and cancels) lines at k f1 as
+         stationary (a 3x-limit oscillation from the first sample with 2 A offsets and 1 % gains:
+         flagged 1.03 s after the start with f1 given at once, 0.59 s with it held back) */
+#define CAL_F1_WAIT                                                                                \
+    8 /* revolutions of the loop after which f1 is given out even so (the calibration uses no
+         revolution: f1 under 0.5 Hz, no circle, a broken sensor) */
 #define KAPPA_MAX 0.1 /* largest negative-sequence ratio accepted (10 %: a broken sensor) */
 #define JUMP_REL                                                                                   \
     0.2 /* a magnitude step of more than this fraction, or an angle step of more than JUMP_RAD,
@@ -99,6 +108,7 @@ struct torsio_phase {
     double k_re, k_im, kinv; /* negative-sequence ratio kappa, 1 / (1 - |kappa|^2) */
     double cal_t;            /* frames of accepted revolutions, capped at cal_tau */
     uint64_t cal_revs;       /* accepted revolutions */
+    double lk_revs;          /* revolutions the loop has turned while locked (to CAL_F1_WAIT) */
     /* the revolution being traced (integrals over its angle u, signed; see cal_step) */
     int rv_on;                          /* a previous sample of it exists */
     int rv_skip;                        /* frames left out since the last one used */
@@ -264,6 +274,7 @@ void torsio_phase_reset(torsio_phase *p)
     p->kinv = 1.0;
     p->cal_t = 0.0;
     p->cal_revs = 0;
+    p->lk_revs = 0.0;
     p->rv_on = 0;
     p->ch_n = 0;
     harm_reset(p);
@@ -783,6 +794,15 @@ static void harm_step(torsio_phase *p, double zr, double zi, double cr, double s
     }
 }
 
+/* The stator frequency given out with a locked frame: f1 once the output's k f1 lines are the
+ * calibrated ones (CAL_F1_REVS, CAL_F1_WAIT), NaN before. */
+static float f1_out(torsio_phase *p, double f1)
+{
+    if (p->cal_tau > 0.0 && p->cal_revs < CAL_F1_REVS && p->lk_revs < CAL_F1_WAIT)
+        return NAN;
+    return (float)f1;
+}
+
 static void coast(torsio_phase *p)
 {
     p->theta = wrap_pi(p->theta + (p->omega + p->kp * p->err_lp) / p->cfg.sample_rate);
@@ -881,8 +901,11 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             /* no current vector: nothing to lock to, the loop coasts */
             coast(p);
             o[0] = o[1] = 0.0f;
+            double f1 = (p->omega + p->kp * p->err_lp) / (2.0 * M_PI);
+            if (p->lk_revs < CAL_F1_WAIT)
+                p->lk_revs += fabs(f1) / fs;
             if (f1_hz)
-                f1_hz[j] = (float)((p->omega + p->kp * p->err_lp) / (2.0 * M_PI));
+                f1_hz[j] = f1_out(p, f1);
             continue;
         }
         /* The frame this frame will have, but for this frame's (small) update of the loop's
@@ -947,10 +970,12 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         }
         double zr = al * cf + be * sf, zi = p->dir * (be * cf - al * sf);
         double f1 = (p->omega + p->kp * p->err_lp) / (2.0 * M_PI);
+        if (p->lk_revs < CAL_F1_WAIT)
+            p->lk_revs += fabs(f1) / fs;
         o[0] = (float)zr;
         o[1] = (float)zi;
         if (f1_hz)
-            f1_hz[j] = (float)f1;
+            f1_hz[j] = f1_out(p, f1);
     }
     return 0;
 }

@@ -27,6 +27,9 @@
  *     output again from the first frame after the gap, and the same tolerances as at start-up;
  *   - zero current: nothing output, no acquisition, no NaN from the transform's arithmetic once
  *     a current appears;
+ *   - f1 given out (f1_handout): once the sensor calibration has used three revolutions (its
+ *     running mean then carries the sensors' lines at f1, 2 f1 out of the output), at once
+ *     without the calibration, after 8 revolutions with a sensor the calibration rejects;
  *   - chunking (one call vs chunks of 1..997 frames), clone mid-stream and reset give
  *     bit-identical output; every error code is returned for its bad config and has its own
  *     message. */
@@ -124,11 +127,17 @@ static result run(const scen *s, double id0, double want_amp, double want_mean, 
         if (!isnan(dq[2 * k + 1]))
             r.first_out = k;
     /* i1q from the first frame (the magnitude-only estimate while the angle is acquired), f1
-     * from the end of the acquisition */
-    long w = (long)torsio_phase_warmup(p);
+     * from the end of the acquisition once the calibration has its estimate (f1_handout), and
+     * from then on in every frame */
+    long w = (long)torsio_phase_warmup(p), w1 = w;
     CHECK(r.first_out == 0, "first output at frame %ld, want 0", r.first_out);
-    CHECK(w > 0 && w < n && isnan(f1[w - 1]) && isfinite(f1[w]),
-          "f1 from frame %ld (the warm-up) on, NaN before", w);
+    while (w1 < n && isnan(f1[w1]))
+        w1++;
+    long nan_after = 0;
+    for (long k = w1; k < n; k++)
+        nan_after += !isfinite(f1[k]);
+    CHECK(w > 0 && w1 < n && isnan(f1[w - 1]) && nan_after == 0,
+          "f1 from frame %ld (warm-up %ld) on, NaN before (%ld NaN after)", w1, w, nan_after);
     /* start-up: 20 ms means of the error against the truth (modulation included), first 1 s */
     long w20 = (long)(0.02 * FS);
     for (long k0 = r.first_out; k0 + w20 <= n; k0 += w20) {
@@ -145,17 +154,21 @@ static result run(const scen *s, double id0, double want_amp, double want_mean, 
     long win = (long)FS, k0 = r.first_out + (long)(0.5 * FS);
     for (; k0 + win <= n; k0 += win) {
         double sum = 0, re = 0, im = 0, fe = 0;
+        long nf = 0;
         for (long k = k0; k < k0 + win; k++) {
             double t = (double)k / FS, q = dq[2 * k + 1];
             sum += q;
             re += q * sin(2.0 * M_PI * FMOD * t);
             im += q * cos(2.0 * M_PI * FMOD * t);
-            fe += f1[k] - f1t[k];
+            if (k >= w1) {
+                fe += f1[k] - f1t[k];
+                nf++;
+            }
         }
         double amp = 2.0 * hypot(re, im) / (double)win, ph = atan2(im, re);
         double mean = sum / (double)win, wm = want_mean > 0 ? want_mean : s->iq;
         double ea = want_amp > 0 ? fabs(amp - want_amp) / want_amp : 0.0;
-        double em = fabs(mean - wm) / wm, ef = fabs(fe) / (double)win;
+        double em = fabs(mean - wm) / wm, ef = nf > 0 ? fabs(fe) / (double)nf : 0.0;
         r.amp_err = ea > r.amp_err ? ea : r.amp_err;
         r.phase_err = want_amp > 0 && fabs(ph) > r.phase_err ? fabs(ph) : r.phase_err;
         if (!skip_mean)
@@ -554,8 +567,64 @@ static void contract(void)
     CHECK(torsio_phase_warmup(NULL) == 0, "warmup(NULL)");
 }
 
+/* When f1 is given out (CAL_F1_REVS, CAL_F1_WAIT in phase.c): f1 30 Hz, 3 phases. With the
+ * calibration, the first finite f1 is the frame at which it has used its third revolution (NaN
+ * before, from the warm-up on); without it (cal_tau_s 0), from exactly the warm-up; with a broken
+ * sensor (gains 1.3 / 0.8 / 1: a negative sequence of 14 %, over KAPPA_MAX, no revolution used)
+ * after 8 revolutions of the loop from the warm-up. */
+static long first_f1(double cal_tau_s, const double gain[3], uint64_t *revs_before,
+                     uint64_t *revs_at, long *warm)
+{
+    const double f1 = 30.0;
+    long n = (long)(1.0 * FS);
+    torsio_phase_config c;
+    torsio_phase_config_default(&c);
+    c.sample_rate = FS;
+    c.cal_tau_s = cal_tau_s;
+    torsio_phase *p = torsio_phase_create(&c, NULL);
+    psynth ps = {77};
+    long first = -1;
+    *revs_before = *revs_at = 0;
+    *warm = (long)torsio_phase_warmup(p);
+    for (long k = 0; k < n && first < 0; k++) {
+        float abc[3], dq[2], f;
+        ps_frame(&ps, 2.0 * M_PI * f1 * (double)k / FS + 0.4, 1, ID, IQ, SIGMA, 3, abc);
+        for (int j = 0; j < 3; j++)
+            abc[j] = (float)(gain[j] * abc[j]);
+        torsio_phase_stats st;
+        torsio_phase_get_stats(p, &st);
+        torsio_phase_process(p, abc, 1, dq, &f);
+        if (isfinite(f)) {
+            first = k;
+            *revs_before = st.cal_revolutions;
+            torsio_phase_get_stats(p, &st);
+            *revs_at = st.cal_revolutions;
+        }
+    }
+    torsio_phase_destroy(p);
+    return first;
+}
+
+static void f1_handout(void)
+{
+    const double ok[3] = {1.0, 1.0, 1.0}, broken[3] = {1.3, 0.8, 1.0};
+    uint64_t rb, ra;
+    long w;
+    long k = first_f1(4.0, ok, &rb, &ra, &w);
+    printf("f1 given out from frame %ld (warm-up %ld), calibration revolutions %llu -> %llu\n", k,
+           w, (unsigned long long)rb, (unsigned long long)ra);
+    CHECK(k > w && rb < 3 && ra >= 3, "calibrated: f1 from its third revolution (frame %ld)", k);
+    k = first_f1(0.0, ok, &rb, &ra, &w);
+    CHECK(k == w, "no calibration: f1 from the warm-up (frame %ld, warm-up %ld)", k, w);
+    k = first_f1(4.0, broken, &rb, &ra, &w);
+    printf("broken sensor: f1 from frame %ld, %llu revolutions used\n", k, (unsigned long long)ra);
+    CHECK(ra == 0 && llabs(k - w - (long)(8.0 * FS / 30.0)) <= (long)(0.02 * 8.0 * FS / 30.0),
+          "broken sensor: f1 after 8 revolutions from the warm-up (frame %ld, warm-up %ld)", k, w);
+}
+
 int main(void)
 {
+    f1_handout();
     tracking();
     small_currents();
     ramps();

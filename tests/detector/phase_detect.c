@@ -16,7 +16,8 @@
  *     tone); with the transform's f1 it raises nothing. With the calibration (the default) the
  *     line is not there: nothing raised with f1 or without, and an oscillation of 2 A at 60 Hz
  *     is flagged;
- *   - sensor errors with an oscillation at 4-6 s (sensors_osc): flagged within 0.4 s;
+ *   - sensor errors with an oscillation at 4-6 s (sensors_osc): flagged within 0.4 s; with the
+ *     harsh sensors and the oscillation from the first sample, within 1 s;
  *   - an oscillation of 3x the limit present from the first sample (i1q 600 A, f1 31 and 20 Hz,
  *     three and two phases): flagged within 1 s of the start (the issue's rule). */
 #include "check.h"
@@ -205,16 +206,16 @@ static void stator(void)
  * (2, -1.5, 0.5) A with 1 % gain errors hid it. Cases: those harsh sensors; two sensors with the
  * default offsets; small currents (i1d 40 A, i1q 15 A, id0 40 A) with the default offsets.
  * Returns the first torsion raise after 3.5 s minus 4 s (NaN: none). */
-static double sensors_osc(int nphase, double id, double iqdc, const double off[3],
-                          const double gain[3], double cal_tau_s)
+static double sensors_osc_at(int nphase, double id, double iqdc, const double off[3],
+                             const double gain[3], double cal_tau_s, double t_osc, uint64_t seed)
 {
     long n = (long)(10.0 * FS);
     float *abc = malloc((size_t)n * 3 * sizeof *abc), *dq = malloc((size_t)n * 2 * sizeof *dq);
     float *iq = malloc((size_t)n * sizeof *iq), *f = malloc((size_t)n * sizeof *f);
-    psynth ps = {41};
+    psynth ps = {seed};
     for (long k = 0; k < n; k++) {
         double t = (double)k / FS,
-               osc = t >= 4.0 && t < 6.0 ? 0.57 * sin(2.0 * M_PI * 52.9 * t) : 0;
+               osc = t >= t_osc && t < t_osc + 2.0 ? 0.57 * sin(2.0 * M_PI * 52.9 * t) : 0;
         float ph[3];
         ps_frame(&ps, 2.0 * M_PI * (20.0 * t + t * t) + 0.3, 1, id, iqdc + osc, 0.0, 3, ph);
         for (int j = 0; j < nphase; j++)
@@ -235,14 +236,20 @@ static double sensors_osc(int nphase, double id, double iqdc, const double off[3
     detect_f1(iq, f, n, &e);
     double first = NAN;
     for (int i = 0; i < e.n; i++)
-        if (e.v[i].kind == TORSION && (double)e.v[i].start / FS >= 3.5 && isnan(first))
-            first = (double)e.v[i].start / FS - 4.0;
+        if (e.v[i].kind == TORSION && (double)e.v[i].start / FS >= t_osc - 0.5 && isnan(first))
+            first = (double)e.v[i].start / FS - t_osc;
     torsio_phase_destroy(p);
     free(abc);
     free(dq);
     free(iq);
     free(f);
     return first;
+}
+
+static double sensors_osc(int nphase, double id, double iqdc, const double off[3],
+                          const double gain[3], double cal_tau_s)
+{
+    return sensors_osc_at(nphase, id, iqdc, off, gain, cal_tau_s, 4.0, 41);
 }
 
 static void sensors(void)
@@ -263,6 +270,18 @@ static void sensors(void)
         printf("oscillation 4-6 s, %s: flagged %.3f s after its start (no calibration: %.3f s)\n",
                cs[i].what, lat, raw);
         CHECK(lat >= 0.0 && lat <= 0.4, "%s: latency %.3f s", cs[i].what, lat);
+    }
+    /* the harsh sensors with the oscillation from the first sample (stress "--phases:
+     * oscillation from the first sample", ph_3ph_harsh_start0_3x): the transform gives f1 only
+     * once its calibration has used three revolutions (CAL_F1_REVS); given from the end of the
+     * acquisition, while the output still carried the sensors' 2 A f1 line, the flag came 1.03 s
+     * after the start (the issue's bound is 1 s) */
+    for (uint64_t seed = 41; seed < 47; seed++) {
+        double t0 = sensors_osc_at(3, 320.0, 600.0, harsh_o, harsh_g, 4.0, 0.0, seed);
+        printf("oscillation from the first sample, %s, seed %llu: flagged at %.3f s\n", cs[0].what,
+               (unsigned long long)seed, t0);
+        CHECK(t0 >= 0.0 && t0 <= 1.0, "from the first sample, %s, seed %llu: flagged at %.3f s",
+              cs[0].what, (unsigned long long)seed, t0);
     }
 }
 

@@ -136,7 +136,10 @@ torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err);
 /* Transform n frames: abc holds n_phases currents per frame [A], interleaved; dq receives two
  * values per frame, (i1d, i1q) [A] (during an acquisition the magnitude-only estimate, see 3.),
  * NaN for a gap or a current below 0.05 id0 while acquiring; f1_hz (may be NULL) one value per
- * frame, the tracked stator frequency [Hz], NaN while not locked (acquiring, or a gap). Returns 0,
+ * frame, the tracked stator frequency [Hz], NaN while not locked (acquiring, or a gap) and, after
+ * the first lock, until the sensor calibration has used 3 revolutions (the output's lines at f1
+ * and 2 f1 are then the calibrated ones; at once with cal_tau_s 0, after 8 revolutions of the loop
+ * if the calibration uses none; docs/phases.md step 4). Returns 0,
  * or TORSIO_PHASE_ERR_NULL (abc or dq NULL with n > 0, or p NULL). O(n) plus one FFT per
  * acquisition; never allocates. */
 int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq, float *f1_hz);
