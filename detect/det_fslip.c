@@ -21,6 +21,17 @@
     3              /* 10 ms means the acceleration is taken over (30 ms): longer is later,
                         shorter noisier (the PLL's f1 has ~0.01 Hz of noise per mean) */
 #define FSLIP_NB 2 /* means in a row over the limit (one: a glitch of f1 raises it) */
+#define FSLIP_DQ                                                                                   \
+    100.0 /* [A] a change of i1q over the span larger than this is a torque step (or the
+             protection's ramp), not a slip's onset: the transform's i1q moves by 10-37 A within
+             the first 60 ms of an adhesion drop (the controller's by 3-27 A; our 8 kHz tune set),
+             a commanded step through the current loop by its full size within a few ms. At such a
+             step the phase transform's f1 swings for tens of ms (its frame and load angle settle,
+             below id0 / cos 15 deg the load-angle floor moves the flux estimate by up to 15 deg):
+             i1q 600 -> 100 A and back in a 150 Hz loop raised a false slip through f1 */
+#define FSLIP_HOLD                                                                                 \
+    10 /* 10 ms means the cue stays disarmed after such a step: 100 ms, over 5 time constants
+          1 / (zeta omega_n) = 16 ms of the transform's 10 Hz loop */
 #define FSLIP_MARGIN                                                                               \
     1.2 /* the limit over a_max: the loop's own overshoot after a torque step moves f1 by up to
            ~10 % of a_max for a mean (lower: earlier and more such flags) */
@@ -49,7 +60,14 @@ int det_fslip_now(torsio_detector *det)
         det->fsl_cnt = 0;
         return 0;
     }
+    /* i1q's change over the same span (the newest 10 ms mean and the one FSLIP_SPAN before) */
+    const float q1 = det->mq[(det->m_i + SLIP_HIST - 1) % SLIP_HIST],
+                q0 = det->mq[(det->m_i + SLIP_HIST - 1 - FSLIP_SPAN) % SLIP_HIST];
+    if (!(fabs((double)q1 - (double)q0) <= FSLIP_DQ))
+        det->fsl_hold = FSLIP_HOLD;
+    else if (det->fsl_hold > 0)
+        det->fsl_hold--;
     double a = det->fsl_k * (f1 - f0) * det->fs / (double)dt;
-    det->fsl_cnt = fabs(a) > det->fsl_lim ? det->fsl_cnt + 1 : 0;
+    det->fsl_cnt = fabs(a) > det->fsl_lim && det->fsl_hold == 0 ? det->fsl_cnt + 1 : 0;
     return det->fsl_cnt >= FSLIP_NB;
 }

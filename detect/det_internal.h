@@ -352,6 +352,8 @@ struct torsio_detector {
     /* appended (det_slip.c, round 8): the sample until which the protection's ramp down, seen
      * within slip context, holds the slip cues' context (0: none) */
     int64_t slip_cmd_until;
+    /* appended (det_fslip.c, round 8): 10 ms means the cue stays disarmed after a torque step */
+    int fsl_hold;
 };
 
 /* What one block gives the decisions. */

@@ -8,7 +8,11 @@
  *     its i1q sags): a slip flag within 0.1 s of the drop; without f1 handed over (the i1q cues
  *     alone, as on main) none within 0.3 s;
  *   - normal running: f1 ramping at 2 Hz/s (0.6 m/s^2), a torque step 600 -> 300 A and back
- *     through a 150 Hz loop: no slip flag. */
+ *     through a 150 Hz loop: no slip flag; and steps 600 -> 100 A and 600 -> 0 A and back: no
+ *     slip flag (FSLIP_DQ, FSLIP_HOLD: at such a step the transform's f1 swings for tens of ms,
+ *     and flagged a slip before).
+ * The stator frequency is the rotor's electrical frequency plus the slip frequency, which follows
+ * i1q: (R2 / L2) i1q / (2 pi id0), 0.92 Hz at 860 A for the default drive (synthesised so). */
 #include "check.h"
 #include "phase_synth.h"
 #include "torsio/detect.h"
@@ -24,8 +28,12 @@
 /* f1 [Hz] and its angle: 20 Hz + f1_dot t; at t_drop a spin-up of 2.3 Hz over 40 ms (raised
  * cosine), then f1 rising at 10 Hz/s more. */
 typedef struct scase {
-    double f1_dot, t_drop, t_step;
+    double f1_dot, t_drop, t_step, step_A; /* the step: to 600 + step_A at t_step for 1 s */
 } scase;
+
+/* the default drive's slip frequency per ampere of i1q [Hz/A]: R2 / L2 / (2 pi id0), L2 = Lh +
+ * L2s, id0 = psi2_ref / Lh */
+#define SLIP_HZ_PER_A (0.019 / (0.00843 + 0.000396) / (2.0 * M_PI * (2.7 / 0.00843)))
 
 static double f1_at(const scase *c, double t)
 {
@@ -48,12 +56,12 @@ static double first_slip(const scase *c, int hand_f1)
     double th = 0.3, loop = 0.0, a = 1.0 - exp(-2.0 * M_PI * 150.0 / FS);
     for (long k = 0; k < n; k++) {
         double t = (double)k / FS;
-        th += 2.0 * M_PI * f1_at(c, t) / FS;
-        double cmd = c->t_step >= 0.0 && t >= c->t_step && t < c->t_step + 1.0 ? -300.0 : 0.0;
+        double cmd = c->t_step >= 0.0 && t >= c->t_step && t < c->t_step + 1.0 ? c->step_A : 0.0;
         loop += a * (cmd - loop);
         double q = 600.0 + loop;
         if (c->t_drop >= 0.0 && t > c->t_drop && t < c->t_drop + 0.06)
             q += 15.0 * sin(M_PI * (t - c->t_drop) / 0.06);
+        th += 2.0 * M_PI * (f1_at(c, t) + SLIP_HZ_PER_A * q) / FS;
         ps_frame(&ps, th, 1, 320.0, q, 0.5, 3, abc + 3 * k);
     }
     torsio_phase_config pc;
@@ -92,16 +100,21 @@ static double first_slip(const scase *c, int hand_f1)
 
 int main(void)
 {
-    scase drop = {2.0, 5.0, -1.0};
+    scase drop = {2.0, 5.0, -1.0, 0.0};
     double t = first_slip(&drop, 1), t0 = first_slip(&drop, 0);
     printf("spin-up at 5 s, i1q rising 15 A: slip raised at %.3f s with f1 handed over, %.3f s "
            "without\n",
            t, t0);
     CHECK(t >= 5.0 && t <= 5.1, "spin-up: slip raised at %.3f s (want 5.0 .. 5.1)", t);
     CHECK(t0 < 0.0 || t0 > 5.3, "without f1 the i1q cues alone: %.3f s", t0);
-    scase quiet = {2.0, -1.0, 3.0};
-    double q = first_slip(&quiet, 1);
-    printf("f1 ramp 2 Hz/s, torque step 600 -> 300 -> 600 A: first slip %.3f s\n", q);
-    CHECK(q < 0.0, "normal running: slip raised at %.3f s", q);
+    const double steps[3] = {-300.0, -500.0, -600.0};
+    for (int i = 0; i < 3; i++) {
+        scase quiet = {2.0, -1.0, 3.0, steps[i]};
+        double q = first_slip(&quiet, 1);
+        printf("f1 ramp 2 Hz/s, torque step 600 -> %.0f -> 600 A: first slip %.3f s\n",
+               600.0 + steps[i], q);
+        CHECK(q < 0.0, "normal running, step to %.0f A: slip raised at %.3f s", 600.0 + steps[i],
+              q);
+    }
     return check_report();
 }
