@@ -99,6 +99,17 @@
  * SLIP_SHORT 20 (0.2 s): shorter extrapolates farther than it fits; longer keeps the corner
  * inside for longer. Outside slip context only the long fit is used. */
 #define SLIP_SHORT 20
+/* Level cue, the baseline's extrapolation error (round 8): the drop stands out of 8 x the fit
+ * residual, a white-noise model of the means; a drive whose i1q wanders by a few A over a second
+ * or longer (creep near the adhesion limit, worn drives: slip7's nomworn, fslip8's quiet sets)
+ * extrapolates far worse over the cue's 0.2 s than that residual says, and the curvature passed
+ * for a sag. So the noise the drop must stand out of 8 x is also measured the way the cue uses
+ * the baseline: the older part of the baseline (SLIP_HIST - 2 SLIP_RECENT means) fitted, its
+ * newest SLIP_EXT_N means predicted 11-20 means ahead (the cue's horizon), the rms error over
+ * what white means would give, sqrt(1 + 1/n + (x - mean x)^2 / Sxx) each; the larger of the
+ * two is taken. On white means both estimate the same noise; before a slip the baseline is a
+ * quiet trend. SLIP_EXT_N 10: fewer makes the estimate noisier, more takes shorter horizons. */
+#define SLIP_EXT_N 10
 
 /* The sums of a linear fit over n means of the ring from index j for i1q and the smoothed i1q
  * side by side in two double lanes, each mean less z0 (the lanes' sums run in the same order as
@@ -251,7 +262,35 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
      * error must show it too; |i1q| must be over q_hi (a drop of |i1q| is at most |i1q|: near zero
      * there is no tractive effort to lose, and i1q's sign, which sets the drop's, can flip within
      * the window) */
-    int level_q = dq >= fmax(q_lo, 8.0 * rq) && dq <= q_hi && rq < 1.5 && lq >= q_hi &&
+    /* the baseline's own extrapolation error at the cue's horizon (SLIP_EXT_N, above): the older
+     * part of the baseline fitted, the newest SLIP_EXT_N of its means predicted SLIP_RECENT and
+     * fewer means past that fit, as the cue predicts now (only for a drop the residual lets
+     * through) */
+    double e_x = 0.0;
+    if (dq >= fmax(q_lo, 8.0 * rq) && dq <= q_hi) {
+        const int nh = nb - SLIP_RECENT;
+        double s0 = 0.0, s1 = 0.0;
+        for (int k = 0; k < nh; k++) {
+            const double y = det->mq[(det->m_i + k) % SLIP_HIST] - y0[0];
+            s0 += y;
+            s1 += k * y;
+        }
+        const double sth = 0.5 * nh * (nh - 1), stth = (nh - 1.0) * nh * (2.0 * nh - 1.0) / 6.0;
+        const double bh = (nh * s1 - sth * s0) / (nh * stth - sth * sth), ah = (s0 - bh * sth) / nh;
+        double e2 = 0.0;
+        for (int k = nb - SLIP_EXT_N; k < nb; k++) {
+            const double e = det->mq[(det->m_i + k) % SLIP_HIST] - y0[0] - (ah + bh * k);
+            e2 += e * e;
+        }
+        /* white means of standard deviation s give that rms error s sqrt(1 + 1/nh + (k - xh)^2 /
+         * Sxx) averaged over the predicted means: the noise the extrapolation shows */
+        const double xh = 0.5 * (nh - 1), sxh = nh * (nh * (double)nh - 1.0) / 12.0;
+        double g2 = 0.0;
+        for (int k = nb - SLIP_EXT_N; k < nb; k++)
+            g2 += 1.0 + 1.0 / nh + (k - xh) * (k - xh) / sxh;
+        e_x = sqrt(e2 / g2);
+    }
+    int level_q = dq >= fmax(q_lo, 8.0 * fmax(rq, e_x)) && dq <= q_hi && rq < 1.5 && lq >= q_hi &&
                   (det->nch < 2 || dd >= 0.4 * d_lo);
     if (dq < 0.3 * q_lo)
         det->drop_ep = 0;

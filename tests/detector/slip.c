@@ -38,7 +38,12 @@
  * micro-slips short of the adhesion peak every 0.81 s (200 A down at 50 kN m/s, held 0.3 s, up at
  * 5 kN m/s until the next ramp down; no sag in i1q) raises no slip after the first's flag (main
  * before: one in every cycle, the trend-dip cue took the ramp down's dip of hundreds of A for a
- * sag). */
+ * sag).
+ * A slow wander of i1q (round 8, the level cue's extrapolation noise): a sinusoid of 4 A rms at
+ * 0.5 Hz on 840 A, whose curvature within the cue's 0.64 s the fit's line extrapolates as a dip
+ * of 4.5-5 A against a residual of 0.4 A (a white-noise model), raises no slip in 6 x 30 s (main
+ * before: 36). Known, not required: at 0.7 Hz and 4-6 A both raise 14-21 slips in 30 s (the
+ * wander turns within the window, and its own older part predicts it no worse). */
 #include "check.h"
 #include "synth.h"
 
@@ -249,6 +254,28 @@ static size_t run_fast_cycles(torsio_detector *d, uint64_t seed)
     return ne;
 }
 
+/* A drive's slow i1q wander (round 8): 840 A, 0.5 A rms noise, the 13 Hz drive mode, and a
+ * sinusoid of rms_w A at f_w Hz (random phase), 30 s, no slip. Returns the events. */
+static size_t run_wander(torsio_detector *d, uint64_t seed, double f_w, double rms_w)
+{
+    size_t n = (size_t)(30.0 * FS);
+    double *x = malloc(sizeof(double) * n);
+    float *q = malloc(sizeof(float) * n);
+    rng r = {seed};
+    synth_base(x, n, 840.0, 0.5, &r);
+    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    const double ph = 2.0 * M_PI * rng_unif(&r);
+    for (size_t i = 0; i < n; i++)
+        x[i] += rms_w * sqrt(2.0) * sin(2.0 * M_PI * f_w * (double)i / FS + ph);
+    synth_loop(x, n, FS, 150.0);
+    synth_quantise(x, q, n);
+    torsio_detect_reset(d);
+    size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
+    free(x);
+    free(q);
+    return ne;
+}
+
 static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
 {
     return run_first_dc(d, ramp, seed, 860.0);
@@ -401,6 +428,14 @@ int main(void)
                raised);
         CHECK(raised <= 1, "ramp ends with a line near the means' Nyquist rate: %d of 32 raised",
               raised);
+    }
+    /* a drive's slow i1q wander, no slip: the baseline curves within the cue's window */
+    {
+        int raised = 0;
+        for (uint64_t seed = 1; seed <= 6; seed++)
+            raised += count_raised(ev, run_wander(d, seed, 0.5, 4.0), TORSIO_EV_SLIP, 0, S(30.0));
+        printf("a slow wander of i1q (4 A rms at 0.5 Hz, 3 min): %d slips raised\n", raised);
+        CHECK(raised == 0, "slow wander raised %d slips", raised);
     }
     /* the fast protection's cycles on micro-slips: no slip raised after the first's flag */
     {
