@@ -377,6 +377,20 @@ static double load_angle(const torsio_phase *p, double m)
     return a > p->min_load ? a : p->min_load;
 }
 
+/* load_angle(p, m) and its derivative by m (0 where the floor holds): d acos(id0 / m) / dm =
+ * r / (m sqrt(1 - r^2)), r = id0 / m */
+static double load_angle_d(const torsio_phase *p, double m, double *dla)
+{
+    double r = m > 0.0 ? p->cfg.id0_A / m : 1.0;
+    double a = r < 1.0 ? acos(r) : 0.0;
+    if (a > p->min_load) {
+        *dla = r / (m * sqrt(1.0 - r * r));
+        return a;
+    }
+    *dla = 0.0;
+    return p->min_load;
+}
+
 /* Solve the 3x3 system a x = b (Gaussian elimination with partial pivoting); -1 if singular. */
 static int solve3(double a[3][3], double b[3], double x[3])
 {
@@ -912,29 +926,38 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
          * error filters: e^{j fp} is the one sincos of the frame (Park below rotates on by the
          * update). */
         double fp = p->theta + p->err_f2, cp = cos(fp), sp = sin(fp);
+        /* The load angle of the measured magnitude: it does not wait for the loop's angle (the
+         * harmonics' correction below, which does, moves it along its slope). */
+        double dla, la = load_angle_d(p, m, &dla);
         if (p->hm_tau > 0.0) {
             /* the inverter harmonics (5b) out of the stator vector, before the loop sees it */
             double zr = al * cp + be * sp, zi = p->dir * (be * cp - al * sp), hr, hi;
             harm_step(p, zr, zi, cp, p->dir * sp, (p->omega + p->kp * p->err_lp) / (2.0 * M_PI),
                       &hr, &hi);
+            /* s conj(c) = (hr + j dir hi) conj(zr + j dir zi), s = (hr + j dir hi) e^{j fp}
+             * (from the frame's values, which wait for the loop's angle one product less): the
+             * magnitude and angle of c - s to first order in |s| / |c| (exact beyond 10 %) */
+            double re = hr * zr + hi * zi, im = p->dir * (hi * zr - hr * zi);
             hi *= p->dir;
             double dal = hr * cp - hi * sp, dbe = hr * sp + hi * cp; /* (hr + j hi) e^{j fp} */
-            /* s conj(c): the magnitude and angle of c - s to first order in |s| / |c| (exact
-             * beyond 10 %) */
-            double re = dal * al + dbe * be, im = dbe * al - dal * be;
             al -= dal;
             be -= dbe;
             if (re * re + im * im <= 0.01 * m * m * m * m) {
-                ang -= im / (m * m);
-                m -= re / m;
+                /* m -= re / m moves the load angle by -dla re / m: to first order, as the
+                 * magnitude and angle themselves (it is the frame-to-frame chain's shortcut:
+                 * acos and two divisions off it) */
+                double inv_m = 1.0 / m;
+                ang -= im * inv_m * inv_m;
+                la -= dla * re * inv_m;
             } else {
                 m = hypot(al, be);
                 ang = atan2(be, al);
+                if (!(m > 0.0))
+                    m = 1e-300; /* a harmonic estimate the size of the current: no angle to lose */
+                la = load_angle(p, m);
             }
-            if (!(m > 0.0))
-                m = 1e-300; /* a harmonic estimate the size of the current: no angle to lose */
         }
-        double flux = wrap_pi(ang - p->dir * p->lsign * load_angle(p, m));
+        double flux = wrap_pi(ang - p->dir * p->lsign * la);
         double e = wrap_pi(flux - p->theta), de = e - p->e_prev;
         if (fabs(de) > E_JUMP && p->e_out < E_OUT_N) {
             e = p->e_prev;
