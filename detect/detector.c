@@ -251,6 +251,8 @@ int torsio_detect_band(const torsio_detector *det, double *lo_hz, double *hi_hz,
 
 /* ---- process ----------------------------------------------------------------------------- */
 
+#define PREFETCH_LINE 64 /* bytes per cache line (x86-64, most ARMv8) */
+
 int torsio_detect_process(torsio_detector *det, const float *frames, size_t n, torsio_event *events,
                           size_t cap, size_t *count)
 {
@@ -264,6 +266,16 @@ int torsio_detect_process(torsio_detector *det, const float *frames, size_t n, t
     while (i < n) {
         size_t m = n - i < COND_CHUNK ? n - i : COND_CHUNK;
         int bad = 0;
+        if (i + m < n) {
+            /* the next piece's frames on their way into the cache while this one is worked on:
+             * frames fed in long buffers come from memory, and the conditioning's first pass
+             * over a piece otherwise waits for each cache line (no effect on any result) */
+            size_t ahead = n - i - m < COND_CHUNK ? n - i - m : COND_CHUNK;
+            const char *nx = (const char *)(frames + (i + m) * (size_t)det->nin);
+            const size_t bytes = sizeof(float) * ahead * (size_t)det->nin;
+            for (size_t b = 0; b < bytes; b += PREFETCH_LINE)
+                __builtin_prefetch(nx + b);
+        }
         m = det_condition(det, frames + i * (size_t)det->nin, m, q, d, &bad);
         det_decimate(det, &o, q, d, m);
         if (bad) /* marked once it is through the decimator: blocks before it stay trusted */
