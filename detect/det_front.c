@@ -162,6 +162,15 @@ static void do_fft(torsio_detector *det)
  * 1 Hz of where the line was found. The reference phase advances by one hop per block. */
 #define LINE_TRACK_S 2.0 /* a canceller follows its line's frequency this long [s] */
 
+/* re + im i, both parts exactly as given */
+static inline double complex mk_cplx(double re, double im)
+{
+    double complex z;
+    const double p[2] = {re, im};
+    memcpy(&z, p, sizeof z);
+    return z;
+}
+
 static void cancel_lines(torsio_detector *det, double *v, int N)
 {
     for (int i = 0; i < MAX_LINE + N_F1; i++) {
@@ -170,11 +179,23 @@ static void cancel_lines(torsio_detector *det, double *v, int N)
             continue;
         double complex r0 = cexp(I * 2.0 * M_PI * l->ph),
                        rot = cexp(I * 2.0 * M_PI * l->f / det->fd);
-        double complex r = r0, acc = 0.0;
+        /* the reference's phasors r0 rot^n kept for the subtraction below (the same sequence
+         * twice before); r *= rot and the sums written out as the complex operations compute
+         * them for finite values, without the compiler's NaN recovery branch after each
+         * product (every value here is finite) */
+        double pr_[BLOCK_MAX], pi_[BLOCK_MAX];
+        const double qr = creal(rot), qi = cimag(rot);
+        double rr = creal(r0), ri = cimag(r0), ar = 0.0, ai = 0.0;
         for (int n = 0; n < N; n++) {
-            acc += v[n] * conj(r);
-            r *= rot;
+            pr_[n] = rr;
+            pi_[n] = ri;
+            ar += v[n] * rr; /* acc += v[n] conj(r) */
+            ai -= v[n] * ri;
+            double t = rr * qr - ri * qi; /* r *= rot */
+            ri = rr * qi + ri * qr;
+            rr = t;
         }
+        double complex acc = mk_cplx(ar, ai);
         double complex cb = 2.0 * acc / N, c_old = l->c;
         l->c = l->age == 0 ? cb : l->c + det->a_line * (cb - l->c);
         /* frequency from the rotation of the averaged amplitude (a tone elsewhere in the block
@@ -188,11 +209,9 @@ static void cancel_lines(torsio_detector *det, double *v, int N)
         }
         l->c_last = cb;
         l->age++;
-        r = r0;
-        for (int n = 0; n < N; n++) {
-            v[n] -= creal(l->c * r);
-            r *= rot;
-        }
+        const double cr = creal(l->c), ci = cimag(l->c);
+        for (int n = 0; n < N; n++)
+            v[n] -= cr * pr_[n] - ci * pi_[n]; /* creal(l->c r) */
         l->ph += l->f / det->fd * det->H;
         l->ph -= floor(l->ph);
     }
