@@ -56,6 +56,7 @@ int det_fslip_now(torsio_detector *det)
     int j = (i + 1) % R; /* the oldest of the span */
     double f0 = det->fsl_f[j], f1 = det->fsl_f[i];
     int64_t dt = det->fsl_t[i] - det->fsl_t[j];
+    det->fsl_ratio = 0.0;
     if (det->fsl_n < R || !(det->fsl_k > 0.0) || !(f0 > 0.0) || !(f1 > 0.0) || dt <= 0) {
         det->fsl_cnt = 0;
         return 0;
@@ -69,5 +70,9 @@ int det_fslip_now(torsio_detector *det)
         det->fsl_hold--;
     double a = det->fsl_k * (f1 - f0) * det->fs / (double)dt;
     det->fsl_cnt = fabs(a) > det->fsl_lim && det->fsl_hold == 0 ? det->fsl_cnt + 1 : 0;
+    /* the slip statistic's share (threshold-normalised like the i1q cues': >= 1 over the limit),
+     * so a slip raised from f1 carries a confidence */
+    if (det->fsl_hold == 0 && isfinite(a))
+        det->fsl_ratio = fabs(a) / det->fsl_lim;
     return det->fsl_cnt >= FSLIP_NB;
 }

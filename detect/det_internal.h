@@ -364,6 +364,7 @@ struct torsio_detector {
     int64_t slip_cmd_until;
     /* appended (det_fslip.c, round 8): 10 ms means the cue stays disarmed after a torque step */
     int fsl_hold;
+    double fsl_ratio; /* the cue's |a| over its limit at the last mean (0 while disarmed) */
 };
 
 /* What one block gives the decisions. */

@@ -403,10 +403,11 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
      * gives the same dip against the extrapolated trend, and the trend-dip cue cannot tell a
      * corner of the command from the start of a sag yet */
     int cue_b = slip_ctx && det->bend_cnt >= SLIP_NB;
-    det->track.slip_stat = fmax(fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0),
-                                bend_ok && slip_ctx ? du / thr_b : 0.0);
     /* the stator frequency's cue (det_fslip.c, phase7): only with f1 given */
     const int cue_f = det_fslip_now(det);
+    det->track.slip_stat = fmax(fmax(fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0),
+                                     bend_ok && slip_ctx ? du / thr_b : 0.0),
+                                det->fsl_ratio);
     int cue = cue_q || cue_r || cue_d || cue_b || cue_f;
     det->slip_cue_cnt = cue ? det->slip_cue_cnt + 1 : 0;
     if (det->slip_cue_cnt == 1)

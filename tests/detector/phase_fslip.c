@@ -47,6 +47,9 @@ static double f1_at(const scase *c, double t)
 
 /* Slip raise times (s) of transform + detector on case c, f1 handed over or not; returns the
  * first slip raise, or -1. */
+/* the confidence of the first slip event first_slip() saw raised */
+static double first_conf = -1.0;
+
 static double first_slip(const scase *c, int hand_f1)
 {
     long n = (long)(DUR * FS);
@@ -87,8 +90,10 @@ static double first_slip(const scase *c, int hand_f1)
             torsio_detect_set_stator_hz(d, f1[k]);
         torsio_detect_process(d, iq + k, (size_t)(n - k < step ? n - k : step), ev, 32, &cnt);
         for (size_t j = 0; j < cnt; j++)
-            if (ev[j].kind == TORSIO_EV_SLIP && ev[j].phase == TORSIO_EV_RAISED && first < 0.0)
+            if (ev[j].kind == TORSIO_EV_SLIP && ev[j].phase == TORSIO_EV_RAISED && first < 0.0) {
                 first = (double)ev[j].start / FS;
+                first_conf = ev[j].confidence;
+            }
     }
     torsio_detect_destroy(d);
     free(abc);
@@ -106,6 +111,12 @@ int main(void)
            "without\n",
            t, t0);
     CHECK(t >= 5.0 && t <= 5.1, "spin-up: slip raised at %.3f s (want 5.0 .. 5.1)", t);
+    first_slip(&drop, 1);
+    /* raised from f1 alone: its confidence is the cue's (|a| over 1.2 a_max for two means,
+     * 1 - exp(-2) = 0.86 at the limit), not the i1q cues' zero */
+    printf("spin-up: the slip event's confidence %.3f\n", first_conf);
+    CHECK(first_conf >= 0.8 && first_conf <= 1.0,
+          "spin-up: slip raised from f1 with confidence %.3f (want 0.8 .. 1)", first_conf);
     CHECK(t0 < 0.0 || t0 > 5.3, "without f1 the i1q cues alone: %.3f s", t0);
     const double steps[3] = {-300.0, -500.0, -600.0};
     for (int i = 0; i < 3; i++) {
