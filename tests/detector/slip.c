@@ -64,6 +64,19 @@ static double cycle(double *x, size_t n, double k, double t0)
     return t0 + down + 0.2; /* the ramp up's start */
 }
 
+/* The synthesised i1q x [A] (n samples, freed here) through the 12-bit converter and the detector
+ * from a reset, in chunks of chunk samples. Returns the events (in ev). */
+static size_t detect_synth(torsio_detector *d, double *x, size_t n, long chunk, uint64_t seed)
+{
+    float *q = malloc(sizeof(float) * n);
+    synth_quantise(x, q, n);
+    torsio_detect_reset(d);
+    size_t ne = run_det(d, q, n, 1, chunk, seed, ev, CAP);
+    free(x);
+    free(q);
+    return ne;
+}
+
 /* A sag growing as exp((t - ts) / tau) from ts for dur seconds, then a protection ramp down
  * (handled by the caller's next cycle); the sag stays while the command ramps. */
 static void sag(double *x, size_t n, double ts, double dur, double a, double tau)
@@ -85,7 +98,6 @@ static size_t run_case(torsio_detector *d, double scale, double mode_rms, uint64
     double k = torsio_drive_torque_const(&dv);
     size_t n = (size_t)(T_END * FS);
     double *x = malloc(sizeof(double) * n);
-    float *q = malloc(sizeof(float) * n);
     rng r = {seed};
     synth_base(x, n, 860.0, 0.5, &r);
     synth_resonance(x, n, FS, 13.0, 0.05, mode_rms, &r);
@@ -104,12 +116,7 @@ static size_t run_case(torsio_detector *d, double scale, double mode_rms, uint64
         }
     }
     synth_loop(x, n, FS, 150.0);
-    synth_quantise(x, q, n);
-    torsio_detect_reset(d);
-    size_t ne = run_det(d, q, n, 1, chunk, seed, ev, CAP);
-    free(x);
-    free(q);
-    return ne;
+    return detect_synth(d, x, n, chunk, seed);
 }
 
 /* A first slip's sag that passes its inflection and grows on (ramp 0), or a commanded ramp down
@@ -119,7 +126,6 @@ static size_t run_first_dc(torsio_detector *d, int ramp, uint64_t seed, double d
     const double sg = dc < 0.0 ? -1.0 : 1.0; /* braking: |i1q| falls, i1q rises towards 0 */
     size_t n = (size_t)(6.0 * FS);
     double *x = malloc(sizeof(double) * n);
-    float *q = malloc(sizeof(float) * n);
     rng r = {seed};
     synth_base(x, n, dc, 0.5, &r);
     synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
@@ -133,12 +139,7 @@ static size_t run_first_dc(torsio_detector *d, int ramp, uint64_t seed, double d
                 sg * A * u * u * (3.0 - 2.0 * u) + (t > T ? g * ((t < 0.5 ? t : 0.5) - T) : 0.0);
     }
     synth_loop(x, n, FS, 150.0);
-    synth_quantise(x, q, n);
-    torsio_detect_reset(d);
-    size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
-    free(x);
-    free(q);
-    return ne;
+    return detect_synth(d, x, n, 4096, seed);
 }
 
 /* The first slip's dip at 3 s (5 A over 75 ms), the protection's ramp down by 300 A from 3.15 s,
@@ -151,7 +152,6 @@ static size_t run_early(torsio_detector *d, uint64_t seed, double *ts)
     double k = torsio_drive_torque_const(&dv);
     size_t n = (size_t)(8.0 * FS);
     double *x = malloc(sizeof(double) * n);
-    float *q = malloc(sizeof(float) * n);
     rng r = {seed};
     synth_base(x, n, 860.0, 0.5, &r);
     synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
@@ -161,12 +161,7 @@ static size_t run_early(torsio_detector *d, uint64_t seed, double *ts)
     *ts = 4.5;
     synth_ramp(x, n, FS, *ts, 0.075, -5.0);
     synth_loop(x, n, FS, 150.0);
-    synth_quantise(x, q, n);
-    torsio_detect_reset(d);
-    size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
-    free(x);
-    free(q);
-    return ne;
+    return detect_synth(d, x, n, 4096, seed);
 }
 
 /* A sag of 6 A rising in 5 ms from 3 s, held 20 ms and back over 40 ms (stays 0), or a commanded
@@ -175,7 +170,6 @@ static size_t run_return(torsio_detector *d, int stays, uint64_t seed)
 {
     size_t n = (size_t)(6.0 * FS);
     double *x = malloc(sizeof(double) * n);
-    float *q = malloc(sizeof(float) * n);
     rng r = {seed};
     synth_base(x, n, 860.0, 0.5, &r);
     synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
@@ -191,12 +185,7 @@ static size_t run_return(torsio_detector *d, int stays, uint64_t seed)
         x[i] -= stays ? 5.0 : A * u * u * (3.0 - 2.0 * u);
     }
     synth_loop(x, n, FS, 150.0);
-    synth_quantise(x, q, n);
-    torsio_detect_reset(d);
-    size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
-    free(x);
-    free(q);
-    return ne;
+    return detect_synth(d, x, n, 4096, seed);
 }
 
 /* A commanded ramp up by 640 A at 5 kN m/s from 2 s (the protection's ramp up or the driver's
@@ -210,19 +199,13 @@ static size_t run_ramp_line(torsio_detector *d, uint64_t seed, double fl)
     double k = torsio_drive_torque_const(&dv);
     size_t n = (size_t)(6.0 * FS);
     double *x = malloc(sizeof(double) * n);
-    float *q = malloc(sizeof(float) * n);
     rng r = {seed};
     synth_base(x, n, 200.0, 0.4, &r);
     synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
     synth_ramp(x, n, FS, 2.0, 640.0 / (5e3 / k), 640.0);
     synth_loop(x, n, FS, 150.0);
     synth_osc(x, n, FS, fl, 1.5, 0.0, 0.0, 6.0, 0.0, 2.0 * M_PI * rng_unif(&r));
-    synth_quantise(x, q, n);
-    torsio_detect_reset(d);
-    size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
-    free(x);
-    free(q);
-    return ne;
+    return detect_synth(d, x, n, 4096, seed);
 }
 
 /* The fast protection's cycles without a slip in them (round 8): i1q 860 A, a first slip's dip at
@@ -235,7 +218,6 @@ static size_t run_fast_cycles(torsio_detector *d, uint64_t seed)
     double k = torsio_drive_torque_const(&dv);
     size_t n = (size_t)(9.0 * FS);
     double *x = malloc(sizeof(double) * n);
-    float *q = malloc(sizeof(float) * n);
     rng r = {seed};
     synth_base(x, n, 860.0, 0.5, &r);
     synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
@@ -246,12 +228,7 @@ static size_t run_fast_cycles(torsio_detector *d, uint64_t seed)
         synth_ramp(x, n, FS, t + down + 0.3, up, 200.0);
     }
     synth_loop(x, n, FS, 150.0);
-    synth_quantise(x, q, n);
-    torsio_detect_reset(d);
-    size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
-    free(x);
-    free(q);
-    return ne;
+    return detect_synth(d, x, n, 4096, seed);
 }
 
 /* A drive's slow i1q wander (round 8): 840 A, 0.5 A rms noise, the 13 Hz drive mode, and a
@@ -260,7 +237,6 @@ static size_t run_wander(torsio_detector *d, uint64_t seed, double f_w, double r
 {
     size_t n = (size_t)(30.0 * FS);
     double *x = malloc(sizeof(double) * n);
-    float *q = malloc(sizeof(float) * n);
     rng r = {seed};
     synth_base(x, n, 840.0, 0.5, &r);
     synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
@@ -268,12 +244,7 @@ static size_t run_wander(torsio_detector *d, uint64_t seed, double f_w, double r
     for (size_t i = 0; i < n; i++)
         x[i] += rms_w * sqrt(2.0) * sin(2.0 * M_PI * f_w * (double)i / FS + ph);
     synth_loop(x, n, FS, 150.0);
-    synth_quantise(x, q, n);
-    torsio_detect_reset(d);
-    size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
-    free(x);
-    free(q);
-    return ne;
+    return detect_synth(d, x, n, 4096, seed);
 }
 
 static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
