@@ -50,6 +50,17 @@ static torsio_detector *make_cfg(const torsio_detect_config *c)
     return d;
 }
 
+/* a detector with the default config on the embedded worn drive */
+static torsio_detector *make_worn(void)
+{
+    static torsio_drive worn; /* the config points at it */
+    torsio_drive_default_worn(&worn);
+    torsio_detect_config cw;
+    torsio_detect_config_default(&cw);
+    cw.drive = &worn;
+    return make_cfg(&cw);
+}
+
 static torsio_detector *make(void)
 {
     torsio_detect_config c;
@@ -1027,12 +1038,7 @@ int main(void)
     printf("17. f1 2 A + 2 f1 1 A 5 Hz from a 26 kN m oscillation (4-6 s), 4 seeds, 2 drives\n");
     {
         size_t n = (size_t)(10 * FS);
-        static torsio_drive worn;
-        torsio_drive_default_worn(&worn);
-        torsio_detect_config cw;
-        torsio_detect_config_default(&cw);
-        cw.drive = &worn;
-        torsio_detector *dw = make_cfg(&cw);
+        torsio_detector *dw = make_worn();
         static const double fo[2] = {52.9, 65.1}, ao[2] = {0.99, 1.19}, f2[2] = {57.9, 61.1};
         for (int v = 0; v < 2; v++) {
             int ok = 0;
@@ -1191,12 +1197,7 @@ int main(void)
     printf("20. worn drive: line at half the limit 2.5 Hz from an oscillation (4-6 s), 8 seeds\n");
     {
         size_t n = (size_t)(10 * FS);
-        static torsio_drive worn;
-        torsio_drive_default_worn(&worn);
-        torsio_detect_config cw;
-        torsio_detect_config_default(&cw);
-        cw.drive = &worn;
-        torsio_detector *dw = make_cfg(&cw);
+        torsio_detector *dw = make_worn();
         int ok = 0, held = 0;
         for (int seed = 0; seed < 8; seed++) {
             rng rs = {2000u + (uint64_t)seed};
@@ -1248,12 +1249,7 @@ int main(void)
     printf("21. worn drive: a 2 A line 1.4 Hz below the band in 1.9 A of noise, 60 s, 3 seeds\n");
     {
         size_t n = (size_t)(60 * FS);
-        static torsio_drive worn;
-        torsio_drive_default_worn(&worn);
-        torsio_detect_config cw;
-        torsio_detect_config_default(&cw);
-        cw.drive = &worn;
-        torsio_detector *dw = make_cfg(&cw);
+        torsio_detector *dw = make_worn();
         int ok = 0;
         for (int seed = 0; seed < 3; seed++) {
             rng rs = {2100u + (uint64_t)seed};
