@@ -119,9 +119,12 @@ static void print_table(const torsio_drive *d, const torsio_op *op, const torsio
     }
     if (m->wheelset >= 0) {
         const torsio_mode *o = &m->mode[m->wheelset];
+        double id, iq = torsio_modes_current_at(d, m, op->v0, 0.0, &id);
         printf("\n* wheelset torsional mode: %.2f Hz, zeta %.5f; per kN m of axle-torque "
-               "amplitude: rotor speed %.4g rad/s, i1q %.4g A\n",
-               o->freq, o->zeta, m->rotor_per_axle * 1e3, m->iq_per_axle * 1e3);
+               "amplitude: rotor speed %.4g rad/s, i1q %.4g A (current loop at standstill; at "
+               "%.3g m/s i1q %.4g A, i1d %.4g A)\n",
+               o->freq, o->zeta, m->rotor_per_axle * 1e3, m->iq_per_axle * 1e3, op->v0, iq * 1e3,
+               id * 1e3);
     } else {
         printf("\nwheelset torsional mode: overdamped (wheels held by the rail)\n");
     }

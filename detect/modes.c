@@ -5,8 +5,10 @@
  * appended: the measured speed (first-order lag tau), and the two states of the closed current
  * loop's response to the back-EMF voltage the feed-forward leaves uncancelled,
  *   i1q / e = -s / ((sigma L1 s + R1) (s + w_c)),   e = k_e (w_R - w_meas) (or k_e w_R without
- * feed-forward), so that the motor torque k i1q feeds back on the rotor. The first-order state
- * matrix is handed to LAPACKE_dgeev. */
+ * feed-forward), so that the motor torque k i1q feeds back on the rotor (a single-axis model of
+ * the loop: it sets the modes' electrical damping only). The first-order state matrix is handed to
+ * LAPACKE_dgeev. The i1q and i1d per axle torque at the wheelset mode come from the full two-axis
+ * loop response below (loop_response), validated against the simulator. */
 #include "torsio/modes.h"
 
 #include <complex.h>
@@ -79,15 +81,82 @@ static double strain(int e, const double complex *q, double i_gear)
     }
 }
 
-double torsio_iq_per_rotor_speed(const torsio_drive *d, double f)
+/* The current loop's response to a rotor-speed oscillation w_R at s (docs/model.md §4), linearised
+ * around an operating point below field weakening: rotor flux psi2_ref, stator-frame frequency
+ * W_k = p_p w_R0 + Lh i1q0 / (T2 psi), measured speed w_m = w_R / (1 + s tau). With the PI gains
+ * sigma L1 w_c, Rs w_c each axis's loop is Z i = -(uncompensated voltage),
+ *   Z = (sigma L1 s + Rs) (s + w_c) / s,   Rs = R1 + (Lh / L2)^2 R2
+ * (the rotor flux held, the slip-frequency term Lh i1q / (T2 psi) times (Lh/L2) psi is the rotor
+ * resistance referred: Rs, not R1). The uncompensated voltages per unit w_R:
+ *   q: k_e (1 - ff H) (ideal orientation) or k_e ((1 - ff) H + (1 - H) s / (s + 1/T2)) (observer),
+ *      H = 1 / (1 + s tau), k_e = p_p (Lh/L2) psi2_ref;
+ *   d: the current-model observer runs on w_m, so its frame turns away from the rotor flux by
+ *      p_p (w_m - w_R) / (s + 1/T2) and the flux's q component -psi times that puts
+ *      D = W_k k_e (H - 1) / (s + 1/T2) into the d axis (0 with ideal orientation).
+ * Decoupling from the references leaves the cross-coupling X = W_k sigma L1 of the current errors
+ * (the measured currents cancel it exactly); without the feed-forward the d current's rotor flux
+ * W_k (Lh^2/L2) / (1 + s T2) reaches the q axis uncancelled. So
+ *   Z i_d = c X i_q - D,   Z i_q + (c X + (1 - ff) Y) i_d = -e_q,
+ *   i_q = (-e_q Z + (c X + (1 - ff) Y) D) / (Z^2 + c X (c X + (1 - ff) Y)),
+ * c = 1 decoupling from the references, 0 from the measured currents. Equal to the numerical
+ * linearisation of sim/model.c within 1e-4 without torque and 2 % at 8 kN m (terms in the slip
+ * frequency dropped), and to simulated free oscillations within 0.5 % (tests/sim/sim_iq_gain.c). */
+static void loop_response(const torsio_drive *d, double complex s, double v, double M,
+                          double complex *iq, double complex *id)
 {
-    double complex s = I * 2.0 * M_PI * f;
-    double ke = d->p_p * d->Lh / (d->Lh + d->L2s) * d->psi2_ref;
+    double L2 = d->Lh + d->L2s, T2 = L2 / d->R2, psi = d->psi2_ref;
+    double ke = d->p_p * d->Lh / L2 * psi;
+    double Rs = d->R1 + (d->Lh / L2) * (d->Lh / L2) * d->R2;
     double wc = 2.0 * M_PI * d->f_bw_i;
     double sl = torsio_drive_sigma_L1(d);
-    double complex left = d->speed_ff ? 1.0 - 1.0 / (1.0 + s * d->tau_speed) : 1.0;
-    double complex g = -s / ((sl * s + d->R1) * (s + wc));
-    return cabs(ke * left * g);
+    double kt = torsio_drive_torque_const(d);
+    double iq0 = kt > 0.0 ? M / kt : 0.0;
+    double Wk = d->p_p * v * d->i / d->r_w + (psi > 0.0 ? d->Lh * iq0 / (T2 * psi) : 0.0);
+    double complex H = d->tau_speed > 1e-6 ? 1.0 / (1.0 + s * d->tau_speed) : 1.0;
+    double ff = d->speed_ff ? 1.0 : 0.0, c = d->decouple_measured ? 0.0 : 1.0;
+    double complex Z = (sl * s + Rs) * (s + wc) / s;
+    double complex X = Wk * sl, Y = Wk * d->Lh * d->Lh / L2 / (1.0 + s * T2);
+    double complex eq, D;
+    if (d->ideal_orient) {
+        eq = ke * (1.0 - ff * H);
+        D = 0.0;
+    } else {
+        eq = ke * ((1.0 - ff) * H + (1.0 - H) * s / (s + 1.0 / T2));
+        D = Wk * ke * (H - 1.0) / (s + 1.0 / T2);
+    }
+    double complex A = c * X + (1.0 - ff) * Y;
+    *iq = (-eq * Z + A * D) / (Z * Z + c * X * A);
+    *id = (c * X * *iq - D) / Z;
+}
+
+double torsio_iq_per_rotor_speed_at(const torsio_drive *d, double f, double v, double M,
+                                    double *id_per)
+{
+    double complex iq, id;
+    loop_response(d, I * 2.0 * M_PI * f, v, M, &iq, &id);
+    if (id_per)
+        *id_per = cabs(id);
+    return cabs(iq);
+}
+
+double torsio_iq_per_rotor_speed(const torsio_drive *d, double f)
+{
+    return torsio_iq_per_rotor_speed_at(d, f, 0.0, 0.0, NULL);
+}
+
+double torsio_modes_current_at(const torsio_drive *d, const torsio_modes *m, double v, double M,
+                               double *id_per_axle)
+{
+    if (id_per_axle)
+        *id_per_axle = NAN;
+    if (!d || !m || m->wheelset < 0)
+        return NAN;
+    const torsio_mode *ws = &m->mode[m->wheelset];
+    double complex iq, id;
+    loop_response(d, ws->sigma + I * 2.0 * M_PI * ws->freq, v, M, &iq, &id);
+    if (id_per_axle)
+        *id_per_axle = m->rotor_per_axle * cabs(id);
+    return m->rotor_per_axle * cabs(iq);
 }
 
 int torsio_modes_compute(const torsio_drive *d, const torsio_op *op_in, torsio_modes *out,
@@ -230,7 +299,9 @@ int torsio_modes_compute(const torsio_drive *d, const torsio_op *op_in, torsio_m
         double axle = twist * cabs(d->c_S + I * w * d->b_S);
         double rotor = m->shape_abs[TORSIO_DOF_R] * w;
         out->rotor_per_axle = axle > 0.0 ? rotor / axle : 0.0;
-        out->iq_per_axle = out->rotor_per_axle * torsio_iq_per_rotor_speed(d, m->freq);
+        /* the loop's response at the mode's own eigenvalue, at standstill (the detector knows no
+         * speed; torsio_modes_current_at gives it at one) */
+        out->iq_per_axle = torsio_modes_current_at(d, out, 0.0, 0.0, NULL);
     }
     return 0;
 }

@@ -62,7 +62,8 @@ typedef struct torsio_modes {
     /* Transfers at the wheelset mode's frequency (0 when wheelset < 0): */
     double rotor_per_axle; /* rotor-speed amplitude per axle-torque amplitude [rad/s per N m] */
     double iq_per_axle;    /* i1q amplitude per axle-torque amplitude [A per N m], through the
-                              current loop with the drive's feed-forward and speed lag */
+                              current loop with the drive's feed-forward and speed lag at
+                              standstill (no cross-coupling; torsio_modes_current_at for a speed) */
 } torsio_modes;
 
 /* Compute the modes at an operating point. Returns 0, or -1 with a message (NULL op means
@@ -73,9 +74,24 @@ int torsio_modes_compute(const torsio_drive *d, const torsio_op *op, torsio_mode
 /* Contact damping per wheel that the operating point implies [N m s/rad]. */
 void torsio_op_damping(const torsio_drive *d, const torsio_op *op, double d_w[2]);
 
-/* i1q amplitude per rotor-speed amplitude at frequency f [A per rad/s]: back-EMF k_e (1 - H_ff)
- * through the closed current loop, k_e = p_p (Lh/L2) psi2_ref (docs/model.md §4). */
+/* i1q amplitude per rotor-speed amplitude at frequency f [A per rad/s] through the closed current
+ * loop (docs/model.md §4) at vehicle speed v [m/s] and motor torque M [N m], below field
+ * weakening: the back-EMF the lagged feed-forward leaves, k_e = p_p (Lh/L2) psi2_ref, the
+ * current-model observer's frame error (d axis) and the cross-coupling that decoupling from the
+ * references leaves. id_per (may be NULL) receives the i1d amplitude per rotor-speed amplitude. */
+double torsio_iq_per_rotor_speed_at(const torsio_drive *d, double f, double v, double M,
+                                    double *id_per);
+
+/* The same at standstill without torque (the speed-independent part: no cross-coupling, no
+ * observer frame error), which torsio_modes_compute's iq_per_axle uses. */
 double torsio_iq_per_rotor_speed(const torsio_drive *d, double f);
+
+/* i1q and i1d amplitude per axle-torque amplitude [A per N m] at the wheelset mode of m (computed
+ * by torsio_modes_compute for d) through the current loop at vehicle speed v [m/s] and motor
+ * torque M [N m], evaluated at the mode's eigenvalue. Returns the i1q one, NaN without a wheelset
+ * mode; id_per_axle (may be NULL) receives the i1d one. */
+double torsio_modes_current_at(const torsio_drive *d, const torsio_modes *m, double v, double M,
+                               double *id_per_axle);
 
 /* The contact damping per wheel at which the wheelset mode's damping ratio crosses zero, found by
  * bisection in [lo, hi] (lo < hi, zeta(lo) < 0 < zeta(hi)); NaN if not bracketed. */
