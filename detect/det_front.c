@@ -96,7 +96,8 @@ static float select_k(float *v, int n, int k)
 /* fftw_complex is C99 double complex here (complex.h comes first). */
 static double pw(fftw_complex c) { return creal(c) * creal(c) + cimag(c) * cimag(c); }
 
-static void do_fft(torsio_detector *det)
+/* sum: the frame's samples summed from zero in time order when have_sum (else summed here) */
+static void do_fft(torsio_detector *det, int have_sum, double sum)
 {
     int NF = det->NF;
     double mean = 0.0, slope = 0.0, tm = 0.5 * (NF - 1), tt = 0.0;
@@ -107,8 +108,12 @@ static void do_fft(torsio_detector *det)
         memcpy(fr, det->fring + r0, sizeof(float) * (size_t)n1);
         memcpy(fr + n1, det->fring, sizeof(float) * (size_t)r0);
     }
-    for (int n = 0; n < NF; n++)
-        mean += (double)fr[n];
+    if (have_sum) {
+        mean = sum;
+    } else {
+        for (int n = 0; n < NF; n++)
+            mean += (double)fr[n];
+    }
     mean /= NF;
     for (int n = 0; n < NF; n++) {
         double x = (double)fr[n] - mean, t = n - tm;
@@ -171,51 +176,144 @@ static inline double complex mk_cplx(double re, double im)
     return z;
 }
 
-static void cancel_lines(torsio_detector *det, double *v, int N)
+/* The reference of line l at the block's first sample, r0 = e^{2 pi i ph}, and its rotation per
+ * decimated sample, rot = e^{2 pi i f / f_d}. */
+static void line_ref(const torsio_detector *det, const line_canc *l, double *r0r, double *r0i,
+                     double *qr, double *qi)
 {
-    for (int i = 0; i < MAX_LINE + N_F1; i++) {
-        line_canc *l = &det->line[i];
-        if (!l->on)
-            continue;
-        double complex r0 = cexp(I * 2.0 * M_PI * l->ph),
-                       rot = cexp(I * 2.0 * M_PI * l->f / det->fd);
-        /* the reference's phasors r0 rot^n kept for the subtraction below (the same sequence
-         * twice before); r *= rot and the sums written out as the complex operations compute
-         * them for finite values, without the compiler's NaN recovery branch after each
-         * product (every value here is finite) */
-        double pr_[BLOCK_MAX], pi_[BLOCK_MAX];
-        const double qr = creal(rot), qi = cimag(rot);
-        double rr = creal(r0), ri = cimag(r0), ar = 0.0, ai = 0.0;
+    double complex r0 = cexp(I * 2.0 * M_PI * l->ph), rot = cexp(I * 2.0 * M_PI * l->f / det->fd);
+    *r0r = creal(r0), *r0i = cimag(r0), *qr = creal(rot), *qi = cimag(rot);
+}
+
+/* r *= rot, written out as the complex product computes it for finite values (without the
+ * compiler's NaN recovery branch: every value here is finite) */
+#define LINE_ROT(rr, ri, qr, qi)                                                                   \
+    do {                                                                                           \
+        double t_ = rr * qr - ri * qi;                                                             \
+        ri = rr * qi + ri * qr;                                                                    \
+        rr = t_;                                                                                   \
+    } while (0)
+
+/* Line l's block estimate from acc = sum v[n] conj(r0 rot^n) (ar + ai i): its average over blocks,
+ * the frequency tracking and the phase advance to the next block; returns the average, the
+ * amplitude to subtract. */
+static double complex line_update(torsio_detector *det, line_canc *l, double ar, double ai, int N)
+{
+    double complex acc = mk_cplx(ar, ai);
+    double complex cb = 2.0 * acc / N, c_old = l->c;
+    l->c = l->age == 0 ? cb : l->c + det->a_line * (cb - l->c);
+    /* frequency from the rotation of the averaged amplitude (a tone elsewhere in the block
+     * turns the block's own estimate quickly, the average hardly) */
+    /* ... while the canceller settles (LINE_TRACK_S): the line is stationary, and a tone
+     * that appears beside it later must not pull the reference */
+    if (!l->given && l->age > 0 && l->age * det->H < LINE_TRACK_S * det->fd && cabs(l->c) > 0.0 &&
+        cabs(c_old) > 0.0) {
+        double df = carg(l->c * conj(c_old)) / (2.0 * M_PI) * det->fd / det->H;
+        l->f = clampd(l->f + 0.25 * df, l->f0 - 1.0, l->f0 + 1.0);
+    }
+    l->c_last = cb;
+    l->age++;
+    l->ph += l->f / det->fd * det->H;
+    l->ph -= floor(l->ph);
+    return l->c;
+}
+
+/* The Goertzel bank's input from the ring: the block v[0..N) (det->work) with its quadratic trend
+ * removed by least squares (t in [-1, 1]), the explained lines cancelled one after the other in
+ * index order (each line's estimate from the block as the lines before it left it), windowed.
+ * The loops are fused where one does not need another's result: the first line's reference
+ * phasors r0 rot^n (a serial chain of complex products, the block's longest) are generated in
+ * the loop of the trend's sums, its estimate in the loop removing the trend, each next line's
+ * phasors and estimate in the loop subtracting the line before it, the last line's subtraction
+ * in the window's loop. Every value is computed by the same operations in the same order as one
+ * stage after the other would (the same bits). */
+static void detrend_cancel(torsio_detector *det, double *v, int N)
+{
+    double m0 = 0, m1 = 0, m2 = 0, dt = 2.0 / (N - 1);
+    {
+        int r0 = det->ring_i, n1 = N - r0;
+        memcpy(v, det->ring + r0, sizeof(double) * (size_t)n1);
+        memcpy(v + n1, det->ring, sizeof(double) * (size_t)r0);
+    }
+    int li = 0; /* the next line to look at */
+    while (li < MAX_LINE + N_F1 && !det->line[li].on)
+        li++;
+    /* the phasors of the line being cancelled (a) and of the next (b) */
+    double pra[BLOCK_MAX], pia[BLOCK_MAX], prb[BLOCK_MAX], pib[BLOCK_MAX];
+    double *pr_ = pra, *pi_ = pia, *pr_n = prb, *pi_n = pib;
+    line_canc *l = li < MAX_LINE + N_F1 ? &det->line[li] : NULL;
+    if (l) {
+        double rr, ri, qr, qi;
+        line_ref(det, l, &rr, &ri, &qr, &qi);
         for (int n = 0; n < N; n++) {
+            double x = v[n], t = n * dt - 1.0;
+            m0 += x;
+            m1 += x * t;
+            m2 += x * t * t;
             pr_[n] = rr;
             pi_[n] = ri;
-            ar += v[n] * rr; /* acc += v[n] conj(r) */
+            LINE_ROT(rr, ri, qr, qi);
+        }
+    } else {
+        for (int n = 0; n < N; n++) {
+            double x = v[n], t = n * dt - 1.0;
+            m0 += x;
+            m1 += x * t;
+            m2 += x * t * t;
+        }
+    }
+    double c0 = det->ginv[0][0] * m0 + det->ginv[0][1] * m1 + det->ginv[0][2] * m2;
+    double c1 = det->ginv[1][0] * m0 + det->ginv[1][1] * m1 + det->ginv[1][2] * m2;
+    double c2 = det->ginv[2][0] * m0 + det->ginv[2][1] * m1 + det->ginv[2][2] * m2;
+    if (!l) {
+        for (int n = 0; n < N; n++) {
+            double t = n * dt - 1.0;
+            v[n] = (v[n] - c0 - c1 * t - c2 * t * t) * (double)det->win[n];
+        }
+        return;
+    }
+    double ar = 0.0, ai = 0.0; /* acc += v[n] conj(r) */
+    for (int n = 0; n < N; n++) {
+        double t = n * dt - 1.0;
+        v[n] = v[n] - c0 - c1 * t - c2 * t * t;
+        ar += v[n] * pr_[n];
+        ai -= v[n] * pi_[n];
+    }
+    for (;;) {
+        const double complex c = line_update(det, l, ar, ai, N);
+        const double cr = creal(c), ci = cimag(c);
+        li++;
+        while (li < MAX_LINE + N_F1 && !det->line[li].on)
+            li++;
+        if (li == MAX_LINE + N_F1)
+            break;
+        /* this line's subtraction and the next line's phasors and estimate */
+        l = &det->line[li];
+        double rr, ri, qr, qi;
+        line_ref(det, l, &rr, &ri, &qr, &qi);
+        ar = 0.0, ai = 0.0;
+        for (int n = 0; n < N; n++) {
+            v[n] -= cr * pr_[n] - ci * pi_[n]; /* creal(c r) */
+            pr_n[n] = rr;
+            pi_n[n] = ri;
+            ar += v[n] * rr;
             ai -= v[n] * ri;
-            double t = rr * qr - ri * qi; /* r *= rot */
-            ri = rr * qi + ri * qr;
-            rr = t;
+            LINE_ROT(rr, ri, qr, qi);
         }
-        double complex acc = mk_cplx(ar, ai);
-        double complex cb = 2.0 * acc / N, c_old = l->c;
-        l->c = l->age == 0 ? cb : l->c + det->a_line * (cb - l->c);
-        /* frequency from the rotation of the averaged amplitude (a tone elsewhere in the block
-         * turns the block's own estimate quickly, the average hardly) */
-        /* ... while the canceller settles (LINE_TRACK_S): the line is stationary, and a tone
-         * that appears beside it later must not pull the reference */
-        if (!l->given && l->age > 0 && l->age * det->H < LINE_TRACK_S * det->fd &&
-            cabs(l->c) > 0.0 && cabs(c_old) > 0.0) {
-            double df = carg(l->c * conj(c_old)) / (2.0 * M_PI) * det->fd / det->H;
-            l->f = clampd(l->f + 0.25 * df, l->f0 - 1.0, l->f0 + 1.0);
+        double *sw = pr_;
+        pr_ = pr_n, pr_n = sw;
+        sw = pi_, pi_ = pi_n, pi_n = sw;
+    }
+    {
+        const double complex c = l->c;
+        const double cr = creal(c), ci = cimag(c);
+        for (int n = 0; n < N; n++) {
+            v[n] -= cr * pr_[n] - ci * pi_[n];
+            v[n] *= (double)det->win[n];
         }
-        l->c_last = cb;
-        l->age++;
-        const double cr = creal(l->c), ci = cimag(l->c);
-        for (int n = 0; n < N; n++)
-            v[n] -= cr * pr_[n] - ci * pi_[n]; /* creal(l->c r) */
-        l->ph += l->f / det->fd * det->H;
-        l->ph -= floor(l->ph);
     }
 }
+#undef LINE_ROT
 
 /* The Goertzel recurrence s[n] = (x[n] - s[n-2]) + c s[n-1] (the subtraction does not wait for
  * the product) over v[0..N) for the bins with 2 cos(omega) in c[0..nb) (c padded with zeros to
@@ -310,29 +408,7 @@ static void block_bank(torsio_detector *det, det_block *bk)
 {
     int N = det->N, M = det->M;
     double *v = det->work;
-    /* quadratic detrend by least squares, t in [-1, 1] */
-    double m0 = 0, m1 = 0, m2 = 0, dt = 2.0 / (N - 1);
-    {
-        int r0 = det->ring_i, n1 = N - r0;
-        memcpy(v, det->ring + r0, sizeof(double) * (size_t)n1);
-        memcpy(v + n1, det->ring, sizeof(double) * (size_t)r0);
-    }
-    for (int n = 0; n < N; n++) {
-        double x = v[n], t = n * dt - 1.0;
-        m0 += x;
-        m1 += x * t;
-        m2 += x * t * t;
-    }
-    double c0 = det->ginv[0][0] * m0 + det->ginv[0][1] * m1 + det->ginv[0][2] * m2;
-    double c1 = det->ginv[1][0] * m0 + det->ginv[1][1] * m1 + det->ginv[1][2] * m2;
-    double c2 = det->ginv[2][0] * m0 + det->ginv[2][1] * m1 + det->ginv[2][2] * m2;
-    for (int n = 0; n < N; n++) {
-        double t = n * dt - 1.0;
-        v[n] = v[n] - c0 - c1 * t - c2 * t * t;
-    }
-    cancel_lines(det, v, N);
-    for (int n = 0; n < N; n++)
-        v[n] *= (double)det->win[n];
+    detrend_cancel(det, v, N);
     /* Goertzel bank, fresh state per block */
     double *x2 = bk->x2;
     double complex *z = bk->z;
@@ -431,10 +507,21 @@ static void sort8(double *v)
     v[0] = v0, v[1] = v1, v[2] = v2, v[3] = v3, v[4] = v4, v[5] = v5, v[6] = v6, v[7] = v7;
 }
 
+_Static_assert(offsetof(det_block, z) == sizeof(double) * NB_PAD &&
+                   offsetof(det_block, pn) ==
+                       offsetof(det_block, z) + sizeof(double complex) * NB_PAD,
+               "on_block zeroes a det_block as x2, z, then the fields from pn on");
+
 static void on_block(torsio_detector *det, outbuf *o)
 {
     det_block bk;
-    memset(&bk, 0, sizeof bk);
+    /* zeroed but for the bins the bank writes first (block_bank: x2 and z of bins 0 .. nb - 1) */
+    {
+        const int nb = det->M + N_GUARD + N_PROBE;
+        memset(bk.x2 + nb, 0, sizeof(double) * (size_t)(NB_PAD - nb));
+        memset(bk.z + nb, 0, sizeof(double complex) * (size_t)(NB_PAD - nb));
+        memset(&bk.pn, 0, sizeof bk - offsetof(det_block, pn));
+    }
     det_interf_stator(det);
     block_bank(det, &bk);
     bk.trusted = trusted(det, (int64_t)det->N * det->D);
@@ -465,13 +552,25 @@ static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
     int64_t k = det->ndec++;
     if (k < DEC_K)
         return; /* decimator still filling */
-    det->fring[det->fring_i] = (float)yq;
+    const float yf = (float)yq;
+    det->fring[det->fring_i] = yf;
     if (++det->fring_i == det->NF)
         det->fring_i = 0;
+    /* the frame's sum as its samples arrive (the same additions in the same order as summing
+     * the frame at once: frames overlap by half, NF even), off do_fft's serial path */
+    det->fz += (double)yf;
+    det->fc += (double)yf;
+    det->fz_n++;
     if (++det->fft_cnt >= det->NF / 2 && k >= DEC_K + det->NF) {
         det->fft_cnt = 0;
+        const int whole = det->fz_n == det->NF / 2, have_sum = whole && det->fc_ok;
+        const double sum = det->fc;
+        det->fc = det->fz;
+        det->fc_ok = whole;
+        det->fz = 0.0;
+        det->fz_n = 0;
         if (trusted(det, (int64_t)det->NF * det->D)) {
-            do_fft(det);
+            do_fft(det, have_sum, sum);
             /* frames up to COND_CHUNK ahead may be conditioned already: the new threshold
              * applies from there, so that it does not depend on the chunking */
             double sig = sqrt(det->S_in * det->fs);

@@ -365,6 +365,11 @@ struct torsio_detector {
     /* appended (det_fslip.c, round 8): 10 ms means the cue stays disarmed after a torque step */
     int fsl_hold;
     double fsl_ratio; /* the cue's |a| over its limit at the last mean (0 while disarmed) */
+    /* appended (perf9, det_front.c): the wideband frame's sum of its samples, built as they
+     * arrive: fz the sum from zero of those since the last frame (fz_n of them), fc the sum from
+     * zero of the half frame before it continued over them; fc_ok: that half was whole */
+    double fz, fc;
+    int fz_n, fc_ok;
 };
 
 /* What one block gives the decisions. */
