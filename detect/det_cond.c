@@ -84,10 +84,10 @@ static inline float standout(float a, float b, float c)
  * whole vectors of either width. ... and counts into *n_rough the samples standing out by more
  * than ROUGH_FLOOR_A, the most any stood out into *s_max (the same values in the vector and the
  * serial path). */
-#define SPIKE_PIECE (2 + 64)
-/* x > y ? x : y per lane, as masks (VI: the integer vector of the compare results) */
-#define VSEL_MAX(VI, x, y) (((VI)(x) & ((x) > (y))) | ((VI)(y) & ~((x) > (y))))
-#define SPIKE_REPAIR_BODY(VF, VI, L)                                                               \
+#define SPIKE_PIECE (2 + COND_CHUNK)
+/* VMAX(x, y) is x > y ? x : y per lane and VMIN(x, y) x < y ? x : y: SSE's maxps and minps are
+ * exactly these (NaN or equal: y) */
+#define SPIKE_REPAIR_BODY(VF, VI, L, VMAX, VMIN)                                                   \
     float a = *pa, b = *pb, smax = *s_max;                                                         \
     const float tl = ROUGH_FLOOR_A;                                                                \
     VF vt, vl;                                                                                     \
@@ -114,14 +114,13 @@ static inline float standout(float a, float b, float c)
             memcpy(&va, y + k - 2, sizeof va);                                                     \
             memcpy(&vb, y + k - 1, sizeof vb);                                                     \
             memcpy(&vc, y + k, sizeof vc);                                                         \
-            VI lt = va < vc;                                                                       \
-            VF lo = (VF)(((VI)va & lt) | ((VI)vc & ~lt));                                          \
-            VF hi = (VF)(((VI)vc & lt) | ((VI)va & ~lt));                                          \
+            VF lo = VMIN(va, vc); /* a < c ? a : c */                                              \
+            VF hi = VMAX(vc, va); /* a < c ? c : a */                                              \
             VF d1 = vb - hi, d2 = lo - vb;                                                         \
-            VF so = (VF)VSEL_MAX(VI, d1, d2);                                                      \
+            VF so = VMAX(d1, d2);                                                                  \
             h |= so > vt;                                                                          \
             cl += so > vl; /* -1 per lane standing out */                                          \
-            vm = (VF)VSEL_MAX(VI, vm, so);                                                         \
+            vm = VMAX(vm, so);                                                                     \
             memcpy(o + k, &vb, sizeof vb);                                                         \
         }                                                                                          \
         for (; k < m; k++) {                                                                       \
@@ -165,10 +164,18 @@ static inline float standout(float a, float b, float c)
     *pb = b;                                                                                       \
     *s_max = smax;
 
+#if defined(__SSE2__)
+#include <immintrin.h>
+#define SSE_MAX(x, y) ((v4sf)_mm_max_ps((__m128)(x), (__m128)(y)))
+#define SSE_MIN(x, y) ((v4sf)_mm_min_ps((__m128)(x), (__m128)(y)))
+#else /* the same selections as masks */
+#define SSE_MAX(x, y) ((v4sf)(((v4si)(x) & ((x) > (y))) | ((v4si)(y) & ~((x) > (y)))))
+#define SSE_MIN(x, y) ((v4sf)(((v4si)(x) & ((x) < (y))) | ((v4si)(y) & ~((x) < (y)))))
+#endif
 static void spike_repair_sse2(float *pa, float *pb, const float *x, size_t n, float thr, float *q,
                               uint64_t *spikes, uint64_t *n_rough, float *s_max)
 {
-    SPIKE_REPAIR_BODY(v4sf, v4si, 4)
+    SPIKE_REPAIR_BODY(v4sf, v4si, 4, SSE_MAX, SSE_MIN)
 }
 
 /* Any sample of x[0..n) not within +-range (NaN compares false: bad). */
@@ -184,12 +191,14 @@ static int any_bad_plain(const float *x, size_t n, float range)
 #define COND_X86 1
 typedef float v8sf __attribute__((vector_size(32)));
 typedef int v8si __attribute__((vector_size(32)));
+#define AVX_MAX(x, y) ((v8sf)_mm256_max_ps((__m256)(x), (__m256)(y)))
+#define AVX_MIN(x, y) ((v8sf)_mm256_min_ps((__m256)(x), (__m256)(y)))
 __attribute__((target("avx2"))) static void spike_repair_avx2(float *pa, float *pb, const float *x,
                                                               size_t n, float thr, float *q,
                                                               uint64_t *spikes, uint64_t *n_rough,
                                                               float *s_max)
 {
-    SPIKE_REPAIR_BODY(v8sf, v8si, 8)
+    SPIKE_REPAIR_BODY(v8sf, v8si, 8, AVX_MAX, AVX_MIN)
 }
 
 __attribute__((target("avx2"))) static int any_bad_avx2(const float *x, size_t n, float range)
@@ -203,7 +212,6 @@ __attribute__((target("avx2"))) static int any_bad_avx2(const float *x, size_t n
 #define COND_X86 0
 #endif
 #undef SPIKE_REPAIR_BODY
-#undef VSEL_MAX
 
 /* variant -1: the fastest the CPU has; 0: SSE2 lanes; 1: AVX2 lanes (-1 returned without AVX2) */
 int det_spike_repair_variant(float *pa, float *pb, const float *x, size_t n, float thr, float *q,
