@@ -101,17 +101,14 @@ static double strain(int e, const double complex *q, double i_gear)
  * c = 1 decoupling from the references, 0 from the measured currents. Equal to the numerical
  * linearisation of sim/model.c within 1e-4 without torque and 2 % at 8 kN m (terms in the slip
  * frequency dropped), and to simulated free oscillations within 0.5 % (tests/sim/sim_iq_gain.c). */
-static void loop_response(const torsio_drive *d, double complex s, double v, double M,
-                          double complex *iq, double complex *id)
+static void loop_response_wk(const torsio_drive *d, double complex s, double Wk, double complex *iq,
+                             double complex *id)
 {
     double L2 = d->Lh + d->L2s, T2 = L2 / d->R2, psi = d->psi2_ref;
     double ke = d->p_p * d->Lh / L2 * psi;
     double Rs = d->R1 + (d->Lh / L2) * (d->Lh / L2) * d->R2;
     double wc = 2.0 * M_PI * d->f_bw_i;
     double sl = torsio_drive_sigma_L1(d);
-    double kt = torsio_drive_torque_const(d);
-    double iq0 = kt > 0.0 ? M / kt : 0.0;
-    double Wk = d->p_p * v * d->i / d->r_w + (psi > 0.0 ? d->Lh * iq0 / (T2 * psi) : 0.0);
     double complex H = d->tau_speed > 1e-6 ? 1.0 / (1.0 + s * d->tau_speed) : 1.0;
     double ff = d->speed_ff ? 1.0 : 0.0, c = d->decouple_measured ? 0.0 : 1.0;
     double complex Z = (sl * s + Rs) * (s + wc) / s;
@@ -127,6 +124,21 @@ static void loop_response(const torsio_drive *d, double complex s, double v, dou
     double complex A = c * X + (1.0 - ff) * Y;
     *iq = (-eq * Z + A * D) / (Z * Z + c * X * A);
     *id = (c * X * *iq - D) / Z;
+}
+
+/* The stator-frame frequency at vehicle speed v (wheels rolling) and motor torque M. */
+static double frame_freq(const torsio_drive *d, double v, double M)
+{
+    double L2 = d->Lh + d->L2s, T2 = L2 / d->R2, psi = d->psi2_ref;
+    double kt = torsio_drive_torque_const(d);
+    double iq0 = kt > 0.0 ? M / kt : 0.0;
+    return d->p_p * v * d->i / d->r_w + (psi > 0.0 ? d->Lh * iq0 / (T2 * psi) : 0.0);
+}
+
+static void loop_response(const torsio_drive *d, double complex s, double v, double M,
+                          double complex *iq, double complex *id)
+{
+    loop_response_wk(d, s, frame_freq(d, v, M), iq, id);
 }
 
 double torsio_iq_per_rotor_speed_at(const torsio_drive *d, double f, double v, double M,
@@ -154,6 +166,21 @@ double torsio_modes_current_at(const torsio_drive *d, const torsio_modes *m, dou
     const torsio_mode *ws = &m->mode[m->wheelset];
     double complex iq, id;
     loop_response(d, ws->sigma + I * 2.0 * M_PI * ws->freq, v, M, &iq, &id);
+    if (id_per_axle)
+        *id_per_axle = m->rotor_per_axle * cabs(id);
+    return m->rotor_per_axle * cabs(iq);
+}
+
+double torsio_modes_current_at_f1(const torsio_drive *d, const torsio_modes *m, double f1_hz,
+                                  double *id_per_axle)
+{
+    if (id_per_axle)
+        *id_per_axle = NAN;
+    if (!d || !m || m->wheelset < 0 || !isfinite(f1_hz))
+        return NAN;
+    const torsio_mode *ws = &m->mode[m->wheelset];
+    double complex iq, id;
+    loop_response_wk(d, ws->sigma + I * 2.0 * M_PI * ws->freq, 2.0 * M_PI * fabs(f1_hz), &iq, &id);
     if (id_per_axle)
         *id_per_axle = m->rotor_per_axle * cabs(id);
     return m->rotor_per_axle * cabs(iq);

@@ -1,5 +1,6 @@
 /* The current loop's i1q and i1d per rotor speed and per axle torque at the wheelset mode
- * (torsio_iq_per_rotor_speed_at, torsio_modes_current_at; docs/model.md §4.2) against simulated free oscillations: FOC motor without torque, wheels free of the rail
+ * (torsio_iq_per_rotor_speed_at, torsio_modes_current_at and, from the run's own stator
+ * frequency, torsio_modes_current_at_f1; docs/model.md §4.2) against simulated free oscillations: FOC motor without torque, wheels free of the rail
  * (adhesion "none", the model's free operating point), an initial axle twist of 2 mrad, sensors
  * noise free. The complex amplitudes at the mode come from a Hann-windowed demodulation of
  * i1q, i1d, omega_R and M_S over 0.1-1.5 s at the frequency where M_S peaks. Controller variants
@@ -83,21 +84,32 @@ static void check_variant(const struct variant *vt)
     CHECK(torsio_modes_compute(&d, &op, &m, NULL, 0) == 0 && m.wheelset >= 0, "%s: modes",
           vt->name);
     double id_axle, iq_axle = torsio_modes_current_at(&d, &m, vt->v, 0.0, &id_axle);
+    /* the same from the run's own stator frequency (the f1 channel), as a detector given f1 has it */
+    double f1 = 0.0;
+    for (int64_t k = 0; k < r->frames; k++)
+        f1 += r->data[TORSIO_CH_F1][k];
+    f1 /= (double)r->frames;
+    double id_f1, iq_f1 = torsio_modes_current_at_f1(&d, &m, f1, &id_f1);
+    printf("f1 %.2f Hz: i1q %.5f, i1d %.5f A per kN m\n", f1, 1e3 * iq_f1, 1e3 * id_f1);
     printf("%-44s f %.2f Hz | i1q/omega_R sim %.4f model %.4f (%.4f) | i1d/omega_R sim %.4f "
            "model %.4f | i1q per kN m sim %.5f model %.5f (%.4f), i1d %.5f / %.5f\n",
            vt->name, f0, cabs(iq / w), iq_model, cabs(iq / w) / iq_model, cabs(id / w), id_model,
            1e3 * cabs(iq / M), 1e3 * iq_axle, cabs(iq / M) / iq_axle, 1e3 * cabs(id / M),
            1e3 * id_axle);
-    char what[4][120];
+    char what[6][120];
     snprintf(what[0], sizeof what[0], "%s: i1q per rotor speed", vt->name);
     snprintf(what[1], sizeof what[1], "%s: i1q per axle torque", vt->name);
     snprintf(what[2], sizeof what[2], "%s: i1d per rotor speed", vt->name);
     snprintf(what[3], sizeof what[3], "%s: i1d per axle torque", vt->name);
+    snprintf(what[4], sizeof what[4], "%s: i1q per axle torque at the run's f1", vt->name);
+    snprintf(what[5], sizeof what[5], "%s: i1d per axle torque at the run's f1", vt->name);
     CHECK_REL(cabs(iq / w), iq_model, 0.02, what[0]);
     CHECK_REL(cabs(iq / M), iq_axle, 0.02, what[1]);
+    CHECK_REL(cabs(iq / M), iq_f1, 0.02, what[4]);
     if (id_model > 0.05 * iq_model) {
         CHECK_REL(cabs(id / w), id_model, 0.02, what[2]);
         CHECK_REL(cabs(id / M), id_axle, 0.02, what[3]);
+        CHECK_REL(cabs(id / M), id_f1, 0.02, what[5]);
     } else {
         CHECK(cabs(id / w) < 0.05 * iq_model, "%s: no i1d (%.4f)", vt->name, cabs(id / w));
     }

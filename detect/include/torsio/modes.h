@@ -93,6 +93,12 @@ double torsio_iq_per_rotor_speed(const torsio_drive *d, double f);
 double torsio_modes_current_at(const torsio_drive *d, const torsio_modes *m, double v, double M,
                                double *id_per_axle);
 
+/* The same at a known stator frequency f1 [Hz] (what --phases or torsio_detect_set_stator_hz
+ * give a detector; it holds the speed and the slip frequency), independent of the wheels' speed:
+ * the loop's gain at the operating point, e.g. for a limit in A that stays the limit in kN m. */
+double torsio_modes_current_at_f1(const torsio_drive *d, const torsio_modes *m, double f1_hz,
+                                  double *id_per_axle);
+
 /* The contact damping per wheel at which the wheelset mode's damping ratio crosses zero, found by
  * bisection in [lo, hi] (lo < hi, zeta(lo) < 0 < zeta(hi)); NaN if not bracketed. */
 double torsio_modes_zero_damping(const torsio_drive *d, int electrical, double lo, double hi);
