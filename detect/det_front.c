@@ -628,15 +628,18 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
     size_t i = 0;
     const int64_t base = det->pos;
     size_t pdone = 0; /* samples of q the probes have seen */
+    /* the accumulators in registers for the whole call (nothing else reads det->acc): DEC_K
+     * lanes per channel, the oldest output's in lane 0 of a */
+    v4sf qa = det->acc[0][0], qb = det->acc[0][1], da = det->acc[1][0], db = det->acc[1][1];
+    const v4sf zero = {0, 0, 0, 0};
     while (i < n) {
-        /* the samples up to the end of the current decimation phase run with the accumulators
-         * in registers: DEC_K independent multiply-add chains per channel; each output's sum
-         * restarts from zero, so float precision does not accumulate over a run */
+        /* the samples up to the end of the current decimation phase: DEC_K independent
+         * multiply-add chains per channel; each output's sum restarts from zero, so float
+         * precision does not accumulate over a run */
         size_t m = (size_t)(D - p);
         if (m > n - i)
             m = n - i;
         const v4sf *t = (const v4sf *)(det->taps + p * DEC_K);
-        v4sf qa = det->acc[0][0], qb = det->acc[0][1];
         if (det->nch == 1) {
             for (size_t j = 0; j < m; j++, t += 2) {
                 float xq = q[i + j];
@@ -645,7 +648,6 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
                 qb += t[1] * x;
             }
         } else {
-            v4sf da = det->acc[1][0], db = det->acc[1][1];
             for (size_t j = 0; j < m; j++, t += 2) {
                 float xq = q[i + j], xd = d[i + j];
                 v4sf vq = {xq, xq, xq, xq}, vd = {xd, xd, xd, xd};
@@ -654,11 +656,7 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
                 da += t[0] * vd;
                 db += t[1] * vd;
             }
-            det->acc[1][0] = da;
-            det->acc[1][1] = db;
         }
-        det->acc[0][0] = qa;
-        det->acc[0][1] = qb;
         i += m;
         p += (int)m;
         if (p == D) {
@@ -672,19 +670,22 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
                     det->pr_ph[k] /= unit_norm(det->pr_ph[k]);
                 det->pr_wq /= unit_norm(det->pr_wq);
             }
-            /* output complete: emit, shift the accumulators, start the newest at zero */
+            /* output complete: emit, shift the accumulators, start the newest at zero (i1d's
+             * stay zero with i1q alone) */
             p = 0;
             det->pos = base + (int64_t)i;
-            double yq = (double)det->acc[0][0][0], yd = (double)det->acc[1][0][0];
-            for (int c = 0; c < det->nch; c++) { /* shift lanes down by one, newest at zero */
-                const v4sf lo = det->acc[c][0], hi = det->acc[c][1], zero = {0, 0, 0, 0};
-                det->acc[c][0] = __builtin_shufflevector(lo, hi, 1, 2, 3, 4);
-                det->acc[c][1] = __builtin_shufflevector(hi, zero, 1, 2, 3, 4);
+            double yq = (double)qa[0], yd = (double)da[0];
+            qa = __builtin_shufflevector(qa, qb, 1, 2, 3, 4);
+            qb = __builtin_shufflevector(qb, zero, 1, 2, 3, 4);
+            if (det->nch > 1) {
+                da = __builtin_shufflevector(da, db, 1, 2, 3, 4);
+                db = __builtin_shufflevector(db, zero, 1, 2, 3, 4);
             }
             det->phase = 0;
             on_dec(det, o, yq, yd);
         }
     }
+    det->acc[0][0] = qa, det->acc[0][1] = qb, det->acc[1][0] = da, det->acc[1][1] = db;
     probe_upto(det, q, &pdone, n);
     det->pos = base + (int64_t)i;
     det->phase = p;
