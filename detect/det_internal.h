@@ -365,6 +365,9 @@ struct torsio_detector {
     /* appended (det_fslip.c, round 8): 10 ms means the cue stays disarmed after a torque step */
     int fsl_hold;
     double fsl_ratio; /* the cue's |a| over its limit at the last mean (0 while disarmed) */
+    /* appended (det_slip.c, round 9): the trend dip of the last 8 means, newest first [A] (the
+     * levelled trend-dip cue outside slip context) */
+    double du_prev[8];
 };
 
 /* What one block gives the decisions. */

@@ -22,7 +22,8 @@
  *    SLIP_DMIN) for SLIP_NB means in a row; taken only within SLIP_CTX_S of slip evidence (the
  *    protection's ramp down, hold and ramp up). This is what catches the re-slips during the
  *    ramp up: the sag grows there as the wheels run away again, it never levels off. Outside a
- *    slip episode it stays off: the end of a commanded ramp up, or a slow commanded ramp down,
+ *    slip episode it stays off (but for a levelled dip from a flat baseline, round 9,
+ *    SLIP_LEV_AGE below): the end of a commanded ramp up, or a slow commanded ramp down,
  *    gives the same dip against the extrapolated trend, and nothing in i1q alone tells that
  *    corner from the start of a sag soon enough (tried: a limit on the dip's step per mean from
  *    the protection's ramp rate, and i1q back at the pre-slip level; both lost more re-slips on
@@ -110,6 +111,31 @@
  * two is taken. On white means both estimate the same noise; before a slip the baseline is a
  * quiet trend. SLIP_EXT_N 10: fewer makes the estimate noisier, more takes shorter horizons. */
 #define SLIP_EXT_N 10
+/* The trend-dip cue outside slip context, levelled (round 9): the level cue wants a drop of
+ * q_lo = 4.5 A, model.md's sag of the default drive with a 10 ms speed lag, but the sag scales with
+ * the drive and its controller (a 250 Hz loop and 11 ms lag: 3-3.5 A on a total adhesion loss;
+ * the default drive at 3.7 m/s: 3-5 A), and such a slip went unflagged until the protection had
+ * acted on it (own 10 kHz tune set: 3 of the 16 slips the protection acted on). The trend-dip statistic (the smoothed means against the extrapolated fit, in units of
+ * the prediction's standard error; SLIP_Z from the quiet-running null distribution taken
+ * everywhere, 0.1/h) sees such sags at z 20-40. Outside slip context it was not taken because the
+ * corner of a commanded ramp makes the same dip; so it is taken there only when nothing commanded
+ * can have made it: the baseline is flat (its slope over the SLIP_RECENT + SLIP_SMOOTH means the
+ * dip spans accounts for less than the dip: the end of a ramp of that slope cannot make it), the
+ * dip has levelled off (its growth per mean fell to SLIP_INC_FRAC of the largest of the last
+ * eight by SLIP_INC_Z standard deviations of one increment, sqrt 2 x the smoothed fit's residual:
+ * the start of a commanded ramp down grows at a constant rate), the raw drop's rise from 10 % to
+ * 90 % of the smoothed dip spans three or more means (a slip's sag takes 20-100 ms, docs/model.md
+ * §4; a commanded step through the current loop and the decimator's filter spreads over two at
+ * most) and began within the last SLIP_LEV_AGE means (the smoothing's five and the level-off's
+ * few: an older rise is a step the smoothing has spread), the raw drop has not come back (its
+ * newest two means each at least 1 - SLIP_RET_FRAC of the smoothed dip: an adhesion drop without
+ * slip rings the drive's mode, and its 3 A bump, back within 40 ms, smoothed over 50 ms would
+ * pass for a levelled dip; own 10 kHz tune set: 5 such flags of wheels creeping 0.4 m/s at Level
+ * 0.25), its threshold counts the noise of one mean from the noise model as well
+ * (a step up in broadband noise lifts the smoothed means before the fit residual follows), and at
+ * most q_hi. SLIP_LEV_AGE 9: longer lets a commanded step's spread rise pass; shorter misses sags
+ * that level off later. */
+#define SLIP_LEV_AGE 9
 
 /* The sums of a linear fit over n means of the ring from index j for i1q and the smoothed i1q
  * side by side in two double lanes, each mean less z0 (the lanes' sums run in the same order as
@@ -163,7 +189,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     }
     /* linear fit over the older part of the window, extrapolated to now */
     int nb = SLIP_HIST - SLIP_RECENT;
-    double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0, lq = 0.0;
+    double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0, lq = 0.0, bu = 0.0;
     const int bend_ok = det->m_n >= SLIP_HIST + SLIP_SMOOTH - 1;
     /* the fits of i1q, i1d and the smoothed i1q: each channel's sums in their own order, one sum
      * per channel per mean */
@@ -241,6 +267,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         } else if (ch == 1) {
             dd = now - pred;
         } else {
+            bu = b; /* the smoothed baseline's slope per mean (the levelled trend dip, below) */
             du = pred < 0.0 ? now - pred : pred - now; /* |i1q|'s drop, as dq */
             ru = res * sqrt(nb / (nb - 2.0));          /* unbiased: two parameters fitted */
         }
@@ -383,11 +410,12 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     int cue_d = det->nch > 1 && dd >= d_lo && dd <= 120.0;
     /* trend dip: the prediction's standard error at SLIP_RECENT means past the fit window, from
      * the residual (1 + 1/n + (x - mean x)^2 / Sxx) */
-    double thr_b = SLIP_DMIN;
+    double thr_b = SLIP_DMIN, sep = 1.0;
     if (bend_ok) {
         const double xm = 0.5 * (nb - 1), sxx = nb * (nb * (double)nb - 1.0) / 12.0,
                      xp = SLIP_HIST - 1 - xm;
-        thr_b = fmax(SLIP_Z * ru * sqrt(1.0 + 1.0 / nb + xp * xp / sxx), SLIP_DMIN);
+        sep = sqrt(1.0 + 1.0 / nb + xp * xp / sxx);
+        thr_b = fmax(SLIP_Z * ru * sep, SLIP_DMIN);
     }
     /* the dip must also be one the lagging speed can make: at most q_hi, as the level cue's drop.
      * A larger one is the current loop following a falling reference, the protection's ramp
@@ -403,17 +431,41 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
      * gives the same dip against the extrapolated trend, and the trend-dip cue cannot tell a
      * corner of the command from the start of a sag yet */
     int cue_b = slip_ctx && det->bend_cnt >= SLIP_NB;
+    /* outside slip context, a levelled dip from a flat baseline (SLIP_LEV_AGE, above) */
+    int cue_l = 0;
+    if (!slip_ctx && bend_ok && det->bend_cnt >= SLIP_NB && du <= q_hi && lq >= q_hi &&
+        fabs(bu) * (SLIP_RECENT + SLIP_SMOOTH) < du) {
+        const double inc = du - det->du_prev[0];
+        double imax = inc;
+        for (int k = 0; k < 7; k++)
+            imax = fmax(imax, det->du_prev[k] - det->du_prev[k + 1]);
+        int j10 = 15, j90 = 15; /* the raw drop's rise to the level the smoothed dip has */
+        for (int j = 15; j >= 0; j--) {
+            if (det->drop_prev[j] < 0.1 * du)
+                j10 = j;
+            if (det->drop_prev[j] < 0.9 * du)
+                j90 = j;
+        }
+        cue_l = inc <= SLIP_INC_FRAC * imax && imax - inc >= SLIP_INC_Z * sqrt(2.0) * ru &&
+                j10 - j90 >= 3 && j10 <= SLIP_LEV_AGE &&
+                fmin(dq, det->drop_prev[1]) >= (1.0 - SLIP_RET_FRAC) * du &&
+                du >= fmax(thr_b, SLIP_Z * s_mean / sqrt((double)SLIP_SMOOTH) * sep);
+    }
+    for (int k = 7; k > 0; k--)
+        det->du_prev[k] = det->du_prev[k - 1];
+    det->du_prev[0] = bend_ok ? du : 0.0;
     /* the stator frequency's cue (det_fslip.c, phase7): only with f1 given */
     const int cue_f = det_fslip_now(det);
     det->track.slip_stat = fmax(fmax(fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0),
                                      bend_ok && slip_ctx ? du / thr_b : 0.0),
                                 det->fsl_ratio);
-    int cue = cue_q || cue_r || cue_d || cue_b || cue_f;
+    int cue = cue_q || cue_r || cue_d || cue_b || cue_l || cue_f;
     det->slip_cue_cnt = cue ? det->slip_cue_cnt + 1 : 0;
     if (det->slip_cue_cnt == 1)
         det->slip_onset = det->pos - (int64_t)(0.05 * det->fs);
     flagstate *fs = &det->fl[TORSIO_EV_SLIP - 1];
-    if ((cue_q || cue_r || cue_b || cue_f || det->slip_cue_cnt >= 3) && det->ndec >= det->warm_dec)
+    if ((cue_q || cue_r || cue_b || cue_l || cue_f || det->slip_cue_cnt >= 3) &&
+        det->ndec >= det->warm_dec)
         det->slip_last_evidence = det->pos;
     if (!fs->up) {
         if (det->slip_last_evidence >= 0 && det->pos - det->slip_last_evidence < det->fs * 0.02)

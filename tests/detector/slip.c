@@ -247,6 +247,32 @@ static size_t run_wander(torsio_detector *d, uint64_t seed, double f_w, double r
     return detect_synth(d, x, n, 4096, seed);
 }
 
+/* A small slip sag on a flat trend (round 9, the levelled trend dip outside slip context): 860 A,
+ * 0.5 A rms noise, the 13 Hz drive mode; from 3 s |i1q| falls by 3.2 A over 70 ms (smooth) and
+ * stays (kind 0: under the level cue's 4.5 A, as a drive with a faster loop or a lag shorter than
+ * the default drive's gives); a commanded step of -3.2 A that stays (kind 1); a commanded ramp
+ * down at 1 A per 10 ms from 3 s for 0.4 s (kind 2). Returns the events. */
+static size_t run_small(torsio_detector *d, int kind, uint64_t seed)
+{
+    size_t n = (size_t)(6.0 * FS);
+    double *x = malloc(sizeof(double) * n);
+    rng r = {seed};
+    synth_base(x, n, 860.0, 0.5, &r);
+    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    const double t0 = 3.0, T = 0.07, A = 3.2; /* [s], [A] */
+    for (size_t i = (size_t)(t0 * FS); i < n; i++) {
+        double t = (double)i / FS - t0, u = t < T ? t / T : 1.0;
+        if (kind == 0)
+            x[i] -= A * u * u * (3.0 - 2.0 * u);
+        else if (kind == 1)
+            x[i] -= A;
+        else
+            x[i] -= 100.0 * (t < 0.4 ? t : 0.4);
+    }
+    synth_loop(x, n, FS, 150.0);
+    return detect_synth(d, x, n, 4096, seed);
+}
+
 static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
 {
     return run_first_dc(d, ramp, seed, 860.0);
@@ -420,6 +446,24 @@ int main(void)
                first, raised);
         CHECK(first == 8, "fast protection's cycles: first slips flagged %d/8", first);
         CHECK(raised == 0, "fast protection's cycles: %d slips raised by its ramps", raised);
+    }
+    /* small sags on a flat trend, under the level cue's floor (round 9): the levelled trend dip */
+    {
+        int hit = 0, step = 0, ramp = 0;
+        for (uint64_t seed = 1; seed <= 8; seed++) {
+            hit += count_raised(ev, run_small(d, 0, seed), TORSIO_EV_SLIP, S(2.95), S(3.15)) > 0;
+            step += count_raised(ev, run_small(d, 1, seed), TORSIO_EV_SLIP, 0, S(6.0)) > 0;
+            ramp += count_raised(ev, run_small(d, 2, seed), TORSIO_EV_SLIP, 0, S(6.0)) > 0;
+        }
+        printf("small sags (3.2 A in 70 ms) on a flat trend: %d/8 flagged within 0.2 s; "
+               "commanded steps of -3.2 A: %d/8 raised; ramps down at 1 A per 10 ms: %d/8 "
+               "raised\n",
+               hit, step, ramp);
+        CHECK(hit == 8, "small sags on a flat trend flagged in time %d/8", hit);
+        CHECK(step == 0, "commanded small steps raised %d of 8", step);
+        /* main before: 1 of 8 ramps raised through the level cue's inflection test at the ramp's
+         * start (its increments' noise); the levelled dip must add none */
+        CHECK(ramp <= 1, "commanded slow ramps down raised %d of 8", ramp);
     }
     /* chunking: random chunks of 1..997 frames give the events of 4096-frame chunks */
     {
