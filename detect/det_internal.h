@@ -370,6 +370,9 @@ struct torsio_detector {
      * zero of the half frame before it continued over them; fc_ok: that half was whole */
     double fz, fc;
     int fz_n, fc_ok;
+    /* appended (det_slip.c, round 9): the trend dip of the last 8 means, newest first [A] (the
+     * levelled trend-dip cue outside slip context) */
+    double du_prev[8];
 };
 
 /* What one block gives the decisions. */
