@@ -685,10 +685,14 @@ static int stator_line(const torsio_detector *det, double f)
 }
 
 /* Once a wideband frame: the narrow in-band peaks that stood still (within STILL_HZ of a peak
- * of the previous frame) while a k f1 line moved by more than STILL_HZ (plus the error
- * 2 k F1_TOL_HZ of the two f1 values) are not that line: an oscillation at the
- * mode that k f1 sweeps past (2 f1 at 4 Hz/s through an oscillation from the first sample,
- * phase6's F11: the flag fell for 1 s while 2 f1 stood within its tolerance). */
+ * of each of the last n frames, n = 1 .. N_FFTH - 1: up to 0.8 s) while a k f1 line moved by
+ * more than STILL_HZ (plus the error 2 k F1_TOL_HZ of the two f1 values) over those n frames
+ * are not that line: an oscillation at the mode that k f1 sweeps past (2 f1 at 4 Hz/s through
+ * an oscillation from the first sample, phase6's F11: the flag fell for 1 s while 2 f1 stood
+ * within its tolerance; 6 f1 of f1 rising 0.4 Hz/s moves 0.48 Hz a frame, under the 1.0 Hz one
+ * frame tells, 1.9 Hz in four: the flag fell for 1.7 s, stress x_phases real-like). Over more
+ * than one frame only for an f1 the caller gives (det_interf_stator says why). A marked peak
+ * keeps its mark while a peak stands within STILL_HZ of it and LINE_HOLD frames after. */
 static void stator_still(torsio_detector *det, double med)
 {
     double f1 = f1_now(det);
@@ -701,28 +705,62 @@ static void stator_still(torsio_detector *det, double med)
         if (narrow_peak(det, k, p, med))
             pk[np++] = (float)peak_freq(det, k);
     }
-    memset(det->kst_f, 0, sizeof det->kst_f);
-    memset(det->kst_k, 0, sizeof det->kst_k);
-    int nk = 0;
-    if (f1 > 0.0 && det->kst_f1 > 0.0)
-        for (int j = 0; j < np; j++) {
+    /* the marks of earlier frames: kept while a peak stands within STILL_HZ of them, and
+     * LINE_HOLD frames (1 s) after (the mode stays where it was while a line crosses it and
+     * the two merge into one peak of the frame: 6 f1 at 2.4 Hz/s stands within FAM_TOL_HZ of
+     * it for 0.8 s) */
+    for (int i = 0; i < 8; i++) {
+        if (!(det->kst_f[i] > 0.0f))
+            continue;
+        int seen = 0;
+        for (int j = 0; j < np; j++)
+            seen |= fabs((double)pk[j] - det->kst_f[i]) < STILL_HZ;
+        det->kst_age[i] = seen ? 0 : det->kst_age[i] + 1;
+        if (det->kst_age[i] > LINE_HOLD)
+            det->kst_f[i] = 0.0f, det->kst_k[i] = 0;
+    }
+    for (int j = 0; j < np; j++) {
+        unsigned m = 0;
+        /* (over one frame only for an f1 the probes inferred: see det_interf_stator) */
+        int nmax = det->f1_hz > 0.0 ? det->kst_hn : (det->kst_hn < 1 ? det->kst_hn : 1);
+        for (int n = 1; n <= nmax; n++) {
+            int r = (det->kst_hi + (N_FFTH - 1) - n) % (N_FFTH - 1);
             double dp = INFINITY;
             for (int i = 0; i < 8; i++)
-                if (det->kst_prev[i] > 0.0f)
-                    dp = fmin(dp, fabs((double)pk[j] - det->kst_prev[i]));
+                if (det->kst_hist[r][i] > 0.0f)
+                    dp = fmin(dp, fabs((double)pk[j] - det->kst_hist[r][i]));
             if (!(dp < STILL_HZ))
-                continue;
-            unsigned m = 0;
-            for (int i = 0; i < 4; i++)
-                if (k_f1[i] * fabs(f1 - det->kst_f1) > STILL_HZ + 2.0 * k_f1[i] * F1_TOL_HZ)
-                    m |= 1u << i;
-            if (m) {
-                det->kst_f[nk] = pk[j];
-                det->kst_k[nk++] = m;
-            }
+                break; /* it stood still back to frame n - 1 only */
+            double f1n = det->kst_f1h[r];
+            if (f1 > 0.0 && f1n > 0.0)
+                for (int i = 0; i < 4; i++)
+                    if (k_f1[i] * fabs(f1 - f1n) > STILL_HZ + 2.0 * k_f1[i] * F1_TOL_HZ)
+                        m |= 1u << i;
         }
-    memcpy(det->kst_prev, pk, sizeof pk);
-    det->kst_f1 = f1;
+        if (!m)
+            continue;
+        int at = -1, free_i = -1;
+        for (int i = 0; i < 8; i++) {
+            if (det->kst_f[i] > 0.0f && fabs((double)pk[j] - det->kst_f[i]) < STILL_HZ)
+                at = i;
+            if (!(det->kst_f[i] > 0.0f) && free_i < 0)
+                free_i = i;
+        }
+        if (at < 0 && free_i >= 0) {
+            at = free_i;
+            det->kst_f[at] = pk[j];
+            det->kst_k[at] = 0;
+        }
+        if (at >= 0) {
+            det->kst_k[at] |= m;
+            det->kst_age[at] = 0;
+        }
+    }
+    memcpy(det->kst_hist[det->kst_hi], pk, sizeof pk);
+    det->kst_f1h[det->kst_hi] = f1;
+    det->kst_hi = (det->kst_hi + 1) % (N_FFTH - 1);
+    if (det->kst_hn < N_FFTH - 1)
+        det->kst_hn++;
 }
 
 /* f near the band: within the cancellers' reach (three block resolutions beyond its edges). */
@@ -1141,12 +1179,28 @@ void det_interf_stator(torsio_detector *det)
          * between blocks gives the offset, followed at a quarter per block as the unexplained
          * lines' cancellers follow theirs (det_front.c), within k F1_TOL_HZ (the f1 error the
          * stator_line tolerance allows; wider, an oscillation near k f1 pulls it over) */
-        if (l->age > 1 && cabs(l->c) > 0.0 && cabs(l->c_prev) > 0.0) {
+        /* a tone that stood still while this line moved (stator_still: the mode, not the line)
+         * within the average's bandwidth 1 / tau (tau = 0.5 s, det->a_line: a tone 1 Hz from the
+         * reference keeps a third of its amplitude in the average, at 2 Hz a fifth) turns the
+         * average towards itself as the line crosses it, and the canceller then removes the
+         * oscillation (the flag fell for 0.2-0.3 s after 6 f1 had passed the mode, stress
+         * x_phases real-like). There the block's update is undone and the average and offset
+         * held while the line crosses (the reference runs on at k f1 + df). Only for an f1 the
+         * caller gives: an f1 the probes inferred came from the in-band peak itself (its 6 f and
+         * 12 f lines), which then is the line (d7 eval_tune: one oscillation fewer flagged and
+         * one false alarm more with the hold on an inferred f1). */
+        int hold = 0;
+        for (int j = 0; det->f1_hz > 0.0 && j < 8; j++)
+            hold |= det->kst_f[j] > 0.0f && (det->kst_k[j] & (1u << i)) &&
+                    fabs(l->f - det->kst_f[j]) < det->a_line * det->fd / det->H;
+        if (hold && l->age > 1) {
+            l->c = l->c_pre;
+        } else if (l->age > 1 && cabs(l->c) > 0.0 && cabs(l->c_prev) > 0.0) {
             double rot = carg(l->c * conj(l->c_prev)) / (2.0 * M_PI) * det->fd / det->H,
                    lim = k_f1[i] * F1_TOL_HZ;
             l->df = clampd(l->df + 0.25 * rot, -lim, lim);
         }
-        l->c_prev = l->c;
+        l->c_prev = l->c_pre = l->c;
         l->f = l->f0 = f + l->df;
     }
 }

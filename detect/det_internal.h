@@ -338,13 +338,16 @@ struct torsio_detector {
      * their bin, their excess power summed, and that times their frequency; each bank bin's
      * power over the block's floor summed over the same blocks (the averaged spectrum) */
     double fq_w[MAX_BINS], fq_wf[MAX_BINS], fq_x2[MAX_BINS];
-    /* appended (det_interf.c stator_line): the narrow in-band peaks of the previous wideband
-     * frame and f1 then; the peaks of the latest frame that stood still while a k f1 line
-     * moved, with the bit (1 << i) of each such k_f1[i] */
-    float kst_prev[8];
-    double kst_f1;
+    /* appended (det_interf.c stator_line): the narrow in-band peaks of the last N_FFTH - 1
+     * wideband frames and f1 then (a ring: kst_hi the next slot, kst_hn frames held); the peaks
+     * that stood still while a k f1 line moved (marks), with the bit (1 << i) of each such
+     * k_f1[i], and the frames since a peak stood within STILL_HZ of each (kept LINE_HOLD) */
+    float kst_hist[N_FFTH - 1][8];
+    double kst_f1h[N_FFTH - 1];
+    int kst_hi, kst_hn;
     float kst_f[8];
     unsigned kst_k[8];
+    int kst_age[8];
     /* appended (det_slip.c return test, round 6): the noise of the 10 ms means */
     double mq_acc2; /* sum of yq^2 over the current 10 ms mean [A^2] */
     double m_var;   /* the variance of yq within the last mean [A^2] */

@@ -25,7 +25,9 @@
  * 17. a family line beside an oscillation (one Hann main lobe of the wideband frame) is cancelled
  *     where its member puts it, for as long as the member stands, and hides nothing;
  * 18. a k f1 line moving with a given f1 that lags the true one hides no oscillation 5-10 Hz
- *     away. */
+ *     away;
+ * 22. a peak that stays put while a given 6 f1 sweeps past it more slowly than one wideband
+ *     frame tells (over up to four frames) is not the line, nor taken into its canceller. */
 #include <pthread.h>
 
 #include "check.h"
@@ -1266,6 +1268,96 @@ int main(void)
         }
         CHECK(ok == 3, "a line just below the band raised after 3.5 s in %d/3", 3 - ok);
         torsio_detect_destroy(dw);
+    }
+
+    /* 22. (lines9, stress x_phases real-like from the first sample) as 18, the oscillation from
+     * the first sample to 4 s: 6 f1 passes it at 2.0 s at 2.4 Hz/s, 0.48 Hz a wideband frame
+     * (one frame tells a still peak from the line only beyond 1.0 Hz), and the transform leaves
+     * 0.02-0.2 A of the line. 17cc5fd: the flag fell for 1.76-1.89 s while 6 f1 stood within
+     * its tolerance (0.25 res + 6 F1_TOL_HZ) and the 6 f1 canceller took the oscillation into
+     * its average as the line crossed it. Now a peak that stood still over up to four frames
+     * while 6 f1 moved is not the line (the mark kept 1 s), and the k f1 canceller is held
+     * while it passes such a peak. 3 seeds: raised within 1 s, no gap over 0.6 s (0.18-0.26 s
+     * left: the mark needs 6 f1 to have moved 1 Hz since the PLL's f1 came), cleared within
+     * 0.5 s of the end, the first event within 0.5 Hz. */
+    printf(
+        "22. phase currents, f1 8 -> 12 Hz with dead-time 6 f1, oscillation from 0 s, 3 seeds\n");
+    {
+        size_t n = (size_t)(6 * FS);
+        float *abc = malloc(sizeof(float) * 3 * n), *dq = malloc(sizeof(float) * 2 * n),
+              *f1b = malloc(sizeof(float) * n);
+        torsio_phase_config pc;
+        torsio_phase_config_default(&pc);
+        pc.sample_rate = FS;
+        pc.n_phases = 3;
+        static torsio_drive dd;
+        torsio_drive_default(&dd);
+        pc.id0_A = dd.psi2_ref / dd.Lh;
+        int perr = 0;
+        torsio_phase *ph = torsio_phase_create(&pc, &perr);
+        CHECK(ph != NULL, "phase create %d", perr);
+        int ok = 0;
+        for (int seed = 0; ph && seed < 3; seed++) {
+            rng rs = {2200u + (uint64_t)seed};
+            double thf = 0.7 * seed;
+            for (size_t i = 0; i < n; i++) {
+                double t = (double)i / FS;
+                thf += 2.0 * M_PI * (8.0 + 0.4 * t) / FS;
+                double iq = 600.0 + (t < 4.0 ? 0.57 * sin(2.0 * M_PI * 52.9 * t) : 0.0), id = 320.0,
+                       mag = hypot(id, iq), th = thf + atan2(iq, id);
+                for (int k = 0; k < 3; k++) {
+                    double a = 2.0 * M_PI * k / 3.0;
+                    abc[3 * i + (size_t)k] =
+                        (float)(mag * cos(th - a) + 0.002 * mag * cos(5.0 * th + a) +
+                                0.0015 * mag * cos(7.0 * th - a) + 0.5 * rng_gauss(&rs));
+                }
+            }
+            torsio_phase_reset(ph);
+            torsio_phase_process(ph, abc, n, dq, f1b);
+            for (size_t i = 0; i < n; i++)
+                q[i] = dq[2 * i + 1];
+            torsio_detect_reset(d);
+            size_t ne = 0;
+            for (size_t i = 0; i < n; i += 50) {
+                size_t got = 0;
+                torsio_detect_set_stator_hz(d, f1b[i]);
+                torsio_detect_process(d, q + i, n - i < 50 ? n - i : 50, ev + ne, CAP - ne, &got);
+                ne += got;
+            }
+            size_t got = 0;
+            torsio_detect_flush(d, ev + ne, CAP - ne, &got);
+            ne += got;
+            torsio_detect_set_stator_hz(d, NAN);
+            /* the torsion flag's longest gap from its first raise to the oscillation's end */
+            double t_on = NAN, t_off = NAN, gap = 0.0, f_first = NAN;
+            int nr = 0;
+            for (size_t k = 0; k < ne; k++) {
+                if (ev[k].kind != TORSIO_EV_TORSION || ev[k].phase != TORSIO_EV_RAISED ||
+                    ev[k].start >= S(4.0))
+                    continue;
+                const torsio_event *c = cleared(ev, ne, ev[k].id);
+                double a = (double)ev[k].start / FS, b = c ? (double)c->end / FS : 6.0;
+                if (nr++ == 0) {
+                    t_on = a;
+                    f_first = c ? c->freq_hz : NAN;
+                } else if (a - t_off > gap) {
+                    gap = a - t_off;
+                }
+                t_off = b;
+            }
+            int good = nr >= 1 && t_on <= 1.0 && t_off >= 4.0 && t_off <= 4.5 && gap <= 0.6 &&
+                       fabs(f_first - 52.9) <= 0.5;
+            ok += good;
+            printf("   seed %d: raised %.3f, %d raise(s), longest gap %.3f s, cleared %.3f, "
+                   "first at %.2f Hz\n",
+                   seed, t_on, nr, gap, t_off, f_first);
+        }
+        CHECK(ok == 3, "oscillation from 0 s passed by 6 f1 (phase currents): gaps in %d/3",
+              3 - ok);
+        torsio_phase_destroy(ph);
+        free(abc);
+        free(dq);
+        free(f1b);
     }
 
     torsio_detect_destroy(d);
