@@ -4,8 +4,10 @@
  * amplitude against the block's noise (Rician against exponential power; Page's test), with the
  * threshold h = ln(ARL0), ARL0 = (blocks per hour / false-alarm target) x bins (Lorden's bound,
  * Bonferroni over the bank). Raised when the candidate (the strongest unexplained peak in the
- * band, det_track.c) has its CUSUM over h and its amplitude over the limit for min_duration;
- * held while its amplitude averaged over min_duration stays over HYST x the limit.
+ * band, det_track.c) has its CUSUM over h and its amplitude over the limit for min_duration,
+ * or, in a clean block, as soon as its amplitude has been over the limit for min_duration with
+ * its CUSUM over h on fresh evidence (younger than a tone at the limit needs to cross); held
+ * while its amplitude averaged over min_duration stays over HYST x the limit.
  * Blocks with a gap hold every decision as it is; so do blocks hit by a broadband transient
  * (a commanded step or ramp corner), except within SLIP_CTX_S of slip evidence, where the
  * protection's ramps come with the oscillation and their energy is counted into the noise by
@@ -20,6 +22,11 @@
  * CLEAR_BLOCKS blocks below it clear the flag (one may be a fluke of the noise). */
 #define HYST         0.7
 #define CLEAR_BLOCKS 3
+
+/* D1(lam) = E[ln I0(2 sqrt(lam x))] - lam for x the power of a tone at the design SNR lam in
+ * unit noise (the CUSUM's drift under a tone at the limit): lam + 1/2 - ln(4 pi lam) / 2, from
+ * ln I0(u) ~ u - ln(2 pi u) / 2; within 0.5 % of a Monte Carlo mean for lam 4-64 (2.57 at 4) */
+static double cusum_drift1(double lam) { return lam + 0.5 - 0.5 * log(4.0 * M_PI * lam); }
 
 /* The warning's resonance must fluctuate: a randomly excited mode's envelope is Rayleigh
  * (spread sqrt(4 / pi - 1) = 0.52 of its mean), a growing or decaying one changes, while a
@@ -124,6 +131,8 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     if (lam < 4.0)
         lam = 4.0; /* at very small limits design for a clearly visible tone */
     int64_t blk = det->nblocks - 1;
+    if (det->blk_est == 0 && det->nfft >= 2)
+        det->blk_est = blk + 1;
     /* in the slip context a transient block without a candidate holds every CUSUM, as a
      * transient outside it holds every decision: the band shows the transient, not the mode */
     int hold_s = bk->transient && bk->bp < 0;
@@ -142,6 +151,23 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
         if (s > 4.0 * det->h_cusum)
             s = 4.0 * det->h_cusum;
         det->S[b] = s;
+        /* the same test on K ln(1 + x / K): x over an estimate of K exponential bins is F
+         * distributed, P(x > t) = (1 + t / K)^-K, so this statistic is exponential under the
+         * null with the estimate's error in it (x itself is only for a known noise); never
+         * above x, so a CUSUM at zero that skipped x stays at zero on it too */
+        double sf = det->Sf[b];
+        if (sf > 0.0 || x > 0.25 * lam) {
+            const double K = bk->pn_dof;
+            double xf = K > 0.0 ? K * log1p(x / K) : x;
+            sf += -lam + det_log_i0(2.0 * sqrt(lam * xf));
+            if (sf > 4.0 * det->h_cusum)
+                sf = 4.0 * det->h_cusum;
+        }
+        if (sf <= 0.0) {
+            sf = 0.0;
+            det->Sf_zero[b] = blk;
+        }
+        det->Sf[b] = sf;
     }
     const int bp = bk->bp;
     const double amp = bk->amp, fpk = bp >= 0 ? bk->fpk : det->f_mode;
@@ -186,9 +212,31 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     /* a transient block (only reached in the slip context) whose evidence falls short: its
      * band holds the transient's spectrum, which hides the mode as much as a gap does */
     int masked = bk->transient && !(detected && over);
+    det->over_run = over ? det->over_run + 1 : masked ? det->over_run : 0;
     if (!ft->up) {
         ft->cond = detected && over ? ft->cond + 1 : masked ? ft->cond : 0;
-        if (ft->cond >= det->md_blocks) {
+        /* the test and the amplitude side by side: once the amplitude has been over the limit
+         * for min_duration, the test over its threshold raises at once if its evidence is
+         * fresh: the CUSUM left zero no longer ago than a tone at the limit needs to cross
+         * (Wald: h / D1(lam) blocks) or min_duration, whichever is longer, plus one block
+         * length (the block filling with the oscillation). Evidence gathered more slowly
+         * (in-band noise over the noise estimate, coloured noise at the band's edges: noise
+         * the test's model does not have; in quiet running it crept to h over 0.6-1.4 s) still
+         * needs the test over its threshold for min_duration of blocks, as before; so does a
+         * block hit by a transient (in a slip the band's strongest peak over the local floor
+         * is often the transient: raised at once, a slip-like sag with no oscillation was
+         * flagged as torsion in the stress harness's 60 s runs). (floor9) The test here is
+         * the one on the noise estimate's error (Sf), and its evidence must be gathered on a
+         * whole estimate (the floor a mean of two frames): at start-up a run from the first
+         * block raised outside any label in the d7 tune set */
+        int age = (int)ceil(det->h_cusum / cusum_drift1(lam));
+        if (age < det->md_blocks)
+            age = det->md_blocks;
+        int fresh = bp >= 0 && !bk->transient && det->over_run >= det->md_blocks && detected &&
+                    det->Sf[bs] >= det->h_cusum &&
+                    det->Sf_zero[bs] >= blk - age - det->N / det->H && det->blk_est > 0 &&
+                    det->Sf_zero[bs] >= det->blk_est - 1;
+        if (ft->cond >= det->md_blocks || fresh) {
             det_raise(det, o, TORSIO_EV_TORSION, onset_s, fmax(amp, det->amp_s));
             /* the frequency average starts with the blocks that raised it */
             ft->sum_a = fmax(det->amp_sum, 0.0);

@@ -143,6 +143,7 @@ static void do_fft(torsio_detector *det, int have_sum, double sum)
         return;
     double med = (double)select_k(scratch, cnt, cnt / 2);
     med *= med;
+    det->fl_bins = cnt;
     /* the floor is the mean of this frame's and the previous frame's median (up as fast as
      * down: a step in the noise is followed within two frames, 0.4 s) */
     double S = med / M_LN2 / det->fft_norm;
@@ -512,6 +513,9 @@ _Static_assert(offsetof(det_block, z) == sizeof(double) * NB_PAD &&
                        offsetof(det_block, z) + sizeof(double complex) * NB_PAD,
                "on_block zeroes a det_block as x2, z, then the fields from pn on");
 
+#define K_PROBE 4.8 /* the probes' median's degrees of freedom, exact for N_PROBE 8 (above) */
+_Static_assert(N_PROBE == 8, "K_PROBE is derived for the median of 8 probes");
+
 static void on_block(torsio_detector *det, outbuf *o)
 {
     det_block bk;
@@ -538,6 +542,12 @@ static void on_block(torsio_detector *det, outbuf *o)
     bk.pn = fmax(pn, pmed);
     if (!(bk.pn > 0.0))
         bk.pn = 1e-12;
+    /* the estimate's own error, as the bins of an exponential mean it is worth (relative
+     * variance 1 / K): the probes' median (the mean of the 4th and 5th of 8 exponential order
+     * statistics) has relative variance 0.207, K_PROBE 4.8; the floor's median of n bins
+     * 2.08 / n (1 / (4 n f(m)^2 m^2), f(m) = 1/2 at m = ln 2 for Exp(1)): K = 0.48 n per
+     * frame, twice that once the floor is the mean of two frames */
+    bk.pn_dof = pmed > pn ? K_PROBE : 0.48 * det->fl_bins * (det->nfft >= 2 ? 2 : 1);
     det->pn_blk = bk.pn;
     det_side_bank(det, &bk);
     det_track_block(det, &bk);

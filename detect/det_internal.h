@@ -376,6 +376,19 @@ struct torsio_detector {
     /* appended (det_slip.c, round 9): the trend dip of the last 8 means, newest first [A] (the
      * levelled trend-dip cue outside slip context) */
     double du_prev[8];
+    /* appended (det_decide.c, round 9): blocks in a row with the torsion candidate over the
+     * limit (held over masked blocks) */
+    int over_run;
+    /* appended (floor9, det_decide.c): the CUSUM per bin on the statistic whose null holds
+     * with the block noise estimate's own error (K ln(1 + x / K), K the estimate's degrees of
+     * freedom), and where each last left zero; it alone makes the early (fresh) raise */
+    double Sf[MAX_BINS];
+    int64_t Sf_zero[MAX_BINS];
+    /* appended (floor9, det_front.c): bins in the last wideband frame's median */
+    int fl_bins;
+    /* appended (floor9, det_decide.c): the first block whose noise floor is the mean of two
+     * frames, plus one (0: none yet) */
+    int64_t blk_est;
 };
 
 /* What one block gives the decisions. */
@@ -397,6 +410,8 @@ typedef struct det_block {
     double env_cv;            /* the candidate bin's amplitude spread over its mean, the noise's
                                  share removed (0: a constant tone; ~0.52: a random resonance) */
     double env_p;             /* that bin's power over those averages, the noise's removed [A^2] */
+    double pn_dof;            /* pn's degrees of freedom in exponential bins: an estimate from
+                                 K bins' mean has relative variance 1 / K (0: exact) */
 } det_block;
 
 typedef struct outbuf {

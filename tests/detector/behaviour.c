@@ -27,7 +27,10 @@
  * 18. a k f1 line moving with a given f1 that lags the true one hides no oscillation 5-10 Hz
  *     away;
  * 22. a peak that stays put while a given 6 f1 sweeps past it more slowly than one wideband
- *     frame tells (over up to four frames) is not the line, nor taken into its canceller. */
+ *     frame tells (over up to four frames) is not the line, nor taken into its canceller;
+ * 23. the raise comes as soon as the amplitude has been over the limit for min_duration with the
+ *     sequential test (on the noise estimate's error) over its threshold on fresh evidence (not
+ *     min_duration after both). */
 #include <pthread.h>
 
 #include "check.h"
@@ -1358,6 +1361,72 @@ int main(void)
         free(abc);
         free(dq);
         free(f1b);
+    }
+
+    /* 23. (noise9) the raise: the amplitude over the limit for min_duration and the sequential
+     * test over its threshold side by side, when the test's evidence is the run's own. Block
+     * by block (one sample at a time, a block seen where the tracker's values change), the
+     * raise comes in the first block where the test is over h (torsion_stat >= 1) and the
+     * candidate's amplitude has been over the limit (axle_kNm >= the limit) for the
+     * min_duration's blocks. Requiring both together for min_duration (17cc5fd) raised up to
+     * min_duration later wherever the test crossed after the amplitude: here, 1.3 x the limit
+     * from 2 s in 0.7 A rms (the test designed at the limit: its SNR per bin over the clamp's
+     * 4), where the amplitude is over within a block and the test needs several, in 5 of the
+     * 6 seeds. (floor9) The early raise takes its test on the statistic with the block noise
+     * estimate's own error, so it raises in the plain rule's block or between the two. */
+    printf("23. raise block against the test and the amplitude (0.25 A from 2 s, 0.7 A rms)\n");
+    {
+        size_t n = (size_t)(4 * FS);
+        torsio_detect_config c0;
+        torsio_detect_config_default(&c0);
+        int ok = 0, later = 0;
+        for (int seed = 0; seed < 6; seed++) {
+            rng rs = {2300u + (uint64_t)seed};
+            synth_base(x, n, 600, 0.7, &rs);
+            synth_osc(x, n, FS, 52.9, 0.25, 0.0, 2.0, 2.0, 0.0, 0.5 * seed);
+            for (size_t i = 0; i < n; i++)
+                q[i] = (float)x[i];
+            torsio_detect_reset(d);
+            torsio_detect_track tp = {0}, tr;
+            int run_over = 0, run_both = 0, nblk = 0, md = -1;
+            int64_t t_rule = -1, t_old = -1, t_raise = -1, blk_start = -1;
+            for (size_t i = 0; i < n && (t_raise < 0 || t_old < 0); i++) {
+                size_t got = 0;
+                torsio_detect_process(d, q + i, 1, ev, CAP, &got);
+                for (size_t k = 0; k < got; k++)
+                    if (ev[k].kind == TORSIO_EV_TORSION && ev[k].phase == TORSIO_EV_RAISED &&
+                        t_raise < 0)
+                        t_raise = (int64_t)i;
+                torsio_detect_get_track(d, &tr);
+                if (tr.amp_A == tp.amp_A && tr.noise_A == tp.noise_A &&
+                    tr.torsion_stat == tp.torsion_stat)
+                    continue;
+                tp = tr;                                   /* a new block */
+                if (md < 0 && blk_start >= 0 && nblk == 1) /* min_duration in blocks */
+                    md = (int)ceil(c0.min_duration * FS / (double)((int64_t)i - blk_start) - 1e-9);
+                if (nblk == 0)
+                    blk_start = (int64_t)i;
+                nblk++;
+                int over = tr.axle_kNm >= c0.min_axle_kNm, det = tr.torsion_stat >= 1.0;
+                run_over = over ? run_over + 1 : 0;
+                run_both = over && det ? run_both + 1 : 0;
+                if (md > 0 && t_rule < 0 && run_over >= md && det)
+                    t_rule = (int64_t)i;
+                if (md > 0 && t_old < 0 && run_both >= md)
+                    t_old = (int64_t)i;
+            }
+            printf("   seed %d: raised %.3f s; test and amplitude side by side %.3f s, both "
+                   "together for min_duration (%d blocks) %.3f s\n",
+                   seed, (double)t_raise / FS, (double)t_rule / FS, md, (double)t_old / FS);
+            /* never before the amplitude has been over for min_duration with the test over h,
+             * never after both together for min_duration; earlier than that where the test on
+             * the noise estimate's error (K ln(1 + x / K), not seen here: torsion_stat is the
+             * plain test) crosses too: 3 of the 6 seeds here, 0 with the old rule alone */
+            ok += t_raise >= 0 && t_raise >= t_rule && t_raise <= t_old;
+            later += t_raise >= 0 && t_raise < t_old;
+        }
+        CHECK(ok == 6, "raised outside the rules' blocks in %d/6", 6 - ok);
+        CHECK(later >= 3, "raised before both together for min_duration in only %d/6", later);
     }
 
     torsio_detect_destroy(d);
