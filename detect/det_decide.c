@@ -228,12 +228,16 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
          * flagged as torsion in the stress harness's 60 s runs). (floor9) The test here is
          * the one on the noise estimate's error (Sf), and its evidence must be gathered on a
          * whole estimate (the floor a mean of two frames): at start-up a run from the first
-         * block raised outside any label in the d7 tune set */
+         * block raised outside any label in the d7 tune set. Nor within the slip context: the
+         * band's noise there holds the protection's ramps (counted into the noise by the local
+         * floor), which the estimate's K does not describe; raised early there, a flag came
+         * 0.54 s before a torsion label in a slip (d7 tune trace 58), and the d7 tune set's
+         * recall and coverage owe nothing to it */
         int age = (int)ceil(det->h_cusum / cusum_drift1(lam));
         if (age < det->md_blocks)
             age = det->md_blocks;
-        int fresh = bp >= 0 && !bk->transient && det->over_run >= det->md_blocks && detected &&
-                    det->Sf[bs] >= det->h_cusum &&
+        int fresh = bp >= 0 && !bk->transient && !det_slip_context(det) &&
+                    det->over_run >= det->md_blocks && detected && det->Sf[bs] >= det->h_cusum &&
                     det->Sf_zero[bs] >= blk - age - det->N / det->H && det->blk_est > 0 &&
                     det->Sf_zero[bs] >= det->blk_est - 1;
         if (ft->cond >= det->md_blocks || fresh) {
