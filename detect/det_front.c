@@ -228,7 +228,7 @@ static double complex line_update(torsio_detector *det, line_canc *l, double ar,
  * phasors and estimate in the loop subtracting the line before it, the last line's subtraction
  * in the window's loop. Every value is computed by the same operations in the same order as one
  * stage after the other would (the same bits). */
-static void detrend_cancel(torsio_detector *det, double *v, int N)
+__attribute__((noinline)) static void detrend_cancel(torsio_detector *det, double *v, int N)
 {
     double m0 = 0, m1 = 0, m2 = 0, dt = 2.0 / (N - 1);
     {
