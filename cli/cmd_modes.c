@@ -487,6 +487,13 @@ int torsio_cmd_modes(int argc, char **argv)
         }
         if (json) {
             cJSON *o = modes_json(&m);
+            if (m.wheelset >= 0) {
+                /* the current loop at the operating point's speed, without torque (what the
+                 * table's last line prints); iq_A_per_kNm above is its standstill value */
+                double id, iq = torsio_modes_current_at(&d, &m, op.v0, 0.0, &id);
+                cJSON_AddNumberToObject(o, "iq_A_per_kNm_at_speed", iq * 1e3);
+                cJSON_AddNumberToObject(o, "id_A_per_kNm_at_speed", id * 1e3);
+            }
             cJSON_AddStringToObject(o, "drive", d.name);
             char *s = cJSON_Print(o);
             if (s)

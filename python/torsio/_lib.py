@@ -339,6 +339,10 @@ def _prototypes(lib):
             c.c_int,
             [c.c_void_p, P(Op), P(Modes), c.c_char_p, c.c_size_t],
         ),
+        "torsio_modes_current_at": (
+            c.c_double,
+            [c.c_void_p, P(Modes), c.c_double, c.c_double, P(c.c_double)],
+        ),
     }
     for name, (res, args) in protos.items():
         fn = getattr(lib, name)

@@ -30,9 +30,11 @@ def modes(drive=None, speed=10.0, creep=None, damping=None, level=None, electric
 
     Returns {"contact_damping": [l, r], "modes": [{"freq_hz", "zeta", "sigma", "energy": {...},
     "shape": {dof: {"abs", "arg"}}}, ...], "wheelset_index", and when there is a wheelset mode
-    "wheelset_freq_hz", "wheelset_zeta", "rotor_speed_per_kNm", "iq_A_per_kNm"; "drive": its
-    name} -- the keys of `torsio modes --json`. Errors raise TorsioError with the library's
-    message."""
+    "wheelset_freq_hz", "wheelset_zeta", "rotor_speed_per_kNm", "iq_A_per_kNm" (the current
+    loop at standstill: what the detector's limit uses), "iq_A_per_kNm_at_speed" and
+    "id_A_per_kNm_at_speed" (the loop's two-axis response at `speed` without torque, docs/model.md
+    §4.2); "drive": its name} -- the keys of `torsio modes --json`. Errors raise TorsioError with
+    the library's message."""
     if creep is not None and damping is not None:
         raise ValueError("creep and damping exclude each other")
     lib = _lib.load()
@@ -74,6 +76,10 @@ def modes(drive=None, speed=10.0, creep=None, damping=None, level=None, electric
         res["wheelset_zeta"] = w.zeta
         res["rotor_speed_per_kNm"] = out.rotor_per_axle * 1e3
         res["iq_A_per_kNm"] = out.iq_per_axle * 1e3
+        idv = ctypes.c_double()
+        iq = lib.torsio_modes_current_at(drv, ctypes.byref(out), op.v0, 0.0, ctypes.byref(idv))
+        res["iq_A_per_kNm_at_speed"] = iq * 1e3
+        res["id_A_per_kNm_at_speed"] = idv.value * 1e3
     off, size = _lib.read_layout(lib)["torsio_drive.name"]
     res["drive"] = ctypes.string_at(ctypes.addressof(drv) + off, size).split(b"\0", 1)[0].decode(
         errors="replace"

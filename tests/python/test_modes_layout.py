@@ -34,7 +34,8 @@ def test_modes_as_the_program_prints_them(args, kw):
         assert a["energy"] == pytest.approx(b["energy"], rel=1e-12, abs=1e-15)
         for d in a["shape"]:
             assert a["shape"][d] == pytest.approx(b["shape"][d], rel=1e-12, abs=1e-15)
-    for k in ("wheelset_freq_hz", "wheelset_zeta", "rotor_speed_per_kNm", "iq_A_per_kNm"):
+    for k in ("wheelset_freq_hz", "wheelset_zeta", "rotor_speed_per_kNm", "iq_A_per_kNm",
+              "iq_A_per_kNm_at_speed", "id_A_per_kNm_at_speed"):
         assert py[k] == pytest.approx(cli[k], rel=1e-12)
 
 
@@ -43,6 +44,16 @@ def test_modes_physics_and_errors(tmp_path):
     # Lighter (worn) wheels stiffen the wheelset mode: 52.86 -> 65.11 Hz.
     assert 50 < new["wheelset_freq_hz"] < 56 and 62 < worn["wheelset_freq_hz"] < 68
     assert torsio.modes(creep=0.1)["wheelset_zeta"] < 0 < new["wheelset_zeta"]
+    # The current loop at speed (docs/model.md 4.2): the cross-coupling that decoupling from the
+    # references leaves moves part of the response into i1d, so i1q per kN m falls below its
+    # standstill value (default drive: 0.0380 A at standstill, 0.0342 A and i1d 0.0454 A at
+    # 25 m/s; within 2 %) and, at standstill speed, the two agree within 1 %.
+    fast = torsio.modes(speed=25)
+    assert fast["iq_A_per_kNm_at_speed"] == pytest.approx(0.0342, rel=0.02)
+    assert fast["id_A_per_kNm_at_speed"] == pytest.approx(0.0454, rel=0.02)
+    assert fast["iq_A_per_kNm_at_speed"] < 0.95 * fast["iq_A_per_kNm"]
+    slow = torsio.modes(speed=0.01)
+    assert slow["iq_A_per_kNm_at_speed"] == pytest.approx(slow["iq_A_per_kNm"], rel=0.01)
     with pytest.raises(ValueError, match="exclude"):
         torsio.modes(creep=0.1, damping=1.0)
     with pytest.raises(ValueError, match="level"):
