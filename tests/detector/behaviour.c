@@ -182,6 +182,69 @@ static int osc_events(const torsio_event *e, size_t ne, double f, double lo, dou
     return nr;
 }
 
+/* Phase currents of a drive accelerating with f1 8 -> 12 Hz (0.4 Hz/s) at FS (tests 18 and 22):
+ * i1d 320 A, i1q 600 A plus a 0.57 A (3 x) oscillation at 52.9 Hz in [t0, t1), the inverter's
+ * dead-time harmonics 5th 0.2 % and 7th 0.15 % of |i| (a 6 f1 line of ~2 A in dq sweeping
+ * 48 -> 72 Hz at 2.4 Hz/s), 0.5 A rms per phase; the flux angle starts at th0. */
+static void sweep_phases(float *abc, size_t n, uint64_t seed, double th0, double t0, double t1)
+{
+    rng rs = {seed};
+    double thf = th0;
+    for (size_t i = 0; i < n; i++) {
+        double t = (double)i / FS;
+        thf += 2.0 * M_PI * (8.0 + 0.4 * t) / FS;
+        double iq = 600.0 + (t >= t0 && t < t1 ? 0.57 * sin(2.0 * M_PI * 52.9 * t) : 0.0),
+               id = 320.0, mag = hypot(id, iq), th = thf + atan2(iq, id);
+        for (int k = 0; k < 3; k++) {
+            double a = 2.0 * M_PI * k / 3.0;
+            abc[3 * i + (size_t)k] =
+                (float)(mag * cos(th - a) + 0.002 * mag * cos(5.0 * th + a) +
+                        0.0015 * mag * cos(7.0 * th - a) + 0.5 * rng_gauss(&rs));
+        }
+    }
+}
+
+/* The three-phase transform at FS with the embedded drive's magnetising current. */
+static torsio_phase *make_phase(void)
+{
+    torsio_phase_config pc;
+    torsio_phase_config_default(&pc);
+    pc.sample_rate = FS;
+    pc.n_phases = 3;
+    static torsio_drive dd;
+    torsio_drive_default(&dd);
+    pc.id0_A = dd.psi2_ref / dd.Lh;
+    int perr = 0;
+    torsio_phase *ph = torsio_phase_create(&pc, &perr);
+    CHECK(ph != NULL, "phase create %d", perr);
+    return ph;
+}
+
+/* abc through a reset transform, its i1q to a reset detector with its f1 every 50 samples (as
+ * torsio detect --phases); the events into ev, their count returned. dq, f1b and q are
+ * scratch of 2 n, n and n floats. */
+static size_t run_phases(torsio_detector *d, torsio_phase *ph, const float *abc, size_t n,
+                         float *dq, float *f1b, float *q)
+{
+    torsio_phase_reset(ph);
+    torsio_phase_process(ph, abc, n, dq, f1b);
+    for (size_t i = 0; i < n; i++)
+        q[i] = dq[2 * i + 1];
+    torsio_detect_reset(d);
+    size_t ne = 0;
+    for (size_t i = 0; i < n; i += 50) {
+        size_t got = 0;
+        torsio_detect_set_stator_hz(d, f1b[i]);
+        torsio_detect_process(d, q + i, n - i < 50 ? n - i : 50, ev + ne, CAP - ne, &got);
+        ne += got;
+    }
+    size_t got = 0;
+    torsio_detect_flush(d, ev + ne, CAP - ne, &got);
+    ne += got;
+    torsio_detect_set_stator_hz(d, NAN);
+    return ne;
+}
+
 int main(void)
 {
     size_t nmax = (size_t)(70 * FS);
@@ -1085,48 +1148,11 @@ int main(void)
         size_t n = (size_t)(10 * FS);
         float *abc = malloc(sizeof(float) * 3 * n), *dq = malloc(sizeof(float) * 2 * n),
               *f1b = malloc(sizeof(float) * n);
-        torsio_phase_config pc;
-        torsio_phase_config_default(&pc);
-        pc.sample_rate = FS;
-        pc.n_phases = 3;
-        static torsio_drive dd;
-        torsio_drive_default(&dd);
-        pc.id0_A = dd.psi2_ref / dd.Lh;
-        int perr = 0;
-        torsio_phase *ph = torsio_phase_create(&pc, &perr);
-        CHECK(ph != NULL, "phase create %d", perr);
+        torsio_phase *ph = make_phase();
         int ok = 0;
         for (int seed = 0; ph && seed < 3; seed++) {
-            rng rs = {900u + (uint64_t)seed};
-            double thf = 0.7 * seed;
-            for (size_t i = 0; i < n; i++) {
-                double t = (double)i / FS;
-                thf += 2.0 * M_PI * (8.0 + 0.4 * t) / FS;
-                double iq = 600.0 + (t >= 4.0 && t < 6.0 ? 0.57 * sin(2.0 * M_PI * 52.9 * t) : 0.0),
-                       id = 320.0, mag = hypot(id, iq), th = thf + atan2(iq, id);
-                for (int k = 0; k < 3; k++) {
-                    double a = 2.0 * M_PI * k / 3.0;
-                    abc[3 * i + (size_t)k] =
-                        (float)(mag * cos(th - a) + 0.002 * mag * cos(5.0 * th + a) +
-                                0.0015 * mag * cos(7.0 * th - a) + 0.5 * rng_gauss(&rs));
-                }
-            }
-            torsio_phase_reset(ph);
-            torsio_phase_process(ph, abc, n, dq, f1b);
-            for (size_t i = 0; i < n; i++)
-                q[i] = dq[2 * i + 1];
-            torsio_detect_reset(d);
-            size_t ne = 0;
-            for (size_t i = 0; i < n; i += 50) {
-                size_t got = 0;
-                torsio_detect_set_stator_hz(d, f1b[i]);
-                torsio_detect_process(d, q + i, n - i < 50 ? n - i : 50, ev + ne, CAP - ne, &got);
-                ne += got;
-            }
-            size_t got = 0;
-            torsio_detect_flush(d, ev + ne, CAP - ne, &got);
-            ne += got;
-            torsio_detect_set_stator_hz(d, NAN);
+            sweep_phases(abc, n, 900u + (uint64_t)seed, 0.7 * seed, 4.0, 6.0);
+            size_t ne = run_phases(d, ph, abc, n, dq, f1b, q);
             double tr, tc, fr;
             int no = osc_events(ev, ne, 52.9, 3.5, 6.5, &tr, &tc, &fr);
             int good =
@@ -1289,48 +1315,11 @@ int main(void)
         size_t n = (size_t)(6 * FS);
         float *abc = malloc(sizeof(float) * 3 * n), *dq = malloc(sizeof(float) * 2 * n),
               *f1b = malloc(sizeof(float) * n);
-        torsio_phase_config pc;
-        torsio_phase_config_default(&pc);
-        pc.sample_rate = FS;
-        pc.n_phases = 3;
-        static torsio_drive dd;
-        torsio_drive_default(&dd);
-        pc.id0_A = dd.psi2_ref / dd.Lh;
-        int perr = 0;
-        torsio_phase *ph = torsio_phase_create(&pc, &perr);
-        CHECK(ph != NULL, "phase create %d", perr);
+        torsio_phase *ph = make_phase();
         int ok = 0;
         for (int seed = 0; ph && seed < 3; seed++) {
-            rng rs = {2200u + (uint64_t)seed};
-            double thf = 0.7 * seed;
-            for (size_t i = 0; i < n; i++) {
-                double t = (double)i / FS;
-                thf += 2.0 * M_PI * (8.0 + 0.4 * t) / FS;
-                double iq = 600.0 + (t < 4.0 ? 0.57 * sin(2.0 * M_PI * 52.9 * t) : 0.0), id = 320.0,
-                       mag = hypot(id, iq), th = thf + atan2(iq, id);
-                for (int k = 0; k < 3; k++) {
-                    double a = 2.0 * M_PI * k / 3.0;
-                    abc[3 * i + (size_t)k] =
-                        (float)(mag * cos(th - a) + 0.002 * mag * cos(5.0 * th + a) +
-                                0.0015 * mag * cos(7.0 * th - a) + 0.5 * rng_gauss(&rs));
-                }
-            }
-            torsio_phase_reset(ph);
-            torsio_phase_process(ph, abc, n, dq, f1b);
-            for (size_t i = 0; i < n; i++)
-                q[i] = dq[2 * i + 1];
-            torsio_detect_reset(d);
-            size_t ne = 0;
-            for (size_t i = 0; i < n; i += 50) {
-                size_t got = 0;
-                torsio_detect_set_stator_hz(d, f1b[i]);
-                torsio_detect_process(d, q + i, n - i < 50 ? n - i : 50, ev + ne, CAP - ne, &got);
-                ne += got;
-            }
-            size_t got = 0;
-            torsio_detect_flush(d, ev + ne, CAP - ne, &got);
-            ne += got;
-            torsio_detect_set_stator_hz(d, NAN);
+            sweep_phases(abc, n, 2200u + (uint64_t)seed, 0.7 * seed, 0.0, 4.0);
+            size_t ne = run_phases(d, ph, abc, n, dq, f1b, q);
             /* the torsion flag's longest gap from its first raise to the oscillation's end */
             double t_on = NAN, t_off = NAN, gap = 0.0, f_first = NAN;
             int nr = 0;
