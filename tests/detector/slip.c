@@ -64,6 +64,16 @@ static double cycle(double *x, size_t n, double k, double t0)
     return t0 + down + 0.2; /* the ramp up's start */
 }
 
+/* n samples of i1q at dc [A] with white noise [A rms] and the 13 Hz drive mode (0.2 A rms,
+ * zeta 0.05) every synthesised run here sits on; draws from r. */
+static double *drive_current(size_t n, double dc, double noise, rng *r)
+{
+    double *x = malloc(sizeof(double) * n);
+    synth_base(x, n, dc, noise, r);
+    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, r);
+    return x;
+}
+
 /* The synthesised i1q x [A] (n samples, freed here) through the 12-bit converter and the detector
  * from a reset, in chunks of chunk samples. Returns the events (in ev). */
 static size_t detect_synth(torsio_detector *d, double *x, size_t n, long chunk, uint64_t seed)
@@ -125,10 +135,8 @@ static size_t run_first_dc(torsio_detector *d, int ramp, uint64_t seed, double d
 {
     const double sg = dc < 0.0 ? -1.0 : 1.0; /* braking: |i1q| falls, i1q rises towards 0 */
     size_t n = (size_t)(6.0 * FS);
-    double *x = malloc(sizeof(double) * n);
     rng r = {seed};
-    synth_base(x, n, dc, 0.5, &r);
-    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    double *x = drive_current(n, dc, 0.5, &r);
     const double t0 = 3.0, T = 0.04, A = 8.0, g = 100.0; /* [s], [A], [A/s] */
     for (size_t i = (size_t)(t0 * FS); i < n; i++) {
         double t = (double)i / FS - t0, u = t < T ? t / T : 1.0;
@@ -151,10 +159,8 @@ static size_t run_early(torsio_detector *d, uint64_t seed, double *ts)
     torsio_drive_default(&dv);
     double k = torsio_drive_torque_const(&dv);
     size_t n = (size_t)(8.0 * FS);
-    double *x = malloc(sizeof(double) * n);
     rng r = {seed};
-    synth_base(x, n, 860.0, 0.5, &r);
-    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    double *x = drive_current(n, 860.0, 0.5, &r);
     synth_ramp(x, n, FS, 3.0, 0.075, -5.0);
     synth_ramp(x, n, FS, 3.15, 300.0 / (50e3 / k), -300.0);
     synth_ramp(x, n, FS, 4.15, 300.0 / (5e3 / k), 300.0);
@@ -169,10 +175,8 @@ static size_t run_early(torsio_detector *d, uint64_t seed, double *ts)
 static size_t run_return(torsio_detector *d, int stays, uint64_t seed)
 {
     size_t n = (size_t)(6.0 * FS);
-    double *x = malloc(sizeof(double) * n);
     rng r = {seed};
-    synth_base(x, n, 860.0, 0.5, &r);
-    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    double *x = drive_current(n, 860.0, 0.5, &r);
     const double t0 = 3.0, up = 0.005, hold = 0.02, back = 0.04, A = 6.0; /* [s], [A] */
     for (size_t i = (size_t)(t0 * FS); i < n; i++) {
         double t = (double)i / FS - t0, u;
@@ -198,10 +202,8 @@ static size_t run_ramp_line(torsio_detector *d, uint64_t seed, double fl)
     torsio_drive_default(&dv);
     double k = torsio_drive_torque_const(&dv);
     size_t n = (size_t)(6.0 * FS);
-    double *x = malloc(sizeof(double) * n);
     rng r = {seed};
-    synth_base(x, n, 200.0, 0.4, &r);
-    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    double *x = drive_current(n, 200.0, 0.4, &r);
     synth_ramp(x, n, FS, 2.0, 640.0 / (5e3 / k), 640.0);
     synth_loop(x, n, FS, 150.0);
     synth_osc(x, n, FS, fl, 1.5, 0.0, 0.0, 6.0, 0.0, 2.0 * M_PI * rng_unif(&r));
@@ -217,10 +219,8 @@ static size_t run_fast_cycles(torsio_detector *d, uint64_t seed)
     torsio_drive_default(&dv);
     double k = torsio_drive_torque_const(&dv);
     size_t n = (size_t)(9.0 * FS);
-    double *x = malloc(sizeof(double) * n);
     rng r = {seed};
-    synth_base(x, n, 860.0, 0.5, &r);
-    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    double *x = drive_current(n, 860.0, 0.5, &r);
     synth_ramp(x, n, FS, 3.0, 0.07, -5.0);
     const double down = 200.0 / (50e3 / k), up = 200.0 / (5e3 / k);
     for (double t = 3.25; t < 9.0; t += down + 0.3 + up) {
@@ -236,10 +236,8 @@ static size_t run_fast_cycles(torsio_detector *d, uint64_t seed)
 static size_t run_wander(torsio_detector *d, uint64_t seed, double f_w, double rms_w)
 {
     size_t n = (size_t)(30.0 * FS);
-    double *x = malloc(sizeof(double) * n);
     rng r = {seed};
-    synth_base(x, n, 840.0, 0.5, &r);
-    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    double *x = drive_current(n, 840.0, 0.5, &r);
     const double ph = 2.0 * M_PI * rng_unif(&r);
     for (size_t i = 0; i < n; i++)
         x[i] += rms_w * sqrt(2.0) * sin(2.0 * M_PI * f_w * (double)i / FS + ph);
@@ -255,10 +253,8 @@ static size_t run_wander(torsio_detector *d, uint64_t seed, double f_w, double r
 static size_t run_small(torsio_detector *d, int kind, uint64_t seed)
 {
     size_t n = (size_t)(6.0 * FS);
-    double *x = malloc(sizeof(double) * n);
     rng r = {seed};
-    synth_base(x, n, 860.0, 0.5, &r);
-    synth_resonance(x, n, FS, 13.0, 0.05, 0.2, &r);
+    double *x = drive_current(n, 860.0, 0.5, &r);
     const double t0 = 3.0, T = 0.07, A = 3.2; /* [s], [A] */
     for (size_t i = (size_t)(t0 * FS); i < n; i++) {
         double t = (double)i / FS - t0, u = t < T ? t / T : 1.0;
