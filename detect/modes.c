@@ -8,7 +8,7 @@
  * feed-forward), so that the motor torque k i1q feeds back on the rotor (a single-axis model of
  * the loop: it sets the modes' electrical damping only). The first-order state matrix is handed to
  * LAPACKE_dgeev. The i1q and i1d per axle torque at the wheelset mode come from the full two-axis
- * loop response below (loop_response), validated against the simulator. */
+ * loop response below (loop_response_wk), validated against the simulator. */
 #include "torsio/modes.h"
 
 #include <complex.h>
@@ -135,17 +135,11 @@ static double frame_freq(const torsio_drive *d, double v, double M)
     return d->p_p * v * d->i / d->r_w + (psi > 0.0 ? d->Lh * iq0 / (T2 * psi) : 0.0);
 }
 
-static void loop_response(const torsio_drive *d, double complex s, double v, double M,
-                          double complex *iq, double complex *id)
-{
-    loop_response_wk(d, s, frame_freq(d, v, M), iq, id);
-}
-
 double torsio_iq_per_rotor_speed_at(const torsio_drive *d, double f, double v, double M,
                                     double *id_per)
 {
     double complex iq, id;
-    loop_response(d, I * 2.0 * M_PI * f, v, M, &iq, &id);
+    loop_response_wk(d, I * 2.0 * M_PI * f, frame_freq(d, v, M), &iq, &id);
     if (id_per)
         *id_per = cabs(id);
     return cabs(iq);
@@ -156,34 +150,33 @@ double torsio_iq_per_rotor_speed(const torsio_drive *d, double f)
     return torsio_iq_per_rotor_speed_at(d, f, 0.0, 0.0, NULL);
 }
 
-double torsio_modes_current_at(const torsio_drive *d, const torsio_modes *m, double v, double M,
-                               double *id_per_axle)
+/* i1q (returned) and i1d per axle torque at the wheelset mode's eigenvalue, stator-frame
+ * frequency Wk [rad/s]; NaN without a wheelset mode or with a non-finite Wk. */
+static double mode_current(const torsio_drive *d, const torsio_modes *m, double Wk,
+                           double *id_per_axle)
 {
     if (id_per_axle)
         *id_per_axle = NAN;
-    if (!d || !m || m->wheelset < 0)
+    if (!d || !m || m->wheelset < 0 || !isfinite(Wk))
         return NAN;
     const torsio_mode *ws = &m->mode[m->wheelset];
     double complex iq, id;
-    loop_response(d, ws->sigma + I * 2.0 * M_PI * ws->freq, v, M, &iq, &id);
+    loop_response_wk(d, ws->sigma + I * 2.0 * M_PI * ws->freq, Wk, &iq, &id);
     if (id_per_axle)
         *id_per_axle = m->rotor_per_axle * cabs(id);
     return m->rotor_per_axle * cabs(iq);
 }
 
+double torsio_modes_current_at(const torsio_drive *d, const torsio_modes *m, double v, double M,
+                               double *id_per_axle)
+{
+    return mode_current(d, m, d ? frame_freq(d, v, M) : NAN, id_per_axle);
+}
+
 double torsio_modes_current_at_f1(const torsio_drive *d, const torsio_modes *m, double f1_hz,
                                   double *id_per_axle)
 {
-    if (id_per_axle)
-        *id_per_axle = NAN;
-    if (!d || !m || m->wheelset < 0 || !isfinite(f1_hz))
-        return NAN;
-    const torsio_mode *ws = &m->mode[m->wheelset];
-    double complex iq, id;
-    loop_response_wk(d, ws->sigma + I * 2.0 * M_PI * ws->freq, 2.0 * M_PI * fabs(f1_hz), &iq, &id);
-    if (id_per_axle)
-        *id_per_axle = m->rotor_per_axle * cabs(id);
-    return m->rotor_per_axle * cabs(iq);
+    return mode_current(d, m, 2.0 * M_PI * fabs(f1_hz), id_per_axle);
 }
 
 int torsio_modes_compute(const torsio_drive *d, const torsio_op *op_in, torsio_modes *out,
