@@ -233,9 +233,13 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
          * floor), which the estimate's K does not describe; raised early there, a flag came
          * 0.54 s before a torsion label in a slip (d7 tune trace 58), and the d7 tune set's
          * recall and coverage owe nothing to it */
-        int age = (int)ceil(det->h_cusum / cusum_drift1(lam));
-        if (age < det->md_blocks)
-            age = det->md_blocks;
+        /* lam infinite (a block of zero noise, e.g. a constant input) makes the drift infinite
+         * (inf - inf in cusum_drift1: NaN) and the crossing immediate: min_duration. The ratio
+         * is compared before the cast, which a NaN or a huge value would make undefined. */
+        const double cross = det->h_cusum / cusum_drift1(lam);
+        int age = det->md_blocks;
+        if (cross > det->md_blocks && cross < 1e6)
+            age = (int)ceil(cross);
         int fresh = bp >= 0 && !bk->transient && !det_slip_context(det) &&
                     det->over_run >= det->md_blocks && detected && det->Sf[bs] >= det->h_cusum &&
                     det->Sf_zero[bs] >= blk - age - det->N / det->H && det->blk_est > 0 &&
