@@ -486,6 +486,13 @@ DET_HIDDEN void det_decide_block(torsio_detector *det, outbuf *o, const det_bloc
 
 /* det_slip.c */
 DET_HIDDEN void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md);
+/* The sums of the slip baseline's linear fit over n means of the ring from j (i1q and the
+ * smoothed i1q, each less its mean at det->m_i; with sdq, the sum of squares of i1q's increments
+ * into *sdq, which holds 0 on entry; the last i1q mean less its z0 into *ylast) in one variant:
+ * -1 the fastest, 0 the serial sums, 1 the exact sums in any order (-1 returned where the window
+ * is not within one binade or the CPU lacks AVX2); all bitwise equal. */
+DET_HIDDEN int det_lane_sums_variant(const torsio_detector *det, int j, int n, v2df *s, v2df *st,
+                                     v2df *ss, double *sdq, double *ylast, int variant);
 
 /* det_fslip.c: called once per 10 ms mean; 1 when the stator frequency given says the wheel
  * accelerates faster than the vehicle can (slip evidence now), 0 otherwise or without f1. */

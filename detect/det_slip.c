@@ -164,6 +164,128 @@ static inline double lane_sums(const torsio_detector *det, int j, int n, v2df z0
     return ylast;
 }
 
+/* The same sums in any order where they are exact (round 10): when the window's floats and z0
+ * share one binade (the same sign and exponent: all are multiples of its ulp u and differ by less
+ * than 2^23 u), every y = x - z0 is such a multiple under 2^23 u, k y (k < 64) under 2^29 u, y^2
+ * and each squared increment multiples of u^2 under 2^46 u^2, and every partial sum of n <= 64
+ * of them under 2^53 times its unit: each operation of lane_sums is exact, so its sums are the
+ * exact sums, which any order of the additions gives bit for bit. Here four at a time in AVX
+ * lanes (no serial chain of n additions); 0 returned, nothing written, when the window fails the
+ * test (lane_sums then runs). */
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define SLIP_X86 1
+typedef double v4df_s __attribute__((vector_size(32)));
+typedef float v4sf_s __attribute__((vector_size(16)));
+typedef unsigned v4su_s __attribute__((vector_size(16)));
+
+/* The window's float from the ring at k (0 .. n - 1) from j, as bits. */
+static inline unsigned ring_bits(const float *ring, int j, int k)
+{
+    unsigned b;
+    memcpy(&b, ring + ((j + k) & (SLIP_HIST - 1)), sizeof b);
+    return b;
+}
+
+_Static_assert((SLIP_HIST & (SLIP_HIST - 1)) == 0 && SLIP_HIST % 4 == 0,
+               "the exact sums index the ring by a mask and read it in quads");
+
+__attribute__((target("avx2"))) static int lane_sums_avx2(const torsio_detector *det, int j, int n,
+                                                          float zq, float zu, v2df *s, v2df *st,
+                                                          v2df *ss, double *sdq, double *ylast)
+{
+    if (n % 4 != 0 || n > SLIP_HIST || n < 4)
+        return 0;
+    unsigned bz, bu;
+    memcpy(&bz, &zq, sizeof bz);
+    memcpy(&bu, &zu, sizeof bu);
+    /* one binade: the same sign and exponent (the top 9 bits) in every float, not Inf or NaN;
+     * first the window's last mean against z0 (most windows that fail, fail there: a channel
+     * near zero), then the whole window four at a time */
+    if (((bz >> 23) & 0xffu) == 0xffu || ((bu >> 23) & 0xffu) == 0xffu ||
+        ((ring_bits(det->mq, j, n - 1) ^ bz) >> 23) != 0 ||
+        ((ring_bits(det->mu, j, n - 1) ^ bu) >> 23) != 0)
+        return 0;
+    v4sf_s fq[SLIP_HIST / 4], fu[SLIP_HIST / 4];
+    {
+        v4su_s x = {0}; /* the bits differing from z0's in any lane */
+        const v4su_s zbq = {bz, bz, bz, bz}, zbu = {bu, bu, bu, bu};
+        for (int q = 0; q < n / 4; q++) {
+            const int i = (j + 4 * q) & (SLIP_HIST - 1);
+            if (i + 4 <= SLIP_HIST) {
+                memcpy(&fq[q], det->mq + i, sizeof fq[q]);
+                memcpy(&fu[q], det->mu + i, sizeof fu[q]);
+            } else {
+                for (int l = 0; l < 4; l++) {
+                    fq[q][l] = det->mq[(i + l) & (SLIP_HIST - 1)];
+                    fu[q][l] = det->mu[(i + l) & (SLIP_HIST - 1)];
+                }
+            }
+            v4su_s bq, bb;
+            memcpy(&bq, &fq[q], sizeof bq);
+            memcpy(&bb, &fu[q], sizeof bb);
+            x |= (bq ^ zbq) | (bb ^ zbu);
+        }
+        if (((x[0] | x[1] | x[2] | x[3]) >> 23) != 0)
+            return 0;
+    }
+    const v4df_s z0q = {zq, zq, zq, zq}, z0u = {zu, zu, zu, zu}, four = {4, 4, 4, 4};
+    v4df_s kv = {0, 1, 2, 3}, sq = {0}, tq = {0}, qq = {0}, su = {0}, tu = {0}, qu = {0}, dq = {0};
+    v4sf_s prev = {zq, zq, zq, zq}; /* the quad before (its last lane: the mean before) */
+    for (int q = 0; q < n / 4; q++) {
+        const v4df_s xq = __builtin_convertvector(fq[q], v4df_s);
+        const v4df_s yq = xq - z0q, yu = __builtin_convertvector(fu[q], v4df_s) - z0u;
+        sq += yq, tq += kv * yq, qq += yq * yq;
+        su += yu, tu += kv * yu, qu += yu * yu;
+        kv += four;
+        /* the increments from the mean before (none before the first) */
+        const v4sf_s sh = __builtin_shufflevector(prev, fq[q], 3, 4, 5, 6);
+        v4df_s d = xq - __builtin_convertvector(sh, v4df_s);
+        if (q == 0)
+            d[0] = 0.0;
+        dq += d * d;
+        prev = fq[q];
+    }
+    const v2df s_ = {(sq[0] + sq[1]) + (sq[2] + sq[3]), (su[0] + su[1]) + (su[2] + su[3])};
+    const v2df t_ = {(tq[0] + tq[1]) + (tq[2] + tq[3]), (tu[0] + tu[1]) + (tu[2] + tu[3])};
+    const v2df q_ = {(qq[0] + qq[1]) + (qq[2] + qq[3]), (qu[0] + qu[1]) + (qu[2] + qu[3])};
+    *s = s_, *st = t_, *ss = q_;
+    if (sdq)
+        *sdq += (dq[0] + dq[1]) + (dq[2] + dq[3]);
+    *ylast = (double)prev[3] - (double)zq;
+    return 1;
+}
+#else
+#define SLIP_X86 0
+#endif
+
+/* The exact sums where the window allows them and the CPU has AVX2 (1 returned), else nothing
+ * (0): z0 is the means at det->m_i. */
+static inline int lane_sums_exact(const torsio_detector *det, int j, int n, v2df *s, v2df *st,
+                                  v2df *ss, double *sdq, double *ylast)
+{
+#if SLIP_X86
+    return __builtin_cpu_supports("avx2") &&
+           lane_sums_avx2(det, j, n, det->mq[det->m_i], det->mu[det->m_i], s, st, ss, sdq, ylast);
+#else
+    (void)det, (void)j, (void)n, (void)s, (void)st, (void)ss, (void)sdq, (void)ylast;
+    return 0;
+#endif
+}
+
+/* lane_sums in one variant (tests/detector/simd.c): -1 the fastest, 0 the serial sums, 1 the
+ * exact sums (-1 returned where the window or the CPU does not allow them) */
+int det_lane_sums_variant(const torsio_detector *det, int j, int n, v2df *s, v2df *st, v2df *ss,
+                          double *sdq, double *ylast, int variant)
+{
+    if (variant != 0 && lane_sums_exact(det, j, n, s, st, ss, sdq, ylast))
+        return 0;
+    if (variant > 0)
+        return -1;
+    const v2df z0 = {det->mq[det->m_i], det->mu[det->m_i]};
+    *ylast = lane_sums(det, j, n, z0, s, st, ss, sdq);
+    return 0;
+}
+
 void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
 {
     int i = det->m_i;
@@ -206,16 +328,21 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
                          det->pos < det->slip_cmd_until;
     {
         /* i1q and the smoothed i1q side by side in two double lanes (each lane's sums in the
-         * same order as one channel at a time, so the same bits); the short fit's sums only
-         * within slip context (where they are read), i1d's only when it is in use */
+         * same order as one channel at a time, so the same bits; or the exact sums where the
+         * window allows them, the same bits again); the short fit's sums only within slip
+         * context (where they are read), i1d's only when it is in use */
         const v2df z0 = {y0[0], y0[2]};
         v2df s1, st1, ss1;
-        ylast = lane_sums(det, det->m_i, nb, z0, &s1, &st1, &ss1, &sdq);
+        if (!lane_sums_exact(det, det->m_i, nb, &s1, &st1, &ss1, &sdq, &ylast))
+            ylast = lane_sums(det, det->m_i, nb, z0, &s1, &st1, &ss1, &sdq);
         sy[0] = s1[0], sty[0] = st1[0], syy[0] = ss1[0];
         sy[2] = s1[1], sty[2] = st1[1], syy[2] = ss1[1];
         if (slip_ctx) {
             v2df s2, st2, ss2;
-            (void)lane_sums(det, (det->m_i + k0s) % SLIP_HIST, ns, z0, &s2, &st2, &ss2, NULL);
+            double yl2;
+            if (!lane_sums_exact(det, (det->m_i + k0s) % SLIP_HIST, ns, &s2, &st2, &ss2, NULL,
+                                 &yl2))
+                (void)lane_sums(det, (det->m_i + k0s) % SLIP_HIST, ns, z0, &s2, &st2, &ss2, NULL);
             sy2[0] = s2[0], sty2[0] = st2[0], syy2[0] = ss2[0];
             sy2[2] = s2[1], sty2[2] = st2[1], syy2[2] = ss2[1];
         }

@@ -4,7 +4,8 @@
  * rounded on its own (an FMA or a reordering in one variant would change the detector's results
  * with the machine it runs on); every variant of the f1 probes' loop (scalar, AVX) the state of
  * the C99 complex-number loop it replaced; every variant of the conditioning's median-of-three
- * repair (SSE2, AVX2) the serial repair's output, counts and maximum. */
+ * repair (SSE2, AVX2) the serial repair's output, counts and maximum; the slip fit's exact sums
+ * (AVX2, in any order) the serial sums. */
 #include <string.h>
 
 #include "check.h"
@@ -171,6 +172,94 @@ static int spike_variants(rng *r)
     return variants;
 }
 
+/* The slip baseline's fit sums as det_slip.c's lane_sums adds them, one mean after the other in
+ * double (i1q's and the smoothed i1q's, less their means at m_i; i1q's squared increments): the
+ * reference for every variant of det_lane_sums_variant. */
+static void lane_reference(const torsio_detector *det, int j, int n, double *o)
+{
+    const double zq = det->mq[det->m_i], zu = det->mu[det->m_i];
+    double sq = 0, tq = 0, qq = 0, su = 0, tu = 0, qu = 0, sd = 0, yl = 0;
+    for (int k = 0; k < n; k++) {
+        const double yq = det->mq[(j + k) % SLIP_HIST] - zq, yu = det->mu[(j + k) % SLIP_HIST] - zu;
+        if (k > 0)
+            sd += (yq - yl) * (yq - yl);
+        yl = yq;
+        sq += yq, tq += k * yq, qq += yq * yq;
+        su += yu, tu += k * yu, qu += yu * yu;
+    }
+    const double v[8] = {sq, su, tq, tu, qq, qu, sd, yl};
+    memcpy(o, v, sizeof v);
+}
+
+/* A float of the binade with sign and exponent field top (9 bits) and mantissa m. */
+static float binade_float(unsigned top, unsigned m)
+{
+    const unsigned b = (top << 23) | (m & 0x7fffffu);
+    float f;
+    memcpy(&f, &b, sizeof f);
+    return f;
+}
+
+/* Random rings through every variant of the fit sums and the reference: within one binade (the
+ * exact sums run: the widest spans and largest sums of the bound included, subnormals and the
+ * largest exponents) and across binades (the exact sums must decline); the same bits. Returns
+ * the number of windows the exact sums took, or -1 where the CPU lacks them. */
+static int lane_variants(rng *r)
+{
+    static torsio_detector d;
+    int taken = 0, declined = 0;
+    for (int trial = 0; trial < 3000; trial++) {
+        memset(&d, 0, sizeof d);
+        const int kind = trial % 3; /* 0, 1: one binade; 2: across binades */
+        const int one = kind != 2;
+        const unsigned e =
+            trial % 17 == 0 ? 0u : (trial % 19 == 0 ? 250u : 1u + (unsigned)(rng_next(r) % 250));
+        const unsigned top = ((unsigned)(rng_next(r) & 1u) << 8) | e;
+        for (int i = 0; i < SLIP_HIST; i++) {
+            const unsigned m = (unsigned)(rng_next(r) & 0x7fffffu);
+            if (one) { /* extremes of the mantissa often: the widest span of the binade */
+                const uint64_t u = rng_next(r) % 4;
+                d.mq[i] = binade_float(top, u == 0 ? 0u : (u == 1 ? 0x7fffffu : m));
+                d.mu[i] = binade_float(top, (unsigned)(rng_next(r) & 0x7fffffu));
+            } else if (trial % 2) { /* the binade and the next few, full mantissas: y^2 and its
+                                       sums need more than 53 bits, the order of the sums shows */
+                d.mq[i] = binade_float(top + (unsigned)(rng_next(r) % 4), m);
+                d.mu[i] = binade_float(top + (unsigned)(rng_next(r) % 4),
+                                       (unsigned)(rng_next(r) & 0x7fffffu));
+            } else { /* near zero, both signs, or a ramp across a power of two */
+                d.mq[i] = trial % 4 == 1 ? (float)(rng_gauss(r) * 0.3)
+                                         : (float)(500.0 + 0.5 * i + rng_gauss(r));
+                d.mu[i] = (float)(1000.0 + 0.9 * i + rng_gauss(r));
+            }
+        }
+        d.m_i = (int)(rng_next(r) % SLIP_HIST);
+        const int shortw = trial % 4 == 3;
+        const int n = shortw ? 20 : SLIP_HIST - SLIP_RECENT; /* det_slip.c: SLIP_SHORT 20 */
+        const int j = shortw ? (d.m_i + SLIP_HIST - SLIP_RECENT - 20) % SLIP_HIST : d.m_i;
+        double ref[8];
+        lane_reference(&d, j, n, ref);
+        for (int variant = -1; variant <= 1; variant++) {
+            v2df s, st, ss;
+            double sdq = 0.0, yl = 0.0;
+            const int rc = det_lane_sums_variant(&d, j, n, &s, &st, &ss, &sdq, &yl, variant);
+            if (variant == 1 && rc != 0) {
+                if (one && __builtin_cpu_supports("avx2"))
+                    CHECK(0, "exact fit sums declined a window within one binade (top 0x%x)", top);
+                declined++;
+                continue;
+            }
+            if (variant == 1)
+                taken++;
+            const double got[8] = {s[0], s[1], st[0], st[1], ss[0], ss[1], sdq, yl};
+            CHECK(rc == 0 && memcmp(got, ref, sizeof got) == 0,
+                  "fit sums variant %d, n %d, %s: not bitwise the serial sums", variant, n,
+                  one ? "one binade" : "across binades");
+        }
+    }
+    CHECK(declined > 0, "the exact fit sums never declined a window (across binades they must)");
+    return taken > 0 ? taken : -1;
+}
+
 int main(void)
 {
     rng r = {7};
@@ -205,7 +294,9 @@ int main(void)
     CHECK(pv >= 1, "no probe variant ran");
     int sv = spike_variants(&r);
     CHECK(sv >= 1, "no spike repair variant ran");
-    printf("Goertzel variants run: %d, probe variants: %d, spike repair variants: %d\n", variants,
-           pv, sv);
+    int lt = lane_variants(&r);
+    printf("Goertzel variants run: %d, probe variants: %d, spike repair variants: %d, exact fit "
+           "sums taken in %d windows (-1: not on this CPU)\n",
+           variants, pv, sv, lt);
     return check_report();
 }
