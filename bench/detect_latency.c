@@ -438,6 +438,13 @@ int main(int argc, char **argv)
                                 in_label(r, TORSIO_LABEL_TORSION, (double)ev[i].start / r->fs, 0.2))
                                 continue;
                             (v ? fa3 : fa)[kind]++;
+                            if (kind == 0)
+                                printf("  quiet false slip (%s): %s seed %d at %.3f s\n",
+                                       v ? "i1q+i1d+i1q*" : "i1q alone",
+                                       q == 0   ? "no drop"
+                                       : q == 1 ? "Level 0.5"
+                                                : "demand ramp",
+                                       100 + s, (double)ev[i].start / r->fs);
                         }
                 }
                 torsio_sim_result_free(r);

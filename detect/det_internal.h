@@ -389,6 +389,10 @@ struct torsio_detector {
     /* appended (floor9, det_decide.c): the first block whose noise floor is the mean of two
      * frames, plus one (0: none yet) */
     int64_t blk_est;
+    /* appended (det_slip.c, round 10): the levelled trend dip waiting for its hold (the dip at
+     * its level-off [A], 0: none) and the means it has held since */
+    double lev_d;
+    int lev_n;
 };
 
 /* What one block gives the decisions. */

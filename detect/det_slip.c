@@ -136,6 +136,23 @@
  * most q_hi. SLIP_LEV_AGE 9: longer lets a commanded step's spread rise pass; shorter misses sags
  * that level off later. */
 #define SLIP_LEV_AGE 9
+/* The levelled trend dip's hold (round 10): an adhesion drop without slip rings the drive's
+ * ~10 Hz mode (rotor and gear against the hollow shaft) for a few periods, and the ring's second
+ * bump, 100 ms after the first, levels off like a small sag (3-3.5 A over 3-4 means on the seed
+ * scenario's Level 0.5 drops; bench/detect_latency's quiet runs: 3 false slips of 4 in 30 runs);
+ * two means after its peak the raw drop is already on its way back (3.5, 2.5, 2.2, 1.4, 0.6 A).
+ * A slip's sag holds while the rotor accelerates. So a levelled dip is slip evidence only after
+ * the raw drop has stayed at 1 - SLIP_RET_FRAC of the dip for SLIP_LEV_HOLD further means (with
+ * the two the level-off test reads, 50 ms = SLIP_SMOOTH: half the ring's period); a drop that
+ * falls below it on the way is the ring coming back, and the pending dip is dropped.
+ * SLIP_LEV_HOLD 3: 2 let one of the three rings through; longer flags small sags later (30 ms
+ * per mean; the sags this cue exists for wait for the protection otherwise, which acts 60-200 ms
+ * after the label). */
+#define SLIP_LEV_HOLD 3
+/* the drop and trend-dip histories' lengths (newest first) */
+#define N_OF(a) ((int)(sizeof(a) / sizeof((a)[0])))
+#define N_DROP  N_OF(((torsio_detector *)0)->drop_prev)
+#define N_DU    N_OF(((torsio_detector *)0)->du_prev)
 
 /* The sums of a linear fit over n means of the ring from index j for i1q and the smoothed i1q
  * side by side in two double lanes, each mean less z0 (the lanes' sums run in the same order as
@@ -278,7 +295,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     const double minc = ylast / (nb - 1.0);
     const double s_inc = fmax(sqrt(2.0) * rq, sqrt(fmax(0.0, sdq / (nb - 1.0) - minc * minc)));
     /* shift the drop history (newest first) */
-    for (int k = 15; k > 0; k--)
+    for (int k = N_DROP - 1; k > 0; k--)
         det->drop_prev[k] = det->drop_prev[k - 1];
     det->drop_prev[0] = dq;
     /* [A]: docs/model.md §4 gives ~5 A and ~26 A for a slip; the adhesion drop without slip
@@ -330,8 +347,8 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
          * must level off or pass its inflection (the end of a commanded ramp leaves a drop against
          * the extrapolated trend that keeps growing at the ramp's rate). */
         if (det->slip_q_cnt >= 2 && det->slip_q_cnt <= 6 && det->drop_ep == 0) {
-            int j10 = 15, j90 = 15;
-            for (int j = 15; j >= 0; j--) {
+            int j10 = N_DROP - 1, j90 = N_DROP - 1;
+            for (int j = N_DROP - 1; j >= 0; j--) {
                 if (det->drop_prev[j] < 0.1 * dq)
                     j10 = j;
                 if (det->drop_prev[j] < 0.9 * dq)
@@ -348,7 +365,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
              * their increments stay at the ramp's rate. The slip's sag does, one or two means
              * before it levels off (the adhesion force's drop and the speed lag shape it). */
             double imax = 0.0;
-            for (int j = 0; j < j10 && j < 15; j++)
+            for (int j = 0; j < j10 && j < N_DROP - 1; j++)
                 imax = fmax(imax, det->drop_prev[j] - det->drop_prev[j + 1]);
             level_off =
                 level_off || (inc <= SLIP_INC_FRAC * imax && imax - inc >= SLIP_INC_Z * s_inc);
@@ -437,10 +454,11 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         fabs(bu) * (SLIP_RECENT + SLIP_SMOOTH) < du) {
         const double inc = du - det->du_prev[0];
         double imax = inc;
-        for (int k = 0; k < 7; k++)
+        for (int k = 0; k < N_DU - 1; k++)
             imax = fmax(imax, det->du_prev[k] - det->du_prev[k + 1]);
-        int j10 = 15, j90 = 15; /* the raw drop's rise to the level the smoothed dip has */
-        for (int j = 15; j >= 0; j--) {
+        /* the raw drop's rise to the level the smoothed dip has */
+        int j10 = N_DROP - 1, j90 = N_DROP - 1;
+        for (int j = N_DROP - 1; j >= 0; j--) {
             if (det->drop_prev[j] < 0.1 * du)
                 j10 = j;
             if (det->drop_prev[j] < 0.9 * du)
@@ -451,7 +469,19 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
                 fmin(dq, det->drop_prev[1]) >= (1.0 - SLIP_RET_FRAC) * du &&
                 du >= fmax(thr_b, SLIP_Z * s_mean / sqrt((double)SLIP_SMOOTH) * sep);
     }
-    for (int k = 7; k > 0; k--)
+    /* the hold (SLIP_LEV_HOLD, above): a levelled dip waits, the raw drop kept at its level */
+    if (det->lev_d > 0.0) {
+        const int held =
+            !slip_ctx && lq >= q_hi && dq <= q_hi && dq >= (1.0 - SLIP_RET_FRAC) * det->lev_d;
+        cue_l = held && ++det->lev_n >= SLIP_LEV_HOLD;
+        if (!held || cue_l)
+            det->lev_d = 0.0;
+    } else if (cue_l) {
+        det->lev_d = du;
+        det->lev_n = 0;
+        cue_l = 0;
+    }
+    for (int k = N_DU - 1; k > 0; k--)
         det->du_prev[k] = det->du_prev[k - 1];
     det->du_prev[0] = bend_ok ? du : 0.0;
     /* the stator frequency's cue (det_fslip.c, phase7): only with f1 given */

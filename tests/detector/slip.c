@@ -269,6 +269,26 @@ static size_t run_small(torsio_detector *d, int kind, uint64_t seed)
     return detect_synth(d, x, n, 4096, seed);
 }
 
+/* An adhesion drop without slip (round 10): on 860 A, 0.5 A rms noise, the 13 Hz drive mode,
+ * the drop rings the drive's ~10 Hz mode from 3 s: |i1q| falls in bumps of 3.8 A, each back to
+ * the trend within 100 ms (sin^2 at 10 Hz, decaying over 0.7 s), as the seed scenario's Level
+ * 0.5 drops give (bench/detect_latency's quiet runs: 4 A, 3.5 A, then under 2 A). The second
+ * bump levels off like a small sag (3.5 A over 3-4 means), but two means after its peak the drop
+ * is already coming back. Returns the events. */
+static size_t run_ring(torsio_detector *d, uint64_t seed)
+{
+    size_t n = (size_t)(6.0 * FS);
+    rng r = {seed};
+    double *x = drive_current(n, 860.0, 0.5, &r);
+    const double t0 = 3.0, f = 10.0, A = 3.8, tau = 0.7; /* [s], [Hz], [A], [s] */
+    for (size_t i = (size_t)(t0 * FS); i < n; i++) {
+        double t = (double)i / FS - t0, u = sin(M_PI * f * t);
+        x[i] -= A * u * u * exp(-t / tau);
+    }
+    synth_loop(x, n, FS, 150.0);
+    return detect_synth(d, x, n, 4096, seed);
+}
+
 static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
 {
     return run_first_dc(d, ramp, seed, 860.0);
@@ -460,6 +480,14 @@ int main(void)
         /* main before: 1 of 8 ramps raised through the level cue's inflection test at the ramp's
          * start (its increments' noise); the levelled dip must add none */
         CHECK(ramp <= 1, "commanded slow ramps down raised %d of 8", ramp);
+    }
+    /* an adhesion drop's ring without slip (round 10): the levelled dip waits for its hold */
+    {
+        int raised = 0;
+        for (uint64_t seed = 1; seed <= 8; seed++)
+            raised += count_raised(ev, run_ring(d, seed), TORSIO_EV_SLIP, 0, S(6.0)) > 0;
+        printf("an adhesion drop's 10 Hz ring of 3.8 A bumps without slip: %d/8 raised\n", raised);
+        CHECK(raised == 0, "adhesion drop rings without slip raised %d of 8", raised);
     }
     /* chunking: random chunks of 1..997 frames give the events of 4096-frame chunks */
     {
