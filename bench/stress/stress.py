@@ -46,6 +46,9 @@ import time
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import phases_real  # noqa: E402  (round-10 family: simulated phase currents as recorded)
+
 LIMIT_KNM = 5.0  # the detector's default torsion limit (--min-axle)
 L_USUAL = 0.4  # s, usual latency bound for an abrupt onset (see above)
 FIRST_BY = 1.0  # s
@@ -213,6 +216,8 @@ def write_phases(sig, path):
 
 def write(sig, path, fmt, scale):
     """Write sig in a user's format; return the extra CLI arguments it needs."""
+    if getattr(sig, "writer", None) is not None:  # a family that writes its own recording
+        return sig.writer(sig, path)
     if sig.phases is not None:
         return write_phases(sig, path)
     x = sig.x / scale
@@ -800,6 +805,9 @@ def run_all(R, a, seed):
     # round-8 additions, from seeds of their own (a.seed + 100000 rep + 70000 on), so that
     # neither these nor any other round's additions move another case's seed
     run_r8_lines(R, a, a.seed + 100000 * R.rep + 70000)
+    # round-10 additions (phases10): simulated machine currents as real recorders give them
+    R.have_flac = have_flac
+    phases_real.run_r10_phases(R, a, a.seed + 100000 * R.rep + 80000)
 
 
 def cases_h4(cfg, drive):
@@ -1045,6 +1053,9 @@ R6_FAMILIES = [  # (config pattern, case pattern, family) of the round-6 additio
     (r"^x8_h4", r"_quiet$", "[r8] moving 6 f1 + 12 f1 (f1 8 -> 12 Hz), i1q alone: alone"),
     (r"^x8_h4", r"_osc3x$", "[r8] moving 6 f1 + 12 f1, i1q alone: oscillation 4-6 s (3x)"),
     (r"^x8_h4", r"_start0", "[r8] moving 6 f1 + 12 f1, i1q alone: oscillation from the first sample"),
+    (r"^x10_real", r"^stand_", "[r10] --phases recorded-like, start from standstill (f1 0 -> 20 Hz)"),
+    (r"^x10_real", r"^v8_", "[r10] --phases recorded-like, 8 m/s (f1 25 -> 37 Hz)"),
+    (r"^x10_real", r"^fw42_", "[r10] --phases recorded-like, field weakening 42 m/s (f1 134 Hz)"),
 ]
 
 

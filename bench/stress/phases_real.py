@@ -1,0 +1,227 @@
+"""Round-10 family: phase currents as recorded on real vehicles, through `torsio detect --phases`.
+
+The other --phases families synthesise the phase currents from an i1q and a flux angle that
+rotates at a given f1. Here the machine's own currents come from the simulator (`torsio sim`,
+channels i1a i1b i1c with ideal sensors, cached per scenario and rate): a start from standstill
+(v0 0, start torque 0: the magnetising current alone at first, f1 from 0 through the slip
+frequency's range while the PLL acquires), running at 8 m/s, and field weakening at 42 m/s (f1
+134 Hz, i1d 193 A: the transform's id0 = 320 A does not hold there). The controller's frame
+angle gamma = angle(i) - atan2(i1q, i1d) is taken from the same trace (the sim's i1q / i1d
+channels are the controller's, within its FLAC quantisation), so content can be added in the
+controller's frame exactly: an oscillation of i1q at the mode (3x the limit through the linear
+model, as every other family), a slip-like sag, or braking (i1q -> -i1q: the recording read with
+--braking). Then what a recorder adds, drawn per run from a fixed seed (TUNE): sensor offsets
+0.1-0.5 % and gains 0.1-1 % of a 2 kA range, the inverter's dead-time harmonics -5/+7/-11/+13
+(0.2-0.06 % of |i|), PWM sidebands, white noise 0.5 A per phase; per configuration a rate of
+4 / 6.4 / 12.8 / 25.6 kHz, two sensors only, the phase order a c b (reverse rotation: f1 < 0),
+clipping at the converter's range (below the peak current), 16-bit WAV / FLAC with --scale, CSV
+with a header and a time column, short dropouts (NaN runs, or the recorder repeating its last
+sample), and a pre-roll with the inverter off (no current).
+
+Bounds: the usual ones of stress.py's check (nothing raised outside an oscillation or sag; an
+oscillation flagged within the usual latency, held, cleared, frequency within 0.5 Hz; a sag
+flagged within 0.15 s); with NaN dropouts a warning on stderr.
+"""
+import hashlib
+import json
+import os
+import subprocess
+
+import numpy as np
+
+SIM_CH = ["i1q", "i1d", "f1", "i1a", "i1b", "i1c"]
+RANGE_A = 2000.0  # the recorder's range per phase (a 2 kA LEM sensor)
+
+# scenario name -> (scenario keys, pre-roll s with no current)
+SCEN = {
+    "stand": (dict(v0=0.0, start_torque=0, duration=12.0), 0.5),
+    "v8": (dict(v0=8.0, duration=12.0), 0.0),
+    "fw42": (dict(v0=42.0, duration=12.0), 0.0),
+}
+
+
+def sim_npz(torsio, out, scen, fs, seed):
+    """Run the simulator once per (scenario, rate, seed); ideal sensors (the recorder's errors
+    are added here); the arrays cached under out/simcache."""
+    keys, _ = SCEN[scen]
+    sc = {"seed": seed, "adhesion": {"left": [[0, 1]], "right": [[0, 1]]},
+          "sensors": {"fs": int(fs), "noise_A": 0.0, "adc_bits": 0, "lines_A": [0, 0],
+                      "offset_A": [0, 0, 0], "gain_err": [0, 0, 0]},
+          "channels": SIM_CH}
+    sc.update(keys)
+    h = hashlib.sha1(json.dumps(sc, sort_keys=True).encode()).hexdigest()[:12]
+    d = os.path.join(out, "simcache")
+    os.makedirs(d, exist_ok=True)
+    npz = os.path.join(d, "%s_%s.npz" % (scen, h))
+    if not os.path.exists(npz):
+        sj = os.path.join(d, h + ".json")
+        fl = os.path.join(d, h + ".flac")
+        with open(sj, "w") as f:
+            json.dump(sc, f)
+        subprocess.run([torsio, "sim", sj, "-o", fl], check=True, capture_output=True)
+        subprocess.run([torsio, "export", fl, "--npz", "-o", npz], check=True, capture_output=True)
+        for p in (sj, fl, fl + ".json", os.path.join(d, h + ".aux1.flac")):
+            if os.path.exists(p):
+                os.unlink(p)
+    z = np.load(npz)
+    return {k: z[k].astype(np.float64) for k in SIM_CH}
+
+
+class Real:
+    """What one run adds to the simulated machine currents (see the module's docstring)."""
+
+    def __init__(self, scen, fs, n=3, order="abc", braking=False, clip=None, fmt="f32",
+                 drops=None, preroll=None, harm=True, pwm=True):
+        self.scen, self.fs, self.n, self.order, self.braking = scen, fs, n, order, braking
+        self.clip, self.fmt, self.drops = clip, fmt, drops
+        self.harm, self.pwm = harm, pwm  # the inverter's dead-time harmonics, PWM sidebands
+        self.preroll = SCEN[scen][1] if preroll is None else preroll
+
+
+def build_phases(R, sig, real, content):
+    """Fill sig (a stress.Sig of the right length) with the expectations and a writer."""
+    fs = real.fs
+    z = sim_npz(R.torsio, R.out, real.scen, fs, 1000 + R.rep)
+    ia, ib, ic = z["i1a"], z["i1b"], z["i1c"]
+    i = (2 * ia - ib - ic) / 3 + 1j * (ib - ic) / np.sqrt(3)
+    d, q = z["i1d"], z["i1q"]
+    gam = np.angle(i) - np.arctan2(q, d)
+    npre = int(round(real.preroll * fs))
+    ns = len(q)
+    n = min(sig.n, npre + ns)
+    # the expectation lives on sig's grid (t = 0 at the first recorded sample, the pre-roll
+    # included); content(sig) adds to sig.x, which here is the i1q change (start at zero)
+    sig.x = np.zeros(sig.n)
+    content(sig)
+    dq = sig.x[:n]
+    rng = np.random.default_rng(int(sig.rng.integers(1 << 30)))
+    k = np.arange(n) - npre
+    on = k >= 0
+    kk = np.clip(k, 0, ns - 1)
+    qq = np.where(on, q[kk] + dq, 0.0)
+    dd = np.where(on, d[kk], 0.0)
+    gg = np.where(on, gam[kk], 0.0)
+    if real.braking:
+        qq = np.where(on, -(q[kk] + dq), 0.0)
+    cur = (dd + 1j * qq) * np.exp(1j * gg)
+    th = np.angle(cur)
+    mag = np.abs(cur)
+    # dead-time harmonics locked to the fundamental's angle, PWM sidebands of the carrier
+    for (kh, rel) in ((-5, 0.002), (7, 0.0015), (-11, 0.0008), (13, 0.0006)) if real.harm else ():
+        cur = cur + rel * rng.uniform(0.5, 1.0) * mag * np.exp(1j * (kh * th + rng.uniform(0, 2 * np.pi)))
+    fsw = 1000.0 if fs < 6000 else 2000.0
+    t = np.arange(n) / fs
+    for (fc, nn, amp) in ((fsw, -2, 8.0), (fsw, 2, 8.0), (2 * fsw, 1, 4.0), (2 * fsw, -1, 4.0)) if real.pwm else ():
+        if fc + 200 < fs / 2:
+            sq = 1.0 if nn % 3 == 1 else -1.0
+            cur = cur + np.where(on, amp, 0.0) * np.exp(1j * sq * (2 * np.pi * fc * t + nn * th + rng.uniform(0, 2 * np.pi)))
+    a = np.real(cur)
+    b = np.real(cur * np.exp(-2j * np.pi / 3))
+    c = np.real(cur * np.exp(2j * np.pi / 3))
+    ph = {"a": a, "b": b, "c": c}
+    names = list(real.order)[:real.n]
+    off = rng.uniform(0.001, 0.005, 3) * RANGE_A * rng.choice([-1, 1], 3)
+    gain = 1.0 + rng.uniform(0.001, 0.01, 3) * rng.choice([-1, 1], 3)
+    chans = []
+    for (j, nm) in enumerate(names):
+        v = gain[j] * ph[nm] + off[j] + 0.5 * rng.standard_normal(n)
+        if real.clip is not None:
+            v = np.clip(v, -real.clip, real.clip)
+        chans.append(v)
+    x = np.stack(chans, axis=1)
+    if real.drops == "nan":
+        for t0 in (2.3, 5.55, 8.1):
+            k0 = int(t0 * fs)
+            x[k0:k0 + int(0.004 * fs)] = np.nan
+            sig.gaps.append((t0, t0 + 0.004))
+    elif real.drops == "hold":
+        for t0 in (2.3, 5.55, 8.1):
+            k0 = int(t0 * fs)
+            x[k0:k0 + int(0.004 * fs)] = x[k0 - 1]
+    sig.n = n
+    sig.t = sig.t[:n]
+
+    def writer(sig, path):
+        return write_rec(x, fs, path, real)
+    sig.writer = writer
+
+
+def write_rec(x, fs, path, real):
+    n = x.shape[1]
+    idx = ",".join(str(k) for k in range(n))
+    extra = []
+    if real.braking:
+        extra.append("--braking")
+    if real.fmt == "f32":
+        x.astype("<f4").tofile(path)
+        return ["--rate", str(fs), "--channels", str(n), "--phases", idx] + extra
+    if real.fmt == "csv":
+        cols = ["i" + nm for nm in list(real.order)[:n]]
+        with open(path, "w") as f:
+            f.write("time," + ",".join(cols) + "\n")
+            tt = np.char.mod("%.7f", np.arange(x.shape[0]) / fs)
+            rows = tt
+            for j in range(n):
+                v = np.where(np.isnan(x[:, j]), "nan", np.char.mod("%.3f", np.nan_to_num(x[:, j])))
+                rows = np.char.add(np.char.add(rows, ","), v)
+            f.write("\n".join(rows))
+            f.write("\n")
+        return ["--phases", ",".join(cols)] + extra
+    if real.fmt in ("wav16", "flac16"):
+        import scipy.io.wavfile as wavfile
+        scale = RANGE_A
+        xx = np.nan_to_num(x) / scale
+        qv = np.clip(np.round(xx * 32768.0), -32768, 32767).astype("<i2")
+        if real.fmt == "wav16":
+            wavfile.write(path, int(fs), qv)
+        else:
+            subprocess.run(["flac", "-s", "-f", "--force-raw-format", "--endian=little", "--sign=signed",
+                            "--channels=%d" % n, "--bps=16", "--sample-rate=%d" % int(fs), "-o", path, "-"],
+                           input=qv.tobytes(), check=True)
+        return ["--scale", repr(scale), "--phases", idx] + extra
+    raise ValueError(real.fmt)
+
+
+def configs():
+    """(config name, Real kwargs without the scenario); rates rotate through the variants."""
+    return [
+        ("fs4000", dict(fs=4000)),
+        ("fs6400", dict(fs=6400)),
+        ("fs12800", dict(fs=12800)),
+        ("fs25600", dict(fs=25600)),
+        ("2sens_fs6400", dict(fs=6400, n=2)),
+        ("acb_fs12800", dict(fs=12800, order="acb")),
+        ("brake_fs6400", dict(fs=6400, braking=True)),
+        ("clip880_fs6400", dict(fs=6400, clip=880.0)),
+        ("nan4ms_fs6400", dict(fs=6400, drops="nan")),
+        ("hold4ms_fs6400", dict(fs=6400, drops="hold")),
+        ("wav16_fs12800", dict(fs=12800, fmt="wav16")),
+        ("flac16_fs25600", dict(fs=25600, fmt="flac16")),
+        ("csv_fs4000", dict(fs=4000, fmt="csv")),
+    ]
+
+
+EXT = {"f32": "f32", "csv": "csv", "wav16": "wav16", "flac16": "flac16"}
+
+
+def run_r10_phases(R, a, seed):
+    """Every configuration on the three scenarios: quiet, oscillation 5-7 s (3x), slip-like
+    sag at 6 s (5 A in 75 ms)."""
+    drive = R.drive("default")
+    fm = drive.fmode
+    L = drive.lim_A
+    for (cn, kw) in configs():
+        if kw.get("fmt") == "flac16" and not R.have_flac:
+            continue
+        for scen in SCEN:
+            real = Real(scen, **kw)
+            dur = SCEN[scen][0]["duration"] + real.preroll
+            cfg = dict(fs=kw["fs"], dc=0.0, sigma=0.5, drive="default")
+            for (case, content) in (("quiet", lambda s: None),
+                                    ("osc3x", lambda s: s.add_osc(5.0, 7.0, fm, 3 * L(fm))),
+                                    ("slipsag5A", lambda s: s.dip(6.0, 5.0, 0.075))):
+                seed += 1
+
+                def b(s, real=real, content=content):
+                    build_phases(R, s, real, content)
+                R.one("x10_real_" + cn, cfg, "%s_%s" % (scen, case), dur, b, seed, kw.get("fmt", "f32"), 1.0)
