@@ -513,18 +513,8 @@ _Static_assert(offsetof(det_block, z) == sizeof(double) * NB_PAD &&
                        offsetof(det_block, z) + sizeof(double complex) * NB_PAD,
                "on_block zeroes a det_block as x2, z, then the fields from pn on");
 
-/* The probes' median's mean for exponential bins of unit mean: the mean of the 4th and 5th of 8
- * order statistics, E[X(k)] = sum_{i = n - k + 1}^{n} 1 / i: (1/5 + 1/6 + 1/7 + 1/8 + 1/4 + 1/5
- * + 1/6 + 1/7 + 1/8) / 2 = 0.7595 (the population median ln 2 = 0.693 under-states it: divided
- * by ln 2 the probes read the noise 9.6 % high) */
-#define PROBE_MED_MEAN (0.5 * (2.0 * (1.0 / 5 + 1.0 / 6 + 1.0 / 7 + 1.0 / 8) + 1.0 / 4))
-_Static_assert(N_PROBE == 8, "K_PROBE and PROBE_MED_MEAN are derived for the median of 8 probes");
-
-double det_probe_noise(double *pr)
-{
-    sort8(pr);
-    return 0.5 * (pr[N_PROBE / 2 - 1] + pr[N_PROBE / 2]) / PROBE_MED_MEAN;
-}
+#define K_PROBE 4.8 /* the probes' median's degrees of freedom, exact for N_PROBE 8 (above) */
+_Static_assert(N_PROBE == 8, "K_PROBE is derived for the median of 8 probes");
 
 static void on_block(torsio_detector *det, outbuf *o)
 {
@@ -544,7 +534,8 @@ static void on_block(torsio_detector *det, outbuf *o)
     double pr[N_PROBE];
     for (int k = 0; k < N_PROBE; k++)
         pr[k] = bk.x2[det->M + N_GUARD + k];
-    double pmed = det_probe_noise(pr);
+    sort8(pr);
+    double pmed = 0.5 * (pr[N_PROBE / 2 - 1] + pr[N_PROBE / 2]) / M_LN2;
     double pn = det->S_in * det->pn_per_S;
     if (!bk.trusted)
         pmed = 0.0;

@@ -452,11 +452,6 @@ DET_HIDDEN void det_fft_unplan(torsio_detector *det);
 DET_HIDDEN void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *d,
                              size_t n);
 DET_HIDDEN double det_log_i0(double u);
-/* det_front.c: the block's noise power per bin from its N_PROBE probe powers pr (sorted in place):
- * their median over its mean for exponential bins, an unbiased estimate worth K_PROBE exponential
- * bins (relative variance 1 / K_PROBE: the mean of the 4th and 5th of 8 order statistics) */
-#define K_PROBE 4.8
-DET_HIDDEN double det_probe_noise(double *pr);
 /* The Goertzel bank's recurrence over v[0..N) for the nb bins with 2 cos(omega) in c (padded with
  * zeros to NB_PAD), s[N-1] into s1 and s[N-2] into s2 (NB_PAD each); variant -1: the fastest the
  * CPU has, 0: SSE2 lanes, 1: AVX lanes (-1 returned where the CPU lacks AVX), all bitwise equal. */

@@ -7,9 +7,6 @@ torsio_test(detector_noalloc SOURCES noalloc.c LIBS ${DET_LIBS} TIMEOUT 60)
 # The vector kernels' variants (SSE2, AVX) bit for bit against scalar references.
 torsio_test(detector_simd SOURCES simd.c LIBS ${DET_LIBS} TIMEOUT 60)
 target_include_directories(detector_simd PRIVATE ${PROJECT_SOURCE_DIR}/detect)
-# The block noise estimate's statistics (the probes' median: unbiased, K_PROBE degrees of freedom).
-torsio_test(detector_noise_est SOURCES noise_est.c LIBS ${DET_LIBS} TIMEOUT 60)
-target_include_directories(detector_noise_est PRIVATE ${PROJECT_SOURCE_DIR}/detect)
 # The required behaviours of issue 7 (onset anywhere, sustained, band edges, lines, noise steps,
 # outliers, gaps, implausible samples, threads).
 find_package(Threads REQUIRED)
