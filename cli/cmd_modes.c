@@ -19,7 +19,8 @@ static void usage(FILE *f)
     fprintf(
         f,
         "usage: torsio modes [drive.json|default|worn] [--speed V] [--creep S | --damping D]\n"
-        "                    [--level L] [--electrical] [--sweep damping|wear|speed|level]\n"
+        "                    [--level L] [--electrical] [--f1 HZ]\n"
+        "                    [--sweep damping|wear|speed|level]\n"
         "                    [--json] [--plot FIG.png|.svg|.pdf] [--print-drive]\n\n"
         "Modes of the drive chain linearised around an operating point (docs/model.md §6).\n"
         "  drive.json       drive description (default: the embedded Skoda 109E-class drive)\n"
@@ -28,6 +29,9 @@ static void usage(FILE *f)
         "  --damping D      contact damping of each wheel [N m s/rad] (default 0: free wheels)\n"
         "  --level L        adhesion Level of both wheels, 0 wet .. 1 dry (default 1)\n"
         "  --electrical     include the current loop and lagging speed feed-forward\n"
+        "  --f1 HZ          also the loop's i1q and i1d per kN m at this stator frequency\n"
+        "                   (what a detector given f1 uses for its limit) and the\n"
+        "                   frequency of the inverter's voltage limit at rated flux\n"
         "  --sweep X        damping: +1e5 .. -4e3 N m s/rad; wear: new (0) .. worn (1) wheels;\n"
         "                   speed: 1 .. 60 m/s, level: 0 .. 1, both at the given creep\n"
         "  --json           JSON instead of a table\n"
@@ -92,7 +96,8 @@ static cJSON *modes_json(const torsio_modes *m)
     return o;
 }
 
-static void print_table(const torsio_drive *d, const torsio_op *op, const torsio_modes *m)
+static void print_table(const torsio_drive *d, const torsio_op *op, const torsio_modes *m,
+                        double f1)
 {
     printf("drive: %s\n", d->name);
     if (op->damping_given)
@@ -125,6 +130,13 @@ static void print_table(const torsio_drive *d, const torsio_op *op, const torsio
                "%.3g m/s i1q %.4g A, i1d %.4g A)\n",
                o->freq, o->zeta, m->rotor_per_axle * 1e3, m->iq_per_axle * 1e3, op->v0, iq * 1e3,
                id * 1e3);
+        if (f1 >= 0.0) {
+            double id1, iq1 = torsio_modes_current_at_f1(d, m, f1, &id1);
+            printf("  at stator frequency %.4g Hz: i1q %.4g A, i1d %.4g A per kN m; the inverter's "
+                   "voltage limit at rated flux (no torque) at %.4g Hz\n",
+                   f1, iq1 * 1e3, id1 * 1e3,
+                   torsio_drive_voltage_limit_hz(d, torsio_drive_id_rated(d), 0.0));
+        }
     } else {
         printf("\nwheelset torsional mode: overdamped (wheels held by the rail)\n");
     }
@@ -354,10 +366,22 @@ int torsio_cmd_modes(int argc, char **argv)
 {
     const char *drive_path = NULL, *plot = NULL;
     int json = 0, have_creep = 0, have_damping = 0, print_drive = 0;
+    double f1 = NAN;
     enum sweep sw = SW_NONE;
     torsio_op op;
     torsio_op_free(&op);
-    enum { O_JSON = 256, O_PRINT, O_ELEC, O_SPEED, O_CREEP, O_DAMP, O_LEVEL, O_SWEEP, O_PLOT };
+    enum {
+        O_JSON = 256,
+        O_PRINT,
+        O_ELEC,
+        O_SPEED,
+        O_CREEP,
+        O_DAMP,
+        O_LEVEL,
+        O_SWEEP,
+        O_PLOT,
+        O_F1
+    };
     static const struct option longopts[] = {
         {"help", no_argument, NULL, 'h'},
         {"json", no_argument, NULL, O_JSON},
@@ -369,6 +393,7 @@ int torsio_cmd_modes(int argc, char **argv)
         {"level", required_argument, NULL, O_LEVEL},
         {"sweep", required_argument, NULL, O_SWEEP},
         {"plot", required_argument, NULL, O_PLOT},
+        {"f1", required_argument, NULL, O_F1},
         {NULL, 0, NULL, 0},
     };
     int c, st = 0;
@@ -380,6 +405,15 @@ int torsio_cmd_modes(int argc, char **argv)
         case O_PRINT: print_drive = 1; break;
         case O_ELEC: op.electrical = 1; break;
         case O_PLOT: plot = optarg; break;
+        case O_F1:
+            if (torsio_parse_double(CMD, "--f1", optarg, &x) != 0)
+                return TORSIO_EXIT_USAGE;
+            if (!(fabs(x) <= 1e4)) {
+                torsio_err(CMD, "--f1 %g out of range [-1e4, 1e4] Hz", x);
+                return TORSIO_EXIT_USAGE;
+            }
+            f1 = fabs(x);
+            break;
         case O_SPEED:
             if (torsio_parse_double(CMD, "--speed", optarg, &x) != 0)
                 return TORSIO_EXIT_USAGE;
@@ -493,6 +527,15 @@ int torsio_cmd_modes(int argc, char **argv)
                 double id, iq = torsio_modes_current_at(&d, &m, op.v0, 0.0, &id);
                 cJSON_AddNumberToObject(o, "iq_A_per_kNm_at_speed", iq * 1e3);
                 cJSON_AddNumberToObject(o, "id_A_per_kNm_at_speed", id * 1e3);
+                if (f1 >= 0.0) {
+                    /* the loop at a given stator frequency (what a detector given f1 uses) */
+                    double id1, iq1 = torsio_modes_current_at_f1(&d, &m, f1, &id1);
+                    cJSON_AddNumberToObject(o, "iq_A_per_kNm_at_f1", iq1 * 1e3);
+                    cJSON_AddNumberToObject(o, "id_A_per_kNm_at_f1", id1 * 1e3);
+                    cJSON_AddNumberToObject(
+                        o, "voltage_limit_hz",
+                        torsio_drive_voltage_limit_hz(&d, torsio_drive_id_rated(&d), 0.0));
+                }
             }
             cJSON_AddStringToObject(o, "drive", d.name);
             char *s = cJSON_Print(o);
@@ -501,7 +544,7 @@ int torsio_cmd_modes(int argc, char **argv)
             free(s);
             cJSON_Delete(o);
         } else {
-            print_table(&d, &op, &m);
+            print_table(&d, &op, &m, f1);
         }
         return 0;
     }

@@ -85,6 +85,7 @@ static inline double det_fmin(double x, double y)
 #define SLIP_SMOOTH 5  /* 10 ms means averaged for the trend-dip cue (50 ms, det_slip.c) */
 #define N_WEAR      5
 #define N_DAMP      9
+#define N_F1TAB     13 /* stator frequencies tabulated for the loop's gain (0 .. F1_TAB_TOP f1_vlim) */
 #define N_SIG       48  /* decay rates tabulated for the lag-correlation inverse */
 #define COND_CHUNK  256 /* frames conditioned at a time (stack buffer) */
 #define DET_RANGE_MAX                                                                              \
@@ -206,6 +207,11 @@ struct torsio_detector {
     /* linear model tables over wear (rows) and contact damping (columns) */
     double wear_f0[N_WEAR], wear_iq[N_WEAR]; /* mode freq at d=0 [Hz], i1q per axle [A/(N m)] */
     double tab_d[N_DAMP], tab_z[N_WEAR][N_DAMP];
+    /* the same transfer through the loop at stator frequency f1 = j f1_step (det_plan.c): the
+     * limit follows it when f1 is given */
+    double wear_iqf1[N_WEAR][N_F1TAB];
+    double f1_step; /* [Hz] */
+    double f1_vlim; /* top of the constant-flux range: the voltage limit at rated flux [Hz] */
     /* decision constants */
     double amp_lim;   /* torsion amplitude limit in A at the mode (0: unused) */
     double h_cusum;   /* CUSUM threshold ln(ARL0) */

@@ -95,10 +95,34 @@ static const torsio_mode *wheelset_at(const torsio_drive *d, double dw, torsio_m
     return NULL;
 }
 
+/* The current loop's gain over the stator frequency (docs/model.md §4.2, torsio_modes_current_at_f1):
+ * decoupling from the references leaves a cross-coupling W_k sigma L1 and the current-model
+ * observer a frame error that both grow with f1, so the i1q per axle torque at speed differs from
+ * the standstill value (the default drive -12 % at 20 m/s, an ideal-orientation 100 Hz loop to
+ * 0.63 at 30 m/s). Tabulated from f1 = 0 to F1_TAB_TOP times the top of the constant-flux range
+ * f1_vlim (torsio_drive_voltage_limit_hz at rated flux, no torque: 96 Hz, 31 m/s for the default
+ * drive), far enough for field weakening up to twice the base speed and for wheels running away
+ * past it; beyond, the last value holds. Without f1 (i1q alone) the speed is unknown and the
+ * limit keeps the standstill gain. */
+#define F1_TAB_TOP 2.0 /* table top over f1_vlim */
+static void gain_over_f1(torsio_detector *det, const torsio_drive *d, const torsio_modes *m, int w)
+{
+    for (int j = 0; j < N_F1TAB; j++) {
+        double g = torsio_modes_current_at_f1(d, m, j * det->f1_step, NULL);
+        det->wear_iqf1[w][j] = is_fin(g) && g > 0.0 ? g : det->wear_iq[w];
+    }
+}
+
 int det_plan_model(torsio_detector *det)
 {
     static const double dgrid[N_DAMP] = {2e4, 1e4, 5e3, 2e3, 0.0, -500., -1e3, -2e3, -4e3};
     double flo = 1e9, fhi = 0.0;
+    {
+        const torsio_drive *dr = &det->drive;
+        double fv = torsio_drive_voltage_limit_hz(dr, torsio_drive_id_rated(dr), 0.0);
+        det->f1_vlim = is_fin(fv) && fv > 0.0 ? fv : dr->f_N;
+        det->f1_step = F1_TAB_TOP * det->f1_vlim / (N_F1TAB - 1);
+    }
     wear_end we = wear_end_of(&det->drive);
     for (int w = 0; w < N_WEAR; w++) {
         torsio_drive d;
@@ -115,6 +139,7 @@ int det_plan_model(torsio_detector *det)
             if (dgrid[k] == 0.0) {
                 det->wear_f0[w] = ws->freq;
                 det->wear_iq[w] = m.iq_per_axle;
+                gain_over_f1(det, &d, &m, w);
             }
             if (ws->zeta < 0.15) { /* lightly damped enough to ring */
                 if (ws->freq < flo)
@@ -372,10 +397,26 @@ int det_validate(const torsio_detect_config *c)
     return 0;
 }
 
-double det_iq_per_axle(const torsio_detector *det, double f)
+/* i1q per axle torque [A/(N m)] at mode frequency f through the loop running now: at the stator
+ * frequency given (torsio_detect_set_stator_hz), else at standstill. */
+static double loop_gain(const torsio_detector *det, double f)
 {
+    double f1 = det->f1_hz;
+    if (f1 >= 0.0 && det->f1_step > 0.0) { /* NaN: unknown */
+        double y[N_WEAR], x = f1 / det->f1_step;
+        if (!(x < N_F1TAB - 1.0)) /* beyond the table (compared before the cast) */
+            x = N_F1TAB - 1.0;
+        int j = (int)x < N_F1TAB - 2 ? (int)x : N_F1TAB - 2;
+        double t = x - j;
+        for (int w = 0; w < N_WEAR; w++)
+            y[w] = det->wear_iqf1[w][j] + t * (det->wear_iqf1[w][j + 1] - det->wear_iqf1[w][j]);
+        return det_interp1(det->wear_f0, y, N_WEAR, f);
+    }
     return det_interp1(det->wear_f0, det->wear_iq, N_WEAR, f);
 }
+
+/* The same for the reported axle torque. */
+double det_iq_per_axle(const torsio_detector *det, double f) { return loop_gain(det, f); }
 
 /* Amplitude limit in A at frequency f. */
 double det_amp_limit(const torsio_detector *det, double f)
@@ -384,7 +425,7 @@ double det_amp_limit(const torsio_detector *det, double f)
     if (det->cfg.min_amp_A > 0.0)
         a = det->cfg.min_amp_A;
     if (det->cfg.min_axle_kNm > 0.0)
-        b = det->cfg.min_axle_kNm * 1e3 * det_iq_per_axle(det, f);
+        b = det->cfg.min_axle_kNm * 1e3 * loop_gain(det, f);
     if (a > 0.0 && b > 0.0)
         return fmin(a, b);
     return a > 0.0 ? a : b;

@@ -765,6 +765,29 @@ double torsio_drive_torque_const(const torsio_drive *d)
     return 1.5 * d->p_p * d->Lh / (d->Lh + d->L2s) * d->psi2_ref;
 }
 
+double torsio_drive_voltage_limit_hz(const torsio_drive *d, double i1d, double i1q)
+{
+    if (!d || !isfinite(i1d) || !isfinite(i1q))
+        return NAN;
+    double L1 = d->Lh + d->L1s, sl = torsio_drive_sigma_L1(d), R = d->R1;
+    double um = d->U_dc / sqrt(3.0);
+    /* |u|^2 = (R i1d - w sl i1q)^2 + (R i1q + w L1 i1d)^2 = a w^2 + b w + c */
+    double a = sl * sl * i1q * i1q + L1 * L1 * i1d * i1d;
+    double b = 2.0 * R * i1d * i1q * (L1 - sl);
+    double c = R * R * (i1d * i1d + i1q * i1q) - um * um;
+    if (c >= 0.0)
+        return 0.0;
+    if (!(a > 0.0))
+        return HUGE_VAL;
+    double w = (-b + sqrt(b * b - 4.0 * a * c)) / (2.0 * a);
+    return w / (2.0 * M_PI);
+}
+
+double torsio_drive_id_rated(const torsio_drive *d)
+{
+    return d && d->Lh > 0.0 ? d->psi2_ref / d->Lh : NAN;
+}
+
 double torsio_drive_J_left(const torsio_drive *d) { return d->J_Wl + d->J_Cl + 0.5 * d->J_S; }
 
 double torsio_drive_J_right(const torsio_drive *d) { return d->J_Wr + 0.5 * d->J_S; }

@@ -343,6 +343,12 @@ def _prototypes(lib):
             c.c_double,
             [c.c_void_p, P(Modes), c.c_double, c.c_double, P(c.c_double)],
         ),
+        "torsio_modes_current_at_f1": (
+            c.c_double,
+            [c.c_void_p, P(Modes), c.c_double, P(c.c_double)],
+        ),
+        "torsio_drive_id_rated": (c.c_double, [c.c_void_p]),
+        "torsio_drive_voltage_limit_hz": (c.c_double, [c.c_void_p, c.c_double, c.c_double]),
     }
     for name, (res, args) in protos.items():
         fn = getattr(lib, name)

@@ -19,14 +19,19 @@ def _pair(name, x, lo, hi):
     return v
 
 
-def modes(drive=None, speed=10.0, creep=None, damping=None, level=None, electrical=False):
+def modes(drive=None, speed=10.0, creep=None, damping=None, level=None, electrical=False,
+          f1=None):
     """Modes of the drive chain linearised around an operating point.
 
     drive: as for Detector (None: the embedded default). speed: vehicle speed [m/s].
     creep: creep of both wheels, or (left, right) [-]: the contact damping follows from the
     adhesion slope; damping: contact damping per wheel [N m s/rad] (exclusive with creep; neither:
     free wheels); level: adhesion Level, 0 wet .. 1 dry; electrical: include the current loop and
-    the lagging speed feed-forward.
+    the lagging speed feed-forward. f1: a stator frequency [Hz] (its sign is ignored): the result
+    also carries "iq_A_per_kNm_at_f1" and "id_A_per_kNm_at_f1" (the loop at that frequency, what a
+    detector given f1 uses for its limit, torsio_modes_current_at_f1) and "voltage_limit_hz" (the
+    stator frequency of the inverter's voltage limit at rated flux without torque) -- the keys of
+    `torsio modes --f1 HZ --json`.
 
     Returns {"contact_damping": [l, r], "modes": [{"freq_hz", "zeta", "sigma", "energy": {...},
     "shape": {dof: {"abs", "arg"}}}, ...], "wheelset_index", and when there is a wheelset mode
@@ -53,6 +58,8 @@ def modes(drive=None, speed=10.0, creep=None, damping=None, level=None, electric
         op.d_w[:] = _pair("damping", damping, -1e8, 1e8)
         op.damping_given = 1
     op.electrical = 1 if electrical else 0
+    if f1 is not None and not (abs(float(f1)) <= 1e4):
+        raise ValueError(f"f1 {f1!r} out of range [-1e4, 1e4] Hz")
     out = _lib.Modes()
     msg = ctypes.create_string_buffer(512)
     if lib.torsio_modes_compute(drv, ctypes.byref(op), ctypes.byref(out), msg, len(msg)) != 0:
@@ -80,6 +87,13 @@ def modes(drive=None, speed=10.0, creep=None, damping=None, level=None, electric
         iq = lib.torsio_modes_current_at(drv, ctypes.byref(out), op.v0, 0.0, ctypes.byref(idv))
         res["iq_A_per_kNm_at_speed"] = iq * 1e3
         res["id_A_per_kNm_at_speed"] = idv.value * 1e3
+        if f1 is not None:
+            iq1 = lib.torsio_modes_current_at_f1(drv, ctypes.byref(out), abs(float(f1)),
+                                                 ctypes.byref(idv))
+            res["iq_A_per_kNm_at_f1"] = iq1 * 1e3
+            res["id_A_per_kNm_at_f1"] = idv.value * 1e3
+            res["voltage_limit_hz"] = lib.torsio_drive_voltage_limit_hz(
+                drv, lib.torsio_drive_id_rated(drv), 0.0)
     off, size = _lib.read_layout(lib)["torsio_drive.name"]
     res["drive"] = ctypes.string_at(ctypes.addressof(drv) + off, size).split(b"\0", 1)[0].decode(
         errors="replace"

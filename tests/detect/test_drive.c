@@ -5,6 +5,7 @@
 #include "torsio/drive.h"
 
 #include <cjson/cJSON.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -246,8 +247,38 @@ static void test_strerror(void)
           "out-of-range codes still get a message");
 }
 
+/* The inverter's voltage limit (docs/model.md §4): at the frequency returned the steady-state
+ * stator voltage of the currents is U_dc / sqrt(3), below it less; the default drive's
+ * constant-flux range ends at 96 Hz (31 m/s); more current, or torque, lowers it. */
+static void test_voltage_limit(void)
+{
+    torsio_drive d;
+    torsio_drive_default(&d);
+    double id0 = torsio_drive_id_rated(&d);
+    CHECK_REL(id0, d.psi2_ref / d.Lh, 1e-12, "rated magnetising current");
+    double L1 = d.Lh + d.L1s, sl = torsio_drive_sigma_L1(&d), um = d.U_dc / sqrt(3.0);
+    static const double iq[] = {0.0, 300.0, -300.0, 900.0};
+    double f0 = NAN;
+    for (int k = 0; k < 4; k++) {
+        double f = torsio_drive_voltage_limit_hz(&d, id0, iq[k]);
+        double w = 2.0 * M_PI * f;
+        double ud = d.R1 * id0 - w * sl * iq[k], uq = d.R1 * iq[k] + w * L1 * id0;
+        CHECK_REL(sqrt(ud * ud + uq * uq), um, 1e-9, "|u| at the voltage-limit frequency");
+        if (k == 0)
+            f0 = f;
+        else if (iq[k] > 0.0)
+            CHECK(f < f0, "torque current lowers the limit: %g < %g Hz", f, f0);
+    }
+    CHECK(f0 > 90.0 && f0 < 100.0, "default drive: constant flux to %.2f Hz", f0);
+    CHECK(torsio_drive_voltage_limit_hz(&d, 0.5 * id0, 0.0) > 1.9 * f0,
+          "half the flux: twice the frequency");
+    CHECK(torsio_drive_voltage_limit_hz(&d, 1e6, 0.0) == 0.0, "past the limit at standstill: 0");
+    CHECK(isnan(torsio_drive_voltage_limit_hz(&d, NAN, 0.0)), "NaN current: NaN");
+}
+
 int main(void)
 {
+    test_voltage_limit();
     test_defaults();
     test_roundtrip();
     test_segments();

@@ -13,6 +13,8 @@ find_package(Threads REQUIRED)
 torsio_test(detector_behaviour SOURCES behaviour.c LIBS ${DET_LIBS} Threads::Threads TIMEOUT 300)
 # Re-slips during the protection's cycle on synthesised i1q (detect/det_slip.c).
 torsio_test(detector_slip SOURCES slip.c LIBS ${DET_LIBS} TIMEOUT 300)
+# The torsion limit in A through the current loop at the stator frequency (detect/det_plan.c).
+torsio_test(detector_limit SOURCES limit.c LIBS ${DET_LIBS} TIMEOUT 120)
 target_link_options(detector_noalloc PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc
                     -Wl,--wrap=realloc -Wl,--wrap=free -Wl,--wrap=aligned_alloc)
 

@@ -17,6 +17,7 @@ CASES = [
     (("--damping", "-500", "--electrical", "--speed", "20"),
      {"damping": -500, "electrical": True, "speed": 20}),
     (("--creep", "0.004,0.002", "--level", "0.3"), {"creep": (0.004, 0.002), "level": 0.3}),
+    (("--electrical", "--f1", "-80"), {"electrical": True, "f1": -80}),
 ]
 
 
@@ -35,8 +36,11 @@ def test_modes_as_the_program_prints_them(args, kw):
         for d in a["shape"]:
             assert a["shape"][d] == pytest.approx(b["shape"][d], rel=1e-12, abs=1e-15)
     for k in ("wheelset_freq_hz", "wheelset_zeta", "rotor_speed_per_kNm", "iq_A_per_kNm",
-              "iq_A_per_kNm_at_speed", "id_A_per_kNm_at_speed"):
-        assert py[k] == pytest.approx(cli[k], rel=1e-12)
+              "iq_A_per_kNm_at_speed", "id_A_per_kNm_at_speed", "iq_A_per_kNm_at_f1",
+              "id_A_per_kNm_at_f1", "voltage_limit_hz"):
+        if k in cli:
+            assert py[k] == pytest.approx(cli[k], rel=1e-12)
+    assert ("iq_A_per_kNm_at_f1" in py) == ("f1" in kw)
 
 
 def test_modes_physics_and_errors(tmp_path):
@@ -52,6 +56,15 @@ def test_modes_physics_and_errors(tmp_path):
     assert fast["iq_A_per_kNm_at_speed"] == pytest.approx(0.0342, rel=0.02)
     assert fast["id_A_per_kNm_at_speed"] == pytest.approx(0.0454, rel=0.02)
     assert fast["iq_A_per_kNm_at_speed"] < 0.95 * fast["iq_A_per_kNm"]
+    # At a given stator frequency (torsio_modes_current_at_f1, what a detector given f1 uses):
+    # f1 0 is the standstill value; the default drive at 50 Hz (16 m/s) 0.0341 A per kN m; the
+    # constant-flux range ends at the inverter's voltage limit, 96 Hz
+    assert torsio.modes(f1=0)["iq_A_per_kNm_at_f1"] == pytest.approx(new["iq_A_per_kNm"], rel=1e-9)
+    at50 = torsio.modes(f1=50)
+    assert at50["iq_A_per_kNm_at_f1"] == pytest.approx(0.0341, rel=0.01)
+    assert at50["voltage_limit_hz"] == pytest.approx(96.0, rel=0.01)
+    with pytest.raises(ValueError, match="f1"):
+        torsio.modes(f1=float("nan"))
     slow = torsio.modes(speed=0.01)
     assert slow["iq_A_per_kNm_at_speed"] == pytest.approx(slow["iq_A_per_kNm"], rel=0.01)
     with pytest.raises(ValueError, match="exclude"):

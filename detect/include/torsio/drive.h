@@ -181,6 +181,17 @@ double torsio_shaft_stiffness(size_t n, const double *d, const double *l, const 
 double torsio_drive_sigma_L1(const torsio_drive *d);     /* L1 - Lh^2/L2 [H] */
 double torsio_drive_torque_const(const torsio_drive *d); /* (3/2) p_p (Lh/L2) psi2_ref [N m/A] */
 
+/* The stator frequency [Hz] at which the steady-state stator voltage of currents i1d, i1q [A] in
+ * the rotor-flux frame (rotor flux Lh i1d: u_d = R1 i1d - w1 sigma L1 i1q, u_q = R1 i1q + w1 L1
+ * i1d) reaches the inverter's phase limit U_dc / sqrt(3) (docs/model.md §4). Above it the current
+ * loop cannot hold its reference: u is clipped and the loop is open. With i1d = psi2_ref / Lh and
+ * i1q = 0 it is the top of the constant-flux range. NaN for non-finite input, 0 when even w1 = 0
+ * exceeds the limit. */
+double torsio_drive_voltage_limit_hz(const torsio_drive *d, double i1d, double i1q);
+
+/* The rated magnetising current psi2_ref / Lh [A] (the i1d below field weakening). */
+double torsio_drive_id_rated(const torsio_drive *d);
+
 /* Equivalent inertias of the wheels (docs/model.md §1): left J_Wl + J_Cl + J_S/2, right J_Wr + J_S/2. */
 double torsio_drive_J_left(const torsio_drive *d);
 double torsio_drive_J_right(const torsio_drive *d);
