@@ -97,7 +97,9 @@ typedef struct torsio_event {
     /* The values below are finite, or NaN where they are unknown (never a placeholder): slip
      * events carry no frequency, amplitude, torque, damping or growth (all NaN); a torsion or
      * warning event has NaN zeta and growth_per_s while the damping estimate has not seen enough
-     * of the oscillation. */
+     * of the oscillation, and NaN axle_kNm while the current loop is open (within a slip, a sag
+     * of i1q beyond what a closed loop shows: the inverter's voltage limit, where i1q per axle
+     * torque is several times the closed loop's). */
     double freq_hz;      /* tracked mode frequency [Hz] (torsion, warning) */
     double amp_A;        /* i1q amplitude at the mode [A] (peak while raised) */
     double axle_kNm;     /* estimated axle-torque amplitude [kN m], through the linear model */
@@ -144,7 +146,8 @@ enum {
  * r2c plan (FFTW_ESTIMATE, deterministic) of 0.4 s frames every 0.2 s gives the noise floor
  * (their median bin) and the wideband spectrum of the interference model.
  * Amplitude limit in A: min_amp_A, or min_axle_kNm through the model's i1q-per-axle-torque
- * transfer at the tracked frequency; both given: the smaller; both 0: any resonance the
+ * transfer at the tracked frequency (through the current loop at the stator frequency given by
+ * torsio_detect_set_stator_hz, else at standstill); both given: the smaller; both 0: any resonance the
  * sequential test finds that is lightly damped. Error codes: see torsio_detect_err.
  * Threads: create, clone and destroy call FFTW's planner, which is not thread-safe; a program
  * that creates detectors in several threads calls fftw_make_planner_thread_safe() first (or
@@ -245,6 +248,8 @@ int torsio_detect_band(const torsio_detector *det, double *lo_hz, double *hi_hz,
  * 6 and 12 the inverter): a peak in the band within max(1 Hz, a quarter of the block
  * resolution) + k x 0.05 Hz of one of them is explained as interference, not torsion (so a line
  * there never raises a flag; an oscillation at the same frequency is then not seen either).
+ * The limit in A from min_axle_kNm and the reported axle torque then follow the current loop's
+ * gain at f1 (torsio_modes_current_at_f1; decoupling from the references loses gain with f1).
  * Returns 0, TORSIO_DETECT_ERR_NULL, or TORSIO_DETECT_ERR_STATOR for an infinite value or one
  * not below half the sample rate (nothing changed then). */
 int torsio_detect_set_stator_hz(torsio_detector *det, double f1_hz);
