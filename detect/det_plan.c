@@ -95,10 +95,60 @@ static const torsio_mode *wheelset_at(const torsio_drive *d, double dw, torsio_m
     return NULL;
 }
 
+/* The current loop's gain over the stator frequency (docs/model.md §4.2, torsio_modes_current_at_f1):
+ * decoupling from the references leaves a cross-coupling W_k sigma L1 and the current-model
+ * observer a frame error that both grow with f1, so the i1q per axle torque at speed differs from
+ * the standstill value (the default drive -12 % at 20 m/s, an ideal-orientation 100 Hz loop to
+ * 0.63 at 30 m/s). Tabulated from f1 = 0 to F1_TAB_TOP times the top of the constant-flux range
+ * f1_vlim (torsio_drive_voltage_limit_hz at rated flux, no torque: 96 Hz, 31 m/s for the default
+ * drive), far enough for field weakening up to twice the base speed and for wheels running away
+ * past it; beyond, the last value holds. Without f1 (i1q alone) the speed is unknown and the
+ * limit keeps the standstill gain. */
+#define F1_TAB_TOP 2.0 /* table top over f1_vlim */
+static void gain_over_f1(torsio_detector *det, const torsio_drive *d, const torsio_modes *m, int w)
+{
+    for (int j = 0; j < N_F1TAB; j++) {
+        double g = torsio_modes_current_at_f1(d, m, j * det->f1_step, NULL);
+        det->wear_iqf1[w][j] = is_fin(g) && g > 0.0 ? g : det->wear_iq[w];
+    }
+}
+
+/* The largest sag of i1q below its reference a closed current loop shows when the wheels lose
+ * adhesion (docs/model.md §4.2): the rotor accelerates at most at alpha = M_max / J_eq (the chain
+ * referred to the rotor, wheels free), and the back-EMF the lagged feed-forward leaves,
+ * k_e tau alpha, drives the loop's error through sigma L1 w_c: k_e tau alpha / (sigma L1 w_c);
+ * without feed-forward the whole back-EMF change, k_e alpha / (Rs w_c) (gain9, round 9: within
+ * 4-25 % of simulated sags; their peak without feed-forward 1.5 x this steady value). In a
+ * runaway slip at the voltage limit the loop opens and i1q falls 150-300 A under its reference
+ * for seconds (default drive: the observer's frame error raises the true flux until the voltage
+ * is at U_dc / sqrt 3), against a bound of 25 A. SAG_K covers the rule's error and the transient
+ * peak; SAG_FLOOR_A keeps the bound far over the 10 ms means' noise (0.1-0.4 A at 0.5-2 A rms)
+ * and a few-A sag of a slip caught by a fast loop (a drive without lag has a zero bound). */
+#define SAG_K       2.0  /* bound over the rule's steady sag */
+#define SAG_FLOOR_A 10.0 /* [A] least bound */
+static double closed_loop_sag(const torsio_drive *d)
+{
+    double L2 = d->Lh + d->L2s, ke = d->p_p * d->Lh / L2 * d->psi2_ref;
+    double Rs = d->R1 + (d->Lh / L2) * (d->Lh / L2) * d->R2, wc = 2.0 * M_PI * d->f_bw_i;
+    double Jeq = d->J_R + d->J_G +
+                 (d->J_HS + torsio_drive_J_left(d) + torsio_drive_J_right(d)) / (d->i * d->i);
+    double alpha = Jeq > 0.0 ? d->M_max / Jeq : 0.0;
+    double sag = d->speed_ff ? ke * d->tau_speed * alpha / (torsio_drive_sigma_L1(d) * wc)
+                             : ke * alpha / (Rs * wc);
+    return is_fin(sag) ? fmax(SAG_K * sag, SAG_FLOOR_A) : SAG_FLOOR_A;
+}
+
 int det_plan_model(torsio_detector *det)
 {
     static const double dgrid[N_DAMP] = {2e4, 1e4, 5e3, 2e3, 0.0, -500., -1e3, -2e3, -4e3};
     double flo = 1e9, fhi = 0.0;
+    {
+        const torsio_drive *dr = &det->drive;
+        double fv = torsio_drive_voltage_limit_hz(dr, torsio_drive_id_rated(dr), 0.0);
+        det->f1_vlim = is_fin(fv) && fv > 0.0 ? fv : dr->f_N;
+        det->f1_step = F1_TAB_TOP * det->f1_vlim / (N_F1TAB - 1);
+    }
+    det->loop_sag_A = closed_loop_sag(&det->drive);
     wear_end we = wear_end_of(&det->drive);
     for (int w = 0; w < N_WEAR; w++) {
         torsio_drive d;
@@ -115,6 +165,7 @@ int det_plan_model(torsio_detector *det)
             if (dgrid[k] == 0.0) {
                 det->wear_f0[w] = ws->freq;
                 det->wear_iq[w] = m.iq_per_axle;
+                gain_over_f1(det, &d, &m, w);
             }
             if (ws->zeta < 0.15) { /* lightly damped enough to ring */
                 if (ws->freq < flo)
@@ -372,9 +423,68 @@ int det_validate(const torsio_detect_config *c)
     return 0;
 }
 
+/* i1q per axle torque [A/(N m)] at mode frequency f through the loop running now: at the stator
+ * frequency given (torsio_detect_set_stator_hz), else at standstill. */
+static double loop_gain(const torsio_detector *det, double f)
+{
+    double f1 = det->f1_hz;
+    if (f1 >= 0.0 && det->f1_step > 0.0) { /* NaN: unknown */
+        double y[N_WEAR], x = f1 / det->f1_step;
+        if (!(x < N_F1TAB - 1.0)) /* beyond the table (compared before the cast) */
+            x = N_F1TAB - 1.0;
+        int j = (int)x < N_F1TAB - 2 ? (int)x : N_F1TAB - 2;
+        double t = x - j;
+        for (int w = 0; w < N_WEAR; w++)
+            y[w] = det->wear_iqf1[w][j] + t * (det->wear_iqf1[w][j + 1] - det->wear_iqf1[w][j]);
+        return det_interp1(det->wear_f0, y, N_WEAR, f);
+    }
+    return det_interp1(det->wear_f0, det->wear_iq, N_WEAR, f);
+}
+
+/* The same for the reported axle torque: NaN (unknown) while the loop is open (det_loop_mean),
+ * where i1q carries 3-4.5 x more per kN m than the closed loop's gain (a number through that gain
+ * would read 117-150 % high); the limit keeps the closed loop's gain (the open loop's is larger:
+ * the safe side). */
 double det_iq_per_axle(const torsio_detector *det, double f)
 {
-    return det_interp1(det->wear_f0, det->wear_iq, N_WEAR, f);
+    return det->loop_open ? NAN : loop_gain(det, f);
+}
+
+/* Once per 10 ms mean mq of i1q (det_slip.c): is the current loop open? Outside slip context
+ * the loop holds its reference and |mq| is the level; within it, a sag of |mq| below that level
+ * beyond the closed loop's bound (closed_loop_sag) says the loop has lost its reference: the
+ * voltage limit (or a commanded ramp the detector cannot tell from it through i1q alone; then
+ * too the axle torque is not known). With f1 given, below u_max / (2 pi L1 |i|) (the rated flux
+ * and the level's current, however the observer's frame turns the current vector) the voltage
+ * cannot reach the limit, and a sag there is the reference's. The loop is closed again when |mq|
+ * is back within the bound of the level, or LOOP_FORGET_S after slip context ended (a new demand
+ * is a new level). */
+#define LOOP_FORGET_S 10.0 /* [s] */
+void det_loop_mean(torsio_detector *det, double mq, int slip_ctx)
+{
+    double a = fabs(mq);
+    if (!det->loop_open) {
+        if (!slip_ctx) {
+            det->loop_lvl = a;
+        } else if (det->loop_lvl - a > det->loop_sag_A) {
+            const torsio_drive *d = &det->drive;
+            double id0 = torsio_drive_id_rated(d), L1 = d->Lh + d->L1s;
+            double fmin = d->U_dc / sqrt(3.0) /
+                          (2.0 * M_PI * L1 * sqrt(id0 * id0 + det->loop_lvl * det->loop_lvl));
+            if (!(det->f1_hz >= 0.0) || det->f1_hz >= fmin) {
+                det->loop_open = 1;
+                det->loop_ctx_at = det->pos;
+            }
+        }
+        return;
+    }
+    if (slip_ctx)
+        det->loop_ctx_at = det->pos;
+    if (a >= det->loop_lvl - det->loop_sag_A ||
+        (!slip_ctx && det->pos - det->loop_ctx_at > (int64_t)(LOOP_FORGET_S * det->fs))) {
+        det->loop_open = 0;
+        det->loop_lvl = a;
+    }
 }
 
 /* Amplitude limit in A at frequency f. */
@@ -384,7 +494,7 @@ double det_amp_limit(const torsio_detector *det, double f)
     if (det->cfg.min_amp_A > 0.0)
         a = det->cfg.min_amp_A;
     if (det->cfg.min_axle_kNm > 0.0)
-        b = det->cfg.min_axle_kNm * 1e3 * det_iq_per_axle(det, f);
+        b = det->cfg.min_axle_kNm * 1e3 * loop_gain(det, f);
     if (a > 0.0 && b > 0.0)
         return fmin(a, b);
     return a > 0.0 ? a : b;
