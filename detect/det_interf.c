@@ -1215,6 +1215,22 @@ static double follow_tol(const torsio_detector *det)
 
 int det_interf_explained(const torsio_detector *det, double f)
 {
+    return det_interf_explains_peak(det, f, -1.0, 0.0);
+}
+
+/* A cancelled line's residue is at most the line itself: its average subtracted from a block the
+ * line has left (a canceller that follows its line leaves less). A bank peak near a canceller
+ * whose amplitude exceeds the canceller's |c| by more than the noise can add (sqrt(PEAK_K pn):
+ * e^-30 by chance) holds another tone beside the line and is not explained as its residue
+ * (stress drive_worn: a 1.2 A oscillation 2.4 Hz from a 1 A unexplained line, pulled 0.5 Hz
+ * towards it, lay within the line's quarter resolution and lost its flag for a block). */
+#define RES_READ                                                                                   \
+    1.1 /* the bank's peak reads the residue of a line gone from under its canceller up to 5 %
+           over the canceller's |c| (Hann, parabolic interpolation: 1.047-1.049 on a 20 A tone
+           stopped): twice that; lower raises torsion for a stopped line's last blocks, higher
+           explains an oscillation beside a line as the line's residue */
+int det_interf_explains_peak(const torsio_detector *det, double f, double xpk, double pn)
+{
     if (stator_line(det, f))
         return 1;
     if (det->sweep_hz > 0.0) { /* a moving line seen by the wideband spectra, extrapolated */
@@ -1245,8 +1261,14 @@ int det_interf_explained(const torsio_detector *det, double f)
         const line_canc *l = &det->line[i];
         if (!l->on)
             continue;
-        if (fabs(f - l->f) < 0.25 * det->res)
-            return 1;
+        if (!(fabs(f - l->f) < 0.25 * det->res))
+            continue;
+        /* more than its residue can be (once it has an average: age 0 is the block it starts
+         * in, from that block's own estimate) */
+        if (xpk >= 0.0 && l->age > 0 &&
+            sqrt(xpk) > RES_READ * cabs(l->c) + sqrt(PEAK_K * fmax(pn, 0.0)))
+            continue;
+        return 1;
     }
     return 0;
 }

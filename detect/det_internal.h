@@ -470,6 +470,11 @@ DET_HIDDEN double det_floor_at(const torsio_detector *det, const det_block *b, d
 /* det_interf.c */
 DET_HIDDEN void det_interf_frame(torsio_detector *det, double med);
 DET_HIDDEN int det_interf_explained(const torsio_detector *det, double f);
+/* The same for a bank peak of power xpk [A^2] in a block of noise power pn per bin: a peak near a
+ * canceller but over what its residue can be (the line's amplitude, plus the noise) is not
+ * explained by it (xpk < 0: no amplitude test, as det_interf_explained). */
+DET_HIDDEN int det_interf_explains_peak(const torsio_detector *det, double f, double xpk,
+                                        double pn);
 DET_HIDDEN void det_lines_reset(torsio_detector *det);
 DET_HIDDEN void det_interf_stator(torsio_detector *det);
 DET_HIDDEN void det_probe_run(torsio_detector *det, const float *q, size_t m);

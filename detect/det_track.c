@@ -141,7 +141,7 @@ void det_track_block(torsio_detector *det, det_block *bk)
             bk->amp_any = a;
             bk->f_any = f;
         }
-        if (det_interf_explained(det, f))
+        if (det_interf_explains_peak(det, f, xpk, pn))
             continue;
         if (xpk > xbest) {
             xbest = xpk;
@@ -164,7 +164,7 @@ void det_track_block(torsio_detector *det, det_block *bk)
             if (f < det->band_lo - 0.5 * det->bin_df || f > det->band_hi + 0.5 * det->bin_df)
                 continue;
             double ex = fl[b] * (rpk - 1.0);
-            if (!(ex > rbest) || det_interf_explained(det, f))
+            if (!(ex > rbest) || det_interf_explains_peak(det, f, rpk * fl[b], fl[b]))
                 continue;
             rbest = ex;
             xbest = x2[b];

@@ -30,7 +30,9 @@
  *     frame tells (over up to four frames) is not the line, nor taken into its canceller;
  * 23. the raise comes as soon as the amplitude has been over the limit for min_duration with the
  *     sequential test (on the noise estimate's error) over its threshold on fresh evidence (not
- *     min_duration after both). */
+ *     min_duration after both);
+ * 24. a bank peak near a canceller but stronger than the cancelled line (more than its residue
+ *     can be) is not explained by it: an oscillation beside an unexplained line keeps its flag. */
 #include <pthread.h>
 
 #include "check.h"
@@ -1416,6 +1418,47 @@ int main(void)
         }
         CHECK(ok == 6, "raised outside the rules' blocks in %d/6", 6 - ok);
         CHECK(later >= 3, "raised before both together for min_duration in only %d/6", later);
+    }
+
+    /* 24. (lines10, stress drive_worn/line67.6_1A+osc26kNm) a 1 A line at 67.6 Hz from the
+     * start (unexplained, over the limit: its own event, canceller from about 3.5 s) and a
+     * 26 kN m (1.2 A) oscillation at the worn drive's mode 65.1 Hz from 4 to 6 s, 2.5 Hz away.
+     * The two merge in the bank's block resolution; the oscillation's peak, pulled 0.5 Hz
+     * towards the line, lay within the line canceller's quarter resolution (2.3 Hz) and was
+     * taken for the line's residue in single blocks although it held more than the line
+     * itself: the flag broke for one block (94a3e1c: 2 events in 3 of the 8 seeds here). A
+     * cancelled 1 A line leaves at most 1 A; the peak over that and the noise is another tone:
+     * one event, held to the end, in every seed. */
+    printf("24. worn drive: 1 A line at 67.6 Hz + a 26 kN m oscillation at 65.1 Hz, 8 seeds\n");
+    {
+        size_t n = (size_t)(10 * FS);
+        torsio_detector *dw = make_worn();
+        int ok = 0, line_ok = 0;
+        for (int seed = 0; seed < 8; seed++) {
+            rng rs = {2400u + (uint64_t)seed};
+            synth_base(x, n, 600, 0.5, &rs);
+            synth_osc(x, n, FS, 67.6, 1.0, 0.0, 0.0, 10.0, 0.0, 0.7 * seed);
+            synth_osc(x, n, FS, 65.1, 1.2, 0.0, 4.0, 2.0, 0.0, 0.3 + 1.1 * seed);
+            for (size_t i = 0; i < n; i++)
+                q[i] = (float)x[i];
+            torsio_detect_reset(dw);
+            size_t ne = run_det(dw, q, n, 1, -3000, 7, ev, CAP);
+            double tr, tc, fr;
+            int no = osc_events(ev, ne, 65.1, 3.5, 6.5, &tr, &tc, &fr);
+            int good =
+                no == 1 && tr - 4.0 <= 0.4 && tc >= 6.0 && tc <= 6.5 && fabs(fr - 65.1) <= 0.5;
+            int nu = 0;
+            for (size_t i = 0; i < ne; i++)
+                nu += ev[i].kind == TORSIO_EV_TORSION && ev[i].phase == TORSIO_EV_CLEARED &&
+                      (ev[i].detail & TORSIO_EVD_UNEXPLAINED) && fabs(ev[i].freq_hz - 67.6) < 1.0;
+            ok += good;
+            line_ok += nu == 1;
+            printf("   seed %d: %d event(s) raised %.3f cleared %.3f at %.2f Hz; line events %d\n",
+                   seed, no, tr, tc, fr, nu);
+        }
+        CHECK(ok == 8, "oscillation beside a 1 A line (worn) broken or late in %d/8", 8 - ok);
+        CHECK(line_ok == 8, "the line's unexplained event wrong in %d/8", 8 - line_ok);
+        torsio_detect_destroy(dw);
     }
 
     torsio_detect_destroy(d);
