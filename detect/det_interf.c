@@ -422,11 +422,16 @@ static void stationary_lines(torsio_detector *det, double med)
             double a3 = sqrt(p3);
             int cnt = 1;
             double sa = a3, saa = p3;
+            /* over the last ST_FRAMES frames (an exponential window of that length once the
+             * peak has stood that long): a line an f1 line crossed in its first seconds is
+             * judged on how it stands now, not on the whole record's spread */
             for (int j = 0; j < 8; j++)
                 if (det->st_cnt[j] > 0 && fabs(det->st_f[j] - f) < STILL_HZ) {
-                    cnt = det->st_cnt[j] + 1;
-                    sa = det->st_sa[j] + a3;
-                    saa = det->st_saa[j] + p3;
+                    double w =
+                        det->st_cnt[j] >= ST_FRAMES ? (ST_FRAMES - 1.0) / det->st_cnt[j] : 1.0;
+                    cnt = (det->st_cnt[j] >= ST_FRAMES ? ST_FRAMES - 1 : det->st_cnt[j]) + 1;
+                    sa = w * det->st_sa[j] + a3;
+                    saa = w * det->st_saa[j] + p3;
                 }
             nf[nn] = (float)f;
             nsa[nn] = sa;

@@ -32,7 +32,9 @@
  *     sequential test (on the noise estimate's error) over its threshold on fresh evidence (not
  *     min_duration after both);
  * 24. a bank peak near a canceller but stronger than the cancelled line (more than its residue
- *     can be) is not explained by it: an oscillation beside an unexplained line keeps its flag. */
+ *     can be) is not explained by it: an oscillation beside an unexplained line keeps its flag;
+ * 25. a stationary line is judged on how it stands now: a line whose level changed once is an
+ *     unexplained line from then on and hides no oscillation at another frequency. */
 #include <pthread.h>
 
 #include "check.h"
@@ -1459,6 +1461,53 @@ int main(void)
         CHECK(ok == 8, "oscillation beside a 1 A line (worn) broken or late in %d/8", 8 - ok);
         CHECK(line_ok == 8, "the line's unexplained event wrong in %d/8", 8 - line_ok);
         torsio_detect_destroy(dw);
+    }
+
+    /* 25. (lines10, nominal running lead/nom/tune 000007) a line's amplitude spread was summed
+     * over every frame since the peak first stood (not over ST_FRAMES): a line whose level
+     * changed once, or that a moving line disturbed in its first seconds, was never steady
+     * again, so never an unexplained line with its own canceller. Here a 60 Hz line at 0.3 A
+     * for 2 s, then 0.8 A (4 x the limit) to the end, and a 0.45 A oscillation at 52.9 Hz from 10
+     * to 12 s: 0041e06 flagged the line as an ordinary torsion event 0.5-16 s and never
+     * reported the oscillation (the stronger uncancelled line was the candidate) in 4 of 4
+     * seeds. Now the line is one unexplained event to the end and the oscillation raises its
+     * own event at 52.9 Hz within 0.4 s. */
+    printf("25. a 60 Hz line 0.3 -> 0.8 A at 2 s + a 0.45 A oscillation at 52.9 Hz 10-12 s, 4 "
+           "seeds\n");
+    {
+        size_t n = (size_t)(16 * FS);
+        int ok = 0, line_ok = 0;
+        for (int seed = 0; seed < 4; seed++) {
+            rng rs = {2500u + (uint64_t)seed};
+            synth_base(x, n, 600, 0.5, &rs);
+            synth_osc(x, n, FS, 60.0, 0.3, 0.0, 0.0, 2.0, 0.0, 0.7 * seed);
+            /* the same line on from 2 s at 0.8 A, phase continuous (60 Hz x 2 s: whole cycles) */
+            synth_osc(x, n, FS, 60.0, 0.8, 0.0, 2.0, 14.0, 0.0, 0.7 * seed);
+            synth_osc(x, n, FS, 52.9, 0.45, 0.0, 10.0, 2.0, 0.0, 0.3 * seed);
+            for (size_t i = 0; i < n; i++)
+                q[i] = (float)x[i];
+            torsio_detect_reset(d);
+            size_t ne = run_det(d, q, n, 1, -3000, 7, ev, CAP);
+            double tr, tc, fr;
+            int no = osc_events(ev, ne, 52.9, 9.5, 12.5, &tr, &tc, &fr);
+            int good = no == 1 && tr - 10.0 <= 0.4 && tc >= 12.0 && tc <= 12.5;
+            int nu = 0, nl = 0;
+            for (size_t i = 0; i < ne; i++) {
+                if (ev[i].kind != TORSIO_EV_TORSION || ev[i].phase != TORSIO_EV_CLEARED ||
+                    fabs(ev[i].freq_hz - 60.0) > 1.0)
+                    continue;
+                nl++;
+                nu += (ev[i].detail & TORSIO_EVD_UNEXPLAINED) && ev[i].end >= S(15.9);
+            }
+            ok += good;
+            line_ok += nl == 1 && nu == 1;
+            printf("   seed %d: oscillation %d event(s) raised %.3f cleared %.3f at %.2f Hz; line "
+                   "events %d (%d unexplained to the end)\n",
+                   seed, no, tr, tc, fr, nl, nu);
+        }
+        CHECK(ok == 4, "oscillation beside a line that changed level missed or late in %d/4",
+              4 - ok);
+        CHECK(line_ok == 4, "the line not one unexplained event in %d/4", 4 - line_ok);
     }
 
     torsio_detect_destroy(d);
