@@ -85,6 +85,7 @@ static inline double det_fmin(double x, double y)
 #define SLIP_SMOOTH 5  /* 10 ms means averaged for the trend-dip cue (50 ms, det_slip.c) */
 #define N_WEAR      5
 #define N_DAMP      9
+#define N_F1TAB     13 /* stator frequencies tabulated for the loop's gain (0 .. F1_TAB_TOP f1_vlim) */
 #define N_SIG       48  /* decay rates tabulated for the lag-correlation inverse */
 #define COND_CHUNK  256 /* frames conditioned at a time (stack buffer) */
 #define DET_RANGE_MAX                                                                              \
@@ -206,6 +207,12 @@ struct torsio_detector {
     /* linear model tables over wear (rows) and contact damping (columns) */
     double wear_f0[N_WEAR], wear_iq[N_WEAR]; /* mode freq at d=0 [Hz], i1q per axle [A/(N m)] */
     double tab_d[N_DAMP], tab_z[N_WEAR][N_DAMP];
+    /* the same transfer through the loop at stator frequency f1 = j f1_step (det_plan.c): the
+     * limit follows it when f1 is given */
+    double wear_iqf1[N_WEAR][N_F1TAB];
+    double f1_step;    /* [Hz] */
+    double f1_vlim;    /* top of the constant-flux range: the voltage limit at rated flux [Hz] */
+    double loop_sag_A; /* the largest sag of i1q a closed current loop shows in a slip [A] */
     /* decision constants */
     double amp_lim;   /* torsion amplitude limit in A at the mode (0: unused) */
     double h_cusum;   /* CUSUM threshold ln(ARL0) */
@@ -393,6 +400,12 @@ struct torsio_detector {
      * its level-off [A], 0: none) and the means it has held since */
     double lev_d;
     int lev_n;
+    /* appended (gain10, det_plan.c det_loop_mean): the |i1q| level the current loop held before
+     * the slip context began [A], 1 while a sag beyond the closed loop's bound says the loop is
+     * open (the voltage limit), and the sample of the last slip context seen while it is */
+    double loop_lvl;
+    int loop_open;
+    int64_t loop_ctx_at;
 };
 
 /* What one block gives the decisions. */
@@ -435,6 +448,7 @@ DET_HIDDEN int det_plan_model(torsio_detector *det);
 DET_HIDDEN int det_plan_dsp(torsio_detector *det);
 DET_HIDDEN double det_interp1(const double *x, const double *y, int n, double xi);
 DET_HIDDEN double det_iq_per_axle(const torsio_detector *det, double f);
+DET_HIDDEN void det_loop_mean(torsio_detector *det, double mq, int slip_ctx);
 DET_HIDDEN double det_amp_limit(const torsio_detector *det, double f);
 DET_HIDDEN double det_zeta_to_d(const torsio_detector *det, double f, double zeta);
 
