@@ -393,6 +393,11 @@ struct torsio_detector {
      * its level-off [A], 0: none) and the means it has held since */
     double lev_d;
     int lev_n;
+    /* appended (det_slip.c, round 10): 10 ms means in a row a gap has reached (the decimator's
+     * memory included), and the sample until which a gap too long to bridge holds the slip
+     * decision (0: none) */
+    int gap_m;
+    int64_t slip_hold_to;
 };
 
 /* What one block gives the decisions. */

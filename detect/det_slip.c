@@ -149,6 +149,12 @@
  * per mean; the sags this cue exists for wait for the protection otherwise, which acts 60-200 ms
  * after the label). */
 #define SLIP_LEV_HOLD 3
+/* A gap of at most SLIP_GAP_BRIDGE 10 ms means (its held samples and the decimator's memory of
+ * them) is bridged in the slip baseline by a straight line (gap_hold below); within 0.1 s the
+ * drive's i1q moves by the ~13 Hz mode's ripple and the commanded ramps, which a line through a
+ * few missing means follows as well as the fit's residual says. Longer: a bridge across what may
+ * have been a step; shorter: more gaps hold the decision for the window's 0.68 s. */
+#define SLIP_GAP_BRIDGE 10
 /* the drop and trend-dip histories' lengths (newest first) */
 #define N_OF(a) ((int)(sizeof(a) / sizeof((a)[0])))
 #define N_DROP  N_OF(((torsio_detector *)0)->drop_prev)
@@ -181,29 +187,77 @@ static inline double lane_sums(const torsio_detector *det, int j, int n, v2df z0
     return ylast;
 }
 
+/* The smoothed mean at ring index i from the SLIP_SMOOTH means up to it. */
+static void smooth_at(torsio_detector *det, int i)
+{
+    double su = 0.0;
+    for (int k = 0; k < SLIP_SMOOTH; k++)
+        su += det->mq[(i + SLIP_HIST - k) % SLIP_HIST];
+    det->mu[i] = (float)(su / SLIP_SMOOTH);
+}
+
+/* A gap (round 10): the means a gap reached (its held samples and the decimator's memory of
+ * them) are no baseline. A gap of at most SLIP_GAP_BRIDGE means is bridged, once the first clean
+ * mean after it is in, by the straight line from the last clean mean before it to that one (i1q
+ * and i1d; the smoothed means over it recomputed), and the decision goes on from there; a longer
+ * one holds the decision until it has left the window, as every gap did before (round 9: a 4 ms
+ * gap 0.45 s before a slip's sag hid the slip; issue 7: a gap holds decisions over the gap).
+ * Returns 1 while the decision holds. */
+static int gap_hold(torsio_detector *det, int i)
+{
+    const int64_t span = (int64_t)det->mper * det->D;
+    if (det->last_bad >= 0 && det->pos - det->last_bad < span + det->trust_in) {
+        det->gap_m++;
+        return 1;
+    }
+    if (det->gap_m > 0) {
+        const int n = det->gap_m;
+        det->gap_m = 0;
+        if (n <= SLIP_GAP_BRIDGE && det->m_n > n + 1) {
+            const int j0 = (i + SLIP_HIST - n - 1) % SLIP_HIST; /* the last clean mean before */
+            const double q0 = det->mq[j0], q1 = det->mq[i], d0 = det->mdd[j0], d1 = det->mdd[i];
+            for (int k = 1; k <= n; k++) {
+                const double u = (double)k / (n + 1);
+                det->mq[(j0 + k) % SLIP_HIST] = (float)(q0 + u * (q1 - q0));
+                det->mdd[(j0 + k) % SLIP_HIST] = (float)(d0 + u * (d1 - d0));
+            }
+            for (int k = 1; k <= n + 1; k++) /* the current mean too */
+                smooth_at(det, (j0 + k) % SLIP_HIST);
+        } else {
+            det->slip_hold_to =
+                det->pos + (int64_t)(SLIP_HIST + SLIP_SMOOTH - 1) * span + det->trust_in;
+        }
+    }
+    return det->pos < det->slip_hold_to;
+}
+
 void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
 {
     int i = det->m_i;
     det->mq[i] = (float)mq;
     det->mdd[i] = (float)md;
-    {
-        double su = 0.0;
-        for (int k = 0; k < SLIP_SMOOTH; k++)
-            su += det->mq[(i + SLIP_HIST - k) % SLIP_HIST];
-        det->mu[i] = (float)(su / SLIP_SMOOTH);
-    }
+    smooth_at(det, i);
+    const int hold = gap_hold(det, i);
     det->m_i = (i + 1) % SLIP_HIST;
     det->m_n++;
     det->track.slip_stat = 0.0;
-    if (det->m_n < SLIP_HIST || det->ndec < DEC_K)
-        return;
-    /* a gap within the window: hold the decision (the held samples are no baseline) */
-    if (det->last_bad >= 0 &&
-        det->pos - det->last_bad <
-            (int64_t)((SLIP_HIST + SLIP_SMOOTH - 1) * det->mper) * det->D + det->trust_in) {
+    if (hold) {
+        /* the means a gap reached: nothing in range, no dip (the histories keep their time) */
         det->bend_cnt = 0;
+        det->slip_q_cnt = 0;
+        det->lev_d = 0.0;
+        if (det->m_n >= SLIP_HIST && det->ndec >= DEC_K) {
+            for (int k = N_DROP - 1; k > 0; k--)
+                det->drop_prev[k] = det->drop_prev[k - 1];
+            det->drop_prev[0] = 0.0;
+            for (int k = N_DU - 1; k > 0; k--)
+                det->du_prev[k] = det->du_prev[k - 1];
+            det->du_prev[0] = 0.0;
+        }
         return;
     }
+    if (det->m_n < SLIP_HIST || det->ndec < DEC_K)
+        return;
     /* linear fit over the older part of the window, extrapolated to now */
     int nb = SLIP_HIST - SLIP_RECENT;
     double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0, lq = 0.0, bu = 0.0;

@@ -289,6 +289,32 @@ static size_t run_ring(torsio_detector *d, uint64_t seed)
     return detect_synth(d, x, n, 4096, seed);
 }
 
+/* A gap before a slip (round 10): on 860 A, 0.5 A rms noise, the 13 Hz drive mode, a NaN gap
+ * of glen [s] from tg [s], then from 3 s (sag 1) |i1q| falls by 5 A over 75 ms and stays, or
+ * nothing more (sag 0); through the 12-bit converter, the NaN frames after it. Returns the
+ * events. */
+static size_t run_gap(torsio_detector *d, uint64_t seed, double tg, double glen, int sag)
+{
+    size_t n = (size_t)(6.0 * FS);
+    rng r = {seed};
+    double *x = drive_current(n, 860.0, 0.5, &r);
+    const double t0 = 3.0, T = 0.075, A = 5.0; /* [s], [A] */
+    for (size_t i = (size_t)(t0 * FS); sag && i < n; i++) {
+        double t = (double)i / FS - t0, u = t < T ? t / T : 1.0;
+        x[i] -= A * u * u * (3.0 - 2.0 * u);
+    }
+    synth_loop(x, n, FS, 150.0);
+    float *q = malloc(sizeof(float) * n);
+    synth_quantise(x, q, n);
+    for (size_t i = (size_t)(tg * FS); i < (size_t)((tg + glen) * FS) && i < n; i++)
+        q[i] = NAN;
+    torsio_detect_reset(d);
+    size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
+    free(x);
+    free(q);
+    return ne;
+}
+
 static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
 {
     return run_first_dc(d, ramp, seed, 860.0);
@@ -488,6 +514,24 @@ int main(void)
             raised += count_raised(ev, run_ring(d, seed), TORSIO_EV_SLIP, 0, S(6.0)) > 0;
         printf("an adhesion drop's 10 Hz ring of 3.8 A bumps without slip: %d/8 raised\n", raised);
         CHECK(raised == 0, "adhesion drop rings without slip raised %d of 8", raised);
+    }
+    /* a gap before a slip (round 10): a short gap is bridged in the slip baseline, not a hold
+     * of the window's 0.68 s (main before: a 4 ms gap 0.45 s before the sag, none flagged) */
+    {
+        int hit = 0, quiet = 0, hit_long = 0;
+        for (uint64_t seed = 1; seed <= 8; seed++) {
+            hit += count_raised(ev, run_gap(d, seed, 2.55, 0.004, 1), TORSIO_EV_SLIP, S(2.95),
+                                S(3.15)) > 0;
+            quiet += count_raised(ev, run_gap(d, seed, 2.55, 0.05, 0), TORSIO_EV_SLIP, 0, S(6.0));
+            hit_long += count_raised(ev, run_gap(d, seed, 1.5, 0.3, 1), TORSIO_EV_SLIP, S(2.95),
+                                     S(3.15)) > 0;
+        }
+        printf("a 4 ms gap 0.45 s before a 5 A sag: %d/8 flagged within 0.15 s; a 50 ms gap "
+               "without slip: %d raised; a 0.3 s gap 1.2 s before the sag: %d/8 flagged\n",
+               hit, quiet, hit_long);
+        CHECK(hit == 8, "sags 0.45 s after a 4 ms gap flagged %d/8", hit);
+        CHECK(quiet == 0, "a 50 ms gap without slip raised %d slips", quiet);
+        CHECK(hit_long == 8, "sags 1.2 s after a 0.3 s gap flagged %d/8", hit_long);
     }
     /* chunking: random chunks of 1..997 frames give the events of 4096-frame chunks */
     {
