@@ -607,11 +607,27 @@ int torsio_cmd_detect(int argc, char **argv)
     plotter pl = {0};
     evlist evs = {0};
     if (nphase) {
-        for (int k = 0; k < nphase; k++)
+        if (nch < nphase && strcmp(torsio_rec_format(rec), "raw float32") == 0) {
+            torsio_err(CMD,
+                       "--phases names %d channels, %s has %d: raw float32 frames need "
+                       "--channels K (the interleaved channels per frame)",
+                       nphase, name, nch);
+            goto done;
+        }
+        for (int k = 0; k < nphase; k++) {
             if ((ci_p[k] = torsio_rec_find(rec, pnames[k], msg, sizeof msg)) < 0) {
                 torsio_err(CMD, "--phases: %s", msg);
                 goto done;
             }
+            for (int j = 0; j < k; j++)
+                if (ci_p[j] == ci_p[k]) {
+                    torsio_err(CMD,
+                               "--phases: \"%s\" and \"%s\" are the same channel (%d): each "
+                               "phase current needs its own",
+                               pnames[j], pnames[k], ci_p[k]);
+                    goto done;
+                }
+        }
     } else if (o.chan) {
         if ((ci_q = torsio_rec_find(rec, o.chan, msg, sizeof msg)) < 0) {
             torsio_err(CMD, "--channel: %s", msg);
@@ -919,6 +935,29 @@ int torsio_cmd_detect(int argc, char **argv)
         torsio_detect_input_stats st;
         torsio_detect_get_input_stats(det, &st);
         if (nphase) {
+            /* what the recorder did, as the transform saw it (docs/phases.md, 0a): held samples
+             * are gaps of the recording (not of the acquisition); clipped phases are rebuilt
+             * from the other two where there are three */
+            torsio_phase_stats ps;
+            torsio_phase_get_stats(ph, &ps);
+            acq_frames -= (int64_t)ps.held_frames;
+            if (ps.held_frames)
+                torsio_err(CMD,
+                           "warning: %s: %llu frames repeat the frame before in every phase "
+                           "current while the current vector turned: a recorder's held samples "
+                           "(a dropout filled with its last value), gaps to the detector",
+                           name, (unsigned long long)ps.held_frames);
+            for (int k = 0; k < nphase; k++)
+                if (ps.clipped[k])
+                    torsio_err(CMD,
+                               "warning: %s: %llu samples (%.2f %%) of phase current \"%s\" sit "
+                               "at the channel's range (clipped)%s",
+                               name, (unsigned long long)ps.clipped[k],
+                               100.0 * (double)ps.clipped[k] / (double)pos, pnames[k],
+                               nphase == 3 ? "; rebuilt from the other two phases (the three "
+                                             "sum to zero)"
+                                           : "; two sensors cannot rebuild them: i1q is wrong "
+                                             "there (a larger range, or all three phases)");
             /* the acquisition's frames reach the detector as a gap: not the recording's */
             st.nonfinite -= (uint64_t)acq_frames;
             if (acq_frames > 0 && st.gaps > 0)

@@ -39,12 +39,24 @@
 #define CAL_F1_WAIT                                                                                \
     8 /* revolutions of the loop after which f1 is given out even so (the calibration uses no
          revolution: f1 under 0.5 Hz, no circle, a broken sensor) */
+#define ACQ_FMIN                                                                                   \
+    0.5 /* [Hz] slowest rotation an acquisition locks to (the calibration's floor too: slower
+           revolutions are left out) */
 #define KAPPA_MAX 0.1 /* largest negative-sequence ratio accepted (10 %: a broken sensor) */
 #define JUMP_REL                                                                                   \
     0.2 /* a magnitude step of more than this fraction, or an angle step of more than JUMP_RAD,
            from the last frame used is no current (a glitch): the frame is left out */
 #define JUMP_RAD  0.5
 #define JUMP_SKIP 2 /* frames (glitches, gap frames) a revolution bridges; more: it is dropped */
+#define HOLD_RAD                                                                                   \
+    0.01 /* a frame equal to the one before in every channel while the loop has turned the
+            current vector by more than this since the last change is a recorder's held sample
+            (a dropout it filled with its last value), a gap: a move of 1 % of |i| (9 A at full
+            torque) is tens of steps of any converter that is not broken */
+#define RAIL_RUN                                                                                   \
+    2 /* a phase current repeated this many frames in a row at the largest (smallest) value its
+         channel has had is at the converter's range (clipped) */
+#define ZS_TAU_S 1.0 /* [s] time constant of the zero sequence's mean (the offsets' sum) */
 /* Inverter harmonics (torsio/phase.h, 5b): in dq, along the rotation, at the orders +-6 m of the
  * frame's angle, m = 1 .. N_MULT (the stator's 6 m -+ 1: -5th, +7th, -11th, +13th, ...). */
 #define N_MULT 4
@@ -68,7 +80,11 @@
            the step at f); the phasors are held over it and HARM_HOLD_S after */
 #define HARM_GATE 2.0 /* [A] floor of that bound (a clean recording's rms is noise alone) */
 #define HARM_HOLD_S                                                                                \
-    0.3               /* [s]: the tracker (HARM_DC) settles a step to 1e-3 of itself in this long */
+    0.3 /* [s]: the tracker (HARM_DC) settles a step to 1e-3 of itself in this long */
+#define HARM_FRAME_HZ                                                                              \
+    1.0 /* [Hz] corner of the harmonics' frame: the loop's frequency integrated, pulled to the
+           loop's frame by a first-order correction at this corner (6 f1 is at least 10 Hz where
+           a harmonic is cancelled, HARM_FMIN: a frame swing there is damped 10 times) */
 #define HARM_MS_S 0.1 /* [s] time constant of the residual's mean square */
 #define HARM_DC                                                                                    \
     5.0 /* [Hz] natural frequency of the tracker (critically damped, type 2: a ramp of the dq
@@ -88,6 +104,16 @@ struct torsio_phase {
     fftw_plan plan;
     /* state */
     uint64_t frames, gap_frames, unlocked, acquisitions;
+    uint64_t held_frames, railed[3], repaired; /* held samples; clipped samples per phase; and
+                                                  how many of those were rebuilt (0a) */
+    float x_prev[3];                           /* the frame before, as recorded */
+    float x_hi[3], x_lo[3];       /* each channel's largest and smallest value so far */
+    int rail_run[3];              /* frames in a row a channel repeated its extreme */
+    float rail_hi[3], rail_lo[3]; /* the range found (NaN: none yet): a sample there is clipped */
+    double held_rot;              /* the loop's turn since the recorded frame last changed [rad] */
+    double zm[9], c_zs; /* exponential means over unclipped frames of 1, alpha, beta, alpha^2,
+                           alpha beta, beta^2, z, z alpha, z beta (z = ia + ib + ic, alpha and
+                           beta of the Clarke vector as measured); their coefficient */
     int locked;
     int nacq;        /* frames collected in the acquisition window */
     int64_t gap_run; /* consecutive gap frames */
@@ -131,6 +157,8 @@ struct torsio_phase {
     double c_ms, hm_ms;         /* the residual's mean square (the gate) and its coefficient */
     int64_t hm_hold, hm_hold_n; /* frames the phasors are still held; HARM_HOLD_S in frames */
     int64_t hm_t;               /* frames the gate has seen (ungated for the first hm_hold_n) */
+    double hs_psi, c_hs; /* the harmonics' own frame angle (HARM_FRAME_HZ) and its coefficient */
+    int hs_on;
     double hv_r[N_MULT], hv_i[N_MULT];
     double hr[N_HARM], hi[N_HARM], hn[N_HARM];
 };
@@ -249,6 +277,8 @@ static void harm_reset(torsio_phase *p)
     p->hm_ms = 0.0;
     p->hm_hold = 0;
     p->hm_t = 0;
+    p->hs_on = 0;
+    p->hs_psi = 0.0;
     for (int h = 0; h < N_MULT; h++) {
         p->hv_r[h] = 1.0;
         p->hv_i[h] = 0.0;
@@ -262,6 +292,17 @@ void torsio_phase_reset(torsio_phase *p)
     if (!p)
         return;
     p->frames = p->gap_frames = p->unlocked = p->acquisitions = 0;
+    p->held_frames = p->repaired = 0;
+    for (int k = 0; k < 3; k++) {
+        p->railed[k] = 0;
+        p->x_prev[k] = NAN;
+        p->x_hi[k] = p->x_lo[k] = 0.0f;
+        p->rail_run[k] = 0;
+        p->rail_hi[k] = p->rail_lo[k] = NAN;
+    }
+    p->held_rot = 0.0;
+    for (int k = 0; k < 9; k++)
+        p->zm[k] = 0.0;
     p->locked = 0;
     p->nacq = 0;
     p->gap_run = 0;
@@ -295,6 +336,8 @@ torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err)
         p->kp = 2.0 * wn; /* damping 1 */
         p->ki = wn * wn;
         p->c_slow = 1.0 - exp(-2.0 * M_PI * cfg->slow_hz / fs);
+        p->c_zs = 1.0 - exp(-1.0 / (ZS_TAU_S * fs));
+        p->c_hs = 1.0 - exp(-2.0 * M_PI * HARM_FRAME_HZ / fs);
         /* two equal one-pole stages with a -3 dB corner at frame_hz: each at frame_hz / 0.644 */
         p->c_frame = 1.0 - exp(-2.0 * M_PI * cfg->frame_hz / 0.6436 / fs);
         p->min_load = cfg->min_load_deg * M_PI / 180.0;
@@ -355,6 +398,10 @@ int torsio_phase_get_stats(const torsio_phase *p, torsio_phase_stats *out)
         return TORSIO_PHASE_ERR_NULL;
     out->frames = p->frames;
     out->gap_frames = p->gap_frames;
+    out->held_frames = p->held_frames;
+    for (int k = 0; k < 3; k++)
+        out->clipped[k] = p->railed[k];
+    out->repaired = p->repaired;
     out->unlocked = p->unlocked;
     out->acquisitions = p->acquisitions;
     out->locked = p->locked;
@@ -506,6 +553,12 @@ static int acquire(torsio_phase *p)
     double w_end = (wc + x[1] / N) * fs;                  /* [rad/s] */
     double wdot = 2.0 * x[2] / ((double)N * N) * fs * fs; /* [rad/s^2] */
     double e_ss = wdot / p->ki;                           /* the loop's steady ramp error */
+    /* A vector turning slower than ACQ_FMIN along the direction the spectrum gave tells no
+     * direction: a machine magnetised at standstill (i1d alone, f1 = 0), the sensors' offsets
+     * alone; locked there, the direction was a coin toss and a wrong one is kept for good
+     * (the load angle then on the wrong side of the current: i1q and the harmonics wrong) */
+    if (!(dir * w_end >= 2.0 * M_PI * ACQ_FMIN))
+        return -2;
 
     p->dir = dir;
     p->omega = w_end - p->kp * e_ss;
@@ -733,9 +786,9 @@ static void harm_step(torsio_phase *p, double zr, double zi, double cr, double s
         p->tx_i = zi;
         p->tv_r = p->tv_i = 0.0;
         p->hm_on = 1;
-        harm_resp(p, f1);
+        harm_resp(p, fabs(f1)); /* along the rotation: the frame is mirrored for dir < 0 */
     } else if (p->frames % (uint64_t)p->hm_step == 0) {
-        harm_resp(p, f1);
+        harm_resp(p, fabs(f1)); /* along the rotation: the frame is mirrored for dir < 0 */
     }
     double pr = p->tx_r + p->tv_r, pi = p->tx_i + p->tv_i;
     double rr = zr - pr, ri = zi - pi;
@@ -822,6 +875,51 @@ static void coast(torsio_phase *p)
     p->theta = wrap_pi(p->theta + (p->omega + p->kp * p->err_lp) / p->cfg.sample_rate);
 }
 
+/* Rebuild phase k of a frame (three phases, the others unclipped) on the zero-sequence plane z =
+ * o + u alpha + v beta of the unclipped frames (0a): z, alpha and beta are linear in x_k. */
+static void zs_repair(const torsio_phase *p, float *x, int k)
+{
+    const double *m = p->zm;
+    /* normal equations of the fit, in means: [1 a b; a aa ab; b ab bb] (o u v) = (z za zb) */
+    double a11 = m[0], a12 = m[1], a13 = m[2], a22 = m[3], a23 = m[4], a33 = m[5];
+    double det = a11 * (a22 * a33 - a23 * a23) - a12 * (a12 * a33 - a23 * a13) +
+                 a13 * (a12 * a23 - a22 * a13);
+    double o = m[6], u = 0.0, v = 0.0;
+    /* a fit only once the current has turned through enough of a revolution to tell the
+     * three apart (the determinant is the spread of the current vector, |i|^4 / 4 for a
+     * circle: 1e-6 of that is about 1/30 of a revolution) */
+    double sp = (a22 + a33) * (a22 + a33);
+    if (m[0] > 0.0 && det > 1e-6 * sp * a11 && sp > 0.0) {
+        double b1 = m[6], b2 = m[7], b3 = m[8];
+        o = (b1 * (a22 * a33 - a23 * a23) - a12 * (b2 * a33 - a23 * b3) +
+             a13 * (b2 * a23 - a22 * b3)) /
+            det;
+        u = (a11 * (b2 * a33 - a23 * b3) - b1 * (a12 * a33 - a23 * a13) +
+             a13 * (a12 * b3 - b2 * a13)) /
+            det;
+        v = (a11 * (a22 * b3 - b2 * a23) - a12 * (a12 * b3 - b2 * a13) +
+             b1 * (a12 * a23 - a22 * a13)) /
+            det;
+    } else if (m[0] > 0.0) {
+        o = m[6] / m[0];
+    }
+    static const double da[3] = {2.0 / 3.0, -1.0 / 3.0, -1.0 / 3.0};
+    static const double db[3] = {0.0, 0.5773502691896258, -0.5773502691896258};
+    double so = 0.0, ao = 0.0, bo = 0.0;
+    for (int j = 0; j < 3; j++) {
+        if (j == k)
+            continue;
+        so += x[j];
+        ao += da[j] * x[j];
+        bo += db[j] * x[j];
+    }
+    /* x_k + so = o + u (ao + da_k x_k) + v (bo + db_k x_k) */
+    double den = 1.0 - u * da[k] - v * db[k];
+    if (fabs(den) < 0.5)
+        den = 1.0; /* |u|, |v| are gain errors (< 0.1): never so large for working sensors */
+    x[k] = (float)((o + u * ao + v * bo - so) / den);
+}
+
 int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq, float *f1_hz)
 {
     if (!p || (n > 0 && (!abc || !dq)))
@@ -836,6 +934,73 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         for (int k = 0; k < np; k++)
             if (!(fabsf(x[k]) <= range)) /* NaN too */
                 bad = 1;
+        /* 0a. What the recorder did to the currents. A frame equal to the one before in every
+         * channel while the current vector turned by more than HOLD_RAD is a held sample (a
+         * dropout filled with the last value): a gap. A phase repeated RAIL_RUN frames at the
+         * largest (smallest) value its channel has had is clipped at the converter's range;
+         * with three phases it is rebuilt from the other two, whose sum with it is the zero
+         * sequence (the sensors' offsets: the machine's currents sum to zero). */
+        float xr[3];
+        int same = 1, nrail = 0, krail = -1;
+        for (int k = 0; k < np; k++) {
+            xr[k] = x[k];
+            if (x[k] != p->x_prev[k])
+                same = 0;
+            if (bad)
+                continue;
+            int ext = x[k] >= p->x_hi[k] || x[k] <= p->x_lo[k];
+            if (x[k] > p->x_hi[k]) {
+                p->x_hi[k] = x[k];
+                p->rail_hi[k] = NAN; /* a larger value: what looked like the range was not */
+            }
+            if (x[k] < p->x_lo[k]) {
+                p->x_lo[k] = x[k];
+                p->rail_lo[k] = NAN;
+            }
+            p->rail_run[k] = (ext && x[k] == p->x_prev[k] && x[k] != 0.0f) ? p->rail_run[k] + 1 : 0;
+            if (p->rail_run[k] >= RAIL_RUN) {
+                if (x[k] > 0.0f)
+                    p->rail_hi[k] = x[k];
+                else
+                    p->rail_lo[k] = x[k];
+            }
+            /* once the range is known, a sample at it is clipped from its first frame on */
+            if (x[k] == p->rail_hi[k] || x[k] == p->rail_lo[k]) {
+                nrail++;
+                krail = k;
+                p->railed[k]++;
+            }
+        }
+        if (!bad) {
+            if (same && p->locked && (x[0] != 0.0f || x[1] != 0.0f)) {
+                p->held_rot += fabs(p->omega + p->kp * p->err_lp) / fs;
+                if (p->held_rot > HOLD_RAD) {
+                    bad = 1;
+                    p->held_frames++;
+                }
+            } else {
+                p->held_rot = 0.0;
+            }
+        }
+        for (int k = 0; k < np; k++)
+            p->x_prev[k] = x[k];
+        if (!bad && np == 3) {
+            /* the machine's phase currents sum to zero; the sensors' offsets and gain errors
+             * make the recorded sum z = o + u alpha + v beta (linear in the current: the gains'
+             * share of each phase), fitted over the unclipped frames; a clipped phase is the
+             * value that puts its frame on that plane */
+            double al0 = (2.0 * x[0] - x[1] - x[2]) / 3.0, be0 = (x[1] - x[2]) / sqrt(3.0);
+            if (nrail == 1) {
+                zs_repair(p, xr, krail);
+                p->repaired++;
+            } else if (nrail == 0) {
+                double z = (double)x[0] + x[1] + x[2];
+                double v[9] = {1.0, al0, be0, al0 * al0, al0 * be0, be0 * be0, z, z * al0, z * be0};
+                for (int k = 0; k < 9; k++)
+                    p->zm[k] += p->c_zs * (v[k] - p->zm[k]);
+            }
+        }
+        x = xr;
         if (bad) {
             cal_skip(p); /* a short gap is bridged, a longer one ends the revolution */
             p->gap_frames++;
@@ -900,11 +1065,15 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             p->acq[2 * p->nacq + 1] = be;
             if (++p->nacq == p->N) {
                 p->nacq = 0;
-                if (acquire(p) == 0) {
+                int r = acquire(p);
+                if (r == 0) {
                     p->locked = 1;
                     harm_reset(p); /* a new frame: the phasors start again */
                     p->acquisitions++;
                     p->mag_ok = 1;
+                } else if (r == -2) {
+                    /* a current, but turning too slowly to lock yet (standstill): i1q from
+                     * its magnitude meanwhile, as before the first window */
                 } else {
                     p->mag_ok = 0; /* no rotating current: the next windows are gaps */
                 }
@@ -930,16 +1099,28 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
          * harmonics' correction below, which does, moves it along its slope). */
         double dla, la = load_angle_d(p, m, &dla);
         if (p->hm_tau > 0.0) {
-            /* the inverter harmonics (5b) out of the stator vector, before the loop sees it */
-            double zr = al * cp + be * sp, zi = p->dir * (be * cp - al * sp), hr, hi;
-            harm_step(p, zr, zi, cp, p->dir * sp, (p->omega + p->kp * p->err_lp) / (2.0 * M_PI),
-                      &hr, &hi);
+            /* the inverter harmonics (5b) out of the stator vector, before the loop sees it; in
+             * their own slow frame (HARM_FRAME_HZ), which the residue of a harmonic does not move:
+             * in the loop's frame, which follows the angle up to frame_hz, the frame's swing at
+             * 6 f1 (times |i|) hid part of a phasor's error from its own mean at low f1, so a
+             * start from standstill left the 6 f1 line (over the limit) in i1q for seconds */
+            double w1 = p->omega + p->kp * p->err_lp;
+            if (!p->hs_on) {
+                p->hs_psi = fp;
+                p->hs_on = 1;
+            } else {
+                p->hs_psi = wrap_pi(p->hs_psi + w1 / fs);
+                p->hs_psi = wrap_pi(p->hs_psi + p->c_hs * wrap_pi(fp - p->hs_psi));
+            }
+            const double hc = cos(p->hs_psi), hsn = sin(p->hs_psi);
+            double zr = al * hc + be * hsn, zi = p->dir * (be * hc - al * hsn), hr, hi;
+            harm_step(p, zr, zi, hc, p->dir * hsn, w1 / (2.0 * M_PI), &hr, &hi);
             /* s conj(c) = (hr + j dir hi) conj(zr + j dir zi), s = (hr + j dir hi) e^{j fp}
              * (from the frame's values, which wait for the loop's angle one product less): the
              * magnitude and angle of c - s to first order in |s| / |c| (exact beyond 10 %) */
             double re = hr * zr + hi * zi, im = p->dir * (hi * zr - hr * zi);
             hi *= p->dir;
-            double dal = hr * cp - hi * sp, dbe = hr * sp + hi * cp; /* (hr + j hi) e^{j fp} */
+            double dal = hr * hc - hi * hsn, dbe = hr * hsn + hi * hc; /* (hr + j hi) e^{j psi_h} */
             al -= dal;
             be -= dbe;
             if (re * re + im * im <= 0.01 * m * m * m * m) {

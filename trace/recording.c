@@ -736,8 +736,11 @@ static void csv_field(void *s, size_t n, void *data)
     double v = strtod(t, &end);
     if (end != t + m) {
         csv_excerpt(s, n, ex, sizeof ex);
-        CSV_ERR(r, "%s: line %ld, column %d (\"%s\"): '%s' is not a number", r->path, r->lineno,
-                c + 1, csv_colname(r, c), ex);
+        /* a decimal comma (European loggers, with ';' between the fields) reads up to it */
+        int dcomma = *end == ',' && r->delim != ',' && memchr(t, '.', m) == NULL;
+        CSV_ERR(r, "%s: line %ld, column %d (\"%s\"): '%s' is not a number%s", r->path, r->lineno,
+                c + 1, csv_colname(r, c), ex,
+                dcomma ? " (a decimal comma? numbers need a decimal point: 0.5, not 0,5)" : "");
         return;
     }
     r->rowv[c] = v;

@@ -71,10 +71,11 @@ class Real:
     """What one run adds to the simulated machine currents (see the module's docstring)."""
 
     def __init__(self, scen, fs, n=3, order="abc", braking=False, clip=None, fmt="f32",
-                 drops=None, preroll=None, harm=True, pwm=True):
+                 drops=None, preroll=None, harm=True, pwm=True, gerr=1.0):
         self.scen, self.fs, self.n, self.order, self.braking = scen, fs, n, order, braking
         self.clip, self.fmt, self.drops = clip, fmt, drops
         self.harm, self.pwm = harm, pwm  # the inverter's dead-time harmonics, PWM sidebands
+        self.gerr = gerr  # a factor on the sensors' offsets and gain errors (diagnostics)
         self.preroll = SCEN[scen][1] if preroll is None else preroll
 
 
@@ -107,21 +108,25 @@ def build_phases(R, sig, real, content):
     th = np.angle(cur)
     mag = np.abs(cur)
     # dead-time harmonics locked to the fundamental's angle, PWM sidebands of the carrier
-    for (kh, rel) in ((-5, 0.002), (7, 0.0015), (-11, 0.0008), (13, 0.0006)) if real.harm else ():
-        cur = cur + rel * rng.uniform(0.5, 1.0) * mag * np.exp(1j * (kh * th + rng.uniform(0, 2 * np.pi)))
+    # (drawn whether applied or not: a diagnostic variant without them keeps every other draw)
+    hd = [(kh, rel * rng.uniform(0.5, 1.0), rng.uniform(0, 2 * np.pi))
+          for (kh, rel) in ((-5, 0.002), (7, 0.0015), (-11, 0.0008), (13, 0.0006))]
+    for (kh, rel, ph0) in hd if real.harm else ():
+        cur = cur + rel * mag * np.exp(1j * (kh * th + ph0))
     fsw = 1000.0 if fs < 6000 else 2000.0
     t = np.arange(n) / fs
-    for (fc, nn, amp) in ((fsw, -2, 8.0), (fsw, 2, 8.0), (2 * fsw, 1, 4.0), (2 * fsw, -1, 4.0)) if real.pwm else ():
-        if fc + 200 < fs / 2:
+    for (fc, nn, amp) in ((fsw, -2, 8.0), (fsw, 2, 8.0), (2 * fsw, 1, 4.0), (2 * fsw, -1, 4.0)):
+        ph0 = rng.uniform(0, 2 * np.pi)
+        if fc + 200 < fs / 2 and real.pwm:
             sq = 1.0 if nn % 3 == 1 else -1.0
-            cur = cur + np.where(on, amp, 0.0) * np.exp(1j * sq * (2 * np.pi * fc * t + nn * th + rng.uniform(0, 2 * np.pi)))
+            cur = cur + np.where(on, amp, 0.0) * np.exp(1j * sq * (2 * np.pi * fc * t + nn * th + ph0))
     a = np.real(cur)
     b = np.real(cur * np.exp(-2j * np.pi / 3))
     c = np.real(cur * np.exp(2j * np.pi / 3))
     ph = {"a": a, "b": b, "c": c}
     names = list(real.order)[:real.n]
-    off = rng.uniform(0.001, 0.005, 3) * RANGE_A * rng.choice([-1, 1], 3)
-    gain = 1.0 + rng.uniform(0.001, 0.01, 3) * rng.choice([-1, 1], 3)
+    off = real.gerr * rng.uniform(0.001, 0.005, 3) * RANGE_A * rng.choice([-1, 1], 3)
+    gain = 1.0 + real.gerr * rng.uniform(0.001, 0.01, 3) * rng.choice([-1, 1], 3)
     chans = []
     for (j, nm) in enumerate(names):
         v = gain[j] * ph[nm] + off[j] + 0.5 * rng.standard_normal(n)

@@ -174,6 +174,14 @@ typedef struct torsio_phase_stats {
     double offset_alpha_A, offset_beta_A;
     double neg_seq_re, neg_seq_im;
     uint64_t cal_revolutions;
+    /* what the recorder did (0a): frames that repeated the one before in every channel while
+     * the current vector turned (held samples: gaps, counted in gap_frames too), samples of
+     * each phase at its channel's range (clipped: RAIL_RUN frames in a row at the largest or
+     * smallest value so far), and how many of those were rebuilt from the other two phases
+     * (three phases, one clipped at a time) */
+    uint64_t held_frames;
+    uint64_t clipped[3];
+    uint64_t repaired;
 } torsio_phase_stats;
 
 int torsio_phase_get_stats(const torsio_phase *p, torsio_phase_stats *out);

@@ -1,0 +1,358 @@
+/* The phase transform on what recorders and real starts do to phase currents (torsio/phase.h,
+ * 0a, the acquisition and 5b). Synthesised field-oriented currents (i1d 320 A), 0.5 A rms noise
+ * per phase, the simulator's default sensor offsets and gains unless said, 6.4 kHz. Cases and
+ * tolerances:
+ *   - a start from standstill: 0.5 s of the magnetising current alone (a vector standing still:
+ *     f1 = 0), then i1q ramps 0 -> 600 A in 0.5 s while f1 rises from the slip frequency at
+ *     1.6 Hz/s, with the inverter's dead-time harmonics -5 / +7 (0.2 / 0.15 % of |i|, locked to
+ *     the current's angle); six noise seeds. The transform must lock in the direction of
+ *     rotation (f1 > 0 at 3 s: the standing vector tells no direction, and a lock there was a
+ *     coin toss kept for good; no acquisition at all while it stands), i1q within 1 % of the
+ *     truth on average over 3-6 s, and the
+ *     6 f1 line left in i1q over 4-6 s at most 0.2 A (it sweeps through the wheelset band at
+ *     about 5.6 s);
+ *   - the same turning backwards (phases recorded a, c, b: f1 < 0), at f1 20 Hz and from
+ *     standstill: 6 f1 at most 0.1 A over 4-6 s (the tracker's response at the orders was
+ *     taken at the signed f1, its conjugate, in the frame mirrored along the rotation: 0.29 A
+ *     left at 20 Hz, more at low f1);
+ *   - a recorder's held samples: 4 ms at 1.5 s repeat the last frame in every channel (f1 30 Hz,
+ *     i1q 860 A): those frames are gaps (NaN, counted in held_frames, at least 90 % of them) and
+ *     no other frame's i1q is more than 2 A off the truth (0.75 rad of frame error through the
+ *     hold before);
+ *   - clipping at the converter's range, 0.96 of the peak phase current, offsets (2, -1.5,
+ *     0.5) A and 1 % gain errors: with three phases a clipped sample is rebuilt from the other
+ *     two (every clipped sample counted and repaired), i1q within 0.5 A rms over 2-5 s of the
+ *     same currents unclipped and the 6 f1 content at most 0.1 A; with two sensors the clipped samples are counted and
+ *     none repaired. */
+#include "check.h"
+#include "phase_synth.h"
+#include "torsio/phase.h"
+
+#include <complex.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#define FS 6400.0
+#define ID 320.0
+
+typedef struct rcase {
+    double still_s; /* magnetising current alone (f1 0) this long */
+    double iq;      /* i1q after the start [A] */
+    double f1_0;    /* f1 once turning [Hz] (plus the slip frequency of the start) */
+    double f1_dot;  /* [Hz/s] */
+    double harm_t;  /* the dead-time harmonics from this time (< 0: none) */
+    double hold_t;  /* 4 ms of held samples from this time (< 0: none) */
+    double clip;    /* clip at this fraction of the peak phase current (0: none) */
+    int harsh;      /* offsets (2, -1.5, 0.5) A, gains (1, -1, 0.5) % instead of the defaults */
+    int nphase;     /* 2 or 3 */
+    uint64_t seed;
+    double dur;
+    double off_s;    /* no current at all (the inverter off: the sensors' offsets alone) this long
+                     before the magnetising current */
+    double creep_hz; /* the standing vector's creep while only magnetised [Hz] (a roll back) */
+    int acb;         /* phases recorded in the order a, c, b: the machine turning backwards */
+} rcase;
+
+typedef struct rrun {
+    long n;
+    float *abc;
+    double *iq_true, *th; /* the truth and the current's angle per frame */
+} rrun;
+
+static rrun synth(const rcase *c)
+{
+    rrun r;
+    r.n = (long)(c->dur * FS);
+    r.abc = malloc((size_t)r.n * 3 * sizeof *r.abc);
+    r.iq_true = malloc((size_t)r.n * sizeof *r.iq_true);
+    r.th = malloc((size_t)r.n * sizeof *r.th);
+    psynth ps = {c->seed};
+    double off[3] = {0.3, -0.2, 0.1}, gain[3] = {1.0001, 0.99995, 0.99995};
+    if (c->harsh) {
+        const double o2[3] = {2.0, -1.5, 0.5}, g2[3] = {1.01, 0.99, 1.005};
+        for (int j = 0; j < 3; j++) {
+            off[j] = o2[j];
+            gain[j] = g2[j];
+        }
+    }
+    double ph0[2] = {2.0 * M_PI * ps_urand(&ps), 2.0 * M_PI * ps_urand(&ps)};
+    const int ord[2] = {-5, 7};
+    const double rel[2] = {0.002, 0.0015};
+    double gam = 0.0, peak = 0.0;
+    double complex *cur = malloc((size_t)r.n * sizeof *cur);
+    for (long k = 0; k < r.n; k++) {
+        double t = (double)k / FS, iq = c->iq, f1 = c->f1_0;
+        if (c->still_s > 0.0) {
+            double ts = t - c->off_s - c->still_s;
+            iq = ts <= 0.0 ? 0.0 : c->iq * fmin(1.0, ts / 0.5);
+            /* the slip frequency of the torque (1.1 Hz at 860 A) plus the rotor's rise */
+            f1 = ts <= 0.0 ? c->creep_hz : 1.1 * iq / 860.0 + c->f1_dot * ts;
+        } else {
+            f1 += c->f1_dot * t;
+        }
+        gam += 2.0 * M_PI * f1 / FS;
+        double complex i = (ID + I * iq) * cexp(I * gam);
+        double th = carg(i);
+        if (c->harm_t >= 0.0 && t >= c->harm_t) {
+            double mag = cabs(i);
+            for (int h = 0; h < 2; h++)
+                i += rel[h] * mag * cexp(I * (ord[h] * th + ph0[h]));
+        }
+        if (t < c->off_s)
+            i = 0.0;
+        r.iq_true[k] = iq;
+        r.th[k] = gam;
+        cur[k] = i;
+        peak = fmax(peak, cabs(i));
+    }
+    double lim = c->clip > 0.0 ? c->clip * peak : INFINITY;
+    long h0 = c->hold_t >= 0.0 ? (long)(c->hold_t * FS) : -1, h1 = h0 + (long)(0.004 * FS);
+    for (long k = 0; k < r.n; k++) {
+        for (int j = 0; j < 3; j++) {
+            double x = creal(cur[k] * cexp(-2.0 * M_PI * I * j / 3.0));
+            double v = gain[j] * x + off[j] + 0.5 * ps_gauss(&ps);
+            if (v > lim)
+                v = lim;
+            if (v < -lim)
+                v = -lim;
+            r.abc[3 * k + (c->acb && j ? 3 - j : j)] = (float)v;
+        }
+        if (k > h0 && k < h1 && h0 > 0)
+            for (int j = 0; j < 3; j++)
+                r.abc[3 * k + j] = r.abc[3 * (k - 1) + j];
+    }
+    if (c->nphase == 2) /* the first two channels of each frame, packed */
+        for (long k = 0; k < r.n; k++) {
+            r.abc[2 * k] = r.abc[3 * k];
+            r.abc[2 * k + 1] = r.abc[3 * k + 1];
+        }
+    free(cur);
+    return r;
+}
+
+static void rfree(rrun *r)
+{
+    free(r->abc);
+    free(r->iq_true);
+    free(r->th);
+}
+
+/* The transform: i1q and f1 per frame, and its stats. */
+static void transform(const rcase *c, const rrun *r, float *iq, float *f1, torsio_phase_stats *st)
+{
+    torsio_phase_config pc;
+    torsio_phase_config_default(&pc);
+    pc.sample_rate = FS;
+    pc.n_phases = c->nphase;
+    int err = 0;
+    torsio_phase *p = torsio_phase_create(&pc, &err);
+    CHECK(p != NULL, "create: %s", torsio_phase_strerror(err));
+    float *dq = malloc((size_t)r->n * 2 * sizeof *dq);
+    torsio_phase_process(p, r->abc, (size_t)r->n, dq, f1);
+    for (long k = 0; k < r->n; k++)
+        iq[k] = dq[2 * k + 1];
+    torsio_phase_get_stats(p, st);
+    free(dq);
+    torsio_phase_destroy(p);
+}
+
+/* i1q's content at 6 f1 of the flux angle over [t0, t1) [A] (the two orders -5, +7 both land
+ * there in i1q). */
+static double l6(const rrun *r, const float *iq, double t0, double t1)
+{
+    long a = (long)(t0 * FS), b = (long)(t1 * FS);
+    double mean = 0.0;
+    for (long k = a; k < b; k++)
+        mean += iq[k];
+    mean /= (double)(b - a);
+    double complex z = 0.0;
+    for (long k = a; k < b; k++)
+        z += (iq[k] - mean) * cexp(-6.0 * I * r->th[k]);
+    return 2.0 * cabs(z) / (double)(b - a);
+}
+
+static double mean_abs_err(const rrun *r, const float *iq, double t0, double t1, int rms)
+{
+    long a = (long)(t0 * FS), b = (long)(t1 * FS);
+    double s = 0.0;
+    for (long k = a; k < b; k++) {
+        double e = iq[k] - r->iq_true[k];
+        s += rms ? e * e : fabs(e);
+    }
+    s /= (double)(b - a);
+    return rms ? sqrt(s) : s;
+}
+
+static void standstill(void)
+{
+    for (int s = 0; s < 6; s++) {
+        /* seeds 3-5: 0.3 s with the inverter off first (offsets (2, -1.5, 0.5) A and noise) and
+         * the magnetised vector creeping backwards at 0.1 Hz (0.06 rad in a 0.1 s window) */
+        rcase c = {.still_s = 0.5,
+                   .iq = 600.0,
+                   .f1_dot = 1.6,
+                   .harm_t = 0.0,
+                   .hold_t = -1.0,
+                   .harsh = s >= 3,
+                   .nphase = 3,
+                   .seed = UINT64_C(0x5eed0000) + (uint64_t)s,
+                   .dur = 6.8,
+                   .off_s = s >= 3 ? 0.3 : 0.0,
+                   .creep_hz = s >= 3 ? -0.1 : 0.0};
+        rrun r = synth(&c);
+        float *iq = malloc((size_t)r.n * sizeof *iq), *f1 = malloc((size_t)r.n * sizeof *f1);
+        torsio_phase_stats st;
+        transform(&c, &r, iq, f1, &st);
+        double t3 = 3.0 + c.off_s;
+        double f3 = f1[(long)(t3 * FS)], err = mean_abs_err(&r, iq, t3, t3 + 3.0, 0);
+        double line = l6(&r, iq, t3 + 1.0, t3 + 3.0);
+        printf("standstill start, seed %d: f1 at 3 s %.2f Hz (true %.2f), i1q error %.2f A, 6 f1 "
+               "line over 4-6 s %.3f A, %llu acquisition(s)\n",
+               s, f3, 1.1 * 600.0 / 860.0 + 1.6 * 2.5, err, line,
+               (unsigned long long)st.acquisitions);
+        CHECK(f3 > 0.0, "seed %d: locked in the wrong direction (f1 %.2f Hz at 3 s)", s, f3);
+        /* no lock while the vector stands (it tells no direction) */
+        rrun rs = r;
+        rs.n = (long)((c.off_s + c.still_s - 0.05) * FS);
+        float *iqs = malloc((size_t)rs.n * sizeof *iqs);
+        torsio_phase_stats sts;
+        transform(&c, &rs, iqs, NULL, &sts);
+        CHECK(sts.acquisitions == 0, "seed %d: locked to a standing vector (%llu acquisitions)", s,
+              (unsigned long long)sts.acquisitions);
+        free(iqs);
+        CHECK(err <= 0.01 * c.iq, "seed %d: i1q %.2f A off the truth on average", s, err);
+        CHECK(line <= 0.2, "seed %d: 6 f1 line %.3f A left", s, line);
+        free(iq);
+        free(f1);
+        rfree(&r);
+    }
+}
+
+static void reverse(void)
+{
+    /* f1 20 Hz constant and a start from standstill, both turning backwards */
+    rcase cs[2] = {{.iq = 600.0,
+                    .f1_0 = 20.0,
+                    .harm_t = 0.0,
+                    .hold_t = -1.0,
+                    .nphase = 3,
+                    .seed = UINT64_C(0x4e5e0001),
+                    .dur = 6.0,
+                    .acb = 1},
+                   {.still_s = 0.5,
+                    .iq = 600.0,
+                    .f1_dot = 1.6,
+                    .harm_t = 0.0,
+                    .hold_t = -1.0,
+                    .nphase = 3,
+                    .seed = UINT64_C(0x4e5e0002),
+                    .dur = 6.5,
+                    .acb = 1}};
+    for (int i = 0; i < 2; i++) {
+        rrun r = synth(&cs[i]);
+        float *iq = malloc((size_t)r.n * sizeof *iq), *f1 = malloc((size_t)r.n * sizeof *f1);
+        torsio_phase_stats st;
+        transform(&cs[i], &r, iq, f1, &st);
+        double line = l6(&r, iq, 4.0, 6.0), f4 = f1[(long)(4.0 * FS)];
+        printf("%s, backwards: f1 at 4 s %.2f Hz, 6 f1 line over 4-6 s %.3f A\n",
+               i ? "standstill start" : "f1 20 Hz", f4, line);
+        CHECK(f4 < 0.0, "backwards: f1 %.2f Hz", f4);
+        CHECK(line <= 0.1, "backwards (%d): 6 f1 line %.3f A left", i, line);
+        free(iq);
+        free(f1);
+        rfree(&r);
+    }
+}
+
+static void held(void)
+{
+    rcase c = {.iq = 860.0,
+               .f1_0 = 30.0,
+               .harm_t = -1.0,
+               .hold_t = 1.5,
+               .nphase = 3,
+               .seed = UINT64_C(0x401d0001),
+               .dur = 3.0};
+    rrun r = synth(&c);
+    float *iq = malloc((size_t)r.n * sizeof *iq);
+    torsio_phase_stats st;
+    transform(&c, &r, iq, NULL, &st);
+    long h0 = (long)(1.5 * FS), h1 = h0 + (long)(0.004 * FS);
+    long nan_in = 0;
+    double worst = 0.0;
+    for (long k = (long)(0.5 * FS); k < r.n; k++) {
+        if (k > h0 && k < h1) {
+            nan_in += isnan(iq[k]);
+            continue;
+        }
+        double e = fabs(iq[k] - r.iq_true[k]);
+        worst = isnan(iq[k]) || e > worst ? (isnan(iq[k]) ? INFINITY : e) : worst;
+    }
+    long nh = h1 - h0 - 1;
+    printf("held samples (%ld frames at 1.5 s): %ld of them gaps, held_frames %llu, largest i1q "
+           "error elsewhere %.2f A\n",
+           nh, nan_in, (unsigned long long)st.held_frames, worst);
+    CHECK(nan_in >= (long)(0.9 * (double)nh), "held frames: only %ld of %ld are gaps", nan_in, nh);
+    CHECK(st.held_frames >= (uint64_t)(0.9 * (double)nh), "held_frames %llu of %ld",
+          (unsigned long long)st.held_frames, nh);
+    CHECK(worst <= 2.0, "held samples: i1q %.2f A off elsewhere", worst);
+    free(iq);
+    rfree(&r);
+}
+
+static void clipped(void)
+{
+    for (int np = 3; np >= 2; np--) {
+        rcase c = {.iq = 860.0,
+                   .f1_0 = 30.0,
+                   .harm_t = -1.0,
+                   .hold_t = -1.0,
+                   .clip = 0.96,
+                   .harsh = 1,
+                   .nphase = np,
+                   .seed = UINT64_C(0xc11b0001),
+                   .dur = 5.0};
+        rcase c0 = c;
+        c0.clip = 0.0;
+        rrun r = synth(&c), r0 = synth(&c0);
+        float *iq = malloc((size_t)r.n * sizeof *iq), *iq0 = malloc((size_t)r.n * sizeof *iq0);
+        torsio_phase_stats st, st0;
+        transform(&c, &r, iq, NULL, &st);
+        transform(&c0, &r0, iq0, NULL, &st0);
+        /* against the same currents unclipped (the sensors' common gain error, not observable,
+         * is in both) */
+        double e2 = 0.0;
+        long a = (long)(2.0 * FS), b = (long)(5.0 * FS);
+        for (long k = a; k < b; k++)
+            e2 += (iq[k] - iq0[k]) * (iq[k] - iq0[k]);
+        double err = sqrt(e2 / (double)(b - a)), line = l6(&r, iq, 2.0, 5.0);
+        uint64_t ncl = st.clipped[0] + st.clipped[1] + st.clipped[2];
+        printf("clipped at 0.96 of the peak, %d phases: %llu clipped, %llu repaired, i1q rms "
+               "difference from the unclipped run %.3f A, 6 f1 content %.3f A\n",
+               np, (unsigned long long)ncl, (unsigned long long)st.repaired, err, line);
+        CHECK(ncl > 1000, "%d phases: clipping not seen (%llu samples)", np,
+              (unsigned long long)ncl);
+        if (np == 3) {
+            CHECK(st.repaired == ncl, "repaired %llu of %llu clipped samples",
+                  (unsigned long long)st.repaired, (unsigned long long)ncl);
+            CHECK(err <= 0.5, "clipped, repaired: i1q rms difference %.3f A", err);
+            CHECK(line <= 0.1, "clipped, repaired: 6 f1 content %.3f A", line);
+        } else {
+            CHECK(st.repaired == 0, "two sensors: %llu repaired", (unsigned long long)st.repaired);
+        }
+        free(iq);
+        free(iq0);
+        rfree(&r);
+        rfree(&r0);
+    }
+}
+
+int main(void)
+{
+    standstill();
+    reverse();
+    held();
+    clipped();
+    return check_report();
+}
