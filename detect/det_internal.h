@@ -210,9 +210,8 @@ struct torsio_detector {
     /* the same transfer through the loop at stator frequency f1 = j f1_step (det_plan.c): the
      * limit follows it when f1 is given */
     double wear_iqf1[N_WEAR][N_F1TAB];
-    double f1_step;    /* [Hz] */
-    double f1_vlim;    /* top of the constant-flux range: the voltage limit at rated flux [Hz] */
-    double loop_sag_A; /* the largest sag of i1q a closed current loop shows in a slip [A] */
+    double f1_step; /* [Hz] */
+    double f1_vlim; /* top of the constant-flux range: the voltage limit at rated flux [Hz] */
     /* decision constants */
     double amp_lim;   /* torsion amplitude limit in A at the mode (0: unused) */
     double h_cusum;   /* CUSUM threshold ln(ARL0) */
@@ -400,12 +399,6 @@ struct torsio_detector {
      * its level-off [A], 0: none) and the means it has held since */
     double lev_d;
     int lev_n;
-    /* appended (gain10, det_plan.c det_loop_mean): the |i1q| level the current loop held before
-     * the slip context began [A], 1 while a sag beyond the closed loop's bound says the loop is
-     * open (the voltage limit), and the sample of the last slip context seen while it is */
-    double loop_lvl;
-    int loop_open;
-    int64_t loop_ctx_at;
     /* appended (det_slip.c, round 10): 10 ms means in a row a gap has reached (the decimator's
      * memory included), and the sample until which a gap too long to bridge holds the slip
      * decision (0: none) */
@@ -453,7 +446,6 @@ DET_HIDDEN int det_plan_model(torsio_detector *det);
 DET_HIDDEN int det_plan_dsp(torsio_detector *det);
 DET_HIDDEN double det_interp1(const double *x, const double *y, int n, double xi);
 DET_HIDDEN double det_iq_per_axle(const torsio_detector *det, double f);
-DET_HIDDEN void det_loop_mean(torsio_detector *det, double mq, int slip_ctx);
 DET_HIDDEN double det_amp_limit(const torsio_detector *det, double f);
 DET_HIDDEN double det_zeta_to_d(const torsio_detector *det, double f, double zeta);
 

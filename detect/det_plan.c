@@ -113,31 +113,6 @@ static void gain_over_f1(torsio_detector *det, const torsio_drive *d, const tors
     }
 }
 
-/* The largest sag of i1q below its reference a closed current loop shows when the wheels lose
- * adhesion (docs/model.md §4.2): the rotor accelerates at most at alpha = M_max / J_eq (the chain
- * referred to the rotor, wheels free), and the back-EMF the lagged feed-forward leaves,
- * k_e tau alpha, drives the loop's error through sigma L1 w_c: k_e tau alpha / (sigma L1 w_c);
- * without feed-forward the whole back-EMF change, k_e alpha / (Rs w_c) (gain9, round 9: within
- * 4-25 % of simulated sags; their peak without feed-forward 1.5 x this steady value). In a
- * runaway slip at the voltage limit the loop opens and i1q falls 150-300 A under its reference
- * for seconds (default drive: the observer's frame error raises the true flux until the voltage
- * is at U_dc / sqrt 3), against a bound of 25 A. SAG_K covers the rule's error and the transient
- * peak; SAG_FLOOR_A keeps the bound far over the 10 ms means' noise (0.1-0.4 A at 0.5-2 A rms)
- * and a few-A sag of a slip caught by a fast loop (a drive without lag has a zero bound). */
-#define SAG_K       2.0  /* bound over the rule's steady sag */
-#define SAG_FLOOR_A 10.0 /* [A] least bound */
-static double closed_loop_sag(const torsio_drive *d)
-{
-    double L2 = d->Lh + d->L2s, ke = d->p_p * d->Lh / L2 * d->psi2_ref;
-    double Rs = d->R1 + (d->Lh / L2) * (d->Lh / L2) * d->R2, wc = 2.0 * M_PI * d->f_bw_i;
-    double Jeq = d->J_R + d->J_G +
-                 (d->J_HS + torsio_drive_J_left(d) + torsio_drive_J_right(d)) / (d->i * d->i);
-    double alpha = Jeq > 0.0 ? d->M_max / Jeq : 0.0;
-    double sag = d->speed_ff ? ke * d->tau_speed * alpha / (torsio_drive_sigma_L1(d) * wc)
-                             : ke * alpha / (Rs * wc);
-    return is_fin(sag) ? fmax(SAG_K * sag, SAG_FLOOR_A) : SAG_FLOOR_A;
-}
-
 int det_plan_model(torsio_detector *det)
 {
     static const double dgrid[N_DAMP] = {2e4, 1e4, 5e3, 2e3, 0.0, -500., -1e3, -2e3, -4e3};
@@ -148,7 +123,6 @@ int det_plan_model(torsio_detector *det)
         det->f1_vlim = is_fin(fv) && fv > 0.0 ? fv : dr->f_N;
         det->f1_step = F1_TAB_TOP * det->f1_vlim / (N_F1TAB - 1);
     }
-    det->loop_sag_A = closed_loop_sag(&det->drive);
     wear_end we = wear_end_of(&det->drive);
     for (int w = 0; w < N_WEAR; w++) {
         torsio_drive d;
@@ -441,51 +415,8 @@ static double loop_gain(const torsio_detector *det, double f)
     return det_interp1(det->wear_f0, det->wear_iq, N_WEAR, f);
 }
 
-/* The same for the reported axle torque: NaN (unknown) while the loop is open (det_loop_mean),
- * where i1q carries 3-4.5 x more per kN m than the closed loop's gain (a number through that gain
- * would read 117-150 % high); the limit keeps the closed loop's gain (the open loop's is larger:
- * the safe side). */
-double det_iq_per_axle(const torsio_detector *det, double f)
-{
-    return det->loop_open ? NAN : loop_gain(det, f);
-}
-
-/* Once per 10 ms mean mq of i1q (det_slip.c): is the current loop open? Outside slip context
- * the loop holds its reference and |mq| is the level; within it, a sag of |mq| below that level
- * beyond the closed loop's bound (closed_loop_sag) says the loop has lost its reference: the
- * voltage limit (or a commanded ramp the detector cannot tell from it through i1q alone; then
- * too the axle torque is not known). With f1 given, below u_max / (2 pi L1 |i|) (the rated flux
- * and the level's current, however the observer's frame turns the current vector) the voltage
- * cannot reach the limit, and a sag there is the reference's. The loop is closed again when |mq|
- * is back within the bound of the level, or LOOP_FORGET_S after slip context ended (a new demand
- * is a new level). */
-#define LOOP_FORGET_S 10.0 /* [s] */
-void det_loop_mean(torsio_detector *det, double mq, int slip_ctx)
-{
-    double a = fabs(mq);
-    if (!det->loop_open) {
-        if (!slip_ctx) {
-            det->loop_lvl = a;
-        } else if (det->loop_lvl - a > det->loop_sag_A) {
-            const torsio_drive *d = &det->drive;
-            double id0 = torsio_drive_id_rated(d), L1 = d->Lh + d->L1s;
-            double fmin = d->U_dc / sqrt(3.0) /
-                          (2.0 * M_PI * L1 * sqrt(id0 * id0 + det->loop_lvl * det->loop_lvl));
-            if (!(det->f1_hz >= 0.0) || det->f1_hz >= fmin) {
-                det->loop_open = 1;
-                det->loop_ctx_at = det->pos;
-            }
-        }
-        return;
-    }
-    if (slip_ctx)
-        det->loop_ctx_at = det->pos;
-    if (a >= det->loop_lvl - det->loop_sag_A ||
-        (!slip_ctx && det->pos - det->loop_ctx_at > (int64_t)(LOOP_FORGET_S * det->fs))) {
-        det->loop_open = 0;
-        det->loop_lvl = a;
-    }
-}
+/* The same for the reported axle torque. */
+double det_iq_per_axle(const torsio_detector *det, double f) { return loop_gain(det, f); }
 
 /* Amplitude limit in A at frequency f. */
 double det_amp_limit(const torsio_detector *det, double f)

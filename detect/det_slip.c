@@ -397,7 +397,6 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
                          (det->slip_last_evidence >= 0 &&
                           det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs)) ||
                          det->pos < det->slip_cmd_until;
-    det_loop_mean(det, mq, slip_ctx);
     {
         /* i1q and the smoothed i1q side by side in two double lanes (each lane's sums in the
          * same order as one channel at a time, so the same bits; or the exact sums where the

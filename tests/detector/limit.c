@@ -127,57 +127,6 @@ int main(void)
     }
 
     torsio_detect_destroy(d);
-
-    /* (c) the voltage limit: a slip dip (5 A in 50 ms, flagged as slip) and then, with the loop
-     * open at the voltage limit, i1q 250 A under its reference (a closed loop's sag is bounded by
-     * 25 A on the default drive, det_plan.c closed_loop_sag): an oscillation then has no known
-     * axle torque (null, not a number through the closed loop's gain); after the dip alone (the
-     * loop holds its reference) it has one */
-    d = make(NULL);
-    torsio_drive dd;
-    torsio_drive_default(&dd);
-    CHECK(torsio_modes_compute(&dd, &op, &m, NULL, 0) == 0 && m.wheelset >= 0, "modes");
-    for (int open = 0; open < 2; open++) {
-        size_t nn = (size_t)(10 * FS);
-        double *xx = malloc(sizeof(double) * nn);
-        float *qq = malloc(sizeof(float) * nn);
-        rng r = {21};
-        synth_base(xx, nn, 860, 0.5, &r);
-        synth_ramp(xx, nn, FS, 5.0, 0.05, -5.0);
-        if (open)
-            synth_ramp(xx, nn, FS, 5.1, 0.4, -250.0);
-        synth_osc(xx, nn, FS, m.mode[m.wheelset].freq, 0.6, 0.0, 6.0, 2.0, 0.05, 0.0);
-        for (size_t i = 0; i < nn; i++)
-            qq[i] = (float)xx[i];
-        torsio_detect_reset(d);
-        static torsio_event e2[256];
-        size_t n2 = run_det(d, qq, nn, 1, 4096, 0, e2, 256);
-        int slip = 0, tors = 0;
-        double ax = -1.0;
-        uint64_t tid = 0;
-        for (size_t i = 0; i < n2; i++) {
-            if (e2[i].kind == TORSIO_EV_SLIP && e2[i].phase == TORSIO_EV_RAISED &&
-                e2[i].start >= 5.0 * FS && e2[i].start < 5.3 * FS)
-                slip++;
-            if (e2[i].kind == TORSIO_EV_TORSION && e2[i].phase == TORSIO_EV_RAISED &&
-                e2[i].start >= 6.0 * FS && e2[i].start < 7.0 * FS && tors++ == 0)
-                tid = e2[i].id;
-            if (e2[i].kind == TORSIO_EV_TORSION && e2[i].phase == TORSIO_EV_CLEARED && tors &&
-                e2[i].id == tid && ax == -1.0)
-                ax = e2[i].axle_kNm;
-        }
-        printf("  slip dip%s: slip %d, torsion %d, axle torque %.2f kN m\n",
-               open ? " and the loop open (-250 A)" : "", slip, tors, ax);
-        CHECK(slip >= 1 && tors >= 1, "%s: slip %d and torsion %d flagged",
-              open ? "open" : "closed", slip, tors);
-        if (open)
-            CHECK(isnan(ax), "loop open: axle torque unknown (null): %g", ax);
-        else
-            CHECK(isfinite(ax) && ax > 5.0, "loop closed: axle torque known: %g", ax);
-        free(xx);
-        free(qq);
-    }
-    torsio_detect_destroy(d);
     free(x);
     free(q);
     return check_report();

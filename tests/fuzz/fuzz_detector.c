@@ -286,12 +286,11 @@ static void check_events(const run *r, const torsio_detector *d, double rate)
                      e->phase);
         /* Finite, or NaN where unknown: a slip event has no frequency, amplitude, torque,
          * damping or growth; torsion and warning may lack damping and growth (both) while the
-         * estimate has not seen enough, and the axle torque while the current loop is open
-         * (det_plan.c det_loop_mean). Never infinite. */
+         * estimate has not seen enough. Never infinite. */
         int slip = e->kind == TORSIO_EV_SLIP;
         FUZZ_REQUIRE(slip ? isnan(e->freq_hz) && isnan(e->amp_A) && isnan(e->axle_kNm) &&
                                 isnan(e->zeta) && isnan(e->growth_per_s)
-                          : isfinite(e->freq_hz) && isfinite(e->amp_A) && !isinf(e->axle_kNm) &&
+                          : isfinite(e->freq_hz) && isfinite(e->amp_A) && isfinite(e->axle_kNm) &&
                                 !isinf(e->zeta) && !isinf(e->growth_per_s) &&
                                 isnan(e->zeta) == isnan(e->growth_per_s),
                      "event %zu (kind %d phase %d): f %g A %g kNm %g zeta %g growth %g", i, e->kind,

@@ -101,11 +101,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     total += got;
     for (size_t i = 0; i < total; i++) {
         const torsio_event *e = &ev[i];
-        /* finite, or NaN where detect.h documents the value as unknown (the axle torque while
-         * the current loop is open, det_plan.c) */
+        /* finite, or NaN where detect.h documents the value as unknown */
         int ok = e->kind == TORSIO_EV_SLIP
                      ? isnan(e->freq_hz) && isnan(e->amp_A) && isnan(e->axle_kNm)
-                     : isfinite(e->freq_hz) && isfinite(e->amp_A) && !isinf(e->axle_kNm) &&
+                     : isfinite(e->freq_hz) && isfinite(e->amp_A) && isfinite(e->axle_kNm) &&
                            !isinf(e->zeta) && !isinf(e->growth_per_s);
         FUZZ_REQUIRE(ok && isfinite(e->confidence),
                      "event %zu kind %d: f %g A %g kNm %g zeta %g growth %g conf %g", i, e->kind,

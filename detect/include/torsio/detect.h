@@ -97,9 +97,7 @@ typedef struct torsio_event {
     /* The values below are finite, or NaN where they are unknown (never a placeholder): slip
      * events carry no frequency, amplitude, torque, damping or growth (all NaN); a torsion or
      * warning event has NaN zeta and growth_per_s while the damping estimate has not seen enough
-     * of the oscillation, and NaN axle_kNm while the current loop is open (within a slip, a sag
-     * of i1q beyond what a closed loop shows: the inverter's voltage limit, where i1q per axle
-     * torque is several times the closed loop's). */
+     * of the oscillation. */
     double freq_hz;      /* tracked mode frequency [Hz] (torsion, warning) */
     double amp_A;        /* i1q amplitude at the mode [A] (peak while raised) */
     double axle_kNm;     /* estimated axle-torque amplitude [kN m], through the linear model */
