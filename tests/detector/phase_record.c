@@ -52,6 +52,8 @@ typedef struct rcase {
                      before the magnetising current */
     double creep_hz; /* the standing vector's creep while only magnetised [Hz] (a roll back) */
     int acb;         /* phases recorded in the order a, c, b: the machine turning backwards */
+    double quant;    /* the recorder's step [A] (0: none) */
+    int no_noise;    /* no sensor noise (a quantised peak then repeats for many frames) */
 } rcase;
 
 typedef struct rrun {
@@ -111,7 +113,9 @@ static rrun synth(const rcase *c)
     for (long k = 0; k < r.n; k++) {
         for (int j = 0; j < 3; j++) {
             double x = creal(cur[k] * cexp(-2.0 * M_PI * I * j / 3.0));
-            double v = gain[j] * x + off[j] + 0.5 * ps_gauss(&ps);
+            double v = gain[j] * x + off[j] + (c->no_noise ? 0.0 : 0.5 * ps_gauss(&ps));
+            if (c->quant > 0.0)
+                v = c->quant * round(v / c->quant);
             if (v > lim)
                 v = lim;
             if (v < -lim)
@@ -348,11 +352,39 @@ static void clipped(void)
     }
 }
 
+/* A quantised recording repeats its peak value for several frames at low f1 (a 12-bit +-2 kA
+ * converter's 1 A step: at 5 Hz and 6.4 kHz the peak phase current stays within one step for
+ * about 20 frames): that is not a clip, and nothing is counted or rebuilt. */
+static void quantised_peak(void)
+{
+    rcase c = {.iq = 860.0,
+               .f1_0 = 5.0,
+               .harm_t = -1.0,
+               .hold_t = -1.0,
+               .nphase = 3,
+               .seed = UINT64_C(0xc11b0002),
+               .dur = 5.0,
+               .quant = 1.0,
+               .no_noise = 1};
+    rrun r = synth(&c);
+    float *iq = malloc((size_t)r.n * sizeof *iq);
+    torsio_phase_stats st;
+    transform(&c, &r, iq, NULL, &st);
+    uint64_t ncl = st.clipped[0] + st.clipped[1] + st.clipped[2];
+    printf("quantised (1 A), unclipped, f1 5 Hz: %llu clipped, %llu repaired\n",
+           (unsigned long long)ncl, (unsigned long long)st.repaired);
+    CHECK(ncl == 0 && st.repaired == 0, "a quantised peak taken for a clip: %llu samples",
+          (unsigned long long)ncl);
+    free(iq);
+    rfree(&r);
+}
+
 int main(void)
 {
     standstill();
     reverse();
     held();
     clipped();
+    quantised_peak();
     return check_report();
 }
