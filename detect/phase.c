@@ -55,14 +55,12 @@
             torque) is tens of steps of any converter that is not broken */
 #define RAIL_RUN                                                                                   \
     2 /* a phase current repeated this many frames in a row at the largest (smallest) value its
-         channel has had, while the current vector turned by RAIL_RAD, is at the converter's
-         range (clipped) */
-#define RAIL_RAD                                                                                   \
-    0.3 /* [rad] a sine stays within 1.1 % of its peak over 0.3 rad, so a quantised recording
-           repeats its peak value only over a shorter turn unless its step is over 1 % of the
-           current (at low f1 a 12-bit converter repeats the peak for many frames: not a clip);
-           a clip at 0.96 of the peak holds for 0.57 rad, one shallower than 1.1 % changes the
-           current by less than that */
+         channel has had, while the current vector turned RAIL_Q x as far as a quantised peak
+         repeats, is at the converter's range (clipped) */
+#define RAIL_Q                                                                                     \
+    4.0 /* a quantised sine repeats its peak value while it is within one step q of it, a turn of
+           2 sqrt(2 q / |x|); a run at the extreme is a clip once the current vector has turned
+           RAIL_Q times that (q the channel's smallest step seen; a float recording's is tiny) */
 #define ZS_TAU_S 1.0 /* [s] time constant of the zero sequence's mean (the offsets' sum) */
 /* Inverter harmonics (torsio/phase.h, 5b): in dq, along the rotation, at the orders +-6 m of the
  * frame's angle, m = 1 .. N_MULT (the stator's 6 m -+ 1: -5th, +7th, -11th, +13th, ...). */
@@ -117,6 +115,7 @@ struct torsio_phase {
     float x_hi[3], x_lo[3];       /* each channel's largest and smallest value so far */
     int rail_run[3];              /* frames in a row a channel repeated its extreme */
     double rail_rot[3];           /* the loop's turn over that run [rad] */
+    float q_step[3];              /* each channel's smallest change between frames (its step) */
     float rail_hi[3], rail_lo[3]; /* the range found (NaN: none yet): a sample there is clipped */
     double held_rot;              /* the loop's turn since the recorded frame last changed [rad] */
     double zm[9], c_zs; /* exponential means over unclipped frames of 1, alpha, beta, alpha^2,
@@ -307,6 +306,7 @@ void torsio_phase_reset(torsio_phase *p)
         p->x_hi[k] = p->x_lo[k] = 0.0f;
         p->rail_run[k] = 0;
         p->rail_rot[k] = 0.0;
+        p->q_step[k] = INFINITY;
         p->rail_hi[k] = p->rail_lo[k] = NAN;
     }
     p->held_rot = 0.0;
@@ -966,6 +966,9 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 p->x_lo[k] = x[k];
                 p->rail_lo[k] = NAN;
             }
+            float dx = fabsf(x[k] - p->x_prev[k]);
+            if (dx > 0.0f && dx < p->q_step[k])
+                p->q_step[k] = dx;
             if (ext && x[k] == p->x_prev[k] && x[k] != 0.0f) {
                 p->rail_run[k]++;
                 /* the loop's turn (none before it has locked: no clip is found then) */
@@ -975,7 +978,8 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 p->rail_run[k] = 0;
                 p->rail_rot[k] = 0.0;
             }
-            if (p->rail_run[k] >= RAIL_RUN && p->rail_rot[k] > RAIL_RAD) {
+            if (p->rail_run[k] >= RAIL_RUN &&
+                p->rail_rot[k] > RAIL_Q * 2.0 * sqrt(2.0 * p->q_step[k] / fabsf(x[k]))) {
                 if (x[k] > 0.0f)
                     p->rail_hi[k] = x[k];
                 else
