@@ -310,6 +310,19 @@ int det_lane_sums_variant(const torsio_detector *det, int j, int n, v2df *s, v2d
 }
 
 /* The smoothed mean at ring index i from the SLIP_SMOOTH means up to it. */
+/* The raw drop's rise to level d: the newest 10 ms means (index 0 newest) at which the drop last
+ * stood under 10 % and under 90 % of d (N_DROP - 1 when it never did within the ring). */
+static void rise_span(const torsio_detector *det, double d, int *j10, int *j90)
+{
+    *j10 = *j90 = N_DROP - 1;
+    for (int j = N_DROP - 1; j >= 0; j--) {
+        if (det->drop_prev[j] < 0.1 * d)
+            *j10 = j;
+        if (det->drop_prev[j] < 0.9 * d)
+            *j90 = j;
+    }
+}
+
 static void smooth_at(torsio_detector *det, int i)
 {
     double su = 0.0;
@@ -528,13 +541,8 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
          * must level off or pass its inflection (the end of a commanded ramp leaves a drop against
          * the extrapolated trend that keeps growing at the ramp's rate). */
         if (det->slip_q_cnt >= 2 && det->slip_q_cnt <= 6 && det->drop_ep == 0) {
-            int j10 = N_DROP - 1, j90 = N_DROP - 1;
-            for (int j = N_DROP - 1; j >= 0; j--) {
-                if (det->drop_prev[j] < 0.1 * dq)
-                    j10 = j;
-                if (det->drop_prev[j] < 0.9 * dq)
-                    j90 = j;
-            }
+            int j10, j90;
+            rise_span(det, dq, &j10, &j90);
             /* levelling: the last 10 ms added little, both absolutely and against the mean rate
              * of the rise (a ramp's end keeps its rate, so it never passes) */
             double inc = dq - det->drop_prev[1];
@@ -638,13 +646,8 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         for (int k = 0; k < N_DU - 1; k++)
             imax = fmax(imax, det->du_prev[k] - det->du_prev[k + 1]);
         /* the raw drop's rise to the level the smoothed dip has */
-        int j10 = N_DROP - 1, j90 = N_DROP - 1;
-        for (int j = N_DROP - 1; j >= 0; j--) {
-            if (det->drop_prev[j] < 0.1 * du)
-                j10 = j;
-            if (det->drop_prev[j] < 0.9 * du)
-                j90 = j;
-        }
+        int j10, j90;
+        rise_span(det, du, &j10, &j90);
         cue_l = inc <= SLIP_INC_FRAC * imax && imax - inc >= SLIP_INC_Z * sqrt(2.0) * ru &&
                 j10 - j90 >= 3 && j10 <= SLIP_LEV_AGE &&
                 fmin(dq, det->drop_prev[1]) >= (1.0 - SLIP_RET_FRAC) * du &&
