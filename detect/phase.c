@@ -943,6 +943,9 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         for (int k = 0; k < np; k++)
             if (!(fabsf(x[k]) <= range)) /* NaN too */
                 bad = 1;
+        /* the loop's turn over this frame [rad] (0 before it has locked: no held sample and no
+         * clip is found then) */
+        const double turn = p->locked ? fabs(p->omega + p->kp * p->err_lp) / fs : 0.0;
         /* 0a. What the recorder did to the currents. A frame equal to the one before in every
          * channel while the current vector turned by more than HOLD_RAD is a held sample (a
          * dropout filled with the last value): a gap. A phase repeated RAIL_RUN frames at the
@@ -971,9 +974,7 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 p->q_step[k] = dx;
             if (ext && x[k] == p->x_prev[k] && x[k] != 0.0f) {
                 p->rail_run[k]++;
-                /* the loop's turn (none before it has locked: no clip is found then) */
-                if (p->locked)
-                    p->rail_rot[k] += fabs(p->omega + p->kp * p->err_lp) / fs;
+                p->rail_rot[k] += turn;
             } else {
                 p->rail_run[k] = 0;
                 p->rail_rot[k] = 0.0;
@@ -994,7 +995,7 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         }
         if (!bad) {
             if (same && p->locked && (x[0] != 0.0f || x[1] != 0.0f)) {
-                p->held_rot += fabs(p->omega + p->kp * p->err_lp) / fs;
+                p->held_rot += turn;
                 if (p->held_rot > HOLD_RAD) {
                     bad = 1;
                     p->held_frames++;
