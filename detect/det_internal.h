@@ -399,6 +399,11 @@ struct torsio_detector {
      * its level-off [A], 0: none) and the means it has held since */
     double lev_d;
     int lev_n;
+    /* appended (det_slip.c, round 11): means since the pending levelled dip (SLIP_LEV_WAIT), the
+     * largest raw drop of its bump [A], and whether the drop has since fallen under its level */
+    int lev_age;
+    int lev_tr;
+    double lev_pk;
     /* appended (det_slip.c, round 10): 10 ms means in a row a gap has reached (the decimator's
      * memory included), and the sample until which a gap too long to bridge holds the slip
      * decision (0: none) */

@@ -142,13 +142,30 @@
  * scenario's Level 0.5 drops; bench/detect_latency's quiet runs: 3 false slips of 4 in 30 runs);
  * two means after its peak the raw drop is already on its way back (3.5, 2.5, 2.2, 1.4, 0.6 A).
  * A slip's sag holds while the rotor accelerates. So a levelled dip is slip evidence only after
- * the raw drop has stayed at 1 - SLIP_RET_FRAC of the dip for SLIP_LEV_HOLD further means (with
- * the two the level-off test reads, 50 ms = SLIP_SMOOTH: half the ring's period); a drop that
- * falls below it on the way is the ring coming back, and the pending dip is dropped.
+ * the raw drop has been at 1 - SLIP_RET_FRAC of the dip for SLIP_LEV_HOLD further means (with
+ * the two the level-off test reads, 50 ms = SLIP_SMOOTH: half the ring's period); round 10
+ * wanted them in a row and dropped the pending dip at the first mean below (the ring coming
+ * back); round 11 then waits for the ring's next bump (SLIP_LEV_WAIT, below).
  * SLIP_LEV_HOLD 3: 2 let one of the three rings through; longer flags small sags later (30 ms
  * per mean; the sags this cue exists for wait for the protection otherwise, which acts 60-200 ms
  * after the label). */
 #define SLIP_LEV_HOLD 3
+/* The hold after the ring's trough (round 11). On a controller whose sag is small (the current
+ * loop decoupled from the measured currents, a 1 ms speed lag: 1-2 A 0.15 s after a total
+ * adhesion loss) the slip's sag rides under the same ring: the levelled dip comes at the ring's
+ * second bump, 150-165 ms after the drop, the ring's trough then takes the raw drop under 0.7 of
+ * the dip within one to three means, and round 10's hold in a row dropped it (own eval_ctrl-shaped
+ * TUNE set slip11/ctrl1: 36 -> 29 of 57 episodes flagged, 17 -> 15 of 23 before the protection
+ * acts). A ring without slip is a damped oscillation about the old trend: each bump is lower than
+ * the one before (the seed scenario's Level 0.5 drops: 4, 3.5, then under 2 A). A sag under it
+ * lifts every bump by what the sag has grown. So once the drop has fallen under the dip's level,
+ * the pending dip is slip evidence when the raw drop reaches the largest drop of the dip's own
+ * bump again within SLIP_LEV_WAIT means of the levelled dip: the next bump as high as the last.
+ * SLIP_LEV_WAIT 12 means (120 ms): one period of the drive's ~10 Hz mode (80-100 ms measured) plus
+ * the two means the level-off reads; 8 and 20 gave the same flags on the TUNE sets measured.
+ * Longer waits into the following bumps, which a decaying ring does not reach either; shorter
+ * misses the next bump of a slower ring. */
+#define SLIP_LEV_WAIT 12
 /* A gap of at most SLIP_GAP_BRIDGE 10 ms means (its held samples and the decimator's memory of
  * them) is bridged in the slip baseline by a straight line (gap_hold below); within 0.1 s the
  * drive's i1q moves by the ~13 Hz mode's ripple and the commanded ramps, which a line through a
@@ -653,17 +670,36 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
                 fmin(dq, det->drop_prev[1]) >= (1.0 - SLIP_RET_FRAC) * du &&
                 du >= fmax(thr_b, SLIP_Z * s_mean / sqrt((double)SLIP_SMOOTH) * sep);
     }
-    /* the hold (SLIP_LEV_HOLD, above): a levelled dip waits, the raw drop kept at its level */
+    /* the hold (SLIP_LEV_HOLD, SLIP_LEV_WAIT, above): a levelled dip waits until the raw drop has
+     * stayed at its level for SLIP_LEV_HOLD more means, or, once it has fallen under it (the
+     * ring's trough), until the next bump is as high as the dip's within SLIP_LEV_WAIT */
+    const int fresh = cue_l; /* a levelled dip at this mean */
+    int start = fresh && det->lev_d <= 0.0;
+    cue_l = 0;
     if (det->lev_d > 0.0) {
-        const int held =
-            !slip_ctx && lq >= q_hi && dq <= q_hi && dq >= (1.0 - SLIP_RET_FRAC) * det->lev_d;
-        cue_l = held && ++det->lev_n >= SLIP_LEV_HOLD;
-        if (!held || cue_l)
+        const int live = !slip_ctx && lq >= q_hi && dq <= q_hi;
+        const int at = dq >= (1.0 - SLIP_RET_FRAC) * det->lev_d, trough = det->lev_tr;
+        if (!trough && at) {
+            det->lev_pk = fmax(det->lev_pk, dq);
+            cue_l = ++det->lev_n >= SLIP_LEV_HOLD;
+        } else {
+            det->lev_tr = 1;
+            cue_l = dq >= det->lev_pk;
+        }
+        cue_l = cue_l && live;
+        /* past the trough, a new levelled dip takes the pending one's place (as without it) */
+        start = trough && fresh && !cue_l;
+        if (!live || cue_l || start || ++det->lev_age >= SLIP_LEV_WAIT)
             det->lev_d = 0.0;
-    } else if (cue_l) {
+    }
+    if (start) {
         det->lev_d = du;
         det->lev_n = 0;
-        cue_l = 0;
+        det->lev_age = 0;
+        det->lev_tr = 0;
+        det->lev_pk = 0.0; /* the bump's largest raw drop since its rise began */
+        for (int k = 0; k <= SLIP_LEV_AGE && k < N_DROP; k++)
+            det->lev_pk = fmax(det->lev_pk, det->drop_prev[k]);
     }
     for (int k = N_DU - 1; k > 0; k--)
         det->du_prev[k] = det->du_prev[k - 1];

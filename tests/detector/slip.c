@@ -275,15 +275,26 @@ static size_t run_small(torsio_detector *d, int kind, uint64_t seed)
  * 0.5 drops give (bench/detect_latency's quiet runs: 4 A, 3.5 A, then under 2 A). The second
  * bump levels off like a small sag (3.5 A over 3-4 means), but two means after its peak the drop
  * is already coming back. Returns the events. */
+static size_t run_ring_sag(torsio_detector *d, uint64_t seed, double f, double A, double rate);
 static size_t run_ring(torsio_detector *d, uint64_t seed)
+{
+    return run_ring_sag(d, seed, 10.0, 3.8, 0.0);
+}
+
+/* The same ring at f [Hz] with bumps of A [A] (decaying over 0.7 s) on a sag growing at rate
+ * [A/s] from the drop, up to 4 A (rate 0: the ring alone). Round 11: with the current loop
+ * decoupled from the measured currents or a 1 ms speed lag the slip's sag is 1-2 A after 0.15 s
+ * and the ring rides on it (own eval_ctrl-shaped TUNE set: bumps of 2-4 A at 12 Hz, the
+ * troughs near the old trend, each bump a little higher than the last). */
+static size_t run_ring_sag(torsio_detector *d, uint64_t seed, double f, double A, double rate)
 {
     size_t n = (size_t)(6.0 * FS);
     rng r = {seed};
     double *x = drive_current(n, 860.0, 0.5, &r);
-    const double t0 = 3.0, f = 10.0, A = 3.8, tau = 0.7; /* [s], [Hz], [A], [s] */
+    const double t0 = 3.0, tau = 0.7; /* [s], [s] */
     for (size_t i = (size_t)(t0 * FS); i < n; i++) {
         double t = (double)i / FS - t0, u = sin(M_PI * f * t);
-        x[i] -= A * u * u * exp(-t / tau);
+        x[i] -= A * u * u * exp(-t / tau) + fmin(rate * t, 4.0);
     }
     synth_loop(x, n, FS, 150.0);
     return detect_synth(d, x, n, 4096, seed);
@@ -514,6 +525,24 @@ int main(void)
             raised += count_raised(ev, run_ring(d, seed), TORSIO_EV_SLIP, 0, S(6.0)) > 0;
         printf("an adhesion drop's 10 Hz ring of 3.8 A bumps without slip: %d/8 raised\n", raised);
         CHECK(raised == 0, "adhesion drop rings without slip raised %d of 8", raised);
+    }
+    /* the ring on a small slip's sag (round 11): the levelled dip counts its means at the level
+     * within SLIP_LEV_WAIT after the ring's trough
+     * when the next bump is as high (main before: the hold in a row) */
+    {
+        int hit = 0, quiet = 0;
+        for (uint64_t seed = 1; seed <= 8; seed++) {
+            hit += count_raised(ev, run_ring_sag(d, seed, 12.0, 3.0, 10.0), TORSIO_EV_SLIP, S(3.0),
+                                S(3.35)) > 0;
+            quiet += count_raised(ev, run_ring_sag(d, seed, 12.0, 3.0, 0.0), TORSIO_EV_SLIP, 0,
+                                  S(6.0)) > 0;
+        }
+        printf("a 12 Hz ring of 3 A bumps on a sag growing at 10 A/s: %d/8 flagged within "
+               "0.35 s; the ring alone: %d/8 raised\n",
+               hit, quiet);
+        /* main before: 0 of 8 */
+        CHECK(hit >= 6, "rings on a small sag flagged in time %d/8", hit);
+        CHECK(quiet == 0, "12 Hz rings without slip raised %d of 8", quiet);
     }
     /* a gap before a slip (round 10): a short gap is bridged in the slip baseline, not a hold
      * of the window's 0.68 s (main before: a 4 ms gap 0.45 s before the sag, none flagged) */
