@@ -673,7 +673,29 @@ static double f1_now(const torsio_detector *det)
     return 0.0;
 }
 
-static int stator_line(const torsio_detector *det, double f)
+/* A cancelled line's residue is at most the line itself: its average subtracted from a block the
+ * line has left (a canceller that follows its line leaves less). A bank peak near a canceller
+ * whose amplitude exceeds the canceller's |c| by more than the noise can add (sqrt(PEAK_K pn):
+ * e^-30 by chance) holds another tone beside the line and is not explained as its residue
+ * (stress drive_worn: a 1.2 A oscillation 2.4 Hz from a 1 A unexplained line, pulled 0.5 Hz
+ * towards it, lay within the line's quarter resolution and lost its flag for a block). */
+#define RES_READ                                                                                   \
+    1.1 /* the bank's peak reads the residue of a line gone from under its canceller up to 5 %
+           over the canceller's |c| (Hann, parabolic interpolation: 1.047-1.049 on a 20 A tone
+           stopped): twice that; lower raises torsion for a stopped line's last blocks, higher
+           explains an oscillation beside a line as the line's residue */
+/* xpk >= 0: the bank peak's power [A^2] and pn the block's noise. A peak further from k f1 than
+ * a line's own peak reads (FAM_TOL_HZ plus the f1 error) but within the quarter resolution
+ * another tone can pull the line's peak by, and stronger than the k f1 line's canceller can
+ * leave (RES_READ, as for the other cancellers), is another tone, not that line (stress
+ * x_phases real-like: an oscillation from the first sample 1.6-2.2 Hz above 6 f1, whose
+ * canceller held 0.06-0.34 A, was taken for 6 f1 for 0.3 s). Within FAM_TOL_HZ the peak is the
+ * line whatever its amplitude: a k f1 line that f1 moves fast (a start from standstill, 6 f1 at
+ * 10 Hz/s) is more than its canceller's 0.5 s average holds. Only for an f1 the caller gives
+ * (as the cancellers' hold in det_interf_stator): an f1 the probes inferred came from the
+ * in-band peak itself, which then is the line (slip7 nomworn 000020: a 65 Hz sensor line
+ * broke into 5 events instead of one). */
+static int stator_line(const torsio_detector *det, double f, double xpk, double pn)
 {
     double f1 = f1_now(det);
     if (!(f1 > 0.0))
@@ -683,9 +705,16 @@ static int stator_line(const torsio_detector *det, double f)
     for (int j = 0; j < 8; j++)
         if (det->kst_f[j] > 0.0f && fabs(f - det->kst_f[j]) < FAM_TOL_HZ)
             put |= det->kst_k[j];
-    for (int i = 0; i < 4; i++)
-        if (!(put & (1u << i)) && fabs(f - k_f1[i] * f1) <= tol0 + k_f1[i] * F1_TOL_HZ)
-            return 1;
+    for (int i = 0; i < 4; i++) {
+        if (put & (1u << i) || !(fabs(f - k_f1[i] * f1) <= tol0 + k_f1[i] * F1_TOL_HZ))
+            continue;
+        const line_canc *l = &det->line[MAX_LINE + i];
+        if (xpk >= 0.0 && det->f1_hz > 0.0 && l->on && !l->moving && l->age > 0 &&
+            fabs(f - k_f1[i] * f1) > FAM_TOL_HZ + k_f1[i] * F1_TOL_HZ &&
+            sqrt(xpk) > RES_READ * cabs(l->c) + sqrt(PEAK_K * fmax(pn, 0.0)))
+            continue;
+        return 1;
+    }
     return 0;
 }
 
@@ -1223,20 +1252,9 @@ int det_interf_explained(const torsio_detector *det, double f)
     return det_interf_explains_peak(det, f, -1.0, 0.0);
 }
 
-/* A cancelled line's residue is at most the line itself: its average subtracted from a block the
- * line has left (a canceller that follows its line leaves less). A bank peak near a canceller
- * whose amplitude exceeds the canceller's |c| by more than the noise can add (sqrt(PEAK_K pn):
- * e^-30 by chance) holds another tone beside the line and is not explained as its residue
- * (stress drive_worn: a 1.2 A oscillation 2.4 Hz from a 1 A unexplained line, pulled 0.5 Hz
- * towards it, lay within the line's quarter resolution and lost its flag for a block). */
-#define RES_READ                                                                                   \
-    1.1 /* the bank's peak reads the residue of a line gone from under its canceller up to 5 %
-           over the canceller's |c| (Hann, parabolic interpolation: 1.047-1.049 on a 20 A tone
-           stopped): twice that; lower raises torsion for a stopped line's last blocks, higher
-           explains an oscillation beside a line as the line's residue */
 int det_interf_explains_peak(const torsio_detector *det, double f, double xpk, double pn)
 {
-    if (stator_line(det, f))
+    if (stator_line(det, f, xpk, pn))
         return 1;
     if (det->sweep_hz > 0.0) { /* a moving line seen by the wideband spectra, extrapolated */
         double fl = sweep_at(det, det->ndec);

@@ -1510,6 +1510,46 @@ int main(void)
         CHECK(line_ok == 4, "the line not one unexplained event in %d/4", 4 - line_ok);
     }
 
+    /* 26. (lines11, stress x_phases real-like from the first sample) as 22, and the flag has no
+     * gap at all: a bank peak 1.6-2.2 Hz above 6 f1 (beyond a line's own FAM_TOL_HZ + 6
+     * F1_TOL_HZ, within the quarter resolution the stator-line tolerance allows) and stronger
+     * than the 6 f1 canceller can leave (0.06-0.34 A held) is not the line. 5ef95bb: the flag
+     * fell for 0.2-0.3 s at 1.25-1.5 s in seeds 1 and 2 (two events), before the stillness mark
+     * had 1 Hz of 6 f1 motion since the PLL's f1 came. 3 seeds: one torsion event to the end,
+     * raised within 1 s, cleared within 0.5 s, within 0.5 Hz; and the dead-time lines alone
+     * (no oscillation) raise nothing after 1.5 s. */
+    printf("26. phase currents, f1 8 -> 12 Hz, 6 f1 beside an oscillation from 0 s: no gap\n");
+    {
+        size_t n = (size_t)(6 * FS);
+        float *abc = malloc(sizeof(float) * 3 * n), *dq = malloc(sizeof(float) * 2 * n),
+              *f1b = malloc(sizeof(float) * n);
+        torsio_phase *ph = make_phase();
+        int ok = 0, alone_ok = 0;
+        for (int seed = 0; ph && abc && dq && f1b && seed < 3; seed++) {
+            sweep_phases(abc, n, 2600u + (uint64_t)seed, 0.9 * seed, 0.0, 4.0);
+            size_t ne = run_phases(d, ph, abc, n, dq, f1b, q);
+            int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(6));
+            const torsio_event *e = first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 0, 6);
+            const torsio_event *c = e ? cleared(ev, ne, e->id) : NULL;
+            double tr = e ? (double)e->start / FS : NAN, tc = c ? (double)c->end / FS : NAN;
+            ok += nt == 1 && tr <= 1.0 && tc >= 4.0 && tc <= 4.5 && c &&
+                  fabs(c->freq_hz - 52.9) <= 0.5;
+            sweep_phases(abc, n, 2700u + (uint64_t)seed, 0.9 * seed, 0.0, 0.0);
+            size_t na = run_phases(d, ph, abc, n, dq, f1b, q);
+            int nal = count_raised(ev, na, TORSIO_EV_TORSION, S(1.5), S(6));
+            alone_ok += nal == 0;
+            printf("   seed %d: %d torsion raise(s), raised %.3f, cleared %.3f at %.2f Hz; lines "
+                   "alone: %d raised after 1.5 s\n",
+                   seed, nt, tr, tc, c ? c->freq_hz : NAN, nal);
+        }
+        CHECK(ok == 3, "oscillation from 0 s beside 6 f1 (phase currents): broke in %d/3", 3 - ok);
+        CHECK(alone_ok == 3, "dead-time lines alone raised torsion in %d/3", 3 - alone_ok);
+        torsio_phase_destroy(ph);
+        free(abc);
+        free(dq);
+        free(f1b);
+    }
+
     torsio_detect_destroy(d);
     free(x);
     free(q);
