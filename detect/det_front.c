@@ -603,6 +603,7 @@ static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
         double mq = det->mq_acc / det->m_cnt;
         det->m_var = fmax(det->mq_acc2 / det->m_cnt - mq * mq, 0.0);
         det_decide_mean(det, o, mq, det->md_acc / det->m_cnt);
+        det_loop_mean(det, mq);
         det->mq_acc = det->mq_acc2 = det->md_acc = 0.0;
         det->m_cnt = 0;
     }

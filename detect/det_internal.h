@@ -210,6 +210,8 @@ struct torsio_detector {
     /* the same transfer through the loop at stator frequency f1 = j f1_step (det_plan.c): the
      * limit follows it when f1 is given */
     double wear_iqf1[N_WEAR][N_F1TAB];
+    /* the largest |i1q - i1q*| a closed current loop shows, a slip included [A] (det_plan.c) */
+    double loop_sag_A;
     double f1_step; /* [Hz] */
     double f1_vlim; /* top of the constant-flux range: the voltage limit at rated flux [Hz] */
     /* decision constants */
@@ -404,6 +406,9 @@ struct torsio_detector {
      * decision (0: none) */
     int gap_m;
     int64_t slip_hold_to;
+    /* appended (det_plan.c det_loop_mean, round 11): 1 while the reference given shows the current
+     * loop open (|i1q - i1q*| over loop_sag_A), and the 10 ms means in a row that disagree with it */
+    int loop_open, loop_run;
 };
 
 /* What one block gives the decisions. */
@@ -482,6 +487,9 @@ DET_HIDDEN void det_track_block(torsio_detector *det, det_block *b);
 DET_HIDDEN int det_growth_sustained(const torsio_detector *det, double pn, double g_min);
 DET_HIDDEN double det_floor_at(const torsio_detector *det, const det_block *b, double f);
 
+/* det_plan.c: once per 10 ms mean mq of the detector's i1q (less i1q* when the reference is an
+ * input): is the current loop open? */
+DET_HIDDEN void det_loop_mean(torsio_detector *det, double mq);
 /* det_interf.c */
 DET_HIDDEN void det_interf_frame(torsio_detector *det, double med);
 DET_HIDDEN int det_interf_explained(const torsio_detector *det, double f);

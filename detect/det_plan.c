@@ -113,6 +113,30 @@ static void gain_over_f1(torsio_detector *det, const torsio_drive *d, const tors
     }
 }
 
+/* The largest |i1q - i1q*| a closed current loop shows (docs/model.md §4.2): in a slip the rotor
+ * accelerates at most at alpha = M_max / J_eq (the chain referred to the rotor, wheels free), and
+ * the back-EMF the lagged feed-forward leaves, k_e tau alpha, drives the loop's error through
+ * sigma L1 w_c: k_e tau alpha / (sigma L1 w_c); without feed-forward the whole back-EMF change,
+ * k_e alpha / (Rs w_c) (gain9, round 9: within 4-25 % of simulated sags; their peak without
+ * feed-forward 1.5 x this steady value): 25 A for the default drive. SAG_K covers the rule's error
+ * and the transient peak; SAG_FLOOR_A keeps the bound over a commanded ramp's lag (the default
+ * demand ramp 20 kA/s through a 150 Hz loop: 21 A) and a fast loop's few-A sag. On d7 eval_tune the
+ * 10 ms means of i1q - i1q* stay within 26 A outside slips and 37.5 A inside them (the protection's
+ * ramps are in the reference), and reach 320-380 A in the runaways at the voltage limit. */
+#define SAG_K       2.0  /* bound over the rule's steady sag */
+#define SAG_FLOOR_A 50.0 /* [A] least bound */
+static double closed_loop_sag(const torsio_drive *d)
+{
+    double L2 = d->Lh + d->L2s, ke = d->p_p * d->Lh / L2 * d->psi2_ref;
+    double Rs = d->R1 + (d->Lh / L2) * (d->Lh / L2) * d->R2, wc = 2.0 * M_PI * d->f_bw_i;
+    double Jeq = d->J_R + d->J_G +
+                 (d->J_HS + torsio_drive_J_left(d) + torsio_drive_J_right(d)) / (d->i * d->i);
+    double alpha = Jeq > 0.0 ? d->M_max / Jeq : 0.0;
+    double sag = d->speed_ff ? ke * d->tau_speed * alpha / (torsio_drive_sigma_L1(d) * wc)
+                             : ke * alpha / (Rs * wc);
+    return is_fin(sag) ? fmax(SAG_K * sag, SAG_FLOOR_A) : SAG_FLOOR_A;
+}
+
 int det_plan_model(torsio_detector *det)
 {
     static const double dgrid[N_DAMP] = {2e4, 1e4, 5e3, 2e3, 0.0, -500., -1e3, -2e3, -4e3};
@@ -123,6 +147,7 @@ int det_plan_model(torsio_detector *det)
         det->f1_vlim = is_fin(fv) && fv > 0.0 ? fv : dr->f_N;
         det->f1_step = F1_TAB_TOP * det->f1_vlim / (N_F1TAB - 1);
     }
+    det->loop_sag_A = closed_loop_sag(&det->drive);
     wear_end we = wear_end_of(&det->drive);
     for (int w = 0; w < N_WEAR; w++) {
         torsio_drive d;
@@ -415,8 +440,35 @@ static double loop_gain(const torsio_detector *det, double f)
     return det_interp1(det->wear_f0, det->wear_iq, N_WEAR, f);
 }
 
-/* The same for the reported axle torque. */
-double det_iq_per_axle(const torsio_detector *det, double f) { return loop_gain(det, f); }
+/* The same for the reported axle torque: NaN (unknown) while the reference shows the loop open
+ * (det_loop_mean), where i1q carries 3-4.5 x more per kN m than the closed loop's gain (a figure
+ * through that gain read 117-150 % high); the limit keeps the closed loop's gain (the open loop's
+ * is larger: the safe side). */
+double det_iq_per_axle(const torsio_detector *det, double f)
+{
+    return det->loop_open ? NAN : loop_gain(det, f);
+}
+
+/* Is the current loop open? Only the reference can prove it: a closed loop holds i1q within
+ * loop_sag_A of i1q* (closed_loop_sag), in a slip and through the protection's ramps, which are
+ * in the reference; at the inverter's voltage limit it cannot (a runaway slip: i1q 150-300 A
+ * under its reference for seconds). Through i1q alone a commanded ramp down sags i1q as the
+ * voltage limit does (gain10's rule from the level before the slip nulled the axle torque of
+ * every event inside a protected slip: reverted, 7e77b4c), so without the reference the loop is
+ * taken as closed. LOOP_N means in a row over (under) the bound open (close) it: a step of the
+ * reference leaves its error for a fraction of one mean (1 / (2 pi f_bw_i) = 1 ms at 150 Hz). */
+#define LOOP_N 2 /* 10 ms means in a row to change the loop's state */
+void det_loop_mean(torsio_detector *det, double mq)
+{
+    if (det->iq_ref < 0)
+        return;
+    int open = fabs(mq) > det->loop_sag_A; /* NaN: closed */
+    det->loop_run = open == det->loop_open ? 0 : det->loop_run + 1;
+    if (det->loop_run >= LOOP_N) {
+        det->loop_open = open;
+        det->loop_run = 0;
+    }
+}
 
 /* Amplitude limit in A at frequency f. */
 double det_amp_limit(const torsio_detector *det, double f)

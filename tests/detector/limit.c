@@ -1,7 +1,8 @@
 /* The torsion limit in A follows the current loop actually running (detect/det_plan.c,
  * docs/model.md §4.2): with the stator frequency f1 given (torsio_detect_set_stator_hz) the
  * axle-torque limit is converted through the loop's i1q per axle torque at that f1, and so is the
- * reported axle torque. The drive is one where the gain falls much with f1: ideal orientation, a
+ * reported axle torque (the reference i1q* given, null while i1q strays from it further than a
+ * closed loop can: the loop open at the voltage limit). The drive is one where the gain falls much with f1: ideal orientation, a
  * 100 Hz loop, 3 ms speed lag, decoupling from the references (the cross-coupling W_k sigma L1
  * cuts i1q per kN m to 0.62 at 96 Hz and 0.39 at 150 Hz). Tones synthesised at the wheelset mode,
  * white noise, no quantiser. */
@@ -127,6 +128,65 @@ int main(void)
     }
 
     torsio_detect_destroy(d);
+
+    /* (c) the voltage limit, provable only with the reference: i1q 250 A under i1q* (a closed
+     * loop holds it within the 50 A bound, det_plan.c closed_loop_sag) gives an oscillation then
+     * no axle torque (null); a commanded ramp down of 250 A that i1q follows, or the same sag seen
+     * through i1q alone, keeps the figure */
+    {
+        torsio_drive dd;
+        torsio_drive_default(&dd);
+        torsio_modes md;
+        CHECK(torsio_modes_compute(&dd, &op, &md, NULL, 0) == 0 && md.wheelset >= 0, "modes");
+        const double fd = md.mode[md.wheelset].freq;
+        size_t nn = (size_t)(10 * FS);
+        double *xi = malloc(sizeof(double) * nn), *xr = malloc(sizeof(double) * nn);
+        float *fr = malloc(sizeof(float) * 2 * nn);
+        static const char *what[] = {"i1q 250 A under i1q*", "i1q* ramped down, i1q following",
+                                     "the sag through i1q alone"};
+        for (int k = 0; k < 3; k++) {
+            rng r = {21};
+            synth_base(xi, nn, 860, 0.5, &r);
+            for (size_t i = 0; i < nn; i++)
+                xr[i] = 860.0;
+            synth_ramp(xi, nn, FS, 5.1, 0.4, -250.0);
+            if (k == 1)
+                synth_ramp(xr, nn, FS, 5.1, 0.4, -250.0);
+            synth_osc(xi, nn, FS, fd, 0.6, 0.0, 6.0, 2.0, 0.05, 0.0);
+            torsio_detect_config c2;
+            torsio_detect_config_default(&c2);
+            c2.inputs = k < 2 ? TORSIO_IN_IQ | TORSIO_IN_IQ_REF : TORSIO_IN_IQ;
+            int err;
+            torsio_detector *d2 = torsio_detect_create(&c2, &err);
+            CHECK(d2 != NULL, "create: %s", torsio_detect_strerror(err));
+            if (!d2)
+                continue;
+            const size_t nin = k < 2 ? 2 : 1;
+            for (size_t i = 0; i < nn; i++) {
+                fr[nin * i] = (float)xi[i];
+                if (nin == 2)
+                    fr[nin * i + 1] = (float)xr[i];
+            }
+            static torsio_event e2[256];
+            size_t n2 = run_det(d2, fr, nn, nin, 4096, 0, e2, 256);
+            int tors = 0;
+            double ax = -1.0;
+            for (size_t i = 0; i < n2; i++)
+                if (e2[i].kind == TORSIO_EV_TORSION && e2[i].phase == TORSIO_EV_CLEARED &&
+                    e2[i].start >= 5.5 * FS && e2[i].start < 8.0 * FS && tors++ == 0)
+                    ax = e2[i].axle_kNm;
+            printf("  %s: %d torsion event(s), axle %g kN m\n", what[k], tors, ax);
+            CHECK(tors == 1, "%s: the oscillation flagged once: %d", what[k], tors);
+            if (k == 0)
+                CHECK(isnan(ax), "%s: axle torque null: %g", what[k], ax);
+            else
+                CHECK(isfinite(ax) && ax > 0.0, "%s: axle torque kept: %g", what[k], ax);
+            torsio_detect_destroy(d2);
+        }
+        free(xi);
+        free(xr);
+        free(fr);
+    }
     free(x);
     free(q);
     return check_report();

@@ -274,7 +274,7 @@ static void same_runs(const run *a, const run *b, const char *what)
                      b->ev[i].confidence);
 }
 
-static void check_events(const run *r, const torsio_detector *d, double rate)
+static void check_events(const run *r, const torsio_detector *d, double rate, int has_ref)
 {
     int64_t warm = torsio_detect_warmup(d);
     size_t nraised = 0, ncleared = 0;
@@ -286,11 +286,13 @@ static void check_events(const run *r, const torsio_detector *d, double rate)
                      e->phase);
         /* Finite, or NaN where unknown: a slip event has no frequency, amplitude, torque,
          * damping or growth; torsion and warning may lack damping and growth (both) while the
-         * estimate has not seen enough. Never infinite. */
+         * estimate has not seen enough, and the axle torque only with the reference i1q* as an
+         * input (the current loop shown open: det_plan.c det_loop_mean). Never infinite. */
         int slip = e->kind == TORSIO_EV_SLIP;
+        int axle_ok = isfinite(e->axle_kNm) || (has_ref && isnan(e->axle_kNm));
         FUZZ_REQUIRE(slip ? isnan(e->freq_hz) && isnan(e->amp_A) && isnan(e->axle_kNm) &&
                                 isnan(e->zeta) && isnan(e->growth_per_s)
-                          : isfinite(e->freq_hz) && isfinite(e->amp_A) && isfinite(e->axle_kNm) &&
+                          : isfinite(e->freq_hz) && isfinite(e->amp_A) && axle_ok &&
                                 !isinf(e->zeta) && !isinf(e->growth_per_s) &&
                                 isnan(e->zeta) == isnan(e->growth_per_s),
                      "event %zu (kind %d phase %d): f %g A %g kNm %g zeta %g growth %g", i, e->kind,
@@ -306,8 +308,8 @@ static void check_events(const run *r, const torsio_detector *d, double rate)
         if (!slip) {
             FUZZ_REQUIRE(e->freq_hz > 0.0 && e->freq_hz < rate / 2, "event %zu: f %g at rate %g", i,
                          e->freq_hz, rate);
-            FUZZ_REQUIRE(e->amp_A >= 0.0 && e->axle_kNm >= 0.0, "event %zu: A %g kNm %g", i,
-                         e->amp_A, e->axle_kNm);
+            FUZZ_REQUIRE(e->amp_A >= 0.0 && (e->axle_kNm >= 0.0 || isnan(e->axle_kNm)),
+                         "event %zu: A %g kNm %g", i, e->amp_A, e->axle_kNm);
         }
         FUZZ_REQUIRE(e->confidence >= 0.0 && e->confidence <= 1.0, "event %zu: confidence %g", i,
                      e->confidence);
@@ -380,7 +382,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     uint64_t seed = seed0;
     feed(d1, &s, 0, s.n, 0, &seed, &one);
     finish(d1, &one);
-    check_events(&one, d1, cfg.sample_rate);
+    check_events(&one, d1, cfg.sample_rate, (cfg.inputs & TORSIO_IN_IQ_REF) != 0);
 
     /* The same stream in chunks of 1..chunk frames, cloned at the middle. */
     static const size_t chunks[] = {1, 7, 64, 1000, 4096, 30000};
