@@ -62,10 +62,8 @@
            2 sqrt(2 q / |x|); a run at the extreme is a clip once the current vector has turned
            RAIL_Q times that (q the channel's smallest step seen; a float recording's is tiny) */
 #define ZS_TAU_S 1.0 /* [s] time constant of the zero sequence's mean (the offsets' sum) */
-/* Inverter harmonics (torsio/phase.h, 5b): in dq, along the rotation, at the orders +-6 m of the
- * frame's angle, m = 1 .. N_MULT (the stator's 6 m -+ 1: -5th, +7th, -11th, +13th, ...). */
-#define N_MULT 4
-#define N_HARM (2 * N_MULT)
+#define N_MULT   4
+#define N_HARM   (2 * N_MULT)
 #define HARM_FMIN                                                                                  \
     10.0 /* [Hz]: an order is cancelled only while |order x f1| is at least this (2 x HARM_DC: the
             tracker's residual still holds 80 % of a line there; its response is divided out) */
@@ -90,6 +88,13 @@
     1.0 /* [Hz] corner of the harmonics' frame: the loop's frequency integrated, pulled to the
            loop's frame by a first-order correction at this corner (6 f1 is at least 10 Hz where
            a harmonic is cancelled, HARM_FMIN: a frame swing there is damped 10 times) */
+#define HS_SERIES                                                                                  \
+    0.01 /* [rad] largest difference of the harmonics' frame from the loop's given by its series */
+#define FP_SERIES                                                                                  \
+    0.15 /* [rad] largest step of the loop's frame from one frame to the next turned by its series
+            (to the 9th power: error 0.15^10 / 10! = 1.6e-15); a larger one (f1 over 0.024 fs)
+            takes a sincos, as does every 10 ms' frame (what the series and the renormalisation
+            leave, ~1e-16 a frame, never adds up) */
 #define HARM_MS_S 0.1 /* [s] time constant of the residual's mean square */
 #define HARM_DC                                                                                    \
     5.0 /* [Hz] natural frequency of the tracker (critically damped, type 2: a ramp of the dq
@@ -99,8 +104,12 @@
 struct torsio_phase {
     torsio_phase_config cfg;
     /* derived in create */
-    double kp, ki;   /* loop filter: proportional [1/s], integral [1/s^2] */
-    double c_slow;   /* one-pole coefficient of the slow means, per sample */
+    double kp, ki;           /* loop filter: proportional [1/s], integral [1/s^2] */
+    double inv_fs;           /* 1 / sample_rate [s] */
+    double fp_c, fp_s, fp_a; /* e^{j fp} of the last locked frame and the step to the next */
+    int fp_ok;               /* they are valid (a locked frame was the last one) */
+    double ki_fs;            /* ki / sample_rate [1/s] */
+    double c_slow;           /* one-pole coefficient of the slow means, per sample */
     double c_frame;  /* one-pole coefficient of the frame correction's two stages, per sample */
     double min_load; /* min_load_deg [rad] */
     int N, L, NF;    /* acquisition frames, sub-block length, FFT size */
@@ -118,7 +127,7 @@ struct torsio_phase {
     float q_step[3];              /* each channel's smallest change between frames (its step) */
     float rail_hi[3], rail_lo[3]; /* the range found (NaN: none yet): a sample there is clipped */
     double held_rot;              /* the loop's turn since the recorded frame last changed [rad] */
-    double zm[9], c_zs; /* exponential means over unclipped frames of 1, alpha, beta, alpha^2,
+    double zm[10], c_zs; /* exponential means over unclipped frames of 1, alpha, beta, alpha^2,
                            alpha beta, beta^2, z, z alpha, z beta (z = ia + ib + ic, alpha and
                            beta of the Clarke vector as measured); their coefficient */
     int locked;
@@ -157,14 +166,18 @@ struct torsio_phase {
      * inverse of its residual's response at +6 m f1 (m = 1 .. N_MULT; at -6 m f1 the conjugate),
      * each order's phasor [A] and the frames in its mean (capped at hm_tau) */
     double hm_tau;     /* harm_tau_s [frames]; 0: off */
+    double hm_itau;    /* 1 / hm_tau */
     double hm_a, hm_b; /* the tracker's gains alpha, beta */
     int64_t hm_step;   /* frames between updates of the responses (10 ms) */
+    int64_t fr_mod;    /* frames % hm_step */
     int hm_on;         /* the tracker has a value */
     double tx_r, tx_i, tv_r, tv_i;
     double c_ms, hm_ms;         /* the residual's mean square (the gate) and its coefficient */
     int64_t hm_hold, hm_hold_n; /* frames the phasors are still held; HARM_HOLD_S in frames */
     int64_t hm_t;               /* frames the gate has seen (ungated for the first hm_hold_n) */
-    double hs_psi, c_hs; /* the harmonics' own frame angle (HARM_FRAME_HZ) and its coefficient */
+    double hs_d, c_hs; /* the harmonics' own frame (HARM_FRAME_HZ): its angle less the loop's
+                          frame angle the next frame starts from [rad]; the pull's coefficient */
+    double hs_a, hs_b; /* 1 - c_hs and (1 - c_hs) kp / fs: the difference's update */
     int hs_on;
     double hv_r[N_MULT], hv_i[N_MULT];
     double hr[N_HARM], hi[N_HARM], hn[N_HARM];
@@ -285,7 +298,7 @@ static void harm_reset(torsio_phase *p)
     p->hm_hold = 0;
     p->hm_t = 0;
     p->hs_on = 0;
-    p->hs_psi = 0.0;
+    p->hs_d = 0.0;
     for (int h = 0; h < N_MULT; h++) {
         p->hv_r[h] = 1.0;
         p->hv_i[h] = 0.0;
@@ -299,6 +312,7 @@ void torsio_phase_reset(torsio_phase *p)
     if (!p)
         return;
     p->frames = p->gap_frames = p->unlocked = p->acquisitions = 0;
+    p->fr_mod = 0;
     p->held_frames = p->repaired = 0;
     for (int k = 0; k < 3; k++) {
         p->railed[k] = 0;
@@ -310,9 +324,10 @@ void torsio_phase_reset(torsio_phase *p)
         p->rail_hi[k] = p->rail_lo[k] = NAN;
     }
     p->held_rot = 0.0;
-    for (int k = 0; k < 9; k++)
+    for (int k = 0; k < 10; k++)
         p->zm[k] = 0.0;
     p->locked = 0;
+    p->fp_ok = 0;
     p->nacq = 0;
     p->gap_run = 0;
     p->dir = 1.0;
@@ -343,15 +358,20 @@ torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err)
         p->cfg = *cfg;
         double fs = cfg->sample_rate, wn = 2.0 * M_PI * cfg->pll_hz;
         p->kp = 2.0 * wn; /* damping 1 */
+        p->inv_fs = 1.0 / fs;
         p->ki = wn * wn;
+        p->ki_fs = p->ki / fs;
         p->c_slow = 1.0 - exp(-2.0 * M_PI * cfg->slow_hz / fs);
         p->c_zs = 1.0 - exp(-1.0 / (ZS_TAU_S * fs));
         p->c_hs = 1.0 - exp(-2.0 * M_PI * HARM_FRAME_HZ / fs);
+        p->hs_a = 1.0 - p->c_hs;
+        p->hs_b = p->hs_a * p->kp / fs;
         /* two equal one-pole stages with a -3 dB corner at frame_hz: each at frame_hz / 0.644 */
         p->c_frame = 1.0 - exp(-2.0 * M_PI * cfg->frame_hz / 0.6436 / fs);
         p->min_load = cfg->min_load_deg * M_PI / 180.0;
         p->cal_tau = cfg->cal_tau_s * fs;
         p->hm_tau = cfg->harm_tau_s * fs;
+        p->hm_itau = p->hm_tau > 0.0 ? 1.0 / p->hm_tau : 0.0;
         double wt = 2.0 * M_PI * HARM_DC / fs;
         p->hm_a = 2.0 * wt; /* damping 1 */
         p->hm_b = wt * wt;
@@ -689,7 +709,7 @@ static int cal_skip(torsio_phase *p)
 /* One corrected sample (magnitude m > 0, angle th, e^{-j th} = (er, ei)) into the revolution. */
 static void cal_step(torsio_phase *p, double m, double th, double er, double ei)
 {
-    if (p->rv_on && (fabs(m - p->rv_m) > JUMP_REL * fmax(m, p->rv_m) ||
+    if (p->rv_on && (fabs(m - p->rv_m) > JUMP_REL * (m > p->rv_m ? m : p->rv_m) ||
                      fabs(wrap_pi(th - p->rv_th)) > JUMP_RAD)) {
         if (cal_skip(p))
             return; /* bridged: the next step spans it */
@@ -796,7 +816,7 @@ static void harm_step(torsio_phase *p, double zr, double zi, double cr, double s
         p->tv_r = p->tv_i = 0.0;
         p->hm_on = 1;
         harm_resp(p, fabs(f1)); /* along the rotation: the frame is mirrored for dir < 0 */
-    } else if (p->frames % (uint64_t)p->hm_step == 0) {
+    } else if (p->fr_mod == 0) {
         harm_resp(p, fabs(f1)); /* along the rotation: the frame is mirrored for dir < 0 */
     }
     double pr = p->tx_r + p->tv_r, pi = p->tx_i + p->tv_i;
@@ -854,6 +874,10 @@ static void harm_step(torsio_phase *p, double zr, double zi, double cr, double s
     for (int m = 0; m < N_MULT; m++) {
         if (!on[m])
             continue;
+        /* both orders of a multiple have run as long (hn): one reciprocal of the mean's weight */
+        double n = p->hn[2 * m] + 1.0, w = HARM_MEM * n;
+        w = w < 1.0 ? 1.0 : w < p->hm_tau ? w : p->hm_tau;
+        const double iw = w == p->hm_tau ? p->hm_itau : 1.0 / w;
         for (int sgn = 0; sgn < 2; sgn++) {
             int h = 2 * m + sgn;
             /* e^{j k psi}, k = +6 (m + 1) (sgn 0) or -6 (m + 1) (sgn 1); the inverse response
@@ -862,10 +886,9 @@ static void harm_step(torsio_phase *p, double zr, double zi, double cr, double s
             double vr = p->hv_r[m], vi = sgn ? -p->hv_i[m] : p->hv_i[m];
             double yr0 = rr * kc + ri * ks, yi0 = ri * kc - rr * ks;
             double yr = yr0 * vr - yi0 * vi, yi = yr0 * vi + yi0 * vr;
-            double n = p->hn[h] += 1.0, w = HARM_MEM * n;
-            w = w < 1.0 ? 1.0 : w < p->hm_tau ? w : p->hm_tau;
-            p->hr[h] += (yr - p->hr[h]) / w;
-            p->hi[h] += (yi - p->hi[h]) / w;
+            p->hn[h] = n;
+            p->hr[h] += (yr - p->hr[h]) * iw;
+            p->hi[h] += (yi - p->hi[h]) * iw;
         }
     }
 }
@@ -881,7 +904,9 @@ static float f1_out(torsio_phase *p, double f1)
 
 static void coast(torsio_phase *p)
 {
+    p->fp_ok = 0; /* the next frame's e^{j fp} from its angle */
     p->theta = wrap_pi(p->theta + (p->omega + p->kp * p->err_lp) / p->cfg.sample_rate);
+    /* the harmonics' frame coasts with it (hs_d unchanged) */
 }
 
 /* Rebuild phase k of a frame (three phases, the others unclipped) on the zero-sequence plane z =
@@ -939,13 +964,7 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         const float *x = abc + j * (size_t)np;
         float *o = dq + 2 * j;
         p->frames++;
-        int bad = 0;
-        for (int k = 0; k < np; k++)
-            if (!(fabsf(x[k]) <= range)) /* NaN too */
-                bad = 1;
-        /* the loop's turn over this frame [rad] (0 before it has locked: no held sample and no
-         * clip is found then) */
-        const double turn = p->locked ? fabs(p->omega + p->kp * p->err_lp) / fs : 0.0;
+        p->fr_mod = p->fr_mod + 1 < p->hm_step ? p->fr_mod + 1 : 0; /* frames % hm_step */
         /* 0a. What the recorder did to the currents. A frame equal to the one before in every
          * channel while the current vector turned by more than HOLD_RAD is a held sample (a
          * dropout filled with the last value): a gap. A phase repeated RAIL_RUN frames at the
@@ -953,13 +972,30 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
          * with three phases it is rebuilt from the other two, whose sum with it is the zero
          * sequence (the sensors' offsets: the machine's currents sum to zero). */
         float xr[3];
-        int same = 1, nrail = 0, krail = -1;
+        int bad = 0, same = 1, nrail = 0, krail = -1, inside = 1;
         for (int k = 0; k < np; k++) {
-            xr[k] = x[k];
-            if (x[k] != p->x_prev[k])
-                same = 0;
-            if (bad)
-                continue;
+            /* strictly between the channel's extremes so far (finite and in range then: they
+             * are values that were): no run at an extreme, no clip (a range found is one) */
+            inside &= (x[k] < p->x_hi[k]) & (x[k] > p->x_lo[k]);
+            same &= x[k] == p->x_prev[k];
+        }
+        if (inside) {
+            /* the common frame: only each channel's smallest step to follow */
+            for (int k = 0; k < np; k++) {
+                float dx = fabsf(x[k] - p->x_prev[k]);
+                p->q_step[k] = (dx > 0.0f) & (dx < p->q_step[k]) ? dx : p->q_step[k];
+                p->rail_run[k] = 0;
+                p->rail_rot[k] = 0.0;
+            }
+        } else {
+            for (int k = 0; k < np; k++)
+                if (!(fabsf(x[k]) <= range)) /* NaN too */
+                    bad = 1;
+        }
+        /* the loop's turn over this frame [rad] (0 before it has locked: no held sample and no
+         * clip is found then) */
+        const double turn = p->locked ? fabs(p->omega + p->kp * p->err_lp) * p->inv_fs : 0.0;
+        for (int k = 0; k < np && !inside && !bad; k++) {
             int ext = x[k] >= p->x_hi[k] || x[k] <= p->x_lo[k];
             if (x[k] > p->x_hi[k]) {
                 p->x_hi[k] = x[k];
@@ -1006,23 +1042,17 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         }
         for (int k = 0; k < np; k++)
             p->x_prev[k] = x[k];
-        if (!bad && np == 3) {
+        if (!bad && np == 3 && nrail == 1) {
             /* the machine's phase currents sum to zero; the sensors' offsets and gain errors
              * make the recorded sum z = o + u alpha + v beta (linear in the current: the gains'
-             * share of each phase), fitted over the unclipped frames; a clipped phase is the
-             * value that puts its frame on that plane */
-            double al0 = (2.0 * x[0] - x[1] - x[2]) / 3.0, be0 = (x[1] - x[2]) / sqrt(3.0);
-            if (nrail == 1) {
-                zs_repair(p, xr, krail);
-                p->repaired++;
-            } else if (nrail == 0) {
-                double z = (double)x[0] + x[1] + x[2];
-                double v[9] = {1.0, al0, be0, al0 * al0, al0 * be0, be0 * be0, z, z * al0, z * be0};
-                for (int k = 0; k < 9; k++)
-                    p->zm[k] += p->c_zs * (v[k] - p->zm[k]);
-            }
+             * share of each phase), fitted over the unclipped frames (below); a clipped phase
+             * is the value that puts its frame on that plane */
+            for (int k = 0; k < 3; k++)
+                xr[k] = x[k];
+            zs_repair(p, xr, krail);
+            p->repaired++;
+            x = xr;
         }
-        x = xr;
         if (bad) {
             cal_skip(p); /* a short gap is bridged, a longer one ends the revolution */
             p->gap_frames++;
@@ -1047,6 +1077,17 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             double ic = x[2];
             al = (2.0 * ia - ib - ic) / 3.0;
             be = (ib - ic) / sqrt(3.0);
+            if (nrail == 0) {
+                /* the zero sequence's means over the unclipped frames (the plane's fit) */
+                double z = ia + ib + ic;
+                double v[10] = {1.0, al, be, al * al, al * be, be * be, z, z * al, z * be, 0.0};
+                const double c = p->c_zs;
+                double *zm = p->zm;
+                for (int k = 0; k < 10; k += 2) { /* in pairs: two lanes of a vector unit */
+                    zm[k] += c * (v[k] - zm[k]);
+                    zm[k + 1] += c * (v[k + 1] - zm[k + 1]);
+                }
+            }
         } else {
             al = ia;
             be = (ia + 2.0 * ib) / sqrt(3.0);
@@ -1090,6 +1131,7 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 int r = acquire(p);
                 if (r == 0) {
                     p->locked = 1;
+                    p->fp_ok = 0;
                     harm_reset(p); /* a new frame: the phasors start again */
                     p->acquisitions++;
                     p->mag_ok = 1;
@@ -1116,10 +1158,29 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         /* The frame this frame will have, but for this frame's (small) update of the loop's
          * error filters: e^{j fp} is the one sincos of the frame (Park below rotates on by the
          * update). */
-        double fp = p->theta + p->err_f2, cp = cos(fp), sp = sin(fp);
+        double fp = p->theta + p->err_f2, cp, sp;
+        if (p->fp_ok && p->fr_mod != 0 && fabs(p->fp_a) <= FP_SERIES) {
+            /* the frame before's e^{j fp} turned by its step (FP_SERIES): one sincos a frame
+             * less; from the angle every 10 ms, after a gap or an acquisition, for large steps */
+            const double a = p->fp_a, a2 = a * a;
+            double ca = 1.0 - a2 * (1.0 / 2) *
+                                  (1.0 - a2 * (1.0 / 12) *
+                                             (1.0 - a2 * (1.0 / 30) * (1.0 - a2 * (1.0 / 56))));
+            double sa =
+                a * (1.0 - a2 * (1.0 / 6) *
+                               (1.0 - a2 * (1.0 / 20) *
+                                          (1.0 - a2 * (1.0 / 42) * (1.0 - a2 * (1.0 / 72)))));
+            double c = p->fp_c * ca - p->fp_s * sa, sn = p->fp_s * ca + p->fp_c * sa;
+            double g = 1.5 - 0.5 * (c * c + sn * sn); /* back onto the unit circle (Newton) */
+            cp = c * g;
+            sp = sn * g;
+        } else {
+            cp = cos(fp);
+            sp = sin(fp);
+        }
         /* The load angle of the measured magnitude: it does not wait for the loop's angle (the
          * harmonics' correction below, which does, moves it along its slope). */
-        double dla, la = load_angle_d(p, m, &dla);
+        double dla, la = load_angle_d(p, m, &dla), hs_d = 0.0;
         if (p->hm_tau > 0.0) {
             /* the inverter harmonics (5b) out of the stator vector, before the loop sees it; in
              * their own slow frame (HARM_FRAME_HZ), which the residue of a harmonic does not move:
@@ -1127,16 +1188,27 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
              * 6 f1 (times |i|) hid part of a phasor's error from its own mean at low f1, so a
              * start from standstill left the 6 f1 line (over the limit) in i1q for seconds */
             double w1 = p->omega + p->kp * p->err_lp;
+            /* its angle psi_h = fp + d: advanced by w1 / fs and pulled to fp by c_hs, kept as
+             * the small difference d, whose sine and cosine a series gives (error d^6 / 720,
+             * 1.4e-15 at HS_SERIES): e^{j psi_h} = e^{j fp} e^{j d} costs no sincos */
             if (!p->hs_on) {
-                p->hs_psi = fp;
+                hs_d = 0.0;
                 p->hs_on = 1;
             } else {
-                p->hs_psi = wrap_pi(p->hs_psi + w1 / fs);
-                p->hs_psi = wrap_pi(p->hs_psi + p->c_hs * wrap_pi(fp - p->hs_psi));
+                hs_d = p->hs_d;
             }
-            const double hc = cos(p->hs_psi), hsn = sin(p->hs_psi);
+            double hc, hsn;
+            if (fabs(hs_d) <= HS_SERIES) {
+                double d2 = hs_d * hs_d, cd = 1.0 - 0.5 * d2 * (1.0 - d2 * (1.0 / 12.0)),
+                       sd = hs_d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
+                hc = cp * cd - sp * sd;
+                hsn = sp * cd + cp * sd;
+            } else {
+                hc = cos(fp + hs_d);
+                hsn = sin(fp + hs_d);
+            }
             double zr = al * hc + be * hsn, zi = p->dir * (be * hc - al * hsn), hr, hi;
-            harm_step(p, zr, zi, hc, p->dir * hsn, w1 / (2.0 * M_PI), &hr, &hi);
+            harm_step(p, zr, zi, hc, p->dir * hsn, w1 * (0.5 / M_PI), &hr, &hi);
             /* s conj(c) = (hr + j dir hi) conj(zr + j dir zi), s = (hr + j dir hi) e^{j fp}
              * (from the frame's values, which wait for the loop's angle one product less): the
              * magnitude and angle of c - s to first order in |s| / |c| (exact beyond 10 %) */
@@ -1180,14 +1252,26 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         p->err_f1 += p->c_frame * (e - p->err_f1);
         double df = p->c_frame * (p->err_f1 - p->err_f2); /* frame - fp */
         p->err_f2 += df;
-        p->omega += p->ki * e / fs;
-        p->theta = wrap_pi(p->theta + (p->omega + p->kp * e) / fs);
+        p->omega += p->ki_fs * e;
+        const double step = (p->omega + p->kp * e) * p->inv_fs;
+        p->theta = wrap_pi(p->theta + step);
+        p->fp_c = cp; /* the next frame's fp is this one's + step + df */
+        p->fp_s = sp;
+        p->fp_a = step + df;
+        p->fp_ok = 1;
+        if (p->hs_on) {
+            /* the next frame's fp is this one's + step + df, the harmonics' frame advances by
+             * (omega + kp err_lp) / fs and is pulled to it by c_hs */
+            p->hs_d = p->hs_a * (hs_d - df) + p->hs_b * (p->err_lp - e);
+            if (!(fabs(p->hs_d) <= HS_SERIES))
+                p->hs_d = wrap_pi(p->hs_d);
+        }
         /* Park: (al + j be) e^{-j frame}, e^{j frame} = e^{j fp} e^{j df}, i1q along the
          * rotation; for |df| <= 0.01 rad (any rate of 2 kHz and more but for the loop's
          * outlier steps) a third-order series is exact to 1e-9 */
         double cf, sf;
         if (fabs(df) <= 0.01) {
-            double d2 = df * df, cd = 1.0 - 0.5 * d2, sd = df * (1.0 - d2 / 6.0);
+            double d2 = df * df, cd = 1.0 - 0.5 * d2, sd = df * (1.0 - d2 * (1.0 / 6.0));
             cf = cp * cd - sp * sd;
             sf = sp * cd + cp * sd;
         } else {
@@ -1195,7 +1279,7 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             sf = sin(fp + df);
         }
         double zr = al * cf + be * sf, zi = p->dir * (be * cf - al * sf);
-        double f1 = (p->omega + p->kp * p->err_lp) / (2.0 * M_PI);
+        double f1 = (p->omega + p->kp * p->err_lp) * (0.5 / M_PI);
         if (p->lk_revs < CAL_F1_WAIT)
             p->lk_revs += fabs(f1) / fs;
         o[0] = (float)zr;

@@ -18,7 +18,9 @@
  *   - a recorder's held samples: 4 ms at 1.5 s repeat the last frame in every channel (f1 30 Hz,
  *     i1q 860 A): those frames are gaps (NaN, counted in held_frames, at least 90 % of them) and
  *     no other frame's i1q is more than 2 A off the truth (0.75 rad of frame error through the
- *     hold before);
+ *     hold before); with the inverter's harmonics the 6 f1 line in i1q at most 0.1 A over the
+ *     0.3 s after the gap and later (the harmonics' frame coasts with the loop; it stood still
+ *     over the gap: 4.5 rad off at the 6th order, pulled back at 1 Hz);
  *   - clipping at the converter's range, 0.96 of the peak phase current, offsets (2, -1.5,
  *     0.5) A and 1 % gain errors: with three phases a clipped sample is rebuilt from the other
  *     two (every clipped sample counted and repaired), i1q within 0.5 A rms over 2-5 s of the
@@ -305,6 +307,34 @@ static void held(void)
     rfree(&r);
 }
 
+/* Held samples (a gap the loop coasts over) with the inverter's harmonics: the harmonics' frame
+ * must coast with the loop. It stood still over the gap while the loop turned on (4 ms at 30 Hz:
+ * 0.75 rad, 4.5 rad at the 6th order), and the 1 Hz pull took it back over the next 0.3 s, the
+ * phasors subtracted at the wrong angle meanwhile. */
+static void held_harm(void)
+{
+    rcase c = {.iq = 860.0,
+               .f1_0 = 30.0,
+               .harm_t = 0.0,
+               .hold_t = 1.5,
+               .nphase = 3,
+               .seed = UINT64_C(0x401d0002),
+               .dur = 3.0};
+    rrun r = synth(&c);
+    float *iq = malloc((size_t)r.n * sizeof *iq);
+    torsio_phase_stats st;
+    transform(&c, &r, iq, NULL, &st);
+    double before = l6(&r, iq, 1.0, 1.5), after = l6(&r, iq, 1.51, 1.81),
+           late = l6(&r, iq, 1.81, 2.5);
+    printf("held samples with inverter harmonics: 6 f1 in i1q %.3f A before, %.3f A over the "
+           "0.3 s after, %.3f A later (held_frames %llu)\n",
+           before, after, late, (unsigned long long)st.held_frames);
+    CHECK(after <= 0.1, "6 f1 line after a held-sample gap %.3f A", after);
+    CHECK(late <= 0.1, "6 f1 line later after a held-sample gap %.3f A", late);
+    free(iq);
+    rfree(&r);
+}
+
 static void clipped(void)
 {
     for (int np = 3; np >= 2; np--) {
@@ -384,6 +414,7 @@ int main(void)
     standstill();
     reverse();
     held();
+    held_harm();
     clipped();
     quantised_peak();
     return check_report();
