@@ -714,8 +714,13 @@ int torsio_cmd_detect(int argc, char **argv)
         det = torsio_detect_create(&cfg, &err);
         if (!det) {
             if (err == TORSIO_DETECT_ERR_RATE || err == TORSIO_DETECT_ERR_RATE_HIGH)
-                torsio_err(CMD, "%s: sample rate %g Hz: %s", name, rate,
-                           torsio_detect_strerror(err));
+                torsio_err(CMD, "%s: sample rate %g Hz: %s%s", name, rate,
+                           torsio_detect_strerror(err),
+                           err == TORSIO_DETECT_ERR_RATE && !(o.rate > 0.0) &&
+                                   strcmp(torsio_rec_format(rec), "CSV") == 0
+                               ? " (the CSV's time column in milliseconds? name it t_ms or "
+                                 "\"t [ms]\", or pass --rate)"
+                               : "");
             else
                 torsio_err(CMD, "detector: %s", torsio_detect_strerror(err));
             rc = (err == TORSIO_DETECT_ERR_FALARM || err == TORSIO_DETECT_ERR_AMPLITUDE ||

@@ -62,9 +62,10 @@ struct torsio_recording {
     struct csv_parser cp; /* libcsv, strict RFC 4180 */
     int cp_init;
     char delim;
-    int ncols; /* columns in the file, time included */
-    int tcol;  /* index of the time column, -1 if none */
-    char *blk; /* read block (CSV_BLOCK bytes) */
+    int ncols;    /* columns in the file, time included */
+    int tcol;     /* index of the time column, -1 if none */
+    double tunit; /* its unit [s] (a name t_ms, time [ms], ...: 1e-3) */
+    char *blk;    /* read block (CSV_BLOCK bytes) */
     size_t blen, bpos;
     int beof;
     char *line; /* the physical line being parsed */
@@ -671,11 +672,38 @@ static int parse_num(const char *s, double *v)
     return *end == '\0' ? 0 : -1;
 }
 
-static int is_time_name(const char *s)
+/* A time column's name: t or time, with no unit (seconds) or one after '_', in brackets or
+ * parentheses, or after '/': s, ms, us (or µs). Its seconds per unit, 0 if it is no time. */
+static double time_unit(const char *s)
 {
-    return strcasecmp(s, "t") == 0 || strcasecmp(s, "time") == 0 || strcasecmp(s, "t_s") == 0 ||
-           strcasecmp(s, "time_s") == 0 || strcasecmp(s, "t [s]") == 0 ||
-           strcasecmp(s, "time [s]") == 0;
+    size_t b = strncasecmp(s, "time", 4) == 0 ? 4 : (s[0] == 't' || s[0] == 'T') ? 1 : 0;
+    if (b == 0)
+        return 0.0;
+    const char *u = s + b;
+    if (*u == '\0')
+        return 1.0;
+    char close = '\0';
+    while (*u == ' ')
+        u++;
+    if (*u == '_' || *u == '/')
+        u++;
+    else if (*u == '[')
+        close = ']', u++;
+    else if (*u == '(')
+        close = ')', u++;
+    else
+        return 0.0;
+    static const struct {
+        const char *name;
+        double sec;
+    } units[] = {{"s", 1.0}, {"ms", 1e-3}, {"us", 1e-6}, {"\xc2\xb5s", 1e-6}, {"\xce\xbcs", 1e-6}};
+    for (size_t k = 0; k < sizeof units / sizeof units[0]; k++) {
+        size_t n = strlen(units[k].name);
+        if (strncasecmp(u, units[k].name, n) == 0 &&
+            (close ? u[n] == close && u[n + 1] == '\0' : u[n] == '\0'))
+            return units[k].sec;
+    }
+    return 0.0;
 }
 
 /* Name of file column c (0-based) in messages. */
@@ -929,7 +957,7 @@ static int csv_row(torsio_recording *r, float *out, double *t)
                 CSV_ERR(r, "%s: line %ld: time %g is not finite", r->path, r->row_line, v);
                 return -1;
             }
-            *t = v;
+            *t = v * r->tunit;
         } else {
             out[k] = (float)(v * r->scale[k]);
             k++;
@@ -982,8 +1010,11 @@ static int csv_header(torsio_recording *r, char *msg, size_t len)
             trace_msg(msg, len, "%s: header column %d has no name", r->path, c + 1);
             return -1;
         }
-        if (r->tcol < 0 && is_time_name(r->hdr[c]))
+        double tu = time_unit(r->hdr[c]);
+        if (r->tcol < 0 && tu > 0.0) {
             r->tcol = c;
+            r->tunit = tu;
+        }
     }
     if (numeric == n) {
         trace_msg(msg, len, "%s: line %ld is numeric: a CSV needs a header line with column names",
@@ -1097,7 +1128,8 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
             if (!(rate <= TORSIO_REC_MAX_RATE)) {
                 trace_msg(msg, len,
                           "%s: the time column implies %g Hz (mean spacing %.3g s over %zu rows), "
-                          "above %g Hz: not seconds, or pass --rate",
+                          "above %g Hz: not seconds (a column in ms or us is named t_ms, t_us or "
+                          "\"t [ms]\"), or pass --rate",
                           r->path, rate, r->dt, r->npend, TORSIO_REC_MAX_RATE);
                 goto done;
             }

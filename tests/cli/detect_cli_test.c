@@ -4,6 +4,8 @@
  *     a bad number, an unknown option exit 2; bad data exit 1; a good run 0;
  *   - --scale on every input format: a CSV, a raw float32 stream and a WAV without sidecar
  *     holding i1q in kA give, with --scale 1000, the events of the CSV in A (same rows);
+ *   - a CSV time column in milliseconds named so (t_ms, "Time [ms]", in any column) gives the
+ *     events of the one in seconds; one named t says 5 Hz and names t_ms (exit 1);
  *   - --plot by extension: .png, .svg, .pdf written whole (magic bytes), the SVG in the shared
  *     colours (torsion #1f5fbf, util.h); .txt refused with exit 2 and nothing written;
  *   - --phases end to end: `torsio sim --level 0.25` (seed 3, the seed scenario: a slip at 10 s
@@ -54,10 +56,19 @@ static void options(void)
         v[k] = (float)cli_i1q(k, FS, 1);
     FILE *c = fopen(test_path("A.csv"), "w"), *ck = fopen(test_path("kA.csv"), "w"),
          *cx = fopen(test_path("-x.csv"), "w"), *raw = fopen(test_path("kA.f32"), "wb");
+    /* the time column in milliseconds, by its name (and one that does not say so) */
+    FILE *cm = fopen(test_path("ms.csv"), "w"), *cm2 = fopen(test_path("ms2.csv"), "w"),
+         *cm3 = fopen(test_path("ms3.csv"), "w");
     fprintf(c, "t,i1q\n");
     fprintf(ck, "t,i1q\n");
     fprintf(cx, "t,i1q\n");
+    fprintf(cm, "t_ms,i1q\n");
+    fprintf(cm2, "i1q,Time [ms]\n");
+    fprintf(cm3, "t,i1q\n");
     for (long k = 0; k < N; k++) {
+        fprintf(cm, "%.1f,%.3f\n", 1000.0 * (double)k / FS, v[k]);
+        fprintf(cm2, "%.3f,%.1f\n", v[k], 1000.0 * (double)k / FS);
+        fprintf(cm3, "%.1f,%.3f\n", 1000.0 * (double)k / FS, v[k]);
         fprintf(c, "%.4f,%.3f\n", (double)k / FS, v[k]);
         fprintf(ck, "%.4f,%.6f\n", (double)k / FS, v[k] / 1000.0);
         fprintf(cx, "%.4f,%.3f\n", (double)k / FS, v[k]);
@@ -66,6 +77,9 @@ static void options(void)
     fclose(c);
     fclose(ck);
     fclose(cx);
+    fclose(cm);
+    fclose(cm2);
+    fclose(cm3);
     fclose(raw);
     /* a WAV without sidecar in kA: float WAV keeps the values as written */
     for (long k = 0; k < N; k++)
@@ -93,6 +107,8 @@ static void options(void)
         {"--min-axle 5 -- A.csv", "-- before the file"},
         {"A.csv --min-ax=5", "unambiguous prefix"},
         {"kA.csv --scale 1000 --min-axle 5", "--scale on a CSV"},
+        {"ms.csv --min-axle 5", "a CSV time column t_ms"},
+        {"ms2.csv --min-axle 5", "a CSV time column \"Time [ms]\""},
         {"kA.wav --scale=1000 --min-axle 5", "--scale on a WAV without sidecar"},
         {"kA.f32 --rate 5000 --scale 1000 --min-axle 5", "--scale on raw float32"},
     };
@@ -111,6 +127,9 @@ static void options(void)
           "-- -x.csv: a file named -x.csv: "
           "exit %d %s",
           code, cli_errtxt);
+    code = cli_run(NULL, "ms3.csv --quiet");
+    CHECK(code == 1 && strstr(cli_errtxt, "5 Hz") && strstr(cli_errtxt, "t_ms"),
+          "ms in a column named t: exit %d, %s", code, cli_errtxt);
     code = cli_run(NULL, "kA.csv --quiet");
     CHECK(code == 0 && strstr(cli_errtxt, "1 A"), "kA.csv without --scale warns: %s", cli_errtxt);
 
