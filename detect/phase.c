@@ -810,14 +810,18 @@ static void harm_resp(torsio_phase *p, double f1)
 static void harm_step(torsio_phase *p, double zr, double zi, double cr, double sr, double f1,
                       double *out_r, double *out_i)
 {
+    /* The response at the frequency along the frame (mirrored for dir < 0): dir f1, signed. It
+     * is |f1| but when the rotation turned after the acquisition: a braking start from
+     * standstill locks on the slip's backward turn (dir -1) and then turns forward; |f1| there
+     * took the conjugate response and left 0.6-0.9 A of the 6 f1 line in i1q for seconds. */
     if (!p->hm_on) {
         p->tx_r = zr;
         p->tx_i = zi;
         p->tv_r = p->tv_i = 0.0;
         p->hm_on = 1;
-        harm_resp(p, fabs(f1)); /* along the rotation: the frame is mirrored for dir < 0 */
+        harm_resp(p, p->dir * f1);
     } else if (p->fr_mod == 0) {
-        harm_resp(p, fabs(f1)); /* along the rotation: the frame is mirrored for dir < 0 */
+        harm_resp(p, p->dir * f1);
     }
     double pr = p->tx_r + p->tv_r, pi = p->tx_i + p->tv_i;
     double rr = zr - pr, ri = zi - pi;

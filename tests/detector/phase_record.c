@@ -21,6 +21,9 @@
  *     hold before); with the inverter's harmonics the 6 f1 line in i1q at most 0.1 A over the
  *     0.3 s after the gap and later (the harmonics' frame coasts with the loop; it stood still
  *     over the gap: 4.5 rad off at the 6th order, pulled back at 1 Hz);
+ *   - regenerative braking from standstill (i1q 0 -> -860 A): the field turns backwards on the
+ *     slip first (a lock with dir -1), then forward: the 6 f1 line at most 0.1 A over 4-6 and
+ *     6-8 s (the canceller's response was taken at |f1| there, its conjugate: 0.94 A left);
  *   - clipping at the converter's range, 0.96 of the peak phase current, offsets (2, -1.5,
  *     0.5) A and 1 % gain errors: with three phases a clipped sample is rebuilt from the other
  *     two (every clipped sample counted and repaired), i1q within 0.5 A rms over 2-5 s of the
@@ -151,6 +154,7 @@ static void transform(const rcase *c, const rrun *r, float *iq, float *f1, torsi
     torsio_phase_config_default(&pc);
     pc.sample_rate = FS;
     pc.n_phases = c->nphase;
+    pc.braking = c->iq < 0.0;
     int err = 0;
     torsio_phase *p = torsio_phase_create(&pc, &err);
     CHECK(p != NULL, "create: %s", torsio_phase_strerror(err));
@@ -335,6 +339,41 @@ static void held_harm(void)
     rfree(&r);
 }
 
+/* Regenerative braking from standstill (i1q 0 -> -860 A over 0.5 s after 0.5 s of the
+ * magnetising current alone, f1 = the slip's -1.1 Hz at -860 A plus 1.6 Hz/s, the inverter's
+ * -5 / +7 harmonics): the field turns backwards first, so the transform locks with dir -1, then
+ * turns forward. The canceller's tracker response must be taken at the frequency along its
+ * (mirrored) frame, dir f1 < 0 there: |f1| took its conjugate and left 0.94 / 0.64 A of the 6 f1
+ * line in i1q over 4-6 / 6-8 s (the raw line is 1.1-1.4 A; motoring from standstill 0.002 /
+ * 0.01 A). Bound 0.1 A (the other cases' bound after the start). */
+static void braking_start(void)
+{
+    rcase c = {.still_s = 0.5,
+               .iq = -860.0,
+               .f1_dot = 1.6,
+               .harm_t = 0.0,
+               .hold_t = -1.0,
+               .nphase = 3,
+               .seed = UINT64_C(0x401d0002),
+               .dur = 8.0};
+    rrun r = synth(&c);
+    float *iq = malloc((size_t)r.n * sizeof *iq), *f1 = malloc((size_t)r.n * sizeof *f1);
+    torsio_phase_stats st;
+    transform(&c, &r, iq, f1, &st);
+    double mid = l6(&r, iq, 4.0, 6.0), late = l6(&r, iq, 6.0, 8.0), f5 = f1[(long)(5.0 * FS)];
+    double err = mean_abs_err(&r, iq, 4.0, 8.0, 0);
+    printf("braking from standstill: f1 at 5 s %.2f Hz (true %.2f), i1q error %.2f A, 6 f1 line "
+           "over 4-6 s %.3f A, 6-8 s %.3f A\n",
+           f5, -1.1 + 1.6 * 4.5, err, mid, late);
+    CHECK(f5 > 0.0, "braking start: f1 %.2f Hz at 5 s", f5);
+    CHECK(err <= 0.01 * 860.0, "braking start: i1q %.2f A off the truth on average", err);
+    CHECK(mid <= 0.1, "braking start: 6 f1 line %.3f A left over 4-6 s", mid);
+    CHECK(late <= 0.1, "braking start: 6 f1 line %.3f A left over 6-8 s", late);
+    free(iq);
+    free(f1);
+    rfree(&r);
+}
+
 static void clipped(void)
 {
     for (int np = 3; np >= 2; np--) {
@@ -415,6 +454,7 @@ int main(void)
     reverse();
     held();
     held_harm();
+    braking_start();
     clipped();
     quantised_peak();
     return check_report();
