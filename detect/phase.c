@@ -61,7 +61,13 @@
     4.0 /* a quantised sine repeats its peak value while it is within one step q of it, a turn of
            2 sqrt(2 q / |x|); a run at the extreme is a clip once the current vector has turned
            RAIL_Q times that (q the channel's smallest step seen; a float recording's is tiny) */
-#define ZS_TAU_S 1.0 /* [s] time constant of the zero sequence's mean (the offsets' sum) */
+#define RAIL_FLOAT                                                                                 \
+    (1.0 / 1048576.0) /* a float recording (its values are not whole multiples of its smallest
+                         step, or that step is below 2^-20 of them: no converter of 20 bits or
+                         fewer) repeats no value by chance: its extreme met RAIL_RUN times again,
+                         in a row or not, is the range (the PWM ripple on the clip level touches
+                         it in single frames at first, a clip a run in a row waits for) */
+#define ZS_TAU_S 1.0  /* [s] time constant of the zero sequence's mean (the offsets' sum) */
 #define N_MULT   4
 #define N_HARM   (2 * N_MULT)
 #define HARM_FMIN                                                                                  \
@@ -125,6 +131,7 @@ struct torsio_phase {
     int rail_run[3];              /* frames in a row a channel repeated its extreme */
     double rail_rot[3];           /* the loop's turn over that run [rad] */
     float q_step[3];              /* each channel's smallest change between frames (its step) */
+    int hit_hi[3], hit_lo[3];     /* frames a float channel met its extreme again (RAIL_FLOAT) */
     float rail_hi[3], rail_lo[3]; /* the range found (NaN: none yet): a sample there is clipped */
     double held_rot;              /* the loop's turn since the recorded frame last changed [rad] */
     double zm[10], c_zs; /* exponential means over unclipped frames of 1, alpha, beta, alpha^2,
@@ -321,6 +328,7 @@ void torsio_phase_reset(torsio_phase *p)
         p->rail_run[k] = 0;
         p->rail_rot[k] = 0.0;
         p->q_step[k] = INFINITY;
+        p->hit_hi[k] = p->hit_lo[k] = 0;
         p->rail_hi[k] = p->rail_lo[k] = NAN;
     }
     p->held_rot = 0.0;
@@ -913,6 +921,18 @@ static void coast(torsio_phase *p)
     /* the harmonics' frame coasts with it (hs_d unchanged) */
 }
 
+/* x is a float recording's value, not a converter's step count (RAIL_FLOAT): a quantised
+ * channel's values are whole multiples of its step q (to float rounding). */
+static int float_value(float q, float x)
+{
+    if (!(q > 0.0f) || isinf(q))
+        return 0; /* no step seen yet: no decision */
+    double r = fabs((double)x) / (double)q;
+    if (r * RAIL_FLOAT > 1.0)
+        return 1;
+    return fabs(r - rint(r)) > 0.01;
+}
+
 /* Rebuild phase k of a frame (three phases, the others unclipped) on the zero-sequence plane z =
  * o + u alpha + v beta of the unclipped frames (0a): z, alpha and beta are linear in x_k. */
 static void zs_repair(const torsio_phase *p, float *x, int k)
@@ -1001,13 +1021,23 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         const double turn = p->locked ? fabs(p->omega + p->kp * p->err_lp) * p->inv_fs : 0.0;
         for (int k = 0; k < np && !inside && !bad; k++) {
             int ext = x[k] >= p->x_hi[k] || x[k] <= p->x_lo[k];
+            int again_hi = x[k] == p->x_hi[k], again_lo = x[k] == p->x_lo[k];
             if (x[k] > p->x_hi[k]) {
                 p->x_hi[k] = x[k];
                 p->rail_hi[k] = NAN; /* a larger value: what looked like the range was not */
+                p->hit_hi[k] = 0;
             }
             if (x[k] < p->x_lo[k]) {
                 p->x_lo[k] = x[k];
                 p->rail_lo[k] = NAN;
+                p->hit_lo[k] = 0;
+            }
+            if ((again_hi | again_lo) && p->locked && x[k] != 0.0f &&
+                float_value(p->q_step[k], x[k])) {
+                if (again_hi && ++p->hit_hi[k] >= RAIL_RUN)
+                    p->rail_hi[k] = x[k];
+                if (again_lo && ++p->hit_lo[k] >= RAIL_RUN)
+                    p->rail_lo[k] = x[k];
             }
             float dx = fabsf(x[k] - p->x_prev[k]);
             if (dx > 0.0f && dx < p->q_step[k])

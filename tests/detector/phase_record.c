@@ -28,7 +28,11 @@
  *     0.5) A and 1 % gain errors: with three phases a clipped sample is rebuilt from the other
  *     two (every clipped sample counted and repaired), i1q within 0.5 A rms over 2-5 s of the
  *     same currents unclipped and the 6 f1 content at most 0.1 A; with two sensors the clipped samples are counted and
- *     none repaired. */
+ *     none repaired;
+ *   - clipping under the PWM carrier's ripple (8 A at 2 kHz, a float recording, a start from
+ *     standstill): each rail's first passage touches the clip level in single frames; the rail
+ *     must be known from the extreme met again (RAIL_FLOAT), i1q within 1.5 A rms of the
+ *     unclipped run in every 10 ms from 0.9 s (4.9 A with runs in a row only). */
 #include "check.h"
 #include "phase_synth.h"
 #include "torsio/phase.h"
@@ -59,6 +63,7 @@ typedef struct rcase {
     int acb;         /* phases recorded in the order a, c, b: the machine turning backwards */
     double quant;    /* the recorder's step [A] (0: none) */
     int no_noise;    /* no sensor noise (a quantised peak then repeats for many frames) */
+    double ripple;   /* the PWM carrier's sideband at 2 kHz, - 2 x the angle, this large [A] */
 } rcase;
 
 typedef struct rrun {
@@ -106,6 +111,8 @@ static rrun synth(const rcase *c)
             for (int h = 0; h < 2; h++)
                 i += rel[h] * mag * cexp(I * (ord[h] * th + ph0[h]));
         }
+        if (c->ripple > 0.0)
+            i += c->ripple * cexp(I * (2.0 * M_PI * 2000.0 * t - 2.0 * th));
         if (t < c->off_s)
             i = 0.0;
         r.iq_true[k] = iq;
@@ -374,6 +381,55 @@ static void braking_start(void)
     rfree(&r);
 }
 
+/* Clipping at low f1 with the PWM carrier's ripple (8 A at 2 kHz) on a float recording: the
+ * phase current touches the clip level in single frames at first, so a rail found only from
+ * RAIL_RUN frames in a row left the clipped samples of each rail's first passage as flat tops
+ * (162 of 38081 clipped samples unrepaired in bench/stress x10_real_clip880 stand_quiet#1, bursts
+ * of 4-7 A in i1q and a false 0.48 A event at 60 Hz). A float channel's extreme met again is the
+ * range (RAIL_FLOAT): at most RAIL_RUN + 1 clipped frames per rail before it is known. */
+static void clipped_ripple(void)
+{
+    rcase c = {.still_s = 0.5,
+               .iq = 860.0,
+               .f1_dot = 1.6,
+               .harm_t = -1.0,
+               .hold_t = -1.0,
+               .clip = 0.96,
+               .harsh = 1,
+               .nphase = 3,
+               .seed = UINT64_C(0xc11b0003),
+               .dur = 3.0,
+               .ripple = 8.0};
+    rcase c0 = c;
+    c0.clip = 0.0;
+    rrun r = synth(&c), r0 = synth(&c0);
+    float *iq = malloc((size_t)r.n * sizeof *iq), *iq0 = malloc((size_t)r.n * sizeof *iq0);
+    torsio_phase_stats st, st0;
+    transform(&c, &r, iq, NULL, &st);
+    transform(&c0, &r0, iq0, NULL, &st0);
+    /* the largest i1q difference from the same currents unclipped, in 10 ms windows (rms) */
+    long w = (long)(0.01 * FS);
+    double worst = 0.0;
+    for (long a = (long)(0.9 * FS); a + w <= r.n; a += w) {
+        double e2 = 0.0;
+        for (long k = a; k < a + w; k++)
+            e2 += (iq[k] - iq0[k]) * (iq[k] - iq0[k]);
+        worst = fmax(worst, sqrt(e2 / (double)w));
+    }
+    printf("clipped at 0.96 of the peak with an 8 A ripple, from standstill: %llu repaired, "
+           "largest i1q rms "
+           "difference from the unclipped run over 10 ms %.2f A\n",
+           (unsigned long long)st.repaired, worst);
+    CHECK(st.repaired > 1000, "clipping not repaired (%llu samples)",
+          (unsigned long long)st.repaired);
+    CHECK(worst <= 1.5, "clipped with a ripple: i1q %.2f A rms off the unclipped run over 10 ms",
+          worst);
+    free(iq);
+    free(iq0);
+    rfree(&r);
+    rfree(&r0);
+}
+
 static void clipped(void)
 {
     for (int np = 3; np >= 2; np--) {
@@ -456,6 +512,7 @@ int main(void)
     held_harm();
     braking_start();
     clipped();
+    clipped_ripple();
     quantised_peak();
     return check_report();
 }
