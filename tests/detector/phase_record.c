@@ -21,11 +21,18 @@
  *     hold before); with the inverter's harmonics the 6 f1 line in i1q at most 0.1 A over the
  *     0.3 s after the gap and later (the harmonics' frame coasts with the loop; it stood still
  *     over the gap: 4.5 rad off at the 6th order, pulled back at 1 Hz);
+ *   - regenerative braking from standstill (i1q 0 -> -860 A): the field turns backwards on the
+ *     slip first (a lock with dir -1), then forward: the 6 f1 line at most 0.1 A over 4-6 and
+ *     6-8 s (the canceller's response was taken at |f1| there, its conjugate: 0.94 A left);
  *   - clipping at the converter's range, 0.96 of the peak phase current, offsets (2, -1.5,
  *     0.5) A and 1 % gain errors: with three phases a clipped sample is rebuilt from the other
  *     two (every clipped sample counted and repaired), i1q within 0.5 A rms over 2-5 s of the
  *     same currents unclipped and the 6 f1 content at most 0.1 A; with two sensors the clipped samples are counted and
- *     none repaired. */
+ *     none repaired;
+ *   - clipping under the PWM carrier's ripple (8 A at 2 kHz, a float recording, a start from
+ *     standstill): each rail's first passage touches the clip level in single frames; the rail
+ *     must be known from the extreme met again (RAIL_FLOAT), i1q within 1.5 A rms of the
+ *     unclipped run in every 10 ms from 0.9 s (4.9 A with runs in a row only). */
 #include "check.h"
 #include "phase_synth.h"
 #include "torsio/phase.h"
@@ -56,6 +63,7 @@ typedef struct rcase {
     int acb;         /* phases recorded in the order a, c, b: the machine turning backwards */
     double quant;    /* the recorder's step [A] (0: none) */
     int no_noise;    /* no sensor noise (a quantised peak then repeats for many frames) */
+    double ripple;   /* the PWM carrier's sideband at 2 kHz, - 2 x the angle, this large [A] */
 } rcase;
 
 typedef struct rrun {
@@ -103,6 +111,8 @@ static rrun synth(const rcase *c)
             for (int h = 0; h < 2; h++)
                 i += rel[h] * mag * cexp(I * (ord[h] * th + ph0[h]));
         }
+        if (c->ripple > 0.0)
+            i += c->ripple * cexp(I * (2.0 * M_PI * 2000.0 * t - 2.0 * th));
         if (t < c->off_s)
             i = 0.0;
         r.iq_true[k] = iq;
@@ -151,6 +161,7 @@ static void transform(const rcase *c, const rrun *r, float *iq, float *f1, torsi
     torsio_phase_config_default(&pc);
     pc.sample_rate = FS;
     pc.n_phases = c->nphase;
+    pc.braking = c->iq < 0.0;
     int err = 0;
     torsio_phase *p = torsio_phase_create(&pc, &err);
     CHECK(p != NULL, "create: %s", torsio_phase_strerror(err));
@@ -335,6 +346,90 @@ static void held_harm(void)
     rfree(&r);
 }
 
+/* Regenerative braking from standstill (i1q 0 -> -860 A over 0.5 s after 0.5 s of the
+ * magnetising current alone, f1 = the slip's -1.1 Hz at -860 A plus 1.6 Hz/s, the inverter's
+ * -5 / +7 harmonics): the field turns backwards first, so the transform locks with dir -1, then
+ * turns forward. The canceller's tracker response must be taken at the frequency along its
+ * (mirrored) frame, dir f1 < 0 there: |f1| took its conjugate and left 0.94 / 0.64 A of the 6 f1
+ * line in i1q over 4-6 / 6-8 s (the raw line is 1.1-1.4 A; motoring from standstill 0.002 /
+ * 0.01 A). Bound 0.1 A (the other cases' bound after the start). */
+static void braking_start(void)
+{
+    rcase c = {.still_s = 0.5,
+               .iq = -860.0,
+               .f1_dot = 1.6,
+               .harm_t = 0.0,
+               .hold_t = -1.0,
+               .nphase = 3,
+               .seed = UINT64_C(0x401d0002),
+               .dur = 8.0};
+    rrun r = synth(&c);
+    float *iq = malloc((size_t)r.n * sizeof *iq), *f1 = malloc((size_t)r.n * sizeof *f1);
+    torsio_phase_stats st;
+    transform(&c, &r, iq, f1, &st);
+    double mid = l6(&r, iq, 4.0, 6.0), late = l6(&r, iq, 6.0, 8.0), f5 = f1[(long)(5.0 * FS)];
+    double err = mean_abs_err(&r, iq, 4.0, 8.0, 0);
+    printf("braking from standstill: f1 at 5 s %.2f Hz (true %.2f), i1q error %.2f A, 6 f1 line "
+           "over 4-6 s %.3f A, 6-8 s %.3f A\n",
+           f5, -1.1 + 1.6 * 4.5, err, mid, late);
+    CHECK(f5 > 0.0, "braking start: f1 %.2f Hz at 5 s", f5);
+    CHECK(err <= 0.01 * 860.0, "braking start: i1q %.2f A off the truth on average", err);
+    CHECK(mid <= 0.1, "braking start: 6 f1 line %.3f A left over 4-6 s", mid);
+    CHECK(late <= 0.1, "braking start: 6 f1 line %.3f A left over 6-8 s", late);
+    free(iq);
+    free(f1);
+    rfree(&r);
+}
+
+/* Clipping at low f1 with the PWM carrier's ripple (8 A at 2 kHz) on a float recording: the
+ * phase current touches the clip level in single frames at first, so a rail found only from
+ * RAIL_RUN frames in a row left the clipped samples of each rail's first passage as flat tops
+ * (162 of 38081 clipped samples unrepaired in bench/stress x10_real_clip880 stand_quiet#1, bursts
+ * of 4-7 A in i1q and a false 0.48 A event at 60 Hz). A float channel's extreme met again is the
+ * range (RAIL_FLOAT): at most RAIL_RUN + 1 clipped frames per rail before it is known. */
+static void clipped_ripple(void)
+{
+    rcase c = {.still_s = 0.5,
+               .iq = 860.0,
+               .f1_dot = 1.6,
+               .harm_t = -1.0,
+               .hold_t = -1.0,
+               .clip = 0.96,
+               .harsh = 1,
+               .nphase = 3,
+               .seed = UINT64_C(0xc11b0003),
+               .dur = 3.0,
+               .ripple = 8.0};
+    rcase c0 = c;
+    c0.clip = 0.0;
+    rrun r = synth(&c), r0 = synth(&c0);
+    float *iq = malloc((size_t)r.n * sizeof *iq), *iq0 = malloc((size_t)r.n * sizeof *iq0);
+    torsio_phase_stats st, st0;
+    transform(&c, &r, iq, NULL, &st);
+    transform(&c0, &r0, iq0, NULL, &st0);
+    /* the largest i1q difference from the same currents unclipped, in 10 ms windows (rms) */
+    long w = (long)(0.01 * FS);
+    double worst = 0.0;
+    for (long a = (long)(0.9 * FS); a + w <= r.n; a += w) {
+        double e2 = 0.0;
+        for (long k = a; k < a + w; k++)
+            e2 += (iq[k] - iq0[k]) * (iq[k] - iq0[k]);
+        worst = fmax(worst, sqrt(e2 / (double)w));
+    }
+    printf("clipped at 0.96 of the peak with an 8 A ripple, from standstill: %llu repaired, "
+           "largest i1q rms "
+           "difference from the unclipped run over 10 ms %.2f A\n",
+           (unsigned long long)st.repaired, worst);
+    CHECK(st.repaired > 1000, "clipping not repaired (%llu samples)",
+          (unsigned long long)st.repaired);
+    CHECK(worst <= 1.5, "clipped with a ripple: i1q %.2f A rms off the unclipped run over 10 ms",
+          worst);
+    free(iq);
+    free(iq0);
+    rfree(&r);
+    rfree(&r0);
+}
+
 static void clipped(void)
 {
     for (int np = 3; np >= 2; np--) {
@@ -415,7 +510,9 @@ int main(void)
     reverse();
     held();
     held_harm();
+    braking_start();
     clipped();
+    clipped_ripple();
     quantised_peak();
     return check_report();
 }
