@@ -718,7 +718,8 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         det->ndec >= det->warm_dec)
         det->slip_last_evidence = det->pos;
     if (!fs->up) {
-        if (det->slip_last_evidence >= 0 && det->pos - det->slip_last_evidence < det->fs * 0.02)
+        if (det->slip_last_evidence >= 0 &&
+            (double)(det->pos - det->slip_last_evidence) < det->fs * 0.02)
             det_raise(det, o, TORSIO_EV_SLIP, det->slip_onset > 0 ? det->slip_onset : det->pos,
                       0.0);
     } else if (det->pos - det->slip_last_evidence > (int64_t)(0.5 * det->fs)) {

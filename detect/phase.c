@@ -1007,7 +1007,7 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             /* the common frame: only each channel's smallest step to follow */
             for (int k = 0; k < np; k++) {
                 float dx = fabsf(x[k] - p->x_prev[k]);
-                p->q_step[k] = (dx > 0.0f) & (dx < p->q_step[k]) ? dx : p->q_step[k];
+                p->q_step[k] = ((dx > 0.0f) & (dx < p->q_step[k])) ? dx : p->q_step[k];
                 p->rail_run[k] = 0;
                 p->rail_rot[k] = 0.0;
             }
