@@ -95,7 +95,7 @@ static void detect(const float *iq, long n, evs *out) { detect_f1(iq, NULL, n, o
 static long gains(double f1, double osc_A, double cal_tau_s, float *iq_phase, float *f1_out)
 {
     long n = (long)(DUR * FS);
-    float *abc = malloc((size_t)n * 3 * sizeof *abc), *dq = malloc((size_t)n * 2 * sizeof *dq);
+    float *abc = malloc((size_t)n * 3 * sizeof *abc);
     psynth ps = {21};
     const double g[3] = {0.002, -0.001, -0.001};
     for (long k = 0; k < n; k++) {
@@ -110,12 +110,9 @@ static long gains(double f1, double osc_A, double cal_tau_s, float *iq_phase, fl
     c.sample_rate = FS;
     c.cal_tau_s = cal_tau_s;
     torsio_phase *p = torsio_phase_create(&c, NULL);
-    torsio_phase_process(p, abc, (size_t)n, dq, f1_out);
-    for (long k = 0; k < n; k++)
-        iq_phase[k] = dq[2 * k + 1];
+    ps_phase_iq(p, abc, n, iq_phase, f1_out);
     torsio_phase_destroy(p);
     free(abc);
-    free(dq);
     return n;
 }
 
@@ -134,7 +131,7 @@ static int count_kind(const evs *e, int kind, double t0, double t1)
 static double from_start(int nphase, double f1, double osc_A)
 {
     long n = (long)(5.0 * FS);
-    float *abc = malloc((size_t)n * 3 * sizeof *abc), *dq = malloc((size_t)n * 2 * sizeof *dq);
+    float *abc = malloc((size_t)n * 3 * sizeof *abc);
     float *iq = malloc((size_t)n * sizeof *iq), *f = malloc((size_t)n * sizeof *f);
     psynth ps = {31};
     for (long k = 0; k < n; k++) {
@@ -148,9 +145,7 @@ static double from_start(int nphase, double f1, double osc_A)
     c.sample_rate = FS;
     c.n_phases = nphase;
     torsio_phase *p = torsio_phase_create(&c, NULL);
-    torsio_phase_process(p, abc, (size_t)n, dq, f);
-    for (long k = 0; k < n; k++)
-        iq[k] = dq[2 * k + 1];
+    ps_phase_iq(p, abc, n, iq, f);
     evs e;
     detect_f1(iq, f, n, &e);
     double first = NAN;
@@ -159,7 +154,6 @@ static double from_start(int nphase, double f1, double osc_A)
             first = (double)e.v[i].start / FS;
     torsio_phase_destroy(p);
     free(abc);
-    free(dq);
     free(iq);
     free(f);
     return first;
@@ -210,7 +204,7 @@ static double sensors_osc_at(int nphase, double id, double iqdc, const double of
                              const double gain[3], double cal_tau_s, double t_osc, uint64_t seed)
 {
     long n = (long)(10.0 * FS);
-    float *abc = malloc((size_t)n * 3 * sizeof *abc), *dq = malloc((size_t)n * 2 * sizeof *dq);
+    float *abc = malloc((size_t)n * 3 * sizeof *abc);
     float *iq = malloc((size_t)n * sizeof *iq), *f = malloc((size_t)n * sizeof *f);
     psynth ps = {seed};
     for (long k = 0; k < n; k++) {
@@ -229,9 +223,7 @@ static double sensors_osc_at(int nphase, double id, double iqdc, const double of
     c.id0_A = id;
     c.cal_tau_s = cal_tau_s;
     torsio_phase *p = torsio_phase_create(&c, NULL);
-    torsio_phase_process(p, abc, (size_t)n, dq, f);
-    for (long k = 0; k < n; k++)
-        iq[k] = dq[2 * k + 1];
+    ps_phase_iq(p, abc, n, iq, f);
     evs e;
     detect_f1(iq, f, n, &e);
     double first = NAN;
@@ -240,7 +232,6 @@ static double sensors_osc_at(int nphase, double id, double iqdc, const double of
             first = (double)e.v[i].start / FS - t_osc;
     torsio_phase_destroy(p);
     free(abc);
-    free(dq);
     free(iq);
     free(f);
     return first;

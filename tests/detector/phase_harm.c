@@ -101,39 +101,27 @@ static torsio_phase *make(double harm_tau_s)
 static void transform(const float *abc, long n, double harm_tau_s, float *iq, float *f1)
 {
     torsio_phase *p = make(harm_tau_s);
-    float *dq = malloc((size_t)n * 2 * sizeof *dq);
-    torsio_phase_process(p, abc, (size_t)n, dq, f1);
-    for (long k = 0; k < n; k++)
-        iq[k] = dq[2 * k + 1];
-    free(dq);
+    ps_phase_iq(p, abc, n, iq, f1);
     torsio_phase_destroy(p);
 }
+
+static double case_angle(const void *c, long k) { return angle_at(c, (double)k / FS); }
 
 /* Amplitude of i1q's content at order m of the known angle (m f1), over [t0, t1) [A]. */
 static double order_amp(const hcase *c, const float *iq, double m, double t0, double t1)
 {
-    long a = (long)(t0 * FS), b = (long)(t1 * FS);
-    double mean = 0.0;
-    for (long k = a; k < b; k++)
-        mean += iq[k];
-    mean /= (double)(b - a);
-    double complex z = 0.0;
-    for (long k = a; k < b; k++)
-        z += (iq[k] - mean) * cexp(-I * m * angle_at(c, (double)k / FS));
-    return 2.0 * cabs(z) / (double)(b - a);
+    return ps_angle_amp(iq, (long)(t0 * FS), (long)(t1 * FS), m, case_angle, c);
+}
+
+static double time_angle(const void *ctx, long k)
+{
+    (void)ctx;
+    return 2.0 * M_PI * (double)k / FS;
 }
 
 static double tone_amp(const float *iq, double f, double t0, double t1)
 {
-    long a = (long)(t0 * FS), b = (long)(t1 * FS);
-    double mean = 0.0;
-    for (long k = a; k < b; k++)
-        mean += iq[k];
-    mean /= (double)(b - a);
-    double complex z = 0.0;
-    for (long k = a; k < b; k++)
-        z += (iq[k] - mean) * cexp(-2.0 * M_PI * I * f * (double)k / FS);
-    return 2.0 * cabs(z) / (double)(b - a);
+    return ps_angle_amp(iq, (long)(t0 * FS), (long)(t1 * FS), f, time_angle, NULL);
 }
 
 static void constant_f1(void)

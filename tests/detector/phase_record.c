@@ -70,11 +70,13 @@ typedef struct rrun {
     long n;
     float *abc;
     double *iq_true, *th; /* the truth and the current's angle per frame */
+    float *iq, *f1;       /* the transform's, per frame (run) */
+    torsio_phase_stats st;
 } rrun;
 
 static rrun synth(const rcase *c)
 {
-    rrun r;
+    rrun r = {0};
     r.n = (long)(c->dur * FS);
     r.abc = malloc((size_t)r.n * 3 * sizeof *r.abc);
     r.iq_true = malloc((size_t)r.n * sizeof *r.iq_true);
@@ -152,6 +154,8 @@ static void rfree(rrun *r)
     free(r->abc);
     free(r->iq_true);
     free(r->th);
+    free(r->iq);
+    free(r->f1);
 }
 
 /* The transform: i1q and f1 per frame, and its stats. */
@@ -165,36 +169,36 @@ static void transform(const rcase *c, const rrun *r, float *iq, float *f1, torsi
     int err = 0;
     torsio_phase *p = torsio_phase_create(&pc, &err);
     CHECK(p != NULL, "create: %s", torsio_phase_strerror(err));
-    float *dq = malloc((size_t)r->n * 2 * sizeof *dq);
-    torsio_phase_process(p, r->abc, (size_t)r->n, dq, f1);
-    for (long k = 0; k < r->n; k++)
-        iq[k] = dq[2 * k + 1];
+    ps_phase_iq(p, r->abc, r->n, iq, f1);
     torsio_phase_get_stats(p, st);
-    free(dq);
     torsio_phase_destroy(p);
 }
 
-/* i1q's content at 6 f1 of the flux angle over [t0, t1) [A] (the two orders -5, +7 both land
- * there in i1q). */
-static double l6(const rrun *r, const float *iq, double t0, double t1)
+/* A case synthesised and through the transform: r.iq, r.f1, r.st. */
+static rrun run(const rcase *c)
 {
-    long a = (long)(t0 * FS), b = (long)(t1 * FS);
-    double mean = 0.0;
-    for (long k = a; k < b; k++)
-        mean += iq[k];
-    mean /= (double)(b - a);
-    double complex z = 0.0;
-    for (long k = a; k < b; k++)
-        z += (iq[k] - mean) * cexp(-6.0 * I * r->th[k]);
-    return 2.0 * cabs(z) / (double)(b - a);
+    rrun r = synth(c);
+    r.iq = malloc((size_t)r.n * sizeof *r.iq);
+    r.f1 = malloc((size_t)r.n * sizeof *r.f1);
+    transform(c, &r, r.iq, r.f1, &r.st);
+    return r;
 }
 
-static double mean_abs_err(const rrun *r, const float *iq, double t0, double t1, int rms)
+static double run_angle(const void *r, long k) { return ((const rrun *)r)->th[k]; }
+
+/* i1q's content at 6 f1 of the flux angle over [t0, t1) [A] (the two orders -5, +7 both land
+ * there in i1q). */
+static double l6(const rrun *r, double t0, double t1)
+{
+    return ps_angle_amp(r->iq, (long)(t0 * FS), (long)(t1 * FS), 6.0, run_angle, r);
+}
+
+static double mean_abs_err(const rrun *r, double t0, double t1, int rms)
 {
     long a = (long)(t0 * FS), b = (long)(t1 * FS);
     double s = 0.0;
     for (long k = a; k < b; k++) {
-        double e = iq[k] - r->iq_true[k];
+        double e = r->iq[k] - r->iq_true[k];
         s += rms ? e * e : fabs(e);
     }
     s /= (double)(b - a);
@@ -217,17 +221,14 @@ static void standstill(void)
                    .dur = 6.8,
                    .off_s = s >= 3 ? 0.3 : 0.0,
                    .creep_hz = s >= 3 ? -0.1 : 0.0};
-        rrun r = synth(&c);
-        float *iq = malloc((size_t)r.n * sizeof *iq), *f1 = malloc((size_t)r.n * sizeof *f1);
-        torsio_phase_stats st;
-        transform(&c, &r, iq, f1, &st);
+        rrun r = run(&c);
         double t3 = 3.0 + c.off_s;
-        double f3 = f1[(long)(t3 * FS)], err = mean_abs_err(&r, iq, t3, t3 + 3.0, 0);
-        double line = l6(&r, iq, t3 + 1.0, t3 + 3.0);
+        double f3 = r.f1[(long)(t3 * FS)], err = mean_abs_err(&r, t3, t3 + 3.0, 0);
+        double line = l6(&r, t3 + 1.0, t3 + 3.0);
         printf("standstill start, seed %d: f1 at 3 s %.2f Hz (true %.2f), i1q error %.2f A, 6 f1 "
                "line over 4-6 s %.3f A, %llu acquisition(s)\n",
                s, f3, 1.1 * 600.0 / 860.0 + 1.6 * 2.5, err, line,
-               (unsigned long long)st.acquisitions);
+               (unsigned long long)r.st.acquisitions);
         CHECK(f3 > 0.0, "seed %d: locked in the wrong direction (f1 %.2f Hz at 3 s)", s, f3);
         /* no lock while the vector stands (it tells no direction) */
         rrun rs = r;
@@ -240,8 +241,6 @@ static void standstill(void)
         free(iqs);
         CHECK(err <= 0.01 * c.iq, "seed %d: i1q %.2f A off the truth on average", s, err);
         CHECK(line <= 0.2, "seed %d: 6 f1 line %.3f A left", s, line);
-        free(iq);
-        free(f1);
         rfree(&r);
     }
 }
@@ -267,17 +266,12 @@ static void reverse(void)
                     .dur = 6.5,
                     .acb = 1}};
     for (int i = 0; i < 2; i++) {
-        rrun r = synth(&cs[i]);
-        float *iq = malloc((size_t)r.n * sizeof *iq), *f1 = malloc((size_t)r.n * sizeof *f1);
-        torsio_phase_stats st;
-        transform(&cs[i], &r, iq, f1, &st);
-        double line = l6(&r, iq, 4.0, 6.0), f4 = f1[(long)(4.0 * FS)];
+        rrun r = run(&cs[i]);
+        double line = l6(&r, 4.0, 6.0), f4 = r.f1[(long)(4.0 * FS)];
         printf("%s, backwards: f1 at 4 s %.2f Hz, 6 f1 line over 4-6 s %.3f A\n",
                i ? "standstill start" : "f1 20 Hz", f4, line);
         CHECK(f4 < 0.0, "backwards: f1 %.2f Hz", f4);
         CHECK(line <= 0.1, "backwards (%d): 6 f1 line %.3f A left", i, line);
-        free(iq);
-        free(f1);
         rfree(&r);
     }
 }
@@ -291,30 +285,26 @@ static void held(void)
                .nphase = 3,
                .seed = UINT64_C(0x401d0001),
                .dur = 3.0};
-    rrun r = synth(&c);
-    float *iq = malloc((size_t)r.n * sizeof *iq);
-    torsio_phase_stats st;
-    transform(&c, &r, iq, NULL, &st);
+    rrun r = run(&c);
     long h0 = (long)(1.5 * FS), h1 = h0 + (long)(0.004 * FS);
     long nan_in = 0;
     double worst = 0.0;
     for (long k = (long)(0.5 * FS); k < r.n; k++) {
         if (k > h0 && k < h1) {
-            nan_in += isnan(iq[k]);
+            nan_in += isnan(r.iq[k]);
             continue;
         }
-        double e = fabs(iq[k] - r.iq_true[k]);
-        worst = isnan(iq[k]) || e > worst ? (isnan(iq[k]) ? INFINITY : e) : worst;
+        double e = fabs(r.iq[k] - r.iq_true[k]);
+        worst = isnan(r.iq[k]) || e > worst ? (isnan(r.iq[k]) ? INFINITY : e) : worst;
     }
     long nh = h1 - h0 - 1;
     printf("held samples (%ld frames at 1.5 s): %ld of them gaps, held_frames %llu, largest i1q "
            "error elsewhere %.2f A\n",
-           nh, nan_in, (unsigned long long)st.held_frames, worst);
+           nh, nan_in, (unsigned long long)r.st.held_frames, worst);
     CHECK(nan_in >= (long)(0.9 * (double)nh), "held frames: only %ld of %ld are gaps", nan_in, nh);
-    CHECK(st.held_frames >= (uint64_t)(0.9 * (double)nh), "held_frames %llu of %ld",
-          (unsigned long long)st.held_frames, nh);
+    CHECK(r.st.held_frames >= (uint64_t)(0.9 * (double)nh), "held_frames %llu of %ld",
+          (unsigned long long)r.st.held_frames, nh);
     CHECK(worst <= 2.0, "held samples: i1q %.2f A off elsewhere", worst);
-    free(iq);
     rfree(&r);
 }
 
@@ -331,18 +321,13 @@ static void held_harm(void)
                .nphase = 3,
                .seed = UINT64_C(0x401d0002),
                .dur = 3.0};
-    rrun r = synth(&c);
-    float *iq = malloc((size_t)r.n * sizeof *iq);
-    torsio_phase_stats st;
-    transform(&c, &r, iq, NULL, &st);
-    double before = l6(&r, iq, 1.0, 1.5), after = l6(&r, iq, 1.51, 1.81),
-           late = l6(&r, iq, 1.81, 2.5);
+    rrun r = run(&c);
+    double before = l6(&r, 1.0, 1.5), after = l6(&r, 1.51, 1.81), late = l6(&r, 1.81, 2.5);
     printf("held samples with inverter harmonics: 6 f1 in i1q %.3f A before, %.3f A over the "
            "0.3 s after, %.3f A later (held_frames %llu)\n",
-           before, after, late, (unsigned long long)st.held_frames);
+           before, after, late, (unsigned long long)r.st.held_frames);
     CHECK(after <= 0.1, "6 f1 line after a held-sample gap %.3f A", after);
     CHECK(late <= 0.1, "6 f1 line later after a held-sample gap %.3f A", late);
-    free(iq);
     rfree(&r);
 }
 
@@ -363,12 +348,9 @@ static void braking_start(void)
                .nphase = 3,
                .seed = UINT64_C(0x401d0002),
                .dur = 8.0};
-    rrun r = synth(&c);
-    float *iq = malloc((size_t)r.n * sizeof *iq), *f1 = malloc((size_t)r.n * sizeof *f1);
-    torsio_phase_stats st;
-    transform(&c, &r, iq, f1, &st);
-    double mid = l6(&r, iq, 4.0, 6.0), late = l6(&r, iq, 6.0, 8.0), f5 = f1[(long)(5.0 * FS)];
-    double err = mean_abs_err(&r, iq, 4.0, 8.0, 0);
+    rrun r = run(&c);
+    double mid = l6(&r, 4.0, 6.0), late = l6(&r, 6.0, 8.0), f5 = r.f1[(long)(5.0 * FS)];
+    double err = mean_abs_err(&r, 4.0, 8.0, 0);
     printf("braking from standstill: f1 at 5 s %.2f Hz (true %.2f), i1q error %.2f A, 6 f1 line "
            "over 4-6 s %.3f A, 6-8 s %.3f A\n",
            f5, -1.1 + 1.6 * 4.5, err, mid, late);
@@ -376,8 +358,6 @@ static void braking_start(void)
     CHECK(err <= 0.01 * 860.0, "braking start: i1q %.2f A off the truth on average", err);
     CHECK(mid <= 0.1, "braking start: 6 f1 line %.3f A left over 4-6 s", mid);
     CHECK(late <= 0.1, "braking start: 6 f1 line %.3f A left over 6-8 s", late);
-    free(iq);
-    free(f1);
     rfree(&r);
 }
 
@@ -402,30 +382,24 @@ static void clipped_ripple(void)
                .ripple = 8.0};
     rcase c0 = c;
     c0.clip = 0.0;
-    rrun r = synth(&c), r0 = synth(&c0);
-    float *iq = malloc((size_t)r.n * sizeof *iq), *iq0 = malloc((size_t)r.n * sizeof *iq0);
-    torsio_phase_stats st, st0;
-    transform(&c, &r, iq, NULL, &st);
-    transform(&c0, &r0, iq0, NULL, &st0);
+    rrun r = run(&c), r0 = run(&c0);
     /* the largest i1q difference from the same currents unclipped, in 10 ms windows (rms) */
     long w = (long)(0.01 * FS);
     double worst = 0.0;
     for (long a = (long)(0.9 * FS); a + w <= r.n; a += w) {
         double e2 = 0.0;
         for (long k = a; k < a + w; k++)
-            e2 += (iq[k] - iq0[k]) * (iq[k] - iq0[k]);
+            e2 += (r.iq[k] - r0.iq[k]) * (r.iq[k] - r0.iq[k]);
         worst = fmax(worst, sqrt(e2 / (double)w));
     }
     printf("clipped at 0.96 of the peak with an 8 A ripple, from standstill: %llu repaired, "
            "largest i1q rms "
            "difference from the unclipped run over 10 ms %.2f A\n",
-           (unsigned long long)st.repaired, worst);
-    CHECK(st.repaired > 1000, "clipping not repaired (%llu samples)",
-          (unsigned long long)st.repaired);
+           (unsigned long long)r.st.repaired, worst);
+    CHECK(r.st.repaired > 1000, "clipping not repaired (%llu samples)",
+          (unsigned long long)r.st.repaired);
     CHECK(worst <= 1.5, "clipped with a ripple: i1q %.2f A rms off the unclipped run over 10 ms",
           worst);
-    free(iq);
-    free(iq0);
     rfree(&r);
     rfree(&r0);
 }
@@ -444,34 +418,29 @@ static void clipped(void)
                    .dur = 5.0};
         rcase c0 = c;
         c0.clip = 0.0;
-        rrun r = synth(&c), r0 = synth(&c0);
-        float *iq = malloc((size_t)r.n * sizeof *iq), *iq0 = malloc((size_t)r.n * sizeof *iq0);
-        torsio_phase_stats st, st0;
-        transform(&c, &r, iq, NULL, &st);
-        transform(&c0, &r0, iq0, NULL, &st0);
+        rrun r = run(&c), r0 = run(&c0);
         /* against the same currents unclipped (the sensors' common gain error, not observable,
          * is in both) */
         double e2 = 0.0;
         long a = (long)(2.0 * FS), b = (long)(5.0 * FS);
         for (long k = a; k < b; k++)
-            e2 += (iq[k] - iq0[k]) * (iq[k] - iq0[k]);
-        double err = sqrt(e2 / (double)(b - a)), line = l6(&r, iq, 2.0, 5.0);
-        uint64_t ncl = st.clipped[0] + st.clipped[1] + st.clipped[2];
+            e2 += (r.iq[k] - r0.iq[k]) * (r.iq[k] - r0.iq[k]);
+        double err = sqrt(e2 / (double)(b - a)), line = l6(&r, 2.0, 5.0);
+        uint64_t ncl = r.st.clipped[0] + r.st.clipped[1] + r.st.clipped[2];
         printf("clipped at 0.96 of the peak, %d phases: %llu clipped, %llu repaired, i1q rms "
                "difference from the unclipped run %.3f A, 6 f1 content %.3f A\n",
-               np, (unsigned long long)ncl, (unsigned long long)st.repaired, err, line);
+               np, (unsigned long long)ncl, (unsigned long long)r.st.repaired, err, line);
         CHECK(ncl > 1000, "%d phases: clipping not seen (%llu samples)", np,
               (unsigned long long)ncl);
         if (np == 3) {
-            CHECK(st.repaired == ncl, "repaired %llu of %llu clipped samples",
-                  (unsigned long long)st.repaired, (unsigned long long)ncl);
+            CHECK(r.st.repaired == ncl, "repaired %llu of %llu clipped samples",
+                  (unsigned long long)r.st.repaired, (unsigned long long)ncl);
             CHECK(err <= 0.5, "clipped, repaired: i1q rms difference %.3f A", err);
             CHECK(line <= 0.1, "clipped, repaired: 6 f1 content %.3f A", line);
         } else {
-            CHECK(st.repaired == 0, "two sensors: %llu repaired", (unsigned long long)st.repaired);
+            CHECK(r.st.repaired == 0, "two sensors: %llu repaired",
+                  (unsigned long long)r.st.repaired);
         }
-        free(iq);
-        free(iq0);
         rfree(&r);
         rfree(&r0);
     }
@@ -491,16 +460,12 @@ static void quantised_peak(void)
                .dur = 5.0,
                .quant = 1.0,
                .no_noise = 1};
-    rrun r = synth(&c);
-    float *iq = malloc((size_t)r.n * sizeof *iq);
-    torsio_phase_stats st;
-    transform(&c, &r, iq, NULL, &st);
-    uint64_t ncl = st.clipped[0] + st.clipped[1] + st.clipped[2];
+    rrun r = run(&c);
+    uint64_t ncl = r.st.clipped[0] + r.st.clipped[1] + r.st.clipped[2];
     printf("quantised (1 A), unclipped, f1 5 Hz: %llu clipped, %llu repaired\n",
-           (unsigned long long)ncl, (unsigned long long)st.repaired);
-    CHECK(ncl == 0 && st.repaired == 0, "a quantised peak taken for a clip: %llu samples",
+           (unsigned long long)ncl, (unsigned long long)r.st.repaired);
+    CHECK(ncl == 0 && r.st.repaired == 0, "a quantised peak taken for a clip: %llu samples",
           (unsigned long long)ncl);
-    free(iq);
     rfree(&r);
 }
 
