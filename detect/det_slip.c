@@ -312,21 +312,34 @@ static inline int lane_sums_exact(const torsio_detector *det, int j, int n, v2df
 #endif
 }
 
+/* The fit's sums over n means from ring index j, the exact ones where they are allowed, else the
+ * serial ones about z0 = the means at det->m_i (the same bits either way); the last y. */
+static inline double fit_sums(const torsio_detector *det, int j, int n, v2df *s, v2df *st, v2df *ss,
+                              double *sdq)
+{
+    double ylast;
+    if (lane_sums_exact(det, j, n, s, st, ss, sdq, &ylast))
+        return ylast;
+    const v2df z0 = {det->mq[det->m_i], det->mu[det->m_i]};
+    return lane_sums(det, j, n, z0, s, st, ss, sdq);
+}
+
 /* lane_sums in one variant (tests/detector/simd.c): -1 the fastest, 0 the serial sums, 1 the
  * exact sums (-1 returned where the window or the CPU does not allow them) */
 int det_lane_sums_variant(const torsio_detector *det, int j, int n, v2df *s, v2df *st, v2df *ss,
                           double *sdq, double *ylast, int variant)
 {
-    if (variant != 0 && lane_sums_exact(det, j, n, s, st, ss, sdq, ylast))
+    if (variant < 0) {
+        *ylast = fit_sums(det, j, n, s, st, ss, sdq);
         return 0;
+    }
     if (variant > 0)
-        return -1;
+        return lane_sums_exact(det, j, n, s, st, ss, sdq, ylast) ? 0 : -1;
     const v2df z0 = {det->mq[det->m_i], det->mu[det->m_i]};
     *ylast = lane_sums(det, j, n, z0, s, st, ss, sdq);
     return 0;
 }
 
-/* The smoothed mean at ring index i from the SLIP_SMOOTH means up to it. */
 /* The raw drop's rise to level d: the newest 10 ms means (index 0 newest) at which the drop last
  * stood under 10 % and under 90 % of d (N_DROP - 1 when it never did within the ring). */
 static void rise_span(const torsio_detector *det, double d, int *j10, int *j90)
@@ -340,6 +353,15 @@ static void rise_span(const torsio_detector *det, double d, int *j10, int *j90)
     }
 }
 
+/* A history of n values, newest first: v in front, the oldest out. */
+static inline void push_front(double *h, int n, double v)
+{
+    for (int k = n - 1; k > 0; k--)
+        h[k] = h[k - 1];
+    h[0] = v;
+}
+
+/* The smoothed mean at ring index i from the SLIP_SMOOTH means up to it. */
 static void smooth_at(torsio_detector *det, int i)
 {
     double su = 0.0;
@@ -399,12 +421,8 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         det->slip_q_cnt = 0;
         det->lev_d = 0.0;
         if (det->m_n >= SLIP_HIST && det->ndec >= DEC_K) {
-            for (int k = N_DROP - 1; k > 0; k--)
-                det->drop_prev[k] = det->drop_prev[k - 1];
-            det->drop_prev[0] = 0.0;
-            for (int k = N_DU - 1; k > 0; k--)
-                det->du_prev[k] = det->du_prev[k - 1];
-            det->du_prev[0] = 0.0;
+            push_front(det->drop_prev, N_DROP, 0.0);
+            push_front(det->du_prev, N_DU, 0.0);
         }
         return;
     }
@@ -432,18 +450,13 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
          * same order as one channel at a time, so the same bits; or the exact sums where the
          * window allows them, the same bits again); the short fit's sums only within slip
          * context (where they are read), i1d's only when it is in use */
-        const v2df z0 = {y0[0], y0[2]};
         v2df s1, st1, ss1;
-        if (!lane_sums_exact(det, det->m_i, nb, &s1, &st1, &ss1, &sdq, &ylast))
-            ylast = lane_sums(det, det->m_i, nb, z0, &s1, &st1, &ss1, &sdq);
+        ylast = fit_sums(det, det->m_i, nb, &s1, &st1, &ss1, &sdq);
         sy[0] = s1[0], sty[0] = st1[0], syy[0] = ss1[0];
         sy[2] = s1[1], sty[2] = st1[1], syy[2] = ss1[1];
         if (slip_ctx) {
             v2df s2, st2, ss2;
-            double yl2;
-            if (!lane_sums_exact(det, (det->m_i + k0s) % SLIP_HIST, ns, &s2, &st2, &ss2, NULL,
-                                 &yl2))
-                (void)lane_sums(det, (det->m_i + k0s) % SLIP_HIST, ns, z0, &s2, &st2, &ss2, NULL);
+            (void)fit_sums(det, (det->m_i + k0s) % SLIP_HIST, ns, &s2, &st2, &ss2, NULL);
             sy2[0] = s2[0], sty2[0] = st2[0], syy2[0] = ss2[0];
             sy2[2] = s2[1], sty2[2] = st2[1], syy2[2] = ss2[1];
         }
@@ -506,9 +519,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     const double minc = ylast / (nb - 1.0);
     const double s_inc = fmax(sqrt(2.0) * rq, sqrt(fmax(0.0, sdq / (nb - 1.0) - minc * minc)));
     /* shift the drop history (newest first) */
-    for (int k = N_DROP - 1; k > 0; k--)
-        det->drop_prev[k] = det->drop_prev[k - 1];
-    det->drop_prev[0] = dq;
+    push_front(det->drop_prev, N_DROP, dq);
     /* [A]: docs/model.md §4 gives ~5 A and ~26 A for a slip; the adhesion drop without slip
      * (Level 1 -> 0.5 in the seed scenario) moves i1q by ~4 A and i1d by ~14 A */
     const double q_lo = 4.5, q_hi = 20.0, d_lo = 20.0;
@@ -701,9 +712,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         for (int k = 0; k <= SLIP_LEV_AGE && k < N_DROP; k++)
             det->lev_pk = fmax(det->lev_pk, det->drop_prev[k]);
     }
-    for (int k = N_DU - 1; k > 0; k--)
-        det->du_prev[k] = det->du_prev[k - 1];
-    det->du_prev[0] = bend_ok ? du : 0.0;
+    push_front(det->du_prev, N_DU, bend_ok ? du : 0.0);
     /* the stator frequency's cue (det_fslip.c, phase7): only with f1 given */
     const int cue_f = det_fslip_now(det);
     det->track.slip_stat = fmax(fmax(fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0),
