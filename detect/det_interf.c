@@ -684,6 +684,15 @@ static double f1_now(const torsio_detector *det)
            over the canceller's |c| (Hann, parabolic interpolation: 1.047-1.049 on a 20 A tone
            stopped): twice that; lower raises torsion for a stopped line's last blocks, higher
            explains an oscillation beside a line as the line's residue */
+/* A bank peak of power xpk [A^2] (< 0: none given) in a block of noise pn holds more than line l's
+ * canceller can leave (RES_READ; once it has an average: age 0 is the block it starts in, from
+ * that block's own estimate). */
+static int over_residue(const line_canc *l, double xpk, double pn)
+{
+    return xpk >= 0.0 && l->age > 0 &&
+           sqrt(xpk) > RES_READ * cabs(l->c) + sqrt(PEAK_K * fmax(pn, 0.0));
+}
+
 /* xpk >= 0: the bank peak's power [A^2] and pn the block's noise. A peak further from k f1 than
  * a line's own peak reads (FAM_TOL_HZ plus the f1 error) but within the quarter resolution
  * another tone can pull the line's peak by, and stronger than the k f1 line's canceller can
@@ -709,9 +718,8 @@ static int stator_line(const torsio_detector *det, double f, double xpk, double 
         if (put & (1u << i) || !(fabs(f - k_f1[i] * f1) <= tol0 + k_f1[i] * F1_TOL_HZ))
             continue;
         const line_canc *l = &det->line[MAX_LINE + i];
-        if (xpk >= 0.0 && det->f1_hz > 0.0 && l->on && !l->moving && l->age > 0 &&
-            fabs(f - k_f1[i] * f1) > FAM_TOL_HZ + k_f1[i] * F1_TOL_HZ &&
-            sqrt(xpk) > RES_READ * cabs(l->c) + sqrt(PEAK_K * fmax(pn, 0.0)))
+        if (det->f1_hz > 0.0 && l->on && !l->moving &&
+            fabs(f - k_f1[i] * f1) > FAM_TOL_HZ + k_f1[i] * F1_TOL_HZ && over_residue(l, xpk, pn))
             continue;
         return 1;
     }
@@ -1286,10 +1294,7 @@ int det_interf_explains_peak(const torsio_detector *det, double f, double xpk, d
             continue;
         if (!(fabs(f - l->f) < 0.25 * det->res))
             continue;
-        /* more than its residue can be (once it has an average: age 0 is the block it starts
-         * in, from that block's own estimate) */
-        if (xpk >= 0.0 && l->age > 0 &&
-            sqrt(xpk) > RES_READ * cabs(l->c) + sqrt(PEAK_K * fmax(pn, 0.0)))
+        if (over_residue(l, xpk, pn)) /* more than its residue can be */
             continue;
         return 1;
     }
