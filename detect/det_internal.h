@@ -225,7 +225,10 @@ struct torsio_detector {
     double a_line;                         /* block average weight of the line cancellers */
     int64_t trust_in;                      /* input samples a gap keeps a block untrusted */
 
-    /* ---- stream state (everything below is reset) ---- */
+    /* ---- stream state (everything below is reset) ----
+     * det_reset zeroes the struct from `pos` to its end, so a field set at create time (a plan
+     * constant, a table) belongs above this line: appended at the end it would read 0 after the
+     * first reset. Stream state may be appended at the end. */
     int64_t pos; /* frames consumed */
     uint64_t overflow;
     uint64_t next_id;
