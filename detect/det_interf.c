@@ -270,8 +270,15 @@ static void family_lines(torsio_detector *det, double med)
 {
     int k0, k1;
     bins_of(det, det->band_lo - det->res, det->band_hi + det->res, &k0, &k1);
-    float cand[8] = {0};
+    float cand[8] = {0}, rate[8] = {0};
     int nc = 0;
+    const double hop_s = 0.5 * det->NF / det->fd; /* between frames [s] */
+    /* (within a slip episode, SLIP_CTX_S, a family line is not followed where its rate takes it:
+     * f1 races with the wheels there, and a tone near it is taken as the mode, as by the f1
+     * probes) */
+    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
+                   (det->slip_last_evidence >= 0 &&
+                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
     for (int k = k0; k <= k1; k++) {
         double p = bin_power(det, k);
         if (!narrow_peak(det, k, p, med))
@@ -300,10 +307,20 @@ static void family_lines(torsio_detector *det, double med)
         /* stationary: in the previous frame too, within STILL_HZ (a line moving with the speed
          * at more than a few Hz/s never is; it is masked by the moving-line test or not at all) */
         int still = 0;
-        for (int j = 0; j < 8; j++)
+        double dmin = INFINITY, prev = 0.0;
+        for (int j = 0; j < 8; j++) {
             still |= det->cand_f[j] > 0.0f && fabs(det->cand_f[j] - fp) < STILL_HZ;
-        if (nc < 8)
+            if (det->cand_f[j] > 0.0f && fabs(det->cand_f[j] - fp) < dmin) {
+                dmin = fabs(det->cand_f[j] - fp);
+                prev = det->cand_f[j];
+            }
+        }
+        if (nc < 8) {
+            /* its rate from the previous frame's pair nearest to it, if that lies within the
+             * moving-line tolerance SWEEP_TOL_HZ (a pair further away is another line) */
+            rate[nc] = dmin < SWEEP_TOL_HZ && !slip_ctx ? (float)((fp - prev) / hop_s) : 0.0f;
             cand[nc++] = (float)fp;
+        }
         if (!still)
             continue;
         /* explained: confirm its canceller, or start one; and one on the member, when that lies
@@ -313,6 +330,8 @@ static void family_lines(torsio_detector *det, double med)
             keep_line(det, fm);
     }
     memcpy(det->cand_f, cand, sizeof cand);
+    memcpy(det->cand_r, rate, sizeof rate);
+    det->cand_at = det->ndec - det->NF / 2;
     /* a family line's canceller whose member still stands where the family puts it (a narrow
      * line at f / 2 or 2 f, putting it within STILL_HZ of the canceller: a member that moves,
      * an f1 line in a slip, confirms nothing) and whose own frequency still holds a line's power (PEAK_K x the
@@ -1285,8 +1304,17 @@ int det_interf_explains_peak(const torsio_detector *det, double f, double xpk, d
      * decision comes one block after the first frame (dstress F1: 2 A at 6 f1 = 57.5 Hz with
      * 1 A at 12 f1 raised torsion at 0.54 s on every configuration, cleared at 0.76 s once
      * the second frame had confirmed it) */
+    /* where such a line stands now: a family moves with the stator frequency (6 f1 with 12 f1
+     * at 2.4 Hz/s while the train accelerates at 3 m/s), and the block's centre lies up to
+     * 0.3 s after the frame's (the frame's centre half a frame before its end, the next frame
+     * 0.2 s on): the line 0.8 Hz a frame away from where the frame saw it was taken for an
+     * oscillation for the 1 s the moving-line fit needs (ctl12 quiet tune 000000: 6 f1 of 2 A
+     * flagged 0.59-1.64 s). Its position at the block's centre is the frame's plus its rate
+     * since the previous frame times the time between the two centres. */
+    double dt = (double)(det->ndec - det->N / 2 - det->cand_at) / det->fd;
     for (int j = 0; j < 8; j++)
-        if (det->cand_f[j] > 0.0f && fabs(f - det->cand_f[j]) < FAM_TOL_HZ)
+        if (det->cand_f[j] > 0.0f && (fabs(f - det->cand_f[j]) < FAM_TOL_HZ ||
+                                      fabs(f - det->cand_f[j] - det->cand_r[j] * dt) < FAM_TOL_HZ))
             return 1;
     for (int i = 0; i < MAX_LINE; i++) {
         const line_canc *l = &det->line[i];

@@ -417,6 +417,12 @@ struct torsio_detector {
     /* appended (det_plan.c det_loop_mean, round 11): 1 while the reference given shows the current
      * loop open (|i1q - i1q*| over loop_sag_A), and the 10 ms means in a row that disagree with it */
     int loop_open, loop_run;
+    /* appended (lines12, det_interf.c family_lines): the rate at which each in-band family line of
+     * the previous frame (cand_f) moved since the frame before [Hz/s] (0: not seen then) and that
+     * frame's centre [decimated sample]: a family line that moves with the speed is explained
+     * where it is at the block, not where the frame saw it */
+    float cand_r[8];
+    int64_t cand_at;
 };
 
 /* What one block gives the decisions. */

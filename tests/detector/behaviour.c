@@ -34,7 +34,9 @@
  * 24. a bank peak near a canceller but stronger than the cancelled line (more than its residue
  *     can be) is not explained by it: an oscillation beside an unexplained line keeps its flag;
  * 25. a stationary line is judged on how it stands now: a line whose level changed once is an
- *     unexplained line from then on and hides no oscillation at another frequency. */
+ *     unexplained line from then on and hides no oscillation at another frequency;
+ * 27. a family pair (6 f1 with 12 f1) moving with the speed from the first sample is explained
+ *     where its rate puts it, before the moving-line fit holds. */
 #include <pthread.h>
 
 #include "check.h"
@@ -1548,6 +1550,36 @@ int main(void)
         free(abc);
         free(dq);
         free(f1b);
+    }
+
+    /* 27. (lines12, ctl12 quiet tune 000000) as 15, the family moving with the speed: 6 f1 of
+     * 2 A sweeping 57 -> 69 Hz at 4 Hz/s (f1 9.5 -> 11.5 Hz) with 12 f1 of 1 A from the first
+     * sample. The frame's pair is explained where its rate since the previous frame puts it at
+     * the block (the block's centre lies up to 0.3 s after the frame's, the line 1.2 Hz on):
+     * e497e9b raised torsion on it for 0.9-1.1 s, until the moving-line fit held. 4 seeds: at
+     * most 0.2 s flagged in all, nothing raised after the second frame (0.7 s). */
+    printf("27. 6 f1 2 A sweeping 4 Hz/s + 12 f1 1 A from the first sample, 4 seeds\n");
+    {
+        size_t n = (size_t)(4 * FS);
+        int ok = 0;
+        for (int seed = 0; seed < 4; seed++) {
+            rng rs = {2750u + (uint64_t)seed};
+            synth_base(x, n, 860, 0.5, &rs);
+            synth_sweep(x, n, FS, 2.0, 57.0 + 0.3 * seed, 69.0 + 0.3 * seed, 0.0, 3.0);
+            synth_sweep(x, n, FS, 1.0, 114.0 + 0.6 * seed, 138.0 + 0.6 * seed, 0.0, 3.0);
+            size_t ne = run(d, x, q, n, ev);
+            double up = 0.0;
+            for (size_t i = 0; i < ne; i++) {
+                const torsio_event *c = &ev[i];
+                if (c->kind == TORSIO_EV_TORSION && c->phase == TORSIO_EV_CLEARED)
+                    up += (double)(c->end - c->start) / FS;
+            }
+            int late = count_raised(ev, ne, TORSIO_EV_TORSION, S(0.7), S(4));
+            ok += up <= 0.2 && late == 0;
+            printf("   seed %d: %d torsion raise(s), %.3f s flagged, %d after 0.7 s\n", seed,
+                   count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(4)), up, late);
+        }
+        CHECK(ok == 4, "a moving 6 f1 + 12 f1 pair flagged as torsion in %d/4", 4 - ok);
     }
 
     torsio_detect_destroy(d);
