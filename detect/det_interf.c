@@ -615,8 +615,66 @@ void det_interf_frame(torsio_detector *det, double med)
 #define UN_HYST  0.7 /* as the oscillation's flag (det_decide.c HYST) */
 #define UN_CLEAR 3
 
+/* What the cancelled lines after an unexplained one (in index order) put into its estimates,
+ * taken out again. A canceller's block estimate cb is the block's least-squares amplitude at its
+ * own frequency, 2/N sum v[n] conj(r(n)), r(n) = e^{i 2 pi (ph0 + f n / fd)}, made before the
+ * lines after it are subtracted (det_front.c): each such line Re(c' r'(n)) (its average c' over
+ * its reference r') adds (1/N) [c' e^{i 2 pi (ph0' - ph0)} S(w' - w) + conj(c')
+ * e^{-i 2 pi (ph0' + ph0)} S(-(w' + w))] to cb, S(x) = sum_{n<N} e^{i x n} (w = 2 pi f / fd),
+ * and a_line of that to the average. An unexplained line was found standing still in frequency
+ * and amplitude; a stronger line passing it (the phase-sensor offset line at f1 sweeping with
+ * the speed, a moving 6 f1) turned its average by far more than its own amplitude's ST_HOLD
+ * margin, and its block estimate (the event's UN_HYST test) by several times the line (nominal
+ * running, lead/nom/tune 000001: a 4 A line at f1 sweeping 1.2 Hz/s 3 Hz past a 0.5 A sensor
+ * line put 1.7-2.8 A into its block estimates and swung its average over 0.18-0.81 A: the
+ * canceller was dropped and the line raised five ordinary torsion events after). Here the block
+ * just cancelled is corrected: its estimate less those lines' share, the average by a_line of
+ * it (or wholly in the canceller's first block, which starts from its estimate). */
+static double complex dirichlet_sum(double x, int N)
+{
+    double complex e = cexp(I * x);
+    if (cabs(1.0 - e) < 1e-12)
+        return (double)N;
+    return (1.0 - cexp(I * x * N)) / (1.0 - e);
+}
+
+static void unexpl_clean(torsio_detector *det)
+{
+    const int N = det->N;
+    const double hop = (double)det->H / det->fd;
+    for (int i = 0; i < MAX_LINE; i++) {
+        line_canc *l = &det->line[i];
+        if (!l->on || !l->unexpl || l->age < 1)
+            continue;
+        /* the reference phases at the block's first sample (line_update advanced them by the
+         * hop at the frequency they ran at) */
+        double ph0 = l->ph - l->f * hop, w = 2.0 * M_PI * l->f / det->fd;
+        double complex leak = 0.0;
+        for (int j = i + 1; j < MAX_LINE + N_F1; j++) {
+            const line_canc *o = &det->line[j];
+            /* only a line whose canceller holds it: one that has settled (LINE_SETTLE_S; an f1
+             * the probes inferred as a 35 A oscillation ended, stress drive_soft40
+             * sustain20s_100x, started an f1 canceller on the decay), at a frequency known (a k f1 line, the
+             * moving line's, a listed one) or known to stand still (still_line); a family
+             * canceller that a slowly moving line keeps restarting holds a fraction of it
+             * (lead/nom/tune 000022: 0.4-2.6 A of a 4 A f1 line, and the 1 A sensor line beside
+             * it was corrected by the difference) */
+            if (!o->on || !(o->given || still_line(o)) ||
+                (double)o->age * det->H / det->fd < LINE_SETTLE_S)
+                continue;
+            double pho = o->ph - o->f * hop, wo = 2.0 * M_PI * o->f / det->fd;
+            leak += o->c * cexp(I * 2.0 * M_PI * (pho - ph0)) * dirichlet_sum(wo - w, N) +
+                    conj(o->c) * cexp(-I * 2.0 * M_PI * (pho + ph0)) * dirichlet_sum(-(wo + w), N);
+        }
+        leak /= N;
+        l->c_last -= leak;
+        l->c -= l->age == 1 ? leak : det->a_line * leak;
+    }
+}
+
 void det_interf_block(torsio_detector *det, outbuf *o, const det_block *bk)
 {
+    unexpl_clean(det);
     int live = det->ndec >= det->warm_dec && det->nfft > 0;
     for (int u = 0; u < N_UNEX; u++) {
         flagstate *f = &det->un[u];
@@ -1224,7 +1282,16 @@ void det_interf_stator(torsio_detector *det)
             moving_canc(det, l);
             continue;
         }
-        if (!near_band(det, f)) {
+        /* nor on a tone an unexplained line's canceller already holds (within a quarter
+         * resolution, where that canceller's residue is explained anyway): it would be estimated
+         * from what that canceller leaves, its residue, and the two would share the tone (an f1
+         * the probes inferred from the tone itself as a 19 A oscillation ended, stress
+         * sustain20s_100x: the pair held the average up and the event cleared 1.2 s late) */
+        int taken = 0;
+        for (int j = 0; j < MAX_LINE; j++)
+            taken |= det->line[j].on && det->line[j].unexpl &&
+                     fabs(det->line[j].f - f) < 0.25 * det->res;
+        if (!near_band(det, f) || taken) {
             l->on = 0;
             continue;
         }

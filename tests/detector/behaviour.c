@@ -36,7 +36,8 @@
  * 25. a stationary line is judged on how it stands now: a line whose level changed once is an
  *     unexplained line from then on and hides no oscillation at another frequency;
  * 27. a family pair (6 f1 with 12 f1) moving with the speed from the first sample is explained
- *     where its rate puts it, before the moving-line fit holds. */
+ *     where its rate puts it, before the moving-line fit holds;
+ * 28. an unexplained line beside a stronger cancelled line (an f1 line) stays one event. */
 #include <pthread.h>
 
 #include "check.h"
@@ -1580,6 +1581,46 @@ int main(void)
                    count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(4)), up, late);
         }
         CHECK(ok == 4, "a moving 6 f1 + 12 f1 pair flagged as torsion in %d/4", 4 - ok);
+    }
+
+    /* 28. (lines12, nominal running lead/nom/tune 000001) a 0.5 A sensor line at 65 Hz (an
+     * unexplained stationary line) beside the phase-sensor offset line at f1 (4 A; the
+     * inverter's 6 f1 of 5 A and 12 f1 of 3 A in the input, so that the probes infer f1), f1
+     * rising 50 -> 62 Hz at 0.6 Hz/s and then staying 3 Hz from the line: the f1 line's
+     * canceller comes after the unexplained one in the cancellation order, so the line's block
+     * estimates held the f1 line's leakage (several times the line) and its average swung with
+     * it; those are taken out again. e497e9b: the line broke into 2-4 events (amplitude read
+     * 0.6-1.7 A). 3 seeds, 40 s: one unexplained event at 65 Hz from the start to the end, its
+     * amplitude within 20 % of 0.5 A, nothing else raised. */
+    printf("28. 0.5 A line at 65 Hz beside a 4 A f1 line (6 f1, 12 f1 above), 3 seeds\n");
+    {
+        size_t n = (size_t)(40 * FS);
+        int ok = 0;
+        for (int seed = 0; seed < 3; seed++) {
+            rng rs = {2800u + (uint64_t)seed};
+            synth_base(x, n, 860, 0.5, &rs);
+            synth_osc(x, n, FS, 65.0, 0.5, 0.0, 0.0, 40.0, 0.0, 0.4 * seed);
+            double ph = 0.0;
+            for (size_t i = 0; i < n; i++) {
+                double t = (double)i / FS;
+                ph += 2.0 * M_PI * (t < 20.0 ? 50.0 + 0.6 * t : 62.0) / FS;
+                x[i] += 4.0 * sin(ph + 1.1 * seed) + 5.0 * sin(6.0 * ph + 0.3) +
+                        3.0 * sin(12.0 * ph + 0.7);
+            }
+            size_t ne = run(d, x, q, n, ev);
+            int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(40));
+            const torsio_event *e = first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 0, 40);
+            const torsio_event *c = e ? cleared(ev, ne, e->id) : NULL;
+            int good = nt == 1 && c && (c->detail & TORSIO_EVD_UNEXPLAINED) &&
+                       fabs(c->freq_hz - 65.0) < 0.5 && c->end >= S(39.9) &&
+                       fabs(c->amp_A - 0.5) <= 0.1;
+            ok += good;
+            printf("   seed %d: %d torsion raise(s); the first %.2f-%.2f s at %.2f Hz, %.3f A%s\n",
+                   seed, nt, e ? (double)e->start / FS : NAN, c ? (double)c->end / FS : NAN,
+                   c ? c->freq_hz : NAN, c ? c->amp_A : NAN,
+                   c && (c->detail & TORSIO_EVD_UNEXPLAINED) ? ", unexplained" : "");
+        }
+        CHECK(ok == 3, "a line beside a moving f1 line broke into events in %d/3", 3 - ok);
     }
 
     torsio_detect_destroy(d);
