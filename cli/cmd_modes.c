@@ -19,7 +19,7 @@ static void usage(FILE *f)
     fprintf(
         f,
         "usage: torsio modes [drive.json|default|worn] [--speed V] [--creep S | --damping D]\n"
-        "                    [--level L] [--electrical] [--f1 HZ]\n"
+        "                    [--level L] [--electrical] [--f1 HZ [--i1q A]]\n"
         "                    [--sweep damping|wear|speed|level]\n"
         "                    [--json] [--plot FIG.png|.svg|.pdf] [--print-drive]\n\n"
         "Modes of the drive chain linearised around an operating point (docs/model.md §6).\n"
@@ -30,8 +30,12 @@ static void usage(FILE *f)
         "  --level L        adhesion Level of both wheels, 0 wet .. 1 dry (default 1)\n"
         "  --electrical     include the current loop and lagging speed feed-forward\n"
         "  --f1 HZ          also the loop's i1q and i1d per kN m at this stator frequency\n"
-        "                   (what a detector given f1 uses for its limit) and the\n"
-        "                   frequency of the inverter's voltage limit at rated flux\n"
+        "                   (what a detector given f1 uses for its limit) with the flux\n"
+        "                   the field weakening sets there (docs/model.md §4.3): at the\n"
+        "                   --i1q level and at the drive's full torque; the weakening's\n"
+        "                   onset, the inverter's voltage limit at rated flux, and the\n"
+        "                   least i1q per kN m over the drive's speed envelope\n"
+        "  --i1q A          q current at --f1 [A] (default 0: no torque)\n"
         "  --sweep X        damping: +1e5 .. -4e3 N m s/rad; wear: new (0) .. worn (1) wheels;\n"
         "                   speed: 1 .. 60 m/s, level: 0 .. 1, both at the given creep\n"
         "  --json           JSON instead of a table\n"
@@ -96,8 +100,35 @@ static cJSON *modes_json(const torsio_modes *m)
     return o;
 }
 
+/* The loop at a given stator frequency and q current with the field-weakened flux
+ * (docs/model.md §4.3), at the drive's full torque there, and the least over the envelope. */
+struct fw_view {
+    double i1d, psi2, iq, id;            /* at f1 and the i1q given */
+    const char *regime;                  /* "rated flux" or "field weakening" */
+    double full_i1q, full_i1d, full_iq;  /* at the drive's full torque at f1 */
+    double onset_hz, onset0_hz, vlim_hz; /* weakening's onset (at i1q, without torque) */
+    double top_speed, least, least_f1, least_i1q;
+};
+
+static void fw_view_at(const torsio_drive *d, const torsio_modes *m, double f1, double i1q,
+                       struct fw_view *w)
+{
+    double wr;
+    w->i1d = torsio_drive_fw_id_at_f1(d, f1, i1q, &wr);
+    w->psi2 = d->Lh * w->i1d;
+    w->regime = w->i1d < torsio_drive_id_rated(d) ? "field weakening" : "rated flux";
+    w->iq = torsio_modes_current_at_f1_iq(d, m, f1, i1q, &w->id);
+    torsio_drive_fw_refs(d, wr, torsio_drive_torque_avail(d, wr), NULL, &w->full_i1q, NULL);
+    w->full_iq = torsio_modes_current_at_f1_iq(d, m, f1, w->full_i1q, &w->full_i1d);
+    w->onset_hz = torsio_drive_fw_onset_hz(d, i1q);
+    w->onset0_hz = torsio_drive_fw_onset_hz(d, 0.0);
+    w->vlim_hz = torsio_drive_voltage_limit_hz(d, torsio_drive_id_rated(d), 0.0);
+    w->top_speed = torsio_drive_top_speed(d);
+    w->least = torsio_modes_least_current(d, m, 0.0, TORSIO_ENV_SHARE, &w->least_f1, &w->least_i1q);
+}
+
 static void print_table(const torsio_drive *d, const torsio_op *op, const torsio_modes *m,
-                        double f1)
+                        double f1, double i1q)
 {
     printf("drive: %s\n", d->name);
     if (op->damping_given)
@@ -131,11 +162,21 @@ static void print_table(const torsio_drive *d, const torsio_op *op, const torsio
                o->freq, o->zeta, m->rotor_per_axle * 1e3, m->iq_per_axle * 1e3, op->v0, iq * 1e3,
                id * 1e3);
         if (f1 >= 0.0) {
-            double id1, iq1 = torsio_modes_current_at_f1(d, m, f1, &id1);
-            printf("  at stator frequency %.4g Hz: i1q %.4g A, i1d %.4g A per kN m; the inverter's "
-                   "voltage limit at rated flux (no torque) at %.4g Hz\n",
-                   f1, iq1 * 1e3, id1 * 1e3,
-                   torsio_drive_voltage_limit_hz(d, torsio_drive_id_rated(d), 0.0));
+            struct fw_view w;
+            fw_view_at(d, m, f1, i1q, &w);
+            printf(
+                "  at stator frequency %.4g Hz, i1q %.4g A: i1d %.4g A (rotor flux %.4g Wb, %s), "
+                "i1q %.4g A, i1d %.4g A per kN m\n",
+                f1, i1q, w.i1d, w.psi2, w.regime, w.iq * 1e3, w.id * 1e3);
+            printf("  at full torque there (i1q %.4g A): i1q %.4g A, i1d %.4g A per kN m\n",
+                   w.full_i1q, w.full_iq * 1e3, w.full_i1d * 1e3);
+            printf("  field weakening from %.4g Hz at this i1q (%.4g Hz without torque); the "
+                   "inverter's voltage limit at rated flux (no torque) at %.4g Hz\n",
+                   w.onset_hz, w.onset0_hz, w.vlim_hz);
+            printf(
+                "  least i1q per kN m over the envelope (0 .. %.4g m/s + %.3g m/s slip, top speed "
+                "on level track): %.4g A at f1 %.4g Hz, i1q %.4g A\n",
+                w.top_speed, d->fw_slip_allow, w.least * 1e3, w.least_f1, w.least_i1q);
         }
     } else {
         printf("\nwheelset torsional mode: overdamped (wheels held by the rail)\n");
@@ -366,7 +407,8 @@ int torsio_cmd_modes(int argc, char **argv)
 {
     const char *drive_path = NULL, *plot = NULL;
     int json = 0, have_creep = 0, have_damping = 0, print_drive = 0;
-    double f1 = NAN;
+    double f1 = NAN, i1q = 0.0;
+    int have_i1q = 0;
     enum sweep sw = SW_NONE;
     torsio_op op;
     torsio_op_free(&op);
@@ -380,7 +422,8 @@ int torsio_cmd_modes(int argc, char **argv)
         O_LEVEL,
         O_SWEEP,
         O_PLOT,
-        O_F1
+        O_F1,
+        O_I1Q
     };
     static const struct option longopts[] = {
         {"help", no_argument, NULL, 'h'},
@@ -394,6 +437,7 @@ int torsio_cmd_modes(int argc, char **argv)
         {"sweep", required_argument, NULL, O_SWEEP},
         {"plot", required_argument, NULL, O_PLOT},
         {"f1", required_argument, NULL, O_F1},
+        {"i1q", required_argument, NULL, O_I1Q},
         {NULL, 0, NULL, 0},
     };
     int c, st = 0;
@@ -413,6 +457,16 @@ int torsio_cmd_modes(int argc, char **argv)
                 return TORSIO_EXIT_USAGE;
             }
             f1 = fabs(x);
+            break;
+        case O_I1Q:
+            if (torsio_parse_double(CMD, "--i1q", optarg, &x) != 0)
+                return TORSIO_EXIT_USAGE;
+            if (!(fabs(x) <= 1e5)) {
+                torsio_err(CMD, "--i1q %g out of range [-1e5, 1e5] A", x);
+                return TORSIO_EXIT_USAGE;
+            }
+            i1q = x;
+            have_i1q = 1;
             break;
         case O_SPEED:
             if (torsio_parse_double(CMD, "--speed", optarg, &x) != 0)
@@ -463,6 +517,10 @@ int torsio_cmd_modes(int argc, char **argv)
             return TORSIO_EXIT_USAGE;
         }
         drive_path = argv[k];
+    }
+    if (have_i1q && !(f1 >= 0.0)) {
+        torsio_err(CMD, "--i1q needs --f1 (the q current at that stator frequency)");
+        return TORSIO_EXIT_USAGE;
     }
     if (plot && !torsio_plot_ext_ok(plot)) {
         torsio_err(CMD, "--plot %s: the figure must end in .png, .svg or .pdf", plot);
@@ -529,12 +587,22 @@ int torsio_cmd_modes(int argc, char **argv)
                 cJSON_AddNumberToObject(o, "id_A_per_kNm_at_speed", id * 1e3);
                 if (f1 >= 0.0) {
                     /* the loop at a given stator frequency (what a detector given f1 uses) */
-                    double id1, iq1 = torsio_modes_current_at_f1(&d, &m, f1, &id1);
-                    cJSON_AddNumberToObject(o, "iq_A_per_kNm_at_f1", iq1 * 1e3);
-                    cJSON_AddNumberToObject(o, "id_A_per_kNm_at_f1", id1 * 1e3);
-                    cJSON_AddNumberToObject(
-                        o, "voltage_limit_hz",
-                        torsio_drive_voltage_limit_hz(&d, torsio_drive_id_rated(&d), 0.0));
+                    struct fw_view w;
+                    fw_view_at(&d, &m, f1, i1q, &w);
+                    cJSON_AddNumberToObject(o, "iq_A_per_kNm_at_f1", w.iq * 1e3);
+                    cJSON_AddNumberToObject(o, "id_A_per_kNm_at_f1", w.id * 1e3);
+                    cJSON_AddNumberToObject(o, "i1q_A_at_f1", i1q);
+                    cJSON_AddNumberToObject(o, "i1d_A_at_f1", w.i1d);
+                    cJSON_AddNumberToObject(o, "full_i1q_A_at_f1", w.full_i1q);
+                    cJSON_AddNumberToObject(o, "full_iq_A_per_kNm_at_f1", w.full_iq * 1e3);
+                    cJSON_AddNumberToObject(o, "full_id_A_per_kNm_at_f1", w.full_i1d * 1e3);
+                    cJSON_AddNumberToObject(o, "fw_onset_hz", w.onset_hz);
+                    cJSON_AddNumberToObject(o, "fw_onset_hz_no_torque", w.onset0_hz);
+                    cJSON_AddNumberToObject(o, "voltage_limit_hz", w.vlim_hz);
+                    cJSON_AddNumberToObject(o, "top_speed_m_s", w.top_speed);
+                    cJSON_AddNumberToObject(o, "least_iq_A_per_kNm", w.least * 1e3);
+                    cJSON_AddNumberToObject(o, "least_at_f1_hz", w.least_f1);
+                    cJSON_AddNumberToObject(o, "least_at_i1q_A", w.least_i1q);
                 }
             }
             cJSON_AddStringToObject(o, "drive", d.name);
@@ -544,7 +612,7 @@ int torsio_cmd_modes(int argc, char **argv)
             free(s);
             cJSON_Delete(o);
         } else {
-            print_table(&d, &op, &m, f1);
+            print_table(&d, &op, &m, f1, i1q);
         }
         return 0;
     }

@@ -791,3 +791,142 @@ double torsio_drive_id_rated(const torsio_drive *d)
 double torsio_drive_J_left(const torsio_drive *d) { return d->J_Wl + d->J_Cl + 0.5 * d->J_S; }
 
 double torsio_drive_J_right(const torsio_drive *d) { return d->J_Wr + 0.5 * d->J_S; }
+
+/* ---- field weakening (the law of sim/model.c sim_fw_refs; docs/model.md §4.3) -------------- */
+
+struct fw_consts {
+    double L1, sL1, K, id0, U, w_allow, T2;
+};
+
+static void fw_consts(const torsio_drive *d, struct fw_consts *c)
+{
+    double L2 = d->Lh + d->L2s;
+    c->L1 = d->Lh + d->L1s;
+    c->sL1 = torsio_drive_sigma_L1(d);
+    c->K = 1.5 * d->p_p * d->Lh * d->Lh / L2;
+    c->id0 = d->psi2_ref / d->Lh;
+    c->U = d->fw_margin * d->U_dc / sqrt(3.0);
+    c->w_allow = d->fw_slip_allow * d->i / d->r_w;
+    c->T2 = L2 / d->R2;
+}
+
+/* Flux the voltage allows at rotor speed w [rad/s], U_fw / w_e [Wb]. */
+static double fw_flux(const torsio_drive *d, const struct fw_consts *c, double w)
+{
+    double we = d->p_p * (fabs(w) + c->w_allow);
+    return we > 1e-6 ? c->U / we : HUGE_VAL;
+}
+
+int torsio_drive_fw_refs(const torsio_drive *d, double w_rotor, double M, double *i1d, double *i1q,
+                         double *M_out)
+{
+    if (!d || !isfinite(w_rotor) || !isfinite(M))
+        return -1;
+    struct fw_consts c;
+    fw_consts(d, &c);
+    double Ua = fw_flux(d, &c, w_rotor), Mabs = fabs(M);
+    double x = c.id0 * c.id0, iq0 = Mabs / (c.K * c.id0), Mo = M;
+    int regime = TORSIO_FW_RATED;
+    if (c.L1 * c.L1 * x + c.sL1 * c.sL1 * iq0 * iq0 > Ua * Ua) {
+        double b = Ua * Ua, cc = c.sL1 * Mabs / c.K;
+        double disc = b * b - 4.0 * c.L1 * c.L1 * cc * cc;
+        if (disc >= 0.0) {
+            x = (b + sqrt(disc)) / (2.0 * c.L1 * c.L1);
+            regime = TORSIO_FW_WEAKENED;
+        } else {
+            x = b / (2.0 * c.L1 * c.L1);
+            double Mv = c.K * sqrt(x) * Ua / (sqrt(2.0) * c.sL1);
+            Mo = M > 0.0 ? Mv : -Mv;
+            regime = TORSIO_FW_MAX_TORQUE;
+        }
+    }
+    double id = sqrt(x);
+    if (i1d)
+        *i1d = id;
+    if (i1q)
+        *i1q = Mo / (c.K * id);
+    if (M_out)
+        *M_out = Mo;
+    return regime;
+}
+
+double torsio_drive_fw_id_at_f1(const torsio_drive *d, double f1_hz, double i1q, double *w_rotor)
+{
+    if (w_rotor)
+        *w_rotor = NAN;
+    if (!d || !isfinite(f1_hz) || !isfinite(i1q))
+        return NAN;
+    struct fw_consts c;
+    fw_consts(d, &c);
+    /* Fixed point in i1d: the slip frequency i1q / (T2 i1d) is a few per cent of w1, so each
+     * step shrinks the error by that much. */
+    double id = c.id0, w = 0.0;
+    for (int it = 0; it < 60; it++) {
+        w = (2.0 * M_PI * f1_hz - i1q / (c.T2 * id)) / d->p_p;
+        double Ua = fw_flux(d, &c, w), q = c.sL1 * i1q;
+        double idn;
+        if (c.L1 * c.L1 * c.id0 * c.id0 + q * q <= Ua * Ua)
+            idn = c.id0;
+        else if (q * q <= 0.5 * Ua * Ua)
+            idn = sqrt(Ua * Ua - q * q) / c.L1;
+        else
+            idn = Ua / (sqrt(2.0) * c.L1);
+        double dlt = fabs(idn - id);
+        id = idn;
+        if (dlt < 1e-9 * c.id0)
+            break;
+    }
+    if (w_rotor)
+        *w_rotor = (2.0 * M_PI * f1_hz - i1q / (c.T2 * id)) / d->p_p;
+    return id;
+}
+
+double torsio_drive_fw_onset_hz(const torsio_drive *d, double i1q)
+{
+    if (!d || !isfinite(i1q))
+        return NAN;
+    struct fw_consts c;
+    fw_consts(d, &c);
+    double we = c.U / hypot(c.L1 * c.id0, c.sL1 * i1q); /* w_e where the rated flux meets it */
+    double w = we / d->p_p - c.w_allow;
+    if (w < 0.0)
+        w = 0.0;
+    return (d->p_p * w + i1q / (c.T2 * c.id0)) / (2.0 * M_PI);
+}
+
+double torsio_drive_torque_avail(const torsio_drive *d, double w_rotor)
+{
+    if (!d || !isfinite(w_rotor))
+        return NAN;
+    double M = d->M_max, aw = fabs(w_rotor);
+    if (aw > 0.0 && d->P_max / aw < M)
+        M = d->P_max / aw;
+    double Mo;
+    torsio_drive_fw_refs(d, w_rotor, M, NULL, NULL, &Mo);
+    return Mo;
+}
+
+double torsio_drive_top_speed(const torsio_drive *d)
+{
+    if (!d)
+        return NAN;
+    const double g = 9.80665, mass = d->m_loco + d->m_coaches;
+    /* surplus force (tractive - resistance) [N]; falls with v above the low-speed range */
+    double lo = 0.0, hi = 200.0;
+#define SURPLUS(v)                                                                                 \
+    (d->n_ws * torsio_drive_torque_avail(d, (v)*d->i / d->r_w) * d->i / d->r_w -                   \
+     mass * g * (d->res_a + d->res_b * (v) + d->res_c * (v) * (v)))
+    if (SURPLUS(hi) > 0.0)
+        return HUGE_VAL;
+    if (!(SURPLUS(lo) > 0.0))
+        return 0.0;
+    for (int it = 0; it < 80; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (SURPLUS(mid) > 0.0)
+            lo = mid;
+        else
+            hi = mid;
+    }
+#undef SURPLUS
+    return 0.5 * (lo + hi);
+}

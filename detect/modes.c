@@ -8,7 +8,7 @@
  * feed-forward), so that the motor torque k i1q feeds back on the rotor (a single-axis model of
  * the loop: it sets the modes' electrical damping only). The first-order state matrix is handed to
  * LAPACKE_dgeev. The i1q and i1d per axle torque at the wheelset mode come from the full two-axis
- * loop response below (loop_response_wk), validated against the simulator. */
+ * loop response below (loop_response), validated against the simulator, field weakening included. */
 #include "torsio/modes.h"
 
 #include <complex.h>
@@ -81,37 +81,50 @@ static double strain(int e, const double complex *q, double i_gear)
     }
 }
 
+/* The current loop's operating point: the stator-frame frequency W_k [rad/s], the rotor flux psi
+ * [Wb] (psi2_ref below field weakening, Lh i1d on the voltage ellipse), and how the controller's
+ * references move with the measured rotor speed, g_d = d i1d* / d w_m and g_q = d i1q* / d w_m
+ * [A per rad/s] (0 below field weakening and the power limit). */
+struct loop_op {
+    double Wk, psi, gd, gq;
+};
+
 /* The current loop's response to a rotor-speed oscillation w_R at s (docs/model.md §4), linearised
- * around an operating point below field weakening: rotor flux psi2_ref, stator-frame frequency
- * W_k = p_p w_R0 + Lh i1q0 / (T2 psi), measured speed w_m = w_R / (1 + s tau). With the PI gains
- * sigma L1 w_c, Rs w_c each axis's loop is Z i = -(uncompensated voltage),
- *   Z = (sigma L1 s + Rs) (s + w_c) / s,   Rs = R1 + (Lh / L2)^2 R2
+ * around the operating point o: stator-frame frequency W_k = p_p w_R0 + Lh i1q0 / (T2 psi),
+ * measured speed w_m = w_R / (1 + s tau). With the PI gains sigma L1 w_c, Rs w_c each axis's loop
+ * is Z i = C i* - (uncompensated voltage),
+ *   Z = (sigma L1 s + Rs) (s + w_c) / s,   C = w_c (sigma L1 s + Rs) / s,   Rs = R1 + (Lh / L2)^2 R2
  * (the rotor flux held, the slip-frequency term Lh i1q / (T2 psi) times (Lh/L2) psi is the rotor
  * resistance referred: Rs, not R1). The uncompensated voltages per unit w_R:
  *   q: k_e (1 - ff H) (ideal orientation) or k_e ((1 - ff) H + (1 - H) s / (s + 1/T2)) (observer),
- *      H = 1 / (1 + s tau), k_e = p_p (Lh/L2) psi2_ref;
+ *      H = 1 / (1 + s tau), k_e = p_p (Lh/L2) psi (the operating point's flux: weakened above the
+ *      voltage limit, docs/model.md §4.3);
  *   d: the current-model observer runs on w_m, so its frame turns away from the rotor flux by
  *      p_p (w_m - w_R) / (s + 1/T2) and the flux's q component -psi times that puts
  *      D = W_k k_e (H - 1) / (s + 1/T2) into the d axis (0 with ideal orientation).
  * Decoupling from the references leaves the cross-coupling X = W_k sigma L1 of the current errors
  * (the measured currents cancel it exactly); without the feed-forward the d current's rotor flux
- * W_k (Lh^2/L2) / (1 + s T2) reaches the q axis uncancelled. So
- *   Z i_d = c X i_q - D,   Z i_q + (c X + (1 - ff) Y) i_d = -e_q,
- *   i_q = (-e_q Z + (c X + (1 - ff) Y) D) / (Z^2 + c X (c X + (1 - ff) Y)),
- * c = 1 decoupling from the references, 0 from the measured currents. Equal to the numerical
- * linearisation of sim/model.c within 1e-4 without torque and 2 % at 8 kN m (terms in the slip
- * frequency dropped), and to simulated free oscillations within 0.5 % (tests/sim/sim_iq_gain.c). */
-static void loop_response_wk(const torsio_drive *d, double complex s, double Wk, double complex *iq,
-                             double complex *id)
+ * W_k (Lh^2/L2) / (1 + s T2) reaches the q axis uncancelled. In field weakening and on the power
+ * limit the references follow the measured speed, i* = g H w_R (the rotor flux, T2 = 0.46 s, does
+ * not follow at the mode). So, c = 1 decoupling from the references, 0 from the measured currents,
+ *   Z i_d - c X i_q = R_d = C g_d H - c X g_q H - D,
+ *   (c X + (1 - ff) Y) i_d + Z i_q = R_q = C g_q H + c X g_d H - e_q,
+ *   i_q = (Z R_q - (c X + (1 - ff) Y) R_d) / (Z^2 + c X (c X + (1 - ff) Y)).
+ * Below field weakening (g = 0) equal to the numerical linearisation of sim/model.c within 1e-4
+ * without torque and 2 % at 8 kN m (terms in the slip frequency dropped), and to simulated free
+ * oscillations within 0.5 % (tests/sim/sim_iq_gain.c); in field weakening to simulated ringing
+ * oscillations at 25-40 m/s (tests/detect/test_fw_gain.c). */
+static void loop_response(const torsio_drive *d, double complex s, const struct loop_op *o,
+                          double complex *iq, double complex *id)
 {
-    double L2 = d->Lh + d->L2s, T2 = L2 / d->R2, psi = d->psi2_ref;
+    double L2 = d->Lh + d->L2s, T2 = L2 / d->R2, psi = o->psi, Wk = o->Wk;
     double ke = d->p_p * d->Lh / L2 * psi;
     double Rs = d->R1 + (d->Lh / L2) * (d->Lh / L2) * d->R2;
     double wc = 2.0 * M_PI * d->f_bw_i;
     double sl = torsio_drive_sigma_L1(d);
     double complex H = d->tau_speed > 1e-6 ? 1.0 / (1.0 + s * d->tau_speed) : 1.0;
     double ff = d->speed_ff ? 1.0 : 0.0, c = d->decouple_measured ? 0.0 : 1.0;
-    double complex Z = (sl * s + Rs) * (s + wc) / s;
+    double complex Z = (sl * s + Rs) * (s + wc) / s, C = wc * (sl * s + Rs) / s;
     double complex X = Wk * sl, Y = Wk * d->Lh * d->Lh / L2 / (1.0 + s * T2);
     double complex eq, D;
     if (d->ideal_orient) {
@@ -122,24 +135,67 @@ static void loop_response_wk(const torsio_drive *d, double complex s, double Wk,
         D = Wk * ke * (H - 1.0) / (s + 1.0 / T2);
     }
     double complex A = c * X + (1.0 - ff) * Y;
-    *iq = (-eq * Z + A * D) / (Z * Z + c * X * A);
-    *id = (c * X * *iq - D) / Z;
+    double complex Rd = C * o->gd * H - c * X * o->gq * H - D;
+    double complex Rq = C * o->gq * H + c * X * o->gd * H - eq;
+    double complex det = Z * Z + c * X * A;
+    *iq = (Z * Rq - A * Rd) / det;
+    *id = (Z * Rd + c * X * Rq) / det;
 }
 
-/* The stator-frame frequency at vehicle speed v (wheels rolling) and motor torque M. */
-static double frame_freq(const torsio_drive *d, double v, double M)
+/* The references (i1d*, i1q*) at measured rotor speed w for a torque demand M: the power limit
+ * M <= P_max / |w| as the simulator's demand, then the voltage ellipse (torsio_drive_fw_refs). */
+static void refs_at(const torsio_drive *d, double w, double M, double *id, double *iq)
 {
-    double L2 = d->Lh + d->L2s, T2 = L2 / d->R2, psi = d->psi2_ref;
-    double kt = torsio_drive_torque_const(d);
-    double iq0 = kt > 0.0 ? M / kt : 0.0;
-    return d->p_p * v * d->i / d->r_w + (psi > 0.0 ? d->Lh * iq0 / (T2 * psi) : 0.0);
+    double aw = fabs(w);
+    if (M > 0.0 && aw > 0.0 && M > d->P_max / aw)
+        M = d->P_max / aw;
+    torsio_drive_fw_refs(d, w, M, id, iq, NULL);
+}
+
+/* Operating point at rotor speed w [rad/s] (mechanical) and torque demand M [N m]; the slopes of
+ * the references by a central difference over +-1e-4 of the speed (the law is continuous, with
+ * kinks only where a regime starts). */
+static void op_at_speed(const torsio_drive *d, double w, double M, struct loop_op *o)
+{
+    double id, iq, L2 = d->Lh + d->L2s, T2 = L2 / d->R2;
+    refs_at(d, w, M, &id, &iq);
+    o->psi = d->Lh * id;
+    o->Wk = d->p_p * w + (id > 0.0 ? iq / (T2 * id) : 0.0);
+    double h = 1e-4 * (fabs(w) + 1.0), idp, iqp, idm, iqm;
+    refs_at(d, w + h, M, &idp, &iqp);
+    refs_at(d, w - h, M, &idm, &iqm);
+    o->gd = (idp - idm) / (2.0 * h);
+    o->gq = (iqp - iqm) / (2.0 * h);
+}
+
+/* Operating point at stator frequency f1 [Hz] and q current i1q [A]: the flux from the ellipse at
+ * that i1q (torsio_drive_fw_id_at_f1) and a torque demand: the drive's full demand M_max where
+ * the torque K i1d i1q is within FULL_DEMAND of what the drive gives at this speed (the power
+ * limit or the ellipse's maximum-torque point, whose references follow the speed), else that
+ * torque held. Held just below the maximum-torque point the ellipse root's slope has a
+ * square-root singularity: the gain falls there (simulated at 40 m/s: 0.0274 A per kN m at 0.85
+ * of the maximum torque, 0.0250 at 0.99, the model within 4 %), so only an i1q that is the
+ * maximum-torque point's to FULL_DEMAND counts as the full demand (read as held at 0.984 it came
+ * out 15 % high). */
+#define FULL_DEMAND 0.998
+static void op_at_f1(const torsio_drive *d, double f1_hz, double i1q, struct loop_op *o)
+{
+    double w, id = torsio_drive_fw_id_at_f1(d, f1_hz, i1q, &w);
+    double K = 1.5 * d->p_p * d->Lh * d->Lh / (d->Lh + d->L2s);
+    double M = K * id * i1q;
+    if (M > 0.0 && M >= FULL_DEMAND * torsio_drive_torque_avail(d, w))
+        M = d->M_max;
+    op_at_speed(d, w, M, o);
+    o->Wk = 2.0 * M_PI * f1_hz; /* the stator frequency given, slip included */
 }
 
 double torsio_iq_per_rotor_speed_at(const torsio_drive *d, double f, double v, double M,
                                     double *id_per)
 {
     double complex iq, id;
-    loop_response_wk(d, I * 2.0 * M_PI * f, frame_freq(d, v, M), &iq, &id);
+    struct loop_op o;
+    op_at_speed(d, v * d->i / d->r_w, M, &o);
+    loop_response(d, I * 2.0 * M_PI * f, &o, &iq, &id);
     if (id_per)
         *id_per = cabs(id);
     return cabs(iq);
@@ -150,18 +206,19 @@ double torsio_iq_per_rotor_speed(const torsio_drive *d, double f)
     return torsio_iq_per_rotor_speed_at(d, f, 0.0, 0.0, NULL);
 }
 
-/* i1q (returned) and i1d per axle torque at the wheelset mode's eigenvalue, stator-frame
- * frequency Wk [rad/s]; NaN without a wheelset mode or with a non-finite Wk. */
-static double mode_current(const torsio_drive *d, const torsio_modes *m, double Wk,
+/* i1q (returned) and i1d per axle torque at the wheelset mode's eigenvalue at the loop's
+ * operating point o; NaN without a wheelset mode or with a non-finite operating point. */
+static double mode_current(const torsio_drive *d, const torsio_modes *m, const struct loop_op *o,
                            double *id_per_axle)
 {
     if (id_per_axle)
         *id_per_axle = NAN;
-    if (!d || !m || m->wheelset < 0 || !isfinite(Wk))
+    if (!d || !m || m->wheelset < 0 || !isfinite(o->Wk) || !isfinite(o->psi) || !isfinite(o->gd) ||
+        !isfinite(o->gq))
         return NAN;
     const torsio_mode *ws = &m->mode[m->wheelset];
     double complex iq, id;
-    loop_response_wk(d, ws->sigma + I * 2.0 * M_PI * ws->freq, Wk, &iq, &id);
+    loop_response(d, ws->sigma + I * 2.0 * M_PI * ws->freq, o, &iq, &id);
     if (id_per_axle)
         *id_per_axle = m->rotor_per_axle * cabs(id);
     return m->rotor_per_axle * cabs(iq);
@@ -170,13 +227,73 @@ static double mode_current(const torsio_drive *d, const torsio_modes *m, double 
 double torsio_modes_current_at(const torsio_drive *d, const torsio_modes *m, double v, double M,
                                double *id_per_axle)
 {
-    return mode_current(d, m, d ? frame_freq(d, v, M) : NAN, id_per_axle);
+    struct loop_op o = {NAN, NAN, NAN, NAN};
+    if (d && isfinite(v) && isfinite(M))
+        op_at_speed(d, v * d->i / d->r_w, M, &o);
+    return mode_current(d, m, &o, id_per_axle);
+}
+
+double torsio_modes_current_at_f1_iq(const torsio_drive *d, const torsio_modes *m, double f1_hz,
+                                     double i1q, double *id_per_axle)
+{
+    struct loop_op o = {NAN, NAN, NAN, NAN};
+    if (d && isfinite(f1_hz) && isfinite(i1q))
+        op_at_f1(d, fabs(f1_hz), f1_hz < 0.0 ? -i1q : i1q, &o);
+    return mode_current(d, m, &o, id_per_axle);
 }
 
 double torsio_modes_current_at_f1(const torsio_drive *d, const torsio_modes *m, double f1_hz,
                                   double *id_per_axle)
 {
-    return mode_current(d, m, 2.0 * M_PI * fabs(f1_hz), id_per_axle);
+    return torsio_modes_current_at_f1_iq(d, m, f1_hz, 0.0, id_per_axle);
+}
+
+/* Grid of the envelope scan: rotor speeds and torque levels per speed (the least value moves by
+ * < 1 % from 80 x 6 to 160 x 12 on the default drive at share 0.9). */
+#define ENV_NW 160
+#define ENV_NM 12
+double torsio_modes_least_current(const torsio_drive *d, const torsio_modes *m, double v_top,
+                                  double share, double *f1_at, double *i1q_at)
+{
+    if (f1_at)
+        *f1_at = NAN;
+    if (i1q_at)
+        *i1q_at = NAN;
+    if (!d || !m || m->wheelset < 0)
+        return NAN;
+    if (!(v_top > 0.0) || !isfinite(v_top))
+        v_top = torsio_drive_top_speed(d);
+    if (!(share > 0.0 && share <= 1.0))
+        share = TORSIO_ENV_SHARE;
+    if (!isfinite(v_top))
+        return NAN;
+    double w_top = (v_top + d->fw_slip_allow) * d->i / d->r_w, best = HUGE_VAL;
+    for (int j = 0; j <= ENV_NW; j++) {
+        double w = w_top * j / ENV_NW, Mv, aw = w > 0.0 ? w : 1e-9;
+        torsio_drive_fw_refs(d, w, HUGE_VAL, NULL, NULL, &Mv); /* the ellipse's most */
+        double Mlim = d->P_max / aw < d->M_max ? d->P_max / aw : d->M_max;
+        double Mtop = Mlim < share * Mv ? Mlim : share * Mv;
+        /* levels 0 .. Mtop held; then the full demand where the drive sits on its power limit or
+         * torque limit outside the band, or at the maximum-torque point above it */
+        for (int k = 0; k <= ENV_NM + 1; k++) {
+            double M = k <= ENV_NM ? Mtop * k / ENV_NM : d->M_max;
+            if (k > ENV_NM && Mlim > share * Mv && Mlim < Mv)
+                continue; /* full demand inside the band below the maximum-torque point */
+            struct loop_op o;
+            op_at_speed(d, w, M, &o);
+            double g = mode_current(d, m, &o, NULL);
+            if (isfinite(g) && g < best) {
+                double iq;
+                refs_at(d, w, M, NULL, &iq);
+                best = g;
+                if (f1_at)
+                    *f1_at = o.Wk / (2.0 * M_PI);
+                if (i1q_at)
+                    *i1q_at = iq;
+            }
+        }
+    }
+    return isfinite(best) ? best : NAN;
 }
 
 int torsio_modes_compute(const torsio_drive *d, const torsio_op *op_in, torsio_modes *out,

@@ -349,6 +349,22 @@ def _prototypes(lib):
         ),
         "torsio_drive_id_rated": (c.c_double, [c.c_void_p]),
         "torsio_drive_voltage_limit_hz": (c.c_double, [c.c_void_p, c.c_double, c.c_double]),
+        "torsio_modes_current_at_f1_iq": (
+            c.c_double,
+            [c.c_void_p, P(Modes), c.c_double, c.c_double, P(c.c_double)],
+        ),
+        "torsio_modes_least_current": (
+            c.c_double,
+            [c.c_void_p, P(Modes), c.c_double, c.c_double, P(c.c_double), P(c.c_double)],
+        ),
+        "torsio_drive_fw_refs": (
+            c.c_int,
+            [c.c_void_p, c.c_double, c.c_double, P(c.c_double), P(c.c_double), P(c.c_double)],
+        ),
+        "torsio_drive_fw_id_at_f1": (c.c_double, [c.c_void_p, c.c_double, c.c_double, P(c.c_double)]),
+        "torsio_drive_fw_onset_hz": (c.c_double, [c.c_void_p, c.c_double]),
+        "torsio_drive_torque_avail": (c.c_double, [c.c_void_p, c.c_double]),
+        "torsio_drive_top_speed": (c.c_double, [c.c_void_p]),
     }
     for name, (res, args) in protos.items():
         fn = getattr(lib, name)

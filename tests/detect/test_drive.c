@@ -276,8 +276,50 @@ static void test_voltage_limit(void)
     CHECK(isnan(torsio_drive_voltage_limit_hz(&d, NAN, 0.0)), "NaN current: NaN");
 }
 
+/* Field weakening (docs/model.md §4.3): the law from speed and torque and from f1 and i1q agree,
+ * the flux is rated below the onset, the torque delivered never exceeds what the ellipse allows. */
+static void test_field_weakening(void)
+{
+    torsio_drive d;
+    torsio_drive_default(&d);
+    double id0 = torsio_drive_id_rated(&d), id, iq, Mo;
+    CHECK(torsio_drive_fw_refs(&d, 50.0, 8000.0, &id, &iq, &Mo) == TORSIO_FW_RATED,
+          "rated flux at 50 rad/s");
+    CHECK_REL(id, id0, 1e-12, "rated i1d");
+    CHECK_REL(Mo, 8000.0, 1e-12, "torque kept");
+    double f_on = torsio_drive_fw_onset_hz(&d, 0.0);
+    CHECK(f_on > 80.0 && f_on < 96.0, "no-torque onset %.2f Hz below the rated-flux voltage limit",
+          f_on);
+    CHECK(torsio_drive_fw_onset_hz(&d, 800.0) < f_on, "torque brings the onset down");
+    /* round trip: refs at (w, M) -> f1 = p_p w / 2pi + slip -> i1d from f1, i1q */
+    double ws[] = {150.0, 200.0, 260.0, 330.0};
+    double Ms[] = {0.0, 3000.0, 6000.0};
+    double L2 = d.Lh + d.L2s, T2 = L2 / d.R2;
+    for (int a = 0; a < 4; a++)
+        for (int b = 0; b < 3; b++) {
+            int reg = torsio_drive_fw_refs(&d, ws[a], Ms[b], &id, &iq, &Mo);
+            CHECK(reg >= 0 && id <= id0 * (1.0 + 1e-12), "regime and i1d <= rated");
+            double f1 = (d.p_p * ws[a] + iq / (T2 * id)) / (2.0 * M_PI), wr;
+            double id2 = torsio_drive_fw_id_at_f1(&d, f1, iq, &wr);
+            CHECK_REL(id2, id, 1e-6, "i1d from f1 and i1q");
+            CHECK_REL(wr, ws[a], 1e-6, "rotor speed from f1 and i1q");
+        }
+    /* the maximum-torque point: asking more gives the ellipse's most */
+    CHECK(torsio_drive_fw_refs(&d, 330.0, 1e5, &id, &iq, &Mo) == TORSIO_FW_MAX_TORQUE,
+          "maximum-torque point");
+    CHECK(Mo < 1e5 && Mo > 0.0, "less torque than asked: %.0f", Mo);
+    CHECK_REL(torsio_drive_torque_avail(&d, 330.0), fmin(Mo, d.P_max / 330.0), 1e-9,
+              "available torque at 330 rad/s: the power limit or the ellipse");
+    CHECK_REL(torsio_drive_torque_avail(&d, 10.0), d.M_max, 1e-12, "M_max at low speed");
+    double vt = torsio_drive_top_speed(&d);
+    CHECK(vt > 40.0 && vt < 80.0, "default drive's top speed on level track %.1f m/s", vt);
+    CHECK(isnan(torsio_drive_fw_id_at_f1(&d, NAN, 0.0, NULL)), "NaN f1: NaN");
+    CHECK(torsio_drive_fw_refs(&d, NAN, 0.0, NULL, NULL, NULL) < 0, "NaN speed: -1");
+}
+
 int main(void)
 {
+    test_field_weakening();
     test_voltage_limit();
     test_defaults();
     test_roundtrip();

@@ -18,6 +18,7 @@ CASES = [
      {"damping": -500, "electrical": True, "speed": 20}),
     (("--creep", "0.004,0.002", "--level", "0.3"), {"creep": (0.004, 0.002), "level": 0.3}),
     (("--electrical", "--f1", "-80"), {"electrical": True, "f1": -80}),
+    (("--f1", "150", "--i1q", "700"), {"f1": 150, "i1q": 700}),
 ]
 
 
@@ -37,7 +38,10 @@ def test_modes_as_the_program_prints_them(args, kw):
             assert a["shape"][d] == pytest.approx(b["shape"][d], rel=1e-12, abs=1e-15)
     for k in ("wheelset_freq_hz", "wheelset_zeta", "rotor_speed_per_kNm", "iq_A_per_kNm",
               "iq_A_per_kNm_at_speed", "id_A_per_kNm_at_speed", "iq_A_per_kNm_at_f1",
-              "id_A_per_kNm_at_f1", "voltage_limit_hz"):
+              "id_A_per_kNm_at_f1", "voltage_limit_hz", "i1q_A_at_f1", "i1d_A_at_f1",
+              "full_i1q_A_at_f1", "full_iq_A_per_kNm_at_f1", "full_id_A_per_kNm_at_f1",
+              "fw_onset_hz", "fw_onset_hz_no_torque", "top_speed_m_s", "least_iq_A_per_kNm",
+              "least_at_f1_hz", "least_at_i1q_A"):
         if k in cli:
             assert py[k] == pytest.approx(cli[k], rel=1e-12)
     assert ("iq_A_per_kNm_at_f1" in py) == ("f1" in kw)
@@ -65,6 +69,16 @@ def test_modes_physics_and_errors(tmp_path):
     assert at50["voltage_limit_hz"] == pytest.approx(96.0, rel=0.01)
     with pytest.raises(ValueError, match="f1"):
         torsio.modes(f1=float("nan"))
+    # Field weakening (docs/model.md 4.3): at 131 Hz with 820 A (40 m/s, 5.9 kN m) the flux is
+    # weakened to i1d 198 A and the gain 0.0291 A per kN m (simulated 0.0288), the weakening
+    # starting at 82.9 Hz; the least over the envelope lies below every value at f1
+    fw = torsio.modes(f1=131, i1q=820)
+    assert fw["i1d_A_at_f1"] == pytest.approx(198.0, rel=0.01)
+    assert fw["iq_A_per_kNm_at_f1"] == pytest.approx(0.0291, rel=0.02)
+    assert fw["fw_onset_hz"] == pytest.approx(82.9, rel=0.01)
+    assert fw["least_iq_A_per_kNm"] < fw["iq_A_per_kNm_at_f1"] < torsio.modes(f1=131)["iq_A_per_kNm_at_f1"]
+    with pytest.raises(ValueError, match="i1q"):
+        torsio.modes(i1q=100)
     slow = torsio.modes(speed=0.01)
     assert slow["iq_A_per_kNm_at_speed"] == pytest.approx(slow["iq_A_per_kNm"], rel=0.01)
     with pytest.raises(ValueError, match="exclude"):

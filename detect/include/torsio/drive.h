@@ -192,6 +192,48 @@ double torsio_drive_voltage_limit_hz(const torsio_drive *d, double i1d, double i
 /* The rated magnetising current psi2_ref / Lh [A] (the i1d below field weakening). */
 double torsio_drive_id_rated(const torsio_drive *d);
 
+/* Field weakening (docs/model.md §4.3): the drive controller's steady current references, the law
+ * of the simulator (sim/model.c sim_fw_refs) written out here so that detect/ needs no sim/. In the
+ * rotor-flux frame the steady stator voltage is w_e (L1 i1d, sigma L1 i1q) (resistance and slip
+ * frequency left to the margin), so the currents must lie inside the ellipse
+ *   (L1 i1d)^2 + (sigma L1 i1q)^2 <= (U_fw / w_e)^2,
+ *   U_fw = fw_margin U_dc / sqrt(3),   w_e = p_p (|w_rotor| + fw_slip_allow i / r_w).
+ * i1d is the rated psi2_ref / Lh where that fits, else the ellipse's larger root for the torque
+ * M = K i1d i1q (K = (3/2) p_p Lh^2 / L2), else (M above what the voltage allows) the ellipse's
+ * maximum-torque point i1d = Ua / (sqrt 2 L1), i1q = Ua / (sqrt 2 sigma L1), Ua = U_fw / w_e. */
+typedef enum torsio_fw_regime {
+    TORSIO_FW_RATED = 0,     /* rated flux */
+    TORSIO_FW_WEAKENED = 1,  /* on the ellipse, the torque held */
+    TORSIO_FW_MAX_TORQUE = 2 /* the ellipse's maximum-torque point: less torque than asked */
+} torsio_fw_regime;
+
+/* References at mechanical rotor speed w_rotor [rad/s] (the controller's measured speed) and
+ * torque M [N m]: i1d, i1q [A] and the torque they give (M, or less at the maximum-torque point).
+ * Any output may be NULL. Returns the regime, or -1 for non-finite input. */
+int torsio_drive_fw_refs(const torsio_drive *d, double w_rotor, double M, double *i1d, double *i1q,
+                         double *M_out);
+
+/* The same seen from the stator: the i1d [A] the law gives at stator frequency f1 [Hz] with q
+ * current i1q [A] (what phase currents or a stator-frequency input and the mean i1q tell a
+ * detector), solving p_p w_rotor = 2 pi f1 - i1q / (T2 i1d) (the slip frequency) with the law; an
+ * i1q above the ellipse's maximum-torque point takes that point's i1d. w_rotor (may be NULL)
+ * receives the rotor speed [rad/s]. NaN for non-finite input. */
+double torsio_drive_fw_id_at_f1(const torsio_drive *d, double f1_hz, double i1q, double *w_rotor);
+
+/* The stator frequency [Hz] at which field weakening starts for q current i1q [A] (the rated
+ * flux meets the ellipse). NaN for non-finite input. */
+double torsio_drive_fw_onset_hz(const torsio_drive *d, double i1q);
+
+/* The torque [N m] the drive gives at most at rotor speed w_rotor [rad/s]: min(M_max,
+ * P_max / |w_rotor|, the ellipse's maximum torque). */
+double torsio_drive_torque_avail(const torsio_drive *d, double w_rotor);
+
+/* The vehicle's top speed [m/s] on level track: where the n_ws wheelsets' tractive force at the
+ * torque the drive gives (torsio_drive_torque_avail) meets the running resistance of the train
+ * (m_loco + m_coaches) g (a + b v + c v^2). HUGE_VAL if the resistance never catches up below
+ * 200 m/s, NaN for a NULL drive. */
+double torsio_drive_top_speed(const torsio_drive *d);
+
 /* Equivalent inertias of the wheels (docs/model.md §1): left J_Wl + J_Cl + J_S/2, right J_Wr + J_S/2. */
 double torsio_drive_J_left(const torsio_drive *d);
 double torsio_drive_J_right(const torsio_drive *d);

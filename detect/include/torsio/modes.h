@@ -75,10 +75,13 @@ int torsio_modes_compute(const torsio_drive *d, const torsio_op *op, torsio_mode
 void torsio_op_damping(const torsio_drive *d, const torsio_op *op, double d_w[2]);
 
 /* i1q amplitude per rotor-speed amplitude at frequency f [A per rad/s] through the closed current
- * loop (docs/model.md §4) at vehicle speed v [m/s] and motor torque M [N m], below field
- * weakening: the back-EMF the lagged feed-forward leaves, k_e = p_p (Lh/L2) psi2_ref, the
- * current-model observer's frame error (d axis) and the cross-coupling that decoupling from the
- * references leaves. id_per (may be NULL) receives the i1d amplitude per rotor-speed amplitude. */
+ * loop (docs/model.md §4) at vehicle speed v [m/s] (wheels rolling) and motor torque demand M
+ * [N m]: the back-EMF the lagged feed-forward leaves, k_e = p_p (Lh/L2) psi2 with the rotor flux
+ * of the operating point (psi2_ref, or weakened on the voltage ellipse: torsio_drive_fw_refs,
+ * docs/model.md §4.3), the references following the measured speed in field weakening and on the
+ * power limit P_max / w, the current-model observer's frame error (d axis) and the
+ * cross-coupling that decoupling from the references leaves. id_per (may be NULL) receives the
+ * i1d amplitude per rotor-speed amplitude. */
 double torsio_iq_per_rotor_speed_at(const torsio_drive *d, double f, double v, double M,
                                     double *id_per);
 
@@ -94,10 +97,36 @@ double torsio_modes_current_at(const torsio_drive *d, const torsio_modes *m, dou
                                double *id_per_axle);
 
 /* The same at a known stator frequency f1 [Hz] (what --phases or torsio_detect_set_stator_hz
- * give a detector; it holds the speed and the slip frequency), independent of the wheels' speed:
- * the loop's gain at the operating point, e.g. for a limit in A that stays the limit in kN m. */
+ * give a detector; it holds the speed and the slip frequency) and q current i1q [A] (the level
+ * the detector measures), independent of the wheels' speed: the rotor flux is the one the
+ * controller's field weakening sets at that f1 and i1q (torsio_drive_fw_id_at_f1; rated below
+ * torsio_drive_fw_onset_hz), the torque demand K i1d i1q held unless it is the drive's P_max at
+ * that speed. E.g. for a limit in A that stays the limit in kN m. */
+double torsio_modes_current_at_f1_iq(const torsio_drive *d, const torsio_modes *m, double f1_hz,
+                                     double i1q, double *id_per_axle);
+
+/* torsio_modes_current_at_f1_iq without torque (i1q = 0): rated flux up to the no-torque onset
+ * of field weakening (96 Hz for the default drive), the flux U_fw / (w_e L1) above it. Torque
+ * weakens the flux further: at a given f1 this is the largest of the field-weakened gains. */
 double torsio_modes_current_at_f1(const torsio_drive *d, const torsio_modes *m, double f1_hz,
                                   double *id_per_axle);
+
+/* The least i1q per axle torque [A per N m] over the drive's operating envelope (docs/model.md
+ * §4.3): rotor speeds from 0 to that of a wheel running fw_slip_allow faster than v_top [m/s]
+ * (the slip the field weakening plans voltage for; v_top <= 0 or NaN: torsio_drive_top_speed,
+ * the balance speed on level track), torque demands from 0 to min(M_max, P_max / w, share x the
+ * ellipse's maximum torque) held, plus the full demand where the drive then sits on its power or
+ * torque limit or at the ellipse's maximum-torque point. share in (0, 1] (else
+ * TORSIO_ENV_SHARE): held within (share, 1) of the maximum-torque point, the references' speed
+ * slope (a square-root singularity of the ellipse's root) cancels the back-EMF and the gain falls
+ * toward zero (simulated: 0.0042 A per kN m at 58.5 m/s on the default drive, 0.11 x standstill):
+ * a band no limit in A through i1q covers, left out and to be said. What a detector fed i1q alone,
+ * which knows neither speed nor flux, should take for its limit in A. f1_at, i1q_at (may be
+ * NULL) receive the stator frequency [Hz] and i1q [A] where it is least. NaN without a wheelset
+ * mode. */
+#define TORSIO_ENV_SHARE 0.9
+double torsio_modes_least_current(const torsio_drive *d, const torsio_modes *m, double v_top,
+                                  double share, double *f1_at, double *i1q_at);
 
 /* The contact damping per wheel at which the wheelset mode's damping ratio crosses zero, found by
  * bisection in [lo, hi] (lo < hi, zeta(lo) < 0 < zeta(hi)); NaN if not bracketed. */
