@@ -417,6 +417,9 @@ struct torsio_detector {
     /* appended (det_plan.c det_loop_mean, round 11): 1 while the reference given shows the current
      * loop open (|i1q - i1q*| over loop_sag_A), and the 10 ms means in a row that disagree with it */
     int loop_open, loop_run;
+    /* appended (det_slip.c, round 12): means in a row with the trend dip over its threshold on a
+     * running ramp up (SLIP_RAMP_SPAN) */
+    int ramp_cnt;
 };
 
 /* What one block gives the decisions. */

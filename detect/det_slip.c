@@ -166,6 +166,18 @@
  * Longer waits into the following bumps, which a decaying ring does not reach either; shorter
  * misses the next bump of a slower ring. */
 #define SLIP_LEV_WAIT 12
+/* The trend dip outside slip context on a ramp up (round 12): a drive whose commanded torque
+ * exceeds the adhesion (a heavy drive at 0.7-1 of M_max, and every drive in the protection's ramp
+ * up) slips while its demand still ramps, and i1q's sag then bends the ramp by a few A
+ * (ctl12's heavy tune drive: 2-5 A against a 690 A/s ramp within 0.1 s of the slip) without
+ * levelling off. The ramp's own end makes the same dip against the extrapolated trend, but a
+ * commanded ramp stops within one or two means (the current loop and the 10 ms mean), so the
+ * dip is taken on a ramp only while i1q still rises at over half the baseline's rate at each of
+ * the last SLIP_RAMP_SPAN means (the smoothing's five and SLIP_NB: every mean the smoothed dip
+ * grew over), the ramp steep enough that half its step is SLIP_INC_Z standard deviations of one
+ * increment (a stop then cannot pass for a rise), over the same SLIP_Z threshold as the
+ * levelled dip, raw drop not come back. */
+#define SLIP_RAMP_SPAN (SLIP_SMOOTH + SLIP_NB)
 /* A gap of at most SLIP_GAP_BRIDGE 10 ms means (its held samples and the decimator's memory of
  * them) is bridged in the slip baseline by a straight line (gap_hold below); within 0.1 s the
  * drive's i1q moves by the ~13 Hz mode's ripple and the commanded ramps, which a line through a
@@ -418,6 +430,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     if (hold) {
         /* the means a gap reached: nothing in range, no dip (the histories keep their time) */
         det->bend_cnt = 0;
+        det->ramp_cnt = 0;
         det->slip_q_cnt = 0;
         det->lev_d = 0.0;
         if (det->m_n >= SLIP_HIST && det->ndec >= DEC_K) {
@@ -430,7 +443,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         return;
     /* linear fit over the older part of the window, extrapolated to now */
     int nb = SLIP_HIST - SLIP_RECENT;
-    double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0, lq = 0.0, bu = 0.0;
+    double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0, lq = 0.0, bu = 0.0, sq = 1.0;
     const int bend_ok = det->m_n >= SLIP_HIST + SLIP_SMOOTH - 1;
     /* the fits of i1q, i1d and the smoothed i1q: each channel's sums in their own order, one sum
      * per channel per mean */
@@ -505,6 +518,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
             dq = pred < 0.0 ? now - pred : pred - now;
             rq = res;
             lq = fabs(pred);
+            sq = pred < 0.0 ? -1.0 : 1.0;
         } else if (ch == 1) {
             dd = now - pred;
         } else {
@@ -681,6 +695,26 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
                 fmin(dq, det->drop_prev[1]) >= (1.0 - SLIP_RET_FRAC) * du &&
                 du >= fmax(thr_b, SLIP_Z * s_mean / sqrt((double)SLIP_SMOOTH) * sep);
     }
+    /* outside slip context, a sag on a ramp up of |i1q| that is still running (SLIP_RAMP_*, above) */
+    int cue_s = 0;
+    if (!slip_ctx && bend_ok && lq >= q_hi && du <= q_hi &&
+        du >= fmax(thr_b, SLIP_Z * s_mean / sqrt((double)SLIP_SMOOTH) * sep)) {
+        /* over the levelled dip's threshold (SLIP_Z x the larger of the fit's and the noise
+         * model's standard error of the smoothed prediction), on a ramp: |i1q|'s baseline growth
+         * per mean g, steep enough that half of it is SLIP_INC_Z standard deviations of one
+         * increment, and each of the newest SLIP_RAMP_SPAN means rose by more than half of it
+         * (the ramp runs: its end stops within one or two) */
+        const double g = sq * bu;
+        int running = g >= 2.0 * SLIP_INC_Z * s_inc;
+        for (int k = 0; running && k < SLIP_RAMP_SPAN; k++) {
+            const int j = (det->m_i + SLIP_HIST - 1 - k) % SLIP_HIST;
+            running = sq * (det->mq[j] - det->mq[(j + SLIP_HIST - 1) % SLIP_HIST]) >= 0.5 * g;
+        }
+        det->ramp_cnt = running ? det->ramp_cnt + 1 : 0;
+        cue_s = det->ramp_cnt >= SLIP_NB && dq >= (1.0 - SLIP_RET_FRAC) * du;
+    } else {
+        det->ramp_cnt = 0;
+    }
     /* the hold (SLIP_LEV_HOLD, SLIP_LEV_WAIT, above): a levelled dip waits until the raw drop has
      * stayed at its level for SLIP_LEV_HOLD more means, or, once it has fallen under it (the
      * ring's trough), until the next bump is as high as the dip's within SLIP_LEV_WAIT */
@@ -718,12 +752,12 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     det->track.slip_stat = fmax(fmax(fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0),
                                      bend_ok && slip_ctx ? du / thr_b : 0.0),
                                 det->fsl_ratio);
-    int cue = cue_q || cue_r || cue_d || cue_b || cue_l || cue_f;
+    int cue = cue_q || cue_r || cue_d || cue_b || cue_l || cue_f || cue_s;
     det->slip_cue_cnt = cue ? det->slip_cue_cnt + 1 : 0;
     if (det->slip_cue_cnt == 1)
         det->slip_onset = det->pos - (int64_t)(0.05 * det->fs);
     flagstate *fs = &det->fl[TORSIO_EV_SLIP - 1];
-    if ((cue_q || cue_r || cue_b || cue_l || cue_f || det->slip_cue_cnt >= 3) &&
+    if ((cue_q || cue_r || cue_b || cue_l || cue_f || cue_s || det->slip_cue_cnt >= 3) &&
         det->ndec >= det->warm_dec)
         det->slip_last_evidence = det->pos;
     if (!fs->up) {

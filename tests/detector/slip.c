@@ -210,6 +210,24 @@ static size_t run_ramp_line(torsio_detector *d, uint64_t seed, double fl)
     return detect_synth(d, x, n, 4096, seed);
 }
 
+/* A first slip on a running ramp up (round 12): a drive whose demand exceeds the adhesion (ctl12's
+ * heavy tune drive at 0.7-1 of M_max) slips while its command still ramps. i1q from 200 A ramps up
+ * at 700 A/s (7 A per 10 ms mean) from 1 s to 1100 A; with sag, from ts = 1.9 s the wheels slip and
+ * i1q sags below the ramp as the rotor accelerates, 0.5 A (exp((t - ts) / 0.1 s) - 1), 3.2 A after
+ * 0.2 s, the ramp still running until 2.29 s. Without sag the ramp simply ends at 1100 A (ramps of
+ * 200, 700 and 2000 A/s: 2-20 A per mean, slower and faster than the protection's). */
+static size_t run_ramp_sag(torsio_detector *d, uint64_t seed, int with_sag, double rate)
+{
+    size_t n = (size_t)(5.0 * FS);
+    rng r = {seed};
+    double *x = drive_current(n, 200.0, 0.5, &r);
+    synth_ramp(x, n, FS, 1.0, 900.0 / rate, 900.0);
+    if (with_sag)
+        sag(x, n, 1.9, 0.39, 0.5, 0.1);
+    synth_loop(x, n, FS, 150.0);
+    return detect_synth(d, x, n, 4096, seed);
+}
+
 /* The fast protection's cycles without a slip in them (round 8): i1q 860 A, a first slip's dip at
  * 3 s, then from 3.25 s ramps of 200 A down at 50 kN m/s, a 0.3 s hold and ramps up at 5 kN m/s,
  * the next ramp down starting where the ramp up stops (0.81 s a cycle). Returns the events. */
@@ -517,6 +535,24 @@ int main(void)
         /* main before: 1 of 8 ramps raised through the level cue's inflection test at the ramp's
          * start (its increments' noise); the levelled dip must add none */
         CHECK(ramp <= 1, "commanded slow ramps down raised %d of 8", ramp);
+    }
+    /* a first slip on a running ramp up (round 12): the trend dip while the ramp still runs */
+    {
+        int hit = 0, quiet = 0;
+        for (uint64_t seed = 1; seed <= 8; seed++) {
+            hit += count_raised(ev, run_ramp_sag(d, seed, 1, 700.0), TORSIO_EV_SLIP, S(1.9),
+                                S(2.29)) > 0;
+            const double rates[] = {200.0, 700.0, 2000.0};
+            for (size_t j = 0; j < 3; j++)
+                quiet += count_raised(ev, run_ramp_sag(d, seed, 0, rates[j]), TORSIO_EV_SLIP, 0,
+                                      S(5.0)) > 0;
+        }
+        printf("a sag on a running ramp up (700 A/s): %d/8 flagged before the ramp ends; ramps "
+               "alone at 200, 700, 2000 A/s, their ends at the demand: %d/24 raised\n",
+               hit, quiet);
+        /* main before: 0 of 8 (outside slip context no cue took a dip on a ramp) */
+        CHECK(hit >= 7, "sags on a running ramp up flagged in time %d/8", hit);
+        CHECK(quiet == 0, "ramps up and their ends raised %d of 24", quiet);
     }
     /* an adhesion drop's ring without slip (round 10): the levelled dip waits for its hold */
     {
