@@ -45,7 +45,8 @@ static void usage(FILE *f)
         "                      FILE.flac.json of torsio sim (physical = stored sample x scale)\n"
         "  FILE.csv|.txt       header line with column names; a time column t or time (not a\n"
         "                      channel; t_ms, \"t [ms]\", t_us, ... in that unit) gives the\n"
-        "                      rate and must be uniform\n"
+        "                      rate and must be uniform; a row a logger dropped (a time stamp\n"
+        "                      whole sample steps after the one before, up to 60 s) is a gap\n"
         "  -, FILE.f32|.raw    raw little-endian float32 frames, K interleaved channels; needs\n"
         "                      --rate; '-' reads stdin live\n"
         "  --channel N|NAME    i1q: 0-based channel index or name (default: \"i1q\" if a channel\n"
@@ -54,25 +55,37 @@ static void usage(FILE *f)
         "  --reference N|NAME  i1q*, the current controller's reference (TORSIO_IN_IQ_REF)\n"
         "  --rate HZ           sample rate (overrides the file's; required for raw input)\n"
         "  --scale A_PER_UNIT  amperes per unit of a recording without a sidecar: audio, CSV\n"
-        "                      and raw alike (default 1; a sidecar gives each channel's scale)\n"
-        "  --channels K        interleaved channels of raw input (default 1)\n"
-        "  --phases IA,IB[,IC] phase currents (names or indices) instead of i1q: Clarke, an\n"
-        "                      FFT acquisition of f1 over the first 0.1 s (i1q from the\n"
-        "                      current's magnitude meanwhile), a 10 Hz PLL on the rotor-flux\n"
-        "                      angle estimated as angle(i) -+ acos(id/|i|), id = min(id0, |i|\n"
-        "                      cos 15 deg), and Park into its frame: the field-oriented i1q,\n"
-        "                      exact for a constant id0 and |i| above id0/cos 15 deg.\n"
-        "                      Only this i1q (and --reference) is fed to the detector, not an\n"
-        "                      i1d; the PLL's f1 is, every 10 ms, so interference lines at\n"
-        "                      k f1 (sensor offsets, gain mismatch, inverter) are explained.\n"
-        "                      (Method, limits and measured accuracy: docs/phases.md)\n"
-        "  --id0 A             magnetising current for --phases (default: the drive's\n"
-        "                      psi2_ref/Lh, 320 A for the embedded drive; 0: i1q = |i|)\n"
-        "  --braking           for --phases: the recording is regenerative braking (i1q < 0,\n"
-        "                      the current lags the flux); the phase currents alone cannot\n"
-        "                      tell, and braking read as motoring gives +|i1q| and only\n"
-        "                      cos(2 x load angle) of an oscillation (default: motoring)\n"
-        "  --no-sidecar        ignore FILE.flac.json (or FILE.json) next to an audio file\n\n");
+        "                      and raw alike (default 1; a sidecar gives each channel's scale).\n"
+        "                      An integer WAV/FLAC's unit is its full scale (a 16-bit sample\n"
+        "                      reads sample/32768): A_PER_UNIT = amperes at full scale\n"
+        "                      (= A per LSB x 32768 for 16 bits)\n"
+        "  --channels K        interleaved channels of raw input (default 1)\n");
+    fprintf(f,
+            "  --phases IA,IB[,IC] phase currents (names or indices) instead of i1q: Clarke, an\n"
+            "                      FFT acquisition of f1 over the first 0.1 s (i1q from the\n"
+            "                      current's magnitude meanwhile), a 10 Hz PLL on the rotor-flux\n"
+            "                      angle estimated as angle(i) -+ acos(id/|i|), id = min(id0, |i|\n"
+            "                      cos 15 deg), and Park into its frame: the field-oriented i1q,\n"
+            "                      exact for a constant id0 and |i| above id0/cos 15 deg.\n"
+            "                      Only this i1q (and --reference) is fed to the detector, not an\n"
+            "                      i1d; the PLL's f1 is, every 10 ms, so interference lines at\n"
+            "                      k f1 (sensor offsets, gain mismatch, inverter) are explained.\n"
+            "                      A name with a leading - negates that phase (a sensor mounted\n"
+            "                      the other way round: --phases ia,-ib,ic); with three phases an\n"
+            "                      inverted one is found (they sum to zero only with it negated)\n"
+            "                      and negated, with a note. Two phases or three, any order (a\n"
+            "                      swapped order reads as reverse rotation, f1 < 0, same i1q).\n"
+            "                      Sensor offsets and gain mismatch are calibrated out, clipped\n"
+            "                      samples rebuilt (three phases), held samples and a CSV's\n"
+            "                      dropped rows are gaps; the inverter's 6 f1 harmonics removed.\n"
+            "                      (Method, limits and measured accuracy: docs/phases.md)\n"
+            "  --id0 A             magnetising current for --phases (default: the drive's\n"
+            "                      psi2_ref/Lh, 320 A for the embedded drive; 0: i1q = |i|)\n"
+            "  --braking           for --phases: the recording is regenerative braking (i1q < 0,\n"
+            "                      the current lags the flux); the phase currents alone cannot\n"
+            "                      tell, and braking read as motoring gives +|i1q| and only\n"
+            "                      cos(2 x load angle) of an oscillation (default: motoring)\n"
+            "  --no-sidecar        ignore FILE.flac.json (or FILE.json) next to an audio file\n\n");
     fprintf(
         f,
         "detector:\n"
@@ -143,6 +156,13 @@ static void gap_warn(const char *file, int64_t at, int chan, const char *chan_na
         (*nwarn)++;
     }
     *last_bad = at;
+}
+
+/* The frame at 'at' is one the CSV's time column skipped (read as NaN): the gap is reported
+ * once at the end, not sample by sample. Only asked for non-finite samples. */
+static int dropped_row(const torsio_recording *rec, int64_t at)
+{
+    return torsio_rec_dropped(rec, NULL) > 0 && torsio_rec_is_dropped(rec, at);
 }
 
 static const char *kind_name(int k)
@@ -505,6 +525,126 @@ static int parse_args(int argc, char **argv, opts *o)
 
 /* ---------------------------------------------------------------- run */
 
+/* A phase sensor mounted the other way round (or wired with its leads swapped) records -i of
+ * its phase. With three phases the machine's currents sum to zero, so the recorded sum z = ia +
+ * ib + ic is the sensors' offsets and gain errors alone, while one inverted phase k makes it
+ * -2 i_k, and z - 2 x_k is small again. The test is on variances over the frames so far (the
+ * offsets, constant, drop out): phase k is taken as inverted when var(z - 2 x_k) < var(z) /
+ * INV_RATIO and var(z) > (var(xa) + var(xb) + var(xc)) / INV_SHARE (a zero sequence carrying a
+ * share of the phases' own variation no gain error gives: inverted it is 4/3 of it, a 1 % gain
+ * error 1e-4 of it); the signs are taken as right once var(z) < sum / INV_RIGHT and every
+ * var(z - 2 x_k) > INV_RATIO var(z). Scale-free (noise alone leaves both undecided), decided
+ * once, from INV_MIN_FRAMES frames on; frames before the decision go through as recorded. */
+#define INV_RATIO      16.0
+#define INV_SHARE      4.0
+#define INV_RIGHT      64.0
+#define INV_MIN_FRAMES 32
+typedef struct {
+    double n, m[4], q[4]; /* frames; sums and sums of squares of z, z - 2 xa, z - 2 xb, z - 2 xc */
+    double xm[3], xq[3];  /* the same of each phase */
+    int decided;          /* 0 undecided, 1 right, 2 + k phase k inverted */
+} inv_check;
+
+static double inv_var(double n, double m, double q) { return q / n - (m / n) * (m / n); }
+
+/* One frame of three finite phase currents (as the user's signs give them); returns the
+ * phase found inverted (0-2) once, at its decision, else -1. */
+static int inv_step(inv_check *c, const float *x)
+{
+    if (c->decided)
+        return -1;
+    double z = (double)x[0] + (double)x[1] + (double)x[2];
+    c->n += 1.0;
+    for (int k = 0; k < 4; k++) {
+        double v = k ? z - 2.0 * (double)x[k - 1] : z;
+        c->m[k] += v;
+        c->q[k] += v * v;
+    }
+    for (int k = 0; k < 3; k++) {
+        c->xm[k] += x[k];
+        c->xq[k] += (double)x[k] * x[k];
+    }
+    if (c->n < INV_MIN_FRAMES)
+        return -1;
+    double v0 = inv_var(c->n, c->m[0], c->q[0]), sum = 0.0, vmin = INFINITY;
+    int kmin = 0;
+    for (int k = 0; k < 3; k++) {
+        sum += inv_var(c->n, c->xm[k], c->xq[k]);
+        double v = inv_var(c->n, c->m[k + 1], c->q[k + 1]);
+        if (v < vmin) {
+            vmin = v;
+            kmin = k;
+        }
+    }
+    if (v0 > sum / INV_SHARE && vmin < v0 / INV_RATIO) {
+        c->decided = 2 + kmin;
+        return kmin;
+    }
+    if (v0 < sum / INV_RIGHT && vmin > INV_RATIO * v0)
+        c->decided = 1;
+    return -1;
+}
+
+/* With two sensors an inverted one cannot be told from a sum; it squeezes the Clarke vector
+ * (ia, (ia + 2 ib) / sqrt 3) into an ellipse of axis ratio 1/3 turning backwards, while right
+ * sensors trace a circle (a 1 % gain error: |E v^2| / E |v|^2 = 0.01). Over each revolution of
+ * the vector (its angle through 2 pi within ELL_REV_S; a stretch standing still is left out),
+ * v^2 and |v|^2 are summed for the sensors as given and with the second negated; the ratio
+ * |sum v^2| / sum |v|^2 over the revolutions is 0.8 for the inverted pattern. Reported at the
+ * end, before any output: the ratio over ELL_BAD for the sensors as given and under 1 / INV_RATIO
+ * of it with the second negated, over ELL_MIN_REVS revolutions, is an error naming -IB. */
+#define ELL_REV_S    2.0
+#define ELL_BAD      0.25
+#define ELL_MIN_REVS 3
+typedef struct {
+    double c[2][2], p[2]; /* totals over whole revolutions: sum v^2 (re, im), sum |v|^2 */
+    double rc[2][2], rp[2], rn, turn, prev; /* the revolution being traced */
+    int have_prev;
+    uint64_t revs;
+} ell_check;
+
+static void ell_step(ell_check *e, const float *x, double rev_frames)
+{
+    for (int s = 0; s < 2; s++) {
+        double al = x[0], be = ((double)x[0] + (s ? -2.0 : 2.0) * (double)x[1]) / sqrt(3.0);
+        e->rc[s][0] += al * al - be * be;
+        e->rc[s][1] += 2.0 * al * be;
+        e->rp[s] += al * al + be * be;
+        if (s == 0) {
+            double a = atan2(be, al);
+            if (e->have_prev) {
+                double d = a - e->prev;
+                d -= 2.0 * M_PI * floor((d + M_PI) / (2.0 * M_PI));
+                e->turn += d;
+            }
+            e->prev = a;
+            e->have_prev = 1;
+        }
+    }
+    e->rn += 1.0;
+    int done = fabs(e->turn) >= 2.0 * M_PI;
+    if (done || e->rn > rev_frames) {
+        for (int s = 0; s < 2 && done; s++) {
+            e->c[s][0] += e->rc[s][0];
+            e->c[s][1] += e->rc[s][1];
+            e->p[s] += e->rp[s];
+        }
+        e->revs += (uint64_t)done;
+        memset(e->rc, 0, sizeof e->rc);
+        e->rp[0] = e->rp[1] = e->rn = e->turn = 0.0;
+    }
+}
+
+/* 1 when the second of two sensors looks inverted (see ell_check). */
+static int ell_inverted(const ell_check *e, double *r0, double *r1)
+{
+    for (int s = 0; s < 2; s++) {
+        double r = e->p[s] > 0.0 ? hypot(e->c[s][0], e->c[s][1]) / e->p[s] : 0.0;
+        *(s ? r1 : r0) = r;
+    }
+    return e->revs >= ELL_MIN_REVS && *r0 > ELL_BAD && *r1 < *r0 / INV_RATIO;
+}
+
 /* Split "a,b[,c]" into names (in place in buf). */
 static int split_phases(const char *spec, char *buf, size_t len, char **names)
 {
@@ -597,6 +737,14 @@ int torsio_cmd_detect(int argc, char **argv)
 
     /* Channels. */
     int ci_q = -1, ci_d = -1, ci_r = -1, ci_p[3] = {-1, -1, -1};
+    float psign[3] = {1.0f, 1.0f, 1.0f}; /* -1: the phase is given as -NAME, or found inverted */
+    inv_check inv;
+    memset(&inv, 0, sizeof inv);
+    int64_t inv_at = -1; /* frame at which a phase was found inverted */
+    ell_check ell;
+    memset(&ell, 0, sizeof ell);
+    float ppeak = 0.0f; /* the largest finite phase current [A] (a scale the file does not say) */
+    int inv_k = -1;
     rc = 1;
     torsio_detector *det = NULL;
     torsio_phase *ph = NULL;
@@ -616,7 +764,14 @@ int torsio_cmd_detect(int argc, char **argv)
             goto done;
         }
         for (int k = 0; k < nphase; k++) {
-            if ((ci_p[k] = torsio_rec_find(rec, pnames[k], msg, sizeof msg)) < 0) {
+            /* "-ib": that phase's sensor records -i (mounted the other way round) */
+            if ((ci_p[k] = torsio_rec_find(rec, pnames[k], msg, sizeof msg)) < 0 &&
+                pnames[k][0] == '-' && pnames[k][1] &&
+                (ci_p[k] = torsio_rec_find(rec, pnames[k] + 1, msg, sizeof msg)) >= 0)
+                psign[k] = -1.0f;
+            if (ci_p[k] < 0) {
+                if (pnames[k][0] == '-')
+                    torsio_rec_find(rec, pnames[k], msg, sizeof msg);
                 torsio_err(CMD, "--phases: %s", msg);
                 goto done;
             }
@@ -783,13 +938,27 @@ int torsio_cmd_detect(int argc, char **argv)
             const float *row = buf + (size_t)i * (size_t)nch;
             if (nphase) {
                 int bad = 0;
+                float *xa = abc + (size_t)i * (size_t)nphase;
                 for (int k = 0; k < nphase; k++) {
-                    if (!isfinite(row[ci_p[k]]) && !bad) {
+                    if (!isfinite(row[ci_p[k]]) && !bad && !dropped_row(rec, pos + i)) {
                         gap_warn(name, pos + i, ci_p[k], torsio_rec_chan_name(rec, ci_p[k]),
                                  row[ci_p[k]], &nwarn, &last_bad);
                         bad = 1;
                     }
-                    abc[(size_t)i * (size_t)nphase + (size_t)k] = row[ci_p[k]];
+                    xa[k] = psign[k] * row[ci_p[k]];
+                    float ax = fabsf(xa[k]);
+                    ppeak = ax > ppeak && ax <= phase_range ? ax : ppeak;
+                }
+                if (nphase == 2 && !bad)
+                    ell_step(&ell, xa, ELL_REV_S * rate);
+                if (nphase == 3 && !bad && !inv.decided) {
+                    int k = inv_step(&inv, xa);
+                    if (k >= 0) {
+                        psign[k] = -psign[k];
+                        xa[k] = -xa[k];
+                        inv_at = pos + i;
+                        inv_k = k;
+                    }
                 }
             }
             for (int k = 0; k < nin; k++) {
@@ -798,7 +967,7 @@ int torsio_cmd_detect(int argc, char **argv)
                 float v = row[col[k]];
                 /* a NaN or inf is a gap the detector holds its decisions over: named here,
                  * where the channel is known, and fed on */
-                if (!isfinite(v))
+                if (!isfinite(v) && !dropped_row(rec, pos + i))
                     gap_warn(name, pos + i, col[k], torsio_rec_chan_name(rec, col[k]), v, &nwarn,
                              &last_bad);
                 fr[(size_t)i * (size_t)nin + (size_t)k] = v;
@@ -897,10 +1066,29 @@ int torsio_cmd_detect(int argc, char **argv)
         goto done;
     }
     if (nphase && acq_frames >= pos) {
+        char hint[400] = "";
+        if (ppeak < 0.05 * id0_used)
+            snprintf(hint, sizeof hint,
+                     "; the phase currents peak at %.4g A, below 5 %% of id0 = %g A: is the "
+                     "recording's scale right? (--scale A_PER_UNIT without a sidecar; an integer "
+                     "WAV/FLAC reads in units of its full scale, +-1: A_PER_UNIT = the amperes at "
+                     "full scale = A per LSB x 32768 for 16 bits)",
+                     (double)ppeak, id0_used);
         torsio_err(CMD,
                    "%s: --phases: the phase currents never locked (no steadily rotating current "
-                   "vector in any %.3f s window): no i1q",
-                   name, (double)torsio_phase_warmup(ph) / rate);
+                   "vector in any %.3f s window): no i1q%s",
+                   name, (double)torsio_phase_warmup(ph) / rate, hint);
+        goto done;
+    }
+    double ell_r0 = 0.0, ell_r1 = 0.0;
+    if (nphase == 2 && ell_inverted(&ell, &ell_r0, &ell_r1)) {
+        torsio_err(CMD,
+                   "%s: --phases: the two phase currents trace an ellipse, not a circle (|mean "
+                   "v^2| / mean |v|^2 = %.2f over %llu revolutions; %.3f with \"%s\" negated): "
+                   "that sensor records -i (mounted the other way round); say so with --phases "
+                   "%s,%s%s",
+                   name, ell_r0, (unsigned long long)ell.revs, ell_r1, pnames[1], pnames[0],
+                   pnames[1][0] == '-' ? "" : "-", pnames[1][0] == '-' ? pnames[1] + 1 : pnames[1]);
         goto done;
     }
     size_t cnt = 0;
@@ -953,6 +1141,14 @@ int torsio_cmd_detect(int argc, char **argv)
                            "current while the current vector turned: a recorder's held samples "
                            "(a dropout filled with its last value), gaps to the detector",
                            name, (unsigned long long)ps.held_frames);
+            if (inv_k >= 0 && !o.quiet)
+                torsio_err(CMD,
+                           "note: %s: phase current \"%s\" is recorded inverted (the three sum "
+                           "to zero only with it negated: a sensor mounted the other way round); "
+                           "negated from %.3f s on (say so with --phases ...,%s%s,...)",
+                           name, pnames[inv_k], (double)inv_at / rate,
+                           psign[inv_k] < 0.0f ? "-" : "",
+                           pnames[inv_k][0] == '-' ? pnames[inv_k] + 1 : pnames[inv_k]);
             for (int k = 0; k < nphase; k++)
                 if (ps.clipped[k])
                     torsio_err(CMD,
@@ -977,6 +1173,13 @@ int torsio_cmd_detect(int argc, char **argv)
                            "(currents below 5 %% of id0 = %g A, or no rotating current found)",
                            name, (double)acq_frames / rate, id0_used);
         }
+        uint64_t ndrop_runs = 0, ndrop = torsio_rec_dropped(rec, &ndrop_runs);
+        if (ndrop)
+            torsio_err(CMD,
+                       "warning: %s: %llu rows missing from the time column (dropped samples, "
+                       "%llu gap%s): read as gaps, the detector held its decisions over them",
+                       name, (unsigned long long)ndrop, (unsigned long long)ndrop_runs,
+                       ndrop_runs == 1 ? "" : "s");
         if (st.nonfinite || st.out_of_range)
             torsio_err(CMD,
                        "warning: %s: %llu non-finite and %llu out-of-range samples (beyond "

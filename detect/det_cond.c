@@ -31,7 +31,24 @@
     2.0f /* the bound over the largest stand-out of a rough window: the ripple's peaks vary from \
             window to window (beating lines) */
 
+#define GAP_HOLD_S                                                                                 \
+    1e-3 /* [s] a run of bad frames up to this long (at least one frame) is held like a repaired \
+            spike, the last accepted value in its place, and only a longer one is a gap whose   \
+            blocks hold their decisions (round 12: a logger that drops a row or three now and   \
+            then made every block around each dropped row hold, and the slip histories restart: \
+            bench/stress x12_rec_csvdrop). What it trades: the held value stands for the signal \
+            for at most 1 ms, under 8 % of a period at the band's 75 Hz top (the error energy   \
+            of one hold within a 0.13 s block is under 0.1 % of an oscillation's); longer gaps  \
+            (4 ms, 50 ms in bench/stress) are gaps as before */
+
 static int bad_value(float x, double range) { return !(fabsf(x) <= range); } /* NaN: bad */
+
+/* Bad frames in a row held like a repaired spike (GAP_HOLD_S): at least one. */
+static int gap_hold(double fs)
+{
+    int n = (int)(GAP_HOLD_S * fs);
+    return n > 1 ? n : 1;
+}
 
 /* Queue a new spike threshold taking effect at input index at (non-decreasing over calls). A full
  * queue (not reached: the FFT hop is at least 32 input frames) replaces its newest entry. */
@@ -378,14 +395,13 @@ size_t det_condition(torsio_detector *det, const float *frames, size_t n, float 
         if (bad) {
             det->in.nonfinite += (uint64_t)nonfin;
             det->in.out_of_range += (uint64_t)!nonfin;
-            /* a single bad frame between good ones is held like a repaired spike; the second
-             * bad frame in a row makes a gap */
-            if (++det->in_gap == 2) {
+            /* a run of bad frames up to GAP_HOLD_S between good ones is held like a repaired
+             * spike (a single one at any rate); a longer one makes a gap (counted in the stats
+             * from its second frame, as before) */
+            if (++det->in_gap == 2)
                 det->in.gaps++;
+            if (det->in_gap > gap_hold(det->fs))
                 *bad_last = 1;
-            } else if (det->in_gap > 2) {
-                *bad_last = 1;
-            }
             xq = det->cq1;
             xd = det->cd1;
         } else {

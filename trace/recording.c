@@ -25,6 +25,13 @@ enum { REC_SND = 1, REC_CSV = 2, REC_RAW = 3 };
 
 #define CSV_RATE_ROWS 1000 /* rows buffered to infer the rate from the time column */
 #define TIME_TOL      0.25 /* allowed deviation of a time stamp from the grid [samples] */
+/* A CSV row whose time stamp sits whole sample steps after the row before (within TIME_TOL) is
+ * preceded by that many dropped samples (a logger that lost rows): they are read as frames of
+ * NaN, gaps the detector and the phase transform hold their decisions over, counted in
+ * torsio_rec_dropped. A jump of more than CSV_GAP_MAX_S is refused (a wrong time stamp rather
+ * than a dropout; a recording paused that long is two recordings). */
+#define CSV_GAP_MAX_S 60.0
+#define DROP_RING     64 /* the last runs of dropped rows remembered (torsio_rec_is_dropped) */
 
 struct torsio_recording {
     int kind;
@@ -79,8 +86,16 @@ struct torsio_recording {
     char (*hdr)[64]; /* header names until the channels are set up */
     double *rowv;    /* the current record's values, one per column */
     int eof;
-    double t0, dt;      /* time of row 0 and the spacing [s]; dt 0 until known */
-    float *pend;        /* rows buffered at open, nch floats each */
+    double t0, dt;  /* time of row 0 and the spacing [s]; dt 0 until known */
+    float *pend;    /* rows buffered at open, nch floats each */
+    double *ptimes; /* their time stamps [s] */
+    long *plines;   /* and lines */
+    float *hold;    /* the next row, nch floats, waiting for the dropped frames before it */
+    int have_hold;
+    int64_t hold_k;           /* its index on the time grid */
+    int64_t gidx;             /* grid index of the next frame read */
+    uint64_t dropped, ndrops; /* frames missing from the time column, in how many gaps */
+    int64_t drop_lo[DROP_RING], drop_hi[DROP_RING]; /* the last runs of them [lo, hi) */
     char csv_err[4400]; /* why the CSV reader stopped early, "" at the end of the file */
     size_t npend, ipend;
 };
@@ -112,6 +127,9 @@ void torsio_rec_close(torsio_recording *r)
     free(r->hdr);
     free(r->rowv);
     free(r->pend);
+    free(r->ptimes);
+    free(r->plines);
+    free(r->hold);
     free(r);
 }
 
@@ -966,18 +984,38 @@ static int csv_row(torsio_recording *r, float *out, double *t)
     return 1;
 }
 
-static int csv_check_time(torsio_recording *r, long line, int64_t index, double t, char *msg,
-                          size_t len)
+/* The grid index *k of a row at time t that comes after grid index next - 1: next itself, or
+ * later after dropped samples (CSV_GAP_MAX_S); -1 with a message off the grid. */
+static int csv_grid(const torsio_recording *r, long line, int64_t next, double t, int64_t *k,
+                    char *msg, size_t len)
 {
-    double want = r->t0 + (double)index * r->dt;
-    if (fabs(t - want) > TIME_TOL * r->dt) {
+    double g = (t - r->t0) / r->dt;
+    int64_t kk = (int64_t)llround(g);
+    if (!(fabs(g - (double)kk) <= TIME_TOL) || kk < next) {
+        double want = r->t0 + (double)next * r->dt;
         trace_msg(msg, len,
-                  "%s: line %ld: time %.9g s is off the uniform grid (expected %.9g s at %g Hz): "
-                  "non-uniform time column (gap, jitter or wrong --rate)",
-                  r->path, line, t, want, r->rate);
+                  "%s: line %ld: time %.9g s is off the uniform grid (expected %.9g s at %g Hz%s): "
+                  "non-uniform time column (jitter or wrong --rate)",
+                  r->path, line, t, want, r->rate,
+                  kk > next ? ", or a whole number of sample steps later after dropped rows" : "");
         return -1;
     }
+    if ((double)(kk - next) * r->dt > CSV_GAP_MAX_S) {
+        trace_msg(msg, len,
+                  "%s: line %ld: time %.9g s jumps %.3f s after the row before: more than %g s of "
+                  "dropped rows is no dropout (a wrong time stamp, or two recordings in one "
+                  "file)",
+                  r->path, line, t, (double)(kk - next + 1) * r->dt, CSV_GAP_MAX_S);
+        return -1;
+    }
+    *k = kk;
     return 0;
+}
+
+static int dbl_cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
 }
 
 /* The header: names, the time column, the channels. */
@@ -1084,10 +1122,11 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     }
     /* Buffer the first rows: they tell the rate (time column) and whether there is any data. */
     r->pend = csv_realloc(NULL, (size_t)CSV_RATE_ROWS * (size_t)nch * sizeof *r->pend);
-    double *times = csv_realloc(NULL, (size_t)CSV_RATE_ROWS * sizeof *times);
-    long *lines = csv_realloc(NULL, (size_t)CSV_RATE_ROWS * sizeof *lines);
+    double *times = r->ptimes = csv_realloc(NULL, (size_t)CSV_RATE_ROWS * sizeof *times);
+    long *lines = r->plines = csv_realloc(NULL, (size_t)CSV_RATE_ROWS * sizeof *lines);
+    r->hold = csv_realloc(NULL, (size_t)nch * sizeof *r->hold);
     int rc = -1;
-    if (!r->pend || !times || !lines) {
+    if (!r->pend || !times || !lines || !r->hold) {
         trace_msg(msg, len, "%s: out of memory", r->path);
         goto done;
     }
@@ -1123,7 +1162,28 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
                           r->path);
                 goto done;
             }
-            r->dt = (times[r->npend - 1] - times[0]) / (double)(r->npend - 1);
+            double span = times[r->npend - 1] - times[0];
+            r->dt = span / (double)(r->npend - 1);
+            /* dropped rows among the first ones: the median spacing is the step, and the
+             * span a whole number of steps */
+            int uneven = 0;
+            for (size_t i = 1; i < r->npend; i++)
+                uneven |= fabs(times[i] - times[i - 1] - r->dt) > TIME_TOL * r->dt;
+            if (uneven && r->npend >= 3) {
+                double *d = csv_realloc(NULL, (r->npend - 1) * sizeof *d);
+                if (!d) {
+                    trace_msg(msg, len, "%s: out of memory", r->path);
+                    goto done;
+                }
+                for (size_t i = 1; i < r->npend; i++)
+                    d[i - 1] = times[i] - times[i - 1];
+                qsort(d, r->npend - 1, sizeof *d, dbl_cmp);
+                double med = d[(r->npend - 1) / 2];
+                free(d);
+                double steps = round(span / med);
+                if (steps >= 1.0)
+                    r->dt = span / steps;
+            }
             double rate = 1.0 / r->dt;
             if (!(rate <= TORSIO_REC_MAX_RATE)) {
                 trace_msg(msg, len,
@@ -1139,8 +1199,8 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
             r->dt = 1.0 / rate;
         }
         /* Checked against the grid here too; the rest as it streams. */
-        for (size_t i = 0; i < r->npend; i++)
-            if (csv_check_time(r, lines[i], (int64_t)i, times[i], msg, len) != 0)
+        for (int64_t i = 0, next = 0, k; i < (int64_t)r->npend; i++, next = k + 1)
+            if (csv_grid(r, lines[i], next, times[i], &k, msg, len) != 0)
                 goto done;
     } else if (!(r->rate > 0.0)) {
         trace_msg(msg, len, "%s: no time column (t or time): pass --rate", r->path);
@@ -1148,30 +1208,50 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     }
     rc = 0;
 done:
-    free(times);
-    free(lines);
     return rc;
 }
 
 static long read_csv(torsio_recording *r, float *buf, size_t max, char *msg, size_t len)
 {
     size_t n = 0, nc = (size_t)r->nch;
-    while (n < max && r->ipend < r->npend) {
-        memcpy(buf + n * nc, r->pend + r->ipend * nc, nc * sizeof *buf);
-        r->ipend++;
-        n++;
-    }
     while (n < max) {
-        double t = 0.0;
-        int got = csv_row(r, buf + n * nc, &t);
-        if (got < 0) {
-            trace_msg(msg, len, "%s", r->csv_err);
-            return -1;
+        if (!r->have_hold) {
+            double t = 0.0;
+            long line;
+            if (r->ipend < r->npend) {
+                memcpy(r->hold, r->pend + r->ipend * nc, nc * sizeof *buf);
+                t = r->ptimes[r->ipend];
+                line = r->plines[r->ipend];
+                r->ipend++;
+            } else {
+                int got = csv_row(r, r->hold, &t);
+                if (got < 0) {
+                    trace_msg(msg, len, "%s", r->csv_err);
+                    return -1;
+                }
+                if (got == 0)
+                    break;
+                line = r->row_line;
+            }
+            r->hold_k = r->gidx;
+            if (r->tcol >= 0 && csv_grid(r, line, r->gidx, t, &r->hold_k, msg, len) != 0)
+                return -1;
+            if (r->hold_k > r->gidx) {
+                r->dropped += (uint64_t)(r->hold_k - r->gidx);
+                r->drop_lo[r->ndrops % DROP_RING] = r->gidx;
+                r->drop_hi[r->ndrops % DROP_RING] = r->hold_k;
+                r->ndrops++;
+            }
+            r->have_hold = 1;
         }
-        if (got == 0)
-            break;
-        if (r->tcol >= 0 && csv_check_time(r, r->row_line, r->pos + (int64_t)n, t, msg, len) != 0)
-            return -1;
+        if (r->gidx < r->hold_k) {
+            for (size_t k = 0; k < nc; k++) /* a dropped sample: a gap */
+                buf[n * nc + k] = NAN;
+        } else {
+            memcpy(buf + n * nc, r->hold, nc * sizeof *buf);
+            r->have_hold = 0;
+        }
+        r->gidx++;
         n++;
     }
     r->pos += (int64_t)n;
@@ -1274,6 +1354,22 @@ double torsio_rec_rate(const torsio_recording *r) { return r->rate; }
 int64_t torsio_rec_frames(const torsio_recording *r) { return r->frames; }
 const char *torsio_rec_format(const torsio_recording *r) { return r->format; }
 double torsio_rec_t0(const torsio_recording *r) { return r->tcol >= 0 ? r->t0 : 0.0; }
+
+uint64_t torsio_rec_dropped(const torsio_recording *r, uint64_t *gaps)
+{
+    if (gaps)
+        *gaps = r->ndrops;
+    return r->dropped;
+}
+
+int torsio_rec_is_dropped(const torsio_recording *r, int64_t frame)
+{
+    uint64_t n = r->ndrops < DROP_RING ? r->ndrops : DROP_RING;
+    for (uint64_t i = 0; i < n; i++)
+        if (frame >= r->drop_lo[i] && frame < r->drop_hi[i])
+            return 1;
+    return 0;
+}
 int torsio_rec_has_sidecar(const torsio_recording *r) { return r->has_sidecar; }
 const char *torsio_rec_drive_json(const torsio_recording *r) { return r->drive_json; }
 size_t torsio_rec_nlabels(const torsio_recording *r) { return r->nlabels; }

@@ -71,12 +71,21 @@ class Real:
     """What one run adds to the simulated machine currents (see the module's docstring)."""
 
     def __init__(self, scen, fs, n=3, order="abc", braking=False, clip=None, fmt="f32",
-                 drops=None, preroll=None, harm=True, pwm=True, gerr=1.0):
+                 drops=None, preroll=None, harm=True, pwm=True, gerr=1.0, inv=False, neg_arg=False,
+                 rowdrops=False, aa=None, fsw=None, off_A=None, gain_rel=None):
         self.scen, self.fs, self.n, self.order, self.braking = scen, fs, n, order, braking
         self.clip, self.fmt, self.drops = clip, fmt, drops
         self.harm, self.pwm = harm, pwm  # the inverter's dead-time harmonics, PWM sidebands
         self.gerr = gerr  # a factor on the sensors' offsets and gain errors (diagnostics)
         self.preroll = SCEN[scen][1] if preroll is None else preroll
+        # round 12 (phases12): the second phase's sensor mounted the other way round (records
+        # -i_b), said on the command line as -1 (neg_arg) or left to torsio detect to find;
+        # rows a CSV logger dropped (the time column skips them); a recorder's anti-alias
+        # filter (Butterworth, 4th order, corner aa x fs, causal); another carrier frequency fsw
+        # (not locked to the sampling: its sidebands alias at fs 4 kHz); offsets off_A [A] and
+        # gain errors gain_rel (relative) of a fixed size with drawn signs instead of drawn sizes
+        self.inv, self.neg_arg, self.rowdrops, self.aa, self.fsw = inv, neg_arg, rowdrops, aa, fsw
+        self.off_A, self.gain_rel = off_A, gain_rel
 
 
 def build_phases(R, sig, real, content):
@@ -113,11 +122,11 @@ def build_phases(R, sig, real, content):
           for (kh, rel) in ((-5, 0.002), (7, 0.0015), (-11, 0.0008), (13, 0.0006))]
     for (kh, rel, ph0) in hd if real.harm else ():
         cur = cur + rel * mag * np.exp(1j * (kh * th + ph0))
-    fsw = 1000.0 if fs < 6000 else 2000.0
+    fsw = (1000.0 if fs < 6000 else 2000.0) if real.fsw is None else real.fsw
     t = np.arange(n) / fs
     for (fc, nn, amp) in ((fsw, -2, 8.0), (fsw, 2, 8.0), (2 * fsw, 1, 4.0), (2 * fsw, -1, 4.0)):
         ph0 = rng.uniform(0, 2 * np.pi)
-        if fc + 200 < fs / 2 and real.pwm:
+        if (fc + 200 < fs / 2 or real.fsw is not None) and real.pwm:
             sq = 1.0 if nn % 3 == 1 else -1.0
             cur = cur + np.where(on, amp, 0.0) * np.exp(1j * sq * (2 * np.pi * fc * t + nn * th + ph0))
     a = np.real(cur)
@@ -127,6 +136,10 @@ def build_phases(R, sig, real, content):
     names = list(real.order)[:real.n]
     off = real.gerr * rng.uniform(0.001, 0.005, 3) * RANGE_A * rng.choice([-1, 1], 3)
     gain = 1.0 + real.gerr * rng.uniform(0.001, 0.01, 3) * rng.choice([-1, 1], 3)
+    if real.off_A is not None:
+        off = real.off_A * np.sign(off)
+    if real.gain_rel is not None:
+        gain = 1.0 + real.gain_rel * np.sign(gain - 1.0)
     chans = []
     for (j, nm) in enumerate(names):
         v = gain[j] * ph[nm] + off[j] + 0.5 * rng.standard_normal(n)
@@ -134,6 +147,22 @@ def build_phases(R, sig, real, content):
             v = np.clip(v, -real.clip, real.clip)
         chans.append(v)
     x = np.stack(chans, axis=1)
+    if real.aa is not None:
+        import scipy.signal as ss
+        sos = ss.butter(4, real.aa * 2.0, output="sos")  # corner aa fs; butter wants it / (fs / 2)
+        x = ss.sosfilt(sos, x, axis=0)
+    if real.inv:
+        x[:, 1] = -x[:, 1]
+    real.keep = None
+    if real.rowdrops:
+        # 1-3 rows at 30 places from 1 s on (a logger losing rows now and then)
+        keep = np.ones(n, bool)
+        for k0 in rng.integers(int(1.0 * fs), n - 10, 30):
+            keep[k0:k0 + rng.integers(1, 4)] = False
+        real.keep = keep
+        k = np.flatnonzero(~keep)
+        for k0 in k:
+            sig.gaps.append((k0 / fs, (k0 + 1) / fs))
     if real.drops == "nan":
         for t0 in (2.3, 5.55, 8.1):
             k0 = int(t0 * fs)
@@ -153,7 +182,7 @@ def build_phases(R, sig, real, content):
 
 def write_rec(x, fs, path, real):
     n = x.shape[1]
-    idx = ",".join(str(k) for k in range(n))
+    idx = ",".join(("-%d" if (k == 1 and real.inv and real.neg_arg) else "%d") % k for k in range(n))
     extra = []
     if real.braking:
         extra.append("--braking")
@@ -165,13 +194,19 @@ def write_rec(x, fs, path, real):
         with open(path, "w") as f:
             f.write("time," + ",".join(cols) + "\n")
             tt = np.char.mod("%.7f", np.arange(x.shape[0]) / fs)
-            rows = tt
+            keep = getattr(real, "keep", None)
+            xx = x if keep is None else x[keep]
+            rows = tt if keep is None else tt[keep]
             for j in range(n):
-                v = np.where(np.isnan(x[:, j]), "nan", np.char.mod("%.3f", np.nan_to_num(x[:, j])))
+                v = np.where(np.isnan(xx[:, j]), "nan", np.char.mod("%.3f", np.nan_to_num(xx[:, j])))
                 rows = np.char.add(np.char.add(rows, ","), v)
             f.write("\n".join(rows))
             f.write("\n")
-        return ["--phases", ",".join(cols)] + extra
+        if real.inv and real.neg_arg:
+            cols_arg = [("-" + c if j == 1 else c) for (j, c) in enumerate(cols)]
+        else:
+            cols_arg = cols
+        return ["--phases", ",".join(cols_arg)] + extra
     if real.fmt in ("wav16", "flac16"):
         import scipy.io.wavfile as wavfile
         scale = RANGE_A
@@ -230,3 +265,35 @@ def run_r10_phases(R, a, seed):
                 def b(s, real=real, content=content):
                     build_phases(R, s, real, content)
                 R.one("x10_real_" + cn, cfg, "%s_%s" % (scen, case), dur, b, seed, kw.get("fmt", "f32"), 1.0)
+
+
+def configs12():
+    """Round 12 (phases12): what real recordings have that the round-10 family lacked."""
+    return [
+        ("inv3_fs6400", dict(fs=6400, inv=True)),  # phase b inverted, found by torsio detect
+        ("inv2neg_fs6400", dict(fs=6400, n=2, inv=True, neg_arg=True)),  # two sensors, -1 given
+        ("csvdrop_fs4000", dict(fs=4000, fmt="csv", rowdrops=True)),  # rows dropped from a CSV
+        ("aa_fs4000", dict(fs=4000, aa=0.4)),  # the recorder's anti-alias filter at 1.6 kHz
+        ("pwm1050_fs4000", dict(fs=4000, fsw=1050.0)),  # carrier 1.05 kHz, 2 fsw sidebands alias
+        ("off1A_g03_fs4000", dict(fs=4000, off_A=1.0, gain_rel=0.003)),  # 1 A offsets, 0.3 % gains
+    ]
+
+
+def run_r12_rec(R, a, seed):
+    """Every round-12 configuration on the three scenarios and cases of run_r10_phases."""
+    drive = R.drive("default")
+    fm = drive.fmode
+    L = drive.lim_A
+    for (cn, kw) in configs12():
+        for scen in SCEN:
+            real = Real(scen, **kw)
+            dur = SCEN[scen][0]["duration"] + real.preroll
+            cfg = dict(fs=kw["fs"], dc=0.0, sigma=0.5, drive="default")
+            for (case, content) in (("quiet", lambda s: None),
+                                    ("osc3x", lambda s: s.add_osc(5.0, 7.0, fm, 3 * L(fm))),
+                                    ("slipsag5A", lambda s: s.dip(6.0, 5.0, 0.075))):
+                seed += 1
+
+                def b(s, real=real, content=content):
+                    build_phases(R, s, real, content)
+                R.one("x12_rec_" + cn, cfg, "%s_%s" % (scen, case), dur, b, seed, kw.get("fmt", "f32"), 1.0)

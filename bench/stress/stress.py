@@ -808,6 +808,8 @@ def run_all(R, a, seed):
     # round-10 additions (phases10): simulated machine currents as real recorders give them
     R.have_flac = have_flac
     phases_real.run_r10_phases(R, a, a.seed + 100000 * R.rep + 80000)
+    # round-12 additions (phases12): what real recordings have that those lacked
+    phases_real.run_r12_rec(R, a, a.seed + 100000 * R.rep + 90000)
 
 
 def cases_h4(cfg, drive):
@@ -1056,6 +1058,10 @@ R6_FAMILIES = [  # (config pattern, case pattern, family) of the round-6 additio
     (r"^x10_real", r"^stand_", "[r10] --phases recorded-like, start from standstill (f1 0 -> 20 Hz)"),
     (r"^x10_real", r"^v8_", "[r10] --phases recorded-like, 8 m/s (f1 25 -> 37 Hz)"),
     (r"^x10_real", r"^fw42_", "[r10] --phases recorded-like, field weakening 42 m/s (f1 134 Hz)"),
+    (r"^x12_rec_inv", r"", "[r12] --phases: a phase sensor inverted (3 phases found, 2 given as -IB)"),
+    (r"^x12_rec_csvdrop", r"", "[r12] --phases: rows a CSV logger dropped"),
+    (r"^x12_rec_(aa|pwm)", r"", "[r12] --phases at 4 kHz: anti-alias filter / carrier 1.05 kHz aliasing"),
+    (r"^x12_rec_off", r"", "[r12] --phases at 4 kHz: 1 A offsets, 0.3 % gain mismatch"),
 ]
 
 

@@ -220,17 +220,39 @@ static void phases_e2e(void)
     /* The float WAV holds physical values (sidecar scale 1); the channel order is the one
      * asked for. */
     FILE *c = fopen(test_path("ph.csv"), "w");
+    /* the same currents with phase b's sensor mounted the other way round (recording -ib), and
+     * with rows a logger dropped (2 rows at 0.5 s, 1 at 4 s, 3 at 13 s: 6 frames) */
+    FILE *ci = fopen(test_path("ph_inv.csv"), "w"), *cd = fopen(test_path("ph_drop.csv"), "w");
+    FILE *cn = fopen(test_path("ph_nan.csv"), "w"); /* those rows as NaN (read before too) */
+    fprintf(cn, "t,ia,ib,ic\n");
     fprintf(c, "t,ia,ib,ic\n");
+    fprintf(ci, "t,ia,ib,ic\n");
+    fprintf(cd, "t,ia,ib,ic\n");
     double th = 0.0, fs = si.samplerate;
+    long ndrop = 0;
     for (long k = 0; k < n; k++) {
         double iq = x[3 * k], id = x[3 * k + 1];
         if (k > 0)
             th += M_PI / fs * ((double)x[3 * k + 2] + (double)x[3 * (k - 1) + 2]);
         double al = id * cos(th) - iq * sin(th), be = id * sin(th) + iq * cos(th);
-        fprintf(c, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, al, -0.5 * al + 0.5 * sqrt(3.0) * be,
-                -0.5 * al - 0.5 * sqrt(3.0) * be);
+        double pa = al, pb = -0.5 * al + 0.5 * sqrt(3.0) * be,
+               pc = -0.5 * al - 0.5 * sqrt(3.0) * be;
+        fprintf(c, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, pb, pc);
+        fprintf(ci, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, -pb, pc);
+        long k5 = (long)(0.5 * fs), k4 = (long)(4.0 * fs), k13 = (long)(13.0 * fs);
+        if ((k >= k5 && k < k5 + 2) || k == k4 || (k >= k13 && k < k13 + 3)) {
+            ndrop++;
+            fprintf(cn, "%.6f,nan,nan,nan\n", (double)k / fs);
+        } else {
+            fprintf(cd, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, pb, pc);
+            fprintf(cn, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, pb, pc);
+        }
     }
     fclose(c);
+    fclose(cn);
+    fclose(ci);
+    fclose(cd);
+    CHECK(ndrop == 6, "rows dropped: %ld", ndrop);
     free(x);
 
     static char ref[1 << 16];
@@ -337,6 +359,61 @@ static void phases_e2e(void)
     code = cli_run(NULL, "ph.csv --phases ia,ib");
     nb = rows(cli_out, b, 32);
     CHECK(code == 0 && nb == na, "two phases: %d events, i1q %d", nb, na);
+
+    /* A phase sensor mounted the other way round: "-ib" negates it (the events of ph.csv
+     * exactly), and with three phases it is found (they sum to zero only with it negated) and
+     * negated from the first frames on, with a note; the events those of ph.csv (frames before
+     * the decision differ). Before: --phases ia,ib,ic on it gave garbage, "-ib" no channel. */
+    static char phref[1 << 16];
+    code = cli_run(NULL, "ph.csv --phases ia,ib,ic --quiet");
+    snprintf(phref, sizeof phref, "%s", cli_out);
+    code = cli_run(NULL, "ph_inv.csv --phases ia,-ib,ic --quiet");
+    CHECK(code == 0 && strcmp(cli_out, phref) == 0, "--phases ia,-ib,ic: exit %d, events %s", code,
+          strcmp(cli_out, phref) == 0 ? "identical" : "differ");
+    code = cli_run(NULL, "ph_inv.csv --phases ia,ib,ic");
+    printf("phase b inverted: exit %d\n%s%s", code, cli_out, cli_errtxt);
+    nb = rows(cli_out, b, 32);
+    row c0[32];
+    int nc0 = rows(phref, c0, 32);
+    CHECK(code == 0 && nb == nc0, "phase b inverted: exit %d, %d events, %d without", code, nb,
+          nc0);
+    for (int i = 0; i < nb && i < nc0; i++)
+        CHECK(strcmp(b[i].kind, c0[i].kind) == 0 && fabs(b[i].t0 - c0[i].t0) < 0.02 &&
+                  fabs(b[i].t1 - c0[i].t1) < 0.02,
+              "phase b inverted: event %d %s %.3f-%.3f vs %.3f-%.3f", i, b[i].kind, b[i].t0,
+              b[i].t1, c0[i].t0, c0[i].t1);
+    CHECK(strstr(cli_errtxt, "\"ib\" is recorded inverted") && strstr(cli_errtxt, "-ib"),
+          "phase b inverted: the note names it: %s", cli_errtxt);
+    code = cli_run(NULL, "ph.csv --phases ia,ib,ic");
+    CHECK(strstr(cli_errtxt, "inverted") == NULL, "no inversion found in ph.csv: %s", cli_errtxt);
+    /* two sensors, the second inverted: an ellipse, refused before any output with -ib named;
+     * with -ib the events of the two right sensors exactly */
+    code = cli_run(NULL, "ph.csv --phases ia,ib --quiet");
+    snprintf(phref, sizeof phref, "%s", cli_out);
+    CHECK(strstr(cli_errtxt, "ellipse") == NULL, "two right sensors: %s", cli_errtxt);
+    code = cli_run(NULL, "ph_inv.csv --phases ia,ib");
+    printf("two sensors, ib inverted: exit %d: %s", code, cli_errtxt);
+    CHECK(code == 1 && cli_out[0] == '\0' && strstr(cli_errtxt, "ellipse") &&
+              strstr(cli_errtxt, "--phases ia,-ib"),
+          "two sensors, ib inverted: exit %d, %s", code, cli_errtxt);
+    code = cli_run(NULL, "ph_inv.csv --phases ia,-ib --quiet");
+    CHECK(code == 0 && strcmp(cli_out, phref) == 0, "two sensors ia,-ib: exit %d, events %s", code,
+          strcmp(cli_out, phref) == 0 ? "identical" : "differ");
+
+    /* Rows a logger dropped: gaps (NaN frames) where the time column skips whole steps, one
+     * warning; the events exactly those of the same file with NaN in those rows. Before:
+     * "non-uniform time column", exit 1. */
+    code = cli_run(NULL, "ph_nan.csv --phases ia,ib,ic --quiet");
+    snprintf(phref, sizeof phref, "%s", cli_out);
+    CHECK(code == 0, "NaN rows: exit %d", code);
+    code = cli_run(NULL, "ph_drop.csv --phases ia,ib,ic");
+    printf("dropped rows: exit %d\n%s%s", code, cli_out, cli_errtxt);
+    CHECK(code == 0 && strcmp(cli_out, phref) == 0,
+          "dropped rows: exit %d, events %s those of the NaN rows", code,
+          strcmp(cli_out, phref) == 0 ? "identical to" : "differ from");
+    CHECK(strstr(cli_errtxt, "6 rows missing from the time column") &&
+              strstr(cli_errtxt, "3 gaps") && strstr(cli_errtxt, "is NaN") == NULL,
+          "dropped rows: one warning: %s", cli_errtxt);
 }
 
 /* --phases feeds the PLL's f1 to the detector: a 2 f1 line from phase-sensor gain mismatch at

@@ -604,6 +604,44 @@ int main(void)
         CHECK(raised(ev, ne) == 0, "a gap in noise raised %d", raised(ev, ne));
     }
 
+    /* 7b. (phases12) rows a logger drops now and then: runs of up to GAP_HOLD_S (1 ms, 5
+     * frames) are held like a repaired spike, not gaps whose blocks hold their decisions (every
+     * 0.25 s a run of 2-5 NaN frames through a 0.5 A oscillation at 4-8 s: before, with each run
+     * a gap, the raise came late and the flag broke; now the events of the run without them) */
+    printf("7b. runs of 2-5 NaN frames every 0.25 s through a 0.5 A oscillation at 4-8 s\n");
+    {
+        size_t n = (size_t)(12 * FS);
+        synth_base(x, n, 860, 0.5, &r);
+        synth_osc(x, n, FS, 57.0, 0.5, 0.0, 4.0, 4.0, 0.0, 0.0);
+        synth_quantise(x, q, n);
+        torsio_detect_reset(d);
+        size_t ne0 = run_det(d, q, n, 1, 3000, 0, ev2, CAP);
+        int runs = 0;
+        for (size_t i = (size_t)(1.13 * FS); i + 5 < n; i += (size_t)(0.25 * FS), runs++)
+            for (size_t k = 0; k < 2 + (size_t)runs % 4; k++)
+                q[i + k] = NAN;
+        torsio_detect_reset(d);
+        size_t ne = run_det(d, q, n, 1, 3000, 0, ev, CAP);
+        torsio_detect_input_stats st;
+        torsio_detect_get_input_stats(d, &st);
+        const torsio_event *e0 = first(ev2, ne0, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 3.5, 5),
+                           *e = first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 3.5, 5);
+        const torsio_event *c0 = e0 ? cleared(ev2, ne0, e0->id) : NULL,
+                           *c = e ? cleared(ev, ne, e->id) : NULL;
+        int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(12));
+        printf("   %d runs (%llu frames, %llu counted as gaps): %d torsion raise(s), raised %.3f s "
+               "(without the runs %.3f), cleared %.3f s (%.3f)\n",
+               runs, (unsigned long long)st.nonfinite, (unsigned long long)st.gaps, nt,
+               e ? (double)e->start / FS : NAN, e0 ? (double)e0->start / FS : NAN,
+               c ? (double)c->end / FS : NAN, c0 ? (double)c0->end / FS : NAN);
+        CHECK(e0 && c0 && e && c && nt == 1, "short NaN runs: one torsion event (%d)", nt);
+        CHECK(e && e0 && llabs(e->start - e0->start) <= S(0.02) && c && c0 &&
+                  llabs(c->end - c0->end) <= S(0.05),
+              "short NaN runs: raise and clear as without them");
+        CHECK(st.gaps == (uint64_t)runs, "short NaN runs counted (%llu of %d)",
+              (unsigned long long)st.gaps, runs);
+    }
+
     /* 8. a float32 stream misaligned by one byte */
     printf("8. float32 i1q read one byte off\n");
     {

@@ -277,13 +277,50 @@ static void test_csv(void)
     open_bad("rag.csv", &o, "line 4 has 1 fields, the header has 2");
     write_text("nn.csv", "t,i1q\n0,1\n0.0002,abc\n");
     open_bad("nn.csv", &o, "line 3, column 2 (\"i1q\"): 'abc' is not a number");
-    /* A gap far beyond the buffered rows. */
+    /* Dropped rows (a logger that lost samples): a time stamp whole sample steps after the
+     * row before is preceded by that many frames of NaN (gaps), counted; among the first rows
+     * too, where the rate comes from the median spacing. Before: "non-uniform time column". */
     f = fopen(path_of("gap.csv"), "w");
     fprintf(f, "time,i1q\n");
     for (long i = 0; i < 3000; i++)
-        fprintf(f, "%.4f,1\n", (double)(i < 2000 ? i : i + 1) / 5000.0);
+        if (i != 7 && i != 8 && i != 2000)
+            fprintf(f, "%.4f,%ld\n", (double)i / 5000.0, i);
     fclose(f);
-    open_bad("gap.csv", &o, "non-uniform time");
+    {
+        char msg[256];
+        torsio_recording *rr = torsio_rec_open(path_of("gap.csv"), &o, msg, sizeof msg);
+        CHECK(rr != NULL, "gap.csv: %s", msg);
+        if (rr) {
+            static float b[4000];
+            long n = 0, got;
+            while ((got = torsio_rec_read(rr, b + n, 700, msg, sizeof msg)) > 0)
+                n += got;
+            uint64_t runs = 0, d = torsio_rec_dropped(rr, &runs);
+            CHECK(got == 0 && n == 3000, "gap.csv: %ld frames (%s)", n, got < 0 ? msg : "");
+            CHECK(torsio_rec_rate(rr) == 5000.0, "gap.csv: rate %g", torsio_rec_rate(rr));
+            CHECK(d == 3 && runs == 2, "gap.csv: %llu dropped in %llu runs", (unsigned long long)d,
+                  (unsigned long long)runs);
+            CHECK(isnan(b[7]) && isnan(b[8]) && isnan(b[2000]) && b[6] == 6.0f && b[9] == 9.0f &&
+                      b[1999] == 1999.0f && b[2001] == 2001.0f && b[2999] == 2999.0f,
+                  "gap.csv: the dropped frames NaN, the others in place");
+            CHECK(torsio_rec_is_dropped(rr, 2000) && !torsio_rec_is_dropped(rr, 2001),
+                  "gap.csv: frame 2000 dropped, 2001 not");
+            torsio_rec_close(rr);
+        }
+    }
+    /* half a step off the grid is jitter, not a dropout; a jump over CSV_GAP_MAX_S refused */
+    f = fopen(path_of("jit.csv"), "w");
+    fprintf(f, "time,i1q\n");
+    for (long i = 0; i < 3000; i++)
+        fprintf(f, "%.5f,1\n", ((double)i + (i == 2500 ? 1.5 : 0.0)) / 5000.0);
+    fclose(f);
+    open_bad("jit.csv", &o, "non-uniform time");
+    f = fopen(path_of("jump.csv"), "w");
+    fprintf(f, "time,i1q\n");
+    for (long i = 0; i < 1200; i++)
+        fprintf(f, "%.4f,1\n", (double)i / 5000.0 + (i >= 1100 ? 61.0 : 0.0));
+    fclose(f);
+    open_bad("jump.csv", &o, "dropped rows is no dropout");
     write_text("dec.csv", "t,i1q\n0,1\n0.0002,2\n0.0001,3\n");
     open_bad("dec.csv", &o, "time not increasing");
     write_text("nohdr.csv", "0,1\n0.0002,2\n");

@@ -53,6 +53,11 @@ int64_t torsio_rec_frames(const torsio_recording *r);               /* -1 if not
 const char *torsio_rec_format(const torsio_recording *r);           /* "WAV", "CSV", ... */
 double torsio_rec_t0(const torsio_recording *r); /* [s] time of frame 0 (CSV time column), else 0 */
 int torsio_rec_has_sidecar(const torsio_recording *r);
+/* Frames read as NaN because a CSV's time column skipped them (dropped rows: the time stamp a
+ * whole number of sample steps after the row before), so far; *gaps (may be NULL) the runs. */
+uint64_t torsio_rec_dropped(const torsio_recording *r, uint64_t *gaps);
+/* Whether frame (0 = the first) was such a dropped row; known for the last 64 runs only. */
+int torsio_rec_is_dropped(const torsio_recording *r, int64_t frame);
 /* The sidecar's "drive" object (the drive that made the trace) as JSON text, or NULL. */
 const char *torsio_rec_drive_json(const torsio_recording *r);
 size_t torsio_rec_nlabels(const torsio_recording *r);
