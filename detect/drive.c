@@ -894,6 +894,16 @@ double torsio_drive_fw_onset_hz(const torsio_drive *d, double i1q)
     return (d->p_p * w + i1q / (c.T2 * c.id0)) / (2.0 * M_PI);
 }
 
+double torsio_drive_fw_max_torque(const torsio_drive *d, double w_rotor)
+{
+    if (!d || !isfinite(w_rotor))
+        return NAN;
+    struct fw_consts c;
+    fw_consts(d, &c);
+    double Ua = fw_flux(d, &c, w_rotor);
+    return isfinite(Ua) ? c.K * Ua * Ua / (2.0 * c.L1 * c.sL1) : HUGE_VAL;
+}
+
 double torsio_drive_torque_avail(const torsio_drive *d, double w_rotor)
 {
     if (!d || !isfinite(w_rotor))

@@ -248,10 +248,11 @@ double torsio_modes_current_at_f1(const torsio_drive *d, const torsio_modes *m, 
     return torsio_modes_current_at_f1_iq(d, m, f1_hz, 0.0, id_per_axle);
 }
 
-/* Grid of the envelope scan: rotor speeds and torque levels per speed (the least value moves by
- * < 1 % from 80 x 6 to 160 x 12 on the default drive at share 0.9). */
+/* Grid of the envelope scan: rotor speeds and torque levels per speed. The least sits where the
+ * gain falls steepest, mostly at the top of the held demands (share x the ellipse's maximum,
+ * which the levels include exactly); between speeds it is resolved to a few per cent. */
 #define ENV_NW 160
-#define ENV_NM 12
+#define ENV_NM 24
 double torsio_modes_least_current(const torsio_drive *d, const torsio_modes *m, double v_top,
                                   double share, double *f1_at, double *i1q_at)
 {
@@ -269,8 +270,8 @@ double torsio_modes_least_current(const torsio_drive *d, const torsio_modes *m, 
         return NAN;
     double w_top = (v_top + d->fw_slip_allow) * d->i / d->r_w, best = HUGE_VAL;
     for (int j = 0; j <= ENV_NW; j++) {
-        double w = w_top * j / ENV_NW, Mv, aw = w > 0.0 ? w : 1e-9;
-        torsio_drive_fw_refs(d, w, HUGE_VAL, NULL, NULL, &Mv); /* the ellipse's most */
+        double w = w_top * j / ENV_NW, aw = w > 0.0 ? w : 1e-9;
+        double Mv = torsio_drive_fw_max_torque(d, w); /* the ellipse's most */
         double Mlim = d->P_max / aw < d->M_max ? d->P_max / aw : d->M_max;
         double Mtop = Mlim < share * Mv ? Mlim : share * Mv;
         /* levels 0 .. Mtop held; then the full demand where the drive sits on its power limit or

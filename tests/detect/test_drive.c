@@ -311,6 +311,12 @@ static void test_field_weakening(void)
     CHECK_REL(torsio_drive_torque_avail(&d, 330.0), fmin(Mo, d.P_max / 330.0), 1e-9,
               "available torque at 330 rad/s: the power limit or the ellipse");
     CHECK_REL(torsio_drive_torque_avail(&d, 10.0), d.M_max, 1e-12, "M_max at low speed");
+    /* the ellipse's most: what the law gives for an unreachable demand */
+    double Mbig;
+    torsio_drive_fw_refs(&d, 330.0, 1e30, NULL, NULL, &Mbig);
+    CHECK_REL(torsio_drive_fw_max_torque(&d, 330.0), Mbig, 1e-9, "maximum torque at 330 rad/s");
+    CHECK(torsio_drive_fw_refs(&d, 330.0, HUGE_VAL, NULL, NULL, NULL) < 0,
+          "an infinite demand is bad input");
     double vt = torsio_drive_top_speed(&d);
     CHECK(vt > 40.0 && vt < 80.0, "default drive's top speed on level track %.1f m/s", vt);
     CHECK(isnan(torsio_drive_fw_id_at_f1(&d, NAN, 0.0, NULL)), "NaN f1: NaN");

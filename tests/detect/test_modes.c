@@ -213,8 +213,40 @@ static void test_adhesion_peaks(void)
     CHECK(mu > 0.15 && mu < 0.30, "Polach wet peak below the dry one: mu %.3f at s %.4f", mu, s);
 }
 
+/* The least i1q per kN m over the envelope (docs/model.md §4.3) lies at or below the gain at every
+ * operating point inside it (speeds to v_top, demands held to TORSIO_ENV_SHARE of the ellipse's
+ * maximum torque), within the grid's resolution (5 %), and where it says it is. */
+static void test_least_current(void)
+{
+    torsio_drive d;
+    torsio_drive_default(&d);
+    torsio_modes m;
+    CHECK(torsio_modes_compute(&d, NULL, &m, NULL, 0) == 0 && m.wheelset >= 0, "modes");
+    double f1a, iqa, g = torsio_modes_least_current(&d, &m, 40.0, TORSIO_ENV_SHARE, &f1a, &iqa);
+    CHECK(g > 0.0 && g < m.iq_per_axle, "least %.5f below standstill %.5f A per kN m", 1e3 * g,
+          1e3 * m.iq_per_axle);
+    int below = 0;
+    for (double v = 0.0; v <= 40.0; v += 2.5)
+        for (double s = 0.0; s <= 1.0; s += 0.125) {
+            double w = v * d.i / d.r_w;
+            double Mt = fmin(fmin(d.M_max, w > 0.0 ? d.P_max / w : d.M_max),
+                             TORSIO_ENV_SHARE * torsio_drive_fw_max_torque(&d, w));
+            double gv = torsio_modes_current_at(&d, &m, v, s * Mt, NULL);
+            below += gv < 0.95 * g;
+        }
+    CHECK(below == 0, "%d envelope points below 0.95 x the least %.5f", below, 1e3 * g);
+    double g_at = torsio_modes_current_at_f1_iq(&d, &m, f1a, iqa, NULL);
+    CHECK_REL(g_at, g, 0.05, "the gain at the least's own f1 and i1q");
+    CHECK(f1a > 0.0 && f1a < 150.0, "least at f1 %.1f Hz, inside 40 m/s", f1a);
+    /* a wider envelope cannot have a larger least */
+    CHECK(torsio_modes_least_current(&d, &m, 0.0, TORSIO_ENV_SHARE, NULL, NULL) <= g,
+          "to the top speed <= to 40 m/s");
+    CHECK(isnan(torsio_modes_least_current(&d, NULL, 40.0, 0.9, NULL, NULL)), "no modes: NaN");
+}
+
 int main(void)
 {
+    test_least_current();
     test_two_disc_decoupled();
     test_two_disc_rigid_drive();
     test_default_and_worn();

@@ -224,6 +224,10 @@ double torsio_drive_fw_id_at_f1(const torsio_drive *d, double f1_hz, double i1q,
  * flux meets the ellipse). NaN for non-finite input. */
 double torsio_drive_fw_onset_hz(const torsio_drive *d, double i1q);
 
+/* The ellipse's maximum torque [N m] at rotor speed w_rotor [rad/s], K Ua^2 / (2 L1 sigma L1)
+ * (HUGE_VAL at standstill without slip allowance). NaN for non-finite input. */
+double torsio_drive_fw_max_torque(const torsio_drive *d, double w_rotor);
+
 /* The torque [N m] the drive gives at most at rotor speed w_rotor [rad/s]: min(M_max,
  * P_max / |w_rotor|, the ellipse's maximum torque). */
 double torsio_drive_torque_avail(const torsio_drive *d, double w_rotor);
