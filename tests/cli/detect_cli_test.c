@@ -356,6 +356,10 @@ static void phases_e2e(void)
     printf("zero phase currents: exit %d: %s", code, cli_errtxt);
     CHECK(code == 1 && strstr(cli_errtxt, "never locked") && cli_out[0] == '\0',
           "zero phase currents: exit %d, %s", code, cli_errtxt);
+    /* currents far below the drive's (a scale the file does not state): the error names the
+     * peak and --scale (round 12; before it said only "never locked") */
+    CHECK(strstr(cli_errtxt, "peak at 0 A") && strstr(cli_errtxt, "--scale A_PER_UNIT"),
+          "zero phase currents: the message names the peak and --scale: %s", cli_errtxt);
     code = cli_run(NULL, "ph.csv --phases ia,ib");
     nb = rows(cli_out, b, 32);
     CHECK(code == 0 && nb == na, "two phases: %d events, i1q %d", nb, na);
