@@ -423,6 +423,9 @@ struct torsio_detector {
      * where it is at the block, not where the frame saw it */
     float cand_r[8];
     int64_t cand_at;
+    /* appended (det_slip.c, round 12): means in a row with the trend dip over its threshold on a
+     * running ramp up (SLIP_RAMP_SPAN) */
+    int ramp_cnt;
 };
 
 /* What one block gives the decisions. */
