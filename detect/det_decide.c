@@ -104,6 +104,39 @@ static double event_freq(torsio_detector *det, const det_block *bk)
     return sf / best;
 }
 
+/* The raised event's amplitude at its own frequency f: the largest power over the floor of the
+ * bank bins within one bin of f (a quarter resolution either side: the tone's peak wherever it
+ * sits between two bins), as the candidate's amplitude is measured. The hold asks whether the
+ * oscillation the event raised goes on, at the frequency it was raised at. The candidate is the
+ * band's strongest unexplained peak, which under noise alone is the largest of the band's
+ * independent resolution cells (about M / 4 of them: its mean power (H_M/4 - 1) pn over the
+ * floor), so a hold on the candidate is kept by the noise whenever the limit nears it (2 A rms:
+ * the band maximum's mean amplitude is about the default drive's limit itself) and, at low SNR,
+ * dropped when a noise peak elsewhere outgrows the oscillation; at the event's frequency the
+ * noise keeps it only as often as one cell exceeds HYST x the limit, and the oscillation counts
+ * wherever the band's maximum is. */
+static double event_amp(const torsio_detector *det, const det_block *bk, double f)
+{
+    const int M = det->M;
+    double u = det->bin_df > 0.0 ? (f - det->band_lo) / det->bin_df + 1.0 : NAN;
+    if (!(u >= 0.0 && u <= M - 1.0)) /* NaN (no frequency yet) too */
+        return bk->amp;
+    int b0 = (int)floor(u + 0.5);
+    double best = 0.0;
+    /* in the slip context the Hann main lobe (n_side / 2 bins, one resolution, either side), as
+     * the candidate's statistic there: the mode moves with the adhesion in a slip */
+    const int w = det_slip_context(det) && det->n_side / 2 > 1 ? det->n_side / 2 : 1;
+    for (int b = b0 - w; b <= b0 + w; b++) {
+        if (b < 0 || b >= M)
+            continue;
+        double fl = bk->sloped      ? bk->fl[b]
+                    : bk->transient ? det_floor_at(det, bk, det->bin_f[b])
+                                    : bk->pn;
+        best = fmax(best, bk->x2[b] - fl);
+    }
+    return sqrt(best);
+}
+
 /* The slip context: the slip flag up or slip evidence within SLIP_CTX_S */
 int det_slip_context(const torsio_detector *det)
 {
@@ -247,6 +280,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
         if (ft->cond >= det->md_blocks || fresh) {
             det_raise(det, o, TORSIO_EV_TORSION, onset_s, fmax(amp, det->amp_s));
             /* the frequency average starts with the blocks that raised it */
+            memcpy(det->ev_ring, det->amp_ring, sizeof det->ev_ring);
             ft->sum_a = fmax(det->amp_sum, 0.0);
             ft->sum_af = ft->sum_a > 0.0 ? fmax(det->af_sum, 0.0) : 0.0;
             memset(det->fq_w, 0, sizeof det->fq_w);
@@ -277,7 +311,17 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
             ft->zeta = bk->zeta;
             ft->growth = bk->growth;
         }
-        int keep = bp >= 0 && (lim <= 0 || det->amp_s >= HYST * lim);
+        /* the hold: the amplitude at the event's frequency over min_duration, against HYST x
+         * the limit there */
+        int nb = det->md_blocks < AMP_RING ? det->md_blocks : AMP_RING;
+        double f_ev_now = ft->freq > 0.0 ? ft->freq : fpk;
+        det->ev_ring[(det->amp_i + nb - 1) % nb] = event_amp(det, bk, f_ev_now);
+        double ev_s = 0.0;
+        for (int k = 0; k < nb; k++)
+            ev_s += det->ev_ring[k];
+        ev_s /= nb;
+        double lim_ev = det_amp_limit(det, f_ev_now);
+        int keep = bp >= 0 && (lim_ev <= 0 || ev_s >= HYST * lim_ev);
         ft->off = keep ? 0 : masked ? ft->off : ft->off + 1;
         if (ft->off >= CLEAR_BLOCKS)
             det_clear(det, o, TORSIO_EV_TORSION);

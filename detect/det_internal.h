@@ -319,6 +319,9 @@ struct torsio_detector {
     double af_ring[AMP_RING]; /* amplitude x frequency of the same blocks [A Hz] */
     double af_sum;            /* their sum [A Hz] */
     double f_s;               /* its frequency, amplitude-weighted over the same blocks [Hz] */
+    /* while a torsion flag is up: the amplitude at the event's own frequency in the same blocks
+     * (det_decide.c, the hold) [A] */
+    double ev_ring[AMP_RING];
     flagstate fl[3];
     /* conditioning (appended): the input's own roughness, which the decimated spectra cannot
      * see (inverter lines above the decimated band), bounds the spike threshold from below */

@@ -34,7 +34,9 @@
  * 24. a bank peak near a canceller but stronger than the cancelled line (more than its residue
  *     can be) is not explained by it: an oscillation beside an unexplained line keeps its flag;
  * 25. a stationary line is judged on how it stands now: a line whose level changed once is an
- *     unexplained line from then on and hides no oscillation at another frequency. */
+ *     unexplained line from then on and hides no oscillation at another frequency;
+ * 27. the hold is asked at the event's own frequency: a tone under the limit elsewhere in the
+ *     band does not hold an ended oscillation's flag. */
 #include <pthread.h>
 
 #include "check.h"
@@ -1548,6 +1550,30 @@ int main(void)
         free(abc);
         free(dq);
         free(f1b);
+    }
+
+    /* 27. the hold asks at the event's own frequency whether the oscillation goes on: another
+     * tone in the band under the limit (one that needs no explanation) does not hold an ended
+     * oscillation's flag. On the band's strongest peak the flag was held by it until it had
+     * stood still long enough to be cancelled (2.4 s) */
+    {
+        printf("27. 0.5 A at 53 Hz 3-4 s, a 0.16 A tone (0.84 x the limit) at 64 Hz from 2.9 s\n");
+        int ok = 0;
+        for (int seed = 0; seed < 4; seed++) {
+            size_t n = (size_t)(8 * FS);
+            synth_base(x, n, 860, 0.5, &r);
+            synth_osc(x, n, FS, 64.0, 0.16, 0.0, 2.9, 5.1, 0.0, rng_unif(&r) * 6.28);
+            synth_osc(x, n, FS, 53.0, 0.5, 0.0, 3.0, 1.0, 0.0, rng_unif(&r) * 6.28);
+            size_t ne = run(d, x, q, n, ev);
+            const torsio_event *e = first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 2.5, 4.0);
+            const torsio_event *c = e ? cleared(ev, ne, e->id) : NULL;
+            double tc = c ? (double)c->end / FS : NAN;
+            int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(8));
+            printf("   seed %d: %d torsion raise(s), raised %.3f s, cleared %.3f s at %.2f Hz\n",
+                   seed, nt, e ? (double)e->start / FS : NAN, tc, c ? c->freq_hz : NAN);
+            ok += nt == 1 && c && tc > 4.0 && tc <= 4.5 && fabs(c->freq_hz - 53.0) <= 0.5;
+        }
+        CHECK(ok == 4, "27: the flag held by a tone under the limit in %d of 4 seeds", 4 - ok);
     }
 
     torsio_detect_destroy(d);
