@@ -35,7 +35,9 @@
  *     can be) is not explained by it: an oscillation beside an unexplained line keeps its flag;
  * 25. a stationary line is judged on how it stands now: a line whose level changed once is an
  *     unexplained line from then on and hides no oscillation at another frequency;
- * 27. the hold is asked at the event's own frequency: a tone under the limit elsewhere in the
+ * 27. a family pair (6 f1 with 12 f1) moving with the speed from the first sample is explained
+ *     where its rate puts it, before the moving-line fit holds;
+ * 28. the hold is asked at the event's own frequency: a tone under the limit elsewhere in the
  *     band does not hold an ended oscillation's flag. */
 #include <pthread.h>
 
@@ -602,6 +604,44 @@ int main(void)
         torsio_detect_reset(d);
         ne = run_det(d, q, n, 1, 3000, 0, ev, CAP);
         CHECK(raised(ev, ne) == 0, "a gap in noise raised %d", raised(ev, ne));
+    }
+
+    /* 7b. (phases12) rows a logger drops now and then: runs of up to GAP_HOLD_S (1 ms, 5
+     * frames) are held like a repaired spike, not gaps whose blocks hold their decisions (every
+     * 0.25 s a run of 2-5 NaN frames through a 0.5 A oscillation at 4-8 s: before, with each run
+     * a gap, the raise came late and the flag broke; now the events of the run without them) */
+    printf("7b. runs of 2-5 NaN frames every 0.25 s through a 0.5 A oscillation at 4-8 s\n");
+    {
+        size_t n = (size_t)(12 * FS);
+        synth_base(x, n, 860, 0.5, &r);
+        synth_osc(x, n, FS, 57.0, 0.5, 0.0, 4.0, 4.0, 0.0, 0.0);
+        synth_quantise(x, q, n);
+        torsio_detect_reset(d);
+        size_t ne0 = run_det(d, q, n, 1, 3000, 0, ev2, CAP);
+        int runs = 0;
+        for (size_t i = (size_t)(1.13 * FS); i + 5 < n; i += (size_t)(0.25 * FS), runs++)
+            for (size_t k = 0; k < 2 + (size_t)runs % 4; k++)
+                q[i + k] = NAN;
+        torsio_detect_reset(d);
+        size_t ne = run_det(d, q, n, 1, 3000, 0, ev, CAP);
+        torsio_detect_input_stats st;
+        torsio_detect_get_input_stats(d, &st);
+        const torsio_event *e0 = first(ev2, ne0, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 3.5, 5),
+                           *e = first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 3.5, 5);
+        const torsio_event *c0 = e0 ? cleared(ev2, ne0, e0->id) : NULL,
+                           *c = e ? cleared(ev, ne, e->id) : NULL;
+        int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(12));
+        printf("   %d runs (%llu frames, %llu counted as gaps): %d torsion raise(s), raised %.3f s "
+               "(without the runs %.3f), cleared %.3f s (%.3f)\n",
+               runs, (unsigned long long)st.nonfinite, (unsigned long long)st.gaps, nt,
+               e ? (double)e->start / FS : NAN, e0 ? (double)e0->start / FS : NAN,
+               c ? (double)c->end / FS : NAN, c0 ? (double)c0->end / FS : NAN);
+        CHECK(e0 && c0 && e && c && nt == 1, "short NaN runs: one torsion event (%d)", nt);
+        CHECK(e && e0 && llabs(e->start - e0->start) <= S(0.02) && c && c0 &&
+                  llabs(c->end - c0->end) <= S(0.05),
+              "short NaN runs: raise and clear as without them");
+        CHECK(st.gaps == (uint64_t)runs, "short NaN runs counted (%llu of %d)",
+              (unsigned long long)st.gaps, runs);
     }
 
     /* 8. a float32 stream misaligned by one byte */
@@ -1552,12 +1592,42 @@ int main(void)
         free(f1b);
     }
 
-    /* 27. the hold asks at the event's own frequency whether the oscillation goes on: another
+    /* 27. (lines12, ctl12 quiet tune 000000) as 15, the family moving with the speed: 6 f1 of
+     * 2 A sweeping 57 -> 69 Hz at 4 Hz/s (f1 9.5 -> 11.5 Hz) with 12 f1 of 1 A from the first
+     * sample. The frame's pair is explained where its rate since the previous frame puts it at
+     * the block (the block's centre lies up to 0.3 s after the frame's, the line 1.2 Hz on):
+     * e497e9b raised torsion on it for 0.9-1.1 s, until the moving-line fit held. 4 seeds: at
+     * most 0.2 s flagged in all, nothing raised after the second frame (0.7 s). */
+    printf("27. 6 f1 2 A sweeping 4 Hz/s + 12 f1 1 A from the first sample, 4 seeds\n");
+    {
+        size_t n = (size_t)(4 * FS);
+        int ok = 0;
+        for (int seed = 0; seed < 4; seed++) {
+            rng rs = {2750u + (uint64_t)seed};
+            synth_base(x, n, 860, 0.5, &rs);
+            synth_sweep(x, n, FS, 2.0, 57.0 + 0.3 * seed, 69.0 + 0.3 * seed, 0.0, 3.0);
+            synth_sweep(x, n, FS, 1.0, 114.0 + 0.6 * seed, 138.0 + 0.6 * seed, 0.0, 3.0);
+            size_t ne = run(d, x, q, n, ev);
+            double up = 0.0;
+            for (size_t i = 0; i < ne; i++) {
+                const torsio_event *c = &ev[i];
+                if (c->kind == TORSIO_EV_TORSION && c->phase == TORSIO_EV_CLEARED)
+                    up += (double)(c->end - c->start) / FS;
+            }
+            int late = count_raised(ev, ne, TORSIO_EV_TORSION, S(0.7), S(4));
+            ok += up <= 0.2 && late == 0;
+            printf("   seed %d: %d torsion raise(s), %.3f s flagged, %d after 0.7 s\n", seed,
+                   count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(4)), up, late);
+        }
+        CHECK(ok == 4, "a moving 6 f1 + 12 f1 pair flagged as torsion in %d/4", 4 - ok);
+    }
+
+    /* 28. the hold asks at the event's own frequency whether the oscillation goes on: another
      * tone in the band under the limit (one that needs no explanation) does not hold an ended
      * oscillation's flag. On the band's strongest peak the flag was held by it until it had
      * stood still long enough to be cancelled (2.4 s) */
     {
-        printf("27. 0.5 A at 53 Hz 3-4 s, a 0.16 A tone (0.84 x the limit) at 64 Hz from 2.9 s\n");
+        printf("28. 0.5 A at 53 Hz 3-4 s, a 0.16 A tone (0.84 x the limit) at 64 Hz from 2.9 s\n");
         int ok = 0;
         for (int seed = 0; seed < 4; seed++) {
             size_t n = (size_t)(8 * FS);
@@ -1573,7 +1643,7 @@ int main(void)
                    seed, nt, e ? (double)e->start / FS : NAN, tc, c ? c->freq_hz : NAN);
             ok += nt == 1 && c && tc > 4.0 && tc <= 4.5 && fabs(c->freq_hz - 53.0) <= 0.5;
         }
-        CHECK(ok == 4, "27: the flag held by a tone under the limit in %d of 4 seeds", 4 - ok);
+        CHECK(ok == 4, "28: the flag held by a tone under the limit in %d of 4 seeds", 4 - ok);
     }
 
     torsio_detect_destroy(d);
