@@ -37,7 +37,9 @@
  *     unexplained line from then on and hides no oscillation at another frequency;
  * 27. a family pair (6 f1 with 12 f1) moving with the speed from the first sample is explained
  *     where its rate puts it, before the moving-line fit holds;
- * 28. an unexplained line beside a stronger cancelled line (an f1 line) stays one event. */
+ * 28. the hold is asked at the event's own frequency: a tone under the limit elsewhere in the
+ *     band does not hold an ended oscillation's flag;
+ * 29. an unexplained line beside a stronger cancelled line (an f1 line) stays one event. */
 #include <pthread.h>
 
 #include "check.h"
@@ -1621,7 +1623,31 @@ int main(void)
         CHECK(ok == 4, "a moving 6 f1 + 12 f1 pair flagged as torsion in %d/4", 4 - ok);
     }
 
-    /* 28. (lines12, nominal running lead/nom/tune 000001) a 0.5 A sensor line at 65 Hz (an
+    /* 28. the hold asks at the event's own frequency whether the oscillation goes on: another
+     * tone in the band under the limit (one that needs no explanation) does not hold an ended
+     * oscillation's flag. On the band's strongest peak the flag was held by it until it had
+     * stood still long enough to be cancelled (2.4 s) */
+    {
+        printf("28. 0.5 A at 53 Hz 3-4 s, a 0.16 A tone (0.84 x the limit) at 64 Hz from 2.9 s\n");
+        int ok = 0;
+        for (int seed = 0; seed < 4; seed++) {
+            size_t n = (size_t)(8 * FS);
+            synth_base(x, n, 860, 0.5, &r);
+            synth_osc(x, n, FS, 64.0, 0.16, 0.0, 2.9, 5.1, 0.0, rng_unif(&r) * 6.28);
+            synth_osc(x, n, FS, 53.0, 0.5, 0.0, 3.0, 1.0, 0.0, rng_unif(&r) * 6.28);
+            size_t ne = run(d, x, q, n, ev);
+            const torsio_event *e = first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 2.5, 4.0);
+            const torsio_event *c = e ? cleared(ev, ne, e->id) : NULL;
+            double tc = c ? (double)c->end / FS : NAN;
+            int nt = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(8));
+            printf("   seed %d: %d torsion raise(s), raised %.3f s, cleared %.3f s at %.2f Hz\n",
+                   seed, nt, e ? (double)e->start / FS : NAN, tc, c ? c->freq_hz : NAN);
+            ok += nt == 1 && c && tc > 4.0 && tc <= 4.5 && fabs(c->freq_hz - 53.0) <= 0.5;
+        }
+        CHECK(ok == 4, "28: the flag held by a tone under the limit in %d of 4 seeds", 4 - ok);
+    }
+
+    /* 29. (lines12, nominal running lead/nom/tune 000001) a 0.5 A sensor line at 65 Hz (an
      * unexplained stationary line) beside the phase-sensor offset line at f1 (4 A; the
      * inverter's 6 f1 of 5 A and 12 f1 of 3 A in the input, so that the probes infer f1), f1
      * rising 50 -> 62 Hz at 0.6 Hz/s and then staying 3 Hz from the line: the f1 line's
@@ -1630,7 +1656,7 @@ int main(void)
      * it; those are taken out again. e497e9b: the line broke into 2-4 events (amplitude read
      * 0.6-1.7 A). 3 seeds, 40 s: one unexplained event at 65 Hz from the start to the end, its
      * amplitude within 20 % of 0.5 A, nothing else raised. */
-    printf("28. 0.5 A line at 65 Hz beside a 4 A f1 line (6 f1, 12 f1 above), 3 seeds\n");
+    printf("29. 0.5 A line at 65 Hz beside a 4 A f1 line (6 f1, 12 f1 above), 3 seeds\n");
     {
         size_t n = (size_t)(40 * FS);
         int ok = 0;
