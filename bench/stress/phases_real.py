@@ -244,13 +244,13 @@ def configs():
 EXT = {"f32": "f32", "csv": "csv", "wav16": "wav16", "flac16": "flac16"}
 
 
-def run_r10_phases(R, a, seed):
-    """Every configuration on the three scenarios: quiet, oscillation 5-7 s (3x), slip-like
-    sag at 6 s (5 A in 75 ms)."""
+def run_family(R, prefix, cfgs, seed):
+    """Every configuration of cfgs on the three scenarios: quiet, oscillation 5-7 s (3x), slip-like
+    sag at 6 s (5 A in 75 ms); run names prefix + the configuration's name."""
     drive = R.drive("default")
     fm = drive.fmode
     L = drive.lim_A
-    for (cn, kw) in configs():
+    for (cn, kw) in cfgs:
         if kw.get("fmt") == "flac16" and not R.have_flac:
             continue
         for scen in SCEN:
@@ -264,7 +264,12 @@ def run_r10_phases(R, a, seed):
 
                 def b(s, real=real, content=content):
                     build_phases(R, s, real, content)
-                R.one("x10_real_" + cn, cfg, "%s_%s" % (scen, case), dur, b, seed, kw.get("fmt", "f32"), 1.0)
+                R.one(prefix + cn, cfg, "%s_%s" % (scen, case), dur, b, seed, kw.get("fmt", "f32"), 1.0)
+
+
+def run_r10_phases(R, a, seed):
+    """The round-10 recorder family (configs())."""
+    run_family(R, "x10_real_", configs(), seed)
 
 
 def configs12():
@@ -280,20 +285,5 @@ def configs12():
 
 
 def run_r12_rec(R, a, seed):
-    """Every round-12 configuration on the three scenarios and cases of run_r10_phases."""
-    drive = R.drive("default")
-    fm = drive.fmode
-    L = drive.lim_A
-    for (cn, kw) in configs12():
-        for scen in SCEN:
-            real = Real(scen, **kw)
-            dur = SCEN[scen][0]["duration"] + real.preroll
-            cfg = dict(fs=kw["fs"], dc=0.0, sigma=0.5, drive="default")
-            for (case, content) in (("quiet", lambda s: None),
-                                    ("osc3x", lambda s: s.add_osc(5.0, 7.0, fm, 3 * L(fm))),
-                                    ("slipsag5A", lambda s: s.dip(6.0, 5.0, 0.075))):
-                seed += 1
-
-                def b(s, real=real, content=content):
-                    build_phases(R, s, real, content)
-                R.one("x12_rec_" + cn, cfg, "%s_%s" % (scen, case), dur, b, seed, kw.get("fmt", "f32"), 1.0)
+    """The round-12 logger family (configs12()), on the scenarios and cases of run_r10_phases."""
+    run_family(R, "x12_rec_", configs12(), seed)
