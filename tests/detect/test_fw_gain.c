@@ -94,11 +94,7 @@ static void check_run(const struct variant *vt, double v, double M)
     else
         sc.adhesion = TORSIO_SIM_ADH_NONE; /* no torque: free wheels hold the speed */
     sc.points[0][0].level = sc.points[1][0].level = L;
-    sc.noise_A = 0.0;
-    sc.adc_bits = 0;
-    sc.n_lines = 0;
-    for (int k = 0; k < 3; k++)
-        sc.offset_A[k] = sc.gain_err[k] = 0.0;
+    ideal_sensors(&sc);
     torsio_sim_result *r = run_or_die(&d, &sc);
     const double t0 = 0.05;
     double f0 = 45.0, best = 0.0;

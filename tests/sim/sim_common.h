@@ -24,6 +24,16 @@ static inline void bare_scenario(torsio_scenario *sc, double M, double duration)
     sc->points[0][0].level = sc->points[1][0].level = 1.0;
 }
 
+/* Ideal sensors: no noise, no ADC, no sensor lines, no phase-sensor offsets or gain errors. */
+static inline void ideal_sensors(torsio_scenario *sc)
+{
+    sc->noise_A = 0.0;
+    sc->adc_bits = 0;
+    sc->n_lines = 0;
+    for (int k = 0; k < 3; k++)
+        sc->offset_A[k] = sc->gain_err[k] = 0.0;
+}
+
 static inline torsio_sim_result *run_or_die(const torsio_drive *d, const torsio_scenario *sc)
 {
     torsio_sim_result *r = NULL;

@@ -59,11 +59,7 @@ static void check_variant(const struct variant *vt)
     sc.axle_twist0 = 0.002;
     sc.n_points[0] = sc.n_points[1] = 1;
     sc.points[0][0].level = sc.points[1][0].level = 1.0;
-    sc.noise_A = 0.0;
-    sc.adc_bits = 0;
-    sc.n_lines = 0;
-    for (int k = 0; k < 3; k++)
-        sc.offset_A[k] = sc.gain_err[k] = 0.0;
+    ideal_sensors(&sc);
     torsio_sim_result *r = run_or_die(&d, &sc);
     double f0 = 45.0, best = 0.0;
     for (double f = 45.0; f <= 60.0; f += 0.005) {

@@ -201,11 +201,7 @@ static void offsets(void)
     torsio_scenario s0;
     torsio_scenario_default(&s0);
     s0.duration = 3.0;
-    s0.noise_A = 0.0;
-    s0.adc_bits = 0;
-    s0.n_lines = 0;
-    for (int j = 0; j < 3; j++)
-        s0.offset_A[j] = s0.gain_err[j] = 0.0;
+    ideal_sensors(&s0);
     mask_phases(&s0);
     torsio_scenario s1 = s0;
     s1.offset_A[0] = 3.0;

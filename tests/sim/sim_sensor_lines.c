@@ -148,12 +148,8 @@ int main(void)
     base.duration = 2.0;
     base.v0 = 10.0;
     base.n_points[0] = base.n_points[1] = 1;
-    base.noise_A = 0.0;
-    base.adc_bits = 0;
-    base.n_lines = 0;
     base.q_rms = 0.0;
-    for (int k = 0; k < 3; k++)
-        base.offset_A[k] = base.gain_err[k] = 0.0;
+    ideal_sensors(&base);
     torsio_scenario off = base, gain = base;
     off.offset_A[0] = 3.0;
     off.offset_A[1] = -1.0;

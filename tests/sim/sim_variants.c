@@ -40,11 +40,7 @@ static void foc_ramp(torsio_scenario *sc, double v0)
     sc->n_points[0] = sc->n_points[1] = 1;
     sc->points[0][0].level = sc->points[1][0].level = 1.0;
     sc->q_rms = 0.0;
-    sc->noise_A = 0.0;
-    sc->adc_bits = 0;
-    sc->n_lines = 0;
-    for (int k = 0; k < 3; k++)
-        sc->offset_A[k] = sc->gain_err[k] = 0.0;
+    ideal_sensors(sc);
 }
 
 /* mean of x_ref - x and slope of x_ref over [t0, t1] */
