@@ -679,6 +679,9 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
      * gives the same dip against the extrapolated trend, and the trend-dip cue cannot tell a
      * corner of the command from the start of a sag yet */
     int cue_b = slip_ctx && det->bend_cnt >= SLIP_NB;
+    /* the levelled dip's threshold, which the dip on a running ramp shares: SLIP_Z x the larger of
+     * the fit's and the noise model's standard error of the smoothed prediction, at least thr_b */
+    const double thr_lev = fmax(thr_b, SLIP_Z * s_mean / sqrt((double)SLIP_SMOOTH) * sep);
     /* outside slip context, a levelled dip from a flat baseline (SLIP_LEV_AGE, above) */
     int cue_l = 0;
     if (!slip_ctx && bend_ok && det->bend_cnt >= SLIP_NB && du <= q_hi && lq >= q_hi &&
@@ -692,13 +695,11 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         rise_span(det, du, &j10, &j90);
         cue_l = inc <= SLIP_INC_FRAC * imax && imax - inc >= SLIP_INC_Z * sqrt(2.0) * ru &&
                 j10 - j90 >= 3 && j10 <= SLIP_LEV_AGE &&
-                fmin(dq, det->drop_prev[1]) >= (1.0 - SLIP_RET_FRAC) * du &&
-                du >= fmax(thr_b, SLIP_Z * s_mean / sqrt((double)SLIP_SMOOTH) * sep);
+                fmin(dq, det->drop_prev[1]) >= (1.0 - SLIP_RET_FRAC) * du && du >= thr_lev;
     }
     /* outside slip context, a sag on a ramp up of |i1q| that is still running (SLIP_RAMP_*, above) */
     int cue_s = 0;
-    if (!slip_ctx && bend_ok && lq >= q_hi && du <= q_hi &&
-        du >= fmax(thr_b, SLIP_Z * s_mean / sqrt((double)SLIP_SMOOTH) * sep)) {
+    if (!slip_ctx && bend_ok && lq >= q_hi && du <= q_hi && du >= thr_lev) {
         /* over the levelled dip's threshold (SLIP_Z x the larger of the fit's and the noise
          * model's standard error of the smoothed prediction), on a ramp: |i1q|'s baseline growth
          * per mean g, steep enough that half of it is SLIP_INC_Z standard deviations of one
