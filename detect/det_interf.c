@@ -276,9 +276,7 @@ static void family_lines(torsio_detector *det, double med)
     /* (within a slip episode, SLIP_CTX_S, a family line is not followed where its rate takes it:
      * f1 races with the wheels there, and a tone near it is taken as the mode, as by the f1
      * probes) */
-    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
-                   (det->slip_last_evidence >= 0 &&
-                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
+    int slip_ctx = det_slip_context(det);
     for (int k = k0; k <= k1; k++) {
         double p = bin_power(det, k);
         if (!narrow_peak(det, k, p, med))
@@ -412,9 +410,7 @@ static void stationary_lines(torsio_detector *det, double med)
     float nf[8] = {0};
     int ncnt[8] = {0}, nn = 0;
     double nsa[8] = {0}, nsaa[8] = {0};
-    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
-                   (det->slip_last_evidence >= 0 &&
-                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
+    int slip_ctx = det_slip_context(det);
     if ((double)det->st_n * hop_s >= ST_TAU_S) /* the average has settled */
         for (int k = k0; k <= k1 && nn < 8; k++) {
             double p = det->st_pow[k];
@@ -1086,9 +1082,7 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
     /* within a slip episode (the protection's ramps, SLIP_CTX_S) a tone in the band is taken as
      * the mode even with an f1 line near it: the torsion labels live there, and with the
      * wheels slipping at 16-21 m/s f1 passes the mode (a protection errs on the safe side) */
-    int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
-                   (det->slip_last_evidence >= 0 &&
-                    det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
+    int slip_ctx = det_slip_context(det);
     if (det->pr_on && det->pr_n >= L && det->S_in > 0.0 && !slip_ctx) {
         /* the first difference of the input, Hann-windowed over the hop, heterodyned: the DC
          * current and ramps (constants after the difference) leak nothing, and the candidate

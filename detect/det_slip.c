@@ -454,10 +454,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     const int ns = SLIP_SHORT, k0s = nb - ns; /* the short fit: means k0s .. nb - 1 */
     double sy2[3] = {0, 0, 0}, sty2[3] = {0, 0, 0}, syy2[3] = {0, 0, 0};
     double sdq = 0.0, ylast; /* the baseline's increments of i1q: sum of squares, sum */
-    const int slip_ctx = det->fl[TORSIO_EV_SLIP - 1].up ||
-                         (det->slip_last_evidence >= 0 &&
-                          det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs)) ||
-                         det->pos < det->slip_cmd_until;
+    const int slip_ctx = det_slip_context(det) || det->pos < det->slip_cmd_until;
     {
         /* i1q and the smoothed i1q side by side in two double lanes (each lane's sums in the
          * same order as one channel at a time, so the same bits; or the exact sums where the
