@@ -277,7 +277,21 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
                     det->over_run >= det->md_blocks && detected && det->Sf[bs] >= det->h_cusum &&
                     det->Sf_zero[bs] >= blk - age - det->N / det->H && det->blk_est > 0 &&
                     det->Sf_zero[bs] >= det->blk_est - 1;
-        if (ft->cond >= det->md_blocks || fresh) {
+        /* (round 13) Within the slip context the same side-by-side raise, on the test the
+         * count above asks too (S: the floor there holds the protection's ramps, which Sf's K
+         * does not describe), in a block clean of a transient: once the amplitude has been
+         * over the limit for min_duration (over_run, held over masked blocks), the test over
+         * h raises at once. The count asks the test over h in min_duration of blocks in a row
+         * besides, which added min_duration to the test's own delay in a slip: the same
+         * evidence (one CUSUM over h = ln ARL0, the amplitude over the limit for min_duration)
+         * raises here a block or two sooner, and also when the run of blocks with the test
+         * over h is cut short by a block whose candidate is a noise peak elsewhere. No
+         * freshness bound on the evidence as the early raise's: a stale CUSUM over h in every
+         * block makes the count raise in the same block anyway. d7 tune: latency median 241
+         * -> 212 ms, 48 -> 49 of 74; std tune latency / oracle 3.26 -> 2.41 */
+        int fresh_slip = bp >= 0 && !bk->transient && det_slip_context(det) &&
+                         det->over_run >= det->md_blocks && detected && det->blk_est > 0;
+        if (ft->cond >= det->md_blocks || fresh || fresh_slip) {
             det_raise(det, o, TORSIO_EV_TORSION, onset_s, fmax(amp, det->amp_s));
             /* the frequency average starts with the blocks that raised it */
             memcpy(det->ev_ring, det->amp_ring, sizeof det->ev_ring);

@@ -15,6 +15,8 @@ torsio_test(detector_behaviour SOURCES behaviour.c LIBS ${DET_LIBS} Threads::Thr
 torsio_test(detector_slip SOURCES slip.c LIBS ${DET_LIBS} TIMEOUT 300)
 # The torsion limit in A through the current loop at the stator frequency (detect/det_plan.c).
 torsio_test(detector_limit SOURCES limit.c LIBS ${DET_LIBS} TIMEOUT 120)
+# The torsion raise within the slip context at the test's crossing (detect/det_decide.c).
+torsio_test(detector_slip_raise SOURCES slip_raise.c LIBS ${DET_LIBS} TIMEOUT 120)
 target_link_options(detector_noalloc PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc
                     -Wl,--wrap=realloc -Wl,--wrap=free -Wl,--wrap=aligned_alloc)
 
