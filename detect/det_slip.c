@@ -178,6 +178,27 @@
  * increment (a stop then cannot pass for a rise), over the same SLIP_Z threshold as the
  * levelled dip, raw drop not come back. */
 #define SLIP_RAMP_SPAN (SLIP_SMOOTH + SLIP_NB)
+/* The level cue on pair sums (round 13): a line near the 10 ms means' Nyquist rate, 50 Hz (the
+ * inverter's 6 f1 at 46-54 Hz, 2.1-2.5 m/s on the default drive; a 50 Hz supply line), alternates
+ * successive means by twice what each mean passes of it (5 A at 54 Hz: +-3 A), and the fit
+ * residual, which the drop must stand out of 8 x and be under 1.5 A, takes the line for noise:
+ * a slip's 5-10 A sag waited for the protection (std tune: 000102, 2.5 m/s, rq 2.4 A). The mean of
+ * two successive means (a 20 ms boxcar, null at 50 Hz, 0.13 of a line 4 Hz off it) cancels the
+ * line. On white means the pair means' residual is 1/sqrt 2 of the means' own; so when sqrt 2 x
+ * the pair means' residual is under SLIP_PAIR_FRAC of the means' residual (the line carries over
+ * 3/4 of the residual's power), the level cue takes the pair means' drop, residual,
+ * extrapolation error and increments instead (sqrt 2 x the pair residual: the noise of one mean
+ * as white means would give it); only outside slip context (within it the short fit and the
+ * trend-dip cue take the baseline) and only when the means' 8 x rq is over the cue's smallest
+ * drop q_lo (else the means, half a mean earlier and sharper, serve). A commanded step spreads
+ * over one more pair mean than mean, so its rise must then span three means (SLIP_PAIR_RISE),
+ * not two; a step just over q_lo still passes more often than on the means (tests/detector/
+ * slip.c: 4 of 8 at 5 A under a 5 A line at 46-53 Hz, 1 of 8 at 8 A, none at 12 A; on the means
+ * without the line 1 of 8 at 5 A). SLIP_PAIR_FRAC 0.5: higher
+ * switches on smaller lines, whose residual the means' own already bounds; lower leaves lines
+ * 4 Hz off 50 Hz to the means. */
+#define SLIP_PAIR_FRAC 0.5
+#define SLIP_PAIR_RISE 3
 /* A gap of at most SLIP_GAP_BRIDGE 10 ms means (its held samples and the decimator's memory of
  * them) is bridged in the slip baseline by a straight line (gap_hold below); within 0.1 s the
  * drive's i1q moves by the ~13 Hz mode's ripple and the commanded ramps, which a line through a
@@ -373,6 +394,38 @@ static inline void push_front(double *h, int n, double v)
     h[0] = v;
 }
 
+/* The window's mean k (0 the oldest), or with pair the mean of it and the one after it. */
+static inline double mean_at(const torsio_detector *det, int k, int pair)
+{
+    const double a = det->mq[(det->m_i + k) % SLIP_HIST];
+    return pair && k < SLIP_HIST - 1 ? 0.5 * (a + det->mq[(det->m_i + k + 1) % SLIP_HIST]) : a;
+}
+
+/* The pair means' fit over the baseline (SLIP_PAIR_FRAC, above): 1 returned, with |i1q|'s drop of
+ * the newest pair mean below the fit extrapolated to it in *dq and sqrt 2 x the fit's residual in
+ * *rq, when that residual is under SLIP_PAIR_FRAC of the means' own rq (a line near the means'
+ * Nyquist rate), else 0 and nothing written. z0: the means' offset (the oldest mean). */
+static int pair_fit(const torsio_detector *det, int nb, double z0, double *dq, double *rq)
+{
+    const int np = nb - 1; /* the pairs of the baseline's means */
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0;
+    for (int k = 0; k < np; k++) {
+        const double y = mean_at(det, k, 1) - z0;
+        s0 += y;
+        s1 += k * y;
+        s2 += y * y;
+    }
+    const double st = 0.5 * np * (np - 1), stt = (np - 1.0) * np * (2.0 * np - 1.0) / 6.0;
+    const double b = (np * s1 - st * s0) / (np * stt - st * st), a = (s0 - b * st) / np;
+    const double r = sqrt(2.0) * sqrt(fmax(0.0, (s2 - a * s0 - b * s1) / np));
+    if (!(r < SLIP_PAIR_FRAC * *rq))
+        return 0;
+    const double pred = z0 + a + b * (SLIP_HIST - 2), now = mean_at(det, SLIP_HIST - 2, 1);
+    *dq = pred < 0.0 ? now - pred : pred - now;
+    *rq = r;
+    return 1;
+}
+
 /* The smoothed mean at ring index i from the SLIP_SMOOTH means up to it. */
 static void smooth_at(torsio_detector *det, int i)
 {
@@ -524,16 +577,23 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
             ru = res * sqrt(nb / (nb - 2.0));          /* unbiased: two parameters fitted */
         }
     }
-    /* the noise of one increment of the means (SLIP_INC_Z, above), from the baseline's own
-     * increments about their mean: sqrt 2 x the residual for independent means, more when a line
-     * near the means' Nyquist rate makes them alternate (round 7) */
-    const double minc = ylast / (nb - 1.0);
-    const double s_inc = fmax(sqrt(2.0) * rq, sqrt(fmax(0.0, sdq / (nb - 1.0) - minc * minc)));
-    /* shift the drop history (newest first) */
-    push_front(det->drop_prev, N_DROP, dq);
     /* [A]: docs/model.md §4 gives ~5 A and ~26 A for a slip; the adhesion drop without slip
      * (Level 1 -> 0.5 in the seed scenario) moves i1q by ~4 A and i1d by ~14 A */
     const double q_lo = 4.5, q_hi = 20.0, d_lo = 20.0;
+    /* outside slip context, a line near the means' Nyquist rate that lifts the level cue's
+     * 8 x residual over its smallest drop: the drop (which every cue reads from here on) and
+     * its noise from the pair means (SLIP_PAIR_FRAC, above) */
+    const int pair = !slip_ctx && 8.0 * rq > q_lo && pair_fit(det, nb, y0[0], &dq, &rq);
+    /* the noise of one increment of the means (SLIP_INC_Z, above), from the baseline's own
+     * increments about their mean: sqrt 2 x the residual for independent means, more when a line
+     * near the means' Nyquist rate makes them alternate (round 7); on pair means, in which that
+     * line cancels, sqrt 2 x their residual */
+    const double minc = ylast / (nb - 1.0);
+    const double s_inc =
+        pair ? sqrt(2.0) * rq
+             : fmax(sqrt(2.0) * rq, sqrt(fmax(0.0, sdq / (nb - 1.0) - minc * minc)));
+    /* shift the drop history (newest first) */
+    push_front(det->drop_prev, N_DROP, dq);
     /* the drop must stand out of a quiet trend (8 x its rms residual: after an adhesion change
      * without slip the drive rings for a second with a few A), and with i1d given the flux-angle
      * error must show it too; |i1q| must be over q_hi (a drop of |i1q| is at most |i1q|: near zero
@@ -548,7 +608,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         const int nh = nb - SLIP_RECENT;
         double s0 = 0.0, s1 = 0.0;
         for (int k = 0; k < nh; k++) {
-            const double y = det->mq[(det->m_i + k) % SLIP_HIST] - y0[0];
+            const double y = mean_at(det, k, pair) - y0[0];
             s0 += y;
             s1 += k * y;
         }
@@ -556,7 +616,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         const double bh = (nh * s1 - sth * s0) / (nh * stth - sth * sth), ah = (s0 - bh * sth) / nh;
         double e2 = 0.0;
         for (int k = nb - SLIP_EXT_N; k < nb; k++) {
-            const double e = det->mq[(det->m_i + k) % SLIP_HIST] - y0[0] - (ah + bh * k);
+            const double e = mean_at(det, k, pair) - y0[0] - (ah + bh * k);
             e2 += e * e;
         }
         /* white means of standard deviation s give that rms error s sqrt(1 + 1/nh + (k - xh)^2 /
@@ -597,7 +657,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
                 imax = fmax(imax, det->drop_prev[j] - det->drop_prev[j + 1]);
             level_off =
                 level_off || (inc <= SLIP_INC_FRAC * imax && imax - inc >= SLIP_INC_Z * s_inc);
-            if (j10 - j90 >= 2 && level_off)
+            if (j10 - j90 >= (pair ? SLIP_PAIR_RISE : 2) && level_off)
                 det->drop_ep = 1;
             else if (det->slip_q_cnt == 6)
                 det->drop_ep = 2;

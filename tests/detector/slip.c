@@ -12,7 +12,8 @@
  * leaves mostly to the protection: at least 5 of the 20 (7 with SLIP_Z 18, 2 with round 4's
  * 20). Two chunkings give the same events.
  * Known and not tested as required: the ramp up's end at the demand, with no re-slip, can raise
- * a second slip within the episode (the trend extrapolates the ramp).
+ * a second slip within the episode (the trend extrapolates the ramp; round 13 measured 8 of 8
+ * seeds raising one).
  * First slips past their inflection (round 5): a sag rising 8 A in 40 ms (smooth, largest growth
  * 3 A per 10 ms) and then growing on at 1 A per 10 ms (the wheels run away; it never levels off
  * within the level cue's 60 ms) is flagged within 80 ms of its start (before round 5 the level
@@ -39,6 +40,12 @@
  * 5 kN m/s until the next ramp down; no sag in i1q) raises no slip after the first's flag (main
  * before: one in every cycle, the trend-dip cue took the ramp down's dip of hundreds of A for a
  * sag).
+ * A first slip under a line near the 10 ms means' Nyquist rate (round 13, the level cue on pair
+ * means): a 5 A line at 46-53 Hz (the inverter's 6 f1 at 2-3 m/s) alternates the means by about
+ * +-3 A and lifted the fit residual over what the level cue takes; the sag of the first slips
+ * above, 8 A within 40 ms, is flagged within 0.1 s in at least 7 of 8 (main before: none), and
+ * commanded steps of -12 A and ramps down at 3 A per 10 ms under the line raise none (main
+ * before: the -12 A steps raised a slip in 8 of 8).
  * A slow wander of i1q (round 8, the level cue's extrapolation noise): a sinusoid of 4 A rms at
  * 0.5 Hz on 840 A, whose curvature within the cue's 0.64 s the fit's line extrapolates as a dip
  * of 4.5-5 A against a residual of 0.4 A (a white-noise model), raises no slip in 6 x 30 s (main
@@ -145,6 +152,35 @@ static size_t run_first_dc(torsio_detector *d, int ramp, uint64_t seed, double d
         else
             x[i] -=
                 sg * A * u * u * (3.0 - 2.0 * u) + (t > T ? g * ((t < 0.5 ? t : 0.5) - T) : 0.0);
+    }
+    synth_loop(x, n, FS, 150.0);
+    return detect_synth(d, x, n, 4096, seed);
+}
+
+/* A line of 5 A at fl [Hz] near the 10 ms means' Nyquist rate (the inverter's 6 f1 at 2-3 m/s)
+ * on 860 A, and from 3 s a first slip's sag (kind 0: 8 A rising smoothly over 40 ms, then
+ * growing at 100 A/s, as run_first_dc), a commanded step of -step A (kind 1) or a commanded ramp
+ * down at 3 A per 10 ms for 0.1 s (kind 2). Returns the events. */
+static size_t run_line_sag(torsio_detector *d, uint64_t seed, int kind, double fl, double step)
+{
+    size_t n = (size_t)(6.0 * FS);
+    rng r = {seed};
+    double *x = drive_current(n, 860.0, 0.5, &r);
+    const double ph = 6.283185307179586 * rng_unif(&r);
+    const double t0 = 3.0, T = 0.04, A = 8.0, g = 100.0; /* [s], [A], [A/s] */
+    for (size_t i = 0; i < n; i++) {
+        double t = (double)i / FS;
+        x[i] += 5.0 * sin(6.283185307179586 * fl * t + ph);
+        t -= t0;
+        if (t < 0.0)
+            continue;
+        double u = t < T ? t / T : 1.0;
+        if (kind == 1)
+            x[i] -= step;
+        else if (kind == 2)
+            x[i] -= 300.0 * (t < 0.1 ? t : 0.1);
+        else
+            x[i] -= A * u * u * (3.0 - 2.0 * u) + (t > T ? g * ((t < 0.5 ? t : 0.5) - T) : 0.0);
     }
     synth_loop(x, n, FS, 150.0);
     return detect_synth(d, x, n, 4096, seed);
@@ -404,6 +440,30 @@ int main(void)
         }
         CHECK(first == 4, "%s: first slips flagged %d/4", cs[j].what, first);
         CHECK(tot > 0 && hit == tot, "%s: re-slips flagged in time %d/%d", cs[j].what, hit, tot);
+    }
+    /* first slips under a line near the means' Nyquist rate (round 13): the level cue on pair
+     * means (main before: the line's alternation in the fit residual hid every sag) */
+    {
+        int hit = 0, step5 = 0, step12 = 0, ramp = 0;
+        for (uint64_t seed = 1; seed <= 8; seed++) {
+            const double fl = 46.0 + (double)(seed - 1); /* 46 .. 53 Hz */
+            hit += count_raised(ev, run_line_sag(d, seed, 0, fl, 0.0), TORSIO_EV_SLIP, S(3.0),
+                                S(3.1)) > 0;
+            step5 += count_raised(ev, run_line_sag(d, seed, 1, fl, 5.0), TORSIO_EV_SLIP, 0, S(6.0));
+            step12 +=
+                count_raised(ev, run_line_sag(d, seed, 1, fl, 12.0), TORSIO_EV_SLIP, 0, S(6.0));
+            ramp += count_raised(ev, run_line_sag(d, seed, 2, fl, 0.0), TORSIO_EV_SLIP, 0, S(6.0));
+        }
+        printf("with a 5 A line at 46-53 Hz: first slips %d/8 flagged within 0.1 s; commanded "
+               "steps of -5 A: %d raised, of -12 A: %d; ramps down at 3 A per 10 ms: %d raised\n",
+               hit, step5, step12, ramp);
+        CHECK(hit >= 7, "first slips under a line near 50 Hz flagged in time %d/8", hit);
+        /* a step just over q_lo (4.5 A) is printed, not required: the pair means spread its rise
+         * over one more mean, and the line's remainder and the noise at its top make the rise
+         * span pass for a sag's in 4 of 8 (1 of 8 at 8 A; main before, blind to the sag: 0 and
+         * 1 of 8; without a line the means' own: 1 of 8 at 5 A, run_return above) */
+        CHECK(step12 == 0, "commanded steps of -12 A under a line near 50 Hz raised %d", step12);
+        CHECK(ramp == 0, "commanded ramps down under a line near 50 Hz raised %d slips", ramp);
     }
     /* first slips past their inflection, and the commanded ramp down at the same rate */
     {
