@@ -315,8 +315,18 @@ static void family_lines(torsio_detector *det, double med)
         }
         if (nc < 8) {
             /* its rate from the previous frame's pair nearest to it, if that lies within the
-             * moving-line tolerance SWEEP_TOL_HZ (a pair further away is another line) */
-            rate[nc] = dmin < SWEEP_TOL_HZ && !slip_ctx ? (float)((fp - prev) / hop_s) : 0.0f;
+             * moving-line tolerance SWEEP_TOL_HZ (a pair further away is another line); 0
+             * within a slip episode (above); NaN in the record's first frame, which has no
+             * previous frame: the rate is not known yet (det_interf_explains_peak). Not for a
+             * pair that a later frame shows for the first time: a family line an oscillation
+             * beside it had merged into one peak in the previous frame reappears there (stress
+             * drive_worn 6f1_2A+12f1_1A+osc3x: 6 f1 at 62.1 Hz, the oscillation at 65.1 Hz
+             * explained with it and its flag broken for 0.2 s), and a line coming into reach
+             * mid-run is known to the moving-line test already */
+            rate[nc] = slip_ctx              ? 0.0f
+                       : dmin < SWEEP_TOL_HZ ? (float)((fp - prev) / hop_s)
+                       : det->nfft == 0      ? NAN
+                                             : 0.0f;
             cand[nc++] = (float)fp;
         }
         if (!still)
@@ -1372,11 +1382,20 @@ int det_interf_explains_peak(const torsio_detector *det, double f, double xpk, d
      * oscillation for the 1 s the moving-line fit needs (ctl12 quiet tune 000000: 6 f1 of 2 A
      * flagged 0.59-1.64 s). Its position at the block's centre is the frame's plus its rate
      * since the previous frame times the time between the two centres. */
+    /* A pair of the record's first frame has no rate yet: it may stand still or sweep with the
+     * speed, and until the next frame (0.2 s on) tells, it explains within the moving line's
+     * tolerance SWEEP_TOL_HZ, as an extrapolated moving line does (std tune at start-up: 6 f1
+     * of 5-11 A with its 12 f1, f1 rising 1-2.5 Hz/s, stood 1-2 Hz from where the first frame
+     * had seen it by the first decisions and raised torsion at 0.5-0.6 s in 11 of 200 traces).
+     * An oscillation from the first sample within that of a family line waits for the second
+     * frame: 0.2 s. */
     double dt = (double)(det->ndec - det->N / 2 - det->cand_at) / det->fd;
-    for (int j = 0; j < 8; j++)
-        if (det->cand_f[j] > 0.0f && (fabs(f - det->cand_f[j]) < FAM_TOL_HZ ||
-                                      fabs(f - det->cand_f[j] - det->cand_r[j] * dt) < FAM_TOL_HZ))
+    for (int j = 0; j < 8; j++) {
+        double fj = det->cand_f[j], rj = det->cand_r[j];
+        if (fj > 0.0 && (fabs(f - fj) < FAM_TOL_HZ || fabs(f - fj - rj * dt) < FAM_TOL_HZ ||
+                         (rj != rj && fabs(f - fj) < SWEEP_TOL_HZ)))
             return 1;
+    }
     for (int i = 0; i < MAX_LINE; i++) {
         const line_canc *l = &det->line[i];
         if (!l->on)

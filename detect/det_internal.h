@@ -421,9 +421,10 @@ struct torsio_detector {
      * loop open (|i1q - i1q*| over loop_sag_A), and the 10 ms means in a row that disagree with it */
     int loop_open, loop_run;
     /* appended (lines12, det_interf.c family_lines): the rate at which each in-band family line of
-     * the previous frame (cand_f) moved since the frame before [Hz/s] (0: not seen then) and that
-     * frame's centre [decimated sample]: a family line that moves with the speed is explained
-     * where it is at the block, not where the frame saw it */
+     * the previous frame (cand_f) moved since the frame before [Hz/s] (NaN: the record's first
+     * frame; 0 in a slip or not seen then) and that frame's centre [decimated sample]: a family
+     * line that moves with the speed is explained where it is at the block, not where the frame
+     * saw it */
     float cand_r[8];
     int64_t cand_at;
     /* appended (det_slip.c, round 12): means in a row with the trend dip over its threshold on a

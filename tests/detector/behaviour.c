@@ -39,7 +39,9 @@
  *     where its rate puts it, before the moving-line fit holds;
  * 28. the hold is asked at the event's own frequency: a tone under the limit elsewhere in the
  *     band does not hold an ended oscillation's flag;
- * 29. an unexplained line beside a stronger cancelled line (an f1 line) stays one event. */
+ * 29. an unexplained line beside a stronger cancelled line (an f1 line) stays one event;
+ * 30. a family pair the first wideband frame shows, sweeping fast with the speed at start-up,
+ *     is explained until the next frame gives its rate. */
 #include <pthread.h>
 
 #include "check.h"
@@ -252,6 +254,36 @@ static size_t run_phases(torsio_detector *d, torsio_phase *ph, const float *abc,
     ne += got;
     torsio_detect_set_stator_hz(d, NAN);
     return ne;
+}
+
+/* Tests 27 and 30: the base signal with the inverter's 6 f1 line of a6 [A] sweeping f0 -> f1 [Hz]
+ * (+ df per seed) over the first 3 s and its 12 f1 member of a12 [A] at twice that frequency, for
+ * dur [s]; the seeds (of 4) with torsion flagged for at most up_max [s] in all and none raised
+ * after t_quiet [s]. */
+static int family_sweep(torsio_detector *d, double *x, float *q, uint64_t seed0, double a6,
+                        double a12, double f0, double f1, double df, double dur, double up_max,
+                        double t_quiet)
+{
+    size_t n = (size_t)(dur * FS);
+    int ok = 0;
+    for (int seed = 0; seed < 4; seed++) {
+        rng rs = {seed0 + (uint64_t)seed};
+        synth_base(x, n, 860, 0.5, &rs);
+        synth_sweep(x, n, FS, a6, f0 + df * seed, f1 + df * seed, 0.0, 3.0);
+        synth_sweep(x, n, FS, a12, 2.0 * (f0 + df * seed), 2.0 * (f1 + df * seed), 0.0, 3.0);
+        size_t ne = run(d, x, q, n, ev);
+        double up = 0.0;
+        for (size_t i = 0; i < ne; i++) {
+            const torsio_event *c = &ev[i];
+            if (c->kind == TORSIO_EV_TORSION && c->phase == TORSIO_EV_CLEARED)
+                up += (double)(c->end - c->start) / FS;
+        }
+        int late = count_raised(ev, ne, TORSIO_EV_TORSION, S(t_quiet), S(dur));
+        ok += up <= up_max && late == 0;
+        printf("   seed %d: %d torsion raise(s), %.3f s flagged, %d after %.1f s\n", seed,
+               count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(dur)), up, late, t_quiet);
+    }
+    return ok;
 }
 
 int main(void)
@@ -1601,25 +1633,7 @@ int main(void)
      * most 0.2 s flagged in all, nothing raised after the second frame (0.7 s). */
     printf("27. 6 f1 2 A sweeping 4 Hz/s + 12 f1 1 A from the first sample, 4 seeds\n");
     {
-        size_t n = (size_t)(4 * FS);
-        int ok = 0;
-        for (int seed = 0; seed < 4; seed++) {
-            rng rs = {2750u + (uint64_t)seed};
-            synth_base(x, n, 860, 0.5, &rs);
-            synth_sweep(x, n, FS, 2.0, 57.0 + 0.3 * seed, 69.0 + 0.3 * seed, 0.0, 3.0);
-            synth_sweep(x, n, FS, 1.0, 114.0 + 0.6 * seed, 138.0 + 0.6 * seed, 0.0, 3.0);
-            size_t ne = run(d, x, q, n, ev);
-            double up = 0.0;
-            for (size_t i = 0; i < ne; i++) {
-                const torsio_event *c = &ev[i];
-                if (c->kind == TORSIO_EV_TORSION && c->phase == TORSIO_EV_CLEARED)
-                    up += (double)(c->end - c->start) / FS;
-            }
-            int late = count_raised(ev, ne, TORSIO_EV_TORSION, S(0.7), S(4));
-            ok += up <= 0.2 && late == 0;
-            printf("   seed %d: %d torsion raise(s), %.3f s flagged, %d after 0.7 s\n", seed,
-                   count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(4)), up, late);
-        }
+        int ok = family_sweep(d, x, q, 2750u, 2.0, 1.0, 57.0, 69.0, 0.3, 4.0, 0.2, 0.7);
         CHECK(ok == 4, "a moving 6 f1 + 12 f1 pair flagged as torsion in %d/4", 4 - ok);
     }
 
@@ -1685,6 +1699,19 @@ int main(void)
                    c && (c->detail & TORSIO_EVD_UNEXPLAINED) ? ", unexplained" : "");
         }
         CHECK(ok == 3, "a line beside a moving f1 line broke into events in %d/3", 3 - ok);
+    }
+
+    /* 30. (fa13, std tune at start-up: 11 of 200 traces) as 27, faster: the inverter's 6 f1 of
+     * 5 A with its 12 f1 of 3 A from the first sample, f1 rising 1.3 Hz/s from 8.7 Hz (6 f1
+     * 52 -> 76 Hz at 8 Hz/s). The first wideband frame (0.4 s) shows the pair but not its rate,
+     * and by the first decisions the line stood 1-2 Hz from where that frame saw it: base13
+     * raised torsion on it at 0.5-0.6 s (std tune 000124: 0.17 s, 4.9 A). A pair seen for the
+     * first time explains within the moving line's tolerance until the next frame gives its
+     * rate. 4 seeds: no torsion raised. */
+    printf("30. 6 f1 5 A sweeping 8 Hz/s + 12 f1 3 A from the first sample, 4 seeds\n");
+    {
+        int ok = family_sweep(d, x, q, 3000u, 5.0, 3.0, 52.0, 76.0, 0.5, 3.0, 0.0, 0.0);
+        CHECK(ok == 4, "a fast 6 f1 + 12 f1 pair at start-up flagged as torsion in %d/4", 4 - ok);
     }
 
     torsio_detect_destroy(d);
