@@ -53,6 +53,17 @@ typedef struct lab {
     /* per detector */
     int hit[BENCH_NDET];
     double lat[BENCH_NDET], f_est[BENCH_NDET], a_est[BENCH_NDET];
+    /* for the per-label JSON (where an estimate's error comes from): the matched flag's i1q
+     * amplitude [A], its span (end -1: up at the end), the truth's peaks over that span (axle
+     * torque [kN m], noise-free i1q envelope at the mode [A]) */
+    double a_est_A[BENCH_NDET];
+    int64_t fl_start[BENCH_NDET], fl_end[BENCH_NDET];
+    double fl_env_pk[BENCH_NDET], fl_ienv_pk[BENCH_NDET];
+    /* torsion: the peak of the noise-free i1q's envelope at the mode over the label [A]; the
+     * sensor noise [A]; the measured and the linear model's i1q per axle torque [A per N m]; the
+     * lowest 10 ms mean of i1q - i1q* over the label [A] (the loop open at the voltage limit
+     * when hundreds of A under), NaN without i1q* */
+    double iq_env_peak, noise_rms, iq_per_axle, iq_per_axle_pred, sag_min;
     int64_t cov[BENCH_NDET]; /* samples of the label under a flag of its kind */
     int64_t n_over; /* torsion: samples of the label with the truth envelope over the threshold
                        (labels merged across gaps shorter than the grace hold time under it) */
@@ -355,6 +366,28 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                 }
             }
             L.a_peak_kNm = pk / 1e3;
+            L.iq_env_peak = NAN;
+            if (bt.iq_mode_env) {
+                double pi = 0;
+                for (int64_t k = L.start; k < e; k++)
+                    pi = fmax(pi, bt.iq_mode_env[k]);
+                L.iq_env_peak = pi;
+            }
+            L.noise_rms = bt.noise_rms;
+            L.sag_min = NAN;
+            if (bt.iq_ref) {
+                int64_t m = (int64_t)(0.01 * fs);
+                for (int64_t k = L.start; k + m <= e; k += m) {
+                    double sm = 0;
+                    for (int64_t j = k; j < k + m; j++)
+                        sm += bt.iq[j] - bt.iq_ref[j];
+                    sm /= (double)m;
+                    if (!(sm >= L.sag_min))
+                        L.sag_min = sm;
+                }
+            }
+            L.iq_per_axle = bt.iq_per_axle;
+            L.iq_per_axle_pred = bt.iq_per_axle_pred;
             L.f_true = fn ? fsum / fn : NAN;
             double N0 = noise_at(&bt, L.start, L.f_true);
             int64_t n_or = bt.n - L.start;
@@ -396,7 +429,9 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
         }
         for (int d = 0; d < BENCH_NDET; d++) {
             L.hit[d] = 0;
-            L.lat[d] = L.f_est[d] = L.a_est[d] = NAN;
+            L.lat[d] = L.f_est[d] = L.a_est[d] = L.a_est_A[d] = NAN;
+            L.fl_start[d] = L.fl_end[d] = -1;
+            L.fl_env_pk[d] = L.fl_ienv_pk[d] = NAN;
         }
         if (push_lab(&c->labs, &c->nlab, &c->caplab, &L) != 0) {
             bench_trace_free(&bt);
@@ -520,6 +555,20 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
                     L->lat[d] = hitbuf[i] >= 0 ? (double)(x->start - L->start) / fs : NAN;
                     L->f_est[d] = x->freq_hz > 0 ? x->freq_hz : NAN;
                     L->a_est[d] = x->axle_kNm;
+                    L->a_est_A[d] = x->amp_A;
+                    L->fl_start[d] = x->start;
+                    L->fl_end[d] = x->end;
+                    if (kind == TORSIO_BENCH_TORSION && bt.env) {
+                        int64_t k1 = x->end >= 0 && x->end < bt.n ? x->end : bt.n;
+                        double p1 = 0, p2 = 0;
+                        for (int64_t k = x->start; k < k1; k++) {
+                            p1 = fmax(p1, bt.env[k]);
+                            if (bt.iq_mode_env)
+                                p2 = fmax(p2, bt.iq_mode_env[k]);
+                        }
+                        L->fl_env_pk[d] = p1 / 1e3;
+                        L->fl_ienv_pk[d] = bt.iq_mode_env ? p2 : NAN;
+                    }
                 }
             }
             bench_flags_free(&f);
@@ -1134,6 +1183,27 @@ static char *report_json(const ctx *c)
             if (c->sel[d] && applies(d, L->kind))
                 cJSON_AddItemToObject(lt, bench_det_name[d],
                                       num(L->hit[d] ? 1e3 * L->lat[d] : NAN));
+        if (L->kind == TORSIO_BENCH_TORSION) {
+            cJSON_AddItemToObject(x, "peak_iq_mode_env_A", num(L->iq_env_peak));
+            cJSON_AddItemToObject(x, "noise_rms_A", num(L->noise_rms));
+            cJSON_AddItemToObject(x, "sag_min_A", num(L->sag_min));
+            cJSON_AddItemToObject(x, "iq_per_axle_A_per_kNm", num(1e3 * L->iq_per_axle));
+            cJSON_AddItemToObject(x, "iq_per_axle_pred_A_per_kNm", num(1e3 * L->iq_per_axle_pred));
+            cJSON *ea = cJSON_AddObjectToObject(x, "est");
+            for (int d = 0; d < BENCH_NDET; d++)
+                if (c->sel[d] && applies(d, L->kind) && L->hit[d]) {
+                    cJSON *y = cJSON_AddObjectToObject(ea, bench_det_name[d]);
+                    cJSON_AddItemToObject(y, "axle_kNm", num(L->a_est[d]));
+                    cJSON_AddItemToObject(y, "amp_A", num(L->a_est_A[d]));
+                    cJSON_AddItemToObject(y, "freq_hz", num(L->f_est[d]));
+                    cJSON_AddItemToObject(y, "flag_start_s", num((double)L->fl_start[d] / L->fs));
+                    cJSON_AddItemToObject(y, "flag_peak_axle_kNm", num(L->fl_env_pk[d]));
+                    cJSON_AddItemToObject(y, "flag_peak_iq_mode_env_A", num(L->fl_ienv_pk[d]));
+                    cJSON_AddItemToObject(
+                        y, "flag_end_s",
+                        num(L->fl_end[d] >= 0 ? (double)L->fl_end[d] / L->fs : NAN));
+                }
+        }
         cJSON_AddItemToArray(la, x);
     }
     char *s = cJSON_Print(r);
