@@ -57,19 +57,20 @@ static double cusum_drift1(double lam) { return lam + 0.5 - 0.5 * log(4.0 * M_PI
  * about one block in four at 1 kHz) and the per-block interpolation error no longer pull the
  * frequency as they did in the plain amplitude-weighted mean of every block's candidate, and an
  * explained line outside the window does not enter. 0: none yet. */
-static double event_freq(torsio_detector *det, const det_block *bk)
+static double event_freq_in(const torsio_detector *det, const det_block *bk, double *fq_w,
+                            double *fq_wf, double *fq_x2, int add_w)
 {
     const int M = det->M, K = det->n_side / 2 > 0 ? det->n_side / 2 : 1; /* FQ_HALF */
     for (int b = 0; b < M; b++) {
         double fl = bk->sloped      ? bk->fl[b]
                     : bk->transient ? det_floor_at(det, bk, det->bin_f[b])
                                     : bk->pn;
-        det->fq_x2[b] += fmax(bk->x2[b] - fl, 0.0) + bk->pn;
+        fq_x2[b] += fmax(bk->x2[b] - fl, 0.0) + bk->pn;
     }
-    if (bk->bp >= 0) {
+    if (add_w && bk->bp >= 0) {
         double w = bk->amp * bk->amp;
-        det->fq_w[bk->bp] += w;
-        det->fq_wf[bk->bp] += w * bk->fpk;
+        fq_w[bk->bp] += w;
+        fq_wf[bk->bp] += w * bk->fpk;
     }
     int bc = -1;
     double best = 0.0;
@@ -77,7 +78,7 @@ static double event_freq(torsio_detector *det, const det_block *bk)
         double s = 0.0;
         for (int b = c - K; b <= c + K; b++)
             if (b >= 0 && b < M)
-                s += det->fq_w[b];
+                s += fq_w[b];
         if (s > best) {
             best = s;
             bc = c;
@@ -85,7 +86,7 @@ static double event_freq(torsio_detector *det, const det_block *bk)
     }
     if (bc < 0)
         return 0.0;
-    const double *a = det->fq_x2;
+    const double *a = fq_x2;
     int bb = -1;
     for (int b = bc - K; b <= bc + K; b++)
         if (b >= det->b_lo && b <= det->b_hi && a[b] >= a[b - 1] && a[b] > a[b + 1] &&
@@ -100,8 +101,14 @@ static double event_freq(torsio_detector *det, const det_block *bk)
     double sf = 0.0;
     for (int b = bc - K; b <= bc + K; b++)
         if (b >= 0 && b < M)
-            sf += det->fq_wf[b];
+            sf += fq_wf[b];
     return sf / best;
+}
+
+/* ... over every raised block (the hold's frequency) */
+static double event_freq(torsio_detector *det, const det_block *bk)
+{
+    return event_freq_in(det, bk, det->fq_w, det->fq_wf, det->fq_x2, 1);
 }
 
 /* The raised event's amplitude at its own frequency f: the largest power over the floor of the
@@ -155,6 +162,8 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
                 det->fl[k].detail |= TORSIO_EVD_GAP;
         return;
     }
+    /* blocks since the last one with a transient's spectrum (the event's reported figures) */
+    det->since_tr = bk->transient || bk->sloped ? 0 : det->since_tr + 1;
     /* a transient (commanded torque change, step) holds the decisions, except in a slip: the
      * protection's ramps then hit most blocks while the mode rings (MODEL.md 4) */
     if (det->transient && !det_slip_context(det))
@@ -300,6 +309,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
             memset(det->fq_w, 0, sizeof det->fq_w);
             memset(det->fq_wf, 0, sizeof det->fq_wf);
             memset(det->fq_x2, 0, sizeof det->fq_x2);
+            memset(det->fc_x2, 0, sizeof det->fc_x2);
             ft->nblk = 0;
             ft->sum_aa = ft->sum_pn = 0.0;
         }
@@ -336,6 +346,27 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
         ev_s /= nb;
         double lim_ev = det_amp_limit(det, f_ev_now);
         int keep = bp >= 0 && (lim_ev <= 0 || ev_s >= HYST * lim_ev);
+        /* the reported figures (det_events.c fill_event; round 13), beside the decision. The
+         * amplitude at the event's own frequency, not the band's strongest peak anywhere (a
+         * noise peak or another tone elsewhere in the band); its peak over the windows whose
+         * blocks share no sample with a transient block (the N / H - 1 blocks after one still
+         * hold its tail) and where the hold sees the oscillation: a transient's spectrum over
+         * the local floor is not the mode's (a torque cut, the runaway's sag of i1q: d7 tune,
+         * base13 1.4 x the label's peak below the voltage limit), and an event whose clean
+         * windows come only after the oscillation has ended would read them. The frequency of
+         * the averaged spectrum of the blocks without a transient of their own: the ramp's
+         * spectrum sloping over the band pulled it towards an edge (50.2 Hz for a 52.9 Hz
+         * mode, tests/detector/amplitude.c); requiring the whole window clean here lost more
+         * than it gained (ctl13 tune 0.74 -> 1.11 Hz: an event's few clean blocks at its end). */
+        if (!(ev_s <= ft->amp_rep)) /* NaN: the first raised block */
+            ft->amp_rep = ev_s;
+        if (keep && det->since_tr >= det->N / det->H + nb - 1 && !(ev_s <= ft->amp_clean))
+            ft->amp_clean = ev_s;
+        if (det->since_tr > 0) {
+            double f_cl = event_freq_in(det, bk, det->fq_w, det->fq_wf, det->fc_x2, 0);
+            if (f_cl > 0.0)
+                ft->freq_rep = f_cl;
+        }
         ft->off = keep ? 0 : masked ? ft->off : ft->off + 1;
         if (ft->off >= CLEAR_BLOCKS)
             det_clear(det, o, TORSIO_EV_TORSION);

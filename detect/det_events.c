@@ -1,5 +1,6 @@
 /* Events of the detector: a flag raised (RAISED report, start set, end -1) and cleared (CLEARED,
- * same id), the tracker values at the largest amplitude seen while raised. Where a value is
+ * same id), the tracker values at the largest amplitude seen while raised (a torsion
+ * oscillation's amplitude and frequency: fill_event). Where a value is
  * unknown it is NaN (detect.h), never a placeholder; overflow of the caller's array is counted. */
 #include "det_internal.h"
 
@@ -25,8 +26,19 @@ static void fill_event(const torsio_detector *det, torsio_event *e, int kind, co
         e->freq_hz = e->amp_A = e->axle_kNm = e->zeta = e->growth_per_s = NAN;
         return;
     }
-    e->freq_hz = is_fin(f->freq) && f->freq > 0.0 ? f->freq : NAN;
-    e->amp_A = is_fin(f->amp_peak) ? f->amp_peak : NAN;
+    /* an oscillation's figures (det_decide.c, round 13): the frequency of the averaged spectrum
+     * of its blocks without a transient's spectrum (freq_rep; else of every raised block, the
+     * hold's); the amplitude the peak of the min_duration average at the event's own frequency
+     * (the hold's measure) over the windows clear of a transient's samples where the hold sees
+     * the oscillation (amp_clean; else over every window, amp_rep), never above the candidate's
+     * own peak (amp_peak: the candidate is never an explained line, the event's frequency may
+     * sit on one). An unexplained line's event keeps the line's figures. */
+    const int osc = !(f->detail & TORSIO_EVD_UNEXPLAINED);
+    double fr = osc && f->freq_rep > 0.0 ? f->freq_rep : f->freq;
+    e->freq_hz = is_fin(fr) && fr > 0.0 ? fr : NAN;
+    double rep = !osc ? NAN : is_fin(f->amp_clean) ? f->amp_clean : f->amp_rep;
+    double pk = is_fin(f->amp_peak) ? f->amp_peak : NAN;
+    e->amp_A = is_fin(rep) && is_fin(pk) ? fmin(rep, pk) : pk;
     double ipa = det_iq_per_axle(det, is_fin(e->freq_hz) ? e->freq_hz : det->f_mode);
     e->axle_kNm = ipa > 0 && is_fin(e->amp_A) ? e->amp_A / ipa / 1e3 : NAN;
     e->zeta = is_fin(f->zeta) ? f->zeta : NAN;
@@ -66,6 +78,7 @@ void det_raise_fs(torsio_detector *det, outbuf *o, flagstate *f, int kind, int64
     f->conf = 0.0;
     f->sum_a = f->sum_af = 0.0;
     f->zeta = f->growth = NAN;
+    f->amp_rep = f->amp_clean = f->freq_rep = NAN;
     f->detail = detail;
     det_snapshot(det, f, kind, amp);
     if (is_fin(freq))

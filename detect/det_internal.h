@@ -109,13 +109,16 @@ typedef int v4si __attribute__((vector_size(16)));    /* 4 int lanes (masks of v
 #define MAX_CH 2 /* decimated channels: q (i1q or i1q - i1q*), d (i1d or i1d - i1d*) */
 
 typedef struct flagstate {
-    int up;                          /* raised */
-    uint64_t id;                     /* id of the raised event */
-    int64_t start;                   /* sample index raised */
-    int64_t onset;                   /* change point */
-    int cond;                        /* consecutive blocks/steps with the raise condition */
-    int off;                         /* consecutive blocks/steps with the clear condition */
-    double amp_peak;                 /* largest amplitude while raised [A] */
+    int up;           /* raised */
+    uint64_t id;      /* id of the raised event */
+    int64_t start;    /* sample index raised */
+    int64_t onset;    /* change point */
+    int cond;         /* consecutive blocks/steps with the raise condition */
+    int off;          /* consecutive blocks/steps with the clear condition */
+    double amp_peak;  /* largest amplitude while raised [A] */
+    double amp_rep;   /* torsion: peak amplitude at the event's frequency [A] (NaN: none yet) */
+    double amp_clean; /* ... over windows clear of transients, oscillation held (NaN: none) */
+    double freq_rep;  /* ... frequency of the blocks without a transient [Hz] (NaN: none) */
     double freq, zeta, growth, conf; /* tracker values at the peak amplitude (NaN: unknown) */
     double sum_af, sum_a;            /* amplitude-weighted frequency while raised */
     double sum_aa;                   /* sum of squared amplitudes while raised (stationarity) */
@@ -322,6 +325,7 @@ struct torsio_detector {
     /* while a torsion flag is up: the amplitude at the event's own frequency in the same blocks
      * (det_decide.c, the hold) [A] */
     double ev_ring[AMP_RING];
+    int since_tr; /* blocks since the last transient (or sloped) one (det_decide.c) */
     flagstate fl[3];
     /* conditioning (appended): the input's own roughness, which the decimated spectra cannot
      * see (inverter lines above the decimated band), bounds the spike threshold from below */
@@ -352,6 +356,8 @@ struct torsio_detector {
      * their bin, their excess power summed, and that times their frequency; each bank bin's
      * power over the block's floor summed over the same blocks (the averaged spectrum) */
     double fq_w[MAX_BINS], fq_wf[MAX_BINS], fq_x2[MAX_BINS];
+    /* the same over the raised blocks without a transient (the reported frequency) */
+    double fc_x2[MAX_BINS];
     /* appended (det_interf.c stator_line): the narrow in-band peaks of the last N_FFTH - 1
      * wideband frames and f1 then (a ring: kst_hi the next slot, kst_hn frames held); the peaks
      * that stood still while a k f1 line moved (marks), with the bit (1 << i) of each such

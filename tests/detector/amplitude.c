@@ -1,0 +1,93 @@
+/* The torsion event's reported amplitude and frequency (detect/det_events.c, det_decide.c): the
+ * peak of the amplitude at the event's own frequency over min_duration, over the windows without
+ * a transient block where the oscillation shows in them, and the frequency of the clean blocks'
+ * averaged spectrum. Synthesised i1q: 800 A DC, white noise, an oscillation at the default
+ * drive's wheelset mode growing at 1.8 /s from 0.05 A to a known peak of 0.6 A and decaying at
+ * 1 /s after it (self-excitation, slip evidence: the slip context, where a transient block is
+ * decided on), and two commanded ramp downs of 300 A in 30 ms inside the event, as the
+ * protection's torque cuts are. A ramp corner's spectrum over the band is what base13 reported
+ * as the oscillation (2.96 A at 50.2 Hz on one of these); without the ramps the same oscillation
+ * reads its peak either way. */
+#include "check.h"
+#include "synth.h"
+#include "torsio/modes.h"
+
+#define FS  5000.0
+#define CAP 256
+
+static torsio_event ev[CAP];
+
+/* the first torsion event raised in [3, 6) s: its CLEARED report; 0 if none */
+static int first_event(size_t ne, torsio_event *out)
+{
+    uint64_t id = 0;
+    int raised = 0;
+    for (size_t i = 0; i < ne; i++) {
+        if (ev[i].kind != TORSIO_EV_TORSION)
+            continue;
+        if (!raised && ev[i].phase == TORSIO_EV_RAISED && ev[i].start >= 3 * FS &&
+            ev[i].start < 6 * FS) {
+            raised = 1;
+            id = ev[i].id;
+        }
+        if (raised && ev[i].phase == TORSIO_EV_CLEARED && ev[i].id == id) {
+            *out = ev[i];
+            return 1;
+        }
+    }
+    return 0;
+}
+
+int main(void)
+{
+    torsio_drive dd;
+    torsio_drive_default(&dd);
+    torsio_modes md;
+    CHECK(torsio_modes_compute(&dd, NULL, &md, NULL, 0) == 0 && md.wheelset >= 0, "modes");
+    const double f = md.mode[md.wheelset].freq;
+    const double a0 = 0.05, g = 1.8, ap = 0.6, tp = 3.0 + log(ap / a0) / g;
+    const size_t n = (size_t)(10 * FS);
+    double *x = malloc(sizeof(double) * n);
+    float *q = malloc(sizeof(float) * n);
+    torsio_detect_config c;
+    torsio_detect_config_default(&c);
+    int err;
+    torsio_detector *d = torsio_detect_create(&c, &err);
+    CHECK(d != NULL, "create: %s", torsio_detect_strerror(err));
+    if (!d || !x || !q)
+        return check_report();
+    for (int ramps = 1; ramps >= 0; ramps--)
+        for (uint64_t seed = 13540; seed < 13543; seed++) {
+            rng r = {seed};
+            synth_base(x, n, 800.0, 0.5, &r);
+            synth_osc(x, n, FS, f, a0, g, 3.0, tp - 3.0, 0.0, 0.0);
+            synth_osc(x, n, FS, f, ap, -1.0, tp, 10.0 - tp, 0.0, 2.0 * M_PI * f * (tp - 3.0));
+            if (ramps) {
+                synth_ramp(x, n, FS, tp + 0.1, 0.03, -300.0);
+                synth_ramp(x, n, FS, tp + 0.5, 0.03, -300.0);
+            }
+            for (size_t i = 0; i < n; i++)
+                q[i] = (float)x[i];
+            torsio_detect_reset(d);
+            size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
+            torsio_event e;
+            int got = first_event(ne, &e);
+            printf("  seed %llu, %s: %s amp %.3f A (%.3f), %.2f Hz (%.2f)\n",
+                   (unsigned long long)seed, ramps ? "two ramp downs" : "no ramp",
+                   got ? "event" : "no event", got ? e.amp_A : NAN, ap, got ? e.freq_hz : NAN, f);
+            CHECK(got, "seed %llu ramps %d: the oscillation flagged", (unsigned long long)seed,
+                  ramps);
+            if (!got)
+                continue;
+            /* the peak within 25 % (noise, the min_duration average's lag on a growing envelope);
+             * the frequency within 0.5 Hz (issue 7's goal for oscillations of 0.5 s and more)
+             * without the ramps, within 1 Hz with them: the block after a ramp's last transient
+             * block still holds its tail (53.7 Hz here) and enters the frequency */
+            CHECK_REL(e.amp_A, ap, 0.25, "reported amplitude");
+            CHECK_NEAR(e.freq_hz, f, ramps ? 1.0 : 0.5, "reported frequency");
+        }
+    torsio_detect_destroy(d);
+    free(x);
+    free(q);
+    return check_report();
+}
