@@ -358,10 +358,14 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
          * spectrum sloping over the band pulled it towards an edge (50.2 Hz for a 52.9 Hz
          * mode, tests/detector/amplitude.c); requiring the whole window clean here lost more
          * than it gained (ctl13 tune 0.74 -> 1.11 Hz: an event's few clean blocks at its end). */
-        if (!(ev_s <= ft->amp_rep)) /* NaN: the first raised block */
+        if (!(ev_s <= ft->amp_rep)) { /* NaN: the first raised block */
             ft->amp_rep = ev_s;
-        if (keep && det->since_tr >= det->N / det->H + nb - 1 && !(ev_s <= ft->amp_clean))
+            ft->ipa_rep = det_ipa_snap(det, f_ev_now);
+        }
+        if (keep && det->since_tr >= det->N / det->H + nb - 1 && !(ev_s <= ft->amp_clean)) {
             ft->amp_clean = ev_s;
+            ft->ipa_clean = det_ipa_snap(det, f_ev_now);
+        }
         if (det->since_tr > 0) {
             double f_cl = event_freq_in(det, bk, det->fq_w, det->fq_wf, det->fc_x2, 0);
             if (f_cl > 0.0)

@@ -39,16 +39,33 @@ static void fill_event(const torsio_detector *det, torsio_event *e, int kind, co
     double rep = !osc ? NAN : is_fin(f->amp_clean) ? f->amp_clean : f->amp_rep;
     double pk = is_fin(f->amp_peak) ? f->amp_peak : NAN;
     e->amp_A = is_fin(rep) && is_fin(pk) ? fmin(rep, pk) : pk;
-    double ipa = det_iq_per_axle(det, is_fin(e->freq_hz) ? e->freq_hz : det->f_mode);
+    /* the axle torque through the gain of the moment that amplitude was taken when the stator
+     * frequency was given then (phases13: a slip that ran away before the flag cleared had
+     * halved the gain at f1 by then, ctl13 --phases), else through the gain now */
+    double ipa = !osc                         ? -1.0
+                 : !(is_fin(rep) && rep < pk) ? f->ipa_peak
+                 : is_fin(f->amp_clean)       ? f->ipa_clean
+                                              : f->ipa_rep;
+    if (!(ipa >= 0.0) && !isnan(ipa)) /* no snapshot with a stator frequency */
+        ipa = det_iq_per_axle(det, is_fin(e->freq_hz) ? e->freq_hz : det->f_mode);
     e->axle_kNm = ipa > 0 && is_fin(e->amp_A) ? e->amp_A / ipa / 1e3 : NAN;
     e->zeta = is_fin(f->zeta) ? f->zeta : NAN;
     e->growth_per_s = is_fin(f->growth) ? f->growth : NAN;
+}
+
+/* The i1q per axle torque at f [A/(N m)] now, for an amplitude taken now, when the stator
+ * frequency is given (NaN while the reference shows the loop open); -1 without one: the event
+ * then takes the gain when it is reported, which without f1 does not change with time. */
+double det_ipa_snap(const torsio_detector *det, double f)
+{
+    return det->f1_hz >= 0.0 ? det_iq_per_axle(det, f > 0.0 ? f : det->f_mode) : -1.0;
 }
 
 void det_snapshot(torsio_detector *det, flagstate *f, int kind, double amp)
 {
     f->amp_peak = amp;
     f->freq = f->sum_a > 0 ? f->sum_af / f->sum_a : det->f_s;
+    f->ipa_peak = det_ipa_snap(det, f->freq);
     double c = kind == TORSIO_EV_SLIP ? det->track.slip_stat : det->track.torsion_stat;
     double conf = c > 0 && is_fin(c) ? 1.0 - exp(-2.0 * c) : 0.0;
     if (conf > f->conf)
@@ -79,6 +96,7 @@ void det_raise_fs(torsio_detector *det, outbuf *o, flagstate *f, int kind, int64
     f->sum_a = f->sum_af = 0.0;
     f->zeta = f->growth = NAN;
     f->amp_rep = f->amp_clean = f->freq_rep = NAN;
+    f->ipa_rep = f->ipa_clean = -1.0;
     f->detail = detail;
     det_snapshot(det, f, kind, amp);
     if (is_fin(freq))

@@ -119,6 +119,9 @@ typedef struct flagstate {
     double amp_rep;   /* torsion: peak amplitude at the event's frequency [A] (NaN: none yet) */
     double amp_clean; /* ... over windows clear of transients, oscillation held (NaN: none) */
     double freq_rep;  /* ... frequency of the blocks without a transient [Hz] (NaN: none) */
+    /* i1q per axle torque [A/(N m)] when amp_peak, amp_rep, amp_clean were taken, with the
+     * stator frequency given then (det_ipa_snap; NaN: the loop open; < 0: no f1 then) */
+    double ipa_peak, ipa_rep, ipa_clean;
     double freq, zeta, growth, conf; /* tracker values at the peak amplitude (NaN: unknown) */
     double sum_af, sum_a;            /* amplitude-weighted frequency while raised */
     double sum_aa;                   /* sum of squared amplitudes while raised (stationarity) */
@@ -557,6 +560,7 @@ DET_HIDDEN int det_fslip_now(torsio_detector *det);
 DET_HIDDEN void det_raise(torsio_detector *det, outbuf *o, int kind, int64_t onset, double amp);
 DET_HIDDEN void det_clear(torsio_detector *det, outbuf *o, int kind);
 DET_HIDDEN void det_snapshot(torsio_detector *det, flagstate *f, int kind, double amp);
+DET_HIDDEN double det_ipa_snap(const torsio_detector *det, double f);
 /* The same for a given flag state (the unexplained lines' events); kind is its event kind. */
 DET_HIDDEN void det_raise_fs(torsio_detector *det, outbuf *o, flagstate *f, int kind, int64_t onset,
                              double amp, double freq, unsigned detail);

@@ -7,7 +7,8 @@
  * decided on), and two commanded ramp downs of 300 A in 30 ms inside the event, as the
  * protection's torque cuts are. A ramp corner's spectrum over the band is what base13 reported
  * as the oscillation (2.96 A at 50.2 Hz on one of these); without the ramps the same oscillation
- * reads its peak either way. */
+ * reads its peak either way. Last, with the stator frequency given, the axle torque through the
+ * gain at the f1 of the moment the amplitude was taken, not of the clear. */
 #include "check.h"
 #include "synth.h"
 #include "torsio/modes.h"
@@ -86,6 +87,48 @@ int main(void)
             CHECK_REL(e.amp_A, ap, 0.25, "reported amplitude");
             CHECK_NEAR(e.freq_hz, f, ramps ? 1.0 : 0.5, "reported frequency");
         }
+    /* With the stator frequency given, the axle torque through the loop's gain at the f1 of the
+     * moment the amplitude was taken: 0.6 A for 0.6 s, then decaying at 1.5 /s (its peak before
+     * 2.7 s) with f1 20 Hz, switched to 180 Hz at 3.2 s (field weakening: 0.0314 against 0.0371
+     * A per kN m, torsio modes --electrical --f1) before the flag clears; base13 divided by the
+     * gain at the clear, 18 % high */
+    {
+        double g20 = torsio_modes_current_at_f1(&dd, &md, 20.0, NULL);
+        double g180 = torsio_modes_current_at_f1(&dd, &md, 180.0, NULL);
+        CHECK(g20 > 1.1 * g180, "the gain falls with f1: %g, %g A per N m", g20, g180);
+        rng r = {13545};
+        synth_base(x, n, 800.0, 0.5, &r);
+        synth_osc(x, n, FS, f, ap, 0.0, 2.0, 0.6, 0.05, 0.0);
+        synth_osc(x, n, FS, f, ap, -1.5, 2.6, 1.0, 0.0, 2.0 * M_PI * f * 0.6);
+        for (size_t i = 0; i < n; i++)
+            q[i] = (float)x[i];
+        torsio_detect_reset(d);
+        size_t i0 = (size_t)(3.2 * FS), ne = 0, got = 0;
+        CHECK(torsio_detect_set_stator_hz(d, 20.0) == 0, "set f1");
+        torsio_detect_process(d, q, i0, ev, CAP, &got);
+        ne += got;
+        CHECK(torsio_detect_set_stator_hz(d, 180.0) == 0, "set f1");
+        torsio_detect_process(d, q + i0, n - i0, ev + ne, CAP - ne, &got);
+        ne += got;
+        torsio_detect_flush(d, ev + ne, CAP - ne, &got);
+        ne += got;
+        torsio_event e = {0};
+        int ok = 0;
+        for (size_t i = 0; i < ne; i++)
+            if (ev[i].kind == TORSIO_EV_TORSION && ev[i].phase == TORSIO_EV_CLEARED &&
+                ev[i].start < 3.2 * FS && !ok) {
+                e = ev[i];
+                ok = 1;
+            }
+        printf("  f1 20 -> 180 Hz: %s, end %.2f s, amp %.3f A, axle %.2f kN m (amp / gain at 20 Hz "
+               "%.2f, at 180 Hz %.2f)\n",
+               ok ? "event" : "no event", ok ? (double)e.end / FS : NAN, ok ? e.amp_A : NAN,
+               ok ? e.axle_kNm : NAN, ok ? e.amp_A / g20 / 1e3 : NAN,
+               ok ? e.amp_A / g180 / 1e3 : NAN);
+        CHECK(ok && e.end > 3.2 * FS, "an event raised before the switch, cleared after it");
+        if (ok) /* the detector's table is linear in f1 between 13 points */
+            CHECK_REL(e.axle_kNm, e.amp_A / g20 / 1e3, 0.03, "axle torque through the gain then");
+    }
     torsio_detect_destroy(d);
     free(x);
     free(q);

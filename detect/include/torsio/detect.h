@@ -98,6 +98,10 @@ typedef struct torsio_event {
      * events carry no frequency, amplitude, torque, damping or growth (all NaN); a torsion or
      * warning event has NaN zeta and growth_per_s while the damping estimate has not seen enough
      * of the oscillation. */
+    /* torsion: the amplitude is the peak while raised of its min_duration average at the
+     * event's frequency, over the windows clear of a commanded transient where there are any,
+     * and the frequency that of the blocks without one; the axle torque is it through the gain
+     * of the moment it was taken when a stator frequency was given then */
     double freq_hz;      /* tracked mode frequency [Hz] (torsion, warning) */
     double amp_A;        /* i1q amplitude at the mode [A] (peak while raised) */
     double axle_kNm;     /* estimated axle-torque amplitude [kN m], through the linear model */
