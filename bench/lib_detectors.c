@@ -256,6 +256,7 @@ int bench_run_torsio_phases(const bench_trace *bt, double fa_per_h, bench_flags 
     pc.sample_rate = bt->fs;
     pc.n_phases = np;
     pc.id0_A = bt->det_drive.psi2_ref / bt->det_drive.Lh; /* as torsio detect --phases */
+    pc.drive = &bt->det_drive; /* its field weakening, as torsio detect --phases without --id0 */
     int perr = 0;
     torsio_phase *ph = torsio_phase_create(&pc, &perr);
     if (!ph) {

@@ -66,7 +66,9 @@ static void usage(FILE *f)
             "                      current's magnitude meanwhile), a 10 Hz PLL on the rotor-flux\n"
             "                      angle estimated as angle(i) -+ acos(id/|i|), id = min(id0, |i|\n"
             "                      cos 15 deg), and Park into its frame: the field-oriented i1q,\n"
-            "                      exact for a constant id0 and |i| above id0/cos 15 deg.\n"
+            "                      exact for |i| above id/cos 15 deg. id is the drive's: id0 =\n"
+            "                      psi2_ref/Lh up to its field-weakening onset, above it the i1d\n"
+            "                      its law sets at the PLL's f1 and the transform's i1q.\n"
             "                      Only this i1q (and --reference) is fed to the detector, not an\n"
             "                      i1d; the PLL's f1 is, every 10 ms, so interference lines at\n"
             "                      k f1 (sensor offsets, gain mismatch, inverter) are explained.\n"
@@ -79,8 +81,9 @@ static void usage(FILE *f)
             "                      samples rebuilt (three phases), held samples and a CSV's\n"
             "                      dropped rows are gaps; the inverter's 6 f1 harmonics removed.\n"
             "                      (Method, limits and measured accuracy: docs/phases.md)\n"
-            "  --id0 A             magnetising current for --phases (default: the drive's\n"
-            "                      psi2_ref/Lh, 320 A for the embedded drive; 0: i1q = |i|)\n"
+            "  --id0 A             magnetising current for --phases at every speed (default: the\n"
+            "                      drive's psi2_ref/Lh, 320 A for the embedded drive, and its\n"
+            "                      field weakening above the onset; 0: i1q = |i|)\n"
             "  --braking           for --phases: the recording is regenerative braking (i1q < 0,\n"
             "                      the current lags the flux); the phase currents alone cannot\n"
             "                      tell, and braking read as motoring gives +|i1q| and only\n"
@@ -827,6 +830,8 @@ int torsio_cmd_detect(int argc, char **argv)
         pc.sample_rate = rate;
         pc.n_phases = nphase;
         pc.id0_A = o.have_id0 ? o.id0 : drive.psi2_ref / drive.Lh;
+        /* the drive's field weakening sets i1d above its onset; a user's --id0 holds throughout */
+        pc.drive = o.have_id0 ? NULL : &drive;
         pc.braking = o.braking;
         id0_used = pc.id0_A;
         int perr = 0;

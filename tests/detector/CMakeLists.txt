@@ -56,6 +56,8 @@ torsio_test(detector_phase_noalloc SOURCES phase_noalloc.c LIBS ${DET_LIBS} TIME
 torsio_test(detector_phase_harm SOURCES phase_harm.c LIBS ${DET_LIBS} TIMEOUT 120)
 # What recorders and real starts do: standstill, late harmonics, held samples, clipping.
 torsio_test(detector_phase_record SOURCES phase_record.c LIBS ${DET_LIBS} TIMEOUT 120)
+# Field weakening: the drive's law for i1d (torsio_phase_config.drive).
+torsio_test(detector_phase_fw SOURCES phase_fw.c LIBS ${DET_LIBS} TIMEOUT 60)
 # The stator-frequency slip cue (det_fslip.c) behind the phase transform.
 torsio_test(detector_phase_fslip SOURCES phase_fslip.c LIBS ${DET_LIBS} TIMEOUT 120)
 # The phase transform on what real recordings look like (rates, offsets, order, id0, braking,

@@ -19,7 +19,9 @@
  *      the floor keeps the estimate off the current vector itself (acos(1) = 0 would make i1q
  *      zero). Above that current, with the right id0, the estimate is the flux angle exactly: a
  *      torque step or a mechanical modulation of i1q moves angle(i) and phi together, so the
- *      estimate rotates as smoothly as the flux does.
+ *      estimate rotates as smoothly as the flux does. Given a drive (config), id0 is replaced
+ *      above its field-weakening onset by the i1d its law sets at the loop's f1 and the
+ *      output's 10 ms mean i1q, updated every 10 ms (torsio_drive_fw_id_at_f1; never over id0).
  *   3. Acquisition: the first acquire_s of the stream (and again after a gap longer than that)
  *      is output with the magnitude-only estimate i1q = s_b |i| sin(phi(|i|)) = sqrt(|i|^2 -
  *      id0^2) above the floor, i1d = |i| cos(phi) (no angle needed; NaN where |i| < 0.05 id0,
@@ -74,6 +76,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+struct torsio_drive;
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -120,6 +124,10 @@ typedef struct torsio_phase_config {
     double harm_tau_s;   /* time constant of the inverter-harmonic canceller (5b) [s]: each
                             harmonic's phasor is the mean over up to this long, an exponential
                             mean over it afterwards; 0: off (the harmonics pass to i1d, i1q) */
+    const struct torsio_drive *drive; /* NULL: i1d = id0 throughout. A drive (copied at create):
+                            above its field-weakening onset the i1d of its law at the loop's f1 and
+                            the transform's own i1q (torsio_drive_fw_id_at_f1), id0 below (the
+                            law's rated psi2_ref / Lh, which id0 should then be) */
 } torsio_phase_config;
 
 /* Defaults: 5 kHz, 3 phases, id0 320 A (the embedded drive's psi2_ref / Lh), min_load_deg 15
