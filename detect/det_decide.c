@@ -56,10 +56,12 @@ static double cusum_drift1(double lam) { return lam + 0.5 - 0.5 * log(4.0 * M_PI
  * the window. Noise peaks that are the candidate of a block elsewhere in the band (at low SNR
  * about one block in four at 1 kHz) and the per-block interpolation error no longer pull the
  * frequency as they did in the plain amplitude-weighted mean of every block's candidate, and an
- * explained line outside the window does not enter. 0: none yet. */
-static double event_freq_in(const torsio_detector *det, const det_block *bk, double *fq_w,
-                            double *fq_wf, double *fq_x2, int add_w)
+ * explained line outside the window does not enter. 0: none yet. The block is added to the
+ * averaged spectrum fq_x2 (the hold's, or the clean blocks' fc_x2), and with add_w its candidate
+ * to the weights, which both spectra share. */
+static double event_freq_in(torsio_detector *det, const det_block *bk, double *fq_x2, int add_w)
 {
+    double *fq_w = det->fq_w, *fq_wf = det->fq_wf;
     const int M = det->M, K = det->n_side / 2 > 0 ? det->n_side / 2 : 1; /* FQ_HALF */
     for (int b = 0; b < M; b++) {
         double fl = bk->sloped      ? bk->fl[b]
@@ -108,7 +110,7 @@ static double event_freq_in(const torsio_detector *det, const det_block *bk, dou
 /* ... over every raised block (the hold's frequency) */
 static double event_freq(torsio_detector *det, const det_block *bk)
 {
-    return event_freq_in(det, bk, det->fq_w, det->fq_wf, det->fq_x2, 1);
+    return event_freq_in(det, bk, det->fq_x2, 1);
 }
 
 /* The raised event's amplitude at its own frequency f: the largest power over the floor of the
@@ -367,7 +369,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
             ft->ipa_clean = det_ipa_snap(det, f_ev_now);
         }
         if (det->since_tr > 0) {
-            double f_cl = event_freq_in(det, bk, det->fq_w, det->fq_wf, det->fc_x2, 0);
+            double f_cl = event_freq_in(det, bk, det->fc_x2, 0);
             if (f_cl > 0.0)
                 ft->freq_rep = f_cl;
         }
