@@ -394,6 +394,16 @@ static inline void push_front(double *h, int n, double v)
     h[0] = v;
 }
 
+/* The least-squares line a + b k through n points at k = 0 .. n - 1 from their sums s0 = sum y,
+ * s1 = sum k y and s2 = sum y^2: the rms residual returned (the slip path's four fits). */
+static inline double line_fit(int n, double s0, double s1, double s2, double *a, double *b)
+{
+    const double st = 0.5 * n * (n - 1), stt = (n - 1.0) * n * (2.0 * n - 1.0) / 6.0;
+    *b = (n * s1 - st * s0) / (n * stt - st * st);
+    *a = (s0 - *b * st) / n;
+    return sqrt(fmax(0.0, (s2 - *a * s0 - *b * s1) / n));
+}
+
 /* The window's mean k (0 the oldest), or with pair the mean of it and the one after it. */
 static inline double mean_at(const torsio_detector *det, int k, int pair)
 {
@@ -415,9 +425,8 @@ static int pair_fit(const torsio_detector *det, int nb, double z0, double *dq, d
         s1 += k * y;
         s2 += y * y;
     }
-    const double st = 0.5 * np * (np - 1), stt = (np - 1.0) * np * (2.0 * np - 1.0) / 6.0;
-    const double b = (np * s1 - st * s0) / (np * stt - st * st), a = (s0 - b * st) / np;
-    const double r = sqrt(2.0) * sqrt(fmax(0.0, (s2 - a * s0 - b * s1) / np));
+    double a, b;
+    const double r = sqrt(2.0) * line_fit(np, s0, s1, s2, &a, &b);
     if (!(r < SLIP_PAIR_FRAC * *rq))
         return 0;
     const double pred = z0 + a + b * (SLIP_HIST - 2), now = mean_at(det, SLIP_HIST - 2, 1);
@@ -538,10 +547,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     for (int c = 0; c < det->nch + bend_ok; c++) {
         const int ch = c < det->nch ? c : 2; /* 0: i1q, 1: i1d, 2: smoothed i1q */
         const float *m = mc[ch];
-        const double st = 0.5 * nb * (nb - 1), stt = (nb - 1.0) * nb * (2.0 * nb - 1.0) / 6.0;
-        double den = nb * stt - st * st;
-        double b = (nb * sty[ch] - st * sy[ch]) / den, a = (sy[ch] - b * st) / nb;
-        double res = sqrt(fmax(0.0, (syy[ch] - a * sy[ch] - b * sty[ch]) / nb));
+        double a, b, res = line_fit(nb, sy[ch], sty[ch], syy[ch], &a, &b);
         double pred = y0[ch] + a + b * (SLIP_HIST - 1);
         double now = m[(det->m_i + SLIP_HIST - 1) % SLIP_HIST];
         if (ch != 1 && slip_ctx) {
@@ -552,10 +558,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
                          ps = SLIP_HIST - 1 - k0s - xs;
             const double sel = sqrt(1.0 + 1.0 / nb + pl * pl / sxl),
                          ses = sqrt(1.0 + 1.0 / ns + ps * ps / sxs);
-            const double st2 = 0.5 * ns * (ns - 1), stt2 = (ns - 1.0) * ns * (2.0 * ns - 1.0) / 6.0;
-            double b2 = (ns * sty2[ch] - st2 * sy2[ch]) / (ns * stt2 - st2 * st2),
-                   a2 = (sy2[ch] - b2 * st2) / ns;
-            double res2 = sqrt(fmax(0.0, (syy2[ch] - a2 * sy2[ch] - b2 * sty2[ch]) / ns));
+            double a2, b2, res2 = line_fit(ns, sy2[ch], sty2[ch], syy2[ch], &a2, &b2);
             double ul = res * sqrt(nb / (nb - 2.0)) * sel, us = res2 * sqrt(ns / (ns - 2.0)) * ses;
             if (us < ul) {
                 pred = y0[ch] + a2 + b2 * (SLIP_HIST - 1 - k0s);
@@ -612,8 +615,8 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
             s0 += y;
             s1 += k * y;
         }
-        const double sth = 0.5 * nh * (nh - 1), stth = (nh - 1.0) * nh * (2.0 * nh - 1.0) / 6.0;
-        const double bh = (nh * s1 - sth * s0) / (nh * stth - sth * sth), ah = (s0 - bh * sth) / nh;
+        double ah, bh;
+        (void)line_fit(nh, s0, s1, 0.0, &ah, &bh);
         double e2 = 0.0;
         for (int k = nb - SLIP_EXT_N; k < nb; k++) {
             const double e = mean_at(det, k, pair) - y0[0] - (ah + bh * k);
