@@ -745,15 +745,79 @@ void det_interf_block(torsio_detector *det, outbuf *o, const det_block *bk)
 #define F1_TOL_HZ 0.05 /* [Hz]: a PLL's or controller's f1 error, multiplied by k */
 #define F1_HOLD_S 1.0  /* an f1 inferred from the probes explains its lines this long [s] */
 
-/* The stator frequency: given, else inferred from the probes within F1_HOLD_S; 0 if neither. */
+/* An f1 the probes inferred is the stator frequency at the centre of their window, which is the
+ * block just completed (one block length of input samples). It is used for the blocks after it,
+ * whose centres lie one to LAG hops later (the probes infer again once per block length), while
+ * the speed moves f1 on: at 2.6 Hz/s (nominal running, lead/nom/tune 000009) the f1 line stood
+ * 0.1-0.35 Hz from its canceller, which left 10-35 % of a 4 A line in the band (with the phase
+ * error of det_interf_stator), whose leakage pulled an oscillation's peak 7-14 Hz away by 0.6-2 Hz
+ * (behaviour test 31). So the inferred f1 is advanced to the block's centre by the rate of the
+ * last inferences (their least-squares line; the inferences lie within 0.03-0.1 Hz of the truth
+ * at their own centres there), at most over F1_EXTRAP blocks (no inference since: a slip, the
+ * candidate gone; the rate is then stale). An inference further than STILL_HZ from where the rate
+ * put it (another line, the 12 f1 probe after the 6 f1 one) starts the fit afresh. */
+#define F1_FIT                                                                                     \
+    4 /* inferences in the rate's fit (0.4 s at one per block length): more smooths the rate's
+         noise (0.05 Hz a window gives 0.4 Hz/s between two), fewer follows a change of the
+         acceleration sooner */
+#define F1_EXTRAP                                                                                  \
+    2 /* block lengths the inferred f1 is advanced at most: the probes infer again after one, so
+         a longer gap means no inference (the rate no longer known to hold) */
+_Static_assert(F1_FIT <= 4, "the ring det->f1_fit_* holds 4 inferences");
+
+/* The inferred f1 advanced to input sample t [Hz]. */
+static double f1_inf_to(const torsio_detector *det, int64_t t)
+{
+    const double L = (double)det->N * det->D; /* one block [input samples] */
+    double dt = clampd((double)(t - det->f1_inf_at), 0.0, F1_EXTRAP * L) / det->fs;
+    return det->f1_inf + det->f1_inf_rate * dt;
+}
+
+/* The rate at which f1_now moves now [Hz/s]: the inferred f1's while it is advanced, else 0. */
+static double f1_rate_now(const torsio_detector *det)
+{
+    if (det->f1_hz > 0.0 || !(det->f1_inf > 0.0) ||
+        (double)(det->nblocks - det->f1_inf_blk) * det->H / det->fd > F1_HOLD_S)
+        return 0.0;
+    const double L = (double)det->N * det->D;
+    double dt = (double)(det->pos - (int64_t)det->N * det->D / 2 - det->f1_inf_at);
+    return dt >= 0.0 && dt < F1_EXTRAP * L ? det->f1_inf_rate : 0.0;
+}
+
+/* The stator frequency: given, else inferred from the probes within F1_HOLD_S (at the centre of
+ * the latest block); 0 if neither. */
 static double f1_now(const torsio_detector *det)
 {
     if (det->f1_hz > 0.0)
         return det->f1_hz;
     if (det->f1_inf > 0.0 &&
         (double)(det->nblocks - det->f1_inf_blk) * det->H / det->fd <= F1_HOLD_S)
-        return det->f1_inf;
+        return f1_inf_to(det, det->pos - (int64_t)det->N * det->D / 2);
     return 0.0;
+}
+
+/* A new inference f [Hz] of the window centred on input sample tc: into the rate's fit. */
+static void f1_infer(torsio_detector *det, double f, int64_t tc)
+{
+    int held = det->f1_inf > 0.0 &&
+               (double)(det->nblocks - det->f1_inf_blk) * det->H / det->fd <= F1_HOLD_S;
+    if (!held || !(fabs(f - f1_inf_to(det, tc)) <= STILL_HZ))
+        det->f1_fit_n = 0;
+    det->f1_fit_f[det->f1_fit_i] = f;
+    det->f1_fit_t[det->f1_fit_i] = tc;
+    det->f1_fit_i = (det->f1_fit_i + 1) % F1_FIT;
+    if (det->f1_fit_n < F1_FIT)
+        det->f1_fit_n++;
+    double t[F1_FIT], y[F1_FIT];
+    for (int i = 0; i < det->f1_fit_n; i++) {
+        int j = (det->f1_fit_i + F1_FIT - det->f1_fit_n + i) % F1_FIT;
+        t[i] = (double)(det->f1_fit_t[j] - tc) / det->fs;
+        y[i] = det->f1_fit_f[j];
+    }
+    det->f1_inf_rate = det->f1_fit_n >= 2 ? slope_of(t, y, det->f1_fit_n) : 0.0;
+    det->f1_inf = f;
+    det->f1_inf_at = tc;
+    det->f1_inf_blk = det->nblocks;
 }
 
 /* A cancelled line's residue is at most the line itself: its average subtracted from a block the
@@ -1125,8 +1189,8 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
                 double complex h1 = det->pr_half[k], h2 = a - h1;
                 double res = det->fs / (double)det->pr_L;
                 double dF = carg(h2 * conj(h1)) / (2.0 * M_PI * 0.2974) * res;
-                det->f1_inf = (F + clampd(dF, -0.5 * res, 0.5 * res)) / (k == 1 ? 12.0 : 6.0);
-                det->f1_inf_blk = det->nblocks;
+                f1_infer(det, (F + clampd(dF, -0.5 * res, 0.5 * res)) / (k == 1 ? 12.0 : 6.0),
+                         det->pos - det->pr_n / 2);
                 break;
             }
         }
@@ -1302,6 +1366,15 @@ void det_interf_stator(torsio_detector *det)
         if (!l->on || l->moving) {
             line_on(det, l, f, 0);
             l->given = 1;
+        } else {
+            /* cancel_lines advanced the reference by its frequency at the previous block's
+             * centre over the hop; a line that moves at the inferred f1's rate advanced by its
+             * frequency at the hop's middle, (N - H) / 2 samples earlier (as moving_canc): the
+             * difference, k s (N - H) H / (2 fd^2) cycles a hop, is a frequency error of
+             * k s (N - H) / (2 fd), 0.1 Hz at 2.6 Hz/s on f1, and the average lags by it */
+            l->ph -= k_f1[i] * f1_rate_now(det) * 0.5 * (det->N - det->H) / det->fd *
+                     ((double)det->H / det->fd);
+            l->ph -= floor(l->ph);
         }
         /* the line's own offset from k f1: a PLL's f1 lags a speed ramp by a few hundredths of
          * a Hz, k times that at k f1, and the canceller's average (0.5 s) of a phasor turning

@@ -439,6 +439,15 @@ struct torsio_detector {
     /* appended (det_slip.c, round 12): means in a row with the trend dip over its threshold on a
      * running ramp up (SLIP_RAMP_SPAN) */
     int ramp_cnt;
+    /* appended (fa14, det_interf.c f1_now): the probes' last inferences of the stator frequency
+     * (a ring of F1_FIT: f1_fit_i the next slot, f1_fit_n held), each at the centre of its probe
+     * window [input sample], the rate fitted through them [Hz/s] and the newest one's centre: an
+     * inferred f1 is advanced by that rate to the block it is used in */
+    double f1_fit_f[4];
+    int64_t f1_fit_t[4];
+    int f1_fit_i, f1_fit_n;
+    double f1_inf_rate;
+    int64_t f1_inf_at;
 };
 
 /* What one block gives the decisions. */

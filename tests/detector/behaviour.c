@@ -41,7 +41,9 @@
  *     band does not hold an ended oscillation's flag;
  * 29. an unexplained line beside a stronger cancelled line (an f1 line) stays one event;
  * 30. a family pair the first wideband frame shows, sweeping fast with the speed at start-up,
- *     is explained until the next frame gives its rate. */
+ *     is explained until the next frame gives its rate;
+ * 31. an f1 line the probes infer, sweeping with the speed, is cancelled where it is at the
+ *     block: an oscillation 7-14 Hz from it is flagged on time at its own frequency. */
 #include <pthread.h>
 
 #include "check.h"
@@ -284,6 +286,28 @@ static int family_sweep(torsio_detector *d, double *x, float *q, uint64_t seed0,
                count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(dur)), up, late, t_quiet);
     }
     return ok;
+}
+
+/* Test 31's run: 12 s of the phase-sensor offset line at f1 (4 A) sweeping 44 -> 75.2 Hz
+ * (2.6 Hz/s) with the inverter's 6 f1 (2 A) and 12 f1 (1 A), 0.5 A rms noise, and an
+ * oscillation of 0.57 A (3 x the limit) at fm from 6 to 9 s; 1 when it is one event raised within
+ * 1 s of its onset at its own frequency (within 0.5 Hz). */
+static int f1_sweep_osc(torsio_detector *d, double *x, float *q, int seed, double fm)
+{
+    const size_t n = (size_t)(12 * FS);
+    const double f_end = 44.0 + 2.6 * 12.0;
+    rng rs = {3100u + (uint64_t)seed};
+    synth_base(x, n, 860, 0.5, &rs);
+    synth_sweep(x, n, FS, 4.0, 44.0, f_end, 0.0, 12.0);
+    synth_sweep(x, n, FS, 2.0, 6.0 * 44.0, 6.0 * f_end, 0.0, 12.0);
+    synth_sweep(x, n, FS, 1.0, 12.0 * 44.0, 12.0 * f_end, 0.0, 12.0);
+    synth_osc(x, n, FS, fm, 0.57, 0.0, 6.0, 3.0, 0.0, 0.3 * seed);
+    size_t ne = run(d, x, q, n, ev);
+    double tr, tc, fr;
+    int nr = osc_events(ev, ne, fm, 5.9, 9.5, &tr, &tc, &fr);
+    printf("   seed %d: %d event(s), raised %.3f s, %.2f Hz, %d torsion raise(s) in all\n", seed,
+           nr, tr, fr, count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(12.0)));
+    return nr == 1 && tr - 6.0 <= 1.0 && fabs(fr - fm) <= 0.5;
 }
 
 int main(void)
@@ -1712,6 +1736,26 @@ int main(void)
     {
         int ok = family_sweep(d, x, q, 3000u, 5.0, 3.0, 52.0, 76.0, 0.5, 3.0, 0.0, 0.0);
         CHECK(ok == 4, "a fast 6 f1 + 12 f1 pair at start-up flagged as torsion in %d/4", 4 - ok);
+    }
+
+    /* 31. (fa14, nominal tune 000009) the phase-sensor offset line of 4 A at f1 sweeping
+     * 2.6 Hz/s (44 -> 75.2 Hz in 12 s) with the inverter's 6 f1 (2 A) and 12 f1 (1 A) above the
+     * decimated band, so that the probes infer f1, and an oscillation 3 x the limit at the mode
+     * 6-9 s, 7-14 Hz below the line. The inferred f1 is the stator frequency at the centre of
+     * the probes' window, the block just completed, and the blocks after it used it as it was
+     * (the line 0.1-0.35 Hz above its canceller), while the reference advanced at the block's
+     * centre frequency over each hop (a further 0.1 Hz behind the line): the canceller left
+     * 10-35 % of the line, whose leakage pulled the oscillation's peak (base14: reported 0.6-2 Hz
+     * off and raised up to 1.2 s late). Now the inferred f1 is advanced to the block by the rate
+     * of the last inferences, and the reference by the line's frequency at the hop's middle.
+     * 6 seeds: one event, raised within 1 s of the onset, its frequency within 0.5 Hz. */
+    printf("31. 4 A f1 line sweeping 2.6 Hz/s with 6 f1 + 12 f1, oscillation 3x 6-9 s, 6 seeds\n");
+    {
+        int ok = 0;
+        for (int seed = 0; seed < 6; seed++)
+            ok += f1_sweep_osc(d, x, q, seed, fm);
+        CHECK(ok == 6, "an oscillation beside an inferred, sweeping f1 line late or off in %d/6",
+              6 - ok);
     }
 
     torsio_detect_destroy(d);
