@@ -404,25 +404,26 @@ int det_goertzel(const double *v, int N, const double *c, int nb, double *s1, do
     return 0;
 }
 
+/* The Goertzel bank over the windowed block v (det->N samples) into bk->x2, bk->z. */
+static void bank_of(const torsio_detector *det, const double *v, det_block *bk)
+{
+    double *x2 = bk->x2;
+    double complex *z = bk->z;
+    const int nb = det->M + N_GUARD + N_PROBE;
+    double s1[NB_PAD], s2[NB_PAD]; /* s[N-1], s[N-2] per bin */
+    det_goertzel(v, det->N, det->bin_c, nb, s1, s2, -1);
+    for (int bb = 0; bb < nb; bb++) {
+        double complex X = s1[bb] - det->bin_e[bb] * s2[bb];
+        z[bb] = X * det->bin_g[bb];
+        x2[bb] = creal(z[bb]) * creal(z[bb]) + cimag(z[bb]) * cimag(z[bb]);
+    }
+}
+
 /* Goertzel bank over the current block (ring) into bk->x2, bk->z. */
 static void block_bank(torsio_detector *det, det_block *bk)
 {
-    int N = det->N, M = det->M;
-    double *v = det->work;
-    detrend_cancel(det, v, N);
-    /* Goertzel bank, fresh state per block */
-    double *x2 = bk->x2;
-    double complex *z = bk->z;
-    {
-        const int nb = M + N_GUARD + N_PROBE;
-        double s1[NB_PAD], s2[NB_PAD]; /* s[N-1], s[N-2] per bin */
-        det_goertzel(v, N, det->bin_c, nb, s1, s2, -1);
-        for (int bb = 0; bb < nb; bb++) {
-            double complex X = s1[bb] - det->bin_e[bb] * s2[bb];
-            z[bb] = X * det->bin_g[bb];
-            x2[bb] = creal(z[bb]) * creal(z[bb]) + cimag(z[bb]) * cimag(z[bb]);
-        }
-    }
+    detrend_cancel(det, det->work, det->N);
+    bank_of(det, det->work, bk); /* fresh Goertzel state per block */
 }
 
 /* A guard bin this many times the white floor marks a sloped block (exponential noise power
@@ -516,6 +517,139 @@ _Static_assert(offsetof(det_block, z) == sizeof(double) * NB_PAD &&
 #define K_PROBE 4.8 /* the probes' median's degrees of freedom, exact for N_PROBE 8 (above) */
 _Static_assert(N_PROBE == 8, "K_PROBE is derived for the median of 8 probes");
 
+/* (round 14) A broadband transient outside the mode: the corner of a commanded ramp, the dips of
+ * a slip the slip path has not recognised, which put a 1/f^2 .. 1/f^4 spectrum over the guards
+ * and the band, so that the decision is held (det_decide.c) or the floor inflated. Such a
+ * current is piecewise linear over a block (the controller's ramps and the dip's fall and
+ * recovery, each tens of ms long): the block less its quadratic trend is fitted by a hinge
+ * (t - t_j)_+ at the sample j that takes the most energy, by least squares beside the trend
+ * (matching pursuit: up to TR_HINGES hinges, each on what the one before left), and the hinge is
+ * subtracted before the window. A hinge cannot hold a tone: its spectrum falls as 1/f^2, and
+ * over a block of seven periods of the mode the hinge fitted takes at most 5 % of a tone's power
+ * at the candidate (1.6 % in 99 % of blocks), two hinges at most 11 % (6 %) (the tone's windowed
+ * power through the same fits, over 44 000 transient blocks of the tune sets, trans14). The
+ * cleaned block replaces the block only when the cleaned block's guards and probes are back at
+ * the white floor (TR_WHITE): a transient the hinges do not describe keeps its block as it was,
+ * and its hold (det_decide.c). Within the slip context the local floor (det_side_bank) reads the
+ * transient's own spectrum instead, and the block is left as it is. */
+#define TR_HINGES 2 /* hinges at most: the second takes a dip's fall and recovery in one block */
+/* The cleaned block stands for the block when both guards and the probes' median are under
+ * TR_WHITE x the white floor: a bin of white noise exceeds it with p = e^-3 (5 %), the probes'
+ * median of 8 practically never. The cleaned block's guards under SLOPE_GUARD x its own probes
+ * (still lifted by the transient's rest) took blocks whose transient's tail was still in the
+ * band (ctl13 tune false alarms 18 -> 25, ctl14 quiet 4 -> 5, std tune 87 -> 89); 4 x the white
+ * floor: ctl13 recall 0.392 against 0.416 at 3; 2: 0.424, latency 538 against 357 ms. */
+#define TR_WHITE 3.0
+
+/* Fits and subtracts from u[0..N) (orthogonal to 1, t, t^2 up to the line cancellers) the hinge
+ * h_j[n] = (n - j)_+, orthogonalised against the quadratic trend, that takes the most energy. */
+static void sub_hinge(const torsio_detector *det, double *u, int N)
+{
+    const double dt = 2.0 / (N - 1);
+    double mu[3] = {0, 0, 0}; /* the block's moments against 1, t, t^2 */
+    for (int n = 0; n < N; n++) {
+        double t = n * dt - 1.0;
+        mu[0] += u[n], mu[1] += u[n] * t, mu[2] += u[n] * t * t;
+    }
+    /* suffix sums over n > j: of u, n u, t^p and n t^p */
+    double a0 = 0, a1 = 0, t0[3] = {0, 0, 0}, t1[3] = {0, 0, 0}, best = 0.0, bc[3] = {0, 0, 0};
+    double ba = 0.0;
+    int bj = -1;
+    for (int j = N - 2; j >= 1; j--) {
+        {
+            const int n = j + 1;
+            const double t = n * dt - 1.0, tp[3] = {1.0, t, t * t};
+            a0 += u[n], a1 += n * u[n];
+            for (int p = 0; p < 3; p++)
+                t0[p] += tp[p], t1[p] += n * tp[p];
+        }
+        if (j > N - 3)
+            continue;
+        double m[3], c[3], L = N - 1 - j, hh = L * (L + 1) * (2 * L + 1) / 6.0, ph = 0, pu = 0;
+        for (int p = 0; p < 3; p++)
+            m[p] = t1[p] - j * t0[p];
+        for (int p = 0; p < 3; p++) {
+            c[p] = det->ginv[p][0] * m[0] + det->ginv[p][1] * m[1] + det->ginv[p][2] * m[2];
+            ph += c[p] * m[p];
+            pu += c[p] * mu[p];
+        }
+        double nrm = hh - ph, cu = (a1 - j * a0) - pu;
+        if (!(nrm > 1e-9 * hh))
+            continue;
+        double sc = cu * cu / nrm;
+        if (sc > best) {
+            best = sc, bj = j, ba = cu / nrm;
+            memcpy(bc, c, sizeof bc);
+        }
+    }
+    if (bj < 0)
+        return;
+    for (int n = 0; n < N; n++) {
+        double t = n * dt - 1.0, h = n > bj ? (double)(n - bj) : 0.0;
+        u[n] -= ba * (h - bc[0] - bc[1] * t - bc[2] * t * t);
+    }
+}
+
+/* The noise per bin of a block from its probes (det_block pn, pn_dof; on_block) */
+static double block_noise(const torsio_detector *det, det_block *bk)
+{
+    double pr[N_PROBE];
+    for (int k = 0; k < N_PROBE; k++)
+        pr[k] = bk->x2[det->M + N_GUARD + k];
+    sort8(pr);
+    double pmed = 0.5 * (pr[N_PROBE / 2 - 1] + pr[N_PROBE / 2]) / M_LN2;
+    double pn = det->S_in * det->pn_per_S;
+    if (!bk->trusted)
+        pmed = 0.0;
+    bk->pn = fmax(pn, pmed);
+    if (!(bk->pn > 0.0))
+        bk->pn = 1e-12;
+    /* the estimate's own error, as the bins of an exponential mean it is worth (relative
+     * variance 1 / K): the probes' median (the mean of the 4th and 5th of 8 exponential order
+     * statistics) has relative variance 0.207, K_PROBE 4.8; the floor's median of n bins
+     * 2.08 / n (1 / (4 n f(m)^2 m^2), f(m) = 1/2 at m = ln 2 for Exp(1)): K = 0.48 n per
+     * frame, twice that once the floor is the mean of two frames */
+    bk->pn_dof = pmed > pn ? K_PROBE : 0.48 * det->fl_bins * (det->nfft >= 2 ? 2 : 1);
+    return pmed;
+}
+
+/* A block whose guards show a transient: the hinges subtracted (above), one after the other; the
+ * cleaned block and its bank replace det->work and bk once its guards and probes' median are
+ * under TR_WHITE x the white floor. */
+static void clean_transient(torsio_detector *det, det_block *bk)
+{
+    const int N = det->N;
+    double u[BLOCK_MAX], v[BLOCK_MAX];
+    for (int n = 0; n < N; n++) /* the block before the window (the Hann window has no zero) */
+        u[n] = det->work[n] / (double)det->win[n];
+    /* the guards' and probes' coefficients, one pass of the Goertzel kernel (a line in a guard
+     * is no transient: the test is done on these alone, the bank only once it passes) */
+    const int M = det->M, ng = N_GUARD + N_PROBE;
+    double c[24] = {0}, s1[24], s2[24];
+    _Static_assert(N_GUARD + N_PROBE <= 24, "the guards and probes in one pass");
+    memcpy(c, det->bin_c + M, sizeof(double) * (size_t)ng);
+    det_block cb;
+    memcpy(&cb, bk, sizeof cb);
+    for (int k = 0; k < TR_HINGES; k++) {
+        sub_hinge(det, u, N);
+        for (int n = 0; n < N; n++)
+            v[n] = u[n] * (double)det->win[n];
+        det_goertzel(v, N, c, 24, s1, s2, -1);
+        for (int i = 0; i < ng; i++) {
+            double complex z = (s1[i] - det->bin_e[M + i] * s2[i]) * det->bin_g[M + i];
+            cb.x2[M + i] = creal(z) * creal(z) + cimag(z) * cimag(z);
+        }
+        const double pm = block_noise(det, &cb), lim = TR_WHITE * det->S_in * det->pn_per_S;
+        if (fmax(cb.x2[M], cb.x2[M + 1]) <= lim && pm <= lim) {
+            bank_of(det, v, &cb);
+            block_noise(det, &cb);
+            memcpy(bk, &cb, sizeof cb);
+            memcpy(det->work, v, sizeof(double) * (size_t)N);
+            return;
+        }
+    }
+}
+
 static void on_block(torsio_detector *det, outbuf *o)
 {
     det_block bk;
@@ -531,23 +665,10 @@ static void on_block(torsio_detector *det, outbuf *o)
     bk.trusted = trusted(det, (int64_t)det->N * det->D);
     /* noise per bin: the wideband floor, or the probes' median if they show more (a step in
      * broadband noise, a transient) */
-    double pr[N_PROBE];
-    for (int k = 0; k < N_PROBE; k++)
-        pr[k] = bk.x2[det->M + N_GUARD + k];
-    sort8(pr);
-    double pmed = 0.5 * (pr[N_PROBE / 2 - 1] + pr[N_PROBE / 2]) / M_LN2;
-    double pn = det->S_in * det->pn_per_S;
-    if (!bk.trusted)
-        pmed = 0.0;
-    bk.pn = fmax(pn, pmed);
-    if (!(bk.pn > 0.0))
-        bk.pn = 1e-12;
-    /* the estimate's own error, as the bins of an exponential mean it is worth (relative
-     * variance 1 / K): the probes' median (the mean of the 4th and 5th of 8 exponential order
-     * statistics) has relative variance 0.207, K_PROBE 4.8; the floor's median of n bins
-     * 2.08 / n (1 / (4 n f(m)^2 m^2), f(m) = 1/2 at m = ln 2 for Exp(1)): K = 0.48 n per
-     * frame, twice that once the floor is the mean of two frames */
-    bk.pn_dof = pmed > pn ? K_PROBE : 0.48 * det->fl_bins * (det->nfft >= 2 ? 2 : 1);
+    block_noise(det, &bk);
+    if (bk.trusted && fmax(bk.x2[det->M], bk.x2[det->M + 1]) > SLOPE_GUARD * bk.pn &&
+        !det_slip_context(det))
+        clean_transient(det, &bk);
     det->pn_blk = bk.pn;
     det_side_bank(det, &bk);
     det_track_block(det, &bk);

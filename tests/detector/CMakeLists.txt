@@ -19,6 +19,8 @@ torsio_test(detector_limit SOURCES limit.c LIBS ${DET_LIBS} TIMEOUT 120)
 torsio_test(detector_slip_raise SOURCES slip_raise.c LIBS ${DET_LIBS} TIMEOUT 120)
 # The torsion event's reported amplitude and frequency (detect/det_events.c, det_decide.c).
 torsio_test(detector_amplitude SOURCES amplitude.c LIBS ${DET_LIBS} TIMEOUT 120)
+# Torsion under piecewise-linear transients outside the slip context (detect/det_front.c).
+torsio_test(detector_transient SOURCES transient.c LIBS ${DET_LIBS} TIMEOUT 120)
 target_link_options(detector_noalloc PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc
                     -Wl,--wrap=realloc -Wl,--wrap=free -Wl,--wrap=aligned_alloc)
 

@@ -20,16 +20,9 @@
 
 int main(void)
 {
-    torsio_detect_config c;
-    torsio_detect_config_default(&c);
-    c.min_axle_kNm = 0.0;
-    c.min_amp_A = LIM;
-    int err = 0;
-    torsio_detector *d = torsio_detect_create(&c, &err);
-    if (!d) {
-        fprintf(stderr, "create: %s\n", torsio_detect_strerror(err));
+    torsio_detector *d = det_at_limit(LIM);
+    if (!d)
         return 1;
-    }
     const size_t n = (size_t)(6 * FS);
     double *x = malloc(sizeof(double) * n);
     float *q = malloc(sizeof(float) * n);

@@ -7,6 +7,7 @@
 
 #include <math.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -177,6 +178,21 @@ static inline int count_raised(const torsio_event *ev, size_t n, int kind, int64
             ev[i].start < hi)
             c++;
     return c;
+}
+
+/* A detector on the embedded drive with the limit given in A (lim_A), else the defaults; NULL
+ * (the reason printed) when it cannot be created. */
+static inline torsio_detector *det_at_limit(double lim_A)
+{
+    torsio_detect_config c;
+    torsio_detect_config_default(&c);
+    c.min_axle_kNm = 0.0;
+    c.min_amp_A = lim_A;
+    int err = 0;
+    torsio_detector *d = torsio_detect_create(&c, &err);
+    if (!d)
+        fprintf(stderr, "create: %s\n", torsio_detect_strerror(err));
+    return d;
 }
 
 #endif
