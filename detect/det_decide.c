@@ -107,6 +107,51 @@ static double event_freq_in(torsio_detector *det, const det_block *bk, double *f
     return sf / best;
 }
 
+/* The event's frequency from the phase advance over one hop (round 14): a tone at f turns every
+ * bin's block value by 2 pi f H / fd per hop, whatever the bin, so the products of consecutive
+ * blocks' values, summed over the bins within one bin of the spectral estimate f0 (where the
+ * tone's power is), turn by that angle; the ambiguity of one hop (fd / H, three resolutions) is
+ * resolved by the alias nearest f0. The tone's frequency is then read from its phase over the
+ * whole event, not from the shape of an averaged spectrum of short blocks (resolution fd / N:
+ * 7.6 Hz for the default drive), whose peak a sloping floor or the sag's spectrum shifts. A
+ * transient turns a bin by that bin's own frequency per hop (its position is fixed in time): a
+ * commanded ramp's pairs pulled 52.9 Hz to 51.6 (tests/detector/amplitude.c). So the pairs
+ * clear of transients first, when there are min_duration of them, then every pair (in a runaway
+ * slip most blocks carry the sag), each taken only when its products turn together, |sum| >=
+ * FP_COH x sum |.|: a second component holding a share e of the bins' power pulls the angle by
+ * about e x its offset and lowers that ratio by about e (e = 0.1 at 5 Hz: 0.4 Hz, ratio 0.92;
+ * lower FP_COH lets larger pulls through, higher falls back to f0 more often), and noise lowers
+ * it as the SNR falls; else f0. Returns 0 when neither is taken. */
+#define FP_COH 0.9
+static double event_freq_pp(const torsio_detector *det, double f0)
+{
+    const int M = det->M;
+    double u = det->bin_df > 0.0 ? (f0 - det->band_lo) / det->bin_df + 1.0 : NAN;
+    if (!(u >= 0.0 && u <= M - 1.0)) /* NaN (no estimate yet) too */
+        return 0.0;
+    const int b0 = (int)floor(u + 0.5);
+    double complex s = 0.0;
+    for (int k = det->fp_nc >= det->md_blocks ? 0 : 1; k < 2; k++) {
+        const float complex *z = k == 0 ? det->fp_zc : det->fp_z;
+        const float *m = k == 0 ? det->fp_mc : det->fp_m;
+        double sm = 0.0;
+        s = 0.0;
+        for (int b = b0 - 1; b <= b0 + 1; b++)
+            if (b >= 0 && b < M) {
+                s += z[b];
+                sm += m[b];
+            }
+        if (sm > 0.0 && cabs(s) >= FP_COH * sm)
+            break;
+        s = 0.0;
+    }
+    if (s == 0.0)
+        return 0.0;
+    const double fa = det->fd / det->H;
+    double f = carg(s) / (2.0 * M_PI) * fa;
+    return f + fa * floor((f0 - f) / fa + 0.5);
+}
+
 /* ... over every raised block (the hold's frequency) */
 static double event_freq(torsio_detector *det, const det_block *bk)
 {
@@ -159,6 +204,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     const int M = det->M;
     flagstate *ft = &det->fl[TORSIO_EV_TORSION - 1], *fw = &det->fl[TORSIO_EV_WARNING - 1];
     if (!bk->trusted) { /* a gap: hold */
+        det->fp_prev = 0;
         for (int k = 0; k < 3; k++)
             if (det->fl[k].up)
                 det->fl[k].detail |= TORSIO_EVD_GAP;
@@ -166,6 +212,8 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     }
     /* blocks since the last one with a transient's spectrum (the event's reported figures) */
     det->since_tr = bk->transient || bk->sloped ? 0 : det->since_tr + 1;
+    const int fp_prev = det->fp_prev;
+    det->fp_prev = 1;
     /* a transient (commanded torque change, step) holds the decisions, except in a slip: the
      * protection's ramps then hit most blocks while the mode rings (MODEL.md 4) */
     if (det->transient && !det_slip_context(det))
@@ -312,6 +360,11 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
             memset(det->fq_wf, 0, sizeof det->fq_wf);
             memset(det->fq_x2, 0, sizeof det->fq_x2);
             memset(det->fc_x2, 0, sizeof det->fc_x2);
+            memset(det->fp_z, 0, sizeof det->fp_z);
+            memset(det->fp_zc, 0, sizeof det->fp_zc);
+            memset(det->fp_m, 0, sizeof det->fp_m);
+            memset(det->fp_mc, 0, sizeof det->fp_mc);
+            det->fp_nc = 0;
             ft->nblk = 0;
             ft->sum_aa = ft->sum_pn = 0.0;
         }
@@ -372,6 +425,27 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
             double f_cl = event_freq_in(det, bk, det->fc_x2, 0);
             if (f_cl > 0.0)
                 ft->freq_rep = f_cl;
+        }
+        /* the phase advance over the hop to this block (event_freq_pp); the pair is clear of
+         * transients when the block before shares no sample with one (N / H blocks since) */
+        if (fp_prev) {
+            const double complex *zc = det->zhist[(det->zhist_i + LAG - 1) % LAG];
+            const double complex *zp = det->zhist[(det->zhist_i + LAG - 2) % LAG];
+            const int clear = det->since_tr >= det->N / det->H + 1;
+            for (int b = 0; b < M; b++) {
+                double complex q = zc[b] * conj(zp[b]);
+                float qm = (float)cabs(q);
+                det->fp_z[b] += (float complex)q;
+                det->fp_m[b] += qm;
+                if (clear) {
+                    det->fp_zc[b] += (float complex)q;
+                    det->fp_mc[b] += qm;
+                }
+            }
+            det->fp_nc += clear;
+            double f0 = ft->freq_rep > 0.0 ? ft->freq_rep : ft->freq;
+            double fp = event_freq_pp(det, f0);
+            ft->freq_pp = fp > 0.0 ? fp : NAN;
         }
         ft->off = keep ? 0 : masked ? ft->off : ft->off + 1;
         if (ft->off >= CLEAR_BLOCKS)

@@ -26,15 +26,18 @@ static void fill_event(const torsio_detector *det, torsio_event *e, int kind, co
         e->freq_hz = e->amp_A = e->axle_kNm = e->zeta = e->growth_per_s = NAN;
         return;
     }
-    /* an oscillation's figures (det_decide.c, round 13): the frequency of the averaged spectrum
-     * of its blocks without a transient's spectrum (freq_rep; else of every raised block, the
-     * hold's); the amplitude the peak of the min_duration average at the event's own frequency
-     * (the hold's measure) over the windows clear of a transient's samples where the hold sees
-     * the oscillation (amp_clean; else over every window, amp_rep), never above the candidate's
-     * own peak (amp_peak: the candidate is never an explained line, the event's frequency may
-     * sit on one). An unexplained line's event keeps the line's figures. */
+    /* an oscillation's figures (det_decide.c, rounds 13-14): the frequency from the phase
+     * advance over its hops where the products turn together (freq_pp), else of the averaged
+     * spectrum of its blocks without a transient's spectrum (freq_rep; else of every raised
+     * block, the hold's); the amplitude the peak of the min_duration average at the event's
+     * own frequency (the hold's measure) over the windows clear of a transient's samples where
+     * the hold sees the oscillation (amp_clean; else over every window, amp_rep), never above
+     * the candidate's own peak (amp_peak: the candidate is never an explained line, the event's
+     * frequency may sit on one). An unexplained line's event keeps the line's figures. */
     const int osc = !(f->detail & TORSIO_EVD_UNEXPLAINED);
-    double fr = osc && f->freq_rep > 0.0 ? f->freq_rep : f->freq;
+    double fr = osc && is_fin(f->freq_pp)  ? f->freq_pp
+                : osc && f->freq_rep > 0.0 ? f->freq_rep
+                                           : f->freq;
     e->freq_hz = is_fin(fr) && fr > 0.0 ? fr : NAN;
     double rep = !osc ? NAN : is_fin(f->amp_clean) ? f->amp_clean : f->amp_rep;
     double pk = is_fin(f->amp_peak) ? f->amp_peak : NAN;
@@ -95,7 +98,7 @@ void det_raise_fs(torsio_detector *det, outbuf *o, flagstate *f, int kind, int64
     f->conf = 0.0;
     f->sum_a = f->sum_af = 0.0;
     f->zeta = f->growth = NAN;
-    f->amp_rep = f->amp_clean = f->freq_rep = NAN;
+    f->amp_rep = f->amp_clean = f->freq_rep = f->freq_pp = NAN;
     f->ipa_rep = f->ipa_clean = -1.0;
     f->detail = detail;
     det_snapshot(det, f, kind, amp);

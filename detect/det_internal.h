@@ -119,6 +119,7 @@ typedef struct flagstate {
     double amp_rep;   /* torsion: peak amplitude at the event's frequency [A] (NaN: none yet) */
     double amp_clean; /* ... over windows clear of transients, oscillation held (NaN: none) */
     double freq_rep;  /* ... frequency of the blocks without a transient [Hz] (NaN: none) */
+    double freq_pp;   /* ... from the phase advance over a hop (NaN: none; det_decide.c) */
     /* i1q per axle torque [A/(N m)] when amp_peak, amp_rep, amp_clean were taken, with the
      * stator frequency given then (det_ipa_snap; NaN: the loop open; < 0: no f1 then) */
     double ipa_peak, ipa_rep, ipa_clean;
@@ -361,6 +362,15 @@ struct torsio_detector {
     double fq_w[MAX_BINS], fq_wf[MAX_BINS], fq_x2[MAX_BINS];
     /* the same over the raised blocks without a transient (the reported frequency) */
     double fc_x2[MAX_BINS];
+    /* the torsion flag's phase advance (det_decide.c event_freq_pp): per bank bin the product of
+     * a raised block's value with that of the block one hop before, and its magnitude, summed
+     * over every pair of trusted blocks (fp_z, fp_m) and over the pairs sharing no sample with
+     * a transient block (fp_zc, fp_mc; fp_nc of them); float: a sum of a few hundred products
+     * needs no more, and the state stays under its bound */
+    float complex fp_z[MAX_BINS], fp_zc[MAX_BINS];
+    float fp_m[MAX_BINS], fp_mc[MAX_BINS];
+    int fp_nc;
+    int fp_prev; /* the block before this one was trusted */
     /* appended (det_interf.c stator_line): the narrow in-band peaks of the last N_FFTH - 1
      * wideband frames and f1 then (a ring: kst_hi the next slot, kst_hn frames held); the peaks
      * that stood still while a k f1 line moved (marks), with the bit (1 << i) of each such

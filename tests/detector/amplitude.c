@@ -1,14 +1,14 @@
 /* The torsion event's reported amplitude and frequency (detect/det_events.c, det_decide.c): the
  * peak of the amplitude at the event's own frequency over min_duration, over the windows without
- * a transient block where the oscillation shows in them, and the frequency of the clean blocks'
- * averaged spectrum. Synthesised i1q: 800 A DC, white noise, an oscillation at the default
- * drive's wheelset mode growing at 1.8 /s from 0.05 A to a known peak of 0.6 A and decaying at
- * 1 /s after it (self-excitation, slip evidence: the slip context, where a transient block is
- * decided on), and two commanded ramp downs of 300 A in 30 ms inside the event, as the
- * protection's torque cuts are. A ramp corner's spectrum over the band is what base13 reported
- * as the oscillation (2.96 A at 50.2 Hz on one of these); without the ramps the same oscillation
- * reads its peak either way. Last, with the stator frequency given, the axle torque through the
- * gain at the f1 of the moment the amplitude was taken, not of the clear. */
+ * a transient block where the oscillation shows in them, and the frequency. Synthesised i1q: 800 A
+ * DC, white noise, an oscillation at the default drive's wheelset mode growing at 1.8 /s from 0.05
+ * A to a known peak of 0.6 A and decaying at 1 /s after it (self-excitation, slip evidence: the
+ * slip context, where a transient block is decided on), and two commanded ramp downs of 300 A in
+ * 30 ms inside the event, as the protection's torque cuts are. A ramp corner's spectrum over the
+ * band is what base13 reported as the oscillation (2.96 A at 50.2 Hz on one of these); without the
+ * ramps the same oscillation reads its peak either way; the frequency is the phase advance over
+ * the hops clear of the ramps (round 14). Last, with the stator frequency given, the axle torque
+ * through the gain at the f1 of the moment the amplitude was taken, not of the clear. */
 #include "check.h"
 #include "synth.h"
 #include "torsio/modes.h"
@@ -81,11 +81,13 @@ int main(void)
             if (!got)
                 continue;
             /* the peak within 25 % (noise, the min_duration average's lag on a growing envelope);
-             * the frequency within 0.5 Hz (issue 7's goal for oscillations of 0.5 s and more)
-             * without the ramps, within 1 Hz with them: the block after a ramp's last transient
-             * block still holds its tail (53.7 Hz here) and enters the frequency */
+             * the frequency within 0.5 Hz (issue 7's goal for oscillations of 0.5 s and more),
+             * the ramps' too: the phase advance over the hops clear of a ramp's samples (round
+             * 14: 52.87-52.90 Hz); the clean blocks' averaged spectrum read 53.7 Hz here (the
+             * block after a ramp's last transient block still holds its tail), the phase
+             * advance over every pair 51.6 Hz (a ramp turns each bin by the bin's own frequency) */
             CHECK_REL(e.amp_A, ap, 0.25, "reported amplitude");
-            CHECK_NEAR(e.freq_hz, f, ramps ? 1.0 : 0.5, "reported frequency");
+            CHECK_NEAR(e.freq_hz, f, 0.5, "reported frequency");
         }
     /* With the stator frequency given, the axle torque through the loop's gain at the f1 of the
      * moment the amplitude was taken: 0.6 A for 0.6 s, then decaying at 1.5 /s (its peak before
