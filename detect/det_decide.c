@@ -121,7 +121,9 @@ static double event_freq_in(torsio_detector *det, const det_block *bk, double *f
  * FP_COH x sum |.|: a second component holding a share e of the bins' power pulls the angle by
  * about e x its offset and lowers that ratio by about e (e = 0.1 at 5 Hz: 0.4 Hz, ratio 0.92;
  * lower FP_COH lets larger pulls through, higher falls back to f0 more often), and noise lowers
- * it as the SNR falls; else f0. Returns 0 when neither is taken. */
+ * it as the SNR falls. A coherent phase more than half a resolution from f0 is another tone's
+ * whose main lobe reaches the bins (the f1 line 7 Hz below the band's edge, d7 tune): not
+ * taken either. Else f0: 0 returned. */
 #define FP_COH 0.9
 static double event_freq_pp(const torsio_detector *det, double f0)
 {
@@ -130,26 +132,25 @@ static double event_freq_pp(const torsio_detector *det, double f0)
     if (!(u >= 0.0 && u <= M - 1.0)) /* NaN (no estimate yet) too */
         return 0.0;
     const int b0 = (int)floor(u + 0.5);
-    double complex s = 0.0;
+    const double fa = det->fd / det->H;
     for (int k = det->fp_nc >= det->md_blocks ? 0 : 1; k < 2; k++) {
         const float complex *z = k == 0 ? det->fp_zc : det->fp_z;
         const float *m = k == 0 ? det->fp_mc : det->fp_m;
+        double complex s = 0.0;
         double sm = 0.0;
-        s = 0.0;
         for (int b = b0 - 1; b <= b0 + 1; b++)
             if (b >= 0 && b < M) {
                 s += z[b];
                 sm += m[b];
             }
-        if (sm > 0.0 && cabs(s) >= FP_COH * sm)
-            break;
-        s = 0.0;
+        if (!(sm > 0.0 && cabs(s) >= FP_COH * sm))
+            continue;
+        double f = carg(s) / (2.0 * M_PI) * fa;
+        f += fa * floor((f0 - f) / fa + 0.5);
+        if (fabs(f - f0) <= 0.5 * det->res)
+            return f;
     }
-    if (s == 0.0)
-        return 0.0;
-    const double fa = det->fd / det->H;
-    double f = carg(s) / (2.0 * M_PI) * fa;
-    return f + fa * floor((f0 - f) / fa + 0.5);
+    return 0.0;
 }
 
 /* ... over every raised block (the hold's frequency) */
