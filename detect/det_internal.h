@@ -458,6 +458,18 @@ struct torsio_detector {
     int f1_fit_i, f1_fit_n;
     double f1_inf_rate;
     int64_t f1_inf_at;
+    /* appended (det_slip.c, round 14): the loop-open runaway (SLIP_RUN_*): 0 idle, 1 a fall of
+     * |i1q| under way, 2 fallen (waiting for the protection's return), 3 not returned (a slip);
+     * the level before the fall and the fall's deepest [A], its steepest three-mean step [A], the
+     * means since it settled, and the largest rise within as_hold of the deepest [A] */
+    int run_st;
+    int run_age;
+    double run_pk, run_bot, run_steep;
+    double run_reb;
+    /* the largest |i1q| of the current and the previous SLIP_RUN_PEAK means (a bound on the
+     * fall's start level, so that most means need no search), and the means in the current */
+    double run_bm[2];
+    int run_bn;
 };
 
 /* What one block gives the decisions. */

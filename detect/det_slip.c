@@ -199,6 +199,44 @@
  * 4 Hz off 50 Hz to the means. */
 #define SLIP_PAIR_FRAC 0.5
 #define SLIP_PAIR_RISE 3
+/* The loop-open runaway (round 14), from the first 10 ms mean on. When a slip runs away with the
+ * current loop at the voltage limit (the observer's frame error lifts the flux; docs/detector.md,
+ * Voltage limit) i1q is no longer held at its reference: it falls 250-700 A within 0.1-0.2 s and
+ * then creeps back at 100-200 A/s over seconds (ctl13 tune 000017, 000052, 000083), while the
+ * sag the cues above read is gone in that fall (a dip over q_hi is taken for the current loop
+ * following a falling reference). Nothing commanded makes that shape: a fall of |i1q| by more
+ * than a closed loop's sag in a slip (loop_sag_A) is the reference falling - the driver's demand
+ * at the drive's demand ramp, a step, or the protection's ramp down - or the loop opening; the
+ * demand ramps slower (SLIP_RUN_RATE), a step falls within two means (SLIP_RUN_SPAN, as the level
+ * cue's rise), and the protection brings |i1q| back: it holds as_hold and ramps the torque up at
+ * as_ramp_up, regaining half the fall within as_hold + half the fall at that rate, rising at its
+ * ramp rate while it does (SLIP_RUN_UP); cut short by the next ramp down when it cycles on
+ * micro-slips, it rises at that rate all the same. |i1q| still under half the fall SLIP_RUN_RET
+ * times that return time after its deepest, with no such rise, is slip evidence. The drive gives
+ * every rate (N m/s, motor side; torsio_drive_torque_const's N m per A, the rated flux: at speed
+ * the weakened flux makes a ramp steeper in A, which only raises the rise test's margin).
+ * SLIP_RUN_PEAK 20 means (0.2 s): the level a fall starts from, the rise's fit. SLIP_RUN_SPAN 3
+ * means from 10 to 90 % of the fall (a step through the current loop and the decimator: 2 at
+ * most). SLIP_RUN_RATE 2: the fall's steepest three means over the demand ramp's (the
+ * protection's 50 kN m/s is 2.5 x the default drive's 20 kN m/s demand ramp, the runaways 3-7 x;
+ * lower takes a fast commanded ramp down that stays). SLIP_RUN_UP 0.75 of the protection's ramp
+ * up: its ramp at the rated flux is 1 x or more; the runaways' recovery 0.2-0.6 x (lower ends
+ * some runaways as returns). SLIP_RUN_RET 1.5: on the TUNE sets (ctl13, ctl14 eval and quiet,
+ * std; 752 falls that came back) every fall came back within 1.13 x the protection's return time
+ * (all but one within 0.9 x); higher flags later (runaways last 5-11 s), lower risks a slow
+ * cycle. A reference that holds (the protection's hold; a command that falls at the protection's
+ * rate and stays, bench/stress cmd_ramps_steps) keeps |i1q| at the bottom of its fall; the open
+ * loop lets it climb back at once (the machine's voltage balance, not the reference, sets i1q):
+ * every runaway flagged on the TUNE sets rose 25-133 A within as_hold of its deepest. So the
+ * evidence also wants that rise over SLIP_RUN_REB = 20 A, the level cue's q_hi (the largest sag
+ * the lagging speed makes of a slip: more than a held reference's ripple and noise move the
+ * means; lower takes a commanded hold's ripple, higher loses the slower runaways). */
+#define SLIP_RUN_PEAK 20
+#define SLIP_RUN_SPAN 3
+#define SLIP_RUN_RATE 2.0
+#define SLIP_RUN_UP   0.75
+#define SLIP_RUN_RET  1.5
+#define SLIP_RUN_REB  20.0
 /* A gap of at most SLIP_GAP_BRIDGE 10 ms means (its held samples and the decimator's memory of
  * them) is bridged in the slip baseline by a straight line (gap_hold below); within 0.1 s the
  * drive's i1q moves by the ~13 Hz mode's ripple and the commanded ramps, which a line through a
@@ -479,6 +517,133 @@ static int gap_hold(torsio_detector *det, int i)
     return det->pos < det->slip_hold_to;
 }
 
+/* The loop-open runaway (SLIP_RUN_*, above): 1 at the 10 ms mean when |i1q| has stayed down
+ * after a fast fall longer than the protection's cycle takes to bring it back. Runs from the
+ * first mean on (the slip baseline's window need not be full). */
+static int runaway_cue(torsio_detector *det)
+{
+    const double a = fabs((double)det->mq[(det->m_i + SLIP_HIST - 1) % SLIP_HIST]);
+    const double bound = fmax(det->run_bm[0], det->run_bm[1]); /* >= the older 20 means' */
+    if (det->run_bn == SLIP_RUN_PEAK) {
+        det->run_bm[1] = det->run_bm[0];
+        det->run_bm[0] = 0.0;
+        det->run_bn = 0;
+    }
+    det->run_bm[0] = fmax(det->run_bm[0], a);
+    det->run_bn++;
+    if (det->run_st == 0 && !(bound - a >= det->loop_sag_A))
+        return 0; /* no fall from the older means can reach loop_sag_A */
+    const torsio_drive *dr = &det->drive;
+    const double kt = torsio_drive_torque_const(dr);                           /* N m per A */
+    const double tm = (double)det->mper * det->D / det->fs;                    /* one mean [s] */
+    const double up = dr->as_ramp_up > 0.0 ? dr->as_ramp_up : dr->demand_ramp; /* [N m/s] */
+    if (!(kt > 0.0 && dr->demand_ramp > 0.0 && up > 0.0 && tm > 0.0) || det->m_n < 2) {
+        det->run_st = 0;
+        return 0;
+    }
+    const int n = det->m_n < SLIP_HIST ? (int)det->m_n : SLIP_HIST; /* means in the ring */
+    /* |i1q|'s mean k means before the newest */
+#define RUN_A(k) fabs((double)det->mq[(det->m_i + 2 * SLIP_HIST - 1 - (k)) % SLIP_HIST])
+    if (det->run_st == 0) {
+        /* a fall from the highest of the last SLIP_RUN_PEAK means by more than a closed loop's
+         * sag in a slip (det_plan.c loop_sag_A) */
+        const int K = SLIP_RUN_PEAK < n - 1 ? SLIP_RUN_PEAK : n - 1;
+        const int j0 = (det->m_i + SLIP_HIST - 1 - K) % SLIP_HIST, j1 = j0 + K;
+        float hi = det->mq[j0], lo = hi; /* the means 1 .. K back, in at most two runs */
+        for (int j = j0; j < (j1 < SLIP_HIST ? j1 : SLIP_HIST); j++)
+            hi = fmaxf(hi, det->mq[j]), lo = fminf(lo, det->mq[j]);
+        for (int j = 0; j < j1 - SLIP_HIST; j++)
+            hi = fmaxf(hi, det->mq[j]), lo = fminf(lo, det->mq[j]);
+        const double pk = fmax((double)hi, -(double)lo); /* the largest |i1q| */
+        if (!(pk - a >= det->loop_sag_A))
+            return 0;
+        det->run_st = 1;
+        det->run_pk = pk;
+        det->run_bot = a;
+        det->run_age = 0;
+        det->run_steep = 0.0;
+        det->run_reb = 0.0;
+    }
+    if (det->run_st == 1) {
+        if (n > 3)
+            det->run_steep = fmax(det->run_steep, RUN_A(3) - a);
+        if (a < det->run_bot) {
+            det->run_bot = a;
+            det->run_age = 0;
+        } else if (++det->run_age >= 3) {
+            /* settled (no new low for three means): the fall's 10-90 % span and its steepest
+             * three means against the demand ramp's */
+            const double d = det->run_pk - det->run_bot;
+            int k90 = -1, k10 = -1;
+            for (int k = det->run_age; k < n && k10 < 0; k++) {
+                if (k90 < 0 && RUN_A(k) >= det->run_pk - 0.9 * d)
+                    k90 = k;
+                if (RUN_A(k) >= det->run_pk - 0.1 * d)
+                    k10 = k;
+            }
+            const double dem = 3.0 * tm * dr->demand_ramp / kt;
+            const int fast = k10 > 0 && k90 > 0 && k10 - k90 >= SLIP_RUN_SPAN &&
+                             det->run_steep >= SLIP_RUN_RATE * dem;
+            det->run_st = fast ? 2 : 0;
+            det->run_age = 0;
+        }
+        return 0;
+    }
+    /* fallen: back by half the fall, or (after the protection's hold) rising over the last
+     * SLIP_RUN_PEAK means at SLIP_RUN_UP of the protection's ramp up, ends it: the protection's
+     * cycle or the command back */
+    const double d = det->run_pk - det->run_bot;
+    double s0 = 0.0, s1 = 0.0, ra, rb;
+    const int nr = SLIP_RUN_PEAK < n ? SLIP_RUN_PEAK : n;
+    for (int k = 0; k < nr; k++) {
+        s0 += RUN_A(nr - 1 - k) - a;
+        s1 += k * (RUN_A(nr - 1 - k) - a);
+    }
+    (void)line_fit(nr, s0, s1, 0.0, &ra, &rb);
+    if (a >= det->run_pk - 0.5 * d ||
+        (det->run_age * tm >= dr->as_hold && rb >= SLIP_RUN_UP * tm * up / kt)) {
+        det->run_st = 0;
+        return 0;
+    }
+    if (det->run_age * tm <= dr->as_hold) /* the rise within the hold after the deepest */
+        det->run_reb = fmax(det->run_reb, a - det->run_bot);
+    if (a < det->run_bot) { /* still falling (the protection's ramp down after a sag, or the
+                               runaway deepening): the return is timed from the deepest */
+        det->run_bot = a;
+        det->run_age = 0;
+    }
+    /* not back within SLIP_RUN_RET x the protection's time to regain half the fall (its hold,
+     * then half the fall at its ramp up), and risen within the hold by more than the closed loop
+     * moves at a held reference (SLIP_RUN_REB): evidence once, the state then waits for the
+     * return; without that rise the reference held (a command): no evidence */
+    if (det->run_st == 2 &&
+        ++det->run_age * tm >= SLIP_RUN_RET * (dr->as_hold + 0.5 * d * kt / up)) {
+        det->run_st = det->run_reb >= SLIP_RUN_REB ? 3 : 0;
+        return det->run_st == 3;
+    }
+    return 0;
+#undef RUN_A
+}
+
+/* Slip evidence and the flag (every path of det_decide_mean ends here). */
+static void slip_flag(torsio_detector *det, outbuf *o, int cue, int evidence)
+{
+    det->slip_cue_cnt = cue ? det->slip_cue_cnt + 1 : 0;
+    if (det->slip_cue_cnt == 1)
+        det->slip_onset = det->pos - (int64_t)(0.05 * det->fs);
+    flagstate *fs = &det->fl[TORSIO_EV_SLIP - 1];
+    if ((evidence || det->slip_cue_cnt >= 3) && det->ndec >= det->warm_dec)
+        det->slip_last_evidence = det->pos;
+    if (!fs->up) {
+        if (det->slip_last_evidence >= 0 &&
+            (double)(det->pos - det->slip_last_evidence) < det->fs * 0.02)
+            det_raise(det, o, TORSIO_EV_SLIP, det->slip_onset > 0 ? det->slip_onset : det->pos,
+                      0.0);
+    } else if (det->pos - det->slip_last_evidence > (int64_t)(0.5 * det->fs)) {
+        det_clear(det, o, TORSIO_EV_SLIP);
+    }
+}
+
 void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
 {
     int i = det->m_i;
@@ -495,14 +660,19 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         det->ramp_cnt = 0;
         det->slip_q_cnt = 0;
         det->lev_d = 0.0;
+        det->run_st = 0;
         if (det->m_n >= SLIP_HIST && det->ndec >= DEC_K) {
             push_front(det->drop_prev, N_DROP, 0.0);
             push_front(det->du_prev, N_DU, 0.0);
         }
         return;
     }
-    if (det->m_n < SLIP_HIST || det->ndec < DEC_K)
+    const int cue_w = det->ndec >= DEC_K && runaway_cue(det);
+    if (det->m_n < SLIP_HIST || det->ndec < DEC_K) {
+        if (cue_w || det->fl[TORSIO_EV_SLIP - 1].up)
+            slip_flag(det, o, cue_w, cue_w);
         return;
+    }
     /* linear fit over the older part of the window, extrapolated to now */
     int nb = SLIP_HIST - SLIP_RECENT;
     double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0, lq = 0.0, bu = 0.0, sq = 1.0;
@@ -813,20 +983,6 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     det->track.slip_stat = fmax(fmax(fmax(dq / q_lo, det->nch > 1 ? dd / d_lo : 0.0),
                                      bend_ok && slip_ctx ? du / thr_b : 0.0),
                                 det->fsl_ratio);
-    int cue = cue_q || cue_r || cue_d || cue_b || cue_l || cue_f || cue_s;
-    det->slip_cue_cnt = cue ? det->slip_cue_cnt + 1 : 0;
-    if (det->slip_cue_cnt == 1)
-        det->slip_onset = det->pos - (int64_t)(0.05 * det->fs);
-    flagstate *fs = &det->fl[TORSIO_EV_SLIP - 1];
-    if ((cue_q || cue_r || cue_b || cue_l || cue_f || cue_s || det->slip_cue_cnt >= 3) &&
-        det->ndec >= det->warm_dec)
-        det->slip_last_evidence = det->pos;
-    if (!fs->up) {
-        if (det->slip_last_evidence >= 0 &&
-            (double)(det->pos - det->slip_last_evidence) < det->fs * 0.02)
-            det_raise(det, o, TORSIO_EV_SLIP, det->slip_onset > 0 ? det->slip_onset : det->pos,
-                      0.0);
-    } else if (det->pos - det->slip_last_evidence > (int64_t)(0.5 * det->fs)) {
-        det_clear(det, o, TORSIO_EV_SLIP);
-    }
+    int cue = cue_q || cue_r || cue_d || cue_b || cue_l || cue_f || cue_s || cue_w;
+    slip_flag(det, o, cue, cue_q || cue_r || cue_b || cue_l || cue_f || cue_s || cue_w);
 }

@@ -50,7 +50,13 @@
  * 0.5 Hz on 840 A, whose curvature within the cue's 0.64 s the fit's line extrapolates as a dip
  * of 4.5-5 A against a residual of 0.4 A (a white-noise model), raises no slip in 6 x 30 s (main
  * before: 36). Known, not required: at 0.7 Hz and 4-6 A both raise 14-21 slips in 30 s (the
- * wander turns within the window, and its own older part predicts it no worse). */
+ * wander turns within the window, and its own older part predicts it no worse).
+ * The loop-open runaway (round 14, SLIP_RUN_*): |i1q| falling 400 A over 0.1 s and creeping back
+ * at 100 A/s under a 6 A ring of the drive mode is flagged within 3 s in 8 of 8 (main before: 0
+ * of 8, a fall over q_hi was the loop following its reference); the protection's cycle (400 A
+ * down, held, up at 5 kN m/s), its cycling with every ramp up cut short, a commanded ramp down at
+ * the demand ramp and a commanded step that stay, and a command falling at the protection's rate
+ * and held 1 s (no rise off its bottom: the reference holds) raise no slip in 8 seeds each. */
 #include "check.h"
 #include "synth.h"
 
@@ -380,6 +386,55 @@ static size_t run_gap(torsio_detector *d, uint64_t seed, double tg, double glen,
     return ne;
 }
 
+/* The loop-open runaway (round 14) and what must not pass for one, on 860 A from 3 s, 9 s
+ * (k: N m per A of the default drive). kind 0: a fall of 400 A over 0.1 s (smooth) as the
+ * current loop loses i1q at the voltage limit, then the drive's ~12 Hz mode in i1q (6 A) and a
+ * slow recovery at 100 A/s for 3 s (ctl13 tune 000017, 000052: 250-700 A within 0.1-0.2 s, back
+ * at 100-200 A/s); 1: the protection's cycle, 400 A down at 50 kN m/s, held 0.2 s, up at
+ * 5 kN m/s; 2: the protection cycling with every ramp up cut short by the next ramp down
+ * (200 A down, held 0.3 s, up for 0.3 s: |i1q| never back by half the first fall), four cycles;
+ * 3: a commanded ramp down of 400 A at the default demand ramp (20 kN m/s) that stays; 4: a
+ * commanded step of -400 A that stays; 5: a command falling 300 A at the protection's 50 kN m/s,
+ * held 1 s, then up 200 A at 5 kN m/s (bench/stress cmd_ramps_steps). Returns the events. */
+static size_t run_runaway(torsio_detector *d, int kind, uint64_t seed)
+{
+    torsio_drive dv;
+    torsio_drive_default(&dv);
+    const double k = torsio_drive_torque_const(&dv);
+    size_t n = (size_t)(9.0 * FS);
+    rng r = {seed};
+    double *x = drive_current(n, 860.0, 0.5, &r);
+    const double t0 = 3.0;
+    if (kind == 0) {
+        const double ph = 6.283 * rng_unif(&r);
+        for (size_t i = (size_t)(t0 * FS); i < n; i++) {
+            const double t = (double)i / FS - t0, u = t < 0.1 ? t / 0.1 : 1.0;
+            x[i] -= 400.0 * u * u * (3.0 - 2.0 * u);
+            if (t > 0.1)
+                x[i] += 100.0 * fmin(t - 0.1, 3.0) + 6.0 * sin(6.283 * 12.0 * (t - 0.1) + ph);
+        }
+    } else if (kind == 1) {
+        synth_ramp(x, n, FS, t0, 400.0 / (50e3 / k), -400.0);
+        synth_ramp(x, n, FS, t0 + 400.0 / (50e3 / k) + 0.2, 400.0 / (5e3 / k), 400.0);
+    } else if (kind == 2) {
+        const double down = 200.0 / (50e3 / k);
+        double t = t0;
+        for (int c = 0; c < 4; c++, t += down + 0.6) {
+            synth_ramp(x, n, FS, t, down, -200.0);
+            synth_ramp(x, n, FS, t + down + 0.3, 0.3, 0.3 * 5e3 / k);
+        }
+    } else if (kind == 3) {
+        synth_ramp(x, n, FS, t0, 400.0 / (20e3 / k), -400.0);
+    } else if (kind == 4) {
+        synth_ramp(x, n, FS, t0, 0.0, -400.0);
+    } else {
+        synth_ramp(x, n, FS, t0, 300.0 / (50e3 / k), -300.0);
+        synth_ramp(x, n, FS, t0 + 1.0, 200.0 / (5e3 / k), 200.0);
+    }
+    synth_loop(x, n, FS, 150.0);
+    return detect_synth(d, x, n, 4096, seed);
+}
+
 static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
 {
     return run_first_dc(d, ramp, seed, 860.0);
@@ -440,6 +495,25 @@ int main(void)
         }
         CHECK(first == 4, "%s: first slips flagged %d/4", cs[j].what, first);
         CHECK(tot > 0 && hit == tot, "%s: re-slips flagged in time %d/%d", cs[j].what, hit, tot);
+    }
+    /* the loop-open runaway (round 14): flagged within 3 s of the fall; the protection's cycle,
+     * its cycling with the ramps up cut short, a commanded ramp at the demand rate and a
+     * commanded step that stay raise nothing (main before: no slip in any of them) */
+    {
+        int hit = 0, other[6] = {0};
+        for (uint64_t seed = 1; seed <= 8; seed++) {
+            hit += count_raised(ev, run_runaway(d, 0, seed), TORSIO_EV_SLIP, S(3.0), S(6.0)) > 0;
+            for (int kind = 1; kind <= 5; kind++)
+                other[kind] +=
+                    count_raised(ev, run_runaway(d, kind, seed), TORSIO_EV_SLIP, 0, S(9.0));
+        }
+        const int n_other = other[1] + other[2] + other[3] + other[4] + other[5];
+        printf("loop-open runaways: %d/8 flagged within 3 s; raised by the protection's cycle %d, "
+               "its cycling cut short %d, a commanded ramp down %d, a commanded step %d, a "
+               "command at the protection's rate held 1 s %d\n",
+               hit, other[1], other[2], other[3], other[4], other[5]);
+        CHECK(hit == 8, "loop-open runaways flagged %d/8", hit);
+        CHECK(n_other == 0, "protection cycles or commanded falls raised %d slips", n_other);
     }
     /* first slips under a line near the means' Nyquist rate (round 13): the level cue on pair
      * means (main before: the line's alternation in the fit residual hid every sag) */
