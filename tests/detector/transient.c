@@ -19,7 +19,9 @@
 #define CAP   256
 #define LIM   0.19 /* [A]: the embedded drive's 5 kN m at its mode */
 #define T_OSC 2.3  /* [s] the oscillation from */
-#define D_OSC 0.35 /* [s] for */
+#define D_OSC 0.35 /* [s] for (the raise) */
+#define D_FRQ                                                                                      \
+    0.5 /* [s] for (the frequency: the goal is 0.5 Hz on oscillations of >= 0.5 s) */
 
 /* the commanded torque cycle: ramps of delta over rise, holds of hold, from t0 for dur */
 static void cycle(double *x, size_t n, double t0, double dur)
@@ -43,12 +45,13 @@ int main(void)
     const int NSEED = 4;
     int raised = 0, freq_ok = 0, quiet = 0, slips = 0;
     for (int seed = 0; seed < NSEED; seed++) {
-        for (int osc = 0; osc < 2; osc++) {
+        for (int osc = 0; osc < 3; osc++) { /* none, D_OSC (the raise), D_FRQ (the frequency) */
             rng r = {14500u + (uint64_t)seed};
             synth_base(x, n, 860, 0.5, &r);
             cycle(x, n, 2.0, 2.4);
             if (osc)
-                synth_osc(x, n, FS, 53.0, 0.6, 0.0, T_OSC, D_OSC, 0.0, 0.7 * seed);
+                synth_osc(x, n, FS, 53.0, 0.6, 0.0, T_OSC, osc == 1 ? D_OSC : D_FRQ, 0.0,
+                          0.7 * seed);
             synth_quantise(x, q, n);
             torsio_detect_reset(d);
             size_t ne = run_det(d, q, n, 1, 50, 0, ev, CAP);
@@ -63,9 +66,13 @@ int main(void)
                     t_r = (double)ev[k].start / FS;
                 }
             printf("seed %d, %s: torsion raised %d (first at %.3f s, %.2f Hz)\n", seed,
-                   osc ? "0.6 A at 53 Hz" : "ramps alone", nt_all, t_r, f);
-            if (osc) {
+                   osc == 0   ? "ramps alone"
+                   : osc == 1 ? "0.35 s of 0.6 A at 53 Hz"
+                              : "0.5 s of 0.6 A at 53 Hz",
+                   nt_all, t_r, f);
+            if (osc == 1) {
                 raised += nt >= 1 && t_r <= T_OSC + D_OSC;
+            } else if (osc == 2) {
                 freq_ok += fabs(f - 53.0) <= 0.5;
             } else {
                 quiet += nt_all == 0;
