@@ -49,6 +49,8 @@ static double f1_now(const torsio_detector *det);
 static const double k_f1[4] = {1.0, 2.0, 6.0, 12.0}; /* the stator-frequency family */
 static void stator_still(torsio_detector *det, double med);
 static int member_near(const torsio_detector *det, double f);
+static int near_band(const torsio_detector *det, double f);
+static double moving_at(const torsio_detector *det, int64_t k, double *slope);
 
 static double bin_power(const torsio_detector *det, int k)
 {
@@ -277,7 +279,12 @@ static void family_lines(torsio_detector *det, double med)
      * f1 races with the wheels there, and a tone near it is taken as the mode, as by the f1
      * probes) */
     int slip_ctx = det_slip_context(det);
-    for (int k = k0; k <= k1; k++) {
+    double pair_p = 0.0, pair_f = 0.0, pair_r = 0.0;
+    float prc[8] = {0};
+    int np = 0, kr0, kr1;
+    /* the pairs moving_canc may follow: as far as it cancels (near_band) */
+    bins_of(det, det->band_lo - 3.0 * det->res, det->band_hi + 3.0 * det->res, &kr0, &kr1);
+    for (int k = kr0; k <= kr1; k++) {
         double p = bin_power(det, k);
         if (!narrow_peak(det, k, p, med))
             continue;
@@ -290,6 +297,33 @@ static void family_lines(torsio_detector *det, double med)
             fp = 0.5 * fm;
         }
         if (!(fm > 0.0) || fabs(f - fp) > FAM_TOL_HZ)
+            continue;
+        /* a pair that moved more than STILL_HZ since the previous frame gets no family canceller
+         * (below), and the moving-line fit needs N_FFTH frames (1 s): uncancelled, a 2 A 6 f1
+         * line below the worn band (48 Hz, 2.4 Hz/s) marked every block a transient in the
+         * guard bins and an oscillation from the first sample was raised at 1.54 s (stress
+         * x8_h4_worn start0). So the strongest such pair with a rate (the previous frame's pair
+         * nearest to it within SWEEP_TOL_HZ) outside the family test's reach (band +- res) but
+         * within the cancellers' (near_band) is the moving canceller's line, at that rate, until
+         * the fit holds it (moving_canc). Not a pair inside the band: the frame's peak there is
+         * pulled by an oscillation beside it, and the canceller on it cost one oscillation and
+         * four false alarms more on std tune (those lines are explained where their rate puts
+         * them, det_interf_explains_peak) */
+        double dp = INFINITY, pp = 0.0;
+        for (int j = 0; j < 8; j++)
+            if (det->pair_prev[j] > 0.0f && fabs(det->pair_prev[j] - fp) < dp) {
+                dp = fabs(det->pair_prev[j] - fp);
+                pp = det->pair_prev[j];
+            }
+        if (np < 8)
+            prc[np++] = (float)fp;
+        if (!(dp < STILL_HZ) && dp < SWEEP_TOL_HZ && !slip_ctx && near_band(det, fp) &&
+            (k < k0 || k > k1) && p > pair_p) {
+            pair_p = p;
+            pair_f = fp;
+            pair_r = (fp - pp) / hop_s;
+        }
+        if (k < k0 || k > k1)
             continue;
         /* the line stands where its member puts it (fp: the harmonics of one stator frequency
          * are exact multiples), not where this frame's peak reads: the member lies outside the
@@ -340,6 +374,10 @@ static void family_lines(torsio_detector *det, double med)
     memcpy(det->cand_f, cand, sizeof cand);
     memcpy(det->cand_r, rate, sizeof rate);
     det->cand_at = det->ndec - det->NF / 2;
+    memcpy(det->pair_prev, prc, sizeof prc);
+    det->pair_hz = pair_f;
+    det->pair_slope = pair_r;
+    det->pair_at = det->cand_at;
     /* a family line's canceller whose member still stands where the family puts it (a narrow
      * line at f / 2 or 2 f, putting it within STILL_HZ of the canceller: a member that moves,
      * an f1 line in a slip, confirms nothing) and whose own frequency still holds a line's power (PEAK_K x the
@@ -1250,15 +1288,31 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
            canceller's frequency tracking (lower stops it on tones that pull it only a little,
            before it has converged; higher lets a strong tone pull it over) */
 #define MOVE_PHASE_G 0.25 /* the phase of the moving line's canceller follows the blocks' */
+/* The line moving_canc follows at decimated sample k [Hz] and its rate [Hz/s]: the moving-line
+ * fit's, or before it holds one (it needs N_FFTH frames, 1 s), a family pair beside the band
+ * that moved more than STILL_HZ between the last two frames (family_lines), at that rate; 0:
+ * none. */
+static double moving_at(const torsio_detector *det, int64_t k, double *slope)
+{
+    if (det->sweep_hz > 0.0) {
+        *slope = det->sweep_slope;
+        return sweep_at(det, k);
+    }
+    *slope = det->pair_slope;
+    if (!(det->pair_hz > 0.0))
+        return 0.0;
+    return det->pair_hz + det->pair_slope * (double)(k - det->pair_at) / det->fd;
+}
+
 static void moving_canc(torsio_detector *det, line_canc *l)
 {
     const int64_t s0 = det->ndec - det->N; /* this block's first decimated sample */
-    double fc = sweep_at(det, s0 + det->N / 2), hop = det->H / det->fd;
+    double s, fc = moving_at(det, s0 + det->N / 2, &s), hop = det->H / det->fd;
     /* only along a straight-line fit: a line followed through a failed fit restarts from each
      * frame's peak at the slope of its last three, which a transient's peak can make anything
      * (a torque ramp's leakage at 22.5 Hz gave 96 Hz/s, the canceller ran away from the line
      * and the narrowed tolerance left the line's peak unexplained) */
-    if (!(fc > 0.0) || !near_band(det, fc) || det->sweep_follow) {
+    if (!(fc > 0.0) || !near_band(det, fc) || (det->sweep_hz > 0.0 && det->sweep_follow)) {
         l->on = 0;
         return;
     }
@@ -1271,7 +1325,6 @@ static void moving_canc(torsio_detector *det, line_canc *l)
         /* cancel_lines advanced the reference by f H / fd, f the line's frequency at the
          * previous block's centre; the line advanced by its frequency at the hop's middle,
          * (N - H) / 2 samples earlier */
-        double s = det->sweep_slope;
         l->ph -= s * 0.5 * (det->N - det->H) / det->fd * hop;
         l->ph -= floor(l->ph);
         f = l->f + s * hop;
@@ -1462,6 +1515,15 @@ int det_interf_explains_peak(const torsio_detector *det, double f, double xpk, d
      * had seen it by the first decisions and raised torsion at 0.5-0.6 s in 11 of 200 traces).
      * An oscillation from the first sample within that of a family line waits for the second
      * frame: 0.2 s. */
+    /* the pair moving_canc follows before the moving-line fit holds it (family_lines): it and
+     * its members where its rate puts them (std tune 000000: a 7.7 A f1 line below the band
+     * sweeping 9.4 Hz/s, its 2 f1 line of 4 A in the band moving 4 Hz a frame, further than
+     * an in-band pair's rate reaches; once the canceller had taken the f1 line out of the
+     * guard bins the 2 f1 line raised torsion at 0.68 s) */
+    double sl, fq = det->sweep_hz > 0.0 ? 0.0 : moving_at(det, det->ndec - det->N / 2, &sl);
+    if (fq > 0.0 && (fabs(f - fq) < FAM_TOL_HZ || fabs(f - 2.0 * fq) < 2.0 * FAM_TOL_HZ ||
+                     fabs(f - 0.5 * fq) < FAM_TOL_HZ))
+        return 1;
     double dt = (double)(det->ndec - det->N / 2 - det->cand_at) / det->fd;
     for (int j = 0; j < 8; j++) {
         double fj = det->cand_f[j], rj = det->cand_r[j];

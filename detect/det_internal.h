@@ -470,6 +470,13 @@ struct torsio_detector {
      * fall's start level, so that most means need no search), and the means in the current */
     double run_bm[2];
     int run_bn;
+    /* appended (fam14, det_interf.c family_lines): the family line beside the band (6 f1 with
+     * its 12 f1, f1 with 2 f1) moving with the speed that the last two frames show [Hz] at the
+     * newest frame's centre pair_at [decimated sample], and its rate [Hz/s]; 0: none.
+     * moving_canc cancels it until the moving-line fit holds the line */
+    double pair_hz, pair_slope;
+    int64_t pair_at;
+    float pair_prev[8]; /* the previous frame's family lines near the band [Hz], 0: none */
 };
 
 /* What one block gives the decisions. */

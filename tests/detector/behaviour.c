@@ -43,7 +43,10 @@
  * 30. a family pair the first wideband frame shows, sweeping fast with the speed at start-up,
  *     is explained until the next frame gives its rate;
  * 31. an f1 line the probes infer, sweeping with the speed, is cancelled where it is at the
- *     block: an oscillation 7-14 Hz from it is flagged on time at its own frequency. */
+ *     block: an oscillation 7-14 Hz from it is flagged on time at its own frequency;
+ * 32. a family pair below the band moving with the speed is cancelled from its second frame,
+ *     before the moving-line fit holds it: an oscillation from the first sample is flagged
+ *     within 1 s. */
 #include <pthread.h>
 
 #include "check.h"
@@ -308,6 +311,25 @@ static int f1_sweep_osc(torsio_detector *d, double *x, float *q, int seed, doubl
     printf("   seed %d: %d event(s), raised %.3f s, %.2f Hz, %d torsion raise(s) in all\n", seed,
            nr, tr, fr, count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(12.0)));
     return nr == 1 && tr - 6.0 <= 1.0 && fabs(fr - fm) <= 0.5;
+}
+
+/* Test 32's run (stress x8_h4_worn start0): on the worn drive 6 f1 (2 A) sweeping 48 -> 72 Hz
+ * (2.4 Hz/s) below the band and through it, 12 f1 (1 A), 0.5 A rms noise, and an oscillation of
+ * 3 x the limit at the mode from the first sample to 4 s; the raise's latency [s] (NaN: none). */
+static double pair_below_osc(torsio_detector *d, double *x, float *q, int seed, double fm,
+                             double amp)
+{
+    const size_t n = (size_t)(6 * FS);
+    rng rs = {3200u + (uint64_t)seed};
+    synth_base(x, n, 860, 0.5, &rs);
+    synth_sweep(x, n, FS, 2.0, 48.0, 48.0 + 2.4 * 6.0, 0.0, 6.0);
+    synth_sweep(x, n, FS, 1.0, 96.0, 96.0 + 4.8 * 6.0, 0.0, 6.0);
+    synth_osc(x, n, FS, fm, amp, 0.0, 0.0, 4.0, 0.0, 0.7 * seed);
+    size_t ne = run(d, x, q, n, ev);
+    const torsio_event *e = first(ev, ne, TORSIO_EV_TORSION, TORSIO_EV_RAISED, 0, 6);
+    double lat = e ? (double)e->start / FS : NAN;
+    printf("   seed %d: raised %.3f s\n", seed, lat);
+    return lat;
 }
 
 int main(void)
@@ -1756,6 +1778,27 @@ int main(void)
             ok += f1_sweep_osc(d, x, q, seed, fm);
         CHECK(ok == 6, "an oscillation beside an inferred, sweeping f1 line late or off in %d/6",
               6 - ok);
+    }
+
+    /* 32. (fam14, stress x8_h4_worn start0) on the worn drive (mode 65.1 Hz) the inverter's
+     * 6 f1 line (2 A) at 48 Hz sweeping 2.4 Hz/s, below the band, with 12 f1 (1 A), and an
+     * oscillation 3 x the limit at the mode from the first sample to 4 s. The pair moves
+     * 0.48 Hz a frame, more than a family line's STILL_HZ, so it got no family canceller; the
+     * moving-line fit needs 1 s of frames; until then the uncancelled line in the guard bins
+     * marked every block a transient (fa14: raised at 1.54 s on every seed). Now a pair beside
+     * the band moving more than STILL_HZ between two frames is cancelled at that rate: raised
+     * within 1 s, 4 seeds. */
+    printf("32. 6 f1 2 A + 12 f1 1 A sweeping below the worn band, oscillation 3x from 0 s\n");
+    {
+        torsio_detector *dw = make_worn();
+        double lw, hw, fw;
+        torsio_detect_band(dw, &lw, &hw, &fw);
+        const double amp = 0.69; /* 3 x the worn drive's limit at its mode (stress x8_h4_worn) */
+        int ok = 0;
+        for (int seed = 0; seed < 4; seed++)
+            ok += pair_below_osc(dw, x, q, seed, fw, amp) <= 1.0;
+        CHECK(ok == 4, "an oscillation beside a pair moving below the band late in %d/4", 4 - ok);
+        torsio_detect_destroy(dw);
     }
 
     torsio_detect_destroy(d);
