@@ -111,7 +111,7 @@ static void usage(FILE *f)
         "output (stdout):\n"
         "  CSV with the header\n"
         "    phase,id,kind,start,end,t_start,t_end,onset,t_onset,freq_hz,amp_A,axle_kNm,zeta,\n"
-        "    growth_per_s,confidence,stationary,unexplained\n"
+        "    growth_per_s,confidence,stationary,unexplained,loop_open\n"
         "  one row per event: kind torsion|slip|warning; start/end/onset are sample indices\n"
         "  (0 = first frame) and t_* the same in seconds (plus the CSV's first time stamp);\n"
         "  freq_hz the tracked mode frequency, amp_A the peak i1q amplitude at the mode, axle_kNm\n"
@@ -121,7 +121,9 @@ static void usage(FILE *f)
         "  unexplained 1 when it is a stationary in-band tone over the limit that nothing\n"
         "  explains as interference (not moving, no harmonic family, not listed with --lines,\n"
         "  no k f1 line): flagged because a protection errs on the safe side, one event for as\n"
-        "  long as the tone lasts (0 otherwise; both empty for slip events). An unknown value\n"
+        "  long as the tone lasts (0 otherwise); loop_open 1 when the current loop was open (the\n"
+        "  drive at its voltage limit) as the amplitude was taken: axle_kNm is then empty, i1q's\n"
+        "  gain being 3-4x the model's (all three empty for slip events). An unknown value\n"
         "  is an empty field (JSON null), never a placeholder.\n"
         "  From a file: one row per completed event (phase \"cleared\"), in order of start,\n"
         "  printed when the whole file has been read (events still raised at the end are closed\n"
@@ -186,7 +188,7 @@ typedef struct out_ctx {
 static void csv_header(void)
 {
     printf("phase,id,kind,start,end,t_start,t_end,onset,t_onset,freq_hz,amp_A,axle_kNm,zeta,"
-           "growth_per_s,confidence,stationary,unexplained\n");
+           "growth_per_s,confidence,stationary,unexplained,loop_open\n");
 }
 
 /* A non-finite value as JSON null / empty CSV field. */
@@ -224,11 +226,12 @@ static void print_event(const out_ctx *o, const torsio_event *e)
             num(stdout, v[i], 1);
         }
         if (e->kind == TORSIO_EV_SLIP)
-            printf(",\"stationary\":null,\"unexplained\":null");
+            printf(",\"stationary\":null,\"unexplained\":null,\"loop_open\":null");
         else
-            printf(",\"stationary\":%s,\"unexplained\":%s",
+            printf(",\"stationary\":%s,\"unexplained\":%s,\"loop_open\":%s",
                    e->detail & TORSIO_EVD_STATIONARY ? "true" : "false",
-                   e->detail & TORSIO_EVD_UNEXPLAINED ? "true" : "false");
+                   e->detail & TORSIO_EVD_UNEXPLAINED ? "true" : "false",
+                   e->detail & TORSIO_EVD_LOOP_OPEN ? "true" : "false");
         printf("}\n");
     } else {
         printf("%s,%llu,%s,%lld,%lld,%.6f,", ph, (unsigned long long)e->id, kind_name(e->kind),
@@ -242,10 +245,11 @@ static void print_event(const out_ctx *o, const torsio_event *e)
             num(stdout, v[i], 0);
         }
         if (e->kind == TORSIO_EV_SLIP)
-            printf(",,");
+            printf(",,,");
         else
-            printf(",%d,%d", (e->detail & TORSIO_EVD_STATIONARY) != 0,
-                   (e->detail & TORSIO_EVD_UNEXPLAINED) != 0);
+            printf(",%d,%d,%d", (e->detail & TORSIO_EVD_STATIONARY) != 0,
+                   (e->detail & TORSIO_EVD_UNEXPLAINED) != 0,
+                   (e->detail & TORSIO_EVD_LOOP_OPEN) != 0);
         putchar('\n');
     }
 }

@@ -278,7 +278,7 @@ static void test_good(void)
         return;
     }
     const char *hdr = "phase,id,kind,start,end,t_start,t_end,onset,t_onset,freq_hz,amp_A,"
-                      "axle_kNm,zeta,growth_per_s,confidence,stationary,unexplained\n";
+                      "axle_kNm,zeta,growth_per_s,confidence,stationary,unexplained,loop_open\n";
     static const struct {
         const char *what, *pre, *args, *stderr_has;
     } good[] = {

@@ -131,6 +131,50 @@ int main(void)
         if (ok) /* the detector's table is linear in f1 between 13 points */
             CHECK_REL(e.axle_kNm, e.amp_A / g20 / 1e3, 0.03, "axle torque through the gain then");
     }
+    /* Inside a loop-open runaway (round 14): |i1q| falls 400 A over 0.1 s at 3 s as the current
+     * loop loses i1q at the voltage limit and climbs back at 150 A/s for 0.4 s, then 20 A/s (the
+     * loop-open runaway cue, det_slip.c, holds from ~1 s after the fall), and the oscillation
+     * grows from 4.3 s at 1.8 /s to 1 A. With the loop open i1q carries 3-4.5 x the closed
+     * loop's current per axle torque, so the event reports its axle torque unknown (NaN) and
+     * TORSIO_EVD_LOOP_OPEN, amp_A still i1q's; base14 divided by the closed loop's gain (3-4 x
+     * high). The same oscillation on a steady 860 A: the axle torque through the gain, not
+     * marked. */
+    for (int fall = 1; fall >= 0; fall--) {
+        rng r = {13546};
+        synth_base(x, n, 860.0, 0.5, &r);
+        if (fall)
+            for (size_t i = (size_t)(3.0 * FS); i < n; i++) {
+                const double t = (double)i / FS - 3.0, u = t < 0.1 ? t / 0.1 : 1.0;
+                x[i] -= 400.0 * u * u * (3.0 - 2.0 * u);
+                if (t > 0.1)
+                    x[i] += 150.0 * fmin(t - 0.1, 0.4) + 20.0 * fmax(t - 0.5, 0.0);
+            }
+        const double tq = 4.3 + log(1.0 / a0) / g;
+        synth_osc(x, n, FS, f, a0, g, 4.3, tq - 4.3, 0.0, 0.0);
+        synth_osc(x, n, FS, f, 1.0, -1.0, tq, 10.0 - tq, 0.0, 2.0 * M_PI * f * (tq - 4.3));
+        synth_loop(x, n, FS, 150.0);
+        for (size_t i = 0; i < n; i++)
+            q[i] = (float)x[i];
+        torsio_detect_reset(d);
+        size_t ne = run_det(d, q, n, 1, 4096, 13546, ev, CAP);
+        torsio_event e = {0};
+        int got = first_event(ne, &e);
+        printf("  %s: %s at %.2f s, amp %.3f A, axle %.2f kN m, loop_open %d\n",
+               fall ? "loop-open runaway" : "steady current", got ? "event" : "no event",
+               got ? (double)e.start / FS : NAN, got ? e.amp_A : NAN, got ? e.axle_kNm : NAN,
+               got ? (e.detail & TORSIO_EVD_LOOP_OPEN) != 0 : -1);
+        CHECK(got, "%s: the oscillation flagged", fall ? "runaway" : "steady");
+        if (!got)
+            continue;
+        CHECK(isfinite(e.amp_A) && e.amp_A > 0.5, "%s: amp_A reported",
+              fall ? "runaway" : "steady");
+        if (fall)
+            CHECK(isnan(e.axle_kNm) && (e.detail & TORSIO_EVD_LOOP_OPEN),
+                  "runaway: axle torque unknown and the loop marked open (%g kN m)", e.axle_kNm);
+        else
+            CHECK(isfinite(e.axle_kNm) && !(e.detail & TORSIO_EVD_LOOP_OPEN),
+                  "steady: axle torque through the gain, the loop closed");
+    }
     torsio_detect_destroy(d);
     free(x);
     free(q);

@@ -287,9 +287,11 @@ static void check_events(const run *r, const torsio_detector *d, double rate, in
         /* Finite, or NaN where unknown: a slip event has no frequency, amplitude, torque,
          * damping or growth; torsion and warning may lack damping and growth (both) while the
          * estimate has not seen enough, and the axle torque only with the reference i1q* as an
-         * input (the current loop shown open: det_plan.c det_loop_mean). Never infinite. */
+         * input (the current loop shown open: det_plan.c det_loop_mean) or with the loop marked
+         * open (TORSIO_EVD_LOOP_OPEN: the loop-open runaway, det_events.c). Never infinite. */
         int slip = e->kind == TORSIO_EV_SLIP;
-        int axle_ok = isfinite(e->axle_kNm) || (has_ref && isnan(e->axle_kNm));
+        int open = (e->detail & TORSIO_EVD_LOOP_OPEN) != 0;
+        int axle_ok = isfinite(e->axle_kNm) || ((has_ref || open) && isnan(e->axle_kNm));
         FUZZ_REQUIRE(slip ? isnan(e->freq_hz) && isnan(e->amp_A) && isnan(e->axle_kNm) &&
                                 isnan(e->zeta) && isnan(e->growth_per_s)
                           : isfinite(e->freq_hz) && isfinite(e->amp_A) && axle_ok &&
@@ -299,8 +301,11 @@ static void check_events(const run *r, const torsio_detector *d, double rate, in
                      e->phase, e->freq_hz, e->amp_A, e->axle_kNm, e->zeta, e->growth_per_s);
         FUZZ_REQUIRE(isfinite(e->confidence), "event %zu: confidence %g", i, e->confidence);
         FUZZ_REQUIRE((e->detail & ~(unsigned)(TORSIO_EVD_STATIONARY | TORSIO_EVD_GAP |
-                                              TORSIO_EVD_UNEXPLAINED)) == 0,
+                                              TORSIO_EVD_UNEXPLAINED | TORSIO_EVD_LOOP_OPEN)) == 0,
                      "event %zu: detail bits %#x", i, e->detail);
+        /* the loop shown open (round 14): a torsion or warning event whose axle torque is NaN */
+        FUZZ_REQUIRE(!open || (!slip && isnan(e->axle_kNm)),
+                     "event %zu (kind %d): loop open, %g kNm", i, e->kind, e->axle_kNm);
         /* an unexplained stationary tone is a torsion event, stationary from its RAISED report */
         FUZZ_REQUIRE(!(e->detail & TORSIO_EVD_UNEXPLAINED) ||
                          (e->kind == TORSIO_EV_TORSION && (e->detail & TORSIO_EVD_STATIONARY)),

@@ -129,7 +129,13 @@ enum {
      * the tone was found stationary. Listing its frequency in lines_hz explains it. A line never
      * hides an oscillation at another frequency: such a tone is cancelled from the analysis
      * while its own event is up, so an oscillation beside it raises its own torsion event. */
-    TORSIO_EVD_UNEXPLAINED = 1u << 2
+    TORSIO_EVD_UNEXPLAINED = 1u << 2,
+    /* torsion: the current loop was open (the drive at its voltage limit) when the reported
+     * amplitude was taken: shown by the reference (iq_ref given) or, from i1q alone, by the
+     * loop-open runaway (|i1q| fallen fast and not brought back by the protection). i1q's gain
+     * per axle torque is then not the linear model's (3-4.5 x higher), so axle_kNm is NaN;
+     * amp_A is still i1q's amplitude at the mode */
+    TORSIO_EVD_LOOP_OPEN = 1u << 3
 };
 
 /* Create a detector. On failure returns NULL and, if err is not NULL, a code. The config and the
