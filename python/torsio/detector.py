@@ -43,6 +43,9 @@ EVD_GAP = 1 << 1  # the flag was held over a gap (non-finite or out-of-range sam
 # torsion: a stationary in-band tone over the limit that nothing explains as interference, one
 # event while it lasts (list its frequency in lines= to explain it)
 EVD_UNEXPLAINED = 1 << 2
+# torsion: the current loop was open (the drive at its voltage limit, a runaway slip) when the
+# amplitude was taken: i1q's gain per kN m is not the model's, so axle_kNm is NaN
+EVD_LOOP_OPEN = 1 << 3
 
 # Frames per call to torsio_detect_process, and room for as many events: one event per frame is
 # far above anything the detector reports (a few per second); overflow still raises.
