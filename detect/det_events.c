@@ -61,14 +61,14 @@ static void fill_event(const torsio_detector *det, torsio_event *e, int kind, co
 /* The i1q per axle torque at f [A/(N m)] now, for an amplitude taken now, when the stator
  * frequency is given (NaN while the reference shows the loop open); -1 without one: the event
  * then takes the gain when it is reported, which without f1 does not change with time. NaN too
- * while the loop-open runaway cue holds (det_slip.c run_st 3, round 14: |i1q| fallen and not
+ * while the loop-open runaway cue holds (det_slip.c RUN_OPEN, round 14: |i1q| fallen and not
  * brought back by the protection, i.e. the drive at its voltage limit): with the loop open i1q
  * carries 3-4.5 x the closed loop's current per axle torque (the back-EMF's modulation through
  * the machine's transient impedance, no longer cancelled by the loop; amp13, est14), a gain the
  * detector does not model, so the axle torque is unknown rather than 3-4 x high. */
 double det_ipa_snap(const torsio_detector *det, double f)
 {
-    if (det->run_st == 3)
+    if (det->run_st == RUN_OPEN)
         return NAN;
     return det->f1_hz >= 0.0 ? det_iq_per_axle(det, f > 0.0 ? f : det->f_mode) : -1.0;
 }

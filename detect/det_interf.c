@@ -811,11 +811,17 @@ static double f1_inf_to(const torsio_detector *det, int64_t t)
     return det->f1_inf + det->f1_inf_rate * dt;
 }
 
+/* An f1 the probes inferred within F1_HOLD_S */
+static int f1_inf_held(const torsio_detector *det)
+{
+    return det->f1_inf > 0.0 &&
+           (double)(det->nblocks - det->f1_inf_blk) * det->H / det->fd <= F1_HOLD_S;
+}
+
 /* The rate at which f1_now moves now [Hz/s]: the inferred f1's while it is advanced, else 0. */
 static double f1_rate_now(const torsio_detector *det)
 {
-    if (det->f1_hz > 0.0 || !(det->f1_inf > 0.0) ||
-        (double)(det->nblocks - det->f1_inf_blk) * det->H / det->fd > F1_HOLD_S)
+    if (det->f1_hz > 0.0 || !f1_inf_held(det))
         return 0.0;
     const double L = (double)det->N * det->D;
     double dt = (double)(det->pos - (int64_t)det->N * det->D / 2 - det->f1_inf_at);
@@ -828,8 +834,7 @@ static double f1_now(const torsio_detector *det)
 {
     if (det->f1_hz > 0.0)
         return det->f1_hz;
-    if (det->f1_inf > 0.0 &&
-        (double)(det->nblocks - det->f1_inf_blk) * det->H / det->fd <= F1_HOLD_S)
+    if (f1_inf_held(det))
         return f1_inf_to(det, det->pos - (int64_t)det->N * det->D / 2);
     return 0.0;
 }
@@ -837,9 +842,7 @@ static double f1_now(const torsio_detector *det)
 /* A new inference f [Hz] of the window centred on input sample tc: into the rate's fit. */
 static void f1_infer(torsio_detector *det, double f, int64_t tc)
 {
-    int held = det->f1_inf > 0.0 &&
-               (double)(det->nblocks - det->f1_inf_blk) * det->H / det->fd <= F1_HOLD_S;
-    if (!held || !(fabs(f - f1_inf_to(det, tc)) <= STILL_HZ))
+    if (!f1_inf_held(det) || !(fabs(f - f1_inf_to(det, tc)) <= STILL_HZ))
         det->f1_fit_n = 0;
     det->f1_fit_f[det->f1_fit_i] = f;
     det->f1_fit_t[det->f1_fit_i] = tc;

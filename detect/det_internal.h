@@ -108,6 +108,14 @@ typedef int v4si __attribute__((vector_size(16)));    /* 4 int lanes (masks of v
 #define NS_PAD 24                        /* local-floor bins (2 N_SIDE) padded to one pass */
 #define MAX_CH 2 /* decimated channels: q (i1q or i1q - i1q*), d (i1d or i1d - i1d*) */
 
+/* The loop-open runaway cue's state (det_slip.c runaway_cue, det->run_st) */
+enum {
+    RUN_IDLE = 0, /* no fall under way */
+    RUN_FALL,     /* a fall of |i1q| under way */
+    RUN_FALLEN,   /* fallen: waiting for the protection's return */
+    RUN_OPEN      /* not returned: the loop open at the voltage limit (slip evidence given) */
+};
+
 typedef struct flagstate {
     int up;           /* raised */
     uint64_t id;      /* id of the raised event */
@@ -458,8 +466,7 @@ struct torsio_detector {
     int f1_fit_i, f1_fit_n;
     double f1_inf_rate;
     int64_t f1_inf_at;
-    /* appended (det_slip.c, round 14): the loop-open runaway (SLIP_RUN_*): 0 idle, 1 a fall of
-     * |i1q| under way, 2 fallen (waiting for the protection's return), 3 not returned (a slip);
+    /* appended (det_slip.c, round 14): the loop-open runaway (SLIP_RUN_*): its state (RUN_*);
      * the level before the fall and the fall's deepest [A], its steepest three-mean step [A], the
      * means since it settled, and the largest rise within as_hold of the deepest [A] */
     int run_st;

@@ -531,20 +531,20 @@ static int runaway_cue(torsio_detector *det)
     }
     det->run_bm[0] = fmax(det->run_bm[0], a);
     det->run_bn++;
-    if (det->run_st == 0 && !(bound - a >= det->loop_sag_A))
+    if (det->run_st == RUN_IDLE && !(bound - a >= det->loop_sag_A))
         return 0; /* no fall from the older means can reach loop_sag_A */
     const torsio_drive *dr = &det->drive;
     const double kt = torsio_drive_torque_const(dr);                           /* N m per A */
     const double tm = (double)det->mper * det->D / det->fs;                    /* one mean [s] */
     const double up = dr->as_ramp_up > 0.0 ? dr->as_ramp_up : dr->demand_ramp; /* [N m/s] */
     if (!(kt > 0.0 && dr->demand_ramp > 0.0 && up > 0.0 && tm > 0.0) || det->m_n < 2) {
-        det->run_st = 0;
+        det->run_st = RUN_IDLE;
         return 0;
     }
     const int n = det->m_n < SLIP_HIST ? (int)det->m_n : SLIP_HIST; /* means in the ring */
     /* |i1q|'s mean k means before the newest */
 #define RUN_A(k) fabs((double)det->mq[(det->m_i + 2 * SLIP_HIST - 1 - (k)) % SLIP_HIST])
-    if (det->run_st == 0) {
+    if (det->run_st == RUN_IDLE) {
         /* a fall from the highest of the last SLIP_RUN_PEAK means by more than a closed loop's
          * sag in a slip (det_plan.c loop_sag_A) */
         const int K = SLIP_RUN_PEAK < n - 1 ? SLIP_RUN_PEAK : n - 1;
@@ -557,14 +557,14 @@ static int runaway_cue(torsio_detector *det)
         const double pk = fmax((double)hi, -(double)lo); /* the largest |i1q| */
         if (!(pk - a >= det->loop_sag_A))
             return 0;
-        det->run_st = 1;
+        det->run_st = RUN_FALL;
         det->run_pk = pk;
         det->run_bot = a;
         det->run_age = 0;
         det->run_steep = 0.0;
         det->run_reb = 0.0;
     }
-    if (det->run_st == 1) {
+    if (det->run_st == RUN_FALL) {
         if (n > 3)
             det->run_steep = fmax(det->run_steep, RUN_A(3) - a);
         if (a < det->run_bot) {
@@ -584,7 +584,7 @@ static int runaway_cue(torsio_detector *det)
             const double dem = 3.0 * tm * dr->demand_ramp / kt;
             const int fast = k10 > 0 && k90 > 0 && k10 - k90 >= SLIP_RUN_SPAN &&
                              det->run_steep >= SLIP_RUN_RATE * dem;
-            det->run_st = fast ? 2 : 0;
+            det->run_st = fast ? RUN_FALLEN : RUN_IDLE;
             det->run_age = 0;
         }
         return 0;
@@ -602,7 +602,7 @@ static int runaway_cue(torsio_detector *det)
     (void)line_fit(nr, s0, s1, 0.0, &ra, &rb);
     if (a >= det->run_pk - 0.5 * d ||
         (det->run_age * tm >= dr->as_hold && rb >= SLIP_RUN_UP * tm * up / kt)) {
-        det->run_st = 0;
+        det->run_st = RUN_IDLE;
         return 0;
     }
     if (det->run_age * tm <= dr->as_hold) /* the rise within the hold after the deepest */
@@ -616,10 +616,10 @@ static int runaway_cue(torsio_detector *det)
      * then half the fall at its ramp up), and risen within the hold by more than the closed loop
      * moves at a held reference (SLIP_RUN_REB): evidence once, the state then waits for the
      * return; without that rise the reference held (a command): no evidence */
-    if (det->run_st == 2 &&
+    if (det->run_st == RUN_FALLEN &&
         ++det->run_age * tm >= SLIP_RUN_RET * (dr->as_hold + 0.5 * d * kt / up)) {
-        det->run_st = det->run_reb >= SLIP_RUN_REB ? 3 : 0;
-        return det->run_st == 3;
+        det->run_st = det->run_reb >= SLIP_RUN_REB ? RUN_OPEN : RUN_IDLE;
+        return det->run_st == RUN_OPEN;
     }
     return 0;
 #undef RUN_A
@@ -660,7 +660,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         det->ramp_cnt = 0;
         det->slip_q_cnt = 0;
         det->lev_d = 0.0;
-        det->run_st = 0;
+        det->run_st = RUN_IDLE;
         if (det->m_n >= SLIP_HIST && det->ndec >= DEC_K) {
             push_front(det->drop_prev, N_DROP, 0.0);
             push_front(det->du_prev, N_DU, 0.0);
