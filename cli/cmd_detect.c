@@ -318,7 +318,7 @@ static void plot_merge(plotter *p)
 typedef struct opts {
     const char *path, *drive, *chan, *dchan, *ref, *phases, *plot;
     double rate, scale, falarm, min_axle, min_amp, min_dur, id0;
-    int have_falarm, have_axle, have_amp, have_dur, have_id0, have_scale;
+    int have_falarm, have_axle, have_amp, have_dur, have_id0, have_scale, have_rate;
     int n_lines; /* --lines */
     double lines_hz[TORSIO_DETECT_MAX_LINES];
     long channels;
@@ -437,7 +437,7 @@ static int parse_args(int argc, char **argv, opts *o)
             if (torsio_parse_long(CMD, "--channels", optarg, 1, 1024, &o->channels) != 0)
                 return TORSIO_EXIT_USAGE;
             break;
-        case O_RATE: num = &o->rate, name = "--rate"; break;
+        case O_RATE: num = &o->rate, have = &o->have_rate, name = "--rate"; break;
         case O_SCALE: num = &o->scale, have = &o->have_scale, name = "--scale"; break;
         case O_ID0: num = &o->id0, have = &o->have_id0, name = "--id0"; break;
         case O_FALARM: num = &o->falarm, have = &o->have_falarm, name = "--false-alarm"; break;
@@ -485,10 +485,14 @@ static int parse_args(int argc, char **argv, opts *o)
     if (live)
         o->stream = 1;
     int raw = live || torsio_has_suffix(o->path, ".f32") || torsio_has_suffix(o->path, ".raw");
-    if (o->rate < 0.0 || (o->rate == 0.0 && raw)) {
-        torsio_err(CMD, "%s",
-                   raw && o->rate == 0.0 ? "raw float32 input has no header: --rate HZ is required"
-                                         : "--rate must be positive");
+    if (o->have_rate && !(o->rate > 0.0 && o->rate <= 1e7)) {
+        /* the detector's own range (TORSIO_DETECT_ERR_RATE_HIGH above 10 MHz); 0 is not "the
+         * file's rate": leave --rate out for that */
+        torsio_err(CMD, "--rate %g: want a sample rate in (0, 10 MHz] [Hz]", o->rate);
+        return 2;
+    }
+    if (!o->have_rate && raw) {
+        torsio_err(CMD, "raw float32 input has no header: --rate HZ is required");
         return 2;
     }
     if (o->channels && !raw) {

@@ -170,6 +170,11 @@ static void print_table(const torsio_drive *d, const torsio_op *op, const torsio
                 f1, i1q, w.i1d, w.psi2, w.regime, w.iq * 1e3, w.id * 1e3);
             printf("  at full torque there (i1q %.4g A): i1q %.4g A, i1d %.4g A per kN m\n",
                    w.full_i1q, w.full_iq * 1e3, w.full_i1d * 1e3);
+            if (fabs(i1q) > 1.001 * fabs(w.full_i1q))
+                fprintf(stderr,
+                        "torsio modes: note: --i1q %g A is beyond the drive's full torque at "
+                        "%g Hz (i1q %.4g A); the gains above are extrapolated\n",
+                        i1q, f1, w.full_i1q);
             printf("  field weakening from %.4g Hz at this i1q (%.4g Hz without torque); the "
                    "inverter's voltage limit at rated flux (no torque) at %.4g Hz\n",
                    w.onset_hz, w.onset0_hz, w.vlim_hz);
@@ -456,6 +461,11 @@ int torsio_cmd_modes(int argc, char **argv)
                 torsio_err(CMD, "--f1 %g out of range [-1e4, 1e4] Hz", x);
                 return TORSIO_EXIT_USAGE;
             }
+            if (x < 0.0)
+                torsio_err(CMD,
+                           "note: --f1 %g: the gains depend on |f1| only (the sign is the "
+                           "field's direction); shown at %g Hz",
+                           x, fabs(x));
             f1 = fabs(x);
             break;
         case O_I1Q:

@@ -42,7 +42,8 @@ static void usage(FILE *f)
             "  --print-scenario print the effective scenario as JSON and exit\n"
             "  -o FILE          output, .flac (24-bit, at most 8 channels per file; the rest go\n"
             "                   to FILE-stem.auxN.flac) or .wav (32-bit float); it must not be\n"
-            "                   (nor its sidecar FILE-stem.json) an input of the command\n\n"
+            "                   (nor its sidecar FILE.json, e.g. out.flac.json) an input\n"
+            "                   of the command\n\n"
             "Options take --opt=value or --opt value; -- ends the options. Exit status: 0 done,\n"
             "1 the simulation or a file failed, 2 usage error.\n");
 }
@@ -170,6 +171,12 @@ int torsio_cmd_sim(int argc, char **argv)
         case O_DURATION:
             if (torsio_parse_double(CMD, "--duration", optarg, &duration) != 0)
                 return TORSIO_EXIT_USAGE;
+            if (!(duration >= 1e-3 && duration <= 3600.0)) {
+                /* the scenario's own bounds (sim/scenario.c), checked here so that a bad
+                 * value on the command line is a usage error (2) like --level's */
+                torsio_err(CMD, "--duration: %g is outside [0.001, 3600] s", duration);
+                return TORSIO_EXIT_USAGE;
+            }
             break;
         default:
             if (torsio_common_option(CMD, c, optarg, &co) <= 0)

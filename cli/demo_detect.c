@@ -66,13 +66,30 @@ int sim_demo_detect(const torsio_drive *d, const float *i1q, int64_t n, double f
     }
     torsio_detect_destroy(det);
 
+    /* Events complete in the order they clear; list them by start (insertion sort, stable). */
+    for (int k = 1; k < nd; k++) {
+        torsio_event e = done[k];
+        int j = k;
+        for (; j > 0 && done[j - 1].start > e.start; j--)
+            done[j] = done[j - 1];
+        done[j] = e;
+    }
     for (int k = 0; k < nd; k++) {
         const torsio_event *e = &done[k];
         fprintf(out, "    detect  %-7s %8.3f .. %8.3f s", kind_name(e->kind), (double)e->start / fs,
                 (double)e->end / fs);
-        if (e->kind != TORSIO_EV_SLIP)
-            fprintf(out, "  %.2f Hz, i1q %.2f A ~ axle %.1f kN m, zeta %+.4f", e->freq_hz, e->amp_A,
-                    e->axle_kNm, e->zeta);
+        if (e->kind != TORSIO_EV_SLIP) {
+            /* an unknown figure (NaN: no damping estimate, the loop open) is said, not printed */
+            fprintf(out, "  %.2f Hz, i1q %.2f A", e->freq_hz, e->amp_A);
+            if (isfinite(e->axle_kNm))
+                fprintf(out, " ~ axle %.1f kN m", e->axle_kNm);
+            else
+                fprintf(out, ", axle torque unknown");
+            if (isfinite(e->zeta))
+                fprintf(out, ", zeta %+.4f", e->zeta);
+            else
+                fprintf(out, ", damping unknown");
+        }
         fprintf(out, "\n");
     }
     /* Latencies against the first label of each kind and against the protection. */
@@ -88,9 +105,12 @@ int sim_demo_detect(const torsio_drive *d, const float *i1q, int64_t n, double f
             } else {
                 fprintf(out, "    first %s label (%.3f s): flagged at %.3f s, %+.0f ms",
                         kind_name(ek), l->start, t, 1e3 * (t - l->start));
-                if (kind == TORSIO_LABEL_SLIP && !isnan(truth->antislip_detect_time))
-                    fprintf(out, "; speed-based protection at %.3f s (detector %.0f ms earlier)",
-                            truth->antislip_detect_time, 1e3 * (truth->antislip_detect_time - t));
+                if (kind == TORSIO_LABEL_SLIP && !isnan(truth->antislip_detect_time)) {
+                    double lead_ms = 1e3 * (truth->antislip_detect_time - t);
+                    fprintf(out, "; speed-based protection at %.3f s (detector %.0f ms %s)",
+                            truth->antislip_detect_time, fabs(lead_ms),
+                            lead_ms >= 0.0 ? "earlier" : "later");
+                }
                 fprintf(out, "\n");
             }
             break;

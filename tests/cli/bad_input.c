@@ -174,6 +174,8 @@ static const bad_case cases[] = {
     {NULL, "sim --level=nan -o a.flac", 2, "not a finite number"},
     {NULL, "sim --seed=-1 -o a.flac", 2, "--seed"},
     {NULL, "sim --duration=abc -o a.flac", 2, "--duration"},
+    {NULL, "sim --duration -1 -o a.flac", 2, "--duration: -1 is outside [0.001, 3600] s"},
+    {NULL, "sim --duration 1e9 -o a.flac", 2, "outside [0.001, 3600] s"},
     {NULL, "sim --no-antislip=1 -o a.flac", 2, "takes no value"},
     {NULL, "sim -o a.mp3", 2, ".flac or .wav"},
     {NULL, "sim", 2, "no output file"},
@@ -216,6 +218,8 @@ static const bad_case cases[] = {
     /* modes: options */
     {NULL, "modes --sweep dampnig", 2, "did you mean 'damping'"},
     {NULL, "modes --speed 0", 2, "out of range"},
+    {NULL, "modes --f1 -30", 0, "depend on |f1| only"},
+    {NULL, "modes --f1 30 --i1q 5000", 0, "beyond the drive's full torque at 30 Hz"},
     {NULL, "modes --creep 0.1 --damping 5", 2, "exclude each other"},
     {NULL, "modes --plot m.png", 2, "--sweep"},
     {NULL, "modes --sweep damping --plot m.jpg", 2, ".png, .svg or .pdf"},
