@@ -184,7 +184,7 @@ int torsio_cmd_demo(int argc, char **argv)
     torsio_drive d;
     if (drive_path) {
         if (torsio_drive_load(drive_path, &d, msg, sizeof msg) != 0) {
-            torsio_err(CMD, "drive %s: %s", drive_path, msg);
+            torsio_err(CMD, "drive %s", msg); /* msg begins with the path */
             return 1;
         }
     } else {

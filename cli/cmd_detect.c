@@ -715,7 +715,7 @@ int torsio_cmd_detect(int argc, char **argv)
     torsio_drive drive;
     if (o.drive) {
         if (torsio_drive_load(o.drive, &drive, msg, sizeof msg) != 0) {
-            torsio_err(CMD, "drive %s: %s", o.drive, msg);
+            torsio_err(CMD, "drive %s", msg); /* msg begins with the path */
             return 1;
         }
     } else {

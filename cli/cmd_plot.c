@@ -140,7 +140,7 @@ int torsio_cmd_plot(int argc, char **argv)
     if (n_in == 0) { /* simulate the family */
         torsio_drive d;
         if (drive_path && torsio_drive_load(drive_path, &d, msg, sizeof msg) != 0) {
-            torsio_err(CMD, "drive %s: %s", drive_path, msg);
+            torsio_err(CMD, "drive %s", msg); /* msg begins with the path */
             return 1;
         }
         if (!drive_path)

@@ -38,6 +38,45 @@ static void where(const char *text, size_t off, char *out, size_t len)
     snprintf(out, len, "line %ld, column %ld (byte %zu)", line, col, off);
 }
 
+/* Up to 12 characters of text from off for a message, each control character (a newline
+ * above all) as a space, so that the message stays on one line. */
+static void near_text(const char *text, size_t len, size_t off, char *out)
+{
+    size_t n = 0;
+    for (; n < 12 && off + n < len; n++) {
+        unsigned char c = (unsigned char)text[off + n];
+        out[n] = c < 0x20 || c == 0x7f ? ' ' : (char)c;
+    }
+    out[n] = '\0';
+}
+
+/* Offset of the first trailing comma in text[0, end) (a ',' followed, after white space, by
+ * '}' or ']'; outside strings), or end if there is none: cJSON reports such an error where it
+ * gave up, which can be the end of the text, far from the comma. */
+static size_t trailing_comma(const char *text, size_t end)
+{
+    int in_str = 0;
+    for (size_t k = 0; k < end; k++) {
+        char c = text[k];
+        if (in_str) {
+            if (c == '\\')
+                k++;
+            else if (c == '"')
+                in_str = 0;
+        } else if (c == '"') {
+            in_str = 1;
+        } else if (c == ',') {
+            size_t j = k + 1;
+            while (j < end &&
+                   (text[j] == ' ' || text[j] == '\t' || text[j] == '\n' || text[j] == '\r'))
+                j++;
+            if (j < end && (text[j] == '}' || text[j] == ']'))
+                return k;
+        }
+    }
+    return end;
+}
+
 /* Deepest bracket nesting in text[0, end). */
 static int depth_upto(const char *text, size_t end)
 {
@@ -100,14 +139,24 @@ cJSON *torsio_json_strict_parse(const char *text, size_t len, char *msg, size_t 
     if (!root) {
         const char *e = cJSON_GetErrorPtr();
         size_t off = e && e >= text && e <= text + len ? (size_t)(e - text) : 0;
+        size_t comma = trailing_comma(text, off < len ? off + 1 : len);
+        char near[16];
         where(text, off, at, sizeof at);
-        if (depth_upto(text, off < len ? off + 1 : len) > TORSIO_JSON_MAX_DEPTH)
+        if (depth_upto(text, off < len ? off + 1 : len) > TORSIO_JSON_MAX_DEPTH) {
             jmsg(msg, msg_len, "nested too deeply (more than %d levels) at %s",
                  TORSIO_JSON_MAX_DEPTH, at);
-        else if (off + strspn(text + off, " \t\r\n") >= len)
+        } else if (comma < len && comma <= off) {
+            where(text, comma, at, sizeof at);
+            jmsg(msg, msg_len,
+                 "malformed JSON: a comma before a closing bracket at %s (JSON has no trailing "
+                 "commas)",
+                 at);
+        } else if (off + strspn(text + off, " \t\r\n") >= len) {
             jmsg(msg, msg_len, "malformed JSON: the text ends inside a value at %s", at);
-        else
-            jmsg(msg, msg_len, "malformed JSON at %s, near '%.12s'", at, text + off);
+        } else {
+            near_text(text, len, off, near);
+            jmsg(msg, msg_len, "malformed JSON at %s, near '%s'", at, near);
+        }
         return NULL;
     }
     size_t off = end ? (size_t)(end - text) : len;
@@ -116,12 +165,13 @@ cJSON *torsio_json_strict_parse(const char *text, size_t len, char *msg, size_t 
         off++;
     if (off < len) {
         where(text, off, at, sizeof at);
-        char c = text[off];
-        jmsg(msg, msg_len, "%s at %s, near '%.12s'",
+        char c = text[off], near[16];
+        near_text(text, len, off, near);
+        jmsg(msg, msg_len, "%s at %s, near '%s'",
              c == '{' || c == '[' || c == '"' || c == '-' || (c >= '0' && c <= '9')
                  ? "a second JSON value after the first"
                  : "text after the JSON value",
-             at, text + off);
+             at, near);
         cJSON_Delete(root);
         return NULL;
     }

@@ -34,7 +34,14 @@ int main(void)
     expect_json("{\"a\": 1}\0 ", 10, "NUL byte at line 1, column 9 (byte 8)");
     expect_json("{\"a\": {\"b\": 1, \"b\": 2}}", 0, "duplicate key \"a.b\"");
     expect_json("[{\"k\": 1}, {\"k\": 2, \"k\": 3}]", 0, "duplicate key \"k\"");
-    expect_json("{\"a\": [1, 2,]}", 0, "malformed JSON at line 1");
+    expect_json("{\"a\": [1, 2,]}", 0,
+                "a comma before a closing bracket at line 1, column 12 (byte 11)");
+    /* a trailing comma on an earlier line is named there, not where cJSON gave up (the end) */
+    expect_json("{\n \"duration\": 2,\n \"v0\": 5,\n}\n", 0,
+                "a comma before a closing bracket at line 3, column 9");
+    expect_json("{\"a\": 1, \"b\": [\"x,]\"]}", 0, NULL);  /* inside a string it is text */
+    expect_json("{\"a\": 1,\n  \"b\" 2}", 0, "near '2}'"); /* the quote stays on one line */
+    expect_json("{\"a\": [1,\n 2]} x\ny", 0, "near 'x y'");
     expect_json("{\"a\": ", 0, "ends inside a value");
     static char deep[2 * 1100 + 1];
     for (int k = 0; k < 1100; k++) {
