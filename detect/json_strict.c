@@ -50,37 +50,14 @@ static void near_text(const char *text, size_t len, size_t off, char *out)
     out[n] = '\0';
 }
 
-/* Offset of the first trailing comma in text[0, end) (a ',' followed, after white space, by
- * '}' or ']'; outside strings), or end if there is none: cJSON reports such an error where it
- * gave up, which can be the end of the text, far from the comma. */
-static size_t trailing_comma(const char *text, size_t end)
-{
-    int in_str = 0;
-    for (size_t k = 0; k < end; k++) {
-        char c = text[k];
-        if (in_str) {
-            if (c == '\\')
-                k++;
-            else if (c == '"')
-                in_str = 0;
-        } else if (c == '"') {
-            in_str = 1;
-        } else if (c == ',') {
-            size_t j = k + 1;
-            while (j < end &&
-                   (text[j] == ' ' || text[j] == '\t' || text[j] == '\n' || text[j] == '\r'))
-                j++;
-            if (j < end && (text[j] == '}' || text[j] == ']'))
-                return k;
-        }
-    }
-    return end;
-}
-
-/* Deepest bracket nesting in text[0, end). */
-static int depth_upto(const char *text, size_t end)
+/* One pass over text[0, end) outside strings: the deepest bracket nesting (returned) and the
+ * offset of the first trailing comma (a ',' followed, after white space, by '}' or ']'; *comma,
+ * end if there is none). cJSON reports a trailing comma where it gave up, which can be the end
+ * of the text, far from the comma. */
+static int scan_upto(const char *text, size_t end, size_t *comma)
 {
     int d = 0, dmax = 0, in_str = 0;
+    *comma = end;
     for (size_t k = 0; k < end; k++) {
         char c = text[k];
         if (in_str) {
@@ -95,6 +72,13 @@ static int depth_upto(const char *text, size_t end)
                 dmax = d;
         } else if (c == ']' || c == '}') {
             d--;
+        } else if (c == ',' && *comma == end) {
+            size_t j = k + 1; /* text need not end in a NUL: no strspn */
+            while (j < end &&
+                   (text[j] == ' ' || text[j] == '\t' || text[j] == '\r' || text[j] == '\n'))
+                j++;
+            if (j < end && (text[j] == '}' || text[j] == ']'))
+                *comma = k;
         }
     }
     return dmax;
@@ -139,10 +123,11 @@ cJSON *torsio_json_strict_parse(const char *text, size_t len, char *msg, size_t 
     if (!root) {
         const char *e = cJSON_GetErrorPtr();
         size_t off = e && e >= text && e <= text + len ? (size_t)(e - text) : 0;
-        size_t comma = trailing_comma(text, off < len ? off + 1 : len);
+        size_t comma;
+        int depth = scan_upto(text, off < len ? off + 1 : len, &comma);
         char near[16];
         where(text, off, at, sizeof at);
-        if (depth_upto(text, off < len ? off + 1 : len) > TORSIO_JSON_MAX_DEPTH) {
+        if (depth > TORSIO_JSON_MAX_DEPTH) {
             jmsg(msg, msg_len, "nested too deeply (more than %d levels) at %s",
                  TORSIO_JSON_MAX_DEPTH, at);
         } else if (comma < len && comma <= off) {
