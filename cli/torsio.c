@@ -46,11 +46,15 @@ int main(int argc, char **argv)
         return TORSIO_EXIT_USAGE;
     }
     const char *c = argv[1];
-    if (strcmp(c, "--help") == 0 || strcmp(c, "-h") == 0) {
+    size_t cl = strlen(c);
+    /* unambiguous prefixes of the long options, as in every command (--vers, --he) */
+    int pre_help = cl > 2 && strncmp(c, "--help", cl) == 0;
+    int pre_vers = cl > 2 && strncmp(c, "--version", cl) == 0;
+    if (pre_help || strcmp(c, "-h") == 0) {
         usage(stdout);
         return TORSIO_EXIT_OK;
     }
-    if (strcmp(c, "--version") == 0 || strcmp(c, "-V") == 0) {
+    if (pre_vers || strcmp(c, "-V") == 0) {
         printf("torsio %s\n", TORSIO_VERSION_STRING);
         return TORSIO_EXIT_OK;
     }
@@ -74,15 +78,16 @@ int main(int argc, char **argv)
     for (size_t k = 0; k < NCMDS; k++)
         names[k] = cmds[k].name;
     const char *best = c[0] == '-' ? NULL : torsio_suggest(c, names, NCMDS);
+    /* one line, as the commands do for their options; the list is one --help away */
     if (c[0] == '-')
         fprintf(stderr,
                 "torsio: unknown option '%s' (options before a command: --help, "
-                "--version)\n\n",
+                "--version)\n",
                 c);
     else if (best)
-        fprintf(stderr, "torsio: unknown command '%s' (did you mean '%s'?)\n\n", c, best);
+        fprintf(stderr, "torsio: unknown command '%s' (did you mean '%s'? usage: torsio --help)\n",
+                c, best);
     else
-        fprintf(stderr, "torsio: unknown command '%s'\n\n", c);
-    usage(stderr);
+        fprintf(stderr, "torsio: unknown command '%s' (usage: torsio --help)\n", c);
     return TORSIO_EXIT_USAGE;
 }

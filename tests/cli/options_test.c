@@ -76,6 +76,13 @@ int main(void)
           cli_errtxt);
     CHECK(cli_exec(NULL, "xyzzy") == 2 && !strstr(cli_errtxt, "did you mean"), "xyzzy suggests: %s",
           cli_errtxt);
+    /* one line for a wrong command, not the whole usage; top-level options take prefixes too */
+    CHECK(cli_exec(NULL, "simm") == 2 && !strstr(cli_errtxt, "commands:") &&
+              strstr(cli_errtxt, "usage: torsio --help"),
+          "simm prints the whole usage: %s", cli_errtxt);
+    CHECK(cli_exec(NULL, "--vers") == 0 && strncmp(cli_out, "torsio ", 7) == 0, "--vers: %s%s",
+          cli_out, cli_errtxt);
+    CHECK(cli_exec(NULL, "--he") == 0 && strstr(cli_out, "usage: torsio"), "--he: %s", cli_errtxt);
     CHECK(cli_exec(NULL, "sim --sed 3 -o a.flac") == 2 &&
               strstr(cli_errtxt, "did you mean '--seed'"),
           "--sed: %s", cli_errtxt);
