@@ -62,11 +62,16 @@ static void usage(FILE *f)
         "  --min-len S     events shorter than this are reported apart (default 0.1, the\n"
         "                  detector's minimum duration)\n"
         "  --max-traces N  only the first N test traces\n"
+        "  --quiet         no progress lines on stderr\n"
         "synth     the detector's acceptance procedure (synthetic i1q: P_d against SNR, band\n"
         "          coverage, onset time, sustained, interference, noise steps, glitches,\n"
         "          rates) as a table, one column per detector\n"
         "speed     detector samples/s per core and ns/sample, state bytes, heap growth after\n"
-        "          create; simulator and dataset generation speed; medians of --runs (5)\n\n"
+        "          create; simulator and dataset generation speed; medians of --runs (5)\n"
+        "  --runs N        repetitions, the median reported (default 5)\n"
+        "  --seconds S     signal length per detector run [s] (default 60)\n"
+        "  --no-sim        skip the simulator's speed\n"
+        "  --no-dataset    skip the dataset generation's speed\n\n"
         "exit status: 0 done, 1 the run failed (bad set, unreadable trace), 2 usage error.\n",
         torsio_bench_detector_names());
 }
