@@ -204,6 +204,8 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
 {
     const int M = det->M;
     flagstate *ft = &det->fl[TORSIO_EV_TORSION - 1], *fw = &det->fl[TORSIO_EV_WARNING - 1];
+    /* the runaway cue's falls numbered for the event figures (det_events.c) */
+    det_fall_track(det);
     if (!bk->trusted) { /* a gap: hold */
         det->fp_prev = 0;
         for (int k = 0; k < 3; k++)
@@ -417,10 +419,12 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
         if (!(ev_s <= ft->amp_rep)) { /* NaN: the first raised block */
             ft->amp_rep = ev_s;
             ft->ipa_rep = det_ipa_snap(det, f_ev_now);
+            ft->fall_rep = det_fall_snap(det);
         }
         if (keep && det->since_tr >= det->N / det->H + nb - 1 && !(ev_s <= ft->amp_clean)) {
             ft->amp_clean = ev_s;
             ft->ipa_clean = det_ipa_snap(det, f_ev_now);
+            ft->fall_clean = det_fall_snap(det);
         }
         if (det->since_tr > 0) {
             double f_cl = event_freq_in(det, bk, det->fc_x2, 0);

@@ -49,6 +49,15 @@ static void fill_event(const torsio_detector *det, torsio_event *e, int kind, co
                  : !(is_fin(rep) && rep < pk) ? f->ipa_peak
                  : is_fin(f->amp_clean)       ? f->ipa_clean
                                               : f->ipa_rep;
+    /* a fall of |i1q| under way when that amplitude was taken and recognised as the loop open
+     * since (det_fall_snap): the loop was open from the fall on, the cue only sees it once the
+     * protection's return has not come (det_slip.c, ~1 s later) */
+    uint32_t fall = !osc                         ? 0u
+                    : !(is_fin(rep) && rep < pk) ? f->fall_peak
+                    : is_fin(f->amp_clean)       ? f->fall_clean
+                                                 : f->fall_rep;
+    if (fall != 0u && fall == det->ev_open_seq)
+        ipa = NAN;
     if (!(ipa >= 0.0) && !isnan(ipa)) /* no snapshot with a stator frequency */
         ipa = det_iq_per_axle(det, is_fin(e->freq_hz) ? e->freq_hz : det->f_mode);
     e->axle_kNm = ipa > 0 && is_fin(e->amp_A) ? e->amp_A / ipa / 1e3 : NAN;
@@ -73,11 +82,31 @@ double det_ipa_snap(const torsio_detector *det, double f)
     return det->f1_hz >= 0.0 ? det_iq_per_axle(det, f > 0.0 ? f : det->f_mode) : -1.0;
 }
 
+/* The number of the fall of |i1q| under way now (RUN_FALL, RUN_FALLEN), 0 without one: a gain
+ * taken during it is void if the cue later recognises that fall as the loop open (fill_event). */
+uint32_t det_fall_snap(const torsio_detector *det)
+{
+    return det->run_st == RUN_FALL || det->run_st == RUN_FALLEN ? det->ev_fall_seq : 0u;
+}
+
+/* Once per block: number the runaway cue's falls (a new one whenever the cue leaves RUN_IDLE)
+ * and note the last one that reached RUN_OPEN. A fall that starts and ends between two blocks
+ * gets no number, but no snapshot was taken during it either. */
+void det_fall_track(torsio_detector *det)
+{
+    if (det->run_st != RUN_IDLE && det->ev_run_prev == RUN_IDLE)
+        det->ev_fall_seq++;
+    if (det->run_st == RUN_OPEN)
+        det->ev_open_seq = det->ev_fall_seq;
+    det->ev_run_prev = det->run_st;
+}
+
 void det_snapshot(torsio_detector *det, flagstate *f, int kind, double amp)
 {
     f->amp_peak = amp;
     f->freq = f->sum_a > 0 ? f->sum_af / f->sum_a : det->f_s;
     f->ipa_peak = det_ipa_snap(det, f->freq);
+    f->fall_peak = det_fall_snap(det);
     double c = kind == TORSIO_EV_SLIP ? det->track.slip_stat : det->track.torsion_stat;
     double conf = c > 0 && is_fin(c) ? 1.0 - exp(-2.0 * c) : 0.0;
     if (conf > f->conf)
@@ -109,6 +138,7 @@ void det_raise_fs(torsio_detector *det, outbuf *o, flagstate *f, int kind, int64
     f->zeta = f->growth = NAN;
     f->amp_rep = f->amp_clean = f->freq_rep = f->freq_pp = NAN;
     f->ipa_rep = f->ipa_clean = -1.0;
+    f->fall_rep = f->fall_clean = 0u;
     f->detail = detail;
     det_snapshot(det, f, kind, amp);
     if (is_fin(freq))

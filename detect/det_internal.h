@@ -117,6 +117,10 @@ enum {
 };
 
 typedef struct flagstate {
+    /* the fall of |i1q| under way when ipa_peak, ipa_rep, ipa_clean were taken (det_fall_snap:
+     * its number det->ev_fall_seq; 0: none), so a fall recognised as the loop open later voids
+     * those gains too (det_events.c fill_event, round 15); fall_rep, fall_clean at the end */
+    uint32_t fall_peak;
     int up;           /* raised */
     uint64_t id;      /* id of the raised event */
     int64_t start;    /* sample index raised */
@@ -137,6 +141,7 @@ typedef struct flagstate {
     double sum_pn;                   /* sum of the noise power per bin while raised [A^2] */
     int nblk;                        /* blocks while raised */
     unsigned detail;                 /* TORSIO_EVD_* bits so far */
+    uint32_t fall_rep, fall_clean;   /* (fall_peak, above) */
 } flagstate;
 
 /* One explained line the front end cancels: its complex amplitude c against a phase reference
@@ -484,6 +489,11 @@ struct torsio_detector {
     double pair_hz, pair_slope;
     int64_t pair_at;
     float pair_prev[8]; /* the previous frame's family lines near the band [Hz], 0: none */
+    /* appended (round 15, det_decide.c det_fall_track): the falls of |i1q| the runaway cue has
+     * started, numbered from 1 (ev_fall_seq: the current or last one), the number of the last
+     * one it recognised as the loop open (0: none), and its state at the previous block */
+    uint32_t ev_fall_seq, ev_open_seq;
+    int ev_run_prev;
 };
 
 /* What one block gives the decisions. */
@@ -606,6 +616,8 @@ DET_HIDDEN void det_raise(torsio_detector *det, outbuf *o, int kind, int64_t ons
 DET_HIDDEN void det_clear(torsio_detector *det, outbuf *o, int kind);
 DET_HIDDEN void det_snapshot(torsio_detector *det, flagstate *f, int kind, double amp);
 DET_HIDDEN double det_ipa_snap(const torsio_detector *det, double f);
+DET_HIDDEN uint32_t det_fall_snap(const torsio_detector *det);
+DET_HIDDEN void det_fall_track(torsio_detector *det);
 /* The same for a given flag state (the unexplained lines' events); kind is its event kind. */
 DET_HIDDEN void det_raise_fs(torsio_detector *det, outbuf *o, flagstate *f, int kind, int64_t onset,
                              double amp, double freq, unsigned detail);

@@ -138,8 +138,12 @@ int main(void)
      * loop's current per axle torque, so the event reports its axle torque unknown (NaN) and
      * TORSIO_EVD_LOOP_OPEN, amp_A still i1q's; base14 divided by the closed loop's gain (3-4 x
      * high). The same oscillation on a steady 860 A: the axle torque through the gain, not
-     * marked. */
-    for (int fall = 1; fall >= 0; fall--) {
+     * marked. Last (round 15, fall = 2), the same runaway with the oscillation already ringing
+     * at the fall: 0.3 A at 3 s growing at 1.8 /s to 1 A at 3.67 s, then decaying at 1 /s. Its
+     * peak is taken while the fall is under way, before the cue recognises the runaway; the
+     * event is still up when it does, so that amplitude too was the open loop's and the axle
+     * torque is unknown (base15 reported it through the closed loop's gain). */
+    for (int fall = 2; fall >= 0; fall--) {
         rng r = {13546};
         synth_base(x, n, 860.0, 0.5, &r);
         if (fall)
@@ -149,9 +153,10 @@ int main(void)
                 if (t > 0.1)
                     x[i] += 150.0 * fmin(t - 0.1, 0.4) + 20.0 * fmax(t - 0.5, 0.0);
             }
-        const double tq = 4.3 + log(1.0 / a0) / g;
-        synth_osc(x, n, FS, f, a0, g, 4.3, tq - 4.3, 0.0, 0.0);
-        synth_osc(x, n, FS, f, 1.0, -1.0, tq, 10.0 - tq, 0.0, 2.0 * M_PI * f * (tq - 4.3));
+        const double t0 = fall == 2 ? 3.0 : 4.3, b0 = fall == 2 ? 0.3 : a0;
+        const double tq = t0 + log(1.0 / b0) / g;
+        synth_osc(x, n, FS, f, b0, g, t0, tq - t0, 0.0, 0.0);
+        synth_osc(x, n, FS, f, 1.0, -1.0, tq, 10.0 - tq, 0.0, 2.0 * M_PI * f * (tq - t0));
         synth_loop(x, n, FS, 150.0);
         for (size_t i = 0; i < n; i++)
             q[i] = (float)x[i];
@@ -159,18 +164,17 @@ int main(void)
         size_t ne = run_det(d, q, n, 1, 4096, 13546, ev, CAP);
         torsio_event e = {0};
         int got = first_event(ne, &e);
-        printf("  %s: %s at %.2f s, amp %.3f A, axle %.2f kN m, loop_open %d\n",
-               fall ? "loop-open runaway" : "steady current", got ? "event" : "no event",
-               got ? (double)e.start / FS : NAN, got ? e.amp_A : NAN, got ? e.axle_kNm : NAN,
-               got ? (e.detail & TORSIO_EVD_LOOP_OPEN) != 0 : -1);
-        CHECK(got, "%s: the oscillation flagged", fall ? "runaway" : "steady");
+        const char *what = fall == 2 ? "runaway, ringing at the fall" : fall ? "runaway" : "steady";
+        printf("  %s: %s at %.2f s, amp %.3f A, axle %.2f kN m, loop_open %d\n", what,
+               got ? "event" : "no event", got ? (double)e.start / FS : NAN, got ? e.amp_A : NAN,
+               got ? e.axle_kNm : NAN, got ? (e.detail & TORSIO_EVD_LOOP_OPEN) != 0 : -1);
+        CHECK(got, "%s: the oscillation flagged", what);
         if (!got)
             continue;
-        CHECK(isfinite(e.amp_A) && e.amp_A > 0.5, "%s: amp_A reported",
-              fall ? "runaway" : "steady");
+        CHECK(isfinite(e.amp_A) && e.amp_A > 0.5, "%s: amp_A reported", what);
         if (fall)
             CHECK(isnan(e.axle_kNm) && (e.detail & TORSIO_EVD_LOOP_OPEN),
-                  "runaway: axle torque unknown and the loop marked open (%g kN m)", e.axle_kNm);
+                  "%s: axle torque unknown and the loop marked open (%g kN m)", what, e.axle_kNm);
         else
             CHECK(isfinite(e.axle_kNm) && !(e.detail & TORSIO_EVD_LOOP_OPEN),
                   "steady: axle torque through the gain, the loop closed");
