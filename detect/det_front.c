@@ -11,8 +11,13 @@
 #include "det_internal.h"
 #include "fftw_lock.h"
 
+static void hinge_gains(torsio_detector *det);
+
+/* The front end's tables made in create (and clone): the wideband FFT's plan and buffers, and
+ * the guards' hinge gains (hinge_gains) */
 int det_fft_plan(torsio_detector *det)
 {
+    hinge_gains(det);
     det->fin = fftw_malloc(sizeof(double) * (size_t)det->NF);
     det->fout = fftw_malloc(sizeof(fftw_complex) * (size_t)(det->NF / 2 + 1));
     if (!det->fin || !det->fout)
@@ -542,8 +547,9 @@ _Static_assert(N_PROBE == 8, "K_PROBE is derived for the median of 8 probes");
 #define TR_WHITE 3.0
 
 /* Fits and subtracts from u[0..N) (orthogonal to 1, t, t^2 up to the line cancellers) the hinge
- * h_j[n] = (n - j)_+, orthogonalised against the quadratic trend, that takes the most energy. */
-static void sub_hinge(const torsio_detector *det, double *u, int N)
+ * h_j[n] = (n - j)_+, orthogonalised against the quadratic trend, that takes the most energy;
+ * returns that energy (the sum of squares taken from u; 0: none fitted). */
+static double sub_hinge(const torsio_detector *det, double *u, int N)
 {
     const double dt = 2.0 / (N - 1);
     double mu[3] = {0, 0, 0}; /* the block's moments against 1, t, t^2 */
@@ -583,11 +589,71 @@ static void sub_hinge(const torsio_detector *det, double *u, int N)
         }
     }
     if (bj < 0)
-        return;
+        return 0.0;
     for (int n = 0; n < N; n++) {
         double t = n * dt - 1.0, h = n > bj ? (double)(n - bj) : 0.0;
         u[n] -= ba * (h - bc[0] - bc[1] * t - bc[2] * t * t);
     }
+    return best;
+}
+
+/* The most one hinge of unit norm moves each guard's amplitude (det->tr_kap, in create): for
+ * every sample j sub_hinge may fit, h_j less its quadratic trend, windowed, through the guard's
+ * Goertzel bin, over the hinge's norm. A hinge's spectrum falls as 1/f^2, so a guard (two
+ * resolutions outside the band) takes little of it: on the default drive (N 66) the lower guard
+ * 0.043 and the upper 0.0068, against 0.174 for a tone at the guard's own frequency. */
+static void hinge_gains(torsio_detector *det)
+{
+    const int N = det->N, M = det->M;
+    const double dt = 2.0 / (N - 1);
+    double c[24] = {0}, s1[24], s2[24], h[BLOCK_MAX];
+    memcpy(c, det->bin_c + M, sizeof(double) * N_GUARD);
+    for (int g = 0; g < N_GUARD; g++)
+        det->tr_kap[g] = 0.0;
+    for (int j = 1; j <= N - 3; j++) {
+        double m[3] = {0, 0, 0}, cc[3], nn = 0.0;
+        for (int n = j + 1; n < N; n++) {
+            const double t = n * dt - 1.0, x = (double)(n - j);
+            m[0] += x, m[1] += x * t, m[2] += x * t * t;
+        }
+        for (int p = 0; p < 3; p++)
+            cc[p] = det->ginv[p][0] * m[0] + det->ginv[p][1] * m[1] + det->ginv[p][2] * m[2];
+        for (int n = 0; n < N; n++) {
+            const double t = n * dt - 1.0;
+            const double x = (n > j ? (double)(n - j) : 0.0) - cc[0] - cc[1] * t - cc[2] * t * t;
+            nn += x * x;
+            h[n] = x * (double)det->win[n];
+        }
+        if (!(nn > 0.0))
+            continue;
+        det_goertzel(h, N, c, 24, s1, s2, -1);
+        for (int g = 0; g < N_GUARD; g++) {
+            const double complex z = (s1[g] - det->bin_e[M + g] * s2[g]) * det->bin_g[M + g];
+            det->tr_kap[g] = fmax(det->tr_kap[g], cabs(z) / sqrt(nn));
+        }
+    }
+}
+
+/* The bound's rounding margin (relative): the guards and the norms are sums of at most BLOCK_MAX
+ * terms, each good to about 1e-16; 1e-6 covers their error many times over and skips nothing
+ * that a bound without it would keep */
+#define TR_SLACK 1e-6
+
+/* 1 when no r more hinges fitted to a block whose residual beside the trend has the sum of
+ * squares e can bring every guard of power x2g[0..N_GUARD) to lim or under (the cleaned block's
+ * first test): each hinge subtracted is the projection of what the ones before it left, so their
+ * norms' squares sum to at most e, their norms to at most sqrt(r e), and a guard's amplitude
+ * moves by at most tr_kap times that. A necessary condition of the acceptance, not a guess: the
+ * cleaning it skips would have left the block as it is. */
+static int hinges_hopeless(const torsio_detector *det, const double *x2g, double e, int r,
+                           double lim)
+{
+    const double reach = sqrt(r * fmax(e, 0.0)) * (1.0 + TR_SLACK);
+    const double sl = sqrt(lim) * (1.0 + TR_SLACK);
+    for (int g = 0; g < N_GUARD; g++)
+        if (sqrt(x2g[g]) - det->tr_kap[g] * (1.0 + TR_SLACK) * reach > sl)
+            return 1;
+    return 0;
 }
 
 /* The noise per bin of a block from its probes (det_block pn, pn_dof; on_block) */
@@ -615,13 +681,21 @@ static double block_noise(const torsio_detector *det, det_block *bk)
 
 /* A block whose guards show a transient: the hinges subtracted (above), one after the other; the
  * cleaned block and its bank replace det->work and bk once its guards and probes' median are
- * under TR_WHITE x the white floor. */
-static void clean_transient(torsio_detector *det, det_block *bk)
+ * under TR_WHITE x the white floor. pretest 1: no hinge is fitted where hinges_hopeless shows
+ * that none could pass (on_block); 0: every hinge is fitted (round 14; det_clean_block). Returns
+ * the hinges fitted. */
+static int clean_transient(torsio_detector *det, det_block *bk, int pretest)
 {
     const int N = det->N;
-    double u[BLOCK_MAX], v[BLOCK_MAX];
-    for (int n = 0; n < N; n++) /* the block before the window (the Hann window has no zero) */
+    double u[BLOCK_MAX], v[BLOCK_MAX], e = 0.0;
+    for (int n = 0; n < N; n++) { /* the block before the window (the Hann window has no zero) */
         u[n] = det->work[n] / (double)det->win[n];
+        e += u[n] * u[n];
+    }
+    /* a line in a guard, or a transient whose guard power the hinges cannot reach: no fit */
+    const double lim = TR_WHITE * det->S_in * det->pn_per_S;
+    if (pretest && hinges_hopeless(det, bk->x2 + det->M, e, TR_HINGES, lim))
+        return 0;
     /* the guards' and probes' coefficients, one pass of the Goertzel kernel (a line in a guard
      * is no transient: the test is done on these alone, the bank only once it passes) */
     const int M = det->M, ng = N_GUARD + N_PROBE;
@@ -630,8 +704,10 @@ static void clean_transient(torsio_detector *det, det_block *bk)
     memcpy(c, det->bin_c + M, sizeof(double) * (size_t)ng);
     det_block cb;
     memcpy(&cb, bk, sizeof cb);
+    int fitted = 0;
     for (int k = 0; k < TR_HINGES; k++) {
-        sub_hinge(det, u, N);
+        e -= sub_hinge(det, u, N);
+        fitted++;
         for (int n = 0; n < N; n++)
             v[n] = u[n] * (double)det->win[n];
         det_goertzel(v, N, c, 24, s1, s2, -1);
@@ -639,15 +715,32 @@ static void clean_transient(torsio_detector *det, det_block *bk)
             double complex z = (s1[i] - det->bin_e[M + i] * s2[i]) * det->bin_g[M + i];
             cb.x2[M + i] = creal(z) * creal(z) + cimag(z) * cimag(z);
         }
-        const double pm = block_noise(det, &cb), lim = TR_WHITE * det->S_in * det->pn_per_S;
+        const double pm = block_noise(det, &cb);
         if (fmax(cb.x2[M], cb.x2[M + 1]) <= lim && pm <= lim) {
             bank_of(det, v, &cb);
             block_noise(det, &cb);
             memcpy(bk, &cb, sizeof cb);
             memcpy(det->work, v, sizeof(double) * (size_t)N);
-            return;
+            return fitted;
         }
+        if (pretest && k + 1 < TR_HINGES &&
+            hinges_hopeless(det, cb.x2 + M, e, TR_HINGES - k - 1, lim))
+            break;
     }
+    return fitted;
+}
+
+int det_clean_block(torsio_detector *det, const double *u, det_block *bk, int mode)
+{
+    memset(bk, 0, sizeof *bk);
+    for (int n = 0; n < det->N; n++)
+        det->work[n] = u[n] * (double)det->win[n];
+    bank_of(det, det->work, bk);
+    bk->trusted = 1;
+    block_noise(det, bk);
+    if (mode < 0 || !(fmax(bk->x2[det->M], bk->x2[det->M + 1]) > SLOPE_GUARD * bk->pn))
+        return -1;
+    return clean_transient(det, bk, mode);
 }
 
 static void on_block(torsio_detector *det, outbuf *o)
@@ -668,7 +761,7 @@ static void on_block(torsio_detector *det, outbuf *o)
     block_noise(det, &bk);
     if (bk.trusted && fmax(bk.x2[det->M], bk.x2[det->M + 1]) > SLOPE_GUARD * bk.pn &&
         !det_slip_context(det))
-        clean_transient(det, &bk);
+        clean_transient(det, &bk, 1);
     det->pn_blk = bk.pn;
     det_side_bank(det, &bk);
     det_track_block(det, &bk);

@@ -210,6 +210,10 @@ struct torsio_detector {
     double amp2_gain;  /* |X|^2 -> squared amplitude [A^2] of a tone at a bin centre */
     double pn_per_S;   /* noise power per bin [A^2] per two-sided input PSD [A^2/Hz] */
     double ginv[3][3]; /* inverse Gram matrix of 1, t, t^2 over a block */
+    /* per guard bin, the most a hinge of unit norm beside the quadratic trend moves the guard's
+     * amplitude, over every sample the hinge may start at [A per A of the hinge's norm]
+     * (det_front.c hinge_gains, made with the FFT's plan; clean_transient) */
+    double tr_kap[N_GUARD];
     /* local floor: the bank's grid continued n_side bins beyond it on each side, so that every
      * bank bin b has bins at b +- n_side (the Hann main lobe's nulls, 2 resolutions) */
     int n_side;
@@ -562,6 +566,14 @@ DET_HIDDEN double det_log_i0(double u);
  * CPU has, 0: SSE2 lanes, 1: AVX lanes (-1 returned where the CPU lacks AVX), all bitwise equal. */
 DET_HIDDEN int det_goertzel(const double *v, int N, const double *c, int nb, double *s1, double *s2,
                             int variant);
+
+/* det_front.c: on_block's transient cleaning (the hinges) of the block u[0..det->N) (trend
+ * removed, lines cancelled, before the window; tests): its bank and noise into *bk and
+ * det->work, then, where a guard is over SLOPE_GUARD x the noise (outside a slip), the hinges as
+ * on_block fits them (mode 1) or every hinge fitted whatever the guards' bound says (0: round
+ * 14's cleaning); mode -1: the bank alone. Returns the hinges fitted, -1 where none was tried;
+ * modes 0 and 1 leave the same *bk and det->work. */
+DET_HIDDEN int det_clean_block(torsio_detector *det, const double *u, det_block *bk, int mode);
 
 /* det_front.c: the local-floor bins of a sloped block; det_decide.c: slip context */
 DET_HIDDEN void det_side_bank(torsio_detector *det, det_block *bk);

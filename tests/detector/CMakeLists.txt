@@ -21,6 +21,9 @@ torsio_test(detector_slip_raise SOURCES slip_raise.c LIBS ${DET_LIBS} TIMEOUT 12
 torsio_test(detector_amplitude SOURCES amplitude.c LIBS ${DET_LIBS} TIMEOUT 120)
 # Torsion under piecewise-linear transients outside the slip context (detect/det_front.c).
 torsio_test(detector_transient SOURCES transient.c LIBS ${DET_LIBS} TIMEOUT 120)
+# The transient cleaning's pre-test leaves every block as round 14's cleaning did (det_front.c).
+torsio_test(detector_hinge SOURCES hinge.c LIBS ${DET_LIBS} TIMEOUT 60)
+target_include_directories(detector_hinge PRIVATE ${PROJECT_SOURCE_DIR}/detect)
 target_link_options(detector_noalloc PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc
                     -Wl,--wrap=realloc -Wl,--wrap=free -Wl,--wrap=aligned_alloc)
 
