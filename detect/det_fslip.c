@@ -36,6 +36,25 @@
     1.2 /* the limit over a_max: the loop's own overshoot after a torque step moves f1 by up to
            ~10 % of a_max for a mean (lower: earlier and more such flags) */
 
+#define FSLIP_NL                                                                                   \
+    8 /* Level steps over 0..1 the least adhesion peak is sought over (on the TUNE drives' curves
+         the peak creep falls monotonically with the Level, so the dry end decides; the steps
+         only guard a drive whose curves do not) */
+
+/* The least slip velocity [m/s] at which the adhesion curve of some Level peaks at train speed v:
+ * min over L of s_peak(L, v) max(|v|, v_min) (docs/model.md §2: the creep is the slip velocity
+ * over max(|v|, v_min)); 0 for a drive without adhesion figures (the spin-up alone, as before). */
+static double least_peak_w(const torsio_drive *d, double v)
+{
+    double best = HUGE_VAL, vc = fmax(fabs(v), d->v_min);
+    for (int l = 0; l <= FSLIP_NL; l++) {
+        double sp = 0.0;
+        torsio_adhesion_peak(d, (double)l / FSLIP_NL, fabs(v), &sp, NULL);
+        best = fmin(best, sp * vc);
+    }
+    return isfinite(best) && best > 0.0 ? best : 0.0;
+}
+
 int det_fslip_now(torsio_detector *det)
 {
     const int R = FSLIP_SPAN + 1;
@@ -70,9 +89,29 @@ int det_fslip_now(torsio_detector *det)
         det->fsl_hold--;
     double a = det->fsl_k * (f1 - f0) * det->fs / (double)dt;
     det->fsl_cnt = fabs(a) > det->fsl_lim && det->fsl_hold == 0 ? det->fsl_cnt + 1 : 0;
-    /* the slip statistic's share (threshold-normalised like the i1q cues': >= 1 over the limit),
-     * so a slip raised from f1 carries a confidence */
+    /* A slip label is a creep past its adhesion curve's peak (docs/bench.md), not a spin-up. At
+     * an adhesion drop whose new curve still carries the force the wheel spins up to its new
+     * stable creep and settles, and a protection that trips at a slip velocity or an acceleration
+     * (0.55-1 m/s, 2.2-5 m/s^2 on the TUNE drives) cuts the torque there, short of the peaks at
+     * speed (0.036-0.097 of v on the default drive's curves: 0.7-1.9 m/s at 20 m/s). So a spin-up
+     * is slip evidence once the wheel has gained, since it began (the oldest mean of its first
+     * span over the limit), the least slip velocity at which any Level's curve peaks at the speed
+     * it began from (the wheel's, creep neglected): from zero creep no wheel is past a peak
+     * before. The creep it had before is not known from f1 and is left out: a wheel creeping near
+     * its peak already (a slow Level decline, a torque rise into the limit) is flagged later than
+     * its creep passes the peak, or, if its acceleration falls under the limit first, not by
+     * this cue. */
+    if (det->fsl_cnt == 0) {
+        det->fsl_base = 0.0;
+    } else if (det->fsl_cnt == 1) {
+        det->fsl_base = f0;
+        det->fsl_wpk = least_peak_w(&det->drive, det->fsl_k * f0);
+    }
+    double dw = det->fsl_base > 0.0 ? det->fsl_k * fabs(f1 - det->fsl_base) : 0.0;
+    /* the slip statistic's share (threshold-normalised like the i1q cues': >= 1 over the limit
+     * and past the least peak), so a slip raised from f1 carries a confidence */
     if (det->fsl_hold == 0 && isfinite(a))
-        det->fsl_ratio = fabs(a) / det->fsl_lim;
-    return det->fsl_cnt >= FSLIP_NB;
+        det->fsl_ratio =
+            fmin(fabs(a) / det->fsl_lim, det->fsl_wpk > 0.0 ? dw / det->fsl_wpk : HUGE_VAL);
+    return det->fsl_cnt >= FSLIP_NB && det->fsl_base > 0.0 && dw >= det->fsl_wpk;
 }

@@ -498,6 +498,10 @@ struct torsio_detector {
      * one it recognised as the loop open (0: none), and its state at the previous block */
     uint32_t ev_fall_seq, ev_open_seq;
     int ev_run_prev;
+    /* appended (det_fslip.c, round 15): the stator frequency where the present spin-up began
+     * [Hz] (0: none), and the least slip velocity at which an adhesion curve of some Level peaks
+     * at the train's speed then [m/s] */
+    double fsl_base, fsl_wpk;
 };
 
 /* What one block gives the decisions. */

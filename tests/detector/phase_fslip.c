@@ -25,10 +25,13 @@
 #define FS  5000.0
 #define DUR 8.0
 
-/* f1 [Hz] and its angle: 20 Hz + f1_dot t; at t_drop a spin-up of 2.3 Hz over 40 ms (raised
- * cosine), then f1 rising at 10 Hz/s more. */
+/* f1 [Hz] and its angle: f0 + f1_dot t (f0 0: 20 Hz); at t_drop a spin-up of jump Hz (0: 2.3)
+ * over 40 ms (raised cosine), then f1 rising at 10 Hz/s more, or (settle) at f1_dot again: the
+ * wheel at its new stable creep. */
 typedef struct scase {
     double f1_dot, t_drop, t_step, step_A; /* the step: to 600 + step_A at t_step for 1 s */
+    double f0, jump;
+    int settle;
 } scase;
 
 /* the default drive's slip frequency per ampere of i1q [Hz/A]: R2 / L2 / (2 pi id0), L2 = Lh +
@@ -37,10 +40,11 @@ typedef struct scase {
 
 static double f1_at(const scase *c, double t)
 {
-    double f = 20.0 + c->f1_dot * t;
+    double f = (c->f0 > 0.0 ? c->f0 : 20.0) + c->f1_dot * t, j = c->jump > 0.0 ? c->jump : 2.3;
     if (c->t_drop >= 0.0 && t > c->t_drop) {
         double u = t - c->t_drop;
-        f += u < 0.04 ? 2.3 * 0.5 * (1.0 - cos(M_PI * u / 0.04)) : 2.3 + 10.0 * (u - 0.04);
+        f += u < 0.04 ? j * 0.5 * (1.0 - cos(M_PI * u / 0.04))
+                      : j + (c->settle ? 0.0 : 10.0 * (u - 0.04));
     }
     return f;
 }
@@ -105,7 +109,7 @@ static double first_slip(const scase *c, int hand_f1)
 
 int main(void)
 {
-    scase drop = {2.0, 5.0, -1.0, 0.0};
+    scase drop = {2.0, 5.0, -1.0, 0.0, 0.0, 0.0, 0};
     double t = first_slip(&drop, 1), t0 = first_slip(&drop, 0);
     printf("spin-up at 5 s, i1q rising 15 A: slip raised at %.3f s with f1 handed over, %.3f s "
            "without\n",
@@ -118,9 +122,24 @@ int main(void)
     CHECK(first_conf >= 0.8 && first_conf <= 1.0,
           "spin-up: slip raised from f1 with confidence %.3f (want 0.8 .. 1)", first_conf);
     CHECK(t0 < 0.0 || t0 > 5.3, "without f1 the i1q cues alone: %.3f s", t0);
+    /* A slip label is a creep past its adhesion curve's peak, not a spin-up (round 15). At 60 Hz
+     * (19 m/s on the default drive) the driest curve peaks at a slip velocity of 0.036 x 19 m/s =
+     * 0.68 m/s, 2.1 Hz of f1: a wheel that gains 1.5 Hz (0.48 m/s) within 40 ms and then runs on
+     * at its new creep (an adhesion drop the new curve still carries; the protection tripping on
+     * the acceleration) passed no peak and raises no slip (the cue before round 15 did: 12 m/s^2
+     * over its limit for three means). The same spin-up running on (2.3 Hz, then 10 Hz/s) is past
+     * that peak within the 40 ms and is flagged as at 20 Hz. */
+    scase settle = {2.0, 5.0, -1.0, 0.0, 60.0, 1.5, 1};
+    double ts = first_slip(&settle, 1);
+    printf("spin-up of 0.48 m/s at 19 m/s that settles: first slip %.3f s\n", ts);
+    CHECK(ts < 0.0, "spin-up short of every adhesion peak: slip raised at %.3f s", ts);
+    scase run60 = {2.0, 5.0, -1.0, 0.0, 60.0, 0.0, 0};
+    double tr = first_slip(&run60, 1);
+    printf("spin-up running on at 19 m/s: slip raised at %.3f s\n", tr);
+    CHECK(tr >= 5.0 && tr <= 5.1, "spin-up past the peak at 19 m/s: slip raised at %.3f s", tr);
     const double steps[3] = {-300.0, -500.0, -600.0};
     for (int i = 0; i < 3; i++) {
-        scase quiet = {2.0, -1.0, 3.0, steps[i]};
+        scase quiet = {2.0, -1.0, 3.0, steps[i], 0.0, 0.0, 0};
         double q = first_slip(&quiet, 1);
         printf("f1 ramp 2 Hz/s, torque step 600 -> %.0f -> 600 A: first slip %.3f s\n",
                600.0 + steps[i], q);
