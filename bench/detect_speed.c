@@ -1,7 +1,8 @@
 /* Detector throughput (issue 4, DESIGN.md quality bars): samples per second on one core in steady
  * state, median of 7 runs of 60 s of synthetic i1q (noise, lines, an oscillation) fed in 4096
  * sample chunks; state bytes per channel. Also the three-input variant (i1q, i1d, i1q*), and the
- * --phases path (phase transform alone, and phase transform + detector).
+ * --phases path (phase transform alone, and phase transform + detector); last, i1q alone with a
+ * commanded torque cycle throughout (the transient cleaning's cost).
  * Usage: detect_speed [seconds-per-run] */
 #include <stdio.h>
 #include <stdlib.h>
@@ -33,7 +34,10 @@ static int cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static void bench(unsigned inputs, int nin, double secs)
+/* ramps 1: a commanded torque cycle on top, from 1 s to the end (-60 A over 0.12 s, hold 0.06 s,
+ * +60 A, hold, as tests/detector/transient.c): a corner every 60-120 ms, so that most blocks
+ * outside the oscillation are guard-hot and the transient cleaning (det_front.c) runs in them */
+static void bench(unsigned inputs, int nin, double secs, int ramps)
 {
     double fs = 5000;
     size_t n = (size_t)(secs * fs);
@@ -43,6 +47,10 @@ static void bench(unsigned inputs, int nin, double secs)
     synth_base(x, n, 860, 0.5, &r);
     synth_sweep(x, n, fs, 0.5, 30, 100, 5, secs - 10);
     synth_osc(x, n, fs, 53, 0.5, 0, secs / 2, 2, 0.05, 0);
+    for (double t = 1.0; ramps && t + 0.36 <= secs; t += 0.36) {
+        synth_ramp(x, n, fs, t, 0.12, -60.0);
+        synth_ramp(x, n, fs, t + 0.18, 0.12, 60.0);
+    }
     for (size_t i = 0; i < n; i++)
         for (int c = 0; c < nin; c++)
             q[i * (size_t)nin + (size_t)c] =
@@ -72,11 +80,11 @@ static void bench(unsigned inputs, int nin, double secs)
     }
     qsort(rates, 7, sizeof rates[0], cmp);
     qsort(wrates, 7, sizeof wrates[0], cmp);
-    printf("inputs 0x%x (%d per frame): median %.3g samples per CPU second (min %.3g, max %.3g; "
+    printf("inputs 0x%x (%d per frame)%s: median %.3g samples per CPU second (min %.3g, max %.3g; "
            "wall-clock median %.3g), %.0fx real time at 5 kHz; state %zu bytes; %zu events in 7 "
            "runs\n",
-           inputs, nin, rates[3], rates[0], rates[6], wrates[3], rates[3] / fs,
-           torsio_detect_state_bytes(d), events);
+           inputs, nin, ramps ? ", a commanded torque cycle throughout" : "", rates[3], rates[0],
+           rates[6], wrates[3], rates[3] / fs, torsio_detect_state_bytes(d), events);
     torsio_detect_destroy(d);
     free(x);
     free(q);
@@ -167,8 +175,11 @@ int main(int argc, char **argv)
         execv("/proc/self/exe", argv);
     }
     double secs = argc > 1 ? atof(argv[1]) : 60.0;
-    bench(TORSIO_IN_IQ, 1, secs);
-    bench(TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF, 3, secs);
+    bench(TORSIO_IN_IQ, 1, secs, 0);
+    bench(TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF, 3, secs, 0);
     bench_phases(secs);
+    /* last, so that the lines before keep their places (/work/notes/tools/pairs.py reads them by
+     * position) */
+    bench(TORSIO_IN_IQ, 1, secs, 1);
     return 0;
 }
