@@ -108,6 +108,21 @@
     5.0 /* [Hz] natural frequency of the tracker (critically damped, type 2: a ramp of the dq
            current is followed without lag) whose residual the harmonics are estimated from; its
            known response at each order's frequency is divided out */
+#define FILL_S                                                                                     \
+    1e-3 /* [s] a gap of up to this long (at least one frame: a row or three a CSV logger dropped,
+            a recorder's short dropout) is output as the output's band-limited value at the last
+            good frame (FILL_HZ), not NaN: the same length the detector holds a bad run over as a
+            repaired spike (det_cond.c GAP_HOLD_S), which there holds the last sample, and the
+            transform's last sample carries the inverter's PWM ripple (8 A rms at 0.7-2 kHz in
+            bench/stress x10_real at 4 kHz): a held ripple sample is a step of that size, and 30
+            of them in 11 s (x12_rec_csvdrop fw42, 0.57 A at the mode) read 0.763 A. A longer
+            gap is NaN from its next frame on, a gap the detector holds its decisions over */
+#define FILL_HZ                                                                                    \
+    200.0 /* [Hz] corner of each of the two one-pole stages that band-limit the output for
+             FILL_S: over twice the wheelset bands (40-85 Hz on every drive here: at 53 Hz 0.94
+             of the amplitude, 1.6 ms late), under the PWM ripple (fsw -+ k f1, 0.7 kHz and up:
+             -22 dB and more); measured on x12_rec_csvdrop fw42 #0 (0.57 A): 100 Hz 0.595 A,
+             200 Hz 0.597, 400 Hz 0.610, 1 kHz 0.684, the last sample held (NaN) 0.763 */
 
 struct torsio_phase {
     torsio_phase_config cfg;
@@ -196,6 +211,11 @@ struct torsio_phase {
     int have_drv;
     double id_cur, fw_q;
     int64_t fw_n;
+    /* the output band-limited at FILL_HZ (two stages, i1d and i1q) for a short gap (FILL_S) */
+    double c_fill;         /* one-pole coefficient per frame */
+    double fl1[2], fl2[2]; /* the stages' values [A] */
+    int fill_on;           /* they hold a value of the current lock */
+    int64_t fill_n;        /* FILL_S in frames, at least 1 */
 };
 
 const char *torsio_phase_strerror(int err)
@@ -362,6 +382,8 @@ void torsio_phase_reset(torsio_phase *p)
     p->id_cur = p->cfg.id0_A;
     p->fw_q = 0.0;
     p->fw_n = 0;
+    p->fill_on = 0;
+    p->fl1[0] = p->fl1[1] = p->fl2[0] = p->fl2[1] = 0.0;
 }
 
 torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err)
@@ -400,6 +422,10 @@ torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err)
         p->hm_b = wt * wt;
         p->c_ms = 1.0 - exp(-1.0 / (HARM_MS_S * fs));
         p->hm_hold_n = (int64_t)(HARM_HOLD_S * fs);
+        p->c_fill = 1.0 - exp(-2.0 * M_PI * FILL_HZ / fs);
+        p->fill_n = (int64_t)(FILL_S * fs);
+        if (p->fill_n < 1)
+            p->fill_n = 1;
         p->hm_step = (int64_t)(fs / 100.0);
         if (p->hm_step < 1)
             p->hm_step = 1;
@@ -1123,6 +1149,14 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             o[0] = o[1] = NAN;
             if (f1_hz)
                 f1_hz[j] = NAN;
+            if (p->locked && p->fill_on && p->gap_run <= p->fill_n) {
+                /* a short gap (FILL_S): the band-limited output of the last good frame, with the
+                 * coasting loop's f1 */
+                o[0] = (float)p->fl2[0];
+                o[1] = (float)p->fl2[1];
+                if (f1_hz)
+                    f1_hz[j] = f1_out(p, (p->omega + p->kp * p->err_lp) * (0.5 / M_PI));
+            }
             if (p->locked) {
                 coast(p);
                 if (p->gap_run > p->N) /* too long to coast: acquire again */
@@ -1195,7 +1229,8 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 if (r == 0) {
                     p->locked = 1;
                     p->fp_ok = 0;
-                    harm_reset(p); /* a new frame: the phasors start again */
+                    p->fill_on = 0; /* a new lock: the band-limited output starts again */
+                    harm_reset(p);  /* a new frame: the phasors start again */
                     p->acquisitions++;
                     p->mag_ok = 1;
                 } else if (r == -2) {
@@ -1347,6 +1382,17 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             p->lk_revs += fabs(f1) / fs;
         o[0] = (float)zr;
         o[1] = (float)zi;
+        if (!p->fill_on) {
+            p->fl1[0] = p->fl2[0] = zr;
+            p->fl1[1] = p->fl2[1] = zi;
+            p->fill_on = 1;
+        } else {
+            const double c = p->c_fill;
+            p->fl1[0] += c * (zr - p->fl1[0]);
+            p->fl1[1] += c * (zi - p->fl1[1]);
+            p->fl2[0] += c * (p->fl1[0] - p->fl2[0]);
+            p->fl2[1] += c * (p->fl1[1] - p->fl2[1]);
+        }
         if (p->have_drv) {
             p->fw_q += zi;
             p->fw_n++;

@@ -22,8 +22,9 @@
  *     peak of the truth, at most 0.2 A of error at 53 Hz in any 0.2 s window;
  *   - outliers: a 2000 A glitch on one phase every 0.5 s changes no output frame farther than
  *     one frame from a glitch by more than 0.5 A against the clean run; a NaN or a 1e6 A sample
- *     (beyond range_A) gives NaN for that frame only, other frames within 0.5 A of the clean
- *     run; a 0.3 s NaN gap (longer than the acquisition) is followed by a new acquisition, i1q
+ *     (beyond range_A) is a gap of one frame, output as the band-limited i1q of the frame before
+ *     (within 3.5 A of the truth: a 200 Hz band limit lags the 5 A modulation by 0.6 rad), other
+ *     frames within 0.5 A of the clean run; a 0.3 s NaN gap (longer than the acquisition) is followed by a new acquisition, i1q
  *     output again from the first frame after the gap, and the same tolerances as at start-up;
  *   - zero current: nothing output, no acquisition, no NaN from the transform's arithmetic once
  *     a current appears;
@@ -348,11 +349,13 @@ static void outliers(void)
     float *d0 = malloc((size_t)n * 2 * sizeof *d0), *d1 = malloc((size_t)n * 2 * sizeof *d1);
     torsio_phase_process(p, abc, (size_t)n, d0, NULL);
     torsio_phase_process(q, bad, (size_t)n, d1, NULL);
-    double worst = 0;
-    int nan_ok = 1;
+    double worst = 0, fill_err = 0;
     for (long k = torsio_phase_warmup(p); k < n; k++) {
         if (k == knan || k == kbig) {
-            nan_ok &= isnan(d1[2 * k]) && isnan(d1[2 * k + 1]);
+            /* a gap of one frame: the output band-limited at 200 Hz (FILL_HZ), which lags the
+             * 5 A modulation at 53 Hz by 0.6 rad: up to 2.9 A off the frame's true i1q */
+            double e = isfinite(d1[2 * k + 1]) ? fabs(d1[2 * k + 1] - iqt[k]) : INFINITY;
+            fill_err = fmax(fill_err, e);
             continue;
         }
         if (k % step <= 1 || k % step == step - 1)
@@ -362,10 +365,13 @@ static void outliers(void)
     }
     torsio_phase_stats st;
     torsio_phase_get_stats(q, &st);
-    printf("%-40s worst i1q change %.3f A elsewhere; gap frames %llu\n",
-           "glitches 2000 A, NaN, 1e6 A", worst, (unsigned long long)st.gap_frames);
+    printf("%-40s worst i1q change %.3f A elsewhere; gap frames %llu, %.3f A off there\n",
+           "glitches 2000 A, NaN, 1e6 A", worst, (unsigned long long)st.gap_frames, fill_err);
     CHECK(worst <= 0.5, "outliers moved i1q by %.3f A away from them", worst);
-    CHECK(nan_ok, "NaN and out-of-range frames give NaN");
+    CHECK(fill_err <= 3.5,
+          "a NaN or out-of-range frame: i1q %.3f A off (the band-limited "
+          "output of the frame before)",
+          fill_err);
     CHECK(st.gap_frames == 2 && st.acquisitions == 1 && st.locked == 1,
           "stats: %llu gaps, %llu "
           "acquisitions",

@@ -16,7 +16,8 @@
  *     taken at the signed f1, its conjugate, in the frame mirrored along the rotation: 0.29 A
  *     left at 20 Hz, more at low f1);
  *   - a recorder's held samples: 4 ms at 1.5 s repeat the last frame in every channel (f1 30 Hz,
- *     i1q 860 A): those frames are gaps (NaN, counted in held_frames, at least 90 % of them) and
+ *     i1q 860 A): those frames are gaps (counted in held_frames, at least 90 % of them; NaN but
+ *     for the first 1 ms of the run, output band-limited) and
  *     no other frame's i1q is more than 2 A off the truth (0.75 rad of frame error through the
  *     hold before); with the inverter's harmonics the 6 f1 line in i1q at most 0.1 A over the
  *     0.3 s after the gap and later (the harmonics' frame coasts with the loop; it stood still
@@ -29,6 +30,10 @@
  *     two (every clipped sample counted and repaired), i1q within 0.5 A rms over 2-5 s of the
  *     same currents unclipped and the 6 f1 content at most 0.1 A; with two sensors the clipped samples are counted and
  *     none repaired;
+ *   - rows a logger dropped (30 runs of 1-3 NaN frames in 2 s) under the PWM carrier's ripple
+ *     (8 A at 2 kHz), a 0.57 A modulation at 53 Hz: every dropped frame output (band-limited,
+ *     the first 1 ms of a gap), the 53 Hz amplitude with the detector's hold over each seven
+ *     periods within 8 % of the run without drops;
  *   - clipping under the PWM carrier's ripple (8 A at 2 kHz, a float recording, a start from
  *     standstill): each rail's first passage touches the clip level in single frames; the rail
  *     must be known from the extreme met again (RAIL_FLOAT), i1q within 1.5 A rms of the
@@ -64,6 +69,9 @@ typedef struct rcase {
     double quant;    /* the recorder's step [A] (0: none) */
     int no_noise;    /* no sensor noise (a quantised peak then repeats for many frames) */
     double ripple;   /* the PWM carrier's sideband at 2 kHz, - 2 x the angle, this large [A] */
+    double amod;     /* an i1q modulation at 53 Hz (the wheelset mode), this large [A] */
+    int drops;       /* rows a logger dropped: this many runs of 1-3 frames (NaN in every channel)
+                        over [1, dur) s, placed by their own generator (the rest as without) */
 } rcase;
 
 typedef struct rrun {
@@ -106,6 +114,7 @@ static rrun synth(const rcase *c)
             f1 += c->f1_dot * t;
         }
         gam += 2.0 * M_PI * f1 / FS;
+        iq += c->amod * sin(2.0 * M_PI * 53.0 * t);
         double complex i = (ID + I * iq) * cexp(I * gam);
         double th = carg(i);
         if (c->harm_t >= 0.0 && t >= c->harm_t) {
@@ -139,6 +148,14 @@ static rrun synth(const rcase *c)
         if (k > h0 && k < h1 && h0 > 0)
             for (int j = 0; j < 3; j++)
                 r.abc[3 * k + j] = r.abc[3 * (k - 1) + j];
+    }
+    psynth pd = {c->seed ^ UINT64_C(0xd809)};
+    for (int d = 0; d < c->drops; d++) {
+        long k0 = (long)((1.0 + (c->dur - 1.01) * ps_urand(&pd)) * FS);
+        long m = 1 + (long)(3.0 * ps_urand(&pd));
+        for (long k = k0; k < k0 + m && k < r.n; k++)
+            for (int j = 0; j < 3; j++)
+                r.abc[3 * k + j] = NAN;
     }
     if (c->nphase == 2) /* the first two channels of each frame, packed */
         for (long k = 0; k < r.n; k++) {
@@ -297,11 +314,12 @@ static void held(void)
         double e = fabs(r.iq[k] - r.iq_true[k]);
         worst = isnan(r.iq[k]) || e > worst ? (isnan(r.iq[k]) ? INFINITY : e) : worst;
     }
-    long nh = h1 - h0 - 1;
-    printf("held samples (%ld frames at 1.5 s): %ld of them gaps, held_frames %llu, largest i1q "
-           "error elsewhere %.2f A\n",
-           nh, nan_in, (unsigned long long)r.st.held_frames, worst);
-    CHECK(nan_in >= (long)(0.9 * (double)nh), "held frames: only %ld of %ld are gaps", nan_in, nh);
+    long nh = h1 - h0 - 1, nfill = (long)(1e-3 * FS); /* FILL_S: output band-limited */
+    printf("held samples (%ld frames at 1.5 s): %ld of them NaN (the first %ld band-limited), "
+           "held_frames %llu, largest i1q error elsewhere %.2f A\n",
+           nh, nan_in, nfill, (unsigned long long)r.st.held_frames, worst);
+    CHECK(nan_in >= (long)(0.9 * (double)(nh - nfill)), "held frames: only %ld of %ld are gaps",
+          nan_in, nh - nfill);
     CHECK(r.st.held_frames >= (uint64_t)(0.9 * (double)nh), "held_frames %llu of %ld",
           (unsigned long long)r.st.held_frames, nh);
     CHECK(worst <= 2.0, "held samples: i1q %.2f A off elsewhere", worst);
@@ -329,6 +347,74 @@ static void held_harm(void)
     CHECK(after <= 0.1, "6 f1 line after a held-sample gap %.3f A", after);
     CHECK(late <= 0.1, "6 f1 line later after a held-sample gap %.3f A", late);
     rfree(&r);
+}
+
+/* The phase of a 53 Hz tone at frame k [rad], and x's amplitude at 53 Hz over [a, b) [A]. */
+static double angle53(const void *ctx, long k)
+{
+    (void)ctx;
+    return 2.0 * M_PI * 53.0 * (double)k / FS;
+}
+
+static double amp53(const float *x, long a, long b)
+{
+    return ps_angle_amp(x, a, b, 1.0, angle53, NULL);
+}
+
+/* Rows a CSV logger dropped (1-3 frames, NaN in every channel, 30 of them in 2 s) under the PWM
+ * carrier's ripple (8 A at 2 kHz), i1q 860 A with a 0.57 A modulation at 53 Hz (3x the default
+ * drive's limit). The detector holds the last sample over a bad run of up to 1 ms (det_cond.c
+ * GAP_HOLD_S); the transform's last sample carries the ripple, so a gap output as NaN became a
+ * held ripple sample, a step whose in-band share added to the modulation (bench/stress
+ * x12_rec_csvdrop fw42: 0.763 A reported for 0.57). A gap of up to FILL_S is output as the
+ * output band-limited at FILL_HZ: every dropped frame finite, and the 53 Hz amplitude of the
+ * output with the detector's hold, over each seven periods (the detector's block) from 1 s,
+ * within 8 % of the same currents' without drops (the ripple of the lost samples themselves,
+ * which no fill can know, carries up to 6 % into a block here; NaN output, held: 16 %). */
+static void dropped_rows(void)
+{
+    rcase c = {.iq = 860.0,
+               .f1_0 = 30.0,
+               .harm_t = -1.0,
+               .hold_t = -1.0,
+               .nphase = 3,
+               .seed = UINT64_C(0xd809d001),
+               .dur = 3.0,
+               .ripple = 8.0,
+               .amod = 0.57,
+               .drops = 30};
+    rcase c0 = c;
+    c0.drops = 0;
+    rrun r = run(&c), r0 = run(&c0);
+    long nbad = 0, nfin = 0;
+    float last = NAN;
+    for (long k = 0; k < r.n; k++) {
+        if (isnan(r.abc[3 * k])) {
+            nbad++;
+            nfin += isfinite(r.iq[k]);
+        }
+        if (isfinite(r.iq[k]))
+            last = r.iq[k];
+        else
+            r.iq[k] = last; /* what the detector holds */
+    }
+    /* per analysis block of the detector (seven periods of the mode), half a block apart */
+    long w = (long)(7.0 / 53.0 * FS), worst_a = 0;
+    double worst = 0.0;
+    for (long a = (long)(1.0 * FS); a + w <= r.n; a += w / 2) {
+        double e = fabs(amp53(r.iq, a, a + w) / amp53(r0.iq, a, a + w) - 1.0);
+        worst_a = e > worst ? a : worst_a;
+        worst = fmax(worst, e);
+    }
+    printf("dropped rows (%ld frames) under an 8 A ripple: %ld output finite; 53 Hz amplitude "
+           "over 7 periods at most %.1f %% off the run without drops (at %.2f s)\n",
+           nbad, nfin, 100.0 * worst, (double)worst_a / FS);
+    CHECK(nbad >= 30 && nfin == nbad, "dropped rows: %ld of %ld frames output", nfin, nbad);
+    CHECK(worst <= 0.08, "dropped rows: 53 Hz amplitude %.1f %% off", 100.0 * worst);
+    CHECK(r.st.gap_frames == (uint64_t)nbad, "dropped rows: %llu gap frames of %ld",
+          (unsigned long long)r.st.gap_frames, nbad);
+    rfree(&r);
+    rfree(&r0);
 }
 
 /* Regenerative braking from standstill (i1q 0 -> -860 A over 0.5 s after 0.5 s of the
@@ -479,5 +565,6 @@ int main(void)
     clipped();
     clipped_ripple();
     quantised_peak();
+    dropped_rows();
     return check_report();
 }

@@ -69,7 +69,11 @@
  * error; the direction of rotation is fixed at the acquisition (a reversal through standstill is
  * not followed; tested down to a constant f1 of 1 Hz, ramps up to 30 Hz/s and a ramp falling
  * from 30 to 2 Hz/s at once: tests/detector/phase.c). A NaN, infinite or
- * out-of-range (|x| > range_A) sample makes its frame a gap: output NaN, the loop coasts. */
+ * out-of-range (|x| > range_A) sample makes its frame a gap: the loop coasts, the output is NaN
+ * but for the first 1 ms of a gap (at least one frame: rows a logger dropped), which carries the
+ * output band-limited at 200 Hz at the last good frame and the coasting loop's f1 (the detector
+ * holds a bad run that short with its last sample, which would carry the inverter's PWM ripple:
+ * docs/phases.md, Gaps). */
 #ifndef TORSIO_PHASE_H
 #define TORSIO_PHASE_H
 
@@ -143,9 +147,9 @@ torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err);
 
 /* Transform n frames: abc holds n_phases currents per frame [A], interleaved; dq receives two
  * values per frame, (i1d, i1q) [A] (during an acquisition the magnitude-only estimate, see 3.),
- * NaN for a gap or a current below 0.05 id0 while acquiring; f1_hz (may be NULL) one value per
- * frame, the tracked stator frequency [Hz], NaN while not locked (acquiring, or a gap) and, after
- * the first lock, until the sensor calibration has used 3 revolutions (the output's lines at f1
+ * NaN for a gap (but its first 1 ms while locked, see above) or a current below 0.05 id0 while
+ * acquiring; f1_hz (may be NULL) one value per frame, the tracked stator frequency [Hz], NaN
+ * while not locked (acquiring, or a gap past its first 1 ms) and, after the first lock, until the sensor calibration has used 3 revolutions (the output's lines at f1
  * and 2 f1 are then the calibrated ones; at once with cal_tau_s 0, after 8 revolutions of the loop
  * if the calibration uses none; docs/phases.md step 4). Returns 0,
  * or TORSIO_PHASE_ERR_NULL (abc or dq NULL with n > 0, or p NULL). O(n) plus one FFT per
