@@ -152,11 +152,15 @@ static void gap_warn(const char *file, int64_t at, int chan, const char *chan_na
                      int *nwarn, int64_t *last_bad)
 {
     if (at > *last_bad + 1) {
+        /* a channel without a name (raw input, an audio file without a sidecar) by its index */
+        char nm[96] = "";
+        if (chan_name && chan_name[0])
+            snprintf(nm, sizeof nm, " (\"%s\")", chan_name);
         if (*nwarn < GAP_WARN_MAX)
             torsio_err(CMD,
-                       "warning: %s: sample %lld of channel %d (\"%s\") is %s: a gap, the "
-                       "detector holds its decisions over it%s",
-                       file, (long long)at, chan, chan_name, isnan(v) ? "NaN" : "infinite",
+                       "warning: %s: sample %lld of channel %d%s is %s: a gap, the detector "
+                       "holds its decisions over it%s",
+                       file, (long long)at, chan, nm, isnan(v) ? "NaN" : "infinite",
                        *nwarn + 1 == GAP_WARN_MAX ? " (further gaps only counted)" : "");
         (*nwarn)++;
     }
@@ -535,6 +539,10 @@ static int parse_args(int argc, char **argv, opts *o)
 }
 
 /* ---------------------------------------------------------------- run */
+
+/* Smallest peak phase current of a recording, relative to the transform's id0 (the phase
+ * transform's MAG_MIN too): below it the currents are not this drive's in amperes. */
+#define PHASE_MIN_ID0 0.05
 
 /* A phase sensor mounted the other way round (or wired with its leads swapped) records -i of
  * its phase. With three phases the machine's currents sum to zero, so the recorded sum z = ia +
@@ -1078,20 +1086,40 @@ int torsio_cmd_detect(int argc, char **argv)
         torsio_err(CMD, "%s: no samples", name);
         goto done;
     }
+    /* Phase currents far smaller than the drive's: a machine at work carries at least its
+     * magnetising current (id0, about half of it in deep field weakening), so a recording whose
+     * largest plausible phase current stays under PHASE_MIN_ID0 of id0 is not in amperes (an
+     * integer WAV/FLAC without --scale reads in units of its full scale, +-1). Refused, as when
+     * such currents never lock; before, currents that small locked all the same (the PLL is
+     * scale-free) and gave slip events from f1 and no torsion, exit 0 (review15 finding 6). */
+    char scale_hint[400] = "";
+    const int too_small = nphase && ppeak < PHASE_MIN_ID0 * id0_used;
+    if (too_small)
+        snprintf(scale_hint, sizeof scale_hint,
+                 "; the phase currents peak at %.4g A, below %g %% of id0 = %g A: is the "
+                 "recording's scale right? (--scale A_PER_UNIT without a sidecar; an integer "
+                 "WAV/FLAC reads in units of its full scale, +-1: A_PER_UNIT = the amperes at "
+                 "full scale = A per LSB x 32768 for 16 bits)",
+                 (double)ppeak, 100.0 * PHASE_MIN_ID0, id0_used);
     if (nphase && acq_frames >= pos) {
-        char hint[400] = "";
-        if (ppeak < 0.05 * id0_used)
-            snprintf(hint, sizeof hint,
-                     "; the phase currents peak at %.4g A, below 5 %% of id0 = %g A: is the "
-                     "recording's scale right? (--scale A_PER_UNIT without a sidecar; an integer "
-                     "WAV/FLAC reads in units of its full scale, +-1: A_PER_UNIT = the amperes at "
-                     "full scale = A per LSB x 32768 for 16 bits)",
-                     (double)ppeak, id0_used);
         torsio_err(CMD,
                    "%s: --phases: the phase currents never locked (no steadily rotating current "
                    "vector in any %.3f s window): no i1q%s",
-                   name, (double)torsio_phase_warmup(ph) / rate, hint);
+                   name, (double)torsio_phase_warmup(ph) / rate, scale_hint);
         goto done;
+    }
+    if (too_small) {
+        /* (most frames implausible, beyond range_A or not finite: a wrong alignment or a scale
+         * far too large, which the input statistics below name) */
+        torsio_phase_stats ps;
+        torsio_phase_get_stats(ph, &ps);
+        if (ps.gap_frames <= (uint64_t)pos / 4) {
+            torsio_err(CMD,
+                       "%s: --phases: the phase currents are far smaller than the drive's "
+                       "magnetising current: no i1q%s",
+                       name, scale_hint);
+            goto done;
+        }
     }
     double ell_r0 = 0.0, ell_r1 = 0.0;
     if (nphase == 2 && ell_inverted(&ell, &ell_r0, &ell_r1)) {
@@ -1193,18 +1221,29 @@ int torsio_cmd_detect(int argc, char **argv)
                        "%llu gap%s): read as gaps, the detector held its decisions over them",
                        name, (unsigned long long)ndrop, (unsigned long long)ndrop_runs,
                        ndrop_runs == 1 ? "" : "s");
-        if (st.nonfinite || st.out_of_range)
+        /* the detector counts a gap from its second bad frame: single bad frames are held
+         * like a repaired glitch, in no gap */
+        if ((st.nonfinite || st.out_of_range) && st.gaps)
             torsio_err(CMD,
                        "warning: %s: %llu non-finite and %llu out-of-range samples (beyond "
                        "+-%g A) in %llu gap%s; the detector held its decisions over them",
                        name, (unsigned long long)st.nonfinite, (unsigned long long)st.out_of_range,
                        cfg.range_A, (unsigned long long)st.gaps, st.gaps == 1 ? "" : "s");
-        if (st.out_of_range + st.nonfinite > (uint64_t)pos / 4) {
+        else if (st.nonfinite || st.out_of_range)
             torsio_err(CMD,
-                       "%s: %llu of %lld samples are implausible (beyond +-%g A or not finite): a "
-                       "raw stream read with the wrong alignment or format, or a wrong --scale?",
-                       name, (unsigned long long)(st.out_of_range + st.nonfinite), (long long)pos,
+                       "warning: %s: %llu non-finite and %llu out-of-range samples (beyond "
+                       "+-%g A), each alone: held like a single glitch",
+                       name, (unsigned long long)st.nonfinite, (unsigned long long)st.out_of_range,
                        cfg.range_A);
+        if (st.out_of_range + st.nonfinite > (uint64_t)pos / 4) {
+            const int raw = strcmp(torsio_rec_format(rec), "raw float32") == 0;
+            torsio_err(CMD,
+                       "%s: %llu of %lld samples are implausible (beyond +-%g A or not finite): "
+                       "%s, or a wrong --scale?",
+                       name, (unsigned long long)(st.out_of_range + st.nonfinite), (long long)pos,
+                       cfg.range_A,
+                       raw ? "a raw stream read with the wrong alignment or format"
+                           : "not a recording of currents");
             goto done;
         }
         if (pos < torsio_detect_warmup(det))

@@ -224,7 +224,10 @@ static void phases_e2e(void)
      * with rows a logger dropped (2 rows at 0.5 s, 1 at 4 s, 3 at 13 s: 6 frames) */
     FILE *ci = fopen(test_path("ph_inv.csv"), "w"), *cd = fopen(test_path("ph_drop.csv"), "w");
     FILE *cn = fopen(test_path("ph_nan.csv"), "w"); /* those rows as NaN (read before too) */
+    /* the currents in units of a 2048 A full scale (a 16-bit WAV read without --scale) */
+    FILE *cs = fopen(test_path("ph_small.csv"), "w");
     fprintf(cn, "t,ia,ib,ic\n");
+    fprintf(cs, "t,ia,ib,ic\n");
     fprintf(c, "t,ia,ib,ic\n");
     fprintf(ci, "t,ia,ib,ic\n");
     fprintf(cd, "t,ia,ib,ic\n");
@@ -239,6 +242,7 @@ static void phases_e2e(void)
                pc = -0.5 * al - 0.5 * sqrt(3.0) * be;
         fprintf(c, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, pb, pc);
         fprintf(ci, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, -pb, pc);
+        fprintf(cs, "%.6f,%.7f,%.7f,%.7f\n", (double)k / fs, pa / 2048.0, pb / 2048.0, pc / 2048.0);
         long k5 = (long)(0.5 * fs), k4 = (long)(4.0 * fs), k13 = (long)(13.0 * fs);
         if ((k >= k5 && k < k5 + 2) || k == k4 || (k >= k13 && k < k13 + 3)) {
             ndrop++;
@@ -249,6 +253,7 @@ static void phases_e2e(void)
         }
     }
     fclose(c);
+    fclose(cs);
     fclose(cn);
     fclose(ci);
     fclose(cd);
@@ -360,6 +365,28 @@ static void phases_e2e(void)
      * peak and --scale (round 12; before it said only "never locked") */
     CHECK(strstr(cli_errtxt, "peak at 0 A") && strstr(cli_errtxt, "--scale A_PER_UNIT"),
           "zero phase currents: the message names the peak and --scale: %s", cli_errtxt);
+    /* currents that lock but are far below the drive's (peak 0.45 in units of a 2048 A full
+     * scale): the same error, nothing on stdout, and the events of ph.csv with --scale 2048.
+     * Before: exit 0 with slip events from the PLL's f1 and no torsion (review15 finding 6). */
+    code = cli_run(NULL, "ph_small.csv --phases ia,ib,ic");
+    printf("phase currents in units of 2048 A: exit %d: %s", code, cli_errtxt);
+    CHECK(code == 1 && cli_out[0] == '\0' && strstr(cli_errtxt, "peak at 0.4") &&
+              strstr(cli_errtxt, "--scale A_PER_UNIT"),
+          "phase currents far too small: exit %d, %s", code, cli_errtxt);
+    {
+        static char ph1[1 << 16];
+        cli_run(NULL, "ph.csv --phases ia,ib,ic --quiet");
+        snprintf(ph1, sizeof ph1, "%s", cli_out);
+        code = cli_run(NULL, "ph_small.csv --phases ia,ib,ic --scale 2048 --quiet");
+        row s1[32], s0[32];
+        int ns1 = rows(cli_out, s1, 32), ns0 = rows(ph1, s0, 32);
+        CHECK(code == 0 && ns1 == ns0, "--scale 2048: exit %d, %d events, %d unscaled", code, ns1,
+              ns0);
+        for (int i = 0; i < ns1 && i < ns0; i++)
+            CHECK(strcmp(s1[i].kind, s0[i].kind) == 0 && fabs(s1[i].t0 - s0[i].t0) < 0.02,
+                  "--scale 2048: event %d %s %.3f vs %s %.3f", i, s1[i].kind, s1[i].t0, s0[i].kind,
+                  s0[i].t0);
+    }
     code = cli_run(NULL, "ph.csv --phases ia,ib");
     nb = rows(cli_out, b, 32);
     CHECK(code == 0 && nb == na, "two phases: %d events, i1q %d", nb, na);

@@ -112,6 +112,22 @@ static void setup(void)
     v[3 * 777 + 1] = INFINITY;
     cli_write_trace("inf.wav", v, 3, n, 5000, names, 1.0);
     v[3 * 777 + 1] = 860.0f;
+    /* raw float32 (channels without names): one NaN alone at 500, a run of 10 at 2000 */
+    r = fopen(test_path("nan.f32"), "wb");
+    for (long k = 0; k < n; k++)
+        cli_put_f32(r, k == 500 || (k >= 2000 && k < 2010) ? NAN : 860.0f);
+    fclose(r);
+    r = fopen(test_path("nan1.f32"), "wb"); /* one NaN alone */
+    for (long k = 0; k < n; k++)
+        cli_put_f32(r, k == 500 ? NAN : 860.0f);
+    fclose(r);
+    {
+        float *nv = malloc((size_t)n * 3 * sizeof *nv);
+        for (long k = 0; k < 3 * n; k++)
+            nv[k] = NAN;
+        cli_write_trace("allnan.wav", nv, 3, n, 5000, names, 1.0);
+        free(nv);
+    }
     c = fopen(test_path("nan.csv"), "w");
     fprintf(c, "time,i1q\n");
     for (long k = 0; k < 3000; k++)
@@ -262,12 +278,29 @@ static void test_gaps(void)
         CHECK(code == 0, "%s: exit %d (stderr: %s)", g[i].args, code, cli_errtxt);
         CHECK(cli_contains(cli_errtxt, g[i].needle), "%s: stderr lacks '%s': %s", g[i].args,
               g[i].needle, cli_errtxt);
-        CHECK(cli_contains(cli_errtxt, "held its decisions"), "%s: no summary: %s", g[i].args,
-              cli_errtxt);
+        CHECK(cli_contains(cli_errtxt, "held like a single glitch"), "%s: no summary: %s",
+              g[i].args, cli_errtxt);
         CHECK(strncmp(cli_out, "phase,id,kind", 13) == 0, "%s: no events table: %.100s", g[i].args,
               cli_out);
         printf("ok   gap in %-26s exit %d\n", g[i].args, code);
     }
+    /* review15 finding 19: a channel without a name is named by its index alone (not '("")'); a
+     * bad sample alone is held like a glitch, in no gap ("1 ... in 0 gaps" read as a
+     * contradiction); a WAV of nothing but NaN is not called a misaligned raw stream */
+    int code = cli_run(NULL, "nan.f32 --rate 5000");
+    CHECK(code == 0 && cli_contains(cli_errtxt, "sample 500 of channel 0 is NaN: a gap") &&
+              cli_contains(cli_errtxt, "sample 2000 of channel 0 is NaN") &&
+              cli_contains(cli_errtxt, "in 1 gap;") && !cli_contains(cli_errtxt, "(\"\")"),
+          "nan.f32: exit %d: %s", code, cli_errtxt);
+    code = cli_run(NULL, "nan1.f32 --rate 5000");
+    CHECK(code == 0 && cli_contains(cli_errtxt, "each alone: held like a single glitch") &&
+              !cli_contains(cli_errtxt, "in 0 gaps"),
+          "nan1.f32: exit %d: %s", code, cli_errtxt);
+    code = cli_run(NULL, "allnan.wav");
+    CHECK(code == 1 && cli_contains(cli_errtxt, "not a recording of currents") &&
+              !cli_contains(cli_errtxt, "raw stream"),
+          "allnan.wav: exit %d: %s", code, cli_errtxt);
+    printf("ok   unnamed channel, single bad sample, all-NaN WAV\n");
 }
 
 static void test_good(void)
