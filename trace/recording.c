@@ -84,6 +84,7 @@ struct torsio_recording {
     int nfield;    /* fields of the current record so far */
     int rec_fields, rec_done;
     char (*hdr)[64]; /* header names until the channels are set up */
+    char tname[64];  /* the time column's name as the header gives it */
     double *rowv;    /* the current record's values, one per column */
     int eof;
     double t0, dt;  /* time of row 0 and the spacing [s]; dt 0 until known */
@@ -518,6 +519,21 @@ static int open_snd(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
     return 0;
 }
 
+/* A read error of libsndfile after frame 'at': short of the frames its header announces it is
+ * a file cut short or damaged (a FLAC decoder's "lost sync" says neither; review15 finding 25). */
+static void snd_read_error(const torsio_recording *r, int64_t at, SNDFILE *sf, char *msg,
+                           size_t len)
+{
+    if (r->frames >= 0 && at < r->frames)
+        trace_msg(msg, len,
+                  "%s: truncated or damaged: read error after %lld of the %lld frames its "
+                  "header announces (%s)",
+                  r->path, (long long)at, (long long)r->frames, sf_strerror(sf));
+    else
+        trace_msg(msg, len, "%s: read error after %lld frames: %s", r->path, (long long)at,
+                  sf_strerror(sf));
+}
+
 /* With extra files: pieces of at most X_PIECE frames from every file, interleaved into buf. */
 static long read_snd_multi(torsio_recording *r, float *buf, size_t max, char *msg, size_t len)
 {
@@ -531,8 +547,7 @@ static long read_snd_multi(torsio_recording *r, float *buf, size_t max, char *ms
             size_t fc = (size_t)(f < 0 ? r->nch0 : r->xn[f]);
             sf_count_t n = sf_readf_float(sf, r->xbuf, (sf_count_t)want);
             if (n < 0 || sf_error(sf) != SF_ERR_NO_ERROR) {
-                trace_msg(msg, len, "%s: read error after %lld frames: %s", r->path,
-                          (long long)(r->pos + (int64_t)done), sf_strerror(sf));
+                snd_read_error(r, r->pos + (int64_t)done, sf, msg, len);
                 return -1;
             }
             if (got >= 0 && n != got) {
@@ -572,8 +587,7 @@ static long read_snd(torsio_recording *r, float *buf, size_t max, char *msg, siz
     if (n == 0 || (size_t)n < max) {
         int e = sf_error(r->sf);
         if (e != SF_ERR_NO_ERROR) {
-            trace_msg(msg, len, "%s: read error after %lld frames: %s", r->path,
-                      (long long)(r->pos + n), sf_strerror(r->sf));
+            snd_read_error(r, r->pos + n, r->sf, msg, len);
             return -1;
         }
         if (n == 0 && r->frames >= 0 && r->pos < r->frames) {
@@ -727,8 +741,8 @@ static double time_unit(const char *s)
 /* Name of file column c (0-based) in messages. */
 static const char *csv_colname(const torsio_recording *r, int c)
 {
-    if (c == r->tcol)
-        return "time";
+    if (c == r->tcol) /* its header's own name (t, time, t_ms, ...) */
+        return r->tname[0] ? r->tname : "time";
     int k = c - (r->tcol >= 0 && c > r->tcol);
     return k >= 0 && k < r->nch ? r->names[k] : "?";
 }
@@ -1052,6 +1066,7 @@ static int csv_header(torsio_recording *r, char *msg, size_t len)
         if (r->tcol < 0 && tu > 0.0) {
             r->tcol = c;
             r->tunit = tu;
+            snprintf(r->tname, sizeof r->tname, "%s", r->hdr[c]);
         }
     }
     if (numeric == n) {
