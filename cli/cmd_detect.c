@@ -1092,14 +1092,15 @@ int torsio_cmd_detect(int argc, char **argv)
      * integer WAV/FLAC without --scale reads in units of its full scale, +-1). Refused, as when
      * such currents never lock; before, currents that small locked all the same (the PLL is
      * scale-free) and gave slip events from f1 and no torsion, exit 0 (review15 finding 6). */
-    char scale_hint[400] = "";
+    char scale_hint[640] = "";
     const int too_small = nphase && ppeak < PHASE_MIN_ID0 * id0_used;
     if (too_small)
         snprintf(scale_hint, sizeof scale_hint,
                  "; the phase currents peak at %.4g A, below %g %% of id0 = %g A: is the "
                  "recording's scale right? (--scale A_PER_UNIT without a sidecar; an integer "
                  "WAV/FLAC reads in units of its full scale, +-1: A_PER_UNIT = the amperes at "
-                 "full scale = A per LSB x 32768 for 16 bits)",
+                 "full scale = A per LSB x 32768 for 16 bits) Or a smaller machine than the "
+                 "drive's: --drive, or --id0 A",
                  (double)ppeak, 100.0 * PHASE_MIN_ID0, id0_used);
     if (nphase && acq_frames >= pos) {
         torsio_err(CMD,
