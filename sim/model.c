@@ -642,11 +642,13 @@ int sim_model_init(sim_model *m, const torsio_drive *d, const torsio_scenario *s
             : m->as_src == TORSIO_AS_SRC_SLOWEST_AXLE  ? X_EM
             : sc->level_basis == TORSIO_BASIS_DISTANCE ? X_VREF
                                                        : X_X;
-    m->ideal = sc->ideal_orient >= 0 ? sc->ideal_orient : d->ideal_orient;
-    m->dec_meas = sc->decoupling >= 0 ? sc->decoupling : d->decouple_measured;
-    m->f_bw = sc->f_bw_i >= 0.0 ? sc->f_bw_i : d->f_bw_i;
-    m->ff = sc->speed_ff >= 0 ? sc->speed_ff : d->speed_ff;
-    m->tau = sc->tau_speed >= 0.0 ? sc->tau_speed : d->tau_speed;
+    torsio_drive ctl = *d; /* the controller the scenario runs (torsio_scenario_control_drive) */
+    torsio_scenario_control_drive(sc, &ctl);
+    m->ideal = ctl.ideal_orient;
+    m->dec_meas = ctl.decouple_measured;
+    m->f_bw = ctl.f_bw_i;
+    m->ff = ctl.speed_ff;
+    m->tau = ctl.tau_speed;
     if (m->tau < 1e-6)
         m->tau = 0.0; /* measured speed = true speed */
     m->JL = torsio_drive_J_left(d);

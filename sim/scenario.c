@@ -120,6 +120,20 @@ void torsio_scenario_classic_control(torsio_scenario *sc)
     sc->as_speed_source = 0;
 }
 
+void torsio_scenario_control_drive(const torsio_scenario *sc, torsio_drive *d)
+{
+    if (sc->ideal_orient >= 0)
+        d->ideal_orient = sc->ideal_orient;
+    if (sc->speed_ff >= 0)
+        d->speed_ff = sc->speed_ff;
+    if (sc->tau_speed >= 0.0)
+        d->tau_speed = sc->tau_speed;
+    if (sc->decoupling >= 0)
+        d->decouple_measured = sc->decoupling;
+    if (sc->f_bw_i >= 0.0)
+        d->f_bw_i = sc->f_bw_i;
+}
+
 void torsio_scenario_fast_antislip(torsio_scenario *sc)
 {
     sc->as_w_trigger = 0.5;

@@ -225,6 +225,12 @@ int torsio_scenario_set_drop_level(torsio_scenario *sc, double L);
  * lagged rotor speed against the true vehicle speed. */
 void torsio_scenario_classic_control(torsio_scenario *sc);
 
+/* The drive's control as the scenario runs it: every controller key the scenario sets
+ * (ideal_orient, speed_ff, tau_speed, decoupling, f_bw_i; -1 / < 0: the drive's) written into
+ * *d's control section, so that d describes the controller the simulation ran (what a detector
+ * told the vehicle's controller is given). The simulator itself takes its controller this way. */
+void torsio_scenario_control_drive(const torsio_scenario *sc, torsio_drive *d);
+
 /* The fast protection of docs/model.md §4: trigger 0.5 m/s, delay 20 ms. */
 void torsio_scenario_fast_antislip(torsio_scenario *sc);
 
