@@ -442,6 +442,13 @@ static void family_lines(torsio_detector *det, double med)
            a stationary line keeps its amplitude (ST_CV); a line that stopped decays in the
            canceller's average (0.5 s) below half within about 0.35 s */
 
+/* The mean frequency step per frame of an averaged-spectrum peak that has stood cnt frames with
+ * its increments summed to sd (over the last ST_FRAMES at most) [Hz]. */
+static double st_step(double sd, int cnt)
+{
+    return cnt > 1 ? sd / (double)((cnt < ST_FRAMES ? cnt : ST_FRAMES) - 1) : 0.0;
+}
+
 static void stationary_lines(torsio_detector *det, double med)
 {
     double bw = det->fd / det->NF, hop_s = 0.5 * det->NF / det->fd;
@@ -455,10 +462,15 @@ static void stationary_lines(torsio_detector *det, double med)
     }
     det->st_med = det->st_n == 0 ? med : det->st_med + a * (med - det->st_med);
     det->st_n++;
-    float nf[8] = {0};
+    float nf[8] = {0}, nsd[8] = {0};
     int ncnt[8] = {0}, nn = 0;
     double nsa[8] = {0}, nsaa[8] = {0};
     int slip_ctx = det_slip_context(det);
+    double drift_p = 0.0; /* the strongest moving track of this frame (below) */
+    /* the average lags a moving line: an exponential average of weight a per frame peaks where
+     * the line stood (1 / a - 1) frames before the frame's centre [decimated sample] */
+    const int64_t t_avg =
+        det->ndec - det->NF / 2 - (int64_t)lround((1.0 / a - 1.0) * 0.5 * det->NF);
     if ((double)det->st_n * hop_s >= ST_TAU_S) /* the average has settled */
         for (int k = k0; k <= k1 && nn < 8; k++) {
             double p = det->st_pow[k];
@@ -484,21 +496,45 @@ static void stationary_lines(torsio_detector *det, double med)
             double p3 = bin_power(det, k - 1) + bin_power(det, k) + bin_power(det, k + 1);
             double a3 = sqrt(p3);
             int cnt = 1;
-            double sa = a3, saa = p3;
+            double sa = a3, saa = p3, sd = 0.0;
             /* over the last ST_FRAMES frames (an exponential window of that length once the
              * peak has stood that long): a line an f1 line crossed in its first seconds is
              * judged on how it stands now, not on the whole record's spread */
+            /* (a peak of the previous frame within STILL_HZ, or else where its own motion puts
+             * it now: the mean of its increments) */
+            int near = 0;
             for (int j = 0; j < 8; j++)
-                if (det->st_cnt[j] > 0 && fabs(det->st_f[j] - f) < STILL_HZ) {
+                near |= det->st_cnt[j] > 0 && fabs(det->st_f[j] - f) < STILL_HZ;
+            for (int j = 0; j < 8; j++)
+                if (det->st_cnt[j] > 0 &&
+                    fabs(det->st_f[j] + (near ? 0.0 : st_step(det->st_sd[j], det->st_cnt[j])) - f) <
+                        STILL_HZ) {
                     double w =
                         det->st_cnt[j] >= ST_FRAMES ? (ST_FRAMES - 1.0) / det->st_cnt[j] : 1.0;
                     cnt = (det->st_cnt[j] >= ST_FRAMES ? ST_FRAMES - 1 : det->st_cnt[j]) + 1;
                     sa = w * det->st_sa[j] + a3;
                     saa = w * det->st_saa[j] + p3;
+                    /* its frequency's increments over the same frames (ST_FRAMES - 1 of them:
+                     * the weight sums to that once the window is full, as the amplitude's) */
+                    double wd =
+                        det->st_cnt[j] >= ST_FRAMES ? (ST_FRAMES - 2.0) / (ST_FRAMES - 1.0) : 1.0;
+                    sd = wd * det->st_sd[j] + (f - det->st_f[j]);
                 }
+            /* a new peak where the weak moving line (below) stands in the average now goes on
+             * as that line: a line in the noise drops out of the current frame now and then,
+             * and the track would need ST_FRAMES again to show its motion */
+            if (cnt == 1 && det->drift_hz > 0.0f &&
+                fabs(f - det->drift_hz -
+                     det->drift_rate * (double)(t_avg - det->drift_at) / det->fd) < STILL_HZ) {
+                cnt = ST_FRAMES;
+                sa = cnt * a3;
+                saa = cnt * p3;
+                sd = det->drift_rate * (ST_FRAMES - 1.0) * hop_s;
+            }
             nf[nn] = (float)f;
             nsa[nn] = sa;
             nsaa[nn] = saa;
+            nsd[nn] = (float)sd;
             ncnt[nn++] = cnt;
             /* stationary in amplitude too: the amplitude's spread over the frames, less what
              * the noise in three bins adds (about 3 / 2 x the mean bin power), under ST_CV of
@@ -514,7 +550,27 @@ static void stationary_lines(torsio_detector *det, double med)
                     mine = 1;
                 }
             }
-            if (mine || cnt < ST_FRAMES || !steady || slip_ctx || det_interf_explained(det, f))
+            /* a steady tone whose frequency moved over its ST_FRAMES frames faster than the
+             * mode can (SWEEP_MIN_HZ_S: the mode moves only with wear and adhesion) is a line
+             * moving with the speed, not a stationary one: the f1 line of a phase sensor's
+             * offset as the train accelerates slowly, too weak in one frame for the moving-line
+             * fit (0.3 A in 2.7 A of noise, f1 rising 0.93 Hz/s: ctl15 quiet tune 000001, five
+             * unexplained torsion events at 59-69 Hz). The frame's peak passes from frame to
+             * frame within STILL_HZ (2 Hz/s), so the track alone does not tell. It is explained
+             * where its rate puts it (det_interf_explains_peak) */
+            double rate = cnt >= ST_FRAMES ? sd / ((ST_FRAMES - 1.0) * hop_s) : 0.0;
+            int drifting = steady && !slip_ctx && fabs(rate) > SWEEP_MIN_HZ_S;
+            if (drifting && !mine && a3 * a3 > drift_p) {
+                drift_p = a3 * a3;
+                det->drift_at = t_avg;
+                /* its amplitude [A]: a Hann frame's three bins hold 3 / 32 (A NF)^2 of a tone */
+                det->drift_amp = (float)(a3 * sqrt(32.0 / 3.0) / det->NF);
+                det->drift_hz = (float)f;
+                det->drift_rate = (float)rate;
+                det->drift_seen = det->nfft;
+            }
+            if (mine || cnt < ST_FRAMES || !steady || slip_ctx || drifting ||
+                det_interf_explained(det, f))
                 continue;
             if (outside) {
                 /* a stationary line just outside the band (a 2 A, 60 Hz sensor line 1.4 Hz
@@ -563,6 +619,9 @@ static void stationary_lines(torsio_detector *det, double med)
     memcpy(det->st_cnt, ncnt, sizeof ncnt);
     memcpy(det->st_sa, nsa, sizeof nsa);
     memcpy(det->st_saa, nsaa, sizeof nsaa);
+    memcpy(det->st_sd, nsd, sizeof nsd);
+    if (det->drift_hz > 0.0f && det->nfft - det->drift_seen > ST_SEEN)
+        det->drift_hz = 0.0f; /* the moving track gone for ST_SEEN frames (1 s) */
     for (int i = 0; i < MAX_LINE; i++) {
         line_canc *l = &det->line[i];
         /* its peak gone from the averaged spectrum for ST_SEEN frames: the line stopped, unless
@@ -1497,6 +1556,19 @@ int det_interf_explains_peak(const torsio_detector *det, double f, double xpk, d
             tol = fmin(tol, 0.25 * det->res);
         }
         if (fabs(f - fl) < tol || fabs(f - 2.0 * fl) < 2.0 * tol || fabs(f - 0.5 * fl) < tol)
+            return 1;
+    }
+    /* a weak line the averaged spectrum shows moving faster than the mode can
+     * (stationary_lines), where its rate puts it at the block's centre, within the k f1 lines'
+     * tolerance for a peak's position (a block's peak of a weak line in noise scatters by more
+     * than FAM_TOL_HZ: ctl15 quiet 000001, 0.3 A in 2.7 A rms at 16 kHz, up to 1.6 Hz from where
+     * the rate put it); not a peak stronger than the line can be (RES_READ, as a cancelled
+     * line's residue): an oscillation on the line is another tone */
+    if (det->drift_hz > 0.0f) {
+        double fw = det->drift_hz +
+                    det->drift_rate * (double)(det->ndec - det->N / 2 - det->drift_at) / det->fd;
+        if (fabs(f - fw) < fmax(FAM_TOL_HZ, 0.25 * det->res) &&
+            !(xpk >= 0.0 && sqrt(xpk) > RES_READ * det->drift_amp + sqrt(PEAK_K * fmax(pn, 0.0))))
             return 1;
     }
     /* a narrow line whose family member (f / 2 or 2 f) the latest wideband frame shows too,

@@ -502,6 +502,14 @@ struct torsio_detector {
      * [Hz] (0: none), and the least slip velocity at which an adhesion curve of some Level peaks
      * at the train's speed then [m/s] */
     double fsl_base, fsl_wpk;
+    /* appended (fam15, det_interf.c stationary_lines): each averaged-spectrum peak's frequency
+     * increments summed over its last ST_FRAMES frames [Hz], and the weak line they show moving
+     * faster than the mode can: its frequency [Hz] at decimated sample drift_at, rate [Hz/s] and
+     * amplitude [A],
+     * the frame it was last seen (drift_seen); drift_hz 0: none */
+    float st_sd[8];
+    float drift_hz, drift_rate, drift_amp;
+    int64_t drift_at, drift_seen;
 };
 
 /* What one block gives the decisions. */

@@ -332,6 +332,31 @@ static double pair_below_osc(torsio_detector *d, double *x, float *q, int seed, 
     return lat;
 }
 
+/* Test 33's run: 30 s of the phase-sensor offset line at f1 (0.3 A, over the 0.19 A limit)
+ * rising 0.93 Hz/s from 45 Hz through the band in 1.5 A rms of noise (ctl15 quiet tune 000001:
+ * 2.7 A at 16 kHz); how long a torsion flag is up from 10 s on [s], and the torsion events
+ * marked unexplained in the whole run (*nu). */
+static double drift_line_up(torsio_detector *d, double *x, float *q, int seed, int *nu)
+{
+    const size_t n = (size_t)(30 * FS);
+    rng rs = {3300u + (uint64_t)seed};
+    synth_base(x, n, 860, 1.5, &rs);
+    synth_sweep(x, n, FS, 0.3, 45.0, 45.0 + 0.93 * 30.0, 0.0, 30.0);
+    size_t ne = run(d, x, q, n, ev);
+    double up = 0.0;
+    *nu = 0;
+    for (size_t i = 0; i < ne; i++) {
+        if (ev[i].kind != TORSIO_EV_TORSION || ev[i].phase != TORSIO_EV_CLEARED)
+            continue;
+        *nu += (ev[i].detail & TORSIO_EVD_UNEXPLAINED) != 0;
+        double t0 = fmax((double)ev[i].start / FS, 10.0), t1 = (double)ev[i].end / FS;
+        up += fmax(t1 - t0, 0.0);
+    }
+    printf("   seed %d: flag up %.2f s of 20 from 10 s, %d unexplained event(s), %d raise(s)\n",
+           seed, up, *nu, count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(30.0)));
+    return up;
+}
+
 int main(void)
 {
     size_t nmax = (size_t)(70 * FS);
@@ -1799,6 +1824,25 @@ int main(void)
             ok += pair_below_osc(dw, x, q, seed, fw, amp) <= 1.0;
         CHECK(ok == 4, "an oscillation beside a pair moving below the band late in %d/4", 4 - ok);
         torsio_detect_destroy(dw);
+    }
+
+    /* 33. (fam15, ctl15 quiet tune 000001) the phase-sensor offset line at f1 (0.3 A, over the
+     * limit) rising 0.93 Hz/s through the band in 1.5 A rms of noise: too weak in one wideband
+     * frame for the moving-line fit, it stood in the averaged spectrum from frame to frame within
+     * STILL_HZ and was taken for a stationary line nothing explains (base15: flagged
+     * 12.2-15.9 s of the 20 s from 10 s on, 7-14 of its 14-17 raises unexplained events). Its
+     * track in the averaged spectrum moves faster than the mode can (SWEEP_MIN_HZ_S): a moving
+     * line, explained where its rate puts it. 4 seeds: no unexplained event, the flag up under
+     * 5 s of the 20 (0.6-2.8 s). */
+    printf("33. 0.3 A f1 line rising 0.93 Hz/s through the band in 1.5 A rms noise, 30 s\n");
+    {
+        int ok = 0;
+        for (int seed = 0; seed < 4; seed++) {
+            int nu;
+            double up = drift_line_up(d, x, q, seed, &nu);
+            ok += nu == 0 && up < 5.0;
+        }
+        CHECK(ok == 4, "a weak line moving with the speed flagged in %d/4", 4 - ok);
     }
 
     torsio_detect_destroy(d);
