@@ -232,7 +232,16 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
      * transient outside it holds every decision: the band shows the transient, not the mode */
     int hold_s = bk->transient && bk->bp < 0;
     for (int b = 0; b < M && !hold_s; b++) {
-        double x = bk->x2[b] / (bk->transient ? det_floor_at(det, bk, det->bin_f[b]) : pn);
+        /* a transient block's noise is the transient's spectrum: in a sloped one (the slip
+         * context) each bin against the local floor the candidate's amplitude is measured over
+         * (det_track.c: through the bins two resolutions either side), not the guards' power
+         * law, which a component below the band (a slip's sag or stator-frequency line lighting
+         * the lower guard) puts far over the band's floor: there a tone at 4-9 x the limit over
+         * the local floor left the CUSUM at zero (ctl15 tune 000067; round 15). A block clean
+         * of a transient (the candidate standing clear) against the white floor, as before */
+        double x = bk->x2[b] / (!bk->transient ? pn
+                                : bk->sloped   ? bk->fl[b]
+                                               : det_floor_at(det, bk, det->bin_f[b]));
         /* ln I0(u) <= u, so for x <= lam / 4 (2 sqrt(lam x) <= lam) the increment is not
          * positive: a CUSUM at zero stays there without evaluating it (lam >= 4, so this holds
          * the old bound ln I0(u) <= u^2 / 4, x < 1, too) */
