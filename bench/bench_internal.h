@@ -40,12 +40,11 @@ typedef struct bench_trace {
     int have_sc;
     torsio_drive drive; /* as simulated */
     int have_drive;
-    torsio_drive det_drive;  /* as handed to the detectors: the controller the scenario ran
-                               (torsio_scenario_control_drive: loop bandwidth, decoupling, speed
-                               lag, feed-forward, orientation; a user knows the vehicle's
-                               controller) unless bench_nominal_controller, and the wear the
-                               dataset applied undone (bench_trace_unwear), since a user knows the
-                               vehicle, not the state of its wheels */
+    torsio_drive det_drive;  /* as handed to the detectors: the drive file's controller, or with
+                               bench_simulated_controller the one the scenario ran
+                               (torsio_scenario_control_drive), and the wear the dataset applied
+                               undone (bench_trace_unwear), since a user knows the vehicle, not
+                               the state of its wheels */
     double iq_per_axle;      /* [A per N m]: measured by the simulator, else its prediction */
     double iq_per_axle_pred; /* the linear model's [A per N m] (baselines use this) */
     double t_drop;           /* first Level change [s], NaN if none */
@@ -66,11 +65,11 @@ typedef struct bench_trace {
 
 int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len);
 
-/* 1: bench_trace_load hands the detectors the drive file's controller (det_drive's control
- * section as the sidecar's drive says, whatever the scenario ran: rounds up to 14 measured so);
- * 0 (default): the controller the scenario ran. Process-wide (torsio_bench_accuracy sets it from
- * its options' nominal_controller). */
-extern int bench_nominal_controller;
+/* 0 (default): bench_trace_load hands the detectors the drive file's controller (det_drive's
+ * control section as the sidecar's drive says, whatever the scenario's motor.* keys ran); 1: the
+ * controller the scenario ran. Process-wide (torsio_bench_accuracy sets it from its options'
+ * simulated_controller). */
+extern int bench_simulated_controller;
 void bench_trace_free(bench_trace *bt);
 
 /* Undo a dataset's wheel wear w in [0, 1] (params.wear: J_W and r_w moved that fraction of the way

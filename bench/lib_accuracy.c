@@ -846,10 +846,9 @@ static void report_md(const ctx *c, FILE *f)
             o->dir, c->n_test, c->a.total_s / 3600, c->a.nom_s / 3600, c->n_tune, c->tune_h,
             c->split_how);
     fprintf(f, "Drive given to the detectors: the sidecar's, wheel wear undone, with %s.\n\n",
-            o->nominal_controller
-                ? "the drive file's current controller (--nominal-controller)"
-                : "the current controller each scenario ran (loop bandwidth, decoupling, speed "
-                  "lag, feed-forward, orientation)");
+            o->simulated_controller
+                ? "the current controller each scenario ran (--simulated-controller)"
+                : "the drive file's current controller (not the scenario's motor.* keys)");
     fprintf(f,
             "Matching rule: labels of a kind less than %.2f s apart are one event; a flag hits "
             "an event of its kind if raised within [onset - %.2f s, end + %.2f s]; the earliest "
@@ -1094,7 +1093,7 @@ static char *report_json(const ctx *c)
     cJSON_AddNumberToObject(r, "tune_nominal_hours", c->tune_h);
     cJSON_AddNumberToObject(r, "budget_per_h", o->budget_per_h);
     cJSON_AddStringToObject(r, "detector_controller",
-                            o->nominal_controller ? "drive file" : "as simulated");
+                            o->simulated_controller ? "as simulated" : "drive file");
     cJSON *ru = cJSON_AddObjectToObject(r, "rule");
     cJSON_AddNumberToObject(ru, "before_s", o->rule.before_s);
     cJSON_AddNumberToObject(ru, "grace_s", o->rule.grace_s);
@@ -1539,7 +1538,7 @@ int torsio_bench_accuracy(const torsio_bench_accuracy_opts *o, char *msg, size_t
         bench_msg(msg, len, "false-alarm budget must be > 0 and the rule's tolerances >= 0");
         return -1;
     }
-    bench_nominal_controller = o->nominal_controller;
+    bench_simulated_controller = o->simulated_controller;
     ctx *c = calloc(1, sizeof *c);
     if (!c) {
         bench_msg(msg, len, "out of memory");

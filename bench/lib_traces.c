@@ -215,7 +215,7 @@ int bench_list(const char *dir, bench_item **items, int *n, char *msg, size_t le
     return 0;
 }
 
-int bench_nominal_controller = 0;
+int bench_simulated_controller = 0;
 
 int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
 {
@@ -325,7 +325,7 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
         return -1;
     }
     bt->det_drive = bt->drive;
-    if (!bench_nominal_controller)
+    if (bench_simulated_controller)
         torsio_scenario_control_drive(&bt->sc, &bt->det_drive);
     if (!isfinite(bt->iq_per_axle_pred))
         bt->iq_per_axle_pred = 0.043e-3; /* docs/model.md §4, measured with the default FOC */

@@ -38,7 +38,7 @@ static void usage(FILE *f)
         "usage: torsio bench accuracy DIR [--tune DIR] [--detector NAME[,NAME...]] [--json]\n"
         "                    [--plots DIR] [--budget PER_H] [--before S] [--grace S] [--min-len "
         "S]\n"
-        "                    [--max-traces N] [--nominal-controller] [--quiet]\n"
+        "                    [--max-traces N] [--simulated-controller] [--quiet]\n"
         "       torsio bench synth [--detector NAME[,NAME...]] [--json]\n"
         "       torsio bench speed [--runs N] [--seconds S] [--no-sim] [--no-dataset] [--json]\n\n"
         "accuracy  every detector over the test split of a benchmark set (a dataset directory\n"
@@ -62,9 +62,9 @@ static void usage(FILE *f)
         "  --min-len S     events shorter than this are reported apart (default 0.1, the\n"
         "                  detector's minimum duration)\n"
         "  --max-traces N  only the first N test traces\n"
-        "  --nominal-controller  give the detectors the drive file's current controller\n"
-        "                  (loop bandwidth, decoupling, speed lag, feed-forward) instead of\n"
-        "                  the one each scenario ran (its motor.* keys; the default)\n"
+        "  --simulated-controller  give the detectors the current controller each\n"
+        "                  scenario ran (its motor.* keys: loop bandwidth, decoupling, speed\n"
+        "                  lag, feed-forward) instead of the drive file's (the default)\n"
         "  --quiet         no progress lines on stderr\n"
         "synth     the detector's acceptance procedure (synthetic i1q: P_d against SNR, band\n"
         "          coverage, onset time, sustained, interference, noise steps, glitches,\n"
@@ -116,7 +116,7 @@ static int accuracy(int argc, char **argv)
         O_GRACE,
         O_MINLEN,
         O_MAXTR,
-        O_NOMCTL
+        O_SIMCTL
     };
     static const struct option lo[] = {
         {"tune", required_argument, NULL, O_TUNE},
@@ -128,7 +128,7 @@ static int accuracy(int argc, char **argv)
         {"grace", required_argument, NULL, O_GRACE},
         {"min-len", required_argument, NULL, O_MINLEN},
         {"max-traces", required_argument, NULL, O_MAXTR},
-        {"nominal-controller", no_argument, NULL, O_NOMCTL},
+        {"simulated-controller", no_argument, NULL, O_SIMCTL},
         TORSIO_LONGOPT_QUIET,
         TORSIO_LONGOPT_HELP,
         {NULL, 0, NULL, 0},
@@ -157,7 +157,7 @@ static int accuracy(int argc, char **argv)
             if (nonneg(optarg, "--min-len", 0, "must be >= 0 s", &o.rule.min_len_s))
                 return TORSIO_EXIT_USAGE;
             break;
-        case O_NOMCTL: o.nominal_controller = 1; break;
+        case O_SIMCTL: o.simulated_controller = 1; break;
         case O_MAXTR:
             if (torsio_parse_long(CMD, "--max-traces", optarg, 1, 100000000, &ml))
                 return TORSIO_EXIT_USAGE;

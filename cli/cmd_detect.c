@@ -11,7 +11,6 @@
 #include "torsio/detect.h"
 #include "torsio/phase.h"
 #include "torsio/recording.h"
-#include "torsio/sim.h"
 #include "util.h"
 
 #include <errno.h>
@@ -751,19 +750,6 @@ int torsio_cmd_detect(int argc, char **argv)
             return 1;
         }
         drive_from = "sidecar";
-        /* the controller the simulation ran: the scenario's motor.* keys over the drive's */
-        torsio_scenario sc;
-        torsio_scenario_default(&sc);
-        if (torsio_rec_scenario_json(rec) &&
-            torsio_scenario_from_json(torsio_rec_scenario_json(rec), &sc, msg, sizeof msg) == 0) {
-            torsio_drive ran = drive;
-            torsio_scenario_control_drive(&sc, &ran);
-            if (ran.f_bw_i != drive.f_bw_i || ran.tau_speed != drive.tau_speed ||
-                ran.speed_ff != drive.speed_ff || ran.ideal_orient != drive.ideal_orient ||
-                ran.decouple_measured != drive.decouple_measured)
-                drive_from = "sidecar, with the controller the scenario ran";
-            drive = ran;
-        }
     }
     if (o.scale != 0.0 && torsio_rec_has_sidecar(rec) && !o.quiet)
         torsio_err(CMD, "note: --scale ignored, the sidecar gives each channel's scale");

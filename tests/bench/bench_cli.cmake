@@ -76,6 +76,26 @@ string(JSON nslip GET "${out}" detectors torsio slip labels)
 if(NOT fmt STREQUAL "torsio-bench-accuracy" OR nlab LESS 1 OR nslip LESS 1)
   message(FATAL_ERROR "json: format ${fmt}, torsion labels ${nlab}, slip labels ${nslip}")
 endif()
+string(JSON ctl GET "${out}" detector_controller)
+if(NOT ctl STREQUAL "drive file")
+  message(FATAL_ERROR "default detector_controller '${ctl}', want 'drive file'")
+endif()
+# --simulated-controller: a scenario whose current loop is not the drive file's
+file(WRITE ${WORK}/bw.json "{\"duration\": 13, \"seed\": 5, \"motor\": {\"f_bw_i\": 500}}")
+file(MAKE_DIRECTORY ${WORK}/bwset)
+execute_process(COMMAND ${EXE} sim ${WORK}/bw.json --level 0 -o ${WORK}/bwset/bw.flac
+                RESULT_VARIABLE rc OUTPUT_QUIET)
+expect_rc(${rc} 0 "sim bw")
+execute_process(COMMAND ${EXE} bench accuracy ${WORK}/bwset --json --quiet --detector torsio
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out_nom)
+execute_process(COMMAND ${EXE} bench accuracy ${WORK}/bwset --json --quiet --detector torsio
+                --simulated-controller RESULT_VARIABLE rc2 OUTPUT_VARIABLE out_sim)
+expect_rc(${rc} 0 "accuracy bwset")
+expect_rc(${rc2} 0 "accuracy bwset --simulated-controller")
+string(JSON ctl GET "${out_sim}" detector_controller)
+if(NOT ctl STREQUAL "as simulated")
+  message(FATAL_ERROR "--simulated-controller: detector_controller '${ctl}'")
+endif()
 
 # a drop trace written with the "bench" channel set (no w_l, w_r: the wheels' slip velocities):
 # what the truth held around a slip false alarm is not known there, so the report's count near a

@@ -156,12 +156,6 @@ static void setup(void)
     cli_write_text("worn.json", "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"i1d\","
                                 "\"scale\":2048},{\"name\":\"i1q\",\"scale\":2048},{\"name\":"
                                 "\"ref\",\"scale\":2048}],\"drive\":{\"base\":\"worn\"}}");
-    /* a sidecar whose scenario ran another current loop than its drive file says */
-    cli_write_trace("bw.wav", v, 3, n, 5000, NULL, 2048.0);
-    cli_write_text("bw.json", "{\"format\":\"torsio-trace\",\"channels\":[{\"name\":\"i1d\","
-                              "\"scale\":2048},{\"name\":\"i1q\",\"scale\":2048},{\"name\":"
-                              "\"ref\",\"scale\":2048}],\"drive\":{\"base\":\"default\"},"
-                              "\"scenario\":{\"motor\":{\"f_bw_i\":500}}}");
     cli_write_text("bad_drive.json", "{\"base\":\"default\",\"no_such_key\":1}");
     mkdir(test_path("adir"), 0777);
     free(v);
@@ -338,8 +332,6 @@ static void test_good(void)
         {"raw stdin, live", "cat good.f32", "- --rate 5000 --channels 2", "stdin"},
         {"drive from the sidecar", NULL, "worn.wav", "(drive: sidecar)"},
         {"--drive over the sidecar's", NULL, "worn.wav --drive default", "(drive: default)"},
-        {"the scenario's controller over the drive file's", NULL, "bw.wav",
-         "(drive: sidecar, with the controller the scenario ran)"},
         {"known lines", NULL, "good.csv --lines 50,150", "10000 frames"},
     };
     for (size_t i = 0; i < sizeof good / sizeof good[0]; i++) {

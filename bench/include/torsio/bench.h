@@ -163,11 +163,12 @@ typedef struct torsio_bench_accuracy_opts {
     const char *plots_dir; /* NULL: no plots */
     double budget_per_h;   /* false-alarm budget [1/h] (default 0.1) */
     torsio_bench_rule rule;
-    int json;               /* 1: JSON on out instead of Markdown */
-    int max_traces;         /* 0: all */
-    int nominal_controller; /* 1: the detectors get the drive file's controller, not the one the
-                               scenario ran (its motor.* keys; see bench_trace det_drive) */
-    FILE *out, *log;        /* report; progress and warnings (log may be NULL) */
+    int json;                 /* 1: JSON on out instead of Markdown */
+    int max_traces;           /* 0: all */
+    int simulated_controller; /* 1: the detectors get the current controller the scenario ran
+                                 (its motor.* keys over the drive file's; bench_trace det_drive),
+                                 0: the drive file's */
+    FILE *out, *log;          /* report; progress and warnings (log may be NULL) */
 } torsio_bench_accuracy_opts;
 
 void torsio_bench_accuracy_defaults(torsio_bench_accuracy_opts *o);
