@@ -409,6 +409,15 @@ int det_goertzel(const double *v, int N, const double *c, int nb, double *s1, do
     return 0;
 }
 
+/* Bank bin b's block value from the Goertzel states s[N-1], s[N-2] (its phase and gain made
+ * in the plan). */
+static inline double complex bin_z(const torsio_detector *det, int b, double s1, double s2)
+{
+    return (s1 - det->bin_e[b] * s2) * det->bin_g[b];
+}
+
+static inline double pow2(double complex z) { return creal(z) * creal(z) + cimag(z) * cimag(z); }
+
 /* The Goertzel bank over the windowed block v (det->N samples) into bk->x2, bk->z. */
 static void bank_of(const torsio_detector *det, const double *v, det_block *bk)
 {
@@ -418,9 +427,8 @@ static void bank_of(const torsio_detector *det, const double *v, det_block *bk)
     double s1[NB_PAD], s2[NB_PAD]; /* s[N-1], s[N-2] per bin */
     det_goertzel(v, det->N, det->bin_c, nb, s1, s2, -1);
     for (int bb = 0; bb < nb; bb++) {
-        double complex X = s1[bb] - det->bin_e[bb] * s2[bb];
-        z[bb] = X * det->bin_g[bb];
-        x2[bb] = creal(z[bb]) * creal(z[bb]) + cimag(z[bb]) * cimag(z[bb]);
+        z[bb] = bin_z(det, bb, s1[bb], s2[bb]);
+        x2[bb] = pow2(z[bb]);
     }
 }
 
@@ -435,20 +443,25 @@ static void block_bank(torsio_detector *det, det_block *bk)
  * exceeds it with p = e^-8, the transient test's own factor) */
 #define SLOPE_GUARD 8.0
 
+/* A block whose guard bins show a transient: either guard over SLOPE_GUARD x the block's noise
+ * (sloped within the slip context, det_side_bank; cleaned outside it, on_block) */
+static int guards_hot(const torsio_detector *det, const det_block *bk)
+{
+    return fmax(bk->x2[det->M], bk->x2[det->M + 1]) > SLOPE_GUARD * bk->pn;
+}
+
 /* In a sloped block within the slip context (det_slip_context), the bank's grid continued 2 resolutions beyond each side, over the same
  * windowed block (det->work, left by block_bank), into bk->xs. */
 void det_side_bank(torsio_detector *det, det_block *bk)
 {
-    const int M = det->M, ns = det->n_side;
-    bk->sloped = bk->trusted && fmax(bk->x2[M], bk->x2[M + 1]) > SLOPE_GUARD * bk->pn &&
-                 det_slip_context(det);
+    const int ns = det->n_side;
+    bk->sloped = bk->trusted && guards_hot(det, bk) && det_slip_context(det);
     if (!bk->sloped)
         return;
     double s1[NS_PAD], s2[NS_PAD];
     det_goertzel(det->work, det->N, det->side_c, NS_PAD, s1, s2, -1);
     for (int i = 0; i < 2 * ns; i++) {
-        double complex X = (s1[i] - det->side_e[i] * s2[i]) * det->side_g[i];
-        bk->xs[i] = creal(X) * creal(X) + cimag(X) * cimag(X);
+        bk->xs[i] = pow2((s1[i] - det->side_e[i] * s2[i]) * det->side_g[i]);
     }
 }
 
@@ -628,8 +641,7 @@ static void hinge_gains(torsio_detector *det)
             continue;
         det_goertzel(h, N, c, 24, s1, s2, -1);
         for (int g = 0; g < N_GUARD; g++) {
-            const double complex z = (s1[g] - det->bin_e[M + g] * s2[g]) * det->bin_g[M + g];
-            det->tr_kap[g] = fmax(det->tr_kap[g], cabs(z) / sqrt(nn));
+            det->tr_kap[g] = fmax(det->tr_kap[g], cabs(bin_z(det, M + g, s1[g], s2[g])) / sqrt(nn));
         }
     }
 }
@@ -711,10 +723,8 @@ static int clean_transient(torsio_detector *det, det_block *bk, int pretest)
         for (int n = 0; n < N; n++)
             v[n] = u[n] * (double)det->win[n];
         det_goertzel(v, N, c, 24, s1, s2, -1);
-        for (int i = 0; i < ng; i++) {
-            double complex z = (s1[i] - det->bin_e[M + i] * s2[i]) * det->bin_g[M + i];
-            cb.x2[M + i] = creal(z) * creal(z) + cimag(z) * cimag(z);
-        }
+        for (int i = 0; i < ng; i++)
+            cb.x2[M + i] = pow2(bin_z(det, M + i, s1[i], s2[i]));
         const double pm = block_noise(det, &cb);
         if (fmax(cb.x2[M], cb.x2[M + 1]) <= lim && pm <= lim) {
             bank_of(det, v, &cb);
@@ -738,7 +748,7 @@ int det_clean_block(torsio_detector *det, const double *u, det_block *bk, int mo
     bank_of(det, det->work, bk);
     bk->trusted = 1;
     block_noise(det, bk);
-    if (mode < 0 || !(fmax(bk->x2[det->M], bk->x2[det->M + 1]) > SLOPE_GUARD * bk->pn))
+    if (mode < 0 || !guards_hot(det, bk))
         return -1;
     return clean_transient(det, bk, mode);
 }
@@ -759,8 +769,7 @@ static void on_block(torsio_detector *det, outbuf *o)
     /* noise per bin: the wideband floor, or the probes' median if they show more (a step in
      * broadband noise, a transient) */
     block_noise(det, &bk);
-    if (bk.trusted && fmax(bk.x2[det->M], bk.x2[det->M + 1]) > SLOPE_GUARD * bk.pn &&
-        !det_slip_context(det))
+    if (bk.trusted && guards_hot(det, &bk) && !det_slip_context(det))
         clean_transient(det, &bk, 1);
     det->pn_blk = bk.pn;
     det_side_bank(det, &bk);
@@ -826,10 +835,7 @@ static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
 #define PR_RENORM 16 /* decimated outputs between renormalisations of the probe phasors */
 
 /* |z| of a phasor kept near the unit circle (no over- or underflow: hypot's care not needed) */
-static inline double unit_norm(double complex z)
-{
-    return sqrt(creal(z) * creal(z) + cimag(z) * cimag(z));
-}
+static inline double unit_norm(double complex z) { return sqrt(pow2(z)); }
 
 /* The f1 probes (det_interf.c) run over q[*done, upto) — in long pieces: their state is read only
  * by det_probe_block (in on_block) and the renormalisation, before which they are brought up to
