@@ -45,17 +45,16 @@ static void fill_event(const torsio_detector *det, torsio_event *e, int kind, co
     /* the axle torque through the gain of the moment that amplitude was taken when the stator
      * frequency was given then (phases13: a slip that ran away before the flag cleared had
      * halved the gain at f1 by then, ctl13 --phases), else through the gain now */
-    double ipa = !osc                         ? -1.0
-                 : !(is_fin(rep) && rep < pk) ? f->ipa_peak
-                 : is_fin(f->amp_clean)       ? f->ipa_clean
-                                              : f->ipa_rep;
+    /* which snapshot the reported amplitude is (0: none, a line's event; 1 the candidate's peak;
+     * 2 the clean windows'; 3 every window's), for its gain and its fall alike */
+    const int snap = !osc ? 0 : !(is_fin(rep) && rep < pk) ? 1 : is_fin(f->amp_clean) ? 2 : 3;
+    const double ipas[4] = {-1.0, f->ipa_peak, f->ipa_clean, f->ipa_rep};
+    const uint32_t falls[4] = {0u, f->fall_peak, f->fall_clean, f->fall_rep};
+    double ipa = ipas[snap];
     /* a fall of |i1q| under way when that amplitude was taken and recognised as the loop open
      * since (det_fall_snap): the loop was open from the fall on, the cue only sees it once the
      * protection's return has not come (det_slip.c, ~1 s later) */
-    uint32_t fall = !osc                         ? 0u
-                    : !(is_fin(rep) && rep < pk) ? f->fall_peak
-                    : is_fin(f->amp_clean)       ? f->fall_clean
-                                                 : f->fall_rep;
+    const uint32_t fall = falls[snap];
     if (fall != 0u && fall == det->ev_open_seq)
         ipa = NAN;
     if (!(ipa >= 0.0) && !isnan(ipa)) /* no snapshot with a stator frequency */
