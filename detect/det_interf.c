@@ -449,6 +449,13 @@ static double st_step(double sd, int cnt)
     return cnt > 1 ? sd / (double)((cnt < ST_FRAMES ? cnt : ST_FRAMES) - 1) : 0.0;
 }
 
+/* Where the weak moving line (det->drift_hz, stationary_lines) stands at decimated sample t,
+ * by its rate [Hz] */
+static double drift_freq_at(const torsio_detector *det, int64_t t)
+{
+    return det->drift_hz + det->drift_rate * (double)(t - det->drift_at) / det->fd;
+}
+
 static void stationary_lines(torsio_detector *det, double med)
 {
     double bw = det->fd / det->NF, hop_s = 0.5 * det->NF / det->fd;
@@ -524,8 +531,7 @@ static void stationary_lines(torsio_detector *det, double med)
              * as that line: a line in the noise drops out of the current frame now and then,
              * and the track would need ST_FRAMES again to show its motion */
             if (cnt == 1 && det->drift_hz > 0.0f &&
-                fabs(f - det->drift_hz -
-                     det->drift_rate * (double)(t_avg - det->drift_at) / det->fd) < STILL_HZ) {
+                fabs(f - drift_freq_at(det, t_avg)) < STILL_HZ) {
                 cnt = ST_FRAMES;
                 sa = cnt * a3;
                 saa = cnt * p3;
@@ -1565,8 +1571,7 @@ int det_interf_explains_peak(const torsio_detector *det, double f, double xpk, d
      * the rate put it); not a peak stronger than the line can be (RES_READ, as a cancelled
      * line's residue): an oscillation on the line is another tone */
     if (det->drift_hz > 0.0f) {
-        double fw = det->drift_hz +
-                    det->drift_rate * (double)(det->ndec - det->N / 2 - det->drift_at) / det->fd;
+        double fw = drift_freq_at(det, det->ndec - det->N / 2);
         if (fabs(f - fw) < fmax(FAM_TOL_HZ, 0.25 * det->res) &&
             !(xpk >= 0.0 && sqrt(xpk) > RES_READ * det->drift_amp + sqrt(PEAK_K * fmax(pn, 0.0))))
             return 1;
