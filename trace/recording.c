@@ -47,8 +47,7 @@ struct torsio_recording {
     int described; /* names and scales from a sidecar or the embedded description */
     torsio_rec_label *labels;
     size_t nlabels;
-    char *drive_json;    /* sidecar "drive", or NULL */
-    char *scenario_json; /* sidecar "scenario", or NULL */
+    char *drive_json; /* sidecar "drive", or NULL */
 
     SNDFILE *sf;
     /* a torsio trace's extra files (sidecar "extra_files": FLAC holds 8 channels a file), read
@@ -119,7 +118,6 @@ void torsio_rec_close(torsio_recording *r)
     free(r->scale);
     free(r->labels);
     free(r->drive_json);
-    free(r->scenario_json);
     free(r->raw);
     if (r->fd >= 0)
         close(r->fd);
@@ -294,9 +292,6 @@ static int apply_desc(torsio_recording *r, const cJSON *j, const char *spath, in
         }
         r->drive_json = cJSON_PrintUnformatted(drive);
     }
-    const cJSON *scen = cJSON_GetObjectItemCaseSensitive(j, "scenario");
-    if (cJSON_IsObject(scen))
-        r->scenario_json = cJSON_PrintUnformatted(scen);
     r->has_sidecar = 1;
     rc = 0;
 done:
@@ -1392,7 +1387,6 @@ int torsio_rec_is_dropped(const torsio_recording *r, int64_t frame)
 }
 int torsio_rec_has_sidecar(const torsio_recording *r) { return r->has_sidecar; }
 const char *torsio_rec_drive_json(const torsio_recording *r) { return r->drive_json; }
-const char *torsio_rec_scenario_json(const torsio_recording *r) { return r->scenario_json; }
 size_t torsio_rec_nlabels(const torsio_recording *r) { return r->nlabels; }
 const torsio_rec_label *torsio_rec_labels(const torsio_recording *r) { return r->labels; }
 

@@ -198,7 +198,6 @@ static void test_no_sidecar(void)
     char msg[512];
     CHECK(!torsio_rec_has_sidecar(r), "no sidecar");
     CHECK(torsio_rec_drive_json(r) == NULL, "no drive without a sidecar");
-    CHECK(torsio_rec_scenario_json(r) == NULL, "no scenario without a sidecar");
     CHECK(torsio_rec_rate(r) == 4000.0, "rate from header");
     CHECK(torsio_rec_find(r, "i1q", msg, sizeof msg) == -1 && strstr(msg, "no channel names"),
           "names need a sidecar: %s", msg);

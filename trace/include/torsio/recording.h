@@ -60,8 +60,6 @@ uint64_t torsio_rec_dropped(const torsio_recording *r, uint64_t *gaps);
 int torsio_rec_is_dropped(const torsio_recording *r, int64_t frame);
 /* The sidecar's "drive" object (the drive that made the trace) as JSON text, or NULL. */
 const char *torsio_rec_drive_json(const torsio_recording *r);
-/* The sidecar's "scenario" object (the simulated scenario) as JSON text, or NULL. */
-const char *torsio_rec_scenario_json(const torsio_recording *r);
 size_t torsio_rec_nlabels(const torsio_recording *r);
 const torsio_rec_label *torsio_rec_labels(const torsio_recording *r);
 
