@@ -41,7 +41,7 @@ typedef struct bench_trace {
     torsio_drive drive; /* as simulated */
     int have_drive;
     torsio_drive det_drive;  /* as handed to the detectors: the drive file's controller, or with
-                               bench_simulated_controller the one the scenario ran
+                               simulated_controller the one the scenario ran
                                (torsio_scenario_control_drive), and the wear the dataset applied
                                undone (bench_trace_unwear), since a user knows the vehicle, not
                                the state of its wheels */
@@ -63,13 +63,11 @@ typedef struct bench_trace {
                                   NULL if not written; ic NULL: two sensors) */
 } bench_trace;
 
-int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len);
-
-/* 0 (default): bench_trace_load hands the detectors the drive file's controller (det_drive's
- * control section as the sidecar's drive says, whatever the scenario's motor.* keys ran); 1: the
- * controller the scenario ran. Process-wide (torsio_bench_accuracy sets it from its options'
- * simulated_controller). */
-extern int bench_simulated_controller;
+/* simulated_controller 0: the detectors get the drive file's controller (det_drive's control
+ * section as the sidecar's drive says, whatever the scenario's motor.* keys ran); 1: the
+ * controller the scenario ran (torsio_bench_accuracy's option of that name). */
+int bench_trace_load(const char *path, int simulated_controller, bench_trace *bt, char *msg,
+                     size_t len);
 void bench_trace_free(bench_trace *bt);
 
 /* Undo a dataset's wheel wear w in [0, 1] (params.wear: J_W and r_w moved that fraction of the way

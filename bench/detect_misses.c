@@ -80,7 +80,7 @@ int main(int argc, char **argv)
         int dump = argc > 5 && strstr(items[it].path, argv[3]) != NULL;
         double d_t0 = dump ? atof(argv[4]) : 0.0, d_t1 = dump ? atof(argv[5]) : 0.0;
         bench_trace bt;
-        if (bench_trace_load(items[it].path, &bt, msg, sizeof msg) != 0) {
+        if (bench_trace_load(items[it].path, 0, &bt, msg, sizeof msg) != 0) {
             fprintf(stderr, "detect_misses: %s\n", msg);
             continue;
         }

@@ -254,7 +254,7 @@ static int tune(ctx *c, const bench_item *it, int n, char *msg, size_t len)
     double secs = 0;
     for (int i = 0; i < n; i++) {
         bench_trace bt;
-        if (bench_trace_load(it[i].path, &bt, msg, len) != 0)
+        if (bench_trace_load(it[i].path, c->o->simulated_controller, &bt, msg, len) != 0)
             return -1;
         bench_trace_unwear(&bt, it[i].wear);
         double band[3];
@@ -313,7 +313,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
 {
     const torsio_bench_accuracy_opts *o = c->o;
     bench_trace bt;
-    if (bench_trace_load(item->path, &bt, msg, len) != 0)
+    if (bench_trace_load(item->path, o->simulated_controller, &bt, msg, len) != 0)
         return -1;
     bench_trace_unwear(&bt, item->wear);
     /* one event per episode: labels of a kind closer than the grace merge */
@@ -1398,7 +1398,7 @@ static int write_plots(const ctx *c, char *msg, size_t len)
     /* 4. an example trace with every detector's flags */
     if (c->ex_trace >= 0) {
         bench_trace bt;
-        if (bench_trace_load(c->ex_path, &bt, msg, len) != 0)
+        if (bench_trace_load(c->ex_path, c->o->simulated_controller, &bt, msg, len) != 0)
             return -1;
         bench_trace_unwear(&bt, c->ex_wear);
         int64_t s0 = 0, s1 = bt.n;
@@ -1538,7 +1538,6 @@ int torsio_bench_accuracy(const torsio_bench_accuracy_opts *o, char *msg, size_t
         bench_msg(msg, len, "false-alarm budget must be > 0 and the rule's tolerances >= 0");
         return -1;
     }
-    bench_simulated_controller = o->simulated_controller;
     ctx *c = calloc(1, sizeof *c);
     if (!c) {
         bench_msg(msg, len, "out of memory");

@@ -215,9 +215,8 @@ int bench_list(const char *dir, bench_item **items, int *n, char *msg, size_t le
     return 0;
 }
 
-int bench_simulated_controller = 0;
-
-int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
+int bench_trace_load(const char *path, int simulated_controller, bench_trace *bt, char *msg,
+                     size_t len)
 {
     memset(bt, 0, sizeof *bt);
     int rc = torsio_trace_read(path, &bt->t, msg, len);
@@ -325,7 +324,7 @@ int bench_trace_load(const char *path, bench_trace *bt, char *msg, size_t len)
         return -1;
     }
     bt->det_drive = bt->drive;
-    if (bench_simulated_controller)
+    if (simulated_controller)
         torsio_scenario_control_drive(&bt->sc, &bt->det_drive);
     if (!isfinite(bt->iq_per_axle_pred))
         bt->iq_per_axle_pred = 0.043e-3; /* docs/model.md §4, measured with the default FOC */
