@@ -49,20 +49,6 @@ static void usage(FILE *f)
 static const char *const dof_names[TORSIO_NDOF] = {"R", "G", "HS", "Wl", "Wr"};
 static const char *const el_names[TORSIO_NELEM] = {"gear", "clutch_r", "clutch_l", "axle"};
 
-/* Drive at wear fraction w in [0, 1]: inertia and radius interpolated new -> worn. */
-static void apply_wear(torsio_drive *d, const torsio_drive *base, double w)
-{
-    torsio_drive worn;
-    torsio_drive_default_worn(&worn);
-    torsio_drive ref;
-    torsio_drive_default(&ref);
-    *d = *base;
-    /* Scale by the embedded drive's worn/new ratios, so a user drive wears the same way. */
-    d->J_Wl = base->J_Wl * (1.0 + w * (worn.J_Wl / ref.J_Wl - 1.0));
-    d->J_Wr = base->J_Wr * (1.0 + w * (worn.J_Wr / ref.J_Wr - 1.0));
-    d->r_w = base->r_w * (1.0 + w * (worn.r_w / ref.r_w - 1.0));
-}
-
 static cJSON *mode_json(const torsio_mode *m)
 {
     cJSON *o = cJSON_CreateObject();
@@ -212,7 +198,7 @@ static int run_sweep(const torsio_drive *d, const torsio_op *op0, enum sweep sw,
             op.d_w[0] = op.d_w[1] = x;
         } else if (sw == SW_WEAR) {
             x = u;
-            apply_wear(&dd, d, x);
+            torsio_drive_at_wear(d, x, &dd);
         } else if (sw == SW_SPEED) {
             x = 1.0 + 59.0 * u;
             op.v0 = x;
@@ -233,7 +219,7 @@ static int run_sweep(const torsio_drive *d, const torsio_op *op0, enum sweep sw,
 static const char *sweep_label(enum sweep sw)
 {
     return sw == SW_DAMPING ? "contact damping per wheel [N m s/rad]"
-           : sw == SW_WEAR  ? "wheel wear (0 new, 1 worn: J_W 150->95 kg m^2, r_w 0.625->0.585 m)"
+           : sw == SW_WEAR  ? "wheel wear (0 the drive's wheels, 1 at their wear limit)"
            : sw == SW_SPEED ? "vehicle speed [m/s]"
                             : "adhesion Level (0 wet, 1 dry)";
 }
@@ -652,6 +638,12 @@ int torsio_cmd_modes(int argc, char **argv)
         cJSON_Delete(o);
     } else {
         printf("drive: %s; sweep of %s\n", d.name, sweep_label(sw));
+        if (sw == SW_WEAR) {
+            torsio_drive w;
+            torsio_drive_at_wear(&d, 1.0, &w);
+            printf("wheels: J_W %.1f / %.1f -> %.1f / %.1f kg m^2, r_w %.3f -> %.3f m\n", d.J_Wl,
+                   d.J_Wr, w.J_Wl, w.J_Wr, d.r_w, w.r_w);
+        }
         printf("%14s %12s %12s %12s   all modes [Hz]\n", "x", "f_ws [Hz]", "zeta_ws", "d_w");
         for (int k = 0; k < NPTS; k++) {
             const torsio_modes *m = &pts[k].m;

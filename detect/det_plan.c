@@ -37,40 +37,8 @@ static double hdec2_at(const double *h, int L, double fs, double f)
     return a * a;
 }
 
-/* Wheel wear sweep. Wear only goes one way: the sweep starts at the given drive's wheels (x = 0)
- * and ends (x = 1) at the embedded worn wheels of docs/model.md §6 (J_W 95 kg m^2, r_w 0.585 m) when
- * the given drive lies between the embedded new and worn wheels, i.e. it interpolates between the
- * given drive and the worn limit: the default drive sweeps 150 -> 95 kg m^2, J_W 120 sweeps
- * 120 -> 95, the worn drive does not sweep at all. A drive with heavier wheels than the embedded
- * new ones (another locomotive class) sweeps by the embedded ratios (95/150, 0.585/0.625); one
- * already lighter than the worn limit does not sweep. Scaling a worn drive by the ratios again
- * gave wheels (J_W 60 kg m^2) past any wear limit, where the model's wheelset mode merges with
- * the hollow-shaft mode near 80 Hz. */
-typedef struct wear_end {
-    double jw, rw; /* ratios of the most worn wheels to the given ones, in (0, 1] */
-} wear_end;
-
-static wear_end wear_end_of(const torsio_drive *base)
-{
-    torsio_drive n, w;
-    torsio_drive_default(&n);
-    torsio_drive_default_worn(&w);
-    double jn = 0.5 * (n.J_Wl + n.J_Wr), jw = 0.5 * (w.J_Wl + w.J_Wr);
-    double jb = 0.5 * (base->J_Wl + base->J_Wr);
-    wear_end e;
-    e.jw = clampd(jw / jb, jw / jn, 1.0);
-    e.rw = clampd(w.r_w / base->r_w, w.r_w / n.r_w, 1.0);
-    return e;
-}
-
-static void drive_at_wear(const torsio_drive *base, wear_end e, double x, torsio_drive *d)
-{
-    *d = *base;
-    double jw = 1.0 - x * (1.0 - e.jw), rw = 1.0 - x * (1.0 - e.rw);
-    d->J_Wl = base->J_Wl * jw;
-    d->J_Wr = base->J_Wr * jw;
-    d->r_w = base->r_w * rw;
-}
+/* Wheel wear sweep: torsio_drive_at_wear (drive.h) from the given drive's wheels (x = 0) to their
+ * wear limit (x = 1). */
 
 /* The wheelset mode of the linear model at contact damping dw, or NULL. At dw = 0 the chain is
  * free (rigid-body eigenvalue pair at 0), and dgeev may return it as a complex pair of a few
@@ -148,10 +116,9 @@ int det_plan_model(torsio_detector *det)
         det->f1_step = F1_TAB_TOP * det->f1_vlim / (N_F1TAB - 1);
     }
     det->loop_sag_A = closed_loop_sag(&det->drive);
-    wear_end we = wear_end_of(&det->drive);
     for (int w = 0; w < N_WEAR; w++) {
         torsio_drive d;
-        drive_at_wear(&det->drive, we, (double)w / (N_WEAR - 1), &d);
+        torsio_drive_at_wear(&det->drive, (double)w / (N_WEAR - 1), &d);
         for (int k = 0; k < N_DAMP; k++) {
             torsio_modes m;
             det->tab_d[k] = dgrid[k];

@@ -281,6 +281,30 @@ void torsio_drive_default_worn(torsio_drive *d)
     d->r_w = 0.585;
 }
 
+/* x clamped to [lo, hi] */
+static double clamp_to(double x, double lo, double hi) { return x < lo ? lo : x > hi ? hi : x; }
+
+void torsio_drive_at_wear(const torsio_drive *d, double x, torsio_drive *out)
+{
+    torsio_drive n, w;
+    torsio_drive_default(&n);
+    torsio_drive_default_worn(&w);
+    double jn = 0.5 * (n.J_Wl + n.J_Wr), jw = 0.5 * (w.J_Wl + w.J_Wr);
+    double jb = 0.5 * (d->J_Wl + d->J_Wr);
+    /* ratios of the most worn wheels to d's, in (0, 1]: to the worn limit, but never more
+     * than the embedded drive's own ratio (heavier wheels), never above 1 (lighter ones).
+     * Scaling a worn drive by the ratios again gave wheels (J_W 60 kg m^2) past any wear
+     * limit, where the model's wheelset mode merges with the hollow-shaft mode near 80 Hz. */
+    double ej = clamp_to(jw / jb, jw / jn, 1.0), er = clamp_to(w.r_w / d->r_w, w.r_w / n.r_w, 1.0);
+    x = clamp_to(x, 0.0, 1.0);
+    double fj = 1.0 - x * (1.0 - ej), fr = 1.0 - x * (1.0 - er);
+    if (out != d)
+        *out = *d;
+    out->J_Wl *= fj;
+    out->J_Wr *= fj;
+    out->r_w *= fr;
+}
+
 int torsio_drive_builtin(const char *name, torsio_drive *d)
 {
     if (!name || !d)

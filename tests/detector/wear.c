@@ -66,8 +66,31 @@ int main(void)
         if (k >= 2)
             CHECK(lo > 50.0 && hi > 65.1, "%s: sweeps from the given wheels to the worn ones",
                   name[k]);
+        /* the band's upper end is the mode at the wear limit torsio_drive_at_wear gives (the
+         * rule `torsio modes --sweep wear` shares) */
+        torsio_drive end;
+        torsio_drive_at_wear(&drv[k], 1.0, &end);
+        double f1 = wheelset_mode(&end);
+        CHECK(f1 >= f0 - 1e-9 && f1 < hi && f1 > hi - 0.06 * f1 - 2.6,
+              "%s: worn-limit mode %.2f Hz at the band's top %.2f", name[k], f1, hi);
         torsio_detect_destroy(d);
     }
+
+    /* the wear rule itself: the default wears to the embedded worn wheels, worn wheels stay,
+     * heavier wheels wear by the embedded ratios, in place or into a copy */
+    torsio_drive wd, h;
+    torsio_drive_at_wear(&drv[0], 1.0, &wd);
+    CHECK(wd.J_Wl == 95.0 && wd.J_Wr == 95.0 && fabs(wd.r_w - 0.585) < 1e-12,
+          "default at the wear limit = the worn drive (%.3f %.3f %.4f)", wd.J_Wl, wd.J_Wr, wd.r_w);
+    torsio_drive_at_wear(&drv[0], 0.0, &wd);
+    CHECK(wd.J_Wl == 150.0 && wd.r_w == 0.625, "wear 0 is the drive's wheels");
+    torsio_drive_at_wear(&drv[1], 1.0, &wd);
+    CHECK(wd.J_Wl == 95.0 && wd.r_w == 0.585, "worn wheels do not wear further");
+    torsio_drive_default(&h);
+    h.J_Wl = h.J_Wr = 180.0;
+    torsio_drive_at_wear(&h, 0.5, &h);
+    CHECK_NEAR(h.J_Wl, 180.0 * (1.0 - 0.5 * (1.0 - 95.0 / 150.0)), 1e-9,
+               "heavier wheels by the embedded ratio, in place");
 
     /* the embedded worn drive on simulated traces; its mode */
     double f_worn = wheelset_mode(&drv[1]);

@@ -152,6 +152,14 @@ const char *torsio_drive_strerror(int err);
 void torsio_drive_default(torsio_drive *d);
 void torsio_drive_default_worn(torsio_drive *d);
 
+/* The drive d with its wheels worn a fraction x in [0, 1] of the way to their wear limit (out may
+ * be d). Wear only goes one way: x = 0 is d's wheels, x = 1 the embedded worn wheels (J_W 95
+ * kg m^2, r_w 0.585 m) when d's wheels lie between the embedded new and worn ones; wheels heavier
+ * than the embedded new ones (another locomotive class) wear by the embedded ratios (95/150,
+ * 0.585/0.625); wheels already at or past the worn limit do not change. The detector's band
+ * covers x in [0, 1] of the drive it is given; `torsio modes --sweep wear` sweeps the same. */
+void torsio_drive_at_wear(const torsio_drive *d, double x, torsio_drive *out);
+
 /* Look up an embedded drive by name ("default", "worn"); 0 on success, -1 if unknown. */
 int torsio_drive_builtin(const char *name, torsio_drive *d);
 
