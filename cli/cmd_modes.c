@@ -219,7 +219,7 @@ static int run_sweep(const torsio_drive *d, const torsio_op *op0, enum sweep sw,
 static const char *sweep_label(enum sweep sw)
 {
     return sw == SW_DAMPING ? "contact damping per wheel [N m s/rad]"
-           : sw == SW_WEAR  ? "wheel wear (0 the drive's wheels, 1 at their wear limit)"
+           : sw == SW_WEAR  ? "wheel wear (0 as given, 1 at the wear limit)"
            : sw == SW_SPEED ? "vehicle speed [m/s]"
                             : "adhesion Level (0 wet, 1 dry)";
 }
