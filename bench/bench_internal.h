@@ -17,11 +17,14 @@ void bench_msg(char *msg, size_t len, const char *fmt, ...) __attribute__((forma
 /* One entry of a benchmark set. */
 typedef struct bench_item {
     char path[4096];
-    char split[32];      /* "tune", "test", or "" when the set has no split */
-    char drive[64];      /* the manifest's drive name, "" if unknown */
-    char protection[16]; /* the manifest's params.protection, "" if unknown */
-    double drop_level;   /* params.drop_level, NaN if unknown */
-    double wear;         /* params.wear, NaN if unknown */
+    char split[32];        /* "tune", "test", or "" when the set has no split */
+    char drive[64];        /* the manifest's drive name, "" if unknown */
+    char protection[16];   /* the manifest's params.protection, "" if unknown */
+    double drop_level;     /* params.drop_level, NaN if unknown */
+    double wear;           /* params.wear, NaN if unknown */
+    double base_wheels[3]; /* J_Wl, J_Wr [kg m^2] and r_w [m] of the dataset's drive before its
+                              wear (the set's spec.json: a builtin drive, or a drive file whose
+                              copies perturb no wheel parameter); NaN if unknown */
 } bench_item;
 
 /* List the traces of dir: its manifest.json (entries with a trace path and optional split and
@@ -71,9 +74,12 @@ int bench_trace_load(const char *path, int simulated_controller, bench_trace *bt
 void bench_trace_free(bench_trace *bt);
 
 /* Undo a dataset's wheel wear w in [0, 1] (params.wear: J_W and r_w moved that fraction of the way
- * to the embedded worn wheels) in det_drive; w = 1 leaves nothing to invert, the embedded new
- * wheels are used. NaN or 0: det_drive stays the simulated drive. */
-void bench_trace_unwear(bench_trace *bt, double w);
+ * to the embedded worn wheels) in det_drive. Below w = 0.999 the wheels are inverted from the
+ * simulated ones; from there on (w = 1 makes them the embedded worn wheels whatever the drive) the
+ * set's base wheels (bench_item base_wheels; NULL or NaN: unknown) are used, and when they are
+ * unknown det_drive keeps the simulated wheels, the only ones known. NaN or 0: det_drive stays
+ * the simulated drive. */
+void bench_trace_unwear(bench_trace *bt, double w, const double *base_wheels);
 
 /* Detectors under test. */
 enum {

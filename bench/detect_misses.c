@@ -84,7 +84,7 @@ int main(int argc, char **argv)
             fprintf(stderr, "detect_misses: %s\n", msg);
             continue;
         }
-        bench_trace_unwear(&bt, items[it].wear);
+        bench_trace_unwear(&bt, items[it].wear, items[it].base_wheels);
         bt.n_labels = torsio_bench_merge_labels(bt.labels, bt.n_labels,
                                                 (int64_t)llround(rule.grace_s * bt.fs));
         torsio_detect_config c;

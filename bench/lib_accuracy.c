@@ -146,6 +146,7 @@ typedef struct ctx {
     int ex_trace;
     char ex_path[4096];
     double ex_wear;
+    double ex_base[3]; /* its base wheels (bench_item base_wheels) */
 } ctx;
 
 static void logf_(const ctx *c, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
@@ -256,7 +257,7 @@ static int tune(ctx *c, const bench_item *it, int n, char *msg, size_t len)
         bench_trace bt;
         if (bench_trace_load(it[i].path, c->o->simulated_controller, &bt, msg, len) != 0)
             return -1;
-        bench_trace_unwear(&bt, it[i].wear);
+        bench_trace_unwear(&bt, it[i].wear, it[i].base_wheels);
         double band[3];
         float *st = malloc(sizeof(float) * (size_t)bt.n),
               *held = malloc(sizeof(float) * (size_t)bt.n);
@@ -315,7 +316,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
     bench_trace bt;
     if (bench_trace_load(item->path, o->simulated_controller, &bt, msg, len) != 0)
         return -1;
-    bench_trace_unwear(&bt, item->wear);
+    bench_trace_unwear(&bt, item->wear, item->base_wheels);
     /* one event per episode: labels of a kind closer than the grace merge */
     bt.n_labels = torsio_bench_merge_labels(bt.labels, bt.n_labels,
                                             (int64_t)llround(o->rule.grace_s * bt.fs));
@@ -579,6 +580,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
             if (bt.labels[i].kind == TORSIO_BENCH_TORSION) {
                 c->ex_trace = ti;
                 c->ex_wear = item->wear;
+                memcpy(c->ex_base, item->base_wheels, sizeof c->ex_base);
                 snprintf(c->ex_path, sizeof c->ex_path, "%s", item->path);
                 break;
             }
@@ -1400,7 +1402,7 @@ static int write_plots(const ctx *c, char *msg, size_t len)
         bench_trace bt;
         if (bench_trace_load(c->ex_path, c->o->simulated_controller, &bt, msg, len) != 0)
             return -1;
-        bench_trace_unwear(&bt, c->ex_wear);
+        bench_trace_unwear(&bt, c->ex_wear, c->ex_base);
         int64_t s0 = 0, s1 = bt.n;
         for (int i = 0; i < bt.n_labels; i++)
             if (bt.labels[i].kind == TORSIO_BENCH_TORSION) {

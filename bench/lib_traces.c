@@ -86,6 +86,51 @@ static double num_of(const cJSON *o, const char *key, double def)
     return cJSON_IsNumber(v) ? v->valuedouble : def;
 }
 
+/* The wheels (J_Wl, J_Wr, r_w) of the set's drive NAME before the dataset's wear, from the
+ * spec.json beside its manifest (docs/datasets.md "drives"): a builtin drive's, or a drive file's
+ * when its copies ("NAME.k") perturb no wheel parameter; w[] stays NaN otherwise. */
+static void base_wheels_of(const cJSON *drives, const char *dir, const char *name, double w[3])
+{
+    w[0] = w[1] = w[2] = NAN;
+    if (!drives || !name[0])
+        return;
+    char key[64];
+    snprintf(key, sizeof key, "%s", name);
+    const cJSON *e = cJSON_GetObjectItemCaseSensitive(drives, key);
+    char *dot = strrchr(key, '.');
+    if (!e && dot) { /* a copy of a perturbed entry */
+        *dot = 0;
+        e = cJSON_GetObjectItemCaseSensitive(drives, key);
+    }
+    if (!cJSON_IsObject(e))
+        return;
+    const cJSON *pe = cJSON_GetObjectItemCaseSensitive(e, "perturb");
+    static const char *const wheel_keys[] = {"chain.J_Wl", "chain.J_Wr", "chain.r_w", "J_Wl",
+                                             "J_Wr",       "r_w",        NULL};
+    for (int k = 0; wheel_keys[k]; k++)
+        if (cJSON_GetObjectItemCaseSensitive(pe, wheel_keys[k]))
+            return;
+    static const char *const b_keys[] = {"builtin", NULL}, *const f_keys[] = {"file", NULL};
+    const char *b = str_of(e, b_keys), *f = str_of(e, f_keys);
+    torsio_drive d;
+    char path[4200], m2[300];
+    if (b) {
+        if (torsio_drive_builtin(b, &d) != 0)
+            return;
+    } else if (f) {
+        if (f[0] == '/')
+            snprintf(path, sizeof path, "%s", f);
+        else
+            snprintf(path, sizeof path, "%s/%s", dir, f);
+        if (torsio_drive_load(path, &d, m2, sizeof m2) != 0)
+            return;
+    } else
+        return;
+    w[0] = d.J_Wl;
+    w[1] = d.J_Wr;
+    w[2] = d.r_w;
+}
+
 static int list_manifest(const char *dir, const char *mpath, bench_item **items, int *n, char *msg,
                          size_t len)
 {
@@ -110,9 +155,17 @@ static int list_manifest(const char *dir, const char *mpath, bench_item **items,
         cJSON_Delete(root);
         return -1;
     }
+    /* the spec the set was generated from, for the drives' wheels before the wear (optional) */
+    char spath[4200];
+    snprintf(spath, sizeof spath, "%s/spec.json", dir);
+    char *stext = slurp(spath, NULL, 0);
+    cJSON *spec = stext ? cJSON_Parse(stext) : NULL;
+    free(stext);
+    const cJSON *drives = cJSON_GetObjectItemCaseSensitive(spec, "drives");
     int cap = cJSON_GetArraySize(arr), m = 0;
     bench_item *it = calloc((size_t)(cap > 0 ? cap : 1), sizeof *it);
     if (!it) {
+        cJSON_Delete(spec);
         cJSON_Delete(root);
         bench_msg(msg, len, "out of memory");
         return -1;
@@ -144,8 +197,10 @@ static int list_manifest(const char *dir, const char *mpath, bench_item **items,
         snprintf(it[m].protection, sizeof it[m].protection, "%s", pr ? pr : "");
         it[m].drop_level = num_of(pa, "drop_level", NAN);
         it[m].wear = num_of(pa, "wear", NAN);
+        base_wheels_of(drives, dir, it[m].drive, it[m].base_wheels);
         m++;
     }
+    cJSON_Delete(spec);
     cJSON_Delete(root);
     if (m == 0) {
         free(it);
@@ -196,6 +251,7 @@ int bench_list(const char *dir, bench_item **items, int *n, char *msg, size_t le
             continue;
         it[m].split[0] = it[m].drive[0] = it[m].protection[0] = 0;
         it[m].drop_level = it[m].wear = NAN;
+        it[m].base_wheels[0] = it[m].base_wheels[1] = it[m].base_wheels[2] = NAN;
         m++;
     }
     closedir(d);
@@ -359,18 +415,24 @@ int bench_trace_load(const char *path, int simulated_controller, bench_trace *bt
     return 0;
 }
 
-void bench_trace_unwear(bench_trace *bt, double w)
+void bench_trace_unwear(bench_trace *bt, double w, const double *base_wheels)
 {
     if (!isfinite(w) || w <= 0)
         return;
-    torsio_drive worn, fresh;
+    torsio_drive worn;
     torsio_drive_default_worn(&worn);
-    torsio_drive_default(&fresh);
     torsio_drive *d = &bt->det_drive;
+    /* 1 - w under 1e-3 would multiply the sidecar's rounding a thousandfold, and at w = 1 the
+     * wheels are the embedded worn ones whatever the base was: the base is taken from the set
+     * (a worn base drive stays worn; the embedded new wheels were handed to every drive until
+     * round 16), else the simulated wheels are kept */
     if (w > 0.999) {
-        d->J_Wl = fresh.J_Wl;
-        d->J_Wr = fresh.J_Wr;
-        d->r_w = fresh.r_w;
+        if (base_wheels && isfinite(base_wheels[0]) && isfinite(base_wheels[1]) &&
+            isfinite(base_wheels[2])) {
+            d->J_Wl = base_wheels[0];
+            d->J_Wr = base_wheels[1];
+            d->r_w = base_wheels[2];
+        }
         return;
     }
     /* J = J0 + w (J_worn - J0)  =>  J0 = (J - w J_worn) / (1 - w) */
