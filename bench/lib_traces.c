@@ -212,6 +212,45 @@ static int list_manifest(const char *dir, const char *mpath, bench_item **items,
     return 0;
 }
 
+/* A split directory of a dataset (DIR/tune, DIR/test) has no manifest of its own; the dataset's
+ * manifest one level up says what each of its traces was made with. Its drive, protection, Level
+ * drop, wear and base wheels are taken over for the traces found in dir (their split stays "":
+ * the directory is the set), so that the wear is undone there as on the whole dataset. */
+static void from_parent_manifest(const char *dir, bench_item *it, int m)
+{
+    char par[4096], mpath[4200];
+    snprintf(par, sizeof par, "%s", dir);
+    size_t l = strlen(par);
+    while (l > 1 && par[l - 1] == '/')
+        par[--l] = 0;
+    char *sl = strrchr(par, '/');
+    if (!sl || sl == par)
+        return;
+    *sl = 0;
+    const char *leaf = sl + 1;
+    snprintf(mpath, sizeof mpath, "%s/manifest.json", par);
+    struct stat st;
+    bench_item *pit = NULL;
+    int pn = 0;
+    if (stat(mpath, &st) != 0 || list_manifest(par, mpath, &pit, &pn, NULL, 0) != 0)
+        return;
+    for (int i = 0; i < m; i++) {
+        const char *nm = strrchr(it[i].path, '/');
+        char want[4200];
+        snprintf(want, sizeof want, "%s/%s%s", par, leaf, nm ? nm : "");
+        for (int j = 0; j < pn; j++)
+            if (strcmp(pit[j].path, want) == 0) {
+                snprintf(it[i].drive, sizeof it[i].drive, "%s", pit[j].drive);
+                snprintf(it[i].protection, sizeof it[i].protection, "%s", pit[j].protection);
+                it[i].drop_level = pit[j].drop_level;
+                it[i].wear = pit[j].wear;
+                memcpy(it[i].base_wheels, pit[j].base_wheels, sizeof it[i].base_wheels);
+                break;
+            }
+    }
+    free(pit);
+}
+
 int bench_list(const char *dir, bench_item **items, int *n, char *msg, size_t len)
 {
     char mpath[4200];
@@ -266,6 +305,7 @@ int bench_list(const char *dir, bench_item **items, int *n, char *msg, size_t le
         return -1;
     }
     qsort(it, (size_t)m, sizeof *it, item_cmp);
+    from_parent_manifest(dir, it, m);
     *items = it;
     *n = m;
     return 0;

@@ -118,6 +118,49 @@ int main(void)
         CHECK_REL(bt.det_drive.r_w, fresh.r_w, 1e-12, "w = 0.5 inverted r_w");
     }
     free(it);
+
+    /* a split directory (DIR/tune, no manifest of its own) takes its traces' drive, wear and
+     * base wheels from DIR/manifest.json, as DIR does: the tune and test splits are measured
+     * with the wear undone too (until round 16 a split directory never undid it) */
+    char sd[300], fa[340], fb[340], fas[360], fbs[360];
+    snprintf(sd, sizeof sd, "%s/tune", dir);
+    CHECK(mkdir(sd, 0700) == 0, "split directory");
+    snprintf(fa, sizeof fa, "%s/a.flac", sd);
+    snprintf(fb, sizeof fb, "%s/b.flac", sd);
+    snprintf(fas, sizeof fas, "%s.json", fa);
+    snprintf(fbs, sizeof fbs, "%s.json", fb);
+    CHECK(put(fa, "") == 0 && put(fb, "") == 0 && put(fas, "{}") == 0 && put(fbs, "{}") == 0,
+          "split traces");
+    const char *man2 = "{\"traces\": ["
+                       "{\"path\": \"tune/a.flac\", \"drive\": \"w\", \"status\": \"ok\","
+                       " \"params\": {\"wear\": 0.3, \"drop_level\": 0.12}},"
+                       "{\"path\": \"tune/b.flac\", \"drive\": \"n\", \"status\": \"ok\","
+                       " \"params\": {\"wear\": 1}}]}";
+    CHECK(put(q, man2) == 0, "manifest.json with split paths");
+    for (int slash = 0; slash < 2; slash++) {
+        char arg[310];
+        snprintf(arg, sizeof arg, "%s%s", sd, slash ? "/" : "");
+        it = NULL;
+        n = 0;
+        CHECK(bench_list(arg, &it, &n, msg, sizeof msg) == 0 && n == 2, "split bench_list: %s (%d)",
+              msg, n);
+        if (n == 2) {
+            CHECK(strcmp(it[0].drive, "w") == 0 && strcmp(it[1].drive, "n") == 0,
+                  "split: drives from the parent manifest ('%s', '%s')", it[0].drive, it[1].drive);
+            CHECK(it[0].wear == 0.3 && it[1].wear == 1.0, "split: wear %g %g", it[0].wear,
+                  it[1].wear);
+            CHECK(it[0].drop_level == 0.12, "split: Level drop %g", it[0].drop_level);
+            CHECK(it[0].base_wheels[0] == worn.J_Wl && it[1].base_wheels[0] == fresh.J_Wl,
+                  "split: base wheels %g %g", it[0].base_wheels[0], it[1].base_wheels[0]);
+            CHECK(it[0].split[0] == 0, "split: the directory is the set (split '%s')", it[0].split);
+        }
+        free(it);
+    }
+    remove(fa);
+    remove(fb);
+    remove(fas);
+    remove(fbs);
+    rmdir(sd);
     remove(p);
     remove(q);
     remove(drv);
