@@ -79,7 +79,7 @@ int sim_demo_detect(const torsio_drive *d, const float *i1q, int64_t n, double f
         fprintf(out, "    detect  %-7s %8.3f .. %8.3f s", kind_name(e->kind), (double)e->start / fs,
                 (double)e->end / fs);
         if (e->kind != TORSIO_EV_SLIP) {
-            /* an unknown figure (NaN: no damping estimate, the loop open) is said, not printed */
+            /* an unknown figure (NaN: no damping estimate) is said, not printed */
             fprintf(out, "  %.2f Hz, i1q %.2f A", e->freq_hz, e->amp_A);
             if (isfinite(e->axle_kNm))
                 fprintf(out, " ~ axle %.1f kN m", e->axle_kNm);

@@ -57,11 +57,17 @@ static void fill_event(const torsio_detector *det, torsio_event *e, int kind, co
     const uint32_t fall = falls[snap];
     if (fall != 0u && fall == det->ev_open_seq)
         ipa = NAN;
+    const double f_ev = is_fin(e->freq_hz) ? e->freq_hz : det->f_mode;
     if (!(ipa >= 0.0) && !isnan(ipa)) /* no snapshot with a stator frequency */
-        ipa = det_iq_per_axle(det, is_fin(e->freq_hz) ? e->freq_hz : det->f_mode);
-    e->axle_kNm = ipa > 0 && is_fin(e->amp_A) ? e->amp_A / ipa / 1e3 : NAN;
-    if (osc && isnan(ipa)) /* the loop open when that amplitude was taken (det_ipa_snap) */
+        ipa = det_iq_per_axle(det, f_ev);
+    /* the loop open when that amplitude was taken (det_ipa_snap): through the open loop's gain
+     * (det_open_gain), not the closed loop's */
+    const int open = osc && isnan(ipa);
+    if (open) {
+        ipa = det_interp1(det->wear_f0, det->wear_iqo, N_WEAR, f_ev);
         e->detail |= TORSIO_EVD_LOOP_OPEN;
+    }
+    e->axle_kNm = ipa > 0 && is_fin(e->amp_A) ? e->amp_A / ipa / 1e3 : NAN;
     e->zeta = is_fin(f->zeta) ? f->zeta : NAN;
     e->growth_per_s = is_fin(f->growth) ? f->growth : NAN;
 }
@@ -71,14 +77,36 @@ static void fill_event(const torsio_detector *det, torsio_event *e, int kind, co
  * then takes the gain when it is reported, which without f1 does not change with time. NaN too
  * while the loop-open runaway cue holds (det_slip.c RUN_OPEN, round 14: |i1q| fallen and not
  * brought back by the protection, i.e. the drive at its voltage limit): with the loop open i1q
- * carries 3-4.5 x the closed loop's current per axle torque (the back-EMF's modulation through
- * the machine's transient impedance, no longer cancelled by the loop; amp13, est14), a gain the
- * detector does not model, so the axle torque is unknown rather than 3-4 x high. */
+ * carries 3-10 x the closed loop's current per axle torque (the back-EMF's modulation through
+ * the machine's transient impedance, no longer cancelled by the loop; amp13, est14), so the
+ * event takes the open loop's gain instead (fill_event, det_open_gain). */
 double det_ipa_snap(const torsio_detector *det, double f)
 {
     if (det->run_st == RUN_OPEN)
         return NAN;
     return det->f1_hz >= 0.0 ? det_iq_per_axle(det, f > 0.0 ? f : det->f_mode) : -1.0;
+}
+
+/* i1q per axle torque [A/(N m)] with the current loop open (round 16): at the inverter's voltage
+ * limit the voltage no longer follows the controller, so the rotor speed's oscillation at the
+ * mode drives i1q through the back-EMF k_e w_R, k_e = p_p (Lh / L2) psi2, over the machine's
+ * transient impedance Rs + s sigma L1 alone: loop_response (modes.c) with the controller gone
+ * (w_c = 0, no feed-forward) and the d axis's cross-coupling left out, at the wheelset mode's
+ * eigenvalue s and rated flux (in a runaway the references stay at rated flux: the weakening
+ * does not engage, diag-ctl15), per axle torque through the mode's rotor_per_axle. The default
+ * drive: 0.12 A per kN m against the closed loop's 0.038; diag-ctl15 measured 0.13-0.20 once
+ * open for every loop bandwidth (the closed loop's gain falls as 1 / f_bw_i, this one does not).
+ * No constant: the drive's parameters and its mode. 0 without a wheelset mode. */
+double det_open_gain(const torsio_drive *d, const torsio_modes *m)
+{
+    if (!d || !m || m->wheelset < 0 || !(m->rotor_per_axle > 0.0))
+        return 0.0;
+    const torsio_mode *ws = &m->mode[m->wheelset];
+    double L2 = d->Lh + d->L2s, Rs = d->R1 + (d->Lh / L2) * (d->Lh / L2) * d->R2;
+    double ke = d->p_p * d->Lh / L2 * d->psi2_ref;
+    double complex s = ws->sigma + I * 2.0 * M_PI * ws->freq;
+    double z = cabs(torsio_drive_sigma_L1(d) * s + Rs);
+    return z > 0.0 ? m->rotor_per_axle * ke / z : 0.0;
 }
 
 /* The number of the fall of |i1q| under way now (RUN_FALL, RUN_FALLEN), 0 without one: a gain

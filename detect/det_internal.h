@@ -230,6 +230,7 @@ struct torsio_detector {
     fftw_plan plan;
     /* linear model tables over wear (rows) and contact damping (columns) */
     double wear_f0[N_WEAR], wear_iq[N_WEAR]; /* mode freq at d=0 [Hz], i1q per axle [A/(N m)] */
+    double wear_iqo[N_WEAR]; /* ... with the current loop open (det_open_gain) [A/(N m)] */
     double tab_d[N_DAMP], tab_z[N_WEAR][N_DAMP];
     /* the same transfer through the loop at stator frequency f1 = j f1_step (det_plan.c): the
      * limit follows it when f1 is given */
@@ -640,6 +641,7 @@ DET_HIDDEN void det_raise(torsio_detector *det, outbuf *o, int kind, int64_t ons
 DET_HIDDEN void det_clear(torsio_detector *det, outbuf *o, int kind);
 DET_HIDDEN void det_snapshot(torsio_detector *det, flagstate *f, int kind, double amp);
 DET_HIDDEN double det_ipa_snap(const torsio_detector *det, double f);
+DET_HIDDEN double det_open_gain(const torsio_drive *d, const torsio_modes *m);
 DET_HIDDEN uint32_t det_fall_snap(const torsio_detector *det);
 DET_HIDDEN void det_fall_track(torsio_detector *det);
 /* The same for a given flag state (the unexplained lines' events); kind is its event kind. */

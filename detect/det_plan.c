@@ -131,6 +131,7 @@ int det_plan_model(torsio_detector *det)
             if (dgrid[k] == 0.0) {
                 det->wear_f0[w] = ws->freq;
                 det->wear_iq[w] = m.iq_per_axle;
+                det->wear_iqo[w] = det_open_gain(&d, &m);
                 gain_over_f1(det, &d, &m, w);
             }
             if (ws->zeta < 0.15) { /* lightly damped enough to ring */
@@ -407,10 +408,11 @@ static double loop_gain(const torsio_detector *det, double f)
     return det_interp1(det->wear_f0, det->wear_iq, N_WEAR, f);
 }
 
-/* The same for the reported axle torque: NaN (unknown) while the reference shows the loop open
- * (det_loop_mean), where i1q carries 3-4.5 x more per kN m than the closed loop's gain (a figure
- * through that gain read 117-150 % high); the limit keeps the closed loop's gain (the open loop's
- * is larger: the safe side). */
+/* The same for the reported axle torque: NaN while the reference shows the loop open
+ * (det_loop_mean), where i1q carries 3-10 x more per kN m than the closed loop's gain (a figure
+ * through that gain read 117-150 % high): the event then takes the open loop's gain instead
+ * (det_events.c fill_event, det_open_gain); the limit keeps the closed loop's gain (the open
+ * loop's is larger: the safe side). */
 double det_iq_per_axle(const torsio_detector *det, double f)
 {
     return det->loop_open ? NAN : loop_gain(det, f);

@@ -18,6 +18,22 @@
 
 static torsio_event ev[CAP];
 
+/* i1q per axle torque [A/(N m)] with the current loop open, from the machine alone: the back-EMF
+ * p_p (Lh / L2) psi2 w_R over the transient impedance Rs + s sigma L1 at the wheelset mode of the
+ * drive with its loop (s its eigenvalue), per axle torque through the mode's rotor speed */
+static double open_loop_gain(const torsio_drive *d)
+{
+    torsio_op op;
+    torsio_op_free(&op);
+    op.electrical = 1;
+    torsio_modes m;
+    if (torsio_modes_compute(d, &op, &m, NULL, 0) != 0 || m.wheelset < 0)
+        return NAN;
+    const double L2 = d->Lh + d->L2s, k = d->Lh / L2, w = 2.0 * M_PI * m.mode[m.wheelset].freq;
+    const double re = d->R1 + k * k * d->R2 + m.mode[m.wheelset].sigma * torsio_drive_sigma_L1(d);
+    return m.rotor_per_axle * d->p_p * k * d->psi2_ref / hypot(re, w * torsio_drive_sigma_L1(d));
+}
+
 /* the first torsion event raised in [3, 6) s: its CLEARED report; 0 if none */
 static int first_event(size_t ne, torsio_event *out)
 {
@@ -134,15 +150,20 @@ int main(void)
     /* Inside a loop-open runaway (round 14): |i1q| falls 400 A over 0.1 s at 3 s as the current
      * loop loses i1q at the voltage limit and climbs back at 150 A/s for 0.4 s, then 20 A/s (the
      * loop-open runaway cue, det_slip.c, holds from ~1 s after the fall), and the oscillation
-     * grows from 4.3 s at 1.8 /s to 1 A. With the loop open i1q carries 3-4.5 x the closed
-     * loop's current per axle torque, so the event reports its axle torque unknown (NaN) and
-     * TORSIO_EVD_LOOP_OPEN, amp_A still i1q's; base14 divided by the closed loop's gain (3-4 x
-     * high). The same oscillation on a steady 860 A: the axle torque through the gain, not
-     * marked. Last (round 15, fall = 2), the same runaway with the oscillation already ringing
-     * at the fall: 0.3 A at 3 s growing at 1.8 /s to 1 A at 3.67 s, then decaying at 1 /s. Its
-     * peak is taken while the fall is under way, before the cue recognises the runaway; the
-     * event is still up when it does, so that amplitude too was the open loop's and the axle
-     * torque is unknown (base15 reported it through the closed loop's gain). */
+     * grows from 4.3 s at 1.8 /s to 1 A. With the loop open i1q carries 3-10 x the closed
+     * loop's current per axle torque, so the event reports TORSIO_EVD_LOOP_OPEN and its axle
+     * torque through the open loop's gain (round 16, det_open_gain: the back-EMF over the
+     * machine's transient impedance; base15 reported it unknown, NaN, and base14 divided by the
+     * closed loop's gain, 3-4 x high), amp_A still i1q's. The same oscillation on a steady 860
+     * A: the axle torque through the closed loop's gain, not marked. Last (round 15, fall = 2),
+     * the same runaway with the oscillation already ringing at the fall: 0.3 A at 3 s growing at
+     * 1.8 /s to 1 A at 3.67 s, then decaying at 1 /s. Its peak is taken while the fall is under
+     * way, before the cue recognises the runaway; the event is still up when it does, so that
+     * amplitude too was the open loop's and takes the open loop's gain (base15 reported it
+     * through the closed loop's gain). */
+    const double g_open = open_loop_gain(&dd);
+    printf("  open loop's gain %.4f A per kN m, closed %.4f\n", 1e3 * g_open, 1e3 * md.iq_per_axle);
+    CHECK(g_open > 3.0 * md.iq_per_axle, "the open loop's gain over 3 x the closed loop's");
     for (int fall = 2; fall >= 0; fall--) {
         rng r = {13546};
         synth_base(x, n, 860.0, 0.5, &r);
@@ -172,10 +193,11 @@ int main(void)
         if (!got)
             continue;
         CHECK(isfinite(e.amp_A) && e.amp_A > 0.5, "%s: amp_A reported", what);
-        if (fall)
-            CHECK(isnan(e.axle_kNm) && (e.detail & TORSIO_EVD_LOOP_OPEN),
-                  "%s: axle torque unknown and the loop marked open (%g kN m)", what, e.axle_kNm);
-        else
+        if (fall) {
+            CHECK(e.detail & TORSIO_EVD_LOOP_OPEN, "%s: the loop marked open", what);
+            CHECK_REL(e.axle_kNm, e.amp_A / g_open / 1e3, 0.03,
+                      "runaway: axle torque through the open loop's gain");
+        } else
             CHECK(isfinite(e.axle_kNm) && !(e.detail & TORSIO_EVD_LOOP_OPEN),
                   "steady: axle torque through the gain, the loop closed");
     }

@@ -131,8 +131,10 @@ int main(void)
 
     /* (c) the voltage limit, provable only with the reference: i1q 250 A under i1q* (a closed
      * loop holds it within the 50 A bound, det_plan.c closed_loop_sag) gives an oscillation then
-     * no axle torque (null); a commanded ramp down of 250 A that i1q follows, or the same sag seen
-     * through i1q alone, keeps the figure */
+     * marked loop_open, its axle torque through the open loop's gain (round 16, det_open_gain;
+     * null until round 15), 3-10 x below the closed loop's figure; a commanded ramp down of 250 A
+     * that i1q follows, or the same sag seen through i1q alone, keeps the closed loop's figure,
+     * unmarked */
     {
         torsio_drive dd;
         torsio_drive_default(&dd);
@@ -169,18 +171,26 @@ int main(void)
             }
             static torsio_event e2[256];
             size_t n2 = run_det(d2, fr, nn, nin, 4096, 0, e2, 256);
-            int tors = 0;
-            double ax = -1.0;
+            int tors = 0, open = -1;
+            double ax = -1.0, amp = NAN;
             for (size_t i = 0; i < n2; i++)
                 if (e2[i].kind == TORSIO_EV_TORSION && e2[i].phase == TORSIO_EV_CLEARED &&
-                    e2[i].start >= 5.5 * FS && e2[i].start < 8.0 * FS && tors++ == 0)
+                    e2[i].start >= 5.5 * FS && e2[i].start < 8.0 * FS && tors++ == 0) {
                     ax = e2[i].axle_kNm;
-            printf("  %s: %d torsion event(s), axle %g kN m\n", what[k], tors, ax);
+                    amp = e2[i].amp_A;
+                    open = (e2[i].detail & TORSIO_EVD_LOOP_OPEN) != 0;
+                }
+            const double closed = amp / md.iq_per_axle / 1e3; /* through the closed loop's gain */
+            printf(
+                "  %s: %d torsion event(s), axle %g kN m (closed loop's gain: %g), loop_open %d\n",
+                what[k], tors, ax, closed, open);
             CHECK(tors == 1, "%s: the oscillation flagged once: %d", what[k], tors);
             if (k == 0)
-                CHECK(isnan(ax), "%s: axle torque null: %g", what[k], ax);
+                CHECK(open == 1 && isfinite(ax) && ax > 0.0 && ax < closed / 3.0,
+                      "%s: loop open, axle torque through the open loop's gain: %g", what[k], ax);
             else
-                CHECK(isfinite(ax) && ax > 0.0, "%s: axle torque kept: %g", what[k], ax);
+                CHECK(open == 0 && isfinite(ax) && ax > 0.0, "%s: axle torque kept: %g", what[k],
+                      ax);
             torsio_detect_destroy(d2);
         }
         free(xi);

@@ -303,8 +303,9 @@ static void check_events(const run *r, const torsio_detector *d, double rate, in
         FUZZ_REQUIRE((e->detail & ~(unsigned)(TORSIO_EVD_STATIONARY | TORSIO_EVD_GAP |
                                               TORSIO_EVD_UNEXPLAINED | TORSIO_EVD_LOOP_OPEN)) == 0,
                      "event %zu: detail bits %#x", i, e->detail);
-        /* the loop shown open (round 14): a torsion or warning event whose axle torque is NaN */
-        FUZZ_REQUIRE(!open || (!slip && isnan(e->axle_kNm)),
+        /* the loop shown open (round 14): a torsion or warning event, its axle torque through the
+         * open loop's gain (round 16, det_open_gain; NaN until round 15) */
+        FUZZ_REQUIRE(!open || (!slip && isfinite(e->axle_kNm)),
                      "event %zu (kind %d): loop open, %g kNm", i, e->kind, e->axle_kNm);
         /* an unexplained stationary tone is a torsion event, stationary from its RAISED report */
         FUZZ_REQUIRE(!(e->detail & TORSIO_EVD_UNEXPLAINED) ||

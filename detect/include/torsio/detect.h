@@ -133,7 +133,8 @@ enum {
     /* torsion: the current loop was open (the drive at its voltage limit) when the reported
      * amplitude was taken: shown by the reference (iq_ref given) or, from i1q alone, by the
      * loop-open runaway (|i1q| fallen fast and not brought back by the protection). i1q's gain
-     * per axle torque is then not the linear model's (3-4.5 x higher), so axle_kNm is NaN;
+     * per axle torque is then not the closed loop's (3-10 x higher), so axle_kNm is through the
+     * open loop's gain (the rotor speed's back-EMF over the machine's transient impedance);
      * amp_A is still i1q's amplitude at the mode */
     TORSIO_EVD_LOOP_OPEN = 1u << 3
 };
