@@ -45,8 +45,11 @@ static void usage(FILE *f)
         "                      FILE.flac.json of torsio sim (physical = stored sample x scale)\n"
         "  FILE.csv|.txt       header line with column names; a time column t or time (not a\n"
         "                      channel; t_ms, \"t [ms]\", t_us, ... in that unit) gives the\n"
-        "                      rate and must be uniform; a row a logger dropped (a time stamp\n"
-        "                      whole sample steps after the one before, up to 60 s) is a gap\n"
+        "                      rate and must be uniform (jitter up to 1/4 step is read); a\n"
+        "                      row a logger dropped (a time stamp whole sample steps after\n"
+        "                      the one before, up to 60 s) is a gap. ';' or tab between the\n"
+        "                      fields with a decimal comma (0,5) is read; a column of text\n"
+        "                      (a status flag) reads as NaN and cannot be a channel\n"
         "  -, FILE.f32|.raw    raw little-endian float32 frames, K interleaved channels; needs\n"
         "                      --rate; '-' reads stdin live\n"
         "  --channel N|NAME    i1q: 0-based channel index or name (default: \"i1q\" if a channel\n"
@@ -814,6 +817,13 @@ int torsio_cmd_detect(int argc, char **argv)
         for (int k = 0; k < nch; k++)
             if (strcmp(torsio_rec_chan_name(rec, k), "i1q") == 0)
                 ci_q = k;
+        if (torsio_rec_chan_text(rec, ci_q)) {
+            torsio_err(
+                CMD,
+                "channel %d (\"%s\") holds text, not numbers ('%s'): choose i1q with --channel",
+                ci_q, torsio_rec_chan_name(rec, ci_q), torsio_rec_chan_text(rec, ci_q));
+            goto done;
+        }
     }
     if (o.dchan && (ci_d = torsio_rec_find(rec, o.dchan, msg, sizeof msg)) < 0) {
         torsio_err(CMD, "--d-channel: %s", msg);

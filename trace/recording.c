@@ -86,8 +86,20 @@ struct torsio_recording {
     char (*hdr)[64]; /* header names until the channels are set up */
     char tname[64];  /* the time column's name as the header gives it */
     double *rowv;    /* the current record's values, one per column */
+    /* A column whose first data cell is not a number (a logger's status flag, a date) holds
+     * text: its cells read as NaN whatever they say, and it cannot be chosen as a channel
+     * (torsio_rec_find names it); txt[c] is that first cell, "" for a numeric column. */
+    char (*txt)[32];
+    long drows;  /* data records completed */
+    char decsep; /* the decimal separator the numbers used so far ('.' or ','; 0: none yet) */
     int eof;
-    double t0, dt;  /* time of row 0 and the spacing [s]; dt 0 until known */
+    double t0, dt; /* time of row 0 and the spacing [s]; dt 0 until known */
+    /* The grid rows are placed on: the least-squares line t - t0 = ga + gb k through the time
+     * stamps of the rows so far (k their grid index), from running means and co-moments
+     * (gn rows, means gk, gt, co-moments gkk, gkt); gb stays dt when the rate is fixed (given,
+     * or whole Hz) and only the intercept ga follows. */
+    double gn, gk, gt, gkk, gkt, gtt, ga, gb;
+    int gfix;
     float *pend;    /* rows buffered at open, nch floats each */
     double *ptimes; /* their time stamps [s] */
     long *plines;   /* and lines */
@@ -127,6 +139,7 @@ void torsio_rec_close(torsio_recording *r)
     free(r->line);
     free(r->hdr);
     free(r->rowv);
+    free(r->txt);
     free(r->pend);
     free(r->ptimes);
     free(r->plines);
@@ -780,6 +793,10 @@ static void csv_field(void *s, size_t n, void *data)
     }
     if (c >= r->ncols)
         return; /* a ragged row, said at its end */
+    if (r->txt[c][0]) {
+        r->rowv[c] = NAN; /* a text column */
+        return;
+    }
     /* libcsv appends a NUL (CSV_APPEND_NULL); a NUL inside was refused with its line. */
     char *t = s;
     while (t && isspace((unsigned char)*t))
@@ -794,14 +811,43 @@ static void csv_field(void *s, size_t n, void *data)
     }
     char *end;
     double v = strtod(t, &end);
+    char sep = '.';
+    if (end != t + m && *end == ',' && r->delim != ',' && m < sizeof cell &&
+        memchr(t, '.', m) == NULL && memchr(end + 1, ',', m - (size_t)(end + 1 - t)) == NULL) {
+        /* A decimal comma (a European logger: ';' or tab between the fields, 0,5 for 0.5):
+         * with another delimiter a comma in a number can only be its decimal separator (a
+         * thousands separator has no place in a logger's number). Read as a point. */
+        memcpy(cell, t, m);
+        cell[m] = '\0';
+        cell[end - t] = '.';
+        v = strtod(cell, &end);
+        end = end == cell + m ? t + m : (char *)t;
+        sep = ',';
+    }
     if (end != t + m) {
         csv_excerpt(s, n, ex, sizeof ex);
-        /* a decimal comma (European loggers, with ';' between the fields) reads up to it */
-        int dcomma = *end == ',' && r->delim != ',' && memchr(t, '.', m) == NULL;
-        CSV_ERR(r, "%s: line %ld, column %d (\"%s\"): '%s' is not a number%s", r->path, r->lineno,
-                c + 1, csv_colname(r, c), ex,
-                dcomma ? " (a decimal comma? numbers need a decimal point: 0.5, not 0,5)" : "");
+        if (r->drows == 0 && c != r->tcol) {
+            memcpy(r->txt[c], ex, sizeof r->txt[c] - 1);
+            r->txt[c][sizeof r->txt[c] - 1] = '\0';
+            r->rowv[c] = NAN;
+            return;
+        }
+        CSV_ERR(r, "%s: line %ld, column %d (\"%s\"): '%s' is not a number", r->path, r->lineno,
+                c + 1, csv_colname(r, c), ex);
         return;
+    }
+    if (r->delim != ',' && (sep == ',' || memchr(t, '.', m) != NULL)) {
+        /* one convention a file: a point after commas (or a comma after points) is an error */
+        if (r->decsep && r->decsep != sep) {
+            csv_excerpt(s, n, ex, sizeof ex);
+            CSV_ERR(r,
+                    "%s: line %ld, column %d (\"%s\"): '%s' has a decimal %s, the numbers before "
+                    "a decimal %s: one convention a file",
+                    r->path, r->lineno, c + 1, csv_colname(r, c), ex,
+                    sep == ',' ? "comma" : "point", sep == ',' ? "point" : "comma");
+            return;
+        }
+        r->decsep = sep;
     }
     r->rowv[c] = v;
 }
@@ -815,6 +861,8 @@ static void csv_record_end(int ch, void *data)
     r->rec_fields = n;
     r->nfield = 0;
     r->rec_done = 1;
+    if (!r->header)
+        r->drows++;
     if (r->csv_err[0] || r->header || n == r->ncols)
         return;
     if (n < r->ncols)
@@ -998,20 +1046,49 @@ static int csv_row(torsio_recording *r, float *out, double *t)
     return 1;
 }
 
+/* The rms scatter [s] of the rows' time stamps about the grid line. */
+static double grid_rms(const torsio_recording *r)
+{
+    if (!(r->gn > 1.0))
+        return 0.0;
+    double ss = r->gtt - 2.0 * r->gb * r->gkt + r->gb * r->gb * r->gkk;
+    return sqrt(fmax(0.0, ss) / r->gn);
+}
+
+/* Row k at time t (relative to t0) onto the grid line: the running means and co-moments
+ * (Welford's update, stable over billions of rows), then the line through them. */
+static void grid_add(torsio_recording *r, int64_t k, double t)
+{
+    double x = (double)k;
+    r->gn += 1.0;
+    double dx = x - r->gk, dy = t - r->gt;
+    r->gk += dx / r->gn;
+    r->gt += dy / r->gn;
+    r->gkk += dx * (x - r->gk);
+    r->gkt += dx * (t - r->gt);
+    r->gtt += dy * (t - r->gt);
+    if (!r->gfix && r->gn >= 2.0 && r->gkk > 0.0)
+        r->gb = r->gkt / r->gkk;
+    r->ga = r->gt - r->gb * r->gk;
+}
+
 /* The grid index *k of a row at time t that comes after grid index next - 1: next itself, or
  * later after dropped samples (CSV_GAP_MAX_S); -1 with a message off the grid. */
 static int csv_grid(const torsio_recording *r, long line, int64_t next, double t, int64_t *k,
                     char *msg, size_t len)
 {
-    double g = (t - r->t0) / r->dt;
+    double g = (t - r->t0 - r->ga) / r->gb;
     int64_t kk = (int64_t)llround(g);
     if (!(fabs(g - (double)kk) <= TIME_TOL) || kk < next) {
-        double want = r->t0 + (double)next * r->dt;
+        double want = r->t0 + r->ga + (double)next * r->gb;
+        double rms = grid_rms(r);
         trace_msg(msg, len,
-                  "%s: line %ld: time %.9g s is off the uniform grid (expected %.9g s at %g Hz%s): "
-                  "non-uniform time column (jitter or wrong --rate)",
+                  "%s: line %ld: time %.9g s is off the uniform grid (expected %.9g s at %g Hz%s; "
+                  "the rows before scatter %.2g sample steps rms about it): non-uniform time "
+                  "column (jitter over %g of a step, or a wrong --rate)",
                   r->path, line, t, want, r->rate,
-                  kk > next ? ", or a whole number of sample steps later after dropped rows" : "");
+                  kk > next ? ", or a whole number of sample steps later after dropped rows" : "",
+                  rms / r->gb, TIME_TOL);
         return -1;
     }
     if ((double)(kk - next) * r->dt > CSV_GAP_MAX_S) {
@@ -1080,10 +1157,12 @@ static int csv_header(torsio_recording *r, char *msg, size_t len)
         return -1;
     }
     if (alloc_channels(r, nch) != 0 ||
-        !(r->rowv = csv_realloc(NULL, (size_t)n * sizeof *r->rowv))) {
+        !(r->rowv = csv_realloc(NULL, (size_t)n * sizeof *r->rowv)) ||
+        !(r->txt = csv_realloc(NULL, (size_t)n * sizeof *r->txt))) {
         trace_msg(msg, len, "%s: out of memory", r->path);
         return -1;
     }
+    memset(r->txt, 0, (size_t)n * sizeof *r->txt);
     for (int c = 0, k = 0; c < n; c++) {
         if (c == r->tcol)
             continue;
@@ -1166,8 +1245,13 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
             if (!(times[i] > times[i - 1])) {
                 trace_msg(msg, len,
                           "%s: line %ld: time not increasing at data row %zu (%.9g s after %.9g "
-                          "s)",
-                          r->path, lines[i], i + 1, times[i], times[i - 1]);
+                          "s)%s",
+                          r->path, lines[i], i + 1, times[i], times[i - 1],
+                          times[i] == times[i - 1]
+                              ? ": the time stamps repeat, printed with fewer digits than the "
+                                "sample step needs? (write more digits, or leave the time column "
+                                "out and pass --rate)"
+                              : "");
                 goto done;
             }
         r->t0 = times[0];
@@ -1199,7 +1283,27 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
                 if (steps >= 1.0)
                     r->dt = span / steps;
             }
-            double rate = 1.0 / r->dt;
+            /* The time stamps as a logger writes them: a uniform clock read with an error
+             * (jitter, finite digits). Each row's grid index from the spacing to the row before
+             * (whole steps: unambiguous while the jitter stays under a quarter of a step), then
+             * the least-squares line through them: its slope is the step, and the rate is whole
+             * Hz when that is within three standard errors of the slope (or 1e-6, the digits of
+             * a printed time stamp). Before: the mean spacing of the rows and the first row's
+             * time as the grid, whose error from one jittered row (5 % of a step) reached a
+             * quarter of a step after a few thousand rows and refused the file. */
+            int64_t k = 0;
+            for (size_t i = 0; i < r->npend; i++) {
+                if (i > 0)
+                    k += (int64_t)llround((times[i] - times[i - 1]) / r->dt);
+                grid_add(r, k, times[i] - times[0]);
+            }
+            double rate = 1.0 / r->dt, se = 0.0;
+            if (r->gn >= 3.0 && r->gkk > 0.0) {
+                r->dt = r->gb;
+                rate = 1.0 / r->dt;
+                double res = r->gtt - r->gkt * r->gkt / r->gkk;
+                se = rate * rate * sqrt(fmax(0.0, res) / (r->gn - 2.0) / r->gkk);
+            }
             if (!(rate <= TORSIO_REC_MAX_RATE)) {
                 trace_msg(msg, len,
                           "%s: the time column implies %g Hz (mean spacing %.3g s over %zu rows), "
@@ -1208,10 +1312,24 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
                           r->path, rate, r->dt, r->npend, TORSIO_REC_MAX_RATE);
                 goto done;
             }
-            if (fabs(rate - round(rate)) < 1e-6 * rate)
-                rate = round(rate); /* time stamps printed with finite digits */
+            if (round(rate) >= 1.0 && fabs(rate - round(rate)) < fmax(1e-6 * rate, 3.0 * se))
+                rate = round(rate); /* time stamps printed with finite digits, or jittering */
             r->rate = rate;
             r->dt = 1.0 / rate;
+            r->gfix = rate == round(rate);
+        } else {
+            r->gfix = 1; /* --rate: the user's step, only the intercept follows the stamps */
+        }
+        if (r->gfix) {
+            /* the grid again with the step fixed: the means stay, the slope is the step */
+            r->gn = r->gk = r->gt = r->gkk = r->gkt = r->gtt = 0.0;
+            r->gb = r->dt;
+            int64_t k = 0;
+            for (size_t i = 0; i < r->npend; i++) {
+                if (i > 0)
+                    k += (int64_t)llround((times[i] - times[i - 1]) / r->dt);
+                grid_add(r, k, times[i] - times[0]);
+            }
         }
         /* Checked against the grid here too; the rest as it streams. */
         for (int64_t i = 0, next = 0, k; i < (int64_t)r->npend; i++, next = k + 1)
@@ -1233,7 +1351,8 @@ static long read_csv(torsio_recording *r, float *buf, size_t max, char *msg, siz
         if (!r->have_hold) {
             double t = 0.0;
             long line;
-            if (r->ipend < r->npend) {
+            int fresh = r->ipend >= r->npend; /* not one of the rows the grid was fitted on */
+            if (!fresh) {
                 memcpy(r->hold, r->pend + r->ipend * nc, nc * sizeof *buf);
                 t = r->ptimes[r->ipend];
                 line = r->plines[r->ipend];
@@ -1249,8 +1368,12 @@ static long read_csv(torsio_recording *r, float *buf, size_t max, char *msg, siz
                 line = r->row_line;
             }
             r->hold_k = r->gidx;
-            if (r->tcol >= 0 && csv_grid(r, line, r->gidx, t, &r->hold_k, msg, len) != 0)
-                return -1;
+            if (r->tcol >= 0) {
+                if (csv_grid(r, line, r->gidx, t, &r->hold_k, msg, len) != 0)
+                    return -1;
+                if (fresh)
+                    grid_add(r, r->hold_k, t - r->t0);
+            }
             if (r->hold_k > r->gidx) {
                 r->dropped += (uint64_t)(r->hold_k - r->gidx);
                 r->drop_lo[r->ndrops % DROP_RING] = r->gidx;
@@ -1390,6 +1513,27 @@ const char *torsio_rec_drive_json(const torsio_recording *r) { return r->drive_j
 size_t torsio_rec_nlabels(const torsio_recording *r) { return r->nlabels; }
 const torsio_rec_label *torsio_rec_labels(const torsio_recording *r) { return r->labels; }
 
+const char *torsio_rec_chan_text(const torsio_recording *r, int k)
+{
+    if (r->kind != REC_CSV || !r->txt || k < 0 || k >= r->nch)
+        return NULL;
+    int c = k + (r->tcol >= 0 && k >= r->tcol);
+    return r->txt[c][0] ? r->txt[c] : NULL;
+}
+
+/* Channel k, or -1 with a message when it is a text column. */
+static int found(const torsio_recording *r, int k, char *msg, size_t len)
+{
+    const char *t = torsio_rec_chan_text(r, k);
+    if (!t)
+        return k;
+    trace_msg(msg, len,
+              "channel %d (\"%s\") of %s holds text, not numbers ('%s' in its first data row: a "
+              "status or date column?)",
+              k, r->names[k], r->path, t);
+    return -1;
+}
+
 int torsio_rec_find(const torsio_recording *r, const char *spec, char *msg, size_t len)
 {
     if (!spec || !*spec) {
@@ -1407,11 +1551,11 @@ int torsio_rec_find(const torsio_recording *r, const char *spec, char *msg, size
                       r->path, r->nch, r->nch == 1 ? "" : "s", r->nch - 1);
             return -1;
         }
-        return (int)k;
+        return found(r, (int)k, msg, len);
     }
     for (int k = 0; k < r->nch; k++)
         if (strcmp(r->names[k], spec) == 0)
-            return k;
+            return found(r, k, msg, len);
     /* Name the channels there are, so the fix is one look away. */
     char have[512];
     size_t used = 0;

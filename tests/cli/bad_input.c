@@ -276,7 +276,7 @@ static const bad_case cases[] = {
     {NULL, "detect unclosed.csv", 1, "the quoted field opened in line 3 is not closed"},
     {NULL, "detect nulbyte.csv", 1, "line 3, byte 8: NUL byte"},
     {NULL, "detect dupcol.csv", 1, "column name \"i1q\" appears twice"},
-    {NULL, "detect notnum.csv", 1, "line 2, column 2 (\"i1q\"): '8 60' is not a number"},
+    {NULL, "detect notnum.csv", 1, "line 3, column 2 (\"i1q\"): '8 60' is not a number"},
     /* the time column by its header's name (review15 finding 20: it said "time" for "t") */
     {NULL, "detect nott.csv", 1, "line 3, column 1 (\"t\"): 'foo' is not a number"},
     {NULL, "detect brk.csv", 1, "header column 2: the name contains a control character"},
@@ -327,7 +327,7 @@ static void fixtures(void)
     WRITE("unclosed.csv", "t,i1q\n0,860\n0.0002,\"860\n0.0004,860\n");
     write_file("nulbyte.csv", "t,i1q\n0,860\n0.0002,\0\n", 21);
     WRITE("dupcol.csv", "t,i1q,\"i1q\"\n0,860,860\n0.0002,860,860\n");
-    WRITE("notnum.csv", "t,i1q\n0,8 60\n");
+    WRITE("notnum.csv", "t,i1q\n0,860\n0.0002,8 60\n");
     WRITE("nott.csv", "t,i1q\n0,860\nfoo,bar\n");
     WRITE("brk.csv", "t,\"i1\nq\"\n0,860\n");
     mkdir(path("dir.csv"), 0777);

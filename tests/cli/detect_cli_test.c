@@ -201,6 +201,23 @@ static void plots(void)
     CHECK(strstr(svg, "torsion flag") != NULL, "the SVG's key names the torsion flag");
 }
 
+/* torsio detect ARGS exits 0 with the events of ph.csv (kinds equal, starts within tol s). */
+static void same_events_as_ph(const char *args, double tol, const char *what)
+{
+    static char ph1[1 << 16];
+    cli_run(NULL, "ph.csv --phases ia,ib,ic --quiet");
+    snprintf(ph1, sizeof ph1, "%s", cli_out);
+    int code = cli_run(NULL, args);
+    row s1[32], s0[32];
+    int ns1 = rows(cli_out, s1, 32), ns0 = rows(ph1, s0, 32);
+    CHECK(code == 0 && ns1 == ns0 && ns0 > 0, "%s: exit %d, %d events, %d of ph.csv (%s)", what,
+          code, ns1, ns0, cli_errtxt);
+    for (int i = 0; i < ns1 && i < ns0; i++)
+        CHECK(strcmp(s1[i].kind, s0[i].kind) == 0 && fabs(s1[i].t0 - s0[i].t0) < tol,
+              "%s: event %d %s %.4f vs %s %.4f", what, i, s1[i].kind, s1[i].t0, s0[i].kind,
+              s0[i].t0);
+}
+
 /* The simulated trace's phase currents against its i1q. */
 static void phases_e2e(void)
 {
@@ -226,6 +243,12 @@ static void phases_e2e(void)
     FILE *cn = fopen(test_path("ph_nan.csv"), "w"); /* those rows as NaN (read before too) */
     /* the currents in units of a 2048 A full scale (a 16-bit WAV read without --scale) */
     FILE *cs = fopen(test_path("ph_small.csv"), "w");
+    /* the same currents as a European logger writes them (round 16): ';' between the fields, a
+     * decimal comma, the time in ms jittering by up to 0.2 of a step about its clock, a DC-link
+     * voltage and a status column of text, the phases in the order b, a, c */
+    FILE *cl = fopen(test_path("ph_log.csv"), "w");
+    fprintf(cl, "Time [ms];U_dc;ib;ia;ic;Status\n");
+    uint32_t seed = 16500;
     fprintf(cn, "t,ia,ib,ic\n");
     fprintf(cs, "t,ia,ib,ic\n");
     fprintf(c, "t,ia,ib,ic\n");
@@ -242,6 +265,14 @@ static void phases_e2e(void)
                pc = -0.5 * al - 0.5 * sqrt(3.0) * be;
         fprintf(c, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, pb, pc);
         fprintf(ci, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, -pb, pc);
+        seed = seed * 1664525u + 1013904223u;
+        double jit = 0.2 * ((double)(seed >> 8) / 16777216.0 * 2.0 - 1.0);
+        char line[160];
+        snprintf(line, sizeof line, "%.5f;1503.5;%.4f;%.4f;%.4f;%s\n", 1e3 * ((double)k + jit) / fs,
+                 pb, pa, pc, k % 5000 ? "RUN" : "RUN, T2");
+        for (char *p = line; *p; p++)
+            *p = *p == '.' ? ',' : *p;
+        fputs(line, cl);
         fprintf(cs, "%.6f,%.7f,%.7f,%.7f\n", (double)k / fs, pa / 2048.0, pb / 2048.0, pc / 2048.0);
         long k5 = (long)(0.5 * fs), k4 = (long)(4.0 * fs), k13 = (long)(13.0 * fs);
         if ((k >= k5 && k < k5 + 2) || k == k4 || (k >= k13 && k < k13 + 3)) {
@@ -254,6 +285,7 @@ static void phases_e2e(void)
     }
     fclose(c);
     fclose(cs);
+    fclose(cl);
     fclose(cn);
     fclose(ci);
     fclose(cd);
@@ -373,19 +405,15 @@ static void phases_e2e(void)
     CHECK(code == 1 && cli_out[0] == '\0' && strstr(cli_errtxt, "peak at 0.4") &&
               strstr(cli_errtxt, "--scale A_PER_UNIT"),
           "phase currents far too small: exit %d, %s", code, cli_errtxt);
+    same_events_as_ph("ph_small.csv --phases ia,ib,ic --scale 2048 --quiet", 0.02, "--scale 2048");
     {
-        static char ph1[1 << 16];
-        cli_run(NULL, "ph.csv --phases ia,ib,ic --quiet");
-        snprintf(ph1, sizeof ph1, "%s", cli_out);
-        code = cli_run(NULL, "ph_small.csv --phases ia,ib,ic --scale 2048 --quiet");
-        row s1[32], s0[32];
-        int ns1 = rows(cli_out, s1, 32), ns0 = rows(ph1, s0, 32);
-        CHECK(code == 0 && ns1 == ns0, "--scale 2048: exit %d, %d events, %d unscaled", code, ns1,
-              ns0);
-        for (int i = 0; i < ns1 && i < ns0; i++)
-            CHECK(strcmp(s1[i].kind, s0[i].kind) == 0 && fabs(s1[i].t0 - s0[i].t0) < 0.02,
-                  "--scale 2048: event %d %s %.3f vs %s %.3f", i, s1[i].kind, s1[i].t0, s0[i].kind,
-                  s0[i].t0);
+        /* the logger's file: read, and the events of ph.csv. Before: refused ("'1503,5' is not
+         * a number (a decimal comma?)"; with points, "non-uniform time column" at the jitter,
+         * and "'RUN' is not a number" for the status column it does not use) */
+        same_events_as_ph("ph_log.csv --phases ia,ib,ic --quiet", 1e-3, "logger CSV");
+        code = cli_run(NULL, "ph_log.csv --phases ia,Status,ic --quiet");
+        CHECK(code == 1 && cli_out[0] == '\0' && strstr(cli_errtxt, "holds text"),
+              "the status column as a phase: exit %d, %s", code, cli_errtxt);
     }
     code = cli_run(NULL, "ph.csv --phases ia,ib");
     nb = rows(cli_out, b, 32);

@@ -135,7 +135,8 @@ static void setup(void)
     fclose(c);
     cli_write_text("rag.csv", "t,i1q\n0,860\n0.0002,860,1\n");
     cli_write_text("nn.csv", "t,i1q\n0,860\n0.0002,8x60\n");
-    cli_write_text("dcomma.csv", "t;i1q\n0,0000;860,5\n0,0002;860,5\n");
+    /* a decimal comma is read (round 16); a file mixing it with points is not */
+    cli_write_text("dcomma.csv", "t;i1q\n0,0000;860,5\n0.0002;860.5\n");
     cli_write_text("nohdr.csv", "0,860\n0.0002,860\n");
     cli_write_text("notime.csv", "i1q\n860\n860\n");
     c = fopen(test_path("jitter.csv"), "w");
@@ -201,7 +202,8 @@ static const bad_case bad[] = {
      "\"i1q\" and \"i1q\" are the same channel (0)", 0},
     {"--phases on raw without --channels", NULL, "good.f32 --rate 5000 --phases 0,1", 1,
      "raw float32 frames need --channels K", 0},
-    {"decimal comma in a CSV", NULL, "dcomma.csv", 1, "(a decimal comma?", 0},
+    {"decimal comma and point in one CSV", NULL, "dcomma.csv", 1,
+     "'0.0002' has a decimal point, the numbers before a decimal comma", 0},
     {"bad drive", NULL, "good.csv --drive bad_drive.json", 1, "no_such_key", 0},
     {"bad drive in the sidecar", NULL, "scdrv.wav", 1, "the sidecar's \"drive\"", 0},
     {"missing drive", NULL, "good.csv --drive none.json", 1, "none.json", 0},

@@ -36,7 +36,9 @@ static inline void fuzz_rec_check(const char *path, const torsio_rec_opts *opts)
     FUZZ_REQUIRE(nl == 0 || torsio_rec_labels(r) != NULL, "%zu labels, NULL array", nl);
     char fmsg[512] = "";
     int k0 = torsio_rec_find(r, "0", fmsg, sizeof fmsg);
-    FUZZ_REQUIRE(k0 == 0, "channel \"0\" of %d: %d (%s)", nch, k0, fmsg);
+    /* a CSV column of text (its first data cell not a number) is refused by name and index */
+    FUZZ_REQUIRE(torsio_rec_chan_text(r, 0) ? k0 == -1 && fmsg[0] != '\0' : k0 == 0,
+                 "channel \"0\" of %d: %d (%s)", nch, k0, fmsg);
     fmsg[0] = '\0';
     int kq = torsio_rec_find(r, "i1q", fmsg, sizeof fmsg);
     FUZZ_REQUIRE(kq >= 0 ? kq < nch : fmsg[0] != '\0', "find i1q: %d", kq);

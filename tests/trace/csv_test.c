@@ -60,7 +60,7 @@ static const struct bad_case {
     /* A record with a quoted line break spans two lines; lines are still counted exactly. */
     BAD("span.csv", "a,b\n\"1\n\",2\n3,\n", "line 4, column 2 (\"b\"): empty cell"),
     /* A '#' inside a quoted field's second line is data, not a comment. */
-    BAD("hash.csv", "a\n\"x\n#y\"\n", "'x?#y' is not a number"),
+    BAD("hash.csv", "a\n1\n\"x\n#y\"\n", "'x?#y' is not a number"),
     /* The old splitter's failures, still errors with line and column. */
     BAD("nul.csv", "i1q\n1\n2\n3\0\n4\n", "line 4, byte 2: NUL byte"),
     BAD("nulh.csv", "i\0q\n1\n", "line 1, byte 2: NUL byte"),
@@ -82,7 +82,7 @@ static const struct bad_case {
     BAD("open.csv", "a,b\n1,2\n3,\"4\n5,6\n",
         "the quoted field opened in line 3 is not closed at the end of the file"),
     /* A lone CR (old Mac line ends) is not a line end: the cell is not a number. */
-    BAD("cr.csv", "a,b\n1\r2,3\n", "line 2, column 1 (\"a\"): '1?2' is not a number"),
+    BAD("cr.csv", "a,b\n0,1\n1\r2,3\n", "line 3, column 1 (\"a\"): '1?2' is not a number"),
     /* Header names. */
     BAD("dup.csv", "a,\"a\"\n1,2\n", "column name \"a\" appears twice in the header"),
     BAD("dupt.csv", "t,x,y,x\n0,1,2,3\n", "\"x\" appears twice in the header (columns 2 and 4)"),

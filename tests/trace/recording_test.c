@@ -336,6 +336,131 @@ static void test_csv(void)
     open_bad("t.csv", &o3, "non-uniform time");
 }
 
+/* Read a whole CSV; the frames of channel c into out (cap frames), their count or -1. */
+static long read_chan(torsio_recording *r, int c, float *out, long cap, char *msg, size_t len)
+{
+    int nch = torsio_rec_nchan(r);
+    float b[512 * 4];
+    long total = 0, n;
+    while ((n = torsio_rec_read(r, b, 512, msg, len)) > 0)
+        for (long i = 0; i < n; i++, total++)
+            if (total < cap)
+                out[total] = b[i * nch + c];
+    return n < 0 ? -1 : total;
+}
+
+/* A uniform draw in [-1, 1) from a linear congruential generator (reproducible anywhere). */
+static double lcg_u(uint32_t *seed)
+{
+    *seed = *seed * 1664525u + 1013904223u;
+    return (double)(*seed >> 8) / 16777216.0 * 2.0 - 1.0;
+}
+
+/* What loggers write (round 16): time stamps that jitter about a uniform clock, a status column
+ * of text beside the currents, a decimal comma with ';' or tab between the fields. Each was
+ * refused before ("non-uniform time column" after a few thousand rows of 5 % jitter, "'RUN' is
+ * not a number", "a decimal comma?"). */
+static void test_logger_csv(void)
+{
+    torsio_rec_opts o = {0};
+    static float x[60000];
+    char msg[512];
+    uint32_t seed = 16501;
+    /* jitter: +-0.05 and +-0.2 of a step at 5 kHz (20 000 rows), +-0.05 at 4999.7 Hz (60 000):
+     * every row in place, the rate whole Hz where it is (else within 0.05 Hz: three standard errors of the slope over the first 1000 rows), nothing dropped */
+    static const struct {
+        double rate, jit;
+        long rows;
+    } jc[] = {{5000.0, 0.05, 20000}, {5000.0, 0.2, 20000}, {4999.7, 0.05, 60000}};
+    for (int j = 0; j < 3; j++) {
+        FILE *f = fopen(path_of("jitter.csv"), "w");
+        fprintf(f, "t,i1a\n");
+        for (long i = 0; i < jc[j].rows; i++) {
+            fprintf(f, "%.9f,%ld\n", 7.0 + ((double)i + jc[j].jit * lcg_u(&seed)) / jc[j].rate,
+                    i % 1000);
+        }
+        fclose(f);
+        torsio_recording *r = torsio_rec_open(path_of("jitter.csv"), &o, msg, sizeof msg);
+        CHECK(r != NULL, "jitter %g of a step at %g Hz: %s", jc[j].jit, jc[j].rate, r ? "" : msg);
+        if (!r)
+            continue;
+        long n = read_chan(r, 0, x, 60000, msg, sizeof msg);
+        CHECK(n == jc[j].rows, "jitter %g at %g Hz: %ld of %ld rows (%s)", jc[j].jit, jc[j].rate, n,
+              jc[j].rows, n < 0 ? msg : "");
+        int inplace = n == jc[j].rows;
+        for (long i = 0; inplace && i < n; i++)
+            inplace = x[i] == (float)(i % 1000);
+        CHECK(inplace && torsio_rec_dropped(r, NULL) == 0, "jitter %g at %g Hz: rows in place",
+              jc[j].jit, jc[j].rate);
+        double rate = torsio_rec_rate(r);
+        CHECK(jc[j].rate == 5000.0 ? rate == 5000.0 : fabs(rate - jc[j].rate) < 0.05,
+              "jitter %g at %g Hz: rate %.6f", jc[j].jit, jc[j].rate, rate);
+        torsio_rec_close(r);
+    }
+    /* jitter of 0.4 of a step is refused, the message saying how much the rows scatter */
+    FILE *f = fopen(path_of("jitter4.csv"), "w");
+    fprintf(f, "t,i1a\n");
+    for (long i = 0; i < 3000; i++) {
+        fprintf(f, "%.9f,1\n", ((double)i + 0.4 * lcg_u(&seed)) / 5000.0);
+    }
+    fclose(f);
+    open_bad("jitter4.csv", &o, "sample steps rms about it");
+    /* time stamps with fewer digits than the step needs */
+    write_text("t3.csv", "t,i1a\n0.000,1\n0.000,2\n0.001,3\n");
+    open_bad("t3.csv", &o, "the time stamps repeat");
+
+    /* a status column of text: read as NaN, refused as a channel by name and by index */
+    f = fopen(path_of("status.csv"), "w");
+    fprintf(f, "time_ms,U_dc,i1a,status,i1b\n");
+    for (long i = 0; i < 1500; i++)
+        fprintf(f, "%.1f,1500.5,%ld,%s,%ld\n", 0.2 * (double)i, i, i % 7 ? "RUN" : "\"SLIP, 1\"",
+                -i);
+    fclose(f);
+    torsio_recording *r = open_ok("status.csv", &o);
+    if (r) {
+        CHECK(torsio_rec_find(r, "i1b", msg, sizeof msg) == 3, "status.csv: i1b is channel 3");
+        CHECK(torsio_rec_find(r, "status", msg, sizeof msg) == -1 &&
+                  strstr(msg, "holds text, not numbers ('SLIP, 1'") != NULL,
+              "status.csv: the status column refused by name: %s", msg);
+        CHECK(torsio_rec_find(r, "2", msg, sizeof msg) == -1 && strstr(msg, "holds text"),
+              "status.csv: and by index: %s", msg);
+        CHECK(torsio_rec_chan_text(r, 2) && !torsio_rec_chan_text(r, 1) &&
+                  !torsio_rec_chan_text(r, 3),
+              "status.csv: only channel 2 is text");
+        long n = read_chan(r, 3, x, 60000, msg, sizeof msg);
+        CHECK(n == 1500 && x[1499] == -1499.0f && torsio_rec_rate(r) == 5000.0,
+              "status.csv: %ld frames, i1b read (%s)", n, n < 0 ? msg : "");
+        torsio_rec_close(r);
+    }
+    /* a number in a column of numbers is still one: text further down is an error */
+    write_text("status2.csv", "t,i1a\n0,1\n0.0002,RUN\n");
+    open_bad("status2.csv", &o, "line 3, column 2 (\"i1a\"): 'RUN' is not a number");
+
+    /* a decimal comma with ';' and with tab between the fields; one convention a file */
+    static const char *const dc[] = {
+        "t;i1a;i1b\n0;1,5;-2\n0,0002;2,25;-3,5\n0,0004;1e3;4\n",
+        "t\ti1a\ti1b\n0\t1,5\t-2\n0,0002\t2,25\t-3,5\n0,0004\t1e3\t4\n"};
+    for (int k = 0; k < 2; k++) {
+        write_text("dcomma.csv", dc[k]);
+        r = open_ok("dcomma.csv", &o);
+        if (!r)
+            continue;
+        float b[6];
+        long n = torsio_rec_read(r, b, 3, msg, sizeof msg);
+        CHECK(n == 3 && b[0] == 1.5f && b[2] == 2.25f && b[3] == -3.5f && b[4] == 1000.0f &&
+                  torsio_rec_rate(r) == 5000.0,
+              "decimal comma (%s): %ld frames %g %g %g", k ? "tab" : "';'", n, b[0], b[2], b[3]);
+        torsio_rec_close(r);
+    }
+    write_text("dmix.csv", "t;i1a\n0;1,5\n0,0002;2.5\n");
+    open_bad("dmix.csv", &o, "'2.5' has a decimal point, the numbers before a decimal comma");
+    write_text("dmix2.csv", "t;i1a\n0.0;1.5\n0.0002;2,5\n");
+    open_bad("dmix2.csv", &o, "'2,5' has a decimal comma, the numbers before a decimal point");
+    /* with ',' between the fields a comma is never a decimal one */
+    write_text("dcomma3.csv", "t,i1a\n0,1\n0.0002,\"2,5\"\n");
+    open_bad("dcomma3.csv", &o, "'2,5' is not a number");
+}
+
 static void test_raw(void)
 {
     FILE *f = fopen(path_of("x.f32"), "wb");
@@ -473,6 +598,7 @@ int main(void)
     test_flac_naming();
     test_no_sidecar();
     test_csv();
+    test_logger_csv();
     test_raw();
     test_bad_audio();
     test_extra_files();

@@ -63,8 +63,11 @@ const char *torsio_rec_drive_json(const torsio_recording *r);
 size_t torsio_rec_nlabels(const torsio_recording *r);
 const torsio_rec_label *torsio_rec_labels(const torsio_recording *r);
 
+/* The first data cell of channel k when it is a CSV column of text (a status flag, a date: its
+ * cells read as NaN), NULL for a column of numbers. torsio_rec_find refuses such a channel. */
+const char *torsio_rec_chan_text(const torsio_recording *r, int k);
 /* A channel by 0-based index (decimal digits) or by name. Returns the index, or -1 with a
- * message naming what is wrong (and the channels there are). */
+ * message naming what is wrong (and the channels there are; a text column). */
 int torsio_rec_find(const torsio_recording *r, const char *spec, char *msg, size_t len);
 
 /* Read up to max frames into buf (max * nchan floats, interleaved, physical units). Returns the
