@@ -963,14 +963,19 @@ static void coast(torsio_phase *p)
 }
 
 /* x is a float recording's value, not a converter's step count (RAIL_FLOAT): a quantised
- * channel's values are whole multiples of its step q (to float rounding). */
-static int float_value(float q, float x)
+ * channel's values differ from each other by whole multiples of its step q (to float rounding),
+ * here from x0, the frame before. Differences, not the values: a logger that takes a calibrated
+ * offset off the converter's counts (or adds the sensor's) records n q + o, still quantised
+ * (round 16: with o = 0.25 A on 1 A steps the values were not multiples of q, the channel read as
+ * float, and the peak met again by chance, not in a row, was taken for the range: 13-56 samples
+ * "clipped" and rebuilt on the simulator's 12-bit currents). */
+static int float_value(float q, float x, float x0)
 {
     if (!(q > 0.0f) || isinf(q))
         return 0; /* no step seen yet: no decision */
-    double r = fabs((double)x) / (double)q;
-    if (r * RAIL_FLOAT > 1.0)
+    if (fabs((double)x) / (double)q * RAIL_FLOAT > 1.0)
         return 1;
+    double r = fabs((double)x - (double)x0) / (double)q;
     return fabs(r - rint(r)) > 0.01;
 }
 
@@ -1088,7 +1093,7 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 p->hit_lo[k] = 0;
             }
             if ((again_hi | again_lo) && p->locked && x[k] != 0.0f &&
-                float_value(p->q_step[k], x[k])) {
+                float_value(p->q_step[k], x[k], p->x_prev[k])) {
                 if (again_hi && ++p->hit_hi[k] >= RAIL_RUN)
                     p->rail_hi[k] = x[k];
                 if (again_lo && ++p->hit_lo[k] >= RAIL_RUN)

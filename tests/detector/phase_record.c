@@ -67,6 +67,7 @@ typedef struct rcase {
     double creep_hz; /* the standing vector's creep while only magnetised [Hz] (a roll back) */
     int acb;         /* phases recorded in the order a, c, b: the machine turning backwards */
     double quant;    /* the recorder's step [A] (0: none) */
+    double qoff;     /* an offset added after the quantisation [A] (a logger's calibration) */
     int no_noise;    /* no sensor noise (a quantised peak then repeats for many frames) */
     double ripple;   /* the PWM carrier's sideband at 2 kHz, - 2 x the angle, this large [A] */
     double amod;     /* an i1q modulation at 53 Hz (the wheelset mode), this large [A] */
@@ -138,7 +139,7 @@ static rrun synth(const rcase *c)
             double x = creal(cur[k] * cexp(-2.0 * M_PI * I * j / 3.0));
             double v = gain[j] * x + off[j] + (c->no_noise ? 0.0 : 0.5 * ps_gauss(&ps));
             if (c->quant > 0.0)
-                v = c->quant * round(v / c->quant);
+                v = c->quant * round(v / c->quant) + c->qoff;
             if (v > lim)
                 v = lim;
             if (v < -lim)
@@ -555,6 +556,32 @@ static void quantised_peak(void)
     rfree(&r);
 }
 
+/* The same with the logger's calibration taken off the counts after the converter (1 A steps,
+ * values n + 0.25 A): still a quantised recording, whose peak meets its largest value again in
+ * other revolutions by chance, not a clip. Before (round 16): its values were not whole
+ * multiples of the step, the channel was read as float, and the peak met RAIL_RUN times (in a
+ * row or not) was taken for the range: samples counted clipped and rebuilt. */
+static void quantised_offset(void)
+{
+    rcase c = {.iq = 860.0,
+               .f1_0 = 30.0,
+               .harm_t = -1.0,
+               .hold_t = -1.0,
+               .nphase = 3,
+               .seed = UINT64_C(0xc11b0004),
+               .dur = 5.0,
+               .quant = 1.0,
+               .qoff = 0.25};
+    rrun r = run(&c);
+    uint64_t ncl = r.st.clipped[0] + r.st.clipped[1] + r.st.clipped[2];
+    printf("quantised (1 A) + 0.25 A, unclipped, f1 30 Hz: %llu clipped, %llu repaired\n",
+           (unsigned long long)ncl, (unsigned long long)r.st.repaired);
+    CHECK(ncl == 0 && r.st.repaired == 0,
+          "a quantised recording with an offset taken for a float one: %llu samples clipped",
+          (unsigned long long)ncl);
+    rfree(&r);
+}
+
 int main(void)
 {
     standstill();
@@ -565,6 +592,7 @@ int main(void)
     clipped();
     clipped_ripple();
     quantised_peak();
+    quantised_offset();
     dropped_rows();
     return check_report();
 }
