@@ -780,7 +780,8 @@ static void on_block(torsio_detector *det, outbuf *o)
         det_decide_block(det, o, &bk);
 }
 
-static void on_dec(torsio_detector *det, outbuf *o, double yq, double yd)
+static inline __attribute__((always_inline)) void on_dec(torsio_detector *det, outbuf *o, double yq,
+                                                         double yd)
 {
     int64_t k = det->ndec++;
     if (k < DEC_K)
@@ -851,8 +852,14 @@ static void probe_upto(torsio_detector *det, const float *q, size_t *done, size_
     *done = upto;
 }
 
-/* Decimate n conditioned samples of q (and d when nch = 2); positions advance with them. */
-void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *d, size_t n)
+typedef float v8sf_f __attribute__((vector_size(32))); /* the DEC_K lanes of one channel */
+
+/* Decimate n conditioned samples of q (and d when nch = 2); positions advance with them. wide: the
+ * DEC_K accumulators of a channel in one 8-lane vector (AVX2) instead of two quads: the same
+ * products and sums lane by lane (the same bits), half the vector instructions on the
+ * decimator's chain, which shares the core with on_dec's work. */
+static inline __attribute__((always_inline)) void
+decimate_body(torsio_detector *det, outbuf *o, const float *q, const float *d, size_t n, int wide)
 {
     const int D = det->D;
     int p = det->phase;
@@ -863,6 +870,12 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
      * lanes per channel, the oldest output's in lane 0 of a */
     v4sf qa = det->acc[0][0], qb = det->acc[0][1], da = det->acc[1][0], db = det->acc[1][1];
     const v4sf zero = {0, 0, 0, 0};
+    v8sf_f qw = {0}, dw = {0};
+    const v8sf_f zero8 = {0};
+    if (wide) {
+        memcpy(&qw, det->acc[0], sizeof qw);
+        memcpy(&dw, det->acc[1], sizeof dw);
+    }
     while (i < n) {
         /* the samples up to the end of the current decimation phase: DEC_K independent
          * multiply-add chains per channel; each output's sum restarts from zero, so float
@@ -870,22 +883,43 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
         size_t m = (size_t)(D - p);
         if (m > n - i)
             m = n - i;
-        const v4sf *t = (const v4sf *)(det->taps + p * DEC_K);
-        if (det->nch == 1) {
-            for (size_t j = 0; j < m; j++, t += 2) {
-                float xq = q[i + j];
-                v4sf x = {xq, xq, xq, xq};
-                qa += t[0] * x;
-                qb += t[1] * x;
+        if (wide) {
+            const float *t = det->taps + p * DEC_K;
+            if (det->nch == 1) {
+                for (size_t j = 0; j < m; j++, t += DEC_K) {
+                    float xq = q[i + j];
+                    v8sf_f x = {xq, xq, xq, xq, xq, xq, xq, xq}, tw;
+                    memcpy(&tw, t, sizeof tw);
+                    qw += tw * x;
+                }
+            } else {
+                for (size_t j = 0; j < m; j++, t += DEC_K) {
+                    float xq = q[i + j], xd = d[i + j];
+                    v8sf_f vq = {xq, xq, xq, xq, xq, xq, xq, xq};
+                    v8sf_f vd = {xd, xd, xd, xd, xd, xd, xd, xd}, tw;
+                    memcpy(&tw, t, sizeof tw);
+                    qw += tw * vq;
+                    dw += tw * vd;
+                }
             }
         } else {
-            for (size_t j = 0; j < m; j++, t += 2) {
-                float xq = q[i + j], xd = d[i + j];
-                v4sf vq = {xq, xq, xq, xq}, vd = {xd, xd, xd, xd};
-                qa += t[0] * vq;
-                qb += t[1] * vq;
-                da += t[0] * vd;
-                db += t[1] * vd;
+            const v4sf *t = (const v4sf *)(det->taps + p * DEC_K);
+            if (det->nch == 1) {
+                for (size_t j = 0; j < m; j++, t += 2) {
+                    float xq = q[i + j];
+                    v4sf x = {xq, xq, xq, xq};
+                    qa += t[0] * x;
+                    qb += t[1] * x;
+                }
+            } else {
+                for (size_t j = 0; j < m; j++, t += 2) {
+                    float xq = q[i + j], xd = d[i + j];
+                    v4sf vq = {xq, xq, xq, xq}, vd = {xd, xd, xd, xd};
+                    qa += t[0] * vq;
+                    qb += t[1] * vq;
+                    da += t[0] * vd;
+                    db += t[1] * vd;
+                }
             }
         }
         i += m;
@@ -905,19 +939,60 @@ void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *
              * stay zero with i1q alone) */
             p = 0;
             det->pos = base + (int64_t)i;
-            double yq = (double)qa[0], yd = (double)da[0];
-            qa = __builtin_shufflevector(qa, qb, 1, 2, 3, 4);
-            qb = __builtin_shufflevector(qb, zero, 1, 2, 3, 4);
-            if (det->nch > 1) {
-                da = __builtin_shufflevector(da, db, 1, 2, 3, 4);
-                db = __builtin_shufflevector(db, zero, 1, 2, 3, 4);
+            double yq, yd;
+            if (wide) {
+                yq = (double)qw[0], yd = (double)dw[0];
+                qw = __builtin_shufflevector(qw, zero8, 1, 2, 3, 4, 5, 6, 7, 8);
+                if (det->nch > 1)
+                    dw = __builtin_shufflevector(dw, zero8, 1, 2, 3, 4, 5, 6, 7, 8);
+            } else {
+                yq = (double)qa[0], yd = (double)da[0];
+                qa = __builtin_shufflevector(qa, qb, 1, 2, 3, 4);
+                qb = __builtin_shufflevector(qb, zero, 1, 2, 3, 4);
+                if (det->nch > 1) {
+                    da = __builtin_shufflevector(da, db, 1, 2, 3, 4);
+                    db = __builtin_shufflevector(db, zero, 1, 2, 3, 4);
+                }
             }
             det->phase = 0;
             on_dec(det, o, yq, yd);
         }
     }
-    det->acc[0][0] = qa, det->acc[0][1] = qb, det->acc[1][0] = da, det->acc[1][1] = db;
+    if (wide) {
+        memcpy(det->acc[0], &qw, sizeof qw);
+        memcpy(det->acc[1], &dw, sizeof dw);
+    } else {
+        det->acc[0][0] = qa, det->acc[0][1] = qb, det->acc[1][0] = da, det->acc[1][1] = db;
+    }
     probe_upto(det, q, &pdone, n);
     det->pos = base + (int64_t)i;
     det->phase = p;
+}
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+__attribute__((target("avx2"))) static void decimate_avx2(torsio_detector *det, outbuf *o,
+                                                          const float *q, const float *d, size_t n)
+{
+    decimate_body(det, o, q, d, n, 1);
+}
+#endif
+
+int det_decimate_variant(torsio_detector *det, outbuf *o, const float *q, const float *d, size_t n,
+                         int variant)
+{
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+    if (variant != 0 && __builtin_cpu_supports("avx2")) {
+        decimate_avx2(det, o, q, d, n);
+        return 0;
+    }
+#endif
+    if (variant > 0)
+        return -1; /* no AVX2 here */
+    decimate_body(det, o, q, d, n, 0);
+    return 0;
+}
+
+void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *d, size_t n)
+{
+    det_decimate_variant(det, o, q, d, n, -1);
 }

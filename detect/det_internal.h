@@ -573,6 +573,11 @@ DET_HIDDEN int det_fft_plan(torsio_detector *det);
 DET_HIDDEN void det_fft_unplan(torsio_detector *det);
 DET_HIDDEN void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *d,
                              size_t n);
+/* det_decimate in one variant (-1: the fastest the CPU has; 0: the DEC_K accumulators of a channel
+ * in two SSE quads; 1: in one AVX2 vector, -1 returned where the CPU lacks it): the same outputs,
+ * state and events in every variant. */
+DET_HIDDEN int det_decimate_variant(torsio_detector *det, outbuf *o, const float *q, const float *d,
+                                    size_t n, int variant);
 DET_HIDDEN double det_log_i0(double u);
 /* The Goertzel bank's recurrence over v[0..N) for the nb bins with 2 cos(omega) in c (padded with
  * zeros to NB_PAD), s[N-1] into s1 and s[N-2] into s2 (NB_PAD each); variant -1: the fastest the

@@ -5,7 +5,8 @@
  * with the machine it runs on); every variant of the f1 probes' loop (scalar, AVX) the state of
  * the C99 complex-number loop it replaced; every variant of the conditioning's median-of-three
  * repair (SSE2, AVX2) the serial repair's output, counts and maximum; the slip fit's exact sums
- * (AVX2, in any order) the serial sums. */
+ * (AVX2, in any order) the serial sums; the decimator's accumulators in one AVX2 vector, in a whole
+ * detector, its two SSE quads. */
 #include <string.h>
 
 #include "check.h"
@@ -260,6 +261,100 @@ static int lane_variants(rng *r)
     return taken > 0 ? taken : -1;
 }
 
+/* A detector fed as torsio_detect_process feeds it, its decimator in one variant (events into ev,
+ * cap; returns how many). */
+static size_t feed(torsio_detector *det, const float *frames, size_t n, torsio_event *ev,
+                   size_t cap, int variant, int *ran)
+{
+    outbuf o = {ev, cap, 0};
+    float q[COND_CHUNK], d[COND_CHUNK];
+    size_t i = 0;
+    while (i < n) {
+        size_t m = n - i < COND_CHUNK ? n - i : COND_CHUNK;
+        int bad = 0;
+        m = det_condition(det, frames + i * (size_t)det->nin, m, q, d, &bad);
+        if (det_decimate_variant(det, &o, q, d, m, variant) != 0) {
+            *ran = 0;
+            return 0;
+        }
+        if (bad)
+            det->last_bad = det->pos;
+        i += m;
+    }
+    return o.n;
+}
+
+/* Every variant of the decimator against the SSE quads in a whole detector: a synthetic i1q
+ * (noise, a sweeping line, an oscillation, commanded ramps; i1d and i1q* beside it for three
+ * inputs) at 5 and 12 kHz in random pieces: after each piece the decimator's sums, its outputs in
+ * the block and frame rings, the 10 ms sums and the events bitwise those of the quads. Returns
+ * the variants that ran against it (0: the CPU has none but the quads). */
+static int decimate_variants(rng *r)
+{
+    enum { CAP = 256 };
+    static float x[3 * 12000 * 20];
+    static double s[12000 * 20];
+    static torsio_event ea[CAP], eb[CAP];
+    int ran_any = 0;
+    for (int run = 0; run < 4; run++) {
+        const double fs = run < 2 ? 5000.0 : 12000.0;
+        const int nin = run % 2 ? 3 : 1;
+        const size_t n = (size_t)(20.0 * fs);
+        rng g = {100 + (uint64_t)run};
+        synth_base(s, n, 860, 0.5, &g);
+        synth_sweep(s, n, fs, 0.5, 30, 100, 5, 10);
+        synth_osc(s, n, fs, 53, 0.5, 0, 12, 2, 0.05, 0);
+        for (double t = 1.0; t + 0.36 <= 8.0; t += 0.36) {
+            synth_ramp(s, n, fs, t, 0.12, -60.0);
+            synth_ramp(s, n, fs, t + 0.18, 0.12, 60.0);
+        }
+        for (size_t i = 0; i < n; i++)
+            for (int c = 0; c < nin; c++)
+                x[i * (size_t)nin + (size_t)c] =
+                    c == 1 ? -300.0f + adc12(s[i]) - 860.0f : (c == 2 ? 860.0f : adc12(s[i]));
+        torsio_detect_config cfg;
+        torsio_detect_config_default(&cfg);
+        cfg.sample_rate = fs;
+        cfg.inputs = nin == 3 ? TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF : TORSIO_IN_IQ;
+        int err = 0;
+        torsio_detector *a = torsio_detect_create(&cfg, &err),
+                        *b = torsio_detect_create(&cfg, &err);
+        CHECK(a && b, "create: %s", torsio_detect_strerror(err));
+        if (!a || !b)
+            return 0;
+        int ran = 1, same = 1;
+        size_t na = 0, nb = 0;
+        for (size_t i = 0; i < n && ran && same;) {
+            size_t m = 1 + (size_t)(rng_next(r) % 3000);
+            if (m > n - i)
+                m = n - i;
+            na += feed(a, x + i * (size_t)nin, m, ea + na, CAP - na, 0, &ran);
+            nb += feed(b, x + i * (size_t)nin, m, eb + nb, CAP - nb, 1, &ran);
+            if (!ran)
+                break;
+            same = memcmp(a->acc, b->acc, sizeof a->acc) == 0 &&
+                   memcmp(a->ring, b->ring, sizeof a->ring) == 0 &&
+                   memcmp(a->fring, b->fring, sizeof a->fring) == 0 && a->ndec == b->ndec &&
+                   a->pos == b->pos && a->phase == b->phase && a->mq_acc == b->mq_acc &&
+                   a->mq_acc2 == b->mq_acc2 && a->md_acc == b->md_acc && na == nb;
+            for (size_t e = 0; same && e < na; e++)
+                same = events_equal(&ea[e], &eb[e]);
+            CHECK(same,
+                  "decimator variant 1, %.0f Hz, %d inputs, at sample %zu: not bitwise the SSE "
+                  "quads",
+                  fs, nin, i);
+            i += m;
+        }
+        if (ran)
+            CHECK(na > 0, "no events at %.0f Hz, %d inputs (the test's stream is meant to raise)",
+                  fs, nin);
+        ran_any |= ran;
+        torsio_detect_destroy(a);
+        torsio_detect_destroy(b);
+    }
+    return ran_any;
+}
+
 int main(void)
 {
     rng r = {7};
@@ -295,8 +390,10 @@ int main(void)
     int sv = spike_variants(&r);
     CHECK(sv >= 1, "no spike repair variant ran");
     int lt = lane_variants(&r);
+    int dv = decimate_variants(&r);
     printf("Goertzel variants run: %d, probe variants: %d, spike repair variants: %d, exact fit "
-           "sums taken in %d windows (-1: not on this CPU)\n",
-           variants, pv, sv, lt);
+           "sums taken in %d windows (-1: not on this CPU), decimator variants against the quads: "
+           "%d\n",
+           variants, pv, sv, lt, dv);
     return check_report();
 }
