@@ -133,7 +133,7 @@ static void do_fft(torsio_detector *det, int have_sum, double sum)
     fftw_execute(det->plan);
     /* noise floor: median of input-referred bin powers, selected on their square roots (the
      * same order; a power of a 1e30 A input would overflow a float) */
-    float *scratch = det->scratch;
+    float scratch[NFFT_MAX / 2];
     int cnt = 0, kmax = -1;
     double pmax = 0.0;
     for (int k = det->fft_lo; k <= det->fft_hi && cnt < NFFT_MAX / 2; k++) {
@@ -224,7 +224,7 @@ static double complex line_update(torsio_detector *det, line_canc *l, double ar,
     return l->c;
 }
 
-/* The Goertzel bank's input from the ring: the block v[0..N) (det->work) with its quadratic trend
+/* The Goertzel bank's input from the ring: the block v[0..N) (on_block's work) with its quadratic trend
  * removed by least squares (t in [-1, 1]), the explained lines cancelled one after the other in
  * index order (each line's estimate from the block as the lines before it left it), windowed.
  * The loops are fused where one does not need another's result: the first line's reference
@@ -432,11 +432,12 @@ static void bank_of(const torsio_detector *det, const double *v, det_block *bk)
     }
 }
 
-/* Goertzel bank over the current block (ring) into bk->x2, bk->z. */
-static void block_bank(torsio_detector *det, det_block *bk)
+/* Goertzel bank over the current block (ring) into bk->x2, bk->z; the windowed block into
+ * work[0..N). */
+static void block_bank(torsio_detector *det, det_block *bk, double *work)
 {
-    detrend_cancel(det, det->work, det->N);
-    bank_of(det, det->work, bk); /* fresh Goertzel state per block */
+    detrend_cancel(det, work, det->N);
+    bank_of(det, work, bk); /* fresh Goertzel state per block */
 }
 
 /* A guard bin this many times the white floor marks a sloped block (exponential noise power
@@ -451,15 +452,15 @@ static int guards_hot(const torsio_detector *det, const det_block *bk)
 }
 
 /* In a sloped block within the slip context (det_slip_context), the bank's grid continued 2 resolutions beyond each side, over the same
- * windowed block (det->work, left by block_bank), into bk->xs. */
-void det_side_bank(torsio_detector *det, det_block *bk)
+ * windowed block (work, left by block_bank), into bk->xs. */
+void det_side_bank(torsio_detector *det, det_block *bk, const double *work)
 {
     const int ns = det->n_side;
     bk->sloped = bk->trusted && guards_hot(det, bk) && det_slip_context(det);
     if (!bk->sloped)
         return;
     double s1[NS_PAD], s2[NS_PAD];
-    det_goertzel(det->work, det->N, det->side_c, NS_PAD, s1, s2, -1);
+    det_goertzel(work, det->N, det->side_c, NS_PAD, s1, s2, -1);
     for (int i = 0; i < 2 * ns; i++) {
         bk->xs[i] = pow2((s1[i] - det->side_e[i] * s2[i]) * det->side_g[i]);
     }
@@ -692,16 +693,16 @@ static double block_noise(const torsio_detector *det, det_block *bk)
 }
 
 /* A block whose guards show a transient: the hinges subtracted (above), one after the other; the
- * cleaned block and its bank replace det->work and bk once its guards and probes' median are
+ * cleaned block and its bank replace work and bk once its guards and probes' median are
  * under TR_WHITE x the white floor. pretest 1: no hinge is fitted where hinges_hopeless shows
  * that none could pass (on_block); 0: every hinge is fitted (round 14; det_clean_block). Returns
  * the hinges fitted. */
-static int clean_transient(torsio_detector *det, det_block *bk, int pretest)
+static int clean_transient(torsio_detector *det, det_block *bk, int pretest, double *work)
 {
     const int N = det->N;
     double u[BLOCK_MAX], v[BLOCK_MAX], e = 0.0;
     for (int n = 0; n < N; n++) { /* the block before the window (the Hann window has no zero) */
-        u[n] = det->work[n] / (double)det->win[n];
+        u[n] = work[n] / (double)det->win[n];
         e += u[n] * u[n];
     }
     /* a line in a guard, or a transient whose guard power the hinges cannot reach: no fit */
@@ -730,7 +731,7 @@ static int clean_transient(torsio_detector *det, det_block *bk, int pretest)
             bank_of(det, v, &cb);
             block_noise(det, &cb);
             memcpy(bk, &cb, sizeof cb);
-            memcpy(det->work, v, sizeof(double) * (size_t)N);
+            memcpy(work, v, sizeof(double) * (size_t)N);
             return fitted;
         }
         if (pretest && k + 1 < TR_HINGES &&
@@ -740,17 +741,17 @@ static int clean_transient(torsio_detector *det, det_block *bk, int pretest)
     return fitted;
 }
 
-int det_clean_block(torsio_detector *det, const double *u, det_block *bk, int mode)
+int det_clean_block(torsio_detector *det, const double *u, det_block *bk, int mode, double *work)
 {
     memset(bk, 0, sizeof *bk);
     for (int n = 0; n < det->N; n++)
-        det->work[n] = u[n] * (double)det->win[n];
-    bank_of(det, det->work, bk);
+        work[n] = u[n] * (double)det->win[n];
+    bank_of(det, work, bk);
     bk->trusted = 1;
     block_noise(det, bk);
     if (mode < 0 || !guards_hot(det, bk))
         return -1;
-    return clean_transient(det, bk, mode);
+    return clean_transient(det, bk, mode, work);
 }
 
 static void on_block(torsio_detector *det, outbuf *o)
@@ -763,16 +764,17 @@ static void on_block(torsio_detector *det, outbuf *o)
         memset(bk.z + nb, 0, sizeof(double complex) * (size_t)(NB_PAD - nb));
         memset(&bk.pn, 0, sizeof bk - offsetof(det_block, pn));
     }
+    double work[BLOCK_MAX]; /* the windowed block the banks read */
     det_interf_stator(det);
-    block_bank(det, &bk);
+    block_bank(det, &bk, work);
     bk.trusted = trusted(det, (int64_t)det->N * det->D);
     /* noise per bin: the wideband floor, or the probes' median if they show more (a step in
      * broadband noise, a transient) */
     block_noise(det, &bk);
     if (bk.trusted && guards_hot(det, &bk) && !det_slip_context(det))
-        clean_transient(det, &bk, 1);
+        clean_transient(det, &bk, 1, work);
     det->pn_blk = bk.pn;
-    det_side_bank(det, &bk);
+    det_side_bank(det, &bk, work);
     det_track_block(det, &bk);
     det_probe_block(det, &bk);
     det_interf_block(det, o, &bk);

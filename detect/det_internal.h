@@ -293,7 +293,6 @@ struct torsio_detector {
     line_canc line[MAX_LINE + N_F1];
     double ring[BLOCK_MAX]; /* last N decimated q samples (lines cancelled), circular */
     int ring_i, hop_cnt;
-    double work[BLOCK_MAX];
     double complex zhist[LAG][MAX_BINS]; /* normalised block values, circular over hops */
     unsigned char zok[LAG];              /* that block was clean (no gap, no transient) */
     int zhist_i;
@@ -305,8 +304,7 @@ struct torsio_detector {
     float hf[HIST], ha[HIST]; /* history: frequency, amplitude */
     unsigned char hv[HIST];   /* history: peak present (above the noise) */
     int hist_i, hist_n;
-    float fring[NFFT_MAX];       /* FFT ring of decimated q (before the line cancellers) */
-    float scratch[NFFT_MAX / 2]; /* noise-floor selection */
+    float fring[NFFT_MAX]; /* FFT ring of decimated q (before the line cancellers) */
     int fring_i, fft_cnt;
     int64_t nfft;
     double S_in;   /* input-referred two-sided noise PSD [A^2/Hz] */
@@ -586,15 +584,17 @@ DET_HIDDEN int det_goertzel(const double *v, int N, const double *c, int nb, dou
                             int variant);
 
 /* det_front.c: on_block's transient cleaning (the hinges) of the block u[0..det->N) (trend
- * removed, lines cancelled, before the window; tests): its bank and noise into *bk and
- * det->work, then, where a guard is over SLOPE_GUARD x the noise (outside a slip), the hinges as
- * on_block fits them (mode 1) or every hinge fitted whatever the guards' bound says (0: round
- * 14's cleaning); mode -1: the bank alone. Returns the hinges fitted, -1 where none was tried;
- * modes 0 and 1 leave the same *bk and det->work. */
-DET_HIDDEN int det_clean_block(torsio_detector *det, const double *u, det_block *bk, int mode);
+ * removed, lines cancelled, before the window; tests): its bank and noise into *bk and the
+ * windowed block into work[0..N), then, where a guard is over SLOPE_GUARD x the noise (outside a
+ * slip), the hinges as on_block fits them (mode 1) or every hinge fitted whatever the guards'
+ * bound says (0: round 14's cleaning); mode -1: the bank alone. Returns the hinges fitted, -1
+ * where none was tried; modes 0 and 1 leave the same *bk and work. */
+DET_HIDDEN int det_clean_block(torsio_detector *det, const double *u, det_block *bk, int mode,
+                               double *work);
 
-/* det_front.c: the local-floor bins of a sloped block; det_decide.c: slip context */
-DET_HIDDEN void det_side_bank(torsio_detector *det, det_block *bk);
+/* det_front.c: the local-floor bins of a sloped block from its windowed samples work[0..N);
+ * det_decide.c: slip context */
+DET_HIDDEN void det_side_bank(torsio_detector *det, det_block *bk, const double *work);
 DET_HIDDEN int det_slip_context(const torsio_detector *det);
 
 /* det_track.c */

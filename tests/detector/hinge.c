@@ -65,11 +65,10 @@ static int both(torsio_detector *det, const double *u, int *fit0, int *fit1, int
 {
     det_block b0, b1, raw;
     double w0[BLOCK_MAX], w1[BLOCK_MAX];
-    *fit0 = det_clean_block(det, u, &b0, 0);
-    memcpy(w0, det->work, sizeof w0);
-    *fit1 = det_clean_block(det, u, &b1, 1);
-    memcpy(w1, det->work, sizeof w1);
-    det_clean_block(det, u, &raw, -1); /* the block as it was */
+    double wr[BLOCK_MAX];
+    *fit0 = det_clean_block(det, u, &b0, 0, w0);
+    *fit1 = det_clean_block(det, u, &b1, 1, w1);
+    det_clean_block(det, u, &raw, -1, wr); /* the block as it was */
     *cleaned = memcmp(raw.x2, b0.x2, sizeof raw.x2) != 0;
     return same_block(det, &b0, &b1, w0, w1);
 }
