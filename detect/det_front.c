@@ -25,6 +25,11 @@ int det_fft_plan(torsio_detector *det)
     torsio_fftw_lock();
     det->plan = fftw_plan_dft_r2c_1d(det->NF, det->fin, det->fout, FFTW_ESTIMATE);
     torsio_fftw_unlock();
+    /* do_fft's sum of (n - tm)^2 over the frame, in the order do_fft summed it */
+    const double tm = 0.5 * (det->NF - 1);
+    det->fft_tt = 0.0;
+    for (int n = 0; n < det->NF; n++)
+        det->fft_tt += (n - tm) * (n - tm);
     return det->plan ? 0 : TORSIO_DETECT_ERR_NOMEM;
 }
 
@@ -105,7 +110,7 @@ static double pw(fftw_complex c) { return creal(c) * creal(c) + cimag(c) * cimag
 static void do_fft(torsio_detector *det, int have_sum, double sum)
 {
     int NF = det->NF;
-    double mean = 0.0, slope = 0.0, tm = 0.5 * (NF - 1), tt = 0.0;
+    double mean = 0.0, slope = 0.0, tm = 0.5 * (NF - 1);
     /* the ring in time order (no index arithmetic per sample) */
     float fr[NFFT_MAX];
     {
@@ -120,12 +125,11 @@ static void do_fft(torsio_detector *det, int have_sum, double sum)
             mean += (double)fr[n];
     }
     mean /= NF;
-    for (int n = 0; n < NF; n++) {
-        double x = (double)fr[n] - mean, t = n - tm;
-        slope += x * t;
-        tt += t * t;
-    }
-    slope /= tt;
+    /* t = n - tm counted on from -tm: half-integers under 2^52, every step exact */
+    double t = -tm;
+    for (int n = 0; n < NF; n++, t += 1.0)
+        slope += ((double)fr[n] - mean) * t;
+    slope /= det->fft_tt;
     for (int n = 0; n < NF; n++) {
         double x = (double)fr[n] - mean - slope * (n - tm);
         det->fin[n] = x * (double)det->fwin[n];
@@ -187,8 +191,11 @@ static inline double complex mk_cplx(double re, double im)
 static void line_ref(const torsio_detector *det, const line_canc *l, double *r0r, double *r0i,
                      double *qr, double *qi)
 {
-    double complex r0 = cexp(I * 2.0 * M_PI * l->ph), rot = cexp(I * 2.0 * M_PI * l->f / det->fd);
-    *r0r = creal(r0), *r0i = cimag(r0), *qr = creal(rot), *qi = cimag(rot);
+    /* cexp(I y) as sin y and cos y: its real part is +-0, exp of which is exactly 1, and glibc's
+     * cexp returns exp(0) cos y, exp(0) sin y from the same sincos (sin y = y, cos y = 1 for
+     * |y| under DBL_MIN, as sincos gives them); the same bits without cexp's classification */
+    const double y0 = 2.0 * M_PI * l->ph, y1 = 2.0 * M_PI * l->f / det->fd;
+    *r0r = cos(y0), *r0i = sin(y0), *qr = cos(y1), *qi = sin(y1);
 }
 
 /* r *= rot, written out as the complex product computes it for finite values (without the

@@ -225,6 +225,7 @@ struct torsio_detector {
     float fwin[NFFT_MAX];
     float fginv[NFFT_MAX / 2 + 1]; /* 1 / |H_dec|^2 per FFT bin */
     double fft_norm;               /* fd * sum(fwin^2) */
+    double fft_tt;                 /* sum over the frame of (n - (NF - 1) / 2)^2 */
     double *fin;                   /* fftw_malloc, NF */
     fftw_complex *fout;            /* fftw_malloc, NF/2+1 */
     fftw_plan plan;

@@ -6,7 +6,7 @@
  * the C99 complex-number loop it replaced; every variant of the conditioning's median-of-three
  * repair (SSE2, AVX2) the serial repair's output, counts and maximum; the slip fit's exact sums
  * (AVX2, in any order) the serial sums; the decimator's accumulators in one AVX2 vector, in a whole
- * detector, its two SSE quads. */
+ * detector, its two SSE quads; cos y + i sin y, cexp(I y). */
 #include <string.h>
 
 #include "check.h"
@@ -355,6 +355,26 @@ static int decimate_variants(rng *r)
     return ran_any;
 }
 
+/* det_front.c's line references take e^{i y} as cos y + i sin y where they took cexp(I y): the
+ * same bits wherever cexp computes exp(+-0) cos y, exp(+-0) sin y from one sincos (glibc), which
+ * this checks over the phases and rotations the cancellers see (y = 2 pi ph, ph in [0, 1); y =
+ * 2 pi f / fd, f / fd in [0, 0.5]) and at zero and the tiny. Returns the values compared. */
+static int phasor_same(rng *r)
+{
+    int n = 0;
+    for (int k = 0; k < 20000; k++) {
+        const double ph = k < 4 ? (double[]){0.0, 1e-310, 1e-20, 0.5}[k] : rng_unif(r);
+        const double y = 2.0 * M_PI * ph * (k % 2 ? 0.5 : 1.0);
+        const double complex z = cexp(I * y);
+        const double c = cos(y), s = sin(y);
+        CHECK(memcmp(&c, (const double *)&z, sizeof c) == 0 &&
+                  memcmp(&s, (const double *)&z + 1, sizeof s) == 0,
+              "cexp(I y) is not cos y + i sin y bit for bit at y = %.17g", y);
+        n++;
+    }
+    return n;
+}
+
 int main(void)
 {
     rng r = {7};
@@ -391,6 +411,7 @@ int main(void)
     CHECK(sv >= 1, "no spike repair variant ran");
     int lt = lane_variants(&r);
     int dv = decimate_variants(&r);
+    CHECK(phasor_same(&r) > 0, "no phasor compared");
     printf("Goertzel variants run: %d, probe variants: %d, spike repair variants: %d, exact fit "
            "sums taken in %d windows (-1: not on this CPU), decimator variants against the quads: "
            "%d\n",
