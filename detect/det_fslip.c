@@ -88,7 +88,15 @@ int det_fslip_now(torsio_detector *det)
     else if (det->fsl_hold > 0)
         det->fsl_hold--;
     double a = det->fsl_k * (f1 - f0) * det->fs / (double)dt;
-    det->fsl_cnt = fabs(a) > det->fsl_lim && det->fsl_hold == 0 ? det->fsl_cnt + 1 : 0;
+    /* Spinning up, not recovering (round 16): a torque that slips the wheel drives it away from
+     * the train's speed in its own direction: motoring (i1q > 0) the wheel spins up, f1 rising;
+     * braking (i1q < 0) it slides, f1 falling. The opposite acceleration under that torque is the
+     * creep coming back (the adhesion returning, the protection's ramp down after the wheel has
+     * peaked): the end of a slip or of a micro-slip, no evidence of one. f1 is handed over as
+     * |f1| and i1q keeps its sign for either direction of rotation (the phase transform's i1q
+     * reads the same for a reversed phase order), so i1q's sign alone says which way counts. */
+    const int away = q1 > 0.0f ? a > 0.0 : q1 < 0.0f && a < 0.0;
+    det->fsl_cnt = fabs(a) > det->fsl_lim && det->fsl_hold == 0 && away ? det->fsl_cnt + 1 : 0;
     /* A slip label is a creep past its adhesion curve's peak (docs/bench.md), not a spin-up. At
      * an adhesion drop whose new curve still carries the force the wheel spins up to its new
      * stable creep and settles, and a protection that trips at a slip velocity or an acceleration
@@ -110,7 +118,7 @@ int det_fslip_now(torsio_detector *det)
     double dw = det->fsl_base > 0.0 ? det->fsl_k * fabs(f1 - det->fsl_base) : 0.0;
     /* the slip statistic's share (threshold-normalised like the i1q cues': >= 1 over the limit
      * and past the least peak), so a slip raised from f1 carries a confidence */
-    if (det->fsl_hold == 0 && isfinite(a))
+    if (det->fsl_hold == 0 && away && isfinite(a))
         det->fsl_ratio =
             fmin(fabs(a) / det->fsl_lim, det->fsl_wpk > 0.0 ? dw / det->fsl_wpk : HUGE_VAL);
     return det->fsl_cnt >= FSLIP_NB && det->fsl_base > 0.0 && dw >= det->fsl_wpk;

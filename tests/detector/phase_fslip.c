@@ -32,6 +32,9 @@ typedef struct scase {
     double f1_dot, t_drop, t_step, step_A; /* the step: to 600 + step_A at t_step for 1 s */
     double f0, jump;
     int settle;
+    int fall;  /* the jump (and the run on) downwards: f1 falls (a wheel sliding when braking, or,
+                 motoring, its creep coming back) */
+    int brake; /* regenerative braking: i1q -600 A (and the transform told so) */
 } scase;
 
 /* the default drive's slip frequency per ampere of i1q [Hz/A]: R2 / L2 / (2 pi id0), L2 = Lh +
@@ -43,8 +46,8 @@ static double f1_at(const scase *c, double t)
     double f = (c->f0 > 0.0 ? c->f0 : 20.0) + c->f1_dot * t, j = c->jump > 0.0 ? c->jump : 2.3;
     if (c->t_drop >= 0.0 && t > c->t_drop) {
         double u = t - c->t_drop;
-        f += u < 0.04 ? j * 0.5 * (1.0 - cos(M_PI * u / 0.04))
-                      : j + (c->settle ? 0.0 : 10.0 * (u - 0.04));
+        f += (c->fall ? -1.0 : 1.0) * (u < 0.04 ? j * 0.5 * (1.0 - cos(M_PI * u / 0.04))
+                                                : j + (c->settle ? 0.0 : 10.0 * (u - 0.04)));
     }
     return f;
 }
@@ -65,15 +68,16 @@ static double first_slip(const scase *c, int hand_f1)
         double t = (double)k / FS;
         double cmd = c->t_step >= 0.0 && t >= c->t_step && t < c->t_step + 1.0 ? c->step_A : 0.0;
         loop += a * (cmd - loop);
-        double q = 600.0 + loop;
+        double q = (c->brake ? -600.0 : 600.0) + loop;
         if (c->t_drop >= 0.0 && t > c->t_drop && t < c->t_drop + 0.06)
-            q += 15.0 * sin(M_PI * (t - c->t_drop) / 0.06);
+            q += (c->brake ? -15.0 : 15.0) * sin(M_PI * (t - c->t_drop) / 0.06);
         th += 2.0 * M_PI * (f1_at(c, t) + SLIP_HZ_PER_A * q) / FS;
         ps_frame(&ps, th, 1, 320.0, q, 0.5, 3, abc + 3 * k);
     }
     torsio_phase_config pc;
     torsio_phase_config_default(&pc);
     pc.sample_rate = FS;
+    pc.braking = c->brake;
     torsio_phase *p = torsio_phase_create(&pc, NULL);
     torsio_phase_process(p, abc, (size_t)n, dq, f1);
     torsio_phase_destroy(p);
@@ -109,7 +113,7 @@ static double first_slip(const scase *c, int hand_f1)
 
 int main(void)
 {
-    scase drop = {2.0, 5.0, -1.0, 0.0, 0.0, 0.0, 0};
+    scase drop = {2.0, 5.0, -1.0, 0.0, 0.0, 0.0, 0, 0, 0};
     double t = first_slip(&drop, 1), t0 = first_slip(&drop, 0);
     printf("spin-up at 5 s, i1q rising 15 A: slip raised at %.3f s with f1 handed over, %.3f s "
            "without\n",
@@ -129,17 +133,31 @@ int main(void)
      * the acceleration) passed no peak and raises no slip (the cue before round 15 did: 12 m/s^2
      * over its limit for three means). The same spin-up running on (2.3 Hz, then 10 Hz/s) is past
      * that peak within the 40 ms and is flagged as at 20 Hz. */
-    scase settle = {2.0, 5.0, -1.0, 0.0, 60.0, 1.5, 1};
+    scase settle = {2.0, 5.0, -1.0, 0.0, 60.0, 1.5, 1, 0, 0};
     double ts = first_slip(&settle, 1);
     printf("spin-up of 0.48 m/s at 19 m/s that settles: first slip %.3f s\n", ts);
     CHECK(ts < 0.0, "spin-up short of every adhesion peak: slip raised at %.3f s", ts);
-    scase run60 = {2.0, 5.0, -1.0, 0.0, 60.0, 0.0, 0};
+    scase run60 = {2.0, 5.0, -1.0, 0.0, 60.0, 0.0, 0, 0, 0};
     double tr = first_slip(&run60, 1);
     printf("spin-up running on at 19 m/s: slip raised at %.3f s\n", tr);
     CHECK(tr >= 5.0 && tr <= 5.1, "spin-up past the peak at 19 m/s: slip raised at %.3f s", tr);
+    /* The wheel's acceleration counts in the direction its torque drives it (round 16): motoring,
+     * f1 falling by 2.3 Hz within 40 ms and settling (0.74 m/s at 6.4 m/s, 18 m/s^2: over the
+     * limit and past the least peak, 0.23 m/s, had it been a spin-up) is the creep coming back,
+     * the adhesion returning or the torque cut after a slip: no slip (the cue before round 16
+     * flagged it at 5.0 s). Braking at -600 A, the same fall running on is the wheel sliding:
+     * flagged as the spin-up is. */
+    scase back = {2.0, 5.0, -1.0, 0.0, 0.0, 0.0, 1, 1, 0};
+    double tb = first_slip(&back, 1);
+    printf("motoring, f1 falling 2.3 Hz within 40 ms and settling: first slip %.3f s\n", tb);
+    CHECK(tb < 0.0, "motoring, the creep coming back: slip raised at %.3f s", tb);
+    scase slide = {-2.0, 5.0, -1.0, 0.0, 0.0, 0.0, 0, 1, 1};
+    double tl = first_slip(&slide, 1);
+    printf("braking, f1 falling 2.3 Hz within 40 ms, then 10 Hz/s: slip raised at %.3f s\n", tl);
+    CHECK(tl >= 5.0 && tl <= 5.1, "braking, the wheel sliding: slip raised at %.3f s", tl);
     const double steps[3] = {-300.0, -500.0, -600.0};
     for (int i = 0; i < 3; i++) {
-        scase quiet = {2.0, -1.0, 3.0, steps[i], 0.0, 0.0, 0};
+        scase quiet = {2.0, -1.0, 3.0, steps[i], 0.0, 0.0, 0, 0, 0};
         double q = first_slip(&quiet, 1);
         printf("f1 ramp 2 Hz/s, torque step 600 -> %.0f -> 600 A: first slip %.3f s\n",
                600.0 + steps[i], q);
