@@ -51,6 +51,7 @@ static void stator_still(torsio_detector *det, double med);
 static int member_near(const torsio_detector *det, double f);
 static int near_band(const torsio_detector *det, double f);
 static double moving_at(const torsio_detector *det, int64_t k, double *slope);
+static int stator_line(const torsio_detector *det, double f, double xpk, double pn);
 
 static double bin_power(const torsio_detector *det, int k)
 {
@@ -456,13 +457,67 @@ static double drift_freq_at(const torsio_detector *det, int64_t t)
     return det->drift_hz + det->drift_rate * (double)(t - det->drift_at) / det->fd;
 }
 
+#define ST_NB                                                                                      \
+    3 /* a family member of the averaged spectrum stands ST_K over the bins this far either side
+         (a Hann line's main lobe spans +-2 bins): a line, not the hump of a transient's or a
+         slip's low-frequency spectrum */
+
+/* The family member of a line at f [Hz] that the averaged spectrum shows (st_pow): a local
+ * maximum at f / k (k = 2, 3) within FAM_TOL_HZ, over ST_K x the mean noise and over ST_K x the
+ * mean of the bins ST_NB either side, that puts f within FAM_TOL_HZ of k times itself; its
+ * frequency (0: none), and k in *kh. k = 2: the stator family (f1 and 2 f1); k = 3 a pick-up's
+ * supply family (16.7 Hz and 50 Hz: the magnetising current of a transformer or a rectifier
+ * carries its supply's odd harmonics). Only a member below the line, its fundamental: a
+ * distortion of an oscillation puts the oscillation's own harmonics above it, never below (a
+ * member at 3 f cancelled a steady oscillation 3 x over the limit from 1.5 s on: the 12-bit
+ * quantiser's third harmonic of it, acceptance at 1 kHz). A weak member is not a narrow line of
+ * any one frame (a 0.29 A f1 line in 1.67 A of noise at 4 kHz), but stands in the average as a
+ * stationary line in the band does. */
+static double st_member(const torsio_detector *det, double f, int *kh)
+{
+    static const double kf[2] = {0.5, 1.0 / 3.0};
+    const double bw = det->fd / det->NF, pn = ST_K * det->st_med / M_LN2;
+    const float *sp = det->st_pow;
+    for (int i = 0; i < 2; i++) {
+        int k0, k1;
+        bins_of(det, kf[i] * f - FAM_TOL_HZ, kf[i] * f + FAM_TOL_HZ, &k0, &k1);
+        /* only where the frame's noise floor is measured (fft_lo .. fft_hi): beyond the
+         * decimation filter's cut-off the bins hold its stopband leakage scaled up by fginv
+         * (std tune 000144: a 60 Hz line "explained" by a 180.6 Hz member i1q does not hold) */
+        if (k0 < det->fft_lo)
+            k0 = det->fft_lo;
+        if (k1 > det->fft_hi)
+            k1 = det->fft_hi;
+        for (int k = k0 > ST_NB ? k0 : ST_NB; k <= k1 && k + ST_NB < det->NF / 2; k++) {
+            double p = sp[k], nb = 0.5 * (sp[k - ST_NB] + sp[k + ST_NB]);
+            if (!(p > pn && p > ST_K * nb && p >= sp[k - 1] && p > sp[k + 1]))
+                continue;
+            double la = log(sp[k - 1] + 1e-30), lb = log(p + 1e-30), lc = log(sp[k + 1] + 1e-30),
+                   den = la - 2 * lb + lc;
+            double fm = (k + (den < 0 ? clampd(0.5 * (la - lc) / den, -0.5, 0.5) : 0.0)) * bw;
+            if (fabs(fm - kf[i] * f) <= FAM_TOL_HZ && fabs(fm / kf[i] - f) <= FAM_TOL_HZ) {
+                *kh = i + 2;
+                return fm;
+            }
+        }
+    }
+    return 0.0;
+}
+
 static void stationary_lines(torsio_detector *det, double med)
 {
     double bw = det->fd / det->NF, hop_s = 0.5 * det->NF / det->fd;
     double a = fmin(1.0, hop_s / ST_TAU_S);
-    int k0, k1;
+    int k0, k1, m0, m1;
     bins_of(det, det->band_lo - det->res, det->band_hi + det->res, &k0, &k1);
-    for (int k = k0 - 1; k <= k1 + 1; k++) {
+    /* averaged as far down as the family members of the band's lines lie (st_member: f / 3) */
+    bins_of(det, (det->band_lo - det->res) / 3.0 - FAM_TOL_HZ - ST_NB * bw,
+            0.5 * (det->band_hi + det->res) + FAM_TOL_HZ + ST_NB * bw, &m0, &m1);
+    if (m0 > k0 - 1)
+        m0 = k0 - 1;
+    if (m1 < k1 + 1)
+        m1 = k1 + 1;
+    for (int k = m0; k <= m1; k++) {
         double p = bin_power(det, k);
         det->st_pow[k] =
             det->st_n == 0 ? (float)p : (float)(det->st_pow[k] + a * (p - det->st_pow[k]));
@@ -575,9 +630,57 @@ static void stationary_lines(torsio_detector *det, double med)
                 det->drift_rate = (float)rate;
                 det->drift_seen = det->nfft;
             }
+            /* the family member the average shows (st_member). A line with its member at f / 3
+             * is a pick-up's supply family (16.7 Hz with 50 Hz: the supply's frequency stands
+             * still): cancelled (keep_line) from the second frame of the settled average that
+             * shows both, the line's mean step slower than a moving line's (SWEEP_MIN_HZ_S),
+             * before it has stood ST_FRAMES (ctl16 quiet tune
+             * 000002: 16.7 Hz 1.5 A with 50 Hz 0.5 A in 2.6 A of noise, flagged as an
+             * unexplained line for the whole record). Not a line an f1 (given or inferred) or
+             * the weak moving line explains, and not a k = 2 family this early (std tune
+             * 000034: 6 f1 with 2 f1, 3 x apart, rising 8 Hz/s, had split a 60 Hz pick-up
+             * line's unexplained event while the track had stood one frame only): the stator
+             * family moves with the speed, and a canceller fixed on a line that moves on leaves
+             * its residue behind (tried: lead nom tune 000006, 000013, an f1 line of 4 A rising
+             * 0.4-0.8 Hz/s, were flagged again and again along its path). A canceller already on
+             * it is confirmed by its member alone, within a slip episode too (a canceller that
+             * lapses and starts again lets the line raise torsion in between: ctl16 eval tune
+             * 000011), but none is started there (the mode moves with the adhesion and f1 with
+             * the wheels) */
+            /* (not a tone the oscillation's flag is up on, within a block resolution: a member
+             * found later does not explain an oscillation already flagged away, it goes on as
+             * before; stress --phases from the first sample, 3 x the limit: the flag fell
+             * for 1.5 s when the tone was nominated with a member at f / 2 or f / 3) */
+            const flagstate *fo = &det->fl[TORSIO_EV_TORSION - 1];
+            int kh = 0;
+            double fmem =
+                mine || (fo->up && fabs(fo->freq - f) < det->res) ? 0.0 : st_member(det, f, &kh);
+            if (fmem > 0.0 && kh == 3) {
+                int on = 0;
+                for (int i = 0; i < MAX_LINE; i++)
+                    on |= det->line[i].on && !det->line[i].unexpl &&
+                          fabs(det->line[i].f - f) < FAM_TOL_HZ;
+                if (on ||
+                    (!slip_ctx && cnt >= 2 && fabs(st_step(sd, cnt)) < SWEEP_MIN_HZ_S * hop_s &&
+                     !stator_line(det, f, -1.0, 0.0) &&
+                     !(det->drift_hz > 0.0f &&
+                       fabs(f - drift_freq_at(det, t_avg)) < fmax(FAM_TOL_HZ, 0.25 * det->res)))) {
+                    keep_line(det, f);
+                    if (member_near(det, fmem))
+                        keep_line(det, fmem);
+                }
+            }
             if (mine || cnt < ST_FRAMES || !steady || slip_ctx || drifting ||
                 det_interf_explained(det, f))
                 continue;
+            /* a stationary line whose family member the averaged spectrum shows (st_member:
+             * f / 2 or f / 3) is a line too, explained by its family: cancelled
+             * as one just outside the band is, without an event (ctl16 quiet tune 000011: a
+             * 2 f1 line of 1.27 A drifting 0.47 Hz/s through the band, its f1 member 0.29 A in
+             * 1.67 A of noise and no inverter line to infer f1 from: three unexplained events
+             * of 5 s); a lone one is still flagged */
+            if (fmem > 0.0)
+                outside = 1;
             if (outside) {
                 /* a stationary line just outside the band (a 2 A, 60 Hz sensor line 1.4 Hz
                  * below the worn drive's band) is not torsion, but uncancelled it leaks into
