@@ -1186,11 +1186,19 @@ static char *report_json(const ctx *c)
         cJSON_AddItemToObject(x, "level", num(L->level));
         cJSON_AddItemToObject(x, "speed_mps", num(L->speed));
         cJSON_AddItemToObject(x, "protection_detects_ms", num(1e3 * L->prot));
+        /* flagged: "raised" in the label's window (latency_ms its latency), "before" (covered by
+         * a flag raised before the window opened: a hit without a latency), "missed" */
         cJSON *lt = cJSON_AddObjectToObject(x, "latency_ms");
+        cJSON *lf = cJSON_AddObjectToObject(x, "flagged");
         for (int d = 0; d < BENCH_NDET; d++)
-            if (c->sel[d] && applies(d, L->kind))
+            if (c->sel[d] && applies(d, L->kind)) {
                 cJSON_AddItemToObject(lt, bench_det_name[d],
                                       num(L->hit[d] ? 1e3 * L->lat[d] : NAN));
+                cJSON_AddStringToObject(lf, bench_det_name[d],
+                                        L->hit[d] == 1   ? "raised"
+                                        : L->hit[d] == 2 ? "before"
+                                                         : "missed");
+            }
         if (L->kind == TORSIO_BENCH_TORSION) {
             cJSON_AddItemToObject(x, "peak_iq_mode_env_A", num(L->iq_env_peak));
             cJSON_AddItemToObject(x, "noise_rms_A", num(L->noise_rms));
