@@ -1000,8 +1000,3 @@ int det_decimate_variant(torsio_detector *det, outbuf *o, const float *q, const 
     decimate_body(det, o, q, d, n, 0);
     return 0;
 }
-
-void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *d, size_t n)
-{
-    det_decimate_variant(det, o, q, d, n, -1);
-}

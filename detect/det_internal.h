@@ -546,6 +546,12 @@ static inline double clampd(double x, double lo, double hi)
     return x < lo ? lo : (x > hi ? hi : x);
 }
 
+/* detector.c: frames[0..n) (det->nin per frame) through conditioning and the decimator as
+ * torsio_detect_process does, events into o; the decimator in the variant of
+ * det_decimate_variant (-1 cannot fail; otherwise -1 where the CPU lacks it). */
+DET_HIDDEN int det_process_variant(torsio_detector *det, outbuf *o, const float *frames, size_t n,
+                                   int variant);
+
 /* det_plan.c */
 DET_HIDDEN int det_validate(const torsio_detect_config *c);
 DET_HIDDEN int det_plan_model(torsio_detector *det);
@@ -570,11 +576,9 @@ DET_HIDDEN int det_spike_repair_variant(float *pa, float *pb, const float *x, si
 /* det_front.c */
 DET_HIDDEN int det_fft_plan(torsio_detector *det);
 DET_HIDDEN void det_fft_unplan(torsio_detector *det);
-DET_HIDDEN void det_decimate(torsio_detector *det, outbuf *o, const float *q, const float *d,
-                             size_t n);
-/* det_decimate in one variant (-1: the fastest the CPU has; 0: the DEC_K accumulators of a channel
- * in two SSE quads; 1: in one AVX2 vector, -1 returned where the CPU lacks it): the same outputs,
- * state and events in every variant. */
+/* Decimate n conditioned samples of q (and d with two channels) in one variant (-1: the fastest the
+ * CPU has; 0: the DEC_K accumulators of a channel in two SSE quads; 1: in one AVX2 vector, -1
+ * returned where the CPU lacks it): the same outputs, state and events in every variant. */
 DET_HIDDEN int det_decimate_variant(torsio_detector *det, outbuf *o, const float *q, const float *d,
                                     size_t n, int variant);
 DET_HIDDEN double det_log_i0(double u);

@@ -253,14 +253,8 @@ int torsio_detect_band(const torsio_detector *det, double *lo_hz, double *hi_hz,
 
 #define PREFETCH_LINE 64 /* bytes per cache line (x86-64, most ARMv8) */
 
-int torsio_detect_process(torsio_detector *det, const float *frames, size_t n, torsio_event *events,
-                          size_t cap, size_t *count)
+int det_process_variant(torsio_detector *det, outbuf *o, const float *frames, size_t n, int variant)
 {
-    if (count)
-        *count = 0;
-    if (!det || (!frames && n > 0) || (!events && cap > 0))
-        return TORSIO_DETECT_ERR_NULL;
-    outbuf o = {events, cap, 0};
     float q[COND_CHUNK], d[COND_CHUNK];
     size_t i = 0;
     while (i < n) {
@@ -277,11 +271,24 @@ int torsio_detect_process(torsio_detector *det, const float *frames, size_t n, t
                 __builtin_prefetch(nx + b);
         }
         m = det_condition(det, frames + i * (size_t)det->nin, m, q, d, &bad);
-        det_decimate(det, &o, q, d, m);
+        if (det_decimate_variant(det, o, q, d, m, variant) != 0)
+            return -1;
         if (bad) /* marked once it is through the decimator: blocks before it stay trusted */
             det->last_bad = det->pos;
         i += m;
     }
+    return 0;
+}
+
+int torsio_detect_process(torsio_detector *det, const float *frames, size_t n, torsio_event *events,
+                          size_t cap, size_t *count)
+{
+    if (count)
+        *count = 0;
+    if (!det || (!frames && n > 0) || (!events && cap > 0))
+        return TORSIO_DETECT_ERR_NULL;
+    outbuf o = {events, cap, 0};
+    det_process_variant(det, &o, frames, n, -1); /* variant -1 cannot fail */
     if (count)
         *count = o.n;
     return 0;
