@@ -267,19 +267,9 @@ static size_t feed(torsio_detector *det, const float *frames, size_t n, torsio_e
                    size_t cap, int variant, int *ran)
 {
     outbuf o = {ev, cap, 0};
-    float q[COND_CHUNK], d[COND_CHUNK];
-    size_t i = 0;
-    while (i < n) {
-        size_t m = n - i < COND_CHUNK ? n - i : COND_CHUNK;
-        int bad = 0;
-        m = det_condition(det, frames + i * (size_t)det->nin, m, q, d, &bad);
-        if (det_decimate_variant(det, &o, q, d, m, variant) != 0) {
-            *ran = 0;
-            return 0;
-        }
-        if (bad)
-            det->last_bad = det->pos;
-        i += m;
+    if (det_process_variant(det, &o, frames, n, variant) != 0) {
+        *ran = 0;
+        return 0;
     }
     return o.n;
 }
@@ -301,17 +291,7 @@ static int decimate_variants(rng *r)
         const int nin = run % 2 ? 3 : 1;
         const size_t n = (size_t)(20.0 * fs);
         rng g = {100 + (uint64_t)run};
-        synth_base(s, n, 860, 0.5, &g);
-        synth_sweep(s, n, fs, 0.5, 30, 100, 5, 10);
-        synth_osc(s, n, fs, 53, 0.5, 0, 12, 2, 0.05, 0);
-        for (double t = 1.0; t + 0.36 <= 8.0; t += 0.36) {
-            synth_ramp(s, n, fs, t, 0.12, -60.0);
-            synth_ramp(s, n, fs, t + 0.18, 0.12, 60.0);
-        }
-        for (size_t i = 0; i < n; i++)
-            for (int c = 0; c < nin; c++)
-                x[i * (size_t)nin + (size_t)c] =
-                    c == 1 ? -300.0f + adc12(s[i]) - 860.0f : (c == 2 ? 860.0f : adc12(s[i]));
+        synth_speed_input(s, x, n, fs, nin, 10, 12, 8.0, &g);
         torsio_detect_config cfg;
         torsio_detect_config_default(&cfg);
         cfg.sample_rate = fs;
