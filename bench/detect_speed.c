@@ -44,17 +44,7 @@ static void bench(unsigned inputs, int nin, double secs, int ramps)
     double *x = malloc(sizeof(double) * n);
     float *q = malloc(sizeof(float) * n * (size_t)nin);
     rng r = {1};
-    synth_base(x, n, 860, 0.5, &r);
-    synth_sweep(x, n, fs, 0.5, 30, 100, 5, secs - 10);
-    synth_osc(x, n, fs, 53, 0.5, 0, secs / 2, 2, 0.05, 0);
-    for (double t = 1.0; ramps && t + 0.36 <= secs; t += 0.36) {
-        synth_ramp(x, n, fs, t, 0.12, -60.0);
-        synth_ramp(x, n, fs, t + 0.18, 0.12, 60.0);
-    }
-    for (size_t i = 0; i < n; i++)
-        for (int c = 0; c < nin; c++)
-            q[i * (size_t)nin + (size_t)c] =
-                c == 1 ? -300.0f + adc12(x[i]) - 860.0f : (c == 2 ? 860.0f : adc12(x[i]));
+    synth_speed_input(x, q, n, fs, nin, secs - 10, secs / 2, ramps ? secs : 0.0, &r);
     torsio_detect_config c;
     torsio_detect_config_default(&c);
     c.inputs = inputs;

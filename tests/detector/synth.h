@@ -195,4 +195,25 @@ static inline torsio_detector *det_at_limit(double lim_A)
     return d;
 }
 
+/* The throughput benchmark's input (bench/detect_speed.c, tests/detector/simd.c): 860 A with
+ * 0.5 A noise into s[0..n), a 0.5 A line sweeping 30 -> 100 Hz from 5 s to sweep_end, a 0.5 A
+ * 53 Hz oscillation from osc_t for 2 s, and a commanded torque cycle from 1 s to ramps_end (-60 A
+ * over 0.12 s, hold 0.06 s, +60 A, hold; ramps_end 0: none); quantised into nin interleaved
+ * channels of x: i1q, then i1d = i1q - 1160 A and i1q* = 860 A. */
+static inline void synth_speed_input(double *s, float *x, size_t n, double fs, int nin,
+                                     double sweep_end, double osc_t, double ramps_end, rng *r)
+{
+    synth_base(s, n, 860, 0.5, r);
+    synth_sweep(s, n, fs, 0.5, 30, 100, 5, sweep_end);
+    synth_osc(s, n, fs, 53, 0.5, 0, osc_t, 2, 0.05, 0);
+    for (double t = 1.0; t + 0.36 <= ramps_end; t += 0.36) {
+        synth_ramp(s, n, fs, t, 0.12, -60.0);
+        synth_ramp(s, n, fs, t + 0.18, 0.12, 60.0);
+    }
+    for (size_t i = 0; i < n; i++)
+        for (int c = 0; c < nin; c++)
+            x[i * (size_t)nin + (size_t)c] =
+                c == 1 ? -300.0f + adc12(s[i]) - 860.0f : (c == 2 ? 860.0f : adc12(s[i]));
+}
+
 #endif
