@@ -533,6 +533,18 @@ static void clipped(void)
     }
 }
 
+/* A quantised recording c, clipped nowhere: no sample counted clipped or rebuilt (what names the
+ * case in the report, why the failure message). */
+static void expect_unclipped(const rcase *c, const char *what, const char *why)
+{
+    rrun r = run(c);
+    uint64_t ncl = r.st.clipped[0] + r.st.clipped[1] + r.st.clipped[2];
+    printf("%s: %llu clipped, %llu repaired\n", what, (unsigned long long)ncl,
+           (unsigned long long)r.st.repaired);
+    CHECK(ncl == 0 && r.st.repaired == 0, "%s: %llu samples clipped", why, (unsigned long long)ncl);
+    rfree(&r);
+}
+
 /* A quantised recording repeats its peak value for several frames at low f1 (a 12-bit +-2 kA
  * converter's 1 A step: at 5 Hz and 6.4 kHz the peak phase current stays within one step for
  * about 20 frames): that is not a clip, and nothing is counted or rebuilt. */
@@ -547,13 +559,8 @@ static void quantised_peak(void)
                .dur = 5.0,
                .quant = 1.0,
                .no_noise = 1};
-    rrun r = run(&c);
-    uint64_t ncl = r.st.clipped[0] + r.st.clipped[1] + r.st.clipped[2];
-    printf("quantised (1 A), unclipped, f1 5 Hz: %llu clipped, %llu repaired\n",
-           (unsigned long long)ncl, (unsigned long long)r.st.repaired);
-    CHECK(ncl == 0 && r.st.repaired == 0, "a quantised peak taken for a clip: %llu samples",
-          (unsigned long long)ncl);
-    rfree(&r);
+    expect_unclipped(&c, "quantised (1 A), unclipped, f1 5 Hz",
+                     "a quantised peak taken for a clip");
 }
 
 /* The same with the logger's calibration taken off the counts after the converter (1 A steps,
@@ -572,14 +579,8 @@ static void quantised_offset(void)
                .dur = 5.0,
                .quant = 1.0,
                .qoff = 0.25};
-    rrun r = run(&c);
-    uint64_t ncl = r.st.clipped[0] + r.st.clipped[1] + r.st.clipped[2];
-    printf("quantised (1 A) + 0.25 A, unclipped, f1 30 Hz: %llu clipped, %llu repaired\n",
-           (unsigned long long)ncl, (unsigned long long)r.st.repaired);
-    CHECK(ncl == 0 && r.st.repaired == 0,
-          "a quantised recording with an offset taken for a float one: %llu samples clipped",
-          (unsigned long long)ncl);
-    rfree(&r);
+    expect_unclipped(&c, "quantised (1 A) + 0.25 A, unclipped, f1 30 Hz",
+                     "a quantised recording with an offset taken for a float one");
 }
 
 int main(void)
