@@ -234,19 +234,20 @@ static void from_parent_manifest(const char *dir, bench_item *it, int m)
     int pn = 0;
     if (stat(mpath, &st) != 0 || list_manifest(par, mpath, &pit, &pn, NULL, 0) != 0)
         return;
+    /* by path, so that each of the m traces is found in log(pn) (a split of a large set) */
+    qsort(pit, (size_t)pn, sizeof *pit, item_cmp);
+    bench_item key = {0}; /* only its path is compared */
     for (int i = 0; i < m; i++) {
         const char *nm = strrchr(it[i].path, '/');
-        char want[4200];
-        snprintf(want, sizeof want, "%s/%s%s", par, leaf, nm ? nm : "");
-        for (int j = 0; j < pn; j++)
-            if (strcmp(pit[j].path, want) == 0) {
-                snprintf(it[i].drive, sizeof it[i].drive, "%s", pit[j].drive);
-                snprintf(it[i].protection, sizeof it[i].protection, "%s", pit[j].protection);
-                it[i].drop_level = pit[j].drop_level;
-                it[i].wear = pit[j].wear;
-                memcpy(it[i].base_wheels, pit[j].base_wheels, sizeof it[i].base_wheels);
-                break;
-            }
+        snprintf(key.path, sizeof key.path, "%s/%s%s", par, leaf, nm ? nm : "");
+        const bench_item *p = bsearch(&key, pit, (size_t)pn, sizeof *pit, item_cmp);
+        if (p) {
+            snprintf(it[i].drive, sizeof it[i].drive, "%s", p->drive);
+            snprintf(it[i].protection, sizeof it[i].protection, "%s", p->protection);
+            it[i].drop_level = p->drop_level;
+            it[i].wear = p->wear;
+            memcpy(it[i].base_wheels, p->base_wheels, sizeof it[i].base_wheels);
+        }
     }
     free(pit);
 }
