@@ -757,6 +757,18 @@ int torsio_cmd_detect(int argc, char **argv)
     }
     if (o.scale != 0.0 && torsio_rec_has_sidecar(rec) && !o.quiet)
         torsio_err(CMD, "note: --scale ignored, the sidecar gives each channel's scale");
+    /* --rate against the rate the file states (a CSV's time column is checked by the reader):
+     * a recorder that wrote a wrong header is what --rate is for, but the currents cannot
+     * tell which is right, and every time and frequency reported scales with the choice */
+    double stated = torsio_rec_stated_rate(rec);
+    if (o.rate > 0.0 && stated > 0.0 && fabs(stated - rate) > 1e-9 * rate && !o.quiet)
+        torsio_err(CMD,
+                   "note: %s: --rate %g Hz overrides the %g Hz stated by its header%s: the "
+                   "times reported scale by %.6g and the frequencies by %.6g against the "
+                   "file's own%s",
+                   name, rate, stated, torsio_rec_has_sidecar(rec) ? " and sidecar" : "",
+                   stated / rate, rate / stated,
+                   torsio_rec_nlabels(rec) ? " (the sidecar's labels keep the file's time)" : "");
 
     /* Channels. */
     int ci_q = -1, ci_d = -1, ci_r = -1, ci_p[3] = {-1, -1, -1};
@@ -907,7 +919,7 @@ int torsio_cmd_detect(int argc, char **argv)
                            err == TORSIO_DETECT_ERR_RATE && !(o.rate > 0.0) &&
                                    strcmp(torsio_rec_format(rec), "CSV") == 0
                                ? " (the CSV's time column in milliseconds? name it t_ms or "
-                                 "\"t [ms]\", or pass --rate)"
+                                 "\"t [ms]\")"
                                : "");
             else
                 torsio_err(CMD, "detector: %s", torsio_detect_strerror(err));

@@ -39,8 +39,9 @@ struct torsio_recording {
     char format[64];
     int nch;
     char (*names)[64];
-    double *scale; /* per channel [A per unit] */
-    double rate;   /* [Hz] */
+    double *scale;      /* per channel [A per unit] */
+    double rate;        /* [Hz] */
+    double stated_rate; /* [Hz] the audio header's, 0 for CSV and raw */
     int64_t frames;
     int64_t pos; /* frames delivered */
     int has_sidecar;
@@ -511,7 +512,7 @@ static int open_snd(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
         trace_msg(msg, len, "%s: out of memory", r->path);
         return -1;
     }
-    r->rate = (double)info.samplerate; /* the sidecar is checked against the header */
+    r->rate = r->stated_rate = (double)info.samplerate; /* the sidecar is checked against it */
     r->frames = info.frames == SF_COUNT_MAX ? -1 : (int64_t)info.frames;
     if (!o->no_sidecar) {
         char spath[4200];
@@ -717,11 +718,20 @@ static int parse_num(const char *s, double *v)
     return *end == '\0' ? 0 : -1;
 }
 
-/* A time column's name: t or time, with no unit (seconds) or one after '_', in brackets or
- * parentheses, or after '/': s, ms, us (or µs). Its seconds per unit, 0 if it is no time. */
+/* A time column's name: the word for time as loggers write it, with no unit (seconds) or one
+ * after '_', '/', " in " (the German "Zeit in s"), in brackets or parentheses: s, ms, us (or µs),
+ * each also spelt sec, msec, usec. Its seconds per unit, 0 if it is no time. The words: t, time,
+ * timestamp and the German Zeit, Zeitstempel (round 17: a German logger's "Zeit [s]" was no time
+ * column, and its file was refused "no time column: pass --rate"), any case. */
 static double time_unit(const char *s)
 {
-    size_t b = strncasecmp(s, "time", 4) == 0 ? 4 : (s[0] == 't' || s[0] == 'T') ? 1 : 0;
+    static const char *const words[] = {"timestamp", "zeitstempel", "time", "zeit", "t"};
+    size_t b = 0;
+    for (size_t k = 0; k < sizeof words / sizeof words[0] && b == 0; k++) {
+        size_t n = strlen(words[k]);
+        if (strncasecmp(s, words[k], n) == 0)
+            b = n;
+    }
     if (b == 0)
         return 0.0;
     const char *u = s + b;
@@ -736,16 +746,26 @@ static double time_unit(const char *s)
         close = ']', u++;
     else if (*u == '(')
         close = ')', u++;
+    else if (strncasecmp(u, "in ", 3) == 0)
+        u += 3;
     else
         return 0.0;
+    while (*u == ' ')
+        u++;
     static const struct {
         const char *name;
         double sec;
-    } units[] = {{"s", 1.0}, {"ms", 1e-3}, {"us", 1e-6}, {"\xc2\xb5s", 1e-6}, {"\xce\xbcs", 1e-6}};
+    } units[] = {{"msec", 1e-3},        {"usec", 1e-6},     {"sec", 1.0}, {"\xc2\xb5sec", 1e-6},
+                 {"\xce\xbcsec", 1e-6}, {"s", 1.0},         {"ms", 1e-3}, {"us", 1e-6},
+                 {"\xc2\xb5s", 1e-6},   {"\xce\xbcs", 1e-6}};
     for (size_t k = 0; k < sizeof units / sizeof units[0]; k++) {
         size_t n = strlen(units[k].name);
-        if (strncasecmp(u, units[k].name, n) == 0 &&
-            (close ? u[n] == close && u[n + 1] == '\0' : u[n] == '\0'))
+        if (strncasecmp(u, units[k].name, n) != 0)
+            continue;
+        const char *e = u + n;
+        while (close && *e == ' ')
+            e++;
+        if (close ? e[0] == close && e[1] == '\0' : e[0] == '\0')
             return units[k].sec;
     }
     return 0.0;
@@ -1255,6 +1275,14 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
                 goto done;
             }
         r->t0 = times[0];
+        /* With --rate the time stamps must say the same rate: their own is inferred as without
+         * it, and a difference the data can tell (the test below that rounds to whole Hz) is an
+         * error naming both (round 17; before, the grid went a quarter of a step off within a
+         * few rows and the message blamed jitter, or a --rate twice the stamps' read every
+         * other frame as a dropped row). */
+        double given = r->dt > 0.0 ? r->rate : 0.0;
+        if (given > 0.0 && r->npend >= 2)
+            r->dt = 0.0;
         if (r->dt == 0.0) {
             if (r->npend < 2) {
                 trace_msg(msg, len, "%s: one row cannot give the sample rate: pass --rate",
@@ -1314,9 +1342,22 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
             }
             if (round(rate) >= 1.0 && fabs(rate - round(rate)) < fmax(1e-6 * rate, 3.0 * se))
                 rate = round(rate); /* time stamps printed with finite digits, or jittering */
-            r->rate = rate;
-            r->dt = 1.0 / rate;
-            r->gfix = rate == round(rate);
+            if (given > 0.0 && fabs(rate - given) >= fmax(1e-6 * given, 3.0 * se)) {
+                double q = given / rate;
+                trace_msg(msg, len,
+                          "%s: --rate %g Hz, but the time column \"%s\" says %.7g Hz (its first "
+                          "%zu rows)%s: leave --rate out to read the rate from the time stamps, "
+                          "or remove the time column to use --rate",
+                          r->path, given, r->tname, rate, r->npend,
+                          fabs(q / 1e3 - 1.0) < 0.01 || fabs(q / 1e6 - 1.0) < 0.01
+                              ? " (time stamps in ms or us under a name that says seconds? name "
+                                "the column t_ms, t_us or \"t [ms]\")"
+                              : "");
+                goto done;
+            }
+            r->rate = given > 0.0 ? given : rate;
+            r->dt = 1.0 / r->rate;
+            r->gfix = given > 0.0 || rate == round(rate);
         } else {
             r->gfix = 1; /* --rate: the user's step, only the intercept follows the stamps */
         }
@@ -1336,7 +1377,10 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
             if (csv_grid(r, lines[i], next, times[i], &k, msg, len) != 0)
                 goto done;
     } else if (!(r->rate > 0.0)) {
-        trace_msg(msg, len, "%s: no time column (t or time): pass --rate", r->path);
+        trace_msg(msg, len,
+                  "%s: no time column (t, time or Zeit, bare or with a unit: t_ms, \"Zeit [s]\"): "
+                  "pass --rate",
+                  r->path);
         goto done;
     }
     rc = 0;
@@ -1489,6 +1533,7 @@ const char *torsio_rec_chan_name(const torsio_recording *r, int k)
     return (k >= 0 && k < r->nch) ? r->names[k] : "";
 }
 double torsio_rec_rate(const torsio_recording *r) { return r->rate; }
+double torsio_rec_stated_rate(const torsio_recording *r) { return r->stated_rate; }
 int64_t torsio_rec_frames(const torsio_recording *r) { return r->frames; }
 const char *torsio_rec_format(const torsio_recording *r) { return r->format; }
 double torsio_rec_t0(const torsio_recording *r) { return r->tcol >= 0 ? r->t0 : 0.0; }

@@ -59,6 +59,9 @@ static void options(void)
     /* the time column in milliseconds, by its name (and one that does not say so) */
     FILE *cm = fopen(test_path("ms.csv"), "w"), *cm2 = fopen(test_path("ms2.csv"), "w"),
          *cm3 = fopen(test_path("ms3.csv"), "w");
+    /* a German logger's header (round 17: "no time column" before) */
+    FILE *cz = fopen(test_path("zeit.csv"), "w");
+    fprintf(cz, "Zeit [s];i1q\n");
     fprintf(c, "t,i1q\n");
     fprintf(ck, "t,i1q\n");
     fprintf(cx, "t,i1q\n");
@@ -70,6 +73,10 @@ static void options(void)
         fprintf(cm2, "%.3f,%.1f\n", v[k], 1000.0 * (double)k / FS);
         fprintf(cm3, "%.1f,%.3f\n", 1000.0 * (double)k / FS, v[k]);
         fprintf(c, "%.4f,%.3f\n", (double)k / FS, v[k]);
+        char zv[32];
+        snprintf(zv, sizeof zv, "%.3f", v[k]);
+        *strchr(zv, '.') = ','; /* the decimal comma on both columns: one convention a file */
+        fprintf(cz, "%d,%04d;%s\n", (int)(k / FS), (int)(k % FS) * (10000 / FS), zv);
         fprintf(ck, "%.4f,%.6f\n", (double)k / FS, v[k] / 1000.0);
         fprintf(cx, "%.4f,%.3f\n", (double)k / FS, v[k]);
         cli_put_f32(raw, v[k] / 1000.0f);
@@ -80,6 +87,7 @@ static void options(void)
     fclose(cm);
     fclose(cm2);
     fclose(cm3);
+    fclose(cz);
     fclose(raw);
     /* a WAV without sidecar in kA: float WAV keeps the values as written */
     for (long k = 0; k < N; k++)
@@ -109,6 +117,7 @@ static void options(void)
         {"kA.csv --scale 1000 --min-axle 5", "--scale on a CSV"},
         {"ms.csv --min-axle 5", "a CSV time column t_ms"},
         {"ms2.csv --min-axle 5", "a CSV time column \"Time [ms]\""},
+        {"zeit.csv --min-axle 5", "\"Zeit [s]\", ';', decimal comma"},
         {"kA.wav --scale=1000 --min-axle 5", "--scale on a WAV without sidecar"},
         {"kA.f32 --rate 5000 --scale 1000 --min-axle 5", "--scale on raw float32"},
     };
@@ -130,6 +139,19 @@ static void options(void)
     code = cli_run(NULL, "ms3.csv --quiet");
     CHECK(code == 1 && strstr(cli_errtxt, "5 Hz") && strstr(cli_errtxt, "t_ms"),
           "ms in a column named t: exit %d, %s", code, cli_errtxt);
+    /* --rate against the file's own rate (round 17): the time column's is an error naming
+     * both (before: "off the uniform grid", blaming jitter), the header's a note */
+    code = cli_run(NULL, "ms3.csv --rate 5000 --quiet");
+    CHECK(code == 1 && strstr(cli_errtxt, "--rate 5000 Hz, but the time column \"t\" says 5 Hz") &&
+              strstr(cli_errtxt, "t_ms"),
+          "ms in a column named t, with --rate: exit %d, %s", code, cli_errtxt);
+    code = cli_run(NULL, "A.csv --rate 5100 --min-axle 5");
+    CHECK(code == 1 && strstr(cli_errtxt, "says 5000 Hz"), "--rate against t: exit %d, %s", code,
+          cli_errtxt);
+    code = cli_run(NULL, "kA.wav --scale=1000 --rate 5100 --min-axle 5");
+    CHECK(code == 0 && strstr(cli_errtxt, "--rate 5100 Hz overrides the 5000 Hz stated by its "
+                                          "header: the times reported scale by 0.980392"),
+          "--rate over a WAV header: exit %d, %s", code, cli_errtxt);
     code = cli_run(NULL, "kA.csv --quiet");
     CHECK(code == 0 && strstr(cli_errtxt, "1 A"), "kA.csv without --scale warns: %s", cli_errtxt);
 

@@ -151,6 +151,17 @@ static void test_wav_sidecar(void)
     read_all(r, 1000, 12345, sc, 1e-3, "float WAV x sidecar scale");
     torsio_rec_close(r);
 
+    /* --rate over the header: the rate read is the user's, the file's own still known (round
+     * 17: torsio detect notes the difference; before, nothing told it). */
+    torsio_rec_opts orate = {.rate = 5100};
+    r = open_ok("rec.wav", &orate);
+    if (r) {
+        CHECK(torsio_rec_rate(r) == 5100.0 && torsio_rec_stated_rate(r) == 5000.0,
+              "--rate 5100 over a 5000 Hz header: rate %g, stated %g", torsio_rec_rate(r),
+              torsio_rec_stated_rate(r));
+        torsio_rec_close(r);
+    }
+
     /* Any block size gives the same samples. */
     r = open_ok("rec.wav", &o);
     if (r) {
@@ -333,7 +344,61 @@ static void test_csv(void)
     open_bad("empty.csv", &o, "empty CSV");
     /* --rate against a time column that disagrees. */
     torsio_rec_opts o3 = {.rate = 4000};
-    open_bad("t.csv", &o3, "non-uniform time");
+    open_bad("t.csv", &o3, "--rate 4000 Hz, but the time column \"t\" says 5000 Hz");
+    torsio_rec_opts o4 = {.rate = 5000};
+    r = open_ok("t.csv", &o4);
+    if (r) {
+        CHECK(torsio_rec_rate(r) == 5000.0 && torsio_rec_stated_rate(r) == 0.0,
+              "--rate that agrees with the time column");
+        torsio_rec_close(r);
+    }
+}
+
+/* Time columns as loggers name them (round 17): the German Zeit and Zeitstempel, units spelt
+ * sec / msec, "Zeit in s". Each was no time column before ("no time column (t or time): pass
+ * --rate"). A column of the same words with another tail (temperature, "Zeitraum") is data. */
+static void test_time_names(void)
+{
+    static const struct {
+        const char *name;
+        double unit; /* [s] per unit, 0: not a time column */
+    } cases[] = {{"Zeit", 1.0},          {"Zeit [s]", 1.0},      {"Zeit/ms", 1e-3},
+                 {"zeit in s", 1.0},     {"Zeit in ms", 1e-3},   {"Time (sec)", 1.0},
+                 {"t_msec", 1e-3},       {"time [usec]", 1e-6},  {"Zeitstempel [ms]", 1e-3},
+                 {"timestamp_us", 1e-6}, {"TIME ( ms )", 1e-3},  {"temp_s", 0.0},
+                 {"Zeitraum", 0.0},      {"time in hours", 0.0}, {"tsec", 0.0}};
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        FILE *f = fopen(path_of("tn.csv"), "w");
+        fprintf(f, "%s;Ia [A]\n", cases[k].name);
+        for (int i = 0; i < 20; i++)
+            fprintf(f, "%.9g;%d\n", (double)i / 5000.0 / (cases[k].unit > 0 ? cases[k].unit : 1.0),
+                    i);
+        fclose(f);
+        torsio_rec_opts o = {.rate = cases[k].unit > 0 ? 0.0 : 5000.0};
+        torsio_recording *r = open_ok("tn.csv", &o);
+        if (!r)
+            continue;
+        char msg[256];
+        CHECK(torsio_rec_nchan(r) == (cases[k].unit > 0 ? 1 : 2) && torsio_rec_rate(r) == 5000.0,
+              "\"%s\": %d channels at %g Hz", cases[k].name, torsio_rec_nchan(r),
+              torsio_rec_rate(r));
+        CHECK(torsio_rec_find(r, "Ia [A]", msg, sizeof msg) == (cases[k].unit > 0 ? 0 : 1),
+              "\"%s\": the current by its unit-suffixed name: %s", cases[k].name, msg);
+        torsio_rec_close(r);
+    }
+    write_text("tn.csv", "Zeit;Ia\n0;1\n");
+    torsio_rec_opts o = {0};
+    open_bad("tn.csv", &o, "one row cannot give the sample rate");
+    write_text("tn.csv", "Zeitraum;Ia\n0;1\n");
+    open_bad("tn.csv", &o, "no time column (t, time or Zeit");
+    /* stamps in ms under a name that says seconds, with --rate: both rates and the unit named */
+    FILE *f = fopen(path_of("tn.csv"), "w");
+    fprintf(f, "t,ia\n");
+    for (int i = 0; i < 50; i++)
+        fprintf(f, "%.6g,%d\n", (double)i * 0.2, i);
+    fclose(f);
+    torsio_rec_opts oms = {.rate = 5000};
+    open_bad("tn.csv", &oms, "says 5 Hz (its first 50 rows) (time stamps in ms");
 }
 
 /* Read a whole CSV; the frames of channel c into out (cap frames), their count or -1. */
@@ -599,6 +664,7 @@ int main(void)
     test_no_sidecar();
     test_csv();
     test_logger_csv();
+    test_time_names();
     test_raw();
     test_bad_audio();
     test_extra_files();

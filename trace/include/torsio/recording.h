@@ -52,6 +52,10 @@ double torsio_rec_rate(const torsio_recording *r);                  /* [Hz], 0 i
 int64_t torsio_rec_frames(const torsio_recording *r);               /* -1 if not known ahead */
 const char *torsio_rec_format(const torsio_recording *r);           /* "WAV", "CSV", ... */
 double torsio_rec_t0(const torsio_recording *r); /* [s] time of frame 0 (CSV time column), else 0 */
+/* [Hz] The rate the file itself states: an audio file's header (its sidecar agrees, or the
+ * open failed); 0 for a CSV (its time column must agree with --rate, or the open fails) and raw
+ * float32. Differs from torsio_rec_rate when torsio_rec_opts.rate overrode the header. */
+double torsio_rec_stated_rate(const torsio_recording *r);
 int torsio_rec_has_sidecar(const torsio_recording *r);
 /* Frames read as NaN because a CSV's time column skipped them (dropped rows: the time stamp a
  * whole number of sample steps after the row before), so far; *gaps (may be NULL) the runs. */
