@@ -43,9 +43,10 @@ static void usage(FILE *f)
         "input:\n"
         "  FILE.wav|.flac|...  any libsndfile format; channel names and scales from the sidecar\n"
         "                      FILE.flac.json of torsio sim (physical = stored sample x scale)\n"
-        "  FILE.csv|.txt       header line with column names; a time column t or time (not a\n"
-        "                      channel; t_ms, \"t [ms]\", t_us, ... in that unit) gives the\n"
-        "                      rate and must be uniform (jitter up to 1/4 step is read); a\n"
+        "  FILE.csv|.txt       header line with column names; a time column t, time or Zeit\n"
+        "                      (not a channel; t_ms, \"t [ms]\", \"Zeit in s\", t_usec, ... in\n"
+        "                      that unit) gives the rate (--rate must agree with it) and must\n"
+        "                      be uniform (jitter up to 1/4 step is read); a\n"
         "                      row a logger dropped (a time stamp whole sample steps after\n"
         "                      the one before, up to 60 s) is a gap. ';' or tab between the\n"
         "                      fields with a decimal comma (0,5) is read; a column of text\n"
@@ -56,7 +57,8 @@ static void usage(FILE *f)
         "                      has that name, else 0)\n"
         "  --d-channel N|NAME  i1d, fed to the detector as TORSIO_IN_ID\n"
         "  --reference N|NAME  i1q*, the current controller's reference (TORSIO_IN_IQ_REF)\n"
-        "  --rate HZ           sample rate (overrides the file's; required for raw input)\n"
+        "  --rate HZ           sample rate (overrides an audio header's, with a note; required\n"
+        "                      for raw input)\n"
         "  --scale A_PER_UNIT  amperes per unit of a recording without a sidecar: audio, CSV\n"
         "                      and raw alike (default 1; a sidecar gives each channel's scale).\n"
         "                      An integer WAV/FLAC's unit is its full scale (a 16-bit sample\n"
@@ -79,7 +81,9 @@ static void usage(FILE *f)
             "                      the other way round: --phases ia,-ib,ic); with three phases an\n"
             "                      inverted one is found (they sum to zero only with it negated)\n"
             "                      and negated, with a note. Two phases or three, any order (a\n"
-            "                      swapped order reads as reverse rotation, f1 < 0, same i1q).\n"
+            "                      swapped order reads as reverse rotation, f1 < 0, same i1q);\n"
+            "                      three that make no rotating vector (a phase recorded twice)\n"
+            "                      are refused before any output, naming the pair.\n"
             "                      Sensor offsets and gain mismatch are calibrated out, clipped\n"
             "                      samples rebuilt (three phases), held samples and a CSV's\n"
             "                      dropped rows are gaps; the inverter's 6 f1 harmonics removed.\n"
@@ -615,7 +619,17 @@ static int inv_step(inv_check *c, const float *x)
  * v^2 and |v|^2 are summed for the sensors as given and with the second negated; the ratio
  * |sum v^2| / sum |v|^2 over the revolutions is 0.8 for the inverted pattern. Reported at the
  * end, before any output: the ratio over ELL_BAD for the sensors as given and under 1 / INV_RATIO
- * of it with the second negated, over ELL_MIN_REVS revolutions, is an error naming -IB. */
+ * of it with the second negated, over ELL_MIN_REVS revolutions, is an error naming -IB.
+ *
+ * The ratio is the negative sequence's share: for v = P e^{j theta} + N e^{-j theta} it is
+ * 2 |P| |N| / (|P|^2 + |N|^2), 0 for a machine's rotating currents, 1 for a vector that only
+ * swings along a line. So with three phases (after an inverted one is negated) the same sums on
+ * their Clarke vector tell a channel order no sign fixes (round 17): one phase recorded twice
+ * ("a,a,c": a line, 1.00 on the survey's seed trace), two columns of the same phase one negated
+ * ("a,b,a", which the sum test takes for an inverted phase: 0.66), a channel that is no phase
+ * current; the right order gives 0.0015 there, offsets of (8, -5, 3) A or 10 A of mains hum
+ * in one phase 0.0015 too. ELL_BAD (a negative sequence of 13 % of the positive; the
+ * calibration takes |kappa| over 0.1 for a broken sensor already) is the bound for both. */
 #define ELL_REV_S    2.0
 #define ELL_BAD      0.25
 #define ELL_MIN_REVS 3
@@ -624,26 +638,27 @@ typedef struct {
     double rc[2][2], rp[2], rn, turn, prev; /* the revolution being traced */
     int have_prev;
     uint64_t revs;
+    /* three phases: sums and sums of squares of x_j - x_k and x_j + x_k and of each x_k over
+     * all frames (pairs 01, 02, 12): which two channels carry one current */
+    double n, pm[3][2], pq[3][2], xm[3], xq[3];
 } ell_check;
 
-static void ell_step(ell_check *e, const float *x, double rev_frames)
+/* One frame of the Clarke vector, al + j be[s], s = 0 the sensors as given, 1 the variant. */
+static void ell_add(ell_check *e, double al, const double be[2], double rev_frames)
 {
     for (int s = 0; s < 2; s++) {
-        double al = x[0], be = ((double)x[0] + (s ? -2.0 : 2.0) * (double)x[1]) / sqrt(3.0);
-        e->rc[s][0] += al * al - be * be;
-        e->rc[s][1] += 2.0 * al * be;
-        e->rp[s] += al * al + be * be;
-        if (s == 0) {
-            double a = atan2(be, al);
-            if (e->have_prev) {
-                double d = a - e->prev;
-                d -= 2.0 * M_PI * floor((d + M_PI) / (2.0 * M_PI));
-                e->turn += d;
-            }
-            e->prev = a;
-            e->have_prev = 1;
-        }
+        e->rc[s][0] += al * al - be[s] * be[s];
+        e->rc[s][1] += 2.0 * al * be[s];
+        e->rp[s] += al * al + be[s] * be[s];
     }
+    double a = atan2(be[0], al);
+    if (e->have_prev) {
+        double d = a - e->prev;
+        d -= 2.0 * M_PI * floor((d + M_PI) / (2.0 * M_PI));
+        e->turn += d;
+    }
+    e->prev = a;
+    e->have_prev = 1;
     e->rn += 1.0;
     int done = fabs(e->turn) >= 2.0 * M_PI;
     if (done || e->rn > rev_frames) {
@@ -658,14 +673,71 @@ static void ell_step(ell_check *e, const float *x, double rev_frames)
     }
 }
 
+/* Two sensors: the vector as given and with the second negated. */
+static void ell_step(ell_check *e, const float *x, double rev_frames)
+{
+    double be[2] = {((double)x[0] + 2.0 * (double)x[1]) / sqrt(3.0),
+                    ((double)x[0] - 2.0 * (double)x[1]) / sqrt(3.0)};
+    ell_add(e, x[0], be, rev_frames);
+}
+
+/* Three phases (their signs as the run uses them): the Clarke vector, and the pairs' sums. */
+static void ell_step3(ell_check *e, const float *x, double rev_frames)
+{
+    double a = x[0], b = x[1], c = x[2], be = (b - c) / sqrt(3.0);
+    double bb[2] = {be, be};
+    ell_add(e, (2.0 * a - b - c) / 3.0, bb, rev_frames);
+    e->n += 1.0;
+    for (int k = 0, j = 0; j < 3; j++) {
+        e->xm[j] += x[j];
+        e->xq[j] += (double)x[j] * x[j];
+        for (int i = j + 1; i < 3; i++, k++)
+            for (int s = 0; s < 2; s++) {
+                double d = (double)x[j] + (s ? 1.0 : -1.0) * (double)x[i];
+                e->pm[k][s] += d;
+                e->pq[k][s] += d * d;
+            }
+    }
+}
+
+/* The negative sequence's share over the revolutions of variant s (0 as given). */
+static double ell_ratio(const ell_check *e, int s)
+{
+    return e->p[s] > 0.0 ? hypot(e->c[s][0], e->c[s][1]) / e->p[s] : 0.0;
+}
+
 /* 1 when the second of two sensors looks inverted (see ell_check). */
 static int ell_inverted(const ell_check *e, double *r0, double *r1)
 {
-    for (int s = 0; s < 2; s++) {
-        double r = e->p[s] > 0.0 ? hypot(e->c[s][0], e->c[s][1]) / e->p[s] : 0.0;
-        *(s ? r1 : r0) = r;
-    }
+    *r0 = ell_ratio(e, 0);
+    *r1 = ell_ratio(e, 1);
     return e->revs >= ELL_MIN_REVS && *r0 > ELL_BAD && *r1 < *r0 / INV_RATIO;
+}
+
+/* Three phases: 1 when their vector is no rotating one (see ell_check); pair[0] < pair[1] the
+ * two phases whose difference (*sum 0) or sum (*sum 1) varies least, under 1 / INV_RATIO of the
+ * two's own variance (-1, -1 if none): one current in two channels. */
+static int ell_unbalanced(const ell_check *e, double *r, int pair[2], int *sum)
+{
+    *r = ell_ratio(e, 0);
+    pair[0] = pair[1] = -1;
+    *sum = 0;
+    static const int pj[3] = {0, 0, 1}, pi[3] = {1, 2, 2};
+    double best = 1.0 / INV_RATIO;
+    for (int k = 0; k < 3 && e->n > 0.0; k++) {
+        double own =
+            inv_var(e->n, e->xm[pj[k]], e->xq[pj[k]]) + inv_var(e->n, e->xm[pi[k]], e->xq[pi[k]]);
+        for (int s = 0; s < 2 && own > 0.0; s++) {
+            double q = inv_var(e->n, e->pm[k][s], e->pq[k][s]) / own;
+            if (q < best) {
+                best = q;
+                pair[0] = pj[k];
+                pair[1] = pi[k];
+                *sum = s;
+            }
+        }
+    }
+    return e->revs >= ELL_MIN_REVS && *r > ELL_BAD;
 }
 
 /* Split "a,b[,c]" into names (in place in buf). */
@@ -1004,6 +1076,8 @@ int torsio_cmd_detect(int argc, char **argv)
                         inv_k = k;
                     }
                 }
+                if (nphase == 3 && !bad)
+                    ell_step3(&ell, xa, ELL_REV_S * rate);
             }
             for (int k = 0; k < nin; k++) {
                 if (col[k] == -2)
@@ -1154,6 +1228,25 @@ int torsio_cmd_detect(int argc, char **argv)
                    "%s,%s%s",
                    name, ell_r0, (unsigned long long)ell.revs, ell_r1, pnames[1], pnames[0],
                    pnames[1][0] == '-' ? "" : "-", pnames[1][0] == '-' ? pnames[1] + 1 : pnames[1]);
+        goto done;
+    }
+    int ell_pair[2], ell_sum = 0;
+    if (nphase == 3 && ell_unbalanced(&ell, &ell_r0, ell_pair, &ell_sum)) {
+        char same[256] = "";
+        /* the pair as recorded: a phase negated by the sum test flips its sign */
+        ell_sum ^= ell_pair[0] >= 0 && (inv_k == ell_pair[0] || inv_k == ell_pair[1]);
+        if (ell_pair[0] >= 0)
+            snprintf(same, sizeof same,
+                     ": \"%s\" and \"%s\" carry the same current%s (one phase recorded twice?)",
+                     pnames[ell_pair[0]], pnames[ell_pair[1]],
+                     ell_sum ? " with opposite signs" : "");
+        torsio_err(CMD,
+                   "%s: --phases: the three phase currents make no rotating current vector "
+                   "(negative sequence: |mean v^2| / mean |v|^2 = %.2f over %llu revolutions; a "
+                   "machine's currents give about 0, a 1 %% gain error 0.01)%s%s; check which "
+                   "channels --phases names",
+                   name, ell_r0, (unsigned long long)ell.revs, same,
+                   inv_k >= 0 ? " (one was taken for an inverted phase first)" : "");
         goto done;
     }
     size_t cnt = 0;

@@ -265,6 +265,9 @@ static void phases_e2e(void)
     FILE *cn = fopen(test_path("ph_nan.csv"), "w"); /* those rows as NaN (read before too) */
     /* the currents in units of a 2048 A full scale (a 16-bit WAV read without --scale) */
     FILE *cs = fopen(test_path("ph_small.csv"), "w");
+    /* a logger that records phase a twice (a fourth column ia2 = ia) */
+    FILE *cu = fopen(test_path("ph_dup.csv"), "w");
+    fprintf(cu, "t,ia,ib,ic,ia2\n");
     /* the same currents as a European logger writes them (round 16): ';' between the fields, a
      * decimal comma, the time in ms jittering by up to 0.2 of a step about its clock, a DC-link
      * voltage and a status column of text, the phases in the order b, a, c */
@@ -287,6 +290,7 @@ static void phases_e2e(void)
                pc = -0.5 * al - 0.5 * sqrt(3.0) * be;
         fprintf(c, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, pb, pc);
         fprintf(ci, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, -pb, pc);
+        fprintf(cu, "%.6f,%.4f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, pb, pc, pa);
         seed = seed * 1664525u + 1013904223u;
         double jit = 0.2 * ((double)(seed >> 8) / 16777216.0 * 2.0 - 1.0);
         char line[160];
@@ -307,6 +311,7 @@ static void phases_e2e(void)
     }
     fclose(c);
     fclose(cs);
+    fclose(cu);
     fclose(cl);
     fclose(cn);
     fclose(ci);
@@ -480,6 +485,29 @@ static void phases_e2e(void)
     code = cli_run(NULL, "ph_inv.csv --phases ia,-ib --quiet");
     CHECK(code == 0 && strcmp(cli_out, phref) == 0, "two sensors ia,-ib: exit %d, events %s", code,
           strcmp(cli_out, phref) == 0 ? "identical" : "differ");
+
+    /* Three channels that are no three phases (round 17): phase a named twice (a line, not a
+     * rotating vector), or a and b with a's copy for c (which the sum test first takes for an
+     * inverted phase): refused before any output, naming the pair. Before: read, garbage
+     * events (on the survey's seed trace a torsion flag from the first second, a false slip). */
+    code = cli_run(NULL, "ph.csv --phases ia,ib,ic --quiet");
+    snprintf(phref, sizeof phref, "%s", cli_out);
+    code = cli_run(NULL, "ph_dup.csv --phases ia,ib,ic --quiet");
+    CHECK(code == 0 && strcmp(cli_out, phref) == 0 && strstr(cli_errtxt, "rotating") == NULL,
+          "ph_dup.csv, the right phases: exit %d, events %s: %s", code,
+          strcmp(cli_out, phref) == 0 ? "identical" : "differ", cli_errtxt);
+    static const char *const dup[] = {"ph_dup.csv --phases ia,ia2,ic",
+                                      "ph_dup.csv --phases ia,ib,ia2",
+                                      "ph_dup.csv --phases ia2,ib,ia"};
+    for (size_t i = 0; i < sizeof dup / sizeof dup[0]; i++) {
+        code = cli_run(NULL, dup[i]);
+        printf("%s: exit %d: %s", dup[i], code, cli_errtxt);
+        CHECK(code == 1 && cli_out[0] == '\0' &&
+                  strstr(cli_errtxt, "make no rotating current vector") &&
+                  (strstr(cli_errtxt, "\"ia\" and \"ia2\" carry the same current (") ||
+                   strstr(cli_errtxt, "\"ia2\" and \"ia\" carry the same current (")),
+              "%s: exit %d, %s", dup[i], code, cli_errtxt);
+    }
 
     /* Rows a logger dropped: gaps (NaN frames) where the time column skips whole steps, one
      * warning; the events exactly those of the same file with NaN in those rows. Before:
