@@ -102,7 +102,19 @@ static inline double det_fmin(double x, double y)
 #define N_UNEX   2  /* unexplained stationary lines followed at once (det_interf.c) */
 typedef float v4sf __attribute__((vector_size(16)));  /* 4 float lanes */
 typedef double v2df __attribute__((vector_size(16))); /* 2 double lanes */
-typedef int v4si __attribute__((vector_size(16)));    /* 4 int lanes (masks of v4sf compares) */
+
+/* The integer sums of one channel's newest run of 10 ms means within one binade (det_slip.c,
+ * xs_*): the means as integers m in units of the binade's ulp, k their place in the run's newest
+ * SLIP_HIST - SLIP_RECENT (0 the oldest). */
+typedef struct {
+    int64_t s1;   /* sum m */
+    int64_t st;   /* sum k m */
+    int64_t s2;   /* sum m^2 */
+    int64_t sd;   /* sum of squared increments (m_k - m_{k-1})^2 */
+    unsigned top; /* the binade: sign and exponent field (9 bits) */
+    int run;      /* means in the run, at most SLIP_HIST - SLIP_RECENT; 0: none yet */
+} det_xsum;
+typedef int v4si __attribute__((vector_size(16))); /* 4 int lanes (masks of v4sf compares) */
 #define NB_ALL (MAX_BINS + N_GUARD + N_PROBE)
 #define NB_PAD ((NB_ALL + 11) / 12 * 12) /* bins padded to whole passes of twelve */
 #define NS_PAD 24                        /* local-floor bins (2 N_SIDE) padded to one pass */
@@ -329,9 +341,12 @@ struct torsio_detector {
     int64_t slip_last_evidence; /* sample of the last slip evidence */
     int64_t slip_onset;
     float mu[SLIP_HIST]; /* the 10 ms means smoothed over SLIP_SMOOTH (det_slip.c), same ring */
-    int bend_cnt;        /* consecutive means with the trend dip over its threshold */
-    double ret_pk;       /* peak of the level cue's current drop [A], 0: none (the return test) */
-    int ret_age;         /* means since that peak */
+    /* the slip baseline's fit sums slid along the ring, exact in integers (det_slip.c, xs_*):
+     * [0] i1q, [1] the smoothed i1q, [2] i1d */
+    det_xsum xs[3];
+    int bend_cnt;  /* consecutive means with the trend dip over its threshold */
+    double ret_pk; /* peak of the level cue's current drop [A], 0: none (the return test) */
+    int ret_age;   /* means since that peak */
     /* tracker outputs */
     torsio_detect_track track;
     double contact_d;
@@ -641,6 +656,14 @@ DET_HIDDEN void det_decide_mean(torsio_detector *det, outbuf *o, double mq, doub
  * is not within one binade or the CPU lacks AVX2); all bitwise equal. */
 DET_HIDDEN int det_lane_sums_variant(const torsio_detector *det, int j, int n, v2df *s, v2df *st,
                                      v2df *ss, double *sdq, double *ylast, int variant);
+/* One 10 ms mean into the ring as det_decide_mean puts it (mq, and mu for its smoothed slot),
+ * the slid exact sums with it; then, with a full ring, the long fit's sums over the oldest
+ * SLIP_HIST - SLIP_RECENT means as det_decide_mean takes them, as det_lane_sums_variant's
+ * outputs, and pair_fit's sums of the pair means (sum y, sum k y, sum y^2 into pair[0..2]);
+ * returned: bit 0 the long fit's sums were the slid ones, bit 1 the pair sums (else serial);
+ * -1 while the ring fills. */
+DET_HIDDEN int det_slide_sums_variant(torsio_detector *det, float mq, float mu, v2df *s, v2df *st,
+                                      v2df *ss, double *sdq, double *ylast, double *pair);
 
 /* det_fslip.c: called once per 10 ms mean; 1 when the stator frequency given says the wheel
  * accelerates faster than the vehicle can (slip evidence now), 0 otherwise or without f1. */

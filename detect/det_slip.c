@@ -411,6 +411,169 @@ int det_lane_sums_variant(const torsio_detector *det, int j, int n, v2df *s, v2d
     return 0;
 }
 
+/* The long fit's sums slid along the ring (round 17). The exact sums above are the exact sums
+ * whichever way they are reached, so within one binade they are also reached from integer sums
+ * of the means m in units of the binade's ulp u (24-bit m; every sum of the 44 under 2^55 in
+ * int64) slid with the window: each mean adds the one entering and drops the one leaving, O(1)
+ * a mean instead of the window's 44 (det_decide_mean's largest cost in round 16). Of m, with m0
+ * the window's first (z0):
+ *   sum y = s (S1 - n m0) u,   sum k y = s (St - m0 n (n - 1) / 2) u,
+ *   sum y^2 = (S2 - 2 m0 S1 + n m0^2) u^2,   sum (y_k - y_k-1)^2 = Sd u^2,
+ * s the binade's sign; each integer on the right is under 2^53 (round 10's bound), so its double
+ * and the product by the power of two u are exact: the bits of the exact sums (a zero sum +0, as
+ * the float sums give it). The run restarts at a mean of another binade (or an Inf/NaN); the
+ * window is taken when the run covers it, else the serial sums run (the exact sums' test fails
+ * where the run does). A mean enters the window SLIP_RECENT means after it was written, when the
+ * gap bridge (gap_hold: the newest SLIP_GAP_BRIDGE + 1 means) can no longer rewrite it, and
+ * leaves it before its slot is written again. (Runs across a power of two, in units of the
+ * smaller ulp, were tried: a stale smallest exponent kept the runs on the slower general path
+ * and the bench's instructions rose by 1.4 %; see /work/notes/cost17.md.) */
+#define XS_N (SLIP_HIST - SLIP_RECENT) /* the long fit's window [means] */
+_Static_assert(SLIP_GAP_BRIDGE + 1 < SLIP_RECENT, "a bridged mean is rewritten before it enters");
+_Static_assert(N_OF(((torsio_detector *)0)->xs) == 3, "the slid sums of i1q, smoothed i1q, i1d");
+
+static inline unsigned xs_bits(const float *ring, int j)
+{
+    unsigned b;
+    memcpy(&b, ring + (j & (SLIP_HIST - 1)), sizeof b);
+    return b;
+}
+
+/* A float as an integer in units of its binade's ulp (the implicit bit with a nonzero exponent). */
+static inline int64_t xs_int(unsigned b)
+{
+    return (int64_t)((b & 0x7fffffu) | ((b & 0x7f800000u) ? 0x800000u : 0u));
+}
+
+/* Before mean i is written into slot i: the mean written SLIP_RECENT means ago enters the
+ * window, the one in slot i (SLIP_HIST means old) leaves it. */
+static inline void xs_enter(det_xsum *x, const float *ring, int i, int64_t m_n)
+{
+    if (m_n < SLIP_RECENT) { /* the entering slot is not written yet */
+        x->run = 0;
+        return;
+    }
+    const unsigned b = xs_bits(ring, i + XS_N);
+    const int64_t m = xs_int(b);
+    if (x->run == 0 || b >> 23 != x->top) {
+        x->top = b >> 23;
+        x->run = (b & 0x7f800000u) == 0x7f800000u ? 0 : 1; /* no run through an Inf or NaN */
+        x->s1 = m, x->st = 0, x->s2 = m * m, x->sd = 0;
+        return;
+    }
+    const int64_t dm = m - xs_int(xs_bits(ring, i + XS_N - 1)); /* from the run's newest */
+    if (x->run < XS_N) {
+        x->st += x->run * m;
+        x->s1 += m, x->s2 += m * m, x->sd += dm * dm;
+        x->run++;
+        return;
+    }
+    const int64_t ml = xs_int(xs_bits(ring, i)), dl = xs_int(xs_bits(ring, i + 1)) - ml;
+    x->st += (XS_N - 1) * m - (x->s1 - ml);
+    x->s1 += m - ml;
+    x->s2 += m * m - ml * ml;
+    x->sd += dm * dm - dl * dl;
+}
+
+/* The long fit's sums over the window from ring index j (its first mean z0) from the slid
+ * integers, 1 returned; 0 and nothing written when the run does not cover the window. */
+static inline int xs_sums(const det_xsum *x, const float *ring, int j, double *s, double *st,
+                          double *ss, double *sd)
+{
+    if (x->run < XS_N)
+        return 0;
+    const int64_t m0 = xs_int(xs_bits(ring, j)), n = XS_N;
+    const int64_t a = x->s1 - n * m0, b = x->st - m0 * (n * (n - 1) / 2);
+    const unsigned e = x->top & 0xffu;
+    const uint64_t ub = (uint64_t)((e ? e : 1u) + 1023u - 150u) << 52; /* u = 2^(e - 150) */
+    double u;
+    memcpy(&u, &ub, sizeof u);
+    const int neg = (x->top >> 8) != 0;
+    *s = (double)(neg ? -a : a) * u;
+    *st = (double)(neg ? -b : b) * u;
+    *ss = (double)(x->s2 - 2 * m0 * x->s1 + n * m0 * m0) * (u * u);
+    if (sd)
+        *sd = (double)x->sd * (u * u);
+    return 1;
+}
+
+/* pair_fit's sums over the window's XS_N - 1 pair means 0.5 (x_k + x_k+1) less z0 (ring index
+ * j the window's first) from the slid integers: with P_k = m_k + m_k+1 and m0, m43 the window's
+ * first and last,
+ *   sum P = 2 S1 - m0 - m43,   sum k P = 2 St - S1 + m0 - (n - 1) m43,
+ *   sum P^2 = 2 (2 S2 - m0^2 - m43^2) - Sd   (the lag products from the increments' squares),
+ * and y_k = s (P_k - 2 m0) u / 2. Within one binade each pair mean and its y is exact in double
+ * (a multiple of u / 2 under 2^25 of them), and so are the sums of y and k y; the sum of y^2 is
+ * exact when its total is under 2^53 (u / 2)^2, checked (it can reach 2^53.4). 1 returned and
+ * the sums written, else 0 and nothing. */
+static inline int xs_pairs(const det_xsum *x, const float *ring, int j, double *s0, double *s1,
+                           double *s2)
+{
+    if (x->run < XS_N)
+        return 0;
+    const int64_t n = XS_N, np = XS_N - 1;
+    const int64_t m0 = xs_int(xs_bits(ring, j)), ml = xs_int(xs_bits(ring, j + XS_N - 1));
+    const int64_t p1 = 2 * x->s1 - m0 - ml, pk = 2 * x->st - x->s1 + m0 - (n - 1) * ml;
+    const int64_t p2 = 2 * (2 * x->s2 - m0 * m0 - ml * ml) - x->sd;
+    const int64_t y1 = p1 - 2 * np * m0, yk = pk - m0 * (np * (np - 1));
+    const int64_t y2 = p2 - 4 * m0 * p1 + 4 * np * m0 * m0;
+    if (y2 >= (int64_t)1 << 53)
+        return 0;
+    const unsigned e = x->top & 0xffu;
+    const uint64_t ub = (uint64_t)((e ? e : 1u) + 1023u - 151u) << 52; /* u / 2 */
+    double h;
+    memcpy(&h, &ub, sizeof h);
+    const int neg = (x->top >> 8) != 0;
+    *s0 = (double)(neg ? -y1 : y1) * h;
+    *s1 = (double)(neg ? -yk : yk) * h;
+    *s2 = (double)y2 * (h * h);
+    return 1;
+}
+
+/* The long fit's sums (fit_sums' outputs over XS_N means from det->m_i, the last y in *ylast):
+ * the slid exact sums when both channels' runs allow them (1 returned), else the serial ones
+ * (0). */
+static inline int long_sums(const torsio_detector *det, v2df *s, v2df *st, v2df *ss, double *sdq,
+                            double *ylast)
+{
+    double a[4], b[3];
+    const int j = det->m_i;
+    if (xs_sums(&det->xs[0], det->mq, j, &a[0], &a[1], &a[2], &a[3]) &&
+        xs_sums(&det->xs[1], det->mu, j, &b[0], &b[1], &b[2], NULL)) {
+        *s = (v2df){a[0], b[0]}, *st = (v2df){a[1], b[1]}, *ss = (v2df){a[2], b[2]};
+        *sdq += a[3];
+        *ylast = (double)det->mq[(j + XS_N - 1) % SLIP_HIST] - (double)det->mq[j];
+        return 1;
+    }
+    const v2df z0 = {det->mq[j], det->mu[j]};
+    *ylast = lane_sums(det, j, XS_N, z0, s, st, ss, sdq);
+    return 0;
+}
+
+static inline void pair_sums(const torsio_detector *det, int np, double z0, double *s0, double *s1,
+                             double *s2);
+
+/* The ring's write as det_decide_mean does it (tests/detector/simd.c). */
+int det_slide_sums_variant(torsio_detector *det, float mq, float mu, v2df *s, v2df *st, v2df *ss,
+                           double *sdq, double *ylast, double *pair)
+{
+    const int i = det->m_i;
+    xs_enter(&det->xs[0], det->mq, i, det->m_n);
+    xs_enter(&det->xs[1], det->mu, i, det->m_n);
+    det->mq[i] = mq;
+    det->mu[i] = mu;
+    det->m_i = (i + 1) % SLIP_HIST;
+    det->m_n++;
+    if (det->m_n < SLIP_HIST)
+        return -1;
+    const int lx = long_sums(det, s, st, ss, sdq, ylast);
+    pair[0] = pair[1] = pair[2] = 0.0;
+    const int px = xs_pairs(&det->xs[0], det->mq, det->m_i, &pair[0], &pair[1], &pair[2]);
+    if (!px)
+        pair_sums(det, XS_N - 1, det->mq[det->m_i], &pair[0], &pair[1], &pair[2]);
+    return lx | px << 1;
+}
+
 /* The raw drop's rise to level d: the newest 10 ms means (index 0 newest) at which the drop last
  * stood under 10 % and under 90 % of d (N_DROP - 1 when it never did within the ring). */
 static void rise_span(const torsio_detector *det, double d, int *j10, int *j90)
@@ -449,6 +612,21 @@ static inline double mean_at(const torsio_detector *det, int k, int pair)
     return pair && k < SLIP_HIST - 1 ? 0.5 * (a + det->mq[(det->m_i + k + 1) % SLIP_HIST]) : a;
 }
 
+/* pair_fit's sums of its np = XS_N - 1 pair means less z0 (the window's first mean): from the
+ * slid integers where i1q's run covers the window (xs_pairs), else one after the other. */
+static inline void pair_sums(const torsio_detector *det, int np, double z0, double *s0, double *s1,
+                             double *s2)
+{
+    if (np == XS_N - 1 && xs_pairs(&det->xs[0], det->mq, det->m_i, s0, s1, s2))
+        return;
+    for (int k = 0; k < np; k++) {
+        const double y = mean_at(det, k, 1) - z0;
+        *s0 += y;
+        *s1 += k * y;
+        *s2 += y * y;
+    }
+}
+
 /* The pair means' fit over the baseline (SLIP_PAIR_FRAC, above): 1 returned, with |i1q|'s drop of
  * the newest pair mean below the fit extrapolated to it in *dq and sqrt 2 x the fit's residual in
  * *rq, when that residual is under SLIP_PAIR_FRAC of the means' own rq (a line near the means'
@@ -457,12 +635,7 @@ static int pair_fit(const torsio_detector *det, int nb, double z0, double *dq, d
 {
     const int np = nb - 1; /* the pairs of the baseline's means */
     double s0 = 0.0, s1 = 0.0, s2 = 0.0;
-    for (int k = 0; k < np; k++) {
-        const double y = mean_at(det, k, 1) - z0;
-        s0 += y;
-        s1 += k * y;
-        s2 += y * y;
-    }
+    pair_sums(det, np, z0, &s0, &s1, &s2);
     double a, b;
     const double r = sqrt(2.0) * line_fit(np, s0, s1, s2, &a, &b);
     if (!(r < SLIP_PAIR_FRAC * *rq))
@@ -647,6 +820,9 @@ static void slip_flag(torsio_detector *det, outbuf *o, int cue, int evidence)
 void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
 {
     int i = det->m_i;
+    xs_enter(&det->xs[0], det->mq, i, det->m_n);
+    xs_enter(&det->xs[1], det->mu, i, det->m_n);
+    xs_enter(&det->xs[2], det->mdd, i, det->m_n);
     det->mq[i] = (float)mq;
     det->mdd[i] = (float)md;
     smooth_at(det, i);
@@ -693,7 +869,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
          * window allows them, the same bits again); the short fit's sums only within slip
          * context (where they are read), i1d's only when it is in use */
         v2df s1, st1, ss1;
-        ylast = fit_sums(det, det->m_i, nb, &s1, &st1, &ss1, &sdq);
+        (void)long_sums(det, &s1, &st1, &ss1, &sdq, &ylast);
         sy[0] = s1[0], sty[0] = st1[0], syy[0] = ss1[0];
         sy[2] = s1[1], sty[2] = st1[1], syy[2] = ss1[1];
         if (slip_ctx) {
@@ -702,7 +878,8 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
             sy2[0] = s2[0], sty2[0] = st2[0], syy2[0] = ss2[0];
             sy2[2] = s2[1], sty2[2] = st2[1], syy2[2] = ss2[1];
         }
-        if (det->nch > 1) {
+        if (det->nch > 1 &&
+            !xs_sums(&det->xs[2], det->mdd, det->m_i, &sy[1], &sty[1], &syy[1], NULL)) {
             int j = det->m_i;
             for (int k = 0; k < nb; k++) {
                 double y_1 = det->mdd[j] - y0[1];

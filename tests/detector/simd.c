@@ -261,6 +261,101 @@ static int lane_variants(rng *r)
     return taken > 0 ? taken : -1;
 }
 
+/* The long fit's sums and the pair means' sums slid along the ring (det_slide_sums_variant)
+ * against the serial sums at every mean of long streams: stretches within one binade (the widest
+ * spans of its mantissa, subnormals, both signs), a ramp across powers of two, a channel near
+ * zero, an Inf, and gap bridges rewriting the newest means (as gap_hold does, before they enter
+ * the window); the same bits at each. Returns the means the slid sums took (they must take some
+ * and decline some). */
+static int slide_variants(rng *r)
+{
+    static torsio_detector d;
+    int taken = 0, declined = 0, ptaken = 0;
+    for (int trial = 0; trial < 40; trial++) {
+        memset(&d, 0, sizeof d);
+        unsigned top = 0;
+        int left = 0, kind = 0;
+        for (int t = 0; t < 1500; t++) {
+            if (left-- <= 0) { /* a new stretch */
+                kind = (int)(rng_next(r) % 8);
+                left = 20 + (int)(rng_next(r) % 150);
+                const unsigned e = rng_next(r) % 7 == 0 ? 0u : 1u + (unsigned)(rng_next(r) % 253);
+                top = ((unsigned)(rng_next(r) & 1u) << 8) | e;
+            }
+            float q, u;
+            if (kind <= 1) { /* one binade, often the mantissa's extremes */
+                const uint64_t x = rng_next(r) % 4;
+                const unsigned m = (unsigned)(rng_next(r) & 0x7fffffu);
+                q = binade_float(top, x == 0 ? 0u : (x == 1 ? 0x7fffffu : m));
+                u = binade_float(top, (unsigned)(rng_next(r) & 0x7fffffu));
+            } else if (kind == 2) { /* a ramp across powers of two */
+                q = (float)(500.0 + 7.0 * t + rng_gauss(r));
+                u = (float)(1000.0 + 0.9 * t);
+            } else if (kind == 3) { /* near zero, both signs */
+                q = (float)(0.3 * rng_gauss(r));
+                u = (float)(800.0 + rng_gauss(r));
+            } else if (kind == 4) { /* one binade in i1q, the smoothed channel across two */
+                q = binade_float(top, (unsigned)(rng_next(r) & 0x7fffffu));
+                u = binade_float(0x80u + (unsigned)(rng_next(r) % 2), 0x1234u);
+            } else if (kind == 5) { /* three binades, full mantissas: the squares' sums over 2^53
+                                       u^2, the serial sums round */
+                q = binade_float(top + (unsigned)(rng_next(r) % 3), (unsigned)rng_next(r));
+                u = binade_float(top + (unsigned)(rng_next(r) % 3), (unsigned)rng_next(r));
+            } else if (kind == 6) { /* the binade's top, its bottom every 44th mean: the pair
+                                       means' squares sum over 2^53 (u / 2)^2 when z0 is there */
+                q = binade_float(top, t % 44 == 0 ? 0u : 0x7fffffu - (unsigned)(rng_next(r) % 64));
+                u = binade_float(top, 0x7fffffu);
+            } else { /* a level at a power of two and its noise: two binades, exact */
+                q = (float)(-256.0 + 3.0 * rng_gauss(r));
+                u = (float)(1024.0 + 0.5 * rng_gauss(r));
+            }
+            if (rng_next(r) % 500 == 0)
+                q = INFINITY;
+            v2df s, st, ss;
+            double sdq = 0.0, yl = 0.0;
+            double pr[3];
+            const int rc = det_slide_sums_variant(&d, q, u, &s, &st, &ss, &sdq, &yl, pr);
+            if (rng_next(r) % 40 == 0) { /* a bridge over the newest means (gap_hold's) */
+                const int nb = 1 + (int)(rng_next(r) % 11);
+                for (int k = 0; k < nb; k++) {
+                    const int j = (d.m_i + SLIP_HIST - 1 - k) % SLIP_HIST;
+                    d.mq[j] = 0.5f * d.mq[j] + 1.0f, d.mu[j] = -d.mu[j];
+                }
+            }
+            if (rc < 0)
+                continue;
+            /* the window from the oldest mean (a bridge leaves it alone) */
+            double ref[8], pref[3] = {0, 0, 0};
+            lane_reference(&d, d.m_i, SLIP_HIST - SLIP_RECENT, ref);
+            for (int k = 0; k < SLIP_HIST - SLIP_RECENT - 1; k++) { /* det_slip.c pair_fit's */
+                const double a = d.mq[(d.m_i + k) % SLIP_HIST];
+                const double y = 0.5 * (a + d.mq[(d.m_i + k + 1) % SLIP_HIST]) - d.mq[d.m_i];
+                pref[0] += y, pref[1] += k * y, pref[2] += y * y;
+            }
+            int psame = 1;
+            for (int k = 0; k < 3; k++)
+                psame &=
+                    memcmp(&pr[k], &pref[k], sizeof pr[k]) == 0 || (isnan(pr[k]) && isnan(pref[k]));
+            CHECK(psame, "slid pair sums (%s), trial %d mean %d: not bitwise the serial sums",
+                  rc & 2 ? "exact" : "serial", trial, t);
+            ptaken += rc >> 1;
+            const double got[8] = {s[0], s[1], st[0], st[1], ss[0], ss[1], sdq, yl};
+            int same = 1; /* bit for bit; a NaN of an Inf's window as a NaN (its payload is the
+                             compiler's choice of operand order) */
+            for (int k = 0; k < 8; k++)
+                same &= memcmp(&got[k], &ref[k], sizeof got[k]) == 0 ||
+                        (isnan(got[k]) && isnan(ref[k]));
+            CHECK(same, "slid fit sums (%s), trial %d mean %d: not bitwise the serial sums",
+                  rc & 1 ? "exact" : "serial", trial, t);
+            taken += rc & 1, declined += !(rc & 1);
+        }
+    }
+    CHECK(declined > 0 && taken > 0, "slid fit sums: %d taken, %d declined", taken, declined);
+    CHECK(ptaken > 0 && ptaken < taken + declined, "slid pair sums: %d taken of %d", ptaken,
+          taken + declined);
+    return taken;
+}
+
 /* A detector fed as torsio_detect_process feeds it, its decimator in one variant (events into ev,
  * cap; returns how many). */
 static size_t feed(torsio_detector *det, const float *frames, size_t n, torsio_event *ev,
@@ -390,11 +485,13 @@ int main(void)
     int sv = spike_variants(&r);
     CHECK(sv >= 1, "no spike repair variant ran");
     int lt = lane_variants(&r);
+    int sl = slide_variants(&r);
     int dv = decimate_variants(&r);
     CHECK(phasor_same(&r) > 0, "no phasor compared");
-    printf("Goertzel variants run: %d, probe variants: %d, spike repair variants: %d, exact fit "
-           "sums taken in %d windows (-1: not on this CPU), decimator variants against the quads: "
-           "%d\n",
-           variants, pv, sv, lt, dv);
+    printf(
+        "Goertzel variants run: %d, probe variants: %d, spike repair variants: %d, exact fit "
+        "sums taken in %d windows (-1: not on this CPU), slid fit sums in %d, decimator variants "
+        "against the quads: %d\n",
+        variants, pv, sv, lt, sl, dv);
     return check_report();
 }
