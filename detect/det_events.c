@@ -12,6 +12,14 @@ static void emit(torsio_detector *det, outbuf *o, const torsio_event *e)
         det->overflow++;
 }
 
+/* 1 when a snapshot's gain ipa (det_ipa_snap) and fall (det_fall_snap) show the loop open when
+ * it was taken: the cue held RUN_OPEN then, or the fall under way then has since been recognised
+ * as the loop open */
+static int snap_open(const torsio_detector *det, double ipa, uint32_t fall)
+{
+    return isnan(ipa) || (fall != 0u && fall == det->ev_open_seq);
+}
+
 static void fill_event(const torsio_detector *det, torsio_event *e, int kind, const flagstate *f)
 {
     memset(e, 0, sizeof *e);
@@ -39,7 +47,16 @@ static void fill_event(const torsio_detector *det, torsio_event *e, int kind, co
                 : osc && f->freq_rep > 0.0 ? f->freq_rep
                                            : f->freq;
     e->freq_hz = is_fin(fr) && fr > 0.0 ? fr : NAN;
-    double rep = !osc ? NAN : is_fin(f->amp_clean) ? f->amp_clean : f->amp_rep;
+    /* ... but every window's when it was taken with the loop known open and the clean windows'
+     * with it closed (est17): a runaway's re-slips make its open stretch one transient block
+     * after another (ctl17 000052: no block clear of one from the fall to the return), so its
+     * clean windows come only after the return, on what is left of the oscillation the runaway
+     * excited (or noise, a line), and the closed loop's gain, 3-10 x below the open loop's, makes
+     * that a large torque (000052: 0.82 A at 0.017 A per kN m, 51 kN m for a 14 kN m label);
+     * every window's peak inside the open stretch goes through the open loop's gain (below) */
+    const int rep_open = osc && is_fin(f->amp_rep) && snap_open(det, f->ipa_rep, f->fall_rep) &&
+                         is_fin(f->amp_clean) && !snap_open(det, f->ipa_clean, f->fall_clean);
+    double rep = !osc ? NAN : is_fin(f->amp_clean) && !rep_open ? f->amp_clean : f->amp_rep;
     double pk = is_fin(f->amp_peak) ? f->amp_peak : NAN;
     e->amp_A = is_fin(rep) && is_fin(pk) ? fmin(rep, pk) : pk;
     /* the axle torque through the gain of the moment that amplitude was taken when the stator
@@ -47,7 +64,10 @@ static void fill_event(const torsio_detector *det, torsio_event *e, int kind, co
      * halved the gain at f1 by then, ctl13 --phases), else through the gain now */
     /* which snapshot the reported amplitude is (0: none, a line's event; 1 the candidate's peak;
      * 2 the clean windows'; 3 every window's), for its gain and its fall alike */
-    const int snap = !osc ? 0 : !(is_fin(rep) && rep < pk) ? 1 : is_fin(f->amp_clean) ? 2 : 3;
+    const int snap = !osc                                ? 0
+                     : !(is_fin(rep) && rep < pk)        ? 1
+                     : is_fin(f->amp_clean) && !rep_open ? 2
+                                                         : 3;
     const double ipas[4] = {-1.0, f->ipa_peak, f->ipa_clean, f->ipa_rep};
     const uint32_t falls[4] = {0u, f->fall_peak, f->fall_clean, f->fall_rep};
     double ipa = ipas[snap];

@@ -55,6 +55,22 @@ static int first_event(size_t ne, torsio_event *out)
     return 0;
 }
 
+/* Adds to x an oscillation at f growing at g from b0 at t0 to 1 A and decaying at decay [1/s]
+ * after, passes it through a 150 Hz current loop, runs the detector on it; its first event in
+ * [3, 6) s into e: 0 if none */
+static int ringing_event(torsio_detector *d, double *x, float *q, size_t n, double f, double b0,
+                         double g, double t0, double decay, uint64_t seed, torsio_event *e)
+{
+    const double tq = t0 + log(1.0 / b0) / g;
+    synth_osc(x, n, FS, f, b0, g, t0, tq - t0, 0.0, 0.0);
+    synth_osc(x, n, FS, f, 1.0, -decay, tq, 10.0 - tq, 0.0, 2.0 * M_PI * f * (tq - t0));
+    synth_loop(x, n, FS, 150.0);
+    for (size_t i = 0; i < n; i++)
+        q[i] = (float)x[i];
+    torsio_detect_reset(d);
+    return first_event(run_det(d, q, n, 1, 4096, seed, ev, CAP), e);
+}
+
 int main(void)
 {
     torsio_drive dd;
@@ -174,17 +190,9 @@ int main(void)
                 if (t > 0.1)
                     x[i] += 150.0 * fmin(t - 0.1, 0.4) + 20.0 * fmax(t - 0.5, 0.0);
             }
-        const double t0 = fall == 2 ? 3.0 : 4.3, b0 = fall == 2 ? 0.3 : a0;
-        const double tq = t0 + log(1.0 / b0) / g;
-        synth_osc(x, n, FS, f, b0, g, t0, tq - t0, 0.0, 0.0);
-        synth_osc(x, n, FS, f, 1.0, -1.0, tq, 10.0 - tq, 0.0, 2.0 * M_PI * f * (tq - t0));
-        synth_loop(x, n, FS, 150.0);
-        for (size_t i = 0; i < n; i++)
-            q[i] = (float)x[i];
-        torsio_detect_reset(d);
-        size_t ne = run_det(d, q, n, 1, 4096, 13546, ev, CAP);
         torsio_event e = {0};
-        int got = first_event(ne, &e);
+        int got = ringing_event(d, x, q, n, f, fall == 2 ? 0.3 : a0, g, fall == 2 ? 3.0 : 4.3, 1.0,
+                                13546, &e);
         const char *what = fall == 2 ? "runaway, ringing at the fall" : fall ? "runaway" : "steady";
         printf("  %s: %s at %.2f s, amp %.3f A, axle %.2f kN m, loop_open %d\n", what,
                got ? "event" : "no event", got ? (double)e.start / FS : NAN, got ? e.amp_A : NAN,
@@ -200,6 +208,44 @@ int main(void)
         } else
             CHECK(isfinite(e.axle_kNm) && !(e.detail & TORSIO_EVD_LOOP_OPEN),
                   "steady: axle torque through the gain, the loop closed");
+    }
+    /* The runaway ends (est17): the same fall and climb, the oscillation ringing at the fall
+     * (0.3 A at 3 s growing at 1.8 /s to 1 A, then decaying at 0.3 /s), re-slips stepping |i1q|
+     * by 20 A over 20 ms every 30-70 ms while the loop is open (a transient block after another,
+     * as in ctl17's t14-drive runaways), and at 5.6 s |i1q| returns to its level over 0.2 s (the
+     * wheels grip again, the loop closes). The clean windows' peak is then taken after the
+     * return, on what is left of the oscillation, with the loop closed; every window's peak
+     * inside the open stretch. The event reports the latter through the open loop's gain, marked
+     * open (base17: the clean windows' 0.41 A through the closed loop's gain, 10.8 kN m, not
+     * marked; now 0.76 A, 6.4 kN m). */
+    {
+        rng r = {13547};
+        synth_base(x, n, 860.0, 0.5, &r);
+        for (size_t i = (size_t)(3.0 * FS); i < n; i++) {
+            const double t = (double)i / FS - 3.0, u = t < 0.1 ? t / 0.1 : 1.0;
+            const double v = t < 2.6 ? 0.0 : t < 2.8 ? (t - 2.6) / 0.2 : 1.0;
+            const double climb =
+                t > 0.1 ? 150.0 * fmin(t - 0.1, 0.4) + 20.0 * fmax(t - 0.5, 0.0) : 0.0;
+            const double down = 400.0 * u * u * (3.0 - 2.0 * u) - climb; /* below the level */
+            x[i] -= down * (1.0 - v * v * (3.0 - 2.0 * v));
+        }
+        /* the re-slips inside the open stretch: steps of 30 A up and down every 30-70 ms */
+        double sgn = 1.0;
+        for (double t = 3.2; t < 5.5; t += 0.03 + 0.04 * rng_unif(&r), sgn = -sgn)
+            synth_ramp(x, n, FS, t, 0.02, 20.0 * sgn);
+        torsio_event e = {0};
+        int got = ringing_event(d, x, q, n, f, 0.3, g, 3.0, 0.3, 13547, &e);
+        printf("  runaway, returned: %s at %.2f-%.2f s, amp %.3f A, axle %.2f kN m, loop_open %d\n",
+               got ? "event" : "no event", got ? (double)e.start / FS : NAN,
+               got ? (double)e.end / FS : NAN, got ? e.amp_A : NAN, got ? e.axle_kNm : NAN,
+               got ? (e.detail & TORSIO_EVD_LOOP_OPEN) != 0 : -1);
+        CHECK(got && e.end > 6.0 * FS, "returned: the oscillation flagged past the return");
+        if (got) {
+            CHECK(e.amp_A > 0.6, "returned: the open stretch's peak reported, not the clean one");
+            CHECK(e.detail & TORSIO_EVD_LOOP_OPEN, "returned: the loop marked open");
+            CHECK_REL(e.axle_kNm, e.amp_A / g_open / 1e3, 0.03,
+                      "returned: axle torque through the open loop's gain");
+        }
     }
     torsio_detect_destroy(d);
     free(x);
