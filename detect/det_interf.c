@@ -1186,7 +1186,7 @@ static int member_near(const torsio_detector *det, double f)
  * far above the decimated band but in the input. Over one block length (Hann window; 7.6 Hz
  * resolution at 5 kHz) the input is heterodyned at 6 f, 12 f and 3 f (= 6 f1 when f is 2 f1),
  * f the strongest peak over half the limit when the probe started; a probe whose power over the
- * hop exceeds PEAK_K x what the white noise gives (a line, e^-30 by chance) makes f (or f / 2)
+ * hop exceeds PROBE_K x what the white noise gives (a line, e^-20.8 by chance) makes f (or f / 2)
  * the stator frequency for F1_HOLD_S; a fourth probe at 2 f tells 18 f1 from 6 f1 (a line at 2 f
  * makes f three times f1). The probes run
  * only while such a peak exists. */
@@ -1354,6 +1354,13 @@ int det_probe_run_variant(torsio_detector *det, const float *q, size_t m, int va
     return 0;
 }
 
+/* A probe holds a line when its power over the hop exceeds PROBE_K x what the white noise gives:
+ * the chance the wideband frame's narrow-line test takes (PEAK_K x the median bin, PEAK_K ln 2 =
+ * 20.8 x the mean: e^-20.8 for an exponential power), not PEAK_K x the mean (e^-30). The 1 A
+ * 6 f1 line of a 0.29 A f1 line in 2.8 A of noise at 8 kHz read 18-29 x the noise, and the f1
+ * line, drifting 0.23 Hz/s through the band (slower than a moving line), raised torsion 13 times
+ * in 150 s (ctl17 quiet tune 000000). */
+#define PROBE_K (PEAK_K * M_LN2)
 void det_probe_block(torsio_detector *det, const det_block *bk)
 {
     static const double mult[3] = {6.0, 12.0, 3.0};
@@ -1387,9 +1394,9 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
         for (int k = 0; k < 3; k++) {
             /* a line at 6 f is 18 f1, not 6 f1, when 6 f1 stands at 2 f too (f = 3 f1: f1 would
              * be read as 3 f1, its lines explained there and its real f1 line never) */
-            if (k == 0 && ratio2 > PEAK_K)
+            if (k == 0 && ratio2 > PROBE_K)
                 continue;
-            if (ratio[k] > PEAK_K) {
+            if (ratio[k] > PROBE_K) {
                 double F = mult[k] * det->pr_f;
                 double complex a = det->pr_acc[k];
                 /* the line's offset from F: the phase turned between the two halves of the

@@ -46,7 +46,9 @@
  *     block: an oscillation 7-14 Hz from it is flagged on time at its own frequency;
  * 32. a family pair below the band moving with the speed is cancelled from its second frame,
  *     before the moving-line fit holds it: an oscillation from the first sample is flagged
- *     within 1 s. */
+ *     within 1 s;
+ * 35. an f1 line whose inverter family the input-rate probes show only at the narrow-line
+ *     test's chance (18-29 x the noise) is explained; without its family it is still flagged. */
 #include <pthread.h>
 
 #include "check.h"
@@ -382,6 +384,31 @@ static double family_drift(torsio_detector *d, double *x, float *q, int seed, in
     double up = flag_up(ev, ne, 0.0, INFINITY, INFINITY, nu);
     printf("   seed %d%s: %d unexplained event(s), flag up %.2f s, %d raise(s)\n", seed,
            member ? "" : " (lone)", *nu, up, count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(40.0)));
+    return up;
+}
+
+/* Test 35's run: 40 s of the phase-sensor offset line at f1 (0.3 A, over the 0.19 A limit)
+ * drifting 0.23 Hz/s from 52 Hz, slower than a moving line (SWEEP_MIN_HZ_S), in 2.2 A rms, with
+ * the inverter's 6 f1 (1 A) and 12 f1 (0.5 A) lines when family is set (ctl17 quiet tune 000000:
+ * the same lines in 2.8 A at 8 kHz, where the 6 f1 probe read 18-29 x the noise); the torsion
+ * raises (*nr) and how long a torsion flag is up [s]. */
+static double weak_family(torsio_detector *d, double *x, float *q, int seed, int family, int *nr)
+{
+    const size_t n = (size_t)(40 * FS);
+    const double f0 = 52.0, f1 = 52.0 + 0.23 * 40.0;
+    rng rs = {3700u + (uint64_t)seed};
+    synth_base(x, n, 860, 2.2, &rs);
+    synth_sweep(x, n, FS, 0.3, f0, f1, 0.0, 40.0);
+    if (family) {
+        synth_sweep(x, n, FS, 1.0, 6.0 * f0, 6.0 * f1, 0.0, 40.0);
+        synth_sweep(x, n, FS, 0.5, 12.0 * f0, 12.0 * f1, 0.0, 40.0);
+    }
+    size_t ne = run(d, x, q, n, ev);
+    int nu;
+    double up = flag_up(ev, ne, 0.0, INFINITY, INFINITY, &nu);
+    *nr = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(40.0));
+    printf("   seed %d%s: %d raise(s), flag up %.2f s, %d unexplained\n", seed,
+           family ? "" : " (no family)", *nr, up, nu);
     return up;
 }
 
@@ -1891,6 +1918,28 @@ int main(void)
         }
         CHECK(ok >= 2, "a drifting line with its weak member flagged in %d/3", 3 - ok);
         CHECK(lone == 3, "a lone drifting line not flagged as unexplained in %d/3", 3 - lone);
+    }
+
+    /* 35. (fam17, ctl17 quiet tune 000000) the f1 line whose inverter family (6 f1, 12 f1) the
+     * input-rate probes show is explained though the 6 f1 line reads only 18-29 x the white
+     * noise in a probe: a probe holds a line at the narrow-line test's chance (PEAK_K x the
+     * median, PEAK_K ln 2 x the mean), not at PEAK_K x the mean. It fails on base17 (52 raises
+     * in 4 runs with the family, 57 without; flag up 50 s of 160). The same f1 line without its
+     * family is still flagged as before. */
+    printf("35. a weak f1 line drifting 0.23 Hz/s with its 6 f1 and 12 f1 lines, 40 s\n");
+    {
+        int nf = 0, nl = 0, nr;
+        for (int seed = 0; seed < 4; seed++) {
+            weak_family(d, x, q, seed, 1, &nr);
+            nf += nr;
+            weak_family(d, x, q, seed, 0, &nr);
+            nl += nr;
+        }
+        printf("   raises: %d with the family, %d without\n", nf, nl);
+        /* base17: 52 raises with the family against 57 without; now 11 */
+        CHECK(3 * nf <= nl, "an f1 line with its inverter family raised %d times (alone %d)", nf,
+              nl);
+        CHECK(nl >= 20, "an f1 line without its family raised only %d times in 4 runs", nl);
     }
 
     torsio_detect_destroy(d);
