@@ -643,10 +643,11 @@ typedef struct {
     double n, pm[3][2], pq[3][2], xm[3], xq[3];
 } ell_check;
 
-/* One frame of the Clarke vector, al + j be[s], s = 0 the sensors as given, 1 the variant. */
-static void ell_add(ell_check *e, double al, const double be[2], double rev_frames)
+/* One frame of the Clarke vector, al + j be[s], s = 0 the sensors as given, 1 the variant (two
+ * sensors only: nvar 2; three phases have none, nvar 1). */
+static void ell_add(ell_check *e, double al, const double *be, int nvar, double rev_frames)
 {
-    for (int s = 0; s < 2; s++) {
+    for (int s = 0; s < nvar; s++) {
         e->rc[s][0] += al * al - be[s] * be[s];
         e->rc[s][1] += 2.0 * al * be[s];
         e->rp[s] += al * al + be[s] * be[s];
@@ -678,15 +679,14 @@ static void ell_step(ell_check *e, const float *x, double rev_frames)
 {
     double be[2] = {((double)x[0] + 2.0 * (double)x[1]) / sqrt(3.0),
                     ((double)x[0] - 2.0 * (double)x[1]) / sqrt(3.0)};
-    ell_add(e, x[0], be, rev_frames);
+    ell_add(e, x[0], be, 2, rev_frames);
 }
 
 /* Three phases (their signs as the run uses them): the Clarke vector, and the pairs' sums. */
 static void ell_step3(ell_check *e, const float *x, double rev_frames)
 {
     double a = x[0], b = x[1], c = x[2], be = (b - c) / sqrt(3.0);
-    double bb[2] = {be, be};
-    ell_add(e, (2.0 * a - b - c) / 3.0, bb, rev_frames);
+    ell_add(e, (2.0 * a - b - c) / 3.0, &be, 1, rev_frames);
     e->n += 1.0;
     for (int k = 0, j = 0; j < 3; j++) {
         e->xm[j] += x[j];
