@@ -766,13 +766,27 @@ static void bin_wear(const lab *L, char *o, size_t n)
 }
 static void bin_prot(const lab *L, char *o, size_t n) { snprintf(o, n, "%s", L->protection); }
 static void bin_drive(const lab *L, char *o, size_t n) { snprintf(o, n, "%s", L->drive); }
+/* Whether any detector fed i1q alone could flag the label before its end at the set's false-alarm
+ * budget: the sequential (CUSUM) bound with the label's varying C/N0 against its length. The
+ * labels the bound catches only after their end, or never, are out of reach of every detector of
+ * i1q; the recall over the others is the share of the reachable labels a detector finds. */
+static void bin_reach(const lab *L, char *o, size_t n)
+{
+    if (L->kind != TORSIO_BENCH_TORSION || !isfinite(L->cn0))
+        snprintf(o, n, "n/a");
+    else if (isfinite(L->oracle) && L->oracle <= (double)(L->end - L->start) / L->fs)
+        snprintf(o, n, "bound within the label");
+    else
+        snprintf(o, n, "bound after the label or never");
+}
 
 static const dim dims[] = {{"C/N0 at the mode (first 0.25 s)", bin_cn0},
                            {"Level after the drop", bin_level},
                            {"speed at onset", bin_speed},
                            {"wheel wear", bin_wear},
                            {"protection", bin_prot},
-                           {"drive", bin_drive}};
+                           {"drive", bin_drive},
+                           {"sequential bound", bin_reach}};
 #define NDIMS (sizeof dims / sizeof dims[0])
 
 typedef struct bin_arg {
