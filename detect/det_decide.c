@@ -125,6 +125,25 @@ static double event_freq_in(torsio_detector *det, const det_block *bk, double *f
  * whose main lobe reaches the bins (the f1 line 7 Hz below the band's edge, d7 tune): not
  * taken either. Else f0: 0 returned. */
 #define FP_COH 0.9
+/* Whether the products' coherence r = |sum| / sum |.| over n pairs holds the angle: FP_COH read
+ * as a bound on the angle's standard error (est18). A pair's product is the tone's phasor plus a
+ * disturbance holding about 1 / r^2 - 1 of its power, so the angle of the sum of n of them errs
+ * by about sqrt((1 / r^2 - 1) / (2 n)) rad; FP_COH over min_duration of pairs (the fewest an
+ * event's estimate is taken from) is the error round 14 accepted, and the same error is accepted
+ * over more pairs. Where the disturbance is noise it averages out of a long event's angle (ctl16
+ * tune 000065: r = 0.88 over 6 clean pairs, the angle 0.17 Hz off where the averaged spectrum's
+ * peak was 0.93 Hz off); a second component's or a transient's pull does not, and is still
+ * bounded only by the estimate staying within half a resolution of the spectral one (tune: of
+ * the labels of 0.5 s or more 53 -> 55 of 118 within 0.5 Hz, some others worse). No new
+ * constant. */
+static int fp_coherent(const torsio_detector *det, double r, int n)
+{
+    if (r >= FP_COH)
+        return 1;
+    const double md = det->md_blocks > 0 ? det->md_blocks : 1;
+    return r > 0.0 && n > 0 && (1.0 / (r * r) - 1.0) * md <= (1.0 / (FP_COH * FP_COH) - 1.0) * n;
+}
+
 static double event_freq_pp(const torsio_detector *det, double f0)
 {
     const int M = det->M;
@@ -143,7 +162,7 @@ static double event_freq_pp(const torsio_detector *det, double f0)
                 s += z[b];
                 sm += m[b];
             }
-        if (!(sm > 0.0 && cabs(s) >= FP_COH * sm))
+        if (!(sm > 0.0 && fp_coherent(det, cabs(s) / sm, k == 0 ? det->fp_nc : det->fp_na)))
             continue;
         double f = carg(s) / (2.0 * M_PI) * fa;
         f += fa * floor((f0 - f) / fa + 0.5);
@@ -376,7 +395,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
             memset(det->fp_zc, 0, sizeof det->fp_zc);
             memset(det->fp_m, 0, sizeof det->fp_m);
             memset(det->fp_mc, 0, sizeof det->fp_mc);
-            det->fp_nc = 0;
+            det->fp_nc = det->fp_na = 0;
             ft->nblk = 0;
             ft->sum_aa = ft->sum_pn = 0.0;
         }
@@ -457,6 +476,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
                 }
             }
             det->fp_nc += clear;
+            det->fp_na++;
             double f0 = ft->freq_rep > 0.0 ? ft->freq_rep : ft->freq;
             double fp = event_freq_pp(det, f0);
             ft->freq_pp = fp > 0.0 ? fp : NAN;

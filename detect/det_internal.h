@@ -397,11 +397,11 @@ struct torsio_detector {
     /* the torsion flag's phase advance (det_decide.c event_freq_pp): per bank bin the product of
      * a raised block's value with that of the block one hop before, and its magnitude, summed
      * over every pair of trusted blocks (fp_z, fp_m) and over the pairs sharing no sample with
-     * a transient block (fp_zc, fp_mc; fp_nc of them); float: a sum of a few hundred products
-     * needs no more, and the state stays under its bound */
+     * a transient block (fp_zc, fp_mc; fp_nc of them; fp_na of every pair); float: a sum of a
+     * few hundred products needs no more, and the state stays under its bound */
     float complex fp_z[MAX_BINS], fp_zc[MAX_BINS];
     float fp_m[MAX_BINS], fp_mc[MAX_BINS];
-    int fp_nc;
+    int fp_nc, fp_na;
     int fp_prev; /* the block before this one was trusted */
     /* appended (det_interf.c stator_line): the narrow in-band peaks of the last N_FFTH - 1
      * wideband frames and f1 then (a ring: kst_hi the next slot, kst_hn frames held); the peaks

@@ -247,6 +247,41 @@ int main(void)
                       "returned: axle torque through the open loop's gain");
         }
     }
+    /* The frequency of a long event in noise (est18): the same growing oscillation to 0.8 A,
+     * decaying at 0.3 /s, four commanded ramp downs of 300 A 0.4 s apart, in 2 A rms of noise.
+     * The noise keeps the hops' products from turning together to FP_COH (det_decide.c), so
+     * base18 reported the averaged spectrum's peak instead, 0.58 Hz off on seed 18500's first
+     * event (1.7 s) and 0.57 Hz on 18502's second; over that many pairs the phase advance's
+     * standard error is within what FP_COH allows over min_duration of pairs, and it is taken
+     * (0.39, 0.39 Hz off). Every event of 0.5 s or more within 0.5 Hz: issue 7's goal. */
+    for (uint64_t seed = 18500; seed < 18504; seed++) {
+        rng r = {seed};
+        const double a8 = 0.8, t8 = 3.0 + log(a8 / a0) / g;
+        synth_base(x, n, 800.0, 2.0, &r);
+        synth_osc(x, n, FS, f, a0, g, 3.0, t8 - 3.0, 0.0, 0.0);
+        synth_osc(x, n, FS, f, a8, -0.3, t8, 10.0 - t8, 0.0, 2.0 * M_PI * f * (t8 - 3.0));
+        for (int k = 0; k < 4; k++)
+            synth_ramp(x, n, FS, t8 + 0.1 + 0.4 * k, 0.03, -300.0);
+        for (size_t i = 0; i < n; i++)
+            q[i] = (float)x[i];
+        torsio_detect_reset(d);
+        size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
+        int nlong = 0;
+        for (size_t i = 0; i < ne; i++) {
+            const torsio_event *e = &ev[i];
+            if (e->kind != TORSIO_EV_TORSION || e->phase != TORSIO_EV_CLEARED ||
+                e->end - e->start < (int64_t)(0.5 * FS))
+                continue;
+            nlong++;
+            printf("  noise 2 A, seed %llu: %.2f-%.2f s, %.3f Hz (%.3f)\n",
+                   (unsigned long long)seed, (double)e->start / FS, (double)e->end / FS, e->freq_hz,
+                   f);
+            CHECK(fabs(e->freq_hz - f) <= 0.5, "seed %llu, event at %.2f s: %.3f Hz, the mode %.3f",
+                  (unsigned long long)seed, (double)e->start / FS, e->freq_hz, f);
+        }
+        CHECK(nlong > 0, "seed %llu: the oscillation flagged for 0.5 s or more",
+              (unsigned long long)seed);
+    }
     torsio_detect_destroy(d);
     free(x);
     free(q);
