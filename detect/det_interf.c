@@ -49,6 +49,8 @@ static double f1_now(const torsio_detector *det);
 static const double k_f1[4] = {1.0, 2.0, 6.0, 12.0}; /* the stator-frequency family */
 static void stator_still(torsio_detector *det, double med);
 static int member_near(const torsio_detector *det, double f);
+static int fam3_near(const torsio_detector *det, double f);
+static void fam3_add(torsio_detector *det, double r3, double r6);
 static int near_band(const torsio_detector *det, double f);
 static double moving_at(const torsio_detector *det, int64_t k, double *slope);
 static int stator_line(const torsio_detector *det, double f, double xpk, double pn);
@@ -670,6 +672,20 @@ static void stationary_lines(torsio_detector *det, double med)
                         keep_line(det, fmem);
                 }
             }
+            /* a line whose member at 3 f the probes showed (fam3_add: a supply's odd harmonic
+             * above the decimated band) is a supply family's line: cancelled (keep_line) as one
+             * with its member at f / 3 is (above), from the second frame of the settled average
+             * with the line's mean step slower than a moving line's; from then on the line is
+             * where the average puts it, and it stays a family line while it stands within
+             * STILL_HZ of there (the probes run only on a peak the cancellers leave over half
+             * the limit: on a cancelled line they lapse) */
+            if (fam3_near(det, f) && !slip_ctx && cnt >= 2 &&
+                fabs(st_step(sd, cnt)) < SWEEP_MIN_HZ_S * hop_s &&
+                (det->fam3_blk != det->fam3_kept || fabs(f - det->fam3_hz) < STILL_HZ)) {
+                keep_line(det, f);
+                det->fam3_hz = (float)f;
+                det->fam3_blk = det->fam3_kept = det->nblocks;
+            }
             if (mine || cnt < ST_FRAMES || !steady || slip_ctx || drifting ||
                 det_interf_explained(det, f))
                 continue;
@@ -977,6 +993,13 @@ static double f1_inf_to(const torsio_detector *det, int64_t t)
     const double L = (double)det->N * det->D; /* one block [input samples] */
     double dt = clampd((double)(t - det->f1_inf_at), 0.0, F1_EXTRAP * L) / det->fs;
     return det->f1_inf + det->f1_inf_rate * dt;
+}
+
+/* A line at f [Hz] whose member at 3 f a probe on the band's peak found within F1_HOLD_S */
+static int fam3_near(const torsio_detector *det, double f)
+{
+    return det->fam3_hz > 0.0f && fabs(f - det->fam3_hz) < fmax(FAM_TOL_HZ, 0.25 * det->res) &&
+           (double)(det->nblocks - det->fam3_blk) * det->H / det->fd <= F1_HOLD_S;
 }
 
 /* An f1 the probes inferred within F1_HOLD_S */
@@ -1361,6 +1384,72 @@ int det_probe_run_variant(torsio_detector *det, const float *q, size_t m, int va
  * line, drifting 0.23 Hz/s through the band (slower than a moving line), raised torsion 13 times
  * in 150 s (ctl17 quiet tune 000000). */
 #define PROBE_K (PEAK_K * M_LN2)
+#define FAM3_N                                                                                     \
+    256 /* probes summed at most (over 30 s at 5 kHz; then the sums are halved): a member that
+           takes longer than that to show is not told from a bias of the noise estimate */
+/* The probes on the band's peak add up the evidence of its member at 3 f. A supply family
+ * (50 + 150 Hz, 60 + 180 Hz: a transformer's magnetising current or a rectifier carries the odd
+ * harmonics of its supply) puts the member above the decimated band, where only the probes at
+ * the input rate see it, and a weak one in none of them alone (0.3 A at 150 Hz in 2.8 A of noise
+ * at 16 kHz: 3.6 x the noise per probe on average, ctl18 quiet tune 000003).
+ * - The test: the probes' 3 f powers over what the white noise gives, r_i, are independent
+ *   exponentials of mean 1 without a line (each probe covers its own block), so their sum over
+ *   n probes is Gamma(n, 1). A member when P(Gamma(n, 1) > sum) = e^-sum sum_{k < n} sum^k / k!
+ *   is under e^-PROBE_K, the chance of the one-probe test, with the largest r_i left out (n - 1
+ *   probes then): the member stands in more than one probe. The 2 f1 line of a wheel spinning
+ *   up passed 3 f of an oscillation in one probe (ctl15 eval tune 000034: r = 67, the next
+ *   probes on the peak 0.02-1.3; a canceller then sat 1.1 Hz from the oscillation).
+ * - Nothing may stand at 6 f, the even harmonic a supply's symmetric distortion does not make:
+ *   the 6 f sum within 3 standard deviations (sqrt n) of the noise's n. A line with lines at
+ *   3 f and 6 f is the stator family's 2 f1 with the inverter's 6 f1 and 12 f1, which moves with
+ *   the speed and is left to the inferred f1 (f1_infer), as before.
+ * - Probes on one peak: within a quarter of the probe's resolution of the first one (3 f then
+ *   within 3 / 4 of it, the probe's Hann main lobe) and within 2 F1_HOLD_S of the one before
+ *   (the probe follows an f1 it inferred for F1_HOLD_S in between). A probe on another peak, or
+ *   after a longer pause, starts afresh (std tune 000005: the 2 f1 line sweeping past 3 f in one
+ *   probe at 3.2 s was summed with the probes on an oscillation at 6.7 s).
+ * What it trades: a member at 3 f is also what a distortion of an oscillation makes (a
+ * quantiser's third harmonic); the line it explains is cancelled only once it has stood still in
+ * the averaged spectrum (stationary_lines), and the stress suite's distorted oscillations keep
+ * their flags. */
+static void fam3_add(torsio_detector *det, double r3, double r6)
+{
+    double tol = 0.25 * det->fs / (double)det->pr_L;
+    if (!(det->fam3_n > 0 && fabs(det->pr_f - det->fam3_f0) < tol &&
+          (double)(det->nblocks - det->fam3_at) * det->H / det->fd <= 2.0 * F1_HOLD_S)) {
+        det->fam3_n = 0;
+        det->fam3_s = det->fam6_s = det->fam3_sf = det->fam3_max = 0.0;
+        det->fam3_f0 = (float)det->pr_f;
+    }
+    if (det->fam3_n >= FAM3_N) {
+        det->fam3_n /= 2;
+        det->fam3_s *= 0.5;
+        det->fam6_s *= 0.5;
+        det->fam3_sf *= 0.5;
+    }
+    det->fam3_at = det->nblocks;
+    det->fam3_n++;
+    det->fam3_s += r3;
+    det->fam6_s += r6;
+    det->fam3_sf += det->pr_f;
+    det->fam3_max = fmax(det->fam3_max, r3);
+    /* (under its mean n the sum is no member: P > 1 / 2. Over it the series taken from its
+     * largest term, k = n - 1, down: each next term is (k / S) x the one before) */
+    const int n = det->fam3_n - 1;
+    const double S = det->fam3_s - det->fam3_max;
+    if (n < 1 || !(S > n) || !(det->fam6_s - (n + 1) < 3.0 * sqrt(n + 1.0)))
+        return;
+    double sum = 1.0, term = 1.0;
+    for (int k = n - 1; k > 0 && term > 1e-12; k--) {
+        term *= k / S;
+        sum += term;
+    }
+    if (-S + (n - 1) * log(S) - lgamma((double)n) + log(sum) < -PROBE_K) {
+        det->fam3_hz = (float)(det->fam3_sf / det->fam3_n);
+        det->fam3_blk = det->nblocks;
+    }
+}
+
 void det_probe_block(torsio_detector *det, const det_block *bk)
 {
     static const double mult[3] = {6.0, 12.0, 3.0};
@@ -1391,6 +1480,8 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
                            ? (creal(a) * creal(a) + cimag(a) * cimag(a)) / (det->pr_w2 * s2 * h * h)
                            : 0.0;
         }
+        if (det->pr_peak)
+            fam3_add(det, ratio[2], ratio[0]);
         for (int k = 0; k < 3; k++) {
             /* a line at 6 f is 18 f1, not 6 f1, when 6 f1 stands at 2 f too (f = 3 f1: f1 would
              * be read as 3 f1, its lines explained there and its real f1 line never) */
@@ -1421,6 +1512,7 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
     if (!det->pr_on)
         return;
     det->pr_f = follow ? f1 : bk->f_any;
+    det->pr_peak = !follow;
     det->pr_L = L;
     det->pr_n = 0;
     det->pr_w2 = 0.0;

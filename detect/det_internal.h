@@ -525,6 +525,16 @@ struct torsio_detector {
     float st_sd[8];
     float drift_hz, drift_rate, drift_amp;
     int64_t drift_at, drift_seen;
+    /* appended (fam18, det_interf.c fam3_add): 1 while the probe runs on the band's peak (not
+     * following an inferred f1); the probes on one peak so far (fam3_n; fam3_f0 the first one's
+     * frequency [Hz]), the sums of their 3 f and 6 f powers over the noise's and of their
+     * frequencies [Hz]; the line whose member at 3 f they showed [Hz] (0: none) and the block of
+     * the last showing, or of the last frame that kept the line (fam3_kept: then fam3_hz is
+     * where the averaged spectrum put it) */
+    int pr_peak, fam3_n;
+    float fam3_f0, fam3_hz;
+    double fam3_s, fam6_s, fam3_sf, fam3_max; /* (fam3_max: the largest 3 f power summed) */
+    int64_t fam3_blk, fam3_kept, fam3_at;     /* (fam3_at: the block of the last probe summed) */
 };
 
 /* What one block gives the decisions. */

@@ -48,7 +48,11 @@
  *     before the moving-line fit holds it: an oscillation from the first sample is flagged
  *     within 1 s;
  * 35. an f1 line whose inverter family the input-rate probes show only at the narrow-line
- *     test's chance (18-29 x the noise) is explained; without its family it is still flagged. */
+ *     test's chance (18-29 x the noise) is explained; without its family it is still flagged;
+ * 36. a stationary line whose member at 3 f (above the decimated band) is too weak for any one
+ *     probe is a supply family's line once the probes' sum shows the member: cancelled without
+ *     an event, and an oscillation beside it is flagged at its own frequency; without its
+ *     members it is still an unexplained line. */
 #include <pthread.h>
 
 #include "check.h"
@@ -409,6 +413,40 @@ static double weak_family(torsio_detector *d, double *x, float *q, int seed, int
     *nr = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(40.0));
     printf("   seed %d%s: %d raise(s), flag up %.2f s, %d unexplained\n", seed,
            family ? "" : " (no family)", *nr, up, nu);
+    return up;
+}
+
+/* Test 36's run: 40 s of a stationary pick-up line of 0.8 A at 56 Hz with its supply's odd
+ * harmonics 0.3 A at 3 f and 0.15 A at 5 f when family is set (ctl18 quiet tune 000003: 50 Hz
+ * 0.8 A, 150 Hz 0.3 A, 250 Hz 0.15 A in 2.8 A at 16 kHz) in 1.5 A rms (the same noise density
+ * at 5 kHz), and an oscillation of 0.6 A (3 x the limit) 7 Hz above the line over [25, 27) s
+ * when osc is set (shorter than a stationary line must stand); the torsion events
+ * marked unexplained (*nu), how long a torsion flag is up outside the oscillation [s] and the
+ * oscillation's raises at its own frequency (*no). */
+static double supply_family(torsio_detector *d, double *x, float *q, int seed, int family, int osc,
+                            int *nu, int *no)
+{
+    const size_t n = (size_t)(40 * FS);
+    const double f = 56.0;
+    rng rs = {3900u + (uint64_t)seed};
+    synth_base(x, n, 860, 1.5, &rs);
+    synth_osc(x, n, FS, f, 0.8, 0.0, 0.0, 40.0, 0.0, 0.3);
+    if (family) {
+        synth_osc(x, n, FS, 3.0 * f, 0.3, 0.0, 0.0, 40.0, 0.0, 1.1);
+        synth_osc(x, n, FS, 5.0 * f, 0.15, 0.0, 0.0, 40.0, 0.0, 2.0);
+    }
+    if (osc)
+        synth_osc(x, n, FS, f + 7.0, 0.6, 0.0, 25.0, 2.0, 0.1, 0.0);
+    size_t ne = run(d, x, q, n, ev);
+    double up = flag_up(ev, ne, 0.0, osc ? 25.0 : INFINITY, osc ? 27.5 : INFINITY, nu), tr, tc, fr;
+    *no = osc ? osc_events(ev, ne, f + 7.0, 25.0, 27.5, &tr, &tc, &fr) : 0;
+    printf("   seed %d%s%s: %d unexplained event(s), flag up %.2f s outside the oscillation, "
+           "%d raise(s)",
+           seed, family ? "" : " (lone line)", osc ? " + oscillation" : "", *nu, up,
+           count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(40.0)));
+    if (osc)
+        printf(", the oscillation's: %d (raised %.2f s, %.1f Hz)", *no, tr, fr);
+    printf("\n");
     return up;
 }
 
@@ -1940,6 +1978,32 @@ int main(void)
         CHECK(3 * nf <= nl, "an f1 line with its inverter family raised %d times (alone %d)", nf,
               nl);
         CHECK(nl >= 20, "an f1 line without its family raised only %d times in 4 runs", nl);
+    }
+
+    /* 36. (fam18, ctl18 quiet tune 000003, ctl17's 60 + 180 Hz) a stationary pick-up line
+     * whose supply family lies above it: the member at 3 f is above the decimated band, where
+     * only the input-rate probes see it, and reads a few times the noise per probe (never the
+     * one-probe test's PEAK_K ln 2). The probes on the line sum their 3 f powers; once the sum
+     * is over what the noise gives at the one-probe test's chance (Gamma(n, 1)), the line is a
+     * family line, cancelled without an event while it stands still. It fails on base18: one
+     * unexplained event on every seed, the flag up 39.4 s of 40. Now 2 seeds have none (up
+     * 1.4-3.0 s at start-up); on the third the line is nominated as an unexplained line
+     * (ST_FRAMES) before the sum shows the member, and an unexplained line stays one. The
+     * oscillation 7 Hz above the line is flagged at its own frequency; the line alone is still
+     * an unexplained line. */
+    printf("36. a 0.8 A line with its supply's 3 f and 5 f members in 1.5 A rms, 40 s\n");
+    {
+        int ok = 0, lone = 0, seen = 0, nu, no;
+        for (int seed = 0; seed < 3; seed++) {
+            ok += supply_family(d, x, q, seed, 1, 0, &nu, &no) < 8.0 && nu == 0;
+            supply_family(d, x, q, seed, 1, 1, &nu, &no);
+            seen += no >= 1;
+            supply_family(d, x, q, seed, 0, 0, &nu, &no);
+            lone += nu > 0;
+        }
+        CHECK(ok >= 2, "a line with its supply family flagged in %d/3", 3 - ok);
+        CHECK(seen == 3, "an oscillation beside a supply family's line missed in %d/3", 3 - seen);
+        CHECK(lone == 3, "a lone line not flagged as unexplained in %d/3", 3 - lone);
     }
 
     torsio_detect_destroy(d);
