@@ -3,7 +3,7 @@
  * sample chunks; state bytes per channel. Also the three-input variant (i1q, i1d, i1q*), and the
  * --phases path (phase transform alone, and phase transform + detector); last, i1q alone with a
  * commanded torque cycle throughout (the transient cleaning's cost).
- * Usage: detect_speed [seconds-per-run] */
+ * Usage: detect_speed [seconds-per-run [case]], case 0 .. 3 one of the four alone (for a profiler). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -165,11 +165,17 @@ int main(int argc, char **argv)
         execv("/proc/self/exe", argv);
     }
     double secs = argc > 1 ? atof(argv[1]) : 60.0;
-    bench(TORSIO_IN_IQ, 1, secs, 0);
-    bench(TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF, 3, secs, 0);
-    bench_phases(secs);
+    /* one case alone (0 .. 3 in the order below; for a profiler), else all */
+    const int only = argc > 2 ? atoi(argv[2]) : -1;
+    if (only < 0 || only == 0)
+        bench(TORSIO_IN_IQ, 1, secs, 0);
+    if (only < 0 || only == 1)
+        bench(TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF, 3, secs, 0);
+    if (only < 0 || only == 2)
+        bench_phases(secs);
     /* last, so that the lines before keep their places (/work/notes/tools/pairs.py reads them by
      * position) */
-    bench(TORSIO_IN_IQ, 1, secs, 1);
+    if (only < 0 || only == 3)
+        bench(TORSIO_IN_IQ, 1, secs, 1);
     return 0;
 }

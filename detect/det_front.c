@@ -130,10 +130,7 @@ static void do_fft(torsio_detector *det, int have_sum, double sum)
     for (int n = 0; n < NF; n++, t += 1.0)
         slope += ((double)fr[n] - mean) * t;
     slope /= det->fft_tt;
-    for (int n = 0; n < NF; n++) {
-        double x = (double)fr[n] - mean - slope * (n - tm);
-        det->fin[n] = x * (double)det->fwin[n];
-    }
+    (void)det_frame_out_variant(det->fin, fr, det->fwin, NF, mean, slope, -1);
     fftw_execute(det->plan);
     /* noise floor: median of input-referred bin powers, selected on their square roots (the
      * same order; a power of a 1e30 A input would overflow a float) */
@@ -240,6 +237,103 @@ static double complex line_update(torsio_detector *det, line_canc *l, double ar,
  * phasors and estimate in the loop subtracting the line before it, the last line's subtraction
  * in the window's loop. Every value is computed by the same operations in the same order as one
  * stage after the other would (the same bits). */
+/* v[n] = (v[n] - c0 - c1 t - c2 t^2) w[n], t = n dt - 1 (detrend_cancel without lines), and
+ * x = (fr[n] - mean - slope (n - tm)) w[n] into v (do_fft's frame): four samples a turn in AVX
+ * where the CPU has it, each sample by the same operations in the same order as the scalar loop
+ * (no FMA: each product and sum rounded on its own; n exact in double), so the same bits. */
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+typedef double v4df_f __attribute__((vector_size(32)));
+typedef float v4sf_w __attribute__((vector_size(16)));
+__attribute__((target("avx"))) static int trend_out_avx(double *v, const float *w, int N, double dt,
+                                                        double c0, double c1, double c2)
+{
+    const v4df_f four = {4, 4, 4, 4};
+    v4df_f nv = {0, 1, 2, 3};
+    int n = 0;
+    for (; n + 4 <= N; n += 4, nv += four) {
+        const v4df_f t = nv * dt - 1.0;
+        v4df_f x;
+        v4sf_w wf;
+        memcpy(&x, v + n, sizeof x);
+        memcpy(&wf, w + n, sizeof wf);
+        x = (x - c0 - c1 * t - c2 * t * t) * __builtin_convertvector(wf, v4df_f);
+        memcpy(v + n, &x, sizeof x);
+    }
+    return n;
+}
+
+__attribute__((target("avx"))) static int frame_out_avx(double *v, const float *fr, const float *w,
+                                                        int NF, double mean, double slope,
+                                                        double tm)
+{
+    const v4df_f four = {4, 4, 4, 4};
+    v4df_f nv = {0, 1, 2, 3};
+    int n = 0;
+    for (; n + 4 <= NF; n += 4, nv += four) {
+        v4sf_w xf, wf;
+        memcpy(&xf, fr + n, sizeof xf);
+        memcpy(&wf, w + n, sizeof wf);
+        const v4df_f x = __builtin_convertvector(xf, v4df_f) - mean - slope * (nv - tm);
+        const v4df_f y = x * __builtin_convertvector(wf, v4df_f);
+        memcpy(v + n, &y, sizeof y);
+    }
+    return n;
+}
+#define FRONT_AVX 1
+#else
+#define FRONT_AVX 0
+#endif
+
+/* 1: the AVX loop for this variant (-1 the fastest, 0 the scalar loop, 1 AVX), 0: the scalar
+ * loop, -1: AVX asked for where the CPU lacks it */
+static int out_avx(int variant)
+{
+#if FRONT_AVX
+    if (variant != 0 && __builtin_cpu_supports("avx"))
+        return 1;
+#endif
+    return variant > 0 ? -1 : 0;
+}
+
+/* trend_out_avx's loop in one variant (tests/detector/simd.c) */
+int det_trend_out_variant(double *v, const float *w, int N, double dt, double c0, double c1,
+                          double c2, int variant)
+{
+    const int avx = out_avx(variant);
+    if (avx < 0)
+        return -1;
+#if FRONT_AVX
+    int n = avx ? trend_out_avx(v, w, N, dt, c0, c1, c2) : 0;
+#else
+    int n = 0;
+#endif
+    for (; n < N; n++) {
+        double t = n * dt - 1.0;
+        v[n] = (v[n] - c0 - c1 * t - c2 * t * t) * (double)w[n];
+    }
+    return 0;
+}
+
+/* frame_out_avx's loop in one variant, as det_trend_out_variant */
+int det_frame_out_variant(double *v, const float *fr, const float *w, int NF, double mean,
+                          double slope, int variant)
+{
+    const double tm = 0.5 * (NF - 1);
+    const int avx = out_avx(variant);
+    if (avx < 0)
+        return -1;
+#if FRONT_AVX
+    int n = avx ? frame_out_avx(v, fr, w, NF, mean, slope, tm) : 0;
+#else
+    int n = 0;
+#endif
+    for (; n < NF; n++) {
+        double x = (double)fr[n] - mean - slope * (n - tm);
+        v[n] = x * (double)w[n];
+    }
+    return 0;
+}
+
 __attribute__((noinline)) static void detrend_cancel(torsio_detector *det, double *v, int N)
 {
     double m0 = 0, m1 = 0, m2 = 0, dt = 2.0 / (N - 1);
@@ -279,10 +373,7 @@ __attribute__((noinline)) static void detrend_cancel(torsio_detector *det, doubl
     double c1 = det->ginv[1][0] * m0 + det->ginv[1][1] * m1 + det->ginv[1][2] * m2;
     double c2 = det->ginv[2][0] * m0 + det->ginv[2][1] * m1 + det->ginv[2][2] * m2;
     if (!l) {
-        for (int n = 0; n < N; n++) {
-            double t = n * dt - 1.0;
-            v[n] = (v[n] - c0 - c1 * t - c2 * t * t) * (double)det->win[n];
-        }
+        (void)det_trend_out_variant(v, det->win, N, dt, c0, c1, c2, -1);
         return;
     }
     double ar = 0.0, ai = 0.0; /* acc += v[n] conj(r) */
@@ -895,8 +986,20 @@ decimate_body(torsio_detector *det, outbuf *o, const float *q, const float *d, s
         if (wide) {
             const float *t = det->taps + p * DEC_K;
             if (det->nch == 1) {
-                for (size_t j = 0; j < m; j++, t += DEC_K) {
-                    float xq = q[i + j];
+                /* two samples a turn (the same products and sums in the same order: fewer loop
+                 * instructions on the per-sample path) */
+                size_t j = 0;
+                for (; j + 2 <= m; j += 2, t += 2 * DEC_K) {
+                    const float x0 = q[i + j], x1 = q[i + j + 1];
+                    v8sf_f a = {x0, x0, x0, x0, x0, x0, x0, x0}, tw0, tw1;
+                    v8sf_f b = {x1, x1, x1, x1, x1, x1, x1, x1};
+                    memcpy(&tw0, t, sizeof tw0);
+                    memcpy(&tw1, t + DEC_K, sizeof tw1);
+                    qw += tw0 * a;
+                    qw += tw1 * b;
+                }
+                if (j < m) {
+                    const float xq = q[i + j];
                     v8sf_f x = {xq, xq, xq, xq, xq, xq, xq, xq}, tw;
                     memcpy(&tw, t, sizeof tw);
                     qw += tw * x;

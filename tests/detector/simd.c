@@ -239,10 +239,14 @@ static int lane_variants(rng *r)
         const int j = shortw ? (d.m_i + SLIP_HIST - SLIP_RECENT - 20) % SLIP_HIST : d.m_i;
         double ref[8];
         lane_reference(&d, j, n, ref);
-        for (int variant = -1; variant <= 1; variant++) {
+        for (int variant = -1; variant <= 2; variant++) {
             v2df s, st, ss;
             double sdq = 0.0, yl = 0.0;
             const int rc = det_lane_sums_variant(&d, j, n, &s, &st, &ss, &sdq, &yl, variant);
+            if (variant == 2 && rc != 0) {
+                CHECK(!__builtin_cpu_supports("avx"), "the AVX serial fit sums declined on AVX");
+                continue;
+            }
             if (variant == 1 && rc != 0) {
                 if (one && __builtin_cpu_supports("avx2"))
                     CHECK(0, "exact fit sums declined a window within one binade (top 0x%x)", top);
@@ -251,6 +255,15 @@ static int lane_variants(rng *r)
             }
             if (variant == 1)
                 taken++;
+            if (variant == 0) { /* i1d's serial sums (three inputs) over the same ring */
+                double a[3] = {0, 0, 0}, b[3] = {0, 0, 0};
+                const double y0 = d.mq[d.m_i];
+                (void)det_mdd_sums_variant(d.mq, j, n, y0, &a[0], &a[1], &a[2], 0);
+                if (det_mdd_sums_variant(d.mq, j, n, y0, &b[0], &b[1], &b[2], 1) == 0)
+                    CHECK(memcmp(a, b, sizeof a) == 0, "i1d sums, n %d: not bitwise the serial", n);
+                else
+                    CHECK(!__builtin_cpu_supports("avx2"), "the AVX2 i1d sums declined");
+            }
             const double got[8] = {s[0], s[1], st[0], st[1], ss[0], ss[1], sdq, yl};
             CHECK(rc == 0 && memcmp(got, ref, sizeof got) == 0,
                   "fit sums variant %d, n %d, %s: not bitwise the serial sums", variant, n,
@@ -450,6 +463,44 @@ static int phasor_same(rng *r)
     return n;
 }
 
+/* The trend's and the frame's output loops (det_front.c) in each variant against the scalar
+ * loop (variant 0), bit for bit: random lengths (tails of 1-3 past the quads), scales from
+ * subnormal to 1e300 (Inf and NaN in the products), signed zeros. Returns the variants that ran
+ * beside the scalar one. */
+static int out_variants(rng *r)
+{
+    static double v0[BLOCK_MAX], v1[BLOCK_MAX];
+    static float w[BLOCK_MAX], fr[BLOCK_MAX];
+    int ran = 0;
+    for (int trial = 0; trial < 2000; trial++) {
+        const int N = 1 + (int)(rng_next(r) % BLOCK_MAX);
+        const double scale = trial % 5 == 0 ? 1e-310 : (trial % 7 == 0 ? 1e300 : 100.0);
+        for (int n = 0; n < N; n++) {
+            v0[n] = trial % 13 == 0 ? -0.0 : scale * rng_gauss(r);
+            w[n] = (float)rng_unif(r);
+            fr[n] = (float)(trial % 11 == 0 ? 0.0 : 300.0 * rng_gauss(r));
+        }
+        const double c0 = rng_gauss(r) * scale, c1 = rng_gauss(r), c2 = rng_gauss(r) * 1e-3;
+        const double dt = 2.0 / (N > 1 ? N - 1 : 1), mean = rng_gauss(r), slope = rng_gauss(r);
+        for (int variant = 1; variant <= 1; variant++) {
+            memcpy(v1, v0, sizeof(double) * (size_t)N);
+            double ref[BLOCK_MAX];
+            memcpy(ref, v0, sizeof(double) * (size_t)N);
+            (void)det_trend_out_variant(ref, w, N, dt, c0, c1, c2, 0);
+            if (det_trend_out_variant(v1, w, N, dt, c0, c1, c2, variant) != 0)
+                continue;
+            CHECK(memcmp(v1, ref, sizeof(double) * (size_t)N) == 0,
+                  "trend output variant %d, N %d: not bitwise the scalar loop", variant, N);
+            (void)det_frame_out_variant(ref, fr, w, N, mean, slope, 0);
+            (void)det_frame_out_variant(v1, fr, w, N, mean, slope, variant);
+            CHECK(memcmp(v1, ref, sizeof(double) * (size_t)N) == 0,
+                  "frame output variant %d, N %d: not bitwise the scalar loop", variant, N);
+            ran = 1;
+        }
+    }
+    return ran;
+}
+
 int main(void)
 {
     rng r = {7};
@@ -487,6 +538,8 @@ int main(void)
     int lt = lane_variants(&r);
     int sl = slide_variants(&r);
     int dv = decimate_variants(&r);
+    const int ov = out_variants(&r);
+    CHECK(ov == 1 || !__builtin_cpu_supports("avx"), "the AVX output loops did not run");
     CHECK(phasor_same(&r) > 0, "no phasor compared");
     printf(
         "Goertzel variants run: %d, probe variants: %d, spike repair variants: %d, exact fit "
