@@ -69,23 +69,124 @@ double det_log_i0(double u)
     return u - 0.5 * log(u) + log(p);
 }
 
-/* k-th smallest of v[0..n) (v is used as scratch): quickselect partitioning into two buffers
- * without data-dependent branches (a branch on each comparison mispredicts half the time on
- * noise-floor values); the pivot is the median of three. */
-static float select_k(float *v, int n, int k)
+/* One partition of v[0..n) about p, in index order: those under p into lo, those over into hi
+ * (their counts into *nl, *nh; NaN and p itself in neither), without data-dependent branches (a
+ * branch on each comparison mispredicts half the time on noise-floor values). */
+static void part_plain(const float *v, int n, float p, float *lo, float *hi, int *nl, int *nh)
 {
-    float lo_b[NFFT_MAX / 2], hi_b[NFFT_MAX / 2];
+    int a = 0, b = 0;
+    for (int i = 0; i < n; i++) {
+        float x = v[i];
+        lo[a] = x;
+        hi[b] = x;
+        a += x < p;
+        b += x > p;
+    }
+    *nl = a, *nh = b;
+}
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#include <immintrin.h>
+/* The lanes of a mask of 8, in order, as 4-bit indices (lane 0 in the low nibble). */
+static const unsigned pack_lanes[256] = {
+    0x00000000u, 0x00000000u, 0x00000001u, 0x00000010u, 0x00000002u, 0x00000020u, 0x00000021u,
+    0x00000210u, 0x00000003u, 0x00000030u, 0x00000031u, 0x00000310u, 0x00000032u, 0x00000320u,
+    0x00000321u, 0x00003210u, 0x00000004u, 0x00000040u, 0x00000041u, 0x00000410u, 0x00000042u,
+    0x00000420u, 0x00000421u, 0x00004210u, 0x00000043u, 0x00000430u, 0x00000431u, 0x00004310u,
+    0x00000432u, 0x00004320u, 0x00004321u, 0x00043210u, 0x00000005u, 0x00000050u, 0x00000051u,
+    0x00000510u, 0x00000052u, 0x00000520u, 0x00000521u, 0x00005210u, 0x00000053u, 0x00000530u,
+    0x00000531u, 0x00005310u, 0x00000532u, 0x00005320u, 0x00005321u, 0x00053210u, 0x00000054u,
+    0x00000540u, 0x00000541u, 0x00005410u, 0x00000542u, 0x00005420u, 0x00005421u, 0x00054210u,
+    0x00000543u, 0x00005430u, 0x00005431u, 0x00054310u, 0x00005432u, 0x00054320u, 0x00054321u,
+    0x00543210u, 0x00000006u, 0x00000060u, 0x00000061u, 0x00000610u, 0x00000062u, 0x00000620u,
+    0x00000621u, 0x00006210u, 0x00000063u, 0x00000630u, 0x00000631u, 0x00006310u, 0x00000632u,
+    0x00006320u, 0x00006321u, 0x00063210u, 0x00000064u, 0x00000640u, 0x00000641u, 0x00006410u,
+    0x00000642u, 0x00006420u, 0x00006421u, 0x00064210u, 0x00000643u, 0x00006430u, 0x00006431u,
+    0x00064310u, 0x00006432u, 0x00064320u, 0x00064321u, 0x00643210u, 0x00000065u, 0x00000650u,
+    0x00000651u, 0x00006510u, 0x00000652u, 0x00006520u, 0x00006521u, 0x00065210u, 0x00000653u,
+    0x00006530u, 0x00006531u, 0x00065310u, 0x00006532u, 0x00065320u, 0x00065321u, 0x00653210u,
+    0x00000654u, 0x00006540u, 0x00006541u, 0x00065410u, 0x00006542u, 0x00065420u, 0x00065421u,
+    0x00654210u, 0x00006543u, 0x00065430u, 0x00065431u, 0x00654310u, 0x00065432u, 0x00654320u,
+    0x00654321u, 0x06543210u, 0x00000007u, 0x00000070u, 0x00000071u, 0x00000710u, 0x00000072u,
+    0x00000720u, 0x00000721u, 0x00007210u, 0x00000073u, 0x00000730u, 0x00000731u, 0x00007310u,
+    0x00000732u, 0x00007320u, 0x00007321u, 0x00073210u, 0x00000074u, 0x00000740u, 0x00000741u,
+    0x00007410u, 0x00000742u, 0x00007420u, 0x00007421u, 0x00074210u, 0x00000743u, 0x00007430u,
+    0x00007431u, 0x00074310u, 0x00007432u, 0x00074320u, 0x00074321u, 0x00743210u, 0x00000075u,
+    0x00000750u, 0x00000751u, 0x00007510u, 0x00000752u, 0x00007520u, 0x00007521u, 0x00075210u,
+    0x00000753u, 0x00007530u, 0x00007531u, 0x00075310u, 0x00007532u, 0x00075320u, 0x00075321u,
+    0x00753210u, 0x00000754u, 0x00007540u, 0x00007541u, 0x00075410u, 0x00007542u, 0x00075420u,
+    0x00075421u, 0x00754210u, 0x00007543u, 0x00075430u, 0x00075431u, 0x00754310u, 0x00075432u,
+    0x00754320u, 0x00754321u, 0x07543210u, 0x00000076u, 0x00000760u, 0x00000761u, 0x00007610u,
+    0x00000762u, 0x00007620u, 0x00007621u, 0x00076210u, 0x00000763u, 0x00007630u, 0x00007631u,
+    0x00076310u, 0x00007632u, 0x00076320u, 0x00076321u, 0x00763210u, 0x00000764u, 0x00007640u,
+    0x00007641u, 0x00076410u, 0x00007642u, 0x00076420u, 0x00076421u, 0x00764210u, 0x00007643u,
+    0x00076430u, 0x00076431u, 0x00764310u, 0x00076432u, 0x00764320u, 0x00764321u, 0x07643210u,
+    0x00000765u, 0x00007650u, 0x00007651u, 0x00076510u, 0x00007652u, 0x00076520u, 0x00076521u,
+    0x00765210u, 0x00007653u, 0x00076530u, 0x00076531u, 0x00765310u, 0x00076532u, 0x00765320u,
+    0x00765321u, 0x07653210u, 0x00007654u, 0x00076540u, 0x00076541u, 0x00765410u, 0x00076542u,
+    0x00765420u, 0x00765421u, 0x07654210u, 0x00076543u, 0x00765430u, 0x00765431u, 0x07654310u,
+    0x00765432u, 0x07654320u, 0x07654321u, 0x76543210u,
+};
+
+/* part_plain eight at a time: each comparison's lanes packed to the front in order (the same
+ * elements in the same order as part_plain writes them; ordered comparisons, so NaN in neither),
+ * then the tail one by one. lo and hi have room for 7 floats past n (the packed stores are
+ * whole vectors). */
+__attribute__((target("avx2,popcnt"))) static void part_avx2(const float *v, int n, float p,
+                                                             float *lo, float *hi, int *nl, int *nh)
+{
+    const __m256 pv = _mm256_set1_ps(p);
+    const __m256i sh = _mm256_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28), m7 = _mm256_set1_epi32(7);
+    int a = 0, b = 0, i = 0;
+    for (; i + 8 <= n; i += 8) {
+        const __m256 x = _mm256_loadu_ps(v + i);
+        const unsigned ml = (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(x, pv, _CMP_LT_OQ));
+        const unsigned mh = (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(x, pv, _CMP_GT_OQ));
+        const __m256i il =
+            _mm256_and_si256(_mm256_srlv_epi32(_mm256_set1_epi32((int)pack_lanes[ml]), sh), m7);
+        const __m256i ih =
+            _mm256_and_si256(_mm256_srlv_epi32(_mm256_set1_epi32((int)pack_lanes[mh]), sh), m7);
+        _mm256_storeu_ps(lo + a, _mm256_permutevar8x32_ps(x, il));
+        _mm256_storeu_ps(hi + b, _mm256_permutevar8x32_ps(x, ih));
+        a += __builtin_popcount(ml);
+        b += __builtin_popcount(mh);
+    }
+    for (; i < n; i++) {
+        float x = v[i];
+        lo[a] = x;
+        hi[b] = x;
+        a += x < p;
+        b += x > p;
+    }
+    *nl = a, *nh = b;
+}
+#define SELECT_AVX2 1
+#else
+#define SELECT_AVX2 0
+#endif
+
+/* k-th smallest of v[0..n), n <= NFFT_MAX / 2 (v is used as scratch): quickselect partitioning
+ * into two buffers; the pivot is the median of three. variant -1: the fastest partition the CPU
+ * has, 0: the scalar one, 1: AVX2 (NaN returned where the CPU lacks it); all the same value. */
+float det_select_k_variant(float *v, int n, int k, int variant)
+{
+    float lo_b[NFFT_MAX / 2 + 8], hi_b[NFFT_MAX / 2 + 8];
+    int avx2 = 0;
+#if SELECT_AVX2
+    avx2 = variant != 0 && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("popcnt");
+#endif
+    if (variant > 0 && !avx2)
+        return NAN;
     while (n > 2) {
         float a = v[0], b = v[n / 2], c = v[n - 1];
         float p = a < b ? (b < c ? b : (a < c ? c : a)) : (a < c ? a : (b < c ? c : b));
-        int nl = 0, nh = 0, ne;
-        for (int i = 0; i < n; i++) {
-            float x = v[i];
-            lo_b[nl] = x;
-            hi_b[nh] = x;
-            nl += x < p;
-            nh += x > p;
-        }
+        int nl, nh, ne;
+#if SELECT_AVX2
+        if (avx2)
+            part_avx2(v, n, p, lo_b, hi_b, &nl, &nh);
+        else
+#endif
+            part_plain(v, n, p, lo_b, hi_b, &nl, &nh);
         ne = n - nl - nh; /* equal to the pivot */
         if (k < nl) {
             memcpy(v, lo_b, sizeof(float) * (size_t)nl);
@@ -147,7 +248,7 @@ static void do_fft(torsio_detector *det, int have_sum, double sum)
     }
     if (cnt < 3)
         return;
-    double med = (double)select_k(scratch, cnt, cnt / 2);
+    double med = (double)det_select_k_variant(scratch, cnt, cnt / 2, -1);
     med *= med;
     det->fl_bins = cnt;
     /* the floor is the mean of this frame's and the previous frame's median (up as fast as

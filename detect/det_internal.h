@@ -616,6 +616,10 @@ DET_HIDDEN int det_goertzel(const double *v, int N, const double *c, int nb, dou
  * n < N (detrend_cancel without lines); and the FFT frame's: v[n] = (fr[n] - mean - slope (n -
  * tm)) w[n], tm = (NF - 1) / 2, n < NF (do_fft). Variant -1 the fastest, 0 the scalar loop, 1 AVX
  * quads (-1 returned where the CPU lacks AVX), all bitwise equal. */
+/* The k-th smallest of v[0..n) (0 <= k < n <= NFFT_MAX / 2; v is scratch), do_fft's noise-floor
+ * median, by quickselect: variant -1 the fastest partition the CPU has, 0 the scalar one, 1 AVX2
+ * (NaN returned where the CPU lacks AVX2 or POPCNT); all the same bits. */
+DET_HIDDEN float det_select_k_variant(float *v, int n, int k, int variant);
 DET_HIDDEN int det_trend_out_variant(double *v, const float *w, int N, double dt, double c0,
                                      double c1, double c2, int variant);
 DET_HIDDEN int det_frame_out_variant(double *v, const float *fr, const float *w, int NF,

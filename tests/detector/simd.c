@@ -501,6 +501,32 @@ static int out_variants(rng *r)
     return ran;
 }
 
+/* do_fft's median selection (det_select_k_variant) with the AVX2 partition against the scalar
+ * one: random lengths and ranks, ties (values on a coarse grid), signed zeros, NaN; the same
+ * bits. Returns 1 when the AVX2 variant ran. */
+static int select_variants(rng *r)
+{
+    int ran = 0;
+    for (int trial = 0; trial < 4000; trial++) {
+        float a[NFFT_MAX / 2], b[NFFT_MAX / 2];
+        const int n = 1 + (int)(rng_next(r) % (NFFT_MAX / 2)), k = (int)(rng_next(r) % (uint64_t)n);
+        for (int i = 0; i < n; i++) {
+            const double g = fabs(rng_gauss(r));
+            a[i] = trial % 3 == 0 ? (float)floor(4.0 * g) : (float)g;
+            if (trial % 5 == 0 && rng_next(r) % 9 == 0)
+                a[i] = rng_next(r) % 2 ? -0.0f : NAN;
+        }
+        memcpy(b, a, sizeof(float) * (size_t)n);
+        const float x = det_select_k_variant(a, n, k, 0), y = det_select_k_variant(b, n, k, 1);
+        if (isnan(y) && !__builtin_cpu_supports("avx2"))
+            continue;
+        ran = 1;
+        CHECK(memcmp(&x, &y, sizeof x) == 0, "median selection, n %d, k %d: %g against %g", n, k,
+              (double)x, (double)y);
+    }
+    return ran;
+}
+
 int main(void)
 {
     rng r = {7};
@@ -539,6 +565,8 @@ int main(void)
     int sl = slide_variants(&r);
     int dv = decimate_variants(&r);
     const int ov = out_variants(&r);
+    CHECK(select_variants(&r) == 1 || !__builtin_cpu_supports("avx2"),
+          "the AVX2 median selection did not run");
     CHECK(ov == 1 || !__builtin_cpu_supports("avx"), "the AVX output loops did not run");
     CHECK(phasor_same(&r) > 0, "no phasor compared");
     printf(
