@@ -612,14 +612,14 @@ DET_HIDDEN double det_log_i0(double u);
  * CPU has, 0: SSE2 lanes, 1: AVX lanes (-1 returned where the CPU lacks AVX), all bitwise equal. */
 DET_HIDDEN int det_goertzel(const double *v, int N, const double *c, int nb, double *s1, double *s2,
                             int variant);
-/* The block's trend out and its window on: v[n] = (v[n] - c0 - c1 t - c2 t^2) w[n], t = n dt - 1,
- * n < N (detrend_cancel without lines); and the FFT frame's: v[n] = (fr[n] - mean - slope (n -
- * tm)) w[n], tm = (NF - 1) / 2, n < NF (do_fft). Variant -1 the fastest, 0 the scalar loop, 1 AVX
- * quads (-1 returned where the CPU lacks AVX), all bitwise equal. */
 /* The k-th smallest of v[0..n) (0 <= k < n <= NFFT_MAX / 2; v is scratch), do_fft's noise-floor
  * median, by quickselect: variant -1 the fastest partition the CPU has, 0 the scalar one, 1 AVX2
  * (NaN returned where the CPU lacks AVX2 or POPCNT); all the same bits. */
 DET_HIDDEN float det_select_k_variant(float *v, int n, int k, int variant);
+/* The block's trend out and its window on: v[n] = (v[n] - c0 - c1 t - c2 t^2) w[n], t = n dt - 1,
+ * n < N (detrend_cancel without lines); and the FFT frame's: v[n] = (fr[n] - mean - slope (n -
+ * tm)) w[n], tm = (NF - 1) / 2, n < NF (do_fft). Variant -1 the fastest, 0 the scalar loop, 1 AVX
+ * quads (-1 returned where the CPU lacks AVX), all bitwise equal. */
 DET_HIDDEN int det_trend_out_variant(double *v, const float *w, int N, double dt, double c0,
                                      double c1, double c2, int variant);
 DET_HIDDEN int det_frame_out_variant(double *v, const float *fr, const float *w, int NF,
@@ -675,16 +675,9 @@ DET_HIDDEN void det_decide_mean(torsio_detector *det, outbuf *o, double mq, doub
  * smoothed i1q, each less its mean at det->m_i; with sdq, the sum of squares of i1q's increments
  * into *sdq, which holds 0 on entry; the last i1q mean less its z0 into *ylast) in one variant:
  * -1 the fastest, 0 the serial sums, 1 the exact sums in any order (-1 returned where the window
- * is not within one binade or the CPU lacks AVX2), 2 the serial sums in AVX2 quads (-1 returned
- * where the CPU lacks AVX2 or n is not a multiple of 4); all bitwise equal. */
+ * is not within one binade or the CPU lacks AVX2); all bitwise equal. */
 DET_HIDDEN int det_lane_sums_variant(const torsio_detector *det, int j, int n, v2df *s, v2df *st,
                                      v2df *ss, double *sdq, double *ylast, int variant);
-/* det_decide_mean's serial sums of i1d over n means of det->mdd (m) from ring index j, each less
- * y0, added to *sy (sum y), *sty (sum k y), *syy (sum y^2) one mean after the other: variant -1
- * the fastest, 0 the scalar loop, 1 AVX2 quads (-1 returned where the CPU lacks AVX2 or n is not
- * a multiple of 4), all bitwise equal. */
-DET_HIDDEN int det_mdd_sums_variant(const float *m, int j, int n, double y0, double *sy,
-                                    double *sty, double *syy, int variant);
 /* One 10 ms mean into the ring as det_decide_mean puts it (mq, and mu for its smoothed slot),
  * the slid exact sums with it; then, with a full ring, the long fit's sums over the oldest
  * SLIP_HIST - SLIP_RECENT means as det_decide_mean takes them, as det_lane_sums_variant's

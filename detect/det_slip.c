@@ -248,6 +248,8 @@
 #define N_DROP  N_OF(((torsio_detector *)0)->drop_prev)
 #define N_DU    N_OF(((torsio_detector *)0)->du_prev)
 
+_Static_assert((SLIP_HIST & (SLIP_HIST - 1)) == 0, "the slip ring is indexed by a mask");
+
 /* The sums of a linear fit over n means of the ring from index j for i1q and the smoothed i1q
  * side by side in two double lanes, each mean less z0 (the lanes' sums run in the same order as
  * one channel at a time); with sdq, also the sum of squares of i1q's increments. Returns the
@@ -273,142 +275,6 @@ static inline double lane_sums(const torsio_detector *det, int j, int n, v2df z0
     }
     *s = s_, *st = st_, *ss = ss_;
     return ylast;
-}
-
-_Static_assert((SLIP_HIST & (SLIP_HIST - 1)) == 0, "the slip ring is indexed by a mask");
-
-#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
-typedef double v4df_l __attribute__((vector_size(32)));
-typedef float v4sf_l __attribute__((vector_size(16)));
-
-/* n floats of the ring from index j, in time order, into quads (n a multiple of 4, <= SLIP_HIST). */
-static inline void ring_quads(const float *ring, int j, int n, v4sf_l *f)
-{
-    for (int q = 0; q < n / 4; q++) {
-        const int i = (j + 4 * q) & (SLIP_HIST - 1);
-        if (i + 4 <= SLIP_HIST) {
-            memcpy(&f[q], ring + i, sizeof f[q]);
-        } else {
-            for (int l = 0; l < 4; l++)
-                f[q][l] = ring[(i + l) & (SLIP_HIST - 1)];
-        }
-    }
-}
-
-/* lane_sums in AVX quads (round 18), the same additions of the same terms in the same order, lane
- * by lane: per mean k, {s_q, s_u, st_q, st_u} += {1, 1, k, k} {y_q, y_u, y_q, y_u} (1 y is y,
- * NaN payloads, -0 and subnormals included: no flush to zero here) and {ss_q, ss_u, sdq, 0} +=
- * the square of {y_q, y_u, y_q - y_q,k-1, 0}: two products and two sums a mean instead of five,
- * three and a serial scalar chain, the window's means converted and differenced four at a time.
- * The first mean adds +0 to sdq's lane in place of no increment: the same bits from the second
- * mean on (-0 + +0 is +0, as -0 plus the first square, itself +0 or more, would be; NaN stays
- * NaN), so n >= 2 here. n a multiple of 4 (the long fit's 44, the short one's 20), else 0
- * returned and nothing written (lane_sums then runs). */
-__attribute__((target("avx2"))) static int lane_sums_avx(const torsio_detector *det, int j, int n,
-                                                         v2df z0, v2df *s, v2df *st, v2df *ss,
-                                                         double *sdq, double *ylast)
-{
-    if (n % 4 != 0 || n < 4 || n > SLIP_HIST)
-        return 0;
-    v4sf_l fq[SLIP_HIST / 4], fu[SLIP_HIST / 4];
-    ring_quads(det->mq, j, n, fq);
-    ring_quads(det->mu, j, n, fu);
-    const v4df_l zq = {z0[0], z0[0], z0[0], z0[0]}, zu = {z0[1], z0[1], z0[1], z0[1]};
-    const v4df_l zero = {0, 0, 0, 0}, step = {0, 0, 1, 1};
-    v4df_l a = zero, b = {0.0, 0.0, sdq ? *sdq : 0.0, 0.0}, kv = {1, 1, 0, 0};
-    v4df_l prev = zero; /* the quad before (its lane 3: the mean before) */
-    for (int q = 0; q < n / 4; q++) {
-        const v4df_l yq = __builtin_convertvector(fq[q], v4df_l) - zq;
-        const v4df_l yu = __builtin_convertvector(fu[q], v4df_l) - zu;
-        v4df_l d = yq - __builtin_shufflevector(prev, yq, 3, 4, 5, 6);
-        if (q == 0)
-            d[0] = 0.0;
-        prev = yq;
-        const v4df_l lo = __builtin_shufflevector(yq, yu, 0, 4, 2, 6);  /* q0 u0 q2 u2 */
-        const v4df_l hi = __builtin_shufflevector(yq, yu, 1, 5, 3, 7);  /* q1 u1 q3 u3 */
-        const v4df_l dl = __builtin_shufflevector(d, zero, 0, 4, 2, 6); /* d0 0 d2 0 */
-        const v4df_l dh = __builtin_shufflevector(d, zero, 1, 5, 3, 7); /* d1 0 d3 0 */
-        const v4df_l y0 = __builtin_shufflevector(lo, lo, 0, 1, 0, 1),
-                     e0 = __builtin_shufflevector(lo, dl, 0, 1, 4, 5);
-        const v4df_l y1 = __builtin_shufflevector(hi, hi, 0, 1, 0, 1),
-                     e1 = __builtin_shufflevector(hi, dh, 0, 1, 4, 5);
-        const v4df_l y2 = __builtin_shufflevector(lo, lo, 2, 3, 2, 3),
-                     e2 = __builtin_shufflevector(lo, dl, 2, 3, 6, 7);
-        const v4df_l y3 = __builtin_shufflevector(hi, hi, 2, 3, 2, 3),
-                     e3 = __builtin_shufflevector(hi, dh, 2, 3, 6, 7);
-        a += kv * y0, b += e0 * e0, kv += step;
-        a += kv * y1, b += e1 * e1, kv += step;
-        a += kv * y2, b += e2 * e2, kv += step;
-        a += kv * y3, b += e3 * e3, kv += step;
-    }
-    *s = (v2df){a[0], a[1]}, *st = (v2df){a[2], a[3]}, *ss = (v2df){b[0], b[1]};
-    if (sdq)
-        *sdq = b[2];
-    *ylast = prev[3];
-    return 1;
-}
-
-/* det_decide_mean's serial sums of i1q's companion i1d over n means (a multiple of 4) from ring
- * index j less y0 (with three inputs, where the slid sums decline): {sy, sty, syy} += {1, k, y} y
- * lane by lane, the same operations in the same order as one sum after the other. 0 and nothing
- * written for another n. */
-__attribute__((target("avx2"))) static int mdd_sums_avx(const float *m, int j, int n, double y0,
-                                                        double *sy, double *sty, double *syy)
-{
-    if (n % 4 != 0 || n < 4 || n > SLIP_HIST)
-        return 0;
-    v4sf_l f[SLIP_HIST / 4];
-    ring_quads(m, j, n, f);
-    const v4df_l z = {y0, y0, y0, y0}, step = {0, 1, 0, 0};
-    v4df_l acc = {*sy, *sty, *syy, 0.0}, kv = {1, 0, 0, 0};
-    for (int q = 0; q < n / 4; q++) {
-        const v4df_l y = __builtin_convertvector(f[q], v4df_l) - z;
-        for (int l = 0; l < 4; l++) {
-            const v4df_l yv = {y[l], y[l], y[l], 0.0};
-            v4df_l k = kv;
-            k[2] = y[l];
-            acc += k * yv;
-            kv += step;
-        }
-    }
-    *sy = acc[0], *sty = acc[1], *syy = acc[2];
-    return 1;
-}
-#define SLIP_AVX_SERIAL 1
-#else
-#define SLIP_AVX_SERIAL 0
-#endif
-
-/* det_decide_mean's serial sums of i1d in one variant (tests/detector/simd.c): -1 the fastest, 0
- * one sum after the other, 1 mdd_sums_avx (-1 returned where the CPU or n does not allow it). */
-int det_mdd_sums_variant(const float *m, int j, int n, double y0, double *sy, double *sty,
-                         double *syy, int variant)
-{
-#if SLIP_AVX_SERIAL
-    if (variant != 0 && __builtin_cpu_supports("avx2") && mdd_sums_avx(m, j, n, y0, sy, sty, syy))
-        return 0;
-#endif
-    if (variant > 0)
-        return -1;
-    for (int k = 0; k < n; k++) {
-        double y = m[(j + k) & (SLIP_HIST - 1)] - y0;
-        *sy += y;
-        *sty += k * y;
-        *syy += y * y;
-    }
-    return 0;
-}
-
-/* lane_sums, in AVX2 quads where the CPU has AVX2 (the same bits). */
-static inline double lane_sums_any(const torsio_detector *det, int j, int n, v2df z0, v2df *s,
-                                   v2df *st, v2df *ss, double *sdq)
-{
-#if SLIP_AVX_SERIAL
-    double ylast;
-    if (__builtin_cpu_supports("avx2") && lane_sums_avx(det, j, n, z0, s, st, ss, sdq, &ylast))
-        return ylast;
-#endif
-    return lane_sums(det, j, n, z0, s, st, ss, sdq);
 }
 
 /* The same sums in any order where they are exact (round 10): when the window's floats and z0
@@ -528,12 +394,11 @@ static inline double fit_sums(const torsio_detector *det, int j, int n, v2df *s,
     if (lane_sums_exact(det, j, n, s, st, ss, sdq, &ylast))
         return ylast;
     const v2df z0 = {det->mq[det->m_i], det->mu[det->m_i]};
-    return lane_sums_any(det, j, n, z0, s, st, ss, sdq);
+    return lane_sums(det, j, n, z0, s, st, ss, sdq);
 }
 
 /* lane_sums in one variant (tests/detector/simd.c): -1 the fastest, 0 the serial sums, 1 the
- * exact sums, 2 the serial sums in AVX quads (-1 returned where the window or the CPU does not
- * allow them) */
+ * exact sums (-1 returned where the window or the CPU does not allow them) */
 int det_lane_sums_variant(const torsio_detector *det, int j, int n, v2df *s, v2df *st, v2df *ss,
                           double *sdq, double *ylast, int variant)
 {
@@ -541,16 +406,9 @@ int det_lane_sums_variant(const torsio_detector *det, int j, int n, v2df *s, v2d
         *ylast = fit_sums(det, j, n, s, st, ss, sdq);
         return 0;
     }
-    if (variant == 1)
+    if (variant > 0)
         return lane_sums_exact(det, j, n, s, st, ss, sdq, ylast) ? 0 : -1;
     const v2df z0 = {det->mq[det->m_i], det->mu[det->m_i]};
-    if (variant == 2) {
-#if SLIP_AVX_SERIAL
-        if (__builtin_cpu_supports("avx2") && lane_sums_avx(det, j, n, z0, s, st, ss, sdq, ylast))
-            return 0;
-#endif
-        return -1;
-    }
     *ylast = lane_sums(det, j, n, z0, s, st, ss, sdq);
     return 0;
 }
@@ -690,7 +548,7 @@ static inline int long_sums(const torsio_detector *det, v2df *s, v2df *st, v2df 
         return 1;
     }
     const v2df z0 = {det->mq[j], det->mu[j]};
-    *ylast = lane_sums_any(det, j, XS_N, z0, s, st, ss, sdq);
+    *ylast = lane_sums(det, j, XS_N, z0, s, st, ss, sdq);
     return 0;
 }
 
@@ -1026,7 +884,15 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         }
         if (det->nch > 1 &&
             !xs_sums(&det->xs[2], det->mdd, det->m_i, &sy[1], &sty[1], &syy[1], NULL)) {
-            (void)det_mdd_sums_variant(det->mdd, det->m_i, nb, y0[1], &sy[1], &sty[1], &syy[1], -1);
+            int j = det->m_i;
+            for (int k = 0; k < nb; k++) {
+                double y_1 = det->mdd[j] - y0[1];
+                sy[1] += y_1;
+                sty[1] += k * y_1;
+                syy[1] += y_1 * y_1;
+                if (++j == SLIP_HIST)
+                    j = 0;
+            }
         }
     }
     for (int c = 0; c < det->nch + bend_ok; c++) {

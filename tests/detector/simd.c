@@ -239,14 +239,10 @@ static int lane_variants(rng *r)
         const int j = shortw ? (d.m_i + SLIP_HIST - SLIP_RECENT - 20) % SLIP_HIST : d.m_i;
         double ref[8];
         lane_reference(&d, j, n, ref);
-        for (int variant = -1; variant <= 2; variant++) {
+        for (int variant = -1; variant <= 1; variant++) {
             v2df s, st, ss;
             double sdq = 0.0, yl = 0.0;
             const int rc = det_lane_sums_variant(&d, j, n, &s, &st, &ss, &sdq, &yl, variant);
-            if (variant == 2 && rc != 0) {
-                CHECK(!__builtin_cpu_supports("avx"), "the AVX serial fit sums declined on AVX");
-                continue;
-            }
             if (variant == 1 && rc != 0) {
                 if (one && __builtin_cpu_supports("avx2"))
                     CHECK(0, "exact fit sums declined a window within one binade (top 0x%x)", top);
@@ -255,15 +251,6 @@ static int lane_variants(rng *r)
             }
             if (variant == 1)
                 taken++;
-            if (variant == 0) { /* i1d's serial sums (three inputs) over the same ring */
-                double a[3] = {0, 0, 0}, b[3] = {0, 0, 0};
-                const double y0 = d.mq[d.m_i];
-                (void)det_mdd_sums_variant(d.mq, j, n, y0, &a[0], &a[1], &a[2], 0);
-                if (det_mdd_sums_variant(d.mq, j, n, y0, &b[0], &b[1], &b[2], 1) == 0)
-                    CHECK(memcmp(a, b, sizeof a) == 0, "i1d sums, n %d: not bitwise the serial", n);
-                else
-                    CHECK(!__builtin_cpu_supports("avx2"), "the AVX2 i1d sums declined");
-            }
             const double got[8] = {s[0], s[1], st[0], st[1], ss[0], ss[1], sdq, yl};
             CHECK(rc == 0 && memcmp(got, ref, sizeof got) == 0,
                   "fit sums variant %d, n %d, %s: not bitwise the serial sums", variant, n,
