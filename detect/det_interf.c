@@ -1480,7 +1480,11 @@ void det_probe_block(torsio_detector *det, const det_block *bk)
                            ? (creal(a) * creal(a) + cimag(a) * cimag(a)) / (det->pr_w2 * s2 * h * h)
                            : 0.0;
         }
-        if (det->pr_peak)
+        /* (only without a stator frequency given: through --phases, with f1 given, the rule
+         * cost 6 labels and 2 false flags on ctl18 eval tune, 2 and 2 on ctl17, 1 false flag
+         * on ctl16; a canceller on the 50 Hz line took in a 6.4 A oscillation at 49.8 Hz,
+         * ctl18 eval tune 000049) */
+        if (det->pr_peak && !(det->f1_hz > 0.0))
             fam3_add(det, ratio[2], ratio[0]);
         for (int k = 0; k < 3; k++) {
             /* a line at 6 f is 18 f1, not 6 f1, when 6 f1 stands at 2 f too (f = 3 f1: f1 would
