@@ -1318,6 +1318,13 @@ int torsio_cmd_detect(int argc, char **argv)
                                              "sum to zero)"
                                            : "; two sensors cannot rebuild them: i1q is wrong "
                                              "there (a larger range, or all three phases)");
+            if (ps.stuck)
+                torsio_err(CMD,
+                           "warning: %s: %llu frames (%.2f %%) have one phase current stuck at "
+                           "one value while the other two moved (a sensor's lead off, a frozen "
+                           "channel); rebuilt from the other two phases (the three sum to zero)",
+                           name, (unsigned long long)ps.stuck,
+                           100.0 * (double)ps.stuck / (double)pos);
             /* the acquisition's frames reach the detector as a gap: not the recording's */
             st.nonfinite -= (uint64_t)acq_frames;
             if (acq_frames > 0 && st.gaps > 0)

@@ -69,9 +69,40 @@
                          fewer) repeats no value by chance: its extreme met RAIL_RUN times again,
                          in a row or not, is the range (the PWM ripple on the clip level touches
                          it in single frames at first, a clip a run in a row waits for) */
-#define ZS_TAU_S 1.0  /* [s] time constant of the zero sequence's mean (the offsets' sum) */
-#define N_MULT   4
-#define N_HARM   (2 * N_MULT)
+#define STUCK_S                                                                                    \
+    1e-3 /* [s] ... and lasts this long at least (the detector holds a bad run that short like a
+            repaired spike, det_cond.c GAP_HOLD_S; FILL_S): the inverter's ripple and noise make
+            local extrema where a quantised phase repeats a value far from its peak, 0.6 ms at
+            most (3 frames at 5 kHz) on the 24 quiet and 90 eval phase-current TUNE traces of
+            ctl17 and ctl18 looked at */
+#define ZS_TAU_S 1.0 /* [s] time constant of the zero sequence's mean (the offsets' sum) */
+#define HUM_PERIOD_S                                                                               \
+    0.1 /* [s] the pick-up canceller (1c) takes the zero sequence's residual as periodic with this
+           period: the common period of 50 and 60 Hz mains, their harmonics and 400 Hz (what is
+           not periodic there, broadband noise above all, averages out of its mean: a pick-up
+           rebuilt from the raw residual would add the three sensors' noise in its place) */
+#define HUM_TAU_S                                                                                  \
+    4.0 /* [s] the canceller's means reach back this long (40 periods: the noise left in the
+           periodic mean is 1/79 of the residual's power; a mains frequency 0.02 / 0.05 Hz off its
+           nominal turns the hum by 0.5 / 1.3 rad over it, which the mean follows at 0.89 / 0.62
+           of its size); a content of the current a frequency f away from the pick-up's moves
+           the ratio's estimate by about 1 / (2 pi f HUM_TAU_S) of the content's size relative
+           to the pick-up's (a 4 A line 10 Hz away from 1 A of hum: 1.6 %) */
+#define HUM_SETTLE_S                                                                               \
+    0.5 /* [s] of means before anything is subtracted (5 periods: the noise in the periodic mean
+           down to a fifth of the residual's) */
+#define HUM_WAIT_S 0.2 /* [s] of the plane's fit before its residual enters the periodic mean */
+#define HUM_SIG0                                                                                   \
+    2.0 /* the periodic mean is subtracted only while its mean power is over this many times what
+           the residual's noise leaves in it (each frame's raw residual squared times the mean's
+           noise share then, 1/k over k periods, w / (2 - w) for the exponential mean, averaged
+           alike): noise alone gives 1 (0.92-1.57 on the 24 quiet phase-current TUNE traces of
+           ctl17/ctl18 with HUM_TAU_S 2 s), so a clean recording goes through untouched ... */
+#define HUM_SIG1                                                                                   \
+    4.0 /* ... and in full from this many times on, in proportion between (no step where the
+           ratio crosses the bound) */
+#define N_MULT 4
+#define N_HARM (2 * N_MULT)
 #define HARM_FMIN                                                                                  \
     10.0 /* [Hz]: an order is cancelled only while |order x f1| is at least this (2 x HARM_DC: the
             tracker's residual still holds 80 % of a line there; its response is divided out) */
@@ -151,9 +182,32 @@ struct torsio_phase {
     int hit_hi[3], hit_lo[3];     /* frames a float channel met its extreme again (RAIL_FLOAT) */
     float rail_hi[3], rail_lo[3]; /* the range found (NaN: none yet): a sample there is clipped */
     double held_rot;              /* the loop's turn since the recorded frame last changed [rad] */
+    int64_t st_run[3], stuck_n;   /* frames each channel repeated its value; STUCK_S in frames */
+    double st_rot[3];             /* the loop's turn since each channel's value last changed */
+    double m_last;                /* |i| of the last frame that had one (0: none yet) [A] */
+    uint64_t stuck;               /* frames with one phase stuck (rebuilt, 0a) */
     double zm[10], c_zs; /* exponential means over unclipped frames of 1, alpha, beta, alpha^2,
                            alpha beta, beta^2, z, z alpha, z beta (z = ia + ib + ic, alpha and
                            beta of the Clarke vector as measured); their coefficient */
+    double zp[3];        /* the plane z = o + u alpha + v beta solved from them every 10 ms (1c) */
+    int zp_ok;           /* it is (at least one frame of three phases was unclipped) */
+    /* the pick-up canceller (1c): the residual r of z about the plane this frame, the means of
+     * the tracker's residual (calibrated, stator frame, the pick-up put back) times r and of r^2,
+     * their frames, and the ratio subtracted (calibrated coordinates) */
+    double hu_r, hu_er, hu_ei, hu_rr, hu_n, hu_dr, hu_di;
+    double hu_nf;             /* the periodic mean's noise share (of the raw residual's power) */
+    double hu_nr, hu_nn;      /* this frame's noise power in the periodic mean (hu_nf x raw^2) and
+                            its mean with hu_rr's weights (what noise alone gives hu_rr) */
+    double hu_ms, hu_msn;     /* the raw residual's mean square over HARM_MS_S (the glitch gate);
+                             frames in it */
+    int hu_skip;              /* this frame's residual is a glitch: out of the means */
+    int64_t zs_n, hu_wait;    /* frames in the plane's fit; HUM_WAIT_S in frames */
+    double hu_g;              /* the share of d r subtracted from this frame (HUM_SIG0, 1) */
+    int hu_on;                /* three phases, the calibration and the harmonics' tracker on */
+    double hu_tau, hu_settle; /* HUM_TAU_S, HUM_SETTLE_S [frames] */
+    float *hu_buf;            /* the residual's periodic mean: one value per frame of a period */
+    int64_t hu_P, hu_i;       /* HUM_PERIOD_S [frames]; this frame's place in it */
+    double hu_cn;             /* frames the periodic mean has taken */
     int locked;
     int nacq;        /* frames collected in the acquisition window */
     int64_t gap_run; /* consecutive gap frames */
@@ -300,7 +354,8 @@ static int alloc_buffers(torsio_phase *p)
     p->acq = malloc(2 * (size_t)p->N * sizeof *p->acq);
     p->fin = fftw_malloc(sizeof(fftw_complex) * (size_t)p->NF);
     p->fout = fftw_malloc(sizeof(fftw_complex) * (size_t)p->NF);
-    if (!p->acq || !p->fin || !p->fout)
+    p->hu_buf = calloc((size_t)p->hu_P, sizeof *p->hu_buf);
+    if (!p->acq || !p->fin || !p->fout || !p->hu_buf)
         return -1;
     torsio_fftw_lock();
     p->plan = fftw_plan_dft_1d(p->NF, p->fin, p->fout, FFTW_FORWARD, FFTW_ESTIMATE);
@@ -322,6 +377,7 @@ void torsio_phase_destroy(torsio_phase *p)
     if (p->fout)
         fftw_free(p->fout);
     free(p->acq);
+    free(p->hu_buf);
     free(p);
 }
 
@@ -360,8 +416,24 @@ void torsio_phase_reset(torsio_phase *p)
         p->rail_hi[k] = p->rail_lo[k] = NAN;
     }
     p->held_rot = 0.0;
+    p->st_rot[0] = p->st_rot[1] = p->st_rot[2] = 0.0;
+    p->st_run[0] = p->st_run[1] = p->st_run[2] = 0;
+    p->m_last = 0.0;
+    p->stuck = 0;
     for (int k = 0; k < 10; k++)
         p->zm[k] = 0.0;
+    p->zp[0] = p->zp[1] = p->zp[2] = 0.0;
+    p->zp_ok = 0;
+    p->hu_r = p->hu_er = p->hu_ei = p->hu_rr = p->hu_n = p->hu_dr = p->hu_di = 0.0;
+    p->hu_nf = p->hu_nr = p->hu_nn = 0.0;
+    p->hu_g = 0.0;
+    p->zs_n = 0;
+    p->hu_ms = p->hu_msn = 0.0;
+    p->hu_skip = 0;
+    p->hu_i = 0;
+    p->hu_cn = 0.0;
+    for (int64_t k = 0; k < p->hu_P; k++)
+        p->hu_buf[k] = 0.0f;
     p->locked = 0;
     p->fp_ok = 0;
     p->nacq = 0;
@@ -422,6 +494,16 @@ torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err)
         p->hm_b = wt * wt;
         p->c_ms = 1.0 - exp(-1.0 / (HARM_MS_S * fs));
         p->hm_hold_n = (int64_t)(HARM_HOLD_S * fs);
+        p->hu_on = cfg->n_phases == 3 && p->cal_tau > 0.0 && p->hm_tau > 0.0;
+        p->hu_tau = HUM_TAU_S * fs;
+        p->stuck_n = (int64_t)(STUCK_S * fs);
+        if (p->stuck_n < 2)
+            p->stuck_n = 2;
+        p->hu_settle = HUM_SETTLE_S * fs;
+        p->hu_wait = (int64_t)(HUM_WAIT_S * fs);
+        p->hu_P = (int64_t)(HUM_PERIOD_S * fs + 0.5);
+        if (p->hu_P < 1)
+            p->hu_P = 1;
         p->c_fill = 1.0 - exp(-2.0 * M_PI * FILL_HZ / fs);
         p->fill_n = (int64_t)(FILL_S * fs);
         if (p->fill_n < 1)
@@ -458,6 +540,7 @@ torsio_phase *torsio_phase_clone(const torsio_phase *src)
         return NULL;
     *p = *src;
     p->acq = NULL;
+    p->hu_buf = NULL;
     p->fin = p->fout = NULL;
     p->plan = NULL;
     if (alloc_buffers(p) != 0) {
@@ -465,6 +548,7 @@ torsio_phase *torsio_phase_clone(const torsio_phase *src)
         return NULL;
     }
     memcpy(p->acq, src->acq, 2 * (size_t)p->N * sizeof *p->acq);
+    memcpy(p->hu_buf, src->hu_buf, (size_t)p->hu_P * sizeof *p->hu_buf);
     return p;
 }
 
@@ -480,6 +564,12 @@ int torsio_phase_get_stats(const torsio_phase *p, torsio_phase_stats *out)
     for (int k = 0; k < 3; k++)
         out->clipped[k] = p->railed[k];
     out->repaired = p->repaired;
+    out->stuck = p->stuck;
+    out->pickup_rms_A = sqrt(p->hu_rr);
+    out->pickup_noise_A = sqrt(p->hu_nn);
+    out->pickup_on = p->hu_g;
+    out->pickup_re = p->hu_dr;
+    out->pickup_im = p->hu_di;
     out->unlocked = p->unlocked;
     out->acquisitions = p->acquisitions;
     out->locked = p->locked;
@@ -979,9 +1069,9 @@ static int float_value(float q, float x, float x0)
     return fabs(r - rint(r)) > 0.01;
 }
 
-/* Rebuild phase k of a frame (three phases, the others unclipped) on the zero-sequence plane z =
- * o + u alpha + v beta of the unclipped frames (0a): z, alpha and beta are linear in x_k. */
-static void zs_repair(const torsio_phase *p, float *x, int k)
+/* The zero-sequence plane z = o + u alpha + v beta of the unclipped frames (0a, 1c): the least
+ * squares fit of the means in zm. */
+static void zs_plane(const torsio_phase *p, double *po, double *pu, double *pv)
 {
     const double *m = p->zm;
     /* normal equations of the fit, in means: [1 a b; a aa ab; b ab bb] (o u v) = (z za zb) */
@@ -1007,6 +1097,17 @@ static void zs_repair(const torsio_phase *p, float *x, int k)
     } else if (m[0] > 0.0) {
         o = m[6] / m[0];
     }
+    *po = o;
+    *pu = u;
+    *pv = v;
+}
+
+/* Rebuild phase k of a frame (three phases, the others unclipped) on the zero-sequence plane z =
+ * o + u alpha + v beta of the unclipped frames (0a): z, alpha and beta are linear in x_k. */
+static void zs_repair(const torsio_phase *p, float *x, int k)
+{
+    double o, u, v;
+    zs_plane(p, &o, &u, &v);
     static const double da[3] = {2.0 / 3.0, -1.0 / 3.0, -1.0 / 3.0};
     static const double db[3] = {0.0, 0.5773502691896258, -0.5773502691896258};
     double so = 0.0, ao = 0.0, bo = 0.0;
@@ -1024,6 +1125,34 @@ static void zs_repair(const torsio_phase *p, float *x, int k)
     x[k] = (float)((o + u * ao + v * bo - so) / den);
 }
 
+/* The pick-up canceller's estimate (1c): (er, ei) is what the tracker of the dq current and the
+ * harmonics leave of this frame, in the harmonics' frame (e^{j psi} = cr + j sr, sr signed along
+ * the rotation), p->hu_r the frame's zero-sequence residual r. The residual has no fundamental (the
+ * tracker follows it), so the pick-up's d r, put back where it was subtracted, is the only part of
+ * it that moves with r but for the blind spots: a content of the current at the pick-up's
+ * frequency (f1 within about HARM_DC of it: the tracker takes half the pick-up into its slow
+ * part; an oscillation at f1 -+ the pick-up's frequency), which a mean over HUM_TAU_S dilutes.
+ * The ratio d = E[e r] / E[r^2]: a running mean up to HUM_TAU_S, exponential afterwards; frames
+ * the harmonics' gate holds (transients: content at every frequency) are left out. */
+static void hum_step(torsio_phase *p, double er, double ei, double cr, double sr)
+{
+    const double r = p->hu_r;
+    /* back to the stator frame: alpha = er cos psi - ei sr, beta = dir (er sr + ei cos psi) */
+    double ea = er * cr - ei * sr, eb = p->dir * (er * sr + ei * cr);
+    ea += p->hu_g * p->hu_dr * r;
+    eb += p->hu_g * p->hu_di * r;
+    double n = p->hu_n + 1.0, w = n < p->hu_tau ? 1.0 / n : 1.0 / p->hu_tau;
+    p->hu_n = n;
+    p->hu_er += (ea * r - p->hu_er) * w;
+    p->hu_ei += (eb * r - p->hu_ei) * w;
+    p->hu_rr += (r * r - p->hu_rr) * w;
+    p->hu_nn += (p->hu_nr - p->hu_nn) * w;
+    if (p->hu_rr > 1e-6) { /* a pick-up under 1 mA rms is none (a recording of exact currents) */
+        p->hu_dr = p->hu_er / p->hu_rr;
+        p->hu_di = p->hu_ei / p->hu_rr;
+    }
+}
+
 int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq, float *f1_hz)
 {
     if (!p || (n > 0 && (!abc || !dq)))
@@ -1035,6 +1164,8 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         float *o = dq + 2 * j;
         p->frames++;
         p->fr_mod = p->fr_mod + 1 < p->hm_step ? p->fr_mod + 1 : 0; /* frames % hm_step */
+        const int64_t hu_i = p->hu_i; /* frames % hu_P, the periodic mean's place */
+        p->hu_i = hu_i + 1 < p->hu_P ? hu_i + 1 : 0;
         if (p->fr_mod == 0 && p->fw_n > 0) {
             /* every 10 ms, the i1d the drive's field weakening sets at the loop's f1 and the
              * output's mean i1q over the last 10 ms (fw_id_at_f1: its rated psi2_ref / Lh below
@@ -1134,6 +1265,38 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 p->held_rot = 0.0;
             }
         }
+        if (!bad && np == 3) {
+            /* A phase stuck at one value while the others move (a sensor's lead off: it reads
+             * 0; a logger's channel frozen at its last value). A live sine of amplitude A (|i|,
+             * the last frame's) passes a value within A / 2 of zero at a slope of at least
+             * A cos 30 deg a radian, so a quantised one (step q) stays there for at most
+             * q / (A cos 30 deg) of a turn, taken as 2 q / A (a phase's own amplitude and offset
+             * may differ from |i| by a few %); over RAIL_Q times that, and for STUCK_S at least
+             * (ripple and noise make local extrema), the channel is no current and is rebuilt
+             * like a clipped one (one at a time); the first STUCK_S of the run pass as recorded.
+             * Nearer its peak the sine is flat and nothing is decided: a phase clipped there
+             * below its largest value so far (a range the clip rule does not know) was found
+             * stuck half a radian into each flat top, and the switch to the rebuilt value was a
+             * step (slip false alarms on lead/ctl18 quiet tune clipped at 0.8 of the peak). */
+            int nst = 0, kst = -1;
+            for (int k = 0; k < 3; k++) {
+                int rep = x[k] == p->x_prev[k];
+                p->st_rot[k] = rep ? p->st_rot[k] + turn : 0.0;
+                p->st_run[k] = rep ? p->st_run[k] + 1 : 0;
+                if (same || p->st_run[k] < p->stuck_n || !(p->m_last > 0.0))
+                    continue;
+                double q = p->q_step[k], a = p->m_last;
+                if (fabs((double)x[k]) <= 0.5 * a && p->st_rot[k] > RAIL_Q * 2.0 * q / a) {
+                    nst++;
+                    kst = k;
+                }
+            }
+            if (nst == 1 && nrail == 0) {
+                nrail = 1;
+                krail = kst;
+                p->stuck++;
+            }
+        }
         for (int k = 0; k < np; k++)
             p->x_prev[k] = x[k];
         if (!bad && np == 3 && nrail == 1) {
@@ -1179,9 +1342,13 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             double ic = x[2];
             al = (2.0 * ia - ib - ic) / 3.0;
             be = (ib - ic) / sqrt(3.0);
-            if (nrail == 0) {
-                /* the zero sequence's means over the unclipped frames (the plane's fit) */
-                double z = ia + ib + ic;
+            const double z = ia + ib + ic;
+            if (nrail == 0 && p->locked) {
+                p->zs_n++;
+                /* the zero sequence's means over the unclipped frames (the plane's fit), locked
+                 * ones only (round 18: while acquiring, torsio detect may still be finding an
+                 * inverted phase, whose z = -2 ib, 1000 A, in the first 6 ms of ph_inv.csv put
+                 * the plane off for seconds; no clip or stuck phase is found before the lock) */
                 double v[10] = {1.0, al, be, al * al, al * be, be * be, z, z * al, z * be, 0.0};
                 const double c = p->c_zs;
                 double *zm = p->zm;
@@ -1190,11 +1357,70 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                     zm[k + 1] += c * (v[k + 1] - zm[k + 1]);
                 }
             }
+            /* 1c. A pick-up in the sensors (mains hum in one phase's wiring): the machine's
+             * currents sum to zero, so what z has beyond the sensors' plane is the pick-ups'
+             * sum r; in the Clarke vector the same pick-ups are d r, d = (2/3) (w_a + w_b a +
+             * w_c a^2) / (w_a + w_b + w_c) for pick-ups w_k h(t) of one waveform (2/3 along
+             * phase a's axis for a's alone). d is the regression of the tracker's residual on r
+             * (estimated in 5b's block); subtracted here, before everything else sees the
+             * frame. A clipped frame is on the plane by its repair: r = 0. */
+            if (p->hu_on) {
+                if (p->fr_mod == 0 || !p->zp_ok) {
+                    zs_plane(p, &p->zp[0], &p->zp[1], &p->zp[2]);
+                    p->zp_ok = p->zm[0] > 0.0;
+                }
+                double r = 0.0;
+                if (nrail == 0 && p->zp_ok && p->locked && p->zs_n >= p->hu_wait) {
+                    /* its periodic mean (HUM_PERIOD_S): a running mean over the periods up to
+                     * HUM_TAU_S, exponential afterwards, over locked frames only (while
+                     * acquiring, torsio detect may still be finding an inverted phase), once the
+                     * plane's fit has HUM_WAIT_S of them (its first estimates' error, at f1,
+                     * would stay in the running mean for seconds) */
+                    double k = floor(p->hu_cn / (double)p->hu_P) + 1.0;
+                    int run = k * HUM_PERIOD_S < HUM_TAU_S;
+                    double w = run ? 1.0 / k : HUM_PERIOD_S / HUM_TAU_S;
+                    double raw = z - (p->zp[0] + p->zp[1] * al + p->zp[2] * be), r2 = raw * raw;
+                    float *b = p->hu_buf + hu_i;
+                    /* a glitch in one phase (2000 A in a frame: tests/detector/phase.c outliers)
+                     * is all in z: a frame whose residual is over HARM_GATE_K rms of it (its
+                     * mean square over HARM_MS_S, each frame's share capped there, so a pick-up
+                     * that starts is followed within tens of ms) is left out of the means (in
+                     * them, 2000 A moved i1q by 0.76 A in every period for seconds) */
+                    double lim = HARM_GATE_K * HARM_GATE_K * p->hu_ms;
+                    p->hu_msn += 1.0; /* a running mean over the first HARM_MS_S, ungated */
+                    p->hu_skip = p->hu_msn * p->c_ms > 1.0 && r2 > lim;
+                    double cm = p->hu_msn * p->c_ms > 1.0 ? p->c_ms : 1.0 / p->hu_msn;
+                    p->hu_ms += cm * ((p->hu_skip ? lim : r2) - p->hu_ms);
+                    if (!p->hu_skip) {
+                        *b += (float)(w * (raw - *b));
+                        p->hu_cn += 1.0;
+                        p->hu_nf = run ? w : w / (2.0 - w);
+                        p->hu_nr = p->hu_nf * r2;
+                    }
+                    r = *b;
+                }
+                p->hu_r = r;
+                double g = 0.0;
+                if (p->hu_n >= p->hu_settle && p->hu_rr > HUM_SIG0 * p->hu_nn) {
+                    g = (p->hu_rr / p->hu_nn - HUM_SIG0) / (HUM_SIG1 - HUM_SIG0);
+                    g = g < 1.0 ? g : 1.0;
+                }
+                p->hu_g = g;
+                if (g > 0.0) {
+                    /* d in the sensors' coordinates: the calibration below maps w to (w - kappa
+                     * conj w) / (1 - |kappa|^2), whose inverse is c + kappa conj c */
+                    double dr = p->hu_dr + (p->k_re * p->hu_dr + p->k_im * p->hu_di);
+                    double di = p->hu_di + (p->k_im * p->hu_dr - p->k_re * p->hu_di);
+                    al -= g * dr * r;
+                    be -= g * di * r;
+                }
+            }
         } else {
             al = ia;
             be = (ia + 2.0 * ib) / sqrt(3.0);
         }
         double m, ang;
+        p->m_last = sqrt(al * al + be * be); /* as measured (the stuck test's scale) */
         if (p->cal_tau > 0.0) {
             /* the sensors' offset and gain mismatch out (1b): c = (w - kappa conj w) / (1 -
              * |kappa|^2), w = v - o */
@@ -1311,7 +1537,12 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 hsn = sin(fp + hs_d);
             }
             double zr = al * hc + be * hsn, zi = p->dir * (be * hc - al * hsn), hr, hi;
+            /* the tracker's prediction of this frame (its value when it starts: no residual) */
+            double pr0 = p->hm_on ? p->tx_r + p->tv_r : zr, pi0 = p->hm_on ? p->tx_i + p->tv_i : zi;
             harm_step(p, zr, zi, hc, p->dir * hsn, w1 * (0.5 / M_PI), &hr, &hi);
+            if (p->hu_on && p->hu_r != 0.0 && !p->hu_skip && p->hm_hold == 0 &&
+                p->hu_cn >= p->hu_settle)
+                hum_step(p, zr - pr0 - hr, zi - pi0 - hi, hc, p->dir * hsn);
             /* s conj(c) = (hr + j dir hi) conj(zr + j dir zi), s = (hr + j dir hi) e^{j fp}
              * (from the frame's values, which wait for the loop's angle one product less): the
              * magnitude and angle of c - s to first order in |s| / |c| (exact beyond 10 %) */

@@ -73,6 +73,12 @@ typedef struct rcase {
     double amod;     /* an i1q modulation at 53 Hz (the wheelset mode), this large [A] */
     int drops;       /* rows a logger dropped: this many runs of 1-3 frames (NaN in every channel)
                         over [1, dur) s, placed by their own generator (the rest as without) */
+    double hum;      /* mains hum picked up by one phase's sensor wiring, this large [A] */
+    double hum_hz;   /* ... at this frequency [Hz] */
+    int hum_k;       /* ... in this phase (0 a, 1 b, 2 c) */
+    double stuck_t;  /* phase b stuck from this time (0: never) ... */
+    double stuck_s;  /* ... this long [s] ... */
+    int stuck_hold;  /* ... at its last value (0: reading 0 A, a sensor's lead off) */
 } rcase;
 
 typedef struct rrun {
@@ -138,6 +144,8 @@ static rrun synth(const rcase *c)
         for (int j = 0; j < 3; j++) {
             double x = creal(cur[k] * cexp(-2.0 * M_PI * I * j / 3.0));
             double v = gain[j] * x + off[j] + (c->no_noise ? 0.0 : 0.5 * ps_gauss(&ps));
+            if (c->hum > 0.0 && j == c->hum_k)
+                v += c->hum * sin(2.0 * M_PI * c->hum_hz * (double)k / FS + 0.7);
             if (c->quant > 0.0)
                 v = c->quant * round(v / c->quant) + c->qoff;
             if (v > lim)
@@ -149,6 +157,11 @@ static rrun synth(const rcase *c)
         if (k > h0 && k < h1 && h0 > 0)
             for (int j = 0; j < 3; j++)
                 r.abc[3 * k + j] = r.abc[3 * (k - 1) + j];
+    }
+    if (c->stuck_t > 0.0) {
+        long k0 = (long)(c->stuck_t * FS), k1 = k0 + (long)(c->stuck_s * FS);
+        for (long k = k0; k < k1 && k < r.n; k++)
+            r.abc[3 * k + 1] = c->stuck_hold ? r.abc[3 * (k0 - 1) + 1] : 0.0f;
     }
     psynth pd = {c->seed ^ UINT64_C(0xd809)};
     for (int d = 0; d < c->drops; d++) {
@@ -360,6 +373,131 @@ static double angle53(const void *ctx, long k)
 static double amp53(const float *x, long a, long b)
 {
     return ps_angle_amp(x, a, b, 1.0, angle53, NULL);
+}
+
+static double angle_hz(const void *ctx, long k)
+{
+    return 2.0 * M_PI * *(const double *)ctx * (double)k / FS;
+}
+
+/* i1q's content at f Hz over [t0, t1) [A]. */
+static double amp_at(const rrun *r, double f, double t0, double t1)
+{
+    return ps_angle_amp(r->iq, (long)(t0 * FS), (long)(t1 * FS), 1.0, angle_hz, &f);
+}
+
+/* Mains hum picked up by one phase sensor's wiring (1c): 3 A at 50 Hz in phase b (60 Hz in phase
+ * c, 1 A at 50 Hz in phase a), f1 23 Hz, i1q 860 A with a 0.57 A modulation at 53 Hz, offsets
+ * (2, -1.5, 0.5) A and 1 % gain errors. In the Clarke vector one phase's hum is (2/3) h along
+ * that phase's axis, in i1q the lines at |f_h -+ f1| (73 and 27 Hz for 50 Hz: 73 Hz in the
+ * wheelset band): 0.85-1.37 A for 3 A, 0.28 / 0.45 A for 1 A without the canceller. The zero
+ * sequence about the sensors' plane is the hum, and its share in the vector is found: the lines
+ * at most 0.1 A over 3-6 s (0.008-0.038 A measured; the detector's limit on the default drive
+ * is 0.19 A), the ratio within 0.05 of (2/3) e^{j 2 pi k / 3} (0.013-0.047), subtracted in full
+ * (pickup_on 1), the modulation within 3 % of the run without hum (0.1-0.4 %). Without hum the
+ * periodic mean holds noise alone (0.18 A rms here), whose power is no more than what noise
+ * leaves in it: nothing is subtracted (pickup_on 0), the modulation within 2 % of 0.57 A. */
+static void mains_hum(void)
+{
+    const double hz[3] = {50.0, 60.0, 50.0}, amp[3] = {3.0, 3.0, 1.0};
+    const int ph[3] = {1, 2, 0};
+    rcase c0 = {.iq = 860.0,
+                .f1_0 = 23.0,
+                .harm_t = -1.0,
+                .hold_t = -1.0,
+                .harsh = 1,
+                .nphase = 3,
+                .seed = UINT64_C(0x4a110001),
+                .dur = 6.0,
+                .amod = 0.57};
+    rrun r0 = run(&c0);
+    double m0 = amp53(r0.iq, (long)(3.0 * FS), (long)(6.0 * FS));
+    double d0 = hypot(r0.st.pickup_re, r0.st.pickup_im);
+    printf("no hum: ratio %.4f, pick-up rms %.3f A, 53 Hz %.4f A\n", d0, r0.st.pickup_rms_A, m0);
+    CHECK(r0.st.pickup_on == 0.0, "no hum: %.2f of ratio %.4f x %.3f A subtracted", r0.st.pickup_on,
+          d0, r0.st.pickup_rms_A);
+    CHECK(fabs(m0 / 0.57 - 1.0) <= 0.02, "no hum: modulation %.4f A of 0.57", m0);
+    for (int i = 0; i < 3; i++) {
+        rcase c = c0;
+        c.hum = amp[i];
+        c.hum_hz = hz[i];
+        c.hum_k = ph[i];
+        rrun r = run(&c);
+        double lo = amp_at(&r, hz[i] - 23.0, 3.0, 6.0), hi = amp_at(&r, hz[i] + 23.0, 3.0, 6.0);
+        double m = amp53(r.iq, (long)(3.0 * FS), (long)(6.0 * FS));
+        double complex want = 2.0 / 3.0 * cexp(I * 2.0 * M_PI * ph[i] / 3.0);
+        double derr = cabs(r.st.pickup_re + I * r.st.pickup_im - want);
+        printf("hum %.0f A at %.0f Hz in phase %c: lines at %.0f / %.0f Hz %.4f / %.4f A, ratio "
+               "%.4f%+.4fj (error %.4f), 53 Hz %.4f A\n",
+               amp[i], hz[i], 'a' + ph[i], hz[i] - 23.0, hz[i] + 23.0, lo, hi, r.st.pickup_re,
+               r.st.pickup_im, derr, m);
+        CHECK(lo <= 0.1 && hi <= 0.1, "hum %.0f Hz: lines %.4f / %.4f A", hz[i], lo, hi);
+        CHECK(derr <= 0.05, "hum %.0f Hz: ratio off by %.4f", hz[i], derr);
+        CHECK(r.st.pickup_on == 1.0, "hum %.0f Hz: %.2f of it subtracted", hz[i], r.st.pickup_on);
+        CHECK(fabs(m / m0 - 1.0) <= 0.03, "hum %.0f Hz: modulation %.4f A, %.4f without", hz[i], m,
+              m0);
+        rfree(&r);
+    }
+    rfree(&r0);
+}
+
+/* One phase sensor stuck (0a): phase b reads 0 A (its lead off; a channel frozen at its last
+ * value, here beyond half the amplitude, is not decided: the loop keeps the variant off) for
+ * 0.5 s from 2 s, f1 30 Hz, i1q 860 A with a 0.57 A modulation at 53 Hz, offsets
+ * (2, -1.5, 0.5) A and 1 % gain errors, a 12-bit-like 0.5 A step. Before, the stuck phase went
+ * into the Clarke vector as it was: i1q hundreds of A off for the 0.5 s (a false slip, a
+ * torsion flag from the step). The channel is found stuck within a few frames (at least 95 % of
+ * the frames counted: all but the first 1 ms, STUCK_S) and rebuilt from the other two: i1q
+ * within 0.5 A rms of the same currents without the fault over 1.5-3.5 s (the clipped case's
+ * bound) but for the first 50 ms of the fault (the frames not yet found stuck are samples like
+ * any: 0 A where about 500 A were, a burst of 1 ms, which the detector holds like a repaired
+ * spike, and the loop settles from it), the 53 Hz amplitude over 2.1-2.5 s within 5 % of
+ * theirs. */
+static void stuck_phase(void)
+{
+    for (int hold = 0; hold < 1; hold++) { /* frozen beyond A / 2: not decided (0a) */
+        rcase c = {.iq = 860.0,
+                   .f1_0 = 30.0,
+                   .harm_t = -1.0,
+                   .hold_t = -1.0,
+                   .harsh = 1,
+                   .nphase = 3,
+                   .seed = UINT64_C(0x57c40001),
+                   .dur = 4.0,
+                   .quant = 0.5,
+                   .amod = 0.57,
+                   .stuck_t = 2.0,
+                   .stuck_s = 0.5,
+                   .stuck_hold = hold};
+        rcase c0 = c;
+        c0.stuck_t = 0.0;
+        rrun r = run(&c), r0 = run(&c0);
+        long nst = (long)(0.5 * FS), k0 = (long)(2.0 * FS);
+        long late = (long)(0.05 * FS); /* the burst before it was found and the loop's settling */
+        double e2 = 0.0;
+        long a = (long)(1.5 * FS), b = (long)(3.5 * FS), ne = 0;
+        for (long k = a; k < b; k++)
+            if (k < k0 || k >= k0 + late) {
+                e2 += (r.iq[k] - r0.iq[k]) * (r.iq[k] - r0.iq[k]);
+                ne++;
+            }
+        double err = sqrt(e2 / (double)ne);
+        double m = amp53(r.iq, (long)(2.1 * FS), (long)(2.5 * FS));
+        double m0 = amp53(r0.iq, (long)(2.1 * FS), (long)(2.5 * FS));
+        printf("phase b stuck %s for 0.5 s: %llu frames found stuck of %ld, %llu repaired, i1q rms "
+               "difference from the run without %.3f A (but 50 ms from the fault's start), 53 Hz "
+               "%.4f A (%.4f without)\n",
+               hold ? "at its last value" : "at 0 A", (unsigned long long)r.st.stuck, nst,
+               (unsigned long long)r.st.repaired, err, m, m0);
+        CHECK((double)r.st.stuck >= 0.95 * (double)nst, "stuck frames %llu of %ld",
+              (unsigned long long)r.st.stuck, nst);
+        CHECK(r0.st.stuck == 0, "no fault: %llu frames found stuck",
+              (unsigned long long)r0.st.stuck);
+        CHECK(err <= 0.5, "stuck phase: i1q rms difference %.3f A", err);
+        CHECK(fabs(m / m0 - 1.0) <= 0.05, "stuck phase: modulation %.4f A, %.4f without", m, m0);
+        rfree(&r);
+        rfree(&r0);
+    }
 }
 
 /* Rows a CSV logger dropped (1-3 frames, NaN in every channel, 30 of them in 2 s) under the PWM
@@ -595,5 +733,7 @@ int main(void)
     quantised_peak();
     quantised_offset();
     dropped_rows();
+    mains_hum();
+    stuck_phase();
     return check_report();
 }

@@ -9,6 +9,15 @@
  *   1. Clarke, amplitude invariant: i_alpha = (2 ia - ib - ic) / 3, i_beta = (ib - ic) / sqrt(3);
  *      with two phases ic = -ia - ib (no zero sequence): i_alpha = ia,
  *      i_beta = (ia + 2 ib) / sqrt(3). i = i_alpha + j i_beta = |i| e^{j angle(i)}.
+ *  1c. Pick-ups in the sensors' wiring (three phases; on with cal_tau_s and harm_tau_s): the
+ *      machine's currents sum to zero, so the zero sequence z = ia + ib + ic about the sensors'
+ *      plane (offsets and gain errors, o + u i_alpha + v i_beta) is what the sensors picked up,
+ *      r; its mean over 0.1 s periods (50 and 60 Hz mains, their harmonics: noise averages
+ *      out) is subtracted from the Clarke vector times its regression ratio d (the tracker of
+ *      5b's residual on it: 2/3 along a phase's axis for a pick-up in that phase alone), while
+ *      its power is over twice what noise leaves in it (a clean recording is untouched). A
+ *      phase stuck at one value while the others move (a lead off, a frozen channel) is
+ *      rebuilt from the other two like a clipped sample (docs/phases.md, 0a and 1c).
  *   2. Rotor-flux angle estimate: angle(i) - s b phi(|i|), s = +1 forward, -1 reverse rotation,
  *      b = +1 motoring, -1 braking (config).
  *      Under field orientation the current leads the rotor flux by the load angle
@@ -194,6 +203,19 @@ typedef struct torsio_phase_stats {
     uint64_t held_frames;
     uint64_t clipped[3];
     uint64_t repaired;
+    /* frames with one phase stuck at one value while the other two moved (a sensor's lead off,
+     * a frozen channel: longer than a quantised sine stays at a value), rebuilt from the other
+     * two like a clipped sample (counted in repaired too) */
+    uint64_t stuck;
+    /* the pick-up canceller (1c, three phases): the rms of the zero sequence about the
+     * sensors' plane (the pick-ups' sum, noise included) [A] and the ratio d of its share in the
+     * Clarke vector (2/3 along a phase's axis for a pick-up in that phase alone; about 0 for
+     * noise alone) */
+    double pickup_rms_A;
+    double pickup_re, pickup_im;
+    double pickup_noise_A; /* the rms the residual's noise alone leaves in its periodic mean */
+    double pickup_on;      /* the share of d r subtracted now: 0 up to twice the noise's power,
+                         1 from four times (in between in proportion) */
 } torsio_phase_stats;
 
 int torsio_phase_get_stats(const torsio_phase *p, torsio_phase_stats *out);
