@@ -1308,8 +1308,23 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
                 double med = d[(r->npend - 1) / 2];
                 free(d);
                 double steps = round(span / med);
-                if (steps >= 1.0)
+                if (steps >= 1.0 && steps <= 0x1p40)
                     r->dt = span / steps;
+                else if (steps > 0x1p40) {
+                    /* more than 2^40 median steps (115 days at 100 kHz): a stamp far beyond the
+                     * others (a stamp of 1e308 s among milliseconds made the grid index
+                     * overflow, fuzz_csv round 18) */
+                    size_t w = 1;
+                    for (size_t i = 2; i < r->npend; i++)
+                        if (fabs(times[i] - times[i - 1]) > fabs(times[w] - times[w - 1]))
+                            w = i;
+                    trace_msg(msg, len,
+                              "%s: the time column jumps from %g s to %g s between data rows %zu "
+                              "and %zu, more than 2^40 times its median step of %.3g s: not a "
+                              "record's time stamps, or pass --rate",
+                              r->path, times[w - 1], times[w], w, w + 1, med);
+                    goto done;
+                }
             }
             /* The time stamps as a logger writes them: a uniform clock read with an error
              * (jitter, finite digits). Each row's grid index from the spacing to the row before
@@ -1321,8 +1336,20 @@ static int open_csv(torsio_recording *r, const torsio_rec_opts *o, char *msg, si
              * quarter of a step after a few thousand rows and refused the file. */
             int64_t k = 0;
             for (size_t i = 0; i < r->npend; i++) {
-                if (i > 0)
-                    k += (int64_t)llround((times[i] - times[i - 1]) / r->dt);
+                if (i > 0) {
+                    /* More than 2^40 steps between rows (115 days at 100 kHz) is no sampled
+                     * record's clock, and its step count would overflow the grid index. */
+                    double q = round((times[i] - times[i - 1]) / r->dt);
+                    if (!(fabs(q) <= 0x1p40) || !(fabs((double)k + q) <= 0x1p62)) {
+                        trace_msg(msg, len,
+                                  "%s: the time column jumps from %g s to %g s between data rows "
+                                  "%zu and %zu (%.3g steps of %.3g s): not a record's time "
+                                  "stamps, or pass --rate",
+                                  r->path, times[i - 1], times[i], i, i + 1, q, r->dt);
+                        goto done;
+                    }
+                    k += (int64_t)q;
+                }
                 grid_add(r, k, times[i] - times[0]);
             }
             double rate = 1.0 / r->dt, se = 0.0;

@@ -342,6 +342,11 @@ static void test_csv(void)
     open_bad("hdronly.csv", &o, "no data rows");
     write_text("empty.csv", "");
     open_bad("empty.csv", &o, "empty CSV");
+    /* A time stamp far beyond the others (fuzz_csv, round 18: 1e308 s among milliseconds made
+     * the grid index overflow, undefined behaviour) is refused naming the rows. */
+    write_text("tjump.csv", "t,i1q\n0,1\n0.001,2\n0.0025,3\n1e308,4\n");
+    open_bad("tjump.csv", &o,
+             "the time column jumps from 0.0025 s to 1e+308 s between data rows 3 and 4");
     /* --rate against a time column that disagrees. */
     torsio_rec_opts o3 = {.rate = 4000};
     open_bad("t.csv", &o3, "--rate 4000 Hz, but the time column \"t\" says 5000 Hz");
