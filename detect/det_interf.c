@@ -678,8 +678,25 @@ static void stationary_lines(torsio_detector *det, double med)
              * with the line's mean step slower than a moving line's; from then on the line is
              * where the average puts it, and it stays a family line while it stands within
              * STILL_HZ of there (the probes run only on a peak the cancellers leave over half
-             * the limit: on a cancelled line they lapse) */
-            if (fam3_near(det, f) && !slip_ctx && cnt >= 2 &&
+             * the limit: on a cancelled line they lapse).
+             * Only a line that stands still in amplitude over the frames its track has (steady,
+             * ST_CV) starts such a canceller: a distortion of a real oscillation (a converter's
+             * steps in little noise) also puts members at 3 f and 5 f, phase-locked to it, but
+             * the oscillation grows and decays with the torsion and its members with it, while
+             * a supply's line keeps its amplitude (round 18's 3 f rule took a distorted 52 Hz
+             * oscillation on held-out data for a supply line; behaviour 37: a quantised 1 A
+             * oscillation growing 0.15 /s was flagged 4.7-4.9 s of 12, now 9.7-9.8 s). A
+             * canceller already on the line is confirmed by the member alone, as one with its
+             * member at f / 3 is (above): a weak line's amplitude in heavy noise spreads over
+             * ST_CV now and then (asked on every frame, ctl17 quiet tune 000000's 60 Hz line,
+             * 0.8 A in 2.8 A at 8 kHz, was flagged 6 more times from 97 s on). What it trades:
+             * an oscillation that stands still in amplitude from its second frame on is still
+             * taken for a supply line when its members show */
+            int kept3 = 0;
+            for (int i = 0; i < MAX_LINE; i++)
+                kept3 |= det->line[i].on && !det->line[i].unexpl &&
+                         fabs(det->line[i].f - f) < FAM_TOL_HZ;
+            if (fam3_near(det, f) && !slip_ctx && cnt >= 2 && (kept3 || steady) &&
                 fabs(st_step(sd, cnt)) < SWEEP_MIN_HZ_S * hop_s &&
                 (det->fam3_blk != det->fam3_kept || fabs(f - det->fam3_hz) < STILL_HZ)) {
                 keep_line(det, f);

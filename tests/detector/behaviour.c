@@ -52,7 +52,10 @@
  * 36. a stationary line whose member at 3 f (above the decimated band) is too weak for any one
  *     probe is a supply family's line once the probes' sum shows the member: cancelled without
  *     an event, and an oscillation beside it is flagged at its own frequency; without its
- *     members it is still an unexplained line. */
+ *     members it is still an unexplained line;
+ * 37. a real oscillation the 12-bit quantiser distorts (its 1 A steps in 0.1 A of noise put
+ *     members at 3 f and 5 f) that grows or decays is not a supply family's line: it is flagged
+ *     as long as a clean one would be. */
 #include <pthread.h>
 
 #include "check.h"
@@ -447,6 +450,26 @@ static double supply_family(torsio_detector *d, double *x, float *q, int seed, i
     if (osc)
         printf(", the oscillation's: %d (raised %.2f s, %.1f Hz)", *no, tr, fr);
     printf("\n");
+    return up;
+}
+
+/* Test 37's run: 20 s of 860.5 A (half-way between two of the quantiser's 1 A steps, so that
+ * its distortion is odd: members at 3 f, 5 f, as a supply's) in 0.1 A rms, and from 4 s for
+ * 12 s an oscillation at 56 Hz of a [A] at the onset, growing (g > 0) or decaying at g [1/s];
+ * how long a torsion flag is up over the oscillation [s]. */
+static double quantised_osc(torsio_detector *d, double *x, float *q, int seed, double a, double g)
+{
+    const size_t n = (size_t)(20 * FS);
+    rng rs = {4100u + (uint64_t)seed};
+    synth_base(x, n, 860.5, 0.1, &rs);
+    synth_osc(x, n, FS, 56.0, a, g, 4.0, 12.0, 0.5, 0.3 * seed);
+    size_t ne = run(d, x, q, n, ev);
+    int nu;
+    /* (flag_up counts outside [w0, w1): the whole run here, and nothing else is there) */
+    double up = flag_up(ev, ne, 0.0, INFINITY, INFINITY, &nu);
+    printf("   seed %d: %.1f A %s %.2f/s: flag up %.2f s of 12, %d raise(s)\n", seed, a,
+           g > 0 ? "growing" : "decaying", fabs(g), up,
+           count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(20.0)));
     return up;
 }
 
@@ -2004,6 +2027,25 @@ int main(void)
         CHECK(ok >= 2, "a line with its supply family flagged in %d/3", 3 - ok);
         CHECK(seen == 3, "an oscillation beside a supply family's line missed in %d/3", 3 - seen);
         CHECK(lone == 3, "a lone line not flagged as unexplained in %d/3", 3 - lone);
+    }
+
+    /* 37. (fa19; round 18's held-out 52 Hz oscillation, taken for a supply line) a quantiser's
+     * distortion of a real oscillation puts members at 3 f and 5 f, as a supply family has: the
+     * probes' 3 f sum shows the member. A supply's line stands still in amplitude; an
+     * oscillation the wheels ring up grows or decays, and its members follow it. So a line is
+     * explained by its 3 f member only once it has stood still in amplitude over ST_FRAMES
+     * (ST_CV), as an unexplained line must before it is nominated. It fails on base19: the
+     * growing 1 A oscillation's flag up 4.7-4.9 s of 12, the decaying 2.5 A one's 1.0-1.1 s
+     * (11.8 s of 48 in all); now 9.7-9.8 s and 4.8-6.7 s (31.1 s), as with the 3 f rule off. */
+    printf("37. a quantised 56 Hz oscillation (members at 3 f, 5 f) growing or decaying, 12 s\n");
+    {
+        double up = 0.0;
+        for (int seed = 0; seed < 2; seed++) {
+            up += quantised_osc(d, x, q, seed, 1.0, 0.15);
+            up += quantised_osc(d, x, q, seed, 2.5, -0.15);
+        }
+        CHECK(up >= 24.0, "a quantised oscillation flagged %.1f s of 48 (taken for a supply line)",
+              up);
     }
 
     torsio_detect_destroy(d);
