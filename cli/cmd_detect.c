@@ -34,7 +34,8 @@ static void usage(FILE *f)
         f,
         "usage: torsio detect FILE|- [--drive d.json] [--channel N|NAME] [--d-channel N|NAME]\n"
         "                     [--reference N|NAME] [--rate HZ] [--scale A_PER_UNIT]\n"
-        "                     [--channels K] [--phases IA,IB[,IC] [--id0 A] [--braking]]\n"
+        "                     [--channels K] [--phases IA,IB[,IC] [--id0 A] [--braking]\n"
+        "                     [--phase-skew S]]\n"
         "                     [--json] [--plot FILE.png|.svg|.pdf] [--false-alarm PER_H]\n"
         "                     [--min-axle KNM | --min-amp A] [--min-duration S]\n"
         "                     [--lines HZ[,HZ...]] [--stream] [--no-sidecar] [--quiet]\n\n"
@@ -95,6 +96,11 @@ static void usage(FILE *f)
             "                      the current lags the flux); the phase currents alone cannot\n"
             "                      tell, and braking read as motoring gives +|i1q| and only\n"
             "                      cos(2 x load angle) of an oscillation (default: motoring)\n"
+            "  --phase-skew S      for --phases: one converter multiplexed over the phases, the\n"
+            "                      second sampled S seconds after the first, the third 2 S\n"
+            "                      (e.g. 1/(3 fs) for a scan spread over the frame); each is\n"
+            "                      interpolated back to the first's instant. List the phases in\n"
+            "                      the converter's order. At most one frame: (n - 1) S fs <= 1\n"
             "  --no-sidecar        ignore FILE.flac.json (or FILE.json) next to an audio file\n\n");
     fprintf(
         f,
@@ -329,8 +335,8 @@ static void plot_merge(plotter *p)
 
 typedef struct opts {
     const char *path, *drive, *chan, *dchan, *ref, *phases, *plot;
-    double rate, scale, falarm, min_axle, min_amp, min_dur, id0;
-    int have_falarm, have_axle, have_amp, have_dur, have_id0, have_scale, have_rate;
+    double rate, scale, falarm, min_axle, min_amp, min_dur, id0, skew;
+    int have_falarm, have_axle, have_amp, have_dur, have_id0, have_scale, have_rate, have_skew;
     int n_lines; /* --lines */
     double lines_hz[TORSIO_DETECT_MAX_LINES];
     long channels;
@@ -391,6 +397,7 @@ static int parse_args(int argc, char **argv, opts *o)
         O_CHANNELS,
         O_PHASES,
         O_ID0,
+        O_SKEW,
         O_BRAKING,
         O_JSON,
         O_PLOT,
@@ -414,6 +421,7 @@ static int parse_args(int argc, char **argv, opts *o)
         {"channels", required_argument, NULL, O_CHANNELS},
         {"phases", required_argument, NULL, O_PHASES},
         {"id0", required_argument, NULL, O_ID0},
+        {"phase-skew", required_argument, NULL, O_SKEW},
         {"braking", no_argument, NULL, O_BRAKING},
         {"json", no_argument, NULL, O_JSON},
         {"plot", required_argument, NULL, O_PLOT},
@@ -452,6 +460,7 @@ static int parse_args(int argc, char **argv, opts *o)
         case O_RATE: num = &o->rate, have = &o->have_rate, name = "--rate"; break;
         case O_SCALE: num = &o->scale, have = &o->have_scale, name = "--scale"; break;
         case O_ID0: num = &o->id0, have = &o->have_id0, name = "--id0"; break;
+        case O_SKEW: num = &o->skew, have = &o->have_skew, name = "--phase-skew"; break;
         case O_FALARM: num = &o->falarm, have = &o->have_falarm, name = "--false-alarm"; break;
         case O_MIN_AXLE: num = &o->min_axle, have = &o->have_axle, name = "--min-axle"; break;
         case O_MIN_AMP: num = &o->min_amp, have = &o->have_amp, name = "--min-amp"; break;
@@ -531,6 +540,10 @@ static int parse_args(int argc, char **argv, opts *o)
         torsio_err(CMD, "--id0 is for --phases only");
         return 2;
     }
+    if (o->have_skew && !o->phases) {
+        torsio_err(CMD, "--phase-skew is for --phases only");
+        return 2;
+    }
     if (o->have_id0 && !(o->id0 >= 0.0)) {
         torsio_err(CMD, "--id0 must not be negative");
         return 2;
@@ -561,7 +574,8 @@ static int parse_args(int argc, char **argv, opts *o)
  * share of the phases' own variation no gain error gives: inverted it is 4/3 of it, a 1 % gain
  * error 1e-4 of it); the signs are taken as right once var(z) < sum / INV_RIGHT and every
  * var(z - 2 x_k) > INV_RATIO var(z). Scale-free (noise alone leaves both undecided), decided
- * once, from INV_MIN_FRAMES frames on; frames before the decision go through as recorded. */
+ * once, from INV_MIN_FRAMES frames on; the rows of the block the decision is taken in (the
+ * first block: every frame before it) are negated too, earlier blocks went through as recorded. */
 #define INV_RATIO      16.0
 #define INV_SHARE      4.0
 #define INV_RIGHT      64.0
@@ -944,6 +958,7 @@ int torsio_cmd_detect(int argc, char **argv)
         /* the drive's field weakening sets i1d above its onset; a user's --id0 holds throughout */
         pc.drive = o.have_id0 ? NULL : &drive;
         pc.braking = o.braking;
+        pc.skew_s = o.have_skew ? o.skew : 0.0;
         id0_used = pc.id0_A;
         int perr = 0;
         ph = torsio_phase_create(&pc, &perr);
@@ -1070,9 +1085,15 @@ int torsio_cmd_detect(int argc, char **argv)
                 if (nphase == 3 && !bad && !inv.decided) {
                     int k = inv_step(&inv, xa);
                     if (k >= 0) {
+                        /* the block is transformed after its rows are read: its rows before
+                         * the decision (with the first block, every frame before it) go in
+                         * negated too, so the transform's acquisition never sees the inverted
+                         * phase (round 19: it did, and those frames' i1q went to the detector:
+                         * on ctl19 quiet tune, 12 kHz with a 16.7 Hz pick-up, 1 false flag more) */
                         psign[k] = -psign[k];
-                        xa[k] = -xa[k];
-                        inv_at = pos + i;
+                        for (long j = 0; j <= i; j++)
+                            abc[(size_t)j * 3 + (size_t)k] = -abc[(size_t)j * 3 + (size_t)k];
+                        inv_at = pos;
                         inv_k = k;
                     }
                 }

@@ -184,8 +184,10 @@ struct torsio_phase {
     double held_rot;              /* the loop's turn since the recorded frame last changed [rad] */
     int64_t st_run[3], stuck_n;   /* frames each channel repeated its value; STUCK_S in frames */
     double st_rot[3];             /* the loop's turn since each channel's value last changed */
-    double m_last;                /* |i| of the last frame that had one (0: none yet) [A] */
-    uint64_t stuck;               /* frames with one phase stuck (rebuilt, 0a) */
+    double ml_al, ml_be; /* the Clarke vector of the last frame that had one, as measured (0: none
+                            yet) [A]: its |i| is the stuck test's scale, taken only when a phase
+                            has repeated its value for STUCK_S (one sqrt a frame less) */
+    uint64_t stuck;      /* frames with one phase stuck (rebuilt, 0a) */
     double zm[10], c_zs; /* exponential means over unclipped frames of 1, alpha, beta, alpha^2,
                            alpha beta, beta^2, z, z alpha, z beta (z = ia + ib + ic, alpha and
                            beta of the Clarke vector as measured); their coefficient */
@@ -195,6 +197,10 @@ struct torsio_phase {
      * the tracker's residual (calibrated, stator frame, the pick-up put back) times r and of r^2,
      * their frames, and the ratio subtracted (calibrated coordinates) */
     double hu_r, hu_er, hu_ei, hu_rr, hu_n, hu_dr, hu_di;
+    int hu_dnew;              /* 1: d is hu_er / hu_rr, hu_ei / hu_rr of the means now, not yet
+                                 divided out (hu_dr, hu_di then stale): d is needed only while
+                                 the share subtracted is over 0 (two divisions a frame less) */
+    double hu_wtau;           /* 1 / hu_tau: the ratio's mean's weight once exponential */
     double hu_nf;             /* the periodic mean's noise share (of the raw residual's power) */
     double hu_nr, hu_nn;      /* this frame's noise power in the periodic mean (hu_nf x raw^2) and
                             its mean with hu_rr's weights (what noise alone gives hu_rr) */
@@ -208,6 +214,18 @@ struct torsio_phase {
     float *hu_buf;            /* the residual's periodic mean: one value per frame of a period */
     int64_t hu_P, hu_i;       /* HUM_PERIOD_S [frames]; this frame's place in it */
     double hu_cn;             /* frames the periodic mean has taken */
+    int64_t hu_cr;            /* hu_cn modulo hu_P: the periods' count k = floor(hu_cn / hu_P) + 1
+                                 and the weights it sets change once a period only */
+    double hu_k, hu_w, hu_wn; /* k, the periodic mean's weight 1 / k (HUM_PERIOD_S / HUM_TAU_S
+                                 past HUM_TAU_S) and its noise share (w / (2 - w) then) */
+    int hu_run; /* k HUM_PERIOD_S < HUM_TAU_S: the periodic mean still a running one */
+    /* a multiplexed converter (0b, skew_s): each later phase k interpolated back by k skew_s,
+     * a quadratic through its last three recorded values (sk_w[k]: their weights) */
+    int sk_on;
+    int sk_n;          /* recorded frames behind this one since create, reset or a gap (0-2) */
+    double sk_w[3][3]; /* phase k's weights of the values 0, 1 and 2 frames back */
+    double sk_u[3];    /* k skew_s fs: phase k's lag [frames] (the linear weight, 1 frame) */
+    double sk_h[2][3]; /* the values 1 and 2 frames back, as recorded (after 0a's repair) */
     int locked;
     int nacq;        /* frames collected in the acquisition window */
     int64_t gap_run; /* consecutive gap frames */
@@ -292,6 +310,9 @@ const char *torsio_phase_strerror(int err)
         return "sensor calibration time constant not 0 (off) or in [0.1, 3600] s";
     case TORSIO_PHASE_ERR_HARM:
         return "inverter-harmonic canceller time constant not 0 (off) or in [0.1, 3600] s";
+    case TORSIO_PHASE_ERR_SKEW:
+        return "multiplexed converter's skew not finite, negative, or over one frame across the "
+               "phases";
     default: return "unknown phase-transform error code";
     }
 }
@@ -346,6 +367,9 @@ static int validate(const torsio_phase_config *c)
         return TORSIO_PHASE_ERR_CAL;
     if (!(c->harm_tau_s == 0.0 || (c->harm_tau_s >= 0.1 && c->harm_tau_s <= 3600.0)))
         return TORSIO_PHASE_ERR_HARM;
+    if (!(c->skew_s >= 0.0) || !isfinite(c->skew_s) ||
+        (c->n_phases - 1) * c->skew_s * c->sample_rate > 1.0)
+        return TORSIO_PHASE_ERR_SKEW;
     return 0;
 }
 
@@ -398,6 +422,27 @@ static void harm_reset(torsio_phase *p)
         p->hr[h] = p->hi[h] = p->hn[h] = 0.0;
 }
 
+/* The pick-up canceller's ratio d (1c) from its means, once they have moved since it was last
+ * divided out (hum_step). */
+static void hum_ratio(torsio_phase *p)
+{
+    if (p->hu_dnew) {
+        p->hu_dr = p->hu_er / p->hu_rr;
+        p->hu_di = p->hu_ei / p->hu_rr;
+        p->hu_dnew = 0;
+    }
+}
+
+/* The periodic mean's weight and noise share over its k-th period (1c): a running mean over the
+ * periods up to HUM_TAU_S, exponential afterwards. */
+static void hum_weights(torsio_phase *p, double k)
+{
+    p->hu_k = k;
+    p->hu_run = k * HUM_PERIOD_S < HUM_TAU_S;
+    p->hu_w = p->hu_run ? 1.0 / k : HUM_PERIOD_S / HUM_TAU_S;
+    p->hu_wn = p->hu_run ? p->hu_w : p->hu_w / (2.0 - p->hu_w);
+}
+
 void torsio_phase_reset(torsio_phase *p)
 {
     if (!p)
@@ -418,7 +463,7 @@ void torsio_phase_reset(torsio_phase *p)
     p->held_rot = 0.0;
     p->st_rot[0] = p->st_rot[1] = p->st_rot[2] = 0.0;
     p->st_run[0] = p->st_run[1] = p->st_run[2] = 0;
-    p->m_last = 0.0;
+    p->ml_al = p->ml_be = 0.0;
     p->stuck = 0;
     for (int k = 0; k < 10; k++)
         p->zm[k] = 0.0;
@@ -432,6 +477,10 @@ void torsio_phase_reset(torsio_phase *p)
     p->hu_skip = 0;
     p->hu_i = 0;
     p->hu_cn = 0.0;
+    p->hu_dnew = 0;
+    p->hu_cr = 0;
+    p->sk_n = 0;
+    hum_weights(p, 1.0);
     for (int64_t k = 0; k < p->hu_P; k++)
         p->hu_buf[k] = 0.0f;
     p->locked = 0;
@@ -496,6 +545,7 @@ torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err)
         p->hm_hold_n = (int64_t)(HARM_HOLD_S * fs);
         p->hu_on = cfg->n_phases == 3 && p->cal_tau > 0.0 && p->hm_tau > 0.0;
         p->hu_tau = HUM_TAU_S * fs;
+        p->hu_wtau = 1.0 / p->hu_tau;
         p->stuck_n = (int64_t)(STUCK_S * fs);
         if (p->stuck_n < 2)
             p->stuck_n = 2;
@@ -504,6 +554,18 @@ torsio_phase *torsio_phase_create(const torsio_phase_config *cfg, int *err)
         p->hu_P = (int64_t)(HUM_PERIOD_S * fs + 0.5);
         if (p->hu_P < 1)
             p->hu_P = 1;
+        /* 0b: phase k was sampled u = k skew_s fs frames after the first; its value then is
+         * the quadratic through its values 0, 1, 2 frames back taken u frames back (Lagrange:
+         * an error of u (1 - u) (2 - u) / 6 (2 pi f / fs)^3 of a sine at f, 0.1 % at f1 200 Hz,
+         * 4 kHz, against the skew's own 2 pi f u / fs, 10 % of the phase there for u = 2/3) */
+        p->sk_on = cfg->skew_s > 0.0;
+        for (int k = 0; k < 3; k++) {
+            double u = k * cfg->skew_s * fs;
+            p->sk_u[k] = u;
+            p->sk_w[k][0] = (1.0 - u) * (2.0 - u) / 2.0;
+            p->sk_w[k][1] = u * (2.0 - u);
+            p->sk_w[k][2] = -u * (1.0 - u) / 2.0;
+        }
         p->c_fill = 1.0 - exp(-2.0 * M_PI * FILL_HZ / fs);
         p->fill_n = (int64_t)(FILL_S * fs);
         if (p->fill_n < 1)
@@ -568,8 +630,8 @@ int torsio_phase_get_stats(const torsio_phase *p, torsio_phase_stats *out)
     out->pickup_rms_A = sqrt(p->hu_rr);
     out->pickup_noise_A = sqrt(p->hu_nn);
     out->pickup_on = p->hu_g;
-    out->pickup_re = p->hu_dr;
-    out->pickup_im = p->hu_di;
+    out->pickup_re = p->hu_dnew ? p->hu_er / p->hu_rr : p->hu_dr;
+    out->pickup_im = p->hu_dnew ? p->hu_ei / p->hu_rr : p->hu_di;
     out->unlocked = p->unlocked;
     out->acquisitions = p->acquisitions;
     out->locked = p->locked;
@@ -1139,18 +1201,22 @@ static void hum_step(torsio_phase *p, double er, double ei, double cr, double sr
     const double r = p->hu_r;
     /* back to the stator frame: alpha = er cos psi - ei sr, beta = dir (er sr + ei cos psi) */
     double ea = er * cr - ei * sr, eb = p->dir * (er * sr + ei * cr);
-    ea += p->hu_g * p->hu_dr * r;
-    eb += p->hu_g * p->hu_di * r;
-    double n = p->hu_n + 1.0, w = n < p->hu_tau ? 1.0 / n : 1.0 / p->hu_tau;
+    if (p->hu_g > 0.0) { /* (0 otherwise: nothing was subtracted) */
+        hum_ratio(p);
+        ea += p->hu_g * p->hu_dr * r;
+        eb += p->hu_g * p->hu_di * r;
+    }
+    double n = p->hu_n + 1.0, w = n < p->hu_tau ? 1.0 / n : p->hu_wtau;
     p->hu_n = n;
+    double rr = p->hu_rr + (r * r - p->hu_rr) * w;
+    if (!(rr > 1e-6))
+        hum_ratio(p); /* a pick-up under 1 mA rms is none (a recording of exact currents): d
+                         stays at the last means' */
     p->hu_er += (ea * r - p->hu_er) * w;
     p->hu_ei += (eb * r - p->hu_ei) * w;
-    p->hu_rr += (r * r - p->hu_rr) * w;
+    p->hu_rr = rr;
     p->hu_nn += (p->hu_nr - p->hu_nn) * w;
-    if (p->hu_rr > 1e-6) { /* a pick-up under 1 mA rms is none (a recording of exact currents) */
-        p->hu_dr = p->hu_er / p->hu_rr;
-        p->hu_di = p->hu_ei / p->hu_rr;
-    }
+    p->hu_dnew = rr > 1e-6;
 }
 
 int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq, float *f1_hz)
@@ -1283,9 +1349,11 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 int rep = x[k] == p->x_prev[k];
                 p->st_rot[k] = rep ? p->st_rot[k] + turn : 0.0;
                 p->st_run[k] = rep ? p->st_run[k] + 1 : 0;
-                if (same || p->st_run[k] < p->stuck_n || !(p->m_last > 0.0))
+                if (same || p->st_run[k] < p->stuck_n)
                     continue;
-                double q = p->q_step[k], a = p->m_last;
+                double q = p->q_step[k], a = sqrt(p->ml_al * p->ml_al + p->ml_be * p->ml_be);
+                if (!(a > 0.0))
+                    continue;
                 if (fabs((double)x[k]) <= 0.5 * a && p->st_rot[k] > RAIL_Q * 2.0 * q / a) {
                     nst++;
                     kst = k;
@@ -1312,6 +1380,7 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
         }
         if (bad) {
             cal_skip(p); /* a short gap is bridged, a longer one ends the revolution */
+            p->sk_n = 0; /* no value across a gap to interpolate from */
             p->gap_frames++;
             p->gap_run++;
             o[0] = o[1] = NAN;
@@ -1337,9 +1406,27 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             continue;
         }
         p->gap_run = 0;
-        double ia = x[0], ib = x[1], al, be;
+        double ia = x[0], ib = x[1], al, be, skc = 0.0;
+        if (p->sk_on) {
+            /* 0b. One converter multiplexed over the phases took phase k k skew_s after the
+             * first: its value at the first's instant, from its last three values (the first
+             * frame after the start or a gap as recorded, the second on the line through two) */
+            double xs[3] = {ia, ib, np == 3 ? (double)x[2] : 0.0};
+            for (int k = 1; k < np; k++) {
+                double v = xs[k], h1 = p->sk_h[0][k], h2 = p->sk_h[1][k];
+                if (p->sk_n >= 2)
+                    xs[k] = p->sk_w[k][0] * v + p->sk_w[k][1] * h1 + p->sk_w[k][2] * h2;
+                else if (p->sk_n == 1)
+                    xs[k] = v + p->sk_u[k] * (h1 - v);
+                p->sk_h[1][k] = h1;
+                p->sk_h[0][k] = v;
+            }
+            p->sk_n = p->sk_n < 2 ? p->sk_n + 1 : 2;
+            ib = xs[1];
+            skc = xs[2];
+        }
         if (np == 3) {
-            double ic = x[2];
+            double ic = p->sk_on ? skc : x[2];
             al = (2.0 * ia - ib - ic) / 3.0;
             be = (ib - ic) / sqrt(3.0);
             const double z = ia + ib + ic;
@@ -1376,9 +1463,7 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                      * acquiring, torsio detect may still be finding an inverted phase), once the
                      * plane's fit has HUM_WAIT_S of them (its first estimates' error, at f1,
                      * would stay in the running mean for seconds) */
-                    double k = floor(p->hu_cn / (double)p->hu_P) + 1.0;
-                    int run = k * HUM_PERIOD_S < HUM_TAU_S;
-                    double w = run ? 1.0 / k : HUM_PERIOD_S / HUM_TAU_S;
+                    const double w = p->hu_w;
                     double raw = z - (p->zp[0] + p->zp[1] * al + p->zp[2] * be), r2 = raw * raw;
                     float *b = p->hu_buf + hu_i;
                     /* a glitch in one phase (2000 A in a frame: tests/detector/phase.c outliers)
@@ -1394,8 +1479,12 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                     if (!p->hu_skip) {
                         *b += (float)(w * (raw - *b));
                         p->hu_cn += 1.0;
-                        p->hu_nf = run ? w : w / (2.0 - w);
+                        p->hu_nf = p->hu_wn;
                         p->hu_nr = p->hu_nf * r2;
+                        if (++p->hu_cr == p->hu_P) { /* a period more: k + 1 */
+                            p->hu_cr = 0;
+                            hum_weights(p, p->hu_k + 1.0);
+                        }
                     }
                     r = *b;
                 }
@@ -1409,6 +1498,7 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
                 if (g > 0.0) {
                     /* d in the sensors' coordinates: the calibration below maps w to (w - kappa
                      * conj w) / (1 - |kappa|^2), whose inverse is c + kappa conj c */
+                    hum_ratio(p);
                     double dr = p->hu_dr + (p->k_re * p->hu_dr + p->k_im * p->hu_di);
                     double di = p->hu_di + (p->k_im * p->hu_dr - p->k_re * p->hu_di);
                     al -= g * dr * r;
@@ -1420,7 +1510,8 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             be = (ia + 2.0 * ib) / sqrt(3.0);
         }
         double m, ang;
-        p->m_last = sqrt(al * al + be * be); /* as measured (the stuck test's scale) */
+        p->ml_al = al; /* as measured (the stuck test's scale) */
+        p->ml_be = be;
         if (p->cal_tau > 0.0) {
             /* the sensors' offset and gain mismatch out (1b): c = (w - kappa conj w) / (1 -
              * |kappa|^2), w = v - o */

@@ -470,6 +470,13 @@ static void phases_e2e(void)
               b[i].t1, c0[i].t0, c0[i].t1);
     CHECK(strstr(cli_errtxt, "\"ib\" is recorded inverted") && strstr(cli_errtxt, "-ib"),
           "phase b inverted: the note names it: %s", cli_errtxt);
+    /* round 19: the decision (6 ms in) comes before the first block is transformed, so that
+     * block's rows before it go in negated too: the events are those of ph.csv exactly, and the
+     * note says from 0 s. Before, those rows went in as recorded (an acquisition window on a
+     * wrong current vector) and the events differed. */
+    CHECK(strcmp(cli_out, phref) == 0 && strstr(cli_errtxt, "negated from 0.000 s on"),
+          "phase b inverted: events %s those of ph.csv: %s",
+          strcmp(cli_out, phref) == 0 ? "identical to" : "differ from", cli_errtxt);
     code = cli_run(NULL, "ph.csv --phases ia,ib,ic");
     CHECK(strstr(cli_errtxt, "inverted") == NULL, "no inversion found in ph.csv: %s", cli_errtxt);
     /* two sensors, the second inverted: an ellipse, refused before any output with -ib named;

@@ -79,6 +79,9 @@ typedef struct rcase {
     double stuck_t;  /* phase b stuck from this time (0: never) ... */
     double stuck_s;  /* ... this long [s] ... */
     int stuck_hold;  /* ... at its last value (0: reading 0 A, a sensor's lead off) */
+    double skew;     /* one converter multiplexed over the phases: phase j sampled j skew frames
+                        after the frame's instant (0: all at once) ... */
+    int skew_said;   /* ... and the transform told so (skew_s) */
 } rcase;
 
 typedef struct rrun {
@@ -142,7 +145,11 @@ static rrun synth(const rcase *c)
     long h0 = c->hold_t >= 0.0 ? (long)(c->hold_t * FS) : -1, h1 = h0 + (long)(0.004 * FS);
     for (long k = 0; k < r.n; k++) {
         for (int j = 0; j < 3; j++) {
-            double x = creal(cur[k] * cexp(-2.0 * M_PI * I * j / 3.0));
+            /* a phase sampled later: the current vector turned on by f1 over that time (its
+             * magnitude's changes are slow here) */
+            double f1k = k > 0 ? (r.th[k] - r.th[k - 1]) * FS : 0.0;
+            double complex ck = cur[k] * cexp(I * f1k * j * c->skew / FS);
+            double x = creal(ck * cexp(-2.0 * M_PI * I * j / 3.0));
             double v = gain[j] * x + off[j] + (c->no_noise ? 0.0 : 0.5 * ps_gauss(&ps));
             if (c->hum > 0.0 && j == c->hum_k)
                 v += c->hum * sin(2.0 * M_PI * c->hum_hz * (double)k / FS + 0.7);
@@ -197,6 +204,7 @@ static void transform(const rcase *c, const rrun *r, float *iq, float *f1, torsi
     pc.sample_rate = FS;
     pc.n_phases = c->nphase;
     pc.braking = c->iq < 0.0;
+    pc.skew_s = c->skew_said ? c->skew / FS : 0.0;
     int err = 0;
     torsio_phase *p = torsio_phase_create(&pc, &err);
     CHECK(p != NULL, "create: %s", torsio_phase_strerror(err));
@@ -721,6 +729,50 @@ static void quantised_offset(void)
                      "a quantised recording with an offset taken for a float one");
 }
 
+/* One converter multiplexed over the three phases (0b): phase b sampled a third of a frame after
+ * a, c two thirds, f1 ramping 22 -> 40 Hz at 3 Hz/s (2 f1 sweeps the wheelset band), i1q 860 A
+ * with a 0.57 A modulation at 53 Hz, offsets (2, -1.5, 0.5) A, 1 % gain errors. The skew is a
+ * negative sequence growing with f1 (2 pi f1 u / fs / sqrt(3) of |i| for phases u = 0, 1/3,
+ * 2/3 frames late), which the calibration's kappa, a mean over cal_tau_s, follows only with its
+ * lag while f1 moves: the 2 f1 line in i1q over 3-6 s. Told the skew, the transform
+ * interpolates b and c back to a's instant: the line within 0.05 A of the run sampled at once
+ * and under half the uncorrected one, the modulation within 1 %. */
+static void multiplexed(void)
+{
+    rcase c0 = {.iq = 860.0,
+                .f1_0 = 22.0,
+                .f1_dot = 3.0,
+                .harm_t = -1.0,
+                .hold_t = -1.0,
+                .harsh = 1,
+                .nphase = 3,
+                .seed = UINT64_C(0x3a1c0019),
+                .dur = 6.0,
+                .amod = 0.57};
+    rcase cs = c0, cf = c0;
+    cs.skew = cf.skew = 1.0 / 3.0;
+    cf.skew_said = 1;
+    rrun r0 = run(&c0), rs = run(&cs), rf = run(&cf);
+    double l0 = ps_angle_amp(r0.iq, (long)(3.0 * FS), (long)(6.0 * FS), 2.0, run_angle, &r0);
+    double ls = ps_angle_amp(rs.iq, (long)(3.0 * FS), (long)(6.0 * FS), 2.0, run_angle, &rs);
+    double lf = ps_angle_amp(rf.iq, (long)(3.0 * FS), (long)(6.0 * FS), 2.0, run_angle, &rf);
+    double m0 = amp53(r0.iq, (long)(3.0 * FS), (long)(6.0 * FS));
+    double mf = amp53(rf.iq, (long)(3.0 * FS), (long)(6.0 * FS));
+    double e0 = mean_abs_err(&r0, 3.0, 6.0, 1), es = mean_abs_err(&rs, 3.0, 6.0, 1),
+           ef = mean_abs_err(&rf, 3.0, 6.0, 1);
+    printf("multiplexed: 2 f1 line %.4f A sampled at once, %.4f skewed, %.4f corrected; i1q rms "
+           "error %.3f / %.3f / %.3f A; 53 Hz %.4f / %.4f A\n",
+           l0, ls, lf, e0, es, ef, m0, mf);
+    CHECK(fabs(lf - l0) <= 0.05 && lf <= 0.5 * ls,
+          "multiplexed: 2 f1 line %.4f A (%.4f at once, "
+          "%.4f skewed)",
+          lf, l0, ls);
+    CHECK(fabs(mf / m0 - 1.0) <= 0.01, "multiplexed: modulation %.4f A, %.4f at once", mf, m0);
+    rfree(&r0);
+    rfree(&rs);
+    rfree(&rf);
+}
+
 int main(void)
 {
     standstill();
@@ -735,5 +787,6 @@ int main(void)
     dropped_rows();
     mains_hum();
     stuck_phase();
+    multiplexed();
     return check_report();
 }

@@ -110,7 +110,9 @@ typedef enum torsio_phase_err {
     TORSIO_PHASE_ERR_RANGE = 8,   /* range_A not finite or <= 0 */
     TORSIO_PHASE_ERR_NOMEM = 9,   /* allocation or FFTW planning failed */
     TORSIO_PHASE_ERR_CAL = 10,    /* cal_tau_s not 0 and not in [0.1, 3600] s */
-    TORSIO_PHASE_ERR_HARM = 11    /* harm_tau_s not 0 and not in [0.1, 3600] s */
+    TORSIO_PHASE_ERR_HARM = 11,   /* harm_tau_s not 0 and not in [0.1, 3600] s */
+    TORSIO_PHASE_ERR_SKEW = 12    /* skew_s not finite, negative, or (n_phases - 1) skew_s over
+                                     one frame */
 } torsio_phase_err;
 
 /* Message for a code; never NULL, distinct for every code. */
@@ -141,6 +143,13 @@ typedef struct torsio_phase_config {
                             above its field-weakening onset the i1d of its law at the loop's f1 and
                             the transform's own i1q (torsio_drive_fw_id_at_f1), id0 below (the
                             law's rated psi2_ref / Lh, which id0 should then be) */
+    double skew_s; /* one converter multiplexed over the phases [s]: the second phase is
+                            sampled this long after the first, the third twice as long (0: all
+                            at once, as before). Each later phase is interpolated back to the
+                            first's instant before anything else uses it (docs/phases.md, 0b);
+                            list the phases in the converter's order (a swapped order is only
+                            reverse rotation). At most one frame over the phases:
+                            (n_phases - 1) skew_s fs <= 1 */
 } torsio_phase_config;
 
 /* Defaults: 5 kHz, 3 phases, id0 320 A (the embedded drive's psi2_ref / Lh), min_load_deg 15
