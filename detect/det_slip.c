@@ -592,8 +592,11 @@ static void rise_span(const torsio_detector *det, double d, int *j10, int *j90)
 /* A history of n values, newest first: v in front, the oldest out. */
 static inline void push_front(double *h, int n, double v)
 {
-    for (int k = n - 1; k > 0; k--)
-        h[k] = h[k - 1];
+    /* through a copy: the compiler moves the fixed-size block in registers instead of calling
+     * memmove for the overlapping loop (the same values) */
+    double t[N_DROP > N_DU ? N_DROP : N_DU]; /* n is one of the two */
+    memcpy(t, h, sizeof(double) * (size_t)(n - 1));
+    memcpy(h + 1, t, sizeof(double) * (size_t)(n - 1));
     h[0] = v;
 }
 
