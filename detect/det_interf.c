@@ -798,8 +798,12 @@ static void frame_without_lines(torsio_detector *det)
     const int64_t k = det->ndec - 1;                       /* the frame's newest sample */
     const int64_t s0 = k - det->hop_cnt + det->H - det->N; /* the next block's first sample */
     double fr[NFFT_MAX];
-    for (int n = 0; n < NF; n++)
-        fr[n] = (double)det->fring[(det->fring_i + n) % NF];
+    /* the ring from its oldest sample in two runs (no division per sample) */
+    const int r0 = det->fring_i, n1 = NF - r0;
+    for (int n = 0; n < n1; n++)
+        fr[n] = (double)det->fring[r0 + n];
+    for (int n = n1; n < NF; n++)
+        fr[n] = (double)det->fring[n - n1];
     for (int i = 0; i < MAX_LINE; i++) {
         const line_canc *l = &det->line[i];
         if (!still_line(l))
@@ -1288,22 +1292,19 @@ static inline void probe_steps(probe_regs *s, const float *q, size_t j0, size_t 
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
 #define DET_X86 1
 typedef double v4df __attribute__((vector_size(32)));
-typedef long long v4di __attribute__((vector_size(32)));
-/* The same steps with two probes per AVX vector {re, im, re, im} where the CPU has AVX: the
- * product p r as {pr, pr} {rr, ri} + {pi, pi} {-ri, rr} (pi (-ri) = -(pi ri) exactly, and
- * x + (-y) is x - y), x conj(p) as x p with the sign of its imaginary lanes flipped; no FMA. */
+/* The same steps where the CPU has AVX, the four probes' real parts in one vector and their
+ * imaginary parts in another: PSTEP's operations lane by lane, in its order (no FMA). The
+ * phasors' rotation (a multiply and an add a sample) is the loop's chain; no shuffle on it. */
 __attribute__((target("avx"))) static void probe_steps_avx(probe_regs *s, const float *q, size_t j0,
                                                            size_t j1)
 {
-    v4df pa = {s->pr[0], s->pi[0], s->pr[1], s->pi[1]},
-         pb = {s->pr[2], s->pi[2], s->pr[3], s->pi[3]};
-    const v4df ra = {s->rr[0], s->ri[0], s->rr[1], s->ri[1]},
-               rb = {s->rr[2], s->ri[2], s->rr[3], s->ri[3]};
-    const v4df sa = {-s->ri[0], s->rr[0], -s->ri[1], s->rr[1]},
-               sb = {-s->ri[2], s->rr[2], -s->ri[3], s->rr[3]};
-    v4df aa = {s->ar[0], s->ai[0], s->ar[1], s->ai[1]},
-         ab = {s->ar[2], s->ai[2], s->ar[3], s->ai[3]};
-    const v4di neg_im = {0, (long long)0x8000000000000000ull, 0, (long long)0x8000000000000000ull};
+    v4df ar, ai, pr, pi, rr, ri;
+    memcpy(&ar, s->ar, sizeof ar);
+    memcpy(&ai, s->ai, sizeof ai);
+    memcpy(&pr, s->pr, sizeof pr);
+    memcpy(&pi, s->pi, sizeof pi);
+    memcpy(&rr, s->rr, sizeof rr);
+    memcpy(&ri, s->ri, sizeof ri);
     const double wrr = s->wrr, wri = s->wri;
     double wqr = s->wqr, wqi = s->wqi, last = s->last, w2 = s->w2;
     for (size_t j = j0; j < j1; j++) {
@@ -1314,17 +1315,16 @@ __attribute__((target("avx"))) static void probe_steps_avx(probe_regs *s, const 
         wqi = wqr * wri + wqi * wrr;
         wqr = t;
         const v4df vx = {x, x, x, x};
-        aa += (v4df)((v4di)(vx * pa) ^ neg_im);
-        ab += (v4df)((v4di)(vx * pb) ^ neg_im);
-        pa = __builtin_shufflevector(pa, pa, 0, 0, 2, 2) * ra +
-             __builtin_shufflevector(pa, pa, 1, 1, 3, 3) * sa;
-        pb = __builtin_shufflevector(pb, pb, 0, 0, 2, 2) * rb +
-             __builtin_shufflevector(pb, pb, 1, 1, 3, 3) * sb;
+        ar += vx * pr;
+        ai -= vx * pi;
+        const v4df tr = pr * rr - pi * ri;
+        pi = pr * ri + pi * rr;
+        pr = tr;
     }
-    s->ar[0] = aa[0], s->ai[0] = aa[1], s->ar[1] = aa[2], s->ai[1] = aa[3];
-    s->ar[2] = ab[0], s->ai[2] = ab[1], s->ar[3] = ab[2], s->ai[3] = ab[3];
-    s->pr[0] = pa[0], s->pi[0] = pa[1], s->pr[1] = pa[2], s->pi[1] = pa[3];
-    s->pr[2] = pb[0], s->pi[2] = pb[1], s->pr[3] = pb[2], s->pi[3] = pb[3];
+    memcpy(s->ar, &ar, sizeof ar);
+    memcpy(s->ai, &ai, sizeof ai);
+    memcpy(s->pr, &pr, sizeof pr);
+    memcpy(s->pi, &pi, sizeof pi);
     s->wqr = wqr, s->wqi = wqi, s->last = last, s->w2 = w2;
 }
 #else
