@@ -3,7 +3,8 @@
  * sample chunks; state bytes per channel. Also the three-input variant (i1q, i1d, i1q*), and the
  * --phases path (phase transform alone, and phase transform + detector); last, i1q alone with a
  * commanded torque cycle throughout (the transient cleaning's cost).
- * Usage: detect_speed [seconds-per-run [case]], case 0 .. 3 one of the four alone (for a profiler). */
+ * Usage: detect_speed [seconds-per-run [case]], case 0 .. 3 one of the four alone (for a profiler),
+ * 4 i1q alone at 20 kHz (only when asked for). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -37,9 +38,8 @@ static int cmp(const void *a, const void *b)
 /* ramps 1: a commanded torque cycle on top, from 1 s to the end (-60 A over 0.12 s, hold 0.06 s,
  * +60 A, hold, as tests/detector/transient.c): a corner every 60-120 ms, so that most blocks
  * outside the oscillation are guard-hot and the transient cleaning (det_front.c) runs in them */
-static void bench(unsigned inputs, int nin, double secs, int ramps)
+static void bench(unsigned inputs, int nin, double secs, int ramps, double fs)
 {
-    double fs = 5000;
     size_t n = (size_t)(secs * fs);
     double *x = malloc(sizeof(double) * n);
     float *q = malloc(sizeof(float) * n * (size_t)nin);
@@ -48,6 +48,7 @@ static void bench(unsigned inputs, int nin, double secs, int ramps)
     torsio_detect_config c;
     torsio_detect_config_default(&c);
     c.inputs = inputs;
+    c.sample_rate = fs;
     int err;
     torsio_detector *d = torsio_detect_create(&c, &err);
     if (!d) {
@@ -71,10 +72,10 @@ static void bench(unsigned inputs, int nin, double secs, int ramps)
     qsort(rates, 7, sizeof rates[0], cmp);
     qsort(wrates, 7, sizeof wrates[0], cmp);
     printf("inputs 0x%x (%d per frame)%s: median %.3g samples per CPU second (min %.3g, max %.3g; "
-           "wall-clock median %.3g), %.0fx real time at 5 kHz; state %zu bytes; %zu events in 7 "
-           "runs\n",
+           "wall-clock median %.3g), %.0fx real time at %.0f kHz; state %zu bytes; %zu events in "
+           "7 runs\n",
            inputs, nin, ramps ? ", a commanded torque cycle throughout" : "", rates[3], rates[0],
-           rates[6], wrates[3], rates[3] / fs, torsio_detect_state_bytes(d), events);
+           rates[6], wrates[3], rates[3] / fs, fs / 1000.0, torsio_detect_state_bytes(d), events);
     torsio_detect_destroy(d);
     free(x);
     free(q);
@@ -168,14 +169,18 @@ int main(int argc, char **argv)
     /* one case alone (0 .. 3 in the order below; for a profiler), else all */
     const int only = argc > 2 ? atoi(argv[2]) : -1;
     if (only < 0 || only == 0)
-        bench(TORSIO_IN_IQ, 1, secs, 0);
+        bench(TORSIO_IN_IQ, 1, secs, 0, 5000.0);
     if (only < 0 || only == 1)
-        bench(TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF, 3, secs, 0);
+        bench(TORSIO_IN_IQ | TORSIO_IN_ID | TORSIO_IN_IQ_REF, 3, secs, 0, 5000.0);
     if (only < 0 || only == 2)
         bench_phases(secs);
     /* last, so that the lines before keep their places (/work/notes/tools/pairs.py reads them by
      * position) */
     if (only < 0 || only == 3)
-        bench(TORSIO_IN_IQ, 1, secs, 1);
+        bench(TORSIO_IN_IQ, 1, secs, 1, 5000.0);
+    /* asked for only: i1q alone at 20 kHz (most of the ctl19 recordings run at 12-40 kHz, where
+     * the per-input-sample work, the decimator and the f1 probes, is most of the cost) */
+    if (only == 4)
+        bench(TORSIO_IN_IQ, 1, secs, 0, 20000.0);
     return 0;
 }
