@@ -535,6 +535,10 @@ struct torsio_detector {
     float fam3_f0, fam3_hz;
     double fam3_s, fam6_s, fam3_sf, fam3_max; /* (fam3_max: the largest 3 f power summed) */
     int64_t fam3_blk, fam3_kept, fam3_at;     /* (fam3_at: the block of the last probe summed) */
+    /* appended (det_slip.c, slip18): the sample until which a protection's fall early in the
+     * record holds the slip cues' context (0: none); the protection's later ramp downs do not
+     * extend it */
+    int64_t slip_fall_until;
 };
 
 /* What one block gives the decisions. */

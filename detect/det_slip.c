@@ -237,6 +237,39 @@
 #define SLIP_RUN_UP   0.75
 #define SLIP_RUN_RET  1.5
 #define SLIP_RUN_REB  20.0
+/* A record that begins inside a slip episode (slip18): the cues read a sag against the 0.44 s
+ * baseline before it, so a slip that began before the baseline filled (SLIP_HIST means into the
+ * record) was never judged, and the episode's re-slips, which the trend dip takes only within
+ * slip context, went unflagged with the context never opened (ctl18_eval: 000049 and 000055
+ * missed all their 16 slips, the first of each at 0.4 s). A fall of |i1q| the runaway watch
+ * settles as fast (steeper than SLIP_RUN_RATE x the demand ramp, not a step) is the
+ * protection's ramp down, its answer to a slip that began at most its reaction before: the
+ * detection (0.5-1 m/s of slip velocity, reached within 0.1-0.3 s) and the delay (0.02-0.2 s).
+ * So a fall within SLIP_FALL_EARLY means of the first full baseline answers a slip the cues could
+ * not read, and it opens the slip context for SLIP_CTX_S, as evidence would. The protection's
+ * later ramp downs do not extend that context (only evidence does): a fast protection cycling on
+ * micro-slips short of the adhesion peak would otherwise hold it open for the whole record and
+ * let the trend dip take its ramp ends (ctl18_quiet: 2 false slips at 16 and 23 s). Later in the
+ * record a fall opens nothing: the cues had their baseline, and a fall they did not flag answers
+ * a micro-slip as often as a slip (the protection's own detections on ctl18_eval: 122 of 140
+ * slips and 288 false ones). SLIP_FALL_EARLY = SLIP_HIST (0.64 s), longer than that reaction:
+ * 3.64 s took falls answering slips the cues could read (ctl18_eval false slips 15 -> 23 against
+ * 17, and a lone protection cycle at 3 s raised a slip at its ramp up's end); shorter loses the
+ * series whose protection reacts slowly. */
+#define SLIP_FALL_EARLY SLIP_HIST
+/* Such a fall opens the context only if it takes at least SLIP_FALL_DEEP of |i1q|'s peak before
+ * it (slip19). The protection ramps down until the wheel's slip velocity is back under its
+ * release. A micro-slip short of the adhesion peak sits on the stable branch of the creep law:
+ * its slip velocity follows the torque, so a partial reduction releases it (ctl13_quiet 000007,
+ * a trip every 1.25 s and no slip in 150 s: falls of 38 % of |i1q|, whose ramp ends the opened
+ * context read as 3 false slips). A slip past the peak runs on during the protection's
+ * detection and delay, and its adhesion collapses towards the law's reduced value (mu_RED /
+ * mu_MAX 0.29-0.66 in the drive's laws): the torque must fall under that before the wheel
+ * recovers, so its fall is deep (ctl18_eval 000049 100 %, 000055 55 %). SLIP_FALL_DEEP = 0.5,
+ * half the peak: lower lets the micro-slips' falls in (TUNE: the early falls without a slip
+ * that raised false slips took 38-41 %); higher loses series whose adhesion comes back between
+ * re-slips (ctl18_eval 000063: falls of 20 %, 6 slips the context would have found). */
+#define SLIP_FALL_DEEP 0.5
 /* A gap of at most SLIP_GAP_BRIDGE 10 ms means (its held samples and the decimator's memory of
  * them) is bridged in the slip baseline by a straight line (gap_hold below); within 0.1 s the
  * drive's i1q moves by the ~13 Hz mode's ripple and the commanded ramps, which a line through a
@@ -765,6 +798,11 @@ static int runaway_cue(torsio_detector *det)
                              det->run_steep >= SLIP_RUN_RATE * dem;
             det->run_st = fast ? RUN_FALLEN : RUN_IDLE;
             det->run_age = 0;
+            /* early in the record (SLIP_FALL_EARLY, above) and deep (SLIP_FALL_DEEP): the
+             * protection's fall is the context of a slip episode the cues could not read */
+            if (fast && det->ndec >= det->warm_dec && det->m_n < SLIP_HIST + SLIP_FALL_EARLY &&
+                d >= SLIP_FALL_DEEP * det->run_pk)
+                det->slip_fall_until = det->pos + (int64_t)(SLIP_CTX_S * det->fs);
         }
         return 0;
     }
@@ -869,7 +907,10 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     const int ns = SLIP_SHORT, k0s = nb - ns; /* the short fit: means k0s .. nb - 1 */
     double sy2[3] = {0, 0, 0}, sty2[3] = {0, 0, 0}, syy2[3] = {0, 0, 0};
     double sdq = 0.0, ylast; /* the baseline's increments of i1q: sum of squares, sum */
-    const int slip_ctx = det_slip_context(det) || det->pos < det->slip_cmd_until;
+    /* the slip cues' context: after evidence, the protection's ramp down seen within it, or a
+     * protection's fall early in the record (SLIP_FALL_EARLY), which only evidence extends */
+    const int ctx_ev = det_slip_context(det) || det->pos < det->slip_cmd_until;
+    const int slip_ctx = ctx_ev || det->pos < det->slip_fall_until;
     {
         /* i1q and the smoothed i1q side by side in two double lanes (each lane's sums in the
          * same order as one channel at a time, so the same bits; or the exact sums where the
@@ -1084,7 +1125,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
      * down (the fast protection cycles on micro-slips of 0.5 m/s short of the adhesion peak; its
      * ramp down drops i1q by hundreds of A in 50 ms): no slip evidence, but the protection is
      * still cycling, and its ramp down, hold and ramp up are slip context as after evidence */
-    const int cmd_b = bend_ok && slip_ctx && du > q_hi && du >= thr_b;
+    const int cmd_b = bend_ok && ctx_ev && du > q_hi && du >= thr_b;
     if (cmd_b && det->ndec >= det->warm_dec)
         det->slip_cmd_until = det->pos + (int64_t)(SLIP_CTX_S * det->fs);
     det->bend_cnt = bend_ok && du >= thr_b && du <= q_hi ? det->bend_cnt + 1 : 0;

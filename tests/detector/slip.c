@@ -68,13 +68,19 @@ static torsio_event ev[CAP];
 
 static int64_t S(double t) { return (int64_t)(t * FS); }
 
-/* The protection's cycle from t0: ramp down by 500 A, hold, ramp up by 500 A (k: N m per A). */
+/* The protection's cycle from t0: ramp down by a [A], hold, ramp up by a (k: N m per A). */
+static double cycle_by(double *x, size_t n, double k, double t0, double a)
+{
+    double down = a / (50e3 / k), up = a / (5e3 / k);
+    synth_ramp(x, n, FS, t0, down, -a);
+    synth_ramp(x, n, FS, t0 + down + 0.2, up, a);
+    return t0 + down + 0.2; /* the ramp up's start */
+}
+
+/* The protection's cycle from t0 by 500 A. */
 static double cycle(double *x, size_t n, double k, double t0)
 {
-    double down = 500.0 / (50e3 / k), up = 500.0 / (5e3 / k);
-    synth_ramp(x, n, FS, t0, down, -500.0);
-    synth_ramp(x, n, FS, t0 + down + 0.2, up, 500.0);
-    return t0 + down + 0.2; /* the ramp up's start */
+    return cycle_by(x, n, k, t0, 500.0);
 }
 
 /* n samples of i1q at dc [A] with white noise [A rms] and the 13 Hz drive mode (0.2 A rms,
@@ -435,6 +441,41 @@ static size_t run_runaway(torsio_detector *d, int kind, uint64_t seed)
     return detect_synth(d, x, n, 4096, seed);
 }
 
+/* A record that begins inside a slip episode (slip18, SLIP_FALL_EARLY): 860 A, the protection's
+ * cycle (run_case's, 500 A) acting at t0 on a slip that began before the record or before the
+ * baseline filled, and 0.5 s after its ramp up's end, on the flat demand, the default drive's
+ * re-slip sag (A 0.5 A, T 0.1 s: it never levels off) until the protection acts again SAG_DUR
+ * later. Returns the events; *ts the sag's start. */
+static size_t run_inside(torsio_detector *d, double t0, uint64_t seed, double *ts)
+{
+    torsio_drive dv;
+    torsio_drive_default(&dv);
+    const double k = torsio_drive_torque_const(&dv);
+    size_t n = (size_t)((t0 + 5.0) * FS);
+    rng r = {seed};
+    double *x = drive_current(n, 860.0, 0.5, &r);
+    *ts = cycle(x, n, k, t0) + 500.0 / (5e3 / k) + 0.5; /* 0.5 s after the ramp up's end */
+    sag(x, n, *ts, SAG_DUR, 0.5, 0.1);
+    cycle(x, n, k, *ts + SAG_DUR);
+    synth_loop(x, n, FS, 150.0);
+    return detect_synth(d, x, n, 4096, seed);
+}
+
+/* A fast protection cycling on micro-slips from the record's start (slip19, SLIP_FALL_DEEP):
+ * 860 A, a cycle by a [A] at 0.5 s and every 1.25 s after it, no slip. Returns the events. */
+static size_t run_micro(torsio_detector *d, double a, uint64_t seed)
+{
+    torsio_drive dv;
+    torsio_drive_default(&dv);
+    rng r = {seed};
+    const size_t n = (size_t)(6.0 * FS);
+    double *x = drive_current(n, 860.0, 0.5, &r);
+    for (double t = 0.5; t < 5.0; t += 1.25) /* a trip every 1.25 s, as ctl13_quiet 000007 */
+        (void)cycle_by(x, n, torsio_drive_torque_const(&dv), t, a);
+    synth_loop(x, n, FS, 150.0);
+    return detect_synth(d, x, n, 4096, seed);
+}
+
 static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
 {
     return run_first_dc(d, ramp, seed, 860.0);
@@ -651,6 +692,34 @@ int main(void)
                first, raised);
         CHECK(first == 8, "fast protection's cycles: first slips flagged %d/8", first);
         CHECK(raised == 0, "fast protection's cycles: %d slips raised by its ramps", raised);
+    }
+    /* a record that begins inside a slip episode (slip18): the protection's fall early in the
+     * record opens the slip context, and the re-slip in its ramp up is flagged before the
+     * protection acts again; the same cycle later in the record opens nothing */
+    {
+        int hit = 0, late = 0;
+        double t_s;
+        for (uint64_t seed = 1; seed <= 8; seed++) {
+            size_t ne = run_inside(d, 0.5, seed, &t_s);
+            hit += count_raised(ev, ne, TORSIO_EV_SLIP, S(t_s), S(t_s + SAG_DUR)) > 0;
+            ne = run_inside(d, 6.0, seed, &t_s);
+            late += count_raised(ev, ne, TORSIO_EV_SLIP, 0, S(t_s + SAG_DUR)) > 0;
+        }
+        printf("records beginning inside a slip episode: re-slips flagged %d/8; the same cycle at "
+               "6 s: %d/8\n",
+               hit, late);
+        CHECK(hit == 8, "re-slips in a record beginning inside an episode flagged %d/8", hit);
+    }
+    /* a fast protection cycling on micro-slips from the record's start (slip19): its falls take
+     * 35 % of |i1q| (a slip past the adhesion peak needs at least half), so they open no slip
+     * context, and no ramp up's end is read as a slip */
+    {
+        int raised = 0;
+        for (uint64_t seed = 1; seed <= 8; seed++)
+            raised += count_raised(ev, run_micro(d, 300.0, seed), TORSIO_EV_SLIP, 0, S(6.0)) > 0;
+        printf("micro-slip cycles from the start: raised in %d/8\n", raised);
+        CHECK(raised == 0, "micro-slip cycles from the record's start raised slips in %d/8",
+              raised);
     }
     /* small sags on a flat trend, under the level cue's floor (round 9): the levelled trend dip */
     {
