@@ -466,7 +466,7 @@ static double drift_freq_at(const torsio_detector *det, int64_t t)
 
 /* The family member of a line at f [Hz] that the averaged spectrum shows (st_pow): a local
  * maximum at f / k (k = 2, 3) within FAM_TOL_HZ, over ST_K x the mean noise and over ST_K x the
- * mean of the bins ST_NB either side, that puts f within FAM_TOL_HZ of k times itself; its
+ * geometric mean of the bins ST_NB either side, that puts f within FAM_TOL_HZ of k x itself; its
  * frequency (0: none), and k in *kh. k = 2: the stator family (f1 and 2 f1); k = 3 a pick-up's
  * supply family (16.7 Hz and 50 Hz: the magnetising current of a transformer or a rectifier
  * carries its supply's odd harmonics). Only a member below the line, its fundamental: a
@@ -491,7 +491,13 @@ static double st_member(const torsio_detector *det, double f, int *kh)
         if (k1 > det->fft_hi)
             k1 = det->fft_hi;
         for (int k = k0 > ST_NB ? k0 : ST_NB; k <= k1 && k + ST_NB < det->NF / 2; k++) {
-            double p = sp[k], nb = 0.5 * (sp[k - ST_NB] + sp[k + ST_NB]);
+            /* the neighbours' level: their geometric mean, the log-linear skirt between the
+             * bins ST_NB either side read at k. A transient's or a current ramp's
+             * low-frequency skirt falls as a power of f (log-convex in the bin index), a decade
+             * or more over 2 ST_NB bins; their arithmetic mean is then the lower neighbour's
+             * and hid a 16.7 Hz or 20 Hz member under it (ctl19 eval tune 000004, 000006). On a
+             * flat floor the two means agree. */
+            double p = sp[k], nb = sqrt((double)sp[k - ST_NB] * (double)sp[k + ST_NB]);
             if (!(p > pn && p > ST_K * nb && p >= sp[k - 1] && p > sp[k + 1]))
                 continue;
             double la = log(sp[k - 1] + 1e-30), lb = log(p + 1e-30), lc = log(sp[k + 1] + 1e-30),

@@ -55,7 +55,9 @@
  *     members it is still an unexplained line;
  * 37. a real oscillation the 12-bit quantiser distorts (its 1 A steps in 0.1 A of noise put
  *     members at 3 f and 5 f) that grows or decays is not a supply family's line: it is flagged
- *     as long as a clean one would be. */
+ *     as long as a clean one would be;
+ * 38. a pick-up line whose supply member at f / 3 stands on the falling skirt of a
+ *     low-frequency transient is still that member's line: the skirt hides no member. */
 #include <pthread.h>
 
 #include "check.h"
@@ -470,6 +472,28 @@ static double quantised_osc(torsio_detector *d, double *x, float *q, int seed, d
     printf("   seed %d: %.1f A %s %.2f/s: flag up %.2f s of 12, %d raise(s)\n", seed, a,
            g > 0 ? "growing" : "decaying", fabs(g), up,
            count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(20.0)));
+    return up;
+}
+
+/* Test 38's run: 16 s of a 16.7 Hz pick-up (0.9 A) with its 50.1 Hz member (0.35 A, at the
+ * default band's lower edge) in 2.5 A rms (ctl19 eval tune 000004 / 000006: 16.7 Hz 0.9 A +
+ * 50 Hz 0.35 A), the 16.7 Hz line left out when member is clear, and from 6 s a low-frequency
+ * transient: a 7 Hz swing of 30 A decaying 1.2 /s; how long a torsion flag is up [s]. */
+static double skirt_member(torsio_detector *d, double *x, float *q, int seed, int member)
+{
+    const size_t n = (size_t)(16 * FS);
+    rng rs = {19500u + (uint64_t)seed};
+    synth_base(x, n, 860, 2.5, &rs);
+    if (member)
+        synth_osc(x, n, FS, 50.1 / 3.0, 0.9, 0.0, 0.0, 16.0, 0.5, 0.7 * seed);
+    synth_osc(x, n, FS, 50.1, 0.35, 0.0, 0.0, 16.0, 0.5, 1.3 * seed);
+    synth_osc(x, n, FS, 7.0, 30.0, -1.2, 6.0, 10.0, 0.0, 0.0);
+    size_t ne = run(d, x, q, n, ev);
+    int nu;
+    double up = flag_up(ev, ne, 0.0, INFINITY, INFINITY, &nu);
+    printf("   seed %d%s: flag up %.2f s of 16, %d unexplained, %d raise(s)\n", seed,
+           member ? "" : " (no member)", up, nu,
+           count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(16.0)));
     return up;
 }
 
@@ -2046,6 +2070,28 @@ int main(void)
         }
         CHECK(up >= 24.0, "a quantised oscillation flagged %.1f s of 48 (taken for a supply line)",
               up);
+    }
+
+    /* 38. (skirt19, fa19's variant g; ctl19 eval tune 000004 / 000006) a low-frequency
+     * transient in the 1 s average (a current ramp, a swing of the speed loop) falls by a decade
+     * or more over the 2 ST_NB bins around a 16.7 Hz member. The arithmetic mean of the bins
+     * ST_NB either side is then the lower neighbour's, over the member / ST_K: the member is not
+     * seen and its 50 Hz line is flagged. The skirt falls as a power of f (log-convex in the bin
+     * index), so the neighbours' level is their geometric mean (the log-linear chord at the
+     * member). It fails on main 93f38ca: 26.4 s up in 6 runs (3 whole-record unexplained
+     * events); now 18.2 s (2). The 50 Hz line without its member is flagged as before (21.2 s
+     * up in 3 runs on both). */
+    printf("38. a 16.7 + 50.1 Hz pick-up with a decaying 7 Hz transient from 6 s, 16 s\n");
+    {
+        double up = 0.0, lone = 0.0;
+        for (int seed = 0; seed < 6; seed++)
+            up += skirt_member(d, x, q, seed, 1);
+        for (int seed = 0; seed < 3; seed++)
+            lone += skirt_member(d, x, q, seed, 0);
+        /* main 93f38ca: 26.4 s; now 18.2 s */
+        CHECK(up < 22.0, "a pick-up line with its member on a transient's skirt up %.1f s of 96",
+              up);
+        CHECK(lone >= 12.0, "a 50 Hz line without its member up only %.1f s of 48", lone);
     }
 
     torsio_detect_destroy(d);
