@@ -464,6 +464,15 @@ static double drift_freq_at(const torsio_detector *det, int64_t t)
          (a Hann line's main lobe spans +-2 bins): a line, not the hump of a transient's or a
          slip's low-frequency spectrum */
 
+/* a family canceller (not an unexplained line's) already on within FAM_TOL_HZ of f */
+static int kept_line_near(const torsio_detector *det, double f)
+{
+    for (int i = 0; i < MAX_LINE; i++)
+        if (det->line[i].on && !det->line[i].unexpl && fabs(det->line[i].f - f) < FAM_TOL_HZ)
+            return 1;
+    return 0;
+}
+
 /* The family member of a line at f [Hz] that the averaged spectrum shows (st_pow): a local
  * maximum at f / k (k = 2, 3) within FAM_TOL_HZ, over ST_K x the mean noise and over ST_K x the
  * geometric mean of the bins ST_NB either side, that puts f within FAM_TOL_HZ of k x itself; its
@@ -494,8 +503,8 @@ static double st_member(const torsio_detector *det, double f, int *kh)
             /* the neighbours' level: their geometric mean, the log-linear skirt between the
              * bins ST_NB either side read at k. A transient's or a current ramp's
              * low-frequency skirt falls as a power of f (log-convex in the bin index), a decade
-             * or more over 2 ST_NB bins; their arithmetic mean is then the lower neighbour's
-             * and hid a 16.7 Hz or 20 Hz member under it (ctl19 eval tune 000004, 000006). On a
+             * or more over 2 ST_NB bins; their arithmetic mean is then about half the larger
+             * neighbour and hid a 16.7 Hz or 20 Hz member under it (ctl19 eval tune 000004, 000006). On a
              * flat floor the two means agree. */
             double p = sp[k], nb = sqrt((double)sp[k - ST_NB] * (double)sp[k + ST_NB]);
             if (!(p > pn && p > ST_K * nb && p >= sp[k - 1] && p > sp[k + 1]))
@@ -664,11 +673,7 @@ static void stationary_lines(torsio_detector *det, double med)
             double fmem =
                 mine || (fo->up && fabs(fo->freq - f) < det->res) ? 0.0 : st_member(det, f, &kh);
             if (fmem > 0.0 && kh == 3) {
-                int on = 0;
-                for (int i = 0; i < MAX_LINE; i++)
-                    on |= det->line[i].on && !det->line[i].unexpl &&
-                          fabs(det->line[i].f - f) < FAM_TOL_HZ;
-                if (on ||
+                if (kept_line_near(det, f) ||
                     (!slip_ctx && cnt >= 2 && fabs(st_step(sd, cnt)) < SWEEP_MIN_HZ_S * hop_s &&
                      !stator_line(det, f, -1.0, 0.0) &&
                      !(det->drift_hz > 0.0f &&
@@ -698,11 +703,7 @@ static void stationary_lines(torsio_detector *det, double med)
              * 0.8 A in 2.8 A at 8 kHz, was flagged 6 more times from 97 s on). What it trades:
              * an oscillation that stands still in amplitude from its second frame on is still
              * taken for a supply line when its members show */
-            int kept3 = 0;
-            for (int i = 0; i < MAX_LINE; i++)
-                kept3 |= det->line[i].on && !det->line[i].unexpl &&
-                         fabs(det->line[i].f - f) < FAM_TOL_HZ;
-            if (fam3_near(det, f) && !slip_ctx && cnt >= 2 && (kept3 || steady) &&
+            if (fam3_near(det, f) && !slip_ctx && cnt >= 2 && (kept_line_near(det, f) || steady) &&
                 fabs(st_step(sd, cnt)) < SWEEP_MIN_HZ_S * hop_s &&
                 (det->fam3_blk != det->fam3_kept || fabs(f - det->fam3_hz) < STILL_HZ)) {
                 keep_line(det, f);
