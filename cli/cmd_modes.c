@@ -82,6 +82,14 @@ static cJSON *modes_json(const torsio_modes *m)
         cJSON_AddNumberToObject(o, "wheelset_zeta", m->mode[m->wheelset].zeta);
         cJSON_AddNumberToObject(o, "rotor_speed_per_kNm", m->rotor_per_axle * 1e3);
         cJSON_AddNumberToObject(o, "iq_A_per_kNm", m->iq_per_axle * 1e3);
+        /* only near an avoided crossing (docs/model.md §6.1): the other branch, and whether the
+         * wheelset mode holds <= 1/2 of its strain energy in the axle */
+        const int pt = torsio_modes_partner(m);
+        if (pt >= 0) {
+            cJSON_AddNumberToObject(o, "partner_index", pt);
+            cJSON_AddNumberToObject(o, "partner_freq_hz", m->mode[pt].freq);
+            cJSON_AddBoolToObject(o, "wheelset_mixed", torsio_modes_mixed(m));
+        }
     }
     return o;
 }
@@ -131,13 +139,16 @@ static void print_table(const torsio_drive *d, const torsio_op *op, const torsio
            op->electrical ? "current loop with lagging speed feed-forward" : "ideal torque source");
     printf(" mode   f [Hz]     zeta     | strain energy share: gear clutch_r clutch_l  axle | "
            "shape |R| |G| |HS| |Wl| |Wr|\n");
+    const int partner = torsio_modes_partner(m);
     for (int k = 0; k < m->n; k++) {
         const torsio_mode *o = &m->mode[k];
         printf(" %c%-3d %8.2f %10.5f    |                   %6.3f %8.3f %8.3f %5.3f |      "
                "%5.3f %5.3f %5.3f %5.3f %5.3f\n",
-               k == m->wheelset ? '*' : ' ', k + 1, o->freq, o->zeta, o->energy[0], o->energy[1],
-               o->energy[2], o->energy[3], o->shape_abs[0], o->shape_abs[1], o->shape_abs[2],
-               o->shape_abs[3], o->shape_abs[4]);
+               k == m->wheelset ? '*'
+               : k == partner   ? '+'
+                                : ' ',
+               k + 1, o->freq, o->zeta, o->energy[0], o->energy[1], o->energy[2], o->energy[3],
+               o->shape_abs[0], o->shape_abs[1], o->shape_abs[2], o->shape_abs[3], o->shape_abs[4]);
     }
     if (m->wheelset >= 0) {
         const torsio_mode *o = &m->mode[m->wheelset];
@@ -147,6 +158,14 @@ static void print_table(const torsio_drive *d, const torsio_op *op, const torsio
                "%.3g m/s i1q %.4g A, i1d %.4g A)\n",
                o->freq, o->zeta, m->rotor_per_axle * 1e3, m->iq_per_axle * 1e3, op->v0, iq * 1e3,
                id * 1e3);
+        if (partner >= 0) {
+            /* near an avoided crossing: the axle's energy split between two branches (§6.1) */
+            const torsio_mode *p = &m->mode[partner];
+            printf("  %s: axle share %.3f; + the other branch, mode %d at %.2f Hz, holds %.3f "
+                   "(the wheelset mode is the branch holding more)\n",
+                   torsio_modes_mixed(m) ? "mixed" : "veering", o->energy[TORSIO_EL_AXLE],
+                   partner + 1, p->freq, p->energy[TORSIO_EL_AXLE]);
+        }
         if (f1 >= 0.0) {
             struct fw_view w;
             fw_view_at(d, m, f1, i1q, &w);
@@ -170,7 +189,8 @@ static void print_table(const torsio_drive *d, const torsio_op *op, const torsio
                 w.top_speed, d->fw_slip_allow, w.least * 1e3, w.least_f1, w.least_i1q);
         }
     } else {
-        printf("\nwheelset torsional mode: overdamped (wheels held by the rail)\n");
+        printf("\nwheelset torsional mode: overdamped (wheels held by the rail: no mode whose "
+               "largest strain-energy element is the axle)\n");
     }
 }
 
@@ -654,6 +674,10 @@ int torsio_cmd_modes(int argc, char **argv)
                 printf("%14.6g %12s %12s %12.5g  ", pts[k].x, "overdamped", "-", m->d_w[0]);
             for (int j = 0; j < m->n; j++)
                 printf(" %.2f", m->mode[j].freq);
+            const int pt = torsio_modes_partner(m);
+            if (torsio_modes_mixed(m))
+                printf("  mixed %.3f / %.3f", m->mode[m->wheelset].energy[TORSIO_EL_AXLE],
+                       pt >= 0 ? m->mode[pt].energy[TORSIO_EL_AXLE] : 0.0);
             printf("\n");
         }
     }

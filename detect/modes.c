@@ -71,6 +71,34 @@ static void mck(const torsio_drive *d, const double d_w[2], double M[NQ * NQ], d
     C[4 * NQ + 4] += d_w[1];
 }
 
+/* Of the modes other than skip whose largest strain-energy element is the axle, the one with the
+ * largest axle share (the first of equals), or -1. */
+static int axle_mode(const torsio_modes *m, int skip)
+{
+    int best = -1;
+    for (int k = 0; k < m->n; k++) {
+        const double *e = m->mode[k].energy;
+        int top = k != skip;
+        for (int j = 0; j < TORSIO_NELEM; j++)
+            if (j != TORSIO_EL_AXLE && e[j] >= e[TORSIO_EL_AXLE])
+                top = 0;
+        if (top && (best < 0 || e[TORSIO_EL_AXLE] > m->mode[best].energy[TORSIO_EL_AXLE]))
+            best = k;
+    }
+    return best;
+}
+
+int torsio_modes_mixed(const torsio_modes *m)
+{
+    return m && m->wheelset >= 0 && m->wheelset < m->n &&
+           m->mode[m->wheelset].energy[TORSIO_EL_AXLE] <= 0.5;
+}
+
+int torsio_modes_partner(const torsio_modes *m)
+{
+    return m && m->wheelset >= 0 ? axle_mode(m, m->wheelset) : -1;
+}
+
 static double strain(int e, const double complex *q, double i_gear)
 {
     switch (e) {
@@ -422,12 +450,15 @@ int torsio_modes_compute(const torsio_drive *d, const torsio_op *op_in, torsio_m
         }
         out->mode[b + 1] = t;
     }
-    double best = 0.5;
-    for (int k = 0; k < out->n; k++)
-        if (out->mode[k].energy[TORSIO_EL_AXLE] > best) {
-            best = out->mode[k].energy[TORSIO_EL_AXLE];
-            out->wheelset = k;
-        }
+    /* The wheelset mode: of the modes whose largest strain-energy element is the axle, the one
+     * holding the largest share in it (docs/model.md §6.1). Clear of other modes it holds most of
+     * its energy there (the default drive 0.956). Where the hollow-shaft mode lies close to it,
+     * the two veer (an avoided crossing, e.g. over wheel wear): the axle's energy passes from one
+     * branch to the other, both hold a part, and at the crossing neither holds over 1/2; the rule
+     * follows the branch holding more, so the wheelset frequency jumps from one branch to the other
+     * where their axle shares are equal, and the other branch is the partner. A mode whose axle
+     * is not its largest element is no wheelset mode (a chain held by the rail): -1. */
+    out->wheelset = axle_mode(out, -1);
     if (out->wheelset >= 0) {
         const torsio_mode *m = &out->mode[out->wheelset];
         double w = 2.0 * M_PI * m->freq;

@@ -60,14 +60,20 @@ void sim_blas_one_thread(void) { pthread_once(&blas_once, blas_one_thread); }
 static struct {
     int valid;
     torsio_drive d;
-    double f0, iq;
+    double f0, fp, iq;
 } modes_cache;
 
-static int predicted_mode(const torsio_drive *d, double *f0, double *iq, char *msg, size_t len)
+/* The wheelset mode f0 and, when it is mixed (docs/model.md §6.1: at an avoided crossing the
+ * axle's strain energy is split between two branches, neither holding over 1/2), the other
+ * branch fp (else NaN): both are axle torsion of comparable share, so the torsion band covers
+ * both. */
+static int predicted_mode(const torsio_drive *d, double *f0, double *fp, double *iq, char *msg,
+                          size_t len)
 {
     pthread_mutex_lock(&modes_mutex);
     if (modes_cache.valid && memcmp(&modes_cache.d, d, sizeof *d) == 0) {
         *f0 = modes_cache.f0;
+        *fp = modes_cache.fp;
         *iq = modes_cache.iq;
         pthread_mutex_unlock(&modes_mutex);
         return 0;
@@ -82,6 +88,8 @@ static int predicted_mode(const torsio_drive *d, double *f0, double *iq, char *m
         return -1;
     }
     *f0 = md.mode[md.wheelset].freq;
+    const int pt = torsio_modes_partner(&md);
+    *fp = torsio_modes_mixed(&md) && pt >= 0 ? md.mode[pt].freq : NAN;
     torsio_op op;
     torsio_op_free(&op);
     op.electrical = 1;
@@ -91,6 +99,7 @@ static int predicted_mode(const torsio_drive *d, double *f0, double *iq, char *m
     pthread_mutex_lock(&modes_mutex);
     modes_cache.d = *d;
     modes_cache.f0 = *f0;
+    modes_cache.fp = *fp;
     modes_cache.iq = *iq;
     modes_cache.valid = 1;
     pthread_mutex_unlock(&modes_mutex);
@@ -278,9 +287,9 @@ sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *d
     while (p->N < 4 * p->P)
         p->N *= 2;
     p->B = p->N - 2 * p->P;
-    double f0, iq_pred;
+    double f0, fp, iq_pred;
     char mm[200];
-    if (predicted_mode(&m->d, &f0, &iq_pred, mm, sizeof mm) != 0) {
+    if (predicted_mode(&m->d, &f0, &fp, &iq_pred, mm, sizeof mm) != 0) {
         sim_msg(msg, len, "no wheelset mode for this drive: %s", mm);
         free(p);
         return NULL;
@@ -288,6 +297,7 @@ sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *d
     p->f0 = f0;
     r->truth.mode_freq_pred = f0;
     r->truth.iq_per_axle_pred = iq_pred;
+    r->truth.mode_partner_pred = fp;
     /* Every block array in one mapping (4.6 MB at 5 kHz: huge pages, reused by the next run of
      * the process, run.c), each array 64-byte aligned (FFTW's new-array execute). */
     p->h_cap = 2 * p->B + 3 * p->P;
@@ -318,9 +328,16 @@ sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *d
         a += a_X;
         p->Z = (fftw_complex *)(void *)a;
     }
-    double W = sc->torsion_band + 5.0;
-    p->kl = (long)ceil((f0 - W) * (double)p->N / p->fs);
-    p->kh = (long)floor((f0 + W) * (double)p->N / p->fs);
+    /* the torsion band: torsion_band either side of the wheelset mode, or of both branches of a
+     * mixed one (its centre fc between them, its half width widened by half their distance) */
+    double fc = f0, half = sc->torsion_band;
+    if (isfinite(fp)) {
+        fc = 0.5 * (f0 + fp);
+        half += 0.5 * fabs(f0 - fp);
+    }
+    double W = half + 5.0;
+    p->kl = (long)ceil((fc - W) * (double)p->N / p->fs);
+    p->kh = (long)floor((fc + W) * (double)p->N / p->fs);
     if (p->kl < 1)
         p->kl = 1;
     if (p->kh > (long)(p->N / 2) - 1)
@@ -333,9 +350,8 @@ sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *d
         return NULL;
     }
     for (long k = p->kl; k <= p->kh; k++)
-        p->gain[k - p->kl] = 2.0 *
-                             bandgain((double)k * p->fs / (double)p->N, f0, sc->torsion_band, 5.0) /
-                             (double)p->N;
+        p->gain[k - p->kl] =
+            2.0 * bandgain((double)k * p->fs / (double)p->N, fc, half, 5.0) / (double)p->N;
     /* sensors */
     sim_rng_seed(&p->rn, sc->seed, 2);
     sim_rng_seed(&p->rl, sc->seed, 3);

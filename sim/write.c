@@ -68,6 +68,8 @@ static char *meta_text(const torsio_sim_result *r)
     cJSON *tr = cJSON_AddObjectToObject(root, "truth");
     cJSON_AddItemToObject(tr, "peak_slip_velocity", num_or_null(t->peak_slip_velocity));
     cJSON_AddItemToObject(tr, "mode_freq_pred", num_or_null(t->mode_freq_pred));
+    if (t->mode_partner_pred > 0.0) /* only at an avoided crossing (docs/model.md §6.1) */
+        cJSON_AddNumberToObject(tr, "mode_partner_pred", t->mode_partner_pred);
     cJSON_AddItemToObject(tr, "mode_freq", num_or_null(t->mode_freq));
     cJSON_AddItemToObject(tr, "peak_axle_amp", num_or_null(t->peak_axle_amp));
     cJSON_AddItemToObject(tr, "peak_axle_amp_t", num_or_null(t->peak_axle_amp_t));

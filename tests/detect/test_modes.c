@@ -5,6 +5,7 @@
  * -0.7e3 and -1.0e3 N m s/rad per wheel; the electrical option changes the mode only slightly and
  * the i1q-per-axle-torque transfer is of the size docs/model.md §4 reports. */
 #include "check.h"
+#include "drive_veer.h"
 #include "torsio/modes.h"
 
 #include <math.h>
@@ -244,8 +245,61 @@ static void test_least_current(void)
     CHECK(isnan(torsio_modes_least_current(&d, NULL, 40.0, 0.9, NULL, NULL)), "no modes: NaN");
 }
 
+/* Mode veering (docs/model.md §6.1): the default drive with a heavy hollow shaft (J_HS 40 kg m^2)
+ * on stiff clutches (3.2 MN m/rad) and a stiffer axle (12 MN m/rad) has its hollow-shaft mode
+ * close above the wheelset mode (59.1 / 70.3 Hz with new wheels); wear moves the wheelset
+ * frequency into it and the two branches exchange the axle's strain energy. Over the whole wear
+ * sweep a wheelset mode is found (the old rule, axle share > 1/2, had none at x 0.158-0.217: "no
+ * wheelset mode" in torsio sim), mixed exactly where its share is <= 1/2, with the other branch
+ * as its partner holding nearly as much; the wheelset frequency jumps once, from the lower branch
+ * to the upper, where the shares are equal; clear of the crossing the rule is the old one, and
+ * the default drive has neither a mixed mode nor a partner. */
+static void test_veering(void)
+{
+    torsio_drive d;
+    int found = 0, mixed = 0, jumps = 0, bad_partner = 0, bad_mixed = 0;
+    double f_prev = NAN, f_jump_lo = NAN, f_jump_hi = NAN;
+    for (int k = 0; k <= 120; k++) {
+        drive_veer(k / 120.0, &d);
+        torsio_modes m;
+        if (torsio_modes_compute(&d, NULL, &m, NULL, 0) != 0 || m.wheelset < 0)
+            continue;
+        found++;
+        const double e = m.mode[m.wheelset].energy[TORSIO_EL_AXLE];
+        const int mx = torsio_modes_mixed(&m), pt = torsio_modes_partner(&m);
+        bad_mixed += mx != (e <= 0.5);
+        if (mx) {
+            mixed++;
+            const double ep = pt >= 0 ? m.mode[pt].energy[TORSIO_EL_AXLE] : 0.0;
+            bad_partner += !(pt >= 0 && pt != m.wheelset && ep <= e && ep > 0.4);
+        }
+        const double f = m.mode[m.wheelset].freq;
+        if (isfinite(f_prev) && f - f_prev > 5.0) {
+            jumps++;
+            f_jump_lo = f_prev;
+            f_jump_hi = f;
+        }
+        f_prev = f;
+    }
+    CHECK(found == 121, "a wheelset mode at every wear (%d of 121)", found);
+    CHECK(mixed >= 3 && mixed <= 20, "mixed around the crossing only (%d points)", mixed);
+    CHECK(bad_mixed == 0, "mixed iff the axle share <= 1/2 (%d points not)", bad_mixed);
+    CHECK(bad_partner == 0, "a mixed mode has the other branch as partner (%d points not)",
+          bad_partner);
+    CHECK(jumps == 1 && f_jump_lo > 59.0 && f_jump_lo < 61.0 && f_jump_hi > 71.0 &&
+              f_jump_hi < 73.0,
+          "one jump from the lower branch to the upper (%d: %.2f -> %.2f Hz)", jumps, f_jump_lo,
+          f_jump_hi);
+    torsio_drive_default(&d);
+    torsio_modes m;
+    CHECK(torsio_modes_compute(&d, NULL, &m, NULL, 0) == 0 && m.wheelset == 1 &&
+              !torsio_modes_mixed(&m) && torsio_modes_partner(&m) < 0,
+          "default drive: clear wheelset mode, no partner");
+}
+
 int main(void)
 {
+    test_veering();
     test_least_current();
     test_two_disc_decoupled();
     test_two_disc_rigid_drive();

@@ -4,13 +4,14 @@
  * (Hann window, zero padding, parabolic peak interpolation) between 30 and 100 Hz; and the decay
  * of the free oscillation gives the mode's damping ratio within 5 % (no numerical damping). */
 #include "check.h"
+#include "drive_veer.h"
 #include "sim_common.h"
 #include "torsio/drive.h"
 #include "torsio/modes.h"
 
 #include <fftw3.h>
 
-static double peak_freq(const float *x, int64_t n, double fs)
+static double peak_in(const float *x, int64_t n, double fs, double flo, double fhi)
 {
     int N = 1 << 18;
     double *in = fftw_malloc(sizeof(double) * (size_t)N);
@@ -25,7 +26,7 @@ static double peak_freq(const float *x, int64_t n, double fs)
     for (int64_t k = 0; k < n; k++)
         in[k] = (x[k] - mean) * (0.5 - 0.5 * cos(2 * M_PI * (double)k / (double)(n - 1)));
     fftw_execute(p);
-    int lo = (int)(30.0 * N / fs), hi = (int)(100.0 * N / fs), best = lo;
+    int lo = (int)(flo * N / fs), hi = (int)(fhi * N / fs), best = lo;
     double bv = 0;
     for (int k = lo; k <= hi; k++) {
         double a = X[k][0] * X[k][0] + X[k][1] * X[k][1];
@@ -42,6 +43,11 @@ static double peak_freq(const float *x, int64_t n, double fs)
     fftw_free(in);
     fftw_free(X);
     return ((double)best + dk) * fs / N;
+}
+
+static double peak_freq(const float *x, int64_t n, double fs)
+{
+    return peak_in(x, n, fs, 30.0, 100.0);
 }
 
 static void one(const char *name)
@@ -76,8 +82,43 @@ static void one(const char *name)
     torsio_sim_result_free(r);
 }
 
+/* At an avoided crossing (docs/model.md §6.1; the drive of test_modes' test_veering at wear 0.19:
+ * a heavy hollow shaft close above the wheelset mode) the axle's strain energy is split between two
+ * branches, neither holding over 1/2: the run no longer fails ("no wheelset mode"), the sidecar's
+ * truth names the other branch, and the released axle twist rings at both branches' model
+ * frequencies within 1 %. */
+static void veering(void)
+{
+    torsio_drive d;
+    drive_veer(0.19, &d);
+    torsio_modes md;
+    CHECK(torsio_modes_compute(&d, NULL, &md, NULL, 0) == 0 && md.wheelset >= 0 &&
+              torsio_modes_mixed(&md) && torsio_modes_partner(&md) >= 0,
+          "veering drive: a mixed wheelset mode with a partner");
+    const int pt = torsio_modes_partner(&md);
+    if (md.wheelset < 0 || pt < 0)
+        return;
+    torsio_scenario sc;
+    bare_scenario(&sc, 0.0, 2.0);
+    sc.axle_twist0 = 1e-3;
+    torsio_sim_result *r = run_or_die(&d, &sc);
+    const double fw = md.mode[md.wheelset].freq, fp = md.mode[pt].freq;
+    CHECK_REL(r->truth.mode_freq_pred, fw, 1e-9, "truth: the wheelset branch");
+    CHECK_REL(r->truth.mode_partner_pred, fp, 1e-9, "truth: the other branch");
+    double sw = peak_in(r->data[TORSIO_CH_M_S], r->frames, r->fs, fw - 4.0, fw + 4.0);
+    double sp = peak_in(r->data[TORSIO_CH_M_S], r->frames, r->fs, fp - 4.0, fp + 4.0);
+    CHECK_REL(sw, fw, 0.01, "veering drive: the wheelset branch's axle-torque peak [Hz]");
+    CHECK_REL(sp, fp, 0.01, "veering drive: the other branch's axle-torque peak [Hz]");
+    printf("veering drive: branches simulated %.3f / %.3f Hz, torsio modes %.3f / %.3f Hz "
+           "(axle shares %.3f / %.3f)\n",
+           sw, sp, fw, fp, md.mode[md.wheelset].energy[TORSIO_EL_AXLE],
+           md.mode[pt].energy[TORSIO_EL_AXLE]);
+    torsio_sim_result_free(r);
+}
+
 int main(void)
 {
+    veering();
     one("default");
     one("worn");
     return check_report();

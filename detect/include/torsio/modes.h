@@ -56,8 +56,10 @@ typedef struct torsio_mode {
 typedef struct torsio_modes {
     int n; /* oscillatory modes, ascending frequency */
     torsio_mode mode[TORSIO_MODES_MAX];
-    int wheelset;  /* index of the wheelset torsional mode (most axle energy, > 1/2), or -1 if
-                       it is overdamped or absent */
+    int wheelset;  /* index of the wheelset torsional mode: of the modes whose largest
+                      strain-energy element is the axle, the one with the largest axle
+                      share; -1 if there is none (overdamped, held by the rail, or
+                      absent); docs/model.md §6.1 */
     double d_w[2]; /* contact damping used per wheel [N m s/rad] */
     /* Transfers at the wheelset mode's frequency (0 when wheelset < 0): */
     double rotor_per_axle; /* rotor-speed amplitude per axle-torque amplitude [rad/s per N m] */
@@ -70,6 +72,14 @@ typedef struct torsio_modes {
  * torsio_op_free). */
 int torsio_modes_compute(const torsio_drive *d, const torsio_op *op, torsio_modes *out, char *msg,
                          size_t msg_len);
+
+/* Near an avoided crossing (docs/model.md §6.1): 1 if the wheelset mode of m holds at most 1/2
+ * of its strain energy in the axle (mixed with another mode), else 0. */
+int torsio_modes_mixed(const torsio_modes *m);
+
+/* The other branch of a crossing: of the modes other than the wheelset mode whose largest
+ * strain-energy element is the axle, the one with the largest axle share; -1 if none. */
+int torsio_modes_partner(const torsio_modes *m);
 
 /* Contact damping per wheel that the operating point implies [N m s/rad]. */
 void torsio_op_damping(const torsio_drive *d, const torsio_op *op, double d_w[2]);

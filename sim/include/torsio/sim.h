@@ -273,6 +273,9 @@ typedef struct torsio_sim_truth {
                                   torsion label is on [A/N m]; NaN without oscillation */
     double id_per_axle;        /* same for i1d [A/N m] */
     double iq_per_axle_pred;   /* torsio_modes' prediction [A/N m] */
+    double mode_partner_pred;  /* with a mixed wheelset mode (an avoided crossing, docs/model.md
+                                  §6.1): the other branch's frequency, which the torsion band
+                                  then also covers [Hz]; NaN (not written) otherwise */
     double t_drop;             /* first Level change [s] (NaN if none) */
     double diq_drop;           /* extreme change of 10 ms-averaged i1q within 150 ms of the
                                   Level drop, against the 50 ms before [A] */
