@@ -50,6 +50,9 @@ typedef struct bench_trace {
                                the state of its wheels */
     double iq_per_axle;      /* [A per N m]: measured by the simulator, else its prediction */
     double iq_per_axle_pred; /* the linear model's [A per N m] (baselines use this) */
+    double iq_per_axle_mech; /* measured on i1q less the loop's response to i1q* (the transfer
+                                the axle torque alone drives; docs/model.md §4.2), NaN if the
+                                simulator did not record it [A per N m] */
     double t_drop;           /* first Level change [s], NaN if none */
     double as_time[TORSIO_SIM_MAX_DETECT]; /* the protection's detections [s] */
     int n_as;

@@ -63,7 +63,7 @@ typedef struct lab {
      * sensor noise [A]; the measured and the linear model's i1q per axle torque [A per N m]; the
      * lowest 10 ms mean of i1q - i1q* over the label [A] (the loop open at the voltage limit
      * when hundreds of A under), NaN without i1q* */
-    double iq_env_peak, noise_rms, iq_per_axle, iq_per_axle_pred, sag_min;
+    double iq_env_peak, noise_rms, iq_per_axle, iq_per_axle_pred, iq_per_axle_mech, sag_min;
     int64_t cov[BENCH_NDET]; /* samples of the label under a flag of its kind */
     int64_t n_over; /* torsion: samples of the label with the truth envelope over the threshold
                        (labels merged across gaps shorter than the grace hold time under it) */
@@ -389,6 +389,7 @@ static int run_trace(ctx *c, const bench_item *item, int ti, char *msg, size_t l
             }
             L.iq_per_axle = bt.iq_per_axle;
             L.iq_per_axle_pred = bt.iq_per_axle_pred;
+            L.iq_per_axle_mech = bt.iq_per_axle_mech;
             L.f_true = fn ? fsum / fn : NAN;
             double N0 = noise_at(&bt, L.start, L.f_true);
             int64_t n_or = bt.n - L.start;
@@ -1219,6 +1220,8 @@ static char *report_json(const ctx *c)
             cJSON_AddItemToObject(x, "sag_min_A", num(L->sag_min));
             cJSON_AddItemToObject(x, "iq_per_axle_A_per_kNm", num(1e3 * L->iq_per_axle));
             cJSON_AddItemToObject(x, "iq_per_axle_pred_A_per_kNm", num(1e3 * L->iq_per_axle_pred));
+            /* the same without the reference's band content (null on older traces) */
+            cJSON_AddItemToObject(x, "iq_per_axle_mech_A_per_kNm", num(1e3 * L->iq_per_axle_mech));
             cJSON *ea = cJSON_AddObjectToObject(x, "est");
             for (int d = 0; d < BENCH_NDET; d++)
                 if (c->sel[d] && applies(d, L->kind) && L->hit[d]) {

@@ -352,7 +352,7 @@ int bench_trace_load(const char *path, int simulated_controller, bench_trace *bt
         bt->labels[i].end = t->labels[i].end_sample;
     }
     /* the sidecar's scenario, drive, protection and truth */
-    bt->iq_per_axle = bt->iq_per_axle_pred = bt->t_drop = NAN;
+    bt->iq_per_axle = bt->iq_per_axle_pred = bt->iq_per_axle_mech = bt->t_drop = NAN;
     double s_noise = NAN, s_asd = NAN, s_quant = NAN;
     bt->n_lines = -1;
     bt->as_delay = NAN;
@@ -395,6 +395,7 @@ int bench_trace_load(const char *path, int simulated_controller, bench_trace *bt
         const cJSON *tr = cJSON_GetObjectItemCaseSensitive(root, "truth");
         bt->iq_per_axle = num_of(tr, "iq_per_axle", NAN);
         bt->iq_per_axle_pred = num_of(tr, "iq_per_axle_pred", NAN);
+        bt->iq_per_axle_mech = num_of(tr, "iq_per_axle_mech", NAN);
         bt->t_drop = num_of(tr, "t_drop", NAN);
         /* what the sensor model added, when the simulator records it */
         const cJSON *sn = cJSON_GetObjectItemCaseSensitive(root, "sensors");

@@ -19,6 +19,8 @@
 #include <string.h>
 
 #define GAP_MERGE 0.020 /* intervals closer than this are one event [s] */
+#define NHIST     4     /* band-pass histories: M_S, i1q, i1d, i1q less the reference's response */
+#define NENV      5 /* envelope arrays: M_S, its frequency, i1q, i1d, i1q less the reference's */
 
 static double bandgain(double f, double f0, double half, double taper)
 {
@@ -204,11 +206,14 @@ struct sim_post {
     /* drop transient */
     float level0[2];
     double td; /* first Level change [s] (NaN until seen) */
-    /* history of the noise-free axle torque, i1q, i1d for the band-pass: samples
-     * [h_k0, h_k0 + h_n); before the record the first value, after it the last, is held */
-    double *hist[3];
+    /* history of the noise-free axle torque, i1q, i1d and i1q less the loop's response to its
+     * reference (below) for the band-pass: samples [h_k0, h_k0 + h_n); before the record the
+     * first value, after it the last, is held */
+    double *hist[NHIST];
+    double ref_y, ref_x; /* the loop's response to i1q* (w_c / (s + w_c)) and the last i1q* */
+    double ref_c;        /* its Tustin coefficient w_c / f_s */
     int64_t h_k0, h_n, h_cap;
-    double *seg, *env4; /* FFT input; four envelope arrays of B */
+    double *seg, *env4; /* FFT input; NENV envelope arrays of B */
     fftw_complex *X, *Z;
     double *gain; /* 2 G(f) / N per bin k of the torsion band, [kl, kh] */
     long kl, kh;
@@ -217,6 +222,7 @@ struct sim_post {
     double peak;
     int64_t kp;
     double sm, sq, sd; /* sums of the M_S, i1q, i1d band envelopes where the label is on */
+    double sqm;        /* and of i1q less the loop's response to i1q* */
     double *res_env, *res_frq;
     int64_t *res_k;
     size_t res_n;
@@ -304,13 +310,13 @@ sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *d
     const size_t a_blk = arena_round((size_t)p->B * sizeof(float));
     const size_t a_hist = arena_round((size_t)p->h_cap * sizeof(double));
     const size_t a_seg = arena_round((size_t)p->N * sizeof(double));
-    const size_t a_env = arena_round((size_t)p->B * 4 * sizeof(double));
+    const size_t a_env = arena_round((size_t)p->B * NENV * sizeof(double));
     const size_t a_X = arena_round((size_t)(p->N / 2 + 1) * sizeof(fftw_complex));
     const size_t a_Z = arena_round((size_t)p->N * sizeof(fftw_complex));
     /* the phase-current blocks only when they are asked for (NULL otherwise) */
     p->want_ph = sim_want_phases(sc);
     const int nch = sim_channels_computed(sc);
-    p->arena_bytes = 2 * (size_t)nch * a_blk + 3 * a_hist + a_seg + a_env + a_X + a_Z;
+    p->arena_bytes = 2 * (size_t)nch * a_blk + NHIST * a_hist + a_seg + a_env + a_X + a_Z;
     p->arena = sim_map(p->arena_bytes);
     int ok = p->arena != NULL;
     if (ok) {
@@ -318,7 +324,7 @@ sim_post *sim_post_new(const sim_model *m, torsio_sim_result *r, const double *d
         for (int b = 0; b < 2; b++)
             for (int c = 0; c < nch; c++, a += a_blk)
                 p->blk[b][c] = (float *)(void *)a;
-        for (int c = 0; c < 3; c++, a += a_hist)
+        for (int c = 0; c < NHIST; c++, a += a_hist)
             p->hist[c] = (double *)(void *)a;
         p->seg = (double *)(void *)a;
         a += a_seg;
@@ -423,15 +429,19 @@ static int causal(sim_post *p, float *const *D, int64_t k0, int64_t nb)
         /* the band-pass sees the first value held before the record */
         p->h_k0 = -p->P;
         p->h_n = p->P;
-        for (int c = 0; c < 3; c++) {
+        p->ref_y = p->ref_x = D[TORSIO_CH_I1Q_REF][0]; /* the loop settled on the first i1q* */
+        p->ref_c = 2.0 * M_PI * m->f_bw / fs;
+        for (int c = 0; c < NHIST; c++) {
             double x0 = c == 0   ? D[TORSIO_CH_M_S][0]
                         : c == 1 ? D[TORSIO_CH_I1Q][0]
-                                 : D[TORSIO_CH_I1D][0];
+                        : c == 2 ? D[TORSIO_CH_I1D][0]
+                                 : D[TORSIO_CH_I1Q][0] - p->ref_y;
             for (int64_t j = 0; j < p->P; j++)
                 p->hist[c][j] = x0;
         }
     }
     double *hM = p->hist[0] + p->h_n, *hq = p->hist[1] + p->h_n, *hd = p->hist[2] + p->h_n;
+    double *hm = p->hist[3] + p->h_n;
     for (int64_t j = 0; j < nb; j++) {
         int64_t k = k0 + j;
         float f1 = D[TORSIO_CH_F1][j], wR = D[TORSIO_CH_OMEGA_R][j];
@@ -446,6 +456,14 @@ static int causal(sim_post *p, float *const *D, int64_t k0, int64_t nb)
         hM[j] = D[TORSIO_CH_M_S][j];
         hq[j] = iq;
         hd[j] = id;
+        /* The closed loop passes its reference through C / Z = w_c / (s + w_c) (PI gains
+         * sigma L1 w_c, Rs w_c; modes.c loop_response), by the trapezoidal rule: i1q less that is
+         * the part the mechanics drive (docs/model.md §4.2), the reference's own band content
+         * (the protection's cuts, demand steps) removed. */
+        const double xr = D[TORSIO_CH_I1Q_REF][j], cr = p->ref_c;
+        p->ref_y = ((2.0 - cr) * p->ref_y + cr * (xr + p->ref_x)) / (2.0 + cr);
+        p->ref_x = xr;
+        hm[j] = iq - p->ref_y;
         p->sum_i1 += hypot(id, iq);
         double complex e1 = cexp(I * p->g);
         if (p->sens_err) {
@@ -680,8 +698,9 @@ static int delayed(sim_post *p, char *msg, size_t len)
     float *const *D = p->blk[p->cur ^ 1];
     const int64_t k0 = p->pend_k0, nb = p->pend_n;
     double *e = p->env4, *eM = e, *fM = e + nb, *eq = e + 2 * nb, *ed = e + 3 * nb;
+    double *em = e + 4 * nb;
     if (band_block(p, 0, k0, nb, eM, fM) != 0 || band_block(p, 1, k0, nb, eq, NULL) != 0 ||
-        band_block(p, 2, k0, nb, ed, NULL) != 0) {
+        band_block(p, 2, k0, nb, ed, NULL) != 0 || band_block(p, 3, k0, nb, em, NULL) != 0) {
         sim_msg(msg, len, "out of memory in the band-pass");
         return TORSIO_SIM_ERR_NOMEM;
     }
@@ -699,6 +718,7 @@ static int delayed(sim_post *p, char *msg, size_t len)
             p->sm += eM[j];
             p->sq += eq[j];
             p->sd += ed[j];
+            p->sqm += em[j];
             if (merge_flag(p, &p->tors, k) != 0)
                 rc = -1;
         }
@@ -731,7 +751,7 @@ static int delayed(sim_post *p, char *msg, size_t len)
     int64_t keep0 = k0 + nb - p->P;
     int64_t drop = keep0 - p->h_k0;
     if (drop > 0) {
-        for (int c = 0; c < 3; c++)
+        for (int c = 0; c < NHIST; c++)
             memmove(p->hist[c], p->hist[c] + drop, (size_t)(p->h_n - drop) * sizeof(double));
         p->h_k0 += drop;
         p->h_n -= drop;
@@ -744,7 +764,7 @@ static int delayed(sim_post *p, char *msg, size_t len)
 static void hold_to(sim_post *p, int64_t upto)
 {
     while (p->h_k0 + p->h_n < upto) {
-        for (int c = 0; c < 3; c++)
+        for (int c = 0; c < NHIST; c++)
             p->hist[c][p->h_n] = p->hist[c][p->h_n - 1];
         p->h_n++;
     }
@@ -791,7 +811,7 @@ int sim_post_finish(sim_post *p, char *msg, size_t len)
     r->truth.peak_axle_amp = p->peak;
     r->truth.peak_axle_amp_t = (double)p->kp / p->fs;
     r->truth.mode_freq = NAN;
-    r->truth.iq_per_axle = r->truth.id_per_axle = NAN;
+    r->truth.iq_per_axle = r->truth.id_per_axle = r->truth.iq_per_axle_mech = NAN;
     if (p->peak > sc->torsion_threshold) {
         /* median instantaneous frequency where the envelope is within 3 dB of its peak */
         size_t cnt = 0;
@@ -805,6 +825,7 @@ int sim_post_finish(sim_post *p, char *msg, size_t len)
         if (p->sm > 0.0) {
             r->truth.iq_per_axle = p->sq / p->sm;
             r->truth.id_per_axle = p->sd / p->sm;
+            r->truth.iq_per_axle_mech = p->sqm / p->sm;
         }
     }
     double td = first_change(p);

@@ -75,6 +75,7 @@ static char *meta_text(const torsio_sim_result *r)
     cJSON_AddItemToObject(tr, "peak_axle_amp_t", num_or_null(t->peak_axle_amp_t));
     cJSON_AddItemToObject(tr, "static_axle_torque", num_or_null(t->static_axle_torque));
     cJSON_AddItemToObject(tr, "iq_per_axle", num_or_null(t->iq_per_axle));
+    cJSON_AddItemToObject(tr, "iq_per_axle_mech", num_or_null(t->iq_per_axle_mech));
     cJSON_AddItemToObject(tr, "id_per_axle", num_or_null(t->id_per_axle));
     cJSON_AddItemToObject(tr, "iq_per_axle_pred", num_or_null(t->iq_per_axle_pred));
     cJSON_AddItemToObject(tr, "t_drop", num_or_null(t->t_drop));

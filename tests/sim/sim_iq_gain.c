@@ -112,8 +112,43 @@ static void check_variant(const struct variant *vt)
     torsio_sim_result_free(r);
 }
 
+/* The label's i1q-per-axle-torque envelope ratio in a slip (docs/model.md §4.2): in the seed
+ * scenario (default drive, Level 1 -> 0.25 at 10 s, the drive's protection) the protection cuts
+ * i1q* while the torsion label is on, and the closed loop passes the cut's band content into i1q
+ * (|w_c / (s + w_c)| = 0.94 at 52.9 Hz). truth.iq_per_axle, the envelope ratio of i1q itself,
+ * depends on how large the oscillation is against the cut: seeds 1, 3, 4 (peak axle torque 31, 12,
+ * 22 kN m) 1.44, 3.09, 1.50 x the linear model's transfer. With the loop's response to i1q*
+ * removed, truth.iq_per_axle_mech is the transfer: 1.15, 1.20, 1.14 x the standstill prediction
+ * (the creep and the run's speed are not in it). Within 25 % of it in each; the plain ratio over
+ * 1.35 x it in each. */
+static void check_reference_content(void)
+{
+    static const uint64_t seeds[] = {1, 3, 4};
+    for (size_t k = 0; k < sizeof seeds / sizeof seeds[0]; k++) {
+        torsio_drive d;
+        torsio_drive_default(&d);
+        torsio_scenario sc;
+        torsio_scenario_default(&sc);
+        sc.duration = 12.5;
+        sc.seed = seeds[k];
+        torsio_sim_result *r = run_or_die(&d, &sc);
+        const double pred = r->truth.iq_per_axle_pred, mech = r->truth.iq_per_axle_mech;
+        printf("seed scenario, seed %d: i1q per kN m %.5f (envelope ratio), %.5f (less the "
+               "reference's response), %.5f predicted\n",
+               (int)seeds[k], 1e3 * r->truth.iq_per_axle, 1e3 * mech, 1e3 * pred);
+        char what[96];
+        snprintf(what, sizeof what, "seed %d: the transfer without i1q*'s band content",
+                 (int)seeds[k]);
+        CHECK_REL(mech, pred, 0.25, what);
+        CHECK(r->truth.iq_per_axle > 1.35 * pred, "seed %d: i1q*'s cut in the plain ratio (%.3g)",
+              (int)seeds[k], r->truth.iq_per_axle / pred);
+        torsio_sim_result_free(r);
+    }
+}
+
 int main(void)
 {
+    check_reference_content();
     static const struct variant v[] = {
         {"default drive, 25 m/s", 0, 0, 1, 0.010, 150.0, 25.0},
         {"reference decoupling, ideal, 100 Hz, 25 m/s", 0, 1, 1, 0.010, 100.0, 25.0},

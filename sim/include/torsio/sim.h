@@ -272,6 +272,10 @@ typedef struct torsio_sim_truth {
                                   band envelope at the mode (the torsion band), summed while the
                                   torsion label is on [A/N m]; NaN without oscillation */
     double id_per_axle;        /* same for i1d [A/N m] */
+    double iq_per_axle_mech;   /* the same for i1q less the closed loop's response to its
+                                  reference, w_c / (s + w_c) i1q*: the transfer from the axle
+                                  torque alone, also where i1q* has band content (the
+                                  protection's cuts, demand steps; docs/model.md §4.2) [A/N m] */
     double iq_per_axle_pred;   /* torsio_modes' prediction [A/N m] */
     double mode_partner_pred;  /* with a mixed wheelset mode (an avoided crossing, docs/model.md
                                   §6.1): the other branch's frequency, which the torsion band
