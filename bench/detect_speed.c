@@ -4,7 +4,7 @@
  * --phases path (phase transform alone, and phase transform + detector); last, i1q alone with a
  * commanded torque cycle throughout (the transient cleaning's cost).
  * Usage: detect_speed [seconds-per-run [case]], case 0 .. 3 one of the four alone (for a profiler),
- * 4 i1q alone at 20 kHz (only when asked for). */
+ * 4 i1q alone at 20 kHz, 5 at 2.5 kHz, 6 at 48 kHz (4-6 only when asked for). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -72,7 +72,7 @@ static void bench(unsigned inputs, int nin, double secs, int ramps, double fs)
     qsort(rates, 7, sizeof rates[0], cmp);
     qsort(wrates, 7, sizeof wrates[0], cmp);
     printf("inputs 0x%x (%d per frame)%s: median %.3g samples per CPU second (min %.3g, max %.3g; "
-           "wall-clock median %.3g), %.0fx real time at %.0f kHz; state %zu bytes; %zu events in "
+           "wall-clock median %.3g), %.0fx real time at %g kHz; state %zu bytes; %zu events in "
            "7 runs\n",
            inputs, nin, ramps ? ", a commanded torque cycle throughout" : "", rates[3], rates[0],
            rates[6], wrates[3], rates[3] / fs, fs / 1000.0, torsio_detect_state_bytes(d), events);
@@ -182,5 +182,10 @@ int main(int argc, char **argv)
      * the per-input-sample work, the decimator and the f1 probes, is most of the cost) */
     if (only == 4)
         bench(TORSIO_IN_IQ, 1, secs, 0, 20000.0);
+    /* and at the lowest and highest rates the ctl20 recordings run at (2.5 and 48 kHz) */
+    if (only == 5)
+        bench(TORSIO_IN_IQ, 1, secs, 0, 2500.0);
+    if (only == 6)
+        bench(TORSIO_IN_IQ, 1, secs, 0, 48000.0);
     return 0;
 }
