@@ -50,6 +50,7 @@ static const double k_f1[4] = {1.0, 2.0, 6.0, 12.0}; /* the stator-frequency fam
 static void stator_still(torsio_detector *det, double med);
 static int member_near(const torsio_detector *det, double f);
 static int fam3_near(const torsio_detector *det, double f);
+static int moved_on(const torsio_detector *det, const line_canc *l, double med);
 static void fam3_add(torsio_detector *det, double r3, double r6);
 static int near_band(const torsio_detector *det, double f);
 static double moving_at(const torsio_detector *det, int64_t k, double *slope);
@@ -412,8 +413,16 @@ static void family_lines(torsio_detector *det, double med)
         if (l->on && !l->fixed && !l->unexpl && det->nfft - l->seen > LINE_HOLD) {
             /* the family member is gone: stop cancelling (a cancelled line that is still there
              * shows again as a peak with its member, and comes back); an unexplained line's
-             * canceller ends in stationary_lines */
-            l->on = 0;
+             * canceller ends in stationary_lines. A line that moved on from its canceller as no
+             * mode does (moved_on, on the previous frame's tracks of the averaged spectrum) is
+             * still a line: cancelled there without an event */
+            int j = slip_ctx ? -1 : moved_on(det, l, med);
+            if (j >= 0) {
+                line_on(det, l, det->st_f[j], 0);
+                l->unexpl = -1;
+            } else {
+                l->on = 0;
+            }
         }
     }
 }
@@ -450,6 +459,71 @@ static void family_lines(torsio_detector *det, double med)
 static double st_step(double sd, int cnt)
 {
     return cnt > 1 ? sd / (double)((cnt < ST_FRAMES ? cnt : ST_FRAMES) - 1) : 0.0;
+}
+
+/* A track of the averaged spectrum stands still in amplitude: the spread of its three-bin
+ * amplitude over its cnt frames (sum sa, squares saa), less what the noise in three bins adds
+ * (about 3 / 2 x the mean bin power, med / ln 2), under ST_CV of its mean (an oscillation the
+ * wheels ring up grows and decays; a line does not) */
+static int st_steady(double sa, double saa, int cnt, double med)
+{
+    double am = sa / cnt, av = saa / cnt - am * am - 1.5 * med / M_LN2;
+    return am > 0.0 && sqrt(fmax(av, 0.0)) < ST_CV * am;
+}
+
+/* A line moves in frequency as the wheelset mode cannot (round 20). The canceller of an
+ * unexplained line, of a family line or of one just outside the band is fixed at the frequency
+ * the line stood at; a phase-sensor offset line drifting slowly with the speed (0.08 Hz/s,
+ * ctl20 quiet tune 000005 at 2.5 kHz, its inverter family not inferred; 0.34 Hz/s, ctl17 quiet
+ * tune 000009) leaves it FAM_TOL_HZ behind within 3-15 s, the canceller lapses, and the line,
+ * standing on in the averaged spectrum, is nominated again a hertz further on: a new
+ * `unexplained` event each time (7 in 150 s). A mode at steady adhesion stays where it is; a
+ * line that went on moving the same way for a hertz after it stood still is no mode. So a
+ * track of the averaged spectrum that moved on from a canceller's line is that line, cancelled
+ * where it is now without an event (as one just outside the band): the canceller is handed to
+ * it when it lapses, or when the track would be nominated while the canceller is still on. An
+ * unexplained line's event ends there, and a line that came into the band that way raises
+ * none. The track (f, its increments summed over its last ST_FRAMES frames sd, cnt frames):
+ * - has stood ST_FRAMES and is steady in amplitude (st_steady), as a nominated line must;
+ * - lies at least FAM_TOL_HZ from the canceller (it no longer confirms it), on the side its own
+ *   increments point to;
+ * - moves slowly enough to stay within FAM_TOL_HZ of the canceller it is handed over the
+ *   ST_FRAMES frames a line stands before it is nominated (under 0.42 Hz/s at 5 frames/s): a
+ *   canceller fixed on a faster line is left behind before the line could stand again (a 2 f1
+ *   line rising 0.47 Hz/s, ctl16 quiet tune 000011, raised two more flags between handovers;
+ *   its family member explains it where it stands, as before);
+ * - came from the canceller: back where its increments put it ST_FRAMES frames ago, it lies
+ *   within FAM_TOL_HZ + STILL_HZ (a frame's scatter) of the canceller, so a stationary tone
+ *   beside the line is not its continuation;
+ * - is not within a slip episode (the mode moves with the adhesion there).
+ * Not for a listed line (fixed) or a k f1 canceller. A lone stationary line over the limit is
+ * flagged as before, and so is a drifting line's first stand in the band. No new constant or
+ * state. */
+static int moved_from(const line_canc *l, double f, double sd, int cnt)
+{
+    double d = f - l->f;
+    return l->on && !l->fixed && cnt >= ST_FRAMES && d * sd > 0.0 && fabs(d) >= FAM_TOL_HZ &&
+           fabs(st_step(sd, cnt)) * ST_FRAMES < FAM_TOL_HZ &&
+           fabs(f - sd - l->f) <= FAM_TOL_HZ + STILL_HZ;
+}
+
+/* The steady track of the averaged spectrum (det->st_*) that canceller l's line moved on to
+ * (moved_from) and no other canceller holds, -1: none */
+static int moved_on(const torsio_detector *det, const line_canc *l, double med)
+{
+    int best = -1;
+    for (int j = 0; j < 8; j++) {
+        double f = det->st_f[j];
+        if (!moved_from(l, f, det->st_sd[j], det->st_cnt[j]) ||
+            !st_steady(det->st_sa[j], det->st_saa[j], det->st_cnt[j], med))
+            continue;
+        int taken = 0;
+        for (int i = 0; i < MAX_LINE + N_F1; i++)
+            taken |= &det->line[i] != l && det->line[i].on && fabs(det->line[i].f - f) < FAM_TOL_HZ;
+        if (!taken && (best < 0 || fabs(f - l->f) < fabs(det->st_f[best] - l->f)))
+            best = j;
+    }
+    return best;
 }
 
 /* Where the weak moving line (det->drift_hz, stationary_lines) stands at decimated sample t,
@@ -617,8 +691,7 @@ static void stationary_lines(torsio_detector *det, double med)
             /* stationary in amplitude too: the amplitude's spread over the frames, less what
              * the noise in three bins adds (about 3 / 2 x the mean bin power), under ST_CV of
              * its mean (an oscillation the wheels ring up grows and decays; a line does not) */
-            double am = sa / cnt, av = saa / cnt - am * am - 1.5 * med / M_LN2;
-            int steady = am > 0.0 && sqrt(fmax(av, 0.0)) < ST_CV * am;
+            int steady = st_steady(sa, saa, cnt, med);
             /* an unexplained canceller already on it: confirmed */
             int mine = 0;
             for (int i = 0; i < MAX_LINE; i++) {
@@ -721,6 +794,17 @@ static void stationary_lines(torsio_detector *det, double med)
              * of 5 s); a lone one is still flagged */
             if (fmem > 0.0)
                 outside = 1;
+            /* a line a canceller still holds where it stood, moved on from there (moved_from):
+             * that canceller is handed to it, without an event */
+            line_canc *from = NULL;
+            for (int i = 0; i < MAX_LINE && !from; i++)
+                if (moved_from(&det->line[i], f, sd, cnt))
+                    from = &det->line[i];
+            if (from) {
+                line_on(det, from, f, 0);
+                from->unexpl = -1;
+                continue;
+            }
             if (outside) {
                 /* a stationary line just outside the band (a 2 A, 60 Hz sensor line 1.4 Hz
                  * below the worn drive's band) is not torsion, but uncancelled it leaks into
@@ -779,8 +863,16 @@ static void stationary_lines(torsio_detector *det, double med)
          * averaged spectrum, dstress F2 on a 40.3 Hz drive: the line's canceller went off and
          * the oscillation's flag carried on as the line's) */
         int held = l->a_ref > 0.0 && cabs(l->c) >= ST_HOLD * l->a_ref;
-        if (l->on && l->unexpl && det->nfft - l->seen > ST_SEEN && !held)
-            l->on = 0; /* its event clears in det_interf_block */
+        if (l->on && l->unexpl && det->nfft - l->seen > ST_SEEN && !held) {
+            /* or its line moved on as no mode does (moved_on): a line without an event there */
+            int j = slip_ctx ? -1 : moved_on(det, l, med);
+            if (j >= 0) {
+                line_on(det, l, det->st_f[j], 0);
+                l->unexpl = -1;
+            } else {
+                l->on = 0; /* its event clears in det_interf_block */
+            }
+        }
     }
 }
 

@@ -57,7 +57,10 @@
  *     members at 3 f and 5 f) that grows or decays is not a supply family's line: it is flagged
  *     as long as a clean one would be;
  * 38. a pick-up line whose supply member at f / 3 stands on the falling skirt of a
- *     low-frequency transient is still that member's line: the skirt hides no member. */
+ *     low-frequency transient is still that member's line: the skirt hides no member;
+ * 39. a line drifting slowly on the same way (slower than a moving line) after it stood still is
+ *     no mode: it raises one unexplained event, not one every hertz; a lone stationary line is
+ *     still one unexplained event for the whole record. */
 #include <pthread.h>
 
 #include "check.h"
@@ -495,6 +498,25 @@ static double skirt_member(torsio_detector *d, double *x, float *q, int seed, in
            member ? "" : " (no member)", up, nu,
            count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(16.0)));
     return up;
+}
+
+/* Test 39's run: 60 s of a 1 A line in 1.5 A rms, at 64 Hz drifting rate [Hz/s] (0: standing
+ * still) from the first sample (the phase-sensor offset line with the speed: ctl20 quiet tune
+ * 000005, 1.2 A drifting 0.08 Hz/s; ctl17 quiet tune 000009, 0.34 Hz/s); the torsion raises,
+ * the events marked unexplained (*nu) and how long a torsion flag is up [s] (*up). */
+static int slow_drift(torsio_detector *d, double *x, float *q, int seed, double rate, double *up,
+                      int *nu)
+{
+    const size_t n = (size_t)(60 * FS);
+    rng rs = {20500u + (uint64_t)seed};
+    synth_base(x, n, 860, 1.5, &rs);
+    synth_sweep(x, n, FS, 1.0, 64.0, 64.0 + rate * 60.0, 0.0, 60.0);
+    size_t ne = run(d, x, q, n, ev);
+    int nr = count_raised(ev, ne, TORSIO_EV_TORSION, 0, S(60.0));
+    *up = flag_up(ev, ne, 0.0, INFINITY, INFINITY, nu);
+    printf("   seed %d, %+.2f Hz/s: %d raise(s), %d unexplained, flag up %.2f s of 60\n", seed,
+           rate, nr, *nu, *up);
+    return nr;
 }
 
 int main(void)
@@ -2092,6 +2114,37 @@ int main(void)
         CHECK(up < 22.0, "a pick-up line with its member on a transient's skirt up %.1f s of 96",
               up);
         CHECK(lone >= 12.0, "a 50 Hz line without its member up only %.1f s of 48", lone);
+    }
+
+    /* 39. (fa20; ctl20 quiet tune 000005, ctl17 quiet tune 000009) an unexplained line's
+     * canceller stays where the line stood; a line drifting slowly with the speed leaves it
+     * FAM_TOL_HZ behind, the canceller lapses and the line, standing on in the averaged
+     * spectrum, was nominated again a hertz further on: one more unexplained event every
+     * hertz. A mode at steady adhesion stays where it is, so a track that moved on from a
+     * canceller's line the same way is that line, cancelled there without an event. It fails
+     * on main a084581: 25 unexplained events in the 4 drifting runs, the flag up 219 s of 240
+     * (34 raises); now 4, 50 s (15 raises: the line between its canceller and the next). A lone
+     * stationary line is still one unexplained event up nearly the whole record (59.5 s of 60,
+     * as before). */
+    printf("39. a 1 A line drifting slowly from 64 Hz after it stood still, 60 s\n");
+    {
+        int nu_all = 0, lone = 0, nu;
+        double up, up_all = 0.0, lone_up = 0.0;
+        for (int seed = 0; seed < 2; seed++) {
+            slow_drift(d, x, q, seed, -0.15, &up, &nu);
+            nu_all += nu, up_all += up;
+            slow_drift(d, x, q, seed, -0.3, &up, &nu);
+            nu_all += nu, up_all += up;
+            lone += slow_drift(d, x, q, seed, 0.0, &up, &nu) == 1 && nu == 1;
+            lone_up += up;
+        }
+        /* main a084581: 25 unexplained events, up 219 s; now 4, 50 s */
+        CHECK(nu_all <= 8 && up_all < 120.0,
+              "a slowly drifting line: %d unexplained events, flag up %.1f s of 240", nu_all,
+              up_all);
+        CHECK(lone == 2 && lone_up >= 110.0,
+              "a lone stationary line: %d/2 single unexplained events, up %.1f s of 120", lone,
+              lone_up);
     }
 
     torsio_detect_destroy(d);
