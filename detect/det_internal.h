@@ -539,6 +539,9 @@ struct torsio_detector {
      * record holds the slip cues' context (0: none); the protection's later ramp downs do not
      * extend it */
     int64_t slip_fall_until;
+    /* appended (det_slip.c, slip20): the running median of the level cue's drop over the fit
+     * residual on quiet running (SLIP_WANDER_N; 0: none yet) */
+    double wander_z;
 };
 
 /* What one block gives the decisions. */

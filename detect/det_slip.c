@@ -270,6 +270,43 @@
  * that raised false slips took 38-41 %); higher loses series whose adhesion comes back between
  * re-slips (ctl18_eval 000063: falls of 20 %, 6 slips the context would have found). */
 #define SLIP_FALL_DEEP 0.5
+/* The level cue's statistic over its own null distribution (slip20). The drop must stand out of
+ * 8 x the noise of one mean, read from the 0.44 s fit's residual rq and the baseline's
+ * extrapolation error: both are measured within the 0.64 s window. A drive whose i1q wanders
+ * slowly about its reference (ctl20_quiet 000000: the default drive at 37 m/s in field
+ * weakening, the current loop decoupled from the measured currents, a 15 ms speed lag; a random
+ * swing of 4-10 A with its power at 1-5 Hz, 1.4 A rms in the 10 ms means, i1q* flat, no
+ * protection trip, no label) has quiet stretches within that window: the window's noise then
+ * reads 0.5-0.8 A, and the next swing of 7-11 A is a sag eight times over it (17 false slips in
+ * 150 s, and the trend dip's re-raises within the context they opened). The drop the level cue
+ * reads at each mean is itself the baseline's extrapolation error at the cue's horizon, so
+ * |dq| / rq over the running before is the null distribution of the cue's own statistic. For
+ * white means its SLIP_WANDER_P quantile is z_p sep sqrt(n / (n - 2)) (sep = sqrt(1 + 1/n +
+ * (x - mean x)^2 / Sxx) at now, 1.12; the residual's two fitted parameters), 1.89; a line or a
+ * ringing mode, bounded, gives less (a sinusoid 1.47); a wander more (000000, from its 10 ms
+ * means offline: 2.6-4.6 x). So the level cue's threshold (8 x the window's noise, at least q_lo)
+ * is scaled by that quantile of |dq| / max(rq, q_lo / 8) over its white value, where it exceeds
+ * it (never lowered; the floor q_lo / 8: where the window's noise is under it the cue's
+ * threshold is q_lo, and a quantised, nearly noise-free trace's ratio means nothing). The
+ * quantile is tracked by stochastic approximation, a ratio over the present estimate raising it
+ * by P / (1 - P) / N of itself, one under it lowering it by 1 / N (the estimate settles where P
+ * of the ratios lie under it), from the white value at the first mean; only outside slip context
+ * (a slip's sag and the protection's cycles are not quiet running) and over drops the cue could
+ * read (|dq| <= q_hi: the protection's falls and a commanded ramp's end past it are not its
+ * null). A drop enters N_DROP = 16 means (0.16 s) late, when it leaves the drop history, over
+ * the window's residual then (which moves slowly): a slip's sag opens the slip context within
+ * that, before its own means can lift the estimate (entered at once they did, 4.5 % a mean, and
+ * the threshold chased the sag: ctl16_eval 000030 lost its 4 slips). Not on pair means, whose
+ * line the plain means' ratio carries. SLIP_WANDER_P 0.9: a quantile in the tail the false slips
+ * come from that still settles within a second (a higher one needs more means per step and
+ * moves by larger steps); SLIP_WANDER_N 200 means: a step down of 0.5 %, up 4.5 % (3 x in 25
+ * means over it, back from 3 x in 220 under it; longer is steadier and slower, shorter lets one
+ * quiet stretch of the wander lower it again). Known: the
+ * first 0.5 s of a record, and a wander that starts at full size, are judged on a white
+ * estimate. */
+#define SLIP_WANDER_N  200
+#define SLIP_WANDER_P  0.9
+#define SLIP_WANDER_ZP 1.6449 /* the standard normal's two-sided 0.9 quantile */
 /* A gap of at most SLIP_GAP_BRIDGE 10 ms means (its held samples and the decimator's memory of
  * them) is bridged in the slip baseline by a straight line (gap_hold below); within 0.1 s the
  * drive's i1q moves by the ~13 Hz mode's ripple and the commanded ramps, which a line through a
@@ -978,6 +1015,25 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     /* [A]: docs/model.md §4 gives ~5 A and ~26 A for a slip; the adhesion drop without slip
      * (Level 1 -> 0.5 in the seed scenario) moves i1q by ~4 A and i1d by ~14 A */
     const double q_lo = 4.5, q_hi = 20.0, d_lo = 20.0;
+    /* the level cue's statistic over quiet running (SLIP_WANDER_*, above): the running
+     * SLIP_WANDER_P quantile of |dq| / max(rq, q_lo / 8) over its value for white means,
+     * z_p sep sqrt(n / (n - 2)) (z_p the standard normal's two-sided quantile); a drop enters it
+     * N_DROP means late, when it leaves the drop history */
+    const double z_white =
+        SLIP_WANDER_ZP *
+        sqrt(1.0 + 1.0 / nb +
+             (SLIP_HIST - 1 - 0.5 * (nb - 1)) * (SLIP_HIST - 1 - 0.5 * (nb - 1)) /
+                 (nb * (nb * (double)nb - 1.0) / 12.0)) *
+        sqrt(nb / (nb - 2.0));
+    const double z_wan = det->wander_z > z_white ? det->wander_z / z_white : 1.0;
+    const double dq_old = det->drop_prev[N_DROP - 1]; /* N_DROP means ago, leaving the history */
+    if (!slip_ctx && fabs(dq_old) <= q_hi) {
+        if (det->wander_z <= 0.0)
+            det->wander_z = z_white;
+        det->wander_z *= fabs(dq_old) > det->wander_z * fmax(rq, q_lo / 8.0)
+                             ? 1.0 + SLIP_WANDER_P / (1.0 - SLIP_WANDER_P) / SLIP_WANDER_N
+                             : 1.0 - 1.0 / SLIP_WANDER_N;
+    }
     /* outside slip context, a line near the means' Nyquist rate that lifts the level cue's
      * 8 x residual over its smallest drop: the drop (which every cue reads from here on) and
      * its noise from the pair means (SLIP_PAIR_FRAC, above) */
@@ -1025,8 +1081,10 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
             g2 += 1.0 + 1.0 / nh + (k - xh) * (k - xh) / sxh;
         e_x = sqrt(e2 / g2);
     }
-    int level_q = dq >= fmax(q_lo, 8.0 * fmax(rq, e_x)) && dq <= q_hi && rq < 1.5 && lq >= q_hi &&
-                  (det->nch < 2 || dd >= 0.4 * d_lo);
+    /* the threshold scaled by the wander's quantile where it exceeds white means' (not on pair
+     * means: the plain means' ratio carries the line they cancel) */
+    int level_q = dq >= fmax(q_lo, 8.0 * fmax(rq, e_x)) * (pair ? 1.0 : z_wan) && dq <= q_hi &&
+                  rq < 1.5 && lq >= q_hi && (det->nch < 2 || dd >= 0.4 * d_lo);
     if (dq < 0.3 * q_lo)
         det->drop_ep = 0;
     int cue_q = 0;

@@ -51,6 +51,14 @@
  * of 4.5-5 A against a residual of 0.4 A (a white-noise model), raises no slip in 6 x 30 s (main
  * before: 36). Known, not required: at 0.7 Hz and 4-6 A both raise 14-21 slips in 30 s (the
  * wander turns within the window, and its own older part predicts it no worse).
+ * A randomly excited wander of i1q (slip20, the level cue's statistic over its own null
+ * distribution, SLIP_WANDER_*): a resonance at 1.7 Hz (zeta 0.3, 1.5 A rms) driven by white noise
+ * on 840 A, as ctl20_quiet's default drive at 37 m/s shows it, growing from nothing at 5 s to its
+ * full size at 10 s, raises no slip in 6 x 60 s (main before: 225; the wander's quiet stretches
+ * within the cue's window made the next swing a sag 8 x the window's noise, and the trend dip
+ * re-raised within the context that opened). Known, not required: the same wander from the first
+ * sample raises 93 (the first swing comes before any quiet running is measured, and the context
+ * it opens holds itself), one switched on at full size at 10 s raises 44 (main: 263, 209).
  * The loop-open runaway (round 14, SLIP_RUN_*): |i1q| falling 400 A over 0.1 s and creeping back
  * at 100 A/s under a 6 A ring of the drive mode is flagged within 3 s in 8 of 8 (main before: 0
  * of 8, a fall over q_hi was the loop following its reference); the protection's cycle (400 A
@@ -307,6 +315,28 @@ static size_t run_wander(torsio_detector *d, uint64_t seed, double f_w, double r
     const double ph = 2.0 * M_PI * rng_unif(&r);
     for (size_t i = 0; i < n; i++)
         x[i] += rms_w * sqrt(2.0) * sin(2.0 * M_PI * f_w * (double)i / FS + ph);
+    synth_loop(x, n, FS, 150.0);
+    return detect_synth(d, x, n, 4096, seed);
+}
+
+/* A randomly excited wander of i1q about its reference (slip20): 840 A, 0.5 A rms noise, the
+ * 13 Hz drive mode, and a resonance at f_w Hz (damping zeta_w, rms_w A) excited by white noise,
+ * as a drive in field weakening with a lagging speed shows it, growing from nothing at t_w to its
+ * full size over t_g seconds (the drive accelerating into field weakening); 60 s, no slip.
+ * Returns the events. */
+static size_t run_wander_rand(torsio_detector *d, uint64_t seed, double t_w, double t_g, double f_w,
+                              double zeta_w, double rms_w)
+{
+    size_t n = (size_t)(60.0 * FS);
+    rng r = {seed};
+    double *x = drive_current(n, 840.0, 0.5, &r);
+    double *w = calloc(n, sizeof(double));
+    synth_resonance(w, n, FS, f_w, zeta_w, rms_w, &r);
+    for (size_t i = 0; i < n; i++) {
+        const double g = ((double)i / FS - t_w) / t_g;
+        x[i] += (g <= 0.0 ? 0.0 : g < 1.0 ? g : 1.0) * w[i];
+    }
+    free(w);
     synth_loop(x, n, FS, 150.0);
     return detect_synth(d, x, n, 4096, seed);
 }
@@ -679,6 +709,18 @@ int main(void)
             raised += count_raised(ev, run_wander(d, seed, 0.5, 4.0), TORSIO_EV_SLIP, 0, S(30.0));
         printf("a slow wander of i1q (4 A rms at 0.5 Hz, 3 min): %d slips raised\n", raised);
         CHECK(raised == 0, "slow wander raised %d slips", raised);
+    }
+    /* a randomly excited wander of i1q (slip20, SLIP_WANDER_N): its quiet stretches within the
+     * cue's window made the next swing a sag 8 x the window's noise */
+    {
+        int raised = 0;
+        for (uint64_t seed = 1; seed <= 6; seed++)
+            raised += count_raised(ev, run_wander_rand(d, seed, 5.0, 5.0, 1.7, 0.3, 1.5),
+                                   TORSIO_EV_SLIP, 0, S(60.0));
+        printf(
+            "a random wander of i1q (1.5 A rms about 1.7 Hz from 5-10 s, 6 min): %d slips raised\n",
+            raised);
+        CHECK(raised == 0, "random wander raised %d slips", raised);
     }
     /* the fast protection's cycles on micro-slips: no slip raised after the first's flag */
     {
