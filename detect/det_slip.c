@@ -1019,12 +1019,12 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
      * SLIP_WANDER_P quantile of |dq| / max(rq, q_lo / 8) over its value for white means,
      * z_p sep sqrt(n / (n - 2)) (z_p the standard normal's two-sided quantile); a drop enters it
      * N_DROP means late, when it leaves the drop history */
-    const double z_white =
+    const double z_white = /* of constants only (XS_N = nb): folded at compile time */
         SLIP_WANDER_ZP *
-        sqrt(1.0 + 1.0 / nb +
-             (SLIP_HIST - 1 - 0.5 * (nb - 1)) * (SLIP_HIST - 1 - 0.5 * (nb - 1)) /
-                 (nb * (nb * (double)nb - 1.0) / 12.0)) *
-        sqrt(nb / (nb - 2.0));
+        sqrt(1.0 + 1.0 / XS_N +
+             (SLIP_HIST - 1 - 0.5 * (XS_N - 1)) * (SLIP_HIST - 1 - 0.5 * (XS_N - 1)) /
+                 (XS_N * (XS_N * (double)XS_N - 1.0) / 12.0)) *
+        sqrt(XS_N / (XS_N - 2.0));
     const double z_wan = det->wander_z > z_white ? det->wander_z / z_white : 1.0;
     const double dq_old = det->drop_prev[N_DROP - 1]; /* N_DROP means ago, leaving the history */
     if (!slip_ctx && fabs(dq_old) <= q_hi) {
