@@ -474,8 +474,8 @@ static int st_steady(double sa, double saa, int cnt, double med)
 /* A line moves in frequency as the wheelset mode cannot (round 20). The canceller of an
  * unexplained line, of a family line or of one just outside the band is fixed at the frequency
  * the line stood at; a phase-sensor offset line drifting slowly with the speed (0.08 Hz/s,
- * ctl20 quiet tune 000005 at 2.5 kHz, its inverter family not inferred; 0.34 Hz/s, ctl17 quiet
- * tune 000009) leaves it FAM_TOL_HZ behind within 3-15 s, the canceller lapses, and the line,
+ * ctl20 quiet tune 000005 at 2.5 kHz; 0.34 Hz/s, ctl17 quiet tune 000009) leaves it FAM_TOL_HZ
+ * behind within 7-15 s, the canceller lapses, and the line,
  * standing on in the averaged spectrum, is nominated again a hertz further on: a new
  * `unexplained` event each time (7 in 150 s). A mode at steady adhesion stays where it is; a
  * line that went on moving the same way for a hertz after it stood still is no mode. So a
