@@ -647,7 +647,7 @@ static void block_bank(torsio_detector *det, det_block *bk, double *work)
  * (sloped within the slip context, det_side_bank; cleaned outside it, on_block) */
 static int guards_hot(const torsio_detector *det, const det_block *bk)
 {
-    return fmax(bk->x2[det->M], bk->x2[det->M + 1]) > SLOPE_GUARD * bk->pn;
+    return fmax(bk->x2[det->M], bk->x2[det->M + 1]) > SLOPE_GUARD * bk->pn_tr;
 }
 
 /* In a sloped block within the slip context (det_slip_context), the bank's grid continued 2 resolutions beyond each side, over the same
@@ -868,26 +868,67 @@ static int hinges_hopeless(const torsio_detector *det, const double *x2g, double
     return 0;
 }
 
-/* The noise per bin of a block from its probes (det_block pn, pn_dof; on_block) */
+/* (round 20) Within the slip context a probe over LINE_K x the white floor in its block holds a
+ * line: a white-noise bin (exponential) exceeds LINE_K x its mean with p = e^-20. In a slip the
+ * wheels run away and the stator frequency with them, so the inverter's 6 f1 and 12 f1 lines and
+ * their smear sweep across the probes (ctl20 tune 000007: 6 f1 from 95 to 190 Hz in 0.4 s, lines
+ * in four of the eight probes, their median 10-130 x the floor); outside it the lines stand
+ * still and the probes' median of all eight is kept (a lower noise there let unexplained
+ * in-band lines the line veto does not describe build faster: round 19's P3, ctl15 and ctl17
+ * quiet tune 3 more flags each). LINE_K trades a coloured noise read as a line (left out, the
+ * noise lower) against a weak line kept in (the noise higher). */
+#define LINE_K 20.0
+
+/* The noise per bin of a block from its probes (det_block pn, pn_tr, pn_dof; on_block): the
+ * probes' median (pn_tr, the transient marks' reference) and the test's noise pn: the same,
+ * and within the slip context the median of the probes no line stands in (LINE_K, above; all
+ * eight when every probe is lit: a broadband event), each scaled to the mean of the median of 8
+ * under white noise, never under the white floor. Returns the probes' median. */
 static double block_noise(const torsio_detector *det, det_block *bk)
 {
-    double pr[N_PROBE];
+    /* the median of n exponential bins: scaled to the median of 8's mean (0.7595 of the bins'
+     * mean), and the bins it is worth (relative variance 1 / K; order statistics of Exp(1)) */
+    static const double sc[N_PROBE + 1] = {0.0,      0.759524, 0.759524, 0.911429, 0.911429,
+                                           0.969605, 0.969605, 1.0,      1.0};
+    static const double kd[N_PROBE + 1] = {K_PROBE, 1.0,   2.0,   1.923,  2.941,
+                                           2.873,   3.882, 3.828, K_PROBE};
+    const double pn = det->S_in * det->pn_per_S;
+    double pr[N_PROBE], q[N_PROBE];
+    int nq = 0;
     for (int k = 0; k < N_PROBE; k++)
         pr[k] = bk->x2[det->M + N_GUARD + k];
+    if (det_slip_context(det))
+        for (int k = 0; k < N_PROBE; k++)
+            if (!(pr[k] > LINE_K * pn))
+                q[nq++] = pr[k];
     sort8(pr);
+    for (int i = 1; i < nq; i++) /* at most 8 */
+        for (int j = i; j > 0 && q[j - 1] > q[j]; j--) {
+            const double t = q[j];
+            q[j] = q[j - 1];
+            q[j - 1] = t;
+        }
     double pmed = 0.5 * (pr[N_PROBE / 2 - 1] + pr[N_PROBE / 2]) / M_LN2;
-    double pn = det->S_in * det->pn_per_S;
+    double pfree = pmed;
+    if (nq == 0) /* outside the slip context, or every probe lit */
+        nq = N_PROBE;
+    else
+        pfree = (nq & 1) != 0 ? q[nq / 2] * sc[nq] / M_LN2
+                              : 0.5 * (q[nq / 2 - 1] + q[nq / 2]) * sc[nq] / M_LN2;
     if (!bk->trusted)
-        pmed = 0.0;
-    bk->pn = fmax(pn, pmed);
+        pmed = pfree = 0.0;
+    bk->pn_tr = fmax(pn, pmed);
+    if (!(bk->pn_tr > 0.0))
+        bk->pn_tr = 1e-12;
+    bk->pn = fmax(pn, pfree);
     if (!(bk->pn > 0.0))
         bk->pn = 1e-12;
     /* the estimate's own error, as the bins of an exponential mean it is worth (relative
      * variance 1 / K): the probes' median (the mean of the 4th and 5th of 8 exponential order
-     * statistics) has relative variance 0.207, K_PROBE 4.8; the floor's median of n bins
-     * 2.08 / n (1 / (4 n f(m)^2 m^2), f(m) = 1/2 at m = ln 2 for Exp(1)): K = 0.48 n per
-     * frame, twice that once the floor is the mean of two frames */
-    bk->pn_dof = pmed > pn ? K_PROBE : 0.48 * det->fl_bins * (det->nfft >= 2 ? 2 : 1);
+     * statistics) has relative variance 0.207, K_PROBE 4.8 (kd for fewer probes); the floor's
+     * median of n bins 2.08 / n (1 / (4 n f(m)^2 m^2), f(m) = 1/2 at m = ln 2 for Exp(1)):
+     * K = 0.48 n per frame, twice that once the floor is the mean of two frames */
+    bk->pn_dof = pfree > pn ? kd[nq] : 0.48 * det->fl_bins * (det->nfft >= 2 ? 2 : 1);
     return pmed;
 }
 
@@ -972,7 +1013,7 @@ static void on_block(torsio_detector *det, outbuf *o)
     block_noise(det, &bk);
     if (bk.trusted && guards_hot(det, &bk) && !det_slip_context(det))
         clean_transient(det, &bk, 1, work);
-    det->pn_blk = bk.pn;
+    det->pn_blk = bk.pn_tr;
     det_side_bank(det, &bk, work);
     det_track_block(det, &bk);
     det_probe_block(det, &bk);

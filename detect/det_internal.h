@@ -548,7 +548,8 @@ struct torsio_detector {
 typedef struct det_block {
     double x2[NB_PAD];        /* input-referred |X|^2 per bin [A^2] (bank, guards, probes) */
     double complex z[NB_PAD]; /* complex amplitude per bin [A] */
-    double pn;                /* noise power per bin [A^2] */
+    double pn;                /* noise power per bin [A^2]: the test's (det_front.c block_noise) */
+    double pn_tr;             /* the probes' median of all eight: the transient marks' [A^2] */
     int trusted;              /* 0: a gap lies within the block (decisions hold) */
     int bp;                   /* candidate bin: strongest unexplained peak in the band, -1 */
     double fpk, amp;          /* its frequency [Hz] and amplitude [A] */

@@ -177,7 +177,7 @@ void det_track_block(torsio_detector *det, det_block *bk)
     double gmax = fmax(x2[M], x2[M + 1]);
     int bp = bk->bp;
     int standing = bp >= 3 && bp + 3 < M && xbest > 2.0 * fmax(x2[bp - 3], x2[bp + 3]);
-    det->transient = bk->trusted && gmax > 8.0 * pn && gmax > 0.05 * xbest && !standing;
+    det->transient = bk->trusted && gmax > 8.0 * bk->pn_tr && gmax > 0.05 * xbest && !standing;
     bk->transient = det->transient;
     /* the candidate's amplitude above the local floor: the white noise, and in a transient
      * block the transient's own spectrum at the candidate (a broadband spectrum has a largest

@@ -17,6 +17,8 @@ torsio_test(detector_slip SOURCES slip.c LIBS ${DET_LIBS} TIMEOUT 300)
 torsio_test(detector_limit SOURCES limit.c LIBS ${DET_LIBS} TIMEOUT 120)
 # The torsion raise within the slip context at the test's crossing (detect/det_decide.c).
 torsio_test(detector_slip_raise SOURCES slip_raise.c LIBS ${DET_LIBS} TIMEOUT 120)
+# The probes' noise without the probes a line stands in (detect/det_front.c).
+torsio_test(detector_probe_lines SOURCES probe_lines.c LIBS ${DET_LIBS} TIMEOUT 120)
 # The torsion test's noise in a sloped block of the slip context: the local floor (det_decide.c).
 torsio_test(detector_slip_floor SOURCES slip_floor.c LIBS ${DET_LIBS} TIMEOUT 120)
 # The torsion event's reported amplitude and frequency (detect/det_events.c, det_decide.c).
