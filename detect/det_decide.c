@@ -45,6 +45,18 @@ static double cusum_drift1(double lam) { return lam + 0.5 - 0.5 * log(4.0 * M_PI
  * spells; lower: the memory of an ended oscillation warns longer. */
 #define ENV_NOW 0.1
 
+/* the raised blocks' candidate weight in the window of FQ_HALF bins either side of bank bin c
+ * (event_freq_in, below; the report's raise_window, det_events.c) */
+double det_fq_window(const torsio_detector *det, int c)
+{
+    const int M = det->M, K = det->n_side / 2 > 0 ? det->n_side / 2 : 1; /* FQ_HALF */
+    double s = 0.0;
+    for (int b = c - K; b <= c + K; b++)
+        if (b >= 0 && b < M)
+            s += det->fq_w[b];
+    return s;
+}
+
 /* The torsion event's frequency. Every raised block's candidate is binned at its bank bin with
  * its excess power (amplitude squared) as weight, and every bank bin's power over the block's
  * floor (the white floor; in a transient block the transient's own spectrum, as the candidate's
@@ -77,10 +89,7 @@ static double event_freq_in(torsio_detector *det, const det_block *bk, double *f
     int bc = -1;
     double best = 0.0;
     for (int c = 0; c < M; c++) {
-        double s = 0.0;
-        for (int b = c - K; b <= c + K; b++)
-            if (b >= 0 && b < M)
-                s += fq_w[b];
+        double s = det_fq_window(det, c);
         if (s > best) {
             best = s;
             bc = c;
@@ -382,6 +391,17 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
         int fresh_slip = bp >= 0 && !bk->transient && det_slip_context(det) &&
                          det->over_run >= det->md_blocks && detected && det->blk_est > 0;
         if (ft->cond >= det->md_blocks || fresh || fresh_slip) {
+            /* the raising blocks' frequency and candidate weight (the reported frequency:
+             * det_events.c fill_event) */
+            {
+                const int nr = det->md_blocks < AMP_RING ? det->md_blocks : AMP_RING;
+                double wr = 0.0;
+                for (int k = 0; k < nr; k++)
+                    wr += det->amp_ring[k] * det->amp_ring[k];
+                det->ev_wr = wr;
+                det->ev_fr =
+                    det->amp_sum > 0.0 && det->af_sum > 0.0 ? det->af_sum / det->amp_sum : 0.0;
+            }
             det_raise(det, o, TORSIO_EV_TORSION, onset_s, fmax(amp, det->amp_s));
             /* the frequency average starts with the blocks that raised it */
             memcpy(det->ev_ring, det->amp_ring, sizeof det->ev_ring);

@@ -20,6 +20,34 @@ static int snap_open(const torsio_detector *det, double ipa, uint32_t fall)
     return isnan(ipa) || (fall != 0u && fall == det->ev_open_seq);
 }
 
+/* The raising blocks are the event's first evidence (est20). The event's frequency is taken in
+ * the window of candidate weight that holds the most of the oscillation's evidence (det_decide.c
+ * event_freq_in), but that window is summed over the raised blocks only: the hold's, which must
+ * ask whether the oscillation that raised the flag goes on, cannot hold the raise's own blocks
+ * without moving its decisions. A flag raised as the oscillation ends (late, or on a short one)
+ * then holds only what follows it: noise peaks, a weaker tone elsewhere in the band, and the
+ * report was that (ctl20 tune 000046 8.82 s: raised on 60.1-61.9 Hz candidates, the mode 60.9,
+ * and after the raise only a 69.6 Hz peak, reported with the hold's estimates 9.2 Hz off). So
+ * for the report the raising blocks' weight counts in their own window: where it and the raised
+ * blocks' weight there outweigh the raised blocks' best window, the event is the raise's tone
+ * and its frequency the raising candidates' amplitude-weighted mean (f_s at the raise), unless
+ * the estimate already lies in that window (one block resolution either side: the phase advance
+ * and the averaged spectrum then read the same tone, more finely). No constant: the window is
+ * the hold's, the weights are the candidates' squared amplitudes either way. */
+static double raise_window(const torsio_detector *det, double fr)
+{
+    const int M = det->M, K = det->n_side / 2 > 0 ? det->n_side / 2 : 1; /* FQ_HALF */
+    double u = det->bin_df > 0.0 ? (det->ev_fr - det->band_lo) / det->bin_df + 1.0 : NAN;
+    if (!(det->ev_fr > 0.0 && u >= 0.0 && u <= M - 1.0))
+        return fr;
+    if (is_fin(fr) && fabs(fr - det->ev_fr) <= K * det->bin_df)
+        return fr;
+    double best = 0.0;
+    for (int c = 0; c < M; c++)
+        best = fmax(best, det_fq_window(det, c));
+    return det->ev_wr + det_fq_window(det, (int)floor(u + 0.5)) > best ? det->ev_fr : fr;
+}
+
 static void fill_event(const torsio_detector *det, torsio_event *e, int kind, const flagstate *f)
 {
     memset(e, 0, sizeof *e);
@@ -46,6 +74,8 @@ static void fill_event(const torsio_detector *det, torsio_event *e, int kind, co
     double fr = osc && is_fin(f->freq_pp)  ? f->freq_pp
                 : osc && f->freq_rep > 0.0 ? f->freq_rep
                                            : f->freq;
+    if (osc && f == &det->fl[TORSIO_EV_TORSION - 1] && f->start != det->pos)
+        fr = raise_window(det, fr);
     e->freq_hz = is_fin(fr) && fr > 0.0 ? fr : NAN;
     /* ... but every window's when it was taken with the loop known open and the clean windows'
      * with it closed (est17): a runaway's re-slips make its open stretch one transient block

@@ -542,6 +542,11 @@ struct torsio_detector {
     /* appended (det_slip.c, slip20): the running median of the level cue's drop over the fit
      * residual on quiet running (SLIP_WANDER_N; 0: none yet) */
     double wander_z;
+    /* appended (est20, det_decide.c): the torsion event's raising blocks, the last min_duration
+     * candidates before the raise: their amplitude-weighted frequency [Hz] (0: none) and their
+     * candidate weight, the sum of their squared amplitudes [A^2] (the reported frequency only,
+     * det_events.c fill_event) */
+    double ev_fr, ev_wr;
 };
 
 /* What one block gives the decisions. */
@@ -646,6 +651,8 @@ DET_HIDDEN int det_clean_block(torsio_detector *det, const double *u, det_block 
  * det_decide.c: slip context */
 DET_HIDDEN void det_side_bank(torsio_detector *det, det_block *bk, const double *work);
 DET_HIDDEN int det_slip_context(const torsio_detector *det);
+/* the raised blocks' candidate weight within FQ_HALF bins of bank bin c [A^2] (det_decide.c) */
+DET_HIDDEN double det_fq_window(const torsio_detector *det, int c);
 
 /* det_track.c */
 DET_HIDDEN void det_track_block(torsio_detector *det, det_block *b);

@@ -55,6 +55,15 @@ static int first_event(size_t ne, torsio_event *out)
     return 0;
 }
 
+/* x as float into q, the detector reset and run on it: the number of events in ev */
+static size_t run_synth(torsio_detector *d, const double *x, float *q, size_t n, uint64_t seed)
+{
+    for (size_t i = 0; i < n; i++)
+        q[i] = (float)x[i];
+    torsio_detect_reset(d);
+    return run_det(d, q, n, 1, 4096, seed, ev, CAP);
+}
+
 /* Adds to x an oscillation at f growing at g from b0 at t0 to 1 A and decaying at decay [1/s]
  * after, passes it through a 150 Hz current loop, runs the detector on it; its first event in
  * [3, 6) s into e: 0 if none */
@@ -262,10 +271,7 @@ int main(void)
         synth_osc(x, n, FS, f, a8, -0.3, t8, 10.0 - t8, 0.0, 2.0 * M_PI * f * (t8 - 3.0));
         for (int k = 0; k < 4; k++)
             synth_ramp(x, n, FS, t8 + 0.1 + 0.4 * k, 0.03, -300.0);
-        for (size_t i = 0; i < n; i++)
-            q[i] = (float)x[i];
-        torsio_detect_reset(d);
-        size_t ne = run_det(d, q, n, 1, 4096, seed, ev, CAP);
+        size_t ne = run_synth(d, x, q, n, seed);
         int nlong = 0;
         for (size_t i = 0; i < ne; i++) {
             const torsio_event *e = &ev[i];
@@ -281,6 +287,34 @@ int main(void)
         }
         CHECK(nlong > 0, "seed %llu: the oscillation flagged for 0.5 s or more",
               (unsigned long long)seed);
+    }
+    /* A flag raised as the oscillation ends (est20): a 0.15 s burst of 0.45 A at the mode, then a
+     * weaker tone (0.16 A) at 61 Hz, 8 Hz above it, from the burst's end on. The raising blocks'
+     * candidates are the mode's; after the raise the band's strongest peak is the 61 Hz tone, so
+     * the raised blocks' window of candidate weight and their estimates sat there, and base20
+     * reported 60.5-60.6 Hz for the mode's flag on seeds 20500-20501 (ctl20 tune 000046: 69.6 Hz
+     * for a 60.4 Hz mode). The raising blocks' weight counts in their own window for the report
+     * (det_events.c raise_window): the mode's frequency within 0.5 Hz. */
+    for (uint64_t seed = 20500; seed < 20502; seed++) {
+        rng r = {seed};
+        synth_base(x, n, 800.0, 0.5, &r);
+        synth_osc(x, n, FS, f, 0.45, 0.0, 3.0, 0.15, 0.02, 0.0);
+        synth_osc(x, n, FS, 61.0, 0.16, 0.0, 3.15, 6.85, 0.02, 0.0);
+        size_t ne = run_synth(d, x, q, n, seed);
+        int nev = 0;
+        for (size_t i = 0; i < ne; i++) {
+            const torsio_event *e = &ev[i];
+            if (e->kind != TORSIO_EV_TORSION || e->phase != TORSIO_EV_CLEARED ||
+                e->start < (int64_t)(3.0 * FS) || e->start > (int64_t)(3.5 * FS))
+                continue;
+            nev++;
+            printf("  burst ending at the raise, seed %llu: %.2f-%.2f s, %.3f Hz (%.3f)\n",
+                   (unsigned long long)seed, (double)e->start / FS, (double)e->end / FS, e->freq_hz,
+                   f);
+            CHECK(fabs(e->freq_hz - f) <= 0.5, "seed %llu, the burst's flag at %.2f s: %.3f Hz",
+                  (unsigned long long)seed, (double)e->start / FS, e->freq_hz);
+        }
+        CHECK(nev == 1, "seed %llu: the burst flagged once (%d)", (unsigned long long)seed, nev);
     }
     torsio_detect_destroy(d);
     free(x);
