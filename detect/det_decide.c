@@ -320,6 +320,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     {
         int nb = det->md_blocks < AMP_RING ? det->md_blocks : AMP_RING;
         det->amp_ring[det->amp_i] = amp;
+        det->ev_tr_ring[det->amp_i] = (unsigned char)(bk->transient || bk->sloped);
         det->af_ring[det->amp_i] = bp >= 0 ? amp * fpk : 0.0;
         det->amp_i = (det->amp_i + 1) % nb;
         det->amp_sum = det->af_sum = 0.0; /* summed afresh: no rounding drift over a long run */
@@ -392,15 +393,22 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
                          det->over_run >= det->md_blocks && detected && det->blk_est > 0;
         if (ft->cond >= det->md_blocks || fresh || fresh_slip) {
             /* the raising blocks' frequency and candidate weight (the reported frequency:
-             * det_events.c fill_event) */
+             * det_events.c fill_event), over those without a transient of their own: a
+             * transient block's candidate is the transient's spectrum over the local floor, not
+             * a tone's (ctl15 tune 000070 --phases: three transient blocks at the band's edge,
+             * 58 Hz, raised a 64.2 Hz label's flag; ctl18 000058 two at 54-55 Hz for 42.9),
+             * as the clean blocks' averaged spectrum (freq_rep) leaves them out */
             {
                 const int nr = det->md_blocks < AMP_RING ? det->md_blocks : AMP_RING;
-                double wr = 0.0;
+                double wr = 0.0, sa = 0.0, saf = 0.0;
                 for (int k = 0; k < nr; k++)
-                    wr += det->amp_ring[k] * det->amp_ring[k];
+                    if (!det->ev_tr_ring[k]) {
+                        wr += det->amp_ring[k] * det->amp_ring[k];
+                        sa += det->amp_ring[k];
+                        saf += det->af_ring[k];
+                    }
                 det->ev_wr = wr;
-                det->ev_fr =
-                    det->amp_sum > 0.0 && det->af_sum > 0.0 ? det->af_sum / det->amp_sum : 0.0;
+                det->ev_fr = sa > 0.0 && saf > 0.0 ? saf / sa : 0.0;
             }
             det_raise(det, o, TORSIO_EV_TORSION, onset_s, fmax(amp, det->amp_s));
             /* the frequency average starts with the blocks that raised it */

@@ -28,7 +28,8 @@ static int snap_open(const torsio_detector *det, double ipa, uint32_t fall)
  * then holds only what follows it: noise peaks, a weaker tone elsewhere in the band, and the
  * report was that (ctl20 tune 000046 8.82 s: raised on 60.1-61.9 Hz candidates, the mode 60.9,
  * and after the raise only a 69.6 Hz peak, reported with the hold's estimates 9.2 Hz off). So
- * for the report the raising blocks' weight counts in their own window: where it and the raised
+ * for the report the raising blocks' weight (those without a transient of their own:
+ * det_decide.c) counts in their own window: where it and the raised
  * blocks' weight there outweigh the raised blocks' best window, the event is the raise's tone
  * and its frequency the raising candidates' amplitude-weighted mean (f_s at the raise), unless
  * the estimate already lies in that window (one block resolution either side: the phase advance

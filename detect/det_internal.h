@@ -542,11 +542,13 @@ struct torsio_detector {
     /* appended (det_slip.c, slip20): the running median of the level cue's drop over the fit
      * residual on quiet running (SLIP_WANDER_N; 0: none yet) */
     double wander_z;
-    /* appended (est20, det_decide.c): the torsion event's raising blocks, the last min_duration
-     * candidates before the raise: their amplitude-weighted frequency [Hz] (0: none) and their
-     * candidate weight, the sum of their squared amplitudes [A^2] (the reported frequency only,
-     * det_events.c fill_event) */
+    /* appended (est20, det_decide.c): the torsion event's raising blocks without a transient of
+     * their own, of the last min_duration candidates before the raise: their amplitude-weighted
+     * frequency [Hz] (0: none) and their candidate weight, the sum of their squared amplitudes
+     * [A^2] (the reported frequency only, det_events.c fill_event); per amp_ring slot 1 when its
+     * block had a transient's (or a sloped) spectrum */
     double ev_fr, ev_wr;
+    unsigned char ev_tr_ring[AMP_RING];
 };
 
 /* What one block gives the decisions. */
