@@ -140,6 +140,17 @@ int det_plan_model(torsio_detector *det)
                 if (ws->freq > fhi)
                     fhi = ws->freq;
             }
+            /* (round 20) at an avoided crossing (docs/model.md 6.1) the axle's strain energy is
+             * shared by the wheelset mode and its partner, the other branch: either rings as the
+             * wheelset's oscillation, and wear carries the label from one to the other, so the
+             * band covers a lightly damped partner too (a drive with a clear mode has none) */
+            const int pt = torsio_modes_mixed(&m) ? torsio_modes_partner(&m) : -1;
+            if (pt >= 0 && m.mode[pt].freq >= MODE_FMIN && m.mode[pt].zeta < 0.15) {
+                if (m.mode[pt].freq < flo)
+                    flo = m.mode[pt].freq;
+                if (m.mode[pt].freq > fhi)
+                    fhi = m.mode[pt].freq;
+            }
         }
         if (!(det->wear_f0[w] > 0.0) || !(det->wear_iq[w] > 0.0))
             return TORSIO_DETECT_ERR_MODEL;
