@@ -1096,6 +1096,92 @@ static void probe_upto(torsio_detector *det, const float *q, size_t *done, size_
 
 typedef float v8sf_f __attribute__((vector_size(32))); /* the DEC_K lanes of one channel */
 
+/* Phase t's DEC_K taps, read from the stored table (det_plan_dsp keeps phases 0 .. (D+1)/2 - 1;
+ * rev: a mirrored phase D-1-p, whose taps are t's in reverse lane order, exactly: the
+ * windowed sinc is symmetric). The permutes are on the taps' loads, off the accumulators' chain. */
+static inline __attribute__((always_inline)) void tap8(const float *t, int rev, v8sf_f *w)
+{
+    memcpy(w, t, sizeof *w);
+    if (rev)
+        *w = __builtin_shufflevector(*w, *w, 7, 6, 5, 4, 3, 2, 1, 0);
+}
+
+static inline __attribute__((always_inline)) void tap4(const float *t, int rev, v4sf *lo, v4sf *hi)
+{
+    v4sf a, b;
+    memcpy(&a, t, sizeof a);
+    memcpy(&b, t + 4, sizeof b);
+    if (rev) {
+        *lo = __builtin_shufflevector(b, b, 3, 2, 1, 0);
+        *hi = __builtin_shufflevector(a, a, 3, 2, 1, 0);
+    } else {
+        *lo = a;
+        *hi = b;
+    }
+}
+
+/* The decimator's accumulators: DEC_K lanes per channel, the oldest output's in lane 0 (of qa,
+ * or of qw when wide) */
+typedef struct {
+    v4sf qa, qb, da, db;
+    v8sf_f qw, dw;
+} dec_acc;
+
+/* m samples of q (and d) from index i onto the accumulators, the first at the phase whose taps are
+ * at t, the next phases' at t + step, t + 2 step ... (step -DEC_K through the mirrored half, rev) */
+static inline __attribute__((always_inline)) void dec_run(dec_acc *a, const float *t,
+                                                          ptrdiff_t step, int rev, const float *q,
+                                                          const float *d, size_t i, size_t m,
+                                                          int nch, int wide)
+{
+    if (wide) {
+        if (nch == 1) {
+            /* two samples a turn (the same products and sums in the same order: fewer loop
+             * instructions on the per-sample path) */
+            size_t j = 0;
+            for (; j + 2 <= m; j += 2, t += 2 * step) {
+                const float x0 = q[i + j], x1 = q[i + j + 1];
+                v8sf_f xa = {x0, x0, x0, x0, x0, x0, x0, x0};
+                v8sf_f xb = {x1, x1, x1, x1, x1, x1, x1, x1};
+                v8sf_f tw0, tw1;
+                tap8(t, rev, &tw0);
+                tap8(t + step, rev, &tw1);
+                a->qw += tw0 * xa;
+                a->qw += tw1 * xb;
+            }
+            if (j < m) {
+                const float xq = q[i + j];
+                v8sf_f x = {xq, xq, xq, xq, xq, xq, xq, xq}, tw;
+                tap8(t, rev, &tw);
+                a->qw += tw * x;
+            }
+        } else {
+            for (size_t j = 0; j < m; j++, t += step) {
+                float xq = q[i + j], xd = d[i + j];
+                v8sf_f vq = {xq, xq, xq, xq, xq, xq, xq, xq};
+                v8sf_f vd = {xd, xd, xd, xd, xd, xd, xd, xd}, tw;
+                tap8(t, rev, &tw);
+                a->qw += tw * vq;
+                a->dw += tw * vd;
+            }
+        }
+    } else {
+        for (size_t j = 0; j < m; j++, t += step) {
+            float xq = q[i + j];
+            v4sf vq = {xq, xq, xq, xq}, t0, t1;
+            tap4(t, rev, &t0, &t1);
+            a->qa += t0 * vq;
+            a->qb += t1 * vq;
+            if (nch > 1) {
+                float xd = d[i + j];
+                v4sf vd = {xd, xd, xd, xd};
+                a->da += t0 * vd;
+                a->db += t1 * vd;
+            }
+        }
+    }
+}
+
 /* Decimate n conditioned samples of q (and d when nch = 2); positions advance with them. wide: the
  * DEC_K accumulators of a channel in one 8-lane vector (AVX2) instead of two quads: the same
  * products and sums lane by lane (the same bits), half the vector instructions on the
@@ -1103,77 +1189,41 @@ typedef float v8sf_f __attribute__((vector_size(32))); /* the DEC_K lanes of one
 static inline __attribute__((always_inline)) void
 decimate_body(torsio_detector *det, outbuf *o, const float *q, const float *d, size_t n, int wide)
 {
-    const int D = det->D;
+    const int D = det->D, Dh = DEC_PHASES(D);
+    const int nch = det->nch;
     int p = det->phase;
     size_t i = 0;
     const int64_t base = det->pos;
     size_t pdone = 0; /* samples of q the probes have seen */
-    /* the accumulators in registers for the whole call (nothing else reads det->acc): DEC_K
-     * lanes per channel, the oldest output's in lane 0 of a */
-    v4sf qa = det->acc[0][0], qb = det->acc[0][1], da = det->acc[1][0], db = det->acc[1][1];
+    /* the accumulators in registers for the whole call (nothing else reads det->acc) */
+    dec_acc a = {
+        .qa = det->acc[0][0], .qb = det->acc[0][1], .da = det->acc[1][0], .db = det->acc[1][1]};
     const v4sf zero = {0, 0, 0, 0};
-    v8sf_f qw = {0}, dw = {0};
     const v8sf_f zero8 = {0};
     if (wide) {
-        memcpy(&qw, det->acc[0], sizeof qw);
-        memcpy(&dw, det->acc[1], sizeof dw);
+        memcpy(&a.qw, det->acc[0], sizeof a.qw);
+        memcpy(&a.dw, det->acc[1], sizeof a.dw);
     }
     while (i < n) {
         /* the samples up to the end of the current decimation phase: DEC_K independent
          * multiply-add chains per channel; each output's sum restarts from zero, so float
-         * precision does not accumulate over a run */
+         * precision does not accumulate over a run. Phases below Dh read the table forwards,
+         * the rest their mirrors backwards. */
         size_t m = (size_t)(D - p);
         if (m > n - i)
             m = n - i;
-        if (wide) {
-            const float *t = det->taps + p * DEC_K;
-            if (det->nch == 1) {
-                /* two samples a turn (the same products and sums in the same order: fewer loop
-                 * instructions on the per-sample path) */
-                size_t j = 0;
-                for (; j + 2 <= m; j += 2, t += 2 * DEC_K) {
-                    const float x0 = q[i + j], x1 = q[i + j + 1];
-                    v8sf_f a = {x0, x0, x0, x0, x0, x0, x0, x0}, tw0, tw1;
-                    v8sf_f b = {x1, x1, x1, x1, x1, x1, x1, x1};
-                    memcpy(&tw0, t, sizeof tw0);
-                    memcpy(&tw1, t + DEC_K, sizeof tw1);
-                    qw += tw0 * a;
-                    qw += tw1 * b;
-                }
-                if (j < m) {
-                    const float xq = q[i + j];
-                    v8sf_f x = {xq, xq, xq, xq, xq, xq, xq, xq}, tw;
-                    memcpy(&tw, t, sizeof tw);
-                    qw += tw * x;
-                }
-            } else {
-                for (size_t j = 0; j < m; j++, t += DEC_K) {
-                    float xq = q[i + j], xd = d[i + j];
-                    v8sf_f vq = {xq, xq, xq, xq, xq, xq, xq, xq};
-                    v8sf_f vd = {xd, xd, xd, xd, xd, xd, xd, xd}, tw;
-                    memcpy(&tw, t, sizeof tw);
-                    qw += tw * vq;
-                    dw += tw * vd;
-                }
-            }
+        if (Dh == D) {
+            dec_run(&a, det->taps + (size_t)p * DEC_K, DEC_K, 0, q, d, i, m, nch, wide);
         } else {
-            const v4sf *t = (const v4sf *)(det->taps + p * DEC_K);
-            if (det->nch == 1) {
-                for (size_t j = 0; j < m; j++, t += 2) {
-                    float xq = q[i + j];
-                    v4sf x = {xq, xq, xq, xq};
-                    qa += t[0] * x;
-                    qb += t[1] * x;
-                }
-            } else {
-                for (size_t j = 0; j < m; j++, t += 2) {
-                    float xq = q[i + j], xd = d[i + j];
-                    v4sf vq = {xq, xq, xq, xq}, vd = {xd, xd, xd, xd};
-                    qa += t[0] * vq;
-                    qb += t[1] * vq;
-                    da += t[0] * vd;
-                    db += t[1] * vd;
-                }
+            size_t m1 = p < Dh ? (size_t)(Dh - p) : 0;
+            if (m1 > m)
+                m1 = m;
+            if (m1 > 0)
+                dec_run(&a, det->taps + (size_t)p * DEC_K, DEC_K, 0, q, d, i, m1, nch, wide);
+            if (m > m1) {
+                const int pm = p + (int)m1; /* first mirrored phase of the run */
+                dec_run(&a, det->taps + (size_t)(D - 1 - pm) * DEC_K, -DEC_K, 1, q, d, i + m1,
+                        m - m1, nch, wide);
             }
         }
         i += m;
@@ -1195,17 +1245,17 @@ decimate_body(torsio_detector *det, outbuf *o, const float *q, const float *d, s
             det->pos = base + (int64_t)i;
             double yq, yd;
             if (wide) {
-                yq = (double)qw[0], yd = (double)dw[0];
-                qw = __builtin_shufflevector(qw, zero8, 1, 2, 3, 4, 5, 6, 7, 8);
-                if (det->nch > 1)
-                    dw = __builtin_shufflevector(dw, zero8, 1, 2, 3, 4, 5, 6, 7, 8);
+                yq = (double)a.qw[0], yd = (double)a.dw[0];
+                a.qw = __builtin_shufflevector(a.qw, zero8, 1, 2, 3, 4, 5, 6, 7, 8);
+                if (nch > 1)
+                    a.dw = __builtin_shufflevector(a.dw, zero8, 1, 2, 3, 4, 5, 6, 7, 8);
             } else {
-                yq = (double)qa[0], yd = (double)da[0];
-                qa = __builtin_shufflevector(qa, qb, 1, 2, 3, 4);
-                qb = __builtin_shufflevector(qb, zero, 1, 2, 3, 4);
-                if (det->nch > 1) {
-                    da = __builtin_shufflevector(da, db, 1, 2, 3, 4);
-                    db = __builtin_shufflevector(db, zero, 1, 2, 3, 4);
+                yq = (double)a.qa[0], yd = (double)a.da[0];
+                a.qa = __builtin_shufflevector(a.qa, a.qb, 1, 2, 3, 4);
+                a.qb = __builtin_shufflevector(a.qb, zero, 1, 2, 3, 4);
+                if (nch > 1) {
+                    a.da = __builtin_shufflevector(a.da, a.db, 1, 2, 3, 4);
+                    a.db = __builtin_shufflevector(a.db, zero, 1, 2, 3, 4);
                 }
             }
             det->phase = 0;
@@ -1213,10 +1263,10 @@ decimate_body(torsio_detector *det, outbuf *o, const float *q, const float *d, s
         }
     }
     if (wide) {
-        memcpy(det->acc[0], &qw, sizeof qw);
-        memcpy(det->acc[1], &dw, sizeof dw);
+        memcpy(det->acc[0], &a.qw, sizeof a.qw);
+        memcpy(det->acc[1], &a.dw, sizeof a.dw);
     } else {
-        det->acc[0][0] = qa, det->acc[0][1] = qb, det->acc[1][0] = da, det->acc[1][1] = db;
+        det->acc[0][0] = a.qa, det->acc[0][1] = a.qb, det->acc[1][0] = a.da, det->acc[1][1] = a.db;
     }
     probe_upto(det, q, &pdone, n);
     det->pos = base + (int64_t)i;

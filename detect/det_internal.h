@@ -65,29 +65,37 @@ static inline double det_fmin(double x, double y)
 #define DET_HIDDEN
 #endif
 
-#define DEC_K       8    /* polyphase taps per phase */
-#define DEC_MAX     256  /* largest decimation factor */
-#define FD_TARGET   500. /* decimated rate aimed at [Hz] */
-#define MAX_BINS    34   /* Goertzel bins across the band, one beyond each edge included */
-#define N_GUARD     2    /* guard bins, below and above the band (transient marks) */
-#define N_PROBE     8    /* out-of-band noise probes per block */
-#define BLOCK_MAX   256  /* decimated samples per analysis block */
-#define N_SIDE      8    /* local-floor bins beyond the bank on each side (2 resolutions) */
-#define LAG         3    /* hops between the blocks correlated for damping (hop = N / LAG) */
-#define HIST        64   /* block history (frequency, amplitude) */
-#define NFFT_MAX    256  /* wideband spectrum frame */
-#define FFT_S       0.4  /* wideband spectrum frame length [s] (the warm-up) */
-#define N_FFTH      6    /* wideband frames kept for the moving-line test */
-#define MAX_LINE    (TORSIO_DETECT_MAX_LINES + 4) /* cancellers: configured + family lines */
-#define N_F1        4 /* cancellers of the lines at k f1 of a given stator frequency, after those */
-#define SLIP_HIST   64 /* 10 ms means kept for the slip baseline */
-#define SLIP_RECENT 20 /* the newest means excluded from the baseline fit (0.2 s) */
-#define SLIP_SMOOTH 5  /* 10 ms means averaged for the trend-dip cue (50 ms, det_slip.c) */
-#define N_WEAR      5
-#define N_DAMP      9
-#define N_F1TAB     13 /* stator frequencies tabulated for the loop's gain (0 .. F1_TAB_TOP f1_vlim) */
-#define N_SIG       48  /* decay rates tabulated for the lag-correlation inverse */
-#define COND_CHUNK  256 /* frames conditioned at a time (stack buffer) */
+#define DEC_K   8   /* polyphase taps per phase */
+#define DEC_MAX 256 /* largest decimation factor */
+/* Phases of the polyphase table stored for decimation factor D. The windowed sinc is symmetric
+ * (h[j] = h[L-1-j]), so phase p's DEC_K taps are phase D-1-p's in reverse order: above
+ * DEC_WHOLE phases (2 KiB) only phases 0 .. DEC_PHASES(D) - 1 are kept, at least half and an even
+ * count (the decimator's two samples a turn then run whole through both halves at even D), so
+ * that no table exceeds 2 KiB up to D = 2 DEC_WHOLE (4 KiB at DEC_MAX). Below, the whole table: the
+ * decimator's one forward loop, which the split into two runs slows (5 kHz: D = 10). */
+#define DEC_WHOLE     64
+#define DEC_PHASES(D) ((D) <= DEC_WHOLE ? (D) : 2 * (((D) + 3) / 4))
+#define FD_TARGET     500. /* decimated rate aimed at [Hz] */
+#define MAX_BINS      34   /* Goertzel bins across the band, one beyond each edge included */
+#define N_GUARD       2    /* guard bins, below and above the band (transient marks) */
+#define N_PROBE       8    /* out-of-band noise probes per block */
+#define BLOCK_MAX     256  /* decimated samples per analysis block */
+#define N_SIDE        8    /* local-floor bins beyond the bank on each side (2 resolutions) */
+#define LAG           3    /* hops between the blocks correlated for damping (hop = N / LAG) */
+#define HIST          64   /* block history (frequency, amplitude) */
+#define NFFT_MAX      256  /* wideband spectrum frame */
+#define FFT_S         0.4  /* wideband spectrum frame length [s] (the warm-up) */
+#define N_FFTH        6    /* wideband frames kept for the moving-line test */
+#define MAX_LINE      (TORSIO_DETECT_MAX_LINES + 4) /* cancellers: configured + family lines */
+#define N_F1          4 /* cancellers of the lines at k f1 of a given stator frequency, after those */
+#define SLIP_HIST     64 /* 10 ms means kept for the slip baseline */
+#define SLIP_RECENT   20 /* the newest means excluded from the baseline fit (0.2 s) */
+#define SLIP_SMOOTH   5  /* 10 ms means averaged for the trend-dip cue (50 ms, det_slip.c) */
+#define N_WEAR        5
+#define N_DAMP        9
+#define N_F1TAB       13 /* stator frequencies tabulated for the loop's gain (0 .. F1_TAB_TOP f1_vlim) */
+#define N_SIG         48  /* decay rates tabulated for the lag-correlation inverse */
+#define COND_CHUNK    256 /* frames conditioned at a time (stack buffer) */
 #define DET_RANGE_MAX                                                                              \
     1e30 /* [A]: beyond this a sample is out of range whatever range_A (the decimator and the
             spectra square sums of samples in float and double) */
@@ -207,7 +215,8 @@ struct torsio_detector {
     int nin;                   /* interleaved inputs per frame */
     int iq_ref, id_in, id_ref; /* offsets of the optional inputs in a frame, -1 if absent */
     int nch;                   /* decimated channels */
-    float *taps; /* [D * DEC_K] polyphase table, taps[p * DEC_K + k] (owned, 16-byte aligned) */
+    float *taps; /* [DEC_PHASES(D) * DEC_K] polyphase table, taps[p * DEC_K + k]; phase
+                  * p >= DEC_PHASES(D) is phase D-1-p reversed (owned, 16-byte aligned) */
     double band_lo, band_hi, f_mode; /* [Hz] */
     int N, H;                        /* block length and hop [decimated samples] */
     int M;                           /* Goertzel bins: band plus one beyond each edge */

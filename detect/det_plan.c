@@ -190,7 +190,7 @@ int det_plan_dsp(torsio_detector *det)
     /* decimation FIR: Blackman-windowed sinc, cutoff 0.3 f_d, DC gain 1 */
     int L = D * DEC_K;
     double *h = malloc(sizeof(double) * (size_t)L);
-    det->taps = aligned_alloc(16, sizeof(float) * (size_t)L);
+    det->taps = aligned_alloc(16, sizeof(float) * (size_t)(DEC_PHASES(D) * DEC_K));
     if (!h || !det->taps) {
         free(h);
         return TORSIO_DETECT_ERR_NOMEM;
@@ -208,7 +208,12 @@ int det_plan_dsp(torsio_detector *det)
     }
     for (int j = 0; j < L; j++)
         h[j] /= sum;
-    for (int p = 0; p < D; p++)
+    /* phase p, tap k: h[k D + D-1-p]; phase D-1-p's tap DEC_K-1-k is h[L-1 - (k D + D-1-p)],
+     * the same tap of the symmetric filter, so half the phases are stored (the decimator reads
+     * the others reversed). The double h[j] and h[L-1-j] can differ in their last bits (the
+     * window's cosines); their floats were equal on every D <= DEC_MAX at 102 400 random rates
+     * (tests/detector/contract.c checks the tune rates). */
+    for (int p = 0; p < DEC_PHASES(D); p++)
         for (int k = 0; k < DEC_K; k++)
             det->taps[p * DEC_K + k] = (float)h[k * D + D - 1 - p];
 

@@ -179,7 +179,7 @@ torsio_detector *torsio_detect_clone(const torsio_detector *src)
     det->fin = NULL;
     det->fout = NULL;
     det->plan = NULL;
-    size_t nt = sizeof(float) * (size_t)(src->D * DEC_K);
+    size_t nt = sizeof(float) * (size_t)(DEC_PHASES(src->D) * DEC_K);
     det->taps = aligned_alloc(16, nt);
     if (!det->taps || det_fft_plan(det) != 0) {
         torsio_detect_destroy(det);
@@ -202,7 +202,7 @@ size_t torsio_detect_state_bytes(const torsio_detector *det)
 {
     if (!det)
         return 0;
-    return sizeof *det + sizeof(float) * (size_t)(det->D * DEC_K) +
+    return sizeof *det + sizeof(float) * (size_t)(DEC_PHASES(det->D) * DEC_K) +
            sizeof(double) * (size_t)det->NF + sizeof(fftw_complex) * (size_t)(det->NF / 2 + 1);
 }
 

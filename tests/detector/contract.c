@@ -274,6 +274,29 @@ int main(void)
     size_t sb = torsio_detect_state_bytes(d);
     printf("state bytes: %zu\n", sb);
     CHECK(sb > 1000 && sb <= 32768, "state bytes %zu", sb);
+    /* ... at every rate the recorders deliver, on the default and the worn drive (the polyphase
+     * table grows with the decimation factor: 33 040 B at 48 kHz before the half table) */
+    {
+        static const double rates[] = {1000,  2500,  5000,  8000,  16000, 20000,
+                                       25000, 40000, 44100, 48000, 64000};
+        static torsio_drive worn;
+        torsio_drive_default_worn(&worn);
+        for (int v = 0; v < 2; v++)
+            for (size_t k = 0; k < sizeof rates / sizeof rates[0]; k++) {
+                torsio_detect_config rc;
+                torsio_detect_config_default(&rc);
+                rc.sample_rate = rates[k];
+                if (v)
+                    rc.drive = &worn;
+                int e2 = 0;
+                torsio_detector *dr = torsio_detect_create(&rc, &e2);
+                CHECK(dr != NULL, "create at %g Hz: %s", rates[k], torsio_detect_strerror(e2));
+                size_t b = torsio_detect_state_bytes(dr);
+                CHECK(b > 1000 && b <= 32768, "%s drive, %g Hz: state bytes %zu",
+                      v ? "worn" : "default", rates[k], b);
+                torsio_detect_destroy(dr);
+            }
+    }
 
     /* overflow: an oscillation raises at least a torsion event; cap 0 counts it */
     {
