@@ -1182,6 +1182,48 @@ static inline __attribute__((always_inline)) void dec_run(dec_acc *a, const floa
     }
 }
 
+/* Pre-decimation (R > 1): m input samples from index i, the first at output phase p (of D = R
+ * D_p), through the triangle sums; each completed sum (every R samples) onto the polyphase
+ * accumulators at its phase of D_p. */
+static inline __attribute__((always_inline)) void pre_run(torsio_detector *det, dec_acc *a,
+                                                          const float *q, const float *d, size_t i,
+                                                          size_t m, int p, int nch, int wide)
+{
+    const int R = det->R, Dp = det->D / R, Dh = DEC_PHASES(Dp);
+    float q0 = det->pre[0][0], q1 = det->pre[0][1], d0 = det->pre[1][0], d1 = det->pre[1][1];
+    size_t j = 0;
+    while (j < m) {
+        const int r = (p + (int)j) % R; /* place in the current R samples */
+        size_t mr = (size_t)(R - r);
+        if (mr > m - j)
+            mr = m - j;
+        /* weights r + 1 onto the next sum, R - 1 - r onto the current (exact in float) */
+        float w = (float)(r + 1);
+        for (size_t k = 0; k < mr; k++, w += 1.0f) {
+            const float xq = q[i + j + k];
+            q0 += ((float)R - w) * xq;
+            q1 += w * xq;
+            if (nch > 1) {
+                const float xd = d[i + j + k];
+                d0 += ((float)R - w) * xd;
+                d1 += w * xd;
+            }
+        }
+        j += mr;
+        if ((p + (int)j) % R == 0) {
+            const int pp = (p + (int)j) / R - 1; /* the completed sum's polyphase phase */
+            const float yq[1] = {q0}, yd[1] = {d0};
+            q0 = q1, q1 = 0.0f, d0 = d1, d1 = 0.0f;
+            if (pp < Dh)
+                dec_run(a, det->taps + (size_t)pp * DEC_K, DEC_K, 0, yq, yd, 0, 1, nch, wide);
+            else
+                dec_run(a, det->taps + (size_t)(Dp - 1 - pp) * DEC_K, -DEC_K, 1, yq, yd, 0, 1, nch,
+                        wide);
+        }
+    }
+    det->pre[0][0] = q0, det->pre[0][1] = q1, det->pre[1][0] = d0, det->pre[1][1] = d1;
+}
+
 /* Decimate n conditioned samples of q (and d when nch = 2); positions advance with them. wide: the
  * DEC_K accumulators of a channel in one 8-lane vector (AVX2) instead of two quads: the same
  * products and sums lane by lane (the same bits), half the vector instructions on the
@@ -1212,7 +1254,9 @@ decimate_body(torsio_detector *det, outbuf *o, const float *q, const float *d, s
         size_t m = (size_t)(D - p);
         if (m > n - i)
             m = n - i;
-        if (Dh == D) {
+        if (det->R > 1) {
+            pre_run(det, &a, q, d, i, m, p, nch, wide);
+        } else if (Dh == D) {
             dec_run(&a, det->taps + (size_t)p * DEC_K, DEC_K, 0, q, d, i, m, nch, wide);
         } else {
             size_t m1 = p < Dh ? (size_t)(Dh - p) : 0;

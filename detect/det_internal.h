@@ -65,13 +65,22 @@ static inline double det_fmin(double x, double y)
 #define DET_HIDDEN
 #endif
 
-#define DEC_K   8   /* polyphase taps per phase */
-#define DEC_MAX 256 /* largest decimation factor */
+#define DEC_K 8 /* polyphase taps per phase */
+/* Largest polyphase decimation factor (its half table: 2 KiB). Above, where f_s / FD_TARGET
+ * exceeds it (64 kHz at 500 Hz), an exact integer pre-decimation by R (a second-order CIC: the
+ * triangle of 2R-1 integer weights, sum R^2, folded into the taps) feeds the polyphase stage at
+ * f_s / R, D = R D_p with D_p <= DEC_MAX, so that f_d stays at the target at every rate (the
+ * single stage capped at D = 256 let f_d grow with f_s above 128 kHz). Its alias rejection: a
+ * line at k f_s / R + df folds onto df attenuated by (pi df / (f_s / R) / (R sin(pi / R)))^2:
+ * for df <= f_d / 2 = 250 Hz, -76 dB at worst (64.5 kHz, R = 2, f_s / R = 32 kHz), -83 dB at
+ * 96 kHz (the windowed sinc's stop band is -74 dB); its droop below f_d / 2, under 3e-4 in
+ * power, is left out of the taps' gains. */
+#define DEC_MAX 128
 /* Phases of the polyphase table stored for decimation factor D. The windowed sinc is symmetric
  * (h[j] = h[L-1-j]), so phase p's DEC_K taps are phase D-1-p's in reverse order: above
  * DEC_WHOLE phases (2 KiB) only phases 0 .. DEC_PHASES(D) - 1 are kept, at least half and an even
  * count (the decimator's two samples a turn then run whole through both halves at even D), so
- * that no table exceeds 2 KiB up to D = 2 DEC_WHOLE (4 KiB at DEC_MAX). Below, the whole table: the
+ * that no table exceeds 2 KiB up to D = 2 DEC_WHOLE = DEC_MAX. Below, the whole table: the
  * decimator's one forward loop, which the split into two runs slows (5 kHz: D = 10). */
 #define DEC_WHOLE     64
 #define DEC_PHASES(D) ((D) <= DEC_WHOLE ? (D) : 2 * (((D) + 3) / 4))
@@ -211,7 +220,8 @@ struct torsio_detector {
 
     /* plan */
     double fs, fd;             /* input and decimated rates [Hz] */
-    int D;                     /* decimation factor */
+    int D;                     /* decimation factor, input samples per output */
+    int R;                     /* pre-decimation factor ahead of the polyphase stage (1: none) */
     int nin;                   /* interleaved inputs per frame */
     int iq_ref, id_in, id_ref; /* offsets of the optional inputs in a frame, -1 if absent */
     int nch;                   /* decimated channels */
@@ -309,9 +319,11 @@ struct torsio_detector {
     int thr_qh, thr_qn;     /* head, count */
     int64_t thr_at;         /* the head's index (INT64_MAX: queue empty) */
     /* decimator */
-    int phase;           /* decimator phase */
-    v4sf acc[MAX_CH][2]; /* decimator accumulators, DEC_K = 8 lanes per channel */
-    int64_t ndec;        /* decimated samples emitted */
+    int phase;            /* decimator phase */
+    v4sf acc[MAX_CH][2];  /* decimator accumulators, DEC_K = 8 lanes per channel */
+    float pre[MAX_CH][2]; /* pre-decimation (R > 1): the open triangle sums per channel, [0]
+                           * complete at the end of the current R samples, [1] at the next */
+    int64_t ndec;         /* decimated samples emitted */
     line_canc line[MAX_LINE + N_F1];
     double ring[BLOCK_MAX]; /* last N decimated q samples (lines cancelled), circular */
     int ring_i, hop_cnt;

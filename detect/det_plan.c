@@ -182,11 +182,20 @@ int det_plan_dsp(torsio_detector *det)
     int D = (int)floor(fs / target);
     if (D < 1)
         D = 1;
-    if (D > DEC_MAX)
-        D = DEC_MAX;
+    /* above DEC_MAX: pre-decimation by R, the polyphase stage at f_s / R (det_internal.h) */
+    int R = 1;
+    if (D > DEC_MAX) {
+        R = (D + DEC_MAX - 1) / DEC_MAX;
+        D = R * (int)floor(fs / R / target);
+    }
     det->D = D;
+    det->R = R;
     det->fd = fs / D;
     double fd = det->fd;
+    /* from here on the polyphase stage's factor and input rate (the taps' gains below are
+     * its own; R = 1: f_s and D) */
+    D /= R;
+    fs /= R;
     /* decimation FIR: Blackman-windowed sinc, cutoff 0.3 f_d, DC gain 1 */
     int L = D * DEC_K;
     double *h = malloc(sizeof(double) * (size_t)L);
@@ -211,11 +220,12 @@ int det_plan_dsp(torsio_detector *det)
     /* phase p, tap k: h[k D + D-1-p]; phase D-1-p's tap DEC_K-1-k is h[L-1 - (k D + D-1-p)],
      * the same tap of the symmetric filter, so half the phases are stored (the decimator reads
      * the others reversed). The double h[j] and h[L-1-j] can differ in their last bits (the
-     * window's cosines); their floats were equal on every D <= DEC_MAX at 102 400 random rates
-     * (tests/detector/contract.c checks the tune rates). */
+     * window's cosines); their floats were equal on every D <= 256 at 102 400 random rates
+     * (round 20, state20; decisions byte-identical on 370 tune traces). */
+    const double pre_gain = 1.0 / ((double)R * R); /* the triangle's DC gain R^2, undone */
     for (int p = 0; p < DEC_PHASES(D); p++)
         for (int k = 0; k < DEC_K; k++)
-            det->taps[p * DEC_K + k] = (float)h[k * D + D - 1 - p];
+            det->taps[p * DEC_K + k] = (float)(h[k * D + D - 1 - p] * pre_gain);
 
     /* analysis block: about seven periods of the mode, a multiple of LAG */
     double periods = fmax(4.0, round(0.13 * det->f_mode));

@@ -137,7 +137,7 @@ torsio_detector *torsio_detect_create(const torsio_detect_config *cfg, int *err)
      * reference in that time and averages out); a gap keeps blocks untrusted for the filter's
      * length after it */
     det->a_line = fmin(1.0, det->H / det->fd / 0.5);
-    det->trust_in = (int64_t)DEC_K * det->D + 2;
+    det->trust_in = (int64_t)DEC_K * det->D + 2 + (det->R - 1); /* + the pre-stage's span */
     det->mper = (int)lround(0.01 * det->fd);
     if (det->mper < 1)
         det->mper = 1;
@@ -179,7 +179,7 @@ torsio_detector *torsio_detect_clone(const torsio_detector *src)
     det->fin = NULL;
     det->fout = NULL;
     det->plan = NULL;
-    size_t nt = sizeof(float) * (size_t)(DEC_PHASES(src->D) * DEC_K);
+    size_t nt = sizeof(float) * (size_t)(DEC_PHASES(src->D / src->R) * DEC_K);
     det->taps = aligned_alloc(16, nt);
     if (!det->taps || det_fft_plan(det) != 0) {
         torsio_detect_destroy(det);
@@ -202,7 +202,7 @@ size_t torsio_detect_state_bytes(const torsio_detector *det)
 {
     if (!det)
         return 0;
-    return sizeof *det + sizeof(float) * (size_t)(DEC_PHASES(det->D) * DEC_K) +
+    return sizeof *det + sizeof(float) * (size_t)(DEC_PHASES(det->D / det->R) * DEC_K) +
            sizeof(double) * (size_t)det->NF + sizeof(fftw_complex) * (size_t)(det->NF / 2 + 1);
 }
 

@@ -274,11 +274,13 @@ int main(void)
     size_t sb = torsio_detect_state_bytes(d);
     printf("state bytes: %zu\n", sb);
     CHECK(sb > 1000 && sb <= 32768, "state bytes %zu", sb);
-    /* ... at every rate the recorders deliver, on the default and the worn drive (the polyphase
-     * table grows with the decimation factor: 33 040 B at 48 kHz before the half table) */
+    /* ... at every accepted rate, on the default and the worn drive (the polyphase table grew
+     * with the decimation factor: 33 040 B at 48 kHz, 39 056 B from 192 kHz, before the half
+     * table and the pre-decimation) */
     {
-        static const double rates[] = {1000,  2500,  5000,  8000,  16000, 20000,
-                                       25000, 40000, 44100, 48000, 64000};
+        static const double rates[] = {1000,  2500,   5000,   8000,   16000, 20000,
+                                       25000, 40000,  44100,  48000,  64000, 72000,
+                                       96000, 128000, 192000, 384000, 1e6,   1e7};
         static torsio_drive worn;
         torsio_drive_default_worn(&worn);
         for (int v = 0; v < 2; v++)
@@ -300,14 +302,8 @@ int main(void)
 
     /* overflow: an oscillation raises at least a torsion event; cap 0 counts it */
     {
-        double fs = 5000;
-        size_t n = (size_t)(fs * 8);
-        double *xs = malloc(sizeof(double) * n);
-        float *q = malloc(sizeof(float) * n);
-        rng r = {7};
-        synth_base(xs, n, 860, 0.5, &r);
-        synth_osc(xs, n, fs, 52.9, 1.0, 0.0, 5.0, 2.0, 0.05, 0.0);
-        synth_quantise(xs, q, n);
+        size_t n;
+        float *q = synth_lone_osc(5000, 8, 7, 5.0, 2.0, &n);
         torsio_detector *x = torsio_detect_create(&c0, &err);
         size_t got = 1;
         CHECK(torsio_detect_process(x, q, n, NULL, 0, &got) == 0 && got == 0, "cap 0");
@@ -326,7 +322,6 @@ int main(void)
             CHECK(ev[i].confidence >= 0 && ev[i].confidence <= 1, "confidence");
         }
         torsio_detect_destroy(x);
-        free(xs);
         free(q);
     }
     torsio_detect_destroy(d);

@@ -133,6 +133,23 @@ static inline void synth_quantise(const double *x, float *q, size_t n)
 
 /* Run a detector over n frames in chunks (chunk 0: one call; < 0: random 1..-chunk), then flush;
  * events into ev (cap), returns the number of events. */
+/* i1q of a lone oscillation, 12-bit: DC 860 A, 0.5 A noise, 52.9 Hz at 1 A (5 % tapers) from t0
+ * for dur s, over secs s at fs; *n_out samples (the caller frees) */
+static inline float *synth_lone_osc(double fs, double secs, uint64_t seed, double t0, double dur,
+                                    size_t *n_out)
+{
+    size_t n = (size_t)(fs * secs);
+    double *xs = malloc(sizeof(double) * n);
+    float *q = malloc(sizeof(float) * n);
+    rng r = {seed};
+    synth_base(xs, n, 860, 0.5, &r);
+    synth_osc(xs, n, fs, 52.9, 1.0, 0.0, t0, dur, 0.05, 0.0);
+    synth_quantise(xs, q, n);
+    free(xs);
+    *n_out = n;
+    return q;
+}
+
 static inline size_t run_det(torsio_detector *det, const float *x, size_t n, size_t nin, long chunk,
                              uint64_t seed, torsio_event *ev, size_t cap)
 {
