@@ -1228,8 +1228,21 @@ static inline __attribute__((always_inline)) void pre_run(torsio_detector *det, 
  * DEC_K accumulators of a channel in one 8-lane vector (AVX2) instead of two quads: the same
  * products and sums lane by lane (the same bits), half the vector instructions on the
  * decimator's chain, which shares the core with on_dec's work. */
-static inline __attribute__((always_inline)) void
-decimate_body(torsio_detector *det, outbuf *o, const float *q, const float *d, size_t n, int wide)
+/* The decimator's three paths, a constant in each instance of decimate_body (dec_path): the whole
+ * table read forwards (D <= DEC_WHOLE: the code of the common rates as before the half table),
+ * the half table (DEC_WHOLE < D <= DEC_MAX), the pre-decimation (R > 1) */
+enum { DEC_PATH_WHOLE, DEC_PATH_HALF, DEC_PATH_PRE };
+
+static int dec_path(const torsio_detector *det)
+{
+    if (det->R > 1)
+        return DEC_PATH_PRE;
+    return DEC_PHASES(det->D) < det->D ? DEC_PATH_HALF : DEC_PATH_WHOLE;
+}
+
+static inline __attribute__((always_inline)) void decimate_body(torsio_detector *det, outbuf *o,
+                                                                const float *q, const float *d,
+                                                                size_t n, int wide, int path)
 {
     const int D = det->D, Dh = DEC_PHASES(D);
     const int nch = det->nch;
@@ -1254,9 +1267,9 @@ decimate_body(torsio_detector *det, outbuf *o, const float *q, const float *d, s
         size_t m = (size_t)(D - p);
         if (m > n - i)
             m = n - i;
-        if (det->R > 1) {
+        if (path == DEC_PATH_PRE) {
             pre_run(det, &a, q, d, i, m, p, nch, wide);
-        } else if (Dh == D) {
+        } else if (path == DEC_PATH_WHOLE) {
             dec_run(&a, det->taps + (size_t)p * DEC_K, DEC_K, 0, q, d, i, m, nch, wide);
         } else {
             size_t m1 = p < Dh ? (size_t)(Dh - p) : 0;
@@ -1321,7 +1334,11 @@ decimate_body(torsio_detector *det, outbuf *o, const float *q, const float *d, s
 __attribute__((target("avx2"))) static void decimate_avx2(torsio_detector *det, outbuf *o,
                                                           const float *q, const float *d, size_t n)
 {
-    decimate_body(det, o, q, d, n, 1);
+    switch (dec_path(det)) {
+    case DEC_PATH_WHOLE: decimate_body(det, o, q, d, n, 1, DEC_PATH_WHOLE); break;
+    case DEC_PATH_HALF: decimate_body(det, o, q, d, n, 1, DEC_PATH_HALF); break;
+    default: decimate_body(det, o, q, d, n, 1, DEC_PATH_PRE);
+    }
 }
 #endif
 
@@ -1336,6 +1353,10 @@ int det_decimate_variant(torsio_detector *det, outbuf *o, const float *q, const 
 #endif
     if (variant > 0)
         return -1; /* no AVX2 here */
-    decimate_body(det, o, q, d, n, 0);
+    switch (dec_path(det)) {
+    case DEC_PATH_WHOLE: decimate_body(det, o, q, d, n, 0, DEC_PATH_WHOLE); break;
+    case DEC_PATH_HALF: decimate_body(det, o, q, d, n, 0, DEC_PATH_HALF); break;
+    default: decimate_body(det, o, q, d, n, 0, DEC_PATH_PRE);
+    }
     return 0;
 }
