@@ -902,12 +902,11 @@ static double block_noise(const torsio_detector *det, det_block *bk)
             if (!(pr[k] > LINE_K * pn))
                 q[nq++] = pr[k];
     sort8(pr);
-    for (int i = 1; i < nq; i++) /* at most 8 */
-        for (int j = i; j > 0 && q[j - 1] > q[j]; j--) {
-            const double t = q[j];
-            q[j] = q[j - 1];
-            q[j - 1] = t;
-        }
+    if (nq > 0) { /* the line-free probes by the same network, the empty places last */
+        for (int k = nq; k < N_PROBE; k++)
+            q[k] = HUGE_VAL;
+        sort8(q);
+    }
     double pmed = 0.5 * (pr[N_PROBE / 2 - 1] + pr[N_PROBE / 2]) / M_LN2;
     double pfree = pmed;
     if (nq == 0) /* outside the slip context, or every probe lit */
