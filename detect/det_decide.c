@@ -246,7 +246,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     const int fp_prev = det->fp_prev;
     det->fp_prev = 1;
     /* a transient (commanded torque change, step) holds the decisions, except in a slip: the
-     * protection's ramps then hit most blocks while the mode rings (MODEL.md 4) */
+     * protection's ramps then hit most blocks while the mode rings (docs/model.md §4) */
     if (det->transient && !det_slip_context(det))
         return;
     const double pn = bk->pn;
