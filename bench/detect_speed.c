@@ -4,7 +4,12 @@
  * --phases path (phase transform alone, and phase transform + detector); last, i1q alone with a
  * commanded torque cycle throughout (the transient cleaning's cost).
  * Usage: detect_speed [seconds-per-run [case]], case 0 .. 3 one of the four alone (for a profiler),
- * 4 i1q alone at 20 kHz, 5 at 2.5 kHz, 6 at 48 kHz (4-6 only when asked for). */
+ * 4 i1q alone at 20 kHz, 5 at 2.5 kHz, 6 at 48 kHz (4-6 only when asked for).
+ * Case 7 [rounds]: the drift-robust table, i1q alone at 2 / 2.5 / 5 / 12 / 32 kHz, each run timed
+ * between two runs of a calibration loop of known cost in core cycles (cal_chain), so that the
+ * ratio, cycles per sample, does not follow the VM's speed. Case 8 RATE: one pass of i1q alone at
+ * RATE Hz and nothing else, for an instruction count (bench/speed_instr.py, callgrind). */
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -35,16 +40,21 @@ static int cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* ramps 1: a commanded torque cycle on top, from 1 s to the end (-60 A over 0.12 s, hold 0.06 s,
- * +60 A, hold, as tests/detector/transient.c): a corner every 60-120 ms, so that most blocks
- * outside the oscillation are guard-hot and the transient cleaning (det_front.c) runs in them */
-static void bench(unsigned inputs, int nin, double secs, int ramps, double fs)
+/* The benchmark's input (n = secs fs frames of nin inputs: synth_speed_input) into *q, and a
+ * detector for it; exits on failure */
+static torsio_detector *speed_setup(unsigned inputs, int nin, double secs, int ramps, double fs,
+                                    float **q, size_t *n)
 {
-    size_t n = (size_t)(secs * fs);
-    double *x = malloc(sizeof(double) * n);
-    float *q = malloc(sizeof(float) * n * (size_t)nin);
+    *n = (size_t)(secs * fs);
+    double *x = malloc(sizeof(double) * *n);
+    *q = malloc(sizeof(float) * *n * (size_t)nin);
+    if (!x || !*q) {
+        fprintf(stderr, "out of memory\n");
+        exit(1);
+    }
     rng r = {1};
-    synth_speed_input(x, q, n, fs, nin, secs - 10, secs / 2, ramps ? secs : 0.0, &r);
+    synth_speed_input(x, *q, *n, fs, nin, secs - 10, secs / 2, ramps ? secs : 0.0, &r);
+    free(x);
     torsio_detect_config c;
     torsio_detect_config_default(&c);
     c.inputs = inputs;
@@ -55,6 +65,17 @@ static void bench(unsigned inputs, int nin, double secs, int ramps, double fs)
         fprintf(stderr, "create: %s\n", torsio_detect_strerror(err));
         exit(1);
     }
+    return d;
+}
+
+/* ramps 1: a commanded torque cycle on top, from 1 s to the end (-60 A over 0.12 s, hold 0.06 s,
+ * +60 A, hold, as tests/detector/transient.c): a corner every 60-120 ms, so that most blocks
+ * outside the oscillation are guard-hot and the transient cleaning (det_front.c) runs in them */
+static void bench(unsigned inputs, int nin, double secs, int ramps, double fs)
+{
+    size_t n;
+    float *q;
+    torsio_detector *d = speed_setup(inputs, nin, secs, ramps, fs, &q, &n);
     double rates[7], wrates[7];
     torsio_event ev[64];
     size_t events = 0;
@@ -77,7 +98,6 @@ static void bench(unsigned inputs, int nin, double secs, int ramps, double fs)
            inputs, nin, ramps ? ", a commanded torque cycle throughout" : "", rates[3], rates[0],
            rates[6], wrates[3], rates[3] / fs, fs / 1000.0, torsio_detect_state_bytes(d), events);
     torsio_detect_destroy(d);
-    free(x);
     free(q);
 }
 
@@ -156,6 +176,137 @@ static void bench_phases(double secs)
     free(q);
 }
 
+/* The calibration loop: a serial chain of 64-bit multiply-adds (x = x K + c). Each step waits for
+ * the previous one, so it costs the chain's latency: 3 cycles for imul r64 and 1 for add on every
+ * x86-64 core since 2011 (Intel Sandy Bridge .., AMD Zen 1-5; Agner Fog's instruction tables), 4
+ * cycles a step whatever the clock (checked on the round-21 VM against a chain of 1-cycle adds:
+ * 3.85-4.06 adds' time a step). Timing it beside the detector gives the core's current speed
+ * in cycles per CPU second; the detector's time in those cycles does not move when the VM's clock
+ * or its share of the host does. What it does not remove: slowdowns that hit the detector's
+ * loads, vector units or caches but not a scalar chain (a busy SMT sibling, cache eviction by
+ * other sessions, AVX clock licences); those stay in the spread between rounds. Not calibrated
+ * for other ISAs (the 4 is then only a label). */
+#define CAL_CYCLES_PER_STEP 4.0
+
+static uint64_t cal_sink;
+
+__attribute__((noinline)) static double cal_chain(uint64_t steps)
+{
+    uint64_t x = cal_sink | 1u;
+    double t0 = now();
+    for (uint64_t i = 0; i < steps; i++) {
+        x = x * 6364136223846793005u + 1442695040888963407u;
+        __asm__ volatile("" : "+r"(x)); /* keep the chain: no unrolled or closed form */
+    }
+    double t = now() - t0;
+    cal_sink = x;
+    return t;
+}
+
+/* Case 7: `rounds` rounds, each over every rate in turn (a burst of contention then costs a few
+ * rounds of every rate, not all the rounds of one); each detector run between two calibrations.
+ * The detector's CPU time over the mean of its two calibrations' gives its cost in core cycles
+ * per input sample. Contention only ever slows a run, so the best round is the estimate of the
+ * undisturbed cost (the median and quartiles are printed beside it). The samples per second
+ * printed are that cost per GHz of core clock (no drift in it) and at the median clock the
+ * calibration saw in this run (3.2-3.6 GHz on the round-21 VM, an AMD EPYC: it drifts). */
+static void bench_calibrated(double secs, int rounds)
+{
+    static const double rates[] = {2000.0, 2500.0, 5000.0, 12000.0, 32000.0};
+    enum { NR = sizeof rates / sizeof rates[0], RMAX = 64 };
+    if (rounds < 3)
+        rounds = 3;
+    if (rounds > RMAX)
+        rounds = RMAX;
+    double cps[NR][RMAX], raw[NR][RMAX], ghz_all[NR * RMAX];
+    size_t nsamp[NR];
+    float *qs[NR];
+    torsio_detector *ds[NR];
+    int ng = 0;
+    for (int ri = 0; ri < NR; ri++)
+        ds[ri] = speed_setup(TORSIO_IN_IQ, 1, secs, 0, rates[ri], &qs[ri], &nsamp[ri]);
+    torsio_event ev[64];
+    for (int k = -1; k < rounds; k++) { /* k = -1: warm-up, not counted */
+        for (int ri = 0; ri < NR; ri++) {
+            const size_t n = nsamp[ri];
+            /* about as long as the run itself at ~40 cycles a sample, so that both see the same
+             * stretch of the VM's speed */
+            const uint64_t steps = (uint64_t)n * 10u;
+            double c0 = cal_chain(steps);
+            torsio_detect_reset(ds[ri]);
+            double t0 = now();
+            for (size_t i = 0; i < n; i += 4096) {
+                size_t m = n - i < 4096 ? n - i : 4096, got;
+                torsio_detect_process(ds[ri], qs[ri] + i, m, ev, 64, &got);
+            }
+            double td = now() - t0;
+            double c1 = cal_chain(steps);
+            if (k < 0)
+                continue;
+            const double cycles_per_s = CAL_CYCLES_PER_STEP * (double)steps / (0.5 * (c0 + c1));
+            cps[ri][k] = td * cycles_per_s / (double)n;
+            raw[ri][k] = (double)n / td;
+            ghz_all[ng++] = 1e-9 * CAL_CYCLES_PER_STEP * (double)steps / fmin(c0, c1);
+        }
+    }
+    qsort(ghz_all, (size_t)ng, sizeof ghz_all[0], cmp);
+    const double ghz_med = ghz_all[ng / 2];
+    printf("calibrated (i1q alone, %g s a run, %d rounds a rate; calibration chain %.0f cycles a "
+           "step): core clock seen %.3g GHz median (min %.3g, max %.3g)\n",
+           secs, rounds, CAL_CYCLES_PER_STEP, ghz_med, ghz_all[0], ghz_all[ng - 1]);
+    for (int ri = 0; ri < NR; ri++) {
+        qsort(cps[ri], (size_t)rounds, sizeof cps[ri][0], cmp);
+        qsort(raw[ri], (size_t)rounds, sizeof raw[ri][0], cmp);
+        const double med = cps[ri][rounds / 2];
+        printf("rate %g kHz: %.2f cycles per sample best (median %.2f, quartiles %.2f-%.2f), "
+               "%.0f per signal second; %.3g samples per second per GHz, %.3g at this run's "
+               "median clock %.3g GHz (uncalibrated median %.3g samples per CPU second); state "
+               "%zu bytes; %zu samples a run\n",
+               rates[ri] / 1000.0, cps[ri][0], med, cps[ri][rounds / 4], cps[ri][(3 * rounds) / 4],
+               cps[ri][0] * rates[ri], 1e9 / cps[ri][0], 1e9 * ghz_med / cps[ri][0], ghz_med,
+               raw[ri][rounds / 2], torsio_detect_state_bytes(ds[ri]), nsamp[ri]);
+        torsio_detect_destroy(ds[ri]);
+        free(qs[ri]);
+    }
+}
+
+/* Case 8: one pass over secs seconds of i1q alone at fs, nothing timed, for an instruction count
+ * under valgrind --tool=callgrind --collect-atstart=no (bench/speed_instr.py): with valgrind's
+ * client requests (callgrind.h) only the detector's calls on the second half are counted, past
+ * the start-up (synthesis, create and the first half excluded); the count is the same on any
+ * machine and at any load. Without the header nothing is toggled, and callgrind needs
+ * --toggle-collect=torsio_detect_process instead (the whole stream then). */
+#if defined(__has_include)
+#if __has_include(<valgrind/callgrind.h>)
+#include <valgrind/callgrind.h>
+#define SPEED_COUNT_TOGGLE() CALLGRIND_TOGGLE_COLLECT
+#endif
+#endif
+#ifndef SPEED_COUNT_TOGGLE
+#define SPEED_COUNT_TOGGLE() ((void)0)
+#endif
+
+static void bench_once(double secs, double fs)
+{
+    size_t n;
+    float *q;
+    torsio_detector *d = speed_setup(TORSIO_IN_IQ, 1, secs, 0, fs, &q, &n);
+    torsio_event ev[64];
+    size_t events = 0, half = (n / 2) / 4096 * 4096; /* counted from here, a chunk boundary */
+    for (size_t i = 0; i < n; i += 4096) {
+        size_t m = n - i < 4096 ? n - i : 4096, got;
+        if (i == half)
+            SPEED_COUNT_TOGGLE();
+        torsio_detect_process(d, q + i, m, ev, 64, &got);
+        events += got;
+    }
+    SPEED_COUNT_TOGGLE();
+    printf("once: %zu samples at %g kHz, counted %zu (from %zu), %zu events, state %zu bytes\n", n,
+           fs / 1000.0, n - half, half, events, torsio_detect_state_bytes(d));
+    torsio_detect_destroy(d);
+    free(q);
+}
+
 int main(int argc, char **argv)
 {
     /* OpenBLAS (behind LAPACKE, used once in create) leaves worker threads spinning that steal
@@ -187,5 +338,9 @@ int main(int argc, char **argv)
         bench(TORSIO_IN_IQ, 1, secs, 0, 2500.0);
     if (only == 6)
         bench(TORSIO_IN_IQ, 1, secs, 0, 48000.0);
+    if (only == 7)
+        bench_calibrated(secs, argc > 3 ? atoi(argv[3]) : 15);
+    if (only == 8)
+        bench_once(secs, argc > 3 ? atof(argv[3]) : 5000.0);
     return 0;
 }
