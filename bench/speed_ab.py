@@ -6,7 +6,9 @@ run reports, per rate (2 / 2.5 / 5 / 12 / 32 kHz), the detector's best cycles pe
 rounds, every detector run timed between two runs of a serial multiply-add chain of 4 core cycles a
 step (detect_speed.c, cal_chain). Prints per rate the median of each build's figures, the median
 of the N pairs' ratios B/A with their range, and the same for the uncalibrated samples per CPU
-second, for contrast. A = B measures the method's own spread (what a ratio must exceed to count).
+second, for contrast; last the best of all N runs of each build and their ratio (contention only
+ever slows a run, so the fastest of many is the steadiest estimate of the undisturbed cost when
+bursts of load last longer than one run). A = B measures the method's own spread (what a ratio must exceed to count).
 """
 import re
 import statistics as st
@@ -46,7 +48,8 @@ def main():
         rat = [q / p for p, q in zip(ca, cb)]
         raw = [y[rate][1] / x[rate][1] for x, y in zip(ra, rb)]
         print(f"{rate} kHz: cycles per sample A {st.median(ca):.2f} B {st.median(cb):.2f}, "
-              f"B/A x{st.median(rat):.3f} (range {min(rat):.3f}-{max(rat):.3f}); uncalibrated "
+              f"B/A x{st.median(rat):.3f} (range {min(rat):.3f}-{max(rat):.3f}); best of all "
+              f"runs A {min(ca):.2f} B {min(cb):.2f}, B/A x{min(cb) / min(ca):.3f}; uncalibrated "
               f"samples per CPU s B/A x{st.median(raw):.3f} (range {min(raw):.3f}-{max(raw):.3f})")
 
 
