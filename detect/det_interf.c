@@ -1861,6 +1861,32 @@ static double follow_tol(const torsio_detector *det)
     return fmax(FOLLOW_TOL_HZ, fabs(det->sweep_slope) * (double)det->NF / det->fd);
 }
 
+/* How far from where its rate puts it a block's bank peak of the weak moving line (drift_hz) can
+ * lie, in a block of noise pn [A^2] (0: none given) (round 21). The peak of a tone of amplitude A
+ * errs in frequency by about sigma_f = 0.4 res sqrt(pn) / A (the Cramer-Rao bound of one block,
+ * 0.32 res sqrt(pn) / A for the Hann window, 0.39 for a rectangular one; measured 0.37 below),
+ * so a peak within res sqrt(pn) / A (about 2.5 sigma_f) is the line: at least the quarter
+ * resolution and FAM_TOL_HZ of a strong line's peak, at most half a resolution (where the
+ * line's Hann main lobe still holds 72 % of its power; further out the peak is another tone's).
+ * ctl21 quiet tune 000008: the phase-sensor offset line at f1, 0.29 A in 2.68 A rms at 20 kHz
+ * (block noise sqrt(pn) 0.12-0.2 A), rising 0.79 Hz/s as the train rolled back down a 3.4 %
+ * grade, no inverter line to infer f1 from: the block peaks scattered 1.8 Hz rms about f1
+ * (res 9.7 Hz), up to 3.5 Hz from it, beyond the quarter resolution (2.4 Hz), and the torsion
+ * test raised four times in 7 s. Only while the latest wideband frame showed the line in the
+ * averaged spectrum (not extrapolated through the ST_SEEN frames after) and outside the slip
+ * context (the mode moves with the adhesion there, and the oscillation comes with the
+ * protection's ramps): d7 eval tune 000061, a slip's oscillation beside where the line had been
+ * seen 0.6 s before, was raised 0.7 s later without these two conditions. What it trades: an
+ * oscillation within that distance of the moving line and no stronger than the line can read
+ * (RES_READ) is taken for the line while the line passes, at 0.7 Hz/s or more: a few seconds. */
+static double drift_tol(const torsio_detector *det, double pn)
+{
+    double r = 0.25;
+    if (det->drift_amp > 0.0f && det->drift_seen == det->nfft - 1 && !det_slip_context(det))
+        r = clampd(sqrt(fmax(pn, 0.0)) / det->drift_amp, 0.25, 0.5);
+    return fmax(FAM_TOL_HZ, r * det->res);
+}
+
 int det_interf_explained(const torsio_detector *det, double f)
 {
     return det_interf_explains_peak(det, f, -1.0, 0.0);
@@ -1894,7 +1920,7 @@ int det_interf_explains_peak(const torsio_detector *det, double f, double xpk, d
      * line's residue): an oscillation on the line is another tone */
     if (det->drift_hz > 0.0f) {
         double fw = drift_freq_at(det, det->ndec - det->N / 2);
-        if (fabs(f - fw) < fmax(FAM_TOL_HZ, 0.25 * det->res) &&
+        if (fabs(f - fw) < drift_tol(det, pn) &&
             !(xpk >= 0.0 && sqrt(xpk) > RES_READ * det->drift_amp + sqrt(PEAK_K * fmax(pn, 0.0))))
             return 1;
     }

@@ -519,6 +519,26 @@ static int slow_drift(torsio_detector *d, double *x, float *q, int seed, double 
     return nr;
 }
 
+/* Test 40's run: 30 s of the phase-sensor offset line at f1 (0.3 A, over the 0.19 A limit)
+ * rising `rate` Hz/s from 48 Hz through the band in 1.5 A rms of noise at 5 kHz (ctl21 quiet tune
+ * 000008: 0.29 A rising 0.79 Hz/s in 2.68 A at 20 kHz, about the same noise per hertz, the train
+ * rolling back down a grade); the torsion
+ * raises from 8 s on (the track has stood ST_FRAMES in the band by then) and how long a torsion
+ * flag is up from there [s] (*up). */
+static int weak_moving(torsio_detector *d, double *x, float *q, int seed, double rate, double *up)
+{
+    const size_t n = (size_t)(30 * FS);
+    rng rs = {21500u + (uint64_t)seed};
+    synth_base(x, n, 860, 1.5, &rs);
+    synth_sweep(x, n, FS, 0.3, 48.0, 48.0 + rate * 30.0, 0.0, 30.0);
+    size_t ne = run(d, x, q, n, ev);
+    int nr = count_raised(ev, ne, TORSIO_EV_TORSION, S(8.0), S(30.0)), nu;
+    *up = flag_up(ev, ne, 8.0, INFINITY, INFINITY, &nu);
+    printf("   seed %d, %.2f Hz/s: %d raise(s) from 8 s, flag up %.2f s of 22\n", seed, rate, nr,
+           *up);
+    return nr;
+}
+
 int main(void)
 {
     size_t nmax = (size_t)(70 * FS);
@@ -2145,6 +2165,26 @@ int main(void)
         CHECK(lone == 2 && lone_up >= 110.0,
               "a lone stationary line: %d/2 single unexplained events, up %.1f s of 120", lone,
               lone_up);
+    }
+
+    /* 40. (fp21; ctl21 quiet tune 000008) a weak line moving with the speed (0.3 A in 1.5 A rms,
+     * 0.8 and 1.0 Hz/s): its track in the averaged spectrum is known as moving (test 33), but in
+     * this much noise the block bank's peak of the line scatters beyond the quarter resolution
+     * it was explained within, and the torsion test raised on it. Now within res sqrt(pn) / A,
+     * at most half a resolution (det_interf.c drift_tol). main 14b43e9: 17 raises, up 4.9 s of
+     * 132; now 1 raise, 0.44 s. */
+    printf("40. 0.3 A f1 line rising 0.8 / 1.0 Hz/s through the band in 1.5 A rms noise, 30 s\n");
+    {
+        int nr = 0;
+        double up_all = 0.0, up;
+        for (int seed = 0; seed < 3; seed++) {
+            nr += weak_moving(d, x, q, seed, 0.8, &up);
+            up_all += up;
+            nr += weak_moving(d, x, q, seed, 1.0, &up);
+            up_all += up;
+        }
+        CHECK(nr <= 2, "a weak moving line in heavy noise: %d raises, up %.2f s of 132", nr,
+              up_all);
     }
 
     torsio_detect_destroy(d);
