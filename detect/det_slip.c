@@ -270,6 +270,26 @@
  * that raised false slips took 38-41 %); higher loses series whose adhesion comes back between
  * re-slips (ctl18_eval 000063: falls of 20 %, 6 slips the context would have found). */
 #define SLIP_FALL_DEEP 0.5
+/* A deep fall that sheds most of the motor's torque is slip evidence at any time (slipb21). The
+ * fast protection (a_trigger, or a w_trigger the wheel reaches within tens of ms) acts on the
+ * first slip of a re-slip series before any cue has read its sag (ctl21_eval 000075: a 36 A sag
+ * in 20 ms from a flat trend, over q_hi, then 850 -> 88 A), so the slip context never opened and
+ * the series' re-slips went unflagged. The protection ramps the torque reference down at
+ * as_ramp_down until the wheel is back under its release, so the fall's duration at that rate is
+ * the torque it shed, whatever the flux (a weakened flux at speed makes the same N m more A):
+ * 10-90 % of the fall, interpolated between the means, over 0.8, times as_ramp_down. A trip
+ * past the adhesion peak needs the peak's slip velocity s_peak v under the trigger, i.e. low
+ * speed, where the drive gives its full torque and the wheel must shed it down to under the
+ * collapsed adhesion (mu_RED) before it recovers; at speed the torque is power-limited (P_max /
+ * omega) and the protection trips on the stable branch of the creep law, shedding what that
+ * leaves (slip21: depth alone does not separate them, 133 of 134 extra false slips on ctl15 at
+ * 10 m/s or more). SLIP_FALL_TQ = 0.6 of M_max: the fast falls of ctl15/ctl20/ctl21 eval and
+ * ctl13_quiet at depth >= SLIP_FALL_DEEP (slipb21 an/f_*.txt, falls within [onset - 0.2, end +
+ * 0.5] of a label against none): >= 0.5 M_max 112 against 30, >= 0.6 87 against 14, >= 0.7 69
+ * against 6. A measured trade, not a physical bound: lower takes more trips at speed, higher
+ * loses series at light demand. Known: a command falling faster than twice the demand ramp by
+ * over 0.6 M_max (not a drive's own ramp) reads as such a fall. */
+#define SLIP_FALL_TQ 0.6
 /* The level cue's statistic over its own null distribution (slip20). The drop must stand out of
  * 8 x the noise of one mean, read from the 0.44 s fit's residual rq and the baseline's
  * extrapolation error: both are measured within the 0.64 s window. A drive whose i1q wanders
@@ -840,6 +860,20 @@ static int runaway_cue(torsio_detector *det)
             if (fast && det->ndec >= det->warm_dec && det->m_n < SLIP_HIST + SLIP_FALL_EARLY &&
                 d >= SLIP_FALL_DEEP * det->run_pk)
                 det->slip_fall_until = det->pos + (int64_t)(SLIP_CTX_S * det->fs);
+            /* deep, and shedding SLIP_FALL_TQ of M_max at the protection's rate: evidence at
+             * any time (slipb21, above) */
+            if (fast && det->ndec >= det->warm_dec && d >= SLIP_FALL_DEEP * det->run_pk &&
+                dr->as_ramp_down > 0.0 && dr->M_max > 0.0) {
+                /* the 10 % and 90 % crossings between the means (a ramp stays a ramp in them);
+                 * fast: k90 >= 1 and k10 > k90 */
+                const double l10 = det->run_pk - 0.1 * d, l90 = det->run_pk - 0.9 * d;
+                const double a10 = RUN_A(k10), b10 = RUN_A(k10 - 1), a90 = RUN_A(k90),
+                             b90 = RUN_A(k90 - 1);
+                const double x10 = k10 - (a10 > b10 ? (a10 - l10) / (a10 - b10) : 0.0);
+                const double x90 = k90 - (a90 > b90 ? (a90 - l90) / (a90 - b90) : 0.0);
+                if ((x10 - x90) * tm / 0.8 * dr->as_ramp_down >= SLIP_FALL_TQ * dr->M_max)
+                    return 1;
+            }
         }
         return 0;
     }

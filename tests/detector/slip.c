@@ -506,6 +506,22 @@ static size_t run_micro(torsio_detector *d, double a, uint64_t seed)
     return detect_synth(d, x, n, 4096, seed);
 }
 
+/* The protection shedding most of the motor's torque late in the record (slipb21,
+ * SLIP_FALL_TQ): i1q at lvl [A] from the start, from 3 s the protection's cycle by a [A] (down
+ * at 50 kN m/s, held 0.2 s, up at 5 kN m/s) with no sag before it: the first slip of a re-slip
+ * series whose sag the cues could not read. Returns the events. */
+static size_t run_shed(torsio_detector *d, double lvl, double a, uint64_t seed)
+{
+    torsio_drive dv;
+    torsio_drive_default(&dv);
+    rng r = {seed};
+    const size_t n = (size_t)(6.0 * FS);
+    double *x = drive_current(n, lvl, 0.5, &r);
+    (void)cycle_by(x, n, torsio_drive_torque_const(&dv), 3.0, a);
+    synth_loop(x, n, FS, 150.0);
+    return detect_synth(d, x, n, 4096, seed);
+}
+
 static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
 {
     return run_first_dc(d, ramp, seed, 860.0);
@@ -762,6 +778,26 @@ int main(void)
         printf("micro-slip cycles from the start: raised in %d/8\n", raised);
         CHECK(raised == 0, "micro-slip cycles from the record's start raised slips in %d/8",
               raised);
+    }
+    /* the protection shedding most of M_max late in the record (slipb21): 800 A of 860 A
+     * (9.3 kN m of the default drive's 10) is slip evidence at the fall's settle; 380 A of 400 A
+     * (4.4 kN m, as the power limit leaves at speed) and 450 A of 860 A (5.2 kN m) are not
+     * (main before: no late fall raised a slip, 0/8 for the first) */
+    {
+        int hit = 0, low = 0, part = 0;
+        for (uint64_t seed = 1; seed <= 8; seed++) {
+            hit += count_raised(ev, run_shed(d, 860.0, 800.0, seed), TORSIO_EV_SLIP, S(3.0),
+                                S(3.5)) > 0;
+            low += count_raised(ev, run_shed(d, 400.0, 380.0, seed), TORSIO_EV_SLIP, 0, S(6.0)) > 0;
+            part +=
+                count_raised(ev, run_shed(d, 860.0, 450.0, seed), TORSIO_EV_SLIP, 0, S(6.0)) > 0;
+        }
+        printf("the protection shedding 9.3 kN m late: %d/8 flagged within 0.5 s; shedding "
+               "4.4 kN m: %d/8 raised; shedding 5.2 kN m: %d/8 raised\n",
+               hit, low, part);
+        CHECK(hit == 8, "the protection shedding most of M_max flagged %d/8", hit);
+        CHECK(low == 0 && part == 0,
+              "deep falls shedding 0.44 and 0.52 M_max raised %d and %d of 8", low, part);
     }
     /* small sags on a flat trend, under the level cue's floor (round 9): the levelled trend dip */
     {
