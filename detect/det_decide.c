@@ -208,7 +208,7 @@ static double event_amp(const torsio_detector *det, const det_block *bk, double 
     double best = 0.0;
     /* in the slip context the Hann main lobe (n_side / 2 bins, one resolution, either side), as
      * the candidate's statistic there: the mode moves with the adhesion in a slip */
-    const int w = det_slip_context(det) && det->n_side / 2 > 1 ? det->n_side / 2 : 1;
+    const int w = det_torsion_ctx(det) && det->n_side / 2 > 1 ? det->n_side / 2 : 1;
     for (int b = b0 - w; b <= b0 + w; b++) {
         if (b < 0 || b >= M)
             continue;
@@ -226,6 +226,23 @@ int det_slip_context(const torsio_detector *det)
     return det->fl[TORSIO_EV_SLIP - 1].up ||
            (det->slip_last_evidence >= 0 &&
             det->pos - det->slip_last_evidence < (int64_t)(SLIP_CTX_S * det->fs));
+}
+
+/* The torsion decision's slip context: the slip context, or a fall of |i1q| the runaway cue
+ * holds (det_slip.c runaway_cue, RUN_FALLEN: |i1q| fell by more than the closed loop's sag in a
+ * slip, faster than the demand ramp can command it, and is not back by half the fall). Such a
+ * fall is a slip's, the wheels running away or the protection cutting the torque, and the mode
+ * rings in it: the decision then reads the band as in a slip (a transient block measured over
+ * the transient's spectrum instead of held, the candidate's statistic over its main lobe, the
+ * raise on S) before the slip path has the evidence to flag it. ctl20 tune: 29 of 30 reachable
+ * torsion labels the detector missed lay outside the slip context, in slips the slip path had not
+ * flagged (slip recall 0.10). The front end (sloped blocks, the line-free probes, the hinge
+ * cleaning), the slip path and the interference model keep det_slip_context: with the front end
+ * in it too, ctl14_quiet tune's torsion FA rose 3 -> 4 and the eval sets' by 22 (round 21). No
+ * new constant. */
+int det_torsion_ctx(const torsio_detector *det)
+{
+    return det_slip_context(det) || det->run_st == RUN_FALLEN;
 }
 
 void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
@@ -247,7 +264,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
     det->fp_prev = 1;
     /* a transient (commanded torque change, step) holds the decisions, except in a slip: the
      * protection's ramps then hit most blocks while the mode rings (docs/model.md §4) */
-    if (det->transient && !det_slip_context(det))
+    if (det->transient && !det_torsion_ctx(det))
         return;
     const double pn = bk->pn;
     double lam = det->amp_lim > 0 ? det->amp_lim * det->amp_lim / pn : 16.0;
@@ -309,7 +326,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
      * any bin of the bank crossing (Bonferroni) */
     int bs = bp;
     const int nw = det->n_side;
-    if (bp >= 0 && det_slip_context(det))
+    if (bp >= 0 && det_torsion_ctx(det))
         for (int b = bp - nw; b <= bp + nw; b++)
             if (b >= 0 && b < M && det->S[b] > det->S[bs])
                 bs = b;
@@ -373,7 +390,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
         int age = det->md_blocks;
         if (cross > det->md_blocks && cross < 1e6)
             age = (int)ceil(cross);
-        int fresh = bp >= 0 && !bk->transient && !det_slip_context(det) &&
+        int fresh = bp >= 0 && !bk->transient && !det_torsion_ctx(det) &&
                     det->over_run >= det->md_blocks && detected && det->Sf[bs] >= det->h_cusum &&
                     det->Sf_zero[bs] >= blk - age - det->N / det->H && det->blk_est > 0 &&
                     det->Sf_zero[bs] >= det->blk_est - 1;
@@ -389,7 +406,7 @@ void det_decide_block(torsio_detector *det, outbuf *o, const det_block *bk)
          * freshness bound on the evidence as the early raise's: a stale CUSUM over h in every
          * block makes the count raise in the same block anyway. d7 tune: latency median 241
          * -> 212 ms, 48 -> 49 of 74; std tune latency / oracle 3.26 -> 2.41 */
-        int fresh_slip = bp >= 0 && !bk->transient && det_slip_context(det) &&
+        int fresh_slip = bp >= 0 && !bk->transient && det_torsion_ctx(det) &&
                          det->over_run >= det->md_blocks && detected && det->blk_est > 0;
         if (ft->cond >= det->md_blocks || fresh || fresh_slip) {
             /* the raising blocks' frequency and candidate weight (the reported frequency:

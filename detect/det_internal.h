@@ -674,6 +674,7 @@ DET_HIDDEN int det_clean_block(torsio_detector *det, const double *u, det_block 
  * det_decide.c: slip context */
 DET_HIDDEN void det_side_bank(torsio_detector *det, det_block *bk, const double *work);
 DET_HIDDEN int det_slip_context(const torsio_detector *det);
+DET_HIDDEN int det_torsion_ctx(const torsio_detector *det);
 /* the raised blocks' candidate weight within FQ_HALF bins of bank bin c [A^2] (det_decide.c) */
 DET_HIDDEN double det_fq_window(const torsio_detector *det, int c);
 

@@ -19,6 +19,8 @@ torsio_test(detector_limit SOURCES limit.c LIBS ${DET_LIBS} TIMEOUT 120)
 torsio_test(detector_slip_raise SOURCES slip_raise.c LIBS ${DET_LIBS} TIMEOUT 120)
 # The probes' noise without the probes a line stands in (detect/det_front.c).
 torsio_test(detector_probe_lines SOURCES probe_lines.c LIBS ${DET_LIBS} TIMEOUT 120)
+# The torsion stages' slip context opened by a fall the runaway cue holds (detect/det_decide.c).
+torsio_test(detector_fall_ctx SOURCES fall_ctx.c LIBS ${DET_LIBS} TIMEOUT 120)
 # The band at an avoided crossing covers the mixed wheelset mode's partner (detect/det_plan.c).
 torsio_test(detector_band_partner SOURCES band_partner.c LIBS ${DET_LIBS} TIMEOUT 60)
 # The torsion test's noise in a sloped block of the slip context: the local floor (det_decide.c).

@@ -20,15 +20,6 @@
 #endif
 #define LIM 0.19 /* [A]: the embedded drive's 5 kN m at its mode */
 
-static double first_raise(const torsio_event *ev, size_t ne, int kind, double t0)
-{
-    for (size_t k = 0; k < ne; k++)
-        if (ev[k].phase == TORSIO_EV_RAISED && ev[k].kind == kind &&
-            ev[k].start >= (int64_t)(t0 * FS))
-            return (double)ev[k].start / FS;
-    return -1.0;
-}
-
 int main(void)
 {
     torsio_detector *d = det_at_limit(LIM);
@@ -56,8 +47,8 @@ int main(void)
             synth_quantise(x, q, n);
             torsio_detect_reset(d);
             size_t ne = run_det(d, q, n, 1, 100, 0, ev, CAP);
-            double ts = first_raise(ev, ne, TORSIO_EV_SLIP, 2.9);
-            double t = first_raise(ev, ne, TORSIO_EV_TORSION, 3.5);
+            double ts = first_raise_s(ev, ne, TORSIO_EV_SLIP, FS, 2.9);
+            double t = first_raise_s(ev, ne, TORSIO_EV_TORSION, FS, 3.5);
             printf("seed %d %s: slip raised at %.3f s, torsion first raised at %.3f s\n", seed,
                    c == 0 ? "lines + dip + tone" : "lines + dip alone", ts, t);
             slips += ts >= 3.0 && ts < 3.6;

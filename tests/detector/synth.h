@@ -197,6 +197,17 @@ static inline int count_raised(const torsio_event *ev, size_t n, int kind, int64
     return c;
 }
 
+/* The time [s] of the first RAISED event of a kind starting at or after t0 [s] (fs the rate); -1
+ * when there is none. */
+static inline double first_raise_s(const torsio_event *ev, size_t n, int kind, double fs, double t0)
+{
+    for (size_t k = 0; k < n; k++)
+        if (ev[k].phase == TORSIO_EV_RAISED && ev[k].kind == kind &&
+            ev[k].start >= (int64_t)(t0 * fs))
+            return (double)ev[k].start / fs;
+    return -1.0;
+}
+
 /* A detector on the embedded drive with the limit given in A (lim_A), else the defaults; NULL
  * (the reason printed) when it cannot be created. */
 static inline torsio_detector *det_at_limit(double lim_A)
