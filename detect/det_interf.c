@@ -38,6 +38,7 @@
 #define FAM_TOL_HZ 1.0 /* family member within this of f / 2 or 2 f [Hz] */
 #define STILL_HZ   0.4 /* a family line moved less than this since the previous frame [Hz] */
 #define LINE_HOLD  5   /* frames (1 s) a family line stays cancelled unconfirmed */
+#define REACH_RES  4.5 /* block resolutions beyond the band a line leaks into the bank (below) */
 #define LINE_SETTLE_S                                                                              \
     1.0 /* an unexplained line's canceller has settled after this [s]: its average gives the
            event's amplitude and the reference of ST_HOLD (before, every peak within a block
@@ -55,6 +56,10 @@ static void fam3_add(torsio_detector *det, double r3, double r6);
 static int near_band(const torsio_detector *det, double f);
 static double moving_at(const torsio_detector *det, int64_t k, double *slope);
 static int stator_line(const torsio_detector *det, double f, double xpk, double pn);
+static int came_with(const torsio_detector *det, double f, double fm, double med);
+static int flag_raised_settled(const torsio_detector *det, double f);
+static int new_beside(const torsio_detector *det, double f, double fm);
+static int member_stands(const torsio_detector *det, double fm);
 
 static double bin_power(const torsio_detector *det, int k)
 {
@@ -300,7 +305,29 @@ static void family_lines(torsio_detector *det, double med)
             fm = member_freq(det, 2.0 * f, med);
             fp = 0.5 * fm;
         }
+        /* a member at f / 3 (a supply family: 16.7 Hz with 50.1 Hz), for a line in the band
+         * only (the moving pairs below are the stator family's, f / 2 and 2 f): explained from
+         * the record's first frame, before the averaged spectrum (stationary_lines) could show
+         * the member (round 21, ctl21 eval tune: the 50.1 Hz member of a 16.7 Hz pick-up was
+         * raised at start-up and flagged for the whole record) */
+        int third = 0;
+        if (!(fm > 0.0) && k >= k0 && k <= k1) {
+            fm = member_freq(det, f / 3.0, med);
+            fp = 3.0 * fm;
+            third = fm > 0.0;
+        }
         if (!(fm > 0.0) || fabs(f - fp) > FAM_TOL_HZ)
+            continue;
+        /* a member below the line that stands still (member_stands: a pick-up's, or f1 at a
+         * steady speed) explains it only when the line came with it (came_with, new_beside),
+         * and not a tone a torsion flag raised with the family evidence in view is up on
+         * (flag_raised_settled): an oscillation at twice an unrelated pick-up line is no
+         * harmonic of it. A moving member passes an oscillation's f / 2 only for a moment, and
+         * stator_still tells the two apart (behaviour 34: with these tests on a 2 f1 line
+         * drifting 0.47 Hz/s, a raise on it was never explained again) */
+        if (fm < f && member_stands(det, fm) &&
+            (!came_with(det, fp, fm, med) || flag_raised_settled(det, fp) ||
+             new_beside(det, fp, fm)))
             continue;
         /* a pair that moved more than STILL_HZ since the previous frame gets no family canceller
          * (below), and the moving-line fit needs N_FFTH frames (1 s): uncancelled, a 2 A 6 f1
@@ -319,9 +346,9 @@ static void family_lines(torsio_detector *det, double med)
                 dp = fabs(det->pair_prev[j] - fp);
                 pp = det->pair_prev[j];
             }
-        if (np < 8)
+        if (np < 8 && !third)
             prc[np++] = (float)fp;
-        if (!(dp < STILL_HZ) && dp < SWEEP_TOL_HZ && !slip_ctx && near_band(det, fp) &&
+        if (!third && !(dp < STILL_HZ) && dp < SWEEP_TOL_HZ && !slip_ctx && near_band(det, fp) &&
             (k < k0 || k > k1) && p > pair_p) {
             pair_p = p;
             pair_f = fp;
@@ -538,6 +565,85 @@ static double drift_freq_at(const torsio_detector *det, int64_t t)
          (a Hann line's main lobe spans +-2 bins): a line, not the hump of a transient's or a
          slip's low-frequency spectrum */
 
+/* How long a tone near f [Hz] has stood, as the averaged spectrum (st_pow) remembers it: its
+ * averaged power over the frame's own, each less the mean noise per bin (the median over ln 2)
+ * and each the largest of the three bins about f (a line between two bins, a frame's peak
+ * read a bin off), at most 1. With weight a = 0.2 a frame (ST_TAU_S) a tone there for n
+ * frames reads 1 - (1 - a)^n: 0.2, 0.36, 0.49 after one, two, three frames. */
+static double st_age(const torsio_detector *det, double f, double med)
+{
+    int k = (int)lround(f * det->NF / det->fd);
+    if (k < 2 || k > det->NF / 2 - 2)
+        return 1.0;
+    double a =
+        fmax(det->st_pow[k], fmax(det->st_pow[k - 1], det->st_pow[k + 1])) - det->st_med / M_LN2;
+    double p =
+        fmax(bin_power(det, k), fmax(bin_power(det, k - 1), bin_power(det, k + 1))) - med / M_LN2;
+    return p > 0.0 ? fmin(fmax(a, 0.0) / p, 1.0) : 1.0;
+}
+
+/* The line at f came with its family member at fm below it (round 21). A pick-up's harmonics
+ * come from one distortion of one source (a transformer's magnetising current, a rectifier),
+ * and the stator family's from one stator current: they appear together and stand as long as
+ * each other. A line whose age (st_age) is under AGE_NEW of its member's has stood at least two
+ * frames (0.4 s) less than the member: a new tone beside a member that stood alone, an
+ * oscillation at twice or three times an unrelated line, not the member's harmonic (base21
+ * explained such an oscillation at once and missed it in 3 of 4 runs, pickup_family 2). Before
+ * the average holds anything (the record's first frame) both are new. */
+#define AGE_NEW                                                                                    \
+    0.3 /* a tone two frames old reads 0.36: lower leaves a new tone beside a member unexplained
+           longer (the raise takes one to two frames, then the flag guards it:
+           flag_raised_settled); higher lets a weak old line in noise, whose frame power jumps
+           2-3 x its mean now and then, lose its family for a frame and be raised */
+static int came_with(const torsio_detector *det, double f, double fm, double med)
+{
+    if (det->st_n == 0)
+        return 1;
+    return st_age(det, f, med) >= AGE_NEW * st_age(det, fm, med);
+}
+
+/* A torsion flag is up on f (within a block resolution, which the bank cannot split) and was
+ * raised once the averaged spectrum had settled (its first ST_TAU_S after the first frame),
+ * that is with the family evidence of the averaged spectrum in view: the family explains that
+ * tone no more (an oscillation whose frequency is a multiple of a line goes on as before). A
+ * flag raised earlier, at start-up, was raised before the evidence could show (a pick-up from
+ * the first sample, ctl21 quiet tune 000000 at 0.7 s): its tone is judged by the family. */
+static int flag_raised_settled(const torsio_detector *det, double f)
+{
+    const flagstate *fo = &det->fl[TORSIO_EV_TORSION - 1];
+    const double hop = 0.5 * det->NF, settle = det->NF + ceil(ST_TAU_S * det->fd / hop) * hop;
+    return fo->up && fabs(fo->freq - f) < det->res && (double)fo->start >= settle * det->D;
+}
+
+/* The member at fm [Hz] of an in-band line stands still: a track of the previous frame's
+ * averaged spectrum (st_f: the band and beside it, as far as REACH_RES) within STILL_HZ of it
+ * that has stood ST_FRAMES (2.4 s) and moved less than STILL_HZ over them (slower than
+ * 0.18 Hz/s: a stator frequency at a steady speed, a pick-up's supply) */
+static int member_stands(const torsio_detector *det, double fm)
+{
+    for (int j = 0; j < 8; j++)
+        if (det->st_cnt[j] >= ST_FRAMES && fabs(det->st_f[j] - fm) < STILL_HZ &&
+            fabs(det->st_sd[j]) < STILL_HZ)
+            return 1;
+    return 0;
+}
+
+/* A line at f in the band whose member at fm has stood ST_FRAMES (member_stands) while the
+ * line's own track of the averaged spectrum (the previous frame's within FAM_TOL_HZ of f, the
+ * oldest) is younger than ST_FRAMES - 1 did not come with the member, however long it has
+ * been there (came_with reads only its first frames): a new tone beside a member that stood
+ * alone, not its harmonic (pickup_family 2: an oscillation at twice a 29 Hz pick-up line,
+ * its raise delayed past its first frames by the line beside the lower guard bin, was
+ * explained after two frames and missed) */
+static int new_beside(const torsio_detector *det, double f, double fm)
+{
+    int age = 0;
+    for (int j = 0; j < 8; j++)
+        if (det->st_cnt[j] > age && fabs(det->st_f[j] - f) < FAM_TOL_HZ)
+            age = det->st_cnt[j];
+    return age < ST_FRAMES - 1 && member_stands(det, fm);
+}
+
 /* a family canceller (not an unexplained line's) already on within FAM_TOL_HZ of f */
 static int kept_line_near(const torsio_detector *det, double f)
 {
@@ -606,8 +712,24 @@ static void stationary_lines(torsio_detector *det, double med)
             0.5 * (det->band_hi + det->res) + FAM_TOL_HZ + ST_NB * bw, &m0, &m1);
     if (m0 > k0 - 1)
         m0 = k0 - 1;
-    if (m1 < k1 + 1)
-        m1 = k1 + 1;
+    /* and as far as a family member beside the band is cancelled (member_near: REACH_RES block
+     * resolutions), where the noise floor is measured (fft_lo .. fft_hi, as st_member): the
+     * members' tracks (member_stands) */
+    int r0, r1;
+    bins_of(det, det->band_lo - REACH_RES * det->res, det->band_hi + REACH_RES * det->res, &r0,
+            &r1);
+    if (r0 < det->fft_lo)
+        r0 = det->fft_lo;
+    if (r0 < m0 + 1)
+        r0 = m0 + 1;
+    if (r1 > det->fft_hi)
+        r1 = det->fft_hi;
+    if (r1 > det->NF / 2 - 2)
+        r1 = det->NF / 2 - 2;
+    if (r1 < k1)
+        r1 = k1;
+    if (m1 < r1 + 1)
+        m1 = r1 + 1;
     for (int k = m0; k <= m1; k++) {
         double p = bin_power(det, k);
         det->st_pow[k] =
@@ -624,8 +746,16 @@ static void stationary_lines(torsio_detector *det, double med)
      * the line stood (1 / a - 1) frames before the frame's centre [decimated sample] */
     const int64_t t_avg =
         det->ndec - det->NF / 2 - (int64_t)lround((1.0 / a - 1.0) * 0.5 * det->NF);
+    /* the band's bins first, then those beside it (far) down to r0 and up to r1 */
+    const int nk = (k1 - k0 + 1) + (k0 - r0) + (r1 - k1);
     if ((double)det->st_n * hop_s >= ST_TAU_S) /* the average has settled */
-        for (int k = k0; k <= k1 && nn < 8; k++) {
+        for (int ik = 0; ik < nk && nn < 8; ik++) {
+            const int k = ik <= k1 - k0             ? k0 + ik
+                          : ik <= k1 - k0 + k0 - r0 ? k0 - 1 - (ik - (k1 - k0 + 1))
+                                                    : k1 + 1 + (ik - (k1 - k0 + 1) - (k0 - r0));
+            /* a line beside the band, beyond the edge bins' reach (far): a family member
+             * below the band, followed as a track (member_stands) and tested for nothing else */
+            const int far = k < k0 || k > k1;
             double p = det->st_pow[k];
             if (!(p > ST_K * det->st_med / M_LN2 && p >= det->st_pow[k - 1] &&
                   p > det->st_pow[k + 1]))
@@ -711,6 +841,10 @@ static void stationary_lines(torsio_detector *det, double med)
              * where its rate puts it (det_interf_explains_peak) */
             double rate = cnt >= ST_FRAMES ? sd / ((ST_FRAMES - 1.0) * hop_s) : 0.0;
             int drifting = steady && !slip_ctx && fabs(rate) > SWEEP_MIN_HZ_S;
+            /* a track beside the band is followed (member_stands reads it) but gets no test
+             * of its own */
+            if (far)
+                continue;
             if (drifting && !mine && a3 * a3 > drift_p) {
                 drift_p = a3 * a3;
                 det->drift_at = t_avg;
@@ -741,10 +875,31 @@ static void stationary_lines(torsio_detector *det, double med)
              * found later does not explain an oscillation already flagged away, it goes on as
              * before; stress --phases from the first sample, 3 x the limit: the flag fell
              * for 1.5 s when the tone was nominated with a member at f / 2 or f / 3) */
-            const flagstate *fo = &det->fl[TORSIO_EV_TORSION - 1];
             int kh = 0;
-            double fmem =
-                mine || (fo->up && fabs(fo->freq - f) < det->res) ? 0.0 : st_member(det, f, &kh);
+            double fmem = mine || flag_raised_settled(det, f) ? 0.0 : st_member(det, f, &kh);
+            /* a line with its member at f / 2 that has stood still (member_stands) and that
+             * came with it (came_with) is a stationary family's line, a pick-up's (33.4 Hz
+             * with 66.8 Hz) or the stator family's at a steady speed: cancelled (keep_line) as
+             * one with its member at f / 3 is, once it has stood ST_FRAMES - 1 (as long as its
+             * member, within a frame: new_beside), without the amplitude test and the
+             * unexplained-line path's other conditions (round 21, ctl21 eval tune 000020:
+             * a 0.35 A 66.8 Hz line in 4.1 A of noise at 32 kHz, too weak for the frame's
+             * narrow-line test, was raised at 3.97 s and flagged to the end). The line stands
+             * still as its member does (moved less than STILL_HZ over its track's frames): a
+             * stator family moving with the speed is no such family (behaviour 34: 2 f1
+             * drifting 0.47 Hz/s with a weak f1; nom tune: an f1 line
+             * of 4 A rising 0.4-0.8 Hz/s, whose canceller fixed on it left its residue behind
+             * along its path) */
+            int stands2 = fmem > 0.0 && kh == 2 && member_stands(det, fmem);
+            if (stands2 && (kept_line_near(det, f) ||
+                            (!slip_ctx && cnt >= ST_FRAMES - 1 && fabs(sd) < STILL_HZ &&
+                             came_with(det, f, fmem, med) && !stator_line(det, f, -1.0, 0.0) &&
+                             !(det->drift_hz > 0.0f && fabs(f - drift_freq_at(det, t_avg)) <
+                                                           fmax(FAM_TOL_HZ, 0.25 * det->res))))) {
+                keep_line(det, f);
+                if (member_near(det, fmem))
+                    keep_line(det, fmem);
+            }
             if (fmem > 0.0 && kh == 3) {
                 if (kept_line_near(det, f) ||
                     (!slip_ctx && cnt >= 2 && fabs(st_step(sd, cnt)) < SWEEP_MIN_HZ_S * hop_s &&
@@ -1317,7 +1472,6 @@ static int near_band(const torsio_detector *det, double f)
  * guard marked every block a transient, which held the oscillation's flag up for 4 s after its
  * end. (The k f1 cancellers of a given stator frequency start without a line seen: they keep
  * near_band's reach.) */
-#define REACH_RES 4.5
 static int member_near(const torsio_detector *det, double f)
 {
     return f > det->band_lo - REACH_RES * det->res && f < det->band_hi + REACH_RES * det->res &&

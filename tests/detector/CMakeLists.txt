@@ -78,3 +78,5 @@ torsio_test(detector_phase_fslip SOURCES phase_fslip.c LIBS ${DET_LIBS} TIMEOUT 
 if(TARGET torsio_sim)
   torsio_test(detector_phase_robust SOURCES phase_robust.c LIBS torsio_sim ${DET_LIBS} TIMEOUT 120)
 endif()
+# Pick-up families whose members lie outside the band (detect/det_interf.c, round 21).
+torsio_test(detector_pickup_family SOURCES pickup_family.c LIBS ${DET_LIBS} TIMEOUT 120)
