@@ -12,12 +12,38 @@ static void emit(torsio_detector *det, outbuf *o, const torsio_event *e)
         det->overflow++;
 }
 
+/* 1 when the fall numbered fall (det_fall_snap) is known to be the loop open now: the cue
+ * recognised it (RUN_OPEN), or it is still under way, fallen (RUN_FALLEN), and both its deepest
+ * and |i1q|'s climb back from it within the protection's hold exceed a closed loop's sag
+ * (loop_sag_A, det_plan.c closed_loop_sag) (round 21). A closed loop holds i1q within that sag
+ * of its reference in a slip; the protection's reference falls and holds, so a climb back by
+ * more than the sag while it holds is the open loop's (at the voltage limit the machine's
+ * voltage balance, not the reference, sets i1q: ctl21 tune runaways climbed 43-97 A), and a
+ * fall to within the sag of zero is the reference cut to no torque, which needs no voltage.
+ * The cue itself waits SLIP_RUN_RET x the protection's return time (1-3 s) and takes a climb of
+ * SLIP_RUN_REB = 20 A before it calls the fall slip evidence, so that a slow protection cycle is
+ * never a slip; a torsion flag that cleared before then (ctl21 tune: 6 of 23 raised torsion
+ * labels, runaways with i1q 250-670 A under its reference) reported the open loop's amplitude
+ * through the closed loop's gain, 3-12 x the axle torque (000098: 239 kN m for an 11 kN m
+ * label). The closed loop's protection cycles climb back 24-68 A within the hold too (ctl13-16
+ * tune, the lagged speed's feed-forward error), which is why the report's bound is the sag, not
+ * the cue's 20 A (with 20 A: 21 estimates of closed-loop labels through the open loop's gain). */
+static int fall_open(const torsio_detector *det, uint32_t fall)
+{
+    if (fall == 0u)
+        return 0;
+    if (fall == det->ev_open_seq)
+        return 1;
+    return fall == det->ev_fall_seq && det->run_st == RUN_FALLEN &&
+           det->run_reb > det->loop_sag_A && det->run_bot > det->loop_sag_A;
+}
+
 /* 1 when a snapshot's gain ipa (det_ipa_snap) and fall (det_fall_snap) show the loop open when
- * it was taken: the cue held RUN_OPEN then, or the fall under way then has since been recognised
- * as the loop open */
+ * it was taken: the cue held RUN_OPEN then, or the fall under way then is known since as the
+ * loop open (fall_open) */
 static int snap_open(const torsio_detector *det, double ipa, uint32_t fall)
 {
-    return isnan(ipa) || (fall != 0u && fall == det->ev_open_seq);
+    return isnan(ipa) || fall_open(det, fall);
 }
 
 /* The raising blocks are the event's first evidence (est20). The event's frequency is taken in
@@ -102,11 +128,11 @@ static void fill_event(const torsio_detector *det, torsio_event *e, int kind, co
     const double ipas[4] = {-1.0, f->ipa_peak, f->ipa_clean, f->ipa_rep};
     const uint32_t falls[4] = {0u, f->fall_peak, f->fall_clean, f->fall_rep};
     double ipa = ipas[snap];
-    /* a fall of |i1q| under way when that amplitude was taken and recognised as the loop open
-     * since (det_fall_snap): the loop was open from the fall on, the cue only sees it once the
-     * protection's return has not come (det_slip.c, ~1 s later) */
+    /* a fall of |i1q| under way when that amplitude was taken and known since as the loop open
+     * (fall_open): the loop was open from the fall on, the cue only sees it once the
+     * protection's return has not come (det_slip.c, ~1 s later), the rebound sooner */
     const uint32_t fall = falls[snap];
-    if (fall != 0u && fall == det->ev_open_seq)
+    if (fall_open(det, fall))
         ipa = NAN;
     const double f_ev = is_fin(e->freq_hz) ? e->freq_hz : det->f_mode;
     if (!(ipa >= 0.0) && !isnan(ipa)) /* no snapshot with a stator frequency */

@@ -185,38 +185,54 @@ int main(void)
      * 1.8 /s to 1 A at 3.67 s, then decaying at 1 /s. Its peak is taken while the fall is under
      * way, before the cue recognises the runaway; the event is still up when it does, so that
      * amplitude too was the open loop's and takes the open loop's gain (base15 reported it
-     * through the closed loop's gain). */
+     * through the closed loop's gain). Then (round 21, fall = 3) the same ringing oscillation
+     * decaying at 8 /s on a 600 A fall that climbs back 56 A within the protection's hold (280
+     * A/s for 0.25 s, then 20 A/s; ctl21 tune runaways 43-97 A): the flag clears at ~4.2 s, before
+     * the cue takes the fall for the loop open, but the climb exceeds a closed loop's sag (50 A,
+     * det_plan.c closed_loop_sag), which a held reference cannot: the loop is taken open for the
+     * report (base21: the closed loop's gain, not marked; ctl21 tune 000098, 000080). The same
+     * fall held at its bottom (fall = 4: a commanded hold, no climb back), and a cut of all 860 A
+     * climbing back the same way (fall = 5: the reference cut to no torque and ramped up, which
+     * needs no voltage): the loop stays closed for the report. */
     const double g_open = open_loop_gain(&dd);
     printf("  open loop's gain %.4f A per kN m, closed %.4f\n", 1e3 * g_open, 1e3 * md.iq_per_axle);
     CHECK(g_open > 3.0 * md.iq_per_axle, "the open loop's gain over 3 x the closed loop's");
-    for (int fall = 2; fall >= 0; fall--) {
+    for (int fall = 5; fall >= 0; fall--) {
         rng r = {13546};
         synth_base(x, n, 860.0, 0.5, &r);
         if (fall)
             for (size_t i = (size_t)(3.0 * FS); i < n; i++) {
                 const double t = (double)i / FS - 3.0, u = t < 0.1 ? t / 0.1 : 1.0;
-                x[i] -= 400.0 * u * u * (3.0 - 2.0 * u);
-                if (t > 0.1)
+                x[i] -= (fall == 5 ? 860.0 : fall >= 3 ? 600.0 : 400.0) * u * u * (3.0 - 2.0 * u);
+                if (t > 0.1 && fall >= 3 && fall != 4) /* 56 A within the hold */
+                    x[i] += 280.0 * fmin(t - 0.1, 0.25) + 20.0 * fmax(t - 0.35, 0.0);
+                else if (t > 0.1 && fall != 4)
                     x[i] += 150.0 * fmin(t - 0.1, 0.4) + 20.0 * fmax(t - 0.5, 0.0);
             }
         torsio_event e = {0};
-        int got = ringing_event(d, x, q, n, f, fall == 2 ? 0.3 : a0, g, fall == 2 ? 3.0 : 4.3, 1.0,
-                                13546, &e);
-        const char *what = fall == 2 ? "runaway, ringing at the fall" : fall ? "runaway" : "steady";
-        printf("  %s: %s at %.2f s, amp %.3f A, axle %.2f kN m, loop_open %d\n", what,
-               got ? "event" : "no event", got ? (double)e.start / FS : NAN, got ? e.amp_A : NAN,
-               got ? e.axle_kNm : NAN, got ? (e.detail & TORSIO_EVD_LOOP_OPEN) != 0 : -1);
+        int got = ringing_event(d, x, q, n, f, fall >= 2 ? 0.3 : a0, g, fall >= 2 ? 3.0 : 4.3,
+                                fall >= 3 ? 8.0 : 1.0, 13546, &e);
+        const char *what = fall == 5   ? "cut to zero, cleared before the cue"
+                           : fall == 4 ? "fall held, cleared before the cue"
+                           : fall == 3 ? "runaway, cleared before the cue"
+                           : fall == 2 ? "runaway, ringing at the fall"
+                           : fall      ? "runaway"
+                                       : "steady";
+        printf("  %s: %s at %.2f-%.2f s, amp %.3f A, axle %.2f kN m, loop_open %d\n", what,
+               got ? "event" : "no event", got ? (double)e.start / FS : NAN,
+               got ? (double)e.end / FS : NAN, got ? e.amp_A : NAN, got ? e.axle_kNm : NAN,
+               got ? (e.detail & TORSIO_EVD_LOOP_OPEN) != 0 : -1);
         CHECK(got, "%s: the oscillation flagged", what);
         if (!got)
             continue;
         CHECK(isfinite(e.amp_A) && e.amp_A > 0.5, "%s: amp_A reported", what);
-        if (fall) {
+        if (fall && fall < 4) {
             CHECK(e.detail & TORSIO_EVD_LOOP_OPEN, "%s: the loop marked open", what);
             CHECK_REL(e.axle_kNm, e.amp_A / g_open / 1e3, 0.03,
                       "runaway: axle torque through the open loop's gain");
         } else
             CHECK(isfinite(e.axle_kNm) && !(e.detail & TORSIO_EVD_LOOP_OPEN),
-                  "steady: axle torque through the gain, the loop closed");
+                  "%s: axle torque through the gain, the loop closed", what);
     }
     /* The runaway ends (est17): the same fall and climb, the oscillation ringing at the fall
      * (0.3 A at 3 s growing at 1.8 /s to 1 A, then decaying at 0.3 /s), re-slips stepping |i1q|
