@@ -27,7 +27,8 @@ static void emit(torsio_detector *det, outbuf *o, const torsio_event *e)
  * through the closed loop's gain, 3-12 x the axle torque (000098: 239 kN m for an 11 kN m
  * label). The closed loop's protection cycles climb back 24-68 A within the hold too (ctl13-16
  * tune, the lagged speed's feed-forward error), which is why the report's bound is the sag, not
- * the cue's 20 A (with 20 A: 21 estimates of closed-loop labels through the open loop's gain). */
+ * the cue's 20 A (with 20 A, on 16 of the 22 tune sets: 49 closed-loop labels' estimates
+ * through the open loop's gain, 30 of them worse). */
 static int fall_open(const torsio_detector *det, uint32_t fall)
 {
     if (fall == 0u)
