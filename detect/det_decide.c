@@ -49,7 +49,7 @@ static double cusum_drift1(double lam) { return lam + 0.5 - 0.5 * log(4.0 * M_PI
  * (event_freq_in, below; the report's raise_window, det_events.c) */
 double det_fq_window(const torsio_detector *det, int c)
 {
-    const int M = det->M, K = det->n_side / 2 > 0 ? det->n_side / 2 : 1; /* FQ_HALF */
+    const int M = det->M, K = det_fq_half(det);
     double s = 0.0;
     for (int b = c - K; b <= c + K; b++)
         if (b >= 0 && b < M)
@@ -74,7 +74,7 @@ double det_fq_window(const torsio_detector *det, int c)
 static double event_freq_in(torsio_detector *det, const det_block *bk, double *fq_x2, int add_w)
 {
     double *fq_w = det->fq_w, *fq_wf = det->fq_wf;
-    const int M = det->M, K = det->n_side / 2 > 0 ? det->n_side / 2 : 1; /* FQ_HALF */
+    const int M = det->M, K = det_fq_half(det);
     for (int b = 0; b < M; b++) {
         double fl = bk->sloped      ? bk->fl[b]
                     : bk->transient ? det_floor_at(det, bk, det->bin_f[b])

@@ -64,7 +64,7 @@ static int snap_open(const torsio_detector *det, double ipa, uint32_t fall)
  * the hold's, the weights are the candidates' squared amplitudes either way. */
 static double raise_window(const torsio_detector *det, double fr)
 {
-    const int M = det->M, K = det->n_side / 2 > 0 ? det->n_side / 2 : 1; /* FQ_HALF */
+    const int M = det->M, K = det_fq_half(det);
     double u = det->bin_df > 0.0 ? (det->ev_fr - det->band_lo) / det->bin_df + 1.0 : NAN;
     if (!(det->ev_fr > 0.0 && u >= 0.0 && u <= M - 1.0))
         return fr;

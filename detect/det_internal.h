@@ -675,6 +675,12 @@ DET_HIDDEN int det_clean_block(torsio_detector *det, const double *u, det_block 
 DET_HIDDEN void det_side_bank(torsio_detector *det, det_block *bk, const double *work);
 DET_HIDDEN int det_slip_context(const torsio_detector *det);
 DET_HIDDEN int det_torsion_ctx(const torsio_detector *det);
+/* FQ_HALF: the event frequency's window half-width, one block resolution (n_side / 2 bins, at
+ * least 1) either side (det_decide.c event_freq_in, det_fq_window; det_events.c raise_window) */
+static inline int det_fq_half(const torsio_detector *det)
+{
+    return det->n_side / 2 > 0 ? det->n_side / 2 : 1;
+}
 /* the raised blocks' candidate weight within FQ_HALF bins of bank bin c [A^2] (det_decide.c) */
 DET_HIDDEN double det_fq_window(const torsio_detector *det, int c);
 
