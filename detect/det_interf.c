@@ -58,7 +58,7 @@ static double moving_at(const torsio_detector *det, int64_t k, double *slope);
 static int stator_line(const torsio_detector *det, double f, double xpk, double pn);
 static int came_with(const torsio_detector *det, double f, double fm, double med);
 static int flag_raised_settled(const torsio_detector *det, double f);
-static int new_beside(const torsio_detector *det, double f, double fm);
+static int new_beside(const torsio_detector *det, double f);
 static int member_stands(const torsio_detector *det, double fm);
 
 static double bin_power(const torsio_detector *det, int k)
@@ -326,8 +326,7 @@ static void family_lines(torsio_detector *det, double med)
          * stator_still tells the two apart (behaviour 34: with these tests on a 2 f1 line
          * drifting 0.47 Hz/s, a raise on it was never explained again) */
         if (fm < f && member_stands(det, fm) &&
-            (!came_with(det, fp, fm, med) || flag_raised_settled(det, fp) ||
-             new_beside(det, fp, fm)))
+            (!came_with(det, fp, fm, med) || flag_raised_settled(det, fp) || new_beside(det, fp)))
             continue;
         /* a pair that moved more than STILL_HZ since the previous frame gets no family canceller
          * (below), and the moving-line fit needs N_FFTH frames (1 s): uncancelled, a 2 A 6 f1
@@ -628,20 +627,20 @@ static int member_stands(const torsio_detector *det, double fm)
     return 0;
 }
 
-/* A line at f in the band whose member at fm has stood ST_FRAMES (member_stands) while the
+/* A line at f in the band whose member has stood ST_FRAMES (the caller's member_stands) while the
  * line's own track of the averaged spectrum (the previous frame's within FAM_TOL_HZ of f, the
  * oldest) is younger than ST_FRAMES - 1 did not come with the member, however long it has
  * been there (came_with reads only its first frames): a new tone beside a member that stood
  * alone, not its harmonic (pickup_family 2: an oscillation at twice a 29 Hz pick-up line,
  * its raise delayed past its first frames by the line beside the lower guard bin, was
  * explained after two frames and missed) */
-static int new_beside(const torsio_detector *det, double f, double fm)
+static int new_beside(const torsio_detector *det, double f)
 {
     int age = 0;
     for (int j = 0; j < 8; j++)
         if (det->st_cnt[j] > age && fabs(det->st_f[j] - f) < FAM_TOL_HZ)
             age = det->st_cnt[j];
-    return age < ST_FRAMES - 1 && member_stands(det, fm);
+    return age < ST_FRAMES - 1;
 }
 
 /* a family canceller (not an unexplained line's) already on within FAM_TOL_HZ of f */
