@@ -1,4 +1,4 @@
-/* Detector throughput (issue 4, DESIGN.md quality bars): samples per second on one core in steady
+/* Detector throughput (issue 4, docs/design.md quality bars): samples per second on one core in steady
  * state, median of 7 runs of 60 s of synthetic i1q (noise, lines, an oscillation) fed in 4096
  * sample chunks; state bytes per channel. Also the three-input variant (i1q, i1d, i1q*), and the
  * --phases path (phase transform alone, and phase transform + detector); last, i1q alone with a

@@ -2,7 +2,7 @@
  * protection, wheel-load variation, sensors, 5 kHz output, all channels, truth and labels) run
  * in-process several times on one thread; prints each run's simulated seconds per wall second
  * (whole torsio_sim_run: set-up, integration, outputs and post-processing) with CVODE's
- * statistics, and the median. Goal (DESIGN.md): >= 100x real time on one core.
+ * statistics, and the median. Goal (docs/design.md): >= 100x real time on one core.
  * Wall time and this thread's CPU time are both reported: on a shared machine the CPU time is
  * what one core delivers. Usage: torsio_bench_sim [runs] [level] */
 #define _POSIX_C_SOURCE 200809L
