@@ -22,9 +22,11 @@ typedef struct bench_item {
     char protection[16];   /* the manifest's params.protection, "" if unknown */
     double drop_level;     /* params.drop_level, NaN if unknown */
     double wear;           /* params.wear, NaN if unknown */
-    double base_wheels[3]; /* J_Wl, J_Wr [kg m^2] and r_w [m] of the dataset's drive before its
-                              wear (the set's spec.json: a builtin drive, or a drive file whose
-                              copies perturb no wheel parameter); NaN if unknown */
+    double base_wheels[4]; /* J_Wl, J_Wr [kg m^2] and r_w [m] of the dataset's drive before its
+                              wear: the manifest entry's wheels_new (generators from round 22
+                              write them; [3] = 1 then), else the set's spec.json (a builtin
+                              drive, or a drive file whose copies perturb no wheel parameter;
+                              [3] = 0); NaN if unknown */
 } bench_item;
 
 /* List the traces of dir: its manifest.json (entries with a trace path and optional split and
@@ -76,10 +78,12 @@ int bench_trace_load(const char *path, int simulated_controller, bench_trace *bt
                      size_t len);
 void bench_trace_free(bench_trace *bt);
 
-/* Undo a dataset's wheel wear w in [0, 1] (params.wear: J_W and r_w moved that fraction of the way
- * to the embedded worn wheels) in det_drive. Below w = 0.999 the wheels are inverted from the
- * simulated ones; from there on (w = 1 makes them the embedded worn wheels whatever the drive) the
- * set's base wheels (bench_item base_wheels; NULL or NaN: unknown) are used, and when they are
+/* Undo a dataset's wheel wear w in [0, 1] (params.wear) in det_drive. Wheels the manifest gives
+ * (bench_item base_wheels with [3] = 1: the generator's wheels_new) are used as they are, whatever
+ * rule wore them. Sets made before round 22 have none; their generator moved J_W and r_w that
+ * fraction of the way to the embedded worn wheels, so below w = 0.999 the wheels are inverted from
+ * the simulated ones by that rule; from there on (w = 1 makes them the embedded worn wheels
+ * whatever the drive) the set's base wheels (NULL or NaN: unknown) are used, and when they are
  * unknown det_drive keeps the simulated wheels, the only ones known. NaN or 0: det_drive stays
  * the simulated drive. */
 void bench_trace_unwear(bench_trace *bt, double w, const double *base_wheels);

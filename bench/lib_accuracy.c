@@ -146,7 +146,7 @@ typedef struct ctx {
     int ex_trace;
     char ex_path[4096];
     double ex_wear;
-    double ex_base[3]; /* its base wheels (bench_item base_wheels) */
+    double ex_base[4]; /* its base wheels (bench_item base_wheels) */
 } ctx;
 
 static void logf_(const ctx *c, const char *fmt, ...) __attribute__((format(printf, 2, 3)));

@@ -89,9 +89,10 @@ static double num_of(const cJSON *o, const char *key, double def)
 /* The wheels (J_Wl, J_Wr, r_w) of the set's drive NAME before the dataset's wear, from the
  * spec.json beside its manifest (docs/datasets.md "drives"): a builtin drive's, or a drive file's
  * when its copies ("NAME.k") perturb no wheel parameter; w[] stays NaN otherwise. */
-static void base_wheels_of(const cJSON *drives, const char *dir, const char *name, double w[3])
+static void base_wheels_of(const cJSON *drives, const char *dir, const char *name, double w[4])
 {
     w[0] = w[1] = w[2] = NAN;
+    w[3] = 0.0;
     if (!drives || !name[0])
         return;
     char key[64];
@@ -198,6 +199,15 @@ static int list_manifest(const char *dir, const char *mpath, bench_item **items,
         it[m].drop_level = num_of(pa, "drop_level", NAN);
         it[m].wear = num_of(pa, "wear", NAN);
         base_wheels_of(drives, dir, it[m].drive, it[m].base_wheels);
+        const cJSON *wn = cJSON_GetObjectItemCaseSensitive(e, "wheels_new");
+        double wl = num_of(wn, "J_Wl", NAN), wr = num_of(wn, "J_Wr", NAN),
+               rw = num_of(wn, "r_w", NAN);
+        if (isfinite(wl) && isfinite(wr) && isfinite(rw) && wl > 0 && wr > 0 && rw > 0) {
+            it[m].base_wheels[0] = wl;
+            it[m].base_wheels[1] = wr;
+            it[m].base_wheels[2] = rw;
+            it[m].base_wheels[3] = 1.0;
+        }
         m++;
     }
     cJSON_Delete(spec);
@@ -292,6 +302,7 @@ int bench_list(const char *dir, bench_item **items, int *n, char *msg, size_t le
         it[m].split[0] = it[m].drive[0] = it[m].protection[0] = 0;
         it[m].drop_level = it[m].wear = NAN;
         it[m].base_wheels[0] = it[m].base_wheels[1] = it[m].base_wheels[2] = NAN;
+        it[m].base_wheels[3] = 0.0;
         m++;
     }
     closedir(d);
@@ -464,6 +475,13 @@ void bench_trace_unwear(bench_trace *bt, double w, const double *base_wheels)
     torsio_drive worn;
     torsio_drive_default_worn(&worn);
     torsio_drive *d = &bt->det_drive;
+    if (base_wheels && base_wheels[3] == 1.0 && isfinite(base_wheels[0]) &&
+        isfinite(base_wheels[1]) && isfinite(base_wheels[2])) {
+        d->J_Wl = base_wheels[0];
+        d->J_Wr = base_wheels[1];
+        d->r_w = base_wheels[2];
+        return;
+    }
     /* 1 - w under 1e-3 would multiply the sidecar's rounding a thousandfold, and at w = 1 the
      * wheels are the embedded worn ones whatever the base was: the base is taken from the set
      * (a worn base drive stays worn; the embedded new wheels were handed to every drive until

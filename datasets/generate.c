@@ -184,6 +184,22 @@ static void add_params(cJSON *e, const torsio_ds_item *it)
     cJSON_AddItemToObject(e, "params", p ? p : cJSON_CreateObject());
 }
 
+/* A worn item's wheels before the wear (docs/datasets.md "manifest.json"): what the benchmark hands
+ * a detector as the vehicle's new wheels, whatever rule wore them. */
+static void add_wheels_new(cJSON *e, const torsio_ds_spec *s, const torsio_ds_item *it)
+{
+    cJSON *p = cJSON_Parse(it->params);
+    torsio_drive d;
+    if (cJSON_GetObjectItemCaseSensitive(p, "wear") &&
+        torsio_ds_item_base_drive(s, it->index, &d) == 0) {
+        cJSON *w = cJSON_AddObjectToObject(e, "wheels_new");
+        cJSON_AddNumberToObject(w, "J_Wl", d.J_Wl);
+        cJSON_AddNumberToObject(w, "J_Wr", d.J_Wr);
+        cJSON_AddNumberToObject(w, "r_w", d.r_w);
+    }
+    cJSON_Delete(p);
+}
+
 /* Hash the files of a written trace (main, the sidecar's extra files, the sidecar). */
 static cJSON *file_list(const char *dir, const char *stem, char *msg, size_t len)
 {
@@ -270,6 +286,7 @@ static cJSON *make_trace(const torsio_ds_spec *s, const torsio_ds_item *it, cons
     cJSON_AddNumberToObject(e, "duration", (double)(w.frames - 1) / w.fs);
     cJSON_AddNumberToObject(e, "offset", (double)(r->frames - w.frames) / r->fs);
     add_params(e, it);
+    add_wheels_new(e, s, it);
     cJSON_AddItemToObject(e, "files", files);
     cJSON_AddItemToObject(e, "labels", label_summary(&w));
     *sim_seconds = (double)(w.frames - 1) / w.fs;

@@ -734,13 +734,13 @@ static int build(const torsio_ds_spec *s, const torsio_ds_item *it, int drive_id
         d->m_coaches = x;
     if ((r = num_of(p, "wear", 0.0, 1.0, &x, m2, sizeof m2)) < 0)
         goto fail;
-    if (r == 0) {
-        torsio_drive worn;
-        torsio_drive_default_worn(&worn);
-        d->J_Wl += x * (worn.J_Wl - d->J_Wl);
-        d->J_Wr += x * (worn.J_Wr - d->J_Wr);
-        d->r_w += x * (worn.r_w - d->r_w);
-    }
+    /* Wheel wear by the one rule the detector's band is planned with (torsio_drive_at_wear,
+     * docs/model.md §8): the wheels worn the fraction x of the way to the drive's wear limit.
+     * Moving every drive's wheels toward the embedded worn drive's absolute 95 kg m^2 and
+     * 0.585 m, as before, made a heavy drive's worn wheels lighter than its limit (a mode
+     * above the band the detector plans for it) and a light drive's wheels heavier. */
+    if (r == 0)
+        torsio_drive_at_wear(d, x, d);
     if (torsio_drive_validate(d, m2, sizeof m2) != 0)
         goto fail;
     /* dotted scenario keys */
@@ -1326,4 +1326,14 @@ int torsio_ds_item_build(const torsio_ds_spec *s, int64_t index, torsio_scenario
     int64_t j = 0;
     int di = drive_of_item(s, index, &sp, &j);
     return build(s, &s->items[index], di, sc, d, msg, msg_len);
+}
+
+int torsio_ds_item_base_drive(const torsio_ds_spec *s, int64_t index, torsio_drive *d)
+{
+    if (!s || !d || index < 0 || index >= s->n_items)
+        return TORSIO_DS_ERR_ARG;
+    const split *sp = NULL;
+    int64_t j = 0;
+    *d = s->drives[drive_of_item(s, index, &sp, &j)].d;
+    return 0;
 }

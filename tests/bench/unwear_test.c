@@ -63,12 +63,22 @@ int main(void)
         "{\"path\": \"b.flac\", \"drive\": \"n\", \"status\": \"ok\", \"params\": {\"wear\": 1}},"
         "{\"path\": \"c.flac\", \"drive\": \"f.2\", \"status\": \"ok\", \"params\": {\"wear\": 1}},"
         "{\"path\": \"d.flac\", \"drive\": \"g.1\", \"status\": \"ok\", \"params\": {\"wear\": 1}},"
-        "{\"path\": \"e.flac\", \"drive\": \"x\", \"status\": \"ok\", \"params\": {\"wear\": 1}}]}";
+        "{\"path\": \"e.flac\", \"drive\": \"x\", \"status\": \"ok\", \"params\": {\"wear\": 1}},"
+        "{\"path\": \"f.flac\", \"drive\": \"g.2\", \"status\": \"ok\", \"params\": {\"wear\": "
+        "0.5},"
+        " \"wheels_new\": {\"J_Wl\": 230, \"J_Wr\": 210, \"r_w\": 0.6}}]}";
     CHECK(put(q, man) == 0, "manifest.json");
     bench_item *it = NULL;
     int n = 0;
     char msg[256] = "";
-    CHECK(bench_list(dir, &it, &n, msg, sizeof msg) == 0 && n == 5, "bench_list: %s (%d)", msg, n);
+    CHECK(bench_list(dir, &it, &n, msg, sizeof msg) == 0 && n == 6, "bench_list: %s (%d)", msg, n);
+    {
+        const bench_item *ih = find(it, n, "g.2");
+        CHECK(ih && ih->base_wheels[0] == 230 && ih->base_wheels[1] == 210 &&
+                  ih->base_wheels[2] == 0.6 && ih->base_wheels[3] == 1.0,
+              "the manifest's wheels_new of a wheel-perturbed copy");
+        CHECK(find(it, n, "w")->base_wheels[3] == 0.0, "spec.json wheels are not exact");
+    }
     const bench_item *iw = find(it, n, "w"), *in = find(it, n, "n"), *iff = find(it, n, "f.2"),
                      *ig = find(it, n, "g.1"), *ix = find(it, n, "x");
     CHECK(iw && in && iff && ig && ix, "every item listed");
@@ -103,6 +113,19 @@ int main(void)
               bt.det_drive.J_Wl);
         bench_trace_unwear(&bt, 1.0, NULL);
         CHECK(bt.det_drive.J_Wl == worn.J_Wl, "no base: simulated wheels");
+    }
+    /* wheels the manifest gives (wheels_new, [3] = 1) are taken as they are at any wear: a heavy
+     * drive worn by the round-22 generator (ratio 95/150) is not inverted by the old rule */
+    {
+        bench_trace bt;
+        memset(&bt, 0, sizeof bt);
+        bt.drive = fresh;
+        bt.drive.J_Wl = bt.drive.J_Wr = 220.0 * (1 - 0.5 * (1 - 95.0 / 150));
+        bt.det_drive = bt.drive;
+        const double wn[4] = {220.0, 220.0, 0.625, 1.0};
+        bench_trace_unwear(&bt, 0.5, wn);
+        CHECK(bt.det_drive.J_Wl == 220.0 && bt.det_drive.J_Wr == 220.0 && bt.det_drive.r_w == 0.625,
+              "manifest wheels at w = 0.5: J_Wl %g", bt.det_drive.J_Wl);
     }
     /* w = 0.5 of the default drive: inverted to its new wheels */
     {

@@ -6,6 +6,7 @@
 #include "torsio/datasets.h"
 #include "torsio/trace.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -106,6 +107,42 @@ int main(void)
                   "the file's drive: c_S %g (want %g), name %s", d.c_S, w.c_S, d.name);
         torsio_ds_spec_free(sf);
         remove("spec_test_drive.json");
+    }
+
+    /* wheel wear by the detector's rule (torsio_drive_at_wear): a heavy drive's worn wheels at its
+     * own limit (the embedded ratio 95/150 of 220 kg m^2); until round 22 every drive's wheels went
+     * to the embedded 95 kg m^2, a mode above the band the detector plans for the drive */
+    {
+        torsio_drive h, want;
+        torsio_drive_default(&h);
+        h.J_Wl = h.J_Wr = 220.0;
+        torsio_drive_at_wear(&h, 1.0, &want);
+        char *dj = torsio_drive_to_json(&h);
+        FILE *f = fopen("spec_test_heavy.json", "w");
+        CHECK(dj && f && fputs(dj, f) >= 0, "write a drive file");
+        if (f)
+            fclose(f);
+        free(dj);
+        const char *fs = "{" BASE "\"drives\": {\"h\": {\"file\": \"spec_test_heavy.json\"}}, "
+                         "\"splits\": [{\"name\": \"a\", \"seed\": 1, \"count\": 1}], "
+                         "\"vary\": {\"wear\": {\"grid\": [1, 0.5]}}}";
+        torsio_ds_spec *sf = torsio_ds_spec_parse(fs, strlen(fs), ".", &e, msg, sizeof msg);
+        torsio_scenario sc;
+        torsio_drive d, b;
+        CHECK(sf && torsio_ds_item_build(sf, 0, &sc, &d, msg, sizeof msg) == 0, "heavy drive: %s",
+              msg);
+        if (sf) {
+            CHECK(d.J_Wl == want.J_Wl && d.r_w == want.r_w &&
+                      fabs(d.J_Wl - 220.0 * 95 / 150) < 1e-9,
+                  "worn heavy wheels: J_Wl %g (want %g), r_w %g", d.J_Wl, want.J_Wl, d.r_w);
+            CHECK(torsio_ds_item_build(sf, 1, &sc, &d, msg, sizeof msg) == 0 &&
+                      fabs(d.J_Wl - 220.0 * (1 - 0.5 * (1 - 95.0 / 150))) < 1e-9,
+                  "half-worn heavy wheels: J_Wl %g", d.J_Wl);
+            CHECK(torsio_ds_item_base_drive(sf, 1, &b) == 0 && b.J_Wl == 220.0 && b.J_Wr == 220.0,
+                  "the item's wheels before the wear: %g", b.J_Wl);
+        }
+        torsio_ds_spec_free(sf);
+        remove("spec_test_heavy.json");
     }
 
     /* "channels": a group sets the scenario's write mask */

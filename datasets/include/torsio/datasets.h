@@ -86,6 +86,9 @@ const torsio_ds_item *torsio_ds_spec_item(const torsio_ds_spec *s, int64_t index
 /* The scenario and drive of an item, built afresh (the simulation covers offset + length). */
 int torsio_ds_item_build(const torsio_ds_spec *s, int64_t index, torsio_scenario *sc,
                          torsio_drive *d, char *msg, size_t msg_len);
+/* The item's drive as the spec gives it (a perturbed copy's perturbed values), before the item's
+ * own modifications (trailing mass, wheel wear): the wheels a wear of the item starts from. */
+int torsio_ds_item_base_drive(const torsio_ds_spec *s, int64_t index, torsio_drive *d);
 
 /* ---- generation ------------------------------------------------------------------------ */
 
