@@ -25,6 +25,17 @@ static void bad(const char *text, int err, const char *want)
     torsio_ds_spec_free(s);
 }
 
+/* d as a drive file at path */
+static void write_drive(const char *path, const torsio_drive *d)
+{
+    char *dj = torsio_drive_to_json(d);
+    FILE *f = fopen(path, "w");
+    CHECK(dj && f && fputs(dj, f) >= 0, "write the drive file %s", path);
+    if (f)
+        fclose(f);
+    free(dj);
+}
+
 int main(void)
 {
     /* Vigna's splitmix64.c from seed 1234567: 6457827717110365317, 3203168211198807973 */
@@ -89,12 +100,7 @@ int main(void)
         torsio_drive w;
         torsio_drive_default_worn(&w);
         w.c_S *= 1.1;
-        char *dj = torsio_drive_to_json(&w);
-        FILE *f = fopen("spec_test_drive.json", "w");
-        CHECK(dj && f && fputs(dj, f) >= 0, "write a drive file");
-        if (f)
-            fclose(f);
-        free(dj);
+        write_drive("spec_test_drive.json", &w);
         const char *fs = "{" BASE "\"drives\": {\"mine\": {\"file\": \"spec_test_drive.json\"}}, "
                          "\"splits\": [{\"name\": \"a\", \"seed\": 1, \"count\": 1}]}";
         torsio_ds_spec *sf = torsio_ds_spec_parse(fs, strlen(fs), ".", &e, msg, sizeof msg);
@@ -117,12 +123,7 @@ int main(void)
         torsio_drive_default(&h);
         h.J_Wl = h.J_Wr = 220.0;
         torsio_drive_at_wear(&h, 1.0, &want);
-        char *dj = torsio_drive_to_json(&h);
-        FILE *f = fopen("spec_test_heavy.json", "w");
-        CHECK(dj && f && fputs(dj, f) >= 0, "write a drive file");
-        if (f)
-            fclose(f);
-        free(dj);
+        write_drive("spec_test_heavy.json", &h);
         const char *fs = "{" BASE "\"drives\": {\"h\": {\"file\": \"spec_test_heavy.json\"}}, "
                          "\"splits\": [{\"name\": \"a\", \"seed\": 1, \"count\": 1}], "
                          "\"vary\": {\"wear\": {\"grid\": [1, 0.5]}}}";
