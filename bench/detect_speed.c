@@ -5,13 +5,17 @@
  * commanded torque cycle throughout (the transient cleaning's cost).
  * Usage: detect_speed [seconds-per-run [case]], case 0 .. 3 one of the four alone (for a profiler),
  * 4 i1q alone at 20 kHz, 5 at 2.5 kHz, 6 at 48 kHz (4-6 only when asked for).
- * Case 7 [rounds]: the drift-robust table, i1q alone at 2 / 2.5 / 5 / 12 / 32 kHz, each run timed
- * between two runs of a calibration loop of known cost in core cycles (cal_chain), so that the
- * ratio, cycles per sample, does not follow the VM's speed. Case 8 RATE: one pass of i1q alone at
- * RATE Hz and nothing else, for an instruction count (bench/speed_instr.py, callgrind). */
+ * Case 7 [rounds [RATE ...]]: the drift-robust table, i1q alone at 2 / 3 / 4 / 5 / 12 / 32 kHz (or
+ * the rates given, up to 8), each run timed between two runs of a calibration loop of known cost
+ * in core cycles (cal_chain), so that the ratio, cycles per sample, does not follow the VM's
+ * speed. Case 8 RATE: one pass of i1q alone at RATE Hz and nothing else, for an instruction count
+ * (bench/speed_instr.py, callgrind). Cases 9 and 10: 7 and 8 with three lines listed to the
+ * detector (16.7 / 33.4 / 50.1 Hz, a pick-up family of the ctl22 twin), whose cancellers run in
+ * every block beside the moving line's (round 22). */
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -43,7 +47,7 @@ static int cmp(const void *a, const void *b)
 /* The benchmark's input (n = secs fs frames of nin inputs: synth_speed_input) into *q, and a
  * detector for it; exits on failure */
 static torsio_detector *speed_setup(unsigned inputs, int nin, double secs, int ramps, double fs,
-                                    float **q, size_t *n)
+                                    int lines, float **q, size_t *n)
 {
     *n = (size_t)(secs * fs);
     double *x = malloc(sizeof(double) * *n);
@@ -59,6 +63,11 @@ static torsio_detector *speed_setup(unsigned inputs, int nin, double secs, int r
     torsio_detect_config_default(&c);
     c.inputs = inputs;
     c.sample_rate = fs;
+    if (lines) { /* listed lines: their cancellers run in every block, present in i1q or not */
+        static const double hz[] = {16.7, 33.4, 50.1};
+        c.n_lines = (int)(sizeof hz / sizeof hz[0]);
+        memcpy(c.lines_hz, hz, sizeof hz);
+    }
     int err;
     torsio_detector *d = torsio_detect_create(&c, &err);
     if (!d) {
@@ -75,7 +84,7 @@ static void bench(unsigned inputs, int nin, double secs, int ramps, double fs)
 {
     size_t n;
     float *q;
-    torsio_detector *d = speed_setup(inputs, nin, secs, ramps, fs, &q, &n);
+    torsio_detector *d = speed_setup(inputs, nin, secs, ramps, fs, 0, &q, &n);
     double rates[7], wrates[7];
     torsio_event ev[64];
     size_t events = 0;
@@ -190,6 +199,8 @@ static void bench_phases(double secs)
 
 static uint64_t cal_sink;
 
+#define CAL_RATES_MAX 8 /* rates in one calibrated table (case 7) */
+
 __attribute__((noinline)) static double cal_chain(uint64_t steps)
 {
     uint64_t x = cal_sink | 1u;
@@ -210,21 +221,20 @@ __attribute__((noinline)) static double cal_chain(uint64_t steps)
  * undisturbed cost (the median and quartiles are printed beside it). The samples per second
  * printed are that cost per GHz of core clock (no drift in it) and at the median clock the
  * calibration saw in this run (3.2-3.6 GHz on the round-21 VM, an AMD EPYC: it drifts). */
-static void bench_calibrated(double secs, int rounds)
+static void bench_calibrated(double secs, int rounds, const double *rates, int NR, int lines)
 {
-    static const double rates[] = {2000.0, 2500.0, 5000.0, 12000.0, 32000.0};
-    enum { NR = sizeof rates / sizeof rates[0], RMAX = 64 };
+    enum { RMAX = 64 };
     if (rounds < 3)
         rounds = 3;
     if (rounds > RMAX)
         rounds = RMAX;
-    double cps[NR][RMAX], raw[NR][RMAX], ghz_all[NR * RMAX];
-    size_t nsamp[NR];
-    float *qs[NR];
-    torsio_detector *ds[NR];
+    double cps[CAL_RATES_MAX][RMAX], raw[CAL_RATES_MAX][RMAX], ghz_all[CAL_RATES_MAX * RMAX];
+    size_t nsamp[CAL_RATES_MAX];
+    float *qs[CAL_RATES_MAX];
+    torsio_detector *ds[CAL_RATES_MAX];
     int ng = 0;
     for (int ri = 0; ri < NR; ri++)
-        ds[ri] = speed_setup(TORSIO_IN_IQ, 1, secs, 0, rates[ri], &qs[ri], &nsamp[ri]);
+        ds[ri] = speed_setup(TORSIO_IN_IQ, 1, secs, 0, rates[ri], lines, &qs[ri], &nsamp[ri]);
     torsio_event ev[64];
     for (int k = -1; k < rounds; k++) { /* k = -1: warm-up, not counted */
         for (int ri = 0; ri < NR; ri++) {
@@ -251,9 +261,10 @@ static void bench_calibrated(double secs, int rounds)
     }
     qsort(ghz_all, (size_t)ng, sizeof ghz_all[0], cmp);
     const double ghz_med = ghz_all[ng / 2];
-    printf("calibrated (i1q alone, %g s a run, %d rounds a rate; calibration chain %.0f cycles a "
+    printf("calibrated (i1q alone%s, %g s a run, %d rounds a rate; calibration chain %.0f cycles a "
            "step): core clock seen %.3g GHz median (min %.3g, max %.3g)\n",
-           secs, rounds, CAL_CYCLES_PER_STEP, ghz_med, ghz_all[0], ghz_all[ng - 1]);
+           lines ? ", three listed lines" : "", secs, rounds, CAL_CYCLES_PER_STEP, ghz_med,
+           ghz_all[0], ghz_all[ng - 1]);
     for (int ri = 0; ri < NR; ri++) {
         qsort(cps[ri], (size_t)rounds, sizeof cps[ri][0], cmp);
         qsort(raw[ri], (size_t)rounds, sizeof raw[ri][0], cmp);
@@ -286,11 +297,11 @@ static void bench_calibrated(double secs, int rounds)
 #define SPEED_COUNT_TOGGLE() ((void)0)
 #endif
 
-static void bench_once(double secs, double fs)
+static void bench_once(double secs, double fs, int lines)
 {
     size_t n;
     float *q;
-    torsio_detector *d = speed_setup(TORSIO_IN_IQ, 1, secs, 0, fs, &q, &n);
+    torsio_detector *d = speed_setup(TORSIO_IN_IQ, 1, secs, 0, fs, lines, &q, &n);
     torsio_event ev[64];
     size_t events = 0, half = (n / 2) / 4096 * 4096; /* counted from here, a chunk boundary */
     for (size_t i = 0; i < n; i += 4096) {
@@ -301,8 +312,9 @@ static void bench_once(double secs, double fs)
         events += got;
     }
     SPEED_COUNT_TOGGLE();
-    printf("once: %zu samples at %g kHz, counted %zu (from %zu), %zu events, state %zu bytes\n", n,
-           fs / 1000.0, n - half, half, events, torsio_detect_state_bytes(d));
+    printf("once%s: %zu samples at %g kHz, counted %zu (from %zu), %zu events, state %zu bytes\n",
+           lines ? " (three listed lines)" : "", n, fs / 1000.0, n - half, half, events,
+           torsio_detect_state_bytes(d));
     torsio_detect_destroy(d);
     free(q);
 }
@@ -338,9 +350,21 @@ int main(int argc, char **argv)
         bench(TORSIO_IN_IQ, 1, secs, 0, 2500.0);
     if (only == 6)
         bench(TORSIO_IN_IQ, 1, secs, 0, 48000.0);
-    if (only == 7)
-        bench_calibrated(secs, argc > 3 ? atoi(argv[3]) : 15);
-    if (only == 8)
-        bench_once(secs, argc > 3 ? atof(argv[3]) : 5000.0);
+    if (only == 7 || only == 9) {
+        /* the rates: 2 kHz (the lowest), 3 and 4 kHz (common on the ctl22 twin), 5, 12 and 32 kHz,
+         * or those given after the rounds */
+        double rates[CAL_RATES_MAX] = {2000.0, 3000.0, 4000.0, 5000.0, 12000.0, 32000.0};
+        int nr = 6;
+        if (argc > 4) {
+            nr = 0;
+            for (int a = 4; a < argc && nr < CAL_RATES_MAX; a++)
+                if (atof(argv[a]) > 0.0)
+                    rates[nr++] = atof(argv[a]);
+        }
+        if (nr > 0)
+            bench_calibrated(secs, argc > 3 ? atoi(argv[3]) : 15, rates, nr, only == 9);
+    }
+    if (only == 8 || only == 10)
+        bench_once(secs, argc > 3 ? atof(argv[3]) : 5000.0, only == 10);
     return 0;
 }

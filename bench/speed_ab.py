@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
-"""Calibrated time of two detect_speed builds, per rate: speed_ab.py A B [N [SECONDS [ROUNDS]]].
+"""Calibrated time of two detect_speed builds, per rate: speed_ab.py A B [N [SECONDS [ROUNDS]]]
+[--lines].
 
-Runs `A SECONDS 7 ROUNDS` and `B SECONDS 7 ROUNDS` alternately N times (default 6, 60, 15). Each
-run reports, per rate (2 / 2.5 / 5 / 12 / 32 kHz), the detector's best cycles per sample over its
+Runs `A SECONDS 7 ROUNDS` and `B SECONDS 7 ROUNDS` alternately N times (default 6, 60, 15; with
+--lines case 9: three lines listed to the detector, their cancellers in every block). Each
+run reports, per rate (2 / 3 / 4 / 5 / 12 / 32 kHz), the detector's best cycles per sample over its
 rounds, every detector run timed between two runs of a serial multiply-add chain of 4 core cycles a
 step (detect_speed.c, cal_chain). Prints per rate the median of each build's figures, the median
 of the N pairs' ratios B/A with their range, and the same for the uncalibrated samples per CPU
@@ -19,8 +21,8 @@ LINE = re.compile(r"rate ([0-9.]+) kHz: ([0-9.]+) cycles per sample best .*?unca
                   r"([0-9.e+]+) samples")
 
 
-def run(binary, secs, rounds):
-    out = subprocess.run([binary, secs, "7", rounds], capture_output=True, text=True).stdout
+def run(binary, secs, rounds, case="7"):
+    out = subprocess.run([binary, secs, case, rounds], capture_output=True, text=True).stdout
     res = {m.group(1): (float(m.group(2)), float(m.group(3))) for m in LINE.finditer(out)}
     clock = re.search(r"core clock seen ([0-9.]+) GHz median \(min ([0-9.]+), max ([0-9.]+)\)", out)
     if not res or not clock:
@@ -29,16 +31,18 @@ def run(binary, secs, rounds):
 
 
 def main():
-    if len(sys.argv) < 3:
+    args = [x for x in sys.argv[1:] if x != "--lines"]
+    case = "9" if len(args) < len(sys.argv) - 1 else "7"
+    if len(args) < 2:
         sys.exit(__doc__)
-    a, b = sys.argv[1], sys.argv[2]
-    n = int(sys.argv[3]) if len(sys.argv) > 3 else 6
-    secs = sys.argv[4] if len(sys.argv) > 4 else "60"
-    rounds = sys.argv[5] if len(sys.argv) > 5 else "15"
+    a, b = args[0], args[1]
+    n = int(args[2]) if len(args) > 2 else 6
+    secs = args[3] if len(args) > 3 else "60"
+    rounds = args[4] if len(args) > 4 else "15"
     ra, rb = [], []
     for i in range(n):
-        x, cx = run(a, secs, rounds)
-        y, cy = run(b, secs, rounds)
+        x, cx = run(a, secs, rounds, case)
+        y, cy = run(b, secs, rounds, case)
         ra.append(x)
         rb.append(y)
         print(f"pair {i + 1}: A {cx}; B {cy}", flush=True)

@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""Instructions per input sample of the detector, per rate (2 / 2.5 / 5 / 12 / 32 kHz), i1q alone.
+"""Instructions per input sample of the detector, per rate (2 / 3 / 4 / 5 / 12 / 32 kHz), i1q alone.
 
-Usage: speed_instr.py DETECT_SPEED [SECONDS [RATE ...]] [--ab OTHER_DETECT_SPEED]
+Usage: speed_instr.py DETECT_SPEED [SECONDS [RATE ...]] [--ab OTHER_DETECT_SPEED] [--lines]
 
-Runs `DETECT_SPEED SECONDS 8 RATE` (one pass, nothing timed) under valgrind --tool=callgrind
+Runs `DETECT_SPEED SECONDS 8 RATE` (one pass, nothing timed; with --lines case 10: three lines
+listed to the detector, their cancellers in every block) under valgrind --tool=callgrind
 --collect-atstart=no: the bench toggles the count on for the detector's calls on the second half of
 the stream (past the start-up), so the figure is the steady state's. An instruction count does
 not move with the VM's clock, its share of the host or the other sessions' load: two builds can be
@@ -27,7 +28,7 @@ import subprocess
 import sys
 import tempfile
 
-RATES = [2000.0, 2500.0, 5000.0, 12000.0, 32000.0]
+RATES = [2000.0, 3000.0, 4000.0, 5000.0, 12000.0, 32000.0]
 # (label, function, inclusive?); a function matches with GCC's clone suffixes (.constprop.0 ...)
 STAGES = [
     ("decimator", "decimate_avx2", False),
@@ -39,11 +40,14 @@ STAGES = [
 ]
 
 
+CASE = "8"
+
+
 def count(binary, secs, rate, tmp):
     out = os.path.join(tmp, f"cg_{os.getpid()}_{int(rate)}.out")
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")  # detect_speed re-execs itself without it
     r = subprocess.run(["valgrind", "--tool=callgrind", "--collect-atstart=no",
-                        f"--callgrind-out-file={out}", binary, str(secs), "8", str(rate)],
+                        f"--callgrind-out-file={out}", binary, str(secs), CASE, str(rate)],
                        capture_output=True, text=True, env=env)
     m = re.search(r"counted (\d+)", r.stdout)
     if r.returncode != 0 or not m:
@@ -84,7 +88,11 @@ def table(binary, secs, rates, tmp):
 
 
 def main():
+    global CASE
     args = sys.argv[1:]
+    if "--lines" in args:
+        args.remove("--lines")
+        CASE = "10"
     other = None
     if "--ab" in args:
         k = args.index("--ab")
