@@ -332,11 +332,11 @@ static double complex line_update(torsio_detector *det, line_canc *l, double ar,
 /* The Goertzel bank's input from the ring: the block v[0..N) (on_block's work) with its quadratic trend
  * removed by least squares (t in [-1, 1]), the explained lines cancelled one after the other in
  * index order (each line's estimate from the block as the lines before it left it), windowed.
- * The loops are fused where one does not need another's result: the first line's reference
- * phasors r0 rot^n (a serial chain of complex products, the block's longest) are generated in
- * the loop of the trend's sums, its estimate in the loop removing the trend, each next line's
- * phasors and estimate in the loop subtracting the line before it, the last line's subtraction
- * in the window's loop. Every value is computed by the same operations in the same order as one
+ * The loops are fused where one does not need another's result: the first lines' reference
+ * phasors r0 rot^n (serial chains of complex products, the block's longest; up to PH_AHEAD of
+ * them side by side) are generated in the loop of the trend's sums, the first line's estimate
+ * in the loop removing the trend, each next line's estimate (and phasors, past PH_AHEAD) in the
+ * loop subtracting the line before it, the last line's subtraction in the window's loop. Every value is computed by the same operations in the same order as one
  * stage after the other would (the same bits). */
 /* v[n] = (v[n] - c0 - c1 t - c2 t^2) w[n], t = n dt - 1 (detrend_cancel without lines), and
  * x = (fr[n] - mean - slope (n - tm)) w[n] into v (do_fft's frame): four samples a turn in AVX
@@ -435,45 +435,69 @@ int det_frame_out_variant(double *v, const float *fr, const float *w, int NF, do
     return 0;
 }
 
+/* The lines whose phasors the trend's loop makes, side by side (independent chains of complex
+ * products: the loop takes about as long for PH_AHEAD of them as for one, where one line after
+ * the other each took a loop as long; round 22); each further line's are made in the loop that
+ * subtracts the line before it, into the slot of the line before that (cancelled by then). */
+#define PH_AHEAD 4
+_Static_assert(PH_AHEAD >= 2, "the further lines take turns in the last two slots");
+
+/* The moments of v[0..N) against 1, t, t^2 (t = n dt - 1) into m, and the phasors r0 rot^n of
+ * G lines (G a constant in each instance: their chains in registers) into pr[g], pi[g] */
+static inline __attribute__((always_inline)) void
+moments_gen(const double *v, int N, double dt, int G, const double *r0r, const double *r0i,
+            const double *qr, const double *qi, double (*pr)[BLOCK_MAX], double (*pi)[BLOCK_MAX],
+            double *m)
+{
+    double m0 = 0, m1 = 0, m2 = 0, rr[PH_AHEAD], ri[PH_AHEAD];
+    for (int g = 0; g < G; g++)
+        rr[g] = r0r[g], ri[g] = r0i[g];
+    for (int n = 0; n < N; n++) {
+        double x = v[n], t = n * dt - 1.0;
+        m0 += x;
+        m1 += x * t;
+        m2 += x * t * t;
+        for (int g = 0; g < G; g++) {
+            pr[g][n] = rr[g];
+            pi[g][n] = ri[g];
+            LINE_ROT(rr[g], ri[g], qr[g], qi[g]);
+        }
+    }
+    m[0] = m0, m[1] = m1, m[2] = m2;
+}
+
 __attribute__((noinline)) static void detrend_cancel(torsio_detector *det, double *v, int N)
 {
-    double m0 = 0, m1 = 0, m2 = 0, dt = 2.0 / (N - 1);
+    double m[3], dt = 2.0 / (N - 1);
     {
         int r0 = det->ring_i, n1 = N - r0;
         memcpy(v, det->ring + r0, sizeof(double) * (size_t)n1);
         memcpy(v + n1, det->ring, sizeof(double) * (size_t)r0);
     }
-    int li = 0; /* the next line to look at */
-    while (li < MAX_LINE + N_F1 && !det->line[li].on)
-        li++;
-    /* the phasors of the line being cancelled (a) and of the next (b) */
-    double pra[BLOCK_MAX], pia[BLOCK_MAX], prb[BLOCK_MAX], pib[BLOCK_MAX];
-    double *pr_ = pra, *pi_ = pia, *pr_n = prb, *pi_n = pib;
-    line_canc *l = li < MAX_LINE + N_F1 ? &det->line[li] : NULL;
-    if (l) {
-        double rr, ri, qr, qi;
-        line_ref(det, l, &rr, &ri, &qr, &qi);
-        for (int n = 0; n < N; n++) {
-            double x = v[n], t = n * dt - 1.0;
-            m0 += x;
-            m1 += x * t;
-            m2 += x * t * t;
-            pr_[n] = rr;
-            pi_[n] = ri;
-            LINE_ROT(rr, ri, qr, qi);
-        }
-    } else {
-        for (int n = 0; n < N; n++) {
-            double x = v[n], t = n * dt - 1.0;
-            m0 += x;
-            m1 += x * t;
-            m2 += x * t * t;
+    int on[MAX_LINE + N_F1], L = 0; /* the lines switched on, in index order */
+    for (int i = 0; i < MAX_LINE + N_F1; i++)
+        if (det->line[i].on)
+            on[L++] = i;
+    /* line j's phasors in slot j (j < PH_AHEAD), else in PH_AHEAD - 2 + (j - PH_AHEAD) % 2 */
+    double pr[PH_AHEAD][BLOCK_MAX], pi[PH_AHEAD][BLOCK_MAX];
+    const int G = L < PH_AHEAD ? L : PH_AHEAD;
+    {
+        double r0r[PH_AHEAD], r0i[PH_AHEAD], qr[PH_AHEAD], qi[PH_AHEAD];
+        for (int g = 0; g < G; g++)
+            line_ref(det, &det->line[on[g]], &r0r[g], &r0i[g], &qr[g], &qi[g]);
+        switch (G) {
+        case 0: moments_gen(v, N, dt, 0, r0r, r0i, qr, qi, pr, pi, m); break;
+        case 1: moments_gen(v, N, dt, 1, r0r, r0i, qr, qi, pr, pi, m); break;
+        case 2: moments_gen(v, N, dt, 2, r0r, r0i, qr, qi, pr, pi, m); break;
+        case 3: moments_gen(v, N, dt, 3, r0r, r0i, qr, qi, pr, pi, m); break;
+        default: moments_gen(v, N, dt, PH_AHEAD, r0r, r0i, qr, qi, pr, pi, m);
         }
     }
+    const double m0 = m[0], m1 = m[1], m2 = m[2];
     double c0 = det->ginv[0][0] * m0 + det->ginv[0][1] * m1 + det->ginv[0][2] * m2;
     double c1 = det->ginv[1][0] * m0 + det->ginv[1][1] * m1 + det->ginv[1][2] * m2;
     double c2 = det->ginv[2][0] * m0 + det->ginv[2][1] * m1 + det->ginv[2][2] * m2;
-    if (!l) {
+    if (L == 0) {
         (void)det_trend_out_variant(v, det->win, N, dt, c0, c1, c2, -1);
         return;
     }
@@ -481,39 +505,46 @@ __attribute__((noinline)) static void detrend_cancel(torsio_detector *det, doubl
     for (int n = 0; n < N; n++) {
         double t = n * dt - 1.0;
         v[n] = v[n] - c0 - c1 * t - c2 * t * t;
-        ar += v[n] * pr_[n];
-        ai -= v[n] * pi_[n];
+        ar += v[n] * pr[0][n];
+        ai -= v[n] * pi[0][n];
     }
-    for (;;) {
-        const double complex c = line_update(det, l, ar, ai, N);
+    int sa = 0; /* the slot of the line being cancelled */
+    for (int j = 0;; j++) {
+        const double complex c = line_update(det, &det->line[on[j]], ar, ai, N);
         const double cr = creal(c), ci = cimag(c);
-        li++;
-        while (li < MAX_LINE + N_F1 && !det->line[li].on)
-            li++;
-        if (li == MAX_LINE + N_F1)
+        if (j + 1 == L)
             break;
-        /* this line's subtraction and the next line's phasors and estimate */
-        l = &det->line[li];
-        double rr, ri, qr, qi;
-        line_ref(det, l, &rr, &ri, &qr, &qi);
+        /* this line's subtraction and the next line's estimate (and phasors, past PH_AHEAD) */
+        const int sb = j + 1 < PH_AHEAD ? j + 1 : PH_AHEAD - 2 + (j + 1 - PH_AHEAD) % 2;
+        const double *pra = pr[sa], *pia = pi[sa];
+        double *prb = pr[sb], *pib = pi[sb];
         ar = 0.0, ai = 0.0;
-        for (int n = 0; n < N; n++) {
-            v[n] -= cr * pr_[n] - ci * pi_[n]; /* creal(c r) */
-            pr_n[n] = rr;
-            pi_n[n] = ri;
-            ar += v[n] * rr;
-            ai -= v[n] * ri;
-            LINE_ROT(rr, ri, qr, qi);
+        if (j + 1 < PH_AHEAD) {
+            for (int n = 0; n < N; n++) {
+                v[n] -= cr * pra[n] - ci * pia[n]; /* creal(c r) */
+                ar += v[n] * prb[n];
+                ai -= v[n] * pib[n];
+            }
+        } else {
+            double rr, ri, qr, qi;
+            line_ref(det, &det->line[on[j + 1]], &rr, &ri, &qr, &qi);
+            for (int n = 0; n < N; n++) {
+                v[n] -= cr * pra[n] - ci * pia[n];
+                prb[n] = rr;
+                pib[n] = ri;
+                ar += v[n] * rr;
+                ai -= v[n] * ri;
+                LINE_ROT(rr, ri, qr, qi);
+            }
         }
-        double *sw = pr_;
-        pr_ = pr_n, pr_n = sw;
-        sw = pi_, pi_ = pi_n, pi_n = sw;
+        sa = sb;
     }
     {
-        const double complex c = l->c;
+        const double complex c = det->line[on[L - 1]].c;
         const double cr = creal(c), ci = cimag(c);
+        const double *pra = pr[sa], *pia = pi[sa];
         for (int n = 0; n < N; n++) {
-            v[n] -= cr * pr_[n] - ci * pi_[n];
+            v[n] -= cr * pra[n] - ci * pia[n];
             v[n] *= (double)det->win[n];
         }
     }
