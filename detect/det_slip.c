@@ -666,15 +666,15 @@ int det_slide_sums_variant(torsio_detector *det, float mq, float mu, v2df *s, v2
     return lx | px << 1;
 }
 
-/* The raw drop's rise to level d: the newest 10 ms means (index 0 newest) at which the drop last
- * stood under 10 % and under 90 % of d (N_DROP - 1 when it never did within the ring). */
-static void rise_span(const torsio_detector *det, double d, int *j10, int *j90)
+/* The raw drop's rise to level d in a drop history h of N_DROP means (index 0 newest): the means
+ * at which the drop last stood under 10 % and under 90 % of d (N_DROP - 1 when it never did). */
+static void rise_span(const double *h, double d, int *j10, int *j90)
 {
     *j10 = *j90 = N_DROP - 1;
     for (int j = N_DROP - 1; j >= 0; j--) {
-        if (det->drop_prev[j] < 0.1 * d)
+        if (h[j] < 0.1 * d)
             *j10 = j;
-        if (det->drop_prev[j] < 0.9 * d)
+        if (h[j] < 0.9 * d)
             *j90 = j;
     }
 }
@@ -968,6 +968,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
     /* linear fit over the older part of the window, extrapolated to now */
     int nb = SLIP_HIST - SLIP_RECENT;
     double dq = 0.0, dd = 0.0, rq = 0.0, du = 0.0, ru = 0.0, lq = 0.0, bu = 0.0, sq = 1.0;
+    double pq = 0.0, bq = 0.0; /* i1q's prediction for now and its slope per mean */
     const int bend_ok = det->m_n >= SLIP_HIST + SLIP_SMOOTH - 1;
     /* the fits of i1q, i1d and the smoothed i1q: each channel's sums in their own order, one sum
      * per channel per mean */
@@ -1014,7 +1015,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
         const int ch = c < det->nch ? c : 2; /* 0: i1q, 1: i1d, 2: smoothed i1q */
         const float *m = mc[ch];
         double a, b, res = line_fit(nb, sy[ch], sty[ch], syy[ch], &a, &b);
-        double pred = y0[ch] + a + b * (SLIP_HIST - 1);
+        double pred = y0[ch] + a + b * (SLIP_HIST - 1), slope = b;
         double now = m[(det->m_i + SLIP_HIST - 1) & (SLIP_HIST - 1)];
         if (ch != 1 && slip_ctx) {
             /* the short fit (SLIP_SHORT, above), taken when its prediction is the surer */
@@ -1028,6 +1029,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
             double ul = res * sqrt(nb / (nb - 2.0)) * sel, us = res2 * sqrt(ns / (ns - 2.0)) * ses;
             if (us < ul) {
                 pred = y0[ch] + a2 + b2 * (SLIP_HIST - 1 - k0s);
+                slope = b2;
                 res = us / sel * sqrt((nb - 2.0) / nb); /* as the long fit's residual: same scale */
             }
         }
@@ -1035,6 +1037,8 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
             /* |i1q|'s drop: in braking (i1q < 0) the lagging speed makes the same sag towards
              * zero, i1q rising (docs/model.md §4 with the rotor decelerating) */
             dq = pred < 0.0 ? now - pred : pred - now;
+            pq = pred;
+            bq = slope;
             rq = res;
             lq = fabs(pred);
             sq = pred < 0.0 ? -1.0 : 1.0;
@@ -1130,12 +1134,26 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
          * must level off or pass its inflection (the end of a commanded ramp leaves a drop against
          * the extrapolated trend that keeps growing at the ramp's rate). */
         if (det->slip_q_cnt >= 2 && det->slip_q_cnt <= 6 && det->drop_ep == 0) {
+            /* The rise is read on the raw means against the baseline the drop is measured from
+             * now (slip22), not from the drop history, whose older entries each stand against
+             * the baseline of their own time: a commanded step made while an earlier step still
+             * lay in the fit (its residual over the cue's bound) entered the cue 15-20 means
+             * late, when that step left the window, and the history's drift as the fit settled
+             * read as a slip's gradual rise (ctl22_quiet 000003: a 16 A step of a power-limited
+             * command at 49.03 s raised a slip at 49.25 s, and the slip context it opened let
+             * the protection's cycling raise five more). Against the present line the same step
+             * rises within one or two means, 20 means back. On pair means the history stays. */
+            double rr[N_DROP];
+            for (int j = 0; j < N_DROP; j++) {
+                const double y = det->mq[(det->m_i + SLIP_HIST - 1 - j) & (SLIP_HIST - 1)];
+                rr[j] = pair ? det->drop_prev[j] : sq * (pq - bq * j - y);
+            }
             int j10, j90;
-            rise_span(det, dq, &j10, &j90);
+            rise_span(rr, dq, &j10, &j90);
             /* levelling: the last 10 ms added little, both absolutely and against the mean rate
              * of the rise (a ramp's end keeps its rate, so it never passes) */
-            double inc = dq - det->drop_prev[1];
-            double rate = j10 > 0 ? (dq - det->drop_prev[j10]) / j10 : dq;
+            double inc = dq - rr[1];
+            double rate = j10 > 0 ? (dq - rr[j10]) / j10 : dq;
             int level_off = inc < fmin(0.2 * dq, 2.0) && inc < 0.3 * rate;
             /* or past its inflection: the growth halved against the largest increment of the
              * rise, by more than SLIP_INC_Z standard deviations of one increment of the means
@@ -1144,7 +1162,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
              * before it levels off (the adhesion force's drop and the speed lag shape it). */
             double imax = 0.0;
             for (int j = 0; j < j10 && j < N_DROP - 1; j++)
-                imax = fmax(imax, det->drop_prev[j] - det->drop_prev[j + 1]);
+                imax = fmax(imax, rr[j] - rr[j + 1]);
             level_off =
                 level_off || (inc <= SLIP_INC_FRAC * imax && imax - inc >= SLIP_INC_Z * s_inc);
             if (j10 - j90 >= (pair ? SLIP_PAIR_RISE : 2) && level_off)
@@ -1239,7 +1257,7 @@ void det_decide_mean(torsio_detector *det, outbuf *o, double mq, double md)
             imax = fmax(imax, det->du_prev[k] - det->du_prev[k + 1]);
         /* the raw drop's rise to the level the smoothed dip has */
         int j10, j90;
-        rise_span(det, du, &j10, &j90);
+        rise_span(det->drop_prev, du, &j10, &j90);
         cue_l = inc <= SLIP_INC_FRAC * imax && imax - inc >= SLIP_INC_Z * sqrt(2.0) * ru &&
                 j10 - j90 >= 3 && j10 <= SLIP_LEV_AGE &&
                 fmin(dq, det->drop_prev[1]) >= (1.0 - SLIP_RET_FRAC) * du && du >= thr_lev;

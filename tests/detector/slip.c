@@ -522,6 +522,21 @@ static size_t run_shed(torsio_detector *d, double lvl, double a, uint64_t seed)
     return detect_synth(d, x, n, 4096, seed);
 }
 
+/* Two commanded steps down of a power-limited command (slip22; ctl22_quiet 000003): i1q at 650 A,
+ * from t0 a step of 23 A, 0.49 s later one of 16 A, each over 5 ms through the 800 Hz loop, no
+ * slip. The second step lands while the first still lies in the baseline fit; when the first
+ * leaves it, the second one's drop must not be read as a fresh rise. Returns the events. */
+static size_t run_steps2(torsio_detector *d, double t0, uint64_t seed)
+{
+    rng r = {seed};
+    const size_t n = (size_t)(6.0 * FS);
+    double *x = drive_current(n, 650.0, 0.5, &r);
+    synth_ramp(x, n, FS, t0, 0.005, -23.0);
+    synth_ramp(x, n, FS, t0 + 0.49, 0.005, -16.0);
+    synth_loop(x, n, FS, 800.0);
+    return detect_synth(d, x, n, 4096, seed);
+}
+
 static size_t run_first(torsio_detector *d, int ramp, uint64_t seed)
 {
     return run_first_dc(d, ramp, seed, 860.0);
@@ -798,6 +813,16 @@ int main(void)
         CHECK(hit == 8, "the protection shedding most of M_max flagged %d/8", hit);
         CHECK(low == 0 && part == 0,
               "deep falls shedding 0.44 and 0.52 M_max raised %d and %d of 8", low, part);
+    }
+    /* a commanded step made while an earlier one lies in the baseline fit (slip22): read when the
+     * earlier step leaves the fit, its drop must rise on the present baseline, 20 means back */
+    {
+        int raised = 0;
+        for (uint64_t seed = 1; seed <= 8; seed++)
+            raised += count_raised(ev, run_steps2(d, 3.0 + 0.00125 * (double)seed, seed),
+                                   TORSIO_EV_SLIP, 0, S(6.0)) > 0;
+        printf("two commanded steps 0.49 s apart: raised in %d/8\n", raised);
+        CHECK(raised == 0, "two commanded steps 0.49 s apart raised slips in %d/8", raised);
     }
     /* small sags on a flat trend, under the level cue's floor (round 9): the levelled trend dip */
     {
