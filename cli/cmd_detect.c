@@ -575,7 +575,21 @@ static int parse_args(int argc, char **argv, opts *o)
  * error 1e-4 of it); the signs are taken as right once var(z) < sum / INV_RIGHT and every
  * var(z - 2 x_k) > INV_RATIO var(z). Scale-free (noise alone leaves both undecided), decided
  * once, from INV_MIN_FRAMES frames on; the rows of the block the decision is taken in (the
- * first block: every frame before it) are negated too, earlier blocks went through as recorded. */
+ * first block: every frame before it) are negated too, earlier blocks went through as recorded.
+ *
+ * A DEAD phase (round 22: a sensor that failed, its lead off, a channel wired to nothing) records
+ * no current, 0 or its own offset and noise, and the sum is then the machine's current in that
+ * phase: z = -i_k. No sign makes that sum small (z - 2 x_k = z), yet over the first frames, less
+ * than a revolution, the variances can pass for an inverted phase (a phase near its peak varies
+ * little: phase a dead at 8 m/s was taken for phase b inverted, and every i1q after it was
+ * wrong). So phase k is dead when, over at least one revolution of the Clarke vector as given
+ * (every live phase has swung through its whole range then), var(x_k) INV_RIGHT < var(x_j) for
+ * both other phases (a phase under 1/8 of the others' rms: no gain error gives that) and
+ * var(z) > sum / INV_SHARE; from its decision on (the rows of that block too) it is rebuilt as
+ * -(x_i + x_j), the current the two live phases say it carries (their offsets' sum becomes its
+ * offset: the two-sensor case, which the calibration handles). No phase is taken as inverted
+ * while one's variance is under 1 / INV_RIGHT of another's (before a revolution a flat phase is
+ * no evidence either way; a live one leaves that bound within a fraction of a revolution). */
 #define INV_RATIO      16.0
 #define INV_SHARE      4.0
 #define INV_RIGHT      64.0
@@ -583,18 +597,34 @@ static int parse_args(int argc, char **argv, opts *o)
 typedef struct {
     double n, m[4], q[4]; /* frames; sums and sums of squares of z, z - 2 xa, z - 2 xb, z - 2 xc */
     double xm[3], xq[3];  /* the same of each phase */
-    int decided;          /* 0 undecided, 1 right, 2 + k phase k inverted */
+    double turn, prev;    /* the Clarke vector's turn since the start [rad], its last angle */
+    int have_prev;
+    int decided; /* 0 undecided, 1 right, 2 + k phase k inverted, 5 + k phase k dead */
 } inv_check;
 
 static double inv_var(double n, double m, double q) { return q / n - (m / n) * (m / n); }
 
+/* The turn of a vector from its last angle *prev (none yet: *have 0) to angle a, wrapped into
+ * [-pi, pi) [rad]; a becomes the last. */
+static double turn_to(double *prev, int *have, double a)
+{
+    double d = *have ? a - *prev : 0.0;
+    d -= 2.0 * M_PI * floor((d + M_PI) / (2.0 * M_PI));
+    *prev = a;
+    *have = 1;
+    return d;
+}
+
 /* One frame of three finite phase currents (as the user's signs give them); returns the
- * phase found inverted (0-2) once, at its decision, else -1. */
+ * phase found inverted (0-2) or 3 + the phase found dead (3-5) once, at its decision, else -1. */
 static int inv_step(inv_check *c, const float *x)
 {
     if (c->decided)
         return -1;
     double z = (double)x[0] + (double)x[1] + (double)x[2];
+    c->turn += turn_to(&c->prev, &c->have_prev,
+                       atan2(((double)x[1] - (double)x[2]) / sqrt(3.0),
+                             (2.0 * (double)x[0] - (double)x[1] - (double)x[2]) / 3.0));
     c->n += 1.0;
     for (int k = 0; k < 4; k++) {
         double v = k ? z - 2.0 * (double)x[k - 1] : z;
@@ -608,14 +638,30 @@ static int inv_step(inv_check *c, const float *x)
     if (c->n < INV_MIN_FRAMES)
         return -1;
     double v0 = inv_var(c->n, c->m[0], c->q[0]), sum = 0.0, vmin = INFINITY;
-    int kmin = 0;
+    double xv[3], xlo = INFINITY, xhi = 0.0;
+    int kmin = 0, klo = 0;
     for (int k = 0; k < 3; k++) {
-        sum += inv_var(c->n, c->xm[k], c->xq[k]);
+        xv[k] = inv_var(c->n, c->xm[k], c->xq[k]);
+        sum += xv[k];
+        if (xv[k] < xlo) {
+            xlo = xv[k];
+            klo = k;
+        }
+        xhi = xv[k] > xhi ? xv[k] : xhi;
         double v = inv_var(c->n, c->m[k + 1], c->q[k + 1]);
         if (v < vmin) {
             vmin = v;
             kmin = k;
         }
+    }
+    if (xlo * INV_RIGHT < xhi) {
+        /* one phase flat: dead once it stays so over a revolution, no inversion meanwhile */
+        double xmid = xv[(klo + 1) % 3] < xv[(klo + 2) % 3] ? xv[(klo + 1) % 3] : xv[(klo + 2) % 3];
+        if (fabs(c->turn) >= 2.0 * M_PI && xlo * INV_RIGHT < xmid && v0 > sum / INV_SHARE) {
+            c->decided = 5 + klo;
+            return 3 + klo;
+        }
+        return -1;
     }
     if (v0 > sum / INV_SHARE && vmin < v0 / INV_RATIO) {
         c->decided = 2 + kmin;
@@ -666,14 +712,7 @@ static void ell_add(ell_check *e, double al, const double *be, int nvar, double 
         e->rc[s][1] += 2.0 * al * be[s];
         e->rp[s] += al * al + be[s] * be[s];
     }
-    double a = atan2(be[0], al);
-    if (e->have_prev) {
-        double d = a - e->prev;
-        d -= 2.0 * M_PI * floor((d + M_PI) / (2.0 * M_PI));
-        e->turn += d;
-    }
-    e->prev = a;
-    e->have_prev = 1;
+    e->turn += turn_to(&e->prev, &e->have_prev, atan2(be[0], al));
     e->rn += 1.0;
     int done = fabs(e->turn) >= 2.0 * M_PI;
     if (done || e->rn > rev_frames) {
@@ -866,6 +905,8 @@ int torsio_cmd_detect(int argc, char **argv)
     memset(&ell, 0, sizeof ell);
     float ppeak = 0.0f; /* the largest finite phase current [A] (a scale the file does not say) */
     int inv_k = -1;
+    int dead_k = -1;      /* a phase found dead (round 22), rebuilt from the other two */
+    int64_t dead_at = -1; /* frame at which it was */
     rc = 1;
     torsio_detector *det = NULL;
     torsio_phase *ph = NULL;
@@ -1082,9 +1123,21 @@ int torsio_cmd_detect(int argc, char **argv)
                 }
                 if (nphase == 2 && !bad)
                     ell_step(&ell, xa, ELL_REV_S * rate);
+                if (nphase == 3 && !bad && dead_k >= 0)
+                    xa[dead_k] = -(xa[(dead_k + 1) % 3] + xa[(dead_k + 2) % 3]);
                 if (nphase == 3 && !bad && !inv.decided) {
                     int k = inv_step(&inv, xa);
-                    if (k >= 0) {
+                    if (k >= 3) {
+                        /* a dead phase: rebuilt from the other two from here on, the rows of
+                         * this block before the decision too (as an inverted phase is negated) */
+                        dead_k = k - 3;
+                        dead_at = pos;
+                        for (long j = 0; j <= i; j++) {
+                            float *r = abc + (size_t)j * 3;
+                            if (isfinite(r[0]) && isfinite(r[1]) && isfinite(r[2]))
+                                r[dead_k] = -(r[(dead_k + 1) % 3] + r[(dead_k + 2) % 3]);
+                        }
+                    } else if (k >= 0) {
                         /* the block is transformed after its rows are read: its rows before
                          * the decision (with the first block, every frame before it) go in
                          * negated too, so the transform's acquisition never sees the inverted
@@ -1328,6 +1381,13 @@ int torsio_cmd_detect(int argc, char **argv)
                            name, pnames[inv_k], (double)inv_at / rate,
                            psign[inv_k] < 0.0f ? "-" : "",
                            pnames[inv_k][0] == '-' ? pnames[inv_k] + 1 : pnames[inv_k]);
+            if (dead_k >= 0 && !o.quiet)
+                torsio_err(CMD,
+                           "warning: %s: phase current \"%s\" carries no current (under 1/8 of "
+                           "the others' rms over a revolution, while the three sum to a phase's "
+                           "current: a dead sensor or its lead off); rebuilt from the other two "
+                           "from %.3f s on",
+                           name, pnames[dead_k], (double)dead_at / rate);
             for (int k = 0; k < nphase; k++)
                 if (ps.clipped[k])
                     torsio_err(CMD,

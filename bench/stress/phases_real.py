@@ -18,6 +18,11 @@ clipping at the converter's range (below the peak current), 16-bit WAV / FLAC wi
 with a header and a time column, short dropouts (NaN runs, or the recorder repeating its last
 sample), and a pre-roll with the inverter off (no current).
 
+Round 22 (phases22, run_r22_vehicle): more runs (SCEN22: a freight train crawling at 0.5 m/s, the
+locomotive alone starting at full torque, a recording from 4 s into a run) and recorder faults
+(offsets drifting, one phase's gain off by 3-5 %, a dead or clipped phase, 10x harmonics) at
+3-24 kHz; bench/stress/README.md.
+
 Bounds: the usual ones of stress.py's check (nothing raised outside an oscillation or sag; an
 oscillation flagged within the usual latency, held, cleared, frequency within 0.5 Hz; a sag
 flagged within 0.15 s); with NaN dropouts a warning on stderr.
@@ -38,18 +43,37 @@ SCEN = {
     "v8": (dict(v0=8.0, duration=12.0), 0.0),
     "fw42": (dict(v0=42.0, duration=12.0), 0.0),
 }
+# round 22 (phases22): scenario name -> (scenario keys, pre-roll s, drive file under drives/ or
+# None for the default, seconds of the run cut off before the recording starts)
+SCEN22 = {
+    # a 3000 t freight train crawling at 0.5 m/s at full demand: f1 about 3 Hz, the loop acquires
+    # a rotation of a few revolutions per second
+    "crawl": (dict(v0=0.5, duration=12.0), 0.0, "freight3000.json", 0.0),
+    # the locomotive alone starting at full torque from standstill: f1 sweeping fast
+    "sweep": (dict(v0=0.0, duration=12.0), 0.0, "loco_alone.json", 0.0),
+    # a recording started 4 s into a run at 8 m/s (the machine at full current at its first sample)
+    "mid8": (dict(v0=8.0, duration=16.0), 0.0, None, 4.0),
+}
+
+
+def scen_of(scen):
+    """(scenario keys, pre-roll, drive file or None, seconds cut) of either table."""
+    if scen in SCEN:
+        return SCEN[scen] + (None, 0.0)
+    return SCEN22[scen]
 
 
 def sim_npz(torsio, out, scen, fs, seed):
     """Run the simulator once per (scenario, rate, seed); ideal sensors (the recorder's errors
     are added here); the arrays cached under out/simcache."""
-    keys, _ = SCEN[scen]
+    keys, _, dfile, _ = scen_of(scen)
     sc = {"seed": seed, "adhesion": {"left": [[0, 1]], "right": [[0, 1]]},
           "sensors": {"fs": int(fs), "noise_A": 0.0, "adc_bits": 0, "lines_A": [0, 0],
                       "offset_A": [0, 0, 0], "gain_err": [0, 0, 0]},
           "channels": SIM_CH}
     sc.update(keys)
-    h = hashlib.sha1(json.dumps(sc, sort_keys=True).encode()).hexdigest()[:12]
+    hk = dict(sc, _drive=dfile) if dfile else sc  # the default drive's hashes as before
+    h = hashlib.sha1(json.dumps(hk, sort_keys=True).encode()).hexdigest()[:12]
     d = os.path.join(out, "simcache")
     os.makedirs(d, exist_ok=True)
     npz = os.path.join(d, "%s_%s.npz" % (scen, h))
@@ -58,7 +82,8 @@ def sim_npz(torsio, out, scen, fs, seed):
         fl = os.path.join(d, h + ".flac")
         with open(sj, "w") as f:
             json.dump(sc, f)
-        subprocess.run([torsio, "sim", sj, "-o", fl], check=True, capture_output=True)
+        da = ["--drive", os.path.join(os.path.dirname(os.path.abspath(__file__)), "drives", dfile)] if dfile else []
+        subprocess.run([torsio, "sim", sj, "-o", fl] + da, check=True, capture_output=True)
         subprocess.run([torsio, "export", fl, "--npz", "-o", npz], check=True, capture_output=True)
         for p in (sj, fl, fl + ".json", os.path.join(d, h + ".aux1.flac")):
             if os.path.exists(p):
@@ -72,12 +97,13 @@ class Real:
 
     def __init__(self, scen, fs, n=3, order="abc", braking=False, clip=None, fmt="f32",
                  drops=None, preroll=None, harm=True, pwm=True, gerr=1.0, inv=False, neg_arg=False,
-                 rowdrops=False, aa=None, fsw=None, off_A=None, gain_rel=None):
+                 rowdrops=False, aa=None, fsw=None, off_A=None, gain_rel=None, drift_A=None,
+                 gain_one=None, dead=None, clip_one=None, harm_x=1.0):
         self.scen, self.fs, self.n, self.order, self.braking = scen, fs, n, order, braking
         self.clip, self.fmt, self.drops = clip, fmt, drops
         self.harm, self.pwm = harm, pwm  # the inverter's dead-time harmonics, PWM sidebands
         self.gerr = gerr  # a factor on the sensors' offsets and gain errors (diagnostics)
-        self.preroll = SCEN[scen][1] if preroll is None else preroll
+        self.preroll = scen_of(scen)[1] if preroll is None else preroll
         # round 12 (phases12): the second phase's sensor mounted the other way round (records
         # -i_b), said on the command line as -1 (neg_arg) or left to torsio detect to find;
         # rows a CSV logger dropped (the time column skips them); a recorder's anti-alias
@@ -86,12 +112,23 @@ class Real:
         # gain errors gain_rel (relative) of a fixed size with drawn signs instead of drawn sizes
         self.inv, self.neg_arg, self.rowdrops, self.aa, self.fsw = inv, neg_arg, rowdrops, aa, fsw
         self.off_A, self.gain_rel = off_A, gain_rel
+        # round 22 (phases22): offsets drifting by drift_A [A/s] each (the drawn offsets' signs,
+        # a sensor warming up); phase a's gain off by gain_one (relative, 0.02-0.05: a sensor of
+        # another batch) on top of the drawn errors; phase a dead (dead "zero": its channel reads
+        # 0, a broken wire at a converter; "noise": its noise alone) or clipped at clip_one [A]
+        # (its sensor's range reached, the others' not); the inverter's harmonics harm_x times
+        # their drawn sizes
+        self.drift_A, self.gain_one, self.dead, self.clip_one = drift_A, gain_one, dead, clip_one
+        self.harm_x = harm_x
 
 
 def build_phases(R, sig, real, content):
     """Fill sig (a stress.Sig of the right length) with the expectations and a writer."""
     fs = real.fs
     z = sim_npz(R.torsio, R.out, real.scen, fs, 1000 + R.rep)
+    cut = int(round(scen_of(real.scen)[3] * fs))  # a recording that starts mid-run
+    if cut:
+        z = {k: v[cut:] for (k, v) in z.items()}
     ia, ib, ic = z["i1a"], z["i1b"], z["i1c"]
     i = (2 * ia - ib - ic) / 3 + 1j * (ib - ic) / np.sqrt(3)
     d, q = z["i1d"], z["i1q"]
@@ -121,7 +158,7 @@ def build_phases(R, sig, real, content):
     hd = [(kh, rel * rng.uniform(0.5, 1.0), rng.uniform(0, 2 * np.pi))
           for (kh, rel) in ((-5, 0.002), (7, 0.0015), (-11, 0.0008), (13, 0.0006))]
     for (kh, rel, ph0) in hd if real.harm else ():
-        cur = cur + rel * mag * np.exp(1j * (kh * th + ph0))
+        cur = cur + real.harm_x * rel * mag * np.exp(1j * (kh * th + ph0))
     fsw = (1000.0 if fs < 6000 else 2000.0) if real.fsw is None else real.fsw
     t = np.arange(n) / fs
     for (fc, nn, amp) in ((fsw, -2, 8.0), (fsw, 2, 8.0), (2 * fsw, 1, 4.0), (2 * fsw, -1, 4.0)):
@@ -140,11 +177,20 @@ def build_phases(R, sig, real, content):
         off = real.off_A * np.sign(off)
     if real.gain_rel is not None:
         gain = 1.0 + real.gain_rel * np.sign(gain - 1.0)
+    if real.gain_one is not None:
+        gain[0] += real.gain_one
     chans = []
     for (j, nm) in enumerate(names):
-        v = gain[j] * ph[nm] + off[j] + 0.5 * rng.standard_normal(n)
+        o = off[j] if real.drift_A is None else off[j] + real.drift_A * np.sign(off[j]) * t
+        v = gain[j] * ph[nm] + o + 0.5 * rng.standard_normal(n)
         if real.clip is not None:
             v = np.clip(v, -real.clip, real.clip)
+        if j == 0 and real.clip_one is not None:
+            v = np.clip(v, -real.clip_one, real.clip_one)
+        if j == 0 and real.dead == "zero":
+            v = np.zeros(n)
+        elif j == 0 and real.dead == "noise":
+            v = v - gain[j] * ph[nm]
         chans.append(v)
     x = np.stack(chans, axis=1)
     if real.aa is not None:
@@ -247,24 +293,32 @@ EXT = {"f32": "f32", "csv": "csv", "wav16": "wav16", "flac16": "flac16"}
 def run_family(R, prefix, cfgs, seed):
     """Every configuration of cfgs on the three scenarios: quiet, oscillation 5-7 s (3x), slip-like
     sag at 6 s (5 A in 75 ms); run names prefix + the configuration's name."""
-    drive = R.drive("default")
-    fm = drive.fmode
-    L = drive.lim_A
     for (cn, kw) in cfgs:
         if kw.get("fmt") == "flac16" and not R.have_flac:
             continue
         for scen in SCEN:
-            real = Real(scen, **kw)
-            dur = SCEN[scen][0]["duration"] + real.preroll
-            cfg = dict(fs=kw["fs"], dc=0.0, sigma=0.5, drive="default")
-            for (case, content) in (("quiet", lambda s: None),
-                                    ("osc3x", lambda s: s.add_osc(5.0, 7.0, fm, 3 * L(fm))),
-                                    ("slipsag5A", lambda s: s.dip(6.0, 5.0, 0.075))):
-                seed += 1
+            seed = run_cases(R, prefix + cn, scen, kw, seed)
 
-                def b(s, real=real, content=content):
-                    build_phases(R, s, real, content)
-                R.one(prefix + cn, cfg, "%s_%s" % (scen, case), dur, b, seed, kw.get("fmt", "f32"), 1.0)
+
+def run_cases(R, cname, scen, kw, seed):
+    """The three cases of one configuration on one scenario: quiet, oscillation 5-7 s (3x),
+    slip-like sag at 6 s (5 A in 75 ms), seeds seed + 1 on; returns the last seed used."""
+    drive = R.drive("default")
+    fm = drive.fmode
+    L = drive.lim_A
+    real = Real(scen, **kw)
+    keys, _, _, cut = scen_of(scen)
+    dur = keys["duration"] + real.preroll - cut
+    cfg = dict(fs=kw["fs"], dc=0.0, sigma=0.5, drive="default")
+    for (case, content) in (("quiet", lambda s: None),
+                            ("osc3x", lambda s: s.add_osc(5.0, 7.0, fm, 3 * L(fm))),
+                            ("slipsag5A", lambda s: s.dip(6.0, 5.0, 0.075))):
+        seed += 1
+
+        def b(s, real=real, content=content):
+            build_phases(R, s, real, content)
+        R.one(cname, cfg, "%s_%s" % (scen, case), dur, b, seed, kw.get("fmt", "f32"), 1.0)
+    return seed
 
 
 def run_r10_phases(R, a, seed):
@@ -287,3 +341,34 @@ def configs12():
 def run_r12_rec(R, a, seed):
     """The round-12 logger family (configs12()), on the scenarios and cases of run_r10_phases."""
     run_family(R, "x12_rec_", configs12(), seed)
+
+
+def configs22():
+    """Round 22 (phases22): recordings from real vehicles, (name, scenarios, Real kwargs)."""
+    sc3 = ("v8", "crawl", "sweep")
+    return [
+        ("fs3000", sc3 + ("mid8",), dict(fs=3000)),
+        ("fs24000", sc3 + ("mid8",), dict(fs=24000)),
+        ("drift_fs4000", ("v8", "crawl", "mid8"), dict(fs=4000, drift_A=0.1)),
+        ("gain3pc_fs4000", sc3, dict(fs=4000, gain_one=0.03)),
+        ("gain5pc_fs12800", sc3, dict(fs=12800, gain_one=0.05)),
+        ("dead0_fs6400", sc3, dict(fs=6400, dead="zero")),
+        ("deadnoise_fs6400", sc3, dict(fs=6400, dead="noise")),
+        ("clipa600_fs6400", ("v8", "crawl", "fw42"), dict(fs=6400, clip_one=600.0)),
+        ("2sens_fs3000", sc3, dict(fs=3000, n=2)),
+        ("2sens_fs24000", sc3, dict(fs=24000, n=2)),
+        ("wav16_fs3000", sc3, dict(fs=3000, fmt="wav16")),
+        ("wav16_fs24000", sc3 + ("mid8",), dict(fs=24000, fmt="wav16")),
+        ("brake_fs3000", ("v8", "crawl", "mid8"), dict(fs=3000, braking=True)),
+        ("brake_fs24000", ("v8", "crawl"), dict(fs=24000, braking=True)),
+        ("harm10x_fs4000", sc3 + ("fw42",), dict(fs=4000, harm_x=10.0)),
+        ("harm10x_fs16000", sc3, dict(fs=16000, harm_x=10.0)),
+    ]
+
+
+def run_r22_vehicle(R, a, seed):
+    """The round-22 family (configs22()): each configuration on its scenarios, the cases of
+    run_family."""
+    for (cn, scens, kw) in configs22():
+        for scen in scens:
+            seed = run_cases(R, "x22_veh_" + cn, scen, kw, seed)

@@ -810,6 +810,9 @@ def run_all(R, a, seed):
     phases_real.run_r10_phases(R, a, a.seed + 100000 * R.rep + 80000)
     # round-12 additions (phases12): what real recordings have that those lacked
     phases_real.run_r12_rec(R, a, a.seed + 100000 * R.rep + 90000)
+    # round-22 additions (phases22): recordings from real vehicles (crawl, fast start-up, a
+    # recording from mid-run, drifting offsets, a phase off in gain, dead or clipped, 3 / 24 kHz)
+    phases_real.run_r22_vehicle(R, a, a.seed + 100000 * R.rep + 95000)
 
 
 def cases_h4(cfg, drive):
@@ -1062,6 +1065,12 @@ R6_FAMILIES = [  # (config pattern, case pattern, family) of the round-6 additio
     (r"^x12_rec_csvdrop", r"", "[r12] --phases: rows a CSV logger dropped"),
     (r"^x12_rec_(aa|pwm)", r"", "[r12] --phases at 4 kHz: anti-alias filter / carrier 1.05 kHz aliasing"),
     (r"^x12_rec_off", r"", "[r12] --phases at 4 kHz: 1 A offsets, 0.3 % gain mismatch"),
+    (r"^x22_veh_(fs|2sens|wav16)", r"", "[r22] --phases at 3 / 24 kHz (3 phases, 2 sensors, int16 WAV)"),
+    (r"^x22_veh_brake", r"", "[r22] --phases braking at 3 / 24 kHz"),
+    (r"^x22_veh_drift", r"", "[r22] --phases: offsets drifting 0.1 A/s"),
+    (r"^x22_veh_gain", r"", "[r22] --phases: one phase's gain 3 / 5 % off"),
+    (r"^x22_veh_(dead|clip)", r"", "[r22] --phases: one phase dead (0 / noise) or clipped at 600 A"),
+    (r"^x22_veh_harm", r"", "[r22] --phases: dead-time harmonics 10x (5th 1-2 %, 7th 0.75-1.5 % of |i|)"),
 ]
 
 

@@ -263,6 +263,9 @@ static void phases_e2e(void)
      * with rows a logger dropped (2 rows at 0.5 s, 1 at 4 s, 3 at 13 s: 6 frames) */
     FILE *ci = fopen(test_path("ph_inv.csv"), "w"), *cd = fopen(test_path("ph_drop.csv"), "w");
     FILE *cn = fopen(test_path("ph_nan.csv"), "w"); /* those rows as NaN (read before too) */
+    /* phase a's sensor dead (round 22): its channel reads a constant 0.25 A, its offset alone */
+    FILE *cz = fopen(test_path("ph_dead.csv"), "w");
+    fprintf(cz, "t,ia,ib,ic\n");
     /* the currents in units of a 2048 A full scale (a 16-bit WAV read without --scale) */
     FILE *cs = fopen(test_path("ph_small.csv"), "w");
     /* a logger that records phase a twice (a fourth column ia2 = ia) */
@@ -290,6 +293,7 @@ static void phases_e2e(void)
                pc = -0.5 * al - 0.5 * sqrt(3.0) * be;
         fprintf(c, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, pb, pc);
         fprintf(ci, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, -pb, pc);
+        fprintf(cz, "%.6f,%.4f,%.4f,%.4f\n", (double)k / fs, 0.25, pb, pc);
         fprintf(cu, "%.6f,%.4f,%.4f,%.4f,%.4f\n", (double)k / fs, pa, pb, pc, pa);
         seed = seed * 1664525u + 1013904223u;
         double jit = 0.2 * ((double)(seed >> 8) / 16777216.0 * 2.0 - 1.0);
@@ -315,6 +319,7 @@ static void phases_e2e(void)
     fclose(cl);
     fclose(cn);
     fclose(ci);
+    fclose(cz);
     fclose(cd);
     CHECK(ndrop == 6, "rows dropped: %ld", ndrop);
     free(x);
@@ -478,7 +483,19 @@ static void phases_e2e(void)
           "phase b inverted: events %s those of ph.csv: %s",
           strcmp(cli_out, phref) == 0 ? "identical to" : "differ from", cli_errtxt);
     code = cli_run(NULL, "ph.csv --phases ia,ib,ic");
-    CHECK(strstr(cli_errtxt, "inverted") == NULL, "no inversion found in ph.csv: %s", cli_errtxt);
+    CHECK(strstr(cli_errtxt, "inverted") == NULL && strstr(cli_errtxt, "no current") == NULL,
+          "no inversion, no dead phase found in ph.csv: %s", cli_errtxt);
+    /* A dead phase sensor (round 22): phase a reads its 0.25 A offset alone. The three then sum
+     * to -ia, and over the first frames the variances passed for an inverted phase (base22:
+     * "ib" negated, then garbage: i1q of an ellipse). Now it is found dead over the first
+     * revolution, named, and rebuilt as -(ib + ic) from the first frame on (the decision falls
+     * in the first block): the events of ph.csv, whose three sum to zero. */
+    code = cli_run(NULL, "ph_dead.csv --phases ia,ib,ic");
+    printf("phase a dead: exit %d\n%s%s", code, cli_out, cli_errtxt);
+    CHECK(code == 0 && strstr(cli_errtxt, "\"ia\" carries no current") &&
+              strstr(cli_errtxt, "from 0.000 s on") && strstr(cli_errtxt, "inverted") == NULL,
+          "phase a dead: exit %d, the warning names it: %s", code, cli_errtxt);
+    same_events_as_ph("ph_dead.csv --phases ia,ib,ic --quiet", 1e-3, "phase a dead");
     /* two sensors, the second inverted: an ellipse, refused before any output with -ib named;
      * with -ib the events of the two right sensors exactly */
     code = cli_run(NULL, "ph.csv --phases ia,ib --quiet");
