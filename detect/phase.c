@@ -1430,12 +1430,22 @@ int torsio_phase_process(torsio_phase *p, const float *abc, size_t n, float *dq,
             al = (2.0 * ia - ib - ic) / 3.0;
             be = (ib - ic) / sqrt(3.0);
             const double z = ia + ib + ic;
-            if (nrail == 0 && p->locked) {
+            if (nrail == 0 && inside && p->locked) {
                 p->zs_n++;
                 /* the zero sequence's means over the unclipped frames (the plane's fit), locked
                  * ones only (round 18: while acquiring, torsio detect may still be finding an
                  * inverted phase, whose z = -2 ib, 1000 A, in the first 6 ms of ph_inv.csv put
-                 * the plane off for seconds; no clip or stuck phase is found before the lock) */
+                 * the plane off for seconds; no clip or stuck phase is found before the lock),
+                 * and only frames whose every phase is strictly between its extremes so far
+                 * (round 22: a phase at its largest or smallest value yet may sit at a range not
+                 * yet known. Phase a clipped at 2/3 of its peak at crawl put its clipped frames
+                 * of the first revolution, z some 300 A off, into the means before its range
+                 * was found: o = 295 A at 0.1 s, still 4 A over the truth at 1.9 s with a gain
+                 * term u = -0.007, the rebuilt phase 20-300 A off and i1q 14-157 A rms off the
+                 * unclipped run (tests/detector/phase_record.c clipped_crawl; bench/stress
+                 * x22_veh_clipa600 crawl: a false slip at 1 s). A phase at a new extreme is a
+                 * few frames a revolution once the first has passed; within the first, most
+                 * frames are left out and the plane is fitted over the rest) */
                 double v[10] = {1.0, al, be, al * al, al * be, be * be, z, z * al, z * be, 0.0};
                 const double c = p->c_zs;
                 double *zm = p->zm;

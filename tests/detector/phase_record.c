@@ -58,6 +58,7 @@ typedef struct rcase {
     double harm_t;  /* the dead-time harmonics from this time (< 0: none) */
     double hold_t;  /* 4 ms of held samples from this time (< 0: none) */
     double clip;    /* clip at this fraction of the peak phase current (0: none) */
+    int clip_a;     /* ... phase a only (its sensor's range; the others' is wider) */
     int harsh;      /* offsets (2, -1.5, 0.5) A, gains (1, -1, 0.5) % instead of the defaults */
     int nphase;     /* 2 or 3 */
     uint64_t seed;
@@ -155,9 +156,9 @@ static rrun synth(const rcase *c)
                 v += c->hum * sin(2.0 * M_PI * c->hum_hz * (double)k / FS + 0.7);
             if (c->quant > 0.0)
                 v = c->quant * round(v / c->quant) + c->qoff;
-            if (v > lim)
+            if (v > lim && (j == 0 || !c->clip_a))
                 v = lim;
-            if (v < -lim)
+            if (v < -lim && (j == 0 || !c->clip_a))
                 v = -lim;
             r.abc[3 * k + (c->acb && j ? 3 - j : j)] = (float)v;
         }
@@ -637,6 +638,55 @@ static void clipped_ripple(void)
     rfree(&r0);
 }
 
+/* Phase a alone clipped at 2/3 of its peak at crawl (f1 2.7 Hz: a revolution in 0.37 s) from
+ * the first sample, the harsh offsets and gains. The zero-sequence plane a clipped phase is
+ * rebuilt on took the clipped frames of the first revolution, before the range was known (z some
+ * 300 A off), into its means: base22 i1q 153 A rms off the same currents unclipped in a 10 ms
+ * window from 0.2 s on, 17.7 A over 1-2 s (bench/stress x22_veh_clipa600 crawl: a false slip at
+ * 1 s). Only frames whose every phase is strictly between its extremes so far enter the means
+ * now. Bounds: within 15 A rms in every 10 ms window from 0.2 s (the lock at 0.1 s, the range
+ * found in the frames after it) to 2 s, within 3 A rms over 1-2 s. */
+static void clipped_crawl(void)
+{
+    rcase c = {.iq = 860.0,
+               .f1_0 = 2.7,
+               .harm_t = -1.0,
+               .hold_t = -1.0,
+               .clip = 2.0 / 3.0,
+               .clip_a = 1,
+               .harsh = 1,
+               .nphase = 3,
+               .seed = UINT64_C(0xc11b0022),
+               .dur = 2.0};
+    rcase c0 = c;
+    c0.clip = 0.0;
+    rrun r = run(&c), r0 = run(&c0);
+    long w = (long)(0.01 * FS);
+    double worst = 0.0, e2 = 0.0, t_worst = 0.0;
+    for (long a = (long)(0.3 * FS); a + w <= r.n; a += w) {
+        double s2 = 0.0;
+        for (long k = a; k < a + w; k++)
+            s2 += (r.iq[k] - r0.iq[k]) * (r.iq[k] - r0.iq[k]);
+        if (sqrt(s2 / (double)w) > worst)
+            t_worst = (double)a / FS;
+        worst = fmax(worst, sqrt(s2 / (double)w));
+        if (a >= (long)(1.0 * FS))
+            e2 += s2;
+    }
+    double late = sqrt(e2 / (1.0 * FS));
+    printf("phase a clipped at 2/3 of its peak at f1 2.7 Hz: %llu repaired, largest i1q rms "
+           "difference from the unclipped run over 10 ms from 0.3 s %.2f A (at %.2f s), over 1-2 s "
+           "%.3f A\n",
+           (unsigned long long)r.st.repaired, worst, t_worst, late);
+    CHECK(r.st.repaired > 1000, "clipping not repaired (%llu samples)",
+          (unsigned long long)r.st.repaired);
+    CHECK(worst <= 15.0 && late <= 3.0,
+          "clipped at crawl: i1q %.2f A rms off the unclipped run over 10 ms, %.3f A over 1-2 s",
+          worst, late);
+    rfree(&r);
+    rfree(&r0);
+}
+
 static void clipped(void)
 {
     for (int np = 3; np >= 2; np--) {
@@ -782,6 +832,7 @@ int main(void)
     braking_start();
     clipped();
     clipped_ripple();
+    clipped_crawl();
     quantised_peak();
     quantised_offset();
     dropped_rows();
