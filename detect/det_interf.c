@@ -60,6 +60,8 @@ static int came_with(const torsio_detector *det, double f, double fm, double med
 static int flag_raised_settled(const torsio_detector *det, double f);
 static int new_beside(const torsio_detector *det, double f);
 static int member_stands(const torsio_detector *det, double fm);
+static int st_stood(const torsio_detector *det, double f);
+static int member_still(const torsio_detector *det, double fm, int cnt);
 
 static double bin_power(const torsio_detector *det, int k)
 {
@@ -315,6 +317,26 @@ static void family_lines(torsio_detector *det, double med)
             fm = member_freq(det, f / 3.0, med);
             fp = 3.0 * fm;
             third = fm > 0.0;
+            /* a supply's harmonic lies at 3 x its fundamental: within what a frame's
+             * interpolated peaks read (STILL_HZ, a line's step between frames), not
+             * FAM_TOL_HZ (the stator family's f / 2 read beside an oscillation); an
+             * oscillation 0.9 Hz from 3 x a still 17.34 Hz line was explained from the first
+             * frame (pickup_family 5). The supply's fundamental stands frame after frame, and
+             * its harmonics came with it: after the record's first frame the member explains
+             * the line only if the
+             * previous frames' average shows it (st_stood) and the line is not newer than it
+             * (came_with), and a tone a torsion flag is up on only if its member stands still
+             * there (member_stands). A narrow peak at f / 3 in one frame (noise, a recording's
+             * passing tone) has no business with an oscillation (stress x10_real fw42_osc3x,
+             * --phases at 12.8 kHz: a 17.54 Hz peak in one frame explained a flagged 52.9 Hz
+             * oscillation for 0.2 s and broke its flag; v8_osc3x: a 17.8 Hz bump beside a
+             * 19.4 Hz line explained an oscillation 0.4 s old and delayed its raise 0.3 s) */
+            const flagstate *fo = &det->fl[TORSIO_EV_TORSION - 1];
+            if (third &&
+                (!(fabs(f - 3.0 * fm) < STILL_HZ) ||
+                 (det->st_n > 0 && (!st_stood(det, fm) || !came_with(det, 3.0 * fm, fm, med))) ||
+                 (fo->up && fabs(fo->freq - 3.0 * fm) < det->res && !member_stands(det, fm))))
+                fm = 0.0, third = 0;
         }
         if (!(fm > 0.0) || fabs(f - fp) > FAM_TOL_HZ)
             continue;
@@ -480,6 +502,20 @@ static void family_lines(torsio_detector *det, double med)
            a stationary line keeps its amplitude (ST_CV); a line that stopped decays in the
            canceller's average (0.5 s) below half within about 0.35 s */
 
+/* The averaged spectrum of the frames before this one (st_pow) holds a line at f [Hz]: the
+ * largest of the three bins about f (a line between two bins) over ST_K x the mean noise. A
+ * line standing from the previous frame on reads over a narrow peak's PEAK_K x the median
+ * there (its power itself after the record's first frame, then as it averages in); a peak
+ * new in this frame reads nothing. */
+static int st_stood(const torsio_detector *det, double f)
+{
+    int k = (int)lround(f * det->NF / det->fd);
+    if (k < 1 || k > det->NF / 2 - 1)
+        return 0;
+    double p = fmax(det->st_pow[k], fmax(det->st_pow[k - 1], det->st_pow[k + 1]));
+    return p > ST_K * det->st_med / M_LN2;
+}
+
 /* The mean frequency step per frame of an averaged-spectrum peak that has stood cnt frames with
  * its increments summed to sd (over the last ST_FRAMES at most) [Hz]. */
 static double st_step(double sd, int cnt)
@@ -623,6 +659,23 @@ static int member_stands(const torsio_detector *det, double fm)
     for (int j = 0; j < 8; j++)
         if (det->st_cnt[j] >= ST_FRAMES && fabs(det->st_f[j] - fm) < STILL_HZ &&
             fabs(det->st_sd[j]) < STILL_HZ)
+            return 1;
+    return 0;
+}
+
+/* The member at fm [Hz] of an in-band line whose track of the averaged spectrum has stood cnt
+ * frames has stood still as long (within a frame: the line's track is this frame's, the
+ * member's the previous frame's) and at least two frames, within STILL_HZ of fm and with a
+ * mean step per frame slower than a moving line's (SWEEP_MIN_HZ_S): a supply's fundamental
+ * or f1 at a steady speed, there as long as the line. A peak sliding through f / 3 or f / 2 (a
+ * PLL's start-up, f1 while the train accelerates) is not. */
+static int member_still(const torsio_detector *det, double fm, int cnt)
+{
+    const double hop_s = 0.5 * det->NF / det->fd;
+    const int need = cnt - 1 < 2 ? 2 : cnt - 1 > ST_FRAMES ? ST_FRAMES : cnt - 1;
+    for (int j = 0; j < 8; j++)
+        if (det->st_cnt[j] >= need && fabs(det->st_f[j] - fm) < STILL_HZ &&
+            fabs(st_step(det->st_sd[j], det->st_cnt[j])) < SWEEP_MIN_HZ_S * hop_s)
             return 1;
     return 0;
 }
@@ -876,6 +929,20 @@ static void stationary_lines(torsio_detector *det, double med)
              * for 1.5 s when the tone was nominated with a member at f / 2 or f / 3) */
             int kh = 0;
             double fmem = mine || flag_raised_settled(det, f) ? 0.0 : st_member(det, f, &kh);
+            /* a start-up flag's tone (up on f, raised before the average settled) is judged by
+             * a member that has stood still as long as the tone (member_still: a pick-up's
+             * supply, a steady stator frequency) and puts it where its harmonic lies within
+             * the average's reading, STILL_HZ (the family test's FAM_TOL_HZ is a frame
+             * peak's). A member that moves, or a line near f / 3 that is no fundamental of
+             * it, has no business with an oscillation present from the start (stress --phases
+             * start0_3x: the PLL's start-up left a peak sliding 17.95 -> 17.55 Hz at f / 3 of
+             * a 52.9 Hz oscillation, which it cancelled at 1.56 s; small_id40: a still 17.34
+             * Hz line, 3 x 17.34 = 52.0 Hz; the tone came back 1-1.2 s later as an
+             * unexplained line) */
+            const flagstate *fo = &det->fl[TORSIO_EV_TORSION - 1];
+            if (fmem > 0.0 && fo->up && fabs(fo->freq - f) < det->res &&
+                (!member_still(det, fmem, cnt) || !(fabs(f - kh * fmem) < STILL_HZ)))
+                fmem = 0.0;
             /* a line with its member at f / 2 that has stood still (member_stands) and that
              * came with it (came_with) is a stationary family's line, a pick-up's (33.4 Hz
              * with 66.8 Hz) or the stator family's at a steady speed: cancelled (keep_line) as

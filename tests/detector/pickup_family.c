@@ -11,7 +11,11 @@
  *     without it: every block a transient, as on base21);
  *  3. the in-band line without its fundamental is still flagged (a lone line);
  *  4. the same families on a veering drive's wide band (tests/drive_veer.h, 56-87 Hz), the
- *     fundamentals below it (28 + 56, 40 + 80, 25 + 75 Hz). */
+ *     fundamentals below it (28 + 56, 40 + 80, 25 + 75 Hz);
+ *  5. an oscillation from the first sample beside a line near a third of its frequency that is
+ *     no fundamental of it (still at 17.34 Hz, 0.9 Hz off; or sliding) is flagged throughout,
+ *     in one flag (round 22: base22 explained it from the first frame, or cancelled its
+ *     start-up flag once the average showed the line). */
 #include "check.h"
 #include "drive_veer.h"
 #include "synth.h"
@@ -99,6 +103,48 @@ static double double_run(torsio_detector *d, double *x, float *q, int seed, doub
     return lat;
 }
 
+/* 8 s: an oscillation of 0.57 A (3 x the limit) at 52.9 Hz from the first sample for 4 s, with
+ * a 0.8 A line near a third of it that is no fundamental of it: still at 17.34 Hz (3 x 17.34 =
+ * 52.02 Hz, within a frame peak's family tolerance; kind 0) or sliding 18.2 -> 17.0 Hz over the
+ * record (kind 1, as a PLL's start-up leaves in --phases i1q); the longest gap of the
+ * oscillation's torsion flags within it [s] (4: never flagged), their raises (*nr) and the time
+ * they were up (*cov) [s] */
+static double third_run(torsio_detector *d, double *x, float *q, int seed, int kind, int *nr,
+                        double *cov)
+{
+    const size_t n = (size_t)(8 * FS);
+    rng rs = {21700u + (uint64_t)seed};
+    synth_base(x, n, 860, 0.5, &rs);
+    synth_osc(x, n, FS, 52.9, 0.57, 0.0, 0.0, 4.0, 0.0, 0.4 * seed);
+    double ph = 1.3 * seed;
+    for (size_t i = 0; i < n; i++) {
+        double t = (double)i / FS, f = kind ? 18.2 - 0.15 * t : 17.34;
+        ph += 2.0 * M_PI * f / FS;
+        x[i] += 0.8 * sin(ph);
+    }
+    size_t ne = run(d, x, q, n);
+    double covered = 0.0, last = 0.0, gap = 0.0;
+    *nr = 0;
+    for (size_t i = 0; i < ne; i++) {
+        if (ev[i].kind != TORSIO_EV_TORSION || ev[i].phase != TORSIO_EV_CLEARED ||
+            fabs(ev[i].freq_hz - 52.9) > 1.5 || (double)ev[i].start / FS > 4.0)
+            continue;
+        double t0 = (double)ev[i].start / FS, t1 = (double)ev[i].end / FS;
+        if (*nr > 0 && t0 - last > gap)
+            gap = t0 - last;
+        last = t1 > last ? t1 : last;
+        covered += t1 - t0;
+        ++*nr;
+    }
+    if (*nr == 0)
+        gap = 4.0;
+    *cov = covered;
+    printf("   seed %d, oscillation from the first sample beside a %s line: %d flag(s), %.2f s "
+           "flagged, longest gap %.2f s\n",
+           seed, kind ? "sliding 18.2 -> 17.0 Hz" : "17.34 Hz", *nr, covered, gap);
+    return gap;
+}
+
 int main(void)
 {
     const size_t n = (size_t)(16 * FS);
@@ -146,6 +192,27 @@ int main(void)
               "an oscillation at twice a pick-up line: %d of 4 missed, latency %.3f s against "
               "%.3f s without the line",
               miss, lat1, lat0);
+    }
+
+    printf("5. an oscillation from the first sample, a line near a third of it\n");
+    {
+        double gap = 0.0, cov_min = 8.0, cov;
+        int nr, flags = 0;
+        for (int seed = 0; seed < 3; seed++)
+            for (int kind = 0; kind < 2; kind++) {
+                double g = third_run(d, x, q, seed, kind, &nr, &cov);
+                gap = g > gap ? g : gap;
+                cov_min = cov < cov_min ? cov : cov_min;
+                flags += nr;
+            }
+        /* base22 (fam21's frame test at f / 3 and start-up flags re-judged by any member):
+         * 8 flags, one oscillation never flagged (explained from the first frame as 3 x
+         * 17.34 Hz), the others flagged 1.06-2.07 s of 4 or broken for up to 0.88 s; now one
+         * flag each, 3.65-3.70 s */
+        CHECK(gap < 0.3 && flags <= 6 && cov_min > 3.0,
+              "an oscillation from the start beside a line near a third of it: %d flag(s) in 6 "
+              "runs, longest gap %.2f s, shortest flagged %.2f s of 4",
+              flags, gap, cov_min);
     }
 
     printf("3. the in-band line without its fundamental\n");
