@@ -604,6 +604,9 @@ typedef struct {
 
 static double inv_var(double n, double m, double q) { return q / n - (m / n) * (m / n); }
 
+/* A dead phase k of frame r rebuilt as the current the two live phases say it carries. */
+static void dead_rebuild(float *r, int k) { r[k] = -(r[(k + 1) % 3] + r[(k + 2) % 3]); }
+
 /* The turn of a vector from its last angle *prev (none yet: *have 0) to angle a, wrapped into
  * [-pi, pi) [rad]; a becomes the last. */
 static double turn_to(double *prev, int *have, double a)
@@ -1124,7 +1127,7 @@ int torsio_cmd_detect(int argc, char **argv)
                 if (nphase == 2 && !bad)
                     ell_step(&ell, xa, ELL_REV_S * rate);
                 if (nphase == 3 && !bad && dead_k >= 0)
-                    xa[dead_k] = -(xa[(dead_k + 1) % 3] + xa[(dead_k + 2) % 3]);
+                    dead_rebuild(xa, dead_k);
                 if (nphase == 3 && !bad && !inv.decided) {
                     int k = inv_step(&inv, xa);
                     if (k >= 3) {
@@ -1135,7 +1138,7 @@ int torsio_cmd_detect(int argc, char **argv)
                         for (long j = 0; j <= i; j++) {
                             float *r = abc + (size_t)j * 3;
                             if (isfinite(r[0]) && isfinite(r[1]) && isfinite(r[2]))
-                                r[dead_k] = -(r[(dead_k + 1) % 3] + r[(dead_k + 2) % 3]);
+                                dead_rebuild(r, dead_k);
                         }
                     } else if (k >= 0) {
                         /* the block is transformed after its rows are read: its rows before

@@ -57,6 +57,7 @@ static int near_band(const torsio_detector *det, double f);
 static double moving_at(const torsio_detector *det, int64_t k, double *slope);
 static int stator_line(const torsio_detector *det, double f, double xpk, double pn);
 static int came_with(const torsio_detector *det, double f, double fm, double med);
+static int torsion_up_at(const torsio_detector *det, double f);
 static int flag_raised_settled(const torsio_detector *det, double f);
 static int new_beside(const torsio_detector *det, double f);
 static int member_stands(const torsio_detector *det, double fm);
@@ -331,11 +332,10 @@ static void family_lines(torsio_detector *det, double med)
              * --phases at 12.8 kHz: a 17.54 Hz peak in one frame explained a flagged 52.9 Hz
              * oscillation for 0.2 s and broke its flag; v8_osc3x: a 17.8 Hz bump beside a
              * 19.4 Hz line explained an oscillation 0.4 s old and delayed its raise 0.3 s) */
-            const flagstate *fo = &det->fl[TORSIO_EV_TORSION - 1];
             if (third &&
                 (!(fabs(f - 3.0 * fm) < STILL_HZ) ||
                  (det->st_n > 0 && (!st_stood(det, fm) || !came_with(det, 3.0 * fm, fm, med))) ||
-                 (fo->up && fabs(fo->freq - 3.0 * fm) < det->res && !member_stands(det, fm))))
+                 (torsion_up_at(det, 3.0 * fm) && !member_stands(det, fm))))
                 fm = 0.0, third = 0;
         }
         if (!(fm > 0.0) || fabs(f - fp) > FAM_TOL_HZ)
@@ -643,11 +643,17 @@ static int came_with(const torsio_detector *det, double f, double fm, double med
  * tone no more (an oscillation whose frequency is a multiple of a line goes on as before). A
  * flag raised earlier, at start-up, was raised before the evidence could show (a pick-up from
  * the first sample, ctl21 quiet tune 000000 at 0.7 s): its tone is judged by the family. */
-static int flag_raised_settled(const torsio_detector *det, double f)
+/* A torsion flag is up on f [Hz]: within a block resolution, which the bank cannot split. */
+static int torsion_up_at(const torsio_detector *det, double f)
 {
     const flagstate *fo = &det->fl[TORSIO_EV_TORSION - 1];
+    return fo->up && fabs(fo->freq - f) < det->res;
+}
+
+static int flag_raised_settled(const torsio_detector *det, double f)
+{
     const double hop = 0.5 * det->NF, settle = det->NF + ceil(ST_TAU_S * det->fd / hop) * hop;
-    return fo->up && fabs(fo->freq - f) < det->res && (double)fo->start >= settle * det->D;
+    return torsion_up_at(det, f) && (double)det->fl[TORSIO_EV_TORSION - 1].start >= settle * det->D;
 }
 
 /* The member at fm [Hz] of an in-band line stands still: a track of the previous frame's
@@ -939,8 +945,7 @@ static void stationary_lines(torsio_detector *det, double med)
              * a 52.9 Hz oscillation, which it cancelled at 1.56 s; small_id40: a still 17.34
              * Hz line, 3 x 17.34 = 52.0 Hz; the tone came back 1-1.2 s later as an
              * unexplained line) */
-            const flagstate *fo = &det->fl[TORSIO_EV_TORSION - 1];
-            if (fmem > 0.0 && fo->up && fabs(fo->freq - f) < det->res &&
+            if (fmem > 0.0 && torsion_up_at(det, f) &&
                 (!member_still(det, fmem, cnt) || !(fabs(f - kh * fmem) < STILL_HZ)))
                 fmem = 0.0;
             /* a line with its member at f / 2 that has stood still (member_stands) and that
